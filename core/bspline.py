@@ -1,0 +1,238 @@
+"""Rational B-spline curves and surfaces: validated data, evaluation, derivatives, normals.
+
+A spline is held as its degree, complete knot vector(s), control points and optional weights
+(None: polynomial). Evaluation works in homogeneous coordinates (w * P, w) and turns the
+homogeneous derivatives into rational ones with the Leibniz rule (NURBS Book A4.2 / A4.4).
+"""
+from math import comb
+
+import numpy as np
+
+from . import basis
+from .errors import InputError
+
+SCATTER_CHUNK = 65536  # scattered evaluation works through the points in chunks of this size
+
+
+def _finite(name, field, arr):
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name}: field '{field}' holds NaN or infinite values")
+
+
+def _check_knots(name, field, knots, degree, count):
+    if knots.ndim != 1:
+        raise InputError(f"{name}: field '{field}' must be a flat list of numbers")
+    _finite(name, field, knots)
+    if len(knots) != count + degree + 1:
+        raise InputError(
+            f"{name}: field '{field}' has {len(knots)} knots, expected {count + degree + 1}"
+            f" ({count} points + degree {degree} + 1)")
+    if np.any(np.diff(knots) < 0):
+        raise InputError(f"{name}: field '{field}' has decreasing knots")
+    if not knots[degree] < knots[count]:
+        raise InputError(f"{name}: field '{field}' gives an empty domain")
+
+
+def _check_weights(name, weights, shape):
+    if weights is None:
+        return None
+    weights = np.asarray(weights, dtype=float)
+    if weights.shape != shape:
+        raise InputError(f"{name}: field 'weights' has shape {weights.shape}, expected {shape}")
+    _finite(name, "weights", weights)
+    if np.any(weights <= 0):
+        raise InputError(f"{name}: field 'weights' must be positive")
+    return weights
+
+
+def rational_derivatives(homogeneous):
+    """Derivatives of a rational map from those of its homogeneous form (NURBS Book A4.2).
+
+    homogeneous: (K+1, ..., dim+1) with the weight last. Returns (K+1, ..., dim).
+    """
+    a, w = homogeneous[..., :-1], homogeneous[..., -1:]
+    out = np.empty_like(a)
+    for k in range(len(a)):
+        v = a[k].copy()
+        for i in range(1, k + 1):
+            v -= comb(k, i) * w[i] * out[k - i]
+        out[k] = v / w[0]
+    return out
+
+
+def rational_derivatives_2d(homogeneous, order):
+    """Surface version (NURBS Book A4.4): homogeneous[k, l] holds d^(k+l)/du^k dv^l of (wP, w)."""
+    a, w = homogeneous[..., :-1], homogeneous[..., -1:]
+    out = np.zeros_like(a)
+    for k in range(order + 1):
+        for l in range(order - k + 1):
+            v = a[k, l].copy()
+            for j in range(1, l + 1):
+                v -= comb(l, j) * w[0, j] * out[k, l - j]
+            for i in range(1, k + 1):
+                v -= comb(k, i) * w[i, 0] * out[k - i, l]
+                v2 = np.zeros_like(v)
+                for j in range(1, l + 1):
+                    v2 += comb(l, j) * w[i, j] * out[k - i, l - j]
+                v -= comb(k, i) * v2
+            out[k, l] = v / w[0, 0]
+    return out
+
+
+class BSplineCurve:
+    """A (rational) B-spline curve: points (n, dim), knots (n + degree + 1,), weights (n,) or None."""
+
+    kind = "bspline_curve"
+
+    def __init__(self, degree, knots, points, weights=None, name="curve", meta=None):
+        self.name = str(name)
+        self.degree = int(degree)
+        self.points = np.asarray(points, dtype=float)
+        self.knots = np.asarray(knots, dtype=float)
+        self.meta = dict(meta or {})
+        if self.degree < 1:
+            raise InputError(f"{name}: field 'degree' must be at least 1, got {degree}")
+        if self.points.ndim != 2 or len(self.points) < self.degree + 1:
+            raise InputError(f"{name}: field 'points' needs at least degree + 1 = "
+                             f"{self.degree + 1} points of equal dimension")
+        _finite(name, "points", self.points)
+        _check_knots(name, "knots", self.knots, self.degree, len(self.points))
+        self.weights = _check_weights(name, weights, (len(self.points),))
+
+    @property
+    def count(self):
+        return len(self.points)
+
+    @property
+    def rational(self):
+        return self.weights is not None and not np.allclose(self.weights, 1.0, rtol=0, atol=1e-15)
+
+    @property
+    def domain(self):
+        return basis.domain(self.knots, self.degree)
+
+    def homogeneous(self):
+        """Control points as (w * P, w), shape (n, dim + 1)."""
+        w = np.ones(self.count) if self.weights is None else self.weights
+        return np.concatenate([self.points * w[:, None], w[:, None]], axis=1)
+
+    def derivatives(self, t, order=1):
+        """Point and derivatives up to `order` at each t: shape (order + 1, len(t), dim)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        ders, spans = basis.basis_functions(self.knots, self.degree, t, order)
+        idx = spans[:, None] - self.degree + np.arange(self.degree + 1)
+        hom = np.einsum("kmr,mrc->kmc", ders, self.homogeneous()[idx])
+        return rational_derivatives(hom)
+
+    def evaluate(self, t):
+        return self.derivatives(t, 0)[0]
+
+    def __repr__(self):
+        return f"BSplineCurve({self.name!r}, degree={self.degree}, points={self.count})"
+
+
+class BSplineSurface:
+    """A (rational) tensor-product B-spline surface.
+
+    points (nu, nv, 3) with i along u and j along v, knots (ku, kv), weights (nu, nv) or None.
+    """
+
+    kind = "bspline_surface"
+
+    def __init__(self, degree, knots, points, weights=None, name="surface", meta=None):
+        self.name = str(name)
+        try:
+            self.degree = (int(degree[0]), int(degree[1]))
+        except (TypeError, IndexError, ValueError):
+            raise InputError(f"{name}: field 'degree' must be two integers [p, q]") from None
+        self.points = np.asarray(points, dtype=float)
+        self.meta = dict(meta or {})
+        if min(self.degree) < 1:
+            raise InputError(f"{name}: field 'degree' must be at least 1 in u and v")
+        if self.points.ndim != 3 or self.points.shape[2] != 3:
+            raise InputError(f"{name}: field 'points' must be an nu x nv grid of 3D points")
+        _finite(name, "points", self.points)
+        if len(knots) != 2:
+            raise InputError(f"{name}: field 'knots' must hold two knot vectors [u, v]")
+        self.knots = (np.asarray(knots[0], dtype=float), np.asarray(knots[1], dtype=float))
+        for axis, field in enumerate(("knots[0] (u)", "knots[1] (v)")):
+            if self.points.shape[axis] < self.degree[axis] + 1:
+                raise InputError(f"{name}: field 'points' needs at least degree + 1 = "
+                                 f"{self.degree[axis] + 1} points along {'uv'[axis]}")
+            _check_knots(name, field, self.knots[axis], self.degree[axis], self.points.shape[axis])
+        self.weights = _check_weights(name, weights, self.points.shape[:2])
+
+    @property
+    def shape(self):
+        return self.points.shape[:2]
+
+    @property
+    def rational(self):
+        return self.weights is not None and not np.allclose(self.weights, 1.0, rtol=0, atol=1e-15)
+
+    @property
+    def domain(self):
+        """((u0, u1), (v0, v1))."""
+        return (basis.domain(self.knots[0], self.degree[0]),
+                basis.domain(self.knots[1], self.degree[1]))
+
+    def homogeneous(self):
+        """Control points as (w * P, w), shape (nu, nv, 4)."""
+        w = np.ones(self.shape) if self.weights is None else self.weights
+        return np.concatenate([self.points * w[..., None], w[..., None]], axis=2)
+
+    def derivatives_grid(self, u, v, order=1):
+        """Derivatives on the grid u x v: shape (order+1, order+1, len(u), len(v), 3).
+
+        [k, l] is d^(k+l) S / du^k dv^l (filled for k + l <= order). A tensor contraction of
+        dense basis matrices with the homogeneous control net.
+        """
+        bu = basis.basis_matrix(self.knots[0], self.degree[0], u, order)
+        bv = basis.basis_matrix(self.knots[1], self.degree[1], v, order)
+        net = self.homogeneous()
+        hom = np.zeros((order + 1, order + 1, bu.shape[1], bv.shape[1], 4))
+        for k in range(order + 1):
+            half = np.einsum("ai,ijc->ajc", bu[k], net)
+            for l in range(order - k + 1):
+                hom[k, l] = np.einsum("bj,ajc->abc", bv[l], half)
+        return self._rational(hom, order)
+
+    def derivatives_at(self, u, v, order=1):
+        """Derivatives at scattered (u[i], v[i]): shape (order+1, order+1, len(u), 3)."""
+        u = np.atleast_1d(np.asarray(u, dtype=float))
+        v = np.atleast_1d(np.asarray(v, dtype=float))
+        if u.shape != v.shape:
+            raise ValueError("u and v must have the same length")
+        out = np.zeros((order + 1, order + 1, len(u), 3))
+        for lo in range(0, len(u), SCATTER_CHUNK):
+            sl = slice(lo, lo + SCATTER_CHUNK)
+            out[:, :, sl] = self._derivatives_chunk(u[sl], v[sl], order)
+        return out
+
+    def _derivatives_chunk(self, u, v, order):
+        (p, q), net = self.degree, self.homogeneous()
+        du, su = basis.basis_functions(self.knots[0], p, u, order)
+        dv, sv = basis.basis_functions(self.knots[1], q, v, order)
+        iu = su[:, None] - p + np.arange(p + 1)
+        iv = sv[:, None] - q + np.arange(q + 1)
+        local = net[iu[:, :, None], iv[:, None, :]]  # (m, p+1, q+1, 4)
+        hom = np.zeros((order + 1, order + 1, len(u), 4))
+        for k in range(order + 1):
+            half = np.einsum("mr,mrsc->msc", du[k], local)
+            for l in range(order - k + 1):
+                hom[k, l] = np.einsum("ms,msc->mc", dv[l], half)
+        return self._rational(hom, order)
+
+    def _rational(self, hom, order):
+        if not self.rational:
+            return hom[..., :3] / hom[0, 0, ..., 3:4]
+        return rational_derivatives_2d(hom, order)
+
+    def derivatives(self, u, v, order=1, grid=False):
+        return (self.derivatives_grid if grid else self.derivatives_at)(u, v, order)
+
+    def evaluate(self, u, v, grid=False):
+        return self.derivatives(u, v, 0, grid)[0, 0]
+
+    def __repr__(self):
+        return f"BSplineSurface({self.name!r}, degree={self.degree}, points={self.shape})"
