@@ -1,0 +1,34 @@
+"""`make bench`: run every bench/bench_*.py (each has main() printing its figures)."""
+import importlib.util
+import pathlib
+import sys
+
+HERE = pathlib.Path(__file__).resolve().parent
+ROOT = HERE.parent
+
+
+def load_package():
+    """Load the repository root as the package `offset_inspector` (as tests/conftest.py does)."""
+    if "offset_inspector" in sys.modules:
+        return
+    spec = importlib.util.spec_from_file_location(
+        "offset_inspector", ROOT / "__init__.py", submodule_search_locations=[str(ROOT)])
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["offset_inspector"] = module
+    spec.loader.exec_module(module)
+
+
+def main(selected=()):
+    load_package()
+    for path in sorted(HERE.glob("bench_*.py")):
+        if selected and path.stem not in selected and path.stem[6:] not in selected:
+            continue
+        spec = importlib.util.spec_from_file_location(path.stem, path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        print(f"== {path.stem}")
+        module.main()
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
