@@ -1,0 +1,1 @@
+"""Blender side: conversion between bpy data and the engine, mesh writing, rendering."""
