@@ -1,0 +1,159 @@
+"""Tessellation of B-spline surfaces and triangular Bezier patches into meshes.
+
+Every vertex is an exact surface point with its exact unit normal (from the derivatives, via
+differential.unit_normals with second derivatives, so collapsed edges get their limit normal)
+and its (u, v). B-spline surfaces are sampled with a line on every distinct knot of the domain,
+so no face straddles a knot line, and every face carries the index of the knot-span cell
+(Bezier piece) it lies in. Faces wind counter-clockwise in (u, v), i.e. around S_u x S_v.
+Index arrays are built with numpy, never per vertex.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import basis, differential
+
+
+@dataclass
+class Tessellation:
+    """A mesh: vertices (V, 3), faces (F, 4) quads or (F, 3) triangles, unit normals (V, 3),
+    uv (V, 2), patch (F,) piece index, degenerate (V,) normal undefined, inside (V,) trim mask
+    (all True when untrimmed), patch_count: number of pieces (offset unit for `merge`)."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    normals: np.ndarray
+    uv: np.ndarray
+    patch: np.ndarray
+    degenerate: np.ndarray
+    inside: np.ndarray = None
+    patch_count: int = 1
+
+    def __post_init__(self):
+        if self.inside is None:
+            self.inside = np.ones(len(self.vertices), dtype=bool)
+
+
+def _pair(resolution):
+    ru, rv = (resolution, resolution) if np.isscalar(resolution) else resolution
+    if int(ru) < 1 or int(rv) < 1:
+        raise ValueError("resolution must be at least 1")
+    return int(ru), int(rv)
+
+
+def sample_parameters(knots, degree, resolution):
+    """Sample parameters: every distinct knot of the domain plus `resolution` steps per span.
+
+    Returns (params, cell_span, span_count): cell c between params[c] and params[c + 1] lies
+    in knot span number cell_span[c] (0 .. span_count - 1, counting non-empty spans only).
+    """
+    knots = np.asarray(knots, dtype=float)
+    lo, hi = basis.domain(knots, degree)
+    breaks = np.unique(knots[(knots >= lo) & (knots <= hi)])
+    steps = np.arange(resolution) / resolution
+    params = (breaks[:-1, None] + np.diff(breaks)[:, None] * steps).ravel()
+    params = np.append(params, breaks[-1])
+    cell_span = np.repeat(np.arange(len(breaks) - 1), resolution)
+    return params, cell_span, len(breaks) - 1
+
+
+def grid_quads(rows, cols):
+    """Quads of a rows x cols vertex grid (vertex index r * cols + c), counter-clockwise in
+    (row, col): (r, c), (r+1, c), (r+1, c+1), (r, c+1). Cell order r * (cols - 1) + c."""
+    r, c = np.meshgrid(np.arange(rows - 1), np.arange(cols - 1), indexing="ij")
+    a = (r * cols + c).ravel()
+    return np.column_stack([a, a + cols, a + cols + 1, a + 1])
+
+
+def quads_to_triangles(faces, patch):
+    """Each quad (a, b, c, d) -> (a, b, c), (a, c, d); the patch index follows."""
+    tris = np.stack([faces[:, [0, 1, 2]], faces[:, [0, 2, 3]]], axis=1).reshape(-1, 3)
+    return tris, np.repeat(patch, 2)
+
+
+def tessellate_surface(surface, resolution=4, triangles=False):
+    """Mesh of a BSplineSurface: (resolution per knot span) cells, vertex index iu * mv + iv.
+
+    resolution: an int or (ru, rv). patch index of a face = span_u * spans_v + span_v.
+    A vertex on an interior knot takes the derivatives of the span to its right (basis rule).
+    """
+    ru, rv = _pair(resolution)
+    (p, q), (ku, kv) = surface.degree, surface.knots
+    us, cell_u, spans_u = sample_parameters(ku, p, ru)
+    vs, cell_v, spans_v = sample_parameters(kv, q, rv)
+    ders = surface.derivatives(us, vs, order=2, grid=True)
+    normals, degenerate = differential.unit_normals(ders)
+    faces = grid_quads(len(us), len(vs))
+    patch = (cell_u[:, None] * spans_v + cell_v[None, :]).ravel()
+    if triangles:
+        faces, patch = quads_to_triangles(faces, patch)
+    uv = np.stack(np.meshgrid(us, vs, indexing="ij"), axis=-1).reshape(-1, 2)
+    return Tessellation(vertices=ders[0, 0].reshape(-1, 3), faces=faces,
+                        normals=normals.reshape(-1, 3), uv=uv, patch=patch,
+                        degenerate=degenerate.ravel(), patch_count=spans_u * spans_v)
+
+
+def barycentric_grid(resolution):
+    """Vertices (i, j) with i + j <= r of the regular grid u = i/r, v = j/r, and its triangles:
+    (i, j), (i+1, j), (i, j+1) for i + j < r and (i+1, j), (i+1, j+1), (i, j+1) for i + j < r - 1,
+    all counter-clockwise in (u, v). Returns (i, j, triangles)."""
+    r = int(resolution)
+    if r < 1:
+        raise ValueError("resolution must be at least 1")
+    i, j = np.nonzero(np.add.outer(np.arange(r + 1), np.arange(r + 1)) <= r)
+    index = np.full((r + 2, r + 2), -1)
+    index[i, j] = np.arange(len(i))
+    up = i + j < r
+    down = i + j < r - 1
+    up_tris = np.column_stack([index[i[up], j[up]], index[i[up] + 1, j[up]],
+                               index[i[up], j[up] + 1]])
+    down_tris = np.column_stack([index[i[down] + 1, j[down]], index[i[down] + 1, j[down] + 1],
+                                 index[i[down], j[down] + 1]])
+    return i, j, np.concatenate([up_tris, down_tris])
+
+
+def tessellate_triangular(patch, resolution=8):
+    """Triangle mesh of a TriangularBezier on the barycentric grid with `resolution` steps per
+    edge. With a trim, triangles with no vertex inside are dropped (and vertices nobody uses);
+    `inside` marks the vertices inside the trim region."""
+    i, j, faces = barycentric_grid(resolution)
+    u, v = i / resolution, j / resolution
+    ders = patch.derivatives(u, v, 2)
+    normals, degenerate = differential.unit_normals(ders)
+    inside = patch.inside(u, v)
+    keep = np.arange(len(u))
+    if patch.trim:
+        faces = faces[np.any(inside[faces], axis=1)]
+        keep = np.unique(faces)
+        remap = np.full(len(u), -1)
+        remap[keep] = np.arange(len(keep))
+        faces = remap[faces]
+    return Tessellation(vertices=ders[0, 0][keep], faces=faces, normals=normals[keep],
+                        uv=np.column_stack([u, v])[keep], patch=np.zeros(len(faces), dtype=int),
+                        degenerate=degenerate[keep], inside=inside[keep], patch_count=1)
+
+
+def merge(tessellations):
+    """One mesh from several: vertex indices and patch indices offset (the patch indices of the
+    n-th part start after the patch_count of the parts before). Quads become triangles when
+    the parts mix quads and triangles."""
+    parts = list(tessellations)
+    if not parts:
+        raise ValueError("nothing to merge")
+    arities = {part.faces.shape[1] for part in parts}
+    faces, patches = [], []
+    vertex_offset, patch_offset = 0, 0
+    for part in parts:
+        part_faces, part_patch = part.faces, part.patch
+        if len(arities) > 1 and part_faces.shape[1] == 4:
+            part_faces, part_patch = quads_to_triangles(part_faces, part_patch)
+        faces.append(part_faces + vertex_offset)
+        patches.append(part_patch + patch_offset)
+        vertex_offset += len(part.vertices)
+        patch_offset += part.patch_count
+    return Tessellation(
+        vertices=np.concatenate([p.vertices for p in parts]), faces=np.concatenate(faces),
+        normals=np.concatenate([p.normals for p in parts]),
+        uv=np.concatenate([p.uv for p in parts]), patch=np.concatenate(patches),
+        degenerate=np.concatenate([p.degenerate for p in parts]),
+        inside=np.concatenate([p.inside for p in parts]), patch_count=patch_offset)

@@ -1,0 +1,479 @@
+"""Rational triangular Bezier patches of any degree, with trim regions.
+
+A patch of degree n is a(u, v) = sum p_ijk B_ijk(u, v, w), i + j + k = n, w = 1 - u - v,
+B_ijk = n!/(i!j!k!) u^i v^j w^k (Bastl et al., Eqs. 1-2); a rational patch is the quotient of
+sum w_ijk p_ijk B_ijk by sum w_ijk B_ijk, handled in homogeneous coordinates (w p, w).
+
+Control points are held in the canonical order of `canonical_indices` (sorted by k, then j).
+The algorithms work on a dense "net": an (n+1, n+1, c) array with net[i, j] = p_{i, j, n-i-j}
+(entries with i + j > n unused), on which a de Casteljau step, a directional difference and a
+degree elevation are each a few shifted slices. Formulas: Farin, "Curves and Surfaces for CAGD",
+chapter "Triangular Bezier patches" (de Casteljau algorithm, blossoms, derivatives, degree
+elevation).
+
+A trim region is a list of polynomials in Bernstein form over the same triangle; the patch is
+kept where all of them are >= 0 (DESIGN.md, JSON format).
+"""
+from math import comb, factorial
+
+import numpy as np
+
+from . import differential
+from .bspline import SCATTER_CHUNK, rational_derivatives_2d
+from .errors import InputError
+
+DOMAIN_TOLERANCE = 1e-12  # (u, v, w) >= -this counts as inside the domain triangle
+
+
+# ---------------------------------------------------------------- index triples and nets
+
+def point_count(degree):
+    """Number of control points of a degree-n triangle: (n + 1)(n + 2)/2."""
+    return (degree + 1) * (degree + 2) // 2
+
+
+def canonical_indices(degree):
+    """All (i, j, k) with i + j + k = degree, sorted by k, then j: for degree 2
+    (2,0,0), (1,1,0), (0,2,0), (1,0,1), (0,1,1), (0,0,2), DESIGN.md's order. Shape (M, 3)."""
+    k, j = np.nonzero(np.add.outer(np.arange(degree + 1), np.arange(degree + 1)) <= degree)
+    return np.column_stack([degree - j - k, j, k])
+
+
+def canonical_positions(indices, degree):
+    """Position of each triple (i, j, k) in `canonical_indices(degree)`: row k starts at
+    k(n + 1) - k(k - 1)/2 (rows 0..k-1 hold n + 1, n, ... points), then j along the row."""
+    indices = np.asarray(indices, dtype=int)
+    j, k = indices[..., 1], indices[..., 2]
+    return k * (degree + 1) - k * (k - 1) // 2 + j
+
+
+def _to_net(coeffs, degree):
+    """Canonical coefficients (M, c) -> dense net (n+1, n+1, c), net[i, j] = p_{i,j,n-i-j}."""
+    idx = canonical_indices(degree)
+    net = np.zeros((degree + 1, degree + 1) + coeffs.shape[1:])
+    net[idx[:, 0], idx[:, 1]] = coeffs
+    return net
+
+
+def _from_net(net, degree):
+    idx = canonical_indices(degree)
+    return net[idx[:, 0], idx[:, 1]]
+
+
+# ---------------------------------------------------------------- Bernstein form algorithms
+
+def bernstein_values(degree, u, v):
+    """B_ijk(u, v, 1 - u - v) for all canonical triples (Bastl Eq. 2): shape (len(u), M)."""
+    u = np.asarray(u, dtype=float).ravel()
+    v = np.asarray(v, dtype=float).ravel()
+    idx = canonical_indices(degree)
+    powers = np.arange(degree + 1)
+    pu = u[:, None] ** powers
+    pv = v[:, None] ** powers
+    pw = (1.0 - u - v)[:, None] ** powers
+    multinomial = np.array([factorial(degree) / (factorial(i) * factorial(j) * factorial(k))
+                            for i, j, k in idx])
+    return multinomial * pu[:, idx[:, 0]] * pv[:, idx[:, 1]] * pw[:, idx[:, 2]]
+
+
+def _difference(net, axis):
+    """Directional difference of a degree-n net, a degree n-1 net (Farin, derivatives):
+    d/du: p_{i+1,j,k} - p_{i,j,k+1}; d/dv: p_{i,j+1,k} - p_{i,j,k+1} (w = 1 - u - v)."""
+    if axis == 0:
+        return net[1:, :-1] - net[:-1, :-1]
+    return net[:-1, 1:] - net[:-1, :-1]
+
+
+def _casteljau_step(net, bary):
+    """One de Casteljau step at barycentric (r0, r1, r2) (Farin, de Casteljau algorithm):
+    p'_ijk = r0 p_{i+1,j,k} + r1 p_{i,j+1,k} + r2 p_{i,j,k+1}, degree n -> n - 1."""
+    return bary[0] * net[1:, :-1] + bary[1] * net[:-1, 1:] + bary[2] * net[:-1, :-1]
+
+
+def derivative_values(coeffs, degree, u, v, order):
+    """d^(k+l)/du^k dv^l of sum c_ijk B_ijk at every (u[m], v[m]) for k + l <= order.
+
+    The derivative is n!/(n-k-l)! sum (Delta_u^k Delta_v^l c)_ijk B^(n-k-l)_ijk (Farin,
+    derivatives of triangular patches). Returns (order+1, order+1, len(u), c); zero for k+l > order.
+    """
+    u = np.asarray(u, dtype=float).ravel()
+    v = np.asarray(v, dtype=float).ravel()
+    out = np.zeros((order + 1, order + 1, len(u)) + coeffs.shape[1:])
+    bases = {}
+    net_k = _to_net(coeffs, degree)
+    for k in range(min(order, degree) + 1):
+        net_kl = net_k
+        for l in range(min(order - k, degree - k) + 1):
+            d = degree - k - l
+            if d not in bases:
+                bases[d] = bernstein_values(d, u, v)
+            scale = factorial(degree) / factorial(d)
+            out[k, l] = scale * (bases[d] @ _from_net(net_kl, d))
+            net_kl = _difference(net_kl, 1)
+        net_k = _difference(net_k, 0)
+    return out
+
+
+def restrict_coefficients(coeffs, degree, triangle):
+    """Bernstein coefficients of the same polynomial over the triangle T0, T1, T2 ((u, v) rows).
+
+    q_ijk = blossom(T0^i, T1^j, T2^k) (Farin, blossoms: subdivision of triangular patches), so
+    the new patch b(s, t) = a(s T0 + t T1 + (1 - s - t) T2). Computed by de Casteljau steps: k
+    steps at T2, then j at T1, then i at T0; the loops run over the degree only.
+    """
+    triangle = np.asarray(triangle, dtype=float)
+    bary = np.column_stack([triangle[:, 0], triangle[:, 1], 1.0 - triangle.sum(axis=1)])
+    net = _to_net(coeffs, degree)
+    out = np.zeros_like(net)
+    net_k = net
+    for k in range(degree + 1):
+        net_jk = net_k
+        for j in range(degree - k + 1):
+            point = net_jk
+            for _ in range(degree - k - j):
+                point = _casteljau_step(point, bary[0])
+            out[degree - k - j, j] = point[0, 0]
+            net_jk = _casteljau_step(net_jk, bary[1])
+        net_k = _casteljau_step(net_k, bary[2])
+    return _from_net(out, degree)
+
+
+def elevate_coefficients(coeffs, degree):
+    """Degree n -> n + 1 (Farin, degree elevation):
+    q_ijk = (i p_{i-1,j,k} + j p_{i,j-1,k} + k p_{i,j,k-1}) / (n + 1), i + j + k = n + 1."""
+    n = degree
+    net = _to_net(coeffs, n)
+    shape = (n + 2, n + 2) + net.shape[2:]
+    from_i, from_j, from_k = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+    from_i[1:, :n + 1] = net
+    from_j[:n + 1, 1:] = net
+    from_k[:n + 1, :n + 1] = net
+    i, j = np.indices((n + 2, n + 2))
+    k = n + 1 - i - j
+    extra = (1,) * (net.ndim - 2)
+    i, j, k = (a.reshape(a.shape + extra) for a in (i, j, k))
+    return _from_net((i * from_i + j * from_j + k * from_k) / (n + 1), n + 1)
+
+
+def power_to_bernstein(power, degree=None):
+    """Bernstein coefficients (canonical order) of sum_{a+b<=n} power[a, b] u^a v^b.
+
+    power: (p+1, p+1, ...) with power[a, b] the coefficient of u^a v^b. Uses
+    u^a v^b = sum_{i>=a, j>=b} C(i,a) C(j,b) / (C(n,a) C(n-a,b)) B_ijk, from expanding
+    u^a v^b (u + v + w)^(n-a-b) with the multinomial theorem.
+    """
+    power = np.asarray(power, dtype=float)
+    size = power.shape[0]
+    a, b = np.indices((size, size))
+    used = a + b < size
+    if np.any(power[~used] != 0):
+        raise InputError("power form: coefficients of u^a v^b with a + b >= rows must be zero")
+    n = size - 1 if degree is None else int(degree)
+    if n < size - 1 and np.any(power[a + b > n] != 0):
+        raise InputError(f"power form: terms above degree {n}")
+    idx = canonical_indices(n)
+    terms = [(ai, bi) for ai, bi in zip(a[used], b[used]) if ai + bi <= n]
+    matrix = np.array([[comb(i, ai) * comb(j, bi) / (comb(n, ai) * comb(n - ai, bi))
+                        for ai, bi in terms] for i, j, _ in idx])
+    flat = np.array([power[ai, bi] for ai, bi in terms])
+    return np.tensordot(matrix, flat, axes=(1, 0))
+
+
+# ---------------------------------------------------------------- validation
+
+def _check_degree(name, field, degree, minimum):
+    if isinstance(degree, bool) or not np.isscalar(degree):
+        raise InputError(f"{name}: field '{field}' must be an integer, got {degree!r}")
+    try:
+        value = float(degree)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: field '{field}' must be an integer, got {degree!r}") from None
+    if not value.is_integer() or value < minimum:
+        raise InputError(f"{name}: field '{field}' must be an integer >= {minimum}, got {degree!r}")
+    return int(value)
+
+
+def _float_array(name, field, data):
+    try:
+        arr = np.asarray(data, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: field '{field}' must be an array of numbers of equal "
+                         f"lengths") from None
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name}: field '{field}' holds NaN or infinite values")
+    return arr
+
+
+def _canonical_permutation(name, field, indices, degree):
+    """Permutation taking the given rows of `indices` to canonical order; refuses anything but
+    exactly the (n+1)(n+2)/2 distinct non-negative integer triples with sum n."""
+    arr = _float_array(name, field, indices)
+    count = point_count(degree)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise InputError(f"{name}: field '{field}' must be a list of [i, j, k] triples")
+    if not np.all(arr == np.round(arr)) or np.any(arr < 0):
+        raise InputError(f"{name}: field '{field}' must hold non-negative integers")
+    arr = arr.astype(int)
+    bad = np.flatnonzero(arr.sum(axis=1) != degree)
+    if len(bad):
+        raise InputError(f"{name}: field '{field}' entry {bad[0]} {arr[bad[0]].tolist()} does not "
+                         f"sum to the degree {degree}")
+    positions = canonical_positions(arr, degree)
+    if len(arr) != count or len(np.unique(positions)) != count:
+        raise InputError(f"{name}: field '{field}' must list each of the {count} triples with "
+                         f"sum {degree} exactly once (got {len(arr)} rows, "
+                         f"{len(np.unique(positions))} distinct)")
+    return np.argsort(positions)
+
+
+def _values_array(name, field, data, count, ndim):
+    arr = _float_array(name, field, data)
+    if arr.ndim != ndim or len(arr) != count or (ndim == 2 and arr.shape[1] < 1):
+        what = "points of equal dimension" if ndim == 2 else "numbers"
+        raise InputError(f"{name}: field '{field}' must hold {count} {what} (one per index "
+                         f"triple), got shape {arr.shape}")
+    return arr
+
+
+# ---------------------------------------------------------------- trim polynomials
+
+class TrimPolynomial:
+    """A scalar polynomial in Bernstein form over the patch's triangle; the trim keeps >= 0."""
+
+    def __init__(self, indices, coeffs, name="trim", field="trim"):
+        first = _float_array(name, f"{field}.indices", indices)
+        if first.ndim != 2 or first.shape[1] != 3 or len(first) == 0:
+            raise InputError(f"{name}: field '{field}.indices' must be a non-empty list of "
+                             f"[i, j, k] triples")
+        self.degree = _check_degree(name, f"{field}.indices", first[0].sum(), 0)
+        order = _canonical_permutation(name, f"{field}.indices", first, self.degree)
+        coeffs = _values_array(name, f"{field}.coeffs", coeffs, len(first), 1)
+        self.coeffs = coeffs[order]
+
+    @classmethod
+    def canonical(cls, degree, coeffs):
+        return cls(canonical_indices(degree), coeffs)
+
+    @property
+    def indices(self):
+        return canonical_indices(self.degree)
+
+    def values(self, u, v):
+        u = np.asarray(u, dtype=float)
+        return (bernstein_values(self.degree, u, v) @ self.coeffs).reshape(u.shape)
+
+    def restrict(self, triangle):
+        return TrimPolynomial.canonical(
+            self.degree, restrict_coefficients(self.coeffs, self.degree, triangle))
+
+    def elevate(self):
+        return TrimPolynomial.canonical(self.degree + 1,
+                                        elevate_coefficients(self.coeffs, self.degree))
+
+    def to_json(self):
+        return {"indices": self.indices.tolist(), "coeffs": self.coeffs.tolist()}
+
+
+def _parse_trim(name, trim):
+    """None, {"inequalities": [...]}, or a list of TrimPolynomial / {"indices", "coeffs"} /
+    (indices, coeffs) items -> list of TrimPolynomial."""
+    if trim is None:
+        return []
+    if isinstance(trim, dict):
+        if "inequalities" not in trim:
+            raise InputError(f"{name}: field 'trim' must hold a list 'inequalities'")
+        trim = trim["inequalities"]
+    if not isinstance(trim, (list, tuple)):
+        raise InputError(f"{name}: field 'trim' must be a list of inequalities")
+    polys = []
+    for number, item in enumerate(trim):
+        field = f"trim.inequalities[{number}]"
+        if isinstance(item, TrimPolynomial):
+            polys.append(item)
+        elif isinstance(item, dict) and "indices" in item and "coeffs" in item:
+            polys.append(TrimPolynomial(item["indices"], item["coeffs"], name, field))
+        elif isinstance(item, (list, tuple)) and len(item) == 2:
+            polys.append(TrimPolynomial(item[0], item[1], name, field))
+        else:
+            raise InputError(f"{name}: field '{field}' must have 'indices' and 'coeffs'")
+    return polys
+
+
+# ---------------------------------------------------------------- the patch
+
+class TriangularBezier:
+    """A (rational) triangular Bezier patch of degree n over the triangle u, v, w >= 0.
+
+    indices (M, 3), points (M, dim), weights (M,) or None, in any row order (stored canonically),
+    trim: see `_parse_trim`. Orientation (DESIGN.md): the normal is a_u x a_v, u and v being the
+    weights of p_n00 and p_0n0.
+    """
+
+    kind = "triangular_bezier"
+
+    def __init__(self, degree, indices, points, weights=None, trim=None, name="triangle",
+                 meta=None):
+        self.name = str(name)
+        self.meta = dict(meta or {})
+        self.degree = _check_degree(self.name, "degree", degree, 1)
+        order = _canonical_permutation(self.name, "indices", indices, self.degree)
+        count = point_count(self.degree)
+        self.points = _values_array(self.name, "points", points, count, 2)[order]
+        self.weights = None
+        if weights is not None:
+            weights = _values_array(self.name, "weights", weights, count, 1)
+            if np.any(weights <= 0):
+                raise InputError(f"{self.name}: field 'weights' must be positive")
+            self.weights = weights[order]
+        self.trim = _parse_trim(self.name, trim)
+
+    @classmethod
+    def canonical(cls, degree, points, weights=None, **kwargs):
+        """A patch from control points already in canonical order."""
+        return cls(degree, canonical_indices(degree), points, weights, **kwargs)
+
+    @property
+    def indices(self):
+        return canonical_indices(self.degree)
+
+    @property
+    def count(self):
+        return len(self.points)
+
+    @property
+    def dim(self):
+        return self.points.shape[1]
+
+    @property
+    def rational(self):
+        return self.weights is not None and not np.allclose(self.weights, 1.0, rtol=0, atol=1e-15)
+
+    def homogeneous(self):
+        """Control points as (w p, w), shape (M, dim + 1)."""
+        w = np.ones(self.count) if self.weights is None else self.weights
+        return np.concatenate([self.points * w[:, None], w[:, None]], axis=1)
+
+    def control_point(self, i, j, k):
+        return self.points[canonical_positions((i, j, k), self.degree)]
+
+    # -------------------------------------------------------- evaluation
+
+    def derivatives(self, u, v, order=1):
+        """[k, l] = d^(k+l) a / du^k dv^l (w = 1 - u - v) for k + l <= order, at every (u, v)
+        (any equal shapes): shape (order+1, order+1, *u.shape, dim). Rational patches take the
+        quotient rule on the homogeneous derivatives (NURBS Book A4.4, bspline module)."""
+        u = np.asarray(u, dtype=float)
+        v = np.asarray(v, dtype=float)
+        if u.shape != v.shape:
+            raise ValueError("u and v must have the same shape")
+        flat_u, flat_v = u.ravel(), v.ravel()
+        coeffs = self.homogeneous() if self.rational else self.points
+        out = np.zeros((order + 1, order + 1, flat_u.size, self.dim))
+        for lo in range(0, flat_u.size, SCATTER_CHUNK):
+            sl = slice(lo, lo + SCATTER_CHUNK)
+            ders = derivative_values(coeffs, self.degree, flat_u[sl], flat_v[sl], order)
+            out[:, :, sl] = rational_derivatives_2d(ders, order) if self.rational else ders
+        return out.reshape((order + 1, order + 1) + u.shape + (self.dim,))
+
+    def evaluate(self, u, v):
+        return self.derivatives(u, v, 0)[0, 0]
+
+    def normals(self, u, v):
+        """Unit normals a_u x a_v / |.| and the degenerate mask (differential.unit_normals, with
+        second derivatives so that collapsed corners and edges get their limit normal)."""
+        if self.dim != 3:
+            raise ValueError(f"{self.name}: normals need 3D control points, not {self.dim}D")
+        return differential.unit_normals(self.derivatives(u, v, 2))
+
+    # -------------------------------------------------------- trim
+
+    def trim_values(self, u, v):
+        """Every trim polynomial at every (u, v): shape (len(trim), *u.shape)."""
+        u = np.asarray(u, dtype=float)
+        return np.array([poly.values(u, v) for poly in self.trim]).reshape((len(self.trim),)
+                                                                           + u.shape)
+
+    def inside(self, u, v, tolerance=DOMAIN_TOLERANCE):
+        """True where (u, v) is in the domain triangle and every trim polynomial is >= 0."""
+        u = np.asarray(u, dtype=float)
+        v = np.asarray(v, dtype=float)
+        mask = (u >= -tolerance) & (v >= -tolerance) & (1.0 - u - v >= -tolerance)
+        if self.trim:
+            mask &= np.all(self.trim_values(u, v) >= -tolerance, axis=0)
+        return mask
+
+    # -------------------------------------------------------- blossoming, subdivision, elevation
+
+    def restrict(self, triangle, name=None):
+        """The patch over the triangle T0, T1, T2 (three (u, v) rows): b(s, t) = a(s T0 + t T1 +
+        (1 - s - t) T2), control points by blossoming (`restrict_coefficients`). A counter-
+        clockwise triangle keeps the orientation. meta['domain_triangle'] holds the triangle
+        in the (u, v) of the original (unrestricted) patch."""
+        triangle = np.asarray(triangle, dtype=float)
+        if triangle.shape != (3, 2) or not np.all(np.isfinite(triangle)):
+            raise InputError(f"{self.name}: a sub-triangle needs three finite (u, v) vertices")
+        hom = restrict_coefficients(self.homogeneous(), self.degree, triangle)
+        weights = hom[:, -1]
+        if np.any(weights <= 0):
+            raise InputError(f"{self.name}: the sub-triangle leaves the region where the "
+                             f"weights stay positive")
+        meta = dict(self.meta)
+        meta["domain_triangle"] = _compose_triangle(self.meta.get("domain_triangle"), triangle)
+        return TriangularBezier.canonical(
+            self.degree, hom[:, :-1] / weights[:, None],
+            weights if self.weights is not None else None,
+            trim=[poly.restrict(triangle) for poly in self.trim],
+            name=name or f"{self.name}/sub", meta=meta)
+
+    def split_at(self, u, v):
+        """De Casteljau subdivision at an interior point P into (P, V, W), (U, P, W), (U, V, P),
+        U = (1, 0), V = (0, 1), W = (0, 0): each keeps the orientation."""
+        bary = _barycentric(u, v)
+        if np.any(bary <= DOMAIN_TOLERANCE):
+            raise InputError(f"{self.name}: split point ({u}, {v}) is not inside the triangle")
+        return self._split((u, v), [0, 1, 2])
+
+    def split_edge(self, u, v):
+        """Subdivision at a point E on an edge into the two triangles that replace one of that
+        edge's end vertices by E (the opposite vertex joined to E)."""
+        bary = _barycentric(u, v)
+        on_edge = np.abs(bary) <= DOMAIN_TOLERANCE
+        if on_edge.sum() != 1 or np.any(bary < -DOMAIN_TOLERANCE):
+            raise InputError(f"{self.name}: split point ({u}, {v}) is not inside an edge")
+        return self._split((u, v), np.flatnonzero(~on_edge))
+
+    def _split(self, point, replaced):
+        corners = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
+        pieces = []
+        for number, vertex in enumerate(replaced):
+            triangle = corners.copy()
+            triangle[vertex] = point
+            pieces.append(self.restrict(triangle, name=f"{self.name}/{number}"))
+        return pieces
+
+    def elevate(self, times=1):
+        """The same patch in degree n + times (Farin's degree elevation on (w p, w))."""
+        hom, degree, trim = self.homogeneous(), self.degree, self.trim
+        for _ in range(times):
+            hom = elevate_coefficients(hom, degree)
+            degree += 1
+        return TriangularBezier.canonical(
+            degree, hom[:, :-1] / hom[:, -1:], hom[:, -1] if self.weights is not None else None,
+            trim=trim, name=self.name, meta=self.meta)
+
+    def __repr__(self):
+        return (f"TriangularBezier({self.name!r}, degree={self.degree}, dim={self.dim}, "
+                f"rational={self.rational}, trim={len(self.trim)})")
+
+
+def _barycentric(u, v):
+    return np.array([u, v, 1.0 - u - v], dtype=float)
+
+
+def _compose_triangle(outer, triangle):
+    """Vertices of `triangle` (in a sub-patch's (s, t)) in the original patch's (u, v)."""
+    if outer is None:
+        return np.asarray(triangle, dtype=float).tolist()
+    outer = np.asarray(outer, dtype=float)
+    bary = np.column_stack([triangle[:, 0], triangle[:, 1], 1.0 - triangle.sum(axis=1)])
+    return (bary @ outer).tolist()
