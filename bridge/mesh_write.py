@@ -1,0 +1,190 @@
+"""Write numpy meshes into Blender fast: positions, faces, exact normals, attributes.
+
+Everything goes through `foreach_set` on whole arrays (no Python loop per vertex or face).
+Where Blender exposes geometry as attributes (`position`, `.corner_vert`) those are written
+directly: a plain memory copy, several times faster than `vertices.foreach_set('co')` and
+`loops.foreach_set('vertex_index')`.
+
+Custom normals: Blender 4.5 and newer keep "free" custom normals as a FLOAT_VECTOR attribute
+`custom_normal` (exact, float32); older versions only have the encoded corner normals of
+`Mesh.normals_split_custom_set_from_vertices`, used as the fallback.
+"""
+import bpy
+import numpy as np
+
+CUSTOM_NORMAL = "custom_normal"
+
+# (dtype kind, trailing shape) -> (Blender data type, foreach_set property)
+_ATTRIBUTE_TYPES = {
+    ("f", ()): ("FLOAT", "value"),
+    ("i", ()): ("INT", "value"),
+    ("u", ()): ("INT", "value"),
+    ("b", ()): ("BOOLEAN", "value"),
+    ("f", (3,)): ("FLOAT_VECTOR", "vector"),
+    ("f", (4,)): ("FLOAT_COLOR", "color"),
+}
+
+
+def face_arrays(faces, sizes=None):
+    """(flat corner -> vertex indices, loop starts, sizes) from (F, k) faces or flat + sizes."""
+    faces = np.asarray(faces)
+    if sizes is None:
+        if faces.ndim != 2 or faces.shape[1] < 3:
+            raise ValueError("faces must be an (F, k) array with k >= 3, or flat indices + sizes")
+        sizes = np.full(len(faces), faces.shape[1], dtype=np.int32)
+    else:
+        sizes = np.asarray(sizes, dtype=np.int32)
+        if faces.ndim != 1 or sizes.ndim != 1 or int(sizes.sum()) != len(faces):
+            raise ValueError("flat faces need sizes whose sum is the number of indices")
+        if np.any(sizes < 3):
+            raise ValueError("every face needs at least 3 corners")
+    corners = np.ascontiguousarray(faces.reshape(-1), dtype=np.int32)
+    starts = np.zeros(len(sizes), dtype=np.int32)
+    np.cumsum(sizes[:-1], out=starts[1:])
+    return corners, starts, sizes
+
+
+def write_mesh(name, vertices, faces, normals=None, point_attributes=None, face_attributes=None,
+               color=None, sizes=None, collection=None):
+    """Create a mesh object `name` in `collection` (default: the scene's) and return it.
+
+    vertices (V, 3); faces (F, 3) triangles, (F, 4) quads, or flat indices with `sizes`
+    (F,) for mixed polygons; normals (V, 3) exact unit normals, set as custom normals;
+    point_attributes {name: (V,) or (V, 3) or (V, 4) array}, face_attributes {name: (F,) array}:
+    the Blender type follows the dtype and shape (float -> FLOAT, int -> INT, (..., 3) float ->
+    FLOAT_VECTOR, (..., 4) float -> FLOAT_COLOR); color: RGBA object colour (Workbench 'OBJECT').
+    """
+    mesh = bpy.data.meshes.new(name)
+    fill_mesh(mesh, vertices, faces, normals, point_attributes, face_attributes, sizes)
+    obj = bpy.data.objects.new(name, mesh)
+    if color is not None:
+        obj.color = _rgba(color)
+    (collection or bpy.context.scene.collection).objects.link(obj)
+    return obj
+
+
+def replace_geometry(obj, vertices, faces=None, normals=None, point_attributes=None,
+                     face_attributes=None, sizes=None):
+    """Replace the geometry of the mesh object `obj` in place (for live previews).
+
+    With faces=None the topology is kept: only positions, normals and attributes change
+    (vertex count must match), the fast path for dragging a parameter. Otherwise the mesh is
+    cleared and rebuilt; the object, its materials and colour stay.
+    """
+    mesh = obj.data
+    if faces is None:
+        vertices = np.asarray(vertices)
+        if len(vertices) != len(mesh.vertices):
+            raise ValueError(f"{obj.name}: {len(vertices)} vertices given, the mesh has "
+                             f"{len(mesh.vertices)}; pass faces to change the topology")
+        _set_positions(mesh, vertices)
+        _set_attributes(mesh, point_attributes, "POINT", len(mesh.vertices))
+        _set_attributes(mesh, face_attributes, "FACE", len(mesh.polygons))
+        if normals is not None:
+            _set_normals(mesh, normals)
+        mesh.update()
+    else:
+        mesh.clear_geometry()
+        fill_mesh(mesh, vertices, faces, normals, point_attributes, face_attributes, sizes)
+    return obj
+
+
+def fill_mesh(mesh, vertices, faces, normals=None, point_attributes=None, face_attributes=None,
+              sizes=None):
+    """Fill an empty mesh datablock with the given geometry (see write_mesh)."""
+    vertices = np.asarray(vertices, dtype=float)
+    if vertices.ndim != 2 or vertices.shape[1] != 3:
+        raise ValueError("vertices must be a (V, 3) array")
+    corners, starts, sizes = face_arrays(faces, sizes)
+    if len(corners) and (corners.min() < 0 or corners.max() >= len(vertices)):
+        raise ValueError("face indices out of range of the vertices")
+    mesh.vertices.add(len(vertices))
+    mesh.loops.add(len(corners))
+    mesh.polygons.add(len(starts))
+    _set_positions(mesh, vertices)
+    _set_corner_vertices(mesh, corners)
+    mesh.polygons.foreach_set("loop_start", starts)
+    if not _offsets_from_starts():
+        mesh.polygons.foreach_set("loop_total", sizes)
+    mesh.update(calc_edges=True)
+    _set_attributes(mesh, point_attributes, "POINT", len(vertices))
+    _set_attributes(mesh, face_attributes, "FACE", len(starts))
+    if normals is not None:
+        _set_normals(mesh, normals)
+    return mesh
+
+
+def _offsets_from_starts():
+    """Blender 4.0+ derives face sizes from the loop starts (face offsets)."""
+    return bpy.app.version >= (4, 0, 0)
+
+
+def _set_positions(mesh, vertices):
+    flat = np.ascontiguousarray(vertices, dtype=np.float32).reshape(-1)
+    position = mesh.attributes.get("position")
+    if position is not None and position.data_type == "FLOAT_VECTOR":
+        position.data.foreach_set("vector", flat)
+    else:
+        mesh.vertices.foreach_set("co", flat)
+
+
+def _set_corner_vertices(mesh, corners):
+    corner_vert = mesh.attributes.get(".corner_vert")
+    if corner_vert is not None and corner_vert.data_type == "INT":
+        corner_vert.data.foreach_set("value", corners)
+    else:
+        mesh.loops.foreach_set("vertex_index", corners)
+
+
+def _set_normals(mesh, normals):
+    """Custom normals per vertex: the free `custom_normal` attribute, else the encoded ones."""
+    normals = np.ascontiguousarray(normals, dtype=np.float32)
+    if normals.shape != (len(mesh.vertices), 3):
+        raise ValueError(f"normals must be ({len(mesh.vertices)}, 3), got {normals.shape}")
+    existing = mesh.attributes.get(CUSTOM_NORMAL)
+    if existing is not None and (existing.data_type, existing.domain) != ("FLOAT_VECTOR", "POINT"):
+        mesh.attributes.remove(existing)
+        existing = None
+    attribute = existing or mesh.attributes.new(CUSTOM_NORMAL, "FLOAT_VECTOR", "POINT")
+    attribute.data.foreach_set("vector", normals.reshape(-1))
+    if mesh.has_custom_normals:
+        return
+    mesh.attributes.remove(mesh.attributes[CUSTOM_NORMAL])  # Blender without free normals
+    mesh.normals_split_custom_set_from_vertices(normals)
+
+
+def _set_attributes(mesh, attributes, domain, count):
+    for name, values in (attributes or {}).items():
+        values = np.asarray(values)
+        if len(values) != count:
+            raise ValueError(f"attribute {name!r}: {len(values)} values for {count} "
+                             f"{domain.lower()} elements")
+        data_type, prop = _attribute_type(name, values)
+        attribute = mesh.attributes.get(name)
+        if attribute is not None and (attribute.data_type, attribute.domain) != (data_type, domain):
+            mesh.attributes.remove(attribute)
+            attribute = None
+        if attribute is None:
+            attribute = mesh.attributes.new(name, data_type, domain)
+        dtype = {"FLOAT": np.float32, "INT": np.int32, "BOOLEAN": bool}.get(data_type, np.float32)
+        attribute.data.foreach_set(prop, np.ascontiguousarray(values, dtype=dtype).reshape(-1))
+
+
+def _attribute_type(name, values):
+    key = (values.dtype.kind, values.shape[1:])
+    if key not in _ATTRIBUTE_TYPES:
+        raise ValueError(f"attribute {name!r}: cannot store dtype {values.dtype} with shape "
+                         f"{values.shape} (use (n,) float/int, (n, 3) or (n, 4) float)")
+    return _ATTRIBUTE_TYPES[key]
+
+
+def set_active_color(mesh, name):
+    """Make the colour attribute `name` the active and rendered one (Workbench 'VERTEX')."""
+    mesh.color_attributes.active_color = mesh.color_attributes[name]
+    mesh.attributes.active_color = mesh.attributes[name]
+    mesh.color_attributes.render_color_index = mesh.color_attributes.active_color_index
+
+
+def _rgba(color):
+    rgba = tuple(float(c) for c in color)
+    return rgba if len(rgba) == 4 else rgba[:3] + (1.0,)
