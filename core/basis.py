@@ -41,49 +41,54 @@ def basis_functions(knots, degree, t, nderiv=0, spans=None):
     if spans is None:
         spans = find_spans(knots, p, t)
     m = len(t)
-    # ndu[:, a, b] is the book's ndu[a][b]: basis values above the diagonal, knot differences below
-    ndu = np.zeros((m, p + 1, p + 1))
-    ndu[:, 0, 0] = 1.0
-    left = np.zeros((m, p + 1))
-    right = np.zeros((m, p + 1))
+    # ndu[a, b] is the book's ndu[a][b] (basis values above the diagonal, knot differences
+    # below), each entry an array over all parameters: contiguous rows keep this fast
+    ndu = np.empty((p + 1, p + 1, m))
+    ndu[0, 0] = 1.0
+    left = np.empty((p + 1, m))
+    right = np.empty((p + 1, m))
     for j in range(1, p + 1):
-        left[:, j] = t - knots[spans + 1 - j]
-        right[:, j] = knots[spans + j] - t
-        saved = np.zeros(m)
+        left[j] = t - knots[spans + 1 - j]
+        right[j] = knots[spans + j] - t
+        saved = 0.0
         for r in range(j):
-            ndu[:, j, r] = right[:, r + 1] + left[:, j - r]
-            temp = _safe_divide(ndu[:, r, j - 1], ndu[:, j, r])
-            ndu[:, r, j] = saved + right[:, r + 1] * temp
-            saved = left[:, j - r] * temp
-        ndu[:, j, j] = saved
-    ders = np.zeros((nderiv + 1, m, p + 1))
-    ders[0] = ndu[:, :, p]
-    nd = min(nderiv, p)
+            ndu[j, r] = right[r + 1] + left[j - r]
+            temp = ndu[r, j - 1] / ndu[j, r]  # > 0 on a non-empty span
+            ndu[r, j] = saved + right[r + 1] * temp
+            saved = left[j - r] * temp
+        ndu[j, j] = saved
+    ders = np.zeros((nderiv + 1, p + 1, m))  # derivatives above the degree stay 0
+    ders[0] = ndu[:, p]
+    a = np.zeros((2, p + 1, m))  # A2.3's two alternating coefficient rows, reused for every r
     for r in range(p + 1):
-        a = np.zeros((2, m, p + 1))
-        s1, s2 = 0, 1
-        a[0, :, 0] = 1.0
-        for k in range(1, nd + 1):
-            d = np.zeros(m)
-            rk, pk = r - k, p - k
-            if r >= k:
-                a[s2, :, 0] = _safe_divide(a[s1, :, 0], ndu[:, pk + 1, rk])
-                d = a[s2, :, 0] * ndu[:, rk, pk]
-            j1 = 1 if rk >= -1 else -rk
-            j2 = k - 1 if r - 1 <= pk else p - r
-            for j in range(j1, j2 + 1):
-                a[s2, :, j] = _safe_divide(a[s1, :, j] - a[s1, :, j - 1], ndu[:, pk + 1, rk + j])
-                d = d + a[s2, :, j] * ndu[:, rk + j, pk]
-            if r <= pk:
-                a[s2, :, k] = _safe_divide(-a[s1, :, k - 1], ndu[:, pk + 1, r])
-                d = d + a[s2, :, k] * ndu[:, r, pk]
-            ders[k, :, r] = d
-            s1, s2 = s2, s1
+        _derivative_row(ndu, p, r, min(nderiv, p), ders, a)
     factor = float(p)
-    for k in range(1, nd + 1):
+    for k in range(1, min(nderiv, p) + 1):
         ders[k] *= factor
         factor *= p - k
-    return ders, spans
+    return ders.transpose(0, 2, 1), spans
+
+
+def _derivative_row(ndu, p, r, nd, ders, a):
+    """Derivatives of basis function r (NURBS Book A2.3, second part), written into ders[:, r]."""
+    s1, s2 = 0, 1
+    a[0, 0] = 1.0
+    for k in range(1, nd + 1):
+        d = 0.0
+        rk, pk = r - k, p - k
+        if r >= k:
+            a[s2, 0] = _safe_divide(a[s1, 0], ndu[pk + 1, rk])
+            d = a[s2, 0] * ndu[rk, pk]
+        j1 = 1 if rk >= -1 else -rk
+        j2 = k - 1 if r - 1 <= pk else p - r
+        for j in range(j1, j2 + 1):
+            a[s2, j] = _safe_divide(a[s1, j] - a[s1, j - 1], ndu[pk + 1, rk + j])
+            d = d + a[s2, j] * ndu[rk + j, pk]
+        if r <= pk:
+            a[s2, k] = _safe_divide(-a[s1, k - 1], ndu[pk + 1, r])
+            d = d + a[s2, k] * ndu[r, pk]
+        ders[k, r] = d
+        s1, s2 = s2, s1
 
 
 def basis_matrix(knots, degree, t, nderiv=0):
@@ -111,6 +116,7 @@ def greville(knots, degree):
 
 def _safe_divide(a, b):
     """a / b with 0 where b == 0 (the 0/0 := 0 convention of Cox-de Boor)."""
-    out = np.zeros(np.broadcast(a, b).shape)
-    np.divide(a, b, out=out, where=b != 0)
-    return out
+    zero = b == 0
+    if not zero.any():
+        return a / b
+    return np.where(zero, 0.0, a / np.where(zero, 1.0, b))

@@ -11,7 +11,7 @@ import numpy as np
 from . import basis
 from .errors import InputError
 
-SCATTER_CHUNK = 65536  # scattered evaluation works through the points in chunks of this size
+SCATTER_CHUNK = 16384  # scattered evaluation works through the points in chunks of this size
 
 
 def _finite(name, field, arr):
@@ -60,9 +60,11 @@ def rational_derivatives(homogeneous):
     return out
 
 
-def rational_derivatives_2d(homogeneous, order):
-    """Surface version (NURBS Book A4.4): homogeneous[k, l] holds d^(k+l)/du^k dv^l of (wP, w)."""
-    a, w = homogeneous[..., :-1], homogeneous[..., -1:]
+def rational_derivatives_2d(a, w, order):
+    """Surface version (NURBS Book A4.4): a[k, l], w[k, l] hold d^(k+l)/du^k dv^l of w*P and w.
+
+    Works in any layout in which w[k, l] broadcasts against a[k, l].
+    """
     out = np.zeros_like(a)
     for k in range(order + 1):
         for l in range(order - k + 1):
@@ -71,10 +73,8 @@ def rational_derivatives_2d(homogeneous, order):
                 v -= comb(l, j) * w[0, j] * out[k, l - j]
             for i in range(1, k + 1):
                 v -= comb(k, i) * w[i, 0] * out[k - i, l]
-                v2 = np.zeros_like(v)
                 for j in range(1, l + 1):
-                    v2 += comb(l, j) * w[i, j] * out[k - i, l - j]
-                v -= comb(k, i) * v2
+                    v -= comb(k, i) * comb(l, j) * w[i, j] * out[k - i, l - j]
             out[k, l] = v / w[0, 0]
     return out
 
@@ -184,25 +184,27 @@ class BSplineSurface:
     def derivatives_grid(self, u, v, order=1):
         """Derivatives on the grid u x v: shape (order+1, order+1, len(u), len(v), 3).
 
-        [k, l] is d^(k+l) S / du^k dv^l (filled for k + l <= order). A tensor contraction of
-        dense basis matrices with the homogeneous control net.
+        [k, l] is d^(k+l) S / du^k dv^l (filled for k + l <= order): a tensor contraction of
+        dense basis matrices with the homogeneous control net, one matrix product per
+        coordinate. The result is a view of a coordinate-first array (fast per-coordinate rows).
         """
         bu = basis.basis_matrix(self.knots[0], self.degree[0], u, order)
         bv = basis.basis_matrix(self.knots[1], self.degree[1], v, order)
-        net = self.homogeneous()
-        hom = np.zeros((order + 1, order + 1, bu.shape[1], bv.shape[1], 4))
+        net = np.ascontiguousarray(np.moveaxis(self.homogeneous(), 2, 0))  # (4, nu, nv)
+        hom = np.empty((order + 1, order + 1, 4, bu.shape[1], bv.shape[1]))
         for k in range(order + 1):
-            half = np.einsum("ai,ijc->ajc", bu[k], net)
+            hom[k, order - k + 1:] = 0.0  # the slots with k + l > order
+            half = np.matmul(bu[k], net)  # (4, mu, nv)
             for l in range(order - k + 1):
-                hom[k, l] = np.einsum("bj,ajc->abc", bv[l], half)
-        return self._rational(hom, order)
+                np.matmul(half, bv[l].T, out=hom[k, l])
+        return np.moveaxis(self._rational(hom[:, :, :3], hom[:, :, 3:], order), 2, -1)
 
     def derivatives_at(self, u, v, order=1):
         """Derivatives at scattered (u[i], v[i]): shape (order+1, order+1, len(u), 3)."""
         u = np.atleast_1d(np.asarray(u, dtype=float))
         v = np.atleast_1d(np.asarray(v, dtype=float))
-        if u.shape != v.shape:
-            raise ValueError("u and v must have the same length")
+        if u.shape != v.shape or u.ndim != 1:
+            raise ValueError("u and v must be flat arrays of the same length")
         out = np.zeros((order + 1, order + 1, len(u), 3))
         for lo in range(0, len(u), SCATTER_CHUNK):
             sl = slice(lo, lo + SCATTER_CHUNK)
@@ -210,29 +212,49 @@ class BSplineSurface:
         return out
 
     def _derivatives_chunk(self, u, v, order):
-        (p, q), net = self.degree, self.homogeneous()
+        """The (p+1)(q+1) control points around each point, contracted with its basis values."""
+        (p, q), (nu, nv) = self.degree, self.shape
         du, su = basis.basis_functions(self.knots[0], p, u, order)
         dv, sv = basis.basis_functions(self.knots[1], q, v, order)
-        iu = su[:, None] - p + np.arange(p + 1)
-        iv = sv[:, None] - q + np.arange(q + 1)
-        local = net[iu[:, :, None], iv[:, None, :]]  # (m, p+1, q+1, 4)
+        corner = (su - p) * nv + (sv - q)  # flat index of each point's first control point
+        offsets = (np.arange(p + 1)[:, None] * nv + np.arange(q + 1)).ravel()
+        local = self.homogeneous().reshape(nu * nv, 4).take(corner[:, None] + offsets, axis=0)
+        local = local.reshape(len(u), p + 1, (q + 1) * 4)  # (m, p+1, (q+1) * 4)
         hom = np.zeros((order + 1, order + 1, len(u), 4))
         for k in range(order + 1):
-            half = np.einsum("mr,mrsc->msc", du[k], local)
+            half = np.einsum("mr,mrx->mx", du[k], local).reshape(len(u), q + 1, 4)
             for l in range(order - k + 1):
                 hom[k, l] = np.einsum("ms,msc->mc", dv[l], half)
-        return self._rational(hom, order)
+        return self._rational(hom[..., :3], hom[..., 3:], order)
 
-    def _rational(self, hom, order):
+    def _rational(self, a, w, order):
         if not self.rational:
-            return hom[..., :3] / hom[0, 0, ..., 3:4]
-        return rational_derivatives_2d(hom, order)
+            return a  # all weights 1: homogeneous and Euclidean derivatives coincide
+        return rational_derivatives_2d(a, w, order)
 
     def derivatives(self, u, v, order=1, grid=False):
         return (self.derivatives_grid if grid else self.derivatives_at)(u, v, order)
 
     def evaluate(self, u, v, grid=False):
         return self.derivatives(u, v, 0, grid)[0, 0]
+
+    def normals(self, u, v, grid=False, ders=None):
+        """Unit normals S_u x S_v / |S_u x S_v| with the limit normal on collapsed edges.
+
+        Returns (normals, degenerate mask, ders); pass order-2 `ders` to reuse them.
+        """
+        from .differential import unit_normals  # differential works on arrays only
+        u = np.atleast_1d(np.asarray(u, dtype=float))
+        v = np.atleast_1d(np.asarray(v, dtype=float))
+        if ders is None:
+            ders = self.derivatives(u, v, 2, grid)
+        (u0, u1), (v0, v1) = self.domain
+        side_u = np.where(u < 0.5 * (u0 + u1), 1.0, -1.0)
+        side_v = np.where(v < 0.5 * (v0 + v1), 1.0, -1.0)
+        if grid:
+            side_u, side_v = side_u[:, None], side_v[None, :]
+        normals, degenerate = unit_normals(ders, inward=(side_u, side_v))
+        return normals, degenerate, ders
 
     def __repr__(self):
         return f"BSplineSurface({self.name!r}, degree={self.degree}, points={self.shape})"

@@ -6,31 +6,50 @@ import numpy as np
 DEGENERATE_SINE = 1e-10  # |S_u x S_v| below this fraction of |S_u||S_v| + scale^2: degenerate
 
 
-def unit_normals(ders, scale=None):
-    """Unit normals (S_u x S_v)/|S_u x S_v| and a mask of degenerate points.
+def cross(a, b):
+    """a x b over the last axis, per coordinate (faster than np.cross on large strided arrays)."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
 
-    ders: derivatives up to order >= 1 (order 2 lets collapsed edges be handled). Where S_u or
-    S_v vanishes (a collapsed boundary, a pole) the normal is the limit along the parameter
-    line, d/dv or d/du of S_u x S_v: S_uv x S_v + S_u x S_uv. Points whose normal stays undefined
-    get (0, 0, 1) and are flagged True in the mask.
+
+def norm(a):
+    return np.sqrt(a[..., 0] ** 2 + a[..., 1] ** 2 + a[..., 2] ** 2)
+
+
+def unit_normals(ders, scale=None, inward=(1.0, 1.0)):
+    """Unit normals (S_u x S_v)/|S_u x S_v| and a mask of the points where it is undefined.
+
+    ders: derivatives up to order >= 1; with order 2, collapsed edges and poles get the limit
+    normal. Where S_v vanishes along an edge u = u* (a row of control points at one point),
+    S_v ~ s_u h S_uv a step h into the surface, so the normal tends to s_u (S_u x S_uv); where
+    S_u vanishes, to s_v (S_uv x S_v). inward = (s_u, s_v): +1 where the surface lies at larger
+    u (v), -1 at the far end; arrays broadcasting against the points (see
+    BSplineSurface.normals, which fills them in). Undefined normals are (0, 0, 1), flagged True.
     """
     su, sv = ders[1, 0], ders[0, 1]
-    cross = np.cross(su, sv)
-    length = np.linalg.norm(cross, axis=-1)
     if scale is None:
-        scale = max(float(np.max(np.linalg.norm(su, axis=-1), initial=0.0)),
-                    float(np.max(np.linalg.norm(sv, axis=-1), initial=0.0)), 1e-300)
-    tiny = length <= DEGENERATE_SINE * scale * scale
-    if np.any(tiny) and ders.shape[0] > 2:
-        suv = ders[1, 1]
-        limit = np.cross(suv, sv) + np.cross(su, suv)
-        cross = np.where(tiny[..., None], limit, cross)
-        length = np.linalg.norm(cross, axis=-1)
-    degenerate = length <= DEGENERATE_SINE * scale * scale
-    safe = np.where(degenerate, 1.0, length)
-    normals = cross / safe[..., None]
-    normals[degenerate] = (0.0, 0.0, 1.0)
-    return normals, degenerate
+        scale = np.sqrt(max(float(np.max(_dot(su, su), initial=0.0)),
+                            float(np.max(_dot(sv, sv), initial=0.0)), 1e-300))
+    threshold2 = (DEGENERATE_SINE * scale * scale) ** 2
+    normal = cross(su, sv)
+    length2 = _dot(normal, normal)
+    tiny = length2 <= threshold2
+    if ders.shape[0] > 2 and np.any(tiny):
+        shape = tiny.shape
+        side_u = np.broadcast_to(inward[0], shape)[tiny][:, None]
+        side_v = np.broadcast_to(inward[1], shape)[tiny][:, None]
+        suv = ders[1, 1][tiny]
+        normal[tiny] = side_u * cross(su[tiny], suv) + side_v * cross(suv, sv[tiny])
+        length2[tiny] = _dot(normal[tiny], normal[tiny])
+    degenerate = length2 <= threshold2
+    if np.any(degenerate):
+        length2[degenerate] = 1.0
+        normal[degenerate] = (0.0, 0.0, 1.0)
+    normal /= np.sqrt(length2)[..., None]
+    return normal, degenerate
 
 
 def fundamental_forms(ders, normals=None):
@@ -38,11 +57,11 @@ def fundamental_forms(ders, normals=None):
     su, sv = ders[1, 0], ders[0, 1]
     if normals is None:
         normals, _ = unit_normals(ders)
-    first = (np.einsum("...i,...i", su, su), np.einsum("...i,...i", su, sv),
-             np.einsum("...i,...i", sv, sv))
-    second = (np.einsum("...i,...i", ders[2, 0], normals),
-              np.einsum("...i,...i", ders[1, 1], normals),
-              np.einsum("...i,...i", ders[0, 2], normals))
+    first = (_dot(su, su), _dot(su, sv),
+             _dot(sv, sv))
+    second = (_dot(ders[2, 0], normals),
+              _dot(ders[1, 1], normals),
+              _dot(ders[0, 2], normals))
     return first, second
 
 
@@ -60,3 +79,7 @@ def curvatures(ders, normals=None):
     k_mean = np.where(ok, (e * n - 2 * f * m + g * l) / (2 * det), 0.0)
     root = np.sqrt(np.maximum(k_mean * k_mean - k_gauss, 0.0))
     return k_gauss, k_mean, k_mean - root, k_mean + root
+
+
+def _dot(a, b):
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
