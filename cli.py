@@ -1,0 +1,169 @@
+"""The batch command of DESIGN.md: `python <repo> SUB ...` and `blender --command offset_inspector SUB ...`.
+
+Subcommands: convert (a .blend's NURBS objects to the JSON exchange format), demo (the embedded
+default model), and offset / diagnose / render (not available yet). `main(argv)` returns the exit
+code: 0 on success, 2 on bad input with one line "offset_inspector: <reason>" on stderr.
+bpy is imported only inside the subcommands that need it, so this module imports without it.
+"""
+import argparse
+import math
+import pathlib
+import sys
+
+from .core.errors import InputError
+
+PROG = "offset_inspector"
+EXIT_OK, EXIT_BAD_INPUT = 0, 2
+BLEND_MAGIC = (b"BLENDER", b"\x1f\x8b", b"\x28\xb5\x2f\xfd")  # plain, gzip, zstd .blend files
+
+
+class UsageError(Exception):
+    """A bad command line, raised instead of argparse's usage print and exit."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        sub = self.prog[len(PROG):].strip()
+        raise UsageError(f"{sub}: {message}" if sub else message)
+
+
+def finite_float(text):
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(text)
+    return value
+
+
+finite_float.__name__ = "number"  # argparse says "invalid number value: 'x'"
+
+
+def positive_float(text):
+    value = finite_float(text)
+    if value <= 0:
+        raise ValueError(text)
+    return value
+
+
+positive_float.__name__ = "positive number"
+
+
+def build_parser():
+    parser = _Parser(prog=PROG, allow_abbrev=False,
+                     description="Offset Inspector batch command (DESIGN.md, 'Batch command').")
+    subs = parser.add_subparsers(dest="command", required=True, metavar="SUBCOMMAND")
+
+    convert = subs.add_parser("convert", help="NURBS objects of a .blend to an exchange JSON file")
+    convert.add_argument("input", metavar="IN.blend")
+    convert.add_argument("-o", "--output", required=True, metavar="OUT.json")
+
+    offset = subs.add_parser("offset", help="offset every entity of a file")
+    offset.add_argument("input", metavar="IN.json|IN.blend")
+    offset.add_argument("--method", required=True, choices=("elber", "pair", "exact"))
+    offset.add_argument("--distance", required=True, type=finite_float, metavar="D")
+    offset.add_argument("--tolerance", type=positive_float, metavar="T")
+    offset.add_argument("-o", "--output", required=True, metavar="OUT.json")
+
+    diagnose = subs.add_parser("diagnose", help="meshes with oi_* attributes and report.json")
+    diagnose.add_argument("input", metavar="IN")
+    diagnose.add_argument("--distance", required=True, type=finite_float, metavar="D")
+    diagnose.add_argument("--out", required=True, metavar="DIR")
+
+    render = subs.add_parser("render", help="render a diagnostic to PNG")
+    render.add_argument("input", metavar="IN")
+    render.add_argument("--distance", required=True, type=finite_float, metavar="D")
+    render.add_argument("--diagnostic", required=True, metavar="NAME")
+    render.add_argument("--out", required=True, metavar="DIR")
+    render.add_argument("--engine", choices=("workbench", "cycles"), default="workbench")
+
+    demo = subs.add_parser("demo", help="the embedded default: a G1 bottle and a torus")
+    demo.add_argument("--out", required=True, metavar="DIR")
+    return parser
+
+
+def _require_blend(path):
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such file")
+    with open(path, "rb") as handle:
+        head = handle.read(7)
+    if not head.startswith(BLEND_MAGIC):
+        raise InputError(f"{path}: not a .blend file")
+    return path
+
+
+def _output_folder(path):
+    path = pathlib.Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise InputError(f"{path}: cannot create the output folder: {err.strerror or err}") from None
+    return path
+
+
+def _import_bpy():
+    try:
+        import bpy
+    except ImportError:
+        raise InputError("this subcommand needs Blender's bpy module (run it with a Python that"
+                         " has bpy, or as `blender --command offset_inspector ...`)") from None
+    return bpy
+
+
+def run_convert(args):
+    from .core import exchange
+    blend = _require_blend(args.input)
+    bpy = _import_bpy()
+    from .bridge import nurbs_read
+    try:
+        bpy.ops.wm.open_mainfile(filepath=str(blend.resolve()), load_ui=False)
+    except RuntimeError as err:
+        raise InputError(f"{blend}: Blender cannot open it: {str(err).strip()}") from None
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    entities = []
+    for obj in sorted(bpy.data.objects, key=lambda o: o.name):
+        if obj.type in {"SURFACE", "CURVE"}:
+            entities.extend(nurbs_read.entities_from_object(obj, depsgraph))
+    if not entities:
+        raise InputError(f"{blend}: holds no NURBS surface or curve object")
+    exchange.write(args.output, entities)
+    print(f"{PROG}: wrote {len(entities)} entities to {args.output}")
+    return EXIT_OK
+
+
+def run_demo(args):
+    out = _output_folder(args.out)
+    from . import demo
+    demo.run(out)
+    return EXIT_OK
+
+
+def not_available(args):
+    raise InputError(f"{args.command}: not available yet")
+
+
+COMMANDS = {"convert": run_convert, "demo": run_demo,
+            "offset": not_available, "diagnose": not_available, "render": not_available}
+
+
+def _fail(reason):
+    print(f"{PROG}: {' '.join(str(reason).split())}", file=sys.stderr)  # one line, always
+    return EXIT_BAD_INPUT
+
+
+def main(argv=None):
+    """Run one subcommand; return the exit code (0 ok, 2 bad input with a one-line reason)."""
+    try:
+        args = build_parser().parse_args(sys.argv[1:] if argv is None else list(argv))
+    except UsageError as err:
+        return _fail(f"{err} (see --help)")
+    except SystemExit as exit_:  # --help / -h printed the help
+        return exit_.code if isinstance(exit_.code, int) else EXIT_OK
+    try:
+        return COMMANDS[args.command](args)
+    except InputError as err:
+        return _fail(err)
+
+
+def blender_command(argv):
+    """The callback for bpy.utils.register_cli_command("offset_inspector", blender_command)."""
+    return main(argv)

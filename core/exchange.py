@@ -1,0 +1,331 @@
+"""The JSON exchange format of DESIGN.md (version 1): read, validate and write entity files.
+
+A file is {"format": "offset-inspector", "version": 1, "entities": [...]}; each entity has a
+`kind` and becomes an engine object:
+
+- "bspline_surface" <-> bspline.BSplineSurface
+- "bspline_curve" <-> bspline.BSplineCurve (points of dimension 2 or 3)
+- "triangular_bezier" <-> triangular.TriangularBezier (imported when first needed)
+- "bspline_scalar" <-> ScalarSpline below: a scalar B-spline function of one parameter
+  (`degree` an integer, one knot vector, `values` a list) or two (`degree` [p, q], knots [ku, kv],
+  `values` an nu x nv grid), e.g. a variable offset distance d(u, v).
+
+Reading refuses a bad file with an InputError whose message starts with the entity
+("entity 2: body: field 'knots[0] (u)' has decreasing knots"). Writing puts one entity per line
+and every float with repr(), the shortest text that reads back to the same double, so
+write -> read -> write gives identical text and identical numbers.
+"""
+import json
+
+import numpy as np
+
+from .bspline import BSplineCurve, BSplineSurface
+from .errors import InputError
+
+FORMAT = "offset-inspector"
+VERSION = 1
+TOP_LEVEL_FIELDS = ("format", "version", "entities")
+
+
+class ScalarSpline:
+    """A scalar (non-rational) B-spline function of one parameter or of two (tensor product).
+
+    degree: int, knots: one knot vector, values: (n,); or degree: (p, q), knots: (ku, kv),
+    values: (nu, nv). Evaluation and validation reuse BSplineCurve / BSplineSurface with the value
+    as the only (curve) or last (surface, as (0, 0, value)) coordinate of the control points.
+    """
+
+    kind = "bspline_scalar"
+
+    def __init__(self, degree, knots, values, name="scalar", meta=None):
+        self.name = str(name)
+        self.values = np.asarray(values, dtype=float)
+        self.meta = dict(meta or {})
+        self.parametric_dim = 1 if np.ndim(degree) == 0 else 2
+        degrees = (degree,) if self.parametric_dim == 1 else tuple(degree)
+        self._check_values(degrees)
+        if self.parametric_dim == 1:
+            self._carrier = BSplineCurve(degree, knots, self.values[:, None], name=name)
+        else:
+            grid = np.zeros(self.values.shape + (3,))
+            grid[..., 2] = self.values
+            self._carrier = BSplineSurface(degree, knots, grid, name=name)
+        self.degree = self._carrier.degree
+        self.knots = self._carrier.knots
+
+    def _check_values(self, degrees):
+        if self.values.ndim != self.parametric_dim:
+            raise InputError(f"{self.name}: field 'values' must be a {self.parametric_dim}-D array"
+                             f" to match the {len(degrees)} degree(s), got shape {self.values.shape}")
+        if not np.all(np.isfinite(self.values)):
+            raise InputError(f"{self.name}: field 'values' holds NaN or infinite values")
+        for axis, degree in enumerate(degrees):
+            if self.values.shape[axis] < int(degree) + 1:
+                raise InputError(f"{self.name}: field 'values' needs at least degree + 1 = "
+                                 f"{int(degree) + 1} values along axis {axis}")
+
+    @property
+    def domain(self):
+        return self._carrier.domain
+
+    def derivatives(self, u, v=None, order=1, grid=False):
+        """Value and derivatives: (order+1, m) for a curve, (order+1, order+1, ...) for a surface."""
+        if self.parametric_dim == 1:
+            return self._carrier.derivatives(u, order)[..., 0]
+        return self._carrier.derivatives(u, v, order, grid)[..., 2]
+
+    def evaluate(self, u, v=None, grid=False):
+        ders = self.derivatives(u, v, 0, grid)
+        return ders[0] if self.parametric_dim == 1 else ders[0, 0]
+
+    def __repr__(self):
+        return f"ScalarSpline({self.name!r}, degree={self.degree}, values={self.values.shape})"
+
+
+# ---------------------------------------------------------------------------------- reading
+
+class _Entity:
+    """One raw entity (a dict from JSON) with typed, validated access to its fields."""
+
+    def __init__(self, index, raw):
+        if not isinstance(raw, dict):
+            raise InputError(f"entity {index}: must be a JSON object, got {type(raw).__name__}")
+        self.raw = raw
+        name = raw.get("name", f"{raw.get('kind', 'entity')}.{index}")
+        if not isinstance(name, str):
+            raise InputError(f"entity {index}: field 'name' must be a string, got {name!r}")
+        self.name = name
+        self.label = f"entity {index}: {name}"
+
+    def fail(self, field, problem):
+        raise InputError(f"{self.label}: field '{field}' {problem}")
+
+    def check_fields(self, required, optional):
+        missing = [f for f in required if f not in self.raw]
+        if missing:
+            self.fail(missing[0], "is missing")
+        unknown = sorted(set(self.raw) - set(required) - set(optional) - {"kind", "name"})
+        if unknown:
+            self.fail(unknown[0], f"is not a field of kind '{self.raw['kind']}'")
+
+    def integer(self, field, value, minimum):
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.fail(field, f"must be an integer, got {value!r}")
+        if value < minimum:
+            self.fail(field, f"must be at least {minimum}, got {value}")
+        return value
+
+    def degree(self, count):
+        """`degree` as an int (count 1) or a list of `count` ints, each at least 1."""
+        value = self.raw["degree"]
+        if count == 1:
+            return self.integer("degree", value, 1)
+        if not isinstance(value, list) or len(value) != count:
+            self.fail("degree", f"must be a list of {count} integers, got {value!r}")
+        return tuple(self.integer(f"degree[{i}]", d, 1) for i, d in enumerate(value))
+
+    def numbers(self, field, ndim, what, width=None, value=None, integer=False):
+        """A finite numeric array of `ndim` dimensions (last one `width` long if given)."""
+        value = self.raw[field] if value is None else value
+        try:
+            arr = np.array(value)
+        except ValueError:
+            self.fail(field, f"must be {what}: its rows have different lengths")
+        kinds = "iu" if integer else "iuf"
+        if arr.dtype.kind not in kinds or arr.ndim != ndim or (width and arr.shape[-1] != width):
+            self.fail(field, f"must be {what}, got an array of shape {arr.shape} and type "
+                             f"{'text or mixed' if arr.dtype.kind in 'OUS' else arr.dtype}")
+        if not np.all(np.isfinite(arr)):
+            self.fail(field, "holds NaN or infinite values")
+        return arr if integer else arr.astype(float)
+
+    def knot_vectors(self, count):
+        value = self.raw["knots"]
+        if count == 1:
+            return self.numbers("knots", 1, "a list of numbers")
+        if not isinstance(value, list) or len(value) != count:
+            self.fail("knots", f"must be a list of {count} knot vectors")
+        return tuple(self.numbers(f"knots[{i}]", 1, "a list of numbers", value=k)
+                     for i, k in enumerate(value))
+
+    def optional_weights(self, ndim, what):
+        if "weights" not in self.raw:
+            return None
+        return self.numbers("weights", ndim, what)
+
+    def meta(self):
+        meta = self.raw.get("meta", {})
+        if not isinstance(meta, dict):
+            self.fail("meta", f"must be a JSON object, got {type(meta).__name__}")
+        _check_finite_json(meta, lambda: self.fail("meta", "holds NaN or infinite values"))
+        return meta
+
+
+def _check_finite_json(value, on_fail):
+    """Walk a (small) JSON value: Python's json reads NaN/Infinity literals, the format does not."""
+    if isinstance(value, float) and not np.isfinite(value):
+        on_fail()
+    children = value.values() if isinstance(value, dict) else value if isinstance(value, list) else ()
+    for child in children:
+        _check_finite_json(child, on_fail)
+
+
+def _read_surface(e):
+    e.check_fields(("degree", "knots", "points"), ("weights", "meta"))
+    return BSplineSurface(e.degree(2), e.knot_vectors(2),
+                          e.numbers("points", 3, "an nu x nv grid of [x, y, z] points", width=3),
+                          e.optional_weights(2, "an nu x nv grid of numbers"), e.name, e.meta())
+
+
+def _read_curve(e):
+    e.check_fields(("degree", "knots", "points"), ("weights", "meta"))
+    points = e.numbers("points", 2, "a list of [x, y, z] or [x, y] points")
+    if points.shape[1] not in (2, 3):
+        e.fail("points", f"must hold 2-D or 3-D points, got {points.shape[1]}-D")
+    return BSplineCurve(e.degree(1), e.knot_vectors(1), points,
+                        e.optional_weights(1, "a list of numbers"), e.name, e.meta())
+
+
+def _read_scalar(e):
+    e.check_fields(("degree", "knots", "values"), ("meta",))
+    count = 1 if not isinstance(e.raw["degree"], list) else 2
+    what = "a list of numbers" if count == 1 else "an nu x nv grid of numbers"
+    return ScalarSpline(e.degree(count), e.knot_vectors(count), e.numbers("values", count, what),
+                        e.name, e.meta())
+
+
+def _read_triangular(e):
+    """Index triples, counts and trim polynomials are checked by TriangularBezier itself."""
+    from .triangular import TriangularBezier
+    e.check_fields(("degree", "indices", "points"), ("weights", "trim", "meta"))
+    trim = e.raw.get("trim")
+    if trim is not None and (not isinstance(trim, dict) or set(trim) != {"inequalities"}):
+        e.fail("trim", 'must be {"inequalities": [{"indices": [...], "coeffs": [...]}, ...]}')
+    return TriangularBezier(e.degree(1),
+                            e.numbers("indices", 2, "a list of [i, j, k] index triples", width=3,
+                                      integer=True),
+                            e.numbers("points", 2, "a list of [x, y, z] points", width=3),
+                            e.optional_weights(1, "a list of numbers"), trim, e.name, e.meta())
+
+
+READERS = {"bspline_surface": _read_surface, "bspline_curve": _read_curve,
+           "triangular_bezier": _read_triangular, "bspline_scalar": _read_scalar}
+
+
+def _read_entity(index, raw):
+    entity = _Entity(index, raw)
+    kind = raw.get("kind")
+    if kind not in READERS:
+        entity.fail("kind", f"is {kind!r}, expected one of {', '.join(READERS)}")
+    try:
+        return READERS[kind](entity)
+    except InputError as err:
+        if str(err).startswith(entity.label):
+            raise
+        raise InputError(f"entity {index}: {err}") from None
+
+
+def loads(text):
+    """Entities from the text of an exchange file; InputError for anything the format refuses."""
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise InputError(f"not JSON: {err.msg} at line {err.lineno} column {err.colno}") from None
+    if not isinstance(doc, dict):
+        raise InputError("the top level must be a JSON object with 'format', 'version', 'entities'")
+    if doc.get("format") != FORMAT:
+        raise InputError(f"field 'format' must be {FORMAT!r}, got {doc.get('format')!r}")
+    version = doc.get("version")
+    if isinstance(version, bool) or version != VERSION:
+        raise InputError(f"field 'version' must be {VERSION}, got {version!r}")
+    unknown = sorted(set(doc) - set(TOP_LEVEL_FIELDS))
+    if unknown:
+        raise InputError(f"field {unknown[0]!r} is not a top-level field of the format")
+    entities = doc.get("entities")
+    if not isinstance(entities, list):
+        raise InputError("field 'entities' must be a list")
+    return [_read_entity(i, raw) for i, raw in enumerate(entities)]
+
+
+def read(path):
+    """Entities of the exchange file at `path`; messages start with the path."""
+    try:
+        with open(path, encoding="utf-8") as handle:
+            text = handle.read()
+    except (OSError, UnicodeDecodeError) as err:
+        raise InputError(f"{path}: cannot read: {getattr(err, 'strerror', None) or err}") from None
+    try:
+        return loads(text)
+    except InputError as err:
+        raise InputError(f"{path}: {err}") from None
+
+
+# ---------------------------------------------------------------------------------- writing
+
+def _triangle_fields(tri):
+    fields = {"degree": int(tri.degree), "indices": tri.indices.tolist(),
+              "points": tri.points.tolist()}
+    if tri.weights is not None:
+        fields["weights"] = tri.weights.tolist()
+    if tri.trim:
+        fields["trim"] = {"inequalities": [poly.to_json() for poly in tri.trim]}
+    return fields
+
+
+def _spline_fields(spline, control="points"):
+    surface = isinstance(spline.knots, tuple)
+    fields = {"degree": list(spline.degree) if surface else int(spline.degree),
+              "knots": [k.tolist() for k in spline.knots] if surface else spline.knots.tolist(),
+              control: getattr(spline, control).tolist()}
+    if getattr(spline, "weights", None) is not None:
+        fields["weights"] = spline.weights.tolist()
+    return fields
+
+
+WRITERS = {"bspline_surface": _spline_fields, "bspline_curve": _spline_fields,
+           "bspline_scalar": lambda s: _spline_fields(s, "values"),
+           "triangular_bezier": _triangle_fields}
+
+
+def _json_default(value):
+    """numpy scalars and arrays (in meta) as plain JSON values."""
+    if isinstance(value, (np.generic, np.ndarray)):
+        return value.tolist()
+    raise TypeError(f"{type(value).__name__} cannot be written as JSON")
+
+
+def _dump_field(label, field, value):
+    try:
+        return json.dumps(value, allow_nan=False, default=_json_default)
+    except ValueError:
+        raise InputError(f"{label}: field '{field}' holds NaN or infinite values") from None
+    except TypeError as err:
+        raise InputError(f"{label}: field '{field}': {err}") from None
+
+
+def _dump_entity(index, entity):
+    kind = getattr(entity, "kind", None)
+    label = f"entity {index}: {getattr(entity, 'name', '?')}"
+    if kind not in WRITERS:
+        raise InputError(f"{label}: cannot write {type(entity).__name__} (kind {kind!r})")
+    fields = {"kind": kind, "name": str(entity.name), **WRITERS[kind](entity),
+              "meta": dict(entity.meta)}
+    return "{" + ", ".join(f"{json.dumps(k)}: {_dump_field(label, k, v)}"
+                           for k, v in fields.items()) + "}"
+
+
+def dumps(entities):
+    """The exchange-file text of `entities`: one entity per line, floats written exactly."""
+    body = ",\n".join(_dump_entity(i, e) for i, e in enumerate(entities))
+    head = f'{{"format": "{FORMAT}", "version": {VERSION}, "entities": ['
+    return f"{head}\n{body}\n]}}\n" if body else f"{head}]}}\n"
+
+
+def write(path, entities):
+    """Write `entities` to `path` (UTF-8); InputError if they cannot be written."""
+    text = dumps(entities)
+    try:
+        with open(path, "w", encoding="utf-8") as handle:
+            handle.write(text)
+    except OSError as err:
+        raise InputError(f"{path}: cannot write: {err.strerror or err}") from None
