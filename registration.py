@@ -1,0 +1,33 @@
+"""Registration of everything the extension adds to Blender, in one place.
+
+Called by `__init__.register()` / `unregister()`: the classes of `operators` and `ui`, the
+scene settings of the panel, and the batch command `blender --command offset_inspector ...`.
+"""
+import bpy
+
+from . import cli, operators, ui
+from .ui import properties
+
+CLASSES = (*ui.classes, *operators.classes)
+CLI_COMMAND = "offset_inspector"
+
+# The handle register_cli_command returned, kept to unregister the command (None when off).
+cli_handle = None
+
+
+def register():
+    global cli_handle
+    for cls in CLASSES:
+        bpy.utils.register_class(cls)
+    properties.register_properties()
+    cli_handle = bpy.utils.register_cli_command(CLI_COMMAND, cli.blender_command)
+
+
+def unregister():
+    global cli_handle
+    if cli_handle is not None:
+        bpy.utils.unregister_cli_command(cli_handle)
+        cli_handle = None
+    properties.unregister_properties()
+    for cls in reversed(CLASSES):
+        bpy.utils.unregister_class(cls)

@@ -1,0 +1,142 @@
+"""The extension builds, validates, installs from its zip into a real bpy and registers it all."""
+import pathlib
+import sys
+import zipfile
+
+import pytest
+
+EXTENSION_MODULE = "bl_ext.user_default.offset_inspector"
+
+OPERATORS = ("convert", "import_json", "export_json", "offset", "exact_patches", "paint",
+             "shell_preview")
+# operator name -> label its "not available yet" report starts with
+UNFINISHED = {"offset": "Offset Surfaces", "exact_patches": "Exact Offset Patches",
+              "paint": "Paint Diagnostic", "shell_preview": "Shell Preview"}
+
+
+def test_manifest_validates(build):
+    build.validate()  # raises BuildError with the tool's output
+
+
+def test_zip_holds_the_extension_and_the_trimesh_wheel_only(build, extension_zip):
+    names = set(zipfile.ZipFile(extension_zip).namelist())
+    wheel = f"wheels/trimesh-{build.pinned_versions()['trimesh']}-py3-none-any.whl"
+    assert {"__init__.py", "blender_manifest.toml", "registration.py", wheel} <= names
+    assert {"operators/__init__.py", "ui/panel.py", "core/bspline.py"} <= names
+    top_level = {name.split("/")[0] for name in names}
+    for excluded in ("tests", "bench", "tools", "Makefile", "requirements-dev.txt", ".ci", ".git"):
+        assert excluded not in top_level
+    assert not any("__pycache__" in name or name.endswith(".pyc") for name in names)
+
+
+def test_installs_enabled_with_its_bundled_wheel(addon, user_resources):
+    import bpy
+    assert addon.__name__ == EXTENSION_MODULE
+    assert pathlib.Path(addon.__file__).is_relative_to(user_resources)
+    assert EXTENSION_MODULE in bpy.context.preferences.addons
+    site = user_resources / "extensions" / ".local" / "lib" / f"python{sys.version_info[0]}.{sys.version_info[1]}"
+    assert (site / "site-packages" / "trimesh" / "__init__.py").exists()
+
+
+def test_every_operator_is_registered_from_the_extension(addon):
+    import bpy
+    for name in OPERATORS:
+        cls = getattr(bpy.types, f"OFFSET_INSPECTOR_OT_{name}")
+        assert cls.bl_idname == f"offset_inspector.{name}"
+        assert cls.__module__.startswith(EXTENSION_MODULE + ".operators.")
+        assert getattr(bpy.ops.offset_inspector, name).poll() in (True, False)
+
+
+def test_operator_enums_offer_the_designed_choices(addon):
+    import bpy
+    def identifiers(op, prop):
+        return [item.identifier for item in op.get_rna_type().properties[prop].enum_items]
+    assert identifiers(bpy.ops.offset_inspector.offset, "method") == [
+        "ELBER", "PAIR", "EXACT", "FAROUKI", "HOSCHEK", "INDEPENDENT"]
+    assert identifiers(bpy.ops.offset_inspector.paint, "diagnostic") == [
+        "CURVATURE", "CUSP", "OFFSET_ERROR", "CREASE", "GAP", "ZEBRA", "DRAFT"]
+    for prop in ("distance", "tolerance"):
+        assert prop in bpy.ops.offset_inspector.offset.get_rna_type().properties
+    assert "distance" in bpy.ops.offset_inspector.paint.get_rna_type().properties
+
+
+def scene_state(scene):
+    """Everything an operator could change here: data-blocks, selection, points, settings."""
+    import bpy
+    objects = {obj.name: (obj.type, obj.select_get(), tuple(map(tuple, obj.matrix_world)),
+                          sorted(obj.keys()), obj.data.name if obj.data else None)
+               for obj in bpy.data.objects}
+    points = [tuple(point.co) for curve in bpy.data.curves for spline in curve.splines
+              for point in spline.points]
+    counts = {kind: len(getattr(bpy.data, kind)) for kind in
+              ("objects", "meshes", "curves", "materials", "images", "collections", "node_groups")}
+    settings = scene.offset_inspector
+    return objects, points, counts, (settings.method, settings.distance, settings.tolerance)
+
+
+@pytest.mark.parametrize("name", sorted(UNFINISHED))
+def test_unfinished_operator_reports_and_changes_nothing(scene, name):
+    import bpy
+    bpy.ops.surface.primitive_nurbs_surface_torus_add(location=(1, 2, 3))
+    before = scene_state(scene)
+    # bpy.ops turns the operator's ERROR report into a RuntimeError carrying its message.
+    with pytest.raises(RuntimeError, match=f"{UNFINISHED[name]}: not available yet"):
+        getattr(bpy.ops.offset_inspector, name)()
+    assert scene_state(scene) == before
+
+
+@pytest.mark.parametrize("name", sorted(UNFINISHED))
+def test_unfinished_operator_returns_cancelled(addon, name):
+    """bpy.ops hides the return value behind the RuntimeError: a probe subclass records it."""
+    import bpy
+    results = []
+
+    class Probe(getattr(bpy.types, f"OFFSET_INSPECTOR_OT_{name}")):
+        bl_idname = f"offset_inspector_probe.{name}"
+
+        def execute(self, context):
+            results.append(super().execute(context))
+            return results[-1]
+
+    bpy.utils.register_class(Probe)
+    try:
+        with pytest.raises(RuntimeError, match="not available yet"):
+            getattr(bpy.ops.offset_inspector_probe, name)()
+    finally:
+        bpy.utils.unregister_class(Probe)
+    assert results == [{"CANCELLED"}]
+
+
+def test_panel_is_in_the_offset_sidebar_tab(addon):
+    import bpy
+    panel = bpy.types.OFFSET_INSPECTOR_PT_main
+    assert (panel.bl_space_type, panel.bl_region_type, panel.bl_category) == ("VIEW_3D", "UI", "Offset")
+    assert panel.__module__ == EXTENSION_MODULE + ".ui.panel"
+
+
+def test_scene_settings_and_preferences(addon, scene):
+    import bpy
+    settings = scene.offset_inspector
+    assert (settings.method, settings.distance, settings.tolerance) == ("ELBER", 1.0, pytest.approx(1e-3))
+    prefs = bpy.context.preferences.addons[EXTENSION_MODULE].preferences
+    assert type(prefs).bl_idname == EXTENSION_MODULE
+    assert prefs.default_distance == 1.0 and prefs.default_tolerance == pytest.approx(1e-3)
+
+
+def test_cli_command_is_registered(addon):
+    handle = addon.registration.cli_handle
+    assert type(handle).__name__ == "PyCapsule" and "bpy_cli_command" in repr(handle)
+
+
+def test_disable_unregisters_everything_and_enable_restores_it(addon):
+    import bpy
+    try:
+        bpy.ops.preferences.addon_disable(module=EXTENSION_MODULE)
+        assert not hasattr(bpy.types, "OFFSET_INSPECTOR_OT_offset")
+        assert not hasattr(bpy.types, "OFFSET_INSPECTOR_PT_main")
+        assert "offset_inspector" not in bpy.types.Scene.bl_rna.properties
+        assert sys.modules[EXTENSION_MODULE].registration.cli_handle is None
+    finally:
+        bpy.ops.preferences.addon_enable(module=EXTENSION_MODULE)
+    assert hasattr(bpy.types, "OFFSET_INSPECTOR_OT_offset")
+    assert sys.modules[EXTENSION_MODULE].registration.cli_handle is not None

@@ -1,0 +1,27 @@
+"""Add-on preferences: the default distance and tolerance of new settings."""
+import bpy
+from bpy.props import FloatProperty
+
+# This module is <root>.ui.preferences; Blender keys the preferences by the extension root
+# (`bl_ext.user_default.offset_inspector` when installed, `offset_inspector` in tests).
+EXTENSION_PACKAGE = __package__.rpartition(".")[0]
+
+
+class OFFSET_INSPECTOR_AP_preferences(bpy.types.AddonPreferences):
+    bl_idname = EXTENSION_PACKAGE
+
+    default_distance: FloatProperty(name="Default Distance", default=1.0, unit='LENGTH',
+                                    description="Offset distance the panel's settings start from")
+    default_tolerance: FloatProperty(name="Default Tolerance", default=1e-3, min=1e-9, precision=6,
+                                     description="Tolerance the panel's settings start from")
+
+    def draw(self, context):
+        layout = self.layout
+        layout.prop(self, "default_distance")
+        layout.prop(self, "default_tolerance")
+
+
+def preferences(context):
+    """This extension's AddonPreferences, or None when it is not enabled as an add-on."""
+    addon = context.preferences.addons.get(EXTENSION_PACKAGE)
+    return addon.preferences if addon is not None else None
