@@ -9,6 +9,8 @@ Custom normals: Blender 4.5 and newer keep "free" custom normals as a FLOAT_VECT
 `custom_normal` (exact, float32); older versions only have the encoded corner normals of
 `Mesh.normals_split_custom_set_from_vertices`, used as the fallback.
 """
+from typing import NamedTuple
+
 import bpy
 import numpy as np
 
@@ -53,9 +55,11 @@ def write_mesh(name, vertices, faces, normals=None, point_attributes=None, face_
     point_attributes {name: (V,) or (V, 3) or (V, 4) array}, face_attributes {name: (F,) array}:
     the Blender type follows the dtype and shape (float -> FLOAT, int -> INT, (..., 3) float ->
     FLOAT_VECTOR, (..., 4) float -> FLOAT_COLOR); color: RGBA object colour (Workbench 'OBJECT').
+    Bad input raises ValueError before anything is created.
     """
+    geometry = prepare(vertices, faces, normals, point_attributes, face_attributes, sizes)
     mesh = bpy.data.meshes.new(name)
-    fill_mesh(mesh, vertices, faces, normals, point_attributes, face_attributes, sizes)
+    fill_mesh(mesh, geometry)
     obj = bpy.data.objects.new(name, mesh)
     if color is not None:
         obj.color = _rgba(color)
@@ -67,65 +71,86 @@ def replace_geometry(obj, vertices, faces=None, normals=None, point_attributes=N
                      face_attributes=None, sizes=None):
     """Replace the geometry of the mesh object `obj` in place (for live previews).
 
-    With faces=None the topology is kept: only positions, normals and attributes change
-    (vertex count must match), the fast path for dragging a parameter. Otherwise the mesh is
-    cleared and rebuilt; the object, its materials and colour stay.
+    With faces=None the topology is kept: only positions, normals and the given attributes
+    change (vertex count must match), the fast path for dragging a parameter. Otherwise the
+    mesh is cleared and rebuilt; the object, its materials and colour stay. Bad input raises
+    ValueError and leaves the mesh as it was.
     """
     mesh = obj.data
     if faces is None:
-        vertices = np.asarray(vertices)
         if len(vertices) != len(mesh.vertices):
             raise ValueError(f"{obj.name}: {len(vertices)} vertices given, the mesh has "
                              f"{len(mesh.vertices)}; pass faces to change the topology")
-        _set_positions(mesh, vertices)
-        _set_attributes(mesh, point_attributes, "POINT", len(mesh.vertices))
-        _set_attributes(mesh, face_attributes, "FACE", len(mesh.polygons))
-        if normals is not None:
-            _set_normals(mesh, normals)
+        geometry = prepare(vertices, None, normals, point_attributes, face_attributes,
+                           face_count=len(mesh.polygons))
+        _set_positions(mesh, geometry.positions)
+        _set_attributes(mesh, geometry.attributes)
+        if geometry.normals is not None:
+            _set_normals(mesh, geometry.normals)
         mesh.update()
     else:
+        geometry = prepare(vertices, faces, normals, point_attributes, face_attributes, sizes)
         mesh.clear_geometry()
-        fill_mesh(mesh, vertices, faces, normals, point_attributes, face_attributes, sizes)
+        fill_mesh(mesh, geometry)
     return obj
 
 
-def fill_mesh(mesh, vertices, faces, normals=None, point_attributes=None, face_attributes=None,
-              sizes=None):
-    """Fill an empty mesh datablock with the given geometry (see write_mesh)."""
+class Geometry(NamedTuple):
+    """Checked arrays ready for foreach_set: float32 / int32, flat."""
+    positions: np.ndarray
+    corners: np.ndarray
+    starts: np.ndarray
+    sizes: np.ndarray
+    normals: np.ndarray
+    attributes: list  # (name, domain, data type, foreach property, flat values)
+
+
+def prepare(vertices, faces, normals=None, point_attributes=None, face_attributes=None,
+            sizes=None, face_count=None):
+    """Check the input and convert it (faces=None: keep the topology, face_count faces)."""
     vertices = np.asarray(vertices, dtype=float)
     if vertices.ndim != 2 or vertices.shape[1] != 3:
         raise ValueError("vertices must be a (V, 3) array")
-    corners, starts, sizes = face_arrays(faces, sizes)
-    if len(corners) and (corners.min() < 0 or corners.max() >= len(vertices)):
-        raise ValueError("face indices out of range of the vertices")
-    mesh.vertices.add(len(vertices))
-    mesh.loops.add(len(corners))
-    mesh.polygons.add(len(starts))
-    _set_positions(mesh, vertices)
-    _set_corner_vertices(mesh, corners)
-    mesh.polygons.foreach_set("loop_start", starts)
-    if not _offsets_from_starts():
-        mesh.polygons.foreach_set("loop_total", sizes)
-    mesh.update(calc_edges=True)
-    _set_attributes(mesh, point_attributes, "POINT", len(vertices))
-    _set_attributes(mesh, face_attributes, "FACE", len(starts))
+    corners = starts = None
+    if faces is not None:
+        corners, starts, sizes = face_arrays(faces, sizes)
+        if len(corners) and (corners.min() < 0 or corners.max() >= len(vertices)):
+            raise ValueError("face indices out of range of the vertices")
+        face_count = len(starts)
     if normals is not None:
-        _set_normals(mesh, normals)
+        normals = np.asarray(normals, dtype=np.float32)
+        if normals.shape != vertices.shape:
+            raise ValueError(f"normals must be {vertices.shape}, got {normals.shape}")
+        normals = np.ascontiguousarray(normals).reshape(-1)
+    attributes = (_prepare_attributes(point_attributes, "POINT", len(vertices))
+                  + _prepare_attributes(face_attributes, "FACE", face_count))
+    positions = np.ascontiguousarray(vertices, dtype=np.float32).reshape(-1)
+    return Geometry(positions, corners, starts, sizes, normals, attributes)
+
+
+def fill_mesh(mesh, geometry):
+    """Fill an empty mesh datablock with prepared geometry (see write_mesh)."""
+    mesh.vertices.add(len(geometry.positions) // 3)
+    mesh.loops.add(len(geometry.corners))
+    mesh.polygons.add(len(geometry.starts))
+    _set_positions(mesh, geometry.positions)
+    _set_corner_vertices(mesh, geometry.corners)
+    mesh.polygons.foreach_set("loop_start", geometry.starts)
+    if bpy.app.version < (4, 0, 0):  # 4.0+ derives face sizes from the loop starts
+        mesh.polygons.foreach_set("loop_total", geometry.sizes)
+    mesh.update(calc_edges=True)
+    _set_attributes(mesh, geometry.attributes)
+    if geometry.normals is not None:
+        _set_normals(mesh, geometry.normals)
     return mesh
 
 
-def _offsets_from_starts():
-    """Blender 4.0+ derives face sizes from the loop starts (face offsets)."""
-    return bpy.app.version >= (4, 0, 0)
-
-
-def _set_positions(mesh, vertices):
-    flat = np.ascontiguousarray(vertices, dtype=np.float32).reshape(-1)
+def _set_positions(mesh, positions):
     position = mesh.attributes.get("position")
     if position is not None and position.data_type == "FLOAT_VECTOR":
-        position.data.foreach_set("vector", flat)
+        position.data.foreach_set("vector", positions)
     else:
-        mesh.vertices.foreach_set("co", flat)
+        mesh.vertices.foreach_set("co", positions)
 
 
 def _set_corner_vertices(mesh, corners):
@@ -138,44 +163,41 @@ def _set_corner_vertices(mesh, corners):
 
 def _set_normals(mesh, normals):
     """Custom normals per vertex: the free `custom_normal` attribute, else the encoded ones."""
-    normals = np.ascontiguousarray(normals, dtype=np.float32)
-    if normals.shape != (len(mesh.vertices), 3):
-        raise ValueError(f"normals must be ({len(mesh.vertices)}, 3), got {normals.shape}")
-    existing = mesh.attributes.get(CUSTOM_NORMAL)
-    if existing is not None and (existing.data_type, existing.domain) != ("FLOAT_VECTOR", "POINT"):
-        mesh.attributes.remove(existing)
-        existing = None
-    attribute = existing or mesh.attributes.new(CUSTOM_NORMAL, "FLOAT_VECTOR", "POINT")
-    attribute.data.foreach_set("vector", normals.reshape(-1))
+    _set_attributes(mesh, [(CUSTOM_NORMAL, "POINT", "FLOAT_VECTOR", "vector", normals)])
     if mesh.has_custom_normals:
         return
     mesh.attributes.remove(mesh.attributes[CUSTOM_NORMAL])  # Blender without free normals
-    mesh.normals_split_custom_set_from_vertices(normals)
+    mesh.normals_split_custom_set_from_vertices(normals.reshape(-1, 3))
 
 
-def _set_attributes(mesh, attributes, domain, count):
+def _prepare_attributes(attributes, domain, count):
+    prepared = []
     for name, values in (attributes or {}).items():
         values = np.asarray(values)
         if len(values) != count:
             raise ValueError(f"attribute {name!r}: {len(values)} values for {count} "
                              f"{domain.lower()} elements")
-        data_type, prop = _attribute_type(name, values)
+        key = (values.dtype.kind, values.shape[1:])
+        if key not in _ATTRIBUTE_TYPES:
+            raise ValueError(f"attribute {name!r}: cannot store dtype {values.dtype} with shape "
+                             f"{values.shape} (use (n,) float/int, (n, 3) or (n, 4) float)")
+        data_type, prop = _ATTRIBUTE_TYPES[key]
+        dtype = {"FLOAT": np.float32, "INT": np.int32, "BOOLEAN": bool}.get(data_type, np.float32)
+        flat = np.ascontiguousarray(values, dtype=dtype).reshape(-1)
+        prepared.append((name, domain, data_type, prop, flat))
+    return prepared
+
+
+def _set_attributes(mesh, prepared):
+    """Write prepared attributes, replacing any of the same name with another type/domain."""
+    for name, domain, data_type, prop, flat in prepared:
         attribute = mesh.attributes.get(name)
         if attribute is not None and (attribute.data_type, attribute.domain) != (data_type, domain):
             mesh.attributes.remove(attribute)
             attribute = None
         if attribute is None:
             attribute = mesh.attributes.new(name, data_type, domain)
-        dtype = {"FLOAT": np.float32, "INT": np.int32, "BOOLEAN": bool}.get(data_type, np.float32)
-        attribute.data.foreach_set(prop, np.ascontiguousarray(values, dtype=dtype).reshape(-1))
-
-
-def _attribute_type(name, values):
-    key = (values.dtype.kind, values.shape[1:])
-    if key not in _ATTRIBUTE_TYPES:
-        raise ValueError(f"attribute {name!r}: cannot store dtype {values.dtype} with shape "
-                         f"{values.shape} (use (n,) float/int, (n, 3) or (n, 4) float)")
-    return _ATTRIBUTE_TYPES[key]
+        attribute.data.foreach_set(prop, flat)
 
 
 def set_active_color(mesh, name):
