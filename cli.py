@@ -118,11 +118,10 @@ def run_convert(args):
         bpy.ops.wm.open_mainfile(filepath=str(blend.resolve()), load_ui=False)
     except RuntimeError as err:
         raise InputError(f"{blend}: Blender cannot open it: {str(err).strip()}") from None
-    depsgraph = bpy.context.evaluated_depsgraph_get()
     entities = []
     for obj in sorted(bpy.data.objects, key=lambda o: o.name):
-        if obj.type in {"SURFACE", "CURVE"}:
-            entities.extend(nurbs_read.entities_from_object(obj, depsgraph))
+        if obj.type in nurbs_read.CONVERTIBLE_TYPES and len(obj.data.splines):
+            entities.extend(nurbs_read.entities_from_object(obj))
     if not entities:
         raise InputError(f"{blend}: holds no NURBS surface or curve object")
     exchange.write(args.output, entities)
