@@ -1,0 +1,227 @@
+"""Spline algebra: sums, products, dot products and derivatives of B-spline functions, exactly.
+
+This is the machinery behind Elber and Cohen's offset error (their Eqs. 5-7): with A the
+approximating spline and S the surface, eps = ||A - S||^2 - d^2 is itself a B-spline, whose
+coefficients bound the error. Functions here are non-rational and vector valued of any
+dimension: a curve is a BSplineCurve with points (n, dim) (dim 1 for a scalar function), a
+surface a TensorSpline with coeffs (nu, nv, dim) (a non-rational BSplineSurface is accepted
+too). A rational spline enters as its quotient form: rational_parts gives (w P, w).
+"""
+import numpy as np
+
+from . import basis, bezier, knot_ops
+from .bspline import BSplineCurve, BSplineSurface, _check_knots
+from .errors import InputError
+from .knot_ops import Net
+
+
+class TensorSpline:
+    """A non-rational tensor-product B-spline function (u, v) -> R^dim.
+
+    degree (p, q), knots (ku, kv), coeffs (nu, nv, dim).
+    """
+
+    def __init__(self, degree, knots, coeffs, name="tensor spline"):
+        self.name = str(name)
+        self.degree = (int(degree[0]), int(degree[1]))
+        self.coeffs = np.asarray(coeffs, dtype=float)
+        if self.coeffs.ndim != 3:
+            raise InputError(f"{name}: field 'coeffs' must have shape (nu, nv, dim)")
+        if not np.all(np.isfinite(self.coeffs)):
+            raise InputError(f"{name}: field 'coeffs' holds NaN or infinite values")
+        self.knots = (np.asarray(knots[0], dtype=float), np.asarray(knots[1], dtype=float))
+        for axis in range(2):
+            if min(self.degree) < 1 or self.coeffs.shape[axis] < self.degree[axis] + 1:
+                raise InputError(f"{name}: field 'coeffs' needs at least degree + 1 coefficients "
+                                 f"along {'uv'[axis]} (degree >= 1)")
+            _check_knots(name, f"knots[{axis}]", self.knots[axis], self.degree[axis],
+                         self.coeffs.shape[axis])
+
+    @property
+    def dim(self):
+        return self.coeffs.shape[2]
+
+    @property
+    def domain(self):
+        return (basis.domain(self.knots[0], self.degree[0]),
+                basis.domain(self.knots[1], self.degree[1]))
+
+    def evaluate(self, u, v, grid=False):
+        """Values at (u[i], v[i]) -> (m, dim), or on the grid u x v -> (mu, mv, dim)."""
+        (p, q), (ku, kv) = self.degree, self.knots
+        u = np.atleast_1d(np.asarray(u, dtype=float))
+        v = np.atleast_1d(np.asarray(v, dtype=float))
+        if grid:
+            bu, bv = basis.basis_matrix(ku, p, u)[0], basis.basis_matrix(kv, q, v)[0]
+            return np.einsum("ai,bj,ijc->abc", bu, bv, self.coeffs)
+        (nu,), su = basis.basis_functions(ku, p, u)
+        (nv,), sv = basis.basis_functions(kv, q, v)
+        iu = su[:, None] - p + np.arange(p + 1)
+        iv = sv[:, None] - q + np.arange(q + 1)
+        local = self.coeffs[iu[:, :, None], iv[:, None, :]]
+        return np.einsum("mr,ms,mrsc->mc", nu, nv, local)
+
+    def __repr__(self):
+        return f"TensorSpline({self.name!r}, degree={self.degree}, coeffs={self.coeffs.shape})"
+
+
+# ---------------------------------------------------------------- functions <-> nets
+
+def _net(f):
+    if isinstance(f, (BSplineCurve, BSplineSurface)):
+        if f.rational:
+            raise InputError(f"{f.name}: a rational spline enters the algebra as "
+                             "rational_parts(spline) = (numerator, weight)")
+        return Net(knot_ops.as_net(f).degrees, knot_ops.as_net(f).knots, f.points)
+    if isinstance(f, TensorSpline):
+        return Net(f.degree, f.knots, f.coeffs)
+    raise InputError(f"algebra: expected a BSplineCurve, BSplineSurface or TensorSpline, "
+                     f"got {type(f).__name__}")
+
+
+def _function(net, name="function"):
+    if len(net.degrees) == 1:
+        return BSplineCurve(net.degrees[0], net.knots[0], net.coeffs, name=name)
+    return TensorSpline(net.degrees, net.knots, net.coeffs, name=name)
+
+
+def as_function(spline):
+    """A non-rational curve or surface as an algebra function (surfaces become TensorSplines)."""
+    return _function(_net(spline), spline.name)
+
+
+def _pair(f, g):
+    a, b = _net(f), _net(g)
+    if len(a.degrees) != len(b.degrees):
+        raise InputError(f"algebra: cannot combine a curve with a surface ({f.name}, {g.name})")
+    return a, b
+
+
+def _check_dims(a, b, f, g, allow_scalar):
+    da, db = a.coeffs.shape[-1], b.coeffs.shape[-1]
+    if da != db and not (allow_scalar and 1 in (da, db)):
+        raise InputError(f"algebra: {f.name} has {da} components and {g.name} has {db}")
+
+
+# ---------------------------------------------------------------- linear operations
+
+def add(f, g):
+    """f + g on the merged knot vectors (both elevated to the higher degree first)."""
+    a, b = _pair(f, g)
+    _check_dims(a, b, f, g, allow_scalar=False)
+    a, b = knot_ops.merge_nets(a, b)
+    return _function(Net(a.degrees, a.knots, a.coeffs + b.coeffs), "sum")
+
+
+def scale(f, factor):
+    """factor * f, factor a number."""
+    net = _net(f)
+    return _function(Net(net.degrees, net.knots, float(factor) * net.coeffs), f.name)
+
+
+def subtract(f, g):
+    """f - g."""
+    return add(f, scale(g, -1.0))
+
+
+# ---------------------------------------------------------------- products
+
+def product_knots(knots_f, p, knots_g, q):
+    """Knots of the product of a degree-p and a degree-q clamped spline on one domain.
+
+    Where f has a knot of multiplicity m_f it is C^(p - m_f), g is C^(q - m_g); the product is
+    C^min of those, so its knot needs multiplicity p + q - min(...) = max(q + m_f, p + m_g)
+    (a term only where that spline has the knot); the ends p + q + 1 times.
+    """
+    values = np.union1d(knots_f, knots_g)
+    m_f = np.searchsorted(knots_f, values, "right") - np.searchsorted(knots_f, values, "left")
+    m_g = np.searchsorted(knots_g, values, "right") - np.searchsorted(knots_g, values, "left")
+    need = np.maximum(np.where(m_f > 0, q + m_f, 0), np.where(m_g > 0, p + m_g, 0))
+    need = np.minimum(need, p + q + 1)
+    need[[0, -1]] = p + q + 1
+    return np.repeat(values, need)
+
+
+def _multiply_nets(a, b):
+    """Product net: both cut into Bezier pieces on common breaks, multiplied piece by piece with
+    the Bernstein product formula (bezier.product), reassembled and reduced to product_knots."""
+    a, b = knot_ops.clamp_net(a), knot_ops.clamp_net(b)
+    dims = len(a.degrees)
+    for direction in range(dims):
+        knot_ops._check_same_domain(a, b, direction)
+    breaks = tuple(np.union1d(ka, kb) for ka, kb in zip(a.knots, b.knots))
+    pieces_a, _ = knot_ops.bezier_net(a, breaks)
+    pieces_b, breaks = knot_ops.bezier_net(b, breaks)
+    first = tuple(range(dims, 2 * dims))
+    front = tuple(range(dims))
+    product = bezier.product(np.moveaxis(pieces_a, first, front),
+                             np.moveaxis(pieces_b, first, front), naxes=dims)
+    fine = knot_ops.assemble_net(np.moveaxis(product, front, first), breaks)
+    target = tuple(product_knots(ka, p, kb, q)
+                   for ka, p, kb, q in zip(a.knots, a.degrees, b.knots, b.degrees))
+    return knot_ops.coarsen_net(fine, target)
+
+
+def multiply(f, g):
+    """The product f * g as a B-spline of degree p + q, exact (componentwise for vectors; a
+    scalar function times a vector one scales it)."""
+    a, b = _pair(f, g)
+    _check_dims(a, b, f, g, allow_scalar=True)
+    return _function(_multiply_nets(a, b), "product")
+
+
+def dot(f, g):
+    """The scalar function sum_k f_k g_k."""
+    a, b = _pair(f, g)
+    _check_dims(a, b, f, g, allow_scalar=False)
+    net = _multiply_nets(a, b)
+    return _function(Net(net.degrees, net.knots, net.coeffs.sum(axis=-1, keepdims=True)), "dot")
+
+
+# ---------------------------------------------------------------- derivatives
+
+def _derivative_axis(knots, p, coeffs):
+    """Derivative coefficients Q_i = p (P_{i+1} - P_i) / (u_{i+p+1} - u_{i+1}) on the knots
+    u_1 .. u_{m-1}, degree p - 1 (NURBS Book Eq. 3.8 / A3.3); basis functions of zero width
+    (a knot of multiplicity p + 1) are dropped."""
+    width = knots[p + 1:-1] - knots[1:-p - 1]
+    keep = width > 0
+    shape = (-1,) + (1,) * (coeffs.ndim - 1)
+    diff = p * (coeffs[1:] - coeffs[:-1])[keep] / width[keep].reshape(shape)
+    inner = knots[1:-1]
+    drop = np.flatnonzero(~keep)
+    return np.delete(inner, drop), diff
+
+
+def derivative(f, direction=0):
+    """The derivative of f (d/du for direction 0, d/dv for 1) as a B-spline of degree p - 1;
+    a degree-1 spline gives a piecewise constant, returned elevated to degree 1 (exact)."""
+    net = knot_ops.clamp_net(_net(f))
+    if direction not in range(len(net.degrees)):
+        raise InputError(f"{f.name}: direction must be 0 or 1 (surfaces) / 0 (curves)")
+    p = net.degrees[direction]
+    net = knot_ops._along(direction, net, _derivative_axis)
+    net = knot_ops._with_degree(net, direction, p - 1)
+    if p == 1:
+        net = knot_ops.elevate_net(net, 1, direction)
+    return _function(net, f"d{f.name}")
+
+
+# ---------------------------------------------------------------- rational splines
+
+def rational_parts(spline):
+    """(numerator, weight) of a (rational) curve or surface: the functions w P and w."""
+    net = knot_ops.as_net(spline)
+    hom = spline.homogeneous()
+    numerator = Net(net.degrees, net.knots, hom[..., :-1])
+    weight = Net(net.degrees, net.knots, hom[..., -1:])
+    return _function(numerator, f"{spline.name} numerator"), _function(weight, f"{spline.name} w")
+
+
+def rational_derivative(spline, direction=0):
+    """(numerator, denominator) of the derivative of a rational spline C = N / w:
+    C' = (N' w - N w') / w^2 (quotient rule), both parts exact B-splines."""
+    numer, weight = rational_parts(spline)
+    top = subtract(multiply(derivative(numer, direction), weight),
+                   multiply(numer, derivative(weight, direction)))
+    return top, multiply(weight, weight)
