@@ -372,18 +372,46 @@ class TriangularBezier:
         for lo in range(0, flat_u.size, SCATTER_CHUNK):
             sl = slice(lo, lo + SCATTER_CHUNK)
             ders = derivative_values(coeffs, self.degree, flat_u[sl], flat_v[sl], order)
-            out[:, :, sl] = rational_derivatives_2d(ders, order) if self.rational else ders
+            if self.rational:
+                ders = rational_derivatives_2d(ders[..., :-1], ders[..., -1:], order)
+            out[:, :, sl] = ders
         return out.reshape((order + 1, order + 1) + u.shape + (self.dim,))
 
     def evaluate(self, u, v):
         return self.derivatives(u, v, 0)[0, 0]
 
     def normals(self, u, v):
-        """Unit normals a_u x a_v / |.| and the degenerate mask (differential.unit_normals, with
-        second derivatives so that collapsed corners and edges get their limit normal)."""
+        """Unit normals a_u x a_v / |a_u x a_v| and the mask where they stay undefined.
+
+        Where a_u x a_v vanishes (a collapsed edge or corner) the normal is its limit along the
+        ray from the centroid: N(p + h d) = h D_d N + O(h^2) with N = a_u x a_v, d = (1/3, 1/3)
+        - (u, v), so the limit is D_d N = (d_u a_uu + d_v a_uv) x a_v + a_u x (d_u a_uv +
+        d_v a_vv). This covers all three edges (on w = 0 neither a_u nor a_v need vanish).
+        Undefined normals are (0, 0, 1), flagged True (as differential.unit_normals).
+        """
         if self.dim != 3:
             raise ValueError(f"{self.name}: normals need 3D control points, not {self.dim}D")
-        return differential.unit_normals(self.derivatives(u, v, 2))
+        u = np.asarray(u, dtype=float)
+        v = np.asarray(v, dtype=float)
+        ders = self.derivatives(u, v, 2)
+        scale = np.sqrt(max(float(np.max(np.sum(ders[1, 0] ** 2, axis=-1), initial=0.0)),
+                            float(np.max(np.sum(ders[0, 1] ** 2, axis=-1), initial=0.0)),
+                            1e-300))
+        normals, degenerate = differential.unit_normals(ders[:2, :2], scale=scale)
+        if np.any(degenerate):
+            d_u = (1.0 / 3.0 - u)[degenerate][:, None]
+            d_v = (1.0 / 3.0 - v)[degenerate][:, None]
+            su, sv, suu, suv, svv = (ders[k, l][degenerate] for k, l in
+                                     ((1, 0), (0, 1), (2, 0), (1, 1), (0, 2)))
+            limit = (differential.cross(d_u * suu + d_v * suv, sv)
+                     + differential.cross(su, d_u * suv + d_v * svv))
+            length = differential.norm(limit)
+            defined = length > differential.DEGENERATE_SINE * scale * scale
+            fixed = normals[degenerate]
+            fixed[defined] = limit[defined] / length[defined][:, None]
+            normals[degenerate] = fixed
+            degenerate[degenerate] = ~defined
+        return normals, degenerate
 
     # -------------------------------------------------------- trim
 
