@@ -1,0 +1,153 @@
+"""Blender SURFACE / CURVE objects -> engine B-spline surfaces and curves, in world space.
+
+Every spline becomes one entity, rebuilt with Blender's own knot rules (core.blender_knots):
+NURBS splines exactly as Blender evaluates them (cyclic directions unwrapped), Bezier splines
+as piecewise cubic B-splines (knots of multiplicity 3), poly splines as degree-1 B-splines.
+The object's matrix_world is applied to the Euclidean control points (weights stay, so a
+rational spline stays the same rational spline in world space).
+
+The exact data also lives on the object (`store` / `load`): a custom property holding the
+exchange-format JSON, so later operators and saved .blend files have it.
+"""
+import numpy as np
+
+from ..core import exchange
+from ..core.blender_knots import KnotMode
+from ..core.bspline import BSplineCurve, BSplineSurface
+from ..core.errors import InputError
+
+PROPERTY = "offset_inspector_data"
+CONVERTIBLE_TYPES = ("SURFACE", "CURVE")
+
+
+def entities_from_object(obj):
+    """One engine entity per spline of a SURFACE or CURVE object, in world space.
+
+    Named `<object name>` when the object has one spline, `<object name>.<index>` otherwise.
+    InputError (naming object, spline and reason) for a spline Blender cannot evaluate.
+    """
+    if obj.type not in CONVERTIBLE_TYPES:
+        raise InputError(f"{obj.name}: a {obj.type} object has no NURBS splines "
+                         f"(select SURFACE or CURVE objects)")
+    splines = list(obj.data.splines)
+    if not splines:
+        raise InputError(f"{obj.name}: the object has no splines")
+    matrix = np.array(obj.matrix_world, dtype=float)
+    entities = []
+    for index, spline in enumerate(splines):
+        name = obj.name if len(splines) == 1 else f"{obj.name}.{index}"
+        entities.append(_entity_from_spline(obj, spline, index, name, matrix))
+    return entities
+
+
+def _entity_from_spline(obj, spline, index, name, matrix):
+    where = f"{obj.name}: spline {index}"
+    readers = {"NURBS": _nurbs, "BEZIER": _bezier, "POLY": _poly}
+    if spline.type not in readers:
+        raise InputError(f"{where}: spline type {spline.type} cannot be converted")
+    return readers[spline.type](obj, spline, where, name, matrix)
+
+
+def _to_world(matrix, points):
+    return points @ matrix[:3, :3].T + matrix[:3, 3]
+
+
+def _nurbs(obj, spline, where, name, matrix):
+    count_v = spline.point_count_v if obj.type == "SURFACE" else 1
+    is_surface = count_v > 1
+    mode_u = KnotMode(spline.point_count_u, spline.order_u, spline.use_endpoint_u,
+                      spline.use_bezier_u, spline.use_cyclic_u)
+    modes = [mode_u]
+    if is_surface:
+        modes.append(KnotMode(count_v, spline.order_v, spline.use_endpoint_v,
+                              spline.use_bezier_v, spline.use_cyclic_v))
+    for axis, mode in zip("UV", modes):
+        problem = mode.problem(axis if is_surface else None, curve_object=obj.type == "CURVE")
+        if problem:
+            raise InputError(f"{where}: Blender cannot evaluate it in {axis}: {problem} "
+                             f"(points {mode.count}, order {mode.order})")
+    co = np.zeros(len(spline.points) * 4)
+    spline.points.foreach_get("co", co)
+    # spline.points runs u fastest: index v * point_count_u + u.
+    grid = co.reshape(count_v, mode_u.count, 4).transpose(1, 0, 2)
+    points, weights = _to_world(matrix, grid[..., :3]), grid[..., 3]
+    meta = {"source": obj.name, "blender": _mode_meta(modes, spline)}
+    if not is_surface:
+        wrap = mode_u.wrap_indices()
+        return BSplineCurve(mode_u.degree, mode_u.knots(), points[wrap, 0],
+                            _weights_or_none(weights[wrap, 0]), name, meta)
+    wu, wv = mode_u.wrap_indices(), modes[1].wrap_indices()
+    return BSplineSurface((mode_u.degree, modes[1].degree), (mode_u.knots(), modes[1].knots()),
+                          points[np.ix_(wu, wv)], _weights_or_none(weights[np.ix_(wu, wv)]),
+                          name, meta)
+
+
+def _mode_meta(modes, spline):
+    """The Blender knot modes and resolutions the entity came from (for the record)."""
+    meta = {}
+    for axis, mode in zip("uv", modes):
+        meta[axis] = {"order": mode.order, "endpoint": mode.endpoint, "bezier": mode.bezier,
+                      "cyclic": mode.cyclic,
+                      "resolution": getattr(spline, f"resolution_{axis}")}
+    return meta
+
+
+def _weights_or_none(weights):
+    """Blender's rule (BKE_nurb_makeFaces): rational only if some weight differs from 1."""
+    return None if np.all(weights == 1.0) else np.array(weights, dtype=float)
+
+
+def _bezier(obj, spline, where, name, matrix):
+    """A Bezier spline: segment i is the cubic (P_i, right_i, left_i+1, P_i+1), exactly."""
+    count = len(spline.bezier_points)
+    if count < 2:
+        raise InputError(f"{where}: Blender cannot evaluate it: At least two points required")
+    fields = {}
+    for field in ("co", "handle_left", "handle_right"):
+        flat = np.zeros(count * 3)
+        spline.bezier_points.foreach_get(field, flat)
+        fields[field] = _to_world(matrix, flat.reshape(count, 3))
+    segments = count if spline.use_cyclic_u else count - 1
+    ends = np.arange(segments + 1) % count
+    # Control polygon P0 R0 L1 P1 R1 L2 P2 ...: 3 points per segment plus the last end point.
+    polygon = np.empty((3 * segments + 1, 3))
+    polygon[0::3] = fields["co"][ends]
+    polygon[1::3] = fields["handle_right"][ends[:-1]]
+    polygon[2::3] = fields["handle_left"][ends[1:]]
+    # Piecewise Bezier knots: 0 x4, 1 x3, ..., segments x4 (segment i on [i, i + 1]).
+    knots = np.concatenate([[0.0], np.repeat(np.arange(segments + 1, dtype=float), 3), [segments]])
+    return BSplineCurve(3, knots, polygon, None, name,
+                        {"source": obj.name, "blender": {"bezier_segments": segments}})
+
+
+def _poly(obj, spline, where, name, matrix):
+    """A poly spline: the polyline through its points, closed when cyclic (degree 1)."""
+    count = len(spline.points)
+    if count < 2:
+        raise InputError(f"{where}: Blender cannot evaluate it: At least two points required")
+    co = np.zeros(count * 4)
+    spline.points.foreach_get("co", co)
+    points = _to_world(matrix, co.reshape(count, 4)[:, :3])
+    if spline.use_cyclic_u:
+        points = np.vstack([points, points[:1]])
+    n = len(points)
+    knots = np.concatenate([[0.0], np.arange(n, dtype=float), [n - 1.0]])
+    return BSplineCurve(1, knots, points, None, name, {"source": obj.name})
+
+
+def store(obj, entities):
+    """Keep the exact data on the object as the exchange-format JSON text."""
+    obj[PROPERTY] = exchange.dumps(entities)
+
+
+def load(obj):
+    """The entities stored on the object, or None when it holds none (InputError if corrupt)."""
+    text = obj.get(PROPERTY)
+    if text is None:
+        return None
+    if not isinstance(text, str):
+        raise InputError(f"{obj.name}: property '{PROPERTY}' is not JSON text")
+    try:
+        return exchange.loads(text)
+    except InputError as err:
+        raise InputError(f"{obj.name}: stored data: {err}") from None

@@ -1,0 +1,124 @@
+"""Engine B-splines -> Blender NURBS objects, when Blender's knot modes can hold them exactly.
+
+Blender keeps a knot *mode*, not knots (core.blender_knots). A spline goes back to Blender only
+when each direction's knots equal, up to an affine map of the parameter, the vector of some
+valid mode (uniform, endpoint, Bezier, cyclic with the wrapped points repeated); otherwise the
+functions return None and the caller makes a mesh. The object's geometry is then the entity's
+exactly (the parameter is only rescaled); the entity itself is not stored here (see
+nurbs_read.store).
+
+A SURFACE spline from `splines.new` has one row of points and no way to add rows from RNA;
+extruding the row in edit mode (`bpy.ops.curve.extrude`) adds one row at a time, the new row
+selected, which gives any nu x nv grid. The points are then set in one `foreach_set`.
+"""
+import bpy
+import numpy as np
+
+from ..core.blender_knots import fit_direction
+
+DEFAULT_RESOLUTION = 4
+
+
+def blender_modes(entity):
+    """The Blender knot modes of each direction of a BSplineSurface / BSplineCurve, or None."""
+    surface = isinstance(entity.knots, tuple)
+    hom = entity.homogeneous()
+    if not surface:
+        found = fit_direction(entity.knots, entity.degree, hom, 0, curve_object=True)
+        return None if found is None else [found[0]]
+    modes = []
+    for axis in (0, 1):
+        found = fit_direction(entity.knots[axis], entity.degree[axis], hom, axis)
+        if found is None:
+            return None
+        modes.append(found[0])
+    return modes
+
+
+def surface_object(entity, name=None, collection=None):
+    """A new SURFACE object holding the BSplineSurface exactly, or None if Blender cannot."""
+    modes = blender_modes(entity)
+    if modes is None:
+        return None
+    mode_u, mode_v = modes
+    data = bpy.data.curves.new(name or entity.name, "SURFACE")
+    obj = bpy.data.objects.new(name or entity.name, data)
+    (collection or bpy.context.scene.collection).objects.link(obj)
+    spline = data.splines.new("NURBS")
+    spline.points.add(mode_u.count - 1)
+    _add_rows(obj, mode_v.count - 1)
+    spline = data.splines[0]
+    net = entity.homogeneous()[:mode_u.count, :mode_v.count]
+    co = np.concatenate([net[..., :3] / net[..., 3:], net[..., 3:]], axis=2)
+    # spline.points runs u fastest: index v * point_count_u + u.
+    spline.points.foreach_set("co", co.transpose(1, 0, 2).ravel())
+    _set_modes(spline, modes, _resolutions(entity))
+    data.update_tag()
+    return obj
+
+
+def curve_object(entity, name=None, collection=None):
+    """A new CURVE object with one NURBS spline holding the BSplineCurve exactly, or None."""
+    modes = blender_modes(entity)
+    if modes is None:
+        return None
+    (mode,) = modes
+    data = bpy.data.curves.new(name or entity.name, "CURVE")
+    data.dimensions = "3D"
+    obj = bpy.data.objects.new(name or entity.name, data)
+    (collection or bpy.context.scene.collection).objects.link(obj)
+    spline = data.splines.new("NURBS")
+    spline.points.add(mode.count - 1)
+    hom = entity.homogeneous()[:mode.count]
+    points = np.zeros((mode.count, 4))
+    dim = hom.shape[1] - 1
+    points[:, :dim] = hom[:, :dim] / hom[:, dim:]
+    points[:, 3] = hom[:, dim]
+    spline.points.foreach_set("co", points.ravel())
+    _set_modes(spline, modes, _resolutions(entity))
+    return obj
+
+
+def _add_rows(obj, rows):
+    """Extrude the (selected) single row of obj's only spline `rows` times, in edit mode."""
+    if rows <= 0:
+        return
+    for point in obj.data.splines[0].points:
+        point.select = True
+    view_layer = bpy.context.view_layer
+    previous_active = view_layer.objects.active
+    previous_selected = [o for o in view_layer.objects if o.select_get()]
+    if bpy.context.mode != "OBJECT":
+        bpy.ops.object.mode_set(mode="OBJECT")
+    for other in previous_selected:
+        other.select_set(False)
+    view_layer.objects.active = obj
+    obj.select_set(True)
+    bpy.ops.object.mode_set(mode="EDIT")
+    try:
+        for _ in range(rows):
+            bpy.ops.curve.extrude(mode="TRANSLATION")
+    finally:
+        bpy.ops.object.mode_set(mode="OBJECT")
+        obj.select_set(False)
+        for other in previous_selected:
+            other.select_set(True)
+        view_layer.objects.active = previous_active
+
+
+def _set_modes(spline, modes, resolutions):
+    """Flags first, orders last: Blender clamps the order against the point count on set."""
+    for axis, mode, resolution in zip("uv", modes, resolutions):
+        setattr(spline, f"use_cyclic_{axis}", mode.cyclic)
+        setattr(spline, f"use_bezier_{axis}", mode.bezier)
+        setattr(spline, f"use_endpoint_{axis}", mode.endpoint)
+        setattr(spline, f"order_{axis}", mode.order)
+        setattr(spline, f"resolution_{axis}", resolution)
+
+
+def _resolutions(entity):
+    """The resolutions recorded by nurbs_read (meta["blender"]) or Blender's default."""
+    recorded = entity.meta.get("blender", {}) if isinstance(entity.meta, dict) else {}
+    return tuple(int(recorded.get(axis, {}).get("resolution", DEFAULT_RESOLUTION))
+                 if isinstance(recorded.get(axis), dict) else DEFAULT_RESOLUTION
+                 for axis in "uv")
