@@ -114,13 +114,22 @@ def test_panel_is_in_the_offset_sidebar_tab(addon):
     assert panel.__module__ == EXTENSION_MODULE + ".ui.panel"
 
 
-def test_scene_settings_and_preferences(addon, scene):
+def test_scene_settings_follow_the_preferences_until_set(addon, scene):
     import bpy
-    settings = scene.offset_inspector
-    assert (settings.method, settings.distance, settings.tolerance) == ("ELBER", 1.0, pytest.approx(1e-3))
     prefs = bpy.context.preferences.addons[EXTENSION_MODULE].preferences
     assert type(prefs).bl_idname == EXTENSION_MODULE
-    assert prefs.default_distance == 1.0 and prefs.default_tolerance == pytest.approx(1e-3)
+    settings = scene.offset_inspector
+    assert (settings.method, settings.distance, settings.tolerance) == ("ELBER", 1.0, pytest.approx(1e-3))
+    try:
+        prefs.default_distance, prefs.default_tolerance = 2.5, 1e-4
+        assert (settings.distance, settings.tolerance) == (2.5, pytest.approx(1e-4))
+        settings.distance = -4.0
+        prefs.default_distance = 3.0
+        assert (settings.distance, settings.tolerance) == (-4.0, pytest.approx(1e-4))
+    finally:
+        prefs.property_unset("default_distance")
+        prefs.property_unset("default_tolerance")
+    assert prefs.default_distance == 1.0
 
 
 def test_cli_command_is_registered(addon):
