@@ -44,7 +44,11 @@ def test_every_operator_is_registered_from_the_extension(addon):
         cls = getattr(bpy.types, f"OFFSET_INSPECTOR_OT_{name}")
         assert cls.bl_idname == f"offset_inspector.{name}"
         assert cls.__module__.startswith(EXTENSION_MODULE + ".operators.")
-        assert getattr(bpy.ops.offset_inspector, name).poll() in (True, False)
+        assert getattr(bpy.ops.offset_inspector, name).idname() == cls.__name__
+    assert sorted(cls.bl_idname for cls in addon.operators.classes) == sorted(
+        f"offset_inspector.{name}" for name in OPERATORS)
+    for name in UNFINISHED:  # they will change data: undoable from the start
+        assert getattr(bpy.types, f"OFFSET_INSPECTOR_OT_{name}").bl_options == {"REGISTER", "UNDO"}
 
 
 def test_operator_enums_offer_the_designed_choices(addon):
