@@ -16,10 +16,18 @@ cli_handle = None
 
 
 def register():
+    """Register everything; if a step fails, undo the steps before it and re-raise."""
     global cli_handle
-    for cls in CLASSES:
-        bpy.utils.register_class(cls)
-    properties.register_properties()
+    registered = []
+    try:
+        for cls in CLASSES:
+            bpy.utils.register_class(cls)
+            registered.append(cls)
+        properties.register_properties()
+    except Exception:
+        for cls in reversed(registered):
+            bpy.utils.unregister_class(cls)
+        raise
     cli_handle = bpy.utils.register_cli_command(CLI_COMMAND, cli.blender_command)
 
 
