@@ -1,4 +1,5 @@
-"""The batch command of DESIGN.md: `python <repo> SUB ...` and `blender --command offset_inspector SUB ...`.
+"""The batch command of DESIGN.md, one parser for `python <repo> SUB ...` and
+`blender --command offset_inspector SUB ...`.
 
 Subcommands: convert (a .blend's NURBS objects to the JSON exchange format), demo (the embedded
 default model), and offset / diagnose / render (not available yet). `main(argv)` returns the exit
@@ -82,8 +83,10 @@ def build_parser():
 
 def _require_blend(path):
     path = pathlib.Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise InputError(f"{path}: no such file")
+    if not path.is_file():
+        raise InputError(f"{path}: not a file")
     with open(path, "rb") as handle:
         head = handle.read(7)
     if not head.startswith(BLEND_MAGIC):
@@ -96,7 +99,8 @@ def _output_folder(path):
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as err:
-        raise InputError(f"{path}: cannot create the output folder: {err.strerror or err}") from None
+        reason = err.strerror or err
+        raise InputError(f"{path}: cannot create the output folder: {reason}") from None
     return path
 
 
@@ -117,7 +121,8 @@ def run_convert(args):
     try:
         bpy.ops.wm.open_mainfile(filepath=str(blend.resolve()), load_ui=False)
     except RuntimeError as err:
-        raise InputError(f"{blend}: Blender cannot open it: {str(err).strip()}") from None
+        reason = str(err).strip().removeprefix("Error: ")
+        raise InputError(f"{blend}: Blender cannot open it: {reason}") from None
     entities = []
     for obj in sorted(bpy.data.objects, key=lambda o: o.name):
         if obj.type in nurbs_read.CONVERTIBLE_TYPES and len(obj.data.splines):

@@ -55,8 +55,8 @@ class ScalarSpline:
 
     def _check_values(self, degrees):
         if self.values.ndim != self.parametric_dim:
-            raise InputError(f"{self.name}: field 'values' must be a {self.parametric_dim}-D array"
-                             f" to match the {len(degrees)} degree(s), got shape {self.values.shape}")
+            raise InputError(f"{self.name}: field 'values' must be a {self.parametric_dim}-D "
+                             f"array to match the degree, got shape {self.values.shape}")
         if not np.all(np.isfinite(self.values)):
             raise InputError(f"{self.name}: field 'values' holds NaN or infinite values")
         for axis, degree in enumerate(degrees):
@@ -69,7 +69,7 @@ class ScalarSpline:
         return self._carrier.domain
 
     def derivatives(self, u, v=None, order=1, grid=False):
-        """Value and derivatives: (order+1, m) for a curve, (order+1, order+1, ...) for a surface."""
+        """Value and derivatives: (order+1, m) of a curve, (order+1, order+1, ...) of a surface."""
         if self.parametric_dim == 1:
             return self._carrier.derivatives(u, order)[..., 0]
         return self._carrier.derivatives(u, v, order, grid)[..., 2]
@@ -165,8 +165,8 @@ def _check_finite_json(value, on_fail):
     """Walk a (small) JSON value: Python's json reads NaN/Infinity literals, the format does not."""
     if isinstance(value, float) and not np.isfinite(value):
         on_fail()
-    children = value.values() if isinstance(value, dict) else value if isinstance(value, list) else ()
-    for child in children:
+    children = value.values() if isinstance(value, dict) else value
+    for child in children if isinstance(value, (dict, list)) else ():
         _check_finite_json(child, on_fail)
 
 

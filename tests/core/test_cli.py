@@ -1,0 +1,187 @@
+"""The batch command as users run it: `python <repo> SUB ...` in a subprocess.
+
+bpy stays out of this process: the .blend for `convert` is made by a bpy subprocess too.
+"""
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pytest
+
+from offset_inspector.core import exchange
+
+from ..conftest import ROOT
+
+HAS_BPY = subprocess.run([sys.executable, "-c", "import importlib.util as u; "
+                          "exit(u.find_spec('bpy') is None)"]).returncode == 0
+needs_bpy = pytest.mark.skipif(not HAS_BPY, reason="the bpy module is not installed")
+
+
+def run(*args, cwd=None, home=None):
+    env = dict(os.environ, HOME=str(home)) if home else None
+    return subprocess.run([sys.executable, str(ROOT), *map(str, args)], capture_output=True,
+                          text=True, timeout=120, cwd=cwd, env=env)
+
+
+def assert_refused(result, *pieces):
+    lines = result.stderr.splitlines()
+    assert result.returncode == 2, result.stderr
+    assert len(lines) == 1 and lines[0].startswith("offset_inspector: "), result.stderr
+    assert "Traceback" not in result.stderr + result.stdout
+    assert all(p in lines[0] for p in pieces), lines[0]
+
+
+def test_cli_imports_without_bpy():
+    # a fresh interpreter: other test files may have imported bpy into this one
+    check = textwrap.dedent(f"""
+        import runpy, sys
+        main = runpy.run_path({str(ROOT / "__main__.py")!r}, run_name="not_main")
+        main["load_package"]()
+        from offset_inspector import cli
+        assert "bpy" not in sys.modules
+        sys.exit(cli.main(["offset", "a.json", "--method", "pair", "--distance", "1", "-o", "b"]))
+    """)
+    result = subprocess.run([sys.executable, "-c", check], capture_output=True, text=True,
+                            timeout=60)
+    assert_refused(result, "offset: not available yet")
+
+
+BAD_ARGUMENTS = {
+    "nothing": ([], ["SUBCOMMAND"]),
+    "unknown subcommand": (["thicken", "x"], ["invalid choice", "thicken"]),
+    "unknown option": (["demo", "--out", "d", "--fast"], ["--fast"]),
+    "convert without -o": (["convert", "in.blend"], ["convert", "-o"]),
+    "offset bad method": (["offset", "in.json", "--method", "magic", "--distance", "1", "-o", "o"],
+                          ["offset", "--method", "magic"]),
+    "offset distance text": (["offset", "in.json", "--method", "elber", "--distance", "far",
+                              "-o", "o"], ["--distance", "far"]),
+    "offset distance nan": (["offset", "in.json", "--method", "elber", "--distance", "nan",
+                             "-o", "o"], ["--distance", "nan"]),
+    "offset tolerance zero": (["offset", "in.json", "--method", "exact", "--distance", "1",
+                               "--tolerance", "0", "-o", "o"], ["--tolerance"]),
+    "diagnose without distance": (["diagnose", "in.json", "--out", "d"], ["--distance"]),
+    "render bad engine": (["render", "in.json", "--distance", "1", "--diagnostic", "cusp",
+                           "--out", "d", "--engine", "eevee"], ["--engine", "eevee"]),
+    "demo without out": (["demo"], ["--out"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_ARGUMENTS))
+def test_bad_arguments_exit_2_with_one_line(case):
+    args, pieces = BAD_ARGUMENTS[case]
+    assert_refused(run(*args), *pieces)
+
+
+@pytest.mark.parametrize("args", [
+    ["offset", "in.json", "--method", "elber", "--distance", "-0.5", "--tolerance", "1e-4", "-o", "o"],
+    ["diagnose", "in.json", "--distance", "2", "--out", "d"],
+    ["render", "in.blend", "--distance", "2", "--diagnostic", "cusp", "--out", "d"],
+])
+def test_later_subcommands_are_not_available_yet(args):
+    assert_refused(run(*args), args[0], "not available yet")
+
+
+def test_help_exits_0():
+    result = run("--help")
+    assert result.returncode == 0 and "convert" in result.stdout and result.stderr == ""
+    result = run("offset", "-h")
+    assert result.returncode == 0 and "--method" in result.stdout
+
+
+def test_convert_refuses_missing_and_foreign_files(tmp_path):
+    assert_refused(run("convert", tmp_path / "none.blend", "-o", tmp_path / "o.json"),
+                   "none.blend", "no such file")
+    assert_refused(run("convert", tmp_path, "-o", tmp_path / "o.json"), "not a file")
+    text = tmp_path / "notes.blend"
+    text.write_text("not a blend file")
+    assert_refused(run("convert", text, "-o", tmp_path / "o.json"), "notes.blend", "not a .blend")
+    assert not (tmp_path / "o.json").exists()
+
+
+def test_demo_refuses_an_out_folder_that_is_a_file(tmp_path):
+    path = tmp_path / "taken"
+    path.write_text("")
+    assert_refused(run("demo", "--out", path), "taken", "output folder")
+
+
+def test_runs_from_any_working_directory_and_folder_name(tmp_path):
+    # __main__ loads the checkout as the package offset_inspector whatever its folder is called
+    link = tmp_path / "checkout-under-another-name"
+    link.symlink_to(ROOT, target_is_directory=True)
+    result = subprocess.run([sys.executable, str(link), "diagnose", "x", "--distance", "1",
+                             "--out", "d"], capture_output=True, text=True, cwd=tmp_path, timeout=60)
+    assert result.returncode == 2 and "not available yet" in result.stderr
+
+
+MAKE_BLEND = textwrap.dedent("""
+    import json, sys
+    import bpy
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.surface.primitive_nurbs_surface_surface_add(location=(1, 2, 3))
+    bpy.context.object.data.splines[0].points[5].co = (0.3, -0.2, 1.5, 2.0)  # rational
+    bpy.ops.curve.primitive_nurbs_curve_add(location=(-1, 0, 0))
+    bpy.ops.mesh.primitive_cube_add()
+    bpy.context.view_layer.update()
+    expected = {}
+    for obj in bpy.data.objects:
+        if obj.type in {"SURFACE", "CURVE"}:
+            spline = obj.data.splines[0]
+            expected[obj.name] = {
+                "kind": "bspline_surface" if obj.type == "SURFACE" else "bspline_curve",
+                "count_u": spline.point_count_u, "count_v": spline.point_count_v,
+                "world": [list(obj.matrix_world @ p.co.xyz) for p in spline.points],
+                "weights": [p.co[3] for p in spline.points]}
+    bpy.ops.wm.save_as_mainfile(filepath=sys.argv[1])
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.mesh.primitive_cube_add()
+    bpy.ops.wm.save_as_mainfile(filepath=sys.argv[2])
+    json.dump(expected, open(sys.argv[3], "w"))
+""")
+
+
+@pytest.fixture(scope="module")
+def blends(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("blends")
+    paths = folder / "nurbs.blend", folder / "mesh_only.blend", folder / "expected.json"
+    subprocess.run([sys.executable, "-c", MAKE_BLEND, *map(str, paths)], check=True,
+                   capture_output=True, timeout=120, env=dict(os.environ, HOME=str(folder)))
+    return paths
+
+
+@needs_bpy
+def test_convert_writes_every_nurbs_object_in_world_space(blends, tmp_path):
+    nurbs, _, expected_path = blends
+    out = tmp_path / "out.json"
+    result = run("convert", nurbs, "-o", out, home=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "Traceback" not in result.stderr
+    expected = json.loads(expected_path.read_text())
+    entities = {e.name: e for e in exchange.read(out)}
+    assert sorted(entities) == sorted(expected)
+    for name, want in expected.items():
+        entity = entities[name]
+        assert entity.kind == want["kind"]
+        # Blender's point index is v * count_u + u; the engine's grid is [u][v]
+        world = np.array(want["world"]).reshape(want["count_v"], want["count_u"], 3)
+        weights = np.array(want["weights"]).reshape(want["count_v"], want["count_u"])
+        grid = entity.points if entity.kind == "bspline_surface" else entity.points[None]
+        assert np.allclose(grid, world.transpose(1, 0, 2).squeeze(), rtol=0, atol=1e-6)
+        got_weights = np.ones(grid.shape[:-1]) if entity.weights is None else entity.weights
+        assert np.allclose(got_weights, weights.T.squeeze(), rtol=0, atol=1e-7)
+    assert entities["SurfPatch"].rational
+
+
+@needs_bpy
+def test_convert_refuses_files_it_cannot_use(blends, tmp_path):
+    nurbs, mesh_only, _ = blends
+    assert_refused(run("convert", mesh_only, "-o", tmp_path / "o.json", home=tmp_path),
+                   "mesh_only.blend", "no NURBS")
+    truncated = tmp_path / "truncated.blend"
+    truncated.write_bytes(nurbs.read_bytes()[:300])
+    assert_refused(run("convert", truncated, "-o", tmp_path / "o.json", home=tmp_path),
+                   "truncated.blend", "cannot open")
+    assert_refused(run("convert", nurbs, "-o", tmp_path / "missing" / "o.json", home=tmp_path),
+                   "cannot write")
