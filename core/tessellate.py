@@ -1,17 +1,17 @@
 """Tessellation of B-spline surfaces and triangular Bezier patches into meshes.
 
-Every vertex is an exact surface point with its exact unit normal (from the derivatives, via
-differential.unit_normals with second derivatives, so collapsed edges get their limit normal)
-and its (u, v). B-spline surfaces are sampled with a line on every distinct knot of the domain,
-so no face straddles a knot line, and every face carries the index of the knot-span cell
-(Bezier piece) it lies in. Faces wind counter-clockwise in (u, v), i.e. around S_u x S_v.
-Index arrays are built with numpy, never per vertex.
+Every vertex is an exact surface point with its (u, v) and its exact unit normal from the
+derivatives (BSplineSurface.normals / TriangularBezier.normals, with second derivatives so
+that collapsed edges get their limit normal). B-spline surfaces are sampled with a line on
+every distinct knot of the domain, so no face straddles a knot line, and every face carries
+the index of the knot-span cell (Bezier piece) it lies in. Faces wind counter-clockwise in
+(u, v), i.e. around S_u x S_v. Index arrays are built with numpy, never per vertex.
 """
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import basis, differential
+from . import basis
 
 
 @dataclass
@@ -81,8 +81,7 @@ def tessellate_surface(surface, resolution=4, triangles=False):
     (p, q), (ku, kv) = surface.degree, surface.knots
     us, cell_u, spans_u = sample_parameters(ku, p, ru)
     vs, cell_v, spans_v = sample_parameters(kv, q, rv)
-    ders = surface.derivatives(us, vs, order=2, grid=True)
-    normals, degenerate = differential.unit_normals(ders)
+    normals, degenerate, ders = surface.normals(us, vs, grid=True)  # order-2 ders: limit normals
     faces = grid_quads(len(us), len(vs))
     patch = (cell_u[:, None] * spans_v + cell_v[None, :]).ravel()
     if triangles:
@@ -118,8 +117,8 @@ def tessellate_triangular(patch, resolution=8):
     `inside` marks the vertices inside the trim region."""
     i, j, faces = barycentric_grid(resolution)
     u, v = i / resolution, j / resolution
-    ders = patch.derivatives(u, v, 2)
-    normals, degenerate = differential.unit_normals(ders)
+    points = patch.evaluate(u, v)
+    normals, degenerate = patch.normals(u, v)
     inside = patch.inside(u, v)
     keep = np.arange(len(u))
     if patch.trim:
@@ -128,7 +127,7 @@ def tessellate_triangular(patch, resolution=8):
         remap = np.full(len(u), -1)
         remap[keep] = np.arange(len(keep))
         faces = remap[faces]
-    return Tessellation(vertices=ders[0, 0][keep], faces=faces, normals=normals[keep],
+    return Tessellation(vertices=points[keep], faces=faces, normals=normals[keep],
                         uv=np.column_stack([u, v])[keep], patch=np.zeros(len(faces), dtype=int),
                         degenerate=degenerate[keep], inside=inside[keep], patch_count=1)
 
