@@ -7,6 +7,7 @@ code: 0 on success, 2 on bad input with one line "offset_inspector: <reason>" on
 bpy is imported only inside the subcommands that need it, so this module imports without it.
 """
 import argparse
+import json
 import math
 import pathlib
 import sys
@@ -137,7 +138,8 @@ def run_convert(args):
 def run_demo(args):
     out = _output_folder(args.out)
     from . import demo
-    demo.run(out)
+    summary = demo.run(out)
+    print(f"{PROG}: demo written to {out}: {json.dumps(summary, default=str)}")
     return EXIT_OK
 
 

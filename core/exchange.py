@@ -8,7 +8,12 @@ A file is {"format": "offset-inspector", "version": 1, "entities": [...]}; each 
 - "triangular_bezier" <-> triangular.TriangularBezier (imported when first needed)
 - "bspline_scalar" <-> ScalarSpline below: a scalar B-spline function of one parameter
   (`degree` an integer, one knot vector, `values` a list) or two (`degree` [p, q], knots [ku, kv],
-  `values` an nu x nv grid), e.g. a variable offset distance d(u, v).
+  `values` an nu x nv grid), e.g. a variable offset distance d(u, v):
+  {"kind": "bspline_scalar", "name": "d", "degree": [1, 1], "knots": [[0,0,1,1], [0,0,1,1]],
+   "values": [[0.1, 0.2], [0.1, 0.3]], "meta": {}}
+
+Fields other than those of DESIGN.md are refused (a misspelt "weight" would otherwise be
+silently ignored); `name` defaults to "<kind>.<index>", `weights` to None and `meta` to {}.
 
 Reading refuses a bad file with an InputError whose message starts with the entity
 ("entity 2: body: field 'knots[0] (u)' has decreasing knots"). Writing puts one entity per line
@@ -250,7 +255,7 @@ def loads(text):
 def read(path):
     """Entities of the exchange file at `path`; messages start with the path."""
     try:
-        with open(path, encoding="utf-8") as handle:
+        with open(path, encoding="utf-8-sig") as handle:  # tolerate a byte-order mark
             text = handle.read()
     except (OSError, UnicodeDecodeError) as err:
         raise InputError(f"{path}: cannot read: {getattr(err, 'strerror', None) or err}") from None

@@ -185,3 +185,14 @@ def test_convert_refuses_files_it_cannot_use(blends, tmp_path):
                    "truncated.blend", "cannot open")
     assert_refused(run("convert", nurbs, "-o", tmp_path / "missing" / "o.json", home=tmp_path),
                    "cannot write")
+
+
+@needs_bpy
+def test_demo_writes_its_picture(tmp_path):
+    out = tmp_path / "new" / "demo"  # made on the way
+    result = run("demo", "--out", out, home=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "Traceback" not in result.stderr
+    pictures = list(out.glob("*.png"))
+    assert len(pictures) == 1 and pictures[0].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "Body" in result.stdout and "Torus" in result.stdout

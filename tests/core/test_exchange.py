@@ -374,3 +374,9 @@ def test_copy_of_sample_is_unchanged_by_reading():
     before = copy.deepcopy(doc)
     exchange.loads(json.dumps(doc))
     assert doc == before
+
+
+def test_byte_order_mark_is_tolerated(tmp_path):
+    path = tmp_path / "bom.json"
+    path.write_bytes(b"\xef\xbb\xbf" + exchange.dumps(sample_entities()).encode())
+    assert len(exchange.read(path)) == len(sample_entities())
