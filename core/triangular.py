@@ -64,16 +64,26 @@ def _from_net(net, degree):
 
 def bernstein_values(degree, u, v):
     """B_ijk(u, v, 1 - u - v) for all canonical triples (Bastl Eq. 2): shape (len(u), M)."""
+    return _bernstein_rows(degree, u, v).T
+
+
+def _bernstein_rows(degree, u, v):
+    """Bernstein values as rows (M, len(u)): powers by repeated products, one row per triple."""
     u = np.asarray(u, dtype=float).ravel()
     v = np.asarray(v, dtype=float).ravel()
+    powers = np.empty((3, degree + 1, len(u)))
+    powers[:, 0] = 1.0
+    for e in range(1, degree + 1):
+        powers[0, e] = powers[0, e - 1] * u
+        powers[1, e] = powers[1, e - 1] * v
+        powers[2, e] = powers[2, e - 1] * (1.0 - u - v)
     idx = canonical_indices(degree)
-    powers = np.arange(degree + 1)
-    pu = u[:, None] ** powers
-    pv = v[:, None] ** powers
-    pw = (1.0 - u - v)[:, None] ** powers
-    multinomial = np.array([factorial(degree) / (factorial(i) * factorial(j) * factorial(k))
-                            for i, j, k in idx])
-    return multinomial * pu[:, idx[:, 0]] * pv[:, idx[:, 1]] * pw[:, idx[:, 2]]
+    rows = np.empty((len(idx), len(u)))
+    for row, (i, j, k) in enumerate(idx):
+        multinomial = factorial(degree) / (factorial(i) * factorial(j) * factorial(k))
+        np.multiply(powers[0, i], powers[1, j], out=rows[row])
+        rows[row] *= multinomial * powers[2, k]
+    return rows
 
 
 def _difference(net, axis):
@@ -106,9 +116,9 @@ def derivative_values(coeffs, degree, u, v, order):
         for l in range(min(order - k, degree - k) + 1):
             d = degree - k - l
             if d not in bases:
-                bases[d] = bernstein_values(d, u, v)
+                bases[d] = _bernstein_rows(d, u, v)
             scale = factorial(degree) / factorial(d)
-            out[k, l] = scale * (bases[d] @ _from_net(net_kl, d))
+            out[k, l] = bases[d].T @ (scale * _from_net(net_kl, d))
             net_kl = _difference(net_kl, 1)
         net_k = _difference(net_k, 0)
     return out
