@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from .core import differential, models, tessellate
+from .core import blender_knots, differential, models, tessellate
 
 PICTURE = "demo.png"
 RESOLUTION = {"Body": 8, "Shoulder": 8}   # samples per knot span of each bottle surface
@@ -37,6 +37,7 @@ def run(out_dir):
     bottle = models.bottle()
     torus_object = add_blender_torus(bpy)
     torus = nurbs_read.entities_from_object(torus_object)
+    conversion_error = blender_agreement(bpy, torus_object, torus[0])
     torus_object.hide_render = torus_object.hide_viewport = True  # its tessellation is shown
     clock.lap("build and convert")
 
@@ -58,6 +59,7 @@ def run(out_dir):
         "faces": sum(len(t.faces) for _, t in meshes),
         "degenerate_vertices": int(sum(t.degenerate.sum() for _, t in meshes)),
         "bottle_join": bottle_join(bottle),
+        "torus_conversion_error": conversion_error,
         "seconds": clock.laps,
     }
 
@@ -93,6 +95,35 @@ def add_blender_torus(bpy):
     torus.rotation_euler = tuple(math.radians(a) for a in TORUS_ROTATION_DEG)
     bpy.context.view_layer.update()  # matrix_world is stale until the view layer updates
     return torus
+
+
+def blender_agreement(bpy, obj, surface):
+    """Largest distance between Blender's own tessellation of the one-spline surface `obj`
+    (world space) and the converted engine surface at the same parameters, relative to the
+    bounding-box diagonal (Blender evaluates in single precision: about 1e-7)."""
+    spline = obj.data.splines[0]
+    params = [blender_knots.KnotMode(getattr(spline, f"point_count_{axis}"),
+                                     getattr(spline, f"order_{axis}"),
+                                     getattr(spline, f"use_endpoint_{axis}"),
+                                     getattr(spline, f"use_bezier_{axis}"),
+                                     getattr(spline, f"use_cyclic_{axis}"),
+                                     ).surface_parameters(getattr(spline, f"resolution_{axis}"))
+              for axis in "uv"]
+    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    mesh = evaluated.to_mesh()
+    try:
+        local = np.empty(3 * len(mesh.vertices), dtype=np.float32)
+        mesh.vertices.foreach_get("co", local)
+    finally:
+        evaluated.to_mesh_clear()
+    matrix = np.array(obj.matrix_world)
+    blender = local.reshape(-1, 3).astype(float) @ matrix[:3, :3].T + matrix[:3, 3]
+    engine = surface.evaluate(params[0], params[1], grid=True).reshape(-1, 3)
+    if engine.shape != blender.shape:
+        raise RuntimeError(f"{obj.name}: Blender made {len(blender)} vertices, expected "
+                           f"{len(engine)}")
+    diagonal = np.linalg.norm(np.ptp(engine, axis=0))
+    return float(np.linalg.norm(engine - blender, axis=1).max() / diagonal)
 
 
 def write_surface(mesh_write, nurbs_read, surface, resolution, colour, name=None):

@@ -1,4 +1,5 @@
 """`python <repo> demo --out DIR` in a fresh process: a non-blank picture of bottle and torus."""
+import json
 import pathlib
 import subprocess
 import sys
@@ -10,13 +11,22 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
-def picture(tmp_path_factory):
-    """The demo's PNG as (height, width, 4) sRGB floats, top row first."""
+def demo_run(tmp_path_factory):
+    """(output folder, summary printed by the command) of one demo run in a fresh process."""
     out = tmp_path_factory.mktemp("demo")
     done = subprocess.run([sys.executable, str(ROOT), "demo", "--out", str(out)],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
+    summary_line = [line for line in done.stdout.splitlines() if "demo written to" in line][-1]
+    return out, json.loads(summary_line[summary_line.index("{"):])
+
+
+@pytest.fixture(scope="module")
+def picture(demo_run):
+    """The demo's PNG as (height, width, 4) sRGB floats, top row first."""
+    out, summary = demo_run
     path = out / "demo.png"
+    assert pathlib.Path(summary["png"]) == path.resolve()
     assert path.is_file() and path.stat().st_size > 10_000
     import bpy
     image = bpy.data.images.load(str(path))
@@ -27,6 +37,16 @@ def picture(tmp_path_factory):
     finally:
         bpy.data.images.remove(image)
     return pixels.reshape(height, width, 4)[::-1]
+
+
+def test_summary_names_the_meshes_and_the_g1_join(demo_run):
+    _, summary = demo_run
+    assert summary["objects"] == ["Body", "Shoulder", "Torus (converted)"]
+    assert summary["vertices"] > 1000 and summary["faces"] > 1000
+    join = summary["bottle_join"]
+    assert join["gap"] == 0.0 and join["max_normal_angle_rad"] < 1e-9
+    assert join["cross_derivative_ratio"] == pytest.approx([1.5, 1.5], rel=1e-12)
+    assert 0.0 <= summary["torus_conversion_error"] < 1e-5  # DESIGN: 1e-5 of the diagonal
 
 
 def background_mask(picture):
