@@ -89,6 +89,9 @@ class ScalarSpline:
 
 # ---------------------------------------------------------------------------------- reading
 
+_FROM_FIELD = object()  # numbers(): read the named field itself
+
+
 class _Entity:
     """One raw entity (a dict from JSON) with typed, validated access to its fields."""
 
@@ -129,9 +132,10 @@ class _Entity:
             self.fail("degree", f"must be a list of {count} integers, got {value!r}")
         return tuple(self.integer(f"degree[{i}]", d, 1) for i, d in enumerate(value))
 
-    def numbers(self, field, ndim, what, width=None, value=None, integer=False):
-        """A finite numeric array of `ndim` dimensions (last one `width` long if given)."""
-        value = self.raw[field] if value is None else value
+    def numbers(self, field, ndim, what, width=None, value=_FROM_FIELD, integer=False):
+        """A finite numeric array of `ndim` dimensions (last one `width` long if given): the
+        entity's field `field`, or `value` (a part of a field, named `field` in messages)."""
+        value = self.raw[field] if value is _FROM_FIELD else value
         try:
             arr = np.array(value)
         except ValueError:
@@ -220,7 +224,7 @@ READERS = {"bspline_surface": _read_surface, "bspline_curve": _read_curve,
 def _read_entity(index, raw):
     entity = _Entity(index, raw)
     kind = raw.get("kind")
-    if kind not in READERS:
+    if not isinstance(kind, str) or kind not in READERS:
         entity.fail("kind", f"is {kind!r}, expected one of {', '.join(READERS)}")
     try:
         return READERS[kind](entity)

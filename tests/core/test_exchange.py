@@ -154,6 +154,10 @@ E = "entities"
 BAD = {  # rule: (mutation of the sample file, expected pieces of the message)
     "unknown kind": (set_in([E, 2, "kind"], "nurbs"), ["entity 2", "c", "'kind'", "nurbs"]),
     "missing kind": (delete([E, 1, "kind"]), ["entity 1", "'kind'"]),
+    "kind not text": (set_in([E, 1, "kind"], ["bspline_surface"]), ["entity 1", "'kind'"]),
+    "null knot vector": (set_in([E, 0, "knots", 0], None), ["entity 0: A", "knots[0]"]),
+    "knots not a pair": (set_in([E, 0, "knots"], [0, 1]), ["entity 0: A", "knots[0]", "list"]),
+    "one knot vector": (set_in([E, 0, "knots"], [[0, 1]]), ["entity 0: A", "'knots'", "2 knot"]),
     "missing points": (delete([E, 0, "points"]), ["entity 0: A", "'points' is missing"]),
     "missing knots": (delete([E, 2, "knots"]), ["entity 2: c", "'knots' is missing"]),
     "misspelt field": (set_in([E, 1, "weight"], [[1, 1], [1, 1]]), ["entity 1: flat", "'weight'"]),
