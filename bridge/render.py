@@ -1,5 +1,4 @@
 """Headless Workbench renders: a camera framing every object, studio lighting, a PNG file."""
-import math
 import pathlib
 
 import bpy
@@ -96,9 +95,3 @@ def render_png(path, scene=None, color_type="OBJECT", resolution=(960, 540), obj
     scene.render.filepath = str(path)
     bpy.ops.render.render(write_still=True, scene=scene.name)
     return str(path)
-
-
-def horizontal_view(angle_deg, elevation_deg):
-    """A VIEW_DIRECTION from an azimuth (degrees from -y towards +x) and an elevation."""
-    a, e = math.radians(angle_deg), math.radians(elevation_deg)
-    return (math.sin(a) * math.cos(e), -math.cos(a) * math.cos(e), math.sin(e))

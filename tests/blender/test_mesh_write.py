@@ -126,3 +126,14 @@ def test_bad_input_is_refused_before_anything_is_created(mesh_write, kwargs, mes
     with pytest.raises(ValueError, match=message):
         mesh_write.write_mesh("bad", vertices, **args)
     assert (len(bpy.data.objects), len(bpy.data.meshes)) == before
+
+
+def test_set_active_color_makes_the_attribute_the_displayed_one(mesh_write):
+    vertices, faces, _ = grid(4, 4)
+    colors = {"oi_a": RNG.random((16, 4)), "oi_b": RNG.random((16, 4))}
+    obj = mesh_write.write_mesh("painted", vertices, faces, point_attributes=colors)
+    for name in ("oi_b", "oi_a", "oi_b"):
+        mesh_write.set_active_color(obj.data, name)
+        colours = obj.data.color_attributes
+        assert colours.active_color_name == name
+        assert colours[colours.render_color_index].name == name
