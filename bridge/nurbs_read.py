@@ -45,7 +45,12 @@ def _entity_from_spline(obj, spline, index, name, matrix):
     readers = {"NURBS": _nurbs, "BEZIER": _bezier, "POLY": _poly}
     if spline.type not in readers:
         raise InputError(f"{where}: spline type {spline.type} cannot be converted")
-    return readers[spline.type](obj, spline, where, name, matrix)
+    try:
+        return readers[spline.type](obj, spline, where, name, matrix)
+    except InputError as err:
+        if str(err).startswith(where):
+            raise
+        raise InputError(f"{where}: {err}") from None
 
 
 def _to_world(matrix, points):

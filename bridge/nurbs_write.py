@@ -122,3 +122,18 @@ def _resolutions(entity):
     return tuple(int(recorded.get(axis, {}).get("resolution", DEFAULT_RESOLUTION))
                  if isinstance(recorded.get(axis), dict) else DEFAULT_RESOLUTION
                  for axis in "uv")
+
+
+def polyline_object(name, points, collection=None):
+    """A new CURVE object with one POLY spline through `points` (n, 2 or 3)."""
+    data = bpy.data.curves.new(name, "CURVE")
+    data.dimensions = "3D"
+    obj = bpy.data.objects.new(name, data)
+    (collection or bpy.context.scene.collection).objects.link(obj)
+    spline = data.splines.new("POLY")
+    spline.points.add(len(points) - 1)
+    co = np.zeros((len(points), 4))
+    co[:, :points.shape[1]] = points
+    co[:, 3] = 1.0
+    spline.points.foreach_set("co", co.ravel())
+    return obj

@@ -1,0 +1,42 @@
+"""Convert the selected SURFACE / CURVE objects to exact engine data kept on each object."""
+import bpy
+
+from ..bridge import nurbs_read
+from ..core.errors import InputError
+
+NOTHING_SELECTED = ("Select one or more NURBS surface or curve objects (SURFACE or CURVE) "
+                    "to convert")
+
+
+def convertible_selection(context):
+    return [o for o in context.selected_objects if o.type in nurbs_read.CONVERTIBLE_TYPES]
+
+
+class OFFSET_INSPECTOR_OT_convert(bpy.types.Operator):
+    """Rebuild every spline of the selected NURBS objects exactly in the engine (world space) and keep the data on each object"""
+    bl_idname = "offset_inspector.convert"
+    bl_label = "Convert NURBS"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        if context.mode != 'OBJECT':
+            cls.poll_message_set("Switch to Object Mode")
+            return False
+        return True
+
+    def execute(self, context):
+        objects = convertible_selection(context)
+        if not objects:
+            self.report({'ERROR'}, NOTHING_SELECTED)
+            return {'CANCELLED'}
+        try:  # every object converts before any is touched
+            converted = [(obj, nurbs_read.entities_from_object(obj)) for obj in objects]
+        except InputError as err:
+            self.report({'ERROR'}, str(err))
+            return {'CANCELLED'}
+        for obj, entities in converted:
+            nurbs_read.store(obj, entities)
+        count = sum(len(entities) for _, entities in converted)
+        self.report({'INFO'}, f"Converted {count} spline(s) of {len(converted)} object(s)")
+        return {'FINISHED'}
