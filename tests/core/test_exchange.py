@@ -384,3 +384,42 @@ def test_byte_order_mark_is_tolerated(tmp_path):
     path = tmp_path / "bom.json"
     path.write_bytes(b"\xef\xbb\xbf" + exchange.dumps(sample_entities()).encode())
     assert len(exchange.read(path)) == len(sample_entities())
+
+
+def json_paths(value, prefix=()):
+    """Every path into a JSON value (dict keys and list indices)."""
+    yield prefix
+    children = value.items() if isinstance(value, dict) else \
+        enumerate(value) if isinstance(value, list) else ()
+    for key, child in children:
+        yield from json_paths(child, prefix + (key,))
+
+
+BASE_PATHS = list(json_paths(base_doc()))[1:]
+json_values = st.recursive(
+    st.none() | st.booleans() | st.integers(-3, 10**20) | st.floats() | st.text(max_size=4),
+    lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=3), inner,
+                                                                  max_size=2), max_leaves=6)
+
+
+@given(st.sampled_from(BASE_PATHS), json_values)
+def test_any_corruption_gives_input_error_or_a_valid_result(path, value):
+    text = bad_text(set_in(list(path), value))
+    try:
+        entities = exchange.loads(text)
+    except InputError as err:
+        assert str(err).startswith(("entity ", "field ")), err
+    else:
+        assert exchange.loads(exchange.dumps(entities)) is not None
+
+
+@needs_triangular
+@given(st.data())
+def test_any_corruption_of_a_triangle_gives_input_error_or_a_valid_result(data):
+    doc = strict_json(exchange.dumps([sample_triangle()]))
+    path = data.draw(st.sampled_from(list(json_paths(doc))[1:]))
+    set_in(list(path), data.draw(json_values))(doc)
+    try:
+        exchange.loads(json.dumps(doc))
+    except InputError as err:
+        assert str(err).startswith(("entity ", "field ")), err
