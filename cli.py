@@ -88,8 +88,11 @@ def _require_blend(path):
         raise InputError(f"{path}: no such file")
     if not path.is_file():
         raise InputError(f"{path}: not a file")
-    with open(path, "rb") as handle:
-        head = handle.read(7)
+    try:
+        with open(path, "rb") as handle:
+            head = handle.read(7)
+    except OSError as err:
+        raise InputError(f"{path}: cannot read: {err.strerror or err}") from None
     if not head.startswith(BLEND_MAGIC):
         raise InputError(f"{path}: not a .blend file")
     return path
