@@ -17,6 +17,7 @@ import numpy as np
 from ..core.blender_knots import fit_direction
 
 DEFAULT_RESOLUTION = 4
+MAX_RESOLUTION = 1024  # RNA range of resolution_u / resolution_v
 
 
 def blender_modes(entity):
@@ -117,11 +118,15 @@ def _set_modes(spline, modes, resolutions):
 
 
 def _resolutions(entity):
-    """The resolutions recorded by nurbs_read (meta["blender"]) or Blender's default."""
-    recorded = entity.meta.get("blender", {}) if isinstance(entity.meta, dict) else {}
-    return tuple(int(recorded.get(axis, {}).get("resolution", DEFAULT_RESOLUTION))
-                 if isinstance(recorded.get(axis), dict) else DEFAULT_RESOLUTION
-                 for axis in "uv")
+    """The resolutions nurbs_read recorded in meta["blender"], else Blender's default."""
+    recorded = entity.meta.get("blender")
+    resolutions = []
+    for axis in "uv":
+        direction = recorded.get(axis) if isinstance(recorded, dict) else None
+        value = direction.get("resolution") if isinstance(direction, dict) else None
+        valid = isinstance(value, int) and 1 <= value <= MAX_RESOLUTION
+        resolutions.append(value if valid else DEFAULT_RESOLUTION)
+    return tuple(resolutions)
 
 
 def polyline_object(name, points, collection=None):

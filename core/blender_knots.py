@@ -101,9 +101,9 @@ class KnotMode:
         k = np.arange(total)
         return (body[k % body_length] + (k // body_length) * current).astype(float)
 
-    def domain(self, knots=None):
+    def domain(self):
         """Parameter interval Blender evaluates: [knots[order - 1], knots[unwrapped_count]]."""
-        knots = self.knots() if knots is None else knots
+        knots = self.knots()
         return float(knots[self.order - 1]), float(knots[self.unwrapped_count])
 
     def wrap_indices(self):
@@ -133,15 +133,13 @@ class KnotMode:
         `resolution` uniform steps in every non-empty knot span of the domain, each span's
         end excluded, plus the domain end when open.
         """
-        knots = self.knots()
-        lo, hi = knots[self.degree:self.unwrapped_count], knots[self.degree + 1:
-                                                                self.unwrapped_count + 1]
-        nonempty = hi > lo
-        lo, hi = lo[nonempty], hi[nonempty]
+        knots, n = self.knots(), self.unwrapped_count
+        lo, hi = knots[self.degree:n], knots[self.degree + 1:n + 1]  # spans p .. n - 1
+        lo, hi = lo[hi > lo], hi[hi > lo]
         steps = np.arange(resolution) / resolution
         params = (lo[:, None] + steps[None, :] * (hi - lo)[:, None]).ravel()
         if not self.cyclic:
-            params = np.append(params, knots[self.unwrapped_count])
+            params = np.append(params, knots[n])
         return params
 
     def _uniform(self, samples):
