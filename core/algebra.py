@@ -148,7 +148,7 @@ def _multiply_nets(a, b):
     a, b = knot_ops.clamp_net(a), knot_ops.clamp_net(b)
     dims = len(a.degrees)
     for direction in range(dims):
-        knot_ops._check_same_domain(a, b, direction)
+        knot_ops.check_same_domain(a, b, direction)
     breaks = tuple(np.union1d(ka, kb) for ka, kb in zip(a.knots, b.knots))
     pieces_a, _ = knot_ops.bezier_net(a, breaks)
     pieces_b, breaks = knot_ops.bezier_net(b, breaks)
@@ -200,8 +200,8 @@ def derivative(f, direction=0):
     if direction not in range(len(net.degrees)):
         raise InputError(f"{f.name}: direction must be 0 or 1 (surfaces) / 0 (curves)")
     p = net.degrees[direction]
-    net = knot_ops._along(direction, net, _derivative_axis)
-    net = knot_ops._with_degree(net, direction, p - 1)
+    net = knot_ops.apply_along(direction, net, _derivative_axis)
+    net = knot_ops.with_degree(net, direction, p - 1)
     if p == 1:
         net = knot_ops.elevate_net(net, 1, direction)
     return _function(net, f"d{f.name}")

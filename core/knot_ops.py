@@ -182,21 +182,49 @@ def _assemble_axis(pieces, breaks):
     return knots, pieces.reshape((-1,) + pieces.shape[2:])
 
 
+def _removal_window(knots, p, u):
+    """Where removing one copy of u acts: (r, lo, width, system) for _coarsen_axis.
+
+    Boehm's insertion of u into the coarser knots T reads Q_j = a_j P_j + (1 - a_j) P_{j-1},
+    a_j = (u - T_j) / (T_{j+p} - T_j), for the p - s + 1 coefficients it changes (s: the
+    multiplicity of u before removal), Q_j = P_j to their left and P_{j-1} to their right.
+    With the two unchanged neighbours this is a (width + 1) x width system for P_lo ..
+    P_{lo + width - 1} in terms of Q_lo .. Q_{lo + width}.
+    """
+    r = int(np.searchsorted(knots, u, "right")) - 1  # last copy of u
+    s = multiplicity(knots, u)
+    coarse = np.delete(knots, r)
+    k = r - 1  # span of u in the coarse knots
+    lo, width = k - p, p - s + 2
+    system = np.zeros((width + 1, width))
+    system[0, 0] = system[width, width - 1] = 1.0
+    j = np.arange(k - p + 1, k - s + 2)
+    alpha = (u - coarse[j]) / (coarse[j + p] - coarse[j])
+    rows = np.arange(1, width)
+    system[rows, rows] = alpha
+    system[rows, rows - 1] = 1.0 - alpha
+    return r, lo, width, system, coarse
+
+
 def _coarsen_axis(knots, p, coeffs, target):
     """Coefficients on the coarser knot vector `target` of a spline that lies in its space.
 
-    Removal of removable knots (NURBS Book Sec. 5.4) done exactly: with A the knot insertion
-    matrix from target to knots (A5.4 applied to the unit vectors), A c = coeffs is consistent
-    and has full column rank, so its least-squares solution is the exact coefficients.
+    Knot removal (NURBS Book A5.8) of knots known to be removable, one copy at a time from the
+    right: A5.8 solves the removal equations of _removal_window from both ends; here the small
+    overdetermined system is solved at once in the least-squares sense (exact for a removable
+    knot, using every equation), vectorised over the trailing axes. Coefficients right of a
+    removed knot are final, so they are set aside instead of being shifted again.
     """
-    missing = knots_to_insert(target, knots)
-    if len(missing) == 0:
-        return coeffs.copy()
-    count = len(target) - p - 1
-    _, matrix = _refine_axis(np.asarray(target, dtype=float), p, np.eye(count), missing)
-    flat = coeffs.reshape(len(coeffs), -1)
-    solution = np.linalg.lstsq(matrix, flat, rcond=None)[0]
-    return solution.reshape((count,) + coeffs.shape[1:])
+    head, done = coeffs.copy(), []
+    for u in knots_to_insert(target, knots)[::-1]:
+        r, lo, width, system, knots = _removal_window(knots, p, u)
+        rhs = head[lo:lo + width + 1].reshape(width + 1, -1)
+        middle = np.linalg.lstsq(system, rhs, rcond=None)[0]
+        done.append(head[r + 1:])
+        head[lo + width:r] = head[lo + width + 1:r + 1].copy()
+        head[lo:lo + width] = middle.reshape((width,) + coeffs.shape[1:])
+        head = head[:r]
+    return np.concatenate([head] + done[::-1])
 
 
 def elevated_knots(knots, p, times):
@@ -221,7 +249,7 @@ def _elevate_axis(knots, p, coeffs, times):
 
 # ---------------------------------------------------------------- nets
 
-def _along(direction, net, kernel, *args):
+def apply_along(direction, net, kernel, *args):
     """Apply a kernel (knots, p, coeffs, *args) -> (knots, coeffs[, degree]) along one direction."""
     coeffs = np.moveaxis(net.coeffs, direction, 0)
     knots, new = kernel(net.knots[direction], net.degrees[direction], coeffs, *args)
@@ -230,25 +258,25 @@ def _along(direction, net, kernel, *args):
     return Net(net.degrees, tuple(knot_list), np.moveaxis(new, 0, direction))
 
 
-def _with_degree(net, direction, degree):
+def with_degree(net, direction, degree):
     degrees = list(net.degrees)
     degrees[direction] = degree
     return Net(tuple(degrees), net.knots, net.coeffs)
 
 
 def refine_net(net, new_knots, direction=0):
-    return _along(direction, net, _refine_axis, new_knots)
+    return apply_along(direction, net, _refine_axis, new_knots)
 
 
 def clamp_net(net):
     for direction in range(len(net.degrees)):
-        net = _along(direction, net, _clamp_axis)
+        net = apply_along(direction, net, _clamp_axis)
     return net
 
 
 def elevate_net(net, times, direction=0):
-    net = _along(direction, net, _elevate_axis, times)
-    return _with_degree(net, direction, net.degrees[direction] + times)
+    net = apply_along(direction, net, _elevate_axis, times)
+    return with_degree(net, direction, net.degrees[direction] + times)
 
 
 def coarsen_net(net, target_knots):
@@ -295,7 +323,7 @@ def merge_nets(a, b):
         raise InputError("splines: cannot combine a curve with a surface")
     a, b = clamp_net(a), clamp_net(b)
     for direction in range(len(a.degrees)):
-        _check_same_domain(a, b, direction)
+        check_same_domain(a, b, direction)
         degree = max(a.degrees[direction], b.degrees[direction])
         a = elevate_net(a, degree - a.degrees[direction], direction)
         b = elevate_net(b, degree - b.degrees[direction], direction)
@@ -305,7 +333,7 @@ def merge_nets(a, b):
     return a, b
 
 
-def _check_same_domain(a, b, direction):
+def check_same_domain(a, b, direction):
     da = _domain(a.knots[direction], a.degrees[direction])
     db = _domain(b.knots[direction], b.degrees[direction])
     if da != db:
@@ -368,7 +396,7 @@ def insert_knot(spline, u, times=1, direction=0):
     _check_new_knots(spline, direction, np.full(times, float(u)), lambda p: p)
     if times == 0:
         return from_net(as_net(spline), spline)
-    return from_net(_along(direction, as_net(spline), _insert_axis, float(u), times), spline)
+    return from_net(apply_along(direction, as_net(spline), _insert_axis, float(u), times), spline)
 
 
 def refine_knots(spline, new_knots, direction=0):
