@@ -1,4 +1,4 @@
-"""Embedded models built in code: the demo bottle and small analytic test shapes.
+"""Embedded models built in code: the demo bottle (analytic shapes are in primitives.py).
 
 bottle(): after Satoh et al.'s Fig. 7, a bottle about 80 units tall made of two bicubic
 B-spline surfaces, a body and a shoulder narrowing to the neck. Both are sweeps of a
@@ -75,24 +75,3 @@ def bottle():
                               shoulder_net, name="Shoulder", meta={"source": "bottle"})
     return [body, shoulder]
 
-
-def torus(major=2.0, minor=0.5, name="Torus"):
-    """An exact torus as a rational biquadratic NURBS surface (9 x 9 points).
-
-    Tensor product of the 9-point rational quadratic circle (NURBS Book Sec. 7.5, Ex. 7.2):
-    u runs around the axis z, v around the tube; weights w_i w_j with w = 1, sqrt(2)/2, ...
-    S_u x S_v points outwards.
-    """
-    corners = np.array([(1, 0), (1, 1), (0, 1), (-1, 1), (-1, 0), (-1, -1), (0, -1), (1, -1),
-                        (1, 0)], dtype=float)
-    w = np.where(np.arange(9) % 2 == 1, np.sqrt(0.5), 1.0)
-    knots = np.array([0, 0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 4], dtype=float) / 4.0
-    tube_r = major + minor * corners[:, 0]           # distance from the axis, along v
-    tube_z = minor * corners[:, 1]
-    # Control point of the product is the product of the homogeneous circles: around the
-    # axis the point (x, y) = corner_i * tube_r_j, height tube_z_j.
-    xy = corners[:, None, :] * tube_r[None, :, None]
-    z = np.broadcast_to(tube_z[None, :, None], (9, 9, 1))
-    points = np.concatenate([xy, z], axis=2)
-    return BSplineSurface((2, 2), (knots, knots), points, weights=np.outer(w, w), name=name,
-                          meta={"source": "torus", "major": major, "minor": minor})

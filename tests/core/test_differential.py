@@ -1,6 +1,7 @@
 """Normals and curvatures from exact derivatives, on shapes whose curvature is known."""
 import numpy as np
 import pytest
+from hypothesis import given, strategies as st
 
 from offset_inspector.core import differential, primitives
 from offset_inspector.core.bspline import BSplineSurface
@@ -66,3 +67,13 @@ def test_a_point_surface_is_degenerate_everywhere():
     s = BSplineSurface((1, 1), ([0, 0, 1, 1], [0, 0, 1, 1]), np.ones((2, 2, 3)))
     normals, degenerate, _ = s.normals(GRID, GRID, grid=True)
     assert degenerate.all() and np.all(np.isfinite(normals))
+
+
+@given(st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.floats(0.5, 5.0), st.floats(0.05, 0.45))
+def test_torus_normals_point_out_of_the_tube(u, v, major, minor_fraction):
+    minor = major * minor_fraction
+    normals, degenerate, ders = primitives.torus(major, minor).normals([u], [v])
+    point = ders[0, 0][0]
+    centre = np.array([point[0], point[1], 0.0]) * major / np.hypot(point[0], point[1])
+    assert not degenerate.any()
+    np.testing.assert_allclose(normals[0], (point - centre) / minor, atol=1e-12)

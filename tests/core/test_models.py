@@ -90,16 +90,3 @@ def test_section_stays_close_to_a_circle(bottle):
     points = bottle[0].evaluate(np.full_like(V, 0.5), V)
     radius = np.hypot(points[:, 0], points[:, 1])
     assert np.ptp(radius) < 2e-3 * radius.mean()
-
-
-@given(st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.floats(0.5, 5.0), st.floats(0.05, 0.45))
-def test_torus_is_exact(u, v, major, minor_fraction):
-    minor = major * minor_fraction
-    surface = models.torus(major, minor)
-    ders = surface.derivatives([u], [v], 1)
-    point = ders[0, 0][0]
-    axis_distance = np.hypot(point[0], point[1])
-    assert np.hypot(axis_distance - major, point[2]) == pytest.approx(minor, abs=1e-12 * major)
-    normal, _ = differential.unit_normals(ders)
-    centre = np.array([point[0], point[1], 0.0]) * major / axis_distance
-    np.testing.assert_allclose(normal[0], (point - centre) / minor, atol=1e-12)

@@ -1,4 +1,28 @@
-def test_core_imports_without_bpy():
-    import sys
-    from offset_inspector.core import bspline, basis, differential  # noqa: F401
-    assert "bpy" not in sys.modules
+"""The engine is usable without Blender: importing every core module never imports bpy."""
+import pathlib
+import subprocess
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+CHECK = """
+import importlib, importlib.util, pkgutil, sys
+spec = importlib.util.spec_from_file_location(
+    "offset_inspector", {init!r}, submodule_search_locations=[{root!r}])
+pkg = importlib.util.module_from_spec(spec); sys.modules["offset_inspector"] = pkg
+spec.loader.exec_module(pkg)
+import offset_inspector.core as core
+names = [m.name for m in pkgutil.iter_modules(core.__path__)]
+for name in names:
+    importlib.import_module("offset_inspector.core." + name)
+assert "bpy" not in sys.modules, "bpy was imported"
+print(len(names))
+"""
+
+
+def test_every_core_module_imports_without_bpy():
+    code = CHECK.format(init=str(ROOT / "__init__.py"), root=str(ROOT))
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert int(done.stdout) >= 8
