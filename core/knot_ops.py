@@ -141,7 +141,8 @@ def _refine_axis(knots, p, coeffs, new):
 
 
 def _clamp_axis(knots, p, coeffs):
-    """The same spline on its domain [a, b] with a and b repeated p + 1 times (A5.1 at the ends)."""
+    """The same spline on its domain [a, b] with a and b repeated p + 1 times: the ends raised
+    to multiplicity p (A5.4), the basis functions vanishing on [a, b] dropped."""
     a, b = _domain(knots, p)
     extra = np.repeat([a, b], [max(0, p - multiplicity(knots, a)),
                                max(0, p - multiplicity(knots, b))])
@@ -151,11 +152,6 @@ def _clamp_axis(knots, p, coeffs):
     new_knots = knots[first:stop + p + 1].copy()
     new_knots[0], new_knots[-1] = a, b  # the outermost knots do not act on the domain
     return new_knots, coeffs[first:stop]
-
-
-def _is_clamped(knots, p):
-    a, b = _domain(knots, p)
-    return bool(np.all(knots[:p + 1] == a) and np.all(knots[-p - 1:] == b))
 
 
 def _extract_axis(knots, p, coeffs, extra_breaks=()):
@@ -220,10 +216,11 @@ def _coarsen_axis(knots, p, coeffs, target):
         r, lo, width, system, knots = _removal_window(knots, p, u)
         rhs = head[lo:lo + width + 1].reshape(width + 1, -1)
         middle = np.linalg.lstsq(system, rhs, rcond=None)[0]
-        done.append(head[r + 1:])
-        head[lo + width:r] = head[lo + width + 1:r + 1].copy()
+        end = min(r + 1, len(head))  # coefficients from `end` on are final
+        done.append(head[end:])
+        head[lo + width:end - 1] = head[lo + width + 1:end].copy()
         head[lo:lo + width] = middle.reshape((width,) + coeffs.shape[1:])
-        head = head[:r]
+        head = head[:end - 1]
     return np.concatenate([head] + done[::-1])
 
 
@@ -250,7 +247,7 @@ def _elevate_axis(knots, p, coeffs, times):
 # ---------------------------------------------------------------- nets
 
 def apply_along(direction, net, kernel, *args):
-    """Apply a kernel (knots, p, coeffs, *args) -> (knots, coeffs[, degree]) along one direction."""
+    """Apply a kernel (knots, p, coeffs, *args) -> (knots, coeffs) along one direction."""
     coeffs = np.moveaxis(net.coeffs, direction, 0)
     knots, new = kernel(net.knots[direction], net.degrees[direction], coeffs, *args)
     knot_list = list(net.knots)

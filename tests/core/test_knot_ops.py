@@ -272,3 +272,19 @@ def test_bad_requests_are_refused():
     other = BSplineCurve(2, [0, 0, 0, 2, 2, 2], np.eye(3))
     with pytest.raises(InputError, match="domains differ"):
         knot_ops.merge_knots(curve, other)
+
+
+@given(surfaces(), st.sampled_from([0, 1]), seeds)
+def test_refine_then_remove_gives_back_the_coefficients(surface, direction, seed):
+    """Exact knot removal (coarsen_net) undoes a refinement (refine_net), rows at once."""
+    rng = np.random.default_rng(seed)
+    net = knot_ops.as_net(surface)
+    knots, new = net.knots[direction], []
+    for _ in range(6):
+        value, room = insertable(rng, np.sort(np.r_[knots, new]), net.degrees[direction],
+                                 net.degrees[direction] + 1)
+        if room:
+            new.append(value)
+    fine = knot_ops.refine_net(net, new, direction)
+    back = knot_ops.coarsen_net(fine, net.knots)
+    assert np.allclose(back.coeffs, net.coeffs, atol=1e-12 * np.abs(net.coeffs).max())
