@@ -147,6 +147,7 @@ def test_imported_surfaces_are_exact_nurbs_or_meshes(bpy, tmp_path):
     as the entity at the mapped parameters; general knots -> a mesh; both keep the data."""
     from offset_inspector.core.blender_knots import KnotMode, fit_direction
     from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
+    from offset_inspector.core.triangular import TriangularBezier
     rng = np.random.default_rng(4)
     periodic = KnotMode(6, 4, cyclic=True)
     wrap = periodic.wrap_indices()
@@ -158,13 +159,16 @@ def test_imported_surfaces_are_exact_nurbs_or_meshes(bpy, tmp_path):
         BSplineSurface((2, 2), ([0, 0, 0, 0.3, 1, 1, 1], [0, 0, 0, 1, 1, 1]),
                        rng.normal(size=(4, 3, 3)), None, "general"),
         BSplineCurve(3, [0, 0, 0, 0, 0.2, 1, 1, 1, 1], rng.normal(size=(5, 3)), None, "bent"),
+        TriangularBezier.canonical(2, rng.normal(size=(6, 3)), rng.uniform(0.5, 2, 6),
+                                   name="tri"),
     ]
     path = write_file(tmp_path / "in.json", entities)
     existing = set(bpy.data.objects)
     assert bpy.ops.offset_inspector.import_json(filepath=str(path)) == {'FINISHED'}
     imported = {o.name: o for o in bpy.data.objects if o not in existing}
     assert {n: o.type for n, o in imported.items()} == {
-        "clamped": "SURFACE", "periodic": "SURFACE", "general": "MESH", "bent": "CURVE"}
+        "clamped": "SURFACE", "periodic": "SURFACE", "general": "MESH", "bent": "CURVE",
+        "tri": "MESH"}
     assert imported["bent"].data.splines[0].type == "POLY"
     periodic_spline = imported["periodic"].data.splines[0]
     assert periodic_spline.use_cyclic_u and periodic_spline.point_count_u == 6
@@ -184,8 +188,9 @@ def test_imported_surfaces_are_exact_nurbs_or_meshes(bpy, tmp_path):
             params.append(scale * blender.surface_parameters(resolution) + shift)
         engine = entity.evaluate(params[0], params[1], grid=True).reshape(-1, 3)
         assert_same_points(engine, world_vertices(obj))
-    mesh = imported["general"].data
-    assert len(mesh.polygons) and "oi_patch" in mesh.attributes
+    for name in ("general", "tri"):
+        mesh = imported[name].data
+        assert len(mesh.polygons) and "oi_patch" in mesh.attributes
     again = tmp_path / "again.json"
     select_only(bpy, list(imported.values()))
     assert bpy.ops.offset_inspector.export_json(filepath=str(again)) == {'FINISHED'}
