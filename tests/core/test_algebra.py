@@ -196,3 +196,40 @@ def test_bad_combinations_are_refused():
         algebra.add(f, TensorSpline((1, 1), ([0, 0, 1, 1], [0, 0, 1, 1]), np.ones((2, 2, 2))))
     with pytest.raises(InputError, match="coeffs"):
         TensorSpline((2, 1), ([0, 0, 1, 1], [0, 0, 1, 1]), np.ones((2, 2, 1)))
+
+
+def test_elber_cohen_error_of_an_approximate_circle_offset():
+    """eps = ||A - C||^2 - d^2 for the rational unit circle C = N / w and a polynomial A near
+    its offset: eps w^2 = ||A w - N||^2 - d^2 w^2 is a B-spline; it matches sampled values and
+    its coefficients bound |eps| (convex hull property), as Elber and Cohen use it."""
+    from offset_inspector.core import basis
+
+    d = 0.1
+    knots = np.r_[[0] * 4, np.linspace(0, 1, 9)[1:-1], [1] * 4]
+    g = 2 * np.pi * basis.greville(knots, 3)
+    points = (1 + d) * np.stack([np.cos(g), np.sin(g), 0 * g], axis=1)
+    approx = BSplineCurve(3, knots, points)
+    circle = primitives.circle(1.0)
+    numerator, weight = algebra.rational_parts(circle)
+    gap = algebra.subtract(algebra.multiply(approx, weight), numerator)
+    eps_w2 = algebra.subtract(algebra.dot(gap, gap),
+                              algebra.scale(algebra.multiply(weight, weight), d * d))
+    t = np.linspace(0, 1, 2001)
+    sampled = np.sum((approx.evaluate(t) - circle.evaluate(t)) ** 2, axis=1) - d * d
+    w2 = weight.evaluate(t)[:, 0] ** 2
+    assert np.allclose(eps_w2.evaluate(t)[:, 0] / w2, sampled, atol=1e-14)
+    bound = np.abs(eps_w2.points).max() / np.min(weight.points) ** 2
+    assert np.abs(sampled).max() <= bound
+    assert 0 < np.abs(sampled).max() < 0.05  # a real, small error
+
+
+def test_knot_operations_work_on_tensor_splines():
+    from offset_inspector.core import knot_ops
+
+    rng = np.random.default_rng(11)
+    f = random_tensor(rng, (2, 3), 2)
+    u, v = ts(rng, 20), ts(rng, 20)
+    for g in (knot_ops.refine_knots(f, [0.3, 0.3, 0.6], 1), knot_ops.elevate_degree(f, 2, 0),
+              knot_ops.clamp(f)):
+        assert isinstance(g, TensorSpline)
+        assert_close(g.evaluate(u, v), f.evaluate(u, v), coefficient_scale(f))
