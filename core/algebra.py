@@ -72,7 +72,8 @@ def _net(f):
         if f.rational:
             raise InputError(f"{f.name}: a rational spline enters the algebra as "
                              "rational_parts(spline) = (numerator, weight)")
-        return Net(knot_ops.as_net(f).degrees, knot_ops.as_net(f).knots, f.points)
+        net = knot_ops.as_net(f)
+        return Net(net.degrees, net.knots, f.points)
     if isinstance(f, TensorSpline):
         return Net(f.degree, f.knots, f.coeffs)
     raise InputError(f"algebra: expected a BSplineCurve, BSplineSurface or TensorSpline, "

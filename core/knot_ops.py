@@ -20,7 +20,8 @@ from .errors import InputError
 
 
 class Net(NamedTuple):
-    """A spline as coefficients: degrees (tuple), knots (tuple of arrays), coeffs (n_1[, n_2], c)."""
+    """A spline as coefficients: degrees and knots (tuples, one per direction), coeffs
+    (n_1[, n_2], c)."""
     degrees: tuple
     knots: tuple
     coeffs: np.ndarray
@@ -41,13 +42,8 @@ def multiplicity(knots, value):
     return int(np.searchsorted(knots, value, "right") - np.searchsorted(knots, value, "left"))
 
 
-def _distinct(knots):
-    values, counts = np.unique(knots, return_counts=True)
-    return values, counts
-
-
 def merge_knot_vectors(*knot_vectors):
-    """The smallest knot vector containing each given one: every value at its largest multiplicity."""
+    """The smallest knot vector holding each given one: each value at its largest multiplicity."""
     values = np.unique(np.concatenate([np.asarray(k, dtype=float) for k in knot_vectors]))
     counts = np.zeros(len(values), dtype=int)
     for knots in knot_vectors:
@@ -227,7 +223,7 @@ def _coarsen_axis(knots, p, coeffs, target):
 def elevated_knots(knots, p, times):
     """Knots of the degree-(p + times) spline equal to a clamped degree-p one (NURBS Book Sec. 5.5):
     every distinct knot gains `times` in multiplicity (the ends p + times + 1)."""
-    values, counts = _distinct(knots)
+    values, counts = np.unique(knots, return_counts=True)
     return np.repeat(values, np.minimum(counts + times, p + times + 1))
 
 

@@ -89,7 +89,8 @@ def test_insert_knot_keeps_the_curve(curve, seed):
     times = int(rng.integers(1, room + 1))
     new = knot_ops.insert_knot(curve, value, times)
     assert new.count == curve.count + times
-    assert knot_ops.multiplicity(new.knots, value) == knot_ops.multiplicity(curve.knots, value) + times
+    before = knot_ops.multiplicity(curve.knots, value)
+    assert knot_ops.multiplicity(new.knots, value) == before + times
     assert (new.weights is None) == (curve.weights is None)
     assert_same_curve(curve, new, rng)
 
@@ -145,7 +146,8 @@ def test_clamp_keeps_the_curve(curve, seed):
 def homogeneous_pieces(pieces):
     if pieces.weights is None:
         return pieces.points
-    return np.concatenate([pieces.points * pieces.weights[..., None], pieces.weights[..., None]], -1)
+    weights = pieces.weights[..., None]
+    return np.concatenate([pieces.points * weights, weights], axis=-1)
 
 
 @given(curves(), seeds)
