@@ -136,12 +136,23 @@ def test_scene_settings_follow_the_preferences_until_set(addon, scene):
     assert prefs.default_distance == 1.0
 
 
-def test_cli_command_is_registered(addon):
+def cli_id_is_taken(capfd):
+    """Whether Blender already has a command `offset_inspector`: it warns of a duplicate."""
+    import bpy
+    capfd.readouterr()
+    probe = bpy.utils.register_cli_command("offset_inspector", lambda argv: 0)
+    bpy.utils.unregister_cli_command(probe)
+    captured = capfd.readouterr()
+    return 'duplicate command "offset_inspector"' in captured.out + captured.err
+
+
+def test_cli_command_is_registered(addon, capfd):
     handle = addon.registration.cli_handle
     assert type(handle).__name__ == "PyCapsule" and "bpy_cli_command" in repr(handle)
+    assert cli_id_is_taken(capfd)
 
 
-def test_disable_unregisters_everything_and_enable_restores_it(addon):
+def test_disable_unregisters_everything_and_enable_restores_it(addon, capfd):
     import bpy
     try:
         bpy.ops.preferences.addon_disable(module=EXTENSION_MODULE)
@@ -149,7 +160,9 @@ def test_disable_unregisters_everything_and_enable_restores_it(addon):
         assert not hasattr(bpy.types, "OFFSET_INSPECTOR_PT_main")
         assert "offset_inspector" not in bpy.types.Scene.bl_rna.properties
         assert sys.modules[EXTENSION_MODULE].registration.cli_handle is None
+        assert not cli_id_is_taken(capfd)
     finally:
         bpy.ops.preferences.addon_enable(module=EXTENSION_MODULE)
     assert hasattr(bpy.types, "OFFSET_INSPECTOR_OT_offset")
     assert sys.modules[EXTENSION_MODULE].registration.cli_handle is not None
+    assert cli_id_is_taken(capfd)
