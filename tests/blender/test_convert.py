@@ -348,3 +348,92 @@ def test_names_storage_and_refusals(bpy, nurbs_read):
     bpy.ops.mesh.primitive_cube_add()
     with pytest.raises(InputError, match="select SURFACE or CURVE"):
         nurbs_read.entities_from_object(bpy.context.object)
+
+
+# --- Blender's float32 arithmetic, transliterated: the residual above is rounding, not a rule
+
+F32 = np.float32
+
+
+def basis_nurb_f32(t, order, pnts, knots):
+    """curve.cc `basisNurb` in float32, statement by statement."""
+    opp2 = order + pnts - 1
+    basis = np.zeros(len(knots), dtype=F32)
+    t = min(max(F32(t), knots[0]), knots[opp2])
+    i1 = i2 = 0
+    for i in range(opp2):
+        if knots[i] != knots[i + 1] and knots[i] <= t <= knots[i + 1]:
+            basis[i], i1, i2 = 1, max(i - order - 1, 0), i
+            break
+    for j in range(2, order + 1):
+        if i2 + j >= order + pnts:
+            i2 = opp2 - j
+        for i in range(i1, i2 + 1):
+            d = (t - knots[i]) * basis[i] / (knots[i + j - 1] - knots[i]) if basis[i] else F32(0)
+            e = ((knots[i + j] - t) * basis[i + 1] / (knots[i + j] - knots[i + 1])
+                 if basis[i + 1] else F32(0))
+            basis[i] = d + e
+    return basis
+
+
+def sample_basis_f32(mode, samples):
+    """`BKE_nurb_makeFaces`' parameters (u += ustep in float32) and their basis values."""
+    knots = mode.knots().astype(F32)
+    start, end = knots[mode.order - 1], knots[mode.unwrapped_count]
+    step = (end - start) / F32(samples if mode.cyclic else samples - 1)
+    bases, t = [], start
+    for _ in range(samples):
+        bases.append(basis_nurb_f32(t, mode.order, mode.unwrapped_count, knots))
+        t = F32(t + step)
+    return bases
+
+
+def make_faces_f32(mode_u, mode_v, co, resolution_u, resolution_v):
+    """`BKE_nurb_makeFaces` in float32; co (nv, nu, 4) as spline.points holds them."""
+    rational = bool(np.any(co[..., 3] != 1))
+    basis_v = sample_basis_f32(mode_v, mode_v.count * resolution_v)
+    out = []
+    for bu in sample_basis_f32(mode_u, mode_u.count * resolution_u):
+        iu = np.flatnonzero(bu[:mode_u.unwrapped_count] > 0)
+        for bv in basis_v:
+            jv = np.flatnonzero(bv[:mode_v.unwrapped_count] > 0)
+            cps = co[np.ix_(jv % mode_v.count, iu % mode_u.count)]
+            factors = [[bu[i] * bv[j] * (cps[a, c, 3] if rational else F32(1))
+                        for c, i in enumerate(iu)] for a, j in enumerate(jv)]
+            if rational:
+                total = F32(0)
+                for f in itertools.chain(*factors):
+                    total = F32(total + f)
+                factors = [[f / total for f in row] for row in factors]
+            point = np.zeros(3, dtype=F32)
+            for a, c in itertools.product(range(len(jv)), range(len(iu))):
+                if factors[a][c] != 0:
+                    point = (point + cps[a, c, :3] * factors[a][c]).astype(F32)
+            out.append(point)
+    return np.array(out)
+
+
+def test_blender_tessellation_is_these_rules_in_float32(bpy):
+    """With the knots and sample parameters of core.blender_knots, a float32 transliteration
+    of makeFaces gives Blender's vertices bit for bit, so the residual of the engine's double
+    precision evaluation is Blender's rounding."""
+    rng = np.random.default_rng(8)
+    obj = primitive(bpy, "surface", 1)
+    spline = obj.data.splines[0]
+    spline.resolution_u = spline.resolution_v = 2
+    for flags_u, flags_v, order_u, order_v in [
+            ((True, False, False), (False, True, True), 4, 2),
+            ((False, False, True), (True, True, False), 5, 3),
+            ((False, True, False), (True, False, True), 3, 4)]:
+        co = np.concatenate([rng.uniform(-1, 1, (49, 3)), rng.uniform(0.5, 2, (49, 1))], 1)
+        spline.points.foreach_set("co", co.ravel())
+        set_mode(spline, "u", flags_u, order_u)
+        set_mode(spline, "v", flags_v, order_v)
+        evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
+        mesh = evaluated.to_mesh()
+        blender = np.zeros(len(mesh.vertices) * 3, dtype=F32)
+        mesh.vertices.foreach_get("co", blender)
+        evaluated.to_mesh_clear()
+        ported = make_faces_f32(knot_mode(spline, "u", 7), knot_mode(spline, "v", 7),
+                                co.reshape(7, 7, 4).astype(F32), 2, 2)
+        np.testing.assert_array_equal(ported, blender.reshape(-1, 3))
