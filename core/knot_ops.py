@@ -283,14 +283,16 @@ def coarsen_net(net, target_knots):
     return net
 
 
-def bezier_net(net, extra_breaks=None):
-    """Bezier pieces of a net in every direction: (pieces, breaks).
+def bezier_net(net, extra_breaks=None, directions=None):
+    """Bezier pieces of a net: (pieces, breaks), cut in every direction or only in `directions`.
 
-    pieces: (nb_1[, nb_2], p_1 + 1[, p_2 + 1], c); breaks: per direction the nb + 1 breakpoints.
-    extra_breaks (per direction, optional) adds breakpoints, to cut two splines alike.
+    pieces: (nb_1[, nb_2], p_1 + 1[, p_2 + 1], c), an uncut direction keeping its n coefficients
+    in place of nb; breaks: per cut direction the nb + 1 breakpoints. extra_breaks (one list per
+    direction, optional) adds breakpoints, to cut two splines alike.
     """
     coeffs, all_breaks = net.coeffs, []
-    for direction, (p, knots) in enumerate(zip(net.degrees, net.knots)):
+    for direction in range(len(net.degrees)) if directions is None else directions:
+        p, knots = net.degrees[direction], net.knots[direction]
         extra = () if extra_breaks is None else extra_breaks[direction]
         pieces, breaks = _extract_axis(knots, p, np.moveaxis(coeffs, direction, 0), extra)
         coeffs = np.moveaxis(pieces, (0, 1), (direction, -2))
@@ -413,9 +415,17 @@ def elevate_degree(spline, times=1, direction=0):
     return from_net(elevate_net(as_net(spline), int(times), direction), spline)
 
 
-def bezier_pieces(spline):
-    """The Bezier pieces of a curve or surface with their parameter intervals (Sec. 5.6)."""
-    pieces, breaks = bezier_net(as_net(spline))
+def bezier_pieces(spline, direction=None):
+    """The Bezier pieces of a curve or surface with their parameter intervals (Sec. 5.6).
+
+    A surface is cut into patches (nbu, nbv, p + 1, q + 1, 3), or with direction 0 / 1 into
+    strips (nbu, nv, p + 1, 3) / (nu, nbv, q + 1, 3); intervals has one (nb, 2) array per cut.
+    """
+    directions = None
+    if direction is not None:
+        _check_direction(spline, direction)
+        directions = (direction,)
+    pieces, breaks = bezier_net(as_net(spline), directions=directions)
     intervals = tuple(np.stack([b[:-1], b[1:]], axis=1) for b in breaks)
     rational = isinstance(spline, (BSplineCurve, BSplineSurface)) and spline.weights is not None
     if not rational:

@@ -290,3 +290,30 @@ def test_refine_then_remove_gives_back_the_coefficients(surface, direction, seed
     fine = knot_ops.refine_net(net, new, direction)
     back = knot_ops.coarsen_net(fine, net.knots)
     assert np.allclose(back.coeffs, net.coeffs, atol=1e-12 * np.abs(net.coeffs).max())
+
+
+@given(surfaces(), st.sampled_from([0, 1]), seeds)
+def test_surface_bezier_strips_reproduce_the_surface(surface, direction, seed):
+    """Cut in one direction only, each strip is a Bezier curve of control rows (homogeneous)."""
+    rng = np.random.default_rng(seed)
+    strips = knot_ops.bezier_pieces(surface, direction)
+    (intervals,) = strips.intervals
+    other = 1 - direction
+    p = surface.degree[direction]
+    expected_shape = [0, 0, p + 1, 3]
+    expected_shape[direction] = len(intervals)
+    expected_shape[other] = surface.shape[other]
+    assert strips.points.shape == tuple(expected_shape)
+    hom = np.moveaxis(homogeneous_pieces(strips), direction, 0)  # (nb, n_other, p + 1, c)
+    s, t = rng.uniform(0, 1, 10), rng.uniform(0, 1, 10)
+    scale = max(1.0, np.abs(surface.points).max())
+    for (lo, hi), strip in zip(intervals, hom):
+        rows = bezier.evaluate(np.moveaxis(strip, 1, 0), s)  # (10, n_other, c)
+        for i in range(len(s)):  # each row: a curve in the other direction
+            row = BSplineCurve(surface.degree[other], surface.knots[other], rows[i])
+            values = row.evaluate(t)
+            if strips.weights is not None:
+                values = values[:, :-1] / values[:, -1:]
+            at = lo + s[i] * (hi - lo)
+            uv = (np.full_like(t, at), t) if direction == 0 else (t, np.full_like(t, at))
+            assert np.allclose(values, surface.evaluate(*uv), atol=1e-12 * scale)
