@@ -48,10 +48,10 @@ def test_surface_mesh_is_exact_and_respects_knot_spans(seed, resolution, triangl
     assert mesh.patch_count == spans[0] * spans[1]
     # every vertex lies on the surface at its (u, v), with the evaluator's unit normal
     u, v = mesh.uv.T
-    np.testing.assert_allclose(mesh.vertices, surface.evaluate(u, v), atol=1e-12)
+    np.testing.assert_allclose(mesh.vertices, surface.evaluate(u, v), atol=1e-12, rtol=0)
     normals, degenerate, _ = surface.normals(u, v)
-    np.testing.assert_allclose(mesh.normals, normals, atol=1e-12)
-    np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1, atol=1e-12)
+    np.testing.assert_allclose(mesh.normals, normals, atol=1e-12, rtol=0)
+    np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1, atol=1e-12, rtol=0)
     assert not mesh.degenerate.any() and not degenerate.any()
     # every knot value is a sample line, and each face lies in the cell its patch index names
     for axis in range(2):
@@ -62,7 +62,15 @@ def test_surface_mesh_is_exact_and_respects_knot_spans(seed, resolution, triangl
         lo, hi = breaks[axis][span], breaks[axis][span + 1]
         assert np.all((face_uv[..., axis] >= lo[:, None]) & (face_uv[..., axis] <= hi[:, None]))
     assert np.array_equal(np.unique(mesh.patch), np.arange(mesh.patch_count))
-    # faces wind around S_u x S_v
+    # faces wind counter-clockwise in (u, v), i.e. around S_u x S_v
+    t = face_uv
+    assert np.all(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]) > 0)
+
+
+@pytest.mark.parametrize("triangles", [False, True])
+def test_surface_faces_wind_around_the_normal(triangles):
+    surface = random_surface(np.random.default_rng(12))
+    mesh = tess.tessellate_surface(surface, 6, triangles=triangles)
     corner_normals = mesh.normals[mesh.faces].mean(axis=1)
     assert np.all(np.einsum("ij,ij->i", face_normals(mesh), corner_normals) > 0)
 
@@ -71,39 +79,48 @@ def test_sample_parameters_put_a_line_on_every_knot():
     knots = [0, 0, 0, 0.25, 0.25, 0.7, 1, 1, 1]
     params, cell_span, count = tess.sample_parameters(knots, 2, 3)
     assert count == 3
-    np.testing.assert_allclose(params, [0, 1 / 12, 2 / 12, 0.25, 0.4, 0.55, 0.7, 0.8, 0.9, 1])
+    np.testing.assert_allclose(params, [0, 1 / 12, 2 / 12, 0.25, 0.4, 0.55, 0.7, 0.8, 0.9, 1],
+                               rtol=0, atol=1e-15)
     assert cell_span.tolist() == [0, 0, 0, 1, 1, 1, 2, 2, 2]
 
 
-def collapsed_dome(rational):
-    """A bicubic dome whose first row of control points (u = 0) is its apex: S_v = 0 there."""
+def collapsed_dome(rational, apex_end):
+    """A bicubic dome whose first (apex_end 0) or last (1) row of control points is its apex,
+    so S_v = 0 along u = apex_end."""
     angles = np.linspace(0, np.pi, 4)
     radius = np.array([0.0, 0.5, 0.9, 1.0])
     height = np.array([1.0, 1.0, 0.6, 0.0])
     points = np.stack([radius[:, None] * np.cos(angles), radius[:, None] * np.sin(angles),
                        np.broadcast_to(height[:, None], (4, 4))], axis=-1)
     weights = np.random.default_rng(5).uniform(0.5, 2, (4, 4)) if rational else None
+    if apex_end == 1:
+        points = points[::-1]
+        weights = None if weights is None else weights[::-1]
     knots = [0, 0, 0, 0, 1, 1, 1, 1]
     return BSplineSurface((3, 3), (knots, knots), points, weights, name="dome")
 
 
+@pytest.mark.parametrize("apex_end", [0, 1])
 @pytest.mark.parametrize("rational", [False, True])
-def test_collapsed_edge_gets_finite_limit_normals(rational):
-    surface = collapsed_dome(rational)
+def test_collapsed_edge_gets_finite_limit_normals(rational, apex_end):
+    surface = collapsed_dome(rational, apex_end)
     mesh = tess.tessellate_surface(surface, 6)
-    apex = mesh.uv[:, 0] == 0
+    apex = mesh.uv[:, 0] == apex_end
     assert apex.sum() == 7
     np.testing.assert_allclose(mesh.vertices[apex], np.broadcast_to([0, 0, 1], (7, 3)),
-                               atol=1e-15)
+                               atol=1e-15, rtol=0)
     su_sv = surface.derivatives(mesh.uv[apex, 0], mesh.uv[apex, 1], 1)
-    np.testing.assert_allclose(su_sv[0, 1], 0, atol=1e-12)  # the edge really is collapsed
+    np.testing.assert_allclose(su_sv[0, 1], 0, atol=1e-12, rtol=0)  # the edge is collapsed
     assert np.all(np.isfinite(mesh.normals)) and not mesh.degenerate.any()
-    np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1, atol=1e-12, rtol=0)
     # the apex normal is the limit of the normals just inside, along each v line
-    inner, _, _ = surface.normals(np.full(7, 1e-7), mesh.uv[apex, 1])
-    np.testing.assert_allclose(mesh.normals[apex], inner, atol=1e-5)
-    # the apex is smooth (the first two rows are coplanar): the limit normal is +z everywhere
-    np.testing.assert_allclose(mesh.normals[apex], np.broadcast_to([0, 0, 1], (7, 3)), atol=1e-12)
+    inside_u = np.full(7, 1e-7 if apex_end == 0 else 1 - 1e-7)
+    inner, _, _ = surface.normals(inside_u, mesh.uv[apex, 1])
+    np.testing.assert_allclose(mesh.normals[apex], inner, atol=1e-5, rtol=0)
+    # the apex is smooth (the first two rows are coplanar): the limit normal is +-z everywhere
+    sign = 1 if apex_end == 0 else -1
+    np.testing.assert_allclose(mesh.normals[apex], np.broadcast_to([0, 0, sign], (7, 3)),
+                               atol=1e-12, rtol=0)
 
 
 def test_teapot_merges_into_one_mesh_with_limit_normals_on_collapsed_edges():
@@ -112,7 +129,7 @@ def test_teapot_merges_into_one_mesh_with_limit_normals_on_collapsed_edges():
     mesh = tess.merge(parts)
     assert mesh.patch_count == 32 and np.array_equal(np.unique(mesh.patch), np.arange(32))
     assert len(mesh.vertices) == 32 * 25 and len(mesh.faces) == 32 * 16
-    np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1, atol=1e-12, rtol=0)
     assert not mesh.degenerate.any()
     collapsed = 0
     for number, (patch, part) in enumerate(zip(patches, parts)):
@@ -125,7 +142,7 @@ def test_teapot_merges_into_one_mesh_with_limit_normals_on_collapsed_edges():
                                        np.linalg.norm(first[0, 1], axis=1)) < 1e-12)
         # every normal, on collapsed edges too, is the limit of the normals just inside
         inner, _, _ = patch.normals(np.clip(u, 1e-7, 1 - 1e-7), np.clip(v, 1e-7, 1 - 1e-7))
-        np.testing.assert_allclose(part.normals, inner, atol=1e-5)
+        np.testing.assert_allclose(part.normals, inner, atol=1e-5, rtol=0)
     assert collapsed >= 10  # the lid top and the bottom have collapsed edges
 
 
@@ -147,9 +164,9 @@ def test_triangular_mesh_is_exact(resolution):
     u, v = mesh.uv.T
     np.testing.assert_allclose(np.sort(np.round(u * r + v * r * (r + 1))),
                                np.sort([i + j * (r + 1) for i in range(r + 1)
-                                        for j in range(r + 1 - i)]), atol=1e-9)
-    np.testing.assert_allclose(mesh.vertices, patch.evaluate(u, v), atol=1e-12)
-    np.testing.assert_allclose(mesh.normals, patch.normals(u, v)[0], atol=1e-12)
+                                        for j in range(r + 1 - i)]), atol=1e-9, rtol=0)
+    np.testing.assert_allclose(mesh.vertices, patch.evaluate(u, v), atol=1e-12, rtol=0)
+    np.testing.assert_allclose(mesh.normals, patch.normals(u, v)[0], atol=1e-12, rtol=0)
     assert mesh.inside.all() and np.all(mesh.patch == 0)
     assert np.all(np.einsum("ij,ij->i", face_normals(mesh), mesh.normals[mesh.faces].mean(1)) > 0)
     # the triangles tile the domain: their (u, v) areas add up to 1/2, none is flipped
@@ -167,7 +184,7 @@ def test_trimmed_triangular_mesh_drops_triangles_outside():
     np.testing.assert_array_equal(mesh.inside, u >= v - 1e-12)
     assert np.array_equal(np.unique(mesh.faces), np.arange(len(mesh.vertices)))  # all used
     assert np.all(mesh.inside[mesh.faces].any(axis=1))
-    np.testing.assert_allclose(mesh.vertices, patch.evaluate(u, v), atol=1e-12)
+    np.testing.assert_allclose(mesh.vertices, patch.evaluate(u, v), atol=1e-12, rtol=0)
     # a full triangle is dropped exactly when all its vertices are outside
     full_u, full_v = full.uv[full.faces][..., 0], full.uv[full.faces][..., 1]
     kept = np.any(full_u >= full_v - 1e-12, axis=1)

@@ -116,14 +116,15 @@ def test_planar_degree2_triangle_is_the_affine_map():
     u, v = random_uv(np.random.default_rng(2), 200)
     ders = patch.derivatives(u, v, 2)
     expected = np.outer(u, a) + np.outer(v, b) + np.outer(1 - u - v, c)
-    np.testing.assert_allclose(ders[0, 0], expected, atol=TOL)
-    np.testing.assert_allclose(ders[1, 0], np.broadcast_to(a - c, (200, 3)), atol=TOL)
-    np.testing.assert_allclose(ders[0, 1], np.broadcast_to(b - c, (200, 3)), atol=TOL)
+    np.testing.assert_allclose(ders[0, 0], expected, atol=TOL, rtol=0)
+    np.testing.assert_allclose(ders[1, 0], np.broadcast_to(a - c, (200, 3)), atol=TOL, rtol=0)
+    np.testing.assert_allclose(ders[0, 1], np.broadcast_to(b - c, (200, 3)), atol=TOL, rtol=0)
     for k, l in ((2, 0), (1, 1), (0, 2)):
-        np.testing.assert_allclose(ders[k, l], 0, atol=TOL)
+        np.testing.assert_allclose(ders[k, l], 0, atol=TOL, rtol=0)
     normals, degenerate = patch.normals(u, v)
     n = np.cross(a - c, b - c)
-    np.testing.assert_allclose(normals, np.broadcast_to(n / np.linalg.norm(n), (200, 3)), atol=TOL)
+    np.testing.assert_allclose(normals, np.broadcast_to(n / np.linalg.norm(n), (200, 3)),
+                               atol=TOL, rtol=0)
     assert not degenerate.any()
 
 
@@ -138,7 +139,7 @@ def test_bastl_example1_control_points_from_power_form():
                                                           / 15)
     expected = [[1, 0, 0], [1 / 2, 2 / 5, 1 / 5], [0, 1, 0], [9 / 10, 1 / 5, 7 / 10],
                 [5 / 6, 1, -7 / 15], [1, 1, -1 / 5]]
-    np.testing.assert_allclose(tri.power_to_bernstein(power), expected, atol=1e-15)
+    np.testing.assert_allclose(tri.power_to_bernstein(power), expected, atol=1e-15, rtol=0)
 
 
 def test_bastl_example2_map_and_derivatives():
@@ -146,18 +147,19 @@ def test_bastl_example2_map_and_derivatives():
     u, v = random_uv(np.random.default_rng(3), 500)
     ders = patch.derivatives(u, v, 2)
     zero, one = np.zeros_like(u), np.ones_like(u)
-    exact = {(0, 0): (u, u * u + v, v * v), (1, 0): (one, 2 * u, zero), (0, 1): (zero, one, 2 * v),
-             (2, 0): (zero, 2 * one, zero), (1, 1): (zero, zero, zero), (0, 2): (zero, zero, 2 * one)}
+    exact = {(0, 0): (u, u * u + v, v * v), (1, 0): (one, 2 * u, zero),
+             (0, 1): (zero, one, 2 * v), (2, 0): (zero, 2 * one, zero),
+             (1, 1): (zero, zero, zero), (0, 2): (zero, zero, 2 * one)}
     for (k, l), value in exact.items():
-        np.testing.assert_allclose(ders[k, l], np.column_stack(value), atol=TOL)
+        np.testing.assert_allclose(ders[k, l], np.column_stack(value), atol=TOL, rtol=0)
     # orientation: a_u x a_v = (4uv, -2v, 1)
     normals, _ = patch.normals(u, v)
     n = np.column_stack([4 * u * v, -2 * v, one])
-    np.testing.assert_allclose(normals, n / np.linalg.norm(n, axis=1)[:, None], atol=TOL)
+    np.testing.assert_allclose(normals, n / np.linalg.norm(n, axis=1)[:, None], atol=TOL, rtol=0)
     # the power form conversion agrees with the hand-made control points
     power = np.zeros((3, 3, 3))
     power[1, 0, 0] = power[2, 0, 1] = power[0, 1, 1] = power[0, 2, 2] = 1
-    np.testing.assert_allclose(tri.power_to_bernstein(power), patch.points, atol=1e-15)
+    np.testing.assert_allclose(tri.power_to_bernstein(power), patch.points, atol=1e-15, rtol=0)
 
 
 @given(degree=st.integers(1, 5), seed=st.integers(0, 2**32 - 1))
@@ -169,7 +171,8 @@ def test_polynomial_map_and_derivatives_up_to_order3(degree, seed):
     ders = patch.derivatives(u, v, 3)
     for k in range(4):
         for l in range(4 - k):
-            np.testing.assert_allclose(ders[k, l], power_eval(power, u, v, k, l), atol=1e-11)
+            np.testing.assert_allclose(ders[k, l], power_eval(power, u, v, k, l),
+                                       atol=1e-11, rtol=0)
 
 
 @given(degree=st.integers(1, 5))
@@ -178,8 +181,8 @@ def test_linear_precision(degree):
     idx = tri.canonical_indices(degree)
     patch = TriangularBezier(degree, idx, idx[:, :2] / degree)
     u, v = random_uv(np.random.default_rng(degree), 100)
-    np.testing.assert_allclose(patch.evaluate(u, v), np.column_stack([u, v]), atol=TOL)
-    np.testing.assert_allclose(tri.bernstein_values(degree, u, v).sum(axis=1), 1, atol=TOL)
+    np.testing.assert_allclose(patch.evaluate(u, v), np.column_stack([u, v]), atol=TOL, rtol=0)
+    np.testing.assert_allclose(tri.bernstein_values(degree, u, v).sum(axis=1), 1, atol=TOL, rtol=0)
 
 
 def test_vectorised_shapes():
@@ -234,13 +237,14 @@ def test_rational_sphere_patch_is_exact():
     assert patch.rational and np.all(patch.weights > 0)
     u, v = random_uv(np.random.default_rng(6), 300)
     ders = patch.derivatives(u, v, 2)
-    np.testing.assert_allclose(np.linalg.norm(ders[0, 0], axis=1), 1, atol=TOL)
+    np.testing.assert_allclose(np.linalg.norm(ders[0, 0], axis=1), 1, atol=TOL, rtol=0)
     for kl, value in exact(u, v).items():
-        np.testing.assert_allclose(ders[kl], value, atol=1e-11)
+        np.testing.assert_allclose(ders[kl], value, atol=1e-11, rtol=0)
     normals, degenerate = patch.normals(u, v)
     side = np.einsum("ij,ij->i", normals, ders[0, 0])
     assert not degenerate.any()
-    np.testing.assert_allclose(np.abs(side), 1, atol=1e-10)  # normal = +- position on a sphere
+    # normal = +- position on a sphere
+    np.testing.assert_allclose(np.abs(side), 1, atol=1e-10, rtol=0)
     assert np.all(np.sign(side) == np.sign(side[0]))
 
 
@@ -259,7 +263,7 @@ def test_rational_quotient_rule_matches_finite_differences(degree, seed):
     scale = 1 + np.abs(ders).max()
     for got, fd in ((ders[1, 0], fd_u), (ders[0, 1], fd_v), (ders[2, 0], fd_uu_uv[1, 0]),
                     (ders[1, 1], fd_uu_uv[0, 1]), (ders[0, 2], fd_vv)):
-        np.testing.assert_allclose(got, fd, atol=1e-7 * scale)
+        np.testing.assert_allclose(got, fd, atol=1e-7 * scale, rtol=0)
 
 
 @given(degree=st.integers(1, 5), seed=st.integers(0, 2**32 - 1))
@@ -270,7 +274,7 @@ def test_equal_weights_give_the_polynomial_patch(degree, seed):
     assert doubled.rational and not polynomial.rational
     u, v = random_uv(rng, 30)
     np.testing.assert_allclose(doubled.derivatives(u, v, 2), polynomial.derivatives(u, v, 2),
-                               atol=1e-12 * (1 + np.abs(polynomial.points).max()))
+                               atol=1e-12 * (1 + np.abs(polynomial.points).max()), rtol=0)
 
 
 @given(degree=st.integers(1, 5), seed=st.integers(0, 2**32 - 1))
@@ -280,7 +284,8 @@ def test_corners_interpolate_corner_points(degree, seed):
     corners = patch.evaluate(np.array([1.0, 0, 0]), np.array([0.0, 1, 0]))
     expected = [patch.control_point(n, 0, 0), patch.control_point(0, n, 0),
                 patch.control_point(0, 0, n)]
-    np.testing.assert_allclose(corners, expected, atol=TOL * (1 + np.abs(patch.points).max()))
+    np.testing.assert_allclose(corners, expected,
+                               atol=TOL * (1 + np.abs(patch.points).max()), rtol=0)
 
 
 # ------------------------------------------------------------------ blossoming and subdivision
@@ -295,10 +300,12 @@ def assert_piece_reproduces(parent, piece, triangle, rng, orientation=True):
     s, t = random_uv(rng, 40)
     pu, pv = mapped(triangle, s, t)
     scale = 1 + np.abs(parent.points).max()
-    np.testing.assert_allclose(piece.evaluate(s, t), parent.evaluate(pu, pv), atol=1e-11 * scale)
-    np.testing.assert_allclose(piece.meta["domain_triangle"], triangle, atol=1e-15)
+    np.testing.assert_allclose(piece.evaluate(s, t), parent.evaluate(pu, pv),
+                               atol=1e-11 * scale, rtol=0)
+    np.testing.assert_allclose(piece.meta["domain_triangle"], triangle, atol=1e-15, rtol=0)
     if orientation:
-        np.testing.assert_allclose(piece.normals(s, t)[0], parent.normals(pu, pv)[0], atol=1e-8)
+        np.testing.assert_allclose(piece.normals(s, t)[0], parent.normals(pu, pv)[0],
+                                   atol=1e-8, rtol=0)
 
 
 @given(degree=st.integers(1, 5), seed=st.integers(0, 2**32 - 1))
@@ -377,14 +384,14 @@ def test_degree_elevation_leaves_the_patch_unchanged(degree, seed, times):
     u, v = random_uv(rng, 40)
     scale = 1 + np.abs(patch.derivatives(u, v, 2)).max()
     np.testing.assert_allclose(raised.derivatives(u, v, 2), patch.derivatives(u, v, 2),
-                               atol=1e-11 * scale)
+                               atol=1e-11 * scale, rtol=0)
 
 
 def test_elevated_linear_patch_has_evenly_spaced_points():
     """Degree elevation of the identity map (linear precision) gives the points (i, j)/(n+1)."""
     idx = tri.canonical_indices(1)
     raised = TriangularBezier(1, idx, idx[:, :2].astype(float)).elevate(3)
-    np.testing.assert_allclose(raised.points, raised.indices[:, :2] / 4, atol=1e-15)
+    np.testing.assert_allclose(raised.points, raised.indices[:, :2] / 4, atol=1e-15, rtol=0)
 
 
 # ------------------------------------------------------------------ trim
@@ -405,7 +412,7 @@ def test_trim_inequalities_give_the_exact_region():
     expected = (u >= v) & ((u - 1 / 3) ** 2 + (v - 1 / 3) ** 2 <= 0.1)
     assert 100 < expected.sum() < 1900
     np.testing.assert_array_equal(patch.inside(u, v, tolerance=0), expected)
-    np.testing.assert_allclose(patch.trim_values(u, v)[0], u - v, atol=TOL)
+    np.testing.assert_allclose(patch.trim_values(u, v)[0], u - v, atol=TOL, rtol=0)
     outside = np.array([-0.1, 0.6, 0.5]), np.array([0.2, 0.6, -0.01])
     assert not patch.inside(*outside).any()
     assert patch.trim[1].to_json()["indices"] == tri.canonical_indices(2).tolist()
@@ -420,10 +427,11 @@ def test_trim_follows_restriction_and_elevation(seed):
     piece = patch.split_at(0.3, 0.4)[2]
     s, t = random_uv(rng, 100)
     pu, pv = mapped(piece.meta["domain_triangle"], s, t)
-    np.testing.assert_allclose(piece.trim_values(s, t), patch.trim_values(pu, pv), atol=1e-12)
-    np.testing.assert_allclose(patch.elevate().trim_values(s, t), patch.trim_values(s, t))
+    np.testing.assert_allclose(piece.trim_values(s, t), patch.trim_values(pu, pv),
+                               atol=1e-12, rtol=0)
+    np.testing.assert_allclose(patch.elevate().trim_values(s, t), patch.trim_values(s, t), rtol=0)
     np.testing.assert_allclose(patch.trim[0].elevate().values(s, t), patch.trim[0].values(s, t),
-                               atol=1e-12)
+                               atol=1e-12, rtol=0)
 
 
 def test_normals_need_3d_points():
@@ -437,7 +445,7 @@ def test_power_form_in_a_higher_degree():
     power = random_power(rng, 2)
     patch = TriangularBezier.canonical(4, tri.power_to_bernstein(power, degree=4))
     u, v = random_uv(rng, 50)
-    np.testing.assert_allclose(patch.evaluate(u, v), power_eval(power, u, v), atol=TOL)
+    np.testing.assert_allclose(patch.evaluate(u, v), power_eval(power, u, v), atol=TOL, rtol=0)
     with pytest.raises(InputError):
         tri.power_to_bernstein(power, degree=1)
 
@@ -462,4 +470,4 @@ def test_collapsed_edge_gets_the_limit_normal(edge):
     assert not degenerate.any() and np.all(np.isfinite(normals))
     h = 1e-6
     inner_u, inner_v = u + h * (1 / 3 - u), v + h * (1 / 3 - v)
-    np.testing.assert_allclose(normals, patch.normals(inner_u, inner_v)[0], atol=1e-4)
+    np.testing.assert_allclose(normals, patch.normals(inner_u, inner_v)[0], atol=1e-4, rtol=0)
