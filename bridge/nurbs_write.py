@@ -42,19 +42,14 @@ def surface_object(entity, name=None, collection=None):
     if modes is None:
         return None
     mode_u, mode_v = modes
-    data = bpy.data.curves.new(name or entity.name, "SURFACE")
-    obj = bpy.data.objects.new(name or entity.name, data)
-    (collection or bpy.context.scene.collection).objects.link(obj)
-    spline = data.splines.new("NURBS")
-    spline.points.add(mode_u.count - 1)
+    obj = _new_object(name or entity.name, "SURFACE", collection)
+    obj.data.splines.new("NURBS").points.add(mode_u.count - 1)
     _add_rows(obj, mode_v.count - 1)
-    spline = data.splines[0]
-    net = entity.homogeneous()[:mode_u.count, :mode_v.count]
-    co = np.concatenate([net[..., :3] / net[..., 3:], net[..., 3:]], axis=2)
+    spline = obj.data.splines[0]
+    co = _blender_points(entity)[:mode_u.count, :mode_v.count]
     # spline.points runs u fastest: index v * point_count_u + u.
     spline.points.foreach_set("co", co.transpose(1, 0, 2).ravel())
     _set_modes(spline, modes, _resolutions(entity))
-    data.update_tag()
     return obj
 
 
@@ -64,20 +59,31 @@ def curve_object(entity, name=None, collection=None):
     if modes is None:
         return None
     (mode,) = modes
-    data = bpy.data.curves.new(name or entity.name, "CURVE")
-    data.dimensions = "3D"
-    obj = bpy.data.objects.new(name or entity.name, data)
-    (collection or bpy.context.scene.collection).objects.link(obj)
-    spline = data.splines.new("NURBS")
+    obj = _new_object(name or entity.name, "CURVE", collection)
+    spline = obj.data.splines.new("NURBS")
     spline.points.add(mode.count - 1)
-    hom = entity.homogeneous()[:mode.count]
-    points = np.zeros((mode.count, 4))
-    dim = hom.shape[1] - 1
-    points[:, :dim] = hom[:, :dim] / hom[:, dim:]
-    points[:, 3] = hom[:, dim]
-    spline.points.foreach_set("co", points.ravel())
+    spline.points.foreach_set("co", _blender_points(entity)[:mode.count].ravel())
     _set_modes(spline, modes, _resolutions(entity))
     return obj
+
+
+def _new_object(name, kind, collection):
+    """A new object with empty SURFACE or (3D) CURVE data, linked to collection or the scene."""
+    data = bpy.data.curves.new(name, kind)
+    if kind == "CURVE":
+        data.dimensions = "3D"
+    obj = bpy.data.objects.new(name, data)
+    (collection or bpy.context.scene.collection).objects.link(obj)
+    return obj
+
+
+def _blender_points(spline):
+    """Control points as Blender's co = (x, y, z, w): Euclidean points (2D: z = 0), weight."""
+    points = spline.points
+    co = np.zeros(points.shape[:-1] + (4,))
+    co[..., :points.shape[-1]] = points
+    co[..., 3] = 1.0 if spline.weights is None else spline.weights
+    return co
 
 
 def _add_rows(obj, rows):
@@ -131,11 +137,8 @@ def _resolutions(entity):
 
 def polyline_object(name, points, collection=None):
     """A new CURVE object with one POLY spline through `points` (n, 2 or 3)."""
-    data = bpy.data.curves.new(name, "CURVE")
-    data.dimensions = "3D"
-    obj = bpy.data.objects.new(name, data)
-    (collection or bpy.context.scene.collection).objects.link(obj)
-    spline = data.splines.new("POLY")
+    obj = _new_object(name, "CURVE", collection)
+    spline = obj.data.splines.new("POLY")
     spline.points.add(len(points) - 1)
     co = np.zeros((len(points), 4))
     co[:, :points.shape[1]] = points
