@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from offset_inspector.core import bpt, tessellate as tess, triangular as tri
+from offset_inspector.core import bezier, bpt, knot_ops, tessellate as tess, triangular as tri
 from offset_inspector.core.bspline import BSplineSurface
 
 from ..conftest import TEAPOT
@@ -73,6 +73,22 @@ def test_surface_faces_wind_around_the_normal(triangles):
     mesh = tess.tessellate_surface(surface, 6, triangles=triangles)
     corner_normals = mesh.normals[mesh.faces].mean(axis=1)
     assert np.all(np.einsum("ij,ij->i", face_normals(mesh), corner_normals) > 0)
+
+
+def test_patch_index_is_the_bezier_piece_of_knot_ops():
+    """Face f's vertices are points of Bezier piece patch[f] of knot_ops.bezier_pieces, at their
+    (u, v) mapped onto that piece's parameter intervals."""
+    surface = random_surface(np.random.default_rng(13), rational=False)
+    mesh = tess.tessellate_surface(surface, 3)
+    pieces = knot_ops.bezier_pieces(surface)
+    spans_v = pieces.points.shape[1]
+    for face, patch in zip(mesh.faces, mesh.patch):
+        iu, iv = divmod(patch, spans_v)
+        (u0, u1), (v0, v1) = pieces.intervals[0][iu], pieces.intervals[1][iv]
+        u, v = mesh.uv[face].T
+        local = bezier.evaluate_patch(pieces.points[iu, iv], (u - u0) / (u1 - u0),
+                                      (v - v0) / (v1 - v0))
+        np.testing.assert_allclose(local, mesh.vertices[face], atol=1e-12, rtol=0)
 
 
 def test_sample_parameters_put_a_line_on_every_knot():
