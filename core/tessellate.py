@@ -116,7 +116,7 @@ def tessellate_triangular(patch, resolution=8):
     edge. With a trim, triangles with no vertex inside are dropped (and vertices nobody uses);
     `inside` marks the vertices inside the trim region."""
     i, j, faces = barycentric_grid(resolution)
-    u, v = i / resolution, j / resolution
+    u, v = i / int(resolution), j / int(resolution)
     points = patch.evaluate(u, v)
     normals, degenerate = patch.normals(u, v)
     inside = patch.inside(u, v)
