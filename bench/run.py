@@ -8,14 +8,11 @@ ROOT = HERE.parent
 
 
 def load_package():
-    """Load the repository root as the package `offset_inspector` (as tests/conftest.py does)."""
-    if "offset_inspector" in sys.modules:
-        return
-    spec = importlib.util.spec_from_file_location(
-        "offset_inspector", ROOT / "__init__.py", submodule_search_locations=[str(ROOT)])
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["offset_inspector"] = module
-    spec.loader.exec_module(module)
+    """Load the repository root as the package `offset_inspector` (__main__.py's loader)."""
+    spec = importlib.util.spec_from_file_location("offset_inspector_main", ROOT / "__main__.py")
+    main_module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(main_module)
+    main_module.load_package()
 
 
 def main(selected=()):

@@ -3,6 +3,7 @@ import bpy
 
 from ..bridge import nurbs_read
 from ..core.errors import InputError
+from .common import ObjectModeOnly
 
 NOTHING_SELECTED = ("Select one or more NURBS surface or curve objects (SURFACE or CURVE) "
                     "to convert")
@@ -12,18 +13,11 @@ def convertible_selection(context):
     return [o for o in context.selected_objects if o.type in nurbs_read.CONVERTIBLE_TYPES]
 
 
-class OFFSET_INSPECTOR_OT_convert(bpy.types.Operator):
+class OFFSET_INSPECTOR_OT_convert(ObjectModeOnly, bpy.types.Operator):
     """Rebuild every spline of the selected NURBS objects exactly in the engine (world space) and keep the data on each object"""
     bl_idname = "offset_inspector.convert"
     bl_label = "Convert NURBS"
     bl_options = {'REGISTER', 'UNDO'}
-
-    @classmethod
-    def poll(cls, context):
-        if context.mode != 'OBJECT':
-            cls.poll_message_set("Switch to Object Mode")
-            return False
-        return True
 
     def execute(self, context):
         objects = convertible_selection(context)

@@ -12,6 +12,7 @@ from bpy_extras.io_utils import ImportHelper
 from ..bridge import mesh_write, nurbs_read, nurbs_write
 from ..core import exchange, tessellate
 from ..core.errors import InputError
+from .common import ObjectModeOnly
 
 SURFACE_RESOLUTION = 8      # mesh samples per knot span of a surface Blender cannot hold
 TRIANGLE_RESOLUTION = 16    # mesh samples per edge of a triangular patch
@@ -49,7 +50,7 @@ def builder(entity):
     return None
 
 
-class OFFSET_INSPECTOR_OT_import_json(bpy.types.Operator, ImportHelper):
+class OFFSET_INSPECTOR_OT_import_json(ObjectModeOnly, bpy.types.Operator, ImportHelper):
     """Import surfaces and curves from an Offset Inspector JSON file (exact NURBS where Blender can hold them, meshes otherwise)"""
     bl_idname = "offset_inspector.import_json"
     bl_label = "Import JSON"
@@ -57,13 +58,6 @@ class OFFSET_INSPECTOR_OT_import_json(bpy.types.Operator, ImportHelper):
 
     filename_ext = ".json"
     filter_glob: StringProperty(default="*.json", options={'HIDDEN'})
-
-    @classmethod
-    def poll(cls, context):
-        if context.mode != 'OBJECT':
-            cls.poll_message_set("Switch to Object Mode")
-            return False
-        return True
 
     def execute(self, context):
         try:

@@ -14,13 +14,11 @@ settings.load_profile("ci")
 
 
 def _load_package():
-    if "offset_inspector" in sys.modules:
-        return
-    spec = importlib.util.spec_from_file_location(
-        "offset_inspector", ROOT / "__init__.py", submodule_search_locations=[str(ROOT)])
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["offset_inspector"] = module
-    spec.loader.exec_module(module)
+    """The same loader `python <repo> ...` uses (__main__.py), so tests import what users run."""
+    spec = importlib.util.spec_from_file_location("offset_inspector_main", ROOT / "__main__.py")
+    main = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(main)
+    main.load_package()
 
 
 _load_package()
