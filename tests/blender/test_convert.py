@@ -15,6 +15,8 @@ import re
 import numpy as np
 import pytest
 
+from ..support import world_vertices
+
 FLAGS = list(itertools.product([False, True], repeat=3))  # (endpoint, bezier, cyclic)
 TOLERANCE = 1e-5
 
@@ -90,16 +92,6 @@ def primitive(bpy, kind, cuts=0):
         bpy.ops.curve.subdivide(number_cuts=cuts)
         bpy.ops.object.mode_set(mode="OBJECT")
     return obj
-
-
-def world_vertices(obj, depsgraph):
-    evaluated = obj.evaluated_get(depsgraph)
-    mesh = evaluated.to_mesh()
-    co = np.zeros(len(mesh.vertices) * 3)
-    mesh.vertices.foreach_get("co", co)
-    evaluated.to_mesh_clear()
-    matrix = np.array(obj.matrix_world)
-    return co.reshape(-1, 3) @ matrix[:3, :3].T + matrix[:3, 3]
 
 
 def relative_error(engine, blender):

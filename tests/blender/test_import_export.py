@@ -11,6 +11,8 @@ import re
 import numpy as np
 import pytest
 
+from ..support import world_vertices
+
 TOLERANCE = 1e-5
 
 
@@ -44,17 +46,6 @@ def nurbs_scene(bpy, rng):
     objects.append(bpy.context.object)
     bpy.context.view_layer.update()
     return objects
-
-
-def world_vertices(obj):
-    import bpy
-    evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
-    mesh = evaluated.to_mesh()
-    co = np.zeros(len(mesh.vertices) * 3)
-    mesh.vertices.foreach_get("co", co)
-    evaluated.to_mesh_clear()
-    matrix = np.array(obj.matrix_world)
-    return co.reshape(-1, 3) @ matrix[:3, :3].T + matrix[:3, 3]
 
 
 def assert_same_points(a, b):

@@ -7,21 +7,12 @@ from offset_inspector.core import primitives
 from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 
-
-def random_knots(rng, p, n):
-    inner = np.sort(rng.choice([0.2, 0.35, 0.5, 0.65, 0.8], size=n - p - 1))
-    if n - p - 1 and np.max(np.unique(inner, return_counts=True)[1]) > p:
-        inner = np.linspace(0, 1, n - p + 1)[1:-1]
-    return np.r_[np.zeros(p + 1), inner, np.ones(p + 1)]
+from .. import support
 
 
 def random_surface(seed, rational=True):
     rng = np.random.default_rng(seed)
-    p, q = rng.integers(1, 6, size=2)
-    nu, nv = p + 1 + rng.integers(0, 5), q + 1 + rng.integers(0, 5)
-    weights = rng.uniform(0.3, 3.0, (nu, nv)) if rational else None
-    return BSplineSurface((p, q), (random_knots(rng, p, nu), random_knots(rng, q, nv)),
-                          rng.normal(size=(nu, nv, 3)), weights)
+    return support.random_surface(rng, rng.integers(1, 6, size=2), rational, extra=5)
 
 
 def test_circle_is_exact():

@@ -8,38 +8,9 @@ from offset_inspector.core import bezier, knot_ops
 from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 
+from ..support import random_curve, random_surface
+
 seeds = st.integers(0, 2**32 - 1)
-
-
-def random_knots(rng, p, n, clamped):
-    """Knots of n points on the domain [0, 1]: interior knots repeated up to p times; ends
-    clamped, or outer knots outside [0, 1] (sometimes partly at the ends)."""
-    inner, left = [], n - p - 1
-    while left > 0:
-        mult = min(int(rng.integers(1, p + 1)), left)
-        inner += [rng.uniform(0.02, 0.98)] * mult
-        left -= mult
-    if clamped:
-        outer_left, outer_right = np.zeros(p), np.ones(p)
-    else:
-        outer_left = np.where(rng.random(p) < 0.3, 0.0, rng.uniform(-1, 0, p))
-        outer_right = np.where(rng.random(p) < 0.3, 1.0, rng.uniform(1, 2, p))
-    return np.sort(np.r_[outer_left, 0.0, inner, 1.0, outer_right])
-
-
-def random_curve(rng, degree, rational, clamped, dim=None):
-    n = degree + 1 + int(rng.integers(0, 6))
-    dim = dim or int(rng.integers(1, 5))
-    weights = rng.uniform(0.3, 3.0, n) if rational else None
-    return BSplineCurve(degree, random_knots(rng, degree, n, clamped),
-                        rng.normal(size=(n, dim)) * 10 ** rng.uniform(-2, 2), weights)
-
-
-def random_surface(rng, degrees, rational, clamped):
-    shape = [p + 1 + int(rng.integers(0, 4)) for p in degrees]
-    knots = [random_knots(rng, p, n, clamped) for p, n in zip(degrees, shape)]
-    weights = rng.uniform(0.3, 3.0, shape) if rational else None
-    return BSplineSurface(degrees, knots, rng.normal(size=shape + [3]), weights)
 
 
 @st.composite

@@ -1,0 +1,49 @@
+"""Random splines for the property tests (one generator, shared by the test modules)."""
+import numpy as np
+
+from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
+
+
+def random_knots(rng, p, n, clamped=True):
+    """Knots of n points on the domain [0, 1]: interior knots repeated up to p times; ends
+    clamped, or outer knots outside [0, 1] (sometimes partly at the ends)."""
+    inner, left = [], n - p - 1
+    while left > 0:
+        mult = min(int(rng.integers(1, p + 1)), left)
+        inner += [rng.uniform(0.02, 0.98)] * mult
+        left -= mult
+    if clamped:
+        outer_left, outer_right = np.zeros(p), np.ones(p)
+    else:
+        outer_left = np.where(rng.random(p) < 0.3, 0.0, rng.uniform(-1, 0, p))
+        outer_right = np.where(rng.random(p) < 0.3, 1.0, rng.uniform(1, 2, p))
+    return np.sort(np.r_[outer_left, 0.0, inner, 1.0, outer_right])
+
+
+def random_curve(rng, degree, rational, clamped=True, dim=None):
+    n = degree + 1 + int(rng.integers(0, 6))
+    dim = dim or int(rng.integers(1, 5))
+    weights = rng.uniform(0.3, 3.0, n) if rational else None
+    return BSplineCurve(degree, random_knots(rng, degree, n, clamped),
+                        rng.normal(size=(n, dim)) * 10 ** rng.uniform(-2, 2), weights)
+
+
+def random_surface(rng, degrees, rational, clamped=True, extra=4):
+    """Random points (normal distribution), up to `extra` points beyond degree + 1 a side."""
+    shape = [p + 1 + int(rng.integers(0, extra)) for p in degrees]
+    knots = [random_knots(rng, p, n, clamped) for p, n in zip(degrees, shape)]
+    weights = rng.uniform(0.3, 3.0, shape) if rational else None
+    return BSplineSurface(degrees, knots, rng.normal(size=shape + [3]), weights)
+
+
+def world_vertices(obj, depsgraph=None):
+    """Blender's own tessellation of an object, in world space (needs bpy)."""
+    import bpy
+    depsgraph = depsgraph or bpy.context.evaluated_depsgraph_get()
+    evaluated = obj.evaluated_get(depsgraph)
+    mesh = evaluated.to_mesh()
+    co = np.zeros(len(mesh.vertices) * 3)
+    mesh.vertices.foreach_get("co", co)
+    evaluated.to_mesh_clear()
+    matrix = np.array(obj.matrix_world)
+    return co.reshape(-1, 3) @ matrix[:3, :3].T + matrix[:3, 3]
