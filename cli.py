@@ -49,6 +49,16 @@ def positive_float(text):
 positive_float.__name__ = "positive number"
 
 
+def grid_size(text):
+    m, n = (int(part) for part in text.lower().split("x"))
+    if m < 1 or n < 1:
+        raise ValueError(text)
+    return m, n
+
+
+grid_size.__name__ = "MxN grid"
+
+
 def build_parser():
     parser = _Parser(prog=PROG, allow_abbrev=False,
                      description="Offset Inspector batch command (DESIGN.md, 'Batch command').")
@@ -60,9 +70,19 @@ def build_parser():
 
     offset = subs.add_parser("offset", help="offset every entity of a file")
     offset.add_argument("input", metavar="IN.json|IN.blend")
-    offset.add_argument("--method", required=True, choices=("elber", "pair", "exact"))
+    offset.add_argument("--method", required=True,
+                        choices=("elber", "pair", "exact", "farouki", "hoschek", "independent"))
     offset.add_argument("--distance", required=True, type=finite_float, metavar="D")
     offset.add_argument("--tolerance", type=positive_float, metavar="T")
+    offset.add_argument("--distance-field", metavar="FILE",
+                        help="variable distance: a JSON file holding one bspline_scalar entity")
+    offset.add_argument("--fit", choices=("polygon", "interpolate"),
+                        help="elber: how the approximation is made (default: fewer points)")
+    offset.add_argument("--no-trim", action="store_true", help="elber: keep the curve loops")
+    offset.add_argument("--angle-tolerance", type=positive_float, metavar="DEG",
+                        help="pair: angle tolerance in degrees")
+    offset.add_argument("--grid", type=grid_size, metavar="MxN",
+                        help="exact: the spline grid of the quadratic approximation")
     offset.add_argument("-o", "--output", required=True, metavar="OUT.json")
 
     diagnose = subs.add_parser("diagnose", help="meshes with oi_* attributes and report.json")
@@ -117,9 +137,9 @@ def _import_bpy():
     return bpy
 
 
-def run_convert(args):
-    from .core import exchange
-    blend = _require_blend(args.input)
+def blend_entities(path):
+    """Every NURBS spline of the surface / curve objects of a .blend, as engine entities."""
+    blend = _require_blend(path)
     bpy = _import_bpy()
     from .bridge import nurbs_read
     try:
@@ -133,8 +153,44 @@ def run_convert(args):
             entities.extend(nurbs_read.entities_from_object(obj))
     if not entities:
         raise InputError(f"{blend}: holds no NURBS surface or curve object")
+    return entities
+
+
+def read_entities(path):
+    """Entities of an exchange JSON file or of a .blend (converted)."""
+    from .core import exchange
+    if str(path).lower().endswith(".blend"):
+        return blend_entities(path)
+    if not pathlib.Path(path).is_file():
+        raise InputError(f"{path}: no such file")
+    return exchange.read(path)
+
+
+def run_convert(args):
+    from .core import exchange
+    entities = blend_entities(args.input)
     exchange.write(args.output, entities)
     print(f"{PROG}: wrote {len(entities)} entities to {args.output}")
+    return EXIT_OK
+
+
+def run_offset(args):
+    from .core import exchange, offset
+    entities = read_entities(args.input)
+    field = None
+    if args.distance_field:
+        fields = [e for e in read_entities(args.distance_field) if e.kind == "bspline_scalar"]
+        if len(fields) != 1:
+            raise InputError(f"{args.distance_field}: must hold exactly one bspline_scalar entity")
+        field = fields[0]
+    results = offset.offset(entities, args.method, args.distance, args.tolerance,
+                            fit=args.fit, trim=False if args.no_trim else None,
+                            distance_field=field, angle_tolerance=args.angle_tolerance,
+                            grid=args.grid)
+    exchange.write(args.output, results)
+    print(f"{PROG}: wrote {len(results)} entities to {args.output}")
+    for line in offset.summary_lines(results):
+        print(f"{PROG}: {line}")
     return EXIT_OK
 
 
@@ -151,7 +207,7 @@ def not_available(args):
 
 
 COMMANDS = {"convert": run_convert, "demo": run_demo,
-            "offset": not_available, "diagnose": not_available, "render": not_available}
+            "offset": run_offset, "diagnose": not_available, "render": not_available}
 
 
 def _fail(reason):

@@ -10,3 +10,24 @@ class ObjectModeOnly:
             cls.poll_message_set("Switch to Object Mode")
             return False
         return True
+
+
+class Progress:
+    """The window manager's progress indicator around long work, as a context manager.
+
+    `update(fraction, message=None)` is the callback the engine's long functions take.
+    """
+
+    def __init__(self, context):
+        self.wm = context.window_manager
+
+    def __enter__(self):
+        self.wm.progress_begin(0, 1000)
+        return self
+
+    def update(self, fraction, message=None):
+        self.wm.progress_update(int(1000 * min(max(fraction, 0.0), 1.0)))
+
+    def __exit__(self, *exc):
+        self.wm.progress_end()
+        return False

@@ -3,7 +3,7 @@
 Distance and tolerance follow the add-on preferences' defaults until they are set in a scene.
 """
 import bpy
-from bpy.props import EnumProperty, FloatProperty
+from bpy.props import EnumProperty, FloatProperty, StringProperty
 
 from ..operators.offset import METHOD_ITEMS
 from .preferences import preferences
@@ -37,6 +37,8 @@ class OFFSET_INSPECTOR_PG_settings(bpy.types.PropertyGroup):
     tolerance: FloatProperty(name="Tolerance", min=1e-9, precision=6,
                              **follow_preference("tolerance", 1e-3),
                              description="Largest allowed distance from the exact offset")
+    last_result: StringProperty(name="Last Result", options={'SKIP_SAVE'},
+                                description="Quality figures of the last offset (bound, gap, crease)")
 
 
 def register_properties():

@@ -1,0 +1,68 @@
+"""Blender objects for engine entities: planned first (everything computed and checked), then
+created, so an operator never leaves half its objects behind.
+
+A B-spline surface becomes a NURBS SURFACE object when Blender's knot modes hold it exactly,
+otherwise a mesh (exact points and normals, `oi_patch` per face); a curve becomes a NURBS CURVE
+object, otherwise a poly curve through its samples; a triangular patch becomes a mesh. Every
+object keeps the entity's exact data (nurbs_read.store).
+"""
+from ..core import tessellate
+from ..core.errors import InputError
+from . import mesh_write, nurbs_read, nurbs_write
+
+SURFACE_RESOLUTION = 8      # mesh samples per knot span of a surface Blender cannot hold
+TRIANGLE_RESOLUTION = 16    # mesh samples per edge of a triangular patch
+CURVE_SAMPLES = 32          # poly curve samples per knot span of a curve Blender cannot hold
+
+
+def _mesh_builder(entity, mesh):
+    try:
+        mesh_write.prepare(mesh.vertices, mesh.faces, mesh.normals,
+                           face_attributes={"oi_patch": mesh.patch})
+    except ValueError as err:
+        raise InputError(f"{entity.name}: cannot make a mesh: {err}") from None
+    return lambda: mesh_write.write_mesh(entity.name, mesh.vertices, mesh.faces, mesh.normals,
+                                         face_attributes={"oi_patch": mesh.patch})
+
+
+def _curve_builder(entity):
+    if nurbs_write.blender_modes(entity) is not None:
+        return lambda: nurbs_write.curve_object(entity)
+    params, _, _ = tessellate.sample_parameters(entity.knots, entity.degree, CURVE_SAMPLES)
+    points = entity.evaluate(params)
+    return lambda: nurbs_write.polyline_object(entity.name, points)
+
+
+def builder(entity, exact_nurbs=True):
+    """A function creating the entity's object, or None for a kind that has no geometry.
+
+    exact_nurbs=False makes a mesh even when Blender could hold the surface (results of offset
+    methods are shown as meshes, ready for diagnostics)."""
+    if entity.kind == "bspline_surface":
+        if exact_nurbs and nurbs_write.blender_modes(entity) is not None:
+            return lambda: nurbs_write.surface_object(entity)
+        return _mesh_builder(entity, tessellate.tessellate_surface(entity, SURFACE_RESOLUTION))
+    if entity.kind == "triangular_bezier":
+        return _mesh_builder(entity, tessellate.tessellate_triangular(entity, TRIANGLE_RESOLUTION))
+    if entity.kind == "bspline_curve":
+        return _curve_builder(entity)
+    return None
+
+
+def create(plans):
+    """Create the planned objects [(entity, build)], store each entity on its object."""
+    created = []
+    for entity, build in plans:
+        obj = build()
+        nurbs_read.store(obj, [entity])
+        created.append(obj)
+    return created
+
+
+def select_only(context, objects):
+    for obj in context.view_layer.objects:
+        obj.select_set(False)
+    for obj in objects:
+        obj.select_set(True)
+    if objects:
+        context.view_layer.objects.active = objects[0]

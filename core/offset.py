@@ -1,0 +1,67 @@
+"""One entry point for every offset method: `offset(entities, method, distance, ...)`.
+
+Each method lives in its own module with a function
+`offset_entities(entities, distance, tolerance, **options) -> list of entities`; the result
+entities carry `meta` (method, distance, tolerance, bound / gap / crease, seconds, ...). This
+module only validates the common arguments and dispatches; the batch command and the `offset`
+operator both come through here.
+
+Options (each method takes the ones it understands and refuses unknown ones):
+  fit="polygon"|"interpolate", trim=True, distance_field=<ScalarSpline>, angle_tolerance=deg,
+  grid=(m, n), progress=callable(fraction, message) or None.
+"""
+import importlib
+import math
+
+from .errors import InputError
+
+# method name -> module implementing it (relative to core)
+METHODS = {
+    "elber": "elber",
+    "pair": "pair",
+    "farouki": "baselines",
+    "hoschek": "baselines",
+    "independent": "baselines",
+    "exact": "exact_offset",
+}
+
+
+def method_module(method):
+    """The module implementing `method`, or InputError saying why it cannot be used."""
+    if method not in METHODS:
+        raise InputError(f"unknown offset method '{method}' (choose from {', '.join(METHODS)})")
+    try:
+        return importlib.import_module(f".{METHODS[method]}", __package__)
+    except ModuleNotFoundError as err:
+        if err.name and err.name.endswith(METHODS[method]):
+            raise InputError(f"offset method '{method}': not available yet") from None
+        raise
+
+
+def offset(entities, method, distance, tolerance=None, **options):
+    """Offset `entities` (engine objects) by `distance` (a length, signed along S_u x S_v)."""
+    if not entities:
+        raise InputError("nothing to offset: no surface or curve given")
+    if not (isinstance(distance, (int, float)) and math.isfinite(distance)):
+        raise InputError(f"distance must be a finite length, got {distance!r}")
+    if distance == 0 and options.get("distance_field") is None:
+        raise InputError("distance must not be 0 (give a length, or a distance field)")
+    if tolerance is not None and not (math.isfinite(tolerance) and tolerance > 0):
+        raise InputError(f"tolerance must be a positive length, got {tolerance!r}")
+    module = method_module(method)
+    options = {key: value for key, value in options.items() if value is not None}
+    if METHODS[method] == "baselines":
+        options["baseline"] = method
+    return module.offset_entities(list(entities), float(distance), tolerance, **options)
+
+
+SUMMARY_KEYS = ("certified_bound", "max_gap", "max_crease_deg", "max_error", "degree", "flags")
+
+
+def summary_lines(results):
+    """One human line per result: its name and the quality figures its method measured."""
+    lines = []
+    for entity in results:
+        figures = [f"{key}={entity.meta[key]}" for key in SUMMARY_KEYS if key in entity.meta]
+        lines.append(" ".join([entity.name] + figures))
+    return lines

@@ -1,0 +1,34 @@
+"""The offset operator's behaviour common to every method: it refuses what it cannot offset,
+with a message, and leaves the scene as it was."""
+import pytest
+
+
+@pytest.fixture
+def bpy(scene):
+    import bpy
+    return bpy
+
+
+def scene_state(bpy):
+    return sorted(bpy.data.objects.keys()), len(bpy.data.meshes), len(bpy.data.curves)
+
+
+def test_a_selection_without_exact_data_is_refused(bpy):
+    bpy.ops.surface.primitive_nurbs_surface_sphere_add()  # selected, never converted
+    before = scene_state(bpy)
+    with pytest.raises(RuntimeError, match="select surfaces converted with Convert NURBS"):
+        bpy.ops.offset_inspector.offset(method='ELBER', distance=0.5, tolerance=1e-3)
+    assert scene_state(bpy) == before
+
+
+def test_a_method_that_fails_changes_nothing(bpy, addon, monkeypatch):
+    bpy.ops.surface.primitive_nurbs_surface_sphere_add()
+    bpy.ops.offset_inspector.convert()
+    sphere = bpy.context.object
+    stored = sphere["offset_inspector_data"]
+    before = scene_state(bpy)
+    monkeypatch.setitem(addon.core.offset.METHODS, "elber", "no_such_method_module")
+    with pytest.raises(RuntimeError, match="offset method 'elber': not available yet"):
+        bpy.ops.offset_inspector.offset(method='ELBER', distance=0.5, tolerance=1e-3)
+    assert scene_state(bpy) == before
+    assert sphere["offset_inspector_data"] == stored

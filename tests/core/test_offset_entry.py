@@ -1,0 +1,36 @@
+"""core/offset.py: the common checks every method gets, and the dispatch."""
+import pytest
+
+from offset_inspector.core import offset, primitives
+from offset_inspector.core.errors import InputError
+
+SPHERE = primitives.sphere(2.0)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(method="elber", distance=0.0), "must not be 0"),
+    (dict(method="elber", distance=float("nan")), "finite length"),
+    (dict(method="elber", distance=1.0, tolerance=0.0), "positive length"),
+    (dict(method="elber", distance=1.0, tolerance=-1e-3), "positive length"),
+    (dict(method="spline-magic", distance=1.0), "unknown offset method 'spline-magic'"),
+])
+def test_bad_arguments_are_refused(kwargs, message):
+    with pytest.raises(InputError, match=message):
+        offset.offset([SPHERE], **kwargs)
+
+
+def test_nothing_to_offset_is_refused():
+    with pytest.raises(InputError, match="nothing to offset"):
+        offset.offset([], "elber", 1.0)
+
+
+def test_a_method_without_its_module_says_not_available(monkeypatch):
+    monkeypatch.setitem(offset.METHODS, "elber", "no_such_method_module")
+    with pytest.raises(InputError, match="offset method 'elber': not available yet"):
+        offset.offset([SPHERE], "elber", 1.0, 1e-3)
+
+
+def test_summary_lines_name_the_result_and_its_figures():
+    sphere = primitives.sphere(1.0)
+    sphere.meta.update(certified_bound=1e-5, seconds=0.1)
+    assert offset.summary_lines([sphere]) == ["sphere certified_bound=1e-05"]
