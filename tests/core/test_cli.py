@@ -46,7 +46,7 @@ def test_cli_imports_without_bpy():
     """)
     result = subprocess.run([sys.executable, "-c", check], capture_output=True, text=True,
                             timeout=60)
-    assert_refused(result, "offset: not available yet")
+    assert_refused(result, "a.json: no such file")
 
 
 BAD_ARGUMENTS = {
@@ -75,8 +75,19 @@ def test_bad_arguments_exit_2_with_one_line(case):
     assert_refused(run(*args), *pieces)
 
 
+def test_offset_refuses_a_zero_distance_and_a_missing_file(tmp_path):
+    from offset_inspector.core import exchange, primitives
+    source = tmp_path / "torus.json"
+    exchange.write(source, [primitives.torus()])
+    out = tmp_path / "out.json"
+    assert_refused(run("offset", source, "--method", "elber", "--distance", "0", "-o", out),
+                   "distance must not be 0")
+    assert_refused(run("offset", tmp_path / "none.json", "--method", "elber", "--distance", "1",
+                       "-o", out), "none.json: no such file")
+    assert not out.exists()
+
+
 @pytest.mark.parametrize("args", [
-    ["offset", "in.json", "--method", "elber", "--distance", "-0.5", "--tolerance", "1e-4", "-o", "o"],
     ["diagnose", "in.json", "--distance", "2", "--out", "d"],
     ["render", "in.blend", "--distance", "2", "--diagnostic", "cusp", "--out", "d"],
 ])
