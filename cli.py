@@ -206,8 +206,19 @@ def not_available(args):
     raise InputError(f"{args.command}: not available yet")
 
 
+def run_inspection(args):
+    """diagnose / render: inspect_batch.py (the inspection issue) does the work."""
+    try:
+        from . import inspect_batch
+    except ModuleNotFoundError as err:
+        if err.name and err.name.endswith("inspect_batch"):
+            return not_available(args)
+        raise
+    return getattr(inspect_batch, args.command)(args)
+
+
 COMMANDS = {"convert": run_convert, "demo": run_demo,
-            "offset": run_offset, "diagnose": not_available, "render": not_available}
+            "offset": run_offset, "diagnose": run_inspection, "render": run_inspection}
 
 
 def _fail(reason):
