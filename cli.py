@@ -7,6 +7,7 @@ code: 0 on success, 2 on bad input with one line "offset_inspector: <reason>" on
 bpy is imported only inside the subcommands that need it, so this module imports without it.
 """
 import argparse
+import importlib
 import json
 import math
 import pathlib
@@ -209,7 +210,7 @@ def not_available(args):
 def run_inspection(args):
     """diagnose / render: inspect_batch.py (the inspection issue) does the work."""
     try:
-        from . import inspect_batch
+        inspect_batch = importlib.import_module(".inspect_batch", __package__)
     except ModuleNotFoundError as err:
         if err.name and err.name.endswith("inspect_batch"):
             return not_available(args)
