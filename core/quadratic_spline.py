@@ -1,0 +1,396 @@
+"""C1 piecewise quadratic splines on the criss-cross (type-2) triangulation, and the least-squares
+approximation of a surface by them (Bastl et al., Section 5, Eq. 41).
+
+The triangulation: the rectangle domain is cut into an m x n grid of cells (m along u, n along
+v), and each cell by both diagonals into 4 triangles (Bastl Fig. 8, "type Delta^2"). The space
+S of C1 piecewise quadratics on it has dimension (m + 2)(n + 2) - 1.
+
+Basis: the Zwart-Powell (ZP) elements, the box splines with directions e1, e2, e1 + e2, e1 - e2
+on the grid (cell size 1 in grid units), one centred at each cell centre (i + 1/2, j + 1/2),
+i = -1..m, j = -1..n: (m + 2)(n + 2) elements meet the domain. They satisfy one relation there,
+sum_ij (-1)^(i+j) ZP_ij = 0 (checked in the tests), so the element centred at (m + 1/2, n + 1/2)
+is dropped and the rest is a basis.
+
+The ZP element's Bezier net: the quadratic Bezier ordinate at a domain point of the
+triangulation (cell corners and centres, edge midpoints, midpoints of the half-diagonals) at
+offset (dx, dy) from the element's centre is
+    1/2  where |dx| + |dy| <= 1/2,
+    1/4  where |dx| + |dy| = 1 and max(|dx|, |dy|) < 1,
+    1/8  at the four tips (+-1, 0), (0, +-1),
+    0    elsewhere (|dx| + |dy| > 1).
+Derived as the one-dimensional space of C1 quadratics on the criss-cross grid that vanish
+outside the element's octagonal support (the Minkowski sum of the four direction segments),
+normalised to a partition of unity; the tests check C1 continuity across every interior edge,
+the partition of unity and the reproduction of quadratics.
+
+Triangle order (the order of `approximate`'s result): cell (i, j) is cell number j m + i (u runs
+fastest); its triangles are 4 (j m + i) + k with k = 0 bottom (v = v_j side), 1 right, 2 top,
+3 left. Triangle k has the vertices T0, T1 (the cell side, counter-clockwise) and T2 = the cell
+centre; its TriangularBezier has p_200 at T0, p_020 at T1, p_002 at T2, so (s, t) of the patch
+map to (u, v) = s T0 + t T1 + (1 - s - t) T2 and the patch keeps the surface's orientation.
+"""
+import numpy as np
+
+from .bspline import BSplineSurface
+from .errors import InputError
+from .triangular import TriangularBezier, bernstein_values, canonical_indices
+
+DEFAULT_GRID = (3, 3)
+MAX_GRID = 64            # cells per direction: beyond that the dense least squares is too big
+FIT_RESOLUTION = 6       # least-squares samples: centroids of 6 x 6 sub-triangles per triangle
+ERROR_RESOLUTION = 12    # error samples: barycentric grid with 12 steps per triangle edge
+NEWTON_STEPS = 30
+
+# Corners of a cell relative to its lower-left corner, counter-clockwise; triangle k joins
+# corners k and k + 1 to the centre.
+_CORNERS = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+_CENTRE = np.array([0.5, 0.5])
+# The 3 x 3 ZP elements whose support meets a cell: centres at offsets (di, dj) from its centre.
+_NEIGHBOURS = np.array([(di, dj) for dj in (-1, 0, 1) for di in (-1, 0, 1)])
+
+
+def zp_ordinate(dx, dy):
+    """Bezier ordinate of the ZP element at domain points (dx, dy) from its centre (table in
+    the module docstring), for offsets that are domain points of the criss-cross mesh."""
+    ax, ay = np.abs(dx), np.abs(dy)
+    total = ax + ay
+    eps = 1e-9
+    return np.where(total <= 0.5 + eps, 0.5,
+                    np.where(total <= 1.0 + eps,
+                             np.where(np.maximum(ax, ay) >= 1.0 - eps, 0.125, 0.25), 0.0))
+
+
+def _triangle_vertices_in_cell():
+    """(4, 3, 2): the vertices T0, T1, T2 of a cell's 4 triangles in cell units."""
+    return np.array([[_CORNERS[k], _CORNERS[(k + 1) % 4], _CENTRE] for k in range(4)])
+
+
+def _domain_points_in_cell():
+    """(4, 6, 2): each triangle's 6 Bezier domain points (canonical order: T0, (T0+T1)/2, T1,
+    (T0+T2)/2, (T1+T2)/2, T2), i.e. sum of i T0 + j T1 + k T2 over 2 for (i, j, k)."""
+    bary = canonical_indices(2) / 2.0
+    return np.einsum("ln,knd->kld", bary, _triangle_vertices_in_cell())
+
+
+# (4, 6, 9): ordinate of the 9 neighbouring ZP elements at each triangle's domain points. The
+# same for every cell: the ZP elements are translates of one another.
+_LOCAL_ORDINATES = zp_ordinate(
+    _domain_points_in_cell()[:, :, None, 0] - (_CENTRE[0] + _NEIGHBOURS[None, None, :, 0]),
+    _domain_points_in_cell()[:, :, None, 1] - (_CENTRE[1] + _NEIGHBOURS[None, None, :, 1]))
+
+
+def _check_grid(grid):
+    try:
+        m, n = (int(x) for x in grid)
+        exact = all(float(x) == int(x) for x in grid) and len(tuple(grid)) == 2
+    except (TypeError, ValueError):
+        raise InputError(f"grid must be two cell counts (m, n), got {grid!r}") from None
+    if not exact or not (1 <= m <= MAX_GRID and 1 <= n <= MAX_GRID):
+        raise InputError(f"grid must be two whole cell counts between 1 and {MAX_GRID}, "
+                         f"got {grid!r}")
+    return m, n
+
+
+class CrissCrossSpline:
+    """The spline space S (module docstring) on an m x n grid of the rectangle `domain`
+    ((u0, u1), (v0, v1)), with its ZP basis."""
+
+    def __init__(self, grid, domain=((0.0, 1.0), (0.0, 1.0))):
+        self.m, self.n = _check_grid(grid)
+        (self.u0, self.u1), (self.v0, self.v1) = [(float(a), float(b)) for a, b in domain]
+        if not (self.u0 < self.u1 and self.v0 < self.v1):
+            raise InputError(f"spline domain must be a non-empty rectangle, got {domain!r}")
+        m, n = self.m, self.n
+        cells = np.array([(i, j) for j in range(n) for i in range(m)])  # u runs fastest
+        self.cells = np.repeat(cells, 4, axis=0)                        # (4mn, 2)
+        # ZP element (a, b), centre (a + 1/2, b + 1/2), a = -1..m, b = -1..n, has the number
+        # (b + 1)(m + 2) + (a + 1); the last one, (m, n), is the dropped one.
+        centres = cells[:, None, :] + _NEIGHBOURS[None, :, :]           # (mn, 9, 2)
+        self.elements = np.repeat((centres[..., 1] + 1) * (m + 2) + centres[..., 0] + 1, 4,
+                                  axis=0).reshape(4 * m * n, 9)
+        self.local_ordinates = np.tile(_LOCAL_ORDINATES, (m * n, 1, 1))  # (4mn, 6, 9)
+
+    # -------------------------------------------------------- sizes and geometry
+
+    @property
+    def element_count(self):
+        """Number of ZP elements meeting the domain: (m + 2)(n + 2)."""
+        return (self.m + 2) * (self.n + 2)
+
+    @property
+    def dimension(self):
+        """Dimension of the spline space: (m + 2)(n + 2) - 1 (Bastl Section 5)."""
+        return self.element_count - 1
+
+    @property
+    def triangle_count(self):
+        return 4 * self.m * self.n
+
+    def to_domain(self, points):
+        """Grid units (cell size 1) -> the (u, v) of the domain rectangle."""
+        points = np.asarray(points, dtype=float)
+        scale = np.array([(self.u1 - self.u0) / self.m, (self.v1 - self.v0) / self.n])
+        return np.array([self.u0, self.v0]) + points * scale
+
+    def triangles(self):
+        """(4mn, 3, 2): the vertices T0, T1, T2 of every triangle in (u, v), module order."""
+        return self.to_domain(self.cells[:, None, :]
+                              + np.tile(_triangle_vertices_in_cell(), (self.m * self.n, 1, 1)))
+
+    # -------------------------------------------------------- basis
+
+    def element_ordinates(self):
+        """(4mn, 6, (m+2)(n+2)): every ZP element's Bezier ordinates on every triangle."""
+        out = np.zeros((self.triangle_count, 6, self.element_count))
+        rows = np.arange(self.triangle_count)[:, None, None]
+        cols = np.arange(6)[None, :, None]
+        out[rows, cols, self.elements[:, None, :]] = self.local_ordinates
+        return out
+
+    def element_dependency(self):
+        """The relation's coefficients (-1)^(a+b) over the (m+2)(n+2) elements (a, b)."""
+        a, b = np.meshgrid(np.arange(-1, self.m + 1), np.arange(-1, self.n + 1))
+        return ((-1.0) ** (a + b)).ravel()
+
+    def _element_coefficients(self, coefficients):
+        """Basis coefficients (dimension, c) -> element coefficients (the dropped one 0)."""
+        coefficients = np.asarray(coefficients, dtype=float)
+        if coefficients.shape[0] == self.dimension:
+            pad = np.zeros((1,) + coefficients.shape[1:])
+            coefficients = np.concatenate([coefficients, pad])
+        if coefficients.shape[0] != self.element_count:
+            raise ValueError(f"need {self.dimension} basis or {self.element_count} element "
+                             f"coefficients, got {coefficients.shape[0]}")
+        return coefficients
+
+    def ordinates(self, coefficients):
+        """Bezier ordinates (4mn, 6, c) of the spline sum c_ab ZP_ab on every triangle, from
+        basis coefficients (dimension, c) or element coefficients ((m+2)(n+2), c)."""
+        coefficients = self._element_coefficients(coefficients)
+        return np.einsum("tle,te...->tl...", self.local_ordinates, coefficients[self.elements])
+
+    def locate(self, u, v):
+        """(triangle index, s, t) of each (u, v) of the domain (points on edges: either side)."""
+        x = (np.asarray(u, dtype=float).ravel() - self.u0) / (self.u1 - self.u0) * self.m
+        y = (np.asarray(v, dtype=float).ravel() - self.v0) / (self.v1 - self.v0) * self.n
+        i = np.clip(np.floor(x), 0, self.m - 1).astype(int)
+        j = np.clip(np.floor(y), 0, self.n - 1).astype(int)
+        dx, dy = x - i - 0.5, y - j - 0.5
+        # The diagonals split the cell: bottom |dx| <= -dy, right dx >= |dy|, top, left.
+        k = np.where(dy <= -np.abs(dx), 0, np.where(dx >= np.abs(dy), 1,
+                                                    np.where(dy >= np.abs(dx), 2, 3)))
+        triangle = 4 * (j * self.m + i) + k
+        verts = _triangle_vertices_in_cell()[k]                          # (N, 3, 2)
+        local = np.column_stack([dx, dy]) + _CENTRE
+        e0, e1 = verts[:, 0] - verts[:, 2], verts[:, 1] - verts[:, 2]
+        rhs = local - verts[:, 2]
+        det = e0[:, 0] * e1[:, 1] - e0[:, 1] * e1[:, 0]
+        s = (rhs[:, 0] * e1[:, 1] - rhs[:, 1] * e1[:, 0]) / det
+        t = (e0[:, 0] * rhs[:, 1] - e0[:, 1] * rhs[:, 0]) / det
+        return triangle, s, t
+
+    def basis_matrix(self, u, v):
+        """(N, dimension): every basis function at every (u, v) (vectorised assembly: the
+        Bernstein values of each point's triangle times that triangle's 9 local ZP ordinates)."""
+        triangle, s, t = self.locate(u, v)
+        values = np.einsum("nl,nle->ne", bernstein_values(2, s, t),
+                           self.local_ordinates[triangle])
+        matrix = np.zeros((len(triangle), self.element_count))
+        matrix[np.arange(len(triangle))[:, None], self.elements[triangle]] = values
+        return matrix[:, :self.dimension]
+
+    # -------------------------------------------------------- least squares, patches
+
+    def fit(self, u, v, values):
+        """Least-squares coefficients (dimension, c) of the spline closest to `values` (N, c)
+        at the (u, v): Bastl Eq. (41) with the integral replaced by the sample sum."""
+        matrix = self.basis_matrix(u, v)
+        coefficients, _, rank, _ = np.linalg.lstsq(matrix, np.asarray(values, dtype=float),
+                                                   rcond=None)
+        if rank < self.dimension:
+            raise InputError(f"quadratic spline fit: {len(matrix)} samples leave the "
+                             f"{self.dimension}-dimensional space underdetermined (rank {rank})")
+        return coefficients
+
+    def quadrature_points(self, resolution=FIT_RESOLUTION):
+        """(u, v) of the composite centroid rule: the centroids of the resolution^2 equal
+        sub-triangles of every triangle (equal weights: all triangles have equal area)."""
+        bary = _centroid_rule(resolution)
+        points = np.einsum("sk,tkd->tsd", bary, self.triangles())
+        return points[..., 0].ravel(), points[..., 1].ravel()
+
+    def patches(self, coefficients, name="spline", meta=None):
+        """One quadratic TriangularBezier per triangle (module order)."""
+        ordinates = self.ordinates(coefficients)
+        triangles = self.triangles()
+        result = []
+        for index in range(self.triangle_count):
+            patch_meta = dict(meta or {})
+            patch_meta.update(triangle=index, cell=[int(c) for c in self.cells[index]],
+                              domain_triangle=triangles[index].tolist())
+            result.append(TriangularBezier.canonical(2, ordinates[index],
+                                                     name=f"{name}.{index}", meta=patch_meta))
+        return result
+
+
+def _centroid_rule(resolution):
+    """Barycentric centroids (r^2, 3) of the r^2 sub-triangles of the barycentric grid."""
+    r = int(resolution)
+    up = [(i + 1 / 3, j + 1 / 3) for j in range(r) for i in range(r - j)]
+    down = [(i + 2 / 3, j + 2 / 3) for j in range(r - 1) for i in range(r - 1 - j)]
+    st = np.array(up + down) / r
+    return np.column_stack([st, 1.0 - st.sum(axis=1)])
+
+
+def _barycentric_lattice(resolution):
+    """Barycentric grid points (M, 3) with `resolution` steps per edge (boundary included)."""
+    r = int(resolution)
+    st = np.array([(i, j) for j in range(r + 1) for i in range(r + 1 - j)], dtype=float) / r
+    return np.column_stack([st, 1.0 - st.sum(axis=1)])
+
+
+# ---------------------------------------------------------------- the surface approximation
+
+def default_grid(surface):
+    """The non-empty knot spans of the surface in each direction, at least 3 (clamped to
+    MAX_GRID): the spline then has about as many unknowns as the surface has spans."""
+    grid = []
+    for knots, degree in zip(surface.knots, surface.degree):
+        inner = knots[degree:len(knots) - degree]
+        spans = int(np.count_nonzero(np.diff(inner) > 0))
+        grid.append(min(max(spans, DEFAULT_GRID[0]), MAX_GRID))
+    return tuple(grid)
+
+
+def _check_surface(surface):
+    if not isinstance(surface, BSplineSurface):
+        raise InputError(f"{getattr(surface, 'name', surface)!r}: the quadratic spline "
+                         f"approximation needs a B-spline surface, got "
+                         f"{type(surface).__name__}")
+
+
+def approximate(surface, grid=None, tolerance=None):
+    """The least-squares C1 quadratic spline of `surface` (Bastl Eq. 41) on the criss-cross
+    triangulation of an m x n grid of its domain: 4 m n quadratic TriangularBezier patches in
+    the module's triangle order.
+
+    grid: (m, n) or None (`default_grid`). One least-squares system for x, y, z at once (a
+    3-column right-hand side) over the composite centroid rule (FIT_RESOLUTION^2 samples per
+    triangle). Each patch's meta: role 'approximation', triangle, cell (i, j), domain_triangle
+    (its vertices in the surface's (u, v)), degree 2, grid, source, and max_error: the largest
+    distance from the patch to the surface (`patch_distance_errors`). With a tolerance (a
+    length), patches whose max_error exceeds it are flagged in meta['flags'].
+    """
+    _check_surface(surface)
+    grid = default_grid(surface) if grid is None else grid
+    space = CrissCrossSpline(grid, surface.domain)
+    u, v = space.quadrature_points()
+    coefficients = space.fit(u, v, surface.evaluate(u, v))
+    patches = space.patches(coefficients, name=f"{surface.name}.quadratic",
+                            meta={"role": "approximation", "source": surface.name, "degree": 2,
+                                  "grid": [space.m, space.n]})
+    errors = patch_distance_errors(surface, patches)
+    for patch, error in zip(patches, errors):
+        patch.meta["max_error"] = float(error)
+        if tolerance is not None and error > tolerance:
+            patch.meta["flags"] = [f"tolerance not reached: approximation error {error:.3g} > "
+                                   f"{tolerance:.3g} (use a finer grid)"]
+    return patches
+
+
+# ---------------------------------------------------------------- distance errors
+
+def closest_parameters(surface, points, guess, steps=NEWTON_STEPS):
+    """Parameters (N, 2) of local nearest points on `surface` to `points` (N, 3), by Newton's
+    method on |S(u, v) - p|^2 from `guess` (N, 2), kept in the domain; where the Hessian is not
+    positive definite the Gauss-Newton step (S_u, S_v normal equations) is taken instead. The
+    best parameters met are returned, so the distance never exceeds the guess's. Stops when no
+    parameter moves by more than 1e-13 of the domain size."""
+    (u0, u1), (v0, v1) = surface.domain
+    low, high = np.array([u0, v0]), np.array([u1, v1])
+    params = np.clip(np.asarray(guess, dtype=float), low, high)
+    best = params.copy()
+    best_dist = np.full(len(params), np.inf)
+    for _ in range(steps):
+        ders = surface.derivatives(params[:, 0], params[:, 1], 2)
+        diff = ders[0, 0] - points
+        dist = np.linalg.norm(diff, axis=1)
+        better = dist < best_dist
+        best[better], best_dist[better] = params[better], dist[better]
+        su, sv = ders[1, 0], ders[0, 1]
+        grad = np.column_stack([np.sum(su * diff, 1), np.sum(sv * diff, 1)])
+        gauss = np.stack([np.column_stack([np.sum(su * su, 1), np.sum(su * sv, 1)]),
+                          np.column_stack([np.sum(su * sv, 1), np.sum(sv * sv, 1)])], axis=1)
+        second = np.stack([np.column_stack([np.sum(ders[2, 0] * diff, 1),
+                                            np.sum(ders[1, 1] * diff, 1)]),
+                           np.column_stack([np.sum(ders[1, 1] * diff, 1),
+                                            np.sum(ders[0, 2] * diff, 1)])], axis=1)
+        hessian = gauss + second
+        det = hessian[:, 0, 0] * hessian[:, 1, 1] - hessian[:, 0, 1] ** 2
+        definite = (hessian[:, 0, 0] > 0) & (det > 1e-14 * np.sum(gauss ** 2, axis=(1, 2)))
+        hessian[~definite] = gauss[~definite] + 1e-300
+        step = -np.linalg.solve(hessian, grad[:, :, None])[:, :, 0]
+        moved = np.clip(params + step, low, high)
+        converged = np.max(np.abs(moved - params), initial=0.0) <= 1e-13 * np.max(high - low)
+        params = moved
+        if converged:
+            break
+    ders = surface.derivatives(params[:, 0], params[:, 1], 0)
+    dist = np.linalg.norm(ders[0, 0] - points, axis=1)
+    better = dist < best_dist
+    best[better] = params[better]
+    return best
+
+
+def patch_distance_errors(surface, patches, resolution=ERROR_RESOLUTION):
+    """Largest distance (model units) from each patch to the surface, over a barycentric grid
+    of `resolution` steps per edge, each point projected onto the surface by
+    `closest_parameters` starting from the point's own (u, v) (meta['domain_triangle']): an
+    upper bound of the distance to the nearest surface point at each sample."""
+    bary = _barycentric_lattice(resolution)
+    points, guesses = [], []
+    for patch in patches:
+        points.append(patch.evaluate(bary[:, 0], bary[:, 1]))
+        guesses.append(bary @ np.asarray(patch.meta["domain_triangle"], dtype=float))
+    points, guesses = np.concatenate(points), np.concatenate(guesses)
+    params = closest_parameters(surface, points, guesses)
+    dist = np.linalg.norm(surface.evaluate(params[:, 0], params[:, 1]) - points, axis=1)
+    return dist.reshape(len(patches), len(bary)).max(axis=1)
+
+
+def bounding_box_diameter(surface, samples=101):
+    """Diagonal of the bounding box of the surface itself (a dense grid of its points)."""
+    (u0, u1), (v0, v1) = surface.domain
+    points = surface.evaluate(np.linspace(u0, u1, samples), np.linspace(v0, v1, samples),
+                              grid=True).reshape(-1, 3)
+    return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
+
+
+def relative_distance_error(surface, patches, resolution=ERROR_RESOLUTION):
+    """Max distance from the spline surface to `surface` as a fraction of the diameter of the
+    surface's bounding box (the figure of Bastl Examples 3-4)."""
+    errors = patch_distance_errors(surface, patches, resolution)
+    return float(errors.max()) / bounding_box_diameter(surface)
+
+
+# ---------------------------------------------------------------- the paper's Example 3
+
+def cosine_graph(u, v):
+    """Bastl Eq. (42): f(u, v) = 1/2 cos(4/5 u pi) cos(3/5 v pi)."""
+    return 0.5 * np.cos(0.8 * np.pi * u) * np.cos(0.6 * np.pi * v)
+
+
+def example3_surface(spans=24, half_width=1.5):
+    """The graph of Eq. (42) over [-1.5, 1.5]^2 (Bastl Example 3; the paper does not state the
+    domain) as a bicubic B-spline interpolating it at the Greville points of uniform knots with
+    `spans` spans per direction (error about 1e-5 of the bounding box: far below the spline's)."""
+    from . import basis
+    inner = np.linspace(-half_width, half_width, spans + 1)
+    knots = np.r_[[-half_width] * 3, inner, [half_width] * 3]
+    nodes = basis.greville(knots, 3)
+    collocation = basis.basis_matrix(knots, 3, nodes)[0]
+    values = cosine_graph(nodes[:, None], nodes[None, :])
+    z = np.linalg.solve(collocation, np.linalg.solve(collocation, values).T).T
+    x, y = np.meshgrid(nodes, nodes, indexing="ij")  # cubic splines reproduce u and v exactly
+    points = np.stack([x, y, z], axis=-1)
+    return BSplineSurface((3, 3), (knots, knots), points, name="example3")
