@@ -1,0 +1,173 @@
+"""The offset shell: a watertight solid (trimesh), prism volume of a flat patch, welded seams,
+poles and shared boundaries, exact offset points, cusp masks against the analytic curvatures."""
+import numpy as np
+import pytest
+import trimesh
+from hypothesis import given, settings, strategies as st
+
+from offset_inspector.core import models, primitives, shell
+from offset_inspector.core.bspline import BSplineSurface
+from offset_inspector.core.errors import InputError
+
+from ..support import random_knots
+
+
+def solid(sh, thickness):
+    """The shell at `thickness` as a trimesh, vertices kept as they are (no merging)."""
+    return trimesh.Trimesh(sh.vertices(thickness), sh.triangles(thickness), process=False)
+
+
+def assert_closed_solid(mesh):
+    assert mesh.is_watertight and mesh.is_winding_consistent
+    assert mesh.volume > 0  # outward orientation
+
+
+def flat_patch(rng):
+    """A random bicubic patch in a random plane: a smooth in-plane distortion of a grid."""
+    nu, nv = int(rng.integers(4, 8)), int(rng.integers(4, 8))
+    s, t = np.meshgrid(np.linspace(0, 1, nu), np.linspace(0, 1, nv), indexing="ij")
+    s = s + 0.08 * np.sin(3 * t)
+    t = t + 0.08 * np.sin(2 * s)
+    frame, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    size = 10 ** rng.uniform(-1, 1)
+    points = size * (s[..., None] * frame[0] + t[..., None] * frame[1]) + rng.normal(size=3)
+    return BSplineSurface((3, 3), (random_knots(rng, 3, nu), random_knots(rng, 3, nv)), points)
+
+
+def exact_area(surface, order=12):
+    """Integral of |S_u x S_v| by Gauss-Legendre quadrature on every knot span."""
+    nodes, weights = np.polynomial.legendre.leggauss(order)
+    params = []
+    for knots, p in zip(surface.knots, surface.degree):
+        breaks = np.unique(knots[(knots >= knots[p]) & (knots <= knots[-p - 1])])
+        mid, half = 0.5 * (breaks[1:] + breaks[:-1]), 0.5 * np.diff(breaks)
+        params.append(((mid[:, None] + half[:, None] * nodes).ravel(),
+                       (half[:, None] * weights).ravel()))
+    (u, wu), (v, wv) = params
+    ders = surface.derivatives(u, v, 1, grid=True)
+    jacobian = np.linalg.norm(np.cross(ders[1, 0], ders[0, 1]), axis=-1)
+    return float(wu @ jacobian @ wv)
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.01, 0.5), st.sampled_from([1, -1]))
+def test_flat_patch_shell_is_a_closed_prism_of_volume_area_times_thickness(seed, fraction, sign):
+    rng = np.random.default_rng(seed)
+    surface = flat_patch(rng)
+    area = exact_area(surface)
+    thickness = sign * fraction * np.sqrt(area)
+    sh = shell.build([surface], thickness, resolution=6)
+    mesh = solid(sh, thickness)
+    assert_closed_solid(mesh)
+    # every face of the surface layer is planar: the prism's volume is its area x thickness
+    layer_area = mesh.area_faces[np.repeat(sh.layer, sh.sizes - 2) == 0].sum()
+    assert mesh.volume == pytest.approx(layer_area * abs(thickness), rel=1e-9)
+    assert mesh.volume == pytest.approx(area * abs(thickness), rel=0.02)
+    # the open boundary of an mu x mv sample grid: one wall quad per boundary edge
+    mu, mv = (len(np.unique(k[p:-p])) * 6 - 5 for k, p in zip(surface.knots, surface.degree))
+    assert np.count_nonzero(sh.layer == 2) == 2 * (mu - 1) + 2 * (mv - 1)
+    assert sh.count == mu * mv
+
+
+def test_bottle_shell_is_watertight_with_its_seam_bottom_and_join_welded():
+    bottle = models.bottle()
+    for thickness in (1.5, -1.5):
+        sh = shell.build(bottle, thickness)
+        mesh = solid(sh, thickness)
+        assert_closed_solid(mesh)
+        assert mesh.euler_number == 2  # one sphere: body + shoulder + neck walls, no seam walls
+        # the walls close only the neck: one ring of quads, all at the top (z = 80)
+        walls = np.repeat(sh.layer, sh.sizes - 2) == 2
+        wall_z = mesh.vertices[mesh.faces[walls]][..., 2]
+        assert np.allclose(wall_z[mesh.faces[walls] < sh.count], 80.0, rtol=0, atol=1e-9)
+    # the collapsed bottom is one vertex, the seam and the body/shoulder join are welded
+    assert np.count_nonzero(np.all(np.abs(sh.base) < 1e-9, axis=1)) == 1
+    columns = 8 * shell.RESOLUTION  # 8 spans around; the seam column is welded to the first
+    rows = sum(len(np.unique(s.knots[0])) - 1 for s in bottle) * shell.RESOLUTION + 1
+    # the join row is shared; the bottom row is one vertex
+    assert sh.count == (rows - 1) * columns + 1
+
+
+def test_body_alone_is_walled_at_its_open_top_only():
+    body = models.bottle()[0]
+    sh = shell.build([body], 2.0)
+    mesh = solid(sh, 2.0)
+    assert_closed_solid(mesh)
+    walls = np.repeat(sh.layer, sh.sizes - 2) == 2
+    surface_corners = mesh.faces[walls][mesh.faces[walls] < sh.count]
+    assert np.allclose(mesh.vertices[surface_corners][:, 2], 50.0, rtol=0, atol=1e-9)
+
+
+def test_torus_shell_is_two_closed_tori_without_walls():
+    sh = shell.build([primitives.torus(2.0, 0.5)], 0.2)
+    assert not np.any(sh.layer == 2)
+    mesh = solid(sh, 0.2)
+    assert_closed_solid(mesh)
+    assert mesh.euler_number == 0
+    layer = np.repeat(sh.layer, sh.sizes - 2)
+    for index in (0, 1):  # each layer is a closed torus on its own
+        part = trimesh.Trimesh(mesh.vertices, mesh.faces[layer == index], process=False)
+        assert part.is_watertight and part.euler_number == 0
+
+
+def test_sphere_offset_vertices_lie_on_the_offset_sphere():
+    radius = 3.0
+    sh = shell.build([primitives.sphere(radius)], 0.7)
+    assert np.allclose(np.linalg.norm(sh.base, axis=1), radius, rtol=0, atol=1e-12)
+    assert np.allclose(np.linalg.norm(sh.offset_vertices(-1.1), axis=1), radius - 1.1,
+                       rtol=0, atol=1e-12)
+    assert np.count_nonzero(np.abs(np.abs(sh.base[:, 2]) - radius) < 1e-12) == 2  # poles welded
+    assert_closed_solid(solid(sh, 0.7))
+    assert_closed_solid(solid(sh, -0.7))
+
+
+def test_move_gives_the_vertices_of_a_shell_built_at_the_new_thickness():
+    surfaces = models.bottle()
+    sh = shell.build(surfaces, 1.0)
+    out = sh.vertices()
+    for thickness in (2.5, -0.75, 1e-3):
+        moved = sh.move(thickness, out=out)
+        assert moved is out
+        rebuilt = shell.build(surfaces, thickness)
+        assert np.array_equal(rebuilt.faces_flat, sh.faces_flat)
+        assert np.allclose(moved, rebuilt.vertices(), rtol=0, atol=1e-12)
+        assert_closed_solid(solid(sh, thickness))
+
+
+def test_sphere_cusps_everywhere_beyond_the_radius_inwards_and_nowhere_below():
+    radius = 2.0
+    sh = shell.build([primitives.sphere(radius)], 1.0)
+    # outward normals: k = -1/r, the offset at d folds where d * (-1/r) >= 1
+    assert np.allclose(sh.cusp_indicator(-1.2 * radius), 1.2, rtol=0, atol=1e-6)
+    assert sh.cusp_mask(-1.05 * radius).all()
+    assert not sh.cusp_mask(-0.95 * radius).any()
+    assert not sh.cusp_mask(5 * radius).any()
+
+
+@pytest.mark.parametrize("thickness", [-0.6, -0.45, 1.2, 1.7, 2.6])
+def test_torus_cusp_indicator_matches_the_analytic_principal_curvatures(thickness):
+    major, minor = 2.0, 0.5
+    sh = shell.build([primitives.torus(major, minor)], thickness)
+    cos_theta = (np.hypot(sh.base[:, 0], sh.base[:, 1]) - major) / minor
+    tube = -1.0 / minor                                # around the tube
+    ring = -cos_theta / (major + minor * cos_theta)    # around the axis
+    expected = np.maximum(thickness * tube, thickness * ring)
+    assert np.allclose(sh.cusp_indicator()[:sh.count], expected, rtol=0, atol=1e-6)
+    mask = sh.cusp_mask()[:sh.count]
+    differs = mask != (expected >= 1.0)
+    assert np.all(np.abs(expected[differs] - 1.0) < 1e-6)
+    if thickness < -minor:
+        assert mask.all()
+    elif thickness < 0:
+        assert not mask.any()
+    else:  # outwards the ring folds near the inner equator only, past d = major - minor
+        assert mask.any() == (thickness > major - minor) and not mask.all()
+
+
+def test_bad_input_is_refused_with_a_clear_message():
+    with pytest.raises(InputError, match="thickness"):
+        shell.build([primitives.sphere()], float("nan"))
+    with pytest.raises(InputError, match="no surface"):
+        shell.build([], 1.0)
+    with pytest.raises(InputError, match="needs a surface"):
+        shell.build([primitives.circle()], 1.0)
