@@ -1,0 +1,502 @@
+"""Diagnostics of surfaces and their offsets, evaluated from the exact derivatives (numpy only).
+
+Every function takes an engine surface (BSplineSurface or TriangularBezier) and parameters
+(u, v) (flat arrays, e.g. a tessellation's uv) and returns one finite value per point:
+- curvature: Gaussian K, mean H, principal kmin <= kmax (core.differential.curvatures), signed
+  with respect to the unit normal S_u x S_v;
+- cusp: d * kappa on the offset side (>= 1 where the offset at distance d folds);
+- offset error: distance of an approximated offset from the exact offset S + d N;
+- joins: gap and crease angle along the common boundaries of several surfaces;
+- zebra: reflection-line stripes; draft: the angle of the surface against a pull direction.
+
+Degenerate points (first fundamental form singular: poles, collapsed edges) get the values of a
+parameter nudged a tiny step into the surface and are marked (`Evaluation.degenerate`): never
+NaN. `inspect` tessellates a group of entities and computes the attributes of DESIGN.md's
+attribute table for one diagnostic; `colour` maps them to colours (core.color_map).
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import color_map, differential, tessellate
+from .errors import InputError
+
+NUDGE = 1e-5              # step into the surface (fraction of the way to the parameter centre)
+SINGULAR = 1e-20          # EG - F^2 below this * (max |S_u|^2, |S_v|^2)^2: singular parameter
+NEWTON_STEPS = 30         # footpoint iterations (quadratic convergence: far more than needed)
+SEED_SAMPLES = 24         # per direction: seed grid of the footpoint search
+JOIN_TOLERANCE = 0.02     # boundary points closer than this * model diagonal are joined
+EDGE_SEEDS = 64           # samples per boundary edge seeding the edge projection
+BOUNDARY_PARAMETER = 1e-9  # |parameter - domain edge| below this: the vertex is on the boundary
+
+# diagnostic -> the attributes it writes; the first is the one shown (oi_color)
+ATTRIBUTES = {
+    "CURVATURE": ("oi_gauss", "oi_mean", "oi_kmin", "oi_kmax"),
+    "CUSP": ("oi_cusp",),
+    "OFFSET_ERROR": ("oi_offset_error",),
+    "CREASE": ("oi_crease_deg",),
+    "GAP": ("oi_gap",),
+    "ZEBRA": ("oi_zebra",),
+    "DRAFT": ("oi_draft_deg",),
+}
+# attribute -> colour scheme: ("sequential", None) magnitudes from 0, ("diverging", centre)
+# signed values (centre: the grey middle), ("stripes", None) black and white
+SCHEMES = {
+    "oi_gauss": ("diverging", 0.0), "oi_mean": ("diverging", 0.0),
+    "oi_kmin": ("diverging", 0.0), "oi_kmax": ("diverging", 0.0),
+    "oi_cusp": ("diverging", 1.0), "oi_draft_deg": ("diverging", 0.0),
+    "oi_offset_error": ("sequential", None), "oi_crease_deg": ("sequential", None),
+    "oi_gap": ("sequential", None), "oi_zebra": ("stripes", None),
+}
+STRIPES = np.array([(0.02, 0.02, 0.02), (0.98, 0.98, 0.98)])  # sRGB stops of the zebra map
+
+
+def diagnostic_name(name):
+    """The canonical diagnostic name (CURVATURE, CUSP, ...) of a user's spelling, or InputError."""
+    key = str(name).strip().upper().replace("-", "_").replace(" ", "_")
+    if key not in ATTRIBUTES:
+        raise InputError(f"unknown diagnostic '{name}' (choose from "
+                         f"{', '.join(n.lower() for n in ATTRIBUTES)})")
+    return key
+
+
+# ---------------------------------------------------------------- derivatives, nudged
+
+def parameter_centre(surface):
+    """A parameter inside the surface: the domain centre, or the triangle's centroid."""
+    if surface.kind == "triangular_bezier":
+        return np.array([1.0 / 3.0, 1.0 / 3.0])
+    (u0, u1), (v0, v1) = surface.domain
+    return np.array([0.5 * (u0 + u1), 0.5 * (v0 + v1)])
+
+
+def _dot(a, b):
+    return np.einsum("...i,...i->...", a, b)
+
+
+def singular_parameters(ders):
+    """Mask of the points where the first fundamental form EG - F^2 vanishes (poles, collapsed
+    edges): relative to the largest |S_u|^2, |S_v|^2 of the set."""
+    e, f, g = _dot(ders[1, 0], ders[1, 0]), _dot(ders[1, 0], ders[0, 1]), _dot(ders[0, 1], ders[0, 1])
+    scale = max(float(np.max(e, initial=0.0)), float(np.max(g, initial=0.0)), 1e-300)
+    return e * g - f * f <= SINGULAR * scale * scale
+
+
+@dataclass
+class Evaluation:
+    """Second-order derivatives at (u, v), those of the nudged parameters where singular.
+
+    points (m, 3) exact; normals (m, 3) the exact (limit) unit normals; ders (3, 3, m, 3) for
+    curvature (nudged where `degenerate`); degenerate (m,) singular parameter at (u, v)."""
+    points: np.ndarray
+    normals: np.ndarray
+    ders: np.ndarray
+    degenerate: np.ndarray
+
+
+def evaluate(surface, u, v):
+    """Evaluation of `surface` at the flat parameter arrays u, v."""
+    u, v = np.atleast_1d(np.asarray(u, float)), np.atleast_1d(np.asarray(v, float))
+    ders = surface.derivatives(u, v, 2)
+    if surface.kind == "triangular_bezier":
+        normals, undefined = surface.normals(u, v)
+    else:
+        normals, undefined, _ = surface.normals(u, v, ders=ders)
+    points = ders[0, 0].copy()
+    singular = singular_parameters(ders) | undefined
+    if np.any(singular):
+        centre = parameter_centre(surface)
+        nu = u[singular] + NUDGE * (centre[0] - u[singular])
+        nv = v[singular] + NUDGE * (centre[1] - v[singular])
+        ders = ders.copy()
+        ders[:, :, singular] = surface.derivatives(nu, nv, 2)
+        nudged_normals, _ = differential.unit_normals(ders[:, :, singular])
+        normals = normals.copy()
+        normals[undefined] = nudged_normals[undefined[singular]]
+    return Evaluation(points=points, normals=normals, ders=ders, degenerate=singular)
+
+
+# ---------------------------------------------------------------- curvature and cusps
+
+def curvature(evaluation):
+    """(K, H, kmin, kmax) signed with respect to the normal (differential.curvatures: K =
+    (LN - M^2)/(EG - F^2), H = (EN - 2FM + GL)/(2(EG - F^2))), from the nudged derivatives at
+    degenerate points, oriented like the exact (limit) normal there."""
+    nudged_normals, _ = differential.unit_normals(evaluation.ders)
+    flip = np.where(_dot(nudged_normals, evaluation.normals) < 0, -1.0, 1.0)
+    k, h, kmin, kmax = differential.curvatures(evaluation.ders, nudged_normals)
+    # reversing the normal keeps K, negates H and swaps kmin <-> -kmax
+    h = flip * h
+    kmin, kmax = np.where(flip > 0, kmin, -kmax), np.where(flip > 0, kmax, -kmin)
+    return k, h, kmin, kmax
+
+
+def cusp_indicator(kmin, kmax, distance):
+    """d * kappa on the offset side, >= 1 where the offset S + d N folds.
+
+    With the shape operator N_u = -W S_u (Weingarten; L = S_uu . N = -S_u . N_u), along a
+    principal direction of curvature k: (S + d N)_u = (1 - d k) S_u, so the offset is singular
+    where d k = 1 and reversed (a local loop) beyond. The relevant curvature is the one making
+    d k largest: max(d kmin, d kmax). (Outward sphere of radius r: k = -1/r, folds at d = -r.)
+    """
+    distance = np.asarray(distance, float)
+    return np.maximum(distance * kmin, distance * kmax)
+
+
+# ---------------------------------------------------------------- offset error
+
+def footpoints(surface, points, start=None):
+    """Parameters (u, v) of the closest points of `surface` to `points` (m, 3).
+
+    Seeds: `start` (m, 2) or the nearest point of a SEED_SAMPLES^2 grid; then Newton on
+    f = |S - P|^2 / 2: grad = ((S - P).S_u, (S - P).S_v), Hessian = first fundamental form +
+    ((S - P).S_uu, (S - P).S_uv, (S - P).S_vv) (Gauss-Newton where that is not positive
+    definite), steps halved while f grows; parameters clamped to the domain, wrapped round
+    in a closed direction (a seam)."""
+    points = np.asarray(points, float)
+    box = _parameter_box(surface) + (closed_directions(surface),)
+    uv = _seed(surface, points, *box[:2]) if start is None else np.array(start, float)
+    ders = surface.derivatives(uv[:, 0], uv[:, 1], 2)
+    for _ in range(NEWTON_STEPS):
+        diff = ders[0, 0] - points
+        step = _newton_step(ders, diff)
+        if np.all(np.abs(step) <= 1e-15 * (box[1] - box[0])):
+            break  # converged everywhere
+        trial_uv, trial = uv, ders
+        for _halving in range(6):
+            trial_uv = _clamp(surface, uv - step, *box)
+            trial = surface.derivatives(trial_uv[:, 0], trial_uv[:, 1], 2)
+            worse = _dot(trial[0, 0] - points, trial[0, 0] - points) > _dot(diff, diff)
+            if not np.any(worse):
+                break
+            step[worse] *= 0.5
+        keep = _dot(trial[0, 0] - points, trial[0, 0] - points) <= _dot(diff, diff)
+        uv = np.where(keep[:, None], trial_uv, uv)
+        ders = np.where(keep[None, None, :, None], trial, ders)
+    return uv
+
+
+def _newton_step(ders, diff):
+    su, sv = ders[1, 0], ders[0, 1]
+    grad_u, grad_v = _dot(diff, su), _dot(diff, sv)
+    e, f, g = _dot(su, su), _dot(su, sv), _dot(sv, sv)
+    a, b, c = e + _dot(diff, ders[2, 0]), f + _dot(diff, ders[1, 1]), g + _dot(diff, ders[0, 2])
+    convex = (a > 0) & (a * c - b * b > 0)
+    a, b, c = np.where(convex, a, e), np.where(convex, b, f), np.where(convex, c, g)
+    damping = 1e-12 * (e + g) + 1e-300
+    a, c = a + damping, c + damping
+    det = a * c - b * b
+    return np.stack([(c * grad_u - b * grad_v) / det, (a * grad_v - b * grad_u) / det], axis=-1)
+
+
+def _parameter_box(surface):
+    if surface.kind == "triangular_bezier":
+        return np.zeros(2), np.ones(2)
+    (u0, u1), (v0, v1) = surface.domain
+    return np.array([u0, v0]), np.array([u1, v1])
+
+
+def closed_directions(surface, samples=17):
+    """(closed in u, closed in v): the two opposite boundary curves coincide (a seam)."""
+    if surface.kind == "triangular_bezier":
+        return (False, False)
+    (u0, u1), (v0, v1) = surface.domain
+    t = np.linspace(0.0, 1.0, samples)
+    size = float(np.linalg.norm(np.ptp(surface.points.reshape(-1, 3), axis=0))) + 1e-300
+    closed = []
+    for first, second in (((u0, v0 + t * (v1 - v0)), (u1, v0 + t * (v1 - v0))),
+                          ((u0 + t * (u1 - u0), v0), (u0 + t * (u1 - u0), v1))):
+        a = surface.evaluate(*np.broadcast_arrays(*first))
+        b = surface.evaluate(*np.broadcast_arrays(*second))
+        closed.append(bool(np.max(np.linalg.norm(a - b, axis=1)) <= 1e-12 * size))
+    return tuple(closed)
+
+
+def _clamp(surface, uv, lo, hi, closed=(False, False)):
+    wrapped = lo + np.mod(uv - lo, hi - lo)
+    uv = np.where(np.array(closed), wrapped, np.clip(uv, lo, hi))
+    if surface.kind == "triangular_bezier":  # the domain triangle u, v >= 0, u + v <= 1
+        excess = np.maximum(uv.sum(axis=1) - 1.0, 0.0)
+        uv = np.clip(uv - 0.5 * excess[:, None], 0.0, 1.0)
+    return uv
+
+
+def _seed(surface, points, lo, hi):
+    """The nearest sample of a parameter grid to each point (chunked brute force). The grid
+    holds the cell centres, off the boundary, where a pole would stop Newton (S_v = 0)."""
+    s = (np.arange(SEED_SAMPLES) + 0.5) / SEED_SAMPLES
+    grid = np.stack(np.meshgrid(s, s, indexing="ij"), axis=-1).reshape(-1, 2)
+    if surface.kind == "triangular_bezier":
+        grid = grid[grid.sum(axis=1) <= 1.0]
+    grid = lo + grid * (hi - lo)
+    samples = surface.derivatives(grid[:, 0], grid[:, 1], 0)[0, 0]
+    best = np.empty(len(points), dtype=int)
+    for start in range(0, len(points), 2048):
+        chunk = points[start:start + 2048]
+        d2 = _dot(chunk, chunk)[:, None] - 2 * chunk @ samples.T + _dot(samples, samples)[None]
+        best[start:start + 2048] = np.argmin(d2, axis=1)
+    return grid[best]
+
+
+def keeps_parameterisation(result):
+    """Whether an offset result is parameterised like its base (A(u, v) ~ S(u, v) + d N(u, v)),
+    as its meta says (Elber-Cohen's approximation refines the base's knots)."""
+    meta = result.meta
+    return bool(meta.get("same_parameterisation") or meta.get("parameterisation") == "source"
+                or meta.get("method") == "elber")
+
+
+def offset_error(result, base, u, v, distance, same_parameter=None):
+    """|A(u, v) - (S + d N)| at the result's parameters (u, v): with the same parameter on the
+    base when the method keeps the base's parameterisation (the quantity Elber-Cohen bound,
+    Eq. 1 of their paper), else at the footpoint of A(u, v) on the base (the closest point of
+    the exact offset lies on the base normal through the footpoint)."""
+    if same_parameter is None:
+        same_parameter = keeps_parameterisation(result)
+    approx = result.derivatives(np.asarray(u, float), np.asarray(v, float), 0)[0, 0]
+    if same_parameter:
+        st = np.column_stack([u, v])
+    else:
+        st = footpoints(base, approx)
+    exact = evaluate(base, st[:, 0], st[:, 1])
+    return np.linalg.norm(approx - exact.points - distance * exact.normals, axis=-1)
+
+
+# ---------------------------------------------------------------- joins: gap and crease
+
+def boundary_edges(surface):
+    """The edges of the parameter domain as (start (2,), direction (2,)): param = start +
+    t * direction, t in [0, 1]."""
+    if surface.kind == "triangular_bezier":
+        return [(np.array([0.0, 0.0]), np.array([1.0, 0.0])),
+                (np.array([1.0, 0.0]), np.array([-1.0, 1.0])),
+                (np.array([0.0, 1.0]), np.array([0.0, -1.0]))]
+    (u0, u1), (v0, v1) = surface.domain
+    return [(np.array([u0, v0]), np.array([u1 - u0, 0.0])),
+            (np.array([u0, v1]), np.array([u1 - u0, 0.0])),
+            (np.array([u0, v0]), np.array([0.0, v1 - v0])),
+            (np.array([u1, v0]), np.array([0.0, v1 - v0]))]
+
+
+def on_boundary(surface, uv):
+    """Mask of the parameters lying on the domain's boundary."""
+    if surface.kind == "triangular_bezier":
+        w = 1.0 - uv[:, 0] - uv[:, 1]
+        return np.min(np.column_stack([uv, w]), axis=1) <= BOUNDARY_PARAMETER
+    (u0, u1), (v0, v1) = surface.domain
+    u, v = uv[:, 0], uv[:, 1]
+    eps = BOUNDARY_PARAMETER
+    return (u <= u0 + eps) | (u >= u1 - eps) | (v <= v0 + eps) | (v >= v1 - eps)
+
+
+def project_to_edge(surface, edge, points):
+    """Closest points of one boundary edge C(t) = S(start + t dir) to `points`: parameters (m, 2).
+
+    Newton on |C - P|^2 / 2 in t: C' = a S_u + b S_v, C'' = a^2 S_uu + 2ab S_uv + b^2 S_vv."""
+    start, direction = edge
+    ts = np.linspace(0.0, 1.0, EDGE_SEEDS)
+    params = start + ts[:, None] * direction
+    samples = surface.derivatives(params[:, 0], params[:, 1], 0)[0, 0]
+    d2 = _dot(points, points)[:, None] - 2 * points @ samples.T + _dot(samples, samples)[None]
+    t = ts[np.argmin(d2, axis=1)]
+    a, b = direction
+    for _ in range(NEWTON_STEPS):
+        p = start + t[:, None] * direction
+        ders = surface.derivatives(p[:, 0], p[:, 1], 2)
+        diff = ders[0, 0] - points
+        c1 = a * ders[1, 0] + b * ders[0, 1]
+        c2 = a * a * ders[2, 0] + 2 * a * b * ders[1, 1] + b * b * ders[0, 2]
+        hess = _dot(c1, c1) + _dot(diff, c2)
+        hess = np.where(hess > 0, hess, _dot(c1, c1)) + 1e-300
+        t = np.clip(t - _dot(diff, c1) / hess, 0.0, 1.0)
+    return start + t[:, None] * direction
+
+
+def join_measures(surfaces, params, tolerance=None):
+    """Gap and crease angle along the common boundaries of the surfaces, per point.
+
+    surfaces: list of entities; params: list of (m_i, 2) parameters of each (e.g. its mesh
+    vertices). For every point on a surface's boundary, its closest point on every boundary
+    edge of the other surfaces; where that is within `tolerance` (default JOIN_TOLERANCE of
+    the model diagonal) the point is on a common boundary: gap = the distance, crease = the
+    angle between the two unit normals (orientation-free, arccos |N1 . N2|, degrees).
+    Returns per surface (gap (m_i,), crease (m_i,), joined (m_i,) mask); zero off the joins."""
+    evaluations = [evaluate(s, p[:, 0], p[:, 1]) for s, p in zip(surfaces, params)]
+    if tolerance is None:
+        every = np.concatenate([e.points for e in evaluations])
+        tolerance = JOIN_TOLERANCE * float(np.linalg.norm(np.ptp(every, axis=0)))
+    results = []
+    for index, (surface, uv, here) in enumerate(zip(surfaces, params, evaluations)):
+        gap, crease = np.zeros(len(uv)), np.zeros(len(uv))
+        best = np.full(len(uv), np.inf)
+        rim = np.flatnonzero(on_boundary(surface, uv))
+        for other_index, other in enumerate(surfaces):
+            if other_index == index or len(rim) == 0:
+                continue
+            for edge in boundary_edges(other):
+                st = project_to_edge(other, edge, here.points[rim])
+                there = evaluate(other, st[:, 0], st[:, 1])
+                distance = np.linalg.norm(there.points - here.points[rim], axis=-1)
+                closer = (distance < best[rim]) & (distance <= tolerance)
+                cosine = np.abs(_dot(there.normals, here.normals[rim]))
+                angle = np.degrees(np.arccos(np.clip(cosine, 0.0, 1.0)))
+                gap[rim[closer]] = distance[closer]
+                crease[rim[closer]] = angle[closer]
+                best[rim[closer]] = distance[closer]
+        results.append((gap, crease, np.isfinite(best)))
+    return results
+
+
+# ---------------------------------------------------------------- zebra and draft
+
+def _unit(vector, what):
+    vector = np.asarray(vector, float)
+    length = float(np.linalg.norm(vector))
+    if vector.shape != (3,) or not np.isfinite(length) or length == 0:
+        raise InputError(f"{what} must be a non-zero 3D vector, got {vector.tolist()}")
+    return vector / length
+
+
+def zebra(normals, view=(0.0, 1.0, 0.0), axis=(0.0, 0.0, 1.0), stripes=12):
+    """Reflection lines of an environment of parallel light lines along `axis` (as Rhino's
+    Zebra): the view direction V (from the eye into the scene) reflects to R = V - 2 (V.N) N,
+    and the stripe value is 0.5 + 0.5 cos(stripes * phi), phi = the angle of R around the axis.
+    A C0 join breaks the stripes, G1 kinks them, G2 keeps them smooth. Values in [0, 1]."""
+    if not (isinstance(stripes, (int, np.integer)) and stripes >= 1):
+        raise InputError(f"zebra: stripe count must be a positive integer, got {stripes!r}")
+    view, axis = _unit(view, "zebra view direction"), _unit(axis, "zebra stripe direction")
+    helper = np.eye(3)[np.argmin(np.abs(axis))]
+    e1 = np.cross(axis, helper)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(axis, e1)
+    reflected = view - 2.0 * (normals @ view)[:, None] * normals
+    phi = np.arctan2(reflected @ e2, reflected @ e1)
+    return 0.5 + 0.5 * np.cos(stripes * phi)
+
+
+def draft_angle(normals, pull=(0.0, 0.0, 1.0)):
+    """Draft angle in degrees: 90 - angle(N, pull) = asin(N . pull): 0 on walls parallel to the
+    pull, positive where the surface faces the pull direction, negative (undercut) opposite."""
+    pull = _unit(pull, "pull direction")
+    return np.degrees(np.arcsin(np.clip(normals @ pull, -1.0, 1.0)))
+
+
+# ---------------------------------------------------------------- colour
+
+def colour(attribute, values):
+    """(rgba (m, 4) linear, lo, hi) of an attribute's values through its scheme: sequential from
+    0 for magnitudes, diverging about its centre for signed values, black/white stripes."""
+    values = np.asarray(values, float)
+    table, centre = SCHEMES[attribute]
+    lo = float(np.min(values, initial=0.0))
+    hi = float(np.max(values, initial=0.0))
+    if table == "stripes":
+        lo, hi = 0.0, 1.0
+        return color_map.apply(values, lo, hi, STRIPES), lo, hi
+    if table == "sequential":
+        lo = min(lo, 0.0)
+        return color_map.sequential(values, lo, hi), lo, hi
+    if centre == 0.0:  # symmetric about 0
+        half = max(abs(lo), abs(hi))
+        lo, hi = -half, half
+    else:
+        lo, hi = min(lo, centre - 1.0), max(hi, centre + 1.0)
+    return color_map.diverging(values, lo, hi, centre), lo, hi
+
+
+# ---------------------------------------------------------------- inspection meshes
+
+SURFACE_RESOLUTION = 8    # mesh samples per knot span
+TRIANGLE_RESOLUTION = 16  # mesh samples per edge of a triangular patch
+
+
+@dataclass
+class Inspection:
+    """A mesh of several entities with their per-vertex owner: mesh (tessellate.Tessellation),
+    entities (list), owner (V,) entity index of each vertex."""
+    mesh: tessellate.Tessellation
+    entities: list
+    owner: np.ndarray
+
+    def parts(self):
+        """(entity, vertex indices, (m, 2) parameters) per entity."""
+        for index, entity in enumerate(self.entities):
+            where = np.flatnonzero(self.owner == index)
+            yield entity, where, self.mesh.uv[where]
+
+
+def surfaces_of(entities):
+    return [e for e in entities if e.kind in ("bspline_surface", "triangular_bezier")]
+
+
+def inspection_mesh(entities, resolution=SURFACE_RESOLUTION):
+    """The merged tessellation of the surfaces among `entities` (curves are skipped)."""
+    surfaces = surfaces_of(entities)
+    if not surfaces:
+        raise InputError("nothing to inspect: no NURBS surface given")
+    parts = [tessellate.tessellate_triangular(s, TRIANGLE_RESOLUTION)
+             if s.kind == "triangular_bezier" else tessellate.tessellate_surface(s, resolution)
+             for s in surfaces]
+    owner = np.concatenate([np.full(len(p.vertices), i) for i, p in enumerate(parts)])
+    return Inspection(mesh=tessellate.merge(parts), entities=surfaces, owner=owner)
+
+
+def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.0),
+            view=(0.0, 1.0, 0.0), axis=(0.0, 0.0, 1.0), stripes=12):
+    """{attribute: (V,) values} of one diagnostic on the inspection mesh, plus `oi_degenerate`.
+
+    bases: {name: entity} the offset results' sources (OFFSET_ERROR: the result's meta
+    "source" names its base; the distance is the result's meta "distance" when it has one)."""
+    diagnostic = diagnostic_name(diagnostic)
+    count = len(inspection.mesh.vertices)
+    out = {name: np.zeros(count) for name in ATTRIBUTES[diagnostic]}
+    degenerate = np.zeros(count, dtype=bool)
+    if diagnostic in ("CREASE", "GAP"):
+        parts = list(inspection.parts())
+        joins = join_measures([p[0] for p in parts], [p[2] for p in parts])
+        for (_, where, _), (gap, crease, _) in zip(parts, joins):
+            out.setdefault("oi_gap", np.zeros(count))[where] = gap
+            out.setdefault("oi_crease_deg", np.zeros(count))[where] = crease
+    for entity, where, uv in inspection.parts():
+        ev = evaluate(entity, uv[:, 0], uv[:, 1])
+        degenerate[where] = ev.degenerate
+        if diagnostic in ("CURVATURE", "CUSP"):
+            k, h, kmin, kmax = curvature(ev)
+            if diagnostic == "CURVATURE":
+                for name, values in zip(ATTRIBUTES["CURVATURE"], (k, h, kmin, kmax)):
+                    out[name][where] = values
+            else:
+                out["oi_cusp"][where] = cusp_indicator(kmin, kmax, distance)
+        elif diagnostic == "OFFSET_ERROR":
+            base = base_of(entity, bases or {})
+            d = float(entity.meta.get("distance", distance))
+            out["oi_offset_error"][where] = offset_error(entity, base, uv[:, 0], uv[:, 1], d)
+        elif diagnostic == "ZEBRA":
+            out["oi_zebra"][where] = zebra(ev.normals, view, axis, stripes)
+        elif diagnostic == "DRAFT":
+            out["oi_draft_deg"][where] = draft_angle(ev.normals, pull)
+    out["oi_degenerate"] = degenerate
+    return out
+
+
+def base_of(result, bases):
+    """The base surface an offset result was made from (its meta 'source'), or InputError."""
+    source = result.meta.get("source")
+    names = [source] if isinstance(source, str) else list(source or [])
+    for name in names:
+        if name in bases:
+            return bases[name]
+    raise InputError(f"{result.name}: offset error needs the surface it was offset from "
+                     f"(meta source {source!r} not found): select an offset result and its base")
+
+
+def cusp_area(inspection, cusp):
+    """Area of the mesh where the offset folds (cusp >= 1): each triangle weighted by the
+    fraction of its corners with cusp >= 1."""
+    mesh = inspection.mesh
+    faces = mesh.faces
+    tris = faces if faces.shape[1] == 3 else np.concatenate([faces[:, [0, 1, 2]], faces[:, [0, 2, 3]]])
+    a, b, c = (mesh.vertices[tris[:, i]] for i in range(3))
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=-1)
+    folded = np.mean(np.asarray(cusp)[tris] >= 1.0, axis=1)
+    return float(np.sum(area * folded)), float(np.sum(area))

@@ -1,0 +1,236 @@
+"""Diagnostics on shapes whose answers are known exactly: curvature, cusps, offset error,
+joins, draft and zebra; degenerate points finite and marked."""
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from offset_inspector.core import diagnostics, models, primitives
+from offset_inspector.core.bspline import BSplineSurface
+from offset_inspector.core.errors import InputError
+
+from ..support import random_surface
+
+RNG = np.random.default_rng(6)
+
+
+def random_parameters(count=200, rng=RNG):
+    return rng.random(count), rng.random(count)
+
+
+def on_mesh(surface, diagnostic, **options):
+    inspection = diagnostics.inspection_mesh([surface])
+    return inspection, diagnostics.inspect(diagnostic, inspection, **options)
+
+
+@pytest.mark.parametrize("radius", [0.5, 3.0])
+def test_sphere_curvature_everywhere_poles_included(radius):
+    inspection, values = on_mesh(primitives.sphere(radius), "CURVATURE")
+    poles = np.isin(inspection.mesh.uv[:, 0], (0.0, 1.0))
+    assert np.array_equal(values["oi_degenerate"], poles) and poles.any()
+    inner = ~poles
+    assert np.allclose(values["oi_gauss"][inner], radius ** -2, rtol=1e-10, atol=0)
+    assert np.allclose(np.abs(values["oi_mean"][inner]), 1 / radius, rtol=1e-10, atol=0)
+    for name in ("oi_kmin", "oi_kmax"):
+        assert np.allclose(values[name][inner], -1 / radius, rtol=1e-6, atol=0)
+    # at the poles: the curvature a step into the surface (constant here), finite
+    assert np.allclose(values["oi_gauss"][poles], radius ** -2, rtol=1e-5, atol=0)
+    assert np.allclose(values["oi_mean"][poles], -1 / radius, rtol=1e-5, atol=0)
+
+
+def test_cylinder_curvature_and_cusp():
+    radius = 1.5
+    cylinder = primitives.cylinder(radius, 4.0)
+    _, values = on_mesh(cylinder, "CURVATURE")
+    assert np.allclose(values["oi_gauss"], 0, atol=1e-12)
+    assert np.allclose(values["oi_kmin"], -1 / radius, rtol=1e-10, atol=0)
+    assert np.allclose(values["oi_kmax"], 0, atol=1e-10)
+    # inwards (d < 0) beyond the radius: d * kappa = |d| / r > 1 everywhere; outwards never
+    _, inward = on_mesh(cylinder, "CUSP", distance=-1.2 * radius)
+    assert np.allclose(inward["oi_cusp"], 1.2, rtol=1e-10, atol=0)
+    _, outward = on_mesh(cylinder, "CUSP", distance=5 * radius)
+    assert np.allclose(outward["oi_cusp"], 0, atol=1e-9)
+
+
+def test_sphere_offset_folds_at_minus_its_radius():
+    radius = 2.0
+    sphere = primitives.sphere(radius)
+    for d, expected in ((-radius, 1.0), (-0.5 * radius, 0.5), (radius, -1.0)):
+        _, values = on_mesh(sphere, "CUSP", distance=d)
+        assert np.allclose(values["oi_cusp"], expected, rtol=1e-5, atol=0)
+
+
+@pytest.mark.parametrize("major,minor", [(3.0, 1.0), (2.0, 0.5)])
+@pytest.mark.parametrize("ratio", [0.5, 0.95, 1.05, 1.8])
+def test_torus_cusps_everywhere_beyond_the_tube_radius_and_none_below(major, minor, ratio):
+    inspection, values = on_mesh(primitives.torus(major, minor), "CUSP", distance=-ratio * minor)
+    cusp = values["oi_cusp"]
+    # the tube curvature -1/minor dominates: d * kappa = ratio at every point
+    assert np.allclose(cusp, ratio, rtol=1e-9, atol=0)
+    assert np.all(cusp >= 1) if ratio > 1 else not np.any(cusp >= 1)
+    folded, total = diagnostics.cusp_area(inspection, cusp)
+    assert folded == (total if ratio > 1 else 0.0)
+    assert total == pytest.approx(4 * np.pi ** 2 * major * minor, rel=0.02)
+
+
+def test_curvature_sign_follows_the_normal_and_degenerate_rows_of_the_bottle():
+    body, _ = models.bottle()
+    inspection, values = on_mesh(body, "CURVATURE")
+    bottom = inspection.mesh.uv[:, 0] == 0.0  # the collapsed first row (the closed bottom)
+    assert np.array_equal(values["oi_degenerate"], bottom)
+    for name in diagnostics.ATTRIBUTES["CURVATURE"]:
+        assert np.all(np.isfinite(values[name]))
+    assert np.all(values["oi_kmin"] <= values["oi_kmax"] + 1e-12)
+    # the bottom's first three control rows lie in z = 0: z ~ u^3 near the centre, where the
+    # parameterisation collapses, so the curvature tends to 0 there
+    for name in diagnostics.ATTRIBUTES["CURVATURE"]:
+        assert np.allclose(values[name][bottom], 0, atol=1e-6)  # O(NUDGE): the step in
+
+
+@pytest.mark.parametrize("scale", [1.0 + 1e-3, 1.0 - 2e-3, 1.05])
+@pytest.mark.parametrize("same_parameter", [True, False])
+def test_offset_error_of_a_scaled_sphere_is_known_exactly(scale, same_parameter):
+    radius, d = 2.0, 0.5
+    base = primitives.sphere(radius, name="ball")
+    approx = primitives.sphere((radius + d) * scale, name="ball.offset")
+    u, v = random_parameters()
+    error = diagnostics.offset_error(approx, base, u, v, d, same_parameter)
+    assert np.allclose(error, abs((radius + d) * scale - radius - d), rtol=1e-9, atol=1e-13)
+
+
+def test_offset_error_on_the_mesh_finds_the_base_by_meta():
+    base = primitives.sphere(1.0, name="ball")
+    approx = primitives.sphere(1.3, name="ball.offset")
+    approx.meta.update(source="ball", distance=0.25)
+    inspection = diagnostics.inspection_mesh([approx])
+    values = diagnostics.inspect("offset_error", inspection, bases={"ball": base})
+    assert np.allclose(values["oi_offset_error"], 0.05, rtol=1e-9, atol=0)
+    with pytest.raises(InputError, match="ball.offset.*offset error needs"):
+        diagnostics.inspect("OFFSET_ERROR", inspection, bases={})
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1))
+def test_footpoint_is_the_closest_point_along_the_normal(seed):
+    rng = np.random.default_rng(seed)
+    surface = random_surface(rng, (3, 2), rational=bool(rng.integers(2)))
+    u, v = rng.uniform(0.1, 0.9, (2, 50))
+    ev = diagnostics.evaluate(surface, u, v)
+    size = float(np.linalg.norm(np.ptp(surface.points.reshape(-1, 3), axis=0)))
+    points = ev.points + 1e-3 * size * ev.normals
+    st_ = diagnostics.footpoints(surface, points, start=np.column_stack([u, v]))
+    found = surface.evaluate(st_[:, 0], st_[:, 1])
+    # never farther than the point it started from, and the residual is normal to the surface
+    assert np.all(np.linalg.norm(found - points, axis=1) <= 1e-3 * size * (1 + 1e-9))
+    ders = surface.derivatives(st_[:, 0], st_[:, 1], 1)
+    inner = np.all((st_ > 1e-9) & (st_ < 1 - 1e-9), axis=1)
+    for k, l in ((1, 0), (0, 1)):
+        tangent = ders[k, l] / np.linalg.norm(ders[k, l], axis=1)[:, None]
+        residual = np.einsum("ij,ij->i", found - points, tangent)
+        assert np.all(np.abs(residual[inner]) <= 1e-9 * size)
+
+
+def plane(corner, edge_u, edge_v, name):
+    corner, edge_u, edge_v = (np.asarray(x, float) for x in (corner, edge_u, edge_v))
+    points = corner + np.array([[[0, 0], [0, 1]], [[1, 0], [1, 1]]])[..., :1] * edge_u \
+        + np.array([[[0, 0], [0, 1]], [[1, 0], [1, 1]]])[..., 1:] * edge_v
+    return BSplineSurface((1, 1), ([0, 0, 1, 1], [0, 0, 1, 1]), points, name=name)
+
+
+@pytest.mark.parametrize("angle", [0.0, 30.0, 90.0])
+@pytest.mark.parametrize("shift", [0.0, 0.01])
+def test_crease_and_gap_along_a_common_edge(angle, shift):
+    a = np.radians(angle)
+    flat = plane((0, 0, 0), (1, 0, 0), (0, 1, 0), "flat")
+    # the second plane starts at the edge y = 1 (shifted up by `shift`), bent by `angle`
+    bent = plane((0, 1, shift), (1, 0, 0), (0, np.cos(a), np.sin(a)), "bent")
+    inspection = diagnostics.inspection_mesh([flat, bent])
+    values = diagnostics.inspect("CREASE", inspection)
+    uv, owner = inspection.mesh.uv, inspection.owner
+    joined = ((owner == 0) & (uv[:, 1] == 1.0)) | ((owner == 1) & (uv[:, 1] == 0.0))
+    assert np.allclose(values["oi_crease_deg"][joined], angle, atol=1e-6)
+    assert np.allclose(values["oi_gap"][joined], shift, atol=1e-12)
+    assert np.all(values["oi_crease_deg"][~joined] == 0) and np.all(values["oi_gap"][~joined] == 0)
+
+
+def test_the_g1_bottle_has_no_gap_and_no_crease():
+    inspection = diagnostics.inspection_mesh(models.bottle())
+    values = diagnostics.inspect("GAP", inspection)
+    on_join = np.isclose(inspection.mesh.vertices[:, 2], 50.0, atol=1e-9)
+    assert on_join.sum() >= 2 * 33
+    assert np.max(values["oi_gap"]) <= 1e-9 and np.max(values["oi_crease_deg"]) <= 1e-5
+
+
+def test_draft_angle_on_a_cylinder_against_a_tilted_pull():
+    tilt = np.radians(20.0)
+    pull = (np.sin(tilt), 0.0, np.cos(tilt))
+    inspection, values = on_mesh(primitives.cylinder(1.0, 2.0), "DRAFT", pull=pull)
+    xy = inspection.mesh.vertices[:, :2]
+    around = np.arctan2(xy[:, 1], xy[:, 0])  # outward normal (cos, sin, 0)
+    expected = np.degrees(np.arcsin(np.sin(tilt) * np.cos(around)))
+    assert np.allclose(values["oi_draft_deg"], expected, atol=1e-9)
+    _, straight = on_mesh(primitives.cylinder(1.0, 2.0), "DRAFT")
+    assert np.allclose(straight["oi_draft_deg"], 0, atol=1e-9)
+
+
+def rotation(axis, angle):
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * k @ k
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1), stripes=st.integers(1, 40))
+def test_zebra_is_finite_and_periodic_around_the_stripe_direction(seed, stripes):
+    rng = np.random.default_rng(seed)
+    normals = rng.normal(size=(100, 3))
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    view, axis = rng.normal(size=3), rng.normal(size=3)
+    values = diagnostics.zebra(normals, view, axis, stripes)
+    assert np.all(np.isfinite(values)) and np.all((values >= 0) & (values <= 1))
+    # turning the scene (normals and view) about the axis by one period changes nothing,
+    # by half a period swaps light and dark
+    for turn, expected in ((2 * np.pi / stripes, values), (np.pi / stripes, 1 - values)):
+        r = rotation(axis, turn)
+        assert np.allclose(diagnostics.zebra(normals @ r.T, r @ view, axis, stripes), expected,
+                           atol=1e-9)
+
+
+def test_every_diagnostic_is_finite_on_degenerate_shapes():
+    bases = {"ball": primitives.sphere(1.0, name="ball")}
+    result = primitives.sphere(1.2, name="ball.offset")
+    result.meta.update(source="ball", distance=0.2)
+    for entities in ([primitives.sphere(1.0)], models.bottle(), [result]):
+        inspection = diagnostics.inspection_mesh(entities)
+        for diagnostic, names in diagnostics.ATTRIBUTES.items():
+            if diagnostic == "OFFSET_ERROR" and entities[0] is not result:
+                continue
+            values = diagnostics.inspect(diagnostic, inspection, distance=-0.5, bases=bases)
+            assert values["oi_degenerate"].any()
+            for name in names:
+                assert values[name].shape == (len(inspection.mesh.vertices),)
+                assert np.all(np.isfinite(values[name])), (diagnostic, name)
+                rgba, lo, hi = diagnostics.colour(name, values[name])
+                assert np.all(np.isfinite(rgba)) and lo <= values[name].min() <= hi
+
+
+def test_colour_schemes():
+    rgba, lo, hi = diagnostics.colour("oi_cusp", np.array([0.2, 1.0, 3.0]))
+    assert (lo, hi) == (0.0, 3.0)
+    assert np.allclose(rgba[1, :3], rgba[1, 0])  # the fold d * kappa = 1 is the grey middle
+    assert rgba[0, 2] > rgba[0, 0] and rgba[2, 0] > rgba[2, 2]  # blue below, red beyond
+    _, lo, hi = diagnostics.colour("oi_gauss", np.array([-1.0, 3.0]))
+    assert (lo, hi) == (-3.0, 3.0)
+    _, lo, hi = diagnostics.colour("oi_gap", np.array([0.5, 2.0]))
+    assert (lo, hi) == (0.0, 2.0)
+
+
+def test_refusals():
+    with pytest.raises(InputError, match="unknown diagnostic 'shine'"):
+        diagnostics.diagnostic_name("shine")
+    assert diagnostics.diagnostic_name("offset-error") == "OFFSET_ERROR"
+    with pytest.raises(InputError, match="no NURBS surface"):
+        diagnostics.inspection_mesh([primitives.circle()])
+    with pytest.raises(InputError, match="pull direction"):
+        diagnostics.draft_angle(np.zeros((1, 3)), (0, 0, 0))
+    with pytest.raises(InputError, match="stripe count"):
+        diagnostics.zebra(np.zeros((1, 3)), stripes=0)
