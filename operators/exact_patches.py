@@ -1,11 +1,84 @@
-"""Split the selected surfaces into exact-offset patches (not available yet)."""
+"""Approximate the selected surfaces by C1 quadratic splines (Bastl et al., Section 5): the
+quadratic triangular patches whose offsets are exact rational surfaces.
+
+Each selected B-spline surface (converted, imported, or a SURFACE object read on the fly)
+becomes one new mesh object "<surface>.quadratic": 4 m n triangles, the face attribute
+`oi_patch` holding each face's triangle index (core.quadratic_spline's order), the exact
+patches stored on it (nurbs_read.store). The sources are never changed. The max distance error
+of each approximation is reported and kept in the panel's last result.
+"""
 import bpy
+from bpy.props import IntVectorProperty
 
-from .unavailable import UnavailableOperator
+from ..bridge import entity_objects, mesh_write, nurbs_read
+from ..core import quadratic_spline, tessellate
+from ..core.bspline import BSplineSurface
+from ..core.errors import InputError
+from .common import ObjectModeOnly, Progress
+
+TRIANGLE_RESOLUTION = 8  # mesh steps per triangle edge
 
 
-class OFFSET_INSPECTOR_OT_exact_patches(UnavailableOperator, bpy.types.Operator):
-    """Approximate the selected surfaces by quadratic triangular patches with exact rational offsets"""
+def selected_surfaces(context):
+    """The B-spline surfaces of the selection, by object name: stored data first, else the
+    object's own NURBS (a SURFACE object not converted yet; it is read, not modified)."""
+    surfaces = []
+    for obj in sorted(context.selected_objects, key=lambda o: o.name):
+        entities = nurbs_read.load(obj)
+        if entities is None and obj.type == "SURFACE":
+            entities = nurbs_read.entities_from_object(obj)
+        surfaces += [e for e in entities or () if isinstance(e, BSplineSurface)]
+    return surfaces
+
+
+def approximation_mesh(patches):
+    """One triangle mesh of all patches; oi_patch = the triangle index of each face."""
+    return tessellate.merge([tessellate.tessellate_triangular(p, TRIANGLE_RESOLUTION)
+                             for p in patches])
+
+
+def error_line(surface, patches):
+    error = max(p.meta["max_error"] for p in patches)
+    relative = error / quadratic_spline.bounding_box_diameter(surface)
+    m, n = patches[0].meta["grid"]
+    return (f"{surface.name}: {len(patches)} quadratic triangles ({m}x{n} grid), max distance "
+            f"error {error:.4g} ({100 * relative:.2f} % of the bounding box)")
+
+
+class OFFSET_INSPECTOR_OT_exact_patches(ObjectModeOnly, bpy.types.Operator):
+    """Approximate the selected surfaces by C1 quadratic triangular patches, whose offsets are exact rational surfaces"""
     bl_idname = "offset_inspector.exact_patches"
     bl_label = "Exact Offset Patches"
     bl_options = {'REGISTER', 'UNDO'}
+
+    grid: IntVectorProperty(name="Grid", size=2, default=(3, 3), min=1,
+                            max=quadratic_spline.MAX_GRID,
+                            description="Cells (m, n) of the criss-cross grid in u and v; "
+                                        "each cell gives 4 triangles")
+
+    def execute(self, context):
+        try:
+            surfaces = selected_surfaces(context)
+            if not surfaces:
+                raise InputError("select B-spline surfaces (SURFACE objects, or objects "
+                                 "converted with Convert NURBS) first")
+            results = []
+            with Progress(context) as progress:
+                for number, surface in enumerate(surfaces):
+                    progress.update(number / len(surfaces), surface.name)
+                    patches = quadratic_spline.approximate(surface, tuple(self.grid))
+                    results.append((surface, patches, approximation_mesh(patches)))
+        except InputError as err:
+            self.report({'ERROR'}, str(err))
+            return {'CANCELLED'}
+        created = []
+        for surface, patches, mesh in results:
+            obj = mesh_write.write_mesh(f"{surface.name}.quadratic", mesh.vertices, mesh.faces,
+                                        mesh.normals, face_attributes={"oi_patch": mesh.patch})
+            nurbs_read.store(obj, patches)
+            created.append(obj)
+        entity_objects.select_only(context, created)
+        summary = "; ".join(error_line(surface, patches) for surface, patches, _ in results)
+        context.scene.offset_inspector.last_result = summary
+        self.report({'INFO'}, summary)
+        return {'FINISHED'}

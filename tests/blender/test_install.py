@@ -10,7 +10,7 @@ EXTENSION_MODULE = "bl_ext.user_default.offset_inspector"
 OPERATORS = ("convert", "import_json", "export_json", "offset", "exact_patches", "paint",
              "shell_preview")
 # operator name -> label its "not available yet" report starts with
-UNFINISHED = {"exact_patches": "Exact Offset Patches",
+UNFINISHED = {
               "paint": "Paint Diagnostic", "shell_preview": "Shell Preview"}
 
 
