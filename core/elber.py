@@ -1,0 +1,571 @@
+"""Elber-Cohen offsets with a certified global error bound (UUCS-91-001).
+
+offset_entities(entities, distance, tolerance, fit, trim, distance_field, progress) offsets
+BSplineSurfaces and planar BSplineCurves. For each entity:
+
+- an approximation A of the offset O = S + d N on a refinement K of S's knots, degree of S,
+  with S's own weight function (A_h and S_h share the weights w on K):
+  fit='polygon': the paper's direct control-polygon transformation (Sec. 2): every control
+  point of S refined to K moves along the normal at its Greville node;
+  fit='interpolate': A interpolates O at the Greville nodes of K (DESIGN.md, notes on the
+  methods: far fewer control points for the same error); default: both, the one that meets
+  the tolerance with fewer control points is kept.
+- the certificate (Eqs. 5-7): delta = A - S = (A_h - S_h) / w (shared weights, so the general
+  (A_h w_S - S_h w_A) / (w_A w_S) reduces to this), eps w^2 = ||A_h - S_h||^2 - d^2 w^2 is an
+  exact piecewise polynomial: its Bernstein coefficients on every span (knot_ops.bezier_net and
+  the Bernstein product, the machinery of core.algebra) bound it, and the coefficients of w^2
+  (positive: products of positive weights) bound w^2 from below. |eps| <= b on a span gives
+  the certified radial bound  | ||delta|| - |d| | <= min(b / (|d| + sqrt(max(0, d^2 - b))),
+  sqrt(b)), with |d| the smallest |d| there (Sec. 3: the extremes of d).
+- Alg. 2.1 with simultaneous refinement: the midpoint of every span whose bound exceeds the
+  tolerance becomes a knot (surfaces: u and v independently), A is made again, until the
+  bound is within the tolerance or MAX_ITERATIONS (then meta["flags"] says so).
+
+What is certified: certified_bound bounds the radial error | ||A(t) - S(t)|| - |d(t)| | for
+every parameter, the paper's measure. It does not see the tangential deviation tau (the part
+of delta orthogonal to N); the distance of A(t) from the exact offset point S(t) + d N(t)
+obeys  ||A - O|| <= sqrt((bound + tau^2 / (|d| - bound))^2 + tau^2), and tau is measured by
+dense sampling (meta["tangential_deviation"], not certified), as is that distance
+(meta["max_error"]).
+
+Surfaces also get the regions where the offset folds: N . N_A < 0 (the offset normal flips, a
+local loop) or d kappa >= 1 for a principal curvature kappa (signed against the outward
+normal: a sphere of radius r offset by d = -r folds), found on a dense sample grid and listed
+as parameter boxes in meta["fold_regions"]. Curves are offset along N_o = B_o x T (Eq. 2) in
+their plane and then handed to core.curve_loops.trim (Sec. 4) unless trim=False.
+"""
+import time
+
+import numpy as np
+
+from . import basis, bezier, knot_ops
+from .bspline import BSplineCurve, BSplineSurface
+from .differential import DEGENERATE_SINE, cross, curvatures, norm
+from .errors import InputError
+from .knot_ops import Net
+
+FITS = ("polygon", "interpolate")
+DEFAULT_RELATIVE_TOLERANCE = 1e-3  # tolerance None: this fraction of the bounding-box diagonal
+MAX_ITERATIONS = 14  # Alg. 2.1 iteration cap
+MAX_PIECES = 40000  # no refinement beyond this many spans (curves) / patches (surfaces)
+SAMPLES_PER_SPAN = 6  # dense sampling for the reported (uncertified) figures
+PLANAR_TOLERANCE = 1e-9  # relative distance of the control points from their plane
+
+
+# ---------------------------------------------------------------- the offset problem
+
+class Problem:
+    """One entity to offset: the clamped base as a homogeneous net in 3D, the distance (a
+    number or a ScalarSpline) and, for curves, the binormal B_o of the curve's plane."""
+
+    def __init__(self, entity, distance, field, binormal=None):
+        self.entity = entity
+        self.base = knot_ops.clamp(entity)
+        self.surface = isinstance(entity, BSplineSurface)
+        self.dims = 2 if self.surface else 1
+        self.binormal = binormal
+        net = knot_ops.as_net(self.base)
+        hom = self.base.homogeneous()
+        if not self.surface and hom.shape[1] == 3:  # a planar 2D curve: z = 0
+            hom = np.concatenate([hom[:, :2], np.zeros((len(hom), 1)), hom[:, 2:]], axis=1)
+        self.net = Net(net.degrees, net.knots, hom)
+        self.distance = distance
+        self.field = None if field is None else knot_ops.clamp(field._carrier)
+        self.field_values = None if field is None else (
+            self.field.points[:, 0] if not self.surface else self.field.points[..., 2])
+
+    # -- evaluation of S, N and d
+    def distance_at(self, nodes):
+        if self.field is None:
+            return np.full(tuple(len(t) for t in nodes), self.distance)
+        if self.surface:
+            return self.field.evaluate(nodes[0], nodes[1], grid=True)[..., 2]
+        return self.field.evaluate(nodes[0])[:, 0]
+
+    def frame(self, nodes):
+        """Points S, unit normals N (limit normals on collapsed edges) and the number of
+        nodes where the limit normal was needed, on the grid of `nodes` (one array per
+        parameter). Undefined normals are refused with the parameters named."""
+        if self.surface:
+            normals, degenerate, ders = self.base.normals(nodes[0], nodes[1], grid=True)
+            collapsed = _collapsed(ders)
+            if np.any(degenerate):
+                i, j = np.argwhere(degenerate)[0]
+                raise InputError(f"{self.entity.name}: the surface normal is undefined at "
+                                 f"(u, v) = ({nodes[0][i]:.6g}, {nodes[1][j]:.6g}) "
+                                 f"({int(degenerate.sum())} such points): cannot offset it")
+            return ders[0, 0], normals, int(collapsed.sum()), ders
+        ders = _curve_derivatives(self.base, nodes[0])
+        speed = np.linalg.norm(ders[1], axis=1)
+        scale = max(float(speed.max()), 1e-300)
+        bad = speed <= DEGENERATE_SINE * scale
+        if np.any(bad):
+            raise InputError(f"{self.entity.name}: the curve is not regular (zero tangent) at "
+                             f"t = {nodes[0][np.argmax(bad)]:.6g}: its offset normal is "
+                             "undefined there")
+        tangents = ders[1] / speed[:, None]
+        return ders[0], np.cross(self.binormal, tangents), 0, ders
+
+    def refined(self, knots):
+        """S's homogeneous net refined to the knot vectors `knots`."""
+        net = self.net
+        for direction, target in enumerate(knots):
+            net = knot_ops.refine_net(net, knot_ops.knots_to_insert(net.knots[direction],
+                                                                    target), direction)
+        return net
+
+
+def _curve_derivatives(curve, t):
+    ders = curve.derivatives(t, 1)
+    if ders.shape[2] == 2:
+        ders = np.concatenate([ders, np.zeros(ders.shape[:2] + (1,))], axis=2)
+    return ders
+
+
+def _collapsed(ders):
+    """Points where S_u x S_v vanishes (collapsed edges, poles): the limit normal is used."""
+    su, sv = ders[1, 0], ders[0, 1]
+    scale = np.sqrt(max(float(np.max(np.sum(su * su, -1))), float(np.max(np.sum(sv * sv, -1))),
+                        1e-300))
+    return norm(cross(su, sv)) <= DEGENERATE_SINE * scale * scale
+
+
+# ---------------------------------------------------------------- the approximation A
+
+def greville_nodes(degrees, knots):
+    return tuple(basis.greville(k, p) for k, p in zip(knots, degrees))
+
+
+def approximate(problem, knots, fit):
+    """The homogeneous net of A on `knots` (S's weights): polygon transformation or
+    interpolation at the Greville nodes (Sec. 2). Returns (A net, S net on the same knots)."""
+    refined = problem.refined(knots)
+    degrees = refined.degrees
+    nodes = greville_nodes(degrees, knots)
+    points, normals, _, _ = problem.frame(nodes)
+    offset = points + problem.distance_at(nodes)[..., None] * normals
+    weights = refined.coeffs[..., 3:]
+    if fit == "polygon":
+        # the direct control polygon transformation: P_i + d(g_i) N(g_i), weights kept
+        moved = refined.coeffs[..., :3] / weights + problem.distance_at(nodes)[..., None] * normals
+        homogeneous = moved * weights
+    else:
+        # interpolation: sum_i N_i(g_j) w_i Q_i = W(g_j) O(g_j), one solve per direction
+        weight_at_nodes = _evaluate_net(Net(degrees, knots, weights), nodes)
+        homogeneous = offset * weight_at_nodes
+        for direction, (k, p, g) in enumerate(zip(knots, degrees, nodes)):
+            matrix = basis.basis_matrix(k, p, g)[0]
+            moved = np.moveaxis(homogeneous, direction, 0)
+            solved = np.linalg.solve(matrix, moved.reshape(len(g), -1)).reshape(moved.shape)
+            homogeneous = np.moveaxis(solved, 0, direction)
+    return Net(degrees, tuple(knots), np.concatenate([homogeneous, weights], axis=-1)), refined
+
+
+def _evaluate_net(net, nodes):
+    """A net's values on the grid of `nodes`: (len(n_1)[, len(n_2)], c)."""
+    out = net.coeffs
+    for direction, (k, p, t) in enumerate(zip(net.knots, net.degrees, nodes)):
+        matrix = basis.basis_matrix(k, p, t)[0]
+        out = np.moveaxis(np.tensordot(matrix, np.moveaxis(out, direction, 0), axes=(1, 0)),
+                          0, direction)
+    return out
+
+
+# ---------------------------------------------------------------- the certificate
+
+class Certificate:
+    """The local bounds of Eqs. 5-7 on every Bezier piece: pieces' breaks per direction,
+    eps_bound (|eps| <= on the piece), bound (the radial distance bound), and eps as Bezier
+    pieces (of eps w^2) with w^2's pieces, exact."""
+
+    def __init__(self, breaks, eps_pieces, w2_pieces, radial, eps_bound):
+        self.breaks, self.eps_pieces, self.w2_pieces = breaks, eps_pieces, w2_pieces
+        self.radial, self.eps_bound = radial, eps_bound
+
+    @property
+    def bound(self):
+        return float(self.radial.max())
+
+
+def _bernstein_first(pieces, dims):
+    return np.moveaxis(pieces, tuple(range(dims, 2 * dims)), tuple(range(dims)))
+
+
+def _elevate_to(pieces, degrees, dims):
+    """Bernstein-first pieces elevated to `degrees` per Bernstein axis (Eq. 5.36)."""
+    for axis in range(dims):
+        times = degrees[axis] - (pieces.shape[axis] - 1)
+        if times:
+            pieces = np.moveaxis(bezier.elevate(np.moveaxis(pieces, axis, 0), times), 0, axis)
+    return pieces
+
+
+def certify(problem, approx, refined):
+    """eps w^2 = ||A_h - S_h||^2 - d^2 w^2 as exact Bezier pieces (Eqs. 5, 6; Sec. 3 for a
+    field d) and the local bounds of |eps| and of the radial error (Eq. 7 solved exactly)."""
+    dims = problem.dims
+    extra = None
+    if problem.field is not None:
+        extra = [np.unique(k) for k in knot_ops.as_net(problem.field).knots]
+    delta = Net(approx.degrees, approx.knots, approx.coeffs[..., :3] - refined.coeffs[..., :3])
+    weight = Net(approx.degrees, approx.knots, approx.coeffs[..., 3:])
+    delta_pieces, breaks = knot_ops.bezier_net(delta, extra)
+    weight_pieces, _ = knot_ops.bezier_net(weight, extra)
+    delta_b = _bernstein_first(delta_pieces, dims)
+    weight_b = _bernstein_first(weight_pieces, dims)
+    psi = bezier.product(delta_b, delta_b, naxes=dims).sum(axis=-1)  # Eq. 5 times w^2
+    w2 = bezier.product(weight_b, weight_b, naxes=dims)[..., 0]
+    if problem.field is None:
+        dw2 = problem.distance ** 2 * w2
+        d_low = np.full(psi.shape[dims:], abs(problem.distance))
+    else:
+        field_net = knot_ops.as_net(problem.field)
+        field_net = Net(field_net.degrees, field_net.knots, field_net.coeffs[..., -1:])
+        field_pieces, _ = knot_ops.bezier_net(field_net, [np.unique(k) for k in approx.knots])
+        field_b = _bernstein_first(field_pieces, dims)
+        dw = bezier.product(field_b, weight_b, naxes=dims)
+        dw2 = bezier.product(dw, dw, naxes=dims)[..., 0]
+        axes = tuple(range(dims))
+        low, high = field_b[..., 0].min(axis=axes), field_b[..., 0].max(axis=axes)
+        d_low = np.where(low > 0, low, np.where(high < 0, -high, 0.0))  # min |d| per piece
+    degrees = tuple(max(a, b) - 1 for a, b in zip(psi.shape[:dims], dw2.shape[:dims]))
+    eps = _elevate_to(psi, degrees, dims) - _elevate_to(dw2, degrees, dims)  # Eq. 6 times w^2
+    axes = tuple(range(dims))
+    w2_low = w2.min(axis=axes)
+    eps_bound = np.where(w2_low > 0, np.abs(eps).max(axis=axes) / np.where(w2_low > 0, w2_low,
+                                                                            1.0), np.inf)
+    return Certificate(breaks, eps, w2, radial_bound(eps_bound, d_low), eps_bound)
+
+
+def radial_bound(eps_bound, d_low):
+    """| r - |d| | for r^2 - d^2 in [-b, b] (Eq. 7 solved for r): at most
+    b / (|d| + sqrt(max(0, d^2 - b))) and at most sqrt(b); decreasing in |d|, so the smallest
+    |d| of the span gives a bound over the span."""
+    b = np.asarray(eps_bound, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = b / (d_low + np.sqrt(np.maximum(0.0, d_low * d_low - b)))
+    return np.where(np.isfinite(b), np.minimum(np.nan_to_num(ratio, nan=np.inf), np.sqrt(b)),
+                    np.inf)
+
+
+# ---------------------------------------------------------------- Alg. 2.1
+
+def refined_knots(problem, knots, certificate, tolerance):
+    """Alg. 2.1, simultaneous refinement: the midpoint of every piece whose bound exceeds the
+    tolerance is inserted; a surface piece is cut in u (v) unless it is less than half as long
+    in u (v) as in v (u), so each direction is refined where its error lives."""
+    bad = certificate.radial > tolerance
+    mids = [0.5 * (b[:-1] + b[1:]) for b in certificate.breaks]
+    if problem.dims == 1:
+        return (np.sort(np.r_[knots[0], mids[0][bad]]),)
+    lengths = _piece_lengths(problem, certificate.breaks, mids)
+    cut_u = bad & (lengths[0] >= 0.5 * lengths[1])
+    cut_v = bad & (lengths[1] >= 0.5 * lengths[0])
+    return (np.sort(np.r_[knots[0], mids[0][cut_u.any(axis=1)]]),
+            np.sort(np.r_[knots[1], mids[1][cut_v.any(axis=0)]]))
+
+
+def _piece_lengths(problem, breaks, mids):
+    """Chord lengths of every surface piece across its middle, in u and in v."""
+    across_u = problem.base.evaluate(breaks[0], mids[1], grid=True)
+    across_v = problem.base.evaluate(mids[0], breaks[1], grid=True)
+    return (np.linalg.norm(np.diff(across_u, axis=0), axis=-1),
+            np.linalg.norm(np.diff(across_v, axis=1), axis=-1))
+
+
+class Step:
+    """One iteration of Alg. 2.1: knots, A's net, its certificate."""
+
+    def __init__(self, iteration, knots, approx, certificate):
+        self.iteration, self.knots, self.approx, self.certificate = (iteration, knots, approx,
+                                                                     certificate)
+
+    @property
+    def control_points(self):
+        return int(np.prod(self.approx.coeffs.shape[:-1]))
+
+
+def refine(problem, tolerance, fit, max_iterations=MAX_ITERATIONS):
+    """Alg. 2.1: offset, certify, refine the spans over the tolerance, repeat. Returns the list
+    of Steps (the last one is the result)."""
+    knots = tuple(problem.net.knots)
+    steps = []
+    for iteration in range(max_iterations + 1):
+        approx, refined = approximate(problem, knots, fit)
+        steps.append(Step(iteration, knots, approx, certify(problem, approx, refined)))
+        if steps[-1].certificate.bound <= tolerance or iteration == max_iterations:
+            break
+        new = refined_knots(problem, knots, steps[-1].certificate, tolerance)
+        if np.prod([len(np.unique(k)) - 1 for k in new]) > MAX_PIECES:
+            break
+        knots = new
+    return steps
+
+
+# ---------------------------------------------------------------- results
+
+def _spline(problem, net, name, meta):
+    hom = net.coeffs
+    weights = hom[..., 3] if problem.base.rational else None
+    points = hom[..., :3] / hom[..., 3:]
+    if problem.surface:
+        return BSplineSurface(net.degrees, net.knots, points, weights, name=name, meta=meta)
+    dim = problem.entity.points.shape[1]
+    return BSplineCurve(net.degrees[0], net.knots[0], points[:, :dim], weights, name=name,
+                        meta=meta)
+
+
+def sample_parameters(knots, degrees):
+    """SAMPLES_PER_SPAN points per span of every direction, the ends included."""
+    out = []
+    for k in knots:
+        breaks = np.unique(k)
+        steps = np.linspace(0.0, 1.0, SAMPLES_PER_SPAN + 1)[:-1]
+        inner = (breaks[:-1, None] + np.diff(breaks)[:, None] * steps).ravel()
+        out.append(np.r_[inner, breaks[-1]])
+    return tuple(out)
+
+
+def sampled_errors(problem, result, nodes):
+    """Dense-sampled figures of A: radial error | ||A - S|| - |d| |, distance ||A - O|| from
+    the exact offset point and tangential deviation |delta - (delta . N) N|."""
+    points, normals, collapsed, ders = problem.frame(nodes)
+    d = problem.distance_at(nodes)
+    if problem.surface:
+        approx = result.evaluate(nodes[0], nodes[1], grid=True)
+    else:
+        approx = _curve_derivatives(result, nodes[0])[0]
+    delta = approx - points
+    radial = np.abs(np.linalg.norm(delta, axis=-1) - np.abs(d))
+    distance = np.linalg.norm(delta - d[..., None] * normals, axis=-1)
+    along = np.sum(delta * normals, axis=-1)
+    tangential = np.linalg.norm(delta - along[..., None] * normals, axis=-1)
+    return {"radial": radial, "distance": distance, "tangential": tangential,
+            "collapsed": collapsed, "ders": ders, "normals": normals, "d": d}
+
+
+def fold_regions(problem, result, nodes, samples, breaks):
+    """Parameter boxes where the offset folds: N . N_A < 0 (the offset normal flips) or
+    d kappa >= 1 for a principal curvature (Sec. 4, surfaces), sampled on the dense grid and
+    gathered per span of the result (a span is marked when one of its samples is)."""
+    normals = samples["normals"]
+    approx_normals, approx_degenerate, _ = result.normals(nodes[0], nodes[1], grid=True)
+    flipped = (np.sum(normals * approx_normals, axis=-1) < 0) & ~approx_degenerate
+    _, _, kmin, kmax = curvatures(samples["ders"], normals)
+    d = samples["d"]
+    folded = np.maximum(d * kmin, d * kmax) >= 1.0
+    return (_boxes(_per_span(flipped, breaks), breaks, "normal flips"),
+            _boxes(_per_span(folded, breaks), breaks, "d * kappa >= 1"))
+
+
+def _per_span(mask, breaks):
+    """A sample-grid mask (SAMPLES_PER_SPAN per span, ends included) reduced to the spans."""
+    nu, nv = len(breaks[0]) - 1, len(breaks[1]) - 1
+    inner = mask[:-1, :-1].reshape(nu, SAMPLES_PER_SPAN, nv, SAMPLES_PER_SPAN).any(axis=(1, 3))
+    inner[-1, :] |= mask[-1, :-1].reshape(nv, SAMPLES_PER_SPAN).any(axis=1)
+    inner[:, -1] |= mask[:-1, -1].reshape(nu, SAMPLES_PER_SPAN).any(axis=1)
+    return inner
+
+
+def _run_minimum(labels, mask):
+    """Every run of marked cells along axis 1 takes the smallest label of the run."""
+    rows, cols = mask.shape
+    edges = np.flatnonzero(np.diff(np.pad(mask, ((0, 0), (1, 1))).ravel().astype(np.int8)))
+    starts, stops = edges[::2], edges[1::2]  # run [start, stop) in the padded flat layout
+    lengths = stops - starts
+    run = np.repeat(np.arange(len(starts)), lengths)
+    padded_flat = np.repeat(starts + 1, lengths) + np.arange(lengths.sum()) - np.repeat(
+        np.cumsum(lengths) - lengths, lengths)
+    flat = padded_flat - 1 - 2 * (padded_flat // (cols + 2))  # back to the unpadded layout
+    out = labels.ravel().copy()
+    minima = np.full(len(starts), out.max())
+    np.minimum.at(minima, run, out[flat])
+    out[flat] = minima[run]
+    return out.reshape(rows, cols)
+
+
+def _boxes(mask, breaks, reason):
+    """Connected regions of marked spans as parameter boxes: labels spread along rows and
+    columns by run minima until they settle (a few whole-array passes)."""
+    if not mask.any():
+        return []
+    labels = np.arange(mask.size).reshape(mask.shape)
+    while True:
+        new = _run_minimum(_run_minimum(labels, mask).T, mask.T).T
+        if np.array_equal(new[mask], labels[mask]):
+            break
+        labels = new
+    boxes = []
+    for label in np.unique(labels[mask]):
+        i, j = np.nonzero((labels == label) & mask)
+        boxes.append({"u": [float(breaks[0][i.min()]), float(breaks[0][i.max() + 1])],
+                      "v": [float(breaks[1][j.min()]), float(breaks[1][j.max() + 1])],
+                      "reason": reason, "spans": int(len(i))})
+    return boxes
+
+
+def _bounding_diagonal(entity):
+    points = entity.points.reshape(-1, entity.points.shape[-1])
+    return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
+
+
+def _offset_one(problem, tolerance, fits, distance_meta):
+    """Alg. 2.1 with each fit; the one meeting the tolerance with fewer points is kept."""
+    start = time.perf_counter()
+    runs = {fit: refine(problem, tolerance, fit) for fit in fits}
+
+    def rank(fit):
+        last = runs[fit][-1]
+        return (last.certificate.bound > tolerance, last.control_points,
+                last.certificate.bound)
+    fit = min(fits, key=rank)
+    steps = runs[fit]
+    last = steps[-1]
+    name = f"{problem.entity.name}.offset"
+    meta = {"method": "elber", **distance_meta, "tolerance": float(tolerance),
+            "certified_bound": last.certificate.bound, "iterations": last.iteration,
+            "control_points": last.control_points, "fit": fit,
+            "source": problem.entity.name, "flags": [],
+            "history": [[s.iteration, s.control_points, s.certificate.bound] for s in steps],
+            "certifies": "| ||A - S|| - |d| | <= certified_bound everywhere (Eqs. 5-7); "
+                         "tangential_deviation and max_error are sampled"}
+    result = _spline(problem, last.approx, name, meta)
+    meta = result.meta  # the constructor keeps a copy
+    nodes = sample_parameters(last.knots, last.approx.degrees)
+    samples = sampled_errors(problem, result, nodes)
+    meta["max_error"] = float(samples["distance"].max())
+    meta["tangential_deviation"] = float(samples["tangential"].max())
+    meta["sampled_radial_error"] = float(samples["radial"].max())
+    if last.certificate.bound > tolerance:
+        meta["flags"].append(f"tolerance not reached: certified bound "
+                             f"{last.certificate.bound:.3g} > {tolerance:.3g} after "
+                             f"{last.iteration} iterations")
+    if problem.surface:
+        _, _, collapsed, _ = problem.frame(greville_nodes(last.approx.degrees, last.knots))
+        if collapsed or samples["collapsed"]:
+            meta["degenerate_points"] = ("collapsed edge: the limit normal was used at "
+                                         f"{collapsed} node(s) and {samples['collapsed']} "
+                                         "sample(s)")
+        flips, folds = fold_regions(problem, result, nodes, samples,
+                                     [np.unique(k) for k in last.knots])
+        meta["fold_regions"] = flips + folds
+        if flips:
+            meta["flags"].append(f"offset normal flips (local loops) in {len(flips)} region(s)")
+        if folds:
+            meta["flags"].append(f"d * kappa >= 1 (the offset folds) in {len(folds)} region(s)")
+    meta["seconds"] = time.perf_counter() - start
+    return result
+
+
+# ---------------------------------------------------------------- curves
+
+def curve_binormal(curve):
+    """B_o of a planar curve (Eq. 2): +z for 2D curves and curves in a plane z = const, else
+    the plane's unit normal with a positive z, else y, else x component (core.curve_loops'
+    convention). Non-planar: InputError."""
+    points = curve.points
+    if points.shape[1] == 2:
+        return np.array([0.0, 0.0, 1.0])
+    if points.shape[1] != 3:
+        raise InputError(f"{curve.name}: an offset curve needs 2D or 3D points, got "
+                         f"{points.shape[1]}D")
+    centred = points - points.mean(axis=0)
+    scale = max(float(np.abs(centred).max()), 1e-300)
+    if np.abs(centred[:, 2]).max() <= PLANAR_TOLERANCE * scale:
+        return np.array([0.0, 0.0, 1.0])
+    _, sigma, vt = np.linalg.svd(centred, full_matrices=False)
+    if sigma[2] > PLANAR_TOLERANCE * scale * np.sqrt(len(points)):
+        raise InputError(f"{curve.name}: the curve is not planar (its control points lie up to "
+                         f"{sigma[2] / np.sqrt(len(points)):.3g} off their best plane): "
+                         "Elber-Cohen offsets planar curves only (Eq. 2)")
+    if sigma[1] <= PLANAR_TOLERANCE * scale:
+        raise InputError(f"{curve.name}: a straight line off the xy plane has no unique offset "
+                         "plane")
+    normal = vt[2]
+    axis = next(a for a in (2, 1, 0) if abs(normal[a]) > 1e-12)
+    return normal * np.sign(normal[axis])
+
+
+def _trim(base, approx, distance):
+    """Sec. 4 loop trimming by core.curve_loops (imported when first needed)."""
+    try:
+        from . import curve_loops
+    except ModuleNotFoundError as err:
+        if err.name and err.name.endswith("curve_loops"):
+            approx.meta["flags"].append("loops not trimmed (curve_loops not available)")
+            return [approx]
+        raise
+    pieces = curve_loops.trim(base, approx, distance)
+    for index, piece in enumerate(pieces):
+        piece.meta = {**approx.meta, **piece.meta, "piece": index, "pieces": len(pieces)}
+        if len(pieces) > 1:
+            piece.name = f"{approx.name}.{index}"
+    return pieces
+
+
+# ---------------------------------------------------------------- entry point
+
+def _check_field(entity, field):
+    if field is None:
+        return
+    if not hasattr(field, "parametric_dim"):
+        raise InputError("distance_field must be a bspline_scalar (exchange.ScalarSpline)")
+    dims = 2 if isinstance(entity, BSplineSurface) else 1
+    if field.parametric_dim != dims:
+        raise InputError(f"{entity.name}: the distance field {field.name} has "
+                         f"{field.parametric_dim} parameter(s), the entity {dims}")
+    own = entity.domain if dims == 2 else (entity.domain,)
+    theirs = field.domain if dims == 2 else (field.domain,)
+    if not np.allclose(np.asarray(own, float), np.asarray(theirs, float), rtol=0, atol=1e-12):
+        raise InputError(f"{entity.name}: the distance field {field.name} is defined on "
+                         f"{theirs}, the entity on {own}: they must share the domain")
+
+
+def _distance_meta(distance, field):
+    if field is None:
+        return {"distance": float(distance)}
+    values = np.asarray(field.values, dtype=float)
+    return {"distance_field": field.name,
+            "distance_range": [float(values.min()), float(values.max())]}
+
+
+def offset_entities(entities, distance, tolerance=None, fit=None, trim=None,
+                    distance_field=None, progress=None, **unknown):
+    """Offset every BSplineSurface / planar BSplineCurve by `distance` (or d(u, v) of
+    `distance_field`) with a certified bound (module docstring)."""
+    if unknown:
+        raise InputError(f"elber: unknown option(s) {', '.join(sorted(unknown))} (knows fit, "
+                         "trim, distance_field, progress)")
+    if fit is not None and fit not in FITS:
+        raise InputError(f"elber: fit must be one of {', '.join(FITS)}, got {fit!r}")
+    if tolerance is not None and not (np.isfinite(tolerance) and tolerance > 0):
+        raise InputError(f"elber: tolerance must be a positive length, got {tolerance!r}")
+    if not np.isfinite(distance):
+        raise InputError(f"elber: distance must be finite, got {distance!r}")
+    fits = FITS if fit is None else (fit,)
+    results = []
+    for index, entity in enumerate(entities):
+        if not isinstance(entity, (BSplineSurface, BSplineCurve)):
+            raise InputError(f"{getattr(entity, 'name', entity)}: elber offsets B-spline "
+                             f"surfaces and planar curves, not {type(entity).__name__}")
+        _check_field(entity, distance_field)
+        if distance_field is None and distance == 0:
+            raise InputError(f"{entity.name}: distance must not be 0")
+        if progress is not None:
+            progress(index / len(entities), f"elber: {entity.name}")
+        binormal = None if isinstance(entity, BSplineSurface) else curve_binormal(entity)
+        problem = Problem(entity, float(distance), distance_field, binormal)
+        own_tolerance = tolerance
+        if own_tolerance is None:
+            own_tolerance = DEFAULT_RELATIVE_TOLERANCE * _bounding_diagonal(entity)
+        result = _offset_one(problem, own_tolerance, fits, _distance_meta(distance,
+                                                                          distance_field))
+        if tolerance is None:
+            result.meta["tolerance_default"] = "1e-3 of the bounding-box diagonal"
+        if problem.surface or trim is False:
+            results.append(result)
+        else:
+            results.extend(_trim(entity, result, distance_field or float(distance)))
+    if progress is not None:
+        progress(1.0, "elber: done")
+    return results

@@ -1,0 +1,407 @@
+"""Elber-Cohen offsets (core/elber.py): the certificate is exact and never below the error,
+Alg. 2.1 reaches the tolerance, variable distance, folds, refusals."""
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from offset_inspector.core import bpt, elber, knot_ops, primitives
+from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
+from offset_inspector.core.errors import InputError
+from offset_inspector.core.exchange import ScalarSpline
+
+from ..conftest import TEAPOT
+
+
+def diagonal(entity):
+    points = entity.points.reshape(-1, entity.points.shape[-1])
+    return float(np.linalg.norm(np.ptp(points, axis=0)))
+
+
+def dense(domain, count):
+    return np.linspace(domain[0], domain[1], count)
+
+
+def exact_offset(base, params, distance):
+    """S and S + d N at the parameters (curves: N_o = +z x T in the xy plane)."""
+    if isinstance(base, BSplineSurface):
+        normals, degenerate, ders = base.normals(*params, grid=True)
+        assert not degenerate.any()
+        return ders[0, 0], ders[0, 0] + distance[..., None] * normals, normals
+    ders = base.derivatives(params[0], 1)
+    tangent = ders[1] / np.linalg.norm(ders[1], axis=1, keepdims=True)
+    normal = np.stack([-tangent[:, 1], tangent[:, 0]], axis=1)
+    return ders[0], ders[0] + distance[..., None] * normal, normal
+
+
+def sampled(base, result, distance_of, count=401):
+    """(radial error, distance from S + d N, tangential deviation) by dense sampling."""
+    if isinstance(base, BSplineSurface):
+        params = tuple(dense(dom, count // 2) for dom in base.domain)
+        approx = result.evaluate(*params, grid=True)
+    else:
+        params = (dense(base.domain, 20 * count),)
+        approx = result.evaluate(params[0])
+    d = distance_of(params)
+    points, offset, normals = exact_offset(base, params, d)
+    delta = approx - points
+    radial = np.abs(np.linalg.norm(delta, axis=-1) - np.abs(d))
+    along = np.sum(delta * normals, axis=-1)
+    tangential = np.linalg.norm(delta - along[..., None] * normals, axis=-1)
+    return radial.max(), np.linalg.norm(approx - offset, axis=-1).max(), tangential.max()
+
+
+def constant(d):
+    return lambda params: np.full(tuple(len(p) for p in params), d)
+
+
+def check_certificate(base, result, distance_of, tolerance):
+    """The bound is >= the sampled radial error, <= the tolerance, and the distance from the
+    exact offset point obeys the documented inequality with the sampled tangential part."""
+    bound = result.meta["certified_bound"]
+    radial, distance, tau = sampled(base, result, distance_of)
+    assert radial <= bound * (1 + 1e-9) + 1e-13
+    assert bound <= tolerance
+    d_min = np.abs(distance_of(tuple(np.linspace(*dom, 50) for dom in (
+        base.domain if isinstance(base, BSplineSurface) else (base.domain,))))).min()
+    assert distance <= np.hypot(bound + tau * tau / (d_min - bound), tau) * (1 + 1e-6) + 1e-13
+    assert result.meta["flags"] == [] or all("fold" in f or "flips" in f
+                                             for f in result.meta["flags"])
+
+
+# ---------------------------------------------------------------- random curves and surfaces
+
+def graph_curve(rng, degree, rational):
+    """A regular planar curve: x increasing, y random."""
+    n = degree + 1 + int(rng.integers(0, 5))
+    x = np.cumsum(rng.uniform(0.5, 1.5, n))
+    y = rng.normal(scale=0.4, size=n)
+    inner = np.sort(rng.uniform(0.05, 0.95, n - degree - 1))
+    knots = np.r_[np.zeros(degree + 1), inner, np.ones(degree + 1)]
+    weights = rng.uniform(0.5, 2.0, n) if rational else None
+    return BSplineCurve(degree, knots, np.stack([x, y], axis=1), weights)
+
+
+def graph_surface(rng, degrees, rational):
+    """A height field z(x, y) over a perturbed grid: regular, normals defined."""
+    shape = [p + 1 + int(rng.integers(0, 3)) for p in degrees]
+    x, y = np.meshgrid(np.linspace(0, 1, shape[0]), np.linspace(0, 1, shape[1]), indexing="ij")
+    z = rng.normal(scale=0.08, size=shape)
+    knots = [np.r_[np.zeros(p + 1), np.sort(rng.uniform(0.1, 0.9, n - p - 1)), np.ones(p + 1)]
+             for p, n in zip(degrees, shape)]
+    weights = rng.uniform(0.6, 1.6, shape) if rational else None
+    return BSplineSurface(degrees, knots, np.stack([x, y, z], axis=-1), weights)
+
+
+@settings(max_examples=20)
+@given(seed=st.integers(0, 2 ** 32 - 1), degree=st.integers(2, 3), rational=st.booleans(),
+       fraction=st.floats(0.01, 0.1), sign=st.sampled_from([-1.0, 1.0]),
+       fit=st.sampled_from(["polygon", "interpolate", None]))
+def test_curve_bound_is_never_below_the_sampled_error(seed, degree, rational, fraction, sign,
+                                                      fit):
+    rng = np.random.default_rng(seed)
+    curve = graph_curve(rng, degree, rational)
+    d, tolerance = sign * fraction * diagonal(curve), 1e-3 * diagonal(curve)
+    (result,) = elber.offset_entities([curve], d, tolerance, fit=fit, trim=False)
+    assert result.domain == curve.domain and result.degree == degree
+    check_certificate(curve, result, constant(d), tolerance)
+
+
+@settings(max_examples=8)
+@given(seed=st.integers(0, 2 ** 32 - 1), degrees=st.sampled_from([(2, 2), (3, 3), (3, 2)]),
+       rational=st.booleans(), fraction=st.floats(0.01, 0.05),
+       sign=st.sampled_from([-1.0, 1.0]), fit=st.sampled_from(["polygon", "interpolate"]))
+def test_surface_bound_is_never_below_the_sampled_error(seed, degrees, rational, fraction,
+                                                        sign, fit):
+    rng = np.random.default_rng(seed)
+    surface = graph_surface(rng, degrees, rational)
+    d, tolerance = sign * fraction * diagonal(surface), 1e-3 * diagonal(surface)
+    (result,) = elber.offset_entities([surface], d, tolerance, fit=fit)
+    assert result.domain == surface.domain and result.degree == degrees
+    check_certificate(surface, result, constant(d), tolerance)
+
+
+def _pieces_as_spline(pieces, breaks, dims):
+    """Bernstein-first pieces as a B-spline net (knot_ops.assemble_net's layout)."""
+    layout = np.moveaxis(pieces, tuple(range(dims)), tuple(range(dims, 2 * dims)))
+    return knot_ops.assemble_net(layout[..., None], breaks)
+
+
+@pytest.mark.parametrize("rational", [False, True])
+def test_eps_is_the_exact_spline_of_eqs_5_and_6(rational):
+    """eps w^2 = ||A_h - S_h||^2 - d(u, v)^2 w^2 (Eqs. 5, 6 with a field, Sec. 3) as exact
+    Bezier pieces: equal to the sampled expression at random parameters to 1e-12."""
+    rng = np.random.default_rng(5)
+    surface = graph_surface(rng, (3, 2), rational)
+    field = ScalarSpline((1, 2), ([0, 0, 0.4, 1, 1], [0, 0, 0, 1, 1, 1]),
+                         rng.uniform(0.02, 0.05, (3, 3)))
+    problem = elber.Problem(surface, 0.0, field)
+    approx, refined = elber.approximate(problem, problem.net.knots, "interpolate")
+    certificate = elber.certify(problem, approx, refined)
+    eps = _pieces_as_spline(certificate.eps_pieces, certificate.breaks, 2)
+    w2 = _pieces_as_spline(certificate.w2_pieces, certificate.breaks, 2)
+    u, v = rng.uniform(0, 1, 50), rng.uniform(0, 1, 50)
+    from offset_inspector.core.algebra import TensorSpline
+    A = TensorSpline(approx.degrees, approx.knots, approx.coeffs)
+    S = TensorSpline(refined.degrees, refined.knots, refined.coeffs)
+    E = TensorSpline(eps.degrees, eps.knots, eps.coeffs)
+    W2 = TensorSpline(w2.degrees, w2.knots, w2.coeffs)
+    a, s = A.evaluate(u, v), S.evaluate(u, v)
+    d = field.evaluate(u, v)
+    expected = np.sum((a[:, :3] - s[:, :3]) ** 2, axis=1) - d ** 2 * a[:, 3] ** 2
+    scale = np.abs(expected).max()
+    assert np.allclose(E.evaluate(u, v)[:, 0], expected, rtol=0, atol=1e-12 * scale)
+    assert np.allclose(W2.evaluate(u, v)[:, 0], a[:, 3] ** 2, rtol=0, atol=1e-12)
+
+
+def test_radial_bound_solves_eq_7():
+    """|r^2 - d^2| <= b gives | r - |d| | <= the bound for every r, attained at r^2 = d^2 - b
+    when d^2 >= b; sqrt(b) when d = 0."""
+    rng = np.random.default_rng(4)
+    for d in (0.0, 1e-3, 0.5, 3.0):
+        for b in (1e-8, 1e-3, 0.1, 1.0):
+            bound = elber.radial_bound(np.array([b]), np.array([d]))[0]
+            r2 = rng.uniform(max(0.0, d * d - b), d * d + b, 2000)
+            gap = np.abs(r2 - d * d) / (np.sqrt(r2) + d)  # | r - d |, free of cancellation
+            assert np.all(gap <= bound * (1 + 1e-12))
+            if d * d >= b:
+                assert b / (d + np.sqrt(d * d - b)) == pytest.approx(min(bound, np.sqrt(b)))
+    assert elber.radial_bound(np.array([0.04]), np.array([0.0]))[0] == pytest.approx(0.2)
+
+
+# ---------------------------------------------------------------- the circle (Fig. 1)
+
+@pytest.mark.parametrize("d", [0.5, -0.6])
+def test_circle_offset_within_the_bound_and_fig1_decrease(d):
+    circle = primitives.circle(1.0)
+    (result,) = elber.offset_entities([circle], d, 1e-4, fit="polygon", trim=False)
+    t = dense(circle.domain, 40001)
+    radius_error = np.abs(np.linalg.norm(result.evaluate(t)[:, :2], axis=1) - (1 - d)).max()
+    bound = result.meta["certified_bound"]
+    assert radius_error <= bound <= 1e-4
+    assert radius_error > 0.5 * bound  # the bound is tight, not merely safe
+    history = np.array(result.meta["history"])
+    bounds = history[:, 2]
+    # Alg. 2.1, midpoints of every span: each iteration cuts the bound at least 3.3-fold
+    assert len(bounds) >= 5 and np.all(bounds[1:] / bounds[:-1] < 0.3)
+    assert bounds[0] / bounds[-1] > 1e3
+    assert result.meta["control_points"] == history[-1, 1] == result.count
+
+
+def test_circle_default_fit_interpolates_the_exact_offset_circle():
+    """Interpolating at the nodes with the circle's own weights reproduces the offset circle
+    (an offset circle is a circle): nine points, bound at rounding level."""
+    (result,) = elber.offset_entities([primitives.circle(1.0)], 0.5, 1e-4, trim=False)
+    assert result.meta["fit"] == "interpolate" and result.count == 9
+    assert result.meta["certified_bound"] < 1e-14
+    t = dense((0, 1), 5001)
+    assert np.allclose(np.linalg.norm(result.evaluate(t)[:, :2], axis=1), 0.5, atol=1e-14)
+
+
+# ---------------------------------------------------------------- surfaces
+
+def bicubic_sheet():
+    rng = np.random.default_rng(0)
+    n = 7
+    knots = np.r_[np.zeros(4), np.linspace(0, 1, n - 2)[1:-1], np.ones(4)]
+    x, y = np.meshgrid(np.linspace(0, 10, n), np.linspace(0, 10, n), indexing="ij")
+    z = rng.normal(scale=0.6, size=(n, n))
+    return BSplineSurface((3, 3), (knots, knots), np.stack([x, y, z], axis=-1), name="sheet")
+
+
+@pytest.mark.parametrize("relative", [1e-3, 1e-4])
+def test_bicubic_sheet_both_fits(relative):
+    sheet = bicubic_sheet()
+    d, tolerance = 0.02 * diagonal(sheet), relative * diagonal(sheet)
+    for fit in ("polygon", "interpolate"):
+        (result,) = elber.offset_entities([sheet], d, tolerance, fit=fit)
+        assert result.meta["fit"] == fit and result.domain == sheet.domain
+        check_certificate(sheet, result, constant(d), tolerance)
+
+
+def torus_patch():
+    """A quarter of the rational torus (u around the tube, v a quarter turn about z)."""
+    torus = primitives.torus(2.0, 0.5)
+    piece = knot_ops.bezier_pieces(torus, direction=1)
+    points, weights = piece.points[:, 0], piece.weights[:, 0]
+    return BSplineSurface((2, 2), (torus.knots[0], [0, 0, 0, 1, 1, 1]), points, weights,
+                          name="torus quarter")
+
+
+@pytest.mark.parametrize("relative", [1e-3, 1e-4])
+def test_rational_torus_patch(relative):
+    patch = torus_patch()
+    tolerance = relative * diagonal(patch)
+    for fit, d in (("polygon", 0.3), ("polygon", -0.3), (None, 0.3)):
+        (result,) = elber.offset_entities([patch], d, tolerance, fit=fit)
+        assert result.rational
+        check_certificate(patch, result, constant(d), tolerance)
+    # the default keeps the fit with fewer control points: interpolation is exact here
+    assert result.meta["fit"] == "interpolate" and result.meta["certified_bound"] < 1e-12
+
+
+def test_linear_ramp_variable_distance_surface():
+    """Fig. 4: d linear in u, constant in v; the bound uses the extremes of d (Sec. 3)."""
+    sheet = bicubic_sheet()
+    size = diagonal(sheet)
+    d0, d1 = 0.01 * size, 0.05 * size
+    ramp = ScalarSpline((1, 1), ([0, 0, 1, 1], [0, 0, 1, 1]), [[d0, d0], [d1, d1]], name="ramp")
+    tolerance = 1e-3 * size
+    (result,) = elber.offset_entities([sheet], 0.0, tolerance, distance_field=ramp)
+    assert result.meta["distance_field"] == "ramp"
+    assert result.meta["distance_range"] == [d0, d1]
+
+    def ramp_of(params):
+        return ramp.evaluate(params[0], params[1], grid=True)
+    check_certificate(sheet, result, ramp_of, tolerance)
+    u = np.linspace(0, 1, 5)
+    heights = result.evaluate(u, [0.5], grid=True)[:, 0, 2] - sheet.evaluate(u, [0.5],
+                                                                              grid=True)[:, 0, 2]
+    assert np.all(np.diff(heights) > 0)  # the offset grows along u
+
+
+def test_variable_distance_curve():
+    curve = graph_curve(np.random.default_rng(3), 3, True)
+    field = ScalarSpline(2, [0, 0, 0, 1, 1, 1], [0.05, 0.2, 0.1])
+    (result,) = elber.offset_entities([curve], 0.0, 1e-4, distance_field=field, trim=False)
+
+    def field_of(params):
+        return field.evaluate(params[0])
+    check_certificate(curve, result, field_of, 1e-4)
+
+
+def test_folds_of_a_sphere_offset_inwards_are_listed():
+    """A sphere of radius 1 (outward normals) offset by -1.5 folds everywhere (d kappa >= 1),
+    by +0.5 nowhere."""
+    sphere = primitives.sphere(1.0)
+    (outside,) = elber.offset_entities([sphere], 0.5, 1e-3)
+    assert outside.meta["fold_regions"] == [] and outside.meta["flags"] == []
+    (inside,) = elber.offset_entities([sphere], -1.5, 1e-3)
+    reasons = {box["reason"] for box in inside.meta["fold_regions"]}
+    assert "d * kappa >= 1" in reasons
+    assert any("folds" in flag for flag in inside.meta["flags"])
+    box = next(b for b in inside.meta["fold_regions"] if b["reason"] == "d * kappa >= 1")
+    assert box["u"] == [0.0, 1.0] and box["v"] == [0.0, 1.0]
+    assert "degenerate_points" in inside.meta  # the poles: limit normals
+
+
+def test_fold_boxes_are_the_connected_regions():
+    rng = np.random.default_rng(1)
+    mask = rng.random((30, 40)) < 0.45
+    boxes = elber._boxes(mask, (np.arange(31.0), np.arange(41.0)), "x")
+    labels, count = -np.ones(mask.shape, int), 0  # reference: flood fill
+    for start in zip(*np.nonzero(mask)):
+        if labels[start] >= 0:
+            continue
+        stack, labels[start] = [start], count
+        while stack:
+            i, j = stack.pop()
+            for a, b in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
+                if 0 <= a < 30 and 0 <= b < 40 and mask[a, b] and labels[a, b] < 0:
+                    labels[a, b] = count
+                    stack.append((a, b))
+        count += 1
+    assert len(boxes) == count and sum(b["spans"] for b in boxes) == mask.sum()
+
+
+# ---------------------------------------------------------------- curves: plane, trimming
+
+def test_curve_in_a_tilted_plane_is_offset_in_its_plane():
+    rng = np.random.default_rng(8)
+    flat = graph_curve(rng, 3, False)
+    rotation = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    points = np.c_[flat.points, np.zeros(flat.count)] @ rotation.T
+    tilted = BSplineCurve(3, flat.knots, points)
+    (result,) = elber.offset_entities([tilted], 0.1, 1e-4, trim=False)
+    normal = elber.curve_binormal(tilted)
+    assert np.allclose((result.points - points[0]) @ normal, 0, atol=1e-12)
+    t = dense(tilted.domain, 2001)
+    ders = tilted.derivatives(t, 1)
+    gap = result.evaluate(t) - ders[0]
+    assert np.allclose(gap @ normal, 0, atol=1e-12)
+    assert np.abs(np.linalg.norm(gap, axis=1) - 0.1).max() <= result.meta["certified_bound"]
+
+
+def test_without_curve_loops_the_untrimmed_curve_is_flagged(monkeypatch):
+    import offset_inspector.core as core
+    monkeypatch.setitem(sys.modules, "offset_inspector.core.curve_loops", None)
+    monkeypatch.delattr(core, "curve_loops", raising=False)
+    curve = graph_curve(np.random.default_rng(2), 3, False)
+    (result,) = elber.offset_entities([curve], 0.05, 1e-3)
+    assert any("loops not trimmed" in flag for flag in result.meta["flags"])
+    (untrimmed,) = elber.offset_entities([curve], 0.05, 1e-3, trim=False)
+    assert untrimmed.meta["flags"] == []
+
+
+# ---------------------------------------------------------------- bad input, degenerate points
+
+def test_teapot_lid_top_collapsed_edge_is_handled_and_said():
+    patches = bpt.read(TEAPOT)
+    collapsed = [p for p in patches
+                 if any(np.ptp(row, axis=0).max() == 0 for row in (p.points[0], p.points[-1],
+                                                                    p.points[:, 0],
+                                                                    p.points[:, -1]))]
+    lid_top = max(collapsed, key=lambda p: p.points[..., 2].max())
+    tolerance = 1e-3 * diagonal(lid_top)
+    (result,) = elber.offset_entities([lid_top], 0.05, tolerance)
+    assert "limit normal" in result.meta["degenerate_points"]
+    u, v = (dense(dom, 41) for dom in lid_top.domain)
+    normals, degenerate, _ = lid_top.normals(u, v, grid=True)
+    assert not degenerate.any()
+    check_certificate(lid_top, result, constant(0.05), tolerance)
+    # the collapsed point offsets along the limit normal, which is vertical on the lid top
+    apex = lid_top.points[0, 0] if np.ptp(lid_top.points[0], axis=0).max() == 0 else None
+    if apex is not None:
+        assert np.allclose(result.evaluate([0.0], [0.5])[0], apex + [0, 0, 0.05], atol=tolerance)
+
+
+def test_undefined_normal_is_refused_with_where():
+    points = np.zeros((2, 2, 3))
+    points[1, :, 0] = 1.0  # v direction collapsed everywhere: S_v = 0, no limit normal
+    flat = BSplineSurface((1, 1), ([0, 0, 1, 1], [0, 0, 1, 1]), points, name="ribbon")
+    with pytest.raises(InputError, match=r"ribbon: the surface normal is undefined at \(u, v\)"):
+        elber.offset_entities([flat], 0.1, 1e-3)
+
+
+@pytest.mark.parametrize("tolerance", [0.0, -1e-3, float("nan")])
+def test_bad_tolerance_is_refused(tolerance):
+    with pytest.raises(InputError, match="tolerance must be a positive length"):
+        elber.offset_entities([primitives.circle()], 0.5, tolerance)
+
+
+def test_non_planar_curve_unknown_options_and_kinds_are_refused():
+    helix = BSplineCurve(2, [0, 0, 0, 0.5, 1, 1, 1], [[1, 0, 0], [1, 1, 0.3], [0, 1, 0.6],
+                                                      [-1, 1, 1.0]], name="helix")
+    with pytest.raises(InputError, match="helix: the curve is not planar"):
+        elber.offset_entities([helix], 0.1, 1e-3)
+    with pytest.raises(InputError, match="unknown option"):
+        elber.offset_entities([primitives.circle()], 0.5, 1e-3, grid=(4, 4))
+    with pytest.raises(InputError, match="fit must be one of"):
+        elber.offset_entities([primitives.circle()], 0.5, 1e-3, fit="mesh")
+    field = ScalarSpline(1, [0, 0, 2, 2], [0.1, 0.2], name="wrong")
+    with pytest.raises(InputError, match="must share the domain"):
+        elber.offset_entities([primitives.circle()], 0.0, 1e-3, distance_field=field)
+    with pytest.raises(InputError, match="elber offsets B-spline surfaces and planar curves"):
+        elber.offset_entities([field], 0.5, 1e-3)
+
+
+def test_nan_is_refused_before_the_offset():
+    points = np.zeros((4, 2))
+    points[2, 1] = np.nan
+    with pytest.raises(InputError, match="NaN"):
+        BSplineCurve(3, [0, 0, 0, 0, 1, 1, 1, 1], points)
+    with pytest.raises(InputError, match="distance must be finite"):
+        elber.offset_entities([primitives.circle()], float("nan"), 1e-3)
+
+
+def test_default_tolerance_is_relative_and_said():
+    sheet = bicubic_sheet()
+    (result,) = elber.offset_entities([sheet], 0.2, None)
+    assert result.meta["tolerance"] == pytest.approx(1e-3 * diagonal(sheet))
+    assert "1e-3 of the bounding-box diagonal" in result.meta["tolerance_default"]
+    assert result.meta["certified_bound"] <= result.meta["tolerance"]
+    for key in ("method", "distance", "iterations", "control_points", "fit", "seconds",
+                "source"):
+        assert key in result.meta
+    assert result.meta["method"] == "elber" and result.meta["source"] == "sheet"
