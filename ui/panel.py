@@ -1,5 +1,116 @@
-"""The 3D View sidebar panel, tab "Offset"."""
+"""The 3D View sidebar panel, tab "Offset": every operator with the scene's settings, the
+figures of the last offset, the colour legend of the painted diagnostic, the shell preview.
+
+What the panel shows is computed by plain functions (`result_rows`, `legend`, `shell_figures`,
+`operator_arguments`) that read the scene; `draw` only lays them out. Colour boxes are small
+preview icons filled with the colour map's stops (bpy.utils.previews, freed on unregister).
+"""
 import bpy
+import numpy as np
+
+from ..core import color_map
+from ..operators import shell_preview
+
+LEGEND_STOPS = 9          # colour boxes of a legend
+ICON_SIZE = 16
+RANGE_MIN, RANGE_MAX, ACTIVE = "oi_range_min", "oi_range_max", "oi_diagnostic"  # on a mesh
+INSPECTION_SUFFIX = " inspection"
+RESULT_LABELS = {"certified_bound": "Certified bound", "max_gap": "Gap", "max_crease_deg":
+                 "Crease (deg)", "max_error": "Error", "degree": "Degree", "flags": "Flags"}
+
+_previews = None  # bpy.utils.previews collection of the colour boxes
+
+
+def operator_arguments(idname, settings, names):
+    """{name: settings.<name>} for the names the operator `idname` has as properties (the
+    offset operator gains distance_source / distance_end: the panel works before and after)."""
+    category, name = idname.split(".")
+    properties = getattr(getattr(bpy.ops, category), name).get_rna_type().properties
+    return {key: getattr(settings, key) for key in names if key in properties}
+
+
+def result_rows(text):
+    """[(result name, [(label, value)])] of scene.offset_inspector.last_result, whose lines
+    ("; "-separated) are core.offset.summary_lines: "<name> key=value key=value ..."."""
+    rows = []
+    for line in filter(None, (part.strip() for part in text.split("; "))):
+        name, _, rest = line.partition(" ")
+        figures = []
+        for token in rest.split():
+            key, sep, value = token.partition("=")
+            if sep:
+                figures.append((RESULT_LABELS.get(key, key), value))
+            elif figures:  # a value with spaces (flags): glue it to the previous one
+                figures[-1] = (figures[-1][0], f"{figures[-1][1]} {token}")
+        rows.append((name, figures))
+    return rows
+
+
+def painted_mesh(obj):
+    """The mesh object showing a diagnostic for `obj`: itself, or "<name> inspection"."""
+    if obj is None:
+        return None
+    for candidate in (obj, bpy.data.objects.get(f"{obj.name}{INSPECTION_SUFFIX}")):
+        if candidate is not None and candidate.type == 'MESH' and RANGE_MIN in candidate.data:
+            return candidate
+    return None
+
+
+def legend(obj):
+    """{object, attribute, lo, hi, colors (LEGEND_STOPS, 3) sRGB} of the diagnostic painted for
+    `obj`, or None. The colours are the diagnostic's own map (core.diagnostics.colour) at equal
+    steps from lo to hi."""
+    painted = painted_mesh(obj)
+    if painted is None:
+        return None
+    mesh = painted.data
+    lo, hi = float(mesh[RANGE_MIN]), float(mesh[RANGE_MAX])
+    attribute = str(mesh.get(ACTIVE, ""))
+    values = np.linspace(lo, hi, LEGEND_STOPS)
+    try:
+        from ..core import diagnostics
+        rgba = diagnostics.colour(attribute, values)[0]
+    except (ImportError, KeyError, ValueError):
+        rgba = color_map.sequential(values, lo, hi)
+    return {"object": painted.name, "attribute": attribute, "lo": lo, "hi": hi,
+            "colors": linear_to_srgb(rgba[:, :3])}
+
+
+def shell_figures(obj):
+    """(thickness, cusp vertex count, vertex count) of a shell preview object, or None."""
+    if obj is None or obj.type != 'MESH' or not shell_preview.is_shell(obj):
+        return None
+    return (float(obj.get(shell_preview.THICKNESS_KEY, 0.0)),
+            int(obj.get(shell_preview.CUSP_COUNT_KEY, 0)), len(obj.data.vertices))
+
+
+def linear_to_srgb(c):
+    """IEC 61966-2-1 sRGB encoding of linear values (icons are shown as display colours)."""
+    c = np.clip(np.asarray(c, dtype=float), 0.0, 1.0)
+    return np.where(c <= 0.0031308, 12.92 * c, 1.055 * c ** (1 / 2.4) - 0.055)
+
+
+def color_icons(colors, prefix):
+    """Icon ids of small boxes filled with the sRGB colours (reused, refilled per draw)."""
+    global _previews
+    import bpy.utils.previews
+    if _previews is None:
+        _previews = bpy.utils.previews.new()
+    ids = []
+    for index, rgb in enumerate(colors):
+        key = f"{prefix}{index}"
+        preview = _previews.get(key) or _previews.new(key)
+        preview.image_size = (ICON_SIZE, ICON_SIZE)
+        preview.image_pixels_float = np.tile(np.append(rgb, 1.0), ICON_SIZE * ICON_SIZE)
+        ids.append(preview.icon_id)
+    return ids
+
+
+def color_row(layout, colors, prefix, labels=None):
+    row = layout.row(align=True)
+    for index, icon in enumerate(color_icons(colors, prefix)):
+        row.label(text=labels[index] if labels else "", icon_value=icon)
+    return row
 
 
 class OFFSET_INSPECTOR_PT_main(bpy.types.Panel):
@@ -9,10 +120,21 @@ class OFFSET_INSPECTOR_PT_main(bpy.types.Panel):
     bl_region_type = 'UI'
     bl_category = "Offset"
 
+    @classmethod
+    def unregister(cls):
+        global _previews
+        if _previews is not None:
+            import bpy.utils.previews
+            bpy.utils.previews.remove(_previews)
+            _previews = None
+
     def draw(self, context):
         layout = self.layout
+        settings = context.scene.offset_inspector
         self.draw_exchange(layout.box())
-        self.draw_offset(layout.box(), context.scene.offset_inspector)
+        self.draw_offset(layout.box(), settings)
+        self.draw_diagnostics(layout.box(), settings, context.active_object)
+        self.draw_shell(layout.box(), settings, context.active_object)
 
     @staticmethod
     def draw_exchange(box):
@@ -25,13 +147,68 @@ class OFFSET_INSPECTOR_PT_main(bpy.types.Panel):
     @staticmethod
     def draw_offset(box, settings):
         box.label(text="Offset", icon='MOD_THICKNESS')
-        box.prop(settings, "method")
-        box.prop(settings, "distance")
-        box.prop(settings, "tolerance")
-        op = box.operator("offset_inspector.offset")
-        op.method, op.distance, op.tolerance = settings.method, settings.distance, settings.tolerance
-        box.operator("offset_inspector.exact_patches")
-        row = box.row(align=True)
-        op = row.operator("offset_inspector.paint")
-        op.distance = settings.distance
-        row.operator("offset_inspector.shell_preview")
+        col = box.column()
+        col.use_property_split = True
+        col.prop(settings, "method")
+        col.prop(settings, "distance")
+        col.prop(settings, "tolerance")
+        col.prop(settings, "distance_source")
+        if settings.distance_source != 'CONSTANT':
+            col.prop(settings, "distance_end")
+        arguments = operator_arguments("offset_inspector.offset", settings,
+                                       ("method", "distance", "tolerance", "distance_source",
+                                        "distance_end"))
+        if settings.distance_source != 'CONSTANT' and "distance_source" not in arguments:
+            col.label(text="Variable distance: not available yet", icon='INFO')
+        op = box.operator("offset_inspector.offset", icon='MOD_THICKNESS')
+        for key, value in arguments.items():
+            setattr(op, key, value)
+        box.operator("offset_inspector.exact_patches", icon='MESH_ICOSPHERE')
+        rows = result_rows(settings.last_result)
+        if rows:
+            result = box.box()
+            result.label(text="Last result", icon='INFO')
+            for name, figures in rows:
+                result.label(text=name, icon='OBJECT_DATA')
+                grid = result.grid_flow(columns=2, align=True)
+                for label, value in figures:
+                    grid.label(text=label)
+                    grid.label(text=value)
+
+    @staticmethod
+    def draw_diagnostics(box, settings, active):
+        box.label(text="Diagnostics", icon='COLOR')
+        box.prop(settings, "diagnostic", text="")
+        op = box.operator("offset_inspector.paint", icon='BRUSH_DATA')
+        for key, value in operator_arguments("offset_inspector.paint", settings,
+                                             ("diagnostic", "distance")).items():
+            setattr(op, key, value)
+        shown = legend(active)
+        if shown is None:
+            box.label(text="Paint a selected surface to see its legend")
+            return
+        box.label(text=f"{shown['attribute'] or 'value'} on {shown['object']}")
+        color_row(box, shown["colors"], "legend")
+        row = box.row()
+        row.label(text=f"min {shown['lo']:.4g}")
+        row.label(text=f"max {shown['hi']:.4g}")
+
+    @staticmethod
+    def draw_shell(box, settings, active):
+        box.label(text="Shell Preview", icon='MOD_SOLIDIFY')
+        col = box.column()
+        col.use_property_split = True
+        col.prop(settings, "shell_thickness")
+        col.prop(settings, "shell_follows_distance")
+        box.operator("offset_inspector.shell_preview", icon='MOD_SOLIDIFY')
+        colors = linear_to_srgb(np.array([shell_preview.SURFACE_COLOR[:3],
+                                          shell_preview.OFFSET_COLOR[:3],
+                                          shell_preview.CUSP_COLOR[:3]]))
+        color_row(box, colors, "shell", ["surface", "offset", "cusp"])
+        figures = shell_figures(active)
+        if figures is not None:
+            thickness, cusps, vertices = figures
+            box.label(text=f"{active.name}: {vertices} vertices at {thickness:.4g}")
+            box.label(text=(f"{cusps} vertices fold (d * kappa >= 1)" if cusps
+                            else "no cusps: the offset does not fold"),
+                      icon='ERROR' if cusps else 'CHECKMARK')

@@ -1,19 +1,34 @@
 """The panel's settings, stored on the scene (`scene.offset_inspector`).
 
-Distance and tolerance follow the add-on preferences' defaults until they are set in a scene.
+Method, distance, tolerance and shell thickness follow the add-on preferences' defaults until
+they are set in a scene. Changing the shell thickness moves every shell preview of the scene
+live (operators.shell_preview.update_shells); with "Shell Follows Distance" dragging the
+distance does too.
 """
 import bpy
-from bpy.props import EnumProperty, FloatProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
 
+from ..operators import shell_preview
 from ..operators.offset import METHOD_ITEMS
+from ..operators.paint import DIAGNOSTIC_ITEMS
 from .preferences import preferences
 
+# Variable distance along the surface (the offset operator's `distance_source`): the distance
+# runs from `distance` to `distance_end` along u, along v, or with the distance from the axis.
+DISTANCE_SOURCE_ITEMS = (
+    ('CONSTANT', "Constant", "The same distance everywhere"),
+    ('RAMP_U', "Ramp along U", "From Distance at the start of u to Distance End at its end"),
+    ('RAMP_V', "Ramp along V", "From Distance at the start of v to Distance End at its end"),
+    ('RADIUS', "Radius", "From Distance on the z axis to Distance End at the largest radius"),
+)
 
-def follow_preference(name, fallback):
+
+def follow_preference(name, fallback, enum_items=None):
     """get/set functions of a setting that reads the preference `default_<name>` until set.
 
     The value set is kept as the ID property `_<name>` of the settings; `fallback` serves when
     the preferences are not there (the package loaded without being enabled as an add-on).
+    Enum settings (enum_items given) get and set the item's index, as Blender asks.
     """
     key = f"_{name}"
 
@@ -21,7 +36,10 @@ def follow_preference(name, fallback):
         if key in self.keys():
             return self[key]
         prefs = preferences(bpy.context)
-        return getattr(prefs, f"default_{name}") if prefs is not None else fallback
+        value = getattr(prefs, f"default_{name}") if prefs is not None else fallback
+        if enum_items is not None:
+            value = [item[0] for item in enum_items].index(value)
+        return value
 
     def set(self, value):
         self[key] = value
@@ -29,14 +47,42 @@ def follow_preference(name, fallback):
     return {"get": get, "set": set}
 
 
+def thickness_changed(self, context):
+    """Live preview: move the scene's shells to the new thickness (offset vertices only)."""
+    shell_preview.update_shells(context.scene, self.shell_thickness)
+
+
+def distance_changed(self, context):
+    if self.shell_follows_distance and self.shell_thickness != self.distance:
+        self.shell_thickness = self.distance  # its own update moves the shells
+
+
 class OFFSET_INSPECTOR_PG_settings(bpy.types.PropertyGroup):
     """Offset method, distance and tolerance the panel passes to the offset operators"""
-    method: EnumProperty(name="Method", items=METHOD_ITEMS, default='ELBER')
+    method: EnumProperty(name="Method", items=METHOD_ITEMS,
+                         **follow_preference("method", 'ELBER', METHOD_ITEMS),
+                         description="Offset method of the Offset Surfaces button")
     distance: FloatProperty(name="Distance", unit='LENGTH', **follow_preference("distance", 1.0),
+                            update=distance_changed,
                             description="Signed offset distance along S_u x S_v (world units)")
     tolerance: FloatProperty(name="Tolerance", min=1e-9, precision=6,
                              **follow_preference("tolerance", 1e-3),
                              description="Largest allowed distance from the exact offset")
+    distance_source: EnumProperty(name="Distance Source", items=DISTANCE_SOURCE_ITEMS,
+                                  default='CONSTANT',
+                                  description="Constant distance, or one varying over the surface")
+    distance_end: FloatProperty(name="Distance End", default=2.0, unit='LENGTH',
+                                description="Distance at the far end of a variable distance")
+    diagnostic: EnumProperty(name="Diagnostic", items=DIAGNOSTIC_ITEMS, default='CURVATURE',
+                             description="What Paint Diagnostic paints onto the meshes")
+    shell_thickness: FloatProperty(name="Shell Thickness", unit='LENGTH',
+                                   **follow_preference("shell_thickness", 1.0),
+                                   update=thickness_changed,
+                                   description="Thickness of the shell previews, along S_u x S_v; "
+                                               "they follow while dragging")
+    shell_follows_distance: BoolProperty(name="Shell Follows Distance", default=True,
+                                         description="Dragging the distance moves the shell "
+                                                     "previews too")
     last_result: StringProperty(name="Last Result", options={'SKIP_SAVE'},
                                 description="Quality figures of the last offset (bound, gap, crease)")
 

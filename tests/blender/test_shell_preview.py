@@ -1,0 +1,195 @@
+"""The shell preview operator on converted NURBS, its live thickness update, and the panel.
+
+The panel's draw cannot run here: a UILayout exists only while Blender draws a region, and the
+bpy module has no GPU (a popup's layout crashes it in background mode). The panel is tested by
+registration, and what it shows by the functions its draw lays out (result rows, the legend
+read from a painted mesh, operator arguments), on real data.
+"""
+import numpy as np
+import pytest
+import trimesh
+
+
+@pytest.fixture
+def bpy(scene):
+    import bpy
+    return bpy
+
+
+def converted(bpy, add):
+    """A NURBS primitive added by `add` and converted: (object, stored data text)."""
+    add()
+    bpy.ops.offset_inspector.convert()
+    obj = bpy.context.object
+    return obj, obj["offset_inspector_data"]
+
+
+def mesh_arrays(obj):
+    """(vertices (V, 3), polygons as lists) of a mesh object, read back from Blender."""
+    mesh = obj.data
+    co = np.empty(3 * len(mesh.vertices), dtype=np.float32)
+    mesh.vertices.foreach_get("co", co)
+    corners = np.empty(len(mesh.loops), dtype=np.int32)
+    mesh.loops.foreach_get("vertex_index", corners)
+    sizes = np.empty(len(mesh.polygons), dtype=np.int32)
+    mesh.polygons.foreach_get("loop_total", sizes)
+    return co.reshape(-1, 3).astype(float), np.split(corners, np.cumsum(sizes)[:-1])
+
+
+def as_trimesh(obj):
+    vertices, polygons = mesh_arrays(obj)
+    triangles = [(p[0], p[j], p[j + 1]) for p in polygons for j in range(1, len(p) - 1)]
+    return trimesh.Trimesh(vertices, np.array(triangles), process=False)
+
+
+def attribute(obj, name, width=1):
+    data = obj.data.attributes[name].data
+    values = np.empty(len(data) * width, dtype=np.float32)
+    data.foreach_get("value" if width == 1 else "color", values)
+    return values.reshape(-1, width) if width > 1 else values
+
+
+def test_shell_of_a_converted_patch_is_a_closed_solid_that_follows_the_thickness(bpy, scene):
+    source, stored = converted(bpy, bpy.ops.surface.primitive_nurbs_surface_surface_add)
+    points_before = [tuple(p.co) for s in source.data.splines for p in s.points]
+    settings = scene.offset_inspector
+    settings.shell_thickness = 0.25
+    assert bpy.ops.offset_inspector.shell_preview() == {'FINISHED'}
+    shell = bpy.data.objects[f"{source.name} shell"]
+    assert shell.type == 'MESH' and shell["oi_shell_source"] == source.name
+    solid = as_trimesh(shell)
+    assert solid.is_watertight and solid.is_winding_consistent and solid.volume > 0
+    half = len(shell.data.vertices) // 2
+    first, _ = mesh_arrays(shell)
+    assert np.allclose(np.linalg.norm(first[half:] - first[:half], axis=1), 0.25, atol=1e-5)
+
+    settings.shell_thickness = 0.6  # the live update: same topology, offset half moved
+    moved, _ = mesh_arrays(shell)
+    assert np.array_equal(moved[:half], first[:half])
+    assert np.allclose(np.linalg.norm(moved[half:] - moved[:half], axis=1), 0.6, atol=1e-5)
+    direction = (moved[half:] - moved[:half]) / 0.6
+    assert np.allclose(direction, (first[half:] - first[:half]) / 0.25, atol=1e-5)
+
+    settings.shell_thickness = -0.4  # the other side: faces turned, still a closed solid
+    solid = as_trimesh(shell)
+    assert solid.is_watertight and solid.volume > 0
+    flipped, _ = mesh_arrays(shell)
+    assert np.allclose(flipped[half:] - flipped[:half], -0.4 * direction, atol=1e-5)
+
+    settings.distance = 0.3  # the shell follows the distance while dragging it
+    assert settings.shell_thickness == pytest.approx(0.3)
+    assert shell["oi_shell_thickness"] == pytest.approx(0.3)
+    # the source is untouched
+    assert source["offset_inspector_data"] == stored
+    assert [tuple(p.co) for s in source.data.splines for p in s.points] == points_before
+
+
+def test_sphere_shell_highlights_cusps_beyond_the_radius_only(bpy, scene):
+    source, _ = converted(bpy, bpy.ops.surface.primitive_nurbs_surface_sphere_add)
+    settings = scene.offset_inspector
+    settings.shell_follows_distance = False
+    settings.shell_thickness = -0.5
+    bpy.ops.offset_inspector.shell_preview()
+    shell = bpy.data.objects[f"{source.name} shell"]
+    assert shell["oi_cusp_vertices"] == 0
+    assert np.all(attribute(shell, "oi_cusp") < 1.0)
+    # Blender's sphere (radius 1) may run either way round: find the side of its centre
+    vertices, _ = mesh_arrays(shell)
+    half = len(vertices) // 2
+    outward = np.einsum("ij,ij->i", vertices[half:] - vertices[:half], vertices[:half]).mean() > 0
+    inwards = 1.0 if outward else -1.0  # the sign of d moving towards the centre (-0.5 went out)
+    settings.shell_thickness = 0.9 * inwards
+    assert np.all(attribute(shell, "oi_cusp") < 1.0) and shell["oi_cusp_vertices"] == 0
+    settings.shell_thickness = 1.3 * inwards  # beyond the radius: it folds everywhere
+    cusp = attribute(shell, "oi_cusp")
+    assert np.all(cusp >= 1.0)
+    assert shell["oi_cusp_vertices"] == len(cusp) // 2
+    colors = attribute(shell, "oi_color", 4)
+    assert np.allclose(colors, colors[0], atol=1e-6) and colors[0, 0] > 5 * colors[0, 2]
+    assert shell.data.color_attributes.active_color.name == "oi_color"
+
+
+def test_shell_preview_refuses_a_selection_without_surface_data(bpy):
+    bpy.ops.surface.primitive_nurbs_surface_torus_add()  # never converted
+    objects = len(bpy.data.objects)
+    with pytest.raises(RuntimeError, match="no exact surface data"):
+        bpy.ops.offset_inspector.shell_preview()
+    assert len(bpy.data.objects) == objects
+
+
+def test_running_again_rebuilds_the_same_shell_object(bpy, scene):
+    source, _ = converted(bpy, bpy.ops.surface.primitive_nurbs_surface_torus_add)
+    bpy.ops.offset_inspector.shell_preview(resolution=4)
+    shell = bpy.data.objects[f"{source.name} shell"]
+    count = len(shell.data.vertices)
+    source.select_set(True)
+    bpy.context.view_layer.objects.active = source
+    bpy.ops.offset_inspector.shell_preview(resolution=6)
+    assert bpy.data.objects[f"{source.name} shell"] == shell
+    assert len(shell.data.vertices) > count and f"{source.name} shell.001" not in bpy.data.objects
+
+
+def test_panel_is_registered_with_its_settings(addon, scene):
+    import bpy
+    assert bpy.types.OFFSET_INSPECTOR_PT_main.bl_category == "Offset"
+    settings = scene.offset_inspector
+    for name in ("method", "distance", "tolerance", "distance_source", "distance_end",
+                 "diagnostic", "shell_thickness", "shell_follows_distance", "last_result"):
+        assert name in settings.bl_rna.properties
+    assert [i.identifier for i in settings.bl_rna.properties["distance_source"].enum_items] == [
+        "CONSTANT", "RAMP_U", "RAMP_V", "RADIUS"]
+
+
+def test_panel_passes_to_the_operators_only_what_they_take(addon, scene):
+    panel = addon.ui.panel
+    settings = scene.offset_inspector
+    names = ("method", "distance", "tolerance", "distance_source", "distance_end", "nonsense")
+    arguments = panel.operator_arguments("offset_inspector.offset", settings, names)
+    import bpy
+    taken = bpy.ops.offset_inspector.offset.get_rna_type().properties
+    assert set(arguments) == {n for n in names if n in taken}
+    assert {"method", "distance", "tolerance"} <= set(arguments)
+    assert arguments["method"] == settings.method
+
+
+def test_panel_rows_of_the_last_result(addon):
+    rows = addon.ui.panel.result_rows(
+        "Body.offset certified_bound=0.0001 max_gap=0.0; Shoulder.offset max_crease_deg=0.5 "
+        "flags=tolerance not reached")
+    assert rows == [("Body.offset", [("Certified bound", "0.0001"), ("Gap", "0.0")]),
+                    ("Shoulder.offset", [("Crease (deg)", "0.5"),
+                                         ("Flags", "tolerance not reached")])]
+    assert addon.ui.panel.result_rows("") == []
+
+
+def test_panel_legend_reads_the_painted_range(bpy, addon):
+    panel = addon.ui.panel
+    source, _ = converted(bpy, bpy.ops.surface.primitive_nurbs_surface_surface_add)
+    assert panel.legend(source) is None
+    mesh = bpy.data.meshes.new("painted")
+    inspection = bpy.data.objects.new(f"{source.name} inspection", mesh)
+    bpy.context.scene.collection.objects.link(inspection)
+    mesh["oi_range_min"], mesh["oi_range_max"], mesh["oi_diagnostic"] = 0.0, 2.5, "oi_gap"
+    shown = panel.legend(source)
+    assert (shown["object"], shown["attribute"], shown["lo"], shown["hi"]) == (
+        inspection.name, "oi_gap", 0.0, 2.5)
+    colors = shown["colors"]  # sequential: lightness rises from the first box to the last
+    assert colors.shape == (panel.LEGEND_STOPS, 3)
+    lightness = colors @ np.array([0.2126, 0.7152, 0.0722])
+    assert np.all(np.diff(lightness) > 0)
+    assert panel.legend(inspection)["object"] == inspection.name
+
+
+def test_preferences_give_the_default_method_and_shell_thickness(addon, scene):
+    import bpy
+    prefs = bpy.context.preferences.addons[addon.__name__].preferences
+    settings = scene.offset_inspector
+    try:
+        prefs.default_method, prefs.default_shell_thickness = 'PAIR', 2.5
+        assert (settings.method, settings.shell_thickness) == ('PAIR', 2.5)
+        settings.method = 'EXACT'
+        prefs.default_method = 'ELBER'
+        assert settings.method == 'EXACT'
+    finally:
+        prefs.property_unset("default_method")
+        prefs.property_unset("default_shell_thickness")
