@@ -279,6 +279,7 @@ class Step:
     def __init__(self, iteration, knots, approx, certificate):
         self.iteration, self.knots, self.approx, self.certificate = (iteration, knots, approx,
                                                                      certificate)
+        self.stop = None  # why Alg. 2.1 stopped short of the tolerance
 
     @property
     def control_points(self):
@@ -293,10 +294,14 @@ def refine(problem, tolerance, fit, max_iterations=MAX_ITERATIONS):
     for iteration in range(max_iterations + 1):
         approx, refined = approximate(problem, knots, fit)
         steps.append(Step(iteration, knots, approx, certify(problem, approx, refined)))
-        if steps[-1].certificate.bound <= tolerance or iteration == max_iterations:
+        if steps[-1].certificate.bound <= tolerance:
+            break
+        if iteration == max_iterations:
+            steps[-1].stop = f"the iteration cap ({max_iterations})"
             break
         new = refined_knots(problem, knots, steps[-1].certificate, tolerance)
         if np.prod([len(np.unique(k)) - 1 for k in new]) > MAX_PIECES:
+            steps[-1].stop = f"the size cap ({MAX_PIECES} spans)"
             break
         knots = new
     return steps
@@ -439,7 +444,7 @@ def _offset_one(problem, tolerance, fits, distance_meta):
     if last.certificate.bound > tolerance:
         meta["flags"].append(f"tolerance not reached: certified bound "
                              f"{last.certificate.bound:.3g} > {tolerance:.3g} after "
-                             f"{last.iteration} iterations")
+                             f"{last.iteration} iterations, stopped by {last.stop}")
     if problem.surface:
         _, _, collapsed, _ = problem.frame(greville_nodes(last.approx.degrees, last.knots))
         if collapsed or samples["collapsed"]:
@@ -496,6 +501,10 @@ def _trim(base, approx, distance):
             return [approx]
         raise
     pieces = curve_loops.trim(base, approx, distance)
+    if not pieces:
+        approx.meta["flags"].append("loop trimming removed the whole curve: the untrimmed "
+                                    "approximation is returned")
+        return [approx]
     for index, piece in enumerate(pieces):
         piece.meta = {**approx.meta, **piece.meta, "piece": index, "pieces": len(pieces)}
         if len(pieces) > 1:
