@@ -480,11 +480,15 @@ def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.
 
 
 def base_of(result, bases):
-    """The base surface an offset result was made from (its meta 'source'), or InputError."""
+    """The base surface an offset result was made from (its meta 'source'), or InputError.
+    An offset result says which method made it (meta 'method')."""
     source = result.meta.get("source")
+    if "method" not in result.meta:
+        raise InputError(f"{result.name}: not an offset result: offset error needs the surface"
+                         " it was offset from (select offset results)")
     names = [source] if isinstance(source, str) else list(source or [])
     for name in names:
-        if name in bases:
+        if name in bases and bases[name] is not result:
             return bases[name]
     raise InputError(f"{result.name}: offset error needs the surface it was offset from "
                      f"(meta source {source!r} not found): select an offset result and its base")

@@ -1,8 +1,16 @@
-"""Paint a diagnostic onto the selected meshes as oi_* attributes (not available yet)."""
-import bpy
-from bpy.props import EnumProperty, FloatProperty
+"""Paint a diagnostic of the selected surfaces onto their inspection meshes as oi_* attributes.
 
-from .unavailable import UnavailableOperator
+The selected objects' exact entities (stored by Convert / Offset / Import, or their NURBS
+splines) go through core.diagnostics; each gets the mesh "<object> inspection" with the
+attributes, its colour and range (bridge.inspection), and the 3D views switch to attribute
+colour. The source objects are hidden behind their inspection meshes, never changed.
+"""
+import bpy
+from bpy.props import EnumProperty, FloatProperty, FloatVectorProperty, IntProperty
+
+from ..bridge import entity_objects, inspection, render
+from ..core.errors import InputError
+from .common import ObjectModeOnly, Progress
 
 # (identifier, label, description): the diagnostics of DESIGN.md's attribute table.
 DIAGNOSTIC_ITEMS = (
@@ -16,7 +24,7 @@ DIAGNOSTIC_ITEMS = (
 )
 
 
-class OFFSET_INSPECTOR_OT_paint(UnavailableOperator, bpy.types.Operator):
+class OFFSET_INSPECTOR_OT_paint(ObjectModeOnly, bpy.types.Operator):
     """Paint a diagnostic of the selected surfaces onto their meshes"""
     bl_idname = "offset_inspector.paint"
     bl_label = "Paint Diagnostic"
@@ -25,3 +33,40 @@ class OFFSET_INSPECTOR_OT_paint(UnavailableOperator, bpy.types.Operator):
     diagnostic: EnumProperty(name="Diagnostic", items=DIAGNOSTIC_ITEMS, default='CURVATURE')
     distance: FloatProperty(name="Distance", default=1.0, unit='LENGTH',
                             description="Offset distance the diagnostic refers to (world units)")
+    pull_direction: FloatVectorProperty(name="Pull Direction", size=3, default=(0.0, 0.0, 1.0),
+                                        subtype='DIRECTION',
+                                        description="Draft: the direction the part is pulled")
+    stripe_count: IntProperty(name="Stripes", default=12, min=1, max=200,
+                              description="Zebra: light stripes around the stripe direction")
+    stripe_direction: FloatVectorProperty(name="Stripe Direction", size=3,
+                                          default=(0.0, 0.0, 1.0), subtype='DIRECTION',
+                                          description="Zebra: direction of the parallel lines")
+
+    def diagnostic_options(self, context):
+        view = inspection.view_direction(context, [-c for c in render.VIEW_DIRECTION])
+        return dict(distance=self.distance, pull=tuple(self.pull_direction),
+                    axis=tuple(self.stripe_direction), stripes=int(self.stripe_count),
+                    view=view, bases=inspection.known_bases())
+
+    def execute(self, context):
+        try:
+            if not context.selected_objects:
+                raise InputError("select the surfaces to inspect first")
+            groups = inspection.sources(context.selected_objects)
+            with Progress(context) as progress:
+                planned = inspection.plan(groups, self.diagnostic, progress.update,
+                                          **self.diagnostic_options(context))
+        except InputError as err:
+            self.report({'ERROR'}, str(err))
+            return {'CANCELLED'}
+        objects = inspection.apply(planned, self.diagnostic)
+        for source, _, _ in planned:
+            if source.name in context.view_layer.objects:
+                source.hide_set(True)
+        entity_objects.select_only(context, objects)
+        inspection.show_attribute_colours(context)
+        shown = inspection.shown_attribute(self.diagnostic)
+        ranges = ", ".join(f"{o.name} [{o.data['oi_range_min']:.4g}, {o.data['oi_range_max']:.4g}]"
+                           for o in objects)
+        self.report({'INFO'}, f"{shown}: {ranges}")
+        return {'FINISHED'}

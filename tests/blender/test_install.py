@@ -11,7 +11,7 @@ OPERATORS = ("convert", "import_json", "export_json", "offset", "exact_patches",
              "shell_preview")
 # operator name -> label its "not available yet" report starts with
 UNFINISHED = {
-              "paint": "Paint Diagnostic"}
+              }
 
 
 def test_manifest_validates(build):

@@ -100,12 +100,15 @@ def test_offset_error_of_a_scaled_sphere_is_known_exactly(scale, same_parameter)
 def test_offset_error_on_the_mesh_finds_the_base_by_meta():
     base = primitives.sphere(1.0, name="ball")
     approx = primitives.sphere(1.3, name="ball.offset")
-    approx.meta.update(source="ball", distance=0.25)
+    approx.meta.update(source="ball", distance=0.25, method="test")
     inspection = diagnostics.inspection_mesh([approx])
     values = diagnostics.inspect("offset_error", inspection, bases={"ball": base})
     assert np.allclose(values["oi_offset_error"], 0.05, rtol=1e-9, atol=0)
     with pytest.raises(InputError, match="ball.offset.*offset error needs"):
         diagnostics.inspect("OFFSET_ERROR", inspection, bases={})
+    with pytest.raises(InputError, match="ball: not an offset result"):
+        diagnostics.inspect("OFFSET_ERROR", diagnostics.inspection_mesh([base]),
+                            bases={"ball": base})
 
 
 @settings(max_examples=25, deadline=None)
@@ -198,7 +201,7 @@ def test_zebra_is_finite_and_periodic_around_the_stripe_direction(seed, stripes)
 def test_every_diagnostic_is_finite_on_degenerate_shapes():
     bases = {"ball": primitives.sphere(1.0, name="ball")}
     result = primitives.sphere(1.2, name="ball.offset")
-    result.meta.update(source="ball", distance=0.2)
+    result.meta.update(source="ball", distance=0.2, method="test")
     for entities in ([primitives.sphere(1.0)], models.bottle(), [result]):
         inspection = diagnostics.inspection_mesh(entities)
         for diagnostic, names in diagnostics.ATTRIBUTES.items():

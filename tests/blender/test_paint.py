@@ -1,0 +1,116 @@
+"""The paint operator in the real bpy: the inspection mesh of a converted Blender NURBS sphere
+holds the exact diagnostic values, its colours and range; the 3D views show attribute colour;
+refusals leave the scene as it was."""
+import numpy as np
+import pytest
+
+RADIUS = 2.0
+
+
+@pytest.fixture
+def bpy(scene):
+    import bpy
+    return bpy
+
+
+@pytest.fixture
+def sphere(bpy):
+    """Blender's NURBS sphere primitive (an exact rational sphere), converted."""
+    bpy.ops.surface.primitive_nurbs_surface_sphere_add(radius=RADIUS, location=(1.0, -2.0, 0.5))
+    bpy.ops.offset_inspector.convert()
+    return bpy.context.object
+
+
+def attribute(mesh, name):
+    data = mesh.attributes[name]
+    width = {"FLOAT_COLOR": 4, "FLOAT_VECTOR": 3}.get(data.data_type, 1)
+    dtype = bool if data.data_type == "BOOLEAN" else float
+    values = np.zeros(len(data.data) * width, dtype=dtype)
+    data.data.foreach_get({"FLOAT_COLOR": "color", "FLOAT_VECTOR": "vector"}.get(
+        data.data_type, "value"), values)
+    return (data.data_type, data.domain), values.reshape(len(data.data), -1).squeeze()
+
+
+def scene_state(bpy):
+    return (sorted(bpy.data.objects.keys()), len(bpy.data.meshes),
+            sorted((o.name, o.hide_get()) for o in bpy.context.view_layer.objects))
+
+
+def test_curvature_of_a_blender_sphere_is_exact_and_coloured(bpy, sphere):
+    assert bpy.ops.offset_inspector.paint(diagnostic='CURVATURE') == {'FINISHED'}
+    inspection = bpy.data.objects[f"{sphere.name} inspection"]
+    mesh = inspection.data
+    assert bpy.context.selected_objects == [inspection] and sphere.hide_get()
+    kinds, gauss = attribute(mesh, "oi_gauss")
+    assert kinds == ("FLOAT", "POINT") and len(gauss) == len(mesh.vertices)
+    _, degenerate = attribute(mesh, "oi_degenerate")
+    centre = np.array(sphere.location)
+    positions = np.array([v.co for v in mesh.vertices])
+    poles = np.isclose(np.abs(positions[:, 2] - centre[2]), RADIUS, atol=1e-5)
+    assert np.array_equal(degenerate, poles) and poles.any()
+    # Blender keeps the control points in float32: a sphere to ~1e-6; the poles a step into
+    # the surface (finite)
+    assert np.allclose(gauss, RADIUS ** -2, rtol=1e-5, atol=0)
+    _, mean = attribute(mesh, "oi_mean")
+    assert np.allclose(np.abs(mean), 1 / RADIUS, rtol=1e-5, atol=0)
+    for name in ("oi_kmin", "oi_kmax"):
+        assert np.allclose(np.abs(attribute(mesh, name)[1]), 1 / RADIUS, rtol=1e-5, atol=0)
+    assert np.allclose(np.linalg.norm(positions - centre, axis=1), RADIUS, rtol=1e-6)
+    kinds, patch = attribute(mesh, "oi_patch")
+    assert kinds == ("INT", "FACE") and set(patch.astype(int)) == set(range(int(patch.max()) + 1))
+    # colour: the shown attribute through its map, the range stored on the mesh
+    kinds, rgba = attribute(mesh, "oi_color")
+    assert kinds == ("FLOAT_COLOR", "POINT") and mesh.color_attributes.active_color.name == "oi_color"
+    assert mesh["oi_diagnostic"] == "oi_gauss"
+    assert mesh["oi_range_min"] == pytest.approx(-mesh["oi_range_max"], rel=1e-12)
+    assert mesh["oi_range_max"] == pytest.approx(RADIUS ** -2, rel=1e-5)
+    from offset_inspector.core import diagnostics
+    expected, _, _ = diagnostics.colour("oi_gauss", gauss)
+    assert np.allclose(rgba, expected, atol=1e-4)
+    assert bpy.context.scene.display.shading.color_type == 'VERTEX'
+
+
+def test_every_3d_view_shows_attribute_colour_and_paints_accumulate(bpy, sphere):
+    screen = bpy.data.screens["Layout"]
+    views = [a.spaces.active for a in screen.areas if a.type == 'VIEW_3D']
+    assert views
+    for view in views:
+        view.shading.type, view.shading.color_type = 'WIREFRAME', 'MATERIAL'
+    with bpy.context.temp_override(screen=screen):
+        assert bpy.ops.offset_inspector.paint(diagnostic='CURVATURE') == {'FINISHED'}
+    assert all((v.shading.type, v.shading.color_type) == ('SOLID', 'VERTEX') for v in views)
+    inspection = bpy.data.objects[f"{sphere.name} inspection"]
+    # painting the inspection mesh again paints its source's diagnostics onto the same object
+    assert bpy.ops.offset_inspector.paint(diagnostic='CUSP', distance=RADIUS) == {'FINISHED'}
+    assert bpy.data.objects[f"{sphere.name} inspection"] == inspection
+    mesh = inspection.data
+    # Blender's sphere has inward normals (mean curvature > 0): d = +r folds onto the centre
+    _, cusp = attribute(mesh, "oi_cusp")
+    assert np.allclose(cusp, 1.0, rtol=1e-5)
+    assert "oi_gauss" in mesh.attributes and mesh["oi_diagnostic"] == "oi_cusp"
+    assert bpy.ops.offset_inspector.paint(diagnostic='DRAFT', pull_direction=(0, 0, 1)) == {'FINISHED'}
+    _, draft = attribute(mesh, "oi_draft_deg")
+    positions = np.array([v.co for v in mesh.vertices]) - np.array(sphere.location)
+    expected = -np.degrees(np.arcsin(np.clip(positions[:, 2] / RADIUS, -1, 1)))  # inward normals
+    assert np.allclose(draft, expected, atol=2e-3)
+
+
+def test_refusals_leave_the_scene_unchanged(bpy, sphere):
+    bpy.ops.mesh.primitive_cube_add()
+    before = scene_state(bpy)
+    with pytest.raises(RuntimeError, match="Cube: no exact spline data to inspect"):
+        bpy.ops.offset_inspector.paint(diagnostic='CURVATURE')
+    assert scene_state(bpy) == before
+    for obj in bpy.context.view_layer.objects:
+        obj.select_set(obj == sphere)
+    before = scene_state(bpy)
+    with pytest.raises(RuntimeError, match="SurfSphere: not an offset result"):
+        bpy.ops.offset_inspector.paint(diagnostic='OFFSET_ERROR')
+    with pytest.raises(RuntimeError, match="zebra stripe direction must be a non-zero"):
+        bpy.ops.offset_inspector.paint(diagnostic='ZEBRA', stripe_direction=(0, 0, 0))
+    assert scene_state(bpy) == before
+    for obj in bpy.context.view_layer.objects:
+        obj.select_set(False)
+    with pytest.raises(RuntimeError, match="select the surfaces to inspect first"):
+        bpy.ops.offset_inspector.paint(diagnostic='CURVATURE')
+    assert scene_state(bpy) == before
