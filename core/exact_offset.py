@@ -1,0 +1,1007 @@
+"""Exact rational offsets of quadratic triangular Bezier patches (Bastl, Juettler, Kosinka,
+Lavicka: "Computing exact rational offsets of quadratic triangular Bezier surface patches",
+Sections 2-4), and of any surface through its C1 quadratic spline (Section 5, the
+`quadratic_spline` module).
+
+The offset of a non-developable quadratic patch a(u, v) is the convolution (37)
+    c(s, t) = a(u_b(s, t), v_b(s, t)) + d b(s, t)
+with a rational quadratic patch b on the unit sphere covering the Gauss image and the rational
+reparameterisation (36) u_b = b^T D^u b / b^T D b, v_b = b^T D^v b / b^T D b (Eqs. 20-23), all
+computed exactly as polynomials in Bernstein form over the (s, t) triangle: a rational
+triangular Bezier patch of degree 10 (8 when the covering patch has its edge s + t = 1 at a
+parabolic normal, after the common factor (s + t - 1)^2 is divided out). The exact domain is
+trimmed by the normal cones (38): g_i(s, t) = f_i(b(s, t)) >= 0 (39).
+
+Steps (one function each): power form (Eq. 4) -> parabolic polynomial (numerator of (8)) and
+its lines -> Algorithm 1 (subdivide along the lines crossing the domain) -> Algorithm 2 (cover
+the Gauss image: a small triangle around its stereographic image (33)-(35), or an angle with
+the pole at the parabolic normal) -> Algorithm 3 (convolution and trim) -> pieces with positive
+weights (the patch class needs them; the (s, t) triangle is subdivided where the denominator's
+Bernstein coefficients are not all positive).
+
+Enclosing triangle (the paper leaves it open): among the supporting lines of the sampled
+projected Gauss image at 72 normal directions, the triple that bounds the smallest triangle,
+refined by a local search on the three directions (minimal-area circumscribed triangle up to
+the direction search), then widened by the largest excess of 4x denser samples.
+Enclosing angle: rays just outside the range of asymptotic directions of the image (the images
+under dN of the directions transverse to the parabolic line), the vertex from the samples'
+oblique coordinates; the margin is chosen among a few candidates by the smallest spherical area.
+"""
+import time
+from math import comb, factorial
+
+import numpy as np
+
+from .errors import InputError
+from .triangular import (TriangularBezier, TrimPolynomial, bernstein_values, canonical_indices,
+                         canonical_positions, derivative_values, restrict_coefficients)
+
+LINE_TOLERANCE = 1e-7       # |line(u, v)| below this (unit normal form) counts as on the line
+PLANAR_TOLERANCE = 1e-12    # relative deviation from a plane for a planar patch
+DEVELOPABLE_TOLERANCE = 1e-10  # relative size of the parabolic polynomial of a developable patch
+BOUNDARY_SAMPLES = 96       # samples per patch edge for the Gauss image's outline
+DIRECTIONS = 72             # support directions for the minimal enclosing triangle
+MAX_SPLITS = 4              # patch subdivisions when the Gauss image is too large
+MAX_PIECE_DEPTH = 5         # (s, t) subdivisions for positive weights
+AREA_RESOLUTION = 80        # lattice steps for spherical areas
+DEBUG = False
+IDENTITY_TRIANGLE = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
+
+
+# ================================================================ Bernstein algebra (exact)
+
+def _multinomial(degree, idx):
+    return np.array([factorial(degree) / (factorial(i) * factorial(j) * factorial(k))
+                     for i, j, k in idx])
+
+
+_PRODUCT_CACHE = {}
+
+
+def _product_plan(m, n):
+    """Positions and factors of B^m_I B^n_J = C(m,I) C(n,J) / C(m+n, I+J) B^(m+n)_(I+J)."""
+    if (m, n) not in _PRODUCT_CACHE:
+        im, jn = canonical_indices(m), canonical_indices(n)
+        a, b = np.meshgrid(np.arange(len(im)), np.arange(len(jn)), indexing="ij")
+        a, b = a.ravel(), b.ravel()
+        total = im[a] + jn[b]
+        factor = (_multinomial(m, im)[a] * _multinomial(n, jn)[b]
+                  / _multinomial(m + n, total))
+        _PRODUCT_CACHE[(m, n)] = (a, b, canonical_positions(total, m + n), factor)
+    return _PRODUCT_CACHE[(m, n)]
+
+
+def bernstein_multiply(p, m, q, n):
+    """Bernstein coefficients (degree m + n) of the product of two bivariate Bernstein
+    polynomials of degrees m and n; trailing dimensions broadcast (scalar x vector)."""
+    p, q = np.asarray(p, dtype=float), np.asarray(q, dtype=float)
+    a, b, pos, factor = _product_plan(m, n)
+    pa, qb = p[a], q[b]
+    while pa.ndim < qb.ndim:
+        pa = pa[..., None]
+    while qb.ndim < pa.ndim:
+        qb = qb[..., None]
+    terms = pa * qb * factor.reshape((-1,) + (1,) * (max(pa.ndim, qb.ndim) - 1))
+    out = np.zeros((len(canonical_indices(m + n)),) + terms.shape[1:])
+    np.add.at(out, pos, terms)
+    return out
+
+
+def divide_by_w(p, degree):
+    """p / (1 - s - t) for a polynomial p vanishing on s + t = 1: since
+    w B^(n-1)_ijk = (k + 1)/n B^n_(i,j,k+1), q_ijk = n/(k + 1) p_(i,j,k+1). Returns q and the
+    relative size of the dropped coefficients p_ij0 (0 when the division is exact)."""
+    idx = canonical_indices(degree - 1)
+    shifted = idx + np.array([0, 0, 1])
+    q = p[canonical_positions(shifted, degree)] * (degree / (idx[:, 2] + 1.0)).reshape(
+        (-1,) + (1,) * (p.ndim - 1))
+    edge = canonical_indices(degree)[:, 2] == 0
+    residue = float(np.max(np.abs(p[edge]))) / max(float(np.max(np.abs(p))), 1e-300)
+    return q, residue
+
+
+def quadratic_form(x, degree, matrix):
+    """x^T M x for a vector polynomial x (Bernstein, (K, 3)): degree 2 * degree."""
+    sym = 0.5 * (matrix + matrix.T)
+    out = 0.0
+    for i in range(3):
+        for j in range(i, 3):
+            weight = sym[i, j] * (1.0 if i == j else 2.0)
+            if weight != 0.0:
+                out = out + weight * bernstein_multiply(x[:, i], degree, x[:, j], degree)
+    if np.isscalar(out):
+        out = np.zeros(len(canonical_indices(2 * degree)))
+    return out
+
+
+def evaluate_bernstein(coeffs, degree, s, t):
+    s = np.asarray(s, dtype=float)
+    return (bernstein_values(degree, s.ravel(), np.asarray(t, float).ravel()) @ coeffs).reshape(
+        s.shape + np.shape(coeffs)[1:])
+
+
+# ================================================================ power form, D matrices
+
+def power_coefficients(patch):
+    """a20, a11, a02, a10, a01, a00 of a(u, v) (Bastl Eq. 3) from the control points (Eq. 4)."""
+    p = {tuple(i): patch.points[n] for n, i in enumerate(patch.indices)}
+    return {"20": p[2, 0, 0] - 2 * p[1, 0, 1] + p[0, 0, 2],
+            "11": 2 * p[0, 0, 2] + 2 * p[1, 1, 0] - 2 * p[1, 0, 1] - 2 * p[0, 1, 1],
+            "02": p[0, 0, 2] - 2 * p[0, 1, 1] + p[0, 2, 0],
+            "10": 2 * p[1, 0, 1] - 2 * p[0, 0, 2],
+            "01": 2 * p[0, 1, 1] - 2 * p[0, 0, 2],
+            "00": p[0, 0, 2]}
+
+
+def d_matrices(a):
+    """D, D^u, D^v (Bastl Eqs. 20-21): d_ij = |2a20_i a11_i; a11_j 2a02_j|,
+    d^u_ij = |a11_i a10_i; 2a02_j a01_j|, d^v_ij = |a10_i 2a20_i; a01_j a11_j|."""
+    a20, a11, a02, a10, a01 = (a[k] for k in ("20", "11", "02", "10", "01"))
+    d = np.outer(2 * a20, 2 * a02) - np.outer(a11, a11)
+    du = np.outer(a11, a01) - np.outer(a10, 2 * a02)
+    dv = np.outer(a10, a11) - np.outer(2 * a20, a01)
+    return d, du, dv
+
+
+def reparameterisation(a, normal):
+    """(u, v) of the point with normal `normal` (Bastl Eq. 23); rows of `normal` (N, 3)."""
+    d, du, dv = d_matrices(a)
+    n = np.atleast_2d(normal)
+    den = np.einsum("ni,ij,nj->n", n, d, n)
+    return (np.einsum("ni,ij,nj->n", n, du, n) / den, np.einsum("ni,ij,nj->n", n, dv, n) / den)
+
+
+def _pmul(p, q):
+    """Product of two power-form polynomials p[a, b] u^a v^b (any trailing shape)."""
+    size = p.shape[0] + q.shape[0] - 1
+    out = np.zeros((size, size) + np.broadcast_shapes(p.shape[2:], q.shape[2:]))
+    for i, j in zip(*np.nonzero(np.any(p.reshape(p.shape[:2] + (-1,)) != 0, axis=-1))):
+        out[i:i + q.shape[0], j:j + q.shape[1]] += p[i, j] * q
+    return out
+
+
+def parabolic_polynomial(a):
+    """Numerator of (8), (n . a_uu)(n . a_vv) - (n . a_uv)^2 with n = a_u x a_v (Eqs. 5, 27),
+    in power form P[i, j] u^i v^j: degree <= 3 (the quartic terms cancel). Normalised to
+    max |coefficient| = 1 (zero if the patch is developable)."""
+    au, av = np.zeros((2, 2, 3)), np.zeros((2, 2, 3))
+    au[1, 0], au[0, 1], au[0, 0] = 2 * a["20"], a["11"], a["10"]
+    av[1, 0], av[0, 1], av[0, 0] = a["11"], 2 * a["02"], a["01"]
+    n = np.zeros((3, 3, 3))
+    for i, j in ((0, 0), (1, 0), (0, 1)):
+        for k, l in ((0, 0), (1, 0), (0, 1)):
+            n[i + k, j + l] += np.cross(au[i, j], av[k, l])
+    alpha, beta, gamma = n @ (2 * a["20"]), n @ a["11"], n @ (2 * a["02"])
+    poly = _pmul(alpha, gamma) - _pmul(beta, beta)
+    scale = (np.linalg.norm(n.reshape(-1, 3), axis=1).max() ** 2
+             * max(np.linalg.norm(2 * a["20"]), np.linalg.norm(a["11"]),
+                   np.linalg.norm(2 * a["02"])) ** 2)
+    big = np.max(np.abs(poly))
+    if scale == 0 or big <= DEVELOPABLE_TOLERANCE * scale:
+        return np.zeros((4, 4))
+    poly = poly / big
+    i, j = np.indices(poly.shape)
+    poly[i + j > 3] = 0.0  # the quartic part cancels (Section 2.2); drop its rounding
+    return poly[:4, :4]
+
+
+def _compose_linear(poly, map_u, map_v):
+    """poly(u, v) with u = map_u . (x, y, 1), v = map_v . (x, y, 1), in power form in (x, y)."""
+    def linear(c):
+        out = np.zeros((2, 2))
+        out[1, 0], out[0, 1], out[0, 0] = c
+        return out
+    lu, lv = linear(map_u), linear(map_v)
+    size = poly.shape[0]
+    out = np.zeros((size, size))
+    pu = [np.ones((1, 1))]
+    for _ in range(size):
+        pu.append(_pmul(pu[-1], lu))
+    pv = [np.ones((1, 1))]
+    for _ in range(size):
+        pv.append(_pmul(pv[-1], lv))
+    for i in range(size):
+        for j in range(size - i):
+            if poly[i, j] != 0:
+                term = poly[i, j] * _pmul(pu[i], pv[j])[:size, :size]
+                out[:term.shape[0], :term.shape[1]] += term
+    return out
+
+
+def parabolic_lines(poly):
+    """The real lines (alpha, beta, gamma), alpha u + beta v + gamma = 0 with unit (alpha, beta),
+    into which the parabolic polynomial factors (Section 2.2: at most three, over C).
+
+    In a rotated frame (x, y) where the top-degree form F has F(1, 0) != 0, F = F(1, 0)
+    prod (x - rho_i y); for each real direction rho of multiplicity m, substituting
+    x = r + rho y makes the coefficient of y^(k - m) a degree-m polynomial in r whose real roots
+    are the lines x - rho y = r of that direction."""
+    i, j = np.indices(poly.shape)
+    degrees = [dd for dd in range(4) if np.any(np.abs(poly[i + j == dd]) > 1e-9)]
+    if not degrees or max(degrees) == 0:
+        return []
+    k = max(degrees)
+    angles = np.linspace(0, np.pi, 64, endpoint=False)
+    top = np.array([sum(poly[a, k - a] * np.cos(phi) ** a * np.sin(phi) ** (k - a)
+                        for a in range(k + 1)) for phi in angles])
+    phi = angles[np.argmax(np.abs(top))]
+    d, e = np.array([np.cos(phi), np.sin(phi)]), np.array([-np.sin(phi), np.cos(phi)])
+    rotated = _compose_linear(poly, (d[0], e[0], 0.0), (d[1], e[1], 0.0))
+    form = np.array([rotated[a, k - a] for a in range(k + 1)])
+    roots = np.roots(form[::-1])
+    lines = []
+    used = np.zeros(len(roots), bool)
+    for n, rho in enumerate(roots):
+        if used[n] or abs(rho.imag) > 1e-6 * (1 + abs(rho)):
+            continue
+        group = (~used) & (np.abs(roots - rho.real) < 1e-4 * (1 + abs(rho)))
+        used |= group
+        m, rho = int(group.sum()), float(np.mean(roots[group].real))
+        shifted = _compose_linear(rotated, (1.0, rho, 0.0), (0.0, 1.0, 0.0))
+        coefficient = np.array([shifted[a, k - m] if a + k - m < 4 else 0.0
+                                for a in range(m + 1)])
+        for r0 in np.roots(coefficient[::-1]) if np.any(coefficient[1:]) else []:
+            if abs(r0.imag) > 1e-6 * (1 + abs(r0)):
+                continue
+            normal = d - rho * e  # x - rho y = (d - rho e) . (u, v)
+            length = np.linalg.norm(normal)
+            line = np.array([normal[0], normal[1], -r0.real]) / length
+            if not any(np.allclose(line, old, atol=1e-6) for old in lines):
+                lines.append(line)
+    return lines
+
+
+# ================================================================ Algorithm 1: subdivision
+
+def _line_values(line, points):
+    return np.asarray(points) @ line[:2] + line[2]
+
+
+def _split_polygon(polygon, line):
+    """Split a convex polygon (CCW vertex list) by a line into the parts on each side."""
+    values = _line_values(line, polygon)
+    sign = np.where(np.abs(values) < LINE_TOLERANCE, 0, np.sign(values))
+    if not (np.any(sign > 0) and np.any(sign < 0)):
+        return [polygon]
+    parts = {1: [], -1: []}
+    count = len(polygon)
+    for n in range(count):
+        p, q, sp, sq = polygon[n], polygon[(n + 1) % count], sign[n], sign[(n + 1) % count]
+        for side in (1, -1):
+            if sp == side or sp == 0:
+                parts[side].append(p)
+        if sp * sq < 0:
+            cut = p + (q - p) * values[n] / (values[n] - values[(n + 1) % count])
+            parts[1].append(cut)
+            parts[-1].append(cut)
+    return [np.array(parts[1]), np.array(parts[-1])]
+
+
+def _touched(point, lines):
+    return {n for n, line in enumerate(lines) if abs(_line_values(line, point)) < LINE_TOLERANCE}
+
+
+def _triangulate(polygon, lines):
+    """Triangles (CCW) of a convex polygon such that none touches two parabolic lines: a fan
+    from the first apex that allows it, else a fan from the centroid with edge midpoints
+    inserted between vertices on different lines."""
+    count = len(polygon)
+    touches = [_touched(p, lines) for p in polygon]
+    for apex in range(count):
+        order = [(apex + n) % count for n in range(count)]
+        fan = [(order[0], order[n], order[n + 1]) for n in range(1, count - 1)]
+        if all(len(touches[a] | touches[b] | touches[c]) <= 1 for a, b, c in fan):
+            return [np.array([polygon[a], polygon[b], polygon[c]]) for a, b, c in fan]
+    centre = polygon.mean(axis=0)
+    triangles = []
+    for n in range(count):
+        p, q = polygon[n], polygon[(n + 1) % count]
+        if touches[n] and touches[(n + 1) % count] and touches[n] != touches[(n + 1) % count]:
+            mid = 0.5 * (p + q)
+            triangles += [np.array([centre, p, mid]), np.array([centre, mid, q])]
+        else:
+            triangles.append(np.array([centre, p, q]))
+    return triangles
+
+
+def subdivide_along_parabolic_lines(lines):
+    """Algorithm 1: the domain triangle cut along the lines crossing its interior, as CCW
+    sub-triangles ((u, v) vertices) none of which holds parabolic points inside or touches
+    two parabolic lines. One triangle (the domain) when no line crosses it."""
+    polygons = [IDENTITY_TRIANGLE.copy()]
+    crossing = [line for line in lines
+                if _line_values(line, IDENTITY_TRIANGLE).max() > LINE_TOLERANCE
+                and _line_values(line, IDENTITY_TRIANGLE).min() < -LINE_TOLERANCE]
+    if not crossing:
+        return [IDENTITY_TRIANGLE.copy()]
+    for line in crossing:
+        polygons = [part for poly in polygons for part in _split_polygon(poly, line)]
+    return [tri for poly in polygons for tri in _triangulate(poly, lines)]
+
+
+# ================================================================ normals and cones (38)
+
+def _normal_polynomial(a):
+    """n = a_u x a_v (Eq. 5) as a function (u, v) -> (N, 3)."""
+    def normal(u, v):
+        u, v = np.asarray(u, float)[..., None], np.asarray(v, float)[..., None]
+        au = 2 * a["20"] * u + a["11"] * v + a["10"]
+        av = a["11"] * u + 2 * a["02"] * v + a["01"]
+        return np.cross(au, av)
+    return normal
+
+
+def _unit(x):
+    return x / np.linalg.norm(x, axis=-1, keepdims=True)
+
+
+EDGES = (lambda p: (0 * p, p), lambda p: (p, 0 * p), lambda p: (p, 1 - p))  # Eq. (38) order
+
+
+def normal_cones(a):
+    """Implicit equations of the cones C_1, C_2, C_3 (38) spanned by the normals along u = 0,
+    v = 0, u + v = 1: for each, ('quadric', coefficients of x^2, y^2, z^2, xy, xz, yz), or
+    ('plane', l) when the normals lie in a plane (the cone is a plane pair), or None when the
+    normal is constant along the edge (a parabolic edge). Signs make f(n(1/3, 1/3)) > 0."""
+    normal = _normal_polynomial(a)
+    centre = normal(1 / 3, 1 / 3)
+    cones = []
+    for edge in EDGES:
+        p = np.linspace(0.0, 1.0, 9)
+        values = normal(*edge(p))
+        # power coefficients of the quadratic n(edge(p)) from p = 0, 1/2, 1
+        n0, nh, n1 = values[0], values[4], values[8]
+        coef = np.array([n0, 4 * nh - 3 * n0 - n1, 2 * n1 + 2 * n0 - 4 * nh])
+        sv = np.linalg.svd(coef, compute_uv=False)
+        if sv[1] <= 1e-9 * sv[0]:
+            cones.append(None)
+            continue
+        if sv[2] <= 1e-9 * sv[0]:
+            plane = np.linalg.svd(coef)[2][2]
+            cones.append(("plane", plane * np.sign(plane @ centre)))
+            continue
+        rows = _monomials(_unit(values))
+        quad = np.linalg.svd(rows)[2][-1]
+        quad = quad * np.sign(_monomials(centre[None])[0] @ quad)
+        cones.append(("quadric", quad))
+    return cones
+
+
+def _monomials(x):
+    x, y, z = x[:, 0], x[:, 1], x[:, 2]
+    return np.column_stack([x * x, y * y, z * z, x * y, x * z, y * z])
+
+
+def _quadric_matrix(q):
+    return np.array([[q[0], q[3] / 2, q[4] / 2], [q[3] / 2, q[1], q[5] / 2],
+                     [q[4] / 2, q[5] / 2, q[2]]])
+
+
+def cone_trim(cone, bn, angle=False):
+    """g(s, t) = f(b_n(s, t)) (39): degree 4 for a quadric cone, 2 for a plane. With an angle
+    cover, a cone through the pole gives g = (1 - s - t) h, and h is kept instead: on the edge
+    s + t = 1 (all at the pole) g vanishes identically while h still tells the parabolic
+    line's points inside the domain from those beyond it."""
+    kind, coeffs = cone
+    if kind == "plane":
+        g, degree = bn @ coeffs, 2
+    else:
+        g, degree = quadratic_form(bn, 2, _quadric_matrix(coeffs)), 4
+    if angle:
+        h, residue = divide_by_w(g, degree)
+        if residue < 1e-11:
+            g, degree = h, degree - 1
+    return TrimPolynomial.canonical(degree, g / np.max(np.abs(g)))
+
+
+# ================================================================ Algorithm 2: covering patch
+
+def _frame(pole):
+    """Orthonormal e1, e2 of the plane z . x = 0 (33) with e1 x e2 = -z."""
+    helper = np.eye(3)[np.argmin(np.abs(pole))]
+    e1 = _unit(np.cross(pole, helper))
+    return e1, np.cross(-pole, e1)
+
+
+def stereographic(pole, frame, x):
+    """sigma_z(x) (Eq. 34) in the plane's frame coordinates: (N, 2)."""
+    x = np.atleast_2d(x)
+    xi = pole + (x - pole) / (1 - x @ pole)[:, None]
+    return np.column_stack([xi @ frame[0], xi @ frame[1]])
+
+
+def sphere_numerators(cover):
+    """b = b_n / w_b (Eq. 35 in homogeneous form) of a cover whose stereographic image is the
+    rational linear triangle xi = xi_h / omega: b_n = 2 xi_h omega + z (|xi_h|^2 - omega^2),
+    w_b = omega^2 + |xi_h|^2 (degree 2)."""
+    z = np.asarray(cover["pole"])
+    e1, e2 = np.asarray(cover["frame"])
+    vertices = np.asarray(cover["vertices"], float)       # (3, 2): s, t, w corners of xi_h
+    omega = np.asarray(cover["omega"], float)             # (3,)
+    xi_h = vertices[:, :1] * e1 + vertices[:, 1:] * e2
+    xi2 = quadratic_form(xi_h, 1, np.eye(3))
+    om2 = bernstein_multiply(omega, 1, omega, 1)
+    bn = 2 * bernstein_multiply(xi_h, 1, omega, 1) + np.outer(xi2 - om2, z)
+    return bn, xi2 + om2
+
+
+def cover_coordinates(cover, normals):
+    """(s, t) in the cover's triangle of the unit normals (inverse of the cover)."""
+    xi = stereographic(np.asarray(cover["pole"]), np.asarray(cover["frame"]), normals)
+    v = np.asarray(cover["vertices"], float)
+    if cover["kind"] == "triangle":
+        st = np.linalg.solve(np.column_stack([v[0] - v[2], v[1] - v[2]]), (xi - v[2]).T).T
+        return st[:, 0], st[:, 1]
+    ab = np.linalg.solve(np.column_stack([v[0], v[1]]), (xi - v[2]).T).T
+    total = 1 + ab[:, 0] + ab[:, 1]
+    return ab[:, 0] / total, ab[:, 1] / total
+
+
+def _boundary_normals(patch_normal, cluster_at=None):
+    """Unit normals along the three edges; with cluster_at (a (u, v) point on a parabolic
+    line), samples crowd towards it geometrically and the point itself is left out."""
+    p = np.linspace(0.0, 1.0, BOUNDARY_SAMPLES)
+    points = []
+    for edge in EDGES:
+        u, v = edge(p)
+        points.append(np.column_stack([u, v]))
+    uv = np.concatenate(points)
+    if cluster_at is not None:
+        extra = []
+        geometric = np.geomspace(1e-7, 1.0, BOUNDARY_SAMPLES)
+        for corner in IDENTITY_TRIANGLE:
+            for other in IDENTITY_TRIANGLE:
+                if not np.array_equal(corner, other):
+                    extra.append(corner + geometric[:, None] * (other - corner))
+        uv = np.concatenate([uv] + extra)
+        keep = np.ones(len(uv), bool)
+        for point in np.atleast_2d(cluster_at):
+            keep &= np.linalg.norm(uv - point, axis=1) > 5e-8
+        uv = uv[keep]
+    return _unit(patch_normal(uv[:, 0], uv[:, 1])), uv
+
+
+def _support_triangle(points, normals_angles):
+    """Vertices of the triangle bounded by the supporting lines with the given outward normal
+    angles (or None if they do not bound a triangle), and its area."""
+    n = np.column_stack([np.cos(normals_angles), np.sin(normals_angles)])
+    h = (points @ n.T).max(axis=0)
+    vertices = []
+    for a, b in ((1, 2), (2, 0), (0, 1)):
+        m = np.array([n[a], n[b]])
+        if abs(np.linalg.det(m)) < 1e-12:
+            return None, np.inf
+        vertices.append(np.linalg.solve(m, [h[a], h[b]]))
+    vertices = np.array(vertices)
+    return vertices, _area(vertices)
+
+
+def _area(v):
+    return 0.5 * abs((v[1, 0] - v[0, 0]) * (v[2, 1] - v[0, 1])
+                     - (v[2, 0] - v[0, 0]) * (v[1, 1] - v[0, 1]))
+
+
+def minimal_enclosing_triangle(points):
+    """A small triangle around a planar point set (the projected Gauss image): the triple of
+    supporting lines at DIRECTIONS outward normal angles bounding the least area (the normals
+    must positively span the plane: every angular gap < pi), then a local search on the three
+    angles with halving steps. Returns the vertices (3, 2) counter-clockwise."""
+    angles = np.arange(DIRECTIONS) * 2 * np.pi / DIRECTIONS
+    n = np.column_stack([np.cos(angles), np.sin(angles)])
+    h = (points @ n.T).max(axis=0)
+    i, j, k = np.array([(i, j, k) for i in range(DIRECTIONS) for j in range(i + 1, DIRECTIONS)
+                        for k in range(j + 1, DIRECTIONS)]).T
+    gaps = np.column_stack([angles[j] - angles[i], angles[k] - angles[j],
+                            2 * np.pi - angles[k] + angles[i]])
+    ok = np.all(gaps < np.pi - 1e-9, axis=1)
+    i, j, k = i[ok], j[ok], k[ok]
+    # area of the triangle of lines n_a . x = h_a: with D_ab = det(n_a, n_b),
+    # area = (h1 D23 + h2 D31 + h3 D12)^2 / (2 |D12 D23 D31|)
+    def det(a, b):
+        return n[a, 0] * n[b, 1] - n[a, 1] * n[b, 0]
+    d12, d23, d31 = det(i, j), det(j, k), det(k, i)
+    area = (h[i] * d23 + h[j] * d31 + h[k] * d12) ** 2 / (2 * np.abs(d12 * d23 * d31))
+    best = np.argmin(area)
+    current = np.array([angles[i[best]], angles[j[best]], angles[k[best]]])
+    _, best_area = _support_triangle(points, current)
+    step = np.pi / DIRECTIONS
+    while step > 1e-6:
+        improved = False
+        for axis in range(3):
+            for sign in (1, -1):
+                trial = current.copy()
+                trial[axis] += sign * step
+                _, area_trial = _support_triangle(points, trial)
+                if area_trial < best_area:
+                    current, best_area, improved = trial, area_trial, True
+        if not improved:
+            step /= 2
+    vertices, _ = _support_triangle(points, current)
+    return vertices, current
+
+
+def _widen_triangle(vertices, angles, points, margin):
+    """Push each side of the triangle out to contain `points` with `margin` to spare."""
+    n = np.column_stack([np.cos(angles), np.sin(angles)])
+    h = (points @ n.T).max(axis=0) + margin
+    out = []
+    for a, b in ((1, 2), (2, 0), (0, 1)):
+        out.append(np.linalg.solve(np.array([n[a], n[b]]), [h[a], h[b]]))
+    return np.array(out)
+
+
+def _cap_centre(normals, start):
+    """A direction c with a large min(normals . c): the best of the start, the mean and a
+    Badoiu-Clarkson iteration towards the farthest normal (smallest enclosing cap)."""
+    options = [start, _unit(normals.mean(axis=0))]
+    c = options[-1]
+    for step in range(1, 200):
+        far = normals[np.argmin(normals @ c)]
+        c = _unit(c + (far - c) / (step + 1))
+    options.append(c)
+    return max(options, key=lambda x: np.min(normals @ x))
+
+
+def _triangle_cover(sub_normal, centre_normal):
+    """Case 1 of Algorithm 2: the pole z opposite the Gauss image (-N(1/3, 1/3), or the
+    centre of a smaller cap around the boundary normals), circumscribed triangle of Omega.
+    None when the Gauss image is not well inside one hemisphere (the patch must be split)."""
+    normals, _ = _boundary_normals(sub_normal)
+    centre = _cap_centre(normals, centre_normal)
+    if np.min(normals @ centre) <= 0.05:
+        return None
+    pole = -centre
+    frame = _frame(pole)
+    xi = stereographic(pole, frame, normals)
+    vertices, angles = minimal_enclosing_triangle(xi)
+    dense, _ = _boundary_normals_dense(sub_normal)
+    size = np.ptp(xi, axis=0).max()
+    vertices = _widen_triangle(vertices, angles, np.concatenate([xi, stereographic(
+        pole, frame, dense)]), 1e-7 * size + 1e-12)
+    # B must not reach the antipodes -Gamma: they lie beyond radius 1 / max|xi|
+    if np.max(np.linalg.norm(vertices, axis=1)) * np.max(np.linalg.norm(xi, axis=1)) >= 0.98:
+        return None
+    if np.cross(vertices[1] - vertices[0], vertices[2] - vertices[0]) < 0:
+        vertices = vertices[[1, 0, 2]]
+    return {"kind": "triangle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
+            "vertices": vertices.tolist(), "omega": [1.0, 1.0, 1.0]}
+
+
+def _boundary_normals_dense(sub_normal):
+    p = np.linspace(0.0, 1.0, 4 * BOUNDARY_SAMPLES)
+    uv = np.concatenate([np.column_stack(edge(p)) for edge in EDGES])
+    return _unit(sub_normal(uv[:, 0], uv[:, 1])), uv
+
+
+def _asymptotic_directions(a, contact_points, inward):
+    """Directions (in the plane of the pole) in which the stereographic image runs to
+    infinity near the parabolic contact: dN along `inward` at each contact point."""
+    u, v = contact_points[:, 0], contact_points[:, 1]
+    au = 2 * a["20"] * u[:, None] + a["11"] * v[:, None] + a["10"]
+    av = a["11"] * u[:, None] + 2 * a["02"] * v[:, None] + a["01"]
+    dau = 2 * a["20"] * inward[0] + a["11"] * inward[1]   # derivative of a_u along inward
+    dav = a["11"] * inward[0] + 2 * a["02"] * inward[1]
+    n = np.cross(au, av)
+    dn = np.cross(dau, av) + np.cross(au, dav)
+    unit = _unit(n)
+    return dn - np.sum(dn * unit, axis=1)[:, None] * unit  # d(n/|n|) up to a positive factor
+
+
+def _angle_cover(sub_normal, a, contact, d_matrix):
+    """Case 2 of Algorithm 2: the pole at the parabolic normal z (the singular vertex of the
+    Gauss image), Omega covered by an angle; its rays are the asymptotic directions widened by
+    a margin, its vertex the smallest that contains the samples; the margin with the least
+    spherical area wins. None when no admissible angle exists (the patch must be split)."""
+    points = contact["points"]
+    pole = _unit(sub_normal(points[:1, 0], points[:1, 1]))[0]
+    frame = _frame(pole)
+    normals, uv = _boundary_normals(sub_normal, cluster_at=points)
+    xi = stereographic(pole, frame, normals[normals @ pole < 1 - 1e-15])
+    inward = np.array([1 / 3, 1 / 3]) - points.mean(axis=0)
+    w = _asymptotic_directions(a, points, inward)
+    w2 = np.column_stack([w @ frame[0], w @ frame[1]])
+    ref = _unit(w2.mean(axis=0))
+    rel = np.arctan2(ref[0] * w2[:, 1] - ref[1] * w2[:, 0], w2 @ ref)
+    base = np.arctan2(ref[1], ref[0])
+    grad = np.array([frame[0] @ (d_matrix + d_matrix.T) @ pole,
+                     frame[1] @ (d_matrix + d_matrix.T) @ pole])
+    sign = np.sign(grad @ ref)
+    candidates = [(base + rel.min() - margin, base + rel.max() + margin, None)
+                  for margin in np.radians([0.5, 1, 2, 4, 8, 16, 30])]
+    if contact["edge"]:
+        # the paper's angle: the vertex shared with Omega (the image of the non-parabolic
+        # vertex), rays at the extreme directions of Omega seen from it
+        corner = [c for c in IDENTITY_TRIANGLE
+                  if np.min(np.linalg.norm(points - c, axis=1)) > 1e-9][0]
+        apex = stereographic(pole, frame, _unit(sub_normal(corner[:1], corner[1:])))[0]
+        seen = xi - apex
+        seen = seen[np.linalg.norm(seen, axis=1) > 1e-9 * (1 + np.linalg.norm(apex))]
+        rel_seen = np.arctan2(ref[0] * seen[:, 1] - ref[1] * seen[:, 0], seen @ ref)
+        lo = min(rel_seen.min(), rel.min()) - 1e-6
+        hi = max(rel_seen.max(), rel.max()) + 1e-6
+        candidates.insert(0, (base + lo, base + hi, apex))
+    best = None
+    for lo, hi, apex in candidates:
+        if hi - lo >= np.pi - 1e-3:
+            continue
+        e1, e2 = np.array([np.cos(lo), np.sin(lo)]), np.array([np.cos(hi), np.sin(hi)])
+        # the edge s + t = 1 must stay off the parabolic conic: z^T D (s e1 + t e2) one sign
+        if sign == 0 or np.sign(grad @ e1) != sign or np.sign(grad @ e2) != sign:
+            continue
+        basis = np.column_stack([e1, e2])
+        finite = np.linalg.norm(xi, axis=1) < 1e3
+        size = max(np.ptp(xi[finite], axis=0).max(), 1e-9) if np.any(finite) else 1.0
+        if apex is None:
+            oblique = np.linalg.solve(basis, xi.T).T
+            vertex = basis @ (oblique.min(axis=0) - 1e-7 * size)
+        else:
+            vertex = apex - 1e-7 * size * (e1 + e2)
+        cover = {"kind": "angle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
+                 "vertices": [e1.tolist(), e2.tolist(), vertex.tolist()],
+                 "omega": [0.0, 0.0, 1.0]}
+        inside = np.linalg.solve(basis, (xi - vertex).T).T
+        if np.any(inside < -1e-9 * size):
+            continue
+        # the antipodes -Gamma (at -xi / |xi|^2) must stay outside
+        anti = -xi / np.sum(xi * xi, axis=1)[:, None]
+        anti_ob = np.linalg.solve(basis, (anti - vertex).T).T
+        if np.any(np.all(anti_ob > 0, axis=1)):
+            continue
+        area = sphere_area(cover)
+        if DEBUG:
+            print("angle", np.degrees(hi - lo), area, vertex)
+        if best is None or area < best[0]:
+            best = (area, cover)
+    return None if best is None else best[1]
+
+
+def _lattice(resolution):
+    """Centroids of the resolution^2 sub-triangles of the unit triangle (equal areas)."""
+    i, j = np.indices((resolution, resolution))
+    up = i + j < resolution
+    s_up, t_up = (i[up] + 1 / 3) / resolution, (j[up] + 1 / 3) / resolution
+    down = i + j < resolution - 1
+    s_dn, t_dn = (i[down] + 2 / 3) / resolution, (j[down] + 2 / 3) / resolution
+    return np.concatenate([s_up, s_dn]), np.concatenate([t_up, t_dn])
+
+
+def _sphere_jacobian(bn, wb, s, t):
+    """|b_s x b_t| of b = b_n / w_b at (s, t)."""
+    dn = derivative_values(bn, 2, s, t, 1)
+    dw = derivative_values(wb[:, None], 2, s, t, 1)
+    w = dw[0, 0]
+    bs = (dn[1, 0] * w - dn[0, 0] * dw[1, 0]) / w ** 2
+    bt = (dn[0, 1] * w - dn[0, 0] * dw[0, 1]) / w ** 2
+    return np.linalg.norm(np.cross(bs, bt), axis=1)
+
+
+def sphere_area(cover, inside=None, resolution=AREA_RESOLUTION):
+    """Spherical area of the covering patch b (midpoint rule on a lattice of equal
+    sub-triangles), or of its part where inside(s, t) holds."""
+    bn, wb = sphere_numerators(cover)
+    s, t = _lattice(resolution)
+    jac = _sphere_jacobian(bn, wb, s, t)
+    if inside is not None:
+        jac = jac * inside(s, t)
+    return float(np.sum(jac) * 0.5 / resolution ** 2)
+
+
+# ================================================================ Algorithm 3: convolution
+
+def convolution(a, cover, distance):
+    """c = a(u_b, v_b) + d b (Eqs. 36-37) exactly in Bernstein form: numerators X (3 columns)
+    and denominator W; with an angle cover the factor (s + t - 1) is divided out of the
+    reparameterisation (so (s + t - 1)^2 out of c). Returns X, W, degree, and the base map
+    (N_u, N_v, Q, k) with u_b = N_u / Q, v_b = N_v / Q of degree k."""
+    bn, wb = sphere_numerators(cover)
+    d, du, dv = d_matrices(a)
+    q, nu, nv = (quadratic_form(bn, 2, m) for m in (d, du, dv))
+    k = 4
+    if cover["kind"] == "angle":
+        (q, r1), (nu, r2), (nv, r3) = (divide_by_w(x, 4) for x in (q, nu, nv))
+        k = 3
+    terms = {"20": (nu, nu), "11": (nu, nv), "02": (nv, nv), "10": (nu, q), "01": (nv, q),
+             "00": (q, q)}
+    big_a = sum(np.outer(bernstein_multiply(x, k, y, k), a[key])
+                for key, (x, y) in terms.items())
+    q2 = bernstein_multiply(q, k, q, k)
+    numerator = bernstein_multiply(big_a, 2 * k, wb, 2) + distance * bernstein_multiply(
+        q2, 2 * k, bn, 2)
+    denominator = bernstein_multiply(q2, 2 * k, wb, 2)
+    return numerator, denominator, 2 * k + 2, (nu, nv, q, k)
+
+
+def _positive_pieces(homogeneous, degree, trims, base, depth=0, triangle=IDENTITY_TRIANGLE):
+    """Sub-triangles of the (s, t) triangle (as (triangle, homogeneous, trims, base)) on which
+    the denominator's Bernstein coefficients are all positive, dropping those that lie
+    outside a trim (all coefficients of some g_i negative). Second result: sub-triangles given
+    up at the depth limit (they may hold part of the offset: flagged)."""
+    for g in trims:
+        if np.all(g.coeffs < 0):
+            return [], []
+    w = homogeneous[:, -1]
+    if np.all(w > 1e-13 * np.max(np.abs(w))):
+        return [(triangle, homogeneous, trims, base)], []
+    if depth >= MAX_PIECE_DEPTH:
+        return [], [triangle]
+    kept, lost = [], []
+    corners = IDENTITY_TRIANGLE
+    mids = np.array([[0.5, 0.5], [0.0, 0.5], [0.5, 0.0]])
+    for sub in (np.array([corners[0], mids[0], mids[2]]), np.array([mids[0], corners[1], mids[1]]),
+                np.array([mids[2], mids[1], corners[2]]), np.array([mids[1], mids[2], mids[0]])):
+        bary = np.column_stack([sub, 1 - sub.sum(axis=1)])
+        outer = bary @ triangle
+        nu, nv, q, k = base
+        part = _positive_pieces(
+            restrict_coefficients(homogeneous, degree, sub), degree,
+            [g.restrict(sub) for g in trims],
+            tuple(restrict_coefficients(x, k, sub) for x in (nu, nv, q)) + (k,),
+            depth + 1, outer)
+        kept += part[0]
+        lost += part[1]
+    return kept, lost
+
+
+# ================================================================ the offset of one patch
+
+def _check_patch(patch):
+    if not isinstance(patch, TriangularBezier):
+        raise InputError(f"{getattr(patch, 'name', patch)!r}: the exact method offsets "
+                         f"quadratic triangular Bezier patches (or B-spline surfaces)")
+    if patch.degree != 2 or patch.rational or patch.dim != 3:
+        raise InputError(f"{patch.name}: the exact method needs a polynomial quadratic "
+                         f"triangular patch in 3D (got degree {patch.degree}, "
+                         f"{'rational' if patch.rational else 'polynomial'}, {patch.dim}D)")
+
+
+def _size(patch):
+    return float(np.linalg.norm(np.ptp(patch.points, axis=0))) or 1.0
+
+
+def _planar_normal(patch):
+    centred = patch.points - patch.points.mean(axis=0)
+    _, sv, vt = np.linalg.svd(centred)
+    if sv[2] > PLANAR_TOLERANCE * max(sv[0], 1e-300):
+        return None
+    normal = vt[2]
+    n, _ = patch.normals(np.array([1 / 3]), np.array([1 / 3]))
+    return normal * np.sign(normal @ n[0])
+
+
+def _singular_point(a):
+    """A point of the closed domain where a_u x a_v = 0 (Gauss-Newton from the grid's
+    smallest |n|), or None."""
+    normal = _normal_polynomial(a)
+    s, t = _lattice(40)
+    s, t = np.concatenate([s, [0, 1, 0]]), np.concatenate([t, [0, 0, 1]])
+    values = np.linalg.norm(normal(s, t), axis=1)
+    scale = values.max()
+    for start in np.argsort(values)[:4]:
+        x = np.array([s[start], t[start]])
+        for _ in range(30):
+            n = normal(x[:1], x[1:])[0]
+            h = 1e-7
+            jac = np.column_stack([(normal(x[:1] + h, x[1:])[0] - n) / h,
+                                   (normal(x[:1], x[1:] + h)[0] - n) / h])
+            step = np.linalg.lstsq(jac, -n, rcond=None)[0]
+            x = x + step
+            x[0], x[1] = np.clip(x[0], 0, 1), np.clip(x[1], 0, 1 - np.clip(x[0], 0, 1))
+        if np.linalg.norm(normal(x[:1], x[1:])[0]) < 1e-9 * scale:
+            return x
+    return None
+
+
+def _contact(a, lines):
+    """Where the closed domain meets parabolic lines: None, or {'points': (n, 2), 'edge': bool}
+    (a whole edge on a line: the Gauss image is a biangle; a vertex only: a cusp). More than
+    one line touching -> 'split'."""
+    touched = [n for n, line in enumerate(lines)
+               if np.min(np.abs(_line_values(line, IDENTITY_TRIANGLE))) < LINE_TOLERANCE * 10]
+    if not touched:
+        return None
+    if len(touched) > 1:
+        return "split"
+    line = lines[touched[0]]
+    on = np.abs(_line_values(line, IDENTITY_TRIANGLE)) < LINE_TOLERANCE * 10
+    corners = IDENTITY_TRIANGLE[on]
+    if len(corners) >= 2:
+        p = np.linspace(0, 1, 17)[:, None]
+        return {"points": corners[0] + p * (corners[1] - corners[0]), "edge": True}
+    return {"points": corners, "edge": False}
+
+
+def _split4(patch):
+    corners = IDENTITY_TRIANGLE
+    mids = np.array([[0.5, 0.5], [0.0, 0.5], [0.5, 0.0]])
+    return [patch.restrict(tri) for tri in
+            (np.array([corners[0], mids[0], mids[2]]), np.array([mids[0], corners[1], mids[1]]),
+             np.array([mids[2], mids[1], corners[2]]), np.array([mids[1], mids[2], mids[0]]))]
+
+
+def _offset_subpatch(sub, distance, depth=0):
+    """Algorithms 2 and 3 for one sub-patch without interior parabolic points: list of
+    (cover, gauss_image, X, W, degree, base map, trims, sub-patch)."""
+    a = power_coefficients(sub)
+    lines = parabolic_lines(parabolic_polynomial(a))
+    contact = _contact(a, lines)
+    normal = _normal_polynomial(a)
+    cover = None
+    if contact is None:
+        cover = _triangle_cover(normal, _unit(normal(1 / 3, 1 / 3)))
+    elif contact != "split":
+        cover = _angle_cover(normal, a, contact, d_matrices(a)[0])
+    if cover is None:
+        if depth >= MAX_SPLITS:
+            raise InputError(f"{sub.name}: no covering patch of the Gauss image found after "
+                             f"{MAX_SPLITS} subdivisions (nearly developable patch?)")
+        return [piece for part in _split4(sub) for piece in
+                _offset_subpatch(part, distance, depth + 1)]
+    gauss = "biangle" if isinstance(contact, dict) and contact["edge"] else "triangle"
+    bn, _ = sphere_numerators(cover)
+    cones = normal_cones(a)
+    trims = [cone_trim(cone, bn, cover["kind"] == "angle") for cone in cones
+             if cone is not None]
+    x, w, degree, base = convolution(a, cover, distance)
+    return [(cover, gauss, x, w, degree, base, trims, cones, sub)]
+
+
+def _base_map_in_patch(base, sub_triangle):
+    """u_b, v_b numerators in the input patch's (u, v): u = T0u u' + T1u v' + T2u w'."""
+    nu, nv, q, k = base
+    tri = np.asarray(sub_triangle, float)
+    wq = q - nu - nv
+    return {"degree": k, "u": (tri[0, 0] * nu + tri[1, 0] * nv + tri[2, 0] * wq).tolist(),
+            "v": (tri[0, 1] * nu + tri[1, 1] * nv + tri[2, 1] * wq).tolist(), "w": q.tolist()}
+
+
+def base_parameters(piece, s, t):
+    """(u, v) in the base patch of the offset piece's points at (s, t) (the construction's
+    reparameterisation (36)); the piece's point is a(u, v) + d N(u, v)."""
+    base = piece.meta["base_map"]
+    k = base["degree"]
+    q = evaluate_bernstein(np.array(base["w"]), k, s, t)
+    return (evaluate_bernstein(np.array(base["u"]), k, s, t) / q,
+            evaluate_bernstein(np.array(base["v"]), k, s, t) / q)
+
+
+def cover_parameters(piece, normals):
+    """(s, t) of the piece whose covering-sphere point is each unit normal (N, 3), in the
+    piece's own parameters (its cover triangle may be a part of the covering patch's)."""
+    s, t = cover_coordinates(piece.meta["cover"], normals)
+    tri = np.asarray(piece.meta["cover_triangle"], float)
+    local = np.linalg.solve(np.column_stack([tri[0] - tri[2], tri[1] - tri[2]]),
+                            np.column_stack([s, t]).T - tri[2][:, None])
+    return local[0], local[1]
+
+
+def _planar_offset(patch, normal, distance, source_patch, name):
+    meta = {"role": "offset", "method": "exact", "source_patch": source_patch,
+            "gauss_image": "point", "degree": 2, "distance": distance, "planar": True,
+            "source": [patch.name]}
+    return [TriangularBezier.canonical(2, patch.points + distance * normal, name=name,
+                                       meta=meta)]
+
+
+def offset_patch(patch, distance, source_patch=0, name=None):
+    """The exact one-sided offset a + d N of a non-developable quadratic polynomial patch, as
+    rational triangular Bezier pieces with trims (Bastl Algorithms 1-3); a planar patch's offset
+    is the translated patch; a developable one is refused (InputError)."""
+    _check_patch(patch)
+    name = name or f"{patch.name}.offset"
+    started = time.perf_counter()
+    normal = _planar_normal(patch)
+    if normal is not None:
+        return _planar_offset(patch, normal, float(distance), source_patch, name)
+    base = TriangularBezier.canonical(2, patch.points, name=patch.name)
+    a = power_coefficients(base)
+    poly = parabolic_polynomial(a)
+    if not np.any(poly):
+        raise InputError(f"{patch.name}: the patch is developable (Gaussian curvature 0); the "
+                         f"exact method needs a non-developable quadratic patch")
+    singular = _singular_point(a)
+    if singular is not None:
+        raise InputError(f"{patch.name}: singular point (a_u x a_v = 0) at (u, v) = "
+                         f"({singular[0]:.6g}, {singular[1]:.6g}) in the domain")
+    lines = parabolic_lines(poly)
+    triangles = subdivide_along_parabolic_lines(lines)                 # Algorithm 1
+    subs = [base] if len(triangles) == 1 else [base.restrict(tri) for tri in triangles]
+    pieces = []
+    for sub_number, sub in enumerate(subs):
+        for cover, gauss, x, w, degree, bmap, trims, cones, part in _offset_subpatch(
+                sub, float(distance)):
+            pieces += _make_pieces(patch, part, cover, gauss, x, w, degree, bmap, trims, cones,
+                                   float(distance), source_patch, name, sub_number)
+    seconds = time.perf_counter() - started
+    for piece in pieces:
+        piece.meta["seconds"] = seconds / len(pieces)
+    for number, piece in enumerate(pieces):
+        piece.name = name if len(pieces) == 1 else f"{name}.{number}"
+    return pieces
+
+
+def _make_pieces(patch, part, cover, gauss, x, w, degree, bmap, trims, cones, distance,
+                 source_patch, name, sub_number):
+    # orient W positive at the centre's normal
+    centre_normal = _unit(_normal_polynomial(power_coefficients(part))(1 / 3, 1 / 3))
+    s0, t0 = cover_coordinates(cover, centre_normal)
+    sign = np.sign(evaluate_bernstein(w, degree, s0, t0)[0])
+    homogeneous = np.column_stack([x, w]) * sign
+    homogeneous /= np.max(np.abs(homogeneous[:, -1]))
+    bn, wb = sphere_numerators(cover)
+    ratio = _cover_ratio(cover, trims)
+    kept, lost = _positive_pieces(homogeneous, degree, trims, bmap)
+    flags = []
+    if lost:
+        flags.append(f"denominator not positive on {len(lost)} small parts of the covering "
+                     f"triangle near its trim: those parts are left out")
+    sub_triangle = part.meta.get("domain_triangle", IDENTITY_TRIANGLE.tolist())
+    out = []
+    for triangle, hom, piece_trims, piece_base in kept:
+        meta = {"role": "offset", "method": "exact", "source_patch": source_patch,
+                "gauss_image": gauss, "degree": degree, "distance": distance,
+                "source": [patch.name], "subpatch": sub_number,
+                "subpatch_triangle": np.asarray(sub_triangle).tolist(),
+                "cover": cover, "cover_triangle": np.asarray(triangle).tolist(),
+                "cover_ratio": ratio,
+                "cones": [None if c is None else [c[0], np.asarray(c[1]).tolist()]
+                          for c in cones],
+                "base_map": _base_map_in_patch(piece_base, sub_triangle)}
+        if flags:
+            meta["flags"] = list(flags)
+        out.append(TriangularBezier.canonical(degree, hom[:, :-1] / hom[:, -1:], hom[:, -1],
+                                              trim=piece_trims, name=name, meta=meta))
+    return out
+
+
+def _cover_ratio(cover, trims):
+    """Share of the covering patch's spherical area that the Gauss image fills."""
+    def inside(s, t):
+        return np.all([g.values(s, t) >= 0 for g in trims], axis=0)
+    total = sphere_area(cover)
+    return sphere_area(cover, inside) / total if total > 0 else 0.0
+
+
+# ================================================================ the method's entry point
+
+def offset_entities(entities, distance, tolerance=None, grid=None, progress=None):
+    """The `exact` method: quadratic TriangularBezier inputs are offset exactly; a
+    BSplineSurface is first approximated by the C1 quadratic spline (Section 5,
+    quadratic_spline.approximate) whose triangles are listed first, then their offsets, each
+    offset's meta['source_patch'] being the index of its triangle in the output."""
+    from .bspline import BSplineSurface
+    results = []
+    total = len(entities)
+    for number, entity in enumerate(entities):
+        if isinstance(entity, BSplineSurface):
+            try:
+                from . import quadratic_spline
+            except ImportError:
+                raise InputError(f"{entity.name}: the exact method's quadratic spline "
+                                 f"approximation of B-spline surfaces is not available "
+                                 f"yet") from None
+            triangles = quadratic_spline.approximate(entity, grid=grid, tolerance=tolerance)
+            first = len(results)
+            results += triangles
+            for index, triangle in enumerate(triangles):
+                results += _offset_with_meta(triangle, distance, tolerance, first + index,
+                                             [entity.name])
+                if progress is not None:
+                    progress((number + (index + 1) / len(triangles)) / total,
+                             f"{entity.name}: triangle {index + 1}/{len(triangles)}")
+        elif isinstance(entity, TriangularBezier):
+            results += _offset_with_meta(entity, distance, tolerance, number, [entity.name])
+            if progress is not None:
+                progress((number + 1) / total, f"{entity.name}: offset")
+        else:
+            raise InputError(f"{getattr(entity, 'name', entity)}: the exact method offsets "
+                             f"quadratic triangular patches and B-spline surfaces, not "
+                             f"{type(entity).__name__}")
+    return results
+
+
+def _offset_with_meta(patch, distance, tolerance, source_patch, source):
+    pieces = offset_patch(patch, distance, source_patch=source_patch)
+    for piece in pieces:
+        piece.meta.update({"method": "exact", "distance": distance, "tolerance": tolerance,
+                           "source": source, "max_error": 0.0})
+    return pieces

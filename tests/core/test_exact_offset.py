@@ -1,0 +1,210 @@
+"""Exact rational offsets of quadratic triangular patches (Bastl et al., Sections 2-4): the
+paper's Examples 1 and 2, exactness of every trimmed offset point, coverage of the whole
+one-sided offset, subdivision along parabolic lines."""
+import numpy as np
+import pytest
+
+from offset_inspector.core import exact_offset as eo
+from offset_inspector.core.errors import InputError
+from offset_inspector.core.triangular import TriangularBezier, bernstein_values
+
+
+def example1():
+    """Bastl Example 1, control points (30) in DESIGN.md's canonical order."""
+    points = [[1, 0, 0], [1 / 2, 2 / 5, 1 / 5], [0, 1, 0], [9 / 10, 1 / 5, 7 / 10],
+              [5 / 6, 1, -7 / 15], [1, 1, -1 / 5]]
+    return TriangularBezier.canonical(2, points, name="example1")
+
+
+def example2():
+    """Bastl Example 2, a(u, v) = (u, u^2 + v, v^2) (tests/core/test_triangular.py)."""
+    points = [[1, 1, 0], [0.5, 0.5, 0], [0, 1, 1], [0.5, 0, 0], [0, 0.5, 0], [0, 0, 0]]
+    return TriangularBezier.canonical(2, points, name="example2")
+
+
+def crossing_patch():
+    """Example 2's surface over a triangle that its parabolic line v = 0 crosses."""
+    return example2().restrict(np.array([[1.0, -0.4], [0.0, 0.6], [0.0, -0.4]]),
+                               name="crossing")
+
+
+def lattice(steps):
+    i, j = np.indices((steps + 1, steps + 1))
+    keep = i + j <= steps
+    return i[keep] / steps, j[keep] / steps
+
+
+def size_of(patch):
+    return np.linalg.norm(np.ptp(patch.points, axis=0))
+
+
+def proportional(a, b, tol=1e-9):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
+    return min(np.linalg.norm(a - b), np.linalg.norm(a + b)) < tol
+
+
+def assert_exact(patch, pieces, distance, steps=60):
+    """Every trimmed offset point is a(u, v) + d N(u, v) at its base parameters, which lie in
+    the base triangle (no piece beyond the offset)."""
+    size = size_of(patch)
+    s, t = lattice(steps)
+    total = 0
+    for piece in pieces:
+        inside = piece.inside(s, t)
+        si, ti = s[inside], t[inside]
+        total += inside.sum()
+        u, v = eo.base_parameters(piece, si, ti)
+        assert np.all(u >= -1e-9) and np.all(v >= -1e-9) and np.all(u + v <= 1 + 1e-9)
+        normals, _ = patch.normals(u, v)
+        exact = patch.evaluate(u, v) + distance * normals
+        np.testing.assert_allclose(piece.evaluate(si, ti), exact, atol=1e-9 * size, rtol=0)
+    assert total > 0
+
+
+def assert_covers(patch, pieces, distance, steps=50):
+    """Every exact offset point a + d N of a dense sample of the base triangle is a point of
+    some piece inside its trim (no missing part). A parabolic edge maps to the single pole
+    of an angle cover (its offset is the limit of its neighbours'): its samples are moved
+    1e-4 inwards."""
+    size = size_of(patch)
+    u, v = lattice(steps)
+    normals, _ = patch.normals(u, v)
+    poles = [np.array(p.meta["cover"]["pole"]) for p in pieces
+             if p.meta["cover"]["kind"] == "angle"]
+    at_pole = np.zeros(len(u), bool)
+    for pole in poles:
+        at_pole |= normals @ pole > 1 - 1e-12
+    u[at_pole] += 1e-4 * (1 / 3 - u[at_pole])
+    v[at_pole] += 1e-4 * (1 / 3 - v[at_pole])
+    normals, _ = patch.normals(u, v)
+    exact = patch.evaluate(u, v) + distance * normals
+    found = np.zeros(len(u), bool)
+    for piece in pieces:
+        s, t = eo.cover_parameters(piece, normals)
+        mine = (s >= -1e-12) & (t >= -1e-12) & (s + t <= 1 + 1e-12) & ~found
+        if not mine.any():
+            continue
+        hit = piece.inside(s[mine], t[mine], tolerance=1e-9)
+        close = np.linalg.norm(piece.evaluate(s[mine], t[mine]) - exact[mine], axis=1)
+        found[np.flatnonzero(mine)[hit & (close < 1e-7 * size)]] = True
+    assert found.all(), f"{(~found).sum()} of {len(u)} offset points not covered"
+
+
+# ------------------------------------------------------------------ Example 1
+
+def test_example1_parabolic_polynomial_is_31_with_three_lines_outside():
+    a = eo.power_coefficients(example1())
+    poly = eo.parabolic_polynomial(a)
+    expected = np.zeros((4, 4))
+    expected[3, 0], expected[2, 1], expected[2, 0] = 64, 166, 9
+    expected[1, 2], expected[1, 1], expected[1, 0] = 112, -164, -946
+    expected[0, 3], expected[0, 2], expected[0, 1], expected[0, 0] = 20, -186, -1562, -1081
+    assert proportional(poly.ravel(), expected.ravel(), 1e-12)
+    lines = eo.parabolic_lines(poly)
+    assert len(lines) == 3
+    # the product of the three lines is the polynomial (31)
+    u, v = np.random.default_rng(1).normal(size=(2, 50))
+    product = np.prod([line[0] * u + line[1] * v + line[2] for line in lines], axis=0)
+    value = sum(expected[i, j] * u ** i * v ** j for i in range(4) for j in range(4))
+    assert proportional(product, value, 1e-9)
+    # none meets the domain triangle
+    corners = eo.IDENTITY_TRIANGLE
+    for line in lines:
+        values = corners @ line[:2] + line[2]
+        assert np.all(values > 1e-3) or np.all(values < -1e-3)
+    assert len(eo.subdivide_along_parabolic_lines(lines)) == 1
+
+
+def test_example1_cones_are_f1_f2_f3_and_offset_degree_10():
+    a = eo.power_coefficients(example1())
+    cones = eo.normal_cones(a)
+    # monomials x^2, y^2, z^2, xy, xz, yz
+    paper = [[25, 0, 538, 510, -697, -480], [17, -48, -191, 80, -120, 158],
+             [65, -36, -2, 2, -219, 158]]
+    for cone, f in zip(cones, paper):
+        assert cone[0] == "quadric" and proportional(cone[1], f, 1e-8)
+    pieces = eo.offset_patch(example1(), 0.25)
+    assert all(p.degree == 10 and p.meta["gauss_image"] == "triangle" for p in pieces)
+    assert all(len(p.trim) == 3 and [g.degree for g in p.trim] == [4, 4, 4] for p in pieces)
+    assert pieces[0].meta["role"] == "offset" and pieces[0].meta["distance"] == 0.25
+
+
+@pytest.mark.parametrize("distance", [0.25, -0.4])
+def test_example1_offset_is_exact_and_complete(distance):
+    patch = example1()
+    pieces = eo.offset_patch(patch, distance)
+    assert_exact(patch, pieces, distance)
+    assert_covers(patch, pieces, distance)
+
+
+# ------------------------------------------------------------------ Example 2
+
+def test_example2_biangle_degree_8_and_cones():
+    patch = example2()
+    pieces = eo.offset_patch(patch, 0.3)
+    assert all(p.meta["gauss_image"] == "biangle" and p.degree == 8 for p in pieces)
+    cones = eo.normal_cones(eo.power_coefficients(patch))
+    assert cones[0][0] == "plane" and proportional(cones[0][1], [1, 0, 0])      # f1 = x
+    assert cones[1] is None                                  # the parabolic edge v = 0
+    assert cones[2][0] == "quadric" and proportional(cones[2][1], [0, 1, 0, 0, 1, 2])
+    # g_1 = f_1(b) (quadratic) and g_2 = f_2(b) (quartic) vanish on s + t = 1 (the pole):
+    # the trim keeps g_i / (1 - s - t), linear and cubic
+    assert [g.degree for g in pieces[0].trim] == [1, 3]
+
+
+def test_example2_common_factor_cancels_exactly():
+    """The reparameterisation's numerators and denominator all vanish on s + t = 1."""
+    patch = example2()
+    a = eo.power_coefficients(patch)
+    normal = eo._normal_polynomial(a)
+    lines = eo.parabolic_lines(eo.parabolic_polynomial(a))
+    cover = eo._angle_cover(normal, a, eo._contact(a, lines), eo.d_matrices(a)[0])
+    bn, _ = eo.sphere_numerators(cover)
+    for matrix in eo.d_matrices(a):
+        _, residue = eo.divide_by_w(eo.quadratic_form(bn, 2, matrix), 4)
+        assert residue < 1e-13
+
+
+@pytest.mark.parametrize("distance", [0.3, -0.2])
+def test_example2_offset_is_exact_and_complete(distance):
+    patch = example2()
+    pieces = eo.offset_patch(patch, distance)
+    assert_exact(patch, pieces, distance)
+    assert_covers(patch, pieces, distance)
+
+
+# ------------------------------------------------------------------ subdivision, others
+
+def test_random_patch_offset_is_exact_and_complete():
+    rng = np.random.default_rng(7)
+    points = np.array([[1, 0, 0], [0.5, 0.5, 0], [0, 1, 0], [0.5, 0, 0], [0, 0.5, 0],
+                       [0, 0, 0]], float)
+    points[:, 2] += rng.normal(scale=0.3, size=6)
+    patch = TriangularBezier.canonical(2, points, name="random")
+    pieces = eo.offset_patch(patch, 0.15)
+    assert_exact(patch, pieces, 0.15)
+    assert_covers(patch, pieces, 0.15)
+
+
+def test_planar_patch_is_translated_and_developable_refused():
+    flat = TriangularBezier.canonical(2, [[1, 0, 0], [0.6, 0.5, 0], [0, 1, 0], [0.4, 0, 0],
+                                          [0, 0.5, 0], [0, 0, 0]], name="flat")
+    (moved,) = eo.offset_patch(flat, 0.5)
+    np.testing.assert_allclose(moved.points, flat.points + [0, 0, 0.5], atol=1e-15, rtol=0)
+    # a(u, v) = (u, v, u^2), a parabolic cylinder
+    cylinder = TriangularBezier.canonical(2, [[1, 0, 1], [0.5, 0.5, 0], [0, 1, 0], [0.5, 0, 0],
+                                              [0, 0.5, 0], [0, 0, 0]], name="cylinder")
+    assert not np.any(eo.parabolic_polynomial(eo.power_coefficients(cylinder)))
+    with pytest.raises(InputError, match="cylinder: the patch is developable"):
+        eo.offset_patch(cylinder, 0.3)
+
+
+def test_bernstein_product_matches_values():
+    rng = np.random.default_rng(2)
+    p, q = rng.normal(size=10), rng.normal(size=(6, 3))
+    s, t = lattice(7)
+    product = eo.bernstein_multiply(p, 3, q, 2)
+    np.testing.assert_allclose(bernstein_values(5, s, t) @ product,
+                               (bernstein_values(3, s, t) @ p)[:, None]
+                               * (bernstein_values(2, s, t) @ q), atol=1e-12, rtol=0)
