@@ -264,9 +264,17 @@ def boundary_edges(flat, sizes):
     """Directed edges used by one polygon only (the open boundary), in their polygon's
     direction."""
     edges = directed_edges(flat, sizes)
-    keys = np.sort(edges, axis=1)
-    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
-    return edges[counts[inverse.ravel()] == 1]
+    if len(edges) == 0:
+        return edges
+    low, high = np.minimum(edges[:, 0], edges[:, 1]), np.maximum(edges[:, 0], edges[:, 1])
+    keys = low.astype(np.int64) * (int(high.max()) + 1) + high  # one integer per undirected edge
+    order = np.argsort(keys, kind="stable")
+    sorted_keys = keys[order]
+    first = np.r_[True, sorted_keys[1:] != sorted_keys[:-1]]
+    last = np.r_[sorted_keys[1:] != sorted_keys[:-1], True]
+    single = np.zeros(len(edges), dtype=bool)
+    single[order] = first & last  # the only edge with its key
+    return edges[single]
 
 
 def fan_triangles(flat, sizes):
