@@ -1,0 +1,291 @@
+"""The common boundary of two surfaces: which edges coincide, how their parameters match, whether
+they join G1, and how large the gap and the crease between two (offset) surfaces are there.
+
+Satoh et al., Sec. 3.1 / 3.3.1: the pair method works on two surfaces adjoining along a common
+boundary, one edge of each; Sec. 2: the baselines open gaps or creases there, which
+`measure_join` measures for the results and the inspection painting.
+
+An edge is (direction, side): `direction` is the parameter held FIXED on it (0: u, 1: v) and
+`side` 0 / 1 its value at the start / end of the domain, so (0, 1) is the edge u = u1 (running
+along v) and (1, 0) the edge v = v0 (running along u). The running parameter is called t.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import basis
+from .bspline import BSplineCurve
+from .differential import cross, norm
+from .errors import InputError
+
+EDGES = ((0, 0), (0, 1), (1, 0), (1, 1))
+DEFAULT_RELATIVE_TOLERANCE = 1e-6  # coincidence tolerance: this fraction of the model size
+BOUNDARY_SAMPLES = 201             # samples along an edge when looking for the common boundary
+SEED_SAMPLES = 512                 # dense samples of the other edge for the Newton start values
+REPORT_SAMPLES = 33                # samples along an edge for the distance an error reports
+NEWTON_STEPS = 30
+
+
+@dataclass
+class CommonBoundary:
+    """Edge `edge_a` of a coincides with edge `edge_b` of b (each (direction, side)).
+
+    samples_a: t values along a's edge; samples_b: the matching t on b's edge (the nearest
+    points, Newton polished); reversed: t runs the other way on b; max_distance: the largest
+    distance between matched points (both ways); domain_a / domain_b: the edges' t intervals.
+    """
+    edge_a: tuple
+    edge_b: tuple
+    reversed: bool
+    samples_a: np.ndarray
+    samples_b: np.ndarray
+    max_distance: float
+    domain_a: tuple = (0.0, 1.0)
+    domain_b: tuple = (0.0, 1.0)
+    tolerance: float = 0.0
+
+
+@dataclass
+class JoinFigures:
+    """Gap and crease between two surfaces along their common boundary, at `points` on a's edge.
+
+    gap[i]: distance from points[i] to the nearest point of b's edge; crease_deg[i]: angle of
+    the unit normals (S_u x S_v) of a and b there; params_a / params_b: (m, 2) (u, v) of the
+    matched points; max_gap also counts b's edge against a's (both ways).
+    """
+    max_gap: float
+    max_crease_deg: float
+    gap: np.ndarray
+    crease_deg: np.ndarray
+    points: np.ndarray
+    params_a: np.ndarray
+    params_b: np.ndarray
+
+
+# ---------------------------------------------------------------- edges as curves
+
+def edge_label(edge):
+    direction, side = edge
+    return f"{'uv'[direction]}={'01'[side]}"
+
+
+def edge_domain(surface, edge):
+    """The interval of the running parameter t of an edge."""
+    return surface.domain[1 - edge[0]]
+
+
+def edge_parameters(surface, edge, t):
+    """(u, v) arrays of the points t of an edge."""
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    direction, side = edge
+    fixed = np.full_like(t, surface.domain[direction][side])
+    return (fixed, t) if direction == 0 else (t, fixed)
+
+
+def edge_curve(surface, edge):
+    """The edge as a curve in t: S(u0, t) = sum_j (sum_i N_i(u0) w_ij P_ij) N_j(t) / (...), so
+    its homogeneous control points are the net contracted with the basis values at the fixed
+    parameter (exact, clamped or not)."""
+    direction, side = edge
+    fixed = surface.domain[direction][side]
+    values = basis.basis_matrix(surface.knots[direction], surface.degree[direction], [fixed])[0, 0]
+    hom = np.tensordot(values, np.moveaxis(surface.homogeneous(), direction, 0), axes=(0, 0))
+    weights = hom[:, 3] if surface.rational else None
+    return BSplineCurve(surface.degree[1 - direction], surface.knots[1 - direction],
+                        hom[:, :3] / hom[:, 3:], weights,
+                        name=f"{surface.name} {edge_label(edge)}")
+
+
+def edge_derivatives(surface, edge, t, order=0):
+    """Point and t-derivatives of the edge curve: (order + 1, m, 3)."""
+    return edge_curve(surface, edge).derivatives(np.atleast_1d(t), order)
+
+
+def model_size(*surfaces):
+    """The diagonal of the bounding box of the control points (the length tolerances scale with)."""
+    points = np.concatenate([s.points.reshape(-1, 3) for s in surfaces])
+    return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0))) or 1.0
+
+
+def nearest_on_edge(surface, edge, points, t0=None):
+    """t of the nearest point of an edge to each point: dense seeds, then Newton's method on
+    d/dt |C(t) - p|^2 / 2 = C'.(C - p) = 0 (Newton step g / (C'.C' + C''.(C - p))), clamped to
+    the domain. Returns (t, distance)."""
+    points = np.asarray(points, dtype=float)
+    lo, hi = edge_domain(surface, edge)
+    curve = edge_curve(surface, edge)
+    if t0 is None:
+        seeds = np.linspace(lo, hi, SEED_SAMPLES)
+        dense = curve.evaluate(seeds)
+        d2 = ((points[:, None, :] - dense[None, :, :]) ** 2).sum(axis=2)
+        t = seeds[np.argmin(d2, axis=1)]
+    else:
+        t = np.asarray(t0, dtype=float).copy()
+    for _ in range(NEWTON_STEPS):
+        c, c1, c2 = curve.derivatives(t, 2)
+        r = c - points
+        g = np.einsum("ij,ij->i", r, c1)
+        h = np.einsum("ij,ij->i", c1, c1) + np.einsum("ij,ij->i", r, c2)
+        h = np.where(h > 0, h, np.einsum("ij,ij->i", c1, c1) + 1e-300)  # fall back to gradient
+        t_new = np.clip(t - g / h, lo, hi)
+        if np.max(np.abs(t_new - t), initial=0.0) <= 1e-14 * (hi - lo):
+            t = t_new
+            break
+        t = t_new
+    distance = norm(curve.evaluate(t) - points)
+    return t, distance
+
+
+# ---------------------------------------------------------------- finding the common boundary
+
+def _edge_length(surface, edge):
+    pts = edge_derivatives(surface, edge, np.linspace(*edge_domain(surface, edge), 33))[0]
+    return float(norm(np.diff(pts, axis=0)).sum())
+
+
+def _match(a, edge_a, b, edge_b, samples=BOUNDARY_SAMPLES):
+    """How edge_a of a lies on edge_b of b: (t_a, t_b, distance a->b, distance b->a)."""
+    t_a = np.linspace(*edge_domain(a, edge_a), samples)
+    pts_a = edge_derivatives(a, edge_a, t_a)[0]
+    t_b, dist_ab = nearest_on_edge(b, edge_b, pts_a)
+    t_b_dense = np.linspace(*edge_domain(b, edge_b), samples)
+    _, dist_ba = nearest_on_edge(a, edge_a, edge_derivatives(b, edge_b, t_b_dense)[0])
+    return t_a, t_b, float(dist_ab.max()), float(dist_ba.max())
+
+
+def _orient(a, edge_a, b, edge_b, t_a, t_b):
+    """reversed, and t_b with its ends put on b's edge ends (a closed edge's seam point matches
+    both ends): InputError when the matched parameters do not run monotonically."""
+    lo, hi = edge_domain(b, edge_b)
+    steps = np.diff(t_b)
+    reversed_ = bool(np.sum(steps) < 0) if np.any(steps) else False
+    t_b = t_b.copy()
+    t_b[0], t_b[-1] = (hi, lo) if reversed_ else (lo, hi)
+    steps = np.diff(t_b) * (-1.0 if reversed_ else 1.0)
+    if np.any(steps < -1e-9 * (hi - lo)):
+        raise InputError(
+            f"surfaces {a.name} and {b.name}: edges {a.name} {edge_label(edge_a)} and {b.name} "
+            f"{edge_label(edge_b)} coincide as point sets but their parameters do not run "
+            f"together (a closed boundary whose seams are at different places is not supported)")
+    return reversed_, t_b
+
+
+def _ends(surface, edge):
+    return edge_derivatives(surface, edge, np.array(edge_domain(surface, edge)))[0]
+
+
+def _ends_match(a, edge_a, b, edge_b, tol):
+    """Whether the end points of the two edges coincide (same or reversed order): a full common
+    edge needs it, and it is cheap to check before the dense matching."""
+    ends_a, ends_b = _ends(a, edge_a), _ends(b, edge_b)
+    same = norm(ends_a - ends_b).max()
+    flipped = norm(ends_a - ends_b[::-1]).max()
+    return min(same, flipped) <= tol
+
+
+def _candidate_edges(surface, tol):
+    """The edges that are curves, not collapsed to a point (a pole is no boundary curve)."""
+    return [edge for edge in EDGES if _edge_length(surface, edge) > tol]
+
+
+def find_common_boundary(a, b, tolerance=None):
+    """The common boundary of surfaces a and b: the edge pair that coincides within `tolerance`
+    (a length; default 1e-6 of the model size), checked both ways on dense samples with Newton
+    nearest points. InputError when no edge pair coincides, naming the closest one."""
+    size = model_size(a, b)
+    tol = DEFAULT_RELATIVE_TOLERANCE * size if tolerance is None else float(tolerance)
+    if not (np.isfinite(tol) and tol > 0):
+        raise InputError(f"common boundary tolerance must be a positive length, got {tolerance!r}")
+    pairs = [(ea, eb) for ea in _candidate_edges(a, tol) for eb in _candidate_edges(b, tol)]
+    if not pairs:
+        raise InputError(f"surfaces {a.name} and {b.name} do not touch: every edge of one "
+                         f"of them is collapsed to a point")
+    best = None
+    for edge_a, edge_b in pairs:
+        if not _ends_match(a, edge_a, b, edge_b, tol):
+            continue
+        t_a, t_b, d_ab, d_ba = _match(a, edge_a, b, edge_b)
+        distance = max(d_ab, d_ba)
+        if distance <= tol and (best is None or distance < best[0]):
+            best = (distance, edge_a, edge_b, t_a, t_b)
+    if best is None:
+        distance, edge_a, edge_b = min((max(_match(a, ea, b, eb, REPORT_SAMPLES)[2:]), ea, eb)
+                                       for ea, eb in pairs)
+        raise InputError(
+            f"surfaces {a.name} and {b.name} do not touch: the closest edges are {a.name} "
+            f"{edge_label(edge_a)} and {b.name} {edge_label(edge_b)} at distance {distance:.6g} "
+            f"(tolerance {tol:.3g})")
+    distance, edge_a, edge_b, t_a, t_b = best
+    reversed_, t_b = _orient(a, edge_a, b, edge_b, t_a, t_b)
+    return CommonBoundary(edge_a, edge_b, reversed_, t_a, t_b, distance,
+                          edge_domain(a, edge_a), edge_domain(b, edge_b), tol)
+
+
+# ---------------------------------------------------------------- G1 and the join figures
+
+def _angles_deg(n_a, n_b):
+    """Angle of unit vectors by atan2(|a x b|, a . b) (accurate near 0), in degrees."""
+    return np.degrees(np.arctan2(norm(cross(n_a, n_b)), np.einsum("ij,ij->i", n_a, n_b)))
+
+
+def _edge_normals(surface, edge, t):
+    u, v = edge_parameters(surface, edge, t)
+    normals, _, _ = surface.normals(u, v)
+    return normals
+
+
+def check_g1(a, b, boundary, angle_tolerance_deg):
+    """The largest angle (degrees) between the unit normals of a and b at the matched boundary
+    points; InputError when it exceeds `angle_tolerance_deg` (Sec. 3.1: the pair method needs
+    two G1 surfaces), naming where."""
+    angles = _angles_deg(_edge_normals(a, boundary.edge_a, boundary.samples_a),
+                         _edge_normals(b, boundary.edge_b, boundary.samples_b))
+    worst = int(np.argmax(angles))
+    if angles[worst] > angle_tolerance_deg:
+        point = edge_derivatives(a, boundary.edge_a, boundary.samples_a[worst:worst + 1])[0][0]
+        hint = ""
+        if np.min(angles) > 90.0:
+            hint = " (the normals point to opposite sides: reverse one surface's orientation)"
+        raise InputError(
+            f"{a.name} and {b.name} are not G1 along their common boundary: normals differ by "
+            f"{angles[worst]:.4g} degrees at ({point[0]:.6g}, {point[1]:.6g}, {point[2]:.6g}) "
+            f"({a.name} {edge_label(boundary.edge_a)}, t={boundary.samples_a[worst]:.6g}; "
+            f"tolerance {angle_tolerance_deg:g} degrees){hint}")
+    return float(angles[worst])
+
+
+def _rescale(t, source, target):
+    """Map t linearly from interval `source` onto `target` (results may live on other domains)."""
+    (s0, s1), (r0, r1) = source, target
+    return r0 + (np.asarray(t, dtype=float) - s0) * (r1 - r0) / (s1 - s0)
+
+
+def measure_join(a, b, boundary=None, samples=400, tolerance=None):
+    """Gap and crease along the common boundary of a and b (see JoinFigures), at `samples`
+    points of a's edge: gap by Newton nearest points on b's edge, crease from the unit normals.
+
+    boundary: the common boundary of the surfaces a and b were made from (results keep their
+    sources' edges), else found on a and b themselves within `tolerance`.
+    """
+    if boundary is None:
+        boundary = find_common_boundary(a, b, tolerance)
+    edge_a, edge_b = boundary.edge_a, boundary.edge_b
+    dom_a, dom_b = edge_domain(a, edge_a), edge_domain(b, edge_b)
+    t_a = np.linspace(*dom_a, int(samples))
+    # start values from the boundary's parameter matching, rescaled onto these domains
+    seed = np.interp(_rescale(t_a, dom_a, boundary.domain_a), boundary.samples_a,
+                     boundary.samples_b)
+    points = edge_derivatives(a, edge_a, t_a)[0]
+    t_b, gap = nearest_on_edge(b, edge_b, points, _rescale(seed, boundary.domain_b, dom_b))
+    # the other way too: b's edge points against a's edge (a gap can open either side)
+    t_b_own = np.linspace(*dom_b, int(samples))
+    back_seed = np.interp(_rescale(t_b_own, dom_b, boundary.domain_b),
+                          *((boundary.samples_b[::-1], boundary.samples_a[::-1])
+                            if boundary.reversed else (boundary.samples_b, boundary.samples_a)))
+    _, gap_back = nearest_on_edge(a, edge_a, edge_derivatives(b, edge_b, t_b_own)[0],
+                                  _rescale(back_seed, boundary.domain_a, dom_a))
+    crease = _angles_deg(_edge_normals(a, edge_a, t_a), _edge_normals(b, edge_b, t_b))
+    params_a = np.stack(edge_parameters(a, edge_a, t_a), axis=1)
+    params_b = np.stack(edge_parameters(b, edge_b, t_b), axis=1)
+    return JoinFigures(float(max(gap.max(), gap_back.max())), float(crease.max()), gap, crease,
+                       points, params_a, params_b)
