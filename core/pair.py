@@ -1,0 +1,887 @@
+"""Offsets of two G1-joined surfaces as two C1 bicubic B-splines with no gap and no crease on
+their common boundary: Satoh, Matsuyama, Konno, Tokuyama, "High-quality approximation technique
+for two G1-continuous offset surfaces" (Sections 3.2-3.3, Eqs. 3.1-3.30, Appendix).
+
+Each surface is handled in a canonical parameter frame (s, t) in [0, 1]^2: s runs across the
+common boundary (s = 0 on it, into the surface), t along it, the same way on both surfaces.
+The piecewise bicubic Bezier patches of one surface form a tensor grid (s breaks x t breaks),
+stored as one C0 control net of (3 ms + 1) x (3 mt + 1) points: patch (i, j) is
+net[3i:3i+4, 3j:3j+4]; nodes, patch edges and the Becker adjustments are slices of it. Both
+surfaces share the t breaks, so their patches meet one-on-one along the common boundary
+(Step 4), and they share row 0 of the net (the common boundary curves R, Sec. 3.3.1).
+
+Pipeline (one round per refinement, repeated until every patch is within the tolerance):
+  Step 1  patch edges: constrained least squares on adaptive samples (angle tolerance); inner
+          points: least squares on the product samples.
+  Step 3  Becker's C1 adjustments, Eqs. 3.1-3.6.
+  Step 4  at least four couples along the common boundary, one-on-one (shared t breaks).
+  3.3     G1 + C1 along the common boundary: alpha (3.14), gamma = 0 at the couples' joints
+          (3.12), V_k (3.15), the least-squares moves 3.16-3.30 (Appendix A.1-A.3).
+  Step 2  profile error by Newton nearest points at the fitting samples and a check grid;
+          bisection of the failing patches (their grid row / column).
+Finally the nets become two bicubic B-splines with interior knots of multiplicity 2.
+"""
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import boundary as common
+from .bspline import BSplineSurface
+from .differential import cross, curvatures, norm
+from .errors import InputError
+
+DEFAULT_ANGLE_DEG = 1.0          # the paper's angle tolerance
+DEFAULT_RELATIVE_TOLERANCE = 1e-3  # tolerance when none is given: this fraction of the size
+MIN_COUPLES = 4                  # Step 4: at least four couples of patches on the boundary
+MAX_ROUNDS = 16                  # refinement rounds before giving up (and flagging)
+MAX_EDGE_DEPTH = 7               # adaptive bisections of a patch edge (4 * 2^7 segments)
+CHECK_GRID = 8                   # per patch and direction: extra points the error is measured at
+REPORT_GRID = 121                # per direction: the dense grid of meta["max_error"]
+JOIN_SAMPLES = 400               # boundary points of meta["max_gap"] / meta["max_crease_deg"]
+CUSP_GRID = 64                   # per direction and knot span group: the cusp scan
+NEWTON_STEPS = 3
+PARAMETER_MATCH = 1e-4           # the two edges' parameters must agree to this fraction
+
+
+# ---------------------------------------------------------------- small algebra
+
+def _dot(a, b):
+    return np.einsum("...i,...i->...", a, b)
+
+
+def bernstein(t, nderiv=0):
+    """Cubic Bernstein values and derivatives: (nderiv + 1, m, 4)."""
+    t = np.asarray(t, dtype=float)
+    s = 1.0 - t
+    out = np.zeros((nderiv + 1,) + t.shape + (4,))
+    out[0] = np.stack([s ** 3, 3 * t * s * s, 3 * t * t * s, t ** 3], axis=-1)
+    if nderiv >= 1:
+        out[1] = 3 * np.stack([-s * s, s * s - 2 * t * s, 2 * t * s - t * t, t * t], axis=-1)
+    if nderiv >= 2:
+        out[2] = 6 * np.stack([s, t - 2 * s, s - 2 * t, t], axis=-1)
+    return out
+
+
+def least_move_point(originals, slopes, offsets):
+    """Appendix A.1-A.2: points X_i = m_i x + c_i (m_i scalars, c_i points) moved as little as
+    possible from P_i: d/dx sum |X_i - P_i|^2 = 0 gives x = sum m_i (P_i - c_i) / sum m_i^2.
+    Returns the moved points X_i."""
+    slopes = [np.asarray(m, dtype=float)[..., None] for m in slopes]
+    top = sum(m * (p - c) for m, p, c in zip(slopes, originals, offsets))
+    x = top / sum(m * m for m in slopes)
+    return [m * x + c for m, c in zip(slopes, offsets)]
+
+
+def least_move_scalar(originals, bases, directions):
+    """Appendix A.3: points X_i = c_i + lam w_i (one unknown scalar lam) moved as little as
+    possible: lam = sum w_i.(P_i - c_i) / sum |w_i|^2 (0 where every w_i vanishes)."""
+    top = sum(_dot(w, p - c) for w, p, c in zip(directions, originals, bases))
+    bottom = sum(_dot(w, w) for w in directions)
+    lam = np.where(bottom > 0, top / np.where(bottom > 0, bottom, 1.0), 0.0)
+    return lam, [c + lam[..., None] * w for c, w in zip(bases, directions)]
+
+
+def balance(a, b, c):
+    """Eq. 3.11: (alpha, gamma) with alpha a + b + gamma c = 0 for coplanar a, b, c (the
+    balance of three coplanar vectors; least squares if they are not quite coplanar)."""
+    ca = cross(c, a)
+    den = _dot(ca, ca)
+    den = np.where(den > 0, den, 1.0)
+    return _dot(cross(b, c), ca) / den, _dot(cross(a, b), ca) / den
+
+
+# ---------------------------------------------------------------- the exact offset in a frame
+
+def offset_derivatives(surface, distance, u, v):
+    """Exact offset O = S + d N and its first derivatives O_u = S_u + d N_u, O_v (native
+    parameters), with N_u = (n_u - (n_u.N) N) / |n|, n = S_u x S_v, n_u = S_uu x S_v + S_u x S_uv.
+    Where n vanishes (a collapsed edge) the limit normal is used and N_u is taken as 0."""
+    ders = surface.derivatives(u, v, 2)
+    normals, _, _ = surface.normals(u, v, ders=ders)
+    su, sv = ders[1, 0], ders[0, 1]
+    n = cross(su, sv)
+    length = norm(n)
+    scale = max(float(np.max(_dot(su, su), initial=0.0)), float(np.max(_dot(sv, sv), initial=0.0)))
+    ok = length > 1e-9 * max(scale, 1e-300)
+    safe = np.where(ok, length, 1.0)[:, None]
+    n_u = cross(ders[2, 0], sv) + cross(su, ders[1, 1])
+    n_v = cross(ders[1, 1], sv) + cross(su, ders[0, 2])
+    dn_u = np.where(ok[:, None], (n_u - _dot(n_u, normals)[:, None] * normals) / safe, 0.0)
+    dn_v = np.where(ok[:, None], (n_v - _dot(n_v, normals)[:, None] * normals) / safe, 0.0)
+    return ders[0, 0] + distance * normals, su + distance * dn_u, sv + distance * dn_v
+
+
+@dataclass
+class Frame:
+    """The canonical (s, t) frame of one surface: s = 0 on the common boundary, t along it
+    (the same way on both surfaces). cross_axis: the native parameter s stands for (0: u)."""
+    surface: BSplineSurface
+    distance: float
+    cross_axis: int
+    s_range: tuple
+    t_range: tuple
+
+    def native(self, s, t):
+        (s0, s1), (t0, t1) = self.s_range, self.t_range
+        cross_value = s0 + np.asarray(s, dtype=float) * (s1 - s0)
+        run_value = t0 + np.asarray(t, dtype=float) * (t1 - t0)
+        return (cross_value, run_value) if self.cross_axis == 0 else (run_value, cross_value)
+
+    def offset(self, s, t):
+        """Exact offset points and their s, t derivatives at canonical parameters."""
+        s, t = np.broadcast_arrays(np.asarray(s, float).ravel(), np.asarray(t, float).ravel())
+        u, v = self.native(s, t)
+        point, o_u, o_v = offset_derivatives(self.surface, self.distance, u, v)
+        o_cross, o_run = (o_u, o_v) if self.cross_axis == 0 else (o_v, o_u)
+        return (point, o_cross * (self.s_range[1] - self.s_range[0]),
+                o_run * (self.t_range[1] - self.t_range[0]))
+
+
+def frame_of(surface, distance, edge, reverse):
+    direction, side = edge
+    dom = surface.domain
+    s_range = (dom[direction][side], dom[direction][1 - side])
+    t_range = tuple(dom[1 - direction][::-1]) if reverse else tuple(dom[1 - direction])
+    return Frame(surface, distance, direction, s_range, t_range)
+
+
+# ---------------------------------------------------------------- Step 1: patch edges
+
+@dataclass
+class EdgeFit:
+    """Cubic edge curves: control points (E, 4, 3); their samples (edge id, local tau, point)."""
+    points: np.ndarray
+    sample_edge: np.ndarray
+    sample_tau: np.ndarray
+    sample_xyz: np.ndarray
+
+
+def _tangent(frame, starts, steps, tau):
+    """Exact offset point and derivative d/dtau along the edges p(tau) = start + tau step."""
+    s = starts[:, 0] + tau * steps[:, 0]
+    t = starts[:, 1] + tau * steps[:, 1]
+    point, o_s, o_t = frame.offset(s, t)
+    return point, o_s * steps[:, :1] + o_t * steps[:, 1:]
+
+
+def _adaptive_taus(frame, starts, steps, angle_deg):
+    """Step 1's sample points: four equal sections per edge, then bisect every section whose end
+    tangents differ by more than the angle tolerance, until all sections pass (per edge, at
+    the corners of the adaptive polyline). Returns (edge id, tau) of all sample points."""
+    count = len(starts)
+    cos_tol = np.cos(np.radians(angle_deg))
+    edge = np.repeat(np.arange(count), 4)
+    lo = np.tile(np.arange(4) / 4.0, count)
+    width = np.full(len(edge), 0.25)
+    done_edge, done_lo = [edge], [lo]
+    for _ in range(MAX_EDGE_DEPTH):
+        _, d0 = _tangent(frame, starts[edge], steps[edge], lo)
+        _, d1 = _tangent(frame, starts[edge], steps[edge], lo + width)
+        l0, l1 = norm(d0), norm(d1)
+        good = (l0 > 0) & (l1 > 0)
+        cosine = np.where(good, _dot(d0, d1) / np.where(good, l0 * l1, 1.0), 1.0)
+        split = cosine < cos_tol
+        if not np.any(split):
+            break
+        edge, lo, width = edge[split], lo[split], width[split] / 2
+        done_edge.append(edge)
+        done_lo.append(lo + width)  # the new midpoints
+    edge = np.concatenate(done_edge + [np.arange(count)])
+    tau = np.concatenate(done_lo + [np.ones(count)])
+    return edge, tau
+
+
+def fit_edges(frame, starts, steps, angle_deg):
+    """Step 1, boundary curves (after Hoschek): cubic Bezier edges through the exact end points
+    with end tangents along the exact ones, P1 = P0 + l0 T0, P2 = P3 - l1 T1 (T the d/dtau
+    derivatives / 3), l0, l1 by least squares on the adaptive samples (2 x 2 normal equations,
+    all edges at once)."""
+    count = len(starts)
+    edge, tau = _adaptive_taus(frame, starts, steps, angle_deg)
+    xyz, _ = _tangent(frame, starts[edge], steps[edge], tau)
+    ends = np.array([0.0, 1.0])
+    p_ends, d_ends = _tangent(frame, np.repeat(starts, 2, axis=0), np.repeat(steps, 2, axis=0),
+                              np.tile(ends, count))
+    p0, p3 = p_ends[0::2], p_ends[1::2]
+    t0, t1 = d_ends[0::2] / 3.0, d_ends[1::2] / 3.0
+    b = bernstein(tau)[0]
+    resid = xyz - (b[:, :1] + b[:, 1:2]) * p0[edge] - (b[:, 2:3] + b[:, 3:]) * p3[edge]
+    w0, w1 = b[:, 1:2] * t0[edge], -b[:, 2:3] * t1[edge]
+
+    def total(values):
+        return np.bincount(edge, weights=values, minlength=count)
+    m00, m01, m11 = total(_dot(w0, w0)), total(_dot(w0, w1)), total(_dot(w1, w1))
+    r0, r1 = total(_dot(w0, resid)), total(_dot(w1, resid))
+    # a tiny pull towards the Hermite lengths (l = 1) keeps collapsed tangents solvable
+    ridge = 1e-12 * (m00 + m11) + 1e-300
+    m00, m11, r0, r1 = m00 + ridge, m11 + ridge, r0 + ridge, r1 + ridge
+    det = m00 * m11 - m01 * m01
+    ok = det > 1e-24 * (m00 * m11 + 1e-300)
+    det = np.where(ok, det, 1.0)
+    l0 = np.where(ok, (r0 * m11 - r1 * m01) / det, 1.0)  # collapsed edge: Hermite lengths
+    l1 = np.where(ok, (r1 * m00 - r0 * m01) / det, 1.0)
+    points = np.stack([p0, p0 + l0[:, None] * t0, p3 - l1[:, None] * t1, p3], axis=1)
+    return EdgeFit(points, edge, tau, xyz)
+
+
+# ---------------------------------------------------------------- Step 1 + 3: one surface
+
+@dataclass
+class SurfaceFit:
+    """One surface's patch grid: net (3 ms + 1, 3 mt + 1, 3) and the samples it was fitted on
+    (canonical s, t, exact point, kind 0: t-edge, 1: s-edge, 2: inner)."""
+    frame: Frame
+    s_breaks: np.ndarray
+    t_breaks: np.ndarray
+    net: np.ndarray
+    samples_st: np.ndarray
+    samples_xyz: np.ndarray
+    samples_kind: np.ndarray
+    periodic: bool = False
+
+    @property
+    def shape(self):
+        return len(self.s_breaks) - 1, len(self.t_breaks) - 1
+
+
+def _patch_of(breaks, values):
+    return np.clip(np.searchsorted(breaks, values, side="right") - 1, 0, len(breaks) - 2)
+
+
+def fit_surface(frame, s_breaks, t_breaks, angle_deg, periodic, shared_row=None):
+    """Steps 1 and 3 on a grid: edges, inner points, Becker's C1 adjustments. shared_row: the
+    common boundary curves (row 0 of the net) of the partner surface, reused as they are."""
+    ms, mt = len(s_breaks) - 1, len(t_breaks) - 1
+    ds, dt = np.diff(s_breaks), np.diff(t_breaks)
+    net = np.zeros((3 * ms + 1, 3 * mt + 1, 3))
+    # t-edges: rows i = 0..ms, intervals j; s-edges: columns j = 0..mt, intervals i
+    ii, jj = np.meshgrid(np.arange(ms + 1), np.arange(mt), indexing="ij")
+    t_starts = np.stack([s_breaks[ii.ravel()], t_breaks[jj.ravel()]], axis=1)
+    t_steps = np.stack([np.zeros(ii.size), dt[jj.ravel()]], axis=1)
+    ii2, jj2 = np.meshgrid(np.arange(ms), np.arange(mt + 1), indexing="ij")
+    s_starts = np.stack([s_breaks[ii2.ravel()], t_breaks[jj2.ravel()]], axis=1)
+    s_steps = np.stack([ds[ii2.ravel()], np.zeros(ii2.size)], axis=1)
+    edges = fit_edges(frame, np.concatenate([t_starts, s_starts]),
+                      np.concatenate([t_steps, s_steps]), angle_deg)
+    n_t = ii.size
+    t_ctrl = edges.points[:n_t].reshape(ms + 1, mt, 4, 3)
+    s_ctrl = edges.points[n_t:].reshape(ms, mt + 1, 4, 3)
+    for k in range(4):  # loops over the degree: place the edge control points
+        net[0::3, k::3][:, :mt] = t_ctrl[:, :, k]
+        net[k::3, 0::3][:ms] = s_ctrl[:, :, k]
+    if shared_row is not None:
+        net[0] = shared_row
+    # sample bookkeeping of the edges: canonical parameters
+    e_all = edges.sample_edge
+    starts = np.concatenate([t_starts, s_starts])[e_all]
+    steps = np.concatenate([t_steps, s_steps])[e_all]
+    edge_st = starts + edges.sample_tau[:, None] * steps
+    edge_kind = np.where(e_all < n_t, 0, 1)
+    inner_st, inner_xyz = _fit_inner(frame, net, s_breaks, t_breaks, edges, n_t)
+    becker_c1(net, ds, dt, periodic)
+    return SurfaceFit(frame, np.asarray(s_breaks, float), np.asarray(t_breaks, float), net,
+                      np.concatenate([edge_st, inner_st]),
+                      np.concatenate([edges.sample_xyz, inner_xyz]),
+                      np.concatenate([edge_kind, np.full(len(inner_st), 2)]), periodic)
+
+
+def _fit_inner(frame, net, s_breaks, t_breaks, edges, n_t):
+    """Step 1, inner control points: least squares (NURBS Book 9.4) on the samples at the
+    products of the parameters used on the patch's four edges, the edges held fixed."""
+    ms, mt = len(s_breaks) - 1, len(t_breaks) - 1
+    t_tau = [[[] for _ in range(mt)] for _ in range(ms + 1)]
+    s_tau = [[[] for _ in range(mt + 1)] for _ in range(ms)]
+    order = np.argsort(edges.sample_edge, kind="stable")
+    ids, taus = edges.sample_edge[order], edges.sample_tau[order]
+    cuts = np.searchsorted(ids, np.arange(len(edges.points) + 1))
+    for e in range(len(edges.points)):  # one pass over the (few) edges
+        values = taus[cuts[e]:cuts[e + 1]]
+        if e < n_t:
+            t_tau[e // mt][e % mt] = values
+        else:
+            i, j = divmod(e - n_t, mt + 1)
+            s_tau[i][j] = values
+    sig_list, tau_list, patch_list = [], [], []
+    for i in range(ms):  # loop over the patches (a few tens)
+        for j in range(mt):
+            sig = np.unique(np.concatenate([s_tau[i][j], s_tau[i][j + 1]]))
+            tau = np.unique(np.concatenate([t_tau[i][j], t_tau[i + 1][j]]))
+            sig, tau = sig[(sig > 0) & (sig < 1)], tau[(tau > 0) & (tau < 1)]
+            g_s, g_t = np.meshgrid(sig, tau, indexing="ij")
+            sig_list.append(g_s.ravel())
+            tau_list.append(g_t.ravel())
+            patch_list.append(np.full(g_s.size, i * mt + j))
+    sig, tau, patch = map(np.concatenate, (sig_list, tau_list, patch_list))
+    pi, pj = np.divmod(patch, mt)
+    s = s_breaks[pi] + sig * np.diff(s_breaks)[pi]
+    t = t_breaks[pj] + tau * np.diff(t_breaks)[pj]
+    xyz, _, _ = frame.offset(s, t)
+    bs, bt = bernstein(sig)[0], bernstein(tau)[0]
+    patches = patch_nets(net, ms, mt)  # (P, 4, 4, 3)
+    inner = np.zeros((4, 4), bool)
+    inner[1:3, 1:3] = True
+    basis = bs[:, :, None] * bt[:, None, :]  # (N, 4, 4)
+    fixed = np.einsum("nkl,nklx->nx", basis * ~inner, patches[patch])
+    a = basis[:, inner]  # (N, 4)
+    resid = xyz - fixed
+    count = ms * mt
+    lhs = np.zeros((count, 4, 4))
+    rhs = np.zeros((count, 4, 3))
+    np.add.at(lhs, patch, a[:, :, None] * a[:, None, :])
+    np.add.at(rhs, patch, a[:, :, None] * resid[:, None, :])
+    solved = np.linalg.solve(lhs, rhs)  # (P, 4, 3): points 11, 12, 21, 22
+    solved = solved.reshape(ms, mt, 2, 2, 3)
+    for k in range(2):
+        for l in range(2):
+            net[1 + k:3 * ms:3, 1 + l:3 * mt:3] = solved[:, :, k, l]
+    return np.stack([s, t], axis=1), xyz
+
+
+def patch_nets(net, ms, mt):
+    """The (ms * mt, 4, 4, 3) Bezier nets of the patches, row by row."""
+    i = 3 * np.arange(ms)[:, None] + np.arange(4)
+    j = 3 * np.arange(mt)[:, None] + np.arange(4)
+    return net[i[:, None, :, None], j[None, :, None, :]].reshape(ms * mt, 4, 4, 3)
+
+
+# ---------------------------------------------------------------- Step 3: Becker's C1
+
+def junctions(breaks, periodic=False):
+    """(prev, node, next) net indices and ratio mu = next interval / previous interval of the
+    inner joints of a row of patches (the seam too when the row is closed)."""
+    m = len(breaks) - 1
+    widths = np.diff(breaks)
+    k = np.arange(1, m)
+    prev, node, nxt, mu = 3 * k - 1, 3 * k, 3 * k + 1, widths[k] / widths[k - 1]
+    if periodic:
+        prev, node = np.r_[prev, 3 * m - 1], np.r_[node, 0]
+        nxt, mu = np.r_[nxt, 1], np.r_[mu, widths[0] / widths[-1]]
+    return prev, node, nxt, mu
+
+
+def becker_edge(a, b, c, mu):
+    """Eqs. 3.1-3.2: c~ - b = mu (b - a~), a~ - b = lam (a - b), lam by least squares (A.3)."""
+    w = a - b
+    _, (new_a, new_c) = least_move_scalar([a, c], [b, b], [w, -mu[..., None] * w])
+    return new_a, new_c
+
+
+def becker_corner(d, e, f, g, h, i, j, k, mu, nu):
+    """Eqs. 3.3-3.4: the four inner points around a corner of four patches as linear functions of
+    d~ (e~ = (1 + mu) i - mu d~, g~ = (1 + nu) h - nu d~, f~ = (1 + mu) k - mu g~), least
+    squares (A.2)."""
+    mu, nu = mu[..., None], nu[..., None]
+    return least_move_point(
+        [d, e, f, g], [np.ones(mu.shape[:-1]), -mu[..., 0], (mu * nu)[..., 0], -nu[..., 0]],
+        [np.zeros_like(d), (1 + mu) * i, (1 + mu) * k - mu * (1 + nu) * h, (1 + nu) * h])
+
+
+def becker_side(l, m, n, mu):
+    """Eqs. 3.5-3.6: n~ - m = mu (m - l~) with l~ by least squares (A.2)."""
+    mu3 = mu[..., None]
+    return least_move_point([l, n], [np.ones(mu.shape), -mu], [np.zeros_like(l), (1 + mu3) * m])
+
+
+def becker_c1(net, ds, dt, periodic):
+    """Step 3 on a whole net, in place: edge curves (3.2), corners of four patches (3.4), inner
+    points beside the outer boundary (3.6). The seam column is copied when t is closed."""
+    s_breaks = np.r_[0.0, np.cumsum(ds)]
+    t_breaks = np.r_[0.0, np.cumsum(dt)]
+    sp, sn, sx, smu = junctions(s_breaks)
+    tp, tn, tx, tmu = junctions(t_breaks, periodic)
+    rows, cols = np.arange(0, net.shape[0], 3), np.arange(0, net.shape[1], 3)
+    # 3.2 along s at every column node, along t at every row node
+    if len(sn):
+        a, c = becker_edge(net[sp][:, cols], net[sn][:, cols], net[sx][:, cols], smu[:, None])
+        net[sp[:, None], cols] = a
+        net[sx[:, None], cols] = c
+    if len(tn):
+        a, c = becker_edge(net[rows][:, tp], net[rows][:, tn], net[rows][:, tx], tmu[None, :])
+        net[rows[:, None], tp] = a
+        net[rows[:, None], tx] = c
+    _close_seam(net, periodic)
+    # 3.4 at the inner corners
+    if len(sn) and len(tn):
+        P, N, X = sp[:, None], sn[:, None], sx[:, None]
+        out = becker_corner(net[P, tp], net[X, tp], net[X, tx], net[P, tx],
+                            net[P, tn], net[N, tp], net[X, tn], net[N, tx],
+                            smu[:, None] * np.ones(len(tn)), np.ones(len(sn))[:, None] * tmu)
+        for (r, c), value in zip(((P, tp), (X, tp), (X, tx), (P, tx)), out):
+            net[r, c] = value
+    # 3.6 beside the outer boundary: rows s = 0 and s = 1, columns t = 0 and t = 1 (open t)
+    if len(tn):
+        for row, inner in ((0, 1), (net.shape[0] - 1, net.shape[0] - 2)):
+            l, n = becker_side(net[inner, tp], net[inner, tn], net[inner, tx], tmu)
+            net[inner, tp], net[inner, tx] = l, n
+    if len(sn) and not periodic:
+        for inner in (1, net.shape[1] - 2):
+            l, n = becker_side(net[sp, inner], net[sn, inner], net[sx, inner], smu)
+            net[sp, inner], net[sx, inner] = l, n
+    _close_seam(net, periodic)
+
+
+def _close_seam(net, periodic):
+    if periodic:
+        net[:, -1] = net[:, 0]
+
+
+# ---------------------------------------------------------------- Section 3.3: the pair
+
+def end_alpha(frames, fits, periodic):
+    """Eqs. 3.13-3.14: alpha from the exact offsets' partial derivatives at both ends of the
+    common boundary (alpha_0 a_0 + b_0 + gamma_0 c_0 = 0), alpha = (alpha_0 + alpha_1) / 2. The
+    derivatives are scaled to control-vector size (width of the first patch row / 3), so that
+    alpha also holds for the control vectors a_j = R_j - P_j, b_j = Q_j - R_j when the two rows
+    differ in width. A closed boundary has no ends: the mean over its joints is used."""
+    t = np.array([0.0, 1.0]) if not periodic else fits[0].t_breaks[:-1]
+    zeros = np.zeros_like(t)
+    _, s_a, t_a = frames[0].offset(zeros, t)
+    _, s_b, _ = frames[1].offset(zeros, t)
+    a = -s_a * (fits[0].s_breaks[1] / 3.0)
+    b = s_b * (fits[1].s_breaks[1] / 3.0)
+    alpha, _ = balance(a, b, t_a)
+    return float(np.mean(alpha))
+
+
+def _coplanar(a, b, c):
+    """a and b projected onto the plane through c and their mean direction (the tangent plane
+    the G1 equation of a corner needs them in, Eq. 3.13)."""
+    mean = a / np.maximum(norm(a), 1e-300)[..., None] + b / np.maximum(norm(b), 1e-300)[..., None]
+    n = cross(c, mean)
+    n = n / np.maximum(norm(n), 1e-300)[..., None]
+    return a - _dot(a, n)[..., None] * n, b - _dot(b, n)[..., None] * n
+
+
+def _end_cross_vectors(R, P, Q, col, c, alpha):
+    """Eqs. 3.20-3.22 at an end of the boundary: a~ = lam_a a, b~ = lam_b b, lam_b = (alpha /
+    alpha^) lam_a with alpha^ of the fitted a, b and the adjusted c (3.11); lam_a by least
+    squares (A.3). Returns the moved P, Q."""
+    a, b = _coplanar(R[col] - P[col], Q[col] - R[col], c)
+    alpha_hat, _ = balance(a, b, c)
+    ratio = alpha / alpha_hat if abs(alpha_hat) > 1e-12 else 1.0
+    _, (p, q) = least_move_scalar([P[col], Q[col]], [R[col], R[col]], [-a, ratio * b])
+    return p, q
+
+
+def pair_constraints(net_a, net_b, t_breaks, alpha, periodic):
+    """Section 3.3.2 in place on rows 0 (R, shared) and 1 (P on a, Q on b) of the two nets:
+    G1 between the couples of patches and C1 along the boundary (Eqs. 3.7, 3.10, 3.12)."""
+    R, P, Q = net_a[0].copy(), net_a[1].copy(), net_b[1].copy()
+    n = len(t_breaks) - 1
+    prev, node, nxt, nu = junctions(t_breaks, periodic)
+    # (a) control points on the common boundary, R_1^k, R_2^k
+    if not periodic:
+        # Eqs. 3.16-3.19: R~_1 = R_0 + lam_v (R_1 - R_0), R~_2 = R~_1 + (R_3 - R_0) / 3 (3.18)
+        w = R[1] - R[0]
+        _, (R[1], R[2]) = least_move_scalar(
+            [R[1], R[2]], [R[0], R[0] + (R[3] - R[0]) / 3.0], [w, w])
+        R[4] = R[3] + nu[0] * (R[3] - R[2])  # Eq. 3.7
+        last = 3 * n
+        w = R[last - 1] - R[last]
+        _, (R[last - 1], R[last - 2]) = least_move_scalar(
+            [R[last - 1], R[last - 2]], [R[last], R[last] - (R[last] - R[last - 3]) / 3.0], [w, w])
+        R[last - 4] = R[last - 3] - (R[last - 2] - R[last - 3]) / nu[-1]  # Eq. 3.7
+    # the other joints: Becker's C1 adjustment (Sec. 3.2, Eq. 3.2)
+    mid = slice(None) if periodic else slice(1, -1)
+    R[prev[mid]], R[nxt[mid]] = becker_edge(R[prev[mid]], R[node[mid]], R[nxt[mid]], nu[mid])
+    if periodic:
+        R[-1] = R[0]
+    # (b) control points beside the boundary on the patches' u-direction edges
+    if not periodic:
+        P[0], Q[0] = _end_cross_vectors(R, P, Q, 0, R[1] - R[0], alpha)  # Eqs. 3.20-3.22
+        last = 3 * n
+        P[last], Q[last] = _end_cross_vectors(R, P, Q, last, R[last] - R[last - 1], alpha)
+    # Eqs. 3.23-3.25 at the joints: a~_3 = lam_u V_k (3.15), b~_3 = -alpha a~_3 (gamma = 0)
+    a3, b3 = R[node] - P[node], Q[node] - R[node]
+    V = a3 / np.maximum(norm(a3), 1e-300)[:, None] + b3 / np.maximum(norm(b3), 1e-300)[:, None]
+    _, (P[node], Q[node]) = least_move_scalar([P[node], Q[node]], [R[node], R[node]],
+                                              [-V, -alpha * V])
+    # (c) the inner points P_1, P_2, Q_1, Q_2
+    if not periodic:
+        # Eqs. 3.26-3.28: Q~_1^1 = alpha P~_1^1 + (1 - alpha) R~_1^1 - gamma_1(0) c~_2^1 / 3
+        _, gamma0 = balance(R[0] - P[0], Q[0] - R[0], R[1] - R[0])
+        P[1], Q[1] = least_move_point(
+            [P[1], Q[1]], [1.0, alpha], [np.zeros(3), (1 - alpha) * R[1] - gamma0 * (R[3] - R[2]) / 3])
+        # mirrored at the far end: Q~_2^n = alpha P~_2^n + (1 - alpha) R~_2^n - gamma_n(1) c~_0^n / 3
+        last = 3 * n
+        _, gamma1 = balance(R[last] - P[last], Q[last] - R[last], R[last] - R[last - 1])
+        P[last - 1], Q[last - 1] = least_move_point(
+            [P[last - 1], Q[last - 1]], [1.0, alpha],
+            [np.zeros(3), (1 - alpha) * R[last - 1] - gamma1 * (R[last - 2] - R[last - 3]) / 3])
+    # Eqs. 3.29-3.30 around each joint: P~_1^{k+1} = (1 + nu) P~_3 - nu P~_2^k,
+    # Q~_2^k = alpha P~_2^k + (1 - alpha) R~_2^k, Q~_1^{k+1} = alpha P~_1^{k+1} + (1 - alpha) R~_1^{k+1}
+    nu3 = nu[:, None]
+    P[prev], P[nxt], Q[prev], Q[nxt] = least_move_point(
+        [P[prev], P[nxt], Q[prev], Q[nxt]], [np.ones_like(nu), -nu, alpha * np.ones_like(nu), -alpha * nu],
+        [np.zeros_like(P[prev]), (1 + nu3) * P[node], (1 - alpha) * R[prev],
+         alpha * (1 + nu3) * P[node] + (1 - alpha) * R[nxt]])
+    if periodic:
+        P[-1], Q[-1] = P[0], Q[0]
+    net_a[0], net_b[0], net_a[1], net_b[1] = R, R, P, Q
+
+
+# ---------------------------------------------------------------- Step 2: errors, subdivision
+
+def net_surface(net, s_breaks, t_breaks, multiplicity=3, name="patches"):
+    """The bicubic B-spline of a patch net: interior knots of multiplicity 3 (the C0 net as it
+    is) or 2 (a C1 net: the joint points are implied by their neighbours and dropped)."""
+    def knots(breaks):
+        inner = np.repeat(breaks[1:-1], multiplicity)
+        return np.r_[[breaks[0]] * 4, inner, [breaks[-1]] * 4]
+
+    def keep(m):
+        drop = set(3 * np.arange(1, m)) if multiplicity == 2 else set()
+        return np.array([k for k in range(3 * m + 1) if k not in drop])
+    ms, mt = len(s_breaks) - 1, len(t_breaks) - 1
+    points = net[keep(ms)][:, keep(mt)]
+    return BSplineSurface((3, 3), (knots(s_breaks), knots(t_breaks)), points, name=name)
+
+
+def nearest_distances(surface, points, u, v):
+    """Distance from each point to the surface: Newton's method on the foot-point equations
+    (X - p).X_u = (X - p).X_v = 0 from (u, v), clamped to the domain; the smallest distance met
+    is kept (an upper bound of the true nearest distance)."""
+    (u0, u1), (v0, v1) = surface.domain
+    u, v = np.array(u, dtype=float), np.array(v, dtype=float)
+    best = np.full(len(points), np.inf)
+    for step in range(NEWTON_STEPS + 1):
+        ders = surface.derivatives(u, v, 2)
+        r = ders[0, 0] - points
+        best = np.minimum(best, norm(r))
+        if step == NEWTON_STEPS:
+            break
+        xu, xv = ders[1, 0], ders[0, 1]
+        gu, gv = _dot(xu, r), _dot(xv, r)
+        huu, huv, hvv = _dot(xu, xu), _dot(xu, xv), _dot(xv, xv)
+        full = (huu + _dot(ders[2, 0], r), huv + _dot(ders[1, 1], r), hvv + _dot(ders[0, 2], r))
+        det = full[0] * full[2] - full[1] ** 2
+        use = (det > 0) & (full[0] > 0)
+        huu, huv, hvv = (np.where(use, f, g) for f, g in zip(full, (huu, huv, hvv)))
+        ridge = 1e-12 * (huu + hvv) + 1e-300
+        huu, hvv = huu + ridge, hvv + ridge
+        det = huu * hvv - huv * huv
+        u = np.clip(u - (hvv * gu - huv * gv) / det, u0, u1)
+        v = np.clip(v - (huu * gv - huv * gu) / det, v0, v1)
+    return best
+
+
+def check_samples(fit):
+    """CHECK_GRID^2 points inside every patch (not only the fitting samples) with their exact
+    offset points."""
+    ms, mt = fit.shape
+    local = (np.arange(CHECK_GRID) + 0.5) / CHECK_GRID
+    s = (fit.s_breaks[:-1, None] + local * np.diff(fit.s_breaks)[:, None]).ravel()
+    t = (fit.t_breaks[:-1, None] + local * np.diff(fit.t_breaks)[:, None]).ravel()
+    gs, gt = np.meshgrid(s, t, indexing="ij")
+    xyz, _, _ = fit.frame.offset(gs.ravel(), gt.ravel())
+    return np.stack([gs.ravel(), gt.ravel()], axis=1), xyz
+
+
+def patch_derivatives(nets, sig, tau):
+    """Points and first and second derivatives of bicubic Bezier patches (one (4, 4, 3) net
+    per point) at local (sig, tau): dict (k, l) -> (N, 3), by Bernstein contraction."""
+    bs, bt = bernstein(sig, 2), bernstein(tau, 2)
+    flat = nets.reshape(len(nets), 4, 12)
+    out = {}
+    for k in range(3):
+        half = np.matmul(bs[k][:, None, :], flat).reshape(len(nets), 4, 3)
+        for l in range(3 - k):
+            out[k, l] = np.matmul(bt[l][:, None, :], half)[:, 0]
+    return out
+
+
+def patch_nearest(nets, sig, tau, points):
+    """Distance from each point to its patch (the paper's profile tolerance, Step 2): Newton's
+    method on (X - p).X_s = (X - p).X_t = 0 from (sig, tau), clamped to the patch; the
+    smallest distance met is kept (an upper bound of the nearest distance)."""
+    sig, tau = np.array(sig, dtype=float), np.array(tau, dtype=float)
+    best = np.full(len(points), np.inf)
+    for step in range(NEWTON_STEPS + 1):
+        x = patch_derivatives(nets, sig, tau)
+        r = x[0, 0] - points
+        best = np.minimum(best, norm(r))
+        if step == NEWTON_STEPS:
+            break
+        d_sig, d_tau = _newton_step(x, r)
+        sig, tau = np.clip(sig + d_sig, 0.0, 1.0), np.clip(tau + d_tau, 0.0, 1.0)
+    return best
+
+
+def _newton_step(x, r):
+    """The foot-point Newton step (full Hessian where positive definite, else Gauss-Newton)."""
+    xu, xv = x[1, 0], x[0, 1]
+    gu, gv = _dot(xu, r), _dot(xv, r)
+    huu, huv, hvv = _dot(xu, xu), _dot(xu, xv), _dot(xv, xv)
+    full = (huu + _dot(x[2, 0], r), huv + _dot(x[1, 1], r), hvv + _dot(x[0, 2], r))
+    det = full[0] * full[2] - full[1] ** 2
+    use = (det > 0) & (full[0] > 0)
+    huu, huv, hvv = (np.where(use, f, g) for f, g in zip(full, (huu, huv, hvv)))
+    ridge = 1e-12 * (huu + hvv) + 1e-300
+    huu, hvv = huu + ridge, hvv + ridge
+    det = huu * hvv - huv * huv
+    return -(hvv * gu - huv * gv) / det, -(huu * gv - huv * gu) / det
+
+
+def local_parameters(fit, st):
+    """Patch index (row-major) and local (sig, tau) of canonical parameters."""
+    ms, mt = fit.shape
+    pi, pj = _patch_of(fit.s_breaks, st[:, 0]), _patch_of(fit.t_breaks, st[:, 1])
+    sig = (st[:, 0] - fit.s_breaks[pi]) / np.diff(fit.s_breaks)[pi]
+    tau = (st[:, 1] - fit.t_breaks[pj]) / np.diff(fit.t_breaks)[pj]
+    return pi * mt + pj, sig, tau
+
+
+def profile_errors(fit, net, extra):
+    """Step 2: the distance from each exact sample point (fitting samples and check grid) to its
+    patch (Newton nearest points, the paper's profile tolerance)."""
+    st = np.concatenate([fit.samples_st, extra[0]])
+    xyz = np.concatenate([fit.samples_xyz, extra[1]])
+    kind = np.concatenate([fit.samples_kind, np.full(len(extra[0]), 3)])
+    patch, sig, tau = local_parameters(fit, st)
+    nets = patch_nets(net, *fit.shape)
+    return st, kind, patch_nearest(nets[patch], sig, tau, xyz)
+
+
+def subdivision(fit, net, st, kind, dist, tolerance):
+    """Step 2's bisection requests (s intervals, t intervals) for the failing patches: a failing
+    point on a patch edge along t (s) bisects the t (s) interval; inside a patch, the direction
+    in which the failing points' excess errors differ more between the two halves."""
+    ms, mt = fit.shape
+    split_s, split_t = np.zeros(ms, bool), np.zeros(mt, bool)
+    fail = dist > tolerance
+    if not np.any(fail):
+        return split_s, split_t
+    pi, pj = _patch_of(fit.s_breaks, st[:, 0]), _patch_of(fit.t_breaks, st[:, 1])
+    split_t[pj[fail & (kind == 0)]] = True
+    split_s[pi[fail & (kind == 1)]] = True
+    edge_fail = np.zeros(ms * mt, bool)
+    edge_fail[(pi * mt + pj)[fail & (kind < 2)]] = True
+    body = fail & (kind >= 2) & ~edge_fail[pi * mt + pj]
+    if np.any(body):
+        patch = pi * mt + pj
+        sig = (st[:, 0] - fit.s_breaks[pi]) / np.diff(fit.s_breaks)[pi]
+        tau = (st[:, 1] - fit.t_breaks[pj]) / np.diff(fit.t_breaks)[pj]
+        excess = np.where(body, dist - tolerance, 0.0)
+
+        def half_difference(low):
+            lo = np.bincount(patch, weights=excess * low, minlength=ms * mt)
+            hi = np.bincount(patch, weights=excess * ~low, minlength=ms * mt)
+            return np.abs(lo - hi), lo + hi
+        diff_s, total = half_difference(sig < 0.5)
+        diff_t, _ = half_difference(tau < 0.5)
+        nets = patch_nets(net, ms, mt)
+        long_s = norm(nets[:, 3, :] - nets[:, 0, :]).sum(axis=1) >= \
+            norm(nets[:, :, 3] - nets[:, :, 0]).sum(axis=1)
+        tie = np.abs(diff_s - diff_t) <= 0.05 * total
+        choose_s = np.where(tie, long_s, diff_s > diff_t)
+        bad = total > 0
+        split_s[np.unique(np.nonzero(bad & choose_s)[0] // mt)] = True
+        split_t[np.unique(np.nonzero(bad & ~choose_s)[0] % mt)] = True
+    return split_s, split_t
+
+
+def bisect(breaks, split):
+    mids = 0.5 * (breaks[:-1] + breaks[1:])[split]
+    return np.sort(np.r_[breaks, mids])
+
+
+# ---------------------------------------------------------------- the refinement loop
+
+@dataclass
+class PairFit:
+    fits: list
+    nets: list
+    alpha: float
+    rounds: int
+    max_sample_error: float
+    converged: bool
+    flags: list = field(default_factory=list)
+
+
+def fit_pair(frames, tolerance, angle_deg, periodic, progress=None):
+    """Sections 3.2-3.3 repeated until every patch of both surfaces is within the tolerance:
+    fit (Steps 1, 3), pair constraints (3.3), measure (Step 2), bisect. A patch that passes
+    before the pair constraints but not after them lies in the boundary row: its cross-boundary
+    interval is bisected (the moves of 3.3 shrink with that width)."""
+    s_breaks = [np.array([0.0, 1.0]), np.array([0.0, 1.0])]
+    t_breaks = np.linspace(0.0, 1.0, MIN_COUPLES + 1)  # Step 4: four or more couples
+    for rounds in range(1, MAX_ROUNDS + 1):
+        fit_a = fit_surface(frames[0], s_breaks[0], t_breaks, angle_deg, periodic)
+        fit_b = fit_surface(frames[1], s_breaks[1], t_breaks, angle_deg, periodic,
+                            shared_row=fit_a.net[0])
+        fits = [fit_a, fit_b]
+        nets = [fit_a.net.copy(), fit_b.net.copy()]
+        alpha = end_alpha(frames, fits, periodic)
+        pair_constraints(nets[0], nets[1], t_breaks, alpha, periodic)
+        worst, split_t = 0.0, np.zeros(len(t_breaks) - 1, bool)
+        split_s = []
+        for fit, net in zip(fits, nets):
+            extra = check_samples(fit)
+            st, kind, after = profile_errors(fit, net, extra)
+            worst = max(worst, float(after.max()))
+            if worst > tolerance:  # the Step-3 patches (before 3.3) decide where to bisect
+                before = profile_errors(fit, fit.net, extra)[2]
+            else:
+                before = after
+            s_req, t_req = subdivision(fit, fit.net, st, kind, before, tolerance)
+            new = (after > tolerance) & (before <= tolerance)
+            if np.any(new):
+                on_row = st[:, 0] <= 0.0
+                t_req[_patch_of(fit.t_breaks, st[new & on_row & (kind == 0), 1])] = True
+                s_req[0] |= bool(np.any(new & ~(on_row & (kind == 0))))
+            split_s.append(s_req)
+            split_t |= t_req
+        if progress is not None:
+            progress(min(rounds / MAX_ROUNDS, 0.95),
+                     f"pair offset: round {rounds}, {sum(f.shape[0] * f.shape[1] for f in fits)}"
+                     f" patches, max error {worst:.3g}")
+        if worst <= tolerance:
+            return PairFit(fits, nets, alpha, rounds, worst, True)
+        s_breaks = [bisect(b, s) for b, s in zip(s_breaks, split_s)]
+        t_breaks = bisect(t_breaks, split_t)
+    return PairFit(fits, nets, alpha, MAX_ROUNDS, worst, False,
+                   [f"tolerance not reached: max error {worst:.3g} > {tolerance:.3g} after "
+                    f"{MAX_ROUNDS} refinement rounds"])
+
+
+# ---------------------------------------------------------------- input checks
+
+def _check_entities(entities, options):
+    if options:
+        raise InputError(f"offset method 'pair' does not take the option(s) "
+                         f"{', '.join(sorted(options))}")
+    if len(entities) != 2 or not all(isinstance(e, BSplineSurface) for e in entities):
+        kinds = ", ".join(f"{getattr(e, 'name', '?')} ({type(e).__name__})" for e in entities)
+        raise InputError(f"offset method 'pair' needs exactly two B-spline surfaces joined along "
+                         f"a common boundary; got {len(entities)} entities: {kinds}")
+
+
+def check_parameterisation(a, b, boundary):
+    """The two edges must be parameterised alike (up to an affine map), so that the couples of
+    patches (Step 4) and the shared boundary curves meet one-on-one."""
+    (a0, a1), (b0, b1) = boundary.domain_a, boundary.domain_b
+    ta = (boundary.samples_a - a0) / (a1 - a0)
+    tb = (boundary.samples_b - b0) / (b1 - b0)
+    if boundary.reversed:
+        tb = 1.0 - tb
+    worst = float(np.max(np.abs(ta - tb)))
+    if worst > PARAMETER_MATCH:
+        raise InputError(
+            f"{a.name} {common.edge_label(boundary.edge_a)} and {b.name} "
+            f"{common.edge_label(boundary.edge_b)} coincide but are parameterised differently "
+            f"(relative parameter mismatch {worst:.3g}); the pair method needs edges whose "
+            f"parameters match up to an affine map")
+
+
+def is_closed(a, boundary, angle_deg):
+    """A closed common boundary (its ends meet, smoothly): the t direction is periodic."""
+    lo, hi = boundary.domain_a
+    ends = common.edge_derivatives(a, boundary.edge_a, np.array([lo, hi]), 1)
+    gap = norm(ends[0, 0] - ends[0, 1])
+    t0, t1 = ends[1, 0], ends[1, 1]
+    cos = _dot(t0, t1) / max(norm(t0) * norm(t1), 1e-300)
+    return bool(gap <= boundary.tolerance and cos >= np.cos(np.radians(angle_deg)))
+
+
+def cusp_check(surface, distance):
+    """A region where the offset cusps: d kappa >= 1 for a principal curvature kappa (signed
+    along S_u x S_v, so positive d moves along the normal: O_u = (I - d W) S_u is singular at
+    d kappa = 1). InputError naming the surface and the parameter box of the region."""
+    (u0, u1), (v0, v1) = surface.domain
+    spans_u = max(len(np.unique(surface.knots[0])) - 1, 1)
+    spans_v = max(len(np.unique(surface.knots[1])) - 1, 1)
+    u = np.linspace(u0, u1, min(CUSP_GRID * spans_u, 400))
+    v = np.linspace(v0, v1, min(CUSP_GRID * spans_v, 400))
+    ders = surface.derivatives(u, v, 2, grid=True)
+    normals, degenerate, _ = surface.normals(u, v, grid=True, ders=ders)
+    _, _, kmin, kmax = curvatures(ders, normals)
+    worst = np.maximum(distance * kmin, distance * kmax)
+    worst = np.where(degenerate, 0.0, worst)
+    bad = worst >= 1.0
+    if np.any(bad):
+        iu, iv = np.nonzero(bad)
+        raise InputError(
+            f"offset distance {distance:g} cusps on {surface.name}: d * kappa reaches "
+            f"{worst.max():.3g} >= 1 in the parameter box u in [{u[iu.min()]:.4g}, "
+            f"{u[iu.max()]:.4g}], v in [{v[iv.min()]:.4g}, {v[iv.max()]:.4g}] (radius of "
+            f"curvature {abs(distance) / worst.max():.4g} < |d| on the offset side)")
+
+
+# ---------------------------------------------------------------- results
+
+def native_surface(frame, net, s_breaks, t_breaks, name, meta):
+    """The C1 bicubic B-spline (interior knots of multiplicity 2) in the source's own parameters:
+    canonical (s, t) mapped back onto (u, v), flipped where s or t runs against them."""
+    canonical = net_surface(net, s_breaks, t_breaks, 2)
+    points = canonical.points
+    ks, kt = canonical.knots
+    (s0, s1), (t0, t1) = frame.s_range, frame.t_range
+    ks, kt = s0 + ks * (s1 - s0), t0 + kt * (t1 - t0)
+    if s1 < s0:
+        points, ks = points[::-1], ks[::-1]
+    if t1 < t0:
+        points, kt = points[:, ::-1], kt[::-1]
+    knots = (ks, kt)
+    if frame.cross_axis == 1:
+        points, knots = points.transpose(1, 0, 2), (kt, ks)
+    return BSplineSurface((3, 3), knots, np.ascontiguousarray(points), name=name, meta=meta)
+
+
+def dense_error(fit, net):
+    """meta["max_error"]: the largest distance from the exact offset to the result on a dense
+    REPORT_GRID^2 grid over the whole domain (not the fitting samples), by Newton nearest
+    points on the result's patches."""
+    grid = np.linspace(0.0, 1.0, REPORT_GRID)
+    gs, gt = np.meshgrid(grid, grid, indexing="ij")
+    st = np.stack([gs.ravel(), gt.ravel()], axis=1)
+    exact, _, _ = fit.frame.offset(st[:, 0], st[:, 1])
+    patch, sig, tau = local_parameters(fit, st)
+    return float(patch_nearest(patch_nets(net, *fit.shape)[patch], sig, tau, exact).max())
+
+
+def offset_entities(entities, distance, tolerance, angle_tolerance=None, progress=None,
+                    **options):
+    """Satoh et al.'s pair method on exactly two G1-joined B-spline surfaces: two C1 bicubic
+    B-spline offsets with no gap and no crease along their common boundary."""
+    started = time.perf_counter()
+    _check_entities(entities, options)
+    a, b = entities
+    size = common.model_size(a, b)
+    tolerance = DEFAULT_RELATIVE_TOLERANCE * size if tolerance is None else float(tolerance)
+    angle = DEFAULT_ANGLE_DEG if angle_tolerance is None else float(angle_tolerance)
+    if not (np.isfinite(angle) and 0 < angle < 90):
+        raise InputError(f"angle tolerance must be between 0 and 90 degrees, got {angle_tolerance!r}")
+    found = common.find_common_boundary(a, b, min(1e-6 * size, 0.5 * tolerance))
+    common.check_g1(a, b, found, angle)
+    check_parameterisation(a, b, found)
+    for surface in (a, b):
+        cusp_check(surface, distance)
+    periodic = is_closed(a, found, angle)
+    frames = [frame_of(a, distance, found.edge_a, False),
+              frame_of(b, distance, found.edge_b, found.reversed)]
+    result = fit_pair(frames, tolerance, angle, periodic, progress)
+    outputs = []
+    for source, frame, fit, net in zip((a, b), frames, result.fits, result.nets):
+        meta = {"method": "pair", "distance": distance, "tolerance": tolerance,
+                "angle_tolerance": angle, "source": source.name, "degree": [3, 3],
+                "patches": fit.shape[0] * fit.shape[1], "grid": list(fit.shape),
+                "couples": fit.shape[1], "alpha": result.alpha, "rounds": result.rounds,
+                "closed_boundary": periodic}
+        outputs.append(native_surface(frame, net, fit.s_breaks, fit.t_breaks,
+                                      f"{source.name}.offset", meta))
+    join = common.measure_join(outputs[0], outputs[1], found, JOIN_SAMPLES)
+    seconds = time.perf_counter() - started
+    for fit, net, out in zip(result.fits, result.nets, outputs):
+        out.meta["max_error"] = dense_error(fit, net)
+        out.meta["max_gap"] = join.max_gap
+        out.meta["max_crease_deg"] = join.max_crease_deg
+        flags = list(result.flags)
+        if out.meta["max_error"] > tolerance:
+            flags.append(f"tolerance not reached on the dense check grid: "
+                         f"{out.meta['max_error']:.3g} > {tolerance:.3g}")
+        out.meta["flags"] = flags
+        out.meta["seconds"] = seconds
+    if progress is not None:
+        progress(1.0, "pair offset: done")
+    return outputs

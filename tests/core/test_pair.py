@@ -1,0 +1,265 @@
+"""The pair method (Satoh et al.): two C1 bicubic offsets with no gap and no crease along the
+common boundary, within the tolerance of the exact offset on a dense grid."""
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from offset_inspector.core import boundary, bpt, knot_ops, models, pair
+from offset_inspector.core.bspline import BSplineSurface
+from offset_inspector.core.errors import InputError
+
+from ..conftest import TEAPOT
+
+DENSE = 61  # per direction: the independent dense check of the distance to the exact offset
+
+
+# ---------------------------------------------------------------- the G1 pairs
+
+def wavy_net(nu, nv, size=80.0, seed=1):
+    rng = np.random.default_rng(seed)
+    u = np.linspace(0, 1, nu)[:, None] + np.zeros((1, nv))
+    v = np.linspace(0, 1, nv)[None, :] + np.zeros((nu, 1))
+    z = 6 * np.sin(2.5 * u) * np.cos(2 * v) + rng.uniform(-1.5, 1.5, (nu, nv))
+    return np.stack([size * u, 0.6 * size * v, z], axis=2)
+
+
+def split_pair():
+    """A bicubic B-spline cut in two at its knot u = 0.4 (knot raised to multiplicity 3)."""
+    ku = np.array([0, 0, 0, 0, 0.4, 0.7, 1, 1, 1, 1.0])
+    kv = np.array([0, 0, 0, 0, 0.5, 1, 1, 1, 1.0])
+    whole = knot_ops.insert_knot(BSplineSurface((3, 3), (ku, kv), wavy_net(6, 5)), 0.4, 2, 0)
+    ku = whole.knots[0]
+    left = BSplineSurface((3, 3), (np.r_[ku[:7], 0.4], kv), whole.points[:4], name="Left")
+    right = BSplineSurface((3, 3), (np.r_[0.4, ku[4:]], kv), whole.points[3:], name="Right")
+    return left, right
+
+
+def scaled_pair(ratio=2.0):
+    """Two Bezier patches joined G1, not C1: B's first leg is `ratio` times A's last leg."""
+    a = wavy_net(4, 4, seed=2)
+    b = np.empty_like(a)
+    b[0] = a[3]
+    b[1] = a[3] + ratio * (a[3] - a[2])
+    b[2] = b[1] + np.array([25.0, 0, 2.0])
+    b[3] = b[2] + np.array([20.0, 0, -3.0])
+    b[2, :, 1] += np.array([0, 1.0, -1.0, 0.5])
+    k = np.array([0, 0, 0, 0, 1, 1, 1, 1.0])
+    return BSplineSurface((3, 3), (k, k), a, name="A"), BSplineSurface((3, 3), (k, k), b, name="B")
+
+
+def teapot_pair(i, j):
+    patches = bpt.read(TEAPOT)
+    return patches[i], patches[j]
+
+
+# ---------------------------------------------------------------- what every result must show
+
+def exact_offset(surface, distance, u, v):
+    normals, _, ders = surface.normals(u, v)
+    return ders[0, 0] + distance * normals
+
+
+def check_result(sources, results, distance, tolerance):
+    a, b = sources
+    size = boundary.model_size(a, b)
+    for source, result in zip(sources, results):
+        assert result.degree == (3, 3) and not result.rational
+        assert result.meta["method"] == "pair" and result.meta["source"] == source.name
+        for axis in (0, 1):  # C1: every interior knot at most double
+            knots = result.knots[axis]
+            inner = knots[4:-4]
+            assert np.all(knots[:4] == knots[0]) and np.all(knots[-4:] == knots[-1])
+            values, counts = np.unique(inner, return_counts=True)
+            assert np.all(counts <= 2), counts
+            assert result.domain[axis] == pytest.approx(source.domain[axis], abs=1e-14)
+        # dense grid, independent of the fitting samples: exact offset -> result
+        (u0, u1), (v0, v1) = source.domain
+        gu, gv = np.meshgrid(np.linspace(u0, u1, DENSE), np.linspace(v0, v1, DENSE),
+                             indexing="ij")
+        exact = exact_offset(source, distance, gu.ravel(), gv.ravel())
+        error = pair.nearest_distances(result, exact, gu.ravel(), gv.ravel())
+        assert error.max() <= tolerance, (source.name, error.max())
+        assert result.meta["max_error"] <= tolerance
+        assert result.meta["flags"] == []
+    join = boundary.measure_join(results[0], results[1], boundary.find_common_boundary(a, b),
+                                 samples=500)
+    assert join.max_gap <= 1e-9 * size, join.max_gap
+    assert join.max_crease_deg <= 1e-4, join.max_crease_deg
+    assert results[0].meta["max_gap"] <= 1e-9 * size
+    assert results[0].meta["max_crease_deg"] <= 1e-4
+    return join
+
+
+@pytest.mark.parametrize("distance", [5.0, -5.0])
+def test_split_bspline_inward_and_outward(distance):
+    sources = split_pair()
+    results = pair.offset_entities(list(sources), distance, 0.1, 1.0)
+    check_result(sources, results, distance, 0.1)
+    assert results[0].meta["alpha"] == pytest.approx(-1.5, rel=1e-6)  # cut at 0.4 of [0, 1]
+
+
+@pytest.mark.parametrize("distance", [8.0, -8.0])
+def test_g1_not_c1_bezier_pair(distance):
+    sources = scaled_pair(2.0)
+    results = pair.offset_entities(list(sources), distance, 0.1, 1.0)
+    check_result(sources, results, distance, 0.1)
+    # the offsets are G1 but not C1 either: cross-boundary derivatives differ in length
+    a, b = results
+    t = np.linspace(0, 1, 7)
+    da = a.derivatives(np.ones_like(t), t, 1)[1, 0]
+    db = b.derivatives(np.zeros_like(t), t, 1)[1, 0]
+    assert np.max(np.abs(np.linalg.norm(db, axis=1) / np.linalg.norm(da, axis=1) - 1)) > 0.1
+
+
+@pytest.mark.parametrize("patches, distance", [((4, 5), 0.3), ((4, 5), -0.3), ((0, 4), 0.3)])
+def test_teapot_neighbours(patches, distance):
+    sources = teapot_pair(*patches)
+    results = pair.offset_entities(list(sources), distance, 0.01, 1.0)
+    check_result(sources, results, distance, 0.01)
+
+
+def test_bottle_paper_setting():
+    sources = models.bottle()
+    results = pair.offset_entities(sources, 5.0, 0.1, 1.0)
+    check_result(sources, results, 5.0, 0.1)
+    for result in results:  # the closed boundary: C1 across the seam v = 0 = 1 too
+        assert result.meta["closed_boundary"]
+        u = np.linspace(0, 1, 9)
+        start = result.derivatives(u, np.zeros_like(u), 1)
+        end = result.derivatives(u, np.ones_like(u), 1)
+        np.testing.assert_allclose(start[0, 0], end[0, 0], rtol=0, atol=1e-12 * 80)
+        np.testing.assert_allclose(start[0, 1], end[0, 1], rtol=0, atol=1e-9 * 80)
+
+
+# ---------------------------------------------------------------- refusals
+
+def test_cusping_distance_is_reported_with_its_region():
+    with pytest.raises(InputError, match=r"cusps on Body.*parameter box u in \[0\.\d+"):
+        pair.offset_entities(models.bottle(), -5.0, 0.1, 1.0)
+
+
+def test_refuses_other_input():
+    a, b = scaled_pair()
+    with pytest.raises(InputError, match="exactly two B-spline surfaces"):
+        pair.offset_entities([a], 1.0, 0.1)
+    with pytest.raises(InputError, match="does not take the option"):
+        pair.offset_entities([a, b], 1.0, 0.1, grid=(3, 3))
+    far = BSplineSurface(b.degree, b.knots, b.points + np.array([0, 0, 10.0]), name="Far")
+    with pytest.raises(InputError, match="do not touch"):
+        pair.offset_entities([a, far], 1.0, 0.1)
+    creased = b.points.copy()
+    creased[1, :, 2] += 10.0
+    bent = BSplineSurface(b.degree, b.knots, creased, name="Bent")
+    with pytest.raises(InputError, match="not G1 along their common boundary"):
+        pair.offset_entities([a, bent], 1.0, 0.1)
+
+
+# ---------------------------------------------------------------- the closed forms
+
+vectors = st.lists(st.floats(-10, 10), min_size=3, max_size=3).map(np.array)
+ratios = st.floats(0.2, 5.0)
+
+
+@settings(max_examples=40)
+@given(st.lists(vectors, min_size=8, max_size=8), ratios, ratios)
+def test_appendix_least_squares_reproduces_becker_eqs(points, mu, nu):
+    a, b, c, d, e, f, g, h = points
+    # Eq. 3.2
+    new_a, new_c = pair.becker_edge(a[None], b[None], c[None], np.array([mu]))
+    if np.dot(a - b, a - b) > 1e-6:
+        lam = (np.dot(a - b, a - b) + mu * np.dot(a - b, b - c)) / (
+            (1 + mu ** 2) * np.dot(a - b, a - b))
+        np.testing.assert_allclose(new_a[0], b + lam * (a - b), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(new_c[0] - b, mu * (b - new_a[0]), rtol=0, atol=1e-9)
+    # Eq. 3.4 (corner of four patches; i, h, j, k on C1 edges through the corner x)
+    x, i, hh = c, d, e
+    k, j = x + nu * (x - i), x + mu * (x - hh)
+    dd, ee, ff, gg = a, b, f, g
+    d_tilde = (dd + mu * ((1 + mu) * i - ee) + nu * ((1 + nu) * hh - gg)
+               + mu * nu * (mu * (1 + nu) * hh - (1 + mu) * k + ff)) / (1 + mu ** 2 + nu ** 2 + mu ** 2 * nu ** 2)
+    out = pair.becker_corner(dd[None], ee[None], ff[None], gg[None], hh[None], i[None], j[None],
+                             k[None], np.array([mu]), np.array([nu]))
+    np.testing.assert_allclose(out[0][0], d_tilde, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(out[1][0] - i, mu * (i - out[0][0]), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(out[3][0] - hh, nu * (hh - out[0][0]), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(out[2][0] - k, mu * (k - out[3][0]), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(out[2][0] - j, nu * (j - out[1][0]), rtol=0, atol=1e-9)
+    # Eq. 3.6
+    l_tilde = (a + mu * ((1 + mu) * b - c)) / (1 + mu ** 2)
+    new_l, new_n = pair.becker_side(a[None], b[None], c[None], np.array([mu]))
+    np.testing.assert_allclose(new_l[0], l_tilde, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(new_n[0] - b, mu * (b - new_l[0]), rtol=0, atol=1e-9)
+
+
+@settings(max_examples=40)
+@given(st.lists(vectors, min_size=8, max_size=8), st.floats(-4.0, -0.25), ratios, st.floats(-1, 1))
+def test_appendix_least_squares_reproduces_pair_eqs(points, alpha, nu, gamma):
+    p1, q1, r1, r2, r3, p2, q2, p3 = points
+    # Eq. 3.28 from the linear relation 3.27
+    p_tilde = (p1 + alpha * q1 + alpha * (alpha - 1) * r1 + alpha * gamma * (r3 - r2) / 3) / (1 + alpha ** 2)
+    moved_p, moved_q = pair.least_move_point(
+        [p1, q1], [1.0, alpha], [np.zeros(3), (1 - alpha) * r1 - gamma * (r3 - r2) / 3])
+    np.testing.assert_allclose(moved_p, p_tilde, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(moved_q, r1 - alpha * (r1 - p_tilde) - gamma * (r3 - r2) / 3,
+                               rtol=0, atol=1e-9)
+    # Eq. 3.30 from the system 3.29 (rows 1-3; unknowns P_1^2, Q_1^2, P_2^1, Q_2^1)
+    q1_next, p1_next = q1, p1
+    x = (p2 + alpha * q2 - nu * p1_next - alpha * nu * q1_next
+         + alpha * (alpha - 1) * (r2 - nu * r1) + nu * (nu + 1) * (1 + alpha ** 2) * p3) / (
+        1 + alpha ** 2 + nu ** 2 + alpha ** 2 * nu ** 2)
+    out = pair.least_move_point(
+        [p2, p1_next, q2, q1_next], [1.0, -nu, alpha, -alpha * nu],
+        [np.zeros(3), (1 + nu) * p3, (1 - alpha) * r2, alpha * (1 + nu) * p3 + (1 - alpha) * r1])
+    np.testing.assert_allclose(out[0], x, rtol=0, atol=1e-8)
+    # Eq. 3.19 and 3.25
+    w = r1 - p1
+    if np.dot(w, w) > 1e-6:
+        lam_v = 0.5 - np.dot(w, r3 + 2 * p1 - 3 * r2) / (6 * np.dot(w, w))
+        lam, _ = pair.least_move_scalar([r1, r2], [p1, p1 + (r3 - p1) / 3], [w, w])
+        assert lam == pytest.approx(lam_v, abs=1e-9)
+    v = p2 - q2
+    if np.dot(v, v) > 1e-6:
+        a3, b3 = r3 - p3, q1 - r3
+        lam_u = (np.dot(v, a3) - alpha * np.dot(v, b3)) / ((1 + alpha ** 2) * np.dot(v, v))
+        lam, _ = pair.least_move_scalar([p3, q1], [r3, r3], [-v, -alpha * v])
+        assert lam == pytest.approx(lam_u, abs=1e-9)
+
+
+def test_becker_nets_are_c1_b_splines():
+    """After Step 3 a random C0 net is C1: the B-spline with double knots (junction points
+    implied by their neighbours) is the same surface as the net with triple knots."""
+    rng = np.random.default_rng(5)
+    s_breaks, t_breaks = np.array([0, 0.3, 0.45, 1.0]), np.array([0, 0.5, 0.6, 0.8, 1.0])
+    net = rng.normal(size=(10, 13, 3))
+    pair.becker_c1(net, np.diff(s_breaks), np.diff(t_breaks), False)
+    c0 = pair.net_surface(net, s_breaks, t_breaks, 3)
+    c1 = pair.net_surface(net, s_breaks, t_breaks, 2)
+    u, v = rng.random(200), rng.random(200)
+    np.testing.assert_allclose(c1.evaluate(u, v), c0.evaluate(u, v), rtol=0, atol=1e-12)
+
+
+def test_pair_constraints_make_couples_g1():
+    """Section 3.3 on random nets (open boundary): the two nets share the boundary row and their
+    cross-boundary derivatives satisfy alpha D_a + D_b + gamma(t) D_t = 0, i.e. the normals
+    agree along the whole boundary, while both stay C1 along it."""
+    rng = np.random.default_rng(7)
+    t_breaks = np.array([0, 0.2, 0.45, 0.7, 0.85, 1.0])
+    base = np.stack(np.meshgrid(np.arange(4.0), np.arange(16.0), indexing="ij"), axis=2)
+    row = np.concatenate([base, np.zeros((4, 16, 1))], axis=2)
+    net_a = row * [-1, 1, 1] + rng.normal(scale=0.1, size=row.shape)
+    net_b = row * [1.5, 1, 1] + rng.normal(scale=0.1, size=row.shape)
+    net_b[0] = net_a[0]
+    s = np.array([0.0, 1.0])
+    for net in (net_a, net_b):
+        pair.becker_c1(net, np.diff(s), np.diff(t_breaks), False)
+    pair.pair_constraints(net_a, net_b, t_breaks, -1.4, False)
+    a = pair.net_surface(net_a, s, t_breaks, 2)
+    b = pair.net_surface(net_b, s, t_breaks, 2)
+    np.testing.assert_array_equal(net_a[0], net_b[0])
+    t = np.linspace(0, 1, 301)
+    na, _, _ = a.normals(np.zeros_like(t), t)
+    nb, _, _ = b.normals(np.zeros_like(t), t)
+    # a runs away from the boundary as s grows, like b: its normal is flipped
+    angle = np.degrees(np.arctan2(np.linalg.norm(np.cross(-na, nb), axis=1),
+                                  np.sum(-na * nb, axis=1)))
+    assert angle.max() <= 1e-9
