@@ -474,8 +474,9 @@ def trim(base, approx, distance, tolerance=None):
     """The valid pieces of the offset approximation `approx` of the planar curve `base`.
 
     distance: the offset distance d (a number, or a ScalarSpline / callable d(t) for a
-    variable distance), tolerance: a length (default 1e-6 of the curve's size): an arc is
-    purged when it comes closer than |d| - tolerance to the base curve. Returns a list of
+    variable distance), tolerance: a length (default: the largest of approx.meta's
+    "tolerance" and "max_error" and 1e-6 of the curve's size): an arc is purged when it
+    comes closer than |d(t)| - tolerance to the base curve. Returns a list of
     BSplineCurves with meta["trimmed"] = {local_loops, intersections [t1, t2, sign of
     T(t1) . N_o(t2) * sign(d)], cuts, removed, intervals, shifts, closed}; a curve with
     nothing to trim comes back as one piece equal to approx.
@@ -491,7 +492,10 @@ def trim(base, approx, distance, tolerance=None):
     base2, approx2 = to_plane(base, origin, e1, e2), to_plane(approx, origin, e1, e2)
     distance_of = distance_function(distance)
     scale = max(float(np.linalg.norm(np.ptp(approx2.points, axis=0))), 1e-300)
-    tolerance = default_tolerance(approx2) if tolerance is None else float(tolerance)
+    if tolerance is None:  # the approximation's own accuracy, when its maker recorded it
+        tolerance = max([default_tolerance(approx2)] + [float(approx.meta[key]) for key in
+                        ("tolerance", "max_error") if key in approx.meta])
+    tolerance = float(tolerance)
     a, b = base.domain
     regions = negative_regions(tau_spline(base2, approx2))  # Sec. 4: local loops
     breaks = np.unique(np.concatenate([[a, b], [x for r in regions for x in r],
