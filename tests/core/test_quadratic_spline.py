@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import quadratic_spline as qs
+from offset_inspector.core import differential, quadratic_spline as qs
 from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 
@@ -187,21 +187,29 @@ def test_triangles_are_numbered_cell_by_cell_u_fastest_counter_clockwise():
 @settings(max_examples=15, deadline=None)
 @given(st.integers(0, 2 ** 32 - 1))
 def test_closest_parameters_find_the_foot_of_a_normal_offset(seed):
+    """A point p = S(u, v) + h N(u, v), h well below the radius of curvature there, projects
+    back to its foot (distance |h|), or to a nearer point where the surface curves back
+    (rarely, on random rational surfaces); either way a stationary point of the distance."""
     rng = np.random.default_rng(seed)
     surface = random_surface(rng, (3, 3), rational=bool(rng.integers(2)), extra=2)
-    u, v = rng.uniform(0.2, 0.8, (2, 30))
-    ders = surface.derivatives(u, v, 2)
+    u, v = rng.uniform(0.2, 0.8, (2, 40))
     normals, degenerate = surface.normals(u, v)[:2]
-    k = np.abs(np.linalg.norm(ders[2, 0], axis=1)) + np.linalg.norm(ders[0, 2], axis=1)
-    # a small enough height: below the radius of curvature scale and the patch size
-    scale = np.minimum(np.linalg.norm(ders[1, 0], axis=1), np.linalg.norm(ders[0, 1], axis=1))
-    height = 1e-3 * scale ** 2 / (k + 1e-12) * rng.uniform(-1, 1, 30)
-    points = ders[0, 0] + height[:, None] * normals
-    guess = np.column_stack([u, v]) + rng.uniform(-1e-3, 1e-3, (30, 2))
-    params = qs.closest_parameters(surface, points, guess)
-    found = np.linalg.norm(surface.evaluate(params[:, 0], params[:, 1]) - points, axis=1)
+    _, _, kmin, kmax = differential.curvatures(surface.derivatives(u, v, 2))
+    height = 0.01 / (np.maximum(np.abs(kmin), np.abs(kmax)) + 1e-9) * rng.uniform(-1, 1, 40)
     ok = ~degenerate
-    assert np.all(np.abs(found - np.abs(height))[ok] <= 1e-9 * (np.abs(height[ok]) + 1e-6 * scale[ok]))
+    points = surface.evaluate(u, v)[ok] + height[ok, None] * normals[ok]
+    guess = np.column_stack([u, v])[ok] + rng.uniform(-1e-3, 1e-3, (ok.sum(), 2))
+    params = qs.closest_parameters(surface, points, guess)
+    ders = surface.derivatives(params[:, 0], params[:, 1], 1)
+    diff = ders[0, 0] - points
+    found = np.linalg.norm(diff, axis=1)
+    depth = np.abs(height[ok])
+    assert np.all(found <= depth * (1 + 1e-9) + 1e-15)
+    assert np.mean(np.abs(found - depth) <= 1e-9 * depth) >= 0.9
+    size = np.abs(surface.points).max()  # rounding: distances tie near the foot
+    for tangent in (ders[1, 0], ders[0, 1]):
+        assert np.all(np.abs((diff * tangent).sum(1))
+                      <= 1e-8 * np.linalg.norm(tangent, axis=1) * size)
 
 
 # ---------------------------------------------------------------- Example 3 (Bastl Section 5)
