@@ -25,7 +25,7 @@ test: $(STAMP)
 	$(PY) -m pytest
 
 bench: $(STAMP)
-	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-bench.txt || echo "bench: OpenCASCADE (cadquery-ocp) not installed"
+	$(PY) -m pip install --quiet --disable-pip-version-check -r bench/requirements-bench.txt || echo "bench: OpenCASCADE (cadquery-ocp) not installed"
 	$(PY) bench/run.py
 
 build: $(STAMP)
