@@ -176,6 +176,16 @@ def test_example2_offset_is_exact_and_complete(distance):
 
 # ------------------------------------------------------------------ subdivision, others
 
+def test_crossing_parabolic_line_subdivides_and_stays_exact():
+    patch = crossing_patch()
+    lines = eo.parabolic_lines(eo.parabolic_polynomial(eo.power_coefficients(patch)))
+    assert len(lines) == 1 and len(eo.subdivide_along_parabolic_lines(lines)) >= 2
+    pieces = eo.offset_patch(patch, 0.2)
+    assert len({p.meta["subpatch"] for p in pieces}) >= 2
+    assert_exact(patch, pieces, 0.2)
+    assert_covers(patch, pieces, 0.2)
+
+
 def test_random_patch_offset_is_exact_and_complete():
     rng = np.random.default_rng(7)
     points = np.array([[1, 0, 0], [0.5, 0.5, 0], [0, 1, 0], [0.5, 0, 0], [0, 0.5, 0],
