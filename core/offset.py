@@ -9,6 +9,10 @@ operator both come through here.
 Options (each method takes the ones it understands and refuses unknown ones):
   fit="polygon"|"interpolate", trim=True, distance_field=<ScalarSpline>, angle_tolerance=deg,
   grid=(m, n), progress=callable(fraction, message) or None.
+  distance_field is ONE exchange.ScalarSpline on the entities' (shared) domain, used for every
+  entity given; a caller with a field per entity (the offset operator's ramps and radius
+  fields, bridge/distance_fields.py: a dict entity name -> field) calls offset() once per
+  entity with that entity's field.
 """
 import importlib
 import math

@@ -4,11 +4,16 @@ The exact data stored on the selected objects (Convert / Import) is offset; each
 a new mesh object with its exact data, named after its source, next to it; the sources are
 never changed. The figures the method measured (certified bound, gap, crease) are reported and
 shown in the panel.
+
+Variable distance (Elber & Cohen Sec. 3): `distance_source` RAMP_U / RAMP_V runs the distance
+linearly from `distance` to `distance_end` along u / v of each surface, RADIUS multiplies
+`distance` by the control points' radii (bridge/distance_fields.py). Each entity gets its own
+field, so the method is called once per entity then.
 """
 import bpy
 from bpy.props import EnumProperty, FloatProperty
 
-from ..bridge import entity_objects, nurbs_read
+from ..bridge import distance_fields, entity_objects, nurbs_read
 from ..core import offset
 from ..core.errors import InputError
 from .common import ObjectModeOnly, Progress
@@ -21,6 +26,14 @@ METHOD_ITEMS = (
     ('FAROUKI', "Farouki", "Baseline: Farouki's offset approximation"),
     ('HOSCHEK', "Hoschek", "Baseline: Hoschek's least-squares offset approximation"),
     ('INDEPENDENT', "Independent", "Baseline: each surface offset on its own, gaps and creases allowed"),
+)
+
+DISTANCE_SOURCE_ITEMS = (
+    ('CONSTANT', "Constant", "The same distance everywhere"),
+    ('RAMP_U', "Ramp along U", "From Distance at the start of u to Distance End at its end"),
+    ('RAMP_V', "Ramp along V", "From Distance at the start of v to Distance End at its end"),
+    ('RADIUS', "Point Radius", "Distance times each control point's radius (scale the radii "
+                               "in Edit Mode with Alt+S)"),
 )
 
 
@@ -45,6 +58,12 @@ class OFFSET_INSPECTOR_OT_offset(ObjectModeOnly, bpy.types.Operator):
                             description="Signed offset distance along S_u x S_v (world units)")
     tolerance: FloatProperty(name="Tolerance", default=1e-3, min=1e-9, precision=6,
                              description="Largest allowed distance from the exact offset")
+    distance_source: EnumProperty(name="Distance Source", items=DISTANCE_SOURCE_ITEMS,
+                                  default='CONSTANT',
+                                  description="Constant distance, or one varying over the surface")
+    distance_end: FloatProperty(name="Distance End", default=2.0, unit='LENGTH',
+                                description="Distance at the far end of a ramp (Distance is "
+                                            "the near end)")
 
     def execute(self, context):
         try:
@@ -52,10 +71,8 @@ class OFFSET_INSPECTOR_OT_offset(ObjectModeOnly, bpy.types.Operator):
             if not sources:
                 raise InputError("select surfaces converted with Convert NURBS (or imported)"
                                  " first: the selection carries no exact spline data")
-            entities = [entity for _, group in sources for entity in group]
             with Progress(context) as progress:
-                results = offset.offset(entities, self.method.lower(), self.distance,
-                                        self.tolerance, progress=progress.update)
+                results = self.offset_sources(sources, progress.update)
             plans = [(r, entity_objects.builder(r, exact_nurbs=False)) for r in results]
         except InputError as err:
             self.report({'ERROR'}, str(err))
@@ -66,3 +83,29 @@ class OFFSET_INSPECTOR_OT_offset(ObjectModeOnly, bpy.types.Operator):
         context.scene.offset_inspector.last_result = summary
         self.report({'INFO'}, f"{len(created)} offset object(s): {summary}")
         return {'FINISHED'}
+
+    def distance_field(self, obj, entity):
+        """The ScalarSpline for `distance_source` on this entity (None: constant)."""
+        if self.distance_source == 'CONSTANT':
+            return None
+        if self.distance_source == 'RADIUS':
+            return distance_fields.from_radius(obj, entity, self.distance)
+        direction = self.distance_source[-1]  # RAMP_U / RAMP_V
+        return distance_fields.ramp(entity, direction, self.distance, self.distance_end)
+
+    def offset_sources(self, sources, progress):
+        """core.offset.offset on every entity: all at once with a constant distance, one
+        entity at a time with its own distance field otherwise."""
+        method = self.method.lower()
+        entities = [(obj, entity) for obj, group in sources for entity in group]
+        if self.distance_source == 'CONSTANT':
+            return offset.offset([e for _, e in entities], method, self.distance,
+                                 self.tolerance, progress=progress)
+        results = []
+        for index, (obj, entity) in enumerate(entities):
+            def part(fraction, message=None, index=index):
+                progress((index + fraction) / len(entities), message)
+            results += offset.offset([entity], method, self.distance, self.tolerance,
+                                     distance_field=self.distance_field(obj, entity),
+                                     progress=part)
+        return results
