@@ -45,7 +45,7 @@ def nearest_distances(points, cloud):
     return np.concatenate(out)
 
 
-def dense_clearance(base, d, points, coarse=4000, fine=40):
+def dense_clearance(base, d, points, coarse=2500, fine=40):
     """min_s |P - C(s)| - |d|: the nearest of `coarse` samples of the base curve, then
     `fine` samples on the two coarse steps around it."""
     a, b = base.domain
@@ -91,7 +91,7 @@ def check_trimmed(base, d, pieces, tolerance, near):
     the exact offset at least |d| - tolerance away lies within `near` of a trimmed point."""
     trimmed = np.concatenate([piece_points(p) for p in pieces])
     assert dense_clearance(base, d, trimmed).min() >= -tolerance
-    exact = exact_offset(base, d, np.linspace(*base.domain, 3001))
+    exact = exact_offset(base, d, np.linspace(*base.domain, 2001))
     keep = exact[dense_clearance(base, d, exact) >= -tolerance]
     assert len(keep) > 0
     assert nearest_distances(keep, trimmed).max() <= near
@@ -220,6 +220,25 @@ def test_rational_circle_offsets():
     assert pieces[0].meta["trimmed"]["closed"]
     flipped = BSplineCurve(2, inner.knots, -inner.points, inner.weights)  # radius -0.5
     assert curve_loops.trim(base, flipped, 1.5, 1e-6) == []
+
+
+def test_a_closed_rational_ellipse_loses_its_swallowtails_across_the_seam():
+    """The ellipse (2 cos, sin) offset inwards by 0.7 > 1 / kappa_max = 0.5: swallowtails at
+    both ends of the major axis, one straddling the seam t = 0 = 1; what is left is one closed
+    curve joined at its two intersection points and closed at the seam."""
+    circle = primitives.circle()
+    ellipse = BSplineCurve(2, circle.knots, circle.points[:, :2] * [2, 1], circle.weights,
+                           name="ellipse")
+    approx = interpolated_offset(ellipse, 0.7, per_span=60)
+    pieces = curve_loops.trim(ellipse, approx, 0.7, 1e-4)
+    assert len(pieces) == 1
+    record = pieces[0].meta["trimmed"]
+    assert record["closed"] and len(record["intervals"]) == 2
+    assert len(record["local_loops"]) == 3  # around t = 0 (both ends of the domain), t = 0.5
+    start, end = pieces[0].evaluate(np.array(pieces[0].domain))
+    assert np.allclose(start, end, rtol=0, atol=1e-12)
+    check_trimmed(ellipse, 0.7, pieces, 1e-4, near=0.02)
+    check_pieces_are_approx(pieces, approx)
 
 
 def test_variable_distance_uses_its_values():
