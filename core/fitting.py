@@ -1,0 +1,209 @@
+"""Fitting bicubic patches to the exact offset O = S + d N, and measuring how far a fit is from it.
+
+The tools the offset approximations share (Satoh et al. Sec. 2 baselines, Sec. 3.2 Step 1-2):
+- the exact offset and its derivatives up to the twist O_uv (corner data of Hermite patches),
+- cubic Bernstein bases, Hermite patches from corner data (Farouki), Hoschek's boundary cubic
+  (end points and end tangent directions fixed, least squares on samples), least-squares inner
+  control points of a bicubic Bezier patch with fixed boundary rows (NURBS Book Sec. 9.4),
+- C0 patch nets (patch (i, j) = net[3i:3i+4, 3j:3j+4]) as one bicubic B-spline,
+- the distance from points to a surface by Newton nearest points (the paper's profile error).
+Every function works on whole batches (all patches, all samples) at once.
+"""
+import numpy as np
+
+from .bspline import BSplineSurface
+from .differential import cross, norm
+
+NEWTON_STEPS = 12
+DEGENERATE_NUDGE = 1e-5   # a corner on a collapsed edge is evaluated this fraction inside
+
+
+def _dot(a, b):
+    return np.einsum("...i,...i->...", a, b)
+
+
+# ---------------------------------------------------------------- the exact offset
+
+def offset_points(surface, distance, u, v):
+    """O = S + d N at scattered (u, v), with the limit normal on collapsed edges."""
+    normals, _, ders = surface.normals(u, v)
+    return ders[0, 0] + distance * normals
+
+
+def offset_derivatives(surface, distance, u, v):
+    """(O, O_u, O_v, O_uv) of the exact offset at scattered (u, v).
+
+    n = S_u x S_v, N = n / |n|; n_u = S_uu x S_v + S_u x S_uv, n_v = S_uv x S_v + S_u x S_vv,
+    n_uv = S_uuv x S_v + S_uu x S_vv + S_u x S_uvv; N_u = (n_u - N (N.n_u)) / |n| and
+    N_uv = [n_uv - N_v (N.n_u) - N (N_v.n_u + N.n_uv)] / |n| - N_u (N.n_v) / |n| (the
+    derivative of N_u along v). Where |n| vanishes (a pole) the data are taken a step
+    DEGENERATE_NUDGE of the domain inside (Farouki's method needs a non-degenerate offset).
+    """
+    u, v = np.array(u, dtype=float), np.array(v, dtype=float)
+    ders = surface.derivatives(u, v, 3)
+    n = cross(ders[1, 0], ders[0, 1])
+    length = norm(n)
+    scale = _dot(ders[1, 0], ders[1, 0]).max(initial=0.0) + _dot(ders[0, 1], ders[0, 1]).max(
+        initial=0.0)
+    bad = length <= 1e-10 * max(scale, 1e-300)
+    if np.any(bad):
+        (u0, u1), (v0, v1) = surface.domain
+        u[bad] += np.where(u[bad] < 0.5 * (u0 + u1), 1, -1) * DEGENERATE_NUDGE * (u1 - u0)
+        v[bad] += np.where(v[bad] < 0.5 * (v0 + v1), 1, -1) * DEGENERATE_NUDGE * (v1 - v0)
+        ders = surface.derivatives(u, v, 3)
+        n = cross(ders[1, 0], ders[0, 1])
+        length = norm(n)
+    su, sv, suu, suv, svv = ders[1, 0], ders[0, 1], ders[2, 0], ders[1, 1], ders[0, 2]
+    unit = n / length[:, None]
+    n_u = cross(suu, sv) + cross(su, suv)
+    n_v = cross(suv, sv) + cross(su, svv)
+    n_uv = cross(ders[2, 1], sv) + cross(suu, svv) + cross(su, ders[1, 2])
+    inv = 1.0 / length[:, None]
+    unit_u = (n_u - unit * _dot(unit, n_u)[:, None]) * inv
+    unit_v = (n_v - unit * _dot(unit, n_v)[:, None]) * inv
+    unit_uv = ((n_uv - unit_v * _dot(unit, n_u)[:, None]
+                - unit * (_dot(unit_v, n_u) + _dot(unit, n_uv))[:, None]) * inv
+               - unit_u * (_dot(unit, n_v)[:, None] * inv))
+    return (ders[0, 0] + distance * unit, su + distance * unit_u, sv + distance * unit_v,
+            suv + distance * unit_uv)
+
+
+# ---------------------------------------------------------------- Bezier fitting
+
+def bernstein(t, nderiv=0):
+    """Cubic Bernstein polynomials and derivatives at t: (nderiv + 1, m, 4)."""
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    s = 1.0 - t
+    out = [np.stack([s ** 3, 3 * t * s ** 2, 3 * t ** 2 * s, t ** 3], axis=1)]
+    if nderiv >= 1:
+        out.append(np.stack([-3 * s ** 2, 3 * s ** 2 - 6 * t * s, 6 * t * s - 3 * t ** 2,
+                             3 * t ** 2], axis=1))
+    if nderiv >= 2:
+        out.append(np.stack([6 * s, -12 * s + 6 * t, 6 * s - 12 * t, 6 * t], axis=1))
+    return np.stack(out)
+
+
+def hermite_nets(corner, du, dv):
+    """Bezier control points of bicubic Hermite patches (Farouki 1986): corner = (O, O_u, O_v,
+    O_uv) on a grid of nodes (mu + 1, mv + 1, 3) each, du (mu,), dv (mv,) the cell sizes.
+
+    P_10 = O + O_u du / 3, P_01 = O + O_v dv / 3, P_11 = O + (O_u du + O_v dv) / 3
+    + O_uv du dv / 9, and the mirror images at the other corners. Returns the C0 net
+    (3 mu + 1, 3 mv + 1, 3) holding every patch; neighbours share their corner data, so they
+    join C1 (their edge curves and cross derivatives are built from the same Hermite data).
+    """
+    o, ou, ov, ouv = corner
+    mu, mv = len(du), len(dv)
+    net = np.zeros((3 * mu + 1, 3 * mv + 1, 3))
+    a = (np.asarray(du, dtype=float) / 3.0)[:, None, None]
+    b = (np.asarray(dv, dtype=float) / 3.0)[None, :, None]
+
+    def every_third(start, count):
+        return slice(start, start + 3 * count, 3)
+    # each patch corner: (net offset, node slice, sign into the patch) per direction
+    for cu, iu, su in ((0, slice(0, mu), 1), (3, slice(1, mu + 1), -1)):
+        for cv, iv, sv in ((0, slice(0, mv), 1), (3, slice(1, mv + 1), -1)):
+            step_u, step_v = su * a * ou[iu, iv], sv * b * ov[iu, iv]
+            rows, cols = every_third(cu, mu), every_third(cv, mv)
+            rows_in, cols_in = every_third(cu + su, mu), every_third(cv + sv, mv)
+            net[rows, cols] = o[iu, iv]
+            net[rows_in, cols] = o[iu, iv] + step_u
+            net[rows, cols_in] = o[iu, iv] + step_v
+            net[rows_in, cols_in] = o[iu, iv] + step_u + step_v + su * sv * a * b * ouv[iu, iv]
+    return net
+
+
+def end_tangent_cubics(t, points, p0, p3, d0, d3):
+    """Hoschek's boundary cubics: control points (k, 4, 3) of cubics through p0 and p3 (k, 3)
+    with P1 = p0 + alpha d0, P2 = p3 - beta d3 (the end tangent directions kept), alpha and beta
+    by least squares on `points` (k, m, 3) at the local parameters t (m,) in [0, 1]."""
+    basis = bernstein(t)[0]                                     # (m, 4)
+    rhs = points - (basis[:, 0, None] + basis[:, 1, None]) * p0[:, None] \
+        - (basis[:, 2, None] + basis[:, 3, None]) * p3[:, None]  # (k, m, 3)
+    col_a = basis[None, :, 1, None] * d0[:, None]               # (k, m, 3)
+    col_b = -basis[None, :, 2, None] * d3[:, None]
+    gram = np.stack([np.stack([_dot(col_a, col_a).sum(1), _dot(col_a, col_b).sum(1)], -1),
+                     np.stack([_dot(col_b, col_a).sum(1), _dot(col_b, col_b).sum(1)], -1)], -2)
+    right = np.stack([_dot(col_a, rhs).sum(1), _dot(col_b, rhs).sum(1)], -1)
+    gram = gram + 1e-14 * np.trace(gram, axis1=1, axis2=2)[:, None, None] * np.eye(2) + 1e-300
+    alpha, beta = np.linalg.solve(gram, right[..., None])[..., 0].T
+    return np.stack([p0, p0 + alpha[:, None] * d0, p3 - beta[:, None] * d3, p3], axis=1)
+
+
+def inner_points(nets, su, sv, points):
+    """Least-squares inner control points P_11, P_12, P_21, P_22 of bicubic Bezier patches whose
+    boundary rows are fixed: nets (k, 4, 4, 3), samples at local (su[i], sv[i]) in [0, 1]^2
+    (the same for every patch), points (k, m, 3). Returns the nets with the inner points set.
+
+    Minimises sum |sum_ab B_a(su) B_b(sv) P_ab - X|^2 over the free points (NURBS Book Sec. 9.4):
+    one design matrix, all patches as right-hand sides."""
+    design = np.einsum("ma,mb->mab", bernstein(su)[0], bernstein(sv)[0]).reshape(len(su), 16)
+    free = np.zeros((4, 4), dtype=bool)
+    free[1:3, 1:3] = True
+    free = free.ravel()
+    fixed_part = np.einsum("mf,kfc->kmc", design[:, ~free], nets.reshape(len(nets), 16, 3)[:, ~free])
+    rhs = np.moveaxis(points - fixed_part, 0, 1).reshape(len(su), -1)  # (m, k * 3)
+    solution, *_ = np.linalg.lstsq(design[:, free], rhs, rcond=None)
+    out = nets.reshape(len(nets), 16, 3).copy()
+    out[:, free] = np.moveaxis(solution.reshape(4, len(nets), 3), 1, 0)
+    return out.reshape(nets.shape)
+
+
+def patch_view(net, mu, mv):
+    """The (mu, mv, 4, 4, 3) patches of a C0 net, as a copy."""
+    idx_u = 3 * np.arange(mu)[:, None] + np.arange(4)
+    idx_v = 3 * np.arange(mv)[:, None] + np.arange(4)
+    return net[idx_u[:, None, :, None], idx_v[None, :, None, :]]
+
+
+def net_surface(net, breaks_u, breaks_v, name, meta=None):
+    """The C0 patch net as one bicubic B-spline: interior breaks of multiplicity 3 (the shared
+    rows of neighbouring patches are one row of the net)."""
+    def knots(breaks):
+        return np.r_[[breaks[0]] * 4, np.repeat(np.asarray(breaks[1:-1], dtype=float), 3),
+                     [breaks[-1]] * 4]
+    return BSplineSurface((3, 3), (knots(breaks_u), knots(breaks_v)), net, name=name, meta=meta)
+
+
+# ---------------------------------------------------------------- distances
+
+def nearest_distances(surface, points, u, v):
+    """Distance from each point to the surface and the foot parameters: Newton's method on
+    (F - p).F_u = (F - p).F_v = 0 from (u, v), Gauss-Newton where the Hessian is not positive
+    definite, clamped to the domain; the smallest distance met is kept."""
+    (u0, u1), (v0, v1) = surface.domain
+    u, v = np.array(u, dtype=float), np.array(v, dtype=float)
+    best = np.full(len(points), np.inf)
+    best_u, best_v = u.copy(), v.copy()
+    for step in range(NEWTON_STEPS + 1):
+        ders = surface.derivatives(u, v, 2)
+        r = ders[0, 0] - points
+        dist = norm(r)
+        better = dist < best
+        best, best_u[better], best_v[better] = np.minimum(best, dist), u[better], v[better]
+        if step == NEWTON_STEPS:
+            break
+        fu, fv = ders[1, 0], ders[0, 1]
+        gu, gv = _dot(fu, r), _dot(fv, r)
+        guu, guv, gvv = _dot(fu, fu), _dot(fu, fv), _dot(fv, fv)
+        huu, huv, hvv = guu + _dot(ders[2, 0], r), guv + _dot(ders[1, 1], r), gvv + _dot(ders[0, 2], r)
+        pd = (huu > 0) & (huu * hvv - huv * huv > 0)
+        huu, huv, hvv = np.where(pd, huu, guu), np.where(pd, huv, guv), np.where(pd, hvv, gvv)
+        det = huu * hvv - huv * huv
+        det = np.where(np.abs(det) > 1e-300, det, 1e-300)
+        u = np.clip(u - (hvv * gu - huv * gv) / det, u0, u1)
+        v = np.clip(v - (huu * gv - huv * gu) / det, v0, v1)
+    return best, best_u, best_v
+
+
+def offset_error(result, source, distance, grid=61):
+    """The largest distance from the exact offset of `source` (on a grid x grid parameter grid
+    with every knot of the result) to the `result` surface, by Newton nearest points started
+    at the same parameters (the result lives on the source's domain)."""
+    (u0, u1), (v0, v1) = source.domain
+    u = np.unique(np.r_[np.linspace(u0, u1, grid), np.clip(result.knots[0], u0, u1)])
+    v = np.unique(np.r_[np.linspace(v0, v1, grid), np.clip(result.knots[1], v0, v1)])
+    uu, vv = (a.ravel() for a in np.meshgrid(u, v, indexing="ij"))
+    exact = offset_points(source, distance, uu, vv)
+    dist, _, _ = nearest_distances(result, exact, uu, vv)
+    return float(dist.max())

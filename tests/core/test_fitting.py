@@ -1,0 +1,129 @@
+"""Fitting tools for offset approximations (core/fitting.py): exact offset data, Hermite and
+least-squares bicubic patches, Newton distances."""
+import numpy as np
+from hypothesis import given, settings, strategies as st
+
+from offset_inspector.core import bezier, fitting, primitives
+from offset_inspector.core.bpt import bezier_knots
+from offset_inspector.core.bspline import BSplineSurface
+
+from ..support import random_surface
+
+RADIUS, DISTANCE = 2.0, 0.75
+
+
+def random_patch(rng):
+    grid = np.stack(np.meshgrid(np.arange(4.0), np.arange(4.0), indexing="ij"), -1)
+    return np.concatenate([grid, np.zeros((4, 4, 1))], -1) + 0.4 * rng.normal(size=(4, 4, 3))
+
+
+def test_offset_derivatives_of_a_sphere_are_the_scaled_sphere_derivatives():
+    # the offset of a sphere about the origin is the sphere scaled by (R + d) / R: its
+    # derivatives, twist included, are the sphere's scaled alike
+    sphere = primitives.sphere(RADIUS)
+    rng = np.random.default_rng(1)
+    u, v = rng.uniform(0.05, 0.95, 200), rng.uniform(0, 1, 200)
+    o, ou, ov, ouv = fitting.offset_derivatives(sphere, DISTANCE, u, v)
+    ders = sphere.derivatives(u, v, 2)
+    scale = (RADIUS + DISTANCE) / RADIUS
+    for got, want in ((o, ders[0, 0]), (ou, ders[1, 0]), (ov, ders[0, 1]), (ouv, ders[1, 1])):
+        np.testing.assert_allclose(got, scale * want, rtol=0, atol=1e-11)
+    np.testing.assert_allclose(fitting.offset_points(sphere, DISTANCE, u, v), o, rtol=0, atol=1e-12)
+
+
+@settings(max_examples=15)
+@given(st.integers(0, 2**32 - 1))
+def test_offset_twist_matches_central_differences(seed):
+    rng = np.random.default_rng(seed)
+    surface = random_surface(rng, (3, 3), rational=bool(seed % 2))
+    u, v = rng.uniform(0.2, 0.8, 20), rng.uniform(0.2, 0.8, 20)
+    o, ou, ov, ouv = fitting.offset_derivatives(surface, 0.1, u, v)
+    h = 1e-5
+    def o_u(du, dv):
+        return fitting.offset_derivatives(surface, 0.1, u + du, v + dv)[1]
+    numeric = (o_u(0, h) - o_u(0, -h)) / (2 * h)
+    scale = np.abs(ouv).max() + np.abs(ou).max()
+    ok = np.linalg.norm(numeric - ouv, axis=1) <= 1e-5 * scale
+    assert ok.mean() > 0.9  # a random surface may have a near-singular normal at a point
+
+
+@settings(max_examples=20)
+@given(st.integers(0, 2**32 - 1))
+def test_hermite_patches_of_a_bicubic_reproduce_it(seed):
+    # bicubic Hermite interpolation is exact for bicubics: corner data of S itself (d = 0)
+    rng = np.random.default_rng(seed)
+    points = random_patch(rng)
+    source = BSplineSurface((3, 3), (bezier_knots(3), bezier_knots(3)), points)
+    bu, bv = np.sort(np.r_[0, rng.uniform(0, 1, 2), 1]), np.sort(np.r_[0, rng.uniform(0, 1, 1), 1])
+    uu, vv = (a.ravel() for a in np.meshgrid(bu, bv, indexing="ij"))
+    corner = tuple(d.reshape(len(bu), len(bv), 3)
+                   for d in fitting.offset_derivatives(source, 0.0, uu, vv))
+    # d = 0: the offset data are the surface's own (O = S, O_u = S_u, ...)
+    net = fitting.hermite_nets(corner, np.diff(bu), np.diff(bv))
+    result = fitting.net_surface(net, bu, bv, "hermite")
+    u, v = rng.uniform(0, 1, 100), rng.uniform(0, 1, 100)
+    np.testing.assert_allclose(result.evaluate(u, v), source.evaluate(u, v), rtol=0, atol=1e-12)
+
+
+def test_end_tangent_cubics_reproduce_cubics_from_their_samples():
+    rng = np.random.default_rng(2)
+    curves = rng.normal(size=(5, 4, 3))
+    t = np.linspace(0.1, 0.9, 7)
+    samples = np.stack([bezier.evaluate(c, t) for c in curves])
+    # the end tangent directions, scaled arbitrarily: only their direction is kept
+    d0 = (curves[:, 1] - curves[:, 0]) * rng.uniform(0.5, 2, (5, 1))
+    d3 = (curves[:, 3] - curves[:, 2]) * rng.uniform(0.5, 2, (5, 1))
+    fitted = fitting.end_tangent_cubics(t, samples, curves[:, 0], curves[:, 3], d0, d3)
+    np.testing.assert_allclose(fitted, curves, rtol=0, atol=1e-10)
+
+
+def test_inner_points_reproduce_a_patch_from_its_boundary_and_samples():
+    rng = np.random.default_rng(3)
+    patches = np.stack([random_patch(rng) for _ in range(4)])
+    su, sv = (a.ravel() for a in np.meshgrid(np.linspace(0.1, 0.9, 5), np.linspace(0.1, 0.9, 5),
+                                             indexing="ij"))
+    points = np.stack([bezier.evaluate_patch(p, su, sv) for p in patches])
+    scrambled = patches.copy()
+    scrambled[:, 1:3, 1:3] += rng.normal(size=(4, 2, 2, 3))
+    np.testing.assert_allclose(fitting.inner_points(scrambled, su, sv, points), patches,
+                               rtol=0, atol=1e-10)
+
+
+def test_patch_view_and_net_surface_agree_with_each_patch():
+    rng = np.random.default_rng(4)
+    net = rng.normal(size=(7, 10, 3))
+    bu, bv = np.array([0.0, 0.3, 1.0]), np.array([0.0, 0.5, 0.6, 1.0])
+    surface = fitting.net_surface(net, bu, bv, "net")
+    patches = fitting.patch_view(net, 2, 3)
+    s, t = rng.uniform(0, 1, 30), rng.uniform(0, 1, 30)
+    for i in range(2):
+        for j in range(3):
+            u, v = bu[i] + s * (bu[i + 1] - bu[i]), bv[j] + t * (bv[j + 1] - bv[j])
+            np.testing.assert_allclose(surface.evaluate(u, v),
+                                       bezier.evaluate_patch(patches[i, j], s, t),
+                                       rtol=0, atol=1e-12)
+
+
+def test_newton_distances_to_a_sphere_are_exact():
+    sphere = primitives.sphere(RADIUS)
+    rng = np.random.default_rng(5)
+    u, v = rng.uniform(0.05, 0.95, 300), rng.uniform(0, 1, 300)
+    lift = rng.uniform(-0.5, 0.5, 300)
+    normals, _, ders = sphere.normals(u, v)
+    points = ders[0, 0] + lift[:, None] * normals
+    # start a little away from the foot point: Newton finds it
+    dist, fu, fv = fitting.nearest_distances(sphere, points, np.clip(u + 0.02, 0, 1),
+                                             np.clip(v - 0.02, 0, 1))
+    np.testing.assert_allclose(dist, np.abs(lift), rtol=0, atol=1e-10)
+    # the foot point to the square root of the distance's accuracy (a minimum is flat)
+    np.testing.assert_allclose(sphere.evaluate(fu, fv) + lift[:, None] * normals, points,
+                               rtol=0, atol=1e-7)
+
+
+def test_offset_error_of_the_exact_sphere_offset_is_zero_and_of_the_sphere_d():
+    sphere = primitives.sphere(RADIUS)
+    grown = BSplineSurface(sphere.degree, sphere.knots,
+                           sphere.points * (RADIUS + DISTANCE) / RADIUS, sphere.weights)
+    assert fitting.offset_error(grown, sphere, DISTANCE, grid=31) < 1e-10
+    np.testing.assert_allclose(fitting.offset_error(sphere, sphere, DISTANCE, grid=31),
+                               DISTANCE, rtol=1e-9)
