@@ -138,3 +138,27 @@ def test_the_operator_offsets_by_the_points_radii(bpy):
                                            tolerance=1e-3) == {'FINISHED'}
     offset, u, v, gap = offset_gap(bpy, source, entity)
     assert np.abs(gap - field.evaluate(u, v)).max() <= offset.meta["certified_bound"] + 1e-9
+
+
+def test_a_curve_object_gets_its_radius_field_and_offset(bpy):
+    """A NURBS curve (CURVE object, planar in xy): the field of its radii, and the operator
+    offsetting it with them (Elber, then the curve's loops trimmed)."""
+    from offset_inspector.bridge import distance_fields, nurbs_read
+
+    bpy.ops.curve.primitive_nurbs_curve_add()
+    source = bpy.context.object
+    spline = source.data.splines[0]
+    radii = np.linspace(0.5, 1.0, len(spline.points))
+    spline.points.foreach_set("radius", radii)
+    bpy.ops.offset_inspector.convert()
+    (entity,) = nurbs_read.load(source)
+    field = distance_fields.from_radius(source, entity, 0.1)
+    wrap = np.arange(entity.count) % len(spline.points)
+    stored = radii.astype(np.float32).astype(float)  # Blender keeps radii as float32
+    assert np.allclose(field.values, 0.1 * stored[wrap], rtol=0, atol=1e-15)
+    assert bpy.ops.offset_inspector.offset(method='ELBER', distance=0.1, distance_source='RADIUS',
+                                           tolerance=1e-3) == {'FINISHED'}
+    results = [o for o in bpy.context.selected_objects if o is not source]
+    assert results
+    (offset,) = [e for o in results for e in nurbs_read.load(o)][:1]
+    assert offset.meta["distance_field"] == field.name
