@@ -1,0 +1,90 @@
+"""Bastl Example 3 through the batch command: `offset IN.json --method exact --distance D --grid
+3x3 -o OUT` writes the 36 quadratic approximation triangles, then their exact offsets, each
+offset pointing (meta source_patch) at its approximation triangle and lying at distance |D|
+from that triangle along its normal."""
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from offset_inspector.core import exchange, quadratic_spline as qs
+from offset_inspector.core.triangular import TriangularBezier
+
+from ..conftest import ROOT
+
+DISTANCE = 0.1  # below the smallest radius of curvature of the graph, about 0.32
+NEWTON_STEPS = 12
+
+
+@pytest.fixture(scope="module")
+def pipeline(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("exact")
+    surface = qs.example3_surface()
+    exchange.write(folder / "in.json", [surface])
+    result = subprocess.run(
+        [sys.executable, str(ROOT), "offset", str(folder / "in.json"), "--method", "exact",
+         "--distance", str(DISTANCE), "--grid", "3x3", "-o", str(folder / "out.json")],
+        capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr
+    return surface, exchange.read(folder / "out.json")
+
+
+def foot_points(patch, points, resolution=40):
+    """(u, v) of the nearest points of the (untrimmed, extended) patch to `points`: the
+    nearest node of a barycentric lattice, then Newton on (a - p) . a_u = (a - p) . a_v = 0."""
+    st_ = np.array([(i, j) for j in range(resolution + 1) for i in range(resolution + 1 - j)],
+                   dtype=float) / resolution
+    lattice = patch.evaluate(st_[:, 0], st_[:, 1])
+    nearest = np.argmin(((points[:, None, :] - lattice[None]) ** 2).sum(-1), axis=1)
+    params = st_[nearest]
+    for _ in range(NEWTON_STEPS):
+        ders = patch.derivatives(params[:, 0], params[:, 1], 2)
+        diff = ders[0, 0] - points
+        su, sv = ders[1, 0], ders[0, 1]
+        grad = np.stack([(su * diff).sum(1), (sv * diff).sum(1)], axis=1)
+        h = np.empty((len(points), 2, 2))
+        h[:, 0, 0] = (su * su).sum(1) + (ders[2, 0] * diff).sum(1)
+        h[:, 0, 1] = h[:, 1, 0] = (su * sv).sum(1) + (ders[1, 1] * diff).sum(1)
+        h[:, 1, 1] = (sv * sv).sum(1) + (ders[0, 2] * diff).sum(1)
+        params = params - np.linalg.solve(h, grad[:, :, None])[:, :, 0]
+    return params
+
+
+def test_the_output_lists_the_36_approximation_triangles_first(pipeline):
+    surface, entities = pipeline
+    expected = qs.approximate(surface, (3, 3))
+    approximations = entities[:36]
+    assert all(isinstance(e, TriangularBezier) and e.meta["role"] == "approximation"
+               for e in approximations)
+    assert [e.meta["triangle"] for e in approximations] == list(range(36))
+    for got, want in zip(approximations, expected):
+        assert np.array_equal(got.points, want.points)
+        assert got.meta["max_error"] == pytest.approx(want.meta["max_error"], rel=1e-12)
+    assert all(e.meta["role"] == "offset" for e in entities[36:])
+
+
+def test_every_triangle_has_its_exact_offset(pipeline):
+    surface, entities = pipeline
+    approximations, offsets = entities[:36], entities[36:]
+    sources = [piece.meta["source_patch"] for piece in offsets]
+    assert sorted(set(sources)) == list(range(36))
+    # Bastl Example 3: every triangle of the approximation has a triangular Gauss image.
+    assert {piece.meta["gauss_image"] for piece in offsets} == {"triangle"}
+    rng = np.random.default_rng(5)
+    size = np.ptp(np.concatenate([a.points for a in approximations]), axis=0).max()
+    for piece in offsets:
+        base = approximations[piece.meta["source_patch"]]
+        assert piece.meta["distance"] == DISTANCE
+        s, t = rng.random((2, 400))
+        s, t = s[s + t <= 1], t[s + t <= 1]
+        keep = piece.inside(s, t)
+        points = piece.evaluate(s[keep], t[keep])
+        assert len(points) > 0
+        params = foot_points(base, points)
+        feet = base.evaluate(params[:, 0], params[:, 1])
+        normals = base.normals(params[:, 0], params[:, 1])[0]
+        # c = a(u, v) + d N(u, v) with (u, v) in the triangle: the offset is exact.
+        assert np.abs(points - feet - DISTANCE * normals).max() < 1e-9 * size
+        bary = np.column_stack([params, 1 - params.sum(axis=1)])
+        assert bary.min() > -1e-6
