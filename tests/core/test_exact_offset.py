@@ -218,3 +218,13 @@ def test_bernstein_product_matches_values():
     np.testing.assert_allclose(bernstein_values(5, s, t) @ product,
                                (bernstein_values(3, s, t) @ p)[:, None]
                                * (bernstein_values(2, s, t) @ q), atol=1e-12, rtol=0)
+
+
+def test_offset_entry_point_exact_method():
+    from offset_inspector.core.offset import offset
+    results = offset([example1(), example2()], "exact", 0.2)
+    assert {p.meta["source_patch"] for p in results} == {0, 1}
+    assert all(p.meta["method"] == "exact" and p.meta["role"] == "offset" for p in results)
+    assert {p.meta["degree"] for p in results} == {8, 10}
+    with pytest.raises(InputError, match="quadratic"):
+        offset([example1().elevate()], "exact", 0.2)
