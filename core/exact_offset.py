@@ -466,19 +466,34 @@ def _support_triangle(points, normals_angles):
     angles (or None if they do not bound a triangle), and its area."""
     n = np.column_stack([np.cos(normals_angles), np.sin(normals_angles)])
     h = (points @ n.T).max(axis=0)
-    vertices = []
-    for a, b in ((1, 2), (2, 0), (0, 1)):
-        m = np.array([n[a], n[b]])
-        if abs(np.linalg.det(m)) < 1e-12:
+    gaps = np.diff(np.sort(np.mod(normals_angles, 2 * np.pi)))
+    if gaps.max() >= np.pi or 2 * np.pi - gaps.sum() >= np.pi:
+        return None, np.inf
+    vertices = np.empty((3, 2))
+    for row, (a, b) in enumerate(((1, 2), (2, 0), (0, 1))):
+        det = n[a, 0] * n[b, 1] - n[a, 1] * n[b, 0]
+        if abs(det) < 1e-12:
             return None, np.inf
-        vertices.append(np.linalg.solve(m, [h[a], h[b]]))
-    vertices = np.array(vertices)
+        vertices[row] = ((h[a] * n[b, 1] - h[b] * n[a, 1]) / det,
+                         (n[a, 0] * h[b] - n[b, 0] * h[a]) / det)
     return vertices, _area(vertices)
 
 
 def _area(v):
     return 0.5 * abs((v[1, 0] - v[0, 0]) * (v[2, 1] - v[0, 1])
                      - (v[2, 0] - v[0, 0]) * (v[1, 1] - v[0, 1]))
+
+
+_TRIPLES = []
+
+
+def _triples():
+    """All i < j < k of range(DIRECTIONS), computed once."""
+    if not _TRIPLES:
+        i, j, k = np.meshgrid(*(np.arange(DIRECTIONS),) * 3, indexing="ij")
+        keep = (i < j) & (j < k)
+        _TRIPLES.extend([i[keep], j[keep], k[keep]])
+    return _TRIPLES
 
 
 def minimal_enclosing_triangle(points):
@@ -489,8 +504,7 @@ def minimal_enclosing_triangle(points):
     angles = np.arange(DIRECTIONS) * 2 * np.pi / DIRECTIONS
     n = np.column_stack([np.cos(angles), np.sin(angles)])
     h = (points @ n.T).max(axis=0)
-    i, j, k = np.array([(i, j, k) for i in range(DIRECTIONS) for j in range(i + 1, DIRECTIONS)
-                        for k in range(j + 1, DIRECTIONS)]).T
+    i, j, k = _triples()
     gaps = np.column_stack([angles[j] - angles[i], angles[k] - angles[j],
                             2 * np.pi - angles[k] + angles[i]])
     ok = np.all(gaps < np.pi - 1e-9, axis=1)
@@ -769,26 +783,30 @@ def _planar_normal(patch):
 
 
 def _singular_point(a):
-    """A point of the closed domain where a_u x a_v = 0 (Gauss-Newton from the grid's
-    smallest |n|), or None."""
+    """A point of the closed domain where a_u x a_v = 0 (Gauss-Newton on n(u, v) = 0 from the
+    lattice points of smallest |n|, all at once), or None."""
     normal = _normal_polynomial(a)
     s, t = _lattice(40)
     s, t = np.concatenate([s, [0, 1, 0]]), np.concatenate([t, [0, 0, 1]])
     values = np.linalg.norm(normal(s, t), axis=1)
     scale = values.max()
-    for start in np.argsort(values)[:4]:
-        x = np.array([s[start], t[start]])
-        for _ in range(30):
-            n = normal(x[:1], x[1:])[0]
-            h = 1e-7
-            jac = np.column_stack([(normal(x[:1] + h, x[1:])[0] - n) / h,
-                                   (normal(x[:1], x[1:] + h)[0] - n) / h])
-            step = np.linalg.lstsq(jac, -n, rcond=None)[0]
-            x = x + step
-            x[0], x[1] = np.clip(x[0], 0, 1), np.clip(x[1], 0, 1 - np.clip(x[0], 0, 1))
-        if np.linalg.norm(normal(x[:1], x[1:])[0]) < 1e-9 * scale:
-            return x
-    return None
+    start = np.argsort(values)[:4]
+    u, v = s[start], t[start]
+    for _ in range(30):
+        au = 2 * a["20"] * u[:, None] + a["11"] * v[:, None] + a["10"]
+        av = a["11"] * u[:, None] + 2 * a["02"] * v[:, None] + a["01"]
+        n = np.cross(au, av)
+        nu = np.cross(2 * a["20"], av) + np.cross(au, a["11"])     # d n / du
+        nv = np.cross(a["11"], av) + np.cross(au, 2 * a["02"])     # d n / dv
+        jtj = np.array([[np.sum(nu * nu, 1), np.sum(nu * nv, 1)],
+                        [np.sum(nu * nv, 1), np.sum(nv * nv, 1)]]).transpose(2, 0, 1)
+        jtr = -np.column_stack([np.sum(nu * n, 1), np.sum(nv * n, 1)])
+        step = np.linalg.solve(jtj + 1e-30 * np.eye(2), jtr[..., None])[..., 0]
+        u = np.clip(u + step[:, 0], 0, 1)
+        v = np.clip(v + step[:, 1], 0, 1 - u)
+    left = np.linalg.norm(normal(u, v), axis=1)
+    best = np.argmin(left)
+    return np.array([u[best], v[best]]) if left[best] < 1e-9 * scale else None
 
 
 def _contact(a, lines):
