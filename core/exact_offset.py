@@ -620,8 +620,9 @@ def _angle_cover(sub_normal, a, contact, d_matrix):
     grad = np.array([frame[0] @ (d_matrix + d_matrix.T) @ pole,
                      frame[1] @ (d_matrix + d_matrix.T) @ pole])
     sign = np.sign(grad @ ref)
-    candidates = [(base + rel.min() - margin, base + rel.max() + margin, None)
-                  for margin in np.radians([0.5, 1, 2, 4, 8, 16, 30])]
+    margins = np.radians([0.5, 4, 12, 25, 45])
+    candidates = [(base + rel.min() - lo, base + rel.max() + hi, None)
+                  for lo in margins for hi in margins]
     if contact["edge"]:
         # the paper's angle: the vertex shared with Omega (the image of the non-parabolic
         # vertex), rays at the extreme directions of Omega seen from it
@@ -662,10 +663,15 @@ def _angle_cover(sub_normal, a, contact, d_matrix):
         if np.any(np.all(anti_ob > 0, axis=1)):
             continue
         area = sphere_area(cover)
+        # prefer covers on which b^T D b keeps one sign (positive weights, one piece)
+        bn, _ = sphere_numerators(cover)
+        q, _ = divide_by_w(quadratic_form(bn, 2, d_matrix), 4)
+        definite = bool(np.all(q > 0) or np.all(q < 0))
         if DEBUG:
-            print("angle", np.degrees(hi - lo), area, vertex)
-        if best is None or area < best[0]:
-            best = (area, cover)
+            print("angle", np.degrees(hi - lo), area, vertex, definite)
+        key = (not definite, area)
+        if best is None or key < best[0]:
+            best = (key, cover)
     return None if best is None else best[1]
 
 
