@@ -850,7 +850,7 @@ def _offset_subpatch(sub, distance, depth=0):
     contact = _contact(a, lines)
     normal = _normal_polynomial(a)
     cover = None
-    if contact is None or (contact != "split" and not contact["edge"]):
+    if contact is None:
         cover = _triangle_cover(normal, _unit(normal(1 / 3, 1 / 3)))
     elif contact != "split":
         cover = _angle_cover(normal, a, contact, d_matrices(a)[0])
