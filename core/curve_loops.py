@@ -236,6 +236,15 @@ def intersect_monotone(curve2d, pieces, scale):
     """
     pieces = np.asarray(pieces, dtype=float).reshape(-1, 2)
     i, j = np.triu_indices(len(pieces), 1)
+    # Neighbours meeting at a regular point (C' != 0 there: one coordinate keeps its strict
+    # monotonicity across the joint) share only that point: no need to intersect them.
+    joint = pieces[i, 1] == pieces[j, 0]
+    if np.any(joint):
+        speed = np.linalg.norm(curve2d.derivatives(pieces[i[joint], 1], 1)[1], axis=1)
+        width = curve2d.domain[1] - curve2d.domain[0]
+        regular = np.zeros(len(i), dtype=bool)
+        regular[joint] = speed > 1e-6 * scale / width
+        i, j = i[~regular], j[~regular]
     a0, a1, b0, b1 = pieces[i, 0], pieces[i, 1], pieces[j, 0], pieces[j, 1]
     slack, small = 1e-9 * scale, 1e-7 * scale
     found = []

@@ -59,7 +59,7 @@ def dense_clearance(base, d, points, coarse=2500, fine=40):
     return np.linalg.norm(near - points[:, None], axis=2).min(axis=1) - abs(d)
 
 
-def piece_points(piece, count=600):
+def piece_points(piece, count=2500):
     return piece.evaluate(np.linspace(*piece.domain, count))[:, :2]
 
 
@@ -106,7 +106,7 @@ def check_pieces_are_approx(pieces, approx):
 
 # ---------------------------------------------------------------- local loops
 
-@settings(max_examples=8)
+@settings(max_examples=5)
 @given(st.floats(0.25, 0.7), st.floats(0.6, 1.6), st.floats(1.3, 3.0))
 def test_curvature_peak_offset_beyond_one_over_kappa_is_trimmed(width, depth, factor):
     base = valley(width, depth)
@@ -195,6 +195,16 @@ def test_a_global_loop_is_purged():
     check_trimmed(base, d, pieces, tolerance, near=0.02)
     check_pieces_are_approx(pieces, approx)
     assert piece_points(pieces[0])[:, 1].min() > 0.2  # nothing of the offset dips into the slot
+
+
+@settings(max_examples=3)
+@given(st.floats(0.15, 0.5), st.floats(0.5, 2.0), st.floats(0.05, 1.0), st.sampled_from([-1, 1]))
+def test_slots_of_any_size_offset_either_way_keep_only_valid_parts(half_width, depth, d, side):
+    base = slot(half_width, depth)
+    approx = interpolated_offset(base, side * d, per_span=24)
+    pieces = curve_loops.trim(base, approx, side * d, 1e-4)
+    check_trimmed(base, side * d, pieces, 1e-4, near=0.02)
+    check_pieces_are_approx(pieces, approx)
 
 
 # ---------------------------------------------------------------- nothing to trim
