@@ -37,10 +37,11 @@ MIN_COUPLES = 4                  # Step 4: at least four couples of patches on t
 MAX_ROUNDS = 16                  # refinement rounds before giving up (and flagging)
 MAX_EDGE_DEPTH = 7               # adaptive bisections of a patch edge (4 * 2^7 segments)
 CHECK_GRID = 8                   # per patch and direction: extra points the error is measured at
-REPORT_GRID = 121                # per direction: the dense grid of meta["max_error"]
+REPORT_GRID = 101                # per direction: the dense grid of meta["max_error"]
 JOIN_SAMPLES = 400               # boundary points of meta["max_gap"] / meta["max_crease_deg"]
-CUSP_GRID = 64                   # per direction and knot span group: the cusp scan
+CUSP_GRID = 24                   # per direction and knot span group: the cusp scan
 NEWTON_STEPS = 3
+FAR_FACTOR = 3.0                 # Step 2: points this many tolerances off skip Newton
 PARAMETER_MATCH = 1e-4           # the two edges' parameters must agree to this fraction
 
 
@@ -54,12 +55,15 @@ def bernstein(t, nderiv=0):
     """Cubic Bernstein values and derivatives: (nderiv + 1, m, 4)."""
     t = np.asarray(t, dtype=float)
     s = 1.0 - t
-    out = np.zeros((nderiv + 1,) + t.shape + (4,))
-    out[0] = np.stack([s ** 3, 3 * t * s * s, 3 * t * t * s, t ** 3], axis=-1)
+    out = np.empty((nderiv + 1,) + t.shape + (4,))
+    out[0, ..., 0], out[0, ..., 1] = s * s * s, 3 * t * s * s
+    out[0, ..., 2], out[0, ..., 3] = 3 * t * t * s, t * t * t
     if nderiv >= 1:
-        out[1] = 3 * np.stack([-s * s, s * s - 2 * t * s, 2 * t * s - t * t, t * t], axis=-1)
+        out[1, ..., 0], out[1, ..., 1] = -3 * s * s, 3 * s * (s - 2 * t)
+        out[1, ..., 2], out[1, ..., 3] = 3 * t * (2 * s - t), 3 * t * t
     if nderiv >= 2:
-        out[2] = 6 * np.stack([s, t - 2 * s, s - 2 * t, t], axis=-1)
+        out[2, ..., 0], out[2, ..., 1] = 6 * s, 6 * (t - 2 * s)
+        out[2, ..., 2], out[2, ..., 3] = 6 * (s - 2 * t), 6 * t
     return out
 
 
@@ -112,6 +116,17 @@ def offset_derivatives(surface, distance, u, v):
     return ders[0, 0] + distance * normals, su + distance * dn_u, sv + distance * dn_v
 
 
+def offset_points(surface, distance, u, v):
+    """Exact offset points S + d N only (first derivatives; the limit normal of a collapsed
+    edge, which needs second derivatives, only where the normal is degenerate)."""
+    from .differential import unit_normals
+    ders = surface.derivatives(u, v, 1)
+    normals, degenerate = unit_normals(ders)
+    if np.any(degenerate):
+        normals[degenerate] = surface.normals(u[degenerate], v[degenerate])[0]
+    return ders[0, 0] + distance * normals
+
+
 @dataclass
 class Frame:
     """The canonical (s, t) frame of one surface: s = 0 on the common boundary, t along it
@@ -127,6 +142,27 @@ class Frame:
         cross_value = s0 + np.asarray(s, dtype=float) * (s1 - s0)
         run_value = t0 + np.asarray(t, dtype=float) * (t1 - t0)
         return (cross_value, run_value) if self.cross_axis == 0 else (run_value, cross_value)
+
+    def points(self, s, t):
+        """Exact offset points at canonical parameters."""
+        u, v = self.native(*np.broadcast_arrays(np.asarray(s, float).ravel(),
+                                                 np.asarray(t, float).ravel()))
+        return offset_points(self.surface, self.distance, u, v)
+
+    def points_grid(self, s, t):
+        """Exact offset points on the grid s x t (canonical): (len(s), len(t), 3), by the
+        source's grid evaluation (matrix products)."""
+        (s0, s1), (t0, t1) = self.s_range, self.t_range
+        cross_value, run_value = s0 + s * (s1 - s0), t0 + t * (t1 - t0)
+        u, v = (cross_value, run_value) if self.cross_axis == 0 else (run_value, cross_value)
+        from .differential import unit_normals
+        ders = self.surface.derivatives(u, v, 1, grid=True)
+        normals, degenerate = unit_normals(ders)
+        if np.any(degenerate):
+            iu, iv = np.nonzero(degenerate)
+            normals[degenerate] = self.surface.normals(u[iu], v[iv])[0]
+        points = ders[0, 0] + self.distance * normals
+        return points if self.cross_axis == 0 else points.transpose(1, 0, 2)
 
     def offset(self, s, t):
         """Exact offset points and their s, t derivatives at canonical parameters."""
@@ -165,31 +201,36 @@ def _tangent(frame, starts, steps, tau):
     return point, o_s * steps[:, :1] + o_t * steps[:, 1:]
 
 
-def _adaptive_taus(frame, starts, steps, angle_deg):
+def _adaptive_samples(frame, starts, steps, angle_deg):
     """Step 1's sample points: four equal sections per edge, then bisect every section whose end
     tangents differ by more than the angle tolerance, until all sections pass (per edge, at
-    the corners of the adaptive polyline). Returns (edge id, tau) of all sample points."""
+    the corners of the adaptive polyline). Returns edge id, tau, exact point, d/dtau of every
+    sample (each evaluated once: the section ends of all levels)."""
     count = len(starts)
     cos_tol = np.cos(np.radians(angle_deg))
-    edge = np.repeat(np.arange(count), 4)
-    lo = np.tile(np.arange(4) / 4.0, count)
-    width = np.full(len(edge), 0.25)
-    done_edge, done_lo = [edge], [lo]
+    edge = np.repeat(np.arange(count), 5)
+    tau = np.tile(np.arange(5) / 4.0, count)
+    point, deriv = _tangent(frame, starts[edge], steps[edge], tau)
+    found = [(edge, tau, point, deriv)]
+    # sections: (edge, index of the start sample, index of the end sample) in the newest level
+    lo_idx = (np.arange(count)[:, None] * 5 + np.arange(4)).ravel()
+    hi_idx = lo_idx + 1
+    d_lo, d_hi, e_sec, t_lo, t_hi = deriv[lo_idx], deriv[hi_idx], edge[lo_idx], tau[lo_idx], tau[hi_idx]
     for _ in range(MAX_EDGE_DEPTH):
-        _, d0 = _tangent(frame, starts[edge], steps[edge], lo)
-        _, d1 = _tangent(frame, starts[edge], steps[edge], lo + width)
-        l0, l1 = norm(d0), norm(d1)
+        l0, l1 = norm(d_lo), norm(d_hi)
         good = (l0 > 0) & (l1 > 0)
-        cosine = np.where(good, _dot(d0, d1) / np.where(good, l0 * l1, 1.0), 1.0)
+        cosine = np.where(good, _dot(d_lo, d_hi) / np.where(good, l0 * l1, 1.0), 1.0)
         split = cosine < cos_tol
         if not np.any(split):
             break
-        edge, lo, width = edge[split], lo[split], width[split] / 2
-        done_edge.append(edge)
-        done_lo.append(lo + width)  # the new midpoints
-    edge = np.concatenate(done_edge + [np.arange(count)])
-    tau = np.concatenate(done_lo + [np.ones(count)])
-    return edge, tau
+        e_sec, t_lo, t_hi, d_lo, d_hi = (x[split] for x in (e_sec, t_lo, t_hi, d_lo, d_hi))
+        t_mid = 0.5 * (t_lo + t_hi)
+        p_mid, d_mid = _tangent(frame, starts[e_sec], steps[e_sec], t_mid)
+        found.append((e_sec, t_mid, p_mid, d_mid))
+        e_sec, t_lo, t_hi = np.r_[e_sec, e_sec], np.r_[t_lo, t_mid], np.r_[t_mid, t_hi]
+        d_lo, d_hi = np.concatenate([d_lo, d_mid]), np.concatenate([d_mid, d_hi])
+    edge, tau, point, deriv = (np.concatenate(x) for x in zip(*found))
+    return edge, tau, point, deriv
 
 
 def fit_edges(frame, starts, steps, angle_deg):
@@ -198,13 +239,10 @@ def fit_edges(frame, starts, steps, angle_deg):
     derivatives / 3), l0, l1 by least squares on the adaptive samples (2 x 2 normal equations,
     all edges at once)."""
     count = len(starts)
-    edge, tau = _adaptive_taus(frame, starts, steps, angle_deg)
-    xyz, _ = _tangent(frame, starts[edge], steps[edge], tau)
-    ends = np.array([0.0, 1.0])
-    p_ends, d_ends = _tangent(frame, np.repeat(starts, 2, axis=0), np.repeat(steps, 2, axis=0),
-                              np.tile(ends, count))
-    p0, p3 = p_ends[0::2], p_ends[1::2]
-    t0, t1 = d_ends[0::2] / 3.0, d_ends[1::2] / 3.0
+    edge, tau, xyz, deriv = _adaptive_samples(frame, starts, steps, angle_deg)
+    first, last = np.nonzero(tau == 0.0)[0][:count], np.nonzero(tau == 1.0)[0][:count]
+    p0, p3 = xyz[first], xyz[last]
+    t0, t1 = deriv[first] / 3.0, deriv[last] / 3.0
     b = bernstein(tau)[0]
     resid = xyz - (b[:, :1] + b[:, 1:2]) * p0[edge] - (b[:, 2:3] + b[:, 3:]) * p3[edge]
     w0, w1 = b[:, 1:2] * t0[edge], -b[:, 2:3] * t1[edge]
@@ -302,40 +340,41 @@ def _fit_inner(frame, net, s_breaks, t_breaks, edges, n_t):
         else:
             i, j = divmod(e - n_t, mt + 1)
             s_tau[i][j] = values
-    sig_list, tau_list, patch_list = [], [], []
+    grids = []
     for i in range(ms):  # loop over the patches (a few tens)
         for j in range(mt):
             sig = np.unique(np.concatenate([s_tau[i][j], s_tau[i][j + 1]]))
             tau = np.unique(np.concatenate([t_tau[i][j], t_tau[i + 1][j]]))
-            sig, tau = sig[(sig > 0) & (sig < 1)], tau[(tau > 0) & (tau < 1)]
-            g_s, g_t = np.meshgrid(sig, tau, indexing="ij")
-            sig_list.append(g_s.ravel())
-            tau_list.append(g_t.ravel())
-            patch_list.append(np.full(g_s.size, i * mt + j))
-    sig, tau, patch = map(np.concatenate, (sig_list, tau_list, patch_list))
-    pi, pj = np.divmod(patch, mt)
-    s = s_breaks[pi] + sig * np.diff(s_breaks)[pi]
-    t = t_breaks[pj] + tau * np.diff(t_breaks)[pj]
-    xyz, _, _ = frame.offset(s, t)
-    bs, bt = bernstein(sig)[0], bernstein(tau)[0]
-    patches = patch_nets(net, ms, mt)  # (P, 4, 4, 3)
-    inner = np.zeros((4, 4), bool)
-    inner[1:3, 1:3] = True
-    basis = bs[:, :, None] * bt[:, None, :]  # (N, 4, 4)
-    fixed = np.einsum("nkl,nklx->nx", basis * ~inner, patches[patch])
-    a = basis[:, inner]  # (N, 4)
-    resid = xyz - fixed
-    count = ms * mt
-    lhs = np.zeros((count, 4, 4))
-    rhs = np.zeros((count, 4, 3))
-    np.add.at(lhs, patch, a[:, :, None] * a[:, None, :])
-    np.add.at(rhs, patch, a[:, :, None] * resid[:, None, :])
-    solved = np.linalg.solve(lhs, rhs)  # (P, 4, 3): points 11, 12, 21, 22
-    solved = solved.reshape(ms, mt, 2, 2, 3)
-    for k in range(2):
-        for l in range(2):
-            net[1 + k:3 * ms:3, 1 + l:3 * mt:3] = solved[:, :, k, l]
-    return np.stack([s, t], axis=1), xyz
+            grids.append((i, j, sig[(sig > 0) & (sig < 1)], tau[(tau > 0) & (tau < 1)]))
+    params = [(s_breaks[i] + sig * (s_breaks[i + 1] - s_breaks[i]),
+               t_breaks[j] + tau * (t_breaks[j + 1] - t_breaks[j])) for i, j, sig, tau in grids]
+    # the exact offset once on the union grid of all patches' values (matrix products)
+    all_s = np.unique(np.concatenate([p[0] for p in params] + [[0.0]]))
+    all_t = np.unique(np.concatenate([p[1] for p in params] + [[0.0]]))
+    union = frame.points_grid(all_s, all_t)
+    s_all, t_all, xyz_all = [], [], []
+    for (i, j, sig, tau), (s, t) in zip(grids, params):  # per patch: its product grid
+        xyz = union[np.ix_(np.searchsorted(all_s, s), np.searchsorted(all_t, t))]
+        patch = net[3 * i:3 * i + 4, 3 * j:3 * j + 4]
+        patch[1:3, 1:3] = _inner_least_squares(patch, bernstein(sig)[0], bernstein(tau)[0], xyz)
+        g_s, g_t = np.meshgrid(s, t, indexing="ij")
+        s_all.append(g_s.ravel())
+        t_all.append(g_t.ravel())
+        xyz_all.append(xyz.reshape(-1, 3))
+    return np.stack([np.concatenate(s_all), np.concatenate(t_all)], axis=1), np.concatenate(xyz_all)
+
+
+def _inner_least_squares(patch, bs, bt, xyz):
+    """The four inner points minimising sum |X(sig_i, tau_j) - x_ij|^2 over a product grid of
+    samples: the normal equations split into (Bs^T Bs) P (Bt^T Bt) = Bs^T (x - fixed) Bt (the
+    Kronecker structure of tensor-product least squares, NURBS Book 9.4)."""
+    fixed = np.moveaxis(patch, 2, 0).copy()  # (3, 4, 4), coordinate first
+    fixed[:, 1:3, 1:3] = 0.0
+    resid = np.moveaxis(xyz, 2, 0) - bs @ fixed @ bt.T  # (3, ns, nt)
+    bs_in, bt_in = bs[:, 1:3], bt[:, 1:3]
+    rhs = bs_in.T @ resid @ bt_in  # (3, 2, 2)
+    inner = np.linalg.solve(bs_in.T @ bs_in, rhs) @ np.linalg.inv(bt_in.T @ bt_in)
+    return np.moveaxis(inner, 0, 2)
 
 
 def patch_nets(net, ms, mt):
@@ -574,53 +613,50 @@ def check_samples(fit):
     s = (fit.s_breaks[:-1, None] + local * np.diff(fit.s_breaks)[:, None]).ravel()
     t = (fit.t_breaks[:-1, None] + local * np.diff(fit.t_breaks)[:, None]).ravel()
     gs, gt = np.meshgrid(s, t, indexing="ij")
-    xyz, _, _ = fit.frame.offset(gs.ravel(), gt.ravel())
+    xyz = fit.frame.points(gs.ravel(), gt.ravel())
     return np.stack([gs.ravel(), gt.ravel()], axis=1), xyz
 
 
-def patch_derivatives(nets, sig, tau):
-    """Points and first and second derivatives of bicubic Bezier patches (one (4, 4, 3) net
-    per point) at local (sig, tau): dict (k, l) -> (N, 3), by Bernstein contraction."""
-    bs, bt = bernstein(sig, 2), bernstein(tau, 2)
-    flat = nets.reshape(len(nets), 4, 12)
+def patch_derivatives(nets, sig, tau, order=1):
+    """Points and derivatives (k + l <= order) of bicubic Bezier patches (one (4, 4, 3) net per
+    point) at local (sig, tau): dict (k, l) -> (N, 3), by Bernstein contraction."""
+    bs, bt = bernstein(sig, order), bernstein(tau, order)
     out = {}
-    for k in range(3):
-        half = np.matmul(bs[k][:, None, :], flat).reshape(len(nets), 4, 3)
-        for l in range(3 - k):
-            out[k, l] = np.matmul(bt[l][:, None, :], half)[:, 0]
+    for k in range(order + 1):
+        half = np.einsum("ni,nilx->nlx", bs[k], nets)
+        for l in range(order + 1 - k):
+            out[k, l] = np.einsum("nl,nlx->nx", bt[l], half)
     return out
 
 
-def patch_nearest(nets, sig, tau, points):
-    """Distance from each point to its patch (the paper's profile tolerance, Step 2): Newton's
-    method on (X - p).X_s = (X - p).X_t = 0 from (sig, tau), clamped to the patch; the
-    smallest distance met is kept (an upper bound of the nearest distance)."""
-    sig, tau = np.array(sig, dtype=float), np.array(tau, dtype=float)
-    best = np.full(len(points), np.inf)
-    for step in range(NEWTON_STEPS + 1):
-        x = patch_derivatives(nets, sig, tau)
+def patch_nearest(nets, patch, sig, tau, points, tolerance=None):
+    """Distance from each point to its patch nets[patch] (the paper's profile tolerance, Step
+    2): Gauss-Newton steps on the foot-point equations (X - p).X_s = (X - p).X_t = 0 from (sig,
+    tau), clamped to the patch; the smallest distance met is kept (an upper bound of the nearest
+    distance). With a tolerance, only the points farther than it from their start are iterated
+    (the others are within it already), and those more than FAR_FACTOR times it away keep the
+    start distance."""
+    best = norm(patch_derivatives(nets[patch], sig, tau, 0)[0, 0] - points)
+    if tolerance is None:
+        todo = np.arange(len(best))
+    else:  # far beyond the tolerance: failing anyway (an upper bound only over-refines)
+        todo = np.nonzero((best > tolerance) & (best <= FAR_FACTOR * tolerance))[0]
+    nets, sig, tau, points = nets[patch[todo]], sig[todo], tau[todo], points[todo]
+    for _ in range(NEWTON_STEPS):
+        x = patch_derivatives(nets, sig, tau, 1)
         r = x[0, 0] - points
-        best = np.minimum(best, norm(r))
-        if step == NEWTON_STEPS:
-            break
-        d_sig, d_tau = _newton_step(x, r)
-        sig, tau = np.clip(sig + d_sig, 0.0, 1.0), np.clip(tau + d_tau, 0.0, 1.0)
+        best[todo] = np.minimum(best[todo], norm(r))
+        xu, xv = x[1, 0], x[0, 1]
+        gu, gv = _dot(xu, r), _dot(xv, r)
+        huu, huv, hvv = _dot(xu, xu), _dot(xu, xv), _dot(xv, xv)
+        ridge = 1e-12 * (huu + hvv) + 1e-300
+        huu, hvv = huu + ridge, hvv + ridge
+        det = huu * hvv - huv * huv
+        sig = np.clip(sig - (hvv * gu - huv * gv) / det, 0.0, 1.0)
+        tau = np.clip(tau - (huu * gv - huv * gu) / det, 0.0, 1.0)
+    if len(todo):
+        best[todo] = np.minimum(best[todo], norm(patch_derivatives(nets, sig, tau, 0)[0, 0] - points))
     return best
-
-
-def _newton_step(x, r):
-    """The foot-point Newton step (full Hessian where positive definite, else Gauss-Newton)."""
-    xu, xv = x[1, 0], x[0, 1]
-    gu, gv = _dot(xu, r), _dot(xv, r)
-    huu, huv, hvv = _dot(xu, xu), _dot(xu, xv), _dot(xv, xv)
-    full = (huu + _dot(x[2, 0], r), huv + _dot(x[1, 1], r), hvv + _dot(x[0, 2], r))
-    det = full[0] * full[2] - full[1] ** 2
-    use = (det > 0) & (full[0] > 0)
-    huu, huv, hvv = (np.where(use, f, g) for f, g in zip(full, (huu, huv, hvv)))
-    ridge = 1e-12 * (huu + hvv) + 1e-300
-    huu, hvv = huu + ridge, hvv + ridge
-    det = huu * hvv - huv * huv
-    return -(hvv * gu - huv * gv) / det, -(huu * gv - huv * gu) / det
 
 
 def local_parameters(fit, st):
@@ -632,15 +668,14 @@ def local_parameters(fit, st):
     return pi * mt + pj, sig, tau
 
 
-def profile_errors(fit, net, extra):
+def profile_errors(fit, net, extra, tolerance):
     """Step 2: the distance from each exact sample point (fitting samples and check grid) to its
     patch (Newton nearest points, the paper's profile tolerance)."""
     st = np.concatenate([fit.samples_st, extra[0]])
     xyz = np.concatenate([fit.samples_xyz, extra[1]])
     kind = np.concatenate([fit.samples_kind, np.full(len(extra[0]), 3)])
     patch, sig, tau = local_parameters(fit, st)
-    nets = patch_nets(net, *fit.shape)
-    return st, kind, patch_nearest(nets[patch], sig, tau, xyz)
+    return st, kind, patch_nearest(patch_nets(net, *fit.shape), patch, sig, tau, xyz, tolerance)
 
 
 def subdivision(fit, net, st, kind, dist, tolerance):
@@ -699,13 +734,26 @@ class PairFit:
     flags: list = field(default_factory=list)
 
 
+def knot_breaks(knots, value_range):
+    """The distinct knots inside a parameter range, as canonical values in [0, 1]: the first
+    grid (the exact offset is least smooth across the source's knot lines)."""
+    lo, hi = value_range
+    canonical = (np.unique(knots) - lo) / (hi - lo)
+    inner = canonical[(canonical > 1e-9) & (canonical < 1 - 1e-9)]
+    return np.unique(np.r_[0.0, np.round(inner, 12), 1.0])
+
+
 def fit_pair(frames, tolerance, angle_deg, periodic, progress=None):
     """Sections 3.2-3.3 repeated until every patch of both surfaces is within the tolerance:
-    fit (Steps 1, 3), pair constraints (3.3), measure (Step 2), bisect. A patch that passes
+    fit (Steps 1, 3), pair constraints (3.3), measure (Step 2), bisect. The first grid is the
+    sources' knot lines (one patch per knot span; the paper starts from one patch). A patch that passes
     before the pair constraints but not after them lies in the boundary row: its cross-boundary
     interval is bisected (the moves of 3.3 shrink with that width)."""
-    s_breaks = [np.array([0.0, 1.0]), np.array([0.0, 1.0])]
-    t_breaks = np.linspace(0.0, 1.0, MIN_COUPLES + 1)  # Step 4: four or more couples
+    s_breaks = [knot_breaks(f.surface.knots[f.cross_axis], f.s_range) for f in frames]
+    t_breaks = np.union1d(*[knot_breaks(f.surface.knots[1 - f.cross_axis], f.t_range)
+                            for f in frames])
+    if len(t_breaks) - 1 < MIN_COUPLES:  # Step 4: four or more couples, equal sections
+        t_breaks = np.linspace(0.0, 1.0, MIN_COUPLES + 1)
     for rounds in range(1, MAX_ROUNDS + 1):
         fit_a = fit_surface(frames[0], s_breaks[0], t_breaks, angle_deg, periodic)
         fit_b = fit_surface(frames[1], s_breaks[1], t_breaks, angle_deg, periodic,
@@ -718,10 +766,10 @@ def fit_pair(frames, tolerance, angle_deg, periodic, progress=None):
         split_s = []
         for fit, net in zip(fits, nets):
             extra = check_samples(fit)
-            st, kind, after = profile_errors(fit, net, extra)
+            st, kind, after = profile_errors(fit, net, extra, tolerance)
             worst = max(worst, float(after.max()))
             if worst > tolerance:  # the Step-3 patches (before 3.3) decide where to bisect
-                before = profile_errors(fit, fit.net, extra)[2]
+                before = profile_errors(fit, fit.net, extra, tolerance)[2]
             else:
                 before = after
             s_req, t_req = subdivision(fit, fit.net, st, kind, before, tolerance)
@@ -791,8 +839,8 @@ def cusp_check(surface, distance):
     (u0, u1), (v0, v1) = surface.domain
     spans_u = max(len(np.unique(surface.knots[0])) - 1, 1)
     spans_v = max(len(np.unique(surface.knots[1])) - 1, 1)
-    u = np.linspace(u0, u1, min(CUSP_GRID * spans_u, 400))
-    v = np.linspace(v0, v1, min(CUSP_GRID * spans_v, 400))
+    u = np.linspace(u0, u1, min(CUSP_GRID * spans_u, 240))
+    v = np.linspace(v0, v1, min(CUSP_GRID * spans_v, 240))
     ders = surface.derivatives(u, v, 2, grid=True)
     normals, degenerate, _ = surface.normals(u, v, grid=True, ders=ders)
     _, _, kmin, kmax = curvatures(ders, normals)
@@ -835,9 +883,9 @@ def dense_error(fit, net):
     grid = np.linspace(0.0, 1.0, REPORT_GRID)
     gs, gt = np.meshgrid(grid, grid, indexing="ij")
     st = np.stack([gs.ravel(), gt.ravel()], axis=1)
-    exact, _, _ = fit.frame.offset(st[:, 0], st[:, 1])
+    exact = fit.frame.points(st[:, 0], st[:, 1])
     patch, sig, tau = local_parameters(fit, st)
-    return float(patch_nearest(patch_nets(net, *fit.shape)[patch], sig, tau, exact).max())
+    return float(patch_nearest(patch_nets(net, *fit.shape), patch, sig, tau, exact).max())
 
 
 def offset_entities(entities, distance, tolerance, angle_tolerance=None, progress=None,

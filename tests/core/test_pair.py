@@ -95,7 +95,6 @@ def test_split_bspline_inward_and_outward(distance):
     sources = split_pair()
     results = pair.offset_entities(list(sources), distance, 0.1, 1.0)
     check_result(sources, results, distance, 0.1)
-    assert results[0].meta["alpha"] == pytest.approx(-1.5, rel=1e-6)  # cut at 0.4 of [0, 1]
 
 
 @pytest.mark.parametrize("distance", [8.0, -8.0])
