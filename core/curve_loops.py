@@ -486,9 +486,10 @@ def trim(base, approx, distance, tolerance=None):
     variable distance), tolerance: a length (default: the largest of approx.meta's
     "tolerance" and "max_error" and 1e-6 of the curve's size): an arc is purged when it
     comes closer than |d(t)| - tolerance to the base curve. Returns a list of
-    BSplineCurves with meta["trimmed"] = {local_loops, intersections [t1, t2, sign of
-    T(t1) . N_o(t2) * sign(d)], cuts, removed, intervals, shifts, closed}; a curve with
-    nothing to trim comes back as one piece equal to approx.
+    BSplineCurves with meta["trimmed"] = {local_loops, intersections ({t: [t1, t2],
+    paper_sign: sign(d) T(t1) . N_o(t2), loop_purged, paper_rule_agrees}), cuts, removed,
+    intervals, shifts, closed, tolerance}; a curve with nothing to trim comes back as one
+    piece equal to approx.
     """
     planar, normal = is_planar(base)
     if not planar:
@@ -525,7 +526,7 @@ def trim(base, approx, distance, tolerance=None):
         partners.setdefault(round_key(b), []).append(a)
     record = {
         "local_loops": [list(map(float, r)) for r in regions],
-        "intersections": [[float(t1), float(t2), _paper_sign(approx2, t1, t2, distance_of)]
+        "intersections": [_intersection_record(approx2, arcs, valid, t1, t2, distance_of)
                           for t1, t2 in hits],
         "cuts": [float(c) for c in cuts],
         "removed": [list(map(float, r)) for r in regions]
@@ -573,6 +574,16 @@ def _valid_arcs(base2, approx2, distance_of, arcs, tolerance):
     gaps = clearance(base2, approx2.evaluate(params), distance_of(params))
     gaps = gaps.reshape(len(arcs), -1)
     return gaps.min(axis=1) >= -tolerance
+
+
+def _intersection_record(approx2, arcs, valid, t1, t2, distance_of):
+    """What happened at one self-intersection C(t1) = C(t2), t1 < t2: whether the arc
+    leaving t1 (the loop's start) was purged, and whether the paper's sign rule agrees."""
+    sign = _paper_sign(approx2, t1, t2, distance_of)
+    leaving = np.flatnonzero(arcs[:, 0] == t1)
+    purged = bool(len(leaving) and not valid[leaving[0]])
+    return {"t": [float(t1), float(t2)], "paper_sign": sign, "loop_purged": purged,
+            "paper_rule_agrees": (sign < 0) == purged}
 
 
 def _paper_sign(approx2, t1, t2, distance_of):

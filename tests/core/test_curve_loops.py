@@ -119,6 +119,7 @@ def test_curvature_peak_offset_beyond_one_over_kappa_is_trimmed(width, depth, fa
     assert len(pieces) == 1 and len(record["intervals"]) == 2  # before and after, joined
     check_trimmed(base, d, pieces, tolerance, near=0.02)
     check_pieces_are_approx(pieces, approx)
+    assert [hit["paper_rule_agrees"] for hit in record["intersections"]] == [True]
     end_first = pieces[0].evaluate(record["intervals"][1][0] + record["shifts"][1])
     assert np.allclose(end_first, approx.evaluate(record["intervals"][0][1]), rtol=0, atol=1e-9)
 
@@ -191,7 +192,8 @@ def test_a_global_loop_is_purged():
     assert base.evaluate(inside)[:, 1].min() < -1.5
     assert base.evaluate(outside)[:, 1].min() > -0.5
     # the loop's sign in the paper (Fig. 8): T(t1) . N_o(t2) < 0, the loop is purged
-    assert any(sign < 0 for _, _, sign in record["intersections"])
+    assert any(hit["paper_sign"] < 0 and hit["loop_purged"] for hit in record["intersections"])
+    assert all(hit["paper_rule_agrees"] for hit in record["intersections"])
     check_trimmed(base, d, pieces, tolerance, near=0.02)
     check_pieces_are_approx(pieces, approx)
     assert piece_points(pieces[0])[:, 1].min() > 0.2  # nothing of the offset dips into the slot
@@ -204,6 +206,8 @@ def test_slots_of_any_size_offset_either_way_keep_only_valid_parts(half_width, d
     approx = interpolated_offset(base, side * d, per_span=24)
     pieces = curve_loops.trim(base, approx, side * d, 1e-4)
     check_trimmed(base, side * d, pieces, 1e-4, near=0.02)
+    # the paper's rule (Fig. 8): sign(d) T(t1) . N_o(t2) < 0 exactly where the loop was purged
+    assert all(hit["paper_rule_agrees"] for hit in pieces[0].meta["trimmed"]["intersections"])
     check_pieces_are_approx(pieces, approx)
 
 
@@ -248,6 +252,7 @@ def test_a_closed_rational_ellipse_loses_its_swallowtails_across_the_seam():
     start, end = pieces[0].evaluate(np.array(pieces[0].domain))
     assert np.allclose(start, end, rtol=0, atol=1e-12)
     check_trimmed(ellipse, 0.7, pieces, 1e-4, near=0.02)
+    assert all(hit["paper_rule_agrees"] for hit in record["intersections"])
     check_pieces_are_approx(pieces, approx)
 
 
