@@ -124,6 +124,19 @@ def test_curvature_peak_offset_beyond_one_over_kappa_is_trimmed(width, depth, fa
     assert np.allclose(end_first, approx.evaluate(record["intervals"][0][1]), rtol=0, atol=1e-9)
 
 
+@pytest.mark.parametrize("tolerance", [1e-3, 1e-4])
+def test_the_elber_method_end_to_end_trims_the_curvature_peak(tolerance):
+    """The issue's check through core.offset (elber's approximation, then trim): no point
+    closer than |d| - tolerance, no valid part of the exact offset missed."""
+    from offset_inspector.core import offset
+
+    base = valley(0.4, 1.2)
+    d = 2.0 / max_curvature(base)
+    pieces = offset.offset([base], "elber", d, tolerance)
+    assert len(pieces) == 1 and len(pieces[0].meta["trimmed"]["local_loops"]) == 1
+    check_trimmed(base, d, pieces, tolerance, near=0.02)
+
+
 def test_tau_regions_match_dense_sampling():
     base = valley(0.4, 1.2)
     d = 2.0 / max_curvature(base)
