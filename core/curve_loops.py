@@ -92,7 +92,7 @@ def is_planar(curve, tol=None):
     return bool(deviation <= tol), normal
 
 
-def not_planar_message(curve, tol=None):
+def not_planar_message(curve):
     """The refusal text for a curve that is not planar (for elber.py's InputError)."""
     deviation, normal, _ = plane_of(curve)
     return (f"{curve.name}: the curve is not planar (its control points leave their best "
