@@ -19,7 +19,7 @@ DEGENERATE_NUDGE = 1e-5   # a corner on a collapsed edge is evaluated this fract
 
 
 def _dot(a, b):
-    return np.einsum("...i,...i->...", a, b)
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
 
 
 # ---------------------------------------------------------------- the exact offset
@@ -170,18 +170,23 @@ def net_surface(net, breaks_u, breaks_v, name, meta=None):
 def nearest_distances(surface, points, u, v):
     """Distance from each point to the surface and the foot parameters: Newton's method on
     (F - p).F_u = (F - p).F_v = 0 from (u, v), Gauss-Newton where the Hessian is not positive
-    definite, clamped to the domain; the smallest distance met is kept."""
+    definite, clamped to the domain; the smallest distance met is kept. Points whose step has
+    become negligible drop out of the iteration."""
     (u0, u1), (v0, v1) = surface.domain
     u, v = np.array(u, dtype=float), np.array(v, dtype=float)
     best = np.full(len(points), np.inf)
     best_u, best_v = u.copy(), v.copy()
+    active = np.arange(len(points))
+    settled = 1e-13 * max(u1 - u0, v1 - v0)
     for step in range(NEWTON_STEPS + 1):
-        ders = surface.derivatives(u, v, 2)
-        r = ders[0, 0] - points
+        au, av = u[active], v[active]
+        ders = surface.derivatives(au, av, 0 if step == NEWTON_STEPS else 2)
+        r = ders[0, 0] - points[active]
         dist = norm(r)
-        better = dist < best
-        best, best_u[better], best_v[better] = np.minimum(best, dist), u[better], v[better]
-        if step == NEWTON_STEPS:
+        better = dist < best[active]
+        idx = active[better]
+        best[idx], best_u[idx], best_v[idx] = dist[better], au[better], av[better]
+        if step == NEWTON_STEPS or len(active) == 0:
             break
         fu, fv = ders[1, 0], ders[0, 1]
         gu, gv = _dot(fu, r), _dot(fv, r)
@@ -191,8 +196,19 @@ def nearest_distances(surface, points, u, v):
         huu, huv, hvv = np.where(pd, huu, guu), np.where(pd, huv, guv), np.where(pd, hvv, gvv)
         det = huu * hvv - huv * huv
         det = np.where(np.abs(det) > 1e-300, det, 1e-300)
-        u = np.clip(u - (hvv * gu - huv * gv) / det, u0, u1)
-        v = np.clip(v - (huu * gv - huv * gu) / det, v0, v1)
+        nu = np.clip(au - (hvv * gu - huv * gv) / det, u0, u1)
+        nv = np.clip(av - (huu * gv - huv * gu) / det, v0, v1)
+        moving = np.maximum(np.abs(nu - au), np.abs(nv - av)) > settled
+        u[active], v[active] = nu, nv
+        # a point whose last step was negligible is evaluated once more (its best) and dropped
+        done = active[~moving]
+        if len(done):
+            final = surface.derivatives(u[done], v[done], 0)[0, 0]
+            dist_done = norm(final - points[done])
+            better = dist_done < best[done]
+            best[done[better]] = dist_done[better]
+            best_u[done[better]], best_v[done[better]] = u[done[better]], v[done[better]]
+        active = active[moving]
     return best, best_u, best_v
 
 

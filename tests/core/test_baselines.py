@@ -1,0 +1,156 @@
+"""The Sec. 2 baselines (core/baselines.py): each result is a bicubic B-spline within the
+tolerance of the exact offset (measured), and two G1 surfaces offset one by one show a gap or
+a crease along their common boundary, measured like the pair method's (boundary.measure_join)."""
+import numpy as np
+import pytest
+
+from offset_inspector.core import baselines, boundary, bpt, fitting, models, offset, primitives
+from offset_inspector.core.bezier import elevate
+from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
+from offset_inspector.core.errors import InputError
+
+from ..conftest import TEAPOT
+from .test_boundary import bicubic, split_at_knot
+
+ALPHA, GAMMA = 1.7, 0.6
+
+
+def skewed_g1_pair(rng):
+    """Two bicubic Bezier patches joined G1, not C1: across the common row R, the second
+    patch's first leg is b_1 - R = alpha (R - a_2) + gamma E / 3 with E the degree-elevated
+    derivative of the boundary curve, so S_u(b) = alpha S_u(a) + gamma S_v exactly."""
+    grid = np.stack(np.meshgrid(np.arange(4.0), np.arange(4.0), indexing="ij"), -1) * 10
+    a = np.concatenate([grid, np.zeros((4, 4, 1))], -1) + rng.normal(size=(4, 4, 3))
+    r = a[3]
+    e = elevate(3.0 * np.diff(r, axis=0))
+    b = np.empty_like(a)
+    b[0] = r
+    b[1] = r + ALPHA * (r - a[2]) + GAMMA * e / 3.0
+    b[2] = b[1] + (b[1] - r) + rng.normal(size=(4, 3))
+    b[3] = b[2] + (b[1] - r) + rng.normal(size=(4, 3))
+    knots = (bpt.bezier_knots(3), bpt.bezier_knots(3))
+    return [BSplineSurface((3, 3), knots, a, name="SkewA"), BSplineSurface((3, 3), knots, b,
+                                                                               name="SkewB")]
+
+
+def teapot_pair():
+    patches = {p.name: p for p in bpt.read(TEAPOT)}
+    return [patches["teapot.04"], patches["teapot.05"]]
+
+
+# name: (surfaces, distance, tolerance); the bottle at the paper's setting (Sec. 4); the cut
+# bicubic (smallest curvature radius 1.5) offset inwards
+PAIRS = {
+    "bottle": (models.bottle, 5.0, 0.1),
+    "cut": (lambda: split_at_knot(bicubic(np.random.default_rng(2)), 0.4), -0.5, 0.01),
+    "teapot": (teapot_pair, 0.3, 0.01),
+    "skewed": (lambda: skewed_g1_pair(np.random.default_rng(6)), 2.0, 0.05),
+}
+CACHE = {}
+
+
+def run(pair, method):
+    if (pair, method) not in CACHE:
+        make, distance, tolerance = PAIRS[pair]
+        sources = make()
+        CACHE[pair, method] = sources, offset.offset(sources, method, distance, tolerance)
+    return CACHE[pair, method]
+
+
+def test_the_skewed_pair_is_g1_and_not_c1():
+    a, b = skewed_g1_pair(np.random.default_rng(6))
+    cb = boundary.find_common_boundary(a, b)
+    assert boundary.check_g1(a, b, cb, 1e-6) < 1e-9
+    t = np.linspace(0, 1, 50)
+    da, db = a.derivatives(np.ones(50), t, 1), b.derivatives(np.zeros(50), t, 1)
+    np.testing.assert_allclose(db[1, 0], ALPHA * da[1, 0] + GAMMA * da[0, 1], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("method", baselines.BASELINES)
+@pytest.mark.parametrize("pair", list(PAIRS))
+def test_results_are_bicubic_and_within_the_measured_tolerance(pair, method):
+    sources, results = run(pair, method)
+    _, distance, tolerance = PAIRS[pair]
+    assert [r.name for r in results] == [f"{s.name}.offset" for s in sources]
+    rng = np.random.default_rng(0)
+    for source, result in zip(sources, results):
+        assert isinstance(result, BSplineSurface) and result.degree == (3, 3)
+        assert result.domain == source.domain
+        meta = result.meta
+        assert (meta["method"], meta["distance"], meta["tolerance"]) == (method, distance, tolerance)
+        assert "flags" not in meta, meta["flags"]
+        assert 0 < meta["max_error"] <= tolerance
+        # measured, not assumed: the exact offset at random parameters is no farther from the
+        # result than the reported figure (up to what a grid can miss)
+        (u0, u1), (v0, v1) = source.domain
+        u, v = rng.uniform(u0, u1, 2000), rng.uniform(v0, v1, 2000)
+        exact = fitting.offset_points(source, distance, u, v)
+        dist, _, _ = fitting.nearest_distances(result, exact, u, v)
+        assert 0 < dist.max() <= 1.1 * meta["max_error"]
+
+
+@pytest.mark.parametrize("method", baselines.BASELINES)
+@pytest.mark.parametrize("pair", list(PAIRS))
+def test_join_figures_are_measure_join_of_the_two_results(pair, method):
+    sources, results = run(pair, method)
+    join = boundary.measure_join(*results, boundary.find_common_boundary(*sources))
+    for result in results:
+        assert result.meta["max_gap"] == join.max_gap
+        assert result.meta["max_crease_deg"] == join.max_crease_deg
+    assert np.all(np.isfinite(join.gap)) and np.all(np.isfinite(join.crease_deg))
+
+
+def figures(pair, method):
+    sources, results = run(pair, method)
+    return results[0].meta["max_gap"] / boundary.model_size(*sources), results[0].meta[
+        "max_crease_deg"]
+
+
+# the pair method's limits (issue 4): gap <= 1e-9 of the model size, crease <= 1e-4 degrees
+PAIR_GAP, PAIR_CREASE = 1e-9, 1e-4
+
+
+@pytest.mark.parametrize("method", ["hoschek", "independent"])
+@pytest.mark.parametrize("pair", list(PAIRS))
+def test_least_squares_baselines_crease_on_every_pair(pair, method):
+    gap, crease = figures(pair, method)
+    assert crease > 100 * PAIR_CREASE  # degrees: visible creases
+
+
+@pytest.mark.parametrize("pair", list(PAIRS))
+def test_independent_fits_open_gaps_on_every_pair(pair):
+    gap, _ = figures(pair, "independent")
+    assert gap > 1e3 * PAIR_GAP
+
+
+def test_hoschek_opens_a_gap_where_the_grids_differ_along_the_boundary():
+    # the cut bicubic's two pieces bend differently, so their adaptive grids differ
+    gap, _ = figures("cut", "hoschek")
+    assert gap > 1e3 * PAIR_GAP
+
+
+def test_farouki_creases_where_the_cross_derivatives_turn_along_the_boundary():
+    # equal divisions along the boundary give no gap, but the Hermite cross derivatives of the
+    # two offsets are not proportional (gamma != 0 and a curvature jump): a crease
+    gap, crease = figures("skewed", "farouki")
+    assert crease > 0.01
+    gap, crease = figures("bottle", "farouki")
+    assert gap < PAIR_GAP and crease > 1e-5
+    gap, crease = figures("cut", "farouki")  # different divisions: a gap and a crease
+    assert gap > 1e3 * PAIR_GAP and crease > 0.01
+
+
+def test_a_fold_is_reported_with_its_region():
+    sphere = primitives.sphere(2.0)
+    assert baselines.cusp_flags(sphere, 1.5) == []
+    (flag,) = baselines.cusp_flags(sphere, -2.5)  # inward beyond the radius: the offset folds
+    assert flag.startswith("cusps: the offset of sphere by -2.5 folds where d * curvature >= 1")
+
+
+def test_bad_input_is_refused():
+    body, _ = models.bottle()
+    with pytest.raises(InputError, match="option\\(s\\) fit not supported"):
+        offset.offset([body], "farouki", 1.0, 0.1, fit="polygon")
+    curve = BSplineCurve(3, bpt.bezier_knots(3), np.eye(4, 3))
+    with pytest.raises(InputError, match="curve is a bspline_curve, it offsets B-spline surfaces"):
+        offset.offset([curve], "hoschek", 1.0, 0.1)
