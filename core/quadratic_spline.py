@@ -36,10 +36,11 @@ from .errors import InputError
 from .triangular import TriangularBezier, bernstein_values, canonical_indices
 
 DEFAULT_GRID = (3, 3)
-MAX_GRID = 64            # cells per direction: beyond that the dense least squares is too big
+MAX_GRID = 48            # cells per direction (the normal equations are solved densely)
 FIT_RESOLUTION = 6       # least-squares samples: centroids of 6 x 6 sub-triangles per triangle
 ERROR_RESOLUTION = 12    # error samples: barycentric grid with 12 steps per triangle edge
 NEWTON_STEPS = 30
+FIT_CHUNK = 32768        # samples per chunk of the normal-equation assembly
 
 # Corners of a cell relative to its lower-left corner, counter-clockwise; triangle k joins
 # corners k and k + 1 to the centre.
@@ -189,28 +190,77 @@ class CrissCrossSpline:
         t = (e0[:, 0] * rhs[:, 1] - e0[:, 1] * rhs[:, 0]) / det
         return triangle, s, t
 
+    def _local_values(self, triangle, s, t):
+        """(N, 9): the 9 ZP elements meeting each point's triangle (`self.elements`) at the
+        point: its Bernstein values times the triangle type's local ordinates."""
+        bernstein = bernstein_values(2, s, t)
+        kind = triangle % 4
+        values = np.empty((len(triangle), len(_NEIGHBOURS)))
+        for k in range(4):  # the four triangle types of a cell
+            values[kind == k] = bernstein[kind == k] @ _LOCAL_ORDINATES[k]
+        return values
+
     def basis_matrix(self, u, v):
-        """(N, dimension): every basis function at every (u, v) (vectorised assembly: the
-        Bernstein values of each point's triangle times that triangle's 9 local ZP ordinates)."""
+        """(N, dimension): every basis function at every (u, v), dense (for small problems and
+        tests; `fit` works on `sample_terms`)."""
         triangle, s, t = self.locate(u, v)
-        values = np.einsum("nl,nle->ne", bernstein_values(2, s, t),
-                           self.local_ordinates[triangle])
         matrix = np.zeros((len(triangle), self.element_count))
-        matrix[np.arange(len(triangle))[:, None], self.elements[triangle]] = values
+        matrix[np.arange(len(triangle))[:, None], self.elements[triangle]] = \
+            self._local_values(triangle, s, t)
         return matrix[:, :self.dimension]
 
     # -------------------------------------------------------- least squares, patches
 
+    def sample_terms(self, u, v):
+        """(elements (N, 9), values (N, 9)): the ZP elements meeting each sample's triangle and
+        their values there: the nonzero entries of the basis matrix, row by row."""
+        triangle, s, t = self.locate(u, v)
+        return self.elements[triangle], self._local_values(triangle, s, t)
+
+    def gram_matrix(self, elements, local):
+        """Gram matrix over all (m+2)(n+2) elements of the least squares at the samples whose
+        terms are given (`sample_terms`): each sample's 9 x 9 local products summed by
+        np.bincount, in chunks of samples (no dense basis matrix)."""
+        count = self.element_count
+        gram = np.zeros(count * count)
+        for lo in range(0, len(elements), FIT_CHUNK):
+            el, lv = elements[lo:lo + FIT_CHUNK], local[lo:lo + FIT_CHUNK]
+            pairs = (el[:, :, None] * count + el[:, None, :]).ravel()
+            gram += np.bincount(pairs, (lv[:, :, None] * lv[:, None, :]).ravel(),
+                                minlength=count * count)
+        return gram.reshape(count, count)
+
+    def right_hand_sides(self, elements, local, values):
+        """(element_count, c): the basis matrix transposed times `values` (N, c)."""
+        return np.stack([np.bincount(elements.ravel(), (local * column[:, None]).ravel(),
+                                     minlength=self.element_count)
+                         for column in values.T], axis=1)
+
     def fit(self, u, v, values):
         """Least-squares coefficients (dimension, c) of the spline closest to `values` (N, c)
-        at the (u, v): Bastl Eq. (41) with the integral replaced by the sample sum."""
-        matrix = self.basis_matrix(u, v)
-        coefficients, _, rank, _ = np.linalg.lstsq(matrix, np.asarray(values, dtype=float),
-                                                   rcond=None)
-        if rank < self.dimension:
-            raise InputError(f"quadratic spline fit: {len(matrix)} samples leave the "
-                             f"{self.dimension}-dimensional space underdetermined (rank {rank})")
-        return coefficients
+        at the (u, v): Bastl Eq. (41) with the integral replaced by the sample sum.
+
+        The normal equations over the basis (the dropped element's row and column removed) are
+        solved by Cholesky, then refined once on the residual (iterative refinement: the
+        squared condition number of the normal equations costs nothing then)."""
+        u, v = np.ravel(u), np.ravel(v)
+        values = np.asarray(values, dtype=float).reshape(len(u), -1)
+        elements, local = self.sample_terms(u, v)
+        gram = self.gram_matrix(elements, local)
+        keep = self.dimension  # the dropped element is the last one
+        try:
+            lower = np.linalg.cholesky(gram[:keep, :keep])
+        except np.linalg.LinAlgError:
+            raise InputError(f"quadratic spline fit: the {len(u)} samples leave the "
+                             f"{self.dimension}-dimensional space underdetermined") from None
+
+        def solve(right):
+            return np.linalg.solve(lower.T, np.linalg.solve(lower, right[:keep]))
+
+        coefficients = solve(self.right_hand_sides(elements, local, values))
+        full = self._element_coefficients(coefficients)
+        residual = values - np.einsum("ne,nec->nc", local, full[elements])
+        return coefficients + solve(self.right_hand_sides(elements, local, residual))
 
     def quadrature_points(self, resolution=FIT_RESOLUTION):
         """(u, v) of the composite centroid rule: the centroids of the resolution^2 equal
@@ -348,14 +398,25 @@ def patch_distance_errors(surface, patches, resolution=ERROR_RESOLUTION):
     `closest_parameters` starting from the point's own (u, v) (meta['domain_triangle']): an
     upper bound of the distance to the nearest surface point at each sample."""
     bary = _barycentric_lattice(resolution)
-    points, guesses = [], []
-    for patch in patches:
-        points.append(patch.evaluate(bary[:, 0], bary[:, 1]))
-        guesses.append(bary @ np.asarray(patch.meta["domain_triangle"], dtype=float))
-    points, guesses = np.concatenate(points), np.concatenate(guesses)
+    points = _lattice_points(patches, bary)
+    guesses = np.einsum("lk,pkd->pld", bary,
+                        np.array([p.meta["domain_triangle"] for p in patches], dtype=float))
+    points, guesses = points.reshape(-1, 3), guesses.reshape(-1, 2)
     params = closest_parameters(surface, points, guesses)
     dist = np.linalg.norm(surface.evaluate(params[:, 0], params[:, 1]) - points, axis=1)
     return dist.reshape(len(patches), len(bary)).max(axis=1)
+
+
+def _lattice_points(patches, bary):
+    """(P, L, 3): every patch at the barycentric points; one product for patches of one
+    degree (homogeneous control points, so rational patches too)."""
+    degrees = {p.degree for p in patches}
+    if len(degrees) != 1:
+        return np.array([p.evaluate(bary[:, 0], bary[:, 1]) for p in patches])
+    homogeneous = np.array([p.homogeneous() for p in patches])
+    values = np.einsum("lm,pmd->pld", bernstein_values(degrees.pop(), bary[:, 0], bary[:, 1]),
+                       homogeneous)
+    return values[..., :-1] / values[..., -1:]
 
 
 def bounding_box_diameter(surface, samples=101):

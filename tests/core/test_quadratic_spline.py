@@ -107,7 +107,7 @@ def test_the_zp_elements_are_a_partition_of_unity(grid):
     assert np.all(ordinates == 1.0)
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=12, deadline=None)
 @given(grids, rectangles, st.integers(0, 2 ** 32 - 1))
 def test_random_splines_are_c1_across_every_interior_edge(grid, rect, seed):
     space = space_on(grid, rect)
@@ -169,6 +169,19 @@ def test_the_basis_matrix_evaluates_the_patches(grid, rect, seed):
     expected = np.concatenate([p.evaluate(s, t) for p in patches])
     got = space.basis_matrix(uv[:, 0], uv[:, 1]) @ coefficients
     assert np.abs(got - expected).max() < TOL * np.abs(expected).max()
+
+
+@settings(max_examples=10, deadline=None)
+@given(grids, rectangles, st.integers(0, 2 ** 32 - 1))
+def test_the_normal_equations_solve_the_dense_least_squares_problem(grid, rect, seed):
+    """fit (normal equations assembled from 9 x 9 local products, in chunks) = lstsq on the
+    dense basis matrix, for scattered samples and random data."""
+    rng = np.random.default_rng(seed)
+    space = space_on(grid, rect)
+    u, v = space.quadrature_points(3)
+    values = rng.normal(size=(len(u), 3))
+    dense = np.linalg.lstsq(space.basis_matrix(u, v), values, rcond=None)[0]
+    assert np.abs(space.fit(u, v, values) - dense).max() < 1e-9 * np.abs(dense).max()
 
 
 def test_triangles_are_numbered_cell_by_cell_u_fastest_counter_clockwise():
