@@ -40,6 +40,8 @@ LINE_TOLERANCE = 1e-7       # |line(u, v)| below this (unit normal form) counts 
 PLANAR_TOLERANCE = 1e-12    # relative deviation from a plane for a planar patch
 DEVELOPABLE_TOLERANCE = 1e-10  # relative size of the parabolic polynomial of a developable patch
 BOUNDARY_SAMPLES = 96       # samples per patch edge for the Gauss image's outline
+DENSE_SAMPLES = 2048        # samples per edge that the cover must contain (with a margin)
+COVER_MARGIN = 1e-6         # margin around the samples, relative to the image's size
 DIRECTIONS = 72             # support directions for the minimal enclosing triangle
 MAX_SPLITS = 4              # patch subdivisions when the Gauss image is too large
 MAX_PIECE_DEPTH = 5         # (s, t) subdivisions for positive weights
@@ -437,10 +439,10 @@ def cover_coordinates(cover, normals):
     return ab[:, 0] / total, ab[:, 1] / total
 
 
-def _boundary_normals(patch_normal, cluster_at=None):
+def _boundary_normals(patch_normal, cluster_at=None, count=BOUNDARY_SAMPLES):
     """Unit normals along the three edges; with cluster_at (a (u, v) point on a parabolic
     line), samples crowd towards it geometrically and the point itself is left out."""
-    p = np.linspace(0.0, 1.0, BOUNDARY_SAMPLES)
+    p = np.linspace(0.0, 1.0, count)
     points = []
     for edge in EDGES:
         u, v = edge(p)
@@ -571,7 +573,7 @@ def _triangle_cover(sub_normal, centre_normal):
     dense, _ = _boundary_normals_dense(sub_normal)
     size = np.ptp(xi, axis=0).max()
     vertices = _widen_triangle(vertices, angles, np.concatenate([xi, stereographic(
-        pole, frame, dense)]), 1e-7 * size + 1e-12)
+        pole, frame, dense)]), COVER_MARGIN * size + 1e-12)
     # B must not reach the antipodes -Gamma: they lie beyond radius 1 / max|xi|
     if np.max(np.linalg.norm(vertices, axis=1)) * np.max(np.linalg.norm(xi, axis=1)) >= 0.98:
         return None
@@ -582,7 +584,7 @@ def _triangle_cover(sub_normal, centre_normal):
 
 
 def _boundary_normals_dense(sub_normal):
-    p = np.linspace(0.0, 1.0, 4 * BOUNDARY_SAMPLES)
+    p = np.linspace(0.0, 1.0, DENSE_SAMPLES)
     uv = np.concatenate([np.column_stack(edge(p)) for edge in EDGES])
     return _unit(sub_normal(uv[:, 0], uv[:, 1])), uv
 
@@ -609,7 +611,7 @@ def _angle_cover(sub_normal, a, contact, d_matrix):
     points = contact["points"]
     pole = _unit(sub_normal(points[:1, 0], points[:1, 1]))[0]
     frame = _frame(pole)
-    normals, uv = _boundary_normals(sub_normal, cluster_at=points)
+    normals, uv = _boundary_normals(sub_normal, cluster_at=points, count=DENSE_SAMPLES)
     xi = stereographic(pole, frame, normals[normals @ pole < 1 - 1e-15])
     inward = np.array([1 / 3, 1 / 3]) - points.mean(axis=0)
     w = _asymptotic_directions(a, points, inward)
@@ -648,9 +650,9 @@ def _angle_cover(sub_normal, a, contact, d_matrix):
         size = max(np.ptp(xi[finite], axis=0).max(), 1e-9) if np.any(finite) else 1.0
         if apex is None:
             oblique = np.linalg.solve(basis, xi.T).T
-            vertex = basis @ (oblique.min(axis=0) - 1e-7 * size)
+            vertex = basis @ (oblique.min(axis=0) - COVER_MARGIN * size)
         else:
-            vertex = apex - 1e-7 * size * (e1 + e2)
+            vertex = apex - COVER_MARGIN * size * (e1 + e2)
         cover = {"kind": "angle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
                  "vertices": [e1.tolist(), e2.tolist(), vertex.tolist()],
                  "omega": [0.0, 0.0, 1.0]}
@@ -844,29 +846,66 @@ def _split4(patch):
 
 def _offset_subpatch(sub, distance, depth=0):
     """Algorithms 2 and 3 for one sub-patch without interior parabolic points: list of
-    (cover, gauss_image, X, W, degree, base map, trims, sub-patch)."""
+    (cover, gauss_image, X, W, degree, base map, trims, cones, sub-patch). The cover is the
+    angle at a touching parabolic line's normal (an edge on it: biangle; a corner: cusp) or the
+    circumscribed triangle; each candidate is checked on samples of the sub-patch (its normals
+    must land inside the cover and the trim, and map back to their own (u, v)); when none
+    passes, the sub-patch is split in four (up to MAX_SPLITS times)."""
     a = power_coefficients(sub)
     lines = parabolic_lines(parabolic_polynomial(a))
     contact = _contact(a, lines)
     normal = _normal_polynomial(a)
-    cover = None
-    if contact is None:
-        cover = _triangle_cover(normal, _unit(normal(1 / 3, 1 / 3)))
-    elif contact != "split":
-        cover = _angle_cover(normal, a, contact, d_matrices(a)[0])
-    if cover is None:
-        if depth >= MAX_SPLITS:
-            raise InputError(f"{sub.name}: no covering patch of the Gauss image found after "
-                             f"{MAX_SPLITS} subdivisions (nearly developable patch?)")
-        return [piece for part in _split4(sub) for piece in
-                _offset_subpatch(part, distance, depth + 1)]
-    gauss = "biangle" if isinstance(contact, dict) and contact["edge"] else "triangle"
-    bn, _ = sphere_numerators(cover)
+    attempts = []
+    if isinstance(contact, dict):
+        attempts.append(lambda: _angle_cover(normal, a, contact, d_matrices(a)[0]))
+    if contact is None or (isinstance(contact, dict) and not contact["edge"]):
+        attempts.append(lambda: _triangle_cover(normal, _unit(normal(1 / 3, 1 / 3))))
     cones = normal_cones(a)
-    trims = [cone_trim(cone, bn, cover["kind"] == "angle") for cone in cones
-             if cone is not None]
-    x, w, degree, base = convolution(a, cover, distance)
-    return [(cover, gauss, x, w, degree, base, trims, cones, sub)]
+    valid = []
+    for attempt in attempts:
+        cover = attempt()
+        if cover is None:
+            continue
+        gauss = "biangle" if isinstance(contact, dict) and contact["edge"] else "triangle"
+        bn, _ = sphere_numerators(cover)
+        trims = [cone_trim(cone, bn, cover["kind"] == "angle") for cone in cones
+                 if cone is not None]
+        x, w, degree, base = convolution(a, cover, distance)
+        if not _cover_checks(sub, cover, trims, base):
+            continue
+        homogeneous = _signed_homogeneous(sub, cover, x, w, degree)
+        kept, lost = _positive_pieces(homogeneous, degree, trims, base)
+        valid.append((cover, gauss, degree, kept, lost, cones, sub))
+        if not lost:
+            return valid[-1:]
+    if valid and depth >= MAX_SPLITS:
+        return valid[:1]
+    if depth >= MAX_SPLITS:  # pragma: no cover - nearly developable input
+        raise InputError(f"{sub.name}: no covering patch of the Gauss image found after "
+                         f"{MAX_SPLITS} subdivisions (nearly developable patch?)")
+    return [piece for part in _split4(sub) for piece in
+            _offset_subpatch(part, distance, depth + 1)]
+
+
+def _cover_checks(sub, cover, trims, base, steps=12):
+    """The sub-patch's normals at interior lattice points lie in the cover's triangle and
+    inside the trim, and the reparameterisation (36) takes them back to their (u, v)."""
+    i, j = np.indices((steps + 1, steps + 1))
+    keep = (i > 0) & (j > 0) & (i + j < steps)
+    u, v = i[keep] / steps, j[keep] / steps
+    normals = _unit(_normal_polynomial(power_coefficients(sub))(u, v))
+    with np.errstate(all="ignore"):
+        s, t = cover_coordinates(cover, normals)
+        if not np.all(np.isfinite(s) & np.isfinite(t)):
+            return False
+        if np.any((s < 0) | (t < 0) | (s + t > 1)):
+            return False
+        if any(np.any(g.values(s, t) < 0) for g in trims):
+            return False
+        nu, nv, q, k = base
+        den = evaluate_bernstein(q, k, s, t)
+        ub, vb = evaluate_bernstein(nu, k, s, t) / den, evaluate_bernstein(nv, k, s, t) / den
+    return bool(np.all(np.abs(ub - u) < 1e-6) and np.all(np.abs(vb - v) < 1e-6))
 
 
 def _base_map_in_patch(base, sub_triangle):
@@ -931,9 +970,9 @@ def offset_patch(patch, distance, source_patch=0, name=None):
     subs = [base] if len(triangles) == 1 else [base.restrict(tri) for tri in triangles]
     pieces = []
     for sub_number, sub in enumerate(subs):
-        for cover, gauss, x, w, degree, bmap, trims, cones, part in _offset_subpatch(
+        for cover, gauss, degree, kept, lost, cones, part in _offset_subpatch(
                 sub, float(distance)):
-            pieces += _make_pieces(patch, part, cover, gauss, x, w, degree, bmap, trims, cones,
+            pieces += _make_pieces(patch, cover, gauss, degree, kept, lost, cones, part,
                                    float(distance), source_patch, name, sub_number)
     seconds = time.perf_counter() - started
     for piece in pieces:
@@ -943,17 +982,19 @@ def offset_patch(patch, distance, source_patch=0, name=None):
     return pieces
 
 
-def _make_pieces(patch, part, cover, gauss, x, w, degree, bmap, trims, cones, distance,
-                 source_patch, name, sub_number):
-    # orient W positive at the centre's normal
+def _signed_homogeneous(part, cover, x, w, degree):
+    """(X, W) with W > 0 at the covering parameters of the sub-patch's centre normal, scaled
+    to max |W| = 1."""
     centre_normal = _unit(_normal_polynomial(power_coefficients(part))(1 / 3, 1 / 3))
     s0, t0 = cover_coordinates(cover, centre_normal)
     sign = np.sign(evaluate_bernstein(w, degree, s0, t0)[0])
     homogeneous = np.column_stack([x, w]) * sign
-    homogeneous /= np.max(np.abs(homogeneous[:, -1]))
-    bn, wb = sphere_numerators(cover)
-    ratio = _cover_ratio(cover, trims)
-    kept, lost = _positive_pieces(homogeneous, degree, trims, bmap)
+    return homogeneous / np.max(np.abs(homogeneous[:, -1]))
+
+
+def _make_pieces(patch, cover, gauss, degree, kept, lost, cones, part, distance,
+                 source_patch, name, sub_number):
+    ratio = _cover_ratio(cover, _full_trims(cover, cones))
     flags = []
     if lost:
         flags.append(f"denominator not positive on {len(lost)} small parts of the covering "
@@ -975,6 +1016,11 @@ def _make_pieces(patch, part, cover, gauss, x, w, degree, bmap, trims, cones, di
         out.append(TriangularBezier.canonical(degree, hom[:, :-1] / hom[:, -1:], hom[:, -1],
                                               trim=piece_trims, name=name, meta=meta))
     return out
+
+
+def _full_trims(cover, cones):
+    bn, _ = sphere_numerators(cover)
+    return [cone_trim(cone, bn, cover["kind"] == "angle") for cone in cones if cone is not None]
 
 
 def _cover_ratio(cover, trims):
