@@ -21,6 +21,7 @@ Pipeline (one round per refinement, repeated until every patch is within the tol
           bisection of the failing patches (their grid row / column).
 Finally the nets become two bicubic B-splines with interior knots of multiplicity 2.
 """
+import functools
 import time
 from dataclasses import dataclass, field
 
@@ -267,20 +268,57 @@ def fit_edges(frame, starts, steps, angle_deg):
 
 @dataclass
 class SurfaceFit:
-    """One surface's patch grid: net (3 ms + 1, 3 mt + 1, 3) and the samples it was fitted on
-    (canonical s, t, exact point, kind 0: t-edge, 1: s-edge, 2: inner)."""
+    """One surface's patch grid: net (3 ms + 1, 3 mt + 1, 3) and the samples its error is
+    measured at: the edge samples (canonical s, t, exact point, kind 0: on a t-edge, 1: on an
+    s-edge) and per patch product grids (SampleGrid: kind 2 the inner fitting samples, kind 3
+    the check grid)."""
     frame: Frame
     s_breaks: np.ndarray
     t_breaks: np.ndarray
     net: np.ndarray
-    samples_st: np.ndarray
-    samples_xyz: np.ndarray
-    samples_kind: np.ndarray
+    edge_st: np.ndarray
+    edge_xyz: np.ndarray
+    edge_kind: np.ndarray
+    grids: list
     periodic: bool = False
 
     @property
     def shape(self):
         return len(self.s_breaks) - 1, len(self.t_breaks) - 1
+
+    @functools.cached_property
+    def samples(self):
+        """All samples flat: canonical (s, t), kind, patch, local sig, tau, exact point (edge
+        samples first, then the grids in order)."""
+        ms, mt = self.shape
+        patch, sig, tau = local_parameters(self, self.edge_st)
+        st, kind, patches, sigs, taus, xyz = [self.edge_st], [self.edge_kind], [patch], [sig], \
+            [tau], [self.edge_xyz]
+        for g in self.grids:
+            l_s, l_t = (x.ravel() for x in np.meshgrid(g.sig, g.tau, indexing="ij"))
+            s0, s1 = self.s_breaks[g.i], self.s_breaks[g.i + 1]
+            t0, t1 = self.t_breaks[g.j], self.t_breaks[g.j + 1]
+            st.append(np.stack([s0 + l_s * (s1 - s0), t0 + l_t * (t1 - t0)], axis=1))
+            kind.append(np.full(l_s.size, g.kind))
+            patches.append(np.full(l_s.size, g.i * mt + g.j))
+            sigs.append(l_s)
+            taus.append(l_t)
+            xyz.append(g.xyz.reshape(-1, 3))
+        return tuple(map(np.concatenate, (st, kind, patches, sigs, taus, xyz)))
+
+
+@dataclass
+class SampleGrid:
+    """Samples of patch (i, j) at the local product grid sig x tau, exact points (ns, nt, 3)."""
+    i: int
+    j: int
+    sig: np.ndarray
+    tau: np.ndarray
+    xyz: np.ndarray
+    kind: int
+
+    def __post_init__(self):
+        self.bs, self.bt_t = bernstein(self.sig)[0], bernstein(self.tau)[0].T
 
 
 def _patch_of(breaks, values):
@@ -316,12 +354,11 @@ def fit_surface(frame, s_breaks, t_breaks, angle_deg, periodic, shared_row=None)
     steps = np.concatenate([t_steps, s_steps])[e_all]
     edge_st = starts + edges.sample_tau[:, None] * steps
     edge_kind = np.where(e_all < n_t, 0, 1)
-    inner_st, inner_xyz = _fit_inner(frame, net, s_breaks, t_breaks, edges, n_t)
+    grids = _fit_inner(frame, net, s_breaks, t_breaks, edges, n_t)
     becker_c1(net, ds, dt, periodic)
     return SurfaceFit(frame, np.asarray(s_breaks, float), np.asarray(t_breaks, float), net,
-                      np.concatenate([edge_st, inner_st]),
-                      np.concatenate([edges.sample_xyz, inner_xyz]),
-                      np.concatenate([edge_kind, np.full(len(inner_st), 2)]), periodic)
+                      edge_st, edges.sample_xyz, edge_kind,
+                      grids + check_grids(frame, s_breaks, t_breaks), periodic)
 
 
 def _fit_inner(frame, net, s_breaks, t_breaks, edges, n_t):
@@ -352,16 +389,25 @@ def _fit_inner(frame, net, s_breaks, t_breaks, edges, n_t):
     all_s = np.unique(np.concatenate([p[0] for p in params] + [[0.0]]))
     all_t = np.unique(np.concatenate([p[1] for p in params] + [[0.0]]))
     union = frame.points_grid(all_s, all_t)
-    s_all, t_all, xyz_all = [], [], []
+    samples = []
     for (i, j, sig, tau), (s, t) in zip(grids, params):  # per patch: its product grid
         xyz = union[np.ix_(np.searchsorted(all_s, s), np.searchsorted(all_t, t))]
         patch = net[3 * i:3 * i + 4, 3 * j:3 * j + 4]
         patch[1:3, 1:3] = _inner_least_squares(patch, bernstein(sig)[0], bernstein(tau)[0], xyz)
-        g_s, g_t = np.meshgrid(s, t, indexing="ij")
-        s_all.append(g_s.ravel())
-        t_all.append(g_t.ravel())
-        xyz_all.append(xyz.reshape(-1, 3))
-    return np.stack([np.concatenate(s_all), np.concatenate(t_all)], axis=1), np.concatenate(xyz_all)
+        samples.append(SampleGrid(i, j, sig, tau, xyz, 2))
+    return samples
+
+
+def check_grids(frame, s_breaks, t_breaks):
+    """CHECK_GRID^2 points inside every patch besides the fitting samples (the same local grid
+    in each patch), with their exact offset points from one grid evaluation."""
+    local = (np.arange(CHECK_GRID) + 0.5) / CHECK_GRID
+    s = (s_breaks[:-1, None] + local * np.diff(s_breaks)[:, None]).ravel()
+    t = (t_breaks[:-1, None] + local * np.diff(t_breaks)[:, None]).ravel()
+    xyz = frame.points_grid(s, t)
+    ms, mt, c = len(s_breaks) - 1, len(t_breaks) - 1, CHECK_GRID
+    return [SampleGrid(i, j, local, local, xyz[i * c:(i + 1) * c, j * c:(j + 1) * c], 3)
+            for i in range(ms) for j in range(mt)]
 
 
 def _inner_least_squares(patch, bs, bt, xyz):
@@ -605,18 +651,6 @@ def nearest_distances(surface, points, u, v):
     return best
 
 
-def check_samples(fit):
-    """CHECK_GRID^2 points inside every patch (not only the fitting samples) with their exact
-    offset points."""
-    ms, mt = fit.shape
-    local = (np.arange(CHECK_GRID) + 0.5) / CHECK_GRID
-    s = (fit.s_breaks[:-1, None] + local * np.diff(fit.s_breaks)[:, None]).ravel()
-    t = (fit.t_breaks[:-1, None] + local * np.diff(fit.t_breaks)[:, None]).ravel()
-    gs, gt = np.meshgrid(s, t, indexing="ij")
-    xyz = fit.frame.points(gs.ravel(), gt.ravel())
-    return np.stack([gs.ravel(), gt.ravel()], axis=1), xyz
-
-
 def patch_derivatives(nets, sig, tau, order=1):
     """Points and derivatives (k + l <= order) of bicubic Bezier patches (one (4, 4, 3) net per
     point) at local (sig, tau): dict (k, l) -> (N, 3), by Bernstein contraction."""
@@ -629,14 +663,17 @@ def patch_derivatives(nets, sig, tau, order=1):
     return out
 
 
-def patch_nearest(nets, patch, sig, tau, points, tolerance=None):
+def patch_nearest(nets, patch, sig, tau, points, tolerance=None, start=None):
     """Distance from each point to its patch nets[patch] (the paper's profile tolerance, Step
     2): Gauss-Newton steps on the foot-point equations (X - p).X_s = (X - p).X_t = 0 from (sig,
     tau), clamped to the patch; the smallest distance met is kept (an upper bound of the nearest
-    distance). With a tolerance, only the points farther than it from their start are iterated
+    distance; `start`: the distances at the start values when known). With a tolerance, only
+    the points farther than it from their start are iterated
     (the others are within it already), and those more than FAR_FACTOR times it away keep the
     start distance."""
-    best = norm(patch_derivatives(nets[patch], sig, tau, 0)[0, 0] - points)
+    if start is None:
+        start = norm(patch_derivatives(nets[patch], sig, tau, 0)[0, 0] - points)
+    best = start.copy()
     if tolerance is None:
         todo = np.arange(len(best))
     else:  # far beyond the tolerance: failing anyway (an upper bound only over-refines)
@@ -668,14 +705,22 @@ def local_parameters(fit, st):
     return pi * mt + pj, sig, tau
 
 
-def profile_errors(fit, net, extra, tolerance):
+def profile_errors(fit, net, tolerance):
     """Step 2: the distance from each exact sample point (fitting samples and check grid) to its
-    patch (Newton nearest points, the paper's profile tolerance)."""
-    st = np.concatenate([fit.samples_st, extra[0]])
-    xyz = np.concatenate([fit.samples_xyz, extra[1]])
-    kind = np.concatenate([fit.samples_kind, np.full(len(extra[0]), 3)])
-    patch, sig, tau = local_parameters(fit, st)
-    return st, kind, patch_nearest(patch_nets(net, *fit.shape), patch, sig, tau, xyz, tolerance)
+    patch (Newton nearest points, the paper's profile tolerance). Returns canonical (s, t),
+    kind and distance of every sample (fit.samples order). The product grids start from one
+    matrix product per patch (Bs P Bt^T)."""
+    ms, mt = fit.shape
+    nets = patch_nets(net, ms, mt)
+    coords = np.ascontiguousarray(np.moveaxis(nets, 3, 1))  # (P, 3, 4, 4)
+    st, kind, patch, sig, tau, xyz = fit.samples
+    edges = len(fit.edge_st)
+    start = [norm(patch_derivatives(nets[patch[:edges]], sig[:edges], tau[:edges], 0)[0, 0]
+                  - xyz[:edges])]
+    for g in fit.grids:  # loop over the patches: small matrix products
+        x = g.bs @ coords[g.i * mt + g.j] @ g.bt_t  # (3, ns, nt)
+        start.append(norm(np.moveaxis(x, 0, 2) - g.xyz).ravel())
+    return st, kind, patch_nearest(nets, patch, sig, tau, xyz, tolerance, np.concatenate(start))
 
 
 def subdivision(fit, net, st, kind, dist, tolerance):
@@ -765,11 +810,10 @@ def fit_pair(frames, tolerance, angle_deg, periodic, progress=None):
         worst, split_t = 0.0, np.zeros(len(t_breaks) - 1, bool)
         split_s = []
         for fit, net in zip(fits, nets):
-            extra = check_samples(fit)
-            st, kind, after = profile_errors(fit, net, extra, tolerance)
+            st, kind, after = profile_errors(fit, net, tolerance)
             worst = max(worst, float(after.max()))
             if worst > tolerance:  # the Step-3 patches (before 3.3) decide where to bisect
-                before = profile_errors(fit, fit.net, extra, tolerance)[2]
+                before = profile_errors(fit, fit.net, tolerance)[2]
             else:
                 before = after
             s_req, t_req = subdivision(fit, fit.net, st, kind, before, tolerance)
