@@ -444,7 +444,8 @@ def cosine_graph(u, v):
 def example3_surface(spans=24, half_width=1.5):
     """The graph of Eq. (42) over [-1.5, 1.5]^2 (Bastl Example 3; the paper does not state the
     domain) as a bicubic B-spline interpolating it at the Greville points of uniform knots with
-    `spans` spans per direction (error about 1e-5 of the bounding box: far below the spline's)."""
+    `spans` spans per direction (error 4e-6 of the bounding-box diameter at 24 spans: far below
+    the quadratic spline's)."""
     from . import basis
     inner = np.linspace(-half_width, half_width, spans + 1)
     knots = np.r_[[-half_width] * 3, inner, [half_width] * 3]
