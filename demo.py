@@ -1,19 +1,30 @@
-"""`demo --out DIR`: the embedded default scene, built in code and rendered with Workbench.
+"""`demo --out DIR`: the tour of the extension, built in code and rendered with Workbench.
 
-The bottle of core.models (body and shoulder joining G1 along a common boundary) and Blender's
-own NURBS torus next to it, converted to engine surfaces (bridge.nurbs_read), tessellated with
-exact normals (core.tessellate), written as meshes (bridge.mesh_write) and rendered to
-DIR/demo.png (bridge.render). Later issues grow the demo (offsets, diagnostics).
+First the embedded default scene (DIR/demo.png): the bottle of core.models (body and shoulder
+joining G1 along a common boundary) and Blender's own NURBS torus next to it, converted to
+engine surfaces (bridge.nurbs_read), tessellated with exact normals (core.tessellate), written
+as meshes (bridge.mesh_write) and rendered (bridge.render). Then the tour (`TOUR`), one picture
+each with its colour legend drawn into it (`Overlay`: text and colour bars in camera space),
+and every figure in DIR/report.json:
+- pair.png: the G1 bottle offset with the pair method against its baselines, crease painted;
+- elber.png: the Elber-Cohen offset of the bottle painted with its errors;
+- exact.png: exact rational offsets of the C1 quadratic spline of Bastl's Example 3;
+- torus_cusps.png: shell previews of a three-quarter torus, cusps in red.
+A part whose engine modules are not there yet is skipped with a line saying so.
 """
+import importlib.util
+import json
 import math
 import pathlib
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
 from .core import blender_knots, differential, models, tessellate
 
 PICTURE = "demo.png"
+REPORT = "report.json"
 RESOLUTION = {"Body": 8, "Shoulder": 8}   # samples per knot span of each bottle surface
 TORUS_RESOLUTION = 10
 COLOURS = {"Body": (0.10, 0.30, 0.55, 1.0), "Shoulder": (0.30, 0.52, 0.78, 1.0),
@@ -26,13 +37,31 @@ TORUS_ROTATION_DEG = (90.0, 0.0, 24.0)
 
 
 def run(out_dir):
-    """Build, convert, tessellate, write and render the demo scene; return what it wrote."""
+    """Build, convert, tessellate, write and render the demo scene and the tour; return the
+    summary (the tour's pictures and report.json under "parts" and "report")."""
     import bpy
-    from .bridge import mesh_write, nurbs_read, render
 
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     clock = Stopwatch()
+    summary = default_scene(bpy, out, clock)
+    parts = {}
+    for part in TOUR:
+        parts[part.name] = run_part(bpy, part, out, clock)
+    report = out / REPORT
+    report.write_text(json.dumps({"default_scene": summary, "parts": parts}, indent=2,
+                                 default=str))
+    summary["parts"] = {name: entry.get("png", entry.get("skipped"))
+                        for name, entry in parts.items()}
+    summary["report"] = str(report.resolve())
+    summary["seconds"] = clock.laps
+    return summary
+
+
+def default_scene(bpy, out, clock):
+    """The bottle and Blender's torus, converted and rendered to demo.png; their figures."""
+    from .bridge import mesh_write, nurbs_read, render
+
     clear_scene(bpy)
     bottle = models.bottle()
     torus_object = add_blender_torus(bpy)
@@ -60,7 +89,6 @@ def run(out_dir):
         "degenerate_vertices": int(sum(t.degenerate.sum() for _, t in meshes)),
         "bottle_join": bottle_join(bottle),
         "torus_conversion_error": conversion_error,
-        "seconds": clock.laps,
     }
 
 
@@ -151,3 +179,420 @@ def bottle_join(bottle, samples=181):
     return {"max_normal_angle_rad": float(angle.max()),
             "gap": float(np.linalg.norm(body_ders[0, 0] - shoulder_ders[0, 0], axis=1).max()),
             "cross_derivative_ratio": [float(ratio.min()), float(ratio.max())]}
+
+
+# ================================================================ the tour
+
+@dataclass
+class Part:
+    """One picture of the tour: `build(bpy, out)` -> figures (with "png"); it needs the engine
+    modules `needs` (names under core/) on main."""
+    name: str
+    needs: tuple
+    build: object
+
+
+def available(module):
+    """Whether core/<module>.py is there (offset methods land one by one)."""
+    return importlib.util.find_spec(f"{__package__}.core.{module}") is not None
+
+
+def run_part(bpy, part, out, clock):
+    missing = [f"core/{name}.py" for name in part.needs if not available(name)]
+    if missing:
+        reason = f"skipped: {', '.join(missing)} not on main yet"
+        print(f"demo: {part.name}: {reason}")
+        return {"skipped": reason}
+    clear_scene(bpy)
+    start = time.perf_counter()
+    figures = part.build(bpy, out)
+    figures["seconds"] = round(time.perf_counter() - start, 3)
+    clock.lap(part.name)
+    return figures
+
+
+# ---------------------------------------------------------------- pictures with a legend
+
+TEXT_COLOUR = (0.015, 0.015, 0.02, 1.0)   # linear RGBA of the legend's text
+LEGEND_ROOM = 1.4          # the camera steps back by this factor to leave room for the legend
+LEGEND_LIFT = 0.3          # ... and the objects move up by this fraction of the half height
+OVERLAY_DEPTH = 4.0         # overlay plane distance from the camera, in clip_start units
+TOUR_VIEW = (0.25, -1.0, 0.38)  # from the scene's centre towards the camera: rows side by side
+
+
+class Overlay:
+    """Text and colour bars in the camera's frame: x, y in [-1, 1] (left..right, bottom..top of
+    the picture), sizes as fractions of the half height. Flat meshes parented to the camera,
+    just behind its near clipping plane, coloured through their `oi_color` attribute (the
+    render shows attribute colours)."""
+
+    def __init__(self, bpy, camera, resolution):
+        self.bpy, self.camera = bpy, camera
+        self.depth = OVERLAY_DEPTH * camera.data.clip_start
+        half = 0.5 * camera.data.sensor_width / camera.data.lens  # sensor fit: width (landscape)
+        self.half_width = self.depth * half
+        self.half_height = self.half_width * resolution[1] / resolution[0]
+
+    def _place(self, obj, x, y, scale=1.0):
+        self.bpy.context.scene.collection.objects.link(obj)
+        obj.parent = self.camera
+        obj.location = (x * self.half_width, y * self.half_height, -self.depth)
+        obj.scale = (scale,) * 3
+        return obj
+
+    def text(self, body, x, y, size=0.06, align="CENTER"):
+        """A line (or lines) of text centred on (x, y), `size` the line height."""
+        bpy = self.bpy
+        curve = bpy.data.curves.new("OI legend text", "FONT")
+        curve.body, curve.align_x, curve.align_y = body, align, "CENTER"
+        holder = bpy.data.objects.new("OI legend text", curve)
+        mesh = bpy.data.meshes.new_from_object(holder)
+        bpy.data.objects.remove(holder)
+        bpy.data.curves.remove(curve)
+        _paint(mesh, np.tile(TEXT_COLOUR, (len(mesh.vertices), 1)))
+        obj = bpy.data.objects.new(f"OI legend {body[:20]}", mesh)
+        return self._place(obj, x, y, size * self.half_height)
+
+    def bar(self, colours, x0, x1, y0, y1):
+        """A horizontal colour bar: the linear RGBA `colours` from left to right, blended."""
+        from .bridge import mesh_write
+        count = len(colours)
+        xs = np.linspace(x0 * self.half_width, x1 * self.half_width, count)
+        vertices = np.zeros((2 * count, 3))
+        vertices[:count, 0] = vertices[count:, 0] = xs
+        vertices[:count, 1], vertices[count:, 1] = y0 * self.half_height, y1 * self.half_height
+        a = np.arange(count - 1)
+        quads = np.column_stack([a, a + 1, a + count + 1, a + count])
+        rgba = np.concatenate([colours, colours])
+        obj = mesh_write.write_mesh("OI legend bar", vertices, quads,
+                                    point_attributes={"oi_color": rgba})
+        mesh_write.set_active_color(obj.data, "oi_color")
+        self.bpy.context.scene.collection.objects.unlink(obj)
+        return self._place(obj, 0.0, 0.0)
+
+    def swatch(self, colour, x, y, size=0.06):
+        return self.bar(np.array([colour, colour]), x - size * self.half_height / self.half_width,
+                        x + size * self.half_height / self.half_width, y - size, y + size)
+
+    def labels_below(self, groups, size=0.05, gap=0.06):
+        """Text centred under each group of objects [(objects, text)], on one common line
+        under the lowest of them (their world bounding boxes projected onto the overlay)."""
+        from .bridge import render
+        inverse = np.array(self.camera.matrix_world.inverted())
+        placed = []
+        for objects, body in groups:
+            local = render.world_bounding_corners(objects) @ inverse[:3, :3].T + inverse[:3, 3]
+            projected = local[:, :2] * (self.depth / -local[:, 2:3])  # onto the overlay plane
+            placed.append((0.5 * (projected[:, 0].min() + projected[:, 0].max()) / self.half_width,
+                           projected[:, 1].min() / self.half_height, body))
+        lowest = min((y for _, y, _ in placed), default=0.0)
+        for x, _, body in placed:
+            lines = body.count("\n") + 1
+            self.text(body, x, lowest - gap - 0.6 * size * lines, size)
+
+
+def _paint(mesh, rgba):
+    attribute = mesh.color_attributes.new("oi_color", "FLOAT_COLOR", "POINT")
+    attribute.data.foreach_set("color", np.ascontiguousarray(rgba, dtype=np.float32).ravel())
+    from .bridge import mesh_write
+    mesh_write.set_active_color(mesh, "oi_color")
+
+
+def colour_bar_legend(overlay, title, lo, hi, colours_of, ends=None):
+    """Title, a colour bar of `colours_of(values)` from lo to hi, and its end labels (`ends`:
+    the two texts, default the values)."""
+    values = np.linspace(lo, hi, 64)
+    low_text, high_text = ends or (f"{lo:.3g}", f"{hi:.3g}")
+    overlay.text(title, 0.0, -0.72, 0.055)
+    overlay.bar(colours_of(values), -0.55, 0.55, -0.88, -0.80)
+    overlay.text(low_text, -0.57, -0.84, 0.05, align="RIGHT")
+    overlay.text(high_text, 0.57, -0.84, 0.05, align="LEFT")
+
+
+def swatch_legend(overlay, title, items):
+    """Title and a row of (linear RGBA, label) colour boxes."""
+    overlay.text(title, 0.0, -0.72, 0.055)
+    step = 1.6 / len(items)
+    for index, (colour, label) in enumerate(items):
+        x = -0.8 + step * (index + 0.25)
+        overlay.swatch(colour, x, -0.83, 0.045)
+        overlay.text(label, x + 0.035, -0.83, 0.05, align="LEFT")
+
+
+def render_tour_picture(bpy, path, objects, draw_legend, labels=(), view=None):
+    """Render `objects` (attribute colours) with room below for the legend drawn by
+    draw_legend(overlay), and [(objects, text)] labels under groups of objects."""
+    from .bridge import render
+    scene = bpy.context.scene
+    render.setup_workbench(scene, "VERTEX")
+    scene.display.shading.show_shadows = False  # the overlay must not cast any
+    camera = render.frame_camera(scene, objects, direction=view or TOUR_VIEW)
+    leave_room_below(bpy, camera, objects)
+    overlay = Overlay(bpy, camera, (scene.render.resolution_x, scene.render.resolution_y))
+    draw_legend(overlay)
+    overlay.labels_below(labels)
+    path = pathlib.Path(path).resolve()
+    scene.render.image_settings.file_format = "PNG"
+    scene.render.image_settings.color_mode = "RGBA"
+    scene.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True, scene=scene.name)
+    return str(path)
+
+
+def leave_room_below(bpy, camera, objects):
+    """Step the framed camera back and down so the objects fill the upper part of the frame."""
+    from mathutils import Vector
+    from .bridge import render
+    corners = render.world_bounding_corners(objects)
+    centre = Vector(0.5 * (corners.min(axis=0) + corners.max(axis=0)))
+    rotation = camera.matrix_world.to_3x3()
+    forward, up = rotation @ Vector((0, 0, -1)), rotation @ Vector((0, 1, 0))
+    distance = (centre - camera.location).dot(forward) * LEGEND_ROOM
+    half = 0.5 * camera.data.sensor_width / camera.data.lens * 9 / 16
+    camera.location = centre - forward * distance - up * (LEGEND_LIFT * half * distance)
+    bpy.context.view_layer.update()
+
+
+def write_painted(name, mesh, rgba, offset=(0.0, 0.0, 0.0), attributes=None):
+    """A mesh object of a tessellation coloured per vertex, moved by `offset`."""
+    from .bridge import mesh_write
+    points = dict(attributes or {}, oi_color=rgba)
+    obj = mesh_write.write_mesh(name, mesh.vertices + np.asarray(offset), mesh.faces,
+                                mesh.normals, point_attributes=points)
+    mesh_write.set_active_color(obj.data, "oi_color")
+    return obj
+
+
+def uniform(count, colour):
+    return np.tile(np.asarray(colour, dtype=float), (count, 1))
+
+
+# ---------------------------------------------------------------- the parts
+
+PAIR_DISTANCE, PAIR_TOLERANCE = 1.5, 0.01   # the bottle is 80 tall, 32 wide
+PAIR_BASELINES = ("independent", "farouki", "hoschek")
+BOTTLE_SPACING = 40.0
+JOIN_BAND = 4.0             # vertices this close to the common boundary show its crease
+CREASE_FLOOR_DEG = 1e-4     # the log colour scale of the crease starts here
+NEUTRAL = (0.42, 0.42, 0.45, 1.0)
+
+
+def pair_part(bpy, out):
+    """The bottle's pair offset and each baseline on main, side by side; a band along the
+    common boundary shows the crease there (log scale), measured by core.boundary."""
+    from .core import boundary, offset
+    bottle = models.bottle()
+    join = boundary.find_common_boundary(*bottle)
+    methods = ["pair"] + (list(PAIR_BASELINES) if available("baselines") else [])
+    rows = []
+    for method in methods:
+        start = time.perf_counter()
+        results = offset.offset(bottle, method, PAIR_DISTANCE, PAIR_TOLERANCE)
+        seconds = time.perf_counter() - start
+        figures = boundary.measure_join(results[0], results[1], join)
+        rows.append((method, results, figures, seconds))
+    top = max(max(f.max_crease_deg for _, _, f, _ in rows), 10 * CREASE_FLOOR_DEG)
+    scale = crease_scale(top)
+    objects, labels, report = [], [], {}
+    for index, (method, results, figures, seconds) in enumerate(rows):
+        mesh = tessellate.merge([tessellate.tessellate_surface(r, 6) for r in results])
+        obj = write_painted(f"{method} offset", mesh, join_band(mesh, figures, scale),
+                            (index * BOTTLE_SPACING, 0.0, 0.0))
+        objects.append(obj)
+        labels.append(([obj], f"{method}: gap {figures.max_gap:.1e}\n"
+                              f"crease {figures.max_crease_deg:.1e} deg"))
+        report[method] = {"max_gap": figures.max_gap, "max_crease_deg": figures.max_crease_deg,
+                          "meta_max_gap": max(r.meta.get("max_gap", float("nan")) for r in results),
+                          "meta_max_crease_deg": max(r.meta.get("max_crease_deg", float("nan"))
+                                                     for r in results),
+                          "max_error": max(r.meta.get("max_error", 0.0) for r in results),
+                          "flags": [f for r in results for f in r.meta.get("flags", [])],
+                          "seconds": round(seconds, 3)}
+    png = render_tour_picture(
+        bpy, out / "pair.png", objects,
+        lambda o: colour_bar_legend(
+            o, f"crease along the G1 join of body and shoulder, offsets at d = {PAIR_DISTANCE}",
+            np.log10(CREASE_FLOOR_DEG), np.log10(top), scale.colours_of_log,
+            (f"<= {CREASE_FLOOR_DEG:g} deg", f"{top:.2g} deg")),
+        labels)
+    if not available("baselines"):
+        print("demo: pair: the baselines are skipped: core/baselines.py not on main yet")
+    return {"png": png, "distance": PAIR_DISTANCE, "tolerance": PAIR_TOLERANCE,
+            "methods": report}
+
+
+@dataclass
+class crease_scale:
+    """Sequential colours on log10 of the crease angle, from CREASE_FLOOR_DEG to `top`."""
+    top: float
+
+    def colours_of_log(self, logs):
+        from .core import color_map
+        return color_map.sequential(logs, np.log10(CREASE_FLOOR_DEG), np.log10(self.top))
+
+    def __call__(self, degrees):
+        return self.colours_of_log(np.log10(np.maximum(degrees, CREASE_FLOOR_DEG)))
+
+
+def join_band(mesh, figures, scale):
+    """Per-vertex colours: neutral, and within JOIN_BAND of the common boundary the crease
+    of its nearest measured point."""
+    rgba = uniform(len(mesh.vertices), NEUTRAL)
+    points = figures.points
+    for lo in range(0, len(mesh.vertices), 4096):  # (chunk, samples) distances at a time
+        chunk = mesh.vertices[lo:lo + 4096]
+        distance2 = ((chunk ** 2).sum(axis=1)[:, None] + (points ** 2).sum(axis=1)[None, :]
+                     - 2.0 * chunk @ points.T)
+        nearest = np.argmin(distance2, axis=1)
+        near = distance2[np.arange(len(chunk)), nearest] <= JOIN_BAND ** 2
+        rgba[lo:lo + 4096][near] = scale(figures.crease_deg[nearest[near]])
+    return rgba
+
+
+ELBER_DISTANCE, ELBER_TOLERANCE = 1.5, 0.01
+ELBER_RESOLUTION = 2        # mesh samples per knot span of the (refined) offsets
+ELBER_SPACING = 52.0
+
+
+def elber_part(bpy, out):
+    """The bottle's Elber-Cohen offset painted twice on one colour scale: with the radial
+    error | |A - S| - d | its certificate bounds (Elber-Cohen Eq. 5: eps = |A - S|^2 - d^2),
+    and with the inspection's oi_offset_error (core.diagnostics: the distance from S + d N)."""
+    from .core import color_map, diagnostics, offset
+    bottle = models.bottle()
+    bases = {surface.name: surface for surface in bottle}
+    start = time.perf_counter()
+    results = offset.offset(bottle, "elber", ELBER_DISTANCE, ELBER_TOLERANCE, fit="interpolate")
+    seconds = time.perf_counter() - start
+    inspection = diagnostics.inspection_mesh(results, ELBER_RESOLUTION)
+    painted = diagnostics.inspect("OFFSET_ERROR", inspection, bases=bases)["oi_offset_error"]
+    radial = np.zeros(len(painted))
+    for result, where, uv in inspection.parts():
+        base = bases[result.meta["source"]] if isinstance(result.meta["source"], str) else \
+            bases[result.meta["source"][0]]
+        gap = inspection.mesh.vertices[where] - base.evaluate(uv[:, 0], uv[:, 1])
+        radial[where] = np.abs(np.linalg.norm(gap, axis=1) - ELBER_DISTANCE)
+    hi = max(ELBER_TOLERANCE, float(painted.max()), float(radial.max()))
+    bound = max(r.meta.get("certified_bound", float("nan")) for r in results)
+    points = sum(int(np.prod(r.shape)) for r in results)
+    objects = []
+    for index, (name, error) in enumerate((("radial error", radial),
+                                           ("oi_offset_error", painted))):
+        objects.append(write_painted(f"elber {name}", inspection.mesh,
+                                     color_map.sequential(error, 0.0, hi),
+                                     (index * ELBER_SPACING, 0.0, 0.0), {"oi_error": error}))
+    labels = [([objects[0]], f"radial error, max {radial.max():.2g}\n"
+                             f"certified bound {bound:.2g}"),
+              ([objects[1]], f"oi_offset_error, max {painted.max():.2g}\n"
+                             f"(distance from S + d N)")]
+    png = render_tour_picture(
+        bpy, out / "elber.png", objects,
+        lambda o: colour_bar_legend(o, f"Elber-Cohen offset of the bottle, d = {ELBER_DISTANCE}, "
+                                       f"tolerance {ELBER_TOLERANCE}, {points} control points",
+                                    0.0, hi, lambda v: color_map.sequential(v, 0.0, hi)),
+        labels)
+    return {"png": png, "distance": ELBER_DISTANCE, "tolerance": ELBER_TOLERANCE,
+            "fit": "interpolate", "certified_bound": bound, "radial_max_error": float(radial.max()),
+            "painted_max_offset_error": float(painted.max()), "control_points": points,
+            "meta_max_error": max(r.meta.get("max_error", 0.0) for r in results),
+            "flags": [f for r in results for f in r.meta.get("flags", [])],
+            "offset_seconds": round(seconds, 3)}
+
+
+EXACT_DISTANCE, EXACT_GRID = 0.3, (3, 3)   # the paper's grid
+EXACT_SPACING = 3.8
+BASE_COLOUR = (0.55, 0.55, 0.58, 1.0)
+
+
+def exact_part(bpy, out):
+    """Bastl's Example 3: the surface, and the exact rational offsets of its C1 quadratic spline
+    painted with their distance from the original surface's exact offset."""
+    from .core import color_map, diagnostics, offset, quadratic_spline
+    surface = quadratic_spline.example3_surface()
+    start = time.perf_counter()
+    results = offset.offset([surface], "exact", EXACT_DISTANCE, None, grid=EXACT_GRID)
+    seconds = time.perf_counter() - start
+    triangles = [r for r in results if r.meta.get("method") != "exact"]
+    pieces = [r for r in results if r.meta.get("method") == "exact"]
+    base_mesh = diagnostics.inspection_mesh(triangles).mesh
+    base = write_painted("quadratic spline", base_mesh,
+                         uniform(len(base_mesh.vertices), BASE_COLOUR))
+    inspection = diagnostics.inspection_mesh(pieces)
+    values = diagnostics.inspect("OFFSET_ERROR", inspection, bases={surface.name: surface})
+    error = values["oi_offset_error"]
+    hi = max(float(error.max()), 1e-9)
+    exact = write_painted("exact offsets", inspection.mesh, color_map.sequential(error, 0.0, hi),
+                          (EXACT_SPACING, 0.0, 0.0), {"oi_offset_error": error})
+    approximation = max(t.meta.get("max_error", 0.0) for t in triangles)
+    degrees = sorted({p.degree for p in pieces})
+    labels = [([base], f"C1 quadratic spline of Example 3\n{len(triangles)} triangles, "
+                       f"error {approximation:.2g}"),
+              ([exact], f"{len(pieces)} exact offset pieces, degree {degrees}\n"
+                        f"of {len(triangles)} quadratic triangles")]
+    png = render_tour_picture(
+        bpy, out / "exact.png", [base, exact],
+        lambda o: colour_bar_legend(o, f"distance from the exact offset of the original surface "
+                                       f"(d = {EXACT_DISTANCE}): the quadratic spline's error",
+                                    0.0, hi, lambda v: color_map.sequential(v, 0.0, hi)),
+        labels)
+    return {"png": png, "distance": EXACT_DISTANCE, "grid": list(EXACT_GRID),
+            "triangles": len(triangles), "pieces": len(pieces), "degrees": degrees,
+            "approximation_max_error": approximation, "painted_max_error": float(error.max()),
+            "pieces_max_error": max(p.meta.get("max_error", 0.0) for p in pieces),
+            "offset_seconds": round(seconds, 3)}
+
+
+TORUS_MAJOR, TORUS_MINOR = 2.0, 0.8
+TORUS_THICKNESSES = (-0.5, -1.0, 1.4)   # inside the tube; beyond its radius; outwards past R - r
+TORUS_VIEW = (0.2, -1.0, 0.8)
+TORUS_GAP = 1.2            # between the shells' outlines
+
+
+def three_quarter_torus():
+    """The torus of core.primitives cut at v = 3/4 (its knot of full multiplicity there), so
+    the shell's walls show its thickness."""
+    from .core.bspline import BSplineSurface
+    from .core.primitives import torus
+    whole = torus(TORUS_MAJOR, TORUS_MINOR)
+    kv = whole.knots[1]
+    keep = 7  # control columns up to v = 3/4
+    knots = np.r_[kv[:keep + 2], kv[keep + 1]]
+    return BSplineSurface(whole.degree, (whole.knots[0], knots), whole.points[:, :keep],
+                          whole.weights[:, :keep], name="torus 3/4")
+
+
+def torus_part(bpy, out):
+    """Shell previews of a three-quarter torus at three thicknesses, cusps highlighted."""
+    from .core import shell as core_shell
+    from .operators import shell_preview
+    surface = three_quarter_torus()
+    shell = core_shell.build([surface], TORUS_THICKNESSES[0], resolution=12)
+    objects, labels, figures = [], [], {}
+    radii = [TORUS_MAJOR + TORUS_MINOR + max(thickness, 0.0) for thickness in TORUS_THICKNESSES]
+    centres = np.cumsum([0.0] + [a + b + TORUS_GAP for a, b in zip(radii, radii[1:])])
+    for centre, thickness in zip(centres, TORUS_THICKNESSES):
+        obj = shell_preview.write_shell(f"torus shell {thickness:g}", shell, thickness)
+        obj.location.x = centre
+        objects.append(obj)
+        fraction = float(np.mean(shell.cusp_mask(thickness)[:shell.count]))
+        labels.append(([obj], f"d = {thickness:g}\n{100 * fraction:.0f} % cusps"))
+        figures[f"{thickness:g}"] = {"cusp_vertex_fraction": fraction,
+                                     "max_d_kappa": float(shell.cusp_indicator(thickness).max())}
+    items = [(shell_preview.SURFACE_COLOR, "surface"), (shell_preview.OFFSET_COLOR, "offset"),
+             (shell_preview.CUSP_COLOR, "cusp: d * kappa >= 1")]
+    png = render_tour_picture(
+        bpy, out / "torus_cusps.png", objects,
+        lambda o: swatch_legend(o, f"shell previews of a torus (R = {TORUS_MAJOR:g}, "
+                                   f"r = {TORUS_MINOR:g}): the offset folds where d * kappa >= 1",
+                                items),
+        labels, view=TORUS_VIEW)
+    return {"png": png, "major": TORUS_MAJOR, "minor": TORUS_MINOR,
+            "vertices": 2 * shell.count, "thicknesses": figures}
+
+
+TOUR = (
+    Part("pair", ("pair",), pair_part),
+    Part("elber", ("elber",), elber_part),
+    Part("exact", ("exact_offset", "quadratic_spline"), exact_part),
+    Part("torus_cusps", ("shell",), torus_part),
+)

@@ -79,3 +79,77 @@ def test_bottle_blues_and_torus_orange_are_both_there_with_shading(picture):
     assert blue.mean() > 0.3 and orange.mean() > 0.1
     distinct = len(np.unique(np.round(rgb * 255).astype(int), axis=0))
     assert distinct > 200, "flat colours: no lighting"
+
+
+TOUR = ["pair", "elber", "exact", "torus_cusps"]
+
+
+@pytest.fixture(scope="module")
+def report(demo_run):
+    out, summary = demo_run
+    path = out / "report.json"
+    assert pathlib.Path(summary["report"]) == path.resolve()
+    return json.loads(path.read_text())
+
+
+def load_png(path):
+    import bpy
+    image = bpy.data.images.load(str(path))
+    try:
+        width, height = image.size
+        pixels = np.empty(width * height * 4, dtype=np.float32)
+        image.pixels.foreach_get(pixels)
+    finally:
+        bpy.data.images.remove(image)
+    return pixels.reshape(height, width, 4)[::-1]
+
+
+def test_report_has_every_part_of_the_tour_with_its_picture_or_why_it_was_skipped(demo_run, report):
+    out, summary = demo_run
+    assert list(report["parts"]) == TOUR == list(summary["parts"])
+    assert report["default_scene"]["objects"] == summary["objects"]
+    for name, entry in report["parts"].items():
+        if "skipped" in entry:
+            assert entry["skipped"].startswith("skipped: core/") and "not on main yet" in entry["skipped"]
+        else:
+            assert pathlib.Path(entry["png"]) == (out / f"{name}.png").resolve()
+    assert "png" in report["parts"]["torus_cusps"]  # the shell is always there
+
+
+def test_tour_pictures_carry_a_legend_below_the_objects(report):
+    for name, entry in report["parts"].items():
+        if "png" not in entry:
+            continue
+        picture = load_png(entry["png"])
+        assert picture.shape == (540, 960, 4), name
+        band = picture[int(0.8 * 540):, :, :3]  # the legend's strip at the bottom
+        text = band.max(axis=-1) < 0.5          # dark legend text on the light background
+        assert text.sum() > 200, f"{name}: no legend text"
+        saturation = band.max(axis=-1) - band.min(axis=-1)
+        assert (saturation > 0.25).sum() > 500, f"{name}: no colour bar or boxes"
+        background = background_mask(picture)
+        border = np.concatenate([background[0], background[:, 0], background[:, -1]])
+        assert border.mean() > 0.97, f"{name}: an object touches the edge of the picture"
+
+
+def test_torus_shells_fold_as_the_curvatures_say(report):
+    torus = report["parts"]["torus_cusps"]
+    major, minor = torus["major"], torus["minor"]
+    inside, beyond, outwards = torus["thicknesses"].values()
+    assert inside["cusp_vertex_fraction"] == 0.0 and inside["max_d_kappa"] < 1.0
+    assert beyond["cusp_vertex_fraction"] == 1.0
+    assert 0.0 < outwards["cusp_vertex_fraction"] < 0.5
+    # outwards the ring curvature -cos t / (R + r cos t) peaks at the inner equator: d / (R - r)
+    d_outwards = float(list(torus["thicknesses"])[-1])
+    assert outwards["max_d_kappa"] == pytest.approx(d_outwards / (major - minor), rel=1e-9)
+
+
+def test_pair_offsets_close_the_join_that_baselines_open(report):
+    pair = report["parts"]["pair"]
+    if "skipped" in pair:
+        pytest.skip(pair["skipped"])
+    methods = pair["methods"]
+    assert methods["pair"]["max_gap"] < 1e-9 and methods["pair"]["max_crease_deg"] < 1e-6
+    for name, figures in methods.items():
+        if name != "pair":
+            assert figures["max_crease_deg"] > methods["pair"]["max_crease_deg"]
