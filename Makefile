@@ -22,6 +22,7 @@ demo: $(STAMP)
 	$(PY) . demo --out demo_out
 
 test: $(STAMP)
+	command -v chromium || (apt-get update && apt-get install -y chromium)
 	$(PY) -m pytest
 
 bench: $(STAMP)
