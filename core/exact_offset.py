@@ -22,7 +22,8 @@ Bernstein coefficients are not all positive).
 Enclosing triangle (the paper leaves it open): among the supporting lines of the sampled
 projected Gauss image at 72 normal directions, the triple that bounds the smallest triangle,
 refined by a local search on the three directions (minimal-area circumscribed triangle up to
-the direction search), then widened by the largest excess of 4x denser samples.
+the direction search), then widened to contain 2048 samples per edge with a margin of 1e-6
+of the image's size.
 Enclosing angle: rays just outside the range of asymptotic directions of the image (the images
 under dN of the directions transverse to the parabolic line), the vertex from the samples'
 oblique coordinates; the margin is chosen among a few candidates by the smallest spherical area.
@@ -44,7 +45,7 @@ DENSE_SAMPLES = 2048        # samples per edge that the cover must contain (with
 COVER_MARGIN = 1e-6         # margin around the samples, relative to the image's size
 DIRECTIONS = 72             # support directions for the minimal enclosing triangle
 MAX_SPLITS = 4              # patch subdivisions when the Gauss image is too large
-MAX_PIECE_DEPTH = 5         # (s, t) subdivisions for positive weights
+MAX_PIECE_DEPTH = 3         # (s, t) subdivisions for positive weights (then the patch is split)
 AREA_RESOLUTION = 80        # lattice steps for spherical areas
 DEBUG = False
 IDENTITY_TRIANGLE = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
@@ -664,7 +665,7 @@ def _angle_cover(sub_normal, a, contact, d_matrix):
         anti_ob = np.linalg.solve(basis, (anti - vertex).T).T
         if np.any(np.all(anti_ob > 0, axis=1)):
             continue
-        area = sphere_area(cover)
+        area = sphere_area(cover, resolution=30)
         # prefer covers on which b^T D b keeps one sign (positive weights, one piece)
         bn, _ = sphere_numerators(cover)
         q, _ = divide_by_w(quadratic_form(bn, 2, d_matrix), 4)

@@ -3,6 +3,7 @@ paper's Examples 1 and 2, exactness of every trimmed offset point, coverage of t
 one-sided offset, subdivision along parabolic lines."""
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from offset_inspector.core import exact_offset as eo
 from offset_inspector.core.errors import InputError
@@ -195,6 +196,23 @@ def test_random_patch_offset_is_exact_and_complete():
     pieces = eo.offset_patch(patch, 0.15)
     assert_exact(patch, pieces, 0.15)
     assert_covers(patch, pieces, 0.15)
+
+
+@settings(max_examples=4)
+@given(st.integers(0, 10 ** 6), st.floats(-0.4, 0.4).filter(lambda d: abs(d) > 0.01))
+def test_random_graph_patches_offset_exactly_and_completely(seed, distance):
+    """Random non-developable graph-like patches (no singular points), with whatever
+    parabolic lines they have: exact, complete, no piece beyond."""
+    rng = np.random.default_rng(seed)
+    points = np.array([[1, 0, 0], [0.5, 0.5, 0], [0, 1, 0], [0.5, 0, 0], [0, 0.5, 0],
+                       [0, 0, 0]], float)
+    points[:, 2] += rng.normal(scale=0.35, size=6)
+    points[:, :2] += rng.normal(scale=0.1, size=(6, 2))
+    patch = TriangularBezier.canonical(2, points, name="random")
+    pieces = eo.offset_patch(patch, distance)
+    assert all(p.degree in (8, 10) and not p.meta.get("flags") for p in pieces)
+    assert_exact(patch, pieces, distance, steps=40)
+    assert_covers(patch, pieces, distance, steps=40)
 
 
 def test_planar_patch_is_translated_and_developable_refused():
