@@ -337,7 +337,7 @@ def approximate(surface, grid=None, tolerance=None):
     u, v = space.quadrature_points()
     coefficients = space.fit(u, v, surface.evaluate(u, v))
     patches = space.patches(coefficients, name=f"{surface.name}.quadratic",
-                            meta={"role": "approximation", "source": surface.name, "degree": 2,
+                            meta={"role": "approximation", "source": [surface.name], "degree": 2,
                                   "grid": [space.m, space.n]})
     errors = patch_distance_errors(surface, patches)
     for patch, error in zip(patches, errors):
