@@ -6,9 +6,10 @@
   surface is C1 inside, but two surfaces meet with a crease (and a gap where their cells differ).
 - hoschek: Hoschek et al. (1989) style bicubic Bezier patches on an adaptive tensor grid: corner
   points exact; edge cubics with the exact end points and end tangent directions, least squares
-  on equidistant samples; inner points by least squares; a failing patch's interval bisected
-  (Sec. 3.2 Step 2's rule). The grid follows each surface's own shape: gaps on the common
-  boundary.
+  on equidistant samples; inner points by least squares; neighbours made C1 by Becker's
+  adjustments (Eqs. 3.1-3.6); a failing patch's interval bisected (Sec. 3.2 Step 2's rule).
+  The grid follows each surface's own shape: gaps on the common boundary where the grids
+  differ, creases where they do not.
 - independent: Piegl-Tiller (1999) style: one bicubic B-spline per surface, least squares on
   equally spaced samples, knots doubled until within the tolerance: gaps on the common boundary.
 
@@ -25,6 +26,7 @@ from . import boundary, fitting
 from .bspline import BSplineSurface
 from .differential import curvatures
 from .errors import InputError
+from .pair import becker_c1
 
 BASELINES = ("farouki", "hoschek", "independent")
 DEFAULT_RELATIVE_TOLERANCE = 1e-3  # tolerance when none is given: this fraction of the size
@@ -226,6 +228,9 @@ def hoschek_net(source, distance, breaks_u, breaks_v):
     for a in (1, 2):
         for b in (1, 2):
             net[3 * np.arange(mu)[:, None] + a, 3 * np.arange(mv)[None, :] + b] = patches[:, :, a, b]
+    # C1 between neighbouring patches by Becker's least-moving adjustments (Eqs. 3.1-3.6; the
+    # pair method's Step 3, shared)
+    becker_c1(net, np.diff(breaks_u), np.diff(breaks_v), periodic=False)
     return net
 
 

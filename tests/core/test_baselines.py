@@ -154,3 +154,34 @@ def test_bad_input_is_refused():
     curve = BSplineCurve(3, bpt.bezier_knots(3), np.eye(4, 3))
     with pytest.raises(InputError, match="curve is a bspline_curve, it offsets B-spline surfaces"):
         offset.offset([curve], "hoschek", 1.0, 0.1)
+
+
+def c1_defect(surface, direction):
+    """Largest |(P_{k+1} - P_k) / h_next - (P_k - P_{k-1}) / h_prev| / max |P_k - P_{k-1}| / h
+    over the interior triple knots of a bicubic B-spline in one direction (zero: C1 there)."""
+    knots = surface.knots[direction]
+    net = np.moveaxis(surface.points, direction, 0)
+    breaks = np.unique(knots)
+    defects = [0.0]
+    for value in breaks[1:-1]:
+        k = int(np.searchsorted(knots, value, "left")) - 1  # the shared row of two patches
+        before, after = value - breaks[breaks < value][-1], breaks[breaks > value][0] - value
+        left, right = (net[k] - net[k - 1]) / before, (net[k + 1] - net[k]) / after
+        defects.append(np.abs(right - left).max() / np.abs(left).max())
+    return max(defects)
+
+
+@pytest.mark.parametrize("method", ["farouki", "hoschek"])
+@pytest.mark.parametrize("pair", list(PAIRS))
+def test_patch_baselines_are_c1_inside_each_surface(pair, method):
+    for result in run(pair, method)[1]:
+        for direction in (0, 1):
+            assert c1_defect(result, direction) < 1e-9
+
+
+@pytest.mark.parametrize("pair", list(PAIRS))
+def test_independent_fits_have_simple_knots(pair):
+    for result in run(pair, "independent")[1]:
+        for knots in result.knots:
+            inner = knots[4:-4]
+            assert len(np.unique(inner)) == len(inner)
