@@ -153,7 +153,7 @@ class OFFSET_INSPECTOR_PT_main(bpy.types.Panel):
         col.prop(settings, "distance")
         col.prop(settings, "tolerance")
         col.prop(settings, "distance_source")
-        if settings.distance_source != 'CONSTANT':
+        if settings.distance_source.startswith('RAMP'):
             col.prop(settings, "distance_end")
         arguments = operator_arguments("offset_inspector.offset", settings,
                                        ("method", "distance", "tolerance", "distance_source",

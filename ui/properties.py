@@ -9,18 +9,9 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
 
 from ..operators import shell_preview
-from ..operators.offset import METHOD_ITEMS
+from ..operators.offset import DISTANCE_SOURCE_ITEMS, METHOD_ITEMS
 from ..operators.paint import DIAGNOSTIC_ITEMS
 from .preferences import preferences
-
-# Variable distance along the surface (the offset operator's `distance_source`): the distance
-# runs from `distance` to `distance_end` along u, along v, or with the distance from the axis.
-DISTANCE_SOURCE_ITEMS = (
-    ('CONSTANT', "Constant", "The same distance everywhere"),
-    ('RAMP_U', "Ramp along U", "From Distance at the start of u to Distance End at its end"),
-    ('RAMP_V', "Ramp along V", "From Distance at the start of v to Distance End at its end"),
-    ('RADIUS', "Radius", "From Distance on the z axis to Distance End at the largest radius"),
-)
 
 
 def follow_preference(name, fallback, enum_items=None):
@@ -72,7 +63,8 @@ class OFFSET_INSPECTOR_PG_settings(bpy.types.PropertyGroup):
                                   default='CONSTANT',
                                   description="Constant distance, or one varying over the surface")
     distance_end: FloatProperty(name="Distance End", default=2.0, unit='LENGTH',
-                                description="Distance at the far end of a variable distance")
+                                description="Distance at the far end of a ramp (Distance is "
+                                            "the near end)")
     diagnostic: EnumProperty(name="Diagnostic", items=DIAGNOSTIC_ITEMS, default='CURVATURE',
                              description="What Paint Diagnostic paints onto the meshes")
     shell_thickness: FloatProperty(name="Shell Thickness", unit='LENGTH',

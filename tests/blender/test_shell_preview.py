@@ -136,8 +136,16 @@ def test_panel_is_registered_with_its_settings(addon, scene):
     for name in ("method", "distance", "tolerance", "distance_source", "distance_end",
                  "diagnostic", "shell_thickness", "shell_follows_distance", "last_result"):
         assert name in settings.bl_rna.properties
-    assert [i.identifier for i in settings.bl_rna.properties["distance_source"].enum_items] == [
+    def identifiers(rna, name):
+        return [item.identifier for item in rna.properties[name].enum_items]
+    assert identifiers(settings.bl_rna, "distance_source") == [
         "CONSTANT", "RAMP_U", "RAMP_V", "RADIUS"]
+    operator = bpy.ops.offset_inspector.offset.get_rna_type()
+    if "distance_source" in operator.properties:  # the panel's choices are the operator's
+        assert identifiers(operator, "distance_source") == identifiers(settings.bl_rna,
+                                                                       "distance_source")
+    assert identifiers(settings.bl_rna, "diagnostic") == identifiers(
+        bpy.ops.offset_inspector.paint.get_rna_type(), "diagnostic")
 
 
 def test_panel_passes_to_the_operators_only_what_they_take(addon, scene):
