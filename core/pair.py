@@ -29,7 +29,7 @@ import numpy as np
 
 from . import boundary as common
 from .bspline import BSplineSurface
-from .differential import cross, curvatures, norm
+from .differential import cross, curvatures, norm, unit_normals
 from .errors import InputError
 
 DEFAULT_ANGLE_DEG = 1.0          # the paper's angle tolerance
@@ -120,7 +120,6 @@ def offset_derivatives(surface, distance, u, v):
 def offset_points(surface, distance, u, v):
     """Exact offset points S + d N only (first derivatives; the limit normal of a collapsed
     edge, which needs second derivatives, only where the normal is degenerate)."""
-    from .differential import unit_normals
     ders = surface.derivatives(u, v, 1)
     normals, degenerate = unit_normals(ders)
     if np.any(degenerate):
@@ -156,7 +155,6 @@ class Frame:
         (s0, s1), (t0, t1) = self.s_range, self.t_range
         cross_value, run_value = s0 + s * (s1 - s0), t0 + t * (t1 - t0)
         u, v = (cross_value, run_value) if self.cross_axis == 0 else (run_value, cross_value)
-        from .differential import unit_normals
         ders = self.surface.derivatives(u, v, 1, grid=True)
         normals, degenerate = unit_normals(ders)
         if np.any(degenerate):

@@ -110,6 +110,17 @@ def test_g1_not_c1_bezier_pair(distance):
     assert np.max(np.abs(np.linalg.norm(db, axis=1) / np.linalg.norm(da, axis=1) - 1)) > 0.1
 
 
+def test_edges_in_other_directions_and_reversed():
+    """B's boundary on its edge v = 0, running against A's u = 1 edge: the results keep each
+    source's own parameters."""
+    a, b = scaled_pair(1.5)
+    turned = BSplineSurface(b.degree, b.knots, b.points.transpose(1, 0, 2)[::-1], name="Turned")
+    found = boundary.find_common_boundary(a, turned)
+    assert (found.edge_a, found.edge_b, found.reversed) == ((0, 1), (1, 0), True)
+    results = pair.offset_entities([a, turned], 6.0, 0.1, 1.0)
+    check_result((a, turned), results, 6.0, 0.1)
+
+
 @pytest.mark.parametrize("patches, distance", [((4, 5), 0.3), ((4, 5), -0.3), ((0, 4), 0.3)])
 def test_teapot_neighbours(patches, distance):
     sources = teapot_pair(*patches)
