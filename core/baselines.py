@@ -43,7 +43,10 @@ CUSP_GRID = 41                     # curvature samples per direction for the cus
 
 def offset_entities(entities, distance, tolerance, baseline, angle_tolerance=None, progress=None,
                     **options):
-    """Offset each surface by `distance` with the named baseline (see the module docstring)."""
+    """Offset each surface by `distance` with the named baseline (see the module docstring).
+
+    angle_tolerance is accepted so that one command line serves pair and its baselines; the
+    Sec. 2 methods have no angle tolerance and do not use it."""
     if baseline not in BASELINES:
         raise InputError(f"unknown baseline '{baseline}' (choose from {', '.join(BASELINES)})")
     if options:
