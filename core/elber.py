@@ -48,7 +48,8 @@ FITS = ("polygon", "interpolate")
 DEFAULT_RELATIVE_TOLERANCE = 1e-3  # tolerance None: this fraction of the bounding-box diagonal
 MAX_ITERATIONS = 14  # Alg. 2.1 iteration cap
 MAX_PIECES = 40000  # no refinement beyond this many spans (curves) / patches (surfaces)
-SAMPLES_PER_SPAN = 6  # dense sampling for the reported (uncertified) figures
+SAMPLES_PER_SPAN = 6  # dense sampling for the reported (uncertified) figures ...
+SAMPLES_PER_DIRECTION = 600  # ... fewer per span on finely refined surfaces
 PLANAR_TOLERANCE = 1e-9  # relative distance of the control points from their plane
 
 
@@ -178,9 +179,10 @@ class Certificate:
     eps_bound (|eps| <= on the piece), bound (the radial distance bound), and eps as Bezier
     pieces (of eps w^2) with w^2's pieces, exact."""
 
-    def __init__(self, breaks, eps_pieces, w2_pieces, radial, eps_bound):
+    def __init__(self, breaks, eps_pieces, w2_pieces, radial, eps_bound, d_low, d_sign):
         self.breaks, self.eps_pieces, self.w2_pieces = breaks, eps_pieces, w2_pieces
         self.radial, self.eps_bound = radial, eps_bound
+        self.d_low, self.d_sign = d_low, d_sign  # per piece: min |d|, sign of d (0: mixed)
 
     @property
     def bound(self):
@@ -218,6 +220,7 @@ def certify(problem, approx, refined):
     if problem.field is None:
         dw2 = problem.distance ** 2 * w2
         d_low = np.full(psi.shape[dims:], abs(problem.distance))
+        d_sign = np.full(psi.shape[dims:], np.sign(problem.distance))
     else:
         field_net = knot_ops.as_net(problem.field)
         field_net = Net(field_net.degrees, field_net.knots, field_net.coeffs[..., -1:])
@@ -228,13 +231,15 @@ def certify(problem, approx, refined):
         axes = tuple(range(dims))
         low, high = field_b[..., 0].min(axis=axes), field_b[..., 0].max(axis=axes)
         d_low = np.where(low > 0, low, np.where(high < 0, -high, 0.0))  # min |d| per piece
+        d_sign = np.where(low > 0, 1.0, np.where(high < 0, -1.0, 0.0))
     degrees = tuple(max(a, b) - 1 for a, b in zip(psi.shape[:dims], dw2.shape[:dims]))
     eps = _elevate_to(psi, degrees, dims) - _elevate_to(dw2, degrees, dims)  # Eq. 6 times w^2
     axes = tuple(range(dims))
     w2_low = w2.min(axis=axes)
     eps_bound = np.where(w2_low > 0, np.abs(eps).max(axis=axes) / np.where(w2_low > 0, w2_low,
                                                                             1.0), np.inf)
-    return Certificate(breaks, eps, w2, radial_bound(eps_bound, d_low), eps_bound)
+    return Certificate(breaks, eps, w2, radial_bound(eps_bound, d_low), eps_bound, d_low,
+                       d_sign)
 
 
 def radial_bound(eps_bound, d_low):
@@ -246,6 +251,122 @@ def radial_bound(eps_bound, d_low):
         ratio = b / (d_low + np.sqrt(np.maximum(0.0, d_low * d_low - b)))
     return np.where(np.isfinite(b), np.minimum(np.nan_to_num(ratio, nan=np.inf), np.sqrt(b)),
                     np.inf)
+
+
+# ---------------------------------------------------------------- the distance certificate
+
+def _derivative_pieces(pieces, axis, breaks, dims):
+    """Bernstein coefficients of the derivative along Bernstein axis `axis` of every piece:
+    p (b_{i+1} - b_i) / width (the Bezier derivative, NURBS Book Eq. 5.33 per piece)."""
+    width = np.diff(breaks[axis])
+    shape = [1] * pieces.ndim
+    shape[dims + axis] = len(width)
+    return (pieces.shape[axis] - 1) * np.diff(pieces, axis=axis) / width.reshape(shape)
+
+
+def _cross(a, b, dims):
+    """a x b of vector-valued Bernstein pieces, exactly (products of components)."""
+    i, j = [1, 2, 0], [2, 0, 1]
+    return (bezier.product(a[..., i], b[..., j], naxes=dims)
+            - bezier.product(a[..., j], b[..., i], naxes=dims))
+
+
+def _largest_norm(vectors, axes):
+    return np.sqrt(np.sum(vectors * vectors, axis=-1)).max(axis=axes)
+
+
+def _halve(pieces, dims):
+    """Every Bernstein piece split at its middle in each direction (de Casteljau, A1.5); the
+    halves of piece i become pieces 2i, 2i + 1."""
+    for axis in range(dims):
+        left, right = bezier.split(np.moveaxis(pieces, axis, 0), 0.5)
+        halves = np.stack([np.moveaxis(left, 0, axis), np.moveaxis(right, 0, axis)],
+                          axis=dims + axis + 1)
+        shape = list(pieces.shape)
+        shape[dims + axis] *= 2
+        pieces = halves.reshape(shape)
+    return pieces
+
+
+def _lower_bound(pieces, dims, bound, max_pieces=200000):
+    """bound(pieces) -> a lower bound per piece; where it is not positive, the pieces are
+    halved (up to the size limit) and the sub-pieces' smallest bound taken if better."""
+    result = bound(pieces)
+    level = 0
+    while (result <= 0).any() and result.size * 4 ** ((level + 1) * dims) <= max_pieces:
+        level += 1
+        pieces = _halve(pieces, dims)
+        sub = bound(pieces)
+        shape = [n for count in result.shape for n in (count, 2 ** level)]
+        sub = sub.reshape(shape).min(axis=tuple(range(1, 2 * dims, 2)))
+        result = np.maximum(result, sub)
+    return result
+
+
+def _norm_lower_bound(axes):
+    """|m(t)| >= |c| - max_k |m_k - c| on a piece (convex hull about the mean coefficient c)."""
+    def bound(m):
+        centre = m.mean(axis=axes)
+        return np.linalg.norm(centre, axis=-1) - _largest_norm(m - centre, axes)
+    return bound
+
+
+def _dot(a, b, dims):
+    return bezier.product(a, b, naxes=dims).sum(axis=-1)
+
+
+def normal_numerator(problem, base_pieces, breaks):
+    """m: a positive multiple of the unit normal, as exact Bernstein pieces. Curves: B_o x H,
+    surfaces: H_u x H_v, with H = S' (polynomial) or N' w - N w' (S = N / w, quotient rule)."""
+    dims = problem.dims
+    numerator, weight = base_pieces[..., :3], base_pieces[..., 3:]
+    tangents = []
+    for axis in range(dims):
+        tangent = _derivative_pieces(numerator, axis, breaks, dims)
+        if problem.base.rational:
+            tangent = (bezier.product(tangent, weight, naxes=dims)
+                       - bezier.product(numerator, _derivative_pieces(weight, axis, breaks,
+                                                                      dims), naxes=dims))
+        tangents.append(tangent)
+    if dims == 1:
+        return np.cross(problem.binormal, tangents[0])  # B_o is constant: linear
+    return _cross(tangents[0], tangents[1], dims)
+
+
+def distance_bounds(problem, approx, refined, certificate):
+    """Per piece, a certified bound on ||A - (S + d N)||, or inf where it cannot be given.
+
+    With D = A_h - S_h (delta = D / w) and m the normal numerator: the tangential deviation is
+    tau = |D x m| / (w |m|), bounded by the coefficients of D x m (convex hull) over lower
+    bounds of w and |m| from theirs (when positive; not at collapsed edges, where m
+    vanishes); the coefficients of D . m having the sign of d put A on the offset's side. Then
+    a = delta . N = sign(d) sqrt(r^2 - tau^2), r = ||delta|| >= |d| - R, so
+    |a - d| <= R + tau^2 / (|d| - R) and ||A - O|| = sqrt((a - d)^2 + tau^2)."""
+    dims = problem.dims
+    axes = tuple(range(dims))
+    extra = None
+    if problem.field is not None:
+        extra = [np.unique(k) for k in knot_ops.as_net(problem.field).knots]
+    base_pieces, breaks = knot_ops.bezier_net(refined, extra)
+    approx_pieces, _ = knot_ops.bezier_net(approx, extra)
+    base_pieces = _bernstein_first(base_pieces, dims)
+    delta = _bernstein_first(approx_pieces, dims)[..., :3] - base_pieces[..., :3]
+    weight = base_pieces[..., 3:]
+    m = normal_numerator(problem, base_pieces, breaks)
+    # |D x m| <= the largest coefficient norm (convex hull); |m| >= |c| - max_k |m_k - c| for
+    # the mean coefficient c; w >= its smallest coefficient
+    cross_max = _largest_norm(_cross(delta, m, dims), axes)
+    m_low = _lower_bound(m, dims, _norm_lower_bound(axes))
+    w_low = weight[..., 0].min(axis=axes)
+    low = w_low * m_low
+    tau = np.where(low > 0, cross_max / np.where(low > 0, low, 1.0), np.inf)
+    side = _dot(delta, m, dims) * certificate.d_sign
+    on_side = _lower_bound(side, dims, lambda f: f.min(axis=axes)) > 0
+    radial, d_low = certificate.radial, certificate.d_low
+    with np.errstate(divide="ignore", invalid="ignore"):
+        along = radial + tau * tau / (d_low - radial)
+        bound = np.hypot(along, tau)
+    return np.where(on_side & (d_low > radial) & np.isfinite(bound), bound, np.inf)
 
 
 # ---------------------------------------------------------------- Alg. 2.1
@@ -320,12 +441,21 @@ def _spline(problem, net, name, meta):
                         meta=meta)
 
 
-def sample_parameters(knots, degrees):
-    """SAMPLES_PER_SPAN points per span of every direction, the ends included."""
+def samples_per_span(knots, surface):
+    """Samples per span in each direction: SAMPLES_PER_SPAN, fewer (at least 2) on surfaces
+    with many spans."""
+    spans = [len(np.unique(k)) - 1 for k in knots]
+    if not surface:
+        return [SAMPLES_PER_SPAN for _ in spans]
+    return [int(np.clip(SAMPLES_PER_DIRECTION // n, 2, SAMPLES_PER_SPAN)) for n in spans]
+
+
+def sample_parameters(knots, counts):
+    """counts[i] points per span of direction i, the ends included."""
     out = []
-    for k in knots:
+    for k, count in zip(knots, counts):
         breaks = np.unique(k)
-        steps = np.linspace(0.0, 1.0, SAMPLES_PER_SPAN + 1)[:-1]
+        steps = np.linspace(0.0, 1.0, count + 1)[:-1]
         inner = (breaks[:-1, None] + np.diff(breaks)[:, None] * steps).ravel()
         out.append(np.r_[inner, breaks[-1]])
     return tuple(out)
@@ -349,7 +479,7 @@ def sampled_errors(problem, result, nodes):
             "collapsed": collapsed, "ders": ders, "normals": normals, "d": d}
 
 
-def fold_regions(problem, result, nodes, samples, breaks):
+def fold_regions(problem, result, nodes, samples, breaks, counts):
     """Parameter boxes where the offset folds: N . N_A < 0 (the offset normal flips) or
     d kappa >= 1 for a principal curvature (Sec. 4, surfaces), sampled on the dense grid and
     gathered per span of the result (a span is marked when one of its samples is)."""
@@ -359,16 +489,16 @@ def fold_regions(problem, result, nodes, samples, breaks):
     _, _, kmin, kmax = curvatures(samples["ders"], normals)
     d = samples["d"]
     folded = np.maximum(d * kmin, d * kmax) >= 1.0
-    return (_boxes(_per_span(flipped, breaks), breaks, "normal flips"),
-            _boxes(_per_span(folded, breaks), breaks, "d * kappa >= 1"))
+    return (_boxes(_per_span(flipped, breaks, counts), breaks, "normal flips"),
+            _boxes(_per_span(folded, breaks, counts), breaks, "d * kappa >= 1"))
 
 
-def _per_span(mask, breaks):
-    """A sample-grid mask (SAMPLES_PER_SPAN per span, ends included) reduced to the spans."""
-    nu, nv = len(breaks[0]) - 1, len(breaks[1]) - 1
-    inner = mask[:-1, :-1].reshape(nu, SAMPLES_PER_SPAN, nv, SAMPLES_PER_SPAN).any(axis=(1, 3))
-    inner[-1, :] |= mask[-1, :-1].reshape(nv, SAMPLES_PER_SPAN).any(axis=1)
-    inner[:, -1] |= mask[:-1, -1].reshape(nu, SAMPLES_PER_SPAN).any(axis=1)
+def _per_span(mask, breaks, counts):
+    """A sample-grid mask (counts per span, ends included) reduced to the spans."""
+    (nu, nv), (cu, cv) = (len(breaks[0]) - 1, len(breaks[1]) - 1), counts
+    inner = mask[:-1, :-1].reshape(nu, cu, nv, cv).any(axis=(1, 3))
+    inner[-1, :] |= mask[-1, :-1].reshape(nv, cv).any(axis=1)
+    inner[:, -1] |= mask[:-1, -1].reshape(nu, cu).any(axis=1)
     return inner
 
 
@@ -421,8 +551,8 @@ def _offset_one(problem, tolerance, fits, distance_meta):
 
     def rank(fit):
         last = runs[fit][-1]
-        return (last.certificate.bound > tolerance, last.control_points,
-                last.certificate.bound)
+        missed = last.certificate.bound > tolerance
+        return (missed, last.certificate.bound if missed else last.control_points)
     fit = min(fits, key=rank)
     steps = runs[fit]
     last = steps[-1]
@@ -433,14 +563,25 @@ def _offset_one(problem, tolerance, fits, distance_meta):
             "source": problem.entity.name, "flags": [],
             "history": [[s.iteration, s.control_points, s.certificate.bound] for s in steps],
             "certifies": "| ||A - S|| - |d| | <= certified_bound everywhere (Eqs. 5-7); "
+                         "||A - (S + d N)|| <= certified_distance (where given); "
                          "tangential_deviation and max_error are sampled"}
     result = _spline(problem, last.approx, name, meta)
     meta = result.meta  # the constructor keeps a copy
-    nodes = sample_parameters(last.knots, last.approx.degrees)
+    counts = samples_per_span(last.knots, problem.surface)
+    nodes = sample_parameters(last.knots, counts)
     samples = sampled_errors(problem, result, nodes)
     meta["max_error"] = float(samples["distance"].max())
     meta["tangential_deviation"] = float(samples["tangential"].max())
     meta["sampled_radial_error"] = float(samples["radial"].max())
+    refined = problem.refined(last.knots)
+    distances = distance_bounds(problem, last.approx, refined, last.certificate)
+    finite = np.isfinite(distances)
+    if finite.all():
+        meta["certified_distance"] = float(distances.max())
+    else:
+        meta["distance_uncertified_spans"] = int((~finite).sum())
+        if finite.any():
+            meta["certified_distance_elsewhere"] = float(distances[finite].max())
     if last.certificate.bound > tolerance:
         meta["flags"].append(f"tolerance not reached: certified bound "
                              f"{last.certificate.bound:.3g} > {tolerance:.3g} after "
@@ -452,7 +593,7 @@ def _offset_one(problem, tolerance, fits, distance_meta):
                                          f"{collapsed} node(s) and {samples['collapsed']} "
                                          "sample(s)")
         flips, folds = fold_regions(problem, result, nodes, samples,
-                                     [np.unique(k) for k in last.knots])
+                                    [np.unique(k) for k in last.knots], counts)
         meta["fold_regions"] = flips + folds
         if flips:
             meta["flags"].append(f"offset normal flips (local loops) in {len(flips)} region(s)")

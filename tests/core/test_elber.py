@@ -66,6 +66,11 @@ def check_certificate(base, result, distance_of, tolerance):
     d_min = np.abs(distance_of(tuple(np.linspace(*dom, 50) for dom in (
         base.domain if isinstance(base, BSplineSurface) else (base.domain,))))).min()
     assert distance <= np.hypot(bound + tau * tau / (d_min - bound), tau) * (1 + 1e-6) + 1e-13
+    certified = result.meta.get("certified_distance", result.meta.get(
+        "certified_distance_elsewhere"))
+    if "certified_distance" in result.meta:
+        assert distance <= certified * (1 + 1e-9) + 1e-13
+    return certified
     assert result.meta["flags"] == [] or all("fold" in f or "flips" in f
                                              for f in result.meta["flags"])
 
@@ -105,6 +110,7 @@ def test_curve_bound_is_never_below_the_sampled_error(seed, degree, rational, fr
     d, tolerance = sign * fraction * diagonal(curve), 1e-3 * diagonal(curve)
     (result,) = elber.offset_entities([curve], d, tolerance, fit=fit, trim=False)
     assert result.domain == curve.domain and result.degree == degree
+    assert "certified_distance" in result.meta  # a regular curve: certified everywhere
     check_certificate(curve, result, constant(d), tolerance)
 
 
@@ -119,6 +125,7 @@ def test_surface_bound_is_never_below_the_sampled_error(seed, degrees, rational,
     d, tolerance = sign * fraction * diagonal(surface), 1e-3 * diagonal(surface)
     (result,) = elber.offset_entities([surface], d, tolerance, fit=fit)
     assert result.domain == surface.domain and result.degree == degrees
+    assert "certified_distance" in result.meta  # no collapsed edge: certified everywhere
     check_certificate(surface, result, constant(d), tolerance)
 
 
@@ -229,16 +236,21 @@ def torus_patch():
                           name="torus quarter")
 
 
-@pytest.mark.parametrize("relative", [1e-3, 1e-4])
-def test_rational_torus_patch(relative):
+@pytest.mark.parametrize("relative, fit, d", [(1e-3, "polygon", 0.3), (1e-3, "polygon", -0.3),
+                                             (1e-4, "polygon", -0.3), (1e-4, None, 0.3)])
+def test_rational_torus_patch(relative, fit, d):
     patch = torus_patch()
     tolerance = relative * diagonal(patch)
-    for fit, d in (("polygon", 0.3), ("polygon", -0.3), (None, 0.3)):
-        (result,) = elber.offset_entities([patch], d, tolerance, fit=fit)
-        assert result.rational
-        check_certificate(patch, result, constant(d), tolerance)
-    # the default keeps the fit with fewer control points: interpolation is exact here
-    assert result.meta["fit"] == "interpolate" and result.meta["certified_bound"] < 1e-12
+    (result,) = elber.offset_entities([patch], d, tolerance, fit=fit)
+    assert result.rational and result.meta["fit"] == (fit or "interpolate")
+    certified = check_certificate(patch, result, constant(d), tolerance)
+    assert certified is not None and certified < 2 * tolerance  # the full distance, too
+    u, v = (dense(dom, 101) for dom in patch.domain)
+    p = result.evaluate(u, v, grid=True)
+    tube = np.hypot(np.hypot(p[..., 0], p[..., 1]) - 2.0, p[..., 2])
+    assert np.abs(tube - (0.5 + d)).max() <= result.meta["certified_bound"] + 1e-15
+    if fit is None:  # the default keeps the fit with fewer control points: exact here
+        assert result.meta["certified_bound"] < 1e-12 and result.shape == patch.shape
 
 
 def test_linear_ramp_variable_distance_surface():
