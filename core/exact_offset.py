@@ -1034,12 +1034,15 @@ def _cover_ratio(cover, trims):
 
 # ================================================================ the method's entry point
 
-def offset_entities(entities, distance, tolerance=None, grid=None, progress=None):
+def offset_entities(entities, distance, tolerance=None, grid=None, progress=None, **options):
     """The `exact` method: quadratic TriangularBezier inputs are offset exactly; a
     BSplineSurface is first approximated by the C1 quadratic spline (Section 5,
     quadratic_spline.approximate) whose triangles are listed first, then their offsets, each
     offset's meta['source_patch'] being the index of its triangle in the output."""
     from .bspline import BSplineSurface
+    if options:
+        raise InputError(f"offset method 'exact' does not take the option(s) "
+                         f"{', '.join(sorted(options))} (it takes grid)")
     results = []
     total = len(entities)
     for number, entity in enumerate(entities):

@@ -246,3 +246,5 @@ def test_offset_entry_point_exact_method():
     assert {p.meta["degree"] for p in results} == {8, 10}
     with pytest.raises(InputError, match="quadratic"):
         offset([example1().elevate()], "exact", 0.2)
+    with pytest.raises(InputError, match="fit"):
+        offset([example1()], "exact", 0.2, fit="polygon")
