@@ -795,8 +795,8 @@ def fit_pair(frames, tolerance, angle_deg, periodic, progress=None):
     s_breaks = [knot_breaks(f.surface.knots[f.cross_axis], f.s_range) for f in frames]
     t_breaks = np.union1d(*[knot_breaks(f.surface.knots[1 - f.cross_axis], f.t_range)
                             for f in frames])
-    if len(t_breaks) - 1 < MIN_COUPLES:  # Step 4: four or more couples, equal sections
-        t_breaks = np.linspace(0.0, 1.0, MIN_COUPLES + 1)
+    while len(t_breaks) - 1 < MIN_COUPLES:  # Step 4: four or more couples (bisections)
+        t_breaks = bisect(t_breaks, np.ones(len(t_breaks) - 1, bool))
     for rounds in range(1, MAX_ROUNDS + 1):
         fit_a = fit_surface(frames[0], s_breaks[0], t_breaks, angle_deg, periodic)
         fit_b = fit_surface(frames[1], s_breaks[1], t_breaks, angle_deg, periodic,
@@ -961,7 +961,6 @@ def offset_entities(entities, distance, tolerance, angle_tolerance=None, progres
         outputs.append(native_surface(frame, net, fit.s_breaks, fit.t_breaks,
                                       f"{source.name}.offset", meta))
     join = common.measure_join(outputs[0], outputs[1], found, JOIN_SAMPLES)
-    seconds = time.perf_counter() - started
     for fit, net, out in zip(result.fits, result.nets, outputs):
         out.meta["max_error"] = dense_error(fit, net)
         out.meta["max_gap"] = join.max_gap
@@ -971,6 +970,8 @@ def offset_entities(entities, distance, tolerance, angle_tolerance=None, progres
             flags.append(f"tolerance not reached on the dense check grid: "
                          f"{out.meta['max_error']:.3g} > {tolerance:.3g}")
         out.meta["flags"] = flags
+    seconds = time.perf_counter() - started
+    for out in outputs:
         out.meta["seconds"] = seconds
     if progress is not None:
         progress(1.0, "pair offset: done")

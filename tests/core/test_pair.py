@@ -141,6 +141,27 @@ def test_bottle_paper_setting():
         np.testing.assert_allclose(start[0, 1], end[0, 1], rtol=0, atol=1e-9 * 80)
 
 
+@settings(max_examples=5)
+@given(st.integers(0, 10 ** 6), st.floats(0.5, 3.0), st.floats(2.0, 8.0), st.booleans())
+def test_random_g1_pairs(seed, ratio, distance, inward):
+    rng = np.random.default_rng(seed)
+    a = wavy_net(4, 4, seed=seed)
+    b = np.empty_like(a)
+    b[0], b[1] = a[3], a[3] + ratio * (a[3] - a[2])
+    b[2] = b[1] + np.array([25.0, 0, 0]) + rng.uniform(-2, 2, (4, 3))
+    b[3] = b[2] + np.array([20.0, 0, 0]) + rng.uniform(-2, 2, (4, 3))
+    knots = np.array([0, 0, 0, 0, 1, 1, 1, 1.0])
+    sources = (BSplineSurface((3, 3), (knots, knots), a, name="A"),
+               BSplineSurface((3, 3), (knots, knots), b, name="B"))
+    distance = -distance if inward else distance
+    try:
+        results = pair.offset_entities(list(sources), distance, 0.1, 1.0)
+    except InputError as err:
+        assert "cusps" in str(err)
+        return
+    check_result(sources, results, distance, 0.1)
+
+
 # ---------------------------------------------------------------- refusals
 
 def test_cusping_distance_is_reported_with_its_region():
