@@ -69,9 +69,11 @@ def elber_rows(surface, d, tolerance):
             surface, d, lambda u, v: result.evaluate(u, v, grid=True))
         meta = result.meta
         status = "ok" if meta["certified_bound"] <= tolerance else "NOT REACHED"
+        certified = meta.get("certified_distance", float("nan"))
         print(f"  elber {fit:11s}: {meta['control_points']:6d} control points "
               f"{result.shape}, {seconds:6.2f} s, {meta['iterations']} iterations, certified "
-              f"{meta['certified_bound']:.3e} ({status}); sampled: radial {radial:.3e}, "
+              f"radial {meta['certified_bound']:.3e} ({status}), certified distance "
+              f"{certified:.3e}; sampled: radial {radial:.3e}, "
               f"distance from S + dN {distance:.3e} ({distance / tolerance:.2f} x tol), "
               f"{len(meta.get('fold_regions', []))} fold region(s)")
 

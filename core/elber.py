@@ -22,11 +22,17 @@ BSplineSurfaces and planar BSplineCurves. For each entity:
   bound is within the tolerance or MAX_ITERATIONS (then meta["flags"] says so).
 
 What is certified: certified_bound bounds the radial error | ||A(t) - S(t)|| - |d(t)| | for
-every parameter, the paper's measure. It does not see the tangential deviation tau (the part
-of delta orthogonal to N); the distance of A(t) from the exact offset point S(t) + d N(t)
-obeys  ||A - O|| <= sqrt((bound + tau^2 / (|d| - bound))^2 + tau^2), and tau is measured by
-dense sampling (meta["tangential_deviation"], not certified), as is that distance
-(meta["max_error"]).
+every parameter, the paper's measure, and is what Alg. 2.1 drives below the tolerance. It does
+not see the tangential deviation tau (the part of delta orthogonal to N), so a second
+certificate bounds the distance from the exact offset point: tau = |D x m| / (w |m|) with
+m = S_u x S_v (B_o x S' for curves) as exact Bernstein pieces, |D x m| from above and w |m|
+from below by their coefficients, the sign of D . m putting A on the side of d; then
+||A - (S + d N)|| <= sqrt((R + tau^2 / (|d| - R))^2 + tau^2) per span (R: the radial bound),
+reported as meta["certified_distance"] (it can exceed the tolerance: the refinement only
+targets R). Spans where |m| has no positive lower bound (collapsed edges, poles) are left
+out and counted in meta["distance_uncertified_spans"]. The sampled figures
+(meta["max_error"]: the distance from S + d N, meta["tangential_deviation"]) are measured
+on a dense grid, not certified.
 
 Surfaces also get the regions where the offset folds: N . N_A < 0 (the offset normal flips, a
 local loop) or d kappa >= 1 for a principal curvature kappa (signed against the outward
@@ -144,16 +150,15 @@ def approximate(problem, knots, fit):
     degrees = refined.degrees
     nodes = greville_nodes(degrees, knots)
     points, normals, _, _ = problem.frame(nodes)
-    offset = points + problem.distance_at(nodes)[..., None] * normals
+    along = problem.distance_at(nodes)[..., None] * normals
     weights = refined.coeffs[..., 3:]
     if fit == "polygon":
         # the direct control polygon transformation: P_i + d(g_i) N(g_i), weights kept
-        moved = refined.coeffs[..., :3] / weights + problem.distance_at(nodes)[..., None] * normals
-        homogeneous = moved * weights
+        homogeneous = (refined.coeffs[..., :3] / weights + along) * weights
     else:
         # interpolation: sum_i N_i(g_j) w_i Q_i = W(g_j) O(g_j), one solve per direction
         weight_at_nodes = _evaluate_net(Net(degrees, knots, weights), nodes)
-        homogeneous = offset * weight_at_nodes
+        homogeneous = (points + along) * weight_at_nodes
         for direction, (k, p, g) in enumerate(zip(knots, degrees, nodes)):
             matrix = basis.basis_matrix(k, p, g)[0]
             moved = np.moveaxis(homogeneous, direction, 0)
@@ -544,19 +549,57 @@ def _bounding_diagonal(entity):
     return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
 
 
-def _offset_one(problem, tolerance, fits, distance_meta):
-    """Alg. 2.1 with each fit; the one meeting the tolerance with fewer points is kept."""
-    start = time.perf_counter()
-    runs = {fit: refine(problem, tolerance, fit) for fit in fits}
-
+def _best_run(runs, tolerance):
+    """The fit whose last step meets the tolerance with fewer control points (else the one
+    with the smaller bound)."""
     def rank(fit):
         last = runs[fit][-1]
         missed = last.certificate.bound > tolerance
         return (missed, last.certificate.bound if missed else last.control_points)
-    fit = min(fits, key=rank)
+    return min(runs, key=rank)
+
+
+def _sampled_figures(meta, samples):
+    meta["max_error"] = float(samples["distance"].max())
+    meta["tangential_deviation"] = float(samples["tangential"].max())
+    meta["sampled_radial_error"] = float(samples["radial"].max())
+
+
+def _distance_figures(meta, problem, last):
+    distances = distance_bounds(problem, last.approx, problem.refined(last.knots),
+                                last.certificate)
+    finite = np.isfinite(distances)
+    if finite.all():
+        meta["certified_distance"] = float(distances.max())
+        return
+    meta["distance_uncertified_spans"] = int((~finite).sum())
+    if finite.any():
+        meta["certified_distance_elsewhere"] = float(distances[finite].max())
+
+
+def _surface_figures(meta, problem, result, last, nodes, counts, samples):
+    """Collapsed edges (limit normals) and fold regions of a surface offset."""
+    _, _, collapsed, _ = problem.frame(greville_nodes(last.approx.degrees, last.knots))
+    if collapsed or samples["collapsed"]:
+        meta["degenerate_points"] = ("collapsed edge: the limit normal was used at "
+                                     f"{collapsed} node(s) and {samples['collapsed']} "
+                                     "sample(s)")
+    flips, folds = fold_regions(problem, result, nodes, samples,
+                                [np.unique(k) for k in last.knots], counts)
+    meta["fold_regions"] = flips + folds
+    if flips:
+        meta["flags"].append(f"offset normal flips (local loops) in {len(flips)} region(s)")
+    if folds:
+        meta["flags"].append(f"d * kappa >= 1 (the offset folds) in {len(folds)} region(s)")
+
+
+def _offset_one(problem, tolerance, fits, distance_meta):
+    """Alg. 2.1 with each fit, the best kept; its spline with the figures in meta."""
+    start = time.perf_counter()
+    runs = {fit: refine(problem, tolerance, fit) for fit in fits}
+    fit = _best_run(runs, tolerance)
     steps = runs[fit]
     last = steps[-1]
-    name = f"{problem.entity.name}.offset"
     meta = {"method": "elber", **distance_meta, "tolerance": float(tolerance),
             "certified_bound": last.certificate.bound, "iterations": last.iteration,
             "control_points": last.control_points, "fit": fit,
@@ -565,40 +608,19 @@ def _offset_one(problem, tolerance, fits, distance_meta):
             "certifies": "| ||A - S|| - |d| | <= certified_bound everywhere (Eqs. 5-7); "
                          "||A - (S + d N)|| <= certified_distance (where given); "
                          "tangential_deviation and max_error are sampled"}
-    result = _spline(problem, last.approx, name, meta)
+    result = _spline(problem, last.approx, f"{problem.entity.name}.offset", meta)
     meta = result.meta  # the constructor keeps a copy
-    counts = samples_per_span(last.knots, problem.surface)
-    nodes = sample_parameters(last.knots, counts)
-    samples = sampled_errors(problem, result, nodes)
-    meta["max_error"] = float(samples["distance"].max())
-    meta["tangential_deviation"] = float(samples["tangential"].max())
-    meta["sampled_radial_error"] = float(samples["radial"].max())
-    refined = problem.refined(last.knots)
-    distances = distance_bounds(problem, last.approx, refined, last.certificate)
-    finite = np.isfinite(distances)
-    if finite.all():
-        meta["certified_distance"] = float(distances.max())
-    else:
-        meta["distance_uncertified_spans"] = int((~finite).sum())
-        if finite.any():
-            meta["certified_distance_elsewhere"] = float(distances[finite].max())
     if last.certificate.bound > tolerance:
         meta["flags"].append(f"tolerance not reached: certified bound "
                              f"{last.certificate.bound:.3g} > {tolerance:.3g} after "
                              f"{last.iteration} iterations, stopped by {last.stop}")
+    counts = samples_per_span(last.knots, problem.surface)
+    nodes = sample_parameters(last.knots, counts)
+    samples = sampled_errors(problem, result, nodes)
+    _sampled_figures(meta, samples)
+    _distance_figures(meta, problem, last)
     if problem.surface:
-        _, _, collapsed, _ = problem.frame(greville_nodes(last.approx.degrees, last.knots))
-        if collapsed or samples["collapsed"]:
-            meta["degenerate_points"] = ("collapsed edge: the limit normal was used at "
-                                         f"{collapsed} node(s) and {samples['collapsed']} "
-                                         "sample(s)")
-        flips, folds = fold_regions(problem, result, nodes, samples,
-                                    [np.unique(k) for k in last.knots], counts)
-        meta["fold_regions"] = flips + folds
-        if flips:
-            meta["flags"].append(f"offset normal flips (local loops) in {len(flips)} region(s)")
-        if folds:
-            meta["flags"].append(f"d * kappa >= 1 (the offset folds) in {len(folds)} region(s)")
+        _surface_figures(meta, problem, result, last, nodes, counts, samples)
     meta["seconds"] = time.perf_counter() - start
     return result
 
