@@ -108,12 +108,16 @@ def model_size(*surfaces):
 
 
 def nearest_on_edge(surface, edge, points, t0=None):
-    """t of the nearest point of an edge to each point: dense seeds, then Newton's method on
-    d/dt |C(t) - p|^2 / 2 = C'.(C - p) = 0 (Newton step g / (C'.C' + C''.(C - p))), clamped to
-    the domain. Returns (t, distance)."""
+    """t of the nearest point of an edge to each point, and the distance (nearest_on_curve)."""
+    return nearest_on_curve(edge_curve(surface, edge), points, t0)
+
+
+def nearest_on_curve(curve, points, t0=None):
+    """t of the nearest point of a curve to each point: dense seeds (or t0), then Newton's
+    method on d/dt |C(t) - p|^2 / 2 = C'.(C - p) = 0 (step g / (C'.C' + C''.(C - p)), the
+    gradient step where that is not positive), clamped to the domain. Returns (t, distance)."""
     points = np.asarray(points, dtype=float)
-    lo, hi = edge_domain(surface, edge)
-    curve = edge_curve(surface, edge)
+    lo, hi = curve.domain
     if t0 is None:
         seeds = np.linspace(lo, hi, SEED_SAMPLES)
         dense = curve.evaluate(seeds)
@@ -125,31 +129,37 @@ def nearest_on_edge(surface, edge, points, t0=None):
         c, c1, c2 = curve.derivatives(t, 2)
         r = c - points
         g = np.einsum("ij,ij->i", r, c1)
-        h = np.einsum("ij,ij->i", c1, c1) + np.einsum("ij,ij->i", r, c2)
-        h = np.where(h > 0, h, np.einsum("ij,ij->i", c1, c1) + 1e-300)  # fall back to gradient
+        speed2 = np.einsum("ij,ij->i", c1, c1)
+        h = speed2 + np.einsum("ij,ij->i", r, c2)
+        h = np.where(h > 0, h, speed2 + 1e-300)
         t_new = np.clip(t - g / h, lo, hi)
-        if np.max(np.abs(t_new - t), initial=0.0) <= 1e-14 * (hi - lo):
-            t = t_new
-            break
+        settled = np.max(np.abs(t_new - t), initial=0.0) <= 1e-14 * (hi - lo)
         t = t_new
-    distance = norm(curve.evaluate(t) - points)
-    return t, distance
+        if settled:
+            break
+    return t, norm(curve.evaluate(t) - points)
 
 
 # ---------------------------------------------------------------- finding the common boundary
 
-def _edge_length(surface, edge):
-    pts = edge_derivatives(surface, edge, np.linspace(*edge_domain(surface, edge), 33))[0]
-    return float(norm(np.diff(pts, axis=0)).sum())
+def _curve_edges(surface, tol):
+    """{edge: curve} of the edges that are curves, not collapsed to a point (a pole is no
+    boundary curve)."""
+    curves = {}
+    for edge in EDGES:
+        curve = edge_curve(surface, edge)
+        pts = curve.evaluate(np.linspace(*curve.domain, 33))
+        if norm(np.diff(pts, axis=0)).sum() > tol:
+            curves[edge] = curve
+    return curves
 
 
-def _match(a, edge_a, b, edge_b, samples=BOUNDARY_SAMPLES):
-    """How edge_a of a lies on edge_b of b: (t_a, t_b, distance a->b, distance b->a)."""
-    t_a = np.linspace(*edge_domain(a, edge_a), samples)
-    pts_a = edge_derivatives(a, edge_a, t_a)[0]
-    t_b, dist_ab = nearest_on_edge(b, edge_b, pts_a)
-    t_b_dense = np.linspace(*edge_domain(b, edge_b), samples)
-    _, dist_ba = nearest_on_edge(a, edge_a, edge_derivatives(b, edge_b, t_b_dense)[0])
+def _match(curve_a, curve_b, samples=BOUNDARY_SAMPLES):
+    """How curve_a lies on curve_b: (t_a, t_b, distance a->b, distance b->a) on `samples`
+    points of each."""
+    t_a = np.linspace(*curve_a.domain, samples)
+    t_b, dist_ab = nearest_on_curve(curve_b, curve_a.evaluate(t_a))
+    _, dist_ba = nearest_on_curve(curve_a, curve_b.evaluate(np.linspace(*curve_b.domain, samples)))
     return t_a, t_b, float(dist_ab.max()), float(dist_ba.max())
 
 
@@ -170,22 +180,14 @@ def _orient(a, edge_a, b, edge_b, t_a, t_b):
     return reversed_, t_b
 
 
-def _ends(surface, edge):
-    return edge_derivatives(surface, edge, np.array(edge_domain(surface, edge)))[0]
-
-
-def _ends_match(a, edge_a, b, edge_b, tol):
-    """Whether the end points of the two edges coincide (same or reversed order): a full common
+def _ends_match(curve_a, curve_b, tol):
+    """Whether the end points of two edges coincide (same or reversed order): a full common
     edge needs it, and it is cheap to check before the dense matching."""
-    ends_a, ends_b = _ends(a, edge_a), _ends(b, edge_b)
+    ends_a = curve_a.evaluate(np.array(curve_a.domain))
+    ends_b = curve_b.evaluate(np.array(curve_b.domain))
     same = norm(ends_a - ends_b).max()
     flipped = norm(ends_a - ends_b[::-1]).max()
     return min(same, flipped) <= tol
-
-
-def _candidate_edges(surface, tol):
-    """The edges that are curves, not collapsed to a point (a pole is no boundary curve)."""
-    return [edge for edge in EDGES if _edge_length(surface, edge) > tol]
 
 
 def find_common_boundary(a, b, tolerance=None):
@@ -196,21 +198,23 @@ def find_common_boundary(a, b, tolerance=None):
     tol = DEFAULT_RELATIVE_TOLERANCE * size if tolerance is None else float(tolerance)
     if not (np.isfinite(tol) and tol > 0):
         raise InputError(f"common boundary tolerance must be a positive length, got {tolerance!r}")
-    pairs = [(ea, eb) for ea in _candidate_edges(a, tol) for eb in _candidate_edges(b, tol)]
+    curves_a, curves_b = _curve_edges(a, tol), _curve_edges(b, tol)
+    pairs = [(ea, eb) for ea in curves_a for eb in curves_b]
     if not pairs:
         raise InputError(f"surfaces {a.name} and {b.name} do not touch: every edge of one "
                          f"of them is collapsed to a point")
     best = None
     for edge_a, edge_b in pairs:
-        if not _ends_match(a, edge_a, b, edge_b, tol):
+        if not _ends_match(curves_a[edge_a], curves_b[edge_b], tol):
             continue
-        t_a, t_b, d_ab, d_ba = _match(a, edge_a, b, edge_b)
+        t_a, t_b, d_ab, d_ba = _match(curves_a[edge_a], curves_b[edge_b])
         distance = max(d_ab, d_ba)
         if distance <= tol and (best is None or distance < best[0]):
             best = (distance, edge_a, edge_b, t_a, t_b)
     if best is None:
-        distance, edge_a, edge_b = min((max(_match(a, ea, b, eb, REPORT_SAMPLES)[2:]), ea, eb)
-                                       for ea, eb in pairs)
+        distance, edge_a, edge_b = min(
+            (max(_match(curves_a[ea], curves_b[eb], REPORT_SAMPLES)[2:]), ea, eb)
+            for ea, eb in pairs)
         raise InputError(
             f"surfaces {a.name} and {b.name} do not touch: the closest edges are {a.name} "
             f"{edge_label(edge_a)} and {b.name} {edge_label(edge_b)} at distance {distance:.6g} "
@@ -270,20 +274,21 @@ def measure_join(a, b, boundary=None, samples=400, tolerance=None):
     if boundary is None:
         boundary = find_common_boundary(a, b, tolerance)
     edge_a, edge_b = boundary.edge_a, boundary.edge_b
-    dom_a, dom_b = edge_domain(a, edge_a), edge_domain(b, edge_b)
+    curve_a, curve_b = edge_curve(a, edge_a), edge_curve(b, edge_b)
+    dom_a, dom_b = curve_a.domain, curve_b.domain
     t_a = np.linspace(*dom_a, int(samples))
     # start values from the boundary's parameter matching, rescaled onto these domains
     seed = np.interp(_rescale(t_a, dom_a, boundary.domain_a), boundary.samples_a,
                      boundary.samples_b)
-    points = edge_derivatives(a, edge_a, t_a)[0]
-    t_b, gap = nearest_on_edge(b, edge_b, points, _rescale(seed, boundary.domain_b, dom_b))
+    points = curve_a.evaluate(t_a)
+    t_b, gap = nearest_on_curve(curve_b, points, _rescale(seed, boundary.domain_b, dom_b))
     # the other way too: b's edge points against a's edge (a gap can open either side)
     t_b_own = np.linspace(*dom_b, int(samples))
     back_seed = np.interp(_rescale(t_b_own, dom_b, boundary.domain_b),
                           *((boundary.samples_b[::-1], boundary.samples_a[::-1])
                             if boundary.reversed else (boundary.samples_b, boundary.samples_a)))
-    _, gap_back = nearest_on_edge(a, edge_a, edge_derivatives(b, edge_b, t_b_own)[0],
-                                  _rescale(back_seed, boundary.domain_a, dom_a))
+    _, gap_back = nearest_on_curve(curve_a, curve_b.evaluate(t_b_own),
+                                   _rescale(back_seed, boundary.domain_a, dom_a))
     crease = _angles_deg(_edge_normals(a, edge_a, t_a), _edge_normals(b, edge_b, t_b))
     params_a = np.stack(edge_parameters(a, edge_a, t_a), axis=1)
     params_b = np.stack(edge_parameters(b, edge_b, t_b), axis=1)
