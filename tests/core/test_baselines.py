@@ -26,8 +26,8 @@ def skewed_g1_pair(rng):
     b = np.empty_like(a)
     b[0] = r
     b[1] = r + ALPHA * (r - a[2]) + GAMMA * e / 3.0
-    b[2] = b[1] + (b[1] - r) + rng.normal(size=(4, 3))
-    b[3] = b[2] + (b[1] - r) + rng.normal(size=(4, 3))
+    b[2] = b[1] + (b[1] - r) + 0.3 * rng.normal(size=(4, 3))
+    b[3] = b[2] + (b[1] - r) + 0.3 * rng.normal(size=(4, 3))
     knots = (bpt.bezier_knots(3), bpt.bezier_knots(3))
     return [BSplineSurface((3, 3), knots, a, name="SkewA"), BSplineSurface((3, 3), knots, b,
                                                                                name="SkewB")]
@@ -123,10 +123,20 @@ def test_independent_fits_open_gaps_on_every_pair(pair):
     assert gap > 1e3 * PAIR_GAP
 
 
-def test_hoschek_opens_a_gap_where_the_grids_differ_along_the_boundary():
-    # the cut bicubic's two pieces bend differently, so their adaptive grids differ
-    gap, _ = figures("cut", "hoschek")
+@pytest.mark.parametrize("pair", ["bottle", "cut", "skewed"])
+def test_hoschek_opens_a_gap_where_the_grids_differ_along_the_boundary(pair):
+    # the two surfaces bend differently, so their adaptive grids differ along the boundary
+    sources, results = run(pair, "hoschek")
+    assert results[0].knots[1].tolist() != results[1].knots[1].tolist()
+    gap, _ = figures(pair, "hoschek")
     assert gap > 1e3 * PAIR_GAP
+
+
+def test_hoschek_on_equal_grids_has_no_gap_but_a_crease():
+    # one patch each on the teapot pair: the same edge cubic on both sides, cross tangents
+    # fitted apart
+    gap, crease = figures("teapot", "hoschek")
+    assert gap < PAIR_GAP and crease > 0.1
 
 
 def test_farouki_creases_where_the_cross_derivatives_turn_along_the_boundary():
