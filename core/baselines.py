@@ -23,6 +23,7 @@ import time
 import numpy as np
 
 from . import boundary, fitting
+from .basis import basis_matrix
 from .bspline import BSplineSurface
 from .differential import curvatures
 from .errors import InputError
@@ -286,7 +287,6 @@ def least_squares_surface(source, distance, breaks_u, breaks_v):
     """The bicubic B-spline with simple knots at the breaks closest in least squares to the
     exact offset on a product grid of equally spaced samples (NURBS Book Sec. 9.4.3): the
     tensor structure splits the problem into one solve per direction."""
-    from .basis import basis_matrix
     ku, kv = cubic_knots(breaks_u), cubic_knots(breaks_v)
     su = subdivide(breaks_u, SAMPLES_PER_SPAN)
     sv = subdivide(breaks_v, SAMPLES_PER_SPAN)

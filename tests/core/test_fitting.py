@@ -17,6 +17,17 @@ def random_patch(rng):
     return np.concatenate([grid, np.zeros((4, 4, 1))], -1) + 0.4 * rng.normal(size=(4, 4, 3))
 
 
+def test_cubic_bernstein_derivatives_are_the_derivatives():
+    t = np.linspace(0, 1, 11)
+    b = fitting.bernstein(t, 2)
+    np.testing.assert_allclose(b[0].sum(axis=1), 1.0, rtol=0, atol=1e-15)
+    h = 1e-6
+    for k in (1, 2):
+        numeric = (fitting.bernstein(t + h, k - 1)[k - 1] - fitting.bernstein(t - h, k - 1)[k - 1]) / (2 * h)
+        np.testing.assert_allclose(b[k], numeric, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(b[0], bezier.evaluate(np.eye(4), t), rtol=0, atol=1e-15)
+
+
 def test_offset_derivatives_of_a_sphere_are_the_scaled_sphere_derivatives():
     # the offset of a sphere about the origin is the sphere scaled by (R + d) / R: its
     # derivatives, twist included, are the sphere's scaled alike
