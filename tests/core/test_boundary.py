@@ -201,3 +201,19 @@ def test_a_random_surface_far_away_is_refused():
     b = BSplineSurface((3, 3), a.knots, a.points + 100.0, name="Far")
     with pytest.raises(InputError, match="do not touch"):
         boundary.find_common_boundary(a, b)
+
+
+def test_measure_join_follows_results_onto_other_domains_and_counts_both_sides():
+    a, b = kinked_pair(10.0)
+    cb = boundary.find_common_boundary(a, b)
+    # a result on another domain along the edge: the matching is rescaled onto it
+    ku, kv = b.knots
+    rescaled = BSplineSurface(b.degree, (ku, 3.0 * kv), b.points, name="Rescaled")
+    join = boundary.measure_join(a, rescaled, cb)
+    assert join.max_gap < 1e-14
+    np.testing.assert_allclose(join.params_b[:, 1], 3.0 * join.params_a[:, 1], rtol=0, atol=1e-12)
+    # b's edge longer than a's by 0.5 at one end: only b -> a sees the gap
+    longer = BSplineSurface(b.degree, b.knots, b.points * [1.0, 1.25, 1.0], name="Longer")
+    join = boundary.measure_join(a, longer, cb)
+    assert join.gap.max() < 1e-12
+    assert join.max_gap == pytest.approx(0.5, rel=1e-9)
