@@ -417,3 +417,46 @@ def test_default_tolerance_is_relative_and_said():
                 "source"):
         assert key in result.meta
     assert result.meta["method"] == "elber" and result.meta["source"] == "sheet"
+
+
+def distance_to_curve(points, curve, samples=1500, newton=5):
+    """Distances from points (m, 2) to a curve: nearest sample, then Newton on the foot point
+    ((C - X) . C' = 0), clipped to the domain."""
+    a, b = curve.domain
+    t = np.linspace(a, b, samples)
+    near = np.empty(len(points), dtype=int)
+    tabulated = curve.evaluate(t)
+    for lo in range(0, len(points), 500):
+        chunk = points[lo:lo + 500]
+        near[lo:lo + 500] = np.argmin(((chunk[:, None] - tabulated[None]) ** 2).sum(-1), axis=1)
+    foot = t[near]
+    for _ in range(newton):
+        ders = curve.derivatives(foot, 2)
+        gap = ders[0] - points
+        slope = np.sum(gap * ders[1], axis=1)
+        curvature = np.sum(ders[1] ** 2, axis=1) + np.sum(gap * ders[2], axis=1)
+        foot = np.clip(foot - slope / np.where(curvature > 0, curvature, np.inf), a, b)
+    return np.linalg.norm(curve.evaluate(foot) - points, axis=1)
+
+
+def test_trimmed_offset_of_a_curvature_peak_keeps_exactly_the_valid_part():
+    """Issue 3: a cubic with a curvature peak offset beyond 1/kappa (d = -0.3 towards the
+    peak's centre of curvature): after core.curve_loops.trim no point of the result is closer
+    to the curve than |d| - tolerance, and every valid point of the exact offset (one at least
+    |d| from the curve) lies within the tolerance of the result."""
+    pytest.importorskip("offset_inspector.core.curve_loops")
+    peak = BSplineCurve(3, [0, 0, 0, 0, 0.5, 1, 1, 1, 1],
+                        [[0, 0], [1, 0], [1.5, 1.2], [2, 0], [3, 0]], name="peak")
+    d, tolerance = -0.3, 1e-4
+    pieces = elber.offset_entities([peak], d, tolerance)
+    assert all(p.meta["certified_bound"] <= tolerance for p in pieces)
+    assert pieces[0].meta.get("trimmed", {}).get("local_loops")  # there was a loop to cut
+    for piece in pieces:
+        points = piece.evaluate(dense(piece.domain, 1500))
+        assert distance_to_curve(points, peak).min() >= abs(d) - tolerance
+    t = dense(peak.domain, 1500)
+    _, exact, _ = exact_offset(peak, (t,), np.full(len(t), d))
+    valid = exact[distance_to_curve(exact, peak) >= abs(d) - 1e-9]
+    assert 0.5 * len(t) < len(valid) < 0.95 * len(t)  # the loop's points are not valid
+    gaps = np.min([distance_to_curve(valid, piece) for piece in pieces], axis=0)
+    assert gaps.max() <= tolerance
