@@ -55,3 +55,14 @@ def test_bad_tolerance_and_non_planar_curve_exit_2_with_one_line(tmp_path):
     assert_refused(run("offset", source, "--method", "elber", "--distance", "0.1", "-o", out),
                    "helix: the curve is not planar")
     assert not out.exists()
+
+
+def test_nan_in_the_file_exits_2_with_one_line(tmp_path):
+    source, out = tmp_path / "in.json", tmp_path / "out.json"
+    exchange.write(source, [primitives.torus()])
+    text = source.read_text()
+    first = text.index('"points": [[[') + len('"points": [[[')
+    source.write_text(text[:first] + "NaN" + text[text.index(",", first):])
+    assert_refused(run("offset", source, "--method", "elber", "--distance", "0.1", "-o", out),
+                   "NaN")
+    assert not out.exists()
