@@ -167,8 +167,10 @@ def _orient(a, edge_a, b, edge_b, t_a, t_b):
     """reversed, and t_b with its ends put on b's edge ends (a closed edge's seam point matches
     both ends): InputError when the matched parameters do not run monotonically."""
     lo, hi = edge_domain(b, edge_b)
-    steps = np.diff(t_b)
-    reversed_ = bool(np.sum(steps) < 0) if np.any(steps) else False
+    # the direction most inner steps take (the end samples of a closed edge may sit at either
+    # end of b's domain, so they do not vote)
+    inner_steps = np.diff(t_b[1:-1])
+    reversed_ = bool(np.sum(np.sign(inner_steps)) < 0)
     t_b = t_b.copy()
     t_b[0], t_b[-1] = (hi, lo) if reversed_ else (lo, hi)
     steps = np.diff(t_b) * (-1.0 if reversed_ else 1.0)

@@ -217,3 +217,14 @@ def test_measure_join_follows_results_onto_other_domains_and_counts_both_sides()
     join = boundary.measure_join(a, longer, cb)
     assert join.gap.max() < 1e-12
     assert join.max_gap == pytest.approx(0.5, rel=1e-9)
+
+
+def test_a_closed_boundary_running_the_other_way():
+    body, shoulder = models.bottle()
+    flipped = reverse_both(shoulder, "Flipped")  # the seam stays at v = 0 = 1
+    cb = boundary.find_common_boundary(body, flipped)
+    assert (cb.edge_a, cb.edge_b, cb.reversed) == ((0, 1), (0, 1), True)
+    np.testing.assert_allclose(cb.samples_b, 1.0 - cb.samples_a, rtol=0, atol=1e-9)
+    assert boundary.check_g1(body, flipped, cb, 1e-6) < 1e-9
+    join = boundary.measure_join(body, flipped, cb)
+    assert join.max_gap < 1e-12 * boundary.model_size(body, flipped)
