@@ -175,11 +175,16 @@ def _orient(a, edge_a, b, edge_b, t_a, t_b):
     t_b[0], t_b[-1] = (hi, lo) if reversed_ else (lo, hi)
     steps = np.diff(t_b) * (-1.0 if reversed_ else 1.0)
     if np.any(steps < -1e-9 * (hi - lo)):
-        raise InputError(
-            f"surfaces {a.name} and {b.name}: edges {a.name} {edge_label(edge_a)} and {b.name} "
-            f"{edge_label(edge_b)} coincide as point sets but their parameters do not run "
-            f"together (a closed boundary whose seams are at different places is not supported)")
+        raise InputError(_not_together(a, edge_a, b, edge_b,
+                                       "their parameters do not run together"))
     return reversed_, t_b
+
+
+def _not_together(a, edge_a, b, edge_b, why):
+    return (f"surfaces {a.name} and {b.name}: edges {a.name} {edge_label(edge_a)} and {b.name} "
+            f"{edge_label(edge_b)} coincide as point sets but {why} (closed boundaries with "
+            f"their seams at different places, or edges that overlap only in part, are not "
+            f"supported)")
 
 
 def _ends_match(curve_a, curve_b, tol):
@@ -217,6 +222,8 @@ def find_common_boundary(a, b, tolerance=None):
         distance, edge_a, edge_b = min(
             (max(_match(curves_a[ea], curves_b[eb], REPORT_SAMPLES)[2:]), ea, eb)
             for ea, eb in pairs)
+        if distance <= tol:
+            raise InputError(_not_together(a, edge_a, b, edge_b, "their end points differ"))
         raise InputError(
             f"surfaces {a.name} and {b.name} do not touch: the closest edges are {a.name} "
             f"{edge_label(edge_a)} and {b.name} {edge_label(edge_b)} at distance {distance:.6g} "

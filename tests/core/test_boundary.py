@@ -228,3 +228,16 @@ def test_a_closed_boundary_running_the_other_way():
     assert boundary.check_g1(body, flipped, cb, 1e-6) < 1e-9
     join = boundary.measure_join(body, flipped, cb)
     assert join.max_gap < 1e-12 * boundary.model_size(body, flipped)
+
+
+def test_closed_boundaries_with_their_seams_apart_are_refused():
+    body, shoulder = models.bottle()
+    distinct = shoulder.points[:, :models.SECTION_POINTS]
+    rolled = np.roll(distinct, 2, axis=1)  # the same closed surface, its seam turned by 1/4
+    points = np.concatenate([rolled, rolled[:, :3]], axis=1)
+    turned = BSplineSurface(shoulder.degree, shoulder.knots, points, name="Turned")
+    np.testing.assert_allclose(turned.evaluate([0.3], [0.25]), shoulder.evaluate([0.3], [0.0]),
+                               rtol=0, atol=1e-12)
+    with pytest.raises(InputError, match="Body u=1 and Turned u=0 coincide as point sets but "
+                                         "their end points differ"):
+        boundary.find_common_boundary(body, turned)
