@@ -44,6 +44,13 @@ class CommonBoundary:
     domain_b: tuple = (0.0, 1.0)
     tolerance: float = 0.0
 
+    def swapped(self):
+        """The same boundary seen from b (for measuring or painting b's side)."""
+        order = slice(None, None, -1) if self.reversed else slice(None)
+        return CommonBoundary(self.edge_b, self.edge_a, self.reversed, self.samples_b[order],
+                              self.samples_a[order], self.max_distance, self.domain_b,
+                              self.domain_a, self.tolerance)
+
 
 @dataclass
 class JoinFigures:

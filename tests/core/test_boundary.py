@@ -136,6 +136,12 @@ def test_reversed_orientation_maps_t_to_its_mirror():
     assert boundary.check_g1(left, flipped, cb, 1e-6) < 1e-7
     join = boundary.measure_join(left, flipped, cb)
     assert join.max_gap < 1e-11 and join.max_crease_deg < 1e-7
+    # seen from the other side: the same matching, b's samples increasing
+    back = cb.swapped()
+    assert (back.edge_a, back.edge_b, back.reversed) == ((0, 1), (0, 1), True)
+    assert np.all(np.diff(back.samples_a) > 0)
+    np.testing.assert_allclose(back.samples_b, 1.0 - back.samples_a, rtol=0, atol=1e-9)
+    assert boundary.measure_join(flipped, left, back).max_gap < 1e-11
 
 
 def test_different_knot_vectors_and_domains_along_the_edge():
