@@ -875,6 +875,8 @@ def _offset_subpatch(sub, distance, depth=0):
         if not _cover_checks(sub, cover, trims, base):
             continue
         homogeneous = _signed_homogeneous(sub, cover, x, w, degree)
+        if _orientation(sub, cover, homogeneous, degree) < 0:
+            cover, homogeneous, trims, base = _swap_st(cover, homogeneous, degree, trims, base)
         kept, lost = _positive_pieces(homogeneous, degree, trims, base)
         valid.append((cover, gauss, degree, kept, lost, cones, sub))
         if not lost:
@@ -981,6 +983,38 @@ def offset_patch(patch, distance, source_patch=0, name=None):
     for number, piece in enumerate(pieces):
         piece.name = name if len(pieces) == 1 else f"{name}.{number}"
     return pieces
+
+
+def _orientation(part, cover, homogeneous, degree):
+    """Sign of (c_s x c_t) . N at the covering parameters of the sub-patch's centre normal N:
+    positive when the offset patch's own normal points the base's way."""
+    centre_normal = np.atleast_2d(_unit(_normal_polynomial(power_coefficients(part))(1 / 3,
+                                                                                      1 / 3)))
+    s0, t0 = cover_coordinates(cover, centre_normal)
+    ders = derivative_values(homogeneous, degree, s0, t0, 1)
+    w = ders[..., -1:]
+    cs = (ders[1, 0, :, :-1] * w[0, 0] - ders[0, 0, :, :-1] * w[1, 0]) / w[0, 0] ** 2
+    ct = (ders[0, 1, :, :-1] * w[0, 0] - ders[0, 0, :, :-1] * w[0, 1]) / w[0, 0] ** 2
+    return float(np.cross(cs, ct)[0] @ centre_normal[0])
+
+
+def _swap_st(cover, homogeneous, degree, trims, base):
+    """The same construction with s and t exchanged (coefficient (i, j, k) <- (j, i, k), the
+    cover's s and t vertices swapped): reverses the offset patch's orientation."""
+    def swap(coeffs, n):
+        idx = canonical_indices(n)
+        return coeffs[canonical_positions(idx[:, [1, 0, 2]], n)]
+    cover = dict(cover)
+    vertices = list(cover["vertices"])
+    vertices[0], vertices[1] = vertices[1], vertices[0]
+    cover["vertices"] = vertices
+    omega = list(cover["omega"])
+    omega[0], omega[1] = omega[1], omega[0]
+    cover["omega"] = omega
+    nu, nv, q, k = base
+    return (cover, swap(homogeneous, degree),
+            [TrimPolynomial.canonical(g.degree, swap(g.coeffs, g.degree)) for g in trims],
+            (swap(nu, k), swap(nv, k), swap(q, k), k))
 
 
 def _signed_homogeneous(part, cover, x, w, degree):

@@ -63,6 +63,17 @@ def assert_exact(patch, pieces, distance, steps=60):
     assert total > 0
 
 
+def assert_oriented(patch, pieces, steps=30):
+    """Each piece's own normal c_s x c_t points the base's way (small distances: no folds)."""
+    s, t = lattice(steps)
+    for piece in pieces:
+        inside = piece.inside(s, t) & (s > 0.01) & (t > 0.01) & (s + t < 0.99)
+        u, v = eo.base_parameters(piece, s[inside], t[inside])
+        own, _ = piece.normals(s[inside], t[inside])
+        base, _ = patch.normals(u, v)
+        np.testing.assert_allclose(np.sum(own * base, axis=1), 1.0, atol=1e-6, rtol=0)
+
+
 def assert_covers(patch, pieces, distance, steps=50):
     """Every exact offset point a + d N of a dense sample of the base triangle is a point of
     some piece inside its trim (no missing part). A parabolic edge maps to the single pole
@@ -137,6 +148,12 @@ def test_example1_offset_is_exact_and_complete(distance):
     pieces = eo.offset_patch(patch, distance)
     assert_exact(patch, pieces, distance)
     assert_covers(patch, pieces, distance)
+
+
+@pytest.mark.parametrize("patch", [example1(), example2(), crossing_patch()],
+                         ids=["example1", "example2", "crossing"])
+def test_offset_pieces_keep_the_base_orientation(patch):
+    assert_oriented(patch, eo.offset_patch(patch, 0.01))
 
 
 # ------------------------------------------------------------------ Example 2
