@@ -48,6 +48,27 @@ def max_error(patch, pieces, distance, steps=60):
     return worst / np.linalg.norm(np.ptp(patch.points, axis=0))
 
 
+def box_cover_ratio(piece):
+    """The Gauss image's share of a loose cover for comparison: the triangle of area twice the
+    bounding box of the projected image (base on the box's lower side, apex above it)."""
+    cover = piece.meta["cover"]
+    if cover["kind"] != "triangle":
+        return None
+    bn, _ = eo.sphere_numerators(cover)
+    cones = [None if c is None else (c[0], np.array(c[1])) for c in piece.meta["cones"]]
+    trims = eo._full_trims(cover, cones)
+    ours = eo._cover_ratio(cover, trims)
+    # the projected image: the cover's points inside the trim
+    s, t = eo._lattice(200)
+    inside = np.all([g.values(s, t) >= 0 for g in trims], axis=0)
+    v = np.array(cover["vertices"])
+    xi = s[inside, None] * v[0] + t[inside, None] * v[1] + (1 - s - t)[inside, None] * v[2]
+    (x0, y0), (x1, y1) = xi.min(axis=0), xi.max(axis=0)
+    w, h = x1 - x0, y1 - y0
+    box = dict(cover, vertices=[[x0 - w / 2, y0], [x1 + w / 2, y0], [(x0 + x1) / 2, y1 + h]])
+    return ours, eo._cover_ratio(box, eo._full_trims(box, cones))
+
+
 def main():
     distance = 0.25
     for patch in (example1(), example2(), random_patch()):
@@ -62,6 +83,10 @@ def main():
               f"{pieces[0].degree}, gauss image {pieces[0].meta['gauss_image']}, Gauss image / "
               f"covering patch area {ratios}, max relative offset error "
               f"{max_error(patch, pieces, distance):.1e}, flagged pieces {flags}")
+        compared = box_cover_ratio(pieces[0])
+        if compared:
+            print(f"  Gauss image / cover area: minimal triangle {compared[0]:.3f}, "
+                  f"triangle around the bounding box {compared[1]:.3f}")
 
 
 if __name__ == "__main__":
