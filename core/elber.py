@@ -77,9 +77,7 @@ class Problem:
             hom = np.concatenate([hom[:, :2], np.zeros((len(hom), 1)), hom[:, 2:]], axis=1)
         self.net = Net(net.degrees, net.knots, hom)
         self.distance = distance
-        self.field = None if field is None else knot_ops.clamp(field._carrier)
-        self.field_values = None if field is None else (
-            self.field.points[:, 0] if not self.surface else self.field.points[..., 2])
+        self.field = None if field is None else knot_ops.clamp(_field_spline(field))
 
     # -- evaluation of S, N and d
     def distance_at(self, nodes):
@@ -120,6 +118,17 @@ class Problem:
             net = knot_ops.refine_net(net, knot_ops.knots_to_insert(net.knots[direction],
                                                                     target), direction)
         return net
+
+
+def _field_spline(field):
+    """A ScalarSpline d as a spline the knot operations take: a curve with points (n, 1), or a
+    surface with points (0, 0, d)."""
+    values = np.asarray(field.values, dtype=float)
+    if field.parametric_dim == 1:
+        return BSplineCurve(field.degree, field.knots, values[:, None], name=field.name)
+    points = np.zeros(values.shape + (3,))
+    points[..., 2] = values
+    return BSplineSurface(field.degree, field.knots, points, name=field.name)
 
 
 def _curve_derivatives(curve, t):
