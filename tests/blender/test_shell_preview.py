@@ -201,3 +201,16 @@ def test_preferences_give_the_default_method_and_shell_thickness(addon, scene):
     finally:
         prefs.property_unset("default_method")
         prefs.property_unset("default_shell_thickness")
+
+
+def test_every_icon_the_panel_names_exists_in_this_blender(addon):
+    """An unknown icon name is a TypeError while drawing: check them all against Blender's."""
+    import inspect
+    import re
+    import bpy
+    known = {item.identifier for item in
+             bpy.types.UILayout.bl_rna.functions["label"].parameters["icon"].enum_items}
+    source = inspect.getsource(addon.ui.panel)
+    used = set(re.findall(r"icon='([A-Z_0-9]+)'", source))
+    used |= set(re.findall(r"else '([A-Z_0-9]+)'", source))
+    assert len(used) > 10 and used <= known, sorted(used - known)
