@@ -20,7 +20,8 @@ REPEAT = 3
 
 def teapot_file():
     root = pathlib.Path(__file__).resolve().parents[1]
-    for folder in (os.environ.get("OFFSET_INSPECTOR_SHARED"), root.parent / "shared", "/work/shared"):
+    folders = (os.environ.get("OFFSET_INSPECTOR_SHARED"), root.parent / "shared", "/work/shared")
+    for folder in folders:
         if folder and (pathlib.Path(folder) / "data" / "teapot.bpt").exists():
             return pathlib.Path(folder) / "data" / "teapot.bpt"
     return None
@@ -61,7 +62,8 @@ def main():
         meta = results[0].meta
         grids = " + ".join(f"{r.meta['grid'][0]}x{r.meta['grid'][1]}" for r in results)
         errors = ", ".join(f"{r.meta['max_error']:.4f}" for r in results)
-        print(f"{name} (bounding-box diagonal {size:.1f}): {seconds:.3f} s CPU, {wall:.3f} s wall (paper {PAPER_SECONDS[name]} s, "
+        print(f"{name} (bounding-box diagonal {size:.1f}): {seconds:.3f} s CPU, {wall:.3f} s "
+              f"wall (paper {PAPER_SECONDS[name]} s, "
               f"ratio {PAPER_SECONDS[name] / seconds:.1f}x; target {TARGET_SECONDS} s: "
               f"{'met' if seconds <= TARGET_SECONDS else 'missed'}); patches {grids} = "
               f"{sum(r.meta['patches'] for r in results)}, {meta['couples']} couples, "

@@ -214,7 +214,8 @@ def _adaptive_samples(frame, starts, steps, angle_deg):
     # sections: (edge, index of the start sample, index of the end sample) in the newest level
     lo_idx = (np.arange(count)[:, None] * 5 + np.arange(4)).ravel()
     hi_idx = lo_idx + 1
-    d_lo, d_hi, e_sec, t_lo, t_hi = deriv[lo_idx], deriv[hi_idx], edge[lo_idx], tau[lo_idx], tau[hi_idx]
+    d_lo, d_hi, e_sec = deriv[lo_idx], deriv[hi_idx], edge[lo_idx]
+    t_lo, t_hi = tau[lo_idx], tau[hi_idx]
     for _ in range(MAX_EDGE_DEPTH):
         l0, l1 = norm(d_lo), norm(d_hi)
         good = (l0 > 0) & (l1 > 0)
@@ -585,18 +586,22 @@ def pair_constraints(net_a, net_b, t_breaks, alpha, periodic):
         # Eqs. 3.26-3.28: Q~_1^1 = alpha P~_1^1 + (1 - alpha) R~_1^1 - gamma_1(0) c~_2^1 / 3
         _, gamma0 = balance(R[0] - P[0], Q[0] - R[0], R[1] - R[0])
         P[1], Q[1] = least_move_point(
-            [P[1], Q[1]], [1.0, alpha], [np.zeros(3), (1 - alpha) * R[1] - gamma0 * (R[3] - R[2]) / 3])
-        # mirrored at the far end: Q~_2^n = alpha P~_2^n + (1 - alpha) R~_2^n - gamma_n(1) c~_0^n / 3
+            [P[1], Q[1]], [1.0, alpha],
+            [np.zeros(3), (1 - alpha) * R[1] - gamma0 * (R[3] - R[2]) / 3])
+        # mirrored at the far end:
+        # Q~_2^n = alpha P~_2^n + (1 - alpha) R~_2^n - gamma_n(1) c~_0^n / 3
         last = 3 * n
         _, gamma1 = balance(R[last] - P[last], Q[last] - R[last], R[last] - R[last - 1])
         P[last - 1], Q[last - 1] = least_move_point(
             [P[last - 1], Q[last - 1]], [1.0, alpha],
             [np.zeros(3), (1 - alpha) * R[last - 1] - gamma1 * (R[last - 2] - R[last - 3]) / 3])
     # Eqs. 3.29-3.30 around each joint: P~_1^{k+1} = (1 + nu) P~_3 - nu P~_2^k,
-    # Q~_2^k = alpha P~_2^k + (1 - alpha) R~_2^k, Q~_1^{k+1} = alpha P~_1^{k+1} + (1 - alpha) R~_1^{k+1}
+    # Q~_2^k = alpha P~_2^k + (1 - alpha) R~_2^k,
+    # Q~_1^{k+1} = alpha P~_1^{k+1} + (1 - alpha) R~_1^{k+1}
     nu3 = nu[:, None]
     P[prev], P[nxt], Q[prev], Q[nxt] = least_move_point(
-        [P[prev], P[nxt], Q[prev], Q[nxt]], [np.ones_like(nu), -nu, alpha * np.ones_like(nu), -alpha * nu],
+        [P[prev], P[nxt], Q[prev], Q[nxt]],
+        [np.ones_like(nu), -nu, alpha * np.ones_like(nu), -alpha * nu],
         [np.zeros_like(P[prev]), (1 + nu3) * P[node], (1 - alpha) * R[prev],
          alpha * (1 + nu3) * P[node] + (1 - alpha) * R[nxt]])
     if periodic:
@@ -690,7 +695,8 @@ def patch_nearest(nets, patch, sig, tau, points, tolerance=None, start=None):
         sig = np.clip(sig - (hvv * gu - huv * gv) / det, 0.0, 1.0)
         tau = np.clip(tau - (huu * gv - huv * gu) / det, 0.0, 1.0)
     if len(todo):
-        best[todo] = np.minimum(best[todo], norm(patch_derivatives(nets, sig, tau, 0)[0, 0] - points))
+        last = norm(patch_derivatives(nets, sig, tau, 0)[0, 0] - points)
+        best[todo] = np.minimum(best[todo], last)
     return best
 
 
@@ -789,9 +795,9 @@ def knot_breaks(knots, value_range):
 def fit_pair(frames, tolerance, angle_deg, periodic, progress=None):
     """Sections 3.2-3.3 repeated until every patch of both surfaces is within the tolerance:
     fit (Steps 1, 3), pair constraints (3.3), measure (Step 2), bisect. The first grid is the
-    sources' knot lines (one patch per knot span; the paper starts from one patch). A patch that passes
-    before the pair constraints but not after them lies in the boundary row: its cross-boundary
-    interval is bisected (the moves of 3.3 shrink with that width)."""
+    sources' knot lines (one patch per knot span; the paper starts from one patch). A patch that
+    passes before the pair constraints but not after them lies in the boundary row: its
+    cross-boundary interval is bisected (the moves of 3.3 shrink with that width)."""
     s_breaks = [knot_breaks(f.surface.knots[f.cross_axis], f.s_range) for f in frames]
     t_breaks = np.union1d(*[knot_breaks(f.surface.knots[1 - f.cross_axis], f.t_range)
                             for f in frames])
@@ -941,7 +947,8 @@ def offset_entities(entities, distance, tolerance, angle_tolerance=None, progres
     tolerance = DEFAULT_RELATIVE_TOLERANCE * size if tolerance is None else float(tolerance)
     angle = DEFAULT_ANGLE_DEG if angle_tolerance is None else float(angle_tolerance)
     if not (np.isfinite(angle) and 0 < angle < 90):
-        raise InputError(f"angle tolerance must be between 0 and 90 degrees, got {angle_tolerance!r}")
+        raise InputError(
+            f"angle tolerance must be between 0 and 90 degrees, got {angle_tolerance!r}")
     found = common.find_common_boundary(a, b, min(1e-6 * size, 0.5 * tolerance))
     common.check_g1(a, b, found, angle)
     check_parameterisation(a, b, found)

@@ -207,7 +207,8 @@ def test_appendix_least_squares_reproduces_becker_eqs(points, mu, nu):
     k, j = x + nu * (x - i), x + mu * (x - hh)
     dd, ee, ff, gg = a, b, f, g
     d_tilde = (dd + mu * ((1 + mu) * i - ee) + nu * ((1 + nu) * hh - gg)
-               + mu * nu * (mu * (1 + nu) * hh - (1 + mu) * k + ff)) / (1 + mu ** 2 + nu ** 2 + mu ** 2 * nu ** 2)
+               + mu * nu * (mu * (1 + nu) * hh - (1 + mu) * k + ff)) / (
+        1 + mu ** 2 + nu ** 2 + mu ** 2 * nu ** 2)
     out = pair.becker_corner(dd[None], ee[None], ff[None], gg[None], hh[None], i[None], j[None],
                              k[None], np.array([mu]), np.array([nu]))
     np.testing.assert_allclose(out[0][0], d_tilde, rtol=0, atol=1e-9)
@@ -227,7 +228,8 @@ def test_appendix_least_squares_reproduces_becker_eqs(points, mu, nu):
 def test_appendix_least_squares_reproduces_pair_eqs(points, alpha, nu, gamma):
     p1, q1, r1, r2, r3, p2, q2, p3 = points
     # Eq. 3.28 from the linear relation 3.27
-    p_tilde = (p1 + alpha * q1 + alpha * (alpha - 1) * r1 + alpha * gamma * (r3 - r2) / 3) / (1 + alpha ** 2)
+    p_tilde = (p1 + alpha * q1 + alpha * (alpha - 1) * r1 + alpha * gamma * (r3 - r2) / 3) / (
+        1 + alpha ** 2)
     moved_p, moved_q = pair.least_move_point(
         [p1, q1], [1.0, alpha], [np.zeros(3), (1 - alpha) * r1 - gamma * (r3 - r2) / 3])
     np.testing.assert_allclose(moved_p, p_tilde, rtol=0, atol=1e-9)
