@@ -392,7 +392,7 @@ def pair_part(bpy, out):
         figures = boundary.measure_join(results[0], results[1], join)
         rows.append((method, results, figures, seconds))
     top = max(max(f.max_crease_deg for _, _, f, _ in rows), 10 * CREASE_FLOOR_DEG)
-    scale = crease_scale(top)
+    scale = CreaseScale(top)
     objects, labels, report = [], [], {}
     for index, (method, results, figures, seconds) in enumerate(rows):
         mesh = tessellate.merge([tessellate.tessellate_surface(r, 6) for r in results])
@@ -422,7 +422,7 @@ def pair_part(bpy, out):
 
 
 @dataclass
-class crease_scale:
+class CreaseScale:
     """Sequential colours on log10 of the crease angle, from CREASE_FLOOR_DEG to `top`."""
     top: float
 
