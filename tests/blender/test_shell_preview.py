@@ -214,3 +214,20 @@ def test_every_icon_the_panel_names_exists_in_this_blender(addon):
     used = set(re.findall(r"icon='([A-Z_0-9]+)'", source))
     used |= set(re.findall(r"else '([A-Z_0-9]+)'", source))
     assert len(used) > 10 and used <= known, sorted(used - known)
+
+
+def test_panel_legend_of_a_real_paint_shows_its_range_in_the_diagnostics_colours(bpy, addon):
+    panel = addon.ui.panel
+    source, _ = converted(bpy, bpy.ops.surface.primitive_nurbs_surface_torus_add)
+    assert bpy.ops.offset_inspector.paint(diagnostic='CURVATURE') == {'FINISHED'}
+    inspection = bpy.data.objects[f"{source.name} inspection"]
+    shown = panel.legend(source)
+    mesh = inspection.data
+    assert (shown["object"], shown["attribute"]) == (inspection.name, mesh["oi_diagnostic"])
+    assert (shown["lo"], shown["hi"]) == (mesh["oi_range_min"], mesh["oi_range_max"])
+    assert shown["lo"] < 0 < shown["hi"]  # the torus is a saddle inside, convex outside
+    values = np.linspace(shown["lo"], shown["hi"], panel.LEGEND_STOPS)
+    expected = addon.core.diagnostics.colour(shown["attribute"], values)[0][:, :3]
+    assert np.allclose(shown["colors"], panel.linear_to_srgb(expected), rtol=0, atol=1e-12)
+    assert shown["colors"][0, 2] > shown["colors"][0, 0]    # diverging: blue below,
+    assert shown["colors"][-1, 0] > shown["colors"][-1, 2]  # red above
