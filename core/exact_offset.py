@@ -29,7 +29,7 @@ under dN of the directions transverse to the parabolic line), the vertex from th
 oblique coordinates; the margin is chosen among a few candidates by the smallest spherical area.
 """
 import time
-from math import comb, factorial
+from math import factorial
 
 import numpy as np
 
@@ -47,7 +47,6 @@ DIRECTIONS = 72             # support directions for the minimal enclosing trian
 MAX_SPLITS = 4              # patch subdivisions when the Gauss image is too large
 MAX_PIECE_DEPTH = 3         # (s, t) subdivisions for positive weights (then the patch is split)
 AREA_RESOLUTION = 80        # lattice steps for spherical areas
-DEBUG = False
 IDENTITY_TRIANGLE = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
 
 
@@ -670,8 +669,6 @@ def _angle_cover(sub_normal, a, contact, d_matrix):
         bn, _ = sphere_numerators(cover)
         q, _ = divide_by_w(quadratic_form(bn, 2, d_matrix), 4)
         definite = bool(np.all(q > 0) or np.all(q < 0))
-        if DEBUG:
-            print("angle", np.degrees(hi - lo), area, vertex, definite)
         key = (not definite, area)
         if best is None or key < best[0]:
             best = (key, cover)
@@ -775,10 +772,6 @@ def _check_patch(patch):
         raise InputError(f"{patch.name}: the exact method needs a polynomial quadratic "
                          f"triangular patch in 3D (got degree {patch.degree}, "
                          f"{'rational' if patch.rational else 'polynomial'}, {patch.dim}D)")
-
-
-def _size(patch):
-    return float(np.linalg.norm(np.ptp(patch.points, axis=0))) or 1.0
 
 
 def _planar_normal(patch):

@@ -245,6 +245,15 @@ def test_planar_patch_is_translated_and_developable_refused():
         eo.offset_patch(cylinder, 0.3)
 
 
+def test_reparameterisation_23_inverts_the_normal_map():
+    """Eq. (23): the point of Example 1 with normal n(u, v) is (u, v) again."""
+    a = eo.power_coefficients(example1())
+    u, v = lattice(9)
+    normals = eo._normal_polynomial(a)(u, v)
+    ub, vb = eo.reparameterisation(a, normals)
+    np.testing.assert_allclose(np.c_[ub, vb], np.c_[u, v], atol=1e-12, rtol=0)
+
+
 def test_bernstein_product_matches_values():
     rng = np.random.default_rng(2)
     p, q = rng.normal(size=10), rng.normal(size=(6, 3))
