@@ -6,6 +6,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from offset_inspector.core import exact_offset as eo
+from offset_inspector.core import triangular as tri
 from offset_inspector.core.errors import InputError
 from offset_inspector.core.triangular import TriangularBezier, bernstein_values
 
@@ -230,6 +231,34 @@ def test_random_graph_patches_offset_exactly_and_completely(seed, distance):
     assert all(p.degree in (8, 10) and not p.meta.get("flags") for p in pieces)
     assert_exact(patch, pieces, distance, steps=40)
     assert_covers(patch, pieces, distance, steps=40)
+
+
+def power_patch(terms, triangle, name):
+    """The quadratic patch with power-form coefficients {(a, b): vector} over `triangle`."""
+    power = np.zeros((3, 3, 3))
+    for (i, j), vector in terms.items():
+        power[i, j] = vector
+    whole = TriangularBezier.canonical(2, tri.power_to_bernstein(power), name=name)
+    return TriangularBezier.canonical(2, whole.restrict(np.array(triangle)).points, name=name)
+
+
+def test_gauss_image_beyond_a_hemisphere_is_split_and_stays_exact():
+    """A paraboloid (u, v, u^2 + v^2) over a big triangle: the normals spread over almost a
+    hemisphere, the patch is split until each part's image fits a cover."""
+    patch = power_patch({(1, 0): [1, 0, 0], (0, 1): [0, 1, 0], (2, 0): [0, 0, 1],
+                         (0, 2): [0, 0, 1]}, [[4, -2], [-2, 4], [-2, -2]], "paraboloid")
+    pieces = eo.offset_patch(patch, 0.5)
+    assert len({p.meta["subpatch_triangle"][0][0] for p in pieces}) > 1
+    assert_exact(patch, pieces, 0.5, steps=40)
+    assert_covers(patch, pieces, 0.5, steps=40)
+
+
+def test_singular_point_in_the_domain_is_refused():
+    """The Steiner patch (u + v, u^2, v^2) (Table 1, type iii) is singular at its origin."""
+    patch = power_patch({(1, 0): [1, 0, 0], (0, 1): [1, 0, 0], (2, 0): [0, 1, 0],
+                         (0, 2): [0, 0, 1]}, [[1, -0.3], [-0.3, 1], [-0.3, -0.3]], "steiner")
+    with pytest.raises(InputError, match="steiner: singular point"):
+        eo.offset_patch(patch, 0.2)
 
 
 def test_planar_patch_is_translated_and_developable_refused():
