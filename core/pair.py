@@ -324,9 +324,8 @@ def _patch_of(breaks, values):
     return np.clip(np.searchsorted(breaks, values, side="right") - 1, 0, len(breaks) - 2)
 
 
-def fit_surface(frame, s_breaks, t_breaks, angle_deg, periodic, shared_row=None):
-    """Steps 1 and 3 on a grid: edges, inner points, Becker's C1 adjustments. shared_row: the
-    common boundary curves (row 0 of the net) of the partner surface, reused as they are."""
+def fit_surface(frame, s_breaks, t_breaks, angle_deg, periodic):
+    """Steps 1 and 3 on a grid: edges, inner points, Becker's C1 adjustments."""
     ms, mt = len(s_breaks) - 1, len(t_breaks) - 1
     ds, dt = np.diff(s_breaks), np.diff(t_breaks)
     net = np.zeros((3 * ms + 1, 3 * mt + 1, 3))
@@ -345,8 +344,6 @@ def fit_surface(frame, s_breaks, t_breaks, angle_deg, periodic, shared_row=None)
     for k in range(4):  # loops over the degree: place the edge control points
         net[0::3, k::3][:, :mt] = t_ctrl[:, :, k]
         net[k::3, 0::3][:ms] = s_ctrl[:, :, k]
-    if shared_row is not None:
-        net[0] = shared_row
     # sample bookkeeping of the edges: canonical parameters
     e_all = edges.sample_edge
     starts = np.concatenate([t_starts, s_starts])[e_all]
@@ -804,11 +801,13 @@ def fit_pair(frames, tolerance, angle_deg, periodic, progress=None):
     while len(t_breaks) - 1 < MIN_COUPLES:  # Step 4: four or more couples (bisections)
         t_breaks = bisect(t_breaks, np.ones(len(t_breaks) - 1, bool))
     for rounds in range(1, MAX_ROUNDS + 1):
-        fit_a = fit_surface(frames[0], s_breaks[0], t_breaks, angle_deg, periodic)
-        fit_b = fit_surface(frames[1], s_breaks[1], t_breaks, angle_deg, periodic,
-                            shared_row=fit_a.net[0])
-        fits = [fit_a, fit_b]
-        nets = [fit_a.net.copy(), fit_b.net.copy()]
+        fits = [fit_surface(frame, breaks, t_breaks, angle_deg, periodic)
+                for frame, breaks in zip(frames, s_breaks)]
+        # Step 4: the couples' boundary curves are the same curves (the mean of both fits:
+        # identical for exactly G1 sources, halfway when their normals differ a little)
+        common_row = 0.5 * (fits[0].net[0] + fits[1].net[0])
+        fits[0].net[0], fits[1].net[0] = common_row, common_row
+        nets = [fit.net.copy() for fit in fits]
         alpha = end_alpha(frames, fits, periodic)
         pair_constraints(nets[0], nets[1], t_breaks, alpha, periodic)
         worst, split_t = 0.0, np.zeros(len(t_breaks) - 1, bool)

@@ -121,6 +121,18 @@ def test_edges_in_other_directions_and_reversed():
     check_result((a, turned), results, 6.0, 0.1)
 
 
+def test_nearly_g1_sources_give_g1_offsets():
+    """Sources G1 only within the angle tolerance (a 0.34 degree crease): the offsets share the
+    mean boundary curves and join G1 all the same, within the tolerance of both exact offsets."""
+    a, b = scaled_pair(2.0)
+    points = b.points.copy()
+    points[1, :, 2] += 0.006 * np.linalg.norm(points[1] - points[0], axis=1)
+    bent = BSplineSurface(b.degree, b.knots, points, name="Bent")
+    assert 0.3 < boundary.check_g1(a, bent, boundary.find_common_boundary(a, bent), 1.0) < 0.4
+    results = pair.offset_entities([a, bent], 8.0, 0.1, 1.0)
+    check_result((a, bent), results, 8.0, 0.1)
+
+
 @pytest.mark.parametrize("patches, distance", [((4, 5), 0.3), ((4, 5), -0.3), ((0, 4), 0.3)])
 def test_teapot_neighbours(patches, distance):
     sources = teapot_pair(*patches)
