@@ -26,7 +26,11 @@ the direction search), then widened to contain 2048 samples per edge with a marg
 of the image's size.
 Enclosing angle: rays just outside the range of asymptotic directions of the image (the images
 under dN of the directions transverse to the parabolic line), the vertex from the samples'
-oblique coordinates; the margin is chosen among a few candidates by the smallest spherical area.
+oblique coordinates; among 25 margin pairs and the paper's shared-vertex angle, one on which
+b^T D b keeps its sign, then the smallest spherical area. A sub-triangle that touches a
+parabolic line only at a corner gets an angle cover too (its image has a cusp at the pole).
+Every cover is checked on samples of its sub-patch; failing covers, or weights that cannot be
+made positive near the trim, make the sub-patch split in four.
 """
 import time
 from math import factorial
@@ -605,13 +609,17 @@ def _asymptotic_directions(a, contact_points, inward):
 
 def _angle_cover(sub_normal, a, contact, d_matrix):
     """Case 2 of Algorithm 2: the pole at the parabolic normal z (the singular vertex of the
-    Gauss image), Omega covered by an angle; its rays are the asymptotic directions widened by
-    a margin, its vertex the smallest that contains the samples; the margin with the least
-    spherical area wins. None when no admissible angle exists (the patch must be split)."""
+    Gauss image), Omega covered by an angle. Candidates: the paper's angle (vertex shared with
+    Omega, rays at Omega's extreme directions seen from it) and the asymptotic directions
+    widened by 25 pairs of margins with the vertex that just contains the samples. Admissible:
+    opening < pi, both rays on the side of the parabolic conic's tangent where Omega runs off
+    (so b^T D b / (1 - s - t) has no zero on s + t = 1), no antipode of the image inside.
+    Chosen: one on which b^T D b keeps its sign (positive weights), then the least spherical
+    area. None when no angle is admissible (the patch must be split)."""
     points = contact["points"]
     pole = _unit(sub_normal(points[:1, 0], points[:1, 1]))[0]
     frame = _frame(pole)
-    normals, uv = _boundary_normals(sub_normal, cluster_at=points, count=DENSE_SAMPLES)
+    normals, _ = _boundary_normals(sub_normal, cluster_at=points, count=DENSE_SAMPLES)
     xi = stereographic(pole, frame, normals[normals @ pole < 1 - 1e-15])
     inward = np.array([1 / 3, 1 / 3]) - points.mean(axis=0)
     w = _asymptotic_directions(a, points, inward)
