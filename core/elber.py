@@ -386,18 +386,32 @@ def distance_bounds(problem, approx, refined, certificate):
 # ---------------------------------------------------------------- Alg. 2.1
 
 def refined_knots(problem, knots, certificate, tolerance):
-    """Alg. 2.1, simultaneous refinement: the midpoint of every piece whose bound exceeds the
-    tolerance is inserted; a surface piece is cut in u (v) unless it is less than half as long
-    in u (v) as in v (u), so each direction is refined where its error lives."""
-    bad = certificate.radial > tolerance
+    """Alg. 2.1, simultaneous refinement: every piece whose bound exceeds the tolerance is cut
+    into 2 or 3 (the radial error falls like h^2, so thirds when the bound is over 4 times the
+    tolerance: about an order of magnitude per iteration, the paper's Fig. 1); a surface piece
+    is cut in u (v) unless it is less than half as long in u (v) as in v (u), so each direction
+    is refined where its error lives."""
+    over = certificate.radial / tolerance
+    bad = over > 1
+    parts = np.where(over > 4, 3, 2)
     mids = [0.5 * (b[:-1] + b[1:]) for b in certificate.breaks]
     if problem.dims == 1:
-        return (np.sort(np.r_[knots[0], mids[0][bad]]),)
+        return (_cut(knots[0], certificate.breaks[0], np.where(bad, parts, 1)),)
     lengths = _piece_lengths(problem, certificate.breaks, mids)
     cut_u = bad & (lengths[0] >= 0.5 * lengths[1])
     cut_v = bad & (lengths[1] >= 0.5 * lengths[0])
-    return (np.sort(np.r_[knots[0], mids[0][cut_u.any(axis=1)]]),
-            np.sort(np.r_[knots[1], mids[1][cut_v.any(axis=0)]]))
+    return (_cut(knots[0], certificate.breaks[0], np.where(cut_u, parts, 1).max(axis=1)),
+            _cut(knots[1], certificate.breaks[1], np.where(cut_v, parts, 1).max(axis=0)))
+
+
+def _cut(knots, breaks, parts):
+    """knots with each span [breaks[i], breaks[i+1]] cut into parts[i] equal pieces."""
+    spans = np.repeat(np.arange(len(parts)), parts - 1)
+    if not len(spans):
+        return np.asarray(knots)
+    step = np.concatenate([np.arange(1, n) / n for n in parts if n > 1])
+    new = breaks[spans] + step * (breaks[spans + 1] - breaks[spans])
+    return np.sort(np.r_[knots, new])
 
 
 def _piece_lengths(problem, breaks, mids):

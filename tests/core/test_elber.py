@@ -190,8 +190,10 @@ def test_circle_offset_within_the_bound_and_fig1_decrease(d):
     assert radius_error > 0.5 * bound  # the bound is tight, not merely safe
     history = np.array(result.meta["history"])
     bounds = history[:, 2]
-    # Alg. 2.1, midpoints of every span: each iteration cuts the bound at least 3.3-fold
-    assert len(bounds) >= 5 and np.all(bounds[1:] / bounds[:-1] < 0.3)
+    # Alg. 2.1 cutting the bad spans in thirds: about an order of magnitude per iteration
+    # (Fig. 1), the last step (bound within 4x of the tolerance) halves: about 4-fold
+    ratios = bounds[1:] / bounds[:-1]
+    assert len(bounds) >= 4 and np.all(ratios[:-1] < 0.15) and ratios[-1] < 0.3
     assert bounds[0] / bounds[-1] > 1e3
     assert result.meta["control_points"] == history[-1, 1] == result.count
 
