@@ -97,6 +97,7 @@ def build_parser():
     render.add_argument("--diagnostic", required=True, metavar="NAME")
     render.add_argument("--out", required=True, metavar="DIR")
     render.add_argument("--engine", choices=("workbench", "cycles"), default="workbench")
+    render.add_argument("--views", action="store_true", help="render from four directions")
 
     demo = subs.add_parser("demo", help="the embedded default: a G1 bottle and a torus")
     demo.add_argument("--out", required=True, metavar="DIR")

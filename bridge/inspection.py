@@ -110,21 +110,27 @@ def apply(planned, diagnostic):
 
 def write(source, inspection, point_attributes, shown, lo, hi):
     """Create or rebuild the inspection object of `source` with these attributes."""
+    obj = write_named(inspection_name(source), inspection, point_attributes, shown, lo, hi,
+                      collection=source.users_collection[0] if source.users_collection else None)
+    obj[SOURCE_PROPERTY] = source.name
+    return obj
+
+
+def write_named(name, inspection, point_attributes, shown, lo, hi, collection=None):
+    """The mesh object `name` (rebuilt if it exists, kept when the topology is the same, so the
+    attributes of earlier diagnostics stay) with the attributes, oi_patch, colour and range."""
     mesh = inspection.mesh
     point_attributes = {k: np.asarray(v) for k, v in point_attributes.items()}
     face_attributes = {"oi_patch": mesh.patch.astype(np.int32)}
-    obj = bpy.data.objects.get(inspection_name(source))
-    if obj is not None and obj.type == 'MESH' and obj.get(SOURCE_PROPERTY) == source.name:
+    obj = bpy.data.objects.get(name)
+    if obj is not None and obj.type == 'MESH':
         same_topology = (len(obj.data.vertices) == len(mesh.vertices)
                          and len(obj.data.polygons) == len(mesh.faces))
         mesh_write.replace_geometry(obj, mesh.vertices, None if same_topology else mesh.faces,
                                     mesh.normals, point_attributes, face_attributes)
     else:
-        collection = source.users_collection[0] if source.users_collection else None
-        obj = mesh_write.write_mesh(inspection_name(source), mesh.vertices, mesh.faces,
-                                    mesh.normals, point_attributes, face_attributes,
-                                    collection=collection)
-        obj[SOURCE_PROPERTY] = source.name
+        obj = mesh_write.write_mesh(name, mesh.vertices, mesh.faces, mesh.normals,
+                                    point_attributes, face_attributes, collection=collection)
     mesh_write.set_active_color(obj.data, COLOR)
     obj.data[RANGE_MIN], obj.data[RANGE_MAX], obj.data[ACTIVE] = float(lo), float(hi), shown
     return obj
@@ -153,3 +159,162 @@ def view_direction(context, fallback):
         if area.type == 'VIEW_3D' and area.spaces.active.region_3d is not None:
             return tuple(area.spaces.active.region_3d.view_rotation @ Vector((0.0, 0.0, -1.0)))
     return tuple(fallback)
+
+
+# ---------------------------------------------------------------- pictures with a legend
+
+LEGEND_DEPTH = 3.0        # legend plane distance in front of the camera, in clip_start units
+LEGEND_STEPS = 64         # colour bar columns
+TEXT_COLOR = (0.95, 0.95, 0.95, 1.0)
+PANEL_COLOR = (0.03, 0.03, 0.035, 1.0)
+# legend layout, as fractions of the half width W / half height H of the picture at its depth
+BAR_X, BAR_Y = (-0.55, 0.55), (-0.80, -0.70)
+PANEL_X, PANEL_Y = (-0.62, 0.62), (-0.97, -0.56)
+TEXT_SIZE = 0.075
+ROOM = 0.66               # the objects are framed into this fraction of the picture height ...
+RAISE = 0.1               # ... raised by this fraction of it, above the legend
+
+
+def legend(scene, attribute, lo, hi, title=None):
+    """A colour bar with the attribute's name and its min / max as geometry parented to the
+    scene camera, in front of everything near the bottom of the picture; returns the objects.
+    The bar's colours are the attribute's map (core.diagnostics.colour_values) on [lo, hi]."""
+    camera = scene.camera
+    depth = LEGEND_DEPTH * camera.data.clip_start
+    half_w = depth * 0.5 * camera.data.sensor_width / camera.data.lens
+    aspect = scene.render.resolution_y / scene.render.resolution_x
+    half_w, half_h = (half_w, half_w * aspect) if aspect <= 1 else (half_w / aspect, half_w)
+    lift = 2.0 * max(half_w, half_h) * camera.data.shift_y  # the frame's shift at this depth
+    xs = np.linspace(*BAR_X, LEGEND_STEPS + 1) * half_w
+    bar_vertices = np.array([(x, y * half_h + lift, -depth) for x in xs for y in BAR_Y])
+    quads = np.array([[2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1] for i in range(LEGEND_STEPS)])
+    values = np.repeat(np.linspace(lo, hi, LEGEND_STEPS + 1), 2)
+    objects = [_legend_mesh("OI Legend Bar", bar_vertices, quads,
+                            diagnostics.colour_values(attribute, values, lo, hi), camera)]
+    panel = np.array([(x * half_w, y * half_h + lift, -1.002 * depth)
+                      for x, y in ((PANEL_X[0], PANEL_Y[0]), (PANEL_X[1], PANEL_Y[0]),
+                                   (PANEL_X[1], PANEL_Y[1]), (PANEL_X[0], PANEL_Y[1]))])
+    objects.append(_legend_mesh("OI Legend Panel", panel, np.array([[0, 1, 2, 3]]),
+                                np.tile(PANEL_COLOR, (4, 1)), camera))
+    size = TEXT_SIZE * half_h
+    below = (BAR_Y[0] - 0.02) * half_h - size + lift
+    above = (BAR_Y[1] + 0.04) * half_h + lift
+    for text, x, y, align in ((title or attribute, 0.0, above, 'CENTER'),
+                              (f"{lo:.4g}", BAR_X[0] * half_w, below, 'LEFT'),
+                              (f"{hi:.4g}", BAR_X[1] * half_w, below, 'RIGHT')):
+        objects.append(_legend_text(text, (x, y, -0.999 * depth), size, align, camera))
+    return objects
+
+
+def _legend_mesh(name, vertices, faces, colors, camera):
+    obj = mesh_write.write_mesh(name, vertices, faces, point_attributes={COLOR: colors})
+    mesh_write.set_active_color(obj.data, COLOR)
+    obj.parent = camera
+    obj.visible_shadow = False
+    return obj
+
+
+def _legend_text(text, location, size, align, camera):
+    """A text line as a mesh (Blender's font, converted) in the text colour."""
+    curve = bpy.data.curves.new(f"OI Legend {text}", 'FONT')
+    curve.body, curve.size, curve.align_x = text, size, align
+    font = bpy.data.objects.new(curve.name, curve)
+    bpy.context.scene.collection.objects.link(font)
+    bpy.context.view_layer.update()
+    mesh = bpy.data.meshes.new_from_object(font.evaluated_get(bpy.context.evaluated_depsgraph_get()))
+    bpy.data.objects.remove(font)
+    bpy.data.curves.remove(curve)
+    vertices = np.zeros(len(mesh.vertices) * 3)
+    mesh.vertices.foreach_get("co", vertices)
+    vertices = vertices.reshape(-1, 3) + np.asarray(location)
+    sizes = np.zeros(len(mesh.polygons), dtype=np.int32)
+    mesh.polygons.foreach_get("loop_total", sizes)
+    corners = np.zeros(len(mesh.loops), dtype=np.int32)
+    mesh.loops.foreach_get("vertex_index", corners)
+    bpy.data.meshes.remove(mesh)
+    obj = mesh_write.write_mesh(f"OI Legend {text}", vertices, corners, sizes=sizes,
+                                point_attributes={COLOR: np.tile(TEXT_COLOR, (len(vertices), 1))})
+    mesh_write.set_active_color(obj.data, COLOR)
+    obj.parent = camera
+    obj.visible_shadow = False
+    return obj
+
+
+def render_picture(path, scene, objects, attribute, lo, hi, direction, engine="workbench",
+                   resolution=(960, 540), title=None):
+    """Render `objects` (inspection meshes showing `attribute`) seen along -direction with the
+    legend drawn into the picture, Workbench (attribute colour) or Cycles (an Attribute node);
+    the legend objects are removed afterwards. Returns the PNG path."""
+    from . import render
+    render.setup_workbench(scene, 'VERTEX', resolution)
+    scene.display.shading.show_shadows = False  # the legend casts none onto the model
+    camera = render.frame_camera(scene, objects, direction=direction)
+    make_room_for_legend(scene, camera, render.world_bounding_corners(objects))
+    parts = legend(scene, attribute, lo, hi, title)
+    try:
+        if engine == "cycles":
+            _setup_cycles(scene, objects, parts)
+        scene.render.image_settings.file_format = "PNG"
+        scene.render.image_settings.color_mode = "RGBA"
+        scene.render.filepath = str(path)
+        bpy.ops.render.render(write_still=True, scene=scene.name)
+    finally:
+        for obj in parts:
+            mesh = obj.data
+            bpy.data.objects.remove(obj)
+            bpy.data.meshes.remove(mesh)
+    return str(path)
+
+
+def make_room_for_legend(scene, camera, corners):
+    """Move the framed camera back from the objects' centre (they fill ROOM of the height) and
+    shift the frame so that they sit RAISE higher, clear of the legend at the bottom."""
+    from mathutils import Vector
+    centre = Vector(0.5 * (corners.min(axis=0) + corners.max(axis=0)))
+    camera.location = centre + (camera.location - centre) / ROOM
+    aspect = scene.render.resolution_y / scene.render.resolution_x
+    camera.data.shift_y = -RAISE * min(aspect, 1.0)
+    camera.data.clip_end /= ROOM
+    bpy.context.view_layer.update()
+
+
+def _setup_cycles(scene, objects, legend_parts):
+    """Cycles on the CPU: surfaces lit (Principled, base colour from oi_color), the legend
+    unlit (Emission), a sun and a grey world."""
+    scene.render.engine = "CYCLES"
+    scene.cycles.device = "CPU"
+    scene.cycles.samples = 16
+    scene.world.use_nodes = True
+    background = scene.world.node_tree.nodes.get("Background")
+    if background is not None:
+        background.inputs["Color"].default_value = (0.8, 0.82, 0.86, 1.0)
+        background.inputs["Strength"].default_value = 0.6
+    if "OI Sun" not in bpy.data.objects:
+        sun = bpy.data.objects.new("OI Sun", bpy.data.lights.new("OI Sun", 'SUN'))
+        sun.data.energy = 3.0
+        sun.rotation_euler = (0.6, 0.2, 0.8)
+        scene.collection.objects.link(sun)
+    for obj, shader in [(o, "ShaderNodeBsdfPrincipled") for o in objects] + \
+            [(o, "ShaderNodeEmission") for o in legend_parts]:
+        obj.data.materials.clear()
+        obj.data.materials.append(_attribute_material(shader))
+
+
+def _attribute_material(shader):
+    name = f"OI {shader}"
+    material = bpy.data.materials.get(name)
+    if material is not None:
+        return material
+    material = bpy.data.materials.new(name)
+    material.use_nodes = True
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    for node in list(nodes):
+        if node.type != 'OUTPUT_MATERIAL':
+            nodes.remove(node)
+    output = next(n for n in nodes if n.type == 'OUTPUT_MATERIAL')
+    attribute = nodes.new("ShaderNodeAttribute")
+    attribute.attribute_type, attribute.attribute_name = 'GEOMETRY', COLOR
+    surface = nodes.new(shader)
+    links.new(attribute.outputs["Color"], surface.inputs[0])
+    links.new(surface.outputs[0], output.inputs["Surface"])
+    return material

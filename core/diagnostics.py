@@ -25,9 +25,6 @@ NUDGE = 1e-5              # step into the surface (fraction of the way to the pa
 SINGULAR = 1e-20          # EG - F^2 below this * (max |S_u|^2, |S_v|^2)^2: singular parameter
 NEWTON_STEPS = 30         # footpoint iterations (quadratic convergence: far more than needed)
 SEED_SAMPLES = 24         # per direction: seed grid of the footpoint search
-JOIN_TOLERANCE = 0.02     # boundary points closer than this * model diagonal are joined
-EDGE_SEEDS = 64           # samples per boundary edge seeding the edge projection
-BOUNDARY_PARAMETER = 1e-9  # |parameter - domain edge| below this: the vertex is on the boundary
 
 # diagnostic -> the attributes it writes; the first is the one shown (oi_color)
 ATTRIBUTES = {
@@ -152,27 +149,30 @@ def footpoints(surface, points, start=None):
     f = |S - P|^2 / 2: grad = ((S - P).S_u, (S - P).S_v), Hessian = first fundamental form +
     ((S - P).S_uu, (S - P).S_uv, (S - P).S_vv) (Gauss-Newton where that is not positive
     definite), steps halved while f grows; parameters clamped to the domain, wrapped round
-    in a closed direction (a seam)."""
+    in a closed direction (a seam). Only the points not yet settled are iterated."""
     points = np.asarray(points, float)
-    box = _parameter_box(surface) + (closed_directions(surface),)
-    uv = _seed(surface, points, *box[:2]) if start is None else np.array(start, float)
-    ders = surface.derivatives(uv[:, 0], uv[:, 1], 2)
+    lo, hi = _parameter_box(surface)
+    closed = closed_directions(surface)
+    uv = _seed(surface, points, lo, hi) if start is None else np.array(start, float)
+    active = np.arange(len(points))
     for _ in range(NEWTON_STEPS):
-        diff = ders[0, 0] - points
+        if len(active) == 0:
+            break
+        ders = surface.derivatives(uv[active, 0], uv[active, 1], 2)
+        diff = ders[0, 0] - points[active]
         step = _newton_step(ders, diff)
-        if np.all(np.abs(step) <= 1e-15 * (box[1] - box[0])):
-            break  # converged everywhere
-        trial_uv, trial = uv, ders
+        f_old = _dot(diff, diff)
         for _halving in range(6):
-            trial_uv = _clamp(surface, uv - step, *box)
-            trial = surface.derivatives(trial_uv[:, 0], trial_uv[:, 1], 2)
-            worse = _dot(trial[0, 0] - points, trial[0, 0] - points) > _dot(diff, diff)
+            trial = _clamp(surface, uv[active] - step, lo, hi, closed)
+            moved = surface.derivatives(trial[:, 0], trial[:, 1], 0)[0, 0] - points[active]
+            worse = _dot(moved, moved) > f_old
             if not np.any(worse):
                 break
             step[worse] *= 0.5
-        keep = _dot(trial[0, 0] - points, trial[0, 0] - points) <= _dot(diff, diff)
-        uv = np.where(keep[:, None], trial_uv, uv)
-        ders = np.where(keep[None, None, :, None], trial, ders)
+        better = ~worse
+        settled = np.all(np.abs(trial - uv[active]) <= 1e-14 * (hi - lo), axis=1) | worse
+        uv[active[better]] = trial[better]
+        active = active[~settled]
     return uv
 
 
@@ -264,87 +264,66 @@ def offset_error(result, base, u, v, distance, same_parameter=None):
 
 # ---------------------------------------------------------------- joins: gap and crease
 
-def boundary_edges(surface):
-    """The edges of the parameter domain as (start (2,), direction (2,)): param = start +
-    t * direction, t in [0, 1]."""
-    if surface.kind == "triangular_bezier":
-        return [(np.array([0.0, 0.0]), np.array([1.0, 0.0])),
-                (np.array([1.0, 0.0]), np.array([-1.0, 1.0])),
-                (np.array([0.0, 1.0]), np.array([0.0, -1.0]))]
-    (u0, u1), (v0, v1) = surface.domain
-    return [(np.array([u0, v0]), np.array([u1 - u0, 0.0])),
-            (np.array([u0, v1]), np.array([u1 - u0, 0.0])),
-            (np.array([u0, v0]), np.array([0.0, v1 - v0])),
-            (np.array([u1, v0]), np.array([0.0, v1 - v0]))]
+def reference_of(entity, bases):
+    """The surface whose edges an entity keeps: its base for an offset result (meta method and
+    source, found in `bases`), else the entity itself."""
+    if "method" in entity.meta:
+        source = entity.meta.get("source")
+        for name in [source] if isinstance(source, str) else list(source or []):
+            if name in bases and bases[name] is not entity:
+                return bases[name]
+    return entity
 
 
-def on_boundary(surface, uv):
-    """Mask of the parameters lying on the domain's boundary."""
-    if surface.kind == "triangular_bezier":
-        w = 1.0 - uv[:, 0] - uv[:, 1]
-        return np.min(np.column_stack([uv, w]), axis=1) <= BOUNDARY_PARAMETER
-    (u0, u1), (v0, v1) = surface.domain
-    u, v = uv[:, 0], uv[:, 1]
-    eps = BOUNDARY_PARAMETER
-    return (u <= u0 + eps) | (u >= u1 - eps) | (v <= v0 + eps) | (v >= v1 - eps)
+def edge_vertices(surface, edge, uv):
+    """Indices of the parameters lying on an edge (direction, side) of core.boundary."""
+    direction, side = edge
+    return np.flatnonzero(uv[:, direction] == surface.domain[direction][side])
 
 
-def project_to_edge(surface, edge, points):
-    """Closest points of one boundary edge C(t) = S(start + t dir) to `points`: parameters (m, 2).
-
-    Newton on |C - P|^2 / 2 in t: C' = a S_u + b S_v, C'' = a^2 S_uu + 2ab S_uv + b^2 S_vv."""
-    start, direction = edge
-    ts = np.linspace(0.0, 1.0, EDGE_SEEDS)
-    params = start + ts[:, None] * direction
-    samples = surface.derivatives(params[:, 0], params[:, 1], 0)[0, 0]
-    d2 = _dot(points, points)[:, None] - 2 * points @ samples.T + _dot(samples, samples)[None]
-    t = ts[np.argmin(d2, axis=1)]
-    a, b = direction
-    for _ in range(NEWTON_STEPS):
-        p = start + t[:, None] * direction
-        ders = surface.derivatives(p[:, 0], p[:, 1], 2)
-        diff = ders[0, 0] - points
-        c1 = a * ders[1, 0] + b * ders[0, 1]
-        c2 = a * a * ders[2, 0] + 2 * a * b * ders[1, 1] + b * b * ders[0, 2]
-        hess = _dot(c1, c1) + _dot(diff, c2)
-        hess = np.where(hess > 0, hess, _dot(c1, c1)) + 1e-300
-        t = np.clip(t - _dot(diff, c1) / hess, 0.0, 1.0)
-    return start + t[:, None] * direction
-
-
-def join_measures(surfaces, params, tolerance=None):
+def join_measures(surfaces, params, bases=None):
     """Gap and crease angle along the common boundaries of the surfaces, per point.
 
-    surfaces: list of entities; params: list of (m_i, 2) parameters of each (e.g. its mesh
-    vertices). For every point on a surface's boundary, its closest point on every boundary
-    edge of the other surfaces; where that is within `tolerance` (default JOIN_TOLERANCE of
-    the model diagonal) the point is on a common boundary: gap = the distance, crease = the
-    angle between the two unit normals (orientation-free, arccos |N1 . N2|, degrees).
-    Returns per surface (gap (m_i,), crease (m_i,), joined (m_i,) mask); zero off the joins."""
-    evaluations = [evaluate(s, p[:, 0], p[:, 1]) for s, p in zip(surfaces, params)]
-    if tolerance is None:
-        every = np.concatenate([e.points for e in evaluations])
-        tolerance = JOIN_TOLERANCE * float(np.linalg.norm(np.ptp(every, axis=0)))
-    results = []
-    for index, (surface, uv, here) in enumerate(zip(surfaces, params, evaluations)):
-        gap, crease = np.zeros(len(uv)), np.zeros(len(uv))
-        best = np.full(len(uv), np.inf)
-        rim = np.flatnonzero(on_boundary(surface, uv))
-        for other_index, other in enumerate(surfaces):
-            if other_index == index or len(rim) == 0:
-                continue
-            for edge in boundary_edges(other):
-                st = project_to_edge(other, edge, here.points[rim])
-                there = evaluate(other, st[:, 0], st[:, 1])
-                distance = np.linalg.norm(there.points - here.points[rim], axis=-1)
-                closer = (distance < best[rim]) & (distance <= tolerance)
-                cosine = np.abs(_dot(there.normals, here.normals[rim]))
-                angle = np.degrees(np.arccos(np.clip(cosine, 0.0, 1.0)))
-                gap[rim[closer]] = distance[closer]
-                crease[rim[closer]] = angle[closer]
-                best[rim[closer]] = distance[closer]
-        results.append((gap, crease, np.isfinite(best)))
-    return results
+    surfaces: list of entities; params: list of (m_i, 2) parameters of each (its mesh
+    vertices); bases: {name: entity} the sources of offset results. The common boundaries are
+    found exactly (core.boundary.find_common_boundary, Satoh et al. Sec. 3.1) on the surfaces'
+    references (an offset result keeps its base's edges, so a gap between two offsets is still
+    found where their bases join); every point on such an edge is matched with the nearest
+    point of the other surface's edge (core.boundary.nearest_on_edge): gap = the distance,
+    crease = the angle between the unit normals (orientation-free, arccos |N1 . N2|, degrees).
+    Returns per surface (gap (m_i,), crease (m_i,), joined (m_i,) mask); zero off the joins.
+    Triangular patches take no part."""
+    from . import boundary
+    bases = bases or {}
+    out = [(np.zeros(len(p)), np.zeros(len(p)), np.zeros(len(p), dtype=bool)) for p in params]
+    splines = [i for i, s in enumerate(surfaces) if s.kind == "bspline_surface"]
+    for i in splines:
+        for j in (j for j in splines if j > i):
+            try:
+                common = boundary.find_common_boundary(reference_of(surfaces[i], bases),
+                                                       reference_of(surfaces[j], bases))
+            except InputError:
+                continue  # these two do not join
+            for (a, b), (edge_a, edge_b) in (((i, j), (common.edge_a, common.edge_b)),
+                                             ((j, i), (common.edge_b, common.edge_a))):
+                _measure_edge(surfaces[a], params[a], edge_a, surfaces[b], edge_b, out[a])
+    return out
+
+
+def _measure_edge(surface, uv, edge, other, other_edge, out):
+    """Gap and crease at the points of `surface` on `edge` against `other`'s edge."""
+    from . import boundary
+    where = edge_vertices(surface, edge, uv)
+    if len(where) == 0:
+        return
+    here = evaluate(surface, uv[where, 0], uv[where, 1])
+    t, distance = boundary.nearest_on_edge(other, other_edge, here.points)
+    there = evaluate(other, *boundary.edge_parameters(other, other_edge, t))
+    cosine = np.abs(_dot(there.normals, here.normals))
+    gap, crease, joined = out
+    gap[where] = distance
+    crease[where] = np.degrees(np.arccos(np.clip(cosine, 0.0, 1.0)))
+    joined[where] = True
 
 
 # ---------------------------------------------------------------- zebra and draft
@@ -383,30 +362,45 @@ def draft_angle(normals, pull=(0.0, 0.0, 1.0)):
 
 # ---------------------------------------------------------------- colour
 
-def colour(attribute, values):
-    """(rgba (m, 4) linear, lo, hi) of an attribute's values through its scheme: sequential from
-    0 for magnitudes, diverging about its centre for signed values, black/white stripes."""
+def colour_range(attribute, values):
+    """(lo, hi) of the colour map of an attribute's values: from 0 for magnitudes, symmetric
+    about 0 for signed values, [centre - 1, centre + 1] at least about another centre, [0, 1]
+    for stripes."""
     values = np.asarray(values, float)
     table, centre = SCHEMES[attribute]
     lo = float(np.min(values, initial=0.0))
     hi = float(np.max(values, initial=0.0))
     if table == "stripes":
-        lo, hi = 0.0, 1.0
-        return color_map.apply(values, lo, hi, STRIPES), lo, hi
+        return 0.0, 1.0
     if table == "sequential":
-        lo = min(lo, 0.0)
-        return color_map.sequential(values, lo, hi), lo, hi
-    if centre == 0.0:  # symmetric about 0
+        return min(lo, 0.0), hi
+    if centre == 0.0:
         half = max(abs(lo), abs(hi))
-        lo, hi = -half, half
-    else:
-        lo, hi = min(lo, centre - 1.0), max(hi, centre + 1.0)
-    return color_map.diverging(values, lo, hi, centre), lo, hi
+        return -half, half
+    return min(lo, centre - 1.0), max(hi, centre + 1.0)
+
+
+def colour_values(attribute, values, lo, hi):
+    """Linear RGBA (m, 4) of values in the range [lo, hi] through the attribute's scheme."""
+    table, centre = SCHEMES[attribute]
+    if table == "stripes":
+        return color_map.apply(values, lo, hi, STRIPES)
+    if table == "sequential":
+        return color_map.sequential(values, lo, hi)
+    return color_map.diverging(values, lo, hi, min(max(centre, lo), hi))
+
+
+def colour(attribute, values):
+    """(rgba (m, 4) linear, lo, hi) of an attribute's values through its scheme: sequential from
+    0 for magnitudes, diverging about its centre for signed values, black/white stripes."""
+    lo, hi = colour_range(attribute, values)
+    return colour_values(attribute, values, lo, hi), lo, hi
 
 
 # ---------------------------------------------------------------- inspection meshes
 
-SURFACE_RESOLUTION = 8    # mesh samples per knot span
+SURFACE_RESOLUTION = 8    # mesh samples per knot span ...
+VERTEX_BUDGET = 40000     # ... fewer on surfaces with many spans: about this many vertices
 TRIANGLE_RESOLUTION = 16  # mesh samples per edge of a triangular patch
 
 
@@ -429,13 +423,22 @@ def surfaces_of(entities):
     return [e for e in entities if e.kind in ("bspline_surface", "triangular_bezier")]
 
 
+def span_resolution(surface, resolution=SURFACE_RESOLUTION, budget=VERTEX_BUDGET):
+    """Samples per knot span: `resolution`, lowered (to 1 at least) so that the mesh has
+    about `budget` vertices at most."""
+    spans = np.prod([len(np.unique(k[(k >= lo) & (k <= hi)])) - 1
+                     for k, (lo, hi) in zip(surface.knots, surface.domain)])
+    return int(max(1, min(resolution, np.floor(np.sqrt(budget / max(spans, 1))))))
+
+
 def inspection_mesh(entities, resolution=SURFACE_RESOLUTION):
     """The merged tessellation of the surfaces among `entities` (curves are skipped)."""
     surfaces = surfaces_of(entities)
     if not surfaces:
         raise InputError("nothing to inspect: no NURBS surface given")
     parts = [tessellate.tessellate_triangular(s, TRIANGLE_RESOLUTION)
-             if s.kind == "triangular_bezier" else tessellate.tessellate_surface(s, resolution)
+             if s.kind == "triangular_bezier"
+             else tessellate.tessellate_surface(s, span_resolution(s, resolution))
              for s in surfaces]
     owner = np.concatenate([np.full(len(p.vertices), i) for i, p in enumerate(parts)])
     return Inspection(mesh=tessellate.merge(parts), entities=surfaces, owner=owner)
@@ -453,7 +456,7 @@ def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.
     degenerate = np.zeros(count, dtype=bool)
     if diagnostic in ("CREASE", "GAP"):
         parts = list(inspection.parts())
-        joins = join_measures([p[0] for p in parts], [p[2] for p in parts])
+        joins = join_measures([p[0] for p in parts], [p[2] for p in parts], bases)
         for (_, where, _), (gap, crease, _) in zip(parts, joins):
             out.setdefault("oi_gap", np.zeros(count))[where] = gap
             out.setdefault("oi_crease_deg", np.zeros(count))[where] = crease
@@ -477,6 +480,13 @@ def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.
             out["oi_draft_deg"][where] = draft_angle(ev.normals, pull)
     out["oi_degenerate"] = degenerate
     return out
+
+
+def split(inspection, values):
+    """Per entity of the inspection: {attribute: its vertices' values} (vertex order of the
+    entity's own tessellation: merge keeps each part's vertices together, in order)."""
+    return [{name: v[inspection.owner == index] for name, v in values.items()}
+            for index in range(len(inspection.entities))]
 
 
 def base_of(result, bases):

@@ -91,8 +91,8 @@ def test_offset_refuses_a_zero_distance_and_a_missing_file(tmp_path):
     ["diagnose", "in.json", "--distance", "2", "--out", "d"],
     ["render", "in.blend", "--distance", "2", "--diagnostic", "cusp", "--out", "d"],
 ])
-def test_later_subcommands_are_not_available_yet(args):
-    assert_refused(run(*args), args[0], "not available yet")
+def test_inspection_subcommands_refuse_a_missing_input(args, tmp_path):
+    assert_refused(run(*args, cwd=tmp_path), args[1], "no such file")
 
 
 def test_help_exits_0():
@@ -124,7 +124,7 @@ def test_runs_from_any_working_directory_and_folder_name(tmp_path):
     link.symlink_to(ROOT, target_is_directory=True)
     result = subprocess.run([sys.executable, str(link), "diagnose", "x", "--distance", "1",
                              "--out", "d"], capture_output=True, text=True, cwd=tmp_path, timeout=60)
-    assert result.returncode == 2 and "not available yet" in result.stderr
+    assert result.returncode == 2 and "x: no such file" in result.stderr
 
 
 MAKE_BLEND = textwrap.dedent("""

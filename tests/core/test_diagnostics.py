@@ -144,15 +144,44 @@ def plane(corner, edge_u, edge_v, name):
 def test_crease_and_gap_along_a_common_edge(angle, shift):
     a = np.radians(angle)
     flat = plane((0, 0, 0), (1, 0, 0), (0, 1, 0), "flat")
-    # the second plane starts at the edge y = 1 (shifted up by `shift`), bent by `angle`
-    bent = plane((0, 1, shift), (1, 0, 0), (0, np.cos(a), np.sin(a)), "bent")
-    inspection = diagnostics.inspection_mesh([flat, bent])
-    values = diagnostics.inspect("CREASE", inspection)
+    # the second plane starts at the edge y = 1, bent by `angle`; "moved" is it shifted up by
+    # `shift`, as an offset result of it would be (its meta names it as its source)
+    bent = plane((0, 1, 0), (1, 0, 0), (0, np.cos(a), np.sin(a)), "bent")
+    moved = plane((0, 1, shift), (1, 0, 0), (0, np.cos(a), np.sin(a)), "moved")
+    moved.meta.update(method="test", source="bent")
+    inspection = diagnostics.inspection_mesh([flat, moved])
+    values = diagnostics.inspect("CREASE", inspection, bases={"bent": bent})
     uv, owner = inspection.mesh.uv, inspection.owner
     joined = ((owner == 0) & (uv[:, 1] == 1.0)) | ((owner == 1) & (uv[:, 1] == 0.0))
     assert np.allclose(values["oi_crease_deg"][joined], angle, atol=1e-6)
     assert np.allclose(values["oi_gap"][joined], shift, atol=1e-12)
     assert np.all(values["oi_crease_deg"][~joined] == 0) and np.all(values["oi_gap"][~joined] == 0)
+    # without its source the shifted plane does not join the flat one (when shifted)
+    alone = diagnostics.inspect("GAP", inspection)
+    assert np.all(alone["oi_gap"] == 0) if shift else np.allclose(alone["oi_gap"], 0, atol=1e-12)
+
+
+def moved(surface, shift):
+    out = BSplineSurface(surface.degree, surface.knots, surface.points + shift, surface.weights,
+                         name=f"{surface.name}.moved", meta={"method": "test",
+                                                            "source": surface.name})
+    return out
+
+
+@pytest.mark.parametrize("lift", [0.0, 0.3])
+def test_results_of_the_bottle_join_where_their_bases_do(lift):
+    body, shoulder = models.bottle()
+    bases = {"Body": body, "Shoulder": shoulder}
+    # "results": both moved alike, the shoulder lifted `lift` more: along the common rim (a
+    # circle, the same for both) the gap is exactly `lift`, the crease 0 (translations)
+    results = [moved(body, (1.0, 2.0, 3.0)), moved(shoulder, (1.0, 2.0, 3.0 + lift))]
+    inspection = diagnostics.inspection_mesh(results)
+    values = diagnostics.inspect("GAP", inspection, bases=bases)
+    uv, owner = inspection.mesh.uv, inspection.owner
+    rim = ((owner == 0) & (uv[:, 0] == 1.0)) | ((owner == 1) & (uv[:, 0] == 0.0))
+    assert np.allclose(values["oi_gap"][rim], lift, rtol=1e-9, atol=1e-9)
+    assert np.allclose(values["oi_crease_deg"][rim], 0, atol=1e-5)
+    assert np.all(values["oi_gap"][~rim] == 0)
 
 
 def test_the_g1_bottle_has_no_gap_and_no_crease():

@@ -1,0 +1,306 @@
+"""The batch inspection behind `diagnose` and `render` (cli.py calls diagnose(args) / render(args)).
+
+diagnose IN --distance D --out DIR: the surfaces of IN (exchange JSON or .blend) are offset by
+D with every batch method that accepts them (METHODS; a method refusing the input is listed in
+the report with its reason), and every surface, base or offset, gets an inspection mesh with its
+diagnostics (core.diagnostics) written as a binary PLY with the oi_* vertex attributes, oi_patch
+per face and the vertex colours of its headline diagnostic; report.json holds the figures per
+object (method, certified bound, gap, crease, cusp area, offset error, timings).
+
+render IN --distance D --diagnostic NAME --out DIR [--engine workbench|cycles] [--views]: the
+same inspection, then one picture per object group showing the diagnostic (the bases for
+curvature, cusp, zebra, draft, gap and crease; each method's offsets for offset error, gap and
+crease), with the colour legend drawn into the picture (bridge.inspection.legend), from one view
+or, with --views, from four; index.html shows every picture with its figures.
+
+Bad input (a missing or corrupt file, no NURBS surface in it, distance 0, an unknown diagnostic)
+raises InputError: cli.py prints one line and exits 2.
+"""
+import html
+import json
+import pathlib
+import re
+import time
+
+import numpy as np
+
+from .core import diagnostics, offset
+from .core.errors import InputError
+
+# Offset methods the batch runs (exact is left out: 80 s for a torus, Bastl's quadratic spline)
+METHODS = ("elber", "pair", "independent")
+BASE_DIAGNOSTICS = ("CURVATURE", "CUSP", "ZEBRA", "DRAFT")
+JOIN_DIAGNOSTIC = "GAP"             # writes oi_gap and oi_crease_deg
+HEADLINE = {"base": "oi_cusp", "offset": "oi_offset_error"}  # the PLY vertex colours
+VIEWS = {"front": (0.55, -1.0, 0.42), "back": (-0.55, 1.0, 0.42), "top": (0.05, -0.3, 1.0),
+         "below": (0.35, -0.7, -0.6)}
+RESOLUTION = (960, 540)
+
+
+# ---------------------------------------------------------------- inspection of a file
+
+def read_surfaces(path):
+    """The surfaces of an exchange JSON file or a .blend (InputError when there are none)."""
+    from .cli import read_entities
+    surfaces = diagnostics.surfaces_of(read_entities(path))
+    if not surfaces:
+        raise InputError(f"{path}: holds no NURBS surface")
+    return surfaces
+
+
+def check_distance(distance):
+    if not np.isfinite(distance) or distance == 0:
+        raise InputError(f"distance must be a non-zero finite length, got {distance!r}")
+    return float(distance)
+
+
+def run_methods(surfaces, distance):
+    """({method: results}, {method: reason refused}) of the batch methods on the surfaces."""
+    results, refused = {}, {}
+    for method in METHODS:
+        try:
+            results[method] = offset.offset(surfaces, method, distance)
+        except InputError as err:
+            refused[method] = str(err)
+    return results, refused
+
+
+def inspect_group(entities, role, distance, bases=None, method=None):
+    """One record per entity: {name, role, method, inspection, values, figures}: the per-surface
+    diagnostics of its role (bases: curvature, cusp, zebra, draft; offsets: offset error), and
+    gap / crease along the common boundaries of the group's surfaces."""
+    records = []
+    for entity in entities:
+        start = time.perf_counter()
+        inspection = diagnostics.inspection_mesh([entity])
+        values = {}
+        for name in (BASE_DIAGNOSTICS if role == "base" else ("OFFSET_ERROR",)):
+            values.update(diagnostics.inspect(name, inspection, distance=distance, bases=bases))
+        records.append({"name": entity.name, "role": role, "method": method, "entity": entity,
+                        "inspection": inspection, "values": values,
+                        "seconds": time.perf_counter() - start})
+    start = time.perf_counter()
+    joint = diagnostics.inspection_mesh(entities)
+    joins = diagnostics.split(joint, diagnostics.inspect(JOIN_DIAGNOSTIC, joint, bases=bases))
+    seconds = time.perf_counter() - start
+    for record, join in zip(records, joins):
+        record["values"].update(join)
+        record["join_seconds"] = seconds
+    return records
+
+
+def inspect_file(path, distance):
+    """(records of the bases and of every method's offsets, {method: refusal}, seconds)."""
+    start = time.perf_counter()
+    surfaces = read_surfaces(path)
+    distance = check_distance(distance)
+    results, refused = run_methods(surfaces, distance)
+    bases = {s.name: s for s in surfaces}
+    records = inspect_group(surfaces, "base", distance)
+    for method, entities in results.items():
+        shown = diagnostics.surfaces_of(entities)
+        if shown:
+            records += inspect_group(shown, "offset", distance, bases, method)
+    for record in records:
+        record["figures"] = figures(record, records)
+    return records, refused, time.perf_counter() - start
+
+
+def figures(record, records):
+    """The report figures of one record (JSON-ready)."""
+    values, meta = record["values"], record["entity"].meta
+    base = record if record["role"] == "base" else next(
+        (r for r in records if r["role"] == "base" and r["name"] == meta.get("source")), None)
+    cusp_area = surface_area = None
+    if base is not None:
+        cusp_area, surface_area = diagnostics.cusp_area(base["inspection"], base["values"]["oi_cusp"])
+    out = {"name": record["name"], "role": record["role"], "method": record["method"],
+           "source": meta.get("source") if record["role"] == "offset" else None,
+           "bound": meta.get("certified_bound"),
+           "gap": float(values["oi_gap"].max()), "crease_deg": float(values["oi_crease_deg"].max()),
+           "cusp_area": cusp_area, "surface_area": surface_area,
+           "max_cusp": float(base["values"]["oi_cusp"].max()) if base is not None else None,
+           "degenerate_points": int(values["oi_degenerate"].sum()),
+           "vertices": int(len(record["inspection"].mesh.vertices)),
+           "timings": {"diagnostics": record["seconds"], "joins": record["join_seconds"]}}
+    if record["role"] == "offset":
+        out["max_offset_error"] = float(values["oi_offset_error"].max())
+        out["method_figures"] = {k: meta[k] for k in ("max_gap", "max_crease_deg", "max_error",
+                                                      "flags") if k in meta}
+        out["timings"]["offset"] = meta.get("seconds")
+    return out
+
+
+# ---------------------------------------------------------------- diagnose
+
+def safe_name(name):
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._") or "surface"
+
+
+def write_ply(path, record):
+    """The inspection mesh as a binary PLY: oi_* vertex attributes (floats; oi_degenerate as
+    uchar), oi_patch per face, vertex colours of the record's headline diagnostic (sRGB)."""
+    import trimesh
+    mesh = record["inspection"].mesh
+    faces = mesh.faces if mesh.faces.shape[1] == 3 else np.concatenate(
+        [mesh.faces[:, [0, 1, 2]], mesh.faces[:, [0, 2, 3]]])
+    patch = mesh.patch if mesh.faces.shape[1] == 3 else np.concatenate([mesh.patch, mesh.patch])
+    out = trimesh.Trimesh(vertices=mesh.vertices, faces=faces, vertex_normals=mesh.normals,
+                          process=False)
+    for name, values in record["values"].items():
+        out.vertex_attributes[name] = np.asarray(values, dtype=np.uint8 if values.dtype == bool
+                                                 else np.float64)
+    out.face_attributes["oi_patch"] = patch.astype(np.int32)
+    shown = HEADLINE[record["role"]]
+    rgba, _, _ = diagnostics.colour(shown, record["values"][shown])
+    srgb = np.where(rgba[:, :3] <= 0.0031308, 12.92 * rgba[:, :3],
+                    1.055 * np.power(np.maximum(rgba[:, :3], 0.0031308), 1 / 2.4) - 0.055)
+    out.visual.vertex_colors = np.column_stack([np.round(255 * srgb), np.full(len(rgba), 255)]
+                                               ).astype(np.uint8)
+    pathlib.Path(path).write_bytes(trimesh.exchange.ply.export_ply(
+        out, encoding="binary", include_attributes=True))
+
+
+def output_folder(path):
+    from .cli import _output_folder
+    return _output_folder(path)
+
+
+def report(args, records, refused, seconds):
+    return {"input": str(args.input), "distance": float(args.distance),
+            "methods": {m: ("refused: " + refused[m]) if m in refused else "ran"
+                        for m in METHODS},
+            "objects": [r["figures"] for r in records], "seconds": seconds}
+
+
+def diagnose(args):
+    records, refused, seconds = inspect_file(args.input, args.distance)
+    out = output_folder(args.out)
+    for record in records:
+        prefix = f"{record['method']}." if record["method"] else ""
+        record["figures"]["mesh"] = f"{prefix}{safe_name(record['name'])}.inspection.ply"
+        write_ply(out / record["figures"]["mesh"], record)
+    text = json.dumps(report(args, records, refused, seconds), indent=1)
+    (out / "report.json").write_text(text, encoding="utf-8")
+    from .cli import PROG
+    print(f"{PROG}: {len(records)} inspection meshes and report.json written to {out}")
+    return 0
+
+
+# ---------------------------------------------------------------- render
+
+def pictures_of(records, diagnostic):
+    """[(title, records)] the diagnostic is shown on: the bases, and/or each method's offsets."""
+    groups = []
+    if diagnostic != "OFFSET_ERROR":
+        groups.append(("input surfaces", [r for r in records if r["role"] == "base"]))
+    if diagnostic in ("OFFSET_ERROR", "GAP", "CREASE"):
+        for method in METHODS:
+            shown = [r for r in records if r["method"] == method]
+            if shown:
+                groups.append((f"{method} offsets", shown))
+    return groups
+
+
+def render(args):
+    diagnostic = diagnostics.diagnostic_name(args.diagnostic)  # refused before any work
+    from .cli import _import_bpy
+    _import_bpy()  # InputError without Blender's bpy
+    records, refused, seconds = inspect_file(args.input, args.distance)
+    out = output_folder(args.out)
+    pictures = pictures_of(records, diagnostic)
+    if not pictures:
+        raise InputError(f"{diagnostic.lower()}: no offset to show (every method refused: "
+                         f"{'; '.join(refused.values())})")
+    views = VIEWS if args.views else {"front": VIEWS["front"]}
+    entries = render_pictures(out, pictures, diagnostic, views, args.engine)
+    write_index(out / "index.html", args, diagnostic, entries, refused)
+    (out / "report.json").write_text(json.dumps(report(args, records, refused, seconds),
+                                                indent=1), encoding="utf-8")
+    from .cli import PROG
+    print(f"{PROG}: {len(entries)} picture(s) and index.html written to {out}")
+    return 0
+
+
+def render_pictures(out, pictures, diagnostic, views, engine):
+    """Render every picture from every view; [(file name, title, view, attribute, lo, hi,
+    figures)]. The colour range is common to the objects of one picture."""
+    import bpy
+    from .bridge import inspection as bridge
+    shown = diagnostics.ATTRIBUTES[diagnostic][0]
+    entries = []
+    for title, group in pictures:
+        clear_scene(bpy)
+        every = np.concatenate([r["values"][shown] for r in group])
+        lo, hi = diagnostics.colour_range(shown, every)
+        objects = []
+        for record in group:
+            rgba = diagnostics.colour_values(shown, record["values"][shown], lo, hi)
+            attributes = dict(record["values"], **{bridge.COLOR: rgba})
+            objects.append(bridge.write_named(f"{record['name']} inspection",
+                                              record["inspection"], attributes, shown, lo, hi))
+        for view, direction in views.items():
+            name = f"{safe_name(diagnostic.lower())}.{safe_name(title)}.{view}.png"
+            bridge.render_picture(out / name, bpy.context.scene, objects, shown, lo, hi,
+                                  direction, engine, RESOLUTION,
+                                  title=f"{shown} ({title})")
+            entries.append((name, title, view, shown, lo, hi, [r["figures"] for r in group]))
+    return entries
+
+
+def clear_scene(bpy):
+    """An empty current scene: no objects, no orphan data."""
+    for obj in list(bpy.data.objects):
+        bpy.data.objects.remove(obj)
+    bpy.data.orphans_purge(do_local_ids=True, do_linked_ids=True, do_recursive=True)
+
+
+FIGURE_KEYS = ("method", "bound", "gap", "crease_deg", "cusp_area", "max_offset_error",
+               "degenerate_points")
+
+
+def _number(value):
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return "" if value is None else html.escape(str(value))
+
+
+def write_index(path, args, diagnostic, entries, refused):
+    """index.html: every picture with its figures; a script marks each picture loaded
+    (data-loaded = its natural width) so a headless browser can check them."""
+    rows = []
+    for name, title, view, shown, lo, hi, group in entries:
+        table = "".join(
+            f"<tr><th>{html.escape(f['name'])}</th>"
+            + "".join(f"<td>{_number(f.get(k))}</td>" for k in FIGURE_KEYS) + "</tr>"
+            for f in group)
+        head = "".join(f"<th>{k}</th>" for k in FIGURE_KEYS)
+        rows.append(f"""<figure>
+<img src="{html.escape(name)}" alt="{html.escape(shown)} on the {html.escape(title)}, {view}">
+<figcaption>{html.escape(shown)} on the {html.escape(title)}, {view} view; colour range
+[{lo:.4g}, {hi:.4g}]</figcaption>
+<table><tr><th>object</th>{head}</tr>{table}</table>
+</figure>""")
+    notes = "".join(f"<li>{html.escape(m)}: {html.escape(r)}</li>" for m, r in refused.items())
+    page = f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<title>Offset Inspector: {diagnostic.lower()} at distance {args.distance:g}</title>
+<style>body{{font-family:sans-serif;margin:2em}} img{{max-width:100%}}
+table{{border-collapse:collapse}} td,th{{border:1px solid #bbb;padding:2px 6px}}</style>
+</head><body>
+<h1>{html.escape(diagnostic.lower())} of {html.escape(str(args.input))}, distance {args.distance:g}</h1>
+{''.join(rows)}
+<ul>{notes}</ul>
+<script>
+window.addEventListener("load", function () {{
+  var images = document.images, loaded = 0;
+  for (var i = 0; i < images.length; i++) {{
+    images[i].setAttribute("data-loaded", images[i].naturalWidth);
+    if (images[i].complete && images[i].naturalWidth > 0) loaded++;
+  }}
+  document.body.setAttribute("data-images", loaded + "/" + images.length);
+}});
+</script>
+</body></html>
+"""
+    pathlib.Path(path).write_text(page, encoding="utf-8")

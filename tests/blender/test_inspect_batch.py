@@ -1,0 +1,163 @@
+"""The batch inspection as users run it: `python <repo> diagnose|render ...` in a subprocess.
+
+diagnose writes PLY inspection meshes with the oi_* attributes and report.json with the figures
+(the G1 bottle: the pair method closes the gap the others open); render writes PNGs with the
+legend in the picture and index.html, which headless Chromium loads with every picture shown.
+"""
+import json
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ..conftest import ROOT
+
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                  "--no-first-run", "--disable-background-networking",
+                  "--disable-component-update", "--disable-sync"]
+
+
+def run(*args, cwd=None):
+    return subprocess.run([sys.executable, str(ROOT), *map(str, args)], capture_output=True,
+                          text=True, timeout=240, cwd=cwd)
+
+
+def assert_refused(result, *pieces):
+    lines = result.stderr.splitlines()
+    assert result.returncode == 2, result.stderr
+    assert len(lines) == 1 and lines[0].startswith("offset_inspector: "), result.stderr
+    assert "Traceback" not in result.stderr + result.stdout
+    assert all(p in lines[0] for p in pieces), lines[0]
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory):
+    from offset_inspector.core import exchange, models, primitives
+    folder = tmp_path_factory.mktemp("inputs")
+    exchange.write(folder / "bottle.json", models.bottle())
+    exchange.write(folder / "torus.json", [primitives.torus(2.0, 0.5)])
+    exchange.write(folder / "circle.json", [primitives.circle()])
+    (folder / "broken.json").write_text('{"format": "offset-inspector", "version": 1, "ent')
+    return folder
+
+
+def ply_vertex_data(path):
+    import trimesh
+    mesh = trimesh.load(path, file_type="ply", process=False)
+    return mesh, mesh.metadata["_ply_raw"]["vertex"]["data"], mesh.metadata["_ply_raw"]["face"]["data"]
+
+
+def test_diagnose_writes_meshes_and_the_report(inputs, tmp_path):
+    result = run("diagnose", inputs / "bottle.json", "--distance", "3", "--out", tmp_path)
+    assert result.returncode == 0, result.stderr
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["distance"] == 3.0 and report["methods"]["pair"] == "ran"
+    objects = {(o["method"], o["name"]): o for o in report["objects"]}
+    for name in ("Body", "Shoulder"):
+        base = objects[(None, name)]
+        assert base["role"] == "base" and base["gap"] <= 1e-9 and base["crease_deg"] <= 1e-4
+        assert base["cusp_area"] == 0.0 and base["surface_area"] > 0
+        pair = objects[("pair", f"{name}.offset")]
+        # Satoh et al.: the pair's offsets join with no gap and no crease
+        assert pair["source"] == name and pair["gap"] <= 1e-9 and pair["crease_deg"] <= 1e-4
+        assert 0 < pair["max_offset_error"] < 0.5 and pair["timings"]["offset"] > 0
+        elber = objects[("elber", f"{name}.offset")]
+        assert elber["bound"] > 0 and elber["max_offset_error"] > 0
+    assert base["degenerate_points"] == 0 and objects[(None, "Body")]["degenerate_points"] > 0
+    for figures in report["objects"]:
+        mesh, vertex, face = ply_vertex_data(tmp_path / figures["mesh"])
+        assert len(mesh.vertices) == figures["vertices"]
+        names = set(vertex.dtype.names)
+        assert {"oi_gap", "oi_crease_deg", "oi_degenerate"} <= names
+        assert "oi_patch" in face.dtype.names
+        if figures["role"] == "base":
+            assert {"oi_gauss", "oi_mean", "oi_kmin", "oi_kmax", "oi_cusp", "oi_zebra",
+                    "oi_draft_deg"} <= names
+            assert np.isclose(vertex["oi_cusp"].max(), figures["max_cusp"])
+        else:
+            assert np.isclose(vertex["oi_offset_error"].max(), figures["max_offset_error"])
+        assert vertex["oi_gap"].max() == pytest.approx(figures["gap"])
+        for name in names - {"x", "y", "z", "nx", "ny", "nz"}:
+            assert np.all(np.isfinite(vertex[name].astype(float))), name
+
+
+def png_pixels(path):
+    """(height, width, 4) floats of a PNG, top row first (Blender's image loader)."""
+    import bpy
+    image = bpy.data.images.load(str(path))
+    try:
+        width, height = image.size
+        pixels = np.zeros(width * height * 4, dtype=np.float32)
+        image.pixels.foreach_get(pixels)
+    finally:
+        bpy.data.images.remove(image)
+    return pixels.reshape(height, width, 4)[::-1]
+
+
+def chromium_dom(page, tmp_path):
+    chromium = shutil.which("chromium")
+    if chromium is None:
+        pytest.skip("chromium is not installed (make test installs it)")
+    result = subprocess.run([chromium, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
+                             "--virtual-time-budget=5000", "--dump-dom", page.as_uri()],
+                            capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr[-2000:]
+    return result.stdout
+
+
+def test_render_writes_pictures_with_a_legend_and_an_index(inputs, tmp_path, addon):
+    # the torus with tube radius 0.5 offset by -0.6 into its tube: d * kappa = 1.2 everywhere
+    result = run("render", inputs / "torus.json", "--distance", "-0.6", "--diagnostic", "cusp",
+                 "--out", tmp_path, "--views")
+    assert result.returncode == 0, result.stderr[-3000:]
+    pictures = sorted(tmp_path.glob("*.png"))
+    assert [p.name for p in pictures] == [f"cusp.input_surfaces.{view}.png"
+                                          for view in ("back", "below", "front", "top")]
+    for picture in pictures:
+        pixels = png_pixels(picture)
+        assert pixels.shape == (540, 960, 4)
+        assert pixels[..., :3].std() > 0.05  # not blank
+        # the legend: a dark panel at the bottom centre holding the colour bar of the
+        # diverging map on [0, 2]: blue at its left end, red at its right end, grey between
+        bar_row = pixels[int(0.875 * 540)]
+        left, middle, right = (bar_row[int(f * 960), :3] for f in (0.235, 0.5, 0.765))
+        assert left[2] > left[0] + 0.2 and right[0] > right[2] + 0.2
+        assert abs(middle[0] - middle[2]) < 0.1
+        panel = pixels[int(0.96 * 540), int(0.3 * 960):int(0.7 * 960), :3]
+        assert np.median(panel) < 0.35  # dark (lit by the studio light), with the min/max text
+        # the torus itself is painted: d * kappa = 1.2 is light red in that map
+        model = pixels[:int(0.7 * 540)]
+        reddish = (model[..., 0] > model[..., 2] + 0.03) & (model[..., 0] > 0.4)
+        assert reddish.mean() > 0.05
+    report = json.loads((tmp_path / "report.json").read_text())
+    torus = next(o for o in report["objects"] if o["name"] == "torus")
+    assert torus["max_cusp"] == pytest.approx(1.2) and torus["cusp_area"] == torus["surface_area"]
+    index = tmp_path / "index.html"
+    text = index.read_text()
+    assert all(p.name in text for p in pictures) and "oi_cusp" in text
+    dom = chromium_dom(index, tmp_path)
+    assert 'data-images="4/4"' in dom, dom[-2000:]
+    assert dom.count('data-loaded="960"') == 4
+
+
+@pytest.mark.parametrize("case", ["missing", "broken", "no surface", "distance 0",
+                                  "unknown diagnostic"])
+def test_bad_input_exits_2_with_one_line(inputs, tmp_path, case):
+    out = tmp_path / "out"
+    args = {
+        "missing": (["diagnose", inputs / "none.json", "--distance", "1", "--out", out],
+                    ["none.json: no such file"]),
+        "broken": (["diagnose", inputs / "broken.json", "--distance", "1", "--out", out],
+                   ["broken.json"]),
+        "no surface": (["diagnose", inputs / "circle.json", "--distance", "1", "--out", out],
+                       ["circle.json: holds no NURBS surface"]),
+        "distance 0": (["diagnose", inputs / "torus.json", "--distance", "0", "--out", out],
+                       ["distance must be a non-zero"]),
+        "unknown diagnostic": (["render", inputs / "torus.json", "--distance", "1",
+                                "--diagnostic", "shine", "--out", out],
+                               ["unknown diagnostic 'shine'"]),
+    }[case]
+    assert_refused(run(*args[0]), *args[1])
+    assert not out.exists()
