@@ -10,12 +10,14 @@ and every figure in DIR/report.json:
 - elber.png: the Elber-Cohen offset of the bottle painted with its errors;
 - exact.png: exact rational offsets of the C1 quadratic spline of Bastl's Example 3;
 - torus_cusps.png: shell previews of a three-quarter torus, cusps in red.
-A part whose engine modules are not there yet is skipped with a line saying so.
+A part whose engine modules are not there yet is skipped with a line saying so; a part that
+fails is reported (stderr and report.json) and the tour goes on.
 """
 import importlib.util
 import json
 import math
 import pathlib
+import sys
 import time
 from dataclasses import dataclass
 
@@ -51,7 +53,7 @@ def run(out_dir):
     report = out / REPORT
     report.write_text(json.dumps({"default_scene": summary, "parts": parts}, indent=2,
                                  default=str))
-    summary["parts"] = {name: entry.get("png", entry.get("skipped"))
+    summary["parts"] = {name: entry.get("png", entry.get("skipped", entry.get("failed")))
                         for name, entry in parts.items()}
     summary["report"] = str(report.resolve())
     summary["seconds"] = clock.laps
@@ -205,7 +207,12 @@ def run_part(bpy, part, out, clock):
         return {"skipped": reason}
     clear_scene(bpy)
     start = time.perf_counter()
-    figures = part.build(bpy, out)
+    try:
+        figures = part.build(bpy, out)
+    except Exception as err:  # one broken part must not cost the rest of the tour
+        reason = f"failed: {type(err).__name__}: {err}"
+        print(f"demo: {part.name}: {reason}", file=sys.stderr)
+        figures = {"failed": reason}
     figures["seconds"] = round(time.perf_counter() - start, 3)
     clock.lap(part.name)
     return figures

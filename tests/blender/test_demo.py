@@ -109,6 +109,7 @@ def test_report_has_every_part_of_the_tour_with_its_picture_or_why_it_was_skippe
     assert list(report["parts"]) == TOUR == list(summary["parts"])
     assert report["default_scene"]["objects"] == summary["objects"]
     for name, entry in report["parts"].items():
+        assert "failed" not in entry, f"{name}: {entry.get('failed')}"
         if "skipped" in entry:
             assert entry["skipped"].startswith("skipped: core/") and "not on main yet" in entry["skipped"]
         else:
@@ -148,6 +149,7 @@ def test_pair_offsets_close_the_join_that_baselines_open(report):
     pair = report["parts"]["pair"]
     if "skipped" in pair:
         pytest.skip(pair["skipped"])
+    assert "failed" not in pair, pair.get("failed")
     methods = pair["methods"]
     assert methods["pair"]["max_gap"] < 1e-9 and methods["pair"]["max_crease_deg"] < 1e-6
     for name, figures in methods.items():
