@@ -35,6 +35,7 @@ HEADLINE = {"base": "oi_cusp", "offset": "oi_offset_error"}  # the PLY vertex co
 VIEWS = {"front": (0.55, -1.0, 0.42), "back": (-0.55, 1.0, 0.42), "top": (0.05, -0.3, 1.0),
          "below": (0.35, -0.7, -0.6)}
 RESOLUTION = (960, 540)
+ZEBRA_VIEW = tuple(-c for c in VIEWS["front"])  # zebra stripes as the front view sees them
 
 
 # ---------------------------------------------------------------- inspection of a file
@@ -75,7 +76,8 @@ def inspect_group(entities, role, distance, bases=None, method=None):
         inspection = diagnostics.inspection_mesh([entity])
         values = {}
         for name in (BASE_DIAGNOSTICS if role == "base" else ("OFFSET_ERROR",)):
-            values.update(diagnostics.inspect(name, inspection, distance=distance, bases=bases))
+            values.update(diagnostics.inspect(name, inspection, distance=distance, bases=bases,
+                                              view=ZEBRA_VIEW))
         records.append({"name": entity.name, "role": role, "method": method, "entity": entity,
                         "inspection": inspection, "values": values,
                         "seconds": time.perf_counter() - start})

@@ -114,3 +114,19 @@ def test_refusals_leave_the_scene_unchanged(bpy, sphere):
     with pytest.raises(RuntimeError, match="select the surfaces to inspect first"):
         bpy.ops.offset_inspector.paint(diagnostic='CURVATURE')
     assert scene_state(bpy) == before
+
+
+def test_offset_error_of_an_elber_offset_against_its_base(bpy, sphere):
+    assert bpy.ops.offset_inspector.offset(method='ELBER', distance=0.5, tolerance=1e-4) == {'FINISHED'}
+    result = bpy.context.object
+    assert result.name != sphere.name
+    assert bpy.ops.offset_inspector.paint(diagnostic='OFFSET_ERROR') == {'FINISHED'}
+    mesh = bpy.data.objects[f"{result.name} inspection"].data
+    _, error = attribute(mesh, "oi_offset_error")
+    from offset_inspector.bridge import nurbs_read
+    bound = nurbs_read.load(result)[0].meta["certified_bound"]
+    # Elber keeps the sphere's parameterisation: |A(u, v) - S(u, v) - d N(u, v)| is measured at
+    # the same parameter; the offset of a (rational) sphere is a sphere, which Elber's fit
+    # reproduces to rounding (its certified radial bound), plus float32 rounding
+    assert np.all(np.isfinite(error)) and error.max() <= max(bound, 0.0) + 1e-6
+    assert mesh["oi_diagnostic"] == "oi_offset_error" and mesh["oi_range_min"] == 0.0
