@@ -17,9 +17,9 @@ BSplineSurfaces and planar BSplineCurves. For each entity:
   (positive: products of positive weights) bound w^2 from below. |eps| <= b on a span gives
   the certified radial bound  | ||delta|| - |d| | <= min(b / (|d| + sqrt(max(0, d^2 - b))),
   sqrt(b)), with |d| the smallest |d| there (Sec. 3: the extremes of d).
-- Alg. 2.1 with simultaneous refinement: the midpoint of every span whose bound exceeds the
-  tolerance becomes a knot (surfaces: u and v independently), A is made again, until the
-  bound is within the tolerance or MAX_ITERATIONS (then meta["flags"] says so).
+- Alg. 2.1 with simultaneous refinement: every span whose bound exceeds the tolerance is cut
+  in 2 or 3 (surfaces: u and v independently), A is made again, until the bound is within
+  the tolerance or MAX_ITERATIONS (then meta["flags"] says so).
 
 What is certified: certified_bound bounds the radial error | ||A(t) - S(t)|| - |d(t)| | for
 every parameter, the paper's measure, and is what Alg. 2.1 drives below the tolerance. It does
@@ -29,7 +29,7 @@ m = S_u x S_v (B_o x S' for curves) as exact Bernstein pieces, |D x m| from abov
 from below by their coefficients, the sign of D . m putting A on the side of d; then
 ||A - (S + d N)|| <= sqrt((R + tau^2 / (|d| - R))^2 + tau^2) per span (R: the radial bound),
 reported as meta["certified_distance"] (it can exceed the tolerance: the refinement only
-targets R). Spans where |m| has no positive lower bound (collapsed edges, poles) are left
+targets R; meta["flags"] then says so). Spans where |m| has no positive lower bound (collapsed edges, poles) are left
 out and counted in meta["distance_uncertified_spans"]. The sampled figures
 (meta["max_error"]: the distance from S + d N, meta["tangential_deviation"]) are measured
 on a dense grid, not certified.
@@ -616,6 +616,17 @@ def _surface_figures(meta, problem, result, last, nodes, counts, samples):
         meta["flags"].append(f"d * kappa >= 1 (the offset folds) in {len(folds)} region(s)")
 
 
+def _flag_distance(meta, tolerance):
+    """The tolerance is on the radial error (the paper's); say so where the same-parameter
+    distance from S + d N may exceed it (tangential drift along the offset)."""
+    worst = max(meta.get("certified_distance", 0.0), meta.get("max_error", 0.0))
+    if worst > tolerance:
+        meta["flags"].append(
+            f"distance from the exact offset point S + d N up to {worst:.3g} > tolerance "
+            f"{tolerance:.3g}: the tolerance bounds the radial error only (A may slide along "
+            "the offset)")
+
+
 def _offset_one(problem, tolerance, fits, distance_meta):
     """Alg. 2.1 with each fit, the best kept; its spline with the figures in meta."""
     start = time.perf_counter()
@@ -642,6 +653,7 @@ def _offset_one(problem, tolerance, fits, distance_meta):
     samples = sampled_errors(problem, result, nodes)
     _sampled_figures(meta, samples)
     _distance_figures(meta, problem, last)
+    _flag_distance(meta, tolerance)
     if problem.surface:
         _surface_figures(meta, problem, result, last, nodes, counts, samples)
     meta["seconds"] = time.perf_counter() - start

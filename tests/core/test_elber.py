@@ -345,7 +345,7 @@ def test_without_curve_loops_the_untrimmed_curve_is_flagged(monkeypatch):
     (result,) = elber.offset_entities([curve], 0.05, 1e-3)
     assert any("loops not trimmed" in flag for flag in result.meta["flags"])
     (untrimmed,) = elber.offset_entities([curve], 0.05, 1e-3, trim=False)
-    assert untrimmed.meta["flags"] == []
+    assert not any("loops" in flag for flag in untrimmed.meta["flags"])
 
 
 # ---------------------------------------------------------------- bad input, degenerate points
