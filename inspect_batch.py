@@ -35,6 +35,7 @@ HEADLINE = {"base": "oi_cusp", "offset": "oi_offset_error"}  # the PLY vertex co
 VIEWS = {"front": (0.55, -1.0, 0.42), "back": (-0.55, 1.0, 0.42), "top": (0.05, -0.3, 1.0),
          "below": (0.35, -0.7, -0.6)}
 RESOLUTION = (960, 540)
+RESOLUTION_PER_SPAN = 16  # mesh samples per knot span (fewer on big surfaces: VERTEX_BUDGET)
 ZEBRA_VIEW = tuple(-c for c in VIEWS["front"])  # zebra stripes as the front view sees them
 
 
@@ -73,7 +74,7 @@ def inspect_group(entities, role, distance, bases=None, method=None):
     records = []
     for entity in entities:
         start = time.perf_counter()
-        inspection = diagnostics.inspection_mesh([entity])
+        inspection = diagnostics.inspection_mesh([entity], RESOLUTION_PER_SPAN)
         values = {}
         for name in (BASE_DIAGNOSTICS if role == "base" else ("OFFSET_ERROR",)):
             values.update(diagnostics.inspect(name, inspection, distance=distance, bases=bases,
@@ -82,7 +83,7 @@ def inspect_group(entities, role, distance, bases=None, method=None):
                         "inspection": inspection, "values": values,
                         "seconds": time.perf_counter() - start})
     start = time.perf_counter()
-    joint = diagnostics.inspection_mesh(entities)
+    joint = diagnostics.inspection_mesh(entities, RESOLUTION_PER_SPAN)
     joins = diagnostics.split(joint, diagnostics.inspect(JOIN_DIAGNOSTIC, joint, bases=bases))
     seconds = time.perf_counter() - start
     for record, join in zip(records, joins):

@@ -266,3 +266,13 @@ def test_refusals():
         diagnostics.draft_angle(np.zeros((1, 3)), (0, 0, 0))
     with pytest.raises(InputError, match="stripe count"):
         diagnostics.zebra(np.zeros((1, 3)), stripes=0)
+
+
+def test_big_surfaces_get_fewer_samples_per_span():
+    side = np.linspace(0.0, 1.0, 101)
+    points = np.stack(np.meshgrid(side, side, indexing="ij") + [np.zeros((101, 101))], axis=-1)
+    knots = np.concatenate([[0.0], side, [1.0]])
+    sheet = BSplineSurface((1, 1), (knots, knots), points)  # 100 x 100 spans
+    assert diagnostics.span_resolution(sheet) == 2  # sqrt(40000 / 10000)
+    assert len(diagnostics.inspection_mesh([sheet]).mesh.vertices) == 201 ** 2
+    assert diagnostics.span_resolution(primitives.torus(), 16) == 16  # small: as asked
