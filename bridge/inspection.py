@@ -65,8 +65,11 @@ def plan(groups, diagnostic, progress=None, **options):
     """[(source, inspection, values)]: the diagnostic of each group [(source, entities)].
 
     CREASE and GAP look at the common boundaries of all the groups' surfaces together (two
-    selected objects joining along an edge); the others at each group on its own."""
+    selected objects joining along an edge); the others at each group on its own; OFFSET_ERROR
+    at the offset results among the groups (their bases are found by name)."""
     diagnostic = diagnostics.diagnostic_name(diagnostic)
+    if diagnostic == "OFFSET_ERROR":  # the offset results of the selection (bases selected too)
+        groups = [g for g in groups if any("method" in e.meta for e in g[1])] or groups
     if diagnostic in ("CREASE", "GAP") and len(groups) > 1:
         everything = [e for _, entities in groups for e in entities]
         inspection = diagnostics.inspection_mesh(everything)

@@ -501,7 +501,7 @@ def base_of(result, bases):
         if name in bases and bases[name] is not result:
             return bases[name]
     raise InputError(f"{result.name}: offset error needs the surface it was offset from "
-                     f"(meta source {source!r} not found): select an offset result and its base")
+                     f"(meta source {source!r} not found)")
 
 
 def cusp_area(inspection, cusp):

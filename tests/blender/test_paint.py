@@ -120,7 +120,9 @@ def test_offset_error_of_an_elber_offset_against_its_base(bpy, sphere):
     assert bpy.ops.offset_inspector.offset(method='ELBER', distance=0.5, tolerance=1e-4) == {'FINISHED'}
     result = bpy.context.object
     assert result.name != sphere.name
+    sphere.select_set(True)  # the base selected too: only the offset gets an error map
     assert bpy.ops.offset_inspector.paint(diagnostic='OFFSET_ERROR') == {'FINISHED'}
+    assert f"{sphere.name} inspection" not in bpy.data.objects
     mesh = bpy.data.objects[f"{result.name} inspection"].data
     _, error = attribute(mesh, "oi_offset_error")
     from offset_inspector.bridge import nurbs_read
