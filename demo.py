@@ -4,8 +4,8 @@ First the embedded default scene (DIR/demo.png): the bottle of core.models (body
 joining G1 along a common boundary) and Blender's own NURBS torus next to it, converted to
 engine surfaces (bridge.nurbs_read), tessellated with exact normals (core.tessellate), written
 as meshes (bridge.mesh_write) and rendered (bridge.render). Then the tour (`TOUR`), one picture
-each with its colour legend drawn into it (`Overlay`: text and colour bars in camera space),
-and every figure in DIR/report.json:
+each with its colour legend drawn into it (`Overlay`: text and colour bars in camera space)
+in DIR/tour/, and every figure in DIR/report.json:
 - pair.png: the G1 bottle offset with the pair method against its baselines, crease painted;
 - elber.png: the Elber-Cohen offset of the bottle painted with its errors;
 - exact.png: exact rational offsets of the C1 quadratic spline of Bastl's Example 3;
@@ -27,6 +27,7 @@ from .core import blender_knots, differential, models, tessellate
 
 PICTURE = "demo.png"
 REPORT = "report.json"
+TOUR_FOLDER = "tour"   # the tour's pictures: DIR/tour/<part>.png
 RESOLUTION = {"Body": 8, "Shoulder": 8}   # samples per knot span of each bottle surface
 TORUS_RESOLUTION = 10
 COLOURS = {"Body": (0.10, 0.30, 0.55, 1.0), "Shoulder": (0.30, 0.52, 0.78, 1.0),
@@ -49,7 +50,7 @@ def run(out_dir):
     summary = default_scene(bpy, out, clock)
     parts = {}
     for part in TOUR:
-        parts[part.name] = run_part(bpy, part, out, clock)
+        parts[part.name] = run_part(bpy, part, out / TOUR_FOLDER, clock)
     report = out / REPORT
     report.write_text(json.dumps({"default_scene": summary, "parts": parts}, indent=2,
                                  default=str))
@@ -206,6 +207,7 @@ def run_part(bpy, part, out, clock):
         print(f"demo: {part.name}: {reason}")
         return {"skipped": reason}
     clear_scene(bpy)
+    out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     try:
         figures = part.build(bpy, out)

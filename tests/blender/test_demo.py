@@ -113,7 +113,7 @@ def test_report_has_every_part_of_the_tour_with_its_picture_or_why_it_was_skippe
         if "skipped" in entry:
             assert entry["skipped"].startswith("skipped: core/") and "not on main yet" in entry["skipped"]
         else:
-            assert pathlib.Path(entry["png"]) == (out / f"{name}.png").resolve()
+            assert pathlib.Path(entry["png"]) == (out / "tour" / f"{name}.png").resolve()
     assert "png" in report["parts"]["torus_cusps"]  # the shell is always there
 
 
