@@ -270,11 +270,13 @@ def render_picture(path, scene, objects, attribute, lo, hi, direction, engine="w
 
 
 def make_room_for_legend(scene, camera, corners):
-    """Move the framed camera back from the objects' centre (they fill ROOM of the height) and
+    """Move the framed camera back along its axis (the objects fill ROOM of the height) and
     shift the frame so that they sit RAISE higher, clear of the legend at the bottom."""
     from mathutils import Vector
     centre = Vector(0.5 * (corners.min(axis=0) + corners.max(axis=0)))
-    camera.location = centre + (camera.location - centre) / ROOM
+    forward = camera.matrix_world.to_quaternion() @ Vector((0.0, 0.0, -1.0))
+    depth = (centre - camera.location).dot(forward)  # along the optical axis: stays centred
+    camera.location = camera.location - forward * depth * (1.0 / ROOM - 1.0)
     aspect = scene.render.resolution_y / scene.render.resolution_x
     camera.data.shift_y = -RAISE * min(aspect, 1.0)
     camera.data.clip_end /= ROOM
