@@ -8,6 +8,7 @@ from hypothesis import given, settings, strategies as st
 from offset_inspector.core import models, primitives, shell
 from offset_inspector.core.bspline import BSplineSurface
 from offset_inspector.core.errors import InputError
+from offset_inspector.core.triangular import TriangularBezier, canonical_indices
 
 from ..support import random_knots
 
@@ -67,6 +68,25 @@ def test_flat_patch_shell_is_a_closed_prism_of_volume_area_times_thickness(seed,
     mu, mv = (len(np.unique(k[p:-p])) * 6 - 5 for k, p in zip(surface.knots, surface.degree))
     assert np.count_nonzero(sh.layer == 2) == 2 * (mu - 1) + 2 * (mv - 1)
     assert sh.count == mu * mv
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.05, 0.5), st.sampled_from([1, -1]))
+def test_flat_triangular_patch_shell_is_a_closed_prism(seed, thickness, sign):
+    """A quadratic triangle in a plane (control points: the domain points, nudged in-plane)."""
+    rng = np.random.default_rng(seed)
+    indices = canonical_indices(2)
+    uv = indices[:, :2] / 2.0 + rng.uniform(-0.05, 0.05, (len(indices), 2))
+    frame, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    patch = TriangularBezier.canonical(2, uv[:, :1] * frame[0] + uv[:, 1:] * frame[1])
+    thickness *= sign
+    sh = shell.build([patch], thickness, resolution=8)
+    mesh = solid(sh, thickness)
+    assert_closed_solid(mesh)
+    layer_area = mesh.area_faces[np.repeat(sh.layer, sh.sizes - 2) == 0].sum()
+    assert mesh.volume == pytest.approx(layer_area * abs(thickness), rel=1e-9)
+    assert np.count_nonzero(sh.layer == 2) == 3 * 8  # one wall quad per boundary edge
+    assert not sh.cusp_mask().any()  # a plane never folds
 
 
 def test_bottle_shell_is_watertight_with_its_seam_bottom_and_join_welded():
