@@ -2,8 +2,9 @@
 
 For every selected object carrying exact surface data (Convert / Import / an offset result) the
 operator builds core.shell's watertight solid at the scene's `shell_thickness` and writes it
-as the mesh object "<source> shell" (replaced in place when it exists). The source is never
-changed. Cusp regions (d * kappa >= 1: the offset folds there) are highlighted in red through
+as the mesh object "<source> shell" (replaced in place when it exists, and selected; a
+selected shell stands for its source). The source's data is never changed; it is hidden in
+the view layer, its surface being the shell's inner layer. Cusp regions (d * kappa >= 1: the offset folds there) are highlighted in red through
 the colour attribute `oi_color`; `oi_cusp` holds d * kappa per vertex, `oi_shell_layer` (face)
 0 surface, 1 offset, 2 wall.
 
@@ -16,7 +17,7 @@ import bpy
 import numpy as np
 from bpy.props import IntProperty
 
-from ..bridge import mesh_write, nurbs_read
+from ..bridge import entity_objects, mesh_write, nurbs_read
 from ..core import shell as core_shell
 from ..core.errors import InputError
 from .common import ObjectModeOnly, Progress
@@ -47,6 +48,17 @@ def source_surfaces(obj):
     """The surfaces stored on `obj` (curves are left out), or [] when it has none."""
     entities = nurbs_read.load(obj) or []
     return [entity for entity in entities if entity.kind in SURFACE_KINDS]
+
+
+def selected_sources(context):
+    """The selected objects by name, a selected shell standing for its source."""
+    sources = {}
+    for obj in context.selected_objects:
+        if is_shell(obj):
+            obj = context.scene.objects.get(obj[SOURCE_KEY])
+        if obj is not None:
+            sources[obj.name] = obj
+    return [sources[name] for name in sorted(sources)]
 
 
 def point_attributes(shell, thickness):
@@ -137,8 +149,7 @@ class OFFSET_INSPECTOR_OT_shell_preview(ObjectModeOnly, bpy.types.Operator):
 
     def execute(self, context):
         thickness = context.scene.offset_inspector.shell_thickness
-        sources = [obj for obj in sorted(context.selected_objects, key=lambda o: o.name)
-                   if not is_shell(obj)]
+        sources = selected_sources(context)
         try:
             plans = self.plan(sources, thickness)
         except InputError as err:
@@ -152,7 +163,10 @@ class OFFSET_INSPECTOR_OT_shell_preview(ObjectModeOnly, bpy.types.Operator):
                 existing = None  # a user's object of that name: make a new one beside it
             obj = write_shell(name, shell, thickness, existing=existing)
             obj[SOURCE_KEY] = source.name
+            if source.name in context.view_layer.objects:
+                source.hide_set(True)  # its surface is the shell's inner layer
             created.append(obj)
+        entity_objects.select_only(context, created)
         cusps = sum(int(np.count_nonzero(shell.cusp_mask(thickness)[:shell.count]))
                     for _, shell in plans)
         vertices = sum(2 * shell.count for _, shell in plans)

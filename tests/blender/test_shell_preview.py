@@ -122,9 +122,8 @@ def test_running_again_rebuilds_the_same_shell_object(bpy, scene):
     bpy.ops.offset_inspector.shell_preview(resolution=4)
     shell = bpy.data.objects[f"{source.name} shell"]
     count = len(shell.data.vertices)
-    source.select_set(True)
-    bpy.context.view_layer.objects.active = source
-    bpy.ops.offset_inspector.shell_preview(resolution=6)
+    assert source.hide_get() and shell.select_get() and not source.select_get()
+    bpy.ops.offset_inspector.shell_preview(resolution=6)  # the selected shell: its source
     assert bpy.data.objects[f"{source.name} shell"] == shell
     assert len(shell.data.vertices) > count and f"{source.name} shell.001" not in bpy.data.objects
 
