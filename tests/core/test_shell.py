@@ -5,11 +5,12 @@ import pytest
 import trimesh
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import models, primitives, shell
+from offset_inspector.core import bpt, models, primitives, shell
 from offset_inspector.core.bspline import BSplineSurface
 from offset_inspector.core.errors import InputError
 from offset_inspector.core.triangular import TriangularBezier, canonical_indices
 
+from ..conftest import TEAPOT
 from ..support import random_knots
 
 
@@ -106,6 +107,16 @@ def test_bottle_shell_is_watertight_with_its_seam_bottom_and_join_welded():
     rows = sum(len(np.unique(s.knots[0])) - 1 for s in bottle) * shell.RESOLUTION + 1
     # the join row is shared; the bottom row is one vertex
     assert sh.count == (rows - 1) * columns + 1
+
+
+def test_teapot_shell_of_32_patches_is_watertight_on_both_sides():
+    """Real data: the patches' shared boundaries welded, the collapsed lid top and bottom
+    welded, the handle's and spout's open ends walled."""
+    patches = bpt.read(TEAPOT)
+    sh = shell.build(patches, 0.05, resolution=4)
+    for thickness in (0.05, -0.05):
+        assert_closed_solid(solid(sh, thickness))
+    assert np.any(sh.layer == 2)
 
 
 def test_body_alone_is_walled_at_its_open_top_only():
