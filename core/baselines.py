@@ -25,7 +25,6 @@ import numpy as np
 from . import boundary, fitting
 from .basis import basis_matrix
 from .bspline import BSplineSurface
-from .differential import curvatures
 from .errors import InputError
 from .pair import becker_c1
 
@@ -105,16 +104,13 @@ def cusp_flags(source, distance):
     """Where the offset folds: 1 - d k = 0 for a principal curvature k (signed along N, so that
     O_u = (1 - d k) S_u along a principal direction); the region is named, not fitted silently."""
     (u0, u1), (v0, v1) = source.domain
-    u, v = np.linspace(u0, u1, CUSP_GRID), np.linspace(v0, v1, CUSP_GRID)
-    normals, degenerate, ders = source.normals(u, v, grid=True)
-    _, _, kmin, kmax = curvatures(ders, normals)
-    folds = ((distance * kmin >= 1.0) | (distance * kmax >= 1.0)) & ~degenerate
-    if not folds.any():
+    folds = fitting.fold_region(source, distance, np.linspace(u0, u1, CUSP_GRID),
+                                np.linspace(v0, v1, CUSP_GRID))
+    if folds is None:
         return []
-    iu, iv = np.nonzero(folds)
+    _, (ua, ub), (va, vb) = folds
     return [f"cusps: the offset of {source.name} by {distance:g} folds where d * curvature >= 1,"
-            f" u in [{u[iu.min()]:.4g}, {u[iu.max()]:.4g}], v in [{v[iv.min()]:.4g}, "
-            f"{v[iv.max()]:.4g}]"]
+            f" u in [{ua:.4g}, {ub:.4g}], v in [{va:.4g}, {vb:.4g}]"]
 
 
 # ---------------------------------------------------------------- grids and their errors

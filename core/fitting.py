@@ -1,86 +1,127 @@
 """Fitting bicubic patches to the exact offset O = S + d N, and measuring how far a fit is from it.
 
-The tools the offset approximations share (Satoh et al. Sec. 2 baselines, Sec. 3.2 Step 1-2):
+The tools the offset approximations share (Satoh et al. Sec. 2 baselines, Sec. 3.2 Step 1-2,
+the pair method of core/pair.py):
 - the exact offset and its derivatives up to the twist O_uv (corner data of Hermite patches),
+- where the offset folds (d kappa >= 1, the cusp scan of the pair method and its baselines),
 - cubic Bernstein bases, Hermite patches from corner data (Farouki), Hoschek's boundary cubic
   (end points and end tangent directions fixed, least squares on samples), least-squares inner
   control points of a bicubic Bezier patch with fixed boundary rows (NURBS Book Sec. 9.4),
-- C0 patch nets (patch (i, j) = net[3i:3i+4, 3j:3j+4]) as one bicubic B-spline,
+- patch nets (patch (i, j) = net[3i:3i+4, 3j:3j+4]) as one bicubic B-spline (C0 or C1),
 - the distance from points to a surface by Newton nearest points (the paper's profile error).
 Every function works on whole batches (all patches, all samples) at once.
 """
 import numpy as np
 
 from .bspline import BSplineSurface
-from .differential import cross, norm
+from .differential import cross, curvatures, norm, unit_normals
 
 NEWTON_STEPS = 12
 DEGENERATE_NUDGE = 1e-5   # a corner on a collapsed edge is evaluated this fraction inside
 
 
-def _dot(a, b):
+def dot(a, b):
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
 
 
 # ---------------------------------------------------------------- the exact offset
 
-def offset_points(surface, distance, u, v):
-    """O = S + d N at scattered (u, v), with the limit normal on collapsed edges."""
-    normals, _, ders = surface.normals(u, v)
+def offset_points(surface, distance, u, v, grid=False):
+    """O = S + d N at scattered (u, v) (or on the grid u x v), with the limit normal on
+    collapsed edges (first derivatives only; the second ones just where the normal is
+    degenerate)."""
+    u, v = np.atleast_1d(np.asarray(u, dtype=float)), np.atleast_1d(np.asarray(v, dtype=float))
+    ders = surface.derivatives(u, v, 1, grid=grid)
+    normals, degenerate = unit_normals(ders)
+    if np.any(degenerate):
+        iu, iv = np.nonzero(degenerate) if grid else (degenerate, degenerate)
+        normals[degenerate] = surface.normals(u[iu], v[iv])[0]
     return ders[0, 0] + distance * normals
 
 
-def offset_derivatives(surface, distance, u, v):
-    """(O, O_u, O_v, O_uv) of the exact offset at scattered (u, v).
+def offset_derivatives(surface, distance, u, v, twist=True, nudge_poles=True):
+    """(O, O_u, O_v, O_uv) of the exact offset at scattered (u, v); (O, O_u, O_v) without the
+    twist.
 
     n = S_u x S_v, N = n / |n|; n_u = S_uu x S_v + S_u x S_uv, n_v = S_uv x S_v + S_u x S_vv,
     n_uv = S_uuv x S_v + S_uu x S_vv + S_u x S_uvv; N_u = (n_u - N (N.n_u)) / |n| and
     N_uv = [n_uv - N_v (N.n_u) - N (N_v.n_u + N.n_uv)] / |n| - N_u (N.n_v) / |n| (the
     derivative of N_u along v). Where |n| vanishes (a pole) the data are taken a step
-    DEGENERATE_NUDGE of the domain inside (Farouki's method needs a non-degenerate offset).
+    DEGENERATE_NUDGE of the domain inside (nudge_poles: Farouki's method needs a non-degenerate
+    offset), or else O keeps its exact point S + d N with the limit normal and the derivatives
+    of N are taken as 0 there (the pair method: its corner points stay on the exact offset).
     """
     u, v = np.array(u, dtype=float), np.array(v, dtype=float)
-    ders = surface.derivatives(u, v, 3)
-    n = cross(ders[1, 0], ders[0, 1])
-    length = norm(n)
-    scale = _dot(ders[1, 0], ders[1, 0]).max(initial=0.0) + _dot(ders[0, 1], ders[0, 1]).max(
-        initial=0.0)
-    bad = length <= 1e-10 * max(scale, 1e-300)
-    if np.any(bad):
+    order = 3 if twist else 2
+    ders = surface.derivatives(u, v, order)
+    bad = _pole(ders)
+    if nudge_poles and np.any(bad):
         (u0, u1), (v0, v1) = surface.domain
         u[bad] += np.where(u[bad] < 0.5 * (u0 + u1), 1, -1) * DEGENERATE_NUDGE * (u1 - u0)
         v[bad] += np.where(v[bad] < 0.5 * (v0 + v1), 1, -1) * DEGENERATE_NUDGE * (v1 - v0)
-        ders = surface.derivatives(u, v, 3)
-        n = cross(ders[1, 0], ders[0, 1])
-        length = norm(n)
+        ders = surface.derivatives(u, v, order)
+        bad = np.zeros_like(bad)
     su, sv, suu, suv, svv = ders[1, 0], ders[0, 1], ders[2, 0], ders[1, 1], ders[0, 2]
-    unit = n / length[:, None]
+    n = cross(su, sv)
+    length = np.where(bad, 1.0, norm(n))[:, None]
+    unit = n / length
+    inv = np.where(bad[:, None], 0.0, 1.0 / length)  # at a pole kept in place: N_u = N_v = 0
+    if np.any(bad):
+        unit[bad] = surface.normals(u, v, ders=ders)[0][bad]  # the limit normal
     n_u = cross(suu, sv) + cross(su, suv)
     n_v = cross(suv, sv) + cross(su, svv)
+    unit_u = (n_u - unit * dot(unit, n_u)[:, None]) * inv
+    unit_v = (n_v - unit * dot(unit, n_v)[:, None]) * inv
+    offset = (ders[0, 0] + distance * unit, su + distance * unit_u, sv + distance * unit_v)
+    if not twist:
+        return offset
     n_uv = cross(ders[2, 1], sv) + cross(suu, svv) + cross(su, ders[1, 2])
-    inv = 1.0 / length[:, None]
-    unit_u = (n_u - unit * _dot(unit, n_u)[:, None]) * inv
-    unit_v = (n_v - unit * _dot(unit, n_v)[:, None]) * inv
-    unit_uv = ((n_uv - unit_v * _dot(unit, n_u)[:, None]
-                - unit * (_dot(unit_v, n_u) + _dot(unit, n_uv))[:, None]) * inv
-               - unit_u * (_dot(unit, n_v)[:, None] * inv))
-    return (ders[0, 0] + distance * unit, su + distance * unit_u, sv + distance * unit_v,
-            suv + distance * unit_uv)
+    unit_uv = ((n_uv - unit_v * dot(unit, n_u)[:, None]
+                - unit * (dot(unit_v, n_u) + dot(unit, n_uv))[:, None]) * inv
+               - unit_u * (dot(unit, n_v)[:, None] * inv))
+    return offset + (suv + distance * unit_uv,)
+
+
+def _pole(ders):
+    """Where |S_u x S_v| vanishes (relative to the largest |S_u|^2 + |S_v|^2 of the batch)."""
+    scale = dot(ders[1, 0], ders[1, 0]).max(initial=0.0) + dot(ders[0, 1], ders[0, 1]).max(
+        initial=0.0)
+    return norm(cross(ders[1, 0], ders[0, 1])) <= 1e-10 * max(scale, 1e-300)
+
+
+def fold_region(surface, distance, u, v):
+    """Where the offset folds (cusps) on the grid u x v: d kappa >= 1 for a principal curvature
+    kappa (signed along S_u x S_v, so positive d moves along the normal: O_u = (I - d W) S_u is
+    singular at d kappa = 1). None, or (the largest d kappa, (u_lo, u_hi), (v_lo, v_hi)) with
+    the parameter box of the folding grid points (collapsed-edge points left out)."""
+    ders = surface.derivatives(u, v, 2, grid=True)
+    normals, degenerate, _ = surface.normals(u, v, grid=True, ders=ders)
+    _, _, kmin, kmax = curvatures(ders, normals)
+    worst = np.where(degenerate, 0.0, np.maximum(distance * kmin, distance * kmax))
+    bad = worst >= 1.0
+    if not np.any(bad):
+        return None
+    iu, iv = np.nonzero(bad)
+    return float(worst.max()), (u[iu.min()], u[iu.max()]), (v[iv.min()], v[iv.max()])
 
 
 # ---------------------------------------------------------------- Bezier fitting
 
 def bernstein(t, nderiv=0):
-    """Cubic Bernstein polynomials and derivatives at t: (nderiv + 1, m, 4)."""
+    """Cubic Bernstein polynomials and derivatives at t (any shape, a scalar as one value):
+    (nderiv + 1,) + t.shape + (4,)."""
     t = np.atleast_1d(np.asarray(t, dtype=float))
     s = 1.0 - t
-    out = [np.stack([s ** 3, 3 * t * s ** 2, 3 * t ** 2 * s, t ** 3], axis=1)]
+    out = np.empty((nderiv + 1,) + t.shape + (4,))
+    out[0, ..., 0], out[0, ..., 1] = s * s * s, 3 * t * s * s
+    out[0, ..., 2], out[0, ..., 3] = 3 * t * t * s, t * t * t
     if nderiv >= 1:
-        out.append(np.stack([-3 * s ** 2, 3 * s ** 2 - 6 * t * s, 6 * t * s - 3 * t ** 2,
-                             3 * t ** 2], axis=1))
+        out[1, ..., 0], out[1, ..., 1] = -3 * s * s, 3 * s * (s - 2 * t)
+        out[1, ..., 2], out[1, ..., 3] = 3 * t * (2 * s - t), 3 * t * t
     if nderiv >= 2:
-        out.append(np.stack([6 * s, -12 * s + 6 * t, 6 * s - 12 * t, 6 * t], axis=1))
-    return np.stack(out)
+        out[2, ..., 0], out[2, ..., 1] = 6 * s, 6 * (t - 2 * s)
+        out[2, ..., 2], out[2, ..., 3] = 6 * (s - 2 * t), 6 * t
+    return out
 
 
 def hermite_nets(corner, du, dv):
@@ -122,9 +163,9 @@ def end_tangent_cubics(t, points, p0, p3, d0, d3):
         - (basis[:, 2, None] + basis[:, 3, None]) * p3[:, None]  # (k, m, 3)
     col_a = basis[None, :, 1, None] * d0[:, None]               # (k, m, 3)
     col_b = -basis[None, :, 2, None] * d3[:, None]
-    gram = np.stack([np.stack([_dot(col_a, col_a).sum(1), _dot(col_a, col_b).sum(1)], -1),
-                     np.stack([_dot(col_b, col_a).sum(1), _dot(col_b, col_b).sum(1)], -1)], -2)
-    right = np.stack([_dot(col_a, rhs).sum(1), _dot(col_b, rhs).sum(1)], -1)
+    gram = np.stack([np.stack([dot(col_a, col_a).sum(1), dot(col_a, col_b).sum(1)], -1),
+                     np.stack([dot(col_b, col_a).sum(1), dot(col_b, col_b).sum(1)], -1)], -2)
+    right = np.stack([dot(col_a, rhs).sum(1), dot(col_b, rhs).sum(1)], -1)
     gram = gram + 1e-14 * np.trace(gram, axis1=1, axis2=2)[:, None, None] * np.eye(2) + 1e-300
     alpha, beta = np.linalg.solve(gram, right[..., None])[..., 0].T
     return np.stack([p0, p0 + alpha[:, None] * d0, p3 - beta[:, None] * d3, p3], axis=1)
@@ -156,13 +197,19 @@ def patch_view(net, mu, mv):
     return net[idx_u[:, None, :, None], idx_v[None, :, None, :]]
 
 
-def net_surface(net, breaks_u, breaks_v, name, meta=None):
-    """The C0 patch net as one bicubic B-spline: interior breaks of multiplicity 3 (the shared
-    rows of neighbouring patches are one row of the net)."""
+def net_surface(net, breaks_u, breaks_v, name="patches", meta=None, multiplicity=3):
+    """A patch net as one bicubic B-spline: interior breaks of multiplicity 3 (the C0 net as it
+    is: the shared rows of neighbouring patches are one row of the net) or 2 (a C1 net: the
+    joint rows are implied by their neighbours and dropped)."""
     def knots(breaks):
-        return np.r_[[breaks[0]] * 4, np.repeat(np.asarray(breaks[1:-1], dtype=float), 3),
-                     [breaks[-1]] * 4]
-    return BSplineSurface((3, 3), (knots(breaks_u), knots(breaks_v)), net, name=name, meta=meta)
+        return np.r_[[breaks[0]] * 4, np.repeat(np.asarray(breaks[1:-1], dtype=float),
+                                                multiplicity), [breaks[-1]] * 4]
+
+    def kept_rows(cells):
+        rows = np.arange(3 * cells + 1)
+        return np.delete(rows, 3 * np.arange(1, cells)) if multiplicity == 2 else rows
+    points = net[np.ix_(kept_rows(len(breaks_u) - 1), kept_rows(len(breaks_v) - 1))]
+    return BSplineSurface((3, 3), (knots(breaks_u), knots(breaks_v)), points, name=name, meta=meta)
 
 
 # ---------------------------------------------------------------- distances
@@ -189,9 +236,9 @@ def nearest_distances(surface, points, u, v):
         if step == NEWTON_STEPS or len(active) == 0:
             break
         fu, fv = ders[1, 0], ders[0, 1]
-        gu, gv = _dot(fu, r), _dot(fv, r)
-        guu, guv, gvv = _dot(fu, fu), _dot(fu, fv), _dot(fv, fv)
-        huu, huv, hvv = guu + _dot(ders[2, 0], r), guv + _dot(ders[1, 1], r), gvv + _dot(ders[0, 2], r)
+        gu, gv = dot(fu, r), dot(fv, r)
+        guu, guv, gvv = dot(fu, fu), dot(fu, fv), dot(fv, fv)
+        huu, huv, hvv = guu + dot(ders[2, 0], r), guv + dot(ders[1, 1], r), gvv + dot(ders[0, 2], r)
         pd = (huu > 0) & (huu * hvv - huv * huv > 0)
         huu, huv, hvv = np.where(pd, huu, guu), np.where(pd, huv, guv), np.where(pd, hvv, gvv)
         det = huu * hvv - huv * huv

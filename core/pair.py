@@ -29,8 +29,9 @@ import numpy as np
 
 from . import boundary as common
 from .bspline import BSplineSurface
-from .differential import cross, curvatures, norm, unit_normals
+from .differential import cross, norm
 from .errors import InputError
+from .fitting import bernstein, dot, fold_region, net_surface, offset_derivatives, offset_points
 
 DEFAULT_ANGLE_DEG = 1.0          # the paper's angle tolerance
 DEFAULT_RELATIVE_TOLERANCE = 1e-3  # tolerance when none is given: this fraction of the size
@@ -48,26 +49,6 @@ PARAMETER_MATCH = 1e-4           # the two edges' parameters must agree to this 
 
 # ---------------------------------------------------------------- small algebra
 
-def _dot(a, b):
-    return np.einsum("...i,...i->...", a, b)
-
-
-def bernstein(t, nderiv=0):
-    """Cubic Bernstein values and derivatives: (nderiv + 1, m, 4)."""
-    t = np.asarray(t, dtype=float)
-    s = 1.0 - t
-    out = np.empty((nderiv + 1,) + t.shape + (4,))
-    out[0, ..., 0], out[0, ..., 1] = s * s * s, 3 * t * s * s
-    out[0, ..., 2], out[0, ..., 3] = 3 * t * t * s, t * t * t
-    if nderiv >= 1:
-        out[1, ..., 0], out[1, ..., 1] = -3 * s * s, 3 * s * (s - 2 * t)
-        out[1, ..., 2], out[1, ..., 3] = 3 * t * (2 * s - t), 3 * t * t
-    if nderiv >= 2:
-        out[2, ..., 0], out[2, ..., 1] = 6 * s, 6 * (t - 2 * s)
-        out[2, ..., 2], out[2, ..., 3] = 6 * (s - 2 * t), 6 * t
-    return out
-
-
 def least_move_point(originals, slopes, offsets):
     """Appendix A.1-A.2: points X_i = m_i x + c_i (m_i scalars, c_i points) moved as little as
     possible from P_i: d/dx sum |X_i - P_i|^2 = 0 gives x = sum m_i (P_i - c_i) / sum m_i^2.
@@ -81,8 +62,8 @@ def least_move_point(originals, slopes, offsets):
 def least_move_scalar(originals, bases, directions):
     """Appendix A.3: points X_i = c_i + lam w_i (one unknown scalar lam) moved as little as
     possible: lam = sum w_i.(P_i - c_i) / sum |w_i|^2 (0 where every w_i vanishes)."""
-    top = sum(_dot(w, p - c) for w, p, c in zip(directions, originals, bases))
-    bottom = sum(_dot(w, w) for w in directions)
+    top = sum(dot(w, p - c) for w, p, c in zip(directions, originals, bases))
+    bottom = sum(dot(w, w) for w in directions)
     lam = np.where(bottom > 0, top / np.where(bottom > 0, bottom, 1.0), 0.0)
     return lam, [c + lam[..., None] * w for c, w in zip(bases, directions)]
 
@@ -91,41 +72,12 @@ def balance(a, b, c):
     """Eq. 3.11: (alpha, gamma) with alpha a + b + gamma c = 0 for coplanar a, b, c (the
     balance of three coplanar vectors; least squares if they are not quite coplanar)."""
     ca = cross(c, a)
-    den = _dot(ca, ca)
+    den = dot(ca, ca)
     den = np.where(den > 0, den, 1.0)
-    return _dot(cross(b, c), ca) / den, _dot(cross(a, b), ca) / den
+    return dot(cross(b, c), ca) / den, dot(cross(a, b), ca) / den
 
 
 # ---------------------------------------------------------------- the exact offset in a frame
-
-def offset_derivatives(surface, distance, u, v):
-    """Exact offset O = S + d N and its first derivatives O_u = S_u + d N_u, O_v (native
-    parameters), with N_u = (n_u - (n_u.N) N) / |n|, n = S_u x S_v, n_u = S_uu x S_v + S_u x S_uv.
-    Where n vanishes (a collapsed edge) the limit normal is used and N_u is taken as 0."""
-    ders = surface.derivatives(u, v, 2)
-    normals, _, _ = surface.normals(u, v, ders=ders)
-    su, sv = ders[1, 0], ders[0, 1]
-    n = cross(su, sv)
-    length = norm(n)
-    scale = max(float(np.max(_dot(su, su), initial=0.0)), float(np.max(_dot(sv, sv), initial=0.0)))
-    ok = length > 1e-9 * max(scale, 1e-300)
-    safe = np.where(ok, length, 1.0)[:, None]
-    n_u = cross(ders[2, 0], sv) + cross(su, ders[1, 1])
-    n_v = cross(ders[1, 1], sv) + cross(su, ders[0, 2])
-    dn_u = np.where(ok[:, None], (n_u - _dot(n_u, normals)[:, None] * normals) / safe, 0.0)
-    dn_v = np.where(ok[:, None], (n_v - _dot(n_v, normals)[:, None] * normals) / safe, 0.0)
-    return ders[0, 0] + distance * normals, su + distance * dn_u, sv + distance * dn_v
-
-
-def offset_points(surface, distance, u, v):
-    """Exact offset points S + d N only (first derivatives; the limit normal of a collapsed
-    edge, which needs second derivatives, only where the normal is degenerate)."""
-    ders = surface.derivatives(u, v, 1)
-    normals, degenerate = unit_normals(ders)
-    if np.any(degenerate):
-        normals[degenerate] = surface.normals(u[degenerate], v[degenerate])[0]
-    return ders[0, 0] + distance * normals
-
 
 @dataclass
 class Frame:
@@ -152,22 +104,16 @@ class Frame:
     def points_grid(self, s, t):
         """Exact offset points on the grid s x t (canonical): (len(s), len(t), 3), by the
         source's grid evaluation (matrix products)."""
-        (s0, s1), (t0, t1) = self.s_range, self.t_range
-        cross_value, run_value = s0 + s * (s1 - s0), t0 + t * (t1 - t0)
-        u, v = (cross_value, run_value) if self.cross_axis == 0 else (run_value, cross_value)
-        ders = self.surface.derivatives(u, v, 1, grid=True)
-        normals, degenerate = unit_normals(ders)
-        if np.any(degenerate):
-            iu, iv = np.nonzero(degenerate)
-            normals[degenerate] = self.surface.normals(u[iu], v[iv])[0]
-        points = ders[0, 0] + self.distance * normals
+        u, v = self.native(s, t)
+        points = offset_points(self.surface, self.distance, u, v, grid=True)
         return points if self.cross_axis == 0 else points.transpose(1, 0, 2)
 
     def offset(self, s, t):
         """Exact offset points and their s, t derivatives at canonical parameters."""
         s, t = np.broadcast_arrays(np.asarray(s, float).ravel(), np.asarray(t, float).ravel())
         u, v = self.native(s, t)
-        point, o_u, o_v = offset_derivatives(self.surface, self.distance, u, v)
+        point, o_u, o_v = offset_derivatives(self.surface, self.distance, u, v,
+                                             twist=False, nudge_poles=False)
         o_cross, o_run = (o_u, o_v) if self.cross_axis == 0 else (o_v, o_u)
         return (point, o_cross * (self.s_range[1] - self.s_range[0]),
                 o_run * (self.t_range[1] - self.t_range[0]))
@@ -219,7 +165,7 @@ def _adaptive_samples(frame, starts, steps, angle_deg):
     for _ in range(MAX_EDGE_DEPTH):
         l0, l1 = norm(d_lo), norm(d_hi)
         good = (l0 > 0) & (l1 > 0)
-        cosine = np.where(good, _dot(d_lo, d_hi) / np.where(good, l0 * l1, 1.0), 1.0)
+        cosine = np.where(good, dot(d_lo, d_hi) / np.where(good, l0 * l1, 1.0), 1.0)
         split = cosine < cos_tol
         if not np.any(split):
             break
@@ -249,8 +195,8 @@ def fit_edges(frame, starts, steps, angle_deg):
 
     def total(values):
         return np.bincount(edge, weights=values, minlength=count)
-    m00, m01, m11 = total(_dot(w0, w0)), total(_dot(w0, w1)), total(_dot(w1, w1))
-    r0, r1 = total(_dot(w0, resid)), total(_dot(w1, resid))
+    m00, m01, m11 = total(dot(w0, w0)), total(dot(w0, w1)), total(dot(w1, w1))
+    r0, r1 = total(dot(w0, resid)), total(dot(w1, resid))
     # a tiny pull towards the Hermite lengths (l = 1) keeps collapsed tangents solvable
     ridge = 1e-12 * (m00 + m11) + 1e-300
     m00, m11, r0, r1 = m00 + ridge, m11 + ridge, r0 + ridge, r1 + ridge
@@ -531,7 +477,7 @@ def _coplanar(a, b, c):
     mean = a / np.maximum(norm(a), 1e-300)[..., None] + b / np.maximum(norm(b), 1e-300)[..., None]
     n = cross(c, mean)
     n = n / np.maximum(norm(n), 1e-300)[..., None]
-    return a - _dot(a, n)[..., None] * n, b - _dot(b, n)[..., None] * n
+    return a - dot(a, n)[..., None] * n, b - dot(b, n)[..., None] * n
 
 
 def _end_cross_vectors(R, P, Q, col, c, alpha):
@@ -608,49 +554,6 @@ def pair_constraints(net_a, net_b, t_breaks, alpha, periodic):
 
 # ---------------------------------------------------------------- Step 2: errors, subdivision
 
-def net_surface(net, s_breaks, t_breaks, multiplicity=3, name="patches"):
-    """The bicubic B-spline of a patch net: interior knots of multiplicity 3 (the C0 net as it
-    is) or 2 (a C1 net: the joint points are implied by their neighbours and dropped)."""
-    def knots(breaks):
-        inner = np.repeat(breaks[1:-1], multiplicity)
-        return np.r_[[breaks[0]] * 4, inner, [breaks[-1]] * 4]
-
-    def keep(m):
-        drop = set(3 * np.arange(1, m)) if multiplicity == 2 else set()
-        return np.array([k for k in range(3 * m + 1) if k not in drop])
-    ms, mt = len(s_breaks) - 1, len(t_breaks) - 1
-    points = net[keep(ms)][:, keep(mt)]
-    return BSplineSurface((3, 3), (knots(s_breaks), knots(t_breaks)), points, name=name)
-
-
-def nearest_distances(surface, points, u, v):
-    """Distance from each point to the surface: Newton's method on the foot-point equations
-    (X - p).X_u = (X - p).X_v = 0 from (u, v), clamped to the domain; the smallest distance met
-    is kept (an upper bound of the true nearest distance)."""
-    (u0, u1), (v0, v1) = surface.domain
-    u, v = np.array(u, dtype=float), np.array(v, dtype=float)
-    best = np.full(len(points), np.inf)
-    for step in range(NEWTON_STEPS + 1):
-        ders = surface.derivatives(u, v, 2)
-        r = ders[0, 0] - points
-        best = np.minimum(best, norm(r))
-        if step == NEWTON_STEPS:
-            break
-        xu, xv = ders[1, 0], ders[0, 1]
-        gu, gv = _dot(xu, r), _dot(xv, r)
-        huu, huv, hvv = _dot(xu, xu), _dot(xu, xv), _dot(xv, xv)
-        full = (huu + _dot(ders[2, 0], r), huv + _dot(ders[1, 1], r), hvv + _dot(ders[0, 2], r))
-        det = full[0] * full[2] - full[1] ** 2
-        use = (det > 0) & (full[0] > 0)
-        huu, huv, hvv = (np.where(use, f, g) for f, g in zip(full, (huu, huv, hvv)))
-        ridge = 1e-12 * (huu + hvv) + 1e-300
-        huu, hvv = huu + ridge, hvv + ridge
-        det = huu * hvv - huv * huv
-        u = np.clip(u - (hvv * gu - huv * gv) / det, u0, u1)
-        v = np.clip(v - (huu * gv - huv * gu) / det, v0, v1)
-    return best
-
-
 def patch_derivatives(nets, sig, tau, order=1):
     """Points and derivatives (k + l <= order) of bicubic Bezier patches (one (4, 4, 3) net per
     point) at local (sig, tau): dict (k, l) -> (N, 3), by Bernstein contraction."""
@@ -684,8 +587,8 @@ def patch_nearest(nets, patch, sig, tau, points, tolerance=None, start=None):
         r = x[0, 0] - points
         best[todo] = np.minimum(best[todo], norm(r))
         xu, xv = x[1, 0], x[0, 1]
-        gu, gv = _dot(xu, r), _dot(xv, r)
-        huu, huv, hvv = _dot(xu, xu), _dot(xu, xv), _dot(xv, xv)
+        gu, gv = dot(xu, r), dot(xv, r)
+        huu, huv, hvv = dot(xu, xu), dot(xu, xv), dot(xv, xv)
         ridge = 1e-12 * (huu + hvv) + 1e-300
         huu, hvv = huu + ridge, hvv + ridge
         det = huu * hvv - huv * huv
@@ -875,7 +778,7 @@ def is_closed(a, boundary, angle_deg):
     ends = common.edge_derivatives(a, boundary.edge_a, np.array([lo, hi]), 1)
     gap = norm(ends[0, 0] - ends[0, 1])
     t0, t1 = ends[1, 0], ends[1, 1]
-    cos = _dot(t0, t1) / max(norm(t0) * norm(t1), 1e-300)
+    cos = dot(t0, t1) / max(norm(t0) * norm(t1), 1e-300)
     return bool(gap <= boundary.tolerance and cos >= np.cos(np.radians(angle_deg)))
 
 
@@ -888,19 +791,14 @@ def cusp_check(surface, distance):
     spans_v = max(len(np.unique(surface.knots[1])) - 1, 1)
     u = np.linspace(u0, u1, min(CUSP_GRID * spans_u, 240))
     v = np.linspace(v0, v1, min(CUSP_GRID * spans_v, 240))
-    ders = surface.derivatives(u, v, 2, grid=True)
-    normals, degenerate, _ = surface.normals(u, v, grid=True, ders=ders)
-    _, _, kmin, kmax = curvatures(ders, normals)
-    worst = np.maximum(distance * kmin, distance * kmax)
-    worst = np.where(degenerate, 0.0, worst)
-    bad = worst >= 1.0
-    if np.any(bad):
-        iu, iv = np.nonzero(bad)
+    folds = fold_region(surface, distance, u, v)
+    if folds is not None:
+        worst, (ua, ub), (va, vb) = folds
         raise InputError(
             f"offset distance {distance:g} cusps on {surface.name}: d * kappa reaches "
-            f"{worst.max():.3g} >= 1 in the parameter box u in [{u[iu.min()]:.4g}, "
-            f"{u[iu.max()]:.4g}], v in [{v[iv.min()]:.4g}, {v[iv.max()]:.4g}] (radius of "
-            f"curvature {abs(distance) / worst.max():.4g} < |d| on the offset side)")
+            f"{worst:.3g} >= 1 in the parameter box u in [{ua:.4g}, {ub:.4g}], v in "
+            f"[{va:.4g}, {vb:.4g}] (radius of curvature {abs(distance) / worst:.4g} < |d| on "
+            f"the offset side)")
 
 
 # ---------------------------------------------------------------- results
@@ -908,7 +806,7 @@ def cusp_check(surface, distance):
 def native_surface(frame, net, s_breaks, t_breaks, name, meta):
     """The C1 bicubic B-spline (interior knots of multiplicity 2) in the source's own parameters:
     canonical (s, t) mapped back onto (u, v), flipped where s or t runs against them."""
-    canonical = net_surface(net, s_breaks, t_breaks, 2)
+    canonical = net_surface(net, s_breaks, t_breaks, multiplicity=2)
     points = canonical.points
     ks, kt = canonical.knots
     (s0, s1), (t0, t1) = frame.s_range, frame.t_range

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import boundary, bpt, knot_ops, models, pair
+from offset_inspector.core import boundary, bpt, fitting, knot_ops, models, pair
 from offset_inspector.core.bspline import BSplineSurface
 from offset_inspector.core.errors import InputError
 
@@ -77,7 +77,7 @@ def check_result(sources, results, distance, tolerance):
         gu, gv = np.meshgrid(np.linspace(u0, u1, DENSE), np.linspace(v0, v1, DENSE),
                              indexing="ij")
         exact = exact_offset(source, distance, gu.ravel(), gv.ravel())
-        error = pair.nearest_distances(result, exact, gu.ravel(), gv.ravel())
+        error, _, _ = fitting.nearest_distances(result, exact, gu.ravel(), gv.ravel())
         assert error.max() <= tolerance, (source.name, error.max())
         assert result.meta["max_error"] <= tolerance
         assert result.meta["flags"] == []
@@ -277,8 +277,8 @@ def test_becker_nets_are_c1_b_splines():
     s_breaks, t_breaks = np.array([0, 0.3, 0.45, 1.0]), np.array([0, 0.5, 0.6, 0.8, 1.0])
     net = rng.normal(size=(10, 13, 3))
     pair.becker_c1(net, np.diff(s_breaks), np.diff(t_breaks), False)
-    c0 = pair.net_surface(net, s_breaks, t_breaks, 3)
-    c1 = pair.net_surface(net, s_breaks, t_breaks, 2)
+    c0 = pair.net_surface(net, s_breaks, t_breaks, multiplicity=3)
+    c1 = pair.net_surface(net, s_breaks, t_breaks, multiplicity=2)
     u, v = rng.random(200), rng.random(200)
     np.testing.assert_allclose(c1.evaluate(u, v), c0.evaluate(u, v), rtol=0, atol=1e-12)
 
@@ -298,8 +298,8 @@ def test_pair_constraints_make_couples_g1():
     for net in (net_a, net_b):
         pair.becker_c1(net, np.diff(s), np.diff(t_breaks), False)
     pair.pair_constraints(net_a, net_b, t_breaks, -1.4, False)
-    a = pair.net_surface(net_a, s, t_breaks, 2)
-    b = pair.net_surface(net_b, s, t_breaks, 2)
+    a = pair.net_surface(net_a, s, t_breaks, multiplicity=2)
+    b = pair.net_surface(net_b, s, t_breaks, multiplicity=2)
     np.testing.assert_array_equal(net_a[0], net_b[0])
     t = np.linspace(0, 1, 301)
     na, _, _ = a.normals(np.zeros_like(t), t)
