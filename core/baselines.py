@@ -161,25 +161,33 @@ def gave_up(source, tolerance):
             f"refinements / {MAX_CELLS} cells"]
 
 
-# ---------------------------------------------------------------- Farouki: Hermite patches
-
-def farouki(source, distance, tolerance):
-    """Bicubic Hermite patches on n x n equal cells of each Bezier piece, n = 1, 2, 4, ..."""
+def doubled_until_within(source, tolerance, fit_cells):
+    """Farouki's and the independent fit's refinement: every Bezier piece cut into n x n equal
+    cells, n = 1, 2, 4, ..., until fit_cells(breaks_u, breaks_v) -> (result, error at the cell
+    samples) is within the tolerance; flagged when the cells would become too many."""
     base_u = knot_breaks(source.knots[0], source.degree[0])
     base_v = knot_breaks(source.knots[1], source.degree[1])
     n = 1
     for _ in range(MAX_ROUNDS + 1):
-        breaks_u, breaks_v = subdivide(base_u, n), subdivide(base_v, n)
-        corner = node_grid(source, distance, breaks_u, breaks_v)
-        net = fitting.hermite_nets(corner, np.diff(breaks_u), np.diff(breaks_v))
-        result = fitting.net_surface(net, breaks_u, breaks_v, source.name)
-        error = cell_errors(result, source, distance, breaks_u, breaks_v).max()
+        result, error = fit_cells(subdivide(base_u, n), subdivide(base_v, n))
         if error <= tolerance:
             return result, []
         if too_fine(subdivide(base_u, 2 * n), subdivide(base_v, 2 * n)):
             break
         n *= 2
     return result, gave_up(source, tolerance)
+
+
+# ---------------------------------------------------------------- Farouki: Hermite patches
+
+def farouki(source, distance, tolerance):
+    """Bicubic Hermite patches on n x n equal cells of each Bezier piece, n = 1, 2, 4, ..."""
+    def hermite_patches(breaks_u, breaks_v):
+        corner = node_grid(source, distance, breaks_u, breaks_v)
+        net = fitting.hermite_nets(corner, np.diff(breaks_u), np.diff(breaks_v))
+        result = fitting.net_surface(net, breaks_u, breaks_v, source.name)
+        return result, cell_errors(result, source, distance, breaks_u, breaks_v).max()
+    return doubled_until_within(source, tolerance, hermite_patches)
 
 
 # ---------------------------------------------------------------- Hoschek: adaptive patches
@@ -222,7 +230,7 @@ def hoschek_net(source, distance, breaks_u, breaks_v):
     vv = np.broadcast_to(breaks_v[None, :-1, None] + np.diff(breaks_v)[None, :, None] * lv,
                          (mu, mv, len(lv)))
     points = fitting.offset_points(source, distance, uu.ravel(), vv.ravel())
-    patches = fitting.patch_view(net, mu, mv).reshape(mu * mv, 4, 4, 3)
+    patches = fitting.patch_nets(net, mu, mv)
     patches = fitting.inner_points(patches, lu, lv, points.reshape(mu * mv, len(lu), 3))
     patches = patches.reshape(mu, mv, 4, 4, 3)
     for a in (1, 2):
@@ -251,10 +259,6 @@ def hoschek_splits(errors, tolerance):
     return split_u.any(axis=1), split_v.any(axis=0)
 
 
-def bisect(breaks, which):
-    return np.sort(np.r_[breaks, 0.5 * (breaks[:-1] + breaks[1:])[which]])
-
-
 def hoschek(source, distance, tolerance):
     """Hoschek-style patches on a tensor grid refined where the patches miss the tolerance."""
     breaks_u = knot_breaks(source.knots[0], source.degree[0])
@@ -266,7 +270,7 @@ def hoschek(source, distance, tolerance):
         if errors.max() <= tolerance:
             return result, []
         split_u, split_v = hoschek_splits(errors, tolerance)
-        new_u, new_v = bisect(breaks_u, split_u), bisect(breaks_v, split_v)
+        new_u, new_v = fitting.bisect(breaks_u, split_u), fitting.bisect(breaks_v, split_v)
         if too_fine(new_u, new_v):
             break
         breaks_u, breaks_v = new_u, new_v
@@ -297,18 +301,10 @@ def least_squares_surface(source, distance, breaks_u, breaks_v):
 
 def independent(source, distance, tolerance):
     """One least-squares bicubic B-spline per surface, its knot spans doubled until it fits."""
-    base_u = knot_breaks(source.knots[0], source.degree[0])
-    base_v = knot_breaks(source.knots[1], source.degree[1])
-    n = 1
-    for _ in range(MAX_ROUNDS + 1):
-        breaks_u, breaks_v = subdivide(base_u, n), subdivide(base_v, n)
+    def fitted(breaks_u, breaks_v):
         result = least_squares_surface(source, distance, breaks_u, breaks_v)
-        if cell_errors(result, source, distance, breaks_u, breaks_v).max() <= tolerance:
-            return result, []
-        if too_fine(subdivide(base_u, 2 * n), subdivide(base_v, 2 * n)):
-            break
-        n *= 2
-    return result, gave_up(source, tolerance)
+        return result, cell_errors(result, source, distance, breaks_u, breaks_v).max()
+    return doubled_until_within(source, tolerance, fitted)
 
 
 FITS = {"farouki": farouki, "hoschek": hoschek, "independent": independent}

@@ -197,6 +197,17 @@ def patch_view(net, mu, mv):
     return net[idx_u[:, None, :, None], idx_v[None, :, None, :]]
 
 
+def patch_nets(net, mu, mv):
+    """The (mu * mv, 4, 4, 3) patches of a C0 net, row by row, as a copy."""
+    return patch_view(net, mu, mv).reshape(mu * mv, 4, 4, 3)
+
+
+def bisect(breaks, which):
+    """The breaks with the intervals picked by the mask `which` cut in half (Sec. 3.2 Step 2's
+    subdivision of failing patches)."""
+    return np.sort(np.r_[breaks, 0.5 * (breaks[:-1] + breaks[1:])[which]])
+
+
 def net_surface(net, breaks_u, breaks_v, name="patches", meta=None, multiplicity=3):
     """A patch net as one bicubic B-spline: interior breaks of multiplicity 3 (the C0 net as it
     is: the shared rows of neighbouring patches are one row of the net) or 2 (a C1 net: the

@@ -31,7 +31,8 @@ from . import boundary as common
 from .bspline import BSplineSurface
 from .differential import cross, norm
 from .errors import InputError
-from .fitting import bernstein, dot, fold_region, net_surface, offset_derivatives, offset_points
+from .fitting import (bernstein, bisect, dot, fold_region, net_surface, offset_derivatives,
+                      offset_points, patch_nets)
 
 DEFAULT_ANGLE_DEG = 1.0          # the paper's angle tolerance
 DEFAULT_RELATIVE_TOLERANCE = 1e-3  # tolerance when none is given: this fraction of the size
@@ -365,13 +366,6 @@ def _inner_least_squares(patch, bs, bt, xyz):
     return np.moveaxis(inner, 0, 2)
 
 
-def patch_nets(net, ms, mt):
-    """The (ms * mt, 4, 4, 3) Bezier nets of the patches, row by row."""
-    i = 3 * np.arange(ms)[:, None] + np.arange(4)
-    j = 3 * np.arange(mt)[:, None] + np.arange(4)
-    return net[i[:, None, :, None], j[None, :, None, :]].reshape(ms * mt, 4, 4, 3)
-
-
 # ---------------------------------------------------------------- Step 3: Becker's C1
 
 def junctions(breaks, periodic=False):
@@ -663,11 +657,6 @@ def subdivision(fit, net, st, kind, dist, tolerance):
         split_s[np.unique(np.nonzero(bad & choose_s)[0] // mt)] = True
         split_t[np.unique(np.nonzero(bad & ~choose_s)[0] % mt)] = True
     return split_s, split_t
-
-
-def bisect(breaks, split):
-    mids = 0.5 * (breaks[:-1] + breaks[1:])[split]
-    return np.sort(np.r_[breaks, mids])
 
 
 # ---------------------------------------------------------------- the refinement loop
