@@ -9,7 +9,8 @@ boundary joining the two layers. Welding makes it closed:
   into one vertex, the quads around them become triangles;
 - boundaries shared by several surfaces of one shell (the bottle's body and shoulder) are
   welded too. The offset layer is welded where the surface is, with the mean normal of the
-  welded vertices (equal at seams, poles and G1 joins).
+  welded vertices (equal at seams, poles and G1 joins; at a crease the spread is kept in
+  `Shell.normal_spread_deg`).
 Walls are built on the edges left with one face after welding.
 
 Cusps (Farouki 1986, the offset's principal curvatures k / (1 - d k)): with k the principal
@@ -43,13 +44,16 @@ class Shell:
     offset. faces_flat / sizes: polygons (quads, triangles at collapsed edges) with the
     orientation of a positive thickness; layer (F,): 0 surface, 1 offset, 2 wall.
     base, normals (n, 3); kmin, kmax (n,) principal curvatures signed against the normals;
-    degenerate (n,): the normal is undefined even as a limit (set to (0, 0, 1))."""
+    degenerate (n,): the normal is undefined even as a limit (set to (0, 0, 1));
+    normal_spread_deg (n,): largest angle between the normals welded into a vertex and their
+    mean (0 but at creases between surfaces, where the offset layer takes the mean normal)."""
 
     base: np.ndarray
     normals: np.ndarray
     kmin: np.ndarray
     kmax: np.ndarray
     degenerate: np.ndarray
+    normal_spread_deg: np.ndarray
     faces_flat: np.ndarray
     sizes: np.ndarray
     layer: np.ndarray
@@ -119,10 +123,19 @@ def build(surfaces, thickness, resolution=RESOLUTION):
     np.logical_or.at(degenerate, index, mesh.degenerate | (length[index] < 1e-12))
     normals[degenerate] = (0.0, 0.0, 1.0)
     normals /= differential.norm(normals)[:, None]
+    # the largest angle between a welded vertex's own normal and the mean: 0 at seams, poles
+    # and G1 joins, the half crease angle where surfaces meet at a crease
+    mean = normals[index]
+    angle = np.arctan2(differential.norm(differential.cross(mesh.normals, mean)),
+                       np.einsum("ij,ij->i", mesh.normals, mean))  # accurate near 0 too
+    spread = np.zeros(len(keep))
+    np.maximum.at(spread, index, np.degrees(angle))
+    spread[degenerate] = 0.0
     flat, sizes = drop_repeated_corners(index[mesh.faces])
     faces_flat, sizes, layer = close_shell(flat, sizes, len(keep))
     return Shell(base=mesh.vertices[keep], normals=normals, kmin=kmin[keep], kmax=kmax[keep],
-                 degenerate=degenerate, faces_flat=faces_flat, sizes=sizes, layer=layer,
+                 degenerate=degenerate, normal_spread_deg=spread, faces_flat=faces_flat,
+                 sizes=sizes, layer=layer,
                  thickness=thickness)
 
 

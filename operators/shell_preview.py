@@ -31,6 +31,7 @@ SURFACE_COLOR = np.array([0.62, 0.60, 0.55, 1.0])
 OFFSET_COLOR = np.array([0.08, 0.30, 0.62, 1.0])
 CUSP_COLOR = np.array([0.90, 0.04, 0.02, 1.0])
 SURFACE_KINDS = ("bspline_surface", "triangular_bezier")
+CREASE_WARNING_DEG = 0.5  # welded normals further apart than this (half the crease): say so
 
 # shell object name -> (engine shell, vertex buffer of the last step)
 _cache = {}
@@ -172,6 +173,10 @@ class OFFSET_INSPECTOR_OT_shell_preview(ObjectModeOnly, bpy.types.Operator):
         vertices = sum(2 * shell.count for _, shell in plans)
         note = (f"; {cusps} vertices in cusp regions (red: d * kappa >= 1, the offset folds)"
                 if cusps else "; no cusps at this thickness")
+        crease = max(float(shell.normal_spread_deg.max(initial=0.0)) for _, shell in plans)
+        if crease > CREASE_WARNING_DEG:
+            note += (f"; the surfaces meet at a crease ({2 * crease:.3g} deg): the offset "
+                     f"follows the mean normal there")
         self.report({'INFO'}, f"{len(created)} shell(s) at thickness {thickness:g}, "
                               f"{vertices} vertices{note}")
         return {'FINISHED'}

@@ -119,6 +119,21 @@ def test_teapot_shell_of_32_patches_is_watertight_on_both_sides():
     assert np.any(sh.layer == 2)
 
 
+def test_welded_normals_agree_at_g1_joins_and_spread_at_a_crease():
+    bottle = models.bottle()
+    assert shell.build(bottle, 1.0).normal_spread_deg.max() < 1e-6  # seam, pole, G1 join
+    # two flat bilinear sheets meeting at a right angle along x = 0 (a crease of 90 degrees)
+    knots = [0, 0, 1, 1]
+    floor = BSplineSurface((1, 1), (knots, knots), [[[-1, 0, 0], [-1, 1, 0]], [[0, 0, 0], [0, 1, 0]]])
+    wall = BSplineSurface((1, 1), (knots, knots), [[[0, 0, 0], [0, 1, 0]], [[0, 0, 1], [0, 1, 1]]])
+    sh = shell.build([floor, wall], 0.1, resolution=4)
+    on_crease = np.abs(sh.base[:, 0]) + np.abs(sh.base[:, 2]) < 1e-12
+    assert on_crease.sum() == 5  # welded: one row of 4 + 1 samples
+    assert np.allclose(sh.normal_spread_deg[on_crease], 45.0, rtol=0, atol=1e-9)
+    assert np.allclose(sh.normal_spread_deg[~on_crease], 0.0, rtol=0, atol=1e-9)
+    assert_closed_solid(solid(sh, 0.1))
+
+
 def test_body_alone_is_walled_at_its_open_top_only():
     body = models.bottle()[0]
     sh = shell.build([body], 2.0)
