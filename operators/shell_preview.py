@@ -65,7 +65,7 @@ def selected_sources(context):
 def point_attributes(shell, thickness):
     """oi_cusp (d * kappa) and oi_color (layer colour, red where the offset folds)."""
     indicator = shell.cusp_indicator(thickness)
-    colors = np.empty((2 * shell.count, 4))
+    colors = np.empty((2 * shell.count, 4), dtype=np.float32)  # Blender's own precision
     colors[:shell.count] = SURFACE_COLOR
     colors[shell.count:] = OFFSET_COLOR
     colors[indicator >= 1.0] = CUSP_COLOR
