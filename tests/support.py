@@ -47,3 +47,33 @@ def world_vertices(obj, depsgraph=None):
     evaluated.to_mesh_clear()
     matrix = np.array(obj.matrix_world)
     return co.reshape(-1, 3) @ matrix[:3, :3].T + matrix[:3, 3]
+
+
+def mesh_coordinates(obj):
+    """The vertex coordinates of a mesh object's own data: (n, 3) (needs bpy)."""
+    co = np.zeros(len(obj.data.vertices) * 3)
+    obj.data.vertices.foreach_get("co", co)
+    return co.reshape(-1, 3)
+
+
+def offset_bottle(bpy, path, method, distance, tolerance):
+    """The bottle written to JSON at `path`, imported and offset by the operator (needs bpy):
+    (sources, their stored data, the new objects, their entities), checking on the way that the
+    import gives two surfaces and the offset two new meshes holding Body.offset, Shoulder.offset."""
+    from offset_inspector.bridge import nurbs_read
+    from offset_inspector.core import exchange, models
+
+    exchange.write(path, models.bottle())
+    assert bpy.ops.offset_inspector.import_json(filepath=str(path)) == {'FINISHED'}
+    sources = sorted(bpy.context.selected_objects, key=lambda o: o.name)
+    assert [o.type for o in sources] == ["SURFACE", "SURFACE"]
+    stored = [o[nurbs_read.PROPERTY] for o in sources]
+
+    assert bpy.ops.offset_inspector.offset(method=method, distance=distance,
+                                           tolerance=tolerance) == {'FINISHED'}
+    results = sorted(bpy.context.selected_objects, key=lambda o: o.name)
+    assert len(results) == 2 and not set(results) & set(sources)
+    assert all(o.type == 'MESH' and len(o.data.vertices) > 0 for o in results)
+    offsets = [e for o in results for e in nurbs_read.load(o)]
+    assert sorted(e.name for e in offsets) == ["Body.offset", "Shoulder.offset"]
+    return sources, stored, results, offsets

@@ -3,7 +3,7 @@ imported from JSON: two new mesh objects on the offset, no gap and no crease rep
 import numpy as np
 import pytest
 
-from offset_inspector.core import exchange, models
+from ..support import mesh_coordinates, offset_bottle
 
 
 @pytest.fixture
@@ -15,20 +15,8 @@ def bpy(scene):
 def test_pair_offsets_of_the_bottle_report_no_gap_and_no_crease(bpy, tmp_path):
     from offset_inspector.bridge import nurbs_read
 
-    path = tmp_path / "bottle.json"
-    exchange.write(path, models.bottle())
-    assert bpy.ops.offset_inspector.import_json(filepath=str(path)) == {'FINISHED'}
-    sources = sorted(bpy.context.selected_objects, key=lambda o: o.name)
-    assert [o.type for o in sources] == ["SURFACE", "SURFACE"]
-    stored = [o[nurbs_read.PROPERTY] for o in sources]
-
-    assert bpy.ops.offset_inspector.offset(method='PAIR', distance=5.0,
-                                           tolerance=0.1) == {'FINISHED'}
-    results = sorted(bpy.context.selected_objects, key=lambda o: o.name)
-    assert len(results) == 2 and not set(results) & set(sources)
-    assert all(o.type == 'MESH' and len(o.data.vertices) > 0 for o in results)
-    offsets = [e for o in results for e in nurbs_read.load(o)]
-    assert sorted(e.name for e in offsets) == ["Body.offset", "Shoulder.offset"]
+    sources, stored, results, offsets = offset_bottle(bpy, tmp_path / "bottle.json", 'PAIR',
+                                                      5.0, 0.1)
     for entity in offsets:
         meta = entity.meta
         assert meta["method"] == "pair" and meta["max_error"] <= 0.1 and meta["flags"] == []
@@ -39,9 +27,7 @@ def test_pair_offsets_of_the_bottle_report_no_gap_and_no_crease(bpy, tmp_path):
     assert f"max_gap={gap}" in summary and f"max_crease_deg={crease}" in summary
     # the mesh lies on the offset: 5 beyond the body's cylinder of radius ~15.5 (z in 10..30)
     body = next(o for o in results if o.name.startswith("Body"))
-    co = np.zeros(len(body.data.vertices) * 3)
-    body.data.vertices.foreach_get("co", co)
-    co = co.reshape(-1, 3)
+    co = mesh_coordinates(body)
     middle = (co[:, 2] > 10) & (co[:, 2] < 30)
     radius = np.hypot(co[middle, 0], co[middle, 1])
     assert middle.any() and np.all(radius > 15.4 + 5 - 0.2) and np.all(radius < 16.0 + 5 + 0.2)

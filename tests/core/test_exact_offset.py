@@ -143,9 +143,11 @@ def test_example1_cones_are_f1_f2_f3_and_offset_degree_10():
     assert pieces[0].meta["role"] == "offset" and pieces[0].meta["distance"] == 0.25
 
 
-@pytest.mark.parametrize("distance", [0.25, -0.4])
-def test_example1_offset_is_exact_and_complete(distance):
-    patch = example1()
+@pytest.mark.parametrize("example, distance", [(example1, 0.25), (example1, -0.4),
+                                               (example2, 0.3), (example2, -0.2)],
+                         ids=["example1-out", "example1-in", "example2-out", "example2-in"])
+def test_examples_offsets_are_exact_and_complete(example, distance):
+    patch = example()
     pieces = eo.offset_patch(patch, distance)
     assert_exact(patch, pieces, distance)
     assert_covers(patch, pieces, distance)
@@ -183,14 +185,6 @@ def test_example2_common_factor_cancels_exactly():
     for matrix in eo.d_matrices(a):
         _, residue = eo.divide_by_w(eo.quadratic_form(bn, 2, matrix), 4)
         assert residue < 1e-13
-
-
-@pytest.mark.parametrize("distance", [0.3, -0.2])
-def test_example2_offset_is_exact_and_complete(distance):
-    patch = example2()
-    pieces = eo.offset_patch(patch, distance)
-    assert_exact(patch, pieces, distance)
-    assert_covers(patch, pieces, distance)
 
 
 # ------------------------------------------------------------------ subdivision, others
