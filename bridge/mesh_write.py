@@ -146,19 +146,24 @@ def fill_mesh(mesh, geometry):
 
 
 def _set_positions(mesh, positions):
-    position = mesh.attributes.get("position")
-    if position is not None and position.data_type == "FLOAT_VECTOR":
-        position.data.foreach_set("vector", positions)
-    else:
-        mesh.vertices.foreach_set("co", positions)
+    _set_through_attribute(mesh, ("position", "FLOAT_VECTOR", "vector"), positions,
+                           mesh.vertices, "co")
 
 
 def _set_corner_vertices(mesh, corners):
-    corner_vert = mesh.attributes.get(".corner_vert")
-    if corner_vert is not None and corner_vert.data_type == "INT":
-        corner_vert.data.foreach_set("value", corners)
+    _set_through_attribute(mesh, (".corner_vert", "INT", "value"), corners,
+                           mesh.loops, "vertex_index")
+
+
+def _set_through_attribute(mesh, attribute, values, legacy, legacy_key):
+    """foreach_set through the generic attribute (name, data type, key) where this Blender
+    has it, else through the legacy collection's property."""
+    name, data_type, key = attribute
+    found = mesh.attributes.get(name)
+    if found is not None and found.data_type == data_type:
+        found.data.foreach_set(key, values)
     else:
-        mesh.loops.foreach_set("vertex_index", corners)
+        legacy.foreach_set(legacy_key, values)
 
 
 def _set_normals(mesh, normals):
