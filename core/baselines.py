@@ -121,13 +121,6 @@ def knot_breaks(knots, degree):
     return np.unique(np.clip(knots, lo, hi))
 
 
-def subdivide(breaks, n):
-    """Each interval of `breaks` cut into n equal parts."""
-    steps = np.linspace(0.0, 1.0, n + 1)[:-1]
-    inner = (breaks[:-1, None] + np.diff(breaks)[:, None] * steps).ravel()
-    return np.r_[inner, breaks[-1]]
-
-
 def cell_samples(breaks, per_cell):
     """per_cell equally spaced parameters in each interval, its ends included: (cells, per_cell)."""
     local = np.linspace(0.0, 1.0, per_cell)
@@ -169,10 +162,10 @@ def doubled_until_within(source, tolerance, fit_cells):
     base_v = knot_breaks(source.knots[1], source.degree[1])
     n = 1
     for _ in range(MAX_ROUNDS + 1):
-        result, error = fit_cells(subdivide(base_u, n), subdivide(base_v, n))
+        result, error = fit_cells(fitting.subdivide(base_u, n), fitting.subdivide(base_v, n))
         if error <= tolerance:
             return result, []
-        if too_fine(subdivide(base_u, 2 * n), subdivide(base_v, 2 * n)):
+        if too_fine(fitting.subdivide(base_u, 2 * n), fitting.subdivide(base_v, 2 * n)):
             break
         n *= 2
     return result, gave_up(source, tolerance)
@@ -288,8 +281,8 @@ def least_squares_surface(source, distance, breaks_u, breaks_v):
     exact offset on a product grid of equally spaced samples (NURBS Book Sec. 9.4.3): the
     tensor structure splits the problem into one solve per direction."""
     ku, kv = cubic_knots(breaks_u), cubic_knots(breaks_v)
-    su = subdivide(breaks_u, SAMPLES_PER_SPAN)
-    sv = subdivide(breaks_v, SAMPLES_PER_SPAN)
+    su = fitting.subdivide(breaks_u, SAMPLES_PER_SPAN)
+    sv = fitting.subdivide(breaks_v, SAMPLES_PER_SPAN)
     uu, vv = (a.ravel() for a in np.meshgrid(su, sv, indexing="ij"))
     points = fitting.offset_points(source, distance, uu, vv).reshape(len(su), len(sv), 3)
     nu, nv = basis_matrix(ku, 3, su)[0], basis_matrix(kv, 3, sv)[0]

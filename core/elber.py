@@ -44,7 +44,7 @@ import time
 
 import numpy as np
 
-from . import basis, bezier, knot_ops
+from . import basis, bezier, fitting, knot_ops
 from .bspline import BSplineCurve, BSplineSurface
 from .differential import DEGENERATE_SINE, cross, curvatures, norm
 from .errors import InputError
@@ -480,13 +480,7 @@ def samples_per_span(knots, surface):
 
 def sample_parameters(knots, counts):
     """counts[i] points per span of direction i, the ends included."""
-    out = []
-    for k, count in zip(knots, counts):
-        breaks = np.unique(k)
-        steps = np.linspace(0.0, 1.0, count + 1)[:-1]
-        inner = (breaks[:-1, None] + np.diff(breaks)[:, None] * steps).ravel()
-        out.append(np.r_[inner, breaks[-1]])
-    return tuple(out)
+    return tuple(fitting.subdivide(np.unique(k), count) for k, count in zip(knots, counts))
 
 
 def sampled_errors(problem, result, nodes):

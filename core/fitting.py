@@ -202,6 +202,13 @@ def patch_nets(net, mu, mv):
     return patch_view(net, mu, mv).reshape(mu * mv, 4, 4, 3)
 
 
+def subdivide(breaks, n):
+    """Each interval of `breaks` cut into n equal parts."""
+    steps = np.linspace(0.0, 1.0, n + 1)[:-1]
+    inner = (breaks[:-1, None] + np.diff(breaks)[:, None] * steps).ravel()
+    return np.r_[inner, breaks[-1]]
+
+
 def bisect(breaks, which):
     """The breaks with the intervals picked by the mask `which` cut in half (Sec. 3.2 Step 2's
     subdivision of failing patches)."""
