@@ -13,10 +13,11 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 @pytest.fixture(scope="module")
 def demo_run(tmp_path_factory):
     """(output folder, summary printed by the command) of one demo run in a fresh process."""
-    out = tmp_path_factory.mktemp("demo")
+    out = tmp_path_factory.mktemp("demo") / "new" / "folder"  # made on the way
     done = subprocess.run([sys.executable, str(ROOT), "demo", "--out", str(out)],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
+    assert "Traceback" not in done.stderr
     summary_line = [line for line in done.stdout.splitlines() if "demo written to" in line][-1]
     return out, json.loads(summary_line[summary_line.index("{"):])
 

@@ -199,11 +199,3 @@ def test_convert_refuses_files_it_cannot_use(blends, tmp_path):
 
 
 @needs_bpy
-def test_demo_writes_its_picture(tmp_path):
-    out = tmp_path / "new" / "demo"  # made on the way
-    result = run("demo", "--out", out, home=tmp_path)
-    assert result.returncode == 0, result.stderr
-    assert "Traceback" not in result.stderr
-    pictures = list(out.glob("*.png"))
-    assert len(pictures) == 1 and pictures[0].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert "Body" in result.stdout and "Torus" in result.stdout
