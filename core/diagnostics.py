@@ -22,7 +22,7 @@ from . import color_map, differential, tessellate
 from .errors import InputError
 
 NUDGE = 1e-5              # step into the surface (fraction of the way to the parameter centre)
-SINGULAR = 1e-20          # EG - F^2 below this * (max |S_u|^2, |S_v|^2)^2: singular parameter
+SINGULAR = differential.SINGULAR_METRIC  # EG - F^2 below this * max(|S_u|^2, |S_v|^2)^2: singular
 NEWTON_STEPS = 30         # footpoint iterations (quadratic convergence: far more than needed)
 SEED_SAMPLES = 24         # per direction: seed grid of the footpoint search
 

@@ -4,6 +4,7 @@ curvatures. Works on the derivative arrays of BSplineSurface.derivatives (any le
 import numpy as np
 
 DEGENERATE_SINE = 1e-10  # |S_u x S_v| below this fraction of |S_u||S_v| + scale^2: degenerate
+SINGULAR_METRIC = 1e-14  # EG - F^2 below this fraction of max(E, G)^2: singular parameters
 
 
 def cross(a, b):
@@ -69,11 +70,15 @@ def curvatures(ders, normals=None):
     """Gaussian K, mean H, principal kmin <= kmax, signed with respect to the unit normal.
 
     K = (LN - M^2)/(EG - F^2), H = (EN - 2FM + GL) / (2(EG - F^2)), k = H -+ sqrt(H^2 - K).
-    Degenerate points (EG - F^2 = 0) get 0 and are left to the caller's degenerate mask.
+    Points with a singular parametrisation (EG - F^2 ~ 0: collapsed edges, poles) get 0: their
+    curvature is the limit from inside (core.diagnostics.evaluate nudges them).
     """
     (e, f, g), (l, m, n) = fundamental_forms(ders, normals)
     det = e * g - f * f
-    ok = det > 0
+    # a singular parametrisation (collapsed edge, pole: EG - F^2 ~ 0 relative to the largest
+    # |S_u|^2, |S_v|^2 here) has no curvature from these derivatives: 0, left to the caller
+    scale = max(float(np.max(e, initial=0.0)), float(np.max(g, initial=0.0)), 1e-300)
+    ok = det > SINGULAR_METRIC * scale * scale
     det = np.where(ok, det, 1.0)
     k_gauss = np.where(ok, (l * n - m * m) / det, 0.0)
     k_mean = np.where(ok, (e * n - 2 * f * m + g * l) / (2 * det), 0.0)

@@ -77,3 +77,16 @@ def test_torus_normals_point_out_of_the_tube(u, v, major, minor_fraction):
     centre = np.array([point[0], point[1], 0.0]) * major / np.hypot(point[0], point[1])
     assert not degenerate.any()
     np.testing.assert_allclose(normals[0], (point - centre) / minor, atol=1e-12)
+
+
+def test_collapsed_teapot_edges_have_no_spurious_curvature():
+    """The lid top's collapsed row: EG - F^2 vanishes up to rounding there; curvatures are not
+    computed from it (0, left to callers that nudge) instead of a rounding artefact ~1e16."""
+    from offset_inspector.core import bpt
+    from ..conftest import TEAPOT
+    lid = bpt.read(TEAPOT)[20]
+    t = np.linspace(0, 1, 21)
+    normals, degenerate, ders = lid.normals(t, t, grid=True)
+    k, h, kmin, kmax = differential.curvatures(ders, normals)
+    assert not degenerate.any()
+    assert np.all(np.abs(np.stack([k, h, kmin, kmax])) < 1e3)
