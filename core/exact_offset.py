@@ -811,7 +811,7 @@ def _singular_point(a):
         jtj = np.array([[np.sum(nu * nu, 1), np.sum(nu * nv, 1)],
                         [np.sum(nu * nv, 1), np.sum(nv * nv, 1)]]).transpose(2, 0, 1)
         jtr = -np.column_stack([np.sum(nu * n, 1), np.sum(nv * n, 1)])
-        step = np.linalg.solve(jtj + 1e-30 * np.eye(2), jtr[..., None])[..., 0]
+        step = (np.linalg.pinv(jtj) @ jtr[..., None])[..., 0]  # singular J^T J: least norm
         u = np.clip(u + step[:, 0], 0, 1)
         v = np.clip(v + step[:, 1], 0, 1 - u)
     left = np.linalg.norm(normal(u, v), axis=1)
@@ -1109,8 +1109,17 @@ def offset_entities(entities, distance, tolerance=None, grid=None, progress=None
 
 
 def _offset_with_meta(patch, distance, tolerance, source_patch, source):
+    """Offset pieces are exact for their quadratic patch (max_error 0). The offset of a patch
+    approximating a B-spline surface (Section 5) is exact for the approximation, not for the
+    surface: it carries the approximation's distance error (meta["approximation_error"]) and
+    no max_error claim."""
     pieces = offset_patch(patch, distance, source_patch=source_patch)
+    approximation = patch.meta.get("max_error") if patch.meta.get("role") == "approximation" \
+        else None
     for piece in pieces:
         piece.meta.update({"method": "exact", "distance": distance, "tolerance": tolerance,
-                           "source": source, "max_error": 0.0})
+                           "source": source, "max_error": 0.0, "exact_for": patch.name})
+        if approximation is not None:
+            piece.meta["approximation_error"] = float(approximation)
+            del piece.meta["max_error"]
     return pieces

@@ -59,7 +59,8 @@ def offset(entities, method, distance, tolerance=None, **options):
     return module.offset_entities(list(entities), float(distance), tolerance, **options)
 
 
-SUMMARY_KEYS = ("certified_bound", "max_gap", "max_crease_deg", "max_error", "degree", "flags")
+SUMMARY_KEYS = ("certified_bound", "max_gap", "max_crease_deg", "max_error",
+                "approximation_error", "degree", "degenerate_points", "flags")
 
 
 def summary_lines(results):

@@ -62,6 +62,11 @@ def test_the_output_lists_the_36_approximation_triangles_first(pipeline):
         assert np.array_equal(got.points, want.points)
         assert got.meta["max_error"] == pytest.approx(want.meta["max_error"], rel=1e-12)
     assert all(e.meta["role"] == "offset" for e in entities[36:])
+    # an offset is exact for its triangle, not for the surface: it says how far that is
+    for piece in entities[36:]:
+        triangle = approximations[piece.meta["source_patch"]]
+        assert piece.meta["approximation_error"] == triangle.meta["max_error"] > 0
+        assert "max_error" not in piece.meta
 
 
 def test_every_triangle_has_its_exact_offset(pipeline):
