@@ -1,4 +1,5 @@
 """core/offset.py: the common checks every method gets, and the dispatch."""
+import numpy as np
 import pytest
 
 from offset_inspector.core import offset, primitives
@@ -34,3 +35,13 @@ def test_summary_lines_name_the_result_and_its_figures():
     sphere = primitives.sphere(1.0)
     sphere.meta.update(certified_bound=1e-5, seconds=0.1)
     assert offset.summary_lines([sphere]) == ["sphere certified_bound=1e-05"]
+
+
+@pytest.mark.parametrize("method", ["elber", "pair", "farouki", "hoschek", "independent",
+                                    "exact"])
+def test_a_surface_collapsed_to_a_point_is_refused_by_every_method(method):
+    from offset_inspector.core.bspline import BSplineSurface
+    point = BSplineSurface((3, 3), ([0] * 4 + [1] * 4, [0] * 4 + [1] * 4),
+                           np.ones((4, 4, 3)), name="point")
+    with pytest.raises(InputError, match="point: the surface normal is undefined"):
+        offset.offset([point, SPHERE], method, 0.5, 0.1)
