@@ -154,20 +154,32 @@ def hermite_nets(corner, du, dv):
     return net
 
 
-def end_tangent_cubics(t, points, p0, p3, d0, d3):
+def end_tangent_cubics(t, points, p0, p3, d0, d3, edge=None):
     """Hoschek's boundary cubics: control points (k, 4, 3) of cubics through p0 and p3 (k, 3)
     with P1 = p0 + alpha d0, P2 = p3 - beta d3 (the end tangent directions kept), alpha and beta
-    by least squares on `points` (k, m, 3) at the local parameters t (m,) in [0, 1]."""
-    basis = bernstein(t)[0]                                     # (m, 4)
-    rhs = points - (basis[:, 0, None] + basis[:, 1, None]) * p0[:, None] \
-        - (basis[:, 2, None] + basis[:, 3, None]) * p3[:, None]  # (k, m, 3)
-    col_a = basis[None, :, 1, None] * d0[:, None]               # (k, m, 3)
-    col_b = -basis[None, :, 2, None] * d3[:, None]
-    gram = np.stack([np.stack([dot(col_a, col_a).sum(1), dot(col_a, col_b).sum(1)], -1),
-                     np.stack([dot(col_b, col_a).sum(1), dot(col_b, col_b).sum(1)], -1)], -2)
-    right = np.stack([dot(col_a, rhs).sum(1), dot(col_b, rhs).sum(1)], -1)
-    gram = gram + 1e-14 * np.trace(gram, axis1=1, axis2=2)[:, None, None] * np.eye(2) + 1e-300
-    alpha, beta = np.linalg.solve(gram, right[..., None])[..., 0].T
+    by least squares (2 x 2 normal equations, all cubics at once) on `points` (k, m, 3) at the
+    local parameters t (m,) in [0, 1], or, given `edge` (M,), on points (M, 3) at t (M,) each
+    belonging to cubic edge[i] (any number of samples per cubic)."""
+    count = len(p0)
+    if edge is None:
+        edge = np.repeat(np.arange(count), len(t))
+        t, points = np.tile(t, count), points.reshape(-1, 3)
+    b = bernstein(t)[0]
+    resid = points - (b[:, :1] + b[:, 1:2]) * p0[edge] - (b[:, 2:3] + b[:, 3:]) * p3[edge]
+    w0, w1 = b[:, 1:2] * d0[edge], -b[:, 2:3] * d3[edge]
+
+    def total(values):
+        return np.bincount(edge, weights=values, minlength=count)
+    m00, m01, m11 = total(dot(w0, w0)), total(dot(w0, w1)), total(dot(w1, w1))
+    r0, r1 = total(dot(w0, resid)), total(dot(w1, resid))
+    # a tiny pull towards the Hermite lengths (alpha = beta = 1) keeps collapsed tangents solvable
+    ridge = 1e-12 * (m00 + m11) + 1e-300
+    m00, m11, r0, r1 = m00 + ridge, m11 + ridge, r0 + ridge, r1 + ridge
+    det = m00 * m11 - m01 * m01
+    ok = det > 1e-24 * (m00 * m11 + 1e-300)
+    det = np.where(ok, det, 1.0)
+    alpha = np.where(ok, (r0 * m11 - r1 * m01) / det, 1.0)  # collapsed edge: Hermite lengths
+    beta = np.where(ok, (r1 * m00 - r0 * m01) / det, 1.0)
     return np.stack([p0, p0 + alpha[:, None] * d0, p3 - beta[:, None] * d3, p3], axis=1)
 
 

@@ -31,8 +31,8 @@ from . import boundary as common
 from .bspline import BSplineSurface
 from .differential import cross, norm
 from .errors import InputError
-from .fitting import (bernstein, bisect, dot, fold_region, net_surface, offset_derivatives,
-                      offset_points, patch_nets)
+from .fitting import (bernstein, bisect, dot, end_tangent_cubics, fold_region, net_surface,
+                      offset_derivatives, offset_points, patch_nets)
 
 DEFAULT_ANGLE_DEG = 1.0          # the paper's angle tolerance
 DEFAULT_RELATIVE_TOLERANCE = 1e-3  # tolerance when none is given: this fraction of the size
@@ -183,30 +183,13 @@ def _adaptive_samples(frame, starts, steps, angle_deg):
 def fit_edges(frame, starts, steps, angle_deg):
     """Step 1, boundary curves (after Hoschek): cubic Bezier edges through the exact end points
     with end tangents along the exact ones, P1 = P0 + l0 T0, P2 = P3 - l1 T1 (T the d/dtau
-    derivatives / 3), l0, l1 by least squares on the adaptive samples (2 x 2 normal equations,
+    derivatives / 3), l0, l1 by least squares on the adaptive samples (fitting.end_tangent_cubics,
     all edges at once)."""
     count = len(starts)
     edge, tau, xyz, deriv = _adaptive_samples(frame, starts, steps, angle_deg)
     first, last = np.nonzero(tau == 0.0)[0][:count], np.nonzero(tau == 1.0)[0][:count]
-    p0, p3 = xyz[first], xyz[last]
-    t0, t1 = deriv[first] / 3.0, deriv[last] / 3.0
-    b = bernstein(tau)[0]
-    resid = xyz - (b[:, :1] + b[:, 1:2]) * p0[edge] - (b[:, 2:3] + b[:, 3:]) * p3[edge]
-    w0, w1 = b[:, 1:2] * t0[edge], -b[:, 2:3] * t1[edge]
-
-    def total(values):
-        return np.bincount(edge, weights=values, minlength=count)
-    m00, m01, m11 = total(dot(w0, w0)), total(dot(w0, w1)), total(dot(w1, w1))
-    r0, r1 = total(dot(w0, resid)), total(dot(w1, resid))
-    # a tiny pull towards the Hermite lengths (l = 1) keeps collapsed tangents solvable
-    ridge = 1e-12 * (m00 + m11) + 1e-300
-    m00, m11, r0, r1 = m00 + ridge, m11 + ridge, r0 + ridge, r1 + ridge
-    det = m00 * m11 - m01 * m01
-    ok = det > 1e-24 * (m00 * m11 + 1e-300)
-    det = np.where(ok, det, 1.0)
-    l0 = np.where(ok, (r0 * m11 - r1 * m01) / det, 1.0)  # collapsed edge: Hermite lengths
-    l1 = np.where(ok, (r1 * m00 - r0 * m01) / det, 1.0)
-    points = np.stack([p0, p0 + l0[:, None] * t0, p3 - l1[:, None] * t1, p3], axis=1)
+    points = end_tangent_cubics(tau, xyz, xyz[first], xyz[last], deriv[first] / 3.0,
+                                deriv[last] / 3.0, edge)
     return EdgeFit(points, edge, tau, xyz)
 
 
