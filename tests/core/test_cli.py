@@ -196,6 +196,3 @@ def test_convert_refuses_files_it_cannot_use(blends, tmp_path):
                    "truncated.blend", "cannot open")
     assert_refused(run("convert", nurbs, "-o", tmp_path / "missing" / "o.json", home=tmp_path),
                    "cannot write")
-
-
-@needs_bpy
