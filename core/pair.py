@@ -613,16 +613,14 @@ def subdivision(fit, net, st, kind, dist, tolerance):
     fail = dist > tolerance
     if not np.any(fail):
         return split_s, split_t
-    pi, pj = _patch_of(fit.s_breaks, st[:, 0]), _patch_of(fit.t_breaks, st[:, 1])
+    patch, sig, tau = local_parameters(fit, st)
+    pi, pj = np.divmod(patch, mt)
     split_t[pj[fail & (kind == 0)]] = True
     split_s[pi[fail & (kind == 1)]] = True
     edge_fail = np.zeros(ms * mt, bool)
-    edge_fail[(pi * mt + pj)[fail & (kind < 2)]] = True
-    body = fail & (kind >= 2) & ~edge_fail[pi * mt + pj]
+    edge_fail[patch[fail & (kind < 2)]] = True
+    body = fail & (kind >= 2) & ~edge_fail[patch]
     if np.any(body):
-        patch = pi * mt + pj
-        sig = (st[:, 0] - fit.s_breaks[pi]) / np.diff(fit.s_breaks)[pi]
-        tau = (st[:, 1] - fit.t_breaks[pj]) / np.diff(fit.t_breaks)[pj]
         excess = np.where(body, dist - tolerance, 0.0)
 
         def half_difference(low):
