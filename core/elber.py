@@ -612,13 +612,18 @@ def _surface_figures(meta, problem, result, last, nodes, counts, samples):
 
 def _flag_distance(meta, tolerance):
     """The tolerance is on the radial error (the paper's); say so where the same-parameter
-    distance from S + d N may exceed it (tangential drift along the offset)."""
-    worst = max(meta.get("certified_distance", 0.0), meta.get("max_error", 0.0))
-    if worst > tolerance:
+    distance from S + d N exceeds it (tangential drift along the offset): the sampled figure,
+    and the certified one only when it is what exceeds."""
+    sampled, certified = meta.get("max_error", 0.0), meta.get("certified_distance", 0.0)
+    if sampled > tolerance:
         meta["flags"].append(
-            f"distance from the exact offset point S + d N up to {worst:.3g} > tolerance "
-            f"{tolerance:.3g}: the tolerance bounds the radial error only (A may slide along "
-            "the offset)")
+            f"distance from the exact offset point S + d N up to {sampled:.3g} (sampled) > "
+            f"tolerance {tolerance:.3g}: the tolerance bounds the radial error only (A may "
+            "slide along the offset)")
+    elif certified > tolerance:
+        meta["flags"].append(
+            f"distance from the exact offset point: sampled {sampled:.3g} within the tolerance, "
+            f"certified only to {certified:.3g} (the tolerance bounds the radial error)")
 
 
 def _offset_one(problem, tolerance, fits, distance_meta):

@@ -70,9 +70,10 @@ def check_certificate(base, result, distance_of, tolerance):
         "certified_distance_elsewhere"))
     if "certified_distance" in result.meta:
         assert distance <= certified * (1 + 1e-9) + 1e-13
+    # within the tolerance: the only flags allowed are folds and the documented distance note
+    assert all("fold" in f or "flips" in f or f.startswith("distance from the exact offset")
+               for f in result.meta["flags"]), result.meta["flags"]
     return certified
-    assert result.meta["flags"] == [] or all("fold" in f or "flips" in f
-                                             for f in result.meta["flags"])
 
 
 # ---------------------------------------------------------------- random curves and surfaces
