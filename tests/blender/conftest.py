@@ -86,3 +86,10 @@ def scene(addon):
     bpy.data.orphans_purge(do_local_ids=True, do_linked_ids=True, do_recursive=True)
     current.property_unset("offset_inspector")
     return current
+
+
+@pytest.fixture
+def bpy(scene):
+    """The bpy module, on an empty scene with the extension enabled."""
+    import bpy
+    return bpy

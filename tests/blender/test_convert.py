@@ -22,12 +22,6 @@ TOLERANCE = 1e-5
 
 
 @pytest.fixture
-def bpy(scene):
-    import bpy
-    return bpy
-
-
-@pytest.fixture
 def nurbs_read(scene):
     from offset_inspector.bridge import nurbs_read
     return nurbs_read

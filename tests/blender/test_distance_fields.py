@@ -5,12 +5,6 @@ import numpy as np
 import pytest
 
 
-@pytest.fixture
-def bpy(scene):
-    import bpy
-    return bpy
-
-
 def converted(bpy, primitive, radii=None):
     """A NURBS primitive, its points' radii set (Blender stores them as float32), converted."""
     from offset_inspector.bridge import nurbs_read

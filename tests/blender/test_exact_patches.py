@@ -5,12 +5,6 @@ import numpy as np
 import pytest
 
 
-@pytest.fixture
-def bpy(scene):
-    import bpy
-    return bpy
-
-
 def scene_state(bpy):
     return sorted(bpy.data.objects.keys()), len(bpy.data.meshes), len(bpy.data.curves)
 

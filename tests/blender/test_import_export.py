@@ -16,12 +16,6 @@ from ..support import world_vertices
 TOLERANCE = 1e-5
 
 
-@pytest.fixture
-def bpy(scene):
-    import bpy
-    return bpy
-
-
 def select_only(bpy, objects):
     for obj in bpy.context.view_layer.objects:
         obj.select_set(obj in objects)

@@ -1,15 +1,8 @@
 """The offset operator with a baseline method (INDEPENDENT) on the two surfaces of the bottle,
 imported from JSON: two new mesh objects, the gap along the common boundary reported."""
 import numpy as np
-import pytest
 
 from ..support import mesh_coordinates, offset_bottle
-
-
-@pytest.fixture
-def bpy(scene):
-    import bpy
-    return bpy
 
 
 def test_independent_offsets_of_the_bottle_report_their_gap(bpy, tmp_path):

@@ -4,12 +4,6 @@ import numpy as np
 import pytest
 
 
-@pytest.fixture
-def bpy(scene):
-    import bpy
-    return bpy
-
-
 def mesh_vertices(obj):
     co = np.zeros(len(obj.data.vertices) * 3)
     obj.data.vertices.foreach_get("co", co)

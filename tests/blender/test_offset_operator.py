@@ -3,12 +3,6 @@ with a message, and leaves the scene as it was."""
 import pytest
 
 
-@pytest.fixture
-def bpy(scene):
-    import bpy
-    return bpy
-
-
 def scene_state(bpy):
     return sorted(bpy.data.objects.keys()), len(bpy.data.meshes), len(bpy.data.curves)
 

@@ -1,15 +1,8 @@
 """The offset operator with method PAIR (Satoh et al.) on the two surfaces of the bottle,
 imported from JSON: two new mesh objects on the offset, no gap and no crease reported."""
 import numpy as np
-import pytest
 
 from ..support import mesh_coordinates, offset_bottle
-
-
-@pytest.fixture
-def bpy(scene):
-    import bpy
-    return bpy
 
 
 def test_pair_offsets_of_the_bottle_report_no_gap_and_no_crease(bpy, tmp_path):

@@ -8,12 +8,6 @@ RADIUS = 2.0
 
 
 @pytest.fixture
-def bpy(scene):
-    import bpy
-    return bpy
-
-
-@pytest.fixture
 def sphere(bpy):
     """Blender's NURBS sphere primitive (an exact rational sphere), converted."""
     bpy.ops.surface.primitive_nurbs_surface_sphere_add(radius=RADIUS, location=(1.0, -2.0, 0.5))

@@ -10,12 +10,6 @@ import pytest
 import trimesh
 
 
-@pytest.fixture
-def bpy(scene):
-    import bpy
-    return bpy
-
-
 def converted(bpy, add):
     """A NURBS primitive added by `add` and converted: (object, stored data text)."""
     add()
