@@ -9,9 +9,6 @@ EXTENSION_MODULE = "bl_ext.user_default.offset_inspector"
 
 OPERATORS = ("convert", "import_json", "export_json", "offset", "exact_patches", "paint",
              "shell_preview")
-# operator name -> label its "not available yet" report starts with
-UNFINISHED = {
-              }
 
 
 def test_manifest_validates(build):
@@ -47,7 +44,7 @@ def test_every_operator_is_registered_from_the_extension(addon):
         assert getattr(bpy.ops.offset_inspector, name).idname() == cls.__name__
     assert sorted(cls.bl_idname for cls in addon.operators.classes) == sorted(
         f"offset_inspector.{name}" for name in OPERATORS)
-    for name in UNFINISHED:  # they will change data: undoable from the start
+    for name in OPERATORS:  # every one changes data (or writes a file): undoable, redo panel
         assert getattr(bpy.types, f"OFFSET_INSPECTOR_OT_{name}").bl_options == {"REGISTER", "UNDO"}
 
 
@@ -62,53 +59,6 @@ def test_operator_enums_offer_the_designed_choices(addon):
     for prop in ("distance", "tolerance"):
         assert prop in bpy.ops.offset_inspector.offset.get_rna_type().properties
     assert "distance" in bpy.ops.offset_inspector.paint.get_rna_type().properties
-
-
-def scene_state(scene):
-    """Everything an operator could change here: data-blocks, selection, points, settings."""
-    import bpy
-    objects = {obj.name: (obj.type, obj.select_get(), tuple(map(tuple, obj.matrix_world)),
-                          sorted(obj.keys()), obj.data.name if obj.data else None)
-               for obj in bpy.data.objects}
-    points = [tuple(point.co) for curve in bpy.data.curves for spline in curve.splines
-              for point in spline.points]
-    counts = {kind: len(getattr(bpy.data, kind)) for kind in
-              ("objects", "meshes", "curves", "materials", "images", "collections", "node_groups")}
-    settings = scene.offset_inspector
-    return objects, points, counts, (settings.method, settings.distance, settings.tolerance)
-
-
-@pytest.mark.parametrize("name", sorted(UNFINISHED))
-def test_unfinished_operator_reports_and_changes_nothing(scene, name):
-    import bpy
-    bpy.ops.surface.primitive_nurbs_surface_torus_add(location=(1, 2, 3))
-    before = scene_state(scene)
-    # bpy.ops turns the operator's ERROR report into a RuntimeError carrying its message.
-    with pytest.raises(RuntimeError, match=f"{UNFINISHED[name]}: not available yet"):
-        getattr(bpy.ops.offset_inspector, name)()
-    assert scene_state(scene) == before
-
-
-@pytest.mark.parametrize("name", sorted(UNFINISHED))
-def test_unfinished_operator_returns_cancelled(addon, name):
-    """bpy.ops hides the return value behind the RuntimeError: a probe subclass records it."""
-    import bpy
-    results = []
-
-    class Probe(getattr(bpy.types, f"OFFSET_INSPECTOR_OT_{name}")):
-        bl_idname = f"offset_inspector_probe.{name}"
-
-        def execute(self, context):
-            results.append(super().execute(context))
-            return results[-1]
-
-    bpy.utils.register_class(Probe)
-    try:
-        with pytest.raises(RuntimeError, match="not available yet"):
-            getattr(bpy.ops.offset_inspector_probe, name)()
-    finally:
-        bpy.utils.unregister_class(Probe)
-    assert results == [{"CANCELLED"}]
 
 
 def test_panel_is_in_the_offset_sidebar_tab(addon):
