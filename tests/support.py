@@ -77,3 +77,16 @@ def offset_bottle(bpy, path, method, distance, tolerance):
     offsets = [e for o in results for e in nurbs_read.load(o)]
     assert sorted(e.name for e in offsets) == ["Body.offset", "Shoulder.offset"]
     return sources, stored, results, offsets
+
+
+def png_pixels(path):
+    """(height, width, 4) floats of a PNG, top row first (Blender's image loader; needs bpy)."""
+    import bpy
+    image = bpy.data.images.load(str(path))
+    try:
+        width, height = image.size
+        pixels = np.empty(width * height * 4, dtype=np.float32)
+        image.pixels.foreach_get(pixels)
+    finally:
+        bpy.data.images.remove(image)
+    return pixels.reshape(height, width, 4)[::-1]

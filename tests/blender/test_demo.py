@@ -7,6 +7,8 @@ import sys
 import numpy as np
 import pytest
 
+from ..support import png_pixels
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
@@ -29,15 +31,7 @@ def picture(demo_run):
     path = out / "demo.png"
     assert pathlib.Path(summary["png"]) == path.resolve()
     assert path.is_file() and path.stat().st_size > 10_000
-    import bpy
-    image = bpy.data.images.load(str(path))
-    try:
-        width, height = image.size
-        pixels = np.empty(width * height * 4, dtype=np.float32)
-        image.pixels.foreach_get(pixels)
-    finally:
-        bpy.data.images.remove(image)
-    return pixels.reshape(height, width, 4)[::-1]
+    return png_pixels(path)
 
 
 def test_summary_names_the_meshes_and_the_g1_join(demo_run):
@@ -93,18 +87,6 @@ def report(demo_run):
     return json.loads(path.read_text())
 
 
-def load_png(path):
-    import bpy
-    image = bpy.data.images.load(str(path))
-    try:
-        width, height = image.size
-        pixels = np.empty(width * height * 4, dtype=np.float32)
-        image.pixels.foreach_get(pixels)
-    finally:
-        bpy.data.images.remove(image)
-    return pixels.reshape(height, width, 4)[::-1]
-
-
 def test_report_has_every_part_of_the_tour_with_its_picture_or_why_it_was_skipped(demo_run, report):
     out, summary = demo_run
     assert list(report["parts"]) == TOUR == list(summary["parts"])
@@ -122,7 +104,7 @@ def test_tour_pictures_carry_a_legend_below_the_objects(report):
     for name, entry in report["parts"].items():
         if "png" not in entry:
             continue
-        picture = load_png(entry["png"])
+        picture = png_pixels(entry["png"])
         assert picture.shape == (540, 960, 4), name
         band = picture[int(0.8 * 540):, :, :3]  # the legend's strip at the bottom
         text = band.max(axis=-1) < 0.5          # dark legend text on the light background

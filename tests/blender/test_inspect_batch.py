@@ -14,6 +14,8 @@ import pytest
 
 from ..conftest import ROOT
 
+from ..support import png_pixels
+
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
                   "--no-first-run", "--disable-background-networking",
                   "--disable-component-update", "--disable-sync"]
@@ -81,19 +83,6 @@ def test_diagnose_writes_meshes_and_the_report(inputs, tmp_path):
         assert vertex["oi_gap"].max() == pytest.approx(figures["gap"])
         for name in names - {"x", "y", "z", "nx", "ny", "nz"}:
             assert np.all(np.isfinite(vertex[name].astype(float))), name
-
-
-def png_pixels(path):
-    """(height, width, 4) floats of a PNG, top row first (Blender's image loader)."""
-    import bpy
-    image = bpy.data.images.load(str(path))
-    try:
-        width, height = image.size
-        pixels = np.zeros(width * height * 4, dtype=np.float32)
-        image.pixels.foreach_get(pixels)
-    finally:
-        bpy.data.images.remove(image)
-    return pixels.reshape(height, width, 4)[::-1]
 
 
 def chromium_dom(page, tmp_path):
