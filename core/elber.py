@@ -389,17 +389,18 @@ def refined_knots(problem, knots, certificate, tolerance):
     """Alg. 2.1, simultaneous refinement: every piece whose bound exceeds the tolerance is cut
     into 2 or 3 (the radial error falls like h^2, so thirds when the bound is over 4 times the
     tolerance: about an order of magnitude per iteration, the paper's Fig. 1); a surface piece
-    is cut in u (v) unless it is less than half as long in u (v) as in v (u), so each direction
-    is refined where its error lives."""
+    is cut in u (v) unless its normal turns less than half as much across it in u (v) as in v
+    (u): the offset S + d N is far from polynomial where N turns, so each direction is refined
+    where its error lives (by chord length where the normal does not turn at all)."""
     over = certificate.radial / tolerance
     bad = over > 1
     parts = np.where(over > 4, 3, 2)
     mids = [0.5 * (b[:-1] + b[1:]) for b in certificate.breaks]
     if problem.dims == 1:
         return (_cut(knots[0], certificate.breaks[0], np.where(bad, parts, 1)),)
-    lengths = _piece_lengths(problem, certificate.breaks, mids)
-    cut_u = bad & (lengths[0] >= 0.5 * lengths[1])
-    cut_v = bad & (lengths[1] >= 0.5 * lengths[0])
+    along = _piece_turning(problem, certificate.breaks, mids)
+    cut_u = bad & (along[0] >= 0.5 * along[1])
+    cut_v = bad & (along[1] >= 0.5 * along[0])
     return (_cut(knots[0], certificate.breaks[0], np.where(cut_u, parts, 1).max(axis=1)),
             _cut(knots[1], certificate.breaks[1], np.where(cut_v, parts, 1).max(axis=0)))
 
@@ -414,12 +415,19 @@ def _cut(knots, breaks, parts):
     return np.sort(np.r_[knots, new])
 
 
-def _piece_lengths(problem, breaks, mids):
-    """Chord lengths of every surface piece across its middle, in u and in v."""
-    across_u = problem.base.evaluate(breaks[0], mids[1], grid=True)
-    across_v = problem.base.evaluate(mids[0], breaks[1], grid=True)
-    return (np.linalg.norm(np.diff(across_u, axis=0), axis=-1),
+def _piece_turning(problem, breaks, mids):
+    """How much every surface piece bends across its middle, in u and in v: the turn of the
+    unit normal, or the chord length where the normal does not turn (a flat piece)."""
+    across_u, _, _ = problem.base.normals(breaks[0], mids[1], grid=True)
+    across_v, _, _ = problem.base.normals(mids[0], breaks[1], grid=True)
+    turn = (np.linalg.norm(np.diff(across_u, axis=0), axis=-1),
             np.linalg.norm(np.diff(across_v, axis=1), axis=-1))
+    if max(float(turn[0].max(initial=0.0)), float(turn[1].max(initial=0.0))) > 1e-9:
+        return turn
+    chords_u = problem.base.evaluate(breaks[0], mids[1], grid=True)
+    chords_v = problem.base.evaluate(mids[0], breaks[1], grid=True)
+    return (np.linalg.norm(np.diff(chords_u, axis=0), axis=-1),
+            np.linalg.norm(np.diff(chords_v, axis=1), axis=-1))
 
 
 class Step:

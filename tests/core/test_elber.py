@@ -463,3 +463,27 @@ def test_trimmed_offset_of_a_curvature_peak_keeps_exactly_the_valid_part():
     assert 0.5 * len(t) < len(valid) < 0.95 * len(t)  # the loop's points are not valid
     gaps = np.min([distance_to_curve(valid, piece) for piece in pieces], axis=0)
     assert gaps.max() <= tolerance
+
+
+def test_refinement_goes_where_the_error_lives():
+    """A sheet bent only along u (a cylinder-like bicubic, straight in v): Alg. 2.1 inserts
+    knots in u only, and v keeps its knots."""
+    u = np.linspace(0, np.pi / 2, 6)
+    x, z = 10 * np.cos(u), 10 * np.sin(u)
+    points = np.stack([np.repeat(x[:, None], 4, 1), np.tile(np.linspace(0, 5, 4), (6, 1)),
+                       np.repeat(z[:, None], 4, 1)], axis=-1)
+    knots_u = np.r_[np.zeros(4), 1 / 3, 2 / 3, np.ones(4)]
+    knots_v = np.r_[np.zeros(4), np.ones(4)]
+    sheet = BSplineSurface((3, 3), (knots_u, knots_v), points, name="bent")
+    (result,) = elber.offset_entities([sheet], 2.0, 1e-5, fit="polygon")
+    assert result.meta["iterations"] > 0 and result.meta["certified_bound"] <= 1e-5
+    assert len(result.knots[0]) > len(knots_u)
+    assert np.array_equal(result.knots[1], knots_v)
+
+
+def test_the_size_cap_stops_refinement_and_says_so(monkeypatch):
+    monkeypatch.setattr(elber, "MAX_PIECES", 16)
+    (result,) = elber.offset_entities([bicubic_sheet()], 0.5, 1e-9, fit="polygon")
+    assert result.meta["certified_bound"] > 1e-9
+    assert any(flag.startswith("tolerance not reached") and "size cap" in flag
+               for flag in result.meta["flags"]), result.meta["flags"]
