@@ -1,4 +1,8 @@
 """Random splines for the property tests (one generator, shared by the test modules)."""
+import pathlib
+import subprocess
+import sys
+
 import numpy as np
 
 from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
@@ -90,3 +94,21 @@ def png_pixels(path):
     finally:
         bpy.data.images.remove(image)
     return pixels.reshape(height, width, 4)[::-1]
+
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+
+
+def run_command(*args, cwd=None, env=None, timeout=240):
+    """`python <repo> ARGS...` in a fresh process (the batch command as users run it)."""
+    return subprocess.run([sys.executable, str(REPO), *map(str, args)], capture_output=True,
+                          text=True, timeout=timeout, cwd=cwd, env=env)
+
+
+def assert_refused(result, *pieces):
+    """Exit 2 with exactly one stderr line "offset_inspector: ..." holding every piece."""
+    lines = result.stderr.splitlines()
+    assert result.returncode == 2, result.stderr
+    assert len(lines) == 1 and lines[0].startswith("offset_inspector: "), result.stderr
+    assert "Traceback" not in result.stderr + result.stdout
+    assert all(p in lines[0] for p in pieces), lines[0]

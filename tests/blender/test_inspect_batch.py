@@ -7,14 +7,11 @@ legend in the picture and index.html, which headless Chromium loads with every p
 import json
 import shutil
 import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from ..conftest import ROOT
-
-from ..support import png_pixels
+from ..support import assert_refused, png_pixels, run_command
 
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
                   "--no-first-run", "--disable-background-networking",
@@ -22,16 +19,7 @@ CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic
 
 
 def run(*args, cwd=None):
-    return subprocess.run([sys.executable, str(ROOT), *map(str, args)], capture_output=True,
-                          text=True, timeout=240, cwd=cwd)
-
-
-def assert_refused(result, *pieces):
-    lines = result.stderr.splitlines()
-    assert result.returncode == 2, result.stderr
-    assert len(lines) == 1 and lines[0].startswith("offset_inspector: "), result.stderr
-    assert "Traceback" not in result.stderr + result.stdout
-    assert all(p in lines[0] for p in pieces), lines[0]
+    return run_command(*args, cwd=cwd)
 
 
 @pytest.fixture(scope="module")

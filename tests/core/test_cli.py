@@ -14,6 +14,7 @@ import pytest
 from offset_inspector.core import exchange
 
 from ..conftest import ROOT
+from ..support import assert_refused, run_command
 
 HAS_BPY = subprocess.run([sys.executable, "-c", "import importlib.util as u; "
                           "exit(u.find_spec('bpy') is None)"]).returncode == 0
@@ -22,16 +23,7 @@ needs_bpy = pytest.mark.skipif(not HAS_BPY, reason="the bpy module is not instal
 
 def run(*args, cwd=None, home=None):
     env = dict(os.environ, HOME=str(home)) if home else None
-    return subprocess.run([sys.executable, str(ROOT), *map(str, args)], capture_output=True,
-                          text=True, timeout=120, cwd=cwd, env=env)
-
-
-def assert_refused(result, *pieces):
-    lines = result.stderr.splitlines()
-    assert result.returncode == 2, result.stderr
-    assert len(lines) == 1 and lines[0].startswith("offset_inspector: "), result.stderr
-    assert "Traceback" not in result.stderr + result.stdout
-    assert all(p in lines[0] for p in pieces), lines[0]
+    return run_command(*args, cwd=cwd, env=env, timeout=120)
 
 
 def test_cli_imports_without_bpy():
