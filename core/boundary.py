@@ -208,37 +208,54 @@ def find_common_boundary(a, b, tolerance=None):
     """The common boundary of surfaces a and b: the edge pair that coincides within `tolerance`
     (a length; default 1e-6 of the model size), checked both ways on dense samples with Newton
     nearest points. InputError when no edge pair coincides, naming the closest one."""
-    size = model_size(a, b)
-    tol = DEFAULT_RELATIVE_TOLERANCE * size if tolerance is None else float(tolerance)
-    if not (np.isfinite(tol) and tol > 0):
-        raise InputError(f"common boundary tolerance must be a positive length, got {tolerance!r}")
+    found = common_boundary_or_none(a, b, tolerance)
+    if found is not None:
+        return found
+    tol = _tolerance(a, b, tolerance)
     curves_a, curves_b = _curve_edges(a, tol), _curve_edges(b, tol)
     pairs = [(ea, eb) for ea in curves_a for eb in curves_b]
     if not pairs:
         raise InputError(f"surfaces {a.name} and {b.name} do not touch: every edge of one "
                          f"of them is collapsed to a point")
+    distance, edge_a, edge_b = min(
+        (max(_match(curves_a[ea], curves_b[eb], REPORT_SAMPLES)[2:]), ea, eb)
+        for ea, eb in pairs)
+    if distance <= tol:
+        raise InputError(_not_together(a, edge_a, b, edge_b, "their end points differ"))
+    raise InputError(
+        f"surfaces {a.name} and {b.name} do not touch: the closest edges are {a.name} "
+        f"{edge_label(edge_a)} and {b.name} {edge_label(edge_b)} at distance {distance:.6g} "
+        f"(tolerance {tol:.3g})")
+
+
+def common_boundary_or_none(a, b, tolerance=None):
+    """find_common_boundary without the explanation: None, cheaply, when a and b do not join
+    (only edge pairs whose end points coincide are matched densely): for searches over many
+    surfaces. InputError for edges that coincide but run apart."""
+    tol = _tolerance(a, b, tolerance)
+    curves_a, curves_b = _curve_edges(a, tol), _curve_edges(b, tol)
     best = None
-    for edge_a, edge_b in pairs:
-        if not _ends_match(curves_a[edge_a], curves_b[edge_b], tol):
-            continue
-        t_a, t_b, d_ab, d_ba = _match(curves_a[edge_a], curves_b[edge_b])
-        distance = max(d_ab, d_ba)
-        if distance <= tol and (best is None or distance < best[0]):
-            best = (distance, edge_a, edge_b, t_a, t_b)
+    for edge_a in curves_a:
+        for edge_b in curves_b:
+            if not _ends_match(curves_a[edge_a], curves_b[edge_b], tol):
+                continue
+            t_a, t_b, d_ab, d_ba = _match(curves_a[edge_a], curves_b[edge_b])
+            distance = max(d_ab, d_ba)
+            if distance <= tol and (best is None or distance < best[0]):
+                best = (distance, edge_a, edge_b, t_a, t_b)
     if best is None:
-        distance, edge_a, edge_b = min(
-            (max(_match(curves_a[ea], curves_b[eb], REPORT_SAMPLES)[2:]), ea, eb)
-            for ea, eb in pairs)
-        if distance <= tol:
-            raise InputError(_not_together(a, edge_a, b, edge_b, "their end points differ"))
-        raise InputError(
-            f"surfaces {a.name} and {b.name} do not touch: the closest edges are {a.name} "
-            f"{edge_label(edge_a)} and {b.name} {edge_label(edge_b)} at distance {distance:.6g} "
-            f"(tolerance {tol:.3g})")
+        return None
     distance, edge_a, edge_b, t_a, t_b = best
     reversed_, t_b = _orient(a, edge_a, b, edge_b, t_a, t_b)
     return CommonBoundary(edge_a, edge_b, reversed_, t_a, t_b, distance,
                           edge_domain(a, edge_a), edge_domain(b, edge_b), tol)
+
+
+def _tolerance(a, b, tolerance):
+    tol = DEFAULT_RELATIVE_TOLERANCE * model_size(a, b) if tolerance is None else float(tolerance)
+    if not (np.isfinite(tol) and tol > 0):
+        raise InputError(f"common boundary tolerance must be a positive length, got {tolerance!r}")
+    return tol
 
 
 # ---------------------------------------------------------------- G1 and the join figures

@@ -290,7 +290,7 @@ def join_measures(surfaces, params, bases=None):
     references (an offset result keeps its base's edges, so a gap between two offsets is still
     found where their bases join); every point on such an edge is matched with the nearest
     point of the other surface's edge (core.boundary.nearest_on_edge): gap = the distance,
-    crease = the angle between the unit normals (orientation-free, arccos |N1 . N2|, degrees).
+    crease = the angle between the unit normals (orientation-free, atan2(|N1 x N2|, |N1 . N2|), degrees).
     Returns per surface (gap (m_i,), crease (m_i,), joined (m_i,) mask); zero off the joins.
     Triangular patches take no part."""
     from . import boundary
@@ -300,9 +300,11 @@ def join_measures(surfaces, params, bases=None):
     for i in splines:
         for j in (j for j in splines if j > i):
             try:
-                common = boundary.find_common_boundary(reference_of(surfaces[i], bases),
-                                                       reference_of(surfaces[j], bases))
+                common = boundary.common_boundary_or_none(reference_of(surfaces[i], bases),
+                                                          reference_of(surfaces[j], bases))
             except InputError:
+                common = None  # edges that coincide but run apart: no join to measure
+            if common is None:
                 continue  # these two do not join
             for (a, b), (edge_a, edge_b) in (((i, j), (common.edge_a, common.edge_b)),
                                              ((j, i), (common.edge_b, common.edge_a))):
@@ -319,10 +321,12 @@ def _measure_edge(surface, uv, edge, other, other_edge, out):
     here = evaluate(surface, uv[where, 0], uv[where, 1])
     t, distance = boundary.nearest_on_edge(other, other_edge, here.points)
     there = evaluate(other, *boundary.edge_parameters(other, other_edge, t))
+    # atan2(|N1 x N2|, |N1 . N2|): accurate for tiny angles, where arccos loses digits
+    sine = differential.norm(differential.cross(there.normals, here.normals))
     cosine = np.abs(_dot(there.normals, here.normals))
     gap, crease, joined = out
     gap[where] = distance
-    crease[where] = np.degrees(np.arccos(np.clip(cosine, 0.0, 1.0)))
+    crease[where] = np.degrees(np.arctan2(sine, cosine))
     joined[where] = True
 
 

@@ -180,7 +180,7 @@ def test_results_of_the_bottle_join_where_their_bases_do(lift):
     uv, owner = inspection.mesh.uv, inspection.owner
     rim = ((owner == 0) & (uv[:, 0] == 1.0)) | ((owner == 1) & (uv[:, 0] == 0.0))
     assert np.allclose(values["oi_gap"][rim], lift, rtol=1e-9, atol=1e-9)
-    assert np.allclose(values["oi_crease_deg"][rim], 0, atol=1e-5)
+    assert np.allclose(values["oi_crease_deg"][rim], 0, atol=1e-9)
     assert np.all(values["oi_gap"][~rim] == 0)
 
 
@@ -189,7 +189,7 @@ def test_the_g1_bottle_has_no_gap_and_no_crease():
     values = diagnostics.inspect("GAP", inspection)
     on_join = np.isclose(inspection.mesh.vertices[:, 2], 50.0, atol=1e-9)
     assert on_join.sum() >= 2 * 33
-    assert np.max(values["oi_gap"]) <= 1e-9 and np.max(values["oi_crease_deg"]) <= 1e-5
+    assert np.max(values["oi_gap"]) <= 1e-9 and np.max(values["oi_crease_deg"]) <= 1e-9
 
 
 def test_draft_angle_on_a_cylinder_against_a_tilted_pull():
