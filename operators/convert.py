@@ -32,5 +32,9 @@ class OFFSET_INSPECTOR_OT_convert(ObjectModeOnly, bpy.types.Operator):
         for obj, entities in converted:
             nurbs_read.store(obj, entities)
         count = sum(len(entities) for _, entities in converted)
+        skipped = sorted(o.name for o in context.selected_objects if o not in objects)
+        if skipped:  # said, not silently dropped
+            self.report({'WARNING'}, f"Skipped {len(skipped)} object(s) that are not NURBS "
+                                     f"surfaces or curves: {', '.join(skipped)}")
         self.report({'INFO'}, f"Converted {count} spline(s) of {len(converted)} object(s)")
         return {'FINISHED'}

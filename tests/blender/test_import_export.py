@@ -210,3 +210,17 @@ def test_export_refuses_a_selection_without_data(bpy, tmp_path):
     with pytest.raises(RuntimeError, match="Select objects converted with Convert NURBS"):
         bpy.ops.offset_inspector.export_json(filepath=str(path))
     assert not path.exists()
+
+
+def test_convert_of_a_mixed_selection_says_what_it_skipped(bpy, capfd):
+    from offset_inspector.bridge import nurbs_read
+    bpy.ops.mesh.primitive_cube_add()
+    cube = bpy.context.object
+    bpy.ops.surface.primitive_nurbs_surface_torus_add()
+    torus = bpy.context.object
+    select_only(bpy, [cube, torus])
+    assert bpy.ops.offset_inspector.convert() == {'FINISHED'}
+    assert nurbs_read.PROPERTY in torus and nurbs_read.PROPERTY not in cube
+    out = capfd.readouterr()
+    assert f"Skipped 1 object(s) that are not NURBS surfaces or curves: {cube.name}" in (
+        out.out + out.err)
