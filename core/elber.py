@@ -54,6 +54,7 @@ FITS = ("polygon", "interpolate")
 DEFAULT_RELATIVE_TOLERANCE = 1e-3  # tolerance None: this fraction of the bounding-box diagonal
 MAX_ITERATIONS = 14  # Alg. 2.1 iteration cap
 MAX_PIECES = 40000  # no refinement beyond this many spans (curves) / patches (surfaces)
+STALL_RATIO = 0.9  # Alg. 2.1 stops when two iterations in a row keep more of the bound
 SAMPLES_PER_SPAN = 6  # dense sampling for the reported (uncertified) figures ...
 SAMPLES_PER_DIRECTION = 600  # ... fewer per span on finely refined surfaces
 PLANAR_TOLERANCE = 1e-9  # relative distance of the control points from their plane
@@ -443,6 +444,13 @@ class Step:
         return int(np.prod(self.approx.coeffs.shape[:-1]))
 
 
+def _stalled(steps):
+    """Refinement that no longer pays: the last two iterations each kept more than STALL_RATIO
+    of the bound (a fold or a kink in the exact offset, which no refinement smooths)."""
+    bounds = [step.certificate.bound for step in steps[-3:]]
+    return len(bounds) == 3 and all(b > STALL_RATIO * a for a, b in zip(bounds, bounds[1:]))
+
+
 def refine(problem, tolerance, fit, max_iterations=MAX_ITERATIONS):
     """Alg. 2.1: offset, certify, refine the spans over the tolerance, repeat. Returns the list
     of Steps (the last one is the result)."""
@@ -455,6 +463,11 @@ def refine(problem, tolerance, fit, max_iterations=MAX_ITERATIONS):
             break
         if iteration == max_iterations:
             steps[-1].stop = f"the iteration cap ({max_iterations})"
+            break
+        if _stalled(steps):
+            steps[-1].stop = ("no progress: two refinements cut the bound by less than "
+                              f"{1 - STALL_RATIO:.0%} (the offset folds or is not smooth "
+                              "there)")
             break
         new = refined_knots(problem, knots, steps[-1].certificate, tolerance)
         if np.prod([len(np.unique(k)) - 1 for k in new]) > MAX_PIECES:

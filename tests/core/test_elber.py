@@ -487,3 +487,14 @@ def test_the_size_cap_stops_refinement_and_says_so(monkeypatch):
     assert result.meta["certified_bound"] > 1e-9
     assert any(flag.startswith("tolerance not reached") and "size cap" in flag
                for flag in result.meta["flags"]), result.meta["flags"]
+
+
+def test_refinement_that_makes_no_progress_stops_and_says_so():
+    """Teapot body patch 8 offset by 0.1 folds near its bottom rim (d kappa >= 1): no knot
+    insertion smooths a fold, so Alg. 2.1 stops after two refinements that barely help."""
+    patch = bpt.read(TEAPOT)[8]
+    (result,) = elber.offset_entities([patch], 0.1, None)
+    bounds = np.array(result.meta["history"])[:, 2]
+    assert len(bounds) <= 6 and bounds[-1] > 0.9 * bounds[-2]
+    assert any("no progress" in flag for flag in result.meta["flags"])
+    assert any("folds" in flag for flag in result.meta["flags"])
