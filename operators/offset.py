@@ -37,6 +37,18 @@ DISTANCE_SOURCE_ITEMS = (
 )
 
 
+def distance_source_property():
+    """The variable-distance choice, shared by the operator and the panel's settings."""
+    return EnumProperty(name="Distance Source", items=DISTANCE_SOURCE_ITEMS, default='CONSTANT',
+                        description="Constant distance, or one varying over the surface")
+
+
+def distance_end_property():
+    return FloatProperty(name="Distance End", default=2.0, unit='LENGTH',
+                         description="Distance at the far end of a ramp (Distance is the near "
+                                     "end)")
+
+
 def selected_sources(context):
     """[(object, entities)] of the selected objects that carry exact data, by name."""
     sources = []
@@ -58,12 +70,8 @@ class OFFSET_INSPECTOR_OT_offset(ObjectModeOnly, bpy.types.Operator):
                             description="Signed offset distance along S_u x S_v (world units)")
     tolerance: FloatProperty(name="Tolerance", default=1e-3, min=1e-9, precision=6,
                              description="Largest allowed distance from the exact offset")
-    distance_source: EnumProperty(name="Distance Source", items=DISTANCE_SOURCE_ITEMS,
-                                  default='CONSTANT',
-                                  description="Constant distance, or one varying over the surface")
-    distance_end: FloatProperty(name="Distance End", default=2.0, unit='LENGTH',
-                                description="Distance at the far end of a ramp (Distance is "
-                                            "the near end)")
+    distance_source: distance_source_property()
+    distance_end: distance_end_property()
 
     def execute(self, context):
         try:

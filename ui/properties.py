@@ -9,7 +9,7 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
 
 from ..operators import shell_preview
-from ..operators.offset import DISTANCE_SOURCE_ITEMS, METHOD_ITEMS
+from ..operators.offset import METHOD_ITEMS, distance_end_property, distance_source_property
 from ..operators.paint import DIAGNOSTIC_ITEMS
 from .preferences import preferences
 
@@ -59,12 +59,8 @@ class OFFSET_INSPECTOR_PG_settings(bpy.types.PropertyGroup):
     tolerance: FloatProperty(name="Tolerance", min=1e-9, precision=6,
                              **follow_preference("tolerance", 1e-3),
                              description="Largest allowed distance from the exact offset")
-    distance_source: EnumProperty(name="Distance Source", items=DISTANCE_SOURCE_ITEMS,
-                                  default='CONSTANT',
-                                  description="Constant distance, or one varying over the surface")
-    distance_end: FloatProperty(name="Distance End", default=2.0, unit='LENGTH',
-                                description="Distance at the far end of a ramp (Distance is "
-                                            "the near end)")
+    distance_source: distance_source_property()
+    distance_end: distance_end_property()
     diagnostic: EnumProperty(name="Diagnostic", items=DIAGNOSTIC_ITEMS, default='CURVATURE',
                              description="What Paint Diagnostic paints onto the meshes")
     shell_thickness: FloatProperty(name="Shell Thickness", unit='LENGTH',
