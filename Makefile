@@ -9,7 +9,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test bench build clean
+.PHONY: venv browser demo test bench build clean
 
 venv: $(STAMP)
 
@@ -21,8 +21,17 @@ $(STAMP): requirements-dev.txt
 demo: $(STAMP)
 	$(PY) . demo --out demo_out
 
-test: $(STAMP)
-	command -v chromium || (apt-get update && apt-get install -y chromium)
+# The render test opens index.html in headless Chromium: Debian's package, installed once when
+# missing (as root, or through sudo); without either, say what to run and stop.
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+
+browser:
+	@command -v chromium >/dev/null || { \
+	  command -v apt-get >/dev/null && { [ -z "$(SUDO)" ] || command -v sudo >/dev/null; } || \
+	    { echo "make: the index.html test needs Chromium: install Debian's package chromium"; exit 1; }; \
+	  $(SUDO) apt-get update -qq && $(SUDO) apt-get install -y -qq --no-install-recommends chromium; }
+
+test: $(STAMP) browser
 	$(PY) -m pytest
 
 bench: $(STAMP)
