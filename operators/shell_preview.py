@@ -1,18 +1,37 @@
 """Preview the offset shell (a thickened skin) of the selected surfaces, live while dragging.
 
-For every selected object carrying exact surface data (Convert / Import / an offset result) the
-operator builds core.shell's watertight solid at the scene's `shell_thickness` and writes it
-as the mesh object "<source> shell" (replaced in place when it exists, and selected; a
-selected shell stands for its source). The source's data is never changed; it is hidden in
-the view layer, its surface being the shell's inner layer. Cusp regions (d * kappa >= 1: the offset folds there) are highlighted in red through
-the colour attribute `oi_color`; `oi_cusp` holds d * kappa per vertex, `oi_shell_layer` (face)
-0 surface, 1 offset, 2 wall.
+The whole selection becomes ONE shell: the surfaces of every selected object carrying exact
+surface data (Convert / Import / an offset result; stored in world space) go together into
+core.shell's watertight solid at the scene's `shell_thickness`, so boundaries shared between
+objects are welded (the Utah teapot imported as 32 patch objects gives one solid) and walls
+stand only on the edges left free. Objects without surface data in the selection are left out
+(the report counts them); a selection with none at all is refused and nothing changes.
+
+Naming and re-runs:
+- one source: the mesh object "<source> shell"; several: "<first source> +<N> shell", the
+  first in name order and N the number of other sources (e.g. "teapot.00 +31 shell");
+- the shell keeps its sources' names as a JSON list in the custom property `oi_shell_source`
+  (an older shell holding one plain name is read as that one source), its thickness, cusp
+  count and resolution in `oi_shell_thickness`, `oi_cusp_vertices`, `oi_shell_resolution`;
+- a selected shell stands for all its sources; a re-run on the same set of sources rebuilds
+  that shell in place (same object, name and materials), and shells whose sources all belong
+  to the new selection (e.g. per-patch shells of an earlier run) are removed, being part of the
+  new one; shells sharing only some sources stay;
+- the sources' data is never changed; they are hidden in the view layer, their surfaces being
+  the shell's inner layer; the new shell is selected.
+Cusp regions (d * kappa >= 1: the offset folds there) are highlighted in red through the colour
+attribute `oi_color`; `oi_cusp` holds d * kappa per vertex, `oi_shell_layer` (face) 0 surface,
+1 offset, 2 wall. The report gives the surfaces welded, the boundary edges walled, the cusp
+vertices and, where welded surfaces meet at a crease, its angle.
 
 Live update: the setting's update callback calls `update_shells(scene, thickness)`, which only
 moves the offset half of each shell's vertices (same topology: bridge.mesh_write's fast path)
 and repaints the cusps. The engine shells are cached per shell object; a shell missing from the
-cache (after reloading a file) is rebuilt once from its source's stored data.
+cache (after reloading a file) is rebuilt once from all its sources' stored data (left as it is
+when one of them is gone).
 """
+import json
+
 import bpy
 import numpy as np
 from bpy.props import IntProperty
@@ -22,9 +41,10 @@ from ..core import shell as core_shell
 from ..core.errors import InputError
 from .common import ObjectModeOnly, Progress
 
-SOURCE_KEY = "oi_shell_source"      # custom property of a shell object: its source's name
+SOURCE_KEY = "oi_shell_source"      # custom property of a shell object: its sources' names (JSON)
 THICKNESS_KEY = "oi_shell_thickness"
 CUSP_COUNT_KEY = "oi_cusp_vertices"  # surface vertices whose offset folds at that thickness
+RESOLUTION_KEY = "oi_shell_resolution"
 SUFFIX = " shell"
 # linear RGBA per vertex: the surface layer, its offset, and cusp regions
 SURFACE_COLOR = np.array([0.62, 0.60, 0.55, 1.0])
@@ -37,12 +57,34 @@ CREASE_WARNING_DEG = 0.5  # welded normals further apart than this (half the cre
 _cache = {}
 
 
-def shell_name(source_name):
-    return f"{source_name}{SUFFIX}"
+def shell_name(source_names):
+    """"<source> shell" for one source, "<first> +<N> shell" for N more (in name order)."""
+    names = sorted(source_names)
+    more = f" +{len(names) - 1}" if len(names) > 1 else ""
+    return f"{names[0]}{more}{SUFFIX}"
 
 
 def is_shell(obj):
     return SOURCE_KEY in obj.keys()
+
+
+def shell_sources(obj):
+    """The names of the shell object's sources: its JSON list, or the one plain name an older
+    shell holds."""
+    value = obj.get(SOURCE_KEY)
+    if not isinstance(value, str):
+        return []
+    try:
+        names = json.loads(value)
+    except ValueError:
+        return [value]
+    if isinstance(names, list) and all(isinstance(name, str) for name in names):
+        return names
+    return [value]
+
+
+def set_shell_sources(obj, source_names):
+    obj[SOURCE_KEY] = json.dumps(sorted(source_names))
 
 
 def source_surfaces(obj):
@@ -52,14 +94,17 @@ def source_surfaces(obj):
 
 
 def selected_sources(context):
-    """The selected objects by name, a selected shell standing for its source."""
+    """The selected objects by name, a selected shell standing for all its sources."""
     sources = {}
     for obj in context.selected_objects:
-        if is_shell(obj):
-            obj = context.scene.objects.get(obj[SOURCE_KEY])
-        if obj is not None:
-            sources[obj.name] = obj
+        found = ([context.scene.objects.get(name) for name in shell_sources(obj)]
+                 if is_shell(obj) else [obj])
+        sources.update((source.name, source) for source in found if source is not None)
     return [sources[name] for name in sorted(sources)]
+
+
+def scene_shells(scene):
+    return [obj for obj in scene.objects if obj.type == 'MESH' and is_shell(obj)]
 
 
 def point_attributes(shell, thickness):
@@ -97,20 +142,38 @@ def write_shell(name, shell, thickness, existing=None):
 def record(obj, shell, thickness):
     """Keep the shell's thickness and cusp count on its object (for the panel)."""
     obj[THICKNESS_KEY] = float(thickness)
-    obj[CUSP_COUNT_KEY] = int(np.count_nonzero(shell.cusp_mask(thickness)[:shell.count]))
+    obj[CUSP_COUNT_KEY] = cusp_count(shell, thickness)
+
+
+def cusp_count(shell, thickness):
+    return int(np.count_nonzero(shell.cusp_mask(thickness)[:shell.count]))
+
+
+def remove_shell(obj):
+    """Delete a shell object (and its mesh when nothing else uses it)."""
+    _cache.pop(obj.name, None)
+    mesh = obj.data
+    bpy.data.objects.remove(obj)
+    if mesh.users == 0:
+        bpy.data.meshes.remove(mesh)
 
 
 def cached_shell(obj, scene):
-    """The engine shell of the shell object `obj`: cached, or rebuilt from its source."""
+    """The engine shell of the shell object `obj`: cached, or rebuilt from all its sources
+    (None when one of them is gone or none holds surfaces)."""
     entry = _cache.get(obj.name)
     if entry is not None and 2 * entry[0].count == len(obj.data.vertices):
         return entry
-    source = scene.objects.get(obj[SOURCE_KEY])
-    surfaces = source_surfaces(source) if source is not None else []
+    sources = [scene.objects.get(name) for name in shell_sources(obj)]
+    if not sources or any(source is None for source in sources):
+        return None
+    surfaces = [surface for source in sources for surface in source_surfaces(source)]
     if not surfaces:
         return None
     thickness = float(obj.get(THICKNESS_KEY, 1.0))
-    write_shell(obj.name, core_shell.build(surfaces, thickness), thickness, existing=obj)
+    resolution = int(obj.get(RESOLUTION_KEY, core_shell.RESOLUTION))
+    write_shell(obj.name, core_shell.build(surfaces, thickness, resolution), thickness,
+                existing=obj)
     return _cache[obj.name]
 
 
@@ -118,13 +181,11 @@ def update_shells(scene, thickness):
     """Move every shell of the scene to `thickness`: the offset vertices only, and the cusp
     colours; a change of sign rebuilds the faces (the solid's orientation flips)."""
     moved = []
-    for obj in scene.objects:
-        if obj.type != 'MESH' or not is_shell(obj):
-            continue
+    for obj in scene_shells(scene):
         try:
             entry = cached_shell(obj, scene)
         except InputError:
-            continue  # the source's data went bad: leave this shell as it is
+            continue  # a source's data went bad: leave this shell as it is
         if entry is None:
             continue
         shell, buffer = entry
@@ -140,7 +201,7 @@ def update_shells(scene, thickness):
 
 
 class OFFSET_INSPECTOR_OT_shell_preview(ObjectModeOnly, bpy.types.Operator):
-    """Preview the offset shell of the selected surfaces while dragging its thickness"""
+    """Preview the offset shell of the selected surfaces, welded into one solid, while dragging its thickness"""
     bl_idname = "offset_inspector.shell_preview"
     bl_label = "Shell Preview"
     bl_options = {'REGISTER', 'UNDO'}
@@ -150,47 +211,63 @@ class OFFSET_INSPECTOR_OT_shell_preview(ObjectModeOnly, bpy.types.Operator):
 
     def execute(self, context):
         thickness = context.scene.offset_inspector.shell_thickness
-        sources = selected_sources(context)
+        selected = selected_sources(context)
         try:
-            plans = self.plan(sources, thickness)
+            sources, surfaces = self.gather(selected)
+            with Progress(context):
+                shell = core_shell.build(surfaces, thickness, self.resolution)
         except InputError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
-        created = []
-        for source, shell in plans:
-            name = shell_name(source.name)
-            existing = bpy.data.objects.get(name)
-            if existing is not None and (existing.type != 'MESH' or not is_shell(existing)):
-                existing = None  # a user's object of that name: make a new one beside it
-            obj = write_shell(name, shell, thickness, existing=existing)
-            obj[SOURCE_KEY] = source.name
+        names = [source.name for source in sources]
+        obj = self.place(context, names, shell, thickness)
+        for source in sources:
             if source.name in context.view_layer.objects:
                 source.hide_set(True)  # its surface is the shell's inner layer
-            created.append(obj)
-        entity_objects.select_only(context, created)
-        cusps = sum(int(np.count_nonzero(shell.cusp_mask(thickness)[:shell.count]))
-                    for _, shell in plans)
-        vertices = sum(2 * shell.count for _, shell in plans)
-        note = (f"; {cusps} vertices in cusp regions (red: d * kappa >= 1, the offset folds)"
-                if cusps else "; no cusps at this thickness")
-        crease = max(float(shell.normal_spread_deg.max(initial=0.0)) for _, shell in plans)
-        if crease > CREASE_WARNING_DEG:
-            note += (f"; the surfaces meet at a crease ({2 * crease:.3g} deg): the offset "
-                     f"follows the mean normal there")
-        self.report({'INFO'}, f"{len(created)} shell(s) at thickness {thickness:g}, "
-                              f"{vertices} vertices{note}")
+        entity_objects.select_only(context, [obj])
+        self.report({'INFO'}, self.summary(obj, shell, thickness, len(sources), len(surfaces),
+                                           len(selected) - len(sources)))
         return {'FINISHED'}
 
-    def plan(self, sources, thickness):
-        """[(source object, engine shell)]: everything computed before anything is written."""
-        candidates = [(obj, source_surfaces(obj)) for obj in sources]
-        candidates = [(obj, surfaces) for obj, surfaces in candidates if surfaces]
-        if not candidates:
+    @staticmethod
+    def gather(selected):
+        """(sources holding surfaces, all their surfaces): read before anything is written."""
+        found = [(obj, source_surfaces(obj)) for obj in selected]
+        found = [(obj, surfaces) for obj, surfaces in found if surfaces]
+        if not found:
             raise InputError("select surfaces converted with Convert NURBS (or imported, or "
                              "offset results) first: the selection carries no exact surface data")
-        plans = []
-        with Progress(bpy.context) as progress:
-            for index, (obj, surfaces) in enumerate(candidates):
-                progress.update(index / len(candidates), obj.name)
-                plans.append((obj, core_shell.build(surfaces, thickness, self.resolution)))
-        return plans
+        return [obj for obj, _ in found], [surface for _, surfaces in found for surface in surfaces]
+
+    def place(self, context, names, shell, thickness):
+        """Write the shell: in place over the scene's shell of exactly these sources, else as a
+        new object; shells whose sources are all among `names` are part of it: removed."""
+        wanted = set(names)
+        shells = scene_shells(context.scene)
+        same = next((obj for obj in shells if set(shell_sources(obj)) == wanted), None)
+        for obj in shells:
+            if obj is not same and set(shell_sources(obj)) <= wanted:
+                remove_shell(obj)
+        obj = write_shell(same.name if same else shell_name(names), shell, thickness,
+                          existing=same)
+        set_shell_sources(obj, names)
+        obj[RESOLUTION_KEY] = int(self.resolution)
+        return obj
+
+    @staticmethod
+    def summary(obj, shell, thickness, objects, surfaces, skipped):
+        walls = int(np.count_nonzero(shell.layer == 2))
+        welded = (f"{surfaces} surfaces of {objects} object(s) welded into one solid"
+                  if surfaces > 1 else "1 surface")
+        text = (f"{obj.name} at thickness {thickness:g}: {welded}, {2 * shell.count} vertices, "
+                f"{walls} boundary edges walled")
+        cusps = cusp_count(shell, thickness)
+        text += (f"; {cusps} vertices in cusp regions (red: d * kappa >= 1, the offset folds)"
+                 if cusps else "; no cusps at this thickness")
+        crease = float(shell.normal_spread_deg.max(initial=0.0))
+        if crease > CREASE_WARNING_DEG:
+            text += (f"; the surfaces meet at a crease ({2 * crease:.3g} deg): the offset "
+                     f"follows the mean normal there")
+        if skipped:
+            text += f"; {skipped} selected object(s) without surface data left out"
+        return text

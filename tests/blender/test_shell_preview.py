@@ -5,6 +5,8 @@ bpy module has no GPU (a popup's layout crashes it in background mode). The pane
 registration, and what it shows by the functions its draw lays out (result rows, the legend
 read from a painted mesh, operator arguments), on real data.
 """
+import json
+
 import numpy as np
 import pytest
 import trimesh
@@ -50,7 +52,7 @@ def test_shell_of_a_converted_patch_is_a_closed_solid_that_follows_the_thickness
     settings.shell_thickness = 0.25
     assert bpy.ops.offset_inspector.shell_preview() == {'FINISHED'}
     shell = bpy.data.objects[f"{source.name} shell"]
-    assert shell.type == 'MESH' and shell["oi_shell_source"] == source.name
+    assert shell.type == 'MESH' and json.loads(shell["oi_shell_source"]) == [source.name]
     solid = as_trimesh(shell)
     assert solid.is_watertight and solid.is_winding_consistent and solid.volume > 0
     half = len(shell.data.vertices) // 2
@@ -224,3 +226,102 @@ def test_panel_legend_of_a_real_paint_shows_its_range_in_the_diagnostics_colours
     assert np.allclose(shown["colors"], panel.linear_to_srgb(expected), rtol=0, atol=1e-12)
     assert shown["colors"][0, 2] > shown["colors"][0, 0]    # diverging: blue below,
     assert shown["colors"][-1, 0] > shown["colors"][-1, 2]  # red above
+
+
+# ------------------------------------------------------------ one welded shell per selection
+
+
+def imported(bpy, tmp_path, entities):
+    """The entities written to an exchange file and imported: one object each, all selected."""
+    from offset_inspector.core import exchange
+    path = tmp_path / "surfaces.json"
+    exchange.write(str(path), entities)
+    assert bpy.ops.offset_inspector.import_json(filepath=str(path)) == {'FINISHED'}
+    return sorted(bpy.context.selected_objects, key=lambda obj: obj.name)
+
+
+def shells_in(bpy):
+    return [obj for obj in bpy.data.objects if "oi_shell_source" in obj.keys()]
+
+
+def test_teapot_patches_as_32_objects_weld_into_one_watertight_shell(bpy, scene, tmp_path,
+                                                                    addon, capfd):
+    from offset_inspector.core import bpt, shell as core_shell
+    from ..conftest import TEAPOT
+    patches = bpt.read(str(TEAPOT))
+    sources = imported(bpy, tmp_path, patches)
+    assert len(sources) == 32
+    settings = scene.offset_inspector
+    settings.shell_follows_distance = False
+    settings.shell_thickness = 0.05
+    capfd.readouterr()
+    assert bpy.ops.offset_inspector.shell_preview() == {'FINISHED'}
+    report = capfd.readouterr().out
+    (shell,) = shells_in(bpy)
+    assert shell.name == "teapot.00 +31 shell" and shell.select_get()
+    assert json.loads(shell["oi_shell_source"]) == [obj.name for obj in sources]
+    assert all(obj.hide_get() for obj in sources)
+    solid = as_trimesh(shell)
+    assert solid.is_watertight and solid.is_winding_consistent
+    engine = core_shell.build(patches, 0.05)
+    assert len(shell.data.vertices) == 2 * engine.count
+    separate = sum(2 * core_shell.build([patch], 0.05).count for patch in patches)
+    assert 2 * engine.count < separate
+    # the teapot's free boundaries at 8 samples per span: the body's and the lid's rims (4
+    # patches x 8 edges each), the spout's base and tip, the handle's two ends (2 x 8 each)
+    walls = attribute(shell, "oi_shell_layer") == 2
+    assert np.count_nonzero(walls) == np.count_nonzero(engine.layer == 2) == 2 * 32 + 4 * 16
+    assert "32 surfaces of 32 object(s) welded into one solid" in report
+    assert "128 boundary edges walled" in report
+
+    first, _ = mesh_arrays(shell)
+    half = len(first) // 2
+    settings.shell_thickness = 0.12  # the live slider moves the welded shell
+    moved, _ = mesh_arrays(shell)
+    assert np.array_equal(moved[:half], first[:half])
+    assert np.allclose(np.linalg.norm(moved[half:] - moved[:half], axis=1), 0.12, atol=1e-5)
+    assert shell["oi_shell_thickness"] == pytest.approx(0.12)
+
+    addon.operators.shell_preview._cache.clear()  # as after reloading the file
+    settings.shell_thickness = 0.08  # rebuilt once from all 32 sources
+    rebuilt, _ = mesh_arrays(shell)
+    assert len(rebuilt) == 2 * engine.count and as_trimesh(shell).is_watertight
+    assert np.allclose(np.linalg.norm(rebuilt[half:] - rebuilt[:half], axis=1), 0.08, atol=1e-5)
+
+
+def test_bottle_as_two_objects_gives_the_one_object_shell(bpy, scene, tmp_path, addon):
+    from offset_inspector.core import models
+    settings = scene.offset_inspector
+    settings.shell_follows_distance = False
+    settings.shell_thickness = 1.5
+    surfaces = models.bottle()
+    body, shoulder = imported(bpy, tmp_path, surfaces)  # "Body", "Shoulder"
+    # one object holding both surfaces: the reference
+    together = bpy.data.objects.new("bottle", bpy.data.meshes.new("bottle"))
+    scene.collection.objects.link(together)
+    addon.bridge.nurbs_read.store(together, surfaces)
+    addon.bridge.entity_objects.select_only(bpy.context, [together])
+    bpy.ops.offset_inspector.shell_preview(resolution=6)
+    reference = as_trimesh(bpy.data.objects["bottle shell"])
+    assert reference.is_watertight and reference.volume > 0
+
+    for obj in (body, shoulder):  # per-object shells first, as an earlier run made them
+        addon.bridge.entity_objects.select_only(bpy.context, [obj])
+        bpy.ops.offset_inspector.shell_preview(resolution=6)
+    singles = [bpy.data.objects[f"{obj.name} shell"] for obj in (body, shoulder)]
+    addon.bridge.entity_objects.select_only(bpy.context, singles)  # they stand for their sources
+    assert bpy.ops.offset_inspector.shell_preview(resolution=6) == {'FINISHED'}
+    welded = bpy.data.objects["Body +1 shell"]
+    assert {obj.name for obj in shells_in(bpy)} == {"bottle shell", "Body +1 shell"}
+    solid = as_trimesh(welded)
+    assert solid.is_watertight and solid.is_winding_consistent
+    assert len(welded.data.vertices) == len(reference.vertices)
+    assert solid.volume == pytest.approx(reference.volume, rel=1e-9)
+    assert body.hide_get() and shoulder.hide_get()
+
+    count = len(welded.data.vertices)  # the selected welded shell: rebuilt in place
+    addon.bridge.entity_objects.select_only(bpy.context, [welded])
+    bpy.ops.offset_inspector.shell_preview(resolution=8)
+    assert bpy.data.objects["Body +1 shell"] == welded and len(welded.data.vertices) > count
+    assert welded["oi_shell_resolution"] == 8
+    assert len(shells_in(bpy)) == 2
