@@ -10,7 +10,8 @@ boundary joining the two layers. Welding makes it closed:
 - boundaries shared by several surfaces of one shell (the bottle's body and shoulder) are
   welded too. The offset layer is welded where the surface is, with the mean normal of the
   welded vertices (equal at seams, poles and G1 joins; at a crease the spread is kept in
-  `Shell.normal_spread_deg`).
+  `Shell.normal_spread_deg`). Vertices are welded along shared edges only: surfaces touching
+  at a single point (the teapot's handle ends on its body) keep a vertex each there.
 Walls are built on the edges left with one face after welding.
 
 Cusps (Farouki 1986, the offset's principal curvatures k / (1 - d k)): with k the principal
@@ -210,7 +211,9 @@ def weld_map(vertices, faces, relative_tolerance=WELD_TOLERANCE):
     Only vertices on boundary edges of the unwelded mesh can coincide with others (seams,
     collapsed edges, shared boundaries); they are compared along a projection sorted once:
     pairs at sorted distance k are checked for k = 1, 2, ... until no pair is close along it.
-    Groups are closed transitively (minimum label propagation with pointer jumping).
+    Coincident vertices are then welded along boundary edges only (`through_welded_edges`):
+    edges joined to another boundary edge or collapsed (seams, shared boundaries, poles); a
+    corner merely touching another surface (the teapot's handle ends on its body) stays apart.
     """
     diagonal = float(np.linalg.norm(np.ptp(vertices, axis=0))) if len(vertices) else 0.0
     tolerance = relative_tolerance * max(diagonal, 1e-300)
@@ -236,6 +239,13 @@ def weld_map(vertices, faces, relative_tolerance=WELD_TOLERANCE):
         return label
     a = np.concatenate([p[0] for p in pairs])
     b = np.concatenate([p[1] for p in pairs])
+    return through_welded_edges(join(label, a, b), edges)
+
+
+def join(label, a, b):
+    """Labels after joining the pairs (a[i], b[i]): each vertex labelled with the smallest
+    index of its group (minimum label propagation with pointer jumping)."""
+    label = label.copy()
     while True:
         low = np.minimum(label[a], label[b])
         before = label.copy()
@@ -244,6 +254,28 @@ def weld_map(vertices, faces, relative_tolerance=WELD_TOLERANCE):
         label = label[label]  # pointer jumping
         if np.array_equal(label, before):
             return label
+
+
+def through_welded_edges(coincident, edges):
+    """Weld labels from coincidence labels: vertices are welded only along welded boundary
+    edges, i.e. edges whose image (coincident[a], coincident[b]) is collapsed (a and b are
+    joined) or shared with another boundary edge (each endpoint joined to the first endpoint of
+    its key with the same image). A vertex that merely touches another surface's vertex, as
+    the teapot's handle ends touch its body, keeps its own label."""
+    first, second = coincident[edges[:, 0]], coincident[edges[:, 1]]
+    low, high = np.minimum(first, second).astype(np.int64), np.maximum(first, second)
+    _, key, counts = np.unique(low * len(coincident) + high, return_inverse=True,
+                               return_counts=True)
+    collapsed = low == high
+    shared = (counts[key] > 1) & ~collapsed
+    # shared edges: endpoint v of an edge of key k joins the anchor of (k, coincident[v])
+    ends = edges[shared].reshape(-1)
+    slot = np.repeat(key[shared], 2) * 2 + (coincident[ends] != np.repeat(low[shared], 2))
+    anchor = np.full(2 * len(counts), len(coincident))
+    np.minimum.at(anchor, slot, ends)
+    a = np.concatenate([ends, edges[collapsed, 0]])
+    b = np.concatenate([anchor[slot], edges[collapsed, 1]])
+    return join(np.arange(len(coincident)), a, b)
 
 
 def drop_repeated_corners(faces):

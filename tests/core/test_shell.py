@@ -116,7 +116,25 @@ def test_teapot_shell_of_32_patches_is_watertight_on_both_sides():
     sh = shell.build(patches, 0.05, resolution=4)
     for thickness in (0.05, -0.05):
         assert_closed_solid(solid(sh, thickness))
-    assert np.any(sh.layer == 2)
+    # free boundaries, 4 samples per span: the body's and the lid's rims (4 patches each), the
+    # spout's base and tip, the handle's two ends (2 patches each)
+    assert np.count_nonzero(sh.layer == 2) == 2 * 4 * 4 + 4 * 2 * 4
+    # every join of the teapot is smooth; the handle's lower end touches the body at one
+    # point (-2, 0, 0.9) without sharing an edge: not welded, so no crease there
+    assert sh.normal_spread_deg.max() < 1e-6
+    assert np.count_nonzero(np.linalg.norm(sh.base - [-2.0, 0.0, 0.9], axis=1) < 1e-9) == 2
+
+
+def test_surfaces_touching_at_a_corner_only_are_not_welded():
+    knots = [0, 0, 1, 1]
+    low = BSplineSurface((1, 1), (knots, knots), [[[-1, -1, 0], [-1, 0, 0]], [[0, -1, 0], [0, 0, 0]]])
+    high = BSplineSurface((1, 1), (knots, knots), [[[0, 0, 0], [0, 1, 0]], [[1, 0, 0], [1, 1, 0]]])
+    sh = shell.build([low, high], 0.1, resolution=4)
+    assert sh.count == 2 * 25 and np.count_nonzero(sh.layer == 2) == 2 * 16
+    mesh = solid(sh, 0.1)
+    assert_closed_solid(mesh)
+    assert mesh.volume == pytest.approx(2 * 0.1, rel=1e-12)
+    assert mesh.euler_number == 4  # two separate closed boxes, no shared vertex
 
 
 def test_welded_normals_agree_at_g1_joins_and_spread_at_a_crease():
