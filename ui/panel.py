@@ -2,8 +2,9 @@
 figures of the last offset, the colour legend of the painted diagnostic, the shell preview.
 
 What the panel shows is computed by plain functions (`result_rows`, `legend`, `shell_figures`,
-`operator_arguments`) that read the scene; `draw` only lays them out. Colour boxes are small
-preview icons filled with the colour map's stops (bpy.utils.previews, freed on unregister).
+`operator_arguments`) that read the scene; `draw_panel(layout, context)` lays them out in a
+real UILayout (`draw` hands it the panel's). Colour boxes are small preview icons filled with
+the colour map's stops (bpy.utils.previews, freed on unregister).
 """
 import bpy
 import numpy as np
@@ -22,8 +23,8 @@ _previews = None  # bpy.utils.previews collection of the colour boxes
 
 
 def operator_arguments(idname, settings, names):
-    """{name: settings.<name>} for the names the operator `idname` has as properties (the
-    offset operator gains distance_source / distance_end: the panel works before and after)."""
+    """{name: settings.<name>} for those of `names` the operator `idname` has as properties
+    (a setting the operator does not take is left out)."""
     category, name = idname.split(".")
     properties = getattr(getattr(bpy.ops, category), name).get_rna_type().properties
     return {key: getattr(settings, key) for key in names if key in properties}
@@ -113,6 +114,90 @@ def color_row(layout, colors, prefix, labels=None):
     return row
 
 
+def draw_panel(layout, context):
+    """The panel's content, laid out in `layout` (a real UILayout: the panel's own, or in the
+    tests a popup menu's, which background mode can fill but never show)."""
+    settings = context.scene.offset_inspector
+    draw_exchange(layout.box())
+    draw_offset(layout.box(), settings)
+    draw_diagnostics(layout.box(), settings, context.active_object)
+    draw_shell(layout.box(), settings, context.active_object)
+
+
+def set_arguments(op, idname, settings, names):
+    """Hand the operator button `op` the settings it takes (operator_arguments)."""
+    for key, value in operator_arguments(idname, settings, names).items():
+        setattr(op, key, value)
+
+
+def draw_exchange(box):
+    box.label(text="NURBS", icon='SURFACE_DATA')
+    box.operator("offset_inspector.convert", icon='MOD_REMESH')
+    row = box.row(align=True)
+    row.operator("offset_inspector.import_json", text="Import JSON", icon='IMPORT')
+    row.operator("offset_inspector.export_json", text="Export JSON", icon='EXPORT')
+
+
+def draw_offset(box, settings):
+    box.label(text="Offset", icon='MOD_THICKNESS')
+    col = box.column()
+    col.use_property_split = True
+    for name in ("method", "distance", "tolerance", "distance_source"):
+        col.prop(settings, name)
+    if settings.distance_source.startswith('RAMP'):
+        col.prop(settings, "distance_end")
+    op = box.operator("offset_inspector.offset", icon='MOD_THICKNESS')
+    set_arguments(op, "offset_inspector.offset", settings,
+                  ("method", "distance", "tolerance", "distance_source", "distance_end"))
+    box.operator("offset_inspector.exact_patches", icon='MESH_ICOSPHERE')
+    rows = result_rows(settings.last_result)
+    if rows:
+        result = box.box()
+        result.label(text="Last result", icon='INFO')
+        for name, figures in rows:
+            result.label(text=name, icon='OBJECT_DATA')
+            grid = result.grid_flow(columns=2, align=True)
+            for label, value in figures:
+                grid.label(text=label)
+                grid.label(text=value)
+
+
+def draw_diagnostics(box, settings, active):
+    box.label(text="Diagnostics", icon='COLOR')
+    box.prop(settings, "diagnostic", text="")
+    op = box.operator("offset_inspector.paint", icon='BRUSH_DATA')
+    set_arguments(op, "offset_inspector.paint", settings, ("diagnostic", "distance"))
+    shown = legend(active)
+    if shown is None:
+        box.label(text="Paint a selected surface to see its legend")
+        return
+    box.label(text=f"{shown['attribute'] or 'value'} on {shown['object']}")
+    color_row(box, shown["colors"], "legend")
+    row = box.row()
+    row.label(text=f"min {shown['lo']:.4g}")
+    row.label(text=f"max {shown['hi']:.4g}")
+
+
+def draw_shell(box, settings, active):
+    box.label(text="Shell Preview", icon='MOD_SOLIDIFY')
+    col = box.column()
+    col.use_property_split = True
+    col.prop(settings, "shell_thickness")
+    col.prop(settings, "shell_follows_distance")
+    box.operator("offset_inspector.shell_preview", icon='MOD_SOLIDIFY')
+    colors = linear_to_srgb(np.array([shell_preview.SURFACE_COLOR[:3],
+                                      shell_preview.OFFSET_COLOR[:3],
+                                      shell_preview.CUSP_COLOR[:3]]))
+    color_row(box, colors, "shell", ["surface", "offset", "cusp"])
+    figures = shell_figures(active)
+    if figures is not None:
+        thickness, cusps, vertices = figures
+        box.label(text=f"{active.name}: {vertices} vertices at {thickness:.4g}")
+        box.label(text=(f"{cusps} vertices fold (d * kappa >= 1)" if cusps
+                        else "no cusps: the offset does not fold"),
+                  icon='ERROR' if cusps else 'CHECKMARK')
+
+
 class OFFSET_INSPECTOR_PT_main(bpy.types.Panel):
     bl_idname = "OFFSET_INSPECTOR_PT_main"
     bl_label = "Offset Inspector"
@@ -129,86 +214,4 @@ class OFFSET_INSPECTOR_PT_main(bpy.types.Panel):
             _previews = None
 
     def draw(self, context):
-        layout = self.layout
-        settings = context.scene.offset_inspector
-        self.draw_exchange(layout.box())
-        self.draw_offset(layout.box(), settings)
-        self.draw_diagnostics(layout.box(), settings, context.active_object)
-        self.draw_shell(layout.box(), settings, context.active_object)
-
-    @staticmethod
-    def draw_exchange(box):
-        box.label(text="NURBS", icon='SURFACE_DATA')
-        box.operator("offset_inspector.convert", icon='MOD_REMESH')
-        row = box.row(align=True)
-        row.operator("offset_inspector.import_json", text="Import JSON", icon='IMPORT')
-        row.operator("offset_inspector.export_json", text="Export JSON", icon='EXPORT')
-
-    @staticmethod
-    def draw_offset(box, settings):
-        box.label(text="Offset", icon='MOD_THICKNESS')
-        col = box.column()
-        col.use_property_split = True
-        col.prop(settings, "method")
-        col.prop(settings, "distance")
-        col.prop(settings, "tolerance")
-        col.prop(settings, "distance_source")
-        if settings.distance_source.startswith('RAMP'):
-            col.prop(settings, "distance_end")
-        arguments = operator_arguments("offset_inspector.offset", settings,
-                                       ("method", "distance", "tolerance", "distance_source",
-                                        "distance_end"))
-        if settings.distance_source != 'CONSTANT' and "distance_source" not in arguments:
-            col.label(text="Variable distance: not available yet", icon='INFO')
-        op = box.operator("offset_inspector.offset", icon='MOD_THICKNESS')
-        for key, value in arguments.items():
-            setattr(op, key, value)
-        box.operator("offset_inspector.exact_patches", icon='MESH_ICOSPHERE')
-        rows = result_rows(settings.last_result)
-        if rows:
-            result = box.box()
-            result.label(text="Last result", icon='INFO')
-            for name, figures in rows:
-                result.label(text=name, icon='OBJECT_DATA')
-                grid = result.grid_flow(columns=2, align=True)
-                for label, value in figures:
-                    grid.label(text=label)
-                    grid.label(text=value)
-
-    @staticmethod
-    def draw_diagnostics(box, settings, active):
-        box.label(text="Diagnostics", icon='COLOR')
-        box.prop(settings, "diagnostic", text="")
-        op = box.operator("offset_inspector.paint", icon='BRUSH_DATA')
-        for key, value in operator_arguments("offset_inspector.paint", settings,
-                                             ("diagnostic", "distance")).items():
-            setattr(op, key, value)
-        shown = legend(active)
-        if shown is None:
-            box.label(text="Paint a selected surface to see its legend")
-            return
-        box.label(text=f"{shown['attribute'] or 'value'} on {shown['object']}")
-        color_row(box, shown["colors"], "legend")
-        row = box.row()
-        row.label(text=f"min {shown['lo']:.4g}")
-        row.label(text=f"max {shown['hi']:.4g}")
-
-    @staticmethod
-    def draw_shell(box, settings, active):
-        box.label(text="Shell Preview", icon='MOD_SOLIDIFY')
-        col = box.column()
-        col.use_property_split = True
-        col.prop(settings, "shell_thickness")
-        col.prop(settings, "shell_follows_distance")
-        box.operator("offset_inspector.shell_preview", icon='MOD_SOLIDIFY')
-        colors = linear_to_srgb(np.array([shell_preview.SURFACE_COLOR[:3],
-                                          shell_preview.OFFSET_COLOR[:3],
-                                          shell_preview.CUSP_COLOR[:3]]))
-        color_row(box, colors, "shell", ["surface", "offset", "cusp"])
-        figures = shell_figures(active)
-        if figures is not None:
-            thickness, cusps, vertices = figures
-            box.label(text=f"{active.name}: {vertices} vertices at {thickness:.4g}")
-            box.label(text=(f"{cusps} vertices fold (d * kappa >= 1)" if cusps
-                            else "no cusps: the offset does not fold"),
-                      icon='ERROR' if cusps else 'CHECKMARK')
+        draw_panel(self.layout, context)
