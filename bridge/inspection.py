@@ -244,9 +244,10 @@ def _legend_text(text, location, size, align, camera):
 
 
 def render_picture(path, scene, objects, attribute, lo, hi, direction, engine="workbench",
-                   resolution=(960, 540), title=None):
+                   resolution=(960, 540), title=None, samples=None):
     """Render `objects` (inspection meshes showing `attribute`) seen along -direction with the
-    legend drawn into the picture, Workbench (attribute colour) or Cycles (an Attribute node);
+    legend drawn into the picture, Workbench (attribute colour) or Cycles (the colour emitted
+    as it is, render.setup_cycles, with `samples` per pixel: default render.CYCLES_SAMPLES);
     the legend objects are removed afterwards. Returns the PNG path."""
     from . import render
     render.setup_workbench(scene, 'VERTEX', resolution)
@@ -256,7 +257,7 @@ def render_picture(path, scene, objects, attribute, lo, hi, direction, engine="w
     parts = legend(scene, attribute, lo, hi, title)
     try:
         if engine == "cycles":
-            _setup_cycles(scene, objects, parts)
+            render.setup_cycles(scene, objects, parts, COLOR, samples or render.CYCLES_SAMPLES)
         scene.render.image_settings.file_format = "PNG"
         scene.render.image_settings.color_mode = "RGBA"
         scene.render.filepath = str(path)
@@ -281,45 +282,3 @@ def make_room_for_legend(scene, camera, corners):
     camera.data.shift_y = -RAISE * min(aspect, 1.0)
     camera.data.clip_end /= ROOM
     bpy.context.view_layer.update()
-
-
-def _setup_cycles(scene, objects, legend_parts):
-    """Cycles on the CPU: surfaces lit (Principled, base colour from oi_color), the legend
-    unlit (Emission), a sun and a grey world."""
-    scene.render.engine = "CYCLES"
-    scene.cycles.device = "CPU"
-    scene.cycles.samples = 16
-    scene.world.use_nodes = True
-    background = scene.world.node_tree.nodes.get("Background")
-    if background is not None:
-        background.inputs["Color"].default_value = (0.8, 0.82, 0.86, 1.0)
-        background.inputs["Strength"].default_value = 0.6
-    if "OI Sun" not in bpy.data.objects:
-        sun = bpy.data.objects.new("OI Sun", bpy.data.lights.new("OI Sun", 'SUN'))
-        sun.data.energy = 3.0
-        sun.rotation_euler = (0.6, 0.2, 0.8)
-        scene.collection.objects.link(sun)
-    for obj, shader in [(o, "ShaderNodeBsdfPrincipled") for o in objects] + \
-            [(o, "ShaderNodeEmission") for o in legend_parts]:
-        obj.data.materials.clear()
-        obj.data.materials.append(_attribute_material(shader))
-
-
-def _attribute_material(shader):
-    name = f"OI {shader}"
-    material = bpy.data.materials.get(name)
-    if material is not None:
-        return material
-    material = bpy.data.materials.new(name)
-    material.use_nodes = True
-    nodes, links = material.node_tree.nodes, material.node_tree.links
-    for node in list(nodes):
-        if node.type != 'OUTPUT_MATERIAL':
-            nodes.remove(node)
-    output = next(n for n in nodes if n.type == 'OUTPUT_MATERIAL')
-    attribute = nodes.new("ShaderNodeAttribute")
-    attribute.attribute_type, attribute.attribute_name = 'GEOMETRY', COLOR
-    surface = nodes.new(shader)
-    links.new(attribute.outputs["Color"], surface.inputs[0])
-    links.new(surface.outputs[0], output.inputs["Surface"])
-    return material

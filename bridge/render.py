@@ -1,4 +1,5 @@
-"""Headless Workbench renders: a camera framing every object, studio lighting, a PNG file."""
+"""Headless renders: a camera framing every object; Workbench with studio lighting, or Cycles
+showing a colour attribute as it is (for diagnostic pictures); a PNG file."""
 import pathlib
 
 import bpy
@@ -9,6 +10,8 @@ CAMERA_NAME = "OI Camera"
 FRAME_MARGIN = 1.08       # bounding boxes grown by this factor around their centre before fitting
 VIEW_DIRECTION = (0.55, -1.0, 0.42)  # from the scene's centre towards the camera
 BACKGROUND = (0.8, 0.82, 0.86)       # linear RGB of the world behind the objects
+CYCLES_SAMPLES = 16  # samples per pixel: antialiasing only, the shading below has no noise
+SHADE = 0.3          # Cycles: an attribute colour darkens by this fraction at grazing view
 
 
 def world_bounding_corners(objects):
@@ -95,3 +98,74 @@ def render_png(path, scene=None, color_type="OBJECT", resolution=(960, 540), obj
     scene.render.filepath = str(path)
     bpy.ops.render.render(write_still=True, scene=scene.name)
     return str(path)
+
+
+def setup_cycles(scene, shaded, unlit, attribute, samples=CYCLES_SAMPLES):
+    """Cycles on the CPU showing the colour attribute `attribute` of the objects as it is.
+
+    A diagnostic picture must show its map's colours, so no light source takes part: the
+    `shaded` objects emit their colour c darkened towards grazing view, c * (1 - SHADE * f)
+    with the Layer Weight facing f = 1 - |N . I| (exactly c where the surface faces the camera,
+    the same hue everywhere: the shape shows without changing what the colour says); the
+    `unlit` ones (a legend) emit c. Emission alone has no noise, so the samples only
+    antialias, denoising is off and no ray bounces. The camera sees the world as BACKGROUND
+    (with the Standard view transform of setup_workbench, the PNG holds these colours)."""
+    scene.render.engine = "CYCLES"
+    scene.cycles.device = "CPU"
+    scene.cycles.samples = samples
+    scene.cycles.use_denoising = False
+    scene.cycles.max_bounces = 0
+    _world_background(scene)
+    for objects, shading in ((shaded, SHADE), (unlit, 0.0)):
+        material = _emission_material(attribute, shading)
+        for obj in objects:
+            obj.data.materials.clear()
+            obj.data.materials.append(material)
+
+
+def _world_background(scene):
+    """The world's Background node: BACKGROUND at strength 1, linked to the world output."""
+    if scene.world is None:
+        scene.world = bpy.data.worlds.new("OI World")
+    nodes, links = scene.world.node_tree.nodes, scene.world.node_tree.links
+    background = next((n for n in nodes if n.type == 'BACKGROUND'), None) or \
+        nodes.new("ShaderNodeBackground")
+    output = next((n for n in nodes if n.type == 'OUTPUT_WORLD'), None) or \
+        nodes.new("ShaderNodeOutputWorld")
+    background.inputs["Color"].default_value = (*BACKGROUND, 1.0)
+    background.inputs["Strength"].default_value = 1.0
+    links.new(background.outputs["Background"], output.inputs["Surface"])
+
+
+def _emission_material(attribute, shading):
+    """Emission of the colour attribute times (1 - shading * facing); made once, by name."""
+    name = f"OI {attribute} emission" + (f" shaded {shading:g}" if shading else "")
+    material = bpy.data.materials.get(name)
+    if material is not None:
+        return material
+    material = bpy.data.materials.new(name)
+    material.cycles.emission_sampling = 'NONE'  # not a light: nothing is lit by it
+    nodes, links = material.node_tree.nodes, material.node_tree.links
+    for node in [n for n in nodes if n.type != 'OUTPUT_MATERIAL']:
+        nodes.remove(node)
+    output = next(n for n in nodes if n.type == 'OUTPUT_MATERIAL')
+    colour = nodes.new("ShaderNodeAttribute")
+    colour.attribute_type, colour.attribute_name = 'GEOMETRY', attribute
+    emission = nodes.new("ShaderNodeEmission")
+    emission.inputs["Strength"].default_value = 1.0
+    links.new(emission.outputs["Emission"], output.inputs["Surface"])
+    if not shading:
+        links.new(colour.outputs["Color"], emission.inputs["Color"])
+        return material
+    facing = nodes.new("ShaderNodeLayerWeight")
+    facing.inputs["Blend"].default_value = 0.5  # Facing = 1 - |N . I|
+    shade = nodes.new("ShaderNodeMath")
+    shade.operation = 'MULTIPLY_ADD'           # facing * (-shading) + 1
+    shade.inputs[1].default_value, shade.inputs[2].default_value = -shading, 1.0
+    links.new(facing.outputs["Facing"], shade.inputs[0])
+    scaled = nodes.new("ShaderNodeVectorMath")
+    scaled.operation = 'SCALE'
+    links.new(colour.outputs["Color"], scaled.inputs["Vector"])
+    links.new(shade.outputs["Value"], scaled.inputs["Scale"])
+    links.new(scaled.outputs["Vector"], emission.inputs["Color"])
+    return material
