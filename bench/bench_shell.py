@@ -1,6 +1,13 @@
 """Live shell preview: the time of one thickness slider step for a shell of about 100k vertices
 (the engine moving the offset vertices and repainting the cusps, then the Blender mesh update
-through the operator's own update path); the issue asks for under 50 ms."""
+through the operator's own update path); the issue asks for under 50 ms.
+
+The welded teapot: its 32 patches as 32 objects, one shell_preview run (the registered
+operator: stored data read, one welded engine shell built and written) at the default
+resolution and at one giving about 100k vertices, then slider steps through the scene
+setting's own update callback."""
+import os
+import pathlib
 import time
 
 import numpy as np
@@ -58,6 +65,75 @@ def run_size(bpy, resolution):
     return vertices, build, float(np.median(engine)), float(np.median(steps)), float(steps.max())
 
 
+def teapot_file():
+    root = pathlib.Path(__file__).resolve().parents[1]
+    folders = (os.environ.get("OFFSET_INSPECTOR_SHARED"), root.parent / "shared", "/work/shared")
+    for folder in folders:
+        if folder and (pathlib.Path(folder) / "data" / "teapot.bpt").exists():
+            return pathlib.Path(folder) / "data" / "teapot.bpt"
+    return None
+
+
+def clear_scene(bpy):
+    for obj in list(bpy.data.objects):
+        bpy.data.objects.remove(obj)
+    bpy.data.orphans_purge(do_local_ids=True, do_linked_ids=True, do_recursive=True)
+
+
+def welded_teapot(bpy, patches, resolution):
+    """(vertices, walled edges, operator seconds, slider step median and worst) of the teapot's
+    32 patch objects previewed as one shell."""
+    from offset_inspector.bridge import entity_objects
+    from offset_inspector.operators import shell_preview
+    clear_scene(bpy)
+    objects = entity_objects.create([(p, entity_objects.builder(p)) for p in patches])
+    entity_objects.select_only(bpy.context, objects)
+    settings = bpy.context.scene.offset_inspector
+    settings.shell_follows_distance = False
+    settings.shell_thickness = 0.02
+    start = time.perf_counter()
+    bpy.ops.offset_inspector.shell_preview(resolution=resolution)
+    run = time.perf_counter() - start
+    (shell,) = shell_preview.scene_shells(bpy.context.scene)
+    walls = int(np.count_nonzero(shell_preview._cache[shell.name][0].layer == 2))
+    times = []
+    for thickness in np.linspace(0.02, 0.3, STEPS):  # cusps grow at the spout and handle
+        start = time.perf_counter()
+        settings.shell_thickness = thickness
+        times.append(time.perf_counter() - start)
+    vertices = len(shell.data.vertices)
+    clear_scene(bpy)
+    return vertices, walls, run, float(np.median(times)), float(np.max(times))
+
+
+def teapot_main(bpy):
+    from offset_inspector import registration
+    from offset_inspector.core import bpt
+    from offset_inspector.core import shell as core_shell
+    path = teapot_file()
+    if path is None:
+        print("welded teapot: skipped (teapot.bpt not found)")
+        return
+    patches = bpt.read(path)
+    separate = sum(2 * core_shell.build([p], 0.02).count for p in patches)
+    registration.register()
+    try:
+        for resolution in (core_shell.RESOLUTION, 40):
+            vertices, walls, run, step, worst = welded_teapot(bpy, patches, resolution)
+            start = time.perf_counter()
+            core_shell.build(patches, 0.02, resolution)
+            engine = time.perf_counter() - start
+            line = (f"welded teapot (32 objects -> 1 shell, resolution {resolution}): "
+                    f"{vertices:,} vertices, {walls} boundary edges walled; operator "
+                    f"{run:.2f} s (engine build {engine:.2f} s); slider step "
+                    f"{1000 * step:.1f} ms median, {1000 * worst:.1f} ms worst of {STEPS}")
+            if resolution == core_shell.RESOLUTION:
+                line += f"; 32 separate shells would have {separate:,} vertices"
+            print(line)
+    finally:
+        registration.unregister()
+
+
 def main():
     import bpy
     for resolution, label in ((25, "main"), (78, "1M")):
@@ -68,6 +144,7 @@ def main():
         if label == "main":
             line += f"; target {1000 * TARGET_SECONDS:.0f} ms, ratio {step / TARGET_SECONDS:.2f}"
         print(line)
+    teapot_main(bpy)
 
 
 if __name__ == "__main__":
