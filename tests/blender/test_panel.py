@@ -11,6 +11,7 @@ and each button's operator call with the properties the panel set on it.
 """
 import ast
 
+import numpy as np
 import pytest
 
 from ..support import offset_bottle
@@ -148,6 +149,15 @@ def test_a_painted_surface_shows_its_legend_with_min_and_max(bpy, addon):
         assert [f"min {lo:.4g}", f"max {hi:.4g}"] in drawn.rows
         assert [""] * addon.ui.panel.LEGEND_STOPS in drawn.rows  # the colour boxes
         assert "Paint a selected surface to see its legend" not in drawn.labels
+    shown = addon.ui.panel.legend(source)  # the colour boxes: the diagnostic's own map
+    assert (shown["attribute"], shown["lo"], shown["hi"]) == (
+        inspection.data["oi_diagnostic"], lo, hi)
+    values = np.linspace(lo, hi, addon.ui.panel.LEGEND_STOPS)
+    expected = addon.core.diagnostics.colour(shown["attribute"], values)[0][:, :3]
+    assert np.allclose(shown["colors"], addon.ui.panel.linear_to_srgb(expected), rtol=0,
+                       atol=1e-12)
+    assert shown["colors"][0, 2] > shown["colors"][0, 0]    # diverging: blue below,
+    assert shown["colors"][-1, 0] > shown["colors"][-1, 2]  # red above
 
 
 def test_a_shell_preview_shows_its_size_and_whether_it_folds(bpy, addon):
@@ -167,3 +177,54 @@ def test_a_shell_preview_shows_its_size_and_whether_it_folds(bpy, addon):
             f"{cusps[-1]} vertices fold (d * kappa >= 1)" if cusps[-1]
             else "no cusps: the offset does not fold")
     assert sorted(cusps) == [0, len(shell.data.vertices) // 2]  # every offset vertex folds
+
+
+def test_panel_is_registered_with_its_settings(bpy, addon):
+    assert bpy.types.OFFSET_INSPECTOR_PT_main.bl_category == "Offset"
+    settings = bpy.context.scene.offset_inspector
+
+    def identifiers(rna, name):
+        return [item.identifier for item in rna.properties[name].enum_items]
+    assert identifiers(settings.bl_rna, "distance_source") == [
+        "CONSTANT", "RAMP_U", "RAMP_V", "RADIUS"]
+    for name, operator in (("distance_source", bpy.ops.offset_inspector.offset),
+                           ("method", bpy.ops.offset_inspector.offset),
+                           ("diagnostic", bpy.ops.offset_inspector.paint)):
+        assert identifiers(settings.bl_rna, name) == identifiers(operator.get_rna_type(), name)
+
+
+def test_panel_passes_to_the_operators_only_what_they_take(bpy, addon):
+    settings = bpy.context.scene.offset_inspector
+    names = ("method", "distance", "tolerance", "distance_source", "distance_end", "nonsense")
+    taken = addon.ui.panel.operator_arguments("offset_inspector.offset", settings, names)
+    assert taken == {name: getattr(settings, name) for name in names[:-1]}
+    assert addon.ui.panel.operator_arguments("offset_inspector.paint", settings, names) == {
+        "distance": settings.distance}
+
+
+def test_panel_rows_of_the_last_result(addon):
+    rows = addon.ui.panel.result_rows(
+        "Body.offset certified_bound=0.0001 max_gap=0.0; Shoulder.offset max_crease_deg=0.5 "
+        "flags=tolerance not reached")
+    assert rows == [("Body.offset", [("Certified bound", "0.0001"), ("Gap", "0.0")]),
+                    ("Shoulder.offset", [("Crease (deg)", "0.5"),
+                                         ("Flags", "tolerance not reached")])]
+    assert addon.ui.panel.result_rows("") == []
+
+
+def test_panel_legend_reads_the_painted_range(bpy, addon):
+    panel = addon.ui.panel
+    source = converted(bpy, bpy.ops.surface.primitive_nurbs_surface_surface_add)
+    assert panel.legend(source) is None
+    mesh = bpy.data.meshes.new("painted")
+    inspection = bpy.data.objects.new(f"{source.name} inspection", mesh)
+    bpy.context.scene.collection.objects.link(inspection)
+    mesh["oi_range_min"], mesh["oi_range_max"], mesh["oi_diagnostic"] = 0.0, 2.5, "oi_gap"
+    shown = panel.legend(source)
+    assert (shown["object"], shown["attribute"], shown["lo"], shown["hi"]) == (
+        inspection.name, "oi_gap", 0.0, 2.5)
+    colors = shown["colors"]  # sequential: lightness rises from the first box to the last
+    assert colors.shape == (panel.LEGEND_STOPS, 3)
+    lightness = colors @ np.array([0.2126, 0.7152, 0.0722])
+    assert np.all(np.diff(lightness) > 0)
+    assert panel.legend(inspection)["object"] == inspection.name

@@ -1,10 +1,5 @@
-"""The shell preview operator on converted NURBS, its live thickness update, and the panel.
-
-The panel's draw cannot run here: a UILayout exists only while Blender draws a region, and the
-bpy module has no GPU (a popup's layout crashes it in background mode). The panel is tested by
-registration, and what it shows by the functions its draw lays out (result rows, the legend
-read from a painted mesh, operator arguments), on real data.
-"""
+"""The shell preview operator on converted NURBS and its live thickness update (the panel's
+shell figures: tests/blender/test_panel.py)."""
 import json
 
 import numpy as np
@@ -124,65 +119,6 @@ def test_running_again_rebuilds_the_same_shell_object(bpy, scene):
     assert len(shell.data.vertices) > count and f"{source.name} shell.001" not in bpy.data.objects
 
 
-def test_panel_is_registered_with_its_settings(addon, scene):
-    import bpy
-    assert bpy.types.OFFSET_INSPECTOR_PT_main.bl_category == "Offset"
-    settings = scene.offset_inspector
-    for name in ("method", "distance", "tolerance", "distance_source", "distance_end",
-                 "diagnostic", "shell_thickness", "shell_follows_distance", "last_result"):
-        assert name in settings.bl_rna.properties
-    def identifiers(rna, name):
-        return [item.identifier for item in rna.properties[name].enum_items]
-    assert identifiers(settings.bl_rna, "distance_source") == [
-        "CONSTANT", "RAMP_U", "RAMP_V", "RADIUS"]
-    operator = bpy.ops.offset_inspector.offset.get_rna_type()
-    if "distance_source" in operator.properties:  # the panel's choices are the operator's
-        assert identifiers(operator, "distance_source") == identifiers(settings.bl_rna,
-                                                                       "distance_source")
-    assert identifiers(settings.bl_rna, "diagnostic") == identifiers(
-        bpy.ops.offset_inspector.paint.get_rna_type(), "diagnostic")
-
-
-def test_panel_passes_to_the_operators_only_what_they_take(addon, scene):
-    panel = addon.ui.panel
-    settings = scene.offset_inspector
-    names = ("method", "distance", "tolerance", "distance_source", "distance_end", "nonsense")
-    arguments = panel.operator_arguments("offset_inspector.offset", settings, names)
-    import bpy
-    taken = bpy.ops.offset_inspector.offset.get_rna_type().properties
-    assert set(arguments) == {n for n in names if n in taken}
-    assert {"method", "distance", "tolerance"} <= set(arguments)
-    assert arguments["method"] == settings.method
-
-
-def test_panel_rows_of_the_last_result(addon):
-    rows = addon.ui.panel.result_rows(
-        "Body.offset certified_bound=0.0001 max_gap=0.0; Shoulder.offset max_crease_deg=0.5 "
-        "flags=tolerance not reached")
-    assert rows == [("Body.offset", [("Certified bound", "0.0001"), ("Gap", "0.0")]),
-                    ("Shoulder.offset", [("Crease (deg)", "0.5"),
-                                         ("Flags", "tolerance not reached")])]
-    assert addon.ui.panel.result_rows("") == []
-
-
-def test_panel_legend_reads_the_painted_range(bpy, addon):
-    panel = addon.ui.panel
-    source, _ = converted(bpy, bpy.ops.surface.primitive_nurbs_surface_surface_add)
-    assert panel.legend(source) is None
-    mesh = bpy.data.meshes.new("painted")
-    inspection = bpy.data.objects.new(f"{source.name} inspection", mesh)
-    bpy.context.scene.collection.objects.link(inspection)
-    mesh["oi_range_min"], mesh["oi_range_max"], mesh["oi_diagnostic"] = 0.0, 2.5, "oi_gap"
-    shown = panel.legend(source)
-    assert (shown["object"], shown["attribute"], shown["lo"], shown["hi"]) == (
-        inspection.name, "oi_gap", 0.0, 2.5)
-    colors = shown["colors"]  # sequential: lightness rises from the first box to the last
-    assert colors.shape == (panel.LEGEND_STOPS, 3)
-    lightness = colors @ np.array([0.2126, 0.7152, 0.0722])
-    assert np.all(np.diff(lightness) > 0)
-    assert panel.legend(inspection)["object"] == inspection.name
-
-
 def test_preferences_give_the_default_method_and_shell_thickness(addon, scene):
     import bpy
     prefs = bpy.context.preferences.addons[addon.__name__].preferences
@@ -196,39 +132,6 @@ def test_preferences_give_the_default_method_and_shell_thickness(addon, scene):
     finally:
         prefs.property_unset("default_method")
         prefs.property_unset("default_shell_thickness")
-
-
-def test_every_icon_the_panel_names_exists_in_this_blender(addon):
-    """An unknown icon name is a TypeError while drawing: check them all against Blender's."""
-    import inspect
-    import re
-    import bpy
-    known = {item.identifier for item in
-             bpy.types.UILayout.bl_rna.functions["label"].parameters["icon"].enum_items}
-    source = inspect.getsource(addon.ui.panel)
-    used = set(re.findall(r"icon='([A-Z_0-9]+)'", source))
-    used |= set(re.findall(r"else '([A-Z_0-9]+)'", source))
-    assert len(used) > 10 and used <= known, sorted(used - known)
-
-
-def test_panel_legend_of_a_real_paint_shows_its_range_in_the_diagnostics_colours(bpy, addon):
-    panel = addon.ui.panel
-    source, _ = converted(bpy, bpy.ops.surface.primitive_nurbs_surface_torus_add)
-    assert bpy.ops.offset_inspector.paint(diagnostic='CURVATURE') == {'FINISHED'}
-    inspection = bpy.data.objects[f"{source.name} inspection"]
-    shown = panel.legend(source)
-    mesh = inspection.data
-    assert (shown["object"], shown["attribute"]) == (inspection.name, mesh["oi_diagnostic"])
-    assert (shown["lo"], shown["hi"]) == (mesh["oi_range_min"], mesh["oi_range_max"])
-    assert shown["lo"] < 0 < shown["hi"]  # the torus is a saddle inside, convex outside
-    values = np.linspace(shown["lo"], shown["hi"], panel.LEGEND_STOPS)
-    expected = addon.core.diagnostics.colour(shown["attribute"], values)[0][:, :3]
-    assert np.allclose(shown["colors"], panel.linear_to_srgb(expected), rtol=0, atol=1e-12)
-    assert shown["colors"][0, 2] > shown["colors"][0, 0]    # diverging: blue below,
-    assert shown["colors"][-1, 0] > shown["colors"][-1, 2]  # red above
-
-
-# ------------------------------------------------------------ one welded shell per selection
 
 
 def imported(bpy, tmp_path, entities):
