@@ -5,13 +5,28 @@ D with every batch method that accepts them (METHODS; a method refusing the inpu
 the report with its reason), and every surface, base or offset, gets an inspection mesh with its
 diagnostics (core.diagnostics) written as a binary PLY with the oi_* vertex attributes, oi_patch
 per face and the vertex colours of its headline diagnostic; report.json holds the figures per
-object (method, certified bound, gap, crease, cusp area, offset error, timings).
+object ("objects", one record per base and per method's offset), each measured on that
+object's own inspection mesh:
+- name, role ("base" | "offset"), method, source (an offset's base), bound (the method's
+  certified bound), mesh (the PLY), vertices, degenerate_points;
+- gap, crease_deg: the largest gap and crease angle (degrees) along common boundaries;
+- surface_area: the area of the object's mesh;
+- cusp_area: the part of that area where the offset at distance D folds, i.e. where
+  oi_cusp = d * kappa of the base >= 1 (a base: at its own points; an offset: at the base
+  points it was made from, those its offset error is measured against), each triangle
+  weighted by the fraction of its corners that fold; max_cusp: the largest oi_cusp;
+- offsets only: max_offset_error (the largest distance from the exact S + d N),
+  method_figures (the method's own max_gap, max_crease_deg, max_error, flags);
+- timings: diagnostics, joins (and offset) in seconds.
 
 render IN --distance D --diagnostic NAME --out DIR [--engine workbench|cycles] [--views]: the
 same inspection, then one picture per object group showing the diagnostic (the bases for
 curvature, cusp, zebra, draft, gap and crease; each method's offsets for offset error, gap and
 crease), with the colour legend drawn into the picture (bridge.inspection.legend), from one view
-or, with --views, from four; index.html shows every picture with its figures.
+or, with --views, from four; index.html shows every picture with its figures. Zebra stripes
+are the reflections, as the front view sees them, of light lines along ZEBRA_AXIS: in the picture
+plane, 60 degrees from its vertical, so that they cross the ring-shaped joins of upright
+shapes (the bottle, the teapot) obliquely and kink visibly at a G1 join (see ZEBRA_AXIS).
 
 Bad input (a missing or corrupt file, no NURBS surface in it, distance 0, an unknown diagnostic)
 raises InputError: cli.py prints one line and exits 2.
@@ -37,6 +52,31 @@ VIEWS = {"front": (0.55, -1.0, 0.42), "back": (-0.55, 1.0, 0.42), "top": (0.05, 
 RESOLUTION = (960, 540)
 RESOLUTION_PER_SPAN = 16  # mesh samples per knot span (fewer on big surfaces: VERTEX_BUDGET)
 ZEBRA_VIEW = tuple(-c for c in VIEWS["front"])  # zebra stripes as the front view sees them
+ZEBRA_TILT_DEG = 60.0  # the light lines: in the picture plane, 60 degrees from its vertical
+
+
+def picture_plane_direction(view, tilt_deg):
+    """The unit direction perpendicular to `view` (from the eye into the scene) turned tilt_deg
+    from the picture's up (world +z projected, as bridge.render's camera keeps it upright)
+    towards its right (view x up)."""
+    view = np.asarray(view, float) / np.linalg.norm(view)
+    up = np.array([0.0, 0.0, 1.0]) - view[2] * view
+    up /= np.linalg.norm(up)
+    tilt = np.radians(tilt_deg)
+    return tuple(float(c) for c in np.cos(tilt) * up + np.sin(tilt) * np.cross(view, up))
+
+
+# The zebra stripes: light lines along ZEBRA_AXIS reflected towards the front view. The axis
+# lies in the picture plane (perpendicular to the view, so the stripes are seen at their full
+# spacing) and is inclined: light lines along the vertical (the old default (0, 0, 1)) give,
+# on upright shapes of revolution (the bottle, the teapot's body), stripes along the meridians
+# that ignore the meridian curvature, which is what jumps at their ring-shaped joins (the
+# stripes cross the bottle's G1 join almost unbent: a median kink of 2 degrees); horizontal
+# ones run parallel to those rings where they face the camera. At 60 degrees from the vertical
+# the stripes cross the rings obliquely and bend where the curvature jumps (the bottle's join:
+# a median kink of 11 degrees, tests/blender/test_inspect_batch.py) and still cross the
+# teapot's vertical seams.
+ZEBRA_AXIS = picture_plane_direction(ZEBRA_VIEW, ZEBRA_TILT_DEG)
 
 
 # ---------------------------------------------------------------- inspection of a file
@@ -78,7 +118,7 @@ def inspect_group(entities, role, distance, bases=None, method=None):
         values = {}
         for name in (BASE_DIAGNOSTICS if role == "base" else ("OFFSET_ERROR",)):
             values.update(diagnostics.inspect(name, inspection, distance=distance, bases=bases,
-                                              view=ZEBRA_VIEW))
+                                              view=ZEBRA_VIEW, axis=ZEBRA_AXIS))
         records.append({"name": entity.name, "role": role, "method": method, "entity": entity,
                         "inspection": inspection, "values": values,
                         "seconds": time.perf_counter() - start})
@@ -105,24 +145,23 @@ def inspect_file(path, distance):
         if shown:
             records += inspect_group(shown, "offset", distance, bases, method)
     for record in records:
-        record["figures"] = figures(record, records)
+        record["figures"] = figures(record)
     return records, refused, time.perf_counter() - start
 
 
-def figures(record, records):
-    """The report figures of one record (JSON-ready)."""
+def figures(record):
+    """The report figures of one record (JSON-ready), all measured on the record's own
+    inspection mesh: surface_area its area; cusp_area the part of it where the offset at the
+    distance folds (oi_cusp = d * kappa of the base >= 1: on a base at its own points, on an
+    offset at the base points it was made from) and max_cusp the largest oi_cusp."""
     values, meta = record["values"], record["entity"].meta
-    base = record if record["role"] == "base" else next(
-        (r for r in records if r["role"] == "base" and r["name"] == meta.get("source")), None)
-    cusp_area = surface_area = None
-    if base is not None:
-        cusp_area, surface_area = diagnostics.cusp_area(base["inspection"], base["values"]["oi_cusp"])
+    cusp_area, surface_area = diagnostics.cusp_area(record["inspection"], values["oi_cusp"])
     out = {"name": record["name"], "role": record["role"], "method": record["method"],
            "source": meta.get("source") if record["role"] == "offset" else None,
            "bound": meta.get("certified_bound"),
            "gap": float(values["oi_gap"].max()), "crease_deg": float(values["oi_crease_deg"].max()),
            "cusp_area": cusp_area, "surface_area": surface_area,
-           "max_cusp": float(base["values"]["oi_cusp"].max()) if base is not None else None,
+           "max_cusp": float(values["oi_cusp"].max()),
            "degenerate_points": int(values["oi_degenerate"].sum()),
            "vertices": int(len(record["inspection"].mesh.vertices)),
            "timings": {"diagnostics": record["seconds"], "joins": record["join_seconds"]}}

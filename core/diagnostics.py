@@ -5,9 +5,11 @@ Every function takes an engine surface (BSplineSurface or TriangularBezier) and 
 - curvature: Gaussian K, mean H, principal kmin <= kmax (core.differential.curvatures), signed
   with respect to the unit normal S_u x S_v;
 - cusp: d * kappa on the offset side (>= 1 where the offset at distance d folds);
-- offset error: distance of an approximated offset from the exact offset S + d N;
+- offset error: distance of an approximated offset from the exact offset S + d N, with the
+  base's cusp indicator at the same base points (where the offset result itself folds);
 - joins: gap and crease angle along the common boundaries of several surfaces;
-- zebra: reflection-line stripes; draft: the angle of the surface against a pull direction.
+- zebra: reflection-line stripes (reflection_angle: their phase phi, with exact derivatives
+  for judging joins: G1 kinks them, C0 breaks them); draft: the angle of the surface against a pull direction.
 
 Degenerate points (first fundamental form singular: poles, collapsed edges) get the values of a
 parameter nudged a tiny step into the surface and are marked (`Evaluation.degenerate`): never
@@ -30,7 +32,7 @@ SEED_SAMPLES = 24         # per direction: seed grid of the footpoint search
 ATTRIBUTES = {
     "CURVATURE": ("oi_gauss", "oi_mean", "oi_kmin", "oi_kmax"),
     "CUSP": ("oi_cusp",),
-    "OFFSET_ERROR": ("oi_offset_error",),
+    "OFFSET_ERROR": ("oi_offset_error", "oi_cusp"),  # oi_cusp: the base's d * kappa
     "CREASE": ("oi_crease_deg",),
     "GAP": ("oi_gap",),
     "ZEBRA": ("oi_zebra",),
@@ -246,20 +248,33 @@ def keeps_parameterisation(result):
                 or meta.get("method") == "elber")
 
 
-def offset_error(result, base, u, v, distance, same_parameter=None):
-    """|A(u, v) - (S + d N)| at the result's parameters (u, v): with the same parameter on the
-    base when the method keeps the base's parameterisation (the quantity Elber-Cohen bound,
-    Eq. 1 of their paper), else at the footpoint of A(u, v) on the base (the closest point of
-    the exact offset lies on the base normal through the footpoint)."""
+def base_parameters(result, base, u, v, approx, same_parameter=None):
+    """(m, 2) parameters on the base of the result's points approx = A(u, v): the same (u, v)
+    when the method keeps the base's parameterisation, else the footpoints of A(u, v) on the
+    base (the closest point of the exact offset lies on the base normal through them)."""
     if same_parameter is None:
         same_parameter = keeps_parameterisation(result)
-    approx = result.derivatives(np.asarray(u, float), np.asarray(v, float), 0)[0, 0]
-    if same_parameter:
-        st = np.column_stack([u, v])
-    else:
-        st = footpoints(base, approx)
+    return np.column_stack([u, v]) if same_parameter else footpoints(base, approx)
+
+
+def offset_measures(result, base, u, v, distance, same_parameter=None):
+    """(error, cusp) at the result's parameters (u, v), both from the base evaluated at the
+    base parameters of A(u, v) (base_parameters):
+    error = |A(u, v) - (S + d N)| (the quantity Elber-Cohen bound, Eq. 1 of their paper, when
+    the parameters are the same); cusp = the base's d * kappa there (cusp_indicator): >= 1
+    where this offset folds, so a cusp area measured on the offset's own mesh."""
+    u, v = np.asarray(u, float), np.asarray(v, float)
+    approx = result.derivatives(u, v, 0)[0, 0]
+    st = base_parameters(result, base, u, v, approx, same_parameter)
     exact = evaluate(base, st[:, 0], st[:, 1])
-    return np.linalg.norm(approx - exact.points - distance * exact.normals, axis=-1)
+    _, _, kmin, kmax = curvature(exact)
+    error = np.linalg.norm(approx - exact.points - distance * exact.normals, axis=-1)
+    return error, cusp_indicator(kmin, kmax, distance)
+
+
+def offset_error(result, base, u, v, distance, same_parameter=None):
+    """|A(u, v) - (S + d N)| at the result's parameters (u, v) (offset_measures)."""
+    return offset_measures(result, base, u, v, distance, same_parameter)[0]
 
 
 # ---------------------------------------------------------------- joins: gap and crease
@@ -340,21 +355,75 @@ def _unit(vector, what):
     return vector / length
 
 
-def zebra(normals, view=(0.0, 1.0, 0.0), axis=(0.0, 0.0, 1.0), stripes=12):
-    """Reflection lines of an environment of parallel light lines along `axis` (as Rhino's
-    Zebra): the view direction V (from the eye into the scene) reflects to R = V - 2 (V.N) N,
-    and the stripe value is 0.5 + 0.5 cos(stripes * phi), phi = the angle of R around the axis.
-    A C0 join breaks the stripes, G1 kinks them, G2 keeps them smooth. Values in [0, 1]."""
-    if not (isinstance(stripes, (int, np.integer)) and stripes >= 1):
-        raise InputError(f"zebra: stripe count must be a positive integer, got {stripes!r}")
-    view, axis = _unit(view, "zebra view direction"), _unit(axis, "zebra stripe direction")
+def stripe_frame(axis):
+    """(a, e1, e2): the unit stripe direction a and two unit vectors completing a right-handed
+    frame about it (the reflection angle is measured in the plane of e1, e2)."""
+    axis = _unit(axis, "zebra stripe direction")
     helper = np.eye(3)[np.argmin(np.abs(axis))]
     e1 = np.cross(axis, helper)
     e1 /= np.linalg.norm(e1)
-    e2 = np.cross(axis, e1)
+    return axis, e1, np.cross(axis, e1)
+
+
+def _reflected_coordinates(normals, view, axis):
+    """(V, e1, e2, x, y): the unit view V and the coordinates x = R.e1, y = R.e2 of the
+    reflected ray R = V - 2 (V.N) N in the plane normal to the stripe direction."""
+    view = _unit(view, "zebra view direction")
+    _, e1, e2 = stripe_frame(axis)
     reflected = view - 2.0 * (normals @ view)[:, None] * normals
-    phi = np.arctan2(reflected @ e2, reflected @ e1)
-    return 0.5 + 0.5 * np.cos(stripes * phi)
+    return view, e1, e2, reflected @ e1, reflected @ e2
+
+
+def reflection_angle(normals, view=(0.0, 1.0, 0.0), axis=(0.0, 0.0, 1.0)):
+    """phi = atan2(R.e2, R.e1): the angle around `axis` of the reflected view ray R = V - 2 (V.N) N
+    (V the unit view direction, from the eye into the scene). zebra() paints an environment of
+    parallel light lines along the axis, evenly spaced in this angle: its stripes are level
+    lines of phi. Where R is parallel to the axis, phi = 0 (atan2(0, 0))."""
+    *_, x, y = _reflected_coordinates(normals, view, axis)
+    return np.arctan2(y, x)
+
+
+def normal_derivatives(ders):
+    """(N, N_u, N_v): the unit normal N = n / |n|, n = S_u x S_v, and its derivatives from
+    order-2 derivatives (3, 3, m, 3): n_u = S_uu x S_v + S_u x S_uv, n_v = S_uv x S_v + S_u x S_vv,
+    N_x = (n_x - (N . n_x) N) / |n| (the derivative of a unit vector; equal to -W S_x, W the
+    shape operator, by Weingarten's equations). Regular points only (|n| > 0)."""
+    su, sv = ders[1, 0], ders[0, 1]
+    n = differential.cross(su, sv)
+    length = differential.norm(n)[..., None]
+    unit = n / length
+    rates = [(n_x - _dot(unit, n_x)[..., None] * unit) / length
+             for n_x in (differential.cross(ders[2, 0], sv) + differential.cross(su, ders[1, 1]),
+                         differential.cross(ders[1, 1], sv) + differential.cross(su, ders[0, 2]))]
+    return unit, rates[0], rates[1]
+
+
+def reflection_angle_derivatives(ders, view=(0.0, 1.0, 0.0), axis=(0.0, 0.0, 1.0)):
+    """(phi, phi_u, phi_v): the reflection angle of the normal S_u x S_v / |S_u x S_v| and its
+    exact parameter derivatives (regular points): R_x = -2 ((V.N_x) N + (V.N) N_x) with N_x of
+    normal_derivatives, and phi_x = (x R_x.e2 - y R_x.e1) / (x^2 + y^2) (derivative of
+    atan2(y, x)). The stripe phase is stripes * phi: across a G1 join phi is continuous and
+    its derivative jumps where the normal curvature does; across a C0 (creased) join phi
+    itself jumps."""
+    normals, *normal_rates = normal_derivatives(ders)
+    view, e1, e2, x, y = _reflected_coordinates(normals, view, axis)
+    facing = normals @ view
+    radius2 = np.maximum(x * x + y * y, 1e-300)
+    rates = []
+    for n_x in normal_rates:
+        r_x = -2.0 * ((n_x @ view)[:, None] * normals + facing[:, None] * n_x)
+        rates.append((x * (r_x @ e2) - y * (r_x @ e1)) / radius2)
+    return np.arctan2(y, x), rates[0], rates[1]
+
+
+def zebra(normals, view=(0.0, 1.0, 0.0), axis=(0.0, 0.0, 1.0), stripes=12):
+    """Reflection lines of an environment of parallel light lines along `axis` (as Rhino's
+    Zebra): 0.5 + 0.5 cos(stripes * phi), phi = reflection_angle(normals, view, axis).
+    A C0 join breaks the stripes (phi jumps), G1 kinks them (phi's derivative across the join
+    jumps with the curvature), G2 keeps them smooth. Values in [0, 1]."""
+    if not (isinstance(stripes, (int, np.integer)) and stripes >= 1):
+        raise InputError(f"zebra: stripe count must be a positive integer, got {stripes!r}")
+    return 0.5 + 0.5 * np.cos(stripes * reflection_angle(normals, view, axis))
 
 
 def draft_angle(normals, pull=(0.0, 0.0, 1.0)):
@@ -453,7 +522,9 @@ def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.
     """{attribute: (V,) values} of one diagnostic on the inspection mesh, plus `oi_degenerate`.
 
     bases: {name: entity} the offset results' sources (OFFSET_ERROR: the result's meta
-    "source" names its base; the distance is the result's meta "distance" when it has one)."""
+    "source" names its base; the distance is the result's meta "distance" when it has one;
+    it also writes oi_cusp, the base's d * kappa at each point's base parameter: >= 1 where
+    the offset result folds)."""
     diagnostic = diagnostic_name(diagnostic)
     count = len(inspection.mesh.vertices)
     out = {name: np.zeros(count) for name in ATTRIBUTES[diagnostic]}
@@ -477,7 +548,8 @@ def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.
         elif diagnostic == "OFFSET_ERROR":
             base = base_of(entity, bases or {})
             d = float(entity.meta.get("distance", distance))
-            out["oi_offset_error"][where] = offset_error(entity, base, uv[:, 0], uv[:, 1], d)
+            out["oi_offset_error"][where], out["oi_cusp"][where] = offset_measures(
+                entity, base, uv[:, 0], uv[:, 1], d)
         elif diagnostic == "ZEBRA":
             out["oi_zebra"][where] = zebra(ev.normals, view, axis, stripes)
         elif diagnostic == "DRAFT":
@@ -508,13 +580,18 @@ def base_of(result, bases):
                      f"(meta source {source!r} not found)")
 
 
-def cusp_area(inspection, cusp):
-    """Area of the mesh where the offset folds (cusp >= 1): each triangle weighted by the
-    fraction of its corners with cusp >= 1."""
-    mesh = inspection.mesh
-    faces = mesh.faces
-    tris = faces if faces.shape[1] == 3 else np.concatenate([faces[:, [0, 1, 2]], faces[:, [0, 2, 3]]])
-    a, b, c = (mesh.vertices[tris[:, i]] for i in range(3))
+def folded_area(vertices, triangles, cusp):
+    """(area where the offset folds, total area) of a triangle mesh with a cusp indicator per
+    vertex (d * kappa >= 1: folded): each triangle weighted by the fraction of its corners
+    with cusp >= 1."""
+    a, b, c = (vertices[triangles[:, i]] for i in range(3))
     area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=-1)
-    folded = np.mean(np.asarray(cusp)[tris] >= 1.0, axis=1)
+    folded = np.mean(np.asarray(cusp)[triangles] >= 1.0, axis=1)
     return float(np.sum(area * folded)), float(np.sum(area))
+
+
+def cusp_area(inspection, cusp):
+    """folded_area of an inspection mesh (quads split in two triangles)."""
+    faces = inspection.mesh.faces
+    tris = faces if faces.shape[1] == 3 else np.concatenate([faces[:, [0, 1, 2]], faces[:, [0, 2, 3]]])
+    return folded_area(inspection.mesh.vertices, tris, cusp)

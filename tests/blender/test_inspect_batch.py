@@ -62,15 +62,125 @@ def test_diagnose_writes_meshes_and_the_report(inputs, tmp_path):
         names = set(vertex.dtype.names)
         assert {"oi_gap", "oi_crease_deg", "oi_degenerate"} <= names
         assert "oi_patch" in face.dtype.names
+        # every record's figures are its own mesh's (the offsets' oi_cusp: the base's d kappa)
+        assert np.isclose(vertex["oi_cusp"].max(), figures["max_cusp"])
         if figures["role"] == "base":
-            assert {"oi_gauss", "oi_mean", "oi_kmin", "oi_kmax", "oi_cusp", "oi_zebra",
+            assert {"oi_gauss", "oi_mean", "oi_kmin", "oi_kmax", "oi_zebra",
                     "oi_draft_deg"} <= names
-            assert np.isclose(vertex["oi_cusp"].max(), figures["max_cusp"])
         else:
             assert np.isclose(vertex["oi_offset_error"].max(), figures["max_offset_error"])
         assert vertex["oi_gap"].max() == pytest.approx(figures["gap"])
         for name in names - {"x", "y", "z", "nx", "ny", "nz"}:
             assert np.all(np.isfinite(vertex[name].astype(float))), name
+
+
+def inspected(folder, name, surfaces, distance):
+    """{(method, name): figures} of inspect_batch.inspect_file on the surfaces written as JSON."""
+    from offset_inspector import inspect_batch
+    from offset_inspector.core import exchange
+    path = folder / f"{name}.json"
+    exchange.write(path, surfaces)
+    records, refused, _ = inspect_batch.inspect_file(path, distance)
+    assert set(refused) == {"pair"}  # one surface: the pair method needs two
+    return {(r["method"], r["name"]): r["figures"] for r in records}
+
+
+@pytest.mark.parametrize("ratio", [0.6, 1.2])
+def test_report_cusp_figures_of_torus_offsets_are_their_own(tmp_path, ratio):
+    # the torus (R 2, r 0.5) offset by d = -ratio * r into its tube is the torus of tube radius
+    # |r + d|: d * kappa = ratio everywhere, so the offset folds all over (ratio > 1) or nowhere,
+    # and the cusp area is measured on each record's own mesh
+    from offset_inspector.core import primitives
+    major, minor = 2.0, 0.5
+    d = -ratio * minor
+    figures = inspected(tmp_path, "torus", [primitives.torus(major, minor)], d)
+    assert set(figures) == {(None, "torus"), ("elber", "torus.offset"),
+                            ("independent", "torus.offset")}
+    for (method, _), f in figures.items():
+        radius = minor if method is None else abs(minor + d)
+        assert f["surface_area"] == pytest.approx(4 * np.pi ** 2 * major * radius, rel=0.01)
+        assert f["max_cusp"] == pytest.approx(ratio, rel=1e-9)
+        assert f["cusp_area"] == (f["surface_area"] if ratio > 1 else 0.0)
+
+
+def test_report_areas_of_flat_and_spherical_offsets(tmp_path):
+    from offset_inspector.core import primitives
+    from offset_inspector.core.bspline import BSplineSurface
+    corners = np.array([[[0, 0, 0], [0, 3, 0.5]], [[2, 0, 0], [2, 3, 0.5]]], float)
+    sheet = BSplineSurface((1, 1), ([0, 0, 1, 1], [0, 0, 1, 1]), corners, name="sheet")
+    flat = inspected(tmp_path, "sheet", [sheet], 0.4)
+    base_area = flat[(None, "sheet")]["surface_area"]
+    assert base_area == pytest.approx(2 * np.hypot(3, 0.5), rel=1e-12)
+    for method in ("elber", "independent"):
+        offset = flat[(method, "sheet.offset")]
+        assert offset["surface_area"] == pytest.approx(base_area, rel=1e-12)  # a flat offset
+        assert offset["cusp_area"] == 0.0 and offset["max_cusp"] == 0.0
+    # a sphere of radius r offset outwards by d: the area grows by (r + d)^2 / r^2
+    r, d = 2.0, 0.5
+    ball = inspected(tmp_path, "ball", [primitives.sphere(r, name="ball")], d)
+    base_area = ball[(None, "ball")]["surface_area"]
+    assert base_area == pytest.approx(4 * np.pi * r ** 2, rel=0.01)
+    for method in ("elber", "independent"):
+        offset = ball[(method, "ball.offset")]
+        assert offset["surface_area"] / base_area == pytest.approx((r + d) ** 2 / r ** 2,
+                                                                   rel=5e-3)
+        assert offset["cusp_area"] == 0.0
+        assert offset["max_cusp"] == pytest.approx(-d / r, rel=1e-5)  # d * (-1 / r)
+
+
+def level_line_directions(surface, u, v, view, axis):
+    """(unit level-line direction of the stripe phase phi, unit normal) at (u, v): the surface
+    gradient of phi (solved with the first fundamental form) turned by 90 degrees about N."""
+    from offset_inspector.core import diagnostics
+    ders = surface.derivatives(u, v, 2)
+    _, phi_u, phi_v = diagnostics.reflection_angle_derivatives(ders, view, axis)
+    normals, *_ = diagnostics.normal_derivatives(ders)
+    su, sv = ders[1, 0], ders[0, 1]
+    e, f, g = (np.einsum("ij,ij->i", x, y) for x, y in ((su, su), (su, sv), (sv, sv)))
+    det = e * g - f * f
+    gradient = (((g * phi_u - f * phi_v) / det)[:, None] * su
+                + ((e * phi_v - f * phi_u) / det)[:, None] * sv)
+    line = np.cross(normals, gradient)
+    return line / np.linalg.norm(line, axis=1)[:, None], normals
+
+
+def bottle_join_stripes(view, axis):
+    """(crossings, kinks in degrees) of the zebra stripes along the visible part of the bottle's
+    rim on the batch's inspection mesh: the stripe boundaries (oi_zebra = 1/2) met walking
+    round the rim, and the angle between the stripes' directions on the two sides."""
+    from offset_inspector import inspect_batch
+    from offset_inspector.core import diagnostics, models
+    body, shoulder = models.bottle()
+    inspection = diagnostics.inspection_mesh([body, shoulder], inspect_batch.RESOLUTION_PER_SPAN)
+    values = diagnostics.inspect("ZEBRA", inspection, view=view, axis=axis)["oi_zebra"]
+    uv, owner = inspection.mesh.uv, inspection.owner
+    rim = np.flatnonzero((owner == 0) & (uv[:, 0] == 1.0))
+    rim = rim[np.argsort(uv[rim, 1])]
+    v = uv[rim, 1]
+    on_body, normals = level_line_directions(body, np.ones_like(v), v, view, axis)
+    on_shoulder, _ = level_line_directions(shoulder, np.zeros_like(v), v, view, axis)
+    visible = normals @ (np.asarray(view) / np.linalg.norm(view)) < -0.2
+    side = np.sign(values[rim] - 0.5)[visible]
+    crossings = int(np.sum(side[1:] != side[:-1]))
+    kinks = np.degrees(np.arccos(np.clip(np.abs(np.sum(on_body * on_shoulder, axis=1)), 0, 1)))
+    return crossings, kinks[visible]
+
+
+def test_batch_zebra_stripes_cross_the_bottle_join_and_kink_there():
+    from offset_inspector import inspect_batch
+    view, axis = np.array(inspect_batch.ZEBRA_VIEW), np.array(inspect_batch.ZEBRA_AXIS)
+    # the light lines lie in the picture plane, 60 degrees from its vertical (+z projected)
+    unit = view / np.linalg.norm(view)
+    up = np.array([0.0, 0.0, 1.0]) - unit[2] * unit
+    assert abs(axis @ view) < 1e-12 and np.linalg.norm(axis) == pytest.approx(1.0, abs=1e-12)
+    assert axis @ up / np.linalg.norm(up) == pytest.approx(0.5, abs=1e-12)
+    crossings, kinks = bottle_join_stripes(view, axis)
+    assert crossings >= 16     # measured: 24 stripe boundaries cross the visible rim
+    assert np.median(kinks) > 8.0 and np.percentile(kinks, 75) > 12.0  # measured 11, 16
+    # against vertical light lines (the former default axis): the stripes cross the rim as
+    # often (20) but hardly bend there (median 1.7 degrees): the G1 join does not show
+    vertical_crossings, vertical_kinks = bottle_join_stripes(view, (0.0, 0.0, 1.0))
+    assert vertical_crossings >= 16 and np.median(vertical_kinks) < 3.0
 
 
 def chromium_dom(page, tmp_path):

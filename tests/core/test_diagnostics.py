@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import diagnostics, models, primitives
+from offset_inspector.core import diagnostics, knot_ops, models, primitives
 from offset_inspector.core.bspline import BSplineSurface
 from offset_inspector.core.errors import InputError
 
@@ -104,11 +104,33 @@ def test_offset_error_on_the_mesh_finds_the_base_by_meta():
     inspection = diagnostics.inspection_mesh([approx])
     values = diagnostics.inspect("offset_error", inspection, bases={"ball": base})
     assert np.allclose(values["oi_offset_error"], 0.05, rtol=1e-9, atol=0)
+    assert np.allclose(values["oi_cusp"], -0.25, rtol=1e-6, atol=0)  # d k = 0.25 x (-1 / 1)
     with pytest.raises(InputError, match="ball.offset.*offset error needs"):
         diagnostics.inspect("OFFSET_ERROR", inspection, bases={})
     with pytest.raises(InputError, match="ball: not an offset result"):
         diagnostics.inspect("OFFSET_ERROR", diagnostics.inspection_mesh([base]),
                             bases={"ball": base})
+
+
+@pytest.mark.parametrize("ratio", [0.4, 1.2])
+def test_cusp_area_of_a_torus_offset_on_its_own_mesh(ratio):
+    # the exact offset of a torus (R, r) by d = -ratio * r into its tube is the torus of tube
+    # radius |r + d| (turned inside out beyond r): as a result made by footpoints (no shared
+    # parameterisation) its error is 0, its cusp indicator the base's d * kappa = ratio, and
+    # its cusp area is measured on its own (smaller) mesh: all of it beyond r, none below
+    major, minor = 2.0, 0.5
+    d = -ratio * minor
+    base = primitives.torus(major, minor, name="ring")
+    result = primitives.torus(major, abs(minor + d), name="ring.offset")
+    result.meta.update(source="ring", distance=d, method="test")
+    inspection = diagnostics.inspection_mesh([result])
+    values = diagnostics.inspect("OFFSET_ERROR", inspection, bases={"ring": base})
+    if ratio < 1:  # beyond the fold the closest base point is on the far side of the tube
+        assert np.allclose(values["oi_offset_error"], 0, atol=1e-8)
+    assert np.allclose(values["oi_cusp"], ratio, rtol=1e-9)
+    folded, total = diagnostics.cusp_area(inspection, values["oi_cusp"])
+    assert total == pytest.approx(4 * np.pi ** 2 * major * abs(minor + d), rel=0.01)
+    assert folded == (total if ratio > 1 else 0.0)
 
 
 @settings(max_examples=25, deadline=None)
@@ -225,6 +247,163 @@ def test_zebra_is_finite_and_periodic_around_the_stripe_direction(seed, stripes)
         r = rotation(axis, turn)
         assert np.allclose(diagnostics.zebra(normals @ r.T, r @ view, axis, stripes), expected,
                            atol=1e-9)
+
+
+# ---------------------------------------------------------------- zebra: judging joins
+
+VIEW = np.array([0.35, -1.0, -0.45]) / np.linalg.norm([0.35, -1.0, -0.45])
+AXIS = np.array([0.3, 0.8, 0.52]) / np.linalg.norm([0.3, 0.8, 0.52])
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1))
+def test_reflection_angle_derivatives_are_those_of_the_stripe_phase(seed):
+    rng = np.random.default_rng(seed)
+    surface = random_surface(rng, (3, 2), rational=bool(rng.integers(2)))
+    view, axis = rng.normal(size=3), rng.normal(size=3)
+    u, v = rng.uniform(0.1, 0.9, (2, 60))
+    ders = surface.derivatives(u, v, 2)
+    phi, phi_u, phi_v = diagnostics.reflection_angle_derivatives(ders, view, axis)
+    normals, _ = diagnostics.differential.unit_normals(ders)
+    assert np.allclose(phi, diagnostics.reflection_angle(normals, view, axis), atol=1e-12)
+    assert np.allclose(diagnostics.zebra(normals, view, axis, 7), 0.5 + 0.5 * np.cos(7 * phi),
+                       atol=1e-12)
+    # central differences of phi (wrapped to (-pi, pi]) in u and v
+    h = 1e-6
+    for rate, (du, dv) in ((phi_u, (h, 0.0)), (phi_v, (0.0, h))):
+        ahead = diagnostics.reflection_angle(surface.normals(u + du, v + dv)[0], view, axis)
+        behind = diagnostics.reflection_angle(surface.normals(u - du, v - dv)[0], view, axis)
+        numeric = np.angle(np.exp(1j * (ahead - behind))) / (2 * h)
+        assert np.allclose(rate, numeric, rtol=1e-5, atol=1e-5 * (1 + np.abs(rate).max()))
+
+
+def join_rates(ders, view=VIEW, axis=AXIS):
+    """(phi, dphi/dc) at points of an edge v = const (swap the derivative axes of an edge
+    u = const): c the unit tangent across the join,
+    N x T with T the unit edge tangent S_u / |S_u|, written c = a S_u + b S_v (solved with
+    the first fundamental form), so dphi/dc = a phi_u + b phi_v."""
+    phi, phi_u, phi_v = diagnostics.reflection_angle_derivatives(ders, view, axis)
+    su, sv = ders[1, 0], ders[0, 1]
+    normals, *_ = diagnostics.normal_derivatives(ders)
+    across = np.cross(normals, su / np.linalg.norm(su, axis=1)[:, None])
+    e, f, g = (np.einsum("ij,ij->i", x, y) for x, y in ((su, su), (su, sv), (sv, sv)))
+    cu, cv = np.einsum("ij,ij->i", su, across), np.einsum("ij,ij->i", sv, across)
+    det = e * g - f * f
+    return phi, (g * cu - f * cv) / det * phi_u + (e * cv - f * cu) / det * phi_v
+
+
+def jump_ratio(a, b):
+    return np.abs(a - b) / np.maximum(np.abs(a), np.abs(b))
+
+
+def flat_and_tangent_cylinder(radius):
+    """A flat patch z = 0, y in [-radius, 0], and a quarter cylinder of `radius` (axis along x,
+    rising towards +z) leaving it tangentially along y = 0: G1 (both normals +z there), not
+    G2 (curvature 0 against 1 / radius). The join is the flat's v = 1, the cylinder's v = 0."""
+    flat = plane((0, -radius, 0), (1, 0, 0), (0, radius, 0), "flat")
+    arc = np.array([[0, 0, 0], [0, radius, 0], [0, radius, radius]], float)
+    points = np.stack([arc, arc + (1, 0, 0)])
+    weights = np.tile([1.0, np.sqrt(0.5), 1.0], (2, 1))
+    cylinder = BSplineSurface((1, 2), ([0, 0, 1, 1], [0, 0, 0, 1, 1, 1]), points, weights,
+                              name="cylinder")
+    return flat, cylinder
+
+
+@pytest.mark.parametrize("radius", [0.5, 2.0])
+def test_zebra_phase_is_continuous_but_its_slope_jumps_across_a_g1_join(radius):
+    flat, cylinder = flat_and_tangent_cylinder(radius)
+    u = np.linspace(0.05, 0.95, 9)
+    on_flat = flat.derivatives(u, np.ones_like(u), 2)
+    on_cylinder = cylinder.derivatives(u, np.zeros_like(u), 2)
+    phi_flat, slope_flat = join_rates(on_flat)
+    phi_cylinder, slope_cylinder = join_rates(on_cylinder)
+    assert np.max(np.abs(phi_flat - phi_cylinder)) <= 1e-12  # G1: the stripes meet
+    assert np.all(slope_flat == 0)  # a constant normal: straight stripes
+    assert np.all(np.abs(slope_cylinder) > 0.1 / radius)
+    assert np.all(jump_ratio(slope_flat, slope_cylinder) > 0.5)  # here exactly 1
+    # light lines along the join (the axis x): the normal turns about the axis at 1 / radius
+    # per unit length across the join, and the reflected ray twice as fast
+    _, along_axis = join_rates(on_cylinder, axis=(1.0, 0.0, 0.0))
+    assert np.allclose(np.abs(along_axis), 2 / radius, rtol=1e-12)
+
+
+def test_zebra_phase_slope_jumps_across_the_g1_bottle_join_as_the_curvature_does():
+    body, shoulder = models.bottle()
+    v = np.linspace(0.0, 1.0, 64, endpoint=False)
+    # the rim is the body's u = 1 and the shoulder's u = 0, with the same v; swapped so that
+    # the edge tangent comes first (R, hence phi, does not change with the normal's sign)
+    on_body = np.swapaxes(body.derivatives(np.ones_like(v), v, 2), 0, 1)
+    on_shoulder = np.swapaxes(shoulder.derivatives(np.zeros_like(v), v, 2), 0, 1)
+    phi_body, slope_body = join_rates(on_body)
+    phi_shoulder, slope_shoulder = join_rates(on_shoulder)
+    assert np.max(np.abs(np.angle(np.exp(1j * (phi_body - phi_shoulder))))) <= 1e-12
+    ratio = jump_ratio(slope_body, slope_shoulder)
+    assert np.all(ratio > 0.5)
+    # the slope jump is the jump of the normal curvature across the rim (Weingarten: N_c = -W c,
+    # and only II(c, c) differs between two G1 sides); on the section's mirror planes
+    # (v = k / 16) the meridian is a principal direction, kmax: the slopes are in its ratio
+    mirror = np.flatnonzero(np.isclose((16 * v) % 1, 0))
+    kappa = [diagnostics.curvature(diagnostics.evaluate(s, np.full(len(mirror), u), v[mirror]))[3]
+             for s, u in ((body, 1.0), (shoulder, 0.0))]
+    assert len(mirror) == 16
+    assert np.allclose(ratio[mirror], 1 - kappa[0] / kappa[1], rtol=1e-9)
+    assert np.allclose(ratio[mirror], 0.6286, atol=1e-4)
+
+
+def split_at_knot(surface, knot):
+    """The two halves of a cubic-in-u spline cut at one of its simple inner knots (inserted
+    to full multiplicity, A5.1): the same surface, C2 across the cut."""
+    refined = knot_ops.insert_knot(surface, knot, times=surface.degree[0] - 1)
+    ku = refined.knots[0]
+    cut = int(np.searchsorted(ku, knot))  # the first of the p knots `knot`
+    p = surface.degree[0]
+    left = BSplineSurface(surface.degree, (np.r_[ku[:cut + p], knot], refined.knots[1]),
+                          refined.points[:cut], None, name="left")
+    right = BSplineSurface(surface.degree, (np.r_[knot, ku[cut:]], refined.knots[1]),
+                           refined.points[cut - 1:], None, name="right")
+    return left, right
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1))
+def test_zebra_phase_slope_is_the_same_on_both_halves_of_a_split_c2_spline(seed):
+    rng = np.random.default_rng(seed)
+    knots_u = np.r_[np.zeros(4), 0.25, 0.5, 0.75, np.ones(4)]
+    surface = BSplineSurface((3, 3), (knots_u, np.r_[np.zeros(4), np.ones(4)]),
+                             rng.normal(size=(7, 4, 3)))
+    left, right = split_at_knot(surface, 0.5)
+    v = np.linspace(0.05, 0.95, 9)
+    for piece, u in ((left, 0.4), (right, 0.6)):  # the halves are the surface's parts
+        at = np.full_like(v, u)
+        assert np.allclose(piece.evaluate(at, v), surface.evaluate(at, v), atol=1e-12)
+    # the cut is an edge u = 0.5: swapped as in join_rates
+    sides = [np.swapaxes(piece.derivatives(np.full_like(v, 0.5), v, 2), 0, 1)
+             for piece in (left, right)]
+    (phi_l, slope_l), (phi_r, slope_r) = (join_rates(d) for d in sides)
+    assert np.max(np.abs(np.angle(np.exp(1j * (phi_l - phi_r))))) <= 1e-9
+    scale = np.abs(slope_l).max()
+    assert np.max(np.abs(slope_l - slope_r)) <= 1e-6 * scale
+
+
+@pytest.mark.parametrize("crease_deg", [5.0, 25.0])
+def test_zebra_phase_jumps_across_a_crease(crease_deg):
+    # two planes meeting along the x axis at `crease_deg`: C0. With light lines along the
+    # edge the reflected ray turns about it twice as far as the normal: phi jumps by 2 alpha
+    alpha = np.radians(crease_deg)
+    flat = plane((0, -1, 0), (1, 0, 0), (0, 1, 0), "flat")
+    bent = plane((0, 0, 0), (1, 0, 0), (0, np.cos(alpha), np.sin(alpha)), "bent")
+    u = np.linspace(0.05, 0.95, 9)
+    edge = [s.derivatives(u, np.full_like(u, t), 2) for s, t in ((flat, 1.0), (bent, 0.0))]
+    assert np.allclose(edge[0][0, 0], edge[1][0, 0], atol=1e-15)  # the same points
+    for axis, jump in (((1.0, 0.0, 0.0), 2 * alpha), (AXIS, None)):
+        phi = [diagnostics.reflection_angle_derivatives(d, VIEW, axis)[0] for d in edge]
+        step = np.abs(np.angle(np.exp(1j * (phi[1] - phi[0]))))
+        if jump is not None:
+            assert np.allclose(step, jump, atol=1e-12)
+        assert np.all(step > 0.05 * alpha)  # the stripes break at the crease
+        # the stripe phase 12 phi jumps too (modulo a period: a 30 degree crease would put
+        # 12 x 60 degrees, two whole periods, between the sides and hide it)
+        assert np.all(np.abs(np.angle(np.exp(12j * (phi[1] - phi[0])))) > 0.1)
 
 
 def test_every_diagnostic_is_finite_on_degenerate_shapes():
