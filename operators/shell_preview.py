@@ -201,7 +201,7 @@ def update_shells(scene, thickness):
 
 
 class OFFSET_INSPECTOR_OT_shell_preview(ObjectModeOnly, bpy.types.Operator):
-    """Preview the offset shell of the selected surfaces, welded into one solid, while dragging its thickness"""
+    """One welded offset shell of the selected surfaces, live while dragging its thickness"""
     bl_idname = "offset_inspector.shell_preview"
     bl_label = "Shell Preview"
     bl_options = {'REGISTER', 'UNDO'}
@@ -245,19 +245,19 @@ class OFFSET_INSPECTOR_OT_shell_preview(ObjectModeOnly, bpy.types.Operator):
         wanted = set(names)
         shells = scene_shells(context.scene)
         same = next((obj for obj in shells if set(shell_sources(obj)) == wanted), None)
-        for obj in shells:
-            if obj is not same and set(shell_sources(obj)) <= wanted:
-                remove_shell(obj)
+        covered = [obj for obj in shells if obj is not same and set(shell_sources(obj)) <= wanted]
         obj = write_shell(same.name if same else shell_name(names), shell, thickness,
                           existing=same)
         set_shell_sources(obj, names)
         obj[RESOLUTION_KEY] = int(self.resolution)
+        for old in covered:
+            remove_shell(old)
         return obj
 
     @staticmethod
     def summary(obj, shell, thickness, objects, surfaces, skipped):
         walls = int(np.count_nonzero(shell.layer == 2))
-        welded = (f"{surfaces} surfaces of {objects} object(s) welded into one solid"
+        welded = (f"{surfaces} surfaces of {objects} object(s) welded into one shell"
                   if surfaces > 1 else "1 surface")
         text = (f"{obj.name} at thickness {thickness:g}: {welded}, {2 * shell.count} vertices, "
                 f"{walls} boundary edges walled")

@@ -101,11 +101,16 @@ def test_sphere_shell_highlights_cusps_beyond_the_radius_only(bpy, scene):
 
 
 def test_shell_preview_refuses_a_selection_without_surface_data(bpy):
-    bpy.ops.surface.primitive_nurbs_surface_torus_add()  # never converted
+    source, _ = converted(bpy, bpy.ops.surface.primitive_nurbs_surface_surface_add)
+    bpy.ops.offset_inspector.shell_preview()
+    shell = bpy.data.objects[f"{source.name} shell"]
+    count = len(shell.data.vertices)
+    bpy.ops.surface.primitive_nurbs_surface_torus_add()  # never converted, the only selected
     objects = len(bpy.data.objects)
     with pytest.raises(RuntimeError, match="no exact surface data"):
         bpy.ops.offset_inspector.shell_preview()
-    assert len(bpy.data.objects) == objects
+    assert len(bpy.data.objects) == objects and len(shell.data.vertices) == count
+    assert source.hide_get() and not bpy.context.object.hide_get()
 
 
 def test_running_again_rebuilds_the_same_shell_object(bpy, scene):
@@ -174,7 +179,7 @@ def test_teapot_patches_as_32_objects_weld_into_one_watertight_shell(bpy, scene,
     # patches x 8 edges each), the spout's base and tip, the handle's two ends (2 x 8 each)
     walls = attribute(shell, "oi_shell_layer") == 2
     assert np.count_nonzero(walls) == np.count_nonzero(engine.layer == 2) == 2 * 32 + 4 * 16
-    assert "32 surfaces of 32 object(s) welded into one solid" in report
+    assert "32 surfaces of 32 object(s) welded into one shell" in report
     assert "128 boundary edges walled" in report
 
     first, _ = mesh_arrays(shell)

@@ -127,8 +127,10 @@ def test_teapot_shell_of_32_patches_is_watertight_on_both_sides():
 
 def test_surfaces_touching_at_a_corner_only_are_not_welded():
     knots = [0, 0, 1, 1]
-    low = BSplineSurface((1, 1), (knots, knots), [[[-1, -1, 0], [-1, 0, 0]], [[0, -1, 0], [0, 0, 0]]])
-    high = BSplineSurface((1, 1), (knots, knots), [[[0, 0, 0], [0, 1, 0]], [[1, 0, 0], [1, 1, 0]]])
+    def square(x, y):  # the unit square [x, x + 1] x [y, y + 1] in the plane z = 0
+        return BSplineSurface((1, 1), (knots, knots),
+                              [[[x, y, 0], [x, y + 1, 0]], [[x + 1, y, 0], [x + 1, y + 1, 0]]])
+    low, high = square(-1, -1), square(0, 0)  # they touch at the origin only
     sh = shell.build([low, high], 0.1, resolution=4)
     assert sh.count == 2 * 25 and np.count_nonzero(sh.layer == 2) == 2 * 16
     mesh = solid(sh, 0.1)
