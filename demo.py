@@ -570,6 +570,17 @@ def three_quarter_torus():
                           whole.weights[:, :keep], name="torus 3/4")
 
 
+def offset_layer_areas(shell, thickness):
+    """(cusp_area, surface_area) of a shell's offset layer at `thickness`, as report.json of the
+    batch measures them on an offset's own mesh (core.diagnostics.folded_area: the area where
+    d * kappa of the base >= 1, and the whole area)."""
+    from .core import diagnostics
+    triangles = shell.triangles(thickness)
+    layer = np.repeat(shell.layer, shell.sizes - 2)  # fan triangles follow their polygons
+    return diagnostics.folded_area(shell.vertices(thickness), triangles[layer == 1],
+                                   shell.cusp_indicator(thickness))
+
+
 def torus_part(bpy, out):
     """Shell previews of a three-quarter torus at three thicknesses, cusps highlighted."""
     from .core import shell as core_shell
@@ -585,8 +596,10 @@ def torus_part(bpy, out):
         objects.append(obj)
         fraction = float(np.mean(shell.cusp_mask(thickness)[:shell.count]))
         labels.append(([obj], f"d = {thickness:g}\n{100 * fraction:.0f} % cusps"))
+        cusp_area, surface_area = offset_layer_areas(shell, thickness)
         figures[f"{thickness:g}"] = {"cusp_vertex_fraction": fraction,
-                                     "max_d_kappa": float(shell.cusp_indicator(thickness).max())}
+                                     "surface_area": surface_area, "cusp_area": cusp_area,
+                                     "max_cusp": float(shell.cusp_indicator(thickness).max())}
     items = [(shell_preview.SURFACE_COLOR, "surface"), (shell_preview.OFFSET_COLOR, "offset"),
              (shell_preview.CUSP_COLOR, "cusp: d * kappa >= 1")]
     png = render_tour_picture(

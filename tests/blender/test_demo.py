@@ -120,12 +120,19 @@ def test_torus_shells_fold_as_the_curvatures_say(report):
     torus = report["parts"]["torus_cusps"]
     major, minor = torus["major"], torus["minor"]
     inside, beyond, outwards = torus["thicknesses"].values()
-    assert inside["cusp_vertex_fraction"] == 0.0 and inside["max_d_kappa"] < 1.0
+    assert inside["cusp_vertex_fraction"] == 0.0 and inside["max_cusp"] < 1.0
     assert beyond["cusp_vertex_fraction"] == 1.0
     assert 0.0 < outwards["cusp_vertex_fraction"] < 0.5
     # outwards the ring curvature -cos t / (R + r cos t) peaks at the inner equator: d / (R - r)
     d_outwards = float(list(torus["thicknesses"])[-1])
-    assert outwards["max_d_kappa"] == pytest.approx(d_outwards / (major - minor), rel=1e-9)
+    assert outwards["max_cusp"] == pytest.approx(d_outwards / (major - minor), rel=1e-9)
+    # areas of the offset layer itself (as report.json of the batch): three quarters of a torus
+    # of tube radius |r + d| inside the tube, folded all over beyond its radius, nowhere inside
+    for figures, d in zip((inside, beyond), map(float, torus["thicknesses"])):
+        area = 0.75 * 4 * np.pi ** 2 * major * abs(minor + d)
+        assert figures["surface_area"] == pytest.approx(area, rel=0.01)
+    assert inside["cusp_area"] == 0.0 and beyond["cusp_area"] == beyond["surface_area"]
+    assert 0.0 < outwards["cusp_area"] < 0.5 * outwards["surface_area"]
 
 
 def test_pair_offsets_close_the_join_that_baselines_open(report):
