@@ -144,29 +144,38 @@ def cusp_indicator(kmin, kmax, distance):
 
 # ---------------------------------------------------------------- offset error
 
-def footpoints(surface, points, start=None):
-    """Parameters (u, v) of the closest points of `surface` to `points` (m, 3).
+def footpoints(surface, points, start=None, distance=0.0):
+    """Parameters (u, v) of the closest points of `surface` to `points` (m, 3); with a
+    distance d, of the closest points of its exact offset O = S + d N instead (the base points
+    the points of an offset come from: beyond a fold, d kappa >= 1, the closest point of the
+    base is not that one: a torus offset past its tube radius lies across the tube).
 
-    Seeds: `start` (m, 2) or the nearest point of a SEED_SAMPLES^2 grid; then Newton on
-    f = |S - P|^2 / 2: grad = ((S - P).S_u, (S - P).S_v), Hessian = first fundamental form +
-    ((S - P).S_uu, (S - P).S_uv, (S - P).S_vv) (Gauss-Newton where that is not positive
-    definite), steps halved while f grows; parameters clamped to the domain, wrapped round
-    in a closed direction (a seam). Only the points not yet settled are iterated."""
+    Seeds: `start` (m, 2) or the nearest point of a SEED_SAMPLES^2 grid of S (of O); then
+    Newton on f = |S - P|^2 / 2: grad = ((S - P).S_u, (S - P).S_v), Hessian = first
+    fundamental form + ((S - P).S_uu, (S - P).S_uv, (S - P).S_vv) (Gauss-Newton where that is
+    not positive definite); for O Gauss-Newton on |O - P|^2 / 2 with the Jacobian
+    (S_u + d N_u, S_v + d N_v) (normal_derivatives). Steps halved while f grows; parameters
+    clamped to the domain, wrapped round in a closed direction (a seam). Only the points not
+    yet settled are iterated."""
     points = np.asarray(points, float)
+    distance = float(distance)
     lo, hi = _parameter_box(surface)
     closed = closed_directions(surface)
-    uv = _seed(surface, points, lo, hi) if start is None else np.array(start, float)
+    uv = _seed(surface, points, lo, hi, distance) if start is None else np.array(start, float)
     active = np.arange(len(points))
     for _ in range(NEWTON_STEPS):
         if len(active) == 0:
             break
         ders = surface.derivatives(uv[active, 0], uv[active, 1], 2)
-        diff = ders[0, 0] - points[active]
-        step = _newton_step(ders, diff)
+        if distance == 0.0:
+            diff = ders[0, 0] - points[active]
+            step = _newton_step(ders, diff)
+        else:
+            diff, step = _offset_step(ders, points[active], distance)
         f_old = _dot(diff, diff)
         for _halving in range(6):
             trial = _clamp(surface, uv[active] - step, lo, hi, closed)
-            moved = surface.derivatives(trial[:, 0], trial[:, 1], 0)[0, 0] - points[active]
+            moved = _offset_points(surface, trial[:, 0], trial[:, 1], distance) - points[active]
             worse = _dot(moved, moved) > f_old
             if not np.any(worse):
                 break
@@ -176,6 +185,37 @@ def footpoints(surface, points, start=None):
         uv[active[better]] = trial[better]
         active = active[~settled]
     return uv
+
+
+def _offset_points(surface, u, v, distance):
+    """S + d N at (u, v) (limit normals at collapsed edges); S when d = 0."""
+    if distance == 0.0:
+        return surface.derivatives(u, v, 0)[0, 0]
+    ders = surface.derivatives(u, v, 1)
+    normals, undefined = differential.unit_normals(ders)
+    if np.any(undefined):  # the limit normal needs the second derivatives
+        normals[undefined] = differential.unit_normals(
+            surface.derivatives(u[undefined], v[undefined], 2))[0]
+    return ders[0, 0] + distance * normals
+
+
+def _offset_step(ders, points, distance):
+    """(O - P, Gauss-Newton step) for |O - P|^2 / 2, O = S + d N: J = (S_u + d N_u, S_v + d N_v),
+    step = (J^T J)^-1 J^T (O - P), slightly damped (a fold makes J^T J singular). Where the
+    normal's derivatives are undefined (collapsed edges) J = (S_u, S_v)."""
+    normals, _ = differential.unit_normals(ders)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        _, n_u, n_v = normal_derivatives(ders)
+    diff = ders[0, 0] + distance * normals - points
+    j_u = ders[1, 0] + distance * np.nan_to_num(n_u, nan=0.0, posinf=0.0, neginf=0.0)
+    j_v = ders[0, 1] + distance * np.nan_to_num(n_v, nan=0.0, posinf=0.0, neginf=0.0)
+    a, b, c = _dot(j_u, j_u), _dot(j_u, j_v), _dot(j_v, j_v)
+    grad_u, grad_v = _dot(diff, j_u), _dot(diff, j_v)
+    damping = 1e-10 * (a + c) + 1e-300
+    a, c = a + damping, c + damping
+    det = a * c - b * b
+    return diff, np.stack([(c * grad_u - b * grad_v) / det, (a * grad_v - b * grad_u) / det],
+                          axis=-1)
 
 
 def _newton_step(ders, diff):
@@ -223,15 +263,16 @@ def _clamp(surface, uv, lo, hi, closed=(False, False)):
     return uv
 
 
-def _seed(surface, points, lo, hi):
-    """The nearest sample of a parameter grid to each point (chunked brute force). The grid
-    holds the cell centres, off the boundary, where a pole would stop Newton (S_v = 0)."""
+def _seed(surface, points, lo, hi, distance=0.0):
+    """The nearest sample of a parameter grid to each point (chunked brute force), samples of
+    S + d N (of S when d = 0). The grid holds the cell centres, off the boundary, where a pole
+    would stop Newton (S_v = 0)."""
     s = (np.arange(SEED_SAMPLES) + 0.5) / SEED_SAMPLES
     grid = np.stack(np.meshgrid(s, s, indexing="ij"), axis=-1).reshape(-1, 2)
     if surface.kind == "triangular_bezier":
         grid = grid[grid.sum(axis=1) <= 1.0]
     grid = lo + grid * (hi - lo)
-    samples = surface.derivatives(grid[:, 0], grid[:, 1], 0)[0, 0]
+    samples = _offset_points(surface, grid[:, 0], grid[:, 1], distance)
     best = np.empty(len(points), dtype=int)
     for start in range(0, len(points), 2048):
         chunk = points[start:start + 2048]
@@ -248,13 +289,15 @@ def keeps_parameterisation(result):
                 or meta.get("method") == "elber")
 
 
-def base_parameters(result, base, u, v, approx, same_parameter=None):
+def base_parameters(result, base, u, v, approx, distance, same_parameter=None):
     """(m, 2) parameters on the base of the result's points approx = A(u, v): the same (u, v)
-    when the method keeps the base's parameterisation, else the footpoints of A(u, v) on the
-    base (the closest point of the exact offset lies on the base normal through them)."""
+    when the method keeps the base's parameterisation, else those of the closest points of
+    the exact offset S + d N to A(u, v) (footpoints with the distance)."""
     if same_parameter is None:
         same_parameter = keeps_parameterisation(result)
-    return np.column_stack([u, v]) if same_parameter else footpoints(base, approx)
+    if same_parameter:
+        return np.column_stack([u, v])
+    return footpoints(base, approx, distance=distance)
 
 
 def offset_measures(result, base, u, v, distance, same_parameter=None):
@@ -265,7 +308,7 @@ def offset_measures(result, base, u, v, distance, same_parameter=None):
     where this offset folds, so a cusp area measured on the offset's own mesh."""
     u, v = np.asarray(u, float), np.asarray(v, float)
     approx = result.derivatives(u, v, 0)[0, 0]
-    st = base_parameters(result, base, u, v, approx, same_parameter)
+    st = base_parameters(result, base, u, v, approx, distance, same_parameter)
     exact = evaluate(base, st[:, 0], st[:, 1])
     _, _, kmin, kmax = curvature(exact)
     error = np.linalg.norm(approx - exact.points - distance * exact.normals, axis=-1)

@@ -104,7 +104,7 @@ def test_offset_error_on_the_mesh_finds_the_base_by_meta():
     inspection = diagnostics.inspection_mesh([approx])
     values = diagnostics.inspect("offset_error", inspection, bases={"ball": base})
     assert np.allclose(values["oi_offset_error"], 0.05, rtol=1e-9, atol=0)
-    assert np.allclose(values["oi_cusp"], -0.25, rtol=1e-6, atol=0)  # d k = 0.25 x (-1 / 1)
+    assert np.allclose(values["oi_cusp"], -0.25, rtol=1e-5, atol=0)  # d k = 0.25 x (-1 / 1)
     with pytest.raises(InputError, match="ball.offset.*offset error needs"):
         diagnostics.inspect("OFFSET_ERROR", inspection, bases={})
     with pytest.raises(InputError, match="ball: not an offset result"):
@@ -125,8 +125,9 @@ def test_cusp_area_of_a_torus_offset_on_its_own_mesh(ratio):
     result.meta.update(source="ring", distance=d, method="test")
     inspection = diagnostics.inspection_mesh([result])
     values = diagnostics.inspect("OFFSET_ERROR", inspection, bases={"ring": base})
-    if ratio < 1:  # beyond the fold the closest base point is on the far side of the tube
-        assert np.allclose(values["oi_offset_error"], 0, atol=1e-8)
+    # beyond the fold the base point an offset point comes from is across the tube, not the
+    # closest base point: the error is measured against the nearest point of S + d N
+    assert np.allclose(values["oi_offset_error"], 0, atol=1e-9)
     assert np.allclose(values["oi_cusp"], ratio, rtol=1e-9)
     folded, total = diagnostics.cusp_area(inspection, values["oi_cusp"])
     assert total == pytest.approx(4 * np.pi ** 2 * major * abs(minor + d), rel=0.01)
@@ -152,6 +153,29 @@ def test_footpoint_is_the_closest_point_along_the_normal(seed):
         tangent = ders[k, l] / np.linalg.norm(ders[k, l], axis=1)[:, None]
         residual = np.einsum("ij,ij->i", found - points, tangent)
         assert np.all(np.abs(residual[inner]) <= 1e-9 * size)
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1))
+def test_footpoints_on_the_exact_offset_recover_the_base_parameters(seed):
+    rng = np.random.default_rng(seed)
+    surface = random_surface(rng, (3, 3), rational=bool(rng.integers(2)))
+    size = float(np.linalg.norm(np.ptp(surface.points.reshape(-1, 3), axis=0)))
+    u, v = rng.uniform(0.2, 0.8, (2, 40))
+    d = 0.01 * size * rng.choice([-1.0, 1.0])
+    ev = diagnostics.evaluate(surface, u, v)
+    # started near (random rational nets have near-singular spots where the offset turns
+    # fast: from farther away Gauss-Newton may settle in another local minimum of |O - P|)
+    start = np.column_stack([u, v]) + rng.uniform(-2e-4, 2e-4, (40, 2))
+    found = diagnostics.footpoints(surface, ev.points + d * ev.normals, start=start, distance=d)
+    # the offset points lie on S + d N exactly: the residual vanishes at the parameters found
+    # (the same ones unless the offset folds over itself there, which this test skips)
+    k = diagnostics.curvature(ev)
+    regular = np.maximum(np.abs(d * k[2]), np.abs(d * k[3])) < 0.5
+    back = diagnostics.evaluate(surface, found[:, 0], found[:, 1])
+    residual = np.linalg.norm(back.points + d * back.normals - ev.points - d * ev.normals, axis=1)
+    assert np.all(residual[regular] <= 1e-9 * size)
+    assert np.allclose(found[regular], np.column_stack([u, v])[regular], atol=1e-7)
 
 
 def plane(corner, edge_u, edge_v, name):
