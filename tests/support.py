@@ -53,6 +53,18 @@ def world_vertices(obj, depsgraph=None):
     return co.reshape(-1, 3) @ matrix[:3, :3].T + matrix[:3, 3]
 
 
+def converted(bpy, primitive, radii=None):
+    """A Blender NURBS primitive ("surface", "sphere", "torus", ...) added, its points' radii
+    set from radii(count) when given, and converted: the object (needs bpy)."""
+    getattr(bpy.ops.surface, f"primitive_nurbs_surface_{primitive}_add")()
+    obj = bpy.context.object
+    if radii is not None:
+        points = obj.data.splines[0].points
+        points.foreach_set("radius", radii(len(points)))
+    assert bpy.ops.offset_inspector.convert() == {'FINISHED'}
+    return obj
+
+
 def mesh_coordinates(obj):
     """The vertex coordinates of a mesh object's own data: (n, 3) (needs bpy)."""
     co = np.zeros(len(obj.data.vertices) * 3)

@@ -4,19 +4,17 @@ with them."""
 import numpy as np
 import pytest
 
+from .. import support
+
 
 def converted(bpy, primitive, radii=None):
-    """A NURBS primitive, its points' radii set (Blender stores them as float32), converted."""
+    """(object, its spline, its stored entity) of a converted primitive (radii: float32 in
+    Blender)."""
     from offset_inspector.bridge import nurbs_read
 
-    getattr(bpy.ops.surface, f"primitive_nurbs_surface_{primitive}_add")()
-    obj = bpy.context.object
-    spline = obj.data.splines[0]
-    if radii is not None:
-        spline.points.foreach_set("radius", radii(len(spline.points)))
-    bpy.ops.offset_inspector.convert()
+    obj = support.converted(bpy, primitive, radii)
     (entity,) = nurbs_read.load(obj)
-    return obj, spline, entity
+    return obj, obj.data.splines[0], entity
 
 
 def random_uv(entity, count=200, seed=1):

@@ -14,7 +14,7 @@ import ast
 import numpy as np
 import pytest
 
-from ..support import offset_bottle
+from ..support import converted, offset_bottle
 
 SETTINGS = "OFFSET_INSPECTOR_PG_settings"
 ALWAYS_SHOWN = {"method", "distance", "tolerance", "distance_source", "diagnostic",
@@ -57,12 +57,6 @@ def draw(bpy, addon):
         menu = bpy.context.window_manager.popmenu_begin__internal("", icon='NONE')
         addon.ui.panel.draw_panel(menu.layout, bpy.context)
         return Drawn(menu.layout.introspect())
-
-
-def converted(bpy, add):
-    add()
-    assert bpy.ops.offset_inspector.convert() == {'FINISHED'}
-    return bpy.context.object
 
 
 def close(values):
@@ -117,7 +111,7 @@ def figures_drawn(drawn, name):
 
 def test_the_last_result_shows_its_certified_bound_gap_and_crease(bpy, addon, tmp_path):
     settings = bpy.context.scene.offset_inspector
-    converted(bpy, bpy.ops.surface.primitive_nurbs_surface_surface_add)
+    converted(bpy, "surface")
     assert bpy.ops.offset_inspector.offset(method='ELBER', distance=0.2) == {'FINISHED'}
     drawn = draw(bpy, addon)
     [(name, figures)] = addon.ui.panel.result_rows(settings.last_result)
@@ -137,7 +131,7 @@ def test_the_last_result_shows_its_certified_bound_gap_and_crease(bpy, addon, tm
 
 
 def test_a_painted_surface_shows_its_legend_with_min_and_max(bpy, addon):
-    source = converted(bpy, bpy.ops.surface.primitive_nurbs_surface_torus_add)
+    source = converted(bpy, "torus")
     assert bpy.ops.offset_inspector.paint(diagnostic='CURVATURE') == {'FINISHED'}
     inspection = bpy.data.objects[f"{source.name} inspection"]
     lo, hi = inspection.data["oi_range_min"], inspection.data["oi_range_max"]
@@ -161,7 +155,7 @@ def test_a_painted_surface_shows_its_legend_with_min_and_max(bpy, addon):
 
 
 def test_a_shell_preview_shows_its_size_and_whether_it_folds(bpy, addon):
-    converted(bpy, bpy.ops.surface.primitive_nurbs_surface_sphere_add)  # radius 1
+    converted(bpy, "sphere")  # radius 1
     settings = bpy.context.scene.offset_inspector
     settings.shell_follows_distance = False
     assert bpy.ops.offset_inspector.shell_preview() == {'FINISHED'}
@@ -214,7 +208,7 @@ def test_panel_rows_of_the_last_result(addon):
 
 def test_panel_legend_reads_the_painted_range(bpy, addon):
     panel = addon.ui.panel
-    source = converted(bpy, bpy.ops.surface.primitive_nurbs_surface_surface_add)
+    source = converted(bpy, "surface")
     assert panel.legend(source) is None
     mesh = bpy.data.meshes.new("painted")
     inspection = bpy.data.objects.new(f"{source.name} inspection", mesh)

@@ -6,13 +6,7 @@ import numpy as np
 import pytest
 import trimesh
 
-
-def converted(bpy, add):
-    """A NURBS primitive added by `add` and converted: (object, stored data text)."""
-    add()
-    bpy.ops.offset_inspector.convert()
-    obj = bpy.context.object
-    return obj, obj["offset_inspector_data"]
+from ..support import converted
 
 
 def mesh_arrays(obj):
@@ -41,7 +35,8 @@ def attribute(obj, name, width=1):
 
 
 def test_shell_of_a_converted_patch_is_a_closed_solid_that_follows_the_thickness(bpy, scene):
-    source, stored = converted(bpy, bpy.ops.surface.primitive_nurbs_surface_surface_add)
+    source = converted(bpy, "surface")
+    stored = source["offset_inspector_data"]
     points_before = [tuple(p.co) for s in source.data.splines for p in s.points]
     settings = scene.offset_inspector
     settings.shell_thickness = 0.25
@@ -76,7 +71,7 @@ def test_shell_of_a_converted_patch_is_a_closed_solid_that_follows_the_thickness
 
 
 def test_sphere_shell_highlights_cusps_beyond_the_radius_only(bpy, scene):
-    source, _ = converted(bpy, bpy.ops.surface.primitive_nurbs_surface_sphere_add)
+    source = converted(bpy, "sphere")
     settings = scene.offset_inspector
     settings.shell_follows_distance = False
     settings.shell_thickness = -0.5
@@ -101,7 +96,7 @@ def test_sphere_shell_highlights_cusps_beyond_the_radius_only(bpy, scene):
 
 
 def test_shell_preview_refuses_a_selection_without_surface_data(bpy):
-    source, _ = converted(bpy, bpy.ops.surface.primitive_nurbs_surface_surface_add)
+    source = converted(bpy, "surface")
     bpy.ops.offset_inspector.shell_preview()
     shell = bpy.data.objects[f"{source.name} shell"]
     count = len(shell.data.vertices)
@@ -114,7 +109,7 @@ def test_shell_preview_refuses_a_selection_without_surface_data(bpy):
 
 
 def test_running_again_rebuilds_the_same_shell_object(bpy, scene):
-    source, _ = converted(bpy, bpy.ops.surface.primitive_nurbs_surface_torus_add)
+    source = converted(bpy, "torus")
     bpy.ops.offset_inspector.shell_preview(resolution=4)
     shell = bpy.data.objects[f"{source.name} shell"]
     count = len(shell.data.vertices)
