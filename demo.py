@@ -477,8 +477,7 @@ def elber_part(bpy, out):
     painted = diagnostics.inspect("OFFSET_ERROR", inspection, bases=bases)["oi_offset_error"]
     radial = np.zeros(len(painted))
     for result, where, uv in inspection.parts():
-        base = bases[result.meta["source"]] if isinstance(result.meta["source"], str) else \
-            bases[result.meta["source"][0]]
+        base = diagnostics.base_of(result, bases)
         gap = inspection.mesh.vertices[where] - base.evaluate(uv[:, 0], uv[:, 1])
         radial[where] = np.abs(np.linalg.norm(gap, axis=1) - ELBER_DISTANCE)
     hi = max(ELBER_TOLERANCE, float(painted.max()), float(radial.max()))

@@ -7,8 +7,9 @@ diagnostics (core.diagnostics) written as a binary PLY with the oi_* vertex attr
 per face and the vertex colours of its headline diagnostic; report.json holds the figures per
 object ("objects", one record per base and per method's offset), each measured on that
 object's own inspection mesh:
-- name, role ("base" | "offset"), method, source (an offset's base), bound (the method's
-  certified bound), mesh (the PLY), vertices, degenerate_points;
+- name, role ("base" | "offset"), method, source (an offset's base: the list of its names,
+  null for a base), bound (the method's certified bound), mesh (the PLY), vertices,
+  degenerate_points;
 - gap, crease_deg: the largest gap and crease angle (degrees) along common boundaries;
 - surface_area: the area of the object's mesh;
 - cusp_area: the part of that area where the offset at distance D folds, i.e. where
@@ -39,7 +40,7 @@ import time
 
 import numpy as np
 
-from .core import diagnostics, offset
+from .core import diagnostics, exchange, offset
 from .core.errors import InputError
 
 # Offset methods the batch runs (exact is left out: 80 s for a torus, Bastl's quadratic spline)
@@ -155,9 +156,10 @@ def figures(record):
     distance folds (oi_cusp = d * kappa of the base >= 1: on a base at its own points, on an
     offset at the base points it was made from) and max_cusp the largest oi_cusp."""
     values, meta = record["values"], record["entity"].meta
+    offset_result = record["role"] == "offset"
     cusp_area, surface_area = diagnostics.cusp_area(record["inspection"], values["oi_cusp"])
     out = {"name": record["name"], "role": record["role"], "method": record["method"],
-           "source": meta.get("source") if record["role"] == "offset" else None,
+           "source": exchange.source_names(record["entity"]) if offset_result else None,
            "bound": meta.get("certified_bound"),
            "gap": float(values["oi_gap"].max()), "crease_deg": float(values["oi_crease_deg"].max()),
            "cusp_area": cusp_area, "surface_area": surface_area,
@@ -165,7 +167,7 @@ def figures(record):
            "degenerate_points": int(values["oi_degenerate"].sum()),
            "vertices": int(len(record["inspection"].mesh.vertices)),
            "timings": {"diagnostics": record["seconds"], "joins": record["join_seconds"]}}
-    if record["role"] == "offset":
+    if offset_result:
         out["max_offset_error"] = float(values["oi_offset_error"].max())
         out["method_figures"] = {k: meta[k] for k in ("max_gap", "max_crease_deg", "max_error",
                                                       "flags") if k in meta}

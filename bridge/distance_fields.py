@@ -106,4 +106,4 @@ def from_radius(obj, entity, distance=1.0):
         raise InputError(f"{entity.name}: {obj.name}'s spline ({values.shape} control points) "
                          f"no longer matches the entity ({expected}): convert the object again")
     return ScalarSpline(degree, knots, float(distance) * values, name=name,
-                        meta={"source": obj.name, "distance": float(distance)})
+                        meta={"source": [obj.name], "distance": float(distance)})

@@ -76,7 +76,7 @@ def _nurbs(obj, spline, where, name, matrix):
     # spline.points runs u fastest: index v * point_count_u + u.
     grid = co.reshape(count_v, mode_u.count, 4).transpose(1, 0, 2)
     points, weights = _to_world(matrix, grid[..., :3]), grid[..., 3]
-    meta = {"source": obj.name, "blender": _mode_meta(modes, spline)}
+    meta = {"source": [obj.name], "blender": _mode_meta(modes, spline)}
     if not is_surface:
         wrap = mode_u.wrap_indices()
         return BSplineCurve(mode_u.degree, mode_u.knots(), points[wrap, 0],
@@ -122,7 +122,7 @@ def _bezier(obj, spline, where, name, matrix):
     # Piecewise Bezier knots: 0 x4, 1 x3, ..., segments x4 (segment i on [i, i + 1]).
     knots = np.concatenate([[0.0], np.repeat(np.arange(segments + 1, dtype=float), 3), [segments]])
     return BSplineCurve(3, knots, polygon, None, name,
-                        {"source": obj.name, "blender": {"bezier_segments": segments}})
+                        {"source": [obj.name], "blender": {"bezier_segments": segments}})
 
 
 def _poly(obj, spline, where, name, matrix):
@@ -137,7 +137,7 @@ def _poly(obj, spline, where, name, matrix):
         points = np.vstack([points, points[:1]])
     n = len(points)
     knots = np.concatenate([[0.0], np.arange(n, dtype=float), [n - 1.0]])
-    return BSplineCurve(1, knots, points, None, name, {"source": obj.name})
+    return BSplineCurve(1, knots, points, None, name, {"source": [obj.name]})
 
 
 def store(obj, entities):

@@ -76,7 +76,7 @@ def offset_entities(entities, distance, tolerance, baseline, angle_tolerance=Non
         flags += cusp_flags(source, distance)
         result.name = f"{source.name}.offset"
         result.meta = {"method": baseline, "distance": distance, "tolerance": tolerance,
-                       "source": source.name, "degree": [3, 3], "max_error": error,
+                       "source": [source.name], "degree": [3, 3], "max_error": error,
                        "seconds": time.perf_counter() - start}
         if flags:
             result.meta["flags"] = flags

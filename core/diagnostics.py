@@ -22,6 +22,7 @@ import numpy as np
 
 from . import color_map, differential, tessellate
 from .errors import InputError
+from .exchange import source_names
 
 NUDGE = 1e-5              # step into the surface (fraction of the way to the parameter centre)
 SINGULAR = differential.SINGULAR_METRIC  # EG - F^2 below this * max(|S_u|^2, |S_v|^2)^2: singular
@@ -326,8 +327,7 @@ def reference_of(entity, bases):
     """The surface whose edges an entity keeps: its base for an offset result (meta method and
     source, found in `bases`), else the entity itself."""
     if "method" in entity.meta:
-        source = entity.meta.get("source")
-        for name in [source] if isinstance(source, str) else list(source or []):
+        for name in source_names(entity):
             if name in bases and bases[name] is not entity:
                 return bases[name]
     return entity
@@ -611,16 +611,15 @@ def split(inspection, values):
 def base_of(result, bases):
     """The base surface an offset result was made from (its meta 'source'), or InputError.
     An offset result says which method made it (meta 'method')."""
-    source = result.meta.get("source")
     if "method" not in result.meta:
         raise InputError(f"{result.name}: not an offset result: offset error needs the surface"
                          " it was offset from (select offset results)")
-    names = [source] if isinstance(source, str) else list(source or [])
+    names = source_names(result)
     for name in names:
         if name in bases and bases[name] is not result:
             return bases[name]
     raise InputError(f"{result.name}: offset error needs the surface it was offset from "
-                     f"(meta source {source!r} not found)")
+                     f"(meta source {names!r} not found)")
 
 
 def folded_area(vertices, triangles, cusp):

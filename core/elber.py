@@ -657,7 +657,7 @@ def _offset_one(problem, tolerance, fits, distance_meta):
     meta = {"method": "elber", **distance_meta, "tolerance": float(tolerance),
             "certified_bound": last.certificate.bound, "iterations": last.iteration,
             "control_points": last.control_points, "fit": fit,
-            "source": problem.entity.name, "flags": [],
+            "source": [problem.entity.name], "flags": [],
             "history": [[s.iteration, s.control_points, s.certificate.bound] for s in steps],
             "certifies": "| ||A - S|| - |d| | <= certified_bound everywhere (Eqs. 5-7); "
                          "||A - (S + d N)|| <= certified_distance (where given); "

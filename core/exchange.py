@@ -14,6 +14,8 @@ A file is {"format": "offset-inspector", "version": 1, "entities": [...]}; each 
 
 Fields other than those of DESIGN.md are refused (a misspelt "weight" would otherwise be
 silently ignored); `name` defaults to "<kind>.<index>", `weights` to None and `meta` to {}.
+`meta["source"]` is a list of names; read it with source_names (an older file's single name
+counts as one).
 
 Reading refuses a bad file with an InputError whose message starts with the entity
 ("entity 2: body: field 'knots[0] (u)' has decreasing knots"). Writing puts one entity per line
@@ -338,3 +340,14 @@ def write(path, entities):
             handle.write(text)
     except OSError as err:
         raise InputError(f"{path}: cannot write: {err.strerror or err}") from None
+
+
+def source_names(entity):
+    """The names of the entities `entity` was made from: its meta "source", a list of names
+    (DESIGN.md); a file written before sources were lists holds one plain name, read as [name]."""
+    source = entity.meta.get("source", [])
+    names = [source] if isinstance(source, str) else source
+    if not isinstance(names, (list, tuple)) or not all(isinstance(n, str) for n in names):
+        raise InputError(f"{entity.name}: meta 'source' must be a list of entity names, "
+                         f"got {source!r}")
+    return list(names)

@@ -70,8 +70,8 @@ def bottle():
     shoulder_net = np.concatenate(
         [boundary[None], second[None], sweep(SHOULDER_PROFILE_TAIL, section)])
     body = BSplineSurface((3, 3), (uniform_clamped_knots(len(body_net)), v_knots), body_net,
-                          name="Body", meta={"source": "bottle"})
+                          name="Body", meta={"source": ["bottle"]})
     shoulder = BSplineSurface((3, 3), (uniform_clamped_knots(len(shoulder_net)), v_knots),
-                              shoulder_net, name="Shoulder", meta={"source": "bottle"})
+                              shoulder_net, name="Shoulder", meta={"source": ["bottle"]})
     return [body, shoulder]
 

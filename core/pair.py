@@ -828,7 +828,7 @@ def offset_entities(entities, distance, tolerance, angle_tolerance=None, progres
     outputs = []
     for source, frame, fit, net in zip((a, b), frames, result.fits, result.nets):
         meta = {"method": "pair", "distance": distance, "tolerance": tolerance,
-                "angle_tolerance": angle, "source": source.name, "degree": [3, 3],
+                "angle_tolerance": angle, "source": [source.name], "degree": [3, 3],
                 "patches": fit.shape[0] * fit.shape[1], "grid": list(fit.shape),
                 "couples": fit.shape[1], "alpha": result.alpha, "rounds": result.rounds,
                 "closed_boundary": periodic}

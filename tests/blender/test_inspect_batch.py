@@ -51,7 +51,7 @@ def test_diagnose_writes_meshes_and_the_report(inputs, tmp_path):
         assert base["cusp_area"] == 0.0 and base["surface_area"] > 0
         pair = objects[("pair", f"{name}.offset")]
         # Satoh et al.: the pair's offsets join with no gap and no crease
-        assert pair["source"] == name and pair["gap"] <= 1e-9 and pair["crease_deg"] <= 1e-4
+        assert pair["source"] == [name] and pair["gap"] <= 1e-9 and pair["crease_deg"] <= 1e-4
         assert 0 < pair["max_offset_error"] < 0.5 and pair["timings"]["offset"] > 0
         elber = objects[("elber", f"{name}.offset")]
         assert elber["bound"] > 0 and elber["max_offset_error"] > 0

@@ -100,7 +100,7 @@ def test_offset_error_of_a_scaled_sphere_is_known_exactly(scale, same_parameter)
 def test_offset_error_on_the_mesh_finds_the_base_by_meta():
     base = primitives.sphere(1.0, name="ball")
     approx = primitives.sphere(1.3, name="ball.offset")
-    approx.meta.update(source="ball", distance=0.25, method="test")
+    approx.meta.update(source=["ball"], distance=0.25, method="test")
     inspection = diagnostics.inspection_mesh([approx])
     values = diagnostics.inspect("offset_error", inspection, bases={"ball": base})
     assert np.allclose(values["oi_offset_error"], 0.05, rtol=1e-9, atol=0)
@@ -122,7 +122,7 @@ def test_cusp_area_of_a_torus_offset_on_its_own_mesh(ratio):
     d = -ratio * minor
     base = primitives.torus(major, minor, name="ring")
     result = primitives.torus(major, abs(minor + d), name="ring.offset")
-    result.meta.update(source="ring", distance=d, method="test")
+    result.meta.update(source=["ring"], distance=d, method="test")
     inspection = diagnostics.inspection_mesh([result])
     values = diagnostics.inspect("OFFSET_ERROR", inspection, bases={"ring": base})
     # beyond the fold the base point an offset point comes from is across the tube, not the
@@ -194,7 +194,7 @@ def test_crease_and_gap_along_a_common_edge(angle, shift):
     # `shift`, as an offset result of it would be (its meta names it as its source)
     bent = plane((0, 1, 0), (1, 0, 0), (0, np.cos(a), np.sin(a)), "bent")
     moved = plane((0, 1, shift), (1, 0, 0), (0, np.cos(a), np.sin(a)), "moved")
-    moved.meta.update(method="test", source="bent")
+    moved.meta.update(method="test", source=["bent"])
     inspection = diagnostics.inspection_mesh([flat, moved])
     values = diagnostics.inspect("CREASE", inspection, bases={"bent": bent})
     uv, owner = inspection.mesh.uv, inspection.owner
@@ -210,7 +210,7 @@ def test_crease_and_gap_along_a_common_edge(angle, shift):
 def moved(surface, shift):
     out = BSplineSurface(surface.degree, surface.knots, surface.points + shift, surface.weights,
                          name=f"{surface.name}.moved", meta={"method": "test",
-                                                            "source": surface.name})
+                                                            "source": [surface.name]})
     return out
 
 
@@ -433,7 +433,7 @@ def test_zebra_phase_jumps_across_a_crease(crease_deg):
 def test_every_diagnostic_is_finite_on_degenerate_shapes():
     bases = {"ball": primitives.sphere(1.0, name="ball")}
     result = primitives.sphere(1.2, name="ball.offset")
-    result.meta.update(source="ball", distance=0.2, method="test")
+    result.meta.update(source=["ball"], distance=0.2, method="test")
     for entities in ([primitives.sphere(1.0)], models.bottle(), [result]):
         inspection = diagnostics.inspection_mesh(entities)
         for diagnostic, names in diagnostics.ATTRIBUTES.items():

@@ -419,7 +419,7 @@ def test_default_tolerance_is_relative_and_said():
     for key in ("method", "distance", "iterations", "control_points", "fit", "seconds",
                 "source"):
         assert key in result.meta
-    assert result.meta["method"] == "elber" and result.meta["source"] == "sheet"
+    assert result.meta["method"] == "elber" and result.meta["source"] == ["sheet"]
 
 
 def distance_to_curve(points, curve, samples=1500, newton=5):

@@ -64,7 +64,7 @@ def check_result(sources, results, distance, tolerance):
     size = boundary.model_size(a, b)
     for source, result in zip(sources, results):
         assert result.degree == (3, 3) and not result.rational
-        assert result.meta["method"] == "pair" and result.meta["source"] == source.name
+        assert result.meta["method"] == "pair" and result.meta["source"] == [source.name]
         for axis in (0, 1):  # C1: every interior knot at most double
             knots = result.knots[axis]
             inner = knots[4:-4]
