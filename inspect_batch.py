@@ -53,31 +53,9 @@ VIEWS = {"front": (0.55, -1.0, 0.42), "back": (-0.55, 1.0, 0.42), "top": (0.05, 
 RESOLUTION = (960, 540)
 RESOLUTION_PER_SPAN = 16  # mesh samples per knot span (fewer on big surfaces: VERTEX_BUDGET)
 ZEBRA_VIEW = tuple(-c for c in VIEWS["front"])  # zebra stripes as the front view sees them
-ZEBRA_TILT_DEG = 60.0  # the light lines: in the picture plane, 60 degrees from its vertical
-
-
-def picture_plane_direction(view, tilt_deg):
-    """The unit direction perpendicular to `view` (from the eye into the scene) turned tilt_deg
-    from the picture's up (world +z projected, as bridge.render's camera keeps it upright)
-    towards its right (view x up)."""
-    view = np.asarray(view, float) / np.linalg.norm(view)
-    up = np.array([0.0, 0.0, 1.0]) - view[2] * view
-    up /= np.linalg.norm(up)
-    tilt = np.radians(tilt_deg)
-    return tuple(float(c) for c in np.cos(tilt) * up + np.sin(tilt) * np.cross(view, up))
-
-
-# The zebra stripes: light lines along ZEBRA_AXIS reflected towards the front view. The axis
-# lies in the picture plane (perpendicular to the view, so the stripes are seen at their full
-# spacing) and is inclined: light lines along the vertical (the old default (0, 0, 1)) give,
-# on upright shapes of revolution (the bottle, the teapot's body), stripes along the meridians
-# that ignore the meridian curvature, which is what jumps at their ring-shaped joins (the
-# stripes cross the bottle's G1 join almost unbent: a median kink of 2 degrees); horizontal
-# ones run parallel to those rings where they face the camera. At 60 degrees from the vertical
-# the stripes cross the rings obliquely and bend where the curvature jumps (the bottle's join:
-# a median kink of 11 degrees, tests/blender/test_inspect_batch.py) and still cross the
-# teapot's vertical seams.
-ZEBRA_AXIS = picture_plane_direction(ZEBRA_VIEW, ZEBRA_TILT_DEG)
+# The zebra stripes: light lines in the front view's picture plane, inclined
+# diagnostics.ZEBRA_TILT_DEG from its vertical (why: the comment at diagnostics.ZEBRA_TILT_DEG)
+ZEBRA_AXIS = diagnostics.picture_plane_direction(ZEBRA_VIEW)
 
 
 # ---------------------------------------------------------------- inspection of a file

@@ -459,6 +459,28 @@ def reflection_angle_derivatives(ders, view=(0.0, 1.0, 0.0), axis=(0.0, 0.0, 1.0
     return np.arctan2(y, x), rates[0], rates[1]
 
 
+# Zebra light lines default to the picture plane, ZEBRA_TILT_DEG from its vertical. Light lines
+# along the vertical give, on upright shapes of revolution (the bottle, the teapot's body),
+# stripes along the meridians that ignore the meridian curvature, which is what jumps at their
+# ring-shaped joins (the bottle's G1 join: a median stripe kink of 2 degrees); horizontal ones
+# run parallel to those rings where they face the eye. At 60 degrees the stripes cross the rings
+# obliquely and bend where the curvature jumps (the bottle: a median kink of 11 degrees,
+# tests/blender/test_inspect_batch.py) and still cross vertical seams.
+ZEBRA_TILT_DEG = 60.0
+
+
+def picture_plane_direction(view, tilt_deg=ZEBRA_TILT_DEG):
+    """The unit direction perpendicular to `view` (from the eye into the scene) turned tilt_deg
+    from the picture's up (world +z projected, as an upright camera keeps it; world +y for a
+    view straight down or up) towards its right (view x up)."""
+    view = _unit(view, "view direction")
+    world_up = np.array([0.0, 1.0, 0.0]) if abs(view[2]) >= 0.999 else np.array([0.0, 0.0, 1.0])
+    up = world_up - (world_up @ view) * view
+    up /= np.linalg.norm(up)
+    tilt = np.radians(tilt_deg)
+    return tuple(float(c) for c in np.cos(tilt) * up + np.sin(tilt) * np.cross(view, up))
+
+
 def zebra(normals, view=(0.0, 1.0, 0.0), axis=(0.0, 0.0, 1.0), stripes=12):
     """Reflection lines of an environment of parallel light lines along `axis` (as Rhino's
     Zebra): 0.5 + 0.5 cos(stripes * phi), phi = reflection_angle(normals, view, axis).
@@ -561,8 +583,10 @@ def inspection_mesh(entities, resolution=SURFACE_RESOLUTION):
 
 
 def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.0),
-            view=(0.0, 1.0, 0.0), axis=(0.0, 0.0, 1.0), stripes=12):
+            view=(0.0, 1.0, 0.0), axis=None, stripes=12):
     """{attribute: (V,) values} of one diagnostic on the inspection mesh, plus `oi_degenerate`.
+
+    ZEBRA: light lines along `axis`, by default picture_plane_direction(view).
 
     bases: {name: entity} the offset results' sources (OFFSET_ERROR: the result's meta
     "source" names its base; the distance is the result's meta "distance" when it has one;
@@ -594,7 +618,8 @@ def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.
             out["oi_offset_error"][where], out["oi_cusp"][where] = offset_measures(
                 entity, base, uv[:, 0], uv[:, 1], d)
         elif diagnostic == "ZEBRA":
-            out["oi_zebra"][where] = zebra(ev.normals, view, axis, stripes)
+            lines = picture_plane_direction(view) if axis is None else axis
+            out["oi_zebra"][where] = zebra(ev.normals, view, lines, stripes)
         elif diagnostic == "DRAFT":
             out["oi_draft_deg"][where] = draft_angle(ev.normals, pull)
     out["oi_degenerate"] = degenerate

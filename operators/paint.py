@@ -6,7 +6,7 @@ attributes, its colour and range (bridge.inspection), and the 3D views switch to
 colour. The source objects are hidden behind their inspection meshes, never changed.
 """
 import bpy
-from bpy.props import EnumProperty, FloatProperty, FloatVectorProperty, IntProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty
 
 from ..bridge import entity_objects, inspection, render
 from ..core.errors import InputError
@@ -38,14 +38,21 @@ class OFFSET_INSPECTOR_OT_paint(ObjectModeOnly, bpy.types.Operator):
                                         description="Draft: the direction the part is pulled")
     stripe_count: IntProperty(name="Stripes", default=12, min=1, max=200,
                               description="Zebra: light stripes around the stripe direction")
+    stripes_follow_view: BoolProperty(
+        name="Stripes Follow View", default=True,
+        description="Zebra: light lines in the view's picture plane, inclined from its vertical, "
+                    "so the stripes cross ring-shaped joins and kink where they are only G1 "
+                    "(off: lines along Stripe Direction)")
     stripe_direction: FloatVectorProperty(name="Stripe Direction", size=3,
                                           default=(0.0, 0.0, 1.0), subtype='DIRECTION',
-                                          description="Zebra: direction of the parallel lines")
+                                          description="Zebra: direction of the parallel lines "
+                                                      "when they do not follow the view")
 
     def diagnostic_options(self, context):
         view = inspection.view_direction(context, [-c for c in render.VIEW_DIRECTION])
         return dict(distance=self.distance, pull=tuple(self.pull_direction),
-                    axis=tuple(self.stripe_direction), stripes=int(self.stripe_count),
+                    axis=None if self.stripes_follow_view else tuple(self.stripe_direction),
+                    stripes=int(self.stripe_count),
                     view=view, bases=inspection.known_bases())
 
     def execute(self, context):

@@ -89,6 +89,29 @@ def test_every_3d_view_shows_attribute_colour_and_paints_accumulate(bpy, sphere)
     assert np.allclose(draft, expected, atol=2e-3)
 
 
+def test_zebra_light_lines_follow_the_view_unless_given_a_direction(bpy, sphere):
+    """The stripes are the exact reflection lines of the sphere (normals (p - c) / r): by
+    default of light lines in the view's picture plane, inclined ZEBRA_TILT_DEG from its
+    vertical; with stripes_follow_view off, of lines along stripe_direction."""
+    from offset_inspector.bridge import inspection, render
+    from offset_inspector.core import diagnostics
+
+    view = inspection.view_direction(bpy.context, [-c for c in render.VIEW_DIRECTION])
+    centre = np.array(sphere.location)
+    stripes = {}
+    for follow in (True, False):
+        assert bpy.ops.offset_inspector.paint(diagnostic='ZEBRA', stripes_follow_view=follow,
+                                              stripe_direction=(0, 0, 1)) == {'FINISHED'}
+        mesh = bpy.data.objects[f"{sphere.name} inspection"].data
+        positions = np.array([v.co for v in mesh.vertices])
+        axis = (diagnostics.picture_plane_direction(view, diagnostics.ZEBRA_TILT_DEG) if follow
+                else (0.0, 0.0, 1.0))
+        expected = diagnostics.zebra((positions - centre) / RADIUS, view, axis)
+        stripes[follow] = attribute(mesh, "oi_zebra")[1]
+        assert np.allclose(stripes[follow], expected, atol=1e-3)  # float32 positions
+    assert np.abs(stripes[True] - stripes[False]).max() > 0.5
+
+
 def test_refusals_leave_the_scene_unchanged(bpy, sphere):
     bpy.ops.mesh.primitive_cube_add()
     before = scene_state(bpy)
@@ -101,7 +124,8 @@ def test_refusals_leave_the_scene_unchanged(bpy, sphere):
     with pytest.raises(RuntimeError, match="SurfSphere: not an offset result"):
         bpy.ops.offset_inspector.paint(diagnostic='OFFSET_ERROR')
     with pytest.raises(RuntimeError, match="zebra stripe direction must be a non-zero"):
-        bpy.ops.offset_inspector.paint(diagnostic='ZEBRA', stripe_direction=(0, 0, 0))
+        bpy.ops.offset_inspector.paint(diagnostic='ZEBRA', stripes_follow_view=False,
+                                       stripe_direction=(0, 0, 0))
     assert scene_state(bpy) == before
     for obj in bpy.context.view_layer.objects:
         obj.select_set(False)

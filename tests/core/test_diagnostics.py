@@ -279,6 +279,38 @@ VIEW = np.array([0.35, -1.0, -0.45]) / np.linalg.norm([0.35, -1.0, -0.45])
 AXIS = np.array([0.3, 0.8, 0.52]) / np.linalg.norm([0.3, 0.8, 0.52])
 
 
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1), tilt=st.floats(-179.0, 179.0))
+def test_picture_plane_direction_is_tilted_from_the_pictures_up(seed, tilt):
+    rng = np.random.default_rng(seed)
+    view = rng.normal(size=3)
+    unit = view / np.linalg.norm(view)
+    if abs(unit[2]) >= 0.999:  # (nearly) straight down or up: the next test
+        return
+    lines = np.array(diagnostics.picture_plane_direction(view, tilt))
+    assert np.linalg.norm(lines) == pytest.approx(1.0, abs=1e-12)
+    assert abs(lines @ unit) < 1e-12  # in the picture plane: stripes at their full spacing
+    up = np.array([0.0, 0.0, 1.0]) - unit[2] * unit
+    up /= np.linalg.norm(up)
+    right = np.cross(unit, up)
+    assert np.degrees(np.arctan2(lines @ right, lines @ up)) == pytest.approx(tilt, abs=1e-8)
+
+
+def test_picture_plane_direction_straight_down_and_the_default_zebra_lines():
+    lines = diagnostics.picture_plane_direction((0.0, 0.0, -1.0), 0.0)
+    assert np.allclose(lines, (0.0, 1.0, 0.0))  # world +y is the picture's up
+    with pytest.raises(InputError, match="view direction"):
+        diagnostics.picture_plane_direction((0.0, 0.0, 0.0))
+    # inspect's zebra without an axis uses the view's tilted picture-plane lines
+    sphere = primitives.sphere(1.0)
+    inspection = diagnostics.inspection_mesh([sphere])
+    default = diagnostics.inspect("ZEBRA", inspection, view=VIEW)["oi_zebra"]
+    tilted = diagnostics.picture_plane_direction(VIEW, diagnostics.ZEBRA_TILT_DEG)
+    given_axis = diagnostics.inspect("ZEBRA", inspection, view=VIEW, axis=tilted)["oi_zebra"]
+    vertical = diagnostics.inspect("ZEBRA", inspection, view=VIEW, axis=(0, 0, 1))["oi_zebra"]
+    assert np.array_equal(default, given_axis) and np.abs(default - vertical).max() > 0.5
+
+
 @settings(max_examples=20, deadline=None)
 @given(seed=st.integers(0, 2 ** 32 - 1))
 def test_reflection_angle_derivatives_are_those_of_the_stripe_phase(seed):
