@@ -185,15 +185,19 @@ def plane(corner, edge_u, edge_v, name):
     return BSplineSurface((1, 1), ([0, 0, 1, 1], [0, 0, 1, 1]), points, name=name)
 
 
-@pytest.mark.parametrize("angle", [0.0, 30.0, 90.0])
+@pytest.mark.parametrize("angle", [0.0, 30.0, 90.0, 120.0, 150.0])
 @pytest.mark.parametrize("shift", [0.0, 0.01])
-def test_crease_and_gap_along_a_common_edge(angle, shift):
+@pytest.mark.parametrize("flipped", [False, True])
+def test_crease_and_gap_along_a_common_edge(angle, shift, flipped):
     a = np.radians(angle)
     flat = plane((0, 0, 0), (1, 0, 0), (0, 1, 0), "flat")
-    # the second plane starts at the edge y = 1, bent by `angle`; "moved" is it shifted up by
-    # `shift`, as an offset result of it would be (its meta names it as its source)
-    bent = plane((0, 1, 0), (1, 0, 0), (0, np.cos(a), np.sin(a)), "bent")
-    moved = plane((0, 1, shift), (1, 0, 0), (0, np.cos(a), np.sin(a)), "moved")
+    # the second plane starts at the edge y = 1, bent by `angle` (folding back over the flat
+    # one beyond 90 degrees); "moved" is it shifted up by `shift`, as an offset result of it
+    # would be (its meta names it as its source). Flipped: the same planes with u running the
+    # other way, so their normals point the other way: the crease is the same
+    corner, along = ((1, 1), (-1, 0, 0)) if flipped else ((0, 1), (1, 0, 0))
+    bent = plane((*corner, 0), along, (0, np.cos(a), np.sin(a)), "bent")
+    moved = plane((*corner, shift), along, (0, np.cos(a), np.sin(a)), "moved")
     moved.meta.update(method="test", source=["bent"])
     inspection = diagnostics.inspection_mesh([flat, moved])
     values = diagnostics.inspect("CREASE", inspection, bases={"bent": bent})
