@@ -120,16 +120,17 @@ def write(source, inspection, point_attributes, shown, lo, hi):
 
 
 def write_named(name, inspection, point_attributes, shown, lo, hi, collection=None):
-    """The mesh object `name` (rebuilt if it exists, kept when the topology is the same, so the
-    attributes of earlier diagnostics stay) with the attributes, oi_patch, colour and range."""
+    """The mesh object `name` with the attributes, oi_patch, colour and range. An existing one
+    keeps the attributes of earlier diagnostics when it already holds this very mesh (same
+    faces on the same positions); otherwise it is rebuilt and they go, as they describe other
+    geometry."""
     mesh = inspection.mesh
     point_attributes = {k: np.asarray(v) for k, v in point_attributes.items()}
     face_attributes = {"oi_patch": mesh.patch.astype(np.int32)}
     obj = bpy.data.objects.get(name)
     if obj is not None and obj.type == 'MESH':
-        same_topology = (len(obj.data.vertices) == len(mesh.vertices)
-                         and len(obj.data.polygons) == len(mesh.faces))
-        mesh_write.replace_geometry(obj, mesh.vertices, None if same_topology else mesh.faces,
+        same = mesh_write.has_geometry(obj.data, mesh.vertices, mesh.faces)
+        mesh_write.replace_geometry(obj, mesh.vertices, None if same else mesh.faces,
                                     mesh.normals, point_attributes, face_attributes)
     else:
         obj = mesh_write.write_mesh(name, mesh.vertices, mesh.faces, mesh.normals,

@@ -95,6 +95,26 @@ def replace_geometry(obj, vertices, faces=None, normals=None, point_attributes=N
     return obj
 
 
+def has_geometry(mesh, vertices, faces, sizes=None):
+    """Whether the mesh datablock already holds these faces (same corners, in order) on these
+    vertex positions (to float32 precision): then rewriting it would change nothing but its
+    attributes."""
+    vertices = np.asarray(vertices, dtype=np.float32).reshape(-1, 3)
+    corners, starts, _ = face_arrays(faces, sizes)
+    if (len(mesh.vertices), len(mesh.polygons), len(mesh.loops)) != (
+            len(vertices), len(starts), len(corners)):
+        return False
+    current = {name: np.empty(count, dtype=dtype) for name, count, dtype in (
+        ("co", 3 * len(vertices), np.float32), ("loop_start", len(starts), np.int32),
+        ("vertex_index", len(corners), np.int32))}
+    mesh.vertices.foreach_get("co", current["co"])
+    mesh.polygons.foreach_get("loop_start", current["loop_start"])
+    mesh.loops.foreach_get("vertex_index", current["vertex_index"])
+    return (np.array_equal(current["loop_start"], starts)
+            and np.array_equal(current["vertex_index"], corners)
+            and np.array_equal(current["co"].reshape(-1, 3), vertices))
+
+
 class Geometry(NamedTuple):
     """Checked arrays ready for foreach_set: float32 / int32, flat."""
     positions: np.ndarray

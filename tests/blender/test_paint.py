@@ -89,6 +89,34 @@ def test_every_3d_view_shows_attribute_colour_and_paints_accumulate(bpy, sphere)
     assert np.allclose(draft, expected, atol=2e-3)
 
 
+def test_a_changed_source_rebuilds_its_inspection_mesh_without_stale_attributes(bpy, sphere):
+    """The source's data replaced by the same sphere with u and v swapped: as many vertices
+    and faces, but in another order (and the normals flipped): painting again rebuilds the
+    mesh, and the curvature painted on the old one goes."""
+    from offset_inspector.bridge import nurbs_read
+    from offset_inspector.core import diagnostics
+    from offset_inspector.core.bspline import BSplineSurface
+
+    assert bpy.ops.offset_inspector.paint(diagnostic='CURVATURE') == {'FINISHED'}
+    (old,) = nurbs_read.load(sphere)
+    swapped = BSplineSurface(old.degree[::-1], old.knots[::-1], old.points.transpose(1, 0, 2),
+                             None if old.weights is None else old.weights.T, name=old.name,
+                             meta=old.meta)
+    nurbs_read.store(sphere, [swapped])
+    assert bpy.ops.offset_inspector.paint(diagnostic='CUSP', distance=RADIUS) == {'FINISHED'}
+    mesh = bpy.data.objects[f"{sphere.name} inspection"].data
+    expected = diagnostics.inspection_mesh([swapped]).mesh
+    assert len(mesh.vertices) == len(expected.vertices)
+    corners = np.zeros(len(mesh.loops), dtype=np.int32)
+    mesh.loops.foreach_get("vertex_index", corners)
+    assert np.array_equal(corners, expected.faces.reshape(-1))
+    positions = np.array([v.co for v in mesh.vertices])
+    assert np.allclose(positions, expected.vertices, atol=1e-5)
+    assert "oi_gauss" not in mesh.attributes and "oi_cusp" in mesh.attributes
+    _, cusp = attribute(mesh, "oi_cusp")
+    assert np.allclose(cusp, -1.0, rtol=1e-5)  # swapped: outward normals, d = r grows it
+
+
 def test_zebra_light_lines_follow_the_view_unless_given_a_direction(bpy, sphere):
     """The stripes are the exact reflection lines of the sphere (normals (p - c) / r): by
     default of light lines in the view's picture plane, inclined ZEBRA_TILT_DEG from its
