@@ -65,6 +65,33 @@ def run_size(bpy, resolution):
     return vertices, build, float(np.median(engine)), float(np.median(steps)), float(steps.max())
 
 
+def cusp_map_steps(bpy, copies):
+    """(vertices, median and worst seconds) of distance slider steps repainting a cusp map
+    (bridge.inspection.follow_distance) on one inspection mesh of `copies` bumpy sheets (each
+    sampled up to diagnostics.VERTEX_BUDGET)."""
+    from offset_inspector.bridge import inspection
+    from offset_inspector.core import diagnostics
+    from offset_inspector.core.bspline import BSplineSurface
+    sheet = bumpy_sheet()
+    sheets = [BSplineSurface(sheet.degree, sheet.knots, sheet.points + (11.0 * i, 0.0, 0.0),
+                             name=f"sheet {i}") for i in range(copies)]
+    mesh = diagnostics.inspection_mesh(sheets, 64)
+    values = diagnostics.inspect("CUSP", mesh, distance=0.2)
+    rgba, lo, hi = diagnostics.colour("oi_cusp", values["oi_cusp"])
+    obj = inspection.write_named("bench cusp map", mesh, dict(values, oi_color=rgba),
+                                 "oi_cusp", lo, hi)
+    times = []
+    for distance in np.linspace(0.2, 1.5, STEPS):
+        start = time.perf_counter()
+        inspection.follow_distance(bpy.context.scene, distance)
+        times.append(time.perf_counter() - start)
+    vertices = len(obj.data.vertices)
+    data = obj.data
+    bpy.data.objects.remove(obj)
+    bpy.data.meshes.remove(data)
+    return vertices, float(np.median(times)), float(np.max(times))
+
+
 def teapot_file():
     root = pathlib.Path(__file__).resolve().parents[1]
     folders = (os.environ.get("OFFSET_INSPECTOR_SHARED"), root.parent / "shared", "/work/shared")
@@ -144,6 +171,10 @@ def main():
         if label == "main":
             line += f"; target {1000 * TARGET_SECONDS:.0f} ms, ratio {step / TARGET_SECONDS:.2f}"
         print(line)
+    vertices, step, worst = cusp_map_steps(bpy, 3)
+    print(f"cusp map of {vertices:,} vertices following the distance slider: step "
+          f"{1000 * step:.1f} ms median, {1000 * worst:.1f} ms worst of {STEPS}; target "
+          f"{1000 * TARGET_SECONDS:.0f} ms, ratio {step / TARGET_SECONDS:.2f}")
     teapot_main(bpy)
 
 

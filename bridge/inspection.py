@@ -140,6 +140,27 @@ def write_named(name, inspection, point_attributes, shown, lo, hi, collection=No
     return obj
 
 
+def follow_distance(scene, distance):
+    """Live preview of the offset distance: every inspection mesh of the scene showing the cusp
+    map gets oi_cusp = max(d kmin, d kmax) (core.diagnostics.cusp_indicator) at the new d from
+    its stored principal curvatures, with its colours and range; returns the objects."""
+    moved = []
+    for obj in scene.objects:
+        mesh = obj.data if obj.type == 'MESH' else None
+        if mesh is None or mesh.get(ACTIVE) != "oi_cusp":
+            continue
+        kmin, kmax = (mesh_write.read_float_attribute(mesh, k) for k in ("oi_kmin", "oi_kmax"))
+        if kmin is None or kmax is None:
+            continue  # painted before the curvatures were kept: paint again to follow
+        cusp = diagnostics.cusp_indicator(kmin, kmax, distance)
+        rgba, lo, hi = diagnostics.colour("oi_cusp", cusp)
+        mesh_write.write_point_attributes(mesh, {"oi_cusp": cusp, COLOR: rgba})
+        mesh[RANGE_MIN], mesh[RANGE_MAX] = float(lo), float(hi)
+        mesh.update()
+        moved.append(obj)
+    return moved
+
+
 def show_attribute_colours(context):
     """Solid shading with the attribute colour in every 3D view of the screen (and for
     Workbench renders of the scene)."""

@@ -225,6 +225,21 @@ def _set_attributes(mesh, prepared):
         attribute.data.foreach_set(prop, flat)
 
 
+def write_point_attributes(mesh, attributes):
+    """Write {name: (V,) or (V, k) values} as point attributes of the mesh datablock."""
+    _set_attributes(mesh, _prepare_attributes(attributes, "POINT", len(mesh.vertices)))
+
+
+def read_float_attribute(mesh, name):
+    """The (V,) values of the FLOAT point attribute `name`, or None when the mesh has none."""
+    attribute = mesh.attributes.get(name)
+    if attribute is None or (attribute.data_type, attribute.domain) != ("FLOAT", "POINT"):
+        return None
+    values = np.empty(len(attribute.data), dtype=np.float32)
+    attribute.data.foreach_get("value", values)
+    return values.astype(float)
+
+
 def set_active_color(mesh, name):
     """Make the colour attribute `name` the active and rendered one (Workbench 'VERTEX')."""
     mesh.color_attributes.active_color = mesh.color_attributes[name]

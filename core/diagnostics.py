@@ -32,7 +32,7 @@ SEED_SAMPLES = 24         # per direction: seed grid of the footpoint search
 # diagnostic -> the attributes it writes; the first is the one shown (oi_color)
 ATTRIBUTES = {
     "CURVATURE": ("oi_gauss", "oi_mean", "oi_kmin", "oi_kmax"),
-    "CUSP": ("oi_cusp",),
+    "CUSP": ("oi_cusp", "oi_kmin", "oi_kmax"),  # kmin, kmax: oi_cusp at another d, live
     "OFFSET_ERROR": ("oi_offset_error", "oi_cusp"),  # oi_cusp: the base's d * kappa
     "CREASE": ("oi_crease_deg",),
     "GAP": ("oi_gap",),
@@ -641,6 +641,7 @@ def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.
                     out[name][where] = values
             else:
                 out["oi_cusp"][where] = cusp_indicator(kmin, kmax, distance)
+                out["oi_kmin"][where], out["oi_kmax"][where] = kmin, kmax
         elif diagnostic == "OFFSET_ERROR":
             base = base_of(entity, bases or {})
             d = float(entity.meta.get("distance", distance))

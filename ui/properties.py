@@ -3,11 +3,13 @@
 Method, distance, tolerance and shell thickness follow the add-on preferences' defaults until
 they are set in a scene. Changing the shell thickness moves every shell preview of the scene
 live (operators.shell_preview.update_shells); with "Shell Follows Distance" dragging the
-distance does too.
+distance does too. Dragging the distance repaints every cusp map of the scene at the new
+distance (bridge.inspection.follow_distance).
 """
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
 
+from ..bridge import inspection
 from ..operators import shell_preview
 from ..operators.offset import METHOD_ITEMS, distance_end_property, distance_source_property
 from ..operators.paint import DIAGNOSTIC_ITEMS
@@ -44,6 +46,8 @@ def thickness_changed(self, context):
 
 
 def distance_changed(self, context):
+    """Live preview: painted cusp maps follow the distance; so do the shells if asked."""
+    inspection.follow_distance(context.scene, self.distance)
     if self.shell_follows_distance and self.shell_thickness != self.distance:
         self.shell_thickness = self.distance  # its own update moves the shells
 

@@ -117,6 +117,31 @@ def test_a_changed_source_rebuilds_its_inspection_mesh_without_stale_attributes(
     assert np.allclose(cusp, -1.0, rtol=1e-5)  # swapped: outward normals, d = r grows it
 
 
+def test_the_cusp_map_follows_the_panel_distance_while_dragging(bpy, sphere):
+    """Blender's sphere (inward normals, k = 1/r): d * kappa = d / r. Setting the panel's
+    distance (what dragging does) repaints a painted cusp map at the new distance, its colours
+    and range too; a mesh showing another diagnostic is left alone."""
+    from offset_inspector.core import diagnostics
+    settings = bpy.context.scene.offset_inspector
+    assert bpy.ops.offset_inspector.paint(diagnostic='CUSP', distance=RADIUS) == {'FINISHED'}
+    mesh = bpy.data.objects[f"{sphere.name} inspection"].data
+    bpy.ops.surface.primitive_nurbs_surface_sphere_add(radius=1.0, location=(9.0, 0.0, 0.0))
+    bpy.ops.offset_inspector.convert()
+    other = bpy.context.object
+    assert bpy.ops.offset_inspector.paint(diagnostic='CURVATURE') == {'FINISHED'}
+    other_mesh = bpy.data.objects[f"{other.name} inspection"].data
+    other_colours = attribute(other_mesh, "oi_color")[1]
+    for distance in (0.5 * RADIUS, -1.5 * RADIUS):
+        settings.distance = distance
+        _, cusp = attribute(mesh, "oi_cusp")
+        assert np.allclose(cusp, distance / RADIUS, rtol=1e-5)
+        expected, lo, hi = diagnostics.colour("oi_cusp", cusp)
+        assert np.allclose(attribute(mesh, "oi_color")[1], expected, atol=1e-6)
+        assert (mesh["oi_range_min"], mesh["oi_range_max"]) == pytest.approx((lo, hi))
+    assert np.array_equal(attribute(other_mesh, "oi_color")[1], other_colours)
+    assert other_mesh["oi_diagnostic"] == "oi_gauss"
+
+
 def test_zebra_light_lines_follow_the_view_unless_given_a_direction(bpy, sphere):
     """The stripes are the exact reflection lines of the sphere (normals (p - c) / r): by
     default of light lines in the view's picture plane, inclined ZEBRA_TILT_DEG from its
