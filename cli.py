@@ -1,23 +1,35 @@
 """The batch command of DESIGN.md, one parser for `python <repo> SUB ...` and
 `blender --command offset_inspector SUB ...`.
 
-Subcommands: convert (a .blend's NURBS objects to the JSON exchange format), demo (the embedded
-default model), and offset / diagnose / render (not available yet). `main(argv)` returns the exit
-code: 0 on success, 2 on bad input with one line "offset_inspector: <reason>" on stderr.
+Subcommands: convert (a .blend's NURBS objects to the JSON exchange format), offset (every
+entity of a file by one method), diagnose / render (inspect_batch.py: inspection meshes with
+the oi_* diagnostics and report.json; PNG pictures and index.html) and demo (the embedded default
+model). `main(argv)` returns the exit code: 0 on success, 2 on bad input with one line
+"offset_inspector: <reason>" on stderr and no output folder left behind that was not there
+before; that includes a file system error (OSError: the path and its reason) and a computation
+out of floating-point range or memory. Programming errors keep their traceback.
 bpy is imported only inside the subcommands that need it, so this module imports without it.
 """
 import argparse
-import importlib
+import contextlib
 import json
 import math
 import pathlib
+import re
+import shutil
 import sys
+
+import numpy as np
 
 from .core.errors import InputError
 
 PROG = "offset_inspector"
 EXIT_OK, EXIT_BAD_INPUT = 0, 2
 BLEND_MAGIC = (b"BLENDER", b"\x1f\x8b", b"\x28\xb5\x2f\xfd")  # plain, gzip, zstd .blend files
+DISTANCE_TO_MODEL = 1e6  # an offset distance beyond 1e6 bounding-box diagonals of the model
+# is refused, as is a distance or a model larger than this: squares and products of lengths
+# stay far inside float64, coordinates inside the float32 of the meshes (PLY, Blender: 3.4e38)
+LARGEST_LENGTH = 1e30
 
 
 class UsageError(Exception):
@@ -25,6 +37,12 @@ class UsageError(Exception):
 
 
 class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # a value like -4e6 or -1e-3 is a negative number, not an option (argparse of Python
+        # 3.11 knows -4 and -0.5 only and says "--distance: expected one argument")
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
     def error(self, message):
         sub = self.prog[len(PROG):].strip()
         raise UsageError(f"{sub}: {message}" if sub else message)
@@ -130,6 +148,76 @@ def _output_folder(path):
     return path
 
 
+@contextlib.contextmanager
+def new_output_folder(path):
+    """The output folder (created when missing) for the body of a with statement; when the body
+    fails, what the command added is removed: the folders it created (the first missing one of
+    `path` and its parents, with everything inside), or in a folder that was already there the
+    entries that were not. Entries that were there before are never removed."""
+    path = pathlib.Path(path)
+    missing = [p for p in (path, *path.parents) if not p.exists() and not p.is_symlink()]
+    before = None if missing else set(_entries(path))
+    try:
+        yield _output_folder(path)
+    except BaseException:
+        if missing:
+            shutil.rmtree(missing[-1], ignore_errors=True)
+        else:
+            for entry in set(_entries(path)) - before:
+                target = path / entry
+                if target.is_dir() and not target.is_symlink():
+                    shutil.rmtree(target, ignore_errors=True)
+                else:
+                    target.unlink(missing_ok=True)
+        raise
+
+
+def _entries(folder):
+    try:
+        return [p.name for p in folder.iterdir()]
+    except OSError:
+        return []
+
+
+def model_diagonal(entities):
+    """The diagonal of the bounding box of the entities' control points (0.0 for none)."""
+    lows, highs = [], []
+    for entity in entities:
+        points = np.asarray(getattr(entity, "points", ()), dtype=float)
+        if points.size:
+            points = points.reshape(-1, points.shape[-1])[:, :3]
+            points = np.pad(points, ((0, 0), (0, 3 - points.shape[1])))
+            lows.append(points.min(axis=0))
+            highs.append(points.max(axis=0))
+    if not lows:
+        return 0.0
+    with np.errstate(over="ignore", invalid="ignore"):
+        extent = np.max(highs, axis=0) - np.min(lows, axis=0)
+        largest = float(extent.max())
+        if largest == 0 or not math.isfinite(largest):
+            return largest
+        return largest * float(np.linalg.norm(extent / largest))  # no overflow of the squares
+
+
+def check_distance_scale(entities, distance, what="distance"):
+    """InputError for an offset distance absurd for the model: |distance| beyond
+    DISTANCE_TO_MODEL bounding-box diagonals of its control points, or beyond LARGEST_LENGTH,
+    or a model whose diagonal is beyond LARGEST_LENGTH."""
+    size, diagonal = abs(float(distance)), model_diagonal(entities)
+    if not diagonal <= LARGEST_LENGTH:
+        raise InputError(f"the model is too large to compute with (its bounding-box diagonal is"
+                         f" {diagonal:.4g}, at most {LARGEST_LENGTH:g} is possible): scale it down")
+    if math.isfinite(diagonal) and diagonal > 0 and size > DISTANCE_TO_MODEL * diagonal:
+        raise InputError(f"{what} {distance:g} is absurd for this model (its bounding-box"
+                         f" diagonal is {diagonal:.4g}): give a length of at most"
+                         f" {DISTANCE_TO_MODEL:g} x the diagonal ({DISTANCE_TO_MODEL * diagonal:.4g})"
+                         f" in the model's units")
+    if size > LARGEST_LENGTH:
+        raise InputError(f"{what} {distance:g} is too large to compute with: give a length of"
+                         f" at most {LARGEST_LENGTH:g} in the model's units")
+    return float(distance)
+
+
 def _import_bpy():
     try:
         import bpy
@@ -185,6 +273,11 @@ def run_offset(args):
         if len(fields) != 1:
             raise InputError(f"{args.distance_field}: must hold exactly one bspline_scalar entity")
         field = fields[0]
+        values = np.asarray(field.values, dtype=float)
+        check_distance_scale(entities, values.flat[np.argmax(np.abs(values))],
+                             f"{args.distance_field}: distance field value")
+    else:
+        check_distance_scale(entities, args.distance)
     results = offset.offset(entities, args.method, args.distance, args.tolerance,
                             fit=args.fit, trim=False if args.no_trim else None,
                             distance_field=field, angle_tolerance=args.angle_tolerance,
@@ -197,30 +290,28 @@ def run_offset(args):
 
 
 def run_demo(args):
-    out = _output_folder(args.out)
     from . import demo
-    summary = demo.run(out)
+    with new_output_folder(args.out) as out:
+        summary = demo.run(out)
     print(f"{PROG}: demo written to {out}: {json.dumps(summary, default=str)}")
     return EXIT_OK
 
 
-def not_available(args):
-    raise InputError(f"{args.command}: not available yet")
-
-
 def run_inspection(args):
-    """diagnose / render: inspect_batch.py (the inspection issue) does the work."""
-    try:
-        inspect_batch = importlib.import_module(".inspect_batch", __package__)
-    except ModuleNotFoundError as err:
-        if err.name and err.name.endswith("inspect_batch"):
-            return not_available(args)
-        raise
+    """diagnose / render: inspect_batch.py does the work."""
+    from . import inspect_batch
     return getattr(inspect_batch, args.command)(args)
 
 
 COMMANDS = {"convert": run_convert, "demo": run_demo,
             "offset": run_offset, "diagnose": run_inspection, "render": run_inspection}
+
+
+def _os_reason(err):
+    """"PATH: reason" of a file system error (both paths of a rename or link)."""
+    reason = err.strerror or str(err) or type(err).__name__
+    paths = [str(p) for p in (err.filename, err.filename2) if p is not None]
+    return f"{' -> '.join(paths)}: {reason}" if paths else reason
 
 
 def _fail(reason):
@@ -240,6 +331,15 @@ def main(argv=None):
         return COMMANDS[args.command](args)
     except InputError as err:
         return _fail(err)
+    # the last net: bad input that got past the checks into the computation or the file system
+    except OSError as err:
+        return _fail(_os_reason(err))
+    except (OverflowError, FloatingPointError) as err:
+        return _fail(f"a computation went out of floating-point range ({err}): the distance or"
+                     " the model's coordinates are too large; scale the model or the distance")
+    except MemoryError:
+        return _fail("out of memory: the model or the distance needs more than this machine"
+                     " has; try a smaller model or distance")
 
 
 def blender_command(argv):

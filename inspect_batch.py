@@ -29,8 +29,10 @@ are the reflections, as the front view sees them, of light lines along ZEBRA_AXI
 plane, 60 degrees from its vertical, so that they cross the ring-shaped joins of upright
 shapes (the bottle, the teapot) obliquely and kink visibly at a G1 join (see ZEBRA_AXIS).
 
-Bad input (a missing or corrupt file, no NURBS surface in it, distance 0, an unknown diagnostic)
-raises InputError: cli.py prints one line and exits 2.
+Bad input (a missing or corrupt file, no NURBS surface in it, distance 0 or absurd for the model,
+an unknown diagnostic, no offset to show, trimesh missing for diagnose, bpy missing for render)
+raises InputError before the output folder is made: cli.py prints one line and exits 2. A
+failure once the folder is made removes what the command added (cli.new_output_folder).
 """
 import html
 import json
@@ -69,10 +71,13 @@ def read_surfaces(path):
     return surfaces
 
 
-def check_distance(distance):
+def check_distance(distance, surfaces=()):
+    """The distance as a float; InputError for 0, NaN / inf, or a length absurd for the
+    surfaces (cli.check_distance_scale: beyond 1e6 bounding-box diagonals)."""
     if not np.isfinite(distance) or distance == 0:
         raise InputError(f"distance must be a non-zero finite length, got {distance!r}")
-    return float(distance)
+    from .cli import check_distance_scale
+    return check_distance_scale(surfaces, distance)
 
 
 def run_methods(surfaces, distance):
@@ -115,7 +120,7 @@ def inspect_file(path, distance):
     """(records of the bases and of every method's offsets, {method: refusal}, seconds)."""
     start = time.perf_counter()
     surfaces = read_surfaces(path)
-    distance = check_distance(distance)
+    distance = check_distance(distance, surfaces)
     results, refused = run_methods(surfaces, distance)
     bases = {s.name: s for s in surfaces}
     records = inspect_group(surfaces, "base", distance)
@@ -159,10 +164,22 @@ def safe_name(name):
     return re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._") or "surface"
 
 
+def import_trimesh():
+    """The trimesh module (diagnose writes its PLY meshes with it), or InputError."""
+    try:
+        import trimesh
+        import trimesh.exchange.ply
+    except ImportError:
+        raise InputError("trimesh is needed for diagnose (it writes the PLY meshes): pip install"
+                         " trimesh, or run it in Blender with the extension installed, which"
+                         " bundles it") from None
+    return trimesh
+
+
 def write_ply(path, record):
     """The inspection mesh as a binary PLY: oi_* vertex attributes (floats; oi_degenerate as
     uchar), oi_patch per face, vertex colours of the record's headline diagnostic (sRGB)."""
-    import trimesh
+    trimesh = import_trimesh()
     mesh = record["inspection"].mesh
     faces = mesh.faces if mesh.faces.shape[1] == 3 else np.concatenate(
         [mesh.faces[:, [0, 1, 2]], mesh.faces[:, [0, 2, 3]]])
@@ -184,8 +201,10 @@ def write_ply(path, record):
 
 
 def output_folder(path):
-    from .cli import _output_folder
-    return _output_folder(path)
+    """cli.new_output_folder: the folder for a with statement, removed again on failure when
+    the command made it."""
+    from .cli import new_output_folder
+    return new_output_folder(path)
 
 
 def report(args, records, refused, seconds):
@@ -196,14 +215,15 @@ def report(args, records, refused, seconds):
 
 
 def diagnose(args):
+    import_trimesh()  # refused before any work
     records, refused, seconds = inspect_file(args.input, args.distance)
-    out = output_folder(args.out)
-    for record in records:
-        prefix = f"{record['method']}." if record["method"] else ""
-        record["figures"]["mesh"] = f"{prefix}{safe_name(record['name'])}.inspection.ply"
-        write_ply(out / record["figures"]["mesh"], record)
-    text = json.dumps(report(args, records, refused, seconds), indent=1)
-    (out / "report.json").write_text(text, encoding="utf-8")
+    with output_folder(args.out) as out:
+        for record in records:
+            prefix = f"{record['method']}." if record["method"] else ""
+            record["figures"]["mesh"] = f"{prefix}{safe_name(record['name'])}.inspection.ply"
+            write_ply(out / record["figures"]["mesh"], record)
+        text = json.dumps(report(args, records, refused, seconds), indent=1)
+        (out / "report.json").write_text(text, encoding="utf-8")
     from .cli import PROG
     print(f"{PROG}: {len(records)} inspection meshes and report.json written to {out}")
     return 0
@@ -229,16 +249,16 @@ def render(args):
     from .cli import _import_bpy
     _import_bpy()  # InputError without Blender's bpy
     records, refused, seconds = inspect_file(args.input, args.distance)
-    out = output_folder(args.out)
     pictures = pictures_of(records, diagnostic)
     if not pictures:
         raise InputError(f"{diagnostic.lower()}: no offset to show (every method refused: "
                          f"{'; '.join(refused.values())})")
     views = VIEWS if args.views else {"front": VIEWS["front"]}
-    entries = render_pictures(out, pictures, diagnostic, views, args.engine)
-    write_index(out / "index.html", args, diagnostic, entries, refused)
-    (out / "report.json").write_text(json.dumps(report(args, records, refused, seconds),
-                                                indent=1), encoding="utf-8")
+    with output_folder(args.out) as out:
+        entries = render_pictures(out, pictures, diagnostic, views, args.engine)
+        write_index(out / "index.html", args, diagnostic, entries, refused)
+        (out / "report.json").write_text(json.dumps(report(args, records, refused, seconds),
+                                                    indent=1), encoding="utf-8")
     from .cli import PROG
     print(f"{PROG}: {len(entries)} picture(s) and index.html written to {out}")
     return 0
