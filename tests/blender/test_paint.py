@@ -203,3 +203,55 @@ def test_offset_error_of_an_elber_offset_against_its_base(bpy, sphere):
     # reproduces to rounding (its certified radial bound), plus float32 rounding
     assert np.all(np.isfinite(error)) and error.max() <= max(bound, 0.0) + 1e-6
     assert mesh["oi_diagnostic"] == "oi_offset_error" and mesh["oi_range_min"] == 0.0
+
+
+def test_crease_and_gap_between_two_selected_objects(bpy, addon):
+    """Two planes stored in two objects, meeting along y = 1 at 120 degrees; the second's
+    offset result (shifted 0.01, its source named in meta) in a third. Painted together, each
+    inspection mesh gets the crease along its own edge, zero elsewhere; the result against
+    the first plane shows the gap; an object painted on its own has no join."""
+    from offset_inspector.core.bspline import BSplineSurface
+
+    def plane(corner, edge_v, name, **meta):
+        grid = np.array([[[0, 0], [0, 1]], [[1, 0], [1, 1]]], float)
+        points = (np.asarray(corner, float) + grid[..., :1] * (1.0, 0.0, 0.0)
+                  + grid[..., 1:] * np.asarray(edge_v, float))
+        return BSplineSurface((1, 1), ([0, 0, 1, 1], [0, 0, 1, 1]), points, name=name,
+                              meta=meta)
+
+    a = np.radians(120.0)
+    surfaces = [plane((0, 0, 0), (0, 1, 0), "flat"),
+                plane((0, 1, 0), (0, np.cos(a), np.sin(a)), "bent"),
+                plane((0, 1, 0.01), (0, np.cos(a), np.sin(a)), "bent.offset", method="test",
+                      source=["bent"], distance=0.01)]
+    objects = []
+    for surface in surfaces:
+        obj = bpy.data.objects.new(surface.name, bpy.data.meshes.new(surface.name))
+        bpy.context.scene.collection.objects.link(obj)
+        addon.bridge.nurbs_read.store(obj, [surface])
+        objects.append(obj)
+
+    def painted(diagnostic, selection):
+        # a painted source is hidden behind its inspection mesh, which stands for it
+        shown = [bpy.data.objects.get(f"{obj.name} inspection", obj) for obj in selection]
+        addon.bridge.entity_objects.select_only(bpy.context, shown)
+        assert bpy.ops.offset_inspector.paint(diagnostic=diagnostic) == {'FINISHED'}
+        out = {}
+        for obj in selection:
+            mesh = bpy.data.objects[f"{obj.name} inspection"].data
+            positions = np.array([v.co for v in mesh.vertices])
+            on_edge = np.isclose(positions[:, 1], 1.0, atol=1e-6) & (positions[:, 2] < 0.005)
+            name = "oi_crease_deg" if diagnostic == 'CREASE' else "oi_gap"
+            out[obj.name] = (attribute(mesh, name)[1], on_edge)
+        return out
+
+    for name, (crease, on_edge) in painted('CREASE', objects[:2]).items():
+        assert on_edge.sum() >= 2, name
+        assert np.allclose(crease[on_edge], 120.0, atol=1e-4) and np.all(crease[~on_edge] == 0)
+    gaps = painted('GAP', [objects[0], objects[2]])
+    gap, on_edge = gaps["flat"]
+    assert np.allclose(gap[on_edge], 0.01, atol=1e-6) and np.all(gap[~on_edge] == 0)
+    gap, _ = gaps["bent.offset"]
+    assert np.isclose(gap.max(), 0.01, atol=1e-6) and np.count_nonzero(gap) == on_edge.sum()
+    (crease, _), = painted('CREASE', objects[:1]).values()
+    assert np.all(crease == 0)
