@@ -203,6 +203,16 @@ def test_offset_error_of_an_elber_offset_against_its_base(bpy, sphere):
     # reproduces to rounding (its certified radial bound), plus float32 rounding
     assert np.all(np.isfinite(error)) and error.max() <= max(bound, 0.0) + 1e-6
     assert mesh["oi_diagnostic"] == "oi_offset_error" and mesh["oi_range_min"] == 0.0
+    # the result's data grown about the centre by 0.01: now 0.01 from the exact offset
+    # everywhere (the map is not merely zero)
+    (data,) = nurbs_read.load(result)
+    centre = np.array(sphere.location)
+    radius = RADIUS - 0.5  # Blender's sphere has inward normals: d = 0.5 shrinks it
+    data.points = centre + (data.points - centre) * (radius + 0.01) / radius
+    nurbs_read.store(result, [data])
+    assert bpy.ops.offset_inspector.paint(diagnostic='OFFSET_ERROR') == {'FINISHED'}
+    _, error = attribute(mesh, "oi_offset_error")
+    assert np.allclose(error, 0.01, atol=1e-5) and mesh["oi_range_max"] == pytest.approx(0.01, abs=1e-5)
 
 
 def test_crease_and_gap_between_two_selected_objects(bpy, addon):
