@@ -77,11 +77,11 @@ def plan(groups, diagnostic, progress=None, **options):
         return _split(groups, inspection, values)
     planned = []
     for index, (source, entities) in enumerate(groups):
-        if progress is not None:
-            progress(index / len(groups), source.name)
         inspection = diagnostics.inspection_mesh(entities)
+        part = None if progress is None else (
+            lambda fraction, name, i=index: progress((i + fraction) / len(groups), name))
         planned.append((source, inspection, diagnostics.inspect(diagnostic, inspection,
-                                                                **options)))
+                                                                progress=part, **options)))
     return planned
 
 

@@ -612,10 +612,11 @@ def inspection_mesh(entities, resolution=SURFACE_RESOLUTION):
 
 
 def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.0),
-            view=(0.0, 1.0, 0.0), axis=None, stripes=12):
+            view=(0.0, 1.0, 0.0), axis=None, stripes=12, progress=None):
     """{attribute: (V,) values} of one diagnostic on the inspection mesh, plus `oi_degenerate`.
 
     ZEBRA: light lines along `axis`, by default picture_plane_direction(view).
+    progress(fraction, message): called before each entity (fraction of the entities done).
 
     bases: {name: entity} the offset results' sources (OFFSET_ERROR: the result's meta
     "source" names its base; the distance is the result's meta "distance" when it has one;
@@ -631,7 +632,9 @@ def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.
         for (_, where, _), (gap, crease, _) in zip(parts, joins):
             out.setdefault("oi_gap", np.zeros(count))[where] = gap
             out.setdefault("oi_crease_deg", np.zeros(count))[where] = crease
-    for entity, where, uv in inspection.parts():
+    for index, (entity, where, uv) in enumerate(inspection.parts()):
+        if progress is not None:
+            progress(index / len(inspection.entities), entity.name)
         ev = evaluate(entity, uv[:, 0], uv[:, 1])
         degenerate[where] = ev.degenerate
         if diagnostic in ("CURVATURE", "CUSP"):

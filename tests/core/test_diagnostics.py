@@ -484,6 +484,14 @@ def test_every_diagnostic_is_finite_on_degenerate_shapes():
                 assert np.all(np.isfinite(rgba)) and lo <= values[name].min() <= hi
 
 
+def test_inspect_reports_progress_before_each_surface():
+    calls = []
+    surfaces = models.bottle()
+    inspection = diagnostics.inspection_mesh(surfaces)
+    diagnostics.inspect("CURVATURE", inspection, progress=lambda f, m: calls.append((f, m)))
+    assert calls == [(0.0, surfaces[0].name), (0.5, surfaces[1].name)]
+
+
 def test_colour_schemes():
     rgba, lo, hi = diagnostics.colour("oi_cusp", np.array([0.2, 1.0, 3.0]))
     assert (lo, hi) == (0.0, 3.0)
