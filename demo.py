@@ -10,10 +10,10 @@ in DIR/tour/, and every figure in DIR/report.json:
 - elber.png: the Elber-Cohen offset of the bottle painted with its errors;
 - exact.png: exact rational offsets of the C1 quadratic spline of Bastl's Example 3;
 - torus_cusps.png: shell previews of a three-quarter torus, cusps in red.
-A part whose engine modules are not there yet is skipped with a line saying so; a part that
-fails is reported (stderr and report.json) and the tour goes on.
+A part that fails does not stop the tour (the other parts are still worth having): it is
+recorded as {part: reason} under "failed" in the returned summary and in report.json, and
+reported on stderr, one line per failed part (the demo command then exits 1).
 """
-import importlib.util
 import json
 import math
 import pathlib
@@ -39,23 +39,26 @@ TORUS_LOCATION = (44.0, 0.0, 20.0)
 TORUS_ROTATION_DEG = (90.0, 0.0, 24.0)
 
 
-def run(out_dir):
-    """Build, convert, tessellate, write and render the demo scene and the tour; return the
-    summary (the tour's pictures and report.json under "parts" and "report")."""
+def run(out_dir, tour=None):
+    """Build, convert, tessellate, write and render the demo scene and the tour (`TOUR`
+    unless given); return the summary: the tour's pictures (or failure reasons) under "parts",
+    {part: reason} of the failed parts under "failed" (empty when all went well), report.json
+    under "report"."""
     import bpy
 
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     clock = Stopwatch()
     summary = default_scene(bpy, out, clock)
-    parts = {}
-    for part in TOUR:
-        parts[part.name] = run_part(bpy, part, out / TOUR_FOLDER, clock)
+    parts = {part.name: run_part(bpy, part, out / TOUR_FOLDER, clock)
+             for part in (TOUR if tour is None else tour)}
+    failed = {name: entry["failed"] for name, entry in parts.items() if "failed" in entry}
     report = out / REPORT
-    report.write_text(json.dumps({"default_scene": summary, "parts": parts}, indent=2,
-                                 default=str))
-    summary["parts"] = {name: entry.get("png", entry.get("skipped", entry.get("failed")))
+    report.write_text(json.dumps({"default_scene": summary, "parts": parts, "failed": failed},
+                                 indent=2, default=str))
+    summary["parts"] = {name: entry.get("png", entry.get("failed"))
                         for name, entry in parts.items()}
+    summary["failed"] = failed
     summary["report"] = str(report.resolve())
     summary["seconds"] = clock.laps
     return summary
@@ -188,32 +191,21 @@ def bottle_join(bottle, samples=181):
 
 @dataclass
 class Part:
-    """One picture of the tour: `build(bpy, out)` -> figures (with "png"); it needs the engine
-    modules `needs` (names under core/) on main."""
+    """One picture of the tour: `build(bpy, out)` -> figures (with "png")."""
     name: str
-    needs: tuple
     build: object
 
 
-def available(module):
-    """Whether core/<module>.py is there (offset methods land one by one)."""
-    return importlib.util.find_spec(f"{__package__}.core.{module}") is not None
-
-
 def run_part(bpy, part, out, clock):
-    missing = [f"core/{name}.py" for name in part.needs if not available(name)]
-    if missing:
-        reason = f"skipped: {', '.join(missing)} not on main yet"
-        print(f"demo: {part.name}: {reason}")
-        return {"skipped": reason}
+    """The part's figures, or {"failed": reason} (reported on stderr in one line)."""
     clear_scene(bpy)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     try:
         figures = part.build(bpy, out)
     except Exception as err:  # one broken part must not cost the rest of the tour
-        reason = f"failed: {type(err).__name__}: {err}"
-        print(f"demo: {part.name}: {reason}", file=sys.stderr)
+        reason = " ".join(f"{type(err).__name__}: {err}".split())  # one line
+        print(f"demo: {part.name}: failed: {reason}", file=sys.stderr)
         figures = {"failed": reason}
     figures["seconds"] = round(time.perf_counter() - start, 3)
     clock.lap(part.name)
@@ -392,7 +384,7 @@ def pair_part(bpy, out):
     from .core import boundary, offset
     bottle = models.bottle()
     join = boundary.find_common_boundary(*bottle)
-    methods = ["pair"] + (list(PAIR_BASELINES) if available("baselines") else [])
+    methods = ["pair", *PAIR_BASELINES]
     rows = []
     for method in methods:
         start = time.perf_counter()
@@ -424,8 +416,6 @@ def pair_part(bpy, out):
             np.log10(CREASE_FLOOR_DEG), np.log10(top), scale.colours_of_log,
             (f"<= {CREASE_FLOOR_DEG:g} deg", f"{top:.2g} deg")),
         labels)
-    if not available("baselines"):
-        print("demo: pair: the baselines are skipped: core/baselines.py not on main yet")
     return {"png": png, "distance": PAIR_DISTANCE, "tolerance": PAIR_TOLERANCE,
             "methods": report}
 
@@ -466,7 +456,8 @@ ELBER_SPACING = 52.0
 def elber_part(bpy, out):
     """The bottle's Elber-Cohen offset painted twice on one colour scale: with the radial
     error | |A - S| - d | its certificate bounds (Elber-Cohen Eq. 5: eps = |A - S|^2 - d^2),
-    and with the inspection's oi_offset_error (core.diagnostics: the distance from S + d N)."""
+    and with the inspection's oi_offset_error (core.diagnostics: the distance from S + d N,
+    bounded by core.elber's certified_distance)."""
     from .core import color_map, diagnostics, offset
     bottle = models.bottle()
     bases = {surface.name: surface for surface in bottle}
@@ -501,10 +492,28 @@ def elber_part(bpy, out):
         labels)
     return {"png": png, "distance": ELBER_DISTANCE, "tolerance": ELBER_TOLERANCE,
             "fit": "interpolate", "certified_bound": bound, "radial_max_error": float(radial.max()),
-            "painted_max_offset_error": float(painted.max()), "control_points": points,
+            "painted_max_offset_error": float(painted.max()),
+            "surfaces": elber_surfaces(inspection, radial, painted), "control_points": points,
             "meta_max_error": max(r.meta.get("max_error", 0.0) for r in results),
             "flags": [f for r in results for f in r.meta.get("flags", [])],
             "offset_seconds": round(seconds, 3)}
+
+
+def elber_surfaces(inspection, radial, painted):
+    """Per offset surface: its certificates (core.elber: certified_bound of the radial error,
+    certified_distance of the distance from S + d N, None with the count of uncertified spans
+    where |S_u x S_v| has no positive lower bound, as at the bottle's pole) and the largest
+    radial and painted errors on its vertices."""
+    figures = {}
+    for result, where, _ in inspection.parts():
+        meta = result.meta
+        figures[result.name] = {
+            "certified_bound": meta["certified_bound"],
+            "certified_distance": meta.get("certified_distance"),
+            "distance_uncertified_spans": meta.get("distance_uncertified_spans", 0),
+            "radial_max_error": float(radial[where].max()),
+            "painted_max_offset_error": float(painted[where].max())}
+    return figures
 
 
 EXACT_DISTANCE, EXACT_GRID = 0.3, (3, 3)   # the paper's grid
@@ -514,7 +523,9 @@ BASE_COLOUR = (0.55, 0.55, 0.58, 1.0)
 
 def exact_part(bpy, out):
     """Bastl's Example 3: the surface, and the exact rational offsets of its C1 quadratic spline
-    painted with their distance from the original surface's exact offset."""
+    painted with their distance from the original surface's exact offset. Figures: the
+    spline's distance error relative to the bounding-box diameter (the paper's 2.1 %), and
+    the pieces' distance from their own triangles' exact offsets (own_offset_error)."""
     from .core import color_map, diagnostics, offset, quadratic_spline
     surface = quadratic_spline.example3_surface()
     start = time.perf_counter()
@@ -532,11 +543,14 @@ def exact_part(bpy, out):
     exact = write_painted("exact offsets", inspection.mesh, color_map.sequential(error, 0.0, hi),
                           (EXACT_SPACING, 0.0, 0.0), {"oi_offset_error": error})
     approximation = max(t.meta.get("max_error", 0.0) for t in triangles)
+    diameter = quadratic_spline.bounding_box_diameter(surface)
+    own = own_offset_error(inspection, results)[inspection.mesh.inside]
     degrees = sorted({p.degree for p in pieces})
-    labels = [([base], f"C1 quadratic spline of Example 3\n{len(triangles)} triangles, "
-                       f"error {approximation:.2g}"),
+    labels = [([base], f"C1 quadratic spline of Example 3, {len(triangles)} triangles\n"
+                       f"error {approximation:.2g} ({100 * approximation / diameter:.2f} % "
+                       f"of the diameter)"),
               ([exact], f"{len(pieces)} exact offset pieces, degree {degrees}\n"
-                        f"of {len(triangles)} quadratic triangles")]
+                        f"off their triangles' offsets by {own.max():.0e}")]
     png = render_tour_picture(
         bpy, out / "exact.png", [base, exact],
         lambda o: colour_bar_legend(o, f"distance from the exact offset of the original surface "
@@ -545,9 +559,24 @@ def exact_part(bpy, out):
         labels)
     return {"png": png, "distance": EXACT_DISTANCE, "grid": list(EXACT_GRID),
             "triangles": len(triangles), "pieces": len(pieces), "degrees": degrees,
-            "approximation_max_error": approximation, "painted_max_error": float(error.max()),
-            "pieces_max_error": max(p.meta.get("max_error", 0.0) for p in pieces),
+            "approximation_max_error": approximation, "bounding_box_diameter": diameter,
+            "approximation_relative_error": approximation / diameter,
+            "painted_max_error": float(error.max()), "pieces_own_offset_error": float(own.max()),
             "offset_seconds": round(seconds, 3)}
+
+
+def own_offset_error(inspection, results):
+    """Per vertex of the inspected exact offset pieces: the distance from the exact offset
+    T + d N of the piece's own quadratic triangle T (results[meta source_patch]), at the
+    nearest point of T + d N (core.diagnostics.offset_error: footpoints with the distance).
+    The pieces are exact for T (Bastl Algorithms 1-3): rounding inside their trims."""
+    from .core import diagnostics
+    error = np.zeros(len(inspection.mesh.vertices))
+    for piece, where, uv in inspection.parts():
+        triangle = results[piece.meta["source_patch"]]
+        error[where] = diagnostics.offset_error(piece, triangle, uv[:, 0], uv[:, 1],
+                                                piece.meta["distance"])
+    return error
 
 
 TORUS_MAJOR, TORUS_MINOR = 2.0, 0.8
@@ -612,8 +641,8 @@ def torus_part(bpy, out):
 
 
 TOUR = (
-    Part("pair", ("pair",), pair_part),
-    Part("elber", ("elber",), elber_part),
-    Part("exact", ("exact_offset", "quadratic_spline"), exact_part),
-    Part("torus_cusps", ("shell",), torus_part),
+    Part("pair", pair_part),
+    Part("elber", elber_part),
+    Part("exact", exact_part),
+    Part("torus_cusps", torus_part),
 )

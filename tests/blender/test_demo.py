@@ -1,4 +1,5 @@
-"""`python <repo> demo --out DIR` in a fresh process: a non-blank picture of bottle and torus."""
+"""`python <repo> demo --out DIR` in a fresh process: a non-blank picture of bottle and torus,
+the tour's pictures with their legends and figures; a failing part of the tour is reported."""
 import json
 import pathlib
 import subprocess
@@ -87,23 +88,20 @@ def report(demo_run):
     return json.loads(path.read_text())
 
 
-def test_report_has_every_part_of_the_tour_with_its_picture_or_why_it_was_skipped(demo_run, report):
+def test_report_has_every_part_of_the_tour_with_its_picture_and_no_failure(demo_run, report):
     out, summary = demo_run
     assert list(report["parts"]) == TOUR == list(summary["parts"])
     assert report["default_scene"]["objects"] == summary["objects"]
+    assert summary["failed"] == {} and report["failed"] == {}
     for name, entry in report["parts"].items():
-        assert "failed" not in entry, f"{name}: {entry.get('failed')}"
-        if "skipped" in entry:
-            assert entry["skipped"].startswith("skipped: core/") and "not on main yet" in entry["skipped"]
-        else:
-            assert pathlib.Path(entry["png"]) == (out / "tour" / f"{name}.png").resolve()
-    assert "png" in report["parts"]["torus_cusps"]  # the shell is always there
+        assert set(entry) & {"failed", "skipped"} == set(), name
+        png = (out / "tour" / f"{name}.png").resolve()
+        assert pathlib.Path(entry["png"]) == png == pathlib.Path(summary["parts"][name])
+        assert png.stat().st_size > 10_000, name
 
 
 def test_tour_pictures_carry_a_legend_below_the_objects(report):
     for name, entry in report["parts"].items():
-        if "png" not in entry:
-            continue
         picture = png_pixels(entry["png"])
         assert picture.shape == (540, 960, 4), name
         band = picture[int(0.8 * 540):, :, :3]  # the legend's strip at the bottom
@@ -136,12 +134,67 @@ def test_torus_shells_fold_as_the_curvatures_say(report):
 
 
 def test_pair_offsets_close_the_join_that_baselines_open(report):
-    pair = report["parts"]["pair"]
-    if "skipped" in pair:
-        pytest.skip(pair["skipped"])
-    assert "failed" not in pair, pair.get("failed")
-    methods = pair["methods"]
+    methods = report["parts"]["pair"]["methods"]
+    assert list(methods) == ["pair", "independent", "farouki", "hoschek"]
     assert methods["pair"]["max_gap"] < 1e-9 and methods["pair"]["max_crease_deg"] < 1e-6
     for name, figures in methods.items():
         if name != "pair":
             assert figures["max_crease_deg"] > methods["pair"]["max_crease_deg"]
+
+
+def test_elber_errors_are_within_their_certificates_and_not_zero(report):
+    """Per offset surface, the radial error | |A - S| - d | on the mesh is within its
+    certified_bound (which Alg. 2.1 drives below the tolerance), the painted distance from
+    S + d N within certified_distance where one is given (not for the body: its pole);
+    an approximation is never exact everywhere."""
+    elber = report["parts"]["elber"]
+    surfaces = elber["surfaces"]
+    assert list(surfaces) == ["Body.offset", "Shoulder.offset"]
+    for name, figures in surfaces.items():
+        bound = figures["certified_bound"]
+        assert 0.0 < bound <= elber["tolerance"], name
+        assert 0.0 < figures["radial_max_error"] <= bound * (1 + 1e-9), name
+        assert figures["radial_max_error"] <= figures["painted_max_offset_error"], name
+        if figures["certified_distance"] is None:
+            assert figures["distance_uncertified_spans"] > 0, name
+        else:
+            assert figures["painted_max_offset_error"] <= figures["certified_distance"] * (1 + 1e-9)
+    assert surfaces["Shoulder.offset"]["certified_distance"] is not None
+    assert elber["certified_bound"] == max(f["certified_bound"] for f in surfaces.values())
+    assert elber["radial_max_error"] == max(f["radial_max_error"] for f in surfaces.values())
+
+
+def test_exact_offsets_are_exact_for_the_spline_whose_error_is_the_papers(report):
+    """Bastl Example 3: the C1 quadratic spline is off the surface by about 2.1 % of the
+    bounding-box diameter (the paper's figure; 2.15 % measured by core.quadratic_spline), its
+    exact offsets are off their triangles' exact offsets by rounding only."""
+    exact = report["parts"]["exact"]
+    diameter = exact["bounding_box_diameter"]
+    assert diameter == pytest.approx(np.sqrt(19), rel=1e-4)  # the graph's box: 3 x 3 x 1
+    assert exact["approximation_relative_error"] == pytest.approx(
+        exact["approximation_max_error"] / diameter, rel=1e-12)
+    assert 0.019 <= exact["approximation_relative_error"] <= 0.023
+    assert 0.0 <= exact["pieces_own_offset_error"] < 1e-6 * diameter
+    assert exact["pieces"] >= exact["triangles"] == 4 * np.prod(exact["grid"])
+
+
+def test_a_failing_part_is_reported_and_the_tour_goes_on(bpy, tmp_path, capsys):
+    """In this process: a part raising an error with a two-line message, then the torus part;
+    the failure is in the summary and report.json and on stderr in one line, the torus picture
+    is still made."""
+    from offset_inspector import demo
+
+    def broken(bpy, out):
+        raise RuntimeError("the first line\nthe second line")
+
+    tour = (demo.Part("broken", broken), demo.Part("torus_cusps", demo.torus_part))
+    summary = demo.run(tmp_path, tour=tour)
+    reason = "RuntimeError: the first line the second line"
+    assert summary["failed"] == {"broken": reason}
+    written = json.loads(pathlib.Path(summary["report"]).read_text())
+    assert written["failed"] == {"broken": reason}
+    assert written["parts"]["broken"]["failed"] == reason
+    lines = [line for line in capsys.readouterr().err.splitlines() if "broken" in line]
+    assert lines == [f"demo: broken: failed: {reason}"]
+    assert pathlib.Path(summary["parts"]["torus_cusps"]) == (tmp_path / "tour" / "torus_cusps.png")
+    assert (tmp_path / "tour" / "torus_cusps.png").stat().st_size > 10_000
