@@ -24,7 +24,7 @@ import numpy as np
 from .core.errors import InputError
 
 PROG = "offset_inspector"
-EXIT_OK, EXIT_BAD_INPUT = 0, 2
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 BLEND_MAGIC = (b"BLENDER", b"\x1f\x8b", b"\x28\xb5\x2f\xfd")  # plain, gzip, zstd .blend files
 DISTANCE_TO_MODEL = 1e6  # an offset distance beyond 1e6 bounding-box diagonals of the model
 # is refused, as is a distance or a model larger than this: squares and products of lengths
@@ -77,6 +77,18 @@ def grid_size(text):
 
 grid_size.__name__ = "MxN grid"
 
+METHOD_NAMES = ("elber", "pair", "exact", "farouki", "hoschek", "independent")
+
+
+def method_list(text):
+    methods = tuple(dict.fromkeys(part.strip().lower() for part in text.split(",")))
+    if not methods or any(m not in METHOD_NAMES for m in methods):
+        raise ValueError(text)
+    return methods
+
+
+method_list.__name__ = f"comma-separated list of {'/'.join(METHOD_NAMES)}"
+
 
 def build_parser():
     parser = _Parser(prog=PROG, allow_abbrev=False,
@@ -90,7 +102,7 @@ def build_parser():
     offset = subs.add_parser("offset", help="offset every entity of a file")
     offset.add_argument("input", metavar="IN.json|IN.blend")
     offset.add_argument("--method", required=True,
-                        choices=("elber", "pair", "exact", "farouki", "hoschek", "independent"))
+                        choices=METHOD_NAMES)
     offset.add_argument("--distance", required=True, type=finite_float, metavar="D")
     offset.add_argument("--tolerance", type=positive_float, metavar="T")
     offset.add_argument("--distance-field", metavar="FILE",
@@ -108,6 +120,9 @@ def build_parser():
     diagnose.add_argument("input", metavar="IN")
     diagnose.add_argument("--distance", required=True, type=finite_float, metavar="D")
     diagnose.add_argument("--out", required=True, metavar="DIR")
+    methods_help = ("offset methods to run and inspect, comma-separated (default "
+                    "elber,pair,independent; exact is slow: about a minute per torus)")
+    diagnose.add_argument("--methods", type=method_list, metavar="M,M", help=methods_help)
 
     render = subs.add_parser("render", help="render a diagnostic to PNG")
     render.add_argument("input", metavar="IN")
@@ -116,6 +131,7 @@ def build_parser():
     render.add_argument("--out", required=True, metavar="DIR")
     render.add_argument("--engine", choices=("workbench", "cycles"), default="workbench")
     render.add_argument("--views", action="store_true", help="render from four directions")
+    render.add_argument("--methods", type=method_list, metavar="M,M", help=methods_help)
 
     demo = subs.add_parser("demo", help="the embedded default: a G1 bottle and a torus")
     demo.add_argument("--out", required=True, metavar="DIR")
@@ -294,6 +310,10 @@ def run_demo(args):
     with new_output_folder(args.out) as out:
         summary = demo.run(out)
     print(f"{PROG}: demo written to {out}: {json.dumps(summary, default=str)}")
+    if summary.get("failed"):  # the rest of the tour is written; the failures are on stderr
+        print(f"{PROG}: demo: {len(summary['failed'])} part(s) failed: "
+              f"{', '.join(summary['failed'])}", file=sys.stderr)
+        return EXIT_FAILED
     return EXIT_OK
 
 

@@ -1,7 +1,8 @@
 """The batch inspection behind `diagnose` and `render` (cli.py calls diagnose(args) / render(args)).
 
 diagnose IN --distance D --out DIR: the surfaces of IN (exchange JSON or .blend) are offset by
-D with every batch method that accepts them (METHODS; a method refusing the input is listed in
+D with every batch method that accepts them (--methods, default METHODS; exact also works, its
+offsets are Bastl et al.'s of the quadratic spline; a method refusing the input is listed in
 the report with its reason), and every surface, base or offset, gets an inspection mesh with its
 diagnostics (core.diagnostics) written as a binary PLY with the oi_* vertex attributes, oi_patch
 per face and the vertex colours of its headline diagnostic; report.json holds the figures per
@@ -45,8 +46,14 @@ import numpy as np
 from .core import diagnostics, exchange, offset
 from .core.errors import InputError
 
-# Offset methods the batch runs (exact is left out: 80 s for a torus, Bastl's quadratic spline)
+# Offset methods the batch runs by default (--methods chooses; exact is left out by default: 80 s
+# for a torus through Bastl's quadratic spline)
 METHODS = ("elber", "pair", "independent")
+
+
+def methods_of(args):
+    """The methods a command runs: its --methods, else METHODS."""
+    return getattr(args, "methods", None) or METHODS
 BASE_DIAGNOSTICS = ("CURVATURE", "CUSP", "ZEBRA", "DRAFT")
 JOIN_DIAGNOSTIC = "GAP"             # writes oi_gap and oi_crease_deg
 HEADLINE = {"base": "oi_cusp", "offset": "oi_offset_error"}  # the PLY vertex colours
@@ -80,10 +87,10 @@ def check_distance(distance, surfaces=()):
     return check_distance_scale(surfaces, distance)
 
 
-def run_methods(surfaces, distance):
+def run_methods(surfaces, distance, methods=METHODS):
     """({method: results}, {method: reason refused}) of the batch methods on the surfaces."""
     results, refused = {}, {}
-    for method in METHODS:
+    for method in methods:
         try:
             results[method] = offset.offset(surfaces, method, distance)
         except InputError as err:
@@ -116,16 +123,17 @@ def inspect_group(entities, role, distance, bases=None, method=None):
     return records
 
 
-def inspect_file(path, distance):
+def inspect_file(path, distance, methods=METHODS):
     """(records of the bases and of every method's offsets, {method: refusal}, seconds)."""
     start = time.perf_counter()
     surfaces = read_surfaces(path)
     distance = check_distance(distance, surfaces)
-    results, refused = run_methods(surfaces, distance)
+    results, refused = run_methods(surfaces, distance, methods)
     bases = {s.name: s for s in surfaces}
     records = inspect_group(surfaces, "base", distance)
     for method, entities in results.items():
-        shown = diagnostics.surfaces_of(entities)
+        # the offsets (exact also returns the quadratic spline it offsets, no offset itself)
+        shown = [e for e in diagnostics.surfaces_of(entities) if "method" in e.meta]
         if shown:
             records += inspect_group(shown, "offset", distance, bases, method)
     for record in records:
@@ -210,13 +218,13 @@ def output_folder(path):
 def report(args, records, refused, seconds):
     return {"input": str(args.input), "distance": float(args.distance),
             "methods": {m: ("refused: " + refused[m]) if m in refused else "ran"
-                        for m in METHODS},
+                        for m in methods_of(args)},
             "objects": [r["figures"] for r in records], "seconds": seconds}
 
 
 def diagnose(args):
     import_trimesh()  # refused before any work
-    records, refused, seconds = inspect_file(args.input, args.distance)
+    records, refused, seconds = inspect_file(args.input, args.distance, methods_of(args))
     with output_folder(args.out) as out:
         for record in records:
             prefix = f"{record['method']}." if record["method"] else ""
@@ -231,13 +239,13 @@ def diagnose(args):
 
 # ---------------------------------------------------------------- render
 
-def pictures_of(records, diagnostic):
+def pictures_of(records, diagnostic, methods=METHODS):
     """[(title, records)] the diagnostic is shown on: the bases, and/or each method's offsets."""
     groups = []
     if diagnostic != "OFFSET_ERROR":
         groups.append(("input surfaces", [r for r in records if r["role"] == "base"]))
     if diagnostic in ("OFFSET_ERROR", "GAP", "CREASE"):
-        for method in METHODS:
+        for method in methods:
             shown = [r for r in records if r["method"] == method]
             if shown:
                 groups.append((f"{method} offsets", shown))
@@ -248,8 +256,8 @@ def render(args):
     diagnostic = diagnostics.diagnostic_name(args.diagnostic)  # refused before any work
     from .cli import _import_bpy
     _import_bpy()  # InputError without Blender's bpy
-    records, refused, seconds = inspect_file(args.input, args.distance)
-    pictures = pictures_of(records, diagnostic)
+    records, refused, seconds = inspect_file(args.input, args.distance, methods_of(args))
+    pictures = pictures_of(records, diagnostic, methods_of(args))
     if not pictures:
         raise InputError(f"{diagnostic.lower()}: no offset to show (every method refused: "
                          f"{'; '.join(refused.values())})")

@@ -205,3 +205,22 @@ def test_render_with_cycles_writes_the_picture_and_the_index(inputs, tmp_path):
     assert reddish.mean() > 0.05
     index = (out / "index.html").read_text()
     assert f'<img src="{pictures[0].name}"' in index and "oi_cusp" in index
+
+
+def test_diagnose_runs_the_methods_asked_for_exact_included(inputs, tmp_path):
+    """--methods elber,exact: the report lists those two; the exact offsets (Bastl et al.: of
+    the quadratic spline approximating the sheet) are records of their own, measured against
+    the sheet's exact offset S + d N: a plane's quadratic spline is the plane itself, so its
+    exact offsets are within rounding of the sheet's."""
+    import json
+    out = tmp_path / "report"
+    result = run("diagnose", str(inputs / "flat.json"), "--distance", "0.2", "--out", str(out),
+                 "--methods", "exact,elber")
+    assert result.returncode == 0, result.stderr
+    report = json.loads((out / "report.json").read_text())
+    assert report["methods"] == {"exact": "ran", "elber": "ran"}
+    exact = [o for o in report["objects"] if o["method"] == "exact"]
+    assert exact and all(o["role"] == "offset" and o["source"] == ["sheet"] for o in exact)
+    assert all((out / o["mesh"]).stat().st_size > 0 for o in exact)
+    assert max(o["max_offset_error"] for o in exact) < 1e-9
+    assert {o["method"] for o in report["objects"]} == {None, "exact", "elber"}

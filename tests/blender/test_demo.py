@@ -198,3 +198,20 @@ def test_a_failing_part_is_reported_and_the_tour_goes_on(bpy, tmp_path, capsys):
     assert lines == [f"demo: broken: failed: {reason}"]
     assert pathlib.Path(summary["parts"]["torus_cusps"]) == (tmp_path / "tour" / "torus_cusps.png")
     assert (tmp_path / "tour" / "torus_cusps.png").stat().st_size > 10_000
+
+
+def test_the_demo_command_exits_1_when_a_part_failed(bpy, tmp_path, capsys, monkeypatch):
+    """The rest of the tour is written, the command says which part failed and exits 1 (not 2:
+    the input was fine)."""
+    import functools
+    from offset_inspector import cli, demo
+
+    def broken(bpy, out):
+        raise RuntimeError("no luck")
+
+    tour = (demo.Part("broken", broken), demo.Part("torus_cusps", demo.torus_part))
+    monkeypatch.setattr(demo, "run", functools.partial(demo.run, tour=tour))
+    assert cli.main(["demo", "--out", str(tmp_path / "tour")]) == 1
+    err = capsys.readouterr().err
+    assert "offset_inspector: demo: 1 part(s) failed: broken" in err.splitlines()
+    assert (tmp_path / "tour" / "tour" / "torus_cusps.png").exists()

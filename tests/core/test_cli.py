@@ -58,6 +58,8 @@ BAD_ARGUMENTS = {
     "render bad engine": (["render", "in.json", "--distance", "1", "--diagnostic", "cusp",
                            "--out", "d", "--engine", "eevee"], ["--engine", "eevee"]),
     "demo without out": (["demo"], ["--out"]),
+    "diagnose unknown method": (["diagnose", "in.json", "--distance", "1", "--out", "d",
+                                 "--methods", "elber,magic"], ["--methods", "elber,magic"]),
 }
 
 
