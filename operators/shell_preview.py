@@ -213,6 +213,9 @@ class OFFSET_INSPECTOR_OT_shell_preview(ObjectModeOnly, bpy.types.Operator):
         thickness = context.scene.offset_inspector.shell_thickness
         selected = selected_sources(context)
         try:
+            if thickness == 0:
+                raise InputError("shell thickness is 0: a shell needs a wall, set Shell "
+                                 "Thickness in the panel (negative: towards -S_u x S_v)")
             sources, surfaces = self.gather(selected)
             with Progress(context):
                 shell = core_shell.build(surfaces, thickness, self.resolution)

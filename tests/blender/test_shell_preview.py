@@ -105,6 +105,14 @@ def test_shell_preview_refuses_a_selection_without_surface_data(bpy):
     with pytest.raises(RuntimeError, match="no exact surface data"):
         bpy.ops.offset_inspector.shell_preview()
     assert len(bpy.data.objects) == objects and len(shell.data.vertices) == count
+    source.hide_set(False)
+    source.select_set(True)
+    bpy.context.scene.offset_inspector.shell_follows_distance = False
+    bpy.context.scene.offset_inspector.shell_thickness = 0.0  # moves the shell, but no new one
+    with pytest.raises(RuntimeError, match="shell thickness is 0"):
+        bpy.ops.offset_inspector.shell_preview()
+    assert len(bpy.data.objects) == objects and len(shell.data.vertices) == count
+    source.hide_set(True)
     assert source.hide_get() and not bpy.context.object.hide_get()
 
 
