@@ -539,7 +539,7 @@ def exact_part(bpy, out):
     inspection = diagnostics.inspection_mesh(pieces)
     values = diagnostics.inspect("OFFSET_ERROR", inspection, bases={surface.name: surface})
     error = values["oi_offset_error"]
-    hi = max(float(error.max()), 1e-9)
+    hi = max(float(error[diagnostics.counted(values)].max()), 1e-9)  # inside the trims
     exact = write_painted("exact offsets", inspection.mesh, color_map.sequential(error, 0.0, hi),
                           (EXACT_SPACING, 0.0, 0.0), {"oi_offset_error": error})
     approximation = max(t.meta.get("max_error", 0.0) for t in triangles)
@@ -561,7 +561,7 @@ def exact_part(bpy, out):
             "triangles": len(triangles), "pieces": len(pieces), "degrees": degrees,
             "approximation_max_error": approximation, "bounding_box_diameter": diameter,
             "approximation_relative_error": approximation / diameter,
-            "painted_max_error": float(error.max()), "pieces_own_offset_error": float(own.max()),
+            "painted_max_error": hi, "pieces_own_offset_error": float(own.max()),
             "offset_seconds": round(seconds, 3)}
 
 

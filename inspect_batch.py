@@ -149,17 +149,19 @@ def figures(record):
     values, meta = record["values"], record["entity"].meta
     offset_result = record["role"] == "offset"
     cusp_area, surface_area = diagnostics.cusp_area(record["inspection"], values["oi_cusp"])
+    kept = diagnostics.counted(values)  # maxima over the vertices inside the trims
     out = {"name": record["name"], "role": record["role"], "method": record["method"],
            "source": exchange.source_names(record["entity"]) if offset_result else None,
            "bound": meta.get("certified_bound"),
-           "gap": float(values["oi_gap"].max()), "crease_deg": float(values["oi_crease_deg"].max()),
+           "gap": float(values["oi_gap"][kept].max()),
+           "crease_deg": float(values["oi_crease_deg"][kept].max()),
            "cusp_area": cusp_area, "surface_area": surface_area,
-           "max_cusp": float(values["oi_cusp"].max()),
+           "max_cusp": float(values["oi_cusp"][kept].max()),
            "degenerate_points": int(values["oi_degenerate"].sum()),
            "vertices": int(len(record["inspection"].mesh.vertices)),
            "timings": {"diagnostics": record["seconds"], "joins": record["join_seconds"]}}
     if offset_result:
-        out["max_offset_error"] = float(values["oi_offset_error"].max())
+        out["max_offset_error"] = float(values["oi_offset_error"][kept].max())
         out["method_figures"] = {k: meta[k] for k in ("max_gap", "max_crease_deg", "max_error",
                                                       "flags") if k in meta}
         out["timings"]["offset"] = meta.get("seconds")
@@ -199,7 +201,8 @@ def write_ply(path, record):
                                                  else np.float64)
     out.face_attributes["oi_patch"] = patch.astype(np.int32)
     shown = HEADLINE[record["role"]]
-    rgba, _, _ = diagnostics.colour(shown, record["values"][shown])
+    rgba, _, _ = diagnostics.colour(shown, record["values"][shown],
+                                    diagnostics.counted(record["values"]))
     srgb = np.where(rgba[:, :3] <= 0.0031308, 12.92 * rgba[:, :3],
                     1.055 * np.power(np.maximum(rgba[:, :3], 0.0031308), 1 / 2.4) - 0.055)
     out.visual.vertex_colors = np.column_stack([np.round(255 * srgb), np.full(len(rgba), 255)]
@@ -281,7 +284,8 @@ def render_pictures(out, pictures, diagnostic, views, engine):
     entries = []
     for title, group in pictures:
         clear_scene(bpy)
-        every = np.concatenate([r["values"][shown] for r in group])
+        every = np.concatenate([r["values"][shown][diagnostics.counted(r["values"])]
+                                for r in group])
         lo, hi = diagnostics.colour_range(shown, every)
         objects = []
         for record in group:

@@ -106,7 +106,7 @@ def apply(planned, diagnostic):
     shown = shown_attribute(diagnostic)
     objects = []
     for source, inspection, values in planned:
-        rgba, lo, hi = diagnostics.colour(shown, values[shown])
+        rgba, lo, hi = diagnostics.colour(shown, values[shown], diagnostics.counted(values))
         objects.append(write(source, inspection, dict(values, **{COLOR: rgba}), shown, lo, hi))
     return objects
 

@@ -557,10 +557,11 @@ def colour_values(attribute, values, lo, hi):
     return color_map.diverging(values, lo, hi, min(max(centre, lo), hi))
 
 
-def colour(attribute, values):
+def colour(attribute, values, where=None):
     """(rgba (m, 4) linear, lo, hi) of an attribute's values through its scheme: sequential from
-    0 for magnitudes, diverging about its centre for signed values, black/white stripes."""
-    lo, hi = colour_range(attribute, values)
+    0 for magnitudes, diverging about its centre for signed values, black/white stripes. The
+    range is that of values[where] (the vertices that count: see `counted`) when given."""
+    lo, hi = colour_range(attribute, values if where is None else values[where])
     return colour_values(attribute, values, lo, hi), lo, hi
 
 
@@ -613,7 +614,8 @@ def inspection_mesh(entities, resolution=SURFACE_RESOLUTION):
 
 def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.0),
             view=(0.0, 1.0, 0.0), axis=None, stripes=12, progress=None):
-    """{attribute: (V,) values} of one diagnostic on the inspection mesh, plus `oi_degenerate`.
+    """{attribute: (V,) values} of one diagnostic on the inspection mesh, plus `oi_degenerate`
+    and `oi_trimmed` (outside a triangular patch's trim: values extrapolated, see `counted`).
 
     ZEBRA: light lines along `axis`, by default picture_plane_direction(view).
     progress(fraction, message): called before each entity (fraction of the entities done).
@@ -656,7 +658,15 @@ def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.
         elif diagnostic == "DRAFT":
             out["oi_draft_deg"][where] = draft_angle(ev.normals, pull)
     out["oi_degenerate"] = degenerate
+    out["oi_trimmed"] = ~inspection.mesh.inside
     return out
+
+
+def counted(values):
+    """The vertices whose values count for ranges and figures: not outside a trim (a trimmed
+    patch's mesh keeps the triangles reaching into its trim, their outer corners extrapolate)."""
+    trimmed = values.get("oi_trimmed")
+    return slice(None) if trimmed is None else ~np.asarray(trimmed, bool)
 
 
 def split(inspection, values):

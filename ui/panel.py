@@ -70,7 +70,7 @@ def legend(obj):
     values = np.linspace(lo, hi, LEGEND_STOPS)
     try:
         from ..core import diagnostics
-        rgba = diagnostics.colour(attribute, values)[0]
+        rgba = diagnostics.colour_values(attribute, values, lo, hi)
     except (ImportError, KeyError, ValueError):
         rgba = color_map.sequential(values, lo, hi)
     return {"object": painted.name, "attribute": attribute, "lo": lo, "hi": hi,

@@ -492,6 +492,25 @@ def test_inspect_reports_progress_before_each_surface():
     assert calls == [(0.0, surfaces[0].name), (0.5, surfaces[1].name)]
 
 
+def test_vertices_outside_a_trim_are_marked_and_left_out_of_the_range():
+    """Exact offset pieces of Example 3's quadratic spline on a 1 x 1 grid (Bastl et al.): their
+    trims cut the triangles, whose meshes keep the triangles reaching into the trim; the
+    vertices outside are marked oi_trimmed and the colour range is that of the others."""
+    from offset_inspector.core import offset, quadratic_spline
+    surface = quadratic_spline.example3_surface()
+    results = offset.offset([surface], "exact", 0.1, None, grid=(1, 1))
+    pieces = [r for r in results if r.meta.get("method") == "exact"]
+    inspection = diagnostics.inspection_mesh(pieces)
+    values = diagnostics.inspect("OFFSET_ERROR", inspection, bases={surface.name: surface})
+    trimmed = values["oi_trimmed"]
+    assert np.array_equal(trimmed, ~inspection.mesh.inside) and 0 < trimmed.sum() < len(trimmed)
+    error = values["oi_offset_error"]
+    assert error[trimmed].max() > error[~trimmed].max()  # extrapolated beyond the trim
+    _, lo, hi = diagnostics.colour("oi_offset_error", error, diagnostics.counted(values))
+    assert (lo, hi) == (0.0, error[~trimmed].max())
+    assert diagnostics.counted({"oi_gauss": error}) == slice(None)  # no mask: every vertex
+
+
 def test_colour_schemes():
     rgba, lo, hi = diagnostics.colour("oi_cusp", np.array([0.2, 1.0, 3.0]))
     assert (lo, hi) == (0.0, 3.0)
