@@ -54,7 +54,9 @@ FITS = ("polygon", "interpolate")
 DEFAULT_RELATIVE_TOLERANCE = 1e-3  # tolerance None: this fraction of the bounding-box diagonal
 MAX_ITERATIONS = 14  # Alg. 2.1 iteration cap
 MAX_PIECES = 40000  # no refinement beyond this many spans (curves) / patches (surfaces)
-STALL_RATIO = 0.9  # Alg. 2.1 stops when two iterations in a row keep more of the bound
+STALL_RATIO = 0.9  # Alg. 2.1 stops when STALL_REFINEMENTS iterations in a row keep more of
+STALL_REFINEMENTS = 3  # the bound (two were too few: a curve with d kappa = 0.95 near a knot
+                       # kept 98 % and 100 % of it over two one-point refinements, then 55 %)
 SAMPLES_PER_SPAN = 6  # dense sampling for the reported (uncertified) figures ...
 SAMPLES_PER_DIRECTION = 600  # ... fewer per span on finely refined surfaces
 PLANAR_TOLERANCE = 1e-9  # relative distance of the control points from their plane
@@ -445,10 +447,12 @@ class Step:
 
 
 def _stalled(steps):
-    """Refinement that no longer pays: the last two iterations each kept more than STALL_RATIO
-    of the bound (a fold or a kink in the exact offset, which no refinement smooths)."""
-    bounds = [step.certificate.bound for step in steps[-3:]]
-    return len(bounds) == 3 and all(b > STALL_RATIO * a for a, b in zip(bounds, bounds[1:]))
+    """Refinement that no longer pays: the last STALL_REFINEMENTS iterations each kept more
+    than STALL_RATIO of the bound (a fold or a kink in the exact offset, which no refinement
+    smooths)."""
+    bounds = [step.certificate.bound for step in steps[-STALL_REFINEMENTS - 1:]]
+    return (len(bounds) == STALL_REFINEMENTS + 1
+            and all(b > STALL_RATIO * a for a, b in zip(bounds, bounds[1:])))
 
 
 def refine(problem, tolerance, fit, max_iterations=MAX_ITERATIONS):
@@ -465,9 +469,9 @@ def refine(problem, tolerance, fit, max_iterations=MAX_ITERATIONS):
             steps[-1].stop = f"the iteration cap ({max_iterations})"
             break
         if _stalled(steps):
-            steps[-1].stop = ("no progress: two refinements cut the bound by less than "
-                              f"{1 - STALL_RATIO:.0%} (the offset folds or is not smooth "
-                              "there)")
+            steps[-1].stop = (f"no progress: {STALL_REFINEMENTS} refinements cut the bound by "
+                              f"less than {1 - STALL_RATIO:.0%} each (the offset folds or is "
+                              "not smooth there)")
             break
         new = refined_knots(problem, knots, steps[-1].certificate, tolerance)
         if np.prod([len(np.unique(k)) - 1 for k in new]) > MAX_PIECES:

@@ -489,12 +489,26 @@ def test_the_size_cap_stops_refinement_and_says_so(monkeypatch):
                for flag in result.meta["flags"]), result.meta["flags"]
 
 
+def test_a_nearly_folding_curve_is_refined_to_its_tolerance():
+    """Found by hypothesis: a quadratic graph whose offset nearly folds (d kappa = 0.95 at a
+    knot): the paper's polygon fit adds one control point at a time and the bound barely moves
+    for two refinements (0.0072, 0.0070, 0.0071), then halves; Alg. 2.1 must not give up."""
+    rng = np.random.default_rng(2)
+    curve = graph_curve(rng, 2, False)
+    d, tolerance = -0.015625 * diagonal(curve), 1e-3 * diagonal(curve)
+    (result,) = elber.offset_entities([curve], d, tolerance, fit="polygon", trim=False)
+    assert not any(f.startswith("tolerance not reached") for f in result.meta["flags"])
+    check_certificate(curve, result, constant(d), tolerance)
+
+
 def test_refinement_that_makes_no_progress_stops_and_says_so():
     """Teapot body patch 8 offset by 0.1 folds near its bottom rim (d kappa >= 1): no knot
-    insertion smooths a fold, so Alg. 2.1 stops after two refinements that barely help."""
+    insertion smooths a fold, so Alg. 2.1 stops after STALL_REFINEMENTS refinements that
+    barely help."""
     patch = bpt.read(TEAPOT)[8]
     (result,) = elber.offset_entities([patch], 0.1, None)
     bounds = np.array(result.meta["history"])[:, 2]
-    assert len(bounds) <= 6 and bounds[-1] > 0.9 * bounds[-2]
+    last = bounds[-elber.STALL_REFINEMENTS - 1:]
+    assert len(bounds) <= 7 and np.all(last[1:] > elber.STALL_RATIO * last[:-1])
     assert any("no progress" in flag for flag in result.meta["flags"])
     assert any("folds" in flag for flag in result.meta["flags"])
