@@ -3,7 +3,6 @@ interior tolerance 0.1, angle tolerance 1 degree, on models about 80 across. The
 4.0 s (bottle, Fig. 7) and 1.8 s (lever, Fig. 8) on a 2.2 GHz Core 2 Duo; we aim under 0.5 s.
 Models: the demo bottle (80 tall) and two neighbouring teapot patches (rim and body, joined G1
 with a cross-boundary ratio of about 4) scaled to 80 across. Best of several runs."""
-import os
 import pathlib
 import time
 
@@ -12,19 +11,12 @@ import numpy as np
 from offset_inspector.core import boundary, bpt, models, pair
 from offset_inspector.core.bspline import BSplineSurface
 
+from shared_data import teapot_file
+
 DISTANCE, TOLERANCE, ANGLE = 5.0, 0.1, 1.0
 PAPER_SECONDS = {"bottle": 4.0, "teapot rim + body": 1.8}
 TARGET_SECONDS = 0.5
 REPEAT = 3
-
-
-def teapot_file():
-    root = pathlib.Path(__file__).resolve().parents[1]
-    folders = (os.environ.get("OFFSET_INSPECTOR_SHARED"), root.parent / "shared", "/work/shared")
-    for folder in folders:
-        if folder and (pathlib.Path(folder) / "data" / "teapot.bpt").exists():
-            return pathlib.Path(folder) / "data" / "teapot.bpt"
-    return None
 
 
 def teapot_pair(size=80.0):

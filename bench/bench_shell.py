@@ -6,11 +6,11 @@ The welded teapot: its 32 patches as 32 objects, one shell_preview run (the regi
 operator: stored data read, one welded engine shell built and written) at the default
 resolution and at one giving about 100k vertices, then slider steps through the scene
 setting's own update callback."""
-import os
-import pathlib
 import time
 
 import numpy as np
+
+from shared_data import teapot_file
 
 TARGET_SECONDS = 0.050
 STEPS = 20
@@ -90,15 +90,6 @@ def cusp_map_steps(bpy, copies):
     bpy.data.objects.remove(obj)
     bpy.data.meshes.remove(data)
     return vertices, float(np.median(times)), float(np.max(times))
-
-
-def teapot_file():
-    root = pathlib.Path(__file__).resolve().parents[1]
-    folders = (os.environ.get("OFFSET_INSPECTOR_SHARED"), root.parent / "shared", "/work/shared")
-    for folder in folders:
-        if folder and (pathlib.Path(folder) / "data" / "teapot.bpt").exists():
-            return pathlib.Path(folder) / "data" / "teapot.bpt"
-    return None
 
 
 def clear_scene(bpy):
