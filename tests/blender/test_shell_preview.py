@@ -127,19 +127,26 @@ def test_running_again_rebuilds_the_same_shell_object(bpy, scene):
     assert len(shell.data.vertices) > count and f"{source.name} shell.001" not in bpy.data.objects
 
 
-def test_preferences_give_the_default_method_and_shell_thickness(addon, scene):
+DEFAULTS = ("default_method", "default_distance", "default_tolerance", "default_shell_thickness")
+
+
+def test_preferences_give_the_defaults_until_a_scene_sets_its_own(addon, scene):
     import bpy
     prefs = bpy.context.preferences.addons[addon.__name__].preferences
     settings = scene.offset_inspector
     try:
         prefs.default_method, prefs.default_shell_thickness = 'PAIR', 2.5
+        prefs.default_distance, prefs.default_tolerance = -0.75, 2e-4
         assert (settings.method, settings.shell_thickness) == ('PAIR', 2.5)
-        settings.method = 'EXACT'
-        prefs.default_method = 'ELBER'
-        assert settings.method == 'EXACT'
+        assert settings.distance == pytest.approx(-0.75)
+        assert settings.tolerance == pytest.approx(2e-4)
+        settings.method, settings.distance = 'EXACT', 3.0
+        prefs.default_method, prefs.default_distance = 'ELBER', 9.0
+        assert (settings.method, settings.distance) == ('EXACT', 3.0)
+        assert settings.tolerance == pytest.approx(2e-4)  # not set in the scene: still follows
     finally:
-        prefs.property_unset("default_method")
-        prefs.property_unset("default_shell_thickness")
+        for name in DEFAULTS:
+            prefs.property_unset(name)
 
 
 def imported(bpy, tmp_path, entities):
