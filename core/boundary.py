@@ -271,6 +271,31 @@ def _edge_normals(surface, edge, t):
     return normals
 
 
+def edge_orientation(edge):
+    """sign of N . (t x w) for the normal N = S_u x S_v, the edge tangent t (increasing
+    parameter) and w pointing into the surface: u = u0 edge: S_v x S_u = -N; v = v0: +N; the
+    far sides (u1, v1) turn w round."""
+    direction, side = edge
+    return (-1.0 if direction == 0 else 1.0) * (1.0 if side == 0 else -1.0)
+
+
+def crease_deg(normals_a, tangents_a, edge_a, normals_b, tangents_b, edge_b):
+    """The crease angle (degrees, 0 to 180) between two surfaces at matched points of their
+    common edge: atan2(|N_a x N_b|, s N_a . N_b) (accurate near 0), where s = +1 if the two are
+    consistently oriented there (a mesh would traverse the edge in opposite directions: with
+    the same tangent and the insides on either side, N . (t x w) has opposite signs), -1 if one
+    is flipped, so that a fold beyond 90 degrees reads as such whatever the parameterisations.
+    Where the edge tangents (the derivatives along the edges) vanish or cross, s = sign(N_a .
+    N_b) (orientation-free)."""
+    along = np.einsum("ij,ij->i", tangents_a, tangents_b)
+    scale = norm(tangents_a) * norm(tangents_b)
+    cosine = np.einsum("ij,ij->i", normals_a, normals_b)
+    sign = -edge_orientation(edge_a) * edge_orientation(edge_b) * np.sign(along)
+    fallback = np.where(cosine < 0, -1.0, 1.0)
+    oriented = np.where(np.abs(along) > 0.5 * scale, sign, fallback) * cosine
+    return np.degrees(np.arctan2(norm(cross(normals_a, normals_b)), oriented))
+
+
 def check_g1(a, b, boundary, angle_tolerance_deg):
     """The largest angle (degrees) between the unit normals of a and b at the matched boundary
     points; InputError when it exceeds `angle_tolerance_deg` (Sec. 3.1: the pair method needs
@@ -322,7 +347,9 @@ def measure_join(a, b, boundary=None, samples=400, tolerance=None):
                             if boundary.reversed else (boundary.samples_b, boundary.samples_a)))
     _, gap_back = nearest_on_curve(curve_a, curve_b.evaluate(t_b_own),
                                    _rescale(back_seed, boundary.domain_a, dom_a))
-    crease = _angles_deg(_edge_normals(a, edge_a, t_a), _edge_normals(b, edge_b, t_b))
+    crease = crease_deg(_edge_normals(a, edge_a, t_a), edge_derivatives(a, edge_a, t_a, 1)[1],
+                        edge_a, _edge_normals(b, edge_b, t_b),
+                        edge_derivatives(b, edge_b, t_b, 1)[1], edge_b)
     params_a = np.stack(edge_parameters(a, edge_a, t_a), axis=1)
     params_b = np.stack(edge_parameters(b, edge_b, t_b), axis=1)
     return JoinFigures(float(max(gap.max(), gap_back.max())), float(crease.max()), gap, crease,

@@ -380,41 +380,17 @@ def _measure_edge(surface, uv, edge, other, other_edge, out):
     here = evaluate(surface, uv[where, 0], uv[where, 1])
     t, distance = boundary.nearest_on_edge(other, other_edge, here.points)
     there = evaluate(other, *boundary.edge_parameters(other, other_edge, t))
-    # atan2(|N1 x N2|, s N1 . N2): accurate for tiny angles, where arccos loses digits; s
-    # orients the other normal consistently, so folds beyond 90 degrees read as such
-    sine = differential.norm(differential.cross(there.normals, here.normals))
-    cosine = _consistent_sign(here, edge, there, other_edge) * _dot(there.normals, here.normals)
     gap, crease, joined = out
     gap[where] = distance
-    crease[where] = np.degrees(np.arctan2(sine, cosine))
+    crease[where] = boundary.crease_deg(here.normals, _edge_tangent(here, edge), edge,
+                                        there.normals, _edge_tangent(there, other_edge),
+                                        other_edge)
     joined[where] = True
 
 
 def _edge_tangent(evaluation, edge):
     """The derivative along an edge: S_v on u = const edges, S_u on v = const ones."""
     return evaluation.ders[0, 1] if edge[0] == 0 else evaluation.ders[1, 0]
-
-
-def _edge_orientation(edge):
-    """sign of N . (t x w) for the normal N = S_u x S_v, the edge tangent t (increasing
-    parameter) and w pointing into the surface: u = u0 edge: S_v x S_u = -N; v = v0: +N; the
-    far sides (u1, v1) turn w round."""
-    direction, side = edge
-    return (-1.0 if direction == 0 else 1.0) * (1.0 if side == 0 else -1.0)
-
-
-def _consistent_sign(here, edge, there, other_edge):
-    """+1 where the two surfaces' normals are consistently oriented across their common edge
-    (a mesh would traverse it in opposite directions: with the same tangent t and the insides
-    w on either side, N . (t x w) has opposite signs), -1 where one is flipped. Where the edge
-    tangent vanishes (a collapsed edge) or is across the other's, 0 is not a sign: the
-    orientation-free |N1 . N2| is used there (s = sign(N1 . N2))."""
-    along = _dot(_edge_tangent(here, edge), _edge_tangent(there, other_edge))
-    scale = (differential.norm(_edge_tangent(here, edge))
-             * differential.norm(_edge_tangent(there, other_edge)))
-    sign = -_edge_orientation(edge) * _edge_orientation(other_edge) * np.sign(along)
-    fallback = np.sign(_dot(here.normals, there.normals))
-    return np.where(np.abs(along) > 0.5 * scale, sign, np.where(fallback == 0, 1.0, fallback))
 
 
 # ---------------------------------------------------------------- zebra and draft

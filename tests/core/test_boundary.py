@@ -181,6 +181,26 @@ def test_a_c0_join_is_refused_by_check_g1_and_its_crease_measured():
     assert join.max_gap < 1e-14
 
 
+@pytest.mark.parametrize("angle", [30.0, 120.0, 150.0])
+@pytest.mark.parametrize("flip", [False, True])
+def test_the_crease_is_the_fold_whatever_the_orientation_and_the_same_as_painted(angle, flip):
+    """The turned plane folded by `angle` (beyond 90: back over the flat one); flipped: its v
+    reversed, so its normal points the other way. The crease is the fold either way, and
+    the method figures (measure_join) and the painted oi_crease_deg agree."""
+    from offset_inspector.core import diagnostics
+    a, b = kinked_pair(angle)
+    if flip:
+        (v0, v1) = b.domain[1]
+        b = BSplineSurface(b.degree, (b.knots[0], (v0 + v1) - b.knots[1][::-1]),
+                           b.points[:, ::-1], name="Turned")
+    cb = boundary.find_common_boundary(a, b)
+    join = boundary.measure_join(a, b, cb, samples=50)
+    np.testing.assert_allclose(join.crease_deg, angle, rtol=0, atol=1e-9)
+    inspection = diagnostics.inspection_mesh([a, b])
+    painted = diagnostics.inspect("CREASE", inspection)["oi_crease_deg"]
+    assert painted.max() == pytest.approx(angle, abs=1e-9)
+
+
 def test_a_lifted_edge_has_exactly_its_gap():
     a, b = kinked_pair(20.0)
     cb = boundary.find_common_boundary(a, b)
