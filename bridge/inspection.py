@@ -176,14 +176,17 @@ def show_attribute_colours(context):
                     space.shading.color_type = 'VERTEX'
 
 
-def view_direction(context, fallback):
-    """The direction the first 3D view looks in (from the eye into the scene), else fallback."""
+def view_frame(context, fallback):
+    """(direction the first 3D view looks in, from the eye into the scene; its up direction) of
+    the first 3D view, else (fallback, None: an upright camera's)."""
     from mathutils import Vector
     screen = getattr(context, "screen", None)
     for area in (screen.areas if screen is not None else []):
         if area.type == 'VIEW_3D' and area.spaces.active.region_3d is not None:
-            return tuple(area.spaces.active.region_3d.view_rotation @ Vector((0.0, 0.0, -1.0)))
-    return tuple(fallback)
+            rotation = area.spaces.active.region_3d.view_rotation
+            return (tuple(rotation @ Vector((0.0, 0.0, -1.0))),
+                    tuple(rotation @ Vector((0.0, 1.0, 0.0))))
+    return tuple(fallback), None
 
 
 # ---------------------------------------------------------------- pictures with a legend

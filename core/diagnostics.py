@@ -474,13 +474,18 @@ def reflection_angle_derivatives(ders, view=(0.0, 1.0, 0.0), axis=(0.0, 0.0, 1.0
 ZEBRA_TILT_DEG = 60.0
 
 
-def picture_plane_direction(view, tilt_deg=ZEBRA_TILT_DEG):
+def picture_plane_direction(view, tilt_deg=ZEBRA_TILT_DEG, up=None):
     """The unit direction perpendicular to `view` (from the eye into the scene) turned tilt_deg
-    from the picture's up (world +z projected, as an upright camera keeps it; world +y for a
-    view straight down or up) towards its right (view x up)."""
+    from the picture's up towards its right (view x up). The picture's up: `up` (a 3D view's
+    own, which may be rolled) projected into the picture plane, else world +z projected (as an
+    upright camera keeps it; world +y for a view straight down or up)."""
     view = _unit(view, "view direction")
-    world_up = np.array([0.0, 1.0, 0.0]) if abs(view[2]) >= 0.999 else np.array([0.0, 0.0, 1.0])
-    up = world_up - (world_up @ view) * view
+    candidates = [] if up is None else [_unit(up, "view up direction")]
+    candidates += [np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])]
+    for world_up in candidates:
+        up = world_up - (world_up @ view) * view
+        if np.linalg.norm(up) >= 0.045:  # not (nearly) along the view: within 87.4 degrees
+            break
     up /= np.linalg.norm(up)
     tilt = np.radians(tilt_deg)
     return tuple(float(c) for c in np.cos(tilt) * up + np.sin(tilt) * np.cross(view, up))
@@ -589,11 +594,11 @@ def inspection_mesh(entities, resolution=SURFACE_RESOLUTION):
 
 
 def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.0),
-            view=(0.0, 1.0, 0.0), axis=None, stripes=12, progress=None):
+            view=(0.0, 1.0, 0.0), axis=None, stripes=12, up=None, progress=None):
     """{attribute: (V,) values} of one diagnostic on the inspection mesh, plus `oi_degenerate`
     and `oi_trimmed` (outside a triangular patch's trim: values extrapolated, see `counted`).
 
-    ZEBRA: light lines along `axis`, by default picture_plane_direction(view).
+    ZEBRA: light lines along `axis`, by default picture_plane_direction(view, up=up).
     progress(fraction, message): called before each entity (fraction of the entities done).
 
     bases: {name: entity} the offset results' sources (OFFSET_ERROR: the result's meta
@@ -629,7 +634,7 @@ def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.
             out["oi_offset_error"][where], out["oi_cusp"][where] = offset_measures(
                 entity, base, uv[:, 0], uv[:, 1], d)
         elif diagnostic == "ZEBRA":
-            lines = picture_plane_direction(view) if axis is None else axis
+            lines = picture_plane_direction(view, up=up) if axis is None else axis
             out["oi_zebra"][where] = zebra(ev.normals, view, lines, stripes)
         elif diagnostic == "DRAFT":
             out["oi_draft_deg"][where] = draft_angle(ev.normals, pull)

@@ -49,11 +49,11 @@ class OFFSET_INSPECTOR_OT_paint(ObjectModeOnly, bpy.types.Operator):
                                                       "when they do not follow the view")
 
     def diagnostic_options(self, context):
-        view = inspection.view_direction(context, [-c for c in render.VIEW_DIRECTION])
+        view, up = inspection.view_frame(context, [-c for c in render.VIEW_DIRECTION])
         return dict(distance=self.distance, pull=tuple(self.pull_direction),
                     axis=None if self.stripes_follow_view else tuple(self.stripe_direction),
                     stripes=int(self.stripe_count),
-                    view=view, bases=inspection.known_bases())
+                    view=view, up=up, bases=inspection.known_bases())
 
     def execute(self, context):
         try:

@@ -149,7 +149,8 @@ def test_zebra_light_lines_follow_the_view_unless_given_a_direction(bpy, sphere)
     from offset_inspector.bridge import inspection, render
     from offset_inspector.core import diagnostics
 
-    view = inspection.view_direction(bpy.context, [-c for c in render.VIEW_DIRECTION])
+    view, up = inspection.view_frame(bpy.context, [-c for c in render.VIEW_DIRECTION])
+    assert up is not None and abs(np.dot(view, up)) < 1e-6  # the 3D view's own frame
     centre = np.array(sphere.location)
     stripes = {}
     for follow in (True, False):
@@ -157,7 +158,7 @@ def test_zebra_light_lines_follow_the_view_unless_given_a_direction(bpy, sphere)
                                               stripe_direction=(0, 0, 1)) == {'FINISHED'}
         mesh = bpy.data.objects[f"{sphere.name} inspection"].data
         positions = np.array([v.co for v in mesh.vertices])
-        axis = (diagnostics.picture_plane_direction(view, diagnostics.ZEBRA_TILT_DEG) if follow
+        axis = (diagnostics.picture_plane_direction(view, diagnostics.ZEBRA_TILT_DEG, up) if follow
                 else (0.0, 0.0, 1.0))
         expected = diagnostics.zebra((positions - centre) / RADIUS, view, axis)
         stripes[follow] = attribute(mesh, "oi_zebra")[1]

@@ -289,20 +289,26 @@ def test_picture_plane_direction_is_tilted_from_the_pictures_up(seed, tilt):
     rng = np.random.default_rng(seed)
     view = rng.normal(size=3)
     unit = view / np.linalg.norm(view)
-    if abs(unit[2]) >= 0.999:  # (nearly) straight down or up: the next test
-        return
-    lines = np.array(diagnostics.picture_plane_direction(view, tilt))
-    assert np.linalg.norm(lines) == pytest.approx(1.0, abs=1e-12)
-    assert abs(lines @ unit) < 1e-12  # in the picture plane: stripes at their full spacing
-    up = np.array([0.0, 0.0, 1.0]) - unit[2] * unit
-    up /= np.linalg.norm(up)
-    right = np.cross(unit, up)
-    assert np.degrees(np.arctan2(lines @ right, lines @ up)) == pytest.approx(tilt, abs=1e-8)
+    rolled = rng.normal(size=3)  # a 3D view's own up (rolled), when it is not along the view
+    for given in (None, rolled):
+        up = np.array([0.0, 0.0, 1.0]) if given is None else rolled / np.linalg.norm(rolled)
+        up = up - (up @ unit) * unit
+        if np.linalg.norm(up) < 0.05:  # (nearly) along the view: the next test
+            continue
+        up /= np.linalg.norm(up)
+        lines = np.array(diagnostics.picture_plane_direction(view, tilt, given))
+        assert np.linalg.norm(lines) == pytest.approx(1.0, abs=1e-12)
+        assert abs(lines @ unit) < 1e-12  # in the picture plane: stripes at their full spacing
+        right = np.cross(unit, up)
+        assert np.degrees(np.arctan2(lines @ right, lines @ up)) == pytest.approx(tilt, abs=1e-8)
 
 
 def test_picture_plane_direction_straight_down_and_the_default_zebra_lines():
     lines = diagnostics.picture_plane_direction((0.0, 0.0, -1.0), 0.0)
     assert np.allclose(lines, (0.0, 1.0, 0.0))  # world +y is the picture's up
+    # a top view rolled by 90 degrees: its own up (-x) is the picture's up
+    lines = diagnostics.picture_plane_direction((0.0, 0.0, -1.0), 0.0, up=(-1.0, 0.0, 0.0))
+    assert np.allclose(lines, (-1.0, 0.0, 0.0))
     with pytest.raises(InputError, match="view direction"):
         diagnostics.picture_plane_direction((0.0, 0.0, 0.0))
     # inspect's zebra without an axis uses the view's tilted picture-plane lines
