@@ -73,7 +73,7 @@ def plan(groups, diagnostic, progress=None, **options):
     if diagnostic in ("CREASE", "GAP") and len(groups) > 1:
         everything = [e for _, entities in groups for e in entities]
         inspection = diagnostics.inspection_mesh(everything)
-        values = diagnostics.inspect(diagnostic, inspection, **options)
+        values = diagnostics.inspect(diagnostic, inspection, progress=progress, **options)
         return _split(groups, inspection, values)
     planned = []
     for index, (source, entities) in enumerate(groups):
@@ -147,13 +147,15 @@ def follow_distance(scene, distance):
     moved = []
     for obj in scene.objects:
         mesh = obj.data if obj.type == 'MESH' else None
-        if mesh is None or mesh.get(ACTIVE) != "oi_cusp":
-            continue
+        if mesh is None or mesh.get(ACTIVE) != "oi_cusp" or not mesh.is_editable:
+            continue  # (linked library data cannot be written)
         kmin, kmax = (mesh_write.read_float_attribute(mesh, k) for k in ("oi_kmin", "oi_kmax"))
         if kmin is None or kmax is None:
             continue  # painted before the curvatures were kept: paint again to follow
         cusp = diagnostics.cusp_indicator(kmin, kmax, distance)
-        rgba, lo, hi = diagnostics.colour("oi_cusp", cusp)
+        trimmed = mesh_write.read_bool_attribute(mesh, "oi_trimmed")
+        rgba, lo, hi = diagnostics.colour("oi_cusp", cusp, diagnostics.counted(
+            {} if trimmed is None else {"oi_trimmed": trimmed}))
         mesh_write.write_point_attributes(mesh, {"oi_cusp": cusp, COLOR: rgba})
         mesh[RANGE_MIN], mesh[RANGE_MAX] = float(lo), float(hi)
         mesh.update()

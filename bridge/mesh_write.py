@@ -232,12 +232,21 @@ def write_point_attributes(mesh, attributes):
 
 def read_float_attribute(mesh, name):
     """The (V,) values of the FLOAT point attribute `name`, or None when the mesh has none."""
+    return _read_point_attribute(mesh, name, "FLOAT", np.float32)
+
+
+def read_bool_attribute(mesh, name):
+    """The (V,) values of the BOOLEAN point attribute `name`, or None when the mesh has none."""
+    return _read_point_attribute(mesh, name, "BOOLEAN", bool)
+
+
+def _read_point_attribute(mesh, name, data_type, dtype):
     attribute = mesh.attributes.get(name)
-    if attribute is None or (attribute.data_type, attribute.domain) != ("FLOAT", "POINT"):
+    if attribute is None or (attribute.data_type, attribute.domain) != (data_type, "POINT"):
         return None
-    values = np.empty(len(attribute.data), dtype=np.float32)
+    values = np.empty(len(attribute.data), dtype=dtype)
     attribute.data.foreach_get("value", values)
-    return values.astype(float)
+    return values.astype(float) if dtype is np.float32 else values
 
 
 def set_active_color(mesh, name):

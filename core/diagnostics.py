@@ -671,18 +671,20 @@ def base_of(result, bases):
                      f"(meta source {names!r} not found)")
 
 
-def folded_area(vertices, triangles, cusp):
+def folded_area(vertices, triangles, cusp, inside=None):
     """(area where the offset folds, total area) of a triangle mesh with a cusp indicator per
     vertex (d * kappa >= 1: folded): each triangle weighted by the fraction of its corners
-    with cusp >= 1."""
+    with cusp >= 1, and (inside: a per-vertex trim mask) by the fraction inside the trim."""
     a, b, c = (vertices[triangles[:, i]] for i in range(3))
     area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=-1)
+    if inside is not None:
+        area = area * np.mean(np.asarray(inside, bool)[triangles], axis=1)
     folded = np.mean(np.asarray(cusp)[triangles] >= 1.0, axis=1)
     return float(np.sum(area * folded)), float(np.sum(area))
 
 
 def cusp_area(inspection, cusp):
-    """folded_area of an inspection mesh (quads split in two triangles)."""
+    """folded_area of an inspection mesh (quads split in two triangles), inside its trims."""
     faces = inspection.mesh.faces
     tris = faces if faces.shape[1] == 3 else np.concatenate([faces[:, [0, 1, 2]], faces[:, [0, 2, 3]]])
-    return folded_area(inspection.mesh.vertices, tris, cusp)
+    return folded_area(inspection.mesh.vertices, tris, cusp, inspection.mesh.inside)

@@ -46,10 +46,10 @@ def thickness_changed(self, context):
 
 
 def distance_changed(self, context):
-    """Live preview: painted cusp maps follow the distance; so do the shells if asked."""
-    inspection.follow_distance(context.scene, self.distance)
+    """Live preview: the shells follow the distance if asked; painted cusp maps always."""
     if self.shell_follows_distance and self.shell_thickness != self.distance:
         self.shell_thickness = self.distance  # its own update moves the shells
+    inspection.follow_distance(context.scene, self.distance)
 
 
 class OFFSET_INSPECTOR_PG_settings(bpy.types.PropertyGroup):

@@ -115,6 +115,15 @@ def test_a_changed_source_rebuilds_its_inspection_mesh_without_stale_attributes(
     assert "oi_gauss" not in mesh.attributes and "oi_cusp" in mesh.attributes
     _, cusp = attribute(mesh, "oi_cusp")
     assert np.allclose(cusp, -1.0, rtol=1e-5)  # swapped: outward normals, d = r grows it
+    # the same counts and order, one control point moved: rebuilt too, the cusps go
+    moved = BSplineSurface(swapped.degree, swapped.knots, swapped.points.copy(),
+                           swapped.weights, name=old.name, meta=old.meta)
+    moved.points[2, 2] += 0.3
+    nurbs_read.store(sphere, [moved])
+    assert bpy.ops.offset_inspector.paint(diagnostic='DRAFT') == {'FINISHED'}
+    assert "oi_cusp" not in mesh.attributes and "oi_draft_deg" in mesh.attributes
+    positions = np.array([v.co for v in mesh.vertices])
+    assert np.allclose(positions, diagnostics.inspection_mesh([moved]).mesh.vertices, atol=1e-5)
 
 
 def test_the_cusp_map_follows_the_panel_distance_while_dragging(bpy, sphere):
@@ -140,6 +149,31 @@ def test_the_cusp_map_follows_the_panel_distance_while_dragging(bpy, sphere):
         assert (mesh["oi_range_min"], mesh["oi_range_max"]) == pytest.approx((lo, hi))
     assert np.array_equal(attribute(other_mesh, "oi_color")[1], other_colours)
     assert other_mesh["oi_diagnostic"] == "oi_gauss"
+
+
+def test_a_trimmed_cusp_map_follows_the_distance_over_its_trims_only(bpy, addon):
+    """Exact offset pieces (Bastl et al., Example 3 on a 1 x 1 grid) in one object: the cusp
+    map's range, painted and after a slider step, is that of the vertices inside the trims."""
+    from offset_inspector.core import diagnostics, offset, quadratic_spline
+    surface = quadratic_spline.example3_surface()
+    pieces = [r for r in offset.offset([surface], "exact", 0.1, None, grid=(1, 1))
+              if r.meta.get("method") == "exact"]
+    obj = bpy.data.objects.new("pieces", bpy.data.meshes.new("pieces"))
+    bpy.context.scene.collection.objects.link(obj)
+    addon.bridge.nurbs_read.store(obj, pieces)
+    addon.bridge.entity_objects.select_only(bpy.context, [obj])
+    assert bpy.ops.offset_inspector.paint(diagnostic='CUSP', distance=0.1) == {'FINISHED'}
+    mesh = bpy.data.objects["pieces inspection"].data
+    _, trimmed = attribute(mesh, "oi_trimmed")
+    assert trimmed.any() and not trimmed.all()
+    for distance in (None, -20.0):  # -20: d * kappa up to 2.3185 inside, 2.3187 outside
+        if distance is not None:
+            bpy.context.scene.offset_inspector.distance = distance
+        _, cusp = attribute(mesh, "oi_cusp")
+        _, lo, hi = diagnostics.colour("oi_cusp", cusp, ~trimmed)
+        assert (mesh["oi_range_min"], mesh["oi_range_max"]) == pytest.approx((lo, hi))
+    _, everywhere_hi = diagnostics.colour("oi_cusp", cusp)[1:]
+    assert everywhere_hi > hi * (1 + 1e-5)  # the extrapolated corners would stretch it
 
 
 def test_zebra_light_lines_follow_the_view_unless_given_a_direction(bpy, sphere):

@@ -515,6 +515,11 @@ def test_vertices_outside_a_trim_are_marked_and_left_out_of_the_range():
     _, lo, hi = diagnostics.colour("oi_offset_error", error, diagnostics.counted(values))
     assert (lo, hi) == (0.0, error[~trimmed].max())
     assert diagnostics.counted({"oi_gauss": error}) == slice(None)  # no mask: every vertex
+    # areas count the triangles by their corners inside: less than the whole mesh's area
+    _, inside_area = diagnostics.cusp_area(inspection, np.zeros(len(error)))
+    faces = inspection.mesh.faces
+    _, whole = diagnostics.folded_area(inspection.mesh.vertices, faces, np.zeros(len(error)))
+    assert 0.5 * whole < inside_area < whole
 
 
 def test_colour_schemes():
