@@ -204,6 +204,25 @@ def _ends_match(curve_a, curve_b, tol):
     return min(same, flipped) <= tol
 
 
+def seams(surface, tolerance=None):
+    """The common boundaries of a closed surface with itself: in each direction whose knots
+    are clamped (a periodic direction has no seam, its spline runs on smoothly) the first and
+    the last edge when they coincide, as a clamped closed surface of revolution has."""
+    found = []
+    for direction in (0, 1):
+        knots, degree = surface.knots[direction], surface.degree[direction]
+        if not (np.all(knots[:degree + 1] == knots[0]) and np.all(knots[-degree - 1:] == knots[-1])):
+            continue
+        try:
+            seam = common_boundary_or_none(surface, surface, tolerance,
+                                           edge_pairs=[((direction, 0), (direction, 1))])
+        except InputError:
+            seam = None  # the edges coincide but run apart: no seam to measure
+        if seam is not None:
+            found.append(seam)
+    return found
+
+
 def find_common_boundary(a, b, tolerance=None):
     """The common boundary of surfaces a and b: the edge pair that coincides within `tolerance`
     (a length; default 1e-6 of the model size), checked both ways on dense samples with Newton
@@ -228,15 +247,18 @@ def find_common_boundary(a, b, tolerance=None):
         f"(tolerance {tol:.3g})")
 
 
-def common_boundary_or_none(a, b, tolerance=None):
+def common_boundary_or_none(a, b, tolerance=None, edge_pairs=None):
     """find_common_boundary without the explanation: None, cheaply, when a and b do not join
     (only edge pairs whose end points coincide are matched densely): for searches over many
-    surfaces. InputError for edges that coincide but run apart."""
+    surfaces. InputError for edges that coincide but run apart. edge_pairs: only these
+    (edge of a, edge of b) are tried."""
     tol = _tolerance(a, b, tolerance)
     curves_a, curves_b = _curve_edges(a, tol), _curve_edges(b, tol)
     best = None
     for edge_a in curves_a:
         for edge_b in curves_b:
+            if edge_pairs is not None and (edge_a, edge_b) not in edge_pairs:
+                continue
             if not _ends_match(curves_a[edge_a], curves_b[edge_b], tol):
                 continue
             t_a, t_b, d_ab, d_ba = _match(curves_a[edge_a], curves_b[edge_b])

@@ -349,7 +349,8 @@ def join_measures(surfaces, params, bases=None):
     found where their bases join); every point on such an edge is matched with the nearest
     point of the other surface's edge (core.boundary.nearest_on_edge): gap = the distance,
     crease = the angle between the unit normals, oriented consistently across the edge (0 to
-    180 degrees: a flipped surface's normal is turned round first).
+    180 degrees: a flipped surface's normal is turned round first). A clamped closed surface
+    is also measured across its own seam (core.boundary.seams).
     Returns per surface (gap (m_i,), crease (m_i,), joined (m_i,) mask); zero off the joins.
     Triangular patches take no part."""
     from . import boundary
@@ -368,6 +369,9 @@ def join_measures(surfaces, params, bases=None):
             for (a, b), (edge_a, edge_b) in (((i, j), (common.edge_a, common.edge_b)),
                                              ((j, i), (common.edge_b, common.edge_a))):
                 _measure_edge(surfaces[a], params[a], edge_a, surfaces[b], edge_b, out[a])
+        for seam in boundary.seams(reference_of(surfaces[i], bases)):  # a closed surface
+            for edge_a, edge_b in ((seam.edge_a, seam.edge_b), (seam.edge_b, seam.edge_a)):
+                _measure_edge(surfaces[i], params[i], edge_a, surfaces[i], edge_b, out[i])
     return out
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import diagnostics, knot_ops, models, primitives
+from offset_inspector.core import boundary, diagnostics, knot_ops, models, primitives
 from offset_inspector.core.bspline import BSplineSurface
 from offset_inspector.core.errors import InputError
 
@@ -209,6 +209,27 @@ def test_crease_and_gap_along_a_common_edge(angle, shift, flipped):
     # without its source the shifted plane does not join the flat one (when shifted)
     alone = diagnostics.inspect("GAP", inspection)
     assert np.all(alone["oi_gap"] == 0) if shift else np.allclose(alone["oi_gap"], 0, atol=1e-12)
+
+
+def test_the_seam_of_a_closed_surface_is_measured_too():
+    """A square tube (degree 1 around, clamped, its seam at a corner): the seam creases by 90
+    degrees like the other corners, with no gap; the clamped closed torus joins itself
+    smoothly at both seams; the bottle's periodic direction has no seam to measure."""
+    corners = np.array([[1, 0], [0, 1], [-1, 0], [0, -1], [1, 0]], float)
+    points = np.stack([np.column_stack([corners, np.full(5, z)]) for z in (0.0, 1.0)], axis=1)
+    tube = BSplineSurface((1, 1), ([0, 0, 0.25, 0.5, 0.75, 1, 1], [0, 0, 1, 1]), points,
+                          name="tube")
+    assert [(s.edge_a, s.edge_b) for s in boundary.seams(tube)] == [((0, 0), (0, 1))]
+    inspection = diagnostics.inspection_mesh([tube])
+    values = diagnostics.inspect("CREASE", inspection)
+    seam = (inspection.mesh.uv[:, 0] == 0.0) | (inspection.mesh.uv[:, 0] == 1.0)
+    assert np.allclose(values["oi_crease_deg"][seam], 90.0, atol=1e-9)
+    assert np.all(values["oi_crease_deg"][~seam] == 0) and values["oi_gap"].max() < 1e-12
+    torus = primitives.torus(2.0, 0.5)
+    assert len(boundary.seams(torus)) == 2
+    values = diagnostics.inspect("GAP", diagnostics.inspection_mesh([torus]))
+    assert values["oi_gap"].max() < 1e-12 and values["oi_crease_deg"].max() < 1e-6
+    assert boundary.seams(models.bottle()[0]) == []
 
 
 def moved(surface, shift):
