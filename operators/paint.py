@@ -24,6 +24,44 @@ DIAGNOSTIC_ITEMS = (
 )
 
 
+def pull_direction_property():
+    """The draft diagnostic's pull direction, shared by the operator and the panel settings
+    (as the zebra options below)."""
+    return FloatVectorProperty(name="Pull Direction", size=3, default=(0.0, 0.0, 1.0),
+                               subtype='DIRECTION',
+                               description="Draft: the direction the part is pulled")
+
+
+def stripe_count_property():
+    return IntProperty(name="Stripes", default=12, min=1, max=200,
+                       description="Zebra: light stripes around the stripe direction")
+
+
+def stripes_follow_view_property():
+    return BoolProperty(
+        name="Stripes Follow View", default=True,
+        description="Zebra: light lines in the view's picture plane, inclined from its vertical, "
+                    "so the stripes cross ring-shaped joins and kink where they are only G1 "
+                    "(off: lines along Stripe Direction)")
+
+
+def stripe_direction_property():
+    return FloatVectorProperty(name="Stripe Direction", size=3, default=(0.0, 0.0, 1.0),
+                               subtype='DIRECTION',
+                               description="Zebra: direction of the parallel lines when they "
+                                           "do not follow the view")
+
+
+def option_names(diagnostic, stripes_follow_view=True):
+    """The options a diagnostic takes beyond its distance (what the panel shows for it)."""
+    if diagnostic == 'DRAFT':
+        return ("pull_direction",)
+    if diagnostic == 'ZEBRA':
+        return ("stripe_count", "stripes_follow_view") + (
+            () if stripes_follow_view else ("stripe_direction",))
+    return ()
+
+
 class OFFSET_INSPECTOR_OT_paint(ObjectModeOnly, bpy.types.Operator):
     """Paint a diagnostic of the selected surfaces onto their meshes"""
     bl_idname = "offset_inspector.paint"
@@ -33,20 +71,10 @@ class OFFSET_INSPECTOR_OT_paint(ObjectModeOnly, bpy.types.Operator):
     diagnostic: EnumProperty(name="Diagnostic", items=DIAGNOSTIC_ITEMS, default='CURVATURE')
     distance: FloatProperty(name="Distance", default=1.0, unit='LENGTH',
                             description="Offset distance the diagnostic refers to (world units)")
-    pull_direction: FloatVectorProperty(name="Pull Direction", size=3, default=(0.0, 0.0, 1.0),
-                                        subtype='DIRECTION',
-                                        description="Draft: the direction the part is pulled")
-    stripe_count: IntProperty(name="Stripes", default=12, min=1, max=200,
-                              description="Zebra: light stripes around the stripe direction")
-    stripes_follow_view: BoolProperty(
-        name="Stripes Follow View", default=True,
-        description="Zebra: light lines in the view's picture plane, inclined from its vertical, "
-                    "so the stripes cross ring-shaped joins and kink where they are only G1 "
-                    "(off: lines along Stripe Direction)")
-    stripe_direction: FloatVectorProperty(name="Stripe Direction", size=3,
-                                          default=(0.0, 0.0, 1.0), subtype='DIRECTION',
-                                          description="Zebra: direction of the parallel lines "
-                                                      "when they do not follow the view")
+    pull_direction: pull_direction_property()
+    stripe_count: stripe_count_property()
+    stripes_follow_view: stripes_follow_view_property()
+    stripe_direction: stripe_direction_property()
 
     def diagnostic_options(self, context):
         view, up = inspection.view_frame(context, [-c for c in render.VIEW_DIRECTION])

@@ -10,7 +10,7 @@ import bpy
 import numpy as np
 
 from ..core import color_map
-from ..operators import shell_preview
+from ..operators import paint, shell_preview
 
 LEGEND_STOPS = 9          # colour boxes of a legend
 ICON_SIZE = 16
@@ -165,8 +165,14 @@ def draw_offset(box, settings):
 def draw_diagnostics(box, settings, active):
     box.label(text="Diagnostics", icon='COLOR')
     box.prop(settings, "diagnostic", text="")
+    options = paint.option_names(settings.diagnostic, settings.stripes_follow_view)
+    if options:
+        col = box.column()
+        col.use_property_split = True
+        for name in options:
+            col.prop(settings, name)
     op = box.operator("offset_inspector.paint", icon='BRUSH_DATA')
-    set_arguments(op, "offset_inspector.paint", settings, ("diagnostic", "distance"))
+    set_arguments(op, "offset_inspector.paint", settings, ("diagnostic", "distance") + options)
     shown = legend(active)
     if shown is None:
         box.label(text="Paint a selected surface to see its legend")

@@ -12,7 +12,9 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
 from ..bridge import inspection
 from ..operators import shell_preview
 from ..operators.offset import METHOD_ITEMS, distance_end_property, distance_source_property
-from ..operators.paint import DIAGNOSTIC_ITEMS
+from ..operators.paint import (DIAGNOSTIC_ITEMS, pull_direction_property,
+                               stripe_count_property, stripe_direction_property,
+                               stripes_follow_view_property)
 from .preferences import preferences
 
 
@@ -67,6 +69,10 @@ class OFFSET_INSPECTOR_PG_settings(bpy.types.PropertyGroup):
     distance_end: distance_end_property()
     diagnostic: EnumProperty(name="Diagnostic", items=DIAGNOSTIC_ITEMS, default='CURVATURE',
                              description="What Paint Diagnostic paints onto the meshes")
+    pull_direction: pull_direction_property()
+    stripe_count: stripe_count_property()
+    stripes_follow_view: stripes_follow_view_property()
+    stripe_direction: stripe_direction_property()
     shell_thickness: FloatProperty(name="Shell Thickness", unit='LENGTH',
                                    **follow_preference("shell_thickness", 1.0),
                                    update=thickness_changed,

@@ -60,9 +60,15 @@ def draw(bpy, addon):
 
 
 def close(values):
-    """`values` with each float to 1e-6 (float32 in Blender, its shortest repr in a call)."""
-    return {k: pytest.approx(v, rel=1e-6) if isinstance(v, float) else v
-            for k, v in values.items()}
+    """`values` with each float (and vector) to 1e-6 (float32 in Blender, its shortest repr in
+    a call)."""
+    def near(value):
+        if isinstance(value, float):
+            return pytest.approx(value, rel=1e-6)
+        if not isinstance(value, (str, bool, int)) and hasattr(value, "__len__"):
+            return pytest.approx(tuple(value), rel=1e-6, abs=1e-7)
+        return value
+    return {k: near(v) for k, v in values.items()}
 
 
 def arguments(settings, *names):
@@ -99,6 +105,24 @@ def test_a_ramp_shows_its_end_distance_and_every_button_gets_the_settings(bpy, a
         "method": 'PAIR', "distance": 0.5, "tolerance": 1e-4, "distance_source": 'RAMP_V',
         "distance_end": 2.5})
     assert drawn.buttons["offset_inspector.paint"] == {"diagnostic": 'GAP', "distance": 0.5}
+
+
+@pytest.mark.parametrize("diagnostic, follow, options", [
+    ('DRAFT', True, {"pull_direction"}),
+    ('ZEBRA', True, {"stripe_count", "stripes_follow_view"}),
+    ('ZEBRA', False, {"stripe_count", "stripes_follow_view", "stripe_direction"}),
+    ('CUSP', True, set()),
+])
+def test_a_diagnostic_shows_its_options_and_paint_gets_them(bpy, addon, diagnostic, follow,
+                                                             options):
+    settings = bpy.context.scene.offset_inspector
+    settings.diagnostic, settings.stripes_follow_view = diagnostic, follow
+    settings.pull_direction, settings.stripe_direction = (0.0, 0.6, 0.8), (1.0, 0.0, 0.0)
+    settings.stripe_count = 7
+    drawn = draw(bpy, addon)
+    assert set(drawn.properties) == ALWAYS_SHOWN | options
+    assert drawn.buttons["offset_inspector.paint"] == arguments(
+        settings, "diagnostic", "distance", *sorted(options))
 
 
 def figures_drawn(drawn, name):
