@@ -195,31 +195,12 @@ def _entries(folder):
         return []
 
 
-def model_diagonal(entities):
-    """The diagonal of the bounding box of the entities' control points (0.0 for none)."""
-    lows, highs = [], []
-    for entity in entities:
-        points = np.asarray(getattr(entity, "points", ()), dtype=float)
-        if points.size:
-            points = points.reshape(-1, points.shape[-1])[:, :3]
-            points = np.pad(points, ((0, 0), (0, 3 - points.shape[1])))
-            lows.append(points.min(axis=0))
-            highs.append(points.max(axis=0))
-    if not lows:
-        return 0.0
-    with np.errstate(over="ignore", invalid="ignore"):
-        extent = np.max(highs, axis=0) - np.min(lows, axis=0)
-        largest = float(extent.max())
-        if largest == 0 or not math.isfinite(largest):
-            return largest
-        return largest * float(np.linalg.norm(extent / largest))  # no overflow of the squares
-
-
 def check_distance_scale(entities, distance, what="distance"):
     """InputError for an offset distance absurd for the model: |distance| beyond
     DISTANCE_TO_MODEL bounding-box diagonals of its control points, or beyond LARGEST_LENGTH,
     or a model whose diagonal is beyond LARGEST_LENGTH."""
-    size, diagonal = abs(float(distance)), model_diagonal(entities)
+    from .core.bspline import bounding_box_diagonal
+    size, diagonal = abs(float(distance)), bounding_box_diagonal(*entities)
     if not diagonal <= LARGEST_LENGTH:
         raise InputError(f"the model is too large to compute with (its bounding-box diagonal is"
                          f" {diagonal:.4g}, at most {LARGEST_LENGTH:g} is possible): scale it down")

@@ -538,13 +538,13 @@ def exact_part(bpy, out):
                          uniform(len(base_mesh.vertices), BASE_COLOUR))
     inspection = diagnostics.inspection_mesh(pieces)
     values = diagnostics.inspect("OFFSET_ERROR", inspection, bases={surface.name: surface})
-    error = values["oi_offset_error"]
-    hi = max(float(error[diagnostics.counted(values)].max()), 1e-9)  # inside the trims
+    error, inside = values["oi_offset_error"], diagnostics.counted(values)
+    hi = max(float(error[inside].max()), 1e-9)  # inside the trims
     exact = write_painted("exact offsets", inspection.mesh, color_map.sequential(error, 0.0, hi),
                           (EXACT_SPACING, 0.0, 0.0), {"oi_offset_error": error})
     approximation = max(t.meta.get("max_error", 0.0) for t in triangles)
     diameter = quadratic_spline.bounding_box_diameter(surface)
-    own = own_offset_error(inspection, results)[inspection.mesh.inside]
+    own = own_offset_error(inspection, results)[inside]
     degrees = sorted({p.degree for p in pieces})
     labels = [([base], f"C1 quadratic spline of Example 3, {len(triangles)} triangles\n"
                        f"error {approximation:.2g} ({100 * approximation / diameter:.2f} % "

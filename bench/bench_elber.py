@@ -13,6 +13,7 @@ import time
 import numpy as np
 
 from offset_inspector.core import elber, primitives
+from offset_inspector.core.bspline import bounding_box_diagonal
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 from bench_eval import bumpy_sheet  # noqa: E402
@@ -147,7 +148,7 @@ def occ_rows(surface, d, tolerance):
 
 
 def surface_case(name, surface, d):
-    diagonal = elber._bounding_diagonal(surface)
+    diagonal = bounding_box_diagonal(surface)
     tolerance = 1e-4 * diagonal
     print(f"{name}: d = {d:.4g}, tolerance {tolerance:.3e} (1e-4 of the diagonal)")
     elber_rows(surface, d, tolerance)
@@ -158,8 +159,8 @@ def main():
     for d in (0.5, -0.6):
         fig1_table(d)
     sheet = bumpy_sheet()
-    surface_case("bumpy bicubic sheet 12x12", sheet, 0.05 * elber._bounding_diagonal(sheet))
-    surface_case("bumpy bicubic sheet 12x12", sheet, 0.01 * elber._bounding_diagonal(sheet))
+    surface_case("bumpy bicubic sheet 12x12", sheet, 0.05 * bounding_box_diagonal(sheet))
+    surface_case("bumpy bicubic sheet 12x12", sheet, 0.01 * bounding_box_diagonal(sheet))
     surface_case("torus R = 2, r = 0.5 (rational)", primitives.torus(2.0, 0.5), 0.2)
 
 

@@ -154,8 +154,8 @@ def follow_distance(scene, distance):
             continue  # painted before the curvatures were kept: paint again to follow
         cusp = diagnostics.cusp_indicator(kmin, kmax, distance)
         trimmed = mesh_write.read_bool_attribute(mesh, "oi_trimmed")
-        rgba, lo, hi = diagnostics.colour("oi_cusp", cusp, diagnostics.counted(
-            {} if trimmed is None else {"oi_trimmed": trimmed}))
+        rgba, lo, hi = diagnostics.colour("oi_cusp", cusp,
+                                          diagnostics.counted({"oi_trimmed": trimmed}))
         mesh_write.write_point_attributes(mesh, {"oi_cusp": cusp, COLOR: rgba})
         mesh[RANGE_MIN], mesh[RANGE_MAX] = float(lo), float(hi)
         mesh.update()

@@ -104,15 +104,17 @@ def has_geometry(mesh, vertices, faces, sizes=None):
     if (len(mesh.vertices), len(mesh.polygons), len(mesh.loops)) != (
             len(vertices), len(starts), len(corners)):
         return False
-    current = {name: np.empty(count, dtype=dtype) for name, count, dtype in (
-        ("co", 3 * len(vertices), np.float32), ("loop_start", len(starts), np.int32),
-        ("vertex_index", len(corners), np.int32))}
-    mesh.vertices.foreach_get("co", current["co"])
-    mesh.polygons.foreach_get("loop_start", current["loop_start"])
-    mesh.loops.foreach_get("vertex_index", current["vertex_index"])
-    return (np.array_equal(current["loop_start"], starts)
-            and np.array_equal(current["vertex_index"], corners)
-            and np.array_equal(current["co"].reshape(-1, 3), vertices))
+    held = np.empty(len(starts), dtype=np.int32)
+    mesh.polygons.foreach_get("loop_start", held)
+    if not np.array_equal(held, starts):
+        return False
+    held = np.empty(len(corners), dtype=np.int32)
+    mesh.loops.foreach_get("vertex_index", held)
+    if not np.array_equal(held, corners):
+        return False
+    held = np.empty(vertices.size, dtype=np.float32)
+    mesh.vertices.foreach_get("co", held)
+    return np.array_equal(held, vertices.reshape(-1))
 
 
 class Geometry(NamedTuple):
@@ -232,7 +234,8 @@ def write_point_attributes(mesh, attributes):
 
 def read_float_attribute(mesh, name):
     """The (V,) values of the FLOAT point attribute `name`, or None when the mesh has none."""
-    return _read_point_attribute(mesh, name, "FLOAT", np.float32)
+    values = _read_point_attribute(mesh, name, "FLOAT", np.float32)  # Blender's own type
+    return None if values is None else values.astype(float)
 
 
 def read_bool_attribute(mesh, name):
@@ -246,7 +249,7 @@ def _read_point_attribute(mesh, name, data_type, dtype):
         return None
     values = np.empty(len(attribute.data), dtype=dtype)
     attribute.data.foreach_get("value", values)
-    return values.astype(float) if dtype is np.float32 else values
+    return values
 
 
 def set_active_color(mesh, name):

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import basis
-from .bspline import BSplineCurve
+from .bspline import BSplineCurve, bounding_box_diagonal
 from .differential import cross, norm
 from .errors import InputError
 
@@ -109,9 +109,9 @@ def edge_derivatives(surface, edge, t, order=0):
 
 
 def model_size(*surfaces):
-    """The diagonal of the bounding box of the control points (the length tolerances scale with)."""
-    points = np.concatenate([s.points.reshape(-1, 3) for s in surfaces])
-    return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0))) or 1.0
+    """The diagonal of the bounding box of the control points (the length tolerances scale
+    with; 1.0 for a model of no extent)."""
+    return bounding_box_diagonal(*surfaces) or 1.0
 
 
 def nearest_on_edge(surface, edge, points, t0=None):
@@ -311,11 +311,10 @@ def crease_deg(normals_a, tangents_a, edge_a, normals_b, tangents_b, edge_b):
     N_b) (orientation-free)."""
     along = np.einsum("ij,ij->i", tangents_a, tangents_b)
     scale = norm(tangents_a) * norm(tangents_b)
-    cosine = np.einsum("ij,ij->i", normals_a, normals_b)
     sign = -edge_orientation(edge_a) * edge_orientation(edge_b) * np.sign(along)
-    fallback = np.where(cosine < 0, -1.0, 1.0)
-    oriented = np.where(np.abs(along) > 0.5 * scale, sign, fallback) * cosine
-    return np.degrees(np.arctan2(norm(cross(normals_a, normals_b)), oriented))
+    fallback = np.where(np.einsum("ij,ij->i", normals_a, normals_b) < 0, -1.0, 1.0)
+    oriented = np.where(np.abs(along) > 0.5 * scale, sign, fallback)
+    return _angles_deg(normals_a, oriented[:, None] * normals_b)
 
 
 def check_g1(a, b, boundary, angle_tolerance_deg):
@@ -369,9 +368,8 @@ def measure_join(a, b, boundary=None, samples=400, tolerance=None):
                             if boundary.reversed else (boundary.samples_b, boundary.samples_a)))
     _, gap_back = nearest_on_curve(curve_a, curve_b.evaluate(t_b_own),
                                    _rescale(back_seed, boundary.domain_a, dom_a))
-    crease = crease_deg(_edge_normals(a, edge_a, t_a), edge_derivatives(a, edge_a, t_a, 1)[1],
-                        edge_a, _edge_normals(b, edge_b, t_b),
-                        edge_derivatives(b, edge_b, t_b, 1)[1], edge_b)
+    crease = crease_deg(_edge_normals(a, edge_a, t_a), curve_a.derivatives(t_a, 1)[1], edge_a,
+                        _edge_normals(b, edge_b, t_b), curve_b.derivatives(t_b, 1)[1], edge_b)
     params_a = np.stack(edge_parameters(a, edge_a, t_a), axis=1)
     params_b = np.stack(edge_parameters(b, edge_b, t_b), axis=1)
     return JoinFigures(float(max(gap.max(), gap_back.max())), float(crease.max()), gap, crease,

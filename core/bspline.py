@@ -14,6 +14,28 @@ from .errors import InputError
 SCATTER_CHUNK = 16384  # scattered evaluation works through the points in chunks of this size
 
 
+def bounding_box_diagonal(*entities):
+    """The diagonal of the bounding box of the entities' control points (curves in the plane
+    too; 0.0 when there are none), the length relative tolerances scale with. Coordinates so
+    large that the squares overflow are scaled first (inf only for an infinite extent)."""
+    lows, highs = [], []
+    for entity in entities:
+        points = np.asarray(getattr(entity, "points", ()), dtype=float)
+        if points.size:
+            points = points.reshape(-1, points.shape[-1])
+            lows.append(np.pad(points.min(axis=0), (0, 3 - points.shape[1])))
+            highs.append(np.pad(points.max(axis=0), (0, 3 - points.shape[1])))
+    if not lows:
+        return 0.0
+    with np.errstate(over="ignore", invalid="ignore"):
+        extent = np.max(highs, axis=0) - np.min(lows, axis=0)
+        diagonal = float(np.linalg.norm(extent))
+        largest = float(extent.max())
+        if np.isinf(diagonal) and np.isfinite(largest):
+            return largest * float(np.linalg.norm(extent / largest))
+    return diagonal
+
+
 def _finite(name, field, arr):
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name}: field '{field}' holds NaN or infinite values")

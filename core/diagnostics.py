@@ -353,26 +353,30 @@ def join_measures(surfaces, params, bases=None):
     is also measured across its own seam (core.boundary.seams).
     Returns per surface (gap (m_i,), crease (m_i,), joined (m_i,) mask); zero off the joins.
     Triangular patches take no part."""
-    from . import boundary
-    bases = bases or {}
     out = [(np.zeros(len(p)), np.zeros(len(p)), np.zeros(len(p), dtype=bool)) for p in params]
-    splines = [i for i, s in enumerate(surfaces) if s.kind == "bspline_surface"]
-    for i in splines:
-        for j in (j for j in splines if j > i):
+    for i, j, common in _joins(surfaces, bases or {}):
+        for (a, b), (edge_a, edge_b) in (((i, j), (common.edge_a, common.edge_b)),
+                                         ((j, i), (common.edge_b, common.edge_a))):
+            _measure_edge(surfaces[a], params[a], edge_a, surfaces[b], edge_b, out[a])
+    return out
+
+
+def _joins(surfaces, bases):
+    """(i, j, common boundary) of every two B-spline surfaces that join (found on their
+    references), and (i, i, seam) of every closed one."""
+    from . import boundary
+    references = {i: reference_of(s, bases) for i, s in enumerate(surfaces)
+                  if s.kind == "bspline_surface"}
+    for i, reference in references.items():
+        for j in (j for j in references if j > i):
             try:
-                common = boundary.common_boundary_or_none(reference_of(surfaces[i], bases),
-                                                          reference_of(surfaces[j], bases))
+                common = boundary.common_boundary_or_none(reference, references[j])
             except InputError:
                 common = None  # edges that coincide but run apart: no join to measure
-            if common is None:
-                continue  # these two do not join
-            for (a, b), (edge_a, edge_b) in (((i, j), (common.edge_a, common.edge_b)),
-                                             ((j, i), (common.edge_b, common.edge_a))):
-                _measure_edge(surfaces[a], params[a], edge_a, surfaces[b], edge_b, out[a])
-        for seam in boundary.seams(reference_of(surfaces[i], bases)):  # a closed surface
-            for edge_a, edge_b in ((seam.edge_a, seam.edge_b), (seam.edge_b, seam.edge_a)):
-                _measure_edge(surfaces[i], params[i], edge_a, surfaces[i], edge_b, out[i])
-    return out
+            if common is not None:
+                yield i, j, common
+        for seam in boundary.seams(reference):
+            yield i, i, seam
 
 
 def _measure_edge(surface, uv, edge, other, other_edge, out):
@@ -619,6 +623,8 @@ def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.
         for (_, where, _), (gap, crease, _) in zip(parts, joins):
             out.setdefault("oi_gap", np.zeros(count))[where] = gap
             out.setdefault("oi_crease_deg", np.zeros(count))[where] = crease
+    if diagnostic == "ZEBRA" and axis is None:
+        axis = picture_plane_direction(view, up=up)
     for index, (entity, where, uv) in enumerate(inspection.parts()):
         if progress is not None:
             progress(index / len(inspection.entities), entity.name)
@@ -638,8 +644,7 @@ def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.
             out["oi_offset_error"][where], out["oi_cusp"][where] = offset_measures(
                 entity, base, uv[:, 0], uv[:, 1], d)
         elif diagnostic == "ZEBRA":
-            lines = picture_plane_direction(view, up=up) if axis is None else axis
-            out["oi_zebra"][where] = zebra(ev.normals, view, lines, stripes)
+            out["oi_zebra"][where] = zebra(ev.normals, view, axis, stripes)
         elif diagnostic == "DRAFT":
             out["oi_draft_deg"][where] = draft_angle(ev.normals, pull)
     out["oi_degenerate"] = degenerate
@@ -650,7 +655,7 @@ def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.
 def counted(values):
     """The vertices whose values count for ranges and figures: not outside a trim (a trimmed
     patch's mesh keeps the triangles reaching into its trim, their outer corners extrapolate)."""
-    trimmed = values.get("oi_trimmed")
+    trimmed = values.get("oi_trimmed")  # None (not painted, an older mesh): every vertex
     return slice(None) if trimmed is None else ~np.asarray(trimmed, bool)
 
 

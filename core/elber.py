@@ -45,7 +45,7 @@ import time
 import numpy as np
 
 from . import basis, bezier, fitting, knot_ops
-from .bspline import BSplineCurve, BSplineSurface
+from .bspline import BSplineCurve, BSplineSurface, bounding_box_diagonal
 from .differential import DEGENERATE_SINE, cross, curvatures, norm
 from .errors import InputError
 from .knot_ops import Net
@@ -586,11 +586,6 @@ def _boxes(mask, breaks, reason):
     return boxes
 
 
-def _bounding_diagonal(entity):
-    points = entity.points.reshape(-1, entity.points.shape[-1])
-    return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
-
-
 def _best_run(runs, tolerance):
     """The fit whose last step meets the tolerance with fewer control points (else the one
     with the smaller bound)."""
@@ -788,7 +783,7 @@ def offset_entities(entities, distance, tolerance=None, fit=None, trim=None,
         problem = Problem(entity, float(distance), distance_field, binormal)
         own_tolerance = tolerance
         if own_tolerance is None:
-            own_tolerance = DEFAULT_RELATIVE_TOLERANCE * _bounding_diagonal(entity)
+            own_tolerance = DEFAULT_RELATIVE_TOLERANCE * bounding_box_diagonal(entity)
         result = _offset_one(problem, own_tolerance, fits, _distance_meta(distance,
                                                                           distance_field))
         if tolerance is None:
