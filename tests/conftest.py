@@ -1,18 +1,13 @@
 """Load the repository root as the package `offset_inspector`, whatever the checkout is called."""
 import importlib.util
-import os
 import pathlib
 import sys
 
 from hypothesis import settings
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-# the project's shared folder (papers, test data) sits beside the checkout; a clone elsewhere
-# finds it through OFFSET_INSPECTOR_SHARED or at the workplace's own place
-SHARED = next((p for p in (pathlib.Path(os.environ.get("OFFSET_INSPECTOR_SHARED", ROOT.parent / "shared")),
-                           ROOT.parent / "shared", pathlib.Path("/work/shared"))
-               if (p / "data" / "teapot.bpt").exists()), ROOT.parent / "shared")
-TEAPOT = SHARED / "data" / "teapot.bpt"
+# the Utah teapot ships with the tests (tests/data/README.md says where it comes from)
+TEAPOT = ROOT / "tests" / "data" / "teapot.bpt"
 
 settings.register_profile("ci", deadline=None, max_examples=60, derandomize=True)
 settings.load_profile("ci")
