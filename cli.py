@@ -30,6 +30,8 @@ DISTANCE_TO_MODEL = 1e6  # an offset distance beyond 1e6 bounding-box diagonals 
 # is refused, as is a distance or a model larger than this: squares and products of lengths
 # stay far inside float64, coordinates inside the float32 of the meshes (PLY, Blender: 3.4e38)
 LARGEST_LENGTH = 1e30
+FIELD_DISTANCE = 0.0  # the constant distance core.offset is given with a distance field: the
+# field alone is the distance (core.offset refuses 0 only without one; elber reads d(u, v))
 
 
 class UsageError(Exception):
@@ -103,10 +105,12 @@ def build_parser():
     offset.add_argument("input", metavar="IN.json|IN.blend")
     offset.add_argument("--method", required=True,
                         choices=METHOD_NAMES)
-    offset.add_argument("--distance", required=True, type=finite_float, metavar="D")
+    distance = offset.add_mutually_exclusive_group(required=True)  # a field is the distance
+    distance.add_argument("--distance", type=finite_float, metavar="D")
+    distance.add_argument("--distance-field", metavar="FILE",
+                          help="variable distance d(u, v), instead of --distance: a JSON file "
+                               "holding one bspline_scalar entity")
     offset.add_argument("--tolerance", type=positive_float, metavar="T")
-    offset.add_argument("--distance-field", metavar="FILE",
-                        help="variable distance: a JSON file holding one bspline_scalar entity")
     offset.add_argument("--fit", choices=("polygon", "interpolate"),
                         help="elber: how the approximation is made (default: fewer points)")
     offset.add_argument("--no-trim", action="store_true", help="elber: keep the curve loops")
@@ -275,7 +279,8 @@ def run_offset(args):
                              f"{args.distance_field}: distance field value")
     else:
         check_distance_scale(entities, args.distance)
-    results = offset.offset(entities, args.method, args.distance, args.tolerance,
+    distance = FIELD_DISTANCE if field is not None else args.distance
+    results = offset.offset(entities, args.method, distance, args.tolerance,
                             fit=args.fit, trim=False if args.no_trim else None,
                             distance_field=field, angle_tolerance=args.angle_tolerance,
                             grid=args.grid)

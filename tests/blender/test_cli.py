@@ -66,7 +66,7 @@ def test_a_distance_within_a_million_diagonals_is_computed(inputs, tmp_path, dis
 
 def test_an_absurd_distance_field_and_an_absurd_model_are_refused(inputs, tmp_path):
     out = tmp_path / "out.json"
-    assert_refused(run("offset", inputs / "flat.json", "--method", "elber", "--distance", "1",
+    assert_refused(run("offset", inputs / "flat.json", "--method", "elber",
                        "--distance-field", inputs / "field.json", "-o", out),
                    "field.json: distance field value 1e+200", *ABSURD)
     assert_refused(run("diagnose", inputs / "huge.json", "--distance", "1", "--out", out),

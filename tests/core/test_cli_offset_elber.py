@@ -29,18 +29,23 @@ def test_elber_offset_writes_entities_that_carry_their_bound(tmp_path):
     assert np.abs(tube - 0.6).max() <= torus.meta["certified_bound"]
 
 
-def test_elber_offset_with_a_distance_field_file(tmp_path):
+def test_elber_offset_with_a_distance_field_file_and_no_distance(tmp_path):
     source, field, out = tmp_path / "in.json", tmp_path / "d.json", tmp_path / "out.json"
     exchange.write(source, [primitives.cylinder(1.0, 2.0)])
     exchange.write(field, [ScalarSpline((1, 1), ([0, 0, 1, 1], [0, 0, 1, 1]),
                                         [[0.1, 0.1], [0.3, 0.3]], name="ramp")])
-    result = run("offset", source, "--method", "elber", "--distance", "1", "--distance-field",
-                 field, "--tolerance", "1e-3", "-o", out)
+    result = run("offset", source, "--method", "elber", "--distance-field", field,
+                 "--tolerance", "1e-3", "-o", out)  # the field is the distance
     assert result.returncode == 0, result.stderr
     (cylinder,) = exchange.read(out)
-    assert cylinder.meta["distance_field"] == "ramp"
+    assert cylinder.meta["distance_field"] == "ramp" and "distance" not in cylinder.meta
     assert cylinder.meta["distance_range"] == [0.1, 0.3]
     assert cylinder.meta["certified_bound"] <= 1e-3
+    # the field alone is the distance: radius 1 + d(u), d running from 0.1 to 0.3 along u
+    u = np.linspace(0, 1, 41)
+    p = cylinder.evaluate(u, u, grid=True)
+    radius = np.hypot(p[..., 0], p[..., 1])
+    assert np.abs(radius - (1.1 + 0.2 * u[:, None])).max() <= 1e-3
 
 
 def test_bad_tolerance_and_non_planar_curve_exit_2_with_one_line(tmp_path):
