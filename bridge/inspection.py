@@ -32,12 +32,11 @@ def source_of(obj):
 
 
 def entities_of(obj):
-    """The exact entities of an object: its stored data, else its NURBS splines converted."""
-    entities = nurbs_read.load(obj)
+    """The exact entities of an object (nurbs_read.exact_entities), InputError when it has
+    none."""
+    entities = nurbs_read.exact_entities(obj)
     if entities:
         return entities
-    if obj.type in nurbs_read.CONVERTIBLE_TYPES:
-        return nurbs_read.entities_from_object(obj)
     raise InputError(f"{obj.name}: no exact spline data to inspect (select NURBS surfaces, "
                      "converted or offset objects)")
 

@@ -145,6 +145,20 @@ def store(obj, entities):
     obj[PROPERTY] = exchange.dumps(entities)
 
 
+def exact_entities(obj):
+    """The exact entities of an object, what every operator reading a selection works on: its
+    stored data (Convert / Import / an offset result), else, for a SURFACE or CURVE object not
+    converted yet, its splines read now (entities_from_object; the object is not changed and
+    nothing is stored); None for any other object. InputError for stored data that is corrupt
+    or a spline that cannot be converted."""
+    entities = load(obj)
+    if entities:
+        return entities
+    if obj.type in CONVERTIBLE_TYPES:
+        return entities_from_object(obj)
+    return None
+
+
 def load(obj):
     """The entities stored on the object, or None when it holds none (InputError if corrupt)."""
     text = obj.get(PROPERTY)

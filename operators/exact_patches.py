@@ -1,7 +1,7 @@
 """Approximate the selected surfaces by C1 quadratic splines (Bastl et al., Section 5): the
 quadratic triangular patches whose offsets are exact rational surfaces.
 
-Each selected B-spline surface (converted, imported, or a SURFACE object read on the fly)
+Each selected B-spline surface (converted, imported, or a NURBS object read as it is)
 becomes one new mesh object "<surface>.quadratic": 4 m n triangles, the face attribute
 `oi_patch` holding each face's triangle index (core.quadratic_spline's order), the exact
 patches stored on it (nurbs_read.store). The sources are never changed. The max distance error
@@ -20,13 +20,11 @@ TRIANGLE_RESOLUTION = 8  # mesh steps per triangle edge
 
 
 def selected_surfaces(context):
-    """The B-spline surfaces of the selection, by object name: stored data first, else the
-    object's own NURBS (a SURFACE object not converted yet; it is read, not modified)."""
+    """The B-spline surfaces of the selection, by object name (nurbs_read.exact_entities:
+    stored data, else a NURBS object's own splines, read, not modified)."""
     surfaces = []
     for obj in sorted(context.selected_objects, key=lambda o: o.name):
-        entities = nurbs_read.load(obj)
-        if entities is None and obj.type == "SURFACE":
-            entities = nurbs_read.entities_from_object(obj)
+        entities = nurbs_read.exact_entities(obj)
         surfaces += [e for e in entities or () if isinstance(e, BSplineSurface)]
     return surfaces
 
@@ -60,8 +58,8 @@ class OFFSET_INSPECTOR_OT_exact_patches(ObjectModeOnly, bpy.types.Operator):
         try:
             surfaces = selected_surfaces(context)
             if not surfaces:
-                raise InputError("select B-spline surfaces (SURFACE objects, or objects "
-                                 "converted with Convert NURBS) first")
+                raise InputError("select B-spline surfaces (NURBS surface objects, or "
+                                 "imported or offset surfaces) first")
             results = []
             with Progress(context) as progress:
                 for number, surface in enumerate(surfaces):

@@ -1,4 +1,5 @@
-"""Write the exact data of the selected converted objects to one exchange-format JSON file."""
+"""Write the exact data of the selected objects to one exchange-format JSON file (stored data,
+or a NURBS object's own splines read as they are: bridge.nurbs_read.exact_entities)."""
 import bpy
 from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper
@@ -9,17 +10,15 @@ from ..core.errors import InputError
 
 
 def selected_entities(context):
-    """Entities stored on the selected objects (in selection order by name), InputError if bad."""
+    """Exact entities of the selected objects (by name), InputError if bad."""
     entities = []
     for obj in sorted(context.selected_objects, key=lambda o: o.name):
-        stored = nurbs_read.load(obj)
-        if stored:
-            entities.extend(stored)
+        entities.extend(nurbs_read.exact_entities(obj) or ())
     return entities
 
 
 class OFFSET_INSPECTOR_OT_export_json(bpy.types.Operator, ExportHelper):
-    """Export the exact spline data of the selected converted objects to a JSON file"""
+    """Export the exact spline data of the selected NURBS, imported or offset objects to a JSON file"""
     bl_idname = "offset_inspector.export_json"
     bl_label = "Export JSON"
     bl_options = {'REGISTER', 'UNDO'}
@@ -35,8 +34,8 @@ class OFFSET_INSPECTOR_OT_export_json(bpy.types.Operator, ExportHelper):
         try:
             entities = selected_entities(context)
             if not entities:
-                raise InputError("Select objects converted with Convert NURBS (or imported) to "
-                                 "export their data")
+                raise InputError("Select NURBS surfaces or curves (or imported or offset "
+                                 "objects) to export their exact data")
             exchange.write(self.filepath, entities)
         except InputError as err:
             self.report({'ERROR'}, str(err))

@@ -1,6 +1,8 @@
 """Offset the selected converted surfaces with one of the methods of core/offset.py.
 
-The exact data stored on the selected objects (Convert / Import) is offset; each result becomes
+The exact data of the selected objects (stored by Convert / Import / an earlier offset, or a
+NURBS object's own splines read as they are: bridge.nurbs_read.exact_entities) is offset;
+each result becomes
 a new mesh object with its exact data, named after its source, next to it; the sources are
 never changed. The figures the method measured (certified bound, gap, crease) are reported and
 shown in the panel.
@@ -50,10 +52,11 @@ def distance_end_property():
 
 
 def selected_sources(context):
-    """[(object, entities)] of the selected objects that carry exact data, by name."""
+    """[(object, entities)] of the selected objects that carry exact data
+    (nurbs_read.exact_entities: a NURBS object not converted yet is read as it is), by name."""
     sources = []
     for obj in sorted(context.selected_objects, key=lambda o: o.name):
-        entities = nurbs_read.load(obj)
+        entities = nurbs_read.exact_entities(obj)
         if entities:
             sources.append((obj, entities))
     return sources
@@ -77,8 +80,8 @@ class OFFSET_INSPECTOR_OT_offset(ObjectModeOnly, bpy.types.Operator):
         try:
             sources = selected_sources(context)
             if not sources:
-                raise InputError("select surfaces converted with Convert NURBS (or imported)"
-                                 " first: the selection carries no exact spline data")
+                raise InputError("select NURBS surfaces or curves (or imported or offset "
+                                 "objects) first: the selection carries no exact spline data")
             with Progress(context) as progress:
                 results = self.offset_sources(sources, progress.update)
             plans = [(r, entity_objects.builder(r, exact_nurbs=False)) for r in results]

@@ -1,7 +1,8 @@
 """Preview the offset shell (a thickened skin) of the selected surfaces, live while dragging.
 
 The whole selection becomes ONE shell: the surfaces of every selected object carrying exact
-surface data (Convert / Import / an offset result; stored in world space) go together into
+surface data (Convert / Import / an offset result, stored in world space, or a NURBS object's
+own splines read as they are: bridge.nurbs_read.exact_entities) go together into
 core.shell's watertight solid at the scene's `shell_thickness`, so boundaries shared between
 objects are welded (the Utah teapot imported as 32 patch objects gives one solid) and walls
 stand only on the edges left free. Objects without surface data in the selection are left out
@@ -27,7 +28,7 @@ vertices and, where welded surfaces meet at a crease, its angle.
 Live update: the setting's update callback calls `update_shells(scene, thickness)`, which only
 moves the offset half of each shell's vertices (same topology: bridge.mesh_write's fast path)
 and repaints the cusps. The engine shells are cached per shell object; a shell missing from the
-cache (after reloading a file) is rebuilt once from all its sources' stored data (left as it is
+cache (after reloading a file) is rebuilt once from all its sources' exact data (left as it is
 when one of them is gone).
 """
 import json
@@ -88,8 +89,9 @@ def set_shell_sources(obj, source_names):
 
 
 def source_surfaces(obj):
-    """The surfaces stored on `obj` (curves are left out), or [] when it has none."""
-    entities = nurbs_read.load(obj) or []
+    """The exact surfaces of `obj` (nurbs_read.exact_entities: stored, or a NURBS object's own
+    splines read as they are; curves are left out), or [] when it has none."""
+    entities = nurbs_read.exact_entities(obj) or []
     return [entity for entity in entities if entity.kind in SURFACE_KINDS]
 
 
@@ -238,8 +240,8 @@ class OFFSET_INSPECTOR_OT_shell_preview(ObjectModeOnly, bpy.types.Operator):
         found = [(obj, source_surfaces(obj)) for obj in selected]
         found = [(obj, surfaces) for obj, surfaces in found if surfaces]
         if not found:
-            raise InputError("select surfaces converted with Convert NURBS (or imported, or "
-                             "offset results) first: the selection carries no exact surface data")
+            raise InputError("select NURBS surfaces (or imported or offset surfaces) first: "
+                             "the selection carries no exact surface data")
         return [obj for obj, _ in found], [surface for _, surfaces in found for surface in surfaces]
 
     def place(self, context, names, shell, thickness):

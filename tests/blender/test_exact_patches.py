@@ -1,12 +1,8 @@
 """The exact_patches operator in the real bpy: a selected NURBS surface becomes one mesh of its
 quadratic spline approximation (4 m n triangles, oi_patch per face), with the exact patches
-stored on it; the source is untouched; a selection without surfaces is refused."""
+stored on it; the source is untouched (a plain NURBS selection, and one without surfaces:
+tests/blender/test_nurbs_selection.py)."""
 import numpy as np
-import pytest
-
-
-def scene_state(bpy):
-    return sorted(bpy.data.objects.keys()), len(bpy.data.meshes), len(bpy.data.curves)
 
 
 def face_attribute(mesh, name):
@@ -43,11 +39,3 @@ def test_a_surface_becomes_its_quadratic_triangles(bpy, addon):
                        addon.core.quadratic_spline.patch_distance_errors(surface, patches))
     summary = bpy.context.scene.offset_inspector.last_result
     assert "24 quadratic triangles (2x3 grid), max distance error" in summary
-
-
-def test_a_selection_without_surfaces_is_refused(bpy):
-    bpy.ops.mesh.primitive_cube_add()
-    before = scene_state(bpy)
-    with pytest.raises(RuntimeError, match="select B-spline surfaces"):
-        bpy.ops.offset_inspector.exact_patches()
-    assert scene_state(bpy) == before

@@ -204,10 +204,10 @@ def test_bad_files_are_refused_and_nothing_is_created(bpy, tmp_path, text, messa
 
 
 def test_export_refuses_a_selection_without_data(bpy, tmp_path):
-    nurbs_scene(bpy, np.random.default_rng(6))
+    bpy.ops.mesh.primitive_cube_add()  # a mesh: no splines, nothing stored
     bpy.ops.object.select_all(action='SELECT')
     path = tmp_path / "out.json"
-    with pytest.raises(RuntimeError, match="Select objects converted with Convert NURBS"):
+    with pytest.raises(RuntimeError, match="Select NURBS surfaces or curves"):
         bpy.ops.offset_inspector.export_json(filepath=str(path))
     assert not path.exists()
 

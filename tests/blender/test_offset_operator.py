@@ -1,18 +1,11 @@
 """The offset operator's behaviour common to every method: it refuses what it cannot offset,
-with a message, and leaves the scene as it was."""
+with a message, and leaves the scene as it was (a selection without exact data:
+tests/blender/test_nurbs_selection.py)."""
 import pytest
 
 
 def scene_state(bpy):
     return sorted(bpy.data.objects.keys()), len(bpy.data.meshes), len(bpy.data.curves)
-
-
-def test_a_selection_without_exact_data_is_refused(bpy):
-    bpy.ops.surface.primitive_nurbs_surface_sphere_add()  # selected, never converted
-    before = scene_state(bpy)
-    with pytest.raises(RuntimeError, match="select surfaces converted with Convert NURBS"):
-        bpy.ops.offset_inspector.offset(method='ELBER', distance=0.5, tolerance=1e-3)
-    assert scene_state(bpy) == before
 
 
 def test_a_method_that_fails_changes_nothing(bpy, addon, monkeypatch):

@@ -100,7 +100,7 @@ def test_shell_preview_refuses_a_selection_without_surface_data(bpy):
     bpy.ops.offset_inspector.shell_preview()
     shell = bpy.data.objects[f"{source.name} shell"]
     count = len(shell.data.vertices)
-    bpy.ops.surface.primitive_nurbs_surface_torus_add()  # never converted, the only selected
+    bpy.ops.mesh.primitive_cube_add()  # a mesh, the only selected: no exact data
     objects = len(bpy.data.objects)
     with pytest.raises(RuntimeError, match="no exact surface data"):
         bpy.ops.offset_inspector.shell_preview()
