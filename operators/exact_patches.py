@@ -5,7 +5,7 @@ Each selected B-spline surface (converted, imported, or a NURBS object read as i
 becomes one new mesh object "<surface>.quadratic": 4 m n triangles, the face attribute
 `oi_patch` holding each face's triangle index (core.quadratic_spline's order), the exact
 patches stored on it (nurbs_read.store). The sources are never changed. The max distance error
-of each approximation is reported and kept in the panel's last result.
+of each approximation is reported and kept as the panel's last result (common.keep_result).
 """
 import bpy
 from bpy.props import IntVectorProperty
@@ -14,7 +14,7 @@ from ..bridge import entity_objects, mesh_write, nurbs_read
 from ..core import quadratic_spline, tessellate
 from ..core.bspline import BSplineSurface
 from ..core.errors import InputError
-from .common import ObjectModeOnly, Progress
+from .common import ObjectModeOnly, Progress, keep_result
 
 TRIANGLE_RESOLUTION = 8  # mesh steps per triangle edge
 
@@ -35,12 +35,13 @@ def approximation_mesh(patches):
                              for p in patches])
 
 
-def error_line(surface, patches):
+def result_figures(surface, patches):
+    """{figure: value} of one approximation for the last result: its triangles, grid and max
+    distance from the surface (also in % of the surface's bounding-box diameter)."""
     error = max(p.meta["max_error"] for p in patches)
-    relative = error / quadratic_spline.bounding_box_diameter(surface)
     m, n = patches[0].meta["grid"]
-    return (f"{surface.name}: {len(patches)} quadratic triangles ({m}x{n} grid), max distance "
-            f"error {error:.4g} ({100 * relative:.2f} % of the bounding box)")
+    return {"triangles": len(patches), "grid": f"{m}x{n}", "max_error": error,
+            "error_percent": 100 * error / quadratic_spline.bounding_box_diameter(surface)}
 
 
 class OFFSET_INSPECTOR_OT_exact_patches(ObjectModeOnly, bpy.types.Operator):
@@ -76,7 +77,6 @@ class OFFSET_INSPECTOR_OT_exact_patches(ObjectModeOnly, bpy.types.Operator):
             nurbs_read.store(obj, patches)
             created.append(obj)
         entity_objects.select_only(context, created)
-        summary = "; ".join(error_line(surface, patches) for surface, patches, _ in results)
-        context.scene.offset_inspector.last_result = summary
-        self.report({'INFO'}, summary)
+        keep_result(self, context, [(obj.name, result_figures(surface, patches))
+                                    for obj, (surface, patches, _) in zip(created, results)])
         return {'FINISHED'}

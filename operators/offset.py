@@ -2,10 +2,9 @@
 
 The exact data of the selected objects (stored by Convert / Import / an earlier offset, or a
 NURBS object's own splines read as they are: bridge.nurbs_read.exact_entities) is offset;
-each result becomes
-a new mesh object with its exact data, named after its source, next to it; the sources are
-never changed. The figures the method measured (certified bound, gap, crease) are reported and
-shown in the panel.
+each result becomes a new mesh object with its exact data, named after its source, next to it;
+the sources are never changed. The tolerance and the figures the method measured (certified bound, gap, crease)
+are reported and kept as the panel's last result (common.keep_result).
 
 Variable distance (Elber & Cohen Sec. 3): `distance_source` RAMP_U / RAMP_V runs the distance
 linearly from `distance` to `distance_end` along u / v of each surface, RADIUS multiplies
@@ -18,7 +17,7 @@ from bpy.props import EnumProperty, FloatProperty
 from ..bridge import distance_fields, entity_objects, nurbs_read
 from ..core import offset
 from ..core.errors import InputError
-from .common import ObjectModeOnly, Progress
+from .common import ObjectModeOnly, Progress, keep_result
 
 # (identifier, label, description): shared with the panel's settings (ui/properties.py).
 METHOD_ITEMS = (
@@ -49,6 +48,15 @@ def distance_end_property():
     return FloatProperty(name="Distance End", default=2.0, unit='LENGTH',
                          description="Distance at the far end of a ramp (Distance is the near "
                                      "end)")
+
+
+RESULT_FIGURES = ("tolerance", *offset.SUMMARY_KEYS)  # the meta the last result shows
+
+
+def result_figures(entity):
+    """{figure: value} of an offset result for the last result (the tolerance it was made to,
+    the figures its method measured)."""
+    return {key: entity.meta[key] for key in RESULT_FIGURES if key in entity.meta}
 
 
 def selected_sources(context):
@@ -90,9 +98,7 @@ class OFFSET_INSPECTOR_OT_offset(ObjectModeOnly, bpy.types.Operator):
             return {'CANCELLED'}
         created = entity_objects.create([(r, build) for r, build in plans if build is not None])
         entity_objects.select_only(context, created)
-        summary = "; ".join(offset.summary_lines(results))
-        context.scene.offset_inspector.last_result = summary
-        self.report({'INFO'}, f"{len(created)} offset object(s): {summary}")
+        keep_result(self, context, [(r.name, result_figures(r)) for r in results])
         return {'FINISHED'}
 
     def distance_field(self, obj, entity):

@@ -3,14 +3,15 @@
 The selected objects' exact entities (stored by Convert / Offset / Import, or their NURBS
 splines) go through core.diagnostics; each gets the mesh "<object> inspection" with the
 attributes, its colour and range (bridge.inspection), and the 3D views switch to attribute
-colour. The source objects are hidden behind their inspection meshes, never changed.
+colour. The source objects are hidden behind their inspection meshes, never changed. Each
+mesh's range of the shown attribute is reported and kept as the panel's last result.
 """
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty
 
 from ..bridge import entity_objects, inspection, render
 from ..core.errors import InputError
-from .common import ObjectModeOnly, Progress
+from .common import ObjectModeOnly, Progress, keep_result
 
 # (identifier, label, description): the diagnostics of DESIGN.md's attribute table.
 DIAGNOSTIC_ITEMS = (
@@ -101,7 +102,6 @@ class OFFSET_INSPECTOR_OT_paint(ObjectModeOnly, bpy.types.Operator):
         entity_objects.select_only(context, objects)
         inspection.show_attribute_colours(context)
         shown = inspection.shown_attribute(self.diagnostic)
-        ranges = ", ".join(f"{o.name} [{o.data['oi_range_min']:.4g}, {o.data['oi_range_max']:.4g}]"
-                           for o in objects)
-        self.report({'INFO'}, f"{shown}: {ranges}")
+        keep_result(self, context, [(o.name, {"attribute": shown, "min": o.data['oi_range_min'],
+                                              "max": o.data['oi_range_max']}) for o in objects])
         return {'FINISHED'}

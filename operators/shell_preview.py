@@ -22,8 +22,9 @@ Naming and re-runs:
   the shell's inner layer; the new shell is selected.
 Cusp regions (d * kappa >= 1: the offset folds there) are highlighted in red through the colour
 attribute `oi_color`; `oi_cusp` holds d * kappa per vertex, `oi_shell_layer` (face) 0 surface,
-1 offset, 2 wall. The report gives the surfaces welded, the boundary edges walled, the cusp
-vertices and, where welded surfaces meet at a crease, its angle.
+1 offset, 2 wall. The report and the panel's last result (common.keep_result) give the
+surfaces welded, the boundary edges walled, the cusp vertices and, where welded surfaces meet
+at a crease, its angle.
 
 Live update: the setting's update callback calls `update_shells(scene, thickness)`, which only
 moves the offset half of each shell's vertices (same topology: bridge.mesh_write's fast path)
@@ -40,7 +41,7 @@ from bpy.props import IntProperty
 from ..bridge import entity_objects, mesh_write, nurbs_read
 from ..core import shell as core_shell
 from ..core.errors import InputError
-from .common import ObjectModeOnly, Progress
+from .common import ObjectModeOnly, Progress, keep_result
 
 SOURCE_KEY = "oi_shell_source"      # custom property of a shell object: its sources' names (JSON)
 THICKNESS_KEY = "oi_shell_thickness"
@@ -202,6 +203,20 @@ def update_shells(scene, thickness):
     return moved
 
 
+def result_figures(shell, thickness, objects, surfaces, skipped):
+    """{figure: value} of a new shell for the last result: thickness, surfaces welded from how
+    many objects, vertices, boundary edges walled, vertices in cusp regions (d * kappa >= 1, red:
+    the offset folds), the selected objects without surface data left out, and a note where
+    welded surfaces meet at a crease (the offset follows their mean normal there)."""
+    spread = float(shell.normal_spread_deg.max(initial=0.0))  # half the crease
+    return {"thickness": float(thickness), "surfaces": surfaces, "objects": objects,
+            "vertices": 2 * shell.count,
+            "boundary_edges_walled": int(np.count_nonzero(shell.layer == 2)),
+            "cusp_vertices": cusp_count(shell, thickness), "objects_left_out": skipped or None,
+            "flags": [f"the surfaces meet at a crease ({2 * spread:.3g} deg): the offset "
+                      f"follows the mean normal there"] if spread > CREASE_WARNING_DEG else []}
+
+
 class OFFSET_INSPECTOR_OT_shell_preview(ObjectModeOnly, bpy.types.Operator):
     """One welded offset shell of the selected surfaces, live while dragging its thickness"""
     bl_idname = "offset_inspector.shell_preview"
@@ -230,8 +245,8 @@ class OFFSET_INSPECTOR_OT_shell_preview(ObjectModeOnly, bpy.types.Operator):
             if source.name in context.view_layer.objects:
                 source.hide_set(True)  # its surface is the shell's inner layer
         entity_objects.select_only(context, [obj])
-        self.report({'INFO'}, self.summary(obj, shell, thickness, len(sources), len(surfaces),
-                                           len(selected) - len(sources)))
+        keep_result(self, context, [(obj.name, result_figures(
+            shell, thickness, len(sources), len(surfaces), len(selected) - len(sources)))])
         return {'FINISHED'}
 
     @staticmethod
@@ -258,21 +273,3 @@ class OFFSET_INSPECTOR_OT_shell_preview(ObjectModeOnly, bpy.types.Operator):
         for old in covered:
             remove_shell(old)
         return obj
-
-    @staticmethod
-    def summary(obj, shell, thickness, objects, surfaces, skipped):
-        walls = int(np.count_nonzero(shell.layer == 2))
-        welded = (f"{surfaces} surfaces of {objects} object(s) welded into one shell"
-                  if surfaces > 1 else "1 surface")
-        text = (f"{obj.name} at thickness {thickness:g}: {welded}, {2 * shell.count} vertices, "
-                f"{walls} boundary edges walled")
-        cusps = cusp_count(shell, thickness)
-        text += (f"; {cusps} vertices in cusp regions (red: d * kappa >= 1, the offset folds)"
-                 if cusps else "; no cusps at this thickness")
-        crease = float(shell.normal_spread_deg.max(initial=0.0))
-        if crease > CREASE_WARNING_DEG:
-            text += (f"; the surfaces meet at a crease ({2 * crease:.3g} deg): the offset "
-                     f"follows the mean normal there")
-        if skipped:
-            text += f"; {skipped} selected object(s) without surface data left out"
-        return text

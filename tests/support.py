@@ -95,6 +95,14 @@ def offset_bottle(bpy, path, method, distance, tolerance):
     return sources, stored, results, offsets
 
 
+def last_result(bpy):
+    """(operator label, {result name: {figure: value}}) of the scene's last result, as the last
+    operator kept it (operators.common.keep_result; needs bpy)."""
+    import json
+    kept = json.loads(bpy.context.scene.offset_inspector.last_result)
+    return kept["operator"], {result["name"]: result["figures"] for result in kept["results"]}
+
+
 def png_pixels(path):
     """(height, width, 4) floats of a PNG, top row first (Blender's image loader; needs bpy)."""
     import bpy

@@ -1,23 +1,24 @@
 """The 3D View sidebar panel, tab "Offset": every operator with the scene's settings, the
-figures of the last offset, the colour legend of the painted diagnostic, the shell preview.
+figures of the last result (whichever operator made it), the colour legend of the painted
+diagnostic, the shell preview.
 
-What the panel shows is computed by plain functions (`result_rows`, `legend`, `shell_figures`,
-`operator_arguments`) that read the scene; `draw_panel(layout, context)` lays them out in a
-real UILayout (`draw` hands it the panel's). Colour boxes are small preview icons filled with
-the colour map's stops (bpy.utils.previews, freed on unregister).
+What the panel shows is computed by plain functions (`result_rows` of operators.common,
+`legend`, `shell_figures`, `operator_arguments`) that read the scene; `draw_panel(layout,
+context)` lays them out in a real UILayout (`draw` hands it the panel's). Colour boxes are
+small preview icons filled with the colour map's stops (bpy.utils.previews, freed on
+unregister).
 """
 import bpy
 import numpy as np
 
 from ..core import color_map
 from ..operators import paint, shell_preview
+from ..operators.common import result_rows
 
 LEGEND_STOPS = 9          # colour boxes of a legend
 ICON_SIZE = 16
 RANGE_MIN, RANGE_MAX, ACTIVE = "oi_range_min", "oi_range_max", "oi_diagnostic"  # on a mesh
 INSPECTION_SUFFIX = " inspection"
-RESULT_LABELS = {"certified_bound": "Certified bound", "max_gap": "Gap", "max_crease_deg":
-                 "Crease (deg)", "max_error": "Error", "degree": "Degree", "flags": "Flags"}
 
 _previews = None  # bpy.utils.previews collection of the colour boxes
 
@@ -28,23 +29,6 @@ def operator_arguments(idname, settings, names):
     category, name = idname.split(".")
     properties = getattr(getattr(bpy.ops, category), name).get_rna_type().properties
     return {key: getattr(settings, key) for key in names if key in properties}
-
-
-def result_rows(text):
-    """[(result name, [(label, value)])] of scene.offset_inspector.last_result, whose lines
-    ("; "-separated) are core.offset.summary_lines: "<name> key=value key=value ..."."""
-    rows = []
-    for line in filter(None, (part.strip() for part in text.split("; "))):
-        name, _, rest = line.partition(" ")
-        figures = []
-        for token in rest.split():
-            key, sep, value = token.partition("=")
-            if sep:
-                figures.append((RESULT_LABELS.get(key, key), value))
-            elif figures:  # a value with spaces (flags): glue it to the previous one
-                figures[-1] = (figures[-1][0], f"{figures[-1][1]} {token}")
-        rows.append((name, figures))
-    return rows
 
 
 def painted_mesh(obj):
@@ -120,6 +104,7 @@ def draw_panel(layout, context):
     settings = context.scene.offset_inspector
     draw_exchange(layout.box())
     draw_offset(layout.box(), settings)
+    draw_last_result(layout, settings)
     draw_diagnostics(layout.box(), settings, context.active_object)
     draw_shell(layout.box(), settings, context.active_object)
 
@@ -150,16 +135,24 @@ def draw_offset(box, settings):
     set_arguments(op, "offset_inspector.offset", settings,
                   ("method", "distance", "tolerance", "distance_source", "distance_end"))
     box.operator("offset_inspector.exact_patches", icon='MESH_ICOSPHERE')
-    rows = result_rows(settings.last_result)
-    if rows:
-        result = box.box()
-        result.label(text="Last result", icon='INFO')
-        for name, figures in rows:
-            result.label(text=name, icon='OBJECT_DATA')
-            grid = result.grid_flow(columns=2, align=True)
-            for label, value in figures:
-                grid.label(text=label)
-                grid.label(text=value)
+
+
+def draw_last_result(layout, settings):
+    """The figures of the last operator that made a result, each result's under its name, its
+    notes (flags) below them; nothing before the first."""
+    operator, rows = result_rows(settings.last_result)
+    if not rows:
+        return
+    box = layout.box()
+    box.label(text=f"Last result: {operator}", icon='INFO')
+    for name, figures, notes in rows:
+        box.label(text=name, icon='OBJECT_DATA')
+        grid = box.grid_flow(columns=2, align=True)
+        for label, value in figures:
+            grid.label(text=label)
+            grid.label(text=value)
+        for note in notes:
+            box.label(text=note, icon='ERROR')
 
 
 def draw_diagnostics(box, settings, active):

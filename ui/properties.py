@@ -82,7 +82,8 @@ class OFFSET_INSPECTOR_PG_settings(bpy.types.PropertyGroup):
                                          description="Dragging the distance moves the shell "
                                                      "previews too")
     last_result: StringProperty(name="Last Result", options={'SKIP_SAVE'},
-                                description="Quality figures of the last offset (bound, gap, crease)")
+                                description="Figures of the last operator's results (JSON, "
+                                            "operators.common.keep_result)")
 
 
 def register_properties():

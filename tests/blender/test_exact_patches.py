@@ -3,6 +3,9 @@ quadratic spline approximation (4 m n triangles, oi_patch per face), with the ex
 stored on it; the source is untouched (a plain NURBS selection, and one without surfaces:
 tests/blender/test_nurbs_selection.py)."""
 import numpy as np
+import pytest
+
+from ..support import last_result
 
 
 def face_attribute(mesh, name):
@@ -37,5 +40,9 @@ def test_a_surface_becomes_its_quadratic_triangles(bpy, addon):
     surface = addon.bridge.nurbs_read.load(source)[0]
     assert np.allclose([p.meta["max_error"] for p in patches],
                        addon.core.quadratic_spline.patch_distance_errors(surface, patches))
-    summary = bpy.context.scene.offset_inspector.last_result
-    assert "24 quadratic triangles (2x3 grid), max distance error" in summary
+    operator, kept = last_result(bpy)
+    error = max(p.meta["max_error"] for p in patches)
+    diameter = addon.core.quadratic_spline.bounding_box_diameter(surface)
+    assert operator == "Exact Offset Patches" and kept == {result.name: {
+        "triangles": 24, "grid": "2x3", "max_error": error,
+        "error_percent": pytest.approx(100 * error / diameter, rel=1e-12)}}

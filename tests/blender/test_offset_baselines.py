@@ -2,7 +2,7 @@
 imported from JSON: two new mesh objects, the gap along the common boundary reported."""
 import numpy as np
 
-from ..support import mesh_coordinates, offset_bottle
+from ..support import last_result, mesh_coordinates, offset_bottle
 
 
 def test_independent_offsets_of_the_bottle_report_their_gap(bpy, tmp_path):
@@ -13,8 +13,8 @@ def test_independent_offsets_of_the_bottle_report_their_gap(bpy, tmp_path):
     gap = offsets[0].meta["max_gap"]
     assert gap > 1e-6 and offsets[1].meta["max_gap"] == gap  # the baseline's gap, measured
     assert all(e.meta["method"] == "independent" and e.meta["max_error"] <= 0.2 for e in offsets)
-    summary = bpy.context.scene.offset_inspector.last_result
-    assert f"max_gap={gap}" in summary and "max_crease_deg=" in summary
+    _, kept = last_result(bpy)
+    assert kept["Body.offset"]["max_gap"] == gap and "max_crease_deg" in kept["Body.offset"]
     # the mesh lies on the offset: about 2 from the bottle's axis-symmetric body where it is a
     # cylinder of radius ~15.5 (z in 5..35), beyond the source's own radius
     body = next(o for o in results if o.name.startswith("Body"))

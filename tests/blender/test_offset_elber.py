@@ -3,6 +3,8 @@ exact offset data, the certified bound in the report / panel, the source unchang
 import numpy as np
 import pytest
 
+from ..support import last_result
+
 
 def mesh_vertices(obj):
     co = np.zeros(len(obj.data.vertices) * 3)
@@ -29,7 +31,7 @@ def test_elber_offset_of_a_converted_nurbs_primitive(bpy, primitive):
     (offset,) = nurbs_read.load(result)
     bound = offset.meta["certified_bound"]
     assert offset.meta["method"] == "elber" and 0 <= bound <= 1e-3
-    assert f"certified_bound={bound}" in bpy.context.scene.offset_inspector.last_result
+    assert last_result(bpy)[1][offset.name]["certified_bound"] == bound
 
     # the stored exact offset is within the bound of S + 0.2 N (radially), sampled densely
     u, v = (np.linspace(*domain, 61) for domain in base.domain)

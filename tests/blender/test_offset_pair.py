@@ -2,7 +2,7 @@
 imported from JSON: two new mesh objects on the offset, no gap and no crease reported."""
 import numpy as np
 
-from ..support import mesh_coordinates, offset_bottle
+from ..support import last_result, mesh_coordinates, offset_bottle
 
 
 def test_pair_offsets_of_the_bottle_report_no_gap_and_no_crease(bpy, tmp_path):
@@ -15,9 +15,11 @@ def test_pair_offsets_of_the_bottle_report_no_gap_and_no_crease(bpy, tmp_path):
         assert meta["method"] == "pair" and meta["max_error"] <= 0.1 and meta["flags"] == []
         assert meta["max_gap"] <= 1e-9 * 80 and meta["max_crease_deg"] <= 1e-4
         assert entity.degree == (3, 3)
-    summary = bpy.context.scene.offset_inspector.last_result
-    gap, crease = offsets[0].meta["max_gap"], offsets[0].meta["max_crease_deg"]
-    assert f"max_gap={gap}" in summary and f"max_crease_deg={crease}" in summary
+    operator, kept = last_result(bpy)
+    assert operator == "Offset Surfaces" and sorted(kept) == [e.name for e in offsets]
+    for entity in offsets:
+        for key in ("tolerance", "max_gap", "max_crease_deg", "max_error"):
+            assert kept[entity.name][key] == entity.meta[key]
     # the mesh lies on the offset: 5 beyond the body's cylinder of radius ~15.5 (z in 10..30)
     body = next(o for o in results if o.name.startswith("Body"))
     co = mesh_coordinates(body)

@@ -10,6 +10,7 @@ What was drawn is read back with UILayout.introspect(): labels, RNA paths of the
 and each button's operator call with the properties the panel set on it.
 """
 import ast
+import json
 
 import numpy as np
 import pytest
@@ -27,6 +28,7 @@ class Drawn:
 
     def __init__(self, tree):
         self.labels, self.properties, self.buttons, self.rows = [], {}, {}, []
+        self.result = last_result_box(tree)
         self.read(tree)
 
     def read(self, items):
@@ -46,6 +48,35 @@ class Drawn:
                 self.properties[name.split("[")[0]] = item["draw_string"]
             elif item.get("draw_string"):
                 self.labels.append(item["draw_string"])
+
+
+def boxes(items):
+    for item in items:
+        if item.get("type") == 'LAYOUT_BOX':
+            yield item
+        yield from boxes(item.get("items", ()))
+
+
+def last_result_box(tree):
+    """(operator, [(name, [(label, value)], [notes])]) as the "Last result: <operator>" box
+    shows them (a result's name is the label before its grid of figures, its notes the labels
+    after it), or None when there is no such box."""
+    for box in boxes(tree):
+        items = [i for i in box["items"] if i.get("draw_string") or "items" in i]
+        head = items[0].get("draw_string", "") if items else ""
+        if not head.startswith("Last result: "):
+            continue
+        rows = []
+        for item, following in zip(items[1:], items[2:] + [{}]):
+            if item.get("type") == 'LAYOUT_GRID_FLOW':
+                cells = [cell["draw_string"] for cell in item["items"]]
+                rows[-1][1].extend(zip(cells[::2], cells[1::2]))
+            elif following.get("type") == 'LAYOUT_GRID_FLOW':
+                rows.append((item["draw_string"], [], []))
+            else:
+                rows[-1][2].append(item["draw_string"])
+        return head.removeprefix("Last result: "), rows
+    return None
 
 
 def draw(bpy, addon):
@@ -90,7 +121,7 @@ def test_empty_scene_shows_every_setting_and_a_button_for_every_operator(bpy, ad
         assert drawn.properties[name] == choice
     for header in ("NURBS", "Offset", "Diagnostics", "Shell Preview"):
         assert header in drawn.labels
-    assert "Last result" not in drawn.labels
+    assert drawn.result is None and not any(t.startswith("Last result") for t in drawn.labels)
     assert "Paint a selected surface to see its legend" in drawn.labels
     assert ["surface", "offset", "cusp"] in drawn.rows  # the shell preview's colour key
 
@@ -125,33 +156,77 @@ def test_a_diagnostic_shows_its_options_and_paint_gets_them(bpy, addon, diagnost
         settings, "diagnostic", "distance", *sorted(options))
 
 
-def figures_drawn(drawn, name):
-    """The (label, value) pairs drawn after the result `name`, up to the next section."""
-    start = drawn.labels.index(name) + 1
-    end = drawn.labels.index("Diagnostics", start)
-    pairs = drawn.labels[start:end]
-    return list(zip(pairs[::2], pairs[1::2]))
+def shown_figures(drawn):
+    """{result name: {label: value}} of the drawn last result."""
+    return {name: dict(figures) for name, figures, _ in drawn.result[1]}
 
 
-def test_the_last_result_shows_its_certified_bound_gap_and_crease(bpy, addon, tmp_path):
+def test_the_last_result_shows_its_tolerance_certified_bound_gap_and_crease(bpy, addon,
+                                                                            tmp_path):
     settings = bpy.context.scene.offset_inspector
     converted(bpy, "surface")
-    assert bpy.ops.offset_inspector.offset(method='ELBER', distance=0.2) == {'FINISHED'}
+    assert bpy.ops.offset_inspector.offset(method='ELBER', distance=0.2,
+                                           tolerance=1e-3) == {'FINISHED'}
+    (offset,) = addon.bridge.nurbs_read.load(bpy.context.object)
     drawn = draw(bpy, addon)
-    [(name, figures)] = addon.ui.panel.result_rows(settings.last_result)
-    assert "Last result" in drawn.labels and figures_drawn(drawn, name) == figures
-    assert float(dict(figures)["Certified bound"]) > 0
+    assert drawn.result == addon.ui.panel.result_rows(settings.last_result)
+    assert drawn.result[0] == "Offset Surfaces"
+    figures = shown_figures(drawn)[offset.name]
+    assert figures["Tolerance"] == f"{offset.meta['tolerance']:.4g}" == "0.001"
+    assert figures["Certified bound"] == f"{offset.meta['certified_bound']:.4g}"
+    assert 0 < offset.meta["certified_bound"] <= 1e-3
 
     for obj in list(bpy.data.objects):
         bpy.data.objects.remove(obj)
-    offset_bottle(bpy, tmp_path / "bottle.json", 'PAIR', 0.05, 1e-3)
+    offsets = offset_bottle(bpy, tmp_path / "bottle.json", 'PAIR', 0.05, 1e-3)[3]
     drawn = draw(bpy, addon)
-    rows = addon.ui.panel.result_rows(settings.last_result)
-    assert sorted(name for name, _ in rows) == ["Body.offset", "Shoulder.offset"]
-    for name, figures in rows:
-        assert figures_drawn(drawn, name)[:len(figures)] == figures
-    shown = {label for _, figures in rows for label, _ in figures}
-    assert {"Gap", "Crease (deg)"} <= shown
+    assert drawn.result == addon.ui.panel.result_rows(settings.last_result)
+    shown = shown_figures(drawn)
+    assert sorted(shown) == ["Body.offset", "Shoulder.offset"]
+    for entity in offsets:
+        assert shown[entity.name]["Gap"] == f"{entity.meta['max_gap']:.4g}"
+        assert shown[entity.name]["Crease (deg)"] == f"{entity.meta['max_crease_deg']:.4g}"
+
+
+def test_every_operator_s_last_result_is_shown_with_its_figures(bpy, addon):
+    """exact_patches, shell_preview and paint keep their figures as offset does, and the panel
+    shows them the same way (the exact patches' result showed no figures when it was text)."""
+    settings = bpy.context.scene.offset_inspector
+    source = converted(bpy, "torus")
+    (surface,) = addon.bridge.nurbs_read.load(source)
+    assert bpy.ops.offset_inspector.exact_patches(grid=(2, 3)) == {'FINISHED'}
+    patches = addon.bridge.nurbs_read.load(bpy.context.object)
+    operator, rows = draw(bpy, addon).result
+    error = max(p.meta["max_error"] for p in patches)
+    percent = 100 * error / addon.core.quadratic_spline.bounding_box_diameter(surface)
+    assert (operator, rows) == ("Exact Offset Patches", [(bpy.context.object.name, [
+        ("Triangles", "24"), ("Grid", "2x3"), ("Error", f"{error:.4g}"),
+        ("Error (% of size)", f"{percent:.4g}")], [])])
+
+    bpy.context.view_layer.objects.active = source
+    source.hide_set(False)
+    for obj in bpy.context.selected_objects:
+        obj.select_set(False)
+    source.select_set(True)
+    settings.shell_follows_distance, settings.shell_thickness = False, 0.75  # beyond r = 0.25
+    assert bpy.ops.offset_inspector.shell_preview() == {'FINISHED'}
+    shell = bpy.context.object
+    operator, rows = draw(bpy, addon).result
+    assert operator == "Shell Preview" and [name for name, _, _ in rows] == [shell.name]
+    figures = dict(rows[0][1])
+    assert figures["Thickness"] == "0.75" and figures["Surfaces"] == "1"
+    assert figures["Vertices"] == str(len(shell.data.vertices))
+    assert figures["Cusp vertices"] == str(shell["oi_cusp_vertices"]) != "0"
+
+    shell.select_set(False)
+    source.hide_set(False)  # the shell hid it
+    source.select_set(True)
+    assert bpy.ops.offset_inspector.paint(diagnostic='CUSP', distance=0.5) == {'FINISHED'}
+    inspection = bpy.context.object
+    operator, rows = draw(bpy, addon).result
+    assert (operator, rows) == ("Paint Diagnostic", [(inspection.name, [
+        ("Attribute", "oi_cusp"), ("Min", f"{inspection.data['oi_range_min']:.4g}"),
+        ("Max", f"{inspection.data['oi_range_max']:.4g}")], [])])
 
 
 def test_a_painted_surface_shows_its_legend_with_min_and_max(bpy, addon):
@@ -221,13 +296,17 @@ def test_panel_passes_to_the_operators_only_what_they_take(bpy, addon):
 
 
 def test_panel_rows_of_the_last_result(addon):
-    rows = addon.ui.panel.result_rows(
-        "Body.offset certified_bound=0.0001 max_gap=0.0; Shoulder.offset max_crease_deg=0.5 "
-        "flags=tolerance not reached")
-    assert rows == [("Body.offset", [("Certified bound", "0.0001"), ("Gap", "0.0")]),
-                    ("Shoulder.offset", [("Crease (deg)", "0.5"),
-                                         ("Flags", "tolerance not reached")])]
-    assert addon.ui.panel.result_rows("") == []
+    kept = {"operator": "Offset Surfaces", "results": [
+        {"name": "Body.offset", "figures": {"certified_bound": 1.234567e-4, "max_gap": 0.0,
+                                            "degree": [3, 3]}},
+        {"name": "Shoulder.offset", "figures": {"max_crease_deg": 0.5, "flags": [
+            "tolerance not reached", "folds"]}}]}
+    assert addon.ui.panel.result_rows(json.dumps(kept)) == ("Offset Surfaces", [
+        ("Body.offset", [("Certified bound", "0.0001235"), ("Gap", "0"), ("Degree", "3, 3")],
+         []),
+        ("Shoulder.offset", [("Crease (deg)", "0.5")], ["tolerance not reached", "folds"])])
+    for unreadable in ("", "Body.offset certified_bound=0.0001", "[1, 2]", '{"operator": 1}'):
+        assert addon.ui.panel.result_rows(unreadable) == ("", [])
 
 
 def test_panel_legend_reads_the_painted_range(bpy, addon):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from ..support import converted
+from ..support import converted, last_result
 
 
 def mesh_arrays(obj):
@@ -189,8 +189,11 @@ def test_teapot_patches_as_32_objects_weld_into_one_watertight_shell(bpy, scene,
     # patches x 8 edges each), the spout's base and tip, the handle's two ends (2 x 8 each)
     walls = attribute(shell, "oi_shell_layer") == 2
     assert np.count_nonzero(walls) == np.count_nonzero(engine.layer == 2) == 2 * 32 + 4 * 16
-    assert "32 surfaces of 32 object(s) welded into one shell" in report
-    assert "128 boundary edges walled" in report
+    assert "Surfaces 32, Objects 32, Vertices 4164, Boundary edges walled 128" in report
+    assert last_result(bpy) == ("Shell Preview", {shell.name: {
+        "thickness": pytest.approx(0.05), "surfaces": 32, "objects": 32,
+        "vertices": len(shell.data.vertices), "boundary_edges_walled": 128,
+        "cusp_vertices": shell["oi_cusp_vertices"]}})
 
     first, _ = mesh_arrays(shell)
     half = len(first) // 2

@@ -1,6 +1,6 @@
 """Undo in the real bpy: every operator that changes the scene is one undo step that puts the
-scene back as it was (objects, their visibility, the source's data), and the live shell
-preview keeps working on what undo brings back."""
+scene back as it was (objects, their visibility, the source's data, the panel's last result),
+and the live shell preview keeps working on what undo brings back."""
 import pytest
 
 from ..support import converted
@@ -9,7 +9,8 @@ from ..support import converted
 def state(bpy):
     return (sorted(bpy.data.objects.keys()),
             sorted((o.name, o.hide_get()) for o in bpy.context.view_layer.objects),
-            {o.name: o.get("offset_inspector_data") for o in bpy.data.objects})
+            {o.name: o.get("offset_inspector_data") for o in bpy.data.objects},
+            bpy.context.scene.offset_inspector.last_result)
 
 
 def undo(bpy):
@@ -21,6 +22,7 @@ def undo(bpy):
     ("paint", dict(diagnostic='CUSP', distance=0.5)),
     ("offset", dict()),
     ("shell_preview", dict()),
+    ("exact_patches", dict(grid=(1, 1))),
 ])
 def test_each_operator_is_one_undo_step(bpy, operator, options):
     converted(bpy, "sphere")
