@@ -16,6 +16,7 @@ from bpy.props import EnumProperty, FloatProperty
 
 from ..bridge import distance_fields, entity_objects, nurbs_read
 from ..core import offset
+from ..core.elber import DEFAULT_RELATIVE_TOLERANCE
 from ..core.errors import InputError
 from .common import ObjectModeOnly, Progress, keep_result
 
@@ -42,6 +43,27 @@ def distance_source_property():
     """The variable-distance choice, shared by the operator and the panel's settings."""
     return EnumProperty(name="Distance Source", items=DISTANCE_SOURCE_ITEMS, default='CONSTANT',
                         description="Constant distance, or one varying over the surface")
+
+
+AUTO_TOLERANCE = 0.0  # the tolerance setting for none given: core.offset's rule (the batch's)
+AUTO_TOLERANCE_NOTE = (f"Tolerance 0 = {DEFAULT_RELATIVE_TOLERANCE:g} of the bounding-box "
+                       f"diagonal")
+
+
+def tolerance_property(name="Tolerance", description="Largest allowed distance from the exact "
+                                                     "offset (world units)", **options):
+    """The tolerance, shared by the operator, the panel's settings and the preferences: a
+    length, or AUTO_TOLERANCE (0) for the rule the batch applies when none is given."""
+    return FloatProperty(name=name, min=0.0, precision=6, **options,
+                         description=f"{description} (0: {DEFAULT_RELATIVE_TOLERANCE:g} of the "
+                                     f"bounding-box diagonal of the surfaces offset, as the "
+                                     f"batch command without --tolerance)")
+
+
+def core_tolerance(tolerance):
+    """The tolerance core.offset.offset takes for a tolerance setting: None for AUTO_TOLERANCE
+    (the method applies its default relative to the model and records it in meta)."""
+    return None if tolerance == AUTO_TOLERANCE else float(tolerance)
 
 
 def distance_end_property():
@@ -79,8 +101,7 @@ class OFFSET_INSPECTOR_OT_offset(ObjectModeOnly, bpy.types.Operator):
     method: EnumProperty(name="Method", items=METHOD_ITEMS, default='ELBER')
     distance: FloatProperty(name="Distance", default=1.0, unit='LENGTH',
                             description="Signed offset distance along S_u x S_v (world units)")
-    tolerance: FloatProperty(name="Tolerance", default=1e-3, min=1e-9, precision=6,
-                             description="Largest allowed distance from the exact offset")
+    tolerance: tolerance_property(default=AUTO_TOLERANCE)
     distance_source: distance_source_property()
     distance_end: distance_end_property()
 
@@ -113,16 +134,16 @@ class OFFSET_INSPECTOR_OT_offset(ObjectModeOnly, bpy.types.Operator):
     def offset_sources(self, sources, progress):
         """core.offset.offset on every entity: all at once with a constant distance, one
         entity at a time with its own distance field otherwise."""
-        method = self.method.lower()
+        method, tolerance = self.method.lower(), core_tolerance(self.tolerance)
         entities = [(obj, entity) for obj, group in sources for entity in group]
         if self.distance_source == 'CONSTANT':
-            return offset.offset([e for _, e in entities], method, self.distance,
-                                 self.tolerance, progress=progress)
+            return offset.offset([e for _, e in entities], method, self.distance, tolerance,
+                                 progress=progress)
         results = []
         for index, (obj, entity) in enumerate(entities):
             def part(fraction, message=None, index=index):
                 progress((index + fraction) / len(entities), message)
-            results += offset.offset([entity], method, self.distance, self.tolerance,
+            results += offset.offset([entity], method, self.distance, tolerance,
                                      distance_field=self.distance_field(obj, entity),
                                      progress=part)
         return results

@@ -12,7 +12,7 @@ import bpy
 import numpy as np
 
 from ..core import color_map
-from ..operators import paint, shell_preview
+from ..operators import offset, paint, shell_preview
 from ..operators.common import result_rows
 
 LEGEND_STOPS = 9          # colour boxes of a legend
@@ -129,6 +129,8 @@ def draw_offset(box, settings):
     col.use_property_split = True
     for name in ("method", "distance", "tolerance", "distance_source"):
         col.prop(settings, name)
+        if name == "tolerance":
+            col.label(text=offset.AUTO_TOLERANCE_NOTE)
     if settings.distance_source.startswith('RAMP'):
         col.prop(settings, "distance_end")
     op = box.operator("offset_inspector.offset", icon='MOD_THICKNESS')

@@ -2,7 +2,7 @@
 import bpy
 from bpy.props import EnumProperty, FloatProperty
 
-from ..operators.offset import METHOD_ITEMS
+from ..operators.offset import AUTO_TOLERANCE, METHOD_ITEMS, tolerance_property
 
 # This module is <root>.ui.preferences; Blender keys the preferences by the extension root
 # (`bl_ext.user_default.offset_inspector` when installed, `offset_inspector` in tests).
@@ -16,8 +16,9 @@ class OFFSET_INSPECTOR_AP_preferences(bpy.types.AddonPreferences):
                                  description="Offset method the panel's settings start from")
     default_distance: FloatProperty(name="Default Distance", default=1.0, unit='LENGTH',
                                     description="Offset distance the panel's settings start from")
-    default_tolerance: FloatProperty(name="Default Tolerance", default=1e-3, min=1e-9, precision=6,
-                                     description="Tolerance the panel's settings start from")
+    default_tolerance: tolerance_property(name="Default Tolerance", default=AUTO_TOLERANCE,
+                                          description="Tolerance the panel's settings start "
+                                                      "from")
     default_shell_thickness: FloatProperty(name="Default Shell Thickness", default=1.0,
                                            unit='LENGTH',
                                            description="Shell preview thickness the panel's "

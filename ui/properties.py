@@ -11,7 +11,8 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
 
 from ..bridge import inspection
 from ..operators import shell_preview
-from ..operators.offset import METHOD_ITEMS, distance_end_property, distance_source_property
+from ..operators.offset import (AUTO_TOLERANCE, METHOD_ITEMS, distance_end_property,
+                                distance_source_property, tolerance_property)
 from ..operators.paint import (DIAGNOSTIC_ITEMS, pull_direction_property,
                                stripe_count_property, stripe_direction_property,
                                stripes_follow_view_property)
@@ -62,9 +63,7 @@ class OFFSET_INSPECTOR_PG_settings(bpy.types.PropertyGroup):
     distance: FloatProperty(name="Distance", unit='LENGTH', **follow_preference("distance", 1.0),
                             update=distance_changed,
                             description="Signed offset distance along S_u x S_v (world units)")
-    tolerance: FloatProperty(name="Tolerance", min=1e-9, precision=6,
-                             **follow_preference("tolerance", 1e-3),
-                             description="Largest allowed distance from the exact offset")
+    tolerance: tolerance_property(**follow_preference("tolerance", AUTO_TOLERANCE))
     distance_source: distance_source_property()
     distance_end: distance_end_property()
     diagnostic: EnumProperty(name="Diagnostic", items=DIAGNOSTIC_ITEMS, default='CURVATURE',

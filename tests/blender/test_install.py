@@ -73,7 +73,7 @@ def test_scene_settings_follow_the_preferences_until_set(addon, scene):
     prefs = bpy.context.preferences.addons[EXTENSION_MODULE].preferences
     assert type(prefs).bl_idname == EXTENSION_MODULE
     settings = scene.offset_inspector
-    assert (settings.method, settings.distance, settings.tolerance) == ("ELBER", 1.0, pytest.approx(1e-3))
+    assert (settings.method, settings.distance, settings.tolerance) == ("ELBER", 1.0, 0.0)  # 0: auto
     try:
         prefs.default_distance, prefs.default_tolerance = 2.5, 1e-4
         assert (settings.distance, settings.tolerance) == (2.5, pytest.approx(1e-4))

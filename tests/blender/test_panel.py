@@ -121,6 +121,10 @@ def test_empty_scene_shows_every_setting_and_a_button_for_every_operator(bpy, ad
         assert drawn.properties[name] == choice
     for header in ("NURBS", "Offset", "Diagnostics", "Shell Preview"):
         assert header in drawn.labels
+    assert settings.tolerance == 0.0 and drawn.properties["tolerance"] == "0.000000"
+    note = drawn.labels[drawn.labels.index("Tolerance") + 1]  # what 0 means, under the value
+    assert note == addon.operators.offset.AUTO_TOLERANCE_NOTE == (
+        "Tolerance 0 = 0.001 of the bounding-box diagonal")
     assert drawn.result is None and not any(t.startswith("Last result") for t in drawn.labels)
     assert "Paint a selected surface to see its legend" in drawn.labels
     assert ["surface", "offset", "cusp"] in drawn.rows  # the shell preview's colour key
