@@ -145,7 +145,7 @@ def cusp_indicator(kmin, kmax, distance):
 
 # ---------------------------------------------------------------- offset error
 
-def footpoints(surface, points, start=None, distance=0.0):
+def footpoints(surface, points, start=None, distance=0.0, settle=1e-14):
     """Parameters (u, v) of the closest points of `surface` to `points` (m, 3); with a
     distance d, of the closest points of its exact offset O = S + d N instead (the base points
     the points of an offset come from: beyond a fold, d kappa >= 1, the closest point of the
@@ -157,7 +157,9 @@ def footpoints(surface, points, start=None, distance=0.0):
     not positive definite); for O Gauss-Newton on |O - P|^2 / 2 with the Jacobian
     (S_u + d N_u, S_v + d N_v) (normal_derivatives). Steps halved while f grows; parameters
     clamped to the domain, wrapped round in a closed direction (a seam). Only the points not
-    yet settled are iterated."""
+    yet settled (a step above `settle` of the parameter box) are iterated: a distance measure
+    may settle at 1e-9 (a parameter that far from the foot changes a distance to second order,
+    ~1e-16 of the model's size)."""
     points = np.asarray(points, float)
     distance = float(distance)
     lo, hi = _parameter_box(surface)
@@ -174,15 +176,24 @@ def footpoints(surface, points, start=None, distance=0.0):
         else:
             diff, step = _offset_step(ders, points[active], distance)
         f_old = _dot(diff, diff)
-        for _halving in range(6):
-            trial = _clamp(surface, uv[active] - step, lo, hi, closed)
-            moved = _offset_points(surface, trial[:, 0], trial[:, 1], distance) - points[active]
-            worse = _dot(moved, moved) > f_old
-            if not np.any(worse):
+        trial = np.empty((len(active), 2))
+        worse = np.ones(len(active), dtype=bool)
+        for _halving in range(6):  # only the points whose trial made f grow are tried again,
+            # unless their step is already below `settle` (rounding: they are settled)
+            again = np.flatnonzero(worse if not _halving else worse & (
+                np.max(np.abs(step) / (hi - lo), axis=1) > settle))
+            if len(again) == 0:
                 break
-            step[worse] *= 0.5
+            if _halving:
+                step[again] *= 0.5
+            trial[again] = _clamp(surface, uv[active[again]] - step[again], lo, hi, closed)
+            moved = _offset_points(surface, trial[again, 0], trial[again, 1],
+                                   distance) - points[active[again]]
+            worse[again] = _dot(moved, moved) > f_old[again]
         better = ~worse
-        settled = np.all(np.abs(trial - uv[active]) <= 1e-14 * (hi - lo), axis=1) | worse
+        moved = np.abs(trial - uv[active])
+        moved = np.where(np.array(closed), np.minimum(moved, (hi - lo) - moved), moved)  # a seam
+        settled = np.all(moved <= settle * (hi - lo), axis=1) | worse
         uv[active[better]] = trial[better]
         active = active[~settled]
     return uv
