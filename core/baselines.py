@@ -14,9 +14,15 @@
   equally spaced samples, knots doubled until within the tolerance: gaps on the common boundary.
 
 Each result is one bicubic BSplineSurface on its source's domain whose meta says method,
-distance, tolerance, max_error (the distance from the exact offset measured on a dense grid by
-Newton nearest points) and, for two surfaces with a common boundary, max_gap and
-max_crease_deg of the two results (boundary.measure_join): what the baselines are there to show.
+distance, tolerance, the error figures of fitting.OffsetDistance.meta (max_error: the sampled
+Hausdorff distance from the exact offset, the larger of max_error_to_offset (result -> offset)
+and max_error_from_offset (offset -> result), measured both ways on a REPORT_GRID^2 grid plus
+every knot with nearest-point refinement; error_measure "sampled"), the same measure as the
+pair method's, and, for two surfaces with a common boundary, max_gap and max_crease_deg of the
+two results (boundary.measure_join): what the baselines are there to show. The refinement
+itself checks one way (cell_errors: exact offset -> result at the cell samples); a result
+within the tolerance there but not in the dense measure is fitted once more with a tighter
+target (RETRY_FACTOR), then flagged if it still misses.
 """
 import time
 
@@ -36,7 +42,7 @@ CHECK_PER_CELL = 6                 # error samples per cell and direction while 
 EDGE_SAMPLES = 8                   # Hoschek: samples inside each patch edge
 INNER_SAMPLES = 6                  # Hoschek: inner samples per patch and direction
 SAMPLES_PER_SPAN = 4               # independent: least-squares samples per knot span
-REPORT_GRID = 81                   # dense grid of the final max_error (plus every knot)
+REPORT_GRID = fitting.MEASURE_GRID  # dense grid of the final max_error (plus every knot)
 RETRY_FACTOR = 0.5                 # tighter target when the dense grid misses the tolerance
 CUSP_GRID = 41                     # curvature samples per direction for the cusp check
 
@@ -65,18 +71,20 @@ def offset_entities(entities, distance, tolerance, baseline, angle_tolerance=Non
             progress(index / len(entities), f"{baseline}: {source.name}")
         start = time.perf_counter()
         result, flags = fit(source, distance, tolerance)
-        error = fitting.offset_error(result, source, distance, REPORT_GRID)
-        if error > tolerance and not flags:
-            # within the tolerance at the refinement samples but not on the dense grid: once
-            # more with a tighter target
+        measured = fitting.offset_distances(result, source, distance, REPORT_GRID, tolerance)
+        if measured.max_error > tolerance and not flags:
+            # within the tolerance at the refinement samples but not in the dense measure
+            # (both ways): once more with a tighter target
             result, flags = fit(source, distance, RETRY_FACTOR * tolerance)
-            error = fitting.offset_error(result, source, distance, REPORT_GRID)
-        if error > tolerance:
-            flags.append(f"tolerance not reached: max_error {error:.3g} > {tolerance:.3g}")
+            measured = fitting.offset_distances(result, source, distance, REPORT_GRID,
+                                                tolerance)
+        if measured.max_error > tolerance:
+            flags.append(f"tolerance not reached on the dense check grid (both ways): "
+                         f"max_error {measured.max_error:.3g} > {tolerance:.3g}")
         flags += cusp_flags(source, distance)
         result.name = f"{source.name}.offset"
         result.meta = {"method": baseline, "distance": distance, "tolerance": tolerance,
-                       "source": [source.name], "degree": [3, 3], "max_error": error,
+                       "source": [source.name], "degree": [3, 3], **measured.meta(),
                        "seconds": time.perf_counter() - start}
         if flags:
             result.meta["flags"] = flags

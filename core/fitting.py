@@ -8,12 +8,27 @@ the pair method of core/pair.py):
   (end points and end tangent directions fixed, least squares on samples), least-squares inner
   control points of a bicubic Bezier patch with fixed boundary rows (NURBS Book Sec. 9.4),
 - patch nets (patch (i, j) = net[3i:3i+4, 3j:3j+4]) as one bicubic B-spline (C0 or C1),
-- the distance from points to a surface by Newton nearest points (the paper's profile error).
+- the distance from points to a surface by Newton nearest points (the paper's profile error),
+- THE error of an offset result (DESIGN.md, "Tolerance, error and bounds"): the Hausdorff
+  distance between the result A and the exact offset O = S + d N, sampled both ways on a dense
+  grid with nearest-point refinement (OffsetDistance; offset_distances for a result on its
+  source's domain). Every method reports it under the same meta keys (OffsetDistance.meta):
+    max_error              the larger of the two directions (the sampled Hausdorff distance),
+    max_error_to_offset    result -> offset: the farthest sampled point of A from O (nearest
+                           points on O by diagnostics.footpoints with the distance),
+    max_error_from_offset  offset -> result: the farthest sampled point of O from A (nearest
+                           points on A by diagnostics.footpoints),
+    error_measure          "sampled" (these are sampled figures, not certified bounds).
+  Each nearest point starts from the same-parameter point and never ends farther than it, so
+  the sampled distances are upper bounds of the distances of their sample points.
 Every function works on whole batches (all patches, all samples) at once.
 """
+from dataclasses import dataclass
+
 import numpy as np
 
 from .bspline import BSplineSurface
+from .diagnostics import footpoints
 from .differential import cross, curvatures, norm, unit_normals
 
 NEWTON_STEPS = 12
@@ -289,14 +304,170 @@ def nearest_distances(surface, points, u, v):
     return best, best_u, best_v
 
 
-def offset_error(result, source, distance, grid=61):
-    """The largest distance from the exact offset of `source` (on a grid x grid parameter grid
-    with every knot of the result) to the `result` surface, by Newton nearest points started
-    at the same parameters (the result lives on the source's domain)."""
-    (u0, u1), (v0, v1) = source.domain
-    u = np.unique(np.r_[np.linspace(u0, u1, grid), np.clip(result.knots[0], u0, u1)])
-    v = np.unique(np.r_[np.linspace(v0, v1, grid), np.clip(result.knots[1], v0, v1)])
+MEASURE_GRID = 101  # per direction: the dense grid of offset_distances (plus every knot)
+MEASURE = "sampled"  # meta["error_measure"] of the figures below
+SETTLE = 1e-9       # nearest points of the measure settle at this fraction of the domain
+
+
+def distance_to_offset(source, distance, points, start):
+    """Distance from each point (m, 3) to the exact offset O = S + d N of `source`: its nearest
+    point on O (diagnostics.footpoints with the distance, from the parameters `start` (m, 2);
+    it never moves farther than the start), and the parameters (m, 2) of that point."""
+    feet = footpoints(source, points, start=start, distance=distance, settle=SETTLE)
+    return norm(offset_points(source, distance, feet[:, 0], feet[:, 1]) - points), feet
+
+
+def distance_to_surface(surface, points, start):
+    """Distance from each point (m, 3) to `surface` (a B-spline or triangular patch, clamped
+    to its domain, trims not looked at): nearest points by diagnostics.footpoints from the
+    parameters `start` (m, 2), and their parameters."""
+    feet = footpoints(surface, points, start=start, settle=SETTLE)
+    return norm(surface.evaluate(feet[:, 0], feet[:, 1]) - points), feet
+
+
+@dataclass
+class OffsetDistance:
+    """The sampled distances between a result A and the exact offset O = S + d N, both ways:
+    to_offset[i] from the result's sample i to O, result_uv[i] the source parameters that
+    sample stands for (its own (u, v) for a result on the source's domain); from_offset[j]
+    from O(offset_uv[j]) to A. The parameters say where a method must refine (missed)."""
+    to_offset: np.ndarray
+    result_uv: np.ndarray
+    from_offset: np.ndarray
+    offset_uv: np.ndarray
+
+    @property
+    def max_to_offset(self):
+        return float(self.to_offset.max(initial=0.0))
+
+    @property
+    def max_from_offset(self):
+        return float(self.from_offset.max(initial=0.0))
+
+    @property
+    def max_error(self):
+        """The sampled Hausdorff distance: the larger direction."""
+        return max(self.max_to_offset, self.max_from_offset)
+
+    def missed(self, tolerance):
+        """(source parameters (k, 2), distances (k,)) of the samples farther than the
+        tolerance, both directions."""
+        uv = np.concatenate([self.result_uv, self.offset_uv])
+        dist = np.concatenate([self.to_offset, self.from_offset])
+        bad = dist > tolerance
+        return uv[bad], dist[bad]
+
+    def meta(self):
+        """The figures every method reports (module docstring)."""
+        return {"max_error": self.max_error, "max_error_to_offset": self.max_to_offset,
+                "max_error_from_offset": self.max_from_offset, "error_measure": MEASURE}
+
+
+def measure_grid(result, source, grid=MEASURE_GRID):
+    """grid x grid parameters over the source's domain with every knot of the result and of
+    the source inside it (the exact offset is least smooth across the knot lines, a fit's
+    error largest along its patch edges): (u, v), each sorted."""
+    axes = []
+    for axis, (lo, hi) in enumerate(source.domain):
+        knots = np.r_[source.knots[axis], getattr(result, "knots", ([], []))[axis]]
+        inside = knots[(knots >= lo) & (knots <= hi)]
+        axes.append(np.unique(np.r_[np.linspace(lo, hi, grid), inside]))
+    return axes
+
+
+def refined_where_it_matters(bound, nearest, tolerance=None, floor=None):
+    """Nearest-point distances of samples whose upper bounds `bound` (m,) are known (the
+    same-parameter distances), refined by nearest(indices) -> distances only where that can
+    matter: first the samples above half the largest bound (above `floor`, a maximum already
+    known, when given) and above the tolerance, then any sample whose bound still exceeds the
+    largest distance found. A sample left unrefined has a bound at most that maximum, so the
+    maximum is the one of refining every sample, and every sample above the tolerance is
+    refined (its figure decides a refinement). Returns the distances (m,): refined or bounds,
+    never above the bounds."""
+    dist = np.array(bound, dtype=float)
+    if dist.size == 0:
+        return dist
+    done = np.zeros(dist.size, dtype=bool)
+    todo = dist >= 0.5 * dist.max() if floor is None else dist > floor
+    if tolerance is not None:
+        todo |= dist > tolerance
+    while np.any(todo):
+        idx = np.flatnonzero(todo)
+        dist[idx] = np.minimum(nearest(idx), dist[idx])
+        done[idx] = True
+        top = dist[done].max() if floor is None else max(dist[done].max(), floor)
+        todo = ~done & (dist > top)
+    return dist
+
+
+ZOOM_PEAKS = 16  # local maxima of the grid measure looked at closer
+ZOOM = 9         # per direction: the finer grid across a peak's neighbouring grid cells
+
+
+def grid_peaks(values, shape, count=ZOOM_PEAKS):
+    """Flat indices of the grid's local maxima (no smaller than any of their 8 neighbours) of
+    at least half the largest value, the largest `count` of them."""
+    grid = values.reshape(shape)
+    padded = np.pad(grid, 1, constant_values=-np.inf)
+    rows, cols = shape
+    neighbours = np.max([padded[1 + a:1 + a + rows, 1 + b:1 + b + cols]
+                         for a in (-1, 0, 1) for b in (-1, 0, 1) if a or b], axis=0)
+    peaks = np.flatnonzero((grid >= neighbours).ravel() & (values >= 0.5 * values.max()))
+    return peaks[np.argsort(values[peaks])[::-1][:count]]
+
+
+def zoom_parameters(u, v, peaks):
+    """(k ZOOM^2, 2) parameters: a ZOOM x ZOOM grid across the grid cells around each peak
+    (flat index into the grid u x v)."""
+    i, j = np.unravel_index(peaks, (len(u), len(v)))
+    local = np.linspace(0.0, 1.0, ZOOM)
+
+    def across(axis, k):
+        lo, hi = axis[np.maximum(k - 1, 0)], axis[np.minimum(k + 1, len(axis) - 1)]
+        return lo[:, None] + (hi - lo)[:, None] * local        # (k, ZOOM)
+    zu, zv = across(u, i), across(v, j)
+    shape = (len(peaks), ZOOM, ZOOM)
+    return np.column_stack([np.broadcast_to(zu[:, :, None], shape).ravel(),
+                            np.broadcast_to(zv[:, None, :], shape).ravel()])
+
+
+def _both_ways(result, source, distance, uv, approx, exact, tolerance, floors=(None, None)):
+    """(to_offset, from_offset) at the samples A(uv), O(uv) (offset_distances)."""
+    bound = norm(approx - exact)
+    to_offset = refined_where_it_matters(
+        bound, lambda i: distance_to_offset(source, distance, approx[i], uv[i])[0], tolerance,
+        floors[0])
+    from_offset = refined_where_it_matters(
+        bound, lambda i: distance_to_surface(result, exact[i], uv[i])[0], tolerance, floors[1])
+    return to_offset, from_offset
+
+
+def offset_distances(result, source, distance, grid=MEASURE_GRID, tolerance=None):
+    """Both directions of the distance between a result living on its source's parameter
+    domain (pair, the baselines: A(u, v) ~ O(u, v)) and the exact offset O = S + d N, on the
+    dense measure_grid and, around its ZOOM_PEAKS largest local maxima, on ZOOM x ZOOM grids
+    across the neighbouring cells (a peak between grid lines is found, not cut off): A(u, v)
+    to its nearest point on O, and O(u, v) to its nearest point on A, both started at the
+    same (u, v), whose distance |A(u, v) - O(u, v)| bounds both (refined_where_it_matters:
+    the samples that can neither raise the maximum nor pass the tolerance keep that bound)."""
+    u, v = measure_grid(result, source, grid)
     uu, vv = (a.ravel() for a in np.meshgrid(u, v, indexing="ij"))
-    exact = offset_points(source, distance, uu, vv)
-    dist, _, _ = nearest_distances(result, exact, uu, vv)
-    return float(dist.max())
+    uv = np.column_stack([uu, vv])
+    approx = result.derivatives(u, v, 0, grid=True)[0, 0].reshape(-1, 3)
+    exact = offset_points(source, distance, u, v, grid=True).reshape(-1, 3)
+    to_offset, from_offset = _both_ways(result, source, distance, uv, approx, exact, tolerance)
+    peaks = grid_peaks(np.maximum(to_offset, from_offset), (len(u), len(v)))
+    zoom = zoom_parameters(u, v, peaks)
+    more = _both_ways(result, source, distance, zoom,
+                      result.derivatives(zoom[:, 0], zoom[:, 1], 0)[0, 0],
+                      offset_points(source, distance, zoom[:, 0], zoom[:, 1]), tolerance,
+                      (to_offset.max(), from_offset.max()))
+    uv = np.concatenate([uv, zoom])
+    return OffsetDistance(np.concatenate([to_offset, more[0]]), uv,
+                          np.concatenate([from_offset, more[1]]), uv)
+
+
+def offset_error(result, source, distance, grid=MEASURE_GRID):
+    """The sampled Hausdorff distance between a result on its source's domain and the exact
+    offset of the source (offset_distances(...).max_error)."""
+    return offset_distances(result, source, distance, grid).max_error

@@ -19,7 +19,20 @@ Pipeline (one round per refinement, repeated until every patch is within the tol
           (3.12), V_k (3.15), the least-squares moves 3.16-3.30 (Appendix A.1-A.3).
   Step 2  profile error by Newton nearest points at the fitting samples and a check grid;
           bisection of the failing patches (their grid row / column).
+  check   once every sample passes: the error of the two B-splines as DESIGN.md defines it,
+          the distance from the exact offset measured both ways on a dense grid with
+          nearest-point refinement (fitting.offset_distances); where it misses the tolerance,
+          Step 2's bisection of the patches holding the missing samples, and again (at most
+          MAX_DENSE_REFINEMENTS times; still missing: flagged).
 Finally the nets become two bicubic B-splines with interior knots of multiplicity 2.
+
+Each result's meta: method, distance, tolerance, angle_tolerance, source, degree, patches,
+grid, couples, alpha, rounds (refinement rounds, dense ones included), dense_refinements,
+closed_boundary, max_gap and max_crease_deg (boundary.measure_join of the two results), and
+the error figures of fitting.OffsetDistance.meta: max_error (the sampled Hausdorff distance
+from the exact offset, the larger direction), max_error_to_offset (result -> offset),
+max_error_from_offset (offset -> result), error_measure ("sampled"), measured on a
+REPORT_GRID^2 grid of the source's domain plus every knot.
 """
 import functools
 import time
@@ -32,7 +45,8 @@ from .bspline import BSplineSurface
 from .differential import cross, norm
 from .errors import InputError
 from .fitting import (bernstein, bisect, dot, end_tangent_cubics, fold_region, net_surface,
-                      offset_derivatives, offset_points, patch_nets)
+                      MEASURE_GRID, offset_derivatives, offset_distances, offset_points,
+                      patch_nets)
 
 DEFAULT_ANGLE_DEG = 1.0          # the paper's angle tolerance
 DEFAULT_RELATIVE_TOLERANCE = 1e-3  # tolerance when none is given: this fraction of the size
@@ -40,7 +54,8 @@ MIN_COUPLES = 4                  # Step 4: at least four couples of patches on t
 MAX_ROUNDS = 16                  # refinement rounds before giving up (and flagging)
 MAX_EDGE_DEPTH = 7               # adaptive bisections of a patch edge (4 * 2^7 segments)
 CHECK_GRID = 8                   # per patch and direction: extra points the error is measured at
-REPORT_GRID = 101                # per direction: the dense grid of meta["max_error"]
+REPORT_GRID = MEASURE_GRID       # per direction: the dense grid of meta["max_error"]
+MAX_DENSE_REFINEMENTS = 3        # bisections where the dense check misses, before flagging
 JOIN_SAMPLES = 400               # boundary points of meta["max_gap"] / meta["max_crease_deg"]
 CUSP_GRID = 24                   # per direction and knot span group: the cusp scan
 NEWTON_STEPS = 3
@@ -96,11 +111,12 @@ class Frame:
         run_value = t0 + np.asarray(t, dtype=float) * (t1 - t0)
         return (cross_value, run_value) if self.cross_axis == 0 else (run_value, cross_value)
 
-    def points(self, s, t):
-        """Exact offset points at canonical parameters."""
-        u, v = self.native(*np.broadcast_arrays(np.asarray(s, float).ravel(),
-                                                 np.asarray(t, float).ravel()))
-        return offset_points(self.surface, self.distance, u, v)
+    def canonical(self, u, v):
+        """The canonical (s, t) of native parameters (the inverse of `native`)."""
+        (s0, s1), (t0, t1) = self.s_range, self.t_range
+        cross_value, run_value = (u, v) if self.cross_axis == 0 else (v, u)
+        return ((np.asarray(cross_value, dtype=float) - s0) / (s1 - s0),
+                (np.asarray(run_value, dtype=float) - t0) / (t1 - t0))
 
     def points_grid(self, s, t):
         """Exact offset points on the grid s x t (canonical): (len(s), len(t), 3), by the
@@ -644,13 +660,43 @@ def subdivision(fit, net, st, kind, dist, tolerance):
 
 @dataclass
 class PairFit:
+    """The refinement's outcome: per surface its fit, final net and dense measure
+    (fitting.OffsetDistance), and flags per surface."""
     fits: list
     nets: list
     alpha: float
     rounds: int
     max_sample_error: float
     converged: bool
-    flags: list = field(default_factory=list)
+    measured: list
+    dense_refinements: int = 0
+    flags: list = field(default_factory=lambda: [[], []])
+
+
+def dense_check(fit, net, tolerance):
+    """The error of one surface's result as DESIGN.md defines it: fitting.offset_distances of
+    the C1 B-spline (native parameters) from the exact offset, both ways, on a REPORT_GRID^2
+    grid plus every knot (independent of the fitting samples and the check grid)."""
+    frame = fit.frame
+    result = native_surface(frame, net, fit.s_breaks, fit.t_breaks, "check", {})
+    return offset_distances(result, frame.surface, frame.distance, REPORT_GRID, tolerance)
+
+
+def dense_subdivision(fit, net, measured, tolerance):
+    """Step 2's bisection requests (s intervals, t intervals) from the dense samples that miss
+    the tolerance (either direction), by subdivision's rule: a missing sample on a patch edge
+    along t (s) bisects the t (s) interval, one inside the patch the direction whose halves'
+    excess errors differ more."""
+    uv, dist = measured.missed(tolerance)
+    s, t = fit.frame.canonical(uv[:, 0], uv[:, 1])
+    st = np.column_stack([np.clip(s, 0.0, 1.0), np.clip(t, 0.0, 1.0)])
+
+    def on_break(values, breaks):
+        nearest = np.abs(values[:, None] - breaks[None, :]).min(axis=1)
+        return nearest <= 1e-9
+    kind = np.where(on_break(st[:, 0], fit.s_breaks), 0,
+                    np.where(on_break(st[:, 1], fit.t_breaks), 1, 2))
+    return subdivision(fit, net, st, kind, dist, tolerance)
 
 
 def knot_breaks(knots, value_range):
@@ -667,12 +713,16 @@ def fit_pair(frames, tolerance, angle_deg, periodic, progress=None):
     fit (Steps 1, 3), pair constraints (3.3), measure (Step 2), bisect. The first grid is the
     sources' knot lines (one patch per knot span; the paper starts from one patch). A patch that
     passes before the pair constraints but not after them lies in the boundary row: its
-    cross-boundary interval is bisected (the moves of 3.3 shrink with that width)."""
+    cross-boundary interval is bisected (the moves of 3.3 shrink with that width). Once every
+    sample passes, the dense check (dense_check, both ways) decides: where it misses, the
+    patches holding the missing samples are bisected (dense_subdivision) and the rounds go on,
+    at most MAX_DENSE_REFINEMENTS times."""
     s_breaks = [knot_breaks(f.surface.knots[f.cross_axis], f.s_range) for f in frames]
     t_breaks = np.union1d(*[knot_breaks(f.surface.knots[1 - f.cross_axis], f.t_range)
                             for f in frames])
     while len(t_breaks) - 1 < MIN_COUPLES:  # Step 4: four or more couples (bisections)
         t_breaks = bisect(t_breaks, np.ones(len(t_breaks) - 1, bool))
+    dense_rounds = 0
     for rounds in range(1, MAX_ROUNDS + 1):
         fits = [fit_surface(frame, breaks, t_breaks, angle_deg, periodic)
                 for frame, breaks in zip(frames, s_breaks)]
@@ -705,12 +755,29 @@ def fit_pair(frames, tolerance, angle_deg, periodic, progress=None):
                      f"pair offset: round {rounds}, {sum(f.shape[0] * f.shape[1] for f in fits)}"
                      f" patches, max error {worst:.3g}")
         if worst <= tolerance:
-            return PairFit(fits, nets, alpha, rounds, worst, True)
+            measured = [dense_check(fit, net, tolerance) for fit, net in zip(fits, nets)]
+            missed = [m.max_error > tolerance for m in measured]
+            if not any(missed) or dense_rounds == MAX_DENSE_REFINEMENTS or rounds == MAX_ROUNDS:
+                flags = [[f"tolerance not reached on the dense check grid (both ways): "
+                          f"max_error {m.max_error:.3g} > {tolerance:.3g} after {dense_rounds} "
+                          f"dense refinements"] if miss else [] for m, miss in zip(measured, missed)]
+                return PairFit(fits, nets, alpha, rounds, worst, not any(missed), measured,
+                               dense_rounds, flags)
+            dense_rounds += 1
+            split_t = np.zeros(len(t_breaks) - 1, bool)
+            split_s = []
+            for fit, net, m in zip(fits, nets, measured):
+                s_req, t_req = dense_subdivision(fit, net, m, tolerance)
+                split_s.append(s_req)
+                split_t |= t_req
         s_breaks = [bisect(b, s) for b, s in zip(s_breaks, split_s)]
         t_breaks = bisect(t_breaks, split_t)
-    return PairFit(fits, nets, alpha, MAX_ROUNDS, worst, False,
-                   [f"tolerance not reached: max error {worst:.3g} > {tolerance:.3g} after "
-                    f"{MAX_ROUNDS} refinement rounds"])
+    measured = [dense_check(fit, net, tolerance) for fit, net in zip(fits, nets)]
+    flag = (f"tolerance not reached: max error {worst:.3g} > {tolerance:.3g} at the fitting "
+            f"samples after {MAX_ROUNDS} refinement rounds")
+    return PairFit(fits, nets, alpha, MAX_ROUNDS, worst, False, measured, dense_rounds,
+                   [[flag, f"max_error {m.max_error:.3g} on the dense check grid (both ways)"]
+                    for m in measured])
 
 
 # ---------------------------------------------------------------- input checks
@@ -791,18 +858,6 @@ def native_surface(frame, net, s_breaks, t_breaks, name, meta):
     return BSplineSurface((3, 3), knots, np.ascontiguousarray(points), name=name, meta=meta)
 
 
-def dense_error(fit, net):
-    """meta["max_error"]: the largest distance from the exact offset to the result on a dense
-    REPORT_GRID^2 grid over the whole domain (not the fitting samples), by Newton nearest
-    points on the result's patches."""
-    grid = np.linspace(0.0, 1.0, REPORT_GRID)
-    gs, gt = np.meshgrid(grid, grid, indexing="ij")
-    st = np.stack([gs.ravel(), gt.ravel()], axis=1)
-    exact = fit.frame.points(st[:, 0], st[:, 1])
-    patch, sig, tau = local_parameters(fit, st)
-    return float(patch_nearest(patch_nets(net, *fit.shape), patch, sig, tau, exact).max())
-
-
 def offset_entities(entities, distance, tolerance, angle_tolerance=None, progress=None,
                     **options):
     """Satoh et al.'s pair method on exactly two G1-joined B-spline surfaces: two C1 bicubic
@@ -831,19 +886,15 @@ def offset_entities(entities, distance, tolerance, angle_tolerance=None, progres
                 "angle_tolerance": angle, "source": [source.name], "degree": [3, 3],
                 "patches": fit.shape[0] * fit.shape[1], "grid": list(fit.shape),
                 "couples": fit.shape[1], "alpha": result.alpha, "rounds": result.rounds,
-                "closed_boundary": periodic}
+                "dense_refinements": result.dense_refinements, "closed_boundary": periodic}
         outputs.append(native_surface(frame, net, fit.s_breaks, fit.t_breaks,
                                       f"{source.name}.offset", meta))
     join = common.measure_join(outputs[0], outputs[1], found, JOIN_SAMPLES)
-    for fit, net, out in zip(result.fits, result.nets, outputs):
-        out.meta["max_error"] = dense_error(fit, net)
+    for measured, flags, out in zip(result.measured, result.flags, outputs):
+        out.meta.update(measured.meta())
         out.meta["max_gap"] = join.max_gap
         out.meta["max_crease_deg"] = join.max_crease_deg
-        flags = list(result.flags)
-        if out.meta["max_error"] > tolerance:
-            flags.append(f"tolerance not reached on the dense check grid: "
-                         f"{out.meta['max_error']:.3g} > {tolerance:.3g}")
-        out.meta["flags"] = flags
+        out.meta["flags"] = list(flags)
     seconds = time.perf_counter() - started
     for out in outputs:
         out.meta["seconds"] = seconds

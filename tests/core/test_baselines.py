@@ -1,8 +1,10 @@
 """The Sec. 2 baselines (core/baselines.py): each result is a bicubic B-spline within the
-tolerance of the exact offset (measured), and two G1 surfaces offset one by one show a gap or
-a crease along their common boundary, measured like the pair method's (boundary.measure_join)."""
+tolerance of the exact offset (the distance measured both ways, as for the pair method), and
+two G1 surfaces offset one by one show a gap or a crease along their common boundary, measured
+like the pair method's (boundary.measure_join)."""
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from offset_inspector.core import baselines, boundary, bpt, fitting, models, offset, primitives
 from offset_inspector.core.bezier import elevate
@@ -11,6 +13,7 @@ from offset_inspector.core.errors import InputError
 
 from ..conftest import TEAPOT
 from .test_boundary import bicubic, split_at_knot
+from .test_pair import independent_distances
 
 ALPHA, GAMMA = 1.7, 0.6
 
@@ -80,13 +83,33 @@ def test_results_are_bicubic_and_within_the_measured_tolerance(pair, method):
         assert (meta["method"], meta["distance"], meta["tolerance"]) == (method, distance, tolerance)
         assert "flags" not in meta, meta["flags"]
         assert 0 < meta["max_error"] <= tolerance
+        assert meta["max_error"] == max(meta["max_error_to_offset"], meta["max_error_from_offset"])
+        assert meta["error_measure"] == "sampled"
         # measured, not assumed: the exact offset at random parameters is no farther from the
         # result than the reported figure (up to what a grid can miss)
         (u0, u1), (v0, v1) = source.domain
         u, v = rng.uniform(u0, u1, 2000), rng.uniform(v0, v1, 2000)
         exact = fitting.offset_points(source, distance, u, v)
         dist, _, _ = fitting.nearest_distances(result, exact, u, v)
-        assert 0 < dist.max() <= 1.1 * meta["max_error"]
+        assert 0 < dist.max() <= 1.01 * meta["max_error_from_offset"]
+        # and both ways on a grid, independently of the measure
+        to_offset, from_offset = independent_distances(source, result, distance)
+        assert max(to_offset, from_offset) <= tolerance
+        assert to_offset <= 1.01 * meta["max_error_to_offset"]
+        assert from_offset <= 1.01 * meta["max_error_from_offset"]
+
+
+@settings(max_examples=4, deadline=None)
+@given(st.floats(0.002, 0.05), st.sampled_from(baselines.BASELINES))
+def test_the_teapot_pair_meets_any_tolerance_both_ways_or_says_so(tolerance, method):
+    sources = teapot_pair()
+    for source, result in zip(sources, offset.offset(sources, method, 0.3, tolerance)):
+        to_offset, from_offset = independent_distances(source, result, 0.3)
+        if result.meta.get("flags"):
+            assert any("tolerance" in flag for flag in result.meta["flags"])
+        else:
+            assert max(to_offset, from_offset) <= result.meta["max_error"] * 1.01 <= tolerance * 1.01
+            assert result.meta["max_error"] <= tolerance
 
 
 @pytest.mark.parametrize("method", baselines.BASELINES)
@@ -142,12 +165,16 @@ def test_hoschek_on_equal_grids_has_no_gap_but_a_crease():
 def test_farouki_creases_where_the_cross_derivatives_turn_along_the_boundary():
     # equal divisions along the boundary give no gap, but the Hermite cross derivatives of the
     # two offsets are not proportional (gamma != 0 and a curvature jump): a crease
-    gap, crease = figures("skewed", "farouki")
-    assert crease > 0.01
+    gap, crease = figures("skewed", "farouki")  # different divisions: a gap and a crease
+    assert gap > 1e3 * PAIR_GAP and crease > 0.01
     gap, crease = figures("bottle", "farouki")
     assert gap < PAIR_GAP and crease > 1e-5
-    gap, crease = figures("cut", "farouki")  # different divisions: a gap and a crease
-    assert gap > 1e3 * PAIR_GAP and crease > 0.01
+    # the cut bicubic (C2 across the cut): the right part's 4 x 6 cells lie 0.0119 from the
+    # exact offset (result -> offset, at its edge v = 0; 0.0074 the other way), beyond the
+    # tolerance 0.01, so it is fitted again finer, on the left part's divisions along the
+    # boundary: Hermite data of one exact offset at the same nodes, neither gap nor crease
+    gap, crease = figures("cut", "farouki")
+    assert gap < PAIR_GAP and crease < 1e-6
 
 
 def test_a_fold_is_reported_with_its_region():

@@ -1,6 +1,7 @@
 """Fitting tools for offset approximations (core/fitting.py): exact offset data, Hermite and
 least-squares bicubic patches, Newton distances."""
 import numpy as np
+import pytest
 from hypothesis import given, settings, strategies as st
 
 from offset_inspector.core import bezier, fitting, primitives
@@ -138,3 +139,95 @@ def test_offset_error_of_the_exact_sphere_offset_is_zero_and_of_the_sphere_d():
     assert fitting.offset_error(grown, sphere, DISTANCE, grid=31) < 1e-10
     np.testing.assert_allclose(fitting.offset_error(sphere, sphere, DISTANCE, grid=31),
                                DISTANCE, rtol=1e-9)
+
+
+# ---------------------------------------------------------------- the error, both ways
+
+def plane(heights, name="plane", x_scale=1.0):
+    """The bicubic Bezier patch over [0, x_scale] x [0, 1] (x = x_scale u, y = v by linear
+    precision) with the control heights (4, 4)."""
+    grid = np.stack(np.meshgrid(np.linspace(0, x_scale, 4), np.linspace(0, 1, 4),
+                                indexing="ij"), -1)
+    points = np.concatenate([grid, np.asarray(heights, float)[..., None]], -1)
+    return BSplineSurface((3, 3), (bezier_knots(3), bezier_knots(3)), points, name=name)
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.floats(0.5, 5.0), st.floats(-0.4, 2.0), st.floats(-0.2, 0.2).filter(lambda e: abs(e) > 1e-3))
+def test_a_sphere_grown_by_e_beyond_its_offset_reads_e_both_ways(radius, distance, excess):
+    """The offset of a sphere of radius R at d is the sphere of radius R + d; a result of radius
+    R + d + e is |e| from it both ways, everywhere (poles included)."""
+    distance, excess = distance * radius, excess * radius
+    sphere = primitives.sphere(radius)
+    grown = BSplineSurface(sphere.degree, sphere.knots,
+                           sphere.points * (radius + distance + excess) / radius, sphere.weights)
+    measured = fitting.offset_distances(grown, sphere, distance, grid=41)
+    np.testing.assert_allclose(measured.to_offset, abs(excess), rtol=0, atol=1e-9 * radius)
+    np.testing.assert_allclose(measured.from_offset, abs(excess), rtol=0, atol=1e-9 * radius)
+    meta = measured.meta()
+    assert meta["max_error"] == pytest.approx(abs(excess), abs=1e-9 * radius)
+    assert meta["error_measure"] == "sampled"
+
+
+def test_a_result_covering_half_the_offset_reads_the_missing_half_from_the_offset():
+    """The offset of the unit square at d = 0.5 is the square lifted by 0.5; a result covering
+    only its half x <= 1/2 lies on the offset (0 from result to offset), but the offset's far
+    edge x = 1 is 1/2 from it (offset -> result)."""
+    source = plane(np.zeros((4, 4)))
+    half = plane(np.full((4, 4), 0.5), x_scale=0.5)
+    measured = fitting.offset_distances(half, source, 0.5)
+    assert measured.max_to_offset < 1e-12
+    assert measured.max_from_offset == pytest.approx(0.5, abs=1e-12)
+    assert measured.max_error == measured.max_from_offset
+    # every exact offset point beyond x = 1/2 reads its distance to the result's edge (with
+    # a tolerance of 0 every sample is refined, none keeps its same-parameter bound)
+    measured = fitting.offset_distances(half, source, 0.5, tolerance=0.0)
+    x = fitting.offset_points(source, 0.5, measured.offset_uv[:, 0], measured.offset_uv[:, 1])[:, 0]
+    np.testing.assert_allclose(measured.from_offset, np.maximum(x - 0.5, 0.0), rtol=0, atol=1e-12)
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.floats(0.01, 1.0), st.floats(0.05, 2.0))
+def test_a_tilted_plane_reads_its_two_different_directions(slope, distance):
+    """A result z = d + c x over the square, the offset z = d: from the result's corner x = 1 to
+    the offset c (straight down), from the offset's edge x = 1 to the tilted plane c / sqrt(1 +
+    c^2) (along the tilted normal)."""
+    source = plane(np.zeros((4, 4)))
+    tilted = plane(distance + slope * np.linspace(0, 1, 4)[:, None] * np.ones((1, 4)))
+    measured = fitting.offset_distances(tilted, source, distance, grid=21)
+    assert measured.max_to_offset == pytest.approx(slope, abs=1e-10)
+    assert measured.max_from_offset == pytest.approx(slope / np.sqrt(1 + slope ** 2), abs=1e-10)
+    assert measured.max_error == pytest.approx(slope, abs=1e-10)
+
+
+def test_the_measure_finds_a_peak_between_its_grid_lines():
+    """A bump B_1(u) B_2(v) h on the offset peaks at (1/3, 2/3), between the lines of a 5 x 5
+    grid (which alone reads 0.90 of it): the zoom around the grid's peaks finds 99 %."""
+    source = plane(np.zeros((4, 4)))
+    heights = np.full((4, 4), 0.2)
+    heights[1, 2] += 0.1
+    bump = plane(heights)
+    peak = 0.1 * (4 / 9) ** 2
+    measured = fitting.offset_distances(bump, source, 0.2, grid=5)
+    assert 0.99 * peak <= measured.max_to_offset <= peak * (1 + 1e-12)
+    assert measured.max_from_offset <= measured.max_to_offset * (1 + 1e-12)
+    grid_only = measured.to_offset[:25].max()  # the 5 x 5 grid's samples come first
+    assert grid_only < 0.91 * peak
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.0, 1.0))
+def test_refining_where_it_matters_keeps_the_maximum_of_refining_everything(seed, tolerance):
+    rng = np.random.default_rng(seed)
+    bound = rng.uniform(0, 1, 200) ** rng.uniform(0.2, 5)
+    refined = bound * rng.uniform(0, 1, 200) ** rng.uniform(0.1, 3)
+    asked = []
+
+    def nearest(index):
+        asked.append(index)
+        return refined[index]
+    got = fitting.refined_where_it_matters(bound, nearest, tolerance)
+    assert got.max() == refined.max()
+    assert np.all(got <= bound) and np.all(got >= refined)
+    np.testing.assert_array_equal(got[bound > tolerance], refined[bound > tolerance])
+    assert len(np.unique(np.concatenate(asked))) == sum(len(a) for a in asked)  # each once

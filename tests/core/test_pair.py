@@ -1,5 +1,7 @@
 """The pair method (Satoh et al.): two C1 bicubic offsets with no gap and no crease along the
-common boundary, within the tolerance of the exact offset on a dense grid."""
+common boundary, within the tolerance of the exact offset: the distance measured both ways
+(result -> offset and offset -> result) on a dense grid, here independently of core.fitting's
+measure, or flagged."""
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
@@ -59,6 +61,24 @@ def exact_offset(surface, distance, u, v):
     return ders[0, 0] + distance * normals
 
 
+def independent_distances(source, result, distance, n=DENSE):
+    """Both directions on an n x n grid, by other means than the measure under test (which
+    takes diagnostics.footpoints): offset -> result by Newton nearest points on the result
+    (fitting.nearest_distances); result -> offset through the base: the nearest point of the
+    offset O to a point P is S + d N at the nearest point of S to P (O's normal there is S's,
+    P - O along it), so |P - (S + d N)| at P's nearest point of S (Newton on S) bounds P's
+    distance from O, and is it wherever that point is inside the domain."""
+    (u0, u1), (v0, v1) = source.domain
+    gu, gv = (a.ravel() for a in np.meshgrid(np.linspace(u0, u1, n), np.linspace(v0, v1, n),
+                                             indexing="ij"))
+    exact = exact_offset(source, distance, gu, gv)
+    from_offset, _, _ = fitting.nearest_distances(result, exact, gu, gv)
+    points = result.evaluate(gu, gv)
+    _, fu, fv = fitting.nearest_distances(source, points, gu, gv)
+    to_offset = np.linalg.norm(points - exact_offset(source, distance, fu, fv), axis=1)
+    return to_offset.max(), from_offset.max()
+
+
 def check_result(sources, results, distance, tolerance):
     a, b = sources
     size = boundary.model_size(a, b)
@@ -72,15 +92,17 @@ def check_result(sources, results, distance, tolerance):
             values, counts = np.unique(inner, return_counts=True)
             assert np.all(counts <= 2), counts
             assert result.domain[axis] == pytest.approx(source.domain[axis], abs=1e-14)
-        # dense grid, independent of the fitting samples: exact offset -> result
-        (u0, u1), (v0, v1) = source.domain
-        gu, gv = np.meshgrid(np.linspace(u0, u1, DENSE), np.linspace(v0, v1, DENSE),
-                             indexing="ij")
-        exact = exact_offset(source, distance, gu.ravel(), gv.ravel())
-        error, _, _ = fitting.nearest_distances(result, exact, gu.ravel(), gv.ravel())
-        assert error.max() <= tolerance, (source.name, error.max())
-        assert result.meta["max_error"] <= tolerance
-        assert result.meta["flags"] == []
+        # dense grid, independent of the fitting samples and of the measure: both ways
+        to_offset, from_offset = independent_distances(source, result, distance)
+        meta = result.meta
+        assert max(to_offset, from_offset) <= tolerance, (source.name, to_offset, from_offset)
+        assert meta["max_error"] <= tolerance and meta["flags"] == []
+        assert meta["max_error"] == max(meta["max_error_to_offset"], meta["max_error_from_offset"])
+        assert meta["error_measure"] == "sampled"
+        # the measure (101 x 101 + knots, zoomed at its peaks) misses no more than the
+        # independent 61 x 61 grid finds
+        assert to_offset <= 1.01 * meta["max_error_to_offset"] + 1e-12 * size
+        assert from_offset <= 1.01 * meta["max_error_from_offset"] + 1e-12 * size
     join = boundary.measure_join(results[0], results[1], boundary.find_common_boundary(a, b),
                                  samples=500)
     assert join.max_gap <= 1e-9 * size, join.max_gap
@@ -308,3 +330,51 @@ def test_pair_constraints_make_couples_g1():
     angle = np.degrees(np.arctan2(np.linalg.norm(np.cross(-na, nb), axis=1),
                                   np.sum(-na * nb, axis=1)))
     assert angle.max() <= 1e-9
+
+
+# ---------------------------------------------------------------- the dense check, both ways
+
+def drawn_pair(seed):
+    """A random G1 (not C1) pair of Bezier patches and a distance, drawn from the seed."""
+    rng = np.random.default_rng(seed)
+    ratio, distance = rng.uniform(0.5, 3), rng.uniform(2, 8) * rng.choice([-1, 1])
+    a = wavy_net(4, 4, seed=seed)
+    b = np.empty_like(a)
+    b[0], b[1] = a[3], a[3] + ratio * (a[3] - a[2])
+    b[2] = b[1] + np.array([25.0, 0, 0]) + rng.uniform(-2, 2, (4, 3))
+    b[3] = b[2] + np.array([20.0, 0, 0]) + rng.uniform(-2, 2, (4, 3))
+    knots = np.array([0, 0, 0, 0, 1, 1, 1, 1.0])
+    return (BSplineSurface((3, 3), (knots, knots), a, name="A"),
+            BSplineSurface((3, 3), (knots, knots), b, name="B")), float(distance)
+
+
+def test_where_the_dense_check_misses_the_patches_are_bisected(monkeypatch):
+    """Drawn pair 26 at tolerance 0.01 passes every fitting sample and check grid point after
+    2 rounds, but the dense both-ways check misses: one dense refinement (Step 2's bisection
+    of the patches holding the missing samples) brings both results within the tolerance."""
+    sources, distance = drawn_pair(26)
+    results = pair.offset_entities(list(sources), distance, 0.01, 1.0)
+    assert results[0].meta["dense_refinements"] == 1
+    check_result(sources, results, distance, 0.01)
+    # without the dense refinements the miss is flagged, with the measured figure
+    monkeypatch.setattr(pair, "MAX_DENSE_REFINEMENTS", 0)
+    flagged = pair.offset_entities(list(sources), distance, 0.01, 1.0)
+    missed = [r for r in flagged if r.meta["max_error"] > 0.01]
+    assert missed and all(r.meta["flags"] == [
+        f"tolerance not reached on the dense check grid (both ways): max_error "
+        f"{r.meta['max_error']:.3g} > 0.01 after 0 dense refinements"] for r in missed)
+
+
+@settings(max_examples=4, deadline=None)
+@given(st.floats(0.002, 0.05), st.sampled_from([((4, 5), 0.3), ((4, 5), -0.3), ((0, 4), 0.3)]))
+def test_teapot_pairs_meet_any_tolerance_both_ways_or_say_so(tolerance, case):
+    patches, distance = case
+    sources = teapot_pair(*patches)
+    results = pair.offset_entities(list(sources), distance, tolerance, 1.0)
+    for source, result in zip(sources, results):
+        to_offset, from_offset = independent_distances(source, result, distance)
+        if result.meta["flags"]:
+            assert result.meta["max_error"] > tolerance
+        else:
+            assert max(to_offset, from_offset) <= tolerance
+            assert result.meta["max_error"] <= tolerance
