@@ -17,22 +17,25 @@ BSplineSurfaces and planar BSplineCurves. For each entity:
   (positive: products of positive weights) bound w^2 from below. |eps| <= b on a span gives
   the certified radial bound  | ||delta|| - |d| | <= min(b / (|d| + sqrt(max(0, d^2 - b))),
   sqrt(b)), with |d| the smallest |d| there (Sec. 3: the extremes of d).
-- Alg. 2.1 with simultaneous refinement: every span whose bound exceeds the tolerance is cut
-  in 2 or 3 (surfaces: u and v independently), A is made again, until the bound is within
-  the tolerance or MAX_ITERATIONS (then meta["flags"] says so).
+- the distance certificate: tau = |D x m| / (w |m|) is the tangential deviation (the part of
+  delta orthogonal to N), with m = S_u x S_v (B_o x S' for curves) as exact Bernstein pieces,
+  |D x m| from above and w |m| from below by their coefficients (the collapsed edge's factor
+  divided out of m first: without_collapsed_edges), the sign of D . m putting A on the side
+  of d; then ||A - (S + d N)|| <= sqrt((R + tau^2 / (|d| - R))^2 + tau^2) per span (R: the
+  radial bound). The same-parameter distance bounds the Hausdorff distance between A and
+  the exact offset O both ways (every A(u, v) is that close to O(u, v) and back), the measure
+  of the tolerance (DESIGN.md, "Tolerance, error and bounds").
+- Alg. 2.1 with simultaneous refinement on that distance: every span whose error exceeds the
+  tolerance is cut in 2 or 3 (surfaces: u and v independently), A is made again, until every
+  span is within the tolerance or a stop (iteration cap, size cap, no progress: meta["flags"]
+  then says so). A span's error is its distance certificate, or, where none exists (|m| with
+  no positive lower bound, A not yet on the offset's side), the distance sampled densely on
+  that span: such spans are listed in meta["sampled_regions"].
 
-What is certified: certified_bound bounds the radial error | ||A(t) - S(t)|| - |d(t)| | for
-every parameter, the paper's measure, and is what Alg. 2.1 drives below the tolerance. It does
-not see the tangential deviation tau (the part of delta orthogonal to N), so a second
-certificate bounds the distance from the exact offset point: tau = |D x m| / (w |m|) with
-m = S_u x S_v (B_o x S' for curves) as exact Bernstein pieces, |D x m| from above and w |m|
-from below by their coefficients, the sign of D . m putting A on the side of d; then
-||A - (S + d N)|| <= sqrt((R + tau^2 / (|d| - R))^2 + tau^2) per span (R: the radial bound),
-reported as meta["certified_distance"] (it can exceed the tolerance: the refinement only
-targets R; meta["flags"] then says so). Spans where |m| has no positive lower bound (collapsed edges, poles) are left
-out and counted in meta["distance_uncertified_spans"]. The sampled figures
-(meta["max_error"]: the distance from S + d N, meta["tangential_deviation"]) are measured
-on a dense grid, not certified.
+Figures in meta: certified_bound (the distance certificate over the certified spans, <= the
+tolerance unless flagged), sampled_spans / sampled_bound / sampled_regions (where only sampled),
+certified_radial_bound (the paper's radial bound, Eqs. 5-7, everywhere), and the dense-sampled
+max_error (||A - (S + d N)||), tangential_deviation and sampled_radial_error.
 
 Surfaces also get the regions where the offset folds: N . N_A < 0 (the offset normal flips, a
 local loop) or d kappa >= 1 for a principal curvature kappa (signed against the outward
@@ -196,10 +199,12 @@ class Certificate:
     eps_bound (|eps| <= on the piece), bound (the radial distance bound), and eps as Bezier
     pieces (of eps w^2) with w^2's pieces, exact."""
 
-    def __init__(self, breaks, eps_pieces, w2_pieces, radial, eps_bound, d_low, d_sign):
+    def __init__(self, breaks, eps_pieces, w2_pieces, radial, eps_bound, d_low, d_high,
+                 d_sign):
         self.breaks, self.eps_pieces, self.w2_pieces = breaks, eps_pieces, w2_pieces
         self.radial, self.eps_bound = radial, eps_bound
-        self.d_low, self.d_sign = d_low, d_sign  # per piece: min |d|, sign of d (0: mixed)
+        self.d_low, self.d_high = d_low, d_high  # per piece: min |d|, max |d|
+        self.d_sign = d_sign  # per piece: the sign of d (0: mixed)
 
     @property
     def bound(self):
@@ -237,6 +242,7 @@ def certify(problem, approx, refined):
     if problem.field is None:
         dw2 = problem.distance ** 2 * w2
         d_low = np.full(psi.shape[dims:], abs(problem.distance))
+        d_high = d_low
         d_sign = np.full(psi.shape[dims:], np.sign(problem.distance))
     else:
         field_net = knot_ops.as_net(problem.field)
@@ -248,6 +254,7 @@ def certify(problem, approx, refined):
         axes = tuple(range(dims))
         low, high = field_b[..., 0].min(axis=axes), field_b[..., 0].max(axis=axes)
         d_low = np.where(low > 0, low, np.where(high < 0, -high, 0.0))  # min |d| per piece
+        d_high = np.maximum(np.abs(low), np.abs(high))  # convex hull: max |d| per piece
         d_sign = np.where(low > 0, 1.0, np.where(high < 0, -1.0, 0.0))
     degrees = tuple(max(a, b) - 1 for a, b in zip(psi.shape[:dims], dw2.shape[:dims]))
     eps = _elevate_to(psi, degrees, dims) - _elevate_to(dw2, degrees, dims)  # Eq. 6 times w^2
@@ -256,7 +263,7 @@ def certify(problem, approx, refined):
     eps_bound = np.where(w2_low > 0, np.abs(eps).max(axis=axes) / np.where(w2_low > 0, w2_low,
                                                                             1.0), np.inf)
     return Certificate(breaks, eps, w2, radial_bound(eps_bound, d_low), eps_bound, d_low,
-                       d_sign)
+                       d_high, d_sign)
 
 
 def radial_bound(eps_bound, d_low):
@@ -350,15 +357,53 @@ def normal_numerator(problem, base_pieces, breaks):
     return _cross(tangents[0], tangents[1], dims)
 
 
+EDGE_ZERO = 1e-9  # an edge row of m this small against its piece's coefficients is zero
+                  # (a collapsed edge: exact zeros, up to rounding)
+
+
+def without_collapsed_edges(m, dims):
+    """m with the factor t (or 1 - t) of the piece's local parameter divided out along every
+    Bernstein axis where a whole edge row of coefficients vanishes: on a collapsed edge S_v = 0
+    (H_v = w^2 S_v for rational S), so m = S_u x S_v has that factor. The quotient g is a
+    positive multiple of m inside the piece and points along the limit normal on the edge, so
+    it serves tau = |D x g| / (w |g|) and the side test D . g where |m| has no positive lower
+    bound. Bernstein division (t B_{i-1}^{n-1} = (i / n) B_i^n): f = t g with f_0 = 0 gives
+    g_{i-1} = n f_i / i; f = (1 - t) g with f_n = 0 gives g_i = n f_i / (n - i); g is elevated
+    back to degree n (Eq. 5.36) so that every piece keeps its shape."""
+    axes = tuple(range(dims))
+    for axis in range(dims):
+        n = m.shape[axis] - 1
+        if n < 1:
+            continue
+        for end in (0, n):
+            f = np.moveaxis(m, axis, 0)
+            scale = _largest_norm(f, axes)
+            row = np.sqrt(np.sum(f[end] * f[end], axis=-1))
+            row = row.max(axis=tuple(range(dims - 1))) if dims > 1 else row
+            vanishing = row <= EDGE_ZERO * scale
+            if not vanishing.any():
+                continue
+            shape = (n,) + (1,) * (f.ndim - 1)
+            if end == 0:
+                g = n * f[1:] / np.arange(1, n + 1).reshape(shape)
+            else:
+                g = n * f[:-1] / (n - np.arange(n)).reshape(shape)
+            mask = vanishing.reshape((1,) * dims + vanishing.shape + (1,))
+            m = np.moveaxis(np.where(mask, bezier.elevate(g, 1), f), 0, axis)
+    return m
+
+
 def distance_bounds(problem, approx, refined, certificate):
     """Per piece, a certified bound on ||A - (S + d N)||, or inf where it cannot be given.
 
     With D = A_h - S_h (delta = D / w) and m the normal numerator: the tangential deviation is
     tau = |D x m| / (w |m|), bounded by the coefficients of D x m (convex hull) over lower
     bounds of w and |m| from theirs (when positive; not at collapsed edges, where m
-    vanishes); the coefficients of D . m having the sign of d put A on the offset's side. Then
+    vanishes, unless the collapsed edge's factor divides out: without_collapsed_edges); the
+    coefficients of D . m having the sign of d put A on the offset's side. Then
     a = delta . N = sign(d) sqrt(r^2 - tau^2), r = ||delta|| >= |d| - R, so
-    |a - d| <= R + tau^2 / (|d| - R) and ||A - O|| = sqrt((a - d)^2 + tau^2)."""
+    |a - d| <= R + tau^2 / (|d| - R) and ||A - O|| = sqrt((a - d)^2 + tau^2); on either side
+    ||A - O|| <= 2 |d| + R, the smaller of the two is kept."""
     dims = problem.dims
     axes = tuple(range(dims))
     extra = None
@@ -369,7 +414,7 @@ def distance_bounds(problem, approx, refined, certificate):
     base_pieces = _bernstein_first(base_pieces, dims)
     delta = _bernstein_first(approx_pieces, dims)[..., :3] - base_pieces[..., :3]
     weight = base_pieces[..., 3:]
-    m = normal_numerator(problem, base_pieces, breaks)
+    m = without_collapsed_edges(normal_numerator(problem, base_pieces, breaks), dims)
     # |D x m| <= the largest coefficient norm (convex hull); |m| >= |c| - max_k |m_k - c| for
     # the mean coefficient c; w >= its smallest coefficient
     cross_max = _largest_norm(_cross(delta, m, dims), axes)
@@ -383,29 +428,30 @@ def distance_bounds(problem, approx, refined, certificate):
     with np.errstate(divide="ignore", invalid="ignore"):
         along = radial + tau * tau / (d_low - radial)
         bound = np.hypot(along, tau)
-    return np.where(on_side & (d_low > radial) & np.isfinite(bound), bound, np.inf)
+    sided = np.where(on_side & (d_low > radial) & np.isfinite(bound), bound, np.inf)
+    # either side: ||A - O|| <= ||delta|| + |d| <= 2 |d| + R (the triangle inequality), what
+    # certifies a span whose A may cross S (a distance under the tolerance, early iterations)
+    return np.minimum(sided, 2 * certificate.d_high + radial)
 
 
 # ---------------------------------------------------------------- Alg. 2.1
 
-def refined_knots(problem, knots, certificate, tolerance):
-    """Alg. 2.1, simultaneous refinement: every piece whose bound exceeds the tolerance is cut
-    into 2 or 3 (the radial error falls like h^2, so thirds when the bound is over 4 times the
+def refined_knots(problem, approx, knots, breaks, errors, tolerance):
+    """Alg. 2.1, simultaneous refinement: every piece whose error (span_errors) exceeds the
+    tolerance is cut into 2 or 3 (the error falls like h^2, so thirds when it is over 4 times the
     tolerance: about an order of magnitude per iteration, the paper's Fig. 1); a surface piece
-    is cut in u (v) unless its normal turns less than half as much across it in u (v) as in v
-    (u): the offset S + d N is far from polynomial where N turns, so each direction is refined
-    where its error lives (by chord length where the normal does not turn at all)."""
-    over = certificate.radial / tolerance
+    is cut in u (v) unless its error varies less than half as much along u (v) as along v (u)
+    (error_variation): each direction is refined where its error lives."""
+    over = errors / tolerance
     bad = over > 1
     parts = np.where(over > 4, 3, 2)
-    mids = [0.5 * (b[:-1] + b[1:]) for b in certificate.breaks]
     if problem.dims == 1:
-        return (_cut(knots[0], certificate.breaks[0], np.where(bad, parts, 1)),)
-    along = _piece_turning(problem, certificate.breaks, mids)
+        return (_cut(knots[0], breaks[0], np.where(bad, parts, 1)),)
+    along = error_variation(problem, approx, breaks, bad)
     cut_u = bad & (along[0] >= 0.5 * along[1])
     cut_v = bad & (along[1] >= 0.5 * along[0])
-    return (_cut(knots[0], certificate.breaks[0], np.where(cut_u, parts, 1).max(axis=1)),
-            _cut(knots[1], certificate.breaks[1], np.where(cut_v, parts, 1).max(axis=0)))
+    return (_cut(knots[0], breaks[0], np.where(cut_u, parts, 1).max(axis=1)),
+            _cut(knots[1], breaks[1], np.where(cut_v, parts, 1).max(axis=0)))
 
 
 def _cut(knots, breaks, parts):
@@ -418,28 +464,87 @@ def _cut(knots, breaks, parts):
     return np.sort(np.r_[knots, new])
 
 
-def _piece_turning(problem, breaks, mids):
-    """How much every surface piece bends across its middle, in u and in v: the turn of the
-    unit normal, or the chord length where the normal does not turn (a flat piece)."""
-    across_u, _, _ = problem.base.normals(breaks[0], mids[1], grid=True)
-    across_v, _, _ = problem.base.normals(mids[0], breaks[1], grid=True)
-    turn = (np.linalg.norm(np.diff(across_u, axis=0), axis=-1),
-            np.linalg.norm(np.diff(across_v, axis=1), axis=-1))
-    if max(float(turn[0].max(initial=0.0)), float(turn[1].max(initial=0.0))) > 1e-9:
-        return turn
-    chords_u = problem.base.evaluate(breaks[0], mids[1], grid=True)
-    chords_v = problem.base.evaluate(mids[0], breaks[1], grid=True)
-    return (np.linalg.norm(np.diff(chords_u, axis=0), axis=-1),
-            np.linalg.norm(np.diff(chords_v, axis=1), axis=-1))
+DIRECTION_POINTS = 5  # per direction and span, ends included: where the error varies
+
+
+def error_variation(problem, approx, breaks, mask):
+    """How much the error vector E = A - (S + d N) varies along u and along v across every span
+    marked in `mask` (0 elsewhere): the largest change of E between neighbouring samples of a
+    DIRECTION_POINTS^2 grid per span. An interpolation error made along u oscillates along u
+    (E vanishes at the nodes), so each direction is refined where its error lives."""
+    chosen = [np.flatnonzero(mask.any(axis=1 - axis)) for axis in range(2)]
+    local = np.linspace(0.0, 1.0, DIRECTION_POINTS)
+    nodes = [(b[c, None] + local * (b[c + 1] - b[c])[:, None]).ravel()
+             for b, c in zip(breaks, chosen)]
+    points, normals, _, _ = problem.frame(nodes)
+    values = _evaluate_net(approx, nodes)
+    error = values[..., :3] / values[..., 3:] - points - (
+        problem.distance_at(nodes)[..., None] * normals)
+    n = DIRECTION_POINTS
+    grid = error.reshape(len(chosen[0]), n, len(chosen[1]), n, 3)
+    along_u = np.linalg.norm(np.diff(grid, axis=1), axis=-1).max(axis=(1, 3))
+    along_v = np.linalg.norm(np.diff(grid, axis=3), axis=-1).max(axis=(1, 3))
+    out = np.zeros((2,) + mask.shape)
+    out[(slice(None),) + np.ix_(*chosen)] = np.stack([along_u, along_v])
+    return out[0], out[1]
+
+
+MEASURES = ("distance", "radial")  # what Alg. 2.1 drives below the tolerance (radial: the
+                                   # paper's measure alone, kept for make bench's comparison)
+SAMPLED_SPAN_POINTS = 9  # per direction and span, ends included, where no certificate exists
+SAMPLED_SPAN_BUDGET = 2000  # ... fewer per span (at least 3) when many spans are sampled
+
+
+def sampled_span_distances(problem, approx, breaks, mask):
+    """max ||A - (S + d N)|| over a dense grid of every span marked in `mask` (others 0): the
+    rows and columns of spans holding a marked span are sampled together, whole-array."""
+    chosen = [np.flatnonzero(mask.any(axis=tuple(a for a in range(mask.ndim) if a != axis)))
+              for axis in range(mask.ndim)]
+    count = int(np.clip(SAMPLED_SPAN_BUDGET // max(len(c) for c in chosen), 3,
+                        SAMPLED_SPAN_POINTS))
+    local = np.linspace(0.0, 1.0, count)
+    nodes = [(b[c, None] + local * (b[c + 1] - b[c])[:, None]).ravel()
+             for b, c in zip(breaks, chosen)]
+    points, normals, _, _ = problem.frame(nodes)
+    values = _evaluate_net(approx, nodes)
+    offset = points + problem.distance_at(nodes)[..., None] * normals
+    distance = np.linalg.norm(values[..., :3] / values[..., 3:] - offset, axis=-1)
+    shape = [n for c in chosen for n in (len(c), count)]
+    per_span = distance.reshape(shape).max(axis=tuple(range(1, 2 * mask.ndim, 2)))
+    out = np.zeros(mask.shape)
+    out[np.ix_(*chosen)] = per_span
+    return np.where(mask, out, 0.0)
+
+
+def span_errors(problem, approx, refined, certificate, measure="distance"):
+    """The error of every span that Alg. 2.1 refines on, and where it is certified: the
+    distance bound of ||A - (S + d N)|| (distance_bounds) where it exists, else the distance
+    sampled densely on the span (sampled_span_distances); measure='radial': the paper's radial
+    bound alone (certificate.radial)."""
+    if measure == "radial":
+        return certificate.radial, np.isfinite(certificate.radial)
+    bounds = distance_bounds(problem, approx, refined, certificate)
+    certified = np.isfinite(bounds)
+    if certified.all():
+        return bounds, certified
+    sampled = sampled_span_distances(problem, approx, certificate.breaks, ~certified)
+    return np.where(certified, bounds, sampled), certified
 
 
 class Step:
-    """One iteration of Alg. 2.1: knots, A's net, its certificate."""
+    """One iteration of Alg. 2.1: knots, A's net, its certificate and the error of every span
+    (span_errors: certified where `certified`, sampled elsewhere)."""
 
-    def __init__(self, iteration, knots, approx, certificate):
+    def __init__(self, iteration, knots, approx, certificate, errors, certified):
         self.iteration, self.knots, self.approx, self.certificate = (iteration, knots, approx,
                                                                      certificate)
+        self.errors, self.certified = errors, certified
         self.stop = None  # why Alg. 2.1 stopped short of the tolerance
+
+    @property
+    def bound(self):
+        """The largest span error: what Alg. 2.1 drives below the tolerance."""
+        return float(self.errors.max())
 
     @property
     def control_points(self):
@@ -450,20 +555,24 @@ def _stalled(steps):
     """Refinement that no longer pays: the last STALL_REFINEMENTS iterations each kept more
     than STALL_RATIO of the bound (a fold or a kink in the exact offset, which no refinement
     smooths)."""
-    bounds = [step.certificate.bound for step in steps[-STALL_REFINEMENTS - 1:]]
+    bounds = [step.bound for step in steps[-STALL_REFINEMENTS - 1:]]
     return (len(bounds) == STALL_REFINEMENTS + 1
             and all(b > STALL_RATIO * a for a, b in zip(bounds, bounds[1:])))
 
 
-def refine(problem, tolerance, fit, max_iterations=MAX_ITERATIONS):
-    """Alg. 2.1: offset, certify, refine the spans over the tolerance, repeat. Returns the list
-    of Steps (the last one is the result)."""
+def refine(problem, tolerance, fit, max_iterations=MAX_ITERATIONS, measure="distance",
+           max_points=None):
+    """Alg. 2.1: offset, certify, refine the spans whose error (span_errors, `measure`) is over
+    the tolerance, repeat; never past max_points control points (another fit already met the
+    tolerance with that many). Returns the list of Steps (the last one is the result)."""
     knots = tuple(problem.net.knots)
     steps = []
     for iteration in range(max_iterations + 1):
         approx, refined = approximate(problem, knots, fit)
-        steps.append(Step(iteration, knots, approx, certify(problem, approx, refined)))
-        if steps[-1].certificate.bound <= tolerance:
+        certificate = certify(problem, approx, refined)
+        steps.append(Step(iteration, knots, approx, certificate,
+                          *span_errors(problem, approx, refined, certificate, measure)))
+        if steps[-1].bound <= tolerance:
             break
         if iteration == max_iterations:
             steps[-1].stop = f"the iteration cap ({max_iterations})"
@@ -473,9 +582,14 @@ def refine(problem, tolerance, fit, max_iterations=MAX_ITERATIONS):
                               f"less than {1 - STALL_RATIO:.0%} each (the offset folds or is "
                               "not smooth there)")
             break
-        new = refined_knots(problem, knots, steps[-1].certificate, tolerance)
+        new = refined_knots(problem, approx, knots, certificate.breaks, steps[-1].errors,
+                            tolerance)
         if np.prod([len(np.unique(k)) - 1 for k in new]) > MAX_PIECES:
             steps[-1].stop = f"the size cap ({MAX_PIECES} spans)"
+            break
+        if max_points is not None and np.prod(
+                [len(k) - p - 1 for k, p in zip(new, problem.net.degrees)]) > max_points:
+            steps[-1].stop = f"more control points than another fit needs ({max_points})"
             break
         knots = new
     return steps
@@ -591,8 +705,8 @@ def _best_run(runs, tolerance):
     with the smaller bound)."""
     def rank(fit):
         last = runs[fit][-1]
-        missed = last.certificate.bound > tolerance
-        return (missed, last.certificate.bound if missed else last.control_points)
+        missed = last.bound > tolerance
+        return (missed, last.bound if missed else last.control_points)
     return min(runs, key=rank)
 
 
@@ -602,16 +716,29 @@ def _sampled_figures(meta, samples):
     meta["sampled_radial_error"] = float(samples["radial"].max())
 
 
-def _distance_figures(meta, problem, last):
-    distances = distance_bounds(problem, last.approx, problem.refined(last.knots),
-                                last.certificate)
-    finite = np.isfinite(distances)
-    if finite.all():
-        meta["certified_distance"] = float(distances.max())
-        return
-    meta["distance_uncertified_spans"] = int((~finite).sum())
-    if finite.any():
-        meta["certified_distance_elsewhere"] = float(distances[finite].max())
+def _error_figures(meta, last, tolerance):
+    """certified_bound (over the certified spans), the sampled spans and their figure, and the
+    flag when the tolerance is missed (never silently)."""
+    certified, errors = last.certified, last.errors
+    if certified.any():
+        meta["certified_bound"] = float(errors[certified].max())
+    if not certified.all():
+        meta["sampled_spans"] = int((~certified).sum())
+        meta["sampled_bound"] = float(errors[~certified].max())
+        meta["sampled_regions"] = _sampled_regions(~certified, last.certificate.breaks)
+    if last.bound > tolerance:
+        what = "certified bound" if certified[errors > tolerance].all() else "error"
+        meta["flags"].append(f"tolerance not reached: {what} {last.bound:.3g} > "
+                             f"{tolerance:.3g} after {last.iteration} iterations, stopped by "
+                             f"{last.stop}")
+
+
+def _sampled_regions(mask, breaks):
+    """Parameter boxes (surfaces) or intervals (curves) of the spans that are only sampled."""
+    if mask.ndim == 2:
+        return _boxes(mask, breaks, "no certificate (|S_u x S_v| has no lower bound): sampled")
+    index = np.flatnonzero(mask)
+    return [[float(breaks[0][i]), float(breaks[0][i + 1])] for i in index]
 
 
 def _surface_figures(meta, problem, result, last, nodes, counts, samples):
@@ -630,49 +757,33 @@ def _surface_figures(meta, problem, result, last, nodes, counts, samples):
         meta["flags"].append(f"d * kappa >= 1 (the offset folds) in {len(folds)} region(s)")
 
 
-def _flag_distance(meta, tolerance):
-    """The tolerance is on the radial error (the paper's); say so where the same-parameter
-    distance from S + d N exceeds it (tangential drift along the offset): the sampled figure,
-    and the certified one only when it is what exceeds."""
-    sampled, certified = meta.get("max_error", 0.0), meta.get("certified_distance", 0.0)
-    if sampled > tolerance:
-        meta["flags"].append(
-            f"distance from the exact offset point S + d N up to {sampled:.3g} (sampled) > "
-            f"tolerance {tolerance:.3g}: the tolerance bounds the radial error only (A may "
-            "slide along the offset)")
-    elif certified > tolerance:
-        meta["flags"].append(
-            f"distance from the exact offset point: sampled {sampled:.3g} within the tolerance, "
-            f"certified only to {certified:.3g} (the tolerance bounds the radial error)")
-
-
 def _offset_one(problem, tolerance, fits, distance_meta):
     """Alg. 2.1 with each fit, the best kept; its spline with the figures in meta."""
     start = time.perf_counter()
-    runs = {fit: refine(problem, tolerance, fit) for fit in fits}
+    runs = {}
+    for fit in sorted(fits, key=lambda f: f != "interpolate"):  # the one that needs fewer first
+        met = [r[-1].control_points for r in runs.values() if r[-1].bound <= tolerance]
+        runs[fit] = refine(problem, tolerance, fit, max_points=min(met, default=None))
     fit = _best_run(runs, tolerance)
     steps = runs[fit]
     last = steps[-1]
     meta = {"method": "elber", **distance_meta, "tolerance": float(tolerance),
-            "certified_bound": last.certificate.bound, "iterations": last.iteration,
+            "certified_radial_bound": last.certificate.bound, "iterations": last.iteration,
             "control_points": last.control_points, "fit": fit,
             "source": [problem.entity.name], "flags": [],
-            "history": [[s.iteration, s.control_points, s.certificate.bound] for s in steps],
-            "certifies": "| ||A - S|| - |d| | <= certified_bound everywhere (Eqs. 5-7); "
-                         "||A - (S + d N)|| <= certified_distance (where given); "
-                         "tangential_deviation and max_error are sampled"}
+            "history": [[s.iteration, s.control_points, s.bound] for s in steps],
+            "certifies": "||A(u, v) - (S + d N)(u, v)|| <= certified_bound on every span but "
+                         "the sampled_regions (an upper bound of the distance from the exact "
+                         "offset both ways); | ||A - S|| - |d| | <= certified_radial_bound "
+                         "everywhere (Eqs. 5-7); max_error, tangential_deviation and "
+                         "sampled_bound are sampled"}
     result = _spline(problem, last.approx, f"{problem.entity.name}.offset", meta)
     meta = result.meta  # the constructor keeps a copy
-    if last.certificate.bound > tolerance:
-        meta["flags"].append(f"tolerance not reached: certified bound "
-                             f"{last.certificate.bound:.3g} > {tolerance:.3g} after "
-                             f"{last.iteration} iterations, stopped by {last.stop}")
+    _error_figures(meta, last, tolerance)
     counts = samples_per_span(last.knots, problem.surface)
     nodes = sample_parameters(last.knots, counts)
     samples = sampled_errors(problem, result, nodes)
     _sampled_figures(meta, samples)
-    _distance_figures(meta, problem, last)
-    _flag_distance(meta, tolerance)
     if problem.surface:
         _surface_figures(meta, problem, result, last, nodes, counts, samples)
     meta["seconds"] = time.perf_counter() - start

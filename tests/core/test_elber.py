@@ -31,7 +31,8 @@ def exact_offset(base, params, distance):
         return ders[0, 0], ders[0, 0] + distance[..., None] * normals, normals
     ders = base.derivatives(params[0], 1)
     tangent = ders[1] / np.linalg.norm(ders[1], axis=1, keepdims=True)
-    normal = np.stack([-tangent[:, 1], tangent[:, 0]], axis=1)
+    normal = np.stack([-tangent[:, 1], tangent[:, 0]] + (
+        [0 * tangent[:, 2]] if tangent.shape[1] == 3 else []), axis=1)  # +z x T, xy plane
     return ders[0], ders[0] + distance[..., None] * normal, normal
 
 
@@ -57,23 +58,21 @@ def constant(d):
 
 
 def check_certificate(base, result, distance_of, tolerance):
-    """The bound is >= the sampled radial error, <= the tolerance, and the distance from the
-    exact offset point obeys the documented inequality with the sampled tangential part."""
-    bound = result.meta["certified_bound"]
-    radial, distance, tau = sampled(base, result, distance_of)
-    assert radial <= bound * (1 + 1e-9) + 1e-13
+    """certified_bound bounds the distance from the exact offset point S + d N (sampled densely
+    here, independently of the certificate code) and is within the tolerance, certified
+    everywhere (no sampled spans); certified_radial_bound bounds the radial error (Eqs. 5-7)."""
+    meta = result.meta
+    radial, distance, _ = sampled(base, result, distance_of)
+    assert radial <= meta["certified_radial_bound"] * (1 + 1e-9) + 1e-13
+    assert "sampled_spans" not in meta, meta.get("sampled_regions")
+    bound = meta["certified_bound"]
+    assert distance <= bound * (1 + 1e-9) + 1e-13
+    assert meta["certified_radial_bound"] <= bound * (1 + 1e-12) + 1e-15
     assert bound <= tolerance
-    d_min = np.abs(distance_of(tuple(np.linspace(*dom, 50) for dom in (
-        base.domain if isinstance(base, BSplineSurface) else (base.domain,))))).min()
-    assert distance <= np.hypot(bound + tau * tau / (d_min - bound), tau) * (1 + 1e-6) + 1e-13
-    certified = result.meta.get("certified_distance", result.meta.get(
-        "certified_distance_elsewhere"))
-    if "certified_distance" in result.meta:
-        assert distance <= certified * (1 + 1e-9) + 1e-13
-    # within the tolerance: the only flags allowed are folds and the documented distance note
-    assert all("fold" in f or "flips" in f or f.startswith("distance from the exact offset")
-               for f in result.meta["flags"]), result.meta["flags"]
-    return certified
+    assert meta["max_error"] <= bound * (1 + 1e-9) + 1e-13
+    # within the tolerance: the only flags allowed are folds
+    assert all("fold" in f or "flips" in f for f in meta["flags"]), meta["flags"]
+    return bound
 
 
 # ---------------------------------------------------------------- random curves and surfaces
@@ -111,8 +110,7 @@ def test_curve_bound_is_never_below_the_sampled_error(seed, degree, rational, fr
     d, tolerance = sign * fraction * diagonal(curve), 1e-3 * diagonal(curve)
     (result,) = elber.offset_entities([curve], d, tolerance, fit=fit, trim=False)
     assert result.domain == curve.domain and result.degree == degree
-    assert "certified_distance" in result.meta  # a regular curve: certified everywhere
-    check_certificate(curve, result, constant(d), tolerance)
+    check_certificate(curve, result, constant(d), tolerance)  # regular: certified everywhere
 
 
 @settings(max_examples=8)
@@ -126,8 +124,7 @@ def test_surface_bound_is_never_below_the_sampled_error(seed, degrees, rational,
     d, tolerance = sign * fraction * diagonal(surface), 1e-3 * diagonal(surface)
     (result,) = elber.offset_entities([surface], d, tolerance, fit=fit)
     assert result.domain == surface.domain and result.degree == degrees
-    assert "certified_distance" in result.meta  # no collapsed edge: certified everywhere
-    check_certificate(surface, result, constant(d), tolerance)
+    check_certificate(surface, result, constant(d), tolerance)  # certified everywhere
 
 
 def _pieces_as_spline(pieces, breaks, dims):
@@ -181,22 +178,34 @@ def test_radial_bound_solves_eq_7():
 # ---------------------------------------------------------------- the circle (Fig. 1)
 
 @pytest.mark.parametrize("d", [0.5, -0.6])
-def test_circle_offset_within_the_bound_and_fig1_decrease(d):
+def test_circle_fig1_decrease_of_the_radial_bound(d):
+    """The paper's setting: the polygon fit refined on the radial bound alone (Fig. 1)."""
     circle = primitives.circle(1.0)
-    (result,) = elber.offset_entities([circle], d, 1e-4, fit="polygon", trim=False)
+    problem = elber.Problem(circle, d, None, elber.curve_binormal(circle))
+    steps = elber.refine(problem, 1e-4, "polygon", measure="radial")
+    last = elber._spline(problem, steps[-1].approx, "a", {})
     t = dense(circle.domain, 40001)
-    radius_error = np.abs(np.linalg.norm(result.evaluate(t)[:, :2], axis=1) - (1 - d)).max()
-    bound = result.meta["certified_bound"]
-    assert radius_error <= bound <= 1e-4
-    assert radius_error > 0.5 * bound  # the bound is tight, not merely safe
-    history = np.array(result.meta["history"])
-    bounds = history[:, 2]
+    radius_error = np.abs(np.linalg.norm(last.evaluate(t)[:, :2], axis=1) - (1 - d)).max()
+    bounds = np.array([step.certificate.bound for step in steps])
+    assert radius_error <= bounds[-1] <= 1e-4
+    assert radius_error > 0.5 * bounds[-1]  # the bound is tight, not merely safe
     # Alg. 2.1 cutting the bad spans in thirds: about an order of magnitude per iteration
     # (Fig. 1), the last step (bound within 4x of the tolerance) halves: about 4-fold
     ratios = bounds[1:] / bounds[:-1]
     assert len(bounds) >= 4 and np.all(ratios[:-1] < 0.15) and ratios[-1] < 0.3
     assert bounds[0] / bounds[-1] > 1e3
+
+
+@pytest.mark.parametrize("d", [0.5, -0.6])
+def test_circle_polygon_fit_within_the_tolerance_as_a_distance(d):
+    """Refined on the distance from S + d N (the default measure), the paper's polygon fit
+    lies within the tolerance of the offset circle at the same parameter, not only radially."""
+    circle = primitives.circle(1.0)
+    (result,) = elber.offset_entities([circle], d, 1e-4, fit="polygon", trim=False)
+    check_certificate(circle, result, constant(d), 1e-4)
+    history = np.array(result.meta["history"])
     assert result.meta["control_points"] == history[-1, 1] == result.count
+    assert history[-1, 2] == result.meta["certified_bound"]
 
 
 def test_circle_default_fit_interpolates_the_exact_offset_circle():
@@ -246,8 +255,7 @@ def test_rational_torus_patch(relative, fit, d):
     tolerance = relative * diagonal(patch)
     (result,) = elber.offset_entities([patch], d, tolerance, fit=fit)
     assert result.rational and result.meta["fit"] == (fit or "interpolate")
-    certified = check_certificate(patch, result, constant(d), tolerance)
-    assert certified is not None and certified < 2 * tolerance  # the full distance, too
+    check_certificate(patch, result, constant(d), tolerance)
     u, v = (dense(dom, 101) for dom in patch.domain)
     p = result.evaluate(u, v, grid=True)
     tube = np.hypot(np.hypot(p[..., 0], p[..., 1]) - 2.0, p[..., 2])
@@ -502,13 +510,113 @@ def test_a_nearly_folding_curve_is_refined_to_its_tolerance():
 
 
 def test_refinement_that_makes_no_progress_stops_and_says_so():
-    """Teapot body patch 8 offset by 0.1 folds near its bottom rim (d kappa >= 1): no knot
-    insertion smooths a fold, so Alg. 2.1 stops after STALL_REFINEMENTS refinements that
-    barely help."""
-    patch = bpt.read(TEAPOT)[8]
-    (result,) = elber.offset_entities([patch], 0.1, None)
+    """A distance field that jumps (degree 1, a double knot at t = 0.37): the exact offset
+    jumps by 0.05 there, so no refinement of a continuous A gets within 1e-3 of it (half the
+    jump at best); Alg. 2.1 stops after STALL_REFINEMENTS refinements that barely help and
+    says why, instead of refining to the size cap."""
+    curve = graph_curve(np.random.default_rng(0), 3, False)
+    step = ScalarSpline(1, [0, 0, 0.37, 0.37, 1, 1], [0.05, 0.05, 0.1, 0.1], name="step")
+    (result,) = elber.offset_entities([curve], 0.0, 1e-3, distance_field=step, trim=False)
     bounds = np.array(result.meta["history"])[:, 2]
     last = bounds[-elber.STALL_REFINEMENTS - 1:]
     assert len(bounds) <= 7 and np.all(last[1:] > elber.STALL_RATIO * last[:-1])
-    assert any("no progress" in flag for flag in result.meta["flags"])
+    assert bounds[-1] >= 0.025 - 1e-9  # half the jump: no continuous curve does better
+    assert any(flag.startswith("tolerance not reached") and "no progress" in flag
+               for flag in result.meta["flags"]), result.meta["flags"]
+
+
+def test_a_folding_offset_is_within_the_tolerance_at_the_same_parameter_and_flagged():
+    """The same fold: S + d N is a smooth map even where it folds, so refined on the distance
+    from it (the default) the spline follows it within the tolerance; the fold is flagged."""
+    patch = bpt.read(TEAPOT)[8]
+    (result,) = elber.offset_entities([patch], 0.1, None)
+    assert result.meta["certified_bound"] <= result.meta["tolerance"]
+    assert not any("tolerance not reached" in flag for flag in result.meta["flags"])
     assert any("folds" in flag for flag in result.meta["flags"])
+    check_certificate(patch, result, constant(0.1), result.meta["tolerance"])
+
+
+# ---------------------------------------------------------------- the tolerance, measured both ways
+
+def random_surface(rng, degrees, rational):
+    """A height field of the given degrees: one span when linear (a bilinear patch; more spans
+    would crease it), else random non-uniform inner knots."""
+    shape = [p + 1 + (0 if p == 1 else int(rng.integers(0, 3))) for p in degrees]
+    x, y = np.meshgrid(np.linspace(0, 1, shape[0]), np.linspace(0, 1, shape[1]), indexing="ij")
+    z = rng.normal(scale=0.08, size=shape)
+    knots = [np.r_[np.zeros(p + 1), np.sort(rng.uniform(0.1, 0.9, n - p - 1)), np.ones(p + 1)]
+             for p, n in zip(degrees, shape)]
+    weights = rng.uniform(0.6, 1.6, shape) if rational else None
+    return BSplineSurface(degrees, knots, np.stack([x, y, z], axis=-1), weights)
+
+
+def largest_curvature(surface, count=60):
+    from offset_inspector.core.differential import curvatures
+    u, v = (dense(dom, count) for dom in surface.domain)
+    normals, _, ders = surface.normals(u, v, grid=True)
+    _, _, kmin, kmax = curvatures(ders, normals)
+    return float(np.max(np.abs([kmin, kmax])))
+
+
+def distances_both_ways(base, result, d, count=61):
+    """Independently of the certificate: result -> exact offset by the foot points on S + d N
+    (core.diagnostics.footpoints with the distance), exact offset -> result by Newton nearest
+    points on the result (core.fitting.nearest_distances), on a dense grid each."""
+    from offset_inspector.core import diagnostics, fitting
+    u, v = (a.ravel() for a in np.meshgrid(*(dense(dom, count) for dom in base.domain),
+                                           indexing="ij"))
+    approx = result.evaluate(u, v)
+    st = diagnostics.footpoints(base, approx, distance=d)
+    normals, _, ders = base.normals(st[:, 0], st[:, 1])
+    to_offset = np.linalg.norm(approx - ders[0, 0] - d * normals, axis=-1).max()
+    normals, _, ders = base.normals(u, v)
+    from_offset, _, _ = fitting.nearest_distances(result, ders[0, 0] + d * normals, u, v)
+    return float(to_offset), float(from_offset.max())
+
+
+@settings(max_examples=12)
+@given(seed=st.integers(0, 2 ** 32 - 1), degrees=st.tuples(st.integers(1, 5), st.integers(1, 5)),
+       rational=st.booleans(), fraction=st.floats(0.001, 0.2), sign=st.sampled_from([-1.0, 1.0]),
+       exponent=st.floats(2, 5))
+def test_the_distance_from_the_exact_offset_both_ways_is_within_the_certified_bound(
+        seed, degrees, rational, fraction, sign, exponent):
+    """Issue 10: over random surfaces (degrees 1-5, rational or not, non-uniform knots),
+    distances away from folds and tolerances from 1e-2 to 1e-5 of the diagonal, the distance
+    between the result and the exact offset S + d N, measured both ways by nearest points,
+    is never above certified_bound, and certified_bound <= tolerance."""
+    rng = np.random.default_rng(seed)
+    surface = random_surface(rng, degrees, rational)
+    size = diagonal(surface)
+    d, tolerance = sign * fraction * size, 10 ** -exponent * size
+    from hypothesis import assume
+    assume(abs(d) * largest_curvature(surface) < 0.5)  # away from folds
+    (result,) = elber.offset_entities([surface], d, tolerance)
+    bound = result.meta["certified_bound"]
+    assert bound <= tolerance and "sampled_spans" not in result.meta
+    assert not result.meta["flags"], result.meta["flags"]
+    to_offset, from_offset = distances_both_ways(surface, result, d)
+    assert max(to_offset, from_offset) <= bound * (1 + 1e-6) + 1e-12 * size
+    assert result.meta["max_error"] <= bound * (1 + 1e-9) + 1e-13
+
+
+@settings(max_examples=20)
+@given(seed=st.integers(0, 2 ** 32 - 1), degree=st.integers(1, 5), rational=st.booleans(),
+       fraction=st.floats(0.001, 0.2), sign=st.sampled_from([-1.0, 1.0]),
+       exponent=st.floats(2, 5))
+def test_curves_within_the_tolerance_as_a_distance(seed, degree, rational, fraction, sign,
+                                                    exponent):
+    """The same for planar curves (degree 1: one span, a segment), sampled at the same
+    parameter (an upper bound of the distance both ways)."""
+    rng = np.random.default_rng(seed)
+    curve = graph_curve(rng, degree, rational)
+    if degree == 1:
+        curve = BSplineCurve(1, [0, 0, 1, 1], curve.points[:2], name="segment")
+    size = diagonal(curve)
+    d, tolerance = sign * fraction * size, 10 ** -exponent * size
+    t = dense(curve.domain, 2001)
+    ders = curve.derivatives(t, 2)
+    kappa = np.abs(np.cross(ders[1], ders[2])) / np.linalg.norm(ders[1], axis=1) ** 3
+    from hypothesis import assume
+    assume(abs(d) * kappa.max() < 0.5)
+    (result,) = elber.offset_entities([curve], d, tolerance, trim=False)
+    check_certificate(curve, result, constant(d), tolerance)
