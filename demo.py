@@ -454,10 +454,11 @@ ELBER_SPACING = 52.0
 
 
 def elber_part(bpy, out):
-    """The bottle's Elber-Cohen offset painted twice on one colour scale: with the radial
-    error | |A - S| - d | its certificate bounds (Elber-Cohen Eq. 5: eps = |A - S|^2 - d^2),
-    and with the inspection's oi_offset_error (core.diagnostics: the distance from S + d N,
-    bounded by core.elber's certified_distance)."""
+    """The bottle's Elber-Cohen offset painted twice on one colour scale anchored to the
+    tolerance, [0, tolerance]: with the inspection's oi_offset_error (core.diagnostics: the
+    distance from S + d N, the measure of the tolerance, bounded by core.elber's
+    certified_bound) and with the paper's radial error | |A - S| - d | (Elber-Cohen Eq. 5:
+    eps = |A - S|^2 - d^2, bounded by certified_radial_bound)."""
     from .core import color_map, diagnostics, offset
     bottle = models.bottle()
     bases = {surface.name: surface for surface in bottle}
@@ -471,27 +472,30 @@ def elber_part(bpy, out):
         base = diagnostics.base_of(result, bases)
         gap = inspection.mesh.vertices[where] - base.evaluate(uv[:, 0], uv[:, 1])
         radial[where] = np.abs(np.linalg.norm(gap, axis=1) - ELBER_DISTANCE)
-    hi = max(ELBER_TOLERANCE, float(painted.max()), float(radial.max()))
+    hi = max(ELBER_TOLERANCE, float(painted.max()), float(radial.max()))  # a miss shows
     bound = max(r.meta.get("certified_bound", float("nan")) for r in results)
+    radial_bound = max(r.meta["certified_radial_bound"] for r in results)
     points = sum(int(np.prod(r.shape)) for r in results)
     objects = []
-    for index, (name, error) in enumerate((("radial error", radial),
-                                           ("oi_offset_error", painted))):
+    for index, (name, error) in enumerate((("oi_offset_error", painted),
+                                           ("radial error", radial))):
         objects.append(write_painted(f"elber {name}", inspection.mesh,
                                      color_map.sequential(error, 0.0, hi),
                                      (index * ELBER_SPACING, 0.0, 0.0), {"oi_error": error}))
-    labels = [([objects[0]], f"radial error, max {radial.max():.2g}\n"
+    labels = [([objects[0]], f"distance from S + d N\nsampled max {painted.max():.2g}\n"
                              f"certified bound {bound:.2g}"),
-              ([objects[1]], f"oi_offset_error, max {painted.max():.2g}\n"
-                             f"(distance from S + d N)")]
+              ([objects[1]], f"radial error | |A - S| - d |\nsampled max {radial.max():.2g}\n"
+                             f"certified bound {radial_bound:.2g}")]
     png = render_tour_picture(
         bpy, out / "elber.png", objects,
         lambda o: colour_bar_legend(o, f"Elber-Cohen offset of the bottle, d = {ELBER_DISTANCE}, "
-                                       f"tolerance {ELBER_TOLERANCE}, {points} control points",
+                                       f"tolerance {ELBER_TOLERANCE} (distance from S + d N), "
+                                       f"certified bound {bound:.2g}, {points} control points",
                                     0.0, hi, lambda v: color_map.sequential(v, 0.0, hi)),
         labels)
     return {"png": png, "distance": ELBER_DISTANCE, "tolerance": ELBER_TOLERANCE,
-            "fit": "interpolate", "certified_bound": bound, "radial_max_error": float(radial.max()),
+            "fit": "interpolate", "certified_bound": bound,
+            "certified_radial_bound": radial_bound, "radial_max_error": float(radial.max()),
             "painted_max_offset_error": float(painted.max()),
             "surfaces": elber_surfaces(inspection, radial, painted), "control_points": points,
             "meta_max_error": max(r.meta.get("max_error", 0.0) for r in results),
@@ -500,17 +504,16 @@ def elber_part(bpy, out):
 
 
 def elber_surfaces(inspection, radial, painted):
-    """Per offset surface: its certificates (core.elber: certified_bound of the radial error,
-    certified_distance of the distance from S + d N, None with the count of uncertified spans
-    where |S_u x S_v| has no positive lower bound, as at the bottle's pole) and the largest
-    radial and painted errors on its vertices."""
+    """Per offset surface: its certificates (core.elber: certified_bound of the distance from
+    S + d N, certified_radial_bound of the radial error, and the spans only sampled, where no
+    certificate exists) and the largest radial and painted errors on its vertices."""
     figures = {}
     for result, where, _ in inspection.parts():
         meta = result.meta
         figures[result.name] = {
-            "certified_bound": meta["certified_bound"],
-            "certified_distance": meta.get("certified_distance"),
-            "distance_uncertified_spans": meta.get("distance_uncertified_spans", 0),
+            "certified_bound": meta.get("certified_bound"),
+            "certified_radial_bound": meta["certified_radial_bound"],
+            "sampled_spans": meta.get("sampled_spans", 0),
             "radial_max_error": float(radial[where].max()),
             "painted_max_offset_error": float(painted[where].max())}
     return figures

@@ -143,23 +143,24 @@ def test_pair_offsets_close_the_join_that_baselines_open(report):
 
 
 def test_elber_errors_are_within_their_certificates_and_not_zero(report):
-    """Per offset surface, the radial error | |A - S| - d | on the mesh is within its
-    certified_bound (which Alg. 2.1 drives below the tolerance), the painted distance from
-    S + d N within certified_distance where one is given (not for the body: its pole);
-    an approximation is never exact everywhere."""
+    """Per offset surface, everywhere certified (the bottle's pole too): the painted distance
+    from S + d N (oi_offset_error, the measure of the tolerance) is within certified_bound,
+    which is within the tolerance; the radial error | |A - S| - d | within
+    certified_radial_bound; an approximation is never exact everywhere (issue 10: the demo
+    used to paint 0.024 at tolerance 0.01)."""
     elber = report["parts"]["elber"]
     surfaces = elber["surfaces"]
     assert list(surfaces) == ["Body.offset", "Shoulder.offset"]
     for name, figures in surfaces.items():
         bound = figures["certified_bound"]
-        assert 0.0 < bound <= elber["tolerance"], name
-        assert 0.0 < figures["radial_max_error"] <= bound * (1 + 1e-9), name
+        assert figures["sampled_spans"] == 0, name
+        assert 0.0 < figures["painted_max_offset_error"] <= bound * (1 + 1e-9), name
+        assert bound <= elber["tolerance"], name
+        assert 0.0 < figures["radial_max_error"] <= figures["certified_radial_bound"] * (
+            1 + 1e-9), name
         assert figures["radial_max_error"] <= figures["painted_max_offset_error"], name
-        if figures["certified_distance"] is None:
-            assert figures["distance_uncertified_spans"] > 0, name
-        else:
-            assert figures["painted_max_offset_error"] <= figures["certified_distance"] * (1 + 1e-9)
-    assert surfaces["Shoulder.offset"]["certified_distance"] is not None
+    assert elber["painted_max_offset_error"] <= elber["tolerance"]
+    assert not elber["flags"]
     assert elber["certified_bound"] == max(f["certified_bound"] for f in surfaces.values())
     assert elber["radial_max_error"] == max(f["radial_max_error"] for f in surfaces.values())
 
