@@ -1,7 +1,21 @@
-"""Elber-Cohen offsets (core/elber.py): the paper's Fig. 1 table for the unit circle, then
-control points and seconds for a bumpy bicubic sheet and a torus at 1e-4 of the diagonal with
-both fits, against OpenCASCADE's GeomConvert_ApproxSurface of a Geom_OffsetSurface at the same
-tolerance (its pole count, time and its REAL error against S + d N by dense sampling).
+"""Elber-Cohen offsets (core/elber.py): the paper's Fig. 1 table for the unit circle, then the
+cost of refining on the distance from the exact offset S + d N (issue 10) against the paper's
+radial bound alone, and against OpenCASCADE, side by side, on a bumpy bicubic sheet (d 5 % and
+1 % of the diagonal, tolerance 1e-4 of the diagonal), the torus R = 2, r = 0.5 at d = 0.2
+(1e-4 of the diagonal) and the bottle's two surfaces (core.models.bottle, d = 1.5, tolerance
+0.01 as in the demo):
+
+- elber, default fit (both fits, the one meeting the tolerance with fewer points kept, as
+  elber.offset_entities does), Alg. 2.1 on measure 'distance' (the tool) and on measure
+  'radial' (the paper's radial bound alone, as before issue 10): control points, seconds of
+  the refinement, their ratio (target: distance <= 1.5x radial), the certified distance and
+  radial bounds of each;
+- OpenCASCADE's GeomConvert_ApproxSurface of a Geom_OffsetSurface at the same tolerance, a
+  few (continuity, max degree, max segments): poles, seconds, what it claims (IsDone,
+  MaxError);
+- for every result the error measured the same way: core.fitting.offset_distances (the
+  distance from the exact offset both ways, dense grid plus every knot, zoomed around its
+  peaks, nearest-point refinement), OCCT's result converted back into a BSplineSurface.
 
 OpenCASCADE comes from the `OCP` module (bench/requirements-bench.txt, installed by `make bench`
 only); without it that part says so.
@@ -12,39 +26,25 @@ import time
 
 import numpy as np
 
-from offset_inspector.core import elber, primitives
-from offset_inspector.core.bspline import bounding_box_diagonal
+from offset_inspector.core import elber, fitting, knot_ops, models, primitives
+from offset_inspector.core.bspline import BSplineSurface, bounding_box_diagonal
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 from bench_eval import bumpy_sheet  # noqa: E402
 
-SAMPLES = 201  # per direction, for the sampled errors of surfaces
+TARGET = 1.5  # issue 10: the distance refinement needs at most this many times the points
 # (continuity, max degree, max segments) tried for GeomConvert_ApproxSurface
 OCC_SETTINGS = (("C1", 5, 100), ("C1", 8, 1000), ("C2", 8, 100), ("C2", 14, 1000))
-
-
-def exact_offset(surface, d, u, v):
-    normals, degenerate, ders = surface.normals(u, v, grid=True)
-    return ders[0, 0], ders[0, 0] + d * normals
-
-
-def sampled_surface_errors(surface, d, evaluate):
-    """(max distance from S + d N, max radial error | ||A - S|| - |d| |) on a dense grid."""
-    (u0, u1), (v0, v1) = surface.domain
-    u, v = np.linspace(u0, u1, SAMPLES), np.linspace(v0, v1, SAMPLES)
-    points, offset = exact_offset(surface, d, u, v)
-    approx = evaluate(u, v)
-    radial = np.abs(np.linalg.norm(approx - points, axis=-1) - abs(d))
-    return float(np.linalg.norm(approx - offset, axis=-1).max()), float(radial.max())
 
 
 def fig1_table(d, tolerance=1e-4):
     """Alg. 2.1 with the paper's polygon transformation on the circle of radius 1."""
     circle = primitives.circle(1.0)
     problem = elber.Problem(circle, d, None, elber.curve_binormal(circle))
-    steps = elber.refine(problem, tolerance, "polygon")
+    steps = elber.refine(problem, tolerance, "polygon", measure="radial")
     t = np.linspace(0, 1, 100001)
-    print(f"circle r = 1, d = {d}, tolerance {tolerance:g}, fit polygon (the paper's):")
+    print(f"circle r = 1, d = {d}, tolerance {tolerance:g}, fit polygon, radial measure "
+          "(the paper's):")
     print("  iter  control points  certified bound  sampled radius error  bound ratio")
     previous = None
     for step in steps:
@@ -61,22 +61,57 @@ def fig1_table(d, tolerance=1e-4):
           "(an offset circle is a circle with the same weights)")
 
 
-def elber_rows(surface, d, tolerance):
-    for fit in ("polygon", "interpolate"):
-        start = time.perf_counter()
-        (result,) = elber.offset_entities([surface], d, tolerance, fit=fit)
-        seconds = time.perf_counter() - start
-        distance, radial = sampled_surface_errors(
-            surface, d, lambda u, v: result.evaluate(u, v, grid=True))
-        meta = result.meta
-        status = "ok" if meta["certified_bound"] <= tolerance else "NOT REACHED"
-        certified = meta.get("certified_distance", float("nan"))
-        print(f"  elber {fit:11s}: {meta['control_points']:6d} control points "
-              f"{result.shape}, {seconds:6.2f} s, {meta['iterations']} iterations, certified "
-              f"radial {meta['certified_bound']:.3e} ({status}), certified distance "
-              f"{certified:.3e}; sampled: radial {radial:.3e}, "
-              f"distance from S + dN {distance:.3e} ({distance / tolerance:.2f} x tol), "
-              f"{len(meta.get('fold_regions', []))} fold region(s)")
+# ---------------------------------------------------------------- elber, both measures
+
+class Run:
+    """One surface, one method or setting: its size, time, claims and measured error."""
+
+    def __init__(self, label, points, seconds, measured, claims=""):
+        self.label, self.points, self.seconds = label, points, seconds
+        self.measured, self.claims = measured, claims
+
+
+def elber_run(surface, d, tolerance, measure):
+    """Alg. 2.1 on `measure` with the default fit (elber._offset_one's choice: interpolate
+    first, then polygon up to the points interpolation needed, the better kept): the result
+    as a BSplineSurface, the last step, the fit, the problem, seconds."""
+    problem = elber.Problem(surface, float(d), None)
+    start = time.perf_counter()
+    runs = {}
+    for fit in ("interpolate", "polygon"):
+        met = [r[-1].control_points for r in runs.values() if r[-1].bound <= tolerance]
+        runs[fit] = elber.refine(problem, tolerance, fit, measure=measure,
+                                 max_points=min(met, default=None))
+    fit = elber._best_run(runs, tolerance)
+    seconds = time.perf_counter() - start
+    last = runs[fit][-1]
+    return elber._spline(problem, last.approx, surface.name, {}), last, fit, problem, seconds
+
+
+def distance_bound(problem, step, fit):
+    """(the distance bound of ||A - (S + d N)|| over all spans, whether some were only
+    sampled) of a step: for the radial run, what its result certifies in the tool's
+    measure."""
+    approx, refined = elber.approximate(problem, step.knots, fit)
+    errors, certified = elber.span_errors(problem, approx, refined,
+                                          elber.certify(problem, approx, refined), "distance")
+    return float(errors.max()), not certified.all()
+
+
+def elber_runs(surface, d, tolerance):
+    rows = {}
+    for measure in ("distance", "radial"):
+        result, last, fit, problem, seconds = elber_run(surface, d, tolerance, measure)
+        if measure == "distance":
+            dist, sampled = last.bound, not last.certified.all()
+        else:
+            dist, sampled = distance_bound(problem, last, fit)
+        radial = last.certificate.bound
+        claims = (f"{fit:11s} {dist:10.3e}{'s' if sampled else ' '} {radial:10.3e}"
+                  f"{'' if last.bound <= tolerance else '  NOT REACHED (' + str(last.stop) + ')'}")
+        measured = fitting.offset_distances(result, surface, d)
+        rows[measure] = Run(f"elber {measure}", last.control_points, seconds, measured, claims)
+    return rows
 
 
 # ---------------------------------------------------------------- OpenCASCADE
@@ -94,6 +129,7 @@ def occ_surface(surface):
         from OCP.collections import Array1_int as TColStd_Array1OfInteger
         from OCP.collections import Array2_double as TColStd_Array2OfReal
         from OCP.collections import Array2_gp_Pnt as TColgp_Array2OfPnt
+    surface = knot_ops.clamp(surface)  # OCCT's non-periodic splines are clamped
     nu, nv = surface.shape
     poles, weights = TColgp_Array2OfPnt(1, nu, 1, nv), TColStd_Array2OfReal(1, nu, 1, nv)
     w = np.ones((nu, nv)) if surface.weights is None else surface.weights
@@ -113,55 +149,134 @@ def occ_surface(surface):
     return Geom_BSplineSurface(poles, weights, uk, vk, um, vm, *surface.degree, False, False)
 
 
-def occ_rows(surface, d, tolerance):
+def from_occ(result, name="occ"):
+    """A Geom_BSplineSurface as our BSplineSurface (poles, weights, knots with their
+    multiplicities, degrees)."""
+    nu, nv = result.NbUPoles(), result.NbVPoles()
+    points = np.empty((nu, nv, 3))
+    weights = np.ones((nu, nv))
+    for i in range(nu):
+        for j in range(nv):
+            p = result.Pole(i + 1, j + 1)
+            points[i, j] = p.X(), p.Y(), p.Z()
+            weights[i, j] = result.Weight(i + 1, j + 1)
+    rational = result.IsURational() or result.IsVRational()
+
+    def knots(count, knot, multiplicity):
+        return np.repeat([knot(k) for k in range(1, count + 1)],
+                         [multiplicity(k) for k in range(1, count + 1)])
+    uk = knots(result.NbUKnots(), result.UKnot, result.UMultiplicity)
+    vk = knots(result.NbVKnots(), result.VKnot, result.VMultiplicity)
+    return BSplineSurface((result.UDegree(), result.VDegree()), (uk, vk), points,
+                          weights if rational else None, name=name)
+
+
+def occ_runs(surface, d, tolerance):
+    """One Run per OCC_SETTINGS (None where OCCT gives no result); a line when OCP is
+    missing."""
     try:
         from OCP import GeomAbs
         from OCP.Geom import Geom_OffsetSurface
         from OCP.GeomConvert import GeomConvert_ApproxSurface
     except ImportError as err:
-        print(f"  OpenCASCADE: not available ({err}); `make bench` installs "
-              "bench/requirements-bench.txt (cadquery-ocp)")
-        return
+        return (f"  OpenCASCADE: not available ({err}); `make bench` installs "
+                "bench/requirements-bench.txt (cadquery-ocp)")
     offset = Geom_OffsetSurface(occ_surface(surface), float(d))
+    rows = []
     for continuity, degree, segments in OCC_SETTINGS:
+        label = f"OCC {continuity} deg<={degree} {segments} seg"
         shape = getattr(GeomAbs, f"GeomAbs_{continuity}")
         start = time.perf_counter()
         approx = GeomConvert_ApproxSurface(offset, float(tolerance), shape, shape, degree,
                                            degree, segments, 1)
         seconds = time.perf_counter() - start
         if not approx.HasResult():
-            print(f"  OCC {continuity} degree <= {degree}, {segments} segments: no result "
-                  f"({seconds:.2f} s)")
+            rows.append(Run(label, 0, seconds, None, "no result"))
             continue
         result = approx.Surface()
-        poles = result.NbUPoles() * result.NbVPoles()
-
-        def evaluate(u, v):
-            points = [[result.Value(float(a), float(b)) for b in v] for a in u]
-            return np.array([[[p.X(), p.Y(), p.Z()] for p in row] for row in points])
-        distance, radial = sampled_surface_errors(surface, d, evaluate)
-        print(f"  OCC {continuity} degree <= {degree:2d}, {segments:4d} segments: {poles:6d} "
-              f"poles ({result.NbUPoles()}x{result.NbVPoles()}, degree {result.UDegree()}x"
-              f"{result.VDegree()}), {seconds:6.2f} s, reports done={approx.IsDone()} "
-              f"max error {approx.MaxError():.3e}; REAL: distance from S + dN {distance:.3e} "
-              f"({distance / tolerance:.2f} x tol), radial {radial:.3e}")
+        converted = from_occ(result)
+        measured = fitting.offset_distances(converted, surface, d)
+        claims = (f"{result.UDegree()}x{result.VDegree()} {result.NbUPoles()}x"
+                  f"{result.NbVPoles()}, done={approx.IsDone()}, max error "
+                  f"{approx.MaxError():.2e}")
+        rows.append(Run(label, converted.shape[0] * converted.shape[1], seconds, measured,
+                        claims))
+    return rows
 
 
-def surface_case(name, surface, d):
-    diagonal = bounding_box_diagonal(surface)
-    tolerance = 1e-4 * diagonal
-    print(f"{name}: d = {d:.4g}, tolerance {tolerance:.3e} (1e-4 of the diagonal)")
-    elber_rows(surface, d, tolerance)
-    occ_rows(surface, d, tolerance)
+# ---------------------------------------------------------------- the table
+
+def measured_columns(run, tolerance):
+    if run.measured is None:
+        return f"{'':>10s} {'':>10s} {'':>7s}"
+    m = run.measured
+    return (f"{m.max_to_offset:10.3e} {m.max_from_offset:10.3e} "
+            f"{m.max_error / tolerance:7.2f}")
+
+
+def surface_case(name, surface, d, tolerance, note):
+    """The side-by-side table of one surface; the control points and seconds of both elber
+    runs."""
+    print(f"{name}: d = {d:.4g}, tolerance {tolerance:.4g} ({note})")
+    elber_rows = elber_runs(surface, d, tolerance)
+    occ = occ_runs(surface, d, tolerance)
+    print(f"  {'':26s} {'points':>7s} {'seconds':>8s}   {'A -> O':>10s} {'O -> A':>10s} "
+          f"{'max/tol':>7s}   elber: {'fit':11s} {'cert dist':>10s}  {'cert radial':>10s}")
+    print(f"  {'':26s} {'':>7s} {'':>8s}   {'(measured)':>10s} {'(measured)':>10s} {'':>7s}"
+          "   OCC: degrees, poles, IsDone, MaxError (its claims)")
+    for run in elber_rows.values():
+        print(f"  {run.label:26s} {run.points:7d} {run.seconds:8.2f}   "
+              f"{measured_columns(run, tolerance)}       {run.claims}")
+    distance, radial = elber_rows["distance"].points, elber_rows["radial"].points
+    ratio = distance / radial
+    print(f"  {'distance / radial':26s} {ratio:7.2f} "
+          f"{elber_rows['distance'].seconds / elber_rows['radial'].seconds:8.2f}   "
+          f"target <= {TARGET}x the control points: {'met' if ratio <= TARGET else 'MISSED'}")
+    if isinstance(occ, str):
+        print(occ)
+    else:
+        for run in occ:
+            print(f"  {run.label:26s} {run.points:7d} {run.seconds:8.2f}   "
+                  f"{measured_columns(run, tolerance)}   {run.claims}")
+    return distance, radial, elber_rows["distance"].seconds, elber_rows["radial"].seconds
+
+
+def cases():
+    sheet = bumpy_sheet()
+    diagonal = bounding_box_diagonal(sheet)
+    yield ("bumpy bicubic sheet 12x12", sheet, 0.05 * diagonal, 1e-4 * diagonal,
+           "d 5 %, tolerance 1e-4 of the diagonal")
+    yield ("bumpy bicubic sheet 12x12", sheet, 0.01 * diagonal, 1e-4 * diagonal,
+           "d 1 %, tolerance 1e-4 of the diagonal")
+    torus = primitives.torus(2.0, 0.5)
+    yield ("torus R = 2, r = 0.5 (rational)", torus, 0.2, 1e-4 * bounding_box_diagonal(torus),
+           "1e-4 of the diagonal")
+    for surface in models.bottle():
+        yield (f"bottle {surface.name}", surface, 1.5, 0.01, "as in the demo")
 
 
 def main():
     for d in (0.5, -0.6):
         fig1_table(d)
-    sheet = bumpy_sheet()
-    surface_case("bumpy bicubic sheet 12x12", sheet, 0.05 * bounding_box_diagonal(sheet))
-    surface_case("bumpy bicubic sheet 12x12", sheet, 0.01 * bounding_box_diagonal(sheet))
-    surface_case("torus R = 2, r = 0.5 (rational)", primitives.torus(2.0, 0.5), 0.2)
+    print("Columns: measured = core.fitting.offset_distances (A -> O, O -> A: the distance "
+          "from the exact offset O = S + d N both ways, nearest points; max/tol = the larger "
+          "/ tolerance); elber: seconds of Alg. 2.1 (both fits), cert dist = the certified "
+          "distance bound ('s': partly sampled), cert radial = the paper's bound; OCC: "
+          "seconds of GeomConvert_ApproxSurface, degrees, poles and what it claims.")
+    summary = []
+    for name, surface, d, tolerance, note in cases():
+        summary.append((f"{name}, d = {d:.4g}",) + surface_case(name, surface, d, tolerance,
+                                                                  note))
+    bottle = [figures for label, *figures in summary if label.startswith("bottle")]
+    if bottle:
+        summary.append(("bottle, both surfaces",) + tuple(map(sum, zip(*bottle))))
+    print(f"refined on the distance / on the radial bound: control points (target <= "
+          f"{TARGET}x), seconds")
+    for label, distance, radial, seconds, radial_seconds in summary:
+        ratio = distance / radial
+        print(f"  {label:40s} {distance:6d} / {radial:6d} = {ratio:.2f} "
+              f"{'met   ' if ratio <= TARGET else 'MISSED'}   {seconds:6.2f} / "
+              f"{radial_seconds:5.2f} s = {seconds / radial_seconds:5.2f}")
 
 
 if __name__ == "__main__":
