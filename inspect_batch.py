@@ -17,8 +17,14 @@ object's own inspection mesh:
   oi_cusp = d * kappa of the base >= 1 (a base: at its own points; an offset: at the base
   points it was made from, those its offset error is measured against), each triangle
   weighted by the fraction of its corners that fold; max_cusp: the largest oi_cusp;
-- offsets only: max_offset_error (the largest distance from the exact S + d N),
-  method_figures (the method's own max_gap, max_crease_deg, max_error, flags);
+- offsets only: max_offset_error (the largest oi_offset_error of the record's own mesh: the
+  distance from the exact S + d N sampled at its vertices inside the trims, from the result to
+  the offset, core.diagnostics.offset_error), method_figures (the method's own figures:
+  max_gap, max_crease_deg; max_error, the distance from the exact offset sampled both ways on
+  a dense grid with nearest-point refinement, the larger of max_error_to_offset and
+  max_error_from_offset, with error_measure saying how it was taken, "sampled" or "exact";
+  the exact method's spline_distance, its quadratic spline's distance from the surface; and
+  flags);
 - timings: diagnostics, joins (and offset) in seconds.
 
 render IN --distance D --diagnostic NAME --out DIR [--engine workbench|cycles] [--views]: the
@@ -141,6 +147,11 @@ def inspect_file(path, distance, methods=METHODS):
     return records, refused, time.perf_counter() - start
 
 
+# the figures an offset's method measured itself (meta), copied into its record
+METHOD_FIGURES = ("max_gap", "max_crease_deg", "max_error", "max_error_to_offset",
+                  "max_error_from_offset", "error_measure", "spline_distance", "flags")
+
+
 def figures(record):
     """The report figures of one record (JSON-ready), all measured on the record's own
     inspection mesh: surface_area its area; cusp_area the part of it where the offset at the
@@ -162,8 +173,7 @@ def figures(record):
            "timings": {"diagnostics": record["seconds"], "joins": record["join_seconds"]}}
     if offset_result:
         out["max_offset_error"] = float(values["oi_offset_error"][kept].max())
-        out["method_figures"] = {k: meta[k] for k in ("max_gap", "max_crease_deg", "max_error",
-                                                      "flags") if k in meta}
+        out["method_figures"] = {k: meta[k] for k in METHOD_FIGURES if k in meta}
         out["timings"]["offset"] = meta.get("seconds")
     return out
 

@@ -37,6 +37,7 @@ from math import factorial
 
 import numpy as np
 
+from . import fitting
 from .errors import InputError
 from .triangular import (TriangularBezier, TrimPolynomial, bernstein_values, canonical_indices,
                          canonical_positions, derivative_values, restrict_coefficients)
@@ -1073,7 +1074,19 @@ def offset_entities(entities, distance, tolerance=None, grid=None, progress=None
     """The `exact` method: quadratic TriangularBezier inputs are offset exactly; a
     BSplineSurface is first approximated by the C1 quadratic spline (Section 5,
     quadratic_spline.approximate) whose triangles are listed first, then their offsets, each
-    offset's meta['source_patch'] being the index of its triangle in the output."""
+    offset's meta['source_patch'] being the index of its triangle in the output.
+
+    Error figures of each offset piece (the one meaning of DESIGN.md: the distance from the
+    exact offset O = S + d N of the entity given, both ways; fitting.OffsetDistance.meta):
+    - of a quadratic patch given: max_error, max_error_to_offset, max_error_from_offset all 0
+      and error_measure "exact" (the pieces ARE its exact offset, Algorithms 1-3);
+    - of a B-spline surface's spline: measured against the offset of the ORIGINAL surface
+      (measure_pieces: the pieces sampled inside their trims to their nearest points on O, and
+      O on a dense grid to the nearest piece; error_measure "sampled"): not the spline's own
+      distance from the surface, since offsets of nearby surfaces differ also by d times the
+      difference of their normals. That distance is kept as spline_distance (the triangle's
+      distance from the surface, quadratic_spline.patch_distance_errors). With a tolerance, a
+      piece farther than it from O is flagged."""
     from .bspline import BSplineSurface
     if options:
         raise InputError(f"offset method 'exact' does not take the option(s) "
@@ -1091,12 +1104,18 @@ def offset_entities(entities, distance, tolerance=None, grid=None, progress=None
             triangles = quadratic_spline.approximate(entity, grid=grid, tolerance=tolerance)
             first = len(results)
             results += triangles
+            pieces = []
             for index, triangle in enumerate(triangles):
-                results += _offset_with_meta(triangle, distance, tolerance, first + index,
-                                             [entity.name])
+                pieces += _offset_with_meta(triangle, distance, tolerance, first + index,
+                                            [entity.name])
                 if progress is not None:
-                    progress((number + (index + 1) / len(triangles)) / total,
+                    progress((number + (index + 0.9) / len(triangles)) / total,
                              f"{entity.name}: triangle {index + 1}/{len(triangles)}")
+            measure_pieces(entity, distance, pieces, triangles,
+                           [p.meta["source_patch"] - first for p in pieces], tolerance)
+            results += pieces
+            if progress is not None:
+                progress((number + 1) / total, f"{entity.name}: distance from its exact offset")
         elif isinstance(entity, TriangularBezier):
             results += _offset_with_meta(entity, distance, tolerance, number, [entity.name])
             if progress is not None:
@@ -1109,17 +1128,59 @@ def offset_entities(entities, distance, tolerance=None, grid=None, progress=None
 
 
 def _offset_with_meta(patch, distance, tolerance, source_patch, source):
-    """Offset pieces are exact for their quadratic patch (max_error 0). The offset of a patch
-    approximating a B-spline surface (Section 5) is exact for the approximation, not for the
-    surface: it carries the approximation's distance error (meta["approximation_error"]) and
-    no max_error claim."""
+    """Offset pieces are exact for their quadratic patch (max_error 0, error_measure "exact").
+    The offset of a patch approximating a B-spline surface (Section 5) is exact for the
+    approximation, not for the surface: its error figures are measured against the surface's
+    own offset afterwards (measure_pieces); until then it has none."""
     pieces = offset_patch(patch, distance, source_patch=source_patch)
-    approximation = patch.meta.get("max_error") if patch.meta.get("role") == "approximation" \
-        else None
+    spline = patch.meta.get("role") == "approximation"
     for piece in pieces:
         piece.meta.update({"method": "exact", "distance": distance, "tolerance": tolerance,
-                           "source": source, "max_error": 0.0, "exact_for": patch.name})
-        if approximation is not None:
-            piece.meta["approximation_error"] = float(approximation)
-            del piece.meta["max_error"]
+                           "source": source, "exact_for": patch.name})
+        if spline:
+            piece.meta["spline_distance"] = float(patch.meta["spline_distance"])
+        else:
+            piece.meta.update({"max_error": 0.0, "max_error_to_offset": 0.0,
+                               "max_error_from_offset": 0.0, "error_measure": "exact"})
     return pieces
+
+
+def surface_parameters(piece, triangle, s, t):
+    """(u, v) of the original surface that an offset piece's points at (s, t) stand for: the
+    piece's base parameters in its quadratic triangle (the reparameterisation (36),
+    base_parameters; a planar triangle's offset is the triangle moved: its own (s, t)), mapped
+    by the triangle's domain_triangle, (u, v) = s T0 + t T1 + (1 - s - t) T2 (quadratic_spline
+    triangle order), clipped to the surface's domain."""
+    s, t = np.asarray(s, float), np.asarray(t, float)
+    a, b = base_parameters(piece, s, t) if "base_map" in piece.meta else (s, t)
+    corners = np.asarray(triangle.meta["domain_triangle"], dtype=float)
+    uv = a[:, None] * corners[0] + b[:, None] * corners[1] + (1.0 - a - b)[:, None] * corners[2]
+    return uv[:, 0], uv[:, 1]
+
+
+def measure_pieces(surface, distance, pieces, triangles, of_piece, tolerance=None):
+    """Each piece's error figures against the exact offset O = S + d N of the original surface
+    (fitting.piece_distances, both ways: the pieces' points to O, and O to the union of the
+    pieces, i.e. the exact offset of the spline (quadratic_spline.SplineSurface), the points of
+    O nearest to a triangle's offset counting for each of its pieces), in its meta with
+    error_measure "sampled"; flagged where a tolerance is given and missed. triangles: the
+    whole spline's (quadratic_spline module order), of_piece[k] the index of the triangle
+    piece k is an exact offset of."""
+    (u0, u1), (v0, v1) = surface.domain
+
+    def seeds(k, s, t):
+        u, v = surface_parameters(pieces[k], triangles[of_piece[k]], s, t)
+        return np.clip(u, u0, u1), np.clip(v, v0, v1)
+    from .quadratic_spline import SplineSurface  # its exact offset: the union of the pieces
+    measured = fitting.piece_distances(surface, distance, pieces, seeds,
+                                       SplineSurface(triangles, surface.domain), of_piece,
+                                       tolerance=tolerance)
+    for k, piece in enumerate(pieces):
+        figures = measured.part(k).meta()
+        piece.meta.update(figures)
+        if tolerance is not None and figures["max_error"] > tolerance:
+            piece.meta.setdefault("flags", []).append(
+                f"tolerance not reached: max_error {figures['max_error']:.3g} > "
+                f"{tolerance:.3g} from the exact offset of {surface.name} (sampled both ways; "
+                f"use a finer grid)")
+    return measured

@@ -12,7 +12,9 @@ the pair method of core/pair.py):
 - THE error of an offset result (DESIGN.md, "Tolerance, error and bounds"): the Hausdorff
   distance between the result A and the exact offset O = S + d N, sampled both ways on a dense
   grid with nearest-point refinement (OffsetDistance; offset_distances for a result on its
-  source's domain). Every method reports it under the same meta keys (OffsetDistance.meta):
+  source's domain, piece_distances for trimmed triangular pieces such as the exact method's
+  offsets of a quadratic spline). Every method reports it under the same meta keys
+  (OffsetDistance.meta):
     max_error              the larger of the two directions (the sampled Hausdorff distance),
     max_error_to_offset    result -> offset: the farthest sampled point of A from O (nearest
                            points on O by diagnostics.footpoints with the distance),
@@ -335,6 +337,15 @@ class OffsetDistance:
     result_uv: np.ndarray
     from_offset: np.ndarray
     offset_uv: np.ndarray
+    result_part: np.ndarray = None   # piece_distances: the piece of each sample
+    offset_part: np.ndarray = None   # piece_distances: the piece nearest to each O sample
+
+    def part(self, k):
+        """The samples of piece k (result -> offset: its own; offset -> result: those whose
+        nearest piece it is), as an OffsetDistance."""
+        mine, near = self.result_part == k, self.offset_part == k
+        return OffsetDistance(self.to_offset[mine], self.result_uv[mine],
+                              self.from_offset[near], self.offset_uv[near])
 
     @property
     def max_to_offset(self):
@@ -364,9 +375,9 @@ class OffsetDistance:
 
 
 def measure_grid(result, source, grid=MEASURE_GRID):
-    """grid x grid parameters over the source's domain with every knot of the result and of
-    the source inside it (the exact offset is least smooth across the knot lines, a fit's
-    error largest along its patch edges): (u, v), each sorted."""
+    """grid x grid parameters over the source's domain with every knot of the result (if it
+    has knots) and of the source inside it (the exact offset is least smooth across the knot
+    lines, a fit's error largest along its patch edges): (u, v), each sorted."""
     axes = []
     for axis, (lo, hi) in enumerate(source.domain):
         knots = np.r_[source.knots[axis], getattr(result, "knots", ([], []))[axis]]
@@ -378,7 +389,7 @@ def measure_grid(result, source, grid=MEASURE_GRID):
 def refined_where_it_matters(bound, nearest, tolerance=None, floor=None):
     """Nearest-point distances of samples whose upper bounds `bound` (m,) are known (the
     same-parameter distances), refined by nearest(indices) -> distances only where that can
-    matter: first the samples above half the largest bound (above `floor`, a maximum already
+    matter: first the samples above 0.9 of the largest bound (above `floor`, a maximum already
     known, when given) and above the tolerance, then any sample whose bound still exceeds the
     largest distance found. A sample left unrefined has a bound at most that maximum, so the
     maximum is the one of refining every sample, and every sample above the tolerance is
@@ -388,7 +399,7 @@ def refined_where_it_matters(bound, nearest, tolerance=None, floor=None):
     if dist.size == 0:
         return dist
     done = np.zeros(dist.size, dtype=bool)
-    todo = dist >= 0.5 * dist.max() if floor is None else dist > floor
+    todo = dist >= 0.9 * dist.max() if floor is None else dist > floor
     if tolerance is not None:
         todo |= dist > tolerance
     while np.any(todo):
@@ -471,3 +482,105 @@ def offset_error(result, source, distance, grid=MEASURE_GRID):
     """The sampled Hausdorff distance between a result on its source's domain and the exact
     offset of the source (offset_distances(...).max_error)."""
     return offset_distances(result, source, distance, grid).max_error
+
+
+# ---------------------------------------------------------------- trimmed pieces
+
+PIECE_LATTICE = 12   # steps per edge of the barycentric lattice each piece is sampled on
+
+
+def barycentric_lattice(resolution=PIECE_LATTICE):
+    """(M, 2): the (s, t) of a barycentric grid with `resolution` steps per edge."""
+    r = int(resolution)
+    i, j = np.meshgrid(np.arange(r + 1), np.arange(r + 1), indexing="ij")
+    keep = (i + j <= r).ravel()
+    return np.column_stack([i.ravel()[keep], j.ravel()[keep]]) / r
+
+
+def _into_trim(piece, inside_st, st):
+    """st moved back along the segment from inside_st (inside the piece's trim) until it is
+    inside too (bisection, 16 steps: to 1.5e-5 of the way), where it is not already."""
+    out = st.copy()
+    outside = ~piece.inside(st[:, 0], st[:, 1])
+    if np.any(outside):
+        a, b = inside_st[outside], st[outside]
+        lo, hi = np.zeros(len(a)), np.ones(len(a))
+        for _ in range(16):
+            mid = 0.5 * (lo + hi)
+            point = a + mid[:, None] * (b - a)
+            ok = piece.inside(point[:, 0], point[:, 1])
+            lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
+        out[outside] = a + lo[:, None] * (b - a)
+    return out
+
+
+def trimmed_lattice(piece, lattice):
+    """The lattice points inside the piece's trim, and for each one outside, the point where
+    the way to it from the nearest inside one (in (s, t)) leaves the trim (_into_trim): the
+    piece's boundary is sampled too (a piece's error is often largest there)."""
+    inside = piece.inside(lattice[:, 0], lattice[:, 1])
+    kept, outside = lattice[inside], lattice[~inside]
+    if len(kept) == 0 or len(outside) == 0:
+        return kept
+    gap = np.sum((outside[:, None, :] - kept[None, :, :]) ** 2, axis=2)
+    return np.concatenate([kept, _into_trim(piece, kept[np.argmin(gap, axis=1)], outside)])
+
+
+def piece_distances(source, distance, pieces, base_parameters, base, patch_of,
+                    grid=MEASURE_GRID, tolerance=None, resolution=PIECE_LATTICE):
+    """Both directions of the distance between trimmed triangular pieces and the exact offset
+    O = S + d N of `source`, for pieces that together are the exact offset of `base`, a
+    surface on the source's domain (the exact method: Bastl's pieces of the offsets of a
+    quadratic spline's triangles, Algorithms 1-3; base: that spline as one surface,
+    quadratic_spline.SplineSurface, base.locate(u, v)[0] the triangle holding (u, v), and
+    piece k a part of the offset of triangle patch_of[k]):
+    - result -> offset: each piece on a barycentric lattice of `resolution` steps, inside its
+      trim and on its trim's boundary (trimmed_lattice), to the nearest points on O
+      (footpoints with the distance) from the source parameters base_parameters(k, s, t) ->
+      (u, v) its point at (s, t) stands for;
+    - offset -> result: O on the measure_grid of the source's domain, zoomed around its peaks,
+      to the nearest points of the base's exact offset (footpoints with the distance on the
+      base, clamped to the domain): the union of the pieces, which are exact (parts the
+      construction leaves out are flagged in the pieces' meta; this direction does not see
+      them).
+    The OffsetDistance's parts: piece k's samples result -> offset, and offset -> result the
+    samples whose nearest point lies in its triangle (shared by the pieces of one triangle)."""
+    lattice = barycentric_lattice(resolution)
+    part, uv, samples = [], [], []
+    for k, piece in enumerate(pieces):  # loop over the pieces: their samples in the trims
+        st = trimmed_lattice(piece, lattice)
+        part.append(np.full(len(st), k))
+        uv.append(np.column_stack(base_parameters(k, st[:, 0], st[:, 1])))
+        samples.append(piece.evaluate(st[:, 0], st[:, 1]))
+    part, uv, samples = (np.concatenate(x) for x in (part, uv, samples))
+    bound = norm(samples - offset_points(source, distance, uv[:, 0], uv[:, 1]))
+    to_offset = refined_where_it_matters(
+        bound, lambda i: distance_to_offset(source, distance, samples[i], uv[i])[0], tolerance)
+
+    def from_offset(at, floor=None):
+        """O at the parameters `at` to the base's offset: distances and the feet."""
+        exact = offset_points(source, distance, at[:, 0], at[:, 1])
+        feet = at.copy()
+
+        def nearest(i):
+            dist, feet[i] = distance_to_offset(base, distance, exact[i], at[i])
+            return dist
+        bound = norm(exact - offset_points(base, distance, at[:, 0], at[:, 1]))
+        return refined_where_it_matters(bound, nearest, tolerance, floor), feet
+    u, v = measure_grid(None, source, grid)
+    grid_uv = np.column_stack([a.ravel() for a in np.meshgrid(u, v, indexing="ij")])
+    on_grid, feet = from_offset(grid_uv)
+    zoom = zoom_parameters(u, v, grid_peaks(on_grid, (len(u), len(v))))
+    on_zoom, zoom_feet = from_offset(zoom, on_grid.max())
+    owner = base.locate(*np.concatenate([feet, zoom_feet]).T)[0]
+    distances, offset_uv = np.concatenate([on_grid, on_zoom]), np.concatenate([grid_uv, zoom])
+    # an O sample belongs to every piece of the triangle its nearest point lies in
+    patch_of = np.asarray(patch_of)
+    counts = np.bincount(patch_of, minlength=owner.max(initial=0) + 1)
+    grouped = np.argsort(patch_of, kind="stable")          # the pieces, triangle by triangle
+    first = np.r_[0, np.cumsum(counts)[:-1]]
+    repeat = counts[owner]
+    within = np.arange(repeat.sum()) - np.repeat(np.cumsum(repeat) - repeat, repeat)
+    offset_part = grouped[np.repeat(first[owner], repeat) + within]
+    return OffsetDistance(to_offset, uv, np.repeat(distances, repeat),
+                          np.repeat(offset_uv, repeat, axis=0), part, offset_part)

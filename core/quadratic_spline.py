@@ -327,9 +327,12 @@ def approximate(surface, grid=None, tolerance=None):
     grid: (m, n) or None (`default_grid`). One least-squares system for x, y, z at once (a
     3-column right-hand side) over the composite centroid rule (FIT_RESOLUTION^2 samples per
     triangle). Each patch's meta: role 'approximation', triangle, cell (i, j), domain_triangle
-    (its vertices in the surface's (u, v)), degree 2, grid, source, and max_error: the largest
-    distance from the patch to the surface (`patch_distance_errors`). With a tolerance (a
-    length), patches whose max_error exceeds it are flagged in meta['flags'].
+    (its vertices in the surface's (u, v)), degree 2, grid, source, and spline_distance: the
+    largest distance from the patch to the surface (`patch_distance_errors`; also as max_error,
+    the patch's error as an approximation of the surface, for the readers of that key). With a
+    tolerance (a length), patches whose spline_distance exceeds it are flagged in meta['flags'].
+    The exact offsets of the patches measure their own distance from the surface's offset
+    (exact_offset.measure_pieces): spline_distance is not it.
     """
     _check_surface(surface)
     grid = default_grid(surface) if grid is None else grid
@@ -341,11 +344,98 @@ def approximate(surface, grid=None, tolerance=None):
                                   "grid": [space.m, space.n]})
     errors = patch_distance_errors(surface, patches)
     for patch, error in zip(patches, errors):
-        patch.meta["max_error"] = float(error)
+        patch.meta["spline_distance"] = patch.meta["max_error"] = float(error)
         if tolerance is not None and error > tolerance:
             patch.meta["flags"] = [f"tolerance not reached: approximation error {error:.3g} > "
                                    f"{tolerance:.3g} (use a finer grid)"]
     return patches
+
+
+# ---------------------------------------------------------------- the spline as one surface
+
+# Quadratic Bernstein polynomials in canonical order (i, j, k) = (2,0,0), (1,1,0), (0,2,0),
+# (1,0,1), (0,1,1), (0,0,2) and their s, t derivatives (w = 1 - s - t): value, d/ds, d/dt.
+def _quadratic_bernstein(s, t):
+    w = 1.0 - s - t
+    one, zero = np.ones_like(s), np.zeros_like(s)
+    value = np.stack([s * s, 2 * s * t, t * t, 2 * s * w, 2 * t * w, w * w], axis=-1)
+    d_s = np.stack([2 * s, 2 * t, zero, 2 * (w - s), -2 * t, -2 * w], axis=-1)
+    d_t = np.stack([zero, 2 * s, 2 * t, -2 * s, 2 * (w - t), -2 * w], axis=-1)
+    # second derivatives are constants: d_ss, d_st, d_tt
+    d_ss = np.array([2.0, 0.0, 0.0, -4.0, 0.0, 2.0]) * one[..., None]
+    d_st = np.array([0.0, 2.0, 0.0, -2.0, -2.0, 2.0]) * one[..., None]
+    d_tt = np.array([0.0, 0.0, 2.0, 0.0, -4.0, 2.0]) * one[..., None]
+    return value, d_s, d_t, d_ss, d_st, d_tt
+
+
+class SplineSurface:
+    """The C1 quadratic spline (its 4 m n triangles, module order) as one surface on the
+    rectangle domain: derivatives at any (u, v) from the triangle holding it (locate), its
+    Bezier ordinates and the chain rule through the triangle's affine map (s, t) -> (u, v) =
+    s T0 + t T1 + (1 - s - t) T2 (quadratic: second derivatives constant per triangle, higher
+    ones zero). Enough of a surface for diagnostics.footpoints and fitting.offset_points: the
+    nearest points of the spline's exact offset, which the exact method's pieces make up
+    (fitting.piece_distances)."""
+    kind = "quadratic_spline"
+
+    def __init__(self, triangles, domain):
+        grid = triangles[0].meta["grid"]
+        self.space = CrissCrossSpline(grid, domain)
+        if len(triangles) != self.space.triangle_count:
+            raise ValueError(f"a {grid[0]} x {grid[1]} spline has {self.space.triangle_count} "
+                             f"triangles, got {len(triangles)}")
+        self.ordinates = np.array([t.points for t in triangles], dtype=float)   # (T, 6, 3)
+        self.points = self.ordinates.reshape(-1, 3)
+        self.domain = ((self.space.u0, self.space.u1), (self.space.v0, self.space.v1))
+        corners = self.space.triangles()                                         # (T, 3, 2)
+        # d(s, t)/d(u, v): the inverse of the columns T0 - T2, T1 - T2
+        self.jacobian = np.linalg.inv(np.stack([corners[:, 0] - corners[:, 2],
+                                                corners[:, 1] - corners[:, 2]], axis=-1))
+        self.name = triangles[0].name.rsplit(".", 1)[0]
+
+    def locate(self, u, v):
+        return self.space.locate(u, v)
+
+    def derivatives(self, u, v, order=1, grid=False):
+        """[k, l] = d^(k+l) / du^k dv^l for k + l <= order at the flat (u, v): (order + 1,
+        order + 1, N, 3); on the grid u x v with grid=True: (order + 1, order + 1, nu, nv, 3)."""
+        u, v = np.ravel(np.asarray(u, float)), np.ravel(np.asarray(v, float))
+        if grid:
+            uu, vv = np.meshgrid(u, v, indexing="ij")
+            flat = self.derivatives(uu.ravel(), vv.ravel(), order)
+            return flat.reshape(flat.shape[:2] + (len(u), len(v), 3))
+        triangle, s, t = self.locate(u, v)
+        b, b_s, b_t, b_ss, b_st, b_tt = _quadratic_bernstein(s, t)
+        net = self.ordinates[triangle]                                           # (N, 6, 3)
+        m = self.jacobian[triangle]            # m[:, 0] = (ds/du, ds/dv), m[:, 1] = (dt/du, dt/dv)
+        out = np.zeros((order + 1, order + 1, len(u), 3))
+
+        def apply(basis):
+            return np.einsum("nb,nbc->nc", basis, net)
+        out[0, 0] = apply(b)
+        if order >= 1:
+            d_s, d_t = apply(b_s), apply(b_t)
+            out[1, 0] = m[:, 0, 0, None] * d_s + m[:, 1, 0, None] * d_t
+            out[0, 1] = m[:, 0, 1, None] * d_s + m[:, 1, 1, None] * d_t
+        if order >= 2:
+            d_ss, d_st, d_tt = apply(b_ss), apply(b_st), apply(b_tt)
+            for (k, l), (a, c) in (((2, 0), (0, 0)), ((1, 1), (0, 1)), ((0, 2), (1, 1))):
+                # d^2/dx_a dx_c = sum over (s, t) pairs of the chain rule with constant m
+                sa, ta, sc, tc = m[:, 0, a], m[:, 1, a], m[:, 0, c], m[:, 1, c]
+                out[k, l] = ((sa * sc)[:, None] * d_ss + (sa * tc + ta * sc)[:, None] * d_st
+                             + (ta * tc)[:, None] * d_tt)
+        return out
+
+    def evaluate(self, u, v):
+        return self.derivatives(u, v, 0)[0, 0]
+
+    def normals(self, u, v):
+        """Unit normals S_u x S_v / |S_u x S_v|, the mask where undefined, and the
+        derivatives (as BSplineSurface.normals)."""
+        from .differential import unit_normals
+        ders = self.derivatives(u, v, 2)
+        normals, degenerate = unit_normals(ders)
+        return normals, degenerate, ders
 
 
 # ---------------------------------------------------------------- distance errors

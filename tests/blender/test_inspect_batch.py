@@ -53,6 +53,13 @@ def test_diagnose_writes_meshes_and_the_report(inputs, tmp_path):
         # Satoh et al.: the pair's offsets join with no gap and no crease
         assert pair["source"] == [name] and pair["gap"] <= 1e-9 and pair["crease_deg"] <= 1e-4
         assert 0 < pair["max_offset_error"] < 0.5 and pair["timings"]["offset"] > 0
+        # the method's own error, sampled both ways, and the painted one (result -> offset at
+        # the mesh's vertices) agree: the mesh finds no farther point than the dense measure
+        method = pair["method_figures"]
+        assert method["error_measure"] == "sampled"
+        assert method["max_error"] == max(method["max_error_to_offset"],
+                                          method["max_error_from_offset"])
+        assert pair["max_offset_error"] <= 1.01 * method["max_error_to_offset"]
         elber = objects[("elber", f"{name}.offset")]
         assert elber["bound"] > 0 and elber["max_offset_error"] > 0
     assert base["degenerate_points"] == 0 and objects[(None, "Body")]["degenerate_points"] > 0

@@ -293,7 +293,32 @@ def test_offset_entry_point_exact_method():
     assert {p.meta["source_patch"] for p in results} == {0, 1}
     assert all(p.meta["method"] == "exact" and p.meta["role"] == "offset" for p in results)
     assert {p.meta["degree"] for p in results} == {8, 10}
+    # the pieces ARE the exact offsets of the patches given: their error is 0, not sampled
+    for piece in results:
+        assert (piece.meta["max_error"], piece.meta["max_error_to_offset"],
+                piece.meta["max_error_from_offset"]) == (0.0, 0.0, 0.0)
+        assert piece.meta["error_measure"] == "exact" and "spline_distance" not in piece.meta
     with pytest.raises(InputError, match="quadratic"):
         offset([example1().elevate()], "exact", 0.2)
     with pytest.raises(InputError, match="fit"):
         offset([example1()], "exact", 0.2, fit="polygon")
+
+
+def test_a_general_surface_s_offsets_measure_their_distance_from_its_offset():
+    """Example 3's surface through a 1 x 1 spline (4 triangles) at d = 0.3: each piece reports
+    its distance from the surface's own exact offset, both ways (> 0: the spline is not the
+    surface), its triangle's distance from the surface as spline_distance, and a flag when a
+    tolerance is missed (test_exact_pipeline compares the figures with an independent
+    measurement)."""
+    from offset_inspector.core import offset, quadratic_spline as qs
+    surface = qs.example3_surface(spans=6)
+    results = offset.offset([surface], "exact", 0.3, 0.5, grid=(1, 1))
+    triangles, pieces = results[:4], results[4:]
+    assert len(pieces) >= 4
+    for piece in pieces:
+        meta = piece.meta
+        assert meta["error_measure"] == "sampled"
+        assert meta["max_error"] == max(meta["max_error_to_offset"], meta["max_error_from_offset"])
+        assert meta["max_error"] > 0
+        assert meta["spline_distance"] == triangles[meta["source_patch"]].meta["spline_distance"]
+        assert ("flags" in meta) == (meta["max_error"] > 0.5)

@@ -1,14 +1,15 @@
 """Bastl Example 3 through the batch command: `offset IN.json --method exact --distance D --grid
 3x3 -o OUT` writes the 36 quadratic approximation triangles, then their exact offsets, each
 offset pointing (meta source_patch) at its approximation triangle and lying at distance |D|
-from that triangle along its normal."""
+from that triangle along its normal; each offset's max_error is its distance from the exact
+offset of the ORIGINAL surface, both ways, about what an independent measurement finds."""
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 
-from offset_inspector.core import exchange, quadratic_spline as qs
+from offset_inspector.core import exchange, fitting, quadratic_spline as qs
 from offset_inspector.core.triangular import TriangularBezier
 
 from ..conftest import ROOT
@@ -62,11 +63,18 @@ def test_the_output_lists_the_36_approximation_triangles_first(pipeline):
         assert np.array_equal(got.points, want.points)
         assert got.meta["max_error"] == pytest.approx(want.meta["max_error"], rel=1e-12)
     assert all(e.meta["role"] == "offset" for e in entities[36:])
-    # an offset is exact for its triangle, not for the surface: it says how far that is
+    # an offset is exact for its triangle, not for the surface: it keeps the triangle's
+    # distance from the surface (spline_distance) and measures its own from the surface's
+    # offset (max_error, below)
     for piece in entities[36:]:
         triangle = approximations[piece.meta["source_patch"]]
-        assert piece.meta["approximation_error"] == triangle.meta["max_error"] > 0
-        assert "max_error" not in piece.meta
+        assert piece.meta["spline_distance"] == triangle.meta["spline_distance"] > 0
+        assert triangle.meta["spline_distance"] == triangle.meta["max_error"]
+        assert "approximation_error" not in piece.meta
+        meta = piece.meta
+        assert meta["error_measure"] == "sampled"
+        assert meta["max_error"] == max(meta["max_error_to_offset"],
+                                        meta["max_error_from_offset"]) >= 0
 
 
 def test_every_triangle_has_its_exact_offset(pipeline):
@@ -93,3 +101,54 @@ def test_every_triangle_has_its_exact_offset(pipeline):
         assert np.abs(points - feet - DISTANCE * normals).max() < 1e-9 * size
         bary = np.column_stack([params, 1 - params.sum(axis=1)])
         assert bary.min() > -1e-6
+
+
+def nearest(points, samples):
+    """Index of the nearest sample to each point and its distance (brute force)."""
+    d2 = (points ** 2).sum(1)[:, None] - 2 * points @ samples.T + (samples ** 2).sum(1)[None]
+    index = np.argmin(d2, axis=1)
+    return index, np.linalg.norm(points - samples[index], axis=1)
+
+
+def lattice(resolution):
+    st_ = np.array([(i, j) for j in range(resolution + 1) for i in range(resolution + 1 - j)],
+                   dtype=float) / resolution
+    return st_[:, 0], st_[:, 1]
+
+
+def test_max_error_is_the_distance_from_the_original_surfaces_offset(pipeline):
+    """Measured independently of fitting.piece_distances: the pieces at random points inside
+    their trims to the exact offset through the original surface (the nearest point of S + d N
+    to P is S + d N at P's nearest point of S: fitting.nearest_distances on S), and the exact
+    offset on a 41 x 41 grid to the nearest point of a fine lattice of every piece (inside its
+    trim): the reported figures agree to a few per cent (the lattice and random samples read
+    a little more, resp. less)."""
+    surface, entities = pipeline
+    offsets = entities[36:]
+    rng = np.random.default_rng(3)
+    (u0, u1), (v0, v1) = surface.domain
+    gu, gv = np.meshgrid(np.linspace(u0, u1, 41), np.linspace(v0, v1, 41), indexing="ij")
+    seeds = np.column_stack([gu.ravel(), gv.ravel()])
+    grid_points = surface.evaluate(seeds[:, 0], seeds[:, 1])
+    to_offset, lattice_points = 0.0, []
+    ls, lt = lattice(30)
+    for piece in offsets:
+        s, t = rng.random((2, 1500))
+        s, t = s[s + t <= 1], t[s + t <= 1]
+        keep = piece.inside(s, t)
+        points = piece.evaluate(s[keep], t[keep])
+        start = seeds[nearest(points, grid_points)[0]]
+        _, fu, fv = fitting.nearest_distances(surface, points, start[:, 0], start[:, 1])
+        exact = fitting.offset_points(surface, DISTANCE, fu, fv)
+        to_offset = max(to_offset, float(np.linalg.norm(points - exact, axis=1).max()))
+        inside = piece.inside(ls, lt)
+        lattice_points.append(piece.evaluate(ls[inside], lt[inside]))
+    lattice_points = np.concatenate(lattice_points)
+    exact = fitting.offset_points(surface, DISTANCE, seeds[:, 0], seeds[:, 1])
+    from_offset = max(float(nearest(chunk, lattice_points)[1].max())
+                      for chunk in np.array_split(exact, 8))
+    reported_to = max(p.meta["max_error_to_offset"] for p in offsets)
+    reported_from = max(p.meta["max_error_from_offset"] for p in offsets)
+    assert 0.97 * reported_to <= to_offset <= reported_to * (1 + 1e-9)
+    assert reported_from * (1 - 1e-9) <= from_offset <= 1.03 * reported_from
+    assert max(p.meta["max_error"] for p in offsets) == max(reported_to, reported_from) > 0

@@ -332,3 +332,33 @@ def test_only_b_spline_surfaces_are_approximated():
     curve = BSplineCurve(2, [0, 0, 0, 1, 1, 1], np.eye(3), name="arc")
     with pytest.raises(InputError, match="arc.*needs a B-spline surface"):
         qs.approximate(curve, (3, 3))
+
+
+def test_the_spline_as_one_surface_is_its_triangles_with_their_derivatives():
+    """SplineSurface: at any (u, v) the triangle holding it (its point), first derivatives by
+    central differences, second ones too (constant inside a triangle), on any grid."""
+    surface = qs.example3_surface(spans=6)
+    triangles = qs.approximate(surface, (3, 2))
+    spline = qs.SplineSurface(triangles, surface.domain)
+    rng = np.random.default_rng(4)
+    u, v = rng.uniform(-1.5, 1.5, (2, 300))
+    ders = spline.derivatives(u, v, 2)
+    index, s, t = spline.locate(u, v)
+    for k in np.unique(index):
+        mine = index == k
+        np.testing.assert_allclose(ders[0, 0, mine], triangles[k].evaluate(s[mine], t[mine]),
+                                   rtol=0, atol=1e-14)
+    h = 1e-6
+    for (k, l), step, lower in (((1, 0), (h, 0), (0, 0)), ((0, 1), (0, h), (0, 0)),
+                                ((2, 0), (h, 0), (1, 0)), ((1, 1), (0, h), (1, 0)),
+                                ((0, 2), (0, h), (0, 1))):
+        ahead = spline.derivatives(u + step[0], v + step[1], 1)[lower]
+        behind = spline.derivatives(u - step[0], v - step[1], 1)[lower]
+        # points within h of a triangle edge see the second derivatives jump: leave them out
+        same = (spline.locate(u + step[0], v + step[1])[0] == index) & (
+            spline.locate(u - step[0], v - step[1])[0] == index)
+        np.testing.assert_allclose(ders[k, l, same], ((ahead - behind) / (2 * h))[same],
+                                   rtol=0, atol=1e-7)
+    grid = spline.derivatives(u[:5], v[:7], 1, grid=True)
+    assert grid.shape == (2, 2, 5, 7, 3)
+    np.testing.assert_allclose(grid[1, 0, 2, 3], spline.derivatives(u[2:3], v[3:4], 1)[1, 0, 0])
