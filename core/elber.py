@@ -393,6 +393,21 @@ def without_collapsed_edges(m, dims):
     return m
 
 
+CROSS_HALVINGS = 1  # |D x m| bounded on each piece's halves (de Casteljau): a tighter hull
+
+
+def _subdivided_largest_norm(pieces, dims, halvings):
+    """The largest coefficient norm of every piece, taken over its 2^(halvings dims) sub-pieces
+    (each still bounds the polynomial there, and the hull of a half is closer to it: subdivided
+    control nets converge quadratically to the polynomial, NURBS Book Sec. 5.2)."""
+    for _ in range(halvings):
+        pieces = _halve(pieces, dims)
+    largest = _largest_norm(pieces, tuple(range(dims)))
+    factor = 2 ** halvings
+    shape = [n for count in largest.shape for n in (count // factor, factor)]
+    return largest.reshape(shape).max(axis=tuple(range(1, 2 * dims, 2)))
+
+
 def distance_bounds(problem, approx, refined, certificate):
     """Per piece, a certified bound on ||A - (S + d N)||, or inf where it cannot be given.
 
@@ -417,7 +432,7 @@ def distance_bounds(problem, approx, refined, certificate):
     m = without_collapsed_edges(normal_numerator(problem, base_pieces, breaks), dims)
     # |D x m| <= the largest coefficient norm (convex hull); |m| >= |c| - max_k |m_k - c| for
     # the mean coefficient c; w >= its smallest coefficient
-    cross_max = _largest_norm(_cross(delta, m, dims), axes)
+    cross_max = _subdivided_largest_norm(_cross(delta, m, dims), dims, CROSS_HALVINGS)
     m_low = _lower_bound(m, dims, _norm_lower_bound(axes))
     w_low = weight[..., 0].min(axis=axes)
     low = w_low * m_low
