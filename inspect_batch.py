@@ -9,7 +9,9 @@ per face and the vertex colours of its headline diagnostic; report.json holds th
 object ("objects", one record per base and per method's offset), each measured on that
 object's own inspection mesh:
 - name, role ("base" | "offset"), method, source (an offset's base: the list of its names,
-  null for a base), bound (the method's certified bound), mesh (the PLY), vertices,
+  null for a base), bound (the method's certified bound of the distance from S + d N; where
+  part of the result is only sampled, bound_measure "certified + sampled" and bound the larger
+  of the two), mesh (the PLY), vertices,
   degenerate_points;
 - gap, crease_deg: the largest gap and crease angle (degrees) along common boundaries;
 - surface_area: the area of the object's mesh;
@@ -23,8 +25,10 @@ object's own inspection mesh:
   max_gap, max_crease_deg; max_error, the distance from the exact offset sampled both ways on
   a dense grid with nearest-point refinement, the larger of max_error_to_offset and
   max_error_from_offset, with error_measure saying how it was taken, "sampled" or "exact";
-  the exact method's spline_distance, its quadratic spline's distance from the surface; and
-  flags);
+  the exact method's spline_distance, its quadratic spline's distance from the surface;
+  elber's certified_radial_bound (the paper's radial measure) and, where some spans have no
+  certificate, sampled_spans and sampled_bound (the distance sampled there: not certified);
+  and flags);
 - timings: diagnostics, joins (and offset) in seconds.
 
 render IN --distance D --diagnostic NAME --out DIR [--engine workbench|cycles] [--views]: the
@@ -149,7 +153,17 @@ def inspect_file(path, distance, methods=METHODS):
 
 # the figures an offset's method measured itself (meta), copied into its record
 METHOD_FIGURES = ("max_gap", "max_crease_deg", "max_error", "max_error_to_offset",
-                  "max_error_from_offset", "error_measure", "spline_distance", "flags")
+                  "max_error_from_offset", "error_measure", "spline_distance",
+                  "certified_radial_bound", "sampled_spans", "sampled_bound", "flags")
+
+
+def bound_figures(meta):
+    """bound: the certified bound; where some spans are only sampled (elber's sampled_spans)
+    the larger of it and the sampled figure, named so by bound_measure."""
+    if not meta.get("sampled_spans"):
+        return {"bound": meta.get("certified_bound"), "bound_measure": "certified"}
+    return {"bound": max(meta.get("certified_bound", 0.0), meta["sampled_bound"]),
+            "bound_measure": "certified + sampled"}
 
 
 def figures(record):
@@ -163,7 +177,7 @@ def figures(record):
     kept = diagnostics.counted(values)  # maxima over the vertices inside the trims
     out = {"name": record["name"], "role": record["role"], "method": record["method"],
            "source": exchange.source_names(record["entity"]) if offset_result else None,
-           "bound": meta.get("certified_bound"),
+           **bound_figures(meta),
            "gap": float(values["oi_gap"][kept].max()),
            "crease_deg": float(values["oi_crease_deg"][kept].max()),
            "cusp_area": cusp_area, "surface_area": surface_area,

@@ -86,7 +86,7 @@ def _check_normals(entity):
 # both ways (the larger of max_error_to_offset, result -> offset, and max_error_from_offset,
 # offset -> result: core.fitting.OffsetDistance); spline_distance the exact method's quadratic
 # spline's own distance from the surface (not its offsets' error)
-SUMMARY_KEYS = ("certified_bound", "max_gap", "max_crease_deg", "max_error",
+SUMMARY_KEYS = ("certified_bound", "sampled_spans", "sampled_bound", "max_gap", "max_crease_deg", "max_error",
                 "max_error_to_offset", "max_error_from_offset", "spline_distance", "degree",
                 "degenerate_points", "flags")
 

@@ -62,6 +62,11 @@ def test_diagnose_writes_meshes_and_the_report(inputs, tmp_path):
         assert pair["max_offset_error"] <= 1.01 * method["max_error_to_offset"]
         elber = objects[("elber", f"{name}.offset")]
         assert elber["bound"] > 0 and elber["max_offset_error"] > 0
+        # one measure: the painted distance from S + d N is within the certified bound, which
+        # is within the tolerance (the bottle's pole certified too)
+        assert elber["bound_measure"] == "certified"
+        assert elber["max_offset_error"] <= elber["bound"] * (1 + 1e-9)
+        assert elber["method_figures"]["certified_radial_bound"] <= elber["bound"]
     assert base["degenerate_points"] == 0 and objects[(None, "Body")]["degenerate_points"] > 0
     for figures in report["objects"]:
         mesh, vertex, face = ply_vertex_data(tmp_path / figures["mesh"])
@@ -255,3 +260,16 @@ def test_bad_input_exits_2_with_one_line(inputs, tmp_path, case):
     }[case]
     assert_refused(run(*args[0]), *args[1])
     assert not out.exists()
+
+
+def test_a_bound_partly_sampled_says_so():
+    """Where some spans of an elber result have no certificate, the report's bound is the
+    larger of the certified and the sampled figure and says it is partly sampled."""
+    from offset_inspector import inspect_batch
+    assert inspect_batch.bound_figures({"certified_bound": 0.004}) == {
+        "bound": 0.004, "bound_measure": "certified"}
+    assert inspect_batch.bound_figures({"certified_bound": 0.004, "sampled_spans": 3,
+                                        "sampled_bound": 0.006}) == {
+        "bound": 0.006, "bound_measure": "certified + sampled"}
+    assert inspect_batch.bound_figures({"sampled_spans": 9, "sampled_bound": 0.002}) == {
+        "bound": 0.002, "bound_measure": "certified + sampled"}
