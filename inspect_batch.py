@@ -19,7 +19,8 @@ object's own inspection mesh:
   oi_cusp = d * kappa of the base >= 1 (a base: at its own points; an offset: at the base
   points it was made from, those its offset error is measured against), each triangle
   weighted by the fraction of its corners that fold; max_cusp: the largest oi_cusp;
-- offsets only: max_offset_error (the largest oi_offset_error of the record's own mesh: the
+- offsets only: tolerance (the one the method was given or took), max_offset_error (the
+  largest oi_offset_error of the record's own mesh: the
   distance from the exact S + d N sampled at its vertices inside the trims, from the result to
   the offset, core.diagnostics.offset_error), method_figures (the method's own figures:
   max_gap, max_crease_deg; max_error, the distance from the exact offset sampled both ways on
@@ -187,6 +188,7 @@ def figures(record):
            "timings": {"diagnostics": record["seconds"], "joins": record["join_seconds"]}}
     if offset_result:
         out["max_offset_error"] = float(values["oi_offset_error"][kept].max())
+        out["tolerance"] = meta.get("tolerance")
         out["method_figures"] = {k: meta[k] for k in METHOD_FIGURES if k in meta}
         out["timings"]["offset"] = meta.get("seconds")
     return out

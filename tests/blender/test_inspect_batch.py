@@ -68,6 +68,14 @@ def test_diagnose_writes_meshes_and_the_report(inputs, tmp_path):
         assert elber["max_offset_error"] <= elber["bound"] * (1 + 1e-9)
         assert elber["method_figures"]["certified_radial_bound"] <= elber["bound"]
     assert base["degenerate_points"] == 0 and objects[(None, "Body")]["degenerate_points"] > 0
+    # issue 10: every method that takes a tolerance paints an offset error within it (the
+    # default, 1e-3 of the model's diagonal), unless it says it missed
+    for figures in report["objects"]:
+        if figures["role"] == "offset":
+            missed = any("tolerance not reached" in f
+                         for f in figures["method_figures"].get("flags", []))
+            assert figures["tolerance"] > 0 and not missed, figures["method_figures"]
+            assert 0 < figures["max_offset_error"] <= figures["tolerance"], figures["name"]
     for figures in report["objects"]:
         mesh, vertex, face = ply_vertex_data(tmp_path / figures["mesh"])
         assert len(mesh.vertices) == figures["vertices"]
