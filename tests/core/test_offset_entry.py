@@ -35,6 +35,12 @@ def test_summary_lines_name_the_result_and_its_figures():
     sphere = primitives.sphere(1.0)
     sphere.meta.update(certified_bound=1e-5, seconds=0.1)
     assert offset.summary_lines([sphere]) == ["sphere certified_bound=1e-05"]
+    # the error both ways and the exact method's spline distance, by their names
+    sphere.meta.update(max_error=0.3, max_error_to_offset=0.3, max_error_from_offset=0.2,
+                       spline_distance=0.25, error_measure="sampled")
+    assert offset.summary_lines([sphere]) == [
+        "sphere certified_bound=1e-05 max_error=0.3 max_error_to_offset=0.3 "
+        "max_error_from_offset=0.2 spline_distance=0.25"]
 
 
 @pytest.mark.parametrize("method", ["elber", "pair", "farouki", "hoschek", "independent",
