@@ -527,8 +527,10 @@ BASE_COLOUR = (0.55, 0.55, 0.58, 1.0)
 def exact_part(bpy, out):
     """Bastl's Example 3: the surface, and the exact rational offsets of its C1 quadratic spline
     painted with their distance from the original surface's exact offset. Figures: the
-    spline's distance error relative to the bounding-box diameter (the paper's 2.1 %), and
-    the pieces' distance from their own triangles' exact offsets (own_offset_error)."""
+    spline's distance from the surface relative to the bounding-box diameter (the paper's
+    2.1 %), the pieces' max_error (their distance from the original surface's exact offset,
+    both ways, sampled: the tool's one measure of an offset's error), and the pieces' distance
+    from their own triangles' exact offsets (own_offset_error: rounding)."""
     from .core import color_map, diagnostics, offset, quadratic_spline
     surface = quadratic_spline.example3_surface()
     start = time.perf_counter()
@@ -545,25 +547,29 @@ def exact_part(bpy, out):
     hi = max(float(error[inside].max()), 1e-9)  # inside the trims
     exact = write_painted("exact offsets", inspection.mesh, color_map.sequential(error, 0.0, hi),
                           (EXACT_SPACING, 0.0, 0.0), {"oi_offset_error": error})
-    approximation = max(t.meta.get("max_error", 0.0) for t in triangles)
+    approximation = max(t.meta["spline_distance"] for t in triangles)
+    pieces_error = max(p.meta["max_error"] for p in pieces)
     diameter = quadratic_spline.bounding_box_diameter(surface)
     own = own_offset_error(inspection, results)[inside]
     degrees = sorted({p.degree for p in pieces})
     labels = [([base], f"C1 quadratic spline of Example 3, {len(triangles)} triangles\n"
-                       f"error {approximation:.2g} ({100 * approximation / diameter:.2f} % "
-                       f"of the diameter)"),
-              ([exact], f"{len(pieces)} exact offset pieces, degree {degrees}\n"
+                       f"{approximation:.2g} from the surface "
+                       f"({100 * approximation / diameter:.2f} % of the diameter)"),
+              ([exact], f"{len(pieces)} exact offset pieces, degree "
+                        f"{', '.join(map(str, degrees))}\n"
+                        f"max_error {pieces_error:.2g} (both ways, sampled)\n"
                         f"off their triangles' offsets by {own.max():.0e}")]
     png = render_tour_picture(
         bpy, out / "exact.png", [base, exact],
         lambda o: colour_bar_legend(o, f"distance from the exact offset of the original surface "
-                                       f"(d = {EXACT_DISTANCE}): the quadratic spline's error",
+                                       f"(d = {EXACT_DISTANCE}), at the pieces' vertices",
                                     0.0, hi, lambda v: color_map.sequential(v, 0.0, hi)),
         labels)
     return {"png": png, "distance": EXACT_DISTANCE, "grid": list(EXACT_GRID),
             "triangles": len(triangles), "pieces": len(pieces), "degrees": degrees,
             "approximation_max_error": approximation, "bounding_box_diameter": diameter,
             "approximation_relative_error": approximation / diameter,
+            "pieces_max_error": pieces_error,
             "painted_max_error": hi, "pieces_own_offset_error": float(own.max()),
             "offset_seconds": round(seconds, 3)}
 

@@ -176,6 +176,11 @@ def test_exact_offsets_are_exact_for_the_spline_whose_error_is_the_papers(report
         exact["approximation_max_error"] / diameter, rel=1e-12)
     assert 0.019 <= exact["approximation_relative_error"] <= 0.023
     assert 0.0 <= exact["pieces_own_offset_error"] < 1e-6 * diameter
+    # the offsets' error from the original surface's exact offset (both ways, sampled) is of
+    # the spline's order, and at least what the picture paints (result -> offset alone)
+    assert 0.5 * exact["approximation_max_error"] <= exact["pieces_max_error"] <= (
+        2 * exact["approximation_max_error"])
+    assert exact["painted_max_error"] <= exact["pieces_max_error"] * (1 + 1e-6)
     assert exact["pieces"] >= exact["triangles"] == 4 * np.prod(exact["grid"])
 
 
