@@ -127,6 +127,8 @@ def build_parser():
     methods_help = ("offset methods to run and inspect, comma-separated (default "
                     "elber,pair,independent; exact is slow: about a minute per torus)")
     diagnose.add_argument("--methods", type=method_list, metavar="M,M", help=methods_help)
+    grid_help = "exact: the spline grid of the quadratic approximation (as offset --grid)"
+    diagnose.add_argument("--grid", type=grid_size, metavar="MxN", help=grid_help)
 
     render = subs.add_parser("render", help="render a diagnostic to PNG")
     render.add_argument("input", metavar="IN")
@@ -136,6 +138,7 @@ def build_parser():
     render.add_argument("--engine", choices=("workbench", "cycles"), default="workbench")
     render.add_argument("--views", action="store_true", help="render from four directions")
     render.add_argument("--methods", type=method_list, metavar="M,M", help=methods_help)
+    render.add_argument("--grid", type=grid_size, metavar="MxN", help=grid_help)
 
     demo = subs.add_parser("demo", help="the embedded default: a G1 bottle and a torus")
     demo.add_argument("--out", required=True, metavar="DIR")

@@ -2,17 +2,26 @@
 
 diagnose IN --distance D --out DIR: the surfaces of IN (exchange JSON or .blend) are offset by
 D with every batch method that accepts them (--methods, default METHODS; exact also works, its
-offsets are Bastl et al.'s of the quadratic spline; a method refusing the input is listed in
-the report with its reason), and every surface, base or offset, gets an inspection mesh with its
-diagnostics (core.diagnostics) written as a binary PLY with the oi_* vertex attributes, oi_patch
-per face and the vertex colours of its headline diagnostic; report.json holds the figures per
-object ("objects", one record per base and per method's offset), each measured on that
+offsets are Bastl et al.'s of the quadratic spline, on the --grid given or its default; a
+method refusing the input is listed in the report with its reason), and every object, base or
+offset, gets an inspection mesh with its diagnostics (core.diagnostics) written as a binary PLY
+with the oi_* vertex attributes, oi_patch per face and the vertex colours of its headline
+diagnostic. An offset object is one result entity, except for the exact method: its pieces of
+one surface are ONE object "<surface>.offset" (bridge.result_groups; oi_patch tells the pieces
+apart), the triangles of the quadratic spline they are exact offsets of are counted with it
+(approximation_triangles), not shown as offsets. report.json holds "counts" ({method: offsets
+(objects), offset_pieces (their entities), approximation_triangles}) and the figures per object
+("objects", one record per base and per method's offset object), each measured on that
 object's own inspection mesh:
 - name, role ("base" | "offset"), method, source (an offset's base: the list of its names,
   null for a base), bound (the method's certified bound of the distance from S + d N; where
   part of the result is only sampled, bound_measure "certified + sampled" and bound the larger
-  of the two), mesh (the PLY), vertices,
-  degenerate_points;
+  of the two), mesh (the PLY), vertices, counted_vertices (those inside the trims: the maxima
+  below are taken over them, and are null when there are none, e.g. a patch whose trim holds
+  none of its mesh's vertices; areas are 0 then), degenerate_points;
+- the exact method's objects: offset_pieces, approximation_triangles, grid (of the spline);
+  method_figures the largest over its pieces (flags one per kind, with how many pieces carry
+  it);
 - gap, crease_deg: the largest gap and crease angle (degrees) along common boundaries;
 - surface_area: the area of the object's mesh;
 - cusp_area: the part of that area where the offset at distance D folds, i.e. where
@@ -36,7 +45,8 @@ render IN --distance D --diagnostic NAME --out DIR [--engine workbench|cycles] [
 same inspection, then one picture per object group showing the diagnostic (the bases for
 curvature, cusp, zebra, draft, gap and crease; each method's offsets for offset error, gap and
 crease), with the colour legend drawn into the picture (bridge.inspection.legend), from one view
-or, with --views, from four; index.html shows every picture with its figures. Zebra stripes
+or, with --views, from four (objects with no face are left out of the pictures, a group with
+none gets no picture); index.html shows every picture with its figures. Zebra stripes
 are the reflections, as the front view sees them, of light lines along ZEBRA_AXIS: in the picture
 plane, 60 degrees from its vertical, so that they cross the ring-shaped joins of upright
 shapes (the bottle, the teapot) obliquely and kink visibly at a G1 join (see ZEBRA_AXIS).
@@ -54,6 +64,7 @@ import time
 
 import numpy as np
 
+from .bridge import result_groups
 from .core import diagnostics, exchange, offset
 from .core.errors import InputError
 
@@ -65,6 +76,11 @@ METHODS = ("elber", "pair", "independent")
 def methods_of(args):
     """The methods a command runs: its --methods, else METHODS."""
     return getattr(args, "methods", None) or METHODS
+
+
+def grid_of(args):
+    """The exact method's spline grid a command gives (--grid), else None (its default)."""
+    return getattr(args, "grid", None)
 BASE_DIAGNOSTICS = ("CURVATURE", "CUSP", "ZEBRA", "DRAFT")
 JOIN_DIAGNOSTIC = "GAP"             # writes oi_gap and oi_crease_deg
 HEADLINE = {"base": "oi_cusp", "offset": "oi_offset_error"}  # the PLY vertex colours
@@ -98,58 +114,80 @@ def check_distance(distance, surfaces=()):
     return check_distance_scale(surfaces, distance)
 
 
-def run_methods(surfaces, distance, methods=METHODS):
-    """({method: results}, {method: reason refused}) of the batch methods on the surfaces."""
+def run_methods(surfaces, distance, methods=METHODS, grid=None):
+    """({method: results}, {method: reason refused}) of the batch methods on the surfaces
+    (grid: the exact method's spline grid, None for its default)."""
     results, refused = {}, {}
     for method in methods:
         try:
-            results[method] = offset.offset(surfaces, method, distance)
+            results[method] = offset.offset(surfaces, method, distance,
+                                            grid=grid if method == "exact" else None)
         except InputError as err:
             refused[method] = str(err)
     return results, refused
 
 
-def inspect_group(entities, role, distance, bases=None, method=None):
-    """One record per entity: {name, role, method, inspection, values, figures}: the per-surface
-    diagnostics of its role (bases: curvature, cusp, zebra, draft; offsets: offset error), and
-    gap / crease along the common boundaries of the group's surfaces."""
+def inspect_group(groups, role, distance, bases=None, method=None):
+    """One record per object (a bridge.result_groups.Group: a base surface, one offset, or the
+    exact method's pieces of one surface): {name, role, method, entities, meta, inspection,
+    values}: the per-surface diagnostics of its role (bases: curvature, cusp, zebra, draft;
+    offsets: offset error), and gap / crease along the common boundaries of all the groups'
+    surfaces."""
     records = []
-    for entity in entities:
+    for group in groups:
         start = time.perf_counter()
-        inspection = diagnostics.inspection_mesh([entity], RESOLUTION_PER_SPAN)
+        inspection = diagnostics.inspection_mesh(group.entities, RESOLUTION_PER_SPAN)
         values = {}
         for name in (BASE_DIAGNOSTICS if role == "base" else ("OFFSET_ERROR",)):
             values.update(diagnostics.inspect(name, inspection, distance=distance, bases=bases,
                                               view=ZEBRA_VIEW, axis=ZEBRA_AXIS))
-        records.append({"name": entity.name, "role": role, "method": method, "entity": entity,
+        records.append({"name": group.name, "role": role, "method": method,
+                        "entities": group.entities, "meta": group.meta,
                         "inspection": inspection, "values": values,
                         "seconds": time.perf_counter() - start})
     start = time.perf_counter()
-    joint = diagnostics.inspection_mesh(entities, RESOLUTION_PER_SPAN)
+    everything = [e for group in groups for e in group.entities]
+    joint = diagnostics.inspection_mesh(everything, RESOLUTION_PER_SPAN)
     joins = diagnostics.split(joint, diagnostics.inspect(JOIN_DIAGNOSTIC, joint, bases=bases))
     seconds = time.perf_counter() - start
-    for record, join in zip(records, joins):
-        record["values"].update(join)
+    first = 0
+    for record in records:  # each object's entities' parts, in order (merge keeps them so)
+        count = len(record["entities"])
+        for name in joins[0] if joins else ():
+            record["values"][name] = np.concatenate(
+                [join[name] for join in joins[first:first + count]])
+        first += count
         record["join_seconds"] = seconds
     return records
 
 
-def inspect_file(path, distance, methods=METHODS):
-    """(records of the bases and of every method's offsets, {method: refusal}, seconds)."""
+def inspect_file(path, distance, methods=METHODS, grid=None):
+    """(records of the bases and of every method's offsets, {method: refusal}, {method:
+    counts}, seconds). An offset record is one object (result_groups: the exact method's pieces
+    of a surface are one, its quadratic spline's triangles counted with it, not shown)."""
     start = time.perf_counter()
     surfaces = read_surfaces(path)
     distance = check_distance(distance, surfaces)
-    results, refused = run_methods(surfaces, distance, methods)
+    results, refused = run_methods(surfaces, distance, methods, grid)
     bases = {s.name: s for s in surfaces}
-    records = inspect_group(surfaces, "base", distance)
+    records = inspect_group([result_groups.Group(s.name, [s], meta=dict(s.meta))
+                             for s in surfaces], "base", distance)
+    counts = {}
     for method, entities in results.items():
-        # the offsets (exact also returns the quadratic spline it offsets, no offset itself)
-        shown = [e for e in diagnostics.surfaces_of(entities) if "method" in e.meta]
-        if shown:
-            records += inspect_group(shown, "offset", distance, bases, method)
+        groups = result_groups.groups(diagnostics.surfaces_of(entities))
+        counts[method] = result_counts(groups)
+        if groups:
+            records += inspect_group(groups, "offset", distance, bases, method)
     for record in records:
         record["figures"] = figures(record)
-    return records, refused, time.perf_counter() - start
+    return records, refused, counts, time.perf_counter() - start
+
+
+def result_counts(groups):
+    """{offsets: objects, offset_pieces: their entities, approximation_triangles: the exact
+    method's spline triangles offset (not offsets themselves)} of one method's results."""
+    return {"offsets": len(groups), "offset_pieces": sum(len(g.entities) for g in groups),
+            "approximation_triangles": sum(len(g.triangles) for g in groups)}
 
 
 # the figures an offset's method measured itself (meta), copied into its record
@@ -167,28 +205,42 @@ def bound_figures(meta):
             "bound_measure": "certified + sampled"}
 
 
+def largest(values, kept):
+    """The largest of values[kept] as a float, None when no vertex is kept (an object with no
+    vertex inside its trims: a trimmed patch whose trim holds none of its mesh's vertices)."""
+    chosen = np.asarray(values)[kept]
+    return float(chosen.max()) if chosen.size else None
+
+
 def figures(record):
     """The report figures of one record (JSON-ready), all measured on the record's own
     inspection mesh: surface_area its area; cusp_area the part of it where the offset at the
     distance folds (oi_cusp = d * kappa of the base >= 1: on a base at its own points, on an
-    offset at the base points it was made from) and max_cusp the largest oi_cusp."""
-    values, meta = record["values"], record["entity"].meta
+    offset at the base points it was made from) and max_cusp the largest oi_cusp. Maxima are
+    over the counted_vertices (inside the trims): null when there are none."""
+    values, meta = record["values"], record["meta"]
     offset_result = record["role"] == "offset"
     cusp_area, surface_area = diagnostics.cusp_area(record["inspection"], values["oi_cusp"])
     kept = diagnostics.counted(values)  # maxima over the vertices inside the trims
+    counted = len(values["oi_cusp"]) if isinstance(kept, slice) else int(np.sum(kept))
     out = {"name": record["name"], "role": record["role"], "method": record["method"],
-           "source": exchange.source_names(record["entity"]) if offset_result else None,
+           "source": exchange.source_names(record["entities"][0]) if offset_result else None,
            **bound_figures(meta),
-           "gap": float(values["oi_gap"][kept].max()),
-           "crease_deg": float(values["oi_crease_deg"][kept].max()),
+           "gap": largest(values["oi_gap"], kept),
+           "crease_deg": largest(values["oi_crease_deg"], kept),
            "cusp_area": cusp_area, "surface_area": surface_area,
-           "max_cusp": float(values["oi_cusp"][kept].max()),
+           "max_cusp": largest(values["oi_cusp"], kept),
            "degenerate_points": int(values["oi_degenerate"].sum()),
            "vertices": int(len(record["inspection"].mesh.vertices)),
+           "counted_vertices": counted,
            "timings": {"diagnostics": record["seconds"], "joins": record["join_seconds"]}}
     if offset_result:
-        out["max_offset_error"] = float(values["oi_offset_error"][kept].max())
+        out["max_offset_error"] = largest(values["oi_offset_error"], kept)
         out["tolerance"] = meta.get("tolerance")
+        if result_groups.PIECES in meta:  # the exact method: one object of many pieces
+            out.update({key: meta[key] for key in (result_groups.PIECES,
+                                                   result_groups.TRIANGLES, "grid")
+                        if key in meta})
         out["method_figures"] = {k: meta[k] for k in METHOD_FIGURES if k in meta}
         out["timings"]["offset"] = meta.get("seconds")
     return out
@@ -220,8 +272,8 @@ def write_ply(path, record):
     faces = mesh.faces if mesh.faces.shape[1] == 3 else np.concatenate(
         [mesh.faces[:, [0, 1, 2]], mesh.faces[:, [0, 2, 3]]])
     patch = mesh.patch if mesh.faces.shape[1] == 3 else np.concatenate([mesh.patch, mesh.patch])
-    out = trimesh.Trimesh(vertices=mesh.vertices, faces=faces, vertex_normals=mesh.normals,
-                          process=False)
+    out = trimesh.Trimesh(vertices=mesh.vertices, faces=faces, process=False,
+                          vertex_normals=mesh.normals if len(mesh.vertices) else None)
     for name, values in record["values"].items():
         out.vertex_attributes[name] = np.asarray(values, dtype=np.uint8 if values.dtype == bool
                                                  else np.float64)
@@ -231,8 +283,9 @@ def write_ply(path, record):
                                     diagnostics.counted(record["values"]))
     srgb = np.where(rgba[:, :3] <= 0.0031308, 12.92 * rgba[:, :3],
                     1.055 * np.power(np.maximum(rgba[:, :3], 0.0031308), 1 / 2.4) - 0.055)
-    out.visual.vertex_colors = np.column_stack([np.round(255 * srgb), np.full(len(rgba), 255)]
-                                               ).astype(np.uint8)
+    if len(rgba):  # (trimesh cannot write the colours of no vertex)
+        out.visual.vertex_colors = np.column_stack([np.round(255 * srgb),
+                                                    np.full(len(rgba), 255)]).astype(np.uint8)
     pathlib.Path(path).write_bytes(trimesh.exchange.ply.export_ply(
         out, encoding="binary", include_attributes=True))
 
@@ -244,22 +297,24 @@ def output_folder(path):
     return new_output_folder(path)
 
 
-def report(args, records, refused, seconds):
+def report(args, records, refused, counts, seconds):
     return {"input": str(args.input), "distance": float(args.distance),
             "methods": {m: ("refused: " + refused[m]) if m in refused else "ran"
                         for m in methods_of(args)},
+            "counts": counts,
             "objects": [r["figures"] for r in records], "seconds": seconds}
 
 
 def diagnose(args):
     import_trimesh()  # refused before any work
-    records, refused, seconds = inspect_file(args.input, args.distance, methods_of(args))
+    records, refused, counts, seconds = inspect_file(args.input, args.distance,
+                                                     methods_of(args), grid_of(args))
     with output_folder(args.out) as out:
         for record in records:
             prefix = f"{record['method']}." if record["method"] else ""
             record["figures"]["mesh"] = f"{prefix}{safe_name(record['name'])}.inspection.ply"
             write_ply(out / record["figures"]["mesh"], record)
-        text = json.dumps(report(args, records, refused, seconds), indent=1)
+        text = json.dumps(report(args, records, refused, counts, seconds), indent=1)
         (out / "report.json").write_text(text, encoding="utf-8")
     from .cli import PROG
     print(f"{PROG}: {len(records)} inspection meshes and report.json written to {out}")
@@ -285,7 +340,8 @@ def render(args):
     diagnostic = diagnostics.diagnostic_name(args.diagnostic)  # refused before any work
     from .cli import _import_bpy
     _import_bpy()  # InputError without Blender's bpy
-    records, refused, seconds = inspect_file(args.input, args.distance, methods_of(args))
+    records, refused, counts, seconds = inspect_file(args.input, args.distance,
+                                                     methods_of(args), grid_of(args))
     pictures = pictures_of(records, diagnostic, methods_of(args))
     if not pictures:
         raise InputError(f"{diagnostic.lower()}: no offset to show (every method refused: "
@@ -294,8 +350,9 @@ def render(args):
     with output_folder(args.out) as out:
         entries = render_pictures(out, pictures, diagnostic, views, args.engine)
         write_index(out / "index.html", args, diagnostic, entries, refused)
-        (out / "report.json").write_text(json.dumps(report(args, records, refused, seconds),
-                                                    indent=1), encoding="utf-8")
+        (out / "report.json").write_text(json.dumps(report(args, records, refused, counts,
+                                                           seconds), indent=1),
+                                         encoding="utf-8")
     from .cli import PROG
     print(f"{PROG}: {len(entries)} picture(s) and index.html written to {out}")
     return 0
@@ -315,11 +372,13 @@ def render_pictures(out, pictures, diagnostic, views, engine):
         lo, hi = diagnostics.colour_range(shown, every)
         objects = []
         for record in group:
+            if len(record["inspection"].mesh.faces) == 0:
+                continue  # nothing to draw (a patch trimmed away): in the figures only
             rgba = diagnostics.colour_values(shown, record["values"][shown], lo, hi)
             attributes = dict(record["values"], **{bridge.COLOR: rgba})
             objects.append(bridge.write_named(f"{record['name']} inspection",
                                               record["inspection"], attributes, shown, lo, hi))
-        for view, direction in views.items():
+        for view, direction in (views.items() if objects else ()):
             name = f"{safe_name(diagnostic.lower())}.{safe_name(title)}.{view}.png"
             bridge.render_picture(out / name, bpy.context.scene, objects, shown, lo, hi,
                                   direction, engine, RESOLUTION,

@@ -100,7 +100,7 @@ def inspected(folder, name, surfaces, distance):
     from offset_inspector.core import exchange
     path = folder / f"{name}.json"
     exchange.write(path, surfaces)
-    records, refused, _ = inspect_batch.inspect_file(path, distance)
+    records, refused, _, _ = inspect_batch.inspect_file(path, distance)
     assert set(refused) == {"pair"}  # one surface: the pair method needs two
     return {(r["method"], r["name"]): r["figures"] for r in records}
 
@@ -281,3 +281,92 @@ def test_a_bound_partly_sampled_says_so():
         "bound": 0.006, "bound_measure": "certified + sampled"}
     assert inspect_batch.bound_figures({"sampled_spans": 9, "sampled_bound": 0.002}) == {
         "bound": 0.002, "bound_measure": "certified + sampled"}
+
+
+def trimmed_away_patch():
+    """A quadratic triangular patch (the paraboloid z = x^2 + y^2 over the unit triangle) whose
+    trim u <= -0.1 keeps none of it: its inspection mesh has no vertex inside the trim."""
+    from offset_inspector.core.triangular import (TriangularBezier, TrimPolynomial,
+                                                  canonical_indices)
+    heights = {(2, 0, 0): 1.0, (0, 2, 0): 1.0}
+    points = [[i / 2, j / 2, heights.get((i, j, k), 0.0)] for i, j, k in canonical_indices(2)]
+    return TriangularBezier.canonical(2, np.array(points), name="trimmed_away",
+                                      trim=[TrimPolynomial.canonical(1, [-1.1, -0.1, -0.1])])
+
+
+def test_an_object_with_no_vertex_inside_its_trims_reports_null_figures(tmp_path):
+    """Issue 15: diagnose and render with exact ended in a traceback ("zero-size array to
+    reduction operation maximum") on a piece with no vertex inside its trim. Its maxima are
+    null now, with counted_vertices 0; the offset (the exact method ignores the input's trim:
+    the whole paraboloid's exact offset) is measured as usual."""
+    from offset_inspector.core import exchange
+    source = tmp_path / "trimmed.json"
+    exchange.write(source, [trimmed_away_patch()])
+    out = tmp_path / "report"
+    result = run("diagnose", source, "--distance", "0.2", "--methods", "exact,elber",
+                 "--out", out)
+    assert result.returncode == 0 and "Traceback" not in result.stderr, result.stderr[-2000:]
+    report = json.loads((out / "report.json").read_text())
+    assert report["methods"]["exact"] == "ran" and report["methods"]["elber"].startswith(
+        "refused")
+    assert report["counts"] == {"exact": {"offsets": 1, "offset_pieces": 1,
+                                          "approximation_triangles": 0}}
+    base, offset = report["objects"]
+    assert (base["name"], base["vertices"], base["counted_vertices"]) == ("trimmed_away", 0, 0)
+    assert base["gap"] is base["crease_deg"] is base["max_cusp"] is None
+    assert base["surface_area"] == base["cusp_area"] == 0.0
+    assert (tmp_path / "report" / base["mesh"]).stat().st_size > 0  # an empty PLY
+    assert offset["name"] == "trimmed_away.offset" and offset["counted_vertices"] > 0
+    assert offset["max_offset_error"] < 1e-9 and offset["offset_pieces"] == 1
+
+    pictures = tmp_path / "pictures"
+    result = run("render", source, "--distance", "0.2", "--methods", "exact,elber",
+                 "--diagnostic", "cusp", "--out", pictures)  # only the base: nothing to draw
+    assert result.returncode == 0 and "Traceback" not in result.stderr, result.stderr[-2000:]
+    assert not list(pictures.glob("*.png"))
+    assert json.loads((pictures / "report.json").read_text())["objects"][0]["max_cusp"] is None
+
+
+def test_exact_pieces_of_a_surface_are_one_record_with_its_counts(tmp_path):
+    """The exact method's pieces of one surface are one object (one record, one PLY with
+    oi_patch telling the pieces apart); the quadratic spline's triangles are counted apart,
+    not as offsets. Bastl's Example 3 on the 1 x 1 grid given by --grid: 4 triangles."""
+    from offset_inspector.core import exchange, quadratic_spline
+    source = tmp_path / "example3.json"
+    exchange.write(source, [quadratic_spline.example3_surface()])
+    out = tmp_path / "report"
+    result = run("diagnose", source, "--distance", "0.1", "--methods", "exact", "--grid", "1x1",
+                 "--out", out)
+    assert result.returncode == 0, result.stderr[-2000:]
+    report = json.loads((out / "report.json").read_text())
+    offsets = [o for o in report["objects"] if o["role"] == "offset"]
+    (offset,) = offsets
+    pieces = offset["offset_pieces"]
+    assert report["counts"] == {"exact": {"offsets": 1, "offset_pieces": pieces,
+                                          "approximation_triangles": 4}}
+    assert (offset["name"], offset["approximation_triangles"], offset["grid"]) == (
+        "example3.offset", 4, "1x1")
+    assert pieces >= 4 and offset["source"] == ["example3"]
+    assert offset["method_figures"]["error_measure"] == "sampled"
+    _, _, face = ply_vertex_data(out / offset["mesh"])
+    assert set(np.unique(face["oi_patch"])) == set(range(pieces))
+
+
+def test_a_real_exact_offset_with_an_empty_piece_is_inspected(bpy, addon, tmp_path):
+    """The case of issue 15 made small: triangle 2 of the 3 x 4 quadratic spline of Blender's
+    NURBS sphere (radius 2) offset by 0.5 had a piece with no vertex on the batch's mesh
+    (SurfSphere.quadratic.2.offset.5) and diagnose ended in a traceback. Its pieces are one
+    record now; whatever they are, the command succeeds."""
+    exchange, quadratic_spline = addon.core.exchange, addon.core.quadratic_spline
+    bpy.ops.surface.primitive_nurbs_surface_sphere_add(radius=2.0)
+    (sphere,) = addon.bridge.nurbs_read.exact_entities(bpy.context.object)
+    triangle = quadratic_spline.approximate(sphere, grid=(3, 4))[2]
+    triangle.meta = {}
+    source = tmp_path / "triangle.json"
+    exchange.write(source, [triangle])
+    out = tmp_path / "report"
+    result = run("diagnose", source, "--distance", "0.5", "--methods", "exact", "--out", out)
+    assert result.returncode == 0 and "Traceback" not in result.stderr, result.stderr[-2000:]
+    report = json.loads((out / "report.json").read_text())
+    assert [o["name"] for o in report["objects"]] == [triangle.name, f"{triangle.name}.offset"]
+    assert report["counts"]["exact"]["offsets"] == 1
