@@ -89,8 +89,9 @@ def graph_curve(rng, degree, rational):
 
 
 def graph_surface(rng, degrees, rational):
-    """A height field z(x, y) over a perturbed grid: regular, normals defined."""
-    shape = [p + 1 + int(rng.integers(0, 3)) for p in degrees]
+    """A height field z(x, y) over a perturbed grid: regular, normals defined; random
+    non-uniform inner knots, one span when linear (a bilinear patch: more would crease it)."""
+    shape = [p + 1 + (0 if p == 1 else int(rng.integers(0, 3))) for p in degrees]
     x, y = np.meshgrid(np.linspace(0, 1, shape[0]), np.linspace(0, 1, shape[1]), indexing="ij")
     z = rng.normal(scale=0.08, size=shape)
     knots = [np.r_[np.zeros(p + 1), np.sort(rng.uniform(0.1, 0.9, n - p - 1)), np.ones(p + 1)]
@@ -538,18 +539,6 @@ def test_a_folding_offset_is_within_the_tolerance_at_the_same_parameter_and_flag
 
 # ---------------------------------------------------------------- the tolerance, measured both ways
 
-def random_surface(rng, degrees, rational):
-    """A height field of the given degrees: one span when linear (a bilinear patch; more spans
-    would crease it), else random non-uniform inner knots."""
-    shape = [p + 1 + (0 if p == 1 else int(rng.integers(0, 3))) for p in degrees]
-    x, y = np.meshgrid(np.linspace(0, 1, shape[0]), np.linspace(0, 1, shape[1]), indexing="ij")
-    z = rng.normal(scale=0.08, size=shape)
-    knots = [np.r_[np.zeros(p + 1), np.sort(rng.uniform(0.1, 0.9, n - p - 1)), np.ones(p + 1)]
-             for p, n in zip(degrees, shape)]
-    weights = rng.uniform(0.6, 1.6, shape) if rational else None
-    return BSplineSurface(degrees, knots, np.stack([x, y, z], axis=-1), weights)
-
-
 def largest_curvature(surface, count=60):
     from offset_inspector.core.differential import curvatures
     u, v = (dense(dom, count) for dom in surface.domain)
@@ -585,7 +574,7 @@ def test_the_distance_from_the_exact_offset_both_ways_is_within_the_certified_bo
     between the result and the exact offset S + d N, measured both ways by nearest points,
     is never above certified_bound, and certified_bound <= tolerance."""
     rng = np.random.default_rng(seed)
-    surface = random_surface(rng, degrees, rational)
+    surface = graph_surface(rng, degrees, rational)
     size = diagonal(surface)
     d, tolerance = sign * fraction * size, 10 ** -exponent * size
     from hypothesis import assume

@@ -175,18 +175,23 @@ def test_bottle_paper_setting():
         np.testing.assert_allclose(start[0, 1], end[0, 1], rtol=0, atol=1e-9 * 80)
 
 
-@settings(max_examples=5)
-@given(st.integers(0, 10 ** 6), st.floats(0.5, 3.0), st.floats(2.0, 8.0), st.booleans())
-def test_random_g1_pairs(seed, ratio, distance, inward):
-    rng = np.random.default_rng(seed)
+def g1_bezier_pair(rng, seed, ratio):
+    """Two bicubic Bezier patches A, B joined G1 (not C1: B's first row steps `ratio` times
+    A's last) along A's last row; B's outer rows drawn from rng."""
     a = wavy_net(4, 4, seed=seed)
     b = np.empty_like(a)
     b[0], b[1] = a[3], a[3] + ratio * (a[3] - a[2])
     b[2] = b[1] + np.array([25.0, 0, 0]) + rng.uniform(-2, 2, (4, 3))
     b[3] = b[2] + np.array([20.0, 0, 0]) + rng.uniform(-2, 2, (4, 3))
     knots = np.array([0, 0, 0, 0, 1, 1, 1, 1.0])
-    sources = (BSplineSurface((3, 3), (knots, knots), a, name="A"),
-               BSplineSurface((3, 3), (knots, knots), b, name="B"))
+    return (BSplineSurface((3, 3), (knots, knots), a, name="A"),
+            BSplineSurface((3, 3), (knots, knots), b, name="B"))
+
+
+@settings(max_examples=5)
+@given(st.integers(0, 10 ** 6), st.floats(0.5, 3.0), st.floats(2.0, 8.0), st.booleans())
+def test_random_g1_pairs(seed, ratio, distance, inward):
+    sources = g1_bezier_pair(np.random.default_rng(seed), seed, ratio)
     distance = -distance if inward else distance
     try:
         results = pair.offset_entities(list(sources), distance, 0.1, 1.0)
@@ -338,14 +343,7 @@ def drawn_pair(seed):
     """A random G1 (not C1) pair of Bezier patches and a distance, drawn from the seed."""
     rng = np.random.default_rng(seed)
     ratio, distance = rng.uniform(0.5, 3), rng.uniform(2, 8) * rng.choice([-1, 1])
-    a = wavy_net(4, 4, seed=seed)
-    b = np.empty_like(a)
-    b[0], b[1] = a[3], a[3] + ratio * (a[3] - a[2])
-    b[2] = b[1] + np.array([25.0, 0, 0]) + rng.uniform(-2, 2, (4, 3))
-    b[3] = b[2] + np.array([20.0, 0, 0]) + rng.uniform(-2, 2, (4, 3))
-    knots = np.array([0, 0, 0, 0, 1, 1, 1, 1.0])
-    return (BSplineSurface((3, 3), (knots, knots), a, name="A"),
-            BSplineSurface((3, 3), (knots, knots), b, name="B")), float(distance)
+    return g1_bezier_pair(rng, seed, ratio), float(distance)
 
 
 def test_where_the_dense_check_misses_the_patches_are_bisected(monkeypatch):
