@@ -3,8 +3,9 @@ created, so an operator never leaves half its objects behind.
 
 A B-spline surface becomes a NURBS SURFACE object when Blender's knot modes hold it exactly,
 otherwise a mesh (exact points and normals, `oi_patch` per face); a curve becomes a NURBS CURVE
-object, otherwise a poly curve through its samples; a triangular patch becomes a mesh. Every
-object keeps the entity's exact data (nurbs_read.store).
+object, otherwise a poly curve through its samples; a triangular patch becomes a mesh; several
+triangular patches (the exact method's pieces of one surface) become one mesh, `oi_patch`
+telling them apart. Every object keeps its entities' exact data (nurbs_read.store).
 """
 from ..core import tessellate
 from ..core.errors import InputError
@@ -15,13 +16,14 @@ TRIANGLE_RESOLUTION = 16    # mesh samples per edge of a triangular patch
 CURVE_SAMPLES = 32          # poly curve samples per knot span of a curve Blender cannot hold
 
 
-def _mesh_builder(entity, mesh):
+def _mesh_builder(entity, mesh, name=None):
+    name = name or entity.name
     try:
         mesh_write.prepare(mesh.vertices, mesh.faces, mesh.normals,
                            face_attributes={"oi_patch": mesh.patch})
     except ValueError as err:
-        raise InputError(f"{entity.name}: cannot make a mesh: {err}") from None
-    return lambda: mesh_write.write_mesh(entity.name, mesh.vertices, mesh.faces, mesh.normals,
+        raise InputError(f"{name}: cannot make a mesh: {err}") from None
+    return lambda: mesh_write.write_mesh(name, mesh.vertices, mesh.faces, mesh.normals,
                                          face_attributes={"oi_patch": mesh.patch})
 
 
@@ -49,12 +51,21 @@ def builder(entity, exact_nurbs=True):
     return None
 
 
+def pieces_builder(name, pieces, resolution=TRIANGLE_RESOLUTION):
+    """A function creating ONE mesh object `name` of several triangular patches (the exact
+    method's offset pieces of one surface, or a quadratic spline's triangles): oi_patch of a
+    face = the index of its patch in `pieces`."""
+    mesh = tessellate.merge([tessellate.tessellate_triangular(p, resolution) for p in pieces])
+    return _mesh_builder(pieces[0], mesh, name)
+
+
 def create(plans):
-    """Create the planned objects [(entity, build)], store each entity on its object."""
+    """Create the planned objects [(entity or [entities], build)], store the entities on
+    their object."""
     created = []
-    for entity, build in plans:
+    for entities, build in plans:
         obj = build()
-        nurbs_read.store(obj, [entity])
+        nurbs_read.store(obj, entities if isinstance(entities, list) else [entities])
         created.append(obj)
     return created
 

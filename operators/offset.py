@@ -6,17 +6,26 @@ each result becomes a new mesh object with its exact data, named after its sourc
 the sources are never changed. The tolerance and the figures the method measured (certified bound, gap, crease)
 are reported and kept as the panel's last result (common.keep_result).
 
+EXACT (Bastl et al.) makes ONE object per source surface, "<surface>.offset": its offset
+pieces (rational triangular patches, up to a few per triangle of the quadratic spline) as one
+mesh, `oi_patch` = the piece's index, every piece's exact data stored on it
+(bridge.result_groups). The spline's triangles are what is offset, not offsets: they are
+counted in the result (offset_pieces, approximation_triangles, grid) and get no object unless
+`keep_approximation` asks for one "<surface>.quadratic" per surface (the mesh Exact Offset
+Patches makes, of the very triangles offset). `grid` is the spline's criss-cross grid, 0 x 0
+for the default the batch takes without --grid.
+
 Variable distance (Elber & Cohen Sec. 3): `distance_source` RAMP_U / RAMP_V runs the distance
 linearly from `distance` to `distance_end` along u / v of each surface, RADIUS multiplies
 `distance` by the control points' radii (bridge/distance_fields.py). Each entity gets its own
 field, so the method is called once per entity then.
 """
 import bpy
-from bpy.props import EnumProperty, FloatProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntVectorProperty
 
-from ..bridge import distance_fields, entity_objects, nurbs_read
-from ..core import offset
-from ..core.elber import DEFAULT_RELATIVE_TOLERANCE
+from ..bridge import distance_fields, entity_objects, nurbs_read, result_groups
+from ..core import offset, quadratic_spline
+from ..core.bspline import DEFAULT_RELATIVE_TOLERANCE
 from ..core.errors import InputError
 from .common import ObjectModeOnly, Progress, keep_result
 
@@ -29,6 +38,9 @@ METHOD_ITEMS = (
     ('HOSCHEK', "Hoschek", "Baseline: Hoschek's least-squares offset approximation"),
     ('INDEPENDENT', "Independent", "Baseline: each surface offset on its own, gaps and creases allowed"),
 )
+
+APPROXIMATION_RESOLUTION = 8  # mesh steps per triangle edge of a kept quadratic spline
+# (operators.exact_patches.TRIANGLE_RESOLUTION: the same mesh as Exact Offset Patches makes)
 
 DISTANCE_SOURCE_ITEMS = (
     ('CONSTANT', "Constant", "The same distance everywhere"),
@@ -72,13 +84,57 @@ def distance_end_property():
                                      "end)")
 
 
+AUTO_GRID = (0, 0)  # the grid setting for none given: the exact method's default (the batch's)
+AUTO_GRID_NOTE = "Grid 0 x 0 = the default, as the batch without --grid"
+
+
+def grid_property(**options):
+    """The exact method's criss-cross grid (m, n) of the quadratic spline, shared by the
+    operator and the panel's settings: cells in u and v, or AUTO_GRID for the default the batch
+    takes without --grid."""
+    return IntVectorProperty(name="Grid", size=2, min=0, max=quadratic_spline.MAX_GRID,
+                             default=AUTO_GRID, **options,
+                             description="Exact: cells (m, n) of the quadratic spline's "
+                                         "criss-cross grid in u and v, 4 triangles each; a "
+                                         "finer grid follows the surface closer (0 x 0: the "
+                                         "default, as the batch command without --grid)")
+
+
+def core_grid(grid):
+    """The grid core.offset.offset takes for a grid setting: None for AUTO_GRID; InputError
+    for a grid with one count 0."""
+    m, n = (int(x) for x in grid)
+    if (m, n) == AUTO_GRID:
+        return None
+    if m < 1 or n < 1:
+        raise InputError(f"grid {m} x {n}: give both cell counts (at least 1), or 0 x 0 for "
+                         f"the default")
+    return m, n
+
+
+def keep_approximation_property():
+    return BoolProperty(name="Keep Quadratic Spline", default=False,
+                        description="Exact: also make the quadratic spline whose triangles "
+                                    "were offset, one mesh '<surface>.quadratic' per surface "
+                                    "(they approximate the surface; they are not offsets)")
+
+
+def method_option_names(method):
+    """The options a method takes beyond distance and tolerance (what the panel shows for it,
+    as it shows each diagnostic's: operators.paint.option_names)."""
+    return ("grid", "keep_approximation") if method == 'EXACT' else ()
+
+
 RESULT_FIGURES = ("tolerance", *offset.SUMMARY_KEYS)  # the meta the last result shows
+GROUP_FIGURES = (result_groups.PIECES, result_groups.TRIANGLES, "grid")  # exact objects
 
 
-def result_figures(entity):
-    """{figure: value} of an offset result for the last result (the tolerance it was made to,
-    the figures its method measured)."""
-    return {key: entity.meta[key] for key in RESULT_FIGURES if key in entity.meta}
+def result_figures(group):
+    """{figure: value} of an offset object (a result_groups.Group) for the last result: the
+    exact method's counts of pieces and of the spline's triangles first, then the tolerance it
+    was made to and the figures its method measured."""
+    meta = group.meta
+    return {key: meta[key] for key in GROUP_FIGURES + RESULT_FIGURES if key in meta}
 
 
 def selected_sources(context):
@@ -104,6 +160,8 @@ class OFFSET_INSPECTOR_OT_offset(ObjectModeOnly, bpy.types.Operator):
     tolerance: tolerance_property(default=AUTO_TOLERANCE)
     distance_source: distance_source_property()
     distance_end: distance_end_property()
+    grid: grid_property()
+    keep_approximation: keep_approximation_property()
 
     def execute(self, context):
         try:
@@ -111,16 +169,47 @@ class OFFSET_INSPECTOR_OT_offset(ObjectModeOnly, bpy.types.Operator):
             if not sources:
                 raise InputError("select NURBS surfaces or curves (or imported or offset "
                                  "objects) first: the selection carries no exact spline data")
+            grid = core_grid(self.grid) if self.method == 'EXACT' else None
             with Progress(context) as progress:
-                results = self.offset_sources(sources, progress.update)
-            plans = [(r, entity_objects.builder(r, exact_nurbs=False)) for r in results]
+                results = self.offset_sources(sources, grid, progress.update)
+            groups = result_groups.groups(results)
+            plans = [(g, g.entities, self.builder(g)) for g in groups]
+            if self.keep_approximation:
+                spline_plans = [(g, g.triangles, entity_objects.pieces_builder(
+                    f"{'+'.join(g.meta['source'])}.quadratic", g.triangles,
+                    APPROXIMATION_RESOLUTION)) for g in groups if g.triangles]
+            else:
+                spline_plans = []
         except InputError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
-        created = entity_objects.create([(r, build) for r, build in plans if build is not None])
-        entity_objects.select_only(context, created)
-        keep_result(self, context, [(r.name, result_figures(r)) for r in results])
+        made, kept = (self.create(p) for p in (plans, spline_plans))
+        entity_objects.select_only(context, list(made.values()))
+        records = []
+        for group in groups:
+            figures = result_figures(group)
+            if id(group) in kept:
+                figures = {**figures, "approximation": kept[id(group)].name}
+            records.append((group.name, figures))
+        keep_result(self, context, records)
         return {'FINISHED'}
+
+    @staticmethod
+    def create(plans):
+        """{id(group): its object} of the planned [(group, entities, build)] (a build None
+        makes no object)."""
+        plans = [p for p in plans if p[2] is not None]
+        objects = entity_objects.create([(entities, build) for _, entities, build in plans])
+        return {id(group): obj for (group, _, _), obj in zip(plans, objects)}
+
+    @staticmethod
+    def builder(group):
+        """The function making the group's object: the exact method's pieces of one surface
+        as one mesh (oi_patch per piece), any other result as entity_objects.builder makes it
+        (a mesh; None for an entity without geometry, which gets no object)."""
+        if group.exact:
+            return entity_objects.pieces_builder(group.name, group.entities)
+        return entity_objects.builder(group.entities[0], exact_nurbs=False)
 
     def distance_field(self, obj, entity):
         """The ScalarSpline for `distance_source` on this entity (None: constant)."""
@@ -131,19 +220,19 @@ class OFFSET_INSPECTOR_OT_offset(ObjectModeOnly, bpy.types.Operator):
         direction = self.distance_source[-1]  # RAMP_U / RAMP_V
         return distance_fields.ramp(entity, direction, self.distance, self.distance_end)
 
-    def offset_sources(self, sources, progress):
+    def offset_sources(self, sources, grid, progress):
         """core.offset.offset on every entity: all at once with a constant distance, one
         entity at a time with its own distance field otherwise."""
         method, tolerance = self.method.lower(), core_tolerance(self.tolerance)
         entities = [(obj, entity) for obj, group in sources for entity in group]
         if self.distance_source == 'CONSTANT':
             return offset.offset([e for _, e in entities], method, self.distance, tolerance,
-                                 progress=progress)
+                                 grid=grid, progress=progress)
         results = []
         for index, (obj, entity) in enumerate(entities):
             def part(fraction, message=None, index=index):
                 progress((index + fraction) / len(entities), message)
             results += offset.offset([entity], method, self.distance, tolerance,
                                      distance_field=self.distance_field(obj, entity),
-                                     progress=part)
+                                     grid=grid, progress=part)
         return results

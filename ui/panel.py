@@ -133,9 +133,15 @@ def draw_offset(box, settings):
             col.label(text=offset.AUTO_TOLERANCE_NOTE)
     if settings.distance_source.startswith('RAMP'):
         col.prop(settings, "distance_end")
+    options = offset.method_option_names(settings.method)
+    for name in options:
+        col.prop(settings, name)
+        if name == "grid":
+            col.label(text=offset.AUTO_GRID_NOTE)
     op = box.operator("offset_inspector.offset", icon='MOD_THICKNESS')
     set_arguments(op, "offset_inspector.offset", settings,
-                  ("method", "distance", "tolerance", "distance_source", "distance_end"))
+                  ("method", "distance", "tolerance", "distance_source", "distance_end")
+                  + options)
     box.operator("offset_inspector.exact_patches", icon='MESH_ICOSPHERE')
 
 

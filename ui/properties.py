@@ -12,7 +12,8 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
 from ..bridge import inspection
 from ..operators import shell_preview
 from ..operators.offset import (AUTO_TOLERANCE, METHOD_ITEMS, distance_end_property,
-                                distance_source_property, tolerance_property)
+                                distance_source_property, grid_property,
+                                keep_approximation_property, tolerance_property)
 from ..operators.paint import (DIAGNOSTIC_ITEMS, pull_direction_property,
                                stripe_count_property, stripe_direction_property,
                                stripes_follow_view_property)
@@ -66,6 +67,8 @@ class OFFSET_INSPECTOR_PG_settings(bpy.types.PropertyGroup):
     tolerance: tolerance_property(**follow_preference("tolerance", AUTO_TOLERANCE))
     distance_source: distance_source_property()
     distance_end: distance_end_property()
+    grid: grid_property()
+    keep_approximation: keep_approximation_property()
     diagnostic: EnumProperty(name="Diagnostic", items=DIAGNOSTIC_ITEMS, default='CURVATURE',
                              description="What Paint Diagnostic paints onto the meshes")
     pull_direction: pull_direction_property()

@@ -142,6 +142,29 @@ def test_a_ramp_shows_its_end_distance_and_every_button_gets_the_settings(bpy, a
     assert drawn.buttons["offset_inspector.paint"] == {"diagnostic": 'GAP', "distance": 0.5}
 
 
+def test_exact_shows_its_grid_and_the_offset_button_gets_it(bpy, addon):
+    """Issue 15: the flag's advice "use a finer grid" can be followed in the panel: with
+    method EXACT (only) it shows the quadratic spline's grid (0 x 0: the batch's default, said
+    under it) and whether to keep the spline, and the Offset button carries both."""
+    settings = bpy.context.scene.offset_inspector
+    assert tuple(settings.grid) == (0, 0) and not settings.keep_approximation
+    settings.method = 'EXACT'
+    drawn = draw(bpy, addon)
+    assert set(drawn.properties) == ALWAYS_SHOWN | {"grid", "keep_approximation"}
+    assert addon.operators.offset.AUTO_GRID_NOTE in drawn.labels
+    settings.grid, settings.keep_approximation = (4, 2), True
+    drawn = draw(bpy, addon)
+    assert drawn.buttons["offset_inspector.offset"] == arguments(
+        settings, "method", "distance", "tolerance", "distance_source", "distance_end", "grid",
+        "keep_approximation")
+    assert drawn.buttons["offset_inspector.offset"]["grid"] == (4, 2)
+    settings.method = 'ELBER'  # elber has no grid
+    drawn = draw(bpy, addon)
+    assert set(drawn.properties) == ALWAYS_SHOWN
+    assert "grid" not in drawn.buttons["offset_inspector.offset"]
+    assert addon.operators.offset.AUTO_GRID_NOTE not in drawn.labels
+
+
 @pytest.mark.parametrize("diagnostic, follow, options", [
     ('DRAFT', True, {"pull_direction"}),
     ('ZEBRA', True, {"stripe_count", "stripes_follow_view"}),
