@@ -65,6 +65,10 @@ BAD_ARGUMENTS = {
     "demo without out": (["demo"], ["--out"]),
     "diagnose unknown method": (["diagnose", "in.json", "--distance", "1", "--out", "d",
                                  "--methods", "elber,magic"], ["--methods", "elber,magic"]),
+    "diagnose grid 0": (["diagnose", "in.json", "--distance", "1", "--out", "d", "--methods",
+                         "exact", "--grid", "0x3"], ["--grid", "0x3"]),
+    "render grid text": (["render", "in.json", "--distance", "1", "--diagnostic", "cusp",
+                          "--out", "d", "--grid", "fine"], ["--grid", "fine"]),
 }
 
 
