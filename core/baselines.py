@@ -30,12 +30,11 @@ import numpy as np
 
 from . import boundary, fitting
 from .basis import basis_matrix
-from .bspline import BSplineSurface
+from .bspline import BSplineSurface, default_tolerance
 from .errors import InputError
 from .pair import becker_c1
 
 BASELINES = ("farouki", "hoschek", "independent")
-DEFAULT_RELATIVE_TOLERANCE = 1e-3  # tolerance when none is given: this fraction of the size
 MAX_ROUNDS = 8                     # refinements (each doubles or bisects cells)
 MAX_CELLS = 512                    # per direction: beyond this the tolerance is given up (flagged)
 CHECK_PER_CELL = 6                 # error samples per cell and direction while refining
@@ -63,7 +62,7 @@ def offset_entities(entities, distance, tolerance, baseline, angle_tolerance=Non
             raise InputError(f"method {baseline}: {entity.name} is a {entity.kind}, it offsets "
                              f"B-spline surfaces only")
     if tolerance is None:
-        tolerance = DEFAULT_RELATIVE_TOLERANCE * boundary.model_size(*entities)
+        tolerance = default_tolerance(*entities)
     fit = FITS[baseline]
     results = []
     for index, source in enumerate(entities):

@@ -14,6 +14,16 @@ from .errors import InputError
 SCATTER_CHUNK = 16384  # scattered evaluation works through the points in chunks of this size
 
 
+DEFAULT_RELATIVE_TOLERANCE = 1e-3  # every method's tolerance when none is given: this fraction
+                                   # of the model's size (bounding_box_diagonal)
+
+
+def default_tolerance(*entities):
+    """The tolerance of a method given none: DEFAULT_RELATIVE_TOLERANCE of the bounding-box
+    diagonal of what it offsets together (1e-3 when that has no extent)."""
+    return DEFAULT_RELATIVE_TOLERANCE * (bounding_box_diagonal(*entities) or 1.0)
+
+
 def bounding_box_diagonal(*entities):
     """The diagonal of the bounding box of the entities' control points (curves in the plane
     too; 0.0 when there are none), the length relative tolerances scale with. Coordinates so

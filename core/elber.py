@@ -48,13 +48,12 @@ import time
 import numpy as np
 
 from . import basis, bezier, fitting, knot_ops
-from .bspline import BSplineCurve, BSplineSurface, bounding_box_diagonal
+from .bspline import BSplineCurve, BSplineSurface, default_tolerance
 from .differential import DEGENERATE_SINE, cross, curvatures, norm
 from .errors import InputError
 from .knot_ops import Net
 
 FITS = ("polygon", "interpolate")
-DEFAULT_RELATIVE_TOLERANCE = 1e-3  # tolerance None: this fraction of the bounding-box diagonal
 MAX_ITERATIONS = 14  # Alg. 2.1 iteration cap
 MAX_PIECES = 40000  # no refinement beyond this many spans (curves) / patches (surfaces)
 STALL_RATIO = 0.9  # Alg. 2.1 stops when STALL_REFINEMENTS iterations in a row keep more of
@@ -909,7 +908,7 @@ def offset_entities(entities, distance, tolerance=None, fit=None, trim=None,
         problem = Problem(entity, float(distance), distance_field, binormal)
         own_tolerance = tolerance
         if own_tolerance is None:
-            own_tolerance = DEFAULT_RELATIVE_TOLERANCE * bounding_box_diagonal(entity)
+            own_tolerance = default_tolerance(entity)
         result = _offset_one(problem, own_tolerance, fits, _distance_meta(distance,
                                                                           distance_field))
         if tolerance is None:

@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import boundary as common
-from .bspline import BSplineSurface
+from .bspline import BSplineSurface, default_tolerance
 from .differential import cross, norm
 from .errors import InputError
 from .fitting import (bernstein, bisect, dot, end_tangent_cubics, fold_region, net_surface,
@@ -49,7 +49,6 @@ from .fitting import (bernstein, bisect, dot, end_tangent_cubics, fold_region, n
                       patch_nets)
 
 DEFAULT_ANGLE_DEG = 1.0          # the paper's angle tolerance
-DEFAULT_RELATIVE_TOLERANCE = 1e-3  # tolerance when none is given: this fraction of the size
 MIN_COUPLES = 4                  # Step 4: at least four couples of patches on the boundary
 MAX_ROUNDS = 16                  # refinement rounds before giving up (and flagging)
 MAX_EDGE_DEPTH = 7               # adaptive bisections of a patch edge (4 * 2^7 segments)
@@ -866,7 +865,7 @@ def offset_entities(entities, distance, tolerance, angle_tolerance=None, progres
     _check_entities(entities, options)
     a, b = entities
     size = common.model_size(a, b)
-    tolerance = DEFAULT_RELATIVE_TOLERANCE * size if tolerance is None else float(tolerance)
+    tolerance = default_tolerance(a, b) if tolerance is None else float(tolerance)
     angle = DEFAULT_ANGLE_DEG if angle_tolerance is None else float(angle_tolerance)
     if not (np.isfinite(angle) and 0 < angle < 90):
         raise InputError(
