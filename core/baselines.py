@@ -43,7 +43,6 @@ INNER_SAMPLES = 6                  # Hoschek: inner samples per patch and direct
 SAMPLES_PER_SPAN = 4               # independent: least-squares samples per knot span
 REPORT_GRID = fitting.MEASURE_GRID  # dense grid of the final max_error (plus every knot)
 RETRY_FACTOR = 0.5                 # tighter target when the dense grid misses the tolerance
-CUSP_GRID = 41                     # curvature samples per direction for the cusp check
 
 
 def offset_entities(entities, distance, tolerance, baseline, angle_tolerance=None, progress=None,
@@ -110,9 +109,7 @@ def add_join_figures(sources, results):
 def cusp_flags(source, distance):
     """Where the offset folds: 1 - d k = 0 for a principal curvature k (signed along N, so that
     O_u = (1 - d k) S_u along a principal direction); the region is named, not fitted silently."""
-    (u0, u1), (v0, v1) = source.domain
-    folds = fitting.fold_region(source, distance, np.linspace(u0, u1, CUSP_GRID),
-                                np.linspace(v0, v1, CUSP_GRID))
+    folds = fitting.fold_region(source, distance)  # an adaptive search (folded_spans)
     if folds is None:
         return []
     _, (ua, ub), (va, vb) = folds

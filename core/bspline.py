@@ -270,10 +270,12 @@ class BSplineSurface:
     def evaluate(self, u, v, grid=False):
         return self.derivatives(u, v, 0, grid)[0, 0]
 
-    def normals(self, u, v, grid=False, ders=None):
+    def normals(self, u, v, grid=False, ders=None, scale=None):
         """Unit normals S_u x S_v / |S_u x S_v| with the limit normal on collapsed edges.
 
-        Returns (normals, degenerate mask, ders); pass order-2 `ders` to reuse them.
+        Returns (normals, degenerate mask, ders); pass order-2 `ders` to reuse them, and the
+        derivative scale degeneracy is judged against (differential.unit_normals; default:
+        the largest |S_u|, |S_v| of these points) to judge every batch alike.
         """
         from .differential import unit_normals  # differential works on arrays only
         u = np.atleast_1d(np.asarray(u, dtype=float))
@@ -285,7 +287,7 @@ class BSplineSurface:
         side_v = np.where(v < 0.5 * (v0 + v1), 1.0, -1.0)
         if grid:
             side_u, side_v = side_u[:, None], side_v[None, :]
-        normals, degenerate = unit_normals(ders, inward=(side_u, side_v))
+        normals, degenerate = unit_normals(ders, scale, inward=(side_u, side_v))
         return normals, degenerate, ders
 
     def __repr__(self):

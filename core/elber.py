@@ -49,7 +49,7 @@ import numpy as np
 
 from . import basis, bezier, fitting, knot_ops
 from .bspline import BSplineCurve, BSplineSurface, default_tolerance
-from .differential import DEGENERATE_SINE, cross, curvatures, norm
+from .differential import DEGENERATE_SINE, cross, norm
 from .errors import InputError
 from .knot_ops import Net
 
@@ -655,17 +655,20 @@ def sampled_errors(problem, result, nodes):
 
 
 def fold_regions(problem, result, nodes, samples, breaks, counts):
-    """Parameter boxes where the offset folds: N . N_A < 0 (the offset normal flips) or
-    d kappa >= 1 for a principal curvature (Sec. 4, surfaces), sampled on the dense grid and
-    gathered per span of the result (a span is marked when one of its samples is)."""
-    normals = samples["normals"]
+    """Parameter boxes where the offset folds (Sec. 4, surfaces): N . N_A < 0 (the offset
+    normal flips), sampled on the dense grid and gathered per span of the result (a span is
+    marked when one of its samples is); d kappa >= 1 for a principal curvature, by the
+    adaptive search of fitting.folded_spans on the base's spans (a sliver between grid points
+    is found too)."""
     approx_normals, approx_degenerate, _ = result.normals(nodes[0], nodes[1], grid=True)
-    flipped = (np.sum(normals * approx_normals, axis=-1) < 0) & ~approx_degenerate
-    _, _, kmin, kmax = curvatures(samples["ders"], normals)
-    d = samples["d"]
-    folded = np.maximum(d * kmin, d * kmax) >= 1.0
+    flipped = (np.sum(samples["normals"] * approx_normals, axis=-1) < 0) & ~approx_degenerate
+    field = problem.field
+    distance = problem.distance if field is None else (
+        lambda u, v: field.evaluate(u, v)[..., 2])  # d(u, v) of the field
+    fold_breaks = fitting.default_fold_breaks(problem.base)
+    _, folded = fitting.folded_spans(problem.base, distance, fold_breaks)
     return (_boxes(_per_span(flipped, breaks, counts), breaks, "normal flips"),
-            _boxes(_per_span(folded, breaks, counts), breaks, "d * kappa >= 1"))
+            _boxes(folded, fold_breaks, "d * kappa >= 1"))
 
 
 def _per_span(mask, breaks, counts):

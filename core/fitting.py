@@ -106,20 +106,87 @@ def _pole(ders):
     return norm(cross(ders[1, 0], ders[0, 1])) <= 1e-10 * max(scale, 1e-300)
 
 
-def fold_region(surface, distance, u, v):
-    """Where the offset folds (cusps) on the grid u x v: d kappa >= 1 for a principal curvature
-    kappa (signed along S_u x S_v, so positive d moves along the normal: O_u = (I - d W) S_u is
-    singular at d kappa = 1). None, or (the largest d kappa, (u_lo, u_hi), (v_lo, v_hi)) with
-    the parameter box of the folding grid points (collapsed-edge points left out)."""
-    ders = surface.derivatives(u, v, 2, grid=True)
-    normals, degenerate, _ = surface.normals(u, v, grid=True, ders=ders)
+FOLD_SAMPLES = 5   # per span and direction (ends included) of the fold search's first pass
+FOLD_LEVELS = 3    # refinements (x4 samples per direction) of the spans a fold may hide in
+FOLD_MIN_SPANS = 8  # per direction: a surface of fewer knot spans is searched on this many
+
+
+def _fold_values(surface, distance, u, v, scale=None):
+    """max(d kmin, d kmax) at scattered (u, v) (0 at collapsed-edge points, whose curvature is
+    the limit from inside; degeneracy judged against `scale`, see BSplineSurface.normals);
+    `distance` a number or a function d(u, v). Returns (values, the scale used)."""
+    ders = surface.derivatives(u, v, 2)
+    if scale is None:
+        scale = np.sqrt(max(float(np.max(dot(ders[1, 0], ders[1, 0]))),
+                            float(np.max(dot(ders[0, 1], ders[0, 1]))), 1e-300))
+    normals, degenerate, _ = surface.normals(u, v, ders=ders, scale=scale)
     _, _, kmin, kmax = curvatures(ders, normals)
-    worst = np.where(degenerate, 0.0, np.maximum(distance * kmin, distance * kmax))
-    bad = worst >= 1.0
-    if not np.any(bad):
+    d = distance(u, v) if callable(distance) else distance
+    return np.where(degenerate, 0.0, np.maximum(d * kmin, d * kmax)), scale
+
+
+def _span_samples(breaks, spans, count):
+    """(u, v) of a count x count grid (ends included) on every span (i, j) of `spans`."""
+    local = np.linspace(0.0, 1.0, count)
+    (bu, bv), (i, j) = breaks, spans
+    u = bu[i, None] + local * (bu[i + 1] - bu[i])[:, None]
+    v = bv[j, None] + local * (bv[j + 1] - bv[j])[:, None]
+    return (np.repeat(u, count, axis=1).ravel(), np.tile(v, (1, count)).ravel())
+
+
+def folded_spans(surface, distance, breaks=None):
+    """Where the offset at distance d folds: d kappa >= 1 for a principal curvature kappa
+    (signed along S_u x S_v, so positive d moves along the normal: O_u = (I - d W) S_u is
+    singular at d kappa = 1), per span of `breaks` (default: the knot spans, subdivided to at
+    least FOLD_MIN_SPANS a direction). Returns (worst, folded): the largest d kappa sampled
+    per span and whether it reaches 1.
+
+    An adaptive search, not a fixed grid (a fold in a thin sliver hides between grid points):
+    FOLD_SAMPLES^2 samples per span, then every span that might still fold, its largest value
+    plus twice its largest change between neighbouring samples reaching 1, is sampled again
+    four times finer per direction, up to FOLD_LEVELS times; all spans at once."""
+    if breaks is None:
+        breaks = default_fold_breaks(surface)
+    shape = (len(breaks[0]) - 1, len(breaks[1]) - 1)
+    worst = np.full(shape, -np.inf)
+    spans = tuple(a.ravel() for a in np.indices(shape))
+    count, scale = FOLD_SAMPLES, None  # degeneracy judged on the first pass's scale throughout
+    for _level in range(FOLD_LEVELS + 1):
+        values, scale = _fold_values(surface, distance, *_span_samples(breaks, spans, count),
+                                     scale)
+        grid = values.reshape(len(spans[0]), count, count)
+        top = grid.max(axis=(1, 2))
+        worst[spans] = np.maximum(worst[spans], top)
+        change = np.maximum(np.abs(np.diff(grid, axis=1)).max(axis=(1, 2)),
+                            np.abs(np.diff(grid, axis=2)).max(axis=(1, 2)))
+        keep = (top < 1.0) & (top + 2.0 * change >= 1.0)
+        spans = tuple(a[keep] for a in spans)
+        if not len(spans[0]):
+            break
+        count = 4 * (count - 1) + 1
+    return worst, worst >= 1.0
+
+
+def default_fold_breaks(surface):
+    """The knot spans of the domain, each cut into equal parts so that every direction has at
+    least FOLD_MIN_SPANS spans."""
+    out = []
+    for knots, domain in zip(surface.knots, surface.domain):
+        spans = np.unique(np.clip(knots, *domain))
+        out.append(subdivide(spans, max(1, -(-FOLD_MIN_SPANS // (len(spans) - 1)))))
+    return tuple(out)
+
+
+def fold_region(surface, distance):
+    """Where the offset folds (folded_spans on default_fold_breaks): None, or (the largest
+    d kappa, (u_lo, u_hi), (v_lo, v_hi)) with the parameter box of the folding spans."""
+    breaks = default_fold_breaks(surface)
+    worst, folded = folded_spans(surface, distance, breaks)
+    if not folded.any():
         return None
-    iu, iv = np.nonzero(bad)
-    return float(worst.max()), (u[iu.min()], u[iu.max()]), (v[iv.min()], v[iv.max()])
+    iu, iv = np.nonzero(folded)
+    return (float(worst.max()), (breaks[0][iu.min()], breaks[0][iu.max() + 1]),
+            (breaks[1][iv.min()], breaks[1][iv.max() + 1]))
 
 
 # ---------------------------------------------------------------- Bezier fitting

@@ -56,7 +56,6 @@ CHECK_GRID = 8                   # per patch and direction: extra points the err
 REPORT_GRID = MEASURE_GRID       # per direction: the dense grid of meta["max_error"]
 MAX_DENSE_REFINEMENTS = 3        # bisections where the dense check misses, before flagging
 JOIN_SAMPLES = 400               # boundary points of meta["max_gap"] / meta["max_crease_deg"]
-CUSP_GRID = 24                   # per direction and knot span group: the cusp scan
 NEWTON_STEPS = 3
 FAR_FACTOR = 3.0                 # Step 2: points this many tolerances off skip Newton
 PARAMETER_MATCH = 1e-4           # the two edges' parameters must agree to this fraction
@@ -822,12 +821,7 @@ def cusp_check(surface, distance):
     """A region where the offset cusps: d kappa >= 1 for a principal curvature kappa (signed
     along S_u x S_v, so positive d moves along the normal: O_u = (I - d W) S_u is singular at
     d kappa = 1). InputError naming the surface and the parameter box of the region."""
-    (u0, u1), (v0, v1) = surface.domain
-    spans_u = max(len(np.unique(surface.knots[0])) - 1, 1)
-    spans_v = max(len(np.unique(surface.knots[1])) - 1, 1)
-    u = np.linspace(u0, u1, min(CUSP_GRID * spans_u, 240))
-    v = np.linspace(v0, v1, min(CUSP_GRID * spans_v, 240))
-    folds = fold_region(surface, distance, u, v)
+    folds = fold_region(surface, distance)  # an adaptive search (fitting.folded_spans)
     if folds is not None:
         worst, (ua, ub), (va, vb) = folds
         raise InputError(

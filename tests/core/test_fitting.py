@@ -7,6 +7,8 @@ from hypothesis import given, settings, strategies as st
 from offset_inspector.core import bezier, fitting, primitives
 from offset_inspector.core.bpt import bezier_knots
 from offset_inspector.core.bspline import BSplineSurface
+from offset_inspector.core.differential import curvatures
+from offset_inspector.core.errors import InputError
 
 from ..support import random_surface
 
@@ -231,3 +233,45 @@ def test_refining_where_it_matters_keeps_the_maximum_of_refining_everything(seed
     assert np.all(got <= bound) and np.all(got >= refined)
     np.testing.assert_array_equal(got[bound > tolerance], refined[bound > tolerance])
     assert len(np.unique(np.concatenate(asked))) == sum(len(a) for a in asked)  # each once
+
+
+# ---------------------------------------------------------------- folds found in slivers
+
+def sliver_cylinder(weight=200.0):
+    """A rational quadratic profile in x-z with a heavy middle weight (a near-corner: its
+    curvature peaks in thin slivers), extruded along y."""
+    points = np.array([[[0.0, y, 0.0] for y in (0, 1)], [[0.3, y, 0.0] for y in (0, 1)],
+                       [[1.0, y, 0.6] for y in (0, 1)]])
+    weights = np.array([[1.0, 1.0], [weight, weight], [1.0, 1.0]])
+    return BSplineSurface((2, 1), ([0, 0, 0, 1, 1, 1], [0, 0, 1, 1]), points, weights,
+                          name="sliver")
+
+
+def test_a_fold_in_a_sliver_between_grid_points_is_found():
+    """Issue 18: at d = 0.0102 the offset folds (d kappa up to 1.53) in a sliver near
+    u = 0.3625 that a 41 x 41 grid misses (0.97 at most); the adaptive search finds it in its
+    span, and pair, the baselines and elber all say so."""
+    from offset_inspector.core import baselines, elber, pair
+    surface, d = sliver_cylinder(), 0.0102
+    u = np.linspace(0.3624, 0.3627, 20001)
+    sliver, _ = fitting._fold_values(surface, d, u, np.full_like(u, 0.5))
+    assert sliver.max() > 1.5  # it is there
+    grid = np.linspace(0, 1, 41)
+    ders = surface.derivatives(grid, grid, 2, grid=True)
+    normals, _, _ = surface.normals(grid, grid, grid=True, ders=ders)
+    _, _, kmin, kmax = curvatures(ders, normals)
+    assert np.maximum(d * kmin, d * kmax).max() < 1.0  # the old fixed grid saw no fold
+    worst, folded = fitting.folded_spans(surface, d)
+    breaks = fitting.default_fold_breaks(surface)
+    iu, _ = np.nonzero(folded)
+    assert set(iu) == {int(np.searchsorted(breaks[0], 0.3625)) - 1}
+    assert worst.max() == pytest.approx(sliver.max(), rel=1e-3)
+    with pytest.raises(InputError, match="cusps"):
+        pair.cusp_check(surface, d)
+    assert baselines.cusp_flags(surface, d)
+    (result,) = elber.offset_entities([surface], d, 1e-4)
+    (box,) = [b for b in result.meta["fold_regions"] if b["reason"] == "d * kappa >= 1"]
+    assert box["u"][0] <= 0.3625 <= box["u"][1]
+    assert any("folds" in flag for flag in result.meta["flags"])
+    # and no fold where there is none: the same surface offset the other way
+    assert not fitting.folded_spans(surface, -d)[1].any()
