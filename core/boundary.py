@@ -317,6 +317,23 @@ def crease_deg(normals_a, tangents_a, edge_a, normals_b, tangents_b, edge_b):
     return _angles_deg(normals_a, oriented[:, None] * normals_b)
 
 
+def _check_not_folded_back(a, b, boundary, angle_tolerance_deg):
+    """InputError when b lies back over a along their common boundary (the crease between
+    consistently oriented normals, crease_deg, near 180 degrees while the normals agree: the
+    same surface twice, or an overlap), which no G1 join is."""
+    t_a, t_b = boundary.samples_a, boundary.samples_b
+    crease = crease_deg(_edge_normals(a, boundary.edge_a, t_a),
+                        edge_derivatives(a, boundary.edge_a, t_a, 1)[1], boundary.edge_a,
+                        _edge_normals(b, boundary.edge_b, t_b),
+                        edge_derivatives(b, boundary.edge_b, t_b, 1)[1], boundary.edge_b)
+    if np.min(crease) > 180.0 - angle_tolerance_deg:
+        raise InputError(
+            f"{a.name} and {b.name} lie on the same side of their common boundary "
+            f"({a.name} {edge_label(boundary.edge_a)}): they overlap (the same surface twice?) "
+            "instead of continuing each other; the pair method joins two surfaces that meet "
+            "along an edge")
+
+
 def check_g1(a, b, boundary, angle_tolerance_deg):
     """The largest angle (degrees) between the unit normals of a and b at the matched boundary
     points; InputError when it exceeds `angle_tolerance_deg` (Sec. 3.1: the pair method needs
@@ -324,6 +341,7 @@ def check_g1(a, b, boundary, angle_tolerance_deg):
     angles = _angles_deg(_edge_normals(a, boundary.edge_a, boundary.samples_a),
                          _edge_normals(b, boundary.edge_b, boundary.samples_b))
     worst = int(np.argmax(angles))
+    _check_not_folded_back(a, b, boundary, angle_tolerance_deg)
     if angles[worst] > angle_tolerance_deg:
         point = edge_derivatives(a, boundary.edge_a, boundary.samples_a[worst:worst + 1])[0][0]
         hint = ""

@@ -376,3 +376,13 @@ def test_teapot_pairs_meet_any_tolerance_both_ways_or_say_so(tolerance, case):
         else:
             assert max(to_offset, from_offset) <= tolerance
             assert result.meta["max_error"] <= tolerance
+
+
+def test_the_same_surface_twice_is_refused():
+    """Issue 18: a surface and a copy of itself share every edge with the same normals but
+    overlap (crease 180 degrees between consistently oriented normals); pair used to return
+    two offsets with max_crease_deg 180 and no flag."""
+    (a, _), distance = drawn_pair(3)
+    copy = BSplineSurface(a.degree, a.knots, a.points.copy(), name="A copy")
+    with pytest.raises(InputError, match="same side of their common boundary"):
+        pair.offset_entities([a, copy], distance, 0.01, 1.0)
