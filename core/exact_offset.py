@@ -52,6 +52,13 @@ DIRECTIONS = 72             # support directions for the minimal enclosing trian
 MAX_SPLITS = 4              # patch subdivisions when the Gauss image is too large
 MAX_PIECE_DEPTH = 3         # (s, t) subdivisions for positive weights (then the patch is split)
 AREA_RESOLUTION = 80        # lattice steps for spherical areas
+TRIM_RESOLUTION = 200       # lattice steps for the triangle around D_c (_trimmed_pieces)
+TRIM_MARGIN = 3             # its margin, in lattice steps
+AREA_STEPS = 64             # lattice of the test that a piece's trim has area (_has_area)
+POLE_EDGE_RATIO = 1e-6      # smallest |Q| on an angle cover's pole edge, relative to its max
+SLIVER_AREA = 1e-7          # sub-triangles of Algorithm 1 below this share of the area: left out
+EXTENSION_AREA = 4.0        # largest area ratio of a triangle extended to a parabolic line
+EXTENSION_STRETCH = (8.0, 3.0)  # heights of a triangle stretched from its parabolic edge
 IDENTITY_TRIANGLE = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
 
 
@@ -284,6 +291,27 @@ def _split_polygon(polygon, line):
     return [np.array(parts[1]), np.array(parts[-1])]
 
 
+def lines_in_triangle(lines, triangle):
+    """The parabolic lines of a patch in the coordinates (s, t) of its sub-patch over
+    `triangle` (rows T0, T1, T2 in the patch's (u, v)): a line's value is affine, so
+    L(s, t) = s L(T0) + t L(T1) + (1 - s - t) L(T2), normalised to a unit (alpha, beta).
+
+    Algorithm 1 cuts the domain along the lines; its sub-triangles have their edges ON the
+    lines by construction. Carrying the lines into each sub-patch keeps that knowledge exact,
+    where recomputing them from the sub-patch's own parabolic polynomial (8) would not: near a
+    developable patch the polynomial is tiny and its recomputed root lines move by more than
+    LINE_TOLERANCE, so a sub-triangle with an edge on a parabolic line (a biangular Gauss image,
+    Section 4.2 Case 2) was taken for one without (Case 1), and no triangle cover fitted it."""
+    out = []
+    for line in lines:
+        values = _line_values(line, np.asarray(triangle, float))
+        new = np.array([values[0] - values[2], values[1] - values[2], values[2]])
+        length = np.linalg.norm(new[:2])
+        if length > 0:
+            out.append(new / length)
+    return out
+
+
 def _touched(point, lines):
     return {n for n, line in enumerate(lines) if abs(_line_values(line, point)) < LINE_TOLERANCE}
 
@@ -399,6 +427,94 @@ def cone_trim(cone, bn, angle=False):
         if residue < 1e-11:
             g, degree = h, degree - 1
     return TrimPolynomial.canonical(degree, g / np.max(np.abs(g)))
+
+
+def base_trims(a, cover, base, trims, steps=64, extended=None, every=False):
+    """Trims that keep the base point of (36) inside the sub-patch's triangle and on the side
+    of the normal asked for, added where the cone trims (39) let samples through without them.
+
+    For a normal b of the cover, (u_b, v_b) = (N_u, N_v) / Q (36) is the one point of the
+    plane whose tangent plane is orthogonal to b (the 2 x 2 system (24)); the point of the
+    patch a over its triangle with unit normal +b is there iff u_b, v_b, 1 - u_b - v_b >= 0
+    and (a_u x a_v)(u_b, v_b) . b > 0 (Lemma 1: one such point at most). As polynomials:
+    sign(Q) (N_u, N_v, Q - N_u - N_v) >= 0 (degree k) and Q^2 n(u_b, v_b) . b_n >= 0 with
+    Q a_u = 2 a20 N_u + a11 N_v + a10 Q, Q a_v = a11 N_u + 2 a02 N_v + a01 Q (Eq. 27; degree
+    2k + 2). The paper's cones (38) bound the Gauss image by the normals along the edges, but
+    a quadric cone is symmetric in b -> -b and, when the edge's normals lie nearly in one
+    plane, its zero set is nearly a plane pair and f_i >= 0 holds on both sides of the edge's
+    arc close to it: on Blender's sphere (radius 2, a 3 x 4 spline) triangle 28's one piece
+    reached base points with u + v = 1.026, beyond the triangle. These trims are exact for
+    any cover; they are added only when a sample of the cover (steps lattice) inside the cone
+    trims breaks them, so the paper's examples keep their trims (39); every: all of them are
+    (a cone trim was dropped as unsound, _sound_cone_trims). extended: the patch is the
+    original sub-patch extended over the triangle T' (rows T'0, T'1, T'2 in the original's
+    (u, v)); the original's (u, v) = u' T'0 + v' T'1 + (1 - u' - v') T'2 of the base point
+    (u', v') must lie in its triangle, and these three trims are always kept."""
+    nu, nv, q, k = base
+    bn, _ = sphere_numerators(cover)
+    au = (np.outer(nu, 2 * a["20"]) + np.outer(nv, a["11"]) + np.outer(q, a["10"]))
+    av = (np.outer(nu, a["11"]) + np.outer(nv, 2 * a["02"]) + np.outer(q, a["01"]))
+    cross = np.column_stack([bernstein_multiply(au[:, (i + 1) % 3], k, av[:, (i + 2) % 3], k)
+                             - bernstein_multiply(au[:, (i + 2) % 3], k, av[:, (i + 1) % 3], k)
+                             for i in range(3)])
+    side = sum(bernstein_multiply(cross[:, i], 2 * k, bn[:, i], 2) for i in range(3))
+    if extended is None:
+        mu, mv = nu, nv
+    else:
+        tri = np.asarray(extended, float)
+        mu = nu * (tri[0, 0] - tri[2, 0]) + nv * (tri[1, 0] - tri[2, 0]) + q * tri[2, 0]
+        mv = nu * (tri[0, 1] - tri[2, 1]) + nv * (tri[1, 1] - tri[2, 1]) + q * tri[2, 1]
+    # Q keeps one sign on D_c (it vanishes only at parabolic normals, Remark 9, and D_c is
+    # connected): u_b >= 0 there iff sign(Q) N_u >= 0, of degree k (N_u Q, of degree 2k, is
+    # tiny where Q is, near a parabolic edge's pole, and its sign drowned in rounding)
+    sign = np.sign(evaluate_bernstein(q, k, *cover_coordinates(
+        cover, _unit(_normal_polynomial(a)(1 / 3, 1 / 3))[None]))[0])
+    candidates = [(sign * mu, k), (sign * mv, k), (sign * (q - mu - mv), k),
+                  (side, 2 * k + 2)]
+    added = []
+    if every:
+        return [TrimPolynomial.canonical(degree, coeffs / np.max(np.abs(coeffs)))
+                for coeffs, degree in candidates if np.any(coeffs < 0)]
+    if extended is not None:
+        for coeffs, degree in candidates[:3]:
+            added.append(TrimPolynomial.canonical(degree, coeffs / np.max(np.abs(coeffs))))
+        candidates = candidates[3:]
+    s, t = lattice_points(steps)
+    inside = np.all([g.values(s, t) >= 0 for g in trims], axis=0) if trims else np.ones(
+        len(s), bool)
+    for coeffs, degree in candidates:
+        scale = np.max(np.abs(coeffs))
+        if scale == 0 or np.all(coeffs >= 0):
+            continue
+        values = evaluate_bernstein(coeffs, degree, s[inside], t[inside]) / scale
+        if np.any(values < -1e-12):
+            added.append(TrimPolynomial.canonical(degree, coeffs / scale))
+    return added
+
+
+def _sound_cone_trims(sub, cover, trims, steps=48):
+    """The cone trims (39) that are >= 0 at the sub-patch's own normals (a lattice of its
+    closed triangle, pulled 1e-7 towards the centre, mapped into the cover): a cone whose
+    edge normals lie nearly in a plane is nearly a plane pair, and f_i < 0 can hold on both
+    sides of its arc, cutting off part of the Gauss image (Blender's sphere, triangle 28: 99
+    of 1326 normals near its edge u + v = 1). Those are dropped; base_trims then adds the
+    exact base-point trims in their place (its sample finds the points they let through)."""
+    if not trims:
+        return trims
+    s, t = lattice_points(steps)
+    s, t = s + 1e-7 * (1 / 3 - s), t + 1e-7 * (1 / 3 - t)
+    normals = _unit(_normal_polynomial(power_coefficients(sub))(s, t))
+    with np.errstate(all="ignore"):
+        cs, ct = cover_coordinates(cover, normals)
+    keep = np.isfinite(cs) & np.isfinite(ct)
+    return [g for g in trims if np.all(g.values(cs[keep], ct[keep]) >= -1e-9)]
+
+
+def lattice_points(steps):
+    """(s, t) of the barycentric lattice with `steps` steps per edge, edges included."""
+    i, j = np.indices((steps + 1, steps + 1))
+    keep = i + j <= steps
+    return i[keep] / steps, j[keep] / steps
 
 
 # ================================================================ Algorithm 2: covering patch
@@ -771,6 +887,58 @@ def _positive_pieces(homogeneous, degree, trims, base, depth=0, triangle=IDENTIT
     return kept, lost
 
 
+def _clip_to_unit_triangle(polygon):
+    """The part of a convex polygon (CCW) inside the (s, t) triangle s, t >= 0, s + t <= 1."""
+    for line in (np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]),
+                 np.array([-1.0, -1.0, 1.0]) / np.sqrt(2)):
+        parts = _split_polygon(polygon, line)
+        polygon = max(parts, key=lambda part: _line_values(line, part).sum())
+        if _line_values(line, polygon).max() <= LINE_TOLERANCE:
+            return None
+    return polygon
+
+
+def _trimmed_pieces(homogeneous, degree, trims, base):
+    """_positive_pieces on the whole covering triangle; where that leaves parts near the trim
+    (the parabolic conic b^T D b = 0 of Remark 9, where the denominator of (37) vanishes, runs
+    close by D_c (39) but outside it: D_c itself holds no parabolic normal, Lemma 1), the
+    covering triangle is first cut down to a triangle around D_c: the smallest enclosing
+    triangle (minimal_enclosing_triangle) of D_c's points on a TRIM_RESOLUTION lattice,
+    widened by TRIM_MARGIN lattice steps and clipped to the covering triangle, fanned into
+    triangles, each then made positive. The result with less area given up is kept."""
+    kept, lost = _positive_pieces(homogeneous, degree, trims, base)
+    if not lost:
+        return kept, lost
+    s, t = _lattice(TRIM_RESOLUTION)
+    inside = np.all([g.values(s, t) >= 0 for g in trims], axis=0)
+    if inside.sum() < 3:
+        return kept, lost
+    points = np.column_stack([s[inside], t[inside]])
+    vertices, angles = minimal_enclosing_triangle(points)
+    vertices = _widen_triangle(vertices, angles, points, TRIM_MARGIN / TRIM_RESOLUTION)
+    if np.cross(vertices[1] - vertices[0], vertices[2] - vertices[0]) < 0:
+        vertices = vertices[[1, 0, 2]]
+    polygon = _clip_to_unit_triangle(vertices)
+    if polygon is None:
+        return kept, lost
+    nu, nv, q, k = base
+    kept2, lost2 = [], []
+    for n in range(1, len(polygon) - 1):
+        triangle = np.array([polygon[0], polygon[n], polygon[n + 1]])
+        if _area(triangle) < 1e-14:
+            continue
+        part = _positive_pieces(
+            restrict_coefficients(homogeneous, degree, triangle), degree,
+            [g.restrict(triangle) for g in trims],
+            tuple(restrict_coefficients(x, k, triangle) for x in (nu, nv, q)) + (k,),
+            0, triangle)
+        kept2 += part[0]
+        lost2 += part[1]
+    if sum(_area(x) for x in lost2) < sum(_area(x) for x in lost):
+        return kept2, lost2
+    return kept, lost
+
+
 # ================================================================ the offset of one patch
 
 def _check_patch(patch):
@@ -842,20 +1010,131 @@ def _contact(a, lines):
 def _split4(patch):
     corners = IDENTITY_TRIANGLE
     mids = np.array([[0.5, 0.5], [0.0, 0.5], [0.5, 0.0]])
-    return [patch.restrict(tri) for tri in
-            (np.array([corners[0], mids[0], mids[2]]), np.array([mids[0], corners[1], mids[1]]),
-             np.array([mids[2], mids[1], corners[2]]), np.array([mids[1], mids[2], mids[0]]))]
+    triangles = (np.array([corners[0], mids[0], mids[2]]),
+                 np.array([mids[0], corners[1], mids[1]]),
+                 np.array([mids[2], mids[1], corners[2]]),
+                 np.array([mids[1], mids[2], mids[0]]))
+    return [(patch.restrict(tri), tri) for tri in triangles]
 
 
-def _offset_subpatch(sub, distance, depth=0):
+def _offset_subpatch(sub, distance, depth=0, lines=None):
     """Algorithms 2 and 3 for one sub-patch without interior parabolic points: list of
-    (cover, gauss_image, X, W, degree, base map, trims, cones, sub-patch). The cover is the
+    (cover, gauss_image, degree, kept pieces, lost parts, cones, sub-patch). The cover is the
     angle at a touching parabolic line's normal (an edge on it: biangle; a corner: cusp) or the
     circumscribed triangle; each candidate is checked on samples of the sub-patch (its normals
-    must land inside the cover and the trim, and map back to their own (u, v)); when none
-    passes, the sub-patch is split in four (up to MAX_SPLITS times)."""
+    must land inside the cover and the trim, and map back to their own (u, v)). When none
+    gives pieces with positive weights all over the trim, a parabolic line close by (or at a
+    corner) is used: the sub-patch is offset as part of the larger patch over a triangle with
+    an edge on that line (_extended_triangle; Case 2 of Algorithm 2 applies to it, and the
+    factor (1 - s - t) of (36) divides out, Example 2), trimmed to the sub-patch by the
+    base-point trims (base_trims). Then the sub-patch is split in four (up to MAX_SPLITS
+    times). `lines`: the parabolic lines in the sub-patch's coordinates, carried from the patch
+    Algorithm 1 cut (lines_in_triangle); recomputed from the sub-patch when not given."""
     a = power_coefficients(sub)
-    lines = parabolic_lines(parabolic_polynomial(a))
+    if lines is None:
+        lines = parabolic_lines(parabolic_polynomial(a))
+    valid = _covers(sub, lines, distance)
+    if valid and not valid[-1][4]:
+        return valid[-1:]
+    for extended in (_extended_triangles(lines) if depth <= 1 else []):
+        big = sub.restrict(extended, name=f"{sub.name}/extended")
+        more = _covers(big, lines_in_triangle(lines, extended), distance, extended)
+        if more and not more[-1][4]:
+            return more[-1:]
+        valid += more
+    if valid and depth >= MAX_SPLITS:
+        return [min(valid, key=lambda v: sum(_area(x) for x in v[4]))]
+    if depth >= MAX_SPLITS:  # nearly developable next to a parabolic line: left out, flagged
+        return [("left out", sub)]
+    return [piece for part, triangle in _split4(sub) for piece in
+            _offset_subpatch(part, distance, depth + 1, lines_in_triangle(lines, triangle))]
+
+
+def _pole_edge_regular(cover, base, samples=33):
+    """For an angle cover: Q = b^T D b / (1 - s - t) (36, the factor divided out) keeps away
+    from 0 on the edge s + t = 1 (the pole, the parabolic line's normal): there the base map
+    runs along the parabolic line, and where Q vanishes too (the parabolic conic singular at
+    the pole, Remark 9) the piece's denominator Q^2 w_b vanishes on the edge and its base
+    points run off. Relative to Q's size on the cover; always True for a triangle cover."""
+    if cover["kind"] != "angle":
+        return True
+    nu, nv, q, k = base
+    p = np.linspace(0.0, 1.0, samples)
+    edge = np.abs(evaluate_bernstein(q, k, p, 1 - p))
+    s, t = lattice_points(12)
+    return bool(edge.min() > POLE_EDGE_RATIO * np.abs(evaluate_bernstein(q, k, s, t)).max())
+
+
+def _extended_triangles(lines):
+    """Triangles T' containing the domain triangle, with one edge on a parabolic line that
+    does not cross the domain and no line crossing T' (in the sub-patch's (u, v), CCW like
+    the domain), to offset the sub-patch as a part of the patch over T' (Case 2 of
+    Algorithm 2). A line close by or through a corner: the two edges from the vertex
+    farthest from the line prolonged to it (the smallest such T' of at most EXTENSION_AREA
+    times the domain's area). An edge on a line: the opposite vertex moved away from the line
+    along the median, the triangle EXTENSION_STRETCH times higher (a tiny triangle cut off at
+    a corner by Algorithm 1 has a tiny Gauss image next to the parabolic normal, where
+    b^T D b is too small to certify positive weights; a larger one's is well apart)."""
+    out = []
+    for line in lines:
+        values = _line_values(line, IDENTITY_TRIANGLE)
+        if values.max() > LINE_TOLERANCE and values.min() < -LINE_TOLERANCE:
+            continue
+        values = values * np.sign(values[np.argmax(np.abs(values))])
+        on = values < LINE_TOLERANCE * 10
+        if on.sum() != 2:
+            continue
+        apex = int(np.argmax(values))
+        middle = IDENTITY_TRIANGLE[on].mean(axis=0)
+        for stretch in EXTENSION_STRETCH:
+            triangle = IDENTITY_TRIANGLE.copy()
+            triangle[apex] = middle + stretch * (IDENTITY_TRIANGLE[apex] - middle)
+            if not any(_line_values(other, triangle).max() > LINE_TOLERANCE
+                       and _line_values(other, triangle).min() < -LINE_TOLERANCE
+                       for other in lines):
+                out.append(triangle)
+    best = _prolonged_triangle(lines)
+    return ([best] if best is not None else []) + out
+
+
+def _prolonged_triangle(lines):
+    best = None
+    for line in lines:
+        values = _line_values(line, IDENTITY_TRIANGLE)
+        if values.max() > LINE_TOLERANCE and values.min() < -LINE_TOLERANCE:
+            continue
+        values = values * np.sign(values[np.argmax(np.abs(values))])
+        apex = int(np.argmax(values))
+        if np.sum(values < LINE_TOLERANCE * 10) >= 2:
+            continue                                   # an edge on it already
+        corners = [IDENTITY_TRIANGLE[apex]]
+        area = 1.0
+        others = ((apex + 1) % 3, (apex + 2) % 3)
+        if min(values[apex] - values[j] for j in others) <= LINE_TOLERANCE:
+            continue                                   # an edge parallel to the line
+        for j in others:
+            scale = values[apex] / (values[apex] - values[j])
+            corners.append(IDENTITY_TRIANGLE[apex] + scale * (IDENTITY_TRIANGLE[j]
+                                                              - IDENTITY_TRIANGLE[apex]))
+            area *= scale
+        triangle = np.array(corners)
+        if area > EXTENSION_AREA:
+            continue
+        crossing = any(_line_values(other, triangle).max() > LINE_TOLERANCE
+                       and _line_values(other, triangle).min() < -LINE_TOLERANCE
+                       for other in lines)
+        if not crossing and (best is None or area < best[0]):
+            best = (area, triangle)
+    return None if best is None else best[1]
+
+
+def _covers(sub, lines, distance, extended=None):
+    """The covers of Algorithm 2 tried on `sub` (the angle at a touching parabolic line, the
+    circumscribed triangle), each with its convolution and trims (Algorithm 3) and its pieces
+    made positive; the list ends early at the first that loses no part. extended: the
+    triangle (in the original sub-patch's (u, v)) that `sub` extends the original over; the
+    trims then keep the base points inside the original (base_trims)."""
+    a = power_coefficients(sub)
     contact = _contact(a, lines)
     normal = _normal_polynomial(a)
     attempts = []
@@ -863,6 +1142,8 @@ def _offset_subpatch(sub, distance, depth=0):
         attempts.append(lambda: _angle_cover(normal, a, contact, d_matrices(a)[0]))
     if contact is None or (isinstance(contact, dict) and not contact["edge"]):
         attempts.append(lambda: _triangle_cover(normal, _unit(normal(1 / 3, 1 / 3))))
+    if contact == "split":
+        return []
     cones = normal_cones(a)
     valid = []
     for attempt in attempts:
@@ -874,22 +1155,19 @@ def _offset_subpatch(sub, distance, depth=0):
         trims = [cone_trim(cone, bn, cover["kind"] == "angle") for cone in cones
                  if cone is not None]
         x, w, degree, base = convolution(a, cover, distance)
-        if not _cover_checks(sub, cover, trims, base):
+        if not _cover_checks(sub, cover, trims, base) or not _pole_edge_regular(cover, base):
             continue
+        sound = _sound_cone_trims(sub, cover, trims)
+        trims = sound + base_trims(a, cover, base, sound, extended=extended,
+                                   every=len(sound) < len(trims))
         homogeneous = _signed_homogeneous(sub, cover, x, w, degree)
         if _orientation(sub, cover, homogeneous, degree) < 0:
             cover, homogeneous, trims, base = _swap_st(cover, homogeneous, degree, trims, base)
-        kept, lost = _positive_pieces(homogeneous, degree, trims, base)
+        kept, lost = _trimmed_pieces(homogeneous, degree, trims, base)
         valid.append((cover, gauss, degree, kept, lost, cones, sub))
         if not lost:
-            return valid[-1:]
-    if valid and depth >= MAX_SPLITS:
-        return valid[:1]
-    if depth >= MAX_SPLITS:  # pragma: no cover - nearly developable input
-        raise InputError(f"{sub.name}: no covering patch of the Gauss image found after "
-                         f"{MAX_SPLITS} subdivisions (nearly developable patch?)")
-    return [piece for part in _split4(sub) for piece in
-            _offset_subpatch(part, distance, depth + 1)]
+            break
+    return valid
 
 
 def _cover_checks(sub, cover, trims, base, steps=12):
@@ -972,16 +1250,38 @@ def offset_patch(patch, distance, source_patch=0, name=None):
                          f"({singular[0]:.6g}, {singular[1]:.6g}) in the domain")
     lines = parabolic_lines(poly)
     triangles = subdivide_along_parabolic_lines(lines)                 # Algorithm 1
+    tiny = [tri for tri in triangles if _area(tri) < SLIVER_AREA * 0.5]
+    triangles = [tri for tri in triangles if _area(tri) >= SLIVER_AREA * 0.5]
     subs = [base] if len(triangles) == 1 else [base.restrict(tri) for tri in triangles]
-    pieces = []
-    for sub_number, sub in enumerate(subs):
-        for cover, gauss, degree, kept, lost, cones, part in _offset_subpatch(
-                sub, float(distance)):
+    pieces, left_out = [], []
+    for sub_number, (sub, triangle) in enumerate(zip(subs, triangles)):
+        for result in _offset_subpatch(sub, float(distance),
+                                       lines=lines_in_triangle(lines, triangle)):
+            if result[0] == "left out":
+                left_out.append(result[1])
+                continue
+            cover, gauss, degree, kept, lost, cones, part = result
             pieces += _make_pieces(patch, cover, gauss, degree, kept, lost, cones, part,
                                    float(distance), source_patch, name, sub_number)
+    if not pieces:
+        raise InputError(f"{patch.name}: no covering patch of the Gauss image found after "
+                         f"{MAX_SPLITS} subdivisions (nearly developable patch?)")
     seconds = time.perf_counter() - started
+    lost_area = sum(_area(np.asarray(part.meta.get("domain_triangle", IDENTITY_TRIANGLE),
+                                     float)) * 2 for part in left_out)
     for piece in pieces:
+        if left_out:
+            piece.meta.setdefault("flags", []).append(
+                f"{len(left_out)} part(s) next to a parabolic line (area {lost_area:.1e} of "
+                f"the triangle) left out: no cover with positive weights after {MAX_SPLITS} "
+                f"subdivisions")
         piece.meta["seconds"] = seconds / len(pieces)
+        if tiny:
+            piece.meta.setdefault("flags", []).append(
+                f"{len(tiny)} sliver(s) cut off by a parabolic line passing "
+                f"{min(np.abs(_line_values(line, IDENTITY_TRIANGLE)).min() for line in lines):.1e}"
+                f" from a corner (area {sum(_area(t) for t in tiny) * 2:.1e} of the triangle) "
+                f"left out")
     for number, piece in enumerate(pieces):
         piece.name = name if len(pieces) == 1 else f"{name}.{number}"
     return pieces
@@ -1039,6 +1339,8 @@ def _make_pieces(patch, cover, gauss, degree, kept, lost, cones, part, distance,
     sub_triangle = part.meta.get("domain_triangle", IDENTITY_TRIANGLE.tolist())
     out = []
     for triangle, hom, piece_trims, piece_base in kept:
+        if not _has_area(piece_trims):
+            continue
         meta = {"role": "offset", "method": "exact", "source_patch": source_patch,
                 "gauss_image": gauss, "degree": degree, "distance": distance,
                 "source": [patch.name], "subpatch": sub_number,
@@ -1053,6 +1355,19 @@ def _make_pieces(patch, cover, gauss, degree, kept, lost, cones, part, distance,
         out.append(TriangularBezier.canonical(degree, hom[:, :-1] / hom[:, -1:], hom[:, -1],
                                               trim=piece_trims, name=name, meta=meta))
     return out
+
+
+def _has_area(trims, steps=AREA_STEPS):
+    """Whether a piece's trimmed domain has points inside: some point of a barycentric lattice
+    (steps per edge, and the centroids of its cells) where every trim is >= 0. A piece whose
+    trim holds none of them is not made (its area is below about 1 / steps^2 of the cover
+    triangle's; typically an edge or a corner of D_c (39) that the positive-weight
+    subdivision cut a triangle through)."""
+    s, t = lattice_points(steps)
+    cs, ct = _lattice(steps)
+    s, t = np.concatenate([s, cs]), np.concatenate([t, ct])
+    return bool(np.any(np.all([g.values(s, t) >= 0 for g in trims], axis=0))) if trims \
+        else True
 
 
 def _full_trims(cover, cones):

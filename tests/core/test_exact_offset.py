@@ -47,21 +47,27 @@ def proportional(a, b, tol=1e-9):
 
 
 def assert_exact(patch, pieces, distance, steps=60):
-    """Every trimmed offset point is a(u, v) + d N(u, v) at its base parameters, which lie in
-    the base triangle (no piece beyond the offset)."""
+    """Every trimmed offset point c is a(u, v) + d N(u, v) at its base parameters, which lie in
+    the base triangle (no piece beyond the offset), on the side asked for: (c - a) . (a_u x a_v)
+    has the sign of d, and |c - a| = |d| (1e-9 of the size). Every piece has points inside its
+    trim (no piece without area)."""
     size = size_of(patch)
     s, t = lattice(steps)
-    total = 0
+    cs, ct = eo._lattice(eo.AREA_STEPS)
     for piece in pieces:
         inside = piece.inside(s, t)
         si, ti = s[inside], t[inside]
-        total += inside.sum()
+        assert inside.any() or piece.inside(cs, ct, tolerance=0).any(), "a piece with no area"
         u, v = eo.base_parameters(piece, si, ti)
         assert np.all(u >= -1e-9) and np.all(v >= -1e-9) and np.all(u + v <= 1 + 1e-9)
         normals, _ = patch.normals(u, v)
-        exact = patch.evaluate(u, v) + distance * normals
-        np.testing.assert_allclose(piece.evaluate(si, ti), exact, atol=1e-9 * size, rtol=0)
-    assert total > 0
+        feet = patch.evaluate(u, v)
+        points = piece.evaluate(si, ti)
+        np.testing.assert_allclose(points, feet + distance * normals, atol=1e-9 * size, rtol=0)
+        np.testing.assert_allclose(np.linalg.norm(points - feet, axis=1), abs(distance),
+                                   atol=1e-9 * size, rtol=0)
+        assert np.all(np.sign(np.sum((points - feet) * normals, axis=1)) == np.sign(distance))
+    assert sum(piece.inside(s, t).sum() for piece in pieces) > 0
 
 
 def assert_oriented(patch, pieces, steps=30):
@@ -322,3 +328,126 @@ def test_a_general_surface_s_offsets_measure_their_distance_from_its_offset():
         assert meta["max_error"] > 0
         assert meta["spline_distance"] == triangles[meta["source_patch"]].meta["spline_distance"]
         assert ("flags" in meta) == (meta["max_error"] > 0.5)
+
+
+# ------------------------------------------------------------------ Blender's primitives
+
+# Quadratic triangles of the C1 quadratic splines (quadratic_spline.approximate, default grid)
+# of Blender's NURBS primitives as Blender 5.0 builds them (tests/blender/test_exact_primitives
+# checks that the engine makes these very triangles from Blender's own splines).
+SPHERE_28 = [[1.675094193512968, 4.139169423877931e-09, -0.9856919406584351],
+             [2.280759792498839, 7.436665450111235e-09, 0.0],
+             [1.675094193512968, 4.1391694516335065e-09, 0.9856919406584351],
+             [1.977926993254738, 0.8311318406503614, -0.49284597174396516],
+             [1.977926993254738, 0.8311318406503614, 0.49284597174396527],
+             [1.4120501716734482, 1.407697615253063, 5.551115123125783e-17]]
+SPHERE_3 = [[-0.009380248097684465, -0.01238663308635235, -2.0175564873990934],
+            [-0.034367747136729104, -0.01721505515199509, -2.0200006046543715],
+            [0.038752257810262855, -0.04481348045363605, -2.006945420841221],
+            [-0.007822247793357717, -0.554842797330457, -1.9936557951709397],
+            [-0.5796894938427701, 0.033219028362780345, -1.9973300459798662],
+            [-0.6949435523450946, -0.6906256287138358, -1.735897531376452]]
+TORUS_5 = [[-0.7611286197387951, 0.0563747671522771, 0.2363854540755729],
+           [-0.6898562546154527, -0.7510234560889189, 0.24329320245455305],
+           [0.012414282094129592, -0.7306301178337562, 0.2407607495361958],
+           [-0.8468820034120391, -0.34605506693257304, 0.239839328265063],
+           [-0.3390011415039299, -0.8613605006738505, 0.24202697599537443],
+           [-0.6565972153579513, -0.6669386991820148, 0.18044320845136758]]
+TORUS_10 = [[0.00685410071371001, -0.4926432230338149, 0.0027357631380819578],
+            [0.012974592580666189, -0.48956269040872996, 0.24076074953619575],
+            [0.012414282094129592, -0.7306301178337562, 0.2407607495361958],
+            [-0.22714091277173332, -0.5023179647583994, 0.12104708863767219],
+            [-0.3384408310173933, -0.6202930732488243, 0.24202697599537437],
+            [-0.41562189185697107, -0.42545579338123407, 0.18044320845136755]]
+TORUS_22 = [[0.7146848236713252, 4.956581811654814e-10, 0.2382282971638272],
+            [0.9560221819944702, 1.3061067505315549e-09, 0.23822829716382724],
+            [0.9635997193554708, 1.8567181507556096e-09, 0.004138098304781446],
+            [0.8353535003990911, -0.35511838913624333, 0.23822829689083286],
+            [0.9598109509161412, -0.4761740296416405, 0.12118319785042127],
+            [0.6615401730608969, -0.6585705960301642, 0.1803388604637192]]
+
+
+@pytest.mark.parametrize("distance", [0.5, -0.5])
+def test_blender_sphere_triangle_offset_stays_over_its_triangle(distance):
+    """Triangle 28 of Blender's sphere (radius 2, 3 x 4 spline): the normals along its edge
+    u + v = 1 lie nearly in a plane, the paper's cone (38) is nearly a plane pair, and f_3 >= 0
+    held just beyond the edge: its one piece reached base points with u + v = 1.026 (41 of a
+    41-step lattice's points). The base-point trims keep it over the triangle."""
+    patch = TriangularBezier.canonical(2, SPHERE_28, name="sphere.28")
+    pieces = eo.offset_patch(patch, distance)
+    assert len(pieces) == 1
+    assert_exact(patch, pieces, distance)
+    assert_covers(patch, pieces, distance)
+
+
+def test_blender_sphere_pole_triangle_is_exact_on_its_own_side():
+    """Triangle 3 of Blender's sphere touches the pole: its own normal a_u x a_v turns to point
+    outwards on about 6 % of it (the spline does not collapse the pole), so its exact offset at
+    d = +0.5 (inwards for the sphere) reaches radius 2.5 there, on the side a_u x a_v asks for.
+    Every piece point is at exactly d along the triangle's own normal, all of it covered."""
+    patch = TriangularBezier.canonical(2, SPHERE_3, name="sphere.3")
+    pieces = eo.offset_patch(patch, 0.5)
+    assert not any(p.meta.get("flags") for p in pieces)
+    assert_exact(patch, pieces, 0.5, steps=40)
+    assert_covers(patch, pieces, 0.5, steps=30)
+
+
+@pytest.mark.parametrize("points, most", [(TORUS_5, 1), (TORUS_22, 12), (TORUS_10, 8)],
+                         ids=["torus5-line-near-edge", "torus22-line-near-corner",
+                              "torus10-refused-before"])
+def test_blender_torus_triangles_next_to_parabolic_lines(points, most):
+    """Triangles of Blender's torus (4 x 4 spline) next to its parabolic circles (K = 0):
+    triangle 5 has a parabolic line just outside an edge (58 pieces, 20 of them flagged with
+    parts left out, before; now 1: offset as part of the patch over the triangle prolonged to
+    the line, Case 2 of Algorithm 2); 22 and 10 are cut by a line near a corner (267 pieces in
+    360 s, and refused, before: the sub-triangle with an edge on the line was taken for one
+    without, as its parabolic lines were recomputed from its own tiny polynomial (8))."""
+    patch = TriangularBezier.canonical(2, points, name="torus")
+    for distance in (0.1, -0.1):
+        pieces = eo.offset_patch(patch, distance)
+        assert len(pieces) <= most and not any(p.meta.get("flags") for p in pieces)
+        assert_exact(patch, pieces, distance, steps=40)
+        assert_covers(patch, pieces, distance, steps=30)
+
+
+def random_quadratic(rng, kind):
+    """A random quadratic patch of the given kind over a random triangle, in a random frame:
+    elliptic (u, v, a u^2 + b uv + c v^2) with 4ac > b^2, hyperbolic with 4ac < b^2, or
+    Example 2's surface (type iv, one parabolic line v = 0) over a triangle the line crosses."""
+    if kind == "crossing":
+        power = {(1, 0): [1, 0, 0], (2, 0): [0, 1, 0], (0, 1): [0, 1, 0], (0, 2): [0, 0, 1]}
+        lo = rng.uniform(0.2, 0.6)
+        triangle = [[rng.uniform(0.6, 1.2), -lo], [rng.uniform(-0.3, 0.3), rng.uniform(0.4, 0.8)],
+                    [rng.uniform(-0.8, -0.4), -lo * rng.uniform(0.5, 1.0)]]
+    else:
+        a, c = rng.uniform(0.3, 1.5, 2)
+        b = rng.uniform(0, 0.9) * 2 * np.sqrt(a * c)
+        if kind == "hyperbolic":
+            c = -c
+            b = rng.uniform(-1.0, 1.0)
+        power = {(1, 0): [1, 0, 0], (0, 1): [0, 1, 0], (2, 0): [0, 0, a], (1, 1): [0, 0, b],
+                 (0, 2): [0, 0, c]}
+        corner = rng.uniform(-0.3, 0.3, 2)
+        triangle = [corner + [rng.uniform(0.3, 0.7), 0.0], corner + [0.0, rng.uniform(0.3, 0.7)],
+                    corner]
+    patch = power_patch(power, triangle, kind)
+    rotation, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    return TriangularBezier.canonical(2, patch.points @ rotation.T * rng.uniform(0.5, 2.0),
+                                      name=kind)
+
+
+@settings(max_examples=6)
+@given(st.sampled_from(["elliptic", "hyperbolic", "crossing"]), st.integers(0, 10 ** 6),
+       st.sampled_from([1, -1]), st.floats(0.02, 0.3))
+def test_random_quadratic_triangles_offset_exactly_on_the_side_asked(kind, seed, sign,
+                                                                     distance):
+    """Random elliptic, hyperbolic and parabolic-line-crossing quadratic triangles, both
+    signs of d: every piece point inside its trim is at |d| from the patch at its base
+    parameters, on the side of d along a_u x a_v; every a + d N of the triangle is covered;
+    no piece without area."""
+    patch = random_quadratic(np.random.default_rng(seed), kind)
+    d = sign * distance * size_of(patch)
+    pieces = eo.offset_patch(patch, d)
+    assert not any(p.meta.get("flags") for p in pieces)
+    assert_exact(patch, pieces, d, steps=40)
+    assert_covers(patch, pieces, d, steps=30)
