@@ -80,7 +80,10 @@ class Problem:
         hom = self.base.homogeneous()
         if not self.surface and hom.shape[1] == 3:  # a planar 2D curve: z = 0
             hom = np.concatenate([hom[:, :2], np.zeros((len(hom), 1)), hom[:, 2:]], axis=1)
-        self.net = Net(net.degrees, net.knots, hom)
+        # weights scaled to a largest of 1 (the same rational spline): the certificate's
+        # products of weights (w^2, d^2 w^2) neither overflow nor underflow for weights
+        # of 1e300 or 1e-300
+        self.net = Net(net.degrees, net.knots, hom / np.abs(hom[..., -1:]).max())
         self.distance = distance
         self.field = None if field is None else knot_ops.clamp(_field_spline(field))
 

@@ -609,3 +609,22 @@ def test_curves_within_the_tolerance_as_a_distance(seed, degree, rational, fract
     assume(abs(d) * kappa.max() < 0.5)
     (result,) = elber.offset_entities([curve], d, tolerance, trim=False)
     check_certificate(curve, result, constant(d), tolerance)
+
+
+@pytest.mark.parametrize("scale", [1e-300, 1e300, 1e-150])
+def test_weights_of_any_uniform_scale_give_the_same_offset(scale):
+    """Issue 18: a rational spline is unchanged when all its weights are scaled by one factor;
+    weights of 1e-300 or 1e300 gave NaN in the certificate (w^2 underflows / overflows). The
+    offset is the same as with the weights as given, certified within the tolerance."""
+    patch = torus_patch()
+    scaled = BSplineSurface(patch.degree, patch.knots, patch.points, patch.weights * scale,
+                            name=patch.name)
+    tolerance = 1e-4 * diagonal(patch)
+    (reference,) = elber.offset_entities([patch], 0.3, tolerance)
+    (result,) = elber.offset_entities([scaled], 0.3, tolerance)
+    assert result.meta["certified_bound"] <= tolerance
+    assert result.meta["certified_bound"] == pytest.approx(reference.meta["certified_bound"],
+                                                           rel=1e-6, abs=1e-15)
+    u, v = (dense(dom, 31) for dom in patch.domain)
+    assert np.allclose(result.evaluate(u, v, grid=True), reference.evaluate(u, v, grid=True),
+                       rtol=0, atol=1e-12 * diagonal(patch))
