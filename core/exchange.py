@@ -18,11 +18,23 @@ silently ignored); `name` defaults to "<kind>.<index>", `weights` to None and `m
 counts as one).
 
 Reading refuses a bad file with an InputError whose message starts with the entity
-("entity 2: body: field 'knots[0] (u)' has decreasing knots"). Writing puts one entity per line
-and every float with repr(), the shortest text that reads back to the same double, so
-write -> read -> write gives identical text and identical numbers.
+("entity 2: body: field 'knots[0] (u)' has decreasing knots"), before any work: JSON nested
+deeper than MAX_DEPTH levels (the format needs 6; Python's decoder would hit its recursion
+limit), an integer literal too long for a double (it reads as infinite and is refused as such),
+`true` / `false` where a number belongs (Python would read them as 1 / 0), weights whose
+largest / smallest ratio is beyond MAX_WEIGHT_RATIO. Weights of one extreme scale (all about
+1e-300, or 1e300) are scaled by a power of two to about 1 as they are read: a rational spline is
+unchanged when all its weights are scaled by one factor, and its arithmetic stays in range.
+Writing puts one entity per line and every float with repr(), the shortest text that reads back
+to the same double, so write -> read -> write gives identical text and identical numbers; files
+are written through write_atomic (a temporary file in the same folder renamed into place), so a
+failed write leaves no partial file.
 """
+import contextlib
 import json
+import os
+import re
+import tempfile
 
 import numpy as np
 
@@ -32,6 +44,16 @@ from .errors import InputError
 FORMAT = "offset-inspector"
 VERSION = 1
 TOP_LEVEL_FIELDS = ("format", "version", "entities")
+MAX_DEPTH = 64  # JSON nesting levels read (a surface's points are 6 deep, meta rarely more)
+MAX_INTEGER_DIGITS = 20  # longer integer literals are read as floats (inf beyond 1.8e308)
+MAX_WEIGHT_RATIO = 1e50  # largest / smallest weight of one spline (rational arithmetic takes
+# products of a few weights: 1e50 ** 4 stays far inside float64)
+WEIGHT_SCALE_RANGE = (2.0 ** -64, 2.0 ** 64)  # weights all inside are kept as they are
+
+
+class NonFiniteResult(InputError):
+    """A result to be written holds NaN or infinite values: the computation left the range of
+    double precision (its input was in range but too extreme for it)."""
 
 
 class ScalarSpline:
@@ -119,8 +141,12 @@ class _Entity:
             self.fail(unknown[0], f"is not a field of kind '{self.raw['kind']}'")
 
     def integer(self, field, value, minimum):
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(field, f"must be an integer, got {value!r}")
+        if isinstance(value, bool):
+            self.fail(field, f"must be an integer, got {json.dumps(value)}")
+        if isinstance(value, float) and not np.isfinite(value):
+            self.fail(field, "must be an integer, got a number beyond the range of a double")
+        if not isinstance(value, int):
+            self.fail(field, f"must be an integer, got {_short(value)}")
         if value < minimum:
             self.fail(field, f"must be at least {minimum}, got {value}")
         return value
@@ -142,12 +168,18 @@ class _Entity:
             arr = np.array(value)
         except ValueError:
             self.fail(field, f"must be {what}: its rows have different lengths")
+        if arr.dtype.kind == "b" or (arr.dtype.kind in "iuf" and _first_boolean(value)):
+            where = _first_boolean(value)
+            at = f" at {list(where[0])}" if where[0] else ""
+            self.fail(field, f"holds {json.dumps(where[1])}{at}: a number is needed (JSON true /"
+                             " false are not numbers)")
         kinds = "iu" if integer else "iuf"
         if arr.dtype.kind not in kinds or arr.ndim != ndim or (width and arr.shape[-1] != width):
             self.fail(field, f"must be {what}, got an array of shape {arr.shape} and type "
                              f"{'text or mixed' if arr.dtype.kind in 'OUS' else arr.dtype}")
         if not np.all(np.isfinite(arr)):
-            self.fail(field, "holds NaN or infinite values")
+            self.fail(field, "holds NaN or infinite values (or a number beyond the range of a "
+                             "double, about 1.8e308)")
         return arr if integer else arr.astype(float)
 
     def knot_vectors(self, count):
@@ -160,9 +192,25 @@ class _Entity:
                      for i, k in enumerate(value))
 
     def optional_weights(self, ndim, what):
+        """The weights, scaled by a power of two to about 1 when all are of one extreme scale
+        (the spline is unchanged); refused when positive weights span more than
+        MAX_WEIGHT_RATIO (non-positive ones are refused by the spline itself)."""
         if "weights" not in self.raw:
             return None
-        return self.numbers("weights", ndim, what)
+        weights = self.numbers("weights", ndim, what)
+        if weights.size == 0 or not np.all(weights > 0):
+            return weights
+        low, high = float(weights.min()), float(weights.max())
+        if high / low > MAX_WEIGHT_RATIO:  # (low > 0: the ratio is inf at most, never NaN)
+            ratio = f"{high / low:.3g}" if np.isfinite(high / low) else "beyond 1e308"
+            self.fail("weights", f"spans {low:.3g} to {high:.3g}, a ratio of {ratio}: "
+                                 f"at most {MAX_WEIGHT_RATIO:g} can be computed with in double "
+                                 "precision (the ratio is what shapes the spline: bring the "
+                                 "weights closer)")
+        if WEIGHT_SCALE_RANGE[0] <= low and high <= WEIGHT_SCALE_RANGE[1]:
+            return weights
+        exponent = -round((np.log2(low) + np.log2(high)) / 2)
+        return np.ldexp(weights, exponent)  # exact: a power of two
 
     def meta(self):
         meta = self.raw.get("meta", {})
@@ -170,6 +218,28 @@ class _Entity:
             self.fail("meta", f"must be a JSON object, got {type(meta).__name__}")
         _check_finite_json(meta, lambda: self.fail("meta", "holds NaN or infinite values"))
         return meta
+
+
+def _short(value, limit=60):
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
+def _first_boolean(value, at=()):
+    """(index path, the boolean) of the first true / false in a nested list, else None."""
+    if value is True or value is False:
+        return at, value
+    if isinstance(value, list):
+        if value and not isinstance(value[0], list):  # a row: one scan, no recursion
+            for i, item in enumerate(value):
+                if item is True or item is False:
+                    return at + (i,), item
+            return None
+        for i, item in enumerate(value):
+            found = _first_boolean(item, at + (i,))
+            if found:
+                return found
+    return None
 
 
 def _check_finite_json(value, on_fail):
@@ -236,12 +306,35 @@ def _read_entity(index, raw):
         raise InputError(f"entity {index}: {err}") from None
 
 
+_STRING = re.compile(r'"(?:[^"\\]|\\.)*"')
+
+
+def nesting_depth(text):
+    """How deep the brackets of a JSON text nest (strings left out), without recursion."""
+    codes = np.frombuffer(_STRING.sub('""', text).encode("utf-8", "replace"), dtype=np.uint8)
+    steps = (np.isin(codes, (ord("["), ord("{"))).astype(np.int64)
+             - np.isin(codes, (ord("]"), ord("}"))))
+    return int(np.cumsum(steps).max()) if steps.size else 0
+
+
+def _parse_int(digits):
+    """A JSON integer: an int when short, else a float (inf beyond a double's range: refused
+    by the field reading it), never Python's 4300-digit limit."""
+    return int(digits) if len(digits) <= MAX_INTEGER_DIGITS else float(digits)
+
+
 def loads(text):
     """Entities from the text of an exchange file; InputError for anything the format refuses."""
+    depth = nesting_depth(text)
+    if depth > MAX_DEPTH:
+        raise InputError(f"the JSON is nested {depth} levels deep, at most {MAX_DEPTH} are read "
+                         "(an exchange file needs 6): not an exchange file")
     try:
-        doc = json.loads(text)
+        doc = json.loads(text, parse_int=_parse_int)
     except json.JSONDecodeError as err:
         raise InputError(f"not JSON: {err.msg} at line {err.lineno} column {err.colno}") from None
+    except RecursionError:  # (nesting_depth counts first; this is the last net)
+        raise InputError("the JSON is nested too deep to read: not an exchange file") from None
     if not isinstance(doc, dict):
         raise InputError("the top level must be a JSON object with 'format', 'version', 'entities'")
     if doc.get("format") != FORMAT:
@@ -309,7 +402,7 @@ def _dump_field(label, field, value):
     try:
         return json.dumps(value, allow_nan=False, default=_json_default)
     except ValueError:
-        raise InputError(f"{label}: field '{field}' holds NaN or infinite values") from None
+        raise NonFiniteResult(f"{label}: field '{field}' holds NaN or infinite values") from None
     except TypeError as err:
         raise InputError(f"{label}: field '{field}': {err}") from None
 
@@ -333,13 +426,52 @@ def dumps(entities):
 
 
 def write(path, entities):
-    """Write `entities` to `path` (UTF-8); InputError if they cannot be written."""
-    text = dumps(entities)
+    """Write `entities` to `path` (UTF-8, write_atomic); InputError if they cannot be written
+    (NonFiniteResult when they hold NaN or infinite values: nothing is written then)."""
+    write_atomic(path, dumps(entities))
+
+
+@contextlib.contextmanager
+def atomic_path(path):
+    """A temporary path in the folder of `path` (same suffix) for the body of a with statement
+    to write; renamed into place when the body succeeds, removed when it fails. An OSError
+    (no such folder, a file-size limit, a full disk) becomes an InputError naming `path`."""
+    path = os.fspath(path)
+    if not path:
+        raise InputError("an empty output file name")
+    folder, name = os.path.split(path)
     try:
-        with open(path, "w", encoding="utf-8") as handle:
-            handle.write(text)
+        handle, temporary = tempfile.mkstemp(prefix=f".{name}.",
+                                             suffix=f".tmp{os.path.splitext(name)[1]}",
+                                             dir=folder or ".")
+        os.close(handle)
     except OSError as err:
         raise InputError(f"{path}: cannot write: {err.strerror or err}") from None
+    try:
+        yield temporary
+        os.chmod(temporary, 0o666 & ~_umask())
+        os.replace(temporary, path)
+    except OSError as err:
+        raise InputError(f"{path}: cannot write: {err.strerror or err}") from None
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(temporary)  # (gone once renamed)
+
+
+def _umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def write_atomic(path, data):
+    """Write text (UTF-8) or bytes to `path` through atomic_path: the whole file or none."""
+    payload = data.encode("utf-8") if isinstance(data, str) else data
+    with atomic_path(path) as temporary:
+        with open(temporary, "wb") as handle:
+            handle.write(payload)
+            handle.flush()
+            os.fsync(handle.fileno())
 
 
 def source_names(entity):

@@ -2,6 +2,7 @@
 import copy
 import importlib.util
 import json
+import re
 
 import numpy as np
 import pytest
@@ -423,3 +424,127 @@ def test_any_corruption_of_a_triangle_gives_input_error_or_a_valid_result(data):
         exchange.loads(json.dumps(doc))
     except InputError as err:
         assert str(err).startswith(("entity ", "field ")), err
+
+
+# ------------------------------------------------------------------ hostile files (issue 18)
+
+def sample_text_with(path, literal):
+    """The sample file with the value at `path` replaced by the raw JSON text `literal`."""
+    return bad_text(set_in(list(path), "@@")).replace('"@@"', literal)
+
+
+@pytest.mark.parametrize("path, depth", [([E, 0, "points"], 990), ([E, 0, "points"], 5000),
+                                         ([E, 0, "points"], 100000), ([E, 1, "meta"], 995),
+                                         ([E, 1, "meta"], 3000)])
+def test_nesting_deeper_than_the_recursion_limit_is_refused(path, depth):
+    text = sample_text_with(path, "[" * depth + "1" + "]" * depth)
+    with pytest.raises(InputError, match=f"nested {depth + 3} levels deep, at most 64"):
+        exchange.loads(text)
+
+
+def test_nesting_depth_ignores_brackets_in_strings():
+    assert exchange.nesting_depth('{"a": "[[[[\\"[[", "b": [[1]]}') == 3
+    assert exchange.nesting_depth("") == 0
+
+
+@pytest.mark.parametrize("path, field", [([E, 0, "points", 0, 0, 1], "'points'"),
+                                         ([E, 2, "weights", 3], "'weights'"),
+                                         ([E, 0, "knots", 1, 0], "'knots[1]'"),
+                                         ([E, 4, "values", 0], "'values'")])
+def test_a_5000_digit_number_is_refused_naming_the_field(path, field):
+    with pytest.raises(InputError, match="beyond the range of a double") as info:
+        exchange.loads(sample_text_with(path, "9" * 5000))
+    assert f"field {field}" in str(info.value)
+
+
+@pytest.mark.parametrize("path, field", [([E, 0, "degree", 0], "'degree[0]'"),
+                                         ([E, 2, "degree"], "'degree'")])
+def test_a_5000_digit_degree_is_refused(path, field):
+    with pytest.raises(InputError, match=re.escape(f"field {field} must be an integer, got a "
+                                                   "number beyond")):
+        exchange.loads(sample_text_with(path, "3" * 5000))
+
+
+def test_long_integers_within_range_still_read():
+    entities = exchange.loads(sample_text_with([E, 0, "points", 0, 0, 1], "1" + "0" * 30))
+    assert entities[0].points[0, 0, 1] == 1e30
+
+
+@pytest.mark.parametrize("literal", ["true", "false"])
+@pytest.mark.parametrize("path, pieces", [
+    ([E, 0, "points", 1, 2, 0], ["entity 0: A", "'points' holds {} at [1, 2, 0]"]),
+    ([E, 3, "points", 2, 1], ["entity 3: planar", "'points' holds {} at [2, 1]"]),
+    ([E, 0, "weights", 5, 2], ["entity 0: A", "'weights' holds {} at [5, 2]"]),
+    ([E, 2, "knots", 0], ["entity 2: c", "'knots' holds {} at [0]"]),
+    ([E, 0, "knots", 0, 9], ["entity 0: A", "'knots[0]' holds {} at [9]"]),
+    ([E, 5, "values", 1, 1], ["entity 5: d(u,v)", "'values' holds {} at [1, 1]"]),
+    ([E, 0, "degree", 1], ["entity 0: A", "'degree[1]' must be an integer, got {}"]),
+    ([E, 2, "degree"], ["entity 2: c", "'degree' must be an integer, got {}"]),
+])
+def test_a_json_boolean_is_not_a_number(path, pieces, literal):
+    with pytest.raises(InputError) as info:
+        exchange.loads(sample_text_with(path, literal))
+    assert all(p.format(literal) in str(info.value) for p in pieces), str(info.value)
+
+
+@given(st.integers(-1021, 1022), st.integers(0, 2**32))
+def test_weights_of_one_extreme_scale_are_scaled_and_the_spline_is_unchanged(exponent, seed):
+    """A rational spline is unchanged when all its weights are scaled by one factor: the reader
+    brings weights of any one scale to about 1, exactly (a power of two)."""
+    rng = np.random.default_rng(seed)
+    surface = BSplineSurface((2, 2), ([0, 0, 0, 0.5, 1, 1, 1], [0, 0, 0, 1, 1, 1]),
+                             rng.normal(size=(4, 3, 3)), rng.uniform(0.5, 2, (4, 3)))
+    doc = strict_json(exchange.dumps([surface]))
+    scaled = np.ldexp(surface.weights, exponent)
+    if not np.all(scaled > 0) or not np.all(np.isfinite(scaled)):
+        return  # (the scale leaves the doubles)
+    doc[E][0]["weights"] = scaled.tolist()
+    read = exchange.loads(json.dumps(doc))[0]
+    assert 2.0 ** -64 <= read.weights.min() and read.weights.max() <= 2.0 ** 64
+    ratio = read.weights / surface.weights
+    assert np.all(ratio == ratio.flat[0]) and np.log2(ratio.flat[0]).is_integer()
+    u, v = rng.uniform(size=20), rng.uniform(size=20)
+    assert np.allclose(read.evaluate(u, v), surface.evaluate(u, v), rtol=0, atol=1e-9)
+    if -60 <= exponent <= 60:  # ordinary weights are read as written
+        assert np.array_equal(read.weights, scaled)
+
+
+def test_subnormal_weights_of_one_value_read_as_ones():
+    doc = base_doc()
+    doc[E][2]["weights"] = [5e-324] * len(doc[E][2]["weights"])
+    assert np.array_equal(exchange.loads(json.dumps(doc))[2].weights, np.ones(7))
+
+
+@pytest.mark.parametrize("low, high, ratio", [(1e-300, 1e300, "beyond 1e308"),
+                                              (1e-30, 1e30, "1e+60"), (5e-324, 1.0, "beyond 1e308")])
+def test_weights_of_mixed_extreme_scale_are_refused(low, high, ratio):
+    doc = base_doc()
+    doc[E][2]["weights"][1], doc[E][2]["weights"][4] = low, high
+    with pytest.raises(InputError, match=f"entity 2: c: field 'weights' spans .* a ratio of "
+                                         f"{re.escape(ratio)}: at most 1e\\+50"):
+        exchange.loads(json.dumps(doc))
+
+
+def test_writing_non_finite_values_is_a_non_finite_result_and_writes_nothing(tmp_path):
+    surface = sample_surface()
+    surface.meta["certified_bound"] = float("nan")
+    path = tmp_path / "out.json"
+    path.write_text("older")
+    with pytest.raises(exchange.NonFiniteResult, match="entity 0: A: field 'meta' holds NaN"):
+        exchange.write(path, [surface])
+    assert path.read_text() == "older" and sorted(tmp_path.iterdir()) == [path]
+
+
+def test_a_failed_write_leaves_no_partial_file_and_names_the_file(tmp_path):
+    target = tmp_path / "taken"
+    target.mkdir()  # the rename into place fails: a folder is there
+    with pytest.raises(InputError, match="taken: cannot write"):
+        exchange.write_atomic(target, "text")
+    assert [p.name for p in tmp_path.iterdir()] == ["taken"] and not list(target.iterdir())
+    with pytest.raises(InputError, match="missing/out.json: cannot write: No such file"):
+        exchange.write_atomic(tmp_path / "missing" / "out.json", b"bytes")
+    with pytest.raises(InputError, match="an empty output file name"):
+        exchange.write_atomic("", "text")
+    exchange.write_atomic(tmp_path / "ok.txt", "é")
+    assert (tmp_path / "ok.txt").read_bytes() == "é".encode()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ok.txt", "taken"]
