@@ -1,0 +1,70 @@
+"""The exact method on Blender's own NURBS primitives, in the real bpy: the sphere (radius 2),
+torus, cylinder and a surface patch with a control point moved, converted, approximated by the
+C1 quadratic spline (Bastl Section 5, default grid) and offset triangle by triangle (Algorithms
+1-3). Every piece point inside its trim lies at exactly |d| from its triangle along +-a_u x a_v
+as asked, every a + d N of the triangle is covered, no piece without area. The whole surfaces
+take tens of seconds (speed is a later slice of issue 15): a few triangles of each, among them
+the ones that went wrong (the core tests hold them written down; here they are checked to be
+what the engine makes of Blender's splines).
+"""
+import numpy as np
+import pytest
+
+from ..core.test_exact_offset import (SPHERE_3, SPHERE_28, TORUS_5, TORUS_10, TORUS_22,
+                                      assert_covers, assert_exact)
+
+
+@pytest.fixture
+def spline_of(bpy):
+    """spline_of(primitive, edit=None, **options): Blender's primitive added (edit(obj) run on
+    it), converted by the extension's operator, and its quadratic spline's triangles."""
+    from offset_inspector.bridge import nurbs_read
+    from offset_inspector.core import quadratic_spline
+
+    def make(primitive, edit=None, **options):
+        getattr(bpy.ops.surface, f"primitive_nurbs_surface_{primitive}_add")(**options)
+        obj = bpy.context.object
+        if edit is not None:
+            edit(obj)
+        assert bpy.ops.offset_inspector.convert() == {'FINISHED'}
+        (surface,) = nurbs_read.exact_entities(obj)
+        return quadratic_spline.approximate(surface)
+    return make
+
+
+def lift_a_point(obj):
+    point = obj.data.splines[0].points[5]
+    x, y, z, w = point.co
+    point.co = (x, y, z + 1.0, w)
+
+
+def offsets_are_exact(triangle, distances):
+    from offset_inspector.core import exact_offset
+    for distance in distances:
+        pieces = exact_offset.offset_patch(triangle, distance)
+        assert not any(p.meta.get("flags") for p in pieces)
+        assert_exact(triangle, pieces, distance, steps=30)
+        assert_covers(triangle, pieces, distance, steps=24)
+
+
+def test_the_core_tests_triangles_are_blender_s(spline_of):
+    sphere = spline_of("sphere", radius=2.0)
+    torus = spline_of("torus")
+    assert len(sphere) == 48 and len(torus) == 64
+    for triangles, number, points in ((sphere, 3, SPHERE_3), (sphere, 28, SPHERE_28),
+                                      (torus, 5, TORUS_5), (torus, 10, TORUS_10),
+                                      (torus, 22, TORUS_22)):
+        np.testing.assert_allclose(triangles[number].points, points, atol=1e-12, rtol=0)
+
+
+def test_sphere_torus_cylinder_and_edited_patch_triangles_offset_exactly(spline_of):
+    """Sphere 28 (was over its edge u + v = 1) at d = +-0.5 (a positive d is inwards for
+    Blender's sphere: its a_u x a_v points in), torus 5 (a parabolic line just outside an
+    edge) at +-0.1, cylinder 4 (3 pieces), the edited patch's triangles 0 and 5 next to its
+    lifted point, at +-0.1."""
+    offsets_are_exact(spline_of("sphere", radius=2.0)[28], (0.5, -0.5))
+    offsets_are_exact(spline_of("torus")[5], (0.1, -0.1))
+    offsets_are_exact(spline_of("cylinder")[4], (0.1, -0.1))
+    patch = spline_of("surface", edit=lift_a_point)
+    for number in (0, 5):
+        offsets_are_exact(patch[number], (0.1, -0.1))
