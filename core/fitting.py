@@ -109,6 +109,7 @@ def _pole(ders):
 FOLD_SAMPLES = 5   # per span and direction (ends included) of the fold search's first pass
 FOLD_LEVELS = 3    # refinements (x4 samples per direction) of the spans a fold may hide in
 FOLD_MIN_SPANS = 8  # per direction: a surface of fewer knot spans is searched on this many
+FOLD_BUDGET = 2 ** 18  # samples per refinement pass: the spans likeliest to fold go first
 
 
 def _fold_values(surface, distance, u, v, scale=None):
@@ -144,7 +145,8 @@ def folded_spans(surface, distance, breaks=None):
     An adaptive search, not a fixed grid (a fold in a thin sliver hides between grid points):
     FOLD_SAMPLES^2 samples per span, then every span that might still fold, its largest value
     plus twice its largest change between neighbouring samples reaching 1, is sampled again
-    four times finer per direction, up to FOLD_LEVELS times; all spans at once."""
+    four times finer per direction, up to FOLD_LEVELS times; all spans at once, at most
+    FOLD_BUDGET samples a pass (the spans whose largest value plus change is highest first)."""
     if breaks is None:
         breaks = default_fold_breaks(surface)
     shape = (len(breaks[0]) - 1, len(breaks[1]) - 1)
@@ -159,11 +161,13 @@ def folded_spans(surface, distance, breaks=None):
         worst[spans] = np.maximum(worst[spans], top)
         change = np.maximum(np.abs(np.diff(grid, axis=1)).max(axis=(1, 2)),
                             np.abs(np.diff(grid, axis=2)).max(axis=(1, 2)))
-        keep = (top < 1.0) & (top + 2.0 * change >= 1.0)
+        reach = top + 2.0 * change
+        keep = np.flatnonzero((top < 1.0) & (reach >= 1.0))
+        count = 4 * (count - 1) + 1
+        keep = keep[np.argsort(-reach[keep], kind="stable")[:FOLD_BUDGET // count ** 2]]
         spans = tuple(a[keep] for a in spans)
         if not len(spans[0]):
             break
-        count = 4 * (count - 1) + 1
     return worst, worst >= 1.0
 
 
