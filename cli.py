@@ -7,17 +7,22 @@ the oi_* diagnostics and report.json; PNG pictures and index.html) and demo (the
 model). `main(argv)` returns the exit code: 0 on success, 2 on bad input with one line
 "offset_inspector: <reason>" on stderr and no output folder left behind that was not there
 before; that includes a file system error (OSError: the path and its reason) and a computation
-out of floating-point range or memory. Programming errors keep their traceback.
+out of floating-point range or memory. numpy's floating-point warnings are never printed: a
+command runs with them recorded, and a result that came out NaN or infinite (or an error raised
+after such a warning) is refused in one line saying what to do. Every output file is written
+whole or not at all (core.exchange.write_atomic). Programming errors keep their traceback.
 bpy is imported only inside the subcommands that need it, so this module imports without it.
 """
 import argparse
 import contextlib
 import json
 import math
+import os
 import pathlib
 import re
 import shutil
 import sys
+import warnings
 
 import numpy as np
 
@@ -30,6 +35,8 @@ DISTANCE_TO_MODEL = 1e6  # an offset distance beyond 1e6 bounding-box diagonals 
 # is refused, as is a distance or a model larger than this: squares and products of lengths
 # stay far inside float64, coordinates inside the float32 of the meshes (PLY, Blender: 3.4e38)
 LARGEST_LENGTH = 1e30
+SMALLEST_LENGTH = 1e-30  # a model (or a distance) smaller than this is refused the same way:
+# squares and products of its lengths would leave float64 at the other end (underflow)
 FIELD_DISTANCE = 0.0  # the constant distance core.offset is given with a distance field: the
 # field alone is the distance (core.offset refuses 0 only without one; elber reads d(u, v))
 
@@ -79,6 +86,15 @@ def grid_size(text):
 
 grid_size.__name__ = "MxN grid"
 
+
+def output_path(text):
+    if not text.strip():
+        raise ValueError(text)
+    return text
+
+
+output_path.__name__ = "path (not empty)"
+
 METHOD_NAMES = ("elber", "pair", "exact", "farouki", "hoschek", "independent")
 
 
@@ -99,7 +115,7 @@ def build_parser():
 
     convert = subs.add_parser("convert", help="NURBS objects of a .blend to an exchange JSON file")
     convert.add_argument("input", metavar="IN.blend")
-    convert.add_argument("-o", "--output", required=True, metavar="OUT.json")
+    convert.add_argument("-o", "--output", required=True, type=output_path, metavar="OUT.json")
 
     offset = subs.add_parser("offset", help="offset every entity of a file")
     offset.add_argument("input", metavar="IN.json|IN.blend")
@@ -118,12 +134,12 @@ def build_parser():
                         help="pair: angle tolerance in degrees")
     offset.add_argument("--grid", type=grid_size, metavar="MxN",
                         help="exact: the spline grid of the quadratic approximation")
-    offset.add_argument("-o", "--output", required=True, metavar="OUT.json")
+    offset.add_argument("-o", "--output", required=True, type=output_path, metavar="OUT.json")
 
     diagnose = subs.add_parser("diagnose", help="meshes with oi_* attributes and report.json")
     diagnose.add_argument("input", metavar="IN")
     diagnose.add_argument("--distance", required=True, type=finite_float, metavar="D")
-    diagnose.add_argument("--out", required=True, metavar="DIR")
+    diagnose.add_argument("--out", required=True, type=output_path, metavar="DIR")
     methods_help = ("offset methods to run and inspect, comma-separated (default "
                     "elber,pair,independent; exact is slow: about a minute per torus)")
     diagnose.add_argument("--methods", type=method_list, metavar="M,M", help=methods_help)
@@ -134,14 +150,14 @@ def build_parser():
     render.add_argument("input", metavar="IN")
     render.add_argument("--distance", required=True, type=finite_float, metavar="D")
     render.add_argument("--diagnostic", required=True, metavar="NAME")
-    render.add_argument("--out", required=True, metavar="DIR")
+    render.add_argument("--out", required=True, type=output_path, metavar="DIR")
     render.add_argument("--engine", choices=("workbench", "cycles"), default="workbench")
     render.add_argument("--views", action="store_true", help="render from four directions")
     render.add_argument("--methods", type=method_list, metavar="M,M", help=methods_help)
     render.add_argument("--grid", type=grid_size, metavar="MxN", help=grid_help)
 
     demo = subs.add_parser("demo", help="the embedded default: a G1 bottle and a torus")
-    demo.add_argument("--out", required=True, metavar="DIR")
+    demo.add_argument("--out", required=True, type=output_path, metavar="DIR")
     return parser
 
 
@@ -202,15 +218,43 @@ def _entries(folder):
         return []
 
 
+def model_diagonal(entities):
+    """The bounding-box diagonal of the entities' control points, scaled so that neither huge
+    nor tiny coordinates overflow or underflow (core.bspline.bounding_box_diagonal squares
+    them: 1e-200 reads 0 there)."""
+    lows, highs = [], []
+    for entity in entities:
+        points = np.asarray(getattr(entity, "points", ()), dtype=float)
+        if points.size:
+            points = points.reshape(-1, points.shape[-1])
+            lows.append(np.pad(points.min(axis=0), (0, 3 - points.shape[1])))
+            highs.append(np.pad(points.max(axis=0), (0, 3 - points.shape[1])))
+    if not lows:
+        return 0.0
+    with np.errstate(all="ignore"):
+        extent = np.max(highs, axis=0) - np.min(lows, axis=0)
+        largest = float(extent.max())
+        if not 0 < largest < math.inf:
+            return largest
+        return largest * float(np.linalg.norm(extent / largest))
+
+
 def check_distance_scale(entities, distance, what="distance"):
     """InputError for an offset distance absurd for the model: |distance| beyond
     DISTANCE_TO_MODEL bounding-box diagonals of its control points, or beyond LARGEST_LENGTH,
-    or a model whose diagonal is beyond LARGEST_LENGTH."""
-    from .core.bspline import bounding_box_diagonal
-    size, diagonal = abs(float(distance)), bounding_box_diagonal(*entities)
+    or a model whose diagonal is beyond LARGEST_LENGTH or below SMALLEST_LENGTH (no practical
+    extent: any distance is absurd for it), or a distance below SMALLEST_LENGTH."""
+    size, diagonal = abs(float(distance)), model_diagonal(entities)
     if not diagonal <= LARGEST_LENGTH:
         raise InputError(f"the model is too large to compute with (its bounding-box diagonal is"
                          f" {diagonal:.4g}, at most {LARGEST_LENGTH:g} is possible): scale it down")
+    if entities and diagonal < SMALLEST_LENGTH:
+        raise InputError(f"the model is too small to compute with (its bounding-box diagonal is"
+                         f" {diagonal:.4g}, at least {SMALLEST_LENGTH:g} is needed): scale it up")
+    if 0 < size < SMALLEST_LENGTH:
+        raise InputError(f"{what} {distance:g} is too small to compute with: give a length of"
+                         f" at least {SMALLEST_LENGTH:g} in the model's units (scale the model"
+                         f" up with it)")
     if math.isfinite(diagonal) and diagonal > 0 and size > DISTANCE_TO_MODEL * diagonal:
         raise InputError(f"{what} {distance:g} is absurd for this model (its bounding-box"
                          f" diagonal is {diagonal:.4g}): give a length of at most"
@@ -220,6 +264,17 @@ def check_distance_scale(entities, distance, what="distance"):
         raise InputError(f"{what} {distance:g} is too large to compute with: give a length of"
                          f" at most {LARGEST_LENGTH:g} in the model's units")
     return float(distance)
+
+
+def say(line):
+    """One line "offset_inspector: <line>" on stdout; a stdout that cannot be written (a full
+    device, a closed pipe) is an InputError saying so."""
+    try:
+        print(f"{PROG}: {line}", flush=True)
+    except (OSError, ValueError) as err:
+        _release_stdout()
+        raise InputError("cannot write to standard output: "
+                         f"{getattr(err, 'strerror', None) or err}") from None
 
 
 def _import_bpy():
@@ -264,7 +319,7 @@ def run_convert(args):
     from .core import exchange
     entities = blend_entities(args.input)
     exchange.write(args.output, entities)
-    print(f"{PROG}: wrote {len(entities)} entities to {args.output}")
+    say(f"wrote {len(entities)} entities to {args.output}")
     return EXIT_OK
 
 
@@ -278,6 +333,9 @@ def run_offset(args):
             raise InputError(f"{args.distance_field}: must hold exactly one bspline_scalar entity")
         field = fields[0]
         values = np.asarray(field.values, dtype=float)
+        if not np.any(values):
+            raise InputError(f"{args.distance_field}: the distance field is 0 everywhere: an"
+                             " offset by 0 is the surface itself (give a field that is not 0)")
         check_distance_scale(entities, values.flat[np.argmax(np.abs(values))],
                              f"{args.distance_field}: distance field value")
     else:
@@ -288,9 +346,9 @@ def run_offset(args):
                             distance_field=field, angle_tolerance=args.angle_tolerance,
                             grid=args.grid)
     exchange.write(args.output, results)
-    print(f"{PROG}: wrote {len(results)} entities to {args.output}")
+    say(f"wrote {len(results)} entities to {args.output}")
     for line in offset.summary_lines(results):
-        print(f"{PROG}: {line}")
+        say(line)
     return EXIT_OK
 
 
@@ -298,7 +356,7 @@ def run_demo(args):
     from . import demo
     with new_output_folder(args.out) as out:
         summary = demo.run(out)
-    print(f"{PROG}: demo written to {out}: {json.dumps(summary, default=str)}")
+    say(f"demo written to {out}: {json.dumps(summary, default=str)}")
     if summary.get("failed"):  # the rest of the tour is written; the failures are on stderr
         print(f"{PROG}: demo: {len(summary['failed'])} part(s) failed: "
               f"{', '.join(summary['failed'])}", file=sys.stderr)
@@ -328,6 +386,30 @@ def _fail(reason):
     return EXIT_BAD_INPUT
 
 
+NON_FINITE_ADVICE = ("the computation left the range of double precision: the model's"
+                     " coordinates, weights, knots or the distance are too extreme for it;"
+                     " scale them towards 1 (knot spans and weights of one spline of similar"
+                     " sizes)")
+
+
+def _first_numpy_warning(caught):
+    """"numpy: <message> (file:line)" of the first floating-point RuntimeWarning, or None."""
+    for warning in caught:
+        if issubclass(warning.category, RuntimeWarning):
+            where = f"{pathlib.Path(warning.filename).name}:{warning.lineno}"
+            return f"numpy: {warning.message} ({where})"
+    return None
+
+
+def _release_stdout():
+    """After a failed write to stdout: point its descriptor at /dev/null, so that the
+    interpreter's own flush at exit prints no second message."""
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, sys.stdout.fileno())
+        os.close(null)
+
+
 def main(argv=None):
     """Run one subcommand; return the exit code (0 ok, 2 bad input with a one-line reason)."""
     try:
@@ -336,8 +418,32 @@ def main(argv=None):
         return _fail(f"{err} (see --help)")
     except SystemExit as exit_:  # --help / -h printed the help
         return exit_.code if isinstance(exit_.code, int) else EXIT_OK
+    caught = []  # the first few warnings, recorded, never printed
+
+    def record(message, category, filename, lineno, file=None, line=None):
+        if len(caught) < 10:
+            caught.append(warnings.WarningMessage(message, category, filename, lineno))
+
+    with warnings.catch_warnings(), \
+            np.errstate(over="warn", invalid="warn", divide="warn", under="ignore"):
+        warnings.simplefilter("always", RuntimeWarning)
+        warnings.showwarning = record
+        code = _run(args, caught)
+    try:
+        sys.stdout.flush()
+    except (OSError, ValueError) as err:
+        _release_stdout()
+        return _fail(f"cannot write to standard output: {getattr(err, 'strerror', None) or err}")
+    return code
+
+
+def _run(args, caught):
     try:
         return COMMANDS[args.command](args)
+    except exchange_non_finite() as err:
+        numpy_warning = _first_numpy_warning(caught)
+        return _fail(f"{err}: {NON_FINITE_ADVICE}" + (f" ({numpy_warning})" if numpy_warning
+                                                        else ""))
     except InputError as err:
         return _fail(err)
     # the last net: bad input that got past the checks into the computation or the file system
@@ -349,6 +455,18 @@ def main(argv=None):
     except MemoryError:
         return _fail("out of memory: the model or the distance needs more than this machine"
                      " has; try a smaller model or distance")
+    except (ValueError, ArithmeticError, IndexError) as err:
+        numpy_warning = _first_numpy_warning(caught)
+        if numpy_warning is None:
+            raise  # a programming error: its traceback
+        # the error followed a computation that went out of range (NaN or inf propagated)
+        return _fail(f"{NON_FINITE_ADVICE} ({numpy_warning}; then {type(err).__name__}: "
+                     f"{str(err)[:120]})")
+
+
+def exchange_non_finite():
+    from .core.exchange import NonFiniteResult
+    return NonFiniteResult
 
 
 def blender_command(argv):

@@ -51,6 +51,13 @@ are the reflections, as the front view sees them, of light lines along ZEBRA_AXI
 plane, 60 degrees from its vertical, so that they cross the ring-shaped joins of upright
 shapes (the bottle, the teapot) obliquely and kink visibly at a G1 join (see ZEBRA_AXIS).
 
+File names are made from the object names (safe_name: non-ASCII letters as their ASCII base
+letter, anything else unsafe as "_"), distinct in every output (unique_names: a numeric suffix
+".2", ".3" where two names give the same file name, ignoring case); report.json keeps the
+original name. Every file is written whole or not at all (core.exchange.atomic_path: a
+temporary file in the folder renamed into place), report.json with null for a figure that is not
+a finite number (JSON has no NaN or Infinity).
+
 Bad input (a missing or corrupt file, no NURBS surface in it, distance 0 or absurd for the model,
 an unknown diagnostic, no offset to show, trimesh missing for diagnose, bpy missing for render)
 raises InputError before the output folder is made: cli.py prints one line and exits 2. A
@@ -58,9 +65,11 @@ failure once the folder is made removes what the command added (cli.new_output_f
 """
 import html
 import json
+import math
 import pathlib
 import re
 import time
+import unicodedata
 
 import numpy as np
 
@@ -249,7 +258,47 @@ def figures(record):
 # ---------------------------------------------------------------- diagnose
 
 def safe_name(name):
-    return re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._") or "surface"
+    """A file name part from an object name: accents dropped (é -> e), anything but ASCII
+    letters, digits, '.', '_', '-' as '_'; "surface" when nothing is left."""
+    ascii_name = unicodedata.normalize("NFKD", name).encode("ascii", "ignore").decode()
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", ascii_name).strip("._") or "surface"
+
+
+def unique_names(names):
+    """The file names, made distinct (ignoring case, for case-insensitive file systems) by a
+    suffix before the extension: a.inspection.ply, a.2.inspection.ply, ... in order."""
+    taken, out = set(), []
+    for name in names:
+        stem, dot, rest = name.partition(".inspection")
+        candidate, number = name, 1
+        while candidate.lower() in taken:
+            number += 1
+            candidate = f"{stem}.{number}{dot}{rest}"
+        taken.add(candidate.lower())
+        out.append(candidate)
+    return out
+
+
+def json_ready(value):
+    """The value with every float that is not finite as None (JSON has no NaN / Infinity)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_ready(v) for v in value]
+    if isinstance(value, np.generic):
+        return json_ready(value.item())
+    return value
+
+
+def write_file(path, data):
+    """core.exchange.write_atomic: the whole file or none, an InputError naming it."""
+    exchange.write_atomic(path, data)
+
+
+def report_text(report_dict):
+    return json.dumps(json_ready(report_dict), indent=1, allow_nan=False)
 
 
 def import_trimesh():
@@ -286,8 +335,8 @@ def write_ply(path, record):
     if len(rgba):  # (trimesh cannot write the colours of no vertex)
         out.visual.vertex_colors = np.column_stack([np.round(255 * srgb),
                                                     np.full(len(rgba), 255)]).astype(np.uint8)
-    pathlib.Path(path).write_bytes(trimesh.exchange.ply.export_ply(
-        out, encoding="binary", include_attributes=True))
+    write_file(path, trimesh.exchange.ply.export_ply(out, encoding="binary",
+                                                     include_attributes=True))
 
 
 def output_folder(path):
@@ -309,15 +358,16 @@ def diagnose(args):
     import_trimesh()  # refused before any work
     records, refused, counts, seconds = inspect_file(args.input, args.distance,
                                                      methods_of(args), grid_of(args))
+    names = unique_names([(f"{r['method']}." if r["method"] else "")
+                          + f"{safe_name(r['name'])}.inspection.ply" for r in records])
     with output_folder(args.out) as out:
-        for record in records:
-            prefix = f"{record['method']}." if record["method"] else ""
-            record["figures"]["mesh"] = f"{prefix}{safe_name(record['name'])}.inspection.ply"
-            write_ply(out / record["figures"]["mesh"], record)
-        text = json.dumps(report(args, records, refused, counts, seconds), indent=1)
-        (out / "report.json").write_text(text, encoding="utf-8")
-    from .cli import PROG
-    print(f"{PROG}: {len(records)} inspection meshes and report.json written to {out}")
+        for record, name in zip(records, names):
+            record["figures"]["mesh"] = name
+            write_ply(out / name, record)
+        write_file(out / "report.json", report_text(report(args, records, refused, counts,
+                                                           seconds)))
+    from .cli import say
+    say(f"{len(records)} inspection meshes and report.json written to {out}")
     return 0
 
 
@@ -350,11 +400,10 @@ def render(args):
     with output_folder(args.out) as out:
         entries = render_pictures(out, pictures, diagnostic, views, args.engine)
         write_index(out / "index.html", args, diagnostic, entries, refused)
-        (out / "report.json").write_text(json.dumps(report(args, records, refused, counts,
-                                                           seconds), indent=1),
-                                         encoding="utf-8")
-    from .cli import PROG
-    print(f"{PROG}: {len(entries)} picture(s) and index.html written to {out}")
+        write_file(out / "report.json", report_text(report(args, records, refused, counts,
+                                                           seconds)))
+    from .cli import say
+    say(f"{len(entries)} picture(s) and index.html written to {out}")
     return 0
 
 
@@ -380,11 +429,24 @@ def render_pictures(out, pictures, diagnostic, views, engine):
                                               record["inspection"], attributes, shown, lo, hi))
         for view, direction in (views.items() if objects else ()):
             name = f"{safe_name(diagnostic.lower())}.{safe_name(title)}.{view}.png"
-            bridge.render_picture(out / name, bpy.context.scene, objects, shown, lo, hi,
-                                  direction, engine, RESOLUTION,
-                                  title=f"{shown} ({title})")
+            with exchange.atomic_path(out / name) as temporary:  # (ends in .png: kept so)
+                bridge.render_picture(temporary, bpy.context.scene, objects, shown, lo, hi,
+                                      direction, engine, RESOLUTION,
+                                      title=f"{shown} ({title})")
+                if not whole_png(temporary):  # (Blender says so on its console, raises not)
+                    raise InputError(f"{out / name}: cannot write: Blender wrote no whole "
+                                     "picture (is the disk full?)")
             entries.append((name, title, view, shown, lo, hi, [r["figures"] for r in group]))
     return entries
+
+
+def whole_png(path):
+    """Whether the file is a PNG with its end chunk (IEND): written whole."""
+    try:
+        data = pathlib.Path(path).read_bytes()
+    except OSError:
+        return False
+    return data.startswith(b"\x89PNG\r\n\x1a\n") and data[-12:-4] == b"\x00\x00\x00\x00IEND"
 
 
 def clear_scene(bpy):
@@ -442,4 +504,4 @@ window.addEventListener("load", function () {{
 </script>
 </body></html>
 """
-    pathlib.Path(path).write_text(page, encoding="utf-8")
+    write_file(path, page)
