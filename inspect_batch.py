@@ -63,11 +63,14 @@ an unknown diagnostic, no offset to show, trimesh missing for diagnose, bpy miss
 raises InputError before the output folder is made: cli.py prints one line and exits 2. A
 failure once the folder is made removes what the command added (cli.new_output_folder).
 """
+import contextlib
 import html
 import json
 import math
+import os
 import pathlib
 import re
+import sys
 import time
 import unicodedata
 
@@ -398,7 +401,8 @@ def render(args):
                          f"{'; '.join(refused.values())})")
     views = VIEWS if args.views else {"front": VIEWS["front"]}
     with output_folder(args.out) as out:
-        entries = render_pictures(out, pictures, diagnostic, views, args.engine)
+        with blender_console_quiet():
+            entries = render_pictures(out, pictures, diagnostic, views, args.engine)
         write_index(out / "index.html", args, diagnostic, entries, refused)
         write_file(out / "report.json", report_text(report(args, records, refused, counts,
                                                            seconds)))
@@ -438,6 +442,25 @@ def render_pictures(out, pictures, diagnostic, views, engine):
                                      "picture (is the disk full?)")
             entries.append((name, title, view, shown, lo, hi, [r["figures"] for r in group]))
     return entries
+
+
+@contextlib.contextmanager
+def blender_console_quiet():
+    """Blender's own console lines on stderr (its GPU set-up prints "EGL Error ..." headless)
+    kept off the command's stderr while it renders: the command's one line stays the only one."""
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):
+        yield
+        return
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+            yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
 
 
 def whole_png(path):
