@@ -261,17 +261,65 @@ def test_singular_point_in_the_domain_is_refused():
         eo.offset_patch(patch, 0.2)
 
 
-def test_planar_patch_is_translated_and_developable_refused():
+def test_planar_patch_is_translated():
     flat = TriangularBezier.canonical(2, [[1, 0, 0], [0.6, 0.5, 0], [0, 1, 0], [0.4, 0, 0],
                                           [0, 0.5, 0], [0, 0, 0]], name="flat")
     (moved,) = eo.offset_patch(flat, 0.5)
     np.testing.assert_allclose(moved.points, flat.points + [0, 0, 0.5], atol=1e-15, rtol=0)
-    # a(u, v) = (u, v, u^2), a parabolic cylinder
-    cylinder = TriangularBezier.canonical(2, [[1, 0, 1], [0.5, 0.5, 0], [0, 1, 0], [0.5, 0, 0],
-                                              [0, 0.5, 0], [0, 0, 0]], name="cylinder")
-    assert not np.any(eo.parabolic_polynomial(eo.power_coefficients(cylinder)))
-    with pytest.raises(InputError, match="cylinder: the patch is developable"):
-        eo.offset_patch(cylinder, 0.3)
+
+
+def cylinder_covered(patch, pieces, distance, steps=40):
+    """Every a + d N of the patch is a point of some piece inside its trim (the inverse map
+    of the parabolic cylinder's construction, eo.cylinder_parameters)."""
+    u, v = lattice(steps)
+    normals, _ = patch.normals(u, v)
+    exact = patch.evaluate(u, v) + distance * normals
+    found = np.zeros(len(u), bool)
+    for piece in pieces:
+        s, t = eo.cylinder_parameters(piece, patch, u, v)
+        close = np.linalg.norm(piece.evaluate(s, t) - exact, axis=1) < 1e-9 * size_of(patch)
+        found |= piece.inside(s, t, tolerance=1e-9) & close
+    assert found.all(), f"{(~found).sum()} of {len(u)} offset points not covered"
+
+
+@pytest.mark.parametrize("distance", [0.3, -0.3])
+@pytest.mark.parametrize("terms, triangle", [
+    ({(1, 0): [1, 0, 0], (0, 1): [0, 1, 0], (2, 0): [0, 0, 1]}, [[1, 0], [0, 1], [0, 0]]),
+    ({(1, 0): [1, 0.2, 0.1], (0, 1): [0.1, 1, -0.3], (2, 0): [0, 0.6, 0.8],
+      (1, 1): [0, 1.2, 1.6], (0, 2): [0, 0.6, 0.8]}, [[0.9, -0.2], [-0.3, 0.8], [-0.4, -0.5]])],
+    ids=["u2", "skew"])
+def test_parabolic_cylinder_offsets_exactly(terms, triangle, distance):
+    """A parabolic cylinder (developable: the parabolic polynomial (8) vanishes, D = 0,
+    Remark 7): (u, v, u^2), and a skew one (0.6, 0.8) (u + v)^2 over a triangle with the
+    profile's vertex inside, is offset through its profile parabola's rational unit normal
+    (Euler's substitution for |m| = sqrt(A sigma^2 + 2 B sigma + C)): degree 6, exact, on the
+    side asked, covering, oriented like the base (at d = 0.01: beyond d kappa = 1 the offset
+    folds)."""
+    patch = power_patch(terms, triangle, "cylinder")
+    a = eo.power_coefficients(patch)
+    assert not np.any(eo.parabolic_polynomial(a))
+    pieces = eo.offset_patch(patch, distance)
+    assert all(p.degree == 6 and p.meta["gauss_image"] == "arc" and not p.meta.get("flags")
+               for p in pieces)
+    assert_exact(patch, pieces, distance)
+    cylinder_covered(patch, pieces, distance)
+    s, t = lattice(20)
+    for piece in eo.offset_patch(patch, 0.01 * np.sign(distance)):   # small: no cusp
+        inside = piece.inside(s, t) & (s > 0.01) & (t > 0.01) & (s + t < 0.99)
+        u, v = eo.base_parameters(piece, s[inside], t[inside])
+        own, _ = piece.normals(s[inside], t[inside])
+        base, _ = patch.normals(u, v)
+        assert np.all(np.sum(own * base, axis=1) > 0)
+
+
+def test_quadratic_cone_is_refused():
+    """(u^2, uv, v^2) is a quadratic cone (developable, not a cylinder: Remark 7's D^u = D^v
+    = 0), refused with a message saying so."""
+    cone = power_patch({(2, 0): [1, 0, 0], (1, 1): [0, 1, 0], (0, 2): [0, 0, 1]},
+                       [[1.0, 0.2], [0.2, 1.0], [1.0, 1.0]], "cone")
+    assert not np.any(eo.parabolic_polynomial(eo.power_coefficients(cone)))
+    with pytest.raises(InputError, match="cone: the patch is developable .* not a parabolic"):
+        eo.offset_patch(cone, 0.3)
 
 
 def test_reparameterisation_23_inverts_the_normal_map():
