@@ -21,7 +21,8 @@ Reading refuses a bad file with an InputError whose message starts with the enti
 ("entity 2: body: field 'knots[0] (u)' has decreasing knots"), before any work: JSON nested
 deeper than MAX_DEPTH levels (the format needs 6; Python's decoder would hit its recursion
 limit), an integer literal too long for a double (it reads as infinite and is refused as such),
-`true` / `false` where a number belongs (Python would read them as 1 / 0), weights whose
+`true` / `false` where a number belongs (Python would read them as 1 / 0), knot vectors whose
+range is outside KNOT_RANGE or with a span below KNOT_RESOLUTION of their size, weights whose
 largest / smallest ratio is beyond MAX_WEIGHT_RATIO. Weights of one extreme scale (all about
 1e-300, or 1e300) are scaled by a power of two to about 1 as they are read: a rational spline is
 unchanged when all its weights are scaled by one factor, and its arithmetic stays in range.
@@ -48,6 +49,8 @@ MAX_DEPTH = 64  # JSON nesting levels read (a surface's points are 6 deep, meta 
 MAX_INTEGER_DIGITS = 20  # longer integer literals are read as floats (inf beyond 1.8e308)
 MAX_WEIGHT_RATIO = 1e50  # largest / smallest weight of one spline (rational arithmetic takes
 # products of a few weights: 1e50 ** 4 stays far inside float64)
+KNOT_RANGE = (1e-30, 1e30)  # the range of a knot vector, last - first
+KNOT_RESOLUTION = 1e-12  # the shortest non-empty knot span, relative to the knots' size
 WEIGHT_SCALE_RANGE = (2.0 ** -64, 2.0 ** 64)  # weights all inside are kept as they are
 
 
@@ -185,11 +188,35 @@ class _Entity:
     def knot_vectors(self, count):
         value = self.raw["knots"]
         if count == 1:
-            return self.numbers("knots", 1, "a list of numbers")
+            return self.knot_scale("knots", self.numbers("knots", 1, "a list of numbers"))
         if not isinstance(value, list) or len(value) != count:
             self.fail("knots", f"must be a list of {count} knot vectors")
-        return tuple(self.numbers(f"knots[{i}]", 1, "a list of numbers", value=k)
+        return tuple(self.knot_scale(f"knots[{i}]", self.numbers(f"knots[{i}]", 1,
+                                                                 "a list of numbers", value=k))
                      for i, k in enumerate(value))
+
+    def knot_scale(self, field, knots):
+        """Knots the computation can resolve: their range within KNOT_RANGE (derivatives scale
+        with its inverse: 1e-300 overflows their squares), every non-empty span at least
+        KNOT_RESOLUTION of the knots' size (closer knots are one knot numerically, and make
+        the fits' systems singular). Order and counts are the spline's own checks."""
+        if knots.size < 2 or np.any(np.diff(knots) < 0):
+            return knots
+        low, high = float(knots[0]), float(knots[-1])
+        span = high - low
+        if span > 0 and not KNOT_RANGE[0] <= span <= KNOT_RANGE[1]:
+            self.fail(field, f"spans [{low:.3g}, {high:.3g}], a range of {span:.3g}: it must be "
+                             f"within [{KNOT_RANGE[0]:g}, {KNOT_RANGE[1]:g}] to compute with "
+                             "(rescale the knots: an affine change leaves the shape unchanged)")
+        steps = np.diff(knots)
+        size = max(span, float(np.abs(knots).max()))
+        close = np.flatnonzero((steps > 0) & (steps < KNOT_RESOLUTION * size))
+        if close.size:
+            i = int(close[0])
+            self.fail(field, f"has knots {knots[i]!r} and {knots[i + 1]!r} only {steps[i]:.3g} "
+                             f"apart, below {KNOT_RESOLUTION:g} of the knots' size {size:.3g}: "
+                             "make them one (repeated) knot or move them apart")
+        return knots
 
     def optional_weights(self, ndim, what):
         """The weights, scaled by a power of two to about 1 when all are of one extreme scale

@@ -335,8 +335,10 @@ floats = st.floats(allow_nan=False, allow_infinity=False, width=64, min_value=-1
 
 @st.composite
 def knot_vectors(draw, degree, count):
-    inner = draw(st.lists(st.floats(0, 1, exclude_min=True, exclude_max=True),
-                          min_size=count - degree - 1, max_size=count - degree - 1))
+    # (on a grid of 1e-4: knots closer than 1e-12 of their size are refused as one knot)
+    inner = [i / 1e4 for i in draw(st.lists(st.integers(1, 10**4 - 1),
+                                            min_size=count - degree - 1,
+                                            max_size=count - degree - 1))]
     lo = draw(st.floats(-1e3, 1e3))
     span = draw(st.floats(1e-3, 1e3))
     inner = sorted(lo + span * np.asarray(inner))
@@ -548,3 +550,45 @@ def test_a_failed_write_leaves_no_partial_file_and_names_the_file(tmp_path):
     exchange.write_atomic(tmp_path / "ok.txt", "é")
     assert (tmp_path / "ok.txt").read_bytes() == "é".encode()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ok.txt", "taken"]
+
+
+@pytest.mark.parametrize("scale, pieces", [
+    (1e-300, ["entity 2: c", "'knots' spans [0, 1e-300]", "within [1e-30, 1e+30]"]),
+    (1e300, ["entity 2: c", "'knots' spans [0, 1e+300]", "rescale the knots"]),
+])
+def test_knots_of_a_range_too_short_or_long_to_compute_with_are_refused(scale, pieces):
+    doc = base_doc()
+    doc[E][2]["knots"] = [k * scale for k in doc[E][2]["knots"]]
+    with pytest.raises(InputError) as info:
+        exchange.loads(json.dumps(doc))
+    assert all(p in str(info.value) for p in pieces), str(info.value)
+
+
+@pytest.mark.parametrize("gap, refused", [(1e-15, True), (5e-13, True), (2e-12, False)])
+def test_knots_closer_than_1e_12_of_their_size_are_refused(gap, refused):
+    doc = base_doc()
+    doc[E][0]["knots"][0][5] = doc[E][0]["knots"][0][4] + gap  # 0.4 and 0.4 + gap
+    if refused:
+        with pytest.raises(InputError, match=r"entity 0: A: field 'knots\[0\]' has knots 0.4 "
+                                             r"and 0.4\d* only .* apart, below 1e-12"):
+            exchange.loads(json.dumps(doc))
+    else:
+        assert exchange.loads(json.dumps(doc))[0].knots[0][5] == 0.4 + gap
+
+
+@given(st.floats(-30, 30), st.floats(-1e6, 1e6))
+def test_knots_rescaled_within_range_read_as_the_same_shape(exponent, shift):
+    """An affine change of the knots leaves the spline's shape unchanged; any within the range
+    and resolution reads."""
+    surface = sample_surface()
+    factor = 10.0 ** exponent
+    size = max(factor, abs(shift), abs(shift + factor))
+    if factor * 0.0667 < 1e-12 * size:  # (the shortest span of the sample: 0.4 .. 0.8333 ...)
+        return
+    doc = strict_json(exchange.dumps([surface]))
+    doc[E][0]["knots"][1] = [shift + factor * k for k in doc[E][0]["knots"][1]]
+    read = exchange.loads(json.dumps(doc))[0]
+    u = np.linspace(0, 1, 5)
+    v = np.linspace(*read.domain[1], 5)
+    assert np.allclose(read.evaluate(u, v, grid=True),
+                       surface.evaluate(u, np.linspace(0, 1, 5), grid=True), rtol=0, atol=1e-6)

@@ -159,7 +159,12 @@ ISSUE_CASES = {  # name: (text of the input file, exit code, pieces of the one l
         ["model is too small", "1.428e-200", "at least 1e-30", "scale it up"]),
     "knots x 1e-300": (entity0(lambda e: e.__setitem__(
         "knots", [(np.array(k) * 1e-300).tolist() for k in e["knots"]])), 2,
-        ["range of double precision", "scale them towards 1"]),
+        ["entity 0: sheet", "'knots[0]' spans [0, 1e-300]", "within [1e-30, 1e+30]"]),
+    "knots 1e-15 apart": (entity0(lambda e: e.__setitem__("knots", [
+        [0, 0, 0, 0.5, 0.5 + 1e-15, 1, 1, 1], [0, 0, 1, 1]]) or e.__setitem__(
+        "points", e["points"] + e["points"][:2]) or e.__setitem__(
+        "weights", e["weights"] + e["weights"][:2])), 2,
+        ["entity 0: sheet", "'knots[0]' has knots 0.5 and 0.500000000000001", "below 1e-12"]),
 }
 
 
