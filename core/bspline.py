@@ -12,6 +12,8 @@ from . import basis
 from .errors import InputError
 
 SCATTER_CHUNK = 16384  # scattered evaluation works through the points in chunks of this size
+DENSE_BASIS_BUDGET = 2 ** 24  # entries of a grid's dense basis matrices (128 MB); beyond, the
+                              # grid is evaluated as scattered points, chunk by chunk
 
 
 DEFAULT_RELATIVE_TOLERANCE = 1e-3  # every method's tolerance when none is given: this fraction
@@ -219,7 +221,13 @@ class BSplineSurface:
         [k, l] is d^(k+l) S / du^k dv^l (filled for k + l <= order): a tensor contraction of
         dense basis matrices with the homogeneous control net, one matrix product per
         coordinate. The result is a view of a coordinate-first array (fast per-coordinate rows).
+        A grid whose dense matrices would pass DENSE_BASIS_BUDGET entries (a long net sampled
+        at as many points) is evaluated as scattered points instead, in bounded memory.
         """
+        (nu, nv), mu, mv = self.shape, len(u), len(v)
+        if (order + 1) * max(mu * nu, mv * nv) > DENSE_BASIS_BUDGET:
+            uu, vv = (a.ravel() for a in np.meshgrid(u, v, indexing="ij"))
+            return self.derivatives_at(uu, vv, order).reshape(order + 1, order + 1, mu, mv, 3)
         bu = basis.basis_matrix(self.knots[0], self.degree[0], u, order)
         bv = basis.basis_matrix(self.knots[1], self.degree[1], v, order)
         net = np.ascontiguousarray(np.moveaxis(self.homogeneous(), 2, 0))  # (4, nu, nv)

@@ -48,7 +48,7 @@ import time
 import numpy as np
 
 from . import basis, bezier, fitting, knot_ops
-from .bspline import BSplineCurve, BSplineSurface, default_tolerance
+from .bspline import DENSE_BASIS_BUDGET, BSplineCurve, BSplineSurface, default_tolerance
 from .differential import DEGENERATE_SINE, cross, norm
 from .errors import InputError
 from .knot_ops import Net
@@ -56,6 +56,8 @@ from .knot_ops import Net
 FITS = ("polygon", "interpolate")
 MAX_ITERATIONS = 14  # Alg. 2.1 iteration cap
 MAX_PIECES = 40000  # no refinement beyond this many spans (curves) / patches (surfaces)
+INTERPOLATION_LIMIT = 4000  # control points a direction of the interpolating fit (a dense
+                            # n x n solve: 128 MB); a longer net is offset by the polygon fit
 STALL_RATIO = 0.9  # Alg. 2.1 stops when STALL_REFINEMENTS iterations in a row keep more of
 STALL_REFINEMENTS = 3  # the bound (two were too few: a curve with d kappa = 0.95 near a knot
                        # kept 98 % and 100 % of it over two one-point refinements, then 55 %)
@@ -185,12 +187,15 @@ def approximate(problem, knots, fit):
 
 
 def _evaluate_net(net, nodes):
-    """A net's values on the grid of `nodes`: (len(n_1)[, len(n_2)], c)."""
+    """A net's values on the grid of `nodes`: (len(n_1)[, len(n_2)], c); the dense basis
+    matrices made a chunk of nodes at a time (at most bspline.DENSE_BASIS_BUDGET entries)."""
     out = net.coeffs
     for direction, (k, p, t) in enumerate(zip(net.knots, net.degrees, nodes)):
-        matrix = basis.basis_matrix(k, p, t)[0]
-        out = np.moveaxis(np.tensordot(matrix, np.moveaxis(out, direction, 0), axes=(1, 0)),
-                          0, direction)
+        moved = np.moveaxis(out, direction, 0)
+        step = max(1, DENSE_BASIS_BUDGET // len(moved))
+        out = np.moveaxis(np.concatenate(
+            [np.tensordot(basis.basis_matrix(k, p, t[lo:lo + step])[0], moved, axes=(1, 0))
+             for lo in range(0, len(t), step)]), 0, direction)
     return out
 
 
@@ -604,8 +609,12 @@ def refine(problem, tolerance, fit, max_iterations=MAX_ITERATIONS, measure="dist
         if np.prod([len(np.unique(k)) - 1 for k in new]) > MAX_PIECES:
             steps[-1].stop = f"the size cap ({MAX_PIECES} spans)"
             break
-        if max_points is not None and np.prod(
-                [len(k) - p - 1 for k, p in zip(new, problem.net.degrees)]) > max_points:
+        counts = [len(k) - p - 1 for k, p in zip(new, problem.net.degrees)]
+        if fit == "interpolate" and max(counts) > INTERPOLATION_LIMIT:
+            steps[-1].stop = (f"the interpolating fit's size cap ({INTERPOLATION_LIMIT} control "
+                              "points a direction)")
+            break
+        if max_points is not None and np.prod(counts) > max_points:
             steps[-1].stop = f"more control points than another fit needs ({max_points})"
             break
         knots = new
@@ -862,6 +871,18 @@ def _trim(base, approx, distance):
 
 # ---------------------------------------------------------------- entry point
 
+def _fits_for(entity, fits):
+    """The fits that can offset `entity`: not the interpolating one on a net longer than
+    INTERPOLATION_LIMIT in a direction (its dense solve), refused when it was asked for."""
+    if max(entity.points.shape[:-1]) <= INTERPOLATION_LIMIT:
+        return fits
+    if fits == ("interpolate",):
+        raise InputError(f"{entity.name}: {max(entity.points.shape[:-1])} control points in a "
+                         f"direction, over the interpolating fit's {INTERPOLATION_LIMIT}: use "
+                         "fit polygon")
+    return tuple(f for f in fits if f != "interpolate")
+
+
 def _check_field(entity, field):
     if field is None:
         return
@@ -915,8 +936,8 @@ def offset_entities(entities, distance, tolerance=None, fit=None, trim=None,
         own_tolerance = tolerance
         if own_tolerance is None:
             own_tolerance = default_tolerance(entity)
-        result = _offset_one(problem, own_tolerance, fits, _distance_meta(distance,
-                                                                          distance_field))
+        result = _offset_one(problem, own_tolerance, _fits_for(entity, fits),
+                             _distance_meta(distance, distance_field))
         if tolerance is None:
             result.meta["tolerance_default"] = "1e-3 of the bounding-box diagonal"
         if problem.surface or trim is False:

@@ -108,3 +108,20 @@ def test_curve_validation():
         BSplineCurve(1, [0, 0, 1, 0.5, 1], np.zeros((3, 3)), name="spout")
     with pytest.raises(InputError, match="infinite"):
         BSplineCurve(1, [0, 0, 1, np.inf], np.zeros((2, 3)), name="spout")
+
+
+def test_a_grid_too_large_for_dense_basis_matrices_is_evaluated_the_same(monkeypatch):
+    """Issue 18: a 20000 x 4 net on a grid of its 20000 Greville nodes needs a 20000 x 20000
+    dense basis matrix (3.2 GB); past DENSE_BASIS_BUDGET the grid is evaluated as scattered
+    points instead: the same derivatives."""
+    from offset_inspector.core import bspline
+    rng = np.random.default_rng(5)
+    surface = support.random_surface(rng, (3, 2), True)
+    u, v = np.linspace(0, 1, 37), np.linspace(0, 1, 23)
+    dense = surface.derivatives(u, v, 2, grid=True)
+    monkeypatch.setattr(bspline, "DENSE_BASIS_BUDGET", 10)
+
+    def no_dense_matrix(*args, **kwargs):
+        raise AssertionError("a dense basis matrix past the budget")
+    monkeypatch.setattr(bspline.basis, "basis_matrix", no_dense_matrix)
+    assert np.allclose(surface.derivatives(u, v, 2, grid=True), dense, rtol=1e-12, atol=1e-12)

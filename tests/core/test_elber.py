@@ -628,3 +628,18 @@ def test_weights_of_any_uniform_scale_give_the_same_offset(scale):
     u, v = (dense(dom, 31) for dom in patch.domain)
     assert np.allclose(result.evaluate(u, v, grid=True), reference.evaluate(u, v, grid=True),
                        rtol=0, atol=1e-12 * diagonal(patch))
+
+
+def test_a_net_too_long_for_the_interpolating_fit_is_offset_by_the_polygon_fit():
+    """Issue 18: a 20000 x 4 net ran out of memory at once (dense n x n matrices); the
+    interpolating fit's dense solve is limited to INTERPOLATION_LIMIT control points a
+    direction: asked for, it is refused before any work, else the polygon fit alone runs."""
+    n = elber.INTERPOLATION_LIMIT + 1
+    x, y = np.meshgrid(np.linspace(0, n / 10, n), np.linspace(0, 1, 4), indexing="ij")
+    knots = np.r_[np.zeros(4), np.linspace(0, 1, n - 2)[1:-1], np.ones(4)]
+    long = BSplineSurface((3, 3), (knots, [0, 0, 0, 0, 1, 1, 1, 1]),
+                          np.stack([x, y, 0 * x], axis=-1), name="long")
+    with pytest.raises(InputError, match="use fit polygon"):
+        elber.offset_entities([long], 0.05, None, fit="interpolate")
+    assert elber._fits_for(long, elber.FITS) == ("polygon",)
+    assert elber._fits_for(bicubic_sheet(), elber.FITS) == elber.FITS
