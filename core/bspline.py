@@ -29,7 +29,8 @@ def default_tolerance(*entities):
 def bounding_box_diagonal(*entities):
     """The diagonal of the bounding box of the entities' control points (curves in the plane
     too; 0.0 when there are none), the length relative tolerances scale with. Coordinates so
-    large that the squares overflow are scaled first (inf only for an infinite extent)."""
+    large or small that the squares overflow or underflow are scaled first (inf only for an
+    infinite extent)."""
     lows, highs = [], []
     for entity in entities:
         points = np.asarray(getattr(entity, "points", ()), dtype=float)
@@ -39,13 +40,13 @@ def bounding_box_diagonal(*entities):
             highs.append(np.pad(points.max(axis=0), (0, 3 - points.shape[1])))
     if not lows:
         return 0.0
-    with np.errstate(over="ignore", invalid="ignore"):
+    with np.errstate(all="ignore"):
         extent = np.max(highs, axis=0) - np.min(lows, axis=0)
-        diagonal = float(np.linalg.norm(extent))
         largest = float(extent.max())
-        if np.isinf(diagonal) and np.isfinite(largest):
-            return largest * float(np.linalg.norm(extent / largest))
-    return diagonal
+        if not 0 < largest < np.inf:
+            return largest
+        # scaled by the largest extent first: squares of 1e200 overflow, of 1e-200 underflow
+        return largest * float(np.linalg.norm(extent / largest))
 
 
 def _finite(name, field, arr):

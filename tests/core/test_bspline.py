@@ -125,3 +125,12 @@ def test_a_grid_too_large_for_dense_basis_matrices_is_evaluated_the_same(monkeyp
         raise AssertionError("a dense basis matrix past the budget")
     monkeypatch.setattr(bspline.basis, "basis_matrix", no_dense_matrix)
     assert np.allclose(surface.derivatives(u, v, 2, grid=True), dense, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("scale", [1e-200, 1e-300, 1.0, 1e200, 1e300])
+def test_the_bounding_box_diagonal_of_any_scale(scale):
+    """Issue 18: coordinates scaled by 1e-200 read a diagonal of 0 (the squares underflow), so
+    no relative rule (tolerance, absurd distance) could judge the model."""
+    from offset_inspector.core.bspline import bounding_box_diagonal
+    curve = BSplineCurve(1, [0, 0, 1, 1], np.array([[0.0, 0.0, 0.0], [3.0, 4.0, 12.0]]) * scale)
+    assert bounding_box_diagonal(curve) == pytest.approx(13.0 * scale, rel=1e-12)
