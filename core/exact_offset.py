@@ -664,6 +664,13 @@ def minimal_enclosing_triangle(points):
     return vertices, current
 
 
+def _turn(vertices):
+    """(v1 - v0) x (v2 - v0) of a 2-D triangle: > 0 counter-clockwise (np.cross of 2-D vectors
+    is deprecated since numpy 2)."""
+    a, b = vertices[1] - vertices[0], vertices[2] - vertices[0]
+    return a[0] * b[1] - a[1] * b[0]
+
+
 def _widen_triangle(vertices, angles, points, margin):
     """Push each side of the triangle out to contain `points` with `margin` to spare."""
     n = np.column_stack([np.cos(angles), np.sin(angles)])
@@ -705,7 +712,7 @@ def _triangle_cover(sub_normal, centre_normal):
     # B must not reach the antipodes -Gamma: they lie beyond radius 1 / max|xi|
     if np.max(np.linalg.norm(vertices, axis=1)) * np.max(np.linalg.norm(xi, axis=1)) >= 0.98:
         return None
-    if np.cross(vertices[1] - vertices[0], vertices[2] - vertices[0]) < 0:
+    if _turn(vertices) < 0:
         vertices = vertices[[1, 0, 2]]
     return {"kind": "triangle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
             "vertices": vertices.tolist(), "omega": [1.0, 1.0, 1.0]}
@@ -923,7 +930,7 @@ def _trimmed_pieces(homogeneous, degree, trims, base):
     points = np.column_stack([s[inside], t[inside]])
     vertices, angles = minimal_enclosing_triangle(points)
     vertices = _widen_triangle(vertices, angles, points, TRIM_MARGIN / TRIM_RESOLUTION)
-    if np.cross(vertices[1] - vertices[0], vertices[2] - vertices[0]) < 0:
+    if _turn(vertices) < 0:
         vertices = vertices[[1, 0, 2]]
     polygon = _clip_to_unit_triangle(vertices)
     if polygon is None:
@@ -1360,7 +1367,7 @@ def _cylinder_offset(patch, a, cylinder, distance, source_patch, name):
     size = np.ptp(points, axis=0).max()
     vertices, angles = minimal_enclosing_triangle(points)
     vertices = _widen_triangle(vertices, angles, points, COVER_MARGIN * size)
-    if np.cross(vertices[1] - vertices[0], vertices[2] - vertices[0]) < 0:
+    if _turn(vertices) < 0:
         vertices = vertices[[1, 0, 2]]
     # S_d > 0 (lam > B / sqrt(A)) on the whole triangle: else cut it there, into a fan
     low = 0.5 * (lam.min() + big_b / root)
