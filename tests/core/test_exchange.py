@@ -590,5 +590,7 @@ def test_knots_rescaled_within_range_read_as_the_same_shape(exponent, shift):
     read = exchange.loads(json.dumps(doc))[0]
     u = np.linspace(0, 1, 5)
     v = np.linspace(*read.domain[1], 5)
+    rounding = np.spacing(size) / factor  # the knots' own rounding, in the old parameter
     assert np.allclose(read.evaluate(u, v, grid=True),
-                       surface.evaluate(u, np.linspace(0, 1, 5), grid=True), rtol=0, atol=1e-6)
+                       surface.evaluate(u, np.linspace(0, 1, 5), grid=True), rtol=0,
+                       atol=1e-9 + 1e3 * rounding)
