@@ -333,11 +333,7 @@ def render_tour_picture(bpy, path, objects, draw_legend, labels=(), view=None):
     draw_legend(overlay)
     overlay.labels_below(labels)
     path = pathlib.Path(path).resolve()
-    scene.render.image_settings.file_format = "PNG"
-    scene.render.image_settings.color_mode = "RGBA"
-    scene.render.filepath = str(path)
-    bpy.ops.render.render(write_still=True, scene=scene.name)
-    return str(path)
+    return render.write_png(scene, path)
 
 
 def leave_room_below(bpy, camera, objects):

@@ -284,10 +284,7 @@ def render_picture(path, scene, objects, attribute, lo, hi, direction, engine="w
     try:
         if engine == "cycles":
             render.setup_cycles(scene, objects, parts, COLOR, samples or render.CYCLES_SAMPLES)
-        scene.render.image_settings.file_format = "PNG"
-        scene.render.image_settings.color_mode = "RGBA"
-        scene.render.filepath = str(path)
-        bpy.ops.render.render(write_still=True, scene=scene.name)
+        render.write_png(scene, path)
     finally:
         for obj in parts:
             mesh = obj.data

@@ -6,13 +6,15 @@ directly: a plain memory copy, several times faster than `vertices.foreach_set('
 `loops.foreach_set('vertex_index')`.
 
 Custom normals: Blender 4.5 and newer keep "free" custom normals as a FLOAT_VECTOR attribute
-`custom_normal` (exact, float32); older versions only have the encoded corner normals of
-`Mesh.normals_split_custom_set_from_vertices`, used as the fallback.
+`custom_normal` (exact, float32); 4.2 only has the encoded corner normals of
+`Mesh.normals_split_custom_set_from_vertices`, used there (bridge.compat decides).
 """
 from typing import NamedTuple
 
 import bpy
 import numpy as np
+
+from .compat import FREE_CUSTOM_NORMALS
 
 CUSTOM_NORMAL = "custom_normal"
 
@@ -85,9 +87,12 @@ def replace_geometry(obj, vertices, faces=None, normals=None, point_attributes=N
                            face_count=len(mesh.polygons))
         _set_positions(mesh, geometry.positions)
         _set_attributes(mesh, geometry.attributes)
-        if geometry.normals is not None:
+        if geometry.normals is not None and FREE_CUSTOM_NORMALS:
             _set_normals(mesh, geometry.normals)
         mesh.update()
+        if geometry.normals is not None and not FREE_CUSTOM_NORMALS:
+            # encoded normals are stored relative to the faces' own: set them on the new positions
+            _set_normals(mesh, geometry.normals)
     else:
         geometry = prepare(vertices, faces, normals, point_attributes, face_attributes, sizes)
         mesh.clear_geometry()
@@ -158,8 +163,6 @@ def fill_mesh(mesh, geometry):
     _set_positions(mesh, geometry.positions)
     _set_corner_vertices(mesh, geometry.corners)
     mesh.polygons.foreach_set("loop_start", geometry.starts)
-    if bpy.app.version < (4, 0, 0):  # 4.0+ derives face sizes from the loop starts
-        mesh.polygons.foreach_set("loop_total", geometry.sizes)
     mesh.update(calc_edges=True)
     _set_attributes(mesh, geometry.attributes)
     if geometry.normals is not None:
@@ -189,12 +192,13 @@ def _set_through_attribute(mesh, attribute, values, legacy, legacy_key):
 
 
 def _set_normals(mesh, normals):
-    """Custom normals per vertex: the free `custom_normal` attribute, else the encoded ones."""
-    _set_attributes(mesh, [(CUSTOM_NORMAL, "POINT", "FLOAT_VECTOR", "vector", normals)])
-    if mesh.has_custom_normals:
-        return
-    mesh.attributes.remove(mesh.attributes[CUSTOM_NORMAL])  # Blender without free normals
-    mesh.normals_split_custom_set_from_vertices(normals.reshape(-1, 3))
+    """Custom normals per vertex: the free `custom_normal` attribute (4.5 and newer), else the
+    encoded corner normals, set anew on every write (has_custom_normals is already true after
+    the first one, so it cannot tell the two kinds apart)."""
+    if FREE_CUSTOM_NORMALS:
+        _set_attributes(mesh, [(CUSTOM_NORMAL, "POINT", "FLOAT_VECTOR", "vector", normals)])
+    else:
+        mesh.normals_split_custom_set_from_vertices(normals.reshape(-1, 3))
 
 
 def _prepare_attributes(attributes, domain, count):

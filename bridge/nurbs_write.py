@@ -9,12 +9,14 @@ nurbs_read.store).
 
 A SURFACE spline from `splines.new` has one row of points and no way to add rows from RNA;
 extruding the row in edit mode (`bpy.ops.curve.extrude`) adds one row at a time, the new row
-selected, which gives any nu x nv grid. The points are then set in one `foreach_set`.
+selected, which gives any nu x nv grid. The points are then set in one `foreach_set`
+(set_points, which also makes Blender re-evaluate where foreach_set alone does not).
 """
 import bpy
 import numpy as np
 
 from ..core.blender_knots import fit_direction
+from . import compat
 
 DEFAULT_RESOLUTION = 4
 MAX_RESOLUTION = 1024  # RNA range of resolution_u / resolution_v
@@ -48,7 +50,7 @@ def surface_object(entity, name=None, collection=None):
     spline = obj.data.splines[0]
     co = _blender_points(entity)[:mode_u.count, :mode_v.count]
     # spline.points runs u fastest: index v * point_count_u + u.
-    spline.points.foreach_set("co", co.transpose(1, 0, 2).ravel())
+    set_points(spline, co.transpose(1, 0, 2))
     _set_modes(spline, modes, _resolutions(entity))
     return obj
 
@@ -62,9 +64,18 @@ def curve_object(entity, name=None, collection=None):
     obj = _new_object(name or entity.name, "CURVE", collection)
     spline = obj.data.splines.new("NURBS")
     spline.points.add(mode.count - 1)
-    spline.points.foreach_set("co", _blender_points(entity)[:mode.count].ravel())
+    set_points(spline, _blender_points(entity)[:mode.count])
     _set_modes(spline, modes, _resolutions(entity))
     return obj
+
+
+def set_points(spline, co, field="co"):
+    """Write every point of a NURBS / POLY spline at once: `co` (n, 4) homogeneous points
+    (x, y, z, w) in Blender's point order (or (n,) values of another point field such as
+    'radius'), then tag the curve datablock for re-evaluation (Blender 4.2's foreach_set does
+    not: its evaluated mesh would keep the old points)."""
+    spline.points.foreach_set(field, np.ascontiguousarray(co, dtype=float).ravel())
+    compat.points_changed(spline.id_data)
 
 
 def _new_object(name, kind, collection):
@@ -143,5 +154,5 @@ def polyline_object(name, points, collection=None):
     co = np.zeros((len(points), 4))
     co[:, :points.shape[1]] = points
     co[:, 3] = 1.0
-    spline.points.foreach_set("co", co.ravel())
+    set_points(spline, co)
     return obj

@@ -6,6 +6,8 @@ import bpy
 import numpy as np
 from mathutils import Vector
 
+from .compat import node_tree
+
 CAMERA_NAME = "OI Camera"
 FRAME_MARGIN = 1.08       # bounding boxes grown by this factor around their centre before fitting
 VIEW_DIRECTION = (0.55, -1.0, 0.42)  # from the scene's centre towards the camera
@@ -93,8 +95,16 @@ def render_png(path, scene=None, color_type="OBJECT", resolution=(960, 540), obj
     frame_camera(scene, objects)
     path = pathlib.Path(path).resolve()
     path.parent.mkdir(parents=True, exist_ok=True)
+    return write_png(scene, path)
+
+
+def write_png(scene, path):
+    """Render `scene` as it is set up to the PNG `path`; return the path as a string.
+
+    The pictures are opaque (no transparent film), so the PNG is RGB: with an RGBA one, 4.5's
+    Workbench writes alpha 254/255 on every pixel (4.2 and 5.0: 255)."""
     scene.render.image_settings.file_format = "PNG"
-    scene.render.image_settings.color_mode = "RGBA"
+    scene.render.image_settings.color_mode = "RGB"
     scene.render.filepath = str(path)
     bpy.ops.render.render(write_still=True, scene=scene.name)
     return str(path)
@@ -127,7 +137,8 @@ def _world_background(scene):
     """The world's Background node: BACKGROUND at strength 1, linked to the world output."""
     if scene.world is None:
         scene.world = bpy.data.worlds.new("OI World")
-    nodes, links = scene.world.node_tree.nodes, scene.world.node_tree.links
+    tree = node_tree(scene.world)
+    nodes, links = tree.nodes, tree.links
     background = next((n for n in nodes if n.type == 'BACKGROUND'), None) or \
         nodes.new("ShaderNodeBackground")
     output = next((n for n in nodes if n.type == 'OUTPUT_WORLD'), None) or \
@@ -145,7 +156,8 @@ def _emission_material(attribute, shading):
         return material
     material = bpy.data.materials.new(name)
     material.cycles.emission_sampling = 'NONE'  # not a light: nothing is lit by it
-    nodes, links = material.node_tree.nodes, material.node_tree.links
+    tree = node_tree(material)
+    nodes, links = tree.nodes, tree.links
     for node in [n for n in nodes if n.type != 'OUTPUT_MATERIAL']:
         nodes.remove(node)
     output = next(n for n in nodes if n.type == 'OUTPUT_MATERIAL')

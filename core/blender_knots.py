@@ -1,4 +1,4 @@
-"""Blender's NURBS knot modes, exactly as Blender 5.0 builds and samples them (numpy only).
+"""Blender's NURBS knot modes, exactly as Blender builds and samples them (numpy only).
 
 Blender keeps no knot vector for a NURBS spline, only a knot *mode* per direction
 (order, endpoint, Bezier, cyclic flags); it rebuilds the knots whenever it evaluates. This module
@@ -20,6 +20,8 @@ import numpy as np
 
 MIN_ORDER = 2    # RNA range of order_u / order_v
 MAX_ORDER = 64
+# the first Blender version whose CURVE objects sample NURBS splines per knot span
+CURVES_SAMPLING_SINCE = (5, 0, 0)
 
 
 @dataclass(frozen=True)
@@ -127,12 +129,16 @@ class KnotMode:
         segments = self.count if self.cyclic else self.count - 1
         return self._uniform(resolution * segments)
 
-    def curve_parameters(self, resolution):
-        """Where Blender samples a NURBS spline of a CURVE object (`calculate_basis_cache`).
+    def curve_parameters(self, resolution, version=CURVES_SAMPLING_SINCE):
+        """Where Blender `version` samples a NURBS spline of a CURVE object.
 
-        `resolution` uniform steps in every non-empty knot span of the domain, each span's
-        end excluded, plus the domain end when open.
+        5.0 and newer (`calculate_basis_cache` of geometry Curves): `resolution` uniform steps
+        in every non-empty knot span of the domain, each span's end excluded, plus the domain
+        end when open. Before 5.0 (4.2, 4.5): the legacy curve code's sampling,
+        legacy_curve_parameters (resolution * segments points over the whole domain).
         """
+        if tuple(version) < CURVES_SAMPLING_SINCE:
+            return self.legacy_curve_parameters(resolution)
         knots, n = self.knots(), self.unwrapped_count
         lo, hi = knots[self.degree:n], knots[self.degree + 1:n + 1]  # spans p .. n - 1
         lo, hi = lo[hi > lo], hi[hi > lo]
@@ -141,6 +147,20 @@ class KnotMode:
         if not self.cyclic:
             params = np.append(params, knots[n])
         return params
+
+    def curve_drawing(self, resolution, version=CURVES_SAMPLING_SINCE):
+        """What Blender `version` draws for this (valid) spline of a CURVE object: 'curve' (its
+        points at curve_parameters), or, before 5.0 only, 'polygon' for a cyclic spline at
+        resolution 1 (one point per control point: the control points themselves) and 'point'
+        where the legacy code takes a single sample of an open spline (2 points at resolution
+        1: its step divides by zero, and the one point it makes is not on the curve)."""
+        if tuple(version) >= CURVES_SAMPLING_SINCE:
+            return "curve"
+        if self.cyclic and resolution == 1:
+            return "polygon"
+        if len(self.legacy_curve_parameters(resolution)) == 1:
+            return "point"
+        return "curve"
 
     def _uniform(self, samples):
         start, end = self.domain()

@@ -53,14 +53,21 @@ def world_vertices(obj, depsgraph=None):
     return co.reshape(-1, 3) @ matrix[:3, :3].T + matrix[:3, 3]
 
 
+def set_points(spline, values, field="co"):
+    """Every point of a NURBS spline at once (bridge.nurbs_write.set_points: foreach_set, then
+    the update tag Blender 4.2 needs; needs bpy)."""
+    from offset_inspector.bridge import nurbs_write
+    nurbs_write.set_points(spline, values, field)
+
+
 def converted(bpy, primitive, radii=None):
     """A Blender NURBS primitive ("surface", "sphere", "torus", ...) added, its points' radii
     set from radii(count) when given, and converted: the object (needs bpy)."""
     getattr(bpy.ops.surface, f"primitive_nurbs_surface_{primitive}_add")()
     obj = bpy.context.object
     if radii is not None:
-        points = obj.data.splines[0].points
-        points.foreach_set("radius", radii(len(points)))
+        spline = obj.data.splines[0]
+        set_points(spline, radii(len(spline.points)), "radius")
     assert bpy.ops.offset_inspector.convert() == {'FINISHED'}
     return obj
 

@@ -36,6 +36,12 @@ EXTENSION_ID = build_tool.read_manifest()["id"]
 EXTENSION_MODULE = f"bl_ext.user_default.{EXTENSION_ID}"
 
 
+def pytest_sessionfinish():
+    """Remove the user folder now: tests/conftest.py ends a process that imported bpy before
+    the interpreter's exit handlers run."""
+    shutil.rmtree(USER_RESOURCES, ignore_errors=True)
+
+
 @pytest.fixture(scope="session")
 def build():
     """tools/build.py as a module (build_extension, validate, pinned_versions, ...)."""

@@ -15,7 +15,7 @@ import re
 import numpy as np
 import pytest
 
-from ..support import world_vertices
+from ..support import set_points, world_vertices
 
 FLAGS = list(itertools.product([False, True], repeat=3))  # (endpoint, bezier, cyclic)
 TOLERANCE = 1e-5
@@ -49,7 +49,7 @@ def place(obj, rng):
 
 def randomise_points(spline, rng, count):
     co = np.concatenate([rng.uniform(-1, 1, (count, 3)), rng.uniform(0.5, 2.0, (count, 1))], 1)
-    spline.points.foreach_set("co", co.ravel())
+    set_points(spline, co)
 
 
 def link(bpy, data, name):
@@ -88,9 +88,12 @@ def primitive(bpy, kind, cuts=0):
     return obj
 
 
-def relative_error(engine, blender):
+def relative_error(engine, blender, reference=None):
+    """Largest distance over the bounding-box diagonal of Blender's points (or of `reference`,
+    the control points, where Blender's may be a single point)."""
     assert engine.shape == blender.shape
-    diagonal = np.linalg.norm(blender.max(axis=0) - blender.min(axis=0))
+    reference = blender if reference is None else reference
+    diagonal = np.linalg.norm(reference.max(axis=0) - reference.min(axis=0))
     return np.abs(engine - blender).max() / diagonal
 
 
@@ -203,7 +206,7 @@ def test_surface_primitives_agree_with_blender(bpy, nurbs_read, cuts):
         spline.points.foreach_get("co", co)
         co = co.reshape(-1, 4)
         co[:, 3] *= rng.uniform(0.5, 2.0, len(co))
-        spline.points.foreach_set("co", co.ravel())
+        set_points(spline, co)
         place(obj, rng)
         objects.append(obj)
     bpy.context.view_layer.update()
@@ -254,10 +257,25 @@ def curve_object(bpy, name, kind, count, rng):
     return obj
 
 
+def world_control_points(obj, spline, count):
+    if spline.type == "BEZIER":
+        co = np.zeros(count * 3)
+        spline.bezier_points.foreach_get("co", co)
+        co = co.reshape(-1, 3)
+    else:
+        co = np.zeros(count * 4)
+        spline.points.foreach_get("co", co)
+        co = co.reshape(-1, 4)[:, :3]
+    matrix = np.array(obj.matrix_world)
+    return co @ matrix[:3, :3].T + matrix[:3, 3]
+
+
 def curve_samples(spline, count):
     """Where Blender's geometry Curves sample a spline of a CURVE object."""
     if spline.type == "NURBS":
-        return knot_mode(spline, "u", count).curve_parameters(spline.resolution_u)
+        import bpy
+        return knot_mode(spline, "u", count).curve_parameters(spline.resolution_u,
+                                                              bpy.app.version)
     if spline.type == "BEZIER":
         segments = count if spline.use_cyclic_u else count - 1
         t = np.arange(segments * spline.resolution_u) / spline.resolution_u
@@ -283,28 +301,40 @@ def test_curve_objects_agree_with_blender(bpy, nurbs_read):
         objects.append(obj)
     bpy.context.view_layer.update()
     depsgraph = bpy.context.evaluated_depsgraph_get()
-    refused = 0
+    refused, drawn = 0, {"curve": 0, "polygon": 0, "point": 0}
     for obj in objects:
         spline = obj.data.splines[0]
         count = len(spline.bezier_points if spline.type == "BEZIER" else spline.points)
         blender = world_vertices(obj, depsgraph)
         problem = (knot_mode(spline, "u", count).problem(curve_object=True)
                    if spline.type == "NURBS" else None)
+        polygon = world_control_points(obj, spline, count)
         if problem:
             with pytest.raises(InputError, match=re.escape(problem)):
                 nurbs_read.entities_from_object(obj)
             # geometry Curves draw a refused NURBS spline as its control polygon
-            co = np.zeros(count * 4)
-            spline.points.foreach_get("co", co)
-            matrix = np.array(obj.matrix_world)
-            polygon = co.reshape(-1, 4)[:, :3] @ matrix[:3, :3].T + matrix[:3, 3]
             assert relative_error(polygon, blender) < TOLERANCE
             refused += 1
             continue
         (entity,) = nurbs_read.entities_from_object(obj)
-        error = relative_error(entity.evaluate(curve_samples(spline, count)), blender)
+        drawing = (knot_mode(spline, "u", count).curve_drawing(spline.resolution_u,
+                                                              bpy.app.version)
+                   if spline.type == "NURBS" else "curve")
+        drawn[drawing] += 1
+        if drawing == "polygon":  # before 5.0: a cyclic spline at resolution 1
+            assert relative_error(polygon, blender) < TOLERANCE
+            continue
+        if drawing == "point":  # before 5.0: one sample of an open spline, off the curve
+            assert len(blender) == 1
+            continue
+        error = relative_error(entity.evaluate(curve_samples(spline, count)), blender, polygon)
         assert error < TOLERANCE, (obj.name, error)
     assert refused >= 10
+    if bpy.app.version >= (5, 0, 0):
+        assert drawn["polygon"] == drawn["point"] == 0
+    else:
+        assert drawn["polygon"] >= 5 and drawn["point"] >= 1
+    assert drawn["curve"] > 100
 
 
 def test_names_storage_and_refusals(bpy, nurbs_read):
@@ -412,7 +442,7 @@ def test_blender_tessellation_is_these_rules_in_float32(bpy):
             ((False, False, True), (True, True, False), 5, 3),
             ((False, True, False), (True, False, True), 3, 4)]:
         co = np.concatenate([rng.uniform(-1, 1, (49, 3)), rng.uniform(0.5, 2, (49, 1))], 1)
-        spline.points.foreach_set("co", co.ravel())
+        set_points(spline, co)
         set_mode(spline, "u", flags_u, order_u)
         set_mode(spline, "v", flags_v, order_v)
         evaluated = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())

@@ -87,7 +87,7 @@ def test_radius_fields_need_radii_and_the_matching_spline(bpy):
     obj, spline, entity = converted(bpy, "surface")  # Blender's primitives have radius 0
     with pytest.raises(InputError, match="radius 0"):
         distance_fields.from_radius(obj, entity, 1.0)
-    spline.points.foreach_set("radius", np.ones(len(spline.points)))
+    support.set_points(spline, np.ones(len(spline.points)), "radius")
     spline.order_u = 3  # changed after converting
     with pytest.raises(InputError, match="convert the object again"):
         distance_fields.from_radius(obj, entity, 1.0)
@@ -141,7 +141,7 @@ def test_a_curve_object_gets_its_radius_field_and_offset(bpy):
     source = bpy.context.object
     spline = source.data.splines[0]
     radii = np.linspace(0.5, 1.0, len(spline.points))
-    spline.points.foreach_set("radius", radii)
+    support.set_points(spline, radii, "radius")
     bpy.ops.offset_inspector.convert()
     (entity,) = nurbs_read.load(source)
     field = distance_fields.from_radius(source, entity, 0.1)

@@ -11,7 +11,7 @@ import re
 import numpy as np
 import pytest
 
-from ..support import world_vertices
+from ..support import set_points, world_vertices
 
 TOLERANCE = 1e-5
 
@@ -33,7 +33,7 @@ def nurbs_scene(bpy, rng):
         spline.points.foreach_get("co", co)
         co = co.reshape(-1, 4)
         co[:, 3] = rng.uniform(0.5, 2.0, len(co))
-        spline.points.foreach_set("co", co.ravel())
+        set_points(spline, co)
         obj.location, obj.rotation_euler = rng.normal(size=3), rng.normal(size=3)
         objects.append(obj)
     bpy.ops.curve.primitive_nurbs_curve_add()

@@ -42,6 +42,14 @@ def corner_normals(mesh):
     return read(mesh.corner_normals, "vector", len(mesh.loops), 3)
 
 
+def normal_tolerance():
+    """How exactly this Blender keeps custom normals: 4.5 and newer as float32 vectors (the free
+    `custom_normal` attribute), 4.2 encoded as two 16-bit angles in each corner's normal space
+    (measured here: up to 4.3e-4 off)."""
+    from offset_inspector.bridge import compat
+    return 1e-6 if compat.FREE_CUSTOM_NORMALS else 1e-3
+
+
 def attribute(mesh, name, prop="value", width=1, dtype=np.float32):
     attr = mesh.attributes[name]
     return read(attr.data, prop, len(attr.data), width, dtype)
@@ -64,7 +72,7 @@ def test_geometry_normals_and_attributes_read_back(mesh_write, triangles):
     np.testing.assert_allclose(read(mesh.vertices, "co", len(vertices), 3), vertices, atol=1e-6)
     np.testing.assert_array_equal(corner_vertices(mesh), faces.ravel())
     np.testing.assert_array_equal(face_sizes(mesh), faces.shape[1])
-    np.testing.assert_allclose(corner_normals(mesh), normals[faces.ravel()], atol=1e-6)
+    np.testing.assert_allclose(corner_normals(mesh), normals[faces.ravel()], atol=normal_tolerance())
     np.testing.assert_allclose(attribute(mesh, "oi_height"), height, rtol=1e-6)
     np.testing.assert_array_equal(attribute(mesh, "oi_patch", dtype=np.int32), patch)
     np.testing.assert_allclose(attribute(mesh, "oi_color", "color", 4), colors, rtol=1e-6)
@@ -98,7 +106,8 @@ def test_replace_geometry_keeps_the_object_and_changes_the_data(mesh_write):
                                        point_attributes={"oi_cusp": vertices[:, 1]})
     assert same is obj and obj.data.name == "preview"
     np.testing.assert_allclose(read(obj.data.vertices, "co", len(moved), 3), moved, atol=1e-6)
-    np.testing.assert_allclose(corner_normals(obj.data), -normals[faces.ravel()], atol=1e-6)
+    np.testing.assert_allclose(corner_normals(obj.data), -normals[faces.ravel()],
+                               atol=normal_tolerance())
     np.testing.assert_allclose(attribute(obj.data, "oi_cusp"), vertices[:, 1], rtol=1e-6)
 
     small, small_faces, small_normals = grid(3, 3)
@@ -106,8 +115,32 @@ def test_replace_geometry_keeps_the_object_and_changes_the_data(mesh_write):
     assert (len(obj.data.vertices), len(obj.data.polygons)) == (9, 4)
     assert "oi_cusp" not in obj.data.attributes
     np.testing.assert_allclose(corner_normals(obj.data), small_normals[small_faces.ravel()],
-                               atol=1e-6)
+                               atol=normal_tolerance())
     assert tuple(obj.color) == (1, 0, 0, 1)
+
+
+def test_custom_normals_are_kept_where_this_blender_keeps_them(mesh_write):
+    """4.5 and newer: the free FLOAT_VECTOR point attribute `custom_normal`, exact; 4.2 has no
+    such attribute (one of that name would be an ordinary attribute Blender ignores): the
+    encoded corner normals, rewritten by every replace_geometry (flipped normals show)."""
+    import bpy
+    vertices, faces, normals = grid(5, 4)
+    obj = mesh_write.write_mesh("normals", vertices, faces, normals)
+    mesh = obj.data
+    assert mesh.has_custom_normals
+    if bpy.app.version >= (4, 5, 0):
+        stored = mesh.attributes[mesh_write.CUSTOM_NORMAL]
+        assert (stored.domain, stored.data_type) == ("POINT", "FLOAT_VECTOR")
+        np.testing.assert_array_equal(attribute(mesh, mesh_write.CUSTOM_NORMAL, "vector", 3),
+                                      normals.astype(np.float32))
+    else:
+        assert mesh_write.CUSTOM_NORMAL not in mesh.attributes
+        error = np.abs(corner_normals(mesh) - normals[faces.ravel()]).max()
+        assert 1e-7 < error < 1e-3  # encoded, not exact
+    for sign in (-1, 1, -1):
+        mesh_write.replace_geometry(obj, vertices + sign * 0.1 * normals, normals=sign * normals)
+        np.testing.assert_allclose(corner_normals(mesh), sign * normals[faces.ravel()],
+                                   atol=normal_tolerance())
 
 
 @pytest.mark.parametrize("kwargs, message", [

@@ -148,3 +148,30 @@ def test_cycles_draws_the_legend_into_the_picture(cusp_picture):
     for text in (title, *labels):  # light grey letters: nothing else in the legend is
         letters = (text.min(axis=-1) > 0.3) & (np.ptp(text, axis=-1) < 0.03)
         assert letters.sum() >= 3
+
+
+# ---------------------------------------------------------------- what differs between versions
+
+def png_colour_type(path):
+    """The colour type byte of a PNG's IHDR chunk: 2 = RGB, 6 = RGBA."""
+    with open(path, "rb") as handle:
+        return handle.read(26)[25]
+
+
+def test_pictures_are_opaque_rgb_pngs_where_blender_45_writes_alpha_254(scene, cubes, tmp_path):
+    """render_png writes RGB (nothing is transparent); with an RGBA PNG Blender 4.5's Workbench
+    writes alpha 254/255 on every pixel of the opaque film, 4.2 and 5.0 write 255."""
+    import bpy
+    from offset_inspector.bridge import render
+    from ..support import png_pixels
+    path = render.render_png(tmp_path / "rgb.png", scene, resolution=(96, 54))
+    assert png_colour_type(path) == 2
+    rgb = png_pixels(path)
+    assert np.all(rgb[..., 3] == 1.0)
+    scene.render.image_settings.color_mode = "RGBA"
+    bpy.ops.render.render(write_still=True, scene=scene.name)
+    assert png_colour_type(path) == 6
+    rgba = png_pixels(path)
+    alpha = np.unique(np.round(rgba[..., 3] * 255).astype(int))
+    assert alpha.tolist() == ([254] if bpy.app.version[:2] == (4, 5) else [255])
+    np.testing.assert_allclose(rgba[..., :3], rgb[..., :3], atol=1.5 / 255)

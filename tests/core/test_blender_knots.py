@@ -231,3 +231,22 @@ def test_fit_direction_detects_the_periodic_wrap():
     found = fit_direction(m.knots(), m.degree, np.swapaxes(rng.normal(size=(6, 5, 4))
                                                            [m.wrap_indices()], 0, 1), axis=1)
     assert found is not None and found[0].cyclic
+
+
+@pytest.mark.parametrize("resolution", [1, 2, 4])
+def test_curve_objects_before_50_sample_the_legacy_way(resolution):
+    """4.2 / 4.5 sample a CURVE object's NURBS spline like a one-row surface spline; at
+    resolution 1 a cyclic one is drawn as its control polygon and a single sample of an open
+    one is a point off the curve; 5.0 samples every knot span and draws the curve."""
+    for m in VALID:
+        if m.problem(curve_object=True) is not None:
+            continue
+        for version in ((4, 2, 23), (4, 5, 18)):
+            np.testing.assert_array_equal(m.curve_parameters(resolution, version),
+                                          m.legacy_curve_parameters(resolution))
+            expected = ("polygon" if m.cyclic and resolution == 1 else
+                        "point" if not m.cyclic and resolution * (m.count - 1) == 1 else "curve")
+            assert m.curve_drawing(resolution, version) == expected, m
+        np.testing.assert_array_equal(m.curve_parameters(resolution, (5, 0, 1)),
+                                      m.curve_parameters(resolution))
+        assert m.curve_drawing(resolution, (5, 0, 1)) == "curve"
