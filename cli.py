@@ -26,6 +26,7 @@ import warnings
 
 import numpy as np
 
+from .core.bspline import bounding_box_diagonal
 from .core.errors import InputError
 
 PROG = "offset_inspector"
@@ -218,33 +219,12 @@ def _entries(folder):
         return []
 
 
-def model_diagonal(entities):
-    """The bounding-box diagonal of the entities' control points, scaled so that neither huge
-    nor tiny coordinates overflow or underflow (core.bspline.bounding_box_diagonal squares
-    them: 1e-200 reads 0 there)."""
-    lows, highs = [], []
-    for entity in entities:
-        points = np.asarray(getattr(entity, "points", ()), dtype=float)
-        if points.size:
-            points = points.reshape(-1, points.shape[-1])
-            lows.append(np.pad(points.min(axis=0), (0, 3 - points.shape[1])))
-            highs.append(np.pad(points.max(axis=0), (0, 3 - points.shape[1])))
-    if not lows:
-        return 0.0
-    with np.errstate(all="ignore"):
-        extent = np.max(highs, axis=0) - np.min(lows, axis=0)
-        largest = float(extent.max())
-        if not 0 < largest < math.inf:
-            return largest
-        return largest * float(np.linalg.norm(extent / largest))
-
-
 def check_distance_scale(entities, distance, what="distance"):
     """InputError for an offset distance absurd for the model: |distance| beyond
     DISTANCE_TO_MODEL bounding-box diagonals of its control points, or beyond LARGEST_LENGTH,
     or a model whose diagonal is beyond LARGEST_LENGTH or below SMALLEST_LENGTH (no practical
     extent: any distance is absurd for it), or a distance below SMALLEST_LENGTH."""
-    size, diagonal = abs(float(distance)), model_diagonal(entities)
+    size, diagonal = abs(float(distance)), bounding_box_diagonal(*entities)
     if not diagonal <= LARGEST_LENGTH:
         raise InputError(f"the model is too large to compute with (its bounding-box diagonal is"
                          f" {diagonal:.4g}, at most {LARGEST_LENGTH:g} is possible): scale it down")

@@ -23,7 +23,7 @@ from hypothesis import given, settings, strategies as st
 
 from offset_inspector import cli
 from offset_inspector.core import exchange
-from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
+from offset_inspector.core.bspline import BSplineCurve, BSplineSurface, bounding_box_diagonal
 
 from ..support import REPO, assert_refused, run_command
 
@@ -212,7 +212,7 @@ def test_a_tiny_model_refuses_every_distance_a_large_one_refuses_too_far(tmp_pat
     with pytest.raises(cli.InputError, match="too small to compute"):
         cli.check_distance_scale([sheet()], 1e-40)
     assert cli.check_distance_scale([sheet()], 1e6) == 1e6  # at the limit (diagonal 1.43)
-    assert cli.model_diagonal([tiny]) == pytest.approx(np.sqrt(2.04) * 1e-200, rel=1e-12)
+    assert bounding_box_diagonal(tiny) == pytest.approx(np.sqrt(2.04) * 1e-200, rel=1e-12)
 
 
 @pytest.mark.parametrize("argv", [
