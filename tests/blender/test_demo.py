@@ -1,7 +1,9 @@
 """`python <repo> demo --out DIR` in a fresh process: a non-blank picture of bottle and torus,
 the tour's pictures with their legends and figures; a failing part of the tour is reported."""
 import json
+import os
 import pathlib
+import shutil
 import subprocess
 import sys
 
@@ -22,7 +24,17 @@ def demo_run(tmp_path_factory):
     assert done.returncode == 0, done.stderr[-2000:]
     assert "Traceback" not in done.stderr
     summary_line = [line for line in done.stdout.splitlines() if "demo written to" in line][-1]
+    keep = os.environ.get("OI_DEMO_OUTPUTS")
+    if keep:  # `make test`: every version's demo kept for test_same_demo_on_every_tested_blender
+        import bpy
+        kept = pathlib.Path(keep) / version_name(bpy.app.version)
+        shutil.rmtree(kept, ignore_errors=True)
+        shutil.copytree(out, kept)
     return out, json.loads(summary_line[summary_line.index("{"):])
+
+
+def version_name(version):
+    return ".".join(map(str, version))
 
 
 @pytest.fixture(scope="module")
@@ -221,3 +233,52 @@ def test_the_demo_command_exits_1_when_a_part_failed(bpy, tmp_path, capsys, monk
     err = capsys.readouterr().err
     assert "offset_inspector: demo: 1 part(s) failed: broken" in err.splitlines()
     assert (tmp_path / "tour" / "tour" / "torus_cusps.png").exists()
+
+
+# ---------------------------------------------------------------- the same demo on every Blender
+
+def pictures(folder):
+    return sorted(path.relative_to(folder) for path in folder.rglob("*.png"))
+
+
+def figures(report, path=""):
+    """{path: number} of every number in report.json but timings (keys ending in 'seconds')."""
+    if isinstance(report, dict):
+        return {k: v for key, value in report.items() if not key.endswith("seconds")
+                for k, v in figures(value, f"{path}/{key}").items()}
+    if isinstance(report, list):
+        return {k: v for i, value in enumerate(report)
+                for k, v in figures(value, f"{path}[{i}]").items()}
+    if isinstance(report, (int, float)) and not isinstance(report, bool):
+        return {path: float(report)}
+    return {}
+
+
+def test_same_demo_on_every_tested_blender(demo_run):
+    """`make test` runs the versions one after the other (OI_BLENDERS, oldest first), keeping each
+    demo in OI_DEMO_OUTPUTS: each version compares its demo with those of the versions run
+    before it: the same pictures (mean colour difference under 1/255 in every one) and the same
+    report.json figures to 1e-9 (relative to the figure, at least 1). Run alone (no
+    OI_BLENDERS), the demo is compared with itself read back."""
+    import bpy
+    out, _ = demo_run
+    own = version_name(bpy.app.version)
+    order = os.environ.get("OI_BLENDERS", own).split()
+    keep = pathlib.Path(os.environ.get("OI_DEMO_OUTPUTS", out.parent))
+    earlier = [keep / v for v in order[:order.index(own)]] if own in order else []
+    for folder in earlier:
+        assert folder.is_dir(), f"no demo of bpy {folder.name} kept in {keep}"
+    report = figures(json.loads((out / "report.json").read_text()))
+    assert len(report) > 50 and len(pictures(out)) == 5
+    for folder in earlier or [out]:
+        assert pictures(folder) == pictures(out)
+        for name in pictures(out):
+            theirs, ours = png_pixels(folder / name), png_pixels(out / name)
+            assert theirs.shape == ours.shape, name
+            difference = np.abs(theirs[..., :3] - ours[..., :3]).mean()
+            assert difference < 1 / 255, (folder.name, str(name), difference * 255)
+        other = figures(json.loads((folder / "report.json").read_text()))
+        assert other.keys() == report.keys(), folder.name
+        for key, value in report.items():
+            assert abs(other[key] - value) <= 1e-9 * max(1.0, abs(value)), (folder.name, key,
+                                                                           other[key], value)
