@@ -213,7 +213,8 @@ class _Entity:
         close = np.flatnonzero((steps > 0) & (steps < KNOT_RESOLUTION * size))
         if close.size:
             i = int(close[0])
-            self.fail(field, f"has knots {knots[i]!r} and {knots[i + 1]!r} only {steps[i]:.3g} "
+            a, b = float(knots[i]), float(knots[i + 1])  # numpy 2 writes np.float64(x) else
+            self.fail(field, f"has knots {a!r} and {b!r} only {steps[i]:.3g} "
                              f"apart, below {KNOT_RESOLUTION:g} of the knots' size {size:.3g}: "
                              "make them one (repeated) knot or move them apart")
         return knots

@@ -568,7 +568,7 @@ def test_refusals():
 
 def test_big_surfaces_get_fewer_samples_per_span():
     side = np.linspace(0.0, 1.0, 101)
-    points = np.stack(np.meshgrid(side, side, indexing="ij") + [np.zeros((101, 101))], axis=-1)
+    points = np.stack([*np.meshgrid(side, side, indexing="ij"), np.zeros((101, 101))], axis=-1)
     knots = np.concatenate([[0.0], side, [1.0]])
     sheet = BSplineSurface((1, 1), (knots, knots), points)  # 100 x 100 spans
     assert diagnostics.span_resolution(sheet) == 2  # sqrt(40000 / 10000)
