@@ -489,21 +489,28 @@ def _cut(knots, breaks, parts):
 DIRECTION_POINTS = 5  # per direction and span, ends included: where the error varies
 
 
-def error_variation(problem, approx, breaks, mask):
-    """How much the error vector E = A - (S + d N) varies along u and along v across every span
-    marked in `mask` (0 elsewhere): the largest change of E between neighbouring samples of a
-    DIRECTION_POINTS^2 grid per span. An interpolation error made along u oscillates along u
-    (E vanishes at the nodes), so each direction is refined where its error lives."""
-    chosen = [np.flatnonzero(mask.any(axis=1 - axis)) for axis in range(2)]
-    local = np.linspace(0.0, 1.0, DIRECTION_POINTS)
+def span_error_vectors(problem, approx, breaks, mask, count):
+    """E = A - (S + d N) on a count^dims grid (ends included) of every span in the rows and
+    columns of spans holding a span marked in `mask`, sampled together, whole-array. Returns
+    (E shaped (rows, count[, columns, count], 3), the chosen row [and column] indices)."""
+    chosen = [np.flatnonzero(mask.any(axis=tuple(a for a in range(mask.ndim) if a != axis)))
+              for axis in range(mask.ndim)]
+    local = np.linspace(0.0, 1.0, count)
     nodes = [(b[c, None] + local * (b[c + 1] - b[c])[:, None]).ravel()
              for b, c in zip(breaks, chosen)]
     points, normals, _, _ = problem.frame(nodes)
     values = _evaluate_net(approx, nodes)
     error = values[..., :3] / values[..., 3:] - points - (
         problem.distance_at(nodes)[..., None] * normals)
-    n = DIRECTION_POINTS
-    grid = error.reshape(len(chosen[0]), n, len(chosen[1]), n, 3)
+    return error.reshape([n for c in chosen for n in (len(c), count)] + [3]), chosen
+
+
+def error_variation(problem, approx, breaks, mask):
+    """How much the error vector E = A - (S + d N) varies along u and along v across every span
+    marked in `mask` (0 elsewhere): the largest change of E between neighbouring samples of a
+    DIRECTION_POINTS^2 grid per span. An interpolation error made along u oscillates along u
+    (E vanishes at the nodes), so each direction is refined where its error lives."""
+    grid, chosen = span_error_vectors(problem, approx, breaks, mask, DIRECTION_POINTS)
     along_u = np.linalg.norm(np.diff(grid, axis=1), axis=-1).max(axis=(1, 3))
     along_v = np.linalg.norm(np.diff(grid, axis=3), axis=-1).max(axis=(1, 3))
     out = np.zeros((2,) + mask.shape)
@@ -518,21 +525,13 @@ SAMPLED_SPAN_BUDGET = 2000  # ... fewer per span (at least 3) when many spans ar
 
 
 def sampled_span_distances(problem, approx, breaks, mask):
-    """max ||A - (S + d N)|| over a dense grid of every span marked in `mask` (others 0): the
-    rows and columns of spans holding a marked span are sampled together, whole-array."""
-    chosen = [np.flatnonzero(mask.any(axis=tuple(a for a in range(mask.ndim) if a != axis)))
-              for axis in range(mask.ndim)]
-    count = int(np.clip(SAMPLED_SPAN_BUDGET // max(len(c) for c in chosen), 3,
-                        SAMPLED_SPAN_POINTS))
-    local = np.linspace(0.0, 1.0, count)
-    nodes = [(b[c, None] + local * (b[c + 1] - b[c])[:, None]).ravel()
-             for b, c in zip(breaks, chosen)]
-    points, normals, _, _ = problem.frame(nodes)
-    values = _evaluate_net(approx, nodes)
-    offset = points + problem.distance_at(nodes)[..., None] * normals
-    distance = np.linalg.norm(values[..., :3] / values[..., 3:] - offset, axis=-1)
-    shape = [n for c in chosen for n in (len(c), count)]
-    per_span = distance.reshape(shape).max(axis=tuple(range(1, 2 * mask.ndim, 2)))
+    """max ||A - (S + d N)|| over a dense grid of every span marked in `mask` (others 0)
+    (span_error_vectors), fewer samples a span when many are marked."""
+    rows = max(int(mask.any(axis=tuple(a for a in range(mask.ndim) if a != axis)).sum())
+               for axis in range(mask.ndim))
+    count = int(np.clip(SAMPLED_SPAN_BUDGET // rows, 3, SAMPLED_SPAN_POINTS))
+    grid, chosen = span_error_vectors(problem, approx, breaks, mask, count)
+    per_span = np.linalg.norm(grid, axis=-1).max(axis=tuple(range(1, 2 * mask.ndim, 2)))
     out = np.zeros(mask.shape)
     out[np.ix_(*chosen)] = per_span
     return np.where(mask, out, 0.0)
