@@ -46,7 +46,8 @@ import numpy as np
 from . import fitting
 from .errors import InputError
 from .triangular import (TriangularBezier, TrimPolynomial, bernstein_values, canonical_indices,
-                         canonical_positions, derivative_values, restrict_coefficients)
+                         canonical_positions, derivative_values, lattice_points,
+                         restrict_coefficients)
 
 LINE_TOLERANCE = 1e-7       # |line(u, v)| below this (unit normal form) counts as on the line
 PLANAR_TOLERANCE = 1e-12    # relative deviation from a plane for a planar patch
@@ -515,13 +516,6 @@ def _sound_cone_trims(sub, cover, trims, steps=48):
         cs, ct = cover_coordinates(cover, normals)
     keep = np.isfinite(cs) & np.isfinite(ct)
     return [g for g in trims if np.all(g.values(cs[keep], ct[keep]) >= -1e-9)]
-
-
-def lattice_points(steps):
-    """(s, t) of the barycentric lattice with `steps` steps per edge, edges included."""
-    i, j = np.indices((steps + 1, steps + 1))
-    keep = i + j <= steps
-    return i[keep] / steps, j[keep] / steps
 
 
 # ================================================================ Algorithm 2: covering patch

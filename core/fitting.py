@@ -32,6 +32,7 @@ import numpy as np
 from .bspline import BSplineSurface
 from .diagnostics import footpoints
 from .differential import cross, curvatures, norm, unit_normals
+from .triangular import lattice_points
 
 NEWTON_STEPS = 12
 DEGENERATE_NUDGE = 1e-5   # a corner on a collapsed edge is evaluated this fraction inside
@@ -561,11 +562,9 @@ PIECE_LATTICE = 12   # steps per edge of the barycentric lattice each piece is s
 
 
 def barycentric_lattice(resolution=PIECE_LATTICE):
-    """(M, 2): the (s, t) of a barycentric grid with `resolution` steps per edge."""
-    r = int(resolution)
-    i, j = np.meshgrid(np.arange(r + 1), np.arange(r + 1), indexing="ij")
-    keep = (i + j <= r).ravel()
-    return np.column_stack([i.ravel()[keep], j.ravel()[keep]]) / r
+    """(M, 2): the (s, t) of a barycentric grid with `resolution` steps per edge
+    (triangular.lattice_points)."""
+    return np.column_stack(lattice_points(int(resolution)))
 
 
 def _into_trim(piece, inside_st, st):

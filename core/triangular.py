@@ -515,3 +515,10 @@ def _compose_triangle(outer, triangle):
     outer = np.asarray(outer, dtype=float)
     bary = np.column_stack([triangle[:, 0], triangle[:, 1], 1.0 - triangle.sum(axis=1)])
     return (bary @ outer).tolist()
+
+
+def lattice_points(steps):
+    """(s, t) of the barycentric lattice with `steps` steps per edge, edges included."""
+    i, j = np.indices((steps + 1, steps + 1))
+    keep = i + j <= steps
+    return i[keep] / steps, j[keep] / steps
