@@ -286,14 +286,12 @@ class BSplineSurface:
         derivative scale degeneracy is judged against (differential.unit_normals; default:
         the largest |S_u|, |S_v| of these points) to judge every batch alike.
         """
-        from .differential import unit_normals  # differential works on arrays only
+        from .differential import inward_sides, unit_normals  # differential: arrays only
         u = np.atleast_1d(np.asarray(u, dtype=float))
         v = np.atleast_1d(np.asarray(v, dtype=float))
         if ders is None:
             ders = self.derivatives(u, v, 2, grid)
-        (u0, u1), (v0, v1) = self.domain
-        side_u = np.where(u < 0.5 * (u0 + u1), 1.0, -1.0)
-        side_v = np.where(v < 0.5 * (v0 + v1), 1.0, -1.0)
+        side_u, side_v = inward_sides(u, v, self.domain)
         if grid:
             side_u, side_v = side_u[:, None], side_v[None, :]
         normals, degenerate = unit_normals(ders, scale, inward=(side_u, side_v))

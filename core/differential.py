@@ -20,6 +20,14 @@ def norm(a):
     return np.sqrt(a[..., 0] ** 2 + a[..., 1] ** 2 + a[..., 2] ** 2)
 
 
+def inward_sides(u, v, domain):
+    """(s_u, s_v) of unit_normals: +1 where (u, v) lies in the lower half of the domain's
+    parameter range (the surface lies at larger u, v), -1 in the upper half."""
+    (u0, u1), (v0, v1) = domain
+    return (np.where(np.asarray(u) < 0.5 * (u0 + u1), 1.0, -1.0),
+            np.where(np.asarray(v) < 0.5 * (v0 + v1), 1.0, -1.0))
+
+
 def unit_normals(ders, scale=None, inward=(1.0, 1.0)):
     """Unit normals (S_u x S_v)/|S_u x S_v| and a mask of the points where it is undefined.
 

@@ -1587,9 +1587,14 @@ def offset_entities(entities, distance, tolerance=None, grid=None, progress=None
       O on a dense grid to the nearest piece; error_measure "sampled"): not the spline's own
       distance from the surface, since offsets of nearby surfaces differ also by d times the
       difference of their normals. That distance is kept as spline_distance (the triangle's
-      distance from the surface, quadratic_spline.patch_distance_errors). With a tolerance, a
-      piece farther than it from O is flagged."""
-    from .bspline import BSplineSurface
+      distance from the surface, quadratic_spline.patch_distance_errors). A piece farther
+      than the tolerance from O is flagged; with no tolerance given, the default one (1e-3 of
+      the surface's bounding-box diagonal, meta tolerance_default) is measured and flagged.
+
+    The grid of the spline: `grid` when given; else, with a tolerance, the one the tolerance
+    asks for (quadratic_spline.adaptive_grid: the spline's exact offset within the tolerance
+    of O, sampled at the same parameters); else quadratic_spline.default_grid."""
+    from .bspline import BSplineSurface, default_tolerance
     if options:
         raise InputError(f"offset method 'exact' does not take the option(s) "
                          f"{', '.join(sorted(options))} (it takes grid)")
@@ -1603,18 +1608,27 @@ def offset_entities(entities, distance, tolerance=None, grid=None, progress=None
                 raise InputError(f"{entity.name}: the exact method's quadratic spline "
                                  f"approximation of B-spline surfaces is not available "
                                  f"yet") from None
-            triangles = quadratic_spline.approximate(entity, grid=grid, tolerance=tolerance)
+            own_tolerance = default_tolerance(entity) if tolerance is None else tolerance
+            # A tolerance given chooses the grid (quadratic_spline.adaptive_grid); the default
+            # one is only measured and flagged (grids that meet it take minutes today). Poles
+            # stay open: the collapsed triangles' developable and singular-corner offsets are
+            # not made yet (quadratic_spline.edge_conditions).
+            triangles = quadratic_spline.approximate(entity, grid=grid, tolerance=tolerance,
+                                                     distance=distance, collapse_poles=False)
             first = len(results)
             results += triangles
             pieces = []
             for index, triangle in enumerate(triangles):
-                pieces += _offset_with_meta(triangle, distance, tolerance, first + index,
+                pieces += _offset_with_meta(triangle, distance, own_tolerance, first + index,
                                             [entity.name])
                 if progress is not None:
                     progress((number + (index + 0.9) / len(triangles)) / total,
                              f"{entity.name}: triangle {index + 1}/{len(triangles)}")
             measure_pieces(entity, distance, pieces, triangles,
-                           [p.meta["source_patch"] - first for p in pieces], tolerance)
+                           [p.meta["source_patch"] - first for p in pieces], own_tolerance)
+            if tolerance is None:
+                for piece in pieces:
+                    piece.meta["tolerance_default"] = "1e-3 of the bounding-box diagonal"
             results += pieces
             if progress is not None:
                 progress((number + 1) / total, f"{entity.name}: distance from its exact offset")

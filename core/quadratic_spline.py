@@ -33,13 +33,15 @@ import numpy as np
 
 from .bspline import BSplineSurface
 from .errors import InputError
-from .triangular import TriangularBezier, bernstein_values, canonical_indices
+from .triangular import TriangularBezier, bernstein_values, canonical_indices, lattice_points
 
 DEFAULT_GRID = (3, 3)
 MAX_GRID = 48            # cells per direction (the normal equations are solved densely)
 FIT_RESOLUTION = 6       # least-squares samples: centroids of 6 x 6 sub-triangles per triangle
 ERROR_RESOLUTION = 12    # error samples: barycentric grid with 12 steps per triangle edge
 NEWTON_STEPS = 30
+EDGE_MATCH = 1e-12       # an edge is a pole / two edges are a seam within this share of the size
+REFINE_SHARE = 0.8       # the adaptive grid aims below this share of the tolerance (sampled)
 FIT_CHUNK = 32768        # samples per chunk of the normal-equation assembly
 
 # Corners of a cell relative to its lower-left corner, counter-clockwise; triangle k joins
@@ -94,7 +96,12 @@ def _check_grid(grid):
 
 class CrissCrossSpline:
     """The spline space S (module docstring) on an m x n grid of the rectangle `domain`
-    ((u0, u1), (v0, v1)), with its ZP basis."""
+    ((u0, u1), (v0, v1)), with its ZP basis.
+
+    The grid is uniform: on a graded grid mapped from grid units cell by cell, the surface
+    itself would have kinks in grid units where the cell size changes, which a C1 spline
+    there only approximates to first order (tried: Blender's sphere came out worse at 48 x 48
+    graded than at 8 x 8 uniform); `adaptive_grid` chooses m and n instead."""
 
     def __init__(self, grid, domain=((0.0, 1.0), (0.0, 1.0))):
         self.m, self.n = _check_grid(grid)
@@ -132,6 +139,11 @@ class CrissCrossSpline:
         points = np.asarray(points, dtype=float)
         scale = np.array([(self.u1 - self.u0) / self.m, (self.v1 - self.v0) / self.n])
         return np.array([self.u0, self.v0]) + points * scale
+
+    def to_grid(self, u, v):
+        """The (u, v) of the domain -> grid units (x, y), the inverse of to_domain."""
+        return ((np.ravel(np.asarray(u, dtype=float)) - self.u0) / (self.u1 - self.u0) * self.m,
+                (np.ravel(np.asarray(v, dtype=float)) - self.v0) / (self.v1 - self.v0) * self.n)
 
     def triangles(self):
         """(4mn, 3, 2): the vertices T0, T1, T2 of every triangle in (u, v), module order."""
@@ -172,8 +184,7 @@ class CrissCrossSpline:
 
     def locate(self, u, v):
         """(triangle index, s, t) of each (u, v) of the domain (points on edges: either side)."""
-        x = (np.asarray(u, dtype=float).ravel() - self.u0) / (self.u1 - self.u0) * self.m
-        y = (np.asarray(v, dtype=float).ravel() - self.v0) / (self.v1 - self.v0) * self.n
+        x, y = self.to_grid(u, v)
         i = np.clip(np.floor(x), 0, self.m - 1).astype(int)
         j = np.clip(np.floor(y), 0, self.n - 1).astype(int)
         dx, dy = x - i - 0.5, y - j - 0.5
@@ -236,31 +247,94 @@ class CrissCrossSpline:
                                      minlength=self.element_count)
                          for column in values.T], axis=1)
 
-    def fit(self, u, v, values):
+    def fit(self, u, v, values, constraints=None):
         """Least-squares coefficients (dimension, c) of the spline closest to `values` (N, c)
         at the (u, v): Bastl Eq. (41) with the integral replaced by the sample sum.
 
         The normal equations over the basis (the dropped element's row and column removed) are
         solved by Cholesky, then refined once on the residual (iterative refinement: the
-        squared condition number of the normal equations costs nothing then)."""
+        squared condition number of the normal equations costs nothing then).
+
+        constraints: (C, g), rows C (k, dimension) of linear conditions C c = g (k, c) held
+        exactly (`edge_rows`: an edge kept collapsed, a seam kept closed), by the null-space
+        method: c = c0 + N z with c0 the least-norm solution of C c = g and N an orthonormal
+        basis of C's null space (both from its SVD), z the least squares in N's span."""
         u, v = np.ravel(u), np.ravel(v)
         values = np.asarray(values, dtype=float).reshape(len(u), -1)
         elements, local = self.sample_terms(u, v)
-        gram = self.gram_matrix(elements, local)
-        keep = self.dimension  # the dropped element is the last one
+        gram = self.gram_matrix(elements, local)[:self.dimension, :self.dimension]
+        if constraints is not None:
+            return self._constrained_fit(gram, elements, local, values, *constraints)
         try:
-            lower = np.linalg.cholesky(gram[:keep, :keep])
+            lower = np.linalg.cholesky(gram)
         except np.linalg.LinAlgError:
-            raise InputError(f"quadratic spline fit: the {len(u)} samples leave the "
-                             f"{self.dimension}-dimensional space underdetermined") from None
+            raise self._underdetermined(len(u)) from None
 
         def solve(right):
-            return np.linalg.solve(lower.T, np.linalg.solve(lower, right[:keep]))
+            return np.linalg.solve(lower.T, np.linalg.solve(lower, right[:self.dimension]))
 
         coefficients = solve(self.right_hand_sides(elements, local, values))
+        return coefficients + solve(self.right_hand_sides(elements, local,
+                                                          self._residual(elements, local,
+                                                                         values, coefficients)))
+
+    def _underdetermined(self, count):
+        return InputError(f"quadratic spline fit: the {count} samples leave the "
+                          f"{self.dimension}-dimensional space underdetermined")
+
+    def _residual(self, elements, local, values, coefficients):
         full = self._element_coefficients(coefficients)
-        residual = values - np.einsum("ne,nec->nc", local, full[elements])
-        return coefficients + solve(self.right_hand_sides(elements, local, residual))
+        return values - np.einsum("ne,nec->nc", local, full[elements])
+
+    def _constrained_fit(self, gram, elements, local, values, rows, targets):
+        _, sigma, vt = np.linalg.svd(rows, full_matrices=True)
+        rank = int(np.count_nonzero(sigma > 1e-10 * sigma[0])) if len(sigma) else 0
+        range_basis, null_basis = vt[:rank].T, vt[rank:].T
+        u_r = np.linalg.svd(rows, full_matrices=False)[0][:, :rank]
+        particular = range_basis @ ((u_r.T @ targets) / sigma[:rank, None])
+        reduced = null_basis.T @ gram @ null_basis
+        try:
+            lower = np.linalg.cholesky(reduced)
+        except np.linalg.LinAlgError:
+            raise self._underdetermined(len(elements)) from None
+
+        def solve(right):  # the least squares in the null space, from A^T r of a residual r
+            z = np.linalg.solve(lower.T, np.linalg.solve(lower, null_basis.T @ right))
+            return null_basis @ z
+
+        def normal_rhs(coefficients):
+            residual = self._residual(elements, local, values, coefficients)
+            return self.right_hand_sides(elements, local, residual)[:self.dimension]
+
+        coefficients = particular + solve(normal_rhs(particular))
+        return coefficients + solve(normal_rhs(coefficients))
+
+    # Edges of the domain: the triangle type of a cell on it (module docstring numbering),
+    # and whether its T0 -> T1 runs backwards along the edge (the top and left ones do).
+    _EDGE_TRIANGLES = {"u0": (3, True), "u1": (1, False), "v0": (0, False), "v1": (2, True)}
+
+    def edge_rows(self, edge):
+        """(rows (2 c + 1, dimension), parameters (2 c + 1,)): the spline's Bezier ordinates
+        at the 2 c + 1 domain points along one edge of the domain ('u0', 'u1', 'v0' or 'v1',
+        c its cells), as linear functions of the basis coefficients, in increasing order of
+        the parameter along the edge (which the ordinates' values are taken at). The spline's
+        restriction to the edge is the C1 quadratic curve with these ordinates, so equal
+        ordinates mean equal curves."""
+        kind, backwards = self._EDGE_TRIANGLES[edge]
+        along_u = edge in ("v0", "v1")
+        fixed, moving = (1, 0) if along_u else (0, 1)  # the cell coordinate fixed on the edge
+        row = 0 if edge.endswith("0") else (self.n if along_u else self.m) - 1
+        triangles = np.flatnonzero((self.cells[:, fixed] == row)
+                                   & (np.arange(self.triangle_count) % 4 == kind))
+        triangles = triangles[np.argsort(self.cells[triangles, moving])]
+        rows = np.zeros((2 * len(triangles) + 1, self.element_count))
+        position = np.arange(len(triangles))
+        for l in range(3):  # the edge's domain points T0, (T0 + T1) / 2, T1 of every cell
+            k = 2 * position + (2 - l if backwards else l)
+            rows[k[:, None], self.elements[triangles]] = self.local_ordinates[triangles, l]
+        count = len(triangles)
+        low, high = (self.u0, self.u1) if along_u else (self.v0, self.v1)
+        return rows[:, :self.dimension], np.linspace(low, high, 2 * count + 1)
 
     def quadrature_points(self, resolution=FIT_RESOLUTION):
         """(u, v) of the composite centroid rule: the centroids of the resolution^2 equal
@@ -319,32 +393,158 @@ def _check_surface(surface):
                          f"{type(surface).__name__}")
 
 
-def approximate(surface, grid=None, tolerance=None):
-    """The least-squares C1 quadratic spline of `surface` (Bastl Eq. 41) on the criss-cross
-    triangulation of an m x n grid of its domain: 4 m n quadratic TriangularBezier patches in
-    the module's triangle order.
+def edge_conditions(surface, samples=33):
+    """What the spline must keep of the surface's boundary: the edges collapsed to a point
+    (a pole: {'u0': point, ...}) and the seams (('u0', 'u1') where S(u0, v) = S(u1, v)), each
+    judged on `samples` points of the edge within EDGE_MATCH of the surface's size.
 
-    grid: (m, n) or None (`default_grid`). One least-squares system for x, y, z at once (a
-    3-column right-hand side) over the composite centroid rule (FIT_RESOLUTION^2 samples per
-    triangle). Each patch's meta: role 'approximation', triangle, cell (i, j), domain_triangle
-    (its vertices in the surface's (u, v)), degree 2, grid, source, and spline_distance: the
-    largest distance from the patch to the surface (`patch_distance_errors`; also as max_error,
-    the patch's error as an approximation of the surface, for the readers of that key). With a
-    tolerance (a length), patches whose spline_distance exceeds it are flagged in meta['flags'].
-    The exact offsets of the patches measure their own distance from the surface's offset
+    A spline fitted freely near a pole does not collapse: its S_v there is a small vector of
+    no particular direction, and its normal turns over in a thin band along the edge, whose
+    exact offset is then a bulb 2 d from the surface's (Blender's sphere: 0.99 at d = 0.5 on
+    every grid). Kept collapsed, S - P vanishes on the edge's line, S_v = (u - u0) L_v, and the
+    normal (u - u0) L x L_v keeps the surface's side up to the edge. A seam kept closed makes
+    the two sides of a closed surface meet (C0) instead of leaving a gap."""
+    (u0, u1), (v0, v1) = surface.domain
+    from .bspline import bounding_box_diagonal
+    size = bounding_box_diagonal(surface) or 1.0
+    along = np.linspace(0.0, 1.0, samples)
+    lines = {"u0": (np.full(samples, u0), v0 + along * (v1 - v0)),
+             "u1": (np.full(samples, u1), v0 + along * (v1 - v0)),
+             "v0": (u0 + along * (u1 - u0), np.full(samples, v0)),
+             "v1": (u0 + along * (u1 - u0), np.full(samples, v1))}
+    points = {edge: surface.evaluate(*line) for edge, line in lines.items()}
+    poles = {edge: p.mean(axis=0) for edge, p in points.items()
+             if np.max(np.linalg.norm(p - p.mean(axis=0), axis=1)) <= EDGE_MATCH * size}
+    seams = [(a, b) for a, b in (("u0", "u1"), ("v0", "v1"))
+             if a not in poles and b not in poles
+             and np.max(np.linalg.norm(points[a] - points[b], axis=1)) <= EDGE_MATCH * size]
+    return poles, seams
+
+
+def edge_constraints(space, poles, seams):
+    """(C, g) for CrissCrossSpline.fit: each pole edge's ordinates equal to its point, each
+    seam's two edges' ordinates equal to each other; None when there are none."""
+    rows, targets = [], []
+    for edge, point in poles.items():
+        block, _ = space.edge_rows(edge)
+        rows.append(block)
+        targets.append(np.tile(point, (len(block), 1)))
+    for a, b in seams:
+        rows.append(space.edge_rows(a)[0] - space.edge_rows(b)[0])
+        targets.append(np.zeros((len(rows[-1]), 3)))
+    if not rows:
+        return None
+    return np.concatenate(rows), np.concatenate(targets)
+
+
+def fit_surface(surface, space, conditions):
+    """The basis coefficients (dimension, 3) of the least-squares spline of `surface` in
+    `space` (Eq. 41 over the composite centroid rule in grid units: FIT_RESOLUTION^2 samples
+    per triangle, equal weights, so a finer cell weighs as much as a coarse one), keeping the
+    surface's poles and seams (`edge_conditions`)."""
+    u, v = space.quadrature_points()
+    return space.fit(u, v, surface.evaluate(u, v), edge_constraints(space, *conditions))
+
+
+def offset_deviations(surface, space, coefficients, distance, resolution=ERROR_RESOLUTION):
+    """Per triangle, the largest |(Q + d n_Q) - (S + d n_S)| at the same (u, v) over a
+    barycentric lattice of `resolution` steps: a sampled upper bound of the distance between
+    the exact offset of the spline Q (what the exact method's pieces make up) and the exact
+    offset of the surface S, both ways (each point of either offset has a point of the other
+    this close: the one at the same parameters). With distance 0 it bounds the spline's
+    distance from the surface."""
+    s, t = lattice_points(resolution)
+    bary = np.column_stack([s, t, 1.0 - s - t])
+    corners = space.triangles()                                             # (T, 3, 2)
+    uv = np.einsum("lk,tkd->tld", bary, corners).reshape(-1, 2)
+    spline = SplineSurface.of_space(space, coefficients)
+    q_normals, _, q_ders = spline.normals(uv[:, 0], uv[:, 1])
+    normals, _, ders = surface.normals(uv[:, 0], uv[:, 1])
+    gap = q_ders[0, 0] + distance * q_normals - ders[0, 0] - distance * normals
+    return np.linalg.norm(gap, axis=1).reshape(len(corners), len(s)).max(axis=1)
+
+
+def _directions_to_refine(surface, space, cells):
+    """(u, v): whether any of the given cells (k, 2) should be finer in u, in v: in u where
+    its chord across the cell in u is at least half its chord in v, in v where the v chord is
+    at least half the u chord (cells kept near square in the model, where a quadratic
+    approximates about equally well both ways)."""
+    h_u, h_v = (space.u1 - space.u0) / space.m, (space.v1 - space.v0) / space.n
+    uc = space.u0 + (cells[:, 0] + 0.5) * h_u
+    vc = space.v0 + (cells[:, 1] + 0.5) * h_v
+    chord_u = np.linalg.norm(surface.evaluate(uc + h_u / 2, vc)
+                             - surface.evaluate(uc - h_u / 2, vc), axis=1)
+    chord_v = np.linalg.norm(surface.evaluate(uc, vc + h_v / 2)
+                             - surface.evaluate(uc, vc - h_v / 2), axis=1)
+    return bool(np.any(chord_u >= 0.5 * chord_v)), bool(np.any(chord_v >= 0.5 * chord_u))
+
+
+def adaptive_grid(surface, tolerance, distance, conditions):
+    """(space, coefficients): the uniform grid made finer from `default_grid` until the exact
+    offset of the spline lies within REFINE_SHARE x tolerance of the surface's
+    (`offset_deviations`; distance 0 for the approximation alone), or MAX_GRID cells a
+    direction. Each step refines the directions the missing cells ask for
+    (`_directions_to_refine`) by the factor the error's third-order decay predicts
+    ((deviation / target)^(1/3), between 1.25 and 2)."""
+    m, n = default_grid(surface)
+    target = REFINE_SHARE * tolerance
+    while True:
+        space = CrissCrossSpline((m, n), surface.domain)
+        coefficients = fit_surface(surface, space, conditions)
+        deviations = offset_deviations(surface, space, coefficients, distance)
+        missed = deviations > target
+        if not missed.any():
+            return space, coefficients
+        factor = float(np.clip((deviations.max() / target) ** (1 / 3), 1.25, 2.0))
+        finer_u, finer_v = _directions_to_refine(surface, space,
+                                                 np.unique(space.cells[missed], axis=0))
+        refined = (min(int(np.ceil(m * factor)), MAX_GRID) if finer_u else m,
+                   min(int(np.ceil(n * factor)), MAX_GRID) if finer_v else n)
+        if refined == (m, n):
+            return space, coefficients
+        m, n = refined
+
+
+def approximate(surface, grid=None, tolerance=None, distance=None, collapse_poles=True):
+    """The least-squares C1 quadratic spline of `surface` (Bastl Eq. 41) on the criss-cross
+    triangulation of a grid of its domain: 4 m n quadratic TriangularBezier patches in the
+    module's triangle order, the surface's seams closed and, with collapse_poles, its poles
+    kept collapsed (`edge_conditions`).
+
+    The grid: `grid` (m, n) uniform when given (the manual override); else, with a tolerance
+    (a length), refined adaptively (`adaptive_grid`) until the exact offset at `distance` of
+    the spline is within the tolerance of the surface's (sampled at the same parameters; the
+    approximation alone with distance None); else `default_grid`, uniform. One least-squares
+    system for x, y, z at once. Each patch's meta: role 'approximation', triangle, cell (i,
+    j), domain_triangle (its vertices in the surface's (u, v)), grid,
+    grid_choice ('given', 'tolerance' or 'default'), degree 2, source, offset_deviation (its
+    `offset_deviations` figure at `distance`, or 0) and spline_distance: the largest distance
+    from the patch to the surface (`patch_distance_errors`; also as max_error, the patch's
+    error as an approximation of the surface, for the readers of that key). With a tolerance,
+    patches whose spline_distance exceeds it are flagged in meta['flags']. The exact offsets
+    of the patches measure their own distance from the surface's offset
     (exact_offset.measure_pieces): spline_distance is not it.
     """
     _check_surface(surface)
-    grid = default_grid(surface) if grid is None else grid
-    space = CrissCrossSpline(grid, surface.domain)
-    u, v = space.quadrature_points()
-    coefficients = space.fit(u, v, surface.evaluate(u, v))
+    poles, seams = edge_conditions(surface)
+    conditions = (poles if collapse_poles else {}, seams)
+    offset_distance = 0.0 if distance is None else float(distance)
+    if grid is not None or tolerance is None:
+        space = CrissCrossSpline(default_grid(surface) if grid is None else grid,
+                                 surface.domain)
+        coefficients = fit_surface(surface, space, conditions)
+        choice = "default" if grid is None else "given"
+    else:
+        space, coefficients = adaptive_grid(surface, tolerance, offset_distance, conditions)
+        choice = "tolerance"
     patches = space.patches(coefficients, name=f"{surface.name}.quadratic",
                             meta={"role": "approximation", "source": [surface.name], "degree": 2,
-                                  "grid": [space.m, space.n]})
+                                  "grid": [space.m, space.n], "grid_choice": choice})
+    deviations = offset_deviations(surface, space, coefficients, offset_distance)
     errors = patch_distance_errors(surface, patches)
-    for patch, error in zip(patches, errors):
+    for patch, error, deviation in zip(patches, errors, deviations):
         patch.meta["spline_distance"] = patch.meta["max_error"] = float(error)
+        patch.meta["offset_deviation"] = float(deviation)
         if tolerance is not None and error > tolerance:
             patch.meta["flags"] = [f"tolerance not reached: approximation error {error:.3g} > "
                                    f"{tolerance:.3g} (use a finer grid)"]
@@ -379,19 +579,32 @@ class SplineSurface:
     kind = "quadratic_spline"
 
     def __init__(self, triangles, domain):
+        """From `approximate`'s triangles (module order) on the rectangle `domain`."""
         grid = triangles[0].meta["grid"]
-        self.space = CrissCrossSpline(grid, domain)
-        if len(triangles) != self.space.triangle_count:
-            raise ValueError(f"a {grid[0]} x {grid[1]} spline has {self.space.triangle_count} "
+        space = CrissCrossSpline(grid, domain)
+        if len(triangles) != space.triangle_count:
+            raise ValueError(f"a {grid[0]} x {grid[1]} spline has {space.triangle_count} "
                              f"triangles, got {len(triangles)}")
-        self.ordinates = np.array([t.points for t in triangles], dtype=float)   # (T, 6, 3)
+        self._build(space, np.array([t.points for t in triangles], dtype=float),
+                    triangles[0].name.rsplit(".", 1)[0])
+
+    @classmethod
+    def of_space(cls, space, coefficients, name="spline"):
+        """The spline of basis coefficients in `space`, without making its patches."""
+        surface = cls.__new__(cls)
+        surface._build(space, space.ordinates(coefficients), name)
+        return surface
+
+    def _build(self, space, ordinates, name):
+        self.space = space
+        self.ordinates = ordinates                                               # (T, 6, 3)
         self.points = self.ordinates.reshape(-1, 3)
-        self.domain = ((self.space.u0, self.space.u1), (self.space.v0, self.space.v1))
-        corners = self.space.triangles()                                         # (T, 3, 2)
+        self.domain = ((space.u0, space.u1), (space.v0, space.v1))
+        corners = space.triangles()                                              # (T, 3, 2)
         # d(s, t)/d(u, v): the inverse of the columns T0 - T2, T1 - T2
         self.jacobian = np.linalg.inv(np.stack([corners[:, 0] - corners[:, 2],
                                                 corners[:, 1] - corners[:, 2]], axis=-1))
-        self.name = triangles[0].name.rsplit(".", 1)[0]
+        self.name = name
 
     def locate(self, u, v):
         return self.space.locate(u, v)
@@ -431,10 +644,12 @@ class SplineSurface:
 
     def normals(self, u, v):
         """Unit normals S_u x S_v / |S_u x S_v|, the mask where undefined, and the
-        derivatives (as BSplineSurface.normals)."""
-        from .differential import unit_normals
+        derivatives (as BSplineSurface.normals: the limit normal on a collapsed edge, which
+        the spline keeps collapsed where the surface has one, `approximate`)."""
+        from .differential import inward_sides, unit_normals
+        u, v = np.ravel(np.asarray(u, float)), np.ravel(np.asarray(v, float))
         ders = self.derivatives(u, v, 2)
-        normals, degenerate = unit_normals(ders)
+        normals, degenerate = unit_normals(ders, inward=inward_sides(u, v, self.domain))
         return normals, degenerate, ders
 
 
@@ -444,19 +659,23 @@ def closest_parameters(surface, points, guess, steps=NEWTON_STEPS):
     """Parameters (N, 2) of local nearest points on `surface` to `points` (N, 3), by Newton's
     method on |S(u, v) - p|^2 from `guess` (N, 2), kept in the domain; where the Hessian is not
     positive definite the Gauss-Newton step (S_u, S_v normal equations) is taken instead. The
-    best parameters met are returned, so the distance never exceeds the guess's. Stops when no
-    parameter moves by more than 1e-13 of the domain size."""
+    best parameters met are returned, so the distance never exceeds the guess's. A point stops
+    once its step moves its parameters by no more than 1e-13 of the domain size."""
     (u0, u1), (v0, v1) = surface.domain
     low, high = np.array([u0, v0]), np.array([u1, v1])
     params = np.clip(np.asarray(guess, dtype=float), low, high)
     best = params.copy()
     best_dist = np.full(len(params), np.inf)
+    active = np.arange(len(params))        # the points still moving
     for _ in range(steps):
-        ders = surface.derivatives(params[:, 0], params[:, 1], 2)
-        diff = ders[0, 0] - points
+        if not len(active):
+            break
+        p, target = params[active], points[active]
+        ders = surface.derivatives(p[:, 0], p[:, 1], 2)
+        diff = ders[0, 0] - target
         dist = np.linalg.norm(diff, axis=1)
-        better = dist < best_dist
-        best[better], best_dist[better] = params[better], dist[better]
+        better = dist < best_dist[active]
+        best[active[better]], best_dist[active[better]] = p[better], dist[better]
         su, sv = ders[1, 0], ders[0, 1]
         grad = np.column_stack([np.sum(su * diff, 1), np.sum(sv * diff, 1)])
         gauss = np.stack([np.column_stack([np.sum(su * su, 1), np.sum(su * sv, 1)]),
@@ -470,11 +689,9 @@ def closest_parameters(surface, points, guess, steps=NEWTON_STEPS):
         definite = (hessian[:, 0, 0] > 0) & (det > 1e-14 * np.sum(gauss ** 2, axis=(1, 2)))
         hessian[~definite] = gauss[~definite] + 1e-300
         step = -np.linalg.solve(hessian, grad[:, :, None])[:, :, 0]
-        moved = np.clip(params + step, low, high)
-        converged = np.max(np.abs(moved - params), initial=0.0) <= 1e-13 * np.max(high - low)
-        params = moved
-        if converged:
-            break
+        moved = np.clip(p + step, low, high)
+        params[active] = moved
+        active = active[np.max(np.abs(moved - p), axis=1) > 1e-13 * np.max(high - low)]
     ders = surface.derivatives(params[:, 0], params[:, 1], 0)
     dist = np.linalg.norm(ders[0, 0] - points, axis=1)
     better = dist < best_dist

@@ -152,3 +152,30 @@ def test_max_error_is_the_distance_from_the_original_surfaces_offset(pipeline):
     assert 0.97 * reported_to <= to_offset <= reported_to * (1 + 1e-9)
     assert reported_from * (1 - 1e-9) <= from_offset <= 1.03 * reported_from
     assert max(p.meta["max_error"] for p in offsets) == max(reported_to, reported_from) > 0
+
+
+def test_a_tolerance_chooses_the_grid_and_the_pieces_meet_it():
+    """`offset --method exact --tolerance T` without --grid: the spline's grid is refined
+    until its exact offset is within T of the surface's (quadratic_spline.adaptive_grid), and
+    the pieces' own measured distance from the exact offset of the original surface (both
+    ways) is within T, unflagged. Without a tolerance the default one (1e-3 of the diagonal)
+    is measured and, missed on the default grid, flagged (never silent)."""
+    from offset_inspector.core import offset
+    surface = qs.example3_surface(spans=4)
+    diagonal = float(np.linalg.norm(np.ptp(surface.points.reshape(-1, 3), axis=0)))
+    tolerance = 1e-2 * diagonal
+    results = offset.offset([surface], "exact", DISTANCE, tolerance)
+    triangles = [r for r in results if r.meta["role"] == "approximation"]
+    pieces = [r for r in results if r.meta["role"] == "offset"]
+    assert triangles[0].meta["grid_choice"] == "tolerance"
+    assert triangles[0].meta["grid"] != list(qs.default_grid(surface))
+    assert max(p.meta["max_error"] for p in pieces) <= tolerance
+    assert not any(p.meta.get("flags") for p in pieces)
+    assert all(p.meta["tolerance"] == tolerance and "tolerance_default" not in p.meta
+               for p in pieces)
+    default = offset.offset([surface], "exact", DISTANCE)
+    pieces = [r for r in default if r.meta["role"] == "offset"]
+    assert all(p.meta["tolerance"] == pytest.approx(1e-3 * diagonal) for p in pieces)
+    assert all(p.meta["tolerance_default"] for p in pieces)
+    missed = [p for p in pieces if p.meta["max_error"] > p.meta["tolerance"]]
+    assert missed and all("tolerance not reached" in p.meta["flags"][-1] for p in missed)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import differential, quadratic_spline as qs
+from offset_inspector.core import differential, primitives, quadratic_spline as qs
 from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 
@@ -362,3 +362,107 @@ def test_the_spline_as_one_surface_is_its_triangles_with_their_derivatives():
     grid = spline.derivatives(u[:5], v[:7], 1, grid=True)
     assert grid.shape == (2, 2, 5, 7, 3)
     np.testing.assert_allclose(grid[1, 0, 2, 3], spline.derivatives(u[2:3], v[3:4], 1)[1, 0, 0])
+
+
+# ---------------------------------------------------------------- poles, seams, the adaptive grid
+
+def dense_parameters(surface, count=61):
+    (u0, u1), (v0, v1) = surface.domain
+    u, v = np.meshgrid(np.linspace(u0, u1, count), np.linspace(v0, v1, count), indexing="ij")
+    return u.ravel(), v.ravel()
+
+
+@settings(max_examples=20, deadline=None)
+@given(grids, rectangles, st.sampled_from(["u0", "u1", "v0", "v1"]), st.integers(0, 2 ** 31))
+def test_edge_rows_are_the_bezier_ordinates_of_the_triangles_on_the_edge(grid, rect, edge,
+                                                                         seed):
+    """The rows give the control points of the spline's restriction to the edge, in order
+    along it: every edge triangle's 3 ordinates on its side T0 T1, and the curve they make
+    (a C1 quadratic spline) is the spline along the edge."""
+    space = space_on(grid, rect)
+    coefficients = np.random.default_rng(seed).normal(size=(space.dimension, 3))
+    rows, parameters = space.edge_rows(edge)
+    ordinates = rows @ coefficients
+    (u0, u1), (v0, v1) = (space.u0, space.u1), (space.v0, space.v1)
+    fixed = {"u0": u0, "u1": u1, "v0": v0, "v1": v1}[edge]
+    spline = qs.SplineSurface.of_space(space, coefficients)
+    # at the cells' corners the ordinates are the spline's values
+    corners = parameters[::2]
+    uv = (np.full_like(corners, fixed), corners) if edge[0] == "u" else (corners, np.full_like(corners, fixed))
+    np.testing.assert_allclose(ordinates[::2], spline.evaluate(*uv), atol=1e-9, rtol=0)
+    # between them, the quadratic Bezier of three ordinates is the spline
+    mid = 0.5 * (parameters[:-2:2] + parameters[2::2]) + 0.17 * np.diff(parameters[::2])
+    x = 0.5 + 0.17
+    bezier = ((1 - x) ** 2 * ordinates[:-2:2] + 2 * x * (1 - x) * ordinates[1:-1:2]
+              + x * x * ordinates[2::2])
+    uv = (np.full_like(mid, fixed), mid) if edge[0] == "u" else (mid, np.full_like(mid, fixed))
+    np.testing.assert_allclose(bezier, spline.evaluate(*uv), atol=1e-9, rtol=0)
+
+
+def test_the_sphere_s_poles_and_seam_are_found_and_the_torus_has_two_seams():
+    assert {k: np.round(p, 12).tolist() for k, p in qs.edge_conditions(primitives.sphere(2.0))[0].items()} == \
+        {"u0": [0.0, 0.0, 2.0], "u1": [0.0, 0.0, -2.0]}
+    assert qs.edge_conditions(primitives.sphere(2.0))[1] == [("v0", "v1")]
+    assert qs.edge_conditions(primitives.torus()) == ({}, [("u0", "u1"), ("v0", "v1")])
+    assert qs.edge_conditions(qs.example3_surface(spans=6)) == ({}, [])
+
+
+@pytest.mark.parametrize("grid", [(3, 4), (5, 3)])
+def test_a_collapsed_pole_stays_collapsed_and_keeps_the_normals_on_the_surface_s_side(grid):
+    """Fitted freely, the spline near a pole does not collapse and its normal turns over in a
+    band along the edge (the bulbs of the sphere's exact offset); kept collapsed, Q(u0, v) is
+    the pole, and its normal is on the surface's side everywhere, edges included. The seam
+    v0 = v1 is closed."""
+    sphere = primitives.sphere(2.0)
+    u, v = dense_parameters(sphere)
+    normals = sphere.normals(u, v)[0]
+    if grid == (3, 4):  # Blender's sphere's grid: there the free fit turns over
+        free = qs.SplineSurface(qs.approximate(sphere, grid, collapse_poles=False),
+                                sphere.domain)
+        assert np.any(np.sum(free.normals(u, v)[0] * normals, axis=1) < 0)
+    spline = qs.SplineSurface(qs.approximate(sphere, grid), sphere.domain)
+    along = np.linspace(0, 1, 41)
+    for edge, point in (((0.0, along), (0, 0, 2)), ((1.0, along), (0, 0, -2))):
+        np.testing.assert_allclose(spline.evaluate(np.full(41, edge[0]), edge[1]),
+                                   np.tile(point, (41, 1)), atol=1e-12, rtol=0)
+    assert np.all(np.sum(spline.normals(u, v)[0] * normals, axis=1) > 0.5)
+    np.testing.assert_allclose(spline.evaluate(along, np.zeros(41)),
+                               spline.evaluate(along, np.ones(41)), atol=1e-12, rtol=0)
+
+
+def test_a_constrained_fit_keeps_a_quadratic_that_meets_the_constraints():
+    """A quadratic polynomial surface is in the spline space: fitted with its own boundary
+    values as constraints, it is reproduced exactly (the null-space solve changes nothing
+    that is already optimal)."""
+    space = qs.CrissCrossSpline((3, 2), ((0, 3), (0, 2)))
+    u, v = space.quadrature_points()
+    values = np.column_stack([u, v, 0.3 * u * u - 0.2 * u * v + 0.1 * v * v + u])
+    free = space.fit(u, v, values)
+    rows, _ = space.edge_rows("u0")
+    constrained = space.fit(u, v, values, (rows, rows @ free))
+    np.testing.assert_allclose(constrained, free, atol=1e-10, rtol=0)
+
+
+@pytest.mark.parametrize("make, distance", [(lambda: primitives.torus(), 0.1),
+                                            (lambda: qs.example3_surface(spans=4), 0.1),
+                                            (lambda: primitives.sphere(2.0), -0.5)],
+                         ids=["torus", "example3", "sphere"])
+def test_a_tolerance_chooses_a_grid_whose_exact_offset_is_within_it(make, distance):
+    """With a tolerance, the grid is refined until the spline's exact offset Q + d n_Q lies
+    within it of the surface's S + d n_S: checked at random parameters (not the lattice the
+    refinement looked at), at the same (u, v), which bounds the distance both ways."""
+    surface = make()
+    tolerance = 2e-3 * np.linalg.norm(np.ptp(surface.points.reshape(-1, 3), axis=0))
+    triangles = qs.approximate(surface, tolerance=tolerance, distance=distance)
+    assert triangles[0].meta["grid_choice"] == "tolerance"
+    assert max(t.meta["offset_deviation"] for t in triangles) <= qs.REFINE_SHARE * tolerance
+    coarse = qs.approximate(surface, distance=distance)
+    assert len(triangles) > len(coarse)
+    assert max(t.meta["offset_deviation"] for t in coarse) > tolerance
+    spline = qs.SplineSurface(triangles, surface.domain)
+    rng = np.random.default_rng(1)
+    (u0, u1), (v0, v1) = surface.domain
+    u, v = rng.uniform(u0, u1, 4000), rng.uniform(v0, v1, 4000)
+    gap = (spline.evaluate(u, v) + distance * spline.normals(u, v)[0]
+           - surface.evaluate(u, v) - distance * surface.normals(u, v)[0])
+    assert np.linalg.norm(gap, axis=1).max() <= tolerance
