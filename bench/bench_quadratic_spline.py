@@ -1,13 +1,14 @@
 """Bastl et al. Example 3 end to end: the graph of f = 1/2 cos(4/5 u pi) cos(3/5 v pi) on
 [-1.5, 1.5]^2, its C1 quadratic spline approximation on the 3 x 3 criss-cross grid (Eq. 41: 36
 triangles, 24 unknowns), the max distance error (paper: 2.1 % of the bounding box), and the 36
-exact offsets once core/exact_offset.py is there. Best of several runs."""
-import importlib
+exact offsets. Then the grid a tolerance asks for (quadratic_spline.adaptive_grid: the spline's
+exact offset within the tolerance of the surface's) on the sphere and torus at the default
+tolerance, 1e-3 of the diagonal. Best of several runs."""
 import time
 
 import numpy as np
 
-from offset_inspector.core import quadratic_spline as qs
+from offset_inspector.core import bspline, exact_offset, primitives, quadratic_spline as qs
 
 PAPER_ERROR = 0.021
 DISTANCE = 0.1  # offset distance for the end-to-end run (bounding-box diameter 4.36)
@@ -20,13 +21,6 @@ def best_seconds(fn, repeat):
         result = fn()
         best = min(best, time.perf_counter() - start)
     return best, result
-
-
-def exact_offset_module():
-    try:
-        return importlib.import_module("offset_inspector.core.exact_offset")
-    except ModuleNotFoundError:
-        return None
 
 
 def main():
@@ -45,12 +39,30 @@ def main():
           f"(least squares alone {fit_seconds * 1e3:.1f} ms, the rest is the error measurement)")
     print(f"max distance error: {100 * relative:.2f} % of the bounding-box diameter "
           f"(paper {100 * PAPER_ERROR:.1f} %, ratio {relative / PAPER_ERROR:.2f})")
-    exact = exact_offset_module()
-    if exact is None:
-        print("exact offsets: core/exact_offset.py not there yet")
-        return
     offset_seconds, offsets = best_seconds(
-        lambda: [piece for p in patches for piece in exact.offset_patch(p, DISTANCE)], 2)
+        lambda: [piece for p in patches for piece in exact_offset.offset_patch(p, DISTANCE)], 2)
     print(f"36 exact offsets at d = {DISTANCE}: {offset_seconds:.2f} s "
           f"({offset_seconds / len(patches) * 1e3:.1f} ms per triangle, {len(offsets)} pieces)")
     print(f"Example 3 end to end: {seconds + offset_seconds:.2f} s")
+
+    adaptive_grids()
+
+
+# Before the adaptive grid (issue 15): the default grid only, 0.164 from the torus unflagged.
+SHAPES = (("sphere r 2, d 0.5", lambda: primitives.sphere(2.0), 0.5),
+          ("torus 2 / 0.5, d 0.1", lambda: primitives.torus(), 0.1))
+
+
+def adaptive_grids():
+    for label, make, distance in SHAPES:
+        surface = make()
+        tolerance = bspline.default_tolerance(surface)
+        default = qs.approximate(surface, distance=distance)
+        seconds, triangles = best_seconds(
+            lambda: qs.approximate(surface, tolerance=tolerance, distance=distance), 1)
+        print(f"{label}, tolerance {tolerance:.4f} (1e-3 of the diagonal): default grid "
+              f"{default[0].meta['grid']} offset deviation "
+              f"{max(t.meta['offset_deviation'] for t in default):.4f}; the tolerance's grid "
+              f"{triangles[0].meta['grid']} ({len(triangles)} triangles) offset deviation "
+              f"{max(t.meta['offset_deviation'] for t in triangles):.4f} (sampled, same "
+              f"parameters), found in {seconds:.2f} s")

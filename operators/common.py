@@ -38,7 +38,8 @@ class Progress:
 
 # figure key -> label, where the key's own words ("cusp_vertices": "Cusp vertices") do not say it
 FIGURE_LABELS = {"max_gap": "Gap", "max_crease_deg": "Crease (deg)", "max_error": "Error",
-                 "error_percent": "Error (% of size)",
+                 "spline_distance": "Distance from surface (sampled)",
+                 "spline_distance_percent": "Distance from surface (% of size)",
                  "sampled_spans": "Spans only sampled", "sampled_bound": "Sampled (no certificate)"}
 
 

@@ -4,8 +4,9 @@ quadratic triangular patches whose offsets are exact rational surfaces.
 Each selected B-spline surface (converted, imported, or a NURBS object read as it is)
 becomes one new mesh object "<surface>.quadratic": 4 m n triangles, the face attribute
 `oi_patch` holding each face's triangle index (core.quadratic_spline's order), the exact
-patches stored on it (nurbs_read.store). The sources are never changed. The max distance error
-of each approximation is reported and kept as the panel's last result (common.keep_result).
+patches stored on it (nurbs_read.store). The sources are never changed. The largest distance
+of each approximation from its surface is reported and kept as the panel's last result
+(common.keep_result).
 """
 import bpy
 from bpy.props import IntVectorProperty
@@ -36,12 +37,15 @@ def approximation_mesh(patches):
 
 
 def result_figures(surface, patches):
-    """{figure: value} of one approximation for the last result: its triangles, grid and max
-    distance from the surface (also in % of the surface's bounding-box diameter)."""
-    error = max(p.meta["max_error"] for p in patches)
+    """{figure: value} of one approximation for the last result: its triangles, grid and
+    largest distance from the surface (spline_distance, sampled nearest points; also in % of
+    the surface's bounding-box diameter). Not an offset's error: the exact offsets of the
+    triangles measure their own (Offset with method Exact)."""
+    distance = max(p.meta["spline_distance"] for p in patches)
     m, n = patches[0].meta["grid"]
-    return {"triangles": len(patches), "grid": f"{m}x{n}", "max_error": error,
-            "error_percent": 100 * error / quadratic_spline.bounding_box_diameter(surface)}
+    return {"triangles": len(patches), "grid": f"{m}x{n}", "spline_distance": distance,
+            "spline_distance_percent":
+                100 * distance / quadratic_spline.bounding_box_diameter(surface)}
 
 
 class OFFSET_INSPECTOR_OT_exact_patches(ObjectModeOnly, bpy.types.Operator):

@@ -360,7 +360,8 @@ def test_a_real_exact_offset_with_an_empty_piece_is_inspected(bpy, addon, tmp_pa
     exchange, quadratic_spline = addon.core.exchange, addon.core.quadratic_spline
     bpy.ops.surface.primitive_nurbs_surface_sphere_add(radius=2.0)
     (sphere,) = addon.bridge.nurbs_read.exact_entities(bpy.context.object)
-    triangle = quadratic_spline.approximate(sphere, grid=(3, 4))[2]
+    # the free fit's triangle (poles not collapsed), as the exact method had it then
+    triangle = quadratic_spline.approximate(sphere, grid=(3, 4), collapse_poles=False)[2]
     triangle.meta = {}
     source = tmp_path / "triangle.json"
     exchange.write(source, [triangle])
