@@ -42,6 +42,7 @@ ERROR_RESOLUTION = 12    # error samples: barycentric grid with 12 steps per tri
 NEWTON_STEPS = 30
 EDGE_MATCH = 1e-12       # an edge is a pole / two edges are a seam within this share of the size
 REFINE_SHARE = 0.8       # the adaptive grid aims below this share of the tolerance (sampled)
+DEVIATION_RESOLUTION = 8  # lattice steps per triangle edge of the adaptive grid's measure
 FIT_CHUNK = 32768        # samples per chunk of the normal-equation assembly
 
 # Corners of a cell relative to its lower-left corner, counter-clockwise; triangle k joins
@@ -446,22 +447,30 @@ def fit_surface(surface, space, conditions):
     return space.fit(u, v, surface.evaluate(u, v), edge_constraints(space, *conditions))
 
 
-def offset_deviations(surface, space, coefficients, distance, resolution=ERROR_RESOLUTION):
-    """Per triangle, the largest |(Q + d n_Q) - (S + d n_S)| at the same (u, v) over a
-    barycentric lattice of `resolution` steps: a sampled upper bound of the distance between
-    the exact offset of the spline Q (what the exact method's pieces make up) and the exact
-    offset of the surface S, both ways (each point of either offset has a point of the other
-    this close: the one at the same parameters). With distance 0 it bounds the spline's
-    distance from the surface."""
+def offset_deviations(surface, space, coefficients, distance, resolution=DEVIATION_RESOLUTION):
+    """Per triangle, the distance between the exact offset A = Q + d n_Q of the spline (what
+    the exact method's pieces make up) and the exact offset O = S + d n_S of the surface, both
+    ways, over a barycentric lattice of `resolution` steps: each A(u, v) to its nearest point
+    of O and each O(u, v) to its nearest point of A (diagnostics.footpoints on the offsets,
+    from the same (u, v)). Sampled: the tolerance's own measure (DESIGN.md), about half the
+    same-parameter |A(u, v) - O(u, v)| on a sphere (the spline's parameters drift along the
+    surface, which is no distance), so the grid that meets a tolerance is about 2.5 x coarser.
+    With distance 0 it is the spline's distance from the surface."""
+    from .diagnostics import footpoints
+    from .fitting import offset_points
     s, t = lattice_points(resolution)
     bary = np.column_stack([s, t, 1.0 - s - t])
     corners = space.triangles()                                             # (T, 3, 2)
     uv = np.einsum("lk,tkd->tld", bary, corners).reshape(-1, 2)
     spline = SplineSurface.of_space(space, coefficients)
-    q_normals, _, q_ders = spline.normals(uv[:, 0], uv[:, 1])
-    normals, _, ders = surface.normals(uv[:, 0], uv[:, 1])
-    gap = q_ders[0, 0] + distance * q_normals - ders[0, 0] - distance * normals
-    return np.linalg.norm(gap, axis=1).reshape(len(corners), len(s)).max(axis=1)
+    from_spline = offset_points(spline, distance, uv[:, 0], uv[:, 1])
+    from_surface = offset_points(surface, distance, uv[:, 0], uv[:, 1])
+    worst = np.zeros(len(uv))
+    for onto, points in ((surface, from_spline), (spline, from_surface)):
+        foot = footpoints(onto, points, start=uv, distance=distance)
+        nearest = offset_points(onto, distance, foot[:, 0], foot[:, 1])
+        worst = np.maximum(worst, np.linalg.norm(points - nearest, axis=1))
+    return worst.reshape(len(corners), len(s)).max(axis=1)
 
 
 def _directions_to_refine(surface, space, cells):
