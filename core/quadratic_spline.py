@@ -43,6 +43,7 @@ NEWTON_STEPS = 30
 EDGE_MATCH = 1e-12       # an edge is a pole / two edges are a seam within this share of the size
 REFINE_SHARE = 0.8       # the adaptive grid aims below this share of the tolerance (sampled)
 DEVIATION_RESOLUTION = 8  # lattice steps per triangle edge of the adaptive grid's measure
+STALL_RATIO = 0.9        # a refinement step that keeps this share of the deviation: stop
 FIT_CHUNK = 32768        # samples per chunk of the normal-equation assembly
 
 # Corners of a cell relative to its lower-left corner, counter-clockwise; triangle k joins
@@ -376,15 +377,30 @@ def _barycentric_lattice(resolution):
 
 # ---------------------------------------------------------------- the surface approximation
 
+def _spans(knots, degree):
+    """(number of non-empty knot spans, whether they are all equally long)."""
+    inner = np.unique(knots[degree:len(knots) - degree])
+    lengths = np.diff(inner)
+    return len(lengths), bool(np.ptp(lengths) <= 1e-9 * (inner[-1] - inner[0]))
+
+
 def default_grid(surface):
     """The non-empty knot spans of the surface in each direction, at least 3 (clamped to
     MAX_GRID): the spline then has about as many unknowns as the surface has spans."""
-    grid = []
-    for knots, degree in zip(surface.knots, surface.degree):
-        inner = knots[degree:len(knots) - degree]
-        spans = int(np.count_nonzero(np.diff(inner) > 0))
-        grid.append(min(max(spans, DEFAULT_GRID[0]), MAX_GRID))
-    return tuple(grid)
+    return tuple(min(max(_spans(knots, degree)[0], DEFAULT_GRID[0]), MAX_GRID)
+                 for knots, degree in zip(surface.knots, surface.degree))
+
+
+def _finer_count(count, factor, spans):
+    """A cell count at least `factor` times `count` (and one more), a multiple of the knot
+    spans where they are equal (spans[1]): then every knot is a grid line, and no cell holds
+    a knot where the surface's parameterisation may have a kink (the rational circle's double
+    knots: Blender's torus deviates 0.021 at 10 x 10 cells, 0.008 at 12 x 12)."""
+    wanted = max(int(np.ceil(count * factor)), count + 1)
+    number, equal = spans
+    if equal and number > 0:
+        wanted = int(np.ceil(wanted / number)) * number
+    return min(wanted, MAX_GRID)
 
 
 def _check_surface(surface):
@@ -473,45 +489,49 @@ def offset_deviations(surface, space, coefficients, distance, resolution=DEVIATI
     return worst.reshape(len(corners), len(s)).max(axis=1)
 
 
-def _directions_to_refine(surface, space, cells):
-    """(u, v): whether any of the given cells (k, 2) should be finer in u, in v: in u where
-    its chord across the cell in u is at least half its chord in v, in v where the v chord is
-    at least half the u chord (cells kept near square in the model, where a quadratic
-    approximates about equally well both ways)."""
-    h_u, h_v = (space.u1 - space.u0) / space.m, (space.v1 - space.v0) / space.n
-    uc = space.u0 + (cells[:, 0] + 0.5) * h_u
-    vc = space.v0 + (cells[:, 1] + 0.5) * h_v
-    chord_u = np.linalg.norm(surface.evaluate(uc + h_u / 2, vc)
-                             - surface.evaluate(uc - h_u / 2, vc), axis=1)
-    chord_v = np.linalg.norm(surface.evaluate(uc, vc + h_v / 2)
-                             - surface.evaluate(uc, vc - h_v / 2), axis=1)
-    return bool(np.any(chord_u >= 0.5 * chord_v)), bool(np.any(chord_v >= 0.5 * chord_u))
-
-
 def adaptive_grid(surface, tolerance, distance, conditions):
     """(space, coefficients): the uniform grid made finer from `default_grid` until the exact
     offset of the spline lies within REFINE_SHARE x tolerance of the surface's
     (`offset_deviations`; distance 0 for the approximation alone), or MAX_GRID cells a
-    direction. Each step refines the directions the missing cells ask for
-    (`_directions_to_refine`) by the factor the error's third-order decay predicts
-    ((deviation / target)^(1/3), between 1.25 and 2)."""
-    m, n = default_grid(surface)
+    direction. Each step tries the grid finer in u, in v and in both, each by the factor the
+    error's third-order decay predicts ((deviation / target)^(1/3), between 1.25 and 2; knot
+    lines kept as grid lines, `_finer_count`), and goes on from the one with fewest triangles
+    that meets the target, else from the one that lowers the deviation most per triangle
+    added (the surface decides which direction holds the error: a torus's tube needs fewer
+    cells than its length round the axis, though it curves more). It stops where a step
+    leaves the deviation above STALL_RATIO of what it was: the error is then not one that
+    finer cells remove (a pole fitted open: 1.0 on Blender's sphere at every grid), and the
+    offsets measured against the tolerance are flagged instead."""
+    spans = [_spans(knots, degree) for knots, degree in zip(surface.knots, surface.degree)]
     target = REFINE_SHARE * tolerance
-    while True:
-        space = CrissCrossSpline((m, n), surface.domain)
+
+    def attempt(grid):
+        space = CrissCrossSpline(grid, surface.domain)
         coefficients = fit_surface(surface, space, conditions)
-        deviations = offset_deviations(surface, space, coefficients, distance)
-        missed = deviations > target
-        if not missed.any():
-            return space, coefficients
-        factor = float(np.clip((deviations.max() / target) ** (1 / 3), 1.25, 2.0))
-        finer_u, finer_v = _directions_to_refine(surface, space,
-                                                 np.unique(space.cells[missed], axis=0))
-        refined = (min(int(np.ceil(m * factor)), MAX_GRID) if finer_u else m,
-                   min(int(np.ceil(n * factor)), MAX_GRID) if finer_v else n)
-        if refined == (m, n):
-            return space, coefficients
-        m, n = refined
+        return space, coefficients, float(offset_deviations(surface, space, coefficients,
+                                                            distance).max())
+    best = attempt(default_grid(surface))
+    while best[2] > target:
+        space, _, deviation = best
+        factor = float(np.clip((deviation / target) ** (1 / 3), 1.25, 2.0))
+        finer_u = _finer_count(space.m, factor, spans[0])
+        finer_v = _finer_count(space.n, factor, spans[1])
+        candidates = {(finer_u, space.n), (space.m, finer_v), (finer_u, finer_v)}
+        candidates.discard((space.m, space.n))
+        if not candidates:
+            break
+        tried = [attempt(grid) for grid in sorted(candidates)]
+        meeting = [t for t in tried if t[2] <= target]
+        if meeting:
+            best = min(meeting, key=lambda t: t[0].triangle_count)
+            break
+        gain = [np.log(deviation / max(t[2], 1e-300))
+                / np.log(t[0].triangle_count / space.triangle_count) for t in tried]
+        finer = tried[int(np.argmax(gain))]
+        if finer[2] > STALL_RATIO * deviation:
+            break  # refining does not help (a pole left open, a singular point): stop here
+        best = finer
+    return best[0], best[1]
 
 
 def approximate(surface, grid=None, tolerance=None, distance=None, collapse_poles=True):

@@ -40,6 +40,26 @@ def random_surface(rng, degrees, rational, clamped=True, extra=4):
     return BSplineSurface(degrees, knots, rng.normal(size=shape + [3]), weights)
 
 
+def blender_sphere(radius=2.0):
+    """The NURBS sphere of Blender's primitive_nurbs_surface_sphere_add(radius), as
+    nurbs_read reads it (without Blender's float32 rounding): degree 2, 5 x 10 points, poles
+    at u = 0 (z = -r) and u = 2, the ring closed by wrapping (v runs 0..5 of knots 0..6),
+    a_u x a_v pointing inwards. For engine tests that need Blender's own parameterisation
+    (tests/blender checks it against the real one)."""
+    ring = np.array([[-1, 0], [-1, -1], [0, -1], [1, -1], [1, 0], [1, 1], [0, 1], [-1, 1],
+                     [-1, 0], [-1, -1]], dtype=float)
+    ring_w = np.where(np.arange(10) % 2, np.sqrt(0.5), 1.0)
+    heights = np.array([-1, -1, 0, 1, 1], dtype=float)
+    scale = np.array([0, 1, 1, 1, 0], dtype=float)
+    points = np.zeros((5, 10, 3))
+    points[..., :2] = radius * scale[:, None, None] * ring[None]
+    points[..., 2] = radius * heights[:, None]
+    weights = np.where(np.arange(5)[:, None] % 2, np.sqrt(0.5), 1.0) * ring_w[None]
+    knots_u = [0, 0, 0, 1, 1, 2, 2, 2]
+    knots_v = [0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6]
+    return BSplineSurface((2, 2), (knots_u, knots_v), points, weights, name="SurfSphere")
+
+
 def world_vertices(obj, depsgraph=None):
     """Blender's own tessellation of an object, in world space (needs bpy)."""
     import bpy

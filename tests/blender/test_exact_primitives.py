@@ -72,3 +72,18 @@ def test_sphere_torus_cylinder_and_edited_patch_triangles_offset_exactly(spline_
     patch = spline_of("surface", edit=lift_a_point)
     for number in (0, 5):
         offsets_are_exact(patch[number], (0.1, -0.1))
+
+
+def test_the_engine_tests_blender_sphere_is_blender_s(bpy):
+    """tests/support.blender_sphere, which the engine tests use for Blender's own sphere
+    parameterisation (poles, the wrapped seam), is the sphere Blender adds (float32 apart)."""
+    from offset_inspector.bridge import nurbs_read
+    from ..support import blender_sphere
+    bpy.ops.surface.primitive_nurbs_surface_sphere_add(radius=2.0)
+    (real,) = nurbs_read.exact_entities(bpy.context.object)
+    ours = blender_sphere(2.0)
+    assert real.degree == ours.degree
+    for a, b in zip(real.knots, ours.knots):
+        np.testing.assert_array_equal(a, b)
+    np.testing.assert_allclose(real.points, ours.points, atol=1e-6, rtol=0)
+    np.testing.assert_allclose(real.weights, ours.weights, atol=1e-6, rtol=0)

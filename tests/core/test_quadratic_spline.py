@@ -8,7 +8,7 @@ from offset_inspector.core import differential, primitives, quadratic_spline as 
 from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 
-from ..support import random_surface
+from ..support import blender_sphere, random_surface
 
 TOL = 1e-12
 grids = st.tuples(st.integers(1, 6), st.integers(1, 6))
@@ -477,3 +477,17 @@ def test_a_tolerance_chooses_a_grid_whose_exact_offset_is_within_it(name, make, 
     u, v = rng.uniform(u0, u1, 4000), rng.uniform(v0, v1, 4000)
     offset = spline.evaluate(u, v) + distance * spline.normals(u, v)[0]
     assert distance_from_offset(name, offset, distance).max() <= tolerance
+
+
+def test_refinement_stops_where_finer_cells_do_not_help_and_meets_the_tolerance_kept_collapsed():
+    """Blender's sphere fitted with its poles open deviates about as much on every grid (the
+    normal turns over along the pole): the adaptive grid stops refining there instead of
+    running to MAX_GRID (the offsets are flagged by their measure then). Kept collapsed, the
+    same sphere meets the tolerance."""
+    sphere = blender_sphere()
+    tolerance = 1e-3 * np.linalg.norm(np.ptp(sphere.points.reshape(-1, 3), axis=0))
+    open_poles = qs.approximate(sphere, tolerance=tolerance, distance=0.5, collapse_poles=False)
+    assert max(open_poles[0].meta["grid"]) <= 12
+    assert max(t.meta["offset_deviation"] for t in open_poles) > tolerance
+    collapsed = qs.approximate(sphere, tolerance=tolerance, distance=0.5)
+    assert max(t.meta["offset_deviation"] for t in collapsed) <= qs.REFINE_SHARE * tolerance
