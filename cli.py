@@ -1,4 +1,4 @@
-"""The batch command of DESIGN.md, one parser for `python <repo> SUB ...` and
+"""The batch command of docs/DESIGN.md, one parser for `python <repo> SUB ...` and
 `blender --command offset_inspector SUB ...`.
 
 Subcommands: convert (a .blend's NURBS objects to the JSON exchange format), offset (every
@@ -111,7 +111,8 @@ method_list.__name__ = f"comma-separated list of {'/'.join(METHOD_NAMES)}"
 
 def build_parser():
     parser = _Parser(prog=PROG, allow_abbrev=False,
-                     description="Offset Inspector batch command (DESIGN.md, 'Batch command').")
+                     description="Offset Inspector batch command (docs/DESIGN.md, "
+                                 "'Batch command').")
     subs = parser.add_subparsers(dest="command", required=True, metavar="SUBCOMMAND")
 
     convert = subs.add_parser("convert", help="NURBS objects of a .blend to an exchange JSON file")

@@ -13,7 +13,7 @@ Every function takes an engine surface (BSplineSurface or TriangularBezier) and 
 
 Degenerate points (first fundamental form singular: poles, collapsed edges) get the values of a
 parameter nudged a tiny step into the surface and are marked (`Evaluation.degenerate`): never
-NaN. `inspect` tessellates a group of entities and computes the attributes of DESIGN.md's
+NaN. `inspect` tessellates a group of entities and computes the attributes of docs/DESIGN.md's
 attribute table for one diagnostic; `colour` maps them to colours (core.color_map).
 """
 from dataclasses import dataclass

@@ -7,7 +7,7 @@ BSplineSurfaces and planar BSplineCurves. For each entity:
   with S's own weight function (A_h and S_h share the weights w on K):
   fit='polygon': the paper's direct control-polygon transformation (Sec. 2): every control
   point of S refined to K moves along the normal at its Greville node;
-  fit='interpolate': A interpolates O at the Greville nodes of K (DESIGN.md, notes on the
+  fit='interpolate': A interpolates O at the Greville nodes of K (docs/DESIGN.md, notes on the
   methods: far fewer control points for the same error); default: both, the one that meets
   the tolerance with fewer control points is kept.
 - the certificate (Eqs. 5-7): delta = A - S = (A_h - S_h) / w (shared weights, so the general
@@ -24,7 +24,7 @@ BSplineSurfaces and planar BSplineCurves. For each entity:
   of d; then ||A - (S + d N)|| <= sqrt((R + tau^2 / (|d| - R))^2 + tau^2) per span (R: the
   radial bound). The same-parameter distance bounds the Hausdorff distance between A and
   the exact offset O both ways (every A(u, v) is that close to O(u, v) and back), the measure
-  of the tolerance (DESIGN.md, "Tolerance, error and bounds").
+  of the tolerance (docs/DESIGN.md, "Tolerance, error and bounds").
 - Alg. 2.1 with simultaneous refinement on that distance: every span whose error exceeds the
   tolerance is cut in 2 or 3 (surfaces: u and v independently), A is made again, until every
   span is within the tolerance or a stop (iteration cap, size cap, no progress: meta["flags"]

@@ -1,4 +1,4 @@
-"""The JSON exchange format of DESIGN.md (version 1): read, validate and write entity files.
+"""The JSON exchange format of docs/DESIGN.md (version 1): read, validate and write entity files.
 
 A file is {"format": "offset-inspector", "version": 1, "entities": [...]}; each entity has a
 `kind` and becomes an engine object:
@@ -12,7 +12,7 @@ A file is {"format": "offset-inspector", "version": 1, "entities": [...]}; each 
   {"kind": "bspline_scalar", "name": "d", "degree": [1, 1], "knots": [[0,0,1,1], [0,0,1,1]],
    "values": [[0.1, 0.2], [0.1, 0.3]], "meta": {}}
 
-Fields other than those of DESIGN.md are refused (a misspelt "weight" would otherwise be
+Fields other than those of docs/DESIGN.md are refused (a misspelt "weight" would otherwise be
 silently ignored); `name` defaults to "<kind>.<index>", `weights` to None and `meta` to {}.
 `meta["source"]` is a list of names; read it with source_names (an older file's single name
 counts as one).
@@ -508,7 +508,8 @@ def write_atomic(path, data):
 
 def source_names(entity):
     """The names of the entities `entity` was made from: its meta "source", a list of names
-    (DESIGN.md); a file written before sources were lists holds one plain name, read as [name]."""
+    (docs/DESIGN.md); a file written before sources were lists holds one plain name, read as
+    [name]."""
     source = entity.meta.get("source", [])
     names = [source] if isinstance(source, str) else source
     if not isinstance(names, (list, tuple)) or not all(isinstance(n, str) for n in names):

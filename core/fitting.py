@@ -9,7 +9,7 @@ the pair method of core/pair.py):
   control points of a bicubic Bezier patch with fixed boundary rows (NURBS Book Sec. 9.4),
 - patch nets (patch (i, j) = net[3i:3i+4, 3j:3j+4]) as one bicubic B-spline (C0 or C1),
 - the distance from points to a surface by Newton nearest points (the paper's profile error),
-- THE error of an offset result (DESIGN.md, "Tolerance, error and bounds"): the Hausdorff
+- THE error of an offset result (docs/DESIGN.md, "Tolerance, error and bounds"): the Hausdorff
   distance between the result A and the exact offset O = S + d N, sampled both ways on a dense
   grid with nearest-point refinement (OffsetDistance; offset_distances for a result on its
   source's domain, piece_distances for trimmed triangular pieces such as the exact method's

@@ -81,7 +81,7 @@ def _check_normals(entity):
                          f"{undefined.size} samples): a degenerate surface has no offset")
 
 
-# the quality figures of a result (DESIGN.md "Tolerance, error and bounds"): certified_bound
+# the quality figures of a result (docs/DESIGN.md "Tolerance, error and bounds"): certified_bound
 # proved from the coefficients; max_error the sampled distance from the exact offset S + d N,
 # both ways (the larger of max_error_to_offset, result -> offset, and max_error_from_offset,
 # offset -> result: core.fitting.OffsetDistance); spline_distance the exact method's quadratic

@@ -19,7 +19,7 @@ Pipeline (one round per refinement, repeated until every patch is within the tol
           (3.12), V_k (3.15), the least-squares moves 3.16-3.30 (Appendix A.1-A.3).
   Step 2  profile error by Newton nearest points at the fitting samples and a check grid;
           bisection of the failing patches (their grid row / column).
-  check   once every sample passes: the error of the two B-splines as DESIGN.md defines it,
+  check   once every sample passes: the error of the two B-splines as docs/DESIGN.md defines it,
           the distance from the exact offset measured both ways on a dense grid with
           nearest-point refinement (fitting.offset_distances); where it misses the tolerance,
           Step 2's bisection of the patches holding the missing samples, and again (at most
@@ -672,7 +672,7 @@ class PairFit:
 
 
 def dense_check(fit, net, tolerance):
-    """The error of one surface's result as DESIGN.md defines it: fitting.offset_distances of
+    """The error of one surface's result as docs/DESIGN.md defines it: fitting.offset_distances of
     the C1 B-spline (native parameters) from the exact offset, both ways, on a REPORT_GRID^2
     grid plus every knot (independent of the fitting samples and the check grid)."""
     frame = fit.frame

@@ -13,7 +13,7 @@ from ..bridge import entity_objects, inspection, render
 from ..core.errors import InputError
 from .common import ObjectModeOnly, Progress, keep_result
 
-# (identifier, label, description): the diagnostics of DESIGN.md's attribute table.
+# (identifier, label, description): the diagnostics of docs/DESIGN.md's attribute table.
 DIAGNOSTIC_ITEMS = (
     ('CURVATURE', "Curvature", "Gaussian, mean and principal curvatures (oi_gauss, oi_mean, oi_kmin, oi_kmax)"),
     ('CUSP', "Cusp", "d * kappa on the offset side, >= 1 where the offset folds (oi_cusp)"),

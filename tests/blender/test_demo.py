@@ -54,7 +54,7 @@ def test_summary_names_the_meshes_and_the_g1_join(demo_run):
     join = summary["bottle_join"]
     assert join["gap"] == 0.0 and join["max_normal_angle_rad"] < 1e-9
     assert join["cross_derivative_ratio"] == pytest.approx([1.5, 1.5], rel=1e-12)
-    assert 0.0 <= summary["torus_conversion_error"] < 1e-5  # DESIGN: 1e-5 of the diagonal
+    assert 0.0 <= summary["torus_conversion_error"] < 1e-5  # docs/DESIGN.md: 1e-5 of the diagonal
 
 
 def background_mask(picture):

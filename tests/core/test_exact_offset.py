@@ -12,7 +12,7 @@ from offset_inspector.core.triangular import TriangularBezier, bernstein_values
 
 
 def example1():
-    """Bastl Example 1, control points (30) in DESIGN.md's canonical order."""
+    """Bastl Example 1, control points (30) in docs/DESIGN.md's canonical order."""
     points = [[1, 0, 0], [1 / 2, 2 / 5, 1 / 5], [0, 1, 0], [9 / 10, 1 / 5, 7 / 10],
               [5 / 6, 1, -7 / 15], [1, 1, -1 / 5]]
     return TriangularBezier.canonical(2, points, name="example1")

@@ -1,4 +1,4 @@
-"""meta["source"] of offset results is the list of the input entities' names (DESIGN.md, JSON
+"""meta["source"] of offset results is the list of the input entities' names (docs/DESIGN.md, JSON
 exchange format) for every method, and exchange.source_names reads it; an exchange file
 written before sources were lists (one plain name) still finds its base for the offset error."""
 import numpy as np
