@@ -26,6 +26,7 @@ import warnings
 
 import numpy as np
 
+from .core import methods
 from .core.bspline import bounding_box_diagonal
 from .core.errors import InputError
 
@@ -96,17 +97,14 @@ def output_path(text):
 
 output_path.__name__ = "path (not empty)"
 
-METHOD_NAMES = ("elber", "pair", "exact", "farouki", "hoschek", "independent")
-
-
 def method_list(text):
-    methods = tuple(dict.fromkeys(part.strip().lower() for part in text.split(",")))
-    if not methods or any(m not in METHOD_NAMES for m in methods):
+    chosen = tuple(dict.fromkeys(part.strip().lower() for part in text.split(",")))
+    if not chosen or any(m not in methods.NAMES for m in chosen):
         raise ValueError(text)
-    return methods
+    return chosen
 
 
-method_list.__name__ = f"comma-separated list of {'/'.join(METHOD_NAMES)}"
+method_list.__name__ = f"comma-separated list of {'/'.join(methods.NAMES)}"
 
 
 def build_parser():
@@ -121,7 +119,7 @@ def build_parser():
     offset = subs.add_parser("offset", help="offset every entity of a file")
     offset.add_argument("input", metavar="IN.json|IN.blend")
     offset.add_argument("--method", required=True,
-                        choices=METHOD_NAMES)
+                        choices=methods.NAMES)
     distance = offset.add_mutually_exclusive_group(required=True)  # a field is the distance
     distance.add_argument("--distance", type=finite_float, metavar="D")
     distance.add_argument("--distance-field", metavar="FILE",

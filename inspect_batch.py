@@ -77,12 +77,12 @@ import unicodedata
 import numpy as np
 
 from .bridge import result_groups
-from .core import diagnostics, exchange, offset
+from .core import diagnostics, exchange, methods, offset
 from .core.errors import InputError
 
-# Offset methods the batch runs by default (--methods chooses; exact is left out by default: 80 s
-# for a torus through Bastl's quadratic spline)
-METHODS = ("elber", "pair", "independent")
+# Offset methods the batch runs by default (--methods chooses; core.methods marks them: exact is
+# left out, 80 s for a torus through Bastl's quadratic spline)
+METHODS = methods.BATCH_DEFAULT
 
 
 def methods_of(args):

@@ -1,6 +1,6 @@
 """One entry point for every offset method: `offset(entities, method, distance, ...)`.
 
-Each method lives in its own module with a function
+Each method (core.methods.METHODS, the one table of them) has a function
 `offset_entities(entities, distance, tolerance, **options) -> list of entities`; the result
 entities carry `meta` (method, distance, tolerance, bound / gap / crease, seconds, ...). This
 module only validates the common arguments and dispatches; the batch command and the `offset`
@@ -14,32 +14,10 @@ Options (each method takes the ones it understands and refuses unknown ones):
   fields, bridge/distance_fields.py: a dict entity name -> field) calls offset() once per
   entity with that entity's field.
 """
-import importlib
 import math
 
+from . import methods
 from .errors import InputError
-
-# method name -> module implementing it (relative to core)
-METHODS = {
-    "elber": "elber",
-    "pair": "pair",
-    "farouki": "baselines",
-    "hoschek": "baselines",
-    "independent": "baselines",
-    "exact": "exact_offset",
-}
-
-
-def method_module(method):
-    """The module implementing `method`, or InputError saying why it cannot be used."""
-    if method not in METHODS:
-        raise InputError(f"unknown offset method '{method}' (choose from {', '.join(METHODS)})")
-    try:
-        return importlib.import_module(f".{METHODS[method]}", __package__)
-    except ModuleNotFoundError as err:
-        if err.name and err.name.endswith(METHODS[method]):
-            raise InputError(f"offset method '{method}': not available yet") from None
-        raise
 
 
 def offset(entities, method, distance, tolerance=None, **options):
@@ -54,11 +32,9 @@ def offset(entities, method, distance, tolerance=None, **options):
         raise InputError(f"tolerance must be a positive length, got {tolerance!r}")
     for entity in entities:
         _check_normals(entity)
-    module = method_module(method)
+    chosen = methods.method(method)
     options = {key: value for key, value in options.items() if value is not None}
-    if METHODS[method] == "baselines":
-        options["baseline"] = method
-    return module.offset_entities(list(entities), float(distance), tolerance, **options)
+    return chosen.offset_entities(list(entities), float(distance), tolerance, **options)
 
 
 NORMAL_CHECK_GRID = 17  # samples a side where every surface's normal must be defined

@@ -24,20 +24,12 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntVectorProperty
 
 from ..bridge import distance_fields, entity_objects, nurbs_read, result_groups
-from ..core import offset, quadratic_spline
+from ..core import methods, offset, quadratic_spline
 from ..core.bspline import DEFAULT_RELATIVE_TOLERANCE
 from ..core.errors import InputError
 from .common import ObjectModeOnly, Progress, keep_result
 
 # (identifier, label, description): shared with the panel's settings (ui/properties.py).
-METHOD_ITEMS = (
-    ('ELBER', "Elber-Cohen", "Spline approximation with a certified global error bound"),
-    ('PAIR', "G1 Pair", "Two G1-joined surfaces offset with no gap and no crease (Satoh et al.)"),
-    ('EXACT', "Exact Rational", "Exact rational offset of quadratic triangular patches (Bastl et al.)"),
-    ('FAROUKI', "Farouki", "Baseline: Farouki's offset approximation"),
-    ('HOSCHEK', "Hoschek", "Baseline: Hoschek's least-squares offset approximation"),
-    ('INDEPENDENT', "Independent", "Baseline: each surface offset on its own, gaps and creases allowed"),
-)
 
 APPROXIMATION_RESOLUTION = 8  # mesh steps per triangle edge of a kept quadratic spline
 # (operators.exact_patches.TRIANGLE_RESOLUTION: the same mesh as Exact Offset Patches makes)
@@ -154,7 +146,7 @@ class OFFSET_INSPECTOR_OT_offset(ObjectModeOnly, bpy.types.Operator):
     bl_label = "Offset Surfaces"
     bl_options = {'REGISTER', 'UNDO'}
 
-    method: EnumProperty(name="Method", items=METHOD_ITEMS, default='ELBER')
+    method: EnumProperty(name="Method", items=methods.ENUM_ITEMS, default='ELBER')
     distance: FloatProperty(name="Distance", default=1.0, unit='LENGTH',
                             description="Signed offset distance along S_u x S_v (world units)")
     tolerance: tolerance_property(default=AUTO_TOLERANCE)

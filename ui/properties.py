@@ -11,9 +11,10 @@ from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
 
 from ..bridge import inspection
 from ..operators import shell_preview
-from ..operators.offset import (AUTO_TOLERANCE, METHOD_ITEMS, distance_end_property,
-                                distance_source_property, grid_property,
-                                keep_approximation_property, tolerance_property)
+from ..core.methods import ENUM_ITEMS as METHOD_ITEMS
+from ..operators.offset import (AUTO_TOLERANCE, distance_end_property, distance_source_property,
+                                grid_property, keep_approximation_property,
+                                tolerance_property)
 from ..operators.paint import (DIAGNOSTIC_ITEMS, pull_direction_property,
                                stripe_count_property, stripe_direction_property,
                                stripes_follow_view_property)

@@ -16,8 +16,14 @@ def test_a_method_that_fails_changes_nothing(bpy, addon, monkeypatch):
     sphere = bpy.context.object
     stored = sphere["offset_inspector_data"]
     before = scene_state(bpy)
-    monkeypatch.setitem(addon.core.offset.METHODS, "elber", "no_such_method_module")
-    with pytest.raises(RuntimeError, match="offset method 'elber': not available yet"):
+    from dataclasses import replace
+    methods = addon.core.methods
+
+    def failing(entities, distance, tolerance, **options):
+        raise addon.core.errors.InputError("elber: this run fails on purpose")
+    monkeypatch.setitem(methods._BY_NAME, "elber", replace(methods.method("elber"),
+                                                           offset_entities=failing))
+    with pytest.raises(RuntimeError, match="elber: this run fails on purpose"):
         bpy.ops.offset_inspector.offset(method='ELBER', distance=0.5, tolerance=1e-3)
     assert scene_state(bpy) == before
     assert sphere["offset_inspector_data"] == stored

@@ -224,11 +224,11 @@ def test_every_operator_s_last_result_is_shown_with_its_figures(bpy, addon):
     assert bpy.ops.offset_inspector.exact_patches(grid=(2, 3)) == {'FINISHED'}
     patches = addon.bridge.nurbs_read.load(bpy.context.object)
     operator, rows = draw(bpy, addon).result
-    error = max(p.meta["max_error"] for p in patches)
+    error = max(p.meta["spline_distance"] for p in patches)
     percent = 100 * error / addon.core.quadratic_spline.bounding_box_diameter(surface)
     assert (operator, rows) == ("Exact Offset Patches", [(bpy.context.object.name, [
-        ("Triangles", "24"), ("Grid", "2x3"), ("Error", f"{error:.4g}"),
-        ("Error (% of size)", f"{percent:.4g}")], [])])
+        ("Triangles", "24"), ("Grid", "2x3"), ("Distance from surface (sampled)", f"{error:.4g}"),
+        ("Distance from surface (% of size)", f"{percent:.4g}")], [])])
 
     bpy.context.view_layer.objects.active = source
     source.hide_set(False)

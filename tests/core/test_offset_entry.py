@@ -5,6 +5,8 @@ import pytest
 from offset_inspector.core import offset, primitives
 from offset_inspector.core.errors import InputError
 
+from ..conftest import ROOT
+
 SPHERE = primitives.sphere(2.0)
 
 
@@ -25,10 +27,40 @@ def test_nothing_to_offset_is_refused():
         offset.offset([], "elber", 1.0)
 
 
-def test_a_method_without_its_module_says_not_available(monkeypatch):
-    monkeypatch.setitem(offset.METHODS, "elber", "no_such_method_module")
-    with pytest.raises(InputError, match="offset method 'elber': not available yet"):
-        offset.offset([SPHERE], "elber", 1.0, 1e-3)
+def test_one_table_of_methods_feeds_the_command_line_the_operator_and_the_batch():
+    """core.methods.METHODS is the only list of methods: --method's choices, --methods' check,
+    the operator's enum (read from the source: no bpy here), the batch's default set."""
+    import ast
+    import inspect as source_inspect
+    from offset_inspector import cli, inspect_batch
+    from offset_inspector.core import methods
+    assert methods.NAMES == ("elber", "pair", "exact", "farouki", "hoschek", "independent")
+    offset_parser = cli.build_parser()._subparsers._group_actions[0].choices["offset"]
+    (method_action,) = [a for a in offset_parser._actions if a.dest == "method"]
+    assert tuple(method_action.choices) == methods.NAMES
+    assert cli.method_list("exact, elber") == ("exact", "elber")
+    with pytest.raises(ValueError):
+        cli.method_list("elber,magic")
+    assert inspect_batch.METHODS == methods.BATCH_DEFAULT == ("elber", "pair", "independent")
+    assert [item[0] for item in methods.ENUM_ITEMS] == [n.upper() for n in methods.NAMES]
+    source = (ROOT / "operators" / "offset.py").read_text()
+    assert "ENUM_ITEMS" in source and "'INDEPENDENT'" not in source  # no second list there
+    for method in methods.METHODS:
+        assert callable(method.offset_entities) and method.paper
+
+
+def test_the_chosen_method_is_called_with_the_common_arguments(monkeypatch):
+    from dataclasses import replace
+    from offset_inspector.core import methods
+    calls = []
+
+    def record(entities, distance, tolerance, **options):
+        calls.append((len(entities), distance, tolerance, options))
+        return []
+    monkeypatch.setitem(methods._BY_NAME, "elber", replace(methods.method("elber"),
+                                                           offset_entities=record))
+    offset.offset([SPHERE], "elber", 1, 1e-3, fit="polygon", grid=None)
+    assert calls == [(1, 1.0, 1e-3, {"fit": "polygon"})]
 
 
 def test_summary_lines_name_the_result_and_its_figures():

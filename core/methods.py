@@ -1,0 +1,66 @@
+"""The offset methods, one entry each. The command line's --method and --methods choices, the
+offset operator's enum (and the panel's and the preferences'), the batch's default set and the
+design document read this table: adding a method is one entry here, no import by name."""
+from dataclasses import dataclass
+from functools import partial
+from typing import Callable
+
+from . import baselines, elber, exact_offset, pair
+from .errors import InputError
+
+
+@dataclass(frozen=True)
+class Method:
+    """An offset method: `offset_entities(entities, distance, tolerance, **options)` returns
+    the result entities (with meta) or raises InputError; core.offset.offset validates the
+    common arguments first."""
+    name: str                  # --method value; the operator's enum id is NAME (upper case)
+    label: str                 # the panel's name
+    description: str           # one line: what it makes (the panel's tooltip)
+    paper: str                 # what it implements: a paper, or the baseline it shows
+    offset_entities: Callable
+    batch_default: bool = False  # run by diagnose and render without --methods
+
+    @property
+    def enum_id(self):
+        return self.name.upper()
+
+
+def _baseline(name):
+    return partial(baselines.offset_entities, baseline=name)
+
+
+METHODS = (
+    Method("elber", "Elber-Cohen", "Spline approximation with a certified global error bound",
+           "Elber, Cohen: Error bounded variable distance offset operator for free form "
+           "curves and surfaces (1991)", elber.offset_entities, batch_default=True),
+    Method("pair", "G1 Pair", "Two G1-joined surfaces offset with no gap and no crease "
+           "(Satoh et al.)", "Satoh, Matsuyama, Konno, Tokuyama: High-quality approximation "
+           "technique for two G1-continuous offset surfaces", pair.offset_entities,
+           batch_default=True),
+    Method("exact", "Exact Rational", "Exact rational offset of quadratic triangular patches "
+           "(Bastl et al.)", "Bastl, Juettler, Kosinka, Lavicka: Computing exact rational "
+           "offsets of quadratic triangular Bezier surface patches",
+           exact_offset.offset_entities),
+    Method("farouki", "Farouki", "Baseline: Farouki's offset approximation",
+           "baseline of the pair method (Satoh et al.'s comparison)", _baseline("farouki")),
+    Method("hoschek", "Hoschek", "Baseline: Hoschek's least-squares offset approximation",
+           "baseline of the pair method (Satoh et al.'s comparison)", _baseline("hoschek")),
+    Method("independent", "Independent", "Baseline: each surface offset on its own, gaps and "
+           "creases allowed", "baseline of the pair method: no common boundary kept",
+           _baseline("independent"), batch_default=True),
+)
+
+NAMES = tuple(method.name for method in METHODS)
+BATCH_DEFAULT = tuple(method.name for method in METHODS if method.batch_default)
+ENUM_ITEMS = tuple((method.enum_id, method.label, method.description) for method in METHODS)
+_BY_NAME = {method.name: method for method in METHODS}
+
+
+def method(name):
+    """The Method called `name`, or InputError naming the choices."""
+    try:
+        return _BY_NAME[name]
+    except (KeyError, TypeError):
+        raise InputError(f"unknown offset method {name!r} (choose from "
+                         f"{', '.join(NAMES)})") from None
