@@ -1593,7 +1593,7 @@ def offset_entities(entities, distance, tolerance=None, grid=None, progress=None
 
     The grid of the spline: `grid` when given; else, with a tolerance, the one the tolerance
     asks for (quadratic_spline.adaptive_grid: the spline's exact offset within the tolerance
-    of O, sampled at the same parameters); else quadratic_spline.default_grid."""
+    of O, sampled by nearest points both ways); else quadratic_spline.default_grid."""
     from .bspline import BSplineSurface, default_tolerance
     if options:
         raise InputError(f"offset method 'exact' does not take the option(s) "

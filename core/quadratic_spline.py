@@ -542,7 +542,7 @@ def approximate(surface, grid=None, tolerance=None, distance=None, collapse_pole
 
     The grid: `grid` (m, n) uniform when given (the manual override); else, with a tolerance
     (a length), refined adaptively (`adaptive_grid`) until the exact offset at `distance` of
-    the spline is within the tolerance of the surface's (sampled at the same parameters; the
+    the spline is within the tolerance of the surface's (sampled, nearest points both ways; the
     approximation alone with distance None); else `default_grid`, uniform. One least-squares
     system for x, y, z at once. Each patch's meta: role 'approximation', triangle, cell (i,
     j), domain_triangle (its vertices in the surface's (u, v)), grid,

@@ -78,8 +78,10 @@ def operator_classes():
 
 
 def enum_items():
-    """{tuple name: identifiers} of the module-level *_ITEMS tuples of operators/*.py."""
-    items = {}
+    """{tuple name: identifiers} of the module-level *_ITEMS tuples of operators/*.py, and the
+    methods' enum (core.methods.ENUM_ITEMS, made from its table)."""
+    from offset_inspector.core import methods
+    items = {"methods.ENUM_ITEMS": {item[0] for item in methods.ENUM_ITEMS}}
     for path in sorted((ROOT / "operators").glob("*.py")):
         for node in ast.parse(path.read_text(encoding="utf-8")).body:
             if isinstance(node, ast.Assign) and isinstance(node.targets[0], ast.Name) \
