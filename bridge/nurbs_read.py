@@ -17,6 +17,8 @@ from ..core.bspline import BSplineCurve, BSplineSurface
 from ..core.errors import InputError
 
 PROPERTY = "offset_inspector_data"
+PLACEMENT_PROPERTY = "offset_inspector_placement"  # matrix_world (16 floats) when stored
+OWNER_PROPERTY = "offset_inspector_owner"          # the object's name when stored
 CONVERTIBLE_TYPES = ("SURFACE", "CURVE")
 
 
@@ -141,8 +143,12 @@ def _poly(obj, spline, where, name, matrix):
 
 
 def store(obj, entities):
-    """Keep the exact data on the object as the exchange-format JSON text."""
+    """Keep the exact data on the object as the exchange-format JSON text, with the object's
+    placement (matrix_world) and name at this moment: `load` gives the data where and as what
+    the object is when it is read (moved, or a duplicate carrying the copied properties)."""
     obj[PROPERTY] = exchange.dumps(entities)
+    obj[PLACEMENT_PROPERTY] = [float(x) for row in obj.matrix_world for x in row]
+    obj[OWNER_PROPERTY] = obj.name
 
 
 def exact_entities(obj):
@@ -160,13 +166,46 @@ def exact_entities(obj):
 
 
 def load(obj):
-    """The entities stored on the object, or None when it holds none (InputError if corrupt)."""
+    """The entities stored on the object, or None when it holds none (InputError if corrupt):
+    moved with the object since they were stored (its matrix_world then and now; the weights
+    stay, so a rational spline stays exact) and named after it (a linked duplicate moved by +5
+    is offset where it is, as itself)."""
     text = obj.get(PROPERTY)
     if text is None:
         return None
     if not isinstance(text, str):
         raise InputError(f"{obj.name}: property '{PROPERTY}' is not JSON text")
     try:
-        return exchange.loads(text)
+        entities = exchange.loads(text)
     except InputError as err:
         raise InputError(f"{obj.name}: stored data: {err}") from None
+    return _renamed(obj, _placed(obj, entities))
+
+
+def _placed(obj, entities):
+    stored = obj.get(PLACEMENT_PROPERTY)
+    if stored is None:  # stored before placements were kept: as it was
+        return entities
+    before = np.array(list(stored), dtype=float).reshape(4, 4)
+    now = np.array(obj.matrix_world, dtype=float)
+    if np.array_equal(before, now):
+        return entities
+    if abs(np.linalg.det(before[:3, :3])) < 1e-300:
+        raise InputError(f"{obj.name}: its data was stored while the object was scaled to "
+                         f"zero; set its scale and convert it again")
+    move = now @ np.linalg.inv(before)
+    for entity in entities:
+        points = np.asarray(entity.points, dtype=float)
+        if points.shape[-1] == 3:
+            entity.points = _to_world(move, points)
+    return entities
+
+
+def _renamed(obj, entities):
+    owner = obj.get(OWNER_PROPERTY)
+    if not isinstance(owner, str) or owner == obj.name:
+        return entities
+    for entity in entities:
+        if entity.name == owner or entity.name.startswith(owner + "."):
+            entity.name = obj.name + entity.name[len(owner):]
+    return entities

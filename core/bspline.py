@@ -20,6 +20,24 @@ DEFAULT_RELATIVE_TOLERANCE = 1e-3  # every method's tolerance when none is given
                                    # of the model's size (bounding_box_diagonal)
 
 
+NORMAL_CHECK_GRID = 17  # samples a side where every surface's normal must be defined
+
+
+def check_normals(surface):
+    """A surface whose normal is undefined somewhere (all points at one place, a whole edge
+    of zero length where no limit exists) has no offset there: InputError, saying where. The
+    rule every method and the quadratic spline approximation apply before any work."""
+    (u0, u1), (v0, v1) = surface.domain
+    u = np.linspace(u0, u1, NORMAL_CHECK_GRID)
+    v = np.linspace(v0, v1, NORMAL_CHECK_GRID)
+    _, undefined, _ = surface.normals(u, v, grid=True)
+    if undefined.any():
+        i, j = np.argwhere(undefined)[0]
+        raise InputError(f"{surface.name}: the surface normal is undefined at (u, v) = "
+                         f"({u[i]:.4g}, {v[j]:.4g}) ({int(undefined.sum())} of "
+                         f"{undefined.size} samples): a degenerate surface has no offset")
+
+
 def default_tolerance(*entities):
     """The tolerance of a method given none: DEFAULT_RELATIVE_TOLERANCE of the bounding-box
     diagonal of what it offsets together (1e-3 when that has no extent)."""

@@ -625,6 +625,8 @@ def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.
     it also writes oi_cusp, the base's d * kappa at each point's base parameter: >= 1 where
     the offset result folds)."""
     diagnostic = diagnostic_name(diagnostic)
+    if not np.isfinite(distance):
+        raise InputError(f"distance must be a finite length, got {distance!r}")
     count = len(inspection.mesh.vertices)
     out = {name: np.zeros(count) for name in ATTRIBUTES[diagnostic]}
     degenerate = np.zeros(count, dtype=bool)

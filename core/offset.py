@@ -17,6 +17,7 @@ Options (each method takes the ones it understands and refuses unknown ones):
 import math
 
 from . import methods
+from .bspline import check_normals
 from .errors import InputError
 
 
@@ -31,30 +32,11 @@ def offset(entities, method, distance, tolerance=None, **options):
     if tolerance is not None and not (math.isfinite(tolerance) and tolerance > 0):
         raise InputError(f"tolerance must be a positive length, got {tolerance!r}")
     for entity in entities:
-        _check_normals(entity)
+        if getattr(entity, "kind", None) == "bspline_surface":
+            check_normals(entity)
     chosen = methods.method(method)
     options = {key: value for key, value in options.items() if value is not None}
     return chosen.offset_entities(list(entities), float(distance), tolerance, **options)
-
-
-NORMAL_CHECK_GRID = 17  # samples a side where every surface's normal must be defined
-
-
-def _check_normals(entity):
-    """A surface whose normal is undefined somewhere (all points at one place, a whole edge
-    of zero length where no limit exists) has no offset there: refuse it, saying where."""
-    if getattr(entity, "kind", None) != "bspline_surface":
-        return
-    import numpy as np
-    (u0, u1), (v0, v1) = entity.domain
-    u = np.linspace(u0, u1, NORMAL_CHECK_GRID)
-    v = np.linspace(v0, v1, NORMAL_CHECK_GRID)
-    _, undefined, _ = entity.normals(u, v, grid=True)
-    if undefined.any():
-        i, j = np.argwhere(undefined)[0]
-        raise InputError(f"{entity.name}: the surface normal is undefined at (u, v) = "
-                         f"({u[i]:.4g}, {v[j]:.4g}) ({int(undefined.sum())} of "
-                         f"{undefined.size} samples): a degenerate surface has no offset")
 
 
 # the quality figures of a result (docs/DESIGN.md "Tolerance, error and bounds"): certified_bound

@@ -31,7 +31,7 @@ map to (u, v) = s T0 + t T1 + (1 - s - t) T2 and the patch keeps the surface's o
 """
 import numpy as np
 
-from .bspline import BSplineSurface
+from .bspline import BSplineSurface, check_normals
 from .errors import InputError
 from .triangular import TriangularBezier, bernstein_values, canonical_indices, lattice_points
 
@@ -408,6 +408,7 @@ def _check_surface(surface):
         raise InputError(f"{getattr(surface, 'name', surface)!r}: the quadratic spline "
                          f"approximation needs a B-spline surface, got "
                          f"{type(surface).__name__}")
+    check_normals(surface)  # a degenerate surface (an object scaled to 0) has no offsets
 
 
 def edge_conditions(surface, samples=33):

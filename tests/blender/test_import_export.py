@@ -73,7 +73,11 @@ def test_convert_stores_the_data_and_changes_nothing_else(bpy, tmp_path):
         np.testing.assert_array_equal(control_points(obj), co)
         np.testing.assert_array_equal(np.array(obj.matrix_world), matrix)
         np.testing.assert_array_equal(world_vertices(obj), vertices)
-        assert set(obj.keys()) == {nurbs_read.PROPERTY}
+        assert set(obj.keys()) == {nurbs_read.PROPERTY, nurbs_read.PLACEMENT_PROPERTY,
+                                   nurbs_read.OWNER_PROPERTY}
+        assert obj[nurbs_read.OWNER_PROPERTY] == obj.name
+        np.testing.assert_array_equal(np.reshape(obj[nurbs_read.PLACEMENT_PROPERTY], (4, 4)),
+                                      matrix)
     assert nurbs_read.PROPERTY not in cube
 
 
