@@ -35,8 +35,9 @@ on a nearby parabolic line (Case 2 then applies), then split in four.
 
 Beyond the paper: where its cone trims (39) fail (a cone nearly a plane pair), the exact
 base-point trims (base_trims: the point (36) inside the triangle, its normal +b); parabolic
-cylinders (Remark 7 leaves them out) through the rational unit normal of their profile
-parabola (_cylinder_offset).
+cylinders (Remark 7 leaves them out) and the wedges at a collapsed pole of a spline (patches
+whose normal depends on one affine parameter) through the rational unit normal of their
+profile parabola, and the triangles with a singular corner at a pole (exact_poles).
 """
 import time
 from math import factorial
@@ -62,7 +63,7 @@ AREA_RESOLUTION = 80        # lattice steps for spherical areas
 TRIM_RESOLUTION = 200       # lattice steps for the triangle around D_c (_trimmed_pieces)
 TRIM_MARGIN = 3             # its margin, in lattice steps
 AREA_STEPS = 64             # lattice of the test that a piece's trim has area (_has_area)
-CYLINDER_DEGREE = 6         # the parabolic cylinder's offset (_cylinder_offset)
+CYLINDER_DEGREE = 6         # a one-parameter normal's offset (exact_poles.one_parameter_offset)
 POLE_EDGE_RATIO = 1e-6      # smallest |Q| on an angle cover's pole edge, relative to its max
 SLIVER_AREA = 1e-7          # sub-triangles of Algorithm 1 below this share of the area: left out
 EXTENSION_AREA = 4.0        # largest area ratio of a triangle extended to a parabolic line
@@ -687,11 +688,13 @@ def _cap_centre(normals, start):
     return max(options, key=lambda x: np.min(normals @ x))
 
 
-def _triangle_cover(sub_normal, centre_normal):
+def _triangle_cover(sub_normal, centre_normal, boundary=None):
     """Case 1 of Algorithm 2: the pole z opposite the Gauss image (-N(1/3, 1/3), or the
     centre of a smaller cap around the boundary normals), circumscribed triangle of Omega.
-    None when the Gauss image is not well inside one hemisphere (the patch must be split)."""
-    normals, _ = _boundary_normals(sub_normal)
+    None when the Gauss image is not well inside one hemisphere (the patch must be split).
+    boundary: count -> unit normals of the image's outline (default: the three edges')."""
+    normals = _boundary_normals(sub_normal)[0] if boundary is None else boundary(
+        BOUNDARY_SAMPLES)
     centre = _cap_centre(normals, centre_normal)
     if np.min(normals @ centre) <= 0.05:
         return None
@@ -699,7 +702,8 @@ def _triangle_cover(sub_normal, centre_normal):
     frame = _frame(pole)
     xi = stereographic(pole, frame, normals)
     vertices, angles = minimal_enclosing_triangle(xi)
-    dense, _ = _boundary_normals_dense(sub_normal)
+    dense = _boundary_normals_dense(sub_normal)[0] if boundary is None else boundary(
+        DENSE_SAMPLES)
     size = np.ptp(xi, axis=0).max()
     vertices = _widen_triangle(vertices, angles, np.concatenate([xi, stereographic(
         pole, frame, dense)]), COVER_MARGIN * size + 1e-12)
@@ -1239,9 +1243,12 @@ def _planar_offset(patch, normal, distance, source_patch, name):
 def offset_patch(patch, distance, source_patch=0, name=None):
     """The exact one-sided offset a + d N of a non-developable quadratic polynomial patch, as
     rational triangular Bezier pieces with trims (Bastl Algorithms 1-3); a planar patch's offset
-    is the translated patch; a parabolic cylinder's is made through its profile parabola's
-    rational unit normal (_cylinder_offset, degree 6); another developable one (a cone) is
-    refused (InputError)."""
+    is the translated patch; one whose normal depends on one affine parameter (a parabolic
+    cylinder, a collapsed spline's pole wedge) through its profile parabola's rational unit
+    normal (exact_poles.one_parameter_offset, degree 6); one with a singular corner (at a
+    collapsed pole) by Algorithms 1-3 around a corner triangle whose cover holds the corner's
+    arc of limit normals (exact_poles.corner_offset); another developable one (a cone) or
+    another singular point is refused (InputError)."""
     _check_patch(patch)
     name = name or f"{patch.name}.offset"
     started = time.perf_counter()
@@ -1250,17 +1257,22 @@ def offset_patch(patch, distance, source_patch=0, name=None):
         return _planar_offset(patch, normal, float(distance), source_patch, name)
     base = TriangularBezier.canonical(2, patch.points, name=patch.name)
     a = power_coefficients(base)
+    from . import exact_poles  # one-parameter normals (cylinders, pole wedges), pole corners
+    form = exact_poles.one_parameter_normal(a)
+    if form is not None:
+        pieces = exact_poles.one_parameter_offset(patch, a, form, float(distance),
+                                                  source_patch, name)
+        return _finish_pieces(patch, pieces, [], [], [], started, name)
+    corner = exact_poles.singular_corner(a)
+    if corner is not None:
+        pieces, left_out = exact_poles.corner_offset(patch, base, a, corner, float(distance),
+                                                     source_patch, name)
+        return _finish_pieces(patch, pieces, left_out, [], [], started, name)
     poly = parabolic_polynomial(a)
     if not np.any(poly):
-        cylinder = _parabolic_cylinder(a)
-        if cylinder is None:
-            raise InputError(f"{patch.name}: the patch is developable (Gaussian curvature 0) "
-                             f"and not a parabolic cylinder; the exact method needs a "
-                             f"non-developable quadratic patch or a parabolic cylinder")
-        pieces = _cylinder_offset(patch, a, cylinder, float(distance), source_patch, name)
-        for piece in pieces:
-            piece.meta["seconds"] = (time.perf_counter() - started) / len(pieces)
-        return pieces
+        raise InputError(f"{patch.name}: the patch is developable (Gaussian curvature 0) "
+                         f"and not a parabolic cylinder; the exact method needs a "
+                         f"non-developable quadratic patch or a parabolic cylinder")
     singular = _singular_point(a)
     if singular is not None:
         raise InputError(f"{patch.name}: singular point (a_u x a_v = 0) at (u, v) = "
@@ -1269,17 +1281,31 @@ def offset_patch(patch, distance, source_patch=0, name=None):
     triangles = subdivide_along_parabolic_lines(lines)                 # Algorithm 1
     tiny = [tri for tri in triangles if _area(tri) < SLIVER_AREA * 0.5]
     triangles = [tri for tri in triangles if _area(tri) >= SLIVER_AREA * 0.5]
-    subs = [base] if len(triangles) == 1 else [base.restrict(tri) for tri in triangles]
+    pieces, left_out = _subpatch_pieces(patch, base, triangles, lines, float(distance),
+                                        source_patch, name)
+    return _finish_pieces(patch, pieces, left_out, tiny, lines, started, name)
+
+
+def _subpatch_pieces(patch, base, triangles, lines, distance, source_patch, name, first=0):
+    """Algorithms 2-3 (_offset_subpatch) for the sub-patches of `base` over `triangles`
+    (Algorithm 1's, in its (u, v)), numbered from `first`: the pieces and the parts left out."""
+    subs = [base] if len(triangles) == 1 and np.array_equal(
+        triangles[0], IDENTITY_TRIANGLE) else [base.restrict(tri) for tri in triangles]
     pieces, left_out = [], []
-    for sub_number, (sub, triangle) in enumerate(zip(subs, triangles)):
-        for result in _offset_subpatch(sub, float(distance),
+    for sub_number, (sub, triangle) in enumerate(zip(subs, triangles), start=first):
+        for result in _offset_subpatch(sub, distance,
                                        lines=lines_in_triangle(lines, triangle)):
             if result[0] == "left out":
                 left_out.append(result[1])
                 continue
             cover, gauss, degree, kept, lost, cones, part = result
             pieces += _make_pieces(patch, cover, gauss, degree, kept, lost, cones, part,
-                                   float(distance), source_patch, name, sub_number)
+                                   distance, source_patch, name, sub_number)
+    return pieces, left_out
+
+
+def _finish_pieces(patch, pieces, left_out, tiny, lines, started, name):
+    """The pieces' flags (parts left out, slivers), time per piece and names."""
     if not pieces:
         raise InputError(f"{patch.name}: no covering patch of the Gauss image found after "
                          f"{MAX_SPLITS} subdivisions (nearly developable patch?)")
@@ -1306,172 +1332,12 @@ def offset_patch(patch, distance, source_patch=0, name=None):
 
 # ================================================================ parabolic cylinders
 
-def _parabolic_cylinder(a):
-    """(e, kappa, alpha, beta) when the quadratic part of a (Eq. 3) is kappa (alpha u +
-    beta v)^2 e with a unit e and a unit (alpha, beta): a parabolic cylinder, D = 0 (Remark 7);
-    None otherwise (a plane, a cone)."""
-    h = np.array([a["20"], a["11"], a["02"]])
-    _, sv, vt = np.linalg.svd(h)
-    if sv[0] == 0 or sv[1] > 1e-9 * sv[0]:
-        return None
-    e = vt[0]
-    c20, c11, c02 = h @ e
-    values, vectors = np.linalg.eigh(np.array([[c20, c11 / 2], [c11 / 2, c02]]))
-    j = int(np.argmax(np.abs(values)))
-    if abs(values[1 - j]) > 1e-9 * abs(values[j]):
-        return None
-    return e, float(values[j]), float(vectors[0, j]), float(vectors[1, j])
-
-
-def _cylinder_offset(patch, a, cylinder, distance, source_patch, name):
-    """The exact offset of a parabolic cylinder patch, whose Gauss image is an arc (the
-    paper's Section 2 leaves these out: Remark 7, D = 0, so (23) does not apply). With
-    sigma = alpha u + beta v, tau = alpha v - beta u (a rotation, so a_sigma x a_tau =
-    a_u x a_v): a = a00 + sigma P + tau R + kappa sigma^2 e, whose normal m = a_sigma x a_tau
-    = m0 + sigma m1 (m0 = P x R, m1 = 2 kappa e x R) depends on sigma alone: the profile is a
-    parabola, a Pythagorean-hodograph curve up to this linear factor, since |m|^2 =
-    A sigma^2 + 2 B sigma + C (A = m1.m1, B = m0.m1, C = m0.m0, AC > B^2) is a conic with the
-    rational parameterisation (Euler's substitution) |m| = sqrt(A) sigma + lam:
-        sigma = (C - lam^2) / S_d, |m| = Y_n / S_d, S_d = 2 (sqrt(A) lam - B) > 0,
-        Y_n = sqrt(A) lam^2 - 2 B lam + sqrt(A) C > 0 (its discriminant is 4 (B^2 - AC) < 0).
-    The offset a + d m / |m| is then rational in (lam, tau):
-        X = [Y_n (S_d^2 (a00 + tau R) + S_n S_d P + kappa S_n^2 e) + d S_d^2 (S_d m0 + S_n m1)]
-            / (S_d^2 Y_n),  S_n = C - lam^2,
-    of degree 6 (Y_n S_n^2; denominator 4), written as a rational triangular Bezier patch over a
-    triangle of the (lam, tau) plane enclosing the image of the domain (lam = |m| - sqrt(A)
-    sigma is monotone in sigma), trimmed exactly by the base point's barycentric coordinates:
-    u S_d = alpha S_n - beta tau S_d >= 0, v S_d = beta S_n + alpha tau S_d >= 0,
-    (1 - u - v) S_d >= 0 (degree 2). The base map (u, v) = (U, V) / S_d keeps base_parameters
-    working."""
-    e, kappa, alpha, beta = cylinder
-    p_vec = alpha * a["10"] + beta * a["01"]
-    r_vec = -beta * a["10"] + alpha * a["01"]
-    m0, m1 = np.cross(p_vec, r_vec), 2 * kappa * np.cross(e, r_vec)
-    big_a, big_b, big_c = m1 @ m1, m0 @ m1, m0 @ m0
-    if big_a <= 0 or big_a * big_c - big_b ** 2 <= 1e-12 * big_a * big_c:
-        raise InputError(f"{patch.name}: degenerate parabolic cylinder (its rulings are "
-                         f"parallel to its axis)")
-    root = np.sqrt(big_a)
-    p = np.linspace(0.0, 1.0, DENSE_SAMPLES)
-    uv = np.concatenate([np.column_stack(edge(p)) for edge in EDGES])
-    sigma = alpha * uv[:, 0] + beta * uv[:, 1]
-    tau = -beta * uv[:, 0] + alpha * uv[:, 1]
-    lam = np.sqrt(big_a * sigma ** 2 + 2 * big_b * sigma + big_c) - root * sigma
-    points = np.column_stack([lam, tau])
-    size = np.ptp(points, axis=0).max()
-    vertices, angles = minimal_enclosing_triangle(points)
-    vertices = _widen_triangle(vertices, angles, points, COVER_MARGIN * size)
-    if _turn(vertices) < 0:
-        vertices = vertices[[1, 0, 2]]
-    # S_d > 0 (lam > B / sqrt(A)) on the whole triangle: else cut it there, into a fan
-    low = 0.5 * (lam.min() + big_b / root)
-    polygon = vertices
-    if np.min(vertices[:, 0]) <= low:
-        line = np.array([1.0, 0.0, -low])
-        polygon = max(_split_polygon(vertices, line),
-                      key=lambda part: _line_values(line, part).sum())
-    out = []
-    for n in range(1, len(polygon) - 1):
-        out += _cylinder_pieces(patch, np.array([polygon[0], polygon[n], polygon[n + 1]]),
-                                functions_of(a, cylinder, distance), source_patch, name,
-                                (m0, m1, root, big_b, big_c), (e, alpha, beta), distance)
-    for number, piece in enumerate(out):
-        piece.name = name if len(out) == 1 else f"{name}.{number}"
-    return out
-
-
-def functions_of(a, cylinder, distance):
-    """The numerator X, denominator S_d^2 Y_n and base map (U, V, S_d) of a parabolic
-    cylinder's offset (_cylinder_offset) as functions of (lam, tau)."""
-    e, kappa, alpha, beta = cylinder
-    p_vec = alpha * a["10"] + beta * a["01"]
-    r_vec = -beta * a["10"] + alpha * a["01"]
-    m0, m1 = np.cross(p_vec, r_vec), 2 * kappa * np.cross(e, r_vec)
-    big_a, big_b, big_c = m1 @ m1, m0 @ m1, m0 @ m0
-    root = np.sqrt(big_a)
-
-    def functions(lam, tau):
-        sd = 2 * (root * lam - big_b)
-        sn = big_c - lam ** 2
-        yn = root * lam ** 2 - 2 * big_b * lam + root * big_c
-        base = (sd ** 2)[:, None] * (a["00"] + tau[:, None] * r_vec) + (sn * sd)[:, None] \
-            * p_vec + (kappa * sn ** 2)[:, None] * e
-        x = yn[:, None] * base + distance * (sd ** 2)[:, None] * (
-            sd[:, None] * m0 + sn[:, None] * m1)
-        return x, sd ** 2 * yn, (alpha * sn - beta * tau * sd, beta * sn + alpha * tau * sd,
-                                 sd)
-
-    return functions
-
-
-def _cylinder_pieces(patch, vertices, functions, source_patch, name, normal, frame,
-                     distance):
-    """The pieces of a parabolic cylinder's offset over one triangle of the (lam, tau) plane
-    (_cylinder_offset), oriented like the base, made positive (_positive_pieces)."""
-    m0, m1, root, big_b, big_c = normal
-    e, alpha, beta = frame
-
-    def bernstein(triangle, degree, values_of):
-        idx = canonical_indices(degree) / degree
-        st = idx[:, :2]
-        where = st @ triangle[:2] + (1 - st.sum(axis=1))[:, None] * triangle[2]
-        return np.linalg.solve(bernstein_values(degree, st[:, 0], st[:, 1]),
-                               values_of(where[:, 0], where[:, 1]))
-
-    for flip in (False, True):
-        triangle = vertices[[1, 0, 2]] if flip else vertices
-        x = bernstein(triangle, CYLINDER_DEGREE, lambda l, t: functions(l, t)[0])
-        w = bernstein(triangle, CYLINDER_DEGREE, lambda l, t: functions(l, t)[1])
-        nu, nv, q = (bernstein(triangle, 2, lambda l, t, n=n: functions(l, t)[2][n])
-                     for n in range(3))
-        trims = [TrimPolynomial.canonical(2, c / np.max(np.abs(c))) for c in (nu, nv, q - nu - nv)]
-        homogeneous = np.column_stack([x, w]) / np.max(np.abs(w))
-        centre = TriangularBezier.canonical(CYLINDER_DEGREE, x / w[:, None], w)
-        own, _ = centre.normals(np.array([1 / 3]), np.array([1 / 3]))
-        l0, t0 = (triangle.mean(axis=0))
-        sd0 = 2 * (root * l0 - big_b)
-        s0 = (big_c - l0 ** 2) / sd0
-        if own[0] @ (m0 + s0 * m1) > 0:
-            break
-    kept, lost = _positive_pieces(homogeneous, CYLINDER_DEGREE, trims, (nu, nv, q, 2))
-    out = []
-    for piece_triangle, hom, piece_trims, piece_base in kept:
-        if not _has_area(piece_trims):
-            continue
-        meta = {"role": "offset", "method": "exact", "source_patch": source_patch,
-                "gauss_image": "arc", "degree": CYLINDER_DEGREE, "distance": distance,
-                "source": [patch.name], "subpatch": 0,
-                "subpatch_triangle": IDENTITY_TRIANGLE.tolist(),
-                "cover": {"kind": "parabolic cylinder", "triangle": triangle.tolist(),
-                          "axis": e.tolist(), "profile": [alpha, beta]},
-                "cover_triangle": np.asarray(piece_triangle).tolist(),
-                "base_map": _base_map_in_patch(piece_base, IDENTITY_TRIANGLE)}
-        if lost:
-            meta["flags"] = [f"denominator not positive on {len(lost)} small parts of the "
-                             f"(lam, tau) triangle near its trim: those parts are left out"]
-        out.append(TriangularBezier.canonical(CYLINDER_DEGREE, hom[:, :-1] / hom[:, -1:], hom[:, -1],
-                                              trim=piece_trims, name=name, meta=meta))
-    return out
-
-
 def cylinder_parameters(piece, patch, u, v):
-    """(s, t) of a parabolic cylinder's offset piece at the base parameters (u, v) (the
-    inverse of _cylinder_offset's maps: lam = |m| - sqrt(A) sigma, tau, then the piece's
-    triangle)."""
-    a = power_coefficients(TriangularBezier.canonical(2, patch.points))
-    e, kappa, alpha, beta = _parabolic_cylinder(a)
-    p_vec = alpha * a["10"] + beta * a["01"]
-    r_vec = -beta * a["10"] + alpha * a["01"]
-    m0, m1 = np.cross(p_vec, r_vec), 2 * kappa * np.cross(e, r_vec)
-    sigma, tau = alpha * u + beta * v, -beta * u + alpha * v
-    lam = np.linalg.norm(m0 + sigma[:, None] * m1, axis=1) - np.sqrt(m1 @ m1) * sigma
-    outer = np.asarray(piece.meta["cover"]["triangle"], float)
-    st = np.linalg.solve(np.column_stack([outer[0] - outer[2], outer[1] - outer[2]]),
-                         (np.column_stack([lam, tau]) - outer[2]).T)
-    tri = np.asarray(piece.meta["cover_triangle"], float)
-    local = np.linalg.solve(np.column_stack([tri[0] - tri[2], tri[1] - tri[2]]),
-                            st - tri[2][:, None])
-    return local[0], local[1]
+    """(s, t) of a parabolic cylinder's offset piece at the base parameters (u, v)
+    (exact_poles.one_parameter_parameters: the cylinder is a patch with a one-parameter
+    normal)."""
+    from .exact_poles import one_parameter_parameters
+    return one_parameter_parameters(piece, np.asarray(u, float), np.asarray(v, float))
 
 
 def _orientation(part, cover, homogeneous, degree):

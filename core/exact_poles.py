@@ -1,0 +1,359 @@
+"""Exact offsets of the quadratic triangles that Bastl's Algorithms 1-3 (exact_offset) leave
+out: developable patches whose normal depends on one affine parameter (parabolic cylinders,
+Remark 7, and the wedge at a collapsed pole of a C1 quadratic spline) and patches with a
+singular corner (the two triangles that touch a collapsed pole at a corner).
+
+One-parameter normal (`one_parameter_normal`, `one_parameter_offset`): a quadratic patch
+a(u, v) whose normal is m = a_u x a_v = l(u, v) (m0 + sigma m1), with l affine and >= 0 on
+the triangle (1, or the barycentric coordinate vanishing on a collapsed edge) and sigma =
+alpha u + beta v affine. Its unit normal (m0 + sigma m1) / |m0 + sigma m1| depends on sigma
+alone: the surface is a cylinder (all its rulings are parallel to m0 x m1) over a parabola.
+ - The parabolic cylinder a00 + sigma P + tau R + kappa sigma^2 e: m = m0 + sigma m1, l = 1.
+ - The pole wedge of a collapsed spline, its edge w = 1 - s - t = 0 on the pole P: Q - P
+   vanishes on w = 0, so Q = P + w (A s + B t + C w) and, with r = s + t,
+   Q_s x Q_t = w (A - B) x ((1 - 2 r) B - 2 (1 - r) C): l = w and m' linear in r. For fixed r
+   the points P + (1 - r) (r B + (1 - r) C) + (1 - r) s (A - B) run along A - B: a cylinder
+   with the rulings A - B over the parabola r -> P + (1 - r) (r B + (1 - r) C), each ruling
+   shrinking to the pole as r -> 1 (where the normal keeps its limit m0 + m1).
+Euler's substitution |m'| = sqrt(A) sigma + lam for |m'|^2 = A sigma^2 + 2 B sigma + C
+(A C > B^2) makes the unit normal rational in lam (sigma = (C - lam^2) / S_d,
+|m'| = Y_n / S_d), so with tau = alpha v - beta u the offset a + d m' / |m'| is a rational
+patch in (lam, tau) of degree 6 (denominator S_d^2 Y_n, degree 4), trimmed exactly by the
+base point's barycentric coordinates (degree 2).
+
+Singular corner (`singular_corner`, `corner_offset`): a triangle of the collapsed spline with
+a corner T on the pole has a_u x a_v = 0 at T only (C1 with the wedge across their common
+edge: the gradient at T has rank 1); m(T + h d) = h J d + O(h^2), so the normals' limit at T
+depends on the direction d: the corner is blown up into a great-circle arc of limit normals
+J d / |J d| (about 1.7 degrees on Blender's sphere at a 4 x 4 grid), and Q - P does NOT
+vanish along the pole's line u = u0 (it grows as its square), so m does not factor. Bastl's
+reparameterisation (36) stays regular there: for a limit normal b the system
+b . a_u = b . a_v = 0 (24) has the unique solution T (its determinant b^T D b is away from 0
+on the arc: -0.015 to -0.028 on Blender's triangle 0), so (36) maps the arc onto the corner
+and a + d b over the cover is the exact offset including the corner's arc P + d b. What
+breaks is only the bookkeeping at T: the normal is undefined there, the parabolic
+polynomial (8) has a double point at T (m = 0 there; its two lines through T, real or not,
+meet the triangle at T only), and a parabolic line passes close to T. So: the two lines
+through T are dropped, a small corner triangle C at T that no other parabolic line meets is
+cut off, the rest goes through Algorithms 1-3 as any patch, and C gets a triangle cover
+(Algorithm 2, Case 1) of its Gauss image sampled along its edges AND along the arc,
+convolved (Algorithm 3) and trimmed by the exact base-point trims (base_trims), degree 10.
+"""
+import numpy as np
+
+from . import exact_offset as eo
+from .errors import InputError
+from .triangular import (TriangularBezier, TrimPolynomial, bernstein_values, canonical_indices)
+
+FACTOR_TOLERANCE = 1e-10    # relative residue of m = l m' and of the rank-1 linear part of m'
+CORNER_TOLERANCE = 1e-12    # |m| at a corner below this share of max |m|: a singular corner
+CORNER_SHARE = 0.5          # the corner triangle reaches this share of the nearest line's way
+CORNER_MAX = 0.25           # and at most this share of the edges
+ARC_SAMPLES = 257           # limit normals along the corner's arc
+ONE_PARAMETER_DEGREE = eo.CYLINDER_DEGREE
+CORNERS = eo.IDENTITY_TRIANGLE
+# l candidates (l_u, l_v, l_0): 1, then the barycentric coordinates s, t, w of the patch
+FACTORS = (np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]),
+           np.array([-1.0, -1.0, 1.0]))
+
+
+def normal_power_form(a):
+    """m = a_u x a_v (Eq. 5) in power form: n[i, j] the coefficient of u^i v^j (3, 3, 3)."""
+    au, av = np.zeros((2, 2, 3)), np.zeros((2, 2, 3))
+    au[1, 0], au[0, 1], au[0, 0] = 2 * a["20"], a["11"], a["10"]
+    av[1, 0], av[0, 1], av[0, 0] = a["11"], 2 * a["02"], a["01"]
+    n = np.zeros((3, 3, 3))
+    for i, j in ((0, 0), (1, 0), (0, 1)):
+        for k, l in ((0, 0), (1, 0), (0, 1)):
+            n[i + k, j + l] += np.cross(au[i, j], av[k, l])
+    return n
+
+
+# ================================================================ one-parameter normal
+
+def one_parameter_normal(a):
+    """(alpha, beta, m0, m1, l) when m = a_u x a_v = l (m0 + sigma m1) with sigma = alpha u +
+    beta v, (alpha, beta) a unit vector, l one of FACTORS (affine, >= 0 on the triangle) and
+    A C > B^2 (m0 + sigma m1 never 0); None otherwise. The division by l is exact (least
+    squares on the six power coefficients, residue below FACTOR_TOLERANCE), the linear part
+    (g_u, g_v) of m' = g0 + g_u u + g_v v of rank one: g_u = alpha m1, g_v = beta m1."""
+    n = normal_power_form(a)
+    scale = np.abs(n).max()
+    if scale == 0:
+        return None
+    target = np.concatenate([n[0, 0], n[1, 0], n[0, 1], n[2, 0], n[1, 1], n[0, 2]])
+    for lu, lv, l0 in FACTORS:
+        # l m' with m' = g0 + g1 u + g2 v, monomials 1, u, v, u^2, uv, v^2 (3 rows each)
+        eye = np.eye(3)
+        zero = np.zeros((3, 3))
+        system = np.block([[l0 * eye, zero, zero], [lu * eye, l0 * eye, zero],
+                           [lv * eye, zero, l0 * eye], [zero, lu * eye, zero],
+                           [zero, lv * eye, lu * eye], [zero, zero, lv * eye]])
+        g, *_ = np.linalg.lstsq(system, target, rcond=None)
+        if np.abs(system @ g - target).max() > FACTOR_TOLERANCE * scale:
+            continue
+        g0, g1, g2 = g[:3], g[3:6], g[6:]
+        u_, sv, vt = np.linalg.svd(np.array([g1, g2]))
+        if sv[0] <= FACTOR_TOLERANCE * np.abs(g).max() or sv[1] > FACTOR_TOLERANCE * sv[0]:
+            continue
+        alpha, beta = u_[:, 0]
+        m1 = sv[0] * vt[0]
+        big_a, big_b, big_c = m1 @ m1, g0 @ m1, g0 @ g0
+        if big_a * big_c - big_b ** 2 <= 1e-12 * big_a * big_c:
+            continue
+        return float(alpha), float(beta), g0, m1, np.array([lu, lv, l0])
+    return None
+
+
+def one_parameter_functions(a, form, distance):
+    """The offset's numerator X, denominator S_d^2 Y_n and base map (U, V, S_d) as functions
+    of (lam, tau) (module docstring): sigma S_d = S_n = C - lam^2, S_d = 2 (sqrt(A) lam - B),
+    |m'| S_d = Y_n = sqrt(A) lam^2 - 2 B lam + sqrt(A) C; (u, v) = (alpha sigma - beta tau,
+    beta sigma + alpha tau), so U = u S_d, V = v S_d are quadratic and S_d^2 a(u, v) =
+    a20 U^2 + a11 U V + a02 V^2 + (a10 U + a01 V) S_d + a00 S_d^2 quartic; the unit normal is
+    (S_d m0 + S_n m1) / Y_n: X = Y_n S_d^2 a + d S_d^2 (S_d m0 + S_n m1) (degree 6)."""
+    alpha, beta, m0, m1, _ = form
+    big_a, big_b, big_c = m1 @ m1, m0 @ m1, m0 @ m0
+    root = np.sqrt(big_a)
+
+    def functions(lam, tau):
+        sd = 2 * (root * lam - big_b)
+        sn = big_c - lam ** 2
+        yn = root * lam ** 2 - 2 * big_b * lam + root * big_c
+        uu, vv = alpha * sn - beta * tau * sd, beta * sn + alpha * tau * sd
+        col = (lambda x: x[:, None])
+        point = (col(uu * uu) * a["20"] + col(uu * vv) * a["11"] + col(vv * vv) * a["02"]
+                 + col(uu * sd) * a["10"] + col(vv * sd) * a["01"] + col(sd * sd) * a["00"])
+        x = col(yn) * point + distance * col(sd ** 2) * (col(sd) * m0 + col(sn) * m1)
+        return x, sd ** 2 * yn, (uu, vv, sd)
+
+    return functions
+
+
+def lam_tau(form, u, v):
+    """(lam, tau) of the base parameters (u, v): sigma, tau by the rotation, lam = |m'| -
+    sqrt(A) sigma (strictly decreasing in sigma: d lam / d sigma = (A sigma + B) / |m'| -
+    sqrt(A) < 0 when A C > B^2)."""
+    alpha, beta, m0, m1, _ = form
+    sigma, tau = alpha * u + beta * v, -beta * u + alpha * v
+    lam = np.linalg.norm(m0 + np.asarray(sigma)[:, None] * m1, axis=1) - np.sqrt(m1 @ m1) * sigma
+    return lam, tau
+
+
+def one_parameter_offset(patch, a, form, distance, source_patch, name):
+    """The exact offset of a patch with a one-parameter normal (module docstring): rational
+    triangular pieces of degree 6 over a triangle of the (lam, tau) plane enclosing the image
+    of the domain (minimal_enclosing_triangle of the edges' images, widened by COVER_MARGIN),
+    cut where S_d would reach 0, trimmed by U, V, S_d - U - V >= 0 (the base point in the
+    triangle), made positive (_positive_pieces). Each piece's meta base_map is (U, V, S_d),
+    so base_parameters answers it."""
+    p = np.linspace(0.0, 1.0, eo.DENSE_SAMPLES)
+    uv = np.concatenate([np.column_stack(edge(p)) for edge in eo.EDGES])
+    lam, tau = lam_tau(form, uv[:, 0], uv[:, 1])
+    points = np.column_stack([lam, tau])
+    size = np.ptp(points, axis=0).max()
+    vertices, angles = eo.minimal_enclosing_triangle(points)
+    vertices = eo._widen_triangle(vertices, angles, points, eo.COVER_MARGIN * size)
+    if eo._turn(vertices) < 0:
+        vertices = vertices[[1, 0, 2]]
+    _, _, m0, m1, _ = form
+    root, big_b = np.sqrt(m1 @ m1), m0 @ m1
+    # S_d > 0 (lam > B / sqrt(A)) on the whole triangle: else cut it there, into a fan
+    low = 0.5 * (lam.min() + big_b / root)
+    polygon = vertices
+    if np.min(vertices[:, 0]) <= low:
+        line = np.array([1.0, 0.0, -low])
+        polygon = max(eo._split_polygon(vertices, line),
+                      key=lambda part: eo._line_values(line, part).sum())
+    functions = one_parameter_functions(a, form, distance)
+    out = []
+    for n in range(1, len(polygon) - 1):
+        out += _one_parameter_pieces(patch, np.array([polygon[0], polygon[n], polygon[n + 1]]),
+                                     functions, form, source_patch, name, distance)
+    for number, piece in enumerate(out):
+        piece.name = name if len(out) == 1 else f"{name}.{number}"
+    return out
+
+
+def _interpolated(triangle, degree, values_of):
+    """Bernstein coefficients over a triangle of the (lam, tau) plane of a polynomial of the
+    given degree known by its values (interpolation at the degree's domain points: exact up
+    to rounding)."""
+    idx = canonical_indices(degree) / degree
+    st = idx[:, :2]
+    where = st @ triangle[:2] + (1 - st.sum(axis=1))[:, None] * triangle[2]
+    return np.linalg.solve(bernstein_values(degree, st[:, 0], st[:, 1]),
+                           values_of(where[:, 0], where[:, 1]))
+
+
+def _one_parameter_pieces(patch, vertices, functions, form, source_patch, name, distance):
+    """The pieces over one triangle of the (lam, tau) plane, oriented like the base (the
+    triangle's vertices swapped if not), made positive (_positive_pieces)."""
+    alpha, beta, m0, m1, _ = form
+    root, big_b, big_c = np.sqrt(m1 @ m1), m0 @ m1, m0 @ m0
+    degree = ONE_PARAMETER_DEGREE
+    for flip in (False, True):
+        triangle = vertices[[1, 0, 2]] if flip else vertices
+        x = _interpolated(triangle, degree, lambda l, t: functions(l, t)[0])
+        w = _interpolated(triangle, degree, lambda l, t: functions(l, t)[1])
+        nu, nv, q = (_interpolated(triangle, 2, lambda l, t, n=n: functions(l, t)[2][n])
+                     for n in range(3))
+        trims = [TrimPolynomial.canonical(2, c / np.max(np.abs(c))) for c in (nu, nv, q - nu - nv)]
+        homogeneous = np.column_stack([x, w]) / np.max(np.abs(w))
+        centre = TriangularBezier.canonical(degree, x / w[:, None], w)
+        own, _ = centre.normals(np.array([1 / 3]), np.array([1 / 3]))
+        l0 = triangle.mean(axis=0)[0]
+        s0 = (big_c - l0 ** 2) / (2 * (root * l0 - big_b))
+        if own[0] @ (m0 + s0 * m1) > 0:
+            break
+    kept, lost = eo._positive_pieces(homogeneous, degree, trims, (nu, nv, q, 2))
+    out = []
+    for piece_triangle, hom, piece_trims, piece_base in kept:
+        if not eo._has_area(piece_trims):
+            continue
+        meta = {"role": "offset", "method": "exact", "source_patch": source_patch,
+                "gauss_image": "arc", "degree": degree, "distance": distance,
+                "source": [patch.name], "subpatch": 0,
+                "subpatch_triangle": eo.IDENTITY_TRIANGLE.tolist(),
+                "cover": {"kind": "one-parameter normal", "triangle": triangle.tolist(),
+                          "profile": [alpha, beta], "m0": np.asarray(m0).tolist(),
+                          "m1": np.asarray(m1).tolist(),
+                          "factor": np.asarray(form[4]).tolist()},
+                "cover_triangle": np.asarray(piece_triangle).tolist(),
+                "base_map": eo._base_map_in_patch(piece_base, eo.IDENTITY_TRIANGLE)}
+        if lost:
+            meta["flags"] = [f"denominator not positive on {len(lost)} small parts of the "
+                             f"(lam, tau) triangle near its trim: those parts are left out"]
+        out.append(TriangularBezier.canonical(degree, hom[:, :-1] / hom[:, -1:], hom[:, -1],
+                                              trim=piece_trims, name=name, meta=meta))
+    return out
+
+
+def one_parameter_parameters(piece, u, v):
+    """(s, t) of a one-parameter-normal offset piece at the base parameters (u, v): the
+    inverse of its maps ((lam, tau) of (u, v), lam_tau, then the piece's triangle)."""
+    cover = piece.meta["cover"]
+    alpha, beta = cover["profile"]
+    form = (alpha, beta, np.array(cover["m0"]), np.array(cover["m1"]), None)
+    lam, tau = lam_tau(form, np.asarray(u, float), np.asarray(v, float))
+    outer = np.asarray(cover["triangle"], float)
+    st = np.linalg.solve(np.column_stack([outer[0] - outer[2], outer[1] - outer[2]]),
+                         (np.column_stack([lam, tau]) - outer[2]).T)
+    tri = np.asarray(piece.meta["cover_triangle"], float)
+    local = np.linalg.solve(np.column_stack([tri[0] - tri[2], tri[1] - tri[2]]),
+                            st - tri[2][:, None])
+    return local[0], local[1]
+
+
+# ================================================================ singular corner
+
+def corner_arc(a, corner, count):
+    """The unit limit normals J d / |J d| at a corner where m = a_u x a_v vanishes, for
+    directions d from the corner into the triangle (count of them, from the edge to the next
+    corner to the edge to the previous one): m(T + h d) = h J d + h^2 m2(d), and
+    J d = (m(T + d) - m(T - d)) / 2 exactly (m is quadratic). None when some J d is 0 (the
+    zero is not of first order)."""
+    normal = eo._normal_polynomial(a)
+    c = CORNERS[corner]
+    x = np.linspace(0.0, 1.0, count)[:, None]
+    d = (1 - x) * (CORNERS[(corner + 1) % 3] - c) + x * (CORNERS[(corner + 2) % 3] - c)
+    jd = 0.5 * (normal(*(c + d).T) - normal(*(c - d).T))
+    size = np.linalg.norm(jd, axis=1)
+    s, t = eo._lattice(12)
+    if size.min() <= 1e-9 * np.linalg.norm(normal(s, t), axis=1).max():
+        return None
+    return jd / size[:, None]
+
+
+def singular_corner(a):
+    """The corner (row of the identity triangle) where a_u x a_v = 0 (below CORNER_TOLERANCE
+    of its largest value), as at the corner of a collapsed spline's triangle that touches the
+    pole, if it is the only corner and a zero of first order (corner_arc); else None."""
+    normal = eo._normal_polynomial(a)
+    values = np.linalg.norm(normal(CORNERS[:, 0], CORNERS[:, 1]), axis=1)
+    s, t = eo._lattice(12)
+    scale = max(np.linalg.norm(normal(s, t), axis=1).max(), values.max())
+    zero = np.flatnonzero(values <= CORNER_TOLERANCE * scale)
+    if scale == 0 or len(zero) != 1 or corner_arc(a, zero[0], 3) is None:
+        return None
+    return int(zero[0])
+
+
+def corner_triangles(lines, corner):
+    """The corner triangle C (its corner at `corner`, its other vertices on the two edges at
+    the share f of their length: CORNER_SHARE of the way to the nearest of `lines`, at most
+    CORNER_MAX) and the two triangles of the rest (a quadrilateral), all counter-clockwise in
+    the patch's (u, v)."""
+    c = CORNERS[corner]
+    nxt, prv = (corner + 1) % 3, (corner + 2) % 3
+    share = CORNER_MAX
+    for line in lines:
+        values = eo._line_values(line, CORNERS)
+        reach = abs(values[corner]) / max(abs(values[corner] - values[nxt]),
+                                          abs(values[corner] - values[prv]), 1e-300)
+        share = min(share, CORNER_SHARE * reach)
+    x1, x2 = c + share * (CORNERS[nxt] - c), c + share * (CORNERS[prv] - c)
+    small = CORNERS.copy()
+    small[nxt], small[prv] = x1, x2
+    return small, [np.array([x1, CORNERS[nxt], CORNERS[prv]]),
+                   np.array([x1, CORNERS[prv], x2])]
+
+
+def corner_offset(patch, base, a, corner, distance, source_patch, name):
+    """The exact offset of a quadratic patch with a singular corner (module docstring): the
+    parabolic lines (8) through the corner dropped (they meet the triangle only there), the
+    corner triangle C cut off (corner_triangles), the rest cut along the other lines
+    (Algorithm 1) and offset by Algorithms 2-3 (exact_offset._subpatch_pieces), C by
+    _corner_pieces. Returns the pieces and the parts left out."""
+    c = CORNERS[corner]
+    lines = [line for line in eo.parabolic_lines(eo.parabolic_polynomial(a))
+             if abs(eo._line_values(line, c[None])[0]) > 10 * eo.LINE_TOLERANCE]
+    small, rest = corner_triangles(lines, corner)
+    triangles = []
+    for outer in rest:
+        if eo._singular_point(eo.power_coefficients(base.restrict(outer))) is not None:
+            raise InputError(f"{patch.name}: a second singular point (a_u x a_v = 0) besides "
+                             f"the corner ({c[0]:g}, {c[1]:g})")
+        for inner in eo.subdivide_along_parabolic_lines(eo.lines_in_triangle(lines, outer)):
+            if eo._area(inner) >= eo.SLIVER_AREA * 0.5:
+                bary = np.column_stack([inner, 1 - inner.sum(axis=1)])
+                triangles.append(bary @ outer)
+    pieces, left_out = eo._subpatch_pieces(patch, base, triangles, lines, distance,
+                                           source_patch, name, first=1)
+    pieces = _corner_pieces(patch, base, small, corner, distance, source_patch, name) + pieces
+    return pieces, left_out
+
+
+def _corner_pieces(patch, base, small, corner, distance, source_patch, name):
+    """Algorithms 2-3 for the corner triangle C (subpatch 0): a triangle cover (Case 1) of its
+    Gauss image, sampled on its edges (the corner left out) and on the arc of limit normals
+    at the corner (corner_arc), the convolution (37) and the exact base-point trims
+    (base_trims, all four: the cone trims (38) need the edges' normals, undefined at the
+    corner), pieces with positive weights (_trimmed_pieces)."""
+    sub = base.restrict(small, name=f"{patch.name}/corner")
+    a = eo.power_coefficients(sub)
+    normal = eo._normal_polynomial(a)
+    c = CORNERS[corner]
+
+    def boundary(count):
+        p = np.linspace(0.0, 1.0, count)
+        uv = np.concatenate([np.column_stack(edge(p)) for edge in eo.EDGES])
+        uv = uv[np.linalg.norm(uv - c, axis=1) > 1e-12]
+        return np.concatenate([eo._unit(normal(uv[:, 0], uv[:, 1])), corner_arc(a, corner,
+                                                                                count)])
+    cover = eo._triangle_cover(normal, eo._unit(normal(1 / 3, 1 / 3)), boundary=boundary)
+    if cover is None:
+        raise InputError(f"{patch.name}: no triangle cover of the Gauss image at the singular "
+                         f"corner ({c[0]:g}, {c[1]:g})")
+    x, w, degree, base_map = eo.convolution(a, cover, distance)
+    trims = eo.base_trims(a, cover, base_map, [], every=True)
+    if not eo._cover_checks(sub, cover, trims, base_map):
+        raise InputError(f"{patch.name}: the cover at the singular corner ({c[0]:g}, "
+                         f"{c[1]:g}) fails its checks")
+    homogeneous = eo._signed_homogeneous(sub, cover, x, w, degree)
+    if eo._orientation(sub, cover, homogeneous, degree) < 0:
+        cover, homogeneous, trims, base_map = eo._swap_st(cover, homogeneous, degree, trims,
+                                                          base_map)
+    kept, lost = eo._trimmed_pieces(homogeneous, degree, trims, base_map)
+    return eo._make_pieces(patch, cover, "triangle", degree, kept, lost, [], sub, distance,
+                           source_patch, name, 0)
