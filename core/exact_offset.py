@@ -1476,11 +1476,9 @@ def offset_entities(entities, distance, tolerance=None, grid=None, progress=None
                                  f"yet") from None
             own_tolerance = default_tolerance(entity) if tolerance is None else tolerance
             # A tolerance given chooses the grid (quadratic_spline.adaptive_grid); the default
-            # one is only measured and flagged (grids that meet it take minutes today). Poles
-            # stay open: the collapsed triangles' developable and singular-corner offsets are
-            # not made yet (quadratic_spline.edge_conditions).
+            # one is only measured and flagged (grids that meet it take minutes today).
             triangles = quadratic_spline.approximate(entity, grid=grid, tolerance=tolerance,
-                                                     distance=distance, collapse_poles=False)
+                                                     distance=distance)
             first = len(results)
             results += triangles
             pieces = []
