@@ -203,11 +203,11 @@ def sampled_radii(pieces, steps=20):
 
 @pytest.mark.parametrize("distance", [0.5, -0.5])
 def test_the_collapsed_engine_sphere_offsets_to_radius_2_plus_d(distance):
-    """primitives.sphere(2.0) (outward normals) through its collapsed 4 x 4 spline: every
+    """primitives.sphere(2.0) (outward normals) through its collapsed 3 x 4 spline: every
     triangle's exact offset is made, and its points lie at radius 2 + d within the spline's
     own offset deviation (quadratic_spline.offset_deviations: |Q + d n_Q - (S + d n_S)| at the
     same parameters, sampled; 1.5 x for the samples between), no bulbs at the poles."""
-    triangles = qs.approximate(primitives.sphere(2.0), (4, 4), distance=distance)
+    triangles = qs.approximate(primitives.sphere(2.0), (3, 4), distance=distance)
     deviation = max(t.meta["offset_deviation"] for t in triangles)
     for triangle in triangles:
         pieces = eo.offset_patch(triangle, distance)
