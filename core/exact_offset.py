@@ -39,15 +39,16 @@ cylinders (Remark 7 leaves them out) through the rational unit normal of their p
 parabola (_cylinder_offset).
 """
 import time
-from math import factorial
+from functools import lru_cache
 
 import numpy as np
 
 from . import fitting
+from .differential import cross
 from .errors import InputError
-from .triangular import (TriangularBezier, TrimPolynomial, bernstein_values, canonical_indices,
-                         canonical_positions, derivative_values, lattice_points,
-                         restrict_coefficients)
+from .triangular import (TriangularBezier, TrimPolynomial, _bernstein_rows, bernstein_values,
+                         canonical_indices, canonical_positions, derivative_values,
+                         lattice_points, multinomials, restrict_coefficients)
 
 LINE_TOLERANCE = 1e-7       # |line(u, v)| below this (unit normal form) counts as on the line
 PLANAR_TOLERANCE = 1e-12    # relative deviation from a plane for a planar patch
@@ -58,6 +59,7 @@ COVER_MARGIN = 1e-6         # margin around the samples, relative to the image's
 DIRECTIONS = 72             # support directions for the minimal enclosing triangle
 MAX_SPLITS = 4              # patch subdivisions when the Gauss image is too large
 MAX_PIECE_DEPTH = 3         # (s, t) subdivisions for positive weights (then the patch is split)
+SINGULAR_LATTICE = 40      # lattice of the search for a singular point (_singular_point)
 AREA_RESOLUTION = 80        # lattice steps for spherical areas
 TRIM_RESOLUTION = 200       # lattice steps for the triangle around D_c (_trimmed_pieces)
 TRIM_MARGIN = 3             # its margin, in lattice steps
@@ -72,11 +74,6 @@ IDENTITY_TRIANGLE = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
 
 # ================================================================ Bernstein algebra (exact)
 
-def _multinomial(degree, idx):
-    return np.array([factorial(degree) / (factorial(i) * factorial(j) * factorial(k))
-                     for i, j, k in idx])
-
-
 _PRODUCT_CACHE = {}
 
 
@@ -87,8 +84,8 @@ def _product_plan(m, n):
         a, b = np.meshgrid(np.arange(len(im)), np.arange(len(jn)), indexing="ij")
         a, b = a.ravel(), b.ravel()
         total = im[a] + jn[b]
-        factor = (_multinomial(m, im)[a] * _multinomial(n, jn)[b]
-                  / _multinomial(m + n, total))
+        factor = (multinomials(m)[a] * multinomials(n)[b]
+                  / multinomials(m + n)[canonical_positions(total, m + n)])
         _PRODUCT_CACHE[(m, n)] = (a, b, canonical_positions(total, m + n), factor)
     return _PRODUCT_CACHE[(m, n)]
 
@@ -142,6 +139,41 @@ def evaluate_bernstein(coeffs, degree, s, t):
         s.shape + np.shape(coeffs)[1:])
 
 
+def _fixed_points(kind, steps):
+    """The fixed sample sets of the checks: 'lattice' (lattice_points), 'centroids'
+    (_lattice), 'both' (the two, _has_area), 'edge' (s + t = 1 at steps + 1 points)."""
+    if kind == "lattice":
+        return lattice_points(steps)
+    if kind == "centroids":
+        return _lattice(steps)
+    if kind == "both":
+        (s, t), (cs, ct) = lattice_points(steps), _lattice(steps)
+        return np.concatenate([s, cs]), np.concatenate([t, ct])
+    p = np.linspace(0.0, 1.0, steps + 1)
+    return p, 1 - p
+
+
+@lru_cache(maxsize=None)
+def _fixed_rows(degree, kind, steps):
+    """_bernstein_rows(degree) on _fixed_points(kind, steps), computed once (read-only)."""
+    rows = _bernstein_rows(degree, *_fixed_points(kind, steps))
+    rows.flags.writeable = False
+    return rows
+
+
+def _fixed_values(coeffs, degree, kind, steps):
+    """evaluate_bernstein on _fixed_points(kind, steps), with the cached Bernstein values."""
+    return _fixed_rows(degree, kind, steps).T @ coeffs
+
+
+def _trims_hold(trims, kind, steps):
+    """Where every trim polynomial is >= 0 on _fixed_points(kind, steps)."""
+    inside = np.ones(len(_fixed_points(kind, steps)[0]), bool)
+    for g in trims:
+        inside &= _fixed_values(g.coeffs, g.degree, kind, steps) >= 0
+    return inside
+
+
 # ================================================================ power form, D matrices
 
 def power_coefficients(patch):
@@ -192,7 +224,7 @@ def parabolic_polynomial(a):
     n = np.zeros((3, 3, 3))
     for i, j in ((0, 0), (1, 0), (0, 1)):
         for k, l in ((0, 0), (1, 0), (0, 1)):
-            n[i + k, j + l] += np.cross(au[i, j], av[k, l])
+            n[i + k, j + l] += cross(au[i, j], av[k, l])
     alpha, beta, gamma = n @ (2 * a["20"]), n @ a["11"], n @ (2 * a["02"])
     poly = _pmul(alpha, gamma) - _pmul(beta, beta)
     scale = (np.linalg.norm(n.reshape(-1, 3), axis=1).max() ** 2
@@ -370,7 +402,7 @@ def _normal_polynomial(a):
         u, v = np.asarray(u, float)[..., None], np.asarray(v, float)[..., None]
         au = 2 * a["20"] * u + a["11"] * v + a["10"]
         av = a["11"] * u + 2 * a["02"] * v + a["01"]
-        return np.cross(au, av)
+        return cross(au, av)
     return normal
 
 
@@ -487,14 +519,12 @@ def base_trims(a, cover, base, trims, steps=64, extended=None, every=False):
         for coeffs, degree in candidates[:3]:
             added.append(TrimPolynomial.canonical(degree, coeffs / np.max(np.abs(coeffs))))
         candidates = candidates[3:]
-    s, t = lattice_points(steps)
-    inside = np.all([g.values(s, t) >= 0 for g in trims], axis=0) if trims else np.ones(
-        len(s), bool)
+    inside = _trims_hold(trims, "lattice", steps)
     for coeffs, degree in candidates:
         scale = np.max(np.abs(coeffs))
         if scale == 0 or np.all(coeffs >= 0):
             continue
-        values = evaluate_bernstein(coeffs, degree, s[inside], t[inside]) / scale
+        values = (_fixed_rows(degree, "lattice", steps).T[inside] @ coeffs) / scale
         if np.any(values < -1e-12):
             added.append(TrimPolynomial.canonical(degree, coeffs / scale))
     return added
@@ -523,8 +553,8 @@ def _sound_cone_trims(sub, cover, trims, steps=48):
 def _frame(pole):
     """Orthonormal e1, e2 of the plane z . x = 0 (33) with e1 x e2 = -z."""
     helper = np.eye(3)[np.argmin(np.abs(pole))]
-    e1 = _unit(np.cross(pole, helper))
-    return e1, np.cross(-pole, e1)
+    e1 = _unit(cross(pole, helper))
+    return e1, cross(-pole, e1)
 
 
 def stereographic(pole, frame, x):
@@ -726,8 +756,8 @@ def _asymptotic_directions(a, contact_points, inward):
     av = a["11"] * u[:, None] + 2 * a["02"] * v[:, None] + a["01"]
     dau = 2 * a["20"] * inward[0] + a["11"] * inward[1]   # derivative of a_u along inward
     dav = a["11"] * inward[0] + 2 * a["02"] * inward[1]
-    n = np.cross(au, av)
-    dn = np.cross(dau, av) + np.cross(au, dav)
+    n = cross(au, av)
+    dn = cross(dau, av) + cross(au, dav)
     unit = _unit(n)
     return dn - np.sum(dn * unit, axis=1)[:, None] * unit  # d(n/|n|) up to a positive factor
 
@@ -818,25 +848,32 @@ def _lattice(resolution):
     return np.concatenate([s_up, s_dn]), np.concatenate([t_up, t_dn])
 
 
-def _sphere_jacobian(bn, wb, s, t):
-    """|b_s x b_t| of b = b_n / w_b at (s, t)."""
-    dn = derivative_values(bn, 2, s, t, 1)
-    dw = derivative_values(wb[:, None], 2, s, t, 1)
+def _sphere_jacobian(bn, wb, s, t, rows=None):
+    """|b_s x b_t| of b = b_n / w_b at (s, t) (rows: cached Bernstein values there)."""
+    dn = derivative_values(bn, 2, s, t, 1, rows)
+    dw = derivative_values(wb[:, None], 2, s, t, 1, rows)
     w = dw[0, 0]
     bs = (dn[1, 0] * w - dn[0, 0] * dw[1, 0]) / w ** 2
     bt = (dn[0, 1] * w - dn[0, 0] * dw[0, 1]) / w ** 2
-    return np.linalg.norm(np.cross(bs, bt), axis=1)
+    return np.linalg.norm(cross(bs, bt), axis=1)
 
 
 def sphere_area(cover, inside=None, resolution=AREA_RESOLUTION):
     """Spherical area of the covering patch b (midpoint rule on a lattice of equal
     sub-triangles), or of its part where inside(s, t) holds."""
-    bn, wb = sphere_numerators(cover)
     s, t = _lattice(resolution)
-    jac = _sphere_jacobian(bn, wb, s, t)
+    jac = _area_elements(cover, resolution)
     if inside is not None:
         jac = jac * inside(s, t)
     return float(np.sum(jac) * 0.5 / resolution ** 2)
+
+
+def _area_elements(cover, resolution):
+    """|b_s x b_t| of the covering patch at the centroids _lattice(resolution)."""
+    bn, wb = sphere_numerators(cover)
+    s, t = _lattice(resolution)
+    return _sphere_jacobian(bn, wb, s, t,
+                            lambda d: _fixed_rows(d, "centroids", resolution))
 
 
 # ================================================================ Algorithm 3: convolution
@@ -918,7 +955,7 @@ def _trimmed_pieces(homogeneous, degree, trims, base):
     if not lost:
         return kept, lost
     s, t = _lattice(TRIM_RESOLUTION)
-    inside = np.all([g.values(s, t) >= 0 for g in trims], axis=0)
+    inside = _trims_hold(trims, "centroids", TRIM_RESOLUTION)
     if inside.sum() < 3:
         return kept, lost
     points = np.column_stack([s[inside], t[inside]])
@@ -973,18 +1010,26 @@ def _singular_point(a):
     """A point of the closed domain where a_u x a_v = 0 (Gauss-Newton on n(u, v) = 0 from the
     lattice points of smallest |n|, all at once), or None."""
     normal = _normal_polynomial(a)
-    s, t = _lattice(40)
+    s, t = _lattice(SINGULAR_LATTICE)
     s, t = np.concatenate([s, [0, 1, 0]]), np.concatenate([t, [0, 0, 1]])
     values = np.linalg.norm(normal(s, t), axis=1)
     scale = values.max()
+    # no zero anywhere when |n| stays above 1e-9 scale between the lattice points: every point
+    # of the triangle is within 0.75 / SINGULAR_LATTICE of a centroid (sqrt(5)/3 of a cell's
+    # leg), and |n(p) - n(q)| <= max ||J||_F |p - q|, the Jacobian J = (n_u, n_v) being affine
+    # in (u, v) (its Frobenius norm convex: largest at a corner)
+    corners = IDENTITY_TRIANGLE
+    lipschitz = np.sqrt(np.max(np.sum(_normal_derivatives(a, corners[:, 0], corners[:, 1]) ** 2,
+                                      axis=(0, 2))))
+    if values.min() - lipschitz * 0.75 / SINGULAR_LATTICE > 1e-9 * scale:
+        return None
     start = np.argsort(values)[:4]
     u, v = s[start], t[start]
     for _ in range(30):
         au = 2 * a["20"] * u[:, None] + a["11"] * v[:, None] + a["10"]
         av = a["11"] * u[:, None] + 2 * a["02"] * v[:, None] + a["01"]
-        n = np.cross(au, av)
-        nu = np.cross(2 * a["20"], av) + np.cross(au, a["11"])     # d n / du
-        nv = np.cross(a["11"], av) + np.cross(au, 2 * a["02"])     # d n / dv
+        n = cross(au, av)
+        nu, nv = _normal_derivatives(a, u, v)
         jtj = np.array([[np.sum(nu * nu, 1), np.sum(nu * nv, 1)],
                         [np.sum(nu * nv, 1), np.sum(nv * nv, 1)]]).transpose(2, 0, 1)
         jtr = -np.column_stack([np.sum(nu * n, 1), np.sum(nv * n, 1)])
@@ -994,6 +1039,15 @@ def _singular_point(a):
     left = np.linalg.norm(normal(u, v), axis=1)
     best = np.argmin(left)
     return np.array([u[best], v[best]]) if left[best] < 1e-9 * scale else None
+
+
+def _normal_derivatives(a, u, v):
+    """d n / du, d n / dv of n = a_u x a_v (Eq. 5) at the points (u, v): shape (2, N, 3)."""
+    u, v = np.asarray(u, float)[:, None], np.asarray(v, float)[:, None]
+    au = 2 * a["20"] * u + a["11"] * v + a["10"]
+    av = a["11"] * u + 2 * a["02"] * v + a["01"]
+    return np.array([cross(2 * a["20"], av) + cross(au, a["11"]),
+                     cross(a["11"], av) + cross(au, 2 * a["02"])])
 
 
 def _contact(a, lines):
@@ -1067,10 +1121,8 @@ def _pole_edge_regular(cover, base, samples=33):
     if cover["kind"] != "angle":
         return True
     nu, nv, q, k = base
-    p = np.linspace(0.0, 1.0, samples)
-    edge = np.abs(evaluate_bernstein(q, k, p, 1 - p))
-    s, t = lattice_points(12)
-    return bool(edge.min() > POLE_EDGE_RATIO * np.abs(evaluate_bernstein(q, k, s, t)).max())
+    edge = np.abs(_fixed_values(q, k, "edge", samples - 1))
+    return bool(edge.min() > POLE_EDGE_RATIO * np.abs(_fixed_values(q, k, "lattice", 12)).max())
 
 
 def _extended_triangles(lines):
@@ -1346,7 +1398,7 @@ def _cylinder_offset(patch, a, cylinder, distance, source_patch, name):
     e, kappa, alpha, beta = cylinder
     p_vec = alpha * a["10"] + beta * a["01"]
     r_vec = -beta * a["10"] + alpha * a["01"]
-    m0, m1 = np.cross(p_vec, r_vec), 2 * kappa * np.cross(e, r_vec)
+    m0, m1 = cross(p_vec, r_vec), 2 * kappa * cross(e, r_vec)
     big_a, big_b, big_c = m1 @ m1, m0 @ m1, m0 @ m0
     if big_a <= 0 or big_a * big_c - big_b ** 2 <= 1e-12 * big_a * big_c:
         raise InputError(f"{patch.name}: degenerate parabolic cylinder (its rulings are "
@@ -1386,7 +1438,7 @@ def functions_of(a, cylinder, distance):
     e, kappa, alpha, beta = cylinder
     p_vec = alpha * a["10"] + beta * a["01"]
     r_vec = -beta * a["10"] + alpha * a["01"]
-    m0, m1 = np.cross(p_vec, r_vec), 2 * kappa * np.cross(e, r_vec)
+    m0, m1 = cross(p_vec, r_vec), 2 * kappa * cross(e, r_vec)
     big_a, big_b, big_c = m1 @ m1, m0 @ m1, m0 @ m0
     root = np.sqrt(big_a)
 
@@ -1462,7 +1514,7 @@ def cylinder_parameters(piece, patch, u, v):
     e, kappa, alpha, beta = _parabolic_cylinder(a)
     p_vec = alpha * a["10"] + beta * a["01"]
     r_vec = -beta * a["10"] + alpha * a["01"]
-    m0, m1 = np.cross(p_vec, r_vec), 2 * kappa * np.cross(e, r_vec)
+    m0, m1 = cross(p_vec, r_vec), 2 * kappa * cross(e, r_vec)
     sigma, tau = alpha * u + beta * v, -beta * u + alpha * v
     lam = np.linalg.norm(m0 + sigma[:, None] * m1, axis=1) - np.sqrt(m1 @ m1) * sigma
     outer = np.asarray(piece.meta["cover"]["triangle"], float)
@@ -1484,7 +1536,7 @@ def _orientation(part, cover, homogeneous, degree):
     w = ders[..., -1:]
     cs = (ders[1, 0, :, :-1] * w[0, 0] - ders[0, 0, :, :-1] * w[1, 0]) / w[0, 0] ** 2
     ct = (ders[0, 1, :, :-1] * w[0, 0] - ders[0, 0, :, :-1] * w[0, 1]) / w[0, 0] ** 2
-    return float(np.cross(cs, ct)[0] @ centre_normal[0])
+    return float(cross(cs, ct)[0] @ centre_normal[0])
 
 
 def _swap_st(cover, homogeneous, degree, trims, base):
@@ -1550,11 +1602,7 @@ def _has_area(trims, steps=AREA_STEPS):
     trim holds none of them is not made (its area is below about 1 / steps^2 of the cover
     triangle's; typically an edge or a corner of D_c (39) that the positive-weight
     subdivision cut a triangle through)."""
-    s, t = lattice_points(steps)
-    cs, ct = _lattice(steps)
-    s, t = np.concatenate([s, cs]), np.concatenate([t, ct])
-    return bool(np.any(np.all([g.values(s, t) >= 0 for g in trims], axis=0))) if trims \
-        else True
+    return bool(np.any(_trims_hold(trims, "both", steps)))
 
 
 def _full_trims(cover, cones):
@@ -1563,11 +1611,13 @@ def _full_trims(cover, cones):
 
 
 def _cover_ratio(cover, trims):
-    """Share of the covering patch's spherical area that the Gauss image fills."""
-    def inside(s, t):
-        return np.all([g.values(s, t) >= 0 for g in trims], axis=0)
-    total = sphere_area(cover)
-    return sphere_area(cover, inside) / total if total > 0 else 0.0
+    """Share of the covering patch's spherical area that the Gauss image fills (sphere_area
+    of the trimmed part over the whole: one evaluation of the area elements for both)."""
+    jac = _area_elements(cover, AREA_RESOLUTION)
+    scale = 0.5 / AREA_RESOLUTION ** 2
+    total = float(np.sum(jac) * scale)
+    inside = _trims_hold(trims, "centroids", AREA_RESOLUTION)
+    return float(np.sum(jac * inside) * scale) / total if total > 0 else 0.0
 
 
 # ================================================================ the method's entry point

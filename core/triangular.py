@@ -14,6 +14,7 @@ elevation).
 A trim region is a list of polynomials in Bernstein form over the same triangle; the patch is
 kept where all of them are >= 0 (DESIGN.md, JSON format).
 """
+from functools import lru_cache
 from math import comb, factorial
 
 import numpy as np
@@ -32,11 +33,25 @@ def point_count(degree):
     return (degree + 1) * (degree + 2) // 2
 
 
+@lru_cache(maxsize=None)
 def canonical_indices(degree):
     """All (i, j, k) with i + j + k = degree, sorted by k, then j: for degree 2
-    (2,0,0), (1,1,0), (0,2,0), (1,0,1), (0,1,1), (0,0,2), DESIGN.md's order. Shape (M, 3)."""
+    (2,0,0), (1,1,0), (0,2,0), (1,0,1), (0,1,1), (0,0,2), DESIGN.md's order. Shape (M, 3).
+    Computed once per degree (a read-only array: copy it to change it)."""
     k, j = np.nonzero(np.add.outer(np.arange(degree + 1), np.arange(degree + 1)) <= degree)
-    return np.column_stack([degree - j - k, j, k])
+    out = np.column_stack([degree - j - k, j, k])
+    out.flags.writeable = False
+    return out
+
+
+@lru_cache(maxsize=None)
+def multinomials(degree):
+    """n! / (i! j! k!) for the canonical triples (the factors of B_ijk, Bastl Eq. 2), once per
+    degree (read-only)."""
+    out = np.array([factorial(degree) / (factorial(i) * factorial(j) * factorial(k))
+                    for i, j, k in canonical_indices(degree)])
+    out.flags.writeable = False
+    return out
 
 
 def canonical_positions(indices, degree):
@@ -78,12 +93,10 @@ def _bernstein_rows(degree, u, v):
         powers[1, e] = powers[1, e - 1] * v
         powers[2, e] = powers[2, e - 1] * (1.0 - u - v)
     idx = canonical_indices(degree)
-    rows = np.empty((len(idx), len(u)))
-    for row, (i, j, k) in enumerate(idx):
-        multinomial = factorial(degree) / (factorial(i) * factorial(j) * factorial(k))
-        np.multiply(powers[0, i], powers[1, j], out=rows[row])
-        rows[row] *= multinomial * powers[2, k]
-    return rows
+    # one product per factor for all triples at once (the same operations, in the same order,
+    # as one row at a time: u^i v^j times (n!/(i!j!k!) w^k))
+    return (powers[0, idx[:, 0]] * powers[1, idx[:, 1]]) * (
+        multinomials(degree)[:, None] * powers[2, idx[:, 2]])
 
 
 def _difference(net, axis):
@@ -100,16 +113,18 @@ def _casteljau_step(net, bary):
     return bary[0] * net[1:, :-1] + bary[1] * net[:-1, 1:] + bary[2] * net[:-1, :-1]
 
 
-def derivative_values(coeffs, degree, u, v, order):
+def derivative_values(coeffs, degree, u, v, order, rows=None):
     """d^(k+l)/du^k dv^l of sum c_ijk B_ijk at every (u[m], v[m]) for k + l <= order.
 
     The derivative is n!/(n-k-l)! sum (Delta_u^k Delta_v^l c)_ijk B^(n-k-l)_ijk (Farin,
     derivatives of triangular patches). Returns (order+1, order+1, len(u), c); zero for k+l > order.
+    rows: optionally a function d -> _bernstein_rows(d, u, v) (a cache for fixed points).
     """
     u = np.asarray(u, dtype=float).ravel()
     v = np.asarray(v, dtype=float).ravel()
     out = np.zeros((order + 1, order + 1, len(u)) + coeffs.shape[1:])
-    bases = {}
+    bases = {} if rows is None else {d: rows(d) for d in range(degree - order, degree + 1)
+                                     if d >= 0}
     net_k = _to_net(coeffs, degree)
     for k in range(min(order, degree) + 1):
         net_kl = net_k
