@@ -38,6 +38,7 @@ base-point trims (base_trims: the point (36) inside the triangle, its normal +b)
 cylinders (Remark 7 leaves them out) through the rational unit normal of their profile
 parabola (_cylinder_offset).
 """
+import math
 import time
 from functools import lru_cache
 
@@ -48,7 +49,8 @@ from .differential import cross
 from .errors import InputError
 from .triangular import (TriangularBezier, TrimPolynomial, _bernstein_rows, bernstein_values,
                          canonical_indices, canonical_positions, derivative_values,
-                         lattice_points, multinomials, restrict_coefficients)
+                         lattice_points, multinomials, QUARTERS, quarter_matrices,
+                         restrict_coefficients)
 
 LINE_TOLERANCE = 1e-7       # |line(u, v)| below this (unit normal form) counts as on the line
 PLANAR_TOLERANCE = 1e-12    # relative deviation from a plane for a planar patch
@@ -207,10 +209,28 @@ def reparameterisation(a, normal):
 
 def _pmul(p, q):
     """Product of two power-form polynomials p[a, b] u^a v^b (any trailing shape)."""
+    if p.ndim == 2 and q.ndim == 2:
+        return np.array(_pmul_lists(p.tolist(), q.tolist()))
     size = p.shape[0] + q.shape[0] - 1
     out = np.zeros((size, size) + np.broadcast_shapes(p.shape[2:], q.shape[2:]))
     for i, j in zip(*np.nonzero(np.any(p.reshape(p.shape[:2] + (-1,)) != 0, axis=-1))):
         out[i:i + q.shape[0], j:j + q.shape[1]] += p[i, j] * q
+    return out
+
+
+def _pmul_lists(p, q):
+    """_pmul of scalar polynomials held as square nested lists, in plain floats (the same
+    products and sums in the same order as the array version: tiny arrays cost more in
+    numpy calls than in arithmetic)."""
+    size, width = len(p) + len(q) - 1, len(q)
+    out = [[0.0] * size for _ in range(size)]
+    for i, row in enumerate(p):
+        for j, c in enumerate(row):
+            if c != 0:
+                for k, q_row in enumerate(q):
+                    out_row = out[i + k]
+                    for l in range(width):
+                        out_row[j + l] += c * q_row[l]
     return out
 
 
@@ -242,24 +262,24 @@ def parabolic_polynomial(a):
 def _compose_linear(poly, map_u, map_v):
     """poly(u, v) with u = map_u . (x, y, 1), v = map_v . (x, y, 1), in power form in (x, y)."""
     def linear(c):
-        out = np.zeros((2, 2))
-        out[1, 0], out[0, 1], out[0, 0] = c
-        return out
+        return [[float(c[2]), float(c[1])], [float(c[0]), 0.0]]   # c0 x + c1 y + c2
     lu, lv = linear(map_u), linear(map_v)
     size = poly.shape[0]
-    out = np.zeros((size, size))
-    pu = [np.ones((1, 1))]
+    coefficients = poly.tolist()
+    out = [[0.0] * size for _ in range(size)]
+    pu, pv = [[[1.0]]], [[[1.0]]]
     for _ in range(size):
-        pu.append(_pmul(pu[-1], lu))
-    pv = [np.ones((1, 1))]
-    for _ in range(size):
-        pv.append(_pmul(pv[-1], lv))
+        pu.append(_pmul_lists(pu[-1], lu))
+        pv.append(_pmul_lists(pv[-1], lv))
     for i in range(size):
         for j in range(size - i):
-            if poly[i, j] != 0:
-                term = poly[i, j] * _pmul(pu[i], pv[j])[:size, :size]
-                out[:term.shape[0], :term.shape[1]] += term
-    return out
+            c = coefficients[i][j]
+            if c != 0:
+                product = _pmul_lists(pu[i], pv[j])
+                for row, out_row in zip(product[:size], out):
+                    for col, value in enumerate(row[:size]):
+                        out_row[col] += c * value
+    return np.array(out)
 
 
 def parabolic_lines(poly):
@@ -276,8 +296,9 @@ def parabolic_lines(poly):
         return []
     k = max(degrees)
     angles = np.linspace(0, np.pi, 64, endpoint=False)
-    top = np.array([sum(poly[a, k - a] * np.cos(phi) ** a * np.sin(phi) ** (k - a)
-                        for a in range(k + 1)) for phi in angles])
+    form_coefficients = [float(poly[a, k - a]) for a in range(k + 1)]
+    top = np.array([sum(form_coefficients[a] * cos ** a * sin ** (k - a) for a in range(k + 1))
+                    for cos, sin in zip(np.cos(angles).tolist(), np.sin(angles).tolist())])
     phi = angles[np.argmax(np.abs(top))]
     d, e = np.array([np.cos(phi), np.sin(phi)]), np.array([-np.sin(phi), np.cos(phi)])
     rotated = _compose_linear(poly, (d[0], e[0], 0.0), (d[1], e[1], 0.0))
@@ -618,19 +639,34 @@ def _boundary_normals(patch_normal, cluster_at=None, count=BOUNDARY_SAMPLES):
 def _support_triangle(points, normals_angles):
     """Vertices of the triangle bounded by the supporting lines with the given outward normal
     angles (or None if they do not bound a triangle), and its area."""
-    n = np.column_stack([np.cos(normals_angles), np.sin(normals_angles)])
-    h = (points @ n.T).max(axis=0)
-    gaps = np.diff(np.sort(np.mod(normals_angles, 2 * np.pi)))
-    if gaps.max() >= np.pi or 2 * np.pi - gaps.sum() >= np.pi:
-        return None, np.inf
-    vertices = np.empty((3, 2))
-    for row, (a, b) in enumerate(((1, 2), (2, 0), (0, 1))):
-        det = n[a, 0] * n[b, 1] - n[a, 1] * n[b, 0]
-        if abs(det) < 1e-12:
-            return None, np.inf
-        vertices[row] = ((h[a] * n[b, 1] - h[b] * n[a, 1]) / det,
-                         (n[a, 0] * h[b] - n[b, 0] * h[a]) / det)
-    return vertices, _area(vertices)
+    (x, y), area = _support_triangles(points, np.asarray(normals_angles, float)[None])
+    return (None, np.inf) if not np.isfinite(area[0]) else (np.column_stack([x[0], y[0]]),
+                                                             area[0])
+
+
+_PAIRS = (np.array([1, 2, 0]), np.array([2, 0, 1]))  # the lines meeting at vertex 0, 1, 2
+
+
+def _support_triangles(points, normals_angles):
+    """_support_triangle for B angle triples at once ((B, 3) -> vertices (B, 3, 2), areas (B,),
+    inf where the lines do not bound a triangle). The supporting line with outward normal
+    n = (cos a, sin a) is n . x = h, h = max_p n . p; the vertex where lines a and b meet is
+    v_ab = (h_a n_b,y - h_b n_a,y, n_a,x h_b - n_b,x h_a) / D_ab, D_ab = det(n_a, n_b). The
+    lines bound a triangle iff their normals positively span the plane (every angular gap
+    < pi): D_12, D_20, D_01 all of one sign, none below 1e-12 (parallel lines)."""
+    c, s = np.cos(normals_angles), np.sin(normals_angles)
+    h = _support_values(points, c, s)
+    a, b = _PAIRS
+    ca, sa, cb, sb, ha, hb = c[:, a], s[:, a], c[:, b], s[:, b], h[:, a], h[:, b]
+    det = ca * sb - sa * cb
+    bad = ~((det.min(axis=1) >= 1e-12) | (det.max(axis=1) <= -1e-12))
+    if np.any(bad):
+        det[bad] = 1.0                      # (their area is inf anyway)
+    x, y = (ha * sb - hb * sa) / det, (ca * hb - cb * ha) / det
+    area = 0.5 * np.abs((x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0])
+                        - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0]))
+    area[bad] = np.inf
+    return (x, y), area
 
 
 def _area(v):
@@ -638,16 +674,38 @@ def _area(v):
                      - (v[2, 0] - v[0, 0]) * (v[1, 1] - v[0, 1]))
 
 
+def _support_values(points, c, s):
+    """h = max over the points of (c, s) . p for each direction (c, s) (any equal shapes)."""
+    return (points @ np.array([c.ravel(), s.ravel()])).max(axis=0).reshape(c.shape)
+
+
 _TRIPLES = []
 
 
 def _triples():
-    """All i < j < k of range(DIRECTIONS), computed once."""
+    """The i < j < k of range(DIRECTIONS) whose normal angles positively span the plane (every
+    angular gap < pi), with the determinants D_ij, D_jk, D_ki of their normals and
+    2 |D_ij D_jk D_ki|: computed once."""
     if not _TRIPLES:
         i, j, k = np.meshgrid(*(np.arange(DIRECTIONS),) * 3, indexing="ij")
         keep = (i < j) & (j < k)
-        _TRIPLES.extend([i[keep], j[keep], k[keep]])
+        i, j, k = i[keep], j[keep], k[keep]
+        angles = _grid_angles()
+        gaps = np.column_stack([angles[j] - angles[i], angles[k] - angles[j],
+                                2 * np.pi - angles[k] + angles[i]])
+        ok = np.all(gaps < np.pi - 1e-9, axis=1)
+        i, j, k = i[ok], j[ok], k[ok]
+        n = np.column_stack([np.cos(angles), np.sin(angles)])
+
+        def det(a, b):
+            return n[a, 0] * n[b, 1] - n[a, 1] * n[b, 0]
+        d12, d23, d31 = det(i, j), det(j, k), det(k, i)
+        _TRIPLES.extend([i, j, k, d12, d23, d31, 2 * np.abs(d12 * d23 * d31)])
     return _TRIPLES
+
+
+def _grid_angles():
+    return np.arange(DIRECTIONS) * 2 * np.pi / DIRECTIONS
 
 
 def minimal_enclosing_triangle(points):
@@ -655,37 +713,59 @@ def minimal_enclosing_triangle(points):
     supporting lines at DIRECTIONS outward normal angles bounding the least area (the normals
     must positively span the plane: every angular gap < pi), then a local search on the three
     angles with halving steps. Returns the vertices (3, 2) counter-clockwise."""
-    angles = np.arange(DIRECTIONS) * 2 * np.pi / DIRECTIONS
+    angles = _grid_angles()
     n = np.column_stack([np.cos(angles), np.sin(angles)])
     h = (points @ n.T).max(axis=0)
-    i, j, k = _triples()
-    gaps = np.column_stack([angles[j] - angles[i], angles[k] - angles[j],
-                            2 * np.pi - angles[k] + angles[i]])
-    ok = np.all(gaps < np.pi - 1e-9, axis=1)
-    i, j, k = i[ok], j[ok], k[ok]
     # area of the triangle of lines n_a . x = h_a: with D_ab = det(n_a, n_b),
     # area = (h1 D23 + h2 D31 + h3 D12)^2 / (2 |D12 D23 D31|)
-    def det(a, b):
-        return n[a, 0] * n[b, 1] - n[a, 1] * n[b, 0]
-    d12, d23, d31 = det(i, j), det(j, k), det(k, i)
-    area = (h[i] * d23 + h[j] * d31 + h[k] * d12) ** 2 / (2 * np.abs(d12 * d23 * d31))
+    i, j, k, d12, d23, d31, denominator = _triples()
+    area = (h[i] * d23 + h[j] * d31 + h[k] * d12) ** 2 / denominator
     best = np.argmin(area)
     current = np.array([angles[i[best]], angles[j[best]], angles[k[best]]])
     _, best_area = _support_triangle(points, current)
-    step = np.pi / DIRECTIONS
-    while step > 1e-6:
-        improved = False
-        for axis in range(3):
-            for sign in (1, -1):
-                trial = current.copy()
-                trial[axis] += sign * step
-                _, area_trial = _support_triangle(points, trial)
-                if area_trial < best_area:
-                    current, best_area, improved = trial, area_trial, True
-        if not improved:
-            step /= 2
+    current, _ = _angle_search(points, current, best_area, np.pi / DIRECTIONS)
     vertices, _ = _support_triangle(points, current)
     return vertices, current
+
+
+_MOVES = [(axis, sign) for axis in range(3) for sign in (1, -1)]
+_MOVE_AXES = np.array([axis for axis, _ in _MOVES])
+_MOVE_SIGNS = np.array([float(sign) for _, sign in _MOVES])
+SEARCH_BATCH = 24           # trial triples of _angle_search evaluated together
+
+
+def _angle_search(points, current, best_area, step, smallest=1e-6):
+    """The local search of minimal_enclosing_triangle: rounds over the moves 'angle `axis`
+    by `sign` step' taken in turn, each taken when it lessens the area (later moves of the
+    round start from it); a round with none halves the step, down to `smallest`. The moves
+    are those of that sequential search exactly; they are evaluated SEARCH_BATCH at a time
+    (_support_triangles): the batch follows the sequence as if no move succeeded (the rest
+    of the round, then whole rounds at halving steps), and goes on from its first success."""
+    position, improved = 0, False          # the next move of the round at `step`
+    while step > smallest:
+        plan, state = [], (step, position, improved)
+        while len(plan) < SEARCH_BATCH and state[0] > smallest:
+            at, pos, imp = state
+            plan.append((at, pos))
+            if pos + 1 < len(_MOVES):
+                state = (at, pos + 1, imp)
+            else:
+                state = (at if imp else at / 2, 0, False)
+        at, pos = np.array(plan).T
+        pos = pos.astype(int)
+        trials = np.repeat(current[None], len(plan), axis=0)
+        trials[np.arange(len(plan)), _MOVE_AXES[pos]] += _MOVE_SIGNS[pos] * at
+        _, areas = _support_triangles(points, trials)
+        hits = np.flatnonzero(areas < best_area)
+        if not len(hits):
+            step, position, improved = state
+            continue
+        step, first = plan[hits[0]]
+        current, best_area, improved = trials[hits[0]], areas[hits[0]], True
+        position = first + 1
+        if position == len(_MOVES):
+            position, improved = 0, False   # a round with a success: again at this step
+    return current, best_area
 
 
 def _turn(vertices):
@@ -709,11 +789,16 @@ def _cap_centre(normals, start):
     """A direction c with a large min(normals . c): the best of the start, the mean and a
     Badoiu-Clarkson iteration towards the farthest normal (smallest enclosing cap)."""
     options = [start, _unit(normals.mean(axis=0))]
-    c = options[-1]
+    rows = normals.tolist()
+    cx, cy, cz = options[-1].tolist()
+    # c <- unit(c + (far - c) / (step + 1)) in plain floats (the same operations as on arrays)
     for step in range(1, 200):
-        far = normals[np.argmin(normals @ c)]
-        c = _unit(c + (far - c) / (step + 1))
-    options.append(c)
+        fx, fy, fz = rows[int(np.argmin(normals @ np.array([cx, cy, cz])))]
+        cx, cy, cz = cx + (fx - cx) / (step + 1), cy + (fy - cy) / (step + 1), \
+            cz + (fz - cz) / (step + 1)
+        length = math.sqrt(cx * cx + cy * cy + cz * cz)
+        cx, cy, cz = cx / length, cy / length, cz / length
+    options.append(np.array([cx, cy, cz]))
     return max(options, key=lambda x: np.min(normals @ x))
 
 
@@ -915,17 +1000,16 @@ def _positive_pieces(homogeneous, degree, trims, base, depth=0, triangle=IDENTIT
     if depth >= MAX_PIECE_DEPTH:
         return [], [triangle]
     kept, lost = [], []
-    corners = IDENTITY_TRIANGLE
-    mids = np.array([[0.5, 0.5], [0.0, 0.5], [0.5, 0.0]])
-    for sub in (np.array([corners[0], mids[0], mids[2]]), np.array([mids[0], corners[1], mids[1]]),
-                np.array([mids[2], mids[1], corners[2]]), np.array([mids[1], mids[2], mids[0]])):
+    nu, nv, q, k = base
+    for number, sub in enumerate(QUARTERS):
         bary = np.column_stack([sub, 1 - sub.sum(axis=1)])
         outer = bary @ triangle
-        nu, nv, q, k = base
+        # the restrictions to the quarter as products with its cached blossom matrix
         part = _positive_pieces(
-            restrict_coefficients(homogeneous, degree, sub), degree,
-            [g.restrict(sub) for g in trims],
-            tuple(restrict_coefficients(x, k, sub) for x in (nu, nv, q)) + (k,),
+            quarter_matrices(degree)[number] @ homogeneous, degree,
+            [TrimPolynomial.canonical(g.degree, quarter_matrices(g.degree)[number] @ g.coeffs)
+             for g in trims],
+            tuple(quarter_matrices(k)[number] @ x for x in (nu, nv, q)) + (k,),
             depth + 1, outer)
         kept += part[0]
         lost += part[1]
@@ -1070,13 +1154,7 @@ def _contact(a, lines):
 
 
 def _split4(patch):
-    corners = IDENTITY_TRIANGLE
-    mids = np.array([[0.5, 0.5], [0.0, 0.5], [0.5, 0.0]])
-    triangles = (np.array([corners[0], mids[0], mids[2]]),
-                 np.array([mids[0], corners[1], mids[1]]),
-                 np.array([mids[2], mids[1], corners[2]]),
-                 np.array([mids[1], mids[2], mids[0]]))
-    return [(patch.restrict(tri), tri) for tri in triangles]
+    return [(patch.restrict(tri), tri) for tri in QUARTERS]
 
 
 def _offset_subpatch(sub, distance, depth=0, lines=None):

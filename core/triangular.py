@@ -144,23 +144,70 @@ def restrict_coefficients(coeffs, degree, triangle):
 
     q_ijk = blossom(T0^i, T1^j, T2^k) (Farin, blossoms: subdivision of triangular patches), so
     the new patch b(s, t) = a(s T0 + t T1 + (1 - s - t) T2). Computed by de Casteljau steps: k
-    steps at T2, then j at T1, then i at T0; the loops run over the degree only.
+    steps at T2, then j at T1, then i at T0. The steps are taken on stacks of nets: all the
+    nets after k steps at T2 together, then all after j more at T1, then i more at T0, so the
+    loops run over the degree only (3 n steps); a net of lower degree padded into the stack
+    takes the same steps on its own entries (a step at index (i, j) reads only (i + 1, j),
+    (i, j + 1), (i, j)), whatever the padding holds.
     """
     triangle = np.asarray(triangle, dtype=float)
     bary = np.column_stack([triangle[:, 0], triangle[:, 1], 1.0 - triangle.sum(axis=1)])
-    net = _to_net(coeffs, degree)
-    out = np.zeros_like(net)
+    n = degree
+    net = _to_net(np.asarray(coeffs, dtype=float), n)
+    # the nets after k = 0..n steps at T2, padded to (n + 1, n + 1): by_k[k]
+    by_k = np.zeros((n + 1,) + net.shape)
     net_k = net
-    for k in range(degree + 1):
-        net_jk = net_k
-        for j in range(degree - k + 1):
-            point = net_jk
-            for _ in range(degree - k - j):
-                point = _casteljau_step(point, bary[0])
-            out[degree - k - j, j] = point[0, 0]
-            net_jk = _casteljau_step(net_jk, bary[1])
-        net_k = _casteljau_step(net_k, bary[2])
-    return _from_net(out, degree)
+    for k in range(n + 1):
+        by_k[k, :n + 1 - k, :n + 1 - k] = net_k
+        if k < n:
+            net_k = _casteljau_step(net_k, bary[2])
+    # then j more steps at T1 on all of them at once (net_jk for j + k <= n)
+    pairs_j, pairs_k, nets = [], [], []
+    stack = by_k
+    for j in range(n + 1):
+        nets.append(np.zeros((n + 1 - j,) + net.shape))
+        nets[-1][:, :n + 1 - j, :n + 1 - j] = stack[:n + 1 - j]
+        pairs_j += [j] * (n + 1 - j)
+        pairs_k += list(range(n + 1 - j))
+        if j < n:
+            stack = _stacked_step(stack[:n - j], bary[1])
+    stack = np.concatenate(nets)
+    pairs_j, pairs_k = np.array(pairs_j), np.array(pairs_k)
+    # then i = n - j - k steps at T0 take each to its point, the finished ones dropped
+    out = np.zeros_like(net)
+    for i in range(n + 1):
+        done = pairs_j + pairs_k == n - i
+        out[i, pairs_j[done]] = stack[done, 0, 0]
+        if i < n:
+            stack, pairs_j, pairs_k = stack[~done], pairs_j[~done], pairs_k[~done]
+            stack = _stacked_step(stack, bary[0])
+    return _from_net(out, n)
+
+
+# the midpoint subdivision of the domain into four (Farin: subdivision of triangular patches):
+# the corner triangles at (1, 0), (0, 1), (0, 0), then the middle one; each counter-clockwise
+QUARTERS = (np.array([[1.0, 0.0], [0.5, 0.5], [0.5, 0.0]]),
+            np.array([[0.5, 0.5], [0.0, 1.0], [0.0, 0.5]]),
+            np.array([[0.5, 0.0], [0.0, 0.5], [0.0, 0.0]]),
+            np.array([[0.0, 0.5], [0.5, 0.0], [0.5, 0.5]]))
+
+
+@lru_cache(maxsize=None)
+def quarter_matrices(degree):
+    """The four (M, M) matrices R with restrict_coefficients(c, degree, QUARTERS[q]) = R[q] @ c
+    (the blossom is linear in the coefficients), computed once per degree (read-only). Their
+    entries are >= 0 with rows summing to 1 (the quarters lie inside the domain)."""
+    identity = np.eye(point_count(degree))
+    out = tuple(restrict_coefficients(identity, degree, quarter) for quarter in QUARTERS)
+    for matrix in out:
+        matrix.flags.writeable = False
+    return out
+
+
+def _stacked_step(stack, bary):
+    """_casteljau_step on each net of a stack (axis 0)."""
+    return (bary[0] * stack[:, 1:, :-1] + bary[1] * stack[:, :-1, 1:]
+            + bary[2] * stack[:, :-1, :-1])
 
 
 def elevate_coefficients(coeffs, degree):
@@ -277,7 +324,16 @@ class TrimPolynomial:
 
     @classmethod
     def canonical(cls, degree, coeffs):
-        return cls(canonical_indices(degree), coeffs)
+        """A trim from coefficients already in canonical order (checked: finite, one per
+        triple; the general constructor's messages where not)."""
+        arr = np.array(coeffs, dtype=float) if isinstance(coeffs, np.ndarray) else None
+        if (arr is None or isinstance(degree, bool) or not isinstance(degree, (int, np.integer))
+                or degree < 0 or arr.ndim != 1 or len(arr) != point_count(degree)
+                or not np.all(np.isfinite(arr))):
+            return cls(canonical_indices(degree), coeffs)
+        trim = cls.__new__(cls)
+        trim.degree, trim.coeffs = int(degree), arr
+        return trim
 
     @property
     def indices(self):

@@ -499,3 +499,193 @@ def test_random_quadratic_triangles_offset_exactly_on_the_side_asked(kind, seed,
     assert not any(p.meta.get("flags") for p in pieces)
     assert_exact(patch, pieces, d, steps=40)
     assert_covers(patch, pieces, d, steps=30)
+
+
+# ---------------------------------------------------------------- the fast helpers equal the
+# plain versions they replace (the same arithmetic, so the same results)
+
+def _support_triangle_loop(points, normals_angles):
+    """The supporting-line triangle computed one vertex at a time (the plain version)."""
+    n = np.column_stack([np.cos(normals_angles), np.sin(normals_angles)])
+    h = (points @ n.T).max(axis=0)
+    gaps = np.diff(np.sort(np.mod(normals_angles, 2 * np.pi)))
+    if gaps.max() >= np.pi or 2 * np.pi - gaps.sum() >= np.pi:
+        return None, np.inf
+    vertices = np.empty((3, 2))
+    for row, (a, b) in enumerate(((1, 2), (2, 0), (0, 1))):
+        det = n[a, 0] * n[b, 1] - n[a, 1] * n[b, 0]
+        if abs(det) < 1e-12:
+            return None, np.inf
+        vertices[row] = ((h[a] * n[b, 1] - h[b] * n[a, 1]) / det,
+                         (n[a, 0] * h[b] - n[b, 0] * h[a]) / det)
+    return vertices, eo._area(vertices)
+
+
+def _angle_search_loop(points, current, best_area, step):
+    """minimal_enclosing_triangle's local search one move at a time (the plain version)."""
+    while step > 1e-6:
+        improved = False
+        for axis in range(3):
+            for sign in (1, -1):
+                trial = current.copy()
+                trial[axis] += sign * step
+                _, area = eo._support_triangle(points, trial)
+                if area < best_area:
+                    current, best_area, improved = trial, area, True
+        if not improved:
+            step /= 2
+    return current, best_area
+
+
+point_sets = st.tuples(st.integers(0, 10 ** 6), st.integers(1, 300), st.floats(0.01, 10.0))
+
+
+def random_points(seed, count, scale):
+    rng = np.random.default_rng(seed)
+    return rng.normal(size=(count, 2)) * rng.uniform(0.1, 1.0, 2) * scale + rng.normal(size=2)
+
+
+@settings(max_examples=40, deadline=None)
+@given(point_sets, st.lists(st.floats(-7.0, 7.0), min_size=3, max_size=3),
+       st.sampled_from([None, 0, 1, 2]))
+def test_support_triangles_equal_the_one_at_a_time_version(points, angles, opposite):
+    """Vertices and area of the batched _support_triangles equal the plain computation's,
+    also with two normals opposite (no triangle) or at the same angle."""
+    pts = random_points(*points)
+    angles = np.array(angles)
+    if opposite is not None:
+        angles[1] = angles[0] + opposite * np.pi
+    expected, area = _support_triangle_loop(pts, angles)
+    vertices, got = eo._support_triangle(pts, angles)
+    assert (vertices is None) == (expected is None)
+    if expected is not None:
+        assert np.allclose(vertices, expected, rtol=1e-12, atol=1e-12 * np.abs(pts).max())
+        assert got == pytest.approx(area, rel=1e-10)
+
+
+@settings(max_examples=30, deadline=None)
+@given(point_sets, st.lists(st.floats(0.0, 2 * np.pi), min_size=3, max_size=3))
+def test_batched_angle_search_takes_the_moves_of_the_sequential_one(points, start):
+    """_angle_search evaluates SEARCH_BATCH moves at a time: it ends at the same angles and
+    area, bit for bit, as the search taking one move at a time."""
+    pts = random_points(*points)
+    start = np.array(start)
+    _, area = eo._support_triangle(pts, start)
+    expected = _angle_search_loop(pts, start.copy(), area, np.pi / eo.DIRECTIONS)
+    got = eo._angle_search(pts, start.copy(), area, np.pi / eo.DIRECTIONS)
+    assert np.array_equal(got[0], expected[0]) and got[1] == expected[1]
+
+
+@settings(max_examples=20, deadline=None)
+@given(point_sets)
+def test_minimal_enclosing_triangle_contains_the_points(points):
+    """Each point lies inside the triangle (on the inner side of its three lines), and the
+    angles returned bound that triangle."""
+    pts = random_points(*points)
+    vertices, angles = eo.minimal_enclosing_triangle(pts)
+    size = np.abs(pts).max()
+    normals = np.column_stack([np.cos(angles), np.sin(angles)])
+    # line a passes through the vertices where it meets the other two: rows 1, 2, 0 of (a, b)
+    offsets = np.sum(vertices[[1, 2, 0]] * normals, axis=1)
+    assert np.all(pts @ normals.T <= offsets + 1e-9 * size)
+    assert eo._area(vertices) == pytest.approx(eo._support_triangle(pts, angles)[1])
+
+
+def _pmul_arrays(p, q):
+    size = p.shape[0] + q.shape[0] - 1
+    out = np.zeros((size, size))
+    for i, j in zip(*np.nonzero(p)):
+        out[i:i + q.shape[0], j:j + q.shape[1]] += p[i, j] * q
+    return out
+
+
+def _compose_linear_arrays(poly, map_u, map_v):
+    def linear(c):
+        out = np.zeros((2, 2))
+        out[1, 0], out[0, 1], out[0, 0] = c
+        return out
+    size = poly.shape[0]
+    out = np.zeros((size, size))
+    pu, pv = [np.ones((1, 1))], [np.ones((1, 1))]
+    for _ in range(size):
+        pu.append(_pmul_arrays(pu[-1], linear(map_u)))
+        pv.append(_pmul_arrays(pv[-1], linear(map_v)))
+    for i in range(size):
+        for j in range(size - i):
+            if poly[i, j] != 0:
+                term = poly[i, j] * _pmul_arrays(pu[i], pv[j])[:size, :size]
+                out[:term.shape[0], :term.shape[1]] += term
+    return out
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10 ** 6), st.floats(0.0, 0.6))
+def test_power_form_products_in_plain_floats_equal_the_array_versions(seed, sparsity):
+    rng = np.random.default_rng(seed)
+    poly = rng.normal(size=(4, 4))
+    i, j = np.indices(poly.shape)
+    poly[(i + j > 3) | (rng.random((4, 4)) < sparsity)] = 0.0
+    other = rng.normal(size=(3, 3))
+    assert np.array_equal(eo._pmul(poly, other), _pmul_arrays(poly, other))
+    map_u, map_v = rng.normal(size=3), rng.normal(size=3)
+    assert np.array_equal(eo._compose_linear(poly, map_u, map_v),
+                          _compose_linear_arrays(poly, map_u, map_v))
+    vectors = rng.normal(size=(3, 3, 3))   # trailing dimensions: the array version
+    assert np.allclose(eo._pmul(vectors, other[..., None])[..., 1],
+                       _pmul_arrays(vectors[..., 1], other), rtol=0, atol=1e-13)
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10 ** 6), st.integers(1, 300))
+def test_cap_centre_in_plain_floats_equals_the_array_iteration(seed, count):
+    rng = np.random.default_rng(seed)
+    normals = eo._unit(rng.normal(size=(count, 3)) + rng.normal(size=3) * 2)
+    options = [normals[0], eo._unit(normals.mean(axis=0))]
+    c = options[-1]
+    for step in range(1, 200):
+        far = normals[np.argmin(normals @ c)]
+        c = eo._unit(c + (far - c) / (step + 1))
+    options.append(c)
+    expected = max(options, key=lambda x: np.min(normals @ x))
+    assert np.array_equal(eo._cap_centre(normals, normals[0]), expected)
+
+
+def _singular_point_search(a):
+    """_singular_point without its Lipschitz shortcut (Gauss-Newton from the lattice)."""
+    normal = eo._normal_polynomial(a)
+    s, t = eo._lattice(eo.SINGULAR_LATTICE)
+    s, t = np.concatenate([s, [0, 1, 0]]), np.concatenate([t, [0, 0, 1]])
+    values = np.linalg.norm(normal(s, t), axis=1)
+    start = np.argsort(values)[:4]
+    u, v = s[start], t[start]
+    for _ in range(30):
+        au = 2 * a["20"] * u[:, None] + a["11"] * v[:, None] + a["10"]
+        av = a["11"] * u[:, None] + 2 * a["02"] * v[:, None] + a["01"]
+        n = np.cross(au, av)
+        nu, nv = eo._normal_derivatives(a, u, v)
+        jtj = np.array([[np.sum(nu * nu, 1), np.sum(nu * nv, 1)],
+                        [np.sum(nu * nv, 1), np.sum(nv * nv, 1)]]).transpose(2, 0, 1)
+        jtr = -np.column_stack([np.sum(nu * n, 1), np.sum(nv * n, 1)])
+        step = (np.linalg.pinv(jtj) @ jtr[..., None])[..., 0]
+        u = np.clip(u + step[:, 0], 0, 1)
+        v = np.clip(v + step[:, 1], 0, 1 - u)
+    left = np.linalg.norm(normal(u, v), axis=1)
+    best = np.argmin(left)
+    return np.array([u[best], v[best]]) if left[best] < 1e-9 * values.max() else None
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 10 ** 6), st.sampled_from(["random", "corner"]))
+def test_singular_point_shortcut_keeps_the_answer(seed, kind):
+    """The Lipschitz bound that skips the search only skips it where the search finds
+    nothing: the same answer as the search alone, for random patches and for patches with a
+    singular point at a corner."""
+    rng = np.random.default_rng(seed)
+    points = rng.normal(size=(6, 3))
+    if kind == "corner":       # a_u = 2 (p101 - p002) parallel to a_v = 2 (p011 - p002)
+        points[3] = points[5] + rng.uniform(-2.0, 2.0) * (points[4] - points[5])
+    a = eo.power_coefficients(TriangularBezier.canonical(2, points))
+    expected, got = _singular_point_search(a), eo._singular_point(a)
+    assert (expected is None) == (got is None)
+    if got is not None:
+        assert np.array_equal(got, expected)

@@ -1,8 +1,10 @@
 """Triangular Bezier patches: exact maps, derivatives, rational quotient rule, blossoming,
 subdivision, degree elevation, trim, validation."""
+import math
+
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given, settings, strategies as st
 
 from offset_inspector.core import triangular as tri
 from offset_inspector.core.errors import InputError
@@ -471,3 +473,79 @@ def test_collapsed_edge_gets_the_limit_normal(edge):
     h = 1e-6
     inner_u, inner_v = u + h * (1 / 3 - u), v + h * (1 / 3 - v)
     np.testing.assert_allclose(normals, patch.normals(inner_u, inner_v)[0], atol=1e-4, rtol=0)
+
+
+# ---------------------------------------------------------------- the fast versions equal the
+# plain ones
+
+def _restrict_one_at_a_time(coeffs, degree, triangle):
+    """restrict_coefficients by de Casteljau steps one net at a time (the plain version)."""
+    triangle = np.asarray(triangle, dtype=float)
+    bary = np.column_stack([triangle[:, 0], triangle[:, 1], 1.0 - triangle.sum(axis=1)])
+    net = tri._to_net(coeffs, degree)
+    out = np.zeros_like(net)
+    net_k = net
+    for k in range(degree + 1):
+        net_jk = net_k
+        for j in range(degree - k + 1):
+            point = net_jk
+            for _ in range(degree - k - j):
+                point = tri._casteljau_step(point, bary[0])
+            out[degree - k - j, j] = point[0, 0]
+            net_jk = tri._casteljau_step(net_jk, bary[1])
+        net_k = tri._casteljau_step(net_k, bary[2])
+    return tri._from_net(out, degree)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10 ** 6), st.integers(0, 10), st.sampled_from([(), (1,), (4,)]))
+def test_stacked_restriction_equals_one_net_at_a_time(seed, degree, trailing):
+    """The stacked de Casteljau steps take the same steps on every net: bit for bit the same
+    coefficients, for scalar and vector coefficients and any triangle."""
+    rng = np.random.default_rng(seed)
+    coeffs = rng.normal(size=(tri.point_count(degree),) + trailing)
+    triangle = rng.normal(size=(3, 2))
+    assert np.array_equal(tri.restrict_coefficients(coeffs, degree, triangle),
+                          _restrict_one_at_a_time(coeffs, degree, triangle))
+
+
+@pytest.mark.parametrize("degree", [0, 1, 2, 4, 10])
+def test_quarter_matrices_restrict_to_the_quarters(degree):
+    rng = np.random.default_rng(degree)
+    coeffs = rng.normal(size=(tri.point_count(degree), 3))
+    for quarter, matrix in zip(tri.QUARTERS, tri.quarter_matrices(degree)):
+        assert np.allclose(matrix @ coeffs, tri.restrict_coefficients(coeffs, degree, quarter),
+                           rtol=0, atol=1e-14)
+        assert np.all(matrix >= 0) and np.allclose(matrix.sum(axis=1), 1.0)
+    # the quarters tile the domain, counter-clockwise
+    areas = [np.cross(q[1] - q[0], q[2] - q[0]) / 2 for q in tri.QUARTERS]
+    assert np.allclose(areas, 1 / 8)
+
+
+@pytest.mark.parametrize("degree", [0, 1, 3, 7])
+def test_cached_tables_are_read_only_and_match_the_formulas(degree):
+    idx = tri.canonical_indices(degree)
+    assert tri.canonical_indices(degree) is idx and not idx.flags.writeable
+    with pytest.raises(ValueError):
+        idx[0, 0] = 5
+    expected = [math.factorial(degree) / (math.factorial(i) * math.factorial(j)
+                                          * math.factorial(k)) for i, j, k in idx]
+    assert np.array_equal(tri.multinomials(degree), expected)
+    u, v = np.random.default_rng(degree).uniform(0, 0.5, (2, 7))
+    rows = tri.bernstein_values(degree, u, v)
+    w = 1 - u - v
+    for col, (i, j, k) in enumerate(idx):
+        assert np.allclose(rows[:, col], expected[col] * u ** i * v ** j * w ** k, rtol=1e-14)
+
+
+def test_trim_canonical_checks_its_coefficients():
+    fast = tri.TrimPolynomial.canonical(2, np.arange(6.0))
+    general = tri.TrimPolynomial(tri.canonical_indices(2), np.arange(6.0))
+    assert fast.degree == general.degree == 2
+    assert np.array_equal(fast.coeffs, general.coeffs)
+    source = np.arange(6.0)
+    tri.TrimPolynomial.canonical(2, source).coeffs[0] = 9.0
+    assert source[0] == 0.0                                   # a copy, as the constructor's
+    for bad in (np.arange(5.0), np.array([0, 1, 2, 3, 4, np.nan]), np.ones((6, 2))):
+        with pytest.raises(InputError):
+            tri.TrimPolynomial.canonical(2, bad)
