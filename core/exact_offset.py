@@ -1167,13 +1167,15 @@ def _offset_subpatch(sub, distance, depth=0, lines=None):
     corner) is used: the sub-patch is offset as part of the larger patch over a triangle with
     an edge on that line (_extended_triangle; Case 2 of Algorithm 2 applies to it, and the
     factor (1 - s - t) of (36) divides out, Example 2), trimmed to the sub-patch by the
-    base-point trims (base_trims). Then the sub-patch is split in four (up to MAX_SPLITS
-    times). `lines`: the parabolic lines in the sub-patch's coordinates, carried from the patch
+    base-point trims (base_trims). Then an angle cover whose Q is regular on the pole edge
+    only relative to that edge (_pole_edge_regular), then the sub-patch is split in four (up
+    to MAX_SPLITS times). `lines`: the parabolic lines in the sub-patch's coordinates, carried from the patch
     Algorithm 1 cut (lines_in_triangle); recomputed from the sub-patch when not given."""
     a = power_coefficients(sub)
     if lines is None:
         lines = parabolic_lines(parabolic_polynomial(a))
-    valid = _covers(sub, lines, distance)
+    deferred = []
+    valid = _covers(sub, lines, distance, deferred=deferred)
     if valid and not valid[-1][4]:
         return valid[-1:]
     for extended in (_extended_triangles(lines) if depth <= 1 else []):
@@ -1182,6 +1184,12 @@ def _offset_subpatch(sub, distance, depth=0, lines=None):
         if more and not more[-1][4]:
             return more[-1:]
         valid += more
+    # an angle cover regular on its pole edge relative to the edge (a thin sub-triangle along
+    # a parabolic line, _pole_edge_regular) before splitting or leaving parts out
+    for deferred_entry in deferred:
+        entry = deferred_entry()
+        if not entry[4]:
+            return [entry]
     if valid and depth >= MAX_SPLITS:
         return [min(valid, key=lambda v: sum(_area(x) for x in v[4]))]
     if depth >= MAX_SPLITS:  # nearly developable next to a parabolic line: left out, flagged
@@ -1190,17 +1198,30 @@ def _offset_subpatch(sub, distance, depth=0, lines=None):
             _offset_subpatch(part, distance, depth + 1, lines_in_triangle(lines, triangle))]
 
 
-def _pole_edge_regular(cover, base, samples=33):
+def _pole_edge_regular(cover, base, samples=33, relative_to="cover"):
     """For an angle cover: Q = b^T D b / (1 - s - t) (36, the factor divided out) keeps away
     from 0 on the edge s + t = 1 (the pole, the parabolic line's normal): there the base map
     runs along the parabolic line, and where Q vanishes too (the parabolic conic singular at
     the pole, Remark 9) the piece's denominator Q^2 w_b vanishes on the edge and its base
-    points run off. Relative to Q's size on the cover; always True for a triangle cover."""
+    points run off. Relative to Q's size on the cover; always True for a triangle cover.
+
+    relative_to="edge": one sign on the edge and |Q| above POLE_EDGE_RATIO of its largest
+    value on the edge itself. The homogeneous Q grows like |xi_h|^4 towards the angle's
+    vertex, far out in the plane (33) when the Gauss image is small and close to the pole, so
+    on a thin sub-triangle along a parabolic line Q on the edge can be 4e-8 of Q at the vertex
+    without vanishing anywhere (Blender's torus, triangles 11, 21, 27, 37, 59: Algorithm 1's
+    strips between a parabolic line and the edge u + v = 1): such covers are regular, and
+    _offset_subpatch takes them before splitting the sub-patch (where the criterion relative
+    to the cover made it split MAX_SPLITS times and leave parts out)."""
     if cover["kind"] != "angle":
         return True
     nu, nv, q, k = base
-    edge = np.abs(_fixed_values(q, k, "edge", samples - 1))
-    return bool(edge.min() > POLE_EDGE_RATIO * np.abs(_fixed_values(q, k, "lattice", 12)).max())
+    edge = _fixed_values(q, k, "edge", samples - 1)
+    if relative_to == "edge":
+        return bool((np.all(edge > 0) or np.all(edge < 0))
+                    and np.abs(edge).min() > POLE_EDGE_RATIO * np.abs(edge).max())
+    return bool(np.abs(edge).min()
+                > POLE_EDGE_RATIO * np.abs(_fixed_values(q, k, "lattice", 12)).max())
 
 
 def _extended_triangles(lines):
@@ -1266,12 +1287,14 @@ def _prolonged_triangle(lines):
     return None if best is None else best[1]
 
 
-def _covers(sub, lines, distance, extended=None):
+def _covers(sub, lines, distance, extended=None, deferred=None):
     """The covers of Algorithm 2 tried on `sub` (the angle at a touching parabolic line, the
     circumscribed triangle), each with its convolution and trims (Algorithm 3) and its pieces
     made positive; the list ends early at the first that loses no part. extended: the
     triangle (in the original sub-patch's (u, v)) that `sub` extends the original over; the
-    trims then keep the base points inside the original (base_trims)."""
+    trims then keep the base points inside the original (base_trims). deferred: a list that
+    receives, for each angle cover whose Q is regular on the pole edge only relative to the
+    edge (_pole_edge_regular), a function giving its entry."""
     a = power_coefficients(sub)
     contact = _contact(a, lines)
     normal = _normal_polynomial(a)
@@ -1283,18 +1306,9 @@ def _covers(sub, lines, distance, extended=None):
     if contact == "split":
         return []
     cones = normal_cones(a)
-    valid = []
-    for attempt in attempts:
-        cover = attempt()
-        if cover is None:
-            continue
-        gauss = "biangle" if isinstance(contact, dict) and contact["edge"] else "triangle"
-        bn, _ = sphere_numerators(cover)
-        trims = [cone_trim(cone, bn, cover["kind"] == "angle") for cone in cones
-                 if cone is not None]
-        x, w, degree, base = convolution(a, cover, distance)
-        if not _cover_checks(sub, cover, trims, base) or not _pole_edge_regular(cover, base):
-            continue
+    gauss = "biangle" if isinstance(contact, dict) and contact["edge"] else "triangle"
+
+    def entry(cover, trims, x, w, degree, base):
         sound = _sound_cone_trims(sub, cover, trims)
         trims = sound + base_trims(a, cover, base, sound, extended=extended,
                                    every=len(sound) < len(trims))
@@ -1302,8 +1316,25 @@ def _covers(sub, lines, distance, extended=None):
         if _orientation(sub, cover, homogeneous, degree) < 0:
             cover, homogeneous, trims, base = _swap_st(cover, homogeneous, degree, trims, base)
         kept, lost = _trimmed_pieces(homogeneous, degree, trims, base)
-        valid.append((cover, gauss, degree, kept, lost, cones, sub))
-        if not lost:
+        return cover, gauss, degree, kept, lost, cones, sub
+
+    valid = []
+    for attempt in attempts:
+        cover = attempt()
+        if cover is None:
+            continue
+        bn, _ = sphere_numerators(cover)
+        trims = [cone_trim(cone, bn, cover["kind"] == "angle") for cone in cones
+                 if cone is not None]
+        x, w, degree, base = convolution(a, cover, distance)
+        if not _cover_checks(sub, cover, trims, base):
+            continue
+        if not _pole_edge_regular(cover, base):
+            if deferred is not None and _pole_edge_regular(cover, base, relative_to="edge"):
+                deferred.append(lambda args=(cover, trims, x, w, degree, base): entry(*args))
+            continue
+        valid.append(entry(cover, trims, x, w, degree, base))
+        if not valid[-1][4]:
             break
     return valid
 
