@@ -395,6 +395,14 @@ SPHERE_3 = [[-0.009380248097684465, -0.01238663308635235, -2.0175564873990934],
             [-0.007822247793357717, -0.554842797330457, -1.9936557951709397],
             [-0.5796894938427701, 0.033219028362780345, -1.9973300459798662],
             [-0.6949435523450946, -0.6906256287138358, -1.735897531376452]]
+# triangle 11: Algorithm 1 cuts a strip of width 0.005-0.012 between a parabolic line and the
+# edge u + v = 1; its Gauss image is tiny and next to the pole of its angle cover
+TORUS_11 = [[0.012414282094129592, -0.7306301178337562, 0.2407607495361958],
+            [-0.6898562546154527, -0.7510234560889189, 0.24329320245455305],
+            [-0.7611286197387951, 0.0563747671522771, 0.2363854540755729],
+            [-0.3384408310173933, -0.6202930732488243, 0.24202697599537437],
+            [-0.6041028709422087, -0.3485936220040687, 0.23983932826506296],
+            [-0.41562189185697107, -0.42545579338123407, 0.18044320845136755]]
 TORUS_5 = [[-0.7611286197387951, 0.0563747671522771, 0.2363854540755729],
            [-0.6898562546154527, -0.7510234560889189, 0.24329320245455305],
            [0.012414282094129592, -0.7306301178337562, 0.2407607495361958],
@@ -456,6 +464,32 @@ def test_blender_torus_triangles_next_to_parabolic_lines(points, most):
         assert len(pieces) <= most and not any(p.meta.get("flags") for p in pieces)
         assert_exact(patch, pieces, distance, steps=40)
         assert_covers(patch, pieces, distance, steps=30)
+
+
+@pytest.mark.parametrize("distance", [0.1, -0.1])
+def test_blender_torus_strip_along_a_parabolic_line_is_offset_without_gaps(distance):
+    """Blender's torus, triangle 11: on the strip between the parabolic line and the edge
+    u + v = 1 the angle cover's Q (36) is 4e-8 of its value at the angle's vertex on the pole
+    edge, yet keeps one sign there: regular relative to the edge (_pole_edge_regular). Before,
+    the strip was split 4 times and 16 parts were left out (45 flagged pieces, 14 s)."""
+    patch = TriangularBezier.canonical(2, TORUS_11, name="torus.11")
+    a = eo.power_coefficients(patch)
+    lines = eo.parabolic_lines(eo.parabolic_polynomial(a))
+    strips = [t for t in eo.subdivide_along_parabolic_lines(lines) if eo._area(t) < 0.01
+              and eo._contact(eo.power_coefficients(patch.restrict(t)),
+                              eo.lines_in_triangle(lines, t))["edge"]]
+    assert len(strips) == 1                       # the thin triangle with an edge on the line
+    sub_a = eo.power_coefficients(patch.restrict(strips[0]))
+    contact = eo._contact(sub_a, eo.lines_in_triangle(lines, strips[0]))
+    cover = eo._angle_cover(eo._normal_polynomial(sub_a), sub_a, contact,
+                            eo.d_matrices(sub_a)[0])
+    base = eo.convolution(sub_a, cover, distance)[3]
+    assert eo._pole_edge_regular(cover, base, relative_to="edge")
+    assert not eo._pole_edge_regular(cover, base)
+    pieces = eo.offset_patch(patch, distance)
+    assert not any(p.meta.get("flags") for p in pieces) and len(pieces) <= 70
+    assert_exact(patch, pieces, distance, steps=40)
+    assert_covers(patch, pieces, distance, steps=30)
 
 
 def random_quadratic(rng, kind):
