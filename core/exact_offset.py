@@ -545,7 +545,7 @@ def base_trims(a, cover, base, trims, steps=64, extended=None, every=False):
         scale = np.max(np.abs(coeffs))
         if scale == 0 or np.all(coeffs >= 0):
             continue
-        values = (_fixed_rows(degree, "lattice", steps).T[inside] @ coeffs) / scale
+        values = _fixed_values(coeffs, degree, "lattice", steps)[inside] / scale
         if np.any(values < -1e-12):
             added.append(TrimPolynomial.canonical(degree, coeffs / scale))
     return added
@@ -731,6 +731,7 @@ def minimal_enclosing_triangle(points):
 _MOVES = [(axis, sign) for axis in range(3) for sign in (1, -1)]
 _MOVE_AXES = np.array([axis for axis, _ in _MOVES])
 _MOVE_SIGNS = np.array([float(sign) for _, sign in _MOVES])
+_MOVE_POSITIONS = np.arange(len(_MOVES))
 SEARCH_BATCH = 24           # trial triples of _angle_search evaluated together
 
 
@@ -743,26 +744,23 @@ def _angle_search(points, current, best_area, step, smallest=1e-6):
     of the round, then whole rounds at halving steps), and goes on from its first success."""
     position, improved = 0, False          # the next move of the round at `step`
     while step > smallest:
-        plan, state = [], (step, position, improved)
-        while len(plan) < SEARCH_BATCH and state[0] > smallest:
-            at, pos, imp = state
-            plan.append((at, pos))
-            if pos + 1 < len(_MOVES):
-                state = (at, pos + 1, imp)
-            else:
-                state = (at if imp else at / 2, 0, False)
-        at, pos = np.array(plan).T
-        pos = pos.astype(int)
-        trials = np.repeat(current[None], len(plan), axis=0)
-        trials[np.arange(len(plan)), _MOVE_AXES[pos]] += _MOVE_SIGNS[pos] * at
+        # the rest of this round at `step`, again at `step` if it had a success, then rounds at
+        # halving steps (exact: halving a double is exact), as long as the step > smallest
+        rounds = [step] + ([step] if improved else [])
+        while rounds[-1] / 2 > smallest and 6 * len(rounds) - position < SEARCH_BATCH:
+            rounds.append(rounds[-1] / 2)
+        pos = np.concatenate([_MOVE_POSITIONS[position:]] + [_MOVE_POSITIONS] * (len(rounds) - 1))
+        at = np.repeat(rounds, 6)[position:]
+        trials = np.repeat(current[None], len(pos), axis=0)
+        trials[np.arange(len(pos)), _MOVE_AXES[pos]] += _MOVE_SIGNS[pos] * at
         _, areas = _support_triangles(points, trials)
         hits = np.flatnonzero(areas < best_area)
         if not len(hits):
-            step, position, improved = state
+            step, position, improved = rounds[-1] / 2, 0, False
             continue
-        step, first = plan[hits[0]]
-        current, best_area, improved = trials[hits[0]], areas[hits[0]], True
-        position = first + 1
+        first = hits[0]
+        step, current, best_area, improved = float(at[first]), trials[first], areas[first], True
+        position = int(pos[first]) + 1
         if position == len(_MOVES):
             position, improved = 0, False   # a round with a success: again at this step
     return current, best_area
@@ -886,6 +884,11 @@ def _angle_cover(sub_normal, a, contact, d_matrix):
         hi = max(rel_seen.max(), rel.max()) + 1e-6
         candidates.insert(0, (base + lo, base + hi, apex))
     best = None
+    finite = np.linalg.norm(xi, axis=1) < 1e3
+    size = max(np.ptp(xi[finite], axis=0).max(), 1e-9) if np.any(finite) else 1.0
+    # the antipodes -Gamma (at -xi / |xi|^2) must stay outside; their oblique coordinates are
+    # solved together with the image's (one solve per candidate)
+    anti = -xi / np.sum(xi * xi, axis=1)[:, None]
     for lo, hi, apex in candidates:
         if hi - lo >= np.pi - 1e-3:
             continue
@@ -894,43 +897,50 @@ def _angle_cover(sub_normal, a, contact, d_matrix):
         if sign == 0 or np.sign(grad @ e1) != sign or np.sign(grad @ e2) != sign:
             continue
         basis = np.column_stack([e1, e2])
-        finite = np.linalg.norm(xi, axis=1) < 1e3
-        size = max(np.ptp(xi[finite], axis=0).max(), 1e-9) if np.any(finite) else 1.0
+        # oblique coordinates x = (a, b) of points x = a e1 + b e2: the inverse of the basis
+        det = e1[0] * e2[1] - e1[1] * e2[0]
+        inverse = np.array([[e2[1], -e2[0]], [-e1[1], e1[0]]]) / det
         if apex is None:
             oblique = np.linalg.solve(basis, xi.T).T
             vertex = basis @ (oblique.min(axis=0) - COVER_MARGIN * size)
         else:
             vertex = apex - COVER_MARGIN * size * (e1 + e2)
+        # the image inside the angle (its coordinates from the vertex >= 0), the antipodes not
+        inside = (xi - vertex) @ inverse.T
+        if np.any(inside < -1e-9 * size):
+            continue
+        if np.any(np.all((anti - vertex) @ inverse.T > 0, axis=1)):
+            continue
         cover = {"kind": "angle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
                  "vertices": [e1.tolist(), e2.tolist(), vertex.tolist()],
                  "omega": [0.0, 0.0, 1.0]}
-        inside = np.linalg.solve(basis, (xi - vertex).T).T
-        if np.any(inside < -1e-9 * size):
-            continue
-        # the antipodes -Gamma (at -xi / |xi|^2) must stay outside
-        anti = -xi / np.sum(xi * xi, axis=1)[:, None]
-        anti_ob = np.linalg.solve(basis, (anti - vertex).T).T
-        if np.any(np.all(anti_ob > 0, axis=1)):
-            continue
-        area = sphere_area(cover, resolution=30)
-        # prefer covers on which b^T D b keeps one sign (positive weights, one piece)
-        bn, _ = sphere_numerators(cover)
+        # prefer covers on which b^T D b keeps one sign (positive weights, one piece); the
+        # area decides among those (it is not needed for an indefinite one once a definite
+        # one is there)
+        bn, wb = sphere_numerators(cover)
         q, _ = divide_by_w(quadratic_form(bn, 2, d_matrix), 4)
         definite = bool(np.all(q > 0) or np.all(q < 0))
+        if not definite and best is not None and not best[0][0]:
+            continue
+        area = float(np.sum(_area_elements(cover, 30, (bn, wb))) * 0.5 / 30 ** 2)  # sphere_area
         key = (not definite, area)
         if best is None or key < best[0]:
             best = (key, cover)
     return None if best is None else best[1]
 
 
+@lru_cache(maxsize=None)
 def _lattice(resolution):
-    """Centroids of the resolution^2 sub-triangles of the unit triangle (equal areas)."""
+    """Centroids of the resolution^2 sub-triangles of the unit triangle (equal areas); once
+    per resolution (read-only arrays)."""
     i, j = np.indices((resolution, resolution))
     up = i + j < resolution
     s_up, t_up = (i[up] + 1 / 3) / resolution, (j[up] + 1 / 3) / resolution
     down = i + j < resolution - 1
     s_dn, t_dn = (i[down] + 2 / 3) / resolution, (j[down] + 2 / 3) / resolution
-    return np.concatenate([s_up, s_dn]), np.concatenate([t_up, t_dn])
+    s, t = np.concatenate([s_up, s_dn]), np.concatenate([t_up, t_dn])
+    s.flags.writeable = t.flags.writeable = False
+    return s, t
 
 
 def _sphere_jacobian(bn, wb, s, t, rows=None):
@@ -953,9 +963,10 @@ def sphere_area(cover, inside=None, resolution=AREA_RESOLUTION):
     return float(np.sum(jac) * 0.5 / resolution ** 2)
 
 
-def _area_elements(cover, resolution):
-    """|b_s x b_t| of the covering patch at the centroids _lattice(resolution)."""
-    bn, wb = sphere_numerators(cover)
+def _area_elements(cover, resolution, numerators=None):
+    """|b_s x b_t| of the covering patch at the centroids _lattice(resolution) (numerators:
+    its sphere_numerators when known)."""
+    bn, wb = sphere_numerators(cover) if numerators is None else numerators
     s, t = _lattice(resolution)
     return _sphere_jacobian(bn, wb, s, t,
                             lambda d: _fixed_rows(d, "centroids", resolution))
@@ -1016,6 +1027,17 @@ def _positive_pieces(homogeneous, degree, trims, base, depth=0, triangle=IDENTIT
     return kept, lost
 
 
+def _row_ends(points):
+    """The points of a set on rows of equal t that are first or last in their row (by s):
+    every supporting line's maximum over the set is at one of them (along a row n . p is
+    monotone in s, also when rounded), so they bound the same triangles as the whole set."""
+    order = np.lexsort((points[:, 0], points[:, 1]))
+    rows = points[order, 1]
+    first = np.concatenate([[True], rows[1:] != rows[:-1]])
+    last = np.concatenate([rows[1:] != rows[:-1], [True]])
+    return points[order[first | last]]
+
+
 def _clip_to_unit_triangle(polygon):
     """The part of a convex polygon (CCW) inside the (s, t) triangle s, t >= 0, s + t <= 1."""
     for line in (np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]),
@@ -1042,7 +1064,7 @@ def _trimmed_pieces(homogeneous, degree, trims, base):
     inside = _trims_hold(trims, "centroids", TRIM_RESOLUTION)
     if inside.sum() < 3:
         return kept, lost
-    points = np.column_stack([s[inside], t[inside]])
+    points = _row_ends(np.column_stack([s[inside], t[inside]]))
     vertices, angles = minimal_enclosing_triangle(points)
     vertices = _widen_triangle(vertices, angles, points, TRIM_MARGIN / TRIM_RESOLUTION)
     if _turn(vertices) < 0:

@@ -723,3 +723,22 @@ def test_singular_point_shortcut_keeps_the_answer(seed, kind):
     assert (expected is None) == (got is None)
     if got is not None:
         assert np.array_equal(got, expected)
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10 ** 6), st.integers(10, 60))
+def test_row_ends_bound_the_same_triangles_as_the_whole_lattice_set(seed, resolution):
+    """_trimmed_pieces' enclosing triangle from the first and last point of each lattice row
+    equals the one from all the lattice points inside the trim."""
+    rng = np.random.default_rng(seed)
+    s, t = eo._lattice(resolution)
+    centre, radius = rng.uniform(0.2, 0.5, 2), rng.uniform(0.05, 0.4)
+    inside = np.hypot(s - centre[0], (t - centre[1]) * rng.uniform(0.5, 2)) < radius
+    if inside.sum() < 3:
+        return
+    points = np.column_stack([s[inside], t[inside]])
+    ends = eo._row_ends(points)
+    assert len(ends) <= len(points) and {tuple(p) for p in ends} <= {tuple(p) for p in points}
+    angles = rng.uniform(0, 2 * np.pi, (50, 3))
+    assert np.array_equal(eo._support_values(points, np.cos(angles), np.sin(angles)),
+                          eo._support_values(ends, np.cos(angles), np.sin(angles)))
