@@ -2,15 +2,35 @@
 per patch for the paper's Example 1 (triangular Gauss image, degree 10), Example 2 (biangle,
 degree 8) and a random non-developable patch; the pieces, the largest offset error measured
 at trimmed sample points, and how much of the covering spherical patch the Gauss image fills.
-Best of several runs."""
+Best of several runs. Then whole surfaces through their C1 quadratic splines (Section 5,
+quadratic_spline.approximate, default grid) at d = 0.1: Blender's NURBS sphere and torus (the
+control nets of Blender 5.0's "Nurbs Sphere" scaled to radius 2 and "Nurbs Torus", built here
+without Blender's float32 rounding) and the engine's primitives.sphere() and torus(), which
+are other parameterisations of those shapes (clamped knots, 9 points around: their splines
+have other triangles). Printed beside the figures before issue 15's work ("before")."""
 import time
 
 import numpy as np
 
 from offset_inspector.core import exact_offset as eo
+from offset_inspector.core import primitives, quadratic_spline
+from offset_inspector.core.bspline import BSplineSurface
 from offset_inspector.core.triangular import TriangularBezier
 
 REPEAT = 3
+SURFACE_DISTANCE = 0.1
+# measured before issue 15 (one run, ms per patch / seconds and triangles for a whole surface)
+BEFORE = {"example1": "114 ms", "example2": "145 ms", "random": "77 ms",
+          "Blender sphere": "27-30 s (48 triangles, 242 pieces)",
+          "Blender torus": "90-98 s (64 triangles, 398 pieces, 6 triangles flagged)"}
+
+# Blender's NURBS circle: the square's 8 points with weights 1, sqrt(1/2), cyclic (the first two
+# repeated), and its knot vector for order 3, endpoint + bezier, 10 points
+_H = np.sqrt(0.5)
+BLENDER_SQUARE = np.array([[-1, 0], [-1, -1], [0, -1], [1, -1], [1, 0], [1, 1], [0, 1],
+                           [-1, 1], [-1, 0], [-1, -1]], float)
+BLENDER_SQUARE_WEIGHTS = np.array([1, _H, 1, _H, 1, _H, 1, _H, 1, _H])
+BLENDER_CYCLIC_KNOTS = [0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6]
 
 
 def example1():
@@ -30,6 +50,44 @@ def random_patch(seed=7):
                        [0, 0, 0]], float)
     points[:, 2] += rng.normal(scale=0.3, size=6)
     return TriangularBezier.canonical(2, points, name="random")
+
+
+def blender_revolved(radial, height, weights, knots, name):
+    """Blender's surfaces of revolution: P_ij = (r_i C_j, z_i), C_j the cyclic square circle,
+    weights w_i w_j."""
+    radial, height = np.asarray(radial, float), np.asarray(height, float)
+    points = np.empty((len(radial), len(BLENDER_SQUARE), 3))
+    points[..., :2] = radial[:, None, None] * BLENDER_SQUARE[None]
+    points[..., 2] = height[:, None]
+    return BSplineSurface((2, 2), (knots, BLENDER_CYCLIC_KNOTS), points,
+                          np.outer(weights, BLENDER_SQUARE_WEIGHTS), name=name)
+
+
+def blender_sphere(radius=2.0):
+    """Blender's "Nurbs Sphere" (scaled to `radius`): the half circle (5 points, knots
+    0 0 0 1 1 2 2 2) from the south pole revolved by the cyclic square circle (8 x 13 knots)."""
+    return blender_revolved(radius * np.array([0, 1, 1, 1, 0]),
+                            radius * np.array([-1, -1, 0, 1, 1]), [1, _H, 1, _H, 1],
+                            [0, 0, 0, 1, 1, 2, 2, 2], "Blender sphere")
+
+
+def blender_torus(major=0.75, minor=0.25):
+    """Blender's "Nurbs Torus": the cyclic square circle as the tube's profile about the
+    radius `major`, revolved by the cyclic square circle (13 x 13 knots)."""
+    tube = BLENDER_SQUARE[[2, 3, 4, 5, 6, 7, 8, 1, 2, 3]]   # from (0, -1) on, cyclic
+    return blender_revolved(major + minor * tube[:, 0], minor * tube[:, 1],
+                            BLENDER_SQUARE_WEIGHTS, BLENDER_CYCLIC_KNOTS, "Blender torus")
+
+
+def whole_surface(surface):
+    """Seconds, triangles, pieces and flagged triangles of the exact offset of a surface's
+    quadratic spline (offset_patch on each triangle; the spline's own fit not counted)."""
+    triangles = quadratic_spline.approximate(surface)
+    start = time.perf_counter()
+    results = [eo.offset_patch(triangle, SURFACE_DISTANCE) for triangle in triangles]
+    seconds = time.perf_counter() - start
+    flagged = sum(any(p.meta.get("flags") for p in pieces) for pieces in results)
+    return seconds, len(triangles), sum(len(pieces) for pieces in results), flagged
 
 
 def max_error(patch, pieces, distance, steps=60):
@@ -79,7 +137,8 @@ def main():
             best = min(best, time.perf_counter() - start)
         ratios = sorted({round(p.meta["cover_ratio"], 3) for p in pieces})
         flags = sum(bool(p.meta.get("flags")) for p in pieces)
-        print(f"{patch.name}: {best * 1e3:.0f} ms per patch, {len(pieces)} piece(s) of degree "
+        print(f"{patch.name}: {best * 1e3:.1f} ms per patch (before {BEFORE[patch.name]}), "
+              f"{len(pieces)} piece(s) of degree "
               f"{pieces[0].degree}, gauss image {pieces[0].meta['gauss_image']}, Gauss image / "
               f"covering patch area {ratios}, max relative offset error "
               f"{max_error(patch, pieces, distance):.1e}, flagged pieces {flags}")
@@ -87,6 +146,14 @@ def main():
         if compared:
             print(f"  Gauss image / cover area: minimal triangle {compared[0]:.3f}, "
                   f"triangle around the bounding box {compared[1]:.3f}")
+    for surface in (blender_sphere(), blender_torus(), primitives.sphere(2.0),
+                    primitives.torus(0.75, 0.25)):
+        seconds, triangles, pieces, flagged = whole_surface(surface)
+        before = BEFORE.get(surface.name)
+        print(f"{surface.name} (d = {SURFACE_DISTANCE}): {seconds:.1f} s for {triangles} "
+              f"triangles ({seconds / triangles * 1e3:.0f} ms each), {pieces} pieces, "
+              f"{flagged} triangle(s) flagged" + (f" (before {before})" if before else
+                                                  " (engine primitive)"))
 
 
 if __name__ == "__main__":
