@@ -1340,25 +1340,56 @@ def _covers(sub, lines, distance, extended=None, deferred=None):
         kept, lost = _trimmed_pieces(homogeneous, degree, trims, base)
         return cover, gauss, degree, kept, lost, cones, sub
 
+    def construction(cover):
+        """Trims (39) and convolution (37) of a cover, or None if it fails the checks."""
+        bn, _ = sphere_numerators(cover)
+        trims = [cone_trim(cone, bn, cover["kind"] == "angle") for cone in cones
+                 if cone is not None]
+        x, w, degree, base = convolution(a, cover, distance)
+        return (cover, trims, x, w, degree, base) if _cover_checks(sub, cover, trims,
+                                                                   base) else None
+
+    def edge_regular_entry(made):
+        """The entry of an angle cover regular on its pole edge only relative to the edge:
+        made with the angle's rays scaled to the vertex's distance first (_balanced_angle),
+        the same region of the sphere with its homogeneous coordinates of one size."""
+        balanced = construction(_balanced_angle(made[0]))
+        if balanced is not None and _pole_edge_regular(balanced[0], balanced[5]):
+            result = entry(*balanced)
+            if not result[4]:
+                return result
+        return entry(*made)
+
     valid = []
     for attempt in attempts:
         cover = attempt()
         if cover is None:
             continue
-        bn, _ = sphere_numerators(cover)
-        trims = [cone_trim(cone, bn, cover["kind"] == "angle") for cone in cones
-                 if cone is not None]
-        x, w, degree, base = convolution(a, cover, distance)
-        if not _cover_checks(sub, cover, trims, base):
+        made = construction(cover)
+        if made is None:
             continue
-        if not _pole_edge_regular(cover, base):
-            if deferred is not None and _pole_edge_regular(cover, base, relative_to="edge"):
-                deferred.append(lambda args=(cover, trims, x, w, degree, base): entry(*args))
+        if not _pole_edge_regular(cover, made[5]):
+            if deferred is not None and _pole_edge_regular(cover, made[5], relative_to="edge"):
+                deferred.append(lambda made=made: edge_regular_entry(made))
             continue
-        valid.append(entry(cover, trims, x, w, degree, base))
+        valid.append(entry(*made))
         if not valid[-1][4]:
             break
     return valid
+
+
+def _balanced_angle(cover):
+    """The angle cover with its rays e1, e2 scaled to the length |v| of its vertex v:
+    xi = v + (s |v| e1 + t |v| e2) / w covers the same angle (a projective reparameterisation
+    of the (s, t) triangle), but its homogeneous xi_h = s |v| e1 + t |v| e2 + w v and weight
+    omega^2 + |xi_h|^2 (35) keep one order of size from the pole edge (w = 0) to the vertex
+    (w = 1), where with unit rays they grow like |v|^2 (|v| is large when the Gauss image is
+    small and near the pole): b^T D b and the offset's denominator (37) then span some 20
+    orders of magnitude and their signs are no longer certified by their coefficients."""
+    e1, e2, vertex = (np.asarray(v, float) for v in cover["vertices"])
+    scale = max(float(np.linalg.norm(vertex)), 1.0)
+    return dict(cover, vertices=[(scale * e1).tolist(), (scale * e2).tolist(),
+                                 vertex.tolist()])
 
 
 def _cover_checks(sub, cover, trims, base, steps=12):

@@ -471,7 +471,9 @@ def test_blender_torus_strip_along_a_parabolic_line_is_offset_without_gaps(dista
     """Blender's torus, triangle 11: on the strip between the parabolic line and the edge
     u + v = 1 the angle cover's Q (36) is 4e-8 of its value at the angle's vertex on the pole
     edge, yet keeps one sign there: regular relative to the edge (_pole_edge_regular). Before,
-    the strip was split 4 times and 16 parts were left out (45 flagged pieces, 14 s)."""
+    the strip was split 4 times and 16 parts were left out (45 flagged pieces, 14 s). The
+    cover is taken with its rays scaled to its vertex's distance (_balanced_angle): 9 pieces
+    (44 with unit rays, whose denominators spanned 20 orders of magnitude)."""
     patch = TriangularBezier.canonical(2, TORUS_11, name="torus.11")
     a = eo.power_coefficients(patch)
     lines = eo.parabolic_lines(eo.parabolic_polynomial(a))
@@ -487,7 +489,7 @@ def test_blender_torus_strip_along_a_parabolic_line_is_offset_without_gaps(dista
     assert eo._pole_edge_regular(cover, base, relative_to="edge")
     assert not eo._pole_edge_regular(cover, base)
     pieces = eo.offset_patch(patch, distance)
-    assert not any(p.meta.get("flags") for p in pieces) and len(pieces) <= 70
+    assert not any(p.meta.get("flags") for p in pieces) and len(pieces) <= 12
     assert_exact(patch, pieces, distance, steps=40)
     assert_covers(patch, pieces, distance, steps=30)
 
@@ -742,3 +744,34 @@ def test_row_ends_bound_the_same_triangles_as_the_whole_lattice_set(seed, resolu
     angles = rng.uniform(0, 2 * np.pi, (50, 3))
     assert np.array_equal(eo._support_values(points, np.cos(angles), np.sin(angles)),
                           eo._support_values(ends, np.cos(angles), np.sin(angles)))
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10 ** 6))
+def test_balanced_angle_covers_the_same_region_with_the_same_normals(seed):
+    """_balanced_angle reparameterises an angle cover: each point of the original maps to a
+    point of the balanced one's (s, t) triangle with the same normal b, and back."""
+    rng = np.random.default_rng(seed)
+    pole = eo._unit(rng.normal(size=3))
+    frame = eo._frame(pole)
+    lo = rng.uniform(0, 2 * np.pi)
+    hi = lo + rng.uniform(0.2, 2.5)
+    e1, e2 = np.array([np.cos(lo), np.sin(lo)]), np.array([np.cos(hi), np.sin(hi)])
+    vertex = rng.normal(size=2) * 10 ** rng.uniform(0, 3)
+    cover = {"kind": "angle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
+             "vertices": [e1.tolist(), e2.tolist(), vertex.tolist()], "omega": [0.0, 0.0, 1.0]}
+    balanced = eo._balanced_angle(cover)
+    s, t = lattice(12)
+    keep = s + t < 1 - 1e-3
+    s, t = s[keep], t[keep]
+    bn, wb = eo.sphere_numerators(cover)
+    normals = eo.evaluate_bernstein(bn, 2, s, t) / eo.evaluate_bernstein(wb, 2, s, t)[:, None]
+    np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0, atol=1e-12)
+    s2, t2 = eo.cover_coordinates(balanced, normals)
+    assert np.all(s2 >= -1e-9) and np.all(t2 >= -1e-9) and np.all(s2 + t2 <= 1 + 1e-9)
+    bn2, wb2 = eo.sphere_numerators(balanced)
+    again = eo.evaluate_bernstein(bn2, 2, s2, t2) / eo.evaluate_bernstein(wb2, 2, s2,
+                                                                          t2)[:, None]
+    np.testing.assert_allclose(again, normals, atol=1e-9)
+    back = eo.cover_coordinates(cover, again)   # (the stereographic image is far out: 1e-5)
+    np.testing.assert_allclose(np.column_stack(back), np.column_stack([s, t]), atol=1e-5)
