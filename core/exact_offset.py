@@ -68,6 +68,7 @@ TRIM_MARGIN = 3             # its margin, in lattice steps
 AREA_STEPS = 64             # lattice of the test that a piece's trim has area (_has_area)
 CYLINDER_DEGREE = 6         # the parabolic cylinder's offset (_cylinder_offset)
 POLE_EDGE_RATIO = 1e-6      # smallest |Q| on an angle cover's pole edge, relative to its max
+NEEDLE_ASPECT = 1e-4        # a sub-triangle thinner than this (_aspect) is not split
 SLIVER_AREA = 1e-7          # sub-triangles of Algorithm 1 below this share of the area: left out
 EXTENSION_AREA = 4.0        # largest area ratio of a triangle extended to a parabolic line
 EXTENSION_STRETCH = (8.0, 3.0)  # heights of a triangle stretched from its parabolic edge
@@ -1216,8 +1217,22 @@ def _offset_subpatch(sub, distance, depth=0, lines=None):
         return [min(valid, key=lambda v: sum(_area(x) for x in v[4]))]
     if depth >= MAX_SPLITS:  # nearly developable next to a parabolic line: left out, flagged
         return [("left out", sub)]
+    if not valid and _aspect(sub.meta.get("domain_triangle", IDENTITY_TRIANGLE)) < NEEDLE_ASPECT:
+        # no cover passes its checks on a needle: its quarters are needles of its shape, whose
+        # reparameterisation (36) is as ill-conditioned (Blender's torus, triangle 21: a
+        # needle of width 5e-6 along a parabolic line, whose 256 quarters at depth 4 all
+        # failed in 7 s): left out at once, flagged
+        return [("left out", sub, "needle")]
     return [piece for part, triangle in _split4(sub) for piece in
             _offset_subpatch(part, distance, depth + 1, lines_in_triangle(lines, triangle))]
+
+
+def _aspect(triangle):
+    """2 area / (longest edge)^2 of a triangle ((3, 2) vertices): its width over its length,
+    sqrt(3) / 2 for an equilateral one, 0 for a degenerate one."""
+    triangle = np.asarray(triangle, float)
+    longest = max(np.sum((triangle[a] - triangle[b]) ** 2) for a, b in ((0, 1), (1, 2), (2, 0)))
+    return 2 * _area(triangle) / longest if longest > 0 else 0.0
 
 
 def _pole_edge_regular(cover, base, samples=33, relative_to="cover"):
@@ -1484,12 +1499,12 @@ def offset_patch(patch, distance, source_patch=0, name=None):
     tiny = [tri for tri in triangles if _area(tri) < SLIVER_AREA * 0.5]
     triangles = [tri for tri in triangles if _area(tri) >= SLIVER_AREA * 0.5]
     subs = [base] if len(triangles) == 1 else [base.restrict(tri) for tri in triangles]
-    pieces, left_out = [], []
+    pieces, left_out, needles = [], [], []
     for sub_number, (sub, triangle) in enumerate(zip(subs, triangles)):
         for result in _offset_subpatch(sub, float(distance),
                                        lines=lines_in_triangle(lines, triangle)):
             if result[0] == "left out":
-                left_out.append(result[1])
+                (needles if result[2:] == ("needle",) else left_out).append(result[1])
                 continue
             cover, gauss, degree, kept, lost, cones, part = result
             pieces += _make_pieces(patch, cover, gauss, degree, kept, lost, cones, part,
@@ -1498,14 +1513,21 @@ def offset_patch(patch, distance, source_patch=0, name=None):
         raise InputError(f"{patch.name}: no covering patch of the Gauss image found after "
                          f"{MAX_SPLITS} subdivisions (nearly developable patch?)")
     seconds = time.perf_counter() - started
-    lost_area = sum(_area(np.asarray(part.meta.get("domain_triangle", IDENTITY_TRIANGLE),
-                                     float)) * 2 for part in left_out)
+    def share(parts):
+        return sum(_area(np.asarray(part.meta.get("domain_triangle", IDENTITY_TRIANGLE),
+                                    float)) * 2 for part in parts)
+    lost_area = share(left_out)
     for piece in pieces:
         if left_out:
             piece.meta.setdefault("flags", []).append(
                 f"{len(left_out)} part(s) next to a parabolic line (area {lost_area:.1e} of "
                 f"the triangle) left out: no cover with positive weights after {MAX_SPLITS} "
                 f"subdivisions")
+        if needles:
+            piece.meta.setdefault("flags", []).append(
+                f"{len(needles)} needle(s) next to a parabolic line (width below "
+                f"{NEEDLE_ASPECT:.0e} of their length, area {share(needles):.1e} of the "
+                f"triangle) left out: no cover passes its checks")
         piece.meta["seconds"] = seconds / len(pieces)
         if tiny:
             piece.meta.setdefault("flags", []).append(

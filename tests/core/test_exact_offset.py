@@ -775,3 +775,33 @@ def test_balanced_angle_covers_the_same_region_with_the_same_normals(seed):
     np.testing.assert_allclose(again, normals, atol=1e-9)
     back = eo.cover_coordinates(cover, again)   # (the stereographic image is far out: 1e-5)
     np.testing.assert_allclose(np.column_stack(back), np.column_stack([s, t]), atol=1e-5)
+
+
+# Blender's torus, triangle 21: Algorithm 1 leaves a needle (area 4e-6, width 5e-6 of its
+# length) along a parabolic line next to the edge u + v = 1
+TORUS_21 = [[0.012414282094129592, -0.7306301178337562, 0.2407607495361958],
+            [0.7146848188037119, -0.7102367795785934, 0.2382282966178385],
+            [0.7146848236713252, 4.956581811654814e-10, 0.2382282971638272],
+            [0.36326939520565243, -0.8409671624186879, 0.23949452307701713],
+            [0.8353535003990911, -0.35511838913624333, 0.23822829689083286],
+            [0.6615401730608969, -0.6585705960301642, 0.1803388604637192]]
+
+
+def test_aspect_of_triangles():
+    assert eo._aspect(eo.IDENTITY_TRIANGLE) == pytest.approx(0.5)
+    assert eo._aspect([[0, 0], [1, 0], [0.5, np.sqrt(3) / 2]]) == pytest.approx(np.sqrt(3) / 2)
+    assert eo._aspect([[0, 0], [1, 0], [0.5, 1e-7]]) == pytest.approx(1e-7)
+    assert eo._aspect([[0, 0], [0, 0], [0, 0]]) == 0.0
+
+
+def test_a_needle_without_a_cover_is_left_out_at_once_and_flagged():
+    """The needle's reparameterisation (36) misses its (u, v) by 2e-4 (its cover checks fail)
+    and its quarters are needles of its shape: it is left out without splitting (before: 256
+    quarters at depth 4 tried, 7 s), flagged; the rest is exact and the offset complete on
+    a lattice of the triangle."""
+    patch = TriangularBezier.canonical(2, TORUS_21, name="torus.21")
+    pieces = eo.offset_patch(patch, 0.1)
+    flags = {flag for p in pieces for flag in p.meta.get("flags", [])}
+    assert len(flags) == 1 and "1 needle(s)" in flags.pop()
+    assert_exact(patch, pieces, 0.1, steps=40)
+    assert_covers(patch, pieces, 0.1, steps=30)
