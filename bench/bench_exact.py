@@ -19,7 +19,8 @@ from offset_inspector.core.triangular import TriangularBezier
 
 REPEAT = 3
 SURFACE_DISTANCE = 0.1
-# measured before issue 15 (one run, ms per patch / seconds and triangles for a whole surface)
+# measured before issue 15 (one run, ms per patch / seconds and triangles for a whole surface;
+# the surfaces as exported from Blender, float32 coordinates)
 BEFORE = {"example1": "114 ms", "example2": "145 ms", "random": "77 ms",
           "Blender sphere": "27-30 s (48 triangles, 242 pieces)",
           "Blender torus": "90-98 s (64 triangles, 398 pieces, 6 triangles flagged)"}
