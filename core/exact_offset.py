@@ -39,15 +39,18 @@ cylinders (Remark 7 leaves them out) and the wedges at a collapsed pole of a spl
 whose normal depends on one affine parameter) through the rational unit normal of their
 profile parabola, and the triangles with a singular corner at a pole (exact_poles).
 """
+import math
 import time
-from math import factorial
+from functools import lru_cache
 
 import numpy as np
 
 from . import fitting
+from .differential import cross
 from .errors import InputError
-from .triangular import (TriangularBezier, TrimPolynomial, bernstein_values, canonical_indices,
-                         canonical_positions, derivative_values, lattice_points,
+from .triangular import (TriangularBezier, TrimPolynomial, _bernstein_rows, bernstein_values,
+                         canonical_indices, canonical_positions, derivative_values,
+                         lattice_points, multinomials, QUARTERS, quarter_matrices,
                          restrict_coefficients)
 
 LINE_TOLERANCE = 1e-7       # |line(u, v)| below this (unit normal form) counts as on the line
@@ -59,12 +62,14 @@ COVER_MARGIN = 1e-6         # margin around the samples, relative to the image's
 DIRECTIONS = 72             # support directions for the minimal enclosing triangle
 MAX_SPLITS = 4              # patch subdivisions when the Gauss image is too large
 MAX_PIECE_DEPTH = 3         # (s, t) subdivisions for positive weights (then the patch is split)
+SINGULAR_LATTICE = 40      # lattice of the search for a singular point (_singular_point)
 AREA_RESOLUTION = 80        # lattice steps for spherical areas
 TRIM_RESOLUTION = 200       # lattice steps for the triangle around D_c (_trimmed_pieces)
 TRIM_MARGIN = 3             # its margin, in lattice steps
 AREA_STEPS = 64             # lattice of the test that a piece's trim has area (_has_area)
 CYLINDER_DEGREE = 6         # a one-parameter normal's offset (exact_poles.one_parameter_offset)
 POLE_EDGE_RATIO = 1e-6      # smallest |Q| on an angle cover's pole edge, relative to its max
+NEEDLE_ASPECT = 1e-4        # a sub-triangle thinner than this (_aspect) is not split
 SLIVER_AREA = 1e-7          # sub-triangles of Algorithm 1 below this share of the area: left out
 EXTENSION_AREA = 4.0        # largest area ratio of a triangle extended to a parabolic line
 EXTENSION_STRETCH = (8.0, 3.0)  # heights of a triangle stretched from its parabolic edge
@@ -72,11 +77,6 @@ IDENTITY_TRIANGLE = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
 
 
 # ================================================================ Bernstein algebra (exact)
-
-def _multinomial(degree, idx):
-    return np.array([factorial(degree) / (factorial(i) * factorial(j) * factorial(k))
-                     for i, j, k in idx])
-
 
 _PRODUCT_CACHE = {}
 
@@ -88,8 +88,8 @@ def _product_plan(m, n):
         a, b = np.meshgrid(np.arange(len(im)), np.arange(len(jn)), indexing="ij")
         a, b = a.ravel(), b.ravel()
         total = im[a] + jn[b]
-        factor = (_multinomial(m, im)[a] * _multinomial(n, jn)[b]
-                  / _multinomial(m + n, total))
+        factor = (multinomials(m)[a] * multinomials(n)[b]
+                  / multinomials(m + n)[canonical_positions(total, m + n)])
         _PRODUCT_CACHE[(m, n)] = (a, b, canonical_positions(total, m + n), factor)
     return _PRODUCT_CACHE[(m, n)]
 
@@ -143,6 +143,41 @@ def evaluate_bernstein(coeffs, degree, s, t):
         s.shape + np.shape(coeffs)[1:])
 
 
+def _fixed_points(kind, steps):
+    """The fixed sample sets of the checks: 'lattice' (lattice_points), 'centroids'
+    (_lattice), 'both' (the two, _has_area), 'edge' (s + t = 1 at steps + 1 points)."""
+    if kind == "lattice":
+        return lattice_points(steps)
+    if kind == "centroids":
+        return _lattice(steps)
+    if kind == "both":
+        (s, t), (cs, ct) = lattice_points(steps), _lattice(steps)
+        return np.concatenate([s, cs]), np.concatenate([t, ct])
+    p = np.linspace(0.0, 1.0, steps + 1)
+    return p, 1 - p
+
+
+@lru_cache(maxsize=None)
+def _fixed_rows(degree, kind, steps):
+    """_bernstein_rows(degree) on _fixed_points(kind, steps), computed once (read-only)."""
+    rows = _bernstein_rows(degree, *_fixed_points(kind, steps))
+    rows.flags.writeable = False
+    return rows
+
+
+def _fixed_values(coeffs, degree, kind, steps):
+    """evaluate_bernstein on _fixed_points(kind, steps), with the cached Bernstein values."""
+    return _fixed_rows(degree, kind, steps).T @ coeffs
+
+
+def _trims_hold(trims, kind, steps):
+    """Where every trim polynomial is >= 0 on _fixed_points(kind, steps)."""
+    inside = np.ones(len(_fixed_points(kind, steps)[0]), bool)
+    for g in trims:
+        inside &= _fixed_values(g.coeffs, g.degree, kind, steps) >= 0
+    return inside
+
+
 # ================================================================ power form, D matrices
 
 def power_coefficients(patch):
@@ -176,10 +211,28 @@ def reparameterisation(a, normal):
 
 def _pmul(p, q):
     """Product of two power-form polynomials p[a, b] u^a v^b (any trailing shape)."""
+    if p.ndim == 2 and q.ndim == 2:
+        return np.array(_pmul_lists(p.tolist(), q.tolist()))
     size = p.shape[0] + q.shape[0] - 1
     out = np.zeros((size, size) + np.broadcast_shapes(p.shape[2:], q.shape[2:]))
     for i, j in zip(*np.nonzero(np.any(p.reshape(p.shape[:2] + (-1,)) != 0, axis=-1))):
         out[i:i + q.shape[0], j:j + q.shape[1]] += p[i, j] * q
+    return out
+
+
+def _pmul_lists(p, q):
+    """_pmul of scalar polynomials held as square nested lists, in plain floats (the same
+    products and sums in the same order as the array version: tiny arrays cost more in
+    numpy calls than in arithmetic)."""
+    size, width = len(p) + len(q) - 1, len(q)
+    out = [[0.0] * size for _ in range(size)]
+    for i, row in enumerate(p):
+        for j, c in enumerate(row):
+            if c != 0:
+                for k, q_row in enumerate(q):
+                    out_row = out[i + k]
+                    for l in range(width):
+                        out_row[j + l] += c * q_row[l]
     return out
 
 
@@ -193,7 +246,7 @@ def parabolic_polynomial(a):
     n = np.zeros((3, 3, 3))
     for i, j in ((0, 0), (1, 0), (0, 1)):
         for k, l in ((0, 0), (1, 0), (0, 1)):
-            n[i + k, j + l] += np.cross(au[i, j], av[k, l])
+            n[i + k, j + l] += cross(au[i, j], av[k, l])
     alpha, beta, gamma = n @ (2 * a["20"]), n @ a["11"], n @ (2 * a["02"])
     poly = _pmul(alpha, gamma) - _pmul(beta, beta)
     scale = (np.linalg.norm(n.reshape(-1, 3), axis=1).max() ** 2
@@ -211,24 +264,24 @@ def parabolic_polynomial(a):
 def _compose_linear(poly, map_u, map_v):
     """poly(u, v) with u = map_u . (x, y, 1), v = map_v . (x, y, 1), in power form in (x, y)."""
     def linear(c):
-        out = np.zeros((2, 2))
-        out[1, 0], out[0, 1], out[0, 0] = c
-        return out
+        return [[float(c[2]), float(c[1])], [float(c[0]), 0.0]]   # c0 x + c1 y + c2
     lu, lv = linear(map_u), linear(map_v)
     size = poly.shape[0]
-    out = np.zeros((size, size))
-    pu = [np.ones((1, 1))]
+    coefficients = poly.tolist()
+    out = [[0.0] * size for _ in range(size)]
+    pu, pv = [[[1.0]]], [[[1.0]]]
     for _ in range(size):
-        pu.append(_pmul(pu[-1], lu))
-    pv = [np.ones((1, 1))]
-    for _ in range(size):
-        pv.append(_pmul(pv[-1], lv))
+        pu.append(_pmul_lists(pu[-1], lu))
+        pv.append(_pmul_lists(pv[-1], lv))
     for i in range(size):
         for j in range(size - i):
-            if poly[i, j] != 0:
-                term = poly[i, j] * _pmul(pu[i], pv[j])[:size, :size]
-                out[:term.shape[0], :term.shape[1]] += term
-    return out
+            c = coefficients[i][j]
+            if c != 0:
+                product = _pmul_lists(pu[i], pv[j])
+                for row, out_row in zip(product[:size], out):
+                    for col, value in enumerate(row[:size]):
+                        out_row[col] += c * value
+    return np.array(out)
 
 
 def parabolic_lines(poly):
@@ -245,8 +298,9 @@ def parabolic_lines(poly):
         return []
     k = max(degrees)
     angles = np.linspace(0, np.pi, 64, endpoint=False)
-    top = np.array([sum(poly[a, k - a] * np.cos(phi) ** a * np.sin(phi) ** (k - a)
-                        for a in range(k + 1)) for phi in angles])
+    form_coefficients = [float(poly[a, k - a]) for a in range(k + 1)]
+    top = np.array([sum(form_coefficients[a] * cos ** a * sin ** (k - a) for a in range(k + 1))
+                    for cos, sin in zip(np.cos(angles).tolist(), np.sin(angles).tolist())])
     phi = angles[np.argmax(np.abs(top))]
     d, e = np.array([np.cos(phi), np.sin(phi)]), np.array([-np.sin(phi), np.cos(phi)])
     rotated = _compose_linear(poly, (d[0], e[0], 0.0), (d[1], e[1], 0.0))
@@ -371,7 +425,7 @@ def _normal_polynomial(a):
         u, v = np.asarray(u, float)[..., None], np.asarray(v, float)[..., None]
         au = 2 * a["20"] * u + a["11"] * v + a["10"]
         av = a["11"] * u + 2 * a["02"] * v + a["01"]
-        return np.cross(au, av)
+        return cross(au, av)
     return normal
 
 
@@ -488,14 +542,12 @@ def base_trims(a, cover, base, trims, steps=64, extended=None, every=False):
         for coeffs, degree in candidates[:3]:
             added.append(TrimPolynomial.canonical(degree, coeffs / np.max(np.abs(coeffs))))
         candidates = candidates[3:]
-    s, t = lattice_points(steps)
-    inside = np.all([g.values(s, t) >= 0 for g in trims], axis=0) if trims else np.ones(
-        len(s), bool)
+    inside = _trims_hold(trims, "lattice", steps)
     for coeffs, degree in candidates:
         scale = np.max(np.abs(coeffs))
         if scale == 0 or np.all(coeffs >= 0):
             continue
-        values = evaluate_bernstein(coeffs, degree, s[inside], t[inside]) / scale
+        values = _fixed_values(coeffs, degree, "lattice", steps)[inside] / scale
         if np.any(values < -1e-12):
             added.append(TrimPolynomial.canonical(degree, coeffs / scale))
     return added
@@ -524,8 +576,8 @@ def _sound_cone_trims(sub, cover, trims, steps=48):
 def _frame(pole):
     """Orthonormal e1, e2 of the plane z . x = 0 (33) with e1 x e2 = -z."""
     helper = np.eye(3)[np.argmin(np.abs(pole))]
-    e1 = _unit(np.cross(pole, helper))
-    return e1, np.cross(-pole, e1)
+    e1 = _unit(cross(pole, helper))
+    return e1, cross(-pole, e1)
 
 
 def stereographic(pole, frame, x):
@@ -589,19 +641,34 @@ def _boundary_normals(patch_normal, cluster_at=None, count=BOUNDARY_SAMPLES):
 def _support_triangle(points, normals_angles):
     """Vertices of the triangle bounded by the supporting lines with the given outward normal
     angles (or None if they do not bound a triangle), and its area."""
-    n = np.column_stack([np.cos(normals_angles), np.sin(normals_angles)])
-    h = (points @ n.T).max(axis=0)
-    gaps = np.diff(np.sort(np.mod(normals_angles, 2 * np.pi)))
-    if gaps.max() >= np.pi or 2 * np.pi - gaps.sum() >= np.pi:
-        return None, np.inf
-    vertices = np.empty((3, 2))
-    for row, (a, b) in enumerate(((1, 2), (2, 0), (0, 1))):
-        det = n[a, 0] * n[b, 1] - n[a, 1] * n[b, 0]
-        if abs(det) < 1e-12:
-            return None, np.inf
-        vertices[row] = ((h[a] * n[b, 1] - h[b] * n[a, 1]) / det,
-                         (n[a, 0] * h[b] - n[b, 0] * h[a]) / det)
-    return vertices, _area(vertices)
+    (x, y), area = _support_triangles(points, np.asarray(normals_angles, float)[None])
+    return (None, np.inf) if not np.isfinite(area[0]) else (np.column_stack([x[0], y[0]]),
+                                                             area[0])
+
+
+_PAIRS = (np.array([1, 2, 0]), np.array([2, 0, 1]))  # the lines meeting at vertex 0, 1, 2
+
+
+def _support_triangles(points, normals_angles):
+    """_support_triangle for B angle triples at once ((B, 3) -> vertices (B, 3, 2), areas (B,),
+    inf where the lines do not bound a triangle). The supporting line with outward normal
+    n = (cos a, sin a) is n . x = h, h = max_p n . p; the vertex where lines a and b meet is
+    v_ab = (h_a n_b,y - h_b n_a,y, n_a,x h_b - n_b,x h_a) / D_ab, D_ab = det(n_a, n_b). The
+    lines bound a triangle iff their normals positively span the plane (every angular gap
+    < pi): D_12, D_20, D_01 all of one sign, none below 1e-12 (parallel lines)."""
+    c, s = np.cos(normals_angles), np.sin(normals_angles)
+    h = _support_values(points, c, s)
+    a, b = _PAIRS
+    ca, sa, cb, sb, ha, hb = c[:, a], s[:, a], c[:, b], s[:, b], h[:, a], h[:, b]
+    det = ca * sb - sa * cb
+    bad = ~((det.min(axis=1) >= 1e-12) | (det.max(axis=1) <= -1e-12))
+    if np.any(bad):
+        det[bad] = 1.0                      # (their area is inf anyway)
+    x, y = (ha * sb - hb * sa) / det, (ca * hb - cb * ha) / det
+    area = 0.5 * np.abs((x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0])
+                        - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0]))
+    area[bad] = np.inf
+    return (x, y), area
 
 
 def _area(v):
@@ -609,16 +676,38 @@ def _area(v):
                      - (v[2, 0] - v[0, 0]) * (v[1, 1] - v[0, 1]))
 
 
+def _support_values(points, c, s):
+    """h = max over the points of (c, s) . p for each direction (c, s) (any equal shapes)."""
+    return (points @ np.array([c.ravel(), s.ravel()])).max(axis=0).reshape(c.shape)
+
+
 _TRIPLES = []
 
 
 def _triples():
-    """All i < j < k of range(DIRECTIONS), computed once."""
+    """The i < j < k of range(DIRECTIONS) whose normal angles positively span the plane (every
+    angular gap < pi), with the determinants D_ij, D_jk, D_ki of their normals and
+    2 |D_ij D_jk D_ki|: computed once."""
     if not _TRIPLES:
         i, j, k = np.meshgrid(*(np.arange(DIRECTIONS),) * 3, indexing="ij")
         keep = (i < j) & (j < k)
-        _TRIPLES.extend([i[keep], j[keep], k[keep]])
+        i, j, k = i[keep], j[keep], k[keep]
+        angles = _grid_angles()
+        gaps = np.column_stack([angles[j] - angles[i], angles[k] - angles[j],
+                                2 * np.pi - angles[k] + angles[i]])
+        ok = np.all(gaps < np.pi - 1e-9, axis=1)
+        i, j, k = i[ok], j[ok], k[ok]
+        n = np.column_stack([np.cos(angles), np.sin(angles)])
+
+        def det(a, b):
+            return n[a, 0] * n[b, 1] - n[a, 1] * n[b, 0]
+        d12, d23, d31 = det(i, j), det(j, k), det(k, i)
+        _TRIPLES.extend([i, j, k, d12, d23, d31, 2 * np.abs(d12 * d23 * d31)])
     return _TRIPLES
+
+
+def _grid_angles():
+    return np.arange(DIRECTIONS) * 2 * np.pi / DIRECTIONS
 
 
 def minimal_enclosing_triangle(points):
@@ -626,37 +715,57 @@ def minimal_enclosing_triangle(points):
     supporting lines at DIRECTIONS outward normal angles bounding the least area (the normals
     must positively span the plane: every angular gap < pi), then a local search on the three
     angles with halving steps. Returns the vertices (3, 2) counter-clockwise."""
-    angles = np.arange(DIRECTIONS) * 2 * np.pi / DIRECTIONS
+    angles = _grid_angles()
     n = np.column_stack([np.cos(angles), np.sin(angles)])
     h = (points @ n.T).max(axis=0)
-    i, j, k = _triples()
-    gaps = np.column_stack([angles[j] - angles[i], angles[k] - angles[j],
-                            2 * np.pi - angles[k] + angles[i]])
-    ok = np.all(gaps < np.pi - 1e-9, axis=1)
-    i, j, k = i[ok], j[ok], k[ok]
     # area of the triangle of lines n_a . x = h_a: with D_ab = det(n_a, n_b),
     # area = (h1 D23 + h2 D31 + h3 D12)^2 / (2 |D12 D23 D31|)
-    def det(a, b):
-        return n[a, 0] * n[b, 1] - n[a, 1] * n[b, 0]
-    d12, d23, d31 = det(i, j), det(j, k), det(k, i)
-    area = (h[i] * d23 + h[j] * d31 + h[k] * d12) ** 2 / (2 * np.abs(d12 * d23 * d31))
+    i, j, k, d12, d23, d31, denominator = _triples()
+    area = (h[i] * d23 + h[j] * d31 + h[k] * d12) ** 2 / denominator
     best = np.argmin(area)
     current = np.array([angles[i[best]], angles[j[best]], angles[k[best]]])
     _, best_area = _support_triangle(points, current)
-    step = np.pi / DIRECTIONS
-    while step > 1e-6:
-        improved = False
-        for axis in range(3):
-            for sign in (1, -1):
-                trial = current.copy()
-                trial[axis] += sign * step
-                _, area_trial = _support_triangle(points, trial)
-                if area_trial < best_area:
-                    current, best_area, improved = trial, area_trial, True
-        if not improved:
-            step /= 2
+    current, _ = _angle_search(points, current, best_area, np.pi / DIRECTIONS)
     vertices, _ = _support_triangle(points, current)
     return vertices, current
+
+
+_MOVES = [(axis, sign) for axis in range(3) for sign in (1, -1)]
+_MOVE_AXES = np.array([axis for axis, _ in _MOVES])
+_MOVE_SIGNS = np.array([float(sign) for _, sign in _MOVES])
+_MOVE_POSITIONS = np.arange(len(_MOVES))
+SEARCH_BATCH = 24           # trial triples of _angle_search evaluated together
+
+
+def _angle_search(points, current, best_area, step, smallest=1e-6):
+    """The local search of minimal_enclosing_triangle: rounds over the moves 'angle `axis`
+    by `sign` step' taken in turn, each taken when it lessens the area (later moves of the
+    round start from it); a round with none halves the step, down to `smallest`. The moves
+    are those of that sequential search exactly; they are evaluated SEARCH_BATCH at a time
+    (_support_triangles): the batch follows the sequence as if no move succeeded (the rest
+    of the round, then whole rounds at halving steps), and goes on from its first success."""
+    position, improved = 0, False          # the next move of the round at `step`
+    while step > smallest:
+        # the rest of this round at `step`, again at `step` if it had a success, then rounds at
+        # halving steps (exact: halving a double is exact), as long as the step > smallest
+        rounds = [step] + ([step] if improved else [])
+        while rounds[-1] / 2 > smallest and 6 * len(rounds) - position < SEARCH_BATCH:
+            rounds.append(rounds[-1] / 2)
+        pos = np.concatenate([_MOVE_POSITIONS[position:]] + [_MOVE_POSITIONS] * (len(rounds) - 1))
+        at = np.repeat(rounds, 6)[position:]
+        trials = np.repeat(current[None], len(pos), axis=0)
+        trials[np.arange(len(pos)), _MOVE_AXES[pos]] += _MOVE_SIGNS[pos] * at
+        _, areas = _support_triangles(points, trials)
+        hits = np.flatnonzero(areas < best_area)
+        if not len(hits):
+            step, position, improved = rounds[-1] / 2, 0, False
+            continue
+        first = hits[0]
+        step, current, best_area, improved = float(at[first]), trials[first], areas[first], True
+        position = int(pos[first]) + 1
+        if position == len(_MOVES):
+            position, improved = 0, False   # a round with a success: again at this step
+    return current, best_area
 
 
 def _turn(vertices):
@@ -680,11 +789,16 @@ def _cap_centre(normals, start):
     """A direction c with a large min(normals . c): the best of the start, the mean and a
     Badoiu-Clarkson iteration towards the farthest normal (smallest enclosing cap)."""
     options = [start, _unit(normals.mean(axis=0))]
-    c = options[-1]
+    rows = normals.tolist()
+    cx, cy, cz = options[-1].tolist()
+    # c <- unit(c + (far - c) / (step + 1)) in plain floats (the same operations as on arrays)
     for step in range(1, 200):
-        far = normals[np.argmin(normals @ c)]
-        c = _unit(c + (far - c) / (step + 1))
-    options.append(c)
+        fx, fy, fz = rows[int(np.argmin(normals @ np.array([cx, cy, cz])))]
+        cx, cy, cz = cx + (fx - cx) / (step + 1), cy + (fy - cy) / (step + 1), \
+            cz + (fz - cz) / (step + 1)
+        length = math.sqrt(cx * cx + cy * cy + cz * cz)
+        cx, cy, cz = cx / length, cy / length, cz / length
+    options.append(np.array([cx, cy, cz]))
     return max(options, key=lambda x: np.min(normals @ x))
 
 
@@ -730,8 +844,8 @@ def _asymptotic_directions(a, contact_points, inward):
     av = a["11"] * u[:, None] + 2 * a["02"] * v[:, None] + a["01"]
     dau = 2 * a["20"] * inward[0] + a["11"] * inward[1]   # derivative of a_u along inward
     dav = a["11"] * inward[0] + 2 * a["02"] * inward[1]
-    n = np.cross(au, av)
-    dn = np.cross(dau, av) + np.cross(au, dav)
+    n = cross(au, av)
+    dn = cross(dau, av) + cross(au, dav)
     unit = _unit(n)
     return dn - np.sum(dn * unit, axis=1)[:, None] * unit  # d(n/|n|) up to a positive factor
 
@@ -775,6 +889,11 @@ def _angle_cover(sub_normal, a, contact, d_matrix):
         hi = max(rel_seen.max(), rel.max()) + 1e-6
         candidates.insert(0, (base + lo, base + hi, apex))
     best = None
+    finite = np.linalg.norm(xi, axis=1) < 1e3
+    size = max(np.ptp(xi[finite], axis=0).max(), 1e-9) if np.any(finite) else 1.0
+    # the antipodes -Gamma (at -xi / |xi|^2) must stay outside; their oblique coordinates are
+    # solved together with the image's (one solve per candidate)
+    anti = -xi / np.sum(xi * xi, axis=1)[:, None]
     for lo, hi, apex in candidates:
         if hi - lo >= np.pi - 1e-3:
             continue
@@ -783,64 +902,79 @@ def _angle_cover(sub_normal, a, contact, d_matrix):
         if sign == 0 or np.sign(grad @ e1) != sign or np.sign(grad @ e2) != sign:
             continue
         basis = np.column_stack([e1, e2])
-        finite = np.linalg.norm(xi, axis=1) < 1e3
-        size = max(np.ptp(xi[finite], axis=0).max(), 1e-9) if np.any(finite) else 1.0
+        # oblique coordinates x = (a, b) of points x = a e1 + b e2: the inverse of the basis
+        det = e1[0] * e2[1] - e1[1] * e2[0]
+        inverse = np.array([[e2[1], -e2[0]], [-e1[1], e1[0]]]) / det
         if apex is None:
             oblique = np.linalg.solve(basis, xi.T).T
             vertex = basis @ (oblique.min(axis=0) - COVER_MARGIN * size)
         else:
             vertex = apex - COVER_MARGIN * size * (e1 + e2)
+        # the image inside the angle (its coordinates from the vertex >= 0), the antipodes not
+        inside = (xi - vertex) @ inverse.T
+        if np.any(inside < -1e-9 * size):
+            continue
+        if np.any(np.all((anti - vertex) @ inverse.T > 0, axis=1)):
+            continue
         cover = {"kind": "angle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
                  "vertices": [e1.tolist(), e2.tolist(), vertex.tolist()],
                  "omega": [0.0, 0.0, 1.0]}
-        inside = np.linalg.solve(basis, (xi - vertex).T).T
-        if np.any(inside < -1e-9 * size):
-            continue
-        # the antipodes -Gamma (at -xi / |xi|^2) must stay outside
-        anti = -xi / np.sum(xi * xi, axis=1)[:, None]
-        anti_ob = np.linalg.solve(basis, (anti - vertex).T).T
-        if np.any(np.all(anti_ob > 0, axis=1)):
-            continue
-        area = sphere_area(cover, resolution=30)
-        # prefer covers on which b^T D b keeps one sign (positive weights, one piece)
-        bn, _ = sphere_numerators(cover)
+        # prefer covers on which b^T D b keeps one sign (positive weights, one piece); the
+        # area decides among those (it is not needed for an indefinite one once a definite
+        # one is there)
+        bn, wb = sphere_numerators(cover)
         q, _ = divide_by_w(quadratic_form(bn, 2, d_matrix), 4)
         definite = bool(np.all(q > 0) or np.all(q < 0))
+        if not definite and best is not None and not best[0][0]:
+            continue
+        area = float(np.sum(_area_elements(cover, 30, (bn, wb))) * 0.5 / 30 ** 2)  # sphere_area
         key = (not definite, area)
         if best is None or key < best[0]:
             best = (key, cover)
     return None if best is None else best[1]
 
 
+@lru_cache(maxsize=None)
 def _lattice(resolution):
-    """Centroids of the resolution^2 sub-triangles of the unit triangle (equal areas)."""
+    """Centroids of the resolution^2 sub-triangles of the unit triangle (equal areas); once
+    per resolution (read-only arrays)."""
     i, j = np.indices((resolution, resolution))
     up = i + j < resolution
     s_up, t_up = (i[up] + 1 / 3) / resolution, (j[up] + 1 / 3) / resolution
     down = i + j < resolution - 1
     s_dn, t_dn = (i[down] + 2 / 3) / resolution, (j[down] + 2 / 3) / resolution
-    return np.concatenate([s_up, s_dn]), np.concatenate([t_up, t_dn])
+    s, t = np.concatenate([s_up, s_dn]), np.concatenate([t_up, t_dn])
+    s.flags.writeable = t.flags.writeable = False
+    return s, t
 
 
-def _sphere_jacobian(bn, wb, s, t):
-    """|b_s x b_t| of b = b_n / w_b at (s, t)."""
-    dn = derivative_values(bn, 2, s, t, 1)
-    dw = derivative_values(wb[:, None], 2, s, t, 1)
+def _sphere_jacobian(bn, wb, s, t, rows=None):
+    """|b_s x b_t| of b = b_n / w_b at (s, t) (rows: cached Bernstein values there)."""
+    dn = derivative_values(bn, 2, s, t, 1, rows)
+    dw = derivative_values(wb[:, None], 2, s, t, 1, rows)
     w = dw[0, 0]
     bs = (dn[1, 0] * w - dn[0, 0] * dw[1, 0]) / w ** 2
     bt = (dn[0, 1] * w - dn[0, 0] * dw[0, 1]) / w ** 2
-    return np.linalg.norm(np.cross(bs, bt), axis=1)
+    return np.linalg.norm(cross(bs, bt), axis=1)
 
 
 def sphere_area(cover, inside=None, resolution=AREA_RESOLUTION):
     """Spherical area of the covering patch b (midpoint rule on a lattice of equal
     sub-triangles), or of its part where inside(s, t) holds."""
-    bn, wb = sphere_numerators(cover)
     s, t = _lattice(resolution)
-    jac = _sphere_jacobian(bn, wb, s, t)
+    jac = _area_elements(cover, resolution)
     if inside is not None:
         jac = jac * inside(s, t)
     return float(np.sum(jac) * 0.5 / resolution ** 2)
+
+
+def _area_elements(cover, resolution, numerators=None):
+    """|b_s x b_t| of the covering patch at the centroids _lattice(resolution) (numerators:
+    its sphere_numerators when known)."""
+    bn, wb = sphere_numerators(cover) if numerators is None else numerators
+    s, t = _lattice(resolution)
+    return _sphere_jacobian(bn, wb, s, t,
+                            lambda d: _fixed_rows(d, "centroids", resolution))
 
 
 # ================================================================ Algorithm 3: convolution
@@ -882,21 +1016,31 @@ def _positive_pieces(homogeneous, degree, trims, base, depth=0, triangle=IDENTIT
     if depth >= MAX_PIECE_DEPTH:
         return [], [triangle]
     kept, lost = [], []
-    corners = IDENTITY_TRIANGLE
-    mids = np.array([[0.5, 0.5], [0.0, 0.5], [0.5, 0.0]])
-    for sub in (np.array([corners[0], mids[0], mids[2]]), np.array([mids[0], corners[1], mids[1]]),
-                np.array([mids[2], mids[1], corners[2]]), np.array([mids[1], mids[2], mids[0]])):
+    nu, nv, q, k = base
+    for number, sub in enumerate(QUARTERS):
         bary = np.column_stack([sub, 1 - sub.sum(axis=1)])
         outer = bary @ triangle
-        nu, nv, q, k = base
+        # the restrictions to the quarter as products with its cached blossom matrix
         part = _positive_pieces(
-            restrict_coefficients(homogeneous, degree, sub), degree,
-            [g.restrict(sub) for g in trims],
-            tuple(restrict_coefficients(x, k, sub) for x in (nu, nv, q)) + (k,),
+            quarter_matrices(degree)[number] @ homogeneous, degree,
+            [TrimPolynomial.canonical(g.degree, quarter_matrices(g.degree)[number] @ g.coeffs)
+             for g in trims],
+            tuple(quarter_matrices(k)[number] @ x for x in (nu, nv, q)) + (k,),
             depth + 1, outer)
         kept += part[0]
         lost += part[1]
     return kept, lost
+
+
+def _row_ends(points):
+    """The points of a set on rows of equal t that are first or last in their row (by s):
+    every supporting line's maximum over the set is at one of them (along a row n . p is
+    monotone in s, also when rounded), so they bound the same triangles as the whole set."""
+    order = np.lexsort((points[:, 0], points[:, 1]))
+    rows = points[order, 1]
+    first = np.concatenate([[True], rows[1:] != rows[:-1]])
+    last = np.concatenate([rows[1:] != rows[:-1], [True]])
+    return points[order[first | last]]
 
 
 def _clip_to_unit_triangle(polygon):
@@ -922,10 +1066,10 @@ def _trimmed_pieces(homogeneous, degree, trims, base):
     if not lost:
         return kept, lost
     s, t = _lattice(TRIM_RESOLUTION)
-    inside = np.all([g.values(s, t) >= 0 for g in trims], axis=0)
+    inside = _trims_hold(trims, "centroids", TRIM_RESOLUTION)
     if inside.sum() < 3:
         return kept, lost
-    points = np.column_stack([s[inside], t[inside]])
+    points = _row_ends(np.column_stack([s[inside], t[inside]]))
     vertices, angles = minimal_enclosing_triangle(points)
     vertices = _widen_triangle(vertices, angles, points, TRIM_MARGIN / TRIM_RESOLUTION)
     if _turn(vertices) < 0:
@@ -977,18 +1121,26 @@ def _singular_point(a):
     """A point of the closed domain where a_u x a_v = 0 (Gauss-Newton on n(u, v) = 0 from the
     lattice points of smallest |n|, all at once), or None."""
     normal = _normal_polynomial(a)
-    s, t = _lattice(40)
+    s, t = _lattice(SINGULAR_LATTICE)
     s, t = np.concatenate([s, [0, 1, 0]]), np.concatenate([t, [0, 0, 1]])
     values = np.linalg.norm(normal(s, t), axis=1)
     scale = values.max()
+    # no zero anywhere when |n| stays above 1e-9 scale between the lattice points: every point
+    # of the triangle is within 0.75 / SINGULAR_LATTICE of a centroid (sqrt(5)/3 of a cell's
+    # leg), and |n(p) - n(q)| <= max ||J||_F |p - q|, the Jacobian J = (n_u, n_v) being affine
+    # in (u, v) (its Frobenius norm convex: largest at a corner)
+    corners = IDENTITY_TRIANGLE
+    lipschitz = np.sqrt(np.max(np.sum(_normal_derivatives(a, corners[:, 0], corners[:, 1]) ** 2,
+                                      axis=(0, 2))))
+    if values.min() - lipschitz * 0.75 / SINGULAR_LATTICE > 1e-9 * scale:
+        return None
     start = np.argsort(values)[:4]
     u, v = s[start], t[start]
     for _ in range(30):
         au = 2 * a["20"] * u[:, None] + a["11"] * v[:, None] + a["10"]
         av = a["11"] * u[:, None] + 2 * a["02"] * v[:, None] + a["01"]
-        n = np.cross(au, av)
-        nu = np.cross(2 * a["20"], av) + np.cross(au, a["11"])     # d n / du
-        nv = np.cross(a["11"], av) + np.cross(au, 2 * a["02"])     # d n / dv
+        n = cross(au, av)
+        nu, nv = _normal_derivatives(a, u, v)
         jtj = np.array([[np.sum(nu * nu, 1), np.sum(nu * nv, 1)],
                         [np.sum(nu * nv, 1), np.sum(nv * nv, 1)]]).transpose(2, 0, 1)
         jtr = -np.column_stack([np.sum(nu * n, 1), np.sum(nv * n, 1)])
@@ -998,6 +1150,15 @@ def _singular_point(a):
     left = np.linalg.norm(normal(u, v), axis=1)
     best = np.argmin(left)
     return np.array([u[best], v[best]]) if left[best] < 1e-9 * scale else None
+
+
+def _normal_derivatives(a, u, v):
+    """d n / du, d n / dv of n = a_u x a_v (Eq. 5) at the points (u, v): shape (2, N, 3)."""
+    u, v = np.asarray(u, float)[:, None], np.asarray(v, float)[:, None]
+    au = 2 * a["20"] * u + a["11"] * v + a["10"]
+    av = a["11"] * u + 2 * a["02"] * v + a["01"]
+    return np.array([cross(2 * a["20"], av) + cross(au, a["11"]),
+                     cross(a["11"], av) + cross(au, 2 * a["02"])])
 
 
 def _contact(a, lines):
@@ -1020,13 +1181,7 @@ def _contact(a, lines):
 
 
 def _split4(patch):
-    corners = IDENTITY_TRIANGLE
-    mids = np.array([[0.5, 0.5], [0.0, 0.5], [0.5, 0.0]])
-    triangles = (np.array([corners[0], mids[0], mids[2]]),
-                 np.array([mids[0], corners[1], mids[1]]),
-                 np.array([mids[2], mids[1], corners[2]]),
-                 np.array([mids[1], mids[2], mids[0]]))
-    return [(patch.restrict(tri), tri) for tri in triangles]
+    return [(patch.restrict(tri), tri) for tri in QUARTERS]
 
 
 def _offset_subpatch(sub, distance, depth=0, lines=None):
@@ -1039,13 +1194,15 @@ def _offset_subpatch(sub, distance, depth=0, lines=None):
     corner) is used: the sub-patch is offset as part of the larger patch over a triangle with
     an edge on that line (_extended_triangle; Case 2 of Algorithm 2 applies to it, and the
     factor (1 - s - t) of (36) divides out, Example 2), trimmed to the sub-patch by the
-    base-point trims (base_trims). Then the sub-patch is split in four (up to MAX_SPLITS
-    times). `lines`: the parabolic lines in the sub-patch's coordinates, carried from the patch
+    base-point trims (base_trims). Then an angle cover whose Q is regular on the pole edge
+    only relative to that edge (_pole_edge_regular), then the sub-patch is split in four (up
+    to MAX_SPLITS times). `lines`: the parabolic lines in the sub-patch's coordinates, carried from the patch
     Algorithm 1 cut (lines_in_triangle); recomputed from the sub-patch when not given."""
     a = power_coefficients(sub)
     if lines is None:
         lines = parabolic_lines(parabolic_polynomial(a))
-    valid = _covers(sub, lines, distance)
+    deferred = []
+    valid = _covers(sub, lines, distance, deferred=deferred)
     if valid and not valid[-1][4]:
         return valid[-1:]
     for extended in (_extended_triangles(lines) if depth <= 1 else []):
@@ -1054,27 +1211,58 @@ def _offset_subpatch(sub, distance, depth=0, lines=None):
         if more and not more[-1][4]:
             return more[-1:]
         valid += more
+    # an angle cover regular on its pole edge relative to the edge (a thin sub-triangle along
+    # a parabolic line, _pole_edge_regular) before splitting or leaving parts out
+    for deferred_entry in deferred:
+        entry = deferred_entry()
+        if not entry[4]:
+            return [entry]
     if valid and depth >= MAX_SPLITS:
         return [min(valid, key=lambda v: sum(_area(x) for x in v[4]))]
     if depth >= MAX_SPLITS:  # nearly developable next to a parabolic line: left out, flagged
         return [("left out", sub)]
+    if not valid and _aspect(sub.meta.get("domain_triangle", IDENTITY_TRIANGLE)) < NEEDLE_ASPECT:
+        # no cover passes its checks on a needle: its quarters are needles of its shape, whose
+        # reparameterisation (36) is as ill-conditioned (Blender's torus, triangle 21: a
+        # needle of width 5e-6 along a parabolic line, whose 256 quarters at depth 4 all
+        # failed in 7 s): left out at once, flagged
+        return [("left out", sub, "needle")]
     return [piece for part, triangle in _split4(sub) for piece in
             _offset_subpatch(part, distance, depth + 1, lines_in_triangle(lines, triangle))]
 
 
-def _pole_edge_regular(cover, base, samples=33):
+def _aspect(triangle):
+    """2 area / (longest edge)^2 of a triangle ((3, 2) vertices): its width over its length,
+    sqrt(3) / 2 for an equilateral one, 0 for a degenerate one."""
+    triangle = np.asarray(triangle, float)
+    longest = max(np.sum((triangle[a] - triangle[b]) ** 2) for a, b in ((0, 1), (1, 2), (2, 0)))
+    return 2 * _area(triangle) / longest if longest > 0 else 0.0
+
+
+def _pole_edge_regular(cover, base, samples=33, relative_to="cover"):
     """For an angle cover: Q = b^T D b / (1 - s - t) (36, the factor divided out) keeps away
     from 0 on the edge s + t = 1 (the pole, the parabolic line's normal): there the base map
     runs along the parabolic line, and where Q vanishes too (the parabolic conic singular at
     the pole, Remark 9) the piece's denominator Q^2 w_b vanishes on the edge and its base
-    points run off. Relative to Q's size on the cover; always True for a triangle cover."""
+    points run off. Relative to Q's size on the cover; always True for a triangle cover.
+
+    relative_to="edge": one sign on the edge and |Q| above POLE_EDGE_RATIO of its largest
+    value on the edge itself. The homogeneous Q grows like |xi_h|^4 towards the angle's
+    vertex, far out in the plane (33) when the Gauss image is small and close to the pole, so
+    on a thin sub-triangle along a parabolic line Q on the edge can be 4e-8 of Q at the vertex
+    without vanishing anywhere (Blender's torus, triangles 11, 21, 27, 37, 59: Algorithm 1's
+    strips between a parabolic line and the edge u + v = 1): such covers are regular, and
+    _offset_subpatch takes them before splitting the sub-patch (where the criterion relative
+    to the cover made it split MAX_SPLITS times and leave parts out)."""
     if cover["kind"] != "angle":
         return True
     nu, nv, q, k = base
-    p = np.linspace(0.0, 1.0, samples)
-    edge = np.abs(evaluate_bernstein(q, k, p, 1 - p))
-    s, t = lattice_points(12)
-    return bool(edge.min() > POLE_EDGE_RATIO * np.abs(evaluate_bernstein(q, k, s, t)).max())
+    edge = _fixed_values(q, k, "edge", samples - 1)
+    if relative_to == "edge":
+        return bool((np.all(edge > 0) or np.all(edge < 0))
+                    and np.abs(edge).min() > POLE_EDGE_RATIO * np.abs(edge).max())
+    return bool(np.abs(edge).min()
+                > POLE_EDGE_RATIO * np.abs(_fixed_values(q, k, "lattice", 12)).max())
 
 
 def _extended_triangles(lines):
@@ -1140,12 +1328,14 @@ def _prolonged_triangle(lines):
     return None if best is None else best[1]
 
 
-def _covers(sub, lines, distance, extended=None):
+def _covers(sub, lines, distance, extended=None, deferred=None):
     """The covers of Algorithm 2 tried on `sub` (the angle at a touching parabolic line, the
     circumscribed triangle), each with its convolution and trims (Algorithm 3) and its pieces
     made positive; the list ends early at the first that loses no part. extended: the
     triangle (in the original sub-patch's (u, v)) that `sub` extends the original over; the
-    trims then keep the base points inside the original (base_trims)."""
+    trims then keep the base points inside the original (base_trims). deferred: a list that
+    receives, for each angle cover whose Q is regular on the pole edge only relative to the
+    edge (_pole_edge_regular), a function giving its entry."""
     a = power_coefficients(sub)
     contact = _contact(a, lines)
     normal = _normal_polynomial(a)
@@ -1157,18 +1347,9 @@ def _covers(sub, lines, distance, extended=None):
     if contact == "split":
         return []
     cones = normal_cones(a)
-    valid = []
-    for attempt in attempts:
-        cover = attempt()
-        if cover is None:
-            continue
-        gauss = "biangle" if isinstance(contact, dict) and contact["edge"] else "triangle"
-        bn, _ = sphere_numerators(cover)
-        trims = [cone_trim(cone, bn, cover["kind"] == "angle") for cone in cones
-                 if cone is not None]
-        x, w, degree, base = convolution(a, cover, distance)
-        if not _cover_checks(sub, cover, trims, base) or not _pole_edge_regular(cover, base):
-            continue
+    gauss = "biangle" if isinstance(contact, dict) and contact["edge"] else "triangle"
+
+    def entry(cover, trims, x, w, degree, base):
         sound = _sound_cone_trims(sub, cover, trims)
         trims = sound + base_trims(a, cover, base, sound, extended=extended,
                                    every=len(sound) < len(trims))
@@ -1176,10 +1357,58 @@ def _covers(sub, lines, distance, extended=None):
         if _orientation(sub, cover, homogeneous, degree) < 0:
             cover, homogeneous, trims, base = _swap_st(cover, homogeneous, degree, trims, base)
         kept, lost = _trimmed_pieces(homogeneous, degree, trims, base)
-        valid.append((cover, gauss, degree, kept, lost, cones, sub))
-        if not lost:
+        return cover, gauss, degree, kept, lost, cones, sub
+
+    def construction(cover):
+        """Trims (39) and convolution (37) of a cover, or None if it fails the checks."""
+        bn, _ = sphere_numerators(cover)
+        trims = [cone_trim(cone, bn, cover["kind"] == "angle") for cone in cones
+                 if cone is not None]
+        x, w, degree, base = convolution(a, cover, distance)
+        return (cover, trims, x, w, degree, base) if _cover_checks(sub, cover, trims,
+                                                                   base) else None
+
+    def edge_regular_entry(made):
+        """The entry of an angle cover regular on its pole edge only relative to the edge:
+        made with the angle's rays scaled to the vertex's distance first (_balanced_angle),
+        the same region of the sphere with its homogeneous coordinates of one size."""
+        balanced = construction(_balanced_angle(made[0]))
+        if balanced is not None and _pole_edge_regular(balanced[0], balanced[5]):
+            result = entry(*balanced)
+            if not result[4]:
+                return result
+        return entry(*made)
+
+    valid = []
+    for attempt in attempts:
+        cover = attempt()
+        if cover is None:
+            continue
+        made = construction(cover)
+        if made is None:
+            continue
+        if not _pole_edge_regular(cover, made[5]):
+            if deferred is not None and _pole_edge_regular(cover, made[5], relative_to="edge"):
+                deferred.append(lambda made=made: edge_regular_entry(made))
+            continue
+        valid.append(entry(*made))
+        if not valid[-1][4]:
             break
     return valid
+
+
+def _balanced_angle(cover):
+    """The angle cover with its rays e1, e2 scaled to the length |v| of its vertex v:
+    xi = v + (s |v| e1 + t |v| e2) / w covers the same angle (a projective reparameterisation
+    of the (s, t) triangle), but its homogeneous xi_h = s |v| e1 + t |v| e2 + w v and weight
+    omega^2 + |xi_h|^2 (35) keep one order of size from the pole edge (w = 0) to the vertex
+    (w = 1), where with unit rays they grow like |v|^2 (|v| is large when the Gauss image is
+    small and near the pole): b^T D b and the offset's denominator (37) then span some 20
+    orders of magnitude and their signs are no longer certified by their coefficients."""
+    e1, e2, vertex = (np.asarray(v, float) for v in cover["vertices"])
+    scale = max(float(np.linalg.norm(vertex)), 1.0)
+    return dict(cover, vertices=[(scale * e1).tolist(), (scale * e2).tolist(),
+                                 vertex.tolist()])
 
 
 def _cover_checks(sub, cover, trims, base, steps=12):
@@ -1262,12 +1491,13 @@ def offset_patch(patch, distance, source_patch=0, name=None):
     if form is not None:
         pieces = exact_poles.one_parameter_offset(patch, a, form, float(distance),
                                                   source_patch, name)
-        return _finish_pieces(patch, pieces, [], [], [], started, name)
+        return _finish_pieces(patch, pieces, [], [], [], [], started, name)
     corner = exact_poles.singular_corner(a)
     if corner is not None:
-        pieces, left_out = exact_poles.corner_offset(patch, base, a, corner, float(distance),
-                                                     source_patch, name)
-        return _finish_pieces(patch, pieces, left_out, [], [], started, name)
+        pieces, left_out, needles = exact_poles.corner_offset(patch, base, a, corner,
+                                                              float(distance), source_patch,
+                                                              name)
+        return _finish_pieces(patch, pieces, left_out, needles, [], [], started, name)
     poly = parabolic_polynomial(a)
     if not np.any(poly):
         raise InputError(f"{patch.name}: the patch is developable (Gaussian curvature 0) "
@@ -1281,43 +1511,51 @@ def offset_patch(patch, distance, source_patch=0, name=None):
     triangles = subdivide_along_parabolic_lines(lines)                 # Algorithm 1
     tiny = [tri for tri in triangles if _area(tri) < SLIVER_AREA * 0.5]
     triangles = [tri for tri in triangles if _area(tri) >= SLIVER_AREA * 0.5]
-    pieces, left_out = _subpatch_pieces(patch, base, triangles, lines, float(distance),
-                                        source_patch, name)
-    return _finish_pieces(patch, pieces, left_out, tiny, lines, started, name)
+    pieces, left_out, needles = _subpatch_pieces(patch, base, triangles, lines, float(distance),
+                                                 source_patch, name)
+    return _finish_pieces(patch, pieces, left_out, needles, tiny, lines, started, name)
 
 
 def _subpatch_pieces(patch, base, triangles, lines, distance, source_patch, name, first=0):
     """Algorithms 2-3 (_offset_subpatch) for the sub-patches of `base` over `triangles`
-    (Algorithm 1's, in its (u, v)), numbered from `first`: the pieces and the parts left out."""
+    (Algorithm 1's, in its (u, v)), numbered from `first`: the pieces, the parts left out and
+    the needles left out (NEEDLE_ASPECT)."""
     subs = [base] if len(triangles) == 1 and np.array_equal(
         triangles[0], IDENTITY_TRIANGLE) else [base.restrict(tri) for tri in triangles]
-    pieces, left_out = [], []
+    pieces, left_out, needles = [], [], []
     for sub_number, (sub, triangle) in enumerate(zip(subs, triangles), start=first):
         for result in _offset_subpatch(sub, distance,
                                        lines=lines_in_triangle(lines, triangle)):
             if result[0] == "left out":
-                left_out.append(result[1])
+                (needles if result[2:] == ("needle",) else left_out).append(result[1])
                 continue
             cover, gauss, degree, kept, lost, cones, part = result
             pieces += _make_pieces(patch, cover, gauss, degree, kept, lost, cones, part,
                                    distance, source_patch, name, sub_number)
-    return pieces, left_out
+    return pieces, left_out, needles
 
 
-def _finish_pieces(patch, pieces, left_out, tiny, lines, started, name):
+def _finish_pieces(patch, pieces, left_out, needles, tiny, lines, started, name):
     """The pieces' flags (parts left out, slivers), time per piece and names."""
     if not pieces:
         raise InputError(f"{patch.name}: no covering patch of the Gauss image found after "
                          f"{MAX_SPLITS} subdivisions (nearly developable patch?)")
     seconds = time.perf_counter() - started
-    lost_area = sum(_area(np.asarray(part.meta.get("domain_triangle", IDENTITY_TRIANGLE),
-                                     float)) * 2 for part in left_out)
+    def share(parts):
+        return sum(_area(np.asarray(part.meta.get("domain_triangle", IDENTITY_TRIANGLE),
+                                    float)) * 2 for part in parts)
+    lost_area = share(left_out)
     for piece in pieces:
         if left_out:
             piece.meta.setdefault("flags", []).append(
                 f"{len(left_out)} part(s) next to a parabolic line (area {lost_area:.1e} of "
                 f"the triangle) left out: no cover with positive weights after {MAX_SPLITS} "
                 f"subdivisions")
+        if needles:
+            piece.meta.setdefault("flags", []).append(
+                f"{len(needles)} needle(s) next to a parabolic line (width below "
+                f"{NEEDLE_ASPECT:.0e} of their length, area {share(needles):.1e} of the "
+                f"triangle) left out: no cover passes its checks")
         piece.meta["seconds"] = seconds / len(pieces)
         if tiny:
             piece.meta.setdefault("flags", []).append(
@@ -1350,7 +1588,7 @@ def _orientation(part, cover, homogeneous, degree):
     w = ders[..., -1:]
     cs = (ders[1, 0, :, :-1] * w[0, 0] - ders[0, 0, :, :-1] * w[1, 0]) / w[0, 0] ** 2
     ct = (ders[0, 1, :, :-1] * w[0, 0] - ders[0, 0, :, :-1] * w[0, 1]) / w[0, 0] ** 2
-    return float(np.cross(cs, ct)[0] @ centre_normal[0])
+    return float(cross(cs, ct)[0] @ centre_normal[0])
 
 
 def _swap_st(cover, homogeneous, degree, trims, base):
@@ -1416,11 +1654,7 @@ def _has_area(trims, steps=AREA_STEPS):
     trim holds none of them is not made (its area is below about 1 / steps^2 of the cover
     triangle's; typically an edge or a corner of D_c (39) that the positive-weight
     subdivision cut a triangle through)."""
-    s, t = lattice_points(steps)
-    cs, ct = _lattice(steps)
-    s, t = np.concatenate([s, cs]), np.concatenate([t, ct])
-    return bool(np.any(np.all([g.values(s, t) >= 0 for g in trims], axis=0))) if trims \
-        else True
+    return bool(np.any(_trims_hold(trims, "both", steps)))
 
 
 def _full_trims(cover, cones):
@@ -1429,11 +1663,13 @@ def _full_trims(cover, cones):
 
 
 def _cover_ratio(cover, trims):
-    """Share of the covering patch's spherical area that the Gauss image fills."""
-    def inside(s, t):
-        return np.all([g.values(s, t) >= 0 for g in trims], axis=0)
-    total = sphere_area(cover)
-    return sphere_area(cover, inside) / total if total > 0 else 0.0
+    """Share of the covering patch's spherical area that the Gauss image fills (sphere_area
+    of the trimmed part over the whole: one evaluation of the area elements for both)."""
+    jac = _area_elements(cover, AREA_RESOLUTION)
+    scale = 0.5 / AREA_RESOLUTION ** 2
+    total = float(np.sum(jac) * scale)
+    inside = _trims_hold(trims, "centroids", AREA_RESOLUTION)
+    return float(np.sum(jac * inside) * scale) / total if total > 0 else 0.0
 
 
 # ================================================================ the method's entry point

@@ -304,7 +304,7 @@ def corner_offset(patch, base, a, corner, distance, source_patch, name):
     parabolic lines (8) through the corner dropped (they meet the triangle only there), the
     corner triangle C cut off (corner_triangles), the rest cut along the other lines
     (Algorithm 1) and offset by Algorithms 2-3 (exact_offset._subpatch_pieces), C by
-    _corner_pieces. Returns the pieces and the parts left out."""
+    _corner_pieces. Returns the pieces, the parts and the needles left out."""
     c = CORNERS[corner]
     lines = [line for line in eo.parabolic_lines(eo.parabolic_polynomial(a))
              if abs(eo._line_values(line, c[None])[0]) > 10 * eo.LINE_TOLERANCE]
@@ -318,10 +318,10 @@ def corner_offset(patch, base, a, corner, distance, source_patch, name):
             if eo._area(inner) >= eo.SLIVER_AREA * 0.5:
                 bary = np.column_stack([inner, 1 - inner.sum(axis=1)])
                 triangles.append(bary @ outer)
-    pieces, left_out = eo._subpatch_pieces(patch, base, triangles, lines, distance,
-                                           source_patch, name, first=1)
+    pieces, left_out, needles = eo._subpatch_pieces(patch, base, triangles, lines, distance,
+                                                    source_patch, name, first=1)
     pieces = _corner_pieces(patch, base, small, corner, distance, source_patch, name) + pieces
-    return pieces, left_out
+    return pieces, left_out, needles
 
 
 def _corner_pieces(patch, base, small, corner, distance, source_patch, name):

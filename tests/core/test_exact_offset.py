@@ -395,6 +395,14 @@ SPHERE_3 = [[-0.009380248097684465, -0.01238663308635235, -2.0175564873990934],
             [-0.007822247793357717, -0.554842797330457, -1.9936557951709397],
             [-0.5796894938427701, 0.033219028362780345, -1.9973300459798662],
             [-0.6949435523450946, -0.6906256287138358, -1.735897531376452]]
+# triangle 11: Algorithm 1 cuts a strip of width 0.005-0.012 between a parabolic line and the
+# edge u + v = 1; its Gauss image is tiny and next to the pole of its angle cover
+TORUS_11 = [[0.012414282094129592, -0.7306301178337562, 0.2407607495361958],
+            [-0.6898562546154527, -0.7510234560889189, 0.24329320245455305],
+            [-0.7611286197387951, 0.0563747671522771, 0.2363854540755729],
+            [-0.3384408310173933, -0.6202930732488243, 0.24202697599537437],
+            [-0.6041028709422087, -0.3485936220040687, 0.23983932826506296],
+            [-0.41562189185697107, -0.42545579338123407, 0.18044320845136755]]
 TORUS_5 = [[-0.7611286197387951, 0.0563747671522771, 0.2363854540755729],
            [-0.6898562546154527, -0.7510234560889189, 0.24329320245455305],
            [0.012414282094129592, -0.7306301178337562, 0.2407607495361958],
@@ -458,6 +466,34 @@ def test_blender_torus_triangles_next_to_parabolic_lines(points, most):
         assert_covers(patch, pieces, distance, steps=30)
 
 
+@pytest.mark.parametrize("distance", [0.1, -0.1])
+def test_blender_torus_strip_along_a_parabolic_line_is_offset_without_gaps(distance):
+    """Blender's torus, triangle 11: on the strip between the parabolic line and the edge
+    u + v = 1 the angle cover's Q (36) is 4e-8 of its value at the angle's vertex on the pole
+    edge, yet keeps one sign there: regular relative to the edge (_pole_edge_regular). Before,
+    the strip was split 4 times and 16 parts were left out (45 flagged pieces, 14 s). The
+    cover is taken with its rays scaled to its vertex's distance (_balanced_angle): 9 pieces
+    (44 with unit rays, whose denominators spanned 20 orders of magnitude)."""
+    patch = TriangularBezier.canonical(2, TORUS_11, name="torus.11")
+    a = eo.power_coefficients(patch)
+    lines = eo.parabolic_lines(eo.parabolic_polynomial(a))
+    strips = [t for t in eo.subdivide_along_parabolic_lines(lines) if eo._area(t) < 0.01
+              and eo._contact(eo.power_coefficients(patch.restrict(t)),
+                              eo.lines_in_triangle(lines, t))["edge"]]
+    assert len(strips) == 1                       # the thin triangle with an edge on the line
+    sub_a = eo.power_coefficients(patch.restrict(strips[0]))
+    contact = eo._contact(sub_a, eo.lines_in_triangle(lines, strips[0]))
+    cover = eo._angle_cover(eo._normal_polynomial(sub_a), sub_a, contact,
+                            eo.d_matrices(sub_a)[0])
+    base = eo.convolution(sub_a, cover, distance)[3]
+    assert eo._pole_edge_regular(cover, base, relative_to="edge")
+    assert not eo._pole_edge_regular(cover, base)
+    pieces = eo.offset_patch(patch, distance)
+    assert not any(p.meta.get("flags") for p in pieces) and len(pieces) <= 12
+    assert_exact(patch, pieces, distance, steps=40)
+    assert_covers(patch, pieces, distance, steps=30)
+
+
 def random_quadratic(rng, kind):
     """A random quadratic patch of the given kind over a random triangle, in a random frame:
     elliptic (u, v, a u^2 + b uv + c v^2) with 4ac > b^2, hyperbolic with 4ac < b^2, or
@@ -499,3 +535,273 @@ def test_random_quadratic_triangles_offset_exactly_on_the_side_asked(kind, seed,
     assert not any(p.meta.get("flags") for p in pieces)
     assert_exact(patch, pieces, d, steps=40)
     assert_covers(patch, pieces, d, steps=30)
+
+
+# ---------------------------------------------------------------- the fast helpers equal the
+# plain versions they replace (the same arithmetic, so the same results)
+
+def _support_triangle_loop(points, normals_angles):
+    """The supporting-line triangle computed one vertex at a time (the plain version)."""
+    n = np.column_stack([np.cos(normals_angles), np.sin(normals_angles)])
+    h = (points @ n.T).max(axis=0)
+    gaps = np.diff(np.sort(np.mod(normals_angles, 2 * np.pi)))
+    if gaps.max() >= np.pi or 2 * np.pi - gaps.sum() >= np.pi:
+        return None, np.inf
+    vertices = np.empty((3, 2))
+    for row, (a, b) in enumerate(((1, 2), (2, 0), (0, 1))):
+        det = n[a, 0] * n[b, 1] - n[a, 1] * n[b, 0]
+        if abs(det) < 1e-12:
+            return None, np.inf
+        vertices[row] = ((h[a] * n[b, 1] - h[b] * n[a, 1]) / det,
+                         (n[a, 0] * h[b] - n[b, 0] * h[a]) / det)
+    return vertices, eo._area(vertices)
+
+
+def _angle_search_loop(points, current, best_area, step):
+    """minimal_enclosing_triangle's local search one move at a time (the plain version)."""
+    while step > 1e-6:
+        improved = False
+        for axis in range(3):
+            for sign in (1, -1):
+                trial = current.copy()
+                trial[axis] += sign * step
+                _, area = eo._support_triangle(points, trial)
+                if area < best_area:
+                    current, best_area, improved = trial, area, True
+        if not improved:
+            step /= 2
+    return current, best_area
+
+
+point_sets = st.tuples(st.integers(0, 10 ** 6), st.integers(1, 300), st.floats(0.01, 10.0))
+
+
+def random_points(seed, count, scale):
+    rng = np.random.default_rng(seed)
+    return rng.normal(size=(count, 2)) * rng.uniform(0.1, 1.0, 2) * scale + rng.normal(size=2)
+
+
+@settings(max_examples=40, deadline=None)
+@given(point_sets, st.lists(st.floats(-7.0, 7.0), min_size=3, max_size=3),
+       st.sampled_from([None, 0, 1, 2]))
+def test_support_triangles_equal_the_one_at_a_time_version(points, angles, opposite):
+    """Vertices and area of the batched _support_triangles equal the plain computation's,
+    also with two normals opposite (no triangle) or at the same angle."""
+    pts = random_points(*points)
+    angles = np.array(angles)
+    if opposite is not None:
+        angles[1] = angles[0] + opposite * np.pi
+    expected, area = _support_triangle_loop(pts, angles)
+    vertices, got = eo._support_triangle(pts, angles)
+    assert (vertices is None) == (expected is None)
+    if expected is not None:
+        assert np.allclose(vertices, expected, rtol=1e-12, atol=1e-12 * np.abs(pts).max())
+        assert got == pytest.approx(area, rel=1e-10)
+
+
+@settings(max_examples=30, deadline=None)
+@given(point_sets, st.lists(st.floats(0.0, 2 * np.pi), min_size=3, max_size=3))
+def test_batched_angle_search_takes_the_moves_of_the_sequential_one(points, start):
+    """_angle_search evaluates SEARCH_BATCH moves at a time: it ends at the same angles and
+    area, bit for bit, as the search taking one move at a time."""
+    pts = random_points(*points)
+    start = np.array(start)
+    _, area = eo._support_triangle(pts, start)
+    expected = _angle_search_loop(pts, start.copy(), area, np.pi / eo.DIRECTIONS)
+    got = eo._angle_search(pts, start.copy(), area, np.pi / eo.DIRECTIONS)
+    assert np.array_equal(got[0], expected[0]) and got[1] == expected[1]
+
+
+@settings(max_examples=20, deadline=None)
+@given(point_sets)
+def test_minimal_enclosing_triangle_contains_the_points(points):
+    """Each point lies inside the triangle (on the inner side of its three lines), and the
+    angles returned bound that triangle."""
+    pts = random_points(*points)
+    vertices, angles = eo.minimal_enclosing_triangle(pts)
+    size = np.abs(pts).max()
+    normals = np.column_stack([np.cos(angles), np.sin(angles)])
+    # line a passes through the vertices where it meets the other two: rows 1, 2, 0 of (a, b)
+    offsets = np.sum(vertices[[1, 2, 0]] * normals, axis=1)
+    assert np.all(pts @ normals.T <= offsets + 1e-9 * size)
+    assert eo._area(vertices) == pytest.approx(eo._support_triangle(pts, angles)[1])
+
+
+def _pmul_arrays(p, q):
+    size = p.shape[0] + q.shape[0] - 1
+    out = np.zeros((size, size))
+    for i, j in zip(*np.nonzero(p)):
+        out[i:i + q.shape[0], j:j + q.shape[1]] += p[i, j] * q
+    return out
+
+
+def _compose_linear_arrays(poly, map_u, map_v):
+    def linear(c):
+        out = np.zeros((2, 2))
+        out[1, 0], out[0, 1], out[0, 0] = c
+        return out
+    size = poly.shape[0]
+    out = np.zeros((size, size))
+    pu, pv = [np.ones((1, 1))], [np.ones((1, 1))]
+    for _ in range(size):
+        pu.append(_pmul_arrays(pu[-1], linear(map_u)))
+        pv.append(_pmul_arrays(pv[-1], linear(map_v)))
+    for i in range(size):
+        for j in range(size - i):
+            if poly[i, j] != 0:
+                term = poly[i, j] * _pmul_arrays(pu[i], pv[j])[:size, :size]
+                out[:term.shape[0], :term.shape[1]] += term
+    return out
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10 ** 6), st.floats(0.0, 0.6))
+def test_power_form_products_in_plain_floats_equal_the_array_versions(seed, sparsity):
+    rng = np.random.default_rng(seed)
+    poly = rng.normal(size=(4, 4))
+    i, j = np.indices(poly.shape)
+    poly[(i + j > 3) | (rng.random((4, 4)) < sparsity)] = 0.0
+    other = rng.normal(size=(3, 3))
+    assert np.array_equal(eo._pmul(poly, other), _pmul_arrays(poly, other))
+    map_u, map_v = rng.normal(size=3), rng.normal(size=3)
+    assert np.array_equal(eo._compose_linear(poly, map_u, map_v),
+                          _compose_linear_arrays(poly, map_u, map_v))
+    vectors = rng.normal(size=(3, 3, 3))   # trailing dimensions: the array version
+    assert np.allclose(eo._pmul(vectors, other[..., None])[..., 1],
+                       _pmul_arrays(vectors[..., 1], other), rtol=0, atol=1e-13)
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10 ** 6), st.integers(1, 300))
+def test_cap_centre_in_plain_floats_equals_the_array_iteration(seed, count):
+    rng = np.random.default_rng(seed)
+    normals = eo._unit(rng.normal(size=(count, 3)) + rng.normal(size=3) * 2)
+    options = [normals[0], eo._unit(normals.mean(axis=0))]
+    c = options[-1]
+    for step in range(1, 200):
+        far = normals[np.argmin(normals @ c)]
+        c = eo._unit(c + (far - c) / (step + 1))
+    options.append(c)
+    expected = max(options, key=lambda x: np.min(normals @ x))
+    assert np.array_equal(eo._cap_centre(normals, normals[0]), expected)
+
+
+def _singular_point_search(a):
+    """_singular_point without its Lipschitz shortcut (Gauss-Newton from the lattice)."""
+    normal = eo._normal_polynomial(a)
+    s, t = eo._lattice(eo.SINGULAR_LATTICE)
+    s, t = np.concatenate([s, [0, 1, 0]]), np.concatenate([t, [0, 0, 1]])
+    values = np.linalg.norm(normal(s, t), axis=1)
+    start = np.argsort(values)[:4]
+    u, v = s[start], t[start]
+    for _ in range(30):
+        au = 2 * a["20"] * u[:, None] + a["11"] * v[:, None] + a["10"]
+        av = a["11"] * u[:, None] + 2 * a["02"] * v[:, None] + a["01"]
+        n = np.cross(au, av)
+        nu, nv = eo._normal_derivatives(a, u, v)
+        jtj = np.array([[np.sum(nu * nu, 1), np.sum(nu * nv, 1)],
+                        [np.sum(nu * nv, 1), np.sum(nv * nv, 1)]]).transpose(2, 0, 1)
+        jtr = -np.column_stack([np.sum(nu * n, 1), np.sum(nv * n, 1)])
+        step = (np.linalg.pinv(jtj) @ jtr[..., None])[..., 0]
+        u = np.clip(u + step[:, 0], 0, 1)
+        v = np.clip(v + step[:, 1], 0, 1 - u)
+    left = np.linalg.norm(normal(u, v), axis=1)
+    best = np.argmin(left)
+    return np.array([u[best], v[best]]) if left[best] < 1e-9 * values.max() else None
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 10 ** 6), st.sampled_from(["random", "corner"]))
+def test_singular_point_shortcut_keeps_the_answer(seed, kind):
+    """The Lipschitz bound that skips the search only skips it where the search finds
+    nothing: the same answer as the search alone, for random patches and for patches with a
+    singular point at a corner."""
+    rng = np.random.default_rng(seed)
+    points = rng.normal(size=(6, 3))
+    if kind == "corner":       # a_u = 2 (p101 - p002) parallel to a_v = 2 (p011 - p002)
+        points[3] = points[5] + rng.uniform(-2.0, 2.0) * (points[4] - points[5])
+    a = eo.power_coefficients(TriangularBezier.canonical(2, points))
+    expected, got = _singular_point_search(a), eo._singular_point(a)
+    assert (expected is None) == (got is None)
+    if got is not None:
+        assert np.array_equal(got, expected)
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10 ** 6), st.integers(10, 60))
+def test_row_ends_bound_the_same_triangles_as_the_whole_lattice_set(seed, resolution):
+    """_trimmed_pieces' enclosing triangle from the first and last point of each lattice row
+    equals the one from all the lattice points inside the trim."""
+    rng = np.random.default_rng(seed)
+    s, t = eo._lattice(resolution)
+    centre, radius = rng.uniform(0.2, 0.5, 2), rng.uniform(0.05, 0.4)
+    inside = np.hypot(s - centre[0], (t - centre[1]) * rng.uniform(0.5, 2)) < radius
+    if inside.sum() < 3:
+        return
+    points = np.column_stack([s[inside], t[inside]])
+    ends = eo._row_ends(points)
+    assert len(ends) <= len(points) and {tuple(p) for p in ends} <= {tuple(p) for p in points}
+    angles = rng.uniform(0, 2 * np.pi, (50, 3))
+    assert np.array_equal(eo._support_values(points, np.cos(angles), np.sin(angles)),
+                          eo._support_values(ends, np.cos(angles), np.sin(angles)))
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10 ** 6))
+def test_balanced_angle_covers_the_same_region_with_the_same_normals(seed):
+    """_balanced_angle reparameterises an angle cover: each point of the original maps to a
+    point of the balanced one's (s, t) triangle with the same normal b, and back."""
+    rng = np.random.default_rng(seed)
+    pole = eo._unit(rng.normal(size=3))
+    frame = eo._frame(pole)
+    lo = rng.uniform(0, 2 * np.pi)
+    hi = lo + rng.uniform(0.2, 2.5)
+    e1, e2 = np.array([np.cos(lo), np.sin(lo)]), np.array([np.cos(hi), np.sin(hi)])
+    vertex = rng.normal(size=2) * 10 ** rng.uniform(0, 3)
+    cover = {"kind": "angle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
+             "vertices": [e1.tolist(), e2.tolist(), vertex.tolist()], "omega": [0.0, 0.0, 1.0]}
+    balanced = eo._balanced_angle(cover)
+    s, t = lattice(12)
+    keep = s + t < 1 - 1e-3
+    s, t = s[keep], t[keep]
+    bn, wb = eo.sphere_numerators(cover)
+    normals = eo.evaluate_bernstein(bn, 2, s, t) / eo.evaluate_bernstein(wb, 2, s, t)[:, None]
+    np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0, atol=1e-12)
+    s2, t2 = eo.cover_coordinates(balanced, normals)
+    assert np.all(s2 >= -1e-9) and np.all(t2 >= -1e-9) and np.all(s2 + t2 <= 1 + 1e-9)
+    bn2, wb2 = eo.sphere_numerators(balanced)
+    again = eo.evaluate_bernstein(bn2, 2, s2, t2) / eo.evaluate_bernstein(wb2, 2, s2,
+                                                                          t2)[:, None]
+    np.testing.assert_allclose(again, normals, atol=1e-9)
+    back = eo.cover_coordinates(cover, again)   # (the stereographic image is far out: 1e-5)
+    np.testing.assert_allclose(np.column_stack(back), np.column_stack([s, t]), atol=1e-5)
+
+
+# Blender's torus, triangle 21: Algorithm 1 leaves a needle (area 4e-6, width 5e-6 of its
+# length) along a parabolic line next to the edge u + v = 1
+TORUS_21 = [[0.012414282094129592, -0.7306301178337562, 0.2407607495361958],
+            [0.7146848188037119, -0.7102367795785934, 0.2382282966178385],
+            [0.7146848236713252, 4.956581811654814e-10, 0.2382282971638272],
+            [0.36326939520565243, -0.8409671624186879, 0.23949452307701713],
+            [0.8353535003990911, -0.35511838913624333, 0.23822829689083286],
+            [0.6615401730608969, -0.6585705960301642, 0.1803388604637192]]
+
+
+def test_aspect_of_triangles():
+    assert eo._aspect(eo.IDENTITY_TRIANGLE) == pytest.approx(0.5)
+    assert eo._aspect([[0, 0], [1, 0], [0.5, np.sqrt(3) / 2]]) == pytest.approx(np.sqrt(3) / 2)
+    assert eo._aspect([[0, 0], [1, 0], [0.5, 1e-7]]) == pytest.approx(1e-7)
+    assert eo._aspect([[0, 0], [0, 0], [0, 0]]) == 0.0
+
+
+def test_a_needle_without_a_cover_is_left_out_at_once_and_flagged():
+    """The needle's reparameterisation (36) misses its (u, v) by 2e-4 (its cover checks fail)
+    and its quarters are needles of its shape: it is left out without splitting (before: 256
+    quarters at depth 4 tried, 7 s), flagged; the rest is exact and the offset complete on
+    a lattice of the triangle."""
+    patch = TriangularBezier.canonical(2, TORUS_21, name="torus.21")
+    pieces = eo.offset_patch(patch, 0.1)
+    flags = {flag for p in pieces for flag in p.meta.get("flags", [])}
+    assert len(flags) == 1 and "1 needle(s)" in flags.pop()
+    assert_exact(patch, pieces, 0.1, steps=40)
+    assert_covers(patch, pieces, 0.1, steps=30)
