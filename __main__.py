@@ -1,5 +1,5 @@
 """`python <repo> SUBCOMMAND ...`: load the repository folder as the package `offset_inspector`
-(whatever the folder is called) and run its batch command (cli.py)."""
+(whatever the folder is called) and run its batch command (batch/cli.py)."""
 import importlib.util
 import pathlib
 import sys
@@ -23,6 +23,6 @@ def load_package():
 
 if __name__ == "__main__":
     load_package()
-    from offset_inspector import cli
+    from offset_inspector.batch import cli
 
     sys.exit(cli.main(sys.argv[1:]))

@@ -5,7 +5,8 @@ scene settings of the panel, and the batch command `blender --command offset_ins
 """
 import bpy
 
-from . import cli, operators, ui
+from . import operators, ui
+from .batch import cli
 from .ui import properties
 
 CLASSES = (*ui.classes, *operators.classes)

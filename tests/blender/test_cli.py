@@ -90,7 +90,7 @@ def test_diagnose_without_trimesh_is_one_line_and_makes_no_folder(inputs, tmp_pa
         sys.modules["trimesh"] = None
         main = runpy.run_path({str(ROOT / "__main__.py")!r}, run_name="not_main")
         main["load_package"]()
-        from offset_inspector import cli
+        from offset_inspector.batch import cli
         sys.exit(cli.main(["diagnose", {str(inputs / "torus.json")!r}, "--distance", "0.1",
                            "--out", {str(out)!r}]))
     """)
@@ -126,7 +126,7 @@ def test_an_output_file_that_is_a_folder_or_under_a_file_is_one_line(inputs, tmp
 
 
 def test_new_output_folder_removes_what_it_made_on_failure(tmp_path):
-    from offset_inspector import cli
+    from offset_inspector.batch import cli
     made = tmp_path / "a" / "b"
     with pytest.raises(OSError):
         with cli.new_output_folder(made) as folder:
@@ -157,7 +157,7 @@ def test_new_output_folder_removes_what_it_made_on_failure(tmp_path):
 def test_last_net_turns_numeric_memory_and_file_errors_into_one_line(monkeypatch, capsys,
                                                                        error, pieces):
     # a subcommand raising what the checks did not foresee (the command table is cli's own)
-    from offset_inspector import cli
+    from offset_inspector.batch import cli
 
     def failing(args):
         raise error
@@ -171,7 +171,7 @@ def test_last_net_turns_numeric_memory_and_file_errors_into_one_line(monkeypatch
 
 @pytest.mark.parametrize("error", [TypeError("bug"), AttributeError("bug"), KeyError("bug")])
 def test_programming_errors_keep_their_traceback(monkeypatch, error):
-    from offset_inspector import cli
+    from offset_inspector.batch import cli
 
     def failing(args):
         raise error

@@ -200,7 +200,7 @@ def test_a_failing_part_is_reported_and_the_tour_goes_on(bpy, tmp_path, capsys):
     """In this process: a part raising an error with a two-line message, then the torus part;
     the failure is in the summary and report.json and on stderr in one line, the torus picture
     is still made."""
-    from offset_inspector import demo
+    from offset_inspector.batch import demo
 
     def broken(bpy, out):
         raise RuntimeError("the first line\nthe second line")
@@ -222,7 +222,7 @@ def test_the_demo_command_exits_1_when_a_part_failed(bpy, tmp_path, capsys, monk
     """The rest of the tour is written, the command says which part failed and exits 1 (not 2:
     the input was fine)."""
     import functools
-    from offset_inspector import cli, demo
+    from offset_inspector.batch import cli, demo
 
     def broken(bpy, out):
         raise RuntimeError("no luck")

@@ -95,12 +95,12 @@ def test_diagnose_writes_meshes_and_the_report(inputs, tmp_path):
 
 
 def inspected(folder, name, surfaces, distance):
-    """{(method, name): figures} of inspect_batch.inspect_file on the surfaces written as JSON."""
-    from offset_inspector import inspect_batch
+    """{(method, name): figures} of inspect.inspect_file on the surfaces written as JSON."""
+    from offset_inspector.batch import inspect
     from offset_inspector.core import exchange
     path = folder / f"{name}.json"
     exchange.write(path, surfaces)
-    records, refused, _, _ = inspect_batch.inspect_file(path, distance)
+    records, refused, _, _ = inspect.inspect_file(path, distance)
     assert set(refused) == {"pair"}  # one surface: the pair method needs two
     return {(r["method"], r["name"]): r["figures"] for r in records}
 
@@ -168,10 +168,10 @@ def bottle_join_stripes(view, axis):
     """(crossings, kinks in degrees) of the zebra stripes along the visible part of the bottle's
     rim on the batch's inspection mesh: the stripe boundaries (oi_zebra = 1/2) met walking
     round the rim, and the angle between the stripes' directions on the two sides."""
-    from offset_inspector import inspect_batch
+    from offset_inspector.batch import inspect
     from offset_inspector.core import diagnostics, models
     body, shoulder = models.bottle()
-    inspection = diagnostics.inspection_mesh([body, shoulder], inspect_batch.RESOLUTION_PER_SPAN)
+    inspection = diagnostics.inspection_mesh([body, shoulder], inspect.RESOLUTION_PER_SPAN)
     values = diagnostics.inspect("ZEBRA", inspection, view=view, axis=axis)["oi_zebra"]
     uv, owner = inspection.mesh.uv, inspection.owner
     rim = np.flatnonzero((owner == 0) & (uv[:, 0] == 1.0))
@@ -187,8 +187,8 @@ def bottle_join_stripes(view, axis):
 
 
 def test_batch_zebra_stripes_cross_the_bottle_join_and_kink_there():
-    from offset_inspector import inspect_batch
-    view, axis = np.array(inspect_batch.ZEBRA_VIEW), np.array(inspect_batch.ZEBRA_AXIS)
+    from offset_inspector.batch import inspect
+    view, axis = np.array(inspect.ZEBRA_VIEW), np.array(inspect.ZEBRA_AXIS)
     # the light lines lie in the picture plane, 60 degrees from its vertical (+z projected)
     unit = view / np.linalg.norm(view)
     up = np.array([0.0, 0.0, 1.0]) - unit[2] * unit
@@ -273,13 +273,13 @@ def test_bad_input_exits_2_with_one_line(inputs, tmp_path, case):
 def test_a_bound_partly_sampled_says_so():
     """Where some spans of an elber result have no certificate, the report's bound is the
     larger of the certified and the sampled figure and says it is partly sampled."""
-    from offset_inspector import inspect_batch
-    assert inspect_batch.bound_figures({"certified_bound": 0.004}) == {
+    from offset_inspector.batch import inspect
+    assert inspect.bound_figures({"certified_bound": 0.004}) == {
         "bound": 0.004, "bound_measure": "certified"}
-    assert inspect_batch.bound_figures({"certified_bound": 0.004, "sampled_spans": 3,
-                                        "sampled_bound": 0.006}) == {
+    assert inspect.bound_figures({"certified_bound": 0.004, "sampled_spans": 3,
+                                  "sampled_bound": 0.006}) == {
         "bound": 0.006, "bound_measure": "certified + sampled"}
-    assert inspect_batch.bound_figures({"sampled_spans": 9, "sampled_bound": 0.002}) == {
+    assert inspect.bound_figures({"sampled_spans": 9, "sampled_bound": 0.002}) == {
         "bound": 0.002, "bound_measure": "certified + sampled"}
 
 

@@ -32,7 +32,7 @@ def test_cli_imports_without_bpy():
         import runpy, sys
         main = runpy.run_path({str(ROOT / "__main__.py")!r}, run_name="not_main")
         main["load_package"]()
-        from offset_inspector import cli
+        from offset_inspector.batch import cli
         assert "bpy" not in sys.modules
         sys.exit(cli.main(["offset", "a.json", "--method", "pair", "--distance", "1", "-o", "b"]))
     """)

@@ -10,7 +10,7 @@ import re
 
 import pytest
 
-from offset_inspector import cli, inspect_batch
+from offset_inspector.batch import cli, inspect
 from offset_inspector.bridge import result_groups
 from offset_inspector.core import diagnostics, exchange, offset
 
@@ -18,8 +18,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 DOC = (ROOT / "docs" / "DESIGN.md").read_text(encoding="utf-8")
 CODE_FILES = sorted([*ROOT.glob("core/*.py"), *ROOT.glob("bridge/*.py"),
                      *ROOT.glob("operators/*.py"), *ROOT.glob("ui/*.py"),
-                     *(ROOT / name for name in ("cli.py", "inspect_batch.py", "demo.py",
-                                                "registration.py", "__init__.py"))])
+                     *ROOT.glob("batch/*.py"),
+                     *(ROOT / name for name in ("registration.py", "__init__.py"))])
 
 
 def section(heading, subsections=True):
@@ -228,7 +228,7 @@ def test_exit_codes_are_cli_s():
 
 def test_default_methods_and_diagnostics_are_the_batch_s():
     text = section("## Batch command")
-    assert f"default {','.join(inspect_batch.METHODS)}" in text
+    assert f"default {','.join(inspect.METHODS)}" in text
     for name in diagnostics.ATTRIBUTES:
         assert name.lower() in text
 
@@ -248,11 +248,11 @@ def function_keys(module_path, function_names):
     return keys
 
 
-def test_report_json_keys_are_inspect_batch_s():
+def test_report_json_keys_are_batch_inspect_s():
     text = section("### report.json")
-    keys = function_keys("inspect_batch.py",
+    keys = function_keys("batch/inspect.py",
                          {"figures", "report", "bound_figures", "result_counts", "diagnose"})
-    keys |= set(inspect_batch.METHOD_FIGURES) | {result_groups.PIECES, result_groups.TRIANGLES}
+    keys |= set(inspect.METHOD_FIGURES) | {result_groups.PIECES, result_groups.TRIANGLES}
     assert keys <= ticked(text), keys - ticked(text)
 
 
@@ -314,7 +314,7 @@ def test_meta_keys_of_the_table_are_the_code_s():
 def test_the_code_s_figure_lists_are_in_the_meta_section():
     named = ticked(section("### Meta keys"))
     figures = set(offset.SUMMARY_KEYS) | set(result_groups.LARGEST) | \
-        set(inspect_batch.METHOD_FIGURES)
+        set(inspect.METHOD_FIGURES)
     assert figures <= named, figures - named
 
 

@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector import cli
+from offset_inspector.batch import cli
 from offset_inspector.core import exchange
 from offset_inspector.core.bspline import BSplineCurve, BSplineSurface, bounding_box_diagonal
 
@@ -254,17 +254,17 @@ def test_clashing_and_non_ascii_names_give_distinct_recognisable_files(tmp_path)
 
 
 def test_report_json_has_null_for_non_finite_figures():
-    from offset_inspector import inspect_batch
-    text = inspect_batch.report_text({"a": float("inf"), "b": [np.float64("nan"), 1.5],
-                                      "c": {"d": -np.inf}})
+    from offset_inspector.batch import inspect
+    text = inspect.report_text({"a": float("inf"), "b": [np.float64("nan"), 1.5],
+                                "c": {"d": -np.inf}})
     assert json.loads(text, parse_constant=lambda c: pytest.fail(c)) == \
         {"a": None, "b": [None, 1.5], "c": {"d": None}}
 
 
 def test_unique_names_are_distinct_ignoring_case():
-    from offset_inspector import inspect_batch
+    from offset_inspector.batch import inspect
     names = ["x.inspection.ply"] * 3 + ["X.inspection.ply", "x.2.inspection.ply"]
-    got = inspect_batch.unique_names(names)
+    got = inspect.unique_names(names)
     assert len({n.lower() for n in got}) == len(got)
     assert got[:3] == ["x.inspection.ply", "x.2.inspection.ply", "x.3.inspection.ply"]
 

@@ -32,7 +32,7 @@ def test_one_table_of_methods_feeds_the_command_line_the_operator_and_the_batch(
     the operator's enum (read from the source: no bpy here), the batch's default set."""
     import ast
     import inspect as source_inspect
-    from offset_inspector import cli, inspect_batch
+    from offset_inspector.batch import cli, inspect
     from offset_inspector.core import methods
     assert methods.NAMES == ("elber", "pair", "exact", "farouki", "hoschek", "independent")
     offset_parser = cli.build_parser()._subparsers._group_actions[0].choices["offset"]
@@ -41,7 +41,7 @@ def test_one_table_of_methods_feeds_the_command_line_the_operator_and_the_batch(
     assert cli.method_list("exact, elber") == ("exact", "elber")
     with pytest.raises(ValueError):
         cli.method_list("elber,magic")
-    assert inspect_batch.METHODS == methods.BATCH_DEFAULT == ("elber", "pair", "independent")
+    assert inspect.METHODS == methods.BATCH_DEFAULT == ("elber", "pair", "independent")
     assert [item[0] for item in methods.ENUM_ITEMS] == [n.upper() for n in methods.NAMES]
     source = (ROOT / "operators" / "offset.py").read_text()
     assert "ENUM_ITEMS" in source and "'INDEPENDENT'" not in source  # no second list there

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .core import blender_knots, differential, models, tessellate
+from ..core import blender_knots, differential, models, tessellate
 
 PICTURE = "demo.png"
 REPORT = "report.json"
@@ -66,7 +66,7 @@ def run(out_dir, tour=None):
 
 def default_scene(bpy, out, clock):
     """The bottle and Blender's torus, converted and rendered to demo.png; their figures."""
-    from .bridge import mesh_write, nurbs_read, render
+    from ..bridge import mesh_write, nurbs_read, render
 
     clear_scene(bpy)
     bottle = models.bottle()
@@ -256,7 +256,7 @@ class Overlay:
 
     def bar(self, colours, x0, x1, y0, y1):
         """A horizontal colour bar: the linear RGBA `colours` from left to right, blended."""
-        from .bridge import mesh_write
+        from ..bridge import mesh_write
         count = len(colours)
         xs = np.linspace(x0 * self.half_width, x1 * self.half_width, count)
         vertices = np.zeros((2 * count, 3))
@@ -278,7 +278,7 @@ class Overlay:
     def labels_below(self, groups, size=0.05, gap=0.06):
         """Text centred under each group of objects [(objects, text)], on one common line
         under the lowest of them (their world bounding boxes projected onto the overlay)."""
-        from .bridge import render
+        from ..bridge import render
         inverse = np.array(self.camera.matrix_world.inverted())
         placed = []
         for objects, body in groups:
@@ -295,7 +295,7 @@ class Overlay:
 def _paint(mesh, rgba):
     attribute = mesh.color_attributes.new("oi_color", "FLOAT_COLOR", "POINT")
     attribute.data.foreach_set("color", np.ascontiguousarray(rgba, dtype=np.float32).ravel())
-    from .bridge import mesh_write
+    from ..bridge import mesh_write
     mesh_write.set_active_color(mesh, "oi_color")
 
 
@@ -323,7 +323,7 @@ def swatch_legend(overlay, title, items):
 def render_tour_picture(bpy, path, objects, draw_legend, labels=(), view=None):
     """Render `objects` (attribute colours) with room below for the legend drawn by
     draw_legend(overlay), and [(objects, text)] labels under groups of objects."""
-    from .bridge import render
+    from ..bridge import render
     scene = bpy.context.scene
     render.setup_workbench(scene, "VERTEX")
     scene.display.shading.show_shadows = False  # the overlay must not cast any
@@ -339,7 +339,7 @@ def render_tour_picture(bpy, path, objects, draw_legend, labels=(), view=None):
 def leave_room_below(bpy, camera, objects):
     """Step the framed camera back and down so the objects fill the upper part of the frame."""
     from mathutils import Vector
-    from .bridge import render
+    from ..bridge import render
     corners = render.world_bounding_corners(objects)
     centre = Vector(0.5 * (corners.min(axis=0) + corners.max(axis=0)))
     rotation = camera.matrix_world.to_3x3()
@@ -352,7 +352,7 @@ def leave_room_below(bpy, camera, objects):
 
 def write_painted(name, mesh, rgba, offset=(0.0, 0.0, 0.0), attributes=None):
     """A mesh object of a tessellation coloured per vertex, moved by `offset`."""
-    from .bridge import mesh_write
+    from ..bridge import mesh_write
     points = dict(attributes or {}, oi_color=rgba)
     obj = mesh_write.write_mesh(name, mesh.vertices + np.asarray(offset), mesh.faces,
                                 mesh.normals, point_attributes=points)
@@ -377,7 +377,7 @@ NEUTRAL = (0.42, 0.42, 0.45, 1.0)
 def pair_part(bpy, out):
     """The bottle's pair offset and each baseline on main, side by side; a band along the
     common boundary shows the crease there (log scale), measured by core.boundary."""
-    from .core import boundary, offset
+    from ..core import boundary, offset
     bottle = models.bottle()
     join = boundary.find_common_boundary(*bottle)
     methods = ["pair", *PAIR_BASELINES]
@@ -422,7 +422,7 @@ class CreaseScale:
     top: float
 
     def colours_of_log(self, logs):
-        from .core import color_map
+        from ..core import color_map
         return color_map.sequential(logs, np.log10(CREASE_FLOOR_DEG), np.log10(self.top))
 
     def __call__(self, degrees):
@@ -455,7 +455,7 @@ def elber_part(bpy, out):
     distance from S + d N, the measure of the tolerance, bounded by core.elber's
     certified_bound) and with the paper's radial error | |A - S| - d | (Elber-Cohen Eq. 5:
     eps = |A - S|^2 - d^2, bounded by certified_radial_bound)."""
-    from .core import color_map, diagnostics, offset
+    from ..core import color_map, diagnostics, offset
     bottle = models.bottle()
     bases = {surface.name: surface for surface in bottle}
     start = time.perf_counter()
@@ -527,7 +527,7 @@ def exact_part(bpy, out):
     2.1 %), the pieces' max_error (their distance from the original surface's exact offset,
     both ways, sampled: the tool's one measure of an offset's error), and the pieces' distance
     from their own triangles' exact offsets (own_offset_error: rounding)."""
-    from .core import color_map, diagnostics, offset, quadratic_spline
+    from ..core import color_map, diagnostics, offset, quadratic_spline
     surface = quadratic_spline.example3_surface()
     start = time.perf_counter()
     results = offset.offset([surface], "exact", EXACT_DISTANCE, None, grid=EXACT_GRID)
@@ -575,7 +575,7 @@ def own_offset_error(inspection, results):
     T + d N of the piece's own quadratic triangle T (results[meta source_patch]), at the
     nearest point of T + d N (core.diagnostics.offset_error: footpoints with the distance).
     The pieces are exact for T (Bastl Algorithms 1-3): rounding inside their trims."""
-    from .core import diagnostics
+    from ..core import diagnostics
     error = np.zeros(len(inspection.mesh.vertices))
     for piece, where, uv in inspection.parts():
         triangle = results[piece.meta["source_patch"]]
@@ -593,8 +593,8 @@ TORUS_GAP = 1.2            # between the shells' outlines
 def three_quarter_torus():
     """The torus of core.primitives cut at v = 3/4 (its knot of full multiplicity there), so
     the shell's walls show its thickness."""
-    from .core.bspline import BSplineSurface
-    from .core.primitives import torus
+    from ..core.bspline import BSplineSurface
+    from ..core.primitives import torus
     whole = torus(TORUS_MAJOR, TORUS_MINOR)
     kv = whole.knots[1]
     keep = 7  # control columns up to v = 3/4
@@ -607,7 +607,7 @@ def offset_layer_areas(shell, thickness):
     """(cusp_area, surface_area) of a shell's offset layer at `thickness`, as report.json of the
     batch measures them on an offset's own mesh (core.diagnostics.folded_area: the area where
     d * kappa of the base >= 1, and the whole area)."""
-    from .core import diagnostics
+    from ..core import diagnostics
     triangles = shell.triangles(thickness)
     layer = np.repeat(shell.layer, shell.sizes - 2)  # fan triangles follow their polygons
     return diagnostics.folded_area(shell.vertices(thickness), triangles[layer == 1],
@@ -616,8 +616,8 @@ def offset_layer_areas(shell, thickness):
 
 def torus_part(bpy, out):
     """Shell previews of a three-quarter torus at three thicknesses, cusps highlighted."""
-    from .core import shell as core_shell
-    from .operators import shell_preview
+    from ..core import shell as core_shell
+    from ..operators import shell_preview
     surface = three_quarter_torus()
     shell = core_shell.build([surface], TORUS_THICKNESSES[0], resolution=12)
     objects, labels, figures = [], [], {}

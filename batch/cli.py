@@ -2,7 +2,7 @@
 `blender --command offset_inspector SUB ...`.
 
 Subcommands: convert (a .blend's NURBS objects to the JSON exchange format), offset (every
-entity of a file by one method), diagnose / render (inspect_batch.py: inspection meshes with
+entity of a file by one method), diagnose / render (batch/inspect.py: inspection meshes with
 the oi_* diagnostics and report.json; PNG pictures and index.html) and demo (the embedded default
 model). `main(argv)` returns the exit code: 0 on success, 2 on bad input with one line
 "offset_inspector: <reason>" on stderr and no output folder left behind that was not there
@@ -26,9 +26,9 @@ import warnings
 
 import numpy as np
 
-from .core import methods
-from .core.bspline import bounding_box_diagonal
-from .core.errors import InputError
+from ..core import methods
+from ..core.bspline import bounding_box_diagonal
+from ..core.errors import InputError
 
 PROG = "offset_inspector"
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -269,7 +269,7 @@ def blend_entities(path):
     """Every NURBS spline of the surface / curve objects of a .blend, as engine entities."""
     blend = _require_blend(path)
     bpy = _import_bpy()
-    from .bridge import nurbs_read
+    from ..bridge import nurbs_read
     try:
         bpy.ops.wm.open_mainfile(filepath=str(blend.resolve()), load_ui=False)
     except RuntimeError as err:
@@ -286,7 +286,7 @@ def blend_entities(path):
 
 def read_entities(path):
     """Entities of an exchange JSON file or of a .blend (converted)."""
-    from .core import exchange
+    from ..core import exchange
     if str(path).lower().endswith(".blend"):
         return blend_entities(path)
     if not pathlib.Path(path).is_file():
@@ -295,7 +295,7 @@ def read_entities(path):
 
 
 def run_convert(args):
-    from .core import exchange
+    from ..core import exchange
     entities = blend_entities(args.input)
     exchange.write(args.output, entities)
     say(f"wrote {len(entities)} entities to {args.output}")
@@ -303,7 +303,7 @@ def run_convert(args):
 
 
 def run_offset(args):
-    from .core import exchange, offset
+    from ..core import exchange, offset
     entities = read_entities(args.input)
     field = None
     if args.distance_field:
@@ -344,9 +344,9 @@ def run_demo(args):
 
 
 def run_inspection(args):
-    """diagnose / render: inspect_batch.py does the work."""
-    from . import inspect_batch
-    return getattr(inspect_batch, args.command)(args)
+    """diagnose / render: batch/inspect.py does the work."""
+    from . import inspect
+    return getattr(inspect, args.command)(args)
 
 
 COMMANDS = {"convert": run_convert, "demo": run_demo,
@@ -444,7 +444,7 @@ def _run(args, caught):
 
 
 def exchange_non_finite():
-    from .core.exchange import NonFiniteResult
+    from ..core.exchange import NonFiniteResult
     return NonFiniteResult
 
 

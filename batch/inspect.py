@@ -1,4 +1,4 @@
-"""The batch inspection behind `diagnose` and `render` (cli.py calls diagnose(args) / render(args)).
+"""The batch inspection behind `diagnose` and `render` (batch/cli.py calls diagnose(args) / render(args)).
 
 diagnose IN --distance D --out DIR: the surfaces of IN (exchange JSON or .blend) are offset by
 D with every batch method that accepts them (--methods, default METHODS; exact also works, its
@@ -60,7 +60,7 @@ a finite number (JSON has no NaN or Infinity).
 
 Bad input (a missing or corrupt file, no NURBS surface in it, distance 0 or absurd for the model,
 an unknown diagnostic, no offset to show, trimesh missing for diagnose, bpy missing for render)
-raises InputError before the output folder is made: cli.py prints one line and exits 2. A
+raises InputError before the output folder is made: batch/cli.py prints one line and exits 2. A
 failure once the folder is made removes what the command added (cli.new_output_folder).
 """
 import contextlib
@@ -76,9 +76,9 @@ import unicodedata
 
 import numpy as np
 
-from .bridge import result_groups
-from .core import diagnostics, exchange, methods, offset
-from .core.errors import InputError
+from ..bridge import result_groups
+from ..core import diagnostics, exchange, methods, offset
+from ..core.errors import InputError
 
 # Offset methods the batch runs by default (--methods chooses; core.methods marks them: exact is
 # left out, 80 s for a torus through Bastl's quadratic spline)
@@ -415,7 +415,7 @@ def render_pictures(out, pictures, diagnostic, views, engine):
     """Render every picture from every view; [(file name, title, view, attribute, lo, hi,
     figures)]. The colour range is common to the objects of one picture."""
     import bpy
-    from .bridge import inspection as bridge
+    from ..bridge import inspection as bridge
     shown = diagnostics.ATTRIBUTES[diagnostic][0]
     entries = []
     for title, group in pictures:

@@ -1,0 +1,5 @@
+"""The batch command: `python <repo> SUBCOMMAND ...` and `blender --command offset_inspector
+SUBCOMMAND ...` run the same parser (cli: convert, offset, diagnose, render, demo) on files
+rather than on a Blender selection; the inspection behind diagnose / render is `inspect`, the
+tour is `demo`. It uses the engine (core) and the Blender side (bridge).
+"""
