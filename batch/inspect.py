@@ -1,4 +1,4 @@
-"""The batch inspection behind `diagnose` and `render` (batch/cli.py calls diagnose(args) / render(args)).
+"""The batch inspection behind `diagnose` and `render` (cli calls diagnose(args) / render(args)).
 
 diagnose IN --distance D --out DIR: the surfaces of IN (exchange JSON or .blend) are offset by
 D with every batch method that accepts them (--methods, default METHODS; exact also works, its
@@ -60,8 +60,8 @@ a finite number (JSON has no NaN or Infinity).
 
 Bad input (a missing or corrupt file, no NURBS surface in it, distance 0 or absurd for the model,
 an unknown diagnostic, no offset to show, trimesh missing for diagnose, bpy missing for render)
-raises InputError before the output folder is made: batch/cli.py prints one line and exits 2. A
-failure once the folder is made removes what the command added (cli.new_output_folder).
+raises InputError before the output folder is made: batch.cli prints one line and exits 2. A
+failure once the folder is made removes what the command added (inputs.new_output_folder).
 """
 import contextlib
 import html
@@ -79,6 +79,7 @@ import numpy as np
 from ..bridge import result_groups
 from ..core import diagnostics, exchange, methods, offset
 from ..core.errors import InputError
+from .inputs import check_distance_scale, import_bpy, new_output_folder, read_entities, say
 
 # Offset methods the batch runs by default (--methods chooses; core.methods marks them: exact is
 # left out, 80 s for a torus through Bastl's quadratic spline)
@@ -110,7 +111,6 @@ ZEBRA_AXIS = diagnostics.picture_plane_direction(ZEBRA_VIEW)
 
 def read_surfaces(path):
     """The surfaces of an exchange JSON file or a .blend (InputError when there are none)."""
-    from .cli import read_entities
     surfaces = diagnostics.surfaces_of(read_entities(path))
     if not surfaces:
         raise InputError(f"{path}: holds no NURBS surface")
@@ -119,10 +119,9 @@ def read_surfaces(path):
 
 def check_distance(distance, surfaces=()):
     """The distance as a float; InputError for 0, NaN / inf, or a length absurd for the
-    surfaces (cli.check_distance_scale: beyond 1e6 bounding-box diagonals)."""
+    surfaces (inputs.check_distance_scale: beyond 1e6 bounding-box diagonals)."""
     if not np.isfinite(distance) or distance == 0:
         raise InputError(f"distance must be a non-zero finite length, got {distance!r}")
-    from .cli import check_distance_scale
     return check_distance_scale(surfaces, distance)
 
 
@@ -342,13 +341,6 @@ def write_ply(path, record):
                                                      include_attributes=True))
 
 
-def output_folder(path):
-    """cli.new_output_folder: the folder for a with statement, removed again on failure when
-    the command made it."""
-    from .cli import new_output_folder
-    return new_output_folder(path)
-
-
 def report(args, records, refused, counts, seconds):
     return {"input": str(args.input), "distance": float(args.distance),
             "methods": {m: ("refused: " + refused[m]) if m in refused else "ran"
@@ -363,13 +355,12 @@ def diagnose(args):
                                                      methods_of(args), grid_of(args))
     names = unique_names([(f"{r['method']}." if r["method"] else "")
                           + f"{safe_name(r['name'])}.inspection.ply" for r in records])
-    with output_folder(args.out) as out:
+    with new_output_folder(args.out) as out:
         for record, name in zip(records, names):
             record["figures"]["mesh"] = name
             write_ply(out / name, record)
         write_file(out / "report.json", report_text(report(args, records, refused, counts,
                                                            seconds)))
-    from .cli import say
     say(f"{len(records)} inspection meshes and report.json written to {out}")
     return 0
 
@@ -391,8 +382,7 @@ def pictures_of(records, diagnostic, methods=METHODS):
 
 def render(args):
     diagnostic = diagnostics.diagnostic_name(args.diagnostic)  # refused before any work
-    from .cli import _import_bpy
-    _import_bpy()  # InputError without Blender's bpy
+    import_bpy()  # InputError without Blender's bpy
     records, refused, counts, seconds = inspect_file(args.input, args.distance,
                                                      methods_of(args), grid_of(args))
     pictures = pictures_of(records, diagnostic, methods_of(args))
@@ -400,13 +390,12 @@ def render(args):
         raise InputError(f"{diagnostic.lower()}: no offset to show (every method refused: "
                          f"{'; '.join(refused.values())})")
     views = VIEWS if args.views else {"front": VIEWS["front"]}
-    with output_folder(args.out) as out:
+    with new_output_folder(args.out) as out:
         with blender_console_quiet():
             entries = render_pictures(out, pictures, diagnostic, views, args.engine)
         write_index(out / "index.html", args, diagnostic, entries, refused)
         write_file(out / "report.json", report_text(report(args, records, refused, counts,
                                                            seconds)))
-    from .cli import say
     say(f"{len(entries)} picture(s) and index.html written to {out}")
     return 0
 

@@ -1,8 +1,8 @@
 """The batch command's refusals as users meet them: `python <repo> SUB ...` in a subprocess.
 
 Bad input exits 2 with one line "offset_inspector: <reason>" on stderr, no traceback, and no
-output folder left behind that was not there before (cli.new_output_folder); render with Cycles
-writes its picture and index.html.
+output folder left behind that was not there before (batch.inputs.new_output_folder); render
+with Cycles writes its picture and index.html.
 """
 import struct
 import subprocess
@@ -126,10 +126,10 @@ def test_an_output_file_that_is_a_folder_or_under_a_file_is_one_line(inputs, tmp
 
 
 def test_new_output_folder_removes_what_it_made_on_failure(tmp_path):
-    from offset_inspector.batch import cli
+    from offset_inspector.batch import inputs
     made = tmp_path / "a" / "b"
     with pytest.raises(OSError):
-        with cli.new_output_folder(made) as folder:
+        with inputs.new_output_folder(made) as folder:
             assert folder == made and folder.is_dir()
             (folder / "half.ply").write_bytes(b"ply")
             raise OSError(28, "No space left on device")
@@ -138,12 +138,12 @@ def test_new_output_folder_removes_what_it_made_on_failure(tmp_path):
     (kept / "old").mkdir(parents=True)
     (kept / "old.json").write_text("{}")
     with pytest.raises(KeyboardInterrupt):
-        with cli.new_output_folder(kept) as folder:
+        with inputs.new_output_folder(kept) as folder:
             (folder / "new.png").write_bytes(b"png")
             (folder / "new").mkdir()
             raise KeyboardInterrupt
     assert sorted(p.name for p in kept.iterdir()) == ["old", "old.json"]
-    with cli.new_output_folder(kept) as folder:  # success keeps everything
+    with inputs.new_output_folder(kept) as folder:  # success keeps everything
         (folder / "new.png").write_bytes(b"png")
     assert sorted(p.name for p in kept.iterdir()) == ["new.png", "old", "old.json"]
 

@@ -21,9 +21,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.batch import cli
+from offset_inspector.batch import cli, inputs
 from offset_inspector.core import exchange
 from offset_inspector.core.bspline import BSplineCurve, BSplineSurface, bounding_box_diagonal
+from offset_inspector.core.errors import InputError
 
 from ..support import REPO, assert_refused, run_command
 
@@ -205,13 +206,13 @@ def test_a_distance_field_zero_everywhere_is_refused(tmp_path):
 def test_a_tiny_model_refuses_every_distance_a_large_one_refuses_too_far(tmp_path):
     tiny = sheet()
     tiny.points *= 1e-200
-    with pytest.raises(cli.InputError, match="too small"):
-        cli.check_distance_scale([tiny], 1e-201)
-    with pytest.raises(cli.InputError, match="absurd"):
-        cli.check_distance_scale([sheet()], 1e7)
-    with pytest.raises(cli.InputError, match="too small to compute"):
-        cli.check_distance_scale([sheet()], 1e-40)
-    assert cli.check_distance_scale([sheet()], 1e6) == 1e6  # at the limit (diagonal 1.43)
+    with pytest.raises(InputError, match="too small"):
+        inputs.check_distance_scale([tiny], 1e-201)
+    with pytest.raises(InputError, match="absurd"):
+        inputs.check_distance_scale([sheet()], 1e7)
+    with pytest.raises(InputError, match="too small to compute"):
+        inputs.check_distance_scale([sheet()], 1e-40)
+    assert inputs.check_distance_scale([sheet()], 1e6) == 1e6  # at the limit (diagonal 1.43)
     assert bounding_box_diagonal(tiny) == pytest.approx(np.sqrt(2.04) * 1e-200, rel=1e-12)
 
 

@@ -1,0 +1,170 @@
+"""Reading the batch command's inputs and making its outputs, shared by its subcommands (cli,
+inspect, demo import this; it imports none of them).
+
+read_entities (an exchange JSON file, or a .blend whose NURBS objects are converted: bpy is
+imported then, through import_bpy, which says in one InputError how to get it),
+check_distance_scale (an offset distance absurd for the model, or lengths out of the range
+double precision computes with), new_output_folder (the output folder, removed again when the
+command fails after making it) and say (one line "offset_inspector: ..." on stdout). Every
+failure here is an InputError whose message is the one line the command prints.
+"""
+import contextlib
+import math
+import os
+import pathlib
+import shutil
+import sys
+
+from ..core.bspline import bounding_box_diagonal
+from ..core.errors import InputError
+
+PROG = "offset_inspector"
+BLEND_MAGIC = (b"BLENDER", b"\x1f\x8b", b"\x28\xb5\x2f\xfd")  # plain, gzip, zstd .blend files
+DISTANCE_TO_MODEL = 1e6  # an offset distance beyond 1e6 bounding-box diagonals of the model
+# is refused, as is a distance or a model larger than this: squares and products of lengths
+# stay far inside float64, coordinates inside the float32 of the meshes (PLY, Blender: 3.4e38)
+LARGEST_LENGTH = 1e30
+SMALLEST_LENGTH = 1e-30  # a model (or a distance) smaller than this is refused the same way:
+# squares and products of its lengths would leave float64 at the other end (underflow)
+
+
+def _require_blend(path):
+    path = pathlib.Path(path)
+    if not path.exists():
+        raise InputError(f"{path}: no such file")
+    if not path.is_file():
+        raise InputError(f"{path}: not a file")
+    try:
+        with open(path, "rb") as handle:
+            head = handle.read(7)
+    except OSError as err:
+        raise InputError(f"{path}: cannot read: {err.strerror or err}") from None
+    if not head.startswith(BLEND_MAGIC):
+        raise InputError(f"{path}: not a .blend file")
+    return path
+
+
+def _output_folder(path):
+    path = pathlib.Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        reason = err.strerror or err
+        raise InputError(f"{path}: cannot create the output folder: {reason}") from None
+    return path
+
+
+@contextlib.contextmanager
+def new_output_folder(path):
+    """The output folder (created when missing) for the body of a with statement; when the body
+    fails, what the command added is removed: the folders it created (the first missing one of
+    `path` and its parents, with everything inside), or in a folder that was already there the
+    entries that were not. Entries that were there before are never removed."""
+    path = pathlib.Path(path)
+    missing = [p for p in (path, *path.parents) if not p.exists() and not p.is_symlink()]
+    before = None if missing else set(_entries(path))
+    try:
+        yield _output_folder(path)
+    except BaseException:
+        if missing:
+            shutil.rmtree(missing[-1], ignore_errors=True)
+        else:
+            for entry in set(_entries(path)) - before:
+                target = path / entry
+                if target.is_dir() and not target.is_symlink():
+                    shutil.rmtree(target, ignore_errors=True)
+                else:
+                    target.unlink(missing_ok=True)
+        raise
+
+
+def _entries(folder):
+    try:
+        return [p.name for p in folder.iterdir()]
+    except OSError:
+        return []
+
+
+def check_distance_scale(entities, distance, what="distance"):
+    """InputError for an offset distance absurd for the model: |distance| beyond
+    DISTANCE_TO_MODEL bounding-box diagonals of its control points, or beyond LARGEST_LENGTH,
+    or a model whose diagonal is beyond LARGEST_LENGTH or below SMALLEST_LENGTH (no practical
+    extent: any distance is absurd for it), or a distance below SMALLEST_LENGTH."""
+    size, diagonal = abs(float(distance)), bounding_box_diagonal(*entities)
+    if not diagonal <= LARGEST_LENGTH:
+        raise InputError(f"the model is too large to compute with (its bounding-box diagonal is"
+                         f" {diagonal:.4g}, at most {LARGEST_LENGTH:g} is possible): scale it down")
+    if entities and diagonal < SMALLEST_LENGTH:
+        raise InputError(f"the model is too small to compute with (its bounding-box diagonal is"
+                         f" {diagonal:.4g}, at least {SMALLEST_LENGTH:g} is needed): scale it up")
+    if 0 < size < SMALLEST_LENGTH:
+        raise InputError(f"{what} {distance:g} is too small to compute with: give a length of"
+                         f" at least {SMALLEST_LENGTH:g} in the model's units (scale the model"
+                         f" up with it)")
+    if math.isfinite(diagonal) and diagonal > 0 and size > DISTANCE_TO_MODEL * diagonal:
+        raise InputError(f"{what} {distance:g} is absurd for this model (its bounding-box"
+                         f" diagonal is {diagonal:.4g}): give a length of at most"
+                         f" {DISTANCE_TO_MODEL:g} x the diagonal ({DISTANCE_TO_MODEL * diagonal:.4g})"
+                         f" in the model's units")
+    if size > LARGEST_LENGTH:
+        raise InputError(f"{what} {distance:g} is too large to compute with: give a length of"
+                         f" at most {LARGEST_LENGTH:g} in the model's units")
+    return float(distance)
+
+
+def say(line):
+    """One line "offset_inspector: <line>" on stdout; a stdout that cannot be written (a full
+    device, a closed pipe) is an InputError saying so."""
+    try:
+        print(f"{PROG}: {line}", flush=True)
+    except (OSError, ValueError) as err:
+        release_stdout()
+        raise InputError("cannot write to standard output: "
+                         f"{getattr(err, 'strerror', None) or err}") from None
+
+
+def import_bpy():
+    try:
+        import bpy
+    except ImportError:
+        raise InputError("this subcommand needs Blender's bpy module (run it with a Python that"
+                         " has bpy, or as `blender --command offset_inspector ...`)") from None
+    return bpy
+
+
+def blend_entities(path):
+    """Every NURBS spline of the surface / curve objects of a .blend, as engine entities."""
+    blend = _require_blend(path)
+    bpy = import_bpy()
+    from ..bridge import nurbs_read
+    try:
+        bpy.ops.wm.open_mainfile(filepath=str(blend.resolve()), load_ui=False)
+    except RuntimeError as err:
+        reason = str(err).strip().removeprefix("Error: ")
+        raise InputError(f"{blend}: Blender cannot open it: {reason}") from None
+    entities = []
+    for obj in sorted(bpy.data.objects, key=lambda o: o.name):
+        if obj.type in nurbs_read.CONVERTIBLE_TYPES and len(obj.data.splines):
+            entities.extend(nurbs_read.entities_from_object(obj))
+    if not entities:
+        raise InputError(f"{blend}: holds no NURBS surface or curve object")
+    return entities
+
+
+def read_entities(path):
+    """Entities of an exchange JSON file or of a .blend (converted)."""
+    from ..core import exchange
+    if str(path).lower().endswith(".blend"):
+        return blend_entities(path)
+    if not pathlib.Path(path).is_file():
+        raise InputError(f"{path}: no such file")
+    return exchange.read(path)
+
+
+def release_stdout():
+    """After a failed write to stdout: point its descriptor at /dev/null, so that the
+    interpreter's own flush at exit prints no second message."""
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, sys.stdout.fileno())
+        os.close(null)
