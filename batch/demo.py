@@ -617,14 +617,14 @@ def offset_layer_areas(shell, thickness):
 def torus_part(bpy, out):
     """Shell previews of a three-quarter torus at three thicknesses, cusps highlighted."""
     from ..core import shell as core_shell
-    from ..operators import shell_preview
+    from ..bridge import shell_objects
     surface = three_quarter_torus()
     shell = core_shell.build([surface], TORUS_THICKNESSES[0], resolution=12)
     objects, labels, figures = [], [], {}
     radii = [TORUS_MAJOR + TORUS_MINOR + max(thickness, 0.0) for thickness in TORUS_THICKNESSES]
     centres = np.cumsum([0.0] + [a + b + TORUS_GAP for a, b in zip(radii, radii[1:])])
     for centre, thickness in zip(centres, TORUS_THICKNESSES):
-        obj = shell_preview.write_shell(f"torus shell {thickness:g}", shell, thickness)
+        obj = shell_objects.write_shell(f"torus shell {thickness:g}", shell, thickness)
         obj.location.x = centre
         objects.append(obj)
         fraction = float(np.mean(shell.cusp_mask(thickness)[:shell.count]))
@@ -633,8 +633,8 @@ def torus_part(bpy, out):
         figures[f"{thickness:g}"] = {"cusp_vertex_fraction": fraction,
                                      "surface_area": surface_area, "cusp_area": cusp_area,
                                      "max_cusp": float(shell.cusp_indicator(thickness).max())}
-    items = [(shell_preview.SURFACE_COLOR, "surface"), (shell_preview.OFFSET_COLOR, "offset"),
-             (shell_preview.CUSP_COLOR, "cusp: d * kappa >= 1")]
+    items = [(shell_objects.SURFACE_COLOR, "surface"), (shell_objects.OFFSET_COLOR, "offset"),
+             (shell_objects.CUSP_COLOR, "cusp: d * kappa >= 1")]
     png = render_tour_picture(
         bpy, out / "torus_cusps.png", objects,
         lambda o: swatch_legend(o, f"shell previews of a torus (R = {TORUS_MAJOR:g}, "

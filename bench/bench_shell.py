@@ -26,38 +26,38 @@ def bumpy_sheet():
     return BSplineSurface((3, 3), (knots, knots), np.stack([s, t, z], axis=-1))
 
 
-def step_times(scene, shell_preview, thicknesses):
+def step_times(scene, shell_objects, thicknesses):
     times = []
     for thickness in thicknesses:
         start = time.perf_counter()
-        shell_preview.update_shells(scene, thickness)
+        shell_objects.update_shells(scene, thickness)
         times.append(time.perf_counter() - start)
     return np.array(times)
 
 
-def engine_times(shell, thicknesses, shell_preview):
+def engine_times(shell, thicknesses, shell_objects):
     buffer = shell.vertices()
     times = []
     for thickness in thicknesses:
         start = time.perf_counter()
         shell.move(thickness, out=buffer)
-        shell_preview.point_attributes(shell, thickness)
+        shell_objects.point_attributes(shell, thickness)
         times.append(time.perf_counter() - start)
     return np.array(times)
 
 
 def run_size(bpy, resolution):
     from offset_inspector.core import shell as core_shell
-    from offset_inspector.operators import shell_preview
+    from offset_inspector.bridge import shell_objects
     surface = bumpy_sheet()
     start = time.perf_counter()
     shell = core_shell.build([surface], 0.2, resolution)
     build = time.perf_counter() - start
-    obj = shell_preview.write_shell("bench shell", shell, 0.2)
-    obj[shell_preview.SOURCE_KEY] = "bench source"
+    obj = shell_objects.write_shell("bench shell", shell, 0.2)
+    obj[shell_objects.SOURCE_KEY] = "bench source"
     thicknesses = np.linspace(0.2, 1.5, STEPS)  # one slider drag, cusps growing
-    engine = engine_times(shell, thicknesses, shell_preview)
-    steps = step_times(bpy.context.scene, shell_preview, thicknesses)
+    engine = engine_times(shell, thicknesses, shell_objects)
+    steps = step_times(bpy.context.scene, shell_objects, thicknesses)
     vertices = len(obj.data.vertices)
     mesh = obj.data
     bpy.data.objects.remove(obj)
@@ -102,7 +102,7 @@ def welded_teapot(bpy, patches, resolution):
     """(vertices, walled edges, operator seconds, slider step median and worst) of the teapot's
     32 patch objects previewed as one shell."""
     from offset_inspector.bridge import entity_objects
-    from offset_inspector.operators import shell_preview
+    from offset_inspector.bridge import shell_objects
     clear_scene(bpy)
     objects = entity_objects.create([(p, entity_objects.builder(p)) for p in patches])
     entity_objects.select_only(bpy.context, objects)
@@ -112,8 +112,8 @@ def welded_teapot(bpy, patches, resolution):
     start = time.perf_counter()
     bpy.ops.offset_inspector.shell_preview(resolution=resolution)
     run = time.perf_counter() - start
-    (shell,) = shell_preview.scene_shells(bpy.context.scene)
-    walls = int(np.count_nonzero(shell_preview._cache[shell.name][0].layer == 2))
+    (shell,) = shell_objects.scene_shells(bpy.context.scene)
+    walls = int(np.count_nonzero(shell_objects._cache[shell.name][0].layer == 2))
     times = []
     for thickness in np.linspace(0.02, 0.3, STEPS):  # cusps grow at the spout and handle
         start = time.perf_counter()

@@ -26,74 +26,24 @@ attribute `oi_color`; `oi_cusp` holds d * kappa per vertex, `oi_shell_layer` (fa
 surfaces welded, the boundary edges walled, the cusp vertices and, where welded surfaces meet
 at a crease, its angle.
 
-Live update: the setting's update callback calls `update_shells(scene, thickness)`, which only
-moves the offset half of each shell's vertices (same topology: bridge.mesh_write's fast path)
-and repaints the cusps. The engine shells are cached per shell object; a shell missing from the
-cache (after reloading a file) is rebuilt once from all its sources' exact data (left as it is
-when one of them is gone).
+Live update: the setting's update callback calls bridge.shell_objects.update_shells, which
+only moves the offset half of each shell's vertices and repaints the cusps. The shell objects
+themselves (names, custom properties, colours, the cache of engine shells) are
+bridge.shell_objects'; this operator reads the selection and places the new shell.
 """
-import json
-
 import bpy
 import numpy as np
 from bpy.props import IntProperty
 
-from ..bridge import entity_objects, mesh_write, nurbs_read
+from ..bridge import entity_objects
+from ..bridge.shell_objects import (RESOLUTION_KEY, cusp_count, is_shell, remove_shell,
+                                    scene_shells, set_shell_sources, shell_name, shell_sources,
+                                    source_surfaces, write_shell)
 from ..core import shell as core_shell
 from ..core.errors import InputError
 from .common import ObjectModeOnly, Progress, keep_result
 
-SOURCE_KEY = "oi_shell_source"      # custom property of a shell object: its sources' names (JSON)
-THICKNESS_KEY = "oi_shell_thickness"
-CUSP_COUNT_KEY = "oi_cusp_vertices"  # surface vertices whose offset folds at that thickness
-RESOLUTION_KEY = "oi_shell_resolution"
-SUFFIX = " shell"
-# linear RGBA per vertex: the surface layer, its offset, and cusp regions
-SURFACE_COLOR = np.array([0.62, 0.60, 0.55, 1.0])
-OFFSET_COLOR = np.array([0.08, 0.30, 0.62, 1.0])
-CUSP_COLOR = np.array([0.90, 0.04, 0.02, 1.0])
-SURFACE_KINDS = ("bspline_surface", "triangular_bezier")
 CREASE_WARNING_DEG = 0.5  # welded normals further apart than this (half the crease): say so
-
-# shell object name -> (engine shell, vertex buffer of the last step)
-_cache = {}
-
-
-def shell_name(source_names):
-    """"<source> shell" for one source, "<first> +<N> shell" for N more (in name order)."""
-    names = sorted(source_names)
-    more = f" +{len(names) - 1}" if len(names) > 1 else ""
-    return f"{names[0]}{more}{SUFFIX}"
-
-
-def is_shell(obj):
-    return SOURCE_KEY in obj.keys()
-
-
-def shell_sources(obj):
-    """The names of the shell object's sources: its JSON list, or the one plain name an older
-    shell holds."""
-    value = obj.get(SOURCE_KEY)
-    if not isinstance(value, str):
-        return []
-    try:
-        names = json.loads(value)
-    except ValueError:
-        return [value]
-    if isinstance(names, list) and all(isinstance(name, str) for name in names):
-        return names
-    return [value]
-
-
-def set_shell_sources(obj, source_names):
-    obj[SOURCE_KEY] = json.dumps(sorted(source_names))
-
-
-def source_surfaces(obj):
-    """The exact surfaces of `obj` (nurbs_read.exact_entities: stored, or a NURBS object's own
-    splines read as they are; curves are left out), or [] when it has none."""
-    entities = nurbs_read.exact_entities(obj) or []
-    return [entity for entity in entities if entity.kind in SURFACE_KINDS]
 
 
 def selected_sources(context):
@@ -104,103 +54,6 @@ def selected_sources(context):
                  if is_shell(obj) else [obj])
         sources.update((source.name, source) for source in found if source is not None)
     return [sources[name] for name in sorted(sources)]
-
-
-def scene_shells(scene):
-    return [obj for obj in scene.objects if obj.type == 'MESH' and is_shell(obj)]
-
-
-def point_attributes(shell, thickness):
-    """oi_cusp (d * kappa) and oi_color (layer colour, red where the offset folds)."""
-    indicator = shell.cusp_indicator(thickness)
-    colors = np.empty((2 * shell.count, 4), dtype=np.float32)  # Blender's own precision
-    colors[:shell.count] = SURFACE_COLOR
-    colors[shell.count:] = OFFSET_COLOR
-    colors[indicator >= 1.0] = CUSP_COLOR
-    return {"oi_cusp": indicator, "oi_color": colors}
-
-
-def face_attributes(shell):
-    walls = shell.layer == 2
-    return {"oi_shell_layer": shell.layer, "sharp_face": walls}  # walls shaded flat
-
-
-def write_shell(name, shell, thickness, existing=None):
-    """Create (or rebuild in place) the shell object `name`; return it."""
-    vertices = shell.vertices(thickness)
-    flat, sizes = shell.polygons(thickness)
-    points, faces = point_attributes(shell, thickness), face_attributes(shell)
-    if existing is None:
-        obj = mesh_write.write_mesh(name, vertices, flat, point_attributes=points,
-                                    face_attributes=faces, sizes=sizes)
-    else:
-        obj = mesh_write.replace_geometry(existing, vertices, flat, point_attributes=points,
-                                          face_attributes=faces, sizes=sizes)
-    mesh_write.set_active_color(obj.data, "oi_color")
-    record(obj, shell, thickness)
-    _cache[obj.name] = (shell, vertices)
-    return obj
-
-
-def record(obj, shell, thickness):
-    """Keep the shell's thickness and cusp count on its object (for the panel)."""
-    obj[THICKNESS_KEY] = float(thickness)
-    obj[CUSP_COUNT_KEY] = cusp_count(shell, thickness)
-
-
-def cusp_count(shell, thickness):
-    return int(np.count_nonzero(shell.cusp_mask(thickness)[:shell.count]))
-
-
-def remove_shell(obj):
-    """Delete a shell object (and its mesh when nothing else uses it)."""
-    _cache.pop(obj.name, None)
-    mesh = obj.data
-    bpy.data.objects.remove(obj)
-    if mesh.users == 0:
-        bpy.data.meshes.remove(mesh)
-
-
-def cached_shell(obj, scene):
-    """The engine shell of the shell object `obj`: cached, or rebuilt from all its sources
-    (None when one of them is gone or none holds surfaces)."""
-    entry = _cache.get(obj.name)
-    if entry is not None and 2 * entry[0].count == len(obj.data.vertices):
-        return entry
-    sources = [scene.objects.get(name) for name in shell_sources(obj)]
-    if not sources or any(source is None for source in sources):
-        return None
-    surfaces = [surface for source in sources for surface in source_surfaces(source)]
-    if not surfaces:
-        return None
-    thickness = float(obj.get(THICKNESS_KEY, 1.0))
-    resolution = int(obj.get(RESOLUTION_KEY, core_shell.RESOLUTION))
-    write_shell(obj.name, core_shell.build(surfaces, thickness, resolution), thickness,
-                existing=obj)
-    return _cache[obj.name]
-
-
-def update_shells(scene, thickness):
-    """Move every shell of the scene to `thickness`: the offset vertices only, and the cusp
-    colours; a change of sign rebuilds the faces (the solid's orientation flips)."""
-    moved = []
-    for obj in scene_shells(scene):
-        try:
-            entry = cached_shell(obj, scene)
-        except InputError:
-            continue  # a source's data went bad: leave this shell as it is
-        if entry is None:
-            continue
-        shell, buffer = entry
-        if (float(thickness) < 0) != (float(obj.get(THICKNESS_KEY, 1.0)) < 0):
-            write_shell(obj.name, shell, thickness, existing=obj)
-        else:
-            vertices = shell.move(thickness, out=buffer)
-            mesh_write.replace_geometry(obj, vertices,
-                                        point_attributes=point_attributes(shell, thickness))
-            record(obj, shell, thickness)
-        moved.append(obj)
-    return moved
 
 
 def result_figures(shell, thickness, objects, surfaces, skipped):

@@ -11,8 +11,9 @@ unregister).
 import bpy
 import numpy as np
 
+from ..bridge import shell_objects
 from ..core import color_map
-from ..operators import offset, paint, shell_preview
+from ..operators import offset, paint
 from ..operators.common import result_rows
 
 LEGEND_STOPS = 9          # colour boxes of a legend
@@ -63,10 +64,10 @@ def legend(obj):
 
 def shell_figures(obj):
     """(thickness, cusp vertex count, vertex count) of a shell preview object, or None."""
-    if obj is None or obj.type != 'MESH' or not shell_preview.is_shell(obj):
+    if obj is None or obj.type != 'MESH' or not shell_objects.is_shell(obj):
         return None
-    return (float(obj.get(shell_preview.THICKNESS_KEY, 0.0)),
-            int(obj.get(shell_preview.CUSP_COUNT_KEY, 0)), len(obj.data.vertices))
+    return (float(obj.get(shell_objects.THICKNESS_KEY, 0.0)),
+            int(obj.get(shell_objects.CUSP_COUNT_KEY, 0)), len(obj.data.vertices))
 
 
 def linear_to_srgb(c):
@@ -192,9 +193,9 @@ def draw_shell(box, settings, active):
     col.prop(settings, "shell_thickness")
     col.prop(settings, "shell_follows_distance")
     box.operator("offset_inspector.shell_preview", icon='MOD_SOLIDIFY')
-    colors = linear_to_srgb(np.array([shell_preview.SURFACE_COLOR[:3],
-                                      shell_preview.OFFSET_COLOR[:3],
-                                      shell_preview.CUSP_COLOR[:3]]))
+    colors = linear_to_srgb(np.array([shell_objects.SURFACE_COLOR[:3],
+                                      shell_objects.OFFSET_COLOR[:3],
+                                      shell_objects.CUSP_COLOR[:3]]))
     color_row(box, colors, "shell", ["surface", "offset", "cusp"])
     figures = shell_figures(active)
     if figures is not None:

@@ -2,15 +2,14 @@
 
 Method, distance, tolerance and shell thickness follow the add-on preferences' defaults until
 they are set in a scene. Changing the shell thickness moves every shell preview of the scene
-live (operators.shell_preview.update_shells); with "Shell Follows Distance" dragging the
+live (bridge.shell_objects.update_shells); with "Shell Follows Distance" dragging the
 distance does too. Dragging the distance repaints every cusp map of the scene at the new
 distance (bridge.inspection.follow_distance).
 """
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
 
-from ..bridge import inspection
-from ..operators import shell_preview
+from ..bridge import inspection, shell_objects
 from ..core.methods import ENUM_ITEMS as METHOD_ITEMS
 from ..operators.offset import (AUTO_TOLERANCE, distance_end_property, distance_source_property,
                                 grid_property, keep_approximation_property,
@@ -47,7 +46,7 @@ def follow_preference(name, fallback, enum_items=None):
 
 def thickness_changed(self, context):
     """Live preview: move the scene's shells to the new thickness (offset vertices only)."""
-    shell_preview.update_shells(context.scene, self.shell_thickness)
+    shell_objects.update_shells(context.scene, self.shell_thickness)
 
 
 def distance_changed(self, context):

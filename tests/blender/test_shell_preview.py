@@ -203,7 +203,7 @@ def test_teapot_patches_as_32_objects_weld_into_one_watertight_shell(bpy, scene,
     assert np.allclose(np.linalg.norm(moved[half:] - moved[:half], axis=1), 0.12, atol=1e-5)
     assert shell["oi_shell_thickness"] == pytest.approx(0.12)
 
-    addon.operators.shell_preview._cache.clear()  # as after reloading the file
+    addon.bridge.shell_objects._cache.clear()  # as after reloading the file
     settings.shell_thickness = 0.08  # rebuilt once from all 32 sources
     rebuilt, _ = mesh_arrays(shell)
     assert len(rebuilt) == 2 * engine.count and as_trimesh(shell).is_watertight

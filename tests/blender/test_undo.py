@@ -36,7 +36,7 @@ def test_each_operator_is_one_undo_step(bpy, operator, options):
 
 
 def test_the_shell_slider_moves_a_shell_brought_back_by_undo(bpy):
-    from offset_inspector.operators import shell_preview
+    from offset_inspector.bridge import shell_objects
     converted(bpy, "sphere")
     settings = bpy.context.scene.offset_inspector
     settings.shell_follows_distance = False
@@ -45,8 +45,8 @@ def test_the_shell_slider_moves_a_shell_brought_back_by_undo(bpy):
     bpy.ops.mesh.primitive_cube_add()
     bpy.ops.ed.undo_push(message="cube")
     undo(bpy)  # the scene's data is read back: Python references taken before are stale
-    (shell,) = shell_preview.scene_shells(bpy.context.scene)
+    (shell,) = shell_objects.scene_shells(bpy.context.scene)
     first = [tuple(v.co) for v in shell.data.vertices]
     bpy.context.scene.offset_inspector.shell_thickness = 0.3
-    (shell,) = shell_preview.scene_shells(bpy.context.scene)
+    (shell,) = shell_objects.scene_shells(bpy.context.scene)
     assert [tuple(v.co) for v in shell.data.vertices] != first
