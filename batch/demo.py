@@ -68,7 +68,7 @@ def default_scene(bpy, out, clock):
     """The bottle and Blender's torus, converted and rendered to demo.png; their figures."""
     from ..bridge import mesh_write, nurbs_read, render
 
-    clear_scene(bpy)
+    render.clear_scene()
     bottle = models.bottle()
     torus_object = add_blender_torus(bpy)
     torus = nurbs_read.entities_from_object(torus_object)
@@ -106,16 +106,6 @@ class Stopwatch:
         now = time.perf_counter()
         self.laps[name] = round(now - self._last, 3)
         self._last = now
-
-
-def clear_scene(bpy):
-    """Empty the current scene (the factory cube, light and camera) and purge orphan data.
-
-    Not read_factory_settings: inside Blender that would disable the extension running this.
-    """
-    for obj in list(bpy.data.objects):
-        bpy.data.objects.remove(obj)
-    bpy.data.orphans_purge(do_local_ids=True, do_linked_ids=True, do_recursive=True)
 
 
 def add_blender_torus(bpy):
@@ -198,7 +188,8 @@ class Part:
 
 def run_part(bpy, part, out, clock):
     """The part's figures, or {"failed": reason} (reported on stderr in one line)."""
-    clear_scene(bpy)
+    from ..bridge import render
+    render.clear_scene()
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     try:
@@ -325,14 +316,11 @@ def render_tour_picture(bpy, path, objects, draw_legend, labels=(), view=None):
     draw_legend(overlay), and [(objects, text)] labels under groups of objects."""
     from ..bridge import render
     scene = bpy.context.scene
-    render.setup_workbench(scene, "VERTEX")
-    scene.display.shading.show_shadows = False  # the overlay must not cast any
-    camera = render.frame_camera(scene, objects, direction=view or TOUR_VIEW)
+    camera = render.frame_attribute_colours(scene, objects, view or TOUR_VIEW)
     leave_room_below(bpy, camera, objects)
     overlay = Overlay(bpy, camera, (scene.render.resolution_x, scene.render.resolution_y))
     draw_legend(overlay)
     overlay.labels_below(labels)
-    path = pathlib.Path(path).resolve()
     return render.write_png(scene, path)
 
 

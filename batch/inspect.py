@@ -68,7 +68,6 @@ import html
 import json
 import math
 import os
-import pathlib
 import re
 import sys
 import time
@@ -405,10 +404,11 @@ def render_pictures(out, pictures, diagnostic, views, engine):
     figures)]. The colour range is common to the objects of one picture."""
     import bpy
     from ..bridge import inspection as bridge
+    from ..bridge.render import clear_scene
     shown = diagnostics.ATTRIBUTES[diagnostic][0]
     entries = []
     for title, group in pictures:
-        clear_scene(bpy)
+        clear_scene()
         every = np.concatenate([r["values"][shown][diagnostics.counted(r["values"])]
                                 for r in group])
         lo, hi = diagnostics.colour_range(shown, every)
@@ -422,13 +422,12 @@ def render_pictures(out, pictures, diagnostic, views, engine):
                                               record["inspection"], attributes, shown, lo, hi))
         for view, direction in (views.items() if objects else ()):
             name = f"{safe_name(diagnostic.lower())}.{safe_name(title)}.{view}.png"
-            with exchange.atomic_path(out / name) as temporary:  # (ends in .png: kept so)
+            # (the temporary ends in .png: kept so); a picture Blender did not write whole is
+            # an OSError of render.write_png, an InputError naming the file from atomic_path
+            with exchange.atomic_path(out / name) as temporary:
                 bridge.render_picture(temporary, bpy.context.scene, objects, shown, lo, hi,
                                       direction, engine, RESOLUTION,
                                       title=f"{shown} ({title})")
-                if not whole_png(temporary):  # (Blender says so on its console, raises not)
-                    raise InputError(f"{out / name}: cannot write: Blender wrote no whole "
-                                     "picture (is the disk full?)")
             entries.append((name, title, view, shown, lo, hi, [r["figures"] for r in group]))
     return entries
 
@@ -450,22 +449,6 @@ def blender_console_quiet():
     finally:
         os.dup2(saved, 2)
         os.close(saved)
-
-
-def whole_png(path):
-    """Whether the file is a PNG with its end chunk (IEND): written whole."""
-    try:
-        data = pathlib.Path(path).read_bytes()
-    except OSError:
-        return False
-    return data.startswith(b"\x89PNG\r\n\x1a\n") and data[-12:-4] == b"\x00\x00\x00\x00IEND"
-
-
-def clear_scene(bpy):
-    """An empty current scene: no objects, no orphan data."""
-    for obj in list(bpy.data.objects):
-        bpy.data.objects.remove(obj)
-    bpy.data.orphans_purge(do_local_ids=True, do_linked_ids=True, do_recursive=True)
 
 
 FIGURE_KEYS = ("method", "bound", "gap", "crease_deg", "cusp_area", "max_offset_error",

@@ -92,18 +92,12 @@ def cusp_map_steps(bpy, copies):
     return vertices, float(np.median(times)), float(np.max(times))
 
 
-def clear_scene(bpy):
-    for obj in list(bpy.data.objects):
-        bpy.data.objects.remove(obj)
-    bpy.data.orphans_purge(do_local_ids=True, do_linked_ids=True, do_recursive=True)
-
-
 def welded_teapot(bpy, patches, resolution):
     """(vertices, walled edges, operator seconds, slider step median and worst) of the teapot's
     32 patch objects previewed as one shell."""
-    from offset_inspector.bridge import entity_objects
-    from offset_inspector.bridge import shell_objects
-    clear_scene(bpy)
+    from offset_inspector.bridge import entity_objects, shell_objects
+    from offset_inspector.bridge.render import clear_scene
+    clear_scene()
     objects = entity_objects.create([(p, entity_objects.builder(p)) for p in patches])
     entity_objects.select_only(bpy.context, objects)
     settings = bpy.context.scene.offset_inspector
@@ -120,7 +114,7 @@ def welded_teapot(bpy, patches, resolution):
         settings.shell_thickness = thickness
         times.append(time.perf_counter() - start)
     vertices = len(shell.data.vertices)
-    clear_scene(bpy)
+    clear_scene()
     return vertices, walls, run, float(np.median(times)), float(np.max(times))
 
 

@@ -274,11 +274,10 @@ def render_picture(path, scene, objects, attribute, lo, hi, direction, engine="w
     """Render `objects` (inspection meshes showing `attribute`) seen along -direction with the
     legend drawn into the picture, Workbench (attribute colour) or Cycles (the colour emitted
     as it is, render.setup_cycles, with `samples` per pixel: default render.CYCLES_SAMPLES);
-    the legend objects are removed afterwards. Returns the PNG path."""
+    the legend objects are removed afterwards. Returns the PNG path; an OSError when Blender
+    wrote no whole picture (render.write_png)."""
     from . import render
-    render.setup_workbench(scene, 'VERTEX', resolution)
-    scene.display.shading.show_shadows = False  # the legend casts none onto the model
-    camera = render.frame_camera(scene, objects, direction=direction)
+    camera = render.frame_attribute_colours(scene, objects, direction, resolution)
     make_room_for_legend(scene, camera, render.world_bounding_corners(objects))
     parts = legend(scene, attribute, lo, hi, title)
     try:

@@ -1,5 +1,9 @@
 """Headless renders: a camera framing every object; Workbench with studio lighting, or Cycles
-showing a colour attribute as it is (for diagnostic pictures); a PNG file."""
+showing a colour attribute as it is (for diagnostic pictures); a PNG file.
+
+Every picture ends in write_png (the one render tail: the PNG written whole, or an OSError); the
+batch starts each scene with clear_scene."""
+import errno
 import pathlib
 
 import bpy
@@ -14,6 +18,16 @@ VIEW_DIRECTION = (0.55, -1.0, 0.42)  # from the scene's centre towards the camer
 BACKGROUND = (0.8, 0.82, 0.86)       # linear RGB of the world behind the objects
 CYCLES_SAMPLES = 16  # samples per pixel: antialiasing only, the shading below has no noise
 SHADE = 0.3          # Cycles: an attribute colour darkens by this fraction at grazing view
+
+
+def clear_scene():
+    """Empty the current scene (the factory cube, light and camera) and purge orphan data.
+
+    Not read_factory_settings: inside Blender that would disable the extension running this.
+    """
+    for obj in list(bpy.data.objects):
+        bpy.data.objects.remove(obj)
+    bpy.data.orphans_purge(do_local_ids=True, do_linked_ids=True, do_recursive=True)
 
 
 def world_bounding_corners(objects):
@@ -87,27 +101,50 @@ def setup_workbench(scene, color_type="OBJECT", resolution=(960, 540)):
     scene.view_settings.view_transform = "Standard"
 
 
+def frame_attribute_colours(scene, objects, direction, resolution=(960, 540)):
+    """Workbench showing the active colour attribute of `objects` (a diagnostic picture), no
+    shadows (a legend drawn in camera space must cast none), the camera looking along
+    -direction at them; returns the camera."""
+    setup_workbench(scene, "VERTEX", resolution)
+    scene.display.shading.show_shadows = False
+    return frame_camera(scene, objects, direction=direction)
+
+
 def render_png(path, scene=None, color_type="OBJECT", resolution=(960, 540), objects=None):
     """Render the scene with Workbench to the PNG `path`, framing `objects` (default: all
-    visible ones); return the path as a string."""
+    visible ones); return the path, resolved, as a string."""
     scene = scene or bpy.context.scene
     setup_workbench(scene, color_type, resolution)
     frame_camera(scene, objects)
-    path = pathlib.Path(path).resolve()
-    path.parent.mkdir(parents=True, exist_ok=True)
     return write_png(scene, path)
 
 
 def write_png(scene, path):
-    """Render `scene` as it is set up to the PNG `path`; return the path as a string.
+    """Render `scene` as it is set up to the PNG `path` (its folder made when missing); return
+    the path, resolved, as a string. An OSError (EIO) when the file is not a whole PNG after the
+    render: Blender only says so on its console (a full disk, a file-size limit), it raises
+    nothing.
 
     The pictures are opaque (no transparent film), so the PNG is RGB: with an RGBA one, 4.5's
     Workbench writes alpha 254/255 on every pixel (4.2 and 5.0: 255)."""
+    path = pathlib.Path(path).resolve()
+    path.parent.mkdir(parents=True, exist_ok=True)
     scene.render.image_settings.file_format = "PNG"
     scene.render.image_settings.color_mode = "RGB"
     scene.render.filepath = str(path)
     bpy.ops.render.render(write_still=True, scene=scene.name)
+    if not whole_png(path):
+        raise OSError(errno.EIO, "Blender wrote no whole picture (is the disk full?)", str(path))
     return str(path)
+
+
+def whole_png(path):
+    """Whether the file is a PNG with its end chunk (IEND): written whole."""
+    try:
+        data = pathlib.Path(path).read_bytes()
+    except OSError:
+        return False
+    return data.startswith(b"\x89PNG\r\n\x1a\n") and data[-12:-4] == b"\x00\x00\x00\x00IEND"
 
 
 def setup_cycles(scene, shaded, unlit, attribute, samples=CYCLES_SAMPLES):

@@ -84,12 +84,11 @@ def scene(addon):
     (Not read_factory_settings: that would disable the extension.)
     """
     import bpy
+    from offset_inspector.bridge.render import clear_scene
     current = bpy.context.scene
-    for obj in list(bpy.data.objects):
-        bpy.data.objects.remove(obj)
     for collection in list(bpy.data.collections):
         bpy.data.collections.remove(collection)
-    bpy.data.orphans_purge(do_local_ids=True, do_linked_ids=True, do_recursive=True)
+    clear_scene()  # the objects, then the orphan data
     current.property_unset("offset_inspector")
     return current
 

@@ -18,9 +18,8 @@ OPERATORS = {
 
 
 def fresh_torus(bpy):
-    for obj in list(bpy.data.objects):
-        bpy.data.objects.remove(obj)
-    bpy.data.orphans_purge(do_local_ids=True, do_recursive=True)
+    from offset_inspector.bridge.render import clear_scene
+    clear_scene()
     bpy.ops.surface.primitive_nurbs_surface_torus_add(location=(0.5, -1.0, 2.0),
                                                      rotation=(0.3, 0.2, 0.1))
     return bpy.context.object
