@@ -1,0 +1,250 @@
+"""The layering of docs/DESIGN.md's Layout, checked on the source (ast: nothing is imported).
+
+Every .py file of the extension (the repository root without tests/, bench/, tools/, docs/)
+is a module named by its path (`batch.cli`, `core.offset`, `registration`, `__main__`); every
+import in it, at module level or inside a function, is an edge to the module it names
+(`from ..bridge import render` -> bridge.render, `from .inputs import say` -> batch.inputs).
+Below the root nothing imports upward: core imports only core (numpy and the standard library
+besides, never bpy), bridge only core and bridge, batch core, bridge and batch, operators and ui
+core, bridge and their own folder. No module reaches, through any chain of imports, back to
+itself.
+"""
+import ast
+import pathlib
+import sys
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+PACKAGE = "offset_inspector"  # what __main__.py and the tests load the root as
+NOT_SHIPPED = {"tests", "bench", "tools", "docs", "dist", "build", "wheels", "demo_out"}
+
+# folder -> the folders its modules may import from (the root's modules: anything)
+ALLOWED = {
+    "core": {"core"},
+    "bridge": {"core", "bridge"},
+    "batch": {"core", "bridge", "batch"},
+    "operators": {"core", "bridge", "operators"},
+    "ui": {"core", "bridge", "ui"},
+}
+# (importing folder, imported folder): imports the layering does not want yet, each one that
+# is still there listed with why (test_every_known_exception_is_still_needed drops the rest)
+KNOWN_EXCEPTIONS = {
+    # issue 11: property factories to move (ui.properties / ui.preferences build the scene
+    # settings from operators.offset's and operators.paint's property factories and item
+    # lists; ui.panel reads their option names and operators.common.result_rows)
+    ("ui", "operators"),
+}
+# absolute imports core may make besides the standard library's
+CORE_THIRD_PARTY = {"numpy"}
+
+
+def module_name(path):
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def package_files():
+    """{module name: path} of every .py file of the extension."""
+    files = {}
+    for path in sorted(ROOT.rglob("*.py")):
+        parts = path.relative_to(ROOT).parts
+        if parts[0] in NOT_SHIPPED or any(p.startswith(".") or p == "__pycache__" for p in parts):
+            continue
+        files[module_name(path)] = path
+    return files
+
+
+FILES = package_files()
+PACKAGES = {name for name, path in FILES.items() if path.name == "__init__.py"}
+
+
+def folder_of(module):
+    """The top folder of a module ("core", "batch", ...), "" for the root's own files."""
+    return module.split(".")[0] if "." in module or module in ALLOWED else ""
+
+
+def imports(module):
+    """[(line, imported module, names, absolute name)] of every import statement anywhere in
+    the module (function bodies too): imports_of each node."""
+    tree = ast.parse(FILES[module].read_text(encoding="utf-8"), str(FILES[module]))
+    return [found for node in ast.walk(tree) for found in imports_of(module, node)]
+
+
+def imports_of(module, node):
+    """[(line, imported module, names, absolute name)] of one ast node ([] for no import). A
+    relative (or offset_inspector.) import gives the module it names inside the package (for
+    `from X import a` the submodule X.a where there is one, else X) and absolute name None; an
+    absolute one outside the package gives None and the name it imports."""
+    if isinstance(node, ast.Import):
+        found = []
+        for alias in node.names:
+            inside = alias.name == PACKAGE or alias.name.startswith(PACKAGE + ".")
+            found.append((node.lineno, alias.name[len(PACKAGE) + 1:] if inside else None, (),
+                          None if inside else alias.name))
+        return found
+    if not isinstance(node, ast.ImportFrom):
+        return []
+    if node.level:
+        base = module.split(".") if module else []
+        base = base if module in PACKAGES else base[:-1]  # the module's package
+        base = base[:len(base) - (node.level - 1)]
+        target = ".".join(base + (node.module.split(".") if node.module else []))
+    elif node.module == PACKAGE or node.module.startswith(PACKAGE + "."):
+        target = node.module[len(PACKAGE) + 1:]
+    else:
+        return [(node.lineno, None, (), node.module)]
+    found = []
+    for alias in node.names:
+        sub = f"{target}.{alias.name}" if target else alias.name
+        found.append((node.lineno, sub if sub in FILES else target, (alias.name,), None))
+    return found
+
+
+def graph():
+    """{module: {imported module}} inside the package."""
+    return {module: {target for _, target, _, _ in imports(module) if target is not None}
+            for module in FILES}
+
+
+def cycles(edges):
+    """The strongly connected components of more than one module (or one importing itself),
+    each sorted (Tarjan's algorithm, iterative)."""
+    index, low, stack, on_stack, found = {}, {}, [], set(), []
+    for start in sorted(edges):
+        if start in index:
+            continue
+        work = [(start, iter(sorted(edges.get(start, ()))))]
+        index[start] = low[start] = len(index)
+        stack.append(start)
+        on_stack.add(start)
+        while work:
+            node, children = work[-1]
+            child = next(children, None)
+            if child is not None:
+                if child not in index:
+                    index[child] = low[child] = len(index)
+                    stack.append(child)
+                    on_stack.add(child)
+                    work.append((child, iter(sorted(edges.get(child, ())))))
+                elif child in on_stack:
+                    low[node] = min(low[node], index[child])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[node])
+            if low[node] == index[node]:
+                component = []
+                while True:
+                    member = stack.pop()
+                    on_stack.discard(member)
+                    component.append(member)
+                    if member == node:
+                        break
+                if len(component) > 1 or node in edges.get(node, ()):
+                    found.append(sorted(component))
+    return found
+
+
+def layer_violations():
+    """{(importing folder, imported folder): ["module:line imports target"]} of the imports
+    ALLOWED does not allow."""
+    found = {}
+    for module in FILES:
+        folder = folder_of(module)
+        if folder not in ALLOWED:
+            continue  # the root (registration, __init__, __main__) ties everything together
+        for line, target, _, _ in imports(module):
+            if target is None:
+                continue
+            imported = folder_of(target) or target
+            if imported not in ALLOWED[folder]:
+                found.setdefault((folder, imported), []).append(f"{module}:{line} imports {target}")
+    return found
+
+
+# ---------------------------------------------------------------- the tests
+
+def test_every_module_is_found_and_parses():
+    assert {"core.offset", "bridge.render", "bridge.shell_objects", "batch.cli", "batch.inputs",
+            "batch.inspect", "batch.demo", "operators.shell_preview", "ui.panel",
+            "registration", "__main__", ""} <= set(FILES)
+    for module in FILES:
+        imports(module)
+
+
+def test_the_graph_sees_function_level_imports():
+    edges = graph()
+    assert "batch.inspect" in edges["batch.cli"]  # imported inside run_inspection
+    assert "bridge.nurbs_read" in edges["batch.inputs"]  # inside blend_entities
+    assert "batch.cli" in edges["__main__"]  # `from offset_inspector.batch import cli`
+
+
+def test_the_cycle_finder_finds_cycles():
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert cycles({"a": {"a"}}) == [["a"]]
+    assert cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_no_import_cycles():
+    assert cycles(graph()) == []
+
+
+@pytest.mark.parametrize("folder", sorted(ALLOWED))
+def test_nothing_imports_upward(folder):
+    found = {pair: lines for pair, lines in layer_violations().items()
+             if pair[0] == folder and pair not in KNOWN_EXCEPTIONS}
+    assert not found, found
+
+
+def test_every_known_exception_is_still_needed():
+    assert KNOWN_EXCEPTIONS <= set(layer_violations()), \
+        f"no longer imported: drop it from KNOWN_EXCEPTIONS: " \
+        f"{KNOWN_EXCEPTIONS - set(layer_violations())}"
+
+
+def test_core_imports_only_numpy_and_the_standard_library():
+    for module in (m for m in FILES if folder_of(m) == "core"):
+        for line, target, _, absolute in imports(module):
+            if absolute is not None:
+                top = absolute.split(".")[0]
+                assert top in sys.stdlib_module_names or top in CORE_THIRD_PARTY, \
+                    f"{module}:{line} imports {absolute}"
+
+
+def test_inside_the_package_every_import_is_relative():
+    """Blender loads the extension as bl_ext.<repo>.offset_inspector: only __main__.py (run as
+    a script, it loads the root as offset_inspector) names the package."""
+    for module in (m for m in FILES if m != "__main__"):
+        tree = ast.parse(FILES[module].read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            named = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module or ""] if isinstance(node, ast.ImportFrom) and not node.level else []
+            assert all(name.split(".")[0] != PACKAGE for name in named), \
+                f"{module}:{node.lineno} imports {named}"
+
+
+def test_ui_uses_no_private_name_of_the_operators():
+    """The known ui -> operators imports take public names only: no `from ..operators.x import
+    _y`, no `x._y` on an operators module."""
+    for module in (m for m in FILES if folder_of(m) == "ui"):
+        tree = ast.parse(FILES[module].read_text(encoding="utf-8"))
+        bound = set()  # the local names of operators modules
+        for node in ast.walk(tree):
+            if not isinstance(node, ast.ImportFrom) or not node.level:
+                continue
+            for line, target, (name,), _ in imports_of(module, node):
+                if folder_of(target) != "operators":
+                    continue
+                alias = next(a.asname or a.name for a in node.names if a.name == name)
+                if target.endswith(f".{name}"):
+                    bound.add(alias)  # `from ..operators import offset`: the module
+                else:
+                    assert not name.startswith("_"), f"{module}:{line} imports {target}.{name}"
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) \
+                    and node.value.id in bound:
+                assert not node.attr.startswith("_"), \
+                    f"{module}:{node.lineno} uses {node.value.id}.{node.attr}"
