@@ -19,7 +19,9 @@ def test_zip_holds_the_extension_and_the_trimesh_wheel_only(build, extension_zip
     names = set(zipfile.ZipFile(extension_zip).namelist())
     wheel = f"wheels/trimesh-{build.pinned_versions()['trimesh']}-py3-none-any.whl"
     assert {"__init__.py", "blender_manifest.toml", "registration.py", wheel} <= names
-    assert {"operators/__init__.py", "ui/panel.py", "core/bspline.py"} <= names
+    assert {"operators/__init__.py", "ui/panel.py", "core/bspline.py", "bridge/shell_objects.py",
+            "batch/__init__.py", "batch/cli.py", "batch/inputs.py", "batch/inspect.py",
+            "batch/demo.py", "__main__.py"} <= names
     top_level = {name.split("/")[0] for name in names}
     for excluded in ("tests", "bench", "tools", "Makefile", "requirements-dev.txt", ".ci", ".git"):
         assert excluded not in top_level
