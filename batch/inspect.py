@@ -1,4 +1,4 @@
-"""The batch inspection behind `diagnose` and `render` (cli.py calls diagnose(args) / render(args)).
+"""The batch inspection behind `diagnose` and `render` (cli calls diagnose(args) / render(args)).
 
 diagnose IN --distance D --out DIR: the surfaces of IN (exchange JSON or .blend) are offset by
 D with every batch method that accepts them (--methods, default METHODS; exact also works, its
@@ -60,15 +60,14 @@ a finite number (JSON has no NaN or Infinity).
 
 Bad input (a missing or corrupt file, no NURBS surface in it, distance 0 or absurd for the model,
 an unknown diagnostic, no offset to show, trimesh missing for diagnose, bpy missing for render)
-raises InputError before the output folder is made: cli.py prints one line and exits 2. A
-failure once the folder is made removes what the command added (cli.new_output_folder).
+raises InputError before the output folder is made: batch.cli prints one line and exits 2. A
+failure once the folder is made removes what the command added (inputs.new_output_folder).
 """
 import contextlib
 import html
 import json
 import math
 import os
-import pathlib
 import re
 import sys
 import time
@@ -76,9 +75,10 @@ import unicodedata
 
 import numpy as np
 
-from .bridge import result_groups
-from .core import diagnostics, exchange, methods, offset
-from .core.errors import InputError
+from ..bridge import result_groups
+from ..core import diagnostics, exchange, methods, offset
+from ..core.errors import InputError
+from .inputs import check_distance_scale, import_bpy, new_output_folder, read_entities, say
 
 # Offset methods the batch runs by default (--methods chooses; core.methods marks them: exact is
 # left out, 80 s for a torus through Bastl's quadratic spline)
@@ -110,7 +110,6 @@ ZEBRA_AXIS = diagnostics.picture_plane_direction(ZEBRA_VIEW)
 
 def read_surfaces(path):
     """The surfaces of an exchange JSON file or a .blend (InputError when there are none)."""
-    from .cli import read_entities
     surfaces = diagnostics.surfaces_of(read_entities(path))
     if not surfaces:
         raise InputError(f"{path}: holds no NURBS surface")
@@ -119,10 +118,9 @@ def read_surfaces(path):
 
 def check_distance(distance, surfaces=()):
     """The distance as a float; InputError for 0, NaN / inf, or a length absurd for the
-    surfaces (cli.check_distance_scale: beyond 1e6 bounding-box diagonals)."""
+    surfaces (inputs.check_distance_scale: beyond 1e6 bounding-box diagonals)."""
     if not np.isfinite(distance) or distance == 0:
         raise InputError(f"distance must be a non-zero finite length, got {distance!r}")
-    from .cli import check_distance_scale
     return check_distance_scale(surfaces, distance)
 
 
@@ -342,13 +340,6 @@ def write_ply(path, record):
                                                      include_attributes=True))
 
 
-def output_folder(path):
-    """cli.new_output_folder: the folder for a with statement, removed again on failure when
-    the command made it."""
-    from .cli import new_output_folder
-    return new_output_folder(path)
-
-
 def report(args, records, refused, counts, seconds):
     return {"input": str(args.input), "distance": float(args.distance),
             "methods": {m: ("refused: " + refused[m]) if m in refused else "ran"
@@ -363,13 +354,12 @@ def diagnose(args):
                                                      methods_of(args), grid_of(args))
     names = unique_names([(f"{r['method']}." if r["method"] else "")
                           + f"{safe_name(r['name'])}.inspection.ply" for r in records])
-    with output_folder(args.out) as out:
+    with new_output_folder(args.out) as out:
         for record, name in zip(records, names):
             record["figures"]["mesh"] = name
             write_ply(out / name, record)
         write_file(out / "report.json", report_text(report(args, records, refused, counts,
                                                            seconds)))
-    from .cli import say
     say(f"{len(records)} inspection meshes and report.json written to {out}")
     return 0
 
@@ -391,8 +381,7 @@ def pictures_of(records, diagnostic, methods=METHODS):
 
 def render(args):
     diagnostic = diagnostics.diagnostic_name(args.diagnostic)  # refused before any work
-    from .cli import _import_bpy
-    _import_bpy()  # InputError without Blender's bpy
+    import_bpy()  # InputError without Blender's bpy
     records, refused, counts, seconds = inspect_file(args.input, args.distance,
                                                      methods_of(args), grid_of(args))
     pictures = pictures_of(records, diagnostic, methods_of(args))
@@ -400,13 +389,12 @@ def render(args):
         raise InputError(f"{diagnostic.lower()}: no offset to show (every method refused: "
                          f"{'; '.join(refused.values())})")
     views = VIEWS if args.views else {"front": VIEWS["front"]}
-    with output_folder(args.out) as out:
+    with new_output_folder(args.out) as out:
         with blender_console_quiet():
             entries = render_pictures(out, pictures, diagnostic, views, args.engine)
         write_index(out / "index.html", args, diagnostic, entries, refused)
         write_file(out / "report.json", report_text(report(args, records, refused, counts,
                                                            seconds)))
-    from .cli import say
     say(f"{len(entries)} picture(s) and index.html written to {out}")
     return 0
 
@@ -415,11 +403,12 @@ def render_pictures(out, pictures, diagnostic, views, engine):
     """Render every picture from every view; [(file name, title, view, attribute, lo, hi,
     figures)]. The colour range is common to the objects of one picture."""
     import bpy
-    from .bridge import inspection as bridge
+    from ..bridge import inspection as bridge
+    from ..bridge.render import clear_scene
     shown = diagnostics.ATTRIBUTES[diagnostic][0]
     entries = []
     for title, group in pictures:
-        clear_scene(bpy)
+        clear_scene()
         every = np.concatenate([r["values"][shown][diagnostics.counted(r["values"])]
                                 for r in group])
         lo, hi = diagnostics.colour_range(shown, every)
@@ -433,13 +422,12 @@ def render_pictures(out, pictures, diagnostic, views, engine):
                                               record["inspection"], attributes, shown, lo, hi))
         for view, direction in (views.items() if objects else ()):
             name = f"{safe_name(diagnostic.lower())}.{safe_name(title)}.{view}.png"
-            with exchange.atomic_path(out / name) as temporary:  # (ends in .png: kept so)
+            # (the temporary ends in .png: kept so); a picture Blender did not write whole is
+            # an OSError of render.write_png, an InputError naming the file from atomic_path
+            with exchange.atomic_path(out / name) as temporary:
                 bridge.render_picture(temporary, bpy.context.scene, objects, shown, lo, hi,
                                       direction, engine, RESOLUTION,
                                       title=f"{shown} ({title})")
-                if not whole_png(temporary):  # (Blender says so on its console, raises not)
-                    raise InputError(f"{out / name}: cannot write: Blender wrote no whole "
-                                     "picture (is the disk full?)")
             entries.append((name, title, view, shown, lo, hi, [r["figures"] for r in group]))
     return entries
 
@@ -461,22 +449,6 @@ def blender_console_quiet():
     finally:
         os.dup2(saved, 2)
         os.close(saved)
-
-
-def whole_png(path):
-    """Whether the file is a PNG with its end chunk (IEND): written whole."""
-    try:
-        data = pathlib.Path(path).read_bytes()
-    except OSError:
-        return False
-    return data.startswith(b"\x89PNG\r\n\x1a\n") and data[-12:-4] == b"\x00\x00\x00\x00IEND"
-
-
-def clear_scene(bpy):
-    """An empty current scene: no objects, no orphan data."""
-    for obj in list(bpy.data.objects):
-        bpy.data.objects.remove(obj)
-    bpy.data.orphans_purge(do_local_ids=True, do_linked_ids=True, do_recursive=True)
 
 
 FIGURE_KEYS = ("method", "bound", "gap", "crease_deg", "cusp_area", "max_offset_error",
