@@ -850,7 +850,7 @@ def _asymptotic_directions(a, contact_points, inward):
     return dn - np.sum(dn * unit, axis=1)[:, None] * unit  # d(n/|n|) up to a positive factor
 
 
-def _angle_cover(sub_normal, a, contact, d_matrix):
+def _angle_cover(sub_normal, a, contact, d_matrix, singular=None, extra=None):
     """Case 2 of Algorithm 2: the pole at the parabolic normal z (the singular vertex of the
     Gauss image), Omega covered by an angle. Candidates: the paper's angle (vertex shared with
     Omega, rays at Omega's extreme directions seen from it) and the asymptotic directions
@@ -858,11 +858,17 @@ def _angle_cover(sub_normal, a, contact, d_matrix):
     opening < pi, both rays on the side of the parabolic conic's tangent where Omega runs off
     (so b^T D b / (1 - s - t) has no zero on s + t = 1), no antipode of the image inside.
     Chosen: one on which b^T D b keeps its sign (positive weights), then the least spherical
-    area. None when no angle is admissible (the patch must be split)."""
+    area. None when no angle is admissible (the patch must be split).
+    singular: a corner ((u, v)) where a_u x a_v = 0, its samples left out and the paper's
+    angle (its vertex that corner's image) not tried; extra: unit normals added to the
+    outline's samples (that corner's arc of limit normals, exact_poles.corner_arc)."""
     points = contact["points"]
     pole = _unit(sub_normal(points[:1, 0], points[:1, 1]))[0]
     frame = _frame(pole)
-    normals, _ = _boundary_normals(sub_normal, cluster_at=points, count=DENSE_SAMPLES)
+    left_out = points if singular is None else np.vstack([points, np.atleast_2d(singular)])
+    normals, _ = _boundary_normals(sub_normal, cluster_at=left_out, count=DENSE_SAMPLES)
+    if extra is not None:
+        normals = np.concatenate([normals, extra])
     xi = stereographic(pole, frame, normals[normals @ pole < 1 - 1e-15])
     inward = np.array([1 / 3, 1 / 3]) - points.mean(axis=0)
     w = _asymptotic_directions(a, points, inward)
@@ -876,7 +882,7 @@ def _angle_cover(sub_normal, a, contact, d_matrix):
     margins = np.radians([0.5, 4, 12, 25, 45])
     candidates = [(base + rel.min() - lo, base + rel.max() + hi, None)
                   for lo in margins for hi in margins]
-    if contact["edge"]:
+    if contact["edge"] and singular is None:
         # the paper's angle: the vertex shared with Omega (the image of the non-parabolic
         # vertex), rays at the extreme directions of Omega seen from it
         corner = [c for c in IDENTITY_TRIANGLE

@@ -43,7 +43,8 @@ import numpy as np
 
 from . import exact_offset as eo
 from .errors import InputError
-from .triangular import (TriangularBezier, TrimPolynomial, bernstein_values, canonical_indices)
+from .triangular import (TriangularBezier, TrimPolynomial, bernstein_values, canonical_indices,
+                         canonical_positions)
 
 FACTOR_TOLERANCE = 1e-10    # relative residue of m = l m' and of the rank-1 linear part of m'
 CORNER_TOLERANCE = 1e-12    # |m| at a corner below this share of max |m|: a singular corner
@@ -279,20 +280,51 @@ def singular_corner(a):
     return int(zero[0])
 
 
-def corner_triangles(lines, corner):
-    """The corner triangle C (its corner at `corner`, its other vertices on the two edges at
-    the share f of their length: CORNER_SHARE of the way to the nearest of `lines`, at most
-    CORNER_MAX) and the two triangles of the rest (a quadrilateral), all counter-clockwise in
-    the patch's (u, v)."""
-    c = CORNERS[corner]
-    nxt, prv = (corner + 1) % 3, (corner + 2) % 3
-    share = CORNER_MAX
+def separating_line(lines, corner):
+    """The parabolic line that parts the corner from the other two (it crosses both edges at
+    the corner), the nearest one to the corner if several, when no other of `lines` crosses
+    the corner triangle it cuts off; else None. Its far edge then lies on the line and gets an
+    angle cover (Case 2 of Algorithm 2) with nothing left between them (_corner_pieces)."""
+    best = None
     for line in lines:
         values = eo._line_values(line, CORNERS)
-        reach = abs(values[corner]) / max(abs(values[corner] - values[nxt]),
-                                          abs(values[corner] - values[prv]), 1e-300)
-        share = min(share, CORNER_SHARE * reach)
-    x1, x2 = c + share * (CORNERS[nxt] - c), c + share * (CORNERS[prv] - c)
+        values = values * np.sign(values[corner])
+        others = values[[(corner + 1) % 3, (corner + 2) % 3]]
+        if values[corner] <= 10 * eo.LINE_TOLERANCE or others.max() >= -10 * eo.LINE_TOLERANCE:
+            continue
+        shares = values[corner] / (values[corner] - others)
+        if best is None or shares.max() < best[0]:
+            best = (shares.max(), line)
+    if best is None:
+        return None
+    small, _ = corner_triangles(lines, corner, on=best[1])
+    for other in lines:
+        values = eo._line_values(other, small)
+        if (other is not best[1] and values.max() > eo.LINE_TOLERANCE
+                and values.min() < -eo.LINE_TOLERANCE):
+            return None
+    return best[1]
+
+
+def corner_triangles(lines, corner, on=None):
+    """The corner triangle C (its corner at `corner`, its other vertices on the two edges at
+    the share f of their length: CORNER_SHARE of the way to the nearest of `lines`, at most
+    CORNER_MAX; with `on`, a separating_line, where that line crosses them) and the two
+    triangles of the rest (a quadrilateral), all counter-clockwise in the patch's (u, v)."""
+    c = CORNERS[corner]
+    nxt, prv = (corner + 1) % 3, (corner + 2) % 3
+    if on is not None:
+        values = eo._line_values(on, CORNERS)
+        shares = [values[corner] / (values[corner] - values[n]) for n in (nxt, prv)]
+    else:
+        share = CORNER_MAX
+        for line in lines:
+            values = eo._line_values(line, CORNERS)
+            reach = abs(values[corner]) / max(abs(values[corner] - values[nxt]),
+                                              abs(values[corner] - values[prv]), 1e-300)
+            share = min(share, CORNER_SHARE * reach)
+        shares = [share, share]
+    x1, x2 = c + shares[0] * (CORNERS[nxt] - c), c + shares[1] * (CORNERS[prv] - c)
     small = CORNERS.copy()
     small[nxt], small[prv] = x1, x2
     return small, [np.array([x1, CORNERS[nxt], CORNERS[prv]]),
@@ -302,13 +334,31 @@ def corner_triangles(lines, corner):
 def corner_offset(patch, base, a, corner, distance, source_patch, name):
     """The exact offset of a quadratic patch with a singular corner (module docstring): the
     parabolic lines (8) through the corner dropped (they meet the triangle only there), the
-    corner triangle C cut off (corner_triangles), the rest cut along the other lines
-    (Algorithm 1) and offset by Algorithms 2-3 (exact_offset._subpatch_pieces), C by
-    _corner_pieces. Returns the pieces, the parts and the needles left out."""
+    corner triangle C cut off (corner_triangles): up to a separating_line when there is one,
+    covered by an angle (_corner_pieces; the construction below if that angle fails), else a
+    smaller one that no line meets, covered by a triangle; the rest cut along the other lines
+    (Algorithm 1) and offset by Algorithms 2-3 (exact_offset._subpatch_pieces). Returns the
+    pieces, the parts and the needles left out."""
     c = CORNERS[corner]
     lines = [line for line in eo.parabolic_lines(eo.parabolic_polynomial(a))
              if abs(eo._line_values(line, c[None])[0]) > 10 * eo.LINE_TOLERANCE]
-    small, rest = corner_triangles(lines, corner)
+    # the construction on the patch moved by -P (P: the corner's control point, the pole):
+    # the power coefficients (3) of a small sub-patch far from the origin are differences of
+    # nearly equal control points (Blender's sphere at 10 x 24: a20 to 2.5e-10, its base map
+    # (36) to 1e-8), near P they keep their digits; the pieces move back by +P (a rational
+    # patch moves with its control points). D, D^u, D^v (20-21) and the normals do not change.
+    shift = base.points[canonical_positions(tuple(2 * np.eye(3, dtype=int)[corner]), 2)]
+    base = TriangularBezier.canonical(2, base.points - shift, name=base.name)
+    line = separating_line(lines, corner)
+    corner_pieces = None
+    if line is not None:
+        small, rest = corner_triangles(lines, corner, on=line)
+        corner_pieces = _corner_pieces(patch, base, small, corner, distance, source_patch,
+                                       name, line=line)
+    if corner_pieces is None:
+        small, rest = corner_triangles(lines, corner)
+        corner_pieces = _corner_pieces(patch, base, small, corner, distance, source_patch,
+                                       name)
     triangles = []
     for outer in rest:
         if eo._singular_point(eo.power_coefficients(base.restrict(outer))) is not None:
@@ -320,16 +370,20 @@ def corner_offset(patch, base, a, corner, distance, source_patch, name):
                 triangles.append(bary @ outer)
     pieces, left_out, needles = eo._subpatch_pieces(patch, base, triangles, lines, distance,
                                                     source_patch, name, first=1)
-    pieces = _corner_pieces(patch, base, small, corner, distance, source_patch, name) + pieces
-    return pieces, left_out, needles
+    for piece in corner_pieces + pieces:
+        piece.points = piece.points + shift
+    return corner_pieces + pieces, left_out, needles
 
 
-def _corner_pieces(patch, base, small, corner, distance, source_patch, name):
+def _corner_pieces(patch, base, small, corner, distance, source_patch, name, line=None):
     """Algorithms 2-3 for the corner triangle C (subpatch 0): a triangle cover (Case 1) of its
     Gauss image, sampled on its edges (the corner left out) and on the arc of limit normals
-    at the corner (corner_arc), the convolution (37) and the exact base-point trims
-    (base_trims, all four: the cone trims (38) need the edges' normals, undefined at the
-    corner), pieces with positive weights (_trimmed_pieces)."""
+    at the corner (corner_arc); with `line` (C's far edge on that parabolic line, all of it
+    of one normal z) an angle with its pole at z (Case 2), the arc among its samples. Then
+    the convolution (37) and the exact base-point trims (base_trims, all four: the cone
+    trims (38) need the edges' normals, undefined at the corner), pieces with positive
+    weights (_trimmed_pieces). With `line`, None when the angle fails (its checks, a pole
+    edge where Q vanishes, or parts of positive weight left out)."""
     sub = base.restrict(small, name=f"{patch.name}/corner")
     a = eo.power_coefficients(sub)
     normal = eo._normal_polynomial(a)
@@ -341,19 +395,39 @@ def _corner_pieces(patch, base, small, corner, distance, source_patch, name):
         uv = uv[np.linalg.norm(uv - c, axis=1) > 1e-12]
         return np.concatenate([eo._unit(normal(uv[:, 0], uv[:, 1])), corner_arc(a, corner,
                                                                                 count)])
-    cover = eo._triangle_cover(normal, eo._unit(normal(1 / 3, 1 / 3)), boundary=boundary)
-    if cover is None:
-        raise InputError(f"{patch.name}: no triangle cover of the Gauss image at the singular "
-                         f"corner ({c[0]:g}, {c[1]:g})")
-    x, w, degree, base_map = eo.convolution(a, cover, distance)
-    trims = eo.base_trims(a, cover, base_map, [], every=True)
-    if not eo._cover_checks(sub, cover, trims, base_map):
-        raise InputError(f"{patch.name}: the cover at the singular corner ({c[0]:g}, "
-                         f"{c[1]:g}) fails its checks")
-    homogeneous = eo._signed_homogeneous(sub, cover, x, w, degree)
-    if eo._orientation(sub, cover, homogeneous, degree) < 0:
-        cover, homogeneous, trims, base_map = eo._swap_st(cover, homogeneous, degree, trims,
-                                                          base_map)
-    kept, lost = eo._trimmed_pieces(homogeneous, degree, trims, base_map)
-    return eo._make_pieces(patch, cover, "triangle", degree, kept, lost, [], sub, distance,
-                           source_patch, name, 0)
+    if line is None:
+        covers = [eo._triangle_cover(normal, eo._unit(normal(1 / 3, 1 / 3)), boundary=boundary)]
+        gauss = "triangle"
+    else:
+        # Case 2: the far edge on the parabolic line (_contact: an edge), the corner's arc
+        # in the outline instead of its undefined normal; the angle with its rays scaled to
+        # the vertex's distance first (_balanced_angle: the image is small and near the pole)
+        contact = eo._contact(a, eo.lines_in_triangle([line], small))
+        cover = None
+        if isinstance(contact, dict) and contact["edge"]:
+            cover = eo._angle_cover(normal, a, contact, eo.d_matrices(a)[0], singular=c,
+                                    extra=corner_arc(a, corner, eo.DENSE_SAMPLES))
+        covers = [] if cover is None else [eo._balanced_angle(cover), cover]
+        gauss = "biangle"
+    for cover in covers:
+        if cover is None:
+            break
+        x, w, degree, base_map = eo.convolution(a, cover, distance)
+        trims = eo.base_trims(a, cover, base_map, [], every=True)
+        if not (eo._cover_checks(sub, cover, trims, base_map)
+                and (eo._pole_edge_regular(cover, base_map)
+                     or eo._pole_edge_regular(cover, base_map, relative_to="edge"))):
+            continue
+        homogeneous = eo._signed_homogeneous(sub, cover, x, w, degree)
+        if eo._orientation(sub, cover, homogeneous, degree) < 0:
+            cover, homogeneous, trims, base_map = eo._swap_st(cover, homogeneous, degree,
+                                                              trims, base_map)
+        kept, lost = eo._trimmed_pieces(homogeneous, degree, trims, base_map)
+        if line is not None and lost:
+            continue
+        return eo._make_pieces(patch, cover, gauss, degree, kept, lost, [], sub, distance,
+                               source_patch, name, 0)
+    if line is not None:
+        return None
+    raise InputError(f"{patch.name}: no triangle cover of the Gauss image at the singular "
+                     f"corner ({c[0]:g}, {c[1]:g}) that passes its checks")
