@@ -1190,7 +1190,7 @@ def _split4(patch):
     return [(patch.restrict(tri), tri) for tri in QUARTERS]
 
 
-def _offset_subpatch(sub, distance, depth=0, lines=None):
+def _offset_subpatch(sub, distance, depth=0, lines=None, cone_trims=True):
     """Algorithms 2 and 3 for one sub-patch without interior parabolic points: list of
     (cover, gauss_image, degree, kept pieces, lost parts, cones, sub-patch). The cover is the
     angle at a touching parabolic line's normal (an edge on it: biangle; a corner: cusp) or the
@@ -1203,17 +1203,19 @@ def _offset_subpatch(sub, distance, depth=0, lines=None):
     base-point trims (base_trims). Then an angle cover whose Q is regular on the pole edge
     only relative to that edge (_pole_edge_regular), then the sub-patch is split in four (up
     to MAX_SPLITS times). `lines`: the parabolic lines in the sub-patch's coordinates, carried from the patch
-    Algorithm 1 cut (lines_in_triangle); recomputed from the sub-patch when not given."""
+    Algorithm 1 cut (lines_in_triangle); recomputed from the sub-patch when not given.
+    cone_trims: as _covers."""
     a = power_coefficients(sub)
     if lines is None:
         lines = parabolic_lines(parabolic_polynomial(a))
     deferred = []
-    valid = _covers(sub, lines, distance, deferred=deferred)
+    valid = _covers(sub, lines, distance, deferred=deferred, cone_trims=cone_trims)
     if valid and not valid[-1][4]:
         return valid[-1:]
     for extended in (_extended_triangles(lines) if depth <= 1 else []):
         big = sub.restrict(extended, name=f"{sub.name}/extended")
-        more = _covers(big, lines_in_triangle(lines, extended), distance, extended)
+        more = _covers(big, lines_in_triangle(lines, extended), distance, extended,
+                      cone_trims=cone_trims)
         if more and not more[-1][4]:
             return more[-1:]
         valid += more
@@ -1234,7 +1236,8 @@ def _offset_subpatch(sub, distance, depth=0, lines=None):
         # failed in 7 s): left out at once, flagged
         return [("left out", sub, "needle")]
     return [piece for part, triangle in _split4(sub) for piece in
-            _offset_subpatch(part, distance, depth + 1, lines_in_triangle(lines, triangle))]
+            _offset_subpatch(part, distance, depth + 1, lines_in_triangle(lines, triangle),
+                             cone_trims)]
 
 
 def _aspect(triangle):
@@ -1334,14 +1337,17 @@ def _prolonged_triangle(lines):
     return None if best is None else best[1]
 
 
-def _covers(sub, lines, distance, extended=None, deferred=None):
+def _covers(sub, lines, distance, extended=None, deferred=None, cone_trims=True):
     """The covers of Algorithm 2 tried on `sub` (the angle at a touching parabolic line, the
     circumscribed triangle), each with its convolution and trims (Algorithm 3) and its pieces
     made positive; the list ends early at the first that loses no part. extended: the
     triangle (in the original sub-patch's (u, v)) that `sub` extends the original over; the
     trims then keep the base points inside the original (base_trims). deferred: a list that
     receives, for each angle cover whose Q is regular on the pole edge only relative to the
-    edge (_pole_edge_regular), a function giving its entry."""
+    edge (_pole_edge_regular), a function giving its entry. cone_trims=False: all four exact
+    base-point trims (base_trims) and no cone trims (39), whose plane or quadric is fitted to
+    the edge's normals (exact_poles: edges through a singular corner, where |a_u x a_v| is
+    small, leave the fit 1e-12 off it)."""
     a = power_coefficients(sub)
     contact = _contact(a, lines)
     normal = _normal_polynomial(a)
@@ -1358,7 +1364,7 @@ def _covers(sub, lines, distance, extended=None, deferred=None):
     def entry(cover, trims, x, w, degree, base):
         sound = _sound_cone_trims(sub, cover, trims)
         trims = sound + base_trims(a, cover, base, sound, extended=extended,
-                                   every=len(sound) < len(trims))
+                                   every=len(sound) < len(trims) or not cone_trims)
         homogeneous = _signed_homogeneous(sub, cover, x, w, degree)
         if _orientation(sub, cover, homogeneous, degree) < 0:
             cover, homogeneous, trims, base = _swap_st(cover, homogeneous, degree, trims, base)
@@ -1369,7 +1375,7 @@ def _covers(sub, lines, distance, extended=None, deferred=None):
         """Trims (39) and convolution (37) of a cover, or None if it fails the checks."""
         bn, _ = sphere_numerators(cover)
         trims = [cone_trim(cone, bn, cover["kind"] == "angle") for cone in cones
-                 if cone is not None]
+                 if cone is not None and cone_trims]
         x, w, degree, base = convolution(a, cover, distance)
         return (cover, trims, x, w, degree, base) if _cover_checks(sub, cover, trims,
                                                                    base) else None
@@ -1522,16 +1528,17 @@ def offset_patch(patch, distance, source_patch=0, name=None):
     return _finish_pieces(patch, pieces, left_out, needles, tiny, lines, started, name)
 
 
-def _subpatch_pieces(patch, base, triangles, lines, distance, source_patch, name, first=0):
+def _subpatch_pieces(patch, base, triangles, lines, distance, source_patch, name, first=0,
+                     cone_trims=True):
     """Algorithms 2-3 (_offset_subpatch) for the sub-patches of `base` over `triangles`
     (Algorithm 1's, in its (u, v)), numbered from `first`: the pieces, the parts left out and
-    the needles left out (NEEDLE_ASPECT)."""
+    the needles left out (NEEDLE_ASPECT). cone_trims: as _covers."""
     subs = [base] if len(triangles) == 1 and np.array_equal(
         triangles[0], IDENTITY_TRIANGLE) else [base.restrict(tri) for tri in triangles]
     pieces, left_out, needles = [], [], []
     for sub_number, (sub, triangle) in enumerate(zip(subs, triangles), start=first):
-        for result in _offset_subpatch(sub, distance,
-                                       lines=lines_in_triangle(lines, triangle)):
+        for result in _offset_subpatch(sub, distance, lines=lines_in_triangle(lines, triangle),
+                                       cone_trims=cone_trims):
             if result[0] == "left out":
                 (needles if result[2:] == ("needle",) else left_out).append(result[1])
                 continue

@@ -34,10 +34,19 @@ and a + d b over the cover is the exact offset including the corner's arc P + d 
 breaks is only the bookkeeping at T: the normal is undefined there, the parabolic
 polynomial (8) has a double point at T (m = 0 there; its two lines through T, real or not,
 meet the triangle at T only), and a parabolic line passes close to T. So: the two lines
-through T are dropped, a small corner triangle C at T that no other parabolic line meets is
-cut off, the rest goes through Algorithms 1-3 as any patch, and C gets a triangle cover
-(Algorithm 2, Case 1) of its Gauss image sampled along its edges AND along the arc,
-convolved (Algorithm 3) and trimmed by the exact base-point trims (base_trims), degree 10.
+through T are dropped, a corner triangle C at T is cut off, the rest goes through
+Algorithms 1-3 as any patch (with the exact base-point trims: the cones (38) of the edges
+through T are fitted to normals of small |m|), and C's Gauss image is sampled along its
+edges AND along the arc, convolved (Algorithm 3) and trimmed by the exact base-point trims
+(base_trims). When a parabolic line parts T from the other two corners (it crosses both
+edges at T, 1 % of their length from it on Blender's sphere at 10 x 24), C reaches it: its
+far edge on the line has the one normal z, and C gets an angle cover (Algorithm 2, Case 2)
+with its pole at z, degree 8; a smaller C, short of the line, left a strip along it that
+Algorithm 1 cut into slivers whose covers had no positive weights near the line (197
+pieces, all flagged for parts left out). Else C stops halfway to the nearest line and gets
+a triangle cover (Case 1), degree 10. The construction runs on the patch moved by -P (P the
+pole): a sub-patch of 1 % of a triangle two units from the origin had its power
+coefficients (3) to 2.5e-10 and its base map (36) to 1e-8.
 """
 import numpy as np
 
@@ -368,8 +377,11 @@ def corner_offset(patch, base, a, corner, distance, source_patch, name):
             if eo._area(inner) >= eo.SLIVER_AREA * 0.5:
                 bary = np.column_stack([inner, 1 - inner.sum(axis=1)])
                 triangles.append(bary @ outer)
+    # the exact base-point trims: the cones (39) of the edges through the corner are fitted to
+    # normals of small |a_u x a_v| (Blender's sphere at 10 x 24: 1e-12 off the edge's own)
     pieces, left_out, needles = eo._subpatch_pieces(patch, base, triangles, lines, distance,
-                                                    source_patch, name, first=1)
+                                                    source_patch, name, first=1,
+                                                    cone_trims=False)
     for piece in corner_pieces + pieces:
         piece.points = piece.points + shift
     return corner_pieces + pieces, left_out, needles
