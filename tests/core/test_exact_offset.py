@@ -81,13 +81,18 @@ def assert_oriented(patch, pieces, steps=30):
         np.testing.assert_allclose(np.sum(own * base, axis=1), 1.0, atol=1e-6, rtol=0)
 
 
-def assert_covers(patch, pieces, distance, steps=50):
+def assert_covers(patch, pieces, distance, steps=50, leave_out=()):
     """Every exact offset point a + d N of a dense sample of the base triangle is a point of
     some piece inside its trim (no missing part). A parabolic edge maps to the single pole
     of an angle cover (its offset is the limit of its neighbours'): its samples are moved
-    1e-4 inwards."""
+    1e-4 inwards. leave_out: (u, v) points not sampled (a singular corner, blown up into an
+    arc of limit normals: its sample is one limit, where two base-point trims vanish)."""
     size = size_of(patch)
     u, v = lattice(steps)
+    keep = np.ones(len(u), bool)
+    for point in leave_out:
+        keep &= np.hypot(u - point[0], v - point[1]) > 1e-12
+    u, v = u[keep], v[keep]
     normals, _ = patch.normals(u, v)
     poles = [np.array(p.meta["cover"]["pole"]) for p in pieces
              if p.meta["cover"]["kind"] == "angle"]

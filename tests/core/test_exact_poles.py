@@ -14,6 +14,8 @@ from offset_inspector.core import exact_poles as ep
 from offset_inspector.core import primitives, quadratic_spline as qs
 from offset_inspector.core.triangular import TriangularBezier, bernstein_values
 
+from ..support import blender_sphere
+
 from .test_exact_offset import assert_covers, assert_exact, lattice, size_of
 
 # Triangles of the collapsed 4 x 4 spline (quadratic_spline.approximate, poles kept collapsed)
@@ -44,6 +46,32 @@ SPHERE_POLE_13 = [[-3.469446951953614e-16, 8.012861536109737e-17, 1.999999999999
                   [-0.39529974716282973, -5.401962777834821e-09, 2.0120474389025644],
                   [0.0021727824025121155, -0.38485522367509395, 2.013953550215145],
                   [-0.5276726982643244, -0.5337173238196475, 1.864840237594612]]
+
+
+# Pole corner triangles of Blender's sphere on the 10 x 24 spline its default tolerance asks
+# for at d = 0.5 (quadratic_spline.approximate(sphere, tolerance, distance=0.5)): cell (0, 0)'s
+# bottom triangle 0 and cell (0, 3)'s top triangle 122 at the pole u = u0, cell (9, 0)'s bottom
+# triangle 36 at u = u1. A parabolic line crosses the two edges at the singular corner 1 % of
+# their length from it; the strip between it and a smaller corner triangle went into slivers
+# along the line with no cover of positive weights (0: 197 pieces in 19 s, all flagged).
+FINE_POLE_0 = [[2.7755575615628914e-17, 1.3877787807814457e-17, -2.0000000000000013],
+               [-0.2855684304482428, 2.498001805406602e-16, -2.00225342778564],
+               [-0.5877567752627244, 6.591949208711867e-17, -1.9114020478258935],
+               [-0.14278421522412155, 1.942890293094024e-16, -2.0011267138928206],
+               [-0.4368873243478215, -0.03486540421245424, -1.9568856050351073],
+               [-0.28762749299939366, -0.034855834068854265, -1.9790233053133959]]
+FINE_POLE_36 = [[-0.5877567752627246, 1.572150158755535e-16, 1.911402047825896],
+                [-0.2855684304482433, 3.257492483768938e-16, 2.0022534277856425],
+                [-1.958069123508821e-16, -2.8338266265285067e-16, 1.999999999999999],
+                [-0.4368873243478217, -0.03486540421245417, 1.9568856050351076],
+                [-0.14278421522412182, -3.01723805725598e-17, 2.0011267138928224],
+                [-0.2876274929993937, -0.034855834068854306, 1.9790233053133959]]
+FINE_POLE_122 = [[-0.2874650730950152, -0.5127172906332425, -1.9114580763273443],
+                 [-0.1396514119297932, -0.24899482167923095, -2.0023007348180637],
+                 [5.689893001203927e-16, 1.5265566588595902e-16, -2.0000000000000013],
+                 [-0.2486717518736143, -0.36126193507594945, -1.9568770848376689],
+                 [-0.06982570596489626, -0.1244974108396154, -2.001150367409032],
+                 [-0.1747827298043385, -0.23109060736542925, -1.9790158341626634]]
 
 
 def assert_covers_one_parameter(patch, pieces, distance, steps=40):
@@ -213,3 +241,49 @@ def test_the_collapsed_engine_sphere_offsets_to_radius_2_plus_d(distance):
         pieces = eo.offset_patch(triangle, distance)
         radii = sampled_radii(pieces)
         assert len(radii) and np.abs(radii - (2 + distance)).max() <= 1.5 * deviation
+
+
+def assert_corner_offset(patch, distance):
+    """Few pieces, no flags (no part left out), exact, and every offset point covered but the
+    singular corner's own sample (its offset is the arc P + d b)."""
+    corner = ep.singular_corner(eo.power_coefficients(patch))
+    assert corner is not None
+    pieces = eo.offset_patch(patch, distance)
+    assert 1 <= len(pieces) <= 4 and not any(p.meta.get("flags") for p in pieces)
+    assert_exact(patch, pieces, distance, steps=40)
+    assert_covers(patch, pieces, distance, steps=30, leave_out=[ep.CORNERS[corner]])
+    return corner, pieces
+
+
+@pytest.mark.parametrize("distance", [0.5, -0.5])
+@pytest.mark.parametrize("points", [FINE_POLE_0, FINE_POLE_36, FINE_POLE_122],
+                         ids=["0", "36", "122"])
+def test_a_parabolic_line_next_to_the_corner_bounds_the_corner_triangle(points, distance):
+    """A parabolic line that parts the corner from the other two: the corner triangle reaches
+    it (its far edge on the line: one normal there, an angle cover, Case 2), no sliver left
+    between them; the rest is Algorithm 1's."""
+    patch = patch_of(points, "corner")
+    a = eo.power_coefficients(patch)
+    corner = ep.singular_corner(a)
+    lines = [line for line in eo.parabolic_lines(eo.parabolic_polynomial(a))
+             if abs(eo._line_values(line, ep.CORNERS[corner][None])[0]) > 1e-6]
+    line = ep.separating_line(lines, corner)
+    small, _ = ep.corner_triangles(lines, corner, on=line)
+    far = [n for n in range(3) if n != corner]
+    np.testing.assert_allclose(eo._line_values(line, small[far]), 0, atol=1e-12)
+    _, pieces = assert_corner_offset(patch, distance)
+    corner_pieces = [p for p in pieces if p.meta["subpatch"] == 0]
+    assert corner_pieces and all(p.meta["cover"]["kind"] == "angle" for p in corner_pieces)
+
+
+@pytest.mark.parametrize("distance", [0.5, -0.5])
+@pytest.mark.parametrize("surface", ["blender", "engine"])
+@pytest.mark.parametrize("grid", [(6, 6), (8, 8)], ids=["6x6", "8x8"])
+def test_pole_corner_triangles_of_finer_grids_offset_in_few_pieces(grid, surface, distance):
+    """Blender's sphere and primitives.sphere(2.0) at 6 x 6 and 8 x 8: the four corner
+    triangles of the first cell column (cells (0, 0) and (m - 1, 0), bottom and top)."""
+    sphere = blender_sphere() if surface == "blender" else primitives.sphere(2.0)
+    triangles = qs.approximate(sphere, grid)
+    m = grid[0]
+    for number in (0, 2, 4 * (m - 1), 4 * (m - 1) + 2):
+        assert_corner_offset(triangles[number], distance)
