@@ -236,10 +236,8 @@ def _pmul_lists(p, q):
     return out
 
 
-def parabolic_polynomial(a):
-    """Numerator of (8), (n . a_uu)(n . a_vv) - (n . a_uv)^2 with n = a_u x a_v (Eqs. 5, 27),
-    in power form P[i, j] u^i v^j: degree <= 3 (the quartic terms cancel). Normalised to
-    max |coefficient| = 1 (zero if the patch is developable)."""
+def normal_power_form(a):
+    """m = a_u x a_v (Eq. 5) in power form: n[i, j] the coefficient of u^i v^j (3, 3, 3)."""
     au, av = np.zeros((2, 2, 3)), np.zeros((2, 2, 3))
     au[1, 0], au[0, 1], au[0, 0] = 2 * a["20"], a["11"], a["10"]
     av[1, 0], av[0, 1], av[0, 0] = a["11"], 2 * a["02"], a["01"]
@@ -247,6 +245,14 @@ def parabolic_polynomial(a):
     for i, j in ((0, 0), (1, 0), (0, 1)):
         for k, l in ((0, 0), (1, 0), (0, 1)):
             n[i + k, j + l] += cross(au[i, j], av[k, l])
+    return n
+
+
+def parabolic_polynomial(a):
+    """Numerator of (8), (n . a_uu)(n . a_vv) - (n . a_uv)^2 with n = a_u x a_v (Eqs. 5, 27),
+    in power form P[i, j] u^i v^j: degree <= 3 (the quartic terms cancel). Normalised to
+    max |coefficient| = 1 (zero if the patch is developable)."""
+    n = normal_power_form(a)
     alpha, beta, gamma = n @ (2 * a["20"]), n @ a["11"], n @ (2 * a["02"])
     poly = _pmul(alpha, gamma) - _pmul(beta, beta)
     scale = (np.linalg.norm(n.reshape(-1, 3), axis=1).max() ** 2

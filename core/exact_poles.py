@@ -67,18 +67,6 @@ FACTORS = (np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]), np.array([0.0, 
            np.array([-1.0, -1.0, 1.0]))
 
 
-def normal_power_form(a):
-    """m = a_u x a_v (Eq. 5) in power form: n[i, j] the coefficient of u^i v^j (3, 3, 3)."""
-    au, av = np.zeros((2, 2, 3)), np.zeros((2, 2, 3))
-    au[1, 0], au[0, 1], au[0, 0] = 2 * a["20"], a["11"], a["10"]
-    av[1, 0], av[0, 1], av[0, 0] = a["11"], 2 * a["02"], a["01"]
-    n = np.zeros((3, 3, 3))
-    for i, j in ((0, 0), (1, 0), (0, 1)):
-        for k, l in ((0, 0), (1, 0), (0, 1)):
-            n[i + k, j + l] += np.cross(au[i, j], av[k, l])
-    return n
-
-
 # ================================================================ one-parameter normal
 
 def one_parameter_normal(a):
@@ -87,7 +75,7 @@ def one_parameter_normal(a):
     A C > B^2 (m0 + sigma m1 never 0); None otherwise. The division by l is exact (least
     squares on the six power coefficients, residue below FACTOR_TOLERANCE), the linear part
     (g_u, g_v) of m' = g0 + g_u u + g_v v of rank one: g_u = alpha m1, g_v = beta m1."""
-    n = normal_power_form(a)
+    n = eo.normal_power_form(a)
     scale = np.abs(n).max()
     if scale == 0:
         return None
