@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import color_map, differential, tessellate
+from .differential import normal_derivatives
 from .errors import InputError
 from .exchange import source_names
 
@@ -448,21 +449,6 @@ def reflection_angle(normals, view=(0.0, 1.0, 0.0), axis=(0.0, 0.0, 1.0)):
     lines of phi. Where R is parallel to the axis, phi = 0 (atan2(0, 0))."""
     *_, x, y = _reflected_coordinates(normals, view, axis)
     return np.arctan2(y, x)
-
-
-def normal_derivatives(ders):
-    """(N, N_u, N_v): the unit normal N = n / |n|, n = S_u x S_v, and its derivatives from
-    order-2 derivatives (3, 3, m, 3): n_u = S_uu x S_v + S_u x S_uv, n_v = S_uv x S_v + S_u x S_vv,
-    N_x = (n_x - (N . n_x) N) / |n| (the derivative of a unit vector; equal to -W S_x, W the
-    shape operator, by Weingarten's equations). Regular points only (|n| > 0)."""
-    su, sv = ders[1, 0], ders[0, 1]
-    n = differential.cross(su, sv)
-    length = differential.norm(n)[..., None]
-    unit = n / length
-    rates = [(n_x - _dot(unit, n_x)[..., None] * unit) / length
-             for n_x in (differential.cross(ders[2, 0], sv) + differential.cross(su, ders[1, 1]),
-                         differential.cross(ders[1, 1], sv) + differential.cross(su, ders[0, 2]))]
-    return unit, rates[0], rates[1]
 
 
 def reflection_angle_derivatives(ders, view=(0.0, 1.0, 0.0), axis=(0.0, 0.0, 1.0)):

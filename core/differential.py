@@ -61,6 +61,21 @@ def unit_normals(ders, scale=None, inward=(1.0, 1.0)):
     return normal, degenerate
 
 
+def normal_derivatives(ders):
+    """(N, N_u, N_v): the unit normal N = n / |n|, n = S_u x S_v, and its derivatives from
+    order-2 derivatives (3, 3, m, 3): n_u = S_uu x S_v + S_u x S_uv, n_v = S_uv x S_v + S_u x S_vv,
+    N_x = (n_x - (N . n_x) N) / |n| (the derivative of a unit vector; equal to -W S_x, W the
+    shape operator, by Weingarten's equations). Regular points only (|n| > 0)."""
+    su, sv = ders[1, 0], ders[0, 1]
+    n = cross(su, sv)
+    length = norm(n)[..., None]
+    unit = n / length
+    rates = [(n_x - _dot(unit, n_x)[..., None] * unit) / length
+             for n_x in (cross(ders[2, 0], sv) + cross(su, ders[1, 1]),
+                         cross(ders[1, 1], sv) + cross(su, ders[0, 2]))]
+    return unit, rates[0], rates[1]
+
+
 def fundamental_forms(ders, normals=None):
     """(E, F, G), (L, M, N): first and second fundamental forms. ders needs order >= 2."""
     su, sv = ders[1, 0], ders[0, 1]
