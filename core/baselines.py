@@ -28,7 +28,7 @@ import time
 
 import numpy as np
 
-from . import boundary, fitting
+from . import boundary, fitting, nearest
 from .basis import basis_matrix
 from .bspline import BSplineSurface, default_tolerance
 from .errors import InputError
@@ -138,7 +138,7 @@ def cell_errors(result, source, distance, breaks_u, breaks_v, per_cell=CHECK_PER
     uu = np.broadcast_to(su[:, None, :, None], (len(su), len(sv), per_cell, per_cell)).ravel()
     vv = np.broadcast_to(sv[None, :, None, :], (len(su), len(sv), per_cell, per_cell)).ravel()
     exact = fitting.offset_points(source, distance, uu, vv)
-    dist, _, _ = fitting.nearest_distances(result, exact, uu, vv)
+    dist, _ = nearest.distances(result, exact, np.column_stack([uu, vv]))
     return dist.reshape(len(su), len(sv), per_cell, per_cell)
 
 

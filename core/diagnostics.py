@@ -24,11 +24,10 @@ from . import color_map, differential, tessellate
 from .differential import normal_derivatives
 from .errors import InputError
 from .exchange import source_names
+from .nearest import footpoints
 
 NUDGE = 1e-5              # step into the surface (fraction of the way to the parameter centre)
 SINGULAR = differential.SINGULAR_METRIC  # EG - F^2 below this * max(|S_u|^2, |S_v|^2)^2: singular
-NEWTON_STEPS = 30         # footpoint iterations (quadratic convergence: far more than needed)
-SEED_SAMPLES = 24         # per direction: seed grid of the footpoint search
 
 # diagnostic -> the attributes it writes; the first is the one shown (oi_color)
 ATTRIBUTES = {
@@ -145,154 +144,6 @@ def cusp_indicator(kmin, kmax, distance):
 
 
 # ---------------------------------------------------------------- offset error
-
-def footpoints(surface, points, start=None, distance=0.0, settle=1e-14):
-    """Parameters (u, v) of the closest points of `surface` to `points` (m, 3); with a
-    distance d, of the closest points of its exact offset O = S + d N instead (the base points
-    the points of an offset come from: beyond a fold, d kappa >= 1, the closest point of the
-    base is not that one: a torus offset past its tube radius lies across the tube).
-
-    Seeds: `start` (m, 2) or the nearest point of a SEED_SAMPLES^2 grid of S (of O); then
-    Newton on f = |S - P|^2 / 2: grad = ((S - P).S_u, (S - P).S_v), Hessian = first
-    fundamental form + ((S - P).S_uu, (S - P).S_uv, (S - P).S_vv) (Gauss-Newton where that is
-    not positive definite); for O Gauss-Newton on |O - P|^2 / 2 with the Jacobian
-    (S_u + d N_u, S_v + d N_v) (normal_derivatives). Steps halved while f grows; parameters
-    clamped to the domain, wrapped round in a closed direction (a seam). Only the points not
-    yet settled (a step above `settle` of the parameter box) are iterated: a distance measure
-    may settle at 1e-9 (a parameter that far from the foot changes a distance to second order,
-    ~1e-16 of the model's size)."""
-    points = np.asarray(points, float)
-    distance = float(distance)
-    lo, hi = _parameter_box(surface)
-    closed = closed_directions(surface)
-    uv = _seed(surface, points, lo, hi, distance) if start is None else np.array(start, float)
-    active = np.arange(len(points))
-    for _ in range(NEWTON_STEPS):
-        if len(active) == 0:
-            break
-        ders = surface.derivatives(uv[active, 0], uv[active, 1], 2)
-        if distance == 0.0:
-            diff = ders[0, 0] - points[active]
-            step = _newton_step(ders, diff)
-        else:
-            diff, step = _offset_step(ders, points[active], distance)
-        f_old = _dot(diff, diff)
-        trial = np.empty((len(active), 2))
-        worse = np.ones(len(active), dtype=bool)
-        for _halving in range(6):  # only the points whose trial made f grow are tried again,
-            # unless their step is already below `settle` (rounding: they are settled)
-            again = np.flatnonzero(worse if not _halving else worse & (
-                np.max(np.abs(step) / (hi - lo), axis=1) > settle))
-            if len(again) == 0:
-                break
-            if _halving:
-                step[again] *= 0.5
-            trial[again] = _clamp(surface, uv[active[again]] - step[again], lo, hi, closed)
-            moved = _offset_points(surface, trial[again, 0], trial[again, 1],
-                                   distance) - points[active[again]]
-            worse[again] = _dot(moved, moved) > f_old[again]
-        better = ~worse
-        moved = np.abs(trial - uv[active])
-        moved = np.where(np.array(closed), np.minimum(moved, (hi - lo) - moved), moved)  # a seam
-        settled = np.all(moved <= settle * (hi - lo), axis=1) | worse
-        uv[active[better]] = trial[better]
-        active = active[~settled]
-    return uv
-
-
-def _offset_points(surface, u, v, distance):
-    """S + d N at (u, v) (limit normals at collapsed edges); S when d = 0."""
-    if distance == 0.0:
-        return surface.derivatives(u, v, 0)[0, 0]
-    ders = surface.derivatives(u, v, 1)
-    normals, undefined = differential.unit_normals(ders)
-    if np.any(undefined):  # the limit normal needs the second derivatives
-        normals[undefined] = differential.unit_normals(
-            surface.derivatives(u[undefined], v[undefined], 2))[0]
-    return ders[0, 0] + distance * normals
-
-
-def _offset_step(ders, points, distance):
-    """(O - P, Gauss-Newton step) for |O - P|^2 / 2, O = S + d N: J = (S_u + d N_u, S_v + d N_v),
-    step = (J^T J)^-1 J^T (O - P), slightly damped (a fold makes J^T J singular). Where the
-    normal's derivatives are undefined (collapsed edges) J = (S_u, S_v)."""
-    normals, _ = differential.unit_normals(ders)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        _, n_u, n_v = normal_derivatives(ders)
-    diff = ders[0, 0] + distance * normals - points
-    j_u = ders[1, 0] + distance * np.nan_to_num(n_u, nan=0.0, posinf=0.0, neginf=0.0)
-    j_v = ders[0, 1] + distance * np.nan_to_num(n_v, nan=0.0, posinf=0.0, neginf=0.0)
-    a, b, c = _dot(j_u, j_u), _dot(j_u, j_v), _dot(j_v, j_v)
-    grad_u, grad_v = _dot(diff, j_u), _dot(diff, j_v)
-    damping = 1e-10 * (a + c) + 1e-300
-    a, c = a + damping, c + damping
-    det = a * c - b * b
-    return diff, np.stack([(c * grad_u - b * grad_v) / det, (a * grad_v - b * grad_u) / det],
-                          axis=-1)
-
-
-def _newton_step(ders, diff):
-    su, sv = ders[1, 0], ders[0, 1]
-    grad_u, grad_v = _dot(diff, su), _dot(diff, sv)
-    e, f, g = _dot(su, su), _dot(su, sv), _dot(sv, sv)
-    a, b, c = e + _dot(diff, ders[2, 0]), f + _dot(diff, ders[1, 1]), g + _dot(diff, ders[0, 2])
-    convex = (a > 0) & (a * c - b * b > 0)
-    a, b, c = np.where(convex, a, e), np.where(convex, b, f), np.where(convex, c, g)
-    damping = 1e-12 * (e + g) + 1e-300
-    a, c = a + damping, c + damping
-    det = a * c - b * b
-    return np.stack([(c * grad_u - b * grad_v) / det, (a * grad_v - b * grad_u) / det], axis=-1)
-
-
-def _parameter_box(surface):
-    if surface.kind == "triangular_bezier":
-        return np.zeros(2), np.ones(2)
-    (u0, u1), (v0, v1) = surface.domain
-    return np.array([u0, v0]), np.array([u1, v1])
-
-
-def closed_directions(surface, samples=17):
-    """(closed in u, closed in v): the two opposite boundary curves coincide (a seam)."""
-    if surface.kind == "triangular_bezier":
-        return (False, False)
-    (u0, u1), (v0, v1) = surface.domain
-    t = np.linspace(0.0, 1.0, samples)
-    size = float(np.linalg.norm(np.ptp(surface.points.reshape(-1, 3), axis=0))) + 1e-300
-    closed = []
-    for first, second in (((u0, v0 + t * (v1 - v0)), (u1, v0 + t * (v1 - v0))),
-                          ((u0 + t * (u1 - u0), v0), (u0 + t * (u1 - u0), v1))):
-        a = surface.evaluate(*np.broadcast_arrays(*first))
-        b = surface.evaluate(*np.broadcast_arrays(*second))
-        closed.append(bool(np.max(np.linalg.norm(a - b, axis=1)) <= 1e-12 * size))
-    return tuple(closed)
-
-
-def _clamp(surface, uv, lo, hi, closed=(False, False)):
-    wrapped = lo + np.mod(uv - lo, hi - lo)
-    uv = np.where(np.array(closed), wrapped, np.clip(uv, lo, hi))
-    if surface.kind == "triangular_bezier":  # the domain triangle u, v >= 0, u + v <= 1
-        excess = np.maximum(uv.sum(axis=1) - 1.0, 0.0)
-        uv = np.clip(uv - 0.5 * excess[:, None], 0.0, 1.0)
-    return uv
-
-
-def _seed(surface, points, lo, hi, distance=0.0):
-    """The nearest sample of a parameter grid to each point (chunked brute force), samples of
-    S + d N (of S when d = 0). The grid holds the cell centres, off the boundary, where a pole
-    would stop Newton (S_v = 0)."""
-    s = (np.arange(SEED_SAMPLES) + 0.5) / SEED_SAMPLES
-    grid = np.stack(np.meshgrid(s, s, indexing="ij"), axis=-1).reshape(-1, 2)
-    if surface.kind == "triangular_bezier":
-        grid = grid[grid.sum(axis=1) <= 1.0]
-    grid = lo + grid * (hi - lo)
-    samples = _offset_points(surface, grid[:, 0], grid[:, 1], distance)
-    best = np.empty(len(points), dtype=int)
-    for start in range(0, len(points), 2048):
-        chunk = points[start:start + 2048]
-        d2 = _dot(chunk, chunk)[:, None] - 2 * chunk @ samples.T + _dot(samples, samples)[None]
-        best[start:start + 2048] = np.argmin(d2, axis=1)
-    return grid[best]
-
 
 def keeps_parameterisation(result):
     """Whether an offset result is parameterised like its base (A(u, v) ~ S(u, v) + d N(u, v)),

@@ -8,7 +8,6 @@ the pair method of core/pair.py):
   (end points and end tangent directions fixed, least squares on samples), least-squares inner
   control points of a bicubic Bezier patch with fixed boundary rows (NURBS Book Sec. 9.4),
 - patch nets (patch (i, j) = net[3i:3i+4, 3j:3j+4]) as one bicubic B-spline (C0 or C1),
-- the distance from points to a surface by Newton nearest points (the paper's profile error),
 - THE error of an offset result (docs/DESIGN.md, "Tolerance, error and bounds"): the Hausdorff
   distance between the result A and the exact offset O = S + d N, sampled both ways on a dense
   grid with nearest-point refinement (OffsetDistance; offset_distances for a result on its
@@ -17,9 +16,9 @@ the pair method of core/pair.py):
   (OffsetDistance.meta):
     max_error              the larger of the two directions (the sampled Hausdorff distance),
     max_error_to_offset    result -> offset: the farthest sampled point of A from O (nearest
-                           points on O by diagnostics.footpoints with the distance),
+                           points on O by nearest.distances with the distance),
     max_error_from_offset  offset -> result: the farthest sampled point of O from A (nearest
-                           points on A by diagnostics.footpoints),
+                           points on A by nearest.distances),
     error_measure          "sampled" (these are sampled figures, not certified bounds).
   Each nearest point starts from the same-parameter point and never ends farther than it, so
   the sampled distances are upper bounds of the distances of their sample points.
@@ -30,11 +29,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .bspline import BSplineSurface
-from .diagnostics import footpoints
-from .differential import cross, curvatures, norm, unit_normals
+from . import nearest
+from .differential import cross, curvatures, norm
+from .nearest import offset_points
 from .triangular import lattice_points
 
-NEWTON_STEPS = 12
 DEGENERATE_NUDGE = 1e-5   # a corner on a collapsed edge is evaluated this fraction inside
 
 
@@ -43,19 +42,6 @@ def dot(a, b):
 
 
 # ---------------------------------------------------------------- the exact offset
-
-def offset_points(surface, distance, u, v, grid=False):
-    """O = S + d N at scattered (u, v) (or on the grid u x v), with the limit normal on
-    collapsed edges (first derivatives only; the second ones just where the normal is
-    degenerate)."""
-    u, v = np.atleast_1d(np.asarray(u, dtype=float)), np.atleast_1d(np.asarray(v, dtype=float))
-    ders = surface.derivatives(u, v, 1, grid=grid)
-    normals, degenerate = unit_normals(ders)
-    if np.any(degenerate):
-        iu, iv = np.nonzero(degenerate) if grid else (degenerate, degenerate)
-        normals[degenerate] = surface.normals(u[iu], v[iv])[0]
-    return ders[0, 0] + distance * normals
-
 
 def offset_derivatives(surface, distance, u, v, twist=True, nudge_poles=True):
     """(O, O_u, O_v, O_uv) of the exact offset at scattered (u, v); (O, O_u, O_v) without the
@@ -333,51 +319,6 @@ def net_surface(net, breaks_u, breaks_v, name="patches", meta=None, multiplicity
 
 # ---------------------------------------------------------------- distances
 
-def nearest_distances(surface, points, u, v):
-    """Distance from each point to the surface and the foot parameters: Newton's method on
-    (F - p).F_u = (F - p).F_v = 0 from (u, v), Gauss-Newton where the Hessian is not positive
-    definite, clamped to the domain; the smallest distance met is kept. Points whose step has
-    become negligible drop out of the iteration."""
-    (u0, u1), (v0, v1) = surface.domain
-    u, v = np.array(u, dtype=float), np.array(v, dtype=float)
-    best = np.full(len(points), np.inf)
-    best_u, best_v = u.copy(), v.copy()
-    active = np.arange(len(points))
-    settled = 1e-13 * max(u1 - u0, v1 - v0)
-    for step in range(NEWTON_STEPS + 1):
-        au, av = u[active], v[active]
-        ders = surface.derivatives(au, av, 0 if step == NEWTON_STEPS else 2)
-        r = ders[0, 0] - points[active]
-        dist = norm(r)
-        better = dist < best[active]
-        idx = active[better]
-        best[idx], best_u[idx], best_v[idx] = dist[better], au[better], av[better]
-        if step == NEWTON_STEPS or len(active) == 0:
-            break
-        fu, fv = ders[1, 0], ders[0, 1]
-        gu, gv = dot(fu, r), dot(fv, r)
-        guu, guv, gvv = dot(fu, fu), dot(fu, fv), dot(fv, fv)
-        huu, huv, hvv = guu + dot(ders[2, 0], r), guv + dot(ders[1, 1], r), gvv + dot(ders[0, 2], r)
-        pd = (huu > 0) & (huu * hvv - huv * huv > 0)
-        huu, huv, hvv = np.where(pd, huu, guu), np.where(pd, huv, guv), np.where(pd, hvv, gvv)
-        det = huu * hvv - huv * huv
-        det = np.where(np.abs(det) > 1e-300, det, 1e-300)
-        nu = np.clip(au - (hvv * gu - huv * gv) / det, u0, u1)
-        nv = np.clip(av - (huu * gv - huv * gu) / det, v0, v1)
-        moving = np.maximum(np.abs(nu - au), np.abs(nv - av)) > settled
-        u[active], v[active] = nu, nv
-        # a point whose last step was negligible is evaluated once more (its best) and dropped
-        done = active[~moving]
-        if len(done):
-            final = surface.derivatives(u[done], v[done], 0)[0, 0]
-            dist_done = norm(final - points[done])
-            better = dist_done < best[done]
-            best[done[better]] = dist_done[better]
-            best_u[done[better]], best_v[done[better]] = u[done[better]], v[done[better]]
-        active = active[moving]
-    return best, best_u, best_v
-
-
 MEASURE_GRID = 101  # per direction: the dense grid of offset_distances (plus every knot)
 MEASURE = "sampled"  # meta["error_measure"] of the figures below
 SETTLE = 1e-9       # nearest points of the measure settle at this fraction of the domain
@@ -385,18 +326,16 @@ SETTLE = 1e-9       # nearest points of the measure settle at this fraction of t
 
 def distance_to_offset(source, distance, points, start):
     """Distance from each point (m, 3) to the exact offset O = S + d N of `source`: its nearest
-    point on O (diagnostics.footpoints with the distance, from the parameters `start` (m, 2);
-    it never moves farther than the start), and the parameters (m, 2) of that point."""
-    feet = footpoints(source, points, start=start, distance=distance, settle=SETTLE)
-    return norm(offset_points(source, distance, feet[:, 0], feet[:, 1]) - points), feet
+    point on O (nearest.distances with the distance, from the parameters `start` (m, 2); it
+    never moves farther than the start), and the parameters (m, 2) of that point."""
+    return nearest.distances(source, points, start, distance, settle=SETTLE)
 
 
 def distance_to_surface(surface, points, start):
     """Distance from each point (m, 3) to `surface` (a B-spline or triangular patch, clamped
-    to its domain, trims not looked at): nearest points by diagnostics.footpoints from the
+    to its domain, trims not looked at): nearest points by nearest.distances from the
     parameters `start` (m, 2), and their parameters."""
-    feet = footpoints(surface, points, start=start, settle=SETTLE)
-    return norm(surface.evaluate(feet[:, 0], feet[:, 1]) - points), feet
+    return nearest.distances(surface, points, start, settle=SETTLE)
 
 
 @dataclass
@@ -632,11 +571,11 @@ def piece_distances(source, distance, pieces, base_parameters, base, patch_of,
         exact = offset_points(source, distance, at[:, 0], at[:, 1])
         feet = at.copy()
 
-        def nearest(i):
+        def refine(i):
             dist, feet[i] = distance_to_offset(base, distance, exact[i], at[i])
             return dist
         bound = norm(exact - offset_points(base, distance, at[:, 0], at[:, 1]))
-        return refined_where_it_matters(bound, nearest, tolerance, floor), feet
+        return refined_where_it_matters(bound, refine, tolerance, floor), feet
     u, v = measure_grid(None, source, grid)
     grid_uv = np.column_stack([a.ravel() for a in np.meshgrid(u, v, indexing="ij")])
     on_grid, feet = from_offset(grid_uv)

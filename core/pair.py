@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import boundary as common
+from . import boundary as common, nearest
 from .bspline import BSplineSurface, default_tolerance
 from .differential import cross, norm
 from .errors import InputError
@@ -546,10 +546,11 @@ def pair_constraints(net_a, net_b, t_breaks, alpha, periodic):
 # ---------------------------------------------------------------- Step 2: errors, subdivision
 
 def patch_derivatives(nets, sig, tau, order=1):
-    """Points and derivatives (k + l <= order) of bicubic Bezier patches (one (4, 4, 3) net per
-    point) at local (sig, tau): dict (k, l) -> (N, 3), by Bernstein contraction."""
+    """Points and derivatives of bicubic Bezier patches (one (4, 4, 3) net per point) at local
+    (sig, tau): (order + 1, order + 1, N, 3), [k, l] = d^(k+l) / dsig^k dtau^l for k + l <=
+    order (zero beyond), by Bernstein contraction."""
     bs, bt = bernstein(sig, order), bernstein(tau, order)
-    out = {}
+    out = np.zeros((order + 1, order + 1, len(nets), 3))
     for k in range(order + 1):
         half = np.einsum("ni,nilx->nlx", bs[k], nets)
         for l in range(order + 1 - k):
@@ -559,10 +560,10 @@ def patch_derivatives(nets, sig, tau, order=1):
 
 def patch_nearest(nets, patch, sig, tau, points, tolerance=None, start=None):
     """Distance from each point to its patch nets[patch] (the paper's profile tolerance, Step
-    2): Gauss-Newton steps on the foot-point equations (X - p).X_s = (X - p).X_t = 0 from (sig,
-    tau), clamped to the patch; the smallest distance met is kept (an upper bound of the nearest
-    distance; `start`: the distances at the start values when known). With a tolerance, only
-    the points farther than it from their start are iterated
+    2): nearest.distances on the patches as a PerPoint family (each point its own patch, on
+    [0, 1]^2), at most NEWTON_STEPS iterations from (sig, tau); never above the start distance
+    (an upper bound of the nearest distance; `start`: the distances at the start values when
+    known). With a tolerance, only the points farther than it from their start are iterated
     (the others are within it already), and those more than FAR_FACTOR times it away keep the
     start distance."""
     if start is None:
@@ -572,22 +573,12 @@ def patch_nearest(nets, patch, sig, tau, points, tolerance=None, start=None):
         todo = np.arange(len(best))
     else:  # far beyond the tolerance: failing anyway (an upper bound only over-refines)
         todo = np.nonzero((best > tolerance) & (best <= FAR_FACTOR * tolerance))[0]
-    nets, sig, tau, points = nets[patch[todo]], sig[todo], tau[todo], points[todo]
-    for _ in range(NEWTON_STEPS):
-        x = patch_derivatives(nets, sig, tau, 1)
-        r = x[0, 0] - points
-        best[todo] = np.minimum(best[todo], norm(r))
-        xu, xv = x[1, 0], x[0, 1]
-        gu, gv = dot(xu, r), dot(xv, r)
-        huu, huv, hvv = dot(xu, xu), dot(xu, xv), dot(xv, xv)
-        ridge = 1e-12 * (huu + hvv) + 1e-300
-        huu, hvv = huu + ridge, hvv + ridge
-        det = huu * hvv - huv * huv
-        sig = np.clip(sig - (hvv * gu - huv * gv) / det, 0.0, 1.0)
-        tau = np.clip(tau - (huu * gv - huv * gu) / det, 0.0, 1.0)
     if len(todo):
-        last = norm(patch_derivatives(nets, sig, tau, 0)[0, 0] - points)
-        best[todo] = np.minimum(best[todo], last)
+        own = nets[patch[todo]]
+        patches = nearest.PerPoint(lambda i, s, t, order: patch_derivatives(own[i], s, t, order))
+        dist, _ = nearest.distances(patches, points[todo], np.column_stack([sig[todo], tau[todo]]),
+                                    steps=NEWTON_STEPS)
+        best[todo] = np.minimum(best[todo], dist)
     return best
 
 

@@ -31,6 +31,7 @@ map to (u, v) = s T0 + t T1 + (1 - s - t) T2 and the patch keeps the surface's o
 """
 import numpy as np
 
+from . import nearest
 from .bspline import BSplineSurface, check_normals
 from .errors import InputError
 from .triangular import TriangularBezier, bernstein_values, canonical_indices, lattice_points
@@ -39,7 +40,6 @@ DEFAULT_GRID = (3, 3)
 MAX_GRID = 48            # cells per direction (the normal equations are solved densely)
 FIT_RESOLUTION = 6       # least-squares samples: centroids of 6 x 6 sub-triangles per triangle
 ERROR_RESOLUTION = 12    # error samples: barycentric grid with 12 steps per triangle edge
-NEWTON_STEPS = 30
 EDGE_MATCH = 1e-12       # an edge is a pole / two edges are a seam within this share of the size
 REFINE_SHARE = 0.8       # the adaptive grid aims below this share of the tolerance (sampled)
 DEVIATION_RESOLUTION = 8  # lattice steps per triangle edge of the adaptive grid's measure
@@ -468,25 +468,21 @@ def offset_deviations(surface, space, coefficients, distance, resolution=DEVIATI
     """Per triangle, the distance between the exact offset A = Q + d n_Q of the spline (what
     the exact method's pieces make up) and the exact offset O = S + d n_S of the surface, both
     ways, over a barycentric lattice of `resolution` steps: each A(u, v) to its nearest point
-    of O and each O(u, v) to its nearest point of A (diagnostics.footpoints on the offsets,
+    of O and each O(u, v) to its nearest point of A (nearest.distances on the offsets,
     from the same (u, v)). Sampled: the tolerance's own measure (DESIGN.md), about half the
     same-parameter |A(u, v) - O(u, v)| on a sphere (the spline's parameters drift along the
     surface, which is no distance), so the grid that meets a tolerance is about 2.5 x coarser.
     With distance 0 it is the spline's distance from the surface."""
-    from .diagnostics import footpoints
-    from .fitting import offset_points
     s, t = lattice_points(resolution)
     bary = np.column_stack([s, t, 1.0 - s - t])
     corners = space.triangles()                                             # (T, 3, 2)
     uv = np.einsum("lk,tkd->tld", bary, corners).reshape(-1, 2)
     spline = SplineSurface.of_space(space, coefficients)
-    from_spline = offset_points(spline, distance, uv[:, 0], uv[:, 1])
-    from_surface = offset_points(surface, distance, uv[:, 0], uv[:, 1])
+    from_spline = nearest.offset_points(spline, distance, uv[:, 0], uv[:, 1])
+    from_surface = nearest.offset_points(surface, distance, uv[:, 0], uv[:, 1])
     worst = np.zeros(len(uv))
     for onto, points in ((surface, from_spline), (spline, from_surface)):
-        foot = footpoints(onto, points, start=uv, distance=distance)
-        nearest = offset_points(onto, distance, foot[:, 0], foot[:, 1])
-        worst = np.maximum(worst, np.linalg.norm(points - nearest, axis=1))
+        worst = np.maximum(worst, nearest.distances(onto, points, uv, distance)[0])
     return worst.reshape(len(corners), len(s)).max(axis=1)
 
 
@@ -603,7 +599,7 @@ class SplineSurface:
     rectangle domain: derivatives at any (u, v) from the triangle holding it (locate), its
     Bezier ordinates and the chain rule through the triangle's affine map (s, t) -> (u, v) =
     s T0 + t T1 + (1 - s - t) T2 (quadratic: second derivatives constant per triangle, higher
-    ones zero). Enough of a surface for diagnostics.footpoints and fitting.offset_points: the
+    ones zero). Enough of a surface for core.nearest (foot points, offset_points): the
     nearest points of the spline's exact offset, which the exact method's pieces make up
     (fitting.piece_distances)."""
     kind = "quadratic_spline"
@@ -685,62 +681,17 @@ class SplineSurface:
 
 # ---------------------------------------------------------------- distance errors
 
-def closest_parameters(surface, points, guess, steps=NEWTON_STEPS):
-    """Parameters (N, 2) of local nearest points on `surface` to `points` (N, 3), by Newton's
-    method on |S(u, v) - p|^2 from `guess` (N, 2), kept in the domain; where the Hessian is not
-    positive definite the Gauss-Newton step (S_u, S_v normal equations) is taken instead. The
-    best parameters met are returned, so the distance never exceeds the guess's. A point stops
-    once its step moves its parameters by no more than 1e-13 of the domain size."""
-    (u0, u1), (v0, v1) = surface.domain
-    low, high = np.array([u0, v0]), np.array([u1, v1])
-    params = np.clip(np.asarray(guess, dtype=float), low, high)
-    best = params.copy()
-    best_dist = np.full(len(params), np.inf)
-    active = np.arange(len(params))        # the points still moving
-    for _ in range(steps):
-        if not len(active):
-            break
-        p, target = params[active], points[active]
-        ders = surface.derivatives(p[:, 0], p[:, 1], 2)
-        diff = ders[0, 0] - target
-        dist = np.linalg.norm(diff, axis=1)
-        better = dist < best_dist[active]
-        best[active[better]], best_dist[active[better]] = p[better], dist[better]
-        su, sv = ders[1, 0], ders[0, 1]
-        grad = np.column_stack([np.sum(su * diff, 1), np.sum(sv * diff, 1)])
-        gauss = np.stack([np.column_stack([np.sum(su * su, 1), np.sum(su * sv, 1)]),
-                          np.column_stack([np.sum(su * sv, 1), np.sum(sv * sv, 1)])], axis=1)
-        second = np.stack([np.column_stack([np.sum(ders[2, 0] * diff, 1),
-                                            np.sum(ders[1, 1] * diff, 1)]),
-                           np.column_stack([np.sum(ders[1, 1] * diff, 1),
-                                            np.sum(ders[0, 2] * diff, 1)])], axis=1)
-        hessian = gauss + second
-        det = hessian[:, 0, 0] * hessian[:, 1, 1] - hessian[:, 0, 1] ** 2
-        definite = (hessian[:, 0, 0] > 0) & (det > 1e-14 * np.sum(gauss ** 2, axis=(1, 2)))
-        hessian[~definite] = gauss[~definite] + 1e-300
-        step = -np.linalg.solve(hessian, grad[:, :, None])[:, :, 0]
-        moved = np.clip(p + step, low, high)
-        params[active] = moved
-        active = active[np.max(np.abs(moved - p), axis=1) > 1e-13 * np.max(high - low)]
-    ders = surface.derivatives(params[:, 0], params[:, 1], 0)
-    dist = np.linalg.norm(ders[0, 0] - points, axis=1)
-    better = dist < best_dist
-    best[better] = params[better]
-    return best
-
-
 def patch_distance_errors(surface, patches, resolution=ERROR_RESOLUTION):
     """Largest distance (model units) from each patch to the surface, over a barycentric grid
     of `resolution` steps per edge, each point projected onto the surface by
-    `closest_parameters` starting from the point's own (u, v) (meta['domain_triangle']): an
+    nearest.distances starting from the point's own (u, v) (meta['domain_triangle']): an
     upper bound of the distance to the nearest surface point at each sample."""
     bary = _barycentric_lattice(resolution)
     points = _lattice_points(patches, bary)
     guesses = np.einsum("lk,pkd->pld", bary,
                         np.array([p.meta["domain_triangle"] for p in patches], dtype=float))
     points, guesses = points.reshape(-1, 3), guesses.reshape(-1, 2)
-    params = closest_parameters(surface, points, guesses)
-    dist = np.linalg.norm(surface.evaluate(params[:, 0], params[:, 1]) - points, axis=1)
+    dist, _ = nearest.distances(surface, points, guesses)
     return dist.reshape(len(patches), len(bary)).max(axis=1)
 
 

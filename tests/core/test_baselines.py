@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import baselines, boundary, bpt, fitting, models, offset, primitives
+from offset_inspector.core import baselines, boundary, bpt, fitting, models, nearest, offset, primitives
 from offset_inspector.core.bezier import elevate
 from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
@@ -90,7 +90,7 @@ def test_results_are_bicubic_and_within_the_measured_tolerance(pair, method):
         (u0, u1), (v0, v1) = source.domain
         u, v = rng.uniform(u0, u1, 2000), rng.uniform(v0, v1, 2000)
         exact = fitting.offset_points(source, distance, u, v)
-        dist, _, _ = fitting.nearest_distances(result, exact, u, v)
+        dist, _ = nearest.distances(result, exact, np.column_stack([u, v]))
         assert 0 < dist.max() <= 1.01 * meta["max_error_from_offset"]
         # and both ways on a grid, independently of the measure
         to_offset, from_offset = independent_distances(source, result, distance)

@@ -134,50 +134,6 @@ def test_cusp_area_of_a_torus_offset_on_its_own_mesh(ratio):
     assert folded == (total if ratio > 1 else 0.0)
 
 
-@settings(max_examples=25, deadline=None)
-@given(seed=st.integers(0, 2 ** 32 - 1))
-def test_footpoint_is_the_closest_point_along_the_normal(seed):
-    rng = np.random.default_rng(seed)
-    surface = random_surface(rng, (3, 2), rational=bool(rng.integers(2)))
-    u, v = rng.uniform(0.1, 0.9, (2, 50))
-    ev = diagnostics.evaluate(surface, u, v)
-    size = float(np.linalg.norm(np.ptp(surface.points.reshape(-1, 3), axis=0)))
-    points = ev.points + 1e-3 * size * ev.normals
-    st_ = diagnostics.footpoints(surface, points, start=np.column_stack([u, v]))
-    found = surface.evaluate(st_[:, 0], st_[:, 1])
-    # never farther than the point it started from, and the residual is normal to the surface
-    assert np.all(np.linalg.norm(found - points, axis=1) <= 1e-3 * size * (1 + 1e-9))
-    ders = surface.derivatives(st_[:, 0], st_[:, 1], 1)
-    inner = np.all((st_ > 1e-9) & (st_ < 1 - 1e-9), axis=1)
-    for k, l in ((1, 0), (0, 1)):
-        tangent = ders[k, l] / np.linalg.norm(ders[k, l], axis=1)[:, None]
-        residual = np.einsum("ij,ij->i", found - points, tangent)
-        assert np.all(np.abs(residual[inner]) <= 1e-9 * size)
-
-
-@settings(max_examples=20, deadline=None)
-@given(seed=st.integers(0, 2 ** 32 - 1))
-def test_footpoints_on_the_exact_offset_recover_the_base_parameters(seed):
-    rng = np.random.default_rng(seed)
-    surface = random_surface(rng, (3, 3), rational=bool(rng.integers(2)))
-    size = float(np.linalg.norm(np.ptp(surface.points.reshape(-1, 3), axis=0)))
-    u, v = rng.uniform(0.2, 0.8, (2, 40))
-    d = 0.01 * size * rng.choice([-1.0, 1.0])
-    ev = diagnostics.evaluate(surface, u, v)
-    # started near (random rational nets have near-singular spots where the offset turns
-    # fast: from farther away Gauss-Newton may settle in another local minimum of |O - P|)
-    start = np.column_stack([u, v]) + rng.uniform(-2e-4, 2e-4, (40, 2))
-    found = diagnostics.footpoints(surface, ev.points + d * ev.normals, start=start, distance=d)
-    # the offset points lie on S + d N exactly: the residual vanishes at the parameters found
-    # (the same ones unless the offset folds over itself there, which this test skips)
-    k = diagnostics.curvature(ev)
-    regular = np.maximum(np.abs(d * k[2]), np.abs(d * k[3])) < 0.5
-    back = diagnostics.evaluate(surface, found[:, 0], found[:, 1])
-    residual = np.linalg.norm(back.points + d * back.normals - ev.points - d * ev.normals, axis=1)
-    assert np.all(residual[regular] <= 1e-9 * size)
-    assert np.allclose(found[regular], np.column_stack([u, v])[regular], atol=1e-7)
-
-
 def plane(corner, edge_u, edge_v, name):
     corner, edge_u, edge_v = (np.asarray(x, float) for x in (corner, edge_u, edge_v))
     points = corner + np.array([[[0, 0], [0, 1]], [[1, 0], [1, 1]]])[..., :1] * edge_u \

@@ -549,17 +549,18 @@ def largest_curvature(surface, count=60):
 
 def distances_both_ways(base, result, d, count=61):
     """Independently of the certificate: result -> exact offset by the foot points on S + d N
-    (core.diagnostics.footpoints with the distance), exact offset -> result by Newton nearest
-    points on the result (core.fitting.nearest_distances), on a dense grid each."""
-    from offset_inspector.core import diagnostics, fitting
+    (core.nearest.footpoints with the distance, seeded by its own grid search), exact offset
+    -> result by the nearest points on the result from the same parameters, on a dense grid
+    each."""
+    from offset_inspector.core import nearest
     u, v = (a.ravel() for a in np.meshgrid(*(dense(dom, count) for dom in base.domain),
                                            indexing="ij"))
     approx = result.evaluate(u, v)
-    st = diagnostics.footpoints(base, approx, distance=d)
+    st = nearest.footpoints(base, approx, distance=d)
     normals, _, ders = base.normals(st[:, 0], st[:, 1])
     to_offset = np.linalg.norm(approx - ders[0, 0] - d * normals, axis=-1).max()
     normals, _, ders = base.normals(u, v)
-    from_offset, _, _ = fitting.nearest_distances(result, ders[0, 0] + d * normals, u, v)
+    from_offset, _ = nearest.distances(result, ders[0, 0] + d * normals, np.column_stack([u, v]))
     return float(to_offset), float(from_offset.max())
 
 

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from offset_inspector.core import exchange, fitting, quadratic_spline as qs
+from offset_inspector.core.nearest import footpoints
 from offset_inspector.core.triangular import TriangularBezier
 
 from ..conftest import ROOT
@@ -119,7 +120,7 @@ def lattice(resolution):
 def test_max_error_is_the_distance_from_the_original_surfaces_offset(pipeline):
     """Measured independently of fitting.piece_distances: the pieces at random points inside
     their trims to the exact offset through the original surface (the nearest point of S + d N
-    to P is S + d N at P's nearest point of S: fitting.nearest_distances on S), and the exact
+    to P is S + d N at P's nearest point of S: nearest.footpoints on S), and the exact
     offset on a 41 x 41 grid to the nearest point of a fine lattice of every piece (inside its
     trim): the reported figures agree to a few per cent (the lattice and random samples read
     a little more, resp. less)."""
@@ -138,8 +139,8 @@ def test_max_error_is_the_distance_from_the_original_surfaces_offset(pipeline):
         keep = piece.inside(s, t)
         points = piece.evaluate(s[keep], t[keep])
         start = seeds[nearest(points, grid_points)[0]]
-        _, fu, fv = fitting.nearest_distances(surface, points, start[:, 0], start[:, 1])
-        exact = fitting.offset_points(surface, DISTANCE, fu, fv)
+        feet = footpoints(surface, points, start)
+        exact = fitting.offset_points(surface, DISTANCE, feet[:, 0], feet[:, 1])
         to_offset = max(to_offset, float(np.linalg.norm(points - exact, axis=1).max()))
         inside = piece.inside(ls, lt)
         lattice_points.append(piece.evaluate(ls[inside], lt[inside]))

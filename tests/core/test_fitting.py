@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import bezier, fitting, primitives
+from offset_inspector.core import bezier, fitting, nearest, primitives
 from offset_inspector.core.bpt import bezier_knots
 from offset_inspector.core.bspline import BSplineSurface
 from offset_inspector.core.differential import curvatures
@@ -126,8 +126,9 @@ def test_newton_distances_to_a_sphere_are_exact():
     normals, _, ders = sphere.normals(u, v)
     points = ders[0, 0] + lift[:, None] * normals
     # start a little away from the foot point: Newton finds it
-    dist, fu, fv = fitting.nearest_distances(sphere, points, np.clip(u + 0.02, 0, 1),
-                                             np.clip(v - 0.02, 0, 1))
+    dist, feet = nearest.distances(sphere, points, np.clip(np.column_stack([u + 0.02, v - 0.02]),
+                                                           0, 1))
+    fu, fv = feet.T
     np.testing.assert_allclose(dist, np.abs(lift), rtol=0, atol=1e-10)
     # the foot point to the square root of the distance's accuracy (a minimum is flat)
     np.testing.assert_allclose(sphere.evaluate(fu, fv) + lift[:, None] * normals, points,

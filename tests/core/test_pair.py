@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import boundary, bpt, fitting, knot_ops, models, pair
+from offset_inspector.core import boundary, bpt, knot_ops, models, nearest, pair
 from offset_inspector.core.bspline import BSplineSurface
 from offset_inspector.core.errors import InputError
 
@@ -63,8 +63,8 @@ def exact_offset(surface, distance, u, v):
 
 def independent_distances(source, result, distance, n=DENSE):
     """Both directions on an n x n grid, by other means than the measure under test (which
-    takes diagnostics.footpoints): offset -> result by Newton nearest points on the result
-    (fitting.nearest_distances); result -> offset through the base: the nearest point of the
+    takes nearest.distances with the distance, the exact offset's feet): offset -> result by
+    the nearest points on the result (nearest.distances); result -> offset through the base: the nearest point of the
     offset O to a point P is S + d N at the nearest point of S to P (O's normal there is S's,
     P - O along it), so |P - (S + d N)| at P's nearest point of S (Newton on S) bounds P's
     distance from O, and is it wherever that point is inside the domain."""
@@ -72,10 +72,11 @@ def independent_distances(source, result, distance, n=DENSE):
     gu, gv = (a.ravel() for a in np.meshgrid(np.linspace(u0, u1, n), np.linspace(v0, v1, n),
                                              indexing="ij"))
     exact = exact_offset(source, distance, gu, gv)
-    from_offset, _, _ = fitting.nearest_distances(result, exact, gu, gv)
+    start = np.column_stack([gu, gv])
+    from_offset, _ = nearest.distances(result, exact, start)
     points = result.evaluate(gu, gv)
-    _, fu, fv = fitting.nearest_distances(source, points, gu, gv)
-    to_offset = np.linalg.norm(points - exact_offset(source, distance, fu, fv), axis=1)
+    feet = nearest.footpoints(source, points, start)
+    to_offset = np.linalg.norm(points - exact_offset(source, distance, *feet.T), axis=1)
     return to_offset.max(), from_offset.max()
 
 

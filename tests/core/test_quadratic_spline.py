@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import differential, primitives, quadratic_spline as qs
+from offset_inspector.core import primitives, quadratic_spline as qs
 from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 
-from ..support import blender_sphere, random_surface
+from ..support import blender_sphere
 
 TOL = 1e-12
 grids = st.tuples(st.integers(1, 6), st.integers(1, 6))
@@ -193,36 +193,6 @@ def test_triangles_are_numbered_cell_by_cell_u_fastest_counter_clockwise():
     e0, e1 = tris[:, 0] - tris[:, 2], tris[:, 1] - tris[:, 2]
     assert np.allclose(e0[:, 0] * e1[:, 1] - e0[:, 1] * e1[:, 0], 0.5)  # CCW, equal areas
     assert space.cells[4 * 5 + 2].tolist() == [2, 1]
-
-
-# ---------------------------------------------------------------- nearest points
-
-@settings(max_examples=15, deadline=None)
-@given(st.integers(0, 2 ** 32 - 1))
-def test_closest_parameters_find_the_foot_of_a_normal_offset(seed):
-    """A point p = S(u, v) + h N(u, v), h well below the radius of curvature there, projects
-    back to its foot (distance |h|), or to a nearer point where the surface curves back
-    (rarely, on random rational surfaces); either way a stationary point of the distance."""
-    rng = np.random.default_rng(seed)
-    surface = random_surface(rng, (3, 3), rational=bool(rng.integers(2)), extra=2)
-    u, v = rng.uniform(0.2, 0.8, (2, 40))
-    normals, degenerate = surface.normals(u, v)[:2]
-    _, _, kmin, kmax = differential.curvatures(surface.derivatives(u, v, 2))
-    height = 0.01 / (np.maximum(np.abs(kmin), np.abs(kmax)) + 1e-9) * rng.uniform(-1, 1, 40)
-    ok = ~degenerate
-    points = surface.evaluate(u, v)[ok] + height[ok, None] * normals[ok]
-    guess = np.column_stack([u, v])[ok] + rng.uniform(-1e-3, 1e-3, (ok.sum(), 2))
-    params = qs.closest_parameters(surface, points, guess)
-    ders = surface.derivatives(params[:, 0], params[:, 1], 1)
-    diff = ders[0, 0] - points
-    found = np.linalg.norm(diff, axis=1)
-    depth = np.abs(height[ok])
-    assert np.all(found <= depth * (1 + 1e-9) + 1e-15)
-    assert np.mean(np.abs(found - depth) <= 1e-9 * depth) >= 0.9
-    size = np.abs(surface.points).max()  # rounding: distances tie near the foot
-    for tangent in (ders[1, 0], ders[0, 1]):
-        assert np.all(np.abs((diff * tangent).sum(1))
-                      <= 1e-8 * np.linalg.norm(tangent, axis=1) * size)
 
 
 # ---------------------------------------------------------------- Example 3 (Bastl Section 5)
