@@ -43,7 +43,8 @@ def offset_points(surface, distance, u, v, grid=False):
     collapsed edges (first derivatives only; the second ones just where the normal is
     degenerate)."""
     u, v = np.atleast_1d(np.asarray(u, dtype=float)), np.atleast_1d(np.asarray(v, dtype=float))
-    ders = surface.derivatives(u, v, 1, grid=grid)
+    # scattered points ask no grid keyword: triangular patches (exact pieces) take none
+    ders = surface.derivatives(u, v, 1, grid=True) if grid else surface.derivatives(u, v, 1)
     return ders[0, 0] + distance * _normals(surface, u, v, ders, grid)
 
 

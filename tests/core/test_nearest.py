@@ -225,3 +225,17 @@ def test_a_point_family_is_each_point_on_its_own_surface():
         np.testing.assert_allclose(family[owner == k], alone, rtol=1e-12, atol=1e-15)
     with pytest.raises(ValueError):
         nearest.footpoints(nearest.PerPoint(derivatives), points)
+
+
+def test_feet_on_a_triangular_patch_and_its_offset():
+    """Triangular patches (the exact method's pieces and triangles) are measured too: their
+    derivatives take no grid keyword. The foot of a point above a flat triangle is below it."""
+    from offset_inspector.core.triangular import TriangularBezier
+    flat = TriangularBezier.canonical(2, [[1, 0, 0], [0.5, 0.5, 0], [0, 1, 0], [0.5, 0, 0],
+                                          [0, 0.5, 0], [0, 0, 0]], name="flat")
+    points = np.array([[0.2, 0.3, 0.5], [0.1, 0.1, -0.2]])
+    for distance in (0.0, 0.1):
+        feet = nearest.footpoints(flat, points, start=np.array([[0.3, 0.3], [0.3, 0.3]]),
+                                  distance=distance)
+        np.testing.assert_allclose(flat.evaluate(feet[:, 0], feet[:, 1])[:, :2], points[:, :2],
+                                   atol=1e-9)
