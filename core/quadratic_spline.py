@@ -289,11 +289,10 @@ class CrissCrossSpline:
         return values - np.einsum("ne,nec->nc", local, full[elements])
 
     def _constrained_fit(self, gram, elements, local, values, rows, targets):
-        _, sigma, vt = np.linalg.svd(rows, full_matrices=True)
+        left, sigma, vt = np.linalg.svd(rows, full_matrices=True)
         rank = int(np.count_nonzero(sigma > 1e-10 * sigma[0])) if len(sigma) else 0
         range_basis, null_basis = vt[:rank].T, vt[rank:].T
-        u_r = np.linalg.svd(rows, full_matrices=False)[0][:, :rank]
-        particular = range_basis @ ((u_r.T @ targets) / sigma[:rank, None])
+        particular = range_basis @ ((left[:, :rank].T @ targets) / sigma[:rank, None])
         reduced = null_basis.T @ gram @ null_basis
         try:
             lower = np.linalg.cholesky(reduced)
@@ -487,10 +486,10 @@ def offset_deviations(surface, space, coefficients, distance, resolution=DEVIATI
 
 
 def adaptive_grid(surface, tolerance, distance, conditions):
-    """(space, coefficients): the uniform grid made finer from `default_grid` until the exact
-    offset of the spline lies within REFINE_SHARE x tolerance of the surface's
-    (`offset_deviations`; distance 0 for the approximation alone), or MAX_GRID cells a
-    direction. Each step tries the grid finer in u, in v and in both, each by the factor the
+    """(space, coefficients, deviations per triangle): the uniform grid made finer from
+    `default_grid` until the exact offset of the spline lies within REFINE_SHARE x tolerance
+    of the surface's (`offset_deviations`; distance 0 for the approximation alone), or
+    MAX_GRID cells a direction. Each step tries the grid finer in u, in v and in both, each by the factor the
     error's third-order decay predicts ((deviation / target)^(1/3), between 1.25 and 2; knot
     lines kept as grid lines, `_finer_count`), and goes on from the one with fewest triangles
     that meets the target, else from the one that lowers the deviation most per triangle
@@ -505,11 +504,11 @@ def adaptive_grid(surface, tolerance, distance, conditions):
     def attempt(grid):
         space = CrissCrossSpline(grid, surface.domain)
         coefficients = fit_surface(surface, space, conditions)
-        return space, coefficients, float(offset_deviations(surface, space, coefficients,
-                                                            distance).max())
+        deviations = offset_deviations(surface, space, coefficients, distance)
+        return space, coefficients, float(deviations.max()), deviations
     best = attempt(default_grid(surface))
     while best[2] > target:
-        space, _, deviation = best
+        space, _, deviation, _ = best
         factor = float(np.clip((deviation / target) ** (1 / 3), 1.25, 2.0))
         finer_u = _finer_count(space.m, factor, spans[0])
         finer_v = _finer_count(space.n, factor, spans[1])
@@ -528,7 +527,7 @@ def adaptive_grid(surface, tolerance, distance, conditions):
         if finer[2] > STALL_RATIO * deviation:
             break  # refining does not help (a pole left open, a singular point): stop here
         best = finer
-    return best[0], best[1]
+    return best[0], best[1], best[3]
 
 
 def approximate(surface, grid=None, tolerance=None, distance=None, collapse_poles=True):
@@ -559,14 +558,15 @@ def approximate(surface, grid=None, tolerance=None, distance=None, collapse_pole
         space = CrissCrossSpline(default_grid(surface) if grid is None else grid,
                                  surface.domain)
         coefficients = fit_surface(surface, space, conditions)
+        deviations = offset_deviations(surface, space, coefficients, offset_distance)
         choice = "default" if grid is None else "given"
     else:
-        space, coefficients = adaptive_grid(surface, tolerance, offset_distance, conditions)
+        space, coefficients, deviations = adaptive_grid(surface, tolerance, offset_distance,
+                                                        conditions)
         choice = "tolerance"
     patches = space.patches(coefficients, name=f"{surface.name}.quadratic",
                             meta={"role": "approximation", "source": [surface.name], "degree": 2,
                                   "grid": [space.m, space.n], "grid_choice": choice})
-    deviations = offset_deviations(surface, space, coefficients, offset_distance)
     errors = patch_distance_errors(surface, patches)
     for patch, error, deviation in zip(patches, errors, deviations):
         patch.meta["spline_distance"] = patch.meta["max_error"] = float(error)
