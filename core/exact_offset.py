@@ -211,28 +211,10 @@ def reparameterisation(a, normal):
 
 def _pmul(p, q):
     """Product of two power-form polynomials p[a, b] u^a v^b (any trailing shape)."""
-    if p.ndim == 2 and q.ndim == 2:
-        return np.array(_pmul_lists(p.tolist(), q.tolist()))
     size = p.shape[0] + q.shape[0] - 1
     out = np.zeros((size, size) + np.broadcast_shapes(p.shape[2:], q.shape[2:]))
     for i, j in zip(*np.nonzero(np.any(p.reshape(p.shape[:2] + (-1,)) != 0, axis=-1))):
         out[i:i + q.shape[0], j:j + q.shape[1]] += p[i, j] * q
-    return out
-
-
-def _pmul_lists(p, q):
-    """_pmul of scalar polynomials held as square nested lists, in plain floats (the same
-    products and sums in the same order as the array version: tiny arrays cost more in
-    numpy calls than in arithmetic)."""
-    size, width = len(p) + len(q) - 1, len(q)
-    out = [[0.0] * size for _ in range(size)]
-    for i, row in enumerate(p):
-        for j, c in enumerate(row):
-            if c != 0:
-                for k, q_row in enumerate(q):
-                    out_row = out[i + k]
-                    for l in range(width):
-                        out_row[j + l] += c * q_row[l]
     return out
 
 
@@ -270,24 +252,21 @@ def parabolic_polynomial(a):
 def _compose_linear(poly, map_u, map_v):
     """poly(u, v) with u = map_u . (x, y, 1), v = map_v . (x, y, 1), in power form in (x, y)."""
     def linear(c):
-        return [[float(c[2]), float(c[1])], [float(c[0]), 0.0]]   # c0 x + c1 y + c2
+        out = np.zeros((2, 2))
+        out[1, 0], out[0, 1], out[0, 0] = c
+        return out
     lu, lv = linear(map_u), linear(map_v)
     size = poly.shape[0]
-    coefficients = poly.tolist()
-    out = [[0.0] * size for _ in range(size)]
-    pu, pv = [[[1.0]]], [[[1.0]]]
-    for _ in range(size):
-        pu.append(_pmul_lists(pu[-1], lu))
-        pv.append(_pmul_lists(pv[-1], lv))
-    for i in range(size):
-        for j in range(size - i):
-            c = coefficients[i][j]
-            if c != 0:
-                product = _pmul_lists(pu[i], pv[j])
-                for row, out_row in zip(product[:size], out):
-                    for col, value in enumerate(row[:size]):
-                        out_row[col] += c * value
-    return np.array(out)
+    pu, pv = [np.ones((1, 1))], [np.ones((1, 1))]
+    for _ in range(size):  # the powers of the two linear forms (size <= 4)
+        pu.append(_pmul(pu[-1], lu))
+        pv.append(_pmul(pv[-1], lv))
+    out = np.zeros((size, size))
+    for i, j in zip(*np.nonzero(poly)):
+        if i + j < size:
+            term = poly[i, j] * _pmul(pu[i], pv[j])[:size, :size]
+            out[:term.shape[0], :term.shape[1]] += term
+    return out
 
 
 def parabolic_lines(poly):
@@ -304,9 +283,9 @@ def parabolic_lines(poly):
         return []
     k = max(degrees)
     angles = np.linspace(0, np.pi, 64, endpoint=False)
-    form_coefficients = [float(poly[a, k - a]) for a in range(k + 1)]
-    top = np.array([sum(form_coefficients[a] * cos ** a * sin ** (k - a) for a in range(k + 1))
-                    for cos, sin in zip(np.cos(angles).tolist(), np.sin(angles).tolist())])
+    powers = np.arange(k + 1)
+    top = (np.cos(angles)[:, None] ** powers * np.sin(angles)[:, None] ** (k - powers)) \
+        @ poly[powers, k - powers]
     phi = angles[np.argmax(np.abs(top))]
     d, e = np.array([np.cos(phi), np.sin(phi)]), np.array([-np.sin(phi), np.cos(phi)])
     rotated = _compose_linear(poly, (d[0], e[0], 0.0), (d[1], e[1], 0.0))
