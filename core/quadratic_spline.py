@@ -32,7 +32,7 @@ map to (u, v) = s T0 + t T1 + (1 - s - t) T2 and the patch keeps the surface's o
 import numpy as np
 
 from . import nearest
-from .bspline import BSplineSurface, check_normals
+from .bspline import BSplineSurface, bounding_box_diagonal, check_normals
 from .errors import InputError
 from .triangular import TriangularBezier, bernstein_values, canonical_indices, lattice_points
 
@@ -422,7 +422,6 @@ def edge_conditions(surface, samples=33):
     normal (u - u0) L x L_v keeps the surface's side up to the edge. A seam kept closed makes
     the two sides of a closed surface meet (C0) instead of leaving a gap."""
     (u0, u1), (v0, v1) = surface.domain
-    from .bspline import bounding_box_diagonal
     size = bounding_box_diagonal(surface) or 1.0
     along = np.linspace(0.0, 1.0, samples)
     lines = {"u0": (np.full(samples, u0), v0 + along * (v1 - v0)),
