@@ -8,7 +8,8 @@
 # in its own venv: 5.0.1 in .venv, the others under .venvs/bpy-<version> (made on first use,
 # stamped like .venv: bpy and the numpy that Blender ships, then requirements-dev.txt without
 # its bpy / numpy lines). The engine tests (tests/core) run once, in .venv.
-#   make test                       engine tests + tests/blender on every version of BLENDERS
+#   make test                       engine tests (numpy 1.26 and 2) + tests/blender on every
+#                                   version of BLENDERS
 #   make test BLENDER=4.2.23        engine tests + tests/blender on that version only
 #   make test-blender BLENDER=4.5.18   tests/blender on that version only
 
@@ -28,7 +29,7 @@ venv_of = $(if $(filter 5.0.1,$(1)),$(VENV),$(VENVS)/bpy-$(1))
 TEST_TIMEOUT ?= 1200
 PYTEST_ARGS ?=
 
-.PHONY: venv browser demo test test-core test-blender bench build clean clean-venvs
+.PHONY: venv browser demo test test-core test-numpy2 test-blender bench build clean clean-venvs
 
 venv: $(STAMP)
 
@@ -58,10 +59,28 @@ $(VENVS)/bpy-%/.installed: requirements-dev.txt
 	  $(PINS_$*) -r $(VENVS)/bpy-$*/requirements.txt
 	touch $@
 
-test: test-core test-blender
+test: test-core test-numpy2 test-blender
 
 test-core: $(STAMP)
 	timeout $(TEST_TIMEOUT) $(PY) -m pytest tests/core $(PYTEST_ARGS)
+
+# The engine on the numpy 2 line as well (Blender ships 1.26 today, but the engine is plain
+# numpy and outside users run it on 2.x): tests/core again in a venv with numpy $(NUMPY2) and
+# no bpy, numpy's deprecations made errors. The tests that run a bpy subcommand say they are
+# skipped for want of bpy; test-core runs them.
+NUMPY2 := 2.4.6
+NUMPY2_VENV := $(VENVS)/numpy-2
+
+$(NUMPY2_VENV)/.installed: requirements-dev.txt
+	test -x $(NUMPY2_VENV)/bin/python || $(PYTHON) -m venv $(NUMPY2_VENV)
+	grep -v -E '^(bpy|numpy)==' requirements-dev.txt > $(NUMPY2_VENV)/requirements.txt
+	$(NUMPY2_VENV)/bin/python -m pip install --quiet --disable-pip-version-check \
+	  numpy==$(NUMPY2) -r $(NUMPY2_VENV)/requirements.txt
+	touch $@
+
+test-numpy2: $(NUMPY2_VENV)/.installed
+	timeout $(TEST_TIMEOUT) $(NUMPY2_VENV)/bin/python -m pytest tests/core \
+	  -W error::DeprecationWarning -rs $(PYTEST_ARGS)
 
 # One pytest process per version, in that version's venv, bounded by TEST_TIMEOUT, in the order
 # of BLENDER; each keeps its demo in one folder and compares it with the earlier versions' ones

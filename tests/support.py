@@ -40,6 +40,13 @@ def random_surface(rng, degrees, rational, clamped=True, extra=4):
     return BSplineSurface(degrees, knots, rng.normal(size=shape + [3]), weights)
 
 
+def planar_cross(a, b):
+    """The z component of a x b for vectors in the plane (..., 2): twice the signed area of
+    their triangle (numpy 2 deprecates np.cross of 2-D vectors)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
 def blender_sphere(radius=2.0):
     """The NURBS sphere of Blender's primitive_nurbs_surface_sphere_add(radius), as
     nurbs_read reads it (without Blender's float32 rounding): degree 2, 5 x 10 points, poles

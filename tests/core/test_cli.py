@@ -92,7 +92,8 @@ def test_offset_refuses_a_zero_distance_and_a_missing_file(tmp_path):
 
 @pytest.mark.parametrize("args", [
     ["diagnose", "in.json", "--distance", "2", "--out", "d"],
-    ["render", "in.blend", "--distance", "2", "--diagnostic", "cusp", "--out", "d"],
+    pytest.param(["render", "in.blend", "--distance", "2", "--diagnostic", "cusp", "--out", "d"],
+                 marks=needs_bpy),
 ])
 def test_inspection_subcommands_refuse_a_missing_input(args, tmp_path):
     assert_refused(run(*args, cwd=tmp_path), args[1], "no such file")

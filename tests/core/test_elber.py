@@ -12,6 +12,7 @@ from offset_inspector.core.errors import InputError
 from offset_inspector.core.exchange import ScalarSpline
 
 from ..conftest import TEAPOT
+from ..support import planar_cross
 
 
 def diagonal(entity):
@@ -605,7 +606,7 @@ def test_curves_within_the_tolerance_as_a_distance(seed, degree, rational, fract
     d, tolerance = sign * fraction * size, 10 ** -exponent * size
     t = dense(curve.domain, 2001)
     ders = curve.derivatives(t, 2)
-    kappa = np.abs(np.cross(ders[1], ders[2])) / np.linalg.norm(ders[1], axis=1) ** 3
+    kappa = np.abs(planar_cross(ders[1], ders[2])) / np.linalg.norm(ders[1], axis=1) ** 3
     from hypothesis import assume
     assume(abs(d) * kappa.max() < 0.5)
     (result,) = elber.offset_entities([curve], d, tolerance, trim=False)

@@ -8,6 +8,7 @@ from offset_inspector.core import bezier, bpt, knot_ops, tessellate as tess, tri
 from offset_inspector.core.bspline import BSplineSurface
 
 from ..conftest import TEAPOT
+from ..support import planar_cross
 
 
 def random_knots(rng, degree, count):
@@ -64,7 +65,7 @@ def test_surface_mesh_is_exact_and_respects_knot_spans(seed, resolution, triangl
     assert np.array_equal(np.unique(mesh.patch), np.arange(mesh.patch_count))
     # faces wind counter-clockwise in (u, v), i.e. around S_u x S_v
     t = face_uv
-    assert np.all(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]) > 0)
+    assert np.all(planar_cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]) > 0)
 
 
 @pytest.mark.parametrize("triangles", [False, True])
@@ -187,7 +188,7 @@ def test_triangular_mesh_is_exact(resolution):
     assert np.all(np.einsum("ij,ij->i", face_normals(mesh), mesh.normals[mesh.faces].mean(1)) > 0)
     # the triangles tile the domain: their (u, v) areas add up to 1/2, none is flipped
     t = mesh.uv[mesh.faces]
-    areas = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]) / 2
+    areas = planar_cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]) / 2
     assert np.all(areas > 0) and areas.sum() == pytest.approx(0.5, abs=1e-14)
 
 

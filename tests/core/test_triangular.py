@@ -10,6 +10,8 @@ from offset_inspector.core import triangular as tri
 from offset_inspector.core.errors import InputError
 from offset_inspector.core.triangular import TriangularBezier
 
+from ..support import planar_cross
+
 TOL = 1e-12
 
 
@@ -315,7 +317,7 @@ def test_restriction_to_any_subtriangle_reproduces_the_patch(degree, seed):
     rng = np.random.default_rng(seed)
     parent = random_patch(rng, degree)
     corners = np.column_stack(random_uv(rng, 3))
-    area = np.cross(corners[0] - corners[2], corners[1] - corners[2])
+    area = planar_cross(corners[0] - corners[2], corners[1] - corners[2])
     if area < 0:  # counter-clockwise keeps the orientation
         corners = corners[[1, 0, 2]]
     piece = parent.restrict(corners)
@@ -337,8 +339,8 @@ def test_split_at_interior_point_gives_three_reproducing_pieces(degree, seed):
         triangle[vertex] = point
         assert_piece_reproduces(parent, piece, triangle, rng)
     # the three pieces tile the triangle: their areas add up to 1/2
-    areas = [abs(np.cross(np.subtract(*np.array(p.meta["domain_triangle"])[[0, 2]]),
-                          np.subtract(*np.array(p.meta["domain_triangle"])[[1, 2]]))) / 2
+    areas = [abs(planar_cross(np.subtract(*np.array(p.meta["domain_triangle"])[[0, 2]]),
+                              np.subtract(*np.array(p.meta["domain_triangle"])[[1, 2]]))) / 2
              for p in pieces]
     assert sum(areas) == pytest.approx(0.5, abs=1e-14)
 
@@ -518,7 +520,7 @@ def test_quarter_matrices_restrict_to_the_quarters(degree):
                            rtol=0, atol=1e-14)
         assert np.all(matrix >= 0) and np.allclose(matrix.sum(axis=1), 1.0)
     # the quarters tile the domain, counter-clockwise
-    areas = [np.cross(q[1] - q[0], q[2] - q[0]) / 2 for q in tri.QUARTERS]
+    areas = [planar_cross(q[1] - q[0], q[2] - q[0]) / 2 for q in tri.QUARTERS]
     assert np.allclose(areas, 1 / 8)
 
 
