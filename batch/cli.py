@@ -154,7 +154,7 @@ def build_parser():
 
 
 def run_convert(args):
-    from ..core import exchange
+    from ..core.formats import exchange
     entities = blend_entities(args.input)
     exchange.write(args.output, entities)
     say(f"wrote {len(entities)} entities to {args.output}")
@@ -162,7 +162,8 @@ def run_convert(args):
 
 
 def run_offset(args):
-    from ..core import exchange, offset
+    from ..core import offset
+    from ..core.formats import exchange
     entities = read_entities(args.input)
     field = None
     if args.distance_field:
@@ -294,7 +295,7 @@ def _run(args, caught):
 
 
 def exchange_non_finite():
-    from ..core.exchange import NonFiniteResult
+    from ..core.formats.exchange import NonFiniteResult
     return NonFiniteResult
 
 

@@ -23,7 +23,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..core import blender_knots, differential, models, tessellate
+from ..core.formats import blender_knots
+from ..core.inspection import tessellate
+from ..core.models import models
+from ..core.splines import differential
 
 PICTURE = "demo.png"
 REPORT = "report.json"
@@ -365,7 +368,8 @@ NEUTRAL = (0.42, 0.42, 0.45, 1.0)
 def pair_part(bpy, out):
     """The bottle's pair offset and each baseline on main, side by side; a band along the
     common boundary shows the crease there (log scale), measured by core.boundary."""
-    from ..core import boundary, offset
+    from ..core import offset
+    from ..core.geometry import boundary
     bottle = models.bottle()
     join = boundary.find_common_boundary(*bottle)
     methods = ["pair", *PAIR_BASELINES]
@@ -410,7 +414,7 @@ class CreaseScale:
     top: float
 
     def colours_of_log(self, logs):
-        from ..core import color_map
+        from ..core.inspection import color_map
         return color_map.sequential(logs, np.log10(CREASE_FLOOR_DEG), np.log10(self.top))
 
     def __call__(self, degrees):
@@ -443,7 +447,8 @@ def elber_part(bpy, out):
     distance from S + d N, the measure of the tolerance, bounded by core.elber's
     certified_bound) and with the paper's radial error | |A - S| - d | (Elber-Cohen Eq. 5:
     eps = |A - S|^2 - d^2, bounded by certified_radial_bound)."""
-    from ..core import color_map, diagnostics, offset
+    from ..core import offset
+    from ..core.inspection import color_map, diagnostics
     bottle = models.bottle()
     bases = {surface.name: surface for surface in bottle}
     start = time.perf_counter()
@@ -515,7 +520,9 @@ def exact_part(bpy, out):
     2.1 %), the pieces' max_error (their distance from the original surface's exact offset,
     both ways, sampled: the tool's one measure of an offset's error), and the pieces' distance
     from their own triangles' exact offsets (own_offset_error: rounding)."""
-    from ..core import color_map, diagnostics, offset, quadratic_spline
+    from ..core import offset
+    from ..core.inspection import color_map, diagnostics
+    from ..core.methods.bastl import quadratic_spline
     surface = quadratic_spline.example3_surface()
     start = time.perf_counter()
     results = offset.offset([surface], "exact", EXACT_DISTANCE, None, grid=EXACT_GRID)
@@ -563,7 +570,7 @@ def own_offset_error(inspection, results):
     T + d N of the piece's own quadratic triangle T (results[meta source_patch]), at the
     nearest point of T + d N (core.diagnostics.offset_error: footpoints with the distance).
     The pieces are exact for T (Bastl Algorithms 1-3): rounding inside their trims."""
-    from ..core import diagnostics
+    from ..core.inspection import diagnostics
     error = np.zeros(len(inspection.mesh.vertices))
     for piece, where, uv in inspection.parts():
         triangle = results[piece.meta["source_patch"]]
@@ -581,8 +588,8 @@ TORUS_GAP = 1.2            # between the shells' outlines
 def three_quarter_torus():
     """The torus of core.primitives cut at v = 3/4 (its knot of full multiplicity there), so
     the shell's walls show its thickness."""
-    from ..core.bspline import BSplineSurface
-    from ..core.primitives import torus
+    from ..core.splines.bspline import BSplineSurface
+    from ..core.models.primitives import torus
     whole = torus(TORUS_MAJOR, TORUS_MINOR)
     kv = whole.knots[1]
     keep = 7  # control columns up to v = 3/4
@@ -595,7 +602,7 @@ def offset_layer_areas(shell, thickness):
     """(cusp_area, surface_area) of a shell's offset layer at `thickness`, as report.json of the
     batch measures them on an offset's own mesh (core.diagnostics.folded_area: the area where
     d * kappa of the base >= 1, and the whole area)."""
-    from ..core import diagnostics
+    from ..core.inspection import diagnostics
     triangles = shell.triangles(thickness)
     layer = np.repeat(shell.layer, shell.sizes - 2)  # fan triangles follow their polygons
     return diagnostics.folded_area(shell.vertices(thickness), triangles[layer == 1],
@@ -604,7 +611,7 @@ def offset_layer_areas(shell, thickness):
 
 def torus_part(bpy, out):
     """Shell previews of a three-quarter torus at three thicknesses, cusps highlighted."""
-    from ..core import shell as core_shell
+    from ..core.inspection import shell as core_shell
     from ..bridge import shell_objects
     surface = three_quarter_torus()
     shell = core_shell.build([surface], TORUS_THICKNESSES[0], resolution=12)

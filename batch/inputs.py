@@ -15,7 +15,7 @@ import pathlib
 import shutil
 import sys
 
-from ..core.bspline import bounding_box_diagonal
+from ..core.splines.bspline import bounding_box_diagonal
 from ..core.errors import InputError
 
 PROG = "offset_inspector"
@@ -153,7 +153,7 @@ def blend_entities(path):
 
 def read_entities(path):
     """Entities of an exchange JSON file or of a .blend (converted)."""
-    from ..core import exchange
+    from ..core.formats import exchange
     if str(path).lower().endswith(".blend"):
         return blend_entities(path)
     if not pathlib.Path(path).is_file():

@@ -76,7 +76,9 @@ import unicodedata
 import numpy as np
 
 from ..bridge import result_groups
-from ..core import diagnostics, exchange, methods, offset
+from ..core import methods, offset
+from ..core.formats import exchange
+from ..core.inspection import diagnostics
 from ..core.errors import InputError
 from .inputs import check_distance_scale, import_bpy, new_output_folder, read_entities, say
 

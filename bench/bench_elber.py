@@ -1,8 +1,8 @@
-"""Elber-Cohen offsets (core/elber.py): the paper's Fig. 1 table for the unit circle, then the
+"""Elber-Cohen offsets (core/methods/elber/elber.py): the paper's Fig. 1 table for the unit circle, then the
 cost of refining on the distance from the exact offset S + d N (issue 10) against the paper's
 radial bound alone, and against OpenCASCADE, side by side, on a bumpy bicubic sheet (d 5 % and
 1 % of the diagonal, tolerance 1e-4 of the diagonal), the torus R = 2, r = 0.5 at d = 0.2
-(1e-4 of the diagonal) and the bottle's two surfaces (core.models.bottle, d = 1.5, tolerance
+(1e-4 of the diagonal) and the bottle's two surfaces (core.models.models.bottle, d = 1.5, tolerance
 0.01 as in the demo):
 
 - elber, default fit (both fits, the one meeting the tolerance with fewer points kept, as
@@ -13,7 +13,7 @@ radial bound alone, and against OpenCASCADE, side by side, on a bumpy bicubic sh
 - OpenCASCADE's GeomConvert_ApproxSurface of a Geom_OffsetSurface at the same tolerance, a
   few (continuity, max degree, max segments): poles, seconds, what it claims (IsDone,
   MaxError);
-- for every result the error measured the same way: core.fitting.offset_distances (the
+- for every result the error measured the same way: core.methods.fitting.offset_distances (the
   distance from the exact offset both ways, dense grid plus every knot, zoomed around its
   peaks, nearest-point refinement), OCCT's result converted back into a BSplineSurface.
 
@@ -26,8 +26,11 @@ import time
 
 import numpy as np
 
-from offset_inspector.core import elber, fitting, knot_ops, models, primitives
-from offset_inspector.core.bspline import BSplineSurface, bounding_box_diagonal
+from offset_inspector.core.methods import fitting
+from offset_inspector.core.methods.elber import elber
+from offset_inspector.core.models import models, primitives
+from offset_inspector.core.splines import knot_ops
+from offset_inspector.core.splines.bspline import BSplineSurface, bounding_box_diagonal
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 from bench_eval import bumpy_sheet  # noqa: E402
@@ -258,7 +261,7 @@ def cases():
 def main():
     for d in (0.5, -0.6):
         fig1_table(d)
-    print("Columns: measured = core.fitting.offset_distances (A -> O, O -> A: the distance "
+    print("Columns: measured = core.methods.fitting.offset_distances (A -> O, O -> A: the distance "
           "from the exact offset O = S + d N both ways, nearest points; max/tol = the larger "
           "/ tolerance); elber: seconds of Alg. 2.1 (both fits), cert dist = the certified "
           "distance bound ('s': partly sampled), cert radial = the paper's bound; OCC: "

@@ -5,8 +5,8 @@ import time
 
 import numpy as np
 
-from offset_inspector.core import differential
-from offset_inspector.core.bspline import BSplineSurface
+from offset_inspector.core.splines import differential
+from offset_inspector.core.splines.bspline import BSplineSurface
 
 GRID_TARGET = 10e6
 SCATTER_TARGET = 1e6

@@ -12,10 +12,11 @@ import time
 
 import numpy as np
 
-from offset_inspector.core import exact_offset as eo
-from offset_inspector.core import primitives, quadratic_spline
-from offset_inspector.core.bspline import BSplineSurface
-from offset_inspector.core.triangular import TriangularBezier
+from offset_inspector.core.methods.bastl import exact_offset as eo
+from offset_inspector.core.methods.bastl import quadratic_spline
+from offset_inspector.core.models import primitives
+from offset_inspector.core.splines.bspline import BSplineSurface
+from offset_inspector.core.splines.triangular import TriangularBezier
 
 REPEAT = 3
 SURFACE_DISTANCE = 0.1

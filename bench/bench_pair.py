@@ -8,8 +8,11 @@ import time
 
 import numpy as np
 
-from offset_inspector.core import boundary, bpt, models, pair
-from offset_inspector.core.bspline import BSplineSurface
+from offset_inspector.core.formats import bpt
+from offset_inspector.core.geometry import boundary
+from offset_inspector.core.methods.satoh import pair
+from offset_inspector.core.models import models
+from offset_inspector.core.splines.bspline import BSplineSurface
 
 from shared_data import teapot_file
 

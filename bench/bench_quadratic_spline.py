@@ -8,7 +8,9 @@ import time
 
 import numpy as np
 
-from offset_inspector.core import bspline, exact_offset, primitives, quadratic_spline as qs
+from offset_inspector.core.methods.bastl import exact_offset, quadratic_spline as qs
+from offset_inspector.core.models import primitives
+from offset_inspector.core.splines import bspline
 
 PAPER_ERROR = 0.021
 DISTANCE = 0.1  # offset distance for the end-to-end run (bounding-box diameter 4.36)

@@ -18,8 +18,8 @@ STEPS = 20
 
 def bumpy_sheet():
     """A bicubic 12 x 12 sheet with bumps (cusps appear on its concave side for larger d)."""
-    from offset_inspector.core.bspline import BSplineSurface
-    from offset_inspector.core.models import uniform_clamped_knots
+    from offset_inspector.core.splines.bspline import BSplineSurface
+    from offset_inspector.core.models.models import uniform_clamped_knots
     s, t = np.meshgrid(np.linspace(0, 10, 12), np.linspace(0, 10, 12), indexing="ij")
     z = 0.8 * np.sin(1.3 * s) * np.cos(0.9 * t)
     knots = uniform_clamped_knots(12)
@@ -47,7 +47,7 @@ def engine_times(shell, thicknesses, shell_objects):
 
 
 def run_size(bpy, resolution):
-    from offset_inspector.core import shell as core_shell
+    from offset_inspector.core.inspection import shell as core_shell
     from offset_inspector.bridge import shell_objects
     surface = bumpy_sheet()
     start = time.perf_counter()
@@ -70,8 +70,8 @@ def cusp_map_steps(bpy, copies):
     (bridge.inspection.follow_distance) on one inspection mesh of `copies` bumpy sheets (each
     sampled up to diagnostics.VERTEX_BUDGET)."""
     from offset_inspector.bridge import inspection
-    from offset_inspector.core import diagnostics
-    from offset_inspector.core.bspline import BSplineSurface
+    from offset_inspector.core.inspection import diagnostics
+    from offset_inspector.core.splines.bspline import BSplineSurface
     sheet = bumpy_sheet()
     sheets = [BSplineSurface(sheet.degree, sheet.knots, sheet.points + (11.0 * i, 0.0, 0.0),
                              name=f"sheet {i}") for i in range(copies)]
@@ -120,8 +120,8 @@ def welded_teapot(bpy, patches, resolution):
 
 def teapot_main(bpy):
     from offset_inspector import registration
-    from offset_inspector.core import bpt
-    from offset_inspector.core import shell as core_shell
+    from offset_inspector.core.formats import bpt
+    from offset_inspector.core.inspection import shell as core_shell
     path = teapot_file()
     if path is None:
         print("welded teapot: skipped (teapot.bpt not found)")

@@ -9,7 +9,7 @@ the bridge works around is decided here, from `bpy.app.version` read once:
 - 4.2 does not tag a curve for re-evaluation when its points change through `foreach_set`;
 - before 5.0 a NURBS spline of a CURVE object is sampled by the legacy curve code
   (`resolution x segments` points over the whole domain), 5.0 samples each knot span
-  (core.blender_knots.KnotMode.curve_parameters takes the version).
+  (core.formats.blender_knots.KnotMode.curve_parameters takes the version).
 """
 import bpy
 

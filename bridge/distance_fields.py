@@ -9,16 +9,16 @@ entity's own domain, which the offset methods take as `distance_field`:
   spline the entity was converted from (an artist scales them in Edit Mode, Alt+S), times
   `distance`, as a scalar B-spline with the entity's own degree and knots: d = sum of
   N_i(u) N_j(v) radius_ij distance. Cyclic directions are unwrapped exactly as
-  bridge/nurbs_read.py unwraps the points (core.blender_knots.KnotMode.wrap_indices).
+  bridge/nurbs_read.py unwraps the points (core.formats.blender_knots.KnotMode.wrap_indices).
 
 Only `from_radius` needs bpy objects; everything here is plain numpy otherwise.
 """
 import numpy as np
 
-from ..core.blender_knots import KnotMode
-from ..core.bspline import BSplineCurve, BSplineSurface
+from ..core.formats.blender_knots import KnotMode
+from ..core.splines.bspline import BSplineCurve, BSplineSurface
 from ..core.errors import InputError
-from ..core.exchange import ScalarSpline
+from ..core.formats.exchange import ScalarSpline
 
 DIRECTIONS = ("U", "V")
 

@@ -7,7 +7,7 @@ object, otherwise a poly curve through its samples; a triangular patch becomes a
 triangular patches (the exact method's pieces of one surface) become one mesh, `oi_patch`
 telling them apart. Every object keeps its entities' exact data (nurbs_read.store).
 """
-from ..core import tessellate
+from ..core.inspection import tessellate
 from ..core.errors import InputError
 from . import mesh_write, nurbs_read, nurbs_write
 

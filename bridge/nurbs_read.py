@@ -1,6 +1,6 @@
 """Blender SURFACE / CURVE objects -> engine B-spline surfaces and curves, in world space.
 
-Every spline becomes one entity, rebuilt with Blender's own knot rules (core.blender_knots):
+Every spline becomes one entity, rebuilt with Blender's own knot rules (core.formats.blender_knots):
 NURBS splines exactly as Blender evaluates them (cyclic directions unwrapped), Bezier splines
 as piecewise cubic B-splines (knots of multiplicity 3), poly splines as degree-1 B-splines.
 The object's matrix_world is applied to the Euclidean control points (weights stay, so a
@@ -11,9 +11,9 @@ exchange-format JSON, so later operators and saved .blend files have it.
 """
 import numpy as np
 
-from ..core import exchange
-from ..core.blender_knots import KnotMode
-from ..core.bspline import BSplineCurve, BSplineSurface
+from ..core.formats import exchange
+from ..core.formats.blender_knots import KnotMode
+from ..core.splines.bspline import BSplineCurve, BSplineSurface
 from ..core.errors import InputError
 
 PROPERTY = "offset_inspector_data"

@@ -1,6 +1,6 @@
 """Engine B-splines -> Blender NURBS objects, when Blender's knot modes can hold them exactly.
 
-Blender keeps a knot *mode*, not knots (core.blender_knots). A spline goes back to Blender only
+Blender keeps a knot *mode*, not knots (core.formats.blender_knots). A spline goes back to Blender only
 when each direction's knots equal, up to an affine map of the parameter, the vector of some
 valid mode (uniform, endpoint, Bezier, cyclic with the wrapped points repeated); otherwise the
 functions return None and the caller makes a mesh. The object's geometry is then the entity's
@@ -15,7 +15,7 @@ selected, which gives any nu x nv grid. The points are then set in one `foreach_
 import bpy
 import numpy as np
 
-from ..core.blender_knots import fit_direction
+from ..core.formats.blender_knots import fit_direction
 from . import compat
 
 DEFAULT_RESOLUTION = 4

@@ -1,6 +1,6 @@
 """Offset results as the objects a user handles, in Blender and in the batch (no bpy here).
 
-Every method's result entity is one object, except the exact method's (core.exact_offset):
+Every method's result entity is one object, except the exact method's (core.methods.bastl.exact_offset):
 the offset of one source surface is many pieces (rational triangular patches with trims, each
 an exact offset of part of one triangle of the surface's quadratic spline), listed after the
 spline's triangles themselves (meta role "approximation": what is offset, not an offset).
@@ -14,7 +14,7 @@ the entity's own meta, or for the exact method's pieces the figures of them all,
 """
 from dataclasses import dataclass, field
 
-from ..core import exchange
+from ..core.formats import exchange
 
 PIECES, TRIANGLES = "offset_pieces", "approximation_triangles"  # the counts of a group's meta
 

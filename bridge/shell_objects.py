@@ -1,4 +1,4 @@
-"""Shell objects: the offset shell of core.shell written as a mesh object, its sources
+"""Shell objects: the offset shell of core.inspection.shell written as a mesh object, its sources
 recorded on it, its cusps painted, moved live to a new thickness.
 
 A shell object holds its sources' names as a JSON list in the custom property
@@ -21,7 +21,7 @@ import json
 import bpy
 import numpy as np
 
-from ..core import shell as core_shell
+from ..core.inspection import shell as core_shell
 from ..core.errors import InputError
 from . import mesh_write, nurbs_read
 

@@ -17,7 +17,7 @@ Options (each method takes the ones it understands and refuses unknown ones):
 import math
 
 from . import methods
-from .bspline import check_normals
+from .splines.bspline import check_normals
 from .errors import InputError
 
 

@@ -3,7 +3,7 @@ quadratic triangular patches whose offsets are exact rational surfaces.
 
 Each selected B-spline surface (converted, imported, or a NURBS object read as it is)
 becomes one new mesh object "<surface>.quadratic": 4 m n triangles, the face attribute
-`oi_patch` holding each face's triangle index (core.quadratic_spline's order), the exact
+`oi_patch` holding each face's triangle index (core.methods.bastl.quadratic_spline's order), the exact
 patches stored on it (nurbs_read.store). The sources are never changed. The largest distance
 of each approximation from its surface is reported and kept as the panel's last result
 (common.keep_result).
@@ -12,8 +12,9 @@ import bpy
 from bpy.props import IntVectorProperty
 
 from ..bridge import entity_objects, mesh_write, nurbs_read
-from ..core import quadratic_spline, tessellate
-from ..core.bspline import BSplineSurface
+from ..core.inspection import tessellate
+from ..core.methods.bastl import quadratic_spline
+from ..core.splines.bspline import BSplineSurface
 from ..core.errors import InputError
 from .common import ObjectModeOnly, Progress, keep_result
 

@@ -5,7 +5,7 @@ from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper
 
 from ..bridge import nurbs_read
-from ..core import exchange
+from ..core.formats import exchange
 from ..core.errors import InputError
 
 

@@ -7,7 +7,7 @@ from bpy.props import StringProperty
 from bpy_extras.io_utils import ImportHelper
 
 from ..bridge import entity_objects
-from ..core import exchange
+from ..core.formats import exchange
 from ..core.errors import InputError
 from .common import ObjectModeOnly
 

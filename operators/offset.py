@@ -24,8 +24,9 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntVectorProperty
 
 from ..bridge import distance_fields, entity_objects, nurbs_read, result_groups
-from ..core import methods, offset, quadratic_spline
-from ..core.bspline import DEFAULT_RELATIVE_TOLERANCE
+from ..core import methods, offset
+from ..core.methods.bastl import quadratic_spline
+from ..core.splines.bspline import DEFAULT_RELATIVE_TOLERANCE
 from ..core.errors import InputError
 from .common import ObjectModeOnly, Progress, keep_result
 

@@ -1,7 +1,7 @@
 """Paint a diagnostic of the selected surfaces onto their inspection meshes as oi_* attributes.
 
 The selected objects' exact entities (stored by Convert / Offset / Import, or their NURBS
-splines) go through core.diagnostics; each gets the mesh "<object> inspection" with the
+splines) go through core.inspection.diagnostics; each gets the mesh "<object> inspection" with the
 attributes, its colour and range (bridge.inspection), and the 3D views switch to attribute
 colour. The source objects are hidden behind their inspection meshes, never changed. Each
 mesh's range of the shown attribute is reported and kept as the panel's last result.

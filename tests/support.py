@@ -5,7 +5,7 @@ import sys
 
 import numpy as np
 
-from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
+from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
 
 
 def random_knots(rng, p, n, clamped=True):
@@ -104,7 +104,8 @@ def offset_bottle(bpy, path, method, distance, tolerance):
     (sources, their stored data, the new objects, their entities), checking on the way that the
     import gives two surfaces and the offset two new meshes holding Body.offset, Shoulder.offset."""
     from offset_inspector.bridge import nurbs_read
-    from offset_inspector.core import exchange, models
+    from offset_inspector.core.formats import exchange
+    from offset_inspector.core.models import models
 
     exchange.write(path, models.bottle())
     assert bpy.ops.offset_inspector.import_json(filepath=str(path)) == {'FINISHED'}

@@ -12,7 +12,7 @@ import bpy
 import numpy as np
 
 from ..bridge import shell_objects
-from ..core import color_map
+from ..core.inspection import color_map
 from ..operators import offset, paint
 from ..operators.common import result_rows
 
@@ -44,7 +44,7 @@ def painted_mesh(obj):
 
 def legend(obj):
     """{object, attribute, lo, hi, colors (LEGEND_STOPS, 3) sRGB} of the diagnostic painted for
-    `obj`, or None. The colours are the diagnostic's own map (core.diagnostics.colour) at equal
+    `obj`, or None. The colours are the diagnostic's own map (core.inspection.diagnostics.colour) at equal
     steps from lo to hi."""
     painted = painted_mesh(obj)
     if painted is None:
@@ -54,7 +54,7 @@ def legend(obj):
     attribute = str(mesh.get(ACTIVE, ""))
     values = np.linspace(lo, hi, LEGEND_STOPS)
     try:
-        from ..core import diagnostics
+        from ..core.inspection import diagnostics
         rgba = diagnostics.colour_values(attribute, values, lo, hi)
     except (ImportError, KeyError, ValueError):
         rgba = color_map.sequential(values, lo, hi)

@@ -22,8 +22,10 @@ def run(*args, cwd=None):
 
 @pytest.fixture(scope="module")
 def inputs(tmp_path_factory):
-    from offset_inspector.core import exchange, primitives, triangular
-    from offset_inspector.core.bspline import BSplineSurface
+    from offset_inspector.core.formats import exchange
+    from offset_inspector.core.models import primitives
+    from offset_inspector.core.splines import triangular
+    from offset_inspector.core.splines.bspline import BSplineSurface
     folder = tmp_path_factory.mktemp("inputs")
     corners = np.array([[[0, 0, 0], [0, 3, 0.5]], [[2, 0, 0], [2, 3, 0.5]]], float)
     sheet = BSplineSurface((1, 1), ([0, 0, 1, 1], [0, 0, 1, 1]), corners, name="sheet")

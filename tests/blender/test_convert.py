@@ -2,7 +2,7 @@
 
 Every vertex of `evaluated_get(depsgraph).to_mesh()` is matched, index by index, with the
 engine's evaluation of the converted spline at the parameter Blender samples there
-(core.blender_knots), to 1e-5 of the bounding-box diagonal (Blender evaluates in single
+(core.formats.blender_knots), to 1e-5 of the bounding-box diagonal (Blender evaluates in single
 precision). Every knot mode (uniform, endpoint, Bezier, cyclic; u and v independently),
 orders 2..6, random weights, non-identity transforms, on grids of any size, on subdivided
 patches and on Blender's surface primitives; CURVE objects (NURBS, Bezier, poly splines) too.
@@ -28,7 +28,7 @@ def nurbs_read(scene):
 
 
 def knot_mode(spline, axis, count):
-    from offset_inspector.core.blender_knots import KnotMode
+    from offset_inspector.core.formats.blender_knots import KnotMode
     return KnotMode(count, getattr(spline, f"order_{axis}"), getattr(spline, f"use_endpoint_{axis}"),
                     getattr(spline, f"use_bezier_{axis}"), getattr(spline, f"use_cyclic_{axis}"))
 
@@ -219,7 +219,7 @@ def test_surface_primitives_agree_with_blender(bpy, nurbs_read, cuts):
 
 def test_one_row_surface_splines_agree_with_blender(bpy, nurbs_read):
     """A SURFACE spline with one row is a curve (BKE_nurb_makeCurve's sampling)."""
-    from offset_inspector.core.bspline import BSplineCurve
+    from offset_inspector.core.splines.bspline import BSplineCurve
     rng = np.random.default_rng(5)
     objects = []
     for flags, order in itertools.product(FLAGS, range(2, 7)):
@@ -338,8 +338,8 @@ def test_curve_objects_agree_with_blender(bpy, nurbs_read):
 
 
 def test_names_storage_and_refusals(bpy, nurbs_read):
-    from offset_inspector.core import exchange
-    from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
+    from offset_inspector.core.formats import exchange
+    from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
     from offset_inspector.core.errors import InputError
     obj = primitive(bpy, "sphere")
     obj.name = "Ball"
@@ -430,7 +430,7 @@ def make_faces_f32(mode_u, mode_v, co, resolution_u, resolution_v):
 
 
 def test_blender_tessellation_is_these_rules_in_float32(bpy):
-    """With the knots and sample parameters of core.blender_knots, a float32 transliteration
+    """With the knots and sample parameters of core.formats.blender_knots, a float32 transliteration
     of makeFaces gives Blender's vertices bit for bit, so the residual of the engine's double
     precision evaluation is Blender's rounding."""
     rng = np.random.default_rng(8)

@@ -38,7 +38,7 @@ def test_a_ramp_is_linear_along_its_direction_and_constant_across(bpy, direction
 
 def test_a_curve_ramp_and_bad_directions():
     from offset_inspector.bridge import distance_fields
-    from offset_inspector.core.bspline import BSplineCurve
+    from offset_inspector.core.splines.bspline import BSplineCurve
     from offset_inspector.core.errors import InputError
 
     curve = BSplineCurve(2, [0, 0, 0, 2, 2, 2], [(0, 0), (1, 1), (2, 0)], name="c")
@@ -56,7 +56,7 @@ def test_the_radius_field_is_the_spline_of_the_radii(bpy, primitive):
     """Same degree and knots as the entity, coefficients distance * radius in the entity's
     (unwrapped) point order; so radius r everywhere gives d = distance * r exactly."""
     from offset_inspector.bridge import distance_fields
-    from offset_inspector.core.bspline import BSplineSurface
+    from offset_inspector.core.splines.bspline import BSplineSurface
 
     rng = np.random.default_rng(7)
     obj, spline, entity = converted(bpy, primitive, lambda n: rng.uniform(0.5, 2.0, n))

@@ -39,10 +39,10 @@ def test_a_surface_becomes_its_quadratic_triangles(bpy, addon):
     # The approximation is close to the surface it came from, and says how close.
     surface = addon.bridge.nurbs_read.load(source)[0]
     assert np.allclose([p.meta["max_error"] for p in patches],
-                       addon.core.quadratic_spline.patch_distance_errors(surface, patches))
+                       addon.core.methods.bastl.quadratic_spline.patch_distance_errors(surface, patches))
     operator, kept = last_result(bpy)
     error = max(p.meta["spline_distance"] for p in patches)
-    diameter = addon.core.quadratic_spline.bounding_box_diameter(surface)
+    diameter = addon.core.methods.bastl.quadratic_spline.bounding_box_diameter(surface)
     assert operator == "Exact Offset Patches" and kept == {result.name: {
         "triangles": 24, "grid": "2x3", "spline_distance": error,
         "spline_distance_percent": pytest.approx(100 * error / diameter, rel=1e-12)}}

@@ -19,7 +19,7 @@ def spline_of(bpy):
     """spline_of(primitive, edit=None, **options): Blender's primitive added (edit(obj) run on
     it), converted by the extension's operator, and its quadratic spline's triangles."""
     from offset_inspector.bridge import nurbs_read
-    from offset_inspector.core import quadratic_spline
+    from offset_inspector.core.methods.bastl import quadratic_spline
 
     def make(primitive, edit=None, **options):
         getattr(bpy.ops.surface, f"primitive_nurbs_surface_{primitive}_add")(**options)
@@ -39,7 +39,7 @@ def lift_a_point(obj):
 
 
 def offsets_are_exact(triangle, distances):
-    from offset_inspector.core import exact_offset
+    from offset_inspector.core.methods.bastl import exact_offset
     for distance in distances:
         pieces = exact_offset.offset_patch(triangle, distance)
         assert not any(p.meta.get("flags") for p in pieces)

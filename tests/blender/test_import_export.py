@@ -61,7 +61,7 @@ def entity_lines(path):
 
 def test_convert_stores_the_data_and_changes_nothing_else(bpy, tmp_path):
     from offset_inspector.bridge import nurbs_read
-    from offset_inspector.core import exchange
+    from offset_inspector.core.formats import exchange
     objects = nurbs_scene(bpy, np.random.default_rng(1))
     bpy.ops.mesh.primitive_cube_add()
     cube = bpy.context.object
@@ -126,7 +126,7 @@ def test_export_import_export_gives_the_same_numbers(bpy, tmp_path):
 
 
 def write_file(path, entities):
-    from offset_inspector.core import exchange
+    from offset_inspector.core.formats import exchange
     exchange.write(path, entities)
     return path
 
@@ -134,9 +134,9 @@ def write_file(path, entities):
 def test_imported_surfaces_are_exact_nurbs_or_meshes(bpy, tmp_path):
     """Knots Blender's modes hold (up to an affine map) -> NURBS with the same tessellation
     as the entity at the mapped parameters; general knots -> a mesh; both keep the data."""
-    from offset_inspector.core.blender_knots import KnotMode, fit_direction
-    from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
-    from offset_inspector.core.triangular import TriangularBezier
+    from offset_inspector.core.formats.blender_knots import KnotMode, fit_direction
+    from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
+    from offset_inspector.core.splines.triangular import TriangularBezier
     rng = np.random.default_rng(4)
     periodic = KnotMode(6, 4, cyclic=True)
     wrap = periodic.wrap_indices()

@@ -24,7 +24,8 @@ def run(*args, cwd=None):
 
 @pytest.fixture(scope="module")
 def inputs(tmp_path_factory):
-    from offset_inspector.core import exchange, models, primitives
+    from offset_inspector.core.formats import exchange
+    from offset_inspector.core.models import models, primitives
     folder = tmp_path_factory.mktemp("inputs")
     exchange.write(folder / "bottle.json", models.bottle())
     exchange.write(folder / "torus.json", [primitives.torus(2.0, 0.5)])
@@ -97,7 +98,7 @@ def test_diagnose_writes_meshes_and_the_report(inputs, tmp_path):
 def inspected(folder, name, surfaces, distance):
     """{(method, name): figures} of inspect.inspect_file on the surfaces written as JSON."""
     from offset_inspector.batch import inspect
-    from offset_inspector.core import exchange
+    from offset_inspector.core.formats import exchange
     path = folder / f"{name}.json"
     exchange.write(path, surfaces)
     records, refused, _, _ = inspect.inspect_file(path, distance)
@@ -110,7 +111,7 @@ def test_report_cusp_figures_of_torus_offsets_are_their_own(tmp_path, ratio):
     # the torus (R 2, r 0.5) offset by d = -ratio * r into its tube is the torus of tube radius
     # |r + d|: d * kappa = ratio everywhere, so the offset folds all over (ratio > 1) or nowhere,
     # and the cusp area is measured on each record's own mesh
-    from offset_inspector.core import primitives
+    from offset_inspector.core.models import primitives
     major, minor = 2.0, 0.5
     d = -ratio * minor
     figures = inspected(tmp_path, "torus", [primitives.torus(major, minor)], d)
@@ -124,8 +125,8 @@ def test_report_cusp_figures_of_torus_offsets_are_their_own(tmp_path, ratio):
 
 
 def test_report_areas_of_flat_and_spherical_offsets(tmp_path):
-    from offset_inspector.core import primitives
-    from offset_inspector.core.bspline import BSplineSurface
+    from offset_inspector.core.models import primitives
+    from offset_inspector.core.splines.bspline import BSplineSurface
     corners = np.array([[[0, 0, 0], [0, 3, 0.5]], [[2, 0, 0], [2, 3, 0.5]]], float)
     sheet = BSplineSurface((1, 1), ([0, 0, 1, 1], [0, 0, 1, 1]), corners, name="sheet")
     flat = inspected(tmp_path, "sheet", [sheet], 0.4)
@@ -151,7 +152,7 @@ def test_report_areas_of_flat_and_spherical_offsets(tmp_path):
 def level_line_directions(surface, u, v, view, axis):
     """(unit level-line direction of the stripe phase phi, unit normal) at (u, v): the surface
     gradient of phi (solved with the first fundamental form) turned by 90 degrees about N."""
-    from offset_inspector.core import diagnostics
+    from offset_inspector.core.inspection import diagnostics
     ders = surface.derivatives(u, v, 2)
     _, phi_u, phi_v = diagnostics.reflection_angle_derivatives(ders, view, axis)
     normals, *_ = diagnostics.normal_derivatives(ders)
@@ -169,7 +170,8 @@ def bottle_join_stripes(view, axis):
     rim on the batch's inspection mesh: the stripe boundaries (oi_zebra = 1/2) met walking
     round the rim, and the angle between the stripes' directions on the two sides."""
     from offset_inspector.batch import inspect
-    from offset_inspector.core import diagnostics, models
+    from offset_inspector.core.inspection import diagnostics
+    from offset_inspector.core.models import models
     body, shoulder = models.bottle()
     inspection = diagnostics.inspection_mesh([body, shoulder], inspect.RESOLUTION_PER_SPAN)
     values = diagnostics.inspect("ZEBRA", inspection, view=view, axis=axis)["oi_zebra"]
@@ -286,7 +288,7 @@ def test_a_bound_partly_sampled_says_so():
 def trimmed_away_patch():
     """A quadratic triangular patch (the paraboloid z = x^2 + y^2 over the unit triangle) whose
     trim u <= -0.1 keeps none of it: its inspection mesh has no vertex inside the trim."""
-    from offset_inspector.core.triangular import (TriangularBezier, TrimPolynomial,
+    from offset_inspector.core.splines.triangular import (TriangularBezier, TrimPolynomial,
                                                   canonical_indices)
     heights = {(2, 0, 0): 1.0, (0, 2, 0): 1.0}
     points = [[i / 2, j / 2, heights.get((i, j, k), 0.0)] for i, j, k in canonical_indices(2)]
@@ -299,7 +301,7 @@ def test_an_object_with_no_vertex_inside_its_trims_reports_null_figures(tmp_path
     reduction operation maximum") on a piece with no vertex inside its trim. Its maxima are
     null now, with counted_vertices 0; the offset (the exact method ignores the input's trim:
     the whole paraboloid's exact offset) is measured as usual."""
-    from offset_inspector.core import exchange
+    from offset_inspector.core.formats import exchange
     source = tmp_path / "trimmed.json"
     exchange.write(source, [trimmed_away_patch()])
     out = tmp_path / "report"
@@ -331,7 +333,8 @@ def test_exact_pieces_of_a_surface_are_one_record_with_its_counts(tmp_path):
     """The exact method's pieces of one surface are one object (one record, one PLY with
     oi_patch telling the pieces apart); the quadratic spline's triangles are counted apart,
     not as offsets. Bastl's Example 3 on the 1 x 1 grid given by --grid: 4 triangles."""
-    from offset_inspector.core import exchange, quadratic_spline
+    from offset_inspector.core.formats import exchange
+    from offset_inspector.core.methods.bastl import quadratic_spline
     source = tmp_path / "example3.json"
     exchange.write(source, [quadratic_spline.example3_surface()])
     out = tmp_path / "report"
@@ -357,7 +360,7 @@ def test_a_real_exact_offset_with_an_empty_piece_is_inspected(bpy, addon, tmp_pa
     NURBS sphere (radius 2) offset by 0.5 had a piece with no vertex on the batch's mesh
     (SurfSphere.quadratic.2.offset.5) and diagnose ended in a traceback. Its pieces are one
     record now; whatever they are, the command succeeds."""
-    exchange, quadratic_spline = addon.core.exchange, addon.core.quadratic_spline
+    exchange, quadratic_spline = addon.core.formats.exchange, addon.core.methods.bastl.quadratic_spline
     bpy.ops.surface.primitive_nurbs_surface_sphere_add(radius=2.0)
     (sphere,) = addon.bridge.nurbs_read.exact_entities(bpy.context.object)
     # the free fit's triangle (poles not collapsed), as the exact method had it then

@@ -19,9 +19,13 @@ def test_zip_holds_the_extension_and_the_trimesh_wheel_only(build, extension_zip
     names = set(zipfile.ZipFile(extension_zip).namelist())
     wheel = f"wheels/trimesh-{build.pinned_versions()['trimesh']}-py3-none-any.whl"
     assert {"__init__.py", "blender_manifest.toml", "registration.py", wheel} <= names
-    assert {"operators/__init__.py", "ui/panel.py", "core/bspline.py", "bridge/shell_objects.py",
-            "batch/__init__.py", "batch/cli.py", "batch/inputs.py", "batch/inspect.py",
-            "batch/demo.py", "__main__.py"} <= names
+    assert {"operators/__init__.py", "ui/panel.py", "core/splines/bspline.py",
+            "bridge/shell_objects.py", "batch/__init__.py", "batch/cli.py", "batch/inputs.py",
+            "batch/inspect.py", "batch/demo.py", "__main__.py"} <= names
+    # every module of the engine, its sub-packages' included
+    engine = {path.relative_to(build.ROOT).as_posix()
+              for path in (build.ROOT / "core").rglob("*.py") if "__pycache__" not in path.parts}
+    assert len(engine) > 30 and engine <= names, sorted(engine - names)
     top_level = {name.split("/")[0] for name in names}
     for excluded in ("tests", "bench", "tools", "Makefile", "requirements-dev.txt", ".ci", ".git"):
         assert excluded not in top_level

@@ -21,9 +21,9 @@ def face_attribute(mesh, name):
 @pytest.fixture
 def example3(bpy, addon, tmp_path):
     """Bastl's Example 3 surface imported (Import JSON), selected: (object, surface, file)."""
-    surface = addon.core.quadratic_spline.example3_surface()
+    surface = addon.core.methods.bastl.quadratic_spline.example3_surface()
     path = tmp_path / "example3.json"
-    addon.core.exchange.write(path, [surface])
+    addon.core.formats.exchange.write(path, [surface])
     assert bpy.ops.offset_inspector.import_json(filepath=str(path)) == {'FINISHED'}
     return bpy.context.object, surface, path
 
@@ -55,7 +55,7 @@ def test_exact_makes_one_object_per_surface_with_all_its_pieces(bpy, addon, exam
     assert {p.meta["method"] for p in pieces} == {"exact"}
     # one mesh, oi_patch = the piece's index, the faces of each piece its tessellation's
     patch = face_attribute(obj.data, "oi_patch")
-    counts = [len(addon.core.tessellate.tessellate_triangular(
+    counts = [len(addon.core.inspection.tessellate.tessellate_triangular(
         p, addon.bridge.entity_objects.TRIANGLE_RESOLUTION).faces) for p in pieces]
     assert np.array_equal(np.bincount(patch, minlength=len(pieces)), counts)
     # the last result: one record, offsets and approximations counted apart
@@ -74,7 +74,7 @@ def test_exact_makes_one_object_per_surface_with_all_its_pieces(bpy, addon, exam
     done = run_command("offset", path, "--method", "exact", "--distance", "0.1",
                        "--grid", "1x1", "-o", out)
     assert done.returncode == 0, done.stderr
-    batch = [e for e in addon.core.exchange.read(out) if e.meta.get("role") != "approximation"]
+    batch = [e for e in addon.core.formats.exchange.read(out) if e.meta.get("role") != "approximation"]
     assert [e.name for e in batch] == [p.name for p in pieces]
 
 

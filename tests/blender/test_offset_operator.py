@@ -32,8 +32,8 @@ def test_a_method_that_fails_changes_nothing(bpy, addon, monkeypatch):
 def test_tolerance_0_is_the_batch_rule_relative_to_the_model(bpy, addon, tmp_path):
     """The operator's default tolerance 0 hands None to core.offset, as the batch does without
     --tolerance: 1e-3 of the bounding-box diagonal, recorded in meta and the last result."""
-    from offset_inspector.core import exchange
-    from offset_inspector.core.bspline import bounding_box_diagonal
+    from offset_inspector.core.formats import exchange
+    from offset_inspector.core.splines.bspline import bounding_box_diagonal
     op = bpy.ops.offset_inspector.offset
     assert op.get_rna_type().properties["tolerance"].default == 0.0
     bpy.ops.surface.primitive_nurbs_surface_surface_add(radius=40.0)  # diagonal 174: auto 0.17
@@ -57,7 +57,7 @@ def test_tolerance_0_is_the_batch_rule_relative_to_the_model(bpy, addon, tmp_pat
 
 
 def test_tolerance_0_of_a_pair_is_relative_to_both_surfaces(bpy, addon, tmp_path):
-    from offset_inspector.core.bspline import bounding_box_diagonal
+    from offset_inspector.core.splines.bspline import bounding_box_diagonal
     sources, _, _, offsets = offset_bottle(bpy, tmp_path / "bottle.json", 'PAIR', 5.0, 0.0)
     bases = [e for obj in sources for e in addon.bridge.nurbs_read.load(obj)]
     auto = 1e-3 * bounding_box_diagonal(*bases)  # the bottle, 80 across

@@ -58,7 +58,7 @@ def test_curvature_of_a_blender_sphere_is_exact_and_coloured(bpy, sphere):
     assert mesh["oi_diagnostic"] == "oi_gauss"
     assert mesh["oi_range_min"] == pytest.approx(-mesh["oi_range_max"], rel=1e-12)
     assert mesh["oi_range_max"] == pytest.approx(RADIUS ** -2, rel=1e-5)
-    from offset_inspector.core import diagnostics
+    from offset_inspector.core.inspection import diagnostics
     expected, _, _ = diagnostics.colour("oi_gauss", gauss)
     assert np.allclose(rgba, expected, atol=1e-4)
     assert bpy.context.scene.display.shading.color_type == 'VERTEX'
@@ -94,8 +94,8 @@ def test_a_changed_source_rebuilds_its_inspection_mesh_without_stale_attributes(
     and faces, but in another order (and the normals flipped): painting again rebuilds the
     mesh, and the curvature painted on the old one goes."""
     from offset_inspector.bridge import nurbs_read
-    from offset_inspector.core import diagnostics
-    from offset_inspector.core.bspline import BSplineSurface
+    from offset_inspector.core.inspection import diagnostics
+    from offset_inspector.core.splines.bspline import BSplineSurface
 
     assert bpy.ops.offset_inspector.paint(diagnostic='CURVATURE') == {'FINISHED'}
     (old,) = nurbs_read.load(sphere)
@@ -130,7 +130,7 @@ def test_the_cusp_map_follows_the_panel_distance_while_dragging(bpy, sphere):
     """Blender's sphere (inward normals, k = 1/r): d * kappa = d / r. Setting the panel's
     distance (what dragging does) repaints a painted cusp map at the new distance, its colours
     and range too; a mesh showing another diagnostic is left alone."""
-    from offset_inspector.core import diagnostics
+    from offset_inspector.core.inspection import diagnostics
     settings = bpy.context.scene.offset_inspector
     assert bpy.ops.offset_inspector.paint(diagnostic='CUSP', distance=RADIUS) == {'FINISHED'}
     mesh = bpy.data.objects[f"{sphere.name} inspection"].data
@@ -154,7 +154,9 @@ def test_the_cusp_map_follows_the_panel_distance_while_dragging(bpy, sphere):
 def test_a_trimmed_cusp_map_follows_the_distance_over_its_trims_only(bpy, addon):
     """Exact offset pieces (Bastl et al., Example 3 on a 1 x 1 grid) in one object: the cusp
     map's range, painted and after a slider step, is that of the vertices inside the trims."""
-    from offset_inspector.core import diagnostics, offset, quadratic_spline
+    from offset_inspector.core import offset
+    from offset_inspector.core.inspection import diagnostics
+    from offset_inspector.core.methods.bastl import quadratic_spline
     surface = quadratic_spline.example3_surface()
     pieces = [r for r in offset.offset([surface], "exact", 0.1, None, grid=(1, 1))
               if r.meta.get("method") == "exact"]
@@ -181,7 +183,7 @@ def test_zebra_light_lines_follow_the_view_unless_given_a_direction(bpy, sphere)
     default of light lines in the view's picture plane, inclined ZEBRA_TILT_DEG from its
     vertical; with stripes_follow_view off, of lines along stripe_direction."""
     from offset_inspector.bridge import inspection, render
-    from offset_inspector.core import diagnostics
+    from offset_inspector.core.inspection import diagnostics
 
     view, up = inspection.view_frame(bpy.context, [-c for c in render.VIEW_DIRECTION])
     assert up is not None and abs(np.dot(view, up)) < 1e-6  # the 3D view's own frame
@@ -255,7 +257,7 @@ def test_crease_and_gap_between_two_selected_objects(bpy, addon):
     offset result (shifted 0.01, its source named in meta) in a third. Painted together, each
     inspection mesh gets the crease along its own edge, zero elsewhere; the result against
     the first plane shows the gap; an object painted on its own has no join."""
-    from offset_inspector.core.bspline import BSplineSurface
+    from offset_inspector.core.splines.bspline import BSplineSurface
 
     def plane(corner, edge_v, name, **meta):
         grid = np.array([[[0, 0], [0, 1]], [[1, 0], [1, 1]]], float)

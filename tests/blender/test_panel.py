@@ -225,7 +225,7 @@ def test_every_operator_s_last_result_is_shown_with_its_figures(bpy, addon):
     patches = addon.bridge.nurbs_read.load(bpy.context.object)
     operator, rows = draw(bpy, addon).result
     error = max(p.meta["spline_distance"] for p in patches)
-    percent = 100 * error / addon.core.quadratic_spline.bounding_box_diameter(surface)
+    percent = 100 * error / addon.core.methods.bastl.quadratic_spline.bounding_box_diameter(surface)
     assert (operator, rows) == ("Exact Offset Patches", [(bpy.context.object.name, [
         ("Triangles", "24"), ("Grid", "2x3"), ("Distance from surface (sampled)", f"{error:.4g}"),
         ("Distance from surface (% of size)", f"{percent:.4g}")], [])])
@@ -273,7 +273,7 @@ def test_a_painted_surface_shows_its_legend_with_min_and_max(bpy, addon):
     assert (shown["attribute"], shown["lo"], shown["hi"]) == (
         inspection.data["oi_diagnostic"], lo, hi)
     values = np.linspace(lo, hi, addon.ui.panel.LEGEND_STOPS)
-    expected = addon.core.diagnostics.colour(shown["attribute"], values)[0][:, :3]
+    expected = addon.core.inspection.diagnostics.colour(shown["attribute"], values)[0][:, :3]
     assert np.allclose(shown["colors"], addon.ui.panel.linear_to_srgb(expected), rtol=0,
                        atol=1e-12)
     assert shown["colors"][0, 2] > shown["colors"][0, 0]    # diverging: blue below,

@@ -48,7 +48,8 @@ def cusp_picture(scene, tmp_path):
     d * kappa = 1.5 (the offset folds), on the one of radius 2 it is 0.75 (no fold).
     Returns (pixels, camera, [(centre, radius, cusp value)], lo, hi)."""
     from offset_inspector.bridge import inspection
-    from offset_inspector.core import diagnostics, primitives
+    from offset_inspector.core.inspection import diagnostics
+    from offset_inspector.core.models import primitives
     from ..support import png_pixels
     spheres = [((-2.5, 0.0, 0.0), 1.0), ((2.5, 0.0, 0.0), 2.0)]
     meshes = [diagnostics.inspection_mesh([primitives.sphere(r, name=f"sphere{r:g}")])
@@ -77,7 +78,7 @@ def cusp_picture(scene, tmp_path):
 
 
 def linear(pixels):
-    from offset_inspector.core import color_map
+    from offset_inspector.core.inspection import color_map
     return color_map.srgb_to_linear(pixels[..., :3])
 
 
@@ -98,7 +99,7 @@ def disc(scene, camera, centre, radius, fraction):
 
 def test_cycles_shows_the_cusp_colours_of_the_map(scene, cusp_picture):
     from offset_inspector.bridge import render
-    from offset_inspector.core import diagnostics
+    from offset_inspector.core.inspection import diagnostics
     pixels, camera, spheres, lo, hi = cusp_picture
     colour = linear(pixels)
     for centre, radius, cusp in spheres:
@@ -122,7 +123,7 @@ def test_cycles_shows_the_cusp_colours_of_the_map(scene, cusp_picture):
 
 def test_cycles_draws_the_legend_into_the_picture(cusp_picture):
     from offset_inspector.bridge import inspection
-    from offset_inspector.core import diagnostics
+    from offset_inspector.core.inspection import diagnostics
     pixels, _, _, lo, hi = cusp_picture
     height, width = pixels.shape[:2]
     colour = linear(pixels)

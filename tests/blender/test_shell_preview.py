@@ -151,7 +151,7 @@ def test_preferences_give_the_defaults_until_a_scene_sets_its_own(addon, scene):
 
 def imported(bpy, tmp_path, entities):
     """The entities written to an exchange file and imported: one object each, all selected."""
-    from offset_inspector.core import exchange
+    from offset_inspector.core.formats import exchange
     path = tmp_path / "surfaces.json"
     exchange.write(str(path), entities)
     assert bpy.ops.offset_inspector.import_json(filepath=str(path)) == {'FINISHED'}
@@ -164,7 +164,8 @@ def shells_in(bpy):
 
 def test_teapot_patches_as_32_objects_weld_into_one_watertight_shell(bpy, scene, tmp_path,
                                                                     addon, capfd):
-    from offset_inspector.core import bpt, shell as core_shell
+    from offset_inspector.core.formats import bpt
+    from offset_inspector.core.inspection import shell as core_shell
     from ..conftest import TEAPOT
     patches = bpt.read(str(TEAPOT))
     sources = imported(bpy, tmp_path, patches)
@@ -211,7 +212,7 @@ def test_teapot_patches_as_32_objects_weld_into_one_watertight_shell(bpy, scene,
 
 
 def test_bottle_as_two_objects_gives_the_one_object_shell(bpy, scene, tmp_path, addon):
-    from offset_inspector.core import models
+    from offset_inspector.core.models import models
     settings = scene.offset_inspector
     settings.shell_follows_distance = False
     settings.shell_thickness = 1.5

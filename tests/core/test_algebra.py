@@ -5,9 +5,10 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from offset_inspector.core import algebra, primitives
-from offset_inspector.core.algebra import TensorSpline
-from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
+from offset_inspector.core.models import primitives
+from offset_inspector.core.splines import algebra
+from offset_inspector.core.splines.algebra import TensorSpline
+from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 
 seeds = st.integers(0, 2**32 - 1)
@@ -202,7 +203,7 @@ def test_elber_cohen_error_of_an_approximate_circle_offset():
     """eps = ||A - C||^2 - d^2 for the rational unit circle C = N / w and a polynomial A near
     its offset: eps w^2 = ||A w - N||^2 - d^2 w^2 is a B-spline; it matches sampled values and
     its coefficients bound |eps| (convex hull property), as Elber and Cohen use it."""
-    from offset_inspector.core import basis
+    from offset_inspector.core.splines import basis
 
     d = 0.1
     knots = np.r_[[0] * 4, np.linspace(0, 1, 9)[1:-1], [1] * 4]
@@ -224,7 +225,7 @@ def test_elber_cohen_error_of_an_approximate_circle_offset():
 
 
 def test_knot_operations_work_on_tensor_splines():
-    from offset_inspector.core import knot_ops
+    from offset_inspector.core.splines import knot_ops
 
     rng = np.random.default_rng(11)
     f = random_tensor(rng, (2, 3), 2)

@@ -1,4 +1,4 @@
-"""The Sec. 2 baselines (core/baselines.py): each result is a bicubic B-spline within the
+"""The Sec. 2 baselines (core/methods/satoh/baselines.py): each result is a bicubic B-spline within the
 tolerance of the exact offset (the distance measured both ways, as for the pair method), and
 two G1 surfaces offset one by one show a gap or a crease along their common boundary, measured
 like the pair method's (boundary.measure_join)."""
@@ -6,9 +6,14 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import baselines, boundary, bpt, fitting, models, nearest, offset, primitives
-from offset_inspector.core.bezier import elevate
-from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
+from offset_inspector.core import offset
+from offset_inspector.core.formats import bpt
+from offset_inspector.core.geometry import boundary, nearest
+from offset_inspector.core.methods import fitting
+from offset_inspector.core.methods.satoh import baselines
+from offset_inspector.core.models import models, primitives
+from offset_inspector.core.splines.bezier import elevate
+from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 
 from ..conftest import TEAPOT

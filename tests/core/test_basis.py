@@ -2,7 +2,7 @@
 import numpy as np
 from hypothesis import given, strategies as st
 
-from offset_inspector.core import basis
+from offset_inspector.core.splines import basis
 
 
 def cox_de_boor(knots, i, p, t):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from offset_inspector.core import bezier
+from offset_inspector.core.splines import bezier
 
 degrees = st.integers(1, 6)
 seeds = st.integers(0, 2**32 - 1)

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from offset_inspector.core.blender_knots import KnotMode, find_mode, fit_direction
-from offset_inspector.core.bspline import BSplineCurve
+from offset_inspector.core.formats.blender_knots import KnotMode, find_mode, fit_direction
+from offset_inspector.core.splines.bspline import BSplineCurve
 
 FLAGS = list(itertools.product([False, True], repeat=3))  # (endpoint, bezier, cyclic)
 

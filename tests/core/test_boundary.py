@@ -1,11 +1,14 @@
 """Common boundary of two surfaces: edges found, parameters matched, G1 checked, gap and crease
-measured (core/boundary.py)."""
+measured (core/geometry/boundary.py)."""
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import boundary, bpt, knot_ops, models
-from offset_inspector.core.bspline import BSplineSurface
+from offset_inspector.core.formats import bpt
+from offset_inspector.core.geometry import boundary
+from offset_inspector.core.models import models
+from offset_inspector.core.splines import knot_ops
+from offset_inspector.core.splines.bspline import BSplineSurface
 from offset_inspector.core.errors import InputError
 
 from ..conftest import TEAPOT
@@ -187,7 +190,7 @@ def test_the_crease_is_the_fold_whatever_the_orientation_and_the_same_as_painted
     """The turned plane folded by `angle` (beyond 90: back over the flat one); flipped: its v
     reversed, so its normal points the other way. The crease is the fold either way, and
     the method figures (measure_join) and the painted oi_crease_deg agree."""
-    from offset_inspector.core import diagnostics
+    from offset_inspector.core.inspection import diagnostics
     a, b = kinked_pair(angle)
     if flip:
         (v0, v1) = b.domain[1]

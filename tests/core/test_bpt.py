@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from offset_inspector.core import bpt
+from offset_inspector.core.formats import bpt
 from offset_inspector.core.errors import InputError
 
 from ..conftest import TEAPOT

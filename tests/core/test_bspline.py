@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from offset_inspector.core import primitives
-from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
+from offset_inspector.core.models import primitives
+from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 
 from .. import support
@@ -69,7 +69,7 @@ def test_uniform_weights_do_not_change_the_surface(seed):
 
 
 def test_scattered_evaluation_in_chunks_matches(monkeypatch):
-    from offset_inspector.core import bspline
+    from offset_inspector.core.splines import bspline
     s = random_surface(3)
     u, v = np.random.default_rng(0).uniform(0, 1, (2, 1000))
     whole = s.derivatives(u, v, 1)
@@ -114,7 +114,7 @@ def test_a_grid_too_large_for_dense_basis_matrices_is_evaluated_the_same(monkeyp
     """Issue 18: a 20000 x 4 net on a grid of its 20000 Greville nodes needs a 20000 x 20000
     dense basis matrix (3.2 GB); past DENSE_BASIS_BUDGET the grid is evaluated as scattered
     points instead: the same derivatives."""
-    from offset_inspector.core import bspline
+    from offset_inspector.core.splines import bspline
     rng = np.random.default_rng(5)
     surface = support.random_surface(rng, (3, 2), True)
     u, v = np.linspace(0, 1, 37), np.linspace(0, 1, 23)
@@ -131,6 +131,6 @@ def test_a_grid_too_large_for_dense_basis_matrices_is_evaluated_the_same(monkeyp
 def test_the_bounding_box_diagonal_of_any_scale(scale):
     """Issue 18: coordinates scaled by 1e-200 read a diagonal of 0 (the squares underflow), so
     no relative rule (tolerance, absurd distance) could judge the model."""
-    from offset_inspector.core.bspline import bounding_box_diagonal
+    from offset_inspector.core.splines.bspline import bounding_box_diagonal
     curve = BSplineCurve(1, [0, 0, 1, 1], np.array([[0.0, 0.0, 0.0], [3.0, 4.0, 12.0]]) * scale)
     assert bounding_box_diagonal(curve) == pytest.approx(13.0 * scale, rel=1e-12)

@@ -11,7 +11,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from offset_inspector.core import exchange
+from offset_inspector.core.formats import exchange
 
 from ..conftest import ROOT
 from ..support import assert_refused, run_command
@@ -79,7 +79,8 @@ def test_bad_arguments_exit_2_with_one_line(case):
 
 
 def test_offset_refuses_a_zero_distance_and_a_missing_file(tmp_path):
-    from offset_inspector.core import exchange, primitives
+    from offset_inspector.core.formats import exchange
+    from offset_inspector.core.models import primitives
     source = tmp_path / "torus.json"
     exchange.write(source, [primitives.torus()])
     out = tmp_path / "out.json"

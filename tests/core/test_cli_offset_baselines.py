@@ -1,7 +1,8 @@
 """`python <repo> offset IN.json --method farouki|hoschek|independent ...` end to end."""
 import pytest
 
-from offset_inspector.core import exchange, models
+from offset_inspector.core.formats import exchange
+from offset_inspector.core.models import models
 
 from .test_cli import assert_refused, run
 

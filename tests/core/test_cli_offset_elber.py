@@ -1,9 +1,10 @@
 """`python <repo> offset IN.json --method elber ...` end to end, in a subprocess."""
 import numpy as np
 
-from offset_inspector.core import exchange, primitives
-from offset_inspector.core.bspline import BSplineCurve
-from offset_inspector.core.exchange import ScalarSpline
+from offset_inspector.core.formats import exchange
+from offset_inspector.core.models import primitives
+from offset_inspector.core.splines.bspline import BSplineCurve
+from offset_inspector.core.formats.exchange import ScalarSpline
 
 from .test_cli import assert_refused, run
 

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from offset_inspector.core import color_map
+from offset_inspector.core.inspection import color_map
 from offset_inspector.core.errors import InputError
 
 REC709 = np.array([0.2126, 0.7152, 0.0722])  # relative luminance of linear RGB

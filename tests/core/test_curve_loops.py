@@ -1,7 +1,7 @@
 """Loop trimming of planar offset curves (Elber & Cohen Sec. 4): local loops from the negative
 regions of tau = T . T_d, global loops from the self-intersections of monotone pieces.
 
-The offset approximations here do not come from core/elber.py: they interpolate the exact
+The offset approximations here do not come from core/methods/elber/elber.py: they interpolate the exact
 offset C + d N_o (N_o = B_o x T, Eq. 2) at the Greville points of a fine refinement of the
 base curve's knots, so they share its parameter and are accurate to ~1e-7.
 """
@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import basis, curve_loops, knot_ops, primitives
-from offset_inspector.core.bspline import BSplineCurve
+from offset_inspector.core.methods.elber import curve_loops
+from offset_inspector.core.models import primitives
+from offset_inspector.core.splines import basis, knot_ops
+from offset_inspector.core.splines.bspline import BSplineCurve
 from offset_inspector.core.errors import InputError
 
 

@@ -12,11 +12,13 @@ import pytest
 
 from offset_inspector.batch import cli, inspect
 from offset_inspector.bridge import result_groups
-from offset_inspector.core import diagnostics, exchange, offset
+from offset_inspector.core import offset
+from offset_inspector.core.formats import exchange
+from offset_inspector.core.inspection import diagnostics
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 DOC = (ROOT / "docs" / "DESIGN.md").read_text(encoding="utf-8")
-CODE_FILES = sorted([*ROOT.glob("core/*.py"), *ROOT.glob("bridge/*.py"),
+CODE_FILES = sorted([*ROOT.glob("core/**/*.py"), *ROOT.glob("bridge/*.py"),
                      *ROOT.glob("operators/*.py"), *ROOT.glob("ui/*.py"),
                      *ROOT.glob("batch/*.py"),
                      *(ROOT / name for name in ("registration.py", "__init__.py"))])
@@ -263,7 +265,7 @@ KIND_ROWS = table_rows(section("## Exchange format", subsections=False), r"^`([a
 
 def reader_fields():
     """{kind: (required, optional)} from each reader's check_fields call."""
-    module = ast.parse((ROOT / "core" / "exchange.py").read_text(encoding="utf-8"))
+    module = ast.parse((ROOT / "core" / "formats" / "exchange.py").read_text(encoding="utf-8"))
     functions = {n.name: n for n in module.body if isinstance(n, ast.FunctionDef)}
     fields = {}
     for kind, reader in exchange.READERS.items():

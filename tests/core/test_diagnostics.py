@@ -4,8 +4,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import boundary, diagnostics, knot_ops, models, primitives
-from offset_inspector.core.bspline import BSplineSurface
+from offset_inspector.core.geometry import boundary
+from offset_inspector.core.inspection import diagnostics
+from offset_inspector.core.models import models, primitives
+from offset_inspector.core.splines import knot_ops
+from offset_inspector.core.splines.bspline import BSplineSurface
 from offset_inspector.core.errors import InputError
 
 from ..support import random_surface
@@ -479,7 +482,8 @@ def test_vertices_outside_a_trim_are_marked_and_left_out_of_the_range():
     """Exact offset pieces of Example 3's quadratic spline on a 1 x 1 grid (Bastl et al.): their
     trims cut the triangles, whose meshes keep the triangles reaching into the trim; the
     vertices outside are marked oi_trimmed and the colour range is that of the others."""
-    from offset_inspector.core import offset, quadratic_spline
+    from offset_inspector.core import offset
+    from offset_inspector.core.methods.bastl import quadratic_spline
     surface = quadratic_spline.example3_surface()
     results = offset.offset([surface], "exact", 0.1, None, grid=(1, 1))
     pieces = [r for r in results if r.meta.get("method") == "exact"]

@@ -3,8 +3,9 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from offset_inspector.core import differential, primitives
-from offset_inspector.core.bspline import BSplineSurface
+from offset_inspector.core.models import primitives
+from offset_inspector.core.splines import differential
+from offset_inspector.core.splines.bspline import BSplineSurface
 
 GRID = np.linspace(0, 1, 33)
 
@@ -82,7 +83,7 @@ def test_torus_normals_point_out_of_the_tube(u, v, major, minor_fraction):
 def test_collapsed_teapot_edges_have_no_spurious_curvature():
     """The lid top's collapsed row: EG - F^2 vanishes up to rounding there; curvatures are not
     computed from it (0, left to callers that nudge) instead of a rounding artefact ~1e16."""
-    from offset_inspector.core import bpt
+    from offset_inspector.core.formats import bpt
     from ..conftest import TEAPOT
     lid = bpt.read(TEAPOT)[20]
     t = np.linspace(0, 1, 21)

@@ -1,4 +1,4 @@
-"""Elber-Cohen offsets (core/elber.py): the certificate is exact and never below the error,
+"""Elber-Cohen offsets (core/methods/elber/elber.py): the certificate is exact and never below the error,
 Alg. 2.1 reaches the tolerance, variable distance, folds, refusals."""
 import sys
 
@@ -6,10 +6,13 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import bpt, elber, knot_ops, primitives
-from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
+from offset_inspector.core.formats import bpt
+from offset_inspector.core.methods.elber import elber
+from offset_inspector.core.models import primitives
+from offset_inspector.core.splines import knot_ops
+from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
-from offset_inspector.core.exchange import ScalarSpline
+from offset_inspector.core.formats.exchange import ScalarSpline
 
 from ..conftest import TEAPOT
 
@@ -148,7 +151,7 @@ def test_eps_is_the_exact_spline_of_eqs_5_and_6(rational):
     eps = _pieces_as_spline(certificate.eps_pieces, certificate.breaks, 2)
     w2 = _pieces_as_spline(certificate.w2_pieces, certificate.breaks, 2)
     u, v = rng.uniform(0, 1, 50), rng.uniform(0, 1, 50)
-    from offset_inspector.core.algebra import TensorSpline
+    from offset_inspector.core.splines.algebra import TensorSpline
     A = TensorSpline(approx.degrees, approx.knots, approx.coeffs)
     S = TensorSpline(refined.degrees, refined.knots, refined.coeffs)
     E = TensorSpline(eps.degrees, eps.knots, eps.coeffs)
@@ -348,9 +351,9 @@ def test_curve_in_a_tilted_plane_is_offset_in_its_plane():
 
 
 def test_without_curve_loops_the_untrimmed_curve_is_flagged(monkeypatch):
-    import offset_inspector.core as core
-    monkeypatch.setitem(sys.modules, "offset_inspector.core.curve_loops", None)
-    monkeypatch.delattr(core, "curve_loops", raising=False)
+    import offset_inspector.core.methods.elber as package
+    monkeypatch.setitem(sys.modules, "offset_inspector.core.methods.elber.curve_loops", None)
+    monkeypatch.delattr(package, "curve_loops", raising=False)
     curve = graph_curve(np.random.default_rng(2), 3, False)
     (result,) = elber.offset_entities([curve], 0.05, 1e-3)
     assert any("loops not trimmed" in flag for flag in result.meta["flags"])
@@ -453,10 +456,10 @@ def distance_to_curve(points, curve, samples=1500, newton=5):
 
 def test_trimmed_offset_of_a_curvature_peak_keeps_exactly_the_valid_part():
     """Issue 3: a cubic with a curvature peak offset beyond 1/kappa (d = -0.3 towards the
-    peak's centre of curvature): after core.curve_loops.trim no point of the result is closer
+    peak's centre of curvature): after core.methods.elber.curve_loops.trim no point of the result is closer
     to the curve than |d| - tolerance, and every valid point of the exact offset (one at least
     |d| from the curve) lies within the tolerance of the result."""
-    pytest.importorskip("offset_inspector.core.curve_loops")
+    pytest.importorskip("offset_inspector.core.methods.elber.curve_loops")
     peak = BSplineCurve(3, [0, 0, 0, 0, 0.5, 1, 1, 1, 1],
                         [[0, 0], [1, 0], [1.5, 1.2], [2, 0], [3, 0]], name="peak")
     d, tolerance = -0.3, 1e-4
@@ -540,7 +543,7 @@ def test_a_folding_offset_is_within_the_tolerance_at_the_same_parameter_and_flag
 # ---------------------------------------------------------------- the tolerance, measured both ways
 
 def largest_curvature(surface, count=60):
-    from offset_inspector.core.differential import curvatures
+    from offset_inspector.core.splines.differential import curvatures
     u, v = (dense(dom, count) for dom in surface.domain)
     normals, _, ders = surface.normals(u, v, grid=True)
     _, _, kmin, kmax = curvatures(ders, normals)
@@ -549,10 +552,10 @@ def largest_curvature(surface, count=60):
 
 def distances_both_ways(base, result, d, count=61):
     """Independently of the certificate: result -> exact offset by the foot points on S + d N
-    (core.nearest.footpoints with the distance, seeded by its own grid search), exact offset
+    (core.geometry.nearest.footpoints with the distance, seeded by its own grid search), exact offset
     -> result by the nearest points on the result from the same parameters, on a dense grid
     each."""
-    from offset_inspector.core import nearest
+    from offset_inspector.core.geometry import nearest
     u, v = (a.ravel() for a in np.meshgrid(*(dense(dom, count) for dom in base.domain),
                                            indexing="ij"))
     approx = result.evaluate(u, v)

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import exact_offset as eo
-from offset_inspector.core import triangular as tri
+from offset_inspector.core.methods.bastl import exact_offset as eo
+from offset_inspector.core.splines import triangular as tri
 from offset_inspector.core.errors import InputError
-from offset_inspector.core.triangular import TriangularBezier, bernstein_values
+from offset_inspector.core.splines.triangular import TriangularBezier, bernstein_values
 
 
 def example1():
@@ -369,7 +369,8 @@ def test_a_general_surface_s_offsets_measure_their_distance_from_its_offset():
     surface), its triangle's distance from the surface as spline_distance, and a flag when a
     tolerance is missed (test_exact_pipeline compares the figures with an independent
     measurement)."""
-    from offset_inspector.core import offset, quadratic_spline as qs
+    from offset_inspector.core import offset
+    from offset_inspector.core.methods.bastl import quadratic_spline as qs
     surface = qs.example3_surface(spans=6)
     results = offset.offset([surface], "exact", 0.3, 0.5, grid=(1, 1))
     triangles, pieces = results[:4], results[4:]

@@ -9,9 +9,11 @@ import sys
 import numpy as np
 import pytest
 
-from offset_inspector.core import exchange, fitting, quadratic_spline as qs
-from offset_inspector.core.nearest import footpoints
-from offset_inspector.core.triangular import TriangularBezier
+from offset_inspector.core.formats import exchange
+from offset_inspector.core.methods import fitting
+from offset_inspector.core.methods.bastl import quadratic_spline as qs
+from offset_inspector.core.geometry.nearest import footpoints
+from offset_inspector.core.splines.triangular import TriangularBezier
 
 from ..conftest import ROOT
 

@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import exact_offset as eo
-from offset_inspector.core import exact_poles as ep
-from offset_inspector.core import primitives, quadratic_spline as qs
-from offset_inspector.core.triangular import TriangularBezier, bernstein_values
+from offset_inspector.core.methods.bastl import exact_offset as eo
+from offset_inspector.core.methods.bastl import exact_poles as ep
+from offset_inspector.core.methods.bastl import quadratic_spline as qs
+from offset_inspector.core.models import primitives
+from offset_inspector.core.splines.triangular import TriangularBezier, bernstein_values
 
 from ..support import blender_sphere
 

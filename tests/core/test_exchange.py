@@ -8,12 +8,13 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from offset_inspector.core import basis, exchange
-from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
+from offset_inspector.core.formats import exchange
+from offset_inspector.core.splines import basis
+from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 
-HAS_TRIANGULAR = importlib.util.find_spec("offset_inspector.core.triangular") is not None
-needs_triangular = pytest.mark.skipif(not HAS_TRIANGULAR, reason="core/triangular.py not there yet")
+HAS_TRIANGULAR = importlib.util.find_spec("offset_inspector.core.splines.triangular") is not None
+needs_triangular = pytest.mark.skipif(not HAS_TRIANGULAR, reason="core/splines/triangular.py not there yet")
 
 
 def strict_json(text):
@@ -263,7 +264,7 @@ def test_writing_an_unknown_object_is_refused():
 # ------------------------------------------------------------------- triangular patches
 
 def sample_triangle():
-    from offset_inspector.core.triangular import TriangularBezier
+    from offset_inspector.core.splines.triangular import TriangularBezier
     degree = 2
     indices = [[2, 0, 0], [1, 1, 0], [0, 2, 0], [1, 0, 1], [0, 1, 1], [0, 0, 2]]
     rng = np.random.default_rng(3)

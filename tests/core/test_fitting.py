@@ -1,13 +1,16 @@
-"""Fitting tools for offset approximations (core/fitting.py): exact offset data, Hermite and
+"""Fitting tools for offset approximations (core/methods/fitting.py): exact offset data, Hermite and
 least-squares bicubic patches, Newton distances."""
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import bezier, fitting, nearest, primitives
-from offset_inspector.core.bpt import bezier_knots
-from offset_inspector.core.bspline import BSplineSurface
-from offset_inspector.core.differential import curvatures
+from offset_inspector.core.geometry import nearest
+from offset_inspector.core.methods import fitting
+from offset_inspector.core.models import primitives
+from offset_inspector.core.splines import bezier
+from offset_inspector.core.formats.bpt import bezier_knots
+from offset_inspector.core.splines.bspline import BSplineSurface
+from offset_inspector.core.splines.differential import curvatures
 from offset_inspector.core.errors import InputError
 
 from ..support import random_surface
@@ -252,7 +255,8 @@ def test_a_fold_in_a_sliver_between_grid_points_is_found():
     """Issue 18: at d = 0.0102 the offset folds (d kappa up to 1.53) in a sliver near
     u = 0.3625 that a 41 x 41 grid misses (0.97 at most); the adaptive search finds it in its
     span, and pair, the baselines and elber all say so."""
-    from offset_inspector.core import baselines, elber, pair
+    from offset_inspector.core.methods.elber import elber
+    from offset_inspector.core.methods.satoh import baselines, pair
     surface, d = sliver_cylinder(), 0.0102
     u = np.linspace(0.3624, 0.3627, 20001)
     sliver, _ = fitting._fold_values(surface, d, u, np.full_like(u, 0.5))

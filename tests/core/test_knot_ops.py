@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from offset_inspector.core import bezier, knot_ops
-from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
+from offset_inspector.core.splines import bezier, knot_ops
+from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 
 from ..support import random_curve, random_surface

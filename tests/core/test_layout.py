@@ -6,8 +6,11 @@ import in it, at module level or inside a function, is an edge to the module it 
 (`from ..bridge import render` -> bridge.render, `from .inputs import say` -> batch.inputs).
 Below the root nothing imports upward: core imports only core (numpy and the standard library
 besides, never bpy), bridge only core and bridge, batch core, bridge and batch, operators and ui
-core, bridge and their own folder. No module reaches, through any chain of imports, back to
-itself.
+core, bridge and their own folder. Inside core the sub-packages are layered too (CORE_ALLOWED):
+splines at the bottom, geometry, formats and models on splines, inspection on those, methods on
+splines and geometry, the entry core.offset on methods; core.errors below everything; each
+paper's folder under core.methods (elber, satoh, bastl) imports no other paper's folder. No
+module reaches, through any chain of imports, back to itself.
 """
 import ast
 import pathlib
@@ -35,6 +38,22 @@ KNOWN_EXCEPTIONS = {
     # lists; ui.panel reads their option names and operators.common.result_rows)
     ("ui", "operators"),
 }
+# core's layers (docs/DESIGN.md, Layout): layer -> the other layers its modules may import (each
+# its own layer besides, and core.errors, the one exception, below all of them)
+CORE_ALLOWED = {
+    "core.errors": set(),
+    "core.splines": set(),
+    "core.geometry": {"core.splines"},
+    "core.formats": {"core.splines"},
+    "core.models": {"core.splines"},
+    "core.inspection": {"core.splines", "core.geometry", "core.formats"},
+    "core.methods": {"core.splines", "core.geometry"},
+    "core.offset": {"core.splines", "core.methods"},
+    "core": set(),  # core/__init__.py: a docstring
+}
+# the papers' folders under core.methods: each imports only itself and core.methods.fitting (the
+# tools they share); the registry (core.methods, its __init__) imports every one
+PAPERS = ("core.methods.elber", "core.methods.satoh", "core.methods.bastl")
 # absolute imports core may make besides the standard library's
 CORE_THIRD_PARTY = {"numpy"}
 
@@ -66,10 +85,12 @@ def folder_of(module):
     return module.split(".")[0] if "." in module or module in ALLOWED else ""
 
 
-def imports(module):
+def imports(module, source=None):
     """[(line, imported module, names, absolute name)] of every import statement anywhere in
-    the module (function bodies too): imports_of each node."""
-    tree = ast.parse(FILES[module].read_text(encoding="utf-8"), str(FILES[module]))
+    the module (function bodies too; its file, or the source text given): imports_of each
+    node."""
+    source = FILES[module].read_text(encoding="utf-8") if source is None else source
+    tree = ast.parse(source, str(FILES.get(module, module)))
     return [found for node in ast.walk(tree) for found in imports_of(module, node)]
 
 
@@ -148,6 +169,34 @@ def cycles(edges):
     return found
 
 
+def core_layer(module):
+    """The layer of a core module: core.errors, core.offset, core.<sub-package> or core."""
+    return ".".join(module.split(".")[:2])
+
+
+def paper_of(module):
+    return next((paper for paper in PAPERS if module == paper or module.startswith(paper + ".")),
+                None)
+
+
+def core_violations(sources=None):
+    """["module:line imports target"] of the core imports CORE_ALLOWED or PAPERS forbid (in
+    every core file, or in the {module: source text} given)."""
+    found = []
+    sources = sources or {m: None for m in FILES if folder_of(m) == "core"}
+    for module, source in sources.items():
+        layer = core_layer(module)
+        for line, target, _, _ in imports(module, source):
+            if target is None or folder_of(target) != "core":
+                continue  # outside core: test_nothing_imports_upward's business
+            imported = core_layer(target)
+            allowed = {layer, "core.errors"} | CORE_ALLOWED.get(layer, set())
+            paper, their = paper_of(module), paper_of(target)
+            if imported not in allowed or (their not in (None, paper) and module != "core.methods"):
+                found.append(f"{module}:{line} imports {target}")
+    return found
+
+
 def layer_violations():
     """{(importing folder, imported folder): ["module:line imports target"]} of the imports
     ALLOWED does not allow."""
@@ -191,7 +240,7 @@ def test_the_cycle_finder_finds_cycles():
 # issue 11: the bastl/ split breaks it (offset_patch, the method's dispatch, above both the
 # machinery of Algorithms 1-3 in exact_offset and the pole constructions in exact_poles, which
 # use that machinery)
-KNOWN_CYCLES = [["core.exact_offset", "core.exact_poles"]]
+KNOWN_CYCLES = [["core.methods.bastl.exact_offset", "core.methods.bastl.exact_poles"]]
 
 
 def test_no_import_cycles():
@@ -203,6 +252,28 @@ def test_nothing_imports_upward(folder):
     found = {pair: lines for pair, lines in layer_violations().items()
              if pair[0] == folder and pair not in KNOWN_EXCEPTIONS}
     assert not found, found
+
+
+def test_every_core_module_is_in_a_layer():
+    layers = {core_layer(m) for m in FILES if folder_of(m) == "core"}
+    assert layers <= set(CORE_ALLOWED), layers - set(CORE_ALLOWED)
+    assert {paper_of(m) for m in FILES if m.startswith("core.methods.")} - {None} == set(PAPERS)
+
+
+def test_core_layers_import_downwards_only():
+    assert not core_violations(), core_violations()
+
+
+def test_the_core_layers_are_checked():
+    """The checker sees a layer importing from above and one paper's folder using another's."""
+    assert core_violations({"core.splines.probe": "from ..geometry import nearest\n",
+                            "core.methods.satoh.probe": "from ..elber import elber\n",
+                            "core.methods.probe": "from .satoh import pair\n",
+                            "core.inspection.probe": "from ..methods import fitting\n"}) == [
+        "core.splines.probe:1 imports core.geometry.nearest",
+        "core.methods.satoh.probe:1 imports core.methods.elber.elber",
+        "core.methods.probe:1 imports core.methods.satoh.pair",
+        "core.inspection.probe:1 imports core.methods.fitting"]
 
 
 def test_every_known_exception_is_still_needed():

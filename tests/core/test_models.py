@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from offset_inspector.core import differential, models
+from offset_inspector.core.models import models
+from offset_inspector.core.splines import differential
 
 V = np.linspace(0.0, 1.0, 97)
 

@@ -1,4 +1,4 @@
-"""The one nearest-point solver (core.nearest): foot points on random B-spline surfaces and on
+"""The one nearest-point solver (core.geometry.nearest): foot points on random B-spline surfaces and on
 exact shapes (sphere, torus), of S and of its exact offset S + d N: the residual is normal to
 the surface at interior feet, the distance never exceeds the start's, and the result is the
 one a dense brute-force search finds, within its resolution."""
@@ -6,8 +6,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import diagnostics, differential, nearest, primitives
-from offset_inspector.core.bspline import BSplineSurface
+from offset_inspector.core.geometry import nearest
+from offset_inspector.core.inspection import diagnostics
+from offset_inspector.core.models import primitives
+from offset_inspector.core.splines import differential
+from offset_inspector.core.splines.bspline import BSplineSurface
 
 from ..support import random_surface
 
@@ -230,7 +233,7 @@ def test_a_point_family_is_each_point_on_its_own_surface():
 def test_feet_on_a_triangular_patch_and_its_offset():
     """Triangular patches (the exact method's pieces and triangles) are measured too: their
     derivatives take no grid keyword. The foot of a point above a flat triangle is below it."""
-    from offset_inspector.core.triangular import TriangularBezier
+    from offset_inspector.core.splines.triangular import TriangularBezier
     flat = TriangularBezier.canonical(2, [[1, 0, 0], [0.5, 0.5, 0], [0, 1, 0], [0.5, 0, 0],
                                           [0, 0.5, 0], [0, 0, 0]], name="flat")
     points = np.array([[0.2, 0.3, 0.5], [0.1, 0.1, -0.2]])

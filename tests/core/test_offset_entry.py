@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from offset_inspector.core import offset, primitives
+from offset_inspector.core import offset
+from offset_inspector.core.models import primitives
 from offset_inspector.core.errors import InputError
 
 from ..conftest import ROOT
@@ -78,7 +79,7 @@ def test_summary_lines_name_the_result_and_its_figures():
 @pytest.mark.parametrize("method", ["elber", "pair", "farouki", "hoschek", "independent",
                                     "exact"])
 def test_a_surface_collapsed_to_a_point_is_refused_by_every_method(method):
-    from offset_inspector.core.bspline import BSplineSurface
+    from offset_inspector.core.splines.bspline import BSplineSurface
     point = BSplineSurface((3, 3), ([0] * 4 + [1] * 4, [0] * 4 + [1] * 4),
                            np.ones((4, 4, 3)), name="point")
     with pytest.raises(InputError, match="point: the surface normal is undefined"):

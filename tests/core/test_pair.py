@@ -1,13 +1,17 @@
 """The pair method (Satoh et al.): two C1 bicubic offsets with no gap and no crease along the
 common boundary, within the tolerance of the exact offset: the distance measured both ways
-(result -> offset and offset -> result) on a dense grid, here independently of core.fitting's
+(result -> offset and offset -> result) on a dense grid, here independently of core.methods.fitting's
 measure, or flagged."""
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import boundary, bpt, knot_ops, models, nearest, pair
-from offset_inspector.core.bspline import BSplineSurface
+from offset_inspector.core.formats import bpt
+from offset_inspector.core.geometry import boundary, nearest
+from offset_inspector.core.methods.satoh import pair
+from offset_inspector.core.models import models
+from offset_inspector.core.splines import knot_ops
+from offset_inspector.core.splines.bspline import BSplineSurface
 from offset_inspector.core.errors import InputError
 
 from ..conftest import TEAPOT

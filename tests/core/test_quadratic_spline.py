@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import primitives, quadratic_spline as qs
-from offset_inspector.core.bspline import BSplineCurve, BSplineSurface
+from offset_inspector.core.methods.bastl import quadratic_spline as qs
+from offset_inspector.core.models import primitives
+from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 
 from ..support import blender_sphere

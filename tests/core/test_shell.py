@@ -5,10 +5,12 @@ import pytest
 import trimesh
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import bpt, models, primitives, shell
-from offset_inspector.core.bspline import BSplineSurface
+from offset_inspector.core.formats import bpt
+from offset_inspector.core.inspection import shell
+from offset_inspector.core.models import models, primitives
+from offset_inspector.core.splines.bspline import BSplineSurface
 from offset_inspector.core.errors import InputError
-from offset_inspector.core.triangular import TriangularBezier, canonical_indices
+from offset_inspector.core.splines.triangular import TriangularBezier, canonical_indices
 
 from ..conftest import TEAPOT
 from ..support import random_knots

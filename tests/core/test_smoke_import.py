@@ -12,9 +12,9 @@ spec = importlib.util.spec_from_file_location(
 pkg = importlib.util.module_from_spec(spec); sys.modules["offset_inspector"] = pkg
 spec.loader.exec_module(pkg)
 import offset_inspector.core as core
-names = [m.name for m in pkgutil.iter_modules(core.__path__)]
+names = [m.name for m in pkgutil.walk_packages(core.__path__, "offset_inspector.core.")]
 for name in names:
-    importlib.import_module("offset_inspector.core." + name)
+    importlib.import_module(name)
 assert "bpy" not in sys.modules, "bpy was imported"
 print(len(names))
 """

@@ -4,7 +4,9 @@ written before sources were lists (one plain name) still finds its base for the 
 import numpy as np
 import pytest
 
-from offset_inspector.core import diagnostics, exchange, offset
+from offset_inspector.core import offset
+from offset_inspector.core.formats import exchange
+from offset_inspector.core.inspection import diagnostics
 from offset_inspector.core.errors import InputError
 
 from .test_boundary import bicubic, split_at_knot

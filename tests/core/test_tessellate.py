@@ -4,8 +4,10 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from offset_inspector.core import bezier, bpt, knot_ops, tessellate as tess, triangular as tri
-from offset_inspector.core.bspline import BSplineSurface
+from offset_inspector.core.formats import bpt
+from offset_inspector.core.inspection import tessellate as tess
+from offset_inspector.core.splines import bezier, knot_ops, triangular as tri
+from offset_inspector.core.splines.bspline import BSplineSurface
 
 from ..conftest import TEAPOT
 

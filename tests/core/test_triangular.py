@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import triangular as tri
+from offset_inspector.core.splines import triangular as tri
 from offset_inspector.core.errors import InputError
-from offset_inspector.core.triangular import TriangularBezier
+from offset_inspector.core.splines.triangular import TriangularBezier
 
 TOL = 1e-12
 

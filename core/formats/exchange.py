@@ -39,8 +39,8 @@ import tempfile
 
 import numpy as np
 
-from .bspline import BSplineCurve, BSplineSurface
-from .errors import InputError
+from ..splines.bspline import BSplineCurve, BSplineSurface
+from ..errors import InputError
 
 FORMAT = "offset-inspector"
 VERSION = 1
@@ -305,7 +305,7 @@ def _read_scalar(e):
 
 def _read_triangular(e):
     """Index triples, counts and trim polynomials are checked by TriangularBezier itself."""
-    from .triangular import TriangularBezier
+    from ..splines.triangular import TriangularBezier
     e.check_fields(("degree", "indices", "points"), ("weights", "trim", "meta"))
     trim = e.raw.get("trim")
     if trim is not None and (not isinstance(trim, dict) or set(trim) != {"inequalities"}):

@@ -94,7 +94,7 @@ def curvatures(ders, normals=None):
 
     K = (LN - M^2)/(EG - F^2), H = (EN - 2FM + GL) / (2(EG - F^2)), k = H -+ sqrt(H^2 - K).
     Points with a singular parametrisation (EG - F^2 ~ 0: collapsed edges, poles) get 0: their
-    curvature is the limit from inside (core.diagnostics.evaluate nudges them).
+    curvature is the limit from inside (core.inspection.diagnostics.evaluate nudges them).
     """
     (e, f, g), (l, m, n) = fundamental_forms(ders, normals)
     det = e * g - f * f

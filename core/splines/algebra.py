@@ -11,7 +11,7 @@ import numpy as np
 
 from . import basis, bezier, knot_ops
 from .bspline import BSplineCurve, BSplineSurface, _check_knots
-from .errors import InputError
+from ..errors import InputError
 from .knot_ops import Net
 
 

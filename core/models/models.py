@@ -11,7 +11,7 @@ and the two tangent planes coincide (G1) while the cross-boundary derivatives di
 """
 import numpy as np
 
-from .bspline import BSplineSurface
+from ..splines.bspline import BSplineSurface
 
 SECTION_POINTS = 8            # control points around a closed section
 SHOULDER_TANGENT_RATIO = 1.5  # lam: shoulder's first leg / body's last leg

@@ -51,8 +51,8 @@ coefficients (3) to 2.5e-10 and its base map (36) to 1e-8.
 import numpy as np
 
 from . import exact_offset as eo
-from .errors import InputError
-from .triangular import (TriangularBezier, TrimPolynomial, bernstein_values, canonical_indices,
+from ...errors import InputError
+from ...splines.triangular import (TriangularBezier, TrimPolynomial, bernstein_values, canonical_indices,
                          canonical_positions)
 
 FACTOR_TOLERANCE = 1e-10    # relative residue of m = l m' and of the rank-1 linear part of m'

@@ -7,7 +7,7 @@ sqrt(2)/2; a surface of revolution is the tensor product of a profile (x, z) wit
 """
 import numpy as np
 
-from .bspline import BSplineCurve, BSplineSurface
+from ..splines.bspline import BSplineCurve, BSplineSurface
 
 _H = np.sqrt(0.5)
 CIRCLE_KNOTS = np.array([0, 0, 0, 0.25, 0.25, 0.5, 0.5, 0.75, 0.75, 1, 1, 1], dtype=float)

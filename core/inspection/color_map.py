@@ -10,7 +10,7 @@ Values outside [lo, hi] are clamped; NaN values get NAN_COLOR.
 """
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 
 SEQUENTIAL = np.array([
     (68, 1, 84), (71, 44, 122), (59, 81, 139), (44, 113, 142), (33, 144, 141),

@@ -6,7 +6,7 @@ valid parts of the offset as B-spline curves:
 
 - Local loops (Sec. 4, Fig. 5-6, Eq. 15, Appendix A): where the curvature exceeds 1/d the
   offset's tangent flips, so tau(t) = T(t) . T_d(t) < 0 there. tau is built exactly as a
-  B-spline from the derivatives (core.algebra), its roots are isolated from its coefficients
+  B-spline from the derivatives (core.splines.algebra), its roots are isolated from its coefficients
   (Bezier subdivision + bisection + Newton); each negative region [c1, c2] lies between a
   cusp pair and is dropped.
 - Global loops (Sec. 4, Fig. 7-8): the rest is split into pieces monotone in x and in y (roots
@@ -18,7 +18,7 @@ valid parts of the offset as B-spline curves:
   for each intersection in `meta["trimmed"]`).
 - The valid arcs are chained through the intersection points (the piece before a purged
   loop joined to the piece after it, at the intersection point) and each chain becomes one
-  BSplineCurve made of sub-curves of `approx` (knot insertion, core.knot_ops), C0 at the
+  BSplineCurve made of sub-curves of `approx` (knot insertion, core.splines.knot_ops), C0 at the
   joins. A chain keeps the base parameter on its first interval; the k-th further interval
   is shifted by `meta["trimmed"]["shifts"][k]` (chain parameter = base parameter + shift).
 
@@ -28,9 +28,9 @@ Everything is computed in the plane's coordinates; the pieces are cut from `appr
 """
 import numpy as np
 
-from . import algebra, bezier, knot_ops
-from .bspline import BSplineCurve
-from .errors import InputError
+from ...splines import algebra, bezier, knot_ops
+from ...splines.bspline import BSplineCurve
+from ...errors import InputError
 
 RELATIVE_TOLERANCE = 1e-6   # default tolerance: this fraction of the curve's size
 ROOT_WIDTH = 1e-13          # roots are isolated to this fraction of the parameter domain

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import differential
 from .bspline import SCATTER_CHUNK, rational_derivatives_2d
-from .errors import InputError
+from ..errors import InputError
 
 DOMAIN_TOLERANCE = 1e-12  # (u, v, w) >= -this counts as inside the domain triangle
 

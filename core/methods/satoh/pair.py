@@ -40,11 +40,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import boundary as common, nearest
-from .bspline import BSplineSurface, default_tolerance
-from .differential import cross, norm
-from .errors import InputError
-from .fitting import (bernstein, bisect, dot, end_tangent_cubics, fold_region, net_surface,
+from ...geometry import boundary as common, nearest
+from ...splines.bspline import BSplineSurface, default_tolerance
+from ...splines.differential import cross, norm
+from ...errors import InputError
+from ..fitting import (bernstein, bisect, dot, end_tangent_cubics, fold_region, net_surface,
                       MEASURE_GRID, offset_derivatives, offset_distances, offset_points,
                       patch_nets)
 

@@ -10,7 +10,7 @@ all points at once, only the unsettled ones iterated.
 """
 import numpy as np
 
-from .differential import normal_derivatives, unit_normals
+from ..splines.differential import normal_derivatives, unit_normals
 
 NEWTON_STEPS = 30         # iterations (quadratic convergence: far more than needed)
 HALVINGS = 5              # step halvings while the squared distance grows

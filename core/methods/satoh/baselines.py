@@ -28,10 +28,11 @@ import time
 
 import numpy as np
 
-from . import boundary, fitting, nearest
-from .basis import basis_matrix
-from .bspline import BSplineSurface, default_tolerance
-from .errors import InputError
+from .. import fitting
+from ...geometry import boundary, nearest
+from ...splines.basis import basis_matrix
+from ...splines.bspline import BSplineSurface, default_tolerance
+from ...errors import InputError
 from .pair import becker_c1
 
 BASELINES = ("farouki", "hoschek", "independent")

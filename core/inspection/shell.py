@@ -15,7 +15,7 @@ boundary joining the two layers. Welding makes it closed:
 Walls are built on the edges left with one face after welding.
 
 Cusps (Farouki 1986, the offset's principal curvatures k / (1 - d k)): with k the principal
-curvatures signed against N (L = S_uu . N, core.differential.curvatures), the offset
+curvatures signed against N (L = S_uu . N, core.splines.differential.curvatures), the offset
 S + d N folds where 1 - d k <= 0, i.e. d * kappa >= 1 with d * kappa = max(d k_min, d k_max).
 
 The topology does not depend on d: `Shell.move(d)` only recomputes the offset layer (one
@@ -27,10 +27,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import differential, tessellate
-from .bspline import BSplineSurface
-from .errors import InputError
-from .triangular import TriangularBezier
+from . import tessellate
+from ..splines import differential
+from ..splines.bspline import BSplineSurface
+from ..errors import InputError
+from ..splines.triangular import TriangularBezier
 
 RESOLUTION = 8               # samples per knot span (per edge of a triangular patch)
 WELD_TOLERANCE = 1e-7        # welding distance, relative to the bounding-box diagonal

@@ -13,10 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import basis
-from .bspline import BSplineCurve, bounding_box_diagonal
-from .differential import cross, norm
-from .errors import InputError
+from ..splines import basis
+from ..splines.bspline import BSplineCurve, bounding_box_diagonal
+from ..splines.differential import cross, norm
+from ..errors import InputError
 
 EDGES = ((0, 0), (0, 1), (1, 0), (1, 1))
 DEFAULT_RELATIVE_TOLERANCE = 1e-6  # coincidence tolerance: this fraction of the model size

@@ -13,8 +13,8 @@ import pathlib
 
 import numpy as np
 
-from .bspline import BSplineSurface
-from .errors import InputError
+from ..splines.bspline import BSplineSurface
+from ..errors import InputError
 
 
 class _Lines:

@@ -5,8 +5,10 @@ from dataclasses import dataclass
 from functools import partial
 from typing import Callable
 
-from . import baselines, elber, exact_offset, pair
-from .errors import InputError
+from ..errors import InputError
+from .bastl import exact_offset
+from .elber import elber as elber_cohen  # `elber` names the sub-package
+from .satoh import baselines, pair
 
 
 @dataclass(frozen=True)
@@ -33,7 +35,7 @@ def _baseline(name):
 METHODS = (
     Method("elber", "Elber-Cohen", "Spline approximation with a certified global error bound",
            "Elber, Cohen: Error bounded variable distance offset operator for free form "
-           "curves and surfaces (1991)", elber.offset_entities, batch_default=True),
+           "curves and surfaces (1991)", elber_cohen.offset_entities, batch_default=True),
     Method("pair", "G1 Pair", "Two G1-joined surfaces offset with no gap and no crease "
            "(Satoh et al.)", "Satoh, Matsuyama, Konno, Tokuyama: High-quality approximation "
            "technique for two G1-continuous offset surfaces", pair.offset_entities,

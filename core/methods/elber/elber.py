@@ -47,11 +47,12 @@ import time
 
 import numpy as np
 
-from . import basis, bezier, fitting, knot_ops
-from .bspline import DENSE_BASIS_BUDGET, BSplineCurve, BSplineSurface, default_tolerance
-from .differential import DEGENERATE_SINE, cross, norm
-from .errors import InputError
-from .knot_ops import Net
+from .. import fitting
+from ...splines import basis, bezier, knot_ops
+from ...splines.bspline import DENSE_BASIS_BUDGET, BSplineCurve, BSplineSurface, default_tolerance
+from ...splines.differential import DEGENERATE_SINE, cross, norm
+from ...errors import InputError
+from ...splines.knot_ops import Net
 
 FITS = ("polygon", "interpolate")
 MAX_ITERATIONS = 14  # Alg. 2.1 iteration cap

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import bezier
 from .bspline import BSplineCurve, BSplineSurface
-from .errors import InputError
+from ..errors import InputError
 
 
 class Net(NamedTuple):

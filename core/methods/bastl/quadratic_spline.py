@@ -31,10 +31,10 @@ map to (u, v) = s T0 + t T1 + (1 - s - t) T2 and the patch keeps the surface's o
 """
 import numpy as np
 
-from . import nearest
-from .bspline import BSplineSurface, bounding_box_diagonal, check_normals
-from .errors import InputError
-from .triangular import TriangularBezier, bernstein_values, canonical_indices, lattice_points
+from ...geometry import nearest
+from ...splines.bspline import BSplineSurface, bounding_box_diagonal, check_normals
+from ...errors import InputError
+from ...splines.triangular import TriangularBezier, bernstein_values, canonical_indices, lattice_points
 
 DEFAULT_GRID = (3, 3)
 MAX_GRID = 48            # cells per direction (the normal equations are solved densely)
@@ -671,7 +671,7 @@ class SplineSurface:
         """Unit normals S_u x S_v / |S_u x S_v|, the mask where undefined, and the
         derivatives (as BSplineSurface.normals: the limit normal on a collapsed edge, which
         the spline keeps collapsed where the surface has one, `approximate`)."""
-        from .differential import inward_sides, unit_normals
+        from ...splines.differential import inward_sides, unit_normals
         u, v = np.ravel(np.asarray(u, float)), np.ravel(np.asarray(v, float))
         ders = self.derivatives(u, v, 2)
         normals, degenerate = unit_normals(ders, inward=inward_sides(u, v, self.domain))
@@ -733,7 +733,7 @@ def example3_surface(spans=24, half_width=1.5):
     domain) as a bicubic B-spline interpolating it at the Greville points of uniform knots with
     `spans` spans per direction (error 4e-6 of the bounding-box diameter at 24 spans: far below
     the quadratic spline's)."""
-    from . import basis
+    from ...splines import basis
     inner = np.linspace(-half_width, half_width, spans + 1)
     knots = np.r_[[-half_width] * 3, inner, [half_width] * 3]
     nodes = basis.greville(knots, 3)

@@ -9,7 +9,7 @@ from math import comb
 import numpy as np
 
 from . import basis
-from .errors import InputError
+from ..errors import InputError
 
 SCATTER_CHUNK = 16384  # scattered evaluation works through the points in chunks of this size
 DENSE_BASIS_BUDGET = 2 ** 24  # entries of a grid's dense basis matrices (128 MB); beyond, the

@@ -45,10 +45,10 @@ from functools import lru_cache
 
 import numpy as np
 
-from . import fitting
-from .differential import cross
-from .errors import InputError
-from .triangular import (TriangularBezier, TrimPolynomial, _bernstein_rows, bernstein_values,
+from .. import fitting
+from ...splines.differential import cross
+from ...errors import InputError
+from ...splines.triangular import (TriangularBezier, TrimPolynomial, _bernstein_rows, bernstein_values,
                          canonical_indices, canonical_positions, derivative_values,
                          lattice_points, multinomials, QUARTERS, quarter_matrices,
                          restrict_coefficients)
@@ -1694,7 +1694,7 @@ def offset_entities(entities, distance, tolerance=None, grid=None, progress=None
     The grid of the spline: `grid` when given; else, with a tolerance, the one the tolerance
     asks for (quadratic_spline.adaptive_grid: the spline's exact offset within the tolerance
     of O, sampled by nearest points both ways); else quadratic_spline.default_grid."""
-    from .bspline import BSplineSurface, default_tolerance
+    from ...splines.bspline import BSplineSurface, default_tolerance
     if options:
         raise InputError(f"offset method 'exact' does not take the option(s) "
                          f"{', '.join(sorted(options))} (it takes grid)")

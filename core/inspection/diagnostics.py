@@ -20,11 +20,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import color_map, differential, tessellate
-from .differential import normal_derivatives
-from .errors import InputError
-from .exchange import source_names
-from .nearest import footpoints
+from . import color_map, tessellate
+from ..splines import differential
+from ..splines.differential import normal_derivatives
+from ..errors import InputError
+from ..formats.exchange import source_names
+from ..geometry.nearest import footpoints
 
 NUDGE = 1e-5              # step into the surface (fraction of the way to the parameter centre)
 SINGULAR = differential.SINGULAR_METRIC  # EG - F^2 below this * max(|S_u|^2, |S_v|^2)^2: singular
@@ -227,7 +228,7 @@ def join_measures(surfaces, params, bases=None):
 def _joins(surfaces, bases):
     """(i, j, common boundary) of every two B-spline surfaces that join (found on their
     references), and (i, i, seam) of every closed one."""
-    from . import boundary
+    from ..geometry import boundary
     references = {i: reference_of(s, bases) for i, s in enumerate(surfaces)
                   if s.kind == "bspline_surface"}
     for i, reference in references.items():
@@ -244,7 +245,7 @@ def _joins(surfaces, bases):
 
 def _measure_edge(surface, uv, edge, other, other_edge, out):
     """Gap and crease at the points of `surface` on `edge` against `other`'s edge."""
-    from . import boundary
+    from ..geometry import boundary
     where = edge_vertices(surface, edge, uv)
     if len(where) == 0:
         return
