@@ -7,7 +7,8 @@
 # Blender versions: the integration tests (tests/blender) run once per tested bpy module, each
 # in its own venv: 5.0.1 in .venv, the others under .venvs/bpy-<version> (made on first use,
 # stamped like .venv: bpy and the numpy that Blender ships, then requirements-dev.txt without
-# its bpy / numpy lines). The engine tests (tests/core) run once, in .venv.
+# its bpy / numpy lines). The engine tests (tests/core, tests/batch, tests/design) run once,
+# in .venv.
 #   make test                       engine tests + tests/blender on every version of BLENDERS
 #   make test BLENDER=4.2.23        engine tests + tests/blender on that version only
 #   make test-blender BLENDER=4.5.18   tests/blender on that version only
@@ -61,7 +62,7 @@ $(VENVS)/bpy-%/.installed: requirements-dev.txt
 test: test-core test-blender
 
 test-core: $(STAMP)
-	timeout $(TEST_TIMEOUT) $(PY) -m pytest tests/core $(PYTEST_ARGS)
+	timeout $(TEST_TIMEOUT) $(PY) -m pytest tests/core tests/batch tests/design $(PYTEST_ARGS)
 
 # One pytest process per version, in that version's venv, bounded by TEST_TIMEOUT, in the order
 # of BLENDER; each keeps its demo in one folder and compares it with the earlier versions' ones

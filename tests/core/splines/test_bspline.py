@@ -7,7 +7,7 @@ from offset_inspector.core.models import primitives
 from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 
-from .. import support
+from ... import support
 
 
 def random_surface(seed, rational=True):

@@ -13,7 +13,7 @@ from offset_inspector.core.splines.bspline import BSplineSurface
 from offset_inspector.core.splines.differential import curvatures
 from offset_inspector.core.errors import InputError
 
-from ..support import random_surface
+from ...support import random_surface
 
 RADIUS, DISTANCE = 2.0, 0.75
 

@@ -19,7 +19,7 @@ def example1():
 
 
 def example2():
-    """Bastl Example 2, a(u, v) = (u, u^2 + v, v^2) (tests/core/test_triangular.py)."""
+    """Bastl Example 2, a(u, v) = (u, u^2 + v, v^2) (tests/core/splines/test_triangular.py)."""
     points = [[1, 1, 0], [0.5, 0.5, 0], [0, 1, 1], [0.5, 0, 0], [0, 0.5, 0], [0, 0, 0]]
     return TriangularBezier.canonical(2, points, name="example2")
 

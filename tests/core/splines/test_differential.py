@@ -84,7 +84,7 @@ def test_collapsed_teapot_edges_have_no_spurious_curvature():
     """The lid top's collapsed row: EG - F^2 vanishes up to rounding there; curvatures are not
     computed from it (0, left to callers that nudge) instead of a rounding artefact ~1e16."""
     from offset_inspector.core.formats import bpt
-    from ..conftest import TEAPOT
+    from ...conftest import TEAPOT
     lid = bpt.read(TEAPOT)[20]
     t = np.linspace(0, 1, 21)
     normals, degenerate, ders = lid.normals(t, t, grid=True)

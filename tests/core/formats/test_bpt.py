@@ -5,7 +5,7 @@ import pytest
 from offset_inspector.core.formats import bpt
 from offset_inspector.core.errors import InputError
 
-from ..conftest import TEAPOT
+from ...conftest import TEAPOT
 
 RINGS = {"rim": range(0, 4), "upper body": range(4, 8), "lower body": range(8, 12),
          "lid top": range(20, 24), "lid bottom": range(24, 28), "bottom": range(28, 32)}

@@ -9,7 +9,7 @@ from offset_inspector.core.inspection import tessellate as tess
 from offset_inspector.core.splines import bezier, knot_ops, triangular as tri
 from offset_inspector.core.splines.bspline import BSplineSurface
 
-from ..conftest import TEAPOT
+from ...conftest import TEAPOT
 
 
 def random_knots(rng, degree, count):

@@ -9,8 +9,8 @@ from offset_inspector.core.formats import exchange
 from offset_inspector.core.inspection import diagnostics
 from offset_inspector.core.errors import InputError
 
-from .test_boundary import bicubic, split_at_knot
-from .test_exact_offset import example2
+from ..geometry.test_boundary import bicubic, split_at_knot
+from .bastl.test_exact_offset import example2
 
 DISTANCE, TOLERANCE = -0.5, 0.05  # the cut bicubic's smallest curvature radius is 1.5
 SURFACE_METHODS = ("elber", "pair", "farouki", "hoschek", "independent")

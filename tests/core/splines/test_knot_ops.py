@@ -8,7 +8,7 @@ from offset_inspector.core.splines import bezier, knot_ops
 from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 
-from ..support import random_curve, random_surface
+from ...support import random_curve, random_surface
 
 seeds = st.integers(0, 2**32 - 1)
 

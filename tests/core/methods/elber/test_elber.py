@@ -14,7 +14,7 @@ from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 from offset_inspector.core.formats.exchange import ScalarSpline
 
-from ..conftest import TEAPOT
+from ....conftest import TEAPOT
 
 
 def diagonal(entity):

@@ -12,7 +12,7 @@ from offset_inspector.core.models import primitives
 from offset_inspector.core.splines import differential
 from offset_inspector.core.splines.bspline import BSplineSurface
 
-from ..support import random_surface
+from ...support import random_surface
 
 DENSE = 161  # per direction: the brute-force grid
 

@@ -12,8 +12,8 @@ from offset_inspector.core.splines.bspline import BSplineSurface
 from offset_inspector.core.errors import InputError
 from offset_inspector.core.splines.triangular import TriangularBezier, canonical_indices
 
-from ..conftest import TEAPOT
-from ..support import random_knots
+from ...conftest import TEAPOT
+from ...support import random_knots
 
 
 def solid(sh, thickness):

@@ -11,7 +11,7 @@ from offset_inspector.core.splines import knot_ops
 from offset_inspector.core.splines.bspline import BSplineSurface
 from offset_inspector.core.errors import InputError
 
-from ..support import random_surface
+from ...support import random_surface
 
 RNG = np.random.default_rng(6)
 

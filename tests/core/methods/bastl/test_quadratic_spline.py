@@ -9,7 +9,7 @@ from offset_inspector.core.models import primitives
 from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 
-from ..support import blender_sphere
+from ....support import blender_sphere
 
 TOL = 1e-12
 grids = st.tuples(st.integers(1, 6), st.integers(1, 6))

@@ -15,7 +15,7 @@ from offset_inspector.core.methods.bastl import quadratic_spline as qs
 from offset_inspector.core.models import primitives
 from offset_inspector.core.splines.triangular import TriangularBezier, bernstein_values
 
-from ..support import blender_sphere
+from ....support import blender_sphere
 
 from .test_exact_offset import assert_covers, assert_exact, lattice, size_of
 

@@ -11,8 +11,8 @@ from offset_inspector.core.splines import knot_ops
 from offset_inspector.core.splines.bspline import BSplineSurface
 from offset_inspector.core.errors import InputError
 
-from ..conftest import TEAPOT
-from ..support import random_surface
+from ...conftest import TEAPOT
+from ...support import random_surface
 
 
 def split_at_knot(surface, value, direction=0):

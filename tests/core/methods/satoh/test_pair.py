@@ -14,7 +14,7 @@ from offset_inspector.core.splines import knot_ops
 from offset_inspector.core.splines.bspline import BSplineSurface
 from offset_inspector.core.errors import InputError
 
-from ..conftest import TEAPOT
+from ....conftest import TEAPOT
 
 DENSE = 61  # per direction: the independent dense check of the distance to the exact offset
 

@@ -16,8 +16,8 @@ from offset_inspector.core.splines.bezier import elevate
 from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 
-from ..conftest import TEAPOT
-from .test_boundary import bicubic, split_at_knot
+from ....conftest import TEAPOT
+from ...geometry.test_boundary import bicubic, split_at_knot
 from .test_pair import independent_distances
 
 ALPHA, GAMMA = 1.7, 0.6
