@@ -1,8 +1,8 @@
 # Every target sets up what it needs on a fresh machine: the .venv (Python 3.11, bpy 5.0.1 and
 # the pinned requirements-dev.txt) is made once; its stamp makes later runs skip the install.
-# `make test` runs the whole suite; the Blender tests build the extension zip themselves
-# (tests/blender/conftest.py calls tools/build.py, the same code as `make build`), so a test
-# never installs a stale zip.
+# `make test` runs the linter (`make lint`, ruff), then the whole suite; the Blender tests build
+# the extension zip themselves (tests/blender/conftest.py calls tools/build.py, the same code as
+# `make build`), so a test never installs a stale zip.
 #
 # Blender versions: the integration tests (tests/blender) run once per tested bpy module, each
 # in its own venv: 5.0.1 in .venv, the others under .venvs/bpy-<version> (made on first use,
@@ -29,7 +29,7 @@ venv_of = $(if $(filter 5.0.1,$(1)),$(VENV),$(VENVS)/bpy-$(1))
 TEST_TIMEOUT ?= 1200
 PYTEST_ARGS ?=
 
-.PHONY: venv browser demo test test-core test-blender bench build clean clean-venvs
+.PHONY: venv browser demo lint test test-core test-blender bench build clean clean-venvs
 
 venv: $(STAMP)
 
@@ -59,7 +59,11 @@ $(VENVS)/bpy-%/.installed: requirements-dev.txt
 	  $(PINS_$*) -r $(VENVS)/bpy-$*/requirements.txt
 	touch $@
 
-test: test-core test-blender
+test: lint test-core test-blender
+
+# pyflakes and pycodestyle's errors (ruff.toml), before any test runs
+lint: $(STAMP)
+	$(PY) -m ruff check .
 
 test-core: $(STAMP)
 	timeout $(TEST_TIMEOUT) $(PY) -m pytest tests/core tests/batch tests/design $(PYTEST_ARGS)

@@ -1,4 +1,5 @@
-"""Elber-Cohen offsets (core/methods/elber/elber.py): the paper's Fig. 1 table for the unit circle, then the
+"""Elber-Cohen offsets (core/methods/elber/elber.py): the paper's Fig. 1 table for the unit circle,
+then the
 cost of refining on the distance from the exact offset S + d N (issue 10) against the paper's
 radial bound alone, and against OpenCASCADE, side by side, on a bumpy bicubic sheet (d 5 % and
 1 % of the diagonal, tolerance 1e-4 of the diagonal), the torus R = 2, r = 0.5 at d = 0.2

@@ -66,5 +66,5 @@ def adaptive_grids():
               f"{default[0].meta['grid']} offset deviation "
               f"{max(t.meta['offset_deviation'] for t in default):.4f}; the tolerance's grid "
               f"{triangles[0].meta['grid']} ({len(triangles)} triangles) offset deviation "
-              f"{max(t.meta['offset_deviation'] for t in triangles):.4f} (sampled, nearest points both "
-              f"ways), found in {seconds:.2f} s")
+              f"{max(t.meta['offset_deviation'] for t in triangles):.4f} (sampled, nearest "
+              f"points both ways), found in {seconds:.2f} s")

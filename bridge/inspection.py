@@ -1,7 +1,9 @@
-"""Inspection meshes: a diagnostic of core.inspection.diagnostics painted as oi_* attributes on a mesh.
+"""Inspection meshes: a diagnostic of core.inspection.diagnostics painted as oi_* attributes on a
+mesh.
 
 Every inspected object gets a mesh object "<object name> inspection" (created if missing,
-rebuilt otherwise) made from its exact entities (core.inspection.diagnostics.inspection_mesh), holding the
+rebuilt otherwise) made from its exact entities (core.inspection.diagnostics.inspection_mesh),
+holding the
 float attributes of the diagnostic, `oi_degenerate` (BOOLEAN, POINT), `oi_patch` (INT, FACE)
 and `oi_color` (FLOAT_COLOR, POINT: the shown attribute through its colour map), with the
 colour range and the shown attribute as custom properties of the mesh. Everything is computed
@@ -141,7 +143,8 @@ def write_named(name, inspection, point_attributes, shown, lo, hi, collection=No
 
 def follow_distance(scene, distance):
     """Live preview of the offset distance: every inspection mesh of the scene showing the cusp
-    map gets oi_cusp = max(d kmin, d kmax) (core.inspection.diagnostics.cusp_indicator) at the new d from
+    map gets oi_cusp = max(d kmin, d kmax) (core.inspection.diagnostics.cusp_indicator) at the new
+    d from
     its stored principal curvatures, with its colours and range; returns the objects."""
     moved = []
     for obj in scene.objects:
@@ -207,7 +210,8 @@ RAISE = 0.1               # ... raised by this fraction of it, above the legend
 def legend(scene, attribute, lo, hi, title=None):
     """A colour bar with the attribute's name and its min / max as geometry parented to the
     scene camera, in front of everything near the bottom of the picture; returns the objects.
-    The bar's colours are the attribute's map (core.inspection.diagnostics.colour_values) on [lo, hi]."""
+    The bar's colours are the attribute's map (core.inspection.diagnostics.colour_values) on [lo,
+    hi]."""
     camera = scene.camera
     depth = LEGEND_DEPTH * camera.data.clip_start
     half_w = depth * 0.5 * camera.data.sensor_width / camera.data.lens
@@ -250,7 +254,8 @@ def _legend_text(text, location, size, align, camera):
     font = bpy.data.objects.new(curve.name, curve)
     bpy.context.scene.collection.objects.link(font)
     bpy.context.view_layer.update()
-    mesh = bpy.data.meshes.new_from_object(font.evaluated_get(bpy.context.evaluated_depsgraph_get()))
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    mesh = bpy.data.meshes.new_from_object(font.evaluated_get(depsgraph))
     bpy.data.objects.remove(font)
     bpy.data.curves.remove(curve)
     vertices = np.zeros(len(mesh.vertices) * 3)

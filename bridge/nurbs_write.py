@@ -1,6 +1,7 @@
 """Engine B-splines -> Blender NURBS objects, when Blender's knot modes can hold them exactly.
 
-Blender keeps a knot *mode*, not knots (core.formats.blender_knots). A spline goes back to Blender only
+Blender keeps a knot *mode*, not knots (core.formats.blender_knots). A spline goes back to Blender
+only
 when each direction's knots equal, up to an affine map of the parameter, the vector of some
 valid mode (uniform, endpoint, Bezier, cyclic with the wrapped points repeated); otherwise the
 functions return None and the caller makes a mesh. The object's geometry is then the entity's

@@ -1,6 +1,7 @@
 """Offset results as the objects a user handles, in Blender and in the batch (no bpy here).
 
-Every method's result entity is one object, except the exact method's (core.methods.bastl.exact_offset):
+Every method's result entity is one object, except the exact method's
+(core.methods.bastl.exact_offset):
 the offset of one source surface is many pieces (rational triangular patches with trims, each
 an exact offset of part of one triangle of the surface's quadratic spline), listed after the
 spline's triangles themselves (meta role "approximation": what is offset, not an offset).

@@ -14,7 +14,7 @@ def convertible_selection(context):
 
 
 class OFFSET_INSPECTOR_OT_convert(ObjectModeOnly, bpy.types.Operator):
-    """Rebuild every spline of the selected NURBS objects exactly in the engine (world space) and keep the data on each object"""
+    """Rebuild every spline of the selected NURBS objects exactly in the engine (world space) and keep the data on each object"""  # noqa: E501 (Blender's tooltip: one line)
     bl_idname = "offset_inspector.convert"
     bl_label = "Convert NURBS"
     bl_options = {'REGISTER', 'UNDO'}

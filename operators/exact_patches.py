@@ -3,7 +3,8 @@ quadratic triangular patches whose offsets are exact rational surfaces.
 
 Each selected B-spline surface (converted, imported, or a NURBS object read as it is)
 becomes one new mesh object "<surface>.quadratic": 4 m n triangles, the face attribute
-`oi_patch` holding each face's triangle index (core.methods.bastl.quadratic_spline's order), the exact
+`oi_patch` holding each face's triangle index (core.methods.bastl.quadratic_spline's order), the
+exact
 patches stored on it (nurbs_read.store). The sources are never changed. The largest distance
 of each approximation from its surface is reported and kept as the panel's last result
 (common.keep_result).
@@ -50,7 +51,7 @@ def result_figures(surface, patches):
 
 
 class OFFSET_INSPECTOR_OT_exact_patches(ObjectModeOnly, bpy.types.Operator):
-    """Approximate the selected surfaces by C1 quadratic triangular patches, whose offsets are exact rational surfaces"""
+    """Approximate the selected surfaces by C1 quadratic triangular patches, whose offsets are exact rational surfaces"""  # noqa: E501 (Blender's tooltip: one line)
     bl_idname = "offset_inspector.exact_patches"
     bl_label = "Exact Offset Patches"
     bl_options = {'REGISTER', 'UNDO'}

@@ -18,7 +18,7 @@ def selected_entities(context):
 
 
 class OFFSET_INSPECTOR_OT_export_json(bpy.types.Operator, ExportHelper):
-    """Export the exact spline data of the selected NURBS, imported or offset objects to a JSON file"""
+    """Export the exact spline data of the selected NURBS, imported or offset objects to a JSON file"""  # noqa: E501 (Blender's tooltip: one line)
     bl_idname = "offset_inspector.export_json"
     bl_label = "Export JSON"
     bl_options = {'REGISTER', 'UNDO'}

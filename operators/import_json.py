@@ -13,7 +13,7 @@ from .common import ObjectModeOnly
 
 
 class OFFSET_INSPECTOR_OT_import_json(ObjectModeOnly, bpy.types.Operator, ImportHelper):
-    """Import surfaces and curves from an Offset Inspector JSON file (exact NURBS where Blender can hold them, meshes otherwise)"""
+    """Import surfaces and curves from an Offset Inspector JSON file (exact NURBS where Blender can hold them, meshes otherwise)"""  # noqa: E501 (Blender's tooltip: one line)
     bl_idname = "offset_inspector.import_json"
     bl_label = "Import JSON"
     bl_options = {'REGISTER', 'UNDO'}

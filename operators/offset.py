@@ -3,7 +3,8 @@
 The exact data of the selected objects (stored by Convert / Import / an earlier offset, or a
 NURBS object's own splines read as they are: bridge.nurbs_read.exact_entities) is offset;
 each result becomes a new mesh object with its exact data, named after its source, next to it;
-the sources are never changed. The tolerance and the figures the method measured (certified bound, gap, crease)
+the sources are never changed. The tolerance and the figures the method measured (certified bound,
+gap, crease)
 are reported and kept as the panel's last result (common.keep_result).
 
 EXACT (Bastl et al.) makes ONE object per source surface, "<surface>.offset": its offset

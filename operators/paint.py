@@ -15,10 +15,13 @@ from .common import ObjectModeOnly, Progress, keep_result
 
 # (identifier, label, description): the diagnostics of docs/DESIGN.md's attribute table.
 DIAGNOSTIC_ITEMS = (
-    ('CURVATURE', "Curvature", "Gaussian, mean and principal curvatures (oi_gauss, oi_mean, oi_kmin, oi_kmax)"),
+    ('CURVATURE', "Curvature",
+     "Gaussian, mean and principal curvatures (oi_gauss, oi_mean, oi_kmin, oi_kmax)"),
     ('CUSP', "Cusp", "d * kappa on the offset side, >= 1 where the offset folds (oi_cusp)"),
-    ('OFFSET_ERROR', "Offset Error", "Distance of the approximated offset from the exact one (oi_offset_error)"),
-    ('CREASE', "Crease", "Angle between the normals of two surfaces along a common boundary (oi_crease_deg)"),
+    ('OFFSET_ERROR', "Offset Error",
+     "Distance of the approximated offset from the exact one (oi_offset_error)"),
+    ('CREASE', "Crease",
+     "Angle between the normals of two surfaces along a common boundary (oi_crease_deg)"),
     ('GAP', "Gap", "Distance between two surfaces along a common boundary (oi_gap)"),
     ('ZEBRA', "Zebra", "Zebra stripes of reflected parallel lines, for continuity"),
     ('DRAFT', "Draft", "Angle of the normal against the pull direction"),

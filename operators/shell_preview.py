@@ -3,7 +3,8 @@
 The whole selection becomes ONE shell: the surfaces of every selected object carrying exact
 surface data (Convert / Import / an offset result, stored in world space, or a NURBS object's
 own splines read as they are: bridge.nurbs_read.exact_entities) go together into
-core.inspection.shell's watertight solid at the scene's `shell_thickness`, so boundaries shared between
+core.inspection.shell's watertight solid at the scene's `shell_thickness`, so boundaries shared
+between
 objects are welded (the Utah teapot imported as 32 patch objects gives one solid) and walls
 stand only on the edges left free. Objects without surface data in the selection are left out
 (the report counts them); a selection with none at all is refused and nothing changes.

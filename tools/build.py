@@ -115,7 +115,8 @@ def build_extension(output_dir=DIST):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--output-dir", default=str(DIST), help="where the zip goes (default dist/)")
+    parser.add_argument("--output-dir", default=str(DIST),
+                        help="where the zip goes (default dist/)")
     args = parser.parse_args(argv)
     try:
         print(build_extension(args.output_dir))

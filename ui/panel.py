@@ -44,7 +44,8 @@ def painted_mesh(obj):
 
 def legend(obj):
     """{object, attribute, lo, hi, colors (LEGEND_STOPS, 3) sRGB} of the diagnostic painted for
-    `obj`, or None. The colours are the diagnostic's own map (core.inspection.diagnostics.colour) at equal
+    `obj`, or None. The colours are the diagnostic's own map (core.inspection.diagnostics.colour)
+    at equal
     steps from lo to hi."""
     painted = painted_mesh(obj)
     if painted is None:

@@ -36,7 +36,8 @@ from ..splines.triangular import TriangularBezier
 RESOLUTION = 8               # samples per knot span (per edge of a triangular patch)
 WELD_TOLERANCE = 1e-7        # welding distance, relative to the bounding-box diagonal
 COLLAPSED_AREA = 1e-9        # |S_u x S_v| below this fraction of max(|S_u|^2, |S_v|^2): collapsed
-CURVATURE_NUDGE = 1e-4       # collapsed points take their curvature this far (domain fraction) inside
+CURVATURE_NUDGE = 1e-4       # collapsed points take their curvature this far inside (a fraction
+                             # of the domain)
 LAYERS = ("surface", "offset", "wall")  # the layer index of each face, by name
 
 
@@ -154,16 +155,17 @@ def _thickness(thickness):
 def sample_surface(surface, resolution):
     """(tessellation, (kmin, kmax), parameters) of one surface with exact curvatures at every
     vertex; collapsed points take the curvature a nudge inside the domain (their limit)."""
+    def evaluate(uv):
+        return surface.derivatives(uv[:, 0], uv[:, 1], 2)
+
     if isinstance(surface, BSplineSurface):
         mesh = tessellate.tessellate_surface(surface, resolution)
         (u0, u1), (v0, v1) = surface.domain
         centre, width = np.array([0.5 * (u0 + u1), 0.5 * (v0 + v1)]), np.array([u1 - u0, v1 - v0])
-        evaluate = lambda uv: surface.derivatives(uv[:, 0], uv[:, 1], 2)
         grid = _grid_derivatives(surface, resolution)
     elif isinstance(surface, TriangularBezier):
         mesh = tessellate.tessellate_triangular(surface, resolution)
         centre, width = np.full(2, 1.0 / 3.0), np.ones(2)
-        evaluate = lambda uv: surface.derivatives(uv[:, 0], uv[:, 1], 2)
     else:
         raise InputError(f"{getattr(surface, 'name', surface)}: a shell needs a surface "
                          f"(B-spline or triangular Bezier), not {type(surface).__name__}")

@@ -269,7 +269,8 @@ def inner_points(nets, su, sv, points):
     free = np.zeros((4, 4), dtype=bool)
     free[1:3, 1:3] = True
     free = free.ravel()
-    fixed_part = np.einsum("mf,kfc->kmc", design[:, ~free], nets.reshape(len(nets), 16, 3)[:, ~free])
+    fixed_part = np.einsum("mf,kfc->kmc", design[:, ~free],
+                           nets.reshape(len(nets), 16, 3)[:, ~free])
     rhs = np.moveaxis(points - fixed_part, 0, 1).reshape(len(su), -1)  # (m, k * 3)
     solution, *_ = np.linalg.lstsq(design[:, free], rhs, rcond=None)
     out = nets.reshape(len(nets), 16, 3).copy()

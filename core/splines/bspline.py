@@ -120,20 +120,21 @@ def rational_derivatives_2d(a, w, order):
     """
     out = np.zeros_like(a)
     for k in range(order + 1):
-        for l in range(order - k + 1):
-            v = a[k, l].copy()
-            for j in range(1, l + 1):
-                v -= comb(l, j) * w[0, j] * out[k, l - j]
+        for ell in range(order - k + 1):
+            v = a[k, ell].copy()
+            for j in range(1, ell + 1):
+                v -= comb(ell, j) * w[0, j] * out[k, ell - j]
             for i in range(1, k + 1):
-                v -= comb(k, i) * w[i, 0] * out[k - i, l]
-                for j in range(1, l + 1):
-                    v -= comb(k, i) * comb(l, j) * w[i, j] * out[k - i, l - j]
-            out[k, l] = v / w[0, 0]
+                v -= comb(k, i) * w[i, 0] * out[k - i, ell]
+                for j in range(1, ell + 1):
+                    v -= comb(k, i) * comb(ell, j) * w[i, j] * out[k - i, ell - j]
+            out[k, ell] = v / w[0, 0]
     return out
 
 
 class BSplineCurve:
-    """A (rational) B-spline curve: points (n, dim), knots (n + degree + 1,), weights (n,) or None."""
+    """A (rational) B-spline curve: points (n, dim), knots (n + degree + 1,), weights (n,) or
+    None."""
 
     kind = "bspline_curve"
 
@@ -254,8 +255,8 @@ class BSplineSurface:
         for k in range(order + 1):
             hom[k, order - k + 1:] = 0.0  # the slots with k + l > order
             half = np.matmul(bu[k], net)  # (4, mu, nv)
-            for l in range(order - k + 1):
-                np.matmul(half, bv[l].T, out=hom[k, l])
+            for ell in range(order - k + 1):
+                np.matmul(half, bv[ell].T, out=hom[k, ell])
         return np.moveaxis(self._rational(hom[:, :, :3], hom[:, :, 3:], order), 2, -1)
 
     def derivatives_at(self, u, v, order=1):
@@ -282,8 +283,8 @@ class BSplineSurface:
         hom = np.zeros((order + 1, order + 1, len(u), 4))
         for k in range(order + 1):
             half = np.einsum("mr,mrx->mx", du[k], local).reshape(len(u), q + 1, 4)
-            for l in range(order - k + 1):
-                hom[k, l] = np.einsum("ms,msc->mc", dv[l], half)
+            for ell in range(order - k + 1):
+                hom[k, ell] = np.einsum("ms,msc->mc", dv[ell], half)
         return self._rational(hom[..., :3], hom[..., 3:], order)
 
     def _rational(self, a, w, order):

@@ -96,15 +96,15 @@ def curvatures(ders, normals=None):
     Points with a singular parametrisation (EG - F^2 ~ 0: collapsed edges, poles) get 0: their
     curvature is the limit from inside (core.inspection.diagnostics.evaluate nudges them).
     """
-    (e, f, g), (l, m, n) = fundamental_forms(ders, normals)
+    (e, f, g), (ell, m, n) = fundamental_forms(ders, normals)
     det = e * g - f * f
     # a singular parametrisation (collapsed edge, pole: EG - F^2 ~ 0 relative to the largest
     # |S_u|^2, |S_v|^2 here) has no curvature from these derivatives: 0, left to the caller
     scale = max(float(np.max(e, initial=0.0)), float(np.max(g, initial=0.0)), 1e-300)
     ok = det > SINGULAR_METRIC * scale * scale
     det = np.where(ok, det, 1.0)
-    k_gauss = np.where(ok, (l * n - m * m) / det, 0.0)
-    k_mean = np.where(ok, (e * n - 2 * f * m + g * l) / (2 * det), 0.0)
+    k_gauss = np.where(ok, (ell * n - m * m) / det, 0.0)
+    k_mean = np.where(ok, (e * n - 2 * f * m + g * ell) / (2 * det), 0.0)
     root = np.sqrt(np.maximum(k_mean * k_mean - k_gauss, 0.0))
     return k_gauss, k_mean, k_mean - root, k_mean + root
 

@@ -123,13 +123,13 @@ def _refine_axis(knots, p, coeffs, new):
             new_knots[k] = knots[i]
             k, i = k - 1, i - 1
         out[k - p - 1] = out[k - p]
-        for l in range(1, p + 1):
-            ind = k - p + l
-            alpha = new_knots[k + l] - x[j]
+        for ell in range(1, p + 1):
+            ind = k - p + ell
+            alpha = new_knots[k + ell] - x[j]
             if alpha == 0.0:
                 out[ind - 1] = out[ind]
             else:
-                alpha /= new_knots[k + l] - knots[i - p + l]
+                alpha /= new_knots[k + ell] - knots[i - p + ell]
                 out[ind - 1] = alpha * out[ind - 1] + (1.0 - alpha) * out[ind]
         new_knots[k] = x[j]
         k -= 1

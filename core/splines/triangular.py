@@ -128,12 +128,12 @@ def derivative_values(coeffs, degree, u, v, order, rows=None):
     net_k = _to_net(coeffs, degree)
     for k in range(min(order, degree) + 1):
         net_kl = net_k
-        for l in range(min(order - k, degree - k) + 1):
-            d = degree - k - l
+        for ell in range(min(order - k, degree - k) + 1):
+            d = degree - k - ell
             if d not in bases:
                 bases[d] = _bernstein_rows(d, u, v)
             scale = factorial(degree) / factorial(d)
-            out[k, l] = bases[d].T @ (scale * _from_net(net_kl, d))
+            out[k, ell] = bases[d].T @ (scale * _from_net(net_kl, d))
             net_kl = _difference(net_kl, 1)
         net_k = _difference(net_k, 0)
     return out
@@ -482,7 +482,7 @@ class TriangularBezier:
         if np.any(degenerate):
             d_u = (1.0 / 3.0 - u)[degenerate][:, None]
             d_v = (1.0 / 3.0 - v)[degenerate][:, None]
-            su, sv, suu, suv, svv = (ders[k, l][degenerate] for k, l in
+            su, sv, suu, suv, svv = (ders[k, ell][degenerate] for k, ell in
                                      ((1, 0), (0, 1), (2, 0), (1, 1), (0, 2)))
             limit = (differential.cross(d_u * suu + d_v * suv, sv)
                      + differential.cross(su, d_u * suv + d_v * svv))

@@ -127,7 +127,8 @@ def test_runs_from_any_working_directory_and_folder_name(tmp_path):
     link = tmp_path / "checkout-under-another-name"
     link.symlink_to(ROOT, target_is_directory=True)
     result = subprocess.run([sys.executable, str(link), "diagnose", "x", "--distance", "1",
-                             "--out", "d"], capture_output=True, text=True, cwd=tmp_path, timeout=60)
+                             "--out", "d"], capture_output=True, text=True, cwd=tmp_path,
+                            timeout=60)
     assert result.returncode == 2 and "x: no such file" in result.stderr
 
 

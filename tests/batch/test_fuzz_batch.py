@@ -11,8 +11,6 @@ import io
 import json
 import os
 import pathlib
-import resource
-import signal
 import subprocess
 import sys
 import tempfile
@@ -23,7 +21,8 @@ from hypothesis import given, settings, strategies as st
 
 from offset_inspector.batch import cli, inputs
 from offset_inspector.core.formats import exchange
-from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface, bounding_box_diagonal
+from offset_inspector.core.splines.bspline import (BSplineCurve, BSplineSurface,
+                                                   bounding_box_diagonal)
 from offset_inspector.core.errors import InputError
 
 from ..support import REPO, assert_refused, run_command
@@ -69,7 +68,8 @@ def assert_one_line_refusal(code, err, *pieces):
 
 
 def leftovers(folder):
-    """Temporary files of core.formats.exchange.atomic_path left in a folder (there must be none)."""
+    """Temporary files of core.formats.exchange.atomic_path left in a folder (there must be
+    none)."""
     return [p.name for p in pathlib.Path(folder).iterdir() if ".tmp" in p.name]
 
 

@@ -25,7 +25,8 @@ os.environ["BLENDER_USER_RESOURCES"] = str(USER_RESOURCES)
 
 
 def _load_build_tool():
-    spec = importlib.util.spec_from_file_location("offset_inspector_build", ROOT / "tools" / "build.py")
+    spec = importlib.util.spec_from_file_location("offset_inspector_build",
+                                                  ROOT / "tools" / "build.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
@@ -67,7 +68,8 @@ def addon(extension_zip):
     Returns its module, `bl_ext.user_default.offset_inspector`.
     """
     import bpy
-    if BPY_IMPORTED_TOO_EARLY or not bpy.utils.resource_path("USER").startswith(str(USER_RESOURCES)):
+    user = bpy.utils.resource_path("USER")
+    if BPY_IMPORTED_TOO_EARLY or not user.startswith(str(USER_RESOURCES)):
         pytest.fail("bpy was imported before tests/blender/conftest.py set BLENDER_USER_RESOURCES: "
                     "import bpy only inside Blender tests (fixtures or test functions)")
     bpy.ops.extensions.package_install_files(

@@ -154,7 +154,8 @@ def test_new_output_folder_removes_what_it_made_on_failure(tmp_path):
     (OverflowError(34, "Numerical result out of range"), ["floating-point range", "too large"]),
     (FloatingPointError("overflow encountered in multiply"), ["floating-point range"]),
     (MemoryError(), ["out of memory"]),
-    (PermissionError(13, "Permission denied", "/srv/out.json"), ["/srv/out.json: Permission denied"]),
+    (PermissionError(13, "Permission denied", "/srv/out.json"),
+     ["/srv/out.json: Permission denied"]),
 ])
 def test_last_net_turns_numeric_memory_and_file_errors_into_one_line(monkeypatch, capsys,
                                                                        error, pieces):

@@ -29,8 +29,9 @@ def nurbs_read(scene):
 
 def knot_mode(spline, axis, count):
     from offset_inspector.core.formats.blender_knots import KnotMode
-    return KnotMode(count, getattr(spline, f"order_{axis}"), getattr(spline, f"use_endpoint_{axis}"),
-                    getattr(spline, f"use_bezier_{axis}"), getattr(spline, f"use_cyclic_{axis}"))
+    return KnotMode(count, getattr(spline, f"order_{axis}"),
+                    getattr(spline, f"use_endpoint_{axis}"), getattr(spline, f"use_bezier_{axis}"),
+                    getattr(spline, f"use_cyclic_{axis}"))
 
 
 def set_mode(spline, axis, flags, order):

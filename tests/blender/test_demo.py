@@ -179,7 +179,8 @@ def test_elber_errors_are_within_their_certificates_and_not_zero(report):
 
 def test_exact_offsets_are_exact_for_the_spline_whose_error_is_the_papers(report):
     """Bastl Example 3: the C1 quadratic spline is off the surface by about 2.1 % of the
-    bounding-box diameter (the paper's figure; 2.15 % measured by core.methods.bastl.quadratic_spline), its
+    bounding-box diameter (the paper's figure; 2.15 % measured by
+    core.methods.bastl.quadratic_spline), its
     exact offsets are off their triangles' exact offsets by rounding only."""
     exact = report["parts"]["exact"]
     diameter = exact["bounding_box_diameter"]

@@ -38,11 +38,12 @@ def test_a_surface_becomes_its_quadratic_triangles(bpy, addon):
     assert np.abs(co.reshape(-1, 3) - mesh.vertices).max() < 1e-5 * np.ptp(mesh.vertices)
     # The approximation is close to the surface it came from, and says how close.
     surface = addon.bridge.nurbs_read.load(source)[0]
+    quadratic_spline = addon.core.methods.bastl.quadratic_spline
     assert np.allclose([p.meta["max_error"] for p in patches],
-                       addon.core.methods.bastl.quadratic_spline.patch_distance_errors(surface, patches))
+                       quadratic_spline.patch_distance_errors(surface, patches))
     operator, kept = last_result(bpy)
     error = max(p.meta["spline_distance"] for p in patches)
-    diameter = addon.core.methods.bastl.quadratic_spline.bounding_box_diameter(surface)
+    diameter = quadratic_spline.bounding_box_diameter(surface)
     assert operator == "Exact Offset Patches" and kept == {result.name: {
         "triangles": 24, "grid": "2x3", "spline_distance": error,
         "spline_distance_percent": pytest.approx(100 * error / diameter, rel=1e-12)}}

@@ -10,8 +10,8 @@ what the engine makes of Blender's splines).
 import numpy as np
 import pytest
 
-from ..core.methods.bastl.test_exact_offset import (SPHERE_3, SPHERE_28, TORUS_5, TORUS_10, TORUS_22,
-                                      assert_covers, assert_exact)
+from ..core.methods.bastl.test_exact_offset import (SPHERE_3, SPHERE_28, TORUS_5, TORUS_10,
+                                                    TORUS_22, assert_covers, assert_exact)
 
 
 @pytest.fixture

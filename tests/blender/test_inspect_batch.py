@@ -37,7 +37,8 @@ def inputs(tmp_path_factory):
 def ply_vertex_data(path):
     import trimesh
     mesh = trimesh.load(path, file_type="ply", process=False)
-    return mesh, mesh.metadata["_ply_raw"]["vertex"]["data"], mesh.metadata["_ply_raw"]["face"]["data"]
+    raw = mesh.metadata["_ply_raw"]
+    return mesh, raw["vertex"]["data"], raw["face"]["data"]
 
 
 def test_diagnose_writes_meshes_and_the_report(inputs, tmp_path):
@@ -289,7 +290,7 @@ def trimmed_away_patch():
     """A quadratic triangular patch (the paraboloid z = x^2 + y^2 over the unit triangle) whose
     trim u <= -0.1 keeps none of it: its inspection mesh has no vertex inside the trim."""
     from offset_inspector.core.splines.triangular import (TriangularBezier, TrimPolynomial,
-                                                  canonical_indices)
+                                                          canonical_indices)
     heights = {(2, 0, 0): 1.0, (0, 2, 0): 1.0}
     points = [[i / 2, j / 2, heights.get((i, j, k), 0.0)] for i, j, k in canonical_indices(2)]
     return TriangularBezier.canonical(2, np.array(points), name="trimmed_away",
@@ -360,7 +361,8 @@ def test_a_real_exact_offset_with_an_empty_piece_is_inspected(bpy, addon, tmp_pa
     NURBS sphere (radius 2) offset by 0.5 had a piece with no vertex on the batch's mesh
     (SurfSphere.quadratic.2.offset.5) and diagnose ended in a traceback. Its pieces are one
     record now; whatever they are, the command succeeds."""
-    exchange, quadratic_spline = addon.core.formats.exchange, addon.core.methods.bastl.quadratic_spline
+    exchange = addon.core.formats.exchange
+    quadratic_spline = addon.core.methods.bastl.quadratic_spline
     bpy.ops.surface.primitive_nurbs_surface_sphere_add(radius=2.0)
     (sphere,) = addon.bridge.nurbs_read.exact_entities(bpy.context.object)
     # the free fit's triangle (poles not collapsed), as the exact method had it then

@@ -27,7 +27,8 @@ def test_zip_holds_the_extension_and_the_trimesh_wheel_only(build, extension_zip
               for path in (build.ROOT / "core").rglob("*.py") if "__pycache__" not in path.parts}
     assert len(engine) > 30 and engine <= names, sorted(engine - names)
     top_level = {name.split("/")[0] for name in names}
-    for excluded in ("tests", "bench", "tools", "Makefile", "requirements-dev.txt", ".ci", ".git"):
+    for excluded in ("tests", "bench", "tools", "Makefile", "requirements-dev.txt", ".ci", ".git",
+                     "ruff.toml"):
         assert excluded not in top_level
     assert not any("__pycache__" in name or name.endswith(".pyc") for name in names)
 
@@ -37,7 +38,8 @@ def test_installs_enabled_with_its_bundled_wheel(addon, user_resources):
     assert addon.__name__ == EXTENSION_MODULE
     assert pathlib.Path(addon.__file__).is_relative_to(user_resources)
     assert EXTENSION_MODULE in bpy.context.preferences.addons
-    site = user_resources / "extensions" / ".local" / "lib" / f"python{sys.version_info[0]}.{sys.version_info[1]}"
+    python = f"python{sys.version_info[0]}.{sys.version_info[1]}"
+    site = user_resources / "extensions" / ".local" / "lib" / python
     assert (site / "site-packages" / "trimesh" / "__init__.py").exists()
 
 
@@ -70,7 +72,8 @@ def test_operator_enums_offer_the_designed_choices(addon):
 def test_panel_is_in_the_offset_sidebar_tab(addon):
     import bpy
     panel = bpy.types.OFFSET_INSPECTOR_PT_main
-    assert (panel.bl_space_type, panel.bl_region_type, panel.bl_category) == ("VIEW_3D", "UI", "Offset")
+    assert (panel.bl_space_type, panel.bl_region_type, panel.bl_category) == \
+        ("VIEW_3D", "UI", "Offset")
     assert panel.__module__ == EXTENSION_MODULE + ".ui.panel"
 
 
@@ -79,7 +82,8 @@ def test_scene_settings_follow_the_preferences_until_set(addon, scene):
     prefs = bpy.context.preferences.addons[EXTENSION_MODULE].preferences
     assert type(prefs).bl_idname == EXTENSION_MODULE
     settings = scene.offset_inspector
-    assert (settings.method, settings.distance, settings.tolerance) == ("ELBER", 1.0, 0.0)  # 0: auto
+    # tolerance 0: automatic
+    assert (settings.method, settings.distance, settings.tolerance) == ("ELBER", 1.0, 0.0)
     try:
         prefs.default_distance, prefs.default_tolerance = 2.5, 1e-4
         assert (settings.distance, settings.tolerance) == (2.5, pytest.approx(1e-4))

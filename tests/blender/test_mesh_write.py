@@ -72,7 +72,8 @@ def test_geometry_normals_and_attributes_read_back(mesh_write, triangles):
     np.testing.assert_allclose(read(mesh.vertices, "co", len(vertices), 3), vertices, atol=1e-6)
     np.testing.assert_array_equal(corner_vertices(mesh), faces.ravel())
     np.testing.assert_array_equal(face_sizes(mesh), faces.shape[1])
-    np.testing.assert_allclose(corner_normals(mesh), normals[faces.ravel()], atol=normal_tolerance())
+    np.testing.assert_allclose(corner_normals(mesh), normals[faces.ravel()],
+                               atol=normal_tolerance())
     np.testing.assert_allclose(attribute(mesh, "oi_height"), height, rtol=1e-6)
     np.testing.assert_array_equal(attribute(mesh, "oi_patch", dtype=np.int32), patch)
     np.testing.assert_allclose(attribute(mesh, "oi_color", "color", 4), colors, rtol=1e-6)

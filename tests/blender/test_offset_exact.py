@@ -74,7 +74,8 @@ def test_exact_makes_one_object_per_surface_with_all_its_pieces(bpy, addon, exam
     done = run_command("offset", path, "--method", "exact", "--distance", "0.1",
                        "--grid", "1x1", "-o", out)
     assert done.returncode == 0, done.stderr
-    batch = [e for e in addon.core.formats.exchange.read(out) if e.meta.get("role") != "approximation"]
+    batch = [e for e in addon.core.formats.exchange.read(out)
+             if e.meta.get("role") != "approximation"]
     assert [e.name for e in batch] == [p.name for p in pieces]
 
 

@@ -54,7 +54,8 @@ def test_curvature_of_a_blender_sphere_is_exact_and_coloured(bpy, sphere):
     assert kinds == ("INT", "FACE") and set(patch.astype(int)) == set(range(int(patch.max()) + 1))
     # colour: the shown attribute through its map, the range stored on the mesh
     kinds, rgba = attribute(mesh, "oi_color")
-    assert kinds == ("FLOAT_COLOR", "POINT") and mesh.color_attributes.active_color.name == "oi_color"
+    assert kinds == ("FLOAT_COLOR", "POINT")
+    assert mesh.color_attributes.active_color.name == "oi_color"
     assert mesh["oi_diagnostic"] == "oi_gauss"
     assert mesh["oi_range_min"] == pytest.approx(-mesh["oi_range_max"], rel=1e-12)
     assert mesh["oi_range_max"] == pytest.approx(RADIUS ** -2, rel=1e-5)
@@ -82,7 +83,8 @@ def test_every_3d_view_shows_attribute_colour_and_paints_accumulate(bpy, sphere)
     _, cusp = attribute(mesh, "oi_cusp")
     assert np.allclose(cusp, 1.0, rtol=1e-5)
     assert "oi_gauss" in mesh.attributes and mesh["oi_diagnostic"] == "oi_cusp"
-    assert bpy.ops.offset_inspector.paint(diagnostic='DRAFT', pull_direction=(0, 0, 1)) == {'FINISHED'}
+    assert bpy.ops.offset_inspector.paint(diagnostic='DRAFT',
+                                          pull_direction=(0, 0, 1)) == {'FINISHED'}
     _, draft = attribute(mesh, "oi_draft_deg")
     positions = np.array([v.co for v in mesh.vertices]) - np.array(sphere.location)
     expected = -np.degrees(np.arcsin(np.clip(positions[:, 2] / RADIUS, -1, 1)))  # inward normals
@@ -225,7 +227,8 @@ def test_refusals_leave_the_scene_unchanged(bpy, sphere):
 
 
 def test_offset_error_of_an_elber_offset_against_its_base(bpy, sphere):
-    assert bpy.ops.offset_inspector.offset(method='ELBER', distance=0.5, tolerance=1e-4) == {'FINISHED'}
+    assert bpy.ops.offset_inspector.offset(method='ELBER', distance=0.5,
+                                           tolerance=1e-4) == {'FINISHED'}
     result = bpy.context.object
     assert result.name != sphere.name
     sphere.select_set(True)  # the base selected too: only the offset gets an error map
@@ -249,7 +252,8 @@ def test_offset_error_of_an_elber_offset_against_its_base(bpy, sphere):
     nurbs_read.store(result, [data])
     assert bpy.ops.offset_inspector.paint(diagnostic='OFFSET_ERROR') == {'FINISHED'}
     _, error = attribute(mesh, "oi_offset_error")
-    assert np.allclose(error, 0.01, atol=1e-5) and mesh["oi_range_max"] == pytest.approx(0.01, abs=1e-5)
+    assert np.allclose(error, 0.01, atol=1e-5)
+    assert mesh["oi_range_max"] == pytest.approx(0.01, abs=1e-5)
 
 
 def test_crease_and_gap_between_two_selected_objects(bpy, addon):

@@ -127,8 +127,11 @@ def test_cycles_draws_the_legend_into_the_picture(cusp_picture):
     pixels, _, _, lo, hi = cusp_picture
     height, width = pixels.shape[:2]
     colour = linear(pixels)
-    column = lambda x: (0.5 + 0.5 * x) * width   # picture fraction of the legend's layout
-    row = lambda y: (0.5 - 0.5 * y) * height
+    def column(x):  # picture fraction of the legend's layout
+        return (0.5 + 0.5 * x) * width
+
+    def row(y):
+        return (0.5 - 0.5 * y) * height
     left, right = column(inspection.BAR_X[0]), column(inspection.BAR_X[1])
     bar_row = colour[int(row(np.mean(inspection.BAR_Y)))]
     # the nine stops of the diverging map, blue to red, where the bar shows their values

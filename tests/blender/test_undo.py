@@ -29,7 +29,8 @@ def test_each_operator_is_one_undo_step(bpy, operator, options):
     bpy.ops.ed.undo_push(message="converted")
     before = state(bpy)
     # EXEC_DEFAULT with undo: as a button press in the panel runs it
-    assert getattr(bpy.ops.offset_inspector, operator)('EXEC_DEFAULT', True, **options) == {'FINISHED'}
+    assert getattr(bpy.ops.offset_inspector, operator)('EXEC_DEFAULT', True,
+                                                       **options) == {'FINISHED'}
     assert state(bpy) != before
     undo(bpy)
     assert state(bpy) == before

@@ -31,8 +31,6 @@ def test_nothing_to_offset_is_refused():
 def test_one_table_of_methods_feeds_the_command_line_the_operator_and_the_batch():
     """core.methods.METHODS is the only list of methods: --method's choices, --methods' check,
     the operator's enum (read from the source: no bpy here), the batch's default set."""
-    import ast
-    import inspect as source_inspect
     from offset_inspector.batch import cli, inspect
     from offset_inspector.core import methods
     assert methods.NAMES == ("elber", "pair", "exact", "farouki", "hoschek", "independent")

@@ -1,5 +1,6 @@
-"""`make test` runs every test exactly once: the folders test-core and test-blender give pytest
-are, together, every folder under tests/ that holds test files, none of them twice."""
+"""`make test` lints first, then runs every test exactly once: the folders test-core and
+test-blender give pytest are, together, every folder under tests/ that holds test files, none
+of them twice."""
 import pathlib
 import re
 
@@ -17,10 +18,18 @@ def pytest_folders(target):
 
 
 def test_make_test_runs_every_test_folder_once():
-    assert re.search(r"^test: test-core test-blender$", MAKEFILE, re.M)
+    assert re.search(r"^test: lint test-core test-blender$", MAKEFILE, re.M)
     named = pytest_folders("test-core") + pytest_folders("test-blender")
     assert len(named) == len(set(named)), named
     for a in named:  # no folder inside another one (its tests would run twice)
         assert not any(b != a and b.startswith(a + "/") for b in named), named
     holding = {path.relative_to(ROOT).parts[:2] for path in (ROOT / "tests").rglob("test_*.py")}
     assert {"/".join(parts) for parts in holding} == set(named)
+
+
+def test_make_lint_runs_the_pinned_ruff_on_the_repository():
+    recipe = re.search(r"^lint:.*\n((?:\t.*\n)+)", MAKEFILE, re.M)
+    assert recipe and "-m ruff check ." in recipe.group(1)
+    pins = (ROOT / "requirements-dev.txt").read_text(encoding="utf-8").splitlines()
+    assert any(re.fullmatch(r"ruff==[\d.]+", line) for line in pins)
+    assert (ROOT / "ruff.toml").exists()

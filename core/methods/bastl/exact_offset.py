@@ -48,10 +48,10 @@ import numpy as np
 from .. import fitting
 from ...splines.differential import cross
 from ...errors import InputError
-from ...splines.triangular import (TriangularBezier, TrimPolynomial, _bernstein_rows, bernstein_values,
-                         canonical_indices, canonical_positions, derivative_values,
-                         lattice_points, multinomials, QUARTERS, quarter_matrices,
-                         restrict_coefficients)
+from ...splines.triangular import (TriangularBezier, TrimPolynomial, _bernstein_rows,
+                                   bernstein_values, canonical_indices, canonical_positions,
+                                   derivative_values, lattice_points, multinomials, QUARTERS,
+                                   quarter_matrices, restrict_coefficients)
 
 LINE_TOLERANCE = 1e-7       # |line(u, v)| below this (unit normal form) counts as on the line
 PLANAR_TOLERANCE = 1e-12    # relative deviation from a plane for a planar patch

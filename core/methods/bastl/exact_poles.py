@@ -52,8 +52,8 @@ import numpy as np
 
 from . import exact_offset as eo
 from ...errors import InputError
-from ...splines.triangular import (TriangularBezier, TrimPolynomial, bernstein_values, canonical_indices,
-                         canonical_positions)
+from ...splines.triangular import (TriangularBezier, TrimPolynomial, bernstein_values,
+                                   canonical_indices, canonical_positions)
 
 FACTOR_TOLERANCE = 1e-10    # relative residue of m = l m' and of the rank-1 linear part of m'
 CORNER_TOLERANCE = 1e-12    # |m| at a corner below this share of max |m|: a singular corner

@@ -34,7 +34,8 @@ import numpy as np
 from ...geometry import nearest
 from ...splines.bspline import BSplineSurface, bounding_box_diagonal, check_normals
 from ...errors import InputError
-from ...splines.triangular import TriangularBezier, bernstein_values, canonical_indices, lattice_points
+from ...splines.triangular import (TriangularBezier, bernstein_values, canonical_indices,
+                                   lattice_points)
 
 DEFAULT_GRID = (3, 3)
 MAX_GRID = 48            # cells per direction (the normal equations are solved densely)

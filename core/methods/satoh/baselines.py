@@ -233,7 +233,8 @@ def hoschek_net(source, distance, breaks_u, breaks_v):
     patches = patches.reshape(mu, mv, 4, 4, 3)
     for a in (1, 2):
         for b in (1, 2):
-            net[3 * np.arange(mu)[:, None] + a, 3 * np.arange(mv)[None, :] + b] = patches[:, :, a, b]
+            rows, cols = 3 * np.arange(mu)[:, None] + a, 3 * np.arange(mv)[None, :] + b
+            net[rows, cols] = patches[:, :, a, b]
     # C1 between neighbouring patches by Becker's least-moving adjustments (Eqs. 3.1-3.6; the
     # pair method's Step 3, shared)
     becker_c1(net, np.diff(breaks_u), np.diff(breaks_v), periodic=False)

@@ -45,8 +45,8 @@ from ...splines.bspline import BSplineSurface, default_tolerance
 from ...splines.differential import cross, norm
 from ...errors import InputError
 from ..fitting import (bernstein, bisect, dot, end_tangent_cubics, fold_region, net_surface,
-                      MEASURE_GRID, offset_derivatives, offset_distances, offset_points,
-                      patch_nets)
+                       MEASURE_GRID, offset_derivatives, offset_distances, offset_points,
+                       patch_nets)
 
 DEFAULT_ANGLE_DEG = 1.0          # the paper's angle tolerance
 MIN_COUPLES = 4                  # Step 4: at least four couples of patches on the boundary
@@ -395,10 +395,10 @@ def becker_corner(d, e, f, g, h, i, j, k, mu, nu):
         [np.zeros_like(d), (1 + mu) * i, (1 + mu) * k - mu * (1 + nu) * h, (1 + nu) * h])
 
 
-def becker_side(l, m, n, mu):
+def becker_side(ell, m, n, mu):
     """Eqs. 3.5-3.6: n~ - m = mu (m - l~) with l~ by least squares (A.2)."""
     mu3 = mu[..., None]
-    return least_move_point([l, n], [np.ones(mu.shape), -mu], [np.zeros_like(l), (1 + mu3) * m])
+    return least_move_point([ell, n], [np.ones(mu.shape), -mu], [np.zeros_like(ell), (1 + mu3) * m])
 
 
 def becker_c1(net, ds, dt, periodic):
@@ -430,12 +430,12 @@ def becker_c1(net, ds, dt, periodic):
     # 3.6 beside the outer boundary: rows s = 0 and s = 1, columns t = 0 and t = 1 (open t)
     if len(tn):
         for row, inner in ((0, 1), (net.shape[0] - 1, net.shape[0] - 2)):
-            l, n = becker_side(net[inner, tp], net[inner, tn], net[inner, tx], tmu)
-            net[inner, tp], net[inner, tx] = l, n
+            ell, n = becker_side(net[inner, tp], net[inner, tn], net[inner, tx], tmu)
+            net[inner, tp], net[inner, tx] = ell, n
     if len(sn) and not periodic:
         for inner in (1, net.shape[1] - 2):
-            l, n = becker_side(net[sp, inner], net[sn, inner], net[sx, inner], smu)
-            net[sp, inner], net[sx, inner] = l, n
+            ell, n = becker_side(net[sp, inner], net[sn, inner], net[sx, inner], smu)
+            net[sp, inner], net[sx, inner] = ell, n
     _close_seam(net, periodic)
 
 
@@ -553,8 +553,8 @@ def patch_derivatives(nets, sig, tau, order=1):
     out = np.zeros((order + 1, order + 1, len(nets), 3))
     for k in range(order + 1):
         half = np.einsum("ni,nilx->nlx", bs[k], nets)
-        for l in range(order + 1 - k):
-            out[k, l] = np.einsum("nl,nlx->nx", bt[l], half)
+        for ell in range(order + 1 - k):
+            out[k, ell] = np.einsum("nl,nlx->nx", bt[ell], half)
     return out
 
 
@@ -749,7 +749,8 @@ def fit_pair(frames, tolerance, angle_deg, periodic, progress=None):
             if not any(missed) or dense_rounds == MAX_DENSE_REFINEMENTS or rounds == MAX_ROUNDS:
                 flags = [[f"tolerance not reached on the dense check grid (both ways): "
                           f"max_error {m.max_error:.3g} > {tolerance:.3g} after {dense_rounds} "
-                          f"dense refinements"] if miss else [] for m, miss in zip(measured, missed)]
+                          f"dense refinements"] if miss else []
+                         for m, miss in zip(measured, missed)]
                 return PairFit(fits, nets, alpha, rounds, worst, not any(missed), measured,
                                dense_rounds, flags)
             dense_rounds += 1

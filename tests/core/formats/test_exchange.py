@@ -14,7 +14,8 @@ from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 
 HAS_TRIANGULAR = importlib.util.find_spec("offset_inspector.core.splines.triangular") is not None
-needs_triangular = pytest.mark.skipif(not HAS_TRIANGULAR, reason="core/splines/triangular.py not there yet")
+needs_triangular = pytest.mark.skipif(not HAS_TRIANGULAR,
+                                      reason="core/splines/triangular.py not there yet")
 
 
 def strict_json(text):
@@ -35,7 +36,8 @@ def sample_entities():
     rng = np.random.default_rng(2)
     return [
         sample_surface(),
-        BSplineSurface((1, 1), ([0, 0, 1, 1], [0, 0, 2, 2]), rng.normal(size=(2, 2, 3)), name="flat"),
+        BSplineSurface((1, 1), ([0, 0, 1, 1], [0, 0, 2, 2]), rng.normal(size=(2, 2, 3)),
+                       name="flat"),
         BSplineCurve(3, [0, 0, 0, 0, 0.1, 0.7, 0.7, 1, 1, 1, 1], rng.normal(size=(7, 3)),
                      rng.uniform(0.1, 3, 7), name="c"),
         BSplineCurve(2, [0, 0, 0, 1, 1, 1], rng.normal(size=(3, 2)), name="planar"),
@@ -91,7 +93,8 @@ def test_points_index_along_u_then_v():
 def test_empty_file_and_omitted_weights_and_meta():
     assert exchange.loads(exchange.dumps([])) == []
     (curve,) = exchange.loads(json.dumps({"format": "offset-inspector", "version": 1, "entities": [
-        {"kind": "bspline_curve", "degree": 1, "knots": [0, 0, 1, 1], "points": [[0, 0, 0], [1, 2, 3]]}]}))
+        {"kind": "bspline_curve", "degree": 1, "knots": [0, 0, 1, 1],
+         "points": [[0, 0, 0], [1, 2, 3]]}]}))
     assert curve.weights is None and curve.meta == {} and isinstance(curve.name, str)
     assert np.allclose(curve.evaluate([0.5]), [[0.5, 1, 1.5]], rtol=0, atol=1e-15)
 
@@ -116,13 +119,15 @@ def test_unwritable_meta_is_refused_naming_entity_and_field():
 def test_scalar_spline_reproduces_linear_functions():
     # linear precision: values a + b * (Greville abscissae) give exactly a + b * t (de Boor)
     rng = np.random.default_rng(5)
-    ku, kv = np.r_[0, 0, 0, 0, np.sort(rng.uniform(size=3)), 1, 1, 1, 1], np.r_[0, 0, 0, 0.3, 1, 1, 1]
+    ku = np.r_[0, 0, 0, 0, np.sort(rng.uniform(size=3)), 1, 1, 1, 1]
+    kv = np.r_[0, 0, 0, 0.3, 1, 1, 1]
     gu, gv = basis.greville(ku, 3), basis.greville(kv, 2)
     f = exchange.ScalarSpline((3, 2), (ku, kv), 0.5 + 2 * gu[:, None] - 3 * gv[None, :])
     u, v = rng.uniform(size=50), rng.uniform(size=50)
     assert np.allclose(f.evaluate(u, v), 0.5 + 2 * u - 3 * v, rtol=0, atol=1e-12)
     ders = f.derivatives(u, v, order=1)
-    assert np.allclose(ders[1, 0], 2, rtol=0, atol=1e-12) and np.allclose(ders[0, 1], -3, atol=1e-12)
+    assert np.allclose(ders[1, 0], 2, rtol=0, atol=1e-12)
+    assert np.allclose(ders[0, 1], -3, atol=1e-12)
     g = exchange.ScalarSpline(3, ku, 1 - gu)
     assert np.allclose(g.evaluate(u), 1 - u, rtol=0, atol=1e-12)
 
@@ -167,21 +172,26 @@ BAD = {  # rule: (mutation of the sample file, expected pieces of the message)
     "curve knot count": (lambda d: d[E][2]["knots"].append(1.0), ["entity 2: c", "'knots'", "12"]),
     "weights count": (lambda d: d[E][2]["weights"].pop(), ["entity 2: c", "'weights'", "shape"]),
     "weights grid": (lambda d: d[E][0]["weights"].pop(), ["entity 0: A", "'weights'", "(6, 3)"]),
-    "decreasing knots": (set_in([E, 0, "knots", 1, 4], 0.5), ["entity 0: A", "knots[1]", "decreasing"]),
+    "decreasing knots": (set_in([E, 0, "knots", 1, 4], 0.5),
+                         ["entity 0: A", "knots[1]", "decreasing"]),
     "decreasing curve knots": (set_in([E, 2, "knots", 5], 0.05), ["entity 2: c", "decreasing"]),
     "zero weight": (set_in([E, 0, "weights", 2, 1], 0.0), ["entity 0: A", "'weights'", "positive"]),
-    "negative weight": (set_in([E, 2, "weights", 0], -1.0), ["entity 2: c", "'weights'", "positive"]),
+    "negative weight": (set_in([E, 2, "weights", 0], -1.0),
+                        ["entity 2: c", "'weights'", "positive"]),
     "NaN point": (set_in([E, 0, "points", 1, 1, 2], NAN), ["entity 0: A", "'points'", "NaN"]),
     "Infinity knot": (set_in([E, 2, "knots", 4], INF), ["entity 2: c", "'knots'", "NaN"]),
     "overflowing weight": (set_in([E, 0, "weights", 0, 0], "1e999"), ["entity 0: A", "'weights'"]),
-    "NaN in meta": (set_in([E, 0, "meta", "timings", "fit"], NAN), ["entity 0: A", "'meta'", "NaN"]),
+    "NaN in meta": (set_in([E, 0, "meta", "timings", "fit"], NAN),
+                    ["entity 0: A", "'meta'", "NaN"]),
     "NaN value": (set_in([E, 4, "values", 1], NAN), ["entity 4: d(t)", "'values'", "NaN"]),
     "degree 0": (set_in([E, 2, "degree"], 0), ["entity 2: c", "'degree'", "at least 1"]),
-    "surface degree 0": (set_in([E, 0, "degree", 1], 0), ["entity 0: A", "degree[1]", "at least 1"]),
+    "surface degree 0": (set_in([E, 0, "degree", 1], 0),
+                         ["entity 0: A", "degree[1]", "at least 1"]),
     "degree boolean": (set_in([E, 3, "degree"], True), ["entity 3: planar", "'degree'", "integer"]),
     "degree float": (set_in([E, 3, "degree"], 2.0), ["entity 3: planar", "'degree'", "integer"]),
     "degree one number": (set_in([E, 0, "degree"], 3), ["entity 0: A", "'degree'", "2 integers"]),
-    "degree above points": (set_in([E, 3, "degree"], 3), ["entity 3: planar", "'points'", "at least"]),
+    "degree above points": (set_in([E, 3, "degree"], 3),
+                            ["entity 3: planar", "'points'", "at least"]),
     "2-D surface points": (lambda d: [r.__setitem__(j, p[:2]) for r in d[E][1]["points"]
                                       for j, p in enumerate(r)],
                            ["entity 1: flat", "'points'", "[x, y, z]"]),
@@ -195,7 +205,8 @@ BAD = {  # rule: (mutation of the sample file, expected pieces of the message)
     "name not text": (set_in([E, 1, "name"], 7), ["entity 1", "'name'", "string"]),
     "meta not object": (set_in([E, 1, "meta"], [1]), ["entity 1: flat", "'meta'", "object"]),
     "entity not object": (set_in([E, 1], [1, 2]), ["entity 1", "object"]),
-    "values grid for a curve": (set_in([E, 4, "values"], [[1, 2], [3, 4]]), ["entity 4", "'values'"]),
+    "values grid for a curve": (set_in([E, 4, "values"], [[1, 2], [3, 4]]),
+                                ["entity 4", "'values'"]),
     "values count": (lambda d: d[E][5]["values"].pop(), ["entity 5: d(u,v)", "'values'"]),
     "scalar with points": (set_in([E, 4, "points"], [[0, 0, 0]]), ["entity 4: d(t)", "'points'"]),
     "scalar knot vectors": (lambda d: d[E][5]["knots"].pop(), ["entity 5: d(u,v)", "'knots'"]),
@@ -203,7 +214,8 @@ BAD = {  # rule: (mutation of the sample file, expected pieces of the message)
 TOP_LEVEL_BAD = {
     "not JSON": ("{\"format\": ", ["not JSON", "line 1"]),
     "top level list": ("[]", ["top level"]),
-    "wrong format": (json.dumps({"format": "obj", "version": 1, "entities": []}), ["'format'", "obj"]),
+    "wrong format": (json.dumps({"format": "obj", "version": 1, "entities": []}),
+                     ["'format'", "obj"]),
     "missing format": (json.dumps({"version": 1, "entities": []}), ["'format'"]),
     "newer version": (json.dumps({"format": "offset-inspector", "version": 2, "entities": []}),
                       ["'version'", "2"]),
@@ -268,7 +280,8 @@ def sample_triangle():
     degree = 2
     indices = [[2, 0, 0], [1, 1, 0], [0, 2, 0], [1, 0, 1], [0, 1, 1], [0, 0, 2]]
     rng = np.random.default_rng(3)
-    trim = {"inequalities": [{"indices": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "coeffs": [1.0, -0.5, 0.25]}]}
+    trim = {"inequalities": [{"indices": [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
+                              "coeffs": [1.0, -0.5, 0.25]}]}
     return TriangularBezier(degree, indices, rng.normal(size=(6, 3)), rng.uniform(0.5, 2, 6), trim,
                             "t", {"method": "exact"})
 
@@ -331,7 +344,8 @@ def test_bad_triangular_is_refused(rule):
 
 # ------------------------------------------------------------------- random splines
 
-floats = st.floats(allow_nan=False, allow_infinity=False, width=64, min_value=-1e300, max_value=1e300)
+floats = st.floats(allow_nan=False, allow_infinity=False, width=64, min_value=-1e300,
+                   max_value=1e300)
 
 
 @st.composite
@@ -519,7 +533,8 @@ def test_subnormal_weights_of_one_value_read_as_ones():
 
 
 @pytest.mark.parametrize("low, high, ratio", [(1e-300, 1e300, "beyond 1e308"),
-                                              (1e-30, 1e30, "1e+60"), (5e-324, 1.0, "beyond 1e308")])
+                                              (1e-30, 1e30, "1e+60"),
+                                              (5e-324, 1.0, "beyond 1e308")])
 def test_weights_of_mixed_extreme_scale_are_refused(low, high, ratio):
     doc = base_doc()
     doc[E][2]["weights"][1], doc[E][2]["weights"][4] = low, high

@@ -1,4 +1,5 @@
-"""The one nearest-point solver (core.geometry.nearest): foot points on random B-spline surfaces and on
+"""The one nearest-point solver (core.geometry.nearest): foot points on random B-spline surfaces
+and on
 exact shapes (sphere, torus), of S and of its exact offset S + d N: the residual is normal to
 the surface at interior feet, the distance never exceeds the start's, and the result is the
 one a dense brute-force search finds, within its resolution."""

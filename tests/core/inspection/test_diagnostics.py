@@ -270,13 +270,13 @@ def test_picture_plane_direction_is_tilted_from_the_pictures_up(seed, tilt):
     view = rng.normal(size=3)
     unit = view / np.linalg.norm(view)
     rolled = rng.normal(size=3)  # a 3D view's own up (rolled), when it is not along the view
-    for given in (None, rolled):
-        up = np.array([0.0, 0.0, 1.0]) if given is None else rolled / np.linalg.norm(rolled)
+    for own_up in (None, rolled):
+        up = np.array([0.0, 0.0, 1.0]) if own_up is None else rolled / np.linalg.norm(rolled)
         up = up - (up @ unit) * unit
         if np.linalg.norm(up) < 0.05:  # (nearly) along the view: the next test
             continue
         up /= np.linalg.norm(up)
-        lines = np.array(diagnostics.picture_plane_direction(view, tilt, given))
+        lines = np.array(diagnostics.picture_plane_direction(view, tilt, own_up))
         assert np.linalg.norm(lines) == pytest.approx(1.0, abs=1e-12)
         assert abs(lines @ unit) < 1e-12  # in the picture plane: stripes at their full spacing
         right = np.cross(unit, up)

@@ -146,7 +146,8 @@ def test_welded_normals_agree_at_g1_joins_and_spread_at_a_crease():
     assert shell.build(bottle, 1.0).normal_spread_deg.max() < 1e-6  # seam, pole, G1 join
     # two flat bilinear sheets meeting at a right angle along x = 0 (a crease of 90 degrees)
     knots = [0, 0, 1, 1]
-    floor = BSplineSurface((1, 1), (knots, knots), [[[-1, 0, 0], [-1, 1, 0]], [[0, 0, 0], [0, 1, 0]]])
+    floor = BSplineSurface((1, 1), (knots, knots),
+                           [[[-1, 0, 0], [-1, 1, 0]], [[0, 0, 0], [0, 1, 0]]])
     wall = BSplineSurface((1, 1), (knots, knots), [[[0, 0, 0], [0, 1, 0]], [[0, 0, 1], [0, 1, 1]]])
     sh = shell.build([floor, wall], 0.1, resolution=4)
     on_crease = np.abs(sh.base[:, 0]) + np.abs(sh.base[:, 2]) < 1e-12

@@ -29,7 +29,8 @@ def test_cubic_bernstein_derivatives_are_the_derivatives():
     np.testing.assert_allclose(b[0].sum(axis=1), 1.0, rtol=0, atol=1e-15)
     h = 1e-6
     for k in (1, 2):
-        numeric = (fitting.bernstein(t + h, k - 1)[k - 1] - fitting.bernstein(t - h, k - 1)[k - 1]) / (2 * h)
+        numeric = (fitting.bernstein(t + h, k - 1)[k - 1]
+                   - fitting.bernstein(t - h, k - 1)[k - 1]) / (2 * h)
         np.testing.assert_allclose(b[k], numeric, rtol=0, atol=1e-6)
     np.testing.assert_allclose(b[0], bezier.evaluate(np.eye(4), t), rtol=0, atol=1e-15)
 
@@ -159,7 +160,8 @@ def plane(heights, name="plane", x_scale=1.0):
 
 
 @settings(max_examples=10, deadline=None)
-@given(st.floats(0.5, 5.0), st.floats(-0.4, 2.0), st.floats(-0.2, 0.2).filter(lambda e: abs(e) > 1e-3))
+@given(st.floats(0.5, 5.0), st.floats(-0.4, 2.0),
+       st.floats(-0.2, 0.2).filter(lambda e: abs(e) > 1e-3))
 def test_a_sphere_grown_by_e_beyond_its_offset_reads_e_both_ways(radius, distance, excess):
     """The offset of a sphere of radius R at d is the sphere of radius R + d; a result of radius
     R + d + e is |e| from it both ways, everywhere (poles included)."""

@@ -83,8 +83,8 @@ def test_bottle_is_closed_around(bottle):
         start = surface.derivatives(u, np.zeros_like(u), 2)
         end = surface.derivatives(u, np.ones_like(u), 2)
         scale = np.abs(start[0, 0]).max()
-        for k, l in ((0, 0), (0, 1), (0, 2), (1, 0)):  # periodic in v: C2 across the seam
-            np.testing.assert_allclose(start[k, l], end[k, l], rtol=0, atol=1e-10 * scale)
+        for k, ell in ((0, 0), (0, 1), (0, 2), (1, 0)):  # periodic in v: C2 across the seam
+            np.testing.assert_allclose(start[k, ell], end[k, ell], rtol=0, atol=1e-10 * scale)
 
 
 def test_section_stays_close_to_a_circle(bottle):

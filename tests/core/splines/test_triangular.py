@@ -121,8 +121,8 @@ def test_planar_degree2_triangle_is_the_affine_map():
     np.testing.assert_allclose(ders[0, 0], expected, atol=TOL, rtol=0)
     np.testing.assert_allclose(ders[1, 0], np.broadcast_to(a - c, (200, 3)), atol=TOL, rtol=0)
     np.testing.assert_allclose(ders[0, 1], np.broadcast_to(b - c, (200, 3)), atol=TOL, rtol=0)
-    for k, l in ((2, 0), (1, 1), (0, 2)):
-        np.testing.assert_allclose(ders[k, l], 0, atol=TOL, rtol=0)
+    for k, ell in ((2, 0), (1, 1), (0, 2)):
+        np.testing.assert_allclose(ders[k, ell], 0, atol=TOL, rtol=0)
     normals, degenerate = patch.normals(u, v)
     n = np.cross(a - c, b - c)
     np.testing.assert_allclose(normals, np.broadcast_to(n / np.linalg.norm(n), (200, 3)),
@@ -152,8 +152,8 @@ def test_bastl_example2_map_and_derivatives():
     exact = {(0, 0): (u, u * u + v, v * v), (1, 0): (one, 2 * u, zero),
              (0, 1): (zero, one, 2 * v), (2, 0): (zero, 2 * one, zero),
              (1, 1): (zero, zero, zero), (0, 2): (zero, zero, 2 * one)}
-    for (k, l), value in exact.items():
-        np.testing.assert_allclose(ders[k, l], np.column_stack(value), atol=TOL, rtol=0)
+    for (k, ell), value in exact.items():
+        np.testing.assert_allclose(ders[k, ell], np.column_stack(value), atol=TOL, rtol=0)
     # orientation: a_u x a_v = (4uv, -2v, 1)
     normals, _ = patch.normals(u, v)
     n = np.column_stack([4 * u * v, -2 * v, one])
@@ -172,8 +172,8 @@ def test_polynomial_map_and_derivatives_up_to_order3(degree, seed):
     u, v = random_uv(rng, 50)
     ders = patch.derivatives(u, v, 3)
     for k in range(4):
-        for l in range(4 - k):
-            np.testing.assert_allclose(ders[k, l], power_eval(power, u, v, k, l),
+        for ell in range(4 - k):
+            np.testing.assert_allclose(ders[k, ell], power_eval(power, u, v, k, ell),
                                        atol=1e-11, rtol=0)
 
 
@@ -257,7 +257,9 @@ def test_rational_quotient_rule_matches_finite_differences(degree, seed):
     u, v = random_uv(rng, 20, margin=0.01)
     h = 1e-5
     ders = patch.derivatives(u, v, 2)
-    d1 = lambda uu, vv: patch.derivatives(uu, vv, 1)
+
+    def d1(uu, vv):
+        return patch.derivatives(uu, vv, 1)
     fd_u = (patch.evaluate(u + h, v) - patch.evaluate(u - h, v)) / (2 * h)
     fd_v = (patch.evaluate(u, v + h) - patch.evaluate(u, v - h)) / (2 * h)
     fd_uu_uv = (d1(u + h, v) - d1(u - h, v)) / (2 * h)

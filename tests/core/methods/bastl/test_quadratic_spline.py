@@ -277,7 +277,8 @@ def test_a_finer_grid_approximates_better(example3):
     surface, patches = example3
     finer = qs.approximate(surface, (6, 6))
     assert len(finer) == 144
-    assert max(p.meta["max_error"] for p in finer) < 0.25 * max(p.meta["max_error"] for p in patches)
+    assert max(p.meta["max_error"] for p in finer) < \
+        0.25 * max(p.meta["max_error"] for p in patches)
 
 
 def test_default_grid_follows_the_knot_spans():
@@ -320,7 +321,7 @@ def test_the_spline_as_one_surface_is_its_triangles_with_their_derivatives():
         np.testing.assert_allclose(ders[0, 0, mine], triangles[k].evaluate(s[mine], t[mine]),
                                    rtol=0, atol=1e-14)
     h = 1e-6
-    for (k, l), step, lower in (((1, 0), (h, 0), (0, 0)), ((0, 1), (0, h), (0, 0)),
+    for (k, ell), step, lower in (((1, 0), (h, 0), (0, 0)), ((0, 1), (0, h), (0, 0)),
                                 ((2, 0), (h, 0), (1, 0)), ((1, 1), (0, h), (1, 0)),
                                 ((0, 2), (0, h), (0, 1))):
         ahead = spline.derivatives(u + step[0], v + step[1], 1)[lower]
@@ -328,7 +329,7 @@ def test_the_spline_as_one_surface_is_its_triangles_with_their_derivatives():
         # points within h of a triangle edge see the second derivatives jump: leave them out
         same = (spline.locate(u + step[0], v + step[1])[0] == index) & (
             spline.locate(u - step[0], v - step[1])[0] == index)
-        np.testing.assert_allclose(ders[k, l, same], ((ahead - behind) / (2 * h))[same],
+        np.testing.assert_allclose(ders[k, ell, same], ((ahead - behind) / (2 * h))[same],
                                    rtol=0, atol=1e-7)
     grid = spline.derivatives(u[:5], v[:7], 1, grid=True)
     assert grid.shape == (2, 2, 5, 7, 3)
@@ -359,7 +360,8 @@ def test_edge_rows_are_the_bezier_ordinates_of_the_triangles_on_the_edge(grid, r
     spline = qs.SplineSurface.of_space(space, coefficients)
     # at the cells' corners the ordinates are the spline's values
     corners = parameters[::2]
-    uv = (np.full_like(corners, fixed), corners) if edge[0] == "u" else (corners, np.full_like(corners, fixed))
+    along = np.full_like(corners, fixed)
+    uv = (along, corners) if edge[0] == "u" else (corners, along)
     np.testing.assert_allclose(ordinates[::2], spline.evaluate(*uv), atol=1e-9, rtol=0)
     # between them, the quadratic Bezier of three ordinates is the spline
     mid = 0.5 * (parameters[:-2:2] + parameters[2::2]) + 0.17 * np.diff(parameters[::2])
@@ -371,7 +373,8 @@ def test_edge_rows_are_the_bezier_ordinates_of_the_triangles_on_the_edge(grid, r
 
 
 def test_the_sphere_s_poles_and_seam_are_found_and_the_torus_has_two_seams():
-    assert {k: np.round(p, 12).tolist() for k, p in qs.edge_conditions(primitives.sphere(2.0))[0].items()} == \
+    poles = qs.edge_conditions(primitives.sphere(2.0))[0]
+    assert {k: np.round(p, 12).tolist() for k, p in poles.items()} == \
         {"u0": [0.0, 0.0, 2.0], "u1": [0.0, 0.0, -2.0]}
     assert qs.edge_conditions(primitives.sphere(2.0))[1] == [("v0", "v1")]
     assert qs.edge_conditions(primitives.torus()) == ({}, [("u0", "u1"), ("v0", "v1")])

@@ -1,7 +1,8 @@
 """Loop trimming of planar offset curves (Elber & Cohen Sec. 4): local loops from the negative
 regions of tau = T . T_d, global loops from the self-intersections of monotone pieces.
 
-The offset approximations here do not come from core/methods/elber/elber.py: they interpolate the exact
+The offset approximations here do not come from core/methods/elber/elber.py: they interpolate the
+exact
 offset C + d N_o (N_o = B_o x T, Eq. 2) at the Greville points of a fine refinement of the
 base curve's knots, so they share its parameter and are accurate to ~1e-7.
 """

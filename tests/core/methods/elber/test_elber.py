@@ -1,4 +1,5 @@
-"""Elber-Cohen offsets (core/methods/elber/elber.py): the certificate is exact and never below the error,
+"""Elber-Cohen offsets (core/methods/elber/elber.py): the certificate is exact and never below the
+error,
 Alg. 2.1 reaches the tolerance, variable distance, folds, refusals."""
 import sys
 
@@ -456,7 +457,8 @@ def distance_to_curve(points, curve, samples=1500, newton=5):
 
 def test_trimmed_offset_of_a_curvature_peak_keeps_exactly_the_valid_part():
     """Issue 3: a cubic with a curvature peak offset beyond 1/kappa (d = -0.3 towards the
-    peak's centre of curvature): after core.methods.elber.curve_loops.trim no point of the result is closer
+    peak's centre of curvature): after core.methods.elber.curve_loops.trim no point of the result
+    is closer
     to the curve than |d| - tolerance, and every valid point of the exact offset (one at least
     |d| from the curve) lies within the tolerance of the result."""
     pytest.importorskip("offset_inspector.core.methods.elber.curve_loops")
@@ -552,7 +554,8 @@ def largest_curvature(surface, count=60):
 
 def distances_both_ways(base, result, d, count=61):
     """Independently of the certificate: result -> exact offset by the foot points on S + d N
-    (core.geometry.nearest.footpoints with the distance, seeded by its own grid search), exact offset
+    (core.geometry.nearest.footpoints with the distance, seeded by its own grid search), exact
+    offset
     -> result by the nearest points on the result from the same parameters, on a dense grid
     each."""
     from offset_inspector.core.geometry import nearest

@@ -1,4 +1,5 @@
-"""The Sec. 2 baselines (core/methods/satoh/baselines.py): each result is a bicubic B-spline within the
+"""The Sec. 2 baselines (core/methods/satoh/baselines.py): each result is a bicubic B-spline within
+the
 tolerance of the exact offset (the distance measured both ways, as for the pair method), and
 two G1 surfaces offset one by one show a gap or a crease along their common boundary, measured
 like the pair method's (boundary.measure_join)."""
@@ -85,7 +86,8 @@ def test_results_are_bicubic_and_within_the_measured_tolerance(pair, method):
         assert isinstance(result, BSplineSurface) and result.degree == (3, 3)
         assert result.domain == source.domain
         meta = result.meta
-        assert (meta["method"], meta["distance"], meta["tolerance"]) == (method, distance, tolerance)
+        assert (meta["method"], meta["distance"], meta["tolerance"]) == \
+            (method, distance, tolerance)
         assert "flags" not in meta, meta["flags"]
         assert 0 < meta["max_error"] <= tolerance
         assert meta["max_error"] == max(meta["max_error_to_offset"], meta["max_error_from_offset"])
@@ -113,7 +115,8 @@ def test_the_teapot_pair_meets_any_tolerance_both_ways_or_says_so(tolerance, met
         if result.meta.get("flags"):
             assert any("tolerance" in flag for flag in result.meta["flags"])
         else:
-            assert max(to_offset, from_offset) <= result.meta["max_error"] * 1.01 <= tolerance * 1.01
+            measured = max(to_offset, from_offset)
+            assert measured <= result.meta["max_error"] * 1.01 <= tolerance * 1.01
             assert result.meta["max_error"] <= tolerance
 
 

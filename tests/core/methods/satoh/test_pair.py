@@ -1,6 +1,7 @@
 """The pair method (Satoh et al.): two C1 bicubic offsets with no gap and no crease along the
 common boundary, within the tolerance of the exact offset: the distance measured both ways
-(result -> offset and offset -> result) on a dense grid, here independently of core.methods.fitting's
+(result -> offset and offset -> result) on a dense grid, here independently of
+core.methods.fitting's
 measure, or flagged."""
 import numpy as np
 import pytest
@@ -68,7 +69,8 @@ def exact_offset(surface, distance, u, v):
 def independent_distances(source, result, distance, n=DENSE):
     """Both directions on an n x n grid, by other means than the measure under test (which
     takes nearest.distances with the distance, the exact offset's feet): offset -> result by
-    the nearest points on the result (nearest.distances); result -> offset through the base: the nearest point of the
+    the nearest points on the result (nearest.distances); result -> offset through the base: the
+    nearest point of the
     offset O to a point P is S + d N at the nearest point of S to P (O's normal there is S's,
     P - O along it), so |P - (S + d N)| at P's nearest point of S (Newton on S) bounds P's
     distance from O, and is it wherever that point is inside the domain."""
