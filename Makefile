@@ -1,15 +1,16 @@
 # Every target sets up what it needs on a fresh machine: the .venv (Python 3.11, bpy 5.0.1 and
 # the pinned requirements-dev.txt) is made once; its stamp makes later runs skip the install.
-# `make test` runs the whole suite; the Blender tests build the extension zip themselves
-# (tests/blender/conftest.py calls tools/build.py, the same code as `make build`), so a test
-# never installs a stale zip.
+# `make test` runs the linter (`make lint`, ruff), then the whole suite; the Blender tests build
+# the extension zip themselves (tests/blender/conftest.py calls tools/build.py, the same code as
+# `make build`), so a test never installs a stale zip.
 #
 # Blender versions: the integration tests (tests/blender) run once per tested bpy module, each
 # in its own venv: 5.0.1 in .venv, the others under .venvs/bpy-<version> (made on first use,
 # stamped like .venv: bpy and the numpy that Blender ships, then requirements-dev.txt without
-# its bpy / numpy lines). The engine tests (tests/core) run once, in .venv.
-#   make test                       engine tests (numpy 1.26 and 2) + tests/blender on every
-#                                   version of BLENDERS
+# its bpy / numpy lines). The engine tests (tests/core, tests/batch, tests/design) run once
+# in .venv (numpy 1.26) and once in .venvs/numpy-2 (numpy 2, no bpy).
+#   make test                       lint, engine tests (numpy 1.26 and 2) + tests/blender on
+#                                   every version of BLENDERS
 #   make test BLENDER=4.2.23        engine tests + tests/blender on that version only
 #   make test-blender BLENDER=4.5.18   tests/blender on that version only
 
@@ -29,7 +30,7 @@ venv_of = $(if $(filter 5.0.1,$(1)),$(VENV),$(VENVS)/bpy-$(1))
 TEST_TIMEOUT ?= 1200
 PYTEST_ARGS ?=
 
-.PHONY: venv browser demo test test-core test-numpy2 test-blender bench build clean clean-venvs
+.PHONY: venv browser demo lint test test-core test-numpy2 test-blender bench build clean clean-venvs
 
 venv: $(STAMP)
 
@@ -59,14 +60,18 @@ $(VENVS)/bpy-%/.installed: requirements-dev.txt
 	  $(PINS_$*) -r $(VENVS)/bpy-$*/requirements.txt
 	touch $@
 
-test: test-core test-numpy2 test-blender
+test: lint test-core test-numpy2 test-blender
+
+# pyflakes and pycodestyle's errors (ruff.toml), before any test runs
+lint: $(STAMP)
+	$(PY) -m ruff check .
 
 test-core: $(STAMP)
-	timeout $(TEST_TIMEOUT) $(PY) -m pytest tests/core $(PYTEST_ARGS)
+	timeout $(TEST_TIMEOUT) $(PY) -m pytest tests/core tests/batch tests/design $(PYTEST_ARGS)
 
 # The engine on the numpy 2 line as well (Blender ships 1.26 today, but the engine is plain
-# numpy and outside users run it on 2.x): tests/core again in a venv with numpy $(NUMPY2) and
-# no bpy, numpy's deprecations made errors. The tests that run a bpy subcommand say they are
+# numpy and outside users run it on 2.x): test-core's folders again in a venv with numpy
+# $(NUMPY2) and no bpy, numpy's deprecations made errors. The tests that run a bpy subcommand say they are
 # skipped for want of bpy; test-core runs them.
 NUMPY2 := 2.4.6
 NUMPY2_VENV := $(VENVS)/numpy-2
@@ -79,7 +84,7 @@ $(NUMPY2_VENV)/.installed: requirements-dev.txt
 	touch $@
 
 test-numpy2: $(NUMPY2_VENV)/.installed
-	timeout $(TEST_TIMEOUT) $(NUMPY2_VENV)/bin/python -m pytest tests/core \
+	timeout $(TEST_TIMEOUT) $(NUMPY2_VENV)/bin/python -m pytest tests/core tests/batch tests/design \
 	  -W error::DeprecationWarning -rs $(PYTEST_ARGS)
 
 # One pytest process per version, in that version's venv, bounded by TEST_TIMEOUT, in the order

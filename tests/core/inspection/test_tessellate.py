@@ -9,8 +9,8 @@ from offset_inspector.core.inspection import tessellate as tess
 from offset_inspector.core.splines import bezier, knot_ops, triangular as tri
 from offset_inspector.core.splines.bspline import BSplineSurface
 
-from ..conftest import TEAPOT
-from ..support import planar_cross
+from ...conftest import TEAPOT
+from ...support import planar_cross
 
 
 def random_knots(rng, degree, count):
