@@ -1,9 +1,14 @@
-"""The JSON exchange format of docs/DESIGN.md (version 1): read, validate and write entity files.
+"""The JSON exchange format of docs/DESIGN.md (version 2; version 1 files are read too): read,
+validate and write entity files.
 
-A file is {"format": "offset-inspector", "version": 1, "entities": [...]}; each entity has a
+A file is {"format": "offset-inspector", "version": 2, "entities": [...]}; each entity has a
 `kind` and becomes an engine object:
 
-- "bspline_surface" <-> bspline.BSplineSurface
+- "bspline_surface" <-> bspline.BSplineSurface; version 2 adds its optional `trims`, the
+  trimming loops in (u, v) (formats.trims: a list of loops, the outer first, each a list of
+  2-D curves {"degree", "knots", "points" n x 2, optional "weights"}), held on the surface as
+  its attribute `trims` (a list of lists of 2-D BSplineCurves; absent: untrimmed); a version 1
+  file has no trims (the field is refused there)
 - "bspline_curve" <-> bspline.BSplineCurve (points of dimension 2 or 3)
 - "triangular_bezier" <-> triangular.TriangularBezier (imported when first needed)
 - "bspline_scalar" <-> ScalarSpline below: a scalar B-spline function of one parameter
@@ -43,7 +48,9 @@ from .bspline import BSplineCurve, BSplineSurface
 from .errors import InputError
 
 FORMAT = "offset-inspector"
-VERSION = 1
+VERSION = 2  # written; read: VERSIONS
+VERSIONS = (1, 2)
+TRIM_CURVE_FIELDS = ("degree", "knots", "points", "weights")
 TOP_LEVEL_FIELDS = ("format", "version", "entities")
 MAX_DEPTH = 64  # JSON nesting levels read (a surface's points are 6 deep, meta rarely more)
 MAX_INTEGER_DIGITS = 20  # longer integer literals are read as floats (inf beyond 1.8e308)
@@ -279,11 +286,58 @@ def _check_finite_json(value, on_fail):
         _check_finite_json(child, on_fail)
 
 
+class _Part(_Entity):
+    """A JSON object inside an entity's field (a trimming curve): the same typed access, its
+    messages naming the entity and the field path (`trims[0][2].knots`)."""
+
+    def __init__(self, parent, prefix, raw):
+        self.raw, self.parent, self.prefix = raw, parent, prefix
+        self.name, self.label = parent.name, parent.label
+
+    def fail(self, field, problem):
+        self.parent.fail(f"{self.prefix}.{field}", problem)
+
+
+def _read_trims(e, surface):
+    """The surface's trimming loops (version 2): closed, inside the domain (formats.trims)."""
+    from .formats.trims import check_loops
+    value = e.raw["trims"]
+    if not isinstance(value, list) or not all(isinstance(loop, list) and loop for loop in value):
+        e.fail("trims", "must be a list of loops (the outer first), each a non-empty list of "
+                        "2-D curves")
+    loops = []
+    for i, loop in enumerate(value):
+        curves = []
+        for j, raw in enumerate(loop):
+            field = f"trims[{i}][{j}]"
+            if not isinstance(raw, dict):
+                e.fail(field, f"must be a JSON object (a 2-D curve), got {type(raw).__name__}")
+            part = _Part(e, field, raw)
+            missing = [f for f in TRIM_CURVE_FIELDS[:3] if f not in raw]
+            if missing:
+                part.fail(missing[0], "is missing")
+            unknown = sorted(set(raw) - set(TRIM_CURVE_FIELDS))
+            if unknown:
+                part.fail(unknown[0], "is not a field of a trimming curve")
+            points = part.numbers("points", 2, "a list of [u, v] points", width=2)
+            curves.append(BSplineCurve(part.degree(1), part.knot_vectors(1), points,
+                                       part.optional_weights(1, "a list of numbers"),
+                                       f"{e.name}.{field}"))
+        loops.append(curves)
+    check_loops(e.name, loops, surface.domain)
+    return loops
+
+
 def _read_surface(e):
-    e.check_fields(("degree", "knots", "points"), ("weights", "meta"))
-    return BSplineSurface(e.degree(2), e.knot_vectors(2),
-                          e.numbers("points", 3, "an nu x nv grid of [x, y, z] points", width=3),
-                          e.optional_weights(2, "an nu x nv grid of numbers"), e.name, e.meta())
+    e.check_fields(("degree", "knots", "points"), ("weights", "trims", "meta"))
+    surface = BSplineSurface(e.degree(2), e.knot_vectors(2),
+                             e.numbers("points", 3, "an nu x nv grid of [x, y, z] points",
+                                       width=3),
+                             e.optional_weights(2, "an nu x nv grid of numbers"), e.name,
+                             e.meta())
+    if "trims" in e.raw:
+        surface.trims = _read_trims(e, surface)
+    return surface
 
 
 def _read_curve(e):
@@ -372,14 +426,19 @@ def loads(text):
     if doc.get("format") != FORMAT:
         raise InputError(f"field 'format' must be {FORMAT!r}, got {doc.get('format')!r}")
     version = doc.get("version")
-    if isinstance(version, bool) or version != VERSION:
-        raise InputError(f"field 'version' must be {VERSION}, got {version!r}")
+    if isinstance(version, bool) or version not in VERSIONS:
+        raise InputError(f"field 'version' must be one of {', '.join(map(str, VERSIONS))}, "
+                         f"got {version!r}")
     unknown = sorted(set(doc) - set(TOP_LEVEL_FIELDS))
     if unknown:
         raise InputError(f"field {unknown[0]!r} is not a top-level field of the format")
     entities = doc.get("entities")
     if not isinstance(entities, list):
         raise InputError("field 'entities' must be a list")
+    if version == 1:
+        for i, raw in enumerate(entities):
+            if isinstance(raw, dict) and "trims" in raw:
+                _Entity(i, raw).fail("trims", "needs version 2 (this file says version 1)")
     return [_read_entity(i, raw) for i, raw in enumerate(entities)]
 
 
@@ -418,7 +477,15 @@ def _spline_fields(spline, control="points"):
     return fields
 
 
-WRITERS = {"bspline_surface": _spline_fields, "bspline_curve": _spline_fields,
+def _surface_fields(surface):
+    fields = _spline_fields(surface)
+    trims = getattr(surface, "trims", None)
+    if trims:
+        fields["trims"] = [[_spline_fields(curve) for curve in loop] for loop in trims]
+    return fields
+
+
+WRITERS = {"bspline_surface": _surface_fields, "bspline_curve": _spline_fields,
            "bspline_scalar": lambda s: _spline_fields(s, "values"),
            "triangular_bezier": _triangle_fields}
 

@@ -66,7 +66,7 @@ def test_round_trip_every_kind_is_exact():
         assert_same(a, b)
     assert exchange.dumps(back) == text
     doc = strict_json(text)
-    assert doc["format"] == "offset-inspector" and doc["version"] == 1
+    assert doc["format"] == "offset-inspector" and doc["version"] == exchange.VERSION == 2
     assert [e["kind"] for e in doc["entities"]] == [
         "bspline_surface", "bspline_surface", "bspline_curve", "bspline_curve",
         "bspline_scalar", "bspline_scalar"]
@@ -204,8 +204,8 @@ TOP_LEVEL_BAD = {
     "top level list": ("[]", ["top level"]),
     "wrong format": (json.dumps({"format": "obj", "version": 1, "entities": []}), ["'format'", "obj"]),
     "missing format": (json.dumps({"version": 1, "entities": []}), ["'format'"]),
-    "newer version": (json.dumps({"format": "offset-inspector", "version": 2, "entities": []}),
-                      ["'version'", "2"]),
+    "newer version": (json.dumps({"format": "offset-inspector", "version": 3, "entities": []}),
+                      ["'version'", "3"]),
     "version true": (json.dumps({"format": "offset-inspector", "version": True, "entities": []}),
                      ["'version'"]),
     "entities not list": (json.dumps({"format": "offset-inspector", "version": 1, "entities": {}}),
