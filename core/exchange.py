@@ -324,7 +324,7 @@ def _read_trims(e, surface):
                                        part.optional_weights(1, "a list of numbers"),
                                        f"{e.name}.{field}"))
         loops.append(curves)
-    check_loops(e.name, loops, surface.domain)
+    check_loops(surface, loops)
     return loops
 
 

@@ -5,13 +5,17 @@ ends, the last ending where the first starts. The region kept is left of an oute
 counter-clockwise and left of a hole run clockwise (the convention of IGES 5.3 Sec. 4.34
 entity 144 and of OpenNURBS's ON_BrepLoop); `orient` makes every reader's loops run so.
 Reversal and the (u, v) swap are exact (knots mirrored, points reordered or their
-coordinates exchanged); closure and domain checks sample the curves."""
+coordinates exchanged); closure is measured on the surface, in model space (CAD files
+close loops to their modelling tolerance, not exactly), the domain check samples the curves."""
 import numpy as np
 
-from ..bspline import BSplineCurve
+from ..bspline import BSplineCurve, bounding_box_diagonal
 from ..errors import InputError
 
-CLOSURE_TOLERANCE = 1e-7  # a loop's gaps, relative to the size of the surface's domain
+CLOSURE_TOLERANCE = 1e-3  # a loop's gaps on the surface, relative to its control net's
+# bounding-box diagonal (the engine's default tolerance: bspline.DEFAULT_RELATIVE_TOLERANCE);
+# CAD files carry gaps of their modelling tolerance (the impeller: up to 6e-4)
+DOMAIN_TOLERANCE = 1e-7  # how far a loop may leave the domain, relative to the domain's size
 SAMPLES_PER_SPAN = 8  # points per knot span where areas and domain checks sample a curve
 
 
@@ -35,9 +39,9 @@ def swap_uv_curve(curve):
 def samples(curve):
     """Points along the curve: SAMPLES_PER_SPAN per non-empty knot span, both ends included."""
     breaks = np.unique(curve.knots[curve.degree:len(curve.knots) - curve.degree])
-    t = np.concatenate([np.linspace(a, b, SAMPLES_PER_SPAN, endpoint=False)
-                        for a, b in zip(breaks[:-1], breaks[1:])] + [breaks[-1:]])
-    return curve.evaluate(t)
+    steps = np.arange(SAMPLES_PER_SPAN) / SAMPLES_PER_SPAN
+    t = (breaks[:-1, None] + np.diff(breaks)[:, None] * steps).ravel()
+    return curve.evaluate(np.r_[t, breaks[-1]])
 
 
 def loop_polygon(loop):
@@ -46,25 +50,41 @@ def loop_polygon(loop):
 
 def signed_area(loop):
     """The (sampled) area the loop encloses: positive when it runs counter-clockwise."""
-    p = loop_polygon(loop)
-    x, y = p[:, 0], p[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    return signed_area_of(loop_polygon(loop))
+
+
+def end_points(curve):
+    """(start, end): the end control points of a clamped curve, else evaluated."""
+    p, k = curve.degree, curve.knots
+    if k[0] == k[p] and k[-1] == k[-p - 1]:
+        return curve.points[0], curve.points[-1]
+    start, end = curve.evaluate(curve.domain)
+    return start, end
 
 
 def gaps(loop):
     """Distance from each curve's end to the next one's start (the last to the first)."""
-    ends = np.array([c.evaluate(c.domain[1])[0] for c in loop])
-    starts = np.array([c.evaluate(c.domain[0])[0] for c in loop])
+    starts, ends = (np.array(a) for a in zip(*(end_points(c) for c in loop)))
     return np.linalg.norm(np.roll(starts, -1, axis=0) - ends, axis=1)
 
 
-def orient(loops):
+def signed_area_of(polygon):
+    x, y = polygon[:, 0], polygon[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+def orient(loops, polygons=None):
     """The loops run outer counter-clockwise, holes clockwise (reversed where they do not)."""
-    out = []
-    for index, loop in enumerate(loops):
-        area = signed_area(loop)
-        out.append(reverse_loop(loop) if (area < 0) == (index == 0) else loop)
-    return out
+    polygons = polygons or [loop_polygon(loop) for loop in loops]
+    return [reverse_loop(loop) if (signed_area_of(polygon) < 0) == (index == 0) else loop
+            for index, (loop, polygon) in enumerate(zip(loops, polygons))]
+
+
+def prepare(surface, loops):
+    """A reader's loops oriented (orient) and checked (check_loops): (loops, largest gap)."""
+    polygons = [loop_polygon(loop) for loop in loops]
+    loops = orient(loops, polygons)
+    return loops, check_loops(surface, loops, polygons)
 
 
 def swap_uv(loops):
@@ -73,25 +93,39 @@ def swap_uv(loops):
     return [reverse_loop([swap_uv_curve(c) for c in loop]) for loop in loops]
 
 
-def check_loops(name, loops, domain, tolerance=CLOSURE_TOLERANCE):
-    """InputError unless every loop is closed and inside the domain, each within `tolerance`
-    of the domain's size."""
-    (u0, u1), (v0, v1) = domain
+def model_gaps(surface, loop):
+    """Distance on the surface, in model space, from each curve's end to the next one's start."""
+    starts, ends = (np.array(a) for a in zip(*(end_points(c) for c in loop)))
+    both = surface.evaluate(np.r_[np.roll(starts[:, 0], -1), ends[:, 0]],
+                            np.r_[np.roll(starts[:, 1], -1), ends[:, 1]])
+    return np.linalg.norm(both[:len(loop)] - both[len(loop):], axis=1)
+
+
+def check_loops(surface, loops, polygons=None):
+    """The largest gap (model space) of the surface's loops; InputError unless every loop is
+    made of 2-D curves, closed on the surface within CLOSURE_TOLERANCE of its control net's
+    bounding-box diagonal and inside its domain within DOMAIN_TOLERANCE of the domain's size."""
+    (u0, u1), (v0, v1) = surface.domain
     size = max(u1 - u0, v1 - v0)
+    allowed = CLOSURE_TOLERANCE * (bounding_box_diagonal(surface) or 1.0)
+    largest = 0.0
     for index, loop in enumerate(loops):
-        what = f"{name}: trimming loop {index} ({'outer' if index == 0 else 'hole'})"
+        what = f"{surface.name}: trimming loop {index} ({'outer' if index == 0 else 'hole'})"
         if not loop:
             raise InputError(f"{what} has no curves")
         for c in loop:
             if c.points.shape[1] != 2:
                 raise InputError(f"{what}: its curves must be 2-D (u, v), got "
                                  f"{c.points.shape[1]}-D points")
-        gap = float(gaps(loop).max())
-        if gap > tolerance * size:
-            raise InputError(f"{what} is not closed: a gap of {gap:.3g} in (u, v) between "
-                             f"consecutive curves (domain size {size:.3g})")
-        p = loop_polygon(loop)
+        p = loop_polygon(loop) if polygons is None else polygons[index]
         outside = np.maximum.reduce([u0 - p[:, 0], p[:, 0] - u1, v0 - p[:, 1], p[:, 1] - v1])
-        if outside.max() > tolerance * size:
+        if outside.max() > DOMAIN_TOLERANCE * size:
             raise InputError(f"{what} leaves the surface's domain [{u0:g}, {u1:g}] x "
                              f"[{v0:g}, {v1:g}] by {float(outside.max()):.3g}")
+        gap = float(model_gaps(surface, loop).max())
+        if gap > allowed:
+            raise InputError(f"{what} is not closed: a gap of {gap:.3g} on the surface between "
+                             f"consecutive curves, more than {CLOSURE_TOLERANCE:g} of the "
+                             f"surface's size ({allowed:.3g})")
+        largest = max(largest, gap)
+    return largest

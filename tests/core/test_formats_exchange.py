@@ -93,7 +93,7 @@ def edited(change):
 
 
 @pytest.mark.parametrize("change, message", [
-    (lambda t: t[0].pop(), r"trimming loop 0 \(outer\) is not closed"),
+    (lambda t: t[0].pop(), r"trimming loop 0 \(outer\) is not closed: a gap of [0-9.]+ on the surface"),
     (lambda t: t.__setitem__(1, [dict(c, points=[[u + 0.8, v] for u, v in c["points"]])
                                  for c in t[1]]), "loop 1 \\(hole\\) leaves the surface's domain"),
     (lambda t: t[1][0].__setitem__("weight", 1), r"field 'trims\[1\]\[0\].weight' is not a field"),

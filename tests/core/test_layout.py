@@ -37,6 +37,9 @@ KNOWN_EXCEPTIONS = {
 }
 # absolute imports core may make besides the standard library's
 CORE_THIRD_PARTY = {"numpy"}
+# the CAD readers (issue 12) and the bundled library each reads its files with, imported inside
+# their functions only: importing core never needs them
+CORE_READERS = {"core.formats.iges": {"pyiges"}, "core.formats.rhino": {"rhino3dm"}}
 
 
 def module_name(path):
@@ -216,8 +219,18 @@ def test_core_imports_only_numpy_and_the_standard_library():
         for line, target, _, absolute in imports(module):
             if absolute is not None:
                 top = absolute.split(".")[0]
-                assert top in sys.stdlib_module_names or top in CORE_THIRD_PARTY, \
-                    f"{module}:{line} imports {absolute}"
+                assert top in sys.stdlib_module_names or top in CORE_THIRD_PARTY \
+                    or top in CORE_READERS.get(module, ()), f"{module}:{line} imports {absolute}"
+
+
+def test_cad_readers_import_their_library_when_they_run():
+    for module, libraries in CORE_READERS.items():
+        if module not in FILES:
+            continue
+        tree = ast.parse(FILES[module].read_text(encoding="utf-8"))
+        top_level = {found[3].split(".")[0] for node in tree.body
+                     for found in imports_of(module, node) if found[3]}
+        assert not top_level & libraries, f"{module} imports {top_level & libraries} at import"
 
 
 def test_inside_the_package_every_import_is_relative():

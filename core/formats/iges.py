@@ -1,0 +1,448 @@
+"""IGES 5.3 files (US PRO/IPO-100) into engine entities, through pyiges for the file's records.
+
+pyiges (imported when `read` runs) splits the Directory Entry and Parameter Data sections
+(IGES 5.3 Sec. 2.2.4-2.2.5) into entities; this module maps the geometry to the engine:
+entity 128 (rational B-spline surface, Sec. 4.24) -> BSplineSurface, 126 (rational B-spline
+curve, Sec. 4.23) -> BSplineCurve, 110 (line, Sec. 4.13) and 100 (circular arc, Sec. 4.3, as
+exact rational quadratic arcs) -> BSplineCurve, 102 (composite curve, Sec. 4.4) -> its pieces,
+124 (transformation matrix, Sec. 4.21) applied to the entities pointing to it (composed through
+the 124s it points to), 144 (trimmed surface, Sec. 4.34) with its 142 curves on a surface
+(Sec. 4.32): the parameter-space curves B of the outer boundary and of the holes become the
+surface's `trims` (formats.trims), oriented outer counter-clockwise, holes clockwise. Units
+come from the Global section (Sec. 2.2.4.3: parameters 13-15, model scale, unit flag and name).
+Before any entity is made, the file's sections are checked (every line 80 columns wide with
+its section letter, the Terminate record's counts equal to the sections' lengths), and counts
+of knots, weights and control points are checked against each entity's degree and upper index
+(pyiges slices them without checking). Independent entities of other kinds are skipped and
+counted in the report (one line per kind and reason), never dropped silently.
+"""
+import collections
+import contextlib
+import io
+import itertools
+import os
+import re
+
+import numpy as np
+
+from ..bspline import BSplineCurve, BSplineSurface
+from ..errors import InputError
+from . import trims as trim_loops
+
+# Global section unit flags (IGES 5.3 Sec. 2.2.4.3.14): flag -> (name, metres per unit)
+UNITS = {1: ("in", 0.0254), 2: ("mm", 0.001), 4: ("ft", 0.3048), 5: ("mi", 1609.344),
+         6: ("m", 1.0), 7: ("km", 1000.0), 8: ("mil", 2.54e-5), 9: ("um", 1e-6),
+         10: ("cm", 0.01), 11: ("uin", 2.54e-8)}
+UNIT_NAMES = {"IN": 1, "INCH": 1, "MM": 2, "FT": 4, "MI": 5, "M": 6, "KM": 7, "MIL": 8,
+              "UM": 9, "MICRON": 9, "CM": 10, "UIN": 11}
+ENTITY_NAMES = {100: "circular arc", 102: "composite curve", 104: "conic arc", 106: "copious data",
+                108: "plane", 110: "line", 112: "parametric spline curve",
+                114: "parametric spline surface", 116: "point", 118: "ruled surface",
+                120: "surface of revolution", 122: "tabulated cylinder",
+                124: "transformation matrix", 126: "rational B-spline curve",
+                128: "rational B-spline surface", 130: "offset curve", 140: "offset surface",
+                141: "boundary", 142: "curve on a parametric surface", 143: "bounded surface",
+                144: "trimmed surface", 186: "manifold solid B-rep object", 190: "plane surface",
+                192: "right circular cylindrical surface", 196: "spherical surface",
+                198: "toroidal surface", 314: "color definition", 402: "associativity instance",
+                406: "property", 408: "singular subfigure instance", 502: "vertex list",
+                504: "edge list", 508: "loop", 510: "face", 514: "shell"}
+CURVES = (100, 102, 110, 126)
+
+
+class _Skip(Exception):
+    """An entity the engine cannot take (yet): the reason goes into the report."""
+
+
+def _name(kind):
+    return f"entity {kind} ({ENTITY_NAMES.get(kind, 'unknown kind')})"
+
+
+def _check_sections(path, text):
+    """The fixed-format file's sections (IGES 5.3 Sec. 2.1-2.2): InputError naming the file and
+    the first problem. Returns the Global section's text (columns 1-72 of its lines)."""
+    lines = text.splitlines()
+    if not lines:
+        raise InputError(f"{path}: an empty file, not IGES")
+    letters = [line[72:73] for line in lines]
+    counts = collections.Counter(letters)
+    bad = next((i for i, c in enumerate(letters) if c not in "SGDPT" or not c), None)
+    if bad is not None or counts["D"] == 0 or counts["S"] == 0:
+        where = f"line {bad + 1} has no section letter S, G, D, P or T in column 73" \
+            if bad is not None else "it has no Start or Directory Entry section"
+        raise InputError(f"{path}: not an IGES file (fixed 80-column format): {where}")
+    order = "".join(c for c, _ in itertools.groupby(letters))
+    if order not in ("SGDPT", "SGDP"):
+        raise InputError(f"{path}: its sections come in the order {order}, IGES needs S G D P T")
+    if order == "SGDP":
+        raise InputError(f"{path}: the file is truncated: it has no Terminate (T) record "
+                         f"({len(lines)} lines read)")
+    terminate = lines[-1]
+    expected = {}
+    for letter, start in zip("SGDP", range(0, 32, 8)):
+        field = terminate[start:start + 8]
+        if field[:1] != letter or not field[1:].strip().isdigit():
+            raise InputError(f"{path}: the Terminate record {terminate[:32]!r} is corrupted")
+        expected[letter] = int(field[1:])
+    for letter, number in expected.items():
+        if counts[letter] != number:
+            raise InputError(f"{path}: the file is truncated or corrupted: its Terminate record "
+                             f"counts {number} {letter} lines, the file holds {counts[letter]}")
+    if counts["D"] % 2:
+        raise InputError(f"{path}: the Directory Entry section has an odd number of lines")
+    return "".join(line[:72] for line, c in zip(lines, letters) if c == "G")
+
+
+def _global_fields(text, separators):
+    """The Global section's parameters as strings (Hollerith strings nH... decoded)."""
+    delimiter, record = separators
+    fields, i = [], 0
+    while i < len(text):
+        match = re.match(r"\s*(\d+)H", text[i:])
+        if match:
+            start = i + match.end()
+            count = int(match.group(1))
+            fields.append(text[start:start + count])
+            i = start + count
+            while i < len(text) and text[i] not in (delimiter, record):
+                i += 1
+        else:
+            ends = [k for k in (text.find(delimiter, i), text.find(record, i)) if k >= 0]
+            k = min(ends) if ends else len(text)
+            fields.append(text[i:k].strip())
+            i = k
+        if i >= len(text) or text[i] == record:
+            break
+        i += 1
+    return fields
+
+
+def units(path, global_text):
+    """{units, unit_scale (metres per unit), model_scale} of the Global section."""
+    from pyiges import Iges
+    try:
+        separators = Iges._parse_separators_from_first_global_line(global_text)
+    except (RuntimeError, IndexError):
+        raise InputError(f"{path}: the Global section is corrupted (no parameter or record "
+                         "delimiter)") from None
+    fields = _global_fields(global_text, separators)
+    if len(fields) < 15:
+        raise InputError(f"{path}: the Global section holds {len(fields)} parameters, at least "
+                         "15 are needed (unit flag and name)")
+    try:
+        flag = int(fields[13] or 1)
+        model_scale = float((fields[12] or "1").replace("D", "E"))
+    except ValueError:
+        raise InputError(f"{path}: the Global section's unit flag {fields[13]!r} or model scale "
+                         f"{fields[12]!r} is not a number") from None
+    if flag == 3:
+        flag = UNIT_NAMES.get(fields[14].strip().upper().lstrip("."), 3)
+    if flag not in UNITS:
+        raise InputError(f"{path}: the Global section's unit flag {fields[13]} (name "
+                         f"{fields[14]!r}) is not one IGES 5.3 defines")
+    name, scale = UNITS[flag]
+    return {"units": name, "unit_scale": scale, "model_scale": model_scale}
+
+
+def _check_count(p, need, at, what):
+    """The parameter count: exactly `need`, or `need` then the optional pointer groups (IGES
+    5.3 Sec. 2.2.4.5.2: a count of associativity pointers, then one of property pointers)."""
+    extra = p.size - need
+    if extra == 0:
+        return
+    if extra >= 2:
+        associations = int(p[need]) if p[need] == int(p[need]) >= 0 else -1
+        if associations >= 0 and need + associations + 1 < p.size:
+            properties = p[need + associations + 1]
+            if properties == int(properties) >= 0 and \
+                    p.size == need + associations + 2 + int(properties):
+                return
+    raise InputError(f"{at}: {what} need {need} parameters ({'knots, weights, points, ranges'}, "
+                     f"then optional pointer groups), it has {p.size}")
+
+
+def _numbers(e, path):
+    """The raw parameters of a pyiges entity as floats (a corrupted one: InputError)."""
+    raw = e.parameters[0][1:]
+    try:
+        return np.array(list(map(float, raw)))
+    except ValueError:  # the slow way: Fortran exponents (1.5D3), empty (default) fields
+        pass
+    try:
+        return np.array([float(t.replace("D", "E").replace("d", "e")) if t.strip() else 0.0
+                         for t in raw])
+    except ValueError:
+        raise InputError(f"{path}: the parameters of {_name(e.d['entity_type_number'])} at "
+                         f"directory line {e.sequence_number} are not numbers") from None
+
+
+class _Reader:
+    def __init__(self, path, doc, meta):
+        self.path, self.doc, self.meta = path, doc, meta
+        self.matrices = {}
+
+    def entity(self, pointer, by):
+        try:
+            return self.doc[int(pointer)]
+        except (KeyError, ValueError, TypeError):
+            raise InputError(f"{self.path}: {_name(by.d['entity_type_number'])} at directory "
+                             f"line {by.sequence_number} points to {pointer}, which is no "
+                             "directory entry") from None
+
+    def matrix(self, e, depth=0):
+        """(R, t) of the entity's transformation (composed), or None."""
+        pointer = e.d.get("transform")
+        if not pointer:
+            return None
+        if pointer in self.matrices:
+            return self.matrices[pointer]
+        t = self.entity(pointer, e)
+        if t.d["entity_type_number"] != 124 or depth > 32:
+            raise InputError(f"{self.path}: the transformation of the entity at directory line "
+                             f"{e.sequence_number} is not a chain of entities 124")
+        p = _numbers(t, self.path)
+        if p.size < 12:
+            raise InputError(f"{self.path}: entity 124 at directory line {t.sequence_number} "
+                             f"has {p.size} parameters, 12 are needed")
+        m = p[:12].reshape(3, 4)
+        r, v = m[:, :3], m[:, 3]
+        outer = self.matrix(t, depth + 1)
+        if outer is not None:
+            r, v = outer[0] @ r, outer[0] @ v + outer[1]
+        self.matrices[pointer] = (r, v)
+        return r, v
+
+    def transformed(self, points, e):
+        m = self.matrix(e)
+        return points if m is None else points @ m[0].T + m[1]
+
+    def label(self, e):
+        return f"iges.D{e.sequence_number}"
+
+    # ------------------------------------------------------------------ curves
+
+    def curves(self, e):
+        """The entity (a curve) as a list of 3-D BSplineCurves, transformed."""
+        kind = e.d["entity_type_number"]
+        if kind == 102:
+            p = _numbers(e, self.path)
+            count = int(p[0]) if p.size else 0
+            if count < 1 or p.size < count + 1:
+                raise InputError(f"{self.path}: entity 102 at directory line {e.sequence_number}"
+                                 f" lists {p.size - 1} of its {count} curves")
+            return [self._moved(c, e) for ptr in p[1:count + 1]
+                    for c in self.curves(self.entity(int(ptr), e))]
+        if kind == 126:
+            curve = self._bspline_curve(e)
+        elif kind == 110:
+            p = _numbers(e, self.path)
+            if p.size < 6:
+                raise InputError(f"{self.path}: entity 110 at directory line {e.sequence_number}"
+                                 " has fewer than 6 coordinates")
+            curve = BSplineCurve(1, [0, 0, 1, 1], p[:6].reshape(2, 3), name=self.label(e))
+        elif kind == 100:
+            curve = self._arc(e)
+        else:
+            raise _Skip(f"a curve of {_name(kind)}, not read")
+        return [self._moved(curve, e)]
+
+    def _moved(self, curve, e):
+        if self.matrix(e) is None:
+            return curve
+        return BSplineCurve(curve.degree, curve.knots, self.transformed(curve.points, e),
+                            curve.weights, curve.name)
+
+    def _bspline_curve(self, e):
+        p = _numbers(e, self.path)
+        at = f"{self.path}: entity 126 at directory line {e.sequence_number}"
+        if p.size < 6:
+            raise InputError(f"{at} has {p.size} parameters")
+        k, m = int(p[0]), int(p[1])
+        if m < 1 or k < m:
+            raise InputError(f"{at}: degree {m} and upper index {k}: a curve needs "
+                             "1 <= degree <= upper index")
+        n_knots, n = k + m + 2, k + 1
+        need = 6 + n_knots + n + 3 * n + 2
+        planar = p.size >= need + 3 and int(p[2]) == 1  # a planar curve: its unit normal
+        _check_count(p, need + 3 * planar, at, f"degree {m} and {n} control points")
+        knots = p[6:6 + n_knots]
+        weights = p[6 + n_knots:6 + n_knots + n]
+        points = p[6 + n_knots + n:6 + n_knots + 4 * n].reshape(n, 3)
+        v0, v1 = p[6 + n_knots + 4 * n:6 + n_knots + 4 * n + 2]
+        polynomial = int(p[4]) == 1
+        curve = BSplineCurve(m, knots, points, None if polynomial else weights, self.label(e))
+        lo, hi = curve.domain
+        if max(abs(v0 - lo), abs(v1 - hi)) > 1e-12 * (hi - lo):
+            raise _Skip(f"a parameter range [{v0:g}, {v1:g}] inside its knots' domain "
+                        f"[{lo:g}, {hi:g}], not read yet")
+        return curve
+
+    def _arc(self, e):
+        """A circular arc as exact rational quadratic pieces of at most 90 degrees."""
+        p = _numbers(e, self.path)
+        if p.size < 7:
+            raise InputError(f"{self.path}: entity 100 at directory line {e.sequence_number} "
+                             "has fewer than 7 parameters")
+        zt, center, start, end = p[0], p[1:3], p[3:5], p[5:7]
+        radius = float(np.linalg.norm(start - center))
+        a0 = np.arctan2(*(start - center)[::-1])
+        a1 = np.arctan2(*(end - center)[::-1])
+        sweep = (a1 - a0) % (2 * np.pi)
+        if sweep < 1e-14:
+            sweep = 2 * np.pi  # start = end: a full circle
+        return arc_curve(center, radius, a0, sweep, zt, self.label(e))
+
+    # ---------------------------------------------------------------- surfaces
+
+    def surface(self, e):
+        kind = e.d["entity_type_number"]
+        if kind != 128:
+            raise _Skip(f"a surface of {_name(kind)}, not read yet")
+        p = _numbers(e, self.path)
+        at = f"{self.path}: entity 128 at directory line {e.sequence_number}"
+        if p.size < 9:
+            raise InputError(f"{at} has {p.size} parameters")
+        k1, k2, m1, m2 = (int(x) for x in p[:4])
+        if min(m1, m2) < 1 or k1 < m1 or k2 < m2:
+            raise InputError(f"{at}: degrees ({m1}, {m2}) and upper indices ({k1}, {k2}): a "
+                             "surface needs 1 <= degree <= upper index in each direction")
+        n1, n2 = k1 + 1, k2 + 1
+        a, b = k1 + m1 + 2, k2 + m2 + 2
+        need = 9 + a + b + 4 * n1 * n2 + 4
+        _check_count(p, need, at, f"degrees ({m1}, {m2}) and {n1} x {n2} control points")
+        ku, kv = p[9:9 + a], p[9 + a:9 + a + b]
+        w = p[9 + a + b:9 + a + b + n1 * n2]
+        points = p[9 + a + b + n1 * n2:9 + a + b + 4 * n1 * n2]
+        u0, u1, v0, v1 = p[9 + a + b + 4 * n1 * n2:need]
+        # IGES runs the first index fastest: W(0,0), W(1,0), ... (i along u)
+        points = points.reshape(n2, n1, 3).transpose(1, 0, 2)
+        weights = w.reshape(n2, n1).T
+        polynomial = int(p[6]) == 1
+        surface = BSplineSurface((m1, m2), (ku, kv), self.transformed(points, e),
+                                 None if polynomial else weights, self.label(e))
+        (a0, a1), (b0, b1) = surface.domain
+        size = max(a1 - a0, b1 - b0)
+        if max(abs(u0 - a0), abs(u1 - a1), abs(v0 - b0), abs(v1 - b1)) > 1e-12 * size:
+            raise _Skip("a parameter range inside its knots' domain, not read yet")
+        return surface
+
+    def trimmed(self, e):
+        """Entity 144: the surface with its loops (outer first), transformed by the 144's own
+        transformation too."""
+        p = _numbers(e, self.path)
+        if p.size < 4:
+            raise InputError(f"{self.path}: entity 144 at directory line {e.sequence_number} "
+                             f"has {p.size} parameters, at least 4 are needed")
+        surface_pointer, has_outer, holes, outer = (int(x) for x in p[:4])
+        if p.size < 4 + holes:
+            raise InputError(f"{self.path}: entity 144 at directory line {e.sequence_number} "
+                             f"lists {p.size - 4} of its {holes} holes")
+        base = self.surface(self.entity(surface_pointer, e))
+        loops = []
+        if has_outer:
+            loops.append(self.loop(self.entity(outer, e), surface_pointer))
+        elif holes:
+            loops.append(boundary_loop(base.domain))
+        loops += [self.loop(self.entity(int(ptr), e), surface_pointer) for ptr in p[4:4 + holes]]
+        points = self.transformed(base.points.reshape(-1, 3), e).reshape(base.points.shape)
+        surface = BSplineSurface(base.degree, base.knots, points, base.weights, self.label(e))
+        if loops:
+            try:
+                loops, surface.meta["trim_gap"] = trim_loops.prepare(surface, loops)
+            except InputError as err:
+                raise _Skip(str(err).split(": ", 1)[1]) from None
+            surface.trims = loops
+        return surface
+
+    def loop(self, e, surface_pointer):
+        """Entity 142: its parameter-space curve B as 2-D curves."""
+        if e.d["entity_type_number"] != 142:
+            raise _Skip(f"a boundary of {_name(e.d['entity_type_number'])}, not read")
+        p = _numbers(e, self.path)
+        if p.size < 4:
+            raise InputError(f"{self.path}: entity 142 at directory line {e.sequence_number} "
+                             f"has {p.size} parameters, 5 are needed")
+        b_pointer = int(p[2])
+        if not b_pointer:
+            raise _Skip("a boundary with only a model-space curve (no parameter-space one), "
+                        "not read yet")
+        return [BSplineCurve(c.degree, c.knots, c.points[:, :2], c.weights, c.name)
+                for c in self.curves(self.entity(b_pointer, e))]
+
+
+def arc_curve(center, radius, start_angle, sweep, z, name):
+    """A circular arc (counter-clockwise from start_angle by sweep) as an exact rational
+    quadratic B-spline (NURBS Book A7.1: pieces of at most 90 degrees), in the plane z."""
+    pieces = int(np.ceil(sweep / (np.pi / 2) - 1e-12))
+    half = sweep / pieces / 2
+    angles = start_angle + np.arange(2 * pieces + 1) * half
+    radii = np.where(np.arange(2 * pieces + 1) % 2, radius / np.cos(half), radius)
+    xy = center + radii[:, None] * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    points = np.column_stack([xy, np.full(len(xy), z)])
+    weights = np.where(np.arange(2 * pieces + 1) % 2, np.cos(half), 1.0)
+    inner = np.repeat(np.arange(1, pieces), 2)
+    knots = np.concatenate([[0, 0, 0], inner, [pieces] * 3]).astype(float)
+    return BSplineCurve(2, knots, points, weights, name)
+
+
+def boundary_loop(domain):
+    """The domain's boundary, counter-clockwise, as four lines."""
+    (u0, u1), (v0, v1) = domain
+    corners = [(u0, v0), (u1, v0), (u1, v1), (u0, v1)]
+    return [BSplineCurve(1, [0, 0, 1, 1], [corners[i], corners[(i + 1) % 4]], name="boundary")
+            for i in range(4)]
+
+
+def read(path, progress=None):
+    """(entities, report) of the IGES file at `path`: BSplineSurfaces (trimmed ones with their
+    `trims`) and BSplineCurves, each with meta (source_format, source_entity, units,
+    unit_scale, orientation); report lines name what was skipped and why. `progress(fraction)`
+    is called as the entities are converted. InputError for a file that is not IGES, is
+    truncated or corrupted, before any entity is made."""
+    import pyiges  # noqa: F401  (imported here: the engine imports without it)
+    path = os.fspath(path)
+    try:
+        with open(path, encoding="latin-1", newline=None) as handle:
+            text = handle.read()
+    except OSError as err:
+        raise InputError(f"{path}: cannot read: {err.strerror or err}") from None
+    meta = {"source_format": "iges", **units(path, _check_sections(path, text))}
+    messages = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(messages):
+            doc = pyiges.read(path)
+    except Exception as err:  # pyiges raises what its parsing meets (IndexError, KeyError...)
+        raise InputError(f"{path}: a corrupted IGES file: pyiges cannot read it "
+                         f"({type(err).__name__}: {err})") from None
+    lost = re.findall(r"ending on line (\d+)", messages.getvalue())
+    if lost:
+        raise InputError(f"{path}: a corrupted IGES file: the parameters of {len(lost)} "
+                         f"entities cannot be read (the first ends on line {lost[0]})")
+    reader = _Reader(path, doc, meta)
+    independent = [e for e in doc if (e.d.get("status_number") or 0) // 10000 % 100 == 0
+                   and e.d["entity_type_number"] != 124]
+    entities, skipped = [], collections.Counter()
+    for index, e in enumerate(independent):
+        kind = e.d["entity_type_number"]
+        try:
+            if kind == 144:
+                made = [reader.trimmed(e)]
+            elif kind == 128:
+                made = [reader.surface(e)]
+            elif kind in CURVES:
+                made = reader.curves(e)
+            else:
+                raise _Skip("not geometry the engine reads")
+        except _Skip as why:
+            skipped[(kind, str(why))] += 1
+            continue
+        for entity in made:
+            entity.meta.update(meta, source_entity=f"D{e.sequence_number}",
+                               orientation="as in the file (IGES has no face orientation "
+                                           "flag on 128 / 144): S_u x S_v")
+        entities += made
+        if progress is not None and index % max(1, len(independent) // 10) == 0:
+            progress(index / len(independent))
+    report = [f"skipped {count} x {_name(kind)}: {why}"
+              for (kind, why), count in sorted(skipped.items())]
+    return entities, report

@@ -1,0 +1,179 @@
+"""IGES files read by core.formats.iges, on a real file written by another program: the
+impeller that ships with pyiges (examples/impeller.igs, SolidWorks 2010, millimetres: 277
+trimmed surfaces (144), 247 of them on rational B-spline surfaces (128), 30 on surfaces of
+revolution (120, not read yet); 2342 B-spline curves (126)). The numbers are compared with
+pyiges's own parse of the same entities, and the trimming loops with the file's own 3-D edge
+curves (the 142's model-space curves C, made of 126 / 110 / 100 pieces, some moved by 124
+transformations): S(B(t)) must lie on C."""
+import pathlib
+
+import numpy as np
+import pyiges
+import pytest
+from pyiges import examples
+
+from offset_inspector.core import exchange
+from offset_inspector.core.bspline import bounding_box_diagonal
+from offset_inspector.core.errors import InputError
+from offset_inspector.core.formats import iges, trims
+
+IMPELLER = pathlib.Path(examples.impeller)
+
+
+@pytest.fixture(scope="module")
+def impeller():
+    entities, report = iges.read(IMPELLER)
+    return entities, report, pyiges.read(str(IMPELLER))
+
+
+def test_every_b_spline_surface_is_read_and_the_rest_reported(impeller):
+    entities, report, _ = impeller
+    assert len(entities) == 247
+    assert all(e.kind == "bspline_surface" and e.trims for e in entities)
+    assert report == [
+        "skipped 30 x entity 144 (trimmed surface): a surface of entity 120 (surface of "
+        "revolution), not read yet",
+        "skipped 1 x entity 314 (color definition): not geometry the engine reads"]
+    assert sum(len(loop) for e in entities for loop in e.trims) == 1250
+    assert sum(len(e.trims) - 1 for e in entities) == 2  # two faces with a hole
+    meta = entities[0].meta
+    assert (meta["units"], meta["unit_scale"], meta["source_format"]) == ("mm", 0.001, "iges")
+
+
+def test_control_nets_are_pyiges_s_numbers(impeller):
+    """Our slicing of the raw parameters against pyiges's parse: degrees, counts, knots,
+    weights and control points (IGES runs the first index fastest)."""
+    entities, _, doc = impeller
+    for surface in entities:
+        trimmed = doc[int(surface.meta["source_entity"][1:])]
+        base = doc[int(trimmed.parameters[0][1])]
+        assert surface.degree == (base.m1, base.m2)
+        assert surface.shape == (base.k1 + 1, base.k2 + 1)
+        for axis, knots in enumerate((base.knot1, base.knot2)):
+            assert len(surface.knots[axis]) == surface.shape[axis] + surface.degree[axis] + 1
+            assert np.array_equal(surface.knots[axis], knots)
+        net = base.control_points().reshape(base.k2 + 1, base.k1 + 1, 3).transpose(1, 0, 2)
+        assert np.array_equal(surface.points, net)
+        weights = np.ones(surface.shape) if surface.weights is None else surface.weights
+        assert np.array_equal(weights, np.reshape(base.weights, (base.k2 + 1, base.k1 + 1)).T) \
+            or base.flag3  # polynomial: weights ignored
+    assert sum(s.weights is not None for s in entities) > 0  # rational ones are among them
+
+
+def test_loops_are_closed_inside_the_domain_and_oriented(impeller):
+    entities, _, _ = impeller
+    worst_uv, worst_model = 0.0, 0.0
+    for surface in entities:
+        (u0, u1), (v0, v1) = surface.domain
+        size = max(u1 - u0, v1 - v0)
+        for index, loop in enumerate(surface.trims):
+            worst_uv = max(worst_uv, trims.gaps(loop).max() / size)
+            worst_model = max(worst_model, trims.model_gaps(surface, loop).max()
+                              / bounding_box_diagonal(surface))
+            p = trims.loop_polygon(loop)
+            assert (p[:, 0] >= u0 - 1e-9).all() and (p[:, 0] <= u1 + 1e-9).all()
+            assert (p[:, 1] >= v0 - 1e-9).all() and (p[:, 1] <= v1 + 1e-9).all()
+            assert (trims.signed_area(loop) > 0) == (index == 0)
+    # the file's own closure (SolidWorks' modelling tolerance), measured
+    assert worst_uv < 5e-3 and worst_model < 1e-3
+
+
+def test_trims_on_the_surface_lie_on_the_file_s_3d_edges(impeller):
+    """S(B(t)) against the 142's model-space curve C (an independent record of the same edge):
+    checks the net's ordering, the weights, u against v and the 124 transformations of C."""
+    entities, _, doc = impeller
+    reader = iges._Reader(str(IMPELLER), doc, {})
+    worst, checked, moved = 0.0, 0, 0
+    for surface in entities[::5]:
+        trimmed = doc[int(surface.meta["source_entity"][1:])]
+        p = [int(x) for x in trimmed.parameters[0][1:] if x.strip()]
+        boundaries = [p[3]] + p[4:4 + p[2]]
+        for loop, pointer in zip(surface.trims, boundaries):
+            c_pointer = int(doc[pointer].parameters[0][4])
+            c_entity = doc[c_pointer]
+            members = [doc[int(x)] for x in c_entity.parameters[0][2:]]
+            moved += sum(bool(m.d["transform"]) for m in members)
+            edge = np.concatenate([c.evaluate(np.linspace(*c.domain, 400))
+                                   for c in reader.curves(c_entity)])
+            uv = trims.loop_polygon(loop)
+            on_surface = surface.evaluate(uv[:, 0], uv[:, 1])
+            distance = np.linalg.norm(on_surface[:, None] - edge[None], axis=2).min(axis=1)
+            worst = max(worst, distance.max() / bounding_box_diagonal(surface))
+            checked += 1
+    assert checked >= 50 and moved > 0
+    assert worst < 2e-3, worst
+
+
+def test_impeller_through_the_exchange_format_is_exact(impeller, tmp_path):
+    entities, _, _ = impeller
+    path = tmp_path / "impeller.json"
+    exchange.write(path, entities[:40])
+    back = exchange.read(path)
+    assert exchange.dumps(back) == path.read_text(encoding="utf-8")
+    for a, b in zip(entities[:40], back, strict=True):
+        assert np.array_equal(a.points, b.points)
+        assert [len(loop) for loop in a.trims] == [len(loop) for loop in b.trims]
+        assert all(np.array_equal(x.points, y.points)
+                   for la, lb in zip(a.trims, b.trims) for x, y in zip(la, lb))
+
+
+# ------------------------------------------------------------------------- bad input
+
+def lines():
+    return IMPELLER.read_text(encoding="latin-1").splitlines(keepends=True)
+
+
+def test_truncated_file_is_one_clear_error(tmp_path):
+    path = tmp_path / "cut.igs"
+    text = lines()
+    path.write_text("".join(text[:len(text) // 2]), encoding="latin-1")
+    with pytest.raises(InputError, match=r"cut\.igs: the file is truncated: it has no Terminate"):
+        iges.read(path)
+    path.write_text("".join(text[:-40] + text[-1:]), encoding="latin-1")
+    with pytest.raises(InputError, match=r"truncated or corrupted: its Terminate record counts "
+                                         r"39952 P lines, the file holds 39913"):
+        iges.read(path)
+
+
+def test_corrupted_parameters_are_one_clear_error(tmp_path):
+    path = tmp_path / "bad.igs"
+    text = lines()
+    row = next(i for i, line in enumerate(text) if line.startswith("128,3,3,3,3"))
+    text[row] = "128,3,3,3,3,0,0,0,0,0,0.,0.,0.,0.,1.,1.,1.,x.,0.,0.,0.,0.,1.,".ljust(64) \
+        + text[row][64:]
+    path.write_text("".join(text), encoding="latin-1")
+    with pytest.raises(InputError, match=r"bad\.igs: a corrupted IGES file: the parameters of "
+                                         r"1 entities cannot be read"):
+        iges.read(path)
+
+
+def test_counts_not_matching_the_control_net_are_refused(tmp_path):
+    """A degree lowered by one: pyiges slices whatever is there; the reader counts."""
+    path = tmp_path / "count.igs"
+    text = lines()
+    row = next(i for i, line in enumerate(text) if line.startswith("128,3,3,3,3"))
+    text[row] = text[row].replace("128,3,3,3,3", "128,3,3,2,3", 1)
+    path.write_text("".join(text), encoding="latin-1")
+    with pytest.raises(InputError, match=r"entity 128 at directory line 3: degrees \(2, 3\) and "
+                                         r"4 x 4 control points need 92 parameters \(knots, weights, points, "
+                                         r"ranges, then optional pointer groups\), it has 93"):
+        iges.read(path)
+
+
+def test_not_an_iges_file(tmp_path):
+    path = tmp_path / "model.igs"
+    path.write_text('{"format": "offset-inspector"}\n')
+    with pytest.raises(InputError, match=r"model\.igs: not an IGES file"):
+        iges.read(path)
+    with pytest.raises(InputError, match=r"missing\.igs: cannot read"):
+        iges.read(tmp_path / "missing.igs")
+
+
+def test_arc_is_an_exact_circle():
+    arc = iges.arc_curve(np.array([1.0, 2.0]), 3.0, 0.3, 5.5, 0.5, "arc")
+    p = arc.evaluate(np.linspace(*arc.domain, 501))
+    assert np.allclose(np.linalg.norm(p[:, :2] - [1, 2], axis=1), 3.0, rtol=0, atol=1e-14)
+    assert np.allclose(p[:, 2], 0.5)
+    ends = arc.evaluate(arc.domain)
+    assert np.allclose(ends[:, :2], [1, 2] + 3 * np.array([[np.cos(0.3), np.sin(0.3)],
+                                                           [np.cos(5.8), np.sin(5.8)]]))
