@@ -1,0 +1,236 @@
+"""Rhino .3dm files (OpenNURBS archive, version 2 to 8) into engine entities, through rhino3dm.
+
+rhino3dm (OpenNURBS, imported when `read` runs) reads the archive; this module maps the model
+objects' geometry: ON_NurbsSurface -> BSplineSurface; ON_Brep faces -> one BSplineSurface
+each (the face's surface in NURBS form, ON_Surface::GetNurbForm), with its loops as `trims`
+(formats.trims, the outer loop first, ON_BrepLoop types outer / inner); ON_Extrusion through
+its Brep form (walls and caps), other surfaces (plane, revolution, sum surfaces) through their
+NURBS form; ON_NurbsCurve and the other curves (lines, arcs, polylines, polycurves) through
+their NURBS form -> BSplineCurve. OpenNURBS stores the knot vector without its two
+superfluous end knots (n + order - 2 values) and control points homogeneous (w x, w y, w z, w):
+both are converted to the engine's complete knots and Euclidean points. A face with
+ON_BrepFace::m_bRev (OrientationIsReversed) has u and v swapped (exact) so that S_u x S_v is
+the face's normal. rhino3dm 8.35's Python API exposes no 2-D trim curves (mcneel/rhino3dm#701),
+so the loops come from the 3-D edges: a face trimmed only by its surface's boundary
+(ON_Brep::IsSurface of the face alone) is read untrimmed; a face on a plane (an affine surface:
+degree 1, a parallelogram net, equal weights) gets its loops exactly, its edges' control points
+mapped back by the plane's inverse affine map (weights unchanged); any other trimmed face is
+skipped and counted in the report. Units: ON_3dmSettings::m_ModelUnitsAndTolerances.
+"""
+import collections
+import os
+
+import numpy as np
+
+from ..bspline import BSplineCurve, BSplineSurface
+from ..errors import InputError
+from . import trims as trim_loops
+
+# ON::LengthUnitSystem names (rhino3dm.UnitSystem) -> (short name, metres per unit)
+UNITS = {"Angstroms": ("angstrom", 1e-10), "Nanometers": ("nm", 1e-9), "Microns": ("um", 1e-6),
+         "Millimeters": ("mm", 1e-3), "Centimeters": ("cm", 1e-2), "Decimeters": ("dm", 0.1),
+         "Meters": ("m", 1.0), "Dekameters": ("dam", 10.0), "Hectometers": ("hm", 100.0),
+         "Kilometers": ("km", 1e3), "Megameters": ("Mm", 1e6), "Gigameters": ("Gm", 1e9),
+         "Microinches": ("uin", 2.54e-8), "Mils": ("mil", 2.54e-5), "Inches": ("in", 0.0254),
+         "Feet": ("ft", 0.3048), "Yards": ("yd", 0.9144), "Miles": ("mi", 1609.344),
+         "NauticalMiles": ("nmi", 1852.0), "PrinterPoints": ("pt", 0.0254 / 72),
+         "PrinterPicas": ("pica", 0.0254 / 6)}
+HEADER = b"3D Geometry File Format "
+PLANE_TOLERANCE = 1e-12  # parallelogram / in-plane checks, relative to the plane's size
+
+
+class _Skip(Exception):
+    """Geometry the engine cannot take (yet): the reason goes into the report."""
+
+
+def _knots(knots, count, order):
+    """OpenNURBS's knots (count + order - 2) as a complete vector (count + order)."""
+    k = np.array([knots[i] for i in range(len(knots))], dtype=float)
+    if len(k) != count + order - 2:
+        raise _Skip(f"{len(k)} knots for {count} control points of order {order} (OpenNURBS "
+                    f"needs {count + order - 2})")
+    return np.r_[k[0], k, k[-1]]
+
+
+def _split_weights(homogeneous):
+    """Euclidean points and weights (None when all are 1) of (..., 4) homogeneous points."""
+    w = homogeneous[..., 3]
+    if np.any(w <= 0):
+        raise _Skip("a control point with a weight that is not positive")
+    points = homogeneous[..., :3] / w[..., None]
+    return points, (None if np.all(w == 1.0) else w)
+
+
+def surface_from(nurbs, name):
+    """An ON_NurbsSurface (rhino3dm.NurbsSurface) as a BSplineSurface."""
+    cv = nurbs.Points
+    nu, nv = cv.CountU, cv.CountV
+    homogeneous = np.empty((nu, nv, 4))
+    for i in range(nu):
+        for j in range(nv):
+            p = cv.GetControlPoint(i, j)
+            homogeneous[i, j] = (p.X, p.Y, p.Z, p.W)
+    if not nurbs.IsRational:
+        homogeneous[..., 3] = 1.0
+    points, weights = _split_weights(homogeneous)
+    knots = (_knots(nurbs.KnotsU, nu, nurbs.OrderU), _knots(nurbs.KnotsV, nv, nurbs.OrderV))
+    return BSplineSurface((nurbs.OrderU - 1, nurbs.OrderV - 1), knots, points, weights, name)
+
+
+def curve_from(nurbs, name, dimension=3):
+    """An ON_NurbsCurve as a BSplineCurve (its first `dimension` coordinates)."""
+    cv = nurbs.Points
+    homogeneous = np.array([(p.X, p.Y, p.Z, p.W) for p in (cv[i] for i in range(len(cv)))])
+    if not nurbs.IsRational:
+        homogeneous[:, 3] = 1.0
+    points, weights = _split_weights(homogeneous)
+    knots = _knots(nurbs.Knots, len(homogeneous), nurbs.Order)
+    return BSplineCurve(nurbs.Order - 1, knots, points[:, :dimension], weights, name)
+
+
+def affine_map(surface):
+    """(origin, M 3x2, (u0, v0)) when the surface is a plane parametrised affinely (degree 1,
+    a parallelogram net, equal weights): S(u, v) = origin + M (u - u0, v - v0); else None."""
+    if surface.degree != (1, 1) or surface.shape != (2, 2):
+        return None
+    if surface.weights is not None and np.ptp(surface.weights) > 0:
+        return None
+    p = surface.points
+    size = np.linalg.norm(np.ptp(p.reshape(-1, 3), axis=0)) or 1.0
+    if np.linalg.norm(p[1, 1] - p[1, 0] - p[0, 1] + p[0, 0]) > PLANE_TOLERANCE * size:
+        return None
+    (u0, u1), (v0, v1) = surface.domain
+    m = np.column_stack([(p[1, 0] - p[0, 0]) / (u1 - u0), (p[0, 1] - p[0, 0]) / (v1 - v0)])
+    return p[0, 0], m, np.array([u0, v0])
+
+
+def _plane_loop(loop, brep, plane, size):
+    """The loop's trims as 2-D curves: each edge mapped back through the plane's affine map."""
+    origin, m, start = plane
+    inverse = np.linalg.pinv(m)
+    normal = np.cross(m[:, 0], m[:, 1])
+    normal /= np.linalg.norm(normal)
+    curves = []
+    for k in range(loop.TrimCount):
+        trim = loop.Trims[k]
+        if trim.EdgeIndex < 0:
+            raise _Skip("a trim without an edge on a plane")
+        edge = curve_from(brep.Edges[trim.EdgeIndex].ToNurbsCurve(), "edge")
+        if trim.IsReversed:
+            edge = trim_loops.reverse_curve(edge)
+        offset = edge.points - origin
+        if np.abs(offset @ normal).max() > 1e-9 * size:
+            raise _Skip("an edge of a plane face off its plane")
+        curves.append(BSplineCurve(edge.degree, edge.knots, start + offset @ inverse.T,
+                                   edge.weights, f"trim{k}"))
+    return curves
+
+
+def _face(brep, index, name, meta, skipped):
+    face = brep.Faces[index]
+    nurbs = face.UnderlyingSurface().ToNurbsSurface()
+    if nurbs is None:
+        raise _Skip("a face surface without a NURBS form")
+    surface = surface_from(nurbs, f"{name}.face{index}")
+    loops = []
+    if not face.DuplicateFace(False).IsSurface:
+        plane = affine_map(surface)
+        if plane is None:
+            raise _Skip("a trimmed face on a surface other than a plane (rhino3dm 8.35 gives "
+                        "no 2-D trim curves: mcneel/rhino3dm#701)")
+        size = float(np.linalg.norm(np.ptp(surface.points.reshape(-1, 3), axis=0)))
+        ordered = sorted((face.Loops[k] for k in range(len(face.Loops))),
+                         key=lambda loop: str(loop.LoopType) != "BrepLoopType.Outer")
+        loops = [_plane_loop(loop, brep, plane, size) for loop in ordered]
+    orientation = "S_u x S_v is the face's normal as in the file"
+    if face.OrientationIsReversed:
+        surface = BSplineSurface(surface.degree[::-1], surface.knots[::-1],
+                                 surface.points.transpose(1, 0, 2),
+                                 None if surface.weights is None else surface.weights.T,
+                                 surface.name)
+        loops = trim_loops.swap_uv(loops)
+        orientation = ("the face is reversed in the file (OrientationIsReversed): u and v "
+                       "swapped, so S_u x S_v is the face's normal")
+    surface.meta.update(meta, orientation=orientation)
+    if loops:
+        try:
+            loops, surface.meta["trim_gap"] = trim_loops.prepare(surface, loops)
+        except InputError as err:
+            raise _Skip(str(err).split(": ", 1)[1]) from None
+        surface.trims = loops
+    return surface
+
+
+def _object_entities(rhino3dm, geometry, name, meta, skipped):
+    """The engine entities of one model object's geometry."""
+    if isinstance(geometry, rhino3dm.Extrusion):
+        geometry = geometry.ToBrep(False)
+    if isinstance(geometry, rhino3dm.Brep):
+        made = []
+        for k in range(len(geometry.Faces)):
+            try:
+                made.append(_face(geometry, k, name, dict(meta, source_face=k), skipped))
+            except _Skip as why:
+                skipped[("Brep face", str(why))] += 1
+        return made
+    if isinstance(geometry, rhino3dm.Surface):
+        nurbs = geometry.ToNurbsSurface()
+        if nurbs is None:
+            raise _Skip("no NURBS form")
+        surface = surface_from(nurbs, name)
+        surface.meta.update(meta, orientation="S_u x S_v as in the file")
+        return [surface]
+    if isinstance(geometry, rhino3dm.Curve):
+        nurbs = geometry.ToNurbsCurve()
+        if nurbs is None:
+            raise _Skip("no NURBS form")
+        curve = curve_from(nurbs, name)
+        curve.meta.update(meta)
+        return [curve]
+    raise _Skip("not geometry the engine reads")
+
+
+def units(rhino3dm, model):
+    system = model.Settings.ModelUnitSystem
+    name = getattr(system, "name", str(system).rsplit(".", 1)[-1])
+    short, scale = UNITS.get(name, (name.lower(), None))
+    return {"units": short, "unit_scale": scale,
+            "model_tolerance": float(model.Settings.ModelAbsoluteTolerance)}
+
+
+def read(path, progress=None):
+    """(entities, report) of the .3dm file at `path`: BSplineSurfaces (Brep faces with their
+    `trims`) and BSplineCurves with meta (source_format, source_entity, units, unit_scale,
+    orientation); report lines name what was skipped and why. InputError for a file that is
+    not .3dm, truncated or corrupted, before any entity is made."""
+    import rhino3dm
+    path = os.fspath(path)
+    try:
+        with open(path, "rb") as handle:
+            header = handle.read(len(HEADER))
+    except OSError as err:
+        raise InputError(f"{path}: cannot read: {err.strerror or err}") from None
+    if header != HEADER:
+        raise InputError(f"{path}: not a Rhino .3dm file (it does not start with "
+                         f"{HEADER.decode()!r})")
+    model = rhino3dm.File3dm.Read(path)
+    if model is None:
+        raise InputError(f"{path}: a truncated or corrupted .3dm file: OpenNURBS (rhino3dm "
+                         f"{rhino3dm.__version__}) cannot read it")
+    meta = {"source_format": "3dm", **units(rhino3dm, model)}
+    entities, skipped = [], collections.Counter()
+    objects = model.Objects
+    count = len(objects)
+    for index in range(count):
+        item = objects[index]
+        geometry = item.Geometry
+        name = item.Attributes.Name or f"3dm.{index}"
+        object_meta = dict(meta, source_entity=str(item.Attributes.Id))
+        try:
+            entities += _object_entities(rhino3dm, geometry, name, object_meta, skipped)
+        except _Skip as why:
+            skipped[(type(geometry).__name__, str(why))] += 1
+        if progress is not None:
+            progress((index + 1) / count)
+    report = [f"skipped {n} x {kind}: {why}" for (kind, why), n in sorted(skipped.items())]
+    return entities, report
