@@ -2,8 +2,10 @@
 
 `python tools/build.py [--output-dir DIR]` (what `make build` runs) and `build_extension()`
 (what tests/blender/conftest.py calls) do the same: fetch the wheels the manifest bundles
-into wheels/ (only those missing), run `blender_ext.py validate`, then `blender_ext.py build`.
-The path of the zip is printed / returned.
+into wheels/ (only those missing; a platform wheel, e.g. rhino3dm's for Windows, is fetched for
+the platform its file name names, whatever this machine is), run `blender_ext.py validate`,
+then `blender_ext.py build`: one zip holding every platform's wheels (Blender installs the one
+of the platform it runs on). The path of the zip is printed / returned.
 """
 import argparse
 import pathlib
@@ -17,7 +19,8 @@ MANIFEST = ROOT / "blender_manifest.toml"
 REQUIREMENTS = ROOT / "requirements-dev.txt"
 DIST = ROOT / "dist"
 # A wheel file name: {distribution}-{version}(-{build})?-{python}-{abi}-{platform}.whl
-WHEEL_NAME = re.compile(r"^(?P<name>[^-]+)-(?P<version>[^-]+)-.+\.whl$")
+WHEEL_NAME = re.compile(r"^(?P<name>[^-]+)-(?P<version>[^-]+)(-\d[^-]*)?-(?P<python>[^-]+)-"
+                        r"(?P<abi>[^-]+)-(?P<platform>[^-]+)\.whl$")
 
 
 class BuildError(RuntimeError):
@@ -65,13 +68,27 @@ def check_pins(wheels):
                              f"requirements-dev.txt pins {pinned or 'nothing'}: make them agree")
 
 
+def platform_options(file_name):
+    """pip download's options for the wheel's own platform: none for a pure wheel (`none-any`),
+    else --platform for each of its platform tags, --python-version, --implementation, --abi."""
+    match = WHEEL_NAME.match(file_name)
+    if match is None or match["platform"] == "any":
+        return []
+    python = match["python"]  # e.g. cp311
+    options = [option for tag in match["platform"].split(".") for option in ("--platform", tag)]
+    return options + ["--python-version", f"{python[2]}.{python[3:]}",
+                      "--implementation", python[:2], "--abi", match["abi"]]
+
+
 def fetch_wheels(wheels):
-    """`pip download NAME==VERSION --no-deps` every bundled wheel that is not there yet."""
+    """`pip download NAME==VERSION --no-deps --only-binary=:all:` (with platform_options)
+    every bundled wheel that is not there yet."""
     for path, name, version in wheels:
         if path.exists():
             continue
         run([sys.executable, "-m", "pip", "download", "--quiet", f"{name}=={version}",
-             "--no-deps", "--only-binary=:all:", "-d", str(path.parent)], f"fetching {path.name}")
+             "--no-deps", "--only-binary=:all:", *platform_options(path.name),
+             "-d", str(path.parent)], f"fetching {path.name}")
         if not path.exists():
             raise BuildError(f"pip downloaded {name}=={version} but not as {path.name}")
 

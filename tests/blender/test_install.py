@@ -15,10 +15,21 @@ def test_manifest_validates(build):
     build.validate()  # raises BuildError with the tool's output
 
 
-def test_zip_holds_the_extension_and_the_trimesh_wheel_only(build, extension_zip):
+def test_zip_holds_the_extension_and_the_bundled_wheels_only(build, extension_zip):
     names = set(zipfile.ZipFile(extension_zip).namelist())
-    wheel = f"wheels/trimesh-{build.pinned_versions()['trimesh']}-py3-none-any.whl"
+    pins = build.pinned_versions()
+    wheel = f"wheels/trimesh-{pins['trimesh']}-py3-none-any.whl"
     assert {"__init__.py", "blender_manifest.toml", "registration.py", wheel} <= names
+    # the CAD readers' wheels (issue 12): pure ones, and rhino3dm's for each platform
+    rhino = f"wheels/rhino3dm-{pins['rhino3dm']}-cp311-cp311-"
+    assert {f"wheels/pyiges-{pins['pyiges']}-py3-none-any.whl",
+            f"wheels/tqdm-{pins['tqdm']}-py3-none-any.whl",
+            rhino + "manylinux_2_27_x86_64.manylinux_2_28_x86_64.whl", rhino + "win_amd64.whl",
+            rhino + "macosx_14_0_universal2.whl"} <= names
+    assert {n for n in names if n.startswith("wheels/")} == {
+        f"wheels/{pathlib.Path(w).name}" for w in build.read_manifest()["wheels"]}
+    assert {"core/formats/__init__.py", "core/formats/iges.py", "core/formats/rhino.py",
+            "core/formats/trims.py"} <= names
     assert {"operators/__init__.py", "ui/panel.py", "core/bspline.py", "bridge/shell_objects.py",
             "batch/__init__.py", "batch/cli.py", "batch/inputs.py", "batch/inspect.py",
             "batch/demo.py", "__main__.py"} <= names
@@ -35,6 +46,30 @@ def test_installs_enabled_with_its_bundled_wheel(addon, user_resources):
     assert EXTENSION_MODULE in bpy.context.preferences.addons
     site = user_resources / "extensions" / ".local" / "lib" / f"python{sys.version_info[0]}.{sys.version_info[1]}"
     assert (site / "site-packages" / "trimesh" / "__init__.py").exists()
+    for package in ("pyiges", "tqdm", "rhino3dm"):
+        assert (site / "site-packages" / package / "__init__.py").exists()
+    # only this platform's rhino3dm: its compiled module for Linux, none for Windows / macOS
+    compiled = [p.name for p in (site / "site-packages" / "rhino3dm").iterdir()
+                if p.suffix in (".so", ".pyd")]
+    assert compiled and all(name.endswith(".so") and "linux" in name for name in compiled)
+
+
+def test_the_bundled_readers_read_cad_files_inside_blender(addon, tmp_path):
+    """The extension's own core.formats with the bundled wheels: the impeller's surfaces and a
+    .3dm written by rhino3dm. (The development venv has the same pins installed: which copy
+    Python finds first is not asserted here; the files installed are, above.)"""
+    import importlib
+    import rhino3dm
+    from pyiges import examples
+    iges = importlib.import_module(EXTENSION_MODULE + ".core.formats.iges")
+    rhino = importlib.import_module(EXTENSION_MODULE + ".core.formats.rhino")
+    entities, _ = iges.read(examples.impeller)
+    assert len(entities) == 247
+    model = rhino3dm.File3dm()
+    model.Objects.AddSphere(rhino3dm.Sphere(rhino3dm.Point3d(0, 0, 0), 1.5))
+    assert model.Write(str(tmp_path / "sphere.3dm"), 8)
+    (sphere,), report = rhino.read(tmp_path / "sphere.3dm")
+    assert report == [] and sphere.shape == (9, 5)
 
 
 def test_every_operator_is_registered_from_the_extension(addon):
