@@ -1,0 +1,330 @@
+"""STEP files (ISO 10303-21 clear text, AP203 / AP214 geometry) into engine entities.
+
+A small Part 21 reader of our own (steputils 0.1 is stale): the exchange structure (ISO
+10303-21 Sec. 5-7: HEADER and DATA sections, entity instances `#n = NAME(...)` and complex
+instances `#n = (A(...) B(...))`, strings, enumerations, lists, references, `$` and `*`)
+becomes {id: {entity name: parameters}}. The geometry mapping (ISO 10303-42): every
+ADVANCED_FACE (ISO 10303-514) whose face_geometry is a B_SPLINE_SURFACE_WITH_KNOTS (or the
+complex instance with RATIONAL_B_SPLINE_SURFACE) becomes a BSplineSurface, multiplicities
+expanded into complete knot vectors and counts checked against the control net; a face with
+same_sense .F. has u and v swapped (exact) so that S_u x S_v is the face's normal. This slice
+reads a face only when its bounds are its surface's own boundary (one loop whose edges' pcurves
+all lie on the domain's boundary lines): trimmed faces, analytic faces (PLANE, CYLINDRICAL_
+SURFACE, ...) and other surfaces are skipped and counted in the report. Units: the
+LENGTH_UNIT of the file (SI_UNIT with its prefix, or a CONVERSION_BASED_UNIT named inch / foot).
+"""
+import collections
+import os
+import re
+
+import numpy as np
+
+from ..bspline import BSplineSurface
+from ..errors import InputError
+
+START, END = "ISO-10303-21;", "END-ISO-10303-21;"
+PREFIXES = {None: 1.0, "MILLI": 1e-3, "CENTI": 1e-2, "DECI": 0.1, "KILO": 1e3, "MICRO": 1e-6,
+            "NANO": 1e-9}
+PREFIX_NAMES = {None: "m", "MILLI": "mm", "CENTI": "cm", "DECI": "dm", "KILO": "km",
+                "MICRO": "um", "NANO": "nm"}
+CONVERTED = {"INCH": ("in", 0.0254), "FOOT": ("ft", 0.3048), "MIL": ("mil", 2.54e-5)}
+BOUNDARY_TOLERANCE = 1e-9  # pcurves on the domain's boundary, relative to the domain's size
+
+_TOKEN = re.compile(r"""\s*(?:
+    (?P<string>'(?:[^']|'')*')
+  | (?P<ref>\#\d+)
+  | (?P<enum>\.[A-Z_][A-Z0-9_]*\.)
+  | (?P<number>[+-]?(?:\d+\.?\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?))
+  | (?P<keyword>!?[A-Za-z_][A-Za-z0-9_]*)
+  | (?P<punct>[(),$*])
+  | (?P<binary>"[0-9A-Fa-f]*")
+)""", re.X)
+_INSTANCE = re.compile(r"\s*#(\d+)\s*=\s*(.*)\Z", re.S)
+
+
+class Ref(int):
+    """A reference #n to another instance."""
+
+
+class Enum(str):
+    """An enumeration value .NAME. (the dots removed)."""
+
+
+class _Skip(Exception):
+    """A face the engine cannot take (yet): the reason goes into the report."""
+
+
+def _records(text):
+    """The DATA section's instance texts, each without its ';' (strings and comments kept
+    apart: a ';' inside a string does not end a record)."""
+    text = re.sub(r"/\*.*?\*/", " ", text, flags=re.S)
+    out, start, quote = [], 0, False
+    for match in re.finditer(r"[';]", text):
+        c = match.group()
+        if c == "'":
+            quote = not quote
+        elif c == ";" and not quote:
+            out.append(text[start:match.start()])
+            start = match.end()
+    return out, text[start:]
+
+
+def _parse_parameters(tokens, pos, where):
+    """A parenthesised parameter list from tokens[pos] == '(': (list, next position)."""
+    items = []
+    pos += 1
+    while True:
+        if pos >= len(tokens):
+            raise InputError(f"{where}: a parameter list is not closed")
+        kind, value = tokens[pos]
+        if kind == "punct" and value == ")":
+            return items, pos + 1
+        if kind == "punct" and value == "(":
+            item, pos = _parse_parameters(tokens, pos, where)
+        elif kind == "keyword":  # a typed parameter NAME(value)
+            if pos + 1 >= len(tokens) or tokens[pos + 1] != ("punct", "("):
+                raise InputError(f"{where}: {value} is not followed by its parameters")
+            inner, pos = _parse_parameters(tokens, pos + 1, where)
+            item = (value, inner)
+        elif kind == "punct" and value in "$*":
+            item, pos = None, pos + 1
+        elif kind == "punct":
+            raise InputError(f"{where}: an unexpected {value!r}")
+        else:
+            item, pos = _value(kind, value), pos + 1
+        items.append(item)
+        kind, value = tokens[pos] if pos < len(tokens) else ("end", "")
+        if (kind, value) == ("punct", ","):
+            pos += 1
+        elif (kind, value) != ("punct", ")"):
+            raise InputError(f"{where}: parameters must be separated by ',', got {value!r}")
+
+
+def _value(kind, text):
+    if kind == "number":
+        return float(text) if any(c in text for c in ".eE") else int(text)
+    if kind == "ref":
+        return Ref(text[1:])
+    if kind == "enum":
+        return Enum(text[1:-1])
+    if kind == "string":
+        return text[1:-1].replace("''", "'")
+    return text
+
+
+def _tokens(text, where):
+    tokens, pos = [], 0
+    text = text.rstrip()
+    while pos < len(text):
+        match = _TOKEN.match(text, pos)
+        if match is None or match.end() == pos:
+            raise InputError(f"{where}: cannot read {text[pos:pos + 20].strip()!r}")
+        tokens.append((match.lastgroup, match.group(match.lastgroup)))
+        pos = match.end()
+    return tokens
+
+
+def parse(text, source="input"):
+    """{instance id: {entity name: parameters}} of a Part 21 text (a complex instance has one
+    entry per partial entity); InputError naming the source and instance for bad text."""
+    head = text.lstrip("\ufeff").lstrip()
+    if not head.startswith(START):
+        raise InputError(f"{source}: not a STEP file (it does not start with {START!r})")
+    if END not in text:
+        raise InputError(f"{source}: the file is truncated: it has no {END!r}")
+    data = re.search(r"\bDATA\s*(?:\([^;]*\))?\s*;(.*?)\bENDSEC\s*;", text, re.S)
+    if data is None:
+        raise InputError(f"{source}: the file has no complete DATA section")
+    records, rest = _records(data.group(1))
+    if rest.strip():
+        raise InputError(f"{source}: the DATA section ends inside an instance")
+    instances = {}
+    for record in records:
+        match = _INSTANCE.match(record)
+        if match is None:
+            raise InputError(f"{source}: {record.strip()[:40]!r} is not an instance #n = ...")
+        number, body = int(match.group(1)), match.group(2)
+        where = f"{source}: #{number}"
+        tokens = _tokens(body, where)
+        if tokens and tokens[0] == ("punct", "("):  # a complex instance
+            parts, pos = {}, 1
+            while pos < len(tokens) and tokens[pos] != ("punct", ")"):
+                kind, name = tokens[pos]
+                if kind != "keyword":
+                    raise InputError(f"{where}: a complex instance lists {name!r}")
+                params, pos = _parse_parameters(tokens, pos + 1, where)
+                parts[name.upper()] = params
+            if pos != len(tokens) - 1:
+                raise InputError(f"{where}: the complex instance is not closed")
+        else:
+            if len(tokens) < 3 or tokens[0][0] != "keyword" or tokens[1] != ("punct", "("):
+                raise InputError(f"{where}: expected NAME(...)")
+            params, pos = _parse_parameters(tokens, 1, where)
+            if pos != len(tokens):
+                raise InputError(f"{where}: text after the parameters")
+            parts = {tokens[0][1].upper(): params}
+        if number in instances:
+            raise InputError(f"{where}: defined twice")
+        instances[number] = parts
+    return instances
+
+
+class _Model:
+    def __init__(self, instances, source):
+        self.instances, self.source = instances, source
+
+    def get(self, ref, expected=None, by=""):
+        parts = self.instances.get(int(ref)) if isinstance(ref, int) else None
+        if parts is None:
+            raise InputError(f"{self.source}: {by} refers to #{ref}, which is not in the file")
+        if expected is not None:
+            names = expected if isinstance(expected, tuple) else (expected,)
+            if not any(n in parts for n in names):
+                raise InputError(f"{self.source}: #{ref} is {'/'.join(parts)}, "
+                                 f"expected {'/'.join(names)}")
+        return parts
+
+    def point(self, ref, by):
+        (name, coordinates) = self.get(ref, "CARTESIAN_POINT", by)["CARTESIAN_POINT"]
+        return [float(c) for c in coordinates]
+
+    def surface(self, ref, label):
+        parts = self.get(ref, by=label)
+        where = f"{self.source}: #{ref}"
+        if "B_SPLINE_SURFACE_WITH_KNOTS" not in parts:
+            raise _Skip(f"a face on {'/'.join(sorted(parts))}, not converted yet")
+        knots_part = parts["B_SPLINE_SURFACE_WITH_KNOTS"]
+        if "B_SPLINE_SURFACE" in parts:  # the complex (rational) form
+            p, q, net = parts["B_SPLINE_SURFACE"][:3]
+            mu, mv, ku, kv = knots_part[:4]
+        else:
+            _, p, q, net = knots_part[:4]
+            mu, mv, ku, kv = knots_part[8:12]
+        points = np.array([[self.point(r, f"#{ref}") for r in row] for row in net])
+        if points.ndim != 3 or points.shape[2] != 3:
+            raise InputError(f"{where}: its control points are not an nu x nv grid of 3-D points")
+        weights = None
+        if "RATIONAL_B_SPLINE_SURFACE" in parts:
+            weights = np.array(parts["RATIONAL_B_SPLINE_SURFACE"][0], dtype=float)
+        knots = []
+        for axis, (mult, values, degree) in enumerate(((mu, ku, p), (mv, kv, q))):
+            if len(mult) != len(values):
+                raise InputError(f"{where}: {len(mult)} multiplicities for {len(values)} knots "
+                                 f"in {'uv'[axis]}")
+            full = np.repeat(np.array(values, dtype=float), np.array(mult, dtype=int))
+            need = points.shape[axis] + int(degree) + 1
+            if len(full) != need:
+                raise InputError(f"{where}: degree {degree} and {points.shape[axis]} control "
+                                 f"points in {'uv'[axis]} need {need} knots (with "
+                                 f"multiplicities), the file gives {len(full)}")
+            knots.append(full)
+        return BSplineSurface((int(p), int(q)), knots, points, weights, f"step.{ref}")
+
+    def natural_bounds(self, face, surface, label):
+        """Whether the face's bounds are its surface's boundary: one loop, every edge's pcurve
+        on this surface a line along a domain boundary (u or v at its end)."""
+        bounds, basis = face[1], face[2]
+        if len(bounds) != 1:
+            return False
+        bound = self.get(bounds[0], ("FACE_OUTER_BOUND", "FACE_BOUND"), label)
+        loop = self.get(next(iter(bound.values()))[1], "EDGE_LOOP", label)["EDGE_LOOP"]
+        (u0, u1), (v0, v1) = surface.domain
+        size = max(u1 - u0, v1 - v0)
+        for oriented in loop[1]:
+            edge = self.get(self.get(oriented, "ORIENTED_EDGE", label)["ORIENTED_EDGE"][3],
+                            "EDGE_CURVE", label)["EDGE_CURVE"]
+            geometry = self.get(edge[3], by=label)
+            kind = next(iter(geometry))
+            if kind not in ("SURFACE_CURVE", "SEAM_CURVE"):
+                return False
+            on_boundary = False
+            for pcurve_ref in geometry[kind][2]:
+                pcurve = self.get(pcurve_ref, by=label)
+                if "PCURVE" not in pcurve or pcurve["PCURVE"][1] != basis:
+                    continue
+                representation = self.get(pcurve["PCURVE"][2], "DEFINITIONAL_REPRESENTATION",
+                                          label)["DEFINITIONAL_REPRESENTATION"]
+                for item in representation[1]:
+                    on_boundary |= self._on_boundary(item, (u0, u1, v0, v1), size, label)
+            if not on_boundary:
+                return False
+        return True
+
+    def _on_boundary(self, ref, box, size, label):
+        u0, u1, v0, v1 = box
+        parts = self.get(ref, by=label)
+        tolerance = BOUNDARY_TOLERANCE * size
+        if "LINE" in parts:
+            _, origin, vector = parts["LINE"]
+            (x, y) = self.point(origin, label)[:2]
+            direction = self.get(self.get(vector, "VECTOR", label)["VECTOR"][1], "DIRECTION",
+                                 label)["DIRECTION"][1]
+            dx, dy = (float(c) for c in direction[:2])
+            along_v = abs(dx) <= tolerance and min(abs(x - u0), abs(x - u1)) <= tolerance
+            along_u = abs(dy) <= tolerance and min(abs(y - v0), abs(y - v1)) <= tolerance
+            return along_u or along_v
+        if "B_SPLINE_CURVE_WITH_KNOTS" in parts or "B_SPLINE_CURVE" in parts:
+            net = (parts.get("B_SPLINE_CURVE") or parts["B_SPLINE_CURVE_WITH_KNOTS"][1:])[1]
+            points = np.array([self.point(r, label)[:2] for r in net])
+            return any(np.abs(points[:, axis] - value).max() <= tolerance
+                       for axis, value in ((0, u0), (0, u1), (1, v0), (1, v1)))
+        return False
+
+
+def units(model):
+    for parts in model.instances.values():
+        if "LENGTH_UNIT" not in parts:
+            continue
+        if "SI_UNIT" in parts:
+            prefix, name = parts["SI_UNIT"]
+            prefix = str(prefix) if prefix is not None else None
+            if str(name) == "METRE" and prefix in PREFIXES:
+                return {"units": PREFIX_NAMES[prefix], "unit_scale": PREFIXES[prefix]}
+        if "CONVERSION_BASED_UNIT" in parts:
+            name = str(parts["CONVERSION_BASED_UNIT"][0]).upper()
+            if name in CONVERTED:
+                short, scale = CONVERTED[name]
+                return {"units": short, "unit_scale": scale}
+    return {"units": None, "unit_scale": None}
+
+
+def read(path, progress=None):
+    """(entities, report) of the STEP file at `path`: a BSplineSurface per ADVANCED_FACE read,
+    with meta (source_format, source_entity, units, unit_scale, orientation); report lines
+    name the faces skipped and why. InputError for a file that is not STEP, truncated or
+    corrupted, before any entity is made."""
+    path = os.fspath(path)
+    try:
+        with open(path, encoding="utf-8", errors="replace") as handle:
+            text = handle.read()
+    except OSError as err:
+        raise InputError(f"{path}: cannot read: {err.strerror or err}") from None
+    model = _Model(parse(text, path), path)
+    meta = {"source_format": "step", **units(model)}
+    faces = [(n, parts["ADVANCED_FACE"]) for n, parts in sorted(model.instances.items())
+             if "ADVANCED_FACE" in parts]
+    entities, skipped = [], collections.Counter()
+    for index, (number, face) in enumerate(faces):
+        label = f"ADVANCED_FACE #{number}"
+        try:
+            surface = model.surface(face[2], label)
+            if not model.natural_bounds(face, surface, label):
+                raise _Skip("a trimmed face on a B-spline surface: its bounds are not read "
+                            "yet")
+        except _Skip as why:
+            skipped[str(why)] += 1
+            continue
+        orientation = "S_u x S_v is the face's normal as in the file (same_sense .T.)"
+        if str(face[3]) == "F":
+            surface = BSplineSurface(surface.degree[::-1], surface.knots[::-1],
+                                     surface.points.transpose(1, 0, 2),
+                                     None if surface.weights is None else surface.weights.T,
+                                     surface.name)
+            orientation = ("the face's same_sense is .F.: u and v swapped, so S_u x S_v is "
+                           "the face's normal")
+        surface.meta.update(meta, source_entity=f"#{number}", orientation=orientation)
+        entities.append(surface)
+        if progress is not None:
+            progress((index + 1) / len(faces))
+    report = [f"skipped {n} x ADVANCED_FACE: {why}" for why, n in sorted(skipped.items())]
+    return entities, report

@@ -1,0 +1,140 @@
+"""STEP files read by core.formats.step, on files written by OpenCASCADE (cadquery-ocp, the
+bench's requirement: these tests are skipped, saying so, where it is not installed): the
+teapot's 32 Bezier faces and a rational face come back with the numbers OpenCASCADE wrote, a
+reversed face with u and v swapped along its normal, plane faces and a trimmed face are
+skipped and counted; bad files are one clear InputError."""
+import re
+
+import numpy as np
+import pytest
+
+from offset_inspector.core import bpt
+from offset_inspector.core.errors import InputError
+from offset_inspector.core.formats import step
+
+from ..conftest import TEAPOT
+
+pytest.importorskip("OCP", reason="OpenCASCADE (cadquery-ocp, bench/requirements-bench.txt) "
+                                  "writes these tests' STEP files")
+
+
+def occ_surface(surface, weights=None):
+    from OCP.collections import Array1_double, Array1_int, Array2_double, Array2_gp_Pnt
+    from OCP.Geom import Geom_BSplineSurface
+    from OCP.gp import gp_Pnt
+    nu, nv = surface.shape
+    poles, w = Array2_gp_Pnt(1, nu, 1, nv), Array2_double(1, nu, 1, nv)
+    for i in range(nu):
+        for j in range(nv):
+            poles.SetValue(i + 1, j + 1, gp_Pnt(*map(float, surface.points[i, j])))
+            w.SetValue(i + 1, j + 1, 1.0 if weights is None else float(weights[i, j]))
+    arrays = []
+    for knots in surface.knots:
+        values, counts = np.unique(knots, return_counts=True)
+        k, m = Array1_double(1, len(values)), Array1_int(1, len(values))
+        for index, (value, count) in enumerate(zip(values, counts)):
+            k.SetValue(index + 1, float(value))
+            m.SetValue(index + 1, int(count))
+        arrays.append((k, m))
+    (uk, um), (vk, vm) = arrays
+    return Geom_BSplineSurface(poles, w, uk, vk, um, vm, *surface.degree, False, False)
+
+
+def write_step(path, shapes):
+    from OCP.BRep import BRep_Builder
+    from OCP.Interface import Interface_Static
+    from OCP.STEPControl import STEPControl_AsIs, STEPControl_Writer
+    from OCP.TopoDS import TopoDS_Compound
+    compound, builder = TopoDS_Compound(), BRep_Builder()
+    builder.MakeCompound(compound)
+    for shape in shapes:
+        builder.Add(compound, shape)
+    writer = STEPControl_Writer()
+    Interface_Static.SetCVal_s("write.step.schema", "AP214IS")
+    writer.Transfer(compound, STEPControl_AsIs)
+    assert str(writer.Write(str(path))).endswith("RetDone")
+    return path
+
+
+def face(surface, *bounds):
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
+    return BRepBuilderAPI_MakeFace(surface, *bounds, 1e-9).Face()
+
+
+@pytest.fixture(scope="module")
+def teapot_file(tmp_path_factory):
+    patches = bpt.read(TEAPOT)
+    path = tmp_path_factory.mktemp("step") / "teapot.stp"
+    return patches, write_step(path, [face(occ_surface(p)) for p in patches])
+
+
+def test_teapot_through_step_is_unchanged(teapot_file):
+    patches, path = teapot_file
+    back, report = step.read(path)
+    assert report == [] and len(back) == 32
+    for a, b in zip(patches, back, strict=True):
+        assert b.degree == a.degree and b.weights is None
+        assert np.array_equal(a.points, b.points)
+        assert all(np.array_equal(x, y) for x, y in zip(a.knots, b.knots))
+        assert b.meta["units"] == "mm" and b.meta["unit_scale"] == 1e-3
+
+
+def test_rational_reversed_and_skipped_faces(tmp_path):
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
+    patch = bpt.read(TEAPOT)[5]
+    weights = np.ones(patch.shape)
+    weights[1, 2], weights[2, 1] = 2.5, 0.4
+    rational = occ_surface(patch, weights)
+    shapes = [face(rational), face(occ_surface(patch)).Reversed(),
+              face(occ_surface(patch), 0.2, 0.8, 0.1, 0.9), BRepPrimAPI_MakeBox(1.0, 2.0, 3.0).Shape()]
+    entities, report = step.read(write_step(tmp_path / "mixed.stp", shapes))
+    assert report == [
+        "skipped 6 x ADVANCED_FACE: a face on PLANE, not converted yet",
+        "skipped 1 x ADVANCED_FACE: a trimmed face on a B-spline surface: its bounds are not "
+        "read yet"]
+    first, reversed_face = entities
+    assert np.array_equal(first.weights, weights) and np.array_equal(first.points, patch.points)
+    # evaluation against OpenCASCADE's own
+    u, v = np.meshgrid(np.linspace(0, 1, 7), np.linspace(0, 1, 5))
+    ours = first.evaluate(u.ravel(), v.ravel())
+    theirs = np.array([[p.X(), p.Y(), p.Z()] for p in
+                       (rational.Value(float(a), float(b)) for a, b in zip(u.ravel(), v.ravel()))])
+    assert np.allclose(ours, theirs, rtol=0, atol=1e-14 * np.abs(theirs).max())
+    # the reversed face: u and v swapped, so its normal is the original one turned over
+    assert "same_sense is .F." in reversed_face.meta["orientation"]
+    assert np.array_equal(reversed_face.points, patch.points.transpose(1, 0, 2))
+    n_original, _, _ = patch.normals(u.ravel(), v.ravel())
+    n_reversed, _, _ = reversed_face.normals(v.ravel(), u.ravel())
+    assert np.allclose(n_reversed, -n_original, atol=1e-12)
+
+
+def edited(path, tmp_path, old, new):
+    """The file with the first match of the pattern `old` replaced by `new`."""
+    text = path.read_text()
+    changed = re.sub(old, new, text, count=1)
+    assert changed != text
+    target = tmp_path / "edited.stp"
+    target.write_text(changed)
+    return target
+
+
+def test_bad_files_are_one_clear_error(teapot_file, tmp_path):
+    _, path = teapot_file
+    text = path.read_text()
+    cut = tmp_path / "cut.stp"
+    cut.write_text(text[:len(text) // 2])
+    with pytest.raises(InputError, match=r"cut\.stp: the file is truncated"):
+        step.read(cut)
+    with pytest.raises(InputError, match=r"edited\.stp: #\d+: parameters must be separated"):
+        step.read(edited(path, tmp_path, r"CARTESIAN_POINT\('',\(1\.4,0\.,2\.4\)\)",
+                         "CARTESIAN_POINT('',(1.4 0.,2.4))"))
+    with pytest.raises(InputError, match=r"degree 3 and 4 control points in u need 8 knots "
+                                         r"\(with multiplicities\), the file gives 7"):
+        step.read(edited(path, tmp_path, r"\.F\.,\.F\.,\.F\.,\(4,4\),\(4,4\)",
+                         ".F.,.F.,.F.,(4,3),(4,4)"))
+    with pytest.raises(InputError, match=r"refers to #999999, which is not in the file"):
+        step.read(edited(path, tmp_path, r"ADVANCED_FACE\('',\((#\d+)\),#\d+,",
+                         r"ADVANCED_FACE('',(\1),#999999,"))
+    (tmp_path / "mesh.stp").write_text("solid cube\nendsolid\n")
+    with pytest.raises(InputError, match=r"mesh\.stp: not a STEP file"):
+        step.read(tmp_path / "mesh.stp")
