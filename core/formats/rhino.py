@@ -126,7 +126,7 @@ def _plane_loop(loop, brep, plane, size):
     return curves
 
 
-def _face(brep, index, name, meta, skipped):
+def _face(brep, index, name, meta):
     face = brep.Faces[index]
     nurbs = face.UnderlyingSurface().ToNurbsSurface()
     if nurbs is None:
@@ -169,7 +169,7 @@ def _object_entities(rhino3dm, geometry, name, meta, skipped):
         made = []
         for k in range(len(geometry.Faces)):
             try:
-                made.append(_face(geometry, k, name, dict(meta, source_face=k), skipped))
+                made.append(_face(geometry, k, name, dict(meta, source_face=k)))
             except _Skip as why:
                 skipped[("Brep face", str(why))] += 1
         return made

@@ -177,3 +177,54 @@ def test_arc_is_an_exact_circle():
     ends = arc.evaluate(arc.domain)
     assert np.allclose(ends[:, :2], [1, 2] + 3 * np.array([[np.cos(0.3), np.sin(0.3)],
                                                            [np.cos(5.8), np.sin(5.8)]]))
+
+
+def independent(text, kind, count):
+    """The first `count` directory entries of entity `kind` made independent (status 00, so
+    the reader takes them as entities of their own), with their sequence numbers."""
+    numbers = []
+    for i, line in enumerate(text):
+        if len(numbers) < count and line[72] == "D" and line[:8].strip() == str(kind) \
+                and line[64:66] == "01" and line[66:68] == "01":
+            text[i] = line[:64] + "00" + "00" + line[68:]
+            numbers.append(int(line[73:80]))
+    return numbers
+
+
+def test_independent_curves_arcs_moved_by_their_transformations(tmp_path):
+    """126 curves and 100 arcs (those with a 124) made independent: read as 3-D curves, the
+    126 with pyiges's numbers, each arc a circle arc about its transformed centre."""
+    text = lines()
+    curves = independent(text, 126, 3)
+    moved = [int(line[73:80]) for line in text if line[72] == "D" and line[:8].strip() == "100"
+             and line[48:56].strip() not in ("", "0")][:4]
+    for i, line in enumerate(text):
+        if line[72] == "D" and int(line[73:80]) in moved:
+            text[i] = line[:64] + "0000" + line[68:]
+    path = tmp_path / "curves.igs"
+    path.write_text("".join(text), encoding="latin-1")
+    entities, _ = iges.read(path)
+    found = {e.meta["source_entity"]: e for e in entities if e.kind == "bspline_curve"}
+    assert set(found) == {f"D{n}" for n in curves + moved}
+    doc = pyiges.read(str(path))
+    for n in curves:
+        theirs, ours = doc[n], found[f"D{n}"]
+        assert ours.degree == theirs.M and np.array_equal(ours.knots, theirs.T)
+        assert np.array_equal(ours.points, np.array(theirs.control_points))
+    for n in moved:
+        arc, ours = doc[n], found[f"D{n}"]
+        t = doc[arc.d["transform"]]
+        r = np.array([[t.r11, t.r12, t.r13], [t.r21, t.r22, t.r23], [t.r31, t.r32, t.r33]],
+                     dtype=float)
+        offset = np.array([t.t1, t.t2, t.t3], dtype=float)
+        p = [float(x) for x in arc.parameters[0][1:8]]
+        center = r @ np.array([p[1], p[2], p[0]]) + offset
+        start = r @ np.array([p[3], p[4], p[0]]) + offset
+        end = r @ np.array([p[5], p[6], p[0]]) + offset
+        samples = ours.evaluate(np.linspace(*ours.domain, 50))
+        radius = np.linalg.norm(start - center)
+        assert np.allclose(np.linalg.norm(samples - center, axis=1), radius, rtol=1e-12)
+        ends = ours.evaluate(ours.domain)
+        assert np.linalg.norm(ends[0] - start) < 1e-12 * radius
+        # the file's end point is on the circle to its own rounding (15 digits)
+        assert np.linalg.norm(ends[1] - end) < 1e-9 * radius, np.linalg.norm(ends[1] - end)
