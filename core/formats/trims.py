@@ -16,6 +16,8 @@ CLOSURE_TOLERANCE = 1e-3  # a loop's gaps on the surface, relative to its contro
 # bounding-box diagonal (the engine's default tolerance: bspline.DEFAULT_RELATIVE_TOLERANCE);
 # CAD files carry gaps of their modelling tolerance (the impeller: up to 6e-4)
 DOMAIN_TOLERANCE = 1e-7  # how far a loop may leave the domain, relative to the domain's size
+THIN_LOOP = 0.1  # a loop whose control polygon's area is below this fraction of its bounding
+# box is oriented by its sampled curves (the polygon's sign is sure for fuller loops)
 SAMPLES_PER_SPAN = 8  # points per knot span where areas and domain checks sample a curve
 
 
@@ -80,10 +82,34 @@ def orient(loops, polygons=None):
             for index, (loop, polygon) in enumerate(zip(loops, polygons))]
 
 
+def control_polygon(loop):
+    """The loop's control points in order: the curves lie in the convex hull of their control
+    points (positive weights), and the polygon's signed area has the loop's sign unless the
+    loop is thin (then `polygon_or_samples` samples the curves instead)."""
+    return np.concatenate([c.points for c in loop])
+
+
+def polygon_or_samples(loop):
+    """The control polygon where it decides the orientation and the domain check for sure
+    enough (its area at least THIN_LOOP of its bounding box's), else the sampled curves."""
+    polygon = control_polygon(loop)
+    box = np.prod(np.ptp(polygon, axis=0))
+    if box > 0 and abs(signed_area_of(polygon)) >= THIN_LOOP * box:
+        return polygon
+    return loop_polygon(loop)
+
+
 def prepare(surface, loops):
-    """A reader's loops oriented (orient) and checked (check_loops): (loops, largest gap)."""
-    polygons = [loop_polygon(loop) for loop in loops]
+    """A reader's loops oriented (orient) and checked (check_loops): (loops, largest gap).
+    Orientation and domain are judged on the control polygons where they decide (the curves
+    lie in their convex hull; a thin loop or a control point outside the domain: sampled)."""
+    polygons = [polygon_or_samples(loop) for loop in loops]
     loops = orient(loops, polygons)
+    (u0, u1), (v0, v1) = surface.domain
+    margin = DOMAIN_TOLERANCE * max(u1 - u0, v1 - v0)
+    polygons = [p if (p[:, 0].min() >= u0 - margin and p[:, 0].max() <= u1 + margin
+                      and p[:, 1].min() >= v0 - margin and p[:, 1].max() <= v1 + margin)
+                else loop_polygon(loop) for loop, p in zip(loops, polygons)]
     return loops, check_loops(surface, loops, polygons)
 
 
