@@ -1,7 +1,7 @@
 """Fitting bicubic patches to the exact offset O = S + d N, and measuring how far a fit is from it.
 
 The tools the offset approximations share (Satoh et al. Sec. 2 baselines, Sec. 3.2 Step 1-2,
-the pair method of core/methods/satoh/pair.py):
+the pair method of core/methods/satoh/):
 - the exact offset and its derivatives up to the twist O_uv (corner data of Hermite patches),
 - where the offset folds (d kappa >= 1, the cusp scan of the pair method and its baselines),
 - cubic Bernstein bases, Hermite patches from corner data (Farouki), Hoschek's boundary cubic

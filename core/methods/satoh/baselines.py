@@ -33,7 +33,7 @@ from ...geometry import boundary, nearest
 from ...splines.basis import basis_matrix
 from ...splines.bspline import BSplineSurface, default_tolerance
 from ...errors import InputError
-from .pair import becker_c1
+from .becker import becker_c1
 
 BASELINES = ("farouki", "hoschek", "independent")
 MAX_ROUNDS = 8                     # refinements (each doubles or bisects cells)

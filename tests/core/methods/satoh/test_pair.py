@@ -9,7 +9,9 @@ from hypothesis import given, settings, strategies as st
 
 from offset_inspector.core.formats import bpt
 from offset_inspector.core.geometry import boundary, nearest
-from offset_inspector.core.methods.satoh import pair
+from offset_inspector.core.methods import fitting
+from offset_inspector.core.methods.satoh import (becker, constraints, least_moves, pair,
+                                                 refinement)
 from offset_inspector.core.models import models
 from offset_inspector.core.splines import knot_ops
 from offset_inspector.core.splines.bspline import BSplineSurface
@@ -242,7 +244,7 @@ ratios = st.floats(0.2, 5.0)
 def test_appendix_least_squares_reproduces_becker_eqs(points, mu, nu):
     a, b, c, d, e, f, g, h = points
     # Eq. 3.2
-    new_a, new_c = pair.becker_edge(a[None], b[None], c[None], np.array([mu]))
+    new_a, new_c = becker.becker_edge(a[None], b[None], c[None], np.array([mu]))
     if np.dot(a - b, a - b) > 1e-6:
         lam = (np.dot(a - b, a - b) + mu * np.dot(a - b, b - c)) / (
             (1 + mu ** 2) * np.dot(a - b, a - b))
@@ -255,7 +257,7 @@ def test_appendix_least_squares_reproduces_becker_eqs(points, mu, nu):
     d_tilde = (dd + mu * ((1 + mu) * i - ee) + nu * ((1 + nu) * hh - gg)
                + mu * nu * (mu * (1 + nu) * hh - (1 + mu) * k + ff)) / (
         1 + mu ** 2 + nu ** 2 + mu ** 2 * nu ** 2)
-    out = pair.becker_corner(dd[None], ee[None], ff[None], gg[None], hh[None], i[None], j[None],
+    out = becker.becker_corner(dd[None], ee[None], ff[None], gg[None], hh[None], i[None], j[None],
                              k[None], np.array([mu]), np.array([nu]))
     np.testing.assert_allclose(out[0][0], d_tilde, rtol=0, atol=1e-9)
     np.testing.assert_allclose(out[1][0] - i, mu * (i - out[0][0]), rtol=0, atol=1e-9)
@@ -264,7 +266,7 @@ def test_appendix_least_squares_reproduces_becker_eqs(points, mu, nu):
     np.testing.assert_allclose(out[2][0] - j, nu * (j - out[1][0]), rtol=0, atol=1e-9)
     # Eq. 3.6
     l_tilde = (a + mu * ((1 + mu) * b - c)) / (1 + mu ** 2)
-    new_l, new_n = pair.becker_side(a[None], b[None], c[None], np.array([mu]))
+    new_l, new_n = becker.becker_side(a[None], b[None], c[None], np.array([mu]))
     np.testing.assert_allclose(new_l[0], l_tilde, rtol=0, atol=1e-9)
     np.testing.assert_allclose(new_n[0] - b, mu * (b - new_l[0]), rtol=0, atol=1e-9)
 
@@ -276,7 +278,7 @@ def test_appendix_least_squares_reproduces_pair_eqs(points, alpha, nu, gamma):
     # Eq. 3.28 from the linear relation 3.27
     p_tilde = (p1 + alpha * q1 + alpha * (alpha - 1) * r1 + alpha * gamma * (r3 - r2) / 3) / (
         1 + alpha ** 2)
-    moved_p, moved_q = pair.least_move_point(
+    moved_p, moved_q = least_moves.least_move_point(
         [p1, q1], [1.0, alpha], [np.zeros(3), (1 - alpha) * r1 - gamma * (r3 - r2) / 3])
     np.testing.assert_allclose(moved_p, p_tilde, rtol=0, atol=1e-9)
     np.testing.assert_allclose(moved_q, r1 - alpha * (r1 - p_tilde) - gamma * (r3 - r2) / 3,
@@ -286,7 +288,7 @@ def test_appendix_least_squares_reproduces_pair_eqs(points, alpha, nu, gamma):
     x = (p2 + alpha * q2 - nu * p1_next - alpha * nu * q1_next
          + alpha * (alpha - 1) * (r2 - nu * r1) + nu * (nu + 1) * (1 + alpha ** 2) * p3) / (
         1 + alpha ** 2 + nu ** 2 + alpha ** 2 * nu ** 2)
-    out = pair.least_move_point(
+    out = least_moves.least_move_point(
         [p2, p1_next, q2, q1_next], [1.0, -nu, alpha, -alpha * nu],
         [np.zeros(3), (1 + nu) * p3, (1 - alpha) * r2, alpha * (1 + nu) * p3 + (1 - alpha) * r1])
     np.testing.assert_allclose(out[0], x, rtol=0, atol=1e-8)
@@ -294,13 +296,13 @@ def test_appendix_least_squares_reproduces_pair_eqs(points, alpha, nu, gamma):
     w = r1 - p1
     if np.dot(w, w) > 1e-6:
         lam_v = 0.5 - np.dot(w, r3 + 2 * p1 - 3 * r2) / (6 * np.dot(w, w))
-        lam, _ = pair.least_move_scalar([r1, r2], [p1, p1 + (r3 - p1) / 3], [w, w])
+        lam, _ = least_moves.least_move_scalar([r1, r2], [p1, p1 + (r3 - p1) / 3], [w, w])
         assert lam == pytest.approx(lam_v, abs=1e-9)
     v = p2 - q2
     if np.dot(v, v) > 1e-6:
         a3, b3 = r3 - p3, q1 - r3
         lam_u = (np.dot(v, a3) - alpha * np.dot(v, b3)) / ((1 + alpha ** 2) * np.dot(v, v))
-        lam, _ = pair.least_move_scalar([p3, q1], [r3, r3], [-v, -alpha * v])
+        lam, _ = least_moves.least_move_scalar([p3, q1], [r3, r3], [-v, -alpha * v])
         assert lam == pytest.approx(lam_u, abs=1e-9)
 
 
@@ -310,9 +312,9 @@ def test_becker_nets_are_c1_b_splines():
     rng = np.random.default_rng(5)
     s_breaks, t_breaks = np.array([0, 0.3, 0.45, 1.0]), np.array([0, 0.5, 0.6, 0.8, 1.0])
     net = rng.normal(size=(10, 13, 3))
-    pair.becker_c1(net, np.diff(s_breaks), np.diff(t_breaks), False)
-    c0 = pair.net_surface(net, s_breaks, t_breaks, multiplicity=3)
-    c1 = pair.net_surface(net, s_breaks, t_breaks, multiplicity=2)
+    becker.becker_c1(net, np.diff(s_breaks), np.diff(t_breaks), False)
+    c0 = fitting.net_surface(net, s_breaks, t_breaks, multiplicity=3)
+    c1 = fitting.net_surface(net, s_breaks, t_breaks, multiplicity=2)
     u, v = rng.random(200), rng.random(200)
     np.testing.assert_allclose(c1.evaluate(u, v), c0.evaluate(u, v), rtol=0, atol=1e-12)
 
@@ -330,10 +332,10 @@ def test_pair_constraints_make_couples_g1():
     net_b[0] = net_a[0]
     s = np.array([0.0, 1.0])
     for net in (net_a, net_b):
-        pair.becker_c1(net, np.diff(s), np.diff(t_breaks), False)
-    pair.pair_constraints(net_a, net_b, t_breaks, -1.4, False)
-    a = pair.net_surface(net_a, s, t_breaks, multiplicity=2)
-    b = pair.net_surface(net_b, s, t_breaks, multiplicity=2)
+        becker.becker_c1(net, np.diff(s), np.diff(t_breaks), False)
+    constraints.pair_constraints(net_a, net_b, t_breaks, -1.4, False)
+    a = fitting.net_surface(net_a, s, t_breaks, multiplicity=2)
+    b = fitting.net_surface(net_b, s, t_breaks, multiplicity=2)
     np.testing.assert_array_equal(net_a[0], net_b[0])
     t = np.linspace(0, 1, 301)
     na, _, _ = a.normals(np.zeros_like(t), t)
@@ -362,7 +364,7 @@ def test_where_the_dense_check_misses_the_patches_are_bisected(monkeypatch):
     assert results[0].meta["dense_refinements"] == 1
     check_result(sources, results, distance, 0.01)
     # without the dense refinements the miss is flagged, with the measured figure
-    monkeypatch.setattr(pair, "MAX_DENSE_REFINEMENTS", 0)
+    monkeypatch.setattr(refinement, "MAX_DENSE_REFINEMENTS", 0)
     flagged = pair.offset_entities(list(sources), distance, 0.01, 1.0)
     missed = [r for r in flagged if r.meta["max_error"] > 0.01]
     assert missed and all(r.meta["flags"] == [
