@@ -273,6 +273,57 @@ def common_boundary_or_none(a, b, tolerance=None, edge_pairs=None):
                           edge_domain(a, edge_a), edge_domain(b, edge_b), tol)
 
 
+def join_candidates(surfaces):
+    """The pairs (i, j), i < j in lexicographic order, of the B-spline surfaces that can have a
+    common boundary under common_boundary_or_none's default tolerance; every other pair has
+    none (it returns None for it), so a search over many surfaces tries only these instead of
+    all pairs (linear in the surfaces for corners that do not pile up at one point).
+
+    A common boundary needs an edge pair whose end points (surface corners) coincide within
+    tol = DEFAULT_RELATIVE_TOLERANCE * model_size(a, b); since every point of a surface lies
+    in its control points' bounding box (positive weights), model_size(a, b) <= d_a + d_b +
+    tol (d: each one's box diagonal), so tol <= r_a + r_b with r = 2e-6 d (plus rounding
+    slack). Corners are hashed into cubic cells no smaller than the largest r_a + r_b;
+    candidates are corners in neighbouring cells within r_a + r_b of each other."""
+    corners, radius, owner = [], [], []
+    for index, surface in enumerate(surfaces):
+        (u0, u1), (v0, v1) = surface.domain
+        points = surface.derivatives(np.array([u0, u0, u1, u1]), np.array([v0, v1, v0, v1]),
+                                     0)[0, 0]
+        size = bounding_box_diagonal(surface)
+        slack = 1e-12 * float(np.max(np.abs(surface.points)))
+        corners.append(points)
+        radius.append(np.full(4, 2.0 * DEFAULT_RELATIVE_TOLERANCE * size + slack))
+        owner.append(np.full(4, index))
+    count = len(surfaces)
+    if count < 2:
+        return []
+    corners, radius, owner = np.concatenate(corners), np.concatenate(radius), np.concatenate(owner)
+    low = corners.min(axis=0)
+    span = float(np.max(corners.max(axis=0) - low))
+    cell = max(2.0 * float(radius.max()), span / 2 ** 20)  # at most 2^20 cells a side
+    if not (np.isfinite(cell) and cell > 0) or not np.all(np.isfinite(corners)):
+        return [(i, j) for i in range(count) for j in range(i + 1, count)]
+    cells = np.clip(np.floor((corners - low) / cell).astype(np.int64), 0, 2 ** 20) + 1
+    keys = (cells[:, 0] << 42) | (cells[:, 1] << 21) | cells[:, 2]
+    order = np.argsort(keys, kind="stable")
+    sorted_keys = keys[order]
+    shifts = np.array([(dx << 42) + (dy << 21) + dz for dx in (-1, 0, 1) for dy in (-1, 0, 1)
+                       for dz in (-1, 0, 1)], dtype=np.int64)
+    wanted = (keys[:, None] + shifts[None, :]).ravel()  # each corner's 27 neighbouring cells
+    first = np.searchsorted(sorted_keys, wanted, "left")
+    hits = np.searchsorted(sorted_keys, wanted, "right") - first
+    total = int(hits.sum())
+    if total == 0:
+        return []
+    a = np.repeat(np.repeat(np.arange(len(keys)), len(shifts)), hits)
+    b = order[np.repeat(first, hits) + np.arange(total) - np.repeat(np.cumsum(hits) - hits, hits)]
+    near = (owner[a] < owner[b]) & (
+        np.linalg.norm(corners[a] - corners[b], axis=1) <= radius[a] + radius[b])
+    pairs = np.unique(owner[a[near]] * count + owner[b[near]])
+    return [(int(p // count), int(p % count)) for p in pairs]
+
+
 def _tolerance(a, b, tolerance):
     tol = DEFAULT_RELATIVE_TOLERANCE * model_size(a, b) if tolerance is None else float(tolerance)
     if not (np.isfinite(tol) and tol > 0):

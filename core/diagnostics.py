@@ -230,8 +230,14 @@ def _joins(surfaces, bases):
     from . import boundary
     references = {i: reference_of(s, bases) for i, s in enumerate(surfaces)
                   if s.kind == "bspline_surface"}
+    indices = list(references)
+    # only the pairs whose corners can coincide (boundary.join_candidates: every other pair
+    # has no common boundary), in the order of a search over all pairs
+    partners = {i: [] for i in indices}
+    for k, m in boundary.join_candidates([references[i] for i in indices]):
+        partners[indices[k]].append(indices[m])
     for i, reference in references.items():
-        for j in (j for j in references if j > i):
+        for j in partners[i]:
             try:
                 common = boundary.common_boundary_or_none(reference, references[j])
             except InputError:
@@ -419,9 +425,14 @@ class Inspection:
 
     def parts(self):
         """(entity, vertex indices, (m, 2) parameters) per entity."""
-        for index, entity in enumerate(self.entities):
-            where = np.flatnonzero(self.owner == index)
+        for entity, where in zip(self.entities, self.vertex_groups()):
             yield entity, where, self.mesh.uv[where]
+
+    def vertex_groups(self):
+        """The vertex indices (ascending) of each entity, in one sort (not a scan per entity)."""
+        order = np.argsort(self.owner, kind="stable")
+        bounds = np.searchsorted(self.owner[order], np.arange(len(self.entities) + 1))
+        return [order[bounds[i]:bounds[i + 1]] for i in range(len(self.entities))]
 
 
 def surfaces_of(entities):
@@ -512,8 +523,8 @@ def counted(values):
 def split(inspection, values):
     """Per entity of the inspection: {attribute: its vertices' values} (vertex order of the
     entity's own tessellation: merge keeps each part's vertices together, in order)."""
-    return [{name: v[inspection.owner == index] for name, v in values.items()}
-            for index in range(len(inspection.entities))]
+    return [{name: v[where] for name, v in values.items()}
+            for where in inspection.vertex_groups()]
 
 
 def base_of(result, bases):
