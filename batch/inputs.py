@@ -54,6 +54,24 @@ def _output_folder(path):
     return path
 
 
+def check_output_folder(path):
+    """InputError, before any work, when the output folder cannot be made or written: the path
+    is a file, or the nearest folder that exists above it is not a folder or not writable
+    (new_output_folder makes it once the work is done; a fault after this check, a full disk
+    say, is still refused then)."""
+    path = pathlib.Path(path)
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{path}: cannot create the output folder: it is a file, not a folder"
+                         " (give a folder path)")
+    existing = next((p for p in (path, *path.parents) if p.exists()), pathlib.Path("."))
+    if not existing.is_dir():
+        raise InputError(f"{path}: cannot create the output folder: {existing} is not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise InputError(f"{path}: cannot create the output folder: {existing} is not writable"
+                         " (give a folder you can write to)")
+    return path
+
+
 @contextlib.contextmanager
 def new_output_folder(path):
     """The output folder (created when missing) for the body of a with statement; when the body

@@ -124,27 +124,33 @@ def check_distance(distance, surfaces=()):
     return check_distance_scale(surfaces, distance)
 
 
-def run_methods(surfaces, distance, methods=METHODS, grid=None):
+def run_methods(surfaces, distance, methods=METHODS, grid=None, progress=None):
     """({method: results}, {method: reason refused}) of the batch methods on the surfaces
-    (grid: the exact method's spline grid, None for its default)."""
+    (grid: the exact method's spline grid, None for its default; progress: a
+    batch.progress.Progress, or None)."""
     results, refused = {}, {}
     for method in methods:
         try:
-            results[method] = offset.offset(surfaces, method, distance,
-                                            grid=grid if method == "exact" else None)
+            results[method] = offset.offset(
+                surfaces, method, distance, grid=grid if method == "exact" else None,
+                progress=None if progress is None else progress.stage(f"offset {method}"))
         except InputError as err:
             refused[method] = str(err)
     return results, refused
 
 
-def inspect_group(groups, role, distance, bases=None, method=None):
+def inspect_group(groups, role, distance, bases=None, method=None, progress=None):
     """One record per object (a bridge.result_groups.Group: a base surface, one offset, or the
     exact method's pieces of one surface): {name, role, method, entities, meta, inspection,
     values}: the per-surface diagnostics of its role (bases: curvature, cusp, zebra, draft;
     offsets: offset error), and gap / crease along the common boundaries of all the groups'
-    surfaces."""
+    surfaces. progress: a batch.progress.Progress, or None."""
+    title = "base surfaces" if role == "base" else f"{method} offsets"
+    step = (lambda fraction, message="": None) if progress is None else progress.stage(
+        f"diagnostics of the {title}", len(groups))
     records = []
-    for group in groups:
+    for index, group in enumerate(groups):
+        step(index / len(groups), group.name)
         start = time.perf_counter()
         inspection = diagnostics.inspection_mesh(group.entities, RESOLUTION_PER_SPAN)
         values = {}
@@ -155,6 +161,7 @@ def inspect_group(groups, role, distance, bases=None, method=None):
                         "entities": group.entities, "meta": group.meta,
                         "inspection": inspection, "values": values,
                         "seconds": time.perf_counter() - start})
+    step(1.0, f"{len(groups)} done; joins next")
     start = time.perf_counter()
     everything = [e for group in groups for e in group.entities]
     joint = diagnostics.inspection_mesh(everything, RESOLUTION_PER_SPAN)
@@ -171,23 +178,29 @@ def inspect_group(groups, role, distance, bases=None, method=None):
     return records
 
 
-def inspect_file(path, distance, methods=METHODS, grid=None):
+def inspect_file(path, distance, methods=METHODS, grid=None, need_offsets=None,
+                 progress=None):
     """(records of the bases and of every method's offsets, {method: refusal}, {method:
     counts}, seconds). An offset record is one object (result_groups: the exact method's pieces
-    of a surface are one, its quadratic spline's triangles counted with it, not shown)."""
+    of a surface are one, its quadratic spline's triangles counted with it, not shown).
+    need_offsets: a message; InputError with it (and the methods' refusals) when every method
+    refused, before the inspection. progress: a batch.progress.Progress (its lines on stderr
+    for a long run, only once the inputs are checked), or None."""
     start = time.perf_counter()
     surfaces = read_surfaces(path)
     distance = check_distance(distance, surfaces)
-    results, refused = run_methods(surfaces, distance, methods, grid)
+    results, refused = run_methods(surfaces, distance, methods, grid, progress)
+    if need_offsets and not results:
+        raise InputError(f"{need_offsets} (every method refused: {'; '.join(refused.values())})")
     bases = {s.name: s for s in surfaces}
     records = inspect_group([result_groups.Group(s.name, [s], meta=dict(s.meta))
-                             for s in surfaces], "base", distance)
+                             for s in surfaces], "base", distance, progress=progress)
     counts = {}
     for method, entities in results.items():
         groups = result_groups.groups(diagnostics.surfaces_of(entities))
         counts[method] = result_counts(groups)
         if groups:
-            records += inspect_group(groups, "offset", distance, bases, method)
+            records += inspect_group(groups, "offset", distance, bases, method, progress)
     for record in records:
         record["figures"] = figures(record)
     return records, refused, counts, time.perf_counter() - start
@@ -349,13 +362,20 @@ def report(args, records, refused, counts, seconds):
 
 
 def diagnose(args):
+    from .inputs import check_output_folder
+    from .progress import Progress
     import_trimesh()  # refused before any work
+    check_output_folder(args.out)
+    progress = Progress()
     records, refused, counts, seconds = inspect_file(args.input, args.distance,
-                                                     methods_of(args), grid_of(args))
+                                                     methods_of(args), grid_of(args),
+                                                     progress=progress)
     names = unique_names([(f"{r['method']}." if r["method"] else "")
                           + f"{safe_name(r['name'])}.inspection.ply" for r in records])
     with new_output_folder(args.out) as out:
-        for record, name in zip(records, names):
+        step = progress.stage("writing the meshes", len(records))
+        for index, (record, name) in enumerate(zip(records, names)):
+            step(index / len(records), name)
             record["figures"]["mesh"] = name
             write_ply(out / name, record)
         write_file(out / "report.json", report_text(report(args, records, refused, counts,
@@ -380,18 +400,27 @@ def pictures_of(records, diagnostic, methods=METHODS):
 
 
 def render(args):
+    from .progress import Progress
     diagnostic = diagnostics.diagnostic_name(args.diagnostic)  # refused before any work
     import_bpy()  # InputError without Blender's bpy
-    records, refused, counts, seconds = inspect_file(args.input, args.distance,
-                                                     methods_of(args), grid_of(args))
+    from .inputs import check_output_folder
+    check_output_folder(args.out)
+    progress = Progress()
+    records, refused, counts, seconds = inspect_file(
+        args.input, args.distance, methods_of(args), grid_of(args),
+        need_offsets=(f"{diagnostic.lower()}: no offset to show"
+                      if diagnostic == "OFFSET_ERROR" else None), progress=progress)
     pictures = pictures_of(records, diagnostic, methods_of(args))
     if not pictures:
         raise InputError(f"{diagnostic.lower()}: no offset to show (every method refused: "
                          f"{'; '.join(refused.values())})")
     views = VIEWS if args.views else {"front": VIEWS["front"]}
     with new_output_folder(args.out) as out:
-        with blender_console_quiet():
-            entries = render_pictures(out, pictures, diagnostic, views, args.engine)
+        with blender_console_quiet() as stderr:
+            progress.stream = stderr  # the command's own stderr, not Blender's (muted)
+            entries = render_pictures(out, pictures, diagnostic, views, args.engine,
+                                      progress)
+        progress.stream = None
         write_index(out / "index.html", args, diagnostic, entries, refused)
         write_file(out / "report.json", report_text(report(args, records, refused, counts,
                                                            seconds)))
@@ -399,9 +428,13 @@ def render(args):
     return 0
 
 
-def render_pictures(out, pictures, diagnostic, views, engine):
+def render_pictures(out, pictures, diagnostic, views, engine, progress=None):
     """Render every picture from every view; [(file name, title, view, attribute, lo, hi,
-    figures)]. The colour range is common to the objects of one picture."""
+    figures)]. The colour range is common to the objects of one picture. progress: a
+    batch.progress.Progress (a line per picture on a long run), or None."""
+    total = len(pictures) * len(views)
+    step = (lambda fraction, message="": None) if progress is None else progress.stage(
+        "pictures", total)
     import bpy
     from ..bridge import inspection as bridge
     from ..bridge.render import clear_scene
@@ -422,6 +455,7 @@ def render_pictures(out, pictures, diagnostic, views, engine):
                                               record["inspection"], attributes, shown, lo, hi))
         for view, direction in (views.items() if objects else ()):
             name = f"{safe_name(diagnostic.lower())}.{safe_name(title)}.{view}.png"
+            step(len(entries) / total, name)
             # (the temporary ends in .png: kept so); a picture Blender did not write whole is
             # an OSError of render.write_png, an InputError naming the file from atomic_path
             with exchange.atomic_path(out / name) as temporary:
@@ -429,23 +463,26 @@ def render_pictures(out, pictures, diagnostic, views, engine):
                                       direction, engine, RESOLUTION,
                                       title=f"{shown} ({title})")
             entries.append((name, title, view, shown, lo, hi, [r["figures"] for r in group]))
+    step(1.0, f"{len(entries)} rendered")
     return entries
 
 
 @contextlib.contextmanager
 def blender_console_quiet():
     """Blender's own console lines on stderr (its GPU set-up prints "EGL Error ..." headless)
-    kept off the command's stderr while it renders: the command's one line stays the only one."""
+    kept off the command's stderr while it renders: the command's one line stays the only one.
+    Yields a text stream on the command's own stderr (progress lines), or None."""
     try:
         sys.stderr.flush()
         saved = os.dup(2)
     except (OSError, ValueError):
-        yield
+        yield None
         return
     try:
-        with open(os.devnull, "wb") as null:
+        with open(os.devnull, "wb") as null, \
+                os.fdopen(saved, "w", closefd=False) as own:
             os.dup2(null.fileno(), 2)
-            yield
+            yield own
     finally:
         os.dup2(saved, 2)
         os.close(saved)
