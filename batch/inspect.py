@@ -189,6 +189,7 @@ def inspect_file(path, distance, methods=METHODS, grid=None, need_offsets=None,
     start = time.perf_counter()
     surfaces = read_surfaces(path)
     distance = check_distance(distance, surfaces)
+    offset.check_work(surfaces)  # (every method and the inspection mesh: refused before work)
     results, refused = run_methods(surfaces, distance, methods, grid, progress)
     if need_offsets and not results:
         raise InputError(f"{need_offsets} (every method refused: {'; '.join(refused.values())})")
