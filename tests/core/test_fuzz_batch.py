@@ -461,6 +461,66 @@ def test_a_file_size_limit_leaves_no_partial_file(tmp_path):
     assert not (tmp_path / "d").exists()
 
 
+# A folder on a full file system: a small tmpfs mounted in a user and mount namespace of its
+# own (`unshare --user --map-root-user --mount`: no root needed where unprivileged user
+# namespaces are allowed, and nothing is mounted outside the test's process), filled up to the
+# last block; the command runs and its folder is listed inside the namespace.
+FULL_FOLDER = """
+import json, os, subprocess, sys
+folder, args = sys.argv[1], sys.argv[2:]
+subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", folder], check=True)
+with open(os.path.join(folder, "older.json"), "w") as older:
+    older.write("kept")
+filled = 0
+try:
+    with open(os.path.join(folder, "filler"), "wb", buffering=0) as filler:
+        while True:
+            filled += filler.write(bytes(4096))
+except OSError:
+    pass
+result = subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=120)
+print(json.dumps({"returncode": result.returncode, "stdout": result.stdout,
+                  "stderr": result.stderr, "entries": sorted(os.listdir(folder)),
+                  "older": open(os.path.join(folder, "older.json")).read(), "filled": filled}))
+"""
+
+
+def run_in_full_folder(folder, *args):
+    """(result of `python <repo> args` with `folder` a full tmpfs, its entries afterwards, the
+    older file's text); pytest.skip, saying why, where no namespace or tmpfs can be made."""
+    folder.mkdir()
+    try:
+        done = subprocess.run(["unshare", "--user", "--map-root-user", "--mount",
+                               sys.executable, "-c", FULL_FOLDER, str(folder), str(REPO),
+                               *map(str, args)], capture_output=True, text=True, timeout=180)
+    except FileNotFoundError:
+        pytest.skip("a full folder needs util-linux's unshare to mount a small tmpfs")
+    if done.returncode != 0 or not done.stdout.strip():
+        pytest.skip("a full folder needs a tmpfs in a user namespace, refused here: "
+                    + " ".join(done.stderr.split())[-200:])
+    outcome = json.loads(done.stdout)
+    assert outcome["filled"] > 100000  # the file system was filled, up to about its 256 KB
+    return (subprocess.CompletedProcess(args, outcome["returncode"], outcome["stdout"],
+                                        outcome["stderr"]), outcome["entries"], outcome["older"])
+
+
+def test_a_full_folder_leaves_the_older_file_and_no_partial_output(tmp_path):
+    source, full = tmp_path / "in.json", tmp_path / "full"
+    exchange.write(source, [sheet()])
+    result, entries, older = run_in_full_folder(
+        full, "offset", source, "--method", "elber", "--distance", "0.1",
+        "-o", full / "older.json")
+    assert_refused(result, "older.json: cannot write", "No space left on device")
+    assert older == "kept" and entries == ["filler", "older.json"]
+    # diagnose: the folder it made is removed again, no PLY or report half-written
+    result, entries, _ = run_in_full_folder(
+        tmp_path / "full2", "diagnose", source, "--distance", "0.1", "--out",
+        tmp_path / "full2" / "report", "--methods", "elber")
+    assert_refused(result, "No space left on device")
+    assert "progress" not in result.stderr
+    assert entries == ["filler", "older.json"]
+
+
 def test_stdout_on_a_full_device_is_one_line_and_exit_2(tmp_path):
     source, output = tmp_path / "in.json", tmp_path / "out.json"
     exchange.write(source, [sheet()])
