@@ -14,11 +14,13 @@ progress lines were printed still ends with its one line "offset_inspector: <rea
 line on stderr).
 """
 import math
+import os
 import sys
 import time
 
 PROG = "offset_inspector"
-AFTER = 5.0   # seconds of work before the first progress line (short runs print none)
+AFTER = 5.0   # seconds of work before the first progress line (short runs print none); the
+# environment variable OFFSET_INSPECTOR_PROGRESS_AFTER overrides it (seconds, or "off")
 EVERY = 2.0   # seconds at least between two lines of one stage (its last step excepted)
 
 
@@ -27,7 +29,7 @@ class Progress:
 
     def __init__(self, after=None, every=None, stream=None):
         self.started = time.perf_counter()
-        self.after = AFTER if after is None else after
+        self.after = after_seconds() if after is None else after
         self.every = EVERY if every is None else every
         self.stream = stream
         self.last = -math.inf
@@ -57,3 +59,16 @@ class Progress:
             self.lines += 1
         except (OSError, ValueError):
             pass
+
+
+def after_seconds():
+    """AFTER, or OFFSET_INSPECTOR_PROGRESS_AFTER when set: a number of seconds, or off / never
+    (no progress lines at all); a value that is neither is ignored."""
+    value = os.environ.get("OFFSET_INSPECTOR_PROGRESS_AFTER", "").strip().lower()
+    if value in ("off", "never"):
+        return math.inf
+    try:
+        seconds = float(value)
+    except ValueError:
+        return AFTER
+    return seconds if seconds >= 0 else AFTER

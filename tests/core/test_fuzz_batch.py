@@ -31,6 +31,14 @@ from ..support import REPO, assert_refused, run_command
 PREFIX = "offset_inspector: "
 
 
+@pytest.fixture(autouse=True)
+def no_progress_lines(monkeypatch):
+    """No progress lines (batch/progress.py) in these runs, in this process or a subprocess,
+    however slow a loaded machine makes them: a fault after the work (a file-size limit, a
+    full disk) must be the one line on stderr (tests/core/test_progress.py tests them)."""
+    monkeypatch.setenv("OFFSET_INSPECTOR_PROGRESS_AFTER", "off")
+
+
 def sheet(name="sheet", weights=(1.0, 0.8, 1.0)):
     """A small rational quadratic x linear sheet: every method that takes one surface offsets
     it in about 0.1 s."""

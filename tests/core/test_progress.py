@@ -24,14 +24,24 @@ def source(tmp_path):
 @pytest.fixture
 def at_once(monkeypatch):
     """Progress from the first step on, every step (as a long run reports)."""
+    monkeypatch.delenv("OFFSET_INSPECTOR_PROGRESS_AFTER", raising=False)
     monkeypatch.setattr(progress, "AFTER", 0.0)
     monkeypatch.setattr(progress, "EVERY", 0.0)
 
 
-def test_a_short_run_prints_no_progress(source, tmp_path):
+def test_a_run_shorter_than_the_wait_prints_no_progress(source, tmp_path, monkeypatch):
+    monkeypatch.setattr(progress, "AFTER", 3600.0)
+    monkeypatch.setattr(progress, "EVERY", 0.0)
     code, out, err = run_main("diagnose", source, "--distance", "0.1", "--out", tmp_path / "d")
     assert code == 0 and err == ""
     assert "inspection meshes and report.json written" in out
+
+
+@pytest.mark.parametrize("value, after", [("off", float("inf")), ("never", float("inf")),
+                                          ("12.5", 12.5), ("0", 0.0), ("x", None), ("-1", None)])
+def test_the_wait_can_be_set_in_the_environment(monkeypatch, value, after):
+    monkeypatch.setenv("OFFSET_INSPECTOR_PROGRESS_AFTER", value)
+    assert progress.Progress().after == (progress.AFTER if after is None else after)
 
 
 def test_a_long_run_reports_every_stage_on_stderr_and_writes_the_same(source, tmp_path, at_once):
