@@ -122,7 +122,8 @@ def check_distance_scale(entities, distance, what="distance"):
     if math.isfinite(diagonal) and diagonal > 0 and size > DISTANCE_TO_MODEL * diagonal:
         raise InputError(f"{what} {distance:g} is absurd for this model (its bounding-box"
                          f" diagonal is {diagonal:.4g}): give a length of at most"
-                         f" {DISTANCE_TO_MODEL:g} x the diagonal ({DISTANCE_TO_MODEL * diagonal:.4g})"
+                         f" {DISTANCE_TO_MODEL:g} x the diagonal"
+                         f" ({DISTANCE_TO_MODEL * diagonal:.4g})"
                          f" in the model's units")
     if size > LARGEST_LENGTH:
         raise InputError(f"{what} {distance:g} is too large to compute with: give a length of"

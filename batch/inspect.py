@@ -524,7 +524,8 @@ def write_index(path, args, diagnostic, entries, refused):
 <style>body{{font-family:sans-serif;margin:2em}} img{{max-width:100%}}
 table{{border-collapse:collapse}} td,th{{border:1px solid #bbb;padding:2px 6px}}</style>
 </head><body>
-<h1>{html.escape(diagnostic.lower())} of {html.escape(str(args.input))}, distance {args.distance:g}</h1>
+<h1>{html.escape(diagnostic.lower())} of {html.escape(str(args.input))}, \
+distance {args.distance:g}</h1>
 {''.join(rows)}
 <ul>{notes}</ul>
 <script>

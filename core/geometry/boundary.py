@@ -211,7 +211,8 @@ def seams(surface, tolerance=None):
     found = []
     for direction in (0, 1):
         knots, degree = surface.knots[direction], surface.degree[direction]
-        if not (np.all(knots[:degree + 1] == knots[0]) and np.all(knots[-degree - 1:] == knots[-1])):
+        if not (np.all(knots[:degree + 1] == knots[0])
+                and np.all(knots[-degree - 1:] == knots[-1])):
             continue
         try:
             seam = common_boundary_or_none(surface, surface, tolerance,

@@ -9,7 +9,8 @@ Every function takes an engine surface (BSplineSurface or TriangularBezier) and 
   base's cusp indicator at the same base points (where the offset result itself folds);
 - joins: gap and crease angle along the common boundaries of several surfaces;
 - zebra: reflection-line stripes (reflection_angle: their phase phi, with exact derivatives
-  for judging joins: G1 kinks them, C0 breaks them); draft: the angle of the surface against a pull direction.
+  for judging joins: G1 kinks them, C0 breaks them); draft: the angle of the surface against a
+  pull direction.
 
 Degenerate points (first fundamental form singular: poles, collapsed edges) get the values of a
 parameter nudged a tiny step into the surface and are marked (`Evaluation.degenerate`): never
@@ -78,7 +79,8 @@ def _dot(a, b):
 def singular_parameters(ders):
     """Mask of the points where the first fundamental form EG - F^2 vanishes (poles, collapsed
     edges): relative to the largest |S_u|^2, |S_v|^2 of the set."""
-    e, f, g = _dot(ders[1, 0], ders[1, 0]), _dot(ders[1, 0], ders[0, 1]), _dot(ders[0, 1], ders[0, 1])
+    su, sv = ders[1, 0], ders[0, 1]
+    e, f, g = _dot(su, su), _dot(su, sv), _dot(sv, sv)
     scale = max(float(np.max(e, initial=0.0)), float(np.max(g, initial=0.0)), 1e-300)
     return e * g - f * f <= SINGULAR * scale * scale
 
@@ -557,5 +559,6 @@ def folded_area(vertices, triangles, cusp, inside=None):
 def cusp_area(inspection, cusp):
     """folded_area of an inspection mesh (quads split in two triangles), inside its trims."""
     faces = inspection.mesh.faces
-    tris = faces if faces.shape[1] == 3 else np.concatenate([faces[:, [0, 1, 2]], faces[:, [0, 2, 3]]])
+    tris = (faces if faces.shape[1] == 3
+            else np.concatenate([faces[:, [0, 1, 2]], faces[:, [0, 2, 3]]]))
     return folded_area(inspection.mesh.vertices, tris, cusp, inspection.mesh.inside)

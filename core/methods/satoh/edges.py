@@ -28,7 +28,7 @@ def _tangent(frame, starts, steps, tau):
     return point, o_s * steps[:, :1] + o_t * steps[:, 1:]
 
 
-def _adaptive_samples(frame, starts, steps, angle_deg):
+def adaptive_samples(frame, starts, steps, angle_deg):
     """Step 1's sample points: four equal sections per edge, then bisect every section whose end
     tangents differ by more than the angle tolerance, until all sections pass (per edge, at
     the corners of the adaptive polyline). Returns edge id, tau, exact point, d/dtau of every
@@ -67,7 +67,7 @@ def fit_edges(frame, starts, steps, angle_deg):
     derivatives / 3), l0, l1 by least squares on the adaptive samples (fitting.end_tangent_cubics,
     all edges at once)."""
     count = len(starts)
-    edge, tau, xyz, deriv = _adaptive_samples(frame, starts, steps, angle_deg)
+    edge, tau, xyz, deriv = adaptive_samples(frame, starts, steps, angle_deg)
     first, last = np.nonzero(tau == 0.0)[0][:count], np.nonzero(tau == 1.0)[0][:count]
     points = end_tangent_cubics(tau, xyz, xyz[first], xyz[last], deriv[first] / 3.0,
                                 deriv[last] / 3.0, edge)

@@ -51,6 +51,7 @@ from ...splines.differential import norm
 from ..fitting import dot, fold_region
 from .frame import frame_of, native_surface
 from .refinement import fit_pair
+from .work import check_first_grid
 
 DEFAULT_ANGLE_DEG = 1.0          # the paper's angle tolerance
 JOIN_SAMPLES = 400               # boundary points of meta["max_gap"] / meta["max_crease_deg"]
@@ -129,6 +130,7 @@ def offset_entities(entities, distance, tolerance, angle_tolerance=None, progres
     periodic = is_closed(a, found, angle)
     frames = [frame_of(a, distance, found.edge_a, False),
               frame_of(b, distance, found.edge_b, found.reversed)]
+    check_first_grid(frames, angle)  # a grid that cannot fit in memory: refused before the work
     result = fit_pair(frames, tolerance, angle, periodic, progress)
     outputs = []
     for source, frame, fit, net in zip((a, b), frames, result.fits, result.nets):

@@ -68,6 +68,18 @@ def knot_breaks(knots, value_range):
     return np.unique(np.r_[0.0, np.round(inner, 12), 1.0])
 
 
+def first_grid(frames):
+    """The first patch grid: each surface's s breaks and the shared t breaks are the sources'
+    knot lines (one patch per knot span), the t breaks bisected until there are at least
+    MIN_COUPLES couples (Step 4). Returns ([s breaks of each surface], t breaks)."""
+    s_breaks = [knot_breaks(f.surface.knots[f.cross_axis], f.s_range) for f in frames]
+    t_breaks = np.union1d(*[knot_breaks(f.surface.knots[1 - f.cross_axis], f.t_range)
+                            for f in frames])
+    while len(t_breaks) - 1 < MIN_COUPLES:  # Step 4: four or more couples (bisections)
+        t_breaks = bisect(t_breaks, np.ones(len(t_breaks) - 1, bool))
+    return s_breaks, t_breaks
+
+
 def fit_pair(frames, tolerance, angle_deg, periodic, progress=None):
     """Sections 3.2-3.3 repeated until every patch of both surfaces is within the tolerance:
     fit (Steps 1, 3), pair constraints (3.3), measure (Step 2), bisect. The first grid is the
@@ -77,11 +89,7 @@ def fit_pair(frames, tolerance, angle_deg, periodic, progress=None):
     sample passes, the dense check (dense_check, both ways) decides: where it misses, the
     patches holding the missing samples are bisected (dense_subdivision) and the rounds go on,
     at most MAX_DENSE_REFINEMENTS times."""
-    s_breaks = [knot_breaks(f.surface.knots[f.cross_axis], f.s_range) for f in frames]
-    t_breaks = np.union1d(*[knot_breaks(f.surface.knots[1 - f.cross_axis], f.t_range)
-                            for f in frames])
-    while len(t_breaks) - 1 < MIN_COUPLES:  # Step 4: four or more couples (bisections)
-        t_breaks = bisect(t_breaks, np.ones(len(t_breaks) - 1, bool))
+    s_breaks, t_breaks = first_grid(frames)
     dense_rounds = 0
     for rounds in range(1, MAX_ROUNDS + 1):
         fits = [fit_surface(frame, breaks, t_breaks, angle_deg, periodic)

@@ -75,21 +75,29 @@ def patch_of(breaks, values):
     return np.clip(np.searchsorted(breaks, values, side="right") - 1, 0, len(breaks) - 2)
 
 
+def patch_edges(s_breaks, t_breaks):
+    """The edges of the grid's patches as lines start + tau step (tau in [0, 1]) in (s, t):
+    first the t-edges (rows i = 0..ms, intervals j: edge i * mt + j), then the s-edges
+    (columns j = 0..mt, intervals i: edge (ms + 1) * mt + i * (mt + 1) + j)."""
+    s_breaks, t_breaks = np.asarray(s_breaks, float), np.asarray(t_breaks, float)
+    ms, mt = len(s_breaks) - 1, len(t_breaks) - 1
+    ii, jj = (x.ravel() for x in np.meshgrid(np.arange(ms + 1), np.arange(mt), indexing="ij"))
+    kk, ll = (x.ravel() for x in np.meshgrid(np.arange(ms), np.arange(mt + 1), indexing="ij"))
+    starts = np.concatenate([np.stack([s_breaks[ii], t_breaks[jj]], axis=1),
+                             np.stack([s_breaks[kk], t_breaks[ll]], axis=1)])
+    steps = np.concatenate([np.stack([np.zeros(ii.size), np.diff(t_breaks)[jj]], axis=1),
+                            np.stack([np.diff(s_breaks)[kk], np.zeros(kk.size)], axis=1)])
+    return starts, steps
+
+
 def fit_surface(frame, s_breaks, t_breaks, angle_deg, periodic):
     """Steps 1 and 3 on a grid: edges, inner points, Becker's C1 adjustments."""
     ms, mt = len(s_breaks) - 1, len(t_breaks) - 1
     ds, dt = np.diff(s_breaks), np.diff(t_breaks)
     net = np.zeros((3 * ms + 1, 3 * mt + 1, 3))
-    # t-edges: rows i = 0..ms, intervals j; s-edges: columns j = 0..mt, intervals i
-    ii, jj = np.meshgrid(np.arange(ms + 1), np.arange(mt), indexing="ij")
-    t_starts = np.stack([s_breaks[ii.ravel()], t_breaks[jj.ravel()]], axis=1)
-    t_steps = np.stack([np.zeros(ii.size), dt[jj.ravel()]], axis=1)
-    ii2, jj2 = np.meshgrid(np.arange(ms), np.arange(mt + 1), indexing="ij")
-    s_starts = np.stack([s_breaks[ii2.ravel()], t_breaks[jj2.ravel()]], axis=1)
-    s_steps = np.stack([ds[ii2.ravel()], np.zeros(ii2.size)], axis=1)
-    edges = fit_edges(frame, np.concatenate([t_starts, s_starts]),
-                      np.concatenate([t_steps, s_steps]), angle_deg)
-    n_t = ii.size
+    starts, steps = patch_edges(s_breaks, t_breaks)
+    edges = fit_edges(frame, starts, steps, angle_deg)
+    n_t = (ms + 1) * mt
     t_ctrl = edges.points[:n_t].reshape(ms + 1, mt, 4, 3)
     s_ctrl = edges.points[n_t:].reshape(ms, mt + 1, 4, 3)
     for k in range(4):  # loops over the degree: place the edge control points
@@ -97,9 +105,7 @@ def fit_surface(frame, s_breaks, t_breaks, angle_deg, periodic):
         net[k::3, 0::3][:ms] = s_ctrl[:, :, k]
     # sample bookkeeping of the edges: canonical parameters
     e_all = edges.sample_edge
-    starts = np.concatenate([t_starts, s_starts])[e_all]
-    steps = np.concatenate([t_steps, s_steps])[e_all]
-    edge_st = starts + edges.sample_tau[:, None] * steps
+    edge_st = starts[e_all] + edges.sample_tau[:, None] * steps[e_all]
     edge_kind = np.where(e_all < n_t, 0, 1)
     grids = _fit_inner(frame, net, s_breaks, t_breaks, edges, n_t)
     becker_c1(net, ds, dt, periodic)

@@ -8,17 +8,21 @@ are refused at once, in one line saying what to do, within a bounded address spa
 The subprocesses run under RLIMIT_AS (LIMIT bytes of address space): a refusal that came only
 after the work would end in "out of memory" instead.
 """
-import json
 import subprocess
 import sys
 
 import numpy as np
 import pytest
 
-from offset_inspector.core import exchange, models, offset
-from offset_inspector.core.bspline import BSplineSurface
+from offset_inspector.core import offset
 from offset_inspector.core.errors import InputError
-from offset_inspector.core.models import uniform_clamped_knots
+from offset_inspector.core.formats import exchange
+from offset_inspector.core.geometry import boundary
+from offset_inspector.core.methods.satoh import work
+from offset_inspector.core.methods.satoh.frame import frame_of
+from offset_inspector.core.models import models
+from offset_inspector.core.models.models import uniform_clamped_knots
+from offset_inspector.core.splines.bspline import BSplineSurface
 
 from ..support import REPO, assert_refused
 
@@ -53,12 +57,21 @@ def net(n, degree, name="net"):
 
 # ---------------------------------------------------------------- the pair's angle tolerance
 
-def test_the_pair_samples_grow_as_the_angle_tolerance_shrinks_up_to_the_cap():
+def bottle_frames(distance=5.0):
+    """The pair method's two frames on the bottle (as core.methods.satoh.pair makes them)."""
     body, shoulder = models.bottle()
-    counts = [offset.pair_samples([body, shoulder], 5.0, a) for a in (1.0, 0.1, 1e-9, 1e-12)]
+    found = boundary.find_common_boundary(body, shoulder,
+                                          1e-6 * boundary.model_size(body, shoulder))
+    return [frame_of(body, distance, found.edge_a, False),
+            frame_of(shoulder, distance, found.edge_b, found.reversed)]
+
+
+def test_the_pair_samples_grow_as_the_angle_tolerance_shrinks_up_to_the_cap():
+    frames = bottle_frames()
+    counts = [work.first_grid_samples(frames, a) for a in (1.0, 0.1, 1e-9, 1e-12)]
     assert counts[0] < counts[1] < counts[2]
     assert counts[2] == counts[3]  # every section bisected to the cap: no further growth
-    assert counts[0] * offset.PAIR_BYTES_PER_SAMPLE < offset.PAIR_MEMORY_BUDGET / 10
+    assert counts[0] * work.BYTES_PER_SAMPLE < work.MEMORY_BUDGET / 10
 
 
 def test_an_angle_tolerance_of_1e_9_is_refused_at_once_saying_which_fits(tmp_path):
@@ -73,11 +86,11 @@ def test_an_angle_tolerance_of_1e_9_is_refused_at_once_saying_which_fits(tmp_pat
 
 def test_the_suggested_angle_tolerance_runs():
     """What the refusal suggests is itself accepted (the estimate within the budget)."""
-    body, shoulder = models.bottle()
+    frames = bottle_frames()
     with pytest.raises(InputError, match="at least 0.3 degrees"):
-        offset.check_pair_work([body, shoulder], 5.0, 0.1)
-    offset.check_pair_work([body, shoulder], 5.0, 0.3)  # no refusal
-    offset.check_pair_work([body, shoulder], 5.0, 1.0)
+        work.check_first_grid(frames, 0.1)
+    work.check_first_grid(frames, 0.3)  # no refusal
+    work.check_first_grid(frames, 1.0)
 
 
 # ---------------------------------------------------------------- nets of too many patches
@@ -90,7 +103,8 @@ def test_the_patch_limit_is_counted_in_knot_spans():
         offset.check_work([net(202, 1)])
     # repeated knots make no span
     knots = [0, 0, 0, 0, 0.5, 0.5, 0.5, 1, 1, 1, 1]
-    surface = BSplineSurface((3, 3), (knots, knots), np.zeros((7, 7, 3)) + np.arange(7)[:, None, None])
+    points = np.zeros((7, 7, 3)) + np.arange(7)[:, None, None]
+    surface = BSplineSurface((3, 3), (knots, knots), points)
     assert offset.patch_counts(surface) == (2, 2)
 
 

@@ -7,7 +7,7 @@ import os
 import pytest
 
 from offset_inspector.batch import progress
-from offset_inspector.core import exchange
+from offset_inspector.core.formats import exchange
 
 from .test_fuzz_batch import PREFIX, run_main, sheet
 

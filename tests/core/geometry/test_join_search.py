@@ -9,12 +9,15 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from offset_inspector.core import boundary, bpt, diagnostics, models
-from offset_inspector.core.bspline import BSplineSurface
+from offset_inspector.core.formats import bpt
+from offset_inspector.core.geometry import boundary
+from offset_inspector.core.inspection import diagnostics
+from offset_inspector.core.models import models
+from offset_inspector.core.splines.bspline import BSplineSurface
 from offset_inspector.core.errors import InputError
-from offset_inspector.core.models import uniform_clamped_knots
+from offset_inspector.core.models.models import uniform_clamped_knots
 
-from ..conftest import TEAPOT
+from ...conftest import TEAPOT
 
 
 def all_pairs_joins(surfaces):
