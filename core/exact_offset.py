@@ -181,7 +181,12 @@ def _trims_hold(trims, kind, steps):
 # ================================================================ power form, D matrices
 
 def power_coefficients(patch):
-    """a20, a11, a02, a10, a01, a00 of a(u, v) (Bastl Eq. 3) from the control points (Eq. 4)."""
+    """a20, a11, a02, a10, a01, a00 of a(u, v) (Bastl Eq. 3) from the control points (Eq. 4);
+    for a sub-patch made by _restricted, the parent's composed with the affine map (stored
+    with the control points it belongs to)."""
+    stored = patch.meta.get("_power_form")
+    if stored is not None and np.array_equal(stored[0], patch.points):
+        return dict(stored[1])
     p = {tuple(i): patch.points[n] for n, i in enumerate(patch.indices)}
     return {"20": p[2, 0, 0] - 2 * p[1, 0, 1] + p[0, 0, 2],
             "11": 2 * p[0, 0, 2] + 2 * p[1, 1, 0] - 2 * p[1, 0, 1] - 2 * p[0, 1, 1],
@@ -189,6 +194,39 @@ def power_coefficients(patch):
             "10": 2 * p[1, 0, 1] - 2 * p[0, 0, 2],
             "01": 2 * p[0, 1, 1] - 2 * p[0, 0, 2],
             "00": p[0, 0, 2]}
+
+
+def compose_power_form(a, triangle):
+    """Power form (Eq. 3) of b(s, t) = a(s T0 + t T1 + (1 - s - t) T2) from a's: the chain
+    rule on the coefficients, no differences of control points. A sub-patch's own control
+    points are its values rounded at the size of the patch's coordinates, and Eq. 4's second
+    differences of a sub-triangle of width h lose about -2 log10(h) digits of a20, a11, a02
+    (Blender's torus at 16 x 20, triangle 158: a corner sub-triangle of width 0.0014 next to a
+    parabolic line, its base map (36) shifted by 6e-10 of the parameters, its corner
+    uncovered); composed, every coefficient keeps its relative precision."""
+    tri = np.asarray(triangle, float)
+    c, e = tri[2]
+    p, r = tri[0] - tri[2]
+    q, w = tri[1] - tri[2]
+    a20, a11, a02, a10, a01, a00 = (np.asarray(a[k], float)
+                                    for k in ("20", "11", "02", "10", "01", "00"))
+    au = 2 * a20 * c + a11 * e + a10       # a_u, a_v at T2
+    av = a11 * c + 2 * a02 * e + a01
+    return {"20": a20 * p * p + a11 * p * r + a02 * r * r,
+            "11": 2 * a20 * p * q + a11 * (p * w + q * r) + 2 * a02 * r * w,
+            "02": a20 * q * q + a11 * q * w + a02 * w * w,
+            "10": au * p + av * r,
+            "01": au * q + av * w,
+            "00": a20 * c * c + a11 * c * e + a02 * e * e + a10 * c + a01 * e + a00}
+
+
+def _restricted(patch, triangle, name=None):
+    """patch.restrict(triangle) carrying its power form composed from the patch's
+    (compose_power_form), which power_coefficients then reads."""
+    sub = patch.restrict(triangle, name=name)
+    sub.meta["_power_form"] = (sub.points.copy(),
+                               compose_power_form(power_coefficients(patch), triangle))
+    return sub
 
 
 def d_matrices(a):
@@ -1172,7 +1210,7 @@ def _contact(a, lines):
 
 
 def _split4(patch):
-    return [(patch.restrict(tri), tri) for tri in QUARTERS]
+    return [(_restricted(patch, tri), tri) for tri in QUARTERS]
 
 
 def _offset_subpatch(sub, distance, depth=0, lines=None, cone_trims=True):
@@ -1198,7 +1236,7 @@ def _offset_subpatch(sub, distance, depth=0, lines=None, cone_trims=True):
     if valid and not valid[-1][4]:
         return valid[-1:]
     for extended in (_extended_triangles(lines) if depth <= 1 else []):
-        big = sub.restrict(extended, name=f"{sub.name}/extended")
+        big = _restricted(sub, extended, name=f"{sub.name}/extended")
         more = _covers(big, lines_in_triangle(lines, extended), distance, extended,
                       cone_trims=cone_trims)
         if more and not more[-1][4]:
@@ -1519,7 +1557,7 @@ def _subpatch_pieces(patch, base, triangles, lines, distance, source_patch, name
     (Algorithm 1's, in its (u, v)), numbered from `first`: the pieces, the parts left out and
     the needles left out (NEEDLE_ASPECT). cone_trims: as _covers."""
     subs = [base] if len(triangles) == 1 and np.array_equal(
-        triangles[0], IDENTITY_TRIANGLE) else [base.restrict(tri) for tri in triangles]
+        triangles[0], IDENTITY_TRIANGLE) else [_restricted(base, tri) for tri in triangles]
     pieces, left_out, needles = [], [], []
     for sub_number, (sub, triangle) in enumerate(zip(subs, triangles), start=first):
         for result in _offset_subpatch(sub, distance, lines=lines_in_triangle(lines, triangle),

@@ -428,6 +428,44 @@ TORUS_22 = [[0.7146848236713252, 4.956581811654814e-10, 0.2382282971638272],
             [0.6615401730608969, -0.6585705960301642, 0.1803388604637192]]
 
 
+# Blender's torus at the default tolerance's grid (16 x 20, d = 0.1), triangle 158 (cell
+# [7, 2]): a parabolic line passes 0.0014 from its corner (1, 0)
+TORUS_158 = [[-0.43578592768639135, -0.6103179696574041, 0.25025659477882206],
+             [-0.46189586438968194, -0.6468676330281125, 0.25025659477882206],
+             [-0.48927361619867604, -0.6852265970820932, 0.23227291562439079],
+             [-0.49985640487810235, -0.5922928514853807, 0.2502425740162306],
+             [-0.5328527961234544, -0.6252837503997943, 0.2412745021922452],
+             [-0.5625761253522519, -0.5625347790728105, 0.24576287784126033]]
+
+
+@pytest.mark.parametrize("distance", [0.1, -0.1])
+def test_blender_torus_corner_cut_by_a_parabolic_line_keeps_its_digits(distance):
+    """Blender's torus at 16 x 20, triangle 158: Algorithm 1 cuts off its corner (1, 0) by a
+    parabolic line 0.0014 away (a sub-triangle of 2e-6 of the area). Its power form taken from
+    its own restricted control points (Eq. 4: second differences of points 1e-4 apart) had
+    lost 8 digits: the base map (36) was 6e-10 off, no cover passed its checks, the corner
+    was split 4 times (88 pieces, 16 parts left out, 242 s). Composed from the patch's power
+    form (compose_power_form): 3 pieces, exact, covering, the corner included."""
+    patch = TriangularBezier.canonical(2, TORUS_158, name="torus.158")
+    a = eo.power_coefficients(patch)
+    lines = eo.parabolic_lines(eo.parabolic_polynomial(a))
+    corner = [t for t in eo.subdivide_along_parabolic_lines(lines) if eo._area(t) < 1e-5]
+    assert len(corner) == 1
+    sub = eo._restricted(patch, corner[0])
+    b = eo.power_coefficients(sub)
+    own = eo.power_coefficients(TriangularBezier.canonical(2, sub.points))
+    # the composed second-order terms are the patch's (a20' = a20 p^2 + a11 p r + a02 r^2 ...)
+    # to rounding; those from the sub-triangle's own points are off in their 8th digit
+    p, r = corner[0][0] - corner[0][2]
+    exact20 = a["20"] * p * p + a["11"] * p * r + a["02"] * r * r
+    np.testing.assert_allclose(b["20"], exact20, rtol=1e-14, atol=0)
+    assert np.linalg.norm(own["20"] - exact20) > 1e-10 * np.linalg.norm(exact20)
+    pieces = eo.offset_patch(patch, distance)
+    assert len(pieces) <= 4 and not any(p.meta.get("flags") for p in pieces)
+    assert_exact(patch, pieces, distance, steps=60)
+    assert_covers(patch, pieces, distance, steps=60)
+
+
 @pytest.mark.parametrize("distance", [0.5, -0.5])
 def test_blender_sphere_triangle_offset_stays_over_its_triangle(distance):
     """Triangle 28 of Blender's sphere (radius 2, 3 x 4 spline): the normals along its edge
