@@ -69,8 +69,11 @@ TRIM_MARGIN = 3             # its margin, in lattice steps
 AREA_STEPS = 64             # lattice of the test that a piece's trim has area (_has_area)
 CYLINDER_DEGREE = 6         # a one-parameter normal's offset (exact_poles.one_parameter_offset)
 POLE_EDGE_RATIO = 1e-6      # smallest |Q| on an angle cover's pole edge, relative to its max
+THIN_ASPECT = 1e-2          # a sub-triangle thinner than this: base-point trims, no cones
 NEEDLE_ASPECT = 1e-4        # a sub-triangle thinner than this (_aspect) is not split
-SLIVER_AREA = 1e-7          # sub-triangles of Algorithm 1 below this share of the area: left out
+SLIVER_AREA = 1e-12         # sub-triangles of Algorithm 1 below this share of the area: left out
+BALANCE_FROM = 4.0          # angle vertices this far: balanced rays (_far_balanced)
+BASE_TRIM_SLACK = 1e-10     # base-point trims' reach beyond their triangle (trim_slack)
 EXTENSION_AREA = 4.0        # largest area ratio of a triangle extended to a parabolic line
 EXTENSION_STRETCH = (8.0, 3.0)  # heights of a triangle stretched from its parabolic edge
 IDENTITY_TRIANGLE = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
@@ -515,7 +518,8 @@ def cone_trim(cone, bn, angle=False):
     return TrimPolynomial.canonical(degree, g / np.max(np.abs(g)))
 
 
-def base_trims(a, cover, base, trims, steps=64, extended=None, every=False):
+def base_trims(a, cover, base, trims, steps=64, extended=None, every=False,
+               slack=(0.0, 0.0, 0.0)):
     """Trims that keep the base point of (36) inside the sub-patch's triangle and on the side
     of the normal asked for, added where the cone trims (39) let samples through without them.
 
@@ -535,7 +539,8 @@ def base_trims(a, cover, base, trims, steps=64, extended=None, every=False):
     (a cone trim was dropped as unsound, _sound_cone_trims). extended: the patch is the
     original sub-patch extended over the triangle T' (rows T'0, T'1, T'2 in the original's
     (u, v)); the original's (u, v) = u' T'0 + v' T'1 + (1 - u' - v') T'2 of the base point
-    (u', v') must lie in its triangle, and these three trims are always kept."""
+    (u', v') must lie in its triangle, and these three trims are always kept. slack: the
+    three barycentric coordinates (u', v', 1 - u' - v') may reach -slack (trim_slack)."""
     nu, nv, q, k = base
     bn, _ = sphere_numerators(cover)
     au = (np.outer(nu, 2 * a["20"]) + np.outer(nv, a["11"]) + np.outer(q, a["10"]))
@@ -555,8 +560,9 @@ def base_trims(a, cover, base, trims, steps=64, extended=None, every=False):
     # tiny where Q is, near a parabolic edge's pole, and its sign drowned in rounding)
     sign = np.sign(evaluate_bernstein(q, k, *cover_coordinates(
         cover, _unit(_normal_polynomial(a)(1 / 3, 1 / 3))[None]))[0])
-    candidates = [(sign * mu, k), (sign * mv, k), (sign * (q - mu - mv), k),
-                  (side, 2 * k + 2)]
+    e0, e1, e2 = slack    # u' >= -e0 iff sign(Q) (N_u + e0 Q) >= 0 (and so on)
+    candidates = [(sign * (mu + e0 * q), k), (sign * (mv + e1 * q), k),
+                  (sign * (q - mu - mv + e2 * q), k), (side, 2 * k + 2)]
     added = []
     if every:
         return [TrimPolynomial.canonical(degree, coeffs / np.max(np.abs(coeffs)))
@@ -576,6 +582,25 @@ def base_trims(a, cover, base, trims, steps=64, extended=None, every=False):
     return added
 
 
+def trim_slack(sub, extended=None, reach=BASE_TRIM_SLACK):
+    """Barycentric slack of the base-point trims (base_trims) of `sub` (of the original
+    sub-patch when `sub` extends it over `extended`): each edge of its triangle moved out by
+    `reach` in the input patch's (u, v), reach / (the opposite vertex's height). On a needle
+    along a parabolic line (36) inverts a nearly singular Gauss map and its base points come
+    back up to 2e-11 of the patch outside their own triangle (Blender's torus at 16 x 20,
+    triangle 611): its corner then lay outside every piece's trim; the slack lets the
+    neighbouring pieces overlap by that much instead."""
+    tri = np.asarray(sub.meta.get("domain_triangle", IDENTITY_TRIANGLE), float)
+    if extended is not None:   # the original's vertices: the affine map taking extended -> tri
+        ext = np.column_stack([np.asarray(extended, float), np.ones(3)])
+        tri = np.column_stack([IDENTITY_TRIANGLE, np.ones(3)]) @ np.linalg.solve(ext, tri)
+    twice = abs(float(np.cross(tri[0] - tri[2], tri[1] - tri[2])))
+    if twice == 0.0:
+        return 0.0, 0.0, 0.0
+    return tuple(reach * float(np.linalg.norm(tri[(i + 1) % 3] - tri[(i + 2) % 3])) / twice
+                 for i in range(3))
+
+
 def _sound_cone_trims(sub, cover, trims, steps=48):
     """The cone trims (39) that are >= 0 at the sub-patch's own normals (a lattice of its
     closed triangle, pulled 1e-7 towards the centre, mapped into the cover): a cone whose
@@ -591,7 +616,15 @@ def _sound_cone_trims(sub, cover, trims, steps=48):
     with np.errstate(all="ignore"):
         cs, ct = cover_coordinates(cover, normals)
     keep = np.isfinite(cs) & np.isfinite(ct)
-    return [g for g in trims if np.all(g.values(cs[keep], ct[keep]) >= -1e-9)]
+    # and on the edges themselves (without the pull), where a cone fitted to a strip's edge
+    # normals sat 3e-9 below 0 (Blender's torus at 16 x 20, triangle 931: 40 of 1891 offset
+    # points along its edge u + v = 1 uncovered)
+    edge_normals, _ = _boundary_normals(_normal_polynomial(power_coefficients(sub)))
+    with np.errstate(all="ignore"):
+        es, et = cover_coordinates(cover, edge_normals)
+    near = np.isfinite(es) & np.isfinite(et) & (es >= -1e-9) & (et >= -1e-9) & (es + et <= 1 + 1e-9)
+    return [g for g in trims if np.all(g.values(cs[keep], ct[keep]) >= -1e-9)
+            and np.all(g.values(es[near], et[near]) >= -1e-10)]
 
 
 # ================================================================ Algorithm 2: covering patch
@@ -607,7 +640,19 @@ def stereographic(pole, frame, x):
     """sigma_z(x) (Eq. 34) in the plane's frame coordinates: (N, 2)."""
     x = np.atleast_2d(x)
     xi = pole + (x - pole) / (1 - x @ pole)[:, None]
-    return np.column_stack([xi @ frame[0], xi @ frame[1]])
+    plane = np.column_stack([xi @ frame[0], xi @ frame[1]])
+    # near the pole 1 - x . z cancels (|xi| = 2840 on Blender's torus at 16 x 20, triangle
+    # 931: xi off by 1e-6, a corner's normal outside its angle); there the same point as
+    # (x . e) (|x| + x . z) / |x - (x . z) z|^2, with the tangential part from the frame
+    a, b = x @ frame[0], x @ frame[1]
+    along = x @ pole
+    near = along > 0
+    if np.any(near):
+        tangential = a[near] ** 2 + b[near] ** 2
+        with np.errstate(all="ignore"):
+            factor = (np.linalg.norm(x[near], axis=1) + along[near]) / tangential
+        plane[near] = np.column_stack([a[near] * factor, b[near] * factor])
+    return plane
 
 
 def sphere_numerators(cover):
@@ -935,14 +980,25 @@ def _angle_cover(sub_normal, a, contact, d_matrix, singular=None, extra=None):
         det = e1[0] * e2[1] - e1[1] * e2[0]
         inverse = np.array([[e2[1], -e2[0]], [-e1[1], e1[0]]]) / det
         if apex is None:
-            oblique = np.linalg.solve(basis, xi.T).T
-            vertex = basis @ (oblique.min(axis=0) - COVER_MARGIN * size)
+            oblique = xi @ inverse.T
+            corner = oblique.min(axis=0)
         else:
-            vertex = apex - COVER_MARGIN * size * (e1 + e2)
+            corner = inverse @ apex
+        # the margin also covers the rounding of xi near the vertex: d xi / d N ~ |xi|^2 / 2,
+        # a normal rounded at 5e-16 moves xi by 5e-16 |xi|^2, an oblique coordinate by that
+        # over the sine of the opening (Blender's torus at 16 x 20, triangle 1056: |xi| 5090,
+        # an opening of 3e-4, its corner's normal 1.7e-9 outside in t)
+        margin = COVER_MARGIN * size + 1e-15 * (1 + float(np.sum((basis @ corner) ** 2))) \
+            / np.sin(hi - lo)
+        vertex = basis @ (corner - margin)
         # the image inside the angle (its coordinates from the vertex >= 0), the antipodes not
         inside = (xi - vertex) @ inverse.T
         if np.any(inside < -1e-9 * size):
             continue
+        # samples within that tolerance outside: the vertex moved back past them (Blender's
+        # torus at 16 x 20, triangles 931, 1056: a corner's normal 1e-10 outside its angle)
+        low = np.minimum(inside.min(axis=0), 0.0)
+        vertex = vertex + basis @ (2 * low)
         if np.any(np.all((anti - vertex) @ inverse.T > 0, axis=1)):
             continue
         cover = {"kind": "angle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
@@ -1083,14 +1139,17 @@ def _clip_to_unit_triangle(polygon):
     return polygon
 
 
-def _trimmed_pieces(homogeneous, degree, trims, base):
+def _trimmed_pieces(homogeneous, degree, trims, base, outline=None):
     """_positive_pieces on the whole covering triangle; where that leaves parts near the trim
     (the parabolic conic b^T D b = 0 of Remark 9, where the denominator of (37) vanishes, runs
     close by D_c (39) but outside it: D_c itself holds no parabolic normal, Lemma 1), the
     covering triangle is first cut down to a triangle around D_c: the smallest enclosing
     triangle (minimal_enclosing_triangle) of D_c's points on a TRIM_RESOLUTION lattice,
     widened by TRIM_MARGIN lattice steps and clipped to the covering triangle, fanned into
-    triangles, each then made positive. The result with less area given up is kept."""
+    triangles, each then made positive. The result with less area given up is kept.
+    outline: (s, t) of the sub-patch's boundary normals, enclosed too: a spike of D_c
+    narrower than the lattice (Blender's torus at 16 x 20, triangle 674: the image's corner
+    in the covering triangle's corner) was cut off with its corner's offset."""
     kept, lost = _positive_pieces(homogeneous, degree, trims, base)
     if not lost:
         return kept, lost
@@ -1099,6 +1158,12 @@ def _trimmed_pieces(homogeneous, degree, trims, base):
     if inside.sum() < 3:
         return kept, lost
     points = _row_ends(np.column_stack([s[inside], t[inside]]))
+    if outline is not None:
+        extra = outline() if callable(outline) else outline
+        held = np.ones(len(extra), bool)
+        for g in trims:                      # the outline's points in D_c only
+            held &= g.values(extra[:, 0], extra[:, 1]) >= -1e-9
+        points = np.concatenate([points, extra[held]])
     vertices, angles = minimal_enclosing_triangle(points)
     vertices = _widen_triangle(vertices, angles, points, TRIM_MARGIN / TRIM_RESOLUTION)
     if _turn(vertices) < 0:
@@ -1376,22 +1441,41 @@ def _covers(sub, lines, distance, extended=None, deferred=None, cone_trims=True)
     normal = _normal_polynomial(a)
     attempts = []
     if isinstance(contact, dict):
-        attempts.append(lambda: _angle_cover(normal, a, contact, d_matrices(a)[0]))
+        # the angle with its rays scaled to its vertex's distance (_balanced_angle): Blender's
+        # torus at 16 x 20, triangles 3, 29, 541 ...: 6-17 positive-weight pieces, a piece
+        # without area or 26 of 861 offset points left uncovered with unit rays; 3 pieces,
+        # exact and covering, balanced
+        angle = _angle_cover(normal, a, contact, d_matrices(a)[0])
+        if angle is not None and _rescaled(angle):
+            attempts.append(lambda: _balanced_angle(angle))
+        attempts.append(lambda: angle)
     if contact is None or (isinstance(contact, dict) and not contact["edge"]):
         attempts.append(lambda: _triangle_cover(normal, _unit(normal(1 / 3, 1 / 3))))
     if contact == "split":
         return []
     cones = normal_cones(a)
     gauss = "biangle" if isinstance(contact, dict) and contact["edge"] else "triangle"
+    slack = trim_slack(sub, extended)
+    # a thin sub-triangle's cones (38) are fitted to nearly collinear edge normals and dip
+    # 2e-9 below 0 on their own edge between samples (Blender's torus at 16 x 20, triangle
+    # 348: a strip of width 5e-5 along a parabolic line): the exact base-point trims instead
+    # the same for a tiny one (its edge normals nearly one: Blender's torus at 16 x 20,
+    # triangle 738: a corner cut off at 1e-4 by a parabolic line, |xi| = 5e4)
+    own = np.asarray(sub.meta.get("domain_triangle", IDENTITY_TRIANGLE), float)
+    if _aspect(own) < THIN_ASPECT or np.ptp(own, axis=0).max() < THIN_ASPECT:
+        cone_trims = False
 
     def entry(cover, trims, x, w, degree, base):
         sound = _sound_cone_trims(sub, cover, trims)
         trims = sound + base_trims(a, cover, base, sound, extended=extended,
-                                   every=len(sound) < len(trims) or not cone_trims)
+                                   every=len(sound) < len(trims) or not cone_trims
+                                   or _rescaled(cover),
+                                   slack=slack)
         homogeneous = _signed_homogeneous(sub, cover, x, w, degree)
         if _orientation(sub, cover, homogeneous, degree) < 0:
             cover, homogeneous, trims, base = _swap_st(cover, homogeneous, degree, trims, base)
-        kept, lost = _trimmed_pieces(homogeneous, degree, trims, base)
+        kept, lost = _trimmed_pieces(homogeneous, degree, trims, base,
+                                     lambda: _outline(normal, cover))
         return cover, gauss, degree, kept, lost, cones, sub
 
     def construction(cover):
@@ -1400,6 +1484,9 @@ def _covers(sub, lines, distance, extended=None, deferred=None, cone_trims=True)
         trims = [cone_trim(cone, bn, cover["kind"] == "angle") for cone in cones
                  if cone is not None and cone_trims]
         x, w, degree, base = convolution(a, cover, distance)
+        if _rescaled(cover) and not _convolution_holds(a, cover, x, w, degree, base,
+                                                       distance):
+            return None
         return (cover, trims, x, w, degree, base) if _cover_checks(sub, cover, trims,
                                                                    base) else None
 
@@ -1432,6 +1519,46 @@ def _covers(sub, lines, distance, extended=None, deferred=None, cone_trims=True)
     return valid
 
 
+def _rescaled(cover):
+    """An angle cover whose rays _balanced_angle scales (its vertex beyond BALANCE_FROM):
+    base_trims' lattice of samples lands elsewhere on it, and on Blender's sphere's pole triangle
+    (SPHERE_3) missed where the cone trims let base points at u = -0.63 through; such covers
+    keep all base-point trims."""
+    return (cover["kind"] == "angle"
+            and float(np.linalg.norm(cover["vertices"][2])) > BALANCE_FROM)
+
+
+def _convolution_holds(a, cover, x, w, degree, base, distance, steps=6):
+    """Whether the convolution's numerators X / W (37) are a(u_b, v_b) + d b at interior
+    lattice points of the cover, 1e-9 of the patch's size: with balanced rays (_balanced_angle)
+    they were 4e-6 off on Blender's torus (4 x 4, triangle 10, vertex at 27: coefficients of
+    size |v|^8 cancelling), and such a cover is not taken (its unit-ray one is tried next)."""
+    i, j = np.indices((steps + 1, steps + 1))
+    keep = (i > 0) & (j > 0) & (i + j < steps)
+    s, t = i[keep] / steps, j[keep] / steps
+    nu, nv, q, k = base
+    bn, wb = sphere_numerators(cover)
+    with np.errstate(all="ignore"):
+        den = evaluate_bernstein(q, k, s, t)
+        u, v = evaluate_bernstein(nu, k, s, t) / den, evaluate_bernstein(nv, k, s, t) / den
+        b = evaluate_bernstein(bn, 2, s, t) / evaluate_bernstein(wb, 2, s, t)[:, None]
+        point = (np.outer(u * u, a["20"]) + np.outer(u * v, a["11"]) + np.outer(v * v, a["02"])
+                 + np.outer(u, a["10"]) + np.outer(v, a["01"]) + a["00"] + distance * b)
+        made = evaluate_bernstein(x, degree, s, t) / evaluate_bernstein(w, degree, s, t)[:, None]
+    size = sum(float(np.linalg.norm(a[key])) for key in a) + abs(distance)
+    error = np.linalg.norm(made - point, axis=1)
+    return bool(np.all(np.isfinite(error)) and np.all(error < 1e-9 * size))
+
+
+def _outline(normal, cover):
+    """(s, t) in the cover of the sub-patch's boundary normals (BOUNDARY_SAMPLES per edge),
+    those finite and inside the (s, t) triangle (an angle's pole edge is left out)."""
+    with np.errstate(all="ignore"):
+        s, t = cover_coordinates(cover, _boundary_normals(normal)[0])
+    keep = (np.isfinite(s) & np.isfinite(t) & (s >= 0) & (t >= 0) & (s + t <= 1))
+    return np.column_stack([s[keep], t[keep]])
+
+
 def _balanced_angle(cover):
     """The angle cover with its rays e1, e2 scaled to the length |v| of its vertex v:
     xi = v + (s |v| e1 + t |v| e2) / w covers the same angle (a projective reparameterisation
@@ -1440,7 +1567,10 @@ def _balanced_angle(cover):
     (w = 1), where with unit rays they grow like |v|^2 (|v| is large when the Gauss image is
     small and near the pole): b^T D b and the offset's denominator (37) then span some 20
     orders of magnitude and their signs are no longer certified by their coefficients."""
+    if cover is None:
+        return None
     e1, e2, vertex = (np.asarray(v, float) for v in cover["vertices"])
+    e1, e2 = e1 / np.linalg.norm(e1), e2 / np.linalg.norm(e2)     # idempotent
     scale = max(float(np.linalg.norm(vertex)), 1.0)
     return dict(cover, vertices=[(scale * e1).tolist(), (scale * e2).tolist(),
                                  vertex.tolist()])
@@ -1464,7 +1594,15 @@ def _cover_checks(sub, cover, trims, base, steps=12):
         nu, nv, q, k = base
         den = evaluate_bernstein(q, k, s, t)
         ub, vb = evaluate_bernstein(nu, k, s, t) / den, evaluate_bernstein(nv, k, s, t) / den
-    return bool(np.all(np.abs(ub - u) < 1e-6) and np.all(np.abs(vb - v) < 1e-6))
+    # the round trip within 1e-6 of the input patch's (u, v) and 1e-3 of the sub-patch's own:
+    # near a parabolic line (36) inverts a Gauss map whose derivative is nearly singular
+    # across the line, and on a strip 1e-4 wide along it (Blender's torus at 16 x 20,
+    # triangle 611) its rounding reaches 2e-6 of the strip's own width (2e-10 of the patch),
+    # which an absolute 1e-6 there rejected, splitting the strip into 30 flagged pieces
+    tri = np.asarray(sub.meta.get("domain_triangle", IDENTITY_TRIANGLE), float)
+    jac = np.column_stack([tri[0] - tri[2], tri[1] - tri[2]])
+    local = np.vstack([ub - u, vb - v])
+    return bool(np.all(np.abs(local) < 1e-3) and np.all(np.abs(jac @ local) < 1e-6))
 
 
 def _base_map_in_patch(base, sub_triangle):

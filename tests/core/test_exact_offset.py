@@ -466,6 +466,66 @@ def test_blender_torus_corner_cut_by_a_parabolic_line_keeps_its_digits(distance)
     assert_covers(patch, pieces, distance, steps=60)
 
 
+# more of Blender's torus at 16 x 20 (d = 0.1): triangles next to its parabolic circles
+TORUS_16x20 = {
+    541: [[0.6103180714294253, -0.43575684000918313, 0.2502638082291473],
+          [0.6829183692631056, -0.33379560057304225, 0.25026080727024563],
+          [0.7166634368977504, -0.22043485405821137, 0.25026222206646864],
+          [0.6648947763303764, -0.39782457772517954, 0.25026230774969643],
+          [0.7212490322080205, -0.2837167742993395, 0.2502615146683571],
+          [0.7140300838189023, -0.35101869154696314, 0.2457644426710207]],
+    611: [[0.7504085044809494, -1.8975626625561404e-11, 0.2502636368621137],
+          [0.7504085045323952, -0.10707410754338047, 0.2502636368626916],
+          [0.7166634368977504, -0.22043485405821137, 0.25026222206646864],
+          [0.7279365431914493, -0.05353705378084546, 0.2502636368624026],
+          [0.7120778415874801, -0.15715293381708326, 0.25026292946458006],
+          [0.6969798364544694, -0.10205442339167561, 0.24576448757439084]],
+    674: [[0.6287025422228694, 0.19337811228824467, 0.23226969382796814],
+          [0.6737471802768998, 0.2072317588198776, 0.25026222206476106],
+          [0.7166634386424866, 0.22043485281595335, 0.25026222206476106],
+          [0.6660231304514505, 0.1505717923538075, 0.2412653382863703],
+          [0.7120778423532017, 0.1571529331626534, 0.25026292946314843],
+          [0.696979836795727, 0.10205442304868344, 0.24576448757409752]],
+    738: [[0.5354050567338412, 0.38227309513035745, 0.23226834130958976],
+          [0.5737649650895127, 0.40966012169577354, 0.25026380822064603],
+          [0.6103180774272533, 0.4357568368772229, 0.25026380822064603],
+          [0.5864354844546251, 0.35125226019226274, 0.24126737068430137],
+          [0.6283416689724912, 0.37172785991112545, 0.2502623077443162],
+          [0.632384130510405, 0.31088296933272014, 0.24576444267533754]],
+    931: [[-5.242305521152568e-06, 0.7504087165846459, 0.2502605555912064],
+          [0.10707940585406683, 0.7504087165396438, 0.2502722091830073],
+          [0.22043694200975486, 0.7166632939338453, 0.2502645314240851],
+          [0.053540768632187985, 0.7279381627549967, 0.2502663823871068],
+          [0.1571538440314601, 0.7120763910882587, 0.2502683703035462],
+          [0.10205757241619615, 0.6969797779613698, 0.24576473387879147]],
+    1056: [[-0.22042239807409203, 0.7166632902372081, 0.2502667691370097],
+          [-0.20722915733273373, 0.6737440621654263, 0.2502667691370097],
+          [-0.19336703903186073, 0.6287029428728281, 0.2322666013936095],
+          [-0.27049203150790424, 0.6783309630050972, 0.2502757027058118],
+          [-0.2500165860581247, 0.636425613573065, 0.24126009550766445],
+          [-0.3108660167852301, 0.6323843469832673, 0.2457653555106363]],
+}
+
+
+@pytest.mark.parametrize("number", sorted(TORUS_16x20))
+def test_blender_torus_at_the_tolerance_grid_offsets_in_few_exact_covering_pieces(number):
+    """Triangles of Blender's torus at 16 x 20 that were bloated, flagged or left gaps (on
+    main: 541 3 pieces, one offset point uncovered (26 with the composed power form alone,
+    its unit-ray angle's positive pieces); 611 32 pieces, 16 parts left out (a strip 1e-4 wide
+    whose map (36) rounds at 2e-6 of its width, _cover_checks); 674 a spike of D_c cut off
+    at its corner (_trimmed_pieces' outline); 738 a corner sliver left out (cones of a tiny
+    triangle, SLIVER_AREA); 931 its edge u + v = 1 uncovered (a strip's cone 3e-9 below 0
+    on its edge, xi rounded near the pole); 1056 a corner's normal outside its angle (the
+    vertex margin over the opening's sine)): at most 3 pieces each, none flagged, exact and
+    covering at d = +-0.1."""
+    patch = TriangularBezier.canonical(2, TORUS_16x20[number], name=f"torus.{number}")
+    for distance in (0.1, -0.1):
+        pieces = eo.offset_patch(patch, distance)
+        assert len(pieces) <= 3 and not any(p.meta.get("flags") for p in pieces)
+        assert_exact(patch, pieces, distance, steps=40)
+        assert_covers(patch, pieces, distance, steps=60)
+
+
 @pytest.mark.parametrize("distance", [0.5, -0.5])
 def test_blender_sphere_triangle_offset_stays_over_its_triangle(distance):
     """Triangle 28 of Blender's sphere (radius 2, 3 x 4 spline): the normals along its edge
