@@ -962,7 +962,7 @@ def _angle_cover(sub_normal, a, contact, d_matrix, singular=None, extra=None):
         lo = min(rel_seen.min(), rel.min()) - 1e-6
         hi = max(rel_seen.max(), rel.max()) + 1e-6
         candidates.insert(0, (base + lo, base + hi, apex))
-    best = None
+    best, admissible = None, []
     finite = np.linalg.norm(xi, axis=1) < 1e3
     size = max(np.ptp(xi[finite], axis=0).max(), 1e-9) if np.any(finite) else 1.0
     # the antipodes -Gamma (at -xi / |xi|^2) must stay outside; their oblique coordinates are
@@ -1004,19 +1004,20 @@ def _angle_cover(sub_normal, a, contact, d_matrix, singular=None, extra=None):
         cover = {"kind": "angle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
                  "vertices": [e1.tolist(), e2.tolist(), vertex.tolist()],
                  "omega": [0.0, 0.0, 1.0]}
-        # prefer covers on which b^T D b keeps one sign (positive weights, one piece); the
-        # area decides among those (it is not needed for an indefinite one once a definite
-        # one is there)
+        # prefer covers on which b^T D b keeps one sign (positive weights, one piece)
         bn, wb = sphere_numerators(cover)
         q, _ = divide_by_w(quadratic_form(bn, 2, d_matrix), 4)
-        definite = bool(np.all(q > 0) or np.all(q < 0))
-        if not definite and best is not None and not best[0][0]:
-            continue
-        area = float(np.sum(_area_elements(cover, 30, (bn, wb))) * 0.5 / 30 ** 2)  # sphere_area
-        key = (not definite, area)
-        if best is None or key < best[0]:
-            best = (key, cover)
-    return None if best is None else best[1]
+        admissible.append((bool(np.all(q > 0) or np.all(q < 0)), cover, (bn, wb)))
+    # the spherical area decides among the definite ones (among all when none is): only
+    # theirs is measured, in candidate order (the first of equal areas kept)
+    if not admissible:
+        return None
+    group = [c for c in admissible if c[0]] or admissible
+    for definite, cover, numerators in group:
+        area = float(np.sum(_area_elements(cover, 30, numerators)) * 0.5 / 30 ** 2)  # sphere_area
+        if best is None or area < best[0]:
+            best = (area, cover)
+    return best[1]
 
 
 @lru_cache(maxsize=None)
