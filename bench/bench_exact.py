@@ -28,6 +28,17 @@ BEFORE = {"example1": "114 ms", "example2": "145 ms", "random": "77 ms",
 # Blender's NURBS circle: the square's 8 points with weights 1, sqrt(1/2), cyclic (the first two
 # repeated), and its knot vector for order 3, endpoint + bezier, 10 points
 _H = np.sqrt(0.5)
+# issue 15's targets ("Fast") and the figures measured before this work at the tolerance's
+# grid (CPU seconds; 1e-3 of the diagonal; Blender's surfaces as exported, float32)
+TARGETS = {"example1": "5 ms", "example2": "5 ms", "Blender sphere": "5 s",
+           "Blender torus": "5 s"}
+BEFORE_TOLERANCE = {
+    "Blender sphere": "~200 s (10 x 24, 960 triangles, 1152 pieces, 0 flagged, max_error "
+                      "0.0062)",
+    "Blender torus": "did not finish in an hour (16 x 20: triangle 158 alone 242 s, 88 "
+                     "pieces)"}
+TOLERANCE_DISTANCE = {"Blender sphere": 0.5, "Blender torus": 0.1}
+
 BLENDER_SQUARE = np.array([[-1, 0], [-1, -1], [0, -1], [1, -1], [1, 0], [1, 1], [0, 1],
                            [-1, 1], [-1, 0], [-1, -1]], float)
 BLENDER_SQUARE_WEIGHTS = np.array([1, _H, 1, _H, 1, _H, 1, _H, 1, _H])
@@ -91,6 +102,23 @@ def whole_surface(surface):
     return seconds, len(triangles), sum(len(pieces) for pieces in results), flagged
 
 
+def tolerance_grid(surface, distance):
+    """The `exact` method end to end at the default tolerance (1e-3 of the bounding-box
+    diagonal) given as the tolerance, so that it chooses the grid (adaptive_grid): CPU
+    seconds, grid, triangles, pieces, flagged pieces, max_error (measured against the
+    surface's own offset, measure_pieces)."""
+    from offset_inspector.core.bspline import default_tolerance
+    tolerance = default_tolerance(surface)
+    start = time.process_time()
+    results = eo.offset_entities([surface], distance, tolerance=tolerance)
+    seconds = time.process_time() - start
+    triangles = [r for r in results if r.meta.get("role") == "approximation"]
+    pieces = [r for r in results if r.meta.get("role") == "offset"]
+    return {"seconds": seconds, "grid": triangles[0].meta["grid"], "triangles": len(triangles),
+            "pieces": len(pieces), "flagged": sum(bool(p.meta.get("flags")) for p in pieces),
+            "max_error": max(p.meta["max_error"] for p in pieces), "tolerance": tolerance}
+
+
 def max_error(patch, pieces, distance, steps=60):
     """Largest |c(s, t) - (a + d N)(u_b, v_b)| over trimmed lattice points, relative to size."""
     i, j = np.indices((steps + 1, steps + 1))
@@ -131,14 +159,16 @@ def box_cover_ratio(piece):
 def main():
     distance = 0.25
     for patch in (example1(), example2(), random_patch()):
-        best = np.inf
+        best = cpu = np.inf
         for _ in range(REPEAT):
-            start = time.perf_counter()
+            start, started = time.perf_counter(), time.process_time()
             pieces = eo.offset_patch(patch, distance)
             best = min(best, time.perf_counter() - start)
+            cpu = min(cpu, time.process_time() - started)
         ratios = sorted({round(p.meta["cover_ratio"], 3) for p in pieces})
         flags = sum(bool(p.meta.get("flags")) for p in pieces)
-        print(f"{patch.name}: {best * 1e3:.1f} ms per patch (before {BEFORE[patch.name]}), "
+        print(f"{patch.name}: {best * 1e3:.1f} ms per patch ({cpu * 1e3:.1f} ms CPU; target "
+              f"{TARGETS.get(patch.name, '-')}, before {BEFORE[patch.name]}), "
               f"{len(pieces)} piece(s) of degree "
               f"{pieces[0].degree}, gauss image {pieces[0].meta['gauss_image']}, Gauss image / "
               f"covering patch area {ratios}, max relative offset error "
@@ -155,6 +185,14 @@ def main():
               f"triangles ({seconds / triangles * 1e3:.0f} ms each), {pieces} pieces, "
               f"{flagged} triangle(s) flagged" + (f" (before {before})" if before else
                                                   " (engine primitive)"))
+    for surface in (blender_sphere(), blender_torus()):
+        distance = TOLERANCE_DISTANCE[surface.name]
+        r = tolerance_grid(surface, distance)
+        print(f"{surface.name} (d = {distance}) at the tolerance {r['tolerance']:.4f}'s grid "
+              f"{r['grid'][0]} x {r['grid'][1]}: {r['seconds']:.1f} s CPU end to end (target "
+              f"{TARGETS[surface.name]}), {r['triangles']} triangles, {r['pieces']} pieces, "
+              f"{r['flagged']} flagged, max_error {r['max_error']:.4f} "
+              f"(before {BEFORE_TOLERANCE[surface.name]})")
 
 
 if __name__ == "__main__":
