@@ -38,6 +38,14 @@ base-point trims (base_trims: the point (36) inside the triangle, its normal +b)
 cylinders (Remark 7 leaves them out) and the wedges at a collapsed pole of a spline (patches
 whose normal depends on one affine parameter) through the rational unit normal of their
 profile parabola, and the triangles with a singular corner at a pole (exact_poles).
+
+Numerics beyond the paper (Blender's torus at its tolerance's grid, 16 x 20): sub-patches carry
+their power form composed from the patch's (compose_power_form; Eq. 4 on a small
+sub-triangle's rounded control points loses digits); the stereographic image (34) without
+the cancellation of 1 - x.z near the pole; angle vertices with a margin for that rounding over
+the opening's sine; far angle vertices with balanced rays first, kept where the convolution
+(37) holds at samples (_convolution_holds); base-point trims with a slack of 1e-10 of the
+patch (trim_slack), and instead of the cones (38) on thin or tiny sub-triangles.
 """
 import math
 import time
@@ -72,7 +80,7 @@ POLE_EDGE_RATIO = 1e-6      # smallest |Q| on an angle cover's pole edge, relati
 THIN_ASPECT = 1e-2          # a sub-triangle thinner than this: base-point trims, no cones
 NEEDLE_ASPECT = 1e-4        # a sub-triangle thinner than this (_aspect) is not split
 SLIVER_AREA = 1e-12         # sub-triangles of Algorithm 1 below this share of the area: left out
-BALANCE_FROM = 4.0          # angle vertices this far: balanced rays (_far_balanced)
+BALANCE_FROM = 4.0          # angle vertices this far: balanced rays first (_rescaled)
 BASE_TRIM_SLACK = 1e-10     # base-point trims' reach beyond their triangle (trim_slack)
 EXTENSION_AREA = 4.0        # largest area ratio of a triangle extended to a parabolic line
 EXTENSION_STRETCH = (8.0, 3.0)  # heights of a triangle stretched from its parabolic edge
