@@ -38,6 +38,14 @@ base-point trims (base_trims: the point (36) inside the triangle, its normal +b)
 cylinders (Remark 7 leaves them out) and the wedges at a collapsed pole of a spline (patches
 whose normal depends on one affine parameter) through the rational unit normal of their
 profile parabola, and the triangles with a singular corner at a pole (exact_poles).
+
+Numerics beyond the paper (Blender's torus at its tolerance's grid, 16 x 20): sub-patches carry
+their power form composed from the patch's (compose_power_form; Eq. 4 on a small
+sub-triangle's rounded control points loses digits); the stereographic image (34) without
+the cancellation of 1 - x.z near the pole; angle vertices with a margin for that rounding over
+the opening's sine; far angle vertices with balanced rays first, kept where the convolution
+(37) holds at samples (_convolution_holds); base-point trims with a slack of 1e-10 of the
+patch (trim_slack), and instead of the cones (38) on thin or tiny sub-triangles.
 """
 import math
 import time
@@ -69,8 +77,11 @@ TRIM_MARGIN = 3             # its margin, in lattice steps
 AREA_STEPS = 64             # lattice of the test that a piece's trim has area (_has_area)
 CYLINDER_DEGREE = 6         # a one-parameter normal's offset (exact_poles.one_parameter_offset)
 POLE_EDGE_RATIO = 1e-6      # smallest |Q| on an angle cover's pole edge, relative to its max
+THIN_ASPECT = 1e-2          # a sub-triangle thinner than this: base-point trims, no cones
 NEEDLE_ASPECT = 1e-4        # a sub-triangle thinner than this (_aspect) is not split
-SLIVER_AREA = 1e-7          # sub-triangles of Algorithm 1 below this share of the area: left out
+SLIVER_AREA = 1e-12         # sub-triangles of Algorithm 1 below this share of the area: left out
+BALANCE_FROM = 4.0          # angle vertices this far: balanced rays first (_rescaled)
+BASE_TRIM_SLACK = 1e-10     # base-point trims' reach beyond their triangle (trim_slack)
 EXTENSION_AREA = 4.0        # largest area ratio of a triangle extended to a parabolic line
 EXTENSION_STRETCH = (8.0, 3.0)  # heights of a triangle stretched from its parabolic edge
 IDENTITY_TRIANGLE = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
@@ -181,7 +192,12 @@ def _trims_hold(trims, kind, steps):
 # ================================================================ power form, D matrices
 
 def power_coefficients(patch):
-    """a20, a11, a02, a10, a01, a00 of a(u, v) (Bastl Eq. 3) from the control points (Eq. 4)."""
+    """a20, a11, a02, a10, a01, a00 of a(u, v) (Bastl Eq. 3) from the control points (Eq. 4);
+    for a sub-patch made by _restricted, the parent's composed with the affine map (stored
+    with the control points it belongs to)."""
+    stored = patch.meta.get("_power_form")
+    if stored is not None and np.array_equal(stored[0], patch.points):
+        return dict(stored[1])
     p = {tuple(i): patch.points[n] for n, i in enumerate(patch.indices)}
     return {"20": p[2, 0, 0] - 2 * p[1, 0, 1] + p[0, 0, 2],
             "11": 2 * p[0, 0, 2] + 2 * p[1, 1, 0] - 2 * p[1, 0, 1] - 2 * p[0, 1, 1],
@@ -189,6 +205,39 @@ def power_coefficients(patch):
             "10": 2 * p[1, 0, 1] - 2 * p[0, 0, 2],
             "01": 2 * p[0, 1, 1] - 2 * p[0, 0, 2],
             "00": p[0, 0, 2]}
+
+
+def compose_power_form(a, triangle):
+    """Power form (Eq. 3) of b(s, t) = a(s T0 + t T1 + (1 - s - t) T2) from a's: the chain
+    rule on the coefficients, no differences of control points. A sub-patch's own control
+    points are its values rounded at the size of the patch's coordinates, and Eq. 4's second
+    differences of a sub-triangle of width h lose about -2 log10(h) digits of a20, a11, a02
+    (Blender's torus at 16 x 20, triangle 158: a corner sub-triangle of width 0.0014 next to a
+    parabolic line, its base map (36) shifted by 6e-10 of the parameters, its corner
+    uncovered); composed, every coefficient keeps its relative precision."""
+    tri = np.asarray(triangle, float)
+    c, e = tri[2]
+    p, r = tri[0] - tri[2]
+    q, w = tri[1] - tri[2]
+    a20, a11, a02, a10, a01, a00 = (np.asarray(a[k], float)
+                                    for k in ("20", "11", "02", "10", "01", "00"))
+    au = 2 * a20 * c + a11 * e + a10       # a_u, a_v at T2
+    av = a11 * c + 2 * a02 * e + a01
+    return {"20": a20 * p * p + a11 * p * r + a02 * r * r,
+            "11": 2 * a20 * p * q + a11 * (p * w + q * r) + 2 * a02 * r * w,
+            "02": a20 * q * q + a11 * q * w + a02 * w * w,
+            "10": au * p + av * r,
+            "01": au * q + av * w,
+            "00": a20 * c * c + a11 * c * e + a02 * e * e + a10 * c + a01 * e + a00}
+
+
+def _restricted(patch, triangle, name=None):
+    """patch.restrict(triangle) carrying its power form composed from the patch's
+    (compose_power_form), which power_coefficients then reads."""
+    sub = patch.restrict(triangle, name=name)
+    sub.meta["_power_form"] = (sub.points.copy(),
+                               compose_power_form(power_coefficients(patch), triangle))
+    return sub
 
 
 def d_matrices(a):
@@ -477,7 +526,8 @@ def cone_trim(cone, bn, angle=False):
     return TrimPolynomial.canonical(degree, g / np.max(np.abs(g)))
 
 
-def base_trims(a, cover, base, trims, steps=64, extended=None, every=False):
+def base_trims(a, cover, base, trims, steps=64, extended=None, every=False,
+               slack=(0.0, 0.0, 0.0)):
     """Trims that keep the base point of (36) inside the sub-patch's triangle and on the side
     of the normal asked for, added where the cone trims (39) let samples through without them.
 
@@ -497,7 +547,8 @@ def base_trims(a, cover, base, trims, steps=64, extended=None, every=False):
     (a cone trim was dropped as unsound, _sound_cone_trims). extended: the patch is the
     original sub-patch extended over the triangle T' (rows T'0, T'1, T'2 in the original's
     (u, v)); the original's (u, v) = u' T'0 + v' T'1 + (1 - u' - v') T'2 of the base point
-    (u', v') must lie in its triangle, and these three trims are always kept."""
+    (u', v') must lie in its triangle, and these three trims are always kept. slack: the
+    three barycentric coordinates (u', v', 1 - u' - v') may reach -slack (trim_slack)."""
     nu, nv, q, k = base
     bn, _ = sphere_numerators(cover)
     au = (np.outer(nu, 2 * a["20"]) + np.outer(nv, a["11"]) + np.outer(q, a["10"]))
@@ -517,8 +568,9 @@ def base_trims(a, cover, base, trims, steps=64, extended=None, every=False):
     # tiny where Q is, near a parabolic edge's pole, and its sign drowned in rounding)
     sign = np.sign(evaluate_bernstein(q, k, *cover_coordinates(
         cover, _unit(_normal_polynomial(a)(1 / 3, 1 / 3))[None]))[0])
-    candidates = [(sign * mu, k), (sign * mv, k), (sign * (q - mu - mv), k),
-                  (side, 2 * k + 2)]
+    e0, e1, e2 = slack    # u' >= -e0 iff sign(Q) (N_u + e0 Q) >= 0 (and so on)
+    candidates = [(sign * (mu + e0 * q), k), (sign * (mv + e1 * q), k),
+                  (sign * (q - mu - mv + e2 * q), k), (side, 2 * k + 2)]
     added = []
     if every:
         return [TrimPolynomial.canonical(degree, coeffs / np.max(np.abs(coeffs)))
@@ -538,6 +590,25 @@ def base_trims(a, cover, base, trims, steps=64, extended=None, every=False):
     return added
 
 
+def trim_slack(sub, extended=None, reach=BASE_TRIM_SLACK):
+    """Barycentric slack of the base-point trims (base_trims) of `sub` (of the original
+    sub-patch when `sub` extends it over `extended`): each edge of its triangle moved out by
+    `reach` in the input patch's (u, v), reach / (the opposite vertex's height). On a needle
+    along a parabolic line (36) inverts a nearly singular Gauss map and its base points come
+    back up to 2e-11 of the patch outside their own triangle (Blender's torus at 16 x 20,
+    triangle 611): its corner then lay outside every piece's trim; the slack lets the
+    neighbouring pieces overlap by that much instead."""
+    tri = np.asarray(sub.meta.get("domain_triangle", IDENTITY_TRIANGLE), float)
+    if extended is not None:   # the original's vertices: the affine map taking extended -> tri
+        ext = np.column_stack([np.asarray(extended, float), np.ones(3)])
+        tri = np.column_stack([IDENTITY_TRIANGLE, np.ones(3)]) @ np.linalg.solve(ext, tri)
+    twice = abs(float(np.cross(tri[0] - tri[2], tri[1] - tri[2])))
+    if twice == 0.0:
+        return 0.0, 0.0, 0.0
+    return tuple(reach * float(np.linalg.norm(tri[(i + 1) % 3] - tri[(i + 2) % 3])) / twice
+                 for i in range(3))
+
+
 def _sound_cone_trims(sub, cover, trims, steps=48):
     """The cone trims (39) that are >= 0 at the sub-patch's own normals (a lattice of its
     closed triangle, pulled 1e-7 towards the centre, mapped into the cover): a cone whose
@@ -553,7 +624,15 @@ def _sound_cone_trims(sub, cover, trims, steps=48):
     with np.errstate(all="ignore"):
         cs, ct = cover_coordinates(cover, normals)
     keep = np.isfinite(cs) & np.isfinite(ct)
-    return [g for g in trims if np.all(g.values(cs[keep], ct[keep]) >= -1e-9)]
+    # and on the edges themselves (without the pull), where a cone fitted to a strip's edge
+    # normals sat 3e-9 below 0 (Blender's torus at 16 x 20, triangle 931: 40 of 1891 offset
+    # points along its edge u + v = 1 uncovered)
+    edge_normals, _ = _boundary_normals(_normal_polynomial(power_coefficients(sub)))
+    with np.errstate(all="ignore"):
+        es, et = cover_coordinates(cover, edge_normals)
+    near = np.isfinite(es) & np.isfinite(et) & (es >= -1e-9) & (et >= -1e-9) & (es + et <= 1 + 1e-9)
+    return [g for g in trims if np.all(g.values(cs[keep], ct[keep]) >= -1e-9)
+            and np.all(g.values(es[near], et[near]) >= -1e-10)]
 
 
 # ================================================================ Algorithm 2: covering patch
@@ -569,7 +648,19 @@ def stereographic(pole, frame, x):
     """sigma_z(x) (Eq. 34) in the plane's frame coordinates: (N, 2)."""
     x = np.atleast_2d(x)
     xi = pole + (x - pole) / (1 - x @ pole)[:, None]
-    return np.column_stack([xi @ frame[0], xi @ frame[1]])
+    plane = np.column_stack([xi @ frame[0], xi @ frame[1]])
+    # near the pole 1 - x . z cancels (|xi| = 2840 on Blender's torus at 16 x 20, triangle
+    # 931: xi off by 1e-6, a corner's normal outside its angle); there the same point as
+    # (x . e) (|x| + x . z) / |x - (x . z) z|^2, with the tangential part from the frame
+    a, b = x @ frame[0], x @ frame[1]
+    along = x @ pole
+    near = along > 0
+    if np.any(near):
+        tangential = a[near] ** 2 + b[near] ** 2
+        with np.errstate(all="ignore"):
+            factor = (np.linalg.norm(x[near], axis=1) + along[near]) / tangential
+        plane[near] = np.column_stack([a[near] * factor, b[near] * factor])
+    return plane
 
 
 def sphere_numerators(cover):
@@ -879,7 +970,7 @@ def _angle_cover(sub_normal, a, contact, d_matrix, singular=None, extra=None):
         lo = min(rel_seen.min(), rel.min()) - 1e-6
         hi = max(rel_seen.max(), rel.max()) + 1e-6
         candidates.insert(0, (base + lo, base + hi, apex))
-    best = None
+    best, admissible = None, []
     finite = np.linalg.norm(xi, axis=1) < 1e3
     size = max(np.ptp(xi[finite], axis=0).max(), 1e-9) if np.any(finite) else 1.0
     # the antipodes -Gamma (at -xi / |xi|^2) must stay outside; their oblique coordinates are
@@ -897,32 +988,44 @@ def _angle_cover(sub_normal, a, contact, d_matrix, singular=None, extra=None):
         det = e1[0] * e2[1] - e1[1] * e2[0]
         inverse = np.array([[e2[1], -e2[0]], [-e1[1], e1[0]]]) / det
         if apex is None:
-            oblique = np.linalg.solve(basis, xi.T).T
-            vertex = basis @ (oblique.min(axis=0) - COVER_MARGIN * size)
+            oblique = xi @ inverse.T
+            corner = oblique.min(axis=0)
         else:
-            vertex = apex - COVER_MARGIN * size * (e1 + e2)
+            corner = inverse @ apex
+        # the margin also covers the rounding of xi near the vertex: d xi / d N ~ |xi|^2 / 2,
+        # a normal rounded at 5e-16 moves xi by 5e-16 |xi|^2, an oblique coordinate by that
+        # over the sine of the opening (Blender's torus at 16 x 20, triangle 1056: |xi| 5090,
+        # an opening of 3e-4, its corner's normal 1.7e-9 outside in t)
+        margin = COVER_MARGIN * size + 1e-15 * (1 + float(np.sum((basis @ corner) ** 2))) \
+            / np.sin(hi - lo)
+        vertex = basis @ (corner - margin)
         # the image inside the angle (its coordinates from the vertex >= 0), the antipodes not
         inside = (xi - vertex) @ inverse.T
         if np.any(inside < -1e-9 * size):
             continue
+        # samples within that tolerance outside: the vertex moved back past them (Blender's
+        # torus at 16 x 20, triangles 931, 1056: a corner's normal 1e-10 outside its angle)
+        low = np.minimum(inside.min(axis=0), 0.0)
+        vertex = vertex + basis @ (2 * low)
         if np.any(np.all((anti - vertex) @ inverse.T > 0, axis=1)):
             continue
         cover = {"kind": "angle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
                  "vertices": [e1.tolist(), e2.tolist(), vertex.tolist()],
                  "omega": [0.0, 0.0, 1.0]}
-        # prefer covers on which b^T D b keeps one sign (positive weights, one piece); the
-        # area decides among those (it is not needed for an indefinite one once a definite
-        # one is there)
+        # prefer covers on which b^T D b keeps one sign (positive weights, one piece)
         bn, wb = sphere_numerators(cover)
         q, _ = divide_by_w(quadratic_form(bn, 2, d_matrix), 4)
-        definite = bool(np.all(q > 0) or np.all(q < 0))
-        if not definite and best is not None and not best[0][0]:
-            continue
-        area = float(np.sum(_area_elements(cover, 30, (bn, wb))) * 0.5 / 30 ** 2)  # sphere_area
-        key = (not definite, area)
-        if best is None or key < best[0]:
-            best = (key, cover)
-    return None if best is None else best[1]
+        admissible.append((bool(np.all(q > 0) or np.all(q < 0)), cover, (bn, wb)))
+    # the spherical area decides among the definite ones (among all when none is): only
+    # theirs is measured, in candidate order (the first of equal areas kept)
+    if not admissible:
+        return None
+    group = [c for c in admissible if c[0]] or admissible
+    for definite, cover, numerators in group:
+        area = float(np.sum(_area_elements(cover, 30, numerators)) * 0.5 / 30 ** 2)  # sphere_area
+        if best is None or area < best[0]:
+            best = (area, cover)
+    return best[1]
 
 
 @lru_cache(maxsize=None)
@@ -1045,14 +1148,17 @@ def _clip_to_unit_triangle(polygon):
     return polygon
 
 
-def _trimmed_pieces(homogeneous, degree, trims, base):
+def _trimmed_pieces(homogeneous, degree, trims, base, outline=None):
     """_positive_pieces on the whole covering triangle; where that leaves parts near the trim
     (the parabolic conic b^T D b = 0 of Remark 9, where the denominator of (37) vanishes, runs
     close by D_c (39) but outside it: D_c itself holds no parabolic normal, Lemma 1), the
     covering triangle is first cut down to a triangle around D_c: the smallest enclosing
     triangle (minimal_enclosing_triangle) of D_c's points on a TRIM_RESOLUTION lattice,
     widened by TRIM_MARGIN lattice steps and clipped to the covering triangle, fanned into
-    triangles, each then made positive. The result with less area given up is kept."""
+    triangles, each then made positive. The result with less area given up is kept.
+    outline: (s, t) of the sub-patch's boundary normals, enclosed too: a spike of D_c
+    narrower than the lattice (Blender's torus at 16 x 20, triangle 674: the image's corner
+    in the covering triangle's corner) was cut off with its corner's offset."""
     kept, lost = _positive_pieces(homogeneous, degree, trims, base)
     if not lost:
         return kept, lost
@@ -1061,6 +1167,12 @@ def _trimmed_pieces(homogeneous, degree, trims, base):
     if inside.sum() < 3:
         return kept, lost
     points = _row_ends(np.column_stack([s[inside], t[inside]]))
+    if outline is not None:
+        extra = outline() if callable(outline) else outline
+        held = np.ones(len(extra), bool)
+        for g in trims:                      # the outline's points in D_c only
+            held &= g.values(extra[:, 0], extra[:, 1]) >= -1e-9
+        points = np.concatenate([points, extra[held]])
     vertices, angles = minimal_enclosing_triangle(points)
     vertices = _widen_triangle(vertices, angles, points, TRIM_MARGIN / TRIM_RESOLUTION)
     if _turn(vertices) < 0:
@@ -1172,7 +1284,7 @@ def _contact(a, lines):
 
 
 def _split4(patch):
-    return [(patch.restrict(tri), tri) for tri in QUARTERS]
+    return [(_restricted(patch, tri), tri) for tri in QUARTERS]
 
 
 def _offset_subpatch(sub, distance, depth=0, lines=None, cone_trims=True):
@@ -1198,7 +1310,7 @@ def _offset_subpatch(sub, distance, depth=0, lines=None, cone_trims=True):
     if valid and not valid[-1][4]:
         return valid[-1:]
     for extended in (_extended_triangles(lines) if depth <= 1 else []):
-        big = sub.restrict(extended, name=f"{sub.name}/extended")
+        big = _restricted(sub, extended, name=f"{sub.name}/extended")
         more = _covers(big, lines_in_triangle(lines, extended), distance, extended,
                       cone_trims=cone_trims)
         if more and not more[-1][4]:
@@ -1338,22 +1450,41 @@ def _covers(sub, lines, distance, extended=None, deferred=None, cone_trims=True)
     normal = _normal_polynomial(a)
     attempts = []
     if isinstance(contact, dict):
-        attempts.append(lambda: _angle_cover(normal, a, contact, d_matrices(a)[0]))
+        # the angle with its rays scaled to its vertex's distance (_balanced_angle): Blender's
+        # torus at 16 x 20, triangles 3, 29, 541 ...: 6-17 positive-weight pieces, a piece
+        # without area or 26 of 861 offset points left uncovered with unit rays; 3 pieces,
+        # exact and covering, balanced
+        angle = _angle_cover(normal, a, contact, d_matrices(a)[0])
+        if angle is not None and _rescaled(angle):
+            attempts.append(lambda: _balanced_angle(angle))
+        attempts.append(lambda: angle)
     if contact is None or (isinstance(contact, dict) and not contact["edge"]):
         attempts.append(lambda: _triangle_cover(normal, _unit(normal(1 / 3, 1 / 3))))
     if contact == "split":
         return []
     cones = normal_cones(a)
     gauss = "biangle" if isinstance(contact, dict) and contact["edge"] else "triangle"
+    slack = trim_slack(sub, extended)
+    # a thin sub-triangle's cones (38) are fitted to nearly collinear edge normals and dip
+    # 2e-9 below 0 on their own edge between samples (Blender's torus at 16 x 20, triangle
+    # 348: a strip of width 5e-5 along a parabolic line): the exact base-point trims instead
+    # the same for a tiny one (its edge normals nearly one: Blender's torus at 16 x 20,
+    # triangle 738: a corner cut off at 1e-4 by a parabolic line, |xi| = 5e4)
+    own = np.asarray(sub.meta.get("domain_triangle", IDENTITY_TRIANGLE), float)
+    if _aspect(own) < THIN_ASPECT or np.ptp(own, axis=0).max() < THIN_ASPECT:
+        cone_trims = False
 
     def entry(cover, trims, x, w, degree, base):
         sound = _sound_cone_trims(sub, cover, trims)
         trims = sound + base_trims(a, cover, base, sound, extended=extended,
-                                   every=len(sound) < len(trims) or not cone_trims)
+                                   every=len(sound) < len(trims) or not cone_trims
+                                   or _rescaled(cover),
+                                   slack=slack)
         homogeneous = _signed_homogeneous(sub, cover, x, w, degree)
         if _orientation(sub, cover, homogeneous, degree) < 0:
             cover, homogeneous, trims, base = _swap_st(cover, homogeneous, degree, trims, base)
-        kept, lost = _trimmed_pieces(homogeneous, degree, trims, base)
+        kept, lost = _trimmed_pieces(homogeneous, degree, trims, base,
+                                     lambda: _outline(normal, cover))
         return cover, gauss, degree, kept, lost, cones, sub
 
     def construction(cover):
@@ -1362,6 +1493,9 @@ def _covers(sub, lines, distance, extended=None, deferred=None, cone_trims=True)
         trims = [cone_trim(cone, bn, cover["kind"] == "angle") for cone in cones
                  if cone is not None and cone_trims]
         x, w, degree, base = convolution(a, cover, distance)
+        if _rescaled(cover) and not _convolution_holds(a, cover, x, w, degree, base,
+                                                       distance):
+            return None
         return (cover, trims, x, w, degree, base) if _cover_checks(sub, cover, trims,
                                                                    base) else None
 
@@ -1394,6 +1528,46 @@ def _covers(sub, lines, distance, extended=None, deferred=None, cone_trims=True)
     return valid
 
 
+def _rescaled(cover):
+    """An angle cover whose rays _balanced_angle scales (its vertex beyond BALANCE_FROM):
+    base_trims' lattice of samples lands elsewhere on it, and on Blender's sphere's pole triangle
+    (SPHERE_3) missed where the cone trims let base points at u = -0.63 through; such covers
+    keep all base-point trims."""
+    return (cover["kind"] == "angle"
+            and float(np.linalg.norm(cover["vertices"][2])) > BALANCE_FROM)
+
+
+def _convolution_holds(a, cover, x, w, degree, base, distance, steps=6):
+    """Whether the convolution's numerators X / W (37) are a(u_b, v_b) + d b at interior
+    lattice points of the cover, 1e-9 of the patch's size: with balanced rays (_balanced_angle)
+    they were 4e-6 off on Blender's torus (4 x 4, triangle 10, vertex at 27: coefficients of
+    size |v|^8 cancelling), and such a cover is not taken (its unit-ray one is tried next)."""
+    i, j = np.indices((steps + 1, steps + 1))
+    keep = (i > 0) & (j > 0) & (i + j < steps)
+    s, t = i[keep] / steps, j[keep] / steps
+    nu, nv, q, k = base
+    bn, wb = sphere_numerators(cover)
+    with np.errstate(all="ignore"):
+        den = evaluate_bernstein(q, k, s, t)
+        u, v = evaluate_bernstein(nu, k, s, t) / den, evaluate_bernstein(nv, k, s, t) / den
+        b = evaluate_bernstein(bn, 2, s, t) / evaluate_bernstein(wb, 2, s, t)[:, None]
+        point = (np.outer(u * u, a["20"]) + np.outer(u * v, a["11"]) + np.outer(v * v, a["02"])
+                 + np.outer(u, a["10"]) + np.outer(v, a["01"]) + a["00"] + distance * b)
+        made = evaluate_bernstein(x, degree, s, t) / evaluate_bernstein(w, degree, s, t)[:, None]
+    size = sum(float(np.linalg.norm(a[key])) for key in a) + abs(distance)
+    error = np.linalg.norm(made - point, axis=1)
+    return bool(np.all(np.isfinite(error)) and np.all(error < 1e-9 * size))
+
+
+def _outline(normal, cover):
+    """(s, t) in the cover of the sub-patch's boundary normals (BOUNDARY_SAMPLES per edge),
+    those finite and inside the (s, t) triangle (an angle's pole edge is left out)."""
+    with np.errstate(all="ignore"):
+        s, t = cover_coordinates(cover, _boundary_normals(normal)[0])
+    keep = (np.isfinite(s) & np.isfinite(t) & (s >= 0) & (t >= 0) & (s + t <= 1))
+    return np.column_stack([s[keep], t[keep]])
+
+
 def _balanced_angle(cover):
     """The angle cover with its rays e1, e2 scaled to the length |v| of its vertex v:
     xi = v + (s |v| e1 + t |v| e2) / w covers the same angle (a projective reparameterisation
@@ -1402,7 +1576,10 @@ def _balanced_angle(cover):
     (w = 1), where with unit rays they grow like |v|^2 (|v| is large when the Gauss image is
     small and near the pole): b^T D b and the offset's denominator (37) then span some 20
     orders of magnitude and their signs are no longer certified by their coefficients."""
+    if cover is None:
+        return None
     e1, e2, vertex = (np.asarray(v, float) for v in cover["vertices"])
+    e1, e2 = e1 / np.linalg.norm(e1), e2 / np.linalg.norm(e2)     # idempotent
     scale = max(float(np.linalg.norm(vertex)), 1.0)
     return dict(cover, vertices=[(scale * e1).tolist(), (scale * e2).tolist(),
                                  vertex.tolist()])
@@ -1426,7 +1603,15 @@ def _cover_checks(sub, cover, trims, base, steps=12):
         nu, nv, q, k = base
         den = evaluate_bernstein(q, k, s, t)
         ub, vb = evaluate_bernstein(nu, k, s, t) / den, evaluate_bernstein(nv, k, s, t) / den
-    return bool(np.all(np.abs(ub - u) < 1e-6) and np.all(np.abs(vb - v) < 1e-6))
+    # the round trip within 1e-6 of the input patch's (u, v) and 1e-3 of the sub-patch's own:
+    # near a parabolic line (36) inverts a Gauss map whose derivative is nearly singular
+    # across the line, and on a strip 1e-4 wide along it (Blender's torus at 16 x 20,
+    # triangle 611) its rounding reaches 2e-6 of the strip's own width (2e-10 of the patch),
+    # which an absolute 1e-6 there rejected, splitting the strip into 30 flagged pieces
+    tri = np.asarray(sub.meta.get("domain_triangle", IDENTITY_TRIANGLE), float)
+    jac = np.column_stack([tri[0] - tri[2], tri[1] - tri[2]])
+    local = np.vstack([ub - u, vb - v])
+    return bool(np.all(np.abs(local) < 1e-3) and np.all(np.abs(jac @ local) < 1e-6))
 
 
 def _base_map_in_patch(base, sub_triangle):
@@ -1519,7 +1704,7 @@ def _subpatch_pieces(patch, base, triangles, lines, distance, source_patch, name
     (Algorithm 1's, in its (u, v)), numbered from `first`: the pieces, the parts left out and
     the needles left out (NEEDLE_ASPECT). cone_trims: as _covers."""
     subs = [base] if len(triangles) == 1 and np.array_equal(
-        triangles[0], IDENTITY_TRIANGLE) else [base.restrict(tri) for tri in triangles]
+        triangles[0], IDENTITY_TRIANGLE) else [_restricted(base, tri) for tri in triangles]
     pieces, left_out, needles = [], [], []
     for sub_number, (sub, triangle) in enumerate(zip(subs, triangles), start=first):
         for result in _offset_subpatch(sub, distance, lines=lines_in_triangle(lines, triangle),

@@ -429,6 +429,104 @@ TORUS_22 = [[0.7146848236713252, 4.956581811654814e-10, 0.2382282971638272],
             [0.6615401730608969, -0.6585705960301642, 0.1803388604637192]]
 
 
+# Blender's torus at the default tolerance's grid (16 x 20, d = 0.1), triangle 158 (cell
+# [7, 2]): a parabolic line passes 0.0014 from its corner (1, 0)
+TORUS_158 = [[-0.43578592768639135, -0.6103179696574041, 0.25025659477882206],
+             [-0.46189586438968194, -0.6468676330281125, 0.25025659477882206],
+             [-0.48927361619867604, -0.6852265970820932, 0.23227291562439079],
+             [-0.49985640487810235, -0.5922928514853807, 0.2502425740162306],
+             [-0.5328527961234544, -0.6252837503997943, 0.2412745021922452],
+             [-0.5625761253522519, -0.5625347790728105, 0.24576287784126033]]
+
+
+@pytest.mark.parametrize("distance", [0.1, -0.1])
+def test_blender_torus_corner_cut_by_a_parabolic_line_keeps_its_digits(distance):
+    """Blender's torus at 16 x 20, triangle 158: Algorithm 1 cuts off its corner (1, 0) by a
+    parabolic line 0.0014 away (a sub-triangle of 2e-6 of the area). Its power form taken from
+    its own restricted control points (Eq. 4: second differences of points 1e-4 apart) had
+    lost 8 digits: the base map (36) was 6e-10 off, no cover passed its checks, the corner
+    was split 4 times (88 pieces, 16 parts left out, 242 s). Composed from the patch's power
+    form (compose_power_form): 3 pieces, exact, covering, the corner included."""
+    patch = TriangularBezier.canonical(2, TORUS_158, name="torus.158")
+    a = eo.power_coefficients(patch)
+    lines = eo.parabolic_lines(eo.parabolic_polynomial(a))
+    corner = [t for t in eo.subdivide_along_parabolic_lines(lines) if eo._area(t) < 1e-5]
+    assert len(corner) == 1
+    sub = eo._restricted(patch, corner[0])
+    b = eo.power_coefficients(sub)
+    own = eo.power_coefficients(TriangularBezier.canonical(2, sub.points))
+    # the composed second-order terms are the patch's (a20' = a20 p^2 + a11 p r + a02 r^2 ...)
+    # to rounding; those from the sub-triangle's own points are off in their 8th digit
+    p, r = corner[0][0] - corner[0][2]
+    exact20 = a["20"] * p * p + a["11"] * p * r + a["02"] * r * r
+    np.testing.assert_allclose(b["20"], exact20, rtol=1e-14, atol=0)
+    assert np.linalg.norm(own["20"] - exact20) > 1e-10 * np.linalg.norm(exact20)
+    pieces = eo.offset_patch(patch, distance)
+    assert len(pieces) <= 4 and not any(p.meta.get("flags") for p in pieces)
+    assert_exact(patch, pieces, distance, steps=60)
+    assert_covers(patch, pieces, distance, steps=60)
+
+
+# more of Blender's torus at 16 x 20 (d = 0.1): triangles next to its parabolic circles
+TORUS_16x20 = {
+    541: [[0.6103180714294253, -0.43575684000918313, 0.2502638082291473],
+          [0.6829183692631056, -0.33379560057304225, 0.25026080727024563],
+          [0.7166634368977504, -0.22043485405821137, 0.25026222206646864],
+          [0.6648947763303764, -0.39782457772517954, 0.25026230774969643],
+          [0.7212490322080205, -0.2837167742993395, 0.2502615146683571],
+          [0.7140300838189023, -0.35101869154696314, 0.2457644426710207]],
+    611: [[0.7504085044809494, -1.8975626625561404e-11, 0.2502636368621137],
+          [0.7504085045323952, -0.10707410754338047, 0.2502636368626916],
+          [0.7166634368977504, -0.22043485405821137, 0.25026222206646864],
+          [0.7279365431914493, -0.05353705378084546, 0.2502636368624026],
+          [0.7120778415874801, -0.15715293381708326, 0.25026292946458006],
+          [0.6969798364544694, -0.10205442339167561, 0.24576448757439084]],
+    674: [[0.6287025422228694, 0.19337811228824467, 0.23226969382796814],
+          [0.6737471802768998, 0.2072317588198776, 0.25026222206476106],
+          [0.7166634386424866, 0.22043485281595335, 0.25026222206476106],
+          [0.6660231304514505, 0.1505717923538075, 0.2412653382863703],
+          [0.7120778423532017, 0.1571529331626534, 0.25026292946314843],
+          [0.696979836795727, 0.10205442304868344, 0.24576448757409752]],
+    738: [[0.5354050567338412, 0.38227309513035745, 0.23226834130958976],
+          [0.5737649650895127, 0.40966012169577354, 0.25026380822064603],
+          [0.6103180774272533, 0.4357568368772229, 0.25026380822064603],
+          [0.5864354844546251, 0.35125226019226274, 0.24126737068430137],
+          [0.6283416689724912, 0.37172785991112545, 0.2502623077443162],
+          [0.632384130510405, 0.31088296933272014, 0.24576444267533754]],
+    931: [[-5.242305521152568e-06, 0.7504087165846459, 0.2502605555912064],
+          [0.10707940585406683, 0.7504087165396438, 0.2502722091830073],
+          [0.22043694200975486, 0.7166632939338453, 0.2502645314240851],
+          [0.053540768632187985, 0.7279381627549967, 0.2502663823871068],
+          [0.1571538440314601, 0.7120763910882587, 0.2502683703035462],
+          [0.10205757241619615, 0.6969797779613698, 0.24576473387879147]],
+    1056: [[-0.22042239807409203, 0.7166632902372081, 0.2502667691370097],
+          [-0.20722915733273373, 0.6737440621654263, 0.2502667691370097],
+          [-0.19336703903186073, 0.6287029428728281, 0.2322666013936095],
+          [-0.27049203150790424, 0.6783309630050972, 0.2502757027058118],
+          [-0.2500165860581247, 0.636425613573065, 0.24126009550766445],
+          [-0.3108660167852301, 0.6323843469832673, 0.2457653555106363]],
+}
+
+
+@pytest.mark.parametrize("number", sorted(TORUS_16x20))
+def test_blender_torus_at_the_tolerance_grid_offsets_in_few_exact_covering_pieces(number):
+    """Triangles of Blender's torus at 16 x 20 that were bloated, flagged or left gaps (on
+    main: 541 3 pieces, one offset point uncovered (26 with the composed power form alone,
+    its unit-ray angle's positive pieces); 611 32 pieces, 16 parts left out (a strip 1e-4 wide
+    whose map (36) rounds at 2e-6 of its width, _cover_checks); 674 a spike of D_c cut off
+    at its corner (_trimmed_pieces' outline); 738 a corner sliver left out (cones of a tiny
+    triangle, SLIVER_AREA); 931 its edge u + v = 1 uncovered (a strip's cone 3e-9 below 0
+    on its edge, xi rounded near the pole); 1056 a corner's normal outside its angle (the
+    vertex margin over the opening's sine)): at most 3 pieces each, none flagged, exact and
+    covering at d = +-0.1."""
+    patch = TriangularBezier.canonical(2, TORUS_16x20[number], name=f"torus.{number}")
+    for distance in (0.1, -0.1):
+        pieces = eo.offset_patch(patch, distance)
+        assert len(pieces) <= 3 and not any(p.meta.get("flags") for p in pieces)
+        assert_exact(patch, pieces, distance, steps=40)
+        assert_covers(patch, pieces, distance, steps=60)
+
+
 @pytest.mark.parametrize("distance", [0.5, -0.5])
 def test_blender_sphere_triangle_offset_stays_over_its_triangle(distance):
     """Triangle 28 of Blender's sphere (radius 2, 3 x 4 spline): the normals along its edge
