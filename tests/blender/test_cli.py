@@ -120,10 +120,12 @@ def test_an_output_file_that_is_a_folder_or_under_a_file_is_one_line(inputs, tmp
                        "-o", tmp_path), str(tmp_path), "directory")
     blocker = tmp_path / "file"
     blocker.write_text("")
-    for args in (["offset", inputs / "flat.json", "--method", "elber", "--distance", "0.5",
-                  "-o", blocker / "out.json"],
-                 ["diagnose", inputs / "flat.json", "--distance", "0.5", "--out", blocker / "d"]):
-        assert_refused(run(*args), str(blocker), "Not a directory")
+    # offset says what the system said; diagnose checks its output folder before the work
+    for args, says in ((["offset", inputs / "flat.json", "--method", "elber", "--distance", "0.5",
+                         "-o", blocker / "out.json"], "Not a directory"),
+                       (["diagnose", inputs / "flat.json", "--distance", "0.5", "--out",
+                         blocker / "d"], "cannot create the output folder")):
+        assert_refused(run(*args), str(blocker), says)
     assert blocker.read_text() == "" and sorted(p.name for p in tmp_path.iterdir()) == ["file"]
 
 

@@ -274,8 +274,8 @@ def normal_power_form(a):
     av[1, 0], av[0, 1], av[0, 0] = a["11"], 2 * a["02"], a["01"]
     n = np.zeros((3, 3, 3))
     for i, j in ((0, 0), (1, 0), (0, 1)):
-        for k, l in ((0, 0), (1, 0), (0, 1)):
-            n[i + k, j + l] += cross(au[i, j], av[k, l])
+        for k, ell in ((0, 0), (1, 0), (0, 1)):
+            n[i + k, j + ell] += cross(au[i, j], av[k, ell])
     return n
 
 
@@ -1299,8 +1299,9 @@ def _offset_subpatch(sub, distance, depth=0, lines=None, cone_trims=True):
     factor (1 - s - t) of (36) divides out, Example 2), trimmed to the sub-patch by the
     base-point trims (base_trims). Then an angle cover whose Q is regular on the pole edge
     only relative to that edge (_pole_edge_regular), then the sub-patch is split in four (up
-    to MAX_SPLITS times). `lines`: the parabolic lines in the sub-patch's coordinates, carried from the patch
-    Algorithm 1 cut (lines_in_triangle); recomputed from the sub-patch when not given.
+    to MAX_SPLITS times). `lines`: the parabolic lines in the sub-patch's coordinates, carried
+    from the patch Algorithm 1 cut (lines_in_triangle); recomputed from the sub-patch when not
+    given.
     cone_trims: as _covers."""
     a = power_coefficients(sub)
     if lines is None:

@@ -119,7 +119,8 @@ def one_parameter_functions(a, form, distance):
         sn = big_c - lam ** 2
         yn = root * lam ** 2 - 2 * big_b * lam + root * big_c
         uu, vv = alpha * sn - beta * tau * sd, beta * sn + alpha * tau * sd
-        col = (lambda x: x[:, None])
+        def col(x):
+            return x[:, None]
         point = (col(uu * uu) * a["20"] + col(uu * vv) * a["11"] + col(vv * vv) * a["02"]
                  + col(uu * sd) * a["10"] + col(vv * sd) * a["01"] + col(sd * sd) * a["00"])
         x = col(yn) * point + distance * col(sd ** 2) * (col(sd) * m0 + col(sn) * m1)
@@ -192,9 +193,9 @@ def _one_parameter_pieces(patch, vertices, functions, form, source_patch, name, 
     degree = ONE_PARAMETER_DEGREE
     for flip in (False, True):
         triangle = vertices[[1, 0, 2]] if flip else vertices
-        x = _interpolated(triangle, degree, lambda l, t: functions(l, t)[0])
-        w = _interpolated(triangle, degree, lambda l, t: functions(l, t)[1])
-        nu, nv, q = (_interpolated(triangle, 2, lambda l, t, n=n: functions(l, t)[2][n])
+        x = _interpolated(triangle, degree, lambda lam, t: functions(lam, t)[0])
+        w = _interpolated(triangle, degree, lambda lam, t: functions(lam, t)[1])
+        nu, nv, q = (_interpolated(triangle, 2, lambda lam, t, n=n: functions(lam, t)[2][n])
                      for n in range(3))
         trims = [TrimPolynomial.canonical(2, c / np.max(np.abs(c))) for c in (nu, nv, q - nu - nv)]
         homogeneous = np.column_stack([x, w]) / np.max(np.abs(w))

@@ -331,9 +331,9 @@ class CrissCrossSpline:
         triangles = triangles[np.argsort(self.cells[triangles, moving])]
         rows = np.zeros((2 * len(triangles) + 1, self.element_count))
         position = np.arange(len(triangles))
-        for l in range(3):  # the edge's domain points T0, (T0 + T1) / 2, T1 of every cell
-            k = 2 * position + (2 - l if backwards else l)
-            rows[k[:, None], self.elements[triangles]] = self.local_ordinates[triangles, l]
+        for point in range(3):  # the edge's domain points T0, (T0 + T1) / 2, T1 of every cell
+            k = 2 * position + (2 - point if backwards else point)
+            rows[k[:, None], self.elements[triangles]] = self.local_ordinates[triangles, point]
         count = len(triangles)
         low, high = (self.u0, self.u1) if along_u else (self.v0, self.v1)
         return rows[:, :self.dimension], np.linspace(low, high, 2 * count + 1)
@@ -489,10 +489,10 @@ def adaptive_grid(surface, tolerance, distance, conditions):
     """(space, coefficients, deviations per triangle): the uniform grid made finer from
     `default_grid` until the exact offset of the spline lies within REFINE_SHARE x tolerance
     of the surface's (`offset_deviations`; distance 0 for the approximation alone), or
-    MAX_GRID cells a direction. Each step tries the grid finer in u, in v and in both, each by the factor the
-    error's third-order decay predicts ((deviation / target)^(1/3), between 1.25 and 2; knot
-    lines kept as grid lines, `_finer_count`), and goes on from the one with fewest triangles
-    that meets the target, else from the one that lowers the deviation most per triangle
+    MAX_GRID cells a direction. Each step tries the grid finer in u, in v and in both, each by
+    the factor the error's third-order decay predicts ((deviation / target)^(1/3), between 1.25
+    and 2; knot lines kept as grid lines, `_finer_count`), and goes on from the one with fewest
+    triangles that meets the target, else from the one that lowers the deviation most per triangle
     added (the surface decides which direction holds the error: a torus's tube needs fewer
     cells than its length round the axis, though it curves more). It stops where a step
     leaves the deviation above STALL_RATIO of what it was: the error is then not one that
@@ -658,10 +658,10 @@ class SplineSurface:
             out[0, 1] = m[:, 0, 1, None] * d_s + m[:, 1, 1, None] * d_t
         if order >= 2:
             d_ss, d_st, d_tt = apply(b_ss), apply(b_st), apply(b_tt)
-            for (k, l), (a, c) in (((2, 0), (0, 0)), ((1, 1), (0, 1)), ((0, 2), (1, 1))):
+            for (k, ell), (a, c) in (((2, 0), (0, 0)), ((1, 1), (0, 1)), ((0, 2), (1, 1))):
                 # d^2/dx_a dx_c = sum over (s, t) pairs of the chain rule with constant m
                 sa, ta, sc, tc = m[:, 0, a], m[:, 1, a], m[:, 0, c], m[:, 1, c]
-                out[k, l] = ((sa * sc)[:, None] * d_ss + (sa * tc + ta * sc)[:, None] * d_st
+                out[k, ell] = ((sa * sc)[:, None] * d_ss + (sa * tc + ta * sc)[:, None] * d_st
                              + (ta * tc)[:, None] * d_tt)
         return out
 
