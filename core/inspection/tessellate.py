@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..splines import basis
+from . import trimmed_mesh
 
 
 @dataclass
@@ -81,6 +82,8 @@ def tessellate_surface(surface, resolution=4, triangles=False):
     (p, q), (ku, kv) = surface.degree, surface.knots
     us, cell_u, spans_u = sample_parameters(ku, p, ru)
     vs, cell_v, spans_v = sample_parameters(kv, q, rv)
+    if getattr(surface, "trims", None):
+        return _trimmed(surface, (us, cell_u, spans_u), (vs, cell_v, spans_v))
     normals, degenerate, ders = surface.normals(us, vs, grid=True)  # order-2 ders: limit normals
     faces = grid_quads(len(us), len(vs))
     patch = (cell_u[:, None] * spans_v + cell_v[None, :]).ravel()
@@ -90,6 +93,26 @@ def tessellate_surface(surface, resolution=4, triangles=False):
     return Tessellation(vertices=ders[0, 0].reshape(-1, 3), faces=faces,
                         normals=normals.reshape(-1, 3), uv=uv, patch=patch,
                         degenerate=degenerate.ravel(), patch_count=spans_u * spans_v)
+
+
+def _trimmed(surface, u_lines, v_lines):
+    """The grid clipped to surface.trims (trimmed_mesh.clip): triangles only, the grid
+    vertices the kept faces use first (in grid order), then the trim vertices in loop order."""
+    (us, cell_u, spans_u), (vs, cell_v, spans_v) = u_lines, v_lines
+    points, _, faces, (fi, fj), (us_cut, vs_cut) = trimmed_mesh.clip(surface, us, vs)
+    # lines added (a loop inside one cell, crowded cells): each new cell keeps its knot span
+    cell_u = cell_u[np.searchsorted(us, 0.5 * (us_cut[:-1] + us_cut[1:]), "right") - 1]
+    cell_v = cell_v[np.searchsorted(vs, 0.5 * (vs_cut[:-1] + vs_cut[1:]), "right") - 1]
+    grid_uv = np.stack(np.meshgrid(us_cut, vs_cut, indexing="ij"), axis=-1).reshape(-1, 2)
+    uv = np.concatenate([grid_uv, points])
+    used = np.unique(faces)
+    remap = np.full(len(uv), -1)
+    remap[used] = np.arange(len(used))
+    uv = uv[used]
+    normals, degenerate, ders = surface.normals(uv[:, 0], uv[:, 1])
+    return Tessellation(vertices=ders[0, 0], faces=remap[faces], normals=normals, uv=uv,
+                        patch=cell_u[fi] * spans_v + cell_v[fj], degenerate=degenerate,
+                        patch_count=spans_u * spans_v)
 
 
 def barycentric_grid(resolution):
