@@ -6,6 +6,9 @@ that collapsed edges get their limit normal). B-spline surfaces are sampled with
 every distinct knot of the domain, so no face straddles a knot line, and every face carries
 the index of the knot-span cell (Bezier piece) it lies in. Faces wind counter-clockwise in
 (u, v), i.e. around S_u x S_v. Index arrays are built with numpy, never per vertex.
+A surface with `trims` (formats.trims) is cut along its loops (trimmed_mesh): triangles only,
+of the trimmed region alone, with vertices on the trim curves; untrimmed surfaces (no `trims`
+or an empty list) give the grid of quads (or its triangles) as before.
 """
 from dataclasses import dataclass
 
@@ -77,6 +80,9 @@ def tessellate_surface(surface, resolution=4, triangles=False):
 
     resolution: an int or (ru, rv). patch index of a face = span_u * spans_v + span_v.
     A vertex on an interior knot takes the derivatives of the span to its right (basis rule).
+    With trims: triangles whatever `triangles` says, the grid's vertices the faces use (in
+    grid order, on the grid's lines and those trimmed_mesh adds: through a loop inside one
+    cell, halving crowded cells) then the loops' points; no vertex order iu * mv + iv.
     """
     ru, rv = _pair(resolution)
     (p, q), (ku, kv) = surface.degree, surface.knots
