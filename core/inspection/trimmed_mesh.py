@@ -289,18 +289,23 @@ def ear_clip(xy, scale):
         ab, bc, ca = x - a, c - x, a - c
         area2 = ab[..., 0] * (c - a)[..., 1] - ab[..., 1] * (c - a)[..., 0]
         convex = al & (area2 > 2 * tiny[act, None])
-        # any other live vertex inside or on the ear (a, b, c) blocks it
-        q = x[:, None, :, :]  # (A, 1, W, 2) candidates q against ears (A, W, 1, 2)
+        # any other live vertex inside or on the ear (a, b, c) blocks it: only a reflex or
+        # flat one can, so polygons without such vertices (convex ones) skip the test
+        blocker = al & ~convex
+        some = np.flatnonzero(blocker.any(axis=1))
+        blocked = np.zeros_like(convex)
+        if len(some):
+            q = x[some, None, :, :]  # (S, 1, W, 2) candidates q against ears (S, W, 1, 2)
 
-        def side(p0, d):
-            r = q - p0[:, :, None, :]
-            return d[:, :, None, 0] * r[..., 1] - d[:, :, None, 1] * r[..., 0]
+            def side(p0, d):
+                r = q - p0[some, :, None, :]
+                return d[some, :, None, 0] * r[..., 1] - d[some, :, None, 1] * r[..., 0]
 
-        eps = -tiny[act, None, None]
-        inside = (side(a, ab) >= eps) & (side(x, bc) >= eps) & (side(c, ca) >= eps)
-        others = al[:, None, :] & (k[None, None, :] != k[None, :, None]) \
-            & (k[None, None, :] != pv[:, :, None]) & (k[None, None, :] != nv[:, :, None])
-        blocked = np.any(inside & others, axis=2)
+            eps = -tiny[act[some], None, None]
+            inside = (side(a, ab) >= eps) & (side(x, bc) >= eps) & (side(c, ca) >= eps)
+            others = blocker[some, None, :] & (k[None, None, :] != k[None, :, None]) \
+                & (k[None, None, :] != pv[some, :, None]) & (k[None, None, :] != nv[some, :, None])
+            blocked[some] = np.any(inside & others, axis=2)
         quality = area2 / (np.sum(ab ** 2, -1) + np.sum(bc ** 2, -1) + np.sum(ca ** 2, -1))
         good = convex & ~blocked
         score = np.where(good, quality, np.where(al, -np.inf, np.nan))
