@@ -12,9 +12,11 @@
    boundary (through the corners passed) to the next entry: the cycles are the pieces of the
    trimmed region in the cell, simple polygons counter-clockwise in (u, v). A loop inside one
    cell gets a grid line through its middle first, so no piece has a hole.
-3. The pieces are ear-clipped, all at once (padded arrays, one ear per piece a round, the
-   fullest ear first); cells no chain enters are kept whole (two triangles) when their centre
-   is inside the loops, else dropped.
+3. The pieces are ear-clipped, all at once (padded arrays; each round clips, per piece, the
+   ears shaped better than their neighbours and at least half as well as the best; only
+   reflex or flat vertices can block an ear); cells no chain enters are kept whole (two
+   triangles) when their centre is inside the loops, else dropped. Extra grid lines: through
+   a loop lying inside one cell, and halving cells with more than CROWDED loop points.
 Everything is numpy over all points, edges, chains or pieces; Python loops run per curve,
 per loop, per round of ear clipping and per chain of a cut cell's cycle.
 """
