@@ -268,8 +268,9 @@ def _ragged(starts, counts):
 def ear_clip(xy, scale):
     """Triangles of simple counter-clockwise polygons: xy (P, W, 2) padded with NaN past each
     polygon's vertex count; scale (P,) an area the ear threshold is relative to. Returns
-    (triangles (T, 3) local vertex indices, polygon (T,) owner). One ear per polygon a round:
-    the convex, empty ear with the best shape (area over the squares of its sides)."""
+    (triangles (T, 3) local vertex indices, polygon (T,) owner). Each round clips convex,
+    empty ears with the best shapes (area over the squares of the sides), never two
+    neighbours."""
     P, W = xy.shape[:2]
     n = np.sum(~np.isnan(xy[..., 0]), axis=1)
     k = np.arange(W)
