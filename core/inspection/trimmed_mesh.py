@@ -22,6 +22,7 @@ per loop, per round of ear clipping and per chain of a cut cell's cycle.
 """
 import numpy as np
 
+from ..errors import InputError
 from ..formats import trims as trimming
 
 SNAP = 1e-7  # of the domain's size (formats.trims.DOMAIN_TOLERANCE): a loop point this near a
@@ -410,7 +411,7 @@ def clip(surface, us, vs):
                         group_first[group_of[pos[:n_chain]]], succ_pos)
     succ = order[succ_pos]
     if np.any(succ < n_chain):
-        raise ValueError(f"{surface.name}: trimming loops cross or touch (a boundary point "
+        raise InputError(f"{surface.name}: trimming loops cross or touch (a boundary point "
                          f"of a cut cell is not followed by an entry)")
     nxt_chain = succ - n_chain
     # corners passed from each exit to the next entry, counter-clockwise

@@ -292,3 +292,13 @@ def test_ear_clip_triangulates_simple_polygons():
     t = comb[tri]
     a = planar_cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]) / 2
     assert np.all(a > 0) and a.sum() == pytest.approx(trims.signed_area_of(comb), rel=1e-14)
+
+
+def test_crossing_loops_are_an_input_error():
+    from offset_inspector.core.errors import InputError
+    surface = random_surface(np.random.default_rng(5))
+    outer = polygon_loop([[0.2, 0.2], [0.8, 0.2], [0.8, 0.8], [0.2, 0.8]])
+    across = polygon_loop([[0.1, 0.4], [0.1, 0.6], [0.5, 0.6], [0.5, 0.4]])  # clockwise
+    surface.trims = [outer, across]
+    with pytest.raises(InputError, match="cross or touch"):
+        tess.tessellate_surface(surface, 3)
