@@ -162,14 +162,15 @@ def sample_surface(surface, resolution):
         mesh = tessellate.tessellate_surface(surface, resolution)
         (u0, u1), (v0, v1) = surface.domain
         centre, width = np.array([0.5 * (u0 + u1), 0.5 * (v0 + v1)]), np.array([u1 - u0, v1 - v0])
-        grid = _grid_derivatives(surface, resolution)
+        # a trimmed mesh is no longer the grid (trimmed_mesh): its vertices are evaluated
+        grid = None if getattr(surface, "trims", None) else _grid_derivatives(surface, resolution)
     elif isinstance(surface, TriangularBezier):
         mesh = tessellate.tessellate_triangular(surface, resolution)
         centre, width = np.full(2, 1.0 / 3.0), np.ones(2)
     else:
         raise InputError(f"{getattr(surface, 'name', surface)}: a shell needs a surface "
                          f"(B-spline or triangular Bezier), not {type(surface).__name__}")
-    ders = grid if isinstance(surface, BSplineSurface) else evaluate(mesh.uv)
+    ders = grid if isinstance(surface, BSplineSurface) and grid is not None else evaluate(mesh.uv)
     collapsed = collapsed_points(ders)
     if np.any(collapsed):  # limit curvature: the curvature a step towards the centre
         uv = mesh.uv[collapsed]

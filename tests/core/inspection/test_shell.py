@@ -8,7 +8,8 @@ from hypothesis import given, settings, strategies as st
 from offset_inspector.core.formats import bpt
 from offset_inspector.core.inspection import shell
 from offset_inspector.core.models import models, primitives
-from offset_inspector.core.splines.bspline import BSplineSurface
+from offset_inspector.core.splines import differential
+from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.errors import InputError
 from offset_inspector.core.splines.triangular import TriangularBezier, canonical_indices
 
@@ -240,3 +241,22 @@ def test_bad_input_is_refused_with_a_clear_message():
         shell.build([], 1.0)
     with pytest.raises(InputError, match="needs a surface"):
         shell.build([primitives.circle()], 1.0)
+
+
+def test_a_trimmed_surface_has_the_exact_curvatures_of_its_own_vertices():
+    """A trimmed mesh is not the parameter grid (its vertices run along the trim loop too):
+    every vertex gets the principal curvatures of the surface at that vertex's (u, v)."""
+    rng = np.random.default_rng(3)
+    grid = np.stack(np.meshgrid(np.linspace(0, 1, 6), np.linspace(0, 1, 5), indexing="ij"), -1)
+    points = np.concatenate([grid, 0.3 * rng.normal(size=(6, 5, 1))], axis=2)
+    knots = (random_knots(rng, 3, 6), random_knots(rng, 2, 5))
+    surface = BSplineSurface((3, 2), knots, points)
+    corners = np.array([[0.2, 0.15], [0.85, 0.3], [0.7, 0.9], [0.1, 0.6]])
+    surface.trims = [[BSplineCurve(1, [0, 0, 1, 1], [a, b])
+                      for a, b in zip(corners, np.roll(corners, -1, axis=0))]]
+    mesh, (kmin, kmax), uv = shell.sample_surface(surface, 4)
+    assert mesh.faces.shape[1] == 3 and len(mesh.vertices) != 5 * 4 * 5  # not the grid
+    ders = surface.derivatives(uv[:, 0], uv[:, 1], 2)
+    _, _, want_min, want_max = differential.curvatures(ders, mesh.normals)
+    assert np.allclose(kmin, want_min, rtol=1e-9, atol=1e-9)
+    assert np.allclose(kmax, want_max, rtol=1e-9, atol=1e-9)
