@@ -19,6 +19,7 @@ import math
 import numpy as np
 
 from . import methods
+from .splines import triangular
 from .splines.bspline import check_normals
 from .errors import InputError
 
@@ -38,6 +39,8 @@ def offset(entities, method, distance, tolerance=None, **options):
     for entity in entities:
         if getattr(entity, "kind", None) == "bspline_surface":
             check_normals(entity)
+        elif getattr(entity, "kind", None) == "triangular_bezier":
+            triangular.check_normals(entity)
     options = {key: value for key, value in options.items() if value is not None}
     return chosen.offset_entities(list(entities), float(distance), tolerance, **options)
 

@@ -588,6 +588,43 @@ def _compose_triangle(outer, triangle):
     return (bary @ outer).tolist()
 
 
+NORMAL_CHECK_STEPS = 16  # lattice steps an edge where a patch's normal must be defined
+
+
+def check_normals(patch):
+    """The rule of bspline.check_normals for a triangular patch, and one more: InputError,
+    saying where, when its normal a_u x a_v is undefined at a lattice point inside it (all
+    points at one place, collinear points: no surface), or turns back between neighbouring
+    lattice points (a patch folded over itself, such as a planar one whose a_u x a_v changes
+    sign: its offset would lie on both sides). Applied before any work."""
+    s, t = lattice_points(NORMAL_CHECK_STEPS)
+    normals, undefined = patch.normals(s, t)
+    inside = patch.inside(s, t)
+    if np.any(undefined & inside):
+        k = np.flatnonzero(undefined & inside)[0]
+        raise InputError(f"{patch.name}: the surface normal is undefined at (u, v) = "
+                         f"({s[k]:.4g}, {t[k]:.4g}) ({int(np.sum(undefined & inside))} of "
+                         f"{int(inside.sum())} samples): a degenerate patch has no offset")
+    n = NORMAL_CHECK_STEPS
+    i, j = np.rint(s * n).astype(int), np.rint(t * n).astype(int)
+    index = np.full((n + 1, n + 1), -1)
+    index[i, j] = np.arange(len(s))
+    pairs = []  # the lattice's edges: neighbours along s, along t and along s + t = const
+    for di, dj in ((1, 0), (0, 1), (-1, 1)):
+        a, b = i + di, j + dj
+        ok = (a >= 0) & (b >= 0) & (a + b <= n)
+        pairs.append(np.column_stack([np.flatnonzero(ok), index[a[ok], b[ok]]]))
+    pairs = np.concatenate(pairs)
+    pairs = pairs[inside[pairs[:, 0]] & inside[pairs[:, 1]]]
+    turned = np.einsum("ij,ij->i", normals[pairs[:, 0]], normals[pairs[:, 1]]) < 0
+    if np.any(turned):
+        a, b = pairs[np.flatnonzero(turned)[0]]
+        raise InputError(f"{patch.name}: the patch folds over itself (its normal a_u x a_v "
+                         f"turns back between (u, v) = ({s[a]:.4g}, {t[a]:.4g}) and "
+                         f"({s[b]:.4g}, {t[b]:.4g})): a folded patch has no offset; split it "
+                         f"where it folds")
+
+
 def lattice_points(steps):
     """(s, t) of the barycentric lattice with `steps` steps per edge, edges included."""
     i, j = np.indices((steps + 1, steps + 1))

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
+from offset_inspector.core import offset
 from offset_inspector.core.splines import triangular as tri
 from offset_inspector.core.errors import InputError
 from offset_inspector.core.splines.triangular import TriangularBezier
@@ -553,3 +554,30 @@ def test_trim_canonical_checks_its_coefficients():
     for bad in (np.arange(5.0), np.array([0, 1, 2, 3, 4, np.nan]), np.ones((6, 2))):
         with pytest.raises(InputError):
             tri.TrimPolynomial.canonical(2, bad)
+
+
+# ---------------------------------------------------------------- patches with no offset
+
+@pytest.mark.parametrize("name, points, says", [
+    ("point", np.ones((6, 3)), "the surface normal is undefined"),
+    ("collinear", [[t, 2 * t, 0] for t in np.linspace(0, 1, 6)], "the surface normal is undefined"),
+    # planar, its fourth-row point pulled across: a_u x a_v changes sign over most of it
+    ("folded", [[1, 0, 0], [0.5, 0.5, 0], [0, 1, 0], [0.5, 0, 0], [2, 2, 0], [0, 0, 0]],
+     "folds over itself"),
+])
+def test_patches_with_no_offset_are_refused_before_any_work(name, points, says):
+    patch = TriangularBezier.canonical(2, np.array(points, float), name=name)
+    with pytest.raises(InputError, match=f"{name}: .*{says}"):
+        tri.check_normals(patch)
+    with pytest.raises(InputError, match=says):
+        offset.offset([patch], "exact", 0.1)
+
+
+@given(st.integers(0, 2**32 - 1), st.floats(0.0, 0.4))
+def test_regular_quadratic_patches_pass_the_normal_check(seed, bump):
+    """A planar triangle lifted by a bounded bump (a graph over the plane: never folded)."""
+    rng = np.random.default_rng(seed)
+    points = np.array([[1, 0, 0], [0.5, 0.5, 0], [0, 1, 0], [0.5, 0, 0], [0, 0.5, 0],
+                       [0, 0, 0]], float)
+    points[:, 2] = bump * rng.uniform(-1, 1, 6)
+    tri.check_normals(TriangularBezier.canonical(2, points))
