@@ -368,13 +368,6 @@ def _centroid_rule(resolution):
     return np.column_stack([st, 1.0 - st.sum(axis=1)])
 
 
-def _barycentric_lattice(resolution):
-    """Barycentric grid points (M, 3) with `resolution` steps per edge (boundary included)."""
-    r = int(resolution)
-    st = np.array([(i, j) for j in range(r + 1) for i in range(r + 1 - j)], dtype=float) / r
-    return np.column_stack([st, 1.0 - st.sum(axis=1)])
-
-
 # ---------------------------------------------------------------- the surface approximation
 
 def _spans(knots, degree):
@@ -686,7 +679,8 @@ def patch_distance_errors(surface, patches, resolution=ERROR_RESOLUTION):
     of `resolution` steps per edge, each point projected onto the surface by
     nearest.distances starting from the point's own (u, v) (meta['domain_triangle']): an
     upper bound of the distance to the nearest surface point at each sample."""
-    bary = _barycentric_lattice(resolution)
+    s, t = lattice_points(int(resolution))
+    bary = np.column_stack([s, t, 1.0 - s - t])
     points = _lattice_points(patches, bary)
     guesses = np.einsum("lk,pkd->pld", bary,
                         np.array([p.meta["domain_triangle"] for p in patches], dtype=float))

@@ -7,6 +7,7 @@ from hypothesis import given, settings, strategies as st
 from offset_inspector.core.methods.bastl import quadratic_spline as qs
 from offset_inspector.core.models import primitives
 from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
+from offset_inspector.core.splines.triangular import lattice_points
 from offset_inspector.core.errors import InputError
 
 from ....support import blender_sphere
@@ -254,8 +255,7 @@ def test_example3_max_distance_error_is_about_2_percent_of_the_bounding_box(exam
 def test_the_distance_error_is_the_brute_force_nearest_distance(example3):
     surface, patches = example3
     worst = max(patches, key=lambda p: p.meta["max_error"])
-    bary = qs._barycentric_lattice(qs.ERROR_RESOLUTION)
-    points = worst.evaluate(bary[:, 0], bary[:, 1])
+    points = worst.evaluate(*lattice_points(qs.ERROR_RESOLUTION))
     grid = np.linspace(-1.5, 1.5, 401)
     dense = surface.evaluate(grid, grid, grid=True).reshape(-1, 3)
     brute = max(np.linalg.norm(dense - p, axis=1).min() for p in points)
