@@ -9,11 +9,11 @@ coordinates exchanged); closure is measured on the surface, in model space (CAD 
 close loops to their modelling tolerance, not exactly), the domain check samples the curves."""
 import numpy as np
 
-from ..splines.bspline import BSplineCurve, bounding_box_diagonal
+from ..splines.bspline import DEFAULT_RELATIVE_TOLERANCE, BSplineCurve, default_tolerance
 from ..errors import InputError
 
-CLOSURE_TOLERANCE = 1e-3  # a loop's gaps on the surface, relative to its control net's
-# bounding-box diagonal (the engine's default tolerance: bspline.DEFAULT_RELATIVE_TOLERANCE);
+CLOSURE_TOLERANCE = DEFAULT_RELATIVE_TOLERANCE  # a loop's gaps on the surface, relative to its
+# control net's bounding-box diagonal: the engine's default tolerance (bspline.default_tolerance);
 # CAD files carry gaps of their modelling tolerance (the impeller: up to 6e-4)
 DOMAIN_TOLERANCE = 1e-7  # how far a loop may leave the domain, relative to the domain's size
 THIN_LOOP = 0.1  # a loop whose control polygon's area is below this fraction of its bounding
@@ -133,7 +133,7 @@ def check_loops(surface, loops, polygons=None):
     bounding-box diagonal and inside its domain within DOMAIN_TOLERANCE of the domain's size."""
     (u0, u1), (v0, v1) = surface.domain
     size = max(u1 - u0, v1 - v0)
-    allowed = CLOSURE_TOLERANCE * (bounding_box_diagonal(surface) or 1.0)
+    allowed = default_tolerance(surface)
     largest = 0.0
     for index, loop in enumerate(loops):
         what = f"{surface.name}: trimming loop {index} ({'outer' if index == 0 else 'hole'})"
