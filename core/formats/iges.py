@@ -28,6 +28,7 @@ import numpy as np
 from ..splines.bspline import BSplineCurve, BSplineSurface
 from ..errors import InputError
 from . import trims as trim_loops
+from .skips import Skip, Skipped, trimmed
 
 # Global section unit flags (IGES 5.3 Sec. 2.2.4.3.14): flag -> (name, metres per unit)
 UNITS = {1: ("in", 0.0254), 2: ("mm", 0.001), 4: ("ft", 0.3048), 5: ("mi", 1609.344),
@@ -48,10 +49,6 @@ ENTITY_NAMES = {100: "circular arc", 102: "composite curve", 104: "conic arc", 1
                 406: "property", 408: "singular subfigure instance", 502: "vertex list",
                 504: "edge list", 508: "loop", 510: "face", 514: "shell"}
 CURVES = (100, 102, 110, 126)
-
-
-class _Skip(Exception):
-    """An entity the engine cannot take (yet): the reason goes into the report."""
 
 
 def _name(kind):
@@ -243,7 +240,7 @@ class _Reader:
         elif kind == 100:
             curve = self._arc(e)
         else:
-            raise _Skip(f"a curve of {_name(kind)}, not read")
+            raise Skip(f"a curve of {_name(kind)}, not read")
         return [self._moved(curve, e)]
 
     def _moved(self, curve, e):
@@ -273,7 +270,7 @@ class _Reader:
         curve = BSplineCurve(m, knots, points, None if polynomial else weights, self.label(e))
         lo, hi = curve.domain
         if max(abs(v0 - lo), abs(v1 - hi)) > 1e-12 * (hi - lo):
-            raise _Skip(f"a parameter range [{v0:g}, {v1:g}] inside its knots' domain "
+            raise Skip(f"a parameter range [{v0:g}, {v1:g}] inside its knots' domain "
                         f"[{lo:g}, {hi:g}], not read yet")
         return curve
 
@@ -297,7 +294,7 @@ class _Reader:
     def surface(self, e):
         kind = e.d["entity_type_number"]
         if kind != 128:
-            raise _Skip(f"a surface of {_name(kind)}, not read yet")
+            raise Skip(f"a surface of {_name(kind)}, not read yet")
         p = _numbers(e, self.path)
         at = f"{self.path}: entity 128 at directory line {e.sequence_number}"
         if p.size < 9:
@@ -323,7 +320,7 @@ class _Reader:
         (a0, a1), (b0, b1) = surface.domain
         size = max(a1 - a0, b1 - b0)
         if max(abs(u0 - a0), abs(u1 - a1), abs(v0 - b0), abs(v1 - b1)) > 1e-12 * size:
-            raise _Skip("a parameter range inside its knots' domain, not read yet")
+            raise Skip("a parameter range inside its knots' domain, not read yet")
         return surface
 
     def trimmed(self, e):
@@ -346,25 +343,19 @@ class _Reader:
         loops += [self.loop(self.entity(int(ptr), e), surface_pointer) for ptr in p[4:4 + holes]]
         points = self.transformed(base.points.reshape(-1, 3), e).reshape(base.points.shape)
         surface = BSplineSurface(base.degree, base.knots, points, base.weights, self.label(e))
-        if loops:
-            try:
-                loops, surface.meta["trim_gap"] = trim_loops.prepare(surface, loops)
-            except InputError as err:
-                raise _Skip(str(err).split(": ", 1)[1]) from None
-            surface.trims = loops
-        return surface
+        return trimmed(surface, loops, trim_loops.prepare)
 
     def loop(self, e, surface_pointer):
         """Entity 142: its parameter-space curve B as 2-D curves."""
         if e.d["entity_type_number"] != 142:
-            raise _Skip(f"a boundary of {_name(e.d['entity_type_number'])}, not read")
+            raise Skip(f"a boundary of {_name(e.d['entity_type_number'])}, not read")
         p = _numbers(e, self.path)
         if p.size < 4:
             raise InputError(f"{self.path}: entity 142 at directory line {e.sequence_number} "
                              f"has {p.size} parameters, 5 are needed")
         b_pointer = int(p[2])
         if not b_pointer:
-            raise _Skip("a boundary with only a model-space curve (no parameter-space one), "
+            raise Skip("a boundary with only a model-space curve (no parameter-space one), "
                         "not read yet")
         return [BSplineCurve(c.degree, c.knots, c.points[:, :2], c.weights, c.name)
                 for c in self.curves(self.entity(b_pointer, e))]
@@ -421,7 +412,7 @@ def read(path, progress=None):
     reader = _Reader(path, doc, meta)
     independent = [e for e in doc if (e.d.get("status_number") or 0) // 10000 % 100 == 0
                    and e.d["entity_type_number"] != 124]
-    entities, skipped = [], collections.Counter()
+    entities, skipped = [], Skipped()
     for index, e in enumerate(independent):
         kind = e.d["entity_type_number"]
         try:
@@ -432,9 +423,9 @@ def read(path, progress=None):
             elif kind in CURVES:
                 made = reader.curves(e)
             else:
-                raise _Skip("not geometry the engine reads")
-        except _Skip as why:
-            skipped[(kind, str(why))] += 1
+                raise Skip("not geometry the engine reads")
+        except Skip as why:
+            skipped.add(_name(kind), why)
             continue
         for entity in made:
             entity.meta.update(meta, source_entity=f"D{e.sequence_number}",
@@ -443,6 +434,4 @@ def read(path, progress=None):
         entities += made
         if progress is not None and index % max(1, len(independent) // 10) == 0:
             progress(index / len(independent))
-    report = [f"skipped {count} x {_name(kind)}: {why}"
-              for (kind, why), count in sorted(skipped.items())]
-    return entities, report
+    return entities, skipped.report()

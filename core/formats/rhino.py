@@ -17,7 +17,6 @@ degree 1, a parallelogram net, equal weights) gets its loops exactly, its edges'
 mapped back by the plane's inverse affine map (weights unchanged); any other trimmed face is
 skipped and counted in the report. Units: ON_3dmSettings::m_ModelUnitsAndTolerances.
 """
-import collections
 import os
 
 import numpy as np
@@ -25,6 +24,7 @@ import numpy as np
 from ..splines.bspline import BSplineCurve, BSplineSurface
 from ..errors import InputError
 from . import trims as trim_loops
+from .skips import Skip, Skipped, trimmed
 
 # ON::LengthUnitSystem names (rhino3dm.UnitSystem) -> (short name, metres per unit)
 UNITS = {"Angstroms": ("angstrom", 1e-10), "Nanometers": ("nm", 1e-9), "Microns": ("um", 1e-6),
@@ -39,15 +39,11 @@ HEADER = b"3D Geometry File Format "
 PLANE_TOLERANCE = 1e-12  # parallelogram / in-plane checks, relative to the plane's size
 
 
-class _Skip(Exception):
-    """Geometry the engine cannot take (yet): the reason goes into the report."""
-
-
 def _knots(knots, count, order):
     """OpenNURBS's knots (count + order - 2) as a complete vector (count + order)."""
     k = np.array([knots[i] for i in range(len(knots))], dtype=float)
     if len(k) != count + order - 2:
-        raise _Skip(f"{len(k)} knots for {count} control points of order {order} (OpenNURBS "
+        raise Skip(f"{len(k)} knots for {count} control points of order {order} (OpenNURBS "
                     f"needs {count + order - 2})")
     return np.r_[k[0], k, k[-1]]
 
@@ -56,7 +52,7 @@ def _split_weights(homogeneous):
     """Euclidean points and weights (None when all are 1) of (..., 4) homogeneous points."""
     w = homogeneous[..., 3]
     if np.any(w <= 0):
-        raise _Skip("a control point with a weight that is not positive")
+        raise Skip("a control point with a weight that is not positive")
     points = homogeneous[..., :3] / w[..., None]
     return points, (None if np.all(w == 1.0) else w)
 
@@ -114,13 +110,13 @@ def _plane_loop(loop, brep, plane, size):
     for k in range(loop.TrimCount):
         trim = loop.Trims[k]
         if trim.EdgeIndex < 0:
-            raise _Skip("a trim without an edge on a plane")
+            raise Skip("a trim without an edge on a plane")
         edge = curve_from(brep.Edges[trim.EdgeIndex].ToNurbsCurve(), "edge")
         if trim.IsReversed:
             edge = trim_loops.reverse_curve(edge)
         offset = edge.points - origin
         if np.abs(offset @ normal).max() > 1e-9 * size:
-            raise _Skip("an edge of a plane face off its plane")
+            raise Skip("an edge of a plane face off its plane")
         curves.append(BSplineCurve(edge.degree, edge.knots, start + offset @ inverse.T,
                                    edge.weights, f"trim{k}"))
     return curves
@@ -130,13 +126,13 @@ def _face(brep, index, name, meta):
     face = brep.Faces[index]
     nurbs = face.UnderlyingSurface().ToNurbsSurface()
     if nurbs is None:
-        raise _Skip("a face surface without a NURBS form")
+        raise Skip("a face surface without a NURBS form")
     surface = surface_from(nurbs, f"{name}.face{index}")
     loops = []
     if not face.DuplicateFace(False).IsSurface:
         plane = affine_map(surface)
         if plane is None:
-            raise _Skip("a trimmed face on a surface other than a plane (rhino3dm 8.35 gives "
+            raise Skip("a trimmed face on a surface other than a plane (rhino3dm 8.35 gives "
                         "no 2-D trim curves: mcneel/rhino3dm#701)")
         size = float(np.linalg.norm(np.ptp(surface.points.reshape(-1, 3), axis=0)))
         ordered = sorted((face.Loops[k] for k in range(len(face.Loops))),
@@ -144,21 +140,12 @@ def _face(brep, index, name, meta):
         loops = [_plane_loop(loop, brep, plane, size) for loop in ordered]
     orientation = "S_u x S_v is the face's normal as in the file"
     if face.OrientationIsReversed:
-        surface = BSplineSurface(surface.degree[::-1], surface.knots[::-1],
-                                 surface.points.transpose(1, 0, 2),
-                                 None if surface.weights is None else surface.weights.T,
-                                 surface.name)
+        surface = surface.swapped()
         loops = trim_loops.swap_uv(loops)
         orientation = ("the face is reversed in the file (OrientationIsReversed): u and v "
                        "swapped, so S_u x S_v is the face's normal")
     surface.meta.update(meta, orientation=orientation)
-    if loops:
-        try:
-            loops, surface.meta["trim_gap"] = trim_loops.prepare(surface, loops)
-        except InputError as err:
-            raise _Skip(str(err).split(": ", 1)[1]) from None
-        surface.trims = loops
-    return surface
+    return trimmed(surface, loops, trim_loops.prepare)
 
 
 def _object_entities(rhino3dm, geometry, name, meta, skipped):
@@ -170,24 +157,24 @@ def _object_entities(rhino3dm, geometry, name, meta, skipped):
         for k in range(len(geometry.Faces)):
             try:
                 made.append(_face(geometry, k, name, dict(meta, source_face=k)))
-            except _Skip as why:
-                skipped[("Brep face", str(why))] += 1
+            except Skip as why:
+                skipped.add("Brep face", why)
         return made
     if isinstance(geometry, rhino3dm.Surface):
         nurbs = geometry.ToNurbsSurface()
         if nurbs is None:
-            raise _Skip("no NURBS form")
+            raise Skip("no NURBS form")
         surface = surface_from(nurbs, name)
         surface.meta.update(meta, orientation="S_u x S_v as in the file")
         return [surface]
     if isinstance(geometry, rhino3dm.Curve):
         nurbs = geometry.ToNurbsCurve()
         if nurbs is None:
-            raise _Skip("no NURBS form")
+            raise Skip("no NURBS form")
         curve = curve_from(nurbs, name)
         curve.meta.update(meta)
         return [curve]
-    raise _Skip("not geometry the engine reads")
+    raise Skip("not geometry the engine reads")
 
 
 def units(rhino3dm, model):
@@ -218,7 +205,7 @@ def read(path, progress=None):
         raise InputError(f"{path}: a truncated or corrupted .3dm file: OpenNURBS (rhino3dm "
                          f"{rhino3dm.__version__}) cannot read it")
     meta = {"source_format": "3dm", **units(rhino3dm, model)}
-    entities, skipped = [], collections.Counter()
+    entities, skipped = [], Skipped()
     objects = model.Objects
     count = len(objects)
     for index in range(count):
@@ -228,9 +215,8 @@ def read(path, progress=None):
         object_meta = dict(meta, source_entity=str(item.Attributes.Id))
         try:
             entities += _object_entities(rhino3dm, geometry, name, object_meta, skipped)
-        except _Skip as why:
-            skipped[(type(geometry).__name__, str(why))] += 1
+        except Skip as why:
+            skipped.add(type(geometry).__name__, why)
         if progress is not None:
             progress((index + 1) / count)
-    report = [f"skipped {n} x {kind}: {why}" for (kind, why), n in sorted(skipped.items())]
-    return entities, report
+    return entities, skipped.report()

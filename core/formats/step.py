@@ -13,7 +13,6 @@ all lie on the domain's boundary lines): trimmed faces, analytic faces (PLANE, C
 SURFACE, ...) and other surfaces are skipped and counted in the report. Units: the
 LENGTH_UNIT of the file (SI_UNIT with its prefix, or a CONVERSION_BASED_UNIT named inch / foot).
 """
-import collections
 import os
 import re
 
@@ -21,6 +20,7 @@ import numpy as np
 
 from ..splines.bspline import BSplineSurface
 from ..errors import InputError
+from .skips import Skip, Skipped
 
 START, END = "ISO-10303-21;", "END-ISO-10303-21;"
 PREFIXES = {None: 1.0, "MILLI": 1e-3, "CENTI": 1e-2, "DECI": 0.1, "KILO": 1e3, "MICRO": 1e-6,
@@ -48,10 +48,6 @@ class Ref(int):
 
 class Enum(str):
     """An enumeration value .NAME. (the dots removed)."""
-
-
-class _Skip(Exception):
-    """A face the engine cannot take (yet): the reason goes into the report."""
 
 
 def _records(text):
@@ -192,7 +188,7 @@ class _Model:
         parts = self.get(ref, by=label)
         where = f"{self.source}: #{ref}"
         if "B_SPLINE_SURFACE_WITH_KNOTS" not in parts:
-            raise _Skip(f"a face on {'/'.join(sorted(parts))}, not converted yet")
+            raise Skip(f"a face on {'/'.join(sorted(parts))}, not converted yet")
         knots_part = parts["B_SPLINE_SURFACE_WITH_KNOTS"]
         if "B_SPLINE_SURFACE" in parts:  # the complex (rational) form
             p, q, net = parts["B_SPLINE_SURFACE"][:3]
@@ -303,28 +299,24 @@ def read(path, progress=None):
     meta = {"source_format": "step", **units(model)}
     faces = [(n, parts["ADVANCED_FACE"]) for n, parts in sorted(model.instances.items())
              if "ADVANCED_FACE" in parts]
-    entities, skipped = [], collections.Counter()
+    entities, skipped = [], Skipped()
     for index, (number, face) in enumerate(faces):
         label = f"ADVANCED_FACE #{number}"
         try:
             surface = model.surface(face[2], label)
             if not model.natural_bounds(face, surface, label):
-                raise _Skip("a trimmed face on a B-spline surface: its bounds are not read "
+                raise Skip("a trimmed face on a B-spline surface: its bounds are not read "
                             "yet")
-        except _Skip as why:
-            skipped[str(why)] += 1
+        except Skip as why:
+            skipped.add("ADVANCED_FACE", why)
             continue
         orientation = "S_u x S_v is the face's normal as in the file (same_sense .T.)"
         if str(face[3]) == "F":
-            surface = BSplineSurface(surface.degree[::-1], surface.knots[::-1],
-                                     surface.points.transpose(1, 0, 2),
-                                     None if surface.weights is None else surface.weights.T,
-                                     surface.name)
+            surface = surface.swapped()
             orientation = ("the face's same_sense is .F.: u and v swapped, so S_u x S_v is "
                            "the face's normal")
         surface.meta.update(meta, source_entity=f"#{number}", orientation=orientation)
         entities.append(surface)
         if progress is not None:
             progress((index + 1) / len(faces))
-    report = [f"skipped {n} x ADVANCED_FACE: {why}" for why, n in sorted(skipped.items())]
-    return entities, report
+    return entities, skipped.report()

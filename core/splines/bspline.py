@@ -220,6 +220,13 @@ class BSplineSurface:
     def shape(self):
         return self.points.shape[:2]
 
+    def swapped(self):
+        """The same surface with u and v exchanged: S'(v, u) = S(u, v), so S'_u x S'_v =
+        -(S_u x S_v): its normal is the other one (readers use it for faces the file reverses)."""
+        return BSplineSurface(self.degree[::-1], self.knots[::-1], self.points.transpose(1, 0, 2),
+                              None if self.weights is None else self.weights.T, self.name,
+                              self.meta)
+
     @property
     def rational(self):
         return self.weights is not None and not np.allclose(self.weights, 1.0, rtol=0, atol=1e-15)

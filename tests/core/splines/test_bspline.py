@@ -134,3 +134,18 @@ def test_the_bounding_box_diagonal_of_any_scale(scale):
     from offset_inspector.core.splines.bspline import bounding_box_diagonal
     curve = BSplineCurve(1, [0, 0, 1, 1], np.array([[0.0, 0.0, 0.0], [3.0, 4.0, 12.0]]) * scale)
     assert bounding_box_diagonal(curve) == pytest.approx(13.0 * scale, rel=1e-12)
+
+
+@given(st.integers(0, 2**32 - 1))
+def test_a_swapped_surface_is_the_same_surface_with_the_other_normal(seed):
+    rng = np.random.default_rng(seed)
+    surface = support.random_surface(rng, (int(rng.integers(1, 4)), int(rng.integers(1, 4))),
+                                     bool(rng.integers(2)))
+    swapped = surface.swapped()
+    (u0, u1), (v0, v1) = surface.domain
+    u, v = rng.uniform(u0, u1, 50), rng.uniform(v0, v1, 50)
+    assert np.allclose(swapped.evaluate(v, u), surface.evaluate(u, v), rtol=0, atol=1e-12)
+    mine, bad, _ = surface.normals(u, v)
+    theirs, bad_too, _ = swapped.normals(v, u)
+    good = ~(bad | bad_too)
+    assert np.allclose(theirs[good], -mine[good], atol=1e-9)
