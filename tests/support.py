@@ -160,6 +160,29 @@ def run_command(*args, cwd=None, env=None, timeout=240):
                           text=True, timeout=timeout, cwd=cwd, env=env)
 
 
+LIMITED = """
+import resource, signal, subprocess, sys
+which, limit, timeout, args = sys.argv[1], int(sys.argv[2]), float(sys.argv[3]), sys.argv[4:]
+def limited():
+    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a write beyond RLIMIT_FSIZE: EFBIG, no kill
+    resource.setrlimit(getattr(resource, which), (limit, limit))
+result = subprocess.run([sys.executable, *args], preexec_fn=limited, capture_output=True,
+                        text=True, timeout=timeout)
+sys.stdout.write(result.stdout)
+sys.stderr.write(result.stderr)
+sys.exit(result.returncode)
+"""
+
+
+def run_limited(which, limit, *args, timeout=180):
+    """run_command's process under the resource limit `which` ("RLIMIT_FSIZE": bytes a file
+    may grow to; "RLIMIT_AS": bytes of address space) set in between, so that only the batch
+    command is limited, not the interpreter that starts it."""
+    return subprocess.run([sys.executable, "-c", LIMITED, which, str(limit), str(timeout),
+                           str(REPO), *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout + 60)
+
+
 def assert_refused(result, *pieces):
     """Exit 2 with exactly one stderr line "offset_inspector: ..." holding every piece."""
     lines = result.stderr.splitlines()

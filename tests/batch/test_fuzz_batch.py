@@ -25,7 +25,7 @@ from offset_inspector.core.splines.bspline import (BSplineCurve, BSplineSurface,
                                                    bounding_box_diagonal)
 from offset_inspector.core.errors import InputError
 
-from ..support import REPO, assert_refused, run_command
+from ..support import REPO, assert_refused, run_command, run_limited
 
 PREFIX = "offset_inspector: "
 
@@ -434,37 +434,18 @@ def test_any_command_line_exits_0_or_2_with_one_line(words):
 
 # ------------------------------------------------------------------ file-system faults
 
-LIMITED = """
-import resource, signal, subprocess, sys
-limit, args = int(sys.argv[1]), sys.argv[2:]
-def limited():
-    signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a write beyond the limit: EFBIG, no kill
-    resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
-result = subprocess.run([sys.executable, *args], preexec_fn=limited, capture_output=True,
-                        text=True, timeout=120)
-sys.stdout.write(result.stdout)
-sys.stderr.write(result.stderr)
-sys.exit(result.returncode)
-"""
-
-
-def run_limited(limit, *args):
-    return subprocess.run([sys.executable, "-c", LIMITED, str(limit), str(REPO), *map(str, args)],
-                          capture_output=True, text=True, timeout=180)
-
-
 def test_a_file_size_limit_leaves_no_partial_file(tmp_path):
     source, output = tmp_path / "in.json", tmp_path / "out.json"
     exchange.write(source, [sheet()])
     output.write_text("kept")  # an older result: stays whole when the new one cannot be written
-    result = run_limited(500, "offset", source, "--method", "elber", "--distance", "0.1",
-                         "-o", output)
+    result = run_limited("RLIMIT_FSIZE", 500, "offset", source, "--method", "elber",
+                         "--distance", "0.1", "-o", output)
     assert_refused(result, str(output), "cannot write", "File too large")
     assert output.read_text() == "kept"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["in.json", "out.json"]
     # diagnose: a PLY beyond the limit; the new folder is removed, nothing half-written stays
-    result = run_limited(3000, "diagnose", source, "--distance", "0.1", "--out", tmp_path / "d",
-                         "--methods", "elber")
+    result = run_limited("RLIMIT_FSIZE", 3000, "diagnose", source, "--distance", "0.1",
+                         "--out", tmp_path / "d", "--methods", "elber")
     assert_refused(result, "inspection.ply: cannot write", "File too large")
     assert not (tmp_path / "d").exists()
 
@@ -560,8 +541,9 @@ def test_render_into_a_file_size_limit_is_one_line_and_leaves_nothing(tmp_path):
     console lines (headless: "EGL Error ...") stay off stderr."""
     source = tmp_path / "in.json"
     exchange.write(source, [sheet()])
-    result = run_limited(60000, "render", source, "--distance", "0.1", "--diagnostic", "cusp",
-                         "--methods", "elber", "--out", tmp_path / "pictures")
+    result = run_limited("RLIMIT_FSIZE", 60000, "render", source, "--distance", "0.1",
+                         "--diagnostic", "cusp", "--methods", "elber", "--out",
+                         tmp_path / "pictures")
     assert_refused(result, "cusp.input_surfaces.front.png: cannot write", "no whole picture")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["in.json"]
 

@@ -8,8 +8,6 @@ are refused at once, in one line saying what to do, within a bounded address spa
 The subprocesses run under RLIMIT_AS (LIMIT bytes of address space): a refusal that came only
 after the work would end in "out of memory" instead.
 """
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -24,26 +22,12 @@ from offset_inspector.core.models import models
 from offset_inspector.core.models.models import uniform_clamped_knots
 from offset_inspector.core.splines.bspline import BSplineSurface
 
-from ..support import REPO, assert_refused
+from ..support import assert_refused, run_limited
 
 LIMIT = 2 ** 30  # address space of the refused runs (the interpreter and numpy take ~0.4 GB)
 
-MEMORY_LIMITED = """
-import resource, subprocess, sys
-limit, args = int(sys.argv[1]), sys.argv[2:]
-def limited():
-    resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-result = subprocess.run([sys.executable, *args], preexec_fn=limited, capture_output=True,
-                        text=True, timeout=300)
-sys.stdout.write(result.stdout)
-sys.stderr.write(result.stderr)
-sys.exit(result.returncode)
-"""
-
-
 def run_memory_limited(*args, limit=LIMIT):
-    return subprocess.run([sys.executable, "-c", MEMORY_LIMITED, str(limit), str(REPO),
-                           *map(str, args)], capture_output=True, text=True, timeout=400)
+    return run_limited("RLIMIT_AS", limit, *args, timeout=300)
 
 
 def net(n, degree, name="net"):
