@@ -1,7 +1,8 @@
 """The batch command of docs/DESIGN.md, one parser for `python <repo> SUB ...` and
 `blender --command offset_inspector SUB ...`.
 
-Subcommands: convert (a .blend's NURBS objects to the JSON exchange format), offset (every
+Subcommands: convert (a .blend's NURBS objects, or a CAD file's surfaces and curves - IGES,
+STEP, Rhino .3dm, batch/inputs.py CAD_FORMATS - to the JSON exchange format), offset (every
 entity of a file by one method), diagnose / render (batch/inspect.py: inspection meshes with
 the oi_* diagnostics and report.json; PNG pictures and index.html) and demo (the embedded default
 model). `main(argv)` returns the exit code: 0 on success, 2 on bad input with one line
@@ -27,8 +28,8 @@ import numpy as np
 
 from ..core import methods
 from ..core.errors import InputError
-from .inputs import (PROG, blend_entities, check_distance_scale, new_output_folder,
-                     read_entities, release_stdout, say)
+from .inputs import (CAD_FORMATS, PROG, blend_entities, cad_entities, cad_format,
+                     check_distance_scale, new_output_folder, read_entities, release_stdout, say)
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 FIELD_DISTANCE = 0.0  # the constant distance core.offset is given with a distance field: the
@@ -99,18 +100,23 @@ def method_list(text):
 method_list.__name__ = f"comma-separated list of {'/'.join(methods.NAMES)}"
 
 
+CAD_SUFFIXES = "/".join(CAD_FORMATS)
+
+
 def build_parser():
     parser = _Parser(prog=PROG, allow_abbrev=False,
                      description="Offset Inspector batch command (docs/DESIGN.md, "
                                  "'Batch command').")
     subs = parser.add_subparsers(dest="command", required=True, metavar="SUBCOMMAND")
 
-    convert = subs.add_parser("convert", help="NURBS objects of a .blend to an exchange JSON file")
-    convert.add_argument("input", metavar="IN.blend")
+    convert = subs.add_parser("convert", help="NURBS objects of a .blend, or the surfaces and "
+                                              "curves of a CAD file (" + CAD_SUFFIXES + "), "
+                                              "to an exchange JSON file")
+    convert.add_argument("input", metavar="IN.blend|IN.igs|IN.stp|IN.3dm")
     convert.add_argument("-o", "--output", required=True, type=output_path, metavar="OUT.json")
 
     offset = subs.add_parser("offset", help="offset every entity of a file")
-    offset.add_argument("input", metavar="IN.json|IN.blend")
+    offset.add_argument("input", metavar="IN.json|IN.blend|IN.igs|IN.stp|IN.3dm")
     offset.add_argument("--method", required=True,
                         choices=methods.NAMES)
     distance = offset.add_mutually_exclusive_group(required=True)  # a field is the distance
@@ -154,10 +160,17 @@ def build_parser():
 
 
 def run_convert(args):
+    """A CAD file (by its suffix: no bpy needed) or a .blend to the exchange format (version 2:
+    the surfaces' trims kept, each entity's units in its meta)."""
     from ..core.formats import exchange
-    entities = blend_entities(args.input)
+    if cad_format(args.input) is not None:
+        entities, _ = cad_entities(args.input)
+    else:
+        entities = blend_entities(args.input)
     exchange.write(args.output, entities)
-    say(f"wrote {len(entities)} entities to {args.output}")
+    units = sorted({str(e.meta.get("units")) for e in entities if e.meta.get("units")})
+    unit_note = f" (units: {', '.join(units)})" if units else ""
+    say(f"wrote {len(entities)} entities to {args.output}{unit_note}")
     return EXIT_OK
 
 

@@ -1,8 +1,10 @@
 """Reading the batch command's inputs and making its outputs, shared by its subcommands (cli,
 inspect, demo import this; it imports none of them).
 
-read_entities (an exchange JSON file, or a .blend whose NURBS objects are converted: bpy is
-imported then, through import_bpy, which says in one InputError how to get it),
+read_entities (an exchange JSON file, a CAD file read by the engine's readers - IGES .igs /
+.iges, STEP .stp / .step, Rhino .3dm: cad_entities, no bpy - or a .blend whose NURBS objects
+are converted: bpy is imported then, through import_bpy, which says in one InputError how to
+get it; the suffix decides, case-insensitive),
 check_distance_scale (an offset distance absurd for the model, or lengths out of the range
 double precision computes with), new_output_folder (the output folder, removed again when the
 command fails after making it) and say (one line "offset_inspector: ..." on stdout). Every
@@ -170,14 +172,96 @@ def blend_entities(path):
     return entities
 
 
+# suffix (lower case) -> (module of core.formats, name of the format): the CAD files read
+CAD_FORMATS = {".igs": ("iges", "IGES"), ".iges": ("iges", "IGES"),
+               ".stp": ("step", "STEP"), ".step": ("step", "STEP"),
+               ".3dm": ("rhino", "Rhino .3dm")}
+PROGRESS_STEPS = 10  # a long read prints a progress line per 10 % (batch/progress.py)
+
+
+def cad_format(path):
+    """(module name, format name) of a CAD file's suffix (case-insensitive), or None."""
+    return CAD_FORMATS.get(pathlib.Path(path).suffix.lower())
+
+
+def _require_file(path):
+    path = pathlib.Path(path)
+    if not path.exists():
+        raise InputError(f"{path}: no such file")
+    if not path.is_file():
+        raise InputError(f"{path}: not a file")
+    return path
+
+
+def read_progress(path):
+    """The callable(fraction) a reader takes: a progress line per PROGRESS_STEPS-th of the read
+    once the run is long (batch/progress.py: quiet for its first seconds)."""
+    from .progress import Progress
+    stage = Progress(every=0.0).stage(f"reading {pathlib.Path(path).name}")
+    reached = [-1]
+
+    def report(fraction, message=""):
+        step = math.floor(min(max(float(fraction), 0.0), 1.0) * PROGRESS_STEPS)
+        if step > reached[0]:
+            reached[0] = step
+            stage(step / PROGRESS_STEPS, message)
+    return report
+
+
+def cad_entities(path, notes=True):
+    """(entities, report) of a CAD file through its engine reader (core.formats.iges / step /
+    rhino: pure Python and the bundled wheels, no bpy). Each report line (an entity kind
+    skipped, its count and why) is printed on stderr as "offset_inspector: <path>: <line>"
+    unless notes=False. InputError naming the file for one that is missing, not of its format,
+    truncated or corrupted, or holds nothing the engine reads."""
+    import importlib
+    path = _require_file(path)
+    module, name = cad_format(path)
+    reader = importlib.import_module(f"..core.formats.{module}", __package__)
+    progress = read_progress(path)
+    try:
+        entities, report = reader.read(path, progress=progress)
+    except InputError:
+        raise
+    except ImportError as err:
+        raise InputError(f"{path}: reading {name} files needs the Python package "
+                         f"{err.name or err} (pip install it, or use the extension's "
+                         "bundled wheels)") from None
+    except (ValueError, TypeError, KeyError, IndexError, AttributeError, RuntimeError) as err:
+        # what a reader meets in a corrupted file it did not check for: the file's fault
+        raise InputError(f"{path}: a corrupted {name} file: {type(err).__name__}: "
+                         f"{str(err)[:200]}") from None
+    progress(1.0)
+    if not entities:
+        skipped = f" ({'; '.join(report)})" if report else ""
+        raise InputError(f"{path}: holds no surface or curve the engine reads{skipped}")
+    if notes:
+        for line in report:
+            note(f"{path}: {line}")
+    return entities, report
+
+
 def read_entities(path):
-    """Entities of an exchange JSON file or of a .blend (converted)."""
+    """Entities of an exchange JSON file, of a CAD file (cad_entities: its report lines are
+    printed on stderr) or of a .blend (converted); the suffix decides, case-insensitive."""
     from ..core.formats import exchange
-    if str(path).lower().endswith(".blend"):
+    suffix = pathlib.Path(path).suffix.lower()
+    if suffix == ".blend":
         return blend_entities(path)
+    if suffix in CAD_FORMATS:
+        return cad_entities(path)[0]
     if not pathlib.Path(path).is_file():
         raise InputError(f"{path}: no such file")
     return exchange.read(path)
+
+
+def note(line):
+    """One line "offset_inspector: <line>" on stderr (a note: what an input skipped); a stderr
+    that cannot be written is ignored (a note is no result)."""
+    try:
+        print(f"{PROG}: {line}", file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass
 
 
 def release_stdout():
