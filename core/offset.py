@@ -13,6 +13,14 @@ Options (each method takes the ones it understands and refuses unknown ones):
   entity given; a caller with a field per entity (the offset operator's ramps and radius
   fields, bridge/distance_fields.py: a dict entity name -> field) calls offset() once per
   entity with that entity's field.
+
+Trims (formats.trims: a surface's trimming loops in (u, v), from a CAD file) are the one thing
+done here for every method, after it returns (carry_trims): a result of a method that keeps
+its base surface's parameter domain (KEEPS_DOMAIN: S + d N at the base's own (u, v)) on that
+same domain gets the base's `trims` exactly and `meta["trims_from_source"] = True`; any other
+result of a trimmed base says `trims_from_source: False` and why in `trims_not_carried` (the
+pair method's nets live in their own frames, the exact method's pieces are triangular patches:
+no (u, v) of the base), never a silent loss. Untrimmed bases' results are as before.
 """
 import math
 
@@ -39,7 +47,50 @@ def offset(entities, method, distance, tolerance=None, **options):
         if getattr(entity, "kind", None) == "bspline_surface":
             check_normals(entity)
     options = {key: value for key, value in options.items() if value is not None}
-    return chosen.offset_entities(list(entities), float(distance), tolerance, **options)
+    results = chosen.offset_entities(list(entities), float(distance), tolerance, **options)
+    return carry_trims(entities, results, chosen.name)
+
+
+# the methods whose results are the offset at the base surface's own parameters (u, v), on its
+# domain: elber (Elber-Cohen approximate S + d N over the base's knot spans) and the baselines
+# (each result "one bicubic BSplineSurface on its source's domain"); pair fits its nets in
+# canonical frames (s, t) of the pair, exact makes triangular pieces
+KEEPS_DOMAIN = ("elber", "farouki", "hoschek", "independent")
+
+
+def carry_trims(entities, results, method):
+    """The results, those of trimmed base surfaces with the base's trims (the same loops, the
+    same curves) where the method keeps the base's parameter domain and the result lies on it,
+    saying so in meta (`trims_from_source`, and `trims_not_carried` with the reason where the
+    trims were not carried)."""
+    trimmed = {e.name: e for e in entities
+               if getattr(e, "kind", None) == "bspline_surface" and getattr(e, "trims", None)}
+    if not trimmed:
+        return results
+    for result in results:
+        source = getattr(result, "meta", {}).get("source", [])
+        names = [source] if isinstance(source, str) else list(source)  # (a list of names)
+        bases = [trimmed[name] for name in names if name in trimmed]
+        if not bases:
+            continue
+        base = bases[0]
+        reason = None
+        if method not in KEEPS_DOMAIN:
+            reason = (f"the {method} method does not keep the base surface's parameter domain"
+                      f" (u, v), so the trims of {base.name} do not apply to this result")
+        elif getattr(result, "kind", None) != "bspline_surface" or len(bases) > 1:
+            reason = (f"this result is not one surface on the parameter domain of {base.name}"
+                      f" alone, so its trims do not apply")
+        elif tuple(map(tuple, result.domain)) != tuple(map(tuple, base.domain)):
+            reason = (f"this result's parameter domain {result.domain} is not that of"
+                      f" {base.name} ({base.domain}), so its trims do not apply")
+        if reason is None:
+            result.trims = [list(loop) for loop in base.trims]
+            result.meta["trims_from_source"] = True
+        else:
+            result.meta["trims_from_source"] = False
+            result.meta["trims_not_carried"] = reason
+    return results
 
 
 MAX_PATCHES = 40000  # Bezier patches (knot spans) of one entity an offset or an inspection takes:
