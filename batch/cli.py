@@ -2,7 +2,7 @@
 `blender --command offset_inspector SUB ...`.
 
 Subcommands: convert (a .blend's NURBS objects, or a CAD file's surfaces and curves - IGES,
-STEP, Rhino .3dm, batch/inputs.py CAD_FORMATS - to the JSON exchange format), offset (every
+STEP, Rhino .3dm, core/formats/cad.py FORMATS - to the JSON exchange format), offset (every
 entity of a file by one method), diagnose / render (batch/inspect.py: inspection meshes with
 the oi_* diagnostics and report.json; PNG pictures and index.html) and demo (the embedded default
 model). `main(argv)` returns the exit code: 0 on success, 2 on bad input with one line
@@ -28,8 +28,9 @@ import numpy as np
 
 from ..core import methods
 from ..core.errors import InputError
-from .inputs import (CAD_FORMATS, PROG, blend_entities, cad_entities, cad_format,
-                     check_distance_scale, new_output_folder, read_entities, release_stdout, say)
+from ..core.formats import cad
+from .inputs import (PROG, blend_entities, cad_entities, check_distance_scale,
+                     new_output_folder, read_entities, release_stdout, say)
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 FIELD_DISTANCE = 0.0  # the constant distance core.offset is given with a distance field: the
@@ -100,7 +101,7 @@ def method_list(text):
 method_list.__name__ = f"comma-separated list of {'/'.join(methods.NAMES)}"
 
 
-CAD_SUFFIXES = "/".join(CAD_FORMATS)
+CAD_SUFFIXES = "/".join(cad.FORMATS)
 
 
 def build_parser():
@@ -163,7 +164,7 @@ def run_convert(args):
     """A CAD file (by its suffix: no bpy needed) or a .blend to the exchange format (version 2:
     the surfaces' trims kept, each entity's units in its meta)."""
     from ..core.formats import exchange
-    if cad_format(args.input) is not None:
+    if cad.format_of(args.input) is not None:
         entities, _ = cad_entities(args.input)
     else:
         entities = blend_entities(args.input)

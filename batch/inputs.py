@@ -172,25 +172,7 @@ def blend_entities(path):
     return entities
 
 
-# suffix (lower case) -> (module of core.formats, name of the format): the CAD files read
-CAD_FORMATS = {".igs": ("iges", "IGES"), ".iges": ("iges", "IGES"),
-               ".stp": ("step", "STEP"), ".step": ("step", "STEP"),
-               ".3dm": ("rhino", "Rhino .3dm")}
 PROGRESS_STEPS = 10  # a long read prints a progress line per 10 % (batch/progress.py)
-
-
-def cad_format(path):
-    """(module name, format name) of a CAD file's suffix (case-insensitive), or None."""
-    return CAD_FORMATS.get(pathlib.Path(path).suffix.lower())
-
-
-def _require_file(path):
-    path = pathlib.Path(path)
-    if not path.exists():
-        raise InputError(f"{path}: no such file")
-    if not path.is_file():
-        raise InputError(f"{path}: not a file")
-    return path
 
 
 def read_progress(path):
@@ -214,27 +196,10 @@ def cad_entities(path, notes=True):
     skipped, its count and why) is printed on stderr as "offset_inspector: <path>: <line>"
     unless notes=False. InputError naming the file for one that is missing, not of its format,
     truncated or corrupted, or holds nothing the engine reads."""
-    import importlib
-    path = _require_file(path)
-    module, name = cad_format(path)
-    reader = importlib.import_module(f"..core.formats.{module}", __package__)
+    from ..core.formats import cad
     progress = read_progress(path)
-    try:
-        entities, report = reader.read(path, progress=progress)
-    except InputError:
-        raise
-    except ImportError as err:
-        raise InputError(f"{path}: reading {name} files needs the Python package "
-                         f"{err.name or err} (pip install it, or use the extension's "
-                         "bundled wheels)") from None
-    except (ValueError, TypeError, KeyError, IndexError, AttributeError, RuntimeError) as err:
-        # what a reader meets in a corrupted file it did not check for: the file's fault
-        raise InputError(f"{path}: a corrupted {name} file: {type(err).__name__}: "
-                         f"{str(err)[:200]}") from None
+    entities, report = cad.read(path, progress=progress)
     progress(1.0)
-    if not entities:
-        skipped = f" ({'; '.join(report)})" if report else ""
-        raise InputError(f"{path}: holds no surface or curve the engine reads{skipped}")
     if notes:
         for line in report:
             note(f"{path}: {line}")
@@ -244,11 +209,11 @@ def cad_entities(path, notes=True):
 def read_entities(path):
     """Entities of an exchange JSON file, of a CAD file (cad_entities: its report lines are
     printed on stderr) or of a .blend (converted); the suffix decides, case-insensitive."""
-    from ..core.formats import exchange
+    from ..core.formats import cad, exchange
     suffix = pathlib.Path(path).suffix.lower()
     if suffix == ".blend":
         return blend_entities(path)
-    if suffix in CAD_FORMATS:
+    if suffix in cad.FORMATS:
         return cad_entities(path)[0]
     if not pathlib.Path(path).is_file():
         raise InputError(f"{path}: no such file")

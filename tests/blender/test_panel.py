@@ -111,7 +111,8 @@ def test_empty_scene_shows_every_setting_and_a_button_for_every_operator(bpy, ad
     settings = bpy.context.scene.offset_inspector
     drawn = draw(bpy, addon)
     assert set(drawn.properties) == ALWAYS_SHOWN  # no distance end for a constant distance
-    assert set(drawn.buttons) == {cls.bl_idname for cls in addon.operators.classes}
+    assert set(drawn.buttons) == {cls.bl_idname for cls in addon.operators.classes
+                                  if cls not in addon.operators.menu_only}  # (File > Import)
     assert drawn.buttons["offset_inspector.offset"] == arguments(
         settings, "method", "distance", "tolerance", "distance_source", "distance_end")
     assert drawn.buttons["offset_inspector.paint"] == arguments(
