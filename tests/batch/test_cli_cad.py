@@ -238,3 +238,18 @@ def test_bad_cad_files_are_refused_in_one_line(tmp_path, small_3dm, case, comman
     result = run(command, path, *extra, "-o", out)
     assert_refused(result, *pieces)
     assert not out.exists() and result.stdout == ""
+
+
+HAS_BPY = subprocess.run([sys.executable, "-c", "import importlib.util as u; "
+                          "exit(u.find_spec('bpy') is None)"]).returncode == 0
+
+
+@pytest.mark.skipif(not HAS_BPY, reason="render needs the bpy module, not installed")
+def test_render_takes_a_cad_file(tmp_path, small_3dm):
+    pytest.importorskip("trimesh")
+    path, _ = small_3dm
+    out = tmp_path / "pictures"
+    result = run("render", path, "--distance", "0.05", "--diagnostic", "cusp", "--methods",
+                 "elber", "--out", out)
+    assert result.returncode == 0, result.stderr
+    assert list(out.glob("cusp.*.png")) and (out / "index.html").exists()
