@@ -1,8 +1,10 @@
 """Reading the batch command's inputs and making its outputs, shared by its subcommands (cli,
 inspect, demo import this; it imports none of them).
 
-read_entities (an exchange JSON file, or a .blend whose NURBS objects are converted: bpy is
-imported then, through import_bpy, which says in one InputError how to get it),
+read_entities (an exchange JSON file, a CAD file read by the engine's readers - IGES .igs /
+.iges, STEP .stp / .step, Rhino .3dm: cad_entities, no bpy - or a .blend whose NURBS objects
+are converted: bpy is imported then, through import_bpy, which says in one InputError how to
+get it; the suffix decides, case-insensitive),
 check_distance_scale (an offset distance absurd for the model, or lengths out of the range
 double precision computes with), new_output_folder (the output folder, removed again when the
 command fails after making it) and say (one line "offset_inspector: ..." on stdout). Every
@@ -170,14 +172,61 @@ def blend_entities(path):
     return entities
 
 
+PROGRESS_STEPS = 10  # a long read prints a progress line per 10 % (batch/progress.py)
+
+
+def read_progress(path):
+    """The callable(fraction) a reader takes: a progress line per PROGRESS_STEPS-th of the read
+    once the run is long (batch/progress.py: quiet for its first seconds)."""
+    from .progress import Progress
+    stage = Progress(every=0.0).stage(f"reading {pathlib.Path(path).name}")
+    reached = [-1]
+
+    def report(fraction, message=""):
+        step = math.floor(min(max(float(fraction), 0.0), 1.0) * PROGRESS_STEPS)
+        if step > reached[0]:
+            reached[0] = step
+            stage(step / PROGRESS_STEPS, message)
+    return report
+
+
+def cad_entities(path, notes=True):
+    """(entities, report) of a CAD file through its engine reader (core.formats.iges / step /
+    rhino: pure Python and the bundled wheels, no bpy). Each report line (an entity kind
+    skipped, its count and why) is printed on stderr as "offset_inspector: <path>: <line>"
+    unless notes=False. InputError naming the file for one that is missing, not of its format,
+    truncated or corrupted, or holds nothing the engine reads."""
+    from ..core.formats import cad
+    progress = read_progress(path)
+    entities, report = cad.read(path, progress=progress)
+    progress(1.0)
+    if notes:
+        for line in report:
+            note(f"{path}: {line}")
+    return entities, report
+
+
 def read_entities(path):
-    """Entities of an exchange JSON file or of a .blend (converted)."""
-    from ..core.formats import exchange
-    if str(path).lower().endswith(".blend"):
+    """Entities of an exchange JSON file, of a CAD file (cad_entities: its report lines are
+    printed on stderr) or of a .blend (converted); the suffix decides, case-insensitive."""
+    from ..core.formats import cad, exchange
+    suffix = pathlib.Path(path).suffix.lower()
+    if suffix == ".blend":
         return blend_entities(path)
+    if suffix in cad.FORMATS:
+        return cad_entities(path)[0]
     if not pathlib.Path(path).is_file():
         raise InputError(f"{path}: no such file")
     return exchange.read(path)
+
+
+def note(line):
+    """One line "offset_inspector: <line>" on stderr (a note: what an input skipped); a stderr
+    that cannot be written is ignored (a note is no result)."""
+    try:
+        print(f"{PROG}: {line}", file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass
 
 
 def release_stdout():
