@@ -13,6 +13,9 @@ import time
 import numpy as np
 
 from offset_inspector.core.methods.bastl import exact_offset as eo
+from offset_inspector.core.methods.bastl.bernstein import _lattice
+from offset_inspector.core.methods.bastl.cover import sphere_numerators
+from offset_inspector.core.methods.bastl.pieces import _cover_ratio, _full_trims, base_parameters
 from offset_inspector.core.methods.bastl import quadratic_spline
 from offset_inspector.core.models import primitives
 from offset_inspector.core.splines.bspline import BSplineSurface
@@ -128,7 +131,7 @@ def max_error(patch, pieces, distance, steps=60):
     worst = 0.0
     for piece in pieces:
         inside = piece.inside(s, t)
-        u, v = eo.base_parameters(piece, s[inside], t[inside])
+        u, v = base_parameters(piece, s[inside], t[inside])
         normals, _ = patch.normals(u, v)
         exact = patch.evaluate(u, v) + distance * normals
         worst = max(worst, float(np.max(np.linalg.norm(
@@ -142,19 +145,19 @@ def box_cover_ratio(piece):
     cover = piece.meta["cover"]
     if cover["kind"] != "triangle":
         return None
-    bn, _ = eo.sphere_numerators(cover)
+    bn, _ = sphere_numerators(cover)
     cones = [None if c is None else (c[0], np.array(c[1])) for c in piece.meta["cones"]]
-    trims = eo._full_trims(cover, cones)
-    ours = eo._cover_ratio(cover, trims)
+    trims = _full_trims(cover, cones)
+    ours = _cover_ratio(cover, trims)
     # the projected image: the cover's points inside the trim
-    s, t = eo._lattice(200)
+    s, t = _lattice(200)
     inside = np.all([g.values(s, t) >= 0 for g in trims], axis=0)
     v = np.array(cover["vertices"])
     xi = s[inside, None] * v[0] + t[inside, None] * v[1] + (1 - s - t)[inside, None] * v[2]
     (x0, y0), (x1, y1) = xi.min(axis=0), xi.max(axis=0)
     w, h = x1 - x0, y1 - y0
     box = dict(cover, vertices=[[x0 - w / 2, y0], [x1 + w / 2, y0], [(x0 + x1) / 2, y1 + h]])
-    return ours, eo._cover_ratio(box, eo._full_trims(box, cones))
+    return ours, _cover_ratio(box, _full_trims(box, cones))
 
 
 def main():

@@ -240,10 +240,9 @@ def test_the_cycle_finder_finds_cycles():
     assert cycles({"a": {"b"}, "b": set()}) == []
 
 
-# issue 11: the bastl/ split breaks it (offset_patch, the method's dispatch, above both the
-# machinery of Algorithms 1-3 in exact_offset and the pole constructions in exact_poles, which
-# use that machinery)
-KNOWN_CYCLES = [["core.methods.bastl.exact_offset", "core.methods.bastl.exact_poles"]]
+# none since issue 11's bastl/ split (offset_patch, the method's dispatch in exact_offset, sits
+# above both the machinery of Algorithms 1-3 and the pole constructions in exact_poles)
+KNOWN_CYCLES = []
 
 
 def test_no_import_cycles():

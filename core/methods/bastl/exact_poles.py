@@ -1,4 +1,4 @@
-"""Exact offsets of the quadratic triangles that Bastl's Algorithms 1-3 (exact_offset) leave
+"""Exact offsets of the quadratic triangles that Bastl's Algorithms 1-3 (subpatches) leave
 out: developable patches whose normal depends on one affine parameter (parabolic cylinders,
 Remark 7, and the wedge at a collapsed pole of a C1 quadratic spline) and patches with a
 singular corner (the two triangles that touch a collapsed pole at a corner).
@@ -50,18 +50,32 @@ coefficients (3) to 2.5e-10 and its base map (36) to 1e-8.
 """
 import numpy as np
 
-from . import exact_offset as eo
 from ...errors import InputError
 from ...splines.triangular import (TriangularBezier, TrimPolynomial, bernstein_values,
                                    canonical_indices, canonical_positions)
+from .bernstein import IDENTITY_TRIANGLE, _lattice
+from .power_form import (d_matrices, normal_power_form, parabolic_lines, parabolic_polynomial,
+                         power_coefficients)
+from .subdivision import (LINE_TOLERANCE, SLIVER_AREA, _line_values, _split_polygon,
+                          lines_in_triangle, subdivide_along_parabolic_lines)
+from .normals import EDGES, _normal_polynomial, _unit
+from .cover import (COVER_MARGIN, DENSE_SAMPLES, _angle_cover, _area, _triangle_cover, _turn,
+                    _widen_triangle, minimal_enclosing_triangle)
+from .cones import base_trims
+from .convolution import _positive_pieces, _trimmed_pieces, convolution
+from .pieces import (_base_map_in_patch, _has_area, _make_pieces, _orientation, _signed_homogeneous,
+                     _swap_st)
+from .subpatches import (_balanced_angle, _contact, _cover_checks, _pole_edge_regular,
+                         _singular_point, _subpatch_pieces)
 
+CYLINDER_DEGREE = 6         # a one-parameter normal's offset (exact_poles.one_parameter_offset)
 FACTOR_TOLERANCE = 1e-10    # relative residue of m = l m' and of the rank-1 linear part of m'
 CORNER_TOLERANCE = 1e-12    # |m| at a corner below this share of max |m|: a singular corner
 CORNER_SHARE = 0.5          # the corner triangle reaches this share of the nearest line's way
 CORNER_MAX = 0.25           # and at most this share of the edges
 ARC_SAMPLES = 257           # limit normals along the corner's arc
-ONE_PARAMETER_DEGREE = eo.CYLINDER_DEGREE
-CORNERS = eo.IDENTITY_TRIANGLE
+ONE_PARAMETER_DEGREE = CYLINDER_DEGREE
+CORNERS = IDENTITY_TRIANGLE
 # l candidates (l_u, l_v, l_0): 1, then the barycentric coordinates s, t, w of the patch
 FACTORS = (np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]),
            np.array([-1.0, -1.0, 1.0]))
@@ -75,7 +89,7 @@ def one_parameter_normal(a):
     A C > B^2 (m0 + sigma m1 never 0); None otherwise. The division by l is exact (least
     squares on the six power coefficients, residue below FACTOR_TOLERANCE), the linear part
     (g_u, g_v) of m' = g0 + g_u u + g_v v of rank one: g_u = alpha m1, g_v = beta m1."""
-    n = eo.normal_power_form(a)
+    n = normal_power_form(a)
     scale = np.abs(n).max()
     if scale == 0:
         return None
@@ -146,14 +160,14 @@ def one_parameter_offset(patch, a, form, distance, source_patch, name):
     cut where S_d would reach 0, trimmed by U, V, S_d - U - V >= 0 (the base point in the
     triangle), made positive (_positive_pieces). Each piece's meta base_map is (U, V, S_d),
     so base_parameters answers it."""
-    p = np.linspace(0.0, 1.0, eo.DENSE_SAMPLES)
-    uv = np.concatenate([np.column_stack(edge(p)) for edge in eo.EDGES])
+    p = np.linspace(0.0, 1.0, DENSE_SAMPLES)
+    uv = np.concatenate([np.column_stack(edge(p)) for edge in EDGES])
     lam, tau = lam_tau(form, uv[:, 0], uv[:, 1])
     points = np.column_stack([lam, tau])
     size = np.ptp(points, axis=0).max()
-    vertices, angles = eo.minimal_enclosing_triangle(points)
-    vertices = eo._widen_triangle(vertices, angles, points, eo.COVER_MARGIN * size)
-    if eo._turn(vertices) < 0:
+    vertices, angles = minimal_enclosing_triangle(points)
+    vertices = _widen_triangle(vertices, angles, points, COVER_MARGIN * size)
+    if _turn(vertices) < 0:
         vertices = vertices[[1, 0, 2]]
     _, _, m0, m1, _ = form
     root, big_b = np.sqrt(m1 @ m1), m0 @ m1
@@ -162,8 +176,8 @@ def one_parameter_offset(patch, a, form, distance, source_patch, name):
     polygon = vertices
     if np.min(vertices[:, 0]) <= low:
         line = np.array([1.0, 0.0, -low])
-        polygon = max(eo._split_polygon(vertices, line),
-                      key=lambda part: eo._line_values(line, part).sum())
+        polygon = max(_split_polygon(vertices, line),
+                      key=lambda part: _line_values(line, part).sum())
     functions = one_parameter_functions(a, form, distance)
     out = []
     for n in range(1, len(polygon) - 1):
@@ -205,21 +219,21 @@ def _one_parameter_pieces(patch, vertices, functions, form, source_patch, name, 
         s0 = (big_c - l0 ** 2) / (2 * (root * l0 - big_b))
         if own[0] @ (m0 + s0 * m1) > 0:
             break
-    kept, lost = eo._positive_pieces(homogeneous, degree, trims, (nu, nv, q, 2))
+    kept, lost = _positive_pieces(homogeneous, degree, trims, (nu, nv, q, 2))
     out = []
     for piece_triangle, hom, piece_trims, piece_base in kept:
-        if not eo._has_area(piece_trims):
+        if not _has_area(piece_trims):
             continue
         meta = {"role": "offset", "method": "exact", "source_patch": source_patch,
                 "gauss_image": "arc", "degree": degree, "distance": distance,
                 "source": [patch.name], "subpatch": 0,
-                "subpatch_triangle": eo.IDENTITY_TRIANGLE.tolist(),
+                "subpatch_triangle": IDENTITY_TRIANGLE.tolist(),
                 "cover": {"kind": "one-parameter normal", "triangle": triangle.tolist(),
                           "profile": [alpha, beta], "m0": np.asarray(m0).tolist(),
                           "m1": np.asarray(m1).tolist(),
                           "factor": np.asarray(form[4]).tolist()},
                 "cover_triangle": np.asarray(piece_triangle).tolist(),
-                "base_map": eo._base_map_in_patch(piece_base, eo.IDENTITY_TRIANGLE)}
+                "base_map": _base_map_in_patch(piece_base, IDENTITY_TRIANGLE)}
         if lost:
             meta["flags"] = [f"denominator not positive on {len(lost)} small parts of the "
                              f"(lam, tau) triangle near its trim: those parts are left out"]
@@ -252,13 +266,13 @@ def corner_arc(a, corner, count):
     corner to the edge to the previous one): m(T + h d) = h J d + h^2 m2(d), and
     J d = (m(T + d) - m(T - d)) / 2 exactly (m is quadratic). None when some J d is 0 (the
     zero is not of first order)."""
-    normal = eo._normal_polynomial(a)
+    normal = _normal_polynomial(a)
     c = CORNERS[corner]
     x = np.linspace(0.0, 1.0, count)[:, None]
     d = (1 - x) * (CORNERS[(corner + 1) % 3] - c) + x * (CORNERS[(corner + 2) % 3] - c)
     jd = 0.5 * (normal(*(c + d).T) - normal(*(c - d).T))
     size = np.linalg.norm(jd, axis=1)
-    s, t = eo._lattice(12)
+    s, t = _lattice(12)
     if size.min() <= 1e-9 * np.linalg.norm(normal(s, t), axis=1).max():
         return None
     return jd / size[:, None]
@@ -268,9 +282,9 @@ def singular_corner(a):
     """The corner (row of the identity triangle) where a_u x a_v = 0 (below CORNER_TOLERANCE
     of its largest value), as at the corner of a collapsed spline's triangle that touches the
     pole, if it is the only corner and a zero of first order (corner_arc); else None."""
-    normal = eo._normal_polynomial(a)
+    normal = _normal_polynomial(a)
     values = np.linalg.norm(normal(CORNERS[:, 0], CORNERS[:, 1]), axis=1)
-    s, t = eo._lattice(12)
+    s, t = _lattice(12)
     scale = max(np.linalg.norm(normal(s, t), axis=1).max(), values.max())
     zero = np.flatnonzero(values <= CORNER_TOLERANCE * scale)
     if scale == 0 or len(zero) != 1 or corner_arc(a, zero[0], 3) is None:
@@ -285,10 +299,10 @@ def separating_line(lines, corner):
     angle cover (Case 2 of Algorithm 2) with nothing left between them (_corner_pieces)."""
     best = None
     for line in lines:
-        values = eo._line_values(line, CORNERS)
+        values = _line_values(line, CORNERS)
         values = values * np.sign(values[corner])
         others = values[[(corner + 1) % 3, (corner + 2) % 3]]
-        if values[corner] <= 10 * eo.LINE_TOLERANCE or others.max() >= -10 * eo.LINE_TOLERANCE:
+        if values[corner] <= 10 * LINE_TOLERANCE or others.max() >= -10 * LINE_TOLERANCE:
             continue
         shares = values[corner] / (values[corner] - others)
         if best is None or shares.max() < best[0]:
@@ -297,9 +311,9 @@ def separating_line(lines, corner):
         return None
     small, _ = corner_triangles(lines, corner, on=best[1])
     for other in lines:
-        values = eo._line_values(other, small)
-        if (other is not best[1] and values.max() > eo.LINE_TOLERANCE
-                and values.min() < -eo.LINE_TOLERANCE):
+        values = _line_values(other, small)
+        if (other is not best[1] and values.max() > LINE_TOLERANCE
+                and values.min() < -LINE_TOLERANCE):
             return None
     return best[1]
 
@@ -312,12 +326,12 @@ def corner_triangles(lines, corner, on=None):
     c = CORNERS[corner]
     nxt, prv = (corner + 1) % 3, (corner + 2) % 3
     if on is not None:
-        values = eo._line_values(on, CORNERS)
+        values = _line_values(on, CORNERS)
         shares = [values[corner] / (values[corner] - values[n]) for n in (nxt, prv)]
     else:
         share = CORNER_MAX
         for line in lines:
-            values = eo._line_values(line, CORNERS)
+            values = _line_values(line, CORNERS)
             reach = abs(values[corner]) / max(abs(values[corner] - values[nxt]),
                                               abs(values[corner] - values[prv]), 1e-300)
             share = min(share, CORNER_SHARE * reach)
@@ -335,11 +349,11 @@ def corner_offset(patch, base, a, corner, distance, source_patch, name):
     corner triangle C cut off (corner_triangles): up to a separating_line when there is one,
     covered by an angle (_corner_pieces; the construction below if that angle fails), else a
     smaller one that no line meets, covered by a triangle; the rest cut along the other lines
-    (Algorithm 1) and offset by Algorithms 2-3 (exact_offset._subpatch_pieces). Returns the
+    (Algorithm 1) and offset by Algorithms 2-3 (subpatches._subpatch_pieces). Returns the
     pieces, the parts and the needles left out."""
     c = CORNERS[corner]
-    lines = [line for line in eo.parabolic_lines(eo.parabolic_polynomial(a))
-             if abs(eo._line_values(line, c[None])[0]) > 10 * eo.LINE_TOLERANCE]
+    lines = [line for line in parabolic_lines(parabolic_polynomial(a))
+             if abs(_line_values(line, c[None])[0]) > 10 * LINE_TOLERANCE]
     # the construction on the patch moved by -P (P: the corner's control point, the pole):
     # the power coefficients (3) of a small sub-patch far from the origin are differences of
     # nearly equal control points (Blender's sphere at 10 x 24: a20 to 2.5e-10, its base map
@@ -359,16 +373,16 @@ def corner_offset(patch, base, a, corner, distance, source_patch, name):
                                        name)
     triangles = []
     for outer in rest:
-        if eo._singular_point(eo.power_coefficients(base.restrict(outer))) is not None:
+        if _singular_point(power_coefficients(base.restrict(outer))) is not None:
             raise InputError(f"{patch.name}: a second singular point (a_u x a_v = 0) besides "
                              f"the corner ({c[0]:g}, {c[1]:g})")
-        for inner in eo.subdivide_along_parabolic_lines(eo.lines_in_triangle(lines, outer)):
-            if eo._area(inner) >= eo.SLIVER_AREA * 0.5:
+        for inner in subdivide_along_parabolic_lines(lines_in_triangle(lines, outer)):
+            if _area(inner) >= SLIVER_AREA * 0.5:
                 bary = np.column_stack([inner, 1 - inner.sum(axis=1)])
                 triangles.append(bary @ outer)
     # the exact base-point trims: the cones (39) of the edges through the corner are fitted to
     # normals of small |a_u x a_v| (Blender's sphere at 10 x 24: 1e-12 off the edge's own)
-    pieces, left_out, needles = eo._subpatch_pieces(patch, base, triangles, lines, distance,
+    pieces, left_out, needles = _subpatch_pieces(patch, base, triangles, lines, distance,
                                                     source_patch, name, first=1,
                                                     cone_trims=False)
     for piece in corner_pieces + pieces:
@@ -386,47 +400,47 @@ def _corner_pieces(patch, base, small, corner, distance, source_patch, name, lin
     weights (_trimmed_pieces). With `line`, None when the angle fails (its checks, a pole
     edge where Q vanishes, or parts of positive weight left out)."""
     sub = base.restrict(small, name=f"{patch.name}/corner")
-    a = eo.power_coefficients(sub)
-    normal = eo._normal_polynomial(a)
+    a = power_coefficients(sub)
+    normal = _normal_polynomial(a)
     c = CORNERS[corner]
 
     def boundary(count):
         p = np.linspace(0.0, 1.0, count)
-        uv = np.concatenate([np.column_stack(edge(p)) for edge in eo.EDGES])
+        uv = np.concatenate([np.column_stack(edge(p)) for edge in EDGES])
         uv = uv[np.linalg.norm(uv - c, axis=1) > 1e-12]
-        return np.concatenate([eo._unit(normal(uv[:, 0], uv[:, 1])), corner_arc(a, corner,
+        return np.concatenate([_unit(normal(uv[:, 0], uv[:, 1])), corner_arc(a, corner,
                                                                                 count)])
     if line is None:
-        covers = [eo._triangle_cover(normal, eo._unit(normal(1 / 3, 1 / 3)), boundary=boundary)]
+        covers = [_triangle_cover(normal, _unit(normal(1 / 3, 1 / 3)), boundary=boundary)]
         gauss = "triangle"
     else:
         # Case 2: the far edge on the parabolic line (_contact: an edge), the corner's arc
         # in the outline instead of its undefined normal; the angle with its rays scaled to
         # the vertex's distance first (_balanced_angle: the image is small and near the pole)
-        contact = eo._contact(a, eo.lines_in_triangle([line], small))
+        contact = _contact(a, lines_in_triangle([line], small))
         cover = None
         if isinstance(contact, dict) and contact["edge"]:
-            cover = eo._angle_cover(normal, a, contact, eo.d_matrices(a)[0], singular=c,
-                                    extra=corner_arc(a, corner, eo.DENSE_SAMPLES))
-        covers = [] if cover is None else [eo._balanced_angle(cover), cover]
+            cover = _angle_cover(normal, a, contact, d_matrices(a)[0], singular=c,
+                                    extra=corner_arc(a, corner, DENSE_SAMPLES))
+        covers = [] if cover is None else [_balanced_angle(cover), cover]
         gauss = "biangle"
     for cover in covers:
         if cover is None:
             break
-        x, w, degree, base_map = eo.convolution(a, cover, distance)
-        trims = eo.base_trims(a, cover, base_map, [], every=True)
-        if not (eo._cover_checks(sub, cover, trims, base_map)
-                and (eo._pole_edge_regular(cover, base_map)
-                     or eo._pole_edge_regular(cover, base_map, relative_to="edge"))):
+        x, w, degree, base_map = convolution(a, cover, distance)
+        trims = base_trims(a, cover, base_map, [], every=True)
+        if not (_cover_checks(sub, cover, trims, base_map)
+                and (_pole_edge_regular(cover, base_map)
+                     or _pole_edge_regular(cover, base_map, relative_to="edge"))):
             continue
-        homogeneous = eo._signed_homogeneous(sub, cover, x, w, degree)
-        if eo._orientation(sub, cover, homogeneous, degree) < 0:
-            cover, homogeneous, trims, base_map = eo._swap_st(cover, homogeneous, degree,
+        homogeneous = _signed_homogeneous(sub, cover, x, w, degree)
+        if _orientation(sub, cover, homogeneous, degree) < 0:
+            cover, homogeneous, trims, base_map = _swap_st(cover, homogeneous, degree,
                                                               trims, base_map)
-        kept, lost = eo._trimmed_pieces(homogeneous, degree, trims, base_map)
+        kept, lost = _trimmed_pieces(homogeneous, degree, trims, base_map)
         if line is not None and lost:
             continue
-        return eo._make_pieces(patch, cover, gauss, degree, kept, lost, [], sub, distance,
+        return _make_pieces(patch, cover, gauss, degree, kept, lost, [], sub, distance,
                                source_patch, name, 0)
     if line is not None:
         return None

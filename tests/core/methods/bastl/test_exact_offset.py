@@ -6,6 +6,29 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from offset_inspector.core.methods.bastl import exact_offset as eo
+from offset_inspector.core.methods.bastl.bernstein import (IDENTITY_TRIANGLE, _lattice,
+                                                           bernstein_multiply, divide_by_w,
+                                                           evaluate_bernstein, quadratic_form)
+from offset_inspector.core.methods.bastl.power_form import (_compose_linear, _pmul, _restricted,
+                                                            d_matrices, parabolic_lines,
+                                                            parabolic_polynomial,
+                                                            power_coefficients, reparameterisation)
+from offset_inspector.core.methods.bastl.subdivision import (lines_in_triangle,
+                                                             subdivide_along_parabolic_lines)
+from offset_inspector.core.methods.bastl.normals import _normal_polynomial, _unit
+from offset_inspector.core.methods.bastl.cover import (DIRECTIONS, _angle_cover, _angle_search,
+                                                       _area, _cap_centre, _frame,
+                                                       _support_triangle, _support_values,
+                                                       cover_coordinates,
+                                                       minimal_enclosing_triangle,
+                                                       sphere_numerators)
+from offset_inspector.core.methods.bastl.cones import normal_cones
+from offset_inspector.core.methods.bastl.convolution import _row_ends, convolution
+from offset_inspector.core.methods.bastl.pieces import AREA_STEPS, base_parameters, cover_parameters
+from offset_inspector.core.methods.bastl.subpatches import (SINGULAR_LATTICE, _aspect,
+                                                            _balanced_angle, _contact,
+                                                            _normal_derivatives, _pole_edge_regular,
+                                                            _singular_point)
 from offset_inspector.core.splines import triangular as tri
 from offset_inspector.core.errors import InputError
 from offset_inspector.core.splines.triangular import TriangularBezier, bernstein_values
@@ -53,12 +76,12 @@ def assert_exact(patch, pieces, distance, steps=60):
     trim (no piece without area)."""
     size = size_of(patch)
     s, t = lattice(steps)
-    cs, ct = eo._lattice(eo.AREA_STEPS)
+    cs, ct = _lattice(AREA_STEPS)
     for piece in pieces:
         inside = piece.inside(s, t)
         si, ti = s[inside], t[inside]
         assert inside.any() or piece.inside(cs, ct, tolerance=0).any(), "a piece with no area"
-        u, v = eo.base_parameters(piece, si, ti)
+        u, v = base_parameters(piece, si, ti)
         assert np.all(u >= -1e-9) and np.all(v >= -1e-9) and np.all(u + v <= 1 + 1e-9)
         normals, _ = patch.normals(u, v)
         feet = patch.evaluate(u, v)
@@ -75,7 +98,7 @@ def assert_oriented(patch, pieces, steps=30):
     s, t = lattice(steps)
     for piece in pieces:
         inside = piece.inside(s, t) & (s > 0.01) & (t > 0.01) & (s + t < 0.99)
-        u, v = eo.base_parameters(piece, s[inside], t[inside])
+        u, v = base_parameters(piece, s[inside], t[inside])
         own, _ = piece.normals(s[inside], t[inside])
         base, _ = patch.normals(u, v)
         np.testing.assert_allclose(np.sum(own * base, axis=1), 1.0, atol=1e-6, rtol=0)
@@ -105,7 +128,7 @@ def assert_covers(patch, pieces, distance, steps=50, leave_out=()):
     exact = patch.evaluate(u, v) + distance * normals
     found = np.zeros(len(u), bool)
     for piece in pieces:
-        s, t = eo.cover_parameters(piece, normals)
+        s, t = cover_parameters(piece, normals)
         mine = (s >= -1e-12) & (t >= -1e-12) & (s + t <= 1 + 1e-12) & ~found
         if not mine.any():
             continue
@@ -118,14 +141,14 @@ def assert_covers(patch, pieces, distance, steps=50, leave_out=()):
 # ------------------------------------------------------------------ Example 1
 
 def test_example1_parabolic_polynomial_is_31_with_three_lines_outside():
-    a = eo.power_coefficients(example1())
-    poly = eo.parabolic_polynomial(a)
+    a = power_coefficients(example1())
+    poly = parabolic_polynomial(a)
     expected = np.zeros((4, 4))
     expected[3, 0], expected[2, 1], expected[2, 0] = 64, 166, 9
     expected[1, 2], expected[1, 1], expected[1, 0] = 112, -164, -946
     expected[0, 3], expected[0, 2], expected[0, 1], expected[0, 0] = 20, -186, -1562, -1081
     assert proportional(poly.ravel(), expected.ravel(), 1e-12)
-    lines = eo.parabolic_lines(poly)
+    lines = parabolic_lines(poly)
     assert len(lines) == 3
     # the product of the three lines is the polynomial (31)
     u, v = np.random.default_rng(1).normal(size=(2, 50))
@@ -133,16 +156,16 @@ def test_example1_parabolic_polynomial_is_31_with_three_lines_outside():
     value = sum(expected[i, j] * u ** i * v ** j for i in range(4) for j in range(4))
     assert proportional(product, value, 1e-9)
     # none meets the domain triangle
-    corners = eo.IDENTITY_TRIANGLE
+    corners = IDENTITY_TRIANGLE
     for line in lines:
         values = corners @ line[:2] + line[2]
         assert np.all(values > 1e-3) or np.all(values < -1e-3)
-    assert len(eo.subdivide_along_parabolic_lines(lines)) == 1
+    assert len(subdivide_along_parabolic_lines(lines)) == 1
 
 
 def test_example1_cones_are_f1_f2_f3_and_offset_degree_10():
-    a = eo.power_coefficients(example1())
-    cones = eo.normal_cones(a)
+    a = power_coefficients(example1())
+    cones = normal_cones(a)
     # monomials x^2, y^2, z^2, xy, xz, yz
     paper = [[25, 0, 538, 510, -697, -480], [17, -48, -191, 80, -120, 158],
              [65, -36, -2, 2, -219, 158]]
@@ -176,7 +199,7 @@ def test_example2_biangle_degree_8_and_cones():
     patch = example2()
     pieces = eo.offset_patch(patch, 0.3)
     assert all(p.meta["gauss_image"] == "biangle" and p.degree == 8 for p in pieces)
-    cones = eo.normal_cones(eo.power_coefficients(patch))
+    cones = normal_cones(power_coefficients(patch))
     assert cones[0][0] == "plane" and proportional(cones[0][1], [1, 0, 0])      # f1 = x
     assert cones[1] is None                                  # the parabolic edge v = 0
     assert cones[2][0] == "quadric" and proportional(cones[2][1], [0, 1, 0, 0, 1, 2])
@@ -188,13 +211,13 @@ def test_example2_biangle_degree_8_and_cones():
 def test_example2_common_factor_cancels_exactly():
     """The reparameterisation's numerators and denominator all vanish on s + t = 1."""
     patch = example2()
-    a = eo.power_coefficients(patch)
-    normal = eo._normal_polynomial(a)
-    lines = eo.parabolic_lines(eo.parabolic_polynomial(a))
-    cover = eo._angle_cover(normal, a, eo._contact(a, lines), eo.d_matrices(a)[0])
-    bn, _ = eo.sphere_numerators(cover)
-    for matrix in eo.d_matrices(a):
-        _, residue = eo.divide_by_w(eo.quadratic_form(bn, 2, matrix), 4)
+    a = power_coefficients(patch)
+    normal = _normal_polynomial(a)
+    lines = parabolic_lines(parabolic_polynomial(a))
+    cover = _angle_cover(normal, a, _contact(a, lines), d_matrices(a)[0])
+    bn, _ = sphere_numerators(cover)
+    for matrix in d_matrices(a):
+        _, residue = divide_by_w(quadratic_form(bn, 2, matrix), 4)
         assert residue < 1e-13
 
 
@@ -202,8 +225,8 @@ def test_example2_common_factor_cancels_exactly():
 
 def test_crossing_parabolic_line_subdivides_and_stays_exact():
     patch = crossing_patch()
-    lines = eo.parabolic_lines(eo.parabolic_polynomial(eo.power_coefficients(patch)))
-    assert len(lines) == 1 and len(eo.subdivide_along_parabolic_lines(lines)) >= 2
+    lines = parabolic_lines(parabolic_polynomial(power_coefficients(patch)))
+    assert len(lines) == 1 and len(subdivide_along_parabolic_lines(lines)) >= 2
     pieces = eo.offset_patch(patch, 0.2)
     assert len({p.meta["subpatch"] for p in pieces}) >= 2
     assert_exact(patch, pieces, 0.2)
@@ -301,8 +324,8 @@ def test_parabolic_cylinder_offsets_exactly(terms, triangle, distance):
     side asked, covering, oriented like the base (at d = 0.01: beyond d kappa = 1 the offset
     folds)."""
     patch = power_patch(terms, triangle, "cylinder")
-    a = eo.power_coefficients(patch)
-    assert not np.any(eo.parabolic_polynomial(a))
+    a = power_coefficients(patch)
+    assert not np.any(parabolic_polynomial(a))
     pieces = eo.offset_patch(patch, distance)
     assert all(p.degree == 6 and p.meta["gauss_image"] == "arc" and not p.meta.get("flags")
                for p in pieces)
@@ -311,7 +334,7 @@ def test_parabolic_cylinder_offsets_exactly(terms, triangle, distance):
     s, t = lattice(20)
     for piece in eo.offset_patch(patch, 0.01 * np.sign(distance)):   # small: no cusp
         inside = piece.inside(s, t) & (s > 0.01) & (t > 0.01) & (s + t < 0.99)
-        u, v = eo.base_parameters(piece, s[inside], t[inside])
+        u, v = base_parameters(piece, s[inside], t[inside])
         own, _ = piece.normals(s[inside], t[inside])
         base, _ = patch.normals(u, v)
         assert np.all(np.sum(own * base, axis=1) > 0)
@@ -322,17 +345,17 @@ def test_quadratic_cone_is_refused():
     = 0), refused with a message saying so."""
     cone = power_patch({(2, 0): [1, 0, 0], (1, 1): [0, 1, 0], (0, 2): [0, 0, 1]},
                        [[1.0, 0.2], [0.2, 1.0], [1.0, 1.0]], "cone")
-    assert not np.any(eo.parabolic_polynomial(eo.power_coefficients(cone)))
+    assert not np.any(parabolic_polynomial(power_coefficients(cone)))
     with pytest.raises(InputError, match="cone: the patch is developable .* not a parabolic"):
         eo.offset_patch(cone, 0.3)
 
 
 def test_reparameterisation_23_inverts_the_normal_map():
     """Eq. (23): the point of Example 1 with normal n(u, v) is (u, v) again."""
-    a = eo.power_coefficients(example1())
+    a = power_coefficients(example1())
     u, v = lattice(9)
-    normals = eo._normal_polynomial(a)(u, v)
-    ub, vb = eo.reparameterisation(a, normals)
+    normals = _normal_polynomial(a)(u, v)
+    ub, vb = reparameterisation(a, normals)
     np.testing.assert_allclose(np.c_[ub, vb], np.c_[u, v], atol=1e-12, rtol=0)
 
 
@@ -340,7 +363,7 @@ def test_bernstein_product_matches_values():
     rng = np.random.default_rng(2)
     p, q = rng.normal(size=10), rng.normal(size=(6, 3))
     s, t = lattice(7)
-    product = eo.bernstein_multiply(p, 3, q, 2)
+    product = bernstein_multiply(p, 3, q, 2)
     np.testing.assert_allclose(bernstein_values(5, s, t) @ product,
                                (bernstein_values(3, s, t) @ p)[:, None]
                                * (bernstein_values(2, s, t) @ q), atol=1e-12, rtol=0)
@@ -448,13 +471,13 @@ def test_blender_torus_corner_cut_by_a_parabolic_line_keeps_its_digits(distance)
     was split 4 times (88 pieces, 16 parts left out, 242 s). Composed from the patch's power
     form (compose_power_form): 3 pieces, exact, covering, the corner included."""
     patch = TriangularBezier.canonical(2, TORUS_158, name="torus.158")
-    a = eo.power_coefficients(patch)
-    lines = eo.parabolic_lines(eo.parabolic_polynomial(a))
-    corner = [t for t in eo.subdivide_along_parabolic_lines(lines) if eo._area(t) < 1e-5]
+    a = power_coefficients(patch)
+    lines = parabolic_lines(parabolic_polynomial(a))
+    corner = [t for t in subdivide_along_parabolic_lines(lines) if _area(t) < 1e-5]
     assert len(corner) == 1
-    sub = eo._restricted(patch, corner[0])
-    b = eo.power_coefficients(sub)
-    own = eo.power_coefficients(TriangularBezier.canonical(2, sub.points))
+    sub = _restricted(patch, corner[0])
+    b = power_coefficients(sub)
+    own = power_coefficients(TriangularBezier.canonical(2, sub.points))
     # the composed second-order terms are the patch's (a20' = a20 p^2 + a11 p r + a02 r^2 ...)
     # to rounding; those from the sub-triangle's own points are off in their 8th digit
     p, r = corner[0][0] - corner[0][2]
@@ -579,19 +602,19 @@ def test_blender_torus_strip_along_a_parabolic_line_is_offset_without_gaps(dista
     cover is taken with its rays scaled to its vertex's distance (_balanced_angle): 9 pieces
     (44 with unit rays, whose denominators spanned 20 orders of magnitude)."""
     patch = TriangularBezier.canonical(2, TORUS_11, name="torus.11")
-    a = eo.power_coefficients(patch)
-    lines = eo.parabolic_lines(eo.parabolic_polynomial(a))
-    strips = [t for t in eo.subdivide_along_parabolic_lines(lines) if eo._area(t) < 0.01
-              and eo._contact(eo.power_coefficients(patch.restrict(t)),
-                              eo.lines_in_triangle(lines, t))["edge"]]
+    a = power_coefficients(patch)
+    lines = parabolic_lines(parabolic_polynomial(a))
+    strips = [t for t in subdivide_along_parabolic_lines(lines) if _area(t) < 0.01
+              and _contact(power_coefficients(patch.restrict(t)),
+                              lines_in_triangle(lines, t))["edge"]]
     assert len(strips) == 1                       # the thin triangle with an edge on the line
-    sub_a = eo.power_coefficients(patch.restrict(strips[0]))
-    contact = eo._contact(sub_a, eo.lines_in_triangle(lines, strips[0]))
-    cover = eo._angle_cover(eo._normal_polynomial(sub_a), sub_a, contact,
-                            eo.d_matrices(sub_a)[0])
-    base = eo.convolution(sub_a, cover, distance)[3]
-    assert eo._pole_edge_regular(cover, base, relative_to="edge")
-    assert not eo._pole_edge_regular(cover, base)
+    sub_a = power_coefficients(patch.restrict(strips[0]))
+    contact = _contact(sub_a, lines_in_triangle(lines, strips[0]))
+    cover = _angle_cover(_normal_polynomial(sub_a), sub_a, contact,
+                            d_matrices(sub_a)[0])
+    base = convolution(sub_a, cover, distance)[3]
+    assert _pole_edge_regular(cover, base, relative_to="edge")
+    assert not _pole_edge_regular(cover, base)
     pieces = eo.offset_patch(patch, distance)
     assert not any(p.meta.get("flags") for p in pieces) and len(pieces) <= 12
     assert_exact(patch, pieces, distance, steps=40)
@@ -658,7 +681,7 @@ def _support_triangle_loop(points, normals_angles):
             return None, np.inf
         vertices[row] = ((h[a] * n[b, 1] - h[b] * n[a, 1]) / det,
                          (n[a, 0] * h[b] - n[b, 0] * h[a]) / det)
-    return vertices, eo._area(vertices)
+    return vertices, _area(vertices)
 
 
 def _angle_search_loop(points, current, best_area, step):
@@ -669,7 +692,7 @@ def _angle_search_loop(points, current, best_area, step):
             for sign in (1, -1):
                 trial = current.copy()
                 trial[axis] += sign * step
-                _, area = eo._support_triangle(points, trial)
+                _, area = _support_triangle(points, trial)
                 if area < best_area:
                     current, best_area, improved = trial, area, True
         if not improved:
@@ -696,7 +719,7 @@ def test_support_triangles_equal_the_one_at_a_time_version(points, angles, oppos
     if opposite is not None:
         angles[1] = angles[0] + opposite * np.pi
     expected, area = _support_triangle_loop(pts, angles)
-    vertices, got = eo._support_triangle(pts, angles)
+    vertices, got = _support_triangle(pts, angles)
     assert (vertices is None) == (expected is None)
     if expected is not None:
         assert np.allclose(vertices, expected, rtol=1e-12, atol=1e-12 * np.abs(pts).max())
@@ -710,9 +733,9 @@ def test_batched_angle_search_takes_the_moves_of_the_sequential_one(points, star
     area, bit for bit, as the search taking one move at a time."""
     pts = random_points(*points)
     start = np.array(start)
-    _, area = eo._support_triangle(pts, start)
-    expected = _angle_search_loop(pts, start.copy(), area, np.pi / eo.DIRECTIONS)
-    got = eo._angle_search(pts, start.copy(), area, np.pi / eo.DIRECTIONS)
+    _, area = _support_triangle(pts, start)
+    expected = _angle_search_loop(pts, start.copy(), area, np.pi / DIRECTIONS)
+    got = _angle_search(pts, start.copy(), area, np.pi / DIRECTIONS)
     assert np.array_equal(got[0], expected[0]) and got[1] == expected[1]
 
 
@@ -722,13 +745,13 @@ def test_minimal_enclosing_triangle_contains_the_points(points):
     """Each point lies inside the triangle (on the inner side of its three lines), and the
     angles returned bound that triangle."""
     pts = random_points(*points)
-    vertices, angles = eo.minimal_enclosing_triangle(pts)
+    vertices, angles = minimal_enclosing_triangle(pts)
     size = np.abs(pts).max()
     normals = np.column_stack([np.cos(angles), np.sin(angles)])
     # line a passes through the vertices where it meets the other two: rows 1, 2, 0 of (a, b)
     offsets = np.sum(vertices[[1, 2, 0]] * normals, axis=1)
     assert np.all(pts @ normals.T <= offsets + 1e-9 * size)
-    assert eo._area(vertices) == pytest.approx(eo._support_triangle(pts, angles)[1])
+    assert _area(vertices) == pytest.approx(_support_triangle(pts, angles)[1])
 
 
 def _pmul_arrays(p, q):
@@ -766,12 +789,12 @@ def test_power_form_products_in_plain_floats_equal_the_array_versions(seed, spar
     i, j = np.indices(poly.shape)
     poly[(i + j > 3) | (rng.random((4, 4)) < sparsity)] = 0.0
     other = rng.normal(size=(3, 3))
-    assert np.array_equal(eo._pmul(poly, other), _pmul_arrays(poly, other))
+    assert np.array_equal(_pmul(poly, other), _pmul_arrays(poly, other))
     map_u, map_v = rng.normal(size=3), rng.normal(size=3)
-    assert np.array_equal(eo._compose_linear(poly, map_u, map_v),
+    assert np.array_equal(_compose_linear(poly, map_u, map_v),
                           _compose_linear_arrays(poly, map_u, map_v))
     vectors = rng.normal(size=(3, 3, 3))   # trailing dimensions: the array version
-    assert np.allclose(eo._pmul(vectors, other[..., None])[..., 1],
+    assert np.allclose(_pmul(vectors, other[..., None])[..., 1],
                        _pmul_arrays(vectors[..., 1], other), rtol=0, atol=1e-13)
 
 
@@ -779,21 +802,21 @@ def test_power_form_products_in_plain_floats_equal_the_array_versions(seed, spar
 @given(st.integers(0, 10 ** 6), st.integers(1, 300))
 def test_cap_centre_in_plain_floats_equals_the_array_iteration(seed, count):
     rng = np.random.default_rng(seed)
-    normals = eo._unit(rng.normal(size=(count, 3)) + rng.normal(size=3) * 2)
-    options = [normals[0], eo._unit(normals.mean(axis=0))]
+    normals = _unit(rng.normal(size=(count, 3)) + rng.normal(size=3) * 2)
+    options = [normals[0], _unit(normals.mean(axis=0))]
     c = options[-1]
     for step in range(1, 200):
         far = normals[np.argmin(normals @ c)]
-        c = eo._unit(c + (far - c) / (step + 1))
+        c = _unit(c + (far - c) / (step + 1))
     options.append(c)
     expected = max(options, key=lambda x: np.min(normals @ x))
-    assert np.array_equal(eo._cap_centre(normals, normals[0]), expected)
+    assert np.array_equal(_cap_centre(normals, normals[0]), expected)
 
 
 def _singular_point_search(a):
     """_singular_point without its Lipschitz shortcut (Gauss-Newton from the lattice)."""
-    normal = eo._normal_polynomial(a)
-    s, t = eo._lattice(eo.SINGULAR_LATTICE)
+    normal = _normal_polynomial(a)
+    s, t = _lattice(SINGULAR_LATTICE)
     s, t = np.concatenate([s, [0, 1, 0]]), np.concatenate([t, [0, 0, 1]])
     values = np.linalg.norm(normal(s, t), axis=1)
     start = np.argsort(values)[:4]
@@ -802,7 +825,7 @@ def _singular_point_search(a):
         au = 2 * a["20"] * u[:, None] + a["11"] * v[:, None] + a["10"]
         av = a["11"] * u[:, None] + 2 * a["02"] * v[:, None] + a["01"]
         n = np.cross(au, av)
-        nu, nv = eo._normal_derivatives(a, u, v)
+        nu, nv = _normal_derivatives(a, u, v)
         jtj = np.array([[np.sum(nu * nu, 1), np.sum(nu * nv, 1)],
                         [np.sum(nu * nv, 1), np.sum(nv * nv, 1)]]).transpose(2, 0, 1)
         jtr = -np.column_stack([np.sum(nu * n, 1), np.sum(nv * n, 1)])
@@ -824,8 +847,8 @@ def test_singular_point_shortcut_keeps_the_answer(seed, kind):
     points = rng.normal(size=(6, 3))
     if kind == "corner":       # a_u = 2 (p101 - p002) parallel to a_v = 2 (p011 - p002)
         points[3] = points[5] + rng.uniform(-2.0, 2.0) * (points[4] - points[5])
-    a = eo.power_coefficients(TriangularBezier.canonical(2, points))
-    expected, got = _singular_point_search(a), eo._singular_point(a)
+    a = power_coefficients(TriangularBezier.canonical(2, points))
+    expected, got = _singular_point_search(a), _singular_point(a)
     assert (expected is None) == (got is None)
     if got is not None:
         assert np.array_equal(got, expected)
@@ -837,17 +860,17 @@ def test_row_ends_bound_the_same_triangles_as_the_whole_lattice_set(seed, resolu
     """_trimmed_pieces' enclosing triangle from the first and last point of each lattice row
     equals the one from all the lattice points inside the trim."""
     rng = np.random.default_rng(seed)
-    s, t = eo._lattice(resolution)
+    s, t = _lattice(resolution)
     centre, radius = rng.uniform(0.2, 0.5, 2), rng.uniform(0.05, 0.4)
     inside = np.hypot(s - centre[0], (t - centre[1]) * rng.uniform(0.5, 2)) < radius
     if inside.sum() < 3:
         return
     points = np.column_stack([s[inside], t[inside]])
-    ends = eo._row_ends(points)
+    ends = _row_ends(points)
     assert len(ends) <= len(points) and {tuple(p) for p in ends} <= {tuple(p) for p in points}
     angles = rng.uniform(0, 2 * np.pi, (50, 3))
-    assert np.array_equal(eo._support_values(points, np.cos(angles), np.sin(angles)),
-                          eo._support_values(ends, np.cos(angles), np.sin(angles)))
+    assert np.array_equal(_support_values(points, np.cos(angles), np.sin(angles)),
+                          _support_values(ends, np.cos(angles), np.sin(angles)))
 
 
 @settings(max_examples=20, deadline=None)
@@ -856,28 +879,28 @@ def test_balanced_angle_covers_the_same_region_with_the_same_normals(seed):
     """_balanced_angle reparameterises an angle cover: each point of the original maps to a
     point of the balanced one's (s, t) triangle with the same normal b, and back."""
     rng = np.random.default_rng(seed)
-    pole = eo._unit(rng.normal(size=3))
-    frame = eo._frame(pole)
+    pole = _unit(rng.normal(size=3))
+    frame = _frame(pole)
     lo = rng.uniform(0, 2 * np.pi)
     hi = lo + rng.uniform(0.2, 2.5)
     e1, e2 = np.array([np.cos(lo), np.sin(lo)]), np.array([np.cos(hi), np.sin(hi)])
     vertex = rng.normal(size=2) * 10 ** rng.uniform(0, 3)
     cover = {"kind": "angle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
              "vertices": [e1.tolist(), e2.tolist(), vertex.tolist()], "omega": [0.0, 0.0, 1.0]}
-    balanced = eo._balanced_angle(cover)
+    balanced = _balanced_angle(cover)
     s, t = lattice(12)
     keep = s + t < 1 - 1e-3
     s, t = s[keep], t[keep]
-    bn, wb = eo.sphere_numerators(cover)
-    normals = eo.evaluate_bernstein(bn, 2, s, t) / eo.evaluate_bernstein(wb, 2, s, t)[:, None]
+    bn, wb = sphere_numerators(cover)
+    normals = evaluate_bernstein(bn, 2, s, t) / evaluate_bernstein(wb, 2, s, t)[:, None]
     np.testing.assert_allclose(np.linalg.norm(normals, axis=1), 1.0, atol=1e-12)
-    s2, t2 = eo.cover_coordinates(balanced, normals)
+    s2, t2 = cover_coordinates(balanced, normals)
     assert np.all(s2 >= -1e-9) and np.all(t2 >= -1e-9) and np.all(s2 + t2 <= 1 + 1e-9)
-    bn2, wb2 = eo.sphere_numerators(balanced)
-    again = eo.evaluate_bernstein(bn2, 2, s2, t2) / eo.evaluate_bernstein(wb2, 2, s2,
+    bn2, wb2 = sphere_numerators(balanced)
+    again = evaluate_bernstein(bn2, 2, s2, t2) / evaluate_bernstein(wb2, 2, s2,
                                                                           t2)[:, None]
     np.testing.assert_allclose(again, normals, atol=1e-9)
-    back = eo.cover_coordinates(cover, again)   # (the stereographic image is far out: 1e-5)
+    back = cover_coordinates(cover, again)   # (the stereographic image is far out: 1e-5)
     np.testing.assert_allclose(np.column_stack(back), np.column_stack([s, t]), atol=1e-5)
 
 
@@ -892,10 +915,10 @@ TORUS_21 = [[0.012414282094129592, -0.7306301178337562, 0.2407607495361958],
 
 
 def test_aspect_of_triangles():
-    assert eo._aspect(eo.IDENTITY_TRIANGLE) == pytest.approx(0.5)
-    assert eo._aspect([[0, 0], [1, 0], [0.5, np.sqrt(3) / 2]]) == pytest.approx(np.sqrt(3) / 2)
-    assert eo._aspect([[0, 0], [1, 0], [0.5, 1e-7]]) == pytest.approx(1e-7)
-    assert eo._aspect([[0, 0], [0, 0], [0, 0]]) == 0.0
+    assert _aspect(IDENTITY_TRIANGLE) == pytest.approx(0.5)
+    assert _aspect([[0, 0], [1, 0], [0.5, np.sqrt(3) / 2]]) == pytest.approx(np.sqrt(3) / 2)
+    assert _aspect([[0, 0], [1, 0], [0.5, 1e-7]]) == pytest.approx(1e-7)
+    assert _aspect([[0, 0], [0, 0], [0, 0]]) == 0.0
 
 
 def test_a_needle_without_a_cover_is_left_out_at_once_and_flagged():

@@ -10,6 +10,10 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from offset_inspector.core.methods.bastl import exact_offset as eo
+from offset_inspector.core.methods.bastl.power_form import (parabolic_lines, parabolic_polynomial,
+                                                            power_coefficients, reparameterisation)
+from offset_inspector.core.methods.bastl.subdivision import _line_values
+from offset_inspector.core.methods.bastl.normals import _normal_polynomial
 from offset_inspector.core.methods.bastl import exact_poles as ep
 from offset_inspector.core.methods.bastl import quadratic_spline as qs
 from offset_inspector.core.models import primitives
@@ -80,7 +84,7 @@ def assert_covers_one_parameter(patch, pieces, distance, steps=40):
     there is a limit) is a point of some piece inside its trim (the inverse of the
     construction's maps, exact_poles.one_parameter_parameters)."""
     u, v = lattice(steps)
-    m = eo._normal_polynomial(eo.power_coefficients(patch))(u, v)
+    m = _normal_polynomial(power_coefficients(patch))(u, v)
     edge = np.linalg.norm(m, axis=1) < 1e-9 * np.linalg.norm(m, axis=1).max()
     u[edge] += 1e-4 * (1 / 3 - u[edge])
     v[edge] += 1e-4 * (1 / 3 - v[edge])
@@ -105,10 +109,10 @@ def test_a_wedge_s_normal_is_its_pole_coordinate_times_a_linear_normal_of_r():
     m' linear in r = s + t alone: checked on the triangle's own a_u x a_v, independently of
     the factorisation one_parameter_normal finds (whose profile is (1, 1) / sqrt(2))."""
     patch = patch_of(SPHERE_POLE_3, "wedge")
-    a = eo.power_coefficients(patch)
+    a = power_coefficients(patch)
     s, t = lattice(12)
     inside = s + t < 1 - 1e-9
-    m = eo._normal_polynomial(a)(s[inside], t[inside]) / (1 - s - t)[inside, None]
+    m = _normal_polynomial(a)(s[inside], t[inside]) / (1 - s - t)[inside, None]
     r = (s + t)[inside]
     fit = np.linalg.lstsq(np.column_stack([np.ones_like(r), r]), m, rcond=None)
     assert np.abs(np.column_stack([np.ones_like(r), r]) @ fit[0] - m).max() < 1e-9 * np.abs(m).max()
@@ -169,8 +173,8 @@ def test_a_corner_triangle_s_normal_vanishes_at_the_corner_only_and_blows_it_up_
     not factor), and the normals' limits at T0 fill an arc (a first-order zero of m whose
     Jacobian has rank 2), which the reparameterisation (36) maps back onto T0."""
     patch = patch_of(SPHERE_POLE_0, "corner")
-    a = eo.power_coefficients(patch)
-    normal = eo._normal_polynomial(a)
+    a = power_coefficients(patch)
+    normal = _normal_polynomial(a)
     assert ep.singular_corner(a) == 0
     s, t = lattice(40)
     size = np.linalg.norm(normal(s, t), axis=1)
@@ -183,7 +187,7 @@ def test_a_corner_triangle_s_normal_vanishes_at_the_corner_only_and_blows_it_up_
     arc = ep.corner_arc(a, 0, 9)
     spread = np.degrees(np.arccos(np.clip(arc @ arc[0], -1, 1))).max()
     assert 0.5 < spread < 10
-    u, v = eo.reparameterisation(a, arc)
+    u, v = reparameterisation(a, arc)
     np.testing.assert_allclose(np.column_stack([u, v]), [[1.0, 0.0]] * 9, atol=1e-9)
 
 
@@ -216,7 +220,7 @@ def random_corner(rng):
 @given(st.integers(0, 10 ** 6), st.sampled_from([0.5, -0.5]))
 def test_random_corner_triangles_offset_exactly_and_completely(seed, distance):
     patch = random_corner(np.random.default_rng(seed))
-    assert ep.singular_corner(eo.power_coefficients(patch)) == 0
+    assert ep.singular_corner(power_coefficients(patch)) == 0
     pieces = eo.offset_patch(patch, distance)
     assert_exact(patch, pieces, distance, steps=40)
     assert_covers(patch, pieces, distance, steps=30)
@@ -247,7 +251,7 @@ def test_the_collapsed_engine_sphere_offsets_to_radius_2_plus_d(distance):
 def assert_corner_offset(patch, distance):
     """Few pieces, no flags (no part left out), exact, and every offset point covered but the
     singular corner's own sample (its offset is the arc P + d b)."""
-    corner = ep.singular_corner(eo.power_coefficients(patch))
+    corner = ep.singular_corner(power_coefficients(patch))
     assert corner is not None
     pieces = eo.offset_patch(patch, distance)
     assert 1 <= len(pieces) <= 4 and not any(p.meta.get("flags") for p in pieces)
@@ -264,14 +268,14 @@ def test_a_parabolic_line_next_to_the_corner_bounds_the_corner_triangle(points, 
     it (its far edge on the line: one normal there, an angle cover, Case 2), no sliver left
     between them; the rest is Algorithm 1's."""
     patch = patch_of(points, "corner")
-    a = eo.power_coefficients(patch)
+    a = power_coefficients(patch)
     corner = ep.singular_corner(a)
-    lines = [line for line in eo.parabolic_lines(eo.parabolic_polynomial(a))
-             if abs(eo._line_values(line, ep.CORNERS[corner][None])[0]) > 1e-6]
+    lines = [line for line in parabolic_lines(parabolic_polynomial(a))
+             if abs(_line_values(line, ep.CORNERS[corner][None])[0]) > 1e-6]
     line = ep.separating_line(lines, corner)
     small, _ = ep.corner_triangles(lines, corner, on=line)
     far = [n for n in range(3) if n != corner]
-    np.testing.assert_allclose(eo._line_values(line, small[far]), 0, atol=1e-12)
+    np.testing.assert_allclose(_line_values(line, small[far]), 0, atol=1e-12)
     _, pieces = assert_corner_offset(patch, distance)
     corner_pieces = [p for p in pieces if p.meta["subpatch"] == 0]
     assert corner_pieces and all(p.meta["cover"]["kind"] == "angle" for p in corner_pieces)

@@ -1,0 +1,141 @@
+"""Algorithm 3 of Bastl et al.: the convolution (37) c = a(u_b, v_b) + d b of the patch with
+its cover, exact in Bernstein form (degree 10, or 8 with an angle cover), then the (s, t)
+pieces on which the weights are positive (`_positive_pieces`) within the trimmed domain
+(`_trimmed_pieces`)."""
+import numpy as np
+
+from ...splines.triangular import TrimPolynomial, QUARTERS, quarter_matrices, restrict_coefficients
+from .bernstein import (IDENTITY_TRIANGLE, _lattice, _trims_hold, bernstein_multiply, divide_by_w,
+                        quadratic_form)
+from .power_form import d_matrices
+from .subdivision import LINE_TOLERANCE, _line_values, _split_polygon
+from .cover import _area, _turn, _widen_triangle, minimal_enclosing_triangle, sphere_numerators
+
+MAX_PIECE_DEPTH = 3         # (s, t) subdivisions for positive weights (then the patch is split)
+TRIM_RESOLUTION = 200       # lattice steps for the triangle around D_c (_trimmed_pieces)
+TRIM_MARGIN = 3             # its margin, in lattice steps
+
+
+def convolution(a, cover, distance):
+    """c = a(u_b, v_b) + d b (Eqs. 36-37) exactly in Bernstein form: numerators X (3 columns)
+    and denominator W; with an angle cover the factor (s + t - 1) is divided out of the
+    reparameterisation (so (s + t - 1)^2 out of c). Returns X, W, degree, and the base map
+    (N_u, N_v, Q, k) with u_b = N_u / Q, v_b = N_v / Q of degree k."""
+    bn, wb = sphere_numerators(cover)
+    d, du, dv = d_matrices(a)
+    q, nu, nv = (quadratic_form(bn, 2, m) for m in (d, du, dv))
+    k = 4
+    if cover["kind"] == "angle":
+        (q, r1), (nu, r2), (nv, r3) = (divide_by_w(x, 4) for x in (q, nu, nv))
+        k = 3
+    terms = {"20": (nu, nu), "11": (nu, nv), "02": (nv, nv), "10": (nu, q), "01": (nv, q),
+             "00": (q, q)}
+    big_a = sum(np.outer(bernstein_multiply(x, k, y, k), a[key])
+                for key, (x, y) in terms.items())
+    q2 = bernstein_multiply(q, k, q, k)
+    numerator = bernstein_multiply(big_a, 2 * k, wb, 2) + distance * bernstein_multiply(
+        q2, 2 * k, bn, 2)
+    denominator = bernstein_multiply(q2, 2 * k, wb, 2)
+    return numerator, denominator, 2 * k + 2, (nu, nv, q, k)
+
+
+def _positive_pieces(homogeneous, degree, trims, base, depth=0, triangle=IDENTITY_TRIANGLE):
+    """Sub-triangles of the (s, t) triangle (as (triangle, homogeneous, trims, base)) on which
+    the denominator's Bernstein coefficients are all positive, dropping those that lie
+    outside a trim (all coefficients of some g_i negative). Second result: sub-triangles given
+    up at the depth limit (they may hold part of the offset: flagged)."""
+    for g in trims:
+        if np.all(g.coeffs < 0):
+            return [], []
+    w = homogeneous[:, -1]
+    if np.all(w > 1e-13 * np.max(np.abs(w))):
+        return [(triangle, homogeneous, trims, base)], []
+    if depth >= MAX_PIECE_DEPTH:
+        return [], [triangle]
+    kept, lost = [], []
+    nu, nv, q, k = base
+    for number, sub in enumerate(QUARTERS):
+        bary = np.column_stack([sub, 1 - sub.sum(axis=1)])
+        outer = bary @ triangle
+        # the restrictions to the quarter as products with its cached blossom matrix
+        part = _positive_pieces(
+            quarter_matrices(degree)[number] @ homogeneous, degree,
+            [TrimPolynomial.canonical(g.degree, quarter_matrices(g.degree)[number] @ g.coeffs)
+             for g in trims],
+            tuple(quarter_matrices(k)[number] @ x for x in (nu, nv, q)) + (k,),
+            depth + 1, outer)
+        kept += part[0]
+        lost += part[1]
+    return kept, lost
+
+
+def _row_ends(points):
+    """The points of a set on rows of equal t that are first or last in their row (by s):
+    every supporting line's maximum over the set is at one of them (along a row n . p is
+    monotone in s, also when rounded), so they bound the same triangles as the whole set."""
+    order = np.lexsort((points[:, 0], points[:, 1]))
+    rows = points[order, 1]
+    first = np.concatenate([[True], rows[1:] != rows[:-1]])
+    last = np.concatenate([rows[1:] != rows[:-1], [True]])
+    return points[order[first | last]]
+
+
+def _clip_to_unit_triangle(polygon):
+    """The part of a convex polygon (CCW) inside the (s, t) triangle s, t >= 0, s + t <= 1."""
+    for line in (np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]),
+                 np.array([-1.0, -1.0, 1.0]) / np.sqrt(2)):
+        parts = _split_polygon(polygon, line)
+        polygon = max(parts, key=lambda part: _line_values(line, part).sum())
+        if _line_values(line, polygon).max() <= LINE_TOLERANCE:
+            return None
+    return polygon
+
+
+def _trimmed_pieces(homogeneous, degree, trims, base, outline=None):
+    """_positive_pieces on the whole covering triangle; where that leaves parts near the trim
+    (the parabolic conic b^T D b = 0 of Remark 9, where the denominator of (37) vanishes, runs
+    close by D_c (39) but outside it: D_c itself holds no parabolic normal, Lemma 1), the
+    covering triangle is first cut down to a triangle around D_c: the smallest enclosing
+    triangle (minimal_enclosing_triangle) of D_c's points on a TRIM_RESOLUTION lattice,
+    widened by TRIM_MARGIN lattice steps and clipped to the covering triangle, fanned into
+    triangles, each then made positive. The result with less area given up is kept.
+    outline: (s, t) of the sub-patch's boundary normals, enclosed too: a spike of D_c
+    narrower than the lattice (Blender's torus at 16 x 20, triangle 674: the image's corner
+    in the covering triangle's corner) was cut off with its corner's offset."""
+    kept, lost = _positive_pieces(homogeneous, degree, trims, base)
+    if not lost:
+        return kept, lost
+    s, t = _lattice(TRIM_RESOLUTION)
+    inside = _trims_hold(trims, "centroids", TRIM_RESOLUTION)
+    if inside.sum() < 3:
+        return kept, lost
+    points = _row_ends(np.column_stack([s[inside], t[inside]]))
+    if outline is not None:
+        extra = outline() if callable(outline) else outline
+        held = np.ones(len(extra), bool)
+        for g in trims:                      # the outline's points in D_c only
+            held &= g.values(extra[:, 0], extra[:, 1]) >= -1e-9
+        points = np.concatenate([points, extra[held]])
+    vertices, angles = minimal_enclosing_triangle(points)
+    vertices = _widen_triangle(vertices, angles, points, TRIM_MARGIN / TRIM_RESOLUTION)
+    if _turn(vertices) < 0:
+        vertices = vertices[[1, 0, 2]]
+    polygon = _clip_to_unit_triangle(vertices)
+    if polygon is None:
+        return kept, lost
+    nu, nv, q, k = base
+    kept2, lost2 = [], []
+    for n in range(1, len(polygon) - 1):
+        triangle = np.array([polygon[0], polygon[n], polygon[n + 1]])
+        if _area(triangle) < 1e-14:
+            continue
+        part = _positive_pieces(
+            restrict_coefficients(homogeneous, degree, triangle), degree,
+            [g.restrict(triangle) for g in trims],
+            tuple(restrict_coefficients(x, k, triangle) for x in (nu, nv, q)) + (k,),
+            0, triangle)
+        kept2 += part[0]
+        lost2 += part[1]
+    if sum(_area(x) for x in lost2) < sum(_area(x) for x in lost):
+        return kept2, lost2
+    return kept, lost

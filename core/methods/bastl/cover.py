@@ -1,0 +1,440 @@
+"""Algorithm 2 of Bastl et al.: a rational quadratic patch b on the unit sphere covering the
+Gauss image of a sub-patch. Case 1: a small triangle around its stereographic image (33)-(35)
+(the minimal enclosing triangle of the sampled image, widened); Case 2: an angle with its
+pole at the parabolic normal. Also the cover's sphere numerators, the (s, t) of given
+normals, and the spherical area of a cover."""
+import math
+
+import numpy as np
+
+from ...splines.differential import cross
+from ...splines.triangular import derivative_values
+from .bernstein import (IDENTITY_TRIANGLE, _fixed_rows, _lattice, bernstein_multiply, divide_by_w,
+                        quadratic_form)
+from .normals import EDGES, _unit
+
+BOUNDARY_SAMPLES = 96       # samples per patch edge for the Gauss image's outline
+DENSE_SAMPLES = 2048        # samples per edge that the cover must contain (with a margin)
+COVER_MARGIN = 1e-6         # margin around the samples, relative to the image's size
+DIRECTIONS = 72             # support directions for the minimal enclosing triangle
+AREA_RESOLUTION = 80        # lattice steps for spherical areas
+
+
+def _frame(pole):
+    """Orthonormal e1, e2 of the plane z . x = 0 (33) with e1 x e2 = -z."""
+    helper = np.eye(3)[np.argmin(np.abs(pole))]
+    e1 = _unit(cross(pole, helper))
+    return e1, cross(-pole, e1)
+
+
+def stereographic(pole, frame, x):
+    """sigma_z(x) (Eq. 34) in the plane's frame coordinates: (N, 2)."""
+    x = np.atleast_2d(x)
+    xi = pole + (x - pole) / (1 - x @ pole)[:, None]
+    plane = np.column_stack([xi @ frame[0], xi @ frame[1]])
+    # near the pole 1 - x . z cancels (|xi| = 2840 on Blender's torus at 16 x 20, triangle
+    # 931: xi off by 1e-6, a corner's normal outside its angle); there the same point as
+    # (x . e) (|x| + x . z) / |x - (x . z) z|^2, with the tangential part from the frame
+    a, b = x @ frame[0], x @ frame[1]
+    along = x @ pole
+    near = along > 0
+    if np.any(near):
+        tangential = a[near] ** 2 + b[near] ** 2
+        with np.errstate(all="ignore"):
+            factor = (np.linalg.norm(x[near], axis=1) + along[near]) / tangential
+        plane[near] = np.column_stack([a[near] * factor, b[near] * factor])
+    return plane
+
+
+def sphere_numerators(cover):
+    """b = b_n / w_b (Eq. 35 in homogeneous form) of a cover whose stereographic image is the
+    rational linear triangle xi = xi_h / omega: b_n = 2 xi_h omega + z (|xi_h|^2 - omega^2),
+    w_b = omega^2 + |xi_h|^2 (degree 2)."""
+    z = np.asarray(cover["pole"])
+    e1, e2 = np.asarray(cover["frame"])
+    vertices = np.asarray(cover["vertices"], float)       # (3, 2): s, t, w corners of xi_h
+    omega = np.asarray(cover["omega"], float)             # (3,)
+    xi_h = vertices[:, :1] * e1 + vertices[:, 1:] * e2
+    xi2 = quadratic_form(xi_h, 1, np.eye(3))
+    om2 = bernstein_multiply(omega, 1, omega, 1)
+    bn = 2 * bernstein_multiply(xi_h, 1, omega, 1) + np.outer(xi2 - om2, z)
+    return bn, xi2 + om2
+
+
+def cover_coordinates(cover, normals):
+    """(s, t) in the cover's triangle of the unit normals (inverse of the cover)."""
+    xi = stereographic(np.asarray(cover["pole"]), np.asarray(cover["frame"]), normals)
+    v = np.asarray(cover["vertices"], float)
+    if cover["kind"] == "triangle":
+        st = np.linalg.solve(np.column_stack([v[0] - v[2], v[1] - v[2]]), (xi - v[2]).T).T
+        return st[:, 0], st[:, 1]
+    ab = np.linalg.solve(np.column_stack([v[0], v[1]]), (xi - v[2]).T).T
+    total = 1 + ab[:, 0] + ab[:, 1]
+    return ab[:, 0] / total, ab[:, 1] / total
+
+
+def _boundary_normals(patch_normal, cluster_at=None, count=BOUNDARY_SAMPLES):
+    """Unit normals along the three edges; with cluster_at (a (u, v) point on a parabolic
+    line), samples crowd towards it geometrically and the point itself is left out."""
+    p = np.linspace(0.0, 1.0, count)
+    points = []
+    for edge in EDGES:
+        u, v = edge(p)
+        points.append(np.column_stack([u, v]))
+    uv = np.concatenate(points)
+    if cluster_at is not None:
+        extra = []
+        geometric = np.geomspace(1e-7, 1.0, BOUNDARY_SAMPLES)
+        for corner in IDENTITY_TRIANGLE:
+            for other in IDENTITY_TRIANGLE:
+                if not np.array_equal(corner, other):
+                    extra.append(corner + geometric[:, None] * (other - corner))
+        uv = np.concatenate([uv] + extra)
+        keep = np.ones(len(uv), bool)
+        for point in np.atleast_2d(cluster_at):
+            keep &= np.linalg.norm(uv - point, axis=1) > 5e-8
+        uv = uv[keep]
+    return _unit(patch_normal(uv[:, 0], uv[:, 1])), uv
+
+
+def _support_triangle(points, normals_angles):
+    """Vertices of the triangle bounded by the supporting lines with the given outward normal
+    angles (or None if they do not bound a triangle), and its area."""
+    (x, y), area = _support_triangles(points, np.asarray(normals_angles, float)[None])
+    return (None, np.inf) if not np.isfinite(area[0]) else (np.column_stack([x[0], y[0]]),
+                                                             area[0])
+
+
+_PAIRS = (np.array([1, 2, 0]), np.array([2, 0, 1]))  # the lines meeting at vertex 0, 1, 2
+
+
+def _support_triangles(points, normals_angles):
+    """_support_triangle for B angle triples at once ((B, 3) -> vertices (B, 3, 2), areas (B,),
+    inf where the lines do not bound a triangle). The supporting line with outward normal
+    n = (cos a, sin a) is n . x = h, h = max_p n . p; the vertex where lines a and b meet is
+    v_ab = (h_a n_b,y - h_b n_a,y, n_a,x h_b - n_b,x h_a) / D_ab, D_ab = det(n_a, n_b). The
+    lines bound a triangle iff their normals positively span the plane (every angular gap
+    < pi): D_12, D_20, D_01 all of one sign, none below 1e-12 (parallel lines)."""
+    c, s = np.cos(normals_angles), np.sin(normals_angles)
+    h = _support_values(points, c, s)
+    a, b = _PAIRS
+    ca, sa, cb, sb, ha, hb = c[:, a], s[:, a], c[:, b], s[:, b], h[:, a], h[:, b]
+    det = ca * sb - sa * cb
+    bad = ~((det.min(axis=1) >= 1e-12) | (det.max(axis=1) <= -1e-12))
+    if np.any(bad):
+        det[bad] = 1.0                      # (their area is inf anyway)
+    x, y = (ha * sb - hb * sa) / det, (ca * hb - cb * ha) / det
+    area = 0.5 * np.abs((x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0])
+                        - (x[:, 2] - x[:, 0]) * (y[:, 1] - y[:, 0]))
+    area[bad] = np.inf
+    return (x, y), area
+
+
+def _area(v):
+    return 0.5 * abs((v[1, 0] - v[0, 0]) * (v[2, 1] - v[0, 1])
+                     - (v[2, 0] - v[0, 0]) * (v[1, 1] - v[0, 1]))
+
+
+def _support_values(points, c, s):
+    """h = max over the points of (c, s) . p for each direction (c, s) (any equal shapes)."""
+    return (points @ np.array([c.ravel(), s.ravel()])).max(axis=0).reshape(c.shape)
+
+
+_TRIPLES = []
+
+
+def _triples():
+    """The i < j < k of range(DIRECTIONS) whose normal angles positively span the plane (every
+    angular gap < pi), with the determinants D_ij, D_jk, D_ki of their normals and
+    2 |D_ij D_jk D_ki|: computed once."""
+    if not _TRIPLES:
+        i, j, k = np.meshgrid(*(np.arange(DIRECTIONS),) * 3, indexing="ij")
+        keep = (i < j) & (j < k)
+        i, j, k = i[keep], j[keep], k[keep]
+        angles = _grid_angles()
+        gaps = np.column_stack([angles[j] - angles[i], angles[k] - angles[j],
+                                2 * np.pi - angles[k] + angles[i]])
+        ok = np.all(gaps < np.pi - 1e-9, axis=1)
+        i, j, k = i[ok], j[ok], k[ok]
+        n = np.column_stack([np.cos(angles), np.sin(angles)])
+
+        def det(a, b):
+            return n[a, 0] * n[b, 1] - n[a, 1] * n[b, 0]
+        d12, d23, d31 = det(i, j), det(j, k), det(k, i)
+        _TRIPLES.extend([i, j, k, d12, d23, d31, 2 * np.abs(d12 * d23 * d31)])
+    return _TRIPLES
+
+
+def _grid_angles():
+    return np.arange(DIRECTIONS) * 2 * np.pi / DIRECTIONS
+
+
+def minimal_enclosing_triangle(points):
+    """A small triangle around a planar point set (the projected Gauss image): the triple of
+    supporting lines at DIRECTIONS outward normal angles bounding the least area (the normals
+    must positively span the plane: every angular gap < pi), then a local search on the three
+    angles with halving steps. Returns the vertices (3, 2) counter-clockwise."""
+    angles = _grid_angles()
+    n = np.column_stack([np.cos(angles), np.sin(angles)])
+    h = (points @ n.T).max(axis=0)
+    # area of the triangle of lines n_a . x = h_a: with D_ab = det(n_a, n_b),
+    # area = (h1 D23 + h2 D31 + h3 D12)^2 / (2 |D12 D23 D31|)
+    i, j, k, d12, d23, d31, denominator = _triples()
+    area = (h[i] * d23 + h[j] * d31 + h[k] * d12) ** 2 / denominator
+    best = np.argmin(area)
+    current = np.array([angles[i[best]], angles[j[best]], angles[k[best]]])
+    _, best_area = _support_triangle(points, current)
+    current, _ = _angle_search(points, current, best_area, np.pi / DIRECTIONS)
+    vertices, _ = _support_triangle(points, current)
+    return vertices, current
+
+
+_MOVES = [(axis, sign) for axis in range(3) for sign in (1, -1)]
+_MOVE_AXES = np.array([axis for axis, _ in _MOVES])
+_MOVE_SIGNS = np.array([float(sign) for _, sign in _MOVES])
+_MOVE_POSITIONS = np.arange(len(_MOVES))
+SEARCH_BATCH = 24           # trial triples of _angle_search evaluated together
+
+
+def _angle_search(points, current, best_area, step, smallest=1e-6):
+    """The local search of minimal_enclosing_triangle: rounds over the moves 'angle `axis`
+    by `sign` step' taken in turn, each taken when it lessens the area (later moves of the
+    round start from it); a round with none halves the step, down to `smallest`. The moves
+    are those of that sequential search exactly; they are evaluated SEARCH_BATCH at a time
+    (_support_triangles): the batch follows the sequence as if no move succeeded (the rest
+    of the round, then whole rounds at halving steps), and goes on from its first success."""
+    position, improved = 0, False          # the next move of the round at `step`
+    while step > smallest:
+        # the rest of this round at `step`, again at `step` if it had a success, then rounds at
+        # halving steps (exact: halving a double is exact), as long as the step > smallest
+        rounds = [step] + ([step] if improved else [])
+        while rounds[-1] / 2 > smallest and 6 * len(rounds) - position < SEARCH_BATCH:
+            rounds.append(rounds[-1] / 2)
+        pos = np.concatenate([_MOVE_POSITIONS[position:]] + [_MOVE_POSITIONS] * (len(rounds) - 1))
+        at = np.repeat(rounds, 6)[position:]
+        trials = np.repeat(current[None], len(pos), axis=0)
+        trials[np.arange(len(pos)), _MOVE_AXES[pos]] += _MOVE_SIGNS[pos] * at
+        _, areas = _support_triangles(points, trials)
+        hits = np.flatnonzero(areas < best_area)
+        if not len(hits):
+            step, position, improved = rounds[-1] / 2, 0, False
+            continue
+        first = hits[0]
+        step, current, best_area, improved = float(at[first]), trials[first], areas[first], True
+        position = int(pos[first]) + 1
+        if position == len(_MOVES):
+            position, improved = 0, False   # a round with a success: again at this step
+    return current, best_area
+
+
+def _turn(vertices):
+    """(v1 - v0) x (v2 - v0) of a 2-D triangle: > 0 counter-clockwise (np.cross of 2-D vectors
+    is deprecated since numpy 2)."""
+    a, b = vertices[1] - vertices[0], vertices[2] - vertices[0]
+    return a[0] * b[1] - a[1] * b[0]
+
+
+def _widen_triangle(vertices, angles, points, margin):
+    """Push each side of the triangle out to contain `points` with `margin` to spare."""
+    n = np.column_stack([np.cos(angles), np.sin(angles)])
+    h = (points @ n.T).max(axis=0) + margin
+    out = []
+    for a, b in ((1, 2), (2, 0), (0, 1)):
+        out.append(np.linalg.solve(np.array([n[a], n[b]]), [h[a], h[b]]))
+    return np.array(out)
+
+
+def _cap_centre(normals, start):
+    """A direction c with a large min(normals . c): the best of the start, the mean and a
+    Badoiu-Clarkson iteration towards the farthest normal (smallest enclosing cap)."""
+    options = [start, _unit(normals.mean(axis=0))]
+    rows = normals.tolist()
+    cx, cy, cz = options[-1].tolist()
+    # c <- unit(c + (far - c) / (step + 1)) in plain floats (the same operations as on arrays)
+    for step in range(1, 200):
+        fx, fy, fz = rows[int(np.argmin(normals @ np.array([cx, cy, cz])))]
+        cx, cy, cz = cx + (fx - cx) / (step + 1), cy + (fy - cy) / (step + 1), \
+            cz + (fz - cz) / (step + 1)
+        length = math.sqrt(cx * cx + cy * cy + cz * cz)
+        cx, cy, cz = cx / length, cy / length, cz / length
+    options.append(np.array([cx, cy, cz]))
+    return max(options, key=lambda x: np.min(normals @ x))
+
+
+def _triangle_cover(sub_normal, centre_normal, boundary=None):
+    """Case 1 of Algorithm 2: the pole z opposite the Gauss image (-N(1/3, 1/3), or the
+    centre of a smaller cap around the boundary normals), circumscribed triangle of Omega.
+    None when the Gauss image is not well inside one hemisphere (the patch must be split).
+    boundary: count -> unit normals of the image's outline (default: the three edges')."""
+    normals = _boundary_normals(sub_normal)[0] if boundary is None else boundary(
+        BOUNDARY_SAMPLES)
+    centre = _cap_centre(normals, centre_normal)
+    if np.min(normals @ centre) <= 0.05:
+        return None
+    pole = -centre
+    frame = _frame(pole)
+    xi = stereographic(pole, frame, normals)
+    vertices, angles = minimal_enclosing_triangle(xi)
+    dense = _boundary_normals_dense(sub_normal)[0] if boundary is None else boundary(
+        DENSE_SAMPLES)
+    size = np.ptp(xi, axis=0).max()
+    vertices = _widen_triangle(vertices, angles, np.concatenate([xi, stereographic(
+        pole, frame, dense)]), COVER_MARGIN * size + 1e-12)
+    # B must not reach the antipodes -Gamma: they lie beyond radius 1 / max|xi|
+    if np.max(np.linalg.norm(vertices, axis=1)) * np.max(np.linalg.norm(xi, axis=1)) >= 0.98:
+        return None
+    if _turn(vertices) < 0:
+        vertices = vertices[[1, 0, 2]]
+    return {"kind": "triangle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
+            "vertices": vertices.tolist(), "omega": [1.0, 1.0, 1.0]}
+
+
+def _boundary_normals_dense(sub_normal):
+    p = np.linspace(0.0, 1.0, DENSE_SAMPLES)
+    uv = np.concatenate([np.column_stack(edge(p)) for edge in EDGES])
+    return _unit(sub_normal(uv[:, 0], uv[:, 1])), uv
+
+
+def _asymptotic_directions(a, contact_points, inward):
+    """Directions (in the plane of the pole) in which the stereographic image runs to
+    infinity near the parabolic contact: dN along `inward` at each contact point."""
+    u, v = contact_points[:, 0], contact_points[:, 1]
+    au = 2 * a["20"] * u[:, None] + a["11"] * v[:, None] + a["10"]
+    av = a["11"] * u[:, None] + 2 * a["02"] * v[:, None] + a["01"]
+    dau = 2 * a["20"] * inward[0] + a["11"] * inward[1]   # derivative of a_u along inward
+    dav = a["11"] * inward[0] + 2 * a["02"] * inward[1]
+    n = cross(au, av)
+    dn = cross(dau, av) + cross(au, dav)
+    unit = _unit(n)
+    return dn - np.sum(dn * unit, axis=1)[:, None] * unit  # d(n/|n|) up to a positive factor
+
+
+def _angle_cover(sub_normal, a, contact, d_matrix, singular=None, extra=None):
+    """Case 2 of Algorithm 2: the pole at the parabolic normal z (the singular vertex of the
+    Gauss image), Omega covered by an angle. Candidates: the paper's angle (vertex shared with
+    Omega, rays at Omega's extreme directions seen from it) and the asymptotic directions
+    widened by 25 pairs of margins with the vertex that just contains the samples. Admissible:
+    opening < pi, both rays on the side of the parabolic conic's tangent where Omega runs off
+    (so b^T D b / (1 - s - t) has no zero on s + t = 1), no antipode of the image inside.
+    Chosen: one on which b^T D b keeps its sign (positive weights), then the least spherical
+    area. None when no angle is admissible (the patch must be split).
+    singular: a corner ((u, v)) where a_u x a_v = 0, its samples left out and the paper's
+    angle (its vertex that corner's image) not tried; extra: unit normals added to the
+    outline's samples (that corner's arc of limit normals, exact_poles.corner_arc)."""
+    points = contact["points"]
+    pole = _unit(sub_normal(points[:1, 0], points[:1, 1]))[0]
+    frame = _frame(pole)
+    left_out = points if singular is None else np.vstack([points, np.atleast_2d(singular)])
+    normals, _ = _boundary_normals(sub_normal, cluster_at=left_out, count=DENSE_SAMPLES)
+    if extra is not None:
+        normals = np.concatenate([normals, extra])
+    xi = stereographic(pole, frame, normals[normals @ pole < 1 - 1e-15])
+    inward = np.array([1 / 3, 1 / 3]) - points.mean(axis=0)
+    w = _asymptotic_directions(a, points, inward)
+    w2 = np.column_stack([w @ frame[0], w @ frame[1]])
+    ref = _unit(w2.mean(axis=0))
+    rel = np.arctan2(ref[0] * w2[:, 1] - ref[1] * w2[:, 0], w2 @ ref)
+    base = np.arctan2(ref[1], ref[0])
+    grad = np.array([frame[0] @ (d_matrix + d_matrix.T) @ pole,
+                     frame[1] @ (d_matrix + d_matrix.T) @ pole])
+    sign = np.sign(grad @ ref)
+    margins = np.radians([0.5, 4, 12, 25, 45])
+    candidates = [(base + rel.min() - lo, base + rel.max() + hi, None)
+                  for lo in margins for hi in margins]
+    if contact["edge"] and singular is None:
+        # the paper's angle: the vertex shared with Omega (the image of the non-parabolic
+        # vertex), rays at the extreme directions of Omega seen from it
+        corner = [c for c in IDENTITY_TRIANGLE
+                  if np.min(np.linalg.norm(points - c, axis=1)) > 1e-9][0]
+        apex = stereographic(pole, frame, _unit(sub_normal(corner[:1], corner[1:])))[0]
+        seen = xi - apex
+        seen = seen[np.linalg.norm(seen, axis=1) > 1e-9 * (1 + np.linalg.norm(apex))]
+        rel_seen = np.arctan2(ref[0] * seen[:, 1] - ref[1] * seen[:, 0], seen @ ref)
+        lo = min(rel_seen.min(), rel.min()) - 1e-6
+        hi = max(rel_seen.max(), rel.max()) + 1e-6
+        candidates.insert(0, (base + lo, base + hi, apex))
+    best, admissible = None, []
+    finite = np.linalg.norm(xi, axis=1) < 1e3
+    size = max(np.ptp(xi[finite], axis=0).max(), 1e-9) if np.any(finite) else 1.0
+    # the antipodes -Gamma (at -xi / |xi|^2) must stay outside; their oblique coordinates are
+    # solved together with the image's (one solve per candidate)
+    anti = -xi / np.sum(xi * xi, axis=1)[:, None]
+    for lo, hi, apex in candidates:
+        if hi - lo >= np.pi - 1e-3:
+            continue
+        e1, e2 = np.array([np.cos(lo), np.sin(lo)]), np.array([np.cos(hi), np.sin(hi)])
+        # the edge s + t = 1 must stay off the parabolic conic: z^T D (s e1 + t e2) one sign
+        if sign == 0 or np.sign(grad @ e1) != sign or np.sign(grad @ e2) != sign:
+            continue
+        basis = np.column_stack([e1, e2])
+        # oblique coordinates x = (a, b) of points x = a e1 + b e2: the inverse of the basis
+        det = e1[0] * e2[1] - e1[1] * e2[0]
+        inverse = np.array([[e2[1], -e2[0]], [-e1[1], e1[0]]]) / det
+        if apex is None:
+            oblique = xi @ inverse.T
+            corner = oblique.min(axis=0)
+        else:
+            corner = inverse @ apex
+        # the margin also covers the rounding of xi near the vertex: d xi / d N ~ |xi|^2 / 2,
+        # a normal rounded at 5e-16 moves xi by 5e-16 |xi|^2, an oblique coordinate by that
+        # over the sine of the opening (Blender's torus at 16 x 20, triangle 1056: |xi| 5090,
+        # an opening of 3e-4, its corner's normal 1.7e-9 outside in t)
+        margin = COVER_MARGIN * size + 1e-15 * (1 + float(np.sum((basis @ corner) ** 2))) \
+            / np.sin(hi - lo)
+        vertex = basis @ (corner - margin)
+        # the image inside the angle (its coordinates from the vertex >= 0), the antipodes not
+        inside = (xi - vertex) @ inverse.T
+        if np.any(inside < -1e-9 * size):
+            continue
+        # samples within that tolerance outside: the vertex moved back past them (Blender's
+        # torus at 16 x 20, triangles 931, 1056: a corner's normal 1e-10 outside its angle)
+        low = np.minimum(inside.min(axis=0), 0.0)
+        vertex = vertex + basis @ (2 * low)
+        if np.any(np.all((anti - vertex) @ inverse.T > 0, axis=1)):
+            continue
+        cover = {"kind": "angle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
+                 "vertices": [e1.tolist(), e2.tolist(), vertex.tolist()],
+                 "omega": [0.0, 0.0, 1.0]}
+        # prefer covers on which b^T D b keeps one sign (positive weights, one piece)
+        bn, wb = sphere_numerators(cover)
+        q, _ = divide_by_w(quadratic_form(bn, 2, d_matrix), 4)
+        admissible.append((bool(np.all(q > 0) or np.all(q < 0)), cover, (bn, wb)))
+    # the spherical area decides among the definite ones (among all when none is): only
+    # theirs is measured, in candidate order (the first of equal areas kept)
+    if not admissible:
+        return None
+    group = [c for c in admissible if c[0]] or admissible
+    for definite, cover, numerators in group:
+        area = float(np.sum(_area_elements(cover, 30, numerators)) * 0.5 / 30 ** 2)  # sphere_area
+        if best is None or area < best[0]:
+            best = (area, cover)
+    return best[1]
+
+
+def _sphere_jacobian(bn, wb, s, t, rows=None):
+    """|b_s x b_t| of b = b_n / w_b at (s, t) (rows: cached Bernstein values there)."""
+    dn = derivative_values(bn, 2, s, t, 1, rows)
+    dw = derivative_values(wb[:, None], 2, s, t, 1, rows)
+    w = dw[0, 0]
+    bs = (dn[1, 0] * w - dn[0, 0] * dw[1, 0]) / w ** 2
+    bt = (dn[0, 1] * w - dn[0, 0] * dw[0, 1]) / w ** 2
+    return np.linalg.norm(cross(bs, bt), axis=1)
+
+
+def sphere_area(cover, inside=None, resolution=AREA_RESOLUTION):
+    """Spherical area of the covering patch b (midpoint rule on a lattice of equal
+    sub-triangles), or of its part where inside(s, t) holds."""
+    s, t = _lattice(resolution)
+    jac = _area_elements(cover, resolution)
+    if inside is not None:
+        jac = jac * inside(s, t)
+    return float(np.sum(jac) * 0.5 / resolution ** 2)
+
+
+def _area_elements(cover, resolution, numerators=None):
+    """|b_s x b_t| of the covering patch at the centroids _lattice(resolution) (numerators:
+    its sphere_numerators when known)."""
+    bn, wb = sphere_numerators(cover) if numerators is None else numerators
+    s, t = _lattice(resolution)
+    return _sphere_jacobian(bn, wb, s, t,
+                            lambda d: _fixed_rows(d, "centroids", resolution))

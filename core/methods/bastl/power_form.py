@@ -1,0 +1,180 @@
+"""The power form of a quadratic patch and what Bastl et al. derive from it: the
+coefficients a_ij (Eq. 4), a composed power form for sub-triangles (`compose_power_form`),
+the D matrices of the reparameterisation (Eqs. 20-23) and the map (36) itself, the normal
+a_u x a_v in power form, the parabolic polynomial (numerator of (8)) and its lines."""
+import numpy as np
+
+from ...splines.differential import cross
+
+DEVELOPABLE_TOLERANCE = 1e-10  # relative size of the parabolic polynomial of a developable patch
+
+
+def power_coefficients(patch):
+    """a20, a11, a02, a10, a01, a00 of a(u, v) (Bastl Eq. 3) from the control points (Eq. 4);
+    for a sub-patch made by _restricted, the parent's composed with the affine map (stored
+    with the control points it belongs to)."""
+    stored = patch.meta.get("_power_form")
+    if stored is not None and np.array_equal(stored[0], patch.points):
+        return dict(stored[1])
+    p = {tuple(i): patch.points[n] for n, i in enumerate(patch.indices)}
+    return {"20": p[2, 0, 0] - 2 * p[1, 0, 1] + p[0, 0, 2],
+            "11": 2 * p[0, 0, 2] + 2 * p[1, 1, 0] - 2 * p[1, 0, 1] - 2 * p[0, 1, 1],
+            "02": p[0, 0, 2] - 2 * p[0, 1, 1] + p[0, 2, 0],
+            "10": 2 * p[1, 0, 1] - 2 * p[0, 0, 2],
+            "01": 2 * p[0, 1, 1] - 2 * p[0, 0, 2],
+            "00": p[0, 0, 2]}
+
+
+def compose_power_form(a, triangle):
+    """Power form (Eq. 3) of b(s, t) = a(s T0 + t T1 + (1 - s - t) T2) from a's: the chain
+    rule on the coefficients, no differences of control points. A sub-patch's own control
+    points are its values rounded at the size of the patch's coordinates, and Eq. 4's second
+    differences of a sub-triangle of width h lose about -2 log10(h) digits of a20, a11, a02
+    (Blender's torus at 16 x 20, triangle 158: a corner sub-triangle of width 0.0014 next to a
+    parabolic line, its base map (36) shifted by 6e-10 of the parameters, its corner
+    uncovered); composed, every coefficient keeps its relative precision."""
+    tri = np.asarray(triangle, float)
+    c, e = tri[2]
+    p, r = tri[0] - tri[2]
+    q, w = tri[1] - tri[2]
+    a20, a11, a02, a10, a01, a00 = (np.asarray(a[k], float)
+                                    for k in ("20", "11", "02", "10", "01", "00"))
+    au = 2 * a20 * c + a11 * e + a10       # a_u, a_v at T2
+    av = a11 * c + 2 * a02 * e + a01
+    return {"20": a20 * p * p + a11 * p * r + a02 * r * r,
+            "11": 2 * a20 * p * q + a11 * (p * w + q * r) + 2 * a02 * r * w,
+            "02": a20 * q * q + a11 * q * w + a02 * w * w,
+            "10": au * p + av * r,
+            "01": au * q + av * w,
+            "00": a20 * c * c + a11 * c * e + a02 * e * e + a10 * c + a01 * e + a00}
+
+
+def _restricted(patch, triangle, name=None):
+    """patch.restrict(triangle) carrying its power form composed from the patch's
+    (compose_power_form), which power_coefficients then reads."""
+    sub = patch.restrict(triangle, name=name)
+    sub.meta["_power_form"] = (sub.points.copy(),
+                               compose_power_form(power_coefficients(patch), triangle))
+    return sub
+
+
+def d_matrices(a):
+    """D, D^u, D^v (Bastl Eqs. 20-21): d_ij = |2a20_i a11_i; a11_j 2a02_j|,
+    d^u_ij = |a11_i a10_i; 2a02_j a01_j|, d^v_ij = |a10_i 2a20_i; a01_j a11_j|."""
+    a20, a11, a02, a10, a01 = (a[k] for k in ("20", "11", "02", "10", "01"))
+    d = np.outer(2 * a20, 2 * a02) - np.outer(a11, a11)
+    du = np.outer(a11, a01) - np.outer(a10, 2 * a02)
+    dv = np.outer(a10, a11) - np.outer(2 * a20, a01)
+    return d, du, dv
+
+
+def reparameterisation(a, normal):
+    """(u, v) of the point with normal `normal` (Bastl Eq. 23); rows of `normal` (N, 3)."""
+    d, du, dv = d_matrices(a)
+    n = np.atleast_2d(normal)
+    den = np.einsum("ni,ij,nj->n", n, d, n)
+    return (np.einsum("ni,ij,nj->n", n, du, n) / den, np.einsum("ni,ij,nj->n", n, dv, n) / den)
+
+
+def _pmul(p, q):
+    """Product of two power-form polynomials p[a, b] u^a v^b (any trailing shape)."""
+    size = p.shape[0] + q.shape[0] - 1
+    out = np.zeros((size, size) + np.broadcast_shapes(p.shape[2:], q.shape[2:]))
+    for i, j in zip(*np.nonzero(np.any(p.reshape(p.shape[:2] + (-1,)) != 0, axis=-1))):
+        out[i:i + q.shape[0], j:j + q.shape[1]] += p[i, j] * q
+    return out
+
+
+def normal_power_form(a):
+    """m = a_u x a_v (Eq. 5) in power form: n[i, j] the coefficient of u^i v^j (3, 3, 3)."""
+    au, av = np.zeros((2, 2, 3)), np.zeros((2, 2, 3))
+    au[1, 0], au[0, 1], au[0, 0] = 2 * a["20"], a["11"], a["10"]
+    av[1, 0], av[0, 1], av[0, 0] = a["11"], 2 * a["02"], a["01"]
+    n = np.zeros((3, 3, 3))
+    for i, j in ((0, 0), (1, 0), (0, 1)):
+        for k, ell in ((0, 0), (1, 0), (0, 1)):
+            n[i + k, j + ell] += cross(au[i, j], av[k, ell])
+    return n
+
+
+def parabolic_polynomial(a):
+    """Numerator of (8), (n . a_uu)(n . a_vv) - (n . a_uv)^2 with n = a_u x a_v (Eqs. 5, 27),
+    in power form P[i, j] u^i v^j: degree <= 3 (the quartic terms cancel). Normalised to
+    max |coefficient| = 1 (zero if the patch is developable)."""
+    n = normal_power_form(a)
+    alpha, beta, gamma = n @ (2 * a["20"]), n @ a["11"], n @ (2 * a["02"])
+    poly = _pmul(alpha, gamma) - _pmul(beta, beta)
+    scale = (np.linalg.norm(n.reshape(-1, 3), axis=1).max() ** 2
+             * max(np.linalg.norm(2 * a["20"]), np.linalg.norm(a["11"]),
+                   np.linalg.norm(2 * a["02"])) ** 2)
+    big = np.max(np.abs(poly))
+    if scale == 0 or big <= DEVELOPABLE_TOLERANCE * scale:
+        return np.zeros((4, 4))
+    poly = poly / big
+    i, j = np.indices(poly.shape)
+    poly[i + j > 3] = 0.0  # the quartic part cancels (Section 2.2); drop its rounding
+    return poly[:4, :4]
+
+
+def _compose_linear(poly, map_u, map_v):
+    """poly(u, v) with u = map_u . (x, y, 1), v = map_v . (x, y, 1), in power form in (x, y)."""
+    def linear(c):
+        out = np.zeros((2, 2))
+        out[1, 0], out[0, 1], out[0, 0] = c
+        return out
+    lu, lv = linear(map_u), linear(map_v)
+    size = poly.shape[0]
+    pu, pv = [np.ones((1, 1))], [np.ones((1, 1))]
+    for _ in range(size):  # the powers of the two linear forms (size <= 4)
+        pu.append(_pmul(pu[-1], lu))
+        pv.append(_pmul(pv[-1], lv))
+    out = np.zeros((size, size))
+    for i, j in zip(*np.nonzero(poly)):
+        if i + j < size:
+            term = poly[i, j] * _pmul(pu[i], pv[j])[:size, :size]
+            out[:term.shape[0], :term.shape[1]] += term
+    return out
+
+
+def parabolic_lines(poly):
+    """The real lines (alpha, beta, gamma), alpha u + beta v + gamma = 0 with unit (alpha, beta),
+    into which the parabolic polynomial factors (Section 2.2: at most three, over C).
+
+    In a rotated frame (x, y) where the top-degree form F has F(1, 0) != 0, F = F(1, 0)
+    prod (x - rho_i y); for each real direction rho of multiplicity m, substituting
+    x = r + rho y makes the coefficient of y^(k - m) a degree-m polynomial in r whose real roots
+    are the lines x - rho y = r of that direction."""
+    i, j = np.indices(poly.shape)
+    degrees = [dd for dd in range(4) if np.any(np.abs(poly[i + j == dd]) > 1e-9)]
+    if not degrees or max(degrees) == 0:
+        return []
+    k = max(degrees)
+    angles = np.linspace(0, np.pi, 64, endpoint=False)
+    powers = np.arange(k + 1)
+    top = (np.cos(angles)[:, None] ** powers * np.sin(angles)[:, None] ** (k - powers)) \
+        @ poly[powers, k - powers]
+    phi = angles[np.argmax(np.abs(top))]
+    d, e = np.array([np.cos(phi), np.sin(phi)]), np.array([-np.sin(phi), np.cos(phi)])
+    rotated = _compose_linear(poly, (d[0], e[0], 0.0), (d[1], e[1], 0.0))
+    form = np.array([rotated[a, k - a] for a in range(k + 1)])
+    roots = np.roots(form[::-1])
+    lines = []
+    used = np.zeros(len(roots), bool)
+    for n, rho in enumerate(roots):
+        if used[n] or abs(rho.imag) > 1e-6 * (1 + abs(rho)):
+            continue
+        group = (~used) & (np.abs(roots - rho.real) < 1e-4 * (1 + abs(rho)))
+        used |= group
+        m, rho = int(group.sum()), float(np.mean(roots[group].real))
+        shifted = _compose_linear(rotated, (1.0, rho, 0.0), (0.0, 1.0, 0.0))
+        coefficient = np.array([shifted[a, k - m] if a + k - m < 4 else 0.0
+                                for a in range(m + 1)])
+        for r0 in np.roots(coefficient[::-1]) if np.any(coefficient[1:]) else []:
+            if abs(r0.imag) > 1e-6 * (1 + abs(r0)):
+                continue
+            normal = d - rho * e  # x - rho y = (d - rho e) . (u, v)
+            length = np.linalg.norm(normal)
+            line = np.array([normal[0], normal[1], -r0.real]) / length
+            if not any(np.allclose(line, old, atol=1e-6) for old in lines):
+                lines.append(line)
+    return lines
