@@ -7,17 +7,18 @@ becomes one new mesh object "<surface>.quadratic": 4 m n triangles, the face att
 exact
 patches stored on it (nurbs_read.store). The sources are never changed. The largest distance
 of each approximation from its surface is reported and kept as the panel's last result
-(common.keep_result).
+(bridge.last_result.keep_result).
 """
 import bpy
 from bpy.props import IntVectorProperty
 
 from ..bridge import entity_objects, mesh_write, nurbs_read
+from ..bridge.last_result import keep_result
 from ..core.inspection import tessellate
 from ..core.methods.bastl import quadratic_spline
 from ..core.splines.bspline import BSplineSurface
 from ..core.errors import InputError
-from .common import ObjectModeOnly, Progress, keep_result
+from .common import ObjectModeOnly, Progress
 
 TRIANGLE_RESOLUTION = 8  # mesh steps per triangle edge
 

@@ -5,7 +5,7 @@ NURBS object's own splines read as they are: bridge.nurbs_read.exact_entities) i
 each result becomes a new mesh object with its exact data, named after its source, next to it;
 the sources are never changed. The tolerance and the figures the method measured (certified bound,
 gap, crease)
-are reported and kept as the panel's last result (common.keep_result).
+are reported and kept as the panel's last result (bridge.last_result.keep_result).
 
 EXACT (Bastl et al.) makes ONE object per source surface, "<surface>.offset": its offset
 pieces (rational triangular patches, up to a few per triangle of the quadratic spline) as one
@@ -22,76 +22,25 @@ linearly from `distance` to `distance_end` along u / v of each surface, RADIUS m
 field, so the method is called once per entity then.
 """
 import bpy
-from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntVectorProperty
+from bpy.props import EnumProperty, FloatProperty
 
 from ..bridge import distance_fields, entity_objects, nurbs_read, result_groups
+from ..bridge.last_result import keep_result
+from ..bridge.operator_options import (AUTO_GRID, AUTO_TOLERANCE, distance_end_property,
+                                       distance_source_property, grid_property,
+                                       keep_approximation_property, tolerance_property)
 from ..core import methods, offset
-from ..core.methods.bastl import quadratic_spline
-from ..core.splines.bspline import DEFAULT_RELATIVE_TOLERANCE
 from ..core.errors import InputError
-from .common import ObjectModeOnly, Progress, keep_result
-
-# (identifier, label, description): shared with the panel's settings (ui/properties.py).
+from .common import ObjectModeOnly, Progress
 
 APPROXIMATION_RESOLUTION = 8  # mesh steps per triangle edge of a kept quadratic spline
 # (operators.exact_patches.TRIANGLE_RESOLUTION: the same mesh as Exact Offset Patches makes)
-
-DISTANCE_SOURCE_ITEMS = (
-    ('CONSTANT', "Constant", "The same distance everywhere"),
-    ('RAMP_U', "Ramp along U", "From Distance at the start of u to Distance End at its end"),
-    ('RAMP_V', "Ramp along V", "From Distance at the start of v to Distance End at its end"),
-    ('RADIUS', "Point Radius", "Distance times each control point's radius (scale the radii "
-                               "in Edit Mode with Alt+S)"),
-)
-
-
-def distance_source_property():
-    """The variable-distance choice, shared by the operator and the panel's settings."""
-    return EnumProperty(name="Distance Source", items=DISTANCE_SOURCE_ITEMS, default='CONSTANT',
-                        description="Constant distance, or one varying over the surface")
-
-
-AUTO_TOLERANCE = 0.0  # the tolerance setting for none given: core.offset's rule (the batch's)
-AUTO_TOLERANCE_NOTE = (f"Tolerance 0 = {DEFAULT_RELATIVE_TOLERANCE:g} of the bounding-box "
-                       f"diagonal")
-
-
-def tolerance_property(name="Tolerance", description="Largest allowed distance from the exact "
-                                                     "offset (world units)", **options):
-    """The tolerance, shared by the operator, the panel's settings and the preferences: a
-    length, or AUTO_TOLERANCE (0) for the rule the batch applies when none is given."""
-    return FloatProperty(name=name, min=0.0, precision=6, **options,
-                         description=f"{description} (0: {DEFAULT_RELATIVE_TOLERANCE:g} of the "
-                                     f"bounding-box diagonal of the surfaces offset, as the "
-                                     f"batch command without --tolerance)")
 
 
 def core_tolerance(tolerance):
     """The tolerance core.offset.offset takes for a tolerance setting: None for AUTO_TOLERANCE
     (the method applies its default relative to the model and records it in meta)."""
     return None if tolerance == AUTO_TOLERANCE else float(tolerance)
-
-
-def distance_end_property():
-    return FloatProperty(name="Distance End", default=2.0, unit='LENGTH',
-                         description="Distance at the far end of a ramp (Distance is the near "
-                                     "end)")
-
-
-AUTO_GRID = (0, 0)  # the grid setting for none given: the exact method's default (the batch's)
-AUTO_GRID_NOTE = "Grid 0 x 0 = the default, as the batch without --grid"
-
-
-def grid_property(**options):
-    """The exact method's criss-cross grid (m, n) of the quadratic spline, shared by the
-    operator and the panel's settings: cells in u and v, or AUTO_GRID for the default the batch
-    takes without --grid."""
-    return IntVectorProperty(name="Grid", size=2, min=0, max=quadratic_spline.MAX_GRID,
-                             default=AUTO_GRID, **options,
-                             description="Exact: cells (m, n) of the quadratic spline's "
-                                         "criss-cross grid in u and v, 4 triangles each; a "
-                                         "finer grid follows the surface closer (0 x 0: the "
-                                         "default, as the batch command without --grid)")
 
 
 def core_grid(grid):
@@ -104,19 +53,6 @@ def core_grid(grid):
         raise InputError(f"grid {m} x {n}: give both cell counts (at least 1), or 0 x 0 for "
                          f"the default")
     return m, n
-
-
-def keep_approximation_property():
-    return BoolProperty(name="Keep Quadratic Spline", default=False,
-                        description="Exact: also make the quadratic spline whose triangles "
-                                    "were offset, one mesh '<surface>.quadratic' per surface "
-                                    "(they approximate the surface; they are not offsets)")
-
-
-def method_option_names(method):
-    """The options a method takes beyond distance and tolerance (what the panel shows for it,
-    as it shows each diagnostic's: operators.paint.option_names)."""
-    return ("grid", "keep_approximation") if method == 'EXACT' else ()
 
 
 RESULT_FIGURES = ("tolerance", *offset.SUMMARY_KEYS)  # the meta the last result shows

@@ -7,63 +7,15 @@ colour. The source objects are hidden behind their inspection meshes, never chan
 mesh's range of the shown attribute is reported and kept as the panel's last result.
 """
 import bpy
-from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty
+from bpy.props import EnumProperty, FloatProperty
 
 from ..bridge import entity_objects, inspection, render
+from ..bridge.last_result import keep_result
+from ..bridge.operator_options import (DIAGNOSTIC_ITEMS, pull_direction_property,
+                                       stripe_count_property, stripe_direction_property,
+                                       stripes_follow_view_property)
 from ..core.errors import InputError
-from .common import ObjectModeOnly, Progress, keep_result
-
-# (identifier, label, description): the diagnostics of docs/DESIGN.md's attribute table.
-DIAGNOSTIC_ITEMS = (
-    ('CURVATURE', "Curvature",
-     "Gaussian, mean and principal curvatures (oi_gauss, oi_mean, oi_kmin, oi_kmax)"),
-    ('CUSP', "Cusp", "d * kappa on the offset side, >= 1 where the offset folds (oi_cusp)"),
-    ('OFFSET_ERROR', "Offset Error",
-     "Distance of the approximated offset from the exact one (oi_offset_error)"),
-    ('CREASE', "Crease",
-     "Angle between the normals of two surfaces along a common boundary (oi_crease_deg)"),
-    ('GAP', "Gap", "Distance between two surfaces along a common boundary (oi_gap)"),
-    ('ZEBRA', "Zebra", "Zebra stripes of reflected parallel lines, for continuity"),
-    ('DRAFT', "Draft", "Angle of the normal against the pull direction"),
-)
-
-
-def pull_direction_property():
-    """The draft diagnostic's pull direction, shared by the operator and the panel settings
-    (as the zebra options below)."""
-    return FloatVectorProperty(name="Pull Direction", size=3, default=(0.0, 0.0, 1.0),
-                               subtype='DIRECTION',
-                               description="Draft: the direction the part is pulled")
-
-
-def stripe_count_property():
-    return IntProperty(name="Stripes", default=12, min=1, max=200,
-                       description="Zebra: light stripes around the stripe direction")
-
-
-def stripes_follow_view_property():
-    return BoolProperty(
-        name="Stripes Follow View", default=True,
-        description="Zebra: light lines in the view's picture plane, inclined from its vertical, "
-                    "so the stripes cross ring-shaped joins and kink where they are only G1 "
-                    "(off: lines along Stripe Direction)")
-
-
-def stripe_direction_property():
-    return FloatVectorProperty(name="Stripe Direction", size=3, default=(0.0, 0.0, 1.0),
-                               subtype='DIRECTION',
-                               description="Zebra: direction of the parallel lines when they "
-                                           "do not follow the view")
-
-
-def option_names(diagnostic, stripes_follow_view=True):
-    """The options a diagnostic takes beyond its distance (what the panel shows for it)."""
-    if diagnostic == 'DRAFT':
-        return ("pull_direction",)
-    if diagnostic == 'ZEBRA':
-        return ("stripe_count", "stripes_follow_view") + (
-            () if stripes_follow_view else ("stripe_direction",))
-    return ()
+from .common import ObjectModeOnly, Progress
 
 
 class OFFSET_INSPECTOR_OT_paint(ObjectModeOnly, bpy.types.Operator):

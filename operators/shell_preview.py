@@ -23,7 +23,7 @@ Naming and re-runs:
   the shell's inner layer; the new shell is selected.
 Cusp regions (d * kappa >= 1: the offset folds there) are highlighted in red through the colour
 attribute `oi_color`; `oi_cusp` holds d * kappa per vertex, `oi_shell_layer` (face) 0 surface,
-1 offset, 2 wall. The report and the panel's last result (common.keep_result) give the
+1 offset, 2 wall. The report and the panel's last result (bridge.last_result.keep_result) give the
 surfaces welded, the boundary edges walled, the cusp vertices and, where welded surfaces meet
 at a crease, its angle.
 
@@ -37,12 +37,13 @@ import numpy as np
 from bpy.props import IntProperty
 
 from ..bridge import entity_objects
+from ..bridge.last_result import keep_result
 from ..bridge.shell_objects import (RESOLUTION_KEY, cusp_count, is_shell, remove_shell,
                                     scene_shells, set_shell_sources, shell_name, shell_sources,
                                     source_surfaces, write_shell)
 from ..core.inspection import shell as core_shell
 from ..core.errors import InputError
-from .common import ObjectModeOnly, Progress, keep_result
+from .common import ObjectModeOnly, Progress
 
 CREASE_WARNING_DEG = 0.5  # welded normals further apart than this (half the crease): say so
 

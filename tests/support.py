@@ -132,7 +132,7 @@ def offset_bottle(bpy, path, method, distance, tolerance):
 
 def last_result(bpy):
     """(operator label, {result name: {figure: value}}) of the scene's last result, as the last
-    operator kept it (operators.common.keep_result; needs bpy)."""
+    operator kept it (bridge.last_result.keep_result; needs bpy)."""
     import json
     kept = json.loads(bpy.context.scene.offset_inspector.last_result)
     return kept["operator"], {result["name"]: result["figures"] for result in kept["results"]}

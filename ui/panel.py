@@ -2,7 +2,7 @@
 figures of the last result (whichever operator made it), the colour legend of the painted
 diagnostic, the shell preview.
 
-What the panel shows is computed by plain functions (`result_rows` of operators.common,
+What the panel shows is computed by plain functions (`result_rows` of bridge.last_result,
 `legend`, `shell_figures`, `operator_arguments`) that read the scene; `draw_panel(layout,
 context)` lays them out in a real UILayout (`draw` hands it the panel's). Colour boxes are
 small preview icons filled with the colour map's stops (bpy.utils.previews, freed on
@@ -11,10 +11,9 @@ unregister).
 import bpy
 import numpy as np
 
-from ..bridge import shell_objects
+from ..bridge import operator_options, shell_objects
+from ..bridge.last_result import result_rows
 from ..core.inspection import color_map
-from ..operators import offset, paint
-from ..operators.common import result_rows
 
 LEGEND_STOPS = 9          # colour boxes of a legend
 ICON_SIZE = 16
@@ -132,14 +131,14 @@ def draw_offset(box, settings):
     for name in ("method", "distance", "tolerance", "distance_source"):
         col.prop(settings, name)
         if name == "tolerance":
-            col.label(text=offset.AUTO_TOLERANCE_NOTE)
+            col.label(text=operator_options.AUTO_TOLERANCE_NOTE)
     if settings.distance_source.startswith('RAMP'):
         col.prop(settings, "distance_end")
-    options = offset.method_option_names(settings.method)
+    options = operator_options.method_option_names(settings.method)
     for name in options:
         col.prop(settings, name)
         if name == "grid":
-            col.label(text=offset.AUTO_GRID_NOTE)
+            col.label(text=operator_options.AUTO_GRID_NOTE)
     op = box.operator("offset_inspector.offset", icon='MOD_THICKNESS')
     set_arguments(op, "offset_inspector.offset", settings,
                   ("method", "distance", "tolerance", "distance_source", "distance_end")
@@ -168,7 +167,7 @@ def draw_last_result(layout, settings):
 def draw_diagnostics(box, settings, active):
     box.label(text="Diagnostics", icon='COLOR')
     box.prop(settings, "diagnostic", text="")
-    options = paint.option_names(settings.diagnostic, settings.stripes_follow_view)
+    options = operator_options.option_names(settings.diagnostic, settings.stripes_follow_view)
     if options:
         col = box.column()
         col.use_property_split = True

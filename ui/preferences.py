@@ -2,8 +2,8 @@
 import bpy
 from bpy.props import EnumProperty, FloatProperty
 
+from ..bridge.operator_options import AUTO_TOLERANCE, tolerance_property
 from ..core.methods import ENUM_ITEMS as METHOD_ITEMS
-from ..operators.offset import AUTO_TOLERANCE, tolerance_property
 
 # This module is <root>.ui.preferences; Blender keys the preferences by the extension root
 # (`bl_ext.user_default.offset_inspector` when installed, `offset_inspector` in tests).

@@ -10,13 +10,12 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
 
 from ..bridge import inspection, shell_objects
+from ..bridge.operator_options import (AUTO_TOLERANCE, DIAGNOSTIC_ITEMS, distance_end_property,
+                                       distance_source_property, grid_property,
+                                       keep_approximation_property, pull_direction_property,
+                                       stripe_count_property, stripe_direction_property,
+                                       stripes_follow_view_property, tolerance_property)
 from ..core.methods import ENUM_ITEMS as METHOD_ITEMS
-from ..operators.offset import (AUTO_TOLERANCE, distance_end_property, distance_source_property,
-                                grid_property, keep_approximation_property,
-                                tolerance_property)
-from ..operators.paint import (DIAGNOSTIC_ITEMS, pull_direction_property,
-                               stripe_count_property, stripe_direction_property,
-                               stripes_follow_view_property)
 from .preferences import preferences
 
 
@@ -85,7 +84,7 @@ class OFFSET_INSPECTOR_PG_settings(bpy.types.PropertyGroup):
                                                      "previews too")
     last_result: StringProperty(name="Last Result", options={'SKIP_SAVE'},
                                 description="Figures of the last operator's results (JSON, "
-                                            "operators.common.keep_result)")
+                                            "bridge.last_result.keep_result)")
 
 
 def register_properties():

@@ -123,7 +123,7 @@ def test_empty_scene_shows_every_setting_and_a_button_for_every_operator(bpy, ad
         assert header in drawn.labels
     assert settings.tolerance == 0.0 and drawn.properties["tolerance"] == "0.000000"
     note = drawn.labels[drawn.labels.index("Tolerance") + 1]  # what 0 means, under the value
-    assert note == addon.operators.offset.AUTO_TOLERANCE_NOTE == (
+    assert note == addon.bridge.operator_options.AUTO_TOLERANCE_NOTE == (
         "Tolerance 0 = 0.001 of the bounding-box diagonal")
     assert drawn.result is None and not any(t.startswith("Last result") for t in drawn.labels)
     assert "Paint a selected surface to see its legend" in drawn.labels
@@ -151,7 +151,7 @@ def test_exact_shows_its_grid_and_the_offset_button_gets_it(bpy, addon):
     settings.method = 'EXACT'
     drawn = draw(bpy, addon)
     assert set(drawn.properties) == ALWAYS_SHOWN | {"grid", "keep_approximation"}
-    assert addon.operators.offset.AUTO_GRID_NOTE in drawn.labels
+    assert addon.bridge.operator_options.AUTO_GRID_NOTE in drawn.labels
     settings.grid, settings.keep_approximation = (4, 2), True
     drawn = draw(bpy, addon)
     assert drawn.buttons["offset_inspector.offset"] == arguments(
@@ -162,7 +162,7 @@ def test_exact_shows_its_grid_and_the_offset_button_gets_it(bpy, addon):
     drawn = draw(bpy, addon)
     assert set(drawn.properties) == ALWAYS_SHOWN
     assert "grid" not in drawn.buttons["offset_inspector.offset"]
-    assert addon.operators.offset.AUTO_GRID_NOTE not in drawn.labels
+    assert addon.bridge.operator_options.AUTO_GRID_NOTE not in drawn.labels
 
 
 @pytest.mark.parametrize("diagnostic, follow, options", [

@@ -80,11 +80,12 @@ def operator_classes():
 
 
 def enum_items():
-    """{tuple name: identifiers} of the module-level *_ITEMS tuples of operators/*.py, and the
-    methods' enum (core.methods.ENUM_ITEMS, made from its table)."""
+    """{tuple name: identifiers} of the module-level *_ITEMS tuples of operators/*.py and of
+    bridge/operator_options.py (the items the operators share with the panel), and the methods'
+    enum (core.methods.ENUM_ITEMS, made from its table)."""
     from offset_inspector.core import methods
     items = {"methods.ENUM_ITEMS": {item[0] for item in methods.ENUM_ITEMS}}
-    for path in sorted((ROOT / "operators").glob("*.py")):
+    for path in [*sorted((ROOT / "operators").glob("*.py")), ROOT / "bridge/operator_options.py"]:
         for node in ast.parse(path.read_text(encoding="utf-8")).body:
             if isinstance(node, ast.Assign) and isinstance(node.targets[0], ast.Name) \
                     and node.targets[0].id.endswith("_ITEMS"):

@@ -32,12 +32,9 @@ ALLOWED = {
 }
 # (importing folder, imported folder): imports the layering does not want yet, each one that
 # is still there listed with why (test_every_known_exception_is_still_needed drops the rest)
-KNOWN_EXCEPTIONS = {
-    # issue 11: property factories to move (ui.properties / ui.preferences build the scene
-    # settings from operators.offset's and operators.paint's property factories and item
-    # lists; ui.panel reads their option names and operators.common.result_rows)
-    ("ui", "operators"),
-}
+# (none since issue 11: the options the operators and the panel share are bridge.operator_options,
+# the last result bridge.last_result)
+KNOWN_EXCEPTIONS = set()
 # core's layers (docs/DESIGN.md, Layout): layer -> the other layers its modules may import (each
 # its own layer besides, and core.errors, the one exception, below all of them)
 CORE_ALLOWED = {
@@ -314,26 +311,3 @@ def test_inside_the_package_every_import_is_relative():
             assert all(name.split(".")[0] != PACKAGE for name in named), \
                 f"{module}:{node.lineno} imports {named}"
 
-
-def test_ui_uses_no_private_name_of_the_operators():
-    """The known ui -> operators imports take public names only: no `from ..operators.x import
-    _y`, no `x._y` on an operators module."""
-    for module in (m for m in FILES if folder_of(m) == "ui"):
-        tree = ast.parse(FILES[module].read_text(encoding="utf-8"))
-        bound = set()  # the local names of operators modules
-        for node in ast.walk(tree):
-            if not isinstance(node, ast.ImportFrom) or not node.level:
-                continue
-            for line, target, (name,), _ in imports_of(module, node):
-                if folder_of(target) != "operators":
-                    continue
-                alias = next(a.asname or a.name for a in node.names if a.name == name)
-                if target.endswith(f".{name}"):
-                    bound.add(alias)  # `from ..operators import offset`: the module
-                else:
-                    assert not name.startswith("_"), f"{module}:{line} imports {target}.{name}"
-        for node in ast.walk(tree):
-            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) \
-                    and node.value.id in bound:
-                assert not node.attr.startswith("_"), \
-                    f"{module}:{node.lineno} uses {node.value.id}.{node.attr}"
