@@ -15,10 +15,12 @@ import time
 import numpy as np
 
 from offset_inspector.batch import cli
-from offset_inspector.core import boundary, bpt, diagnostics, exchange
-from offset_inspector.core.bspline import BSplineSurface
 from offset_inspector.core.errors import InputError
-from offset_inspector.core.models import uniform_clamped_knots
+from offset_inspector.core.formats import bpt, exchange
+from offset_inspector.core.geometry import boundary
+from offset_inspector.core.inspection import diagnostics
+from offset_inspector.core.models.models import uniform_clamped_knots
+from offset_inspector.core.splines.bspline import BSplineSurface
 
 from shared_data import teapot_file
 

@@ -111,7 +111,7 @@ def tolerance_grid(surface, distance):
     diagonal) given as the tolerance, so that it chooses the grid (adaptive_grid): CPU
     seconds, grid, triangles, pieces, flagged pieces, max_error (measured against the
     surface's own offset, measure_pieces)."""
-    from offset_inspector.core.bspline import default_tolerance
+    from offset_inspector.core.splines.bspline import default_tolerance
     tolerance = default_tolerance(surface)
     start = time.process_time()
     results = eo.offset_entities([surface], distance, tolerance=tolerance)
