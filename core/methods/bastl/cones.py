@@ -9,7 +9,7 @@ from .bernstein import (IDENTITY_TRIANGLE, _fixed_values, _trims_hold, bernstein
                         divide_by_w, evaluate_bernstein, quadratic_form)
 from .power_form import power_coefficients
 from .normals import EDGES, _normal_polynomial, _unit
-from .cover import _boundary_normals, cover_coordinates, sphere_numerators
+from .cover import _boundary_normals, _turn, cover_coordinates, sphere_numerators
 
 BASE_TRIM_SLACK = 1e-10     # base-point trims' reach beyond their triangle (trim_slack)
 
@@ -146,7 +146,7 @@ def trim_slack(sub, extended=None, reach=BASE_TRIM_SLACK):
     if extended is not None:   # the original's vertices: the affine map taking extended -> tri
         ext = np.column_stack([np.asarray(extended, float), np.ones(3)])
         tri = np.column_stack([IDENTITY_TRIANGLE, np.ones(3)]) @ np.linalg.solve(ext, tri)
-    twice = abs(float(np.cross(tri[0] - tri[2], tri[1] - tri[2])))
+    twice = abs(float(_turn(tri[[2, 0, 1]])))  # (tri0 - tri2) x (tri1 - tri2)
     if twice == 0.0:
         return 0.0, 0.0, 0.0
     return tuple(reach * float(np.linalg.norm(tri[(i + 1) % 3] - tri[(i + 2) % 3])) / twice
