@@ -16,7 +16,7 @@ Options (each method takes the ones it understands and refuses unknown ones):
 
 Trims (formats.trims: a surface's trimming loops in (u, v), from a CAD file) are the one thing
 done here for every method, after it returns (carry_trims): a result of a method that keeps
-its base surface's parameter domain (KEEPS_DOMAIN: S + d N at the base's own (u, v)) on that
+its base surface's parameter domain (methods.KEEPS_DOMAIN: S + d N at the base's own (u, v)) on that
 same domain gets the base's `trims` exactly and `meta["trims_from_source"] = True`; any other
 result of a trimmed base says `trims_from_source: False` and why in `trims_not_carried` (the
 pair method's nets live in their own frames, the exact method's pieces are triangular patches:
@@ -54,12 +54,6 @@ def offset(entities, method, distance, tolerance=None, **options):
     return carry_trims(entities, results, chosen.name)
 
 
-# the methods whose results are the offset at the base surface's own parameters (u, v), on its
-# domain: elber (Elber-Cohen approximate S + d N over the base's knot spans) and the baselines
-# (each result "one bicubic BSplineSurface on its source's domain"); pair fits its nets in
-# canonical frames (s, t) of the pair, exact makes triangular pieces
-KEEPS_DOMAIN = ("elber", "farouki", "hoschek", "independent")
-
 
 def carry_trims(entities, results, method):
     """The results, those of trimmed base surfaces with the base's trims (the same loops, the
@@ -78,7 +72,7 @@ def carry_trims(entities, results, method):
             continue
         base = bases[0]
         reason = None
-        if method not in KEEPS_DOMAIN:
+        if method not in methods.KEEPS_DOMAIN:
             reason = (f"the {method} method does not keep the base surface's parameter domain"
                       f" (u, v), so the trims of {base.name} do not apply to this result")
         elif getattr(result, "kind", None) != "bspline_surface" or len(bases) > 1:

@@ -22,6 +22,9 @@ class Method:
     paper: str                 # what it implements: a paper, or the baseline it shows
     offset_entities: Callable
     batch_default: bool = False  # run by diagnose and render without --methods
+    keeps_domain: bool = False   # results are S + d N at the base's own (u, v), on its domain
+    # (elber over the base's knot spans, the baselines on their source's domain): its trims
+    # carry over (core.offset.carry_trims); pair fits in the pair's frames, exact makes pieces
 
     @property
     def enum_id(self):
@@ -35,7 +38,8 @@ def _baseline(name):
 METHODS = (
     Method("elber", "Elber-Cohen", "Spline approximation with a certified global error bound",
            "Elber, Cohen: Error bounded variable distance offset operator for free form "
-           "curves and surfaces (1991)", elber_cohen.offset_entities, batch_default=True),
+           "curves and surfaces (1991)", elber_cohen.offset_entities, batch_default=True,
+           keeps_domain=True),
     Method("pair", "G1 Pair", "Two G1-joined surfaces offset with no gap and no crease "
            "(Satoh et al.)", "Satoh, Matsuyama, Konno, Tokuyama: High-quality approximation "
            "technique for two G1-continuous offset surfaces", pair.offset_entities,
@@ -45,16 +49,19 @@ METHODS = (
            "offsets of quadratic triangular Bezier surface patches",
            exact_offset.offset_entities),
     Method("farouki", "Farouki", "Baseline: Farouki's offset approximation",
-           "baseline of the pair method (Satoh et al.'s comparison)", _baseline("farouki")),
+           "baseline of the pair method (Satoh et al.'s comparison)", _baseline("farouki"),
+           keeps_domain=True),
     Method("hoschek", "Hoschek", "Baseline: Hoschek's least-squares offset approximation",
-           "baseline of the pair method (Satoh et al.'s comparison)", _baseline("hoschek")),
+           "baseline of the pair method (Satoh et al.'s comparison)", _baseline("hoschek"),
+           keeps_domain=True),
     Method("independent", "Independent", "Baseline: each surface offset on its own, gaps and "
            "creases allowed", "baseline of the pair method: no common boundary kept",
-           _baseline("independent"), batch_default=True),
+           _baseline("independent"), batch_default=True, keeps_domain=True),
 )
 
 NAMES = tuple(method.name for method in METHODS)
 BATCH_DEFAULT = tuple(method.name for method in METHODS if method.batch_default)
+KEEPS_DOMAIN = tuple(method.name for method in METHODS if method.keeps_domain)
 ENUM_ITEMS = tuple((method.enum_id, method.label, method.description) for method in METHODS)
 _BY_NAME = {method.name: method for method in METHODS}
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import rhino3dm as r
 
-from offset_inspector.core import offset
+from offset_inspector.core import methods, offset
 from offset_inspector.core.formats import exchange, iges, rhino
 from offset_inspector.core.models import models
 
@@ -71,7 +71,7 @@ def test_pair_says_the_trims_are_not_carried(tmp_path):
             entity.meta["trims_not_carried"]
 
 
-@pytest.mark.parametrize("method", offset.KEEPS_DOMAIN)
+@pytest.mark.parametrize("method", methods.KEEPS_DOMAIN)
 def test_every_domain_keeping_method_carries_the_trims(method):
     bottle = trimmed_bottle()
     results = offset.offset(bottle, method, 0.05)
