@@ -190,3 +190,11 @@ def assert_refused(result, *pieces):
     assert len(lines) == 1 and lines[0].startswith("offset_inspector: "), result.stderr
     assert "Traceback" not in result.stderr + result.stdout
     assert all(p in lines[0] for p in pieces), lines[0]
+
+
+def add_3dm_object(model, geometry, name):
+    """Add geometry to a rhino3dm File3dm under an object name."""
+    import rhino3dm
+    attributes = rhino3dm.ObjectAttributes()
+    attributes.Name = name
+    model.Objects.Add(geometry, attributes)

@@ -18,7 +18,7 @@ from pyiges import examples
 from offset_inspector.core.formats import exchange, iges, rhino
 
 from ..conftest import ROOT
-from ..support import assert_refused, run_command
+from ..support import add_3dm_object, assert_refused, run_command
 
 IMPELLER = pathlib.Path(examples.impeller)
 NOTE = "offset_inspector: "
@@ -111,12 +111,6 @@ def test_convert_of_a_cad_file_needs_no_bpy(tmp_path, small_3dm):
     assert result.returncode == 0, result.stderr
 
 
-def add(model, geometry, name):
-    attributes = r.ObjectAttributes()
-    attributes.Name = name
-    model.Objects.Add(geometry, attributes)
-
-
 @pytest.fixture(scope="module")
 def small_3dm(tmp_path_factory):
     """A .3dm written by rhino3dm: a disc (a plane face trimmed by a circle), a sphere, a
@@ -125,9 +119,9 @@ def small_3dm(tmp_path_factory):
     model = r.File3dm()
     model.Settings.ModelUnitSystem = r.UnitSystem.Millimeters
     circle = r.NurbsCurve.CreateFromCircle(r.Circle(r.Point3d(0.5, 0.5, 0), 0.25))
-    add(model, r.Brep.CreateTrimmedPlane(r.Plane.WorldXY(), circle), "disc")
-    add(model, r.Sphere(r.Point3d(1, 2, 3), 2.0).ToNurbsSurface(), "sphere")
-    add(model, circle, "circle")
+    add_3dm_object(model, r.Brep.CreateTrimmedPlane(r.Plane.WorldXY(), circle), "disc")
+    add_3dm_object(model, r.Sphere(r.Point3d(1, 2, 3), 2.0).ToNurbsSurface(), "sphere")
+    add_3dm_object(model, circle, "circle")
     model.Objects.AddPoint(r.Point3d(1, 1, 1))
     assert model.Write(str(path), 8)
     return path, rhino.read(path)

@@ -12,6 +12,7 @@ from offset_inspector.core.errors import InputError
 from offset_inspector.core.formats import rhino, trims
 
 from ...conftest import TEAPOT
+from ...support import add_3dm_object
 
 
 def nurbs_surface(degree, knots, points, weights=None):
@@ -41,31 +42,25 @@ def rational_patch():
     return (2, 2), knots, points, weights
 
 
-def add(model, geometry, name):
-    attributes = r.ObjectAttributes()
-    attributes.Name = name
-    model.Objects.Add(geometry, attributes)
-
-
 @pytest.fixture(scope="module")
 def written(tmp_path_factory):
     path = tmp_path_factory.mktemp("rhino") / "model.3dm"
     model = r.File3dm()
     model.Settings.ModelUnitSystem = r.UnitSystem.Millimeters
     sphere = r.Sphere(r.Point3d(1, 2, 3), 2.0)
-    add(model, sphere.ToNurbsSurface(), "sphere")
-    add(model, nurbs_surface(*rational_patch()), "patch")
-    add(model, r.Brep.CreateFromBox(r.Box(r.BoundingBox(0, 0, 0, 1, 2, 3))), "box")
+    add_3dm_object(model, sphere.ToNurbsSurface(), "sphere")
+    add_3dm_object(model, nurbs_surface(*rational_patch()), "patch")
+    add_3dm_object(model, r.Brep.CreateFromBox(r.Box(r.BoundingBox(0, 0, 0, 1, 2, 3))), "box")
     circle = r.NurbsCurve.CreateFromCircle(r.Circle(r.Point3d(0.5, 0.5, 0), 0.25))
-    add(model, r.Brep.CreateTrimmedPlane(r.Plane.WorldXY(), circle), "disc")
+    add_3dm_object(model, r.Brep.CreateTrimmedPlane(r.Plane.WorldXY(), circle), "disc")
     tube = r.Extrusion.Create(r.NurbsCurve.CreateFromCircle(r.Circle(r.Point3d(0, 0, 0), 2.0)),
                               3.0, True)
     assert tube.AddInnerProfile(r.NurbsCurve.CreateFromCircle(r.Circle(r.Point3d(0.3, 0, 0), 0.5)))
-    add(model, tube, "tube")
+    add_3dm_object(model, tube, "tube")
     flipped = r.Brep.CreateFromBox(r.Box(r.BoundingBox(0, 0, 0, 1, 2, 3)))
     flipped.Flip()
-    add(model, flipped, "flipped")
-    add(model, circle, "circle")
+    add_3dm_object(model, flipped, "flipped")
+    add_3dm_object(model, circle, "circle")
     model.Objects.AddPoint(r.Point3d(1, 1, 1))
     assert model.Write(str(path), 8)
     entities, report = rhino.read(path)
@@ -190,7 +185,7 @@ def test_teapot_through_3dm_is_unchanged(tmp_path):
     patches = bpt.read(TEAPOT)
     model = r.File3dm()
     for patch in patches:
-        add(model, nurbs_surface(patch.degree, patch.knots, patch.points), patch.name)
+        add_3dm_object(model, nurbs_surface(patch.degree, patch.knots, patch.points), patch.name)
     path = tmp_path / "teapot.3dm"
     assert model.Write(str(path), 8)
     back, report = rhino.read(path)
