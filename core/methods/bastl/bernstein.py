@@ -15,15 +15,18 @@ _PRODUCT_CACHE = {}
 
 
 def _product_plan(m, n):
-    """Positions and factors of B^m_I B^n_J = C(m,I) C(n,J) / C(m+n, I+J) B^(m+n)_(I+J)."""
+    """Positions and factors of B^m_I B^n_J = C(m,I) C(n,J) / C(m+n, I+J) B^(m+n)_(I+J),
+    the pairs (I, J) grouped by I + J (stable: within a group in the order of I, then J) with
+    the first pair of each group (np.add.reduceat sums each group in that order)."""
     if (m, n) not in _PRODUCT_CACHE:
         im, jn = canonical_indices(m), canonical_indices(n)
         a, b = np.meshgrid(np.arange(len(im)), np.arange(len(jn)), indexing="ij")
         a, b = a.ravel(), b.ravel()
-        total = im[a] + jn[b]
-        factor = (multinomials(m)[a] * multinomials(n)[b]
-                  / multinomials(m + n)[canonical_positions(total, m + n)])
-        _PRODUCT_CACHE[(m, n)] = (a, b, canonical_positions(total, m + n), factor)
+        pos = canonical_positions(im[a] + jn[b], m + n)
+        factor = (multinomials(m)[a] * multinomials(n)[b] / multinomials(m + n)[pos])
+        order = np.argsort(pos, kind="stable")
+        starts = np.searchsorted(pos[order], np.arange(len(canonical_indices(m + n))))
+        _PRODUCT_CACHE[(m, n)] = (a[order], b[order], factor[order], starts)
     return _PRODUCT_CACHE[(m, n)]
 
 
@@ -31,16 +34,14 @@ def bernstein_multiply(p, m, q, n):
     """Bernstein coefficients (degree m + n) of the product of two bivariate Bernstein
     polynomials of degrees m and n; trailing dimensions broadcast (scalar x vector)."""
     p, q = np.asarray(p, dtype=float), np.asarray(q, dtype=float)
-    a, b, pos, factor = _product_plan(m, n)
+    a, b, factor, starts = _product_plan(m, n)
     pa, qb = p[a], q[b]
-    while pa.ndim < qb.ndim:
-        pa = pa[..., None]
-    while qb.ndim < pa.ndim:
-        qb = qb[..., None]
-    terms = pa * qb * factor.reshape((-1,) + (1,) * (max(pa.ndim, qb.ndim) - 1))
-    out = np.zeros((len(canonical_indices(m + n)),) + terms.shape[1:])
-    np.add.at(out, pos, terms)
-    return out
+    if pa.ndim < qb.ndim:
+        pa = pa.reshape(pa.shape + (1,) * (qb.ndim - pa.ndim))
+    elif qb.ndim < pa.ndim:
+        qb = qb.reshape(qb.shape + (1,) * (pa.ndim - qb.ndim))
+    terms = pa * qb * factor.reshape((-1,) + (1,) * (pa.ndim - 1))
+    return np.add.reduceat(terms, starts, axis=0)
 
 
 def divide_by_w(p, degree):
@@ -57,16 +58,15 @@ def divide_by_w(p, degree):
 
 
 def quadratic_form(x, degree, matrix):
-    """x^T M x for a vector polynomial x (Bernstein, (K, 3)): degree 2 * degree."""
+    """x^T M x for a vector polynomial x (Bernstein, (K, ..., 3)): degree 2 * degree,
+    (K', ...)."""
     sym = 0.5 * (matrix + matrix.T)
-    out = 0.0
+    out = np.zeros((len(canonical_indices(2 * degree)),) + x.shape[1:-1])
     for i in range(3):
         for j in range(i, 3):
             weight = sym[i, j] * (1.0 if i == j else 2.0)
             if weight != 0.0:
-                out = out + weight * bernstein_multiply(x[:, i], degree, x[:, j], degree)
-    if np.isscalar(out):
-        out = np.zeros(len(canonical_indices(2 * degree)))
+                out = out + weight * bernstein_multiply(x[..., i], degree, x[..., j], degree)
     return out
 
 

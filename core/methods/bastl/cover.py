@@ -50,14 +50,20 @@ def sphere_numerators(cover):
     """b = b_n / w_b (Eq. 35 in homogeneous form) of a cover whose stereographic image is the
     rational linear triangle xi = xi_h / omega: b_n = 2 xi_h omega + z (|xi_h|^2 - omega^2),
     w_b = omega^2 + |xi_h|^2 (degree 2)."""
-    z = np.asarray(cover["pole"])
-    e1, e2 = np.asarray(cover["frame"])
-    vertices = np.asarray(cover["vertices"], float)       # (3, 2): s, t, w corners of xi_h
-    omega = np.asarray(cover["omega"], float)             # (3,)
-    xi_h = vertices[:, :1] * e1 + vertices[:, 1:] * e2
+    bn, wb = _numerators(np.asarray(cover["pole"]), np.asarray(cover["frame"]),
+                         np.asarray(cover["vertices"], float)[None],
+                         np.asarray(cover["omega"], float))
+    return bn[:, 0], wb[:, 0]
+
+
+def _numerators(z, frame, vertices, omega):
+    """sphere_numerators of C covers with one pole z and frame: vertices (C, 3, 2) (the s, t, w
+    corners of xi_h), omega (3,); b_n (6, C, 3), w_b (6, C)."""
+    e1, e2 = frame
+    xi_h = np.moveaxis(vertices[..., :1] * e1 + vertices[..., 1:] * e2, 0, 1)   # (3, C, 3)
     xi2 = quadratic_form(xi_h, 1, np.eye(3))
-    om2 = bernstein_multiply(omega, 1, omega, 1)
-    bn = 2 * bernstein_multiply(xi_h, 1, omega, 1) + np.outer(xi2 - om2, z)
+    om2 = bernstein_multiply(omega, 1, omega, 1)[:, None]
+    bn = 2 * bernstein_multiply(xi_h, 1, omega, 1) + (xi2 - om2)[..., None] * z
     return bn, xi2 + om2
 
 
@@ -353,72 +359,88 @@ def _angle_cover(sub_normal, a, contact, d_matrix, singular=None, extra=None):
         lo = min(rel_seen.min(), rel.min()) - 1e-6
         hi = max(rel_seen.max(), rel.max()) + 1e-6
         candidates.insert(0, (base + lo, base + hi, apex))
-    best, admissible = None, []
     finite = np.linalg.norm(xi, axis=1) < 1e3
     size = max(np.ptp(xi[finite], axis=0).max(), 1e-9) if np.any(finite) else 1.0
-    # the antipodes -Gamma (at -xi / |xi|^2) must stay outside; their oblique coordinates are
-    # solved together with the image's (one solve per candidate)
+    # the antipodes -Gamma (at -xi / |xi|^2) must stay outside
     anti = -xi / np.sum(xi * xi, axis=1)[:, None]
-    for lo, hi, apex in candidates:
-        if hi - lo >= np.pi - 1e-3:
-            continue
-        e1, e2 = np.array([np.cos(lo), np.sin(lo)]), np.array([np.cos(hi), np.sin(hi)])
-        # the edge s + t = 1 must stay off the parabolic conic: z^T D (s e1 + t e2) one sign
-        if sign == 0 or np.sign(grad @ e1) != sign or np.sign(grad @ e2) != sign:
-            continue
-        basis = np.column_stack([e1, e2])
-        # oblique coordinates x = (a, b) of points x = a e1 + b e2: the inverse of the basis
-        det = e1[0] * e2[1] - e1[1] * e2[0]
-        inverse = np.array([[e2[1], -e2[0]], [-e1[1], e1[0]]]) / det
-        if apex is None:
-            oblique = xi @ inverse.T
-            corner = oblique.min(axis=0)
-        else:
-            corner = inverse @ apex
-        # the margin also covers the rounding of xi near the vertex: d xi / d N ~ |xi|^2 / 2,
-        # a normal rounded at 5e-16 moves xi by 5e-16 |xi|^2, an oblique coordinate by that
-        # over the sine of the opening (Blender's torus at 16 x 20, triangle 1056: |xi| 5090,
-        # an opening of 3e-4, its corner's normal 1.7e-9 outside in t)
-        margin = COVER_MARGIN * size + 1e-15 * (1 + float(np.sum((basis @ corner) ** 2))) \
-            / np.sin(hi - lo)
-        vertex = basis @ (corner - margin)
-        # the image inside the angle (its coordinates from the vertex >= 0), the antipodes not
-        inside = (xi - vertex) @ inverse.T
-        if np.any(inside < -1e-9 * size):
-            continue
-        # samples within that tolerance outside: the vertex moved back past them (Blender's
-        # torus at 16 x 20, triangles 931, 1056: a corner's normal 1e-10 outside its angle)
-        low = np.minimum(inside.min(axis=0), 0.0)
-        vertex = vertex + basis @ (2 * low)
-        if np.any(np.all((anti - vertex) @ inverse.T > 0, axis=1)):
-            continue
-        cover = {"kind": "angle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
-                 "vertices": [e1.tolist(), e2.tolist(), vertex.tolist()],
-                 "omega": [0.0, 0.0, 1.0]}
-        # prefer covers on which b^T D b keeps one sign (positive weights, one piece)
-        bn, wb = sphere_numerators(cover)
-        q, _ = divide_by_w(quadratic_form(bn, 2, d_matrix), 4)
-        admissible.append((bool(np.all(q > 0) or np.all(q < 0)), cover, (bn, wb)))
+    chosen = _admissible_angles(candidates, xi, anti, size, grad, sign)
+    if chosen is None:
+        return None
+    # prefer covers on which b^T D b keeps one sign (positive weights, one piece)
+    vertices = chosen
+    bn, wb = _numerators(pole, frame, vertices, np.array([0.0, 0.0, 1.0]))
+    q, _ = divide_by_w(quadratic_form(bn, 2, d_matrix), 4)
+    definite = np.all(q > 0, axis=0) | np.all(q < 0, axis=0)
     # the spherical area decides among the definite ones (among all when none is): only
     # theirs is measured, in candidate order (the first of equal areas kept)
-    if not admissible:
+    group = np.flatnonzero(definite) if np.any(definite) else np.arange(len(vertices))
+    areas = np.sum(_sphere_jacobian(bn[:, group], wb[:, group], *_lattice(30),
+                                    lambda d: _fixed_rows(d, "centroids", 30)), axis=0)
+    best = group[int(np.argmin(areas))]
+    return {"kind": "angle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
+            "vertices": vertices[best].tolist(), "omega": [0.0, 0.0, 1.0]}
+
+
+def _admissible_angles(candidates, xi, anti, size, grad, sign):
+    """The admissible angle covers among the candidates (lo, hi, apex), in their order, as
+    vertices (C, 3, 2): e1, e2 (the rays at angles lo, hi) and the vertex; None if none is.
+    All candidates are tested at once."""
+    lo = np.array([c[0] for c in candidates])
+    hi = np.array([c[1] for c in candidates])
+    e1 = np.column_stack([np.cos(lo), np.sin(lo)])
+    e2 = np.column_stack([np.cos(hi), np.sin(hi)])
+    # opening < pi; the edge s + t = 1 must stay off the parabolic conic: z^T D (s e1 + t e2)
+    # one sign
+    keep = (hi - lo < np.pi - 1e-3) & (sign != 0) & (np.sign(e1 @ grad) == sign) & \
+        (np.sign(e2 @ grad) == sign)
+    if not np.any(keep):
         return None
-    group = [c for c in admissible if c[0]] or admissible
-    for definite, cover, numerators in group:
-        area = float(np.sum(_area_elements(cover, 30, numerators)) * 0.5 / 30 ** 2)  # sphere_area
-        if best is None or area < best[0]:
-            best = (area, cover)
-    return best[1]
+    index = np.flatnonzero(keep)
+    e1, e2, lo, hi = e1[index], e2[index], lo[index], hi[index]
+    basis = np.stack([e1, e2], axis=-1)                       # (C, 2, 2): columns e1, e2
+    # oblique coordinates x = (a, b) of points x = a e1 + b e2: the inverse of the basis
+    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    inverse = np.stack([np.column_stack([e2[:, 1], -e2[:, 0]]),
+                        np.column_stack([-e1[:, 1], e1[:, 0]])], axis=1) / det[:, None, None]
+    transposed = np.swapaxes(inverse, 1, 2)
+    lowest = (xi @ transposed).min(axis=1)          # the image's least oblique coordinates
+    corner = lowest.copy()
+    for row, k in enumerate(index):
+        if candidates[k][2] is not None:        # the paper's angle: its vertex given
+            corner[row] = inverse[row] @ candidates[k][2]
+    # the margin also covers the rounding of xi near the vertex: d xi / d N ~ |xi|^2 / 2,
+    # a normal rounded at 5e-16 moves xi by 5e-16 |xi|^2, an oblique coordinate by that
+    # over the sine of the opening (Blender's torus at 16 x 20, triangle 1056: |xi| 5090,
+    # an opening of 3e-4, its corner's normal 1.7e-9 outside in t)
+    spans = (basis @ corner[..., None])[..., 0]
+    margin = COVER_MARGIN * size + 1e-15 * (1 + np.sum(spans ** 2, axis=1)) / np.sin(hi - lo)
+    vertex = corner - margin[:, None]               # the vertex in oblique coordinates
+    # the image inside the angle (its coordinates from the vertex >= 0: the least ones are
+    # lowest - vertex), the antipodes not
+    low = lowest - vertex
+    ok = np.all(low >= -1e-9 * size, axis=1)
+    # samples within that tolerance outside: the vertex moved back past them (Blender's
+    # torus at 16 x 20, triangles 931, 1056: a corner's normal 1e-10 outside its angle)
+    vertex = vertex + 2 * np.minimum(low, 0.0)
+    ok &= ~np.any(np.all(anti @ transposed - vertex[:, None] > 0, axis=2), axis=1)
+    if not np.any(ok):
+        return None
+    vertex = (basis @ vertex[..., None])[..., 0]
+    return np.stack([e1[ok], e2[ok], vertex[ok]], axis=1)
 
 
 def _sphere_jacobian(bn, wb, s, t, rows=None):
-    """|b_s x b_t| of b = b_n / w_b at (s, t) (rows: cached Bernstein values there)."""
-    dn = derivative_values(bn, 2, s, t, 1, rows)
-    dw = derivative_values(wb[:, None], 2, s, t, 1, rows)
+    """|b_s x b_t| of b = b_n / w_b at (s, t) (rows: cached Bernstein values there); b_n
+    (6, ..., 3), w_b (6, ...): values (len(s), ...)."""
+    trailing = wb.shape[1:]
+    dn = derivative_values(bn.reshape(len(bn), -1), 2, s, t, 1, rows).reshape(
+        (2, 2, len(s)) + trailing + (3,))
+    dw = derivative_values(wb.reshape(len(wb), -1), 2, s, t, 1, rows).reshape(
+        (2, 2, len(s)) + trailing + (1,))
     w = dw[0, 0]
     bs = (dn[1, 0] * w - dn[0, 0] * dw[1, 0]) / w ** 2
     bt = (dn[0, 1] * w - dn[0, 0] * dw[0, 1]) / w ** 2
-    return np.linalg.norm(cross(bs, bt), axis=1)
+    return np.linalg.norm(cross(bs, bt), axis=-1)
 
 
 def sphere_area(cover, inside=None, resolution=AREA_RESOLUTION):
