@@ -63,6 +63,7 @@ from ...splines.triangular import TriangularBezier
 from .bernstein import IDENTITY_TRIANGLE
 from .power_form import parabolic_lines, parabolic_polynomial, power_coefficients
 from .subdivision import SLIVER_AREA, _line_values, subdivide_along_parabolic_lines
+from .congruence import congruent_groups, moved_pieces
 from .cover import _area
 from .pieces import base_parameters
 from .subpatches import MAX_SPLITS, NEEDLE_ASPECT, _singular_point, _subpatch_pieces
@@ -214,7 +215,7 @@ def offset_entities(entities, distance, tolerance=None, grid=None, progress=None
     The grid of the spline: `grid` when given; else, with a tolerance, the one the tolerance
     asks for (quadratic_spline.adaptive_grid: the spline's exact offset within the tolerance
     of O, sampled by nearest points both ways); else quadratic_spline.default_grid."""
-    from ...splines.bspline import BSplineSurface, default_tolerance
+    from ...splines.bspline import BSplineSurface, bounding_box_diagonal, default_tolerance
     if options:
         raise InputError(f"offset method 'exact' does not take the option(s) "
                          f"{', '.join(sorted(options))} (it takes grid)")
@@ -235,10 +236,16 @@ def offset_entities(entities, distance, tolerance=None, grid=None, progress=None
                                                      distance=distance)
             first = len(results)
             results += triangles
-            pieces = []
+            pieces, made = [], {}
+            motions = congruent_groups(triangles, bounding_box_diagonal(entity))
             for index, triangle in enumerate(triangles):
-                pieces += _offset_with_meta(triangle, distance, own_tolerance, first + index,
-                                            [entity.name])
+                motion = motions[index]
+                own = None if motion is None else moved_pieces(
+                    made[motion[0]], motion[1], motion[2], f"{triangle.name}.offset",
+                    triangles[motion[0]].name)
+                made[index] = _offset_with_meta(triangle, distance, own_tolerance, first + index,
+                                                [entity.name], own)
+                pieces += made[index]
                 if progress is not None:
                     progress((number + (index + 0.9) / len(triangles)) / total,
                              f"{entity.name}: triangle {index + 1}/{len(triangles)}")
@@ -261,12 +268,16 @@ def offset_entities(entities, distance, tolerance=None, grid=None, progress=None
     return results
 
 
-def _offset_with_meta(patch, distance, tolerance, source_patch, source):
+def _offset_with_meta(patch, distance, tolerance, source_patch, source, pieces=None):
     """Offset pieces are exact for their quadratic patch (max_error 0, error_measure "exact").
     The offset of a patch approximating a B-spline surface (Section 5) is exact for the
     approximation, not for the surface: its error figures are measured against the surface's
-    own offset afterwards (measure_pieces); until then it has none."""
-    pieces = offset_patch(patch, distance, source_patch=source_patch)
+    own offset afterwards (measure_pieces); until then it has none. pieces: the patch's
+    pieces when already made (congruence.moved_pieces), else offset_patch makes them."""
+    if pieces is None:
+        pieces = offset_patch(patch, distance, source_patch=source_patch)
+    for piece in pieces:
+        piece.meta["source_patch"] = source_patch
     spline = patch.meta.get("role") == "approximation"
     for piece in pieces:
         piece.meta.update({"method": "exact", "distance": distance, "tolerance": tolerance,

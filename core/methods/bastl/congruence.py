@@ -1,0 +1,113 @@
+"""Triangles of a quadratic spline that are rigid motions of one another, and their offset
+pieces moved instead of computed again.
+
+The exact offset commutes with a proper rigid motion M(x) = R x + t (det R = +1): the patch
+M(a) has the normal R (a_u x a_v), so its offset at d is M(a + d N), piece by piece; the
+pieces' parameters, trims and base maps (36) stay as they are. Surfaces of revolution
+(Blender's sphere, torus, cylinder; lathed CAD faces) have whole rings of such triangles.
+Triangles are grouped by the distances between their six control points (the same for
+congruent triangles whose points correspond in order), then each member's motion from its
+group's first triangle is fitted (Kabsch: the SVD of the points' covariance, a proper
+rotation) and kept only where it moves every control point to within MOTION_TOLERANCE of the
+size: the rest are computed on their own. A reflection is never used (it reverses the side
+of the offset). Paper: none (an exact symmetry of Bastl et al.'s construction)."""
+import numpy as np
+
+from ...splines.triangular import TriangularBezier
+from .cones import _quadric_matrix
+
+MOTION_TOLERANCE = 1e-12    # largest control-point residual of an accepted motion, of the size
+KEY_RESOLUTION = 1e-9       # distances between control points compared at this share of size
+
+
+def congruent_groups(triangles, size):
+    """For each triangle, (representative index, rotation (3, 3), translation (3,)) mapping
+    the representative's control points onto its own, or None where it is computed itself
+    (a representative, or a triangle with no verified motion). Non-rational quadratic
+    triangles of one dimension 3 only; others are all None."""
+    out = [None] * len(triangles)
+    usable = [k for k, tri in enumerate(triangles)
+              if tri.degree == 2 and not tri.rational and tri.points.shape == (6, 3)]
+    if len(usable) < 2 or not size > 0:
+        return out
+    points = np.array([triangles[k].points for k in usable])                  # (n, 6, 3)
+    i, j = np.triu_indices(6, 1)
+    distances = np.linalg.norm(points[:, i] - points[:, j], axis=2)          # (n, 15)
+    keys = np.round(distances / (KEY_RESOLUTION * size)).astype(np.int64)
+    _, first, group = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    group = group.ravel()
+    members = np.flatnonzero(first[group] != np.arange(len(usable)))
+    if not len(members):
+        return out
+    reps = first[group[members]]
+    rotation, translation, residual = _motions(points[reps], points[members])
+    for m, r, rot, move, res in zip(members, reps, rotation, translation, residual):
+        if res <= MOTION_TOLERANCE * size:
+            out[usable[m]] = (usable[r], rot, move)
+    return out
+
+
+def _motions(source, target):
+    """Proper rigid motions (R, t) with R source + t closest to target (Kabsch), for stacks
+    (n, k, 3) of corresponding points; and each one's largest residual."""
+    cs, ct = source.mean(axis=1, keepdims=True), target.mean(axis=1, keepdims=True)
+    covariance = np.swapaxes(source - cs, 1, 2) @ (target - ct)               # (n, 3, 3)
+    u, _, vt = np.linalg.svd(covariance)
+    sign = np.sign(np.linalg.det(np.swapaxes(vt, 1, 2) @ np.swapaxes(u, 1, 2)))
+    fix = np.ones((len(source), 3))
+    fix[:, 2] = np.where(sign == 0, 1.0, sign)
+    rotation = np.swapaxes(vt, 1, 2) @ (fix[:, :, None] * np.swapaxes(u, 1, 2))
+    translation = ct[:, 0] - (rotation @ cs[:, 0, :, None])[..., 0]
+    moved = source @ np.swapaxes(rotation, 1, 2) + translation[:, None]
+    residual = np.linalg.norm(moved - target, axis=2).max(axis=1)
+    return rotation, translation, residual
+
+
+def moved_pieces(pieces, rotation, translation, name, representative):
+    """The offset pieces of a triangle congruent to `representative` (its pieces given):
+    control points moved; weights, trims and base maps kept (parameters do not move); the
+    3-D data of meta turned by the rotation (moved_meta); meta['congruent_to'] names the
+    representative."""
+    rotation = np.asarray(rotation, float)
+    out = []
+    for number, piece in enumerate(pieces):
+        meta = moved_meta(piece.meta, rotation)
+        meta["congruent_to"] = representative
+        meta["seconds"] = 0.0
+        out.append(TriangularBezier.canonical(
+            piece.degree, piece.points @ rotation.T + translation, piece.weights,
+            trim=piece.trim, name=name if len(pieces) == 1 else f"{name}.{number}",
+            meta=meta))
+    return out
+
+
+def moved_meta(meta, rotation):
+    """A piece's meta with its directions turned by `rotation`: a cover's pole and frame (its
+    vertices are in that frame), a one-parameter normal's m0, m1 (m = l (m0 + sigma m1)), the
+    normal cones (38) (a quadric x^T Q x becomes Q' = R Q R^T, a plane l becomes R l). The
+    rest is in parameters, or figures of the offset that a rigid motion keeps."""
+    out = dict(meta)
+    if meta.get("flags"):
+        out["flags"] = list(meta["flags"])
+    cover = meta.get("cover")
+    if cover is not None:
+        cover = dict(cover)
+        for key in ("pole", "m0", "m1"):
+            if key in cover:
+                cover[key] = (rotation @ np.asarray(cover[key], float)).tolist()
+        if "frame" in cover:
+            cover["frame"] = (np.asarray(cover["frame"], float) @ rotation.T).tolist()
+        out["cover"] = cover
+    if meta.get("cones") is not None:
+        out["cones"] = [None if cone is None else [cone[0], _moved_cone(cone, rotation)]
+                        for cone in meta["cones"]]
+    return out
+
+
+def _moved_cone(cone, rotation):
+    kind, coefficients = cone[0], np.asarray(cone[1], float)
+    if kind == "plane":
+        return (rotation @ coefficients).tolist()
+    moved = rotation @ _quadric_matrix(coefficients) @ rotation.T
+    return [moved[0, 0], moved[1, 1], moved[2, 2], 2 * moved[0, 1], 2 * moved[0, 2],
+            2 * moved[1, 2]]
