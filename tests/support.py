@@ -67,6 +67,24 @@ def blender_sphere(radius=2.0):
     return BSplineSurface((2, 2), (knots_u, knots_v), points, weights, name="SurfSphere")
 
 
+def blender_torus(major=0.75, minor=0.25):
+    """The NURBS torus of Blender's primitive_nurbs_surface_torus_add (major 0.75, minor
+    0.25 as Blender 5.0 makes it), without the float32 rounding: the square circle (weights
+    1, sqrt(1/2), cyclic, the first two points repeated) from (0, -1) as the tube's profile
+    about the radius `major`, revolved by the same circle; knots 0 1 1 2 2 ... 6 6 both ways,
+    two seams."""
+    ring = np.array([[-1, 0], [-1, -1], [0, -1], [1, -1], [1, 0], [1, 1], [0, 1], [-1, 1],
+                     [-1, 0], [-1, -1]], dtype=float)
+    ring_w = np.where(np.arange(10) % 2, np.sqrt(0.5), 1.0)
+    tube = ring[[2, 3, 4, 5, 6, 7, 8, 1, 2, 3]]
+    points = np.zeros((10, 10, 3))
+    points[..., :2] = (major + minor * tube[:, 0])[:, None, None] * ring[None]
+    points[..., 2] = minor * tube[:, 1][:, None]
+    knots = [0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6]
+    return BSplineSurface((2, 2), (knots, knots), points, np.outer(ring_w, ring_w),
+                          name="SurfTorus")
+
+
 def world_vertices(obj, depsgraph=None):
     """Blender's own tessellation of an object, in world space (needs bpy)."""
     import bpy

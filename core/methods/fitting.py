@@ -557,8 +557,12 @@ def piece_distances(source, distance, pieces, base_parameters, base, patch_of,
     samples whose nearest point lies in its triangle (shared by the pieces of one triangle)."""
     lattice = barycentric_lattice(resolution)
     part, uv, samples = [], [], []
+    sampled = {}    # pieces with the same trim polynomials (moved copies) share their samples
     for k, piece in enumerate(pieces):  # loop over the pieces: their samples in the trims
-        st = trimmed_lattice(piece, lattice)
+        key = tuple(id(poly) for poly in piece.trim)
+        if key not in sampled:
+            sampled[key] = trimmed_lattice(piece, lattice)
+        st = sampled[key]
         part.append(np.full(len(st), k))
         uv.append(np.column_stack(base_parameters(k, st[:, 0], st[:, 1])))
         samples.append(piece.evaluate(st[:, 0], st[:, 1]))

@@ -497,10 +497,16 @@ class TriangularBezier:
     # -------------------------------------------------------- trim
 
     def trim_values(self, u, v):
-        """Every trim polynomial at every (u, v): shape (len(trim), *u.shape)."""
+        """Every trim polynomial at every (u, v): shape (len(trim), *u.shape). The Bernstein
+        values are computed once per degree, for all the trims of that degree together."""
         u = np.asarray(u, dtype=float)
-        return np.array([poly.values(u, v) for poly in self.trim]).reshape((len(self.trim),)
-                                                                           + u.shape)
+        out = np.empty((len(self.trim), u.size))
+        degrees = [poly.degree for poly in self.trim]
+        for degree in set(degrees):
+            which = [k for k, d in enumerate(degrees) if d == degree]
+            coeffs = np.column_stack([self.trim[k].coeffs for k in which])
+            out[which] = (coeffs.T @ _bernstein_rows(degree, u, v))
+        return out.reshape((len(self.trim),) + u.shape)
 
     def inside(self, u, v, tolerance=DOMAIN_TOLERANCE):
         """True where (u, v) is in the domain triangle and every trim polynomial is >= 0."""

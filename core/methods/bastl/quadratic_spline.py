@@ -315,6 +315,25 @@ class CrissCrossSpline:
     # and whether its T0 -> T1 runs backwards along the edge (the top and left ones do).
     _EDGE_TRIANGLES = {"u0": (3, True), "u1": (1, False), "v0": (0, False), "v1": (2, True)}
 
+    def _edge_triangles(self, edge):
+        """The triangles with a side on one edge of the domain, in increasing order of the
+        parameter along it, and whether their T0 -> T1 runs backwards along it."""
+        kind, backwards = self._EDGE_TRIANGLES[edge]
+        along_u = edge in ("v0", "v1")
+        fixed, moving = (1, 0) if along_u else (0, 1)  # the cell coordinate fixed on the edge
+        row = 0 if edge.endswith("0") else (self.n if along_u else self.m) - 1
+        triangles = np.flatnonzero((self.cells[:, fixed] == row)
+                                   & (np.arange(self.triangle_count) % 4 == kind))
+        return triangles[np.argsort(self.cells[triangles, moving])], backwards
+
+    def _ordinate_rows(self, triangles, points):
+        """(len(triangles), dimension): the ordinate `points[k]` (canonical position 0..5) of
+        triangle k as a linear function of the basis coefficients."""
+        rows = np.zeros((len(triangles), self.element_count))
+        np.add.at(rows, (np.arange(len(triangles))[:, None], self.elements[triangles]),
+                  self.local_ordinates[triangles, points])
+        return rows[:, :self.dimension]
+
     def edge_rows(self, edge):
         """(rows (2 c + 1, dimension), parameters (2 c + 1,)): the spline's Bezier ordinates
         at the 2 c + 1 domain points along one edge of the domain ('u0', 'u1', 'v0' or 'v1',
@@ -322,21 +341,37 @@ class CrissCrossSpline:
         the parameter along the edge (which the ordinates' values are taken at). The spline's
         restriction to the edge is the C1 quadratic curve with these ordinates, so equal
         ordinates mean equal curves."""
-        kind, backwards = self._EDGE_TRIANGLES[edge]
-        along_u = edge in ("v0", "v1")
-        fixed, moving = (1, 0) if along_u else (0, 1)  # the cell coordinate fixed on the edge
-        row = 0 if edge.endswith("0") else (self.n if along_u else self.m) - 1
-        triangles = np.flatnonzero((self.cells[:, fixed] == row)
-                                   & (np.arange(self.triangle_count) % 4 == kind))
-        triangles = triangles[np.argsort(self.cells[triangles, moving])]
+        triangles, backwards = self._edge_triangles(edge)
         rows = np.zeros((2 * len(triangles) + 1, self.element_count))
         position = np.arange(len(triangles))
         for point in range(3):  # the edge's domain points T0, (T0 + T1) / 2, T1 of every cell
             k = 2 * position + (2 - point if backwards else point)
             rows[k[:, None], self.elements[triangles]] = self.local_ordinates[triangles, point]
-        count = len(triangles)
+        along_u = edge in ("v0", "v1")
         low, high = (self.u0, self.u1) if along_u else (self.v0, self.v1)
-        return rows[:, :self.dimension], np.linspace(low, high, 2 * count + 1)
+        return rows[:, :self.dimension], np.linspace(low, high, 2 * len(triangles) + 1)
+
+    def seam_rows(self, a, b):
+        """Rows R (dimension columns) with R c = 0 exactly when the spline closes C1 across
+        the seam of the opposite edges a, b (the surface's S(a) = S(b)): the two edges'
+        ordinates equal (C0, edge_rows), and across it, as across an interior edge, the
+        triangles on the two sides (mirror images in grid units: the apex T2' = T0 + T1 - T2)
+        joined by the C1 conditions of quadratic Bezier triangles (Farin, smoothness across a
+        common edge): b'_101 = b_200 + b_110 - b_101 at each end of every cell side, b' the
+        ordinates of the other side's triangle. A closed surface then has a periodic spline,
+        with no crease at the seam, and as symmetric as the surface (Blender's sphere and
+        torus: every quarter turn about the axis)."""
+        rows = [self.edge_rows(a)[0] - self.edge_rows(b)[0]]
+        (first, back_a), (second, back_b) = self._edge_triangles(a), self._edge_triangles(b)
+        for end in (0, 1):       # the lower and the upper end of each cell side along the seam
+            end_a = (0, 2)[end] if not back_a else (2, 0)[end]
+            inner_a = (3, 4)[end] if not back_a else (4, 3)[end]
+            inner_b = (3, 4)[end] if not back_b else (4, 3)[end]
+            rows.append(self._ordinate_rows(first, np.full(len(first), inner_a))
+                        + self._ordinate_rows(second, np.full(len(second), inner_b))
+                        - self._ordinate_rows(first, np.full(len(first), end_a))
+                        - self._ordinate_rows(first, np.full(len(first), 1)))
+        return np.concatenate(rows)
 
     def quadrature_points(self, resolution=FIT_RESOLUTION):
         """(u, v) of the composite centroid rule: the centroids of the resolution^2 equal
@@ -414,7 +449,8 @@ def edge_conditions(surface, samples=33):
     exact offset is then a bulb 2 d from the surface's (Blender's sphere: 0.99 at d = 0.5 on
     every grid). Kept collapsed, S - P vanishes on the edge's line, S_v = (u - u0) L_v, and the
     normal (u - u0) L x L_v keeps the surface's side up to the edge. A seam kept closed makes
-    the two sides of a closed surface meet (C0) instead of leaving a gap."""
+    the two sides of a closed surface meet C1 (seam_rows) instead of leaving a gap (the free
+    fit: 0.045 on Blender's sphere) or a crease (closed C0 only, as before)."""
     (u0, u1), (v0, v1) = surface.domain
     size = bounding_box_diagonal(surface) or 1.0
     along = np.linspace(0.0, 1.0, samples)
@@ -433,14 +469,14 @@ def edge_conditions(surface, samples=33):
 
 def edge_constraints(space, poles, seams):
     """(C, g) for CrissCrossSpline.fit: each pole edge's ordinates equal to its point, each
-    seam's two edges' ordinates equal to each other; None when there are none."""
+    seam closed C1 (seam_rows); None when there are none."""
     rows, targets = [], []
     for edge, point in poles.items():
         block, _ = space.edge_rows(edge)
         rows.append(block)
         targets.append(np.tile(point, (len(block), 1)))
     for a, b in seams:
-        rows.append(space.edge_rows(a)[0] - space.edge_rows(b)[0])
+        rows.append(space.seam_rows(a, b))
         targets.append(np.zeros((len(rows[-1]), 3)))
     if not rows:
         return None

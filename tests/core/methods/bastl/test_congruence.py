@@ -9,9 +9,10 @@ from hypothesis import given, strategies as st
 from offset_inspector.core.methods.bastl import exact_offset as eo, quadratic_spline as qs
 from offset_inspector.core.methods.bastl.congruence import congruent_groups, moved_pieces
 from offset_inspector.core.methods.bastl.pieces import _full_trims
+from offset_inspector.core.splines.bspline import bounding_box_diagonal
 from offset_inspector.core.splines.triangular import TriangularBezier
 
-from ....support import blender_sphere
+from ....support import blender_sphere, blender_torus
 from .test_exact_offset import assert_covers, assert_exact, example1, example2
 
 
@@ -104,3 +105,16 @@ def test_blender_sphere_offset_is_the_same_with_and_without_moved_pieces(monkeyp
     for piece in reused:
         if piece.meta.get("role") == "offset" and "congruent_to" in piece.meta:
             assert_exact(reused[piece.meta["source_patch"]], [piece], 0.5, steps=12)
+
+
+@pytest.mark.parametrize("shape", ["sphere", "torus"])
+def test_blender_s_closed_surfaces_have_splines_as_symmetric_as_they_are(shape):
+    """Closed C1 at its seam (quadratic_spline.seam_rows), the spline of Blender's sphere or
+    torus on a 4 x 8 grid is invariant under the quarter turns about the axis (8 cells round
+    it, 2 a quarter): at least 3/4 of the triangles are moved copies (the sphere also has the
+    half turn about a horizontal axis: 7/8). Closed only C0 (before), none was on the torus."""
+    surface = blender_sphere() if shape == "sphere" else blender_torus()
+    triangles = qs.approximate(surface, (4, 8))
+    moved = sum(m is not None for m in congruent_groups(triangles,
+                                                         bounding_box_diagonal(surface)))
+    assert moved >= (7 if shape == "sphere" else 6) * len(triangles) // 8

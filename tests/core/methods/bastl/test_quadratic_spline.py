@@ -10,7 +10,7 @@ from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
 from offset_inspector.core.splines.triangular import lattice_points
 from offset_inspector.core.errors import InputError
 
-from ....support import blender_sphere
+from ....support import blender_sphere, blender_torus
 
 TOL = 1e-12
 grids = st.tuples(st.integers(1, 6), st.integers(1, 6))
@@ -381,7 +381,7 @@ def test_the_sphere_s_poles_and_seam_are_found_and_the_torus_has_two_seams():
     assert qs.edge_conditions(qs.example3_surface(spans=6)) == ({}, [])
 
 
-@pytest.mark.parametrize("grid", [(3, 4), (5, 3)])
+@pytest.mark.parametrize("grid", [(4, 8), (5, 3)])
 def test_a_collapsed_pole_stays_collapsed_and_keeps_the_normals_on_the_surface_s_side(grid):
     """Fitted freely, the spline near a pole does not collapse and its normal turns over in a
     band along the edge (the bulbs of the sphere's exact offset); kept collapsed, Q(u0, v) is
@@ -390,7 +390,7 @@ def test_a_collapsed_pole_stays_collapsed_and_keeps_the_normals_on_the_surface_s
     sphere = primitives.sphere(2.0)
     u, v = dense_parameters(sphere)
     normals = sphere.normals(u, v)[0]
-    if grid == (3, 4):  # Blender's sphere's grid: there the free fit turns over
+    if grid == (4, 8):  # a grid where the free fit turns over (-0.999 at the poles)
         free = qs.SplineSurface(qs.approximate(sphere, grid, collapse_poles=False),
                                 sphere.domain)
         assert np.any(np.sum(free.normals(u, v)[0] * normals, axis=1) < 0)
@@ -465,3 +465,26 @@ def test_refinement_stops_where_finer_cells_do_not_help_and_meets_the_tolerance_
     assert max(t.meta["offset_deviation"] for t in open_poles) > tolerance
     collapsed = qs.approximate(sphere, tolerance=tolerance, distance=0.5)
     assert max(t.meta["offset_deviation"] for t in collapsed) <= qs.REFINE_SHARE * tolerance
+
+
+@pytest.mark.parametrize("grid", [(6, 8), (5, 7)])
+@pytest.mark.parametrize("shape", ["torus", "sphere", "blender torus"])
+def test_a_closed_surface_s_spline_is_c1_across_its_seams(shape, grid):
+    """A seam is closed C1 (seam_rows), as an interior knot line is: at the two edges of a seam
+    the spline has the same points and the same first derivatives (both partials), to 1e-9
+    of the size; the torus has two seams, the sphere one (and two poles)."""
+    surface = {"torus": primitives.torus, "sphere": lambda: primitives.sphere(2.0),
+               "blender torus": blender_torus}[shape]()
+    spline = qs.SplineSurface(qs.approximate(surface, grid), surface.domain)
+    size = np.linalg.norm(np.ptp(surface.evaluate(*dense_parameters(surface, 21)), axis=0))
+    (u0, u1), (v0, v1) = surface.domain
+    along = np.linspace(0.0, 1.0, 37)
+    seams = qs.edge_conditions(surface)[1]
+    assert len(seams) == (1 if shape == "sphere" else 2)
+    for a, b in seams:
+        if a == "u0":
+            sides = [(np.full(37, u), v0 + along * (v1 - v0)) for u in (u0, u1)]
+        else:
+            sides = [(u0 + along * (u1 - u0), np.full(37, v)) for v in (v0, v1)]
+        first, second = (spline.derivatives(*side, order=1) for side in sides)
+        np.testing.assert_allclose(first[:2, :2], second[:2, :2], rtol=0, atol=1e-9 * size)
