@@ -44,7 +44,7 @@ import tempfile
 
 import numpy as np
 
-from ..splines.bspline import BSplineCurve, BSplineSurface
+from ..splines.bspline import BSplineCurve, BSplineSurface, TensorSpline
 from ..errors import InputError
 from .trims import check_loops
 
@@ -71,8 +71,8 @@ class ScalarSpline:
     """A scalar (non-rational) B-spline function of one parameter or of two (tensor product).
 
     degree: int, knots: one knot vector, values: (n,); or degree: (p, q), knots: (ku, kv),
-    values: (nu, nv). Evaluation and validation reuse BSplineCurve / BSplineSurface with the value
-    as the only (curve) or last (surface, as (0, 0, value)) coordinate of the control points.
+    values: (nu, nv). `spline` is the function as a 1-D spline (BSplineCurve with points (n, 1)
+    or TensorSpline with points (nu, nv, 1)): it validates the knots and evaluates.
     """
 
     kind = "bspline_scalar"
@@ -84,14 +84,10 @@ class ScalarSpline:
         self.parametric_dim = 1 if np.ndim(degree) == 0 else 2
         degrees = (degree,) if self.parametric_dim == 1 else tuple(degree)
         self._check_values(degrees)
-        if self.parametric_dim == 1:
-            self._carrier = BSplineCurve(degree, knots, self.values[:, None], name=name)
-        else:
-            grid = np.zeros(self.values.shape + (3,))
-            grid[..., 2] = self.values
-            self._carrier = BSplineSurface(degree, knots, grid, name=name)
-        self.degree = self._carrier.degree
-        self.knots = self._carrier.knots
+        kind = BSplineCurve if self.parametric_dim == 1 else TensorSpline
+        self.spline = kind(degree, knots, self.values[..., None], name=name)
+        self.degree = self.spline.degree
+        self.knots = self.spline.knots
 
     def _check_values(self, degrees):
         if self.values.ndim != self.parametric_dim:
@@ -106,13 +102,13 @@ class ScalarSpline:
 
     @property
     def domain(self):
-        return self._carrier.domain
+        return self.spline.domain
 
     def derivatives(self, u, v=None, order=1, grid=False):
         """Value and derivatives: (order+1, m) of a curve, (order+1, order+1, ...) of a surface."""
         if self.parametric_dim == 1:
-            return self._carrier.derivatives(u, order)[..., 0]
-        return self._carrier.derivatives(u, v, order, grid)[..., 2]
+            return self.spline.derivatives(u, order)[..., 0]
+        return self.spline.derivatives(u, v, order, grid)[..., 0]
 
     def evaluate(self, u, v=None, grid=False):
         ders = self.derivatives(u, v, 0, grid)

@@ -4,78 +4,26 @@ This is the machinery behind Elber and Cohen's offset error (their Eqs. 5-7): wi
 approximating spline and S the surface, eps = ||A - S||^2 - d^2 is itself a B-spline, whose
 coefficients bound the error. Functions here are non-rational and vector valued of any
 dimension: a curve is a BSplineCurve with points (n, dim) (dim 1 for a scalar function), a
-surface a TensorSpline with coeffs (nu, nv, dim) (a non-rational BSplineSurface is accepted
-too). A rational spline enters as its quotient form: rational_parts gives (w P, w).
+surface a bspline.TensorSpline with coeffs (nu, nv, dim) (a non-rational BSplineSurface, the 3-D
+one, is accepted too). A rational spline enters as its quotient form: rational_parts gives (w P, w).
 """
 import numpy as np
 
-from . import basis, bezier, knot_ops
-from .bspline import BSplineCurve, BSplineSurface, _check_knots
+from . import bezier, knot_ops
+from .bspline import BSplineCurve, TensorSpline
 from ..errors import InputError
 from .knot_ops import Net
-
-
-class TensorSpline:
-    """A non-rational tensor-product B-spline function (u, v) -> R^dim.
-
-    degree (p, q), knots (ku, kv), coeffs (nu, nv, dim).
-    """
-
-    def __init__(self, degree, knots, coeffs, name="tensor spline"):
-        self.name = str(name)
-        self.degree = (int(degree[0]), int(degree[1]))
-        self.coeffs = np.asarray(coeffs, dtype=float)
-        if self.coeffs.ndim != 3:
-            raise InputError(f"{name}: field 'coeffs' must have shape (nu, nv, dim)")
-        if not np.all(np.isfinite(self.coeffs)):
-            raise InputError(f"{name}: field 'coeffs' holds NaN or infinite values")
-        self.knots = (np.asarray(knots[0], dtype=float), np.asarray(knots[1], dtype=float))
-        for axis in range(2):
-            if min(self.degree) < 1 or self.coeffs.shape[axis] < self.degree[axis] + 1:
-                raise InputError(f"{name}: field 'coeffs' needs at least degree + 1 coefficients "
-                                 f"along {'uv'[axis]} (degree >= 1)")
-            _check_knots(name, f"knots[{axis}]", self.knots[axis], self.degree[axis],
-                         self.coeffs.shape[axis])
-
-    @property
-    def dim(self):
-        return self.coeffs.shape[2]
-
-    @property
-    def domain(self):
-        return (basis.domain(self.knots[0], self.degree[0]),
-                basis.domain(self.knots[1], self.degree[1]))
-
-    def evaluate(self, u, v, grid=False):
-        """Values at (u[i], v[i]) -> (m, dim), or on the grid u x v -> (mu, mv, dim)."""
-        (p, q), (ku, kv) = self.degree, self.knots
-        u = np.atleast_1d(np.asarray(u, dtype=float))
-        v = np.atleast_1d(np.asarray(v, dtype=float))
-        if grid:
-            bu, bv = basis.basis_matrix(ku, p, u)[0], basis.basis_matrix(kv, q, v)[0]
-            return np.einsum("ai,bj,ijc->abc", bu, bv, self.coeffs)
-        (nu,), su = basis.basis_functions(ku, p, u)
-        (nv,), sv = basis.basis_functions(kv, q, v)
-        iu = su[:, None] - p + np.arange(p + 1)
-        iv = sv[:, None] - q + np.arange(q + 1)
-        local = self.coeffs[iu[:, :, None], iv[:, None, :]]
-        return np.einsum("mr,ms,mrsc->mc", nu, nv, local)
-
-    def __repr__(self):
-        return f"TensorSpline({self.name!r}, degree={self.degree}, coeffs={self.coeffs.shape})"
 
 
 # ---------------------------------------------------------------- functions <-> nets
 
 def _net(f):
-    if isinstance(f, (BSplineCurve, BSplineSurface)):
+    if isinstance(f, (BSplineCurve, TensorSpline)):
         if f.rational:
             raise InputError(f"{f.name}: a rational spline enters the algebra as "
                              "rational_parts(spline) = (numerator, weight)")
         net = knot_ops.as_net(f)
         return Net(net.degrees, net.knots, f.points)
-    if isinstance(f, TensorSpline):
-        return Net(f.degree, f.knots, f.coeffs)
     raise InputError(f"algebra: expected a BSplineCurve, BSplineSurface or TensorSpline, "
                      f"got {type(f).__name__}")
 

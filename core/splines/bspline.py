@@ -1,8 +1,11 @@
-"""Rational B-spline curves and surfaces: validated data, evaluation, derivatives, normals.
+"""Rational B-spline curves and tensor-product splines of any dimension: validated data,
+evaluation, derivatives, normals.
 
-A spline is held as its degree, complete knot vector(s), control points and optional weights
-(None: polynomial). Evaluation works in homogeneous coordinates (w * P, w) and turns the
-homogeneous derivatives into rational ones with the Leibniz rule (NURBS Book A4.2 / A4.4).
+A spline is held as its degree, complete knot vector(s), control points of any dimension k >= 1
+(BSplineCurve (n, k), TensorSpline (nu, nv, k); BSplineSurface is the 3-D TensorSpline, the
+geometric surface) and optional weights (None: polynomial). Evaluation works in homogeneous
+coordinates (w * P, w), one contraction for every coordinate, and turns the homogeneous
+derivatives into rational ones with the Leibniz rule (NURBS Book A4.2 / A4.4).
 """
 from math import comb
 
@@ -133,8 +136,8 @@ def rational_derivatives_2d(a, w, order):
 
 
 class BSplineCurve:
-    """A (rational) B-spline curve: points (n, dim), knots (n + degree + 1,), weights (n,) or
-    None."""
+    """A (rational) B-spline curve: points (n, k) for any k >= 1, knots (n + degree + 1,),
+    weights (n,) or None."""
 
     kind = "bspline_curve"
 
@@ -146,7 +149,8 @@ class BSplineCurve:
         self.meta = dict(meta or {})
         if self.degree < 1:
             raise InputError(f"{name}: field 'degree' must be at least 1, got {degree}")
-        if self.points.ndim != 2 or len(self.points) < self.degree + 1:
+        if (self.points.ndim != 2 or self.points.shape[1] < 1
+                or len(self.points) < self.degree + 1):
             raise InputError(f"{name}: field 'points' needs at least degree + 1 = "
                              f"{self.degree + 1} points of equal dimension")
         _finite(name, "points", self.points)
@@ -156,6 +160,11 @@ class BSplineCurve:
     @property
     def count(self):
         return len(self.points)
+
+    @property
+    def dim(self):
+        """k, the dimension of the points."""
+        return self.points.shape[1]
 
     @property
     def rational(self):
@@ -185,15 +194,20 @@ class BSplineCurve:
         return f"BSplineCurve({self.name!r}, degree={self.degree}, points={self.count})"
 
 
-class BSplineSurface:
-    """A (rational) tensor-product B-spline surface.
+class TensorSpline:
+    """A (rational) tensor-product B-spline map (u, v) -> R^k for any k >= 1: the one surface
+    evaluator (splipy's model: the basis per direction, one contraction for any dimension).
 
-    points (nu, nv, 3) with i along u and j along v, knots (ku, kv), weights (nu, nv) or None.
+    points (nu, nv, k) with i along u and j along v, knots (ku, kv), weights (nu, nv) or None.
+    A scalar function is k = 1 (exchange.ScalarSpline holds one); the spline algebra's
+    functions are non-rational ones (their coefficients are `coeffs`); BSplineSurface is the
+    3-D one, a geometric surface. Normals need k = 3 (InputError otherwise).
     """
 
-    kind = "bspline_surface"
+    kind = "tensor_spline"
+    points_field = "coeffs"  # what validation messages call the coefficients
 
-    def __init__(self, degree, knots, points, weights=None, name="surface", meta=None):
+    def __init__(self, degree, knots, points, weights=None, name="tensor spline", meta=None):
         self.name = str(name)
         try:
             self.degree = (int(degree[0]), int(degree[1]))
@@ -203,29 +217,43 @@ class BSplineSurface:
         self.meta = dict(meta or {})
         if min(self.degree) < 1:
             raise InputError(f"{name}: field 'degree' must be at least 1 in u and v")
-        if self.points.ndim != 3 or self.points.shape[2] != 3:
-            raise InputError(f"{name}: field 'points' must be an nu x nv grid of 3D points")
-        _finite(name, "points", self.points)
+        self._check_dimension()
+        _finite(name, self.points_field, self.points)
         if len(knots) != 2:
             raise InputError(f"{name}: field 'knots' must hold two knot vectors [u, v]")
         self.knots = (np.asarray(knots[0], dtype=float), np.asarray(knots[1], dtype=float))
         for axis, field in enumerate(("knots[0] (u)", "knots[1] (v)")):
             if self.points.shape[axis] < self.degree[axis] + 1:
-                raise InputError(f"{name}: field 'points' needs at least degree + 1 = "
-                                 f"{self.degree[axis] + 1} points along {'uv'[axis]}")
+                raise InputError(f"{name}: field '{self.points_field}' needs at least degree + 1"
+                                 f" = {self.degree[axis] + 1} points along {'uv'[axis]}")
             _check_knots(name, field, self.knots[axis], self.degree[axis], self.points.shape[axis])
         self.weights = _check_weights(name, weights, self.points.shape[:2])
+
+    def _check_dimension(self):
+        if self.points.ndim != 3 or self.points.shape[2] < 1:
+            raise InputError(f"{self.name}: field '{self.points_field}' must be an nu x nv grid "
+                             "of k-D points, shape (nu, nv, k) with k >= 1")
+
+    @property
+    def coeffs(self):
+        """The control points under the algebra's name (a non-rational function's coefficients)."""
+        return self.points
+
+    @property
+    def dim(self):
+        """k, the dimension of the points."""
+        return self.points.shape[2]
 
     @property
     def shape(self):
         return self.points.shape[:2]
 
     def swapped(self):
-        """The same surface with u and v exchanged: S'(v, u) = S(u, v), so S'_u x S'_v =
+        """The same spline with u and v exchanged: S'(v, u) = S(u, v), so S'_u x S'_v =
         -(S_u x S_v): its normal is the other one (readers use it for faces the file reverses)."""
-        return BSplineSurface(self.degree[::-1], self.knots[::-1], self.points.transpose(1, 0, 2),
-                              None if self.weights is None else self.weights.T, self.name,
-                              self.meta)
+        return type(self)(self.degree[::-1], self.knots[::-1], self.points.transpose(1, 0, 2),
+                          None if self.weights is None else self.weights.T, name=self.name,
+                          meta=self.meta)
 
     @property
     def rational(self):
@@ -238,12 +266,12 @@ class BSplineSurface:
                 basis.domain(self.knots[1], self.degree[1]))
 
     def homogeneous(self):
-        """Control points as (w * P, w), shape (nu, nv, 4)."""
+        """Control points as (w * P, w), shape (nu, nv, k + 1)."""
         w = np.ones(self.shape) if self.weights is None else self.weights
         return np.concatenate([self.points * w[..., None], w[..., None]], axis=2)
 
     def derivatives_grid(self, u, v, order=1):
-        """Derivatives on the grid u x v: shape (order+1, order+1, len(u), len(v), 3).
+        """Derivatives on the grid u x v: shape (order+1, order+1, len(u), len(v), k).
 
         [k, l] is d^(k+l) S / du^k dv^l (filled for k + l <= order): a tensor contraction of
         dense basis matrices with the homogeneous control net, one matrix product per
@@ -251,28 +279,28 @@ class BSplineSurface:
         A grid whose dense matrices would pass DENSE_BASIS_BUDGET entries (a long net sampled
         at as many points) is evaluated as scattered points instead, in bounded memory.
         """
-        (nu, nv), mu, mv = self.shape, len(u), len(v)
+        (nu, nv), mu, mv, dim = self.shape, len(u), len(v), self.dim
         if (order + 1) * max(mu * nu, mv * nv) > DENSE_BASIS_BUDGET:
             uu, vv = (a.ravel() for a in np.meshgrid(u, v, indexing="ij"))
-            return self.derivatives_at(uu, vv, order).reshape(order + 1, order + 1, mu, mv, 3)
+            return self.derivatives_at(uu, vv, order).reshape(order + 1, order + 1, mu, mv, dim)
         bu = basis.basis_matrix(self.knots[0], self.degree[0], u, order)
         bv = basis.basis_matrix(self.knots[1], self.degree[1], v, order)
-        net = np.ascontiguousarray(np.moveaxis(self.homogeneous(), 2, 0))  # (4, nu, nv)
-        hom = np.empty((order + 1, order + 1, 4, bu.shape[1], bv.shape[1]))
+        net = np.ascontiguousarray(np.moveaxis(self.homogeneous(), 2, 0))  # (k + 1, nu, nv)
+        hom = np.empty((order + 1, order + 1, dim + 1, bu.shape[1], bv.shape[1]))
         for k in range(order + 1):
             hom[k, order - k + 1:] = 0.0  # the slots with k + l > order
-            half = np.matmul(bu[k], net)  # (4, mu, nv)
+            half = np.matmul(bu[k], net)  # (k + 1, mu, nv)
             for ell in range(order - k + 1):
                 np.matmul(half, bv[ell].T, out=hom[k, ell])
-        return np.moveaxis(self._rational(hom[:, :, :3], hom[:, :, 3:], order), 2, -1)
+        return np.moveaxis(self._rational(hom[:, :, :dim], hom[:, :, dim:], order), 2, -1)
 
     def derivatives_at(self, u, v, order=1):
-        """Derivatives at scattered (u[i], v[i]): shape (order+1, order+1, len(u), 3)."""
+        """Derivatives at scattered (u[i], v[i]): shape (order+1, order+1, len(u), k)."""
         u = np.atleast_1d(np.asarray(u, dtype=float))
         v = np.atleast_1d(np.asarray(v, dtype=float))
         if u.shape != v.shape or u.ndim != 1:
             raise ValueError("u and v must be flat arrays of the same length")
-        out = np.zeros((order + 1, order + 1, len(u), 3))
+        out = np.zeros((order + 1, order + 1, len(u), self.dim))
         for lo in range(0, len(u), SCATTER_CHUNK):
             sl = slice(lo, lo + SCATTER_CHUNK)
             out[:, :, sl] = self._derivatives_chunk(u[sl], v[sl], order)
@@ -280,19 +308,19 @@ class BSplineSurface:
 
     def _derivatives_chunk(self, u, v, order):
         """The (p+1)(q+1) control points around each point, contracted with its basis values."""
-        (p, q), (nu, nv) = self.degree, self.shape
+        (p, q), (nu, nv), width = self.degree, self.shape, self.dim + 1
         du, su = basis.basis_functions(self.knots[0], p, u, order)
         dv, sv = basis.basis_functions(self.knots[1], q, v, order)
         corner = (su - p) * nv + (sv - q)  # flat index of each point's first control point
         offsets = (np.arange(p + 1)[:, None] * nv + np.arange(q + 1)).ravel()
-        local = self.homogeneous().reshape(nu * nv, 4).take(corner[:, None] + offsets, axis=0)
-        local = local.reshape(len(u), p + 1, (q + 1) * 4)  # (m, p+1, (q+1) * 4)
-        hom = np.zeros((order + 1, order + 1, len(u), 4))
+        local = self.homogeneous().reshape(nu * nv, width).take(corner[:, None] + offsets, axis=0)
+        local = local.reshape(len(u), p + 1, (q + 1) * width)  # (m, p+1, (q+1) * (k + 1))
+        hom = np.zeros((order + 1, order + 1, len(u), width))
         for k in range(order + 1):
-            half = np.einsum("mr,mrx->mx", du[k], local).reshape(len(u), q + 1, 4)
+            half = np.einsum("mr,mrx->mx", du[k], local).reshape(len(u), q + 1, width)
             for ell in range(order - k + 1):
                 hom[k, ell] = np.einsum("ms,msc->mc", dv[ell], half)
-        return self._rational(hom[..., :3], hom[..., 3:], order)
+        return self._rational(hom[..., :-1], hom[..., -1:], order)
 
     def _rational(self, a, w, order):
         if not self.rational:
@@ -306,13 +334,17 @@ class BSplineSurface:
         return self.derivatives(u, v, 0, grid)[0, 0]
 
     def normals(self, u, v, grid=False, ders=None, scale=None):
-        """Unit normals S_u x S_v / |S_u x S_v| with the limit normal on collapsed edges.
+        """Unit normals S_u x S_v / |S_u x S_v| with the limit normal on collapsed edges
+        (3-D points only: InputError for any other k).
 
         Returns (normals, degenerate mask, ders); pass order-2 `ders` to reuse them, and the
         derivative scale degeneracy is judged against (differential.unit_normals; default:
         the largest |S_u|, |S_v| of these points) to judge every batch alike.
         """
         from .differential import inward_sides, unit_normals  # differential: arrays only
+        if self.dim != 3:
+            raise InputError(f"{self.name}: normals need 3-D points, this spline's points are "
+                             f"{self.dim}-D")
         u = np.atleast_1d(np.asarray(u, dtype=float))
         v = np.atleast_1d(np.asarray(v, dtype=float))
         if ders is None:
@@ -324,4 +356,23 @@ class BSplineSurface:
         return normals, degenerate, ders
 
     def __repr__(self):
-        return f"BSplineSurface({self.name!r}, degree={self.degree}, points={self.shape})"
+        return (f"{type(self).__name__}({self.name!r}, degree={self.degree}, "
+                f"points={self.shape}, dim={self.dim})")
+
+
+class BSplineSurface(TensorSpline):
+    """A (rational) tensor-product B-spline surface in 3-D: a TensorSpline with k = 3, the
+    geometric entity every method offsets (file readers make these).
+
+    points (nu, nv, 3) with i along u and j along v, knots (ku, kv), weights (nu, nv) or None.
+    """
+
+    kind = "bspline_surface"
+    points_field = "points"
+
+    def __init__(self, degree, knots, points, weights=None, name="surface", meta=None):
+        super().__init__(degree, knots, points, weights, name, meta)
+
+    def _check_dimension(self):
+        if self.points.ndim != 3 or self.points.shape[2] != 3:
+            raise InputError(f"{self.name}: field 'points' must be an nu x nv grid of 3D points")

@@ -1,5 +1,6 @@
 """Differential geometry of a surface from its exact derivatives: normals, fundamental forms,
-curvatures. Works on the derivative arrays of BSplineSurface.derivatives (any leading shape).
+curvatures. Works on the derivative arrays of BSplineSurface.derivatives (any leading shape);
+geometric, so 3-D only: derivatives of another dimension are refused (ValueError).
 """
 import numpy as np
 
@@ -20,6 +21,13 @@ def norm(a):
     return np.sqrt(a[..., 0] ** 2 + a[..., 1] ** 2 + a[..., 2] ** 2)
 
 
+def _require_3d(ders, what):
+    """Normals and curvatures exist for surfaces in 3-D only (a k-D TensorSpline has none)."""
+    if np.shape(ders)[-1] != 3:
+        raise ValueError(f"{what} need the derivatives of a surface in 3-D, got "
+                         f"{np.shape(ders)[-1]}-D points")
+
+
 def inward_sides(u, v, domain):
     """(s_u, s_v) of unit_normals: +1 where (u, v) lies in the lower half of the domain's
     parameter range (the surface lies at larger u, v), -1 in the upper half."""
@@ -38,6 +46,7 @@ def unit_normals(ders, scale=None, inward=(1.0, 1.0)):
     u (v), -1 at the far end; arrays broadcasting against the points (see
     BSplineSurface.normals, which fills them in). Undefined normals are (0, 0, 1), flagged True.
     """
+    _require_3d(ders, "unit normals")
     su, sv = ders[1, 0], ders[0, 1]
     if scale is None:
         scale = np.sqrt(max(float(np.max(_dot(su, su), initial=0.0)),
@@ -66,6 +75,7 @@ def normal_derivatives(ders):
     order-2 derivatives (3, 3, m, 3): n_u = S_uu x S_v + S_u x S_uv, n_v = S_uv x S_v + S_u x S_vv,
     N_x = (n_x - (N . n_x) N) / |n| (the derivative of a unit vector; equal to -W S_x, W the
     shape operator, by Weingarten's equations). Regular points only (|n| > 0)."""
+    _require_3d(ders, "normal derivatives")
     su, sv = ders[1, 0], ders[0, 1]
     n = cross(su, sv)
     length = norm(n)[..., None]
@@ -78,6 +88,7 @@ def normal_derivatives(ders):
 
 def fundamental_forms(ders, normals=None):
     """(E, F, G), (L, M, N): first and second fundamental forms. ders needs order >= 2."""
+    _require_3d(ders, "fundamental forms")
     su, sv = ders[1, 0], ders[0, 1]
     if normals is None:
         normals, _ = unit_normals(ders)

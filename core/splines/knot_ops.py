@@ -6,16 +6,15 @@ array of coefficients (n_1[, n_2], c). Rational splines are handled in homogeneo
 axis along, so a surface is processed a whole row of control points at a time; loops run over
 the knots to insert and over the degree, never over control points or parameters.
 
-The object-level functions take and return BSplineCurve / BSplineSurface (and any object with
-`degree`, `knots`, `coeffs` and `name`, such as algebra.TensorSpline), with `direction` 0 (u)
-or 1 (v) for surfaces.
+The object-level functions take and return BSplineCurve and bspline.TensorSpline (BSplineSurface
+among them: the type is kept), with `direction` 0 (u) or 1 (v) for surfaces.
 """
 from typing import NamedTuple
 
 import numpy as np
 
 from . import bezier
-from .bspline import BSplineCurve, BSplineSurface
+from .bspline import BSplineCurve
 from ..errors import InputError
 
 
@@ -339,25 +338,21 @@ def check_same_domain(a, b, direction):
 # ---------------------------------------------------------------- objects <-> nets
 
 def as_net(spline):
-    """The coefficient net of a curve, surface or tensor spline (homogeneous when weighted)."""
-    if isinstance(spline, (BSplineCurve, BSplineSurface)):
-        coeffs = spline.points if spline.weights is None else spline.homogeneous()
-        degrees = (spline.degree,) if isinstance(spline, BSplineCurve) else spline.degree
-        knots = (spline.knots,) if isinstance(spline, BSplineCurve) else spline.knots
-        return Net(tuple(degrees), tuple(knots), coeffs)
-    return Net(tuple(spline.degree), tuple(spline.knots), spline.coeffs)
+    """The coefficient net of a curve or tensor spline (homogeneous when weighted)."""
+    coeffs = spline.points if spline.weights is None else spline.homogeneous()
+    degrees = (spline.degree,) if isinstance(spline, BSplineCurve) else spline.degree
+    knots = (spline.knots,) if isinstance(spline, BSplineCurve) else spline.knots
+    return Net(tuple(degrees), tuple(knots), coeffs)
 
 
 def from_net(net, like):
-    """A spline of the same kind (and name, meta, rational or not) as `like` with this net."""
-    if isinstance(like, (BSplineCurve, BSplineSurface)):
-        points, weights = net.coeffs, None
-        if like.weights is not None:
-            points, weights = net.coeffs[..., :-1] / net.coeffs[..., -1:], net.coeffs[..., -1]
-        if isinstance(like, BSplineCurve):
-            return BSplineCurve(net.degrees[0], net.knots[0], points, weights, like.name, like.meta)
-        return BSplineSurface(net.degrees, net.knots, points, weights, like.name, like.meta)
-    return type(like)(net.degrees, net.knots, net.coeffs, name=like.name)
+    """A spline of the same type (and name, meta, rational or not) as `like` with this net."""
+    points, weights = net.coeffs, None
+    if like.weights is not None:
+        points, weights = net.coeffs[..., :-1] / net.coeffs[..., -1:], net.coeffs[..., -1]
+    if isinstance(like, BSplineCurve):
+        return BSplineCurve(net.degrees[0], net.knots[0], points, weights, like.name, like.meta)
+    return type(like)(net.degrees, net.knots, points, weights, name=like.name, meta=like.meta)
 
 
 def _check_direction(spline, direction):
@@ -418,8 +413,8 @@ def elevate_degree(spline, times=1, direction=0):
 def bezier_pieces(spline, direction=None):
     """The Bezier pieces of a curve or surface with their parameter intervals (Sec. 5.6).
 
-    A surface is cut into patches (nbu, nbv, p + 1, q + 1, 3), or with direction 0 / 1 into
-    strips (nbu, nv, p + 1, 3) / (nu, nbv, q + 1, 3); intervals has one (nb, 2) array per cut.
+    A surface is cut into patches (nbu, nbv, p + 1, q + 1, k), or with direction 0 / 1 into
+    strips (nbu, nv, p + 1, k) / (nu, nbv, q + 1, k); intervals has one (nb, 2) array per cut.
     """
     directions = None
     if direction is not None:
@@ -427,8 +422,7 @@ def bezier_pieces(spline, direction=None):
         directions = (direction,)
     pieces, breaks = bezier_net(as_net(spline), directions=directions)
     intervals = tuple(np.stack([b[:-1], b[1:]], axis=1) for b in breaks)
-    rational = isinstance(spline, (BSplineCurve, BSplineSurface)) and spline.weights is not None
-    if not rational:
+    if spline.weights is None:
         return BezierPieces(pieces, None, intervals)
     return BezierPieces(pieces[..., :-1] / pieces[..., -1:], pieces[..., -1], intervals)
 

@@ -88,14 +88,14 @@ class Problem:
         # of 1e300 or 1e-300
         self.net = Net(net.degrees, net.knots, hom / np.abs(hom[..., -1:]).max())
         self.distance = distance
-        self.field = None if field is None else knot_ops.clamp(_field_spline(field))
+        self.field = None if field is None else knot_ops.clamp(field.spline)
 
     # -- evaluation of S, N and d
     def distance_at(self, nodes):
         if self.field is None:
             return np.full(tuple(len(t) for t in nodes), self.distance)
         if self.surface:
-            return self.field.evaluate(nodes[0], nodes[1], grid=True)[..., 2]
+            return self.field.evaluate(nodes[0], nodes[1], grid=True)[..., 0]
         return self.field.evaluate(nodes[0])[:, 0]
 
     def frame(self, nodes):
@@ -129,17 +129,6 @@ class Problem:
             net = knot_ops.refine_net(net, knot_ops.knots_to_insert(net.knots[direction],
                                                                     target), direction)
         return net
-
-
-def _field_spline(field):
-    """A ScalarSpline d as a spline the knot operations take: a curve with points (n, 1), or a
-    surface with points (0, 0, d)."""
-    values = np.asarray(field.values, dtype=float)
-    if field.parametric_dim == 1:
-        return BSplineCurve(field.degree, field.knots, values[:, None], name=field.name)
-    points = np.zeros(values.shape + (3,))
-    points[..., 2] = values
-    return BSplineSurface(field.degree, field.knots, points, name=field.name)
 
 
 def _curve_derivatives(curve, t):
@@ -253,8 +242,7 @@ def certify(problem, approx, refined):
         d_high = d_low
         d_sign = np.full(psi.shape[dims:], np.sign(problem.distance))
     else:
-        field_net = knot_ops.as_net(problem.field)
-        field_net = Net(field_net.degrees, field_net.knots, field_net.coeffs[..., -1:])
+        field_net = knot_ops.as_net(problem.field)  # the 1-D spline's coefficients (..., 1)
         field_pieces, _ = knot_ops.bezier_net(field_net, [np.unique(k) for k in approx.knots])
         field_b = _bernstein_first(field_pieces, dims)
         dw = bezier.product(field_b, weight_b, naxes=dims)
@@ -676,7 +664,7 @@ def fold_regions(problem, result, nodes, samples, breaks, counts):
     flipped = (np.sum(samples["normals"] * approx_normals, axis=-1) < 0) & ~approx_degenerate
     field = problem.field
     distance = problem.distance if field is None else (
-        lambda u, v: field.evaluate(u, v)[..., 2])  # d(u, v) of the field
+        lambda u, v: field.evaluate(u, v)[..., 0])  # d(u, v) of the field
     fold_breaks = fitting.default_fold_breaks(problem.base)
     _, folded = fitting.folded_spans(problem.base, distance, fold_breaks)
     return (_boxes(_per_span(flipped, breaks, counts), breaks, "normal flips"),
