@@ -5,7 +5,7 @@ import sys
 
 import numpy as np
 
-from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
+from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface, TensorSpline
 
 
 def random_knots(rng, p, n, clamped=True):
@@ -32,12 +32,14 @@ def random_curve(rng, degree, rational, clamped=True, dim=None):
                         rng.normal(size=(n, dim)) * 10 ** rng.uniform(-2, 2), weights)
 
 
-def random_surface(rng, degrees, rational, clamped=True, extra=4):
-    """Random points (normal distribution), up to `extra` points beyond degree + 1 a side."""
+def random_surface(rng, degrees, rational, clamped=True, extra=4, dim=3):
+    """Random points (normal distribution), up to `extra` points beyond degree + 1 a side: a
+    BSplineSurface, or with dim != 3 a TensorSpline of dim-D points."""
     shape = [p + 1 + int(rng.integers(0, extra)) for p in degrees]
     knots = [random_knots(rng, p, n, clamped) for p, n in zip(degrees, shape)]
     weights = rng.uniform(0.3, 3.0, shape) if rational else None
-    return BSplineSurface(degrees, knots, rng.normal(size=shape + [3]), weights)
+    kind = BSplineSurface if dim == 3 else TensorSpline
+    return kind(degrees, knots, rng.normal(size=shape + [dim]), weights)
 
 
 def planar_cross(a, b):

@@ -132,6 +132,24 @@ def test_scalar_spline_reproduces_linear_functions():
     assert np.allclose(g.evaluate(u), 1 - u, rtol=0, atol=1e-12)
 
 
+@given(st.integers(0, 2**32 - 1), st.booleans())
+def test_scalar_spline_is_a_1_d_spline(seed, surface):
+    """ScalarSpline holds its function as a spline of 1-D points (no coordinate carrying a
+    value beside zeros): the spline's coefficients are the values, and the scalar's
+    derivatives are the spline's only coordinate."""
+    rng = np.random.default_rng(seed)
+    ku, kv = np.r_[0, 0, 0, np.sort(rng.uniform(size=2)), 1, 1, 1], np.r_[0, 0, 0.4, 1, 1]
+    values = rng.normal(size=(5, 3) if surface else (5,))
+    f = exchange.ScalarSpline((2, 1) if surface else 2, (ku, kv) if surface else ku, values)
+    assert f.spline.dim == 1 and np.array_equal(f.spline.points[..., 0], values)
+    u, v = rng.uniform(size=(2, 30))
+    if surface:
+        assert np.array_equal(f.derivatives(u, v, 2), f.spline.derivatives(u, v, 2)[..., 0])
+        assert np.array_equal(f.evaluate(u, v, grid=True), f.spline.evaluate(u, v, True)[..., 0])
+    else:
+        assert np.array_equal(f.derivatives(u, order=2), f.spline.derivatives(u, 2)[..., 0])
+
+
 # ------------------------------------------------------------------- refusing bad files
 
 def base_doc():
