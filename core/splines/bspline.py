@@ -270,6 +270,13 @@ class TensorSpline:
         w = np.ones(self.shape) if self.weights is None else self.weights
         return np.concatenate([self.points * w[..., None], w[..., None]], axis=2)
 
+    def _contracted(self):
+        """The coefficients the evaluation contracts: (w P, w) of a rational spline, else w P
+        alone (the points; weights all 1 within 1e-15 scale them as the rational form would)."""
+        if self.rational:
+            return self.homogeneous()
+        return self.points if self.weights is None else self.points * self.weights[..., None]
+
     def derivatives_grid(self, u, v, order=1):
         """Derivatives on the grid u x v: shape (order+1, order+1, len(u), len(v), k).
 
@@ -285,11 +292,11 @@ class TensorSpline:
             return self.derivatives_at(uu, vv, order).reshape(order + 1, order + 1, mu, mv, dim)
         bu = basis.basis_matrix(self.knots[0], self.degree[0], u, order)
         bv = basis.basis_matrix(self.knots[1], self.degree[1], v, order)
-        net = np.ascontiguousarray(np.moveaxis(self.homogeneous(), 2, 0))  # (k + 1, nu, nv)
-        hom = np.empty((order + 1, order + 1, dim + 1, bu.shape[1], bv.shape[1]))
+        net = np.ascontiguousarray(np.moveaxis(self._contracted(), 2, 0))  # (k [+ 1], nu, nv)
+        hom = np.empty((order + 1, order + 1, len(net), bu.shape[1], bv.shape[1]))
         for k in range(order + 1):
             hom[k, order - k + 1:] = 0.0  # the slots with k + l > order
-            half = np.matmul(bu[k], net)  # (k + 1, mu, nv)
+            half = np.matmul(bu[k], net)  # (k [+ 1], mu, nv)
             for ell in range(order - k + 1):
                 np.matmul(half, bv[ell].T, out=hom[k, ell])
         return np.moveaxis(self._rational(hom[:, :, :dim], hom[:, :, dim:], order), 2, -1)
@@ -308,19 +315,21 @@ class TensorSpline:
 
     def _derivatives_chunk(self, u, v, order):
         """The (p+1)(q+1) control points around each point, contracted with its basis values."""
-        (p, q), (nu, nv), width = self.degree, self.shape, self.dim + 1
+        (p, q), (nu, nv) = self.degree, self.shape
+        net = self._contracted()
+        width = net.shape[2]
         du, su = basis.basis_functions(self.knots[0], p, u, order)
         dv, sv = basis.basis_functions(self.knots[1], q, v, order)
         corner = (su - p) * nv + (sv - q)  # flat index of each point's first control point
         offsets = (np.arange(p + 1)[:, None] * nv + np.arange(q + 1)).ravel()
-        local = self.homogeneous().reshape(nu * nv, width).take(corner[:, None] + offsets, axis=0)
-        local = local.reshape(len(u), p + 1, (q + 1) * width)  # (m, p+1, (q+1) * (k + 1))
+        local = net.reshape(nu * nv, width).take(corner[:, None] + offsets, axis=0)
+        local = local.reshape(len(u), p + 1, (q + 1) * width)  # (m, p+1, (q+1) * width)
         hom = np.zeros((order + 1, order + 1, len(u), width))
         for k in range(order + 1):
             half = np.einsum("mr,mrx->mx", du[k], local).reshape(len(u), q + 1, width)
             for ell in range(order - k + 1):
                 hom[k, ell] = np.einsum("ms,msc->mc", dv[ell], half)
-        return self._rational(hom[..., :-1], hom[..., -1:], order)
+        return self._rational(hom[..., :self.dim], hom[..., self.dim:], order)
 
     def _rational(self, a, w, order):
         if not self.rational:

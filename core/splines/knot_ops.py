@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import bezier
-from .bspline import BSplineCurve
+from .bspline import BSplineCurve, TensorSpline
 from ..errors import InputError
 
 
@@ -343,6 +343,14 @@ def as_net(spline):
     degrees = (spline.degree,) if isinstance(spline, BSplineCurve) else spline.degree
     knots = (spline.knots,) if isinstance(spline, BSplineCurve) else spline.knots
     return Net(tuple(degrees), tuple(knots), coeffs)
+
+
+def polynomial_spline(net, name="net"):
+    """The net's coefficients as a non-rational spline, BSplineCurve or TensorSpline, for the
+    one evaluator (a homogeneous net (w P, w) gives the homogeneous spline)."""
+    if len(net.degrees) == 1:
+        return BSplineCurve(net.degrees[0], net.knots[0], net.coeffs, name=name)
+    return TensorSpline(net.degrees, net.knots, net.coeffs, name=name)
 
 
 def from_net(net, like):

@@ -49,7 +49,7 @@ import numpy as np
 
 from .. import fitting
 from ...splines import basis, bezier, knot_ops
-from ...splines.bspline import DENSE_BASIS_BUDGET, BSplineCurve, BSplineSurface, default_tolerance
+from ...splines.bspline import BSplineCurve, BSplineSurface, default_tolerance
 from ...splines.differential import DEGENERATE_SINE, cross, norm
 from ...errors import InputError
 from ...splines.knot_ops import Net
@@ -177,16 +177,12 @@ def approximate(problem, knots, fit):
 
 
 def _evaluate_net(net, nodes):
-    """A net's values on the grid of `nodes`: (len(n_1)[, len(n_2)], c); the dense basis
-    matrices made a chunk of nodes at a time (at most bspline.DENSE_BASIS_BUDGET entries)."""
-    out = net.coeffs
-    for direction, (k, p, t) in enumerate(zip(net.knots, net.degrees, nodes)):
-        moved = np.moveaxis(out, direction, 0)
-        step = max(1, DENSE_BASIS_BUDGET // len(moved))
-        out = np.moveaxis(np.concatenate(
-            [np.tensordot(basis.basis_matrix(k, p, t[lo:lo + step])[0], moved, axes=(1, 0))
-             for lo in range(0, len(t), step)]), 0, direction)
-    return out
+    """A net's values on the grid of `nodes`: (len(n_1)[, len(n_2)], c), its coefficients
+    evaluated as a polynomial spline (knot_ops.polynomial_spline)."""
+    spline = knot_ops.polynomial_spline(net)
+    if len(nodes) == 1:
+        return spline.evaluate(nodes[0])
+    return spline.evaluate(nodes[0], nodes[1], grid=True)
 
 
 # ---------------------------------------------------------------- the certificate

@@ -135,3 +135,17 @@ def test_a_surface_is_3_d_and_a_tensor_spline_any_k():
     with pytest.raises(InputError, match="points of equal dimension"):
         BSplineCurve(1, knots[0], np.zeros((2, 0)))
     assert TensorSpline((1, 1), knots, np.zeros((2, 2, 5))).dim == 5
+
+
+@given(seeds, dims, st.booleans())
+def test_a_homogeneous_net_evaluates_to_the_rational_spline(seed, dim, curve):
+    """knot_ops.polynomial_spline(as_net(S)) is S's homogeneous spline (w P, w): its first k
+    coordinates over its last are S (NURBS Book Eq. 4.2)."""
+    spline = (random_curve if curve else random_tensor)(seed, dim, True)
+    u, v = parameters(seed)
+    homogeneous = knot_ops.polynomial_spline(knot_ops.as_net(spline))
+    assert homogeneous.weights is None and homogeneous.dim == dim + 1
+    values = homogeneous.evaluate(u) if curve else homogeneous.evaluate(u, v)
+    expected = spline.evaluate(u) if curve else spline.evaluate(u, v)
+    assert np.allclose(values[..., :dim] / values[..., dim:], expected, rtol=0,
+                       atol=1e-11 * (1 + np.abs(spline.points).max()))
