@@ -162,7 +162,8 @@ def test_a_tolerance_chooses_the_grid_and_the_pieces_meet_it():
     until its exact offset is within T of the surface's (quadratic_spline.adaptive_grid), and
     the pieces' own measured distance from the exact offset of the original surface (both
     ways) is within T, unflagged. Without a tolerance the default one (1e-3 of the diagonal)
-    is measured and, missed on the default grid, flagged (never silent)."""
+    chooses the grid the same way (a finer one); a piece that misses it is flagged (never
+    silent)."""
     from offset_inspector.core import offset
     surface = qs.example3_surface(spans=4)
     diagonal = float(np.linalg.norm(np.ptp(surface.points.reshape(-1, 3), axis=0)))
@@ -177,8 +178,12 @@ def test_a_tolerance_chooses_the_grid_and_the_pieces_meet_it():
     assert all(p.meta["tolerance"] == tolerance and "tolerance_default" not in p.meta
                for p in pieces)
     default = offset.offset([surface], "exact", DISTANCE)
+    coarse = triangles[0].meta["grid"]
+    triangles = [r for r in default if r.meta["role"] == "approximation"]
     pieces = [r for r in default if r.meta["role"] == "offset"]
+    assert triangles[0].meta["grid_choice"] == "tolerance"
+    assert np.prod(triangles[0].meta["grid"]) > np.prod(coarse)
     assert all(p.meta["tolerance"] == pytest.approx(1e-3 * diagonal) for p in pieces)
     assert all(p.meta["tolerance_default"] for p in pieces)
     missed = [p for p in pieces if p.meta["max_error"] > p.meta["tolerance"]]
-    assert missed and all("tolerance not reached" in p.meta["flags"][-1] for p in missed)
+    assert all("tolerance not reached" in p.meta["flags"][-1] for p in missed)

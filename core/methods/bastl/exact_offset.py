@@ -210,11 +210,11 @@ def offset_entities(entities, distance, tolerance=None, grid=None, progress=None
       difference of their normals. That distance is kept as spline_distance (the triangle's
       distance from the surface, quadratic_spline.patch_distance_errors). A piece farther
       than the tolerance from O is flagged; with no tolerance given, the default one (1e-3 of
-      the surface's bounding-box diagonal, meta tolerance_default) is measured and flagged.
+      the surface's bounding-box diagonal, meta tolerance_default) is the one aimed at.
 
-    The grid of the spline: `grid` when given; else, with a tolerance, the one the tolerance
-    asks for (quadratic_spline.adaptive_grid: the spline's exact offset within the tolerance
-    of O, sampled by nearest points both ways); else quadratic_spline.default_grid."""
+    The grid of the spline: `grid` when given; else the one the tolerance (given, or the
+    default one) asks for (quadratic_spline.adaptive_grid: the spline's exact offset within
+    the tolerance of O, sampled by nearest points both ways)."""
     from ...splines.bspline import BSplineSurface, bounding_box_diagonal, default_tolerance
     if options:
         raise InputError(f"offset method 'exact' does not take the option(s) "
@@ -230,9 +230,9 @@ def offset_entities(entities, distance, tolerance=None, grid=None, progress=None
                                  f"approximation of B-spline surfaces is not available "
                                  f"yet") from None
             own_tolerance = default_tolerance(entity) if tolerance is None else tolerance
-            # A tolerance given chooses the grid (quadratic_spline.adaptive_grid); the default
-            # one is only measured and flagged (grids that meet it take minutes today).
-            triangles = quadratic_spline.approximate(entity, grid=grid, tolerance=tolerance,
+            # The tolerance, given or the default one, chooses the grid
+            # (quadratic_spline.adaptive_grid) unless a grid is given.
+            triangles = quadratic_spline.approximate(entity, grid=grid, tolerance=own_tolerance,
                                                      distance=distance)
             first = len(results)
             results += triangles
