@@ -1,6 +1,8 @@
 """The offset methods, one entry each. The command line's --method and --methods choices, the
 offset operator's enum (and the panel's and the preferences'), the batch's default set and the
-design document read this table: adding a method is one entry here, no import by name."""
+design document read this table: adding a method is one entry here, no import by name.
+Paper: each entry's own (`Method.paper`); the notes of each folder are docs/methods/*.md.
+"""
 from dataclasses import dataclass
 from functools import partial
 from typing import Callable

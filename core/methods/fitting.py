@@ -1,28 +1,9 @@
-"""Fitting bicubic patches to the exact offset O = S + d N, and measuring how far a fit is from it.
-
-The tools the offset approximations share (Satoh et al. Sec. 2 baselines, Sec. 3.2 Step 1-2,
-the pair method of core/methods/satoh/):
-- the exact offset and its derivatives up to the twist O_uv (corner data of Hermite patches),
-- where the offset folds (d kappa >= 1, the cusp scan of the pair method and its baselines),
-- cubic Bernstein bases, Hermite patches from corner data (Farouki), Hoschek's boundary cubic
-  (end points and end tangent directions fixed, least squares on samples), least-squares inner
-  control points of a bicubic Bezier patch with fixed boundary rows (NURBS Book Sec. 9.4),
-- patch nets (patch (i, j) = net[3i:3i+4, 3j:3j+4]) as one bicubic B-spline (C0 or C1),
-- THE error of an offset result (docs/DESIGN.md, "Tolerance, error and bounds"): the Hausdorff
-  distance between the result A and the exact offset O = S + d N, sampled both ways on a dense
-  grid with nearest-point refinement (OffsetDistance; offset_distances for a result on its
-  source's domain, piece_distances for trimmed triangular pieces such as the exact method's
-  offsets of a quadratic spline). Every method reports it under the same meta keys
-  (OffsetDistance.meta):
-    max_error              the larger of the two directions (the sampled Hausdorff distance),
-    max_error_to_offset    result -> offset: the farthest sampled point of A from O (nearest
-                           points on O by nearest.distances with the distance),
-    max_error_from_offset  offset -> result: the farthest sampled point of O from A (nearest
-                           points on A by nearest.distances),
-    error_measure          "sampled" (these are sampled figures, not certified bounds).
-  Each nearest point starts from the same-parameter point and never ends farther than it, so
-  the sampled distances are upper bounds of the distances of their sample points.
-Every function works on whole batches (all patches, all samples) at once.
+"""Fitting bicubic patches to the exact offset O = S + d N, and measuring how far a fit is from it:
+the exact offset's derivatives, the fold scan, Bernstein and Hermite bases, boundary cubics,
+least-squares inner points, patch nets as B-splines, and THE error of every offset result
+(`OffsetDistance`, sampled both ways with nearest-point refinement), all on whole batches.
+Paper: Satoh et al., Sec. 2 and Sec. 3.2 Steps 1-2 (Farouki 1986, Hoschek et al. 1989).
+Notes: docs/methods/fitting.md.
 """
 from dataclasses import dataclass
 
@@ -381,7 +362,7 @@ class OffsetDistance:
         return uv[bad], dist[bad]
 
     def meta(self):
-        """The figures every method reports (module docstring)."""
+        """The figures every method reports (docs/methods/fitting.md)."""
         return {"max_error": self.max_error, "max_error_to_offset": self.max_to_offset,
                 "max_error_from_offset": self.max_from_offset, "error_measure": MEASURE}
 

@@ -1,8 +1,9 @@
-"""Exact algebra of polynomials in Bernstein form over the unit triangle (Bastl et al.'s
-constructions are all exact in it): products (cached plans), division by the barycentric
-w = 1 - s - t, quadratic forms x^T M x of polynomial vectors, evaluation, and the fixed
-lattices on which trims are tested (`_fixed_values`, `_trims_hold`, `_lattice`).
-`IDENTITY_TRIANGLE` is the unit (u, v) triangle every step starts from."""
+"""Exact algebra of polynomials in Bernstein form over the unit triangle: products (cached
+plans), division by the barycentric w = 1 - s - t, quadratic forms x^T M x of polynomial
+vectors, evaluation, and the fixed lattices on which trims are tested.
+Paper: Bastl et al., Sec. 2-4 (the exact Bernstein algebra every step uses).
+Notes: docs/methods/bastl.md.
+"""
 from functools import lru_cache
 
 import numpy as np

@@ -1,7 +1,8 @@
-"""The normal cones (38) of a sub-patch's edges and the trims (39) g_i(s, t) = f_i(b(s, t))
->= 0 they give on a cover; beyond the paper, the exact base-point trims (`base_trims`: the
-point (36) inside the triangle, its normal +b) where a cone fails, with their slack
-(`trim_slack`), and the check that the cone trims are sound (`_sound_cone_trims`)."""
+"""The normal cones of a sub-patch's edges and the trims g_i(s, t) = f_i(b(s, t)) >= 0 they
+give on a cover; beyond the paper, the exact base-point trims where a cone fails, their
+slack, and the check that the cone trims are sound.
+Paper: Bastl et al., Eqs. 38-39 (Sec. 4). Notes: docs/methods/bastl.md.
+"""
 import numpy as np
 
 from ...splines.triangular import TrimPolynomial, lattice_points

@@ -1,7 +1,8 @@
-"""Algorithm 3 of Bastl et al.: the convolution (37) c = a(u_b, v_b) + d b of the patch with
-its cover, exact in Bernstein form (degree 10, or 8 with an angle cover), then the (s, t)
-pieces on which the weights are positive (`_positive_pieces`) within the trimmed domain
-(`_trimmed_pieces`)."""
+"""The convolution c = a(u_b, v_b) + d b of the patch with its cover, exact in Bernstein form
+(degree 10, or 8 with an angle cover), then the (s, t) pieces on which the weights are
+positive within the trimmed domain.
+Paper: Bastl et al., Algorithm 3, Eq. 37. Notes: docs/methods/bastl.md.
+"""
 import numpy as np
 
 from ...splines.triangular import TrimPolynomial, QUARTERS, quarter_matrices, restrict_coefficients

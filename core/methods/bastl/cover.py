@@ -1,8 +1,8 @@
-"""Algorithm 2 of Bastl et al.: a rational quadratic patch b on the unit sphere covering the
-Gauss image of a sub-patch. Case 1: a small triangle around its stereographic image (33)-(35)
-(the minimal enclosing triangle of the sampled image, widened); Case 2: an angle with its
-pole at the parabolic normal. Also the cover's sphere numerators, the (s, t) of given
-normals, and the spherical area of a cover."""
+"""A rational quadratic patch b on the unit sphere covering the Gauss image of a sub-patch:
+Case 1 a small triangle around its stereographic image, Case 2 an angle with its pole at the
+parabolic normal; the cover's sphere numerators, the (s, t) of given normals, its area.
+Paper: Bastl et al., Algorithm 2 (Eqs. 33-35). Notes: docs/methods/bastl.md.
+"""
 import math
 
 import numpy as np

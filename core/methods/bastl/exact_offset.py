@@ -1,57 +1,8 @@
-"""Exact rational offsets of quadratic triangular Bezier patches (Bastl, Juettler, Kosinka,
-Lavicka: "Computing exact rational offsets of quadratic triangular Bezier surface patches",
-Sections 2-4), and of any surface through its C1 quadratic spline (Section 5, the
-`quadratic_spline` module).
-
-This module is the method's entry: offset_patch (one patch's dispatch: planar, one-parameter
-normal or singular corner (exact_poles), else Algorithms 1-3), offset_entities and
-measure_pieces. The steps are modules of their own (this package's docstring lists them):
-bernstein, power_form, subdivision (Algorithm 1), normals, cover (Algorithm 2), cones (38),
-convolution (Algorithm 3), pieces, subpatches.
-
-The offset of a non-developable quadratic patch a(u, v) is the convolution (37)
-    c(s, t) = a(u_b(s, t), v_b(s, t)) + d b(s, t)
-with a rational quadratic patch b on the unit sphere covering the Gauss image and the rational
-reparameterisation (36) u_b = b^T D^u b / b^T D b, v_b = b^T D^v b / b^T D b (Eqs. 20-23), all
-computed exactly as polynomials in Bernstein form over the (s, t) triangle: a rational
-triangular Bezier patch of degree 10 (8 when the covering patch has its edge s + t = 1 at a
-parabolic normal, after the common factor (s + t - 1)^2 is divided out). The exact domain is
-trimmed by the normal cones (38): g_i(s, t) = f_i(b(s, t)) >= 0 (39).
-
-Steps (one function each): power form (Eq. 4) -> parabolic polynomial (numerator of (8)) and
-its lines -> Algorithm 1 (subdivide along the lines crossing the domain) -> Algorithm 2 (cover
-the Gauss image: a small triangle around its stereographic image (33)-(35), or an angle with
-the pole at the parabolic normal) -> Algorithm 3 (convolution and trim) -> pieces with positive
-weights (the patch class needs them; the (s, t) triangle is subdivided where the denominator's
-Bernstein coefficients are not all positive).
-
-Enclosing triangle (the paper leaves it open): among the supporting lines of the sampled
-projected Gauss image at 72 normal directions, the triple that bounds the smallest triangle,
-refined by a local search on the three directions (minimal-area circumscribed triangle up to
-the direction search), then widened to contain 2048 samples per edge with a margin of 1e-6
-of the image's size.
-Enclosing angle: rays just outside the range of asymptotic directions of the image (the images
-under dN of the directions transverse to the parabolic line), the vertex from the samples'
-oblique coordinates; among 25 margin pairs and the paper's shared-vertex angle, one on which
-b^T D b keeps its sign, then the smallest spherical area. A sub-triangle that touches a
-parabolic line only at a corner gets an angle cover too (its image has a cusp at the pole).
-Every cover is checked on samples of its sub-patch; failing covers, or weights that cannot be
-made positive near the trim, make the sub-patch offset as part of a larger patch with an edge
-on a nearby parabolic line (Case 2 then applies), then split in four.
-
-Beyond the paper: where its cone trims (39) fail (a cone nearly a plane pair), the exact
-base-point trims (base_trims: the point (36) inside the triangle, its normal +b); parabolic
-cylinders (Remark 7 leaves them out) and the wedges at a collapsed pole of a spline (patches
-whose normal depends on one affine parameter) through the rational unit normal of their
-profile parabola, and the triangles with a singular corner at a pole (exact_poles).
-
-Numerics beyond the paper (Blender's torus at its tolerance's grid, 16 x 20): sub-patches carry
-their power form composed from the patch's (compose_power_form; Eq. 4 on a small
-sub-triangle's rounded control points loses digits); the stereographic image (34) without
-the cancellation of 1 - x.z near the pole; angle vertices with a margin for that rounding over
-the opening's sine; far angle vertices with balanced rays first, kept where the convolution
-(37) holds at samples (_convolution_holds); base-point trims with a slack of 1e-10 of the
-patch (trim_slack), and instead of the cones (38) on thin or tiny sub-triangles.
+"""Exact rational offsets of quadratic triangular Bezier patches, and of any surface through its
+C1 quadratic spline. The method's entry: offset_patch (one patch's dispatch: planar,
+one-parameter normal or singular corner (exact_poles), else Algorithms 1-3), offset_entities
+and measure_pieces; the steps are the modules beside it.
+Paper: Bastl et al., Sec. 2-4 (Algorithms 1-3, Eqs. 36-39) and Sec. 5. Notes: docs/methods/bastl.md.
 """
 import time
 

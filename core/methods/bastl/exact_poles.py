@@ -1,52 +1,8 @@
-"""Exact offsets of the quadratic triangles that Bastl's Algorithms 1-3 (subpatches) leave
-out: developable patches whose normal depends on one affine parameter (parabolic cylinders,
-Remark 7, and the wedge at a collapsed pole of a C1 quadratic spline) and patches with a
-singular corner (the two triangles that touch a collapsed pole at a corner).
-
-One-parameter normal (`one_parameter_normal`, `one_parameter_offset`): a quadratic patch
-a(u, v) whose normal is m = a_u x a_v = l(u, v) (m0 + sigma m1), with l affine and >= 0 on
-the triangle (1, or the barycentric coordinate vanishing on a collapsed edge) and sigma =
-alpha u + beta v affine. Its unit normal (m0 + sigma m1) / |m0 + sigma m1| depends on sigma
-alone: the surface is a cylinder (all its rulings are parallel to m0 x m1) over a parabola.
- - The parabolic cylinder a00 + sigma P + tau R + kappa sigma^2 e: m = m0 + sigma m1, l = 1.
- - The pole wedge of a collapsed spline, its edge w = 1 - s - t = 0 on the pole P: Q - P
-   vanishes on w = 0, so Q = P + w (A s + B t + C w) and, with r = s + t,
-   Q_s x Q_t = w (A - B) x ((1 - 2 r) B - 2 (1 - r) C): l = w and m' linear in r. For fixed r
-   the points P + (1 - r) (r B + (1 - r) C) + (1 - r) s (A - B) run along A - B: a cylinder
-   with the rulings A - B over the parabola r -> P + (1 - r) (r B + (1 - r) C), each ruling
-   shrinking to the pole as r -> 1 (where the normal keeps its limit m0 + m1).
-Euler's substitution |m'| = sqrt(A) sigma + lam for |m'|^2 = A sigma^2 + 2 B sigma + C
-(A C > B^2) makes the unit normal rational in lam (sigma = (C - lam^2) / S_d,
-|m'| = Y_n / S_d), so with tau = alpha v - beta u the offset a + d m' / |m'| is a rational
-patch in (lam, tau) of degree 6 (denominator S_d^2 Y_n, degree 4), trimmed exactly by the
-base point's barycentric coordinates (degree 2).
-
-Singular corner (`singular_corner`, `corner_offset`): a triangle of the collapsed spline with
-a corner T on the pole has a_u x a_v = 0 at T only (C1 with the wedge across their common
-edge: the gradient at T has rank 1); m(T + h d) = h J d + O(h^2), so the normals' limit at T
-depends on the direction d: the corner is blown up into a great-circle arc of limit normals
-J d / |J d| (about 1.7 degrees on Blender's sphere at a 4 x 4 grid), and Q - P does NOT
-vanish along the pole's line u = u0 (it grows as its square), so m does not factor. Bastl's
-reparameterisation (36) stays regular there: for a limit normal b the system
-b . a_u = b . a_v = 0 (24) has the unique solution T (its determinant b^T D b is away from 0
-on the arc: -0.015 to -0.028 on Blender's triangle 0), so (36) maps the arc onto the corner
-and a + d b over the cover is the exact offset including the corner's arc P + d b. What
-breaks is only the bookkeeping at T: the normal is undefined there, the parabolic
-polynomial (8) has a double point at T (m = 0 there; its two lines through T, real or not,
-meet the triangle at T only), and a parabolic line passes close to T. So: the two lines
-through T are dropped, a corner triangle C at T is cut off, the rest goes through
-Algorithms 1-3 as any patch (with the exact base-point trims: the cones (38) of the edges
-through T are fitted to normals of small |m|), and C's Gauss image is sampled along its
-edges AND along the arc, convolved (Algorithm 3) and trimmed by the exact base-point trims
-(base_trims). When a parabolic line parts T from the other two corners (it crosses both
-edges at T, 1 % of their length from it on Blender's sphere at 10 x 24), C reaches it: its
-far edge on the line has the one normal z, and C gets an angle cover (Algorithm 2, Case 2)
-with its pole at z, degree 8; a smaller C, short of the line, left a strip along it that
-Algorithm 1 cut into slivers whose covers had no positive weights near the line (197
-pieces, all flagged for parts left out). Else C stops halfway to the nearest line and gets
-a triangle cover (Case 1), degree 10. The construction runs on the patch moved by -P (P the
-pole): a sub-patch of 1 % of a triangle two units from the origin had its power
-coefficients (3) to 2.5e-10 and its base map (36) to 1e-8.
+"""Exact offsets of the quadratic triangles Algorithms 1-3 leave out: patches whose normal
+depends on one affine parameter (parabolic cylinders and the wedge at a collapsed pole, degree
+6 by Euler's substitution) and the triangles with a singular corner at a pole (the corner cut
+off and covered with its arc of limit normals).
+Paper: Bastl et al., Remark 7 and Eqs. 24, 36 (beyond the paper). Notes: docs/methods/bastl.md.
 """
 import numpy as np
 

@@ -1,6 +1,8 @@
-"""The patch's normal a_u x a_v as a polynomial in (u, v) (`_normal_polynomial`), unit
-vectors, and the parameterisation of the triangle's edges in the order of Eq. (38) (`EDGES`):
-what the covers (Algorithm 2) and the cones (38) share."""
+"""The patch's normal a_u x a_v as a polynomial in (u, v), unit vectors, and the
+parameterisation of the triangle's edges in the order of Eq. (38): what the covers and the
+cones share.
+Paper: Bastl et al., Algorithm 2 and Eq. 38. Notes: docs/methods/bastl.md.
+"""
 import numpy as np
 
 from ...splines.differential import cross

@@ -1,7 +1,8 @@
-"""The rational offset pieces that one construction (Algorithms 2-3) gives: their
-orientation and weights' sign (`_orientation`, `_swap_st`, `_signed_homogeneous`), the
-patches with their meta (`_make_pieces`: the base map (36), the cover, the cones, the cover
-ratio) and the parameters read back from a piece (`base_parameters`, `cover_parameters`)."""
+"""The rational offset pieces that one construction (Algorithms 2-3) gives: their orientation
+and weights' sign, the patches with their meta (the base map, the cover, the cones, the cover
+ratio) and the parameters read back from a piece.
+Paper: Bastl et al., Algorithms 2-3 (Eq. 36). Notes: docs/methods/bastl.md.
+"""
 import numpy as np
 
 from ...splines.differential import cross

@@ -1,7 +1,8 @@
-"""The power form of a quadratic patch and what Bastl et al. derive from it: the
-coefficients a_ij (Eq. 4), a composed power form for sub-triangles (`compose_power_form`),
-the D matrices of the reparameterisation (Eqs. 20-23) and the map (36) itself, the normal
-a_u x a_v in power form, the parabolic polynomial (numerator of (8)) and its lines."""
+"""The power form of a quadratic patch and what Bastl et al. derive from it: the coefficients
+a_ij, a composed power form for sub-triangles, the D matrices of the reparameterisation and
+the map (36) itself, the normal in power form, the parabolic polynomial and its lines.
+Paper: Bastl et al., Eqs. 4, 8, 20-23 and 36. Notes: docs/methods/bastl.md.
+"""
 import numpy as np
 
 from ...splines.differential import cross

@@ -1,33 +1,6 @@
-"""C1 piecewise quadratic splines on the criss-cross (type-2) triangulation, and the least-squares
-approximation of a surface by them (Bastl et al., Section 5, Eq. 41).
-
-The triangulation: the rectangle domain is cut into an m x n grid of cells (m along u, n along
-v), and each cell by both diagonals into 4 triangles (Bastl Fig. 8, "type Delta^2"). The space
-S of C1 piecewise quadratics on it has dimension (m + 2)(n + 2) - 1.
-
-Basis: the Zwart-Powell (ZP) elements, the box splines with directions e1, e2, e1 + e2, e1 - e2
-on the grid (cell size 1 in grid units), one centred at each cell centre (i + 1/2, j + 1/2),
-i = -1..m, j = -1..n: (m + 2)(n + 2) elements meet the domain. They satisfy one relation there,
-sum_ij (-1)^(i+j) ZP_ij = 0 (checked in the tests), so the element centred at (m + 1/2, n + 1/2)
-is dropped and the rest is a basis.
-
-The ZP element's Bezier net: the quadratic Bezier ordinate at a domain point of the
-triangulation (cell corners and centres, edge midpoints, midpoints of the half-diagonals) at
-offset (dx, dy) from the element's centre is
-    1/2  where |dx| + |dy| <= 1/2,
-    1/4  where |dx| + |dy| = 1 and max(|dx|, |dy|) < 1,
-    1/8  at the four tips (+-1, 0), (0, +-1),
-    0    elsewhere (|dx| + |dy| > 1).
-Derived as the one-dimensional space of C1 quadratics on the criss-cross grid that vanish
-outside the element's octagonal support (the Minkowski sum of the four direction segments),
-normalised to a partition of unity; the tests check C1 continuity across every interior edge,
-the partition of unity and the reproduction of quadratics.
-
-Triangle order (the order of `approximate`'s result): cell (i, j) is cell number j m + i (u runs
-fastest); its triangles are 4 (j m + i) + k with k = 0 bottom (v = v_j side), 1 right, 2 top,
-3 left. Triangle k has the vertices T0, T1 (the cell side, counter-clockwise) and T2 = the cell
-centre; its TriangularBezier has p_200 at T0, p_020 at T1, p_002 at T2, so (s, t) of the patch
-map to (u, v) = s T0 + t T1 + (1 - s - t) T2 and the patch keeps the surface's orientation.
+"""C1 piecewise quadratic splines on the criss-cross (type-2) triangulation (the Zwart-Powell
+basis, 4 m n triangles), and the least-squares approximation of a surface by them.
+Paper: Bastl et al., Sec. 5, Eq. 41 (Fig. 8). Notes: docs/methods/bastl.md.
 """
 import numpy as np
 

@@ -1,6 +1,7 @@
-"""Algorithm 1 of Bastl et al.: the (u, v) triangle cut along the parabolic lines that
-cross it into sub-triangles on which the Gauss curvature keeps its sign (polygons split by
-lines, then triangulated)."""
+"""The (u, v) triangle cut along the parabolic lines that cross it into sub-triangles on which
+the Gauss curvature keeps its sign (polygons split by lines, then triangulated).
+Paper: Bastl et al., Algorithm 1. Notes: docs/methods/bastl.md.
+"""
 import numpy as np
 
 from .bernstein import IDENTITY_TRIANGLE

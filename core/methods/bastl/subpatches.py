@@ -1,7 +1,8 @@
-"""The offset of one patch by Bastl et al.'s Algorithms 2-3 on each sub-patch of Algorithm 1
-(`_subpatch_pieces`, `_offset_subpatch`): the covers tried in turn with their checks
-(`_covers`, `_cover_checks`, `_convolution_holds`), the sub-triangles extended to a nearby
-parabolic line (Case 2) or split in four when no cover holds, the singular-point search."""
+"""The offset of one patch by Algorithms 2-3 on each sub-patch of Algorithm 1: the covers tried
+in turn with their checks, the sub-triangles extended to a nearby parabolic line (Case 2) or
+split in four when no cover holds, the singular-point search.
+Paper: Bastl et al., Algorithms 1-3 on Algorithm 1's sub-patches. Notes: docs/methods/bastl.md.
+"""
 import numpy as np
 
 from ...splines.differential import cross

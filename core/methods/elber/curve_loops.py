@@ -1,30 +1,7 @@
-"""Trimming the self-intersection loops of a planar offset curve (Elber & Cohen, Section 4).
-
-`trim(base, approx, distance, tolerance)` takes a planar curve C (`base`) and an untrimmed
-approximation C_d^a of its offset (`approx`, a B-spline on the same parameter) and returns the
-valid parts of the offset as B-spline curves:
-
-- Local loops (Sec. 4, Fig. 5-6, Eq. 15, Appendix A): where the curvature exceeds 1/d the
-  offset's tangent flips, so tau(t) = T(t) . T_d(t) < 0 there. tau is built exactly as a
-  B-spline from the derivatives (core.splines.algebra), its roots are isolated from its coefficients
-  (Bezier subdivision + bisection + Newton); each negative region [c1, c2] lies between a
-  cusp pair and is dropped.
-- Global loops (Sec. 4, Fig. 7-8): the rest is split into pieces monotone in x and in y (roots
-  of x'(t), y'(t), again from the coefficients), which cannot intersect themselves; all pairs
-  of pieces are intersected (recursive subdivision on the parameter with the pieces' bounding
-  boxes, exact for monotone pieces, then Newton). The self-intersection points cut the curve
-  into arcs; an arc is purged when it comes closer to the base curve than |d| - tolerance
-  (the loop's side given by the sign of T(t1) . N_o(t2) in the paper; that sign is recorded
-  for each intersection in `meta["trimmed"]`).
-- The valid arcs are chained through the intersection points (the piece before a purged
-  loop joined to the piece after it, at the intersection point) and each chain becomes one
-  BSplineCurve made of sub-curves of `approx` (knot insertion, core.splines.knot_ops), C0 at the
-  joins. A chain keeps the base parameter on its first interval; the k-th further interval
-  is shifted by `meta["trimmed"]["shifts"][k]` (chain parameter = base parameter + shift).
-
-The curve may lie in any plane (`is_planar`): B_o is the plane's normal (+z for the xy
-plane, else the normal with positive z, then y, then x component) and N_o = B_o x T (Eq. 2).
-Everything is computed in the plane's coordinates; the pieces are cut from `approx` itself.
+"""Trimming the self-intersection loops of a planar offset curve (`trim`): local loops where
+tau = T . T_d < 0 (roots of an exact B-spline), global loops by intersecting pieces monotone in
+x and y, the valid arcs chained into B-spline curves cut from the approximation.
+Paper: Elber & Cohen, Sec. 4 (Eq. 15, Fig. 5-8, Appendix A). Notes: docs/methods/elber.md.
 """
 import numpy as np
 

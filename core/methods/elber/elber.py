@@ -1,47 +1,8 @@
-"""Elber-Cohen offsets with a certified global error bound (UUCS-91-001).
-
-offset_entities(entities, distance, tolerance, fit, trim, distance_field, progress) offsets
-BSplineSurfaces and planar BSplineCurves. For each entity:
-
-- an approximation A of the offset O = S + d N on a refinement K of S's knots, degree of S,
-  with S's own weight function (A_h and S_h share the weights w on K):
-  fit='polygon': the paper's direct control-polygon transformation (Sec. 2): every control
-  point of S refined to K moves along the normal at its Greville node;
-  fit='interpolate': A interpolates O at the Greville nodes of K (docs/DESIGN.md, notes on the
-  methods: far fewer control points for the same error); default: both, the one that meets
-  the tolerance with fewer control points is kept.
-- the certificate (Eqs. 5-7): delta = A - S = (A_h - S_h) / w (shared weights, so the general
-  (A_h w_S - S_h w_A) / (w_A w_S) reduces to this), eps w^2 = ||A_h - S_h||^2 - d^2 w^2 is an
-  exact piecewise polynomial: its Bernstein coefficients on every span (knot_ops.bezier_net and
-  the Bernstein product, the machinery of core.algebra) bound it, and the coefficients of w^2
-  (positive: products of positive weights) bound w^2 from below. |eps| <= b on a span gives
-  the certified radial bound  | ||delta|| - |d| | <= min(b / (|d| + sqrt(max(0, d^2 - b))),
-  sqrt(b)), with |d| the smallest |d| there (Sec. 3: the extremes of d).
-- the distance certificate: tau = |D x m| / (w |m|) is the tangential deviation (the part of
-  delta orthogonal to N), with m = S_u x S_v (B_o x S' for curves) as exact Bernstein pieces,
-  |D x m| from above and w |m| from below by their coefficients (the collapsed edge's factor
-  divided out of m first: without_collapsed_edges), the sign of D . m putting A on the side
-  of d; then ||A - (S + d N)|| <= sqrt((R + tau^2 / (|d| - R))^2 + tau^2) per span (R: the
-  radial bound). The same-parameter distance bounds the Hausdorff distance between A and
-  the exact offset O both ways (every A(u, v) is that close to O(u, v) and back), the measure
-  of the tolerance (docs/DESIGN.md, "Tolerance, error and bounds").
-- Alg. 2.1 with simultaneous refinement on that distance: every span whose error exceeds the
-  tolerance is cut in 2 or 3 (surfaces: u and v independently), A is made again, until every
-  span is within the tolerance or a stop (iteration cap, size cap, no progress: meta["flags"]
-  then says so). A span's error is its distance certificate, or, where none exists (|m| with
-  no positive lower bound, A not yet on the offset's side), the distance sampled densely on
-  that span: such spans are listed in meta["sampled_regions"].
-
-Figures in meta: certified_bound (the distance certificate over the certified spans, <= the
-tolerance unless flagged), sampled_spans / sampled_bound / sampled_regions (where only sampled),
-certified_radial_bound (the paper's radial bound, Eqs. 5-7, everywhere), and the dense-sampled
-max_error (||A - (S + d N)||), tangential_deviation and sampled_radial_error.
-
-Surfaces also get the regions where the offset folds: N . N_A < 0 (the offset normal flips, a
-local loop) or d kappa >= 1 for a principal curvature kappa (signed against the outward
-normal: a sphere of radius r offset by d = -r folds), found on a dense sample grid and listed
-as parameter boxes in meta["fold_regions"]. Curves are offset along N_o = B_o x T (Eq. 2) in
-their plane and then handed to core.curve_loops.trim (Sec. 4) unless trim=False.
+"""Elber-Cohen offsets with a certified global error bound: an approximation A of O = S + d N on
+a refinement of S's knots with S's weights (control polygon offset or Greville interpolation),
+the certificate of its radial and tangential deviation from exact Bernstein pieces, Alg. 2.1's
+refinement on that certificate, and the fold regions of surfaces (`offset_entities`).
+Paper: Elber & Cohen, Sec. 2-3, Eqs. 5-7, Alg. 2.1. Notes: docs/methods/elber.md.
 """
 import time
 

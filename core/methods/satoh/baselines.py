@@ -1,28 +1,9 @@
-"""The three offset approximations Satoh et al. compare against (Sec. 2), each surface on its own:
-
-- farouki: Farouki (1986) bicubic Hermite patches: the parameter domain (its Bezier pieces) cut
-  into n x n equal cells, n doubled until every patch is within the tolerance; corner points,
-  partial derivatives and twists are the exact offset's. Neighbours share corner data, so each
-  surface is C1 inside, but two surfaces meet with a crease (and a gap where their cells differ).
-- hoschek: Hoschek et al. (1989) style bicubic Bezier patches on an adaptive tensor grid: corner
-  points exact; edge cubics with the exact end points and end tangent directions, least squares
-  on equidistant samples; inner points by least squares; neighbours made C1 by Becker's
-  adjustments (Eqs. 3.1-3.6); a failing patch's interval bisected (Sec. 3.2 Step 2's rule).
-  The grid follows each surface's own shape: gaps on the common boundary where the grids
-  differ, creases where they do not.
-- independent: Piegl-Tiller (1999) style: one bicubic B-spline per surface, least squares on
-  equally spaced samples, knots doubled until within the tolerance: gaps on the common boundary.
-
-Each result is one bicubic BSplineSurface on its source's domain whose meta says method,
-distance, tolerance, the error figures of fitting.OffsetDistance.meta (max_error: the sampled
-Hausdorff distance from the exact offset, the larger of max_error_to_offset (result -> offset)
-and max_error_from_offset (offset -> result), measured both ways on a REPORT_GRID^2 grid plus
-every knot with nearest-point refinement; error_measure "sampled"), the same measure as the
-pair method's, and, for two surfaces with a common boundary, max_gap and max_crease_deg of the
-two results (boundary.measure_join): what the baselines are there to show. The refinement
-itself checks one way (cell_errors: exact offset -> result at the cell samples); a result
-within the tolerance there but not in the dense measure is fitted once more with a tighter
-target (RETRY_FACTOR), then flagged if it still misses.
+"""The three offset approximations Satoh et al. compare against, each surface on its own:
+farouki (bicubic Hermite patches from exact corner data), hoschek (adaptive bicubic Bezier
+patches made C1 by Becker's adjustments), independent (one least-squares bicubic B-spline);
+each measured like the pair method, with the gap and crease of two joined results.
+Paper: Satoh et al., Sec. 2 (Farouki 1986, Hoschek et al. 1989, Piegl-Tiller 1999).
+Notes: docs/methods/satoh.md.
 """
 import time
 
@@ -48,7 +29,7 @@ RETRY_FACTOR = 0.5                 # tighter target when the dense grid misses t
 
 def offset_entities(entities, distance, tolerance, baseline, angle_tolerance=None, progress=None,
                     **options):
-    """Offset each surface by `distance` with the named baseline (see the module docstring).
+    """Offset each surface by `distance` with the named baseline (docs/methods/satoh.md).
 
     angle_tolerance is accepted so that one command line serves pair and its baselines; the
     Sec. 2 methods have no angle tolerance and do not use it."""
@@ -212,7 +193,7 @@ def edge_cubics(source, distance, corner, breaks_run, breaks_fixed, along_u):
 
 
 def hoschek_net(source, distance, breaks_u, breaks_v):
-    """The C0 net of Hoschek patches on the grid breaks_u x breaks_v (see module docstring)."""
+    """The C0 net of Hoschek patches on the grid breaks_u x breaks_v (docs/methods/satoh.md)."""
     corner = node_grid(source, distance, breaks_u, breaks_v)
     mu, mv = len(breaks_u) - 1, len(breaks_v) - 1
     net = np.zeros((3 * mu + 1, 3 * mv + 1, 3))

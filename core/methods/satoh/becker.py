@@ -1,6 +1,7 @@
-"""Step 3 of Satoh et al.: Becker's C1 adjustments of a net of bicubic Bezier patches (Eqs.
-3.1-3.6): edge curves, corners of four patches, inner points beside the outer boundary, each a
-least move (Appendix A, least_moves). The baselines share it."""
+"""Becker's C1 adjustments of a net of bicubic Bezier patches: edge curves, corners of four
+patches, inner points beside the outer boundary, each a least move. The baselines share it.
+Paper: Satoh et al., Step 3, Eqs. 3.1-3.6 (Appendix A). Notes: docs/methods/satoh.md.
+"""
 import numpy as np
 
 from .least_moves import least_move_point, least_move_scalar

@@ -1,7 +1,8 @@
-"""Section 3.3 of Satoh et al.: the pair constraints on the two nets' rows along the common
-boundary (row 0, R, shared; row 1, P on one surface and Q on the other): G1 between the couples
-of patches and C1 along the boundary, alpha (Eqs. 3.13-3.14), gamma = 0 at the couples' joints
-(3.12), V_k (3.15), the least-squares moves 3.16-3.30 (Appendix A.1-A.3)."""
+"""The pair constraints on the two nets' rows along the common boundary (row 0, R, shared; row
+1, P on one surface and Q on the other): G1 between the couples of patches and C1 along the
+boundary, alpha, gamma = 0 at the couples' joints, V_k, the least-squares moves.
+Paper: Satoh et al., Sec. 3.3, Eqs. 3.7-3.30 (Appendix A.1-A.3). Notes: docs/methods/satoh.md.
+"""
 import numpy as np
 
 from ...splines.differential import cross, norm

@@ -1,6 +1,8 @@
-"""Step 1 of Satoh et al., patch edges (after Hoschek): cubic Bezier edges through the exact
-end points with end tangents along the exact ones, fitted by least squares on adaptive samples
-(bisected until neighbouring tangents differ by less than the angle tolerance)."""
+"""Patch edges (after Hoschek): cubic Bezier edges through the exact end points with end
+tangents along the exact ones, fitted by least squares on adaptive samples (bisected until
+neighbouring tangents differ by less than the angle tolerance).
+Paper: Satoh et al., Sec. 3.2 Step 1. Notes: docs/methods/satoh.md.
+"""
 from dataclasses import dataclass
 
 import numpy as np

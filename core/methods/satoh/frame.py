@@ -1,7 +1,9 @@
-"""The canonical parameter frame of one surface (Satoh et al. Sec. 3.2): s runs across the
-common boundary (s = 0 on it, into the surface), t along it, the same way on both surfaces;
-the exact offset and its s, t derivatives there; and a fitted net mapped back onto the
-source's own parameters (native_surface)."""
+"""The canonical parameter frame of one surface: s runs across the common boundary (s = 0 on it,
+into the surface), t along it, the same way on both surfaces; the exact offset and its s, t
+derivatives there; and a fitted net mapped back onto the source's own parameters
+(native_surface).
+Paper: Satoh et al., Sec. 3.2. Notes: docs/methods/satoh.md.
+"""
 from dataclasses import dataclass
 
 import numpy as np

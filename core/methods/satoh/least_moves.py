@@ -1,6 +1,8 @@
-"""Appendix A of Satoh et al.: control points moved as little as possible under linear
-constraints (A.1-A.3), and the balance of three coplanar vectors (Eq. 3.11). Used by Becker's
-C1 adjustments (Step 3, becker) and the pair constraints (Sec. 3.3, constraints)."""
+"""Control points moved as little as possible under linear constraints, and the balance of
+three coplanar vectors. Used by Becker's C1 adjustments (becker) and the pair constraints
+(constraints).
+Paper: Satoh et al., Appendix A (A.1-A.3) and Eq. 3.11. Notes: docs/methods/satoh.md.
+"""
 import numpy as np
 
 from ...splines.differential import cross

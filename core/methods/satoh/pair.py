@@ -1,44 +1,9 @@
 """Offsets of two G1-joined surfaces as two C1 bicubic B-splines with no gap and no crease on
-their common boundary: Satoh, Matsuyama, Konno, Tokuyama, "High-quality approximation technique
-for two G1-continuous offset surfaces" (Sections 3.2-3.3, Eqs. 3.1-3.30, Appendix). This module
-is the method's entry: the input checks (two B-spline surfaces, a common boundary joined G1 and
-parameterised alike, no cusp) and the results; the steps live beside it.
-
-Each surface is handled in a canonical parameter frame (s, t) in [0, 1]^2 (frame): s runs across
-the common boundary (s = 0 on it, into the surface), t along it, the same way on both surfaces.
-The piecewise bicubic Bezier patches of one surface form a tensor grid (s breaks x t breaks),
-stored as one C0 control net of (3 ms + 1) x (3 mt + 1) points (surface): patch (i, j) is
-net[3i:3i+4, 3j:3j+4]; nodes, patch edges and the Becker adjustments are slices of it. Both
-surfaces share the t breaks, so their patches meet one-on-one along the common boundary
-(Step 4), and they share row 0 of the net (the common boundary curves R, Sec. 3.3.1).
-
-Pipeline (one round per refinement, repeated until every patch is within the tolerance:
-refinement):
-  Step 1  patch edges (edges): constrained least squares on adaptive samples (angle
-          tolerance); inner points (surface): least squares on the product samples.
-  Step 3  Becker's C1 adjustments, Eqs. 3.1-3.6 (becker; the least moves of Appendix A:
-          least_moves).
-  Step 4  at least four couples along the common boundary, one-on-one (shared t breaks).
-  3.3     G1 + C1 along the common boundary (constraints): alpha (3.14), gamma = 0 at the
-          couples' joints (3.12), V_k (3.15), the least-squares moves 3.16-3.30 (Appendix
-          A.1-A.3).
-  Step 2  profile error by Newton nearest points at the fitting samples and a check grid;
-          bisection of the failing patches (their grid row / column) (profile_errors).
-  check   once every sample passes: the error of the two B-splines as docs/DESIGN.md defines it,
-          the distance from the exact offset measured both ways on a dense grid with
-          nearest-point refinement (fitting.offset_distances); where it misses the tolerance,
-          Step 2's bisection of the patches holding the missing samples, and again (at most
-          MAX_DENSE_REFINEMENTS times; still missing: flagged).
-Finally the nets become two bicubic B-splines with interior knots of multiplicity 2
-(frame.native_surface).
-
-Each result's meta: method, distance, tolerance, angle_tolerance, source, degree, patches,
-grid, couples, alpha, rounds (refinement rounds, dense ones included), dense_refinements,
-closed_boundary, max_gap and max_crease_deg (boundary.measure_join of the two results), and
-the error figures of fitting.OffsetDistance.meta: max_error (the sampled Hausdorff distance
-from the exact offset, the larger direction), max_error_to_offset (result -> offset),
-max_error_from_offset (offset -> result), error_measure ("sampled"), measured on a
-REPORT_GRID^2 grid of the source's domain plus every knot.
+their common boundary. This module is the method's entry: the input checks (two B-spline
+surfaces, a common boundary joined G1 and parameterised alike, no cusp) and the results and
+their meta; the steps live beside it.
+Paper: Satoh et al., Sec. 3.2-3.3 (Steps 1-4, Eqs. 3.1-3.30, Appendix A).
+Notes: docs/methods/satoh.md.
 """
 import time
 

@@ -1,6 +1,7 @@
-"""Step 2 of Satoh et al.: the profile error, the distance from each exact sample point to its
-patch (Newton nearest points), and the bisection of the failing patches' grid rows / columns
-it asks for."""
+"""The profile error, the distance from each exact sample point to its patch (Newton nearest
+points), and the bisection of the failing patches' grid rows / columns it asks for.
+Paper: Satoh et al., Sec. 3.2 Step 2. Notes: docs/methods/satoh.md.
+"""
 import numpy as np
 
 from ...geometry import nearest

@@ -1,7 +1,9 @@
-"""The refinement loop of Satoh et al. (Sections 3.2-3.3 repeated): fit (Steps 1, 3), pair
-constraints (3.3), measure (Step 2), bisect, until every sample of both surfaces is within the
-tolerance; then the dense check (the error as docs/DESIGN.md defines it, both ways) bisects
-where it misses, at most MAX_DENSE_REFINEMENTS times."""
+"""The refinement loop: fit (Steps 1, 3), pair constraints (3.3), measure (Step 2), bisect,
+until every sample of both surfaces is within the tolerance; then the dense check (the error
+as docs/DESIGN.md defines it, both ways) bisects where it misses, at most
+MAX_DENSE_REFINEMENTS times.
+Paper: Satoh et al., Sec. 3.2-3.3 (Steps 1-4 repeated). Notes: docs/methods/satoh.md.
+"""
 from dataclasses import dataclass, field
 
 import numpy as np

@@ -1,8 +1,8 @@
-"""Steps 1 and 3 of Satoh et al. on one surface's patch grid (s breaks x t breaks): the edges
-(edges), the inner control points by least squares on product samples, Becker's C1
-adjustments (becker); the samples its error is measured at (fitting samples and a check grid).
-The grid's bicubic Bezier patches are one C0 control net of (3 ms + 1) x (3 mt + 1) points:
-patch (i, j) is net[3i:3i+4, 3j:3j+4]."""
+"""Steps 1 and 3 on one surface's patch grid (s breaks x t breaks): the edges, the inner
+control points by least squares on product samples, Becker's C1 adjustments; the samples its
+error is measured at. Patch (i, j) of the grid is net[3i:3i+4, 3j:3j+4] of one C0 net.
+Paper: Satoh et al., Sec. 3.2 Steps 1 and 3. Notes: docs/methods/satoh.md.
+"""
 import functools
 from dataclasses import dataclass
 

@@ -1,11 +1,9 @@
-"""The work of the pair method's first patch grid, estimated before it runs (issue 18). Step 1
-bisects every patch edge until the end tangents of its sections differ by less than the angle
-tolerance (edges.adaptive_samples, at most 2^MAX_EDGE_DEPTH times), and each surface's samples
-are the product of its edges' parameters; the method's peak memory grows with that product
-(measured on the bottle: 2.2e6 samples at 0.3 degrees ran in 0.6 GB, 9.8e6 at 0.1 in 2.5 GB,
-1.5e7 at 0.03 in 3.8 GB; 0.01 ran out of 4 GB after 38 s). An angle tolerance whose first grid
-does not fit MEMORY_BUDGET is refused, naming one that does.
-Paper: Satoh et al., Step 1 (adaptive edge samples) and Step 4 (the first grid)."""
+"""The work of the pair method's first patch grid, estimated before it runs (issue 18): the
+product of the edges' adaptive samples, against MEMORY_BUDGET; an angle tolerance whose first
+grid does not fit is refused, naming one that does (the measurements are in the notes).
+Paper: Satoh et al., Step 1 (adaptive edge samples) and Step 4 (the first grid).
+Notes: docs/methods/satoh.md.
+"""
 import numpy as np
 
 from ...errors import InputError
