@@ -22,17 +22,23 @@ result of a trimmed base says `trims_from_source: False` and why in `trims_not_c
 pair method's nets live in their own frames, the exact method's pieces are triangular patches:
 no (u, v) of the base), never a silent loss. Untrimmed bases' results are as before.
 """
+from __future__ import annotations
+
 import math
+from collections.abc import Iterable, Sequence
+from typing import Any
 
 import numpy as np
 
 from . import methods
 from .splines import triangular
 from .splines.bspline import check_normals
+from .splines.entities import Entity
 from .errors import InputError
 
 
-def offset(entities, method, distance, tolerance=None, **options):
+def offset(entities: Sequence[Entity], method: str, distance: float, tolerance: float | None = None,
+           **options: Any) -> list[Entity]:
     """Offset `entities` (engine objects) by `distance` (a length, signed along S_u x S_v)."""
     if not entities:
         raise InputError("nothing to offset: no surface or curve given")
@@ -55,7 +61,7 @@ def offset(entities, method, distance, tolerance=None, **options):
 
 
 
-def carry_trims(entities, results, method):
+def carry_trims(entities: Sequence[Entity], results: list[Entity], method: str) -> list[Entity]:
     """The results, those of trimmed base surfaces with the base's trims (the same loops, the
     same curves) where the method keeps the base's parameter domain and the result lies on it,
     saying so in meta (`trims_from_source`, and `trims_not_carried` with the reason where the
@@ -96,7 +102,7 @@ MAX_PATCHES = 40000  # Bezier patches (knot spans) of one entity an offset or an
 # ran out of 6 GB after 98 s; the inspection mesh has a vertex per span corner at least
 
 
-def patch_counts(entity):
+def patch_counts(entity: Entity) -> tuple[int, ...]:
     """The knot spans (Bezier pieces) of an entity in each of its directions: distinct knots
     inside its domain, less one (a triangular patch: one)."""
     kind = getattr(entity, "kind", None)
@@ -114,7 +120,7 @@ def patch_counts(entity):
     return tuple(counts)
 
 
-def check_work(entities, limit=None):
+def check_work(entities: Iterable[Entity], limit: int | None = None) -> None:
     """InputError, before any work, for an entity of more than MAX_PATCHES Bezier patches
     (the work and the memory of every method and of the inspection grow with them), saying
     what to do."""
@@ -142,7 +148,7 @@ SUMMARY_KEYS = ("certified_bound", "sampled_spans", "sampled_bound", "max_gap", 
                 "degenerate_points", "flags")
 
 
-def summary_lines(results):
+def summary_lines(results: Iterable[Entity]) -> list[str]:
     """One human line per result: its name and the quality figures its method measured."""
     lines = []
     for entity in results:

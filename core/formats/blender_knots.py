@@ -14,9 +14,13 @@ first order - 1 points repeated at the end); `wrap_indices` gives that unwrapped
 the knot vector returned for a cyclic direction already has the matching length
 count + 2 * order - 1, so the unwrapped spline is an ordinary B-spline on [knots[p], knots[n]].
 """
+from __future__ import annotations
+
 from dataclasses import dataclass
 
 import numpy as np
+
+from ..splines.types import ArrayLike, Indices, Interval, Knots, Parameters
 
 MIN_ORDER = 2    # RNA range of order_u / order_v
 MAX_ORDER = 64
@@ -35,15 +39,15 @@ class KnotMode:
     cyclic: bool = False
 
     @property
-    def degree(self):
+    def degree(self) -> int:
         return self.order - 1
 
     @property
-    def unwrapped_count(self):
+    def unwrapped_count(self) -> int:
         """Control points of the unwrapped spline: cyclic directions repeat order - 1 of them."""
         return self.count + (self.order - 1 if self.cyclic else 0)
 
-    def problem(self, surface_axis=None, curve_object=False):
+    def problem(self, surface_axis: str | None = None, curve_object: bool = False) -> str | None:
         """Why Blender refuses to evaluate this direction, or None when it can.
 
         `nurb_check_valid` (curve.cc, SURFACE objects and `valid_message`): at least two
@@ -72,7 +76,7 @@ class KnotMode:
                     else f"{needed} more point(s) needed for Bézier")
         return None
 
-    def knots(self):
+    def knots(self) -> Knots:
         """The knot vector Blender builds (`calcknots`), length unwrapped_count + order.
 
         Integer knots stepping by 1. Inner knots repeat order - 1 times in Bezier mode, once
@@ -103,16 +107,16 @@ class KnotMode:
         k = np.arange(total)
         return (body[k % body_length] + (k // body_length) * current).astype(float)
 
-    def domain(self):
+    def domain(self) -> Interval:
         """Parameter interval Blender evaluates: [knots[order - 1], knots[unwrapped_count]]."""
         knots = self.knots()
         return float(knots[self.order - 1]), float(knots[self.unwrapped_count])
 
-    def wrap_indices(self):
+    def wrap_indices(self) -> Indices:
         """Indices into the spline's own points of the unwrapped control points."""
         return np.arange(self.unwrapped_count) % self.count
 
-    def surface_parameters(self, resolution):
+    def surface_parameters(self, resolution: int) -> Parameters:
         """Where BKE_nurb_makeFaces samples this direction of a surface (count > 1 rows).
 
         count * resolution parameters, uniform over the domain, the end excluded when cyclic
@@ -120,7 +124,7 @@ class KnotMode:
         """
         return self._uniform(self.count * resolution)
 
-    def legacy_curve_parameters(self, resolution):
+    def legacy_curve_parameters(self, resolution: int) -> Parameters:
         """Where BKE_nurb_makeCurve samples a one-row spline of a SURFACE object.
 
         resolution * segments parameters (segments = count, or count - 1 when open), uniform
@@ -129,7 +133,8 @@ class KnotMode:
         segments = self.count if self.cyclic else self.count - 1
         return self._uniform(resolution * segments)
 
-    def curve_parameters(self, resolution, version=CURVES_SAMPLING_SINCE):
+    def curve_parameters(self, resolution: int,
+                         version: tuple[int, ...] = CURVES_SAMPLING_SINCE) -> Parameters:
         """Where Blender `version` samples a NURBS spline of a CURVE object.
 
         5.0 and newer (`calculate_basis_cache` of geometry Curves): `resolution` uniform steps
@@ -148,7 +153,8 @@ class KnotMode:
             params = np.append(params, knots[n])
         return params
 
-    def curve_drawing(self, resolution, version=CURVES_SAMPLING_SINCE):
+    def curve_drawing(self, resolution: int,
+                      version: tuple[int, ...] = CURVES_SAMPLING_SINCE) -> str:
         """What Blender `version` draws for this (valid) spline of a CURVE object: 'curve' (its
         points at curve_parameters), or, before 5.0 only, 'polygon' for a cyclic spline at
         resolution 1 (one point per control point: the control points themselves) and 'point'
@@ -170,7 +176,8 @@ class KnotMode:
         return start + step * np.arange(samples)
 
 
-def find_mode(knots, degree, count, cyclic, curve_object=False, tolerance=1e-9):
+def find_mode(knots: ArrayLike, degree: int, count: int, cyclic: bool, curve_object: bool = False,
+              tolerance: float = 1e-9) -> tuple[KnotMode, float, float] | None:
     """The valid Blender knot mode whose vector equals `knots` up to an affine map, or None.
 
     knots: a complete vector of an unwrapped spline with `count` Blender points (cyclic: the
@@ -196,7 +203,9 @@ def find_mode(knots, degree, count, cyclic, curve_object=False, tolerance=1e-9):
     return None
 
 
-def fit_direction(knots, degree, control, axis=0, curve_object=False, tolerance=1e-9):
+def fit_direction(knots: ArrayLike, degree: int, control: ArrayLike, axis: int = 0,
+                  curve_object: bool = False,
+                  tolerance: float = 1e-9) -> tuple[KnotMode, float, float] | None:
     """How Blender can hold one direction of a spline exactly: (mode, scale, shift) or None.
 
     control: the homogeneous control net (w * P, w) with this direction along `axis`. A

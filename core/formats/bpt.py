@@ -9,12 +9,16 @@ Each patch becomes a Bezier BSplineSurface (knots [0]*(d+1) + [1]*(d+1)) with u 
 a row and v from row to row: points[i][j] is point i of row j. With that choice S_u x S_v points
 out of the teapot on every patch, so a positive offset distance thickens it outwards.
 """
+from __future__ import annotations
+
+import os
 import pathlib
 
 import numpy as np
 
 from ..splines.bspline import BSplineSurface
 from ..errors import InputError
+from ..splines.types import Knots
 
 
 class _Lines:
@@ -61,11 +65,11 @@ class _Lines:
             self.fail(self.lines[self.pos][0], "unexpected content after the last patch")
 
 
-def bezier_knots(degree):
+def bezier_knots(degree: int) -> Knots:
     return np.r_[np.zeros(degree + 1), np.ones(degree + 1)]
 
 
-def loads(text, prefix="patch", source="input"):
+def loads(text: str, prefix: str = "patch", source: str = "input") -> list[BSplineSurface]:
     """Bezier patches of a .bpt text as BSplineSurfaces named `prefix.NN` (NN from 00)."""
     lines = _Lines(text, source)
     (count,) = lines.integers(1, "the patch count")
@@ -84,7 +88,7 @@ def loads(text, prefix="patch", source="input"):
     return patches
 
 
-def read(path):
+def read(path: str | os.PathLike) -> list[BSplineSurface]:
     """The patches of the .bpt file at `path`, named after its stem (teapot.bpt: teapot.00 ...)."""
     path = pathlib.Path(path)
     try:

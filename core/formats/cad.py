@@ -8,11 +8,15 @@ reader package (pyiges, rhino3dm: bundled wheels of the extension), a file the r
 an error a reader meets in a corrupted file it did not check for, a file holding nothing the
 engine reads (with the report's reasons).
 """
+from __future__ import annotations
+
 import importlib
 import os
 import pathlib
+from collections.abc import Callable
 
 from ..errors import InputError
+from ..splines.bspline import BSplineCurve, BSplineSurface
 
 # suffix (lower case) -> (module of core.formats, name of the format)
 FORMATS = {".igs": ("iges", "IGES"), ".iges": ("iges", "IGES"),
@@ -20,12 +24,14 @@ FORMATS = {".igs": ("iges", "IGES"), ".iges": ("iges", "IGES"),
            ".3dm": ("rhino", "Rhino .3dm")}
 
 
-def format_of(path):
+def format_of(path: str | os.PathLike) -> tuple[str, str] | None:
     """(module name, format name) of a CAD file's suffix (case-insensitive), or None."""
     return FORMATS.get(pathlib.Path(os.fspath(path)).suffix.lower())
 
 
-def read(path, progress=None):
+def read(
+        path: str | os.PathLike, progress: Callable[[float], None] | None = None
+) -> tuple[list[BSplineSurface | BSplineCurve], list[str]]:
     """(entities, report) of the CAD file at `path` through its reader (core.formats.iges /
     step / rhino); `progress(fraction)` as the reader goes. InputError naming the file for
     anything wrong with it."""

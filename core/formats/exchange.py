@@ -36,17 +36,25 @@ to the same double, so write -> read -> write gives identical text and identical
 are written through write_atomic (a temporary file in the same folder renamed into place), so a
 failed write leaves no partial file.
 """
+from __future__ import annotations
+
 import contextlib
 import json
 import os
 import re
 import tempfile
+from collections.abc import Iterable, Iterator, Sequence
+from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
 
 from ..splines.bspline import BSplineCurve, BSplineSurface
 from ..errors import InputError
 from .trims import check_loops
+from ..splines.types import ArrayLike, Derivatives, Interval, Rectangle, Values
+
+if TYPE_CHECKING:  # imported where first needed (_read_triangular)
+    from ..splines.triangular import TriangularBezier
 
 FORMAT = "offset-inspector"
 VERSION = 2  # written; read: VERSIONS
@@ -77,7 +85,8 @@ class ScalarSpline:
 
     kind = "bspline_scalar"
 
-    def __init__(self, degree, knots, values, name="scalar", meta=None):
+    def __init__(self, degree: int | Sequence[int], knots: ArrayLike | Sequence[ArrayLike],
+                 values: ArrayLike, name: str = "scalar", meta: dict | None = None) -> None:
         self.name = str(name)
         self.values = np.asarray(values, dtype=float)
         self.meta = dict(meta or {})
@@ -105,16 +114,17 @@ class ScalarSpline:
                                  f"{int(degree) + 1} values along axis {axis}")
 
     @property
-    def domain(self):
+    def domain(self) -> Interval | Rectangle:
         return self._carrier.domain
 
-    def derivatives(self, u, v=None, order=1, grid=False):
+    def derivatives(self, u: ArrayLike, v: ArrayLike | None = None, order: int = 1,
+                    grid: bool = False) -> Derivatives:
         """Value and derivatives: (order+1, m) of a curve, (order+1, order+1, ...) of a surface."""
         if self.parametric_dim == 1:
             return self._carrier.derivatives(u, order)[..., 0]
         return self._carrier.derivatives(u, v, order, grid)[..., 2]
 
-    def evaluate(self, u, v=None, grid=False):
+    def evaluate(self, u: ArrayLike, v: ArrayLike | None = None, grid: bool = False) -> Values:
         ders = self.derivatives(u, v, 0, grid)
         return ders[0] if self.parametric_dim == 1 else ders[0, 0]
 
@@ -125,6 +135,10 @@ class ScalarSpline:
 # ---------------------------------------------------------------------------------- reading
 
 _FROM_FIELD = object()  # numbers(): read the named field itself
+
+
+# the kinds above
+Entity: TypeAlias = "BSplineCurve | BSplineSurface | TriangularBezier | ScalarSpline"
 
 
 class _Entity:
@@ -394,7 +408,7 @@ _BRACKET_STEP[[ord("["), ord("{")]] = 1
 _BRACKET_STEP[[ord("]"), ord("}")]] = -1
 
 
-def nesting_depth(text):
+def nesting_depth(text: str) -> int:
     """How deep the brackets of a JSON text nest (strings left out), without recursion: about
     0.1 s for 10 MB."""
     codes = np.frombuffer(_STRING.sub('""', text).encode("utf-8", "replace"), dtype=np.uint8)
@@ -409,7 +423,7 @@ def _parse_int(digits):
     return int(digits) if len(digits) <= MAX_INTEGER_DIGITS else float(digits)
 
 
-def loads(text):
+def loads(text: str) -> list[Entity]:
     """Entities from the text of an exchange file; InputError for anything the format refuses."""
     depth = nesting_depth(text)
     if depth > MAX_DEPTH:
@@ -442,7 +456,7 @@ def loads(text):
     return [_read_entity(i, raw) for i, raw in enumerate(entities)]
 
 
-def read(path):
+def read(path: str | os.PathLike) -> list[Entity]:
     """Entities of the exchange file at `path`; messages start with the path."""
     try:
         with open(path, encoding="utf-8-sig") as handle:  # tolerate a byte-order mark
@@ -517,21 +531,21 @@ def _dump_entity(index, entity):
                            for k, v in fields.items()) + "}"
 
 
-def dumps(entities):
+def dumps(entities: Iterable[Entity]) -> str:
     """The exchange-file text of `entities`: one entity per line, floats written exactly."""
     body = ",\n".join(_dump_entity(i, e) for i, e in enumerate(entities))
     head = f'{{"format": "{FORMAT}", "version": {VERSION}, "entities": ['
     return f"{head}\n{body}\n]}}\n" if body else f"{head}]}}\n"
 
 
-def write(path, entities):
+def write(path: str | os.PathLike, entities: Iterable[Entity]) -> None:
     """Write `entities` to `path` (UTF-8, write_atomic); InputError if they cannot be written
     (NonFiniteResult when they hold NaN or infinite values: nothing is written then)."""
     write_atomic(path, dumps(entities))
 
 
 @contextlib.contextmanager
-def atomic_path(path):
+def atomic_path(path: str | os.PathLike) -> Iterator[str]:
     """A temporary path in the folder of `path` (same suffix) for the body of a with statement
     to write; renamed into place when the body succeeds, removed when it fails. An OSError
     (no such folder, a file-size limit, a full disk) becomes an InputError naming `path`."""
@@ -563,7 +577,7 @@ def _umask():
     return mask
 
 
-def write_atomic(path, data):
+def write_atomic(path: str | os.PathLike, data: str | bytes) -> None:
     """Write text (UTF-8) or bytes to `path` through atomic_path: the whole file or none."""
     payload = data.encode("utf-8") if isinstance(data, str) else data
     with atomic_path(path) as temporary:
@@ -573,7 +587,7 @@ def write_atomic(path, data):
             os.fsync(handle.fileno())
 
 
-def source_names(entity):
+def source_names(entity: Entity) -> list[str]:
     """The names of the entities `entity` was made from: its meta "source", a list of names
     (docs/DESIGN.md); a file written before sources were lists holds one plain name, read as
     [name]."""

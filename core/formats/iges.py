@@ -16,12 +16,15 @@ of knots, weights and control points are checked against each entity's degree an
 (pyiges slices them without checking). Independent entities of other kinds are skipped and
 counted in the report (one line per kind and reason), never dropped silently.
 """
+from __future__ import annotations
+
 import collections
 import contextlib
 import io
 import itertools
 import os
 import re
+from collections.abc import Callable
 
 import numpy as np
 
@@ -29,6 +32,7 @@ from ..splines.bspline import BSplineCurve, BSplineSurface
 from ..errors import InputError
 from . import trims as trim_loops
 from .skips import Skip, Skipped, trimmed
+from ..splines.types import Points, Rectangle
 
 # Global section unit flags (IGES 5.3 Sec. 2.2.4.3.14): flag -> (name, metres per unit)
 UNITS = {1: ("in", 0.0254), 2: ("mm", 0.001), 4: ("ft", 0.3048), 5: ("mi", 1609.344),
@@ -114,7 +118,7 @@ def _global_fields(text, separators):
     return fields
 
 
-def units(path, global_text):
+def units(path: str, global_text: str) -> dict[str, str | float | None]:
     """{units, unit_scale (metres per unit), model_scale} of the Global section."""
     from pyiges import Iges
     try:
@@ -361,7 +365,8 @@ class _Reader:
                 for c in self.curves(self.entity(b_pointer, e))]
 
 
-def arc_curve(center, radius, start_angle, sweep, z, name):
+def arc_curve(center: Points, radius: float, start_angle: float, sweep: float, z: float,
+              name: str) -> BSplineCurve:
     """A circular arc (counter-clockwise from start_angle by sweep) as an exact rational
     quadratic B-spline (NURBS Book A7.1: pieces of at most 90 degrees), in the plane z."""
     pieces = int(np.ceil(sweep / (np.pi / 2) - 1e-12))
@@ -376,7 +381,7 @@ def arc_curve(center, radius, start_angle, sweep, z, name):
     return BSplineCurve(2, knots, points, weights, name)
 
 
-def boundary_loop(domain):
+def boundary_loop(domain: Rectangle) -> list[BSplineCurve]:
     """The domain's boundary, counter-clockwise, as four lines."""
     (u0, u1), (v0, v1) = domain
     corners = [(u0, v0), (u1, v0), (u1, v1), (u0, v1)]
@@ -384,7 +389,9 @@ def boundary_loop(domain):
             for i in range(4)]
 
 
-def read(path, progress=None):
+def read(
+        path: str | os.PathLike, progress: Callable[[float], None] | None = None
+) -> tuple[list[BSplineSurface | BSplineCurve], list[str]]:
     """(entities, report) of the IGES file at `path`: BSplineSurfaces (trimmed ones with their
     `trims`) and BSplineCurves, each with meta (source_format, source_entity, units,
     unit_scale, orientation); report lines name what was skipped and why. `progress(fraction)`

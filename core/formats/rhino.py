@@ -17,7 +17,11 @@ degree 1, a parallelogram net, equal weights) gets its loops exactly, its edges'
 mapped back by the plane's inverse affine map (weights unchanged); any other trimmed face is
 skipped and counted in the report. Units: ON_3dmSettings::m_ModelUnitsAndTolerances.
 """
+from __future__ import annotations
+
 import os
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -25,6 +29,7 @@ from ..splines.bspline import BSplineCurve, BSplineSurface
 from ..errors import InputError
 from . import trims as trim_loops
 from .skips import Skip, Skipped, trimmed
+from ..splines.types import Matrix, Parameters, Points
 
 # ON::LengthUnitSystem names (rhino3dm.UnitSystem) -> (short name, metres per unit)
 UNITS = {"Angstroms": ("angstrom", 1e-10), "Nanometers": ("nm", 1e-9), "Microns": ("um", 1e-6),
@@ -57,7 +62,7 @@ def _split_weights(homogeneous):
     return points, (None if np.all(w == 1.0) else w)
 
 
-def surface_from(nurbs, name):
+def surface_from(nurbs: Any, name: str) -> BSplineSurface:
     """An ON_NurbsSurface (rhino3dm.NurbsSurface) as a BSplineSurface."""
     cv = nurbs.Points
     nu, nv = cv.CountU, cv.CountV
@@ -73,7 +78,7 @@ def surface_from(nurbs, name):
     return BSplineSurface((nurbs.OrderU - 1, nurbs.OrderV - 1), knots, points, weights, name)
 
 
-def curve_from(nurbs, name, dimension=3):
+def curve_from(nurbs: Any, name: str, dimension: int = 3) -> BSplineCurve:
     """An ON_NurbsCurve as a BSplineCurve (its first `dimension` coordinates)."""
     cv = nurbs.Points
     homogeneous = np.array([(p.X, p.Y, p.Z, p.W) for p in (cv[i] for i in range(len(cv)))])
@@ -84,7 +89,7 @@ def curve_from(nurbs, name, dimension=3):
     return BSplineCurve(nurbs.Order - 1, knots, points[:, :dimension], weights, name)
 
 
-def affine_map(surface):
+def affine_map(surface: BSplineSurface) -> tuple[Points, Matrix, Parameters] | None:
     """(origin, M 3x2, (u0, v0)) when the surface is a plane parametrised affinely (degree 1,
     a parallelogram net, equal weights): S(u, v) = origin + M (u - u0, v - v0); else None."""
     if surface.degree != (1, 1) or surface.shape != (2, 2):
@@ -177,7 +182,7 @@ def _object_entities(rhino3dm, geometry, name, meta, skipped):
     raise Skip("not geometry the engine reads")
 
 
-def units(rhino3dm, model):
+def units(rhino3dm: Any, model: Any) -> dict[str, str | float | None]:
     system = model.Settings.ModelUnitSystem
     name = getattr(system, "name", str(system).rsplit(".", 1)[-1])
     short, scale = UNITS.get(name, (name.lower(), None))
@@ -185,7 +190,9 @@ def units(rhino3dm, model):
             "model_tolerance": float(model.Settings.ModelAbsoluteTolerance)}
 
 
-def read(path, progress=None):
+def read(
+        path: str | os.PathLike, progress: Callable[[float], None] | None = None
+) -> tuple[list[BSplineSurface | BSplineCurve], list[str]]:
     """(entities, report) of the .3dm file at `path`: BSplineSurfaces (Brep faces with their
     `trims`) and BSplineCurves with meta (source_format, source_entity, units, unit_scale,
     orientation); report lines name what was skipped and why. InputError for a file that is

@@ -13,8 +13,11 @@ all lie on the domain's boundary lines): trimmed faces, analytic faces (PLANE, C
 SURFACE, ...) and other surfaces are skipped and counted in the report. Units: the
 LENGTH_UNIT of the file (SI_UNIT with its prefix, or a CONVERSION_BASED_UNIT named inch / foot).
 """
+from __future__ import annotations
+
 import os
 import re
+from collections.abc import Callable
 
 import numpy as np
 
@@ -120,7 +123,7 @@ def _tokens(text, where):
     return tokens
 
 
-def parse(text, source="input"):
+def parse(text: str, source: str = "input") -> dict[int, dict[str, list]]:
     """{instance id: {entity name: parameters}} of a Part 21 text (a complex instance has one
     entry per partial entity); InputError naming the source and instance for bad text."""
     head = text.lstrip("\ufeff").lstrip()
@@ -267,7 +270,7 @@ class _Model:
         return False
 
 
-def units(model):
+def units(model: _Model) -> dict[str, str | float | None]:
     for parts in model.instances.values():
         if "LENGTH_UNIT" not in parts:
             continue
@@ -284,7 +287,8 @@ def units(model):
     return {"units": None, "unit_scale": None}
 
 
-def read(path, progress=None):
+def read(path: str | os.PathLike,
+         progress: Callable[[float], None] | None = None) -> tuple[list[BSplineSurface], list[str]]:
     """(entities, report) of the STEP file at `path`: a BSplineSurface per ADVANCED_FACE read,
     with meta (source_format, source_entity, units, unit_scale, orientation); report lines
     name the faces skipped and why. InputError for a file that is not STEP, truncated or

@@ -7,10 +7,14 @@ entity 144 and of OpenNURBS's ON_BrepLoop); `orient` makes every reader's loops 
 Reversal and the (u, v) swap are exact (knots mirrored, points reordered or their
 coordinates exchanged); closure is measured on the surface, in model space (CAD files
 close loops to their modelling tolerance, not exactly), the domain check samples the curves."""
+from __future__ import annotations
+
 import numpy as np
 
-from ..splines.bspline import DEFAULT_RELATIVE_TOLERANCE, BSplineCurve, default_tolerance
+from ..splines.bspline import (DEFAULT_RELATIVE_TOLERANCE, BSplineCurve, BSplineSurface,
+                               default_tolerance)
 from ..errors import InputError
+from ..splines.types import Points, Values
 
 CLOSURE_TOLERANCE = DEFAULT_RELATIVE_TOLERANCE  # a loop's gaps on the surface, relative to its
 # control net's bounding-box diagonal: the engine's default tolerance (bspline.default_tolerance);
@@ -20,8 +24,10 @@ THIN_LOOP = 0.1  # a loop whose control polygon's area is below this fraction of
 # box is oriented by its sampled curves (the polygon's sign is sure for fuller loops)
 SAMPLES_PER_SPAN = 8  # points per knot span where areas and domain checks sample a curve
 
+Loop = list[BSplineCurve]  # a closed trimming loop: 2-D curves in (u, v), end to start
 
-def reverse_curve(curve):
+
+def reverse_curve(curve: BSplineCurve) -> BSplineCurve:
     """The same point set run backwards: knots a + b - t in reverse order (exact)."""
     knots = curve.knots[0] + curve.knots[-1] - curve.knots[::-1]
     weights = None if curve.weights is None else curve.weights[::-1]
@@ -29,16 +35,16 @@ def reverse_curve(curve):
                         curve.meta)
 
 
-def reverse_loop(loop):
+def reverse_loop(loop: Loop) -> Loop:
     return [reverse_curve(c) for c in loop[::-1]]
 
 
-def swap_uv_curve(curve):
+def swap_uv_curve(curve: BSplineCurve) -> BSplineCurve:
     return BSplineCurve(curve.degree, curve.knots, curve.points[:, ::-1], curve.weights,
                         curve.name, curve.meta)
 
 
-def samples(curve):
+def samples(curve: BSplineCurve) -> Points:
     """Points along the curve: SAMPLES_PER_SPAN per non-empty knot span, both ends included."""
     breaks = np.unique(curve.knots[curve.degree:len(curve.knots) - curve.degree])
     steps = np.arange(SAMPLES_PER_SPAN) / SAMPLES_PER_SPAN
@@ -46,16 +52,16 @@ def samples(curve):
     return curve.evaluate(np.r_[t, breaks[-1]])
 
 
-def loop_polygon(loop):
+def loop_polygon(loop: Loop) -> Points:
     return np.concatenate([samples(c) for c in loop])
 
 
-def signed_area(loop):
+def signed_area(loop: Loop) -> float:
     """The (sampled) area the loop encloses: positive when it runs counter-clockwise."""
     return signed_area_of(loop_polygon(loop))
 
 
-def end_points(curve):
+def end_points(curve: BSplineCurve) -> tuple[Points, Points]:
     """(start, end): the end control points of a clamped curve, else evaluated."""
     p, k = curve.degree, curve.knots
     if k[0] == k[p] and k[-1] == k[-p - 1]:
@@ -64,32 +70,32 @@ def end_points(curve):
     return start, end
 
 
-def gaps(loop):
+def gaps(loop: Loop) -> Values:
     """Distance from each curve's end to the next one's start (the last to the first)."""
     starts, ends = (np.array(a) for a in zip(*(end_points(c) for c in loop)))
     return np.linalg.norm(np.roll(starts, -1, axis=0) - ends, axis=1)
 
 
-def signed_area_of(polygon):
+def signed_area_of(polygon: Points) -> float:
     x, y = polygon[:, 0], polygon[:, 1]
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
 
 
-def orient(loops, polygons=None):
+def orient(loops: list[Loop], polygons: list[Points] | None = None) -> list[Loop]:
     """The loops run outer counter-clockwise, holes clockwise (reversed where they do not)."""
     polygons = polygons or [loop_polygon(loop) for loop in loops]
     return [reverse_loop(loop) if (signed_area_of(polygon) < 0) == (index == 0) else loop
             for index, (loop, polygon) in enumerate(zip(loops, polygons))]
 
 
-def control_polygon(loop):
+def control_polygon(loop: Loop) -> Points:
     """The loop's control points in order: the curves lie in the convex hull of their control
     points (positive weights), and the polygon's signed area has the loop's sign unless the
     loop is thin (then `polygon_or_samples` samples the curves instead)."""
     return np.concatenate([c.points for c in loop])
 
 
-def polygon_or_samples(loop):
+def polygon_or_samples(loop: Loop) -> Points:
     """The control polygon where it decides the orientation and the domain check for sure
     enough (its area at least THIN_LOOP of its bounding box's), else the sampled curves."""
     polygon = control_polygon(loop)
@@ -99,7 +105,7 @@ def polygon_or_samples(loop):
     return loop_polygon(loop)
 
 
-def prepare(surface, loops):
+def prepare(surface: BSplineSurface, loops: list[Loop]) -> tuple[list[Loop], float]:
     """A reader's loops oriented (orient) and checked (check_loops): (loops, largest gap).
     Orientation and domain are judged on the control polygons where they decide (the curves
     lie in their convex hull; a thin loop or a control point outside the domain: sampled)."""
@@ -113,13 +119,13 @@ def prepare(surface, loops):
     return loops, check_loops(surface, loops, polygons)
 
 
-def swap_uv(loops):
+def swap_uv(loops: list[Loop]) -> list[Loop]:
     """The loops of the surface with u and v exchanged: coordinates swapped, then reversed so
     each keeps its sense (a swap mirrors the plane)."""
     return [reverse_loop([swap_uv_curve(c) for c in loop]) for loop in loops]
 
 
-def model_gaps(surface, loop):
+def model_gaps(surface: BSplineSurface, loop: Loop) -> Values:
     """Distance on the surface, in model space, from each curve's end to the next one's start."""
     starts, ends = (np.array(a) for a in zip(*(end_points(c) for c in loop)))
     both = surface.evaluate(np.r_[np.roll(starts[:, 0], -1), ends[:, 0]],
@@ -127,7 +133,8 @@ def model_gaps(surface, loop):
     return np.linalg.norm(both[:len(loop)] - both[len(loop):], axis=1)
 
 
-def check_loops(surface, loops, polygons=None):
+def check_loops(surface: BSplineSurface, loops: list[Loop],
+                polygons: list[Points] | None = None) -> float:
     """The largest gap (model space) of the surface's loops; InputError unless every loop is
     made of 2-D curves, closed on the surface within CLOSURE_TOLERANCE of its control net's
     bounding-box diagonal and inside its domain within DOMAIN_TOLERANCE of the domain's size."""

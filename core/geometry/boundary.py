@@ -9,15 +9,20 @@ An edge is (direction, side): `direction` is the parameter held FIXED on it (0: 
 `side` 0 / 1 its value at the start / end of the domain, so (0, 1) is the edge u = u1 (running
 along v) and (1, 0) the edge v = v0 (running along u). The running parameter is called t.
 """
+from __future__ import annotations
+
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..splines import basis
-from ..splines.bspline import BSplineCurve, bounding_box_diagonal
+from ..splines.bspline import BSplineCurve, BSplineSurface, bounding_box_diagonal
 from ..splines.differential import cross, norm
 from ..errors import InputError
+from ..splines.types import ArrayLike, Derivatives, Interval, Parameters, Points, Values
 
+Edge = tuple[int, int]  # (direction held fixed: 0 u, 1 v; side: 0 start, 1 end of the domain)
 EDGES = ((0, 0), (0, 1), (1, 0), (1, 1))
 DEFAULT_RELATIVE_TOLERANCE = 1e-6  # coincidence tolerance: this fraction of the model size
 BOUNDARY_SAMPLES = 201             # samples along an edge when looking for the common boundary
@@ -44,7 +49,7 @@ class CommonBoundary:
     domain_b: tuple = (0.0, 1.0)
     tolerance: float = 0.0
 
-    def swapped(self):
+    def swapped(self) -> CommonBoundary:
         """The same boundary seen from b (for measuring or painting b's side)."""
         order = slice(None, None, -1) if self.reversed else slice(None)
         return CommonBoundary(self.edge_b, self.edge_a, self.reversed, self.samples_b[order],
@@ -71,17 +76,18 @@ class JoinFigures:
 
 # ---------------------------------------------------------------- edges as curves
 
-def edge_label(edge):
+def edge_label(edge: Edge) -> str:
     direction, side = edge
     return f"{'uv'[direction]}={'01'[side]}"
 
 
-def edge_domain(surface, edge):
+def edge_domain(surface: BSplineSurface, edge: Edge) -> Interval:
     """The interval of the running parameter t of an edge."""
     return surface.domain[1 - edge[0]]
 
 
-def edge_parameters(surface, edge, t):
+def edge_parameters(surface: BSplineSurface, edge: Edge,
+                    t: ArrayLike) -> tuple[Parameters, Parameters]:
     """(u, v) arrays of the points t of an edge."""
     t = np.atleast_1d(np.asarray(t, dtype=float))
     direction, side = edge
@@ -89,7 +95,7 @@ def edge_parameters(surface, edge, t):
     return (fixed, t) if direction == 0 else (t, fixed)
 
 
-def edge_curve(surface, edge):
+def edge_curve(surface: BSplineSurface, edge: Edge) -> BSplineCurve:
     """The edge as a curve in t: S(u0, t) = sum_j (sum_i N_i(u0) w_ij P_ij) N_j(t) / (...), so
     its homogeneous control points are the net contracted with the basis values at the fixed
     parameter (exact, clamped or not)."""
@@ -103,23 +109,26 @@ def edge_curve(surface, edge):
                         name=f"{surface.name} {edge_label(edge)}")
 
 
-def edge_derivatives(surface, edge, t, order=0):
+def edge_derivatives(surface: BSplineSurface, edge: Edge, t: ArrayLike,
+                     order: int = 0) -> Derivatives:
     """Point and t-derivatives of the edge curve: (order + 1, m, 3)."""
     return edge_curve(surface, edge).derivatives(np.atleast_1d(t), order)
 
 
-def model_size(*surfaces):
+def model_size(*surfaces: BSplineSurface) -> float:
     """The diagonal of the bounding box of the control points (the length tolerances scale
     with; 1.0 for a model of no extent)."""
     return bounding_box_diagonal(*surfaces) or 1.0
 
 
-def nearest_on_edge(surface, edge, points, t0=None):
+def nearest_on_edge(surface: BSplineSurface, edge: Edge, points: ArrayLike,
+                    t0: ArrayLike | None = None) -> tuple[Parameters, Values]:
     """t of the nearest point of an edge to each point, and the distance (nearest_on_curve)."""
     return nearest_on_curve(edge_curve(surface, edge), points, t0)
 
 
-def nearest_on_curve(curve, points, t0=None):
+def nearest_on_curve(curve: BSplineCurve, points: ArrayLike,
+                     t0: ArrayLike | None = None) -> tuple[Parameters, Values]:
     """t of the nearest point of a curve to each point: dense seeds (or t0), then Newton's
     method on d/dt |C(t) - p|^2 / 2 = C'.(C - p) = 0 (step g / (C'.C' + C''.(C - p)), the
     gradient step where that is not positive), clamped to the domain. Returns (t, distance)."""
@@ -204,7 +213,7 @@ def _ends_match(curve_a, curve_b, tol):
     return min(same, flipped) <= tol
 
 
-def seams(surface, tolerance=None):
+def seams(surface: BSplineSurface, tolerance: float | None = None) -> list[CommonBoundary]:
     """The common boundaries of a closed surface with itself: in each direction whose knots
     are clamped (a periodic direction has no seam, its spline runs on smoothly) the first and
     the last edge when they coincide, as a clamped closed surface of revolution has."""
@@ -224,7 +233,8 @@ def seams(surface, tolerance=None):
     return found
 
 
-def find_common_boundary(a, b, tolerance=None):
+def find_common_boundary(a: BSplineSurface, b: BSplineSurface,
+                         tolerance: float | None = None) -> CommonBoundary:
     """The common boundary of surfaces a and b: the edge pair that coincides within `tolerance`
     (a length; default 1e-6 of the model size), checked both ways on dense samples with Newton
     nearest points. InputError when no edge pair coincides, naming the closest one."""
@@ -248,7 +258,10 @@ def find_common_boundary(a, b, tolerance=None):
         f"(tolerance {tol:.3g})")
 
 
-def common_boundary_or_none(a, b, tolerance=None, edge_pairs=None):
+def common_boundary_or_none(
+        a: BSplineSurface, b: BSplineSurface, tolerance: float | None = None,
+        edge_pairs: Sequence[tuple[Edge, Edge]] | None = None
+) -> CommonBoundary | None:
     """find_common_boundary without the explanation: None, cheaply, when a and b do not join
     (only edge pairs whose end points coincide are matched densely): for searches over many
     surfaces. InputError for edges that coincide but run apart. edge_pairs: only these
@@ -274,7 +287,7 @@ def common_boundary_or_none(a, b, tolerance=None, edge_pairs=None):
                           edge_domain(a, edge_a), edge_domain(b, edge_b), tol)
 
 
-def join_candidates(surfaces):
+def join_candidates(surfaces: Sequence[BSplineSurface]) -> list[tuple[int, int]]:
     """The pairs (i, j), i < j in lexicographic order, of the B-spline surfaces that can have a
     common boundary under common_boundary_or_none's default tolerance; every other pair has
     none (it returns None for it), so a search over many surfaces tries only these instead of
@@ -345,7 +358,7 @@ def _edge_normals(surface, edge, t):
     return normals
 
 
-def edge_orientation(edge):
+def edge_orientation(edge: Edge) -> float:
     """sign of N . (t x w) for the normal N = S_u x S_v, the edge tangent t (increasing
     parameter) and w pointing into the surface: u = u0 edge: S_v x S_u = -N; v = v0: +N; the
     far sides (u1, v1) turn w round."""
@@ -353,7 +366,8 @@ def edge_orientation(edge):
     return (-1.0 if direction == 0 else 1.0) * (1.0 if side == 0 else -1.0)
 
 
-def crease_deg(normals_a, tangents_a, edge_a, normals_b, tangents_b, edge_b):
+def crease_deg(normals_a: Points, tangents_a: Points, edge_a: Edge, normals_b: Points,
+               tangents_b: Points, edge_b: Edge) -> Values:
     """The crease angle (degrees, 0 to 180) between two surfaces at matched points of their
     common edge: atan2(|N_a x N_b|, s N_a . N_b) (accurate near 0), where s = +1 if the two are
     consistently oriented there (a mesh would traverse the edge in opposite directions: with
@@ -386,7 +400,8 @@ def _check_not_folded_back(a, b, boundary, angle_tolerance_deg):
             "along an edge")
 
 
-def check_g1(a, b, boundary, angle_tolerance_deg):
+def check_g1(a: BSplineSurface, b: BSplineSurface, boundary: CommonBoundary,
+             angle_tolerance_deg: float) -> float:
     """The largest angle (degrees) between the unit normals of a and b at the matched boundary
     points; InputError when it exceeds `angle_tolerance_deg` (Sec. 3.1: the pair method needs
     two G1 surfaces), naming where."""
@@ -413,7 +428,8 @@ def _rescale(t, source, target):
     return r0 + (np.asarray(t, dtype=float) - s0) * (r1 - r0) / (s1 - s0)
 
 
-def measure_join(a, b, boundary=None, samples=400, tolerance=None):
+def measure_join(a: BSplineSurface, b: BSplineSurface, boundary: CommonBoundary | None = None,
+                 samples: int = 400, tolerance: float | None = None) -> JoinFigures:
     """Gap and crease along the common boundary of a and b (see JoinFigures), at `samples`
     points of a's edge: gap by Newton nearest points on b's edge, crease from the unit normals.
 

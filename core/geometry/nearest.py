@@ -8,9 +8,15 @@ and derivatives(u, v, order) (BSplineSurface, TriangularBezier, quadratic_spline
 SplineSurface), or a PerPoint family (one surface per point: pair's bicubic patches). Vectorised:
 all points at once, only the unsettled ones iterated.
 """
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Protocol
+
 import numpy as np
 
 from ..splines.differential import normal_derivatives, unit_normals
+from ..splines.types import ArrayLike, Derivatives, Indices, Parameters, Points, Rectangle, Values
 
 NEWTON_STEPS = 30         # iterations (quadratic convergence: far more than needed)
 HALVINGS = 5              # step halvings while the squared distance grows
@@ -20,6 +26,13 @@ DISTANCE_SETTLE = 1e-9    # ... for a distance: the foot that far off changes it
 SEED_CHUNK = 2048         # points per chunk of the seed's brute force
 
 
+class Surface(Protocol):
+    """What the solver takes besides a PerPoint: a BSplineSurface, a TriangularBezier or a
+    quadratic_spline.SplineSurface (the methods' layer, above this one), each with `kind`,
+    `domain`, derivatives(u, v, order) and normals(u, v)."""
+    kind: str
+
+
 class PerPoint:
     """A family of surfaces, one per point, on one parameter box (pair's bicubic patches: each
     sample against its own patch): derivatives(index, u, v, order) -> (order + 1, order + 1,
@@ -27,7 +40,8 @@ class PerPoint:
     start is needed), distance 0 only."""
     kind = "per_point"
 
-    def __init__(self, derivatives, domain=((0.0, 1.0), (0.0, 1.0))):
+    def __init__(self, derivatives: Callable[[Indices, Parameters, Parameters, int], Derivatives],
+                 domain: Rectangle = ((0.0, 1.0), (0.0, 1.0))) -> None:
         self.derivatives_of = derivatives
         self.domain = domain
 
@@ -38,7 +52,8 @@ def _derivatives(surface, index, u, v, order):
     return surface.derivatives(u, v, order)
 
 
-def offset_points(surface, distance, u, v, grid=False):
+def offset_points(surface: Surface, distance: float, u: ArrayLike, v: ArrayLike,
+                  grid: bool = False) -> Points:
     """O = S + d N at scattered (u, v) (or on the grid u x v), with the limit normal on
     collapsed edges (first derivatives only; the second ones just where the normal is
     degenerate)."""
@@ -65,7 +80,9 @@ def _points(surface, index, u, v, distance):
     return offset_points(surface, distance, u, v)
 
 
-def footpoints(surface, points, start=None, distance=0.0, settle=SETTLE, steps=NEWTON_STEPS):
+def footpoints(surface: Surface | PerPoint, points: ArrayLike, start: ArrayLike | None = None,
+               distance: float = 0.0, settle: float = SETTLE,
+               steps: int = NEWTON_STEPS) -> Parameters:
     """Parameters (u, v) (m, 2) of the closest points of `surface` to `points` (m, 3); with a
     distance d, of the closest points of its exact offset O = S + d N instead (the base points
     the points of an offset come from: beyond a fold, d kappa >= 1, the closest point of the
@@ -124,7 +141,9 @@ def footpoints(surface, points, start=None, distance=0.0, settle=SETTLE, steps=N
     return uv
 
 
-def distances(surface, points, start, distance=0.0, settle=DISTANCE_SETTLE, steps=NEWTON_STEPS):
+def distances(surface: Surface | PerPoint, points: ArrayLike, start: ArrayLike | None,
+              distance: float = 0.0, settle: float = DISTANCE_SETTLE,
+              steps: int = NEWTON_STEPS) -> tuple[Values, Parameters]:
     """(distance (m,) from each point to its foot on S (on O = S + d N), the feet's
     parameters (m, 2)): footpoints from `start`, so never farther than the start's point (an
     upper bound of the nearest distance, exact at a local minimum)."""
@@ -178,7 +197,7 @@ def _parameter_box(surface):
     return np.array([u0, v0], float), np.array([u1, v1], float)
 
 
-def closed_directions(surface, samples=17):
+def closed_directions(surface: Surface | PerPoint, samples: int = 17) -> tuple[bool, bool]:
     """(closed in u, closed in v): the two opposite boundary curves coincide (a seam)."""
     if surface.kind in ("triangular_bezier", PerPoint.kind):
         return (False, False)

@@ -8,9 +8,12 @@ light (Blender's FLOAT_COLOR attributes hold scene-linear values):
   Visualization"), 9 stops; blue -> light grey at the centre -> red.
 Values outside [lo, hi] are clamped; NaN values get NAN_COLOR.
 """
+from __future__ import annotations
+
 import numpy as np
 
 from ..errors import InputError
+from ..splines.types import Array, ArrayLike, Values
 
 SEQUENTIAL = np.array([
     (68, 1, 84), (71, 44, 122), (59, 81, 139), (44, 113, 142), (33, 144, 141),
@@ -24,13 +27,13 @@ TABLES = {"sequential": SEQUENTIAL, "diverging": DIVERGING}
 NAN_COLOR = (0.5, 0.5, 0.5, 1.0)  # linear mid grey
 
 
-def srgb_to_linear(c):
+def srgb_to_linear(c: ArrayLike) -> Array:
     """IEC 61966-2-1 sRGB decoding: c / 12.92 below 0.04045, ((c + 0.055) / 1.055)^2.4 above."""
     c = np.asarray(c, dtype=float)
     return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
-def normalise(values, lo, hi):
+def normalise(values: ArrayLike, lo: float, hi: float) -> Values:
     """(values - lo) / (hi - lo) clamped to [0, 1]; a constant range (lo == hi) maps to 0.5."""
     lo, hi = float(lo), float(hi)
     if not (np.isfinite(lo) and np.isfinite(hi)):
@@ -43,7 +46,7 @@ def normalise(values, lo, hi):
     return np.clip((values - lo) / (hi - lo), 0.0, 1.0)
 
 
-def apply(values, lo, hi, table="sequential"):
+def apply(values: ArrayLike, lo: float, hi: float, table: str | ArrayLike = "sequential") -> Array:
     """Linear RGBA (..., 4) for every value; `table` is a name of TABLES or an (n, 3) sRGB array."""
     stops = TABLES[table] if isinstance(table, str) else np.asarray(table, dtype=float)
     t = normalise(values, lo, hi)
@@ -57,11 +60,11 @@ def apply(values, lo, hi, table="sequential"):
     return rgba
 
 
-def sequential(values, lo, hi):
+def sequential(values: ArrayLike, lo: float, hi: float) -> Array:
     return apply(values, lo, hi, "sequential")
 
 
-def diverging(values, lo, hi, centre=None):
+def diverging(values: ArrayLike, lo: float, hi: float, centre: float | None = None) -> Array:
     """Diverging map; with `centre`, the grey middle sits at `centre` (each side scaled alone)."""
     if centre is None:
         return apply(values, lo, hi, "diverging")

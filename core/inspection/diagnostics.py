@@ -17,6 +17,9 @@ parameter nudged a tiny step into the surface and are marked (`Evaluation.degene
 NaN. `inspect` tessellates a group of entities and computes the attributes of docs/DESIGN.md's
 attribute table for one diagnostic; `colour` maps them to colours (core.color_map).
 """
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,9 +27,13 @@ import numpy as np
 from . import color_map, tessellate
 from ..splines import differential
 from ..splines.differential import normal_derivatives
+from ..splines.bspline import BSplineSurface
+from ..splines.entities import Entity
+from ..splines.triangular import TriangularBezier
 from ..errors import InputError
 from ..formats.exchange import source_names
 from ..geometry.nearest import footpoints
+from ..splines.types import Array, ArrayLike, Derivatives, Indices, Mask, Parameters, Points, Values
 
 NUDGE = 1e-5              # step into the surface (fraction of the way to the parameter centre)
 SINGULAR = differential.SINGULAR_METRIC  # EG - F^2 below this * max(|S_u|^2, |S_v|^2)^2: singular
@@ -52,8 +59,10 @@ SCHEMES = {
 }
 STRIPES = np.array([(0.02, 0.02, 0.02), (0.98, 0.98, 0.98)])  # sRGB stops of the zebra map
 
+Surface = BSplineSurface | TriangularBezier  # what is inspected (curves are skipped)
 
-def diagnostic_name(name):
+
+def diagnostic_name(name: str) -> str:
     """The canonical diagnostic name (CURVATURE, CUSP, ...) of a user's spelling, or InputError."""
     key = str(name).strip().upper().replace("-", "_").replace(" ", "_")
     if key not in ATTRIBUTES:
@@ -64,7 +73,7 @@ def diagnostic_name(name):
 
 # ---------------------------------------------------------------- derivatives, nudged
 
-def parameter_centre(surface):
+def parameter_centre(surface: Surface) -> Parameters:
     """A parameter inside the surface: the domain centre, or the triangle's centroid."""
     if surface.kind == "triangular_bezier":
         return np.array([1.0 / 3.0, 1.0 / 3.0])
@@ -76,7 +85,7 @@ def _dot(a, b):
     return np.einsum("...i,...i->...", a, b)
 
 
-def singular_parameters(ders):
+def singular_parameters(ders: Derivatives) -> Mask:
     """Mask of the points where the first fundamental form EG - F^2 vanishes (poles, collapsed
     edges): relative to the largest |S_u|^2, |S_v|^2 of the set."""
     su, sv = ders[1, 0], ders[0, 1]
@@ -97,7 +106,7 @@ class Evaluation:
     degenerate: np.ndarray
 
 
-def evaluate(surface, u, v):
+def evaluate(surface: Surface, u: Parameters, v: Parameters) -> Evaluation:
     """Evaluation of `surface` at the flat parameter arrays u, v."""
     u, v = np.atleast_1d(np.asarray(u, float)), np.atleast_1d(np.asarray(v, float))
     ders = surface.derivatives(u, v, 2)
@@ -121,7 +130,7 @@ def evaluate(surface, u, v):
 
 # ---------------------------------------------------------------- curvature and cusps
 
-def curvature(evaluation):
+def curvature(evaluation: Evaluation) -> tuple[Values, Values, Values, Values]:
     """(K, H, kmin, kmax) signed with respect to the normal (differential.curvatures: K =
     (LN - M^2)/(EG - F^2), H = (EN - 2FM + GL)/(2(EG - F^2))), from the nudged derivatives at
     degenerate points, oriented like the exact (limit) normal there."""
@@ -134,7 +143,7 @@ def curvature(evaluation):
     return k, h, kmin, kmax
 
 
-def cusp_indicator(kmin, kmax, distance):
+def cusp_indicator(kmin: Values, kmax: Values, distance: float | Values) -> Values:
     """d * kappa on the offset side, >= 1 where the offset S + d N folds.
 
     With the shape operator N_u = -W S_u (Weingarten; L = S_uu . N = -S_u . N_u), along a
@@ -148,7 +157,7 @@ def cusp_indicator(kmin, kmax, distance):
 
 # ---------------------------------------------------------------- offset error
 
-def keeps_parameterisation(result):
+def keeps_parameterisation(result: Entity) -> bool:
     """Whether an offset result is parameterised like its base (A(u, v) ~ S(u, v) + d N(u, v)),
     as its meta says (Elber-Cohen's approximation refines the base's knots)."""
     meta = result.meta
@@ -156,7 +165,8 @@ def keeps_parameterisation(result):
                 or meta.get("method") == "elber")
 
 
-def base_parameters(result, base, u, v, approx, distance, same_parameter=None):
+def base_parameters(result: Entity, base: Surface, u: Parameters, v: Parameters, approx: Points,
+                    distance: float, same_parameter: bool | None = None) -> Parameters:
     """(m, 2) parameters on the base of the result's points approx = A(u, v): the same (u, v)
     when the method keeps the base's parameterisation, else those of the closest points of
     the exact offset S + d N to A(u, v) (footpoints with the distance)."""
@@ -167,7 +177,8 @@ def base_parameters(result, base, u, v, approx, distance, same_parameter=None):
     return footpoints(base, approx, distance=distance)
 
 
-def offset_measures(result, base, u, v, distance, same_parameter=None):
+def offset_measures(result: Entity, base: Surface, u: Parameters, v: Parameters, distance: float,
+                    same_parameter: bool | None = None) -> tuple[Values, Values]:
     """(error, cusp) at the result's parameters (u, v), both from the base evaluated at the
     base parameters of A(u, v) (base_parameters):
     error = |A(u, v) - (S + d N)| (the quantity Elber-Cohen bound, Eq. 1 of their paper, when
@@ -182,14 +193,15 @@ def offset_measures(result, base, u, v, distance, same_parameter=None):
     return error, cusp_indicator(kmin, kmax, distance)
 
 
-def offset_error(result, base, u, v, distance, same_parameter=None):
+def offset_error(result: Entity, base: Surface, u: Parameters, v: Parameters, distance: float,
+                 same_parameter: bool | None = None) -> Values:
     """|A(u, v) - (S + d N)| at the result's parameters (u, v) (offset_measures)."""
     return offset_measures(result, base, u, v, distance, same_parameter)[0]
 
 
 # ---------------------------------------------------------------- joins: gap and crease
 
-def reference_of(entity, bases):
+def reference_of(entity: Entity, bases: Mapping[str, Entity]) -> Entity:
     """The surface whose edges an entity keeps: its base for an offset result (meta method and
     source, found in `bases`), else the entity itself."""
     if "method" in entity.meta:
@@ -199,13 +211,14 @@ def reference_of(entity, bases):
     return entity
 
 
-def edge_vertices(surface, edge, uv):
+def edge_vertices(surface: BSplineSurface, edge: tuple[int, int], uv: Parameters) -> Indices:
     """Indices of the parameters lying on an edge (direction, side) of core.boundary."""
     direction, side = edge
     return np.flatnonzero(uv[:, direction] == surface.domain[direction][side])
 
 
-def join_measures(surfaces, params, bases=None):
+def join_measures(surfaces: Sequence[Surface], params: Sequence[Parameters],
+                  bases: Mapping[str, Entity] | None = None) -> list[tuple[Values, Values, Mask]]:
     """Gap and crease angle along the common boundaries of the surfaces, per point.
 
     surfaces: list of entities; params: list of (m_i, 2) parameters of each (its mesh
@@ -283,7 +296,7 @@ def _unit(vector, what):
     return vector / length
 
 
-def stripe_frame(axis):
+def stripe_frame(axis: ArrayLike) -> tuple[Points, Points, Points]:
     """(a, e1, e2): the unit stripe direction a and two unit vectors completing a right-handed
     frame about it (the reflection angle is measured in the plane of e1, e2)."""
     axis = _unit(axis, "zebra stripe direction")
@@ -302,7 +315,8 @@ def _reflected_coordinates(normals, view, axis):
     return view, e1, e2, reflected @ e1, reflected @ e2
 
 
-def reflection_angle(normals, view=(0.0, 1.0, 0.0), axis=(0.0, 0.0, 1.0)):
+def reflection_angle(normals: Points, view: ArrayLike = (0.0, 1.0, 0.0),
+                     axis: ArrayLike = (0.0, 0.0, 1.0)) -> Values:
     """phi = atan2(R.e2, R.e1): the angle around `axis` of the reflected view ray R = V - 2 (V.N) N
     (V the unit view direction, from the eye into the scene). zebra() paints an environment of
     parallel light lines along the axis, evenly spaced in this angle: its stripes are level
@@ -311,7 +325,9 @@ def reflection_angle(normals, view=(0.0, 1.0, 0.0), axis=(0.0, 0.0, 1.0)):
     return np.arctan2(y, x)
 
 
-def reflection_angle_derivatives(ders, view=(0.0, 1.0, 0.0), axis=(0.0, 0.0, 1.0)):
+def reflection_angle_derivatives(
+        ders: Derivatives, view: ArrayLike = (0.0, 1.0, 0.0), axis: ArrayLike = (0.0, 0.0, 1.0)
+) -> tuple[Values, Values, Values]:
     """(phi, phi_u, phi_v): the reflection angle of the normal S_u x S_v / |S_u x S_v| and its
     exact parameter derivatives (regular points): R_x = -2 ((V.N_x) N + (V.N) N_x) with N_x of
     normal_derivatives, and phi_x = (x R_x.e2 - y R_x.e1) / (x^2 + y^2) (derivative of
@@ -339,7 +355,8 @@ def reflection_angle_derivatives(ders, view=(0.0, 1.0, 0.0), axis=(0.0, 0.0, 1.0
 ZEBRA_TILT_DEG = 60.0
 
 
-def picture_plane_direction(view, tilt_deg=ZEBRA_TILT_DEG, up=None):
+def picture_plane_direction(view: ArrayLike, tilt_deg: float = ZEBRA_TILT_DEG,
+                            up: ArrayLike | None = None) -> tuple[float, ...]:
     """The unit direction perpendicular to `view` (from the eye into the scene) turned tilt_deg
     from the picture's up towards its right (view x up). The picture's up: `up` (a 3D view's
     own, which may be rolled) projected into the picture plane, else world +z projected (as an
@@ -356,7 +373,8 @@ def picture_plane_direction(view, tilt_deg=ZEBRA_TILT_DEG, up=None):
     return tuple(float(c) for c in np.cos(tilt) * up + np.sin(tilt) * np.cross(view, up))
 
 
-def zebra(normals, view=(0.0, 1.0, 0.0), axis=(0.0, 0.0, 1.0), stripes=12):
+def zebra(normals: Points, view: ArrayLike = (0.0, 1.0, 0.0), axis: ArrayLike = (0.0, 0.0, 1.0),
+          stripes: int = 12) -> Values:
     """Reflection lines of an environment of parallel light lines along `axis` (as Rhino's
     Zebra): 0.5 + 0.5 cos(stripes * phi), phi = reflection_angle(normals, view, axis).
     A C0 join breaks the stripes (phi jumps), G1 kinks them (phi's derivative across the join
@@ -366,7 +384,7 @@ def zebra(normals, view=(0.0, 1.0, 0.0), axis=(0.0, 0.0, 1.0), stripes=12):
     return 0.5 + 0.5 * np.cos(stripes * reflection_angle(normals, view, axis))
 
 
-def draft_angle(normals, pull=(0.0, 0.0, 1.0)):
+def draft_angle(normals: Points, pull: ArrayLike = (0.0, 0.0, 1.0)) -> Values:
     """Draft angle in degrees: 90 - angle(N, pull) = asin(N . pull): 0 on walls parallel to the
     pull, positive where the surface faces the pull direction, negative (undercut) opposite."""
     pull = _unit(pull, "pull direction")
@@ -375,7 +393,7 @@ def draft_angle(normals, pull=(0.0, 0.0, 1.0)):
 
 # ---------------------------------------------------------------- colour
 
-def colour_range(attribute, values):
+def colour_range(attribute: str, values: Values) -> tuple[float, float]:
     """(lo, hi) of the colour map of an attribute's values: from 0 for magnitudes, symmetric
     about 0 for signed values, [centre - 1, centre + 1] at least about another centre, [0, 1]
     for stripes."""
@@ -393,7 +411,7 @@ def colour_range(attribute, values):
     return min(lo, centre - 1.0), max(hi, centre + 1.0)
 
 
-def colour_values(attribute, values, lo, hi):
+def colour_values(attribute: str, values: Values, lo: float, hi: float) -> Array:
     """Linear RGBA (m, 4) of values in the range [lo, hi] through the attribute's scheme."""
     table, centre = SCHEMES[attribute]
     if table == "stripes":
@@ -403,7 +421,8 @@ def colour_values(attribute, values, lo, hi):
     return color_map.diverging(values, lo, hi, min(max(centre, lo), hi))
 
 
-def colour(attribute, values, where=None):
+def colour(attribute: str, values: Values,
+           where: Mask | slice | None = None) -> tuple[Array, float, float]:
     """(rgba (m, 4) linear, lo, hi) of an attribute's values through its scheme: sequential from
     0 for magnitudes, diverging about its centre for signed values, black/white stripes. The
     range is that of values[where] (the vertices that count: see `counted`) when given."""
@@ -426,23 +445,24 @@ class Inspection:
     entities: list
     owner: np.ndarray
 
-    def parts(self):
+    def parts(self) -> Iterator[tuple[Entity, Indices, Parameters]]:
         """(entity, vertex indices, (m, 2) parameters) per entity."""
         for entity, where in zip(self.entities, self.vertex_groups()):
             yield entity, where, self.mesh.uv[where]
 
-    def vertex_groups(self):
+    def vertex_groups(self) -> list[Indices]:
         """The vertex indices (ascending) of each entity, in one sort (not a scan per entity)."""
         order = np.argsort(self.owner, kind="stable")
         bounds = np.searchsorted(self.owner[order], np.arange(len(self.entities) + 1))
         return [order[bounds[i]:bounds[i + 1]] for i in range(len(self.entities))]
 
 
-def surfaces_of(entities):
+def surfaces_of(entities: Iterable[Entity]) -> list[Surface]:
     return [e for e in entities if e.kind in ("bspline_surface", "triangular_bezier")]
 
 
-def span_resolution(surface, resolution=SURFACE_RESOLUTION, budget=VERTEX_BUDGET):
+def span_resolution(surface: BSplineSurface, resolution: int = SURFACE_RESOLUTION,
+                    budget: int = VERTEX_BUDGET) -> int:
     """Samples per knot span: `resolution`, lowered (to 1 at least) so that the mesh has
     about `budget` vertices at most."""
     spans = np.prod([len(np.unique(k[(k >= lo) & (k <= hi)])) - 1
@@ -450,7 +470,7 @@ def span_resolution(surface, resolution=SURFACE_RESOLUTION, budget=VERTEX_BUDGET
     return int(max(1, min(resolution, np.floor(np.sqrt(budget / max(spans, 1))))))
 
 
-def inspection_mesh(entities, resolution=SURFACE_RESOLUTION):
+def inspection_mesh(entities: Iterable[Entity], resolution: int = SURFACE_RESOLUTION) -> Inspection:
     """The merged tessellation of the surfaces among `entities` (curves are skipped)."""
     surfaces = surfaces_of(entities)
     if not surfaces:
@@ -463,8 +483,11 @@ def inspection_mesh(entities, resolution=SURFACE_RESOLUTION):
     return Inspection(mesh=tessellate.merge(parts), entities=surfaces, owner=owner)
 
 
-def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.0),
-            view=(0.0, 1.0, 0.0), axis=None, stripes=12, up=None, progress=None):
+def inspect(diagnostic: str, inspection: Inspection, distance: float = 1.0,
+            bases: Mapping[str, Entity] | None = None, pull: ArrayLike = (0.0, 0.0, 1.0),
+            view: ArrayLike = (0.0, 1.0, 0.0), axis: ArrayLike | None = None, stripes: int = 12,
+            up: ArrayLike | None = None,
+            progress: Callable[[float, str], None] | None = None) -> dict[str, Values]:
     """{attribute: (V,) values} of one diagnostic on the inspection mesh, plus `oi_degenerate`
     and `oi_trimmed` (outside a triangular patch's trim: values extrapolated, see `counted`).
 
@@ -516,21 +539,21 @@ def inspect(diagnostic, inspection, distance=1.0, bases=None, pull=(0.0, 0.0, 1.
     return out
 
 
-def counted(values):
+def counted(values: Mapping[str, Values]) -> Mask | slice:
     """The vertices whose values count for ranges and figures: not outside a trim (a trimmed
     patch's mesh keeps the triangles reaching into its trim, their outer corners extrapolate)."""
     trimmed = values.get("oi_trimmed")  # None (not painted, an older mesh): every vertex
     return slice(None) if trimmed is None else ~np.asarray(trimmed, bool)
 
 
-def split(inspection, values):
+def split(inspection: Inspection, values: Mapping[str, Values]) -> list[dict[str, Values]]:
     """Per entity of the inspection: {attribute: its vertices' values} (vertex order of the
     entity's own tessellation: merge keeps each part's vertices together, in order)."""
     return [{name: v[where] for name, v in values.items()}
             for where in inspection.vertex_groups()]
 
 
-def base_of(result, bases):
+def base_of(result: Entity, bases: Mapping[str, Entity]) -> Entity:
     """The base surface an offset result was made from (its meta 'source'), or InputError.
     An offset result says which method made it (meta 'method')."""
     if "method" not in result.meta:
@@ -544,7 +567,8 @@ def base_of(result, bases):
                      f"(meta source {names!r} not found)")
 
 
-def folded_area(vertices, triangles, cusp, inside=None):
+def folded_area(vertices: Points, triangles: Indices, cusp: Values,
+                inside: Mask | None = None) -> tuple[float, float]:
     """(area where the offset folds, total area) of a triangle mesh with a cusp indicator per
     vertex (d * kappa >= 1: folded): each triangle weighted by the fraction of its corners
     with cusp >= 1, and (inside: a per-vertex trim mask) by the fraction inside the trim."""
@@ -556,7 +580,7 @@ def folded_area(vertices, triangles, cusp, inside=None):
     return float(np.sum(area * folded)), float(np.sum(area))
 
 
-def cusp_area(inspection, cusp):
+def cusp_area(inspection: Inspection, cusp: Values) -> tuple[float, float]:
     """folded_area of an inspection mesh (quads split in two triangles), inside its trims."""
     faces = inspection.mesh.faces
     tris = (faces if faces.shape[1] == 3

@@ -23,6 +23,9 @@ vectorised multiply-add), for live updates while a thickness slider moves. The o
 (faces outward of the solid) depends on the sign of d: `Shell.polygons(d)` gives the faces
 for a thickness of either sign.
 """
+from __future__ import annotations
+
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +35,7 @@ from ..splines import differential
 from ..splines.bspline import BSplineSurface
 from ..errors import InputError
 from ..splines.triangular import TriangularBezier
+from ..splines.types import Derivatives, Indices, Mask, Parameters, Points, Values
 
 RESOLUTION = 8               # samples per knot span (per edge of a triangular patch)
 WELD_TOLERANCE = 1e-7        # welding distance, relative to the bounding-box diagonal
@@ -63,20 +67,20 @@ class Shell:
     thickness: float
 
     @property
-    def count(self):
+    def count(self) -> int:
         """Number of surface vertices (the shell has twice as many)."""
         return len(self.base)
 
-    def offset_vertices(self, thickness):
+    def offset_vertices(self, thickness: float) -> Points:
         """The offset layer S + d N at the surface vertices: (n, 3)."""
         return self.base + float(thickness) * self.normals
 
-    def vertices(self, thickness=None):
+    def vertices(self, thickness: float | None = None) -> Points:
         """All shell vertices (2n, 3): the surface, then its offset at `thickness`."""
         thickness = self.thickness if thickness is None else thickness
         return np.concatenate([self.base, self.offset_vertices(thickness)])
 
-    def move(self, thickness, out=None):
+    def move(self, thickness: float, out: Points | None = None) -> Points:
         """The shell's vertices at a new thickness, written into `out` ((2n, 3), e.g. the array
         of the previous step) when given: only its offset half changes. Returns the array."""
         if out is None:
@@ -85,29 +89,30 @@ class Shell:
         out[self.count:] += self.base
         return out
 
-    def cusp_indicator(self, thickness=None):
+    def cusp_indicator(self, thickness: float | None = None) -> Values:
         """d * kappa on the offset side, per shell vertex (2n,): a vertex and its offset share
         the value; >= 1 where the offset at distance d folds."""
         d = self.thickness if thickness is None else float(thickness)
         value = np.maximum(d * self.kmin, d * self.kmax)
         return np.concatenate([value, value])
 
-    def cusp_mask(self, thickness=None):
+    def cusp_mask(self, thickness: float | None = None) -> Mask:
         return self.cusp_indicator(thickness) >= 1.0
 
-    def polygons(self, thickness=None):
+    def polygons(self, thickness: float | None = None) -> tuple[Indices, Indices]:
         """(flat corner indices, sizes) outward of the solid for a thickness of this sign."""
         d = self.thickness if thickness is None else float(thickness)
         return (self.faces_flat if d >= 0 else reverse_polygons(self.faces_flat, self.sizes),
                 self.sizes)
 
-    def triangles(self, thickness=None):
+    def triangles(self, thickness: float | None = None) -> Indices:
         """(T, 3) triangles of the polygons, in polygon order: a fan of size - 2 triangles
         (first corner, j, j + 1) per polygon, so face f's triangles follow face f - 1's."""
         return fan_triangles(*self.polygons(thickness))
 
 
-def build(surfaces, thickness, resolution=RESOLUTION):
+def build(surfaces: Iterable[BSplineSurface | TriangularBezier], thickness: float,
+          resolution: int = RESOLUTION) -> Shell:
     """The shell of one or more surfaces (BSplineSurface or TriangularBezier) at `thickness`."""
     surfaces = list(surfaces)
     if not surfaces:
@@ -152,7 +157,9 @@ def _thickness(thickness):
     return value
 
 
-def sample_surface(surface, resolution):
+def sample_surface(
+        surface: BSplineSurface | TriangularBezier, resolution: int
+) -> tuple[tessellate.Tessellation, tuple[Values, Values], Parameters]:
     """(tessellation, (kmin, kmax), parameters) of one surface with exact curvatures at every
     vertex; collapsed points take the curvature a nudge inside the domain (their limit)."""
     def evaluate(uv):
@@ -198,7 +205,7 @@ def _oriented_normals(ders, normals):
     return own
 
 
-def collapsed_points(ders):
+def collapsed_points(ders: Derivatives) -> Mask:
     """Points where |S_u x S_v| (nearly) vanishes: collapsed edges and poles."""
     su, sv = ders[1, 0], ders[0, 1]
     scale2 = max(float(np.max(np.einsum("ij,ij->i", su, su), initial=0.0)),
@@ -209,7 +216,8 @@ def collapsed_points(ders):
 # ---------------------------------------------------------------- welding
 
 
-def weld_map(vertices, faces, relative_tolerance=WELD_TOLERANCE):
+def weld_map(vertices: Points, faces: Indices,
+             relative_tolerance: float = WELD_TOLERANCE) -> Indices:
     """Representative (smallest index) of each vertex after welding coincident vertices.
 
     Only vertices on boundary edges of the unwelded mesh can coincide with others (seams,
@@ -246,7 +254,7 @@ def weld_map(vertices, faces, relative_tolerance=WELD_TOLERANCE):
     return through_welded_edges(join(label, a, b), edges)
 
 
-def join(label, a, b):
+def join(label: Indices, a: Indices, b: Indices) -> Indices:
     """Labels after joining the pairs (a[i], b[i]): each vertex labelled with the smallest
     index of its group (minimum label propagation with pointer jumping)."""
     label = label.copy()
@@ -260,7 +268,7 @@ def join(label, a, b):
             return label
 
 
-def through_welded_edges(coincident, edges):
+def through_welded_edges(coincident: Indices, edges: Indices) -> Indices:
     """Weld labels from coincidence labels: vertices are welded only along welded boundary
     edges, i.e. edges whose image (coincident[a], coincident[b]) is collapsed (a and b are
     joined) or shared with another boundary edge (each endpoint joined to the first endpoint of
@@ -282,7 +290,7 @@ def through_welded_edges(coincident, edges):
     return join(np.arange(len(coincident)), a, b)
 
 
-def drop_repeated_corners(faces):
+def drop_repeated_corners(faces: Indices) -> tuple[Indices, Indices]:
     """Polygons of (F, k) faces with cyclically repeated corners removed (a quad at a welded
     collapsed edge becomes a triangle); polygons left with fewer than 3 corners are dropped.
     Returns (flat corner indices, sizes)."""
@@ -295,13 +303,13 @@ def drop_repeated_corners(faces):
 # ---------------------------------------------------------------- polygons
 
 
-def polygon_starts(sizes):
+def polygon_starts(sizes: Indices) -> Indices:
     starts = np.zeros(len(sizes), dtype=np.int64)
     np.cumsum(sizes[:-1], out=starts[1:])
     return starts
 
 
-def directed_edges(flat, sizes):
+def directed_edges(flat: Indices, sizes: Indices) -> Indices:
     """(E, 2) corner i -> corner i + 1 of every polygon (the last back to the first)."""
     starts = polygon_starts(sizes)
     following = np.arange(1, len(flat) + 1)
@@ -309,7 +317,7 @@ def directed_edges(flat, sizes):
     return np.column_stack([flat, flat[following]])
 
 
-def boundary_edges(flat, sizes):
+def boundary_edges(flat: Indices, sizes: Indices) -> Indices:
     """Directed edges used by one polygon only (the open boundary), in their polygon's
     direction."""
     edges = directed_edges(flat, sizes)
@@ -326,7 +334,7 @@ def boundary_edges(flat, sizes):
     return edges[single]
 
 
-def fan_triangles(flat, sizes):
+def fan_triangles(flat: Indices, sizes: Indices) -> Indices:
     """(T, 3) fan triangles of polygons (convex ones, as quads of a smooth surface are)."""
     starts = polygon_starts(sizes)
     owner = np.repeat(np.arange(len(sizes)), sizes - 2)
@@ -335,7 +343,7 @@ def fan_triangles(flat, sizes):
     return np.column_stack([flat[first], flat[first + step], flat[first + step + 1]])
 
 
-def reverse_polygons(flat, sizes):
+def reverse_polygons(flat: Indices, sizes: Indices) -> Indices:
     """The same polygons with their corners in reverse order."""
     starts = np.repeat(polygon_starts(sizes), sizes)
     ends = np.repeat(polygon_starts(sizes) + sizes - 1, sizes)
@@ -343,7 +351,7 @@ def reverse_polygons(flat, sizes):
     return flat[starts + ends - position]
 
 
-def close_shell(flat, sizes, count):
+def close_shell(flat: Indices, sizes: Indices, count: int) -> tuple[Indices, Indices, Indices]:
     """Faces of the solid for a positive thickness: the surface reversed (outward is -N), its
     offset (vertex + count) as it is (outward +N), and a wall quad (b', a', a, b) on each open
     boundary edge a -> b of the surface. Returns (flat, sizes, layer)."""

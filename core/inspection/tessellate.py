@@ -10,12 +10,18 @@ A surface with `trims` (formats.trims) is cut along its loops (trimmed_mesh): tr
 of the trimmed region alone, with vertices on the trim curves; untrimmed surfaces (no `trims`
 or an empty list) give the grid of quads (or its triangles) as before.
 """
+from __future__ import annotations
+
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..splines import basis
+from ..splines.bspline import BSplineSurface
+from ..splines.triangular import TriangularBezier
 from . import trimmed_mesh
+from ..splines.types import Indices, Knots, Parameters
 
 
 @dataclass
@@ -45,7 +51,8 @@ def _pair(resolution):
     return int(ru), int(rv)
 
 
-def sample_parameters(knots, degree, resolution):
+def sample_parameters(knots: Knots, degree: int,
+                      resolution: int) -> tuple[Parameters, Indices, int]:
     """Sample parameters: every distinct knot of the domain plus `resolution` steps per span.
 
     Returns (params, cell_span, span_count): cell c between params[c] and params[c + 1] lies
@@ -61,7 +68,7 @@ def sample_parameters(knots, degree, resolution):
     return params, cell_span, len(breaks) - 1
 
 
-def grid_quads(rows, cols):
+def grid_quads(rows: int, cols: int) -> Indices:
     """Quads of a rows x cols vertex grid (vertex index r * cols + c), counter-clockwise in
     (row, col): (r, c), (r+1, c), (r+1, c+1), (r, c+1). Cell order r * (cols - 1) + c."""
     r, c = np.meshgrid(np.arange(rows - 1), np.arange(cols - 1), indexing="ij")
@@ -69,13 +76,14 @@ def grid_quads(rows, cols):
     return np.column_stack([a, a + cols, a + cols + 1, a + 1])
 
 
-def quads_to_triangles(faces, patch):
+def quads_to_triangles(faces: Indices, patch: Indices) -> tuple[Indices, Indices]:
     """Each quad (a, b, c, d) -> (a, b, c), (a, c, d); the patch index follows."""
     tris = np.stack([faces[:, [0, 1, 2]], faces[:, [0, 2, 3]]], axis=1).reshape(-1, 3)
     return tris, np.repeat(patch, 2)
 
 
-def tessellate_surface(surface, resolution=4, triangles=False):
+def tessellate_surface(surface: BSplineSurface, resolution: int | tuple[int, int] = 4,
+                       triangles: bool = False) -> Tessellation:
     """Mesh of a BSplineSurface: (resolution per knot span) cells, vertex index iu * mv + iv.
 
     resolution: an int or (ru, rv). patch index of a face = span_u * spans_v + span_v.
@@ -121,7 +129,7 @@ def _trimmed(surface, u_lines, v_lines):
                         patch_count=spans_u * spans_v)
 
 
-def barycentric_grid(resolution):
+def barycentric_grid(resolution: int) -> tuple[Indices, Indices, Indices]:
     """Vertices (i, j) with i + j <= r of the regular grid u = i/r, v = j/r, and its triangles:
     (i, j), (i+1, j), (i, j+1) for i + j < r and (i+1, j), (i+1, j+1), (i, j+1) for i + j < r - 1,
     all counter-clockwise in (u, v). Returns (i, j, triangles)."""
@@ -140,7 +148,7 @@ def barycentric_grid(resolution):
     return i, j, np.concatenate([up_tris, down_tris])
 
 
-def tessellate_triangular(patch, resolution=8):
+def tessellate_triangular(patch: TriangularBezier, resolution: int = 8) -> Tessellation:
     """Triangle mesh of a TriangularBezier on the barycentric grid with `resolution` steps per
     edge. With a trim, triangles with no vertex inside are dropped (and vertices nobody uses);
     `inside` marks the vertices inside the trim region."""
@@ -161,7 +169,7 @@ def tessellate_triangular(patch, resolution=8):
                         degenerate=degenerate[keep], inside=inside[keep], patch_count=1)
 
 
-def merge(tessellations):
+def merge(tessellations: Iterable[Tessellation]) -> Tessellation:
     """One mesh from several: vertex indices and patch indices offset (the patch indices of the
     n-th part start after the patch_count of the parts before). Quads become triangles when
     the parts mix quads and triangles."""

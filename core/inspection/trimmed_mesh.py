@@ -20,10 +20,15 @@
 Everything is numpy over all points, edges, chains or pieces; Python loops run per curve,
 per loop, per round of ear clipping and per chain of a cut cell's cycle.
 """
+from __future__ import annotations
+
 import numpy as np
 
 from ..errors import InputError
 from ..formats import trims as trimming
+from ..formats.trims import Loop
+from ..splines.bspline import BSplineSurface
+from ..splines.types import Array, Indices, Mask, Parameters, Points, Values
 
 SNAP = 1e-7  # of the domain's size (formats.trims.DOMAIN_TOLERANCE): a loop point this near a
 # grid line is put on it, consecutive points this near are one
@@ -154,7 +159,8 @@ def _not_crowding(points, fixed, us, vs):
     return ~crowd | fixed
 
 
-def loop_points(surface, loop, us, vs):
+def loop_points(surface: BSplineSurface, loop: Loop, us: Parameters,
+                vs: Parameters) -> tuple[Parameters, Indices, Parameters, Mask]:
     """One trimming loop as a closed polygon for the grid us x vs: (points (m, 2), curve index
     (m,), parameter t (m,), exact (m,): the point is S's trim curve evaluated at t (False: a
     chord's crossing, t interpolated)). Every edge lies in one closed cell of the grid."""
@@ -210,7 +216,9 @@ def _perimeter(points, i, j, us, vs):
     return np.mod(side + along, 4.0)
 
 
-def trim_polygons(surface, us, vs):
+def trim_polygons(
+        surface: BSplineSurface, us: Parameters, vs: Parameters
+) -> tuple[Parameters, Indices, Parameters, Mask, Indices, tuple[Parameters, Parameters]]:
     """The loops as polygons for the grid (loop_points), and the grid lines: us, vs with a u
     line through each loop lying in a single cell, and cells holding more than CROWDED loop
     points halved both ways (up to REFINE times). Returns points, curve, t, exact, the loop
@@ -266,7 +274,7 @@ def _ragged(starts, counts):
     return np.repeat(starts, counts) + offset, owner
 
 
-def ear_clip(xy, scale):
+def ear_clip(xy: Array, scale: Values) -> tuple[Indices, Indices]:
     """Triangles of simple counter-clockwise polygons: xy (P, W, 2) padded with NaN past each
     polygon's vertex count; scale (P,) an area the ear threshold is relative to. Returns
     (triangles (T, 3) local vertex indices, polygon (T,) owner). Each round clips convex,
@@ -359,7 +367,10 @@ def _triangulate(pieces_xy, pieces_index, starts, counts, scale):
     return np.concatenate(out), np.concatenate(patch_of)
 
 
-def clip(surface, us, vs):
+def clip(
+        surface: BSplineSurface, us: Parameters, vs: Parameters
+) -> tuple[Parameters, tuple[Indices, Parameters, Mask, Indices], Indices,
+           tuple[Indices, Indices], tuple[Parameters, Parameters]]:
     """The trimmed region of the grid us x vs: (uv of the trim vertices (m, 2), their
     (curve, t, exact, loop), triangles (F, 3) indexing grid vertices iu * nv + iv first, then
     the trim vertices, each triangle's cell (i, j), the grid lines used (us, vs))."""
@@ -471,7 +482,7 @@ def clip(surface, us, vs):
     return points, (curve, t, exact, loop), faces, (face_i, face_j), (us, vs)
 
 
-def inside_loops(q, a, b, chunk=1 << 21):
+def inside_loops(q: Points, a: Points, b: Points, chunk: int = 1 << 21) -> Mask:
     """Even-odd test of points q (K, 2) against the closed polygons' edges a -> b (E, 2)."""
     out = np.zeros(len(q), dtype=bool)
     step = max(1, chunk // max(len(a), 1))

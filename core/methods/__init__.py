@@ -3,6 +3,8 @@ offset operator's enum (and the panel's and the preferences'), the batch's defau
 design document read this table: adding a method is one entry here, no import by name.
 Paper: each entry's own (`Method.paper`); the notes of each folder are docs/methods/*.md.
 """
+from __future__ import annotations
+
 from dataclasses import dataclass
 from functools import partial
 from typing import Callable
@@ -29,7 +31,7 @@ class Method:
     # carry over (core.offset.carry_trims); pair fits in the pair's frames, exact makes pieces
 
     @property
-    def enum_id(self):
+    def enum_id(self) -> str:
         return self.name.upper()
 
 
@@ -68,7 +70,7 @@ ENUM_ITEMS = tuple((method.enum_id, method.label, method.description) for method
 _BY_NAME = {method.name: method for method in METHODS}
 
 
-def method(name):
+def method(name: str) -> Method:
     """The Method called `name`, or InputError naming the choices."""
     try:
         return _BY_NAME[name]

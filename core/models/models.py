@@ -9,9 +9,12 @@ scaled by SHOULDER_TANGENT_RATIO: Q_1 - Q_0 = lam (P_n - P_{n-1}) column by colu
 along the boundary S_u(shoulder) = alpha S_u(body) with alpha = lam (the end spans are equal)
 and the two tangent planes coincide (G1) while the cross-boundary derivatives differ (not C1).
 """
+from __future__ import annotations
+
 import numpy as np
 
 from ..splines.bspline import BSplineSurface
+from ..splines.types import ControlPoints, Knots, Points
 
 SECTION_POINTS = 8            # control points around a closed section
 SHOULDER_TANGENT_RATIO = 1.5  # lam: shoulder's first leg / body's last leg
@@ -26,19 +29,19 @@ SHOULDER_PROFILE_TAIL = np.array([
     (9.0, 65.0), (5.2, 68.5), (4.8, 74.0), (5.0, 78.0), (5.8, 79.2), (5.9, 80.0)])
 
 
-def uniform_clamped_knots(count, degree=3):
+def uniform_clamped_knots(count: int, degree: int = 3) -> Knots:
     """Clamped knot vector on [0, 1] with equally spaced inner knots."""
     inner = np.linspace(0.0, 1.0, count - degree + 1)[1:-1]
     return np.concatenate([np.zeros(degree + 1), inner, np.ones(degree + 1)])
 
 
-def periodic_knots(distinct, degree=3):
+def periodic_knots(distinct: int, degree: int = 3) -> Knots:
     """Uniform knots of a closed B-spline stored unwrapped (distinct + degree points), domain
     [0, 1]: knots (k - degree) / distinct for k = 0 .. distinct + 2 * degree."""
     return (np.arange(distinct + 2 * degree + 1) - degree) / distinct
 
 
-def closed_circle_section(distinct=SECTION_POINTS, degree=3):
+def closed_circle_section(distinct: int = SECTION_POINTS, degree: int = 3) -> Points:
     """Control points of a closed uniform B-spline close to the unit circle, unwrapped.
 
     The points sit on a circle of radius 1 / c with c the radius a uniform cubic B-spline
@@ -52,7 +55,7 @@ def closed_circle_section(distinct=SECTION_POINTS, degree=3):
     return np.concatenate([ring, ring[:degree]])  # wrap degree points
 
 
-def sweep(profile, section):
+def sweep(profile: Points, section: Points) -> ControlPoints:
     """Control net (rows, section points, 3): row i = section * r_i at height z_i."""
     radius, height = profile[:, 0], profile[:, 1]
     xy = radius[:, None, None] * section[None, :, :]
@@ -60,7 +63,7 @@ def sweep(profile, section):
     return np.concatenate([xy, z], axis=2)
 
 
-def bottle():
+def bottle() -> list[BSplineSurface]:
     """[body, shoulder]: two bicubic B-spline surfaces joining G1 (not C1) at z = 50."""
     section = closed_circle_section()
     v_knots = periodic_knots(SECTION_POINTS)

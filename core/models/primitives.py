@@ -5,9 +5,12 @@ standard 9-point rational quadratic (NURBS Book Ex. 7.2): corners of the square 
 sqrt(2)/2; a surface of revolution is the tensor product of a profile (x, z) with that circle
 (NURBS Book Section 8.5).
 """
+from __future__ import annotations
+
 import numpy as np
 
 from ..splines.bspline import BSplineCurve, BSplineSurface
+from ..splines.types import ArrayLike
 
 _H = np.sqrt(0.5)
 CIRCLE_KNOTS = np.array([0, 0, 0, 0.25, 0.25, 0.5, 0.5, 0.75, 0.75, 1, 1, 1], dtype=float)
@@ -16,14 +19,15 @@ CIRCLE_XY = np.array([[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1
 CIRCLE_W = np.array([1, _H, 1, _H, 1, _H, 1, _H, 1])
 
 
-def circle(radius=1.0, center=(0.0, 0.0, 0.0), name="circle"):
+def circle(radius: float = 1.0, center: ArrayLike = (0.0, 0.0, 0.0),
+           name: str = "circle") -> BSplineCurve:
     """The full circle of the given radius in the plane z = center z, counter-clockwise."""
     pts = np.zeros((9, 3))
     pts[:, :2] = radius * CIRCLE_XY
     return BSplineCurve(2, CIRCLE_KNOTS, pts + np.asarray(center, float), CIRCLE_W, name=name)
 
 
-def revolve(profile, name="revolved"):
+def revolve(profile: BSplineCurve, name: str = "revolved") -> BSplineSurface:
     """Surface of revolution about the z axis of a profile curve in the xz plane (x = radius).
 
     u runs along the profile, v around the axis. Points P_ij = (x_i c_j, x_i s_j, z_i) with
@@ -41,7 +45,7 @@ def revolve(profile, name="revolved"):
                           name=name)
 
 
-def sphere(radius=1.0, name="sphere"):
+def sphere(radius: float = 1.0, name: str = "sphere") -> BSplineSurface:
     """The sphere about the origin, outward normals; poles (collapsed rows) at u = 0 (top)
     and u = 1 (bottom). The profile is the half circle from the north to the south pole."""
     xz = np.array([[0, 1], [1, 1], [1, 0], [1, -1], [0, -1]], dtype=float)
@@ -51,14 +55,14 @@ def sphere(radius=1.0, name="sphere"):
     return revolve(profile, name=name)
 
 
-def cylinder(radius=1.0, height=1.0, name="cylinder"):
+def cylinder(radius: float = 1.0, height: float = 1.0, name: str = "cylinder") -> BSplineSurface:
     """The cylinder x^2 + y^2 = radius^2, 0 <= z <= height, outward normals; u runs down from
     z = height to z = 0, v around the axis."""
     pts = np.array([[radius, 0, height], [radius, 0, 0]], dtype=float)
     return revolve(BSplineCurve(1, [0, 0, 1, 1], pts, name=name), name=name)
 
 
-def torus(major=2.0, minor=0.5, name="torus"):
+def torus(major: float = 2.0, minor: float = 0.5, name: str = "torus") -> BSplineSurface:
     """The torus with tube radius `minor` about the circle of radius `major` in the xy plane.
 
     u runs once around the tube (from the outer equator downwards), v around the z axis;

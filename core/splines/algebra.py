@@ -7,12 +7,16 @@ dimension: a curve is a BSplineCurve with points (n, dim) (dim 1 for a scalar fu
 surface a TensorSpline with coeffs (nu, nv, dim) (a non-rational BSplineSurface is accepted
 too). A rational spline enters as its quotient form: rational_parts gives (w P, w).
 """
+from __future__ import annotations
+
+from collections.abc import Sequence
 import numpy as np
 
 from . import basis, bezier, knot_ops
 from .bspline import BSplineCurve, BSplineSurface, _check_knots
 from ..errors import InputError
 from .knot_ops import Net
+from .types import Array, ArrayLike, Knots, Rectangle
 
 
 class TensorSpline:
@@ -21,7 +25,8 @@ class TensorSpline:
     degree (p, q), knots (ku, kv), coeffs (nu, nv, dim).
     """
 
-    def __init__(self, degree, knots, coeffs, name="tensor spline"):
+    def __init__(self, degree: Sequence[int], knots: Sequence[ArrayLike], coeffs: ArrayLike,
+                 name: str = "tensor spline") -> None:
         self.name = str(name)
         self.degree = (int(degree[0]), int(degree[1]))
         self.coeffs = np.asarray(coeffs, dtype=float)
@@ -38,15 +43,15 @@ class TensorSpline:
                          self.coeffs.shape[axis])
 
     @property
-    def dim(self):
+    def dim(self) -> int:
         return self.coeffs.shape[2]
 
     @property
-    def domain(self):
+    def domain(self) -> Rectangle:
         return (basis.domain(self.knots[0], self.degree[0]),
                 basis.domain(self.knots[1], self.degree[1]))
 
-    def evaluate(self, u, v, grid=False):
+    def evaluate(self, u: ArrayLike, v: ArrayLike, grid: bool = False) -> Array:
         """Values at (u[i], v[i]) -> (m, dim), or on the grid u x v -> (mu, mv, dim)."""
         (p, q), (ku, kv) = self.degree, self.knots
         u = np.atleast_1d(np.asarray(u, dtype=float))
@@ -63,6 +68,12 @@ class TensorSpline:
 
     def __repr__(self):
         return f"TensorSpline({self.name!r}, degree={self.degree}, coeffs={self.coeffs.shape})"
+
+
+# what the operations take: non-rational curves and surfaces, TensorSplines; they give curves
+# and TensorSplines
+Function = BSplineCurve | BSplineSurface | TensorSpline
+Result = BSplineCurve | TensorSpline
 
 
 # ---------------------------------------------------------------- functions <-> nets
@@ -86,7 +97,7 @@ def _function(net, name="function"):
     return TensorSpline(net.degrees, net.knots, net.coeffs, name=name)
 
 
-def as_function(spline):
+def as_function(spline: Function) -> Result:
     """A non-rational curve or surface as an algebra function (surfaces become TensorSplines)."""
     return _function(_net(spline), spline.name)
 
@@ -106,7 +117,7 @@ def _check_dims(a, b, f, g, allow_scalar):
 
 # ---------------------------------------------------------------- linear operations
 
-def add(f, g):
+def add(f: Function, g: Function) -> Result:
     """f + g on the merged knot vectors (both elevated to the higher degree first)."""
     a, b = _pair(f, g)
     _check_dims(a, b, f, g, allow_scalar=False)
@@ -114,20 +125,20 @@ def add(f, g):
     return _function(Net(a.degrees, a.knots, a.coeffs + b.coeffs), "sum")
 
 
-def scale(f, factor):
+def scale(f: Function, factor: float) -> Result:
     """factor * f, factor a number."""
     net = _net(f)
     return _function(Net(net.degrees, net.knots, float(factor) * net.coeffs), f.name)
 
 
-def subtract(f, g):
+def subtract(f: Function, g: Function) -> Result:
     """f - g."""
     return add(f, scale(g, -1.0))
 
 
 # ---------------------------------------------------------------- products
 
-def product_knots(knots_f, p, knots_g, q):
+def product_knots(knots_f: Knots, p: int, knots_g: Knots, q: int) -> Knots:
     """Knots of the product of a degree-p and a degree-q clamped spline on one domain.
 
     Where f has a knot of multiplicity m_f it is C^(p - m_f), g is C^(q - m_g); the product is
@@ -163,7 +174,7 @@ def _multiply_nets(a, b):
     return knot_ops.coarsen_net(fine, target)
 
 
-def multiply(f, g):
+def multiply(f: Function, g: Function) -> Result:
     """The product f * g as a B-spline of degree p + q, exact (componentwise for vectors; a
     scalar function times a vector one scales it)."""
     a, b = _pair(f, g)
@@ -171,7 +182,7 @@ def multiply(f, g):
     return _function(_multiply_nets(a, b), "product")
 
 
-def dot(f, g):
+def dot(f: Function, g: Function) -> Result:
     """The scalar function sum_k f_k g_k."""
     a, b = _pair(f, g)
     _check_dims(a, b, f, g, allow_scalar=False)
@@ -194,7 +205,7 @@ def _derivative_axis(knots, p, coeffs):
     return np.delete(inner, drop), diff
 
 
-def derivative(f, direction=0):
+def derivative(f: Function, direction: int = 0) -> Result:
     """The derivative of f (d/du for direction 0, d/dv for 1) as a B-spline of degree p - 1;
     a degree-1 spline gives a piecewise constant, returned elevated to degree 1 (exact)."""
     net = knot_ops.clamp_net(_net(f))
@@ -210,7 +221,7 @@ def derivative(f, direction=0):
 
 # ---------------------------------------------------------------- rational splines
 
-def rational_parts(spline):
+def rational_parts(spline: BSplineCurve | BSplineSurface) -> tuple[Result, Result]:
     """(numerator, weight) of a (rational) curve or surface: the functions w P and w."""
     net = knot_ops.as_net(spline)
     hom = spline.homogeneous()
@@ -219,7 +230,8 @@ def rational_parts(spline):
     return _function(numerator, f"{spline.name} numerator"), _function(weight, f"{spline.name} w")
 
 
-def rational_derivative(spline, direction=0):
+def rational_derivative(spline: BSplineCurve | BSplineSurface,
+                        direction: int = 0) -> tuple[Result, Result]:
     """(numerator, denominator) of the derivative of a rational spline C = N / w:
     C' = (N' w - N w') / w^2 (quotient rule), both parts exact B-splines."""
     numer, weight = rational_parts(spline)

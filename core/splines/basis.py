@@ -3,17 +3,21 @@
 The loops below run over the degree (a handful of steps), never over the parameters:
 every array operation works on all parameters at once.
 """
+from __future__ import annotations
+
 import numpy as np
 
+from .types import Array, ArrayLike, Indices, Parameters
 
-def domain(knots, degree):
+
+def domain(knots: ArrayLike, degree: int) -> tuple[float, float]:
     """The valid parameter interval [knots[p], knots[n]] of a spline with n control points."""
     knots = np.asarray(knots, dtype=float)
     n = len(knots) - degree - 1
     return float(knots[degree]), float(knots[n])
 
 
-def find_spans(knots, degree, t):
+def find_spans(knots: ArrayLike, degree: int, t: ArrayLike) -> Indices:
     """Index i of the non-empty knot span [knots[i], knots[i+1]) holding each t (NURBS Book A2.1).
 
     Parameters at or beyond the domain ends are clamped into the first / last non-empty span,
@@ -29,7 +33,8 @@ def find_spans(knots, degree, t):
     return np.clip(spans, nonempty[0], nonempty[-1])
 
 
-def basis_functions(knots, degree, t, nderiv=0, spans=None):
+def basis_functions(knots: ArrayLike, degree: int, t: ArrayLike, nderiv: int = 0,
+                    spans: Indices | None = None) -> tuple[Array, Indices]:
     """Non-zero basis functions and their derivatives at every t (NURBS Book A2.2 and A2.3).
 
     Returns (ders, spans): ders has shape (nderiv + 1, len(t), degree + 1), ders[k, j, r] being
@@ -91,7 +96,7 @@ def _derivative_row(ndu, p, r, nd, ders, a):
         s1, s2 = s2, s1
 
 
-def basis_matrix(knots, degree, t, nderiv=0):
+def basis_matrix(knots: ArrayLike, degree: int, t: ArrayLike, nderiv: int = 0) -> Array:
     """Dense basis matrices: shape (nderiv + 1, len(t), n), entry [k, j, i] = N_i^(k)(t[j])."""
     knots = np.asarray(knots, dtype=float)
     n = len(knots) - degree - 1
@@ -104,7 +109,7 @@ def basis_matrix(knots, degree, t, nderiv=0):
     return out
 
 
-def greville(knots, degree):
+def greville(knots: ArrayLike, degree: int) -> Parameters:
     """Greville abscissae (node parameters): averages of degree consecutive inner knots."""
     knots = np.asarray(knots, dtype=float)
     n = len(knots) - degree - 1

@@ -5,9 +5,13 @@ homogeneous points (x, y, z, w), scalar coefficients or whole batches of pieces 
 A curve of degree p is an array (p + 1, ...); a patch of degree (p, q) is (p + 1, q + 1, ...).
 Loops run over the degree only; every step works on all parameters and trailing entries at once.
 """
+from __future__ import annotations
+
 from math import comb
 
 import numpy as np
+
+from .types import ArrayLike, ControlPoints, Matrix, Points
 
 
 def _de_casteljau(points, t):
@@ -21,14 +25,14 @@ def _de_casteljau(points, t):
     return points[:, 0]
 
 
-def evaluate(points, t):
+def evaluate(points: ArrayLike, t: ArrayLike) -> Points:
     """Points of the Bezier curve at every t: points (p + 1, ...), t (m,) -> (m, ...)."""
     points = np.asarray(points, dtype=float)
     t = np.atleast_1d(np.asarray(t, dtype=float))
     return _de_casteljau(np.broadcast_to(points, (len(t),) + points.shape), t)
 
 
-def evaluate_patch(points, u, v, grid=False):
+def evaluate_patch(points: ArrayLike, u: ArrayLike, v: ArrayLike, grid: bool = False) -> Points:
     """Points of the patch at (u[i], v[i]) -> (m, ...), or on the grid u x v -> (mu, mv, ...).
 
     Tensor-product de Casteljau: along u for every column, then along v.
@@ -44,7 +48,7 @@ def evaluate_patch(points, u, v, grid=False):
     return _de_casteljau(columns, v)
 
 
-def split(points, t):
+def split(points: ArrayLike, t: float) -> tuple[ControlPoints, ControlPoints]:
     """Subdivide the curve at t into the two curves on [0, t] and [t, 1] (de Casteljau, A1.5).
 
     The left curve takes the first point of every level of the triangle, the right one the last.
@@ -59,14 +63,15 @@ def split(points, t):
     return np.stack(left), np.stack(right[::-1])
 
 
-def split_patch(points, t, direction=0):
+def split_patch(points: ArrayLike, t: float,
+                direction: int = 0) -> tuple[ControlPoints, ControlPoints]:
     """Subdivide a patch at u = t (direction 0) or v = t (direction 1) into two patches."""
     points = np.asarray(points, dtype=float)
     left, right = split(np.moveaxis(points, direction, 0), t)
     return np.moveaxis(left, 0, direction), np.moveaxis(right, 0, direction)
 
 
-def elevation_matrix(degree, times=1):
+def elevation_matrix(degree: int, times: int = 1) -> Matrix:
     """E with (degree + times + 1, degree + 1) such that E @ P elevates a Bezier curve.
 
     NURBS Book Eq. 5.36: Q_i = sum_j C(p, j) C(t, i - j) / C(p + t, i) P_j.
@@ -79,7 +84,7 @@ def elevation_matrix(degree, times=1):
     return out
 
 
-def elevate(points, times=1):
+def elevate(points: ArrayLike, times: int = 1) -> ControlPoints:
     """The same Bezier curve with its degree raised by `times` (Eq. 5.36), Bernstein axis first."""
     points = np.asarray(points, dtype=float)
     return np.tensordot(elevation_matrix(len(points) - 1, times), points, axes=(1, 0))
@@ -97,7 +102,7 @@ def _scale_axes(coeffs, naxes, degrees, power):
     return coeffs
 
 
-def product(a, b, naxes=1):
+def product(a: ArrayLike, b: ArrayLike, naxes: int = 1) -> ControlPoints:
     """Bernstein coefficients of the product of two Bezier curves (naxes=1) or patches (2).
 
     a: (p + 1, ..., trailing), b: (q + 1, ..., trailing); trailing shapes broadcast, so a batch
@@ -118,7 +123,7 @@ def product(a, b, naxes=1):
     return _scale_axes(out, naxes, degrees, -1)
 
 
-def bernstein_to_power(degree):
+def bernstein_to_power(degree: int) -> Matrix:
     """M with c = M @ b: power coefficients c_k (of t^k) of the Bernstein coefficients b.
 
     B_i^p(t) = sum_k (-1)^(k - i) C(p, k) C(k, i) t^k (NURBS Book Eq. 1.8 expanded).
@@ -131,7 +136,7 @@ def bernstein_to_power(degree):
     return out
 
 
-def power_to_bernstein(degree):
+def power_to_bernstein(degree: int) -> Matrix:
     """The inverse of bernstein_to_power: b_i = sum_{k <= i} C(i, k) / C(p, k) c_k."""
     p = degree
     out = np.zeros((p + 1, p + 1))

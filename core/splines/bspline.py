@@ -4,12 +4,17 @@ A spline is held as its degree, complete knot vector(s), control points and opti
 (None: polynomial). Evaluation works in homogeneous coordinates (w * P, w) and turns the
 homogeneous derivatives into rational ones with the Leibniz rule (NURBS Book A4.2 / A4.4).
 """
+from __future__ import annotations
+
+from collections.abc import Sequence
 from math import comb
 
 import numpy as np
 
 from . import basis
 from ..errors import InputError
+from .types import (ArrayLike, ControlPoints, Derivatives, Interval, Mask, Parameters, Points,
+                    Rectangle)
 
 SCATTER_CHUNK = 16384  # scattered evaluation works through the points in chunks of this size
 DENSE_BASIS_BUDGET = 2 ** 24  # entries of a grid's dense basis matrices (128 MB); beyond, the
@@ -23,7 +28,7 @@ DEFAULT_RELATIVE_TOLERANCE = 1e-3  # every method's tolerance when none is given
 NORMAL_CHECK_GRID = 17  # samples a side where every surface's normal must be defined
 
 
-def check_normals(surface):
+def check_normals(surface: BSplineSurface) -> None:
     """A surface whose normal is undefined somewhere (all points at one place, a whole edge
     of zero length where no limit exists) has no offset there: InputError, saying where. The
     rule every method and the quadratic spline approximation apply before any work."""
@@ -38,13 +43,13 @@ def check_normals(surface):
                          f"{undefined.size} samples): a degenerate surface has no offset")
 
 
-def default_tolerance(*entities):
+def default_tolerance(*entities: object) -> float:
     """The tolerance of a method given none: DEFAULT_RELATIVE_TOLERANCE of the bounding-box
     diagonal of what it offsets together (1e-3 when that has no extent)."""
     return DEFAULT_RELATIVE_TOLERANCE * (bounding_box_diagonal(*entities) or 1.0)
 
 
-def bounding_box_diagonal(*entities):
+def bounding_box_diagonal(*entities: object) -> float:
     """The diagonal of the bounding box of the entities' control points (curves in the plane
     too; 0.0 when there are none), the length relative tolerances scale with. Coordinates so
     large or small that the squares overflow or underflow are scaled first (inf only for an
@@ -98,7 +103,7 @@ def _check_weights(name, weights, shape):
     return weights
 
 
-def rational_derivatives(homogeneous):
+def rational_derivatives(homogeneous: Derivatives) -> Derivatives:
     """Derivatives of a rational map from those of its homogeneous form (NURBS Book A4.2).
 
     homogeneous: (K+1, ..., dim+1) with the weight last. Returns (K+1, ..., dim).
@@ -113,7 +118,7 @@ def rational_derivatives(homogeneous):
     return out
 
 
-def rational_derivatives_2d(a, w, order):
+def rational_derivatives_2d(a: Derivatives, w: Derivatives, order: int) -> Derivatives:
     """Surface version (NURBS Book A4.4): a[k, l], w[k, l] hold d^(k+l)/du^k dv^l of w*P and w.
 
     Works in any layout in which w[k, l] broadcasts against a[k, l].
@@ -138,7 +143,9 @@ class BSplineCurve:
 
     kind = "bspline_curve"
 
-    def __init__(self, degree, knots, points, weights=None, name="curve", meta=None):
+    def __init__(self, degree: int, knots: ArrayLike, points: ArrayLike,
+                 weights: ArrayLike | None = None, name: str = "curve",
+                 meta: dict | None = None) -> None:
         self.name = str(name)
         self.degree = int(degree)
         self.points = np.asarray(points, dtype=float)
@@ -154,23 +161,23 @@ class BSplineCurve:
         self.weights = _check_weights(name, weights, (len(self.points),))
 
     @property
-    def count(self):
+    def count(self) -> int:
         return len(self.points)
 
     @property
-    def rational(self):
+    def rational(self) -> bool:
         return self.weights is not None and not np.allclose(self.weights, 1.0, rtol=0, atol=1e-15)
 
     @property
-    def domain(self):
+    def domain(self) -> Interval:
         return basis.domain(self.knots, self.degree)
 
-    def homogeneous(self):
+    def homogeneous(self) -> ControlPoints:
         """Control points as (w * P, w), shape (n, dim + 1)."""
         w = np.ones(self.count) if self.weights is None else self.weights
         return np.concatenate([self.points * w[:, None], w[:, None]], axis=1)
 
-    def derivatives(self, t, order=1):
+    def derivatives(self, t: ArrayLike, order: int = 1) -> Derivatives:
         """Point and derivatives up to `order` at each t: shape (order + 1, len(t), dim)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         ders, spans = basis.basis_functions(self.knots, self.degree, t, order)
@@ -178,7 +185,7 @@ class BSplineCurve:
         hom = np.einsum("kmr,mrc->kmc", ders, self.homogeneous()[idx])
         return rational_derivatives(hom)
 
-    def evaluate(self, t):
+    def evaluate(self, t: ArrayLike) -> Points:
         return self.derivatives(t, 0)[0]
 
     def __repr__(self):
@@ -193,7 +200,9 @@ class BSplineSurface:
 
     kind = "bspline_surface"
 
-    def __init__(self, degree, knots, points, weights=None, name="surface", meta=None):
+    def __init__(self, degree: Sequence[int], knots: Sequence[ArrayLike], points: ArrayLike,
+                 weights: ArrayLike | None = None, name: str = "surface",
+                 meta: dict | None = None) -> None:
         self.name = str(name)
         try:
             self.degree = (int(degree[0]), int(degree[1]))
@@ -217,10 +226,10 @@ class BSplineSurface:
         self.weights = _check_weights(name, weights, self.points.shape[:2])
 
     @property
-    def shape(self):
+    def shape(self) -> tuple[int, int]:
         return self.points.shape[:2]
 
-    def swapped(self):
+    def swapped(self) -> BSplineSurface:
         """The same surface with u and v exchanged: S'(v, u) = S(u, v), so S'_u x S'_v =
         -(S_u x S_v): its normal is the other one (readers use it for faces the file reverses)."""
         return BSplineSurface(self.degree[::-1], self.knots[::-1], self.points.transpose(1, 0, 2),
@@ -228,21 +237,21 @@ class BSplineSurface:
                               self.meta)
 
     @property
-    def rational(self):
+    def rational(self) -> bool:
         return self.weights is not None and not np.allclose(self.weights, 1.0, rtol=0, atol=1e-15)
 
     @property
-    def domain(self):
+    def domain(self) -> Rectangle:
         """((u0, u1), (v0, v1))."""
         return (basis.domain(self.knots[0], self.degree[0]),
                 basis.domain(self.knots[1], self.degree[1]))
 
-    def homogeneous(self):
+    def homogeneous(self) -> ControlPoints:
         """Control points as (w * P, w), shape (nu, nv, 4)."""
         w = np.ones(self.shape) if self.weights is None else self.weights
         return np.concatenate([self.points * w[..., None], w[..., None]], axis=2)
 
-    def derivatives_grid(self, u, v, order=1):
+    def derivatives_grid(self, u: Parameters, v: Parameters, order: int = 1) -> Derivatives:
         """Derivatives on the grid u x v: shape (order+1, order+1, len(u), len(v), 3).
 
         [k, l] is d^(k+l) S / du^k dv^l (filled for k + l <= order): a tensor contraction of
@@ -266,7 +275,7 @@ class BSplineSurface:
                 np.matmul(half, bv[ell].T, out=hom[k, ell])
         return np.moveaxis(self._rational(hom[:, :, :3], hom[:, :, 3:], order), 2, -1)
 
-    def derivatives_at(self, u, v, order=1):
+    def derivatives_at(self, u: ArrayLike, v: ArrayLike, order: int = 1) -> Derivatives:
         """Derivatives at scattered (u[i], v[i]): shape (order+1, order+1, len(u), 3)."""
         u = np.atleast_1d(np.asarray(u, dtype=float))
         v = np.atleast_1d(np.asarray(v, dtype=float))
@@ -299,13 +308,16 @@ class BSplineSurface:
             return a  # all weights 1: homogeneous and Euclidean derivatives coincide
         return rational_derivatives_2d(a, w, order)
 
-    def derivatives(self, u, v, order=1, grid=False):
+    def derivatives(self, u: ArrayLike, v: ArrayLike, order: int = 1,
+                    grid: bool = False) -> Derivatives:
         return (self.derivatives_grid if grid else self.derivatives_at)(u, v, order)
 
-    def evaluate(self, u, v, grid=False):
+    def evaluate(self, u: ArrayLike, v: ArrayLike, grid: bool = False) -> Points:
         return self.derivatives(u, v, 0, grid)[0, 0]
 
-    def normals(self, u, v, grid=False, ders=None, scale=None):
+    def normals(self, u: ArrayLike, v: ArrayLike, grid: bool = False,
+                ders: Derivatives | None = None,
+                scale: float | None = None) -> tuple[Points, Mask, Derivatives]:
         """Unit normals S_u x S_v / |S_u x S_v| with the limit normal on collapsed edges.
 
         Returns (normals, degenerate mask, ders); pass order-2 `ders` to reuse them, and the

@@ -1,13 +1,17 @@
 """Differential geometry of a surface from its exact derivatives: normals, fundamental forms,
 curvatures. Works on the derivative arrays of BSplineSurface.derivatives (any leading shape).
 """
+from __future__ import annotations
+
 import numpy as np
+
+from .types import ArrayLike, Derivatives, Mask, Points, Rectangle, Values
 
 DEGENERATE_SINE = 1e-10  # |S_u x S_v| below this fraction of |S_u||S_v| + scale^2: degenerate
 SINGULAR_METRIC = 1e-14  # EG - F^2 below this fraction of max(E, G)^2: singular parameters
 
 
-def cross(a, b):
+def cross(a: Points, b: Points) -> Points:
     """a x b over the last axis, per coordinate (faster than np.cross on large strided arrays)."""
     out = np.empty(np.broadcast_shapes(a.shape, b.shape))
     out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
@@ -16,11 +20,11 @@ def cross(a, b):
     return out
 
 
-def norm(a):
+def norm(a: Points) -> Values:
     return np.sqrt(a[..., 0] ** 2 + a[..., 1] ** 2 + a[..., 2] ** 2)
 
 
-def inward_sides(u, v, domain):
+def inward_sides(u: ArrayLike, v: ArrayLike, domain: Rectangle) -> tuple[Values, Values]:
     """(s_u, s_v) of unit_normals: +1 where (u, v) lies in the lower half of the domain's
     parameter range (the surface lies at larger u, v), -1 in the upper half."""
     (u0, u1), (v0, v1) = domain
@@ -28,7 +32,8 @@ def inward_sides(u, v, domain):
             np.where(np.asarray(v) < 0.5 * (v0 + v1), 1.0, -1.0))
 
 
-def unit_normals(ders, scale=None, inward=(1.0, 1.0)):
+def unit_normals(ders: Derivatives, scale: float | None = None,
+                 inward: tuple[ArrayLike, ArrayLike] = (1.0, 1.0)) -> tuple[Points, Mask]:
     """Unit normals (S_u x S_v)/|S_u x S_v| and a mask of the points where it is undefined.
 
     ders: derivatives up to order >= 1; with order 2, collapsed edges and poles get the limit
@@ -61,7 +66,7 @@ def unit_normals(ders, scale=None, inward=(1.0, 1.0)):
     return normal, degenerate
 
 
-def normal_derivatives(ders):
+def normal_derivatives(ders: Derivatives) -> tuple[Points, Points, Points]:
     """(N, N_u, N_v): the unit normal N = n / |n|, n = S_u x S_v, and its derivatives from
     order-2 derivatives (3, 3, m, 3): n_u = S_uu x S_v + S_u x S_uv, n_v = S_uv x S_v + S_u x S_vv,
     N_x = (n_x - (N . n_x) N) / |n| (the derivative of a unit vector; equal to -W S_x, W the
@@ -76,7 +81,9 @@ def normal_derivatives(ders):
     return unit, rates[0], rates[1]
 
 
-def fundamental_forms(ders, normals=None):
+def fundamental_forms(
+        ders: Derivatives, normals: Points | None = None
+) -> tuple[tuple[Values, ...], tuple[Values, ...]]:
     """(E, F, G), (L, M, N): first and second fundamental forms. ders needs order >= 2."""
     su, sv = ders[1, 0], ders[0, 1]
     if normals is None:
@@ -89,7 +96,8 @@ def fundamental_forms(ders, normals=None):
     return first, second
 
 
-def curvatures(ders, normals=None):
+def curvatures(ders: Derivatives,
+               normals: Points | None = None) -> tuple[Values, Values, Values, Values]:
     """Gaussian K, mean H, principal kmin <= kmax, signed with respect to the unit normal.
 
     K = (LN - M^2)/(EG - F^2), H = (EN - 2FM + GL) / (2(EG - F^2)), k = H -+ sqrt(H^2 - K).

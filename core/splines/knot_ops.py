@@ -10,13 +10,17 @@ The object-level functions take and return BSplineCurve / BSplineSurface (and an
 `degree`, `knots`, `coeffs` and `name`, such as algebra.TensorSpline), with `direction` 0 (u)
 or 1 (v) for surfaces.
 """
-from typing import NamedTuple
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
 from . import bezier
 from .bspline import BSplineCurve, BSplineSurface
 from ..errors import InputError
+from .types import Array, ArrayLike, Knots
 
 
 class Net(NamedTuple):
@@ -25,6 +29,13 @@ class Net(NamedTuple):
     degrees: tuple
     knots: tuple
     coeffs: np.ndarray
+
+
+class Spline(Protocol):
+    """What the operations on objects take and give back: a BSplineCurve, a BSplineSurface or
+    algebra's TensorSpline (algebra imports this module, so the three are not named here)."""
+    name: str
+    degree: int | tuple[int, int]
 
 
 class BezierPieces(NamedTuple):
@@ -37,12 +48,12 @@ class BezierPieces(NamedTuple):
 
 # ---------------------------------------------------------------- knot vector helpers
 
-def multiplicity(knots, value):
+def multiplicity(knots: ArrayLike, value: float) -> int:
     """How often `value` occurs in the knot vector."""
     return int(np.searchsorted(knots, value, "right") - np.searchsorted(knots, value, "left"))
 
 
-def merge_knot_vectors(*knot_vectors):
+def merge_knot_vectors(*knot_vectors: ArrayLike) -> Knots:
     """The smallest knot vector holding each given one: each value at its largest multiplicity."""
     values = np.unique(np.concatenate([np.asarray(k, dtype=float) for k in knot_vectors]))
     counts = np.zeros(len(values), dtype=int)
@@ -53,7 +64,7 @@ def merge_knot_vectors(*knot_vectors):
     return np.repeat(values, counts)
 
 
-def knots_to_insert(knots, target):
+def knots_to_insert(knots: ArrayLike, target: ArrayLike) -> Knots:
     """The multiset difference target - knots (sorted); target must contain knots."""
     knots, target = np.asarray(knots, dtype=float), np.asarray(target, dtype=float)
     values = np.unique(target)
@@ -220,7 +231,7 @@ def _coarsen_axis(knots, p, coeffs, target):
     return np.concatenate([head] + done[::-1])
 
 
-def elevated_knots(knots, p, times):
+def elevated_knots(knots: ArrayLike, p: int, times: int) -> Knots:
     """Knots of the degree-(p + times) spline equal to a clamped degree-p one (NURBS Book Sec. 5.5):
     every distinct knot gains `times` in multiplicity (the ends p + times + 1)."""
     values, counts = np.unique(knots, return_counts=True)
@@ -242,7 +253,8 @@ def _elevate_axis(knots, p, coeffs, times):
 
 # ---------------------------------------------------------------- nets
 
-def apply_along(direction, net, kernel, *args):
+def apply_along(direction: int, net: Net, kernel: Callable[..., tuple[Knots, Array]],
+                *args: object) -> Net:
     """Apply a kernel (knots, p, coeffs, *args) -> (knots, coeffs) along one direction."""
     coeffs = np.moveaxis(net.coeffs, direction, 0)
     knots, new = kernel(net.knots[direction], net.degrees[direction], coeffs, *args)
@@ -251,28 +263,28 @@ def apply_along(direction, net, kernel, *args):
     return Net(net.degrees, tuple(knot_list), np.moveaxis(new, 0, direction))
 
 
-def with_degree(net, direction, degree):
+def with_degree(net: Net, direction: int, degree: int) -> Net:
     degrees = list(net.degrees)
     degrees[direction] = degree
     return Net(tuple(degrees), net.knots, net.coeffs)
 
 
-def refine_net(net, new_knots, direction=0):
+def refine_net(net: Net, new_knots: ArrayLike, direction: int = 0) -> Net:
     return apply_along(direction, net, _refine_axis, new_knots)
 
 
-def clamp_net(net):
+def clamp_net(net: Net) -> Net:
     for direction in range(len(net.degrees)):
         net = apply_along(direction, net, _clamp_axis)
     return net
 
 
-def elevate_net(net, times, direction=0):
+def elevate_net(net: Net, times: int, direction: int = 0) -> Net:
     net = apply_along(direction, net, _elevate_axis, times)
     return with_degree(net, direction, net.degrees[direction] + times)
 
 
-def coarsen_net(net, target_knots):
+def coarsen_net(net: Net, target_knots: Sequence[ArrayLike]) -> Net:
     """The net on coarser knot vectors (one per direction) that its spline lies on exactly."""
     for direction, target in enumerate(target_knots):
         coeffs = np.moveaxis(net.coeffs, direction, 0)
@@ -283,7 +295,8 @@ def coarsen_net(net, target_knots):
     return net
 
 
-def bezier_net(net, extra_breaks=None, directions=None):
+def bezier_net(net: Net, extra_breaks: Sequence[ArrayLike] | None = None,
+               directions: Sequence[int] | None = None) -> tuple[Array, tuple[Knots, ...]]:
     """Bezier pieces of a net: (pieces, breaks), cut in every direction or only in `directions`.
 
     pieces: (nb_1[, nb_2], p_1 + 1[, p_2 + 1], c), an uncut direction keeping its n coefficients
@@ -300,7 +313,7 @@ def bezier_net(net, extra_breaks=None, directions=None):
     return coeffs, tuple(all_breaks)
 
 
-def assemble_net(pieces, breaks):
+def assemble_net(pieces: Array, breaks: Sequence[Knots]) -> Net:
     """The net made of Bezier pieces laid out as bezier_net returns them (every break at full
     multiplicity P + 1, so the pieces need not join)."""
     dims = len(breaks)
@@ -312,7 +325,7 @@ def assemble_net(pieces, breaks):
     return Net(tuple(c - 1 for c in counts), knots, joined.reshape(shape))
 
 
-def merge_nets(a, b):
+def merge_nets(a: Net, b: Net) -> tuple[Net, Net]:
     """Two nets brought onto the same degrees and knot vectors (clamped, elevated, refined)."""
     if len(a.degrees) != len(b.degrees):
         raise InputError("splines: cannot combine a curve with a surface")
@@ -328,7 +341,7 @@ def merge_nets(a, b):
     return a, b
 
 
-def check_same_domain(a, b, direction):
+def check_same_domain(a: Net, b: Net, direction: int) -> None:
     da = _domain(a.knots[direction], a.degrees[direction])
     db = _domain(b.knots[direction], b.degrees[direction])
     if da != db:
@@ -338,7 +351,7 @@ def check_same_domain(a, b, direction):
 
 # ---------------------------------------------------------------- objects <-> nets
 
-def as_net(spline):
+def as_net(spline: Spline) -> Net:
     """The coefficient net of a curve, surface or tensor spline (homogeneous when weighted)."""
     if isinstance(spline, (BSplineCurve, BSplineSurface)):
         coeffs = spline.points if spline.weights is None else spline.homogeneous()
@@ -348,7 +361,7 @@ def as_net(spline):
     return Net(tuple(spline.degree), tuple(spline.knots), spline.coeffs)
 
 
-def from_net(net, like):
+def from_net(net: Net, like: Spline) -> Spline:
     """A spline of the same kind (and name, meta, rational or not) as `like` with this net."""
     if isinstance(like, (BSplineCurve, BSplineSurface)):
         points, weights = net.coeffs, None
@@ -382,7 +395,7 @@ def _check_new_knots(spline, direction, values, limit):
 
 # ---------------------------------------------------------------- public operations
 
-def insert_knot(spline, u, times=1, direction=0):
+def insert_knot(spline: Spline, u: float, times: int = 1, direction: int = 0) -> Spline:
     """The same spline with knot u inserted `times` times (A5.1); final multiplicity <= degree."""
     _check_direction(spline, direction)
     times = int(times)
@@ -394,7 +407,7 @@ def insert_knot(spline, u, times=1, direction=0):
     return from_net(apply_along(direction, as_net(spline), _insert_axis, float(u), times), spline)
 
 
-def refine_knots(spline, new_knots, direction=0):
+def refine_knots(spline: Spline, new_knots: ArrayLike, direction: int = 0) -> Spline:
     """The same spline with all of `new_knots` inserted (A5.4); multiplicities up to degree + 1."""
     _check_direction(spline, direction)
     values = np.sort(np.asarray(new_knots, dtype=float).ravel())
@@ -402,12 +415,12 @@ def refine_knots(spline, new_knots, direction=0):
     return from_net(refine_net(as_net(spline), values, direction), spline)
 
 
-def clamp(spline):
+def clamp(spline: Spline) -> Spline:
     """The same spline with clamped knot vectors (the domain ends of multiplicity degree + 1)."""
     return from_net(clamp_net(as_net(spline)), spline)
 
 
-def elevate_degree(spline, times=1, direction=0):
+def elevate_degree(spline: Spline, times: int = 1, direction: int = 0) -> Spline:
     """The same spline with its degree raised by `times` in one direction (Sec. 5.5)."""
     _check_direction(spline, direction)
     if int(times) < 0:
@@ -415,7 +428,7 @@ def elevate_degree(spline, times=1, direction=0):
     return from_net(elevate_net(as_net(spline), int(times), direction), spline)
 
 
-def bezier_pieces(spline, direction=None):
+def bezier_pieces(spline: Spline, direction: int | None = None) -> BezierPieces:
     """The Bezier pieces of a curve or surface with their parameter intervals (Sec. 5.6).
 
     A surface is cut into patches (nbu, nbv, p + 1, q + 1, 3), or with direction 0 / 1 into
@@ -433,7 +446,7 @@ def bezier_pieces(spline, direction=None):
     return BezierPieces(pieces[..., :-1] / pieces[..., -1:], pieces[..., -1], intervals)
 
 
-def merge_knots(a, b):
+def merge_knots(a: Spline, b: Spline) -> tuple[Spline, Spline]:
     """Splines a and b brought onto common degrees and knot vectors in every direction."""
     net_a, net_b = merge_nets(as_net(a), as_net(b))
     return from_net(net_a, a), from_net(net_b, b)

@@ -14,27 +14,33 @@ elevation).
 A trim region is a list of polynomials in Bernstein form over the same triangle; the patch is
 kept where all of them are >= 0 (DESIGN.md, JSON format).
 """
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
 from functools import lru_cache
 from math import comb, factorial
+from typing import Any
 
 import numpy as np
 
 from . import differential
 from .bspline import SCATTER_CHUNK, rational_derivatives_2d
 from ..errors import InputError
+from .types import (Array, ArrayLike, ControlPoints, Derivatives, Indices, Mask, Parameters, Points,
+                    Values)
 
 DOMAIN_TOLERANCE = 1e-12  # (u, v, w) >= -this counts as inside the domain triangle
 
 
 # ---------------------------------------------------------------- index triples and nets
 
-def point_count(degree):
+def point_count(degree: int) -> int:
     """Number of control points of a degree-n triangle: (n + 1)(n + 2)/2."""
     return (degree + 1) * (degree + 2) // 2
 
 
 @lru_cache(maxsize=None)
-def canonical_indices(degree):
+def canonical_indices(degree: int) -> Indices:
     """All (i, j, k) with i + j + k = degree, sorted by k, then j: for degree 2
     (2,0,0), (1,1,0), (0,2,0), (1,0,1), (0,1,1), (0,0,2), DESIGN.md's order. Shape (M, 3).
     Computed once per degree (a read-only array: copy it to change it)."""
@@ -45,7 +51,7 @@ def canonical_indices(degree):
 
 
 @lru_cache(maxsize=None)
-def multinomials(degree):
+def multinomials(degree: int) -> Values:
     """n! / (i! j! k!) for the canonical triples (the factors of B_ijk, Bastl Eq. 2), once per
     degree (read-only)."""
     out = np.array([factorial(degree) / (factorial(i) * factorial(j) * factorial(k))
@@ -54,7 +60,7 @@ def multinomials(degree):
     return out
 
 
-def canonical_positions(indices, degree):
+def canonical_positions(indices: ArrayLike, degree: int) -> Indices:
     """Position of each triple (i, j, k) in `canonical_indices(degree)`: row k starts at
     k(n + 1) - k(k - 1)/2 (rows 0..k-1 hold n + 1, n, ... points), then j along the row."""
     indices = np.asarray(indices, dtype=int)
@@ -77,7 +83,7 @@ def _from_net(net, degree):
 
 # ---------------------------------------------------------------- Bernstein form algorithms
 
-def bernstein_values(degree, u, v):
+def bernstein_values(degree: int, u: ArrayLike, v: ArrayLike) -> Array:
     """B_ijk(u, v, 1 - u - v) for all canonical triples (Bastl Eq. 2): shape (len(u), M)."""
     return _bernstein_rows(degree, u, v).T
 
@@ -113,7 +119,8 @@ def _casteljau_step(net, bary):
     return bary[0] * net[1:, :-1] + bary[1] * net[:-1, 1:] + bary[2] * net[:-1, :-1]
 
 
-def derivative_values(coeffs, degree, u, v, order, rows=None):
+def derivative_values(coeffs: Array, degree: int, u: ArrayLike, v: ArrayLike, order: int,
+                      rows: Callable[[int], Array] | None = None) -> Derivatives:
     """d^(k+l)/du^k dv^l of sum c_ijk B_ijk at every (u[m], v[m]) for k + l <= order.
 
     The derivative is n!/(n-k-l)! sum (Delta_u^k Delta_v^l c)_ijk B^(n-k-l)_ijk (Farin,
@@ -139,7 +146,7 @@ def derivative_values(coeffs, degree, u, v, order, rows=None):
     return out
 
 
-def restrict_coefficients(coeffs, degree, triangle):
+def restrict_coefficients(coeffs: Array, degree: int, triangle: Array) -> Array:
     """Bernstein coefficients of the same polynomial over the triangle T0, T1, T2 ((u, v) rows).
 
     q_ijk = blossom(T0^i, T1^j, T2^k) (Farin, blossoms: subdivision of triangular patches), so
@@ -193,7 +200,7 @@ QUARTERS = (np.array([[1.0, 0.0], [0.5, 0.5], [0.5, 0.0]]),
 
 
 @lru_cache(maxsize=None)
-def quarter_matrices(degree):
+def quarter_matrices(degree: int) -> Array:
     """The four (M, M) matrices R with restrict_coefficients(c, degree, QUARTERS[q]) = R[q] @ c
     (the blossom is linear in the coefficients), computed once per degree (read-only). Their
     entries are >= 0 with rows summing to 1 (the quarters lie inside the domain)."""
@@ -210,7 +217,7 @@ def _stacked_step(stack, bary):
             + bary[2] * stack[:, :-1, :-1])
 
 
-def elevate_coefficients(coeffs, degree):
+def elevate_coefficients(coeffs: Array, degree: int) -> Array:
     """Degree n -> n + 1 (Farin, degree elevation):
     q_ijk = (i p_{i-1,j,k} + j p_{i,j-1,k} + k p_{i,j,k-1}) / (n + 1), i + j + k = n + 1."""
     n = degree
@@ -227,7 +234,7 @@ def elevate_coefficients(coeffs, degree):
     return _from_net((i * from_i + j * from_j + k * from_k) / (n + 1), n + 1)
 
 
-def power_to_bernstein(power, degree=None):
+def power_to_bernstein(power: ArrayLike, degree: int | None = None) -> Array:
     """Bernstein coefficients (canonical order) of sum_{a+b<=n} power[a, b] u^a v^b.
 
     power: (p+1, p+1, ...) with power[a, b] the coefficient of u^a v^b. Uses
@@ -312,7 +319,8 @@ def _values_array(name, field, data, count, ndim):
 class TrimPolynomial:
     """A scalar polynomial in Bernstein form over the patch's triangle; the trim keeps >= 0."""
 
-    def __init__(self, indices, coeffs, name="trim", field="trim"):
+    def __init__(self, indices: ArrayLike, coeffs: ArrayLike, name: str = "trim",
+                 field: str = "trim") -> None:
         first = _float_array(name, f"{field}.indices", indices)
         if first.ndim != 2 or first.shape[1] != 3 or len(first) == 0:
             raise InputError(f"{name}: field '{field}.indices' must be a non-empty list of "
@@ -323,7 +331,7 @@ class TrimPolynomial:
         self.coeffs = coeffs[order]
 
     @classmethod
-    def canonical(cls, degree, coeffs):
+    def canonical(cls, degree: int, coeffs: ArrayLike) -> TrimPolynomial:
         """A trim from coefficients already in canonical order (checked: finite, one per
         triple; the general constructor's messages where not)."""
         arr = np.array(coeffs, dtype=float) if isinstance(coeffs, np.ndarray) else None
@@ -336,22 +344,22 @@ class TrimPolynomial:
         return trim
 
     @property
-    def indices(self):
+    def indices(self) -> Indices:
         return canonical_indices(self.degree)
 
-    def values(self, u, v):
+    def values(self, u: ArrayLike, v: ArrayLike) -> Values:
         u = np.asarray(u, dtype=float)
         return (bernstein_values(self.degree, u, v) @ self.coeffs).reshape(u.shape)
 
-    def restrict(self, triangle):
+    def restrict(self, triangle: Array) -> TrimPolynomial:
         return TrimPolynomial.canonical(
             self.degree, restrict_coefficients(self.coeffs, self.degree, triangle))
 
-    def elevate(self):
+    def elevate(self) -> TrimPolynomial:
         return TrimPolynomial.canonical(self.degree + 1,
                                         elevate_coefficients(self.coeffs, self.degree))
 
-    def to_json(self):
+    def to_json(self) -> dict:
         return {"indices": self.indices.tolist(), "coeffs": self.coeffs.tolist()}
 
 
@@ -392,8 +400,9 @@ class TriangularBezier:
 
     kind = "triangular_bezier"
 
-    def __init__(self, degree, indices, points, weights=None, trim=None, name="triangle",
-                 meta=None):
+    def __init__(self, degree: int, indices: ArrayLike, points: ArrayLike,
+                 weights: ArrayLike | None = None, trim: dict | Sequence | None = None,
+                 name: str = "triangle", meta: dict | None = None) -> None:
         self.name = str(name)
         self.meta = dict(meta or {})
         self.degree = _check_degree(self.name, "degree", degree, 1)
@@ -409,37 +418,38 @@ class TriangularBezier:
         self.trim = _parse_trim(self.name, trim)
 
     @classmethod
-    def canonical(cls, degree, points, weights=None, **kwargs):
+    def canonical(cls, degree: int, points: ArrayLike, weights: ArrayLike | None = None,
+                  **kwargs: Any) -> TriangularBezier:
         """A patch from control points already in canonical order."""
         return cls(degree, canonical_indices(degree), points, weights, **kwargs)
 
     @property
-    def indices(self):
+    def indices(self) -> Indices:
         return canonical_indices(self.degree)
 
     @property
-    def count(self):
+    def count(self) -> int:
         return len(self.points)
 
     @property
-    def dim(self):
+    def dim(self) -> int:
         return self.points.shape[1]
 
     @property
-    def rational(self):
+    def rational(self) -> bool:
         return self.weights is not None and not np.allclose(self.weights, 1.0, rtol=0, atol=1e-15)
 
-    def homogeneous(self):
+    def homogeneous(self) -> ControlPoints:
         """Control points as (w p, w), shape (M, dim + 1)."""
         w = np.ones(self.count) if self.weights is None else self.weights
         return np.concatenate([self.points * w[:, None], w[:, None]], axis=1)
 
-    def control_point(self, i, j, k):
+    def control_point(self, i: int, j: int, k: int) -> Points:
         return self.points[canonical_positions((i, j, k), self.degree)]
 
     # -------------------------------------------------------- evaluation
 
-    def derivatives(self, u, v, order=1):
+    def derivatives(self, u: ArrayLike, v: ArrayLike, order: int = 1) -> Derivatives:
         """[k, l] = d^(k+l) a / du^k dv^l (w = 1 - u - v) for k + l <= order, at every (u, v)
         (any equal shapes): shape (order+1, order+1, *u.shape, dim). Rational patches take the
         quotient rule on the homogeneous derivatives (NURBS Book A4.4, bspline module)."""
@@ -458,10 +468,10 @@ class TriangularBezier:
             out[:, :, sl] = ders
         return out.reshape((order + 1, order + 1) + u.shape + (self.dim,))
 
-    def evaluate(self, u, v):
+    def evaluate(self, u: ArrayLike, v: ArrayLike) -> Points:
         return self.derivatives(u, v, 0)[0, 0]
 
-    def normals(self, u, v):
+    def normals(self, u: ArrayLike, v: ArrayLike) -> tuple[Points, Mask]:
         """Unit normals a_u x a_v / |a_u x a_v| and the mask where they stay undefined.
 
         Where a_u x a_v vanishes (a collapsed edge or corner) the normal is its limit along the
@@ -496,13 +506,13 @@ class TriangularBezier:
 
     # -------------------------------------------------------- trim
 
-    def trim_values(self, u, v):
+    def trim_values(self, u: ArrayLike, v: ArrayLike) -> Values:
         """Every trim polynomial at every (u, v): shape (len(trim), *u.shape)."""
         u = np.asarray(u, dtype=float)
         return np.array([poly.values(u, v) for poly in self.trim]).reshape((len(self.trim),)
                                                                            + u.shape)
 
-    def inside(self, u, v, tolerance=DOMAIN_TOLERANCE):
+    def inside(self, u: ArrayLike, v: ArrayLike, tolerance: float = DOMAIN_TOLERANCE) -> Mask:
         """True where (u, v) is in the domain triangle and every trim polynomial is >= 0."""
         u = np.asarray(u, dtype=float)
         v = np.asarray(v, dtype=float)
@@ -513,7 +523,7 @@ class TriangularBezier:
 
     # -------------------------------------------------------- blossoming, subdivision, elevation
 
-    def restrict(self, triangle, name=None):
+    def restrict(self, triangle: Array, name: str | None = None) -> TriangularBezier:
         """The patch over the triangle T0, T1, T2 (three (u, v) rows): b(s, t) = a(s T0 + t T1 +
         (1 - s - t) T2), control points by blossoming (`restrict_coefficients`). A counter-
         clockwise triangle keeps the orientation. meta['domain_triangle'] holds the triangle
@@ -534,7 +544,7 @@ class TriangularBezier:
             trim=[poly.restrict(triangle) for poly in self.trim],
             name=name or f"{self.name}/sub", meta=meta)
 
-    def split_at(self, u, v):
+    def split_at(self, u: float, v: float) -> list[TriangularBezier]:
         """De Casteljau subdivision at an interior point P into (P, V, W), (U, P, W), (U, V, P),
         U = (1, 0), V = (0, 1), W = (0, 0): each keeps the orientation."""
         bary = _barycentric(u, v)
@@ -542,7 +552,7 @@ class TriangularBezier:
             raise InputError(f"{self.name}: split point ({u}, {v}) is not inside the triangle")
         return self._split((u, v), [0, 1, 2])
 
-    def split_edge(self, u, v):
+    def split_edge(self, u: float, v: float) -> list[TriangularBezier]:
         """Subdivision at a point E on an edge into the two triangles that replace one of that
         edge's end vertices by E (the opposite vertex joined to E)."""
         bary = _barycentric(u, v)
@@ -560,7 +570,7 @@ class TriangularBezier:
             pieces.append(self.restrict(triangle, name=f"{self.name}/{number}"))
         return pieces
 
-    def elevate(self, times=1):
+    def elevate(self, times: int = 1) -> TriangularBezier:
         """The same patch in degree n + times (Farin's degree elevation on (w p, w))."""
         hom, degree, trim = self.homogeneous(), self.degree, self.trim
         for _ in range(times):
@@ -591,7 +601,7 @@ def _compose_triangle(outer, triangle):
 NORMAL_CHECK_STEPS = 16  # lattice steps an edge where a patch's normal must be defined
 
 
-def check_normals(patch):
+def check_normals(patch: TriangularBezier) -> None:
     """The rule of bspline.check_normals for a triangular patch, and one more: InputError,
     saying where, when its normal a_u x a_v is undefined at a lattice point inside it (all
     points at one place, collinear points: no surface), or turns back between neighbouring
@@ -625,7 +635,7 @@ def check_normals(patch):
                          f"where it folds")
 
 
-def lattice_points(steps):
+def lattice_points(steps: int) -> tuple[Parameters, Parameters]:
     """(s, t) of the barycentric lattice with `steps` steps per edge, edges included."""
     i, j = np.indices((steps + 1, steps + 1))
     keep = i + j <= steps
