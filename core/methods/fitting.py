@@ -5,6 +5,9 @@ least-squares inner points, patch nets as B-splines, and THE error of every offs
 Paper: Satoh et al., Sec. 2 and Sec. 3.2 Steps 1-2 (Farouki 1986, Hoschek et al. 1989).
 Notes: docs/methods/fitting.md.
 """
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -13,18 +16,21 @@ from ..splines.bspline import BSplineSurface
 from ..geometry import nearest
 from ..splines.differential import cross, curvatures, norm
 from ..geometry.nearest import offset_points
-from ..splines.triangular import lattice_points
+from ..splines.triangular import TriangularBezier, lattice_points
+from ..splines.types import (Array, ArrayLike, ControlPoints, Indices, Interval, Mask, Parameters,
+                             Points, Values)
 
 DEGENERATE_NUDGE = 1e-5   # a corner on a collapsed edge is evaluated this fraction inside
 
 
-def dot(a, b):
+def dot(a: Points, b: Points) -> Values:
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
 
 
 # ---------------------------------------------------------------- the exact offset
 
-def offset_derivatives(surface, distance, u, v, twist=True, nudge_poles=True):
+def offset_derivatives(surface: BSplineSurface, distance: float, u: Parameters, v: Parameters,
+                       twist: bool = True, nudge_poles: bool = True) -> tuple[Points, ...]:
     """(O, O_u, O_v, O_uv) of the exact offset at scattered (u, v); (O, O_u, O_v) without the
     twist.
 
@@ -103,7 +109,8 @@ def _span_samples(breaks, spans, count):
     return (np.repeat(u, count, axis=1).ravel(), np.tile(v, (1, count)).ravel())
 
 
-def folded_spans(surface, distance, breaks=None):
+def folded_spans(surface: BSplineSurface, distance: float,
+                 breaks: Sequence[Parameters] | None = None) -> tuple[Array, Mask]:
     """Where the offset at distance d folds: d kappa >= 1 for a principal curvature kappa
     (signed along S_u x S_v, so positive d moves along the normal: O_u = (I - d W) S_u is
     singular at d kappa = 1), per span of `breaks` (default: the knot spans, subdivided to at
@@ -139,7 +146,7 @@ def folded_spans(surface, distance, breaks=None):
     return worst, worst >= 1.0
 
 
-def default_fold_breaks(surface):
+def default_fold_breaks(surface: BSplineSurface) -> tuple[Parameters, ...]:
     """The knot spans of the domain, each cut into equal parts so that every direction has at
     least FOLD_MIN_SPANS spans."""
     out = []
@@ -149,7 +156,8 @@ def default_fold_breaks(surface):
     return tuple(out)
 
 
-def fold_region(surface, distance):
+def fold_region(surface: BSplineSurface,
+                distance: float) -> tuple[float, Interval, Interval] | None:
     """Where the offset folds (folded_spans on default_fold_breaks): None, or (the largest
     d kappa, (u_lo, u_hi), (v_lo, v_hi)) with the parameter box of the folding spans."""
     breaks = default_fold_breaks(surface)
@@ -163,7 +171,7 @@ def fold_region(surface, distance):
 
 # ---------------------------------------------------------------- Bezier fitting
 
-def bernstein(t, nderiv=0):
+def bernstein(t: ArrayLike, nderiv: int = 0) -> Array:
     """Cubic Bernstein polynomials and derivatives at t (any shape, a scalar as one value):
     (nderiv + 1,) + t.shape + (4,)."""
     t = np.atleast_1d(np.asarray(t, dtype=float))
@@ -180,7 +188,7 @@ def bernstein(t, nderiv=0):
     return out
 
 
-def hermite_nets(corner, du, dv):
+def hermite_nets(corner: Sequence[Points], du: Values, dv: Values) -> ControlPoints:
     """Bezier control points of bicubic Hermite patches (Farouki 1986): corner = (O, O_u, O_v,
     O_uv) on a grid of nodes (mu + 1, mv + 1, 3) each, du (mu,), dv (mv,) the cell sizes.
 
@@ -210,7 +218,8 @@ def hermite_nets(corner, du, dv):
     return net
 
 
-def end_tangent_cubics(t, points, p0, p3, d0, d3, edge=None):
+def end_tangent_cubics(t: Parameters, points: Points, p0: Points, p3: Points, d0: Points,
+                       d3: Points, edge: Indices | None = None) -> ControlPoints:
     """Hoschek's boundary cubics: control points (k, 4, 3) of cubics through p0 and p3 (k, 3)
     with P1 = p0 + alpha d0, P2 = p3 - beta d3 (the end tangent directions kept), alpha and beta
     by least squares (2 x 2 normal equations, all cubics at once) on `points` (k, m, 3) at the
@@ -239,7 +248,8 @@ def end_tangent_cubics(t, points, p0, p3, d0, d3, edge=None):
     return np.stack([p0, p0 + alpha[:, None] * d0, p3 - beta[:, None] * d3, p3], axis=1)
 
 
-def inner_points(nets, su, sv, points):
+def inner_points(nets: ControlPoints, su: Parameters, sv: Parameters,
+                 points: Points) -> ControlPoints:
     """Least-squares inner control points P_11, P_12, P_21, P_22 of bicubic Bezier patches whose
     boundary rows are fixed: nets (k, 4, 4, 3), samples at local (su[i], sv[i]) in [0, 1]^2
     (the same for every patch), points (k, m, 3). Returns the nets with the inner points set.
@@ -259,32 +269,34 @@ def inner_points(nets, su, sv, points):
     return out.reshape(nets.shape)
 
 
-def patch_view(net, mu, mv):
+def patch_view(net: ControlPoints, mu: int, mv: int) -> ControlPoints:
     """The (mu, mv, 4, 4, 3) patches of a C0 net, as a copy."""
     idx_u = 3 * np.arange(mu)[:, None] + np.arange(4)
     idx_v = 3 * np.arange(mv)[:, None] + np.arange(4)
     return net[idx_u[:, None, :, None], idx_v[None, :, None, :]]
 
 
-def patch_nets(net, mu, mv):
+def patch_nets(net: ControlPoints, mu: int, mv: int) -> ControlPoints:
     """The (mu * mv, 4, 4, 3) patches of a C0 net, row by row, as a copy."""
     return patch_view(net, mu, mv).reshape(mu * mv, 4, 4, 3)
 
 
-def subdivide(breaks, n):
+def subdivide(breaks: Parameters, n: int) -> Parameters:
     """Each interval of `breaks` cut into n equal parts."""
     steps = np.linspace(0.0, 1.0, n + 1)[:-1]
     inner = (breaks[:-1, None] + np.diff(breaks)[:, None] * steps).ravel()
     return np.r_[inner, breaks[-1]]
 
 
-def bisect(breaks, which):
+def bisect(breaks: Parameters, which: Mask) -> Parameters:
     """The breaks with the intervals picked by the mask `which` cut in half (Sec. 3.2 Step 2's
     subdivision of failing patches)."""
     return np.sort(np.r_[breaks, 0.5 * (breaks[:-1] + breaks[1:])[which]])
 
 
-def net_surface(net, breaks_u, breaks_v, name="patches", meta=None, multiplicity=3):
+def net_surface(net: ControlPoints, breaks_u: Parameters, breaks_v: Parameters,
+                name: str = "patches", meta: dict | None = None,
+                multiplicity: int = 3) -> BSplineSurface:
     """A patch net as one bicubic B-spline: interior breaks of multiplicity 3 (the C0 net as it
     is: the shared rows of neighbouring patches are one row of the net) or 2 (a C1 net: the
     joint rows are implied by their neighbours and dropped)."""
@@ -306,14 +318,16 @@ MEASURE = "sampled"  # meta["error_measure"] of the figures below
 SETTLE = 1e-9       # nearest points of the measure settle at this fraction of the domain
 
 
-def distance_to_offset(source, distance, points, start):
+def distance_to_offset(source: BSplineSurface, distance: float, points: Points,
+                       start: Parameters) -> tuple[Values, Parameters]:
     """Distance from each point (m, 3) to the exact offset O = S + d N of `source`: its nearest
     point on O (nearest.distances with the distance, from the parameters `start` (m, 2); it
     never moves farther than the start), and the parameters (m, 2) of that point."""
     return nearest.distances(source, points, start, distance, settle=SETTLE)
 
 
-def distance_to_surface(surface, points, start):
+def distance_to_surface(surface: BSplineSurface | TriangularBezier, points: Points,
+                        start: Parameters) -> tuple[Values, Parameters]:
     """Distance from each point (m, 3) to `surface` (a B-spline or triangular patch, clamped
     to its domain, trims not looked at): nearest points by nearest.distances from the
     parameters `start` (m, 2), and their parameters."""
@@ -333,7 +347,7 @@ class OffsetDistance:
     result_part: np.ndarray = None   # piece_distances: the piece of each sample
     offset_part: np.ndarray = None   # piece_distances: the piece nearest to each O sample
 
-    def part(self, k):
+    def part(self, k: int) -> OffsetDistance:
         """The samples of piece k (result -> offset: its own; offset -> result: those whose
         nearest piece it is), as an OffsetDistance."""
         mine, near = self.result_part == k, self.offset_part == k
@@ -341,19 +355,19 @@ class OffsetDistance:
                               self.from_offset[near], self.offset_uv[near])
 
     @property
-    def max_to_offset(self):
+    def max_to_offset(self) -> float:
         return float(self.to_offset.max(initial=0.0))
 
     @property
-    def max_from_offset(self):
+    def max_from_offset(self) -> float:
         return float(self.from_offset.max(initial=0.0))
 
     @property
-    def max_error(self):
+    def max_error(self) -> float:
         """The sampled Hausdorff distance: the larger direction."""
         return max(self.max_to_offset, self.max_from_offset)
 
-    def missed(self, tolerance):
+    def missed(self, tolerance: float) -> tuple[Parameters, Values]:
         """(source parameters (k, 2), distances (k,)) of the samples farther than the
         tolerance, both directions."""
         uv = np.concatenate([self.result_uv, self.offset_uv])
@@ -361,13 +375,14 @@ class OffsetDistance:
         bad = dist > tolerance
         return uv[bad], dist[bad]
 
-    def meta(self):
+    def meta(self) -> dict[str, float | str]:
         """The figures every method reports (docs/methods/fitting.md)."""
         return {"max_error": self.max_error, "max_error_to_offset": self.max_to_offset,
                 "max_error_from_offset": self.max_from_offset, "error_measure": MEASURE}
 
 
-def measure_grid(result, source, grid=MEASURE_GRID):
+def measure_grid(result: object, source: BSplineSurface,
+                 grid: int = MEASURE_GRID) -> list[Parameters]:
     """grid x grid parameters over the source's domain with every knot of the result (if it
     has knots) and of the source inside it (the exact offset is least smooth across the knot
     lines, a fit's error largest along its patch edges): (u, v), each sorted."""
@@ -379,7 +394,8 @@ def measure_grid(result, source, grid=MEASURE_GRID):
     return axes
 
 
-def refined_where_it_matters(bound, nearest, tolerance=None, floor=None):
+def refined_where_it_matters(bound: Values, nearest: Callable[[Indices], Values],
+                             tolerance: float | None = None, floor: float | None = None) -> Values:
     """Nearest-point distances of samples whose upper bounds `bound` (m,) are known (the
     same-parameter distances), refined by nearest(indices) -> distances only where that can
     matter: first the samples above 0.9 of the largest bound (above `floor`, a maximum already
@@ -408,7 +424,7 @@ ZOOM_PEAKS = 16  # local maxima of the grid measure looked at closer
 ZOOM = 9         # per direction: the finer grid across a peak's neighbouring grid cells
 
 
-def grid_peaks(values, shape, count=ZOOM_PEAKS):
+def grid_peaks(values: Values, shape: tuple[int, int], count: int = ZOOM_PEAKS) -> Indices:
     """Flat indices of the grid's local maxima (no smaller than any of their 8 neighbours) of
     at least half the largest value, the largest `count` of them."""
     grid = values.reshape(shape)
@@ -420,7 +436,7 @@ def grid_peaks(values, shape, count=ZOOM_PEAKS):
     return peaks[np.argsort(values[peaks])[::-1][:count]]
 
 
-def zoom_parameters(u, v, peaks):
+def zoom_parameters(u: Parameters, v: Parameters, peaks: Indices) -> Parameters:
     """(k ZOOM^2, 2) parameters: a ZOOM x ZOOM grid across the grid cells around each peak
     (flat index into the grid u x v)."""
     i, j = np.unravel_index(peaks, (len(u), len(v)))
@@ -446,7 +462,8 @@ def _both_ways(result, source, distance, uv, approx, exact, tolerance, floors=(N
     return to_offset, from_offset
 
 
-def offset_distances(result, source, distance, grid=MEASURE_GRID, tolerance=None):
+def offset_distances(result: BSplineSurface, source: BSplineSurface, distance: float,
+                     grid: int = MEASURE_GRID, tolerance: float | None = None) -> OffsetDistance:
     """Both directions of the distance between a result living on its source's parameter
     domain (pair, the baselines: A(u, v) ~ O(u, v)) and the exact offset O = S + d N, on the
     dense measure_grid and, around its ZOOM_PEAKS largest local maxima, on ZOOM x ZOOM grids
@@ -471,7 +488,8 @@ def offset_distances(result, source, distance, grid=MEASURE_GRID, tolerance=None
                           np.concatenate([from_offset, more[1]]), uv)
 
 
-def offset_error(result, source, distance, grid=MEASURE_GRID):
+def offset_error(result: BSplineSurface, source: BSplineSurface, distance: float,
+                 grid: int = MEASURE_GRID) -> float:
     """The sampled Hausdorff distance between a result on its source's domain and the exact
     offset of the source (offset_distances(...).max_error)."""
     return offset_distances(result, source, distance, grid).max_error
@@ -482,7 +500,7 @@ def offset_error(result, source, distance, grid=MEASURE_GRID):
 PIECE_LATTICE = 12   # steps per edge of the barycentric lattice each piece is sampled on
 
 
-def barycentric_lattice(resolution=PIECE_LATTICE):
+def barycentric_lattice(resolution: int = PIECE_LATTICE) -> Parameters:
     """(M, 2): the (s, t) of a barycentric grid with `resolution` steps per edge
     (triangular.lattice_points)."""
     return np.column_stack(lattice_points(int(resolution)))
@@ -505,7 +523,7 @@ def _into_trim(piece, inside_st, st):
     return out
 
 
-def trimmed_lattice(piece, lattice):
+def trimmed_lattice(piece: TriangularBezier, lattice: Parameters) -> Parameters:
     """The lattice points inside the piece's trim, and for each one outside, the point where
     the way to it from the nearest inside one (in (s, t)) leaves the trim (_into_trim): the
     piece's boundary is sampled too (a piece's error is often largest there)."""
@@ -517,8 +535,11 @@ def trimmed_lattice(piece, lattice):
     return np.concatenate([kept, _into_trim(piece, kept[np.argmin(gap, axis=1)], outside)])
 
 
-def piece_distances(source, distance, pieces, base_parameters, base, patch_of,
-                    grid=MEASURE_GRID, tolerance=None, resolution=PIECE_LATTICE):
+def piece_distances(source: BSplineSurface, distance: float, pieces: Sequence[TriangularBezier],
+                    base_parameters: Callable[[int, Values, Values], tuple[Values, Values]],
+                    base: nearest.Surface, patch_of: Indices, grid: int = MEASURE_GRID,
+                    tolerance: float | None = None,
+                    resolution: int = PIECE_LATTICE) -> OffsetDistance:
     """Both directions of the distance between trimmed triangular pieces and the exact offset
     O = S + d N of `source`, for pieces that together are the exact offset of `base`, a
     surface on the source's domain (the exact method: Bastl's pieces of the offsets of a

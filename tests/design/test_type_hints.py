@@ -18,9 +18,6 @@ TYPES = CORE / "splines" / "types.py"
 # needs its exception no more fails test_every_exception_is_still_needed
 EXCEPTIONS = {
     "core/methods/bastl": "not yet done: the lead is editing these files (issue 11)",
-    "core/methods/elber": "the next commit",
-    "core/methods/satoh": "the next commit",
-    "core/methods/fitting.py": "the next commit",
 }
 
 

@@ -3,11 +3,16 @@ tau = T . T_d < 0 (roots of an exact B-spline), global loops by intersecting pie
 x and y, the valid arcs chained into B-spline curves cut from the approximation.
 Paper: Elber & Cohen, Sec. 4 (Eq. 15, Fig. 5-8, Appendix A). Notes: docs/methods/elber.md.
 """
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
 import numpy as np
 
 from ...splines import algebra, bezier, knot_ops
 from ...splines.bspline import BSplineCurve
 from ...errors import InputError
+from ...splines.types import (Array, ArrayLike, ControlPoints, Interval, Knots, Parameters, Points,
+                              Values)
 
 RELATIVE_TOLERANCE = 1e-6   # default tolerance: this fraction of the curve's size
 ROOT_WIDTH = 1e-13          # roots are isolated to this fraction of the parameter domain
@@ -17,7 +22,7 @@ SAMPLES_PER_SPAN = 32       # base-curve samples per knot span for the clearance
 
 # ------------------------------------------------------------------------------ planarity
 
-def plane_of(curve):
+def plane_of(curve: BSplineCurve) -> tuple[float, Points, Points]:
     """(deviation, normal, origin) of the plane best fitting the control points (SVD).
 
     A planar B-spline has planar control points (its basis is linearly independent), so the
@@ -55,12 +60,12 @@ def _oriented(normal):
     return normal
 
 
-def default_tolerance(curve):
+def default_tolerance(curve: BSplineCurve) -> float:
     points = np.asarray(curve.points, dtype=float)
     return RELATIVE_TOLERANCE * max(float(np.linalg.norm(np.ptp(points, axis=0))), 1e-300)
 
 
-def is_planar(curve, tol=None):
+def is_planar(curve: BSplineCurve, tol: float | None = None) -> tuple[bool, Points]:
     """(planar, B_o): whether every control point lies within `tol` (a length; default
     1e-9 of the curve's size) of one plane, and that plane's oriented normal B_o."""
     deviation, normal, _ = plane_of(curve)
@@ -69,7 +74,7 @@ def is_planar(curve, tol=None):
     return bool(deviation <= tol), normal
 
 
-def not_planar_message(curve):
+def not_planar_message(curve: BSplineCurve) -> str:
     """The refusal text for a curve that is not planar (for elber.py's InputError)."""
     deviation, normal, _ = plane_of(curve)
     return (f"{curve.name}: the curve is not planar (its control points leave their best "
@@ -78,7 +83,7 @@ def not_planar_message(curve):
             f"planar curve")
 
 
-def plane_frame(normal):
+def plane_frame(normal: Points) -> tuple[Points, Points]:
     """Orthonormal e1, e2 with e1 x e2 = normal (e1 = x, e2 = y for the +z normal)."""
     axis = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     e1 = axis - (axis @ normal) * normal
@@ -86,7 +91,7 @@ def plane_frame(normal):
     return e1, np.cross(normal, e1)
 
 
-def to_plane(curve, origin, e1, e2):
+def to_plane(curve: BSplineCurve, origin: Points, e1: Points, e2: Points) -> BSplineCurve:
     """The curve in the plane's coordinates (x, y) (affine map of the control points)."""
     points = np.asarray(curve.points, dtype=float)
     if points.shape[1] == 2:
@@ -98,7 +103,7 @@ def to_plane(curve, origin, e1, e2):
 
 # ------------------------------------------------------------------ roots of scalar splines
 
-def tangent_numerator(curve):
+def tangent_numerator(curve: BSplineCurve) -> BSplineCurve:
     """A polynomial B-spline positive multiple of C'(t): C' itself, or for C = N / w the
     numerator N' w - N w' of C' = (N' w - N w') / w^2 (the sign is all tau needs)."""
     if curve.rational:
@@ -107,13 +112,13 @@ def tangent_numerator(curve):
     return algebra.derivative(plain)
 
 
-def tau_spline(base, approx):
+def tau_spline(base: BSplineCurve, approx: BSplineCurve) -> BSplineCurve:
     """tau(t) = T(t) . T_d(t) exactly as a scalar B-spline (Sec. 4, Fig. 6 (c)), from the
     unnormalised tangents: its sign is the sign of (1 - kappa d) (Eq. 15)."""
     return algebra.dot(tangent_numerator(base), tangent_numerator(approx))
 
 
-def spline_roots(f):
+def spline_roots(f: BSplineCurve) -> Parameters:
     """The parameters where the scalar B-spline f changes sign, from its coefficients.
 
     Each Bezier piece is kept while its control polygon changes sign and split at its middle
@@ -169,7 +174,7 @@ def _single_roots(coeffs, lo, hi):
     return lo + s * (hi - lo)
 
 
-def negative_regions(f):
+def negative_regions(f: BSplineCurve) -> list[Interval]:
     """The parameter intervals [t0, t1] on which the scalar spline f is negative: between
     consecutive sign changes (and the domain ends), classified by f at their middles."""
     a, b = f.domain
@@ -189,7 +194,7 @@ def negative_regions(f):
     return [tuple(r) for r in regions]
 
 
-def monotone_breaks(curve2d):
+def monotone_breaks(curve2d: BSplineCurve) -> Parameters:
     """Parameters where x'(t) or y'(t) of a planar curve changes sign (from coefficients)."""
     tangent = tangent_numerator(curve2d)
     roots = []
@@ -203,7 +208,7 @@ def monotone_breaks(curve2d):
 
 # ------------------------------------------------------------------------- intersections
 
-def intersect_monotone(curve2d, pieces, scale):
+def intersect_monotone(curve2d: BSplineCurve, pieces: Sequence[Interval], scale: float) -> Array:
     """All points where two of the given monotone pieces [s, e] of the planar curve meet.
 
     Recursive subdivision (Sec. 4, "curve-curve intersection"): a monotone piece lies in the
@@ -291,7 +296,7 @@ def _unique_pairs(hits, domain):
 
 # ------------------------------------------------------------------------------ clearance
 
-def distance_function(distance):
+def distance_function(distance: object) -> Callable[[ArrayLike], Values]:
     """t -> d(t) (array) for a number, a ScalarSpline (anything with evaluate) or a callable."""
     if isinstance(distance, (int, float, np.floating, np.integer)):
         value = float(distance)
@@ -305,7 +310,7 @@ def distance_function(distance):
                      f"got {type(distance).__name__}")
 
 
-def clearance(base2d, points, radii):
+def clearance(base2d: BSplineCurve, points: Points, radii: ArrayLike) -> Values:
     """min over s of |P - C(s)| - radius for each point P (its own |d(t)|): >= 0 when P is
     no closer to the base curve than the offset distance (a valid offset point), < 0 in a
     loop. The nearest point is bracketed by dense samples of the base curve
@@ -344,7 +349,7 @@ def clearance(base2d, points, radii):
 
 # --------------------------------------------------------------------------- sub-curves
 
-def subcurve(curve, s, e):
+def subcurve(curve: BSplineCurve, s: float, e: float) -> tuple[Knots, ControlPoints]:
     """The part of the curve on [s, e], exactly (knots s and e raised to multiplicity p, A5.4)."""
     p = curve.degree
     c = knot_ops.clamp(curve)
@@ -440,7 +445,7 @@ def _chains(arcs, valid, partners, closed):
     return chains
 
 
-def round_key(value):
+def round_key(value: float) -> float:
     return float(np.round(value, 12))
 
 
@@ -456,7 +461,8 @@ def _intervals_of(arcs, chain):
     return intervals
 
 
-def trim(base, approx, distance, tolerance=None):
+def trim(base: BSplineCurve, approx: BSplineCurve, distance: object,
+         tolerance: float | None = None) -> list[BSplineCurve]:
     """The valid pieces of the offset approximation `approx` of the planar curve `base`.
 
     distance: the offset distance d (a number, or a ScalarSpline / callable d(t) for a

@@ -4,16 +4,22 @@ the certificate of its radial and tangential deviation from exact Bernstein piec
 refinement on that certificate, and the fold regions of surfaces (`offset_entities`).
 Paper: Elber & Cohen, Sec. 2-3, Eqs. 5-7, Alg. 2.1. Notes: docs/methods/elber.md.
 """
+from __future__ import annotations
+
 import time
+from collections.abc import Callable, Sequence
+from typing import Any, Protocol
 
 import numpy as np
 
 from .. import fitting
 from ...splines import basis, bezier, knot_ops
 from ...splines.bspline import DENSE_BASIS_BUDGET, BSplineCurve, BSplineSurface, default_tolerance
+from ...splines.entities import Entity
 from ...splines.differential import DEGENERATE_SINE, cross, norm
 from ...errors import InputError
 from ...splines.knot_ops import Net
+from ...splines.types import Array, Derivatives, Indices, Knots, Mask, Parameters, Points, Values
 
 FITS = ("polygon", "interpolate")
 MAX_ITERATIONS = 14  # Alg. 2.1 iteration cap
@@ -30,11 +36,20 @@ PLANAR_TOLERANCE = 1e-9  # relative distance of the control points from their pl
 
 # ---------------------------------------------------------------- the offset problem
 
+class DistanceField(Protocol):
+    """A variable distance d(t) or d(u, v) (offset's distance_field: an exchange.ScalarSpline,
+    of the formats layer, which the methods do not import): a scalar B-spline of one or two
+    parameters with `values`, `degree`, `knots`, `name`."""
+    parametric_dim: int
+    values: Array
+
+
 class Problem:
     """One entity to offset: the clamped base as a homogeneous net in 3D, the distance (a
     number or a ScalarSpline) and, for curves, the binormal B_o of the curve's plane."""
 
-    def __init__(self, entity, distance, field, binormal=None):
+    def __init__(self, entity: BSplineCurve | BSplineSurface, distance: float,
+                 field: DistanceField | None, binormal: Points | None = None) -> None:
         self.entity = entity
         self.base = knot_ops.clamp(entity)
         self.surface = isinstance(entity, BSplineSurface)
@@ -52,14 +67,14 @@ class Problem:
         self.field = None if field is None else knot_ops.clamp(_field_spline(field))
 
     # -- evaluation of S, N and d
-    def distance_at(self, nodes):
+    def distance_at(self, nodes: Sequence[Parameters]) -> Values:
         if self.field is None:
             return np.full(tuple(len(t) for t in nodes), self.distance)
         if self.surface:
             return self.field.evaluate(nodes[0], nodes[1], grid=True)[..., 2]
         return self.field.evaluate(nodes[0])[:, 0]
 
-    def frame(self, nodes):
+    def frame(self, nodes: Sequence[Parameters]) -> tuple[Points, Points, int, Derivatives]:
         """Points S, unit normals N (limit normals on collapsed edges) and the number of
         nodes where the limit normal was needed, on the grid of `nodes` (one array per
         parameter). Undefined normals are refused with the parameters named."""
@@ -83,7 +98,7 @@ class Problem:
         tangents = ders[1] / speed[:, None]
         return ders[0], np.cross(self.binormal, tangents), 0, ders
 
-    def refined(self, knots):
+    def refined(self, knots: Sequence[Knots]) -> Net:
         """S's homogeneous net refined to the knot vectors `knots`."""
         net = self.net
         for direction, target in enumerate(knots):
@@ -120,11 +135,11 @@ def _collapsed(ders):
 
 # ---------------------------------------------------------------- the approximation A
 
-def greville_nodes(degrees, knots):
+def greville_nodes(degrees: Sequence[int], knots: Sequence[Knots]) -> tuple[Parameters, ...]:
     return tuple(basis.greville(k, p) for k, p in zip(knots, degrees))
 
 
-def approximate(problem, knots, fit):
+def approximate(problem: Problem, knots: Sequence[Knots], fit: str) -> tuple[Net, Net]:
     """The homogeneous net of A on `knots` (S's weights): polygon transformation or
     interpolation at the Greville nodes (Sec. 2). Returns (A net, S net on the same knots)."""
     refined = problem.refined(knots)
@@ -168,15 +183,16 @@ class Certificate:
     eps_bound (|eps| <= on the piece), bound (the radial distance bound), and eps as Bezier
     pieces (of eps w^2) with w^2's pieces, exact."""
 
-    def __init__(self, breaks, eps_pieces, w2_pieces, radial, eps_bound, d_low, d_high,
-                 d_sign):
+    def __init__(self, breaks: Sequence[Parameters], eps_pieces: Array, w2_pieces: Array,
+                 radial: Array, eps_bound: Array, d_low: Array, d_high: Array,
+                 d_sign: Array) -> None:
         self.breaks, self.eps_pieces, self.w2_pieces = breaks, eps_pieces, w2_pieces
         self.radial, self.eps_bound = radial, eps_bound
         self.d_low, self.d_high = d_low, d_high  # per piece: min |d|, max |d|
         self.d_sign = d_sign  # per piece: the sign of d (0: mixed)
 
     @property
-    def bound(self):
+    def bound(self) -> float:
         return float(self.radial.max())
 
 
@@ -193,7 +209,7 @@ def _elevate_to(pieces, degrees, dims):
     return pieces
 
 
-def certify(problem, approx, refined):
+def certify(problem: Problem, approx: Net, refined: Net) -> Certificate:
     """eps w^2 = ||A_h - S_h||^2 - d^2 w^2 as exact Bezier pieces (Eqs. 5, 6; Sec. 3 for a
     field d) and the local bounds of |eps| and of the radial error (Eq. 7 solved exactly)."""
     dims = problem.dims
@@ -235,7 +251,7 @@ def certify(problem, approx, refined):
                        d_high, d_sign)
 
 
-def radial_bound(eps_bound, d_low):
+def radial_bound(eps_bound: Array, d_low: Array) -> Array:
     """| r - |d| | for r^2 - d^2 in [-b, b] (Eq. 7 solved for r): at most
     b / (|d| + sqrt(max(0, d^2 - b))) and at most sqrt(b); decreasing in |d|, so the smallest
     |d| of the span gives a bound over the span."""
@@ -308,7 +324,7 @@ def _dot(a, b, dims):
     return bezier.product(a, b, naxes=dims).sum(axis=-1)
 
 
-def normal_numerator(problem, base_pieces, breaks):
+def normal_numerator(problem: Problem, base_pieces: Array, breaks: Sequence[Parameters]) -> Array:
     """m: a positive multiple of the unit normal, as exact Bernstein pieces. Curves: B_o x H,
     surfaces: H_u x H_v, with H = S' (polynomial) or N' w - N w' (S = N / w, quotient rule)."""
     dims = problem.dims
@@ -330,7 +346,7 @@ EDGE_ZERO = 1e-9  # an edge row of m this small against its piece's coefficients
                   # (a collapsed edge: exact zeros, up to rounding)
 
 
-def without_collapsed_edges(m, dims):
+def without_collapsed_edges(m: Array, dims: int) -> Array:
     """m with the factor t (or 1 - t) of the piece's local parameter divided out along every
     Bernstein axis where a whole edge row of coefficients vanishes: on a collapsed edge S_v = 0
     (H_v = w^2 S_v for rational S), so m = S_u x S_v has that factor. The quotient g is a
@@ -377,7 +393,7 @@ def _subdivided_largest_norm(pieces, dims, halvings):
     return largest.reshape(shape).max(axis=tuple(range(1, 2 * dims, 2)))
 
 
-def distance_bounds(problem, approx, refined, certificate):
+def distance_bounds(problem: Problem, approx: Net, refined: Net, certificate: Certificate) -> Array:
     """Per piece, a certified bound on ||A - (S + d N)||, or inf where it cannot be given.
 
     With D = A_h - S_h (delta = D / w) and m the normal numerator: the tangential deviation is
@@ -420,7 +436,9 @@ def distance_bounds(problem, approx, refined, certificate):
 
 # ---------------------------------------------------------------- Alg. 2.1
 
-def refined_knots(problem, approx, knots, breaks, errors, tolerance):
+def refined_knots(problem: Problem, approx: Net, knots: Sequence[Knots],
+                  breaks: Sequence[Parameters], errors: Array,
+                  tolerance: float) -> tuple[Knots, ...]:
     """Alg. 2.1, simultaneous refinement: every piece whose error (span_errors) exceeds the
     tolerance is cut into 2 or 3 (the error falls like h^2, so thirds when it is over 4 times the
     tolerance: about an order of magnitude per iteration, the paper's Fig. 1); a surface piece
@@ -451,7 +469,8 @@ def _cut(knots, breaks, parts):
 DIRECTION_POINTS = 5  # per direction and span, ends included: where the error varies
 
 
-def span_error_vectors(problem, approx, breaks, mask, count):
+def span_error_vectors(problem: Problem, approx: Net, breaks: Sequence[Parameters], mask: Mask,
+                       count: int) -> tuple[Array, list[Indices]]:
     """E = A - (S + d N) on a count^dims grid (ends included) of every span in the rows and
     columns of spans holding a span marked in `mask`, sampled together, whole-array. Returns
     (E shaped (rows, count[, columns, count], 3), the chosen row [and column] indices)."""
@@ -467,7 +486,8 @@ def span_error_vectors(problem, approx, breaks, mask, count):
     return error.reshape([n for c in chosen for n in (len(c), count)] + [3]), chosen
 
 
-def error_variation(problem, approx, breaks, mask):
+def error_variation(problem: Problem, approx: Net, breaks: Sequence[Parameters],
+                    mask: Mask) -> tuple[Array, Array]:
     """How much the error vector E = A - (S + d N) varies along u and along v across every span
     marked in `mask` (0 elsewhere): the largest change of E between neighbouring samples of a
     DIRECTION_POINTS^2 grid per span. An interpolation error made along u oscillates along u
@@ -486,7 +506,8 @@ SAMPLED_SPAN_POINTS = 9  # per direction and span, ends included, where no certi
 SAMPLED_SPAN_BUDGET = 2000  # ... fewer per span (at least 3) when many spans are sampled
 
 
-def sampled_span_distances(problem, approx, breaks, mask):
+def sampled_span_distances(problem: Problem, approx: Net, breaks: Sequence[Parameters],
+                           mask: Mask) -> Array:
     """max ||A - (S + d N)|| over a dense grid of every span marked in `mask` (others 0)
     (span_error_vectors), fewer samples a span when many are marked."""
     rows = max(int(mask.any(axis=tuple(a for a in range(mask.ndim) if a != axis)).sum())
@@ -499,7 +520,8 @@ def sampled_span_distances(problem, approx, breaks, mask):
     return np.where(mask, out, 0.0)
 
 
-def span_errors(problem, approx, refined, certificate, measure="distance"):
+def span_errors(problem: Problem, approx: Net, refined: Net, certificate: Certificate,
+                measure: str = "distance") -> tuple[Array, Mask]:
     """The error of every span that Alg. 2.1 refines on, and where it is certified: the
     distance bound of ||A - (S + d N)|| (distance_bounds) where it exists, else the distance
     sampled densely on the span (sampled_span_distances); measure='radial': the paper's radial
@@ -518,19 +540,20 @@ class Step:
     """One iteration of Alg. 2.1: knots, A's net, its certificate and the error of every span
     (span_errors: certified where `certified`, sampled elsewhere)."""
 
-    def __init__(self, iteration, knots, approx, certificate, errors, certified):
+    def __init__(self, iteration: int, knots: tuple[Knots, ...], approx: Net,
+                 certificate: Certificate, errors: Array, certified: Mask) -> None:
         self.iteration, self.knots, self.approx, self.certificate = (iteration, knots, approx,
                                                                      certificate)
         self.errors, self.certified = errors, certified
         self.stop = None  # why Alg. 2.1 stopped short of the tolerance
 
     @property
-    def bound(self):
+    def bound(self) -> float:
         """The largest span error: what Alg. 2.1 drives below the tolerance."""
         return float(self.errors.max())
 
     @property
-    def control_points(self):
+    def control_points(self) -> int:
         return int(np.prod(self.approx.coeffs.shape[:-1]))
 
 
@@ -543,8 +566,8 @@ def _stalled(steps):
             and all(b > STALL_RATIO * a for a, b in zip(bounds, bounds[1:])))
 
 
-def refine(problem, tolerance, fit, max_iterations=MAX_ITERATIONS, measure="distance",
-           max_points=None):
+def refine(problem: Problem, tolerance: float, fit: str, max_iterations: int = MAX_ITERATIONS,
+           measure: str = "distance", max_points: int | None = None) -> list[Step]:
     """Alg. 2.1: offset, certify, refine the spans whose error (span_errors, `measure`) is over
     the tolerance, repeat; never past max_points control points (another fit already met the
     tolerance with that many). Returns the list of Steps (the last one is the result)."""
@@ -595,7 +618,7 @@ def _spline(problem, net, name, meta):
                         meta=meta)
 
 
-def samples_per_span(knots, surface):
+def samples_per_span(knots: Sequence[Knots], surface: bool) -> list[int]:
     """Samples per span in each direction: SAMPLES_PER_SPAN, fewer (at least 2) on surfaces
     with many spans."""
     spans = [len(np.unique(k)) - 1 for k in knots]
@@ -604,12 +627,13 @@ def samples_per_span(knots, surface):
     return [int(np.clip(SAMPLES_PER_DIRECTION // n, 2, SAMPLES_PER_SPAN)) for n in spans]
 
 
-def sample_parameters(knots, counts):
+def sample_parameters(knots: Sequence[Knots], counts: Sequence[int]) -> tuple[Parameters, ...]:
     """counts[i] points per span of direction i, the ends included."""
     return tuple(fitting.subdivide(np.unique(k), count) for k, count in zip(knots, counts))
 
 
-def sampled_errors(problem, result, nodes):
+def sampled_errors(problem: Problem, result: BSplineCurve | BSplineSurface,
+                   nodes: Sequence[Parameters]) -> dict[str, Array | int]:
     """Dense-sampled figures of A: radial error | ||A - S|| - |d| |, distance ||A - O|| from
     the exact offset point and tangential deviation |delta - (delta . N) N|."""
     points, normals, collapsed, ders = problem.frame(nodes)
@@ -627,7 +651,9 @@ def sampled_errors(problem, result, nodes):
             "collapsed": collapsed, "ders": ders, "normals": normals, "d": d}
 
 
-def fold_regions(problem, result, nodes, samples, breaks, counts):
+def fold_regions(problem: Problem, result: BSplineSurface, nodes: Sequence[Parameters],
+                 samples: dict[str, Array | int], breaks: Sequence[Parameters],
+                 counts: Sequence[int]) -> tuple[list[dict], list[dict]]:
     """Parameter boxes where the offset folds (Sec. 4, surfaces): N . N_A < 0 (the offset
     normal flips), sampled on the dense grid and gathered per span of the result (a span is
     marked when one of its samples is); d kappa >= 1 for a principal curvature, by the
@@ -782,7 +808,7 @@ def _offset_one(problem, tolerance, fits, distance_meta):
 
 # ---------------------------------------------------------------- curves
 
-def curve_binormal(curve):
+def curve_binormal(curve: BSplineCurve) -> Points:
     """B_o of a planar curve (Eq. 2): +z for 2D curves and curves in a plane z = const, else
     the plane's unit normal with a positive z, else y, else x component (core.curve_loops'
     convention). Non-planar: InputError."""
@@ -868,10 +894,13 @@ def _distance_meta(distance, field):
             "distance_range": [float(values.min()), float(values.max())]}
 
 
-def offset_entities(entities, distance, tolerance=None, fit=None, trim=None,
-                    distance_field=None, progress=None, **unknown):
+def offset_entities(entities: Sequence[Entity], distance: float, tolerance: float | None = None,
+                    fit: str | None = None, trim: bool | None = None,
+                    distance_field: DistanceField | None = None,
+                    progress: Callable[[float, str], None] | None = None,
+                    **unknown: Any) -> list[BSplineCurve | BSplineSurface]:
     """Offset every BSplineSurface / planar BSplineCurve by `distance` (or d(u, v) of
-    `distance_field`) with a certified bound (module docstring)."""
+    `distance_field`) with a certified bound (docs/methods/elber.md)."""
     if unknown:
         raise InputError(f"elber: unknown option(s) {', '.join(sorted(unknown))} (knows fit, "
                          "trim, distance_field, progress)")

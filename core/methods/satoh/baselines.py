@@ -5,7 +5,11 @@ each measured like the pair method, with the gap and crease of two joined result
 Paper: Satoh et al., Sec. 2 (Farouki 1986, Hoschek et al. 1989, Piegl-Tiller 1999).
 Notes: docs/methods/satoh.md.
 """
+from __future__ import annotations
+
 import time
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -13,8 +17,10 @@ from .. import fitting
 from ...geometry import boundary, nearest
 from ...splines.basis import basis_matrix
 from ...splines.bspline import BSplineSurface, default_tolerance
+from ...splines.entities import Entity
 from ...errors import InputError
 from .becker import becker_c1
+from ...splines.types import Array, ControlPoints, Knots, Mask, Parameters, Points
 
 BASELINES = ("farouki", "hoschek", "independent")
 MAX_ROUNDS = 8                     # refinements (each doubles or bisects cells)
@@ -27,8 +33,10 @@ REPORT_GRID = fitting.MEASURE_GRID  # dense grid of the final max_error (plus ev
 RETRY_FACTOR = 0.5                 # tighter target when the dense grid misses the tolerance
 
 
-def offset_entities(entities, distance, tolerance, baseline, angle_tolerance=None, progress=None,
-                    **options):
+def offset_entities(entities: Sequence[Entity], distance: float, tolerance: float | None,
+                    baseline: str, angle_tolerance: float | None = None,
+                    progress: Callable[[float, str], None] | None = None,
+                    **options: Any) -> list[BSplineSurface]:
     """Offset each surface by `distance` with the named baseline (docs/methods/satoh.md).
 
     angle_tolerance is accepted so that one command line serves pair and its baselines; the
@@ -76,7 +84,7 @@ def offset_entities(entities, distance, tolerance, baseline, angle_tolerance=Non
     return results
 
 
-def add_join_figures(sources, results):
+def add_join_figures(sources: Sequence[BSplineSurface], results: Sequence[BSplineSurface]) -> None:
     """max_gap / max_crease_deg of the two results along their sources' common boundary."""
     try:
         common = boundary.find_common_boundary(*sources)
@@ -88,7 +96,7 @@ def add_join_figures(sources, results):
         result.meta["max_crease_deg"] = join.max_crease_deg
 
 
-def cusp_flags(source, distance):
+def cusp_flags(source: BSplineSurface, distance: float) -> list[str]:
     """Where the offset folds: 1 - d k = 0 for a principal curvature k (signed along N, so that
     O_u = (1 - d k) S_u along a principal direction); the region is named, not fitted silently."""
     folds = fitting.fold_region(source, distance)  # an adaptive search (folded_spans)
@@ -101,19 +109,21 @@ def cusp_flags(source, distance):
 
 # ---------------------------------------------------------------- grids and their errors
 
-def knot_breaks(knots, degree):
+def knot_breaks(knots: Knots, degree: int) -> Parameters:
     """The distinct knots inside (and at the ends of) the domain: the Bezier piece breaks."""
     lo, hi = knots[degree], knots[len(knots) - degree - 1]
     return np.unique(np.clip(knots, lo, hi))
 
 
-def cell_samples(breaks, per_cell):
+def cell_samples(breaks: Parameters, per_cell: int) -> Parameters:
     """per_cell equally spaced parameters in each interval, its ends included: (cells, per_cell)."""
     local = np.linspace(0.0, 1.0, per_cell)
     return breaks[:-1, None] + np.diff(breaks)[:, None] * local
 
 
-def cell_errors(result, source, distance, breaks_u, breaks_v, per_cell=CHECK_PER_CELL):
+def cell_errors(result: BSplineSurface, source: BSplineSurface, distance: float,
+                breaks_u: Parameters, breaks_v: Parameters,
+                per_cell: int = CHECK_PER_CELL) -> Array:
     """Distance from the exact offset to the result at per_cell^2 samples in each cell (its
     edges included): (cells_u, cells_v, per_cell, per_cell)."""
     su, sv = cell_samples(breaks_u, per_cell), cell_samples(breaks_v, per_cell)
@@ -124,23 +134,27 @@ def cell_errors(result, source, distance, breaks_u, breaks_v, per_cell=CHECK_PER
     return dist.reshape(len(su), len(sv), per_cell, per_cell)
 
 
-def node_grid(source, distance, breaks_u, breaks_v):
+def node_grid(source: BSplineSurface, distance: float, breaks_u: Parameters,
+              breaks_v: Parameters) -> tuple[Points, ...]:
     """(O, O_u, O_v, O_uv) of the exact offset at every node of the grid: each (mu+1, mv+1, 3)."""
     uu, vv = (a.ravel() for a in np.meshgrid(breaks_u, breaks_v, indexing="ij"))
     shape = (len(breaks_u), len(breaks_v), 3)
     return tuple(d.reshape(shape) for d in fitting.offset_derivatives(source, distance, uu, vv))
 
 
-def too_fine(breaks_u, breaks_v):
+def too_fine(breaks_u: Parameters, breaks_v: Parameters) -> bool:
     return max(len(breaks_u), len(breaks_v)) - 1 > MAX_CELLS
 
 
-def gave_up(source, tolerance):
+def gave_up(source: BSplineSurface, tolerance: float) -> list[str]:
     return [f"tolerance {tolerance:.3g} not reached for {source.name} within {MAX_ROUNDS} "
             f"refinements / {MAX_CELLS} cells"]
 
 
-def doubled_until_within(source, tolerance, fit_cells):
+def doubled_until_within(
+        source: BSplineSurface, tolerance: float,
+        fit_cells: Callable[[Parameters, Parameters], tuple[BSplineSurface, float]]
+) -> tuple[BSplineSurface, list[str]]:
     """Farouki's and the independent fit's refinement: every Bezier piece cut into n x n equal
     cells, n = 1, 2, 4, ..., until fit_cells(breaks_u, breaks_v) -> (result, error at the cell
     samples) is within the tolerance; flagged when the cells would become too many."""
@@ -159,7 +173,8 @@ def doubled_until_within(source, tolerance, fit_cells):
 
 # ---------------------------------------------------------------- Farouki: Hermite patches
 
-def farouki(source, distance, tolerance):
+def farouki(source: BSplineSurface, distance: float,
+            tolerance: float) -> tuple[BSplineSurface, list[str]]:
     """Bicubic Hermite patches on n x n equal cells of each Bezier piece, n = 1, 2, 4, ..."""
     def hermite_patches(breaks_u, breaks_v):
         corner = node_grid(source, distance, breaks_u, breaks_v)
@@ -171,7 +186,9 @@ def farouki(source, distance, tolerance):
 
 # ---------------------------------------------------------------- Hoschek: adaptive patches
 
-def edge_cubics(source, distance, corner, breaks_run, breaks_fixed, along_u):
+def edge_cubics(source: BSplineSurface, distance: float, corner: Sequence[Points],
+                breaks_run: Parameters, breaks_fixed: Parameters,
+                along_u: bool) -> tuple[ControlPoints, Parameters]:
     """Hoschek's boundary cubics on every grid line: (cells_run, lines, 4, 3) control points of
     the cubics from node to node along u (along_u) or v at the fixed lines' parameters."""
     o, ou, ov, _ = corner
@@ -192,7 +209,8 @@ def edge_cubics(source, distance, corner, breaks_run, breaks_fixed, along_u):
     return cubics.reshape(cells, lines, 4, 3), run
 
 
-def hoschek_net(source, distance, breaks_u, breaks_v):
+def hoschek_net(source: BSplineSurface, distance: float, breaks_u: Parameters,
+                breaks_v: Parameters) -> ControlPoints:
     """The C0 net of Hoschek patches on the grid breaks_u x breaks_v (docs/methods/satoh.md)."""
     corner = node_grid(source, distance, breaks_u, breaks_v)
     mu, mv = len(breaks_u) - 1, len(breaks_v) - 1
@@ -222,7 +240,7 @@ def hoschek_net(source, distance, breaks_u, breaks_v):
     return net
 
 
-def hoschek_splits(errors, tolerance):
+def hoschek_splits(errors: Array, tolerance: float) -> tuple[Mask, Mask]:
     """Which u / v intervals to bisect (Sec. 3.2 Step 2): a patch failing on its u-running
     edges is bisected in u, on its v-running edges in v; one failing inside is bisected across
     the direction whose halves' excess errors differ most. errors: (mu, mv, k, k) at the cell
@@ -239,7 +257,8 @@ def hoschek_splits(errors, tolerance):
     return split_u.any(axis=1), split_v.any(axis=0)
 
 
-def hoschek(source, distance, tolerance):
+def hoschek(source: BSplineSurface, distance: float,
+            tolerance: float) -> tuple[BSplineSurface, list[str]]:
     """Hoschek-style patches on a tensor grid refined where the patches miss the tolerance."""
     breaks_u = knot_breaks(source.knots[0], source.degree[0])
     breaks_v = knot_breaks(source.knots[1], source.degree[1])
@@ -259,11 +278,12 @@ def hoschek(source, distance, tolerance):
 
 # ---------------------------------------------------------------- independent B-spline fit
 
-def cubic_knots(breaks):
+def cubic_knots(breaks: Parameters) -> Knots:
     return np.r_[[breaks[0]] * 3, breaks, [breaks[-1]] * 3]
 
 
-def least_squares_surface(source, distance, breaks_u, breaks_v):
+def least_squares_surface(source: BSplineSurface, distance: float, breaks_u: Parameters,
+                          breaks_v: Parameters) -> BSplineSurface:
     """The bicubic B-spline with simple knots at the breaks closest in least squares to the
     exact offset on a product grid of equally spaced samples (NURBS Book Sec. 9.4.3): the
     tensor structure splits the problem into one solve per direction."""
@@ -279,7 +299,8 @@ def least_squares_surface(source, distance, breaks_u, breaks_v):
     return BSplineSurface((3, 3), (ku, kv), net, name=source.name)
 
 
-def independent(source, distance, tolerance):
+def independent(source: BSplineSurface, distance: float,
+                tolerance: float) -> tuple[BSplineSurface, list[str]]:
     """One least-squares bicubic B-spline per surface, its knot spans doubled until it fits."""
     def fitted(breaks_u, breaks_v):
         result = least_squares_surface(source, distance, breaks_u, breaks_v)

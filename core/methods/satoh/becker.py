@@ -2,12 +2,16 @@
 patches, inner points beside the outer boundary, each a least move. The baselines share it.
 Paper: Satoh et al., Step 3, Eqs. 3.1-3.6 (Appendix A). Notes: docs/methods/satoh.md.
 """
+from __future__ import annotations
+
 import numpy as np
 
 from .least_moves import least_move_point, least_move_scalar
+from ...splines.types import ControlPoints, Indices, Parameters, Points, Values
 
 
-def junctions(breaks, periodic=False):
+def junctions(breaks: Parameters,
+              periodic: bool = False) -> tuple[Indices, Indices, Indices, Values]:
     """(prev, node, next) net indices and ratio mu = next interval / previous interval of the
     inner joints of a row of patches (the seam too when the row is closed)."""
     m = len(breaks) - 1
@@ -20,14 +24,15 @@ def junctions(breaks, periodic=False):
     return prev, node, nxt, mu
 
 
-def becker_edge(a, b, c, mu):
+def becker_edge(a: Points, b: Points, c: Points, mu: Values) -> tuple[Points, Points]:
     """Eqs. 3.1-3.2: c~ - b = mu (b - a~), a~ - b = lam (a - b), lam by least squares (A.3)."""
     w = a - b
     _, (new_a, new_c) = least_move_scalar([a, c], [b, b], [w, -mu[..., None] * w])
     return new_a, new_c
 
 
-def becker_corner(d, e, f, g, h, i, j, k, mu, nu):
+def becker_corner(d: Points, e: Points, f: Points, g: Points, h: Points, i: Points, j: Points,
+                  k: Points, mu: Values, nu: Values) -> list[Points]:
     """Eqs. 3.3-3.4: the four inner points around a corner of four patches as linear functions of
     d~ (e~ = (1 + mu) i - mu d~, g~ = (1 + nu) h - nu d~, f~ = (1 + mu) k - mu g~), least
     squares (A.2)."""
@@ -37,13 +42,13 @@ def becker_corner(d, e, f, g, h, i, j, k, mu, nu):
         [np.zeros_like(d), (1 + mu) * i, (1 + mu) * k - mu * (1 + nu) * h, (1 + nu) * h])
 
 
-def becker_side(ell, m, n, mu):
+def becker_side(ell: Points, m: Points, n: Points, mu: Values) -> list[Points]:
     """Eqs. 3.5-3.6: n~ - m = mu (m - l~) with l~ by least squares (A.2)."""
     mu3 = mu[..., None]
     return least_move_point([ell, n], [np.ones(mu.shape), -mu], [np.zeros_like(ell), (1 + mu3) * m])
 
 
-def becker_c1(net, ds, dt, periodic):
+def becker_c1(net: ControlPoints, ds: Values, dt: Values, periodic: bool) -> None:
     """Step 3 on a whole net, in place: edge curves (3.2), corners of four patches (3.4), inner
     points beside the outer boundary (3.6). The seam column is copied when t is closed."""
     s_breaks = np.r_[0.0, np.cumsum(ds)]

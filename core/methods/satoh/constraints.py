@@ -3,15 +3,21 @@
 boundary, alpha, gamma = 0 at the couples' joints, V_k, the least-squares moves.
 Paper: Satoh et al., Sec. 3.3, Eqs. 3.7-3.30 (Appendix A.1-A.3). Notes: docs/methods/satoh.md.
 """
+from __future__ import annotations
+
+from collections.abc import Sequence
 import numpy as np
 
 from ...splines.differential import cross, norm
 from ..fitting import dot
 from .becker import becker_edge, junctions
+from .frame import Frame
 from .least_moves import balance, least_move_point, least_move_scalar
+from .surface import SurfaceFit
+from ...splines.types import ControlPoints, Parameters
 
 
-def end_alpha(frames, fits, periodic):
+def end_alpha(frames: Sequence[Frame], fits: Sequence[SurfaceFit], periodic: bool) -> float:
     """Eqs. 3.13-3.14: alpha from the exact offsets' partial derivatives at both ends of the
     common boundary (alpha_0 a_0 + b_0 + gamma_0 c_0 = 0), alpha = (alpha_0 + alpha_1) / 2. The
     derivatives are scaled to control-vector size (width of the first patch row / 3), so that
@@ -47,7 +53,8 @@ def _end_cross_vectors(R, P, Q, col, c, alpha):
     return p, q
 
 
-def pair_constraints(net_a, net_b, t_breaks, alpha, periodic):
+def pair_constraints(net_a: ControlPoints, net_b: ControlPoints, t_breaks: Parameters, alpha: float,
+                     periodic: bool) -> None:
     """Section 3.3.2 in place on rows 0 (R, shared) and 1 (P on a, Q on b) of the two nets:
     G1 between the couples of patches and C1 along the boundary (Eqs. 3.7, 3.10, 3.12)."""
     R, P, Q = net_a[0].copy(), net_a[1].copy(), net_b[1].copy()

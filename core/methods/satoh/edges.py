@@ -3,12 +3,16 @@ tangents along the exact ones, fitted by least squares on adaptive samples (bise
 neighbouring tangents differ by less than the angle tolerance).
 Paper: Satoh et al., Sec. 3.2 Step 1. Notes: docs/methods/satoh.md.
 """
+from __future__ import annotations
+
 from dataclasses import dataclass
 
 import numpy as np
 
 from ...splines.differential import norm
 from ..fitting import dot, end_tangent_cubics
+from .frame import Frame
+from ...splines.types import Indices, Parameters, Points
 
 MAX_EDGE_DEPTH = 7               # adaptive bisections of a patch edge (4 * 2^7 segments)
 
@@ -30,7 +34,8 @@ def _tangent(frame, starts, steps, tau):
     return point, o_s * steps[:, :1] + o_t * steps[:, 1:]
 
 
-def adaptive_samples(frame, starts, steps, angle_deg):
+def adaptive_samples(frame: Frame, starts: Parameters, steps: Parameters,
+                     angle_deg: float) -> tuple[Indices, Parameters, Points, Points]:
     """Step 1's sample points: four equal sections per edge, then bisect every section whose end
     tangents differ by more than the angle tolerance, until all sections pass (per edge, at
     the corners of the adaptive polyline). Returns edge id, tau, exact point, d/dtau of every
@@ -63,7 +68,7 @@ def adaptive_samples(frame, starts, steps, angle_deg):
     return edge, tau, point, deriv
 
 
-def fit_edges(frame, starts, steps, angle_deg):
+def fit_edges(frame: Frame, starts: Parameters, steps: Parameters, angle_deg: float) -> EdgeFit:
     """Step 1, boundary curves (after Hoschek): cubic Bezier edges through the exact end points
     with end tangents along the exact ones, P1 = P0 + l0 T0, P2 = P3 - l1 T1 (T the d/dtau
     derivatives / 3), l0, l1 by least squares on the adaptive samples (fitting.end_tangent_cubics,

@@ -3,13 +3,18 @@ three coplanar vectors. Used by Becker's C1 adjustments (becker) and the pair co
 (constraints).
 Paper: Satoh et al., Appendix A (A.1-A.3) and Eq. 3.11. Notes: docs/methods/satoh.md.
 """
+from __future__ import annotations
+
+from collections.abc import Sequence
 import numpy as np
 
 from ...splines.differential import cross
 from ..fitting import dot
+from ...splines.types import ArrayLike, Points, Values
 
 
-def least_move_point(originals, slopes, offsets):
+def least_move_point(originals: Sequence[Points], slopes: Sequence[ArrayLike],
+                     offsets: Sequence[Points]) -> list[Points]:
     """Appendix A.1-A.2: points X_i = m_i x + c_i (m_i scalars, c_i points) moved as little as
     possible from P_i: d/dx sum |X_i - P_i|^2 = 0 gives x = sum m_i (P_i - c_i) / sum m_i^2.
     Returns the moved points X_i."""
@@ -19,7 +24,8 @@ def least_move_point(originals, slopes, offsets):
     return [m * x + c for m, c in zip(slopes, offsets)]
 
 
-def least_move_scalar(originals, bases, directions):
+def least_move_scalar(originals: Sequence[Points], bases: Sequence[Points],
+                      directions: Sequence[Points]) -> tuple[Values, list[Points]]:
     """Appendix A.3: points X_i = c_i + lam w_i (one unknown scalar lam) moved as little as
     possible: lam = sum w_i.(P_i - c_i) / sum |w_i|^2 (0 where every w_i vanishes)."""
     top = sum(dot(w, p - c) for w, p, c in zip(directions, originals, bases))
@@ -28,7 +34,7 @@ def least_move_scalar(originals, bases, directions):
     return lam, [c + lam[..., None] * w for c, w in zip(bases, directions)]
 
 
-def balance(a, b, c):
+def balance(a: Points, b: Points, c: Points) -> tuple[Values, Values]:
     """Eq. 3.11: (alpha, gamma) with alpha a + b + gamma c = 0 for coplanar a, b, c (the
     balance of three coplanar vectors; least squares if they are not quite coplanar)."""
     ca = cross(c, a)

@@ -5,7 +5,11 @@ their meta; the steps live beside it.
 Paper: Satoh et al., Sec. 3.2-3.3 (Steps 1-4, Eqs. 3.1-3.30, Appendix A).
 Notes: docs/methods/satoh.md.
 """
+from __future__ import annotations
+
 import time
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -13,6 +17,7 @@ from ...errors import InputError
 from ...geometry import boundary as common
 from ...splines.bspline import BSplineSurface, default_tolerance
 from ...splines.differential import norm
+from ...splines.entities import Entity
 from ..fitting import dot, fold_region
 from .frame import frame_of, native_surface
 from .refinement import fit_pair
@@ -33,7 +38,8 @@ def _check_entities(entities, options):
                          f"a common boundary; got {len(entities)} entities: {kinds}")
 
 
-def check_parameterisation(a, b, boundary):
+def check_parameterisation(a: BSplineSurface, b: BSplineSurface,
+                           boundary: common.CommonBoundary) -> None:
     """The two edges must be parameterised alike (up to an affine map), so that the couples of
     patches (Step 4) and the shared boundary curves meet one-on-one."""
     (a0, a1), (b0, b1) = boundary.domain_a, boundary.domain_b
@@ -50,7 +56,7 @@ def check_parameterisation(a, b, boundary):
             f"parameters match up to an affine map")
 
 
-def is_closed(a, boundary, angle_deg):
+def is_closed(a: BSplineSurface, boundary: common.CommonBoundary, angle_deg: float) -> bool:
     """A closed common boundary (its ends meet, smoothly): the t direction is periodic."""
     lo, hi = boundary.domain_a
     ends = common.edge_derivatives(a, boundary.edge_a, np.array([lo, hi]), 1)
@@ -60,7 +66,7 @@ def is_closed(a, boundary, angle_deg):
     return bool(gap <= boundary.tolerance and cos >= np.cos(np.radians(angle_deg)))
 
 
-def cusp_check(surface, distance):
+def cusp_check(surface: BSplineSurface, distance: float) -> None:
     """A region where the offset cusps: d kappa >= 1 for a principal curvature kappa (signed
     along S_u x S_v, so positive d moves along the normal: O_u = (I - d W) S_u is singular at
     d kappa = 1). InputError naming the surface and the parameter box of the region."""
@@ -74,8 +80,10 @@ def cusp_check(surface, distance):
             f"the offset side)")
 
 
-def offset_entities(entities, distance, tolerance, angle_tolerance=None, progress=None,
-                    **options):
+def offset_entities(entities: Sequence[Entity], distance: float, tolerance: float | None,
+                    angle_tolerance: float | None = None,
+                    progress: Callable[[float, str], None] | None = None,
+                    **options: Any) -> list[BSplineSurface]:
     """Satoh et al.'s pair method on exactly two G1-joined B-spline surfaces: two C1 bicubic
     B-spline offsets with no gap and no crease along their common boundary."""
     started = time.perf_counter()

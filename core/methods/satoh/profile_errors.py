@@ -2,18 +2,22 @@
 points), and the bisection of the failing patches' grid rows / columns it asks for.
 Paper: Satoh et al., Sec. 3.2 Step 2. Notes: docs/methods/satoh.md.
 """
+from __future__ import annotations
+
 import numpy as np
 
 from ...geometry import nearest
 from ...splines.differential import norm
 from ..fitting import bernstein, patch_nets
-from .surface import local_parameters
+from .surface import SurfaceFit, local_parameters
+from ...splines.types import ControlPoints, Derivatives, Indices, Mask, Parameters, Points, Values
 
 NEWTON_STEPS = 3
 FAR_FACTOR = 3.0                 # Step 2: points this many tolerances off skip Newton
 
 
-def patch_derivatives(nets, sig, tau, order=1):
+def patch_derivatives(nets: ControlPoints, sig: Parameters, tau: Parameters,
+                      order: int = 1) -> Derivatives:
     """Points and derivatives of bicubic Bezier patches (one (4, 4, 3) net per point) at local
     (sig, tau): (order + 1, order + 1, N, 3), [k, l] = d^(k+l) / dsig^k dtau^l for k + l <=
     order (zero beyond), by Bernstein contraction."""
@@ -26,7 +30,9 @@ def patch_derivatives(nets, sig, tau, order=1):
     return out
 
 
-def patch_nearest(nets, patch, sig, tau, points, tolerance=None, start=None):
+def patch_nearest(nets: ControlPoints, patch: Indices, sig: Parameters, tau: Parameters,
+                  points: Points, tolerance: float | None = None,
+                  start: Values | None = None) -> Values:
     """Distance from each point to its patch nets[patch] (the paper's profile tolerance, Step
     2): nearest.distances on the patches as a PerPoint family (each point its own patch, on
     [0, 1]^2), at most NEWTON_STEPS iterations from (sig, tau); never above the start distance
@@ -50,7 +56,8 @@ def patch_nearest(nets, patch, sig, tau, points, tolerance=None, start=None):
     return best
 
 
-def profile_errors(fit, net, tolerance):
+def profile_errors(fit: SurfaceFit, net: ControlPoints,
+                   tolerance: float) -> tuple[Parameters, Indices, Values]:
     """Step 2: the distance from each exact sample point (fitting samples and check grid) to its
     patch (Newton nearest points, the paper's profile tolerance). Returns canonical (s, t),
     kind and distance of every sample (fit.samples order). The product grids start from one
@@ -68,7 +75,8 @@ def profile_errors(fit, net, tolerance):
     return st, kind, patch_nearest(nets, patch, sig, tau, xyz, tolerance, np.concatenate(start))
 
 
-def subdivision(fit, net, st, kind, dist, tolerance):
+def subdivision(fit: SurfaceFit, net: ControlPoints, st: Parameters, kind: Indices, dist: Values,
+                tolerance: float) -> tuple[Mask, Mask]:
     """Step 2's bisection requests (s intervals, t intervals) for the failing patches: a failing
     point on a patch edge along t (s) bisects the t (s) interval; inside a patch, the direction
     in which the failing points' excess errors differ more between the two halves."""

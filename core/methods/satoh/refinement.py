@@ -4,15 +4,19 @@ as docs/DESIGN.md defines it, both ways) bisects where it misses, at most
 MAX_DENSE_REFINEMENTS times.
 Paper: Satoh et al., Sec. 3.2-3.3 (Steps 1-4 repeated). Notes: docs/methods/satoh.md.
 """
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..fitting import MEASURE_GRID, bisect, offset_distances
+from ..fitting import MEASURE_GRID, OffsetDistance, bisect, offset_distances
 from .constraints import end_alpha, pair_constraints
-from .frame import native_surface
+from .frame import Frame, native_surface
 from .profile_errors import profile_errors, subdivision
-from .surface import fit_surface, patch_of
+from .surface import SurfaceFit, fit_surface, patch_of
+from ...splines.types import ControlPoints, Interval, Knots, Mask, Parameters
 
 MIN_COUPLES = 4                  # Step 4: at least four couples of patches on the boundary
 MAX_ROUNDS = 16                  # refinement rounds before giving up (and flagging)
@@ -35,7 +39,7 @@ class PairFit:
     flags: list = field(default_factory=lambda: [[], []])
 
 
-def dense_check(fit, net, tolerance):
+def dense_check(fit: SurfaceFit, net: ControlPoints, tolerance: float) -> OffsetDistance:
     """The error of one surface's result as docs/DESIGN.md defines it: fitting.offset_distances of
     the C1 B-spline (native parameters) from the exact offset, both ways, on a REPORT_GRID^2
     grid plus every knot (independent of the fitting samples and the check grid)."""
@@ -44,7 +48,8 @@ def dense_check(fit, net, tolerance):
     return offset_distances(result, frame.surface, frame.distance, REPORT_GRID, tolerance)
 
 
-def dense_subdivision(fit, net, measured, tolerance):
+def dense_subdivision(fit: SurfaceFit, net: ControlPoints, measured: OffsetDistance,
+                      tolerance: float) -> tuple[Mask, Mask]:
     """Step 2's bisection requests (s intervals, t intervals) from the dense samples that miss
     the tolerance (either direction), by subdivision's rule: a missing sample on a patch edge
     along t (s) bisects the t (s) interval, one inside the patch the direction whose halves'
@@ -61,7 +66,7 @@ def dense_subdivision(fit, net, measured, tolerance):
     return subdivision(fit, net, st, kind, dist, tolerance)
 
 
-def knot_breaks(knots, value_range):
+def knot_breaks(knots: Knots, value_range: Interval) -> Parameters:
     """The distinct knots inside a parameter range, as canonical values in [0, 1]: the first
     grid (the exact offset is least smooth across the source's knot lines)."""
     lo, hi = value_range
@@ -70,7 +75,7 @@ def knot_breaks(knots, value_range):
     return np.unique(np.r_[0.0, np.round(inner, 12), 1.0])
 
 
-def first_grid(frames):
+def first_grid(frames: Sequence[Frame]) -> tuple[list[Parameters], Parameters]:
     """The first patch grid: each surface's s breaks and the shared t breaks are the sources'
     knot lines (one patch per knot span), the t breaks bisected until there are at least
     MIN_COUPLES couples (Step 4). Returns ([s breaks of each surface], t breaks)."""
@@ -82,7 +87,8 @@ def first_grid(frames):
     return s_breaks, t_breaks
 
 
-def fit_pair(frames, tolerance, angle_deg, periodic, progress=None):
+def fit_pair(frames: Sequence[Frame], tolerance: float, angle_deg: float, periodic: bool,
+             progress: Callable[[float, str], None] | None = None) -> PairFit:
     """Sections 3.2-3.3 repeated until every patch of both surfaces is within the tolerance:
     fit (Steps 1, 3), pair constraints (3.3), measure (Step 2), bisect. The first grid is the
     sources' knot lines (one patch per knot span; the paper starts from one patch). A patch that

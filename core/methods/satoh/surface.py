@@ -3,6 +3,8 @@ control points by least squares on product samples, Becker's C1 adjustments; the
 error is measured at. Patch (i, j) of the grid is net[3i:3i+4, 3j:3j+4] of one C0 net.
 Paper: Satoh et al., Sec. 3.2 Steps 1 and 3. Notes: docs/methods/satoh.md.
 """
+from __future__ import annotations
+
 import functools
 from dataclasses import dataclass
 
@@ -12,6 +14,7 @@ from ..fitting import bernstein
 from .becker import becker_c1
 from .edges import fit_edges
 from .frame import Frame
+from ...splines.types import Array, ArrayLike, Indices, Parameters
 
 CHECK_GRID = 8                   # per patch and direction: extra points the error is measured at
 
@@ -33,11 +36,11 @@ class SurfaceFit:
     periodic: bool = False
 
     @property
-    def shape(self):
+    def shape(self) -> tuple[int, int]:
         return len(self.s_breaks) - 1, len(self.t_breaks) - 1
 
     @functools.cached_property
-    def samples(self):
+    def samples(self) -> tuple[Array, ...]:
         """All samples flat: canonical (s, t), kind, patch, local sig, tau, exact point (edge
         samples first, then the grids in order)."""
         ms, mt = self.shape
@@ -71,11 +74,11 @@ class SampleGrid:
         self.bs, self.bt_t = bernstein(self.sig)[0], bernstein(self.tau)[0].T
 
 
-def patch_of(breaks, values):
+def patch_of(breaks: Parameters, values: ArrayLike) -> Indices:
     return np.clip(np.searchsorted(breaks, values, side="right") - 1, 0, len(breaks) - 2)
 
 
-def patch_edges(s_breaks, t_breaks):
+def patch_edges(s_breaks: ArrayLike, t_breaks: ArrayLike) -> tuple[Parameters, Parameters]:
     """The edges of the grid's patches as lines start + tau step (tau in [0, 1]) in (s, t):
     first the t-edges (rows i = 0..ms, intervals j: edge i * mt + j), then the s-edges
     (columns j = 0..mt, intervals i: edge (ms + 1) * mt + i * (mt + 1) + j)."""
@@ -90,7 +93,8 @@ def patch_edges(s_breaks, t_breaks):
     return starts, steps
 
 
-def fit_surface(frame, s_breaks, t_breaks, angle_deg, periodic):
+def fit_surface(frame: Frame, s_breaks: ArrayLike, t_breaks: ArrayLike, angle_deg: float,
+                periodic: bool) -> SurfaceFit:
     """Steps 1 and 3 on a grid: edges, inner points, Becker's C1 adjustments."""
     ms, mt = len(s_breaks) - 1, len(t_breaks) - 1
     ds, dt = np.diff(s_breaks), np.diff(t_breaks)
@@ -151,7 +155,7 @@ def _fit_inner(frame, net, s_breaks, t_breaks, edges, n_t):
     return samples
 
 
-def check_grids(frame, s_breaks, t_breaks):
+def check_grids(frame: Frame, s_breaks: Parameters, t_breaks: Parameters) -> list[SampleGrid]:
     """CHECK_GRID^2 points inside every patch besides the fitting samples (the same local grid
     in each patch), with their exact offset points from one grid evaluation."""
     local = (np.arange(CHECK_GRID) + 0.5) / CHECK_GRID
@@ -176,7 +180,7 @@ def _inner_least_squares(patch, bs, bt, xyz):
     return np.moveaxis(inner, 0, 2)
 
 
-def local_parameters(fit, st):
+def local_parameters(fit: SurfaceFit, st: Parameters) -> tuple[Indices, Parameters, Parameters]:
     """Patch index (row-major) and local (sig, tau) of canonical parameters."""
     ms, mt = fit.shape
     pi, pj = patch_of(fit.s_breaks, st[:, 0]), patch_of(fit.t_breaks, st[:, 1])

@@ -4,10 +4,14 @@ grid does not fit is refused, naming one that does (the measurements are in the 
 Paper: Satoh et al., Step 1 (adaptive edge samples) and Step 4 (the first grid).
 Notes: docs/methods/satoh.md.
 """
+from __future__ import annotations
+
+from collections.abc import Sequence
 import numpy as np
 
 from ...errors import InputError
 from .edges import adaptive_samples
+from .frame import Frame
 from .refinement import first_grid
 from .surface import patch_edges
 
@@ -16,7 +20,7 @@ MEMORY_BUDGET = 1.5 * 2**30       # bytes the first grid may need
 SUGGESTED_ANGLES = (0.03, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0)  # degrees, the refusal's advice
 
 
-def first_grid_samples(frames, angle_deg):
+def first_grid_samples(frames: Sequence[Frame], angle_deg: float) -> int:
     """The exact offset points the pair method samples on its first patch grid (first_grid)
     at this angle tolerance: per surface, the distinct (patch column, t) of its t-edges' samples
     times the distinct (patch row, s) of its s-edges' ones. Later rounds refine where the error
@@ -37,7 +41,7 @@ def first_grid_samples(frames, angle_deg):
     return total
 
 
-def check_first_grid(frames, angle_deg):
+def check_first_grid(frames: Sequence[Frame], angle_deg: float) -> None:
     """InputError, before the method's work, when its first grid at this angle tolerance needs
     more than MEMORY_BUDGET (first_grid_samples), saying which angle tolerance fits."""
     samples = first_grid_samples(frames, angle_deg)
