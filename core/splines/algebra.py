@@ -7,12 +7,20 @@ dimension: a curve is a BSplineCurve with points (n, dim) (dim 1 for a scalar fu
 surface a bspline.TensorSpline with coeffs (nu, nv, dim) (a non-rational BSplineSurface, the 3-D
 one, is accepted too). A rational spline enters as its quotient form: rational_parts gives (w P, w).
 """
+from __future__ import annotations
+
 import numpy as np
 
 from . import bezier, knot_ops
-from .bspline import BSplineCurve, TensorSpline
+from .bspline import BSplineCurve, BSplineSurface, TensorSpline
 from ..errors import InputError
 from .knot_ops import Net
+from .types import Knots
+
+# what the operations take: non-rational curves and tensor splines (a non-rational
+# BSplineSurface is one); they give curves and TensorSplines
+Function = BSplineCurve | TensorSpline
+Result = BSplineCurve | TensorSpline
 
 
 # ---------------------------------------------------------------- functions <-> nets
@@ -34,7 +42,7 @@ def _function(net, name="function"):
     return TensorSpline(net.degrees, net.knots, net.coeffs, name=name)
 
 
-def as_function(spline):
+def as_function(spline: Function) -> Result:
     """A non-rational curve or surface as an algebra function (surfaces become TensorSplines)."""
     return _function(_net(spline), spline.name)
 
@@ -54,7 +62,7 @@ def _check_dims(a, b, f, g, allow_scalar):
 
 # ---------------------------------------------------------------- linear operations
 
-def add(f, g):
+def add(f: Function, g: Function) -> Result:
     """f + g on the merged knot vectors (both elevated to the higher degree first)."""
     a, b = _pair(f, g)
     _check_dims(a, b, f, g, allow_scalar=False)
@@ -62,20 +70,20 @@ def add(f, g):
     return _function(Net(a.degrees, a.knots, a.coeffs + b.coeffs), "sum")
 
 
-def scale(f, factor):
+def scale(f: Function, factor: float) -> Result:
     """factor * f, factor a number."""
     net = _net(f)
     return _function(Net(net.degrees, net.knots, float(factor) * net.coeffs), f.name)
 
 
-def subtract(f, g):
+def subtract(f: Function, g: Function) -> Result:
     """f - g."""
     return add(f, scale(g, -1.0))
 
 
 # ---------------------------------------------------------------- products
 
-def product_knots(knots_f, p, knots_g, q):
+def product_knots(knots_f: Knots, p: int, knots_g: Knots, q: int) -> Knots:
     """Knots of the product of a degree-p and a degree-q clamped spline on one domain.
 
     Where f has a knot of multiplicity m_f it is C^(p - m_f), g is C^(q - m_g); the product is
@@ -111,7 +119,7 @@ def _multiply_nets(a, b):
     return knot_ops.coarsen_net(fine, target)
 
 
-def multiply(f, g):
+def multiply(f: Function, g: Function) -> Result:
     """The product f * g as a B-spline of degree p + q, exact (componentwise for vectors; a
     scalar function times a vector one scales it)."""
     a, b = _pair(f, g)
@@ -119,7 +127,7 @@ def multiply(f, g):
     return _function(_multiply_nets(a, b), "product")
 
 
-def dot(f, g):
+def dot(f: Function, g: Function) -> Result:
     """The scalar function sum_k f_k g_k."""
     a, b = _pair(f, g)
     _check_dims(a, b, f, g, allow_scalar=False)
@@ -142,7 +150,7 @@ def _derivative_axis(knots, p, coeffs):
     return np.delete(inner, drop), diff
 
 
-def derivative(f, direction=0):
+def derivative(f: Function, direction: int = 0) -> Result:
     """The derivative of f (d/du for direction 0, d/dv for 1) as a B-spline of degree p - 1;
     a degree-1 spline gives a piecewise constant, returned elevated to degree 1 (exact)."""
     net = knot_ops.clamp_net(_net(f))
@@ -158,7 +166,7 @@ def derivative(f, direction=0):
 
 # ---------------------------------------------------------------- rational splines
 
-def rational_parts(spline):
+def rational_parts(spline: BSplineCurve | BSplineSurface) -> tuple[Result, Result]:
     """(numerator, weight) of a (rational) curve or surface: the functions w P and w."""
     net = knot_ops.as_net(spline)
     hom = spline.homogeneous()
@@ -167,7 +175,8 @@ def rational_parts(spline):
     return _function(numerator, f"{spline.name} numerator"), _function(weight, f"{spline.name} w")
 
 
-def rational_derivative(spline, direction=0):
+def rational_derivative(spline: BSplineCurve | BSplineSurface,
+                        direction: int = 0) -> tuple[Result, Result]:
     """(numerator, denominator) of the derivative of a rational spline C = N / w:
     C' = (N' w - N w') / w^2 (quotient rule), both parts exact B-splines."""
     numer, weight = rational_parts(spline)

@@ -1,16 +1,8 @@
-"""Triangles of a quadratic spline that are rigid motions of one another, and their offset
-pieces moved instead of computed again.
-
-The exact offset commutes with a proper rigid motion M(x) = R x + t (det R = +1): the patch
-M(a) has the normal R (a_u x a_v), so its offset at d is M(a + d N), piece by piece; the
-pieces' parameters, trims and base maps (36) stay as they are. Surfaces of revolution
-(Blender's sphere, torus, cylinder; lathed CAD faces) have whole rings of such triangles.
-Triangles are grouped by the distances between their six control points (the same for
-congruent triangles whose points correspond in order), then each member's motion from its
-group's first triangle is fitted (Kabsch: the SVD of the points' covariance, a proper
-rotation) and kept only where it moves every control point to within MOTION_TOLERANCE of the
-size: the rest are computed on their own. A reflection is never used (it reverses the side
-of the offset). Paper: none (an exact symmetry of Bastl et al.'s construction)."""
+"""Triangles of a quadratic spline that are proper rigid motions of one another (grouped by
+the distances between their control points, the motion fitted by Kabsch and verified), and
+their offset pieces moved instead of computed again, meta turned with them.
+Paper: none (an exact symmetry of Bastl et al.'s construction). Notes: docs/methods/bastl.md.
+"""
 import numpy as np
 
 from ...splines.triangular import TriangularBezier

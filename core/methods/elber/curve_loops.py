@@ -1,36 +1,18 @@
-"""Trimming the self-intersection loops of a planar offset curve (Elber & Cohen, Section 4).
-
-`trim(base, approx, distance, tolerance)` takes a planar curve C (`base`) and an untrimmed
-approximation C_d^a of its offset (`approx`, a B-spline on the same parameter) and returns the
-valid parts of the offset as B-spline curves:
-
-- Local loops (Sec. 4, Fig. 5-6, Eq. 15, Appendix A): where the curvature exceeds 1/d the
-  offset's tangent flips, so tau(t) = T(t) . T_d(t) < 0 there. tau is built exactly as a
-  B-spline from the derivatives (core.splines.algebra), its roots are isolated from its coefficients
-  (Bezier subdivision + bisection + Newton); each negative region [c1, c2] lies between a
-  cusp pair and is dropped.
-- Global loops (Sec. 4, Fig. 7-8): the rest is split into pieces monotone in x and in y (roots
-  of x'(t), y'(t), again from the coefficients), which cannot intersect themselves; all pairs
-  of pieces are intersected (recursive subdivision on the parameter with the pieces' bounding
-  boxes, exact for monotone pieces, then Newton). The self-intersection points cut the curve
-  into arcs; an arc is purged when it comes closer to the base curve than |d| - tolerance
-  (the loop's side given by the sign of T(t1) . N_o(t2) in the paper; that sign is recorded
-  for each intersection in `meta["trimmed"]`).
-- The valid arcs are chained through the intersection points (the piece before a purged
-  loop joined to the piece after it, at the intersection point) and each chain becomes one
-  BSplineCurve made of sub-curves of `approx` (knot insertion, core.splines.knot_ops), C0 at the
-  joins. A chain keeps the base parameter on its first interval; the k-th further interval
-  is shifted by `meta["trimmed"]["shifts"][k]` (chain parameter = base parameter + shift).
-
-The curve may lie in any plane (`is_planar`): B_o is the plane's normal (+z for the xy
-plane, else the normal with positive z, then y, then x component) and N_o = B_o x T (Eq. 2).
-Everything is computed in the plane's coordinates; the pieces are cut from `approx` itself.
+"""Trimming the self-intersection loops of a planar offset curve (`trim`): local loops where
+tau = T . T_d < 0 (roots of an exact B-spline), global loops by intersecting pieces monotone in
+x and y, the valid arcs chained into B-spline curves cut from the approximation.
+Paper: Elber & Cohen, Sec. 4 (Eq. 15, Fig. 5-8, Appendix A). Notes: docs/methods/elber.md.
 """
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
 import numpy as np
 
 from ...splines import algebra, bezier, knot_ops
 from ...splines.bspline import BSplineCurve
 from ...errors import InputError
+from ...splines.types import (Array, ArrayLike, ControlPoints, Interval, Knots, Parameters, Points,
+                              Values)
 
 RELATIVE_TOLERANCE = 1e-6   # default tolerance: this fraction of the curve's size
 ROOT_WIDTH = 1e-13          # roots are isolated to this fraction of the parameter domain
@@ -40,7 +22,7 @@ SAMPLES_PER_SPAN = 32       # base-curve samples per knot span for the clearance
 
 # ------------------------------------------------------------------------------ planarity
 
-def plane_of(curve):
+def plane_of(curve: BSplineCurve) -> tuple[float, Points, Points]:
     """(deviation, normal, origin) of the plane best fitting the control points (SVD).
 
     A planar B-spline has planar control points (its basis is linearly independent), so the
@@ -78,12 +60,12 @@ def _oriented(normal):
     return normal
 
 
-def default_tolerance(curve):
+def default_tolerance(curve: BSplineCurve) -> float:
     points = np.asarray(curve.points, dtype=float)
     return RELATIVE_TOLERANCE * max(float(np.linalg.norm(np.ptp(points, axis=0))), 1e-300)
 
 
-def is_planar(curve, tol=None):
+def is_planar(curve: BSplineCurve, tol: float | None = None) -> tuple[bool, Points]:
     """(planar, B_o): whether every control point lies within `tol` (a length; default
     1e-9 of the curve's size) of one plane, and that plane's oriented normal B_o."""
     deviation, normal, _ = plane_of(curve)
@@ -92,7 +74,7 @@ def is_planar(curve, tol=None):
     return bool(deviation <= tol), normal
 
 
-def not_planar_message(curve):
+def not_planar_message(curve: BSplineCurve) -> str:
     """The refusal text for a curve that is not planar (for elber.py's InputError)."""
     deviation, normal, _ = plane_of(curve)
     return (f"{curve.name}: the curve is not planar (its control points leave their best "
@@ -101,7 +83,7 @@ def not_planar_message(curve):
             f"planar curve")
 
 
-def plane_frame(normal):
+def plane_frame(normal: Points) -> tuple[Points, Points]:
     """Orthonormal e1, e2 with e1 x e2 = normal (e1 = x, e2 = y for the +z normal)."""
     axis = np.array([1.0, 0.0, 0.0]) if abs(normal[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     e1 = axis - (axis @ normal) * normal
@@ -109,7 +91,7 @@ def plane_frame(normal):
     return e1, np.cross(normal, e1)
 
 
-def to_plane(curve, origin, e1, e2):
+def to_plane(curve: BSplineCurve, origin: Points, e1: Points, e2: Points) -> BSplineCurve:
     """The curve in the plane's coordinates (x, y) (affine map of the control points)."""
     points = np.asarray(curve.points, dtype=float)
     if points.shape[1] == 2:
@@ -121,7 +103,7 @@ def to_plane(curve, origin, e1, e2):
 
 # ------------------------------------------------------------------ roots of scalar splines
 
-def tangent_numerator(curve):
+def tangent_numerator(curve: BSplineCurve) -> BSplineCurve:
     """A polynomial B-spline positive multiple of C'(t): C' itself, or for C = N / w the
     numerator N' w - N w' of C' = (N' w - N w') / w^2 (the sign is all tau needs)."""
     if curve.rational:
@@ -130,13 +112,13 @@ def tangent_numerator(curve):
     return algebra.derivative(plain)
 
 
-def tau_spline(base, approx):
+def tau_spline(base: BSplineCurve, approx: BSplineCurve) -> BSplineCurve:
     """tau(t) = T(t) . T_d(t) exactly as a scalar B-spline (Sec. 4, Fig. 6 (c)), from the
     unnormalised tangents: its sign is the sign of (1 - kappa d) (Eq. 15)."""
     return algebra.dot(tangent_numerator(base), tangent_numerator(approx))
 
 
-def spline_roots(f):
+def spline_roots(f: BSplineCurve) -> Parameters:
     """The parameters where the scalar B-spline f changes sign, from its coefficients.
 
     Each Bezier piece is kept while its control polygon changes sign and split at its middle
@@ -192,7 +174,7 @@ def _single_roots(coeffs, lo, hi):
     return lo + s * (hi - lo)
 
 
-def negative_regions(f):
+def negative_regions(f: BSplineCurve) -> list[Interval]:
     """The parameter intervals [t0, t1] on which the scalar spline f is negative: between
     consecutive sign changes (and the domain ends), classified by f at their middles."""
     a, b = f.domain
@@ -212,7 +194,7 @@ def negative_regions(f):
     return [tuple(r) for r in regions]
 
 
-def monotone_breaks(curve2d):
+def monotone_breaks(curve2d: BSplineCurve) -> Parameters:
     """Parameters where x'(t) or y'(t) of a planar curve changes sign (from coefficients)."""
     tangent = tangent_numerator(curve2d)
     roots = []
@@ -226,7 +208,7 @@ def monotone_breaks(curve2d):
 
 # ------------------------------------------------------------------------- intersections
 
-def intersect_monotone(curve2d, pieces, scale):
+def intersect_monotone(curve2d: BSplineCurve, pieces: Sequence[Interval], scale: float) -> Array:
     """All points where two of the given monotone pieces [s, e] of the planar curve meet.
 
     Recursive subdivision (Sec. 4, "curve-curve intersection"): a monotone piece lies in the
@@ -314,7 +296,7 @@ def _unique_pairs(hits, domain):
 
 # ------------------------------------------------------------------------------ clearance
 
-def distance_function(distance):
+def distance_function(distance: object) -> Callable[[ArrayLike], Values]:
     """t -> d(t) (array) for a number, a ScalarSpline (anything with evaluate) or a callable."""
     if isinstance(distance, (int, float, np.floating, np.integer)):
         value = float(distance)
@@ -328,7 +310,7 @@ def distance_function(distance):
                      f"got {type(distance).__name__}")
 
 
-def clearance(base2d, points, radii):
+def clearance(base2d: BSplineCurve, points: Points, radii: ArrayLike) -> Values:
     """min over s of |P - C(s)| - radius for each point P (its own |d(t)|): >= 0 when P is
     no closer to the base curve than the offset distance (a valid offset point), < 0 in a
     loop. The nearest point is bracketed by dense samples of the base curve
@@ -367,7 +349,7 @@ def clearance(base2d, points, radii):
 
 # --------------------------------------------------------------------------- sub-curves
 
-def subcurve(curve, s, e):
+def subcurve(curve: BSplineCurve, s: float, e: float) -> tuple[Knots, ControlPoints]:
     """The part of the curve on [s, e], exactly (knots s and e raised to multiplicity p, A5.4)."""
     p = curve.degree
     c = knot_ops.clamp(curve)
@@ -463,7 +445,7 @@ def _chains(arcs, valid, partners, closed):
     return chains
 
 
-def round_key(value):
+def round_key(value: float) -> float:
     return float(np.round(value, 12))
 
 
@@ -479,7 +461,8 @@ def _intervals_of(arcs, chain):
     return intervals
 
 
-def trim(base, approx, distance, tolerance=None):
+def trim(base: BSplineCurve, approx: BSplineCurve, distance: object,
+         tolerance: float | None = None) -> list[BSplineCurve]:
     """The valid pieces of the offset approximation `approx` of the planar curve `base`.
 
     distance: the offset distance d (a number, or a ScalarSpline / callable d(t) for a

@@ -1,15 +1,17 @@
-"""The work of the pair method's first patch grid, estimated before it runs (issue 18). Step 1
-bisects every patch edge until the end tangents of its sections differ by less than the angle
-tolerance (edges.adaptive_samples, at most 2^MAX_EDGE_DEPTH times), and each surface's samples
-are the product of its edges' parameters; the method's peak memory grows with that product
-(measured on the bottle: 2.2e6 samples at 0.3 degrees ran in 0.6 GB, 9.8e6 at 0.1 in 2.5 GB,
-1.5e7 at 0.03 in 3.8 GB; 0.01 ran out of 4 GB after 38 s). An angle tolerance whose first grid
-does not fit MEMORY_BUDGET is refused, naming one that does.
-Paper: Satoh et al., Step 1 (adaptive edge samples) and Step 4 (the first grid)."""
+"""The work of the pair method's first patch grid, estimated before it runs (issue 18): the
+product of the edges' adaptive samples, against MEMORY_BUDGET; an angle tolerance whose first
+grid does not fit is refused, naming one that does (the measurements are in the notes).
+Paper: Satoh et al., Step 1 (adaptive edge samples) and Step 4 (the first grid).
+Notes: docs/methods/satoh.md.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
 import numpy as np
 
 from ...errors import InputError
 from .edges import adaptive_samples
+from .frame import Frame
 from .refinement import first_grid
 from .surface import patch_edges
 
@@ -18,7 +20,7 @@ MEMORY_BUDGET = 1.5 * 2**30       # bytes the first grid may need
 SUGGESTED_ANGLES = (0.03, 0.1, 0.3, 1.0, 3.0, 10.0, 30.0)  # degrees, the refusal's advice
 
 
-def first_grid_samples(frames, angle_deg):
+def first_grid_samples(frames: Sequence[Frame], angle_deg: float) -> int:
     """The exact offset points the pair method samples on its first patch grid (first_grid)
     at this angle tolerance: per surface, the distinct (patch column, t) of its t-edges' samples
     times the distinct (patch row, s) of its s-edges' ones. Later rounds refine where the error
@@ -39,7 +41,7 @@ def first_grid_samples(frames, angle_deg):
     return total
 
 
-def check_first_grid(frames, angle_deg):
+def check_first_grid(frames: Sequence[Frame], angle_deg: float) -> None:
     """InputError, before the method's work, when its first grid at this angle tolerance needs
     more than MEMORY_BUDGET (first_grid_samples), saying which angle tolerance fits."""
     samples = first_grid_samples(frames, angle_deg)
