@@ -44,7 +44,8 @@ object's own inspection mesh:
 render IN --distance D --diagnostic NAME --out DIR [--engine workbench|cycles] [--views]: the
 same inspection, then one picture per object group showing the diagnostic (the bases for
 curvature, cusp, zebra, draft, gap and crease; each method's offsets for offset error, gap and
-crease), with the colour legend drawn into the picture (bridge.inspection.legend), from one view
+crease), with the colour legend drawn into the picture (bridge.legend; every picture on one
+colour scale, core.inspection.scales), from one view
 or, with --views, from four (objects with no face are left out of the pictures, a group with
 none gets no picture); index.html shows every picture with its figures. Zebra stripes
 are the reflections, as the front view sees them, of light lines along ZEBRA_AXIS: in the picture
@@ -78,7 +79,8 @@ import numpy as np
 from ..bridge import result_groups
 from ..core import methods, offset
 from ..core.formats import exchange
-from ..core.inspection import diagnostics
+from ..core.inspection import diagnostics, scales
+from ..core.methods.satoh import pair
 from ..core.errors import InputError
 from .inputs import check_distance_scale, import_bpy, new_output_folder, read_entities, say
 
@@ -345,8 +347,7 @@ def write_ply(path, record):
                                                  else np.float64)
     out.face_attributes["oi_patch"] = patch.astype(np.int32)
     shown = HEADLINE[record["role"]]
-    rgba, _, _ = diagnostics.colour(shown, record["values"][shown],
-                                    diagnostics.counted(record["values"]))
+    rgba = record_scale([record], shown).colours(record["values"][shown])
     srgb = np.where(rgba[:, :3] <= 0.0031308, 12.92 * rgba[:, :3],
                     1.055 * np.power(np.maximum(rgba[:, :3], 0.0031308), 1 / 2.4) - 0.055)
     if len(rgba):  # (trimesh cannot write the colours of no vertex)
@@ -431,9 +432,16 @@ def render(args):
     return 0
 
 
+def record_scale(records, shown):
+    """The one core.inspection.scales.Scale of the attribute `shown` over these records
+    (scales.shared_scale: anchored to the offsets' own tolerances, else the defaults)."""
+    return scales.shared_scale(shown, [(r["entities"], r["values"]) for r in records],
+                               pair.DEFAULT_ANGLE_DEG)
+
+
 def render_pictures(out, pictures, diagnostic, views, engine, progress=None):
-    """Render every picture from every view; [(file name, title, view, attribute, lo, hi,
-    figures)]. The colour range is common to the objects of one picture. progress: a
+    """Render every picture from every view; [(file name, title, view, scale, figures)]. Every
+    picture of the diagnostic shows one scale (record_scale of all of them). progress: a
     batch.progress.Progress (a line per picture on a long run), or None."""
     total = len(pictures) * len(views)
     step = (lambda fraction, message="": None) if progress is None else progress.stage(
@@ -442,30 +450,27 @@ def render_pictures(out, pictures, diagnostic, views, engine, progress=None):
     from ..bridge import inspection as bridge
     from ..bridge.render import clear_scene
     shown = diagnostics.ATTRIBUTES[diagnostic][0]
+    scale = record_scale([r for _, group in pictures for r in group], shown)  # one for all
     entries = []
     for title, group in pictures:
         clear_scene()
-        every = np.concatenate([r["values"][shown][diagnostics.counted(r["values"])]
-                                for r in group])
-        lo, hi = diagnostics.colour_range(shown, every)
         objects = []
         for record in group:
             if len(record["inspection"].mesh.faces) == 0:
                 continue  # nothing to draw (a patch trimmed away): in the figures only
-            rgba = diagnostics.colour_values(shown, record["values"][shown], lo, hi)
+            rgba = scale.colours(record["values"][shown])
             attributes = dict(record["values"], **{bridge.COLOR: rgba})
             objects.append(bridge.write_named(f"{record['name']} inspection",
-                                              record["inspection"], attributes, shown, lo, hi))
+                                              record["inspection"], attributes, scale))
         for view, direction in (views.items() if objects else ()):
             name = f"{safe_name(diagnostic.lower())}.{safe_name(title)}.{view}.png"
             step(len(entries) / total, name)
             # (the temporary ends in .png: kept so); a picture Blender did not write whole is
             # an OSError of render.write_png, an InputError naming the file from atomic_path
             with exchange.atomic_path(out / name) as temporary:
-                bridge.render_picture(temporary, bpy.context.scene, objects, shown, lo, hi,
-                                      direction, engine, RESOLUTION,
-                                      title=f"{shown} ({title})")
-            entries.append((name, title, view, shown, lo, hi, [r["figures"] for r in group]))
+                bridge.render_picture(temporary, bpy.context.scene, objects, scale,
+                                      direction, engine, RESOLUTION, caption=title)
+            entries.append((name, title, view, scale, [r["figures"] for r in group]))
     step(1.0, f"{len(entries)} rendered")
     return entries
 
@@ -505,7 +510,8 @@ def write_index(path, args, diagnostic, entries, refused):
     """index.html: every picture with its figures; a script marks each picture loaded
     (data-loaded = its natural width) so a headless browser can check them."""
     rows = []
-    for name, title, view, shown, lo, hi, group in entries:
+    for name, title, view, scale, group in entries:
+        shown = scale.attribute
         table = "".join(
             f"<tr><th>{html.escape(f['name'])}</th>"
             + "".join(f"<td>{_number(f.get(k))}</td>" for k in FIGURE_KEYS) + "</tr>"
@@ -513,8 +519,8 @@ def write_index(path, args, diagnostic, entries, refused):
         head = "".join(f"<th>{k}</th>" for k in FIGURE_KEYS)
         rows.append(f"""<figure>
 <img src="{html.escape(name)}" alt="{html.escape(shown)} on the {html.escape(title)}, {view}">
-<figcaption>{html.escape(shown)} on the {html.escape(title)}, {view} view; colour range
-[{lo:.4g}, {hi:.4g}]</figcaption>
+<figcaption>{html.escape(shown)} on the {html.escape(title)}, {view} view; colour scale:
+{html.escape(scale.summary())}</figcaption>
 <table><tr><th>object</th>{head}</tr>{table}</table>
 </figure>""")
     notes = "".join(f"<li>{html.escape(m)}: {html.escape(r)}</li>" for m, r in refused.items())

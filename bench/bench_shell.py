@@ -70,16 +70,15 @@ def cusp_map_steps(bpy, copies):
     (bridge.inspection.follow_distance) on one inspection mesh of `copies` bumpy sheets (each
     sampled up to diagnostics.VERTEX_BUDGET)."""
     from offset_inspector.bridge import inspection
-    from offset_inspector.core.inspection import diagnostics
+    from offset_inspector.core.inspection import diagnostics, scales
     from offset_inspector.core.splines.bspline import BSplineSurface
     sheet = bumpy_sheet()
     sheets = [BSplineSurface(sheet.degree, sheet.knots, sheet.points + (11.0 * i, 0.0, 0.0),
                              name=f"sheet {i}") for i in range(copies)]
     mesh = diagnostics.inspection_mesh(sheets, 64)
     values = diagnostics.inspect("CUSP", mesh, distance=0.2)
-    rgba, lo, hi = diagnostics.colour("oi_cusp", values["oi_cusp"])
-    obj = inspection.write_named("bench cusp map", mesh, dict(values, oi_color=rgba),
-                                 "oi_cusp", lo, hi)
+    rgba, scale = scales.colour("oi_cusp", values["oi_cusp"])
+    obj = inspection.write_named("bench cusp map", mesh, dict(values, oi_color=rgba), scale)
     times = []
     for distance in np.linspace(0.2, 1.5, STEPS):
         start = time.perf_counter()

@@ -5,15 +5,17 @@ Every inspected object gets a mesh object "<object name> inspection" (created if
 rebuilt otherwise) made from its exact entities (core.inspection.diagnostics.inspection_mesh),
 holding the
 float attributes of the diagnostic, `oi_degenerate` (BOOLEAN, POINT), `oi_patch` (INT, FACE)
-and `oi_color` (FLOAT_COLOR, POINT: the shown attribute through its colour map), with the
-colour range and the shown attribute as custom properties of the mesh. Everything is computed
+and `oi_color` (FLOAT_COLOR, POINT: the shown attribute on its core.inspection.scales.Scale,
+one for everything painted together), with the scale, its range and the shown attribute as
+custom properties of the mesh. Everything is computed
 for every object before the first object is touched (`plan` then `apply`), so an error changes
 nothing.
 """
 import bpy
 import numpy as np
 
-from ..core.inspection import diagnostics
+from ..core.inspection import diagnostics, scales
+from ..core.methods.satoh import pair
 from ..core.errors import InputError
 from . import mesh_write, nurbs_read
 
@@ -21,6 +23,7 @@ SUFFIX = " inspection"
 SOURCE_PROPERTY = "oi_inspection_source"   # on the inspection object: its source object's name
 COLOR = "oi_color"
 RANGE_MIN, RANGE_MAX, ACTIVE = "oi_range_min", "oi_range_max", "oi_diagnostic"
+SCALE = "oi_scale"        # on the inspection mesh: its core.inspection.scales.Scale as JSON
 
 
 def inspection_name(source):
@@ -102,26 +105,35 @@ def shown_attribute(diagnostic):
     return diagnostics.ATTRIBUTES[diagnostics.diagnostic_name(diagnostic)][0]
 
 
+def shared_scale(planned, diagnostic):
+    """The one core.inspection.scales.Scale of the shown attribute over every planned
+    inspection (scales.shared_scale: anchored to the offsets' own tolerances, else the
+    defaults, default_tolerance and the pair method's angle)."""
+    return scales.shared_scale(shown_attribute(diagnostic),
+                               [(inspection.entities, values) for _, inspection, values in planned],
+                               pair.DEFAULT_ANGLE_DEG)
+
+
 def apply(planned, diagnostic):
-    """Write each planned inspection onto its inspection object; returns the objects."""
-    shown = shown_attribute(diagnostic)
-    objects = []
-    for source, inspection, values in planned:
-        rgba, lo, hi = diagnostics.colour(shown, values[shown], diagnostics.counted(values))
-        objects.append(write(source, inspection, dict(values, **{COLOR: rgba}), shown, lo, hi))
-    return objects
+    """Write each planned inspection onto its inspection object, all on one scale (so that
+    objects painted together compare); returns the objects."""
+    scale = shared_scale(planned, diagnostic)
+    return [write(source, inspection,
+                  dict(values, **{COLOR: scale.colours(values[scale.attribute])}), scale)
+            for source, inspection, values in planned]
 
 
-def write(source, inspection, point_attributes, shown, lo, hi):
+def write(source, inspection, point_attributes, scale):
     """Create or rebuild the inspection object of `source` with these attributes."""
-    obj = write_named(inspection_name(source), inspection, point_attributes, shown, lo, hi,
+    obj = write_named(inspection_name(source), inspection, point_attributes, scale,
                       collection=source.users_collection[0] if source.users_collection else None)
     obj[SOURCE_PROPERTY] = source.name
     return obj
 
 
-def write_named(name, inspection, point_attributes, shown, lo, hi, collection=None):
-    """The mesh object `name` with the attributes, oi_patch, colour and range. An existing one
+def write_named(name, inspection, point_attributes, scale, collection=None):
+    """The mesh object `name` with the attributes, oi_patch, colour and its scale (range,
+    shown attribute and the whole Scale as JSON, for the panel's legend). An existing one
     keeps the attributes of earlier diagnostics when it already holds this very mesh (same
     faces on the same positions); otherwise it is rebuilt and they go, as they describe other
     geometry."""
@@ -137,8 +149,13 @@ def write_named(name, inspection, point_attributes, shown, lo, hi, collection=No
         obj = mesh_write.write_mesh(name, mesh.vertices, mesh.faces, mesh.normals,
                                     point_attributes, face_attributes, collection=collection)
     mesh_write.set_active_color(obj.data, COLOR)
-    obj.data[RANGE_MIN], obj.data[RANGE_MAX], obj.data[ACTIVE] = float(lo), float(hi), shown
+    keep_scale(obj.data, scale)
     return obj
+
+
+def keep_scale(mesh, scale):
+    mesh[RANGE_MIN], mesh[RANGE_MAX] = float(scale.lo), float(scale.hi)
+    mesh[ACTIVE], mesh[SCALE] = scale.attribute, scale.to_json()
 
 
 def follow_distance(scene, distance):
@@ -156,10 +173,9 @@ def follow_distance(scene, distance):
             continue  # painted before the curvatures were kept: paint again to follow
         cusp = diagnostics.cusp_indicator(kmin, kmax, distance)
         trimmed = mesh_write.read_bool_attribute(mesh, "oi_trimmed")
-        rgba, lo, hi = diagnostics.colour("oi_cusp", cusp,
-                                          diagnostics.counted({"oi_trimmed": trimmed}))
+        rgba, scale = scales.colour("oi_cusp", cusp, diagnostics.counted({"oi_trimmed": trimmed}))
         mesh_write.write_point_attributes(mesh, {"oi_cusp": cusp, COLOR: rgba})
-        mesh[RANGE_MIN], mesh[RANGE_MAX] = float(lo), float(hi)
+        keep_scale(mesh, scale)
         mesh.update()
         moved.append(obj)
     return moved
@@ -195,105 +211,30 @@ def view_frame(context, fallback):
 
 # ---------------------------------------------------------------- pictures with a legend
 
-LEGEND_DEPTH = 3.0        # legend plane distance in front of the camera, in clip_start units
-LEGEND_STEPS = 64         # colour bar columns
-TEXT_COLOR = (0.95, 0.95, 0.95, 1.0)
-PANEL_COLOR = (0.03, 0.03, 0.035, 1.0)
-# legend layout, as fractions of the half width W / half height H of the picture at its depth
-BAR_X, BAR_Y = (-0.55, 0.55), (-0.80, -0.70)
-PANEL_X, PANEL_Y = (-0.62, 0.62), (-0.97, -0.56)
-TEXT_SIZE = 0.075
 ROOM = 0.66               # the objects are framed into this fraction of the picture height ...
 RAISE = 0.1               # ... raised by this fraction of it, above the legend
 
 
-def legend(scene, attribute, lo, hi, title=None):
-    """A colour bar with the attribute's name and its min / max as geometry parented to the
-    scene camera, in front of everything near the bottom of the picture; returns the objects.
-    The bar's colours are the attribute's map (core.inspection.diagnostics.colour_values) on [lo,
-    hi]."""
-    camera = scene.camera
-    depth = LEGEND_DEPTH * camera.data.clip_start
-    half_w = depth * 0.5 * camera.data.sensor_width / camera.data.lens
-    aspect = scene.render.resolution_y / scene.render.resolution_x
-    half_w, half_h = (half_w, half_w * aspect) if aspect <= 1 else (half_w / aspect, half_w)
-    lift = 2.0 * max(half_w, half_h) * camera.data.shift_y  # the frame's shift at this depth
-    xs = np.linspace(*BAR_X, LEGEND_STEPS + 1) * half_w
-    bar_vertices = np.array([(x, y * half_h + lift, -depth) for x in xs for y in BAR_Y])
-    quads = np.array([[2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1] for i in range(LEGEND_STEPS)])
-    values = np.repeat(np.linspace(lo, hi, LEGEND_STEPS + 1), 2)
-    objects = [_legend_mesh("OI Legend Bar", bar_vertices, quads,
-                            diagnostics.colour_values(attribute, values, lo, hi), camera)]
-    panel = np.array([(x * half_w, y * half_h + lift, -1.002 * depth)
-                      for x, y in ((PANEL_X[0], PANEL_Y[0]), (PANEL_X[1], PANEL_Y[0]),
-                                   (PANEL_X[1], PANEL_Y[1]), (PANEL_X[0], PANEL_Y[1]))])
-    objects.append(_legend_mesh("OI Legend Panel", panel, np.array([[0, 1, 2, 3]]),
-                                np.tile(PANEL_COLOR, (4, 1)), camera))
-    size = TEXT_SIZE * half_h
-    below = (BAR_Y[0] - 0.02) * half_h - size + lift
-    above = (BAR_Y[1] + 0.04) * half_h + lift
-    for text, x, y, align in ((title or attribute, 0.0, above, 'CENTER'),
-                              (f"{lo:.4g}", BAR_X[0] * half_w, below, 'LEFT'),
-                              (f"{hi:.4g}", BAR_X[1] * half_w, below, 'RIGHT')):
-        objects.append(_legend_text(text, (x, y, -0.999 * depth), size, align, camera))
-    return objects
-
-
-def _legend_mesh(name, vertices, faces, colors, camera):
-    obj = mesh_write.write_mesh(name, vertices, faces, point_attributes={COLOR: colors})
-    mesh_write.set_active_color(obj.data, COLOR)
-    obj.parent = camera
-    obj.visible_shadow = False
-    return obj
-
-
-def _legend_text(text, location, size, align, camera):
-    """A text line as a mesh (Blender's font, converted) in the text colour."""
-    curve = bpy.data.curves.new(f"OI Legend {text}", 'FONT')
-    curve.body, curve.size, curve.align_x = text, size, align
-    font = bpy.data.objects.new(curve.name, curve)
-    bpy.context.scene.collection.objects.link(font)
-    bpy.context.view_layer.update()
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    mesh = bpy.data.meshes.new_from_object(font.evaluated_get(depsgraph))
-    bpy.data.objects.remove(font)
-    bpy.data.curves.remove(curve)
-    vertices = np.zeros(len(mesh.vertices) * 3)
-    mesh.vertices.foreach_get("co", vertices)
-    vertices = vertices.reshape(-1, 3) + np.asarray(location)
-    sizes = np.zeros(len(mesh.polygons), dtype=np.int32)
-    mesh.polygons.foreach_get("loop_total", sizes)
-    corners = np.zeros(len(mesh.loops), dtype=np.int32)
-    mesh.loops.foreach_get("vertex_index", corners)
-    bpy.data.meshes.remove(mesh)
-    obj = mesh_write.write_mesh(f"OI Legend {text}", vertices, corners, sizes=sizes,
-                                point_attributes={COLOR: np.tile(TEXT_COLOR, (len(vertices), 1))})
-    mesh_write.set_active_color(obj.data, COLOR)
-    obj.parent = camera
-    obj.visible_shadow = False
-    return obj
-
-
-def render_picture(path, scene, objects, attribute, lo, hi, direction, engine="workbench",
-                   resolution=(960, 540), title=None, samples=None):
-    """Render `objects` (inspection meshes showing `attribute`) seen along -direction with the
-    legend drawn into the picture, Workbench (attribute colour) or Cycles (the colour emitted
-    as it is, render.setup_cycles, with `samples` per pixel: default render.CYCLES_SAMPLES);
-    the legend objects are removed afterwards. Returns the PNG path; an OSError when Blender
-    wrote no whole picture (render.write_png)."""
-    from . import render
+def render_picture(path, scene, objects, scale, direction, engine="workbench",
+                   resolution=(960, 540), caption=None, samples=None):
+    """Render `objects` (inspection meshes painted on the core.inspection.scales.Scale `scale`)
+    seen along -direction with the scale's legend drawn into the picture (bridge.legend, under
+    `caption`), Workbench (attribute colour) or Cycles (the colour emitted as it is,
+    render.setup_cycles, with `samples` per pixel: default render.CYCLES_SAMPLES); the legend
+    objects are removed afterwards. Returns the PNG path; an OSError when Blender wrote no
+    whole picture (render.write_png)."""
+    from . import legend, render
     camera = render.frame_attribute_colours(scene, objects, direction, resolution)
     make_room_for_legend(scene, camera, render.world_bounding_corners(objects))
-    parts = legend(scene, attribute, lo, hi, title)
+    overlay = legend.Overlay(scene)
     try:
+        legend.draw_scale(overlay, scale, caption)
         if engine == "cycles":
-            render.setup_cycles(scene, objects, parts, COLOR, samples or render.CYCLES_SAMPLES)
+            render.setup_cycles(scene, objects, overlay.objects, COLOR,
+                                samples or render.CYCLES_SAMPLES)
         render.write_png(scene, path)
     finally:
-        for obj in parts:
-            mesh = obj.data
-            bpy.data.objects.remove(obj)
-            bpy.data.meshes.remove(mesh)
+        overlay.remove()
     return str(path)
 
 

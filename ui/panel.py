@@ -13,7 +13,8 @@ import numpy as np
 
 from ..bridge import operator_options, shell_objects
 from ..bridge.last_result import result_rows
-from ..core.inspection import color_map
+from ..bridge.inspection import SCALE
+from ..core.inspection import scales
 
 LEGEND_STOPS = 9          # colour boxes of a legend
 ICON_SIZE = 16
@@ -42,24 +43,23 @@ def painted_mesh(obj):
 
 
 def legend(obj):
-    """{object, attribute, lo, hi, colors (LEGEND_STOPS, 3) sRGB} of the diagnostic painted for
-    `obj`, or None. The colours are the diagnostic's own map (core.inspection.diagnostics.colour)
-    at equal
-    steps from lo to hi."""
+    """{object, attribute, lo, hi, texts (core.inspection.scales.Scale.legend_texts: what the
+    pictures' legends say), colors (LEGEND_STOPS, 3) sRGB along the bar, over (sRGB of the
+    values beyond the tolerance, or None)} of the scale painted for `obj`; None when nothing
+    is painted for it, or it was painted before its scale was kept (paint again)."""
     painted = painted_mesh(obj)
-    if painted is None:
+    text = None if painted is None else painted.data.get(SCALE)
+    if not isinstance(text, str):
         return None
-    mesh = painted.data
-    lo, hi = float(mesh[RANGE_MIN]), float(mesh[RANGE_MAX])
-    attribute = str(mesh.get(ACTIVE, ""))
-    values = np.linspace(lo, hi, LEGEND_STOPS)
     try:
-        from ..core.inspection import diagnostics
-        rgba = diagnostics.colour_values(attribute, values, lo, hi)
-    except (ImportError, KeyError, ValueError):
-        rgba = color_map.sequential(values, lo, hi)
-    return {"object": painted.name, "attribute": attribute, "lo": lo, "hi": hi,
-            "colors": linear_to_srgb(rgba[:, :3])}
+        scale = scales.Scale.from_json(text)
+    except (ValueError, TypeError):
+        return None
+    over = None if scale.over_color is None else linear_to_srgb(scale.over_color[:3])
+    return {"object": painted.name, "attribute": scale.attribute, "lo": scale.lo,
+            "hi": scale.hi, "texts": scale.legend_texts(),
+            "colors": linear_to_srgb(scale.colours(scale.bar(LEGEND_STOPS))[:, :3]),
+            "over": over}
 
 
 def shell_figures(obj):
@@ -179,11 +179,17 @@ def draw_diagnostics(box, settings, active):
     if shown is None:
         box.label(text="Paint a selected surface to see its legend")
         return
-    box.label(text=f"{shown['attribute'] or 'value'} on {shown['object']}")
+    texts = shown["texts"]
+    box.label(text=f"{shown['attribute']} on {shown['object']}")
+    box.label(text=texts["title"])
     color_row(box, shown["colors"], "legend")
     row = box.row()
-    row.label(text=f"min {shown['lo']:.4g}")
-    row.label(text=f"max {shown['hi']:.4g}")
+    row.label(text=texts["low"])
+    row.label(text=texts["high"])
+    if shown["over"] is not None:
+        color_row(box, [shown["over"]], "over", [texts["over"]])
+    elif texts["clamped"]:
+        box.label(text=texts["clamped"], icon='INFO')
 
 
 def draw_shell(box, settings, active):

@@ -15,13 +15,13 @@ Every function takes an engine surface (BSplineSurface or TriangularBezier) and 
 Degenerate points (first fundamental form singular: poles, collapsed edges) get the values of a
 parameter nudged a tiny step into the surface and are marked (`Evaluation.degenerate`): never
 NaN. `inspect` tessellates a group of entities and computes the attributes of docs/DESIGN.md's
-attribute table for one diagnostic; `colour` maps them to colours (core.color_map).
+attribute table for one diagnostic; core.inspection.scales maps them to colours.
 """
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import color_map, tessellate
+from . import tessellate
 from ..splines import differential
 from ..splines.differential import normal_derivatives
 from ..errors import InputError
@@ -41,16 +41,6 @@ ATTRIBUTES = {
     "ZEBRA": ("oi_zebra",),
     "DRAFT": ("oi_draft_deg",),
 }
-# attribute -> colour scheme: ("sequential", None) magnitudes from 0, ("diverging", centre)
-# signed values (centre: the grey middle), ("stripes", None) black and white
-SCHEMES = {
-    "oi_gauss": ("diverging", 0.0), "oi_mean": ("diverging", 0.0),
-    "oi_kmin": ("diverging", 0.0), "oi_kmax": ("diverging", 0.0),
-    "oi_cusp": ("diverging", 1.0), "oi_draft_deg": ("diverging", 0.0),
-    "oi_offset_error": ("sequential", None), "oi_crease_deg": ("sequential", None),
-    "oi_gap": ("sequential", None), "oi_zebra": ("stripes", None),
-}
-STRIPES = np.array([(0.02, 0.02, 0.02), (0.98, 0.98, 0.98)])  # sRGB stops of the zebra map
 
 
 def diagnostic_name(name):
@@ -371,44 +361,6 @@ def draft_angle(normals, pull=(0.0, 0.0, 1.0)):
     pull, positive where the surface faces the pull direction, negative (undercut) opposite."""
     pull = _unit(pull, "pull direction")
     return np.degrees(np.arcsin(np.clip(normals @ pull, -1.0, 1.0)))
-
-
-# ---------------------------------------------------------------- colour
-
-def colour_range(attribute, values):
-    """(lo, hi) of the colour map of an attribute's values: from 0 for magnitudes, symmetric
-    about 0 for signed values, [centre - 1, centre + 1] at least about another centre, [0, 1]
-    for stripes."""
-    values = np.asarray(values, float)
-    table, centre = SCHEMES[attribute]
-    lo = float(np.min(values, initial=0.0))
-    hi = float(np.max(values, initial=0.0))
-    if table == "stripes":
-        return 0.0, 1.0
-    if table == "sequential":
-        return min(lo, 0.0), hi
-    if centre == 0.0:
-        half = max(abs(lo), abs(hi))
-        return -half, half
-    return min(lo, centre - 1.0), max(hi, centre + 1.0)
-
-
-def colour_values(attribute, values, lo, hi):
-    """Linear RGBA (m, 4) of values in the range [lo, hi] through the attribute's scheme."""
-    table, centre = SCHEMES[attribute]
-    if table == "stripes":
-        return color_map.apply(values, lo, hi, STRIPES)
-    if table == "sequential":
-        return color_map.sequential(values, lo, hi)
-    return color_map.diverging(values, lo, hi, min(max(centre, lo), hi))
-
-
-def colour(attribute, values, where=None):
-    """(rgba (m, 4) linear, lo, hi) of an attribute's values through its scheme: sequential from
-    0 for magnitudes, diverging about its centre for signed values, black/white stripes. The
-    range is that of values[where] (the vertices that count: see `counted`) when given."""
-    lo, hi = colour_range(attribute, values if where is None else values[where])
-    return colour_values(attribute, values, lo, hi), lo, hi
 
 
 # ---------------------------------------------------------------- inspection meshes

@@ -5,6 +5,7 @@ diagnose writes PLY inspection meshes with the oi_* attributes and report.json w
 legend in the picture and index.html, which headless Chromium loads with every picture shown.
 """
 import json
+import re
 import shutil
 import subprocess
 
@@ -218,6 +219,7 @@ def chromium_dom(page, tmp_path):
 
 
 def test_render_writes_pictures_with_a_legend_and_an_index(inputs, tmp_path, addon):
+    from offset_inspector.bridge import legend
     # the torus with tube radius 0.5 offset by -0.6 into its tube: d * kappa = 1.2 everywhere
     result = run("render", inputs / "torus.json", "--distance", "-0.6", "--diagnostic", "cusp",
                  "--out", tmp_path, "--views")
@@ -229,13 +231,15 @@ def test_render_writes_pictures_with_a_legend_and_an_index(inputs, tmp_path, add
         pixels = png_pixels(picture)
         assert pixels.shape == (540, 960, 4)
         assert pixels[..., :3].std() > 0.05  # not blank
-        # the legend: a dark panel at the bottom centre holding the colour bar of the
-        # diverging map on [0, 2]: blue at its left end, red at its right end, grey between
-        bar_row = pixels[int(0.875 * 540)]
-        left, middle, right = (bar_row[int(f * 960), :3] for f in (0.235, 0.5, 0.765))
+        # the legend (bridge.legend): a dark panel at the bottom centre holding the colour bar
+        # of the cusp scale on [0, 2]: blue at its left end, red at its right end, grey between
+        bar_row = pixels[int((0.5 - 0.25 * sum(legend.BAR_Y)) * 540)]
+        ends = (0.5 + 0.5 * legend.BAR_X[0] + 0.005, 0.5, 0.5 + 0.5 * legend.BAR_X[1] - 0.005)
+        left, middle, right = (bar_row[int(f * 960), :3] for f in ends)
         assert left[2] > left[0] + 0.2 and right[0] > right[2] + 0.2
         assert abs(middle[0] - middle[2]) < 0.1
-        panel = pixels[int(0.96 * 540), int(0.3 * 960):int(0.7 * 960), :3]
+        panel = pixels[int((0.5 - 0.5 * (legend.PANEL_BOTTOM + 0.02)) * 540),
+                       int(0.3 * 960):int(0.7 * 960), :3]
         assert np.median(panel) < 0.35  # dark (lit by the studio light), with the min/max text
         # the torus itself is painted: d * kappa = 1.2 is light red in that map
         model = pixels[:int(0.7 * 540)]
@@ -247,9 +251,31 @@ def test_render_writes_pictures_with_a_legend_and_an_index(inputs, tmp_path, add
     index = tmp_path / "index.html"
     text = index.read_text()
     assert all(p.name in text for p in pictures) and "oi_cusp" in text
+    assert "cusp d * kappa (the offset folds at &gt;= 1); 0 to 2" in text  # the scale stated
     dom = chromium_dom(index, tmp_path)
     assert 'data-images="4/4"' in dom, dom[-2000:]
     assert dom.count('data-loaded="960"') == 4
+
+
+def test_pictures_of_one_diagnostic_share_one_scale(inputs, tmp_path):
+    """render --diagnostic crease of the G1 bottle: the inputs, the pair offsets and the
+    independent ones on one crease scale, log from 1e-4 to the pair method's 1 degree (the
+    inputs' and the pair's noise at the bottom, the independent offsets' 0.4 degrees on it),
+    stated in every caption of index.html."""
+    result = run("render", inputs / "bottle.json", "--distance", "1.5", "--diagnostic",
+                 "crease", "--methods", "pair,independent", "--out", tmp_path)
+    assert result.returncode == 0, result.stderr[-3000:]
+    text = (tmp_path / "index.html").read_text()
+    captions = re.findall(r"colour scale:\n(.*?)</figcaption>", text, re.S)
+    assert len(captions) == 3 and len(set(captions)) == 1, captions
+    assert captions[0].startswith("crease along the joins (normal angle, degrees), log scale "
+                                  "from 0.0001; &lt;= 0.0001 to 1; &gt; 1: beyond the "
+                                  "tolerance (0)")
+    report = json.loads((tmp_path / "report.json").read_text())
+    noise = [o["crease_deg"] for o in report["objects"] if o["method"] in (None, "pair")]
+    assert len(noise) == 4 and max(noise) < 1e-4  # below the floor: the scale's zero colour
+    shown = [o["crease_deg"] for o in report["objects"] if o["method"] == "independent"]
+    assert 0.01 < max(shown) < 1.0
 
 
 @pytest.mark.parametrize("case", ["missing", "broken", "no surface", "distance 0",

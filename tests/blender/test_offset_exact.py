@@ -114,7 +114,11 @@ def test_paint_finds_the_pieces_and_their_base(bpy, addon, example3):
     inside = error[~trimmed]
     to_offset = max(p.meta["max_error_to_offset"] for p in pieces)
     assert 0 < inside.max() <= 1.01 * to_offset
-    assert mesh["oi_range_max"] == pytest.approx(inside.max(), rel=1e-6)
+    # the scale is [0, the pieces' tolerance] (core.inspection.scales), beyond it counted
+    tolerance = max(p.meta["tolerance"] for p in pieces)
+    assert mesh["oi_range_max"] == pytest.approx(tolerance, rel=1e-12)
+    above = addon.core.inspection.scales.Scale.from_json(mesh["oi_scale"]).above
+    assert above == np.sum(inside > tolerance)
     assert bpy.ops.offset_inspector.paint(diagnostic='CUSP', distance=0.1) == {'FINISHED'}
     assert mesh["oi_diagnostic"] == "oi_cusp"
 

@@ -59,9 +59,12 @@ def test_curvature_of_a_blender_sphere_is_exact_and_coloured(bpy, sphere):
     assert mesh["oi_diagnostic"] == "oi_gauss"
     assert mesh["oi_range_min"] == pytest.approx(-mesh["oi_range_max"], rel=1e-12)
     assert mesh["oi_range_max"] == pytest.approx(RADIUS ** -2, rel=1e-5)
-    from offset_inspector.core.inspection import diagnostics
-    expected, _, _ = diagnostics.colour("oi_gauss", gauss)
+    from offset_inspector.core.inspection import scales
+    expected, scale = scales.colour("oi_gauss", gauss)
     assert np.allclose(rgba, expected, atol=1e-4)
+    kept = scales.Scale.from_json(mesh["oi_scale"])  # kept for the panel's legend
+    assert (kept.kind, kept.centre, kept.below, kept.above) == ("diverging", 0.0, 0, 0)
+    assert (kept.lo, kept.hi) == pytest.approx((scale.lo, scale.hi), rel=1e-6)
     assert bpy.context.scene.display.shading.color_type == 'VERTEX'
 
 
@@ -132,7 +135,7 @@ def test_the_cusp_map_follows_the_panel_distance_while_dragging(bpy, sphere):
     """Blender's sphere (inward normals, k = 1/r): d * kappa = d / r. Setting the panel's
     distance (what dragging does) repaints a painted cusp map at the new distance, its colours
     and range too; a mesh showing another diagnostic is left alone."""
-    from offset_inspector.core.inspection import diagnostics
+    from offset_inspector.core.inspection import scales
     settings = bpy.context.scene.offset_inspector
     assert bpy.ops.offset_inspector.paint(diagnostic='CUSP', distance=RADIUS) == {'FINISHED'}
     mesh = bpy.data.objects[f"{sphere.name} inspection"].data
@@ -146,9 +149,11 @@ def test_the_cusp_map_follows_the_panel_distance_while_dragging(bpy, sphere):
         settings.distance = distance
         _, cusp = attribute(mesh, "oi_cusp")
         assert np.allclose(cusp, distance / RADIUS, rtol=1e-5)
-        expected, lo, hi = diagnostics.colour("oi_cusp", cusp)
+        expected, scale = scales.colour("oi_cusp", cusp)
         assert np.allclose(attribute(mesh, "oi_color")[1], expected, atol=1e-6)
-        assert (mesh["oi_range_min"], mesh["oi_range_max"]) == pytest.approx((lo, hi))
+        assert (mesh["oi_range_min"], mesh["oi_range_max"]) == pytest.approx((scale.lo,
+                                                                              scale.hi))
+        assert scales.Scale.from_json(mesh["oi_scale"]).hi == pytest.approx(scale.hi)
     assert np.array_equal(attribute(other_mesh, "oi_color")[1], other_colours)
     assert other_mesh["oi_diagnostic"] == "oi_gauss"
 
@@ -157,7 +162,7 @@ def test_a_trimmed_cusp_map_follows_the_distance_over_its_trims_only(bpy, addon)
     """Exact offset pieces (Bastl et al., Example 3 on a 1 x 1 grid) in one object: the cusp
     map's range, painted and after a slider step, is that of the vertices inside the trims."""
     from offset_inspector.core import offset
-    from offset_inspector.core.inspection import diagnostics
+    from offset_inspector.core.inspection import scales
     from offset_inspector.core.methods.bastl import quadratic_spline
     surface = quadratic_spline.example3_surface()
     pieces = [r for r in offset.offset([surface], "exact", 0.1, None, grid=(1, 1))
@@ -174,10 +179,11 @@ def test_a_trimmed_cusp_map_follows_the_distance_over_its_trims_only(bpy, addon)
         if distance is not None:
             bpy.context.scene.offset_inspector.distance = distance
         _, cusp = attribute(mesh, "oi_cusp")
-        _, lo, hi = diagnostics.colour("oi_cusp", cusp, ~trimmed)
-        assert (mesh["oi_range_min"], mesh["oi_range_max"]) == pytest.approx((lo, hi))
-    _, everywhere_hi = diagnostics.colour("oi_cusp", cusp)[1:]
-    assert everywhere_hi > hi * (1 + 1e-5)  # the extrapolated corners would stretch it
+        scale = scales.colour("oi_cusp", cusp, ~trimmed)[1]
+        assert (mesh["oi_range_min"], mesh["oi_range_max"]) == pytest.approx((scale.lo,
+                                                                              scale.hi))
+    everywhere = scales.colour("oi_cusp", cusp)[1]
+    assert everywhere.hi > scale.hi * (1 + 1e-5)  # the extrapolated corners would stretch it
 
 
 def test_zebra_light_lines_follow_the_view_unless_given_a_direction(bpy, sphere):
@@ -253,7 +259,12 @@ def test_offset_error_of_an_elber_offset_against_its_base(bpy, sphere):
     assert bpy.ops.offset_inspector.paint(diagnostic='OFFSET_ERROR') == {'FINISHED'}
     _, error = attribute(mesh, "oi_offset_error")
     assert np.allclose(error, 0.01, atol=1e-5)
-    assert mesh["oi_range_max"] == pytest.approx(0.01, abs=1e-5)
+    # the scale is [0, the offset's tolerance 1e-4]: 0.01 is beyond it, in the one colour
+    from offset_inspector.core.inspection import scales
+    assert (mesh["oi_range_min"], mesh["oi_range_max"]) == (0.0, pytest.approx(1e-4))
+    colours = attribute(mesh, "oi_color")[1]
+    assert np.allclose(colours, scales.OVER_COLOR, atol=1e-6)
+    assert scales.Scale.from_json(mesh["oi_scale"]).above == len(error)
 
 
 def test_crease_and_gap_between_two_selected_objects(bpy, addon):

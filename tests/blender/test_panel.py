@@ -267,16 +267,18 @@ def test_a_painted_surface_shows_its_legend_with_min_and_max(bpy, addon):
         bpy.context.view_layer.objects.active = active
         drawn = draw(bpy, addon)
         assert f"{inspection.data['oi_diagnostic']} on {inspection.name}" in drawn.labels
-        assert [f"min {lo:.4g}", f"max {hi:.4g}"] in drawn.rows
+        assert "Gaussian curvature K" in drawn.labels  # the scale's measure, as in pictures
+        assert [f"{lo:.3g}", f"{hi:.3g}"] in drawn.rows
         assert [""] * addon.ui.panel.LEGEND_STOPS in drawn.rows  # the colour boxes
         assert "Paint a selected surface to see its legend" not in drawn.labels
-    shown = addon.ui.panel.legend(source)  # the colour boxes: the diagnostic's own map
+    shown = addon.ui.panel.legend(source)  # the colour boxes: the painted scale's own
     assert (shown["attribute"], shown["lo"], shown["hi"]) == (
         inspection.data["oi_diagnostic"], lo, hi)
-    values = np.linspace(lo, hi, addon.ui.panel.LEGEND_STOPS)
-    expected = addon.core.inspection.diagnostics.colour(shown["attribute"], values)[0][:, :3]
+    scale = addon.core.inspection.scales.Scale.from_json(inspection.data["oi_scale"])
+    expected = scale.colours(np.linspace(lo, hi, addon.ui.panel.LEGEND_STOPS))[:, :3]
     assert np.allclose(shown["colors"], addon.ui.panel.linear_to_srgb(expected), rtol=0,
                        atol=1e-12)
+    assert shown["texts"] == scale.legend_texts() and shown["over"] is None
     assert shown["colors"][0, 2] > shown["colors"][0, 0]    # diverging: blue below,
     assert shown["colors"][-1, 0] > shown["colors"][-1, 2]  # red above
 
@@ -345,6 +347,10 @@ def test_panel_legend_reads_the_painted_range(bpy, addon):
     inspection = bpy.data.objects.new(f"{source.name} inspection", mesh)
     bpy.context.scene.collection.objects.link(inspection)
     mesh["oi_range_min"], mesh["oi_range_max"], mesh["oi_diagnostic"] = 0.0, 2.5, "oi_gap"
+    assert panel.legend(source) is None  # painted before scales were kept: paint again
+    scales = addon.core.inspection.scales
+    scale = scales.scale_of("oi_gap", np.array([0.0, 1.0, 3.0]), tolerance=2.5)
+    addon.bridge.inspection.keep_scale(mesh, scale)
     shown = panel.legend(source)
     assert (shown["object"], shown["attribute"], shown["lo"], shown["hi"]) == (
         inspection.name, "oi_gap", 0.0, 2.5)
@@ -352,4 +358,8 @@ def test_panel_legend_reads_the_painted_range(bpy, addon):
     assert colors.shape == (panel.LEGEND_STOPS, 3)
     lightness = colors @ np.array([0.2126, 0.7152, 0.0722])
     assert np.all(np.diff(lightness) > 0)
+    assert np.allclose(shown["over"], panel.linear_to_srgb(scales.OVER_COLOR[:3]))
+    assert "beyond the tolerance (1)" in shown["texts"]["over"]
+    bpy.context.view_layer.objects.active = source
+    assert [shown["texts"]["over"]] in draw(bpy, addon).rows  # its swatch and count, drawn
     assert panel.legend(inspection)["object"] == inspection.name

@@ -41,40 +41,51 @@ def test_every_bounding_box_corner_is_in_frame_and_the_frame_is_filled(scene, cu
 CYCLES_RESOLUTION, CYCLES_SAMPLES = (320, 180), 4  # 0.2-0.5 s; the batch's 960x540 x 16: 3.3 s
 
 
-@pytest.fixture
-def cusp_picture(scene, tmp_path):
-    """Two spheres offset by d = -1.5 (inwards) painted with CUSP, rendered by Cycles through
-    the batch's code path (bridge.inspection.render_picture): on the sphere of radius 1
-    d * kappa = 1.5 (the offset folds), on the one of radius 2 it is 0.75 (no fold).
-    Returns (pixels, camera, [(centre, radius, cusp value)], lo, hi)."""
+def painted_spheres(scene, path, spheres, values_of, scale_of, attribute):
+    """Spheres [(centre, radius)] painted with `attribute` = values_of(inspection) on the scale
+    scale_of(values) and rendered by Cycles through the batch's code path
+    (bridge.inspection.render_picture). Returns (pixels, camera, values per sphere, scale)."""
     from offset_inspector.bridge import inspection
     from offset_inspector.core.inspection import diagnostics
     from offset_inspector.core.models import primitives
     from ..support import png_pixels
-    spheres = [((-2.5, 0.0, 0.0), 1.0), ((2.5, 0.0, 0.0), 2.0)]
     meshes = [diagnostics.inspection_mesh([primitives.sphere(r, name=f"sphere{r:g}")])
               for _, r in spheres]
-    values = [diagnostics.inspect("CUSP", m, distance=-1.5)["oi_cusp"] for m in meshes]
+    values = [values_of(m) for m in meshes]
+    scale = scale_of(np.concatenate(values))
+    objects = []
+    for mesh, value, (centre, radius) in zip(meshes, values, spheres):
+        obj = inspection.write_named(f"sphere{radius:g} inspection", mesh,
+                                     {attribute: value, inspection.COLOR: scale.colours(value)},
+                                     scale)
+        obj.location = centre
+        objects.append(obj)
+    picture = inspection.render_picture(path, scene, objects, scale, (0.55, -1.0, 0.42),
+                                        "cycles", CYCLES_RESOLUTION, samples=CYCLES_SAMPLES)
+    assert scene.render.engine == "CYCLES" and scene.cycles.samples == CYCLES_SAMPLES
+    assert scene.cycles.device == "CPU"
+    pixels = png_pixels(picture)
+    assert pixels.shape == (CYCLES_RESOLUTION[1], CYCLES_RESOLUTION[0], 4)
+    return pixels, scene.camera, values, scale
+
+
+@pytest.fixture
+def cusp_picture(scene, tmp_path):
+    """Two spheres offset by d = -1.5 (inwards) painted with CUSP: on the sphere of radius 1
+    d * kappa = 1.5 (the offset folds), on the one of radius 2 it is 0.75 (no fold).
+    Returns (pixels, camera, [(centre, radius, cusp value)], scale)."""
+    from offset_inspector.core.inspection import scales
+    spheres = [((-2.5, 0.0, 0.0), 1.0), ((2.5, 0.0, 0.0), 2.0)]
+    from offset_inspector.core.inspection import diagnostics
+    pixels, camera, values, scale = painted_spheres(
+        scene, tmp_path / "cusp.png", spheres,
+        lambda m: diagnostics.inspect("CUSP", m, distance=-1.5)["oi_cusp"],
+        lambda v: scales.scale_of("oi_cusp", v), "oi_cusp")
     expected = [1.5, 0.75]
     for value, cusp in zip(values, expected):  # the colours below are known exactly
         assert np.allclose(value, cusp, atol=1e-9)
-    lo, hi = diagnostics.colour_range("oi_cusp", np.concatenate(values))
-    assert (lo, hi) == (0.0, 2.0)
-    objects = []
-    for mesh, value, (centre, radius) in zip(meshes, values, spheres):
-        rgba = diagnostics.colour_values("oi_cusp", value, lo, hi)
-        obj = inspection.write_named(f"sphere{radius:g} inspection", mesh,
-                                     {"oi_cusp": value, inspection.COLOR: rgba}, "oi_cusp", lo, hi)
-        obj.location = centre
-        objects.append(obj)
-    path = inspection.render_picture(tmp_path / "cusp.png", scene, objects, "oi_cusp", lo, hi,
-                                     (0.55, -1.0, 0.42), "cycles", CYCLES_RESOLUTION,
-                                     samples=CYCLES_SAMPLES)
-    assert scene.render.engine == "CYCLES" and scene.cycles.samples == CYCLES_SAMPLES
-    assert scene.cycles.device == "CPU"
-    pixels = png_pixels(path)
-    assert pixels.shape == (CYCLES_RESOLUTION[1], CYCLES_RESOLUTION[0], 4)
-    return (pixels, scene.camera, [(c, r, e) for (c, r), e in zip(spheres, expected)], lo, hi)
+    assert (scale.lo, scale.hi) == (0.0, 2.0)  # the cusp scale's least range: the fold inside
+    return (pixels, camera, [(c, r, e) for (c, r), e in zip(spheres, expected)], scale)
 
 
 def linear(pixels):
@@ -99,13 +110,12 @@ def disc(scene, camera, centre, radius, fraction):
 
 def test_cycles_shows_the_cusp_colours_of_the_map(scene, cusp_picture):
     from offset_inspector.bridge import render
-    from offset_inspector.core.inspection import diagnostics
-    pixels, camera, spheres, lo, hi = cusp_picture
+    pixels, camera, spheres, scale = cusp_picture
     colour = linear(pixels)
     for centre, radius, cusp in spheres:
         inside = disc(scene, camera, centre, radius, 0.8)
         assert inside.sum() > 200
-        expected = diagnostics.colour_values("oi_cusp", np.array([cusp]), lo, hi)[0, :3]
+        expected = scale.colours(np.array([cusp]))[0, :3]
         ratio = colour[inside] / expected  # the map's colour, only darkened towards grazing view
         shade = np.median(ratio, axis=1)
         assert np.all(np.abs(ratio - shade[:, None]) < 0.03), "the hue is not the map's"
@@ -117,41 +127,81 @@ def test_cycles_shows_the_cusp_colours_of_the_map(scene, cusp_picture):
     model = np.zeros(colour.shape[:2], dtype=bool)
     for centre, radius, _ in spheres:
         model |= disc(scene, camera, centre, radius, 1.1)
-    model[int(0.75 * len(model)):] = True
+    model[int(0.73 * len(model)):] = True
     assert np.allclose(colour[~model], render.BACKGROUND, atol=0.012)  # 8-bit, dithered
 
 
-def test_cycles_draws_the_legend_into_the_picture(cusp_picture):
-    from offset_inspector.bridge import inspection
-    from offset_inspector.core.inspection import diagnostics
-    pixels, _, _, lo, hi = cusp_picture
+def frame_pixels(pixels):
+    """(column of x, row of y): pixel coordinates of bridge.legend's frame coordinates."""
     height, width = pixels.shape[:2]
-    colour = linear(pixels)
-    def column(x):  # picture fraction of the legend's layout
-        return (0.5 + 0.5 * x) * width
+    return (lambda x: (0.5 + 0.5 * x) * width), (lambda y: (0.5 - 0.5 * y) * height)
 
-    def row(y):
-        return (0.5 - 0.5 * y) * height
-    left, right = column(inspection.BAR_X[0]), column(inspection.BAR_X[1])
-    bar_row = colour[int(row(np.mean(inspection.BAR_Y)))]
+
+def light_letters(patch):
+    """How many pixels of a picture patch are the legend's light grey text."""
+    return int(((patch.min(axis=-1) > 0.3) & (np.ptp(patch, axis=-1) < 0.03)).sum())
+
+
+def test_cycles_draws_the_legend_into_the_picture(cusp_picture):
+    from offset_inspector.bridge import legend
+    pixels, _, _, scale = cusp_picture
+    colour = linear(pixels)
+    column, row = frame_pixels(pixels)
+    left, right = column(legend.BAR_X[0]), column(legend.BAR_X[1])
+    bar_row = colour[int(row(np.mean(legend.BAR_Y)))]
     # the nine stops of the diverging map, blue to red, where the bar shows their values
     positions = np.clip(np.linspace(left, right, 9), left + 2, right - 2).astype(int)
-    shown = diagnostics.colour_values("oi_cusp", lo + (hi - lo) * (positions + 0.5 - left)
-                                      / (right - left), lo, hi)[:, :3]
+    shown = scale.colours(scale.lo + (scale.hi - scale.lo) * (positions + 0.5 - left)
+                          / (right - left))[:, :3]
     assert np.allclose(bar_row[positions], shown, atol=0.02)
-    stops = diagnostics.colour_values("oi_cusp", np.linspace(lo, hi, 9), lo, hi)[:, :3]
+    stops = scale.colours(np.linspace(scale.lo, scale.hi, 9))[:, :3]
     nearest = np.linalg.norm(bar_row[positions][:, None] - stops[None], axis=-1).argmin(axis=1)
     assert list(nearest) == list(range(9))  # each stop where it belongs: all nine, in order
     # the dark panel around it with the title above and min / max below, in the text colour
-    panel = colour[int(row(-0.95)), int(column(-0.4)):int(column(0.4))]
-    assert np.allclose(np.median(panel, axis=0), inspection.PANEL_COLOR[:3], atol=0.005)
-    title = colour[int(row(-0.58)):int(row(-0.66)), int(column(-0.3)):int(column(0.3))]
+    panel = colour[int(row(legend.PANEL_BOTTOM + 0.02)), int(column(-0.4)):int(column(0.4))]
+    assert np.allclose(np.median(panel, axis=0), legend.PANEL_COLOR[:3], atol=0.005)
+    half = 0.5 * legend.TEXT_SIZE
+    title = colour[int(row(legend.TITLE_Y + half)):int(row(legend.TITLE_Y - half)),
+                   int(column(-0.3)):int(column(0.3))]
     ends = int(0.1 * (right - left))  # min and max under the bar's blue and red ends
-    labels = [colour[int(row(-0.82)):int(row(-0.9)), int(x):int(x) + ends]
-              for x in (left, right - ends)]
+    labels = [colour[int(row(legend.ENDS_Y + half)):int(row(legend.ENDS_Y - half)),
+                     int(x):int(x) + ends] for x in (left, right - ends)]
     for text in (title, *labels):  # light grey letters: nothing else in the legend is
-        letters = (text.min(axis=-1) > 0.3) & (np.ptp(text, axis=-1) < 0.03)
-        assert letters.sum() >= 3
+        assert light_letters(text) >= 3
+    # nothing clamped, nothing beyond a tolerance: the note line under the bar stays empty
+    note = colour[int(row(legend.NOTE_Y + half)):int(row(legend.NOTE_Y - half)),
+                  int(column(-0.6)):int(column(0.6))]
+    assert light_letters(note) == 0
+
+
+def test_values_beyond_the_tolerance_show_in_the_one_colour_with_their_swatch(scene, tmp_path):
+    """A gap of 2 everywhere on a sphere, on the gap scale of tolerance 1: the sphere shows
+    OVER_COLOR (shaded as any colour), the legend's note line its swatch and count."""
+    from offset_inspector.bridge import legend, render
+    from offset_inspector.core.inspection import scales
+    spheres = [((0.0, 0.0, 0.0), 1.0)]
+    pixels, camera, values, scale = painted_spheres(
+        scene, tmp_path / "over.png", spheres, lambda m: np.full(len(m.mesh.vertices), 2.0),
+        lambda v: scales.scale_of("oi_gap", v, tolerance=1.0), "oi_gap")
+    assert scale.above == len(values[0])
+    colour = linear(pixels)
+    inside = disc(scene, camera, *spheres[0], 0.8)
+    ratio = colour[inside] / np.asarray(scales.OVER_COLOR[:3])
+    shade = np.median(ratio, axis=1)
+    assert np.all(np.abs(ratio - shade[:, None]) < 0.05) and shade.max() > 0.97
+    assert shade.min() > 1.0 - render.SHADE - 0.01
+    column, row = frame_pixels(pixels)
+    x0, x1 = legend.SWATCH_X
+    swatch = colour[int(row(legend.NOTE_Y)), int(column(x0)) + 2:int(column(x1)) - 1]
+    assert np.allclose(swatch, scales.OVER_COLOR[:3], atol=0.02)
+    half = 0.5 * legend.TEXT_SIZE
+    note = colour[int(row(legend.NOTE_Y + half)):int(row(legend.NOTE_Y - half)),
+                  int(column(x1)):int(column(0.55))]
+    assert light_letters(note) >= 20  # "> 1: beyond the tolerance (N)"
+    # the bar: [0, tolerance] from the map's bottom colour
+    bar_row = colour[int(row(np.mean(legend.BAR_Y)))]
+    left = int(column(legend.BAR_X[0])) + 2
+    assert np.allclose(bar_row[left], scale.colours([0.0])[0, :3], atol=0.02)
 
 
 # ---------------------------------------------------------------- what differs between versions

@@ -14,7 +14,7 @@ from offset_inspector.batch import cli, inspect
 from offset_inspector.bridge import result_groups
 from offset_inspector.core import offset
 from offset_inspector.core.formats import exchange
-from offset_inspector.core.inspection import diagnostics
+from offset_inspector.core.inspection import diagnostics, scales
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 DOC = (ROOT / "docs" / "DESIGN.md").read_text(encoding="utf-8")
@@ -190,7 +190,7 @@ def test_attribute_types():
     for name in ("oi_patch", "oi_shell_layer"):
         assert kinds[name] == "INT, FACE"
     assert kinds["oi_color"] == "FLOAT_COLOR, POINT"
-    for name in diagnostics.SCHEMES:
+    for name in scales.MEASURES:  # every attribute with a colour scale
         assert kinds[name] == "FLOAT, POINT"
 
 

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from offset_inspector.core.geometry import boundary
-from offset_inspector.core.inspection import diagnostics
+from offset_inspector.core.inspection import diagnostics, scales
 from offset_inspector.core.models import models, primitives
 from offset_inspector.core.splines import knot_ops
 from offset_inspector.core.splines.bspline import BSplineSurface
@@ -466,8 +466,9 @@ def test_every_diagnostic_is_finite_on_degenerate_shapes():
             for name in names:
                 assert values[name].shape == (len(inspection.mesh.vertices),)
                 assert np.all(np.isfinite(values[name])), (diagnostic, name)
-                rgba, lo, hi = diagnostics.colour(name, values[name])
-                assert np.all(np.isfinite(rgba)) and lo <= values[name].min() <= hi
+                rgba, _ = scales.colour(name, values[name], tolerance=1.0,
+                                        angle_tolerance_deg=1.0)
+                assert np.all(np.isfinite(rgba))
 
 
 def test_inspect_reports_progress_before_each_surface():
@@ -493,25 +494,17 @@ def test_vertices_outside_a_trim_are_marked_and_left_out_of_the_range():
     assert np.array_equal(trimmed, ~inspection.mesh.inside) and 0 < trimmed.sum() < len(trimmed)
     error = values["oi_offset_error"]
     assert error[trimmed].max() > error[~trimmed].max()  # extrapolated beyond the trim
-    _, lo, hi = diagnostics.colour("oi_offset_error", error, diagnostics.counted(values))
-    assert (lo, hi) == (0.0, error[~trimmed].max())
+    inside_max = error[~trimmed].max()  # with it as tolerance, only the trimmed vertices exceed
+    _, scale = scales.colour("oi_offset_error", error, diagnostics.counted(values), inside_max)
+    assert scale.above == 0
+    assert scales.colour("oi_offset_error", error, None, inside_max)[1].above > 0
+
     assert diagnostics.counted({"oi_gauss": error}) == slice(None)  # no mask: every vertex
     # areas count the triangles by their corners inside: less than the whole mesh's area
     _, inside_area = diagnostics.cusp_area(inspection, np.zeros(len(error)))
     faces = inspection.mesh.faces
     _, whole = diagnostics.folded_area(inspection.mesh.vertices, faces, np.zeros(len(error)))
     assert 0.5 * whole < inside_area < whole
-
-
-def test_colour_schemes():
-    rgba, lo, hi = diagnostics.colour("oi_cusp", np.array([0.2, 1.0, 3.0]))
-    assert (lo, hi) == (0.0, 3.0)
-    assert np.allclose(rgba[1, :3], rgba[1, 0])  # the fold d * kappa = 1 is the grey middle
-    assert rgba[0, 2] > rgba[0, 0] and rgba[2, 0] > rgba[2, 2]  # blue below, red beyond
-    _, lo, hi = diagnostics.colour("oi_gauss", np.array([-1.0, 3.0]))
-    assert (lo, hi) == (-3.0, 3.0)
-    _, lo, hi = diagnostics.colour("oi_gap", np.array([0.5, 2.0]))
-    assert (lo, hi) == (0.0, 2.0)
 
 
 def test_refusals():
