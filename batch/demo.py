@@ -3,12 +3,14 @@
 First the embedded default scene (DIR/demo.png): the bottle of core.models (body and shoulder
 joining G1 along a common boundary) and Blender's own NURBS torus next to it, converted to
 engine surfaces (bridge.nurbs_read), tessellated with exact normals (core.tessellate), written
-as meshes (bridge.mesh_write) and rendered (bridge.render). Then the tour (`TOUR`), one picture
-each with its colour legend drawn into it (`Overlay`: text and colour bars in camera space)
-in DIR/tour/, and every figure in DIR/report.json:
+as meshes (bridge.mesh_write) and rendered (bridge.render) with a caption. Then the tour
+(`TOUR`), one picture each with its colour legend drawn into it, in DIR/tour/, and every figure
+in DIR/report.json. Captions and legends are the batch's (bridge.legend), the colours the
+scales of core.inspection.scales (anchored to the tolerances, as the batch's pictures):
 - pair.png: the G1 bottle offset with the pair method against its baselines, crease painted;
 - elber.png: the Elber-Cohen offset of the bottle painted with its errors;
-- exact.png: exact rational offsets of the C1 quadratic spline of Bastl's Example 3;
+- exact.png: exact rational offsets of the C1 quadratic spline of Bastl's Example 3 (on the
+  scale of their default tolerance: the spline's 2 % approximation error shows beyond it);
 - torus_cusps.png: shell previews of a three-quarter torus, cusps in red.
 A part that fails does not stop the tour (the other parts are still worth having): it is
 recorded as {part: reason} under "failed" in the returned summary and in report.json, and
@@ -88,7 +90,10 @@ def default_scene(bpy, out, clock):
                                     COLOURS["Torus"], name=f"{surface.name} (converted)"))
     clock.lap("tessellate and write")
 
-    png = render.render_png(out / PICTURE, objects=[obj for obj, _ in meshes])
+    join = bottle_join(bottle)
+    png = render_tour_picture(bpy, out / PICTURE, [obj for obj, _ in meshes],
+                              lambda o: default_scene_legend(o, join, conversion_error),
+                              view=render.VIEW_DIRECTION)
     clock.lap("render")
     return {
         "png": png,
@@ -96,9 +101,21 @@ def default_scene(bpy, out, clock):
         "vertices": sum(len(t.vertices) for _, t in meshes),
         "faces": sum(len(t.faces) for _, t in meshes),
         "degenerate_vertices": int(sum(t.degenerate.sum() for _, t in meshes)),
-        "bottle_join": bottle_join(bottle),
+        "bottle_join": join,
         "torus_conversion_error": conversion_error,
     }
+
+
+def default_scene_legend(overlay, join, conversion_error):
+    """demo.png's caption, as the tour's: what is shown, its colours, and its figures."""
+    from ..bridge import legend
+    items = [(COLOURS["Body"], "bottle body"), (COLOURS["Shoulder"], "bottle shoulder"),
+             (COLOURS["Torus"], "Blender's NURBS torus, converted")]
+    angle = math.degrees(join["max_normal_angle_rad"])
+    legend.draw_swatches(overlay, f"G1 join: normals within {angle:.1g} deg; torus within "
+                                  f"{conversion_error:.1g} of Blender's (relative)", items,
+                         "the bottle of core.models and Blender's torus, tessellated with exact "
+                         "normals")
 
 
 class Stopwatch:
@@ -154,11 +171,14 @@ def blender_agreement(bpy, obj, surface):
 
 
 def write_surface(mesh_write, nurbs_read, surface, resolution, colour, name=None):
-    """Tessellate one engine surface into a mesh object (exact normals, oi_patch per face),
-    keeping the exact spline data on the object. Returns (object, tessellation)."""
+    """Tessellate one engine surface into a mesh object (exact normals, oi_patch per face, its
+    colour as object colour and as oi_color), keeping the exact spline data on the object.
+    Returns (object, tessellation)."""
     mesh = tessellate.tessellate_surface(surface, resolution)
     obj = mesh_write.write_mesh(name or surface.name, mesh.vertices, mesh.faces, mesh.normals,
+                                point_attributes={"oi_color": uniform(len(mesh.vertices), colour)},
                                 face_attributes={"oi_patch": mesh.patch}, color=colour)
+    mesh_write.set_active_color(obj.data, "oi_color")  # shown as the tour's, legend and all
     nurbs_read.store(obj, [surface])
     return obj, mesh
 
@@ -208,120 +228,20 @@ def run_part(bpy, part, out, clock):
 
 # ---------------------------------------------------------------- pictures with a legend
 
-TEXT_COLOUR = (0.015, 0.015, 0.02, 1.0)   # linear RGBA of the legend's text
 LEGEND_ROOM = 1.4          # the camera steps back by this factor to leave room for the legend
-LEGEND_LIFT = 0.3          # ... and the objects move up by this fraction of the half height
-OVERLAY_DEPTH = 4.0         # overlay plane distance from the camera, in clip_start units
+LEGEND_LIFT = 0.36         # ... and the objects move up by this fraction of the half height
 TOUR_VIEW = (0.25, -1.0, 0.38)  # from the scene's centre towards the camera: rows side by side
-
-
-class Overlay:
-    """Text and colour bars in the camera's frame: x, y in [-1, 1] (left..right, bottom..top of
-    the picture), sizes as fractions of the half height. Flat meshes parented to the camera,
-    just behind its near clipping plane, coloured through their `oi_color` attribute (the
-    render shows attribute colours)."""
-
-    def __init__(self, bpy, camera, resolution):
-        self.bpy, self.camera = bpy, camera
-        self.depth = OVERLAY_DEPTH * camera.data.clip_start
-        half = 0.5 * camera.data.sensor_width / camera.data.lens  # sensor fit: width (landscape)
-        self.half_width = self.depth * half
-        self.half_height = self.half_width * resolution[1] / resolution[0]
-
-    def _place(self, obj, x, y, scale=1.0):
-        self.bpy.context.scene.collection.objects.link(obj)
-        obj.parent = self.camera
-        obj.location = (x * self.half_width, y * self.half_height, -self.depth)
-        obj.scale = (scale,) * 3
-        return obj
-
-    def text(self, body, x, y, size=0.06, align="CENTER"):
-        """A line (or lines) of text centred on (x, y), `size` the line height."""
-        bpy = self.bpy
-        curve = bpy.data.curves.new("OI legend text", "FONT")
-        curve.body, curve.align_x, curve.align_y = body, align, "CENTER"
-        holder = bpy.data.objects.new("OI legend text", curve)
-        mesh = bpy.data.meshes.new_from_object(holder)
-        bpy.data.objects.remove(holder)
-        bpy.data.curves.remove(curve)
-        _paint(mesh, np.tile(TEXT_COLOUR, (len(mesh.vertices), 1)))
-        obj = bpy.data.objects.new(f"OI legend {body[:20]}", mesh)
-        return self._place(obj, x, y, size * self.half_height)
-
-    def bar(self, colours, x0, x1, y0, y1):
-        """A horizontal colour bar: the linear RGBA `colours` from left to right, blended."""
-        from ..bridge import mesh_write
-        count = len(colours)
-        xs = np.linspace(x0 * self.half_width, x1 * self.half_width, count)
-        vertices = np.zeros((2 * count, 3))
-        vertices[:count, 0] = vertices[count:, 0] = xs
-        vertices[:count, 1], vertices[count:, 1] = y0 * self.half_height, y1 * self.half_height
-        a = np.arange(count - 1)
-        quads = np.column_stack([a, a + 1, a + count + 1, a + count])
-        rgba = np.concatenate([colours, colours])
-        obj = mesh_write.write_mesh("OI legend bar", vertices, quads,
-                                    point_attributes={"oi_color": rgba})
-        mesh_write.set_active_color(obj.data, "oi_color")
-        self.bpy.context.scene.collection.objects.unlink(obj)
-        return self._place(obj, 0.0, 0.0)
-
-    def swatch(self, colour, x, y, size=0.06):
-        return self.bar(np.array([colour, colour]), x - size * self.half_height / self.half_width,
-                        x + size * self.half_height / self.half_width, y - size, y + size)
-
-    def labels_below(self, groups, size=0.05, gap=0.06):
-        """Text centred under each group of objects [(objects, text)], on one common line
-        under the lowest of them (their world bounding boxes projected onto the overlay)."""
-        from ..bridge import render
-        inverse = np.array(self.camera.matrix_world.inverted())
-        placed = []
-        for objects, body in groups:
-            local = render.world_bounding_corners(objects) @ inverse[:3, :3].T + inverse[:3, 3]
-            projected = local[:, :2] * (self.depth / -local[:, 2:3])  # onto the overlay plane
-            placed.append((0.5 * (projected[:, 0].min() + projected[:, 0].max()) / self.half_width,
-                           projected[:, 1].min() / self.half_height, body))
-        lowest = min((y for _, y, _ in placed), default=0.0)
-        for x, _, body in placed:
-            lines = body.count("\n") + 1
-            self.text(body, x, lowest - gap - 0.6 * size * lines, size)
-
-
-def _paint(mesh, rgba):
-    attribute = mesh.color_attributes.new("oi_color", "FLOAT_COLOR", "POINT")
-    attribute.data.foreach_set("color", np.ascontiguousarray(rgba, dtype=np.float32).ravel())
-    from ..bridge import mesh_write
-    mesh_write.set_active_color(mesh, "oi_color")
-
-
-def colour_bar_legend(overlay, title, lo, hi, colours_of, ends=None):
-    """Title, a colour bar of `colours_of(values)` from lo to hi, and its end labels (`ends`:
-    the two texts, default the values)."""
-    values = np.linspace(lo, hi, 64)
-    low_text, high_text = ends or (f"{lo:.3g}", f"{hi:.3g}")
-    overlay.text(title, 0.0, -0.72, 0.055)
-    overlay.bar(colours_of(values), -0.55, 0.55, -0.88, -0.80)
-    overlay.text(low_text, -0.57, -0.84, 0.05, align="RIGHT")
-    overlay.text(high_text, 0.57, -0.84, 0.05, align="LEFT")
-
-
-def swatch_legend(overlay, title, items):
-    """Title and a row of (linear RGBA, label) colour boxes."""
-    overlay.text(title, 0.0, -0.72, 0.055)
-    step = 1.6 / len(items)
-    for index, (colour, label) in enumerate(items):
-        x = -0.8 + step * (index + 0.25)
-        overlay.swatch(colour, x, -0.83, 0.045)
-        overlay.text(label, x + 0.035, -0.83, 0.05, align="LEFT")
 
 
 def render_tour_picture(bpy, path, objects, draw_legend, labels=(), view=None):
     """Render `objects` (attribute colours) with room below for the legend drawn by
-    draw_legend(overlay), and [(objects, text)] labels under groups of objects."""
-    from ..bridge import render
+    draw_legend(overlay) (a bridge.legend.Overlay: the batch's legend renderer), and
+    [(objects, text)] labels under groups of objects."""
+    from ..bridge import legend, render
     scene = bpy.context.scene
     camera = render.frame_attribute_colours(scene, objects, view or TOUR_VIEW)
     leave_room_below(bpy, camera, objects)
-    overlay = Overlay(bpy, camera, (scene.render.resolution_x, scene.render.resolution_y))
+    overlay = legend.Overlay(scene)
     draw_legend(overlay)
     overlay.labels_below(labels)
     return render.write_png(scene, path)
@@ -361,15 +281,18 @@ PAIR_DISTANCE, PAIR_TOLERANCE = 1.5, 0.01   # the bottle is 80 tall, 32 wide
 PAIR_BASELINES = ("independent", "farouki", "hoschek")
 BOTTLE_SPACING = 40.0
 JOIN_BAND = 4.0             # vertices this close to the common boundary show its crease
-CREASE_FLOOR_DEG = 1e-4     # the log colour scale of the crease starts here
 NEUTRAL = (0.42, 0.42, 0.45, 1.0)
 
 
 def pair_part(bpy, out):
     """The bottle's pair offset and each baseline on main, side by side; a band along the
-    common boundary shows the crease there (log scale), measured by core.boundary."""
+    common boundary shows the crease there, measured by core.boundary, on the crease scale
+    (log from its floor to the pair method's angle tolerance: core.inspection.scales)."""
+    from ..bridge import legend
     from ..core import offset
     from ..core.geometry import boundary
+    from ..core.inspection import scales
+    from ..core.methods.satoh import pair
     bottle = models.bottle()
     join = boundary.find_common_boundary(*bottle)
     methods = ["pair", *PAIR_BASELINES]
@@ -380,8 +303,9 @@ def pair_part(bpy, out):
         seconds = time.perf_counter() - start
         figures = boundary.measure_join(results[0], results[1], join)
         rows.append((method, results, figures, seconds))
-    top = max(max(f.max_crease_deg for _, _, f, _ in rows), 10 * CREASE_FLOOR_DEG)
-    scale = CreaseScale(top)
+    scale = scales.scale_of("oi_crease_deg",
+                            np.concatenate([f.crease_deg for _, _, f, _ in rows]),
+                            angle_tolerance_deg=pair.DEFAULT_ANGLE_DEG)
     objects, labels, report = [], [], {}
     for index, (method, results, figures, seconds) in enumerate(rows):
         mesh = tessellate.merge([tessellate.tessellate_surface(r, 6) for r in results])
@@ -399,31 +323,19 @@ def pair_part(bpy, out):
                           "seconds": round(seconds, 3)}
     png = render_tour_picture(
         bpy, out / "pair.png", objects,
-        lambda o: colour_bar_legend(
-            o, f"crease along the G1 join of body and shoulder, offsets at d = {PAIR_DISTANCE}",
-            np.log10(CREASE_FLOOR_DEG), np.log10(top), scale.colours_of_log,
-            (f"<= {CREASE_FLOOR_DEG:g} deg", f"{top:.2g} deg")),
+        lambda o: legend.draw_scale(
+            o, scale, f"the G1 join of body and shoulder, offsets at d = {PAIR_DISTANCE}, "
+                      f"angle tolerance {pair.DEFAULT_ANGLE_DEG:g} deg"),
         labels)
     return {"png": png, "distance": PAIR_DISTANCE, "tolerance": PAIR_TOLERANCE,
+            "crease_scale": {"floor_deg": scale.floor, "hi_deg": scale.hi,
+                             "beyond": scale.above},
             "methods": report}
-
-
-@dataclass
-class CreaseScale:
-    """Sequential colours on log10 of the crease angle, from CREASE_FLOOR_DEG to `top`."""
-    top: float
-
-    def colours_of_log(self, logs):
-        from ..core.inspection import color_map
-        return color_map.sequential(logs, np.log10(CREASE_FLOOR_DEG), np.log10(self.top))
-
-    def __call__(self, degrees):
-        return self.colours_of_log(np.log10(np.maximum(degrees, CREASE_FLOOR_DEG)))
 
 
 def join_band(mesh, figures, scale):
     """Per-vertex colours: neutral, and within JOIN_BAND of the common boundary the crease
-    of its nearest measured point."""
+    of its nearest measured point on the crease scale (core.inspection.scales.Scale)."""
     rgba = uniform(len(mesh.vertices), NEUTRAL)
     points = figures.points
     for lo in range(0, len(mesh.vertices), 4096):  # (chunk, samples) distances at a time
@@ -432,7 +344,7 @@ def join_band(mesh, figures, scale):
                      - 2.0 * chunk @ points.T)
         nearest = np.argmin(distance2, axis=1)
         near = distance2[np.arange(len(chunk)), nearest] <= JOIN_BAND ** 2
-        rgba[lo:lo + 4096][near] = scale(figures.crease_deg[nearest[near]])
+        rgba[lo:lo + 4096][near] = scale.colours(figures.crease_deg[nearest[near]])
     return rgba
 
 
@@ -447,8 +359,9 @@ def elber_part(bpy, out):
     distance from S + d N, the measure of the tolerance, bounded by core.elber's
     certified_bound) and with the paper's radial error | |A - S| - d | (Elber-Cohen Eq. 5:
     eps = |A - S|^2 - d^2, bounded by certified_radial_bound)."""
+    from ..bridge import legend
     from ..core import offset
-    from ..core.inspection import color_map, diagnostics
+    from ..core.inspection import diagnostics, scales
     bottle = models.bottle()
     bases = {surface.name: surface for surface in bottle}
     start = time.perf_counter()
@@ -461,15 +374,16 @@ def elber_part(bpy, out):
         base = diagnostics.base_of(result, bases)
         gap = inspection.mesh.vertices[where] - base.evaluate(uv[:, 0], uv[:, 1])
         radial[where] = np.abs(np.linalg.norm(gap, axis=1) - ELBER_DISTANCE)
-    hi = max(ELBER_TOLERANCE, float(painted.max()), float(radial.max()))  # a miss shows
+    # one scale for both, [0, tolerance]: a miss of either shows in the colour beyond it
+    scale = scales.scale_of("oi_offset_error", np.concatenate([painted, radial]),
+                            tolerance=ELBER_TOLERANCE)
     bound = max(r.meta.get("certified_bound", float("nan")) for r in results)
     radial_bound = max(r.meta["certified_radial_bound"] for r in results)
     points = sum(int(np.prod(r.shape)) for r in results)
     objects = []
     for index, (name, error) in enumerate((("oi_offset_error", painted),
                                            ("radial error", radial))):
-        objects.append(write_painted(f"elber {name}", inspection.mesh,
-                                     color_map.sequential(error, 0.0, hi),
+        objects.append(write_painted(f"elber {name}", inspection.mesh, scale.colours(error),
                                      (index * ELBER_SPACING, 0.0, 0.0), {"oi_error": error}))
     labels = [([objects[0]], f"distance from S + d N\nsampled max {painted.max():.2g}\n"
                              f"certified bound {bound:.2g}"),
@@ -477,10 +391,9 @@ def elber_part(bpy, out):
                              f"certified bound {radial_bound:.2g}")]
     png = render_tour_picture(
         bpy, out / "elber.png", objects,
-        lambda o: colour_bar_legend(o, f"Elber-Cohen offset of the bottle, d = {ELBER_DISTANCE}, "
-                                       f"tolerance {ELBER_TOLERANCE} (distance from S + d N), "
-                                       f"certified bound {bound:.2g}, {points} control points",
-                                    0.0, hi, lambda v: color_map.sequential(v, 0.0, hi)),
+        lambda o: legend.draw_scale(o, scale, f"Elber-Cohen, d = {ELBER_DISTANCE}, tolerance "
+                                              f"{ELBER_TOLERANCE}: certified bound {bound:.2g}, "
+                                              f"{points} control points"),
         labels)
     return {"png": png, "distance": ELBER_DISTANCE, "tolerance": ELBER_TOLERANCE,
             "fit": "interpolate", "certified_bound": bound,
@@ -520,9 +433,11 @@ def exact_part(bpy, out):
     2.1 %), the pieces' max_error (their distance from the original surface's exact offset,
     both ways, sampled: the tool's one measure of an offset's error), and the pieces' distance
     from their own triangles' exact offsets (own_offset_error: rounding)."""
+    from ..bridge import legend
     from ..core import offset
-    from ..core.inspection import color_map, diagnostics
+    from ..core.inspection import diagnostics, scales
     from ..core.methods.bastl import quadratic_spline
+    from ..core.methods.satoh import pair
     surface = quadratic_spline.example3_surface()
     start = time.perf_counter()
     results = offset.offset([surface], "exact", EXACT_DISTANCE, None, grid=EXACT_GRID)
@@ -535,14 +450,15 @@ def exact_part(bpy, out):
     inspection = diagnostics.inspection_mesh(pieces)
     values = diagnostics.inspect("OFFSET_ERROR", inspection, bases={surface.name: surface})
     error, inside = values["oi_offset_error"], diagnostics.counted(values)
-    hi = max(float(error[inside].max()), 1e-9)  # inside the trims
-    exact = write_painted("exact offsets", inspection.mesh, color_map.sequential(error, 0.0, hi),
+    hi = float(error[inside].max())  # inside the trims
+    scale = scales.shared_scale("oi_offset_error", [(pieces, values)], pair.DEFAULT_ANGLE_DEG)
+    exact = write_painted("exact offsets", inspection.mesh, scale.colours(error),
                           (EXACT_SPACING, 0.0, 0.0), {"oi_offset_error": error})
     approximation = max(t.meta["spline_distance"] for t in triangles)
     pieces_error = max(p.meta["max_error"] for p in pieces)
     diameter = quadratic_spline.bounding_box_diameter(surface)
     own = own_offset_error(inspection, results)[inside]
-    degrees = sorted({p.degree for p in pieces})
+    degrees = sorted({int(np.max(p.degree)) for p in pieces})  # a number, not a list
     labels = [([base], f"C1 quadratic spline of Example 3, {len(triangles)} triangles\n"
                        f"{approximation:.2g} from the surface "
                        f"({100 * approximation / diameter:.2f} % of the diameter)"),
@@ -552,16 +468,16 @@ def exact_part(bpy, out):
                         f"off their triangles' offsets by {own.max():.0e}")]
     png = render_tour_picture(
         bpy, out / "exact.png", [base, exact],
-        lambda o: colour_bar_legend(o, f"distance from the exact offset of the original surface "
-                                       f"(d = {EXACT_DISTANCE}), at the pieces' vertices",
-                                    0.0, hi, lambda v: color_map.sequential(v, 0.0, hi)),
+        lambda o: legend.draw_scale(o, scale, f"Example 3's exact pieces (d = {EXACT_DISTANCE}) "
+                                              f"against the surface's own offset"),
         labels)
     return {"png": png, "distance": EXACT_DISTANCE, "grid": list(EXACT_GRID),
             "triangles": len(triangles), "pieces": len(pieces), "degrees": degrees,
             "approximation_max_error": approximation, "bounding_box_diameter": diameter,
             "approximation_relative_error": approximation / diameter,
             "pieces_max_error": pieces_error,
-            "painted_max_error": hi, "pieces_own_offset_error": float(own.max()),
+            "painted_max_error": hi, "tolerance": scale.hi,
+            "pieces_own_offset_error": float(own.max()),
             "offset_seconds": round(seconds, 3)}
 
 
@@ -611,8 +527,8 @@ def offset_layer_areas(shell, thickness):
 
 def torus_part(bpy, out):
     """Shell previews of a three-quarter torus at three thicknesses, cusps highlighted."""
+    from ..bridge import legend, shell_objects
     from ..core.inspection import shell as core_shell
-    from ..bridge import shell_objects
     surface = three_quarter_torus()
     shell = core_shell.build([surface], TORUS_THICKNESSES[0], resolution=12)
     objects, labels, figures = [], [], {}
@@ -632,9 +548,9 @@ def torus_part(bpy, out):
              (shell_objects.CUSP_COLOR, "cusp: d * kappa >= 1")]
     png = render_tour_picture(
         bpy, out / "torus_cusps.png", objects,
-        lambda o: swatch_legend(o, f"shell previews of a torus (R = {TORUS_MAJOR:g}, "
-                                   f"r = {TORUS_MINOR:g}): the offset folds where d * kappa >= 1",
-                                items),
+        lambda o: legend.draw_swatches(o, "the offset folds where d * kappa >= 1", items,
+                                       f"shell previews of a torus (R = {TORUS_MAJOR:g}, "
+                                       f"r = {TORUS_MINOR:g})"),
         labels, view=TORUS_VIEW)
     return {"png": png, "major": TORUS_MAJOR, "minor": TORUS_MINOR,
             "vertices": 2 * shell.count, "thicknesses": figures}

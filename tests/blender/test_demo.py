@@ -81,7 +81,8 @@ def test_objects_cover_a_reasonable_part_of_the_picture_and_stay_in_frame(pictur
 
 
 def test_bottle_blues_and_torus_orange_are_both_there_with_shading(picture):
-    rgb = picture[..., :3][~background_mask(picture)]
+    above = picture[:int(0.75 * len(picture))]  # above the caption's panel
+    rgb = above[..., :3][~background_mask(above)]
     blue = (rgb[:, 2] > rgb[:, 0] + 0.15)
     orange = (rgb[:, 0] > rgb[:, 2] + 0.2) & (rgb[:, 0] > rgb[:, 1])
     assert blue.mean() > 0.3 and orange.mean() > 0.1
@@ -112,12 +113,18 @@ def test_report_has_every_part_of_the_tour_with_its_picture_and_no_failure(demo_
         assert png.stat().st_size > 10_000, name
 
 
-def test_tour_pictures_carry_a_legend_below_the_objects(report):
-    for name, entry in report["parts"].items():
-        picture = png_pixels(entry["png"])
+def test_demo_and_tour_pictures_carry_a_legend_below_the_objects(report):
+    """Every picture, demo.png too, has bridge.legend's dark panel at the bottom centre with
+    light text (the caption, the scale's words) and a colour bar or colour boxes in it."""
+    pictures = {"demo": report["default_scene"]["png"],
+                **{name: entry["png"] for name, entry in report["parts"].items()}}
+    for name, png in pictures.items():
+        picture = png_pixels(png)
         assert picture.shape == (540, 960, 4), name
-        band = picture[int(0.8 * 540):, :, :3]  # the legend's strip at the bottom
-        text = band.max(axis=-1) < 0.5          # dark legend text on the light background
+        band = picture[int(0.8 * 540):int(0.98 * 540), int(0.22 * 960):int(0.78 * 960), :3]
+        # dark (lit by the studio light: Workbench) around its text, bar and boxes
+        assert (band.max(axis=-1) < 0.35).mean() > 0.5, f"{name}: no dark legend panel"
+        text = band.min(axis=-1) > 0.6          # light legend text on the dark panel
         assert text.sum() > 200, f"{name}: no legend text"
         saturation = band.max(axis=-1) - band.min(axis=-1)
         assert (saturation > 0.25).sum() > 500, f"{name}: no colour bar or boxes"
@@ -152,6 +159,13 @@ def test_pair_offsets_close_the_join_that_baselines_open(report):
     for name, figures in methods.items():
         if name != "pair":
             assert figures["max_crease_deg"] > methods["pair"]["max_crease_deg"]
+    # the crease scale (core.inspection.scales): log from 1e-4 of the pair method's 1 degree:
+    # the pair offsets' crease is noise, shown as zero; every baseline's shows
+    scale = report["parts"]["pair"]["crease_scale"]
+    assert scale == {"floor_deg": pytest.approx(1e-4), "hi_deg": 1.0, "beyond": 0}
+    assert methods["pair"]["max_crease_deg"] < scale["floor_deg"]
+    assert all(methods[name]["max_crease_deg"] > 10 * scale["floor_deg"]
+               for name in ("independent", "farouki", "hoschek"))
 
 
 def test_elber_errors_are_within_their_certificates_and_not_zero(report):
@@ -195,6 +209,7 @@ def test_exact_offsets_are_exact_for_the_spline_whose_error_is_the_papers(report
         2 * exact["approximation_max_error"])
     assert exact["painted_max_error"] <= exact["pieces_max_error"] * (1 + 1e-6)
     assert exact["pieces"] >= exact["triangles"] == 4 * np.prod(exact["grid"])
+    assert exact["degrees"] == [10] and all(type(d) is int for d in exact["degrees"])
 
 
 def test_a_failing_part_is_reported_and_the_tour_goes_on(bpy, tmp_path, capsys):
