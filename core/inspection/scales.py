@@ -110,7 +110,8 @@ class Scale:
         there is nothing to say)."""
         low = f"<= {self.floor:.3g}" if self.kind == "log" else f"{self.lo:.3g}"
         title = self.label + (f", log scale from {self.floor:.3g}" if self.kind == "log" else "")
-        over = (f"> {self.hi:.3g}: beyond the tolerance ({self.above})"
+        anchor = "angle tolerance" if self.attribute == "oi_crease_deg" else "tolerance"
+        over = (f"> {self.hi:.3g}: beyond the {anchor} ({self.above})"
                 if self.over_color is not None else None)
         clamped = None
         if self.over_color is None and (self.below or self.above):

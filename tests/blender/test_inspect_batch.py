@@ -269,7 +269,7 @@ def test_pictures_of_one_diagnostic_share_one_scale(inputs, tmp_path):
     captions = re.findall(r"colour scale:\n(.*?)</figcaption>", text, re.S)
     assert len(captions) == 3 and len(set(captions)) == 1, captions
     assert captions[0].startswith("crease along the joins (normal angle, degrees), log scale "
-                                  "from 0.0001; &lt;= 0.0001 to 1; &gt; 1: beyond the "
+                                  "from 0.0001; &lt;= 0.0001 to 1; &gt; 1: beyond the angle "
                                   "tolerance (0)")
     report = json.loads((tmp_path / "report.json").read_text())
     noise = [o["crease_deg"] for o in report["objects"] if o["method"] in (None, "pair")]

@@ -157,15 +157,16 @@ def test_cycles_draws_the_legend_into_the_picture(cusp_picture):
     stops = scale.colours(np.linspace(scale.lo, scale.hi, 9))[:, :3]
     nearest = np.linalg.norm(bar_row[positions][:, None] - stops[None], axis=-1).argmin(axis=1)
     assert list(nearest) == list(range(9))  # each stop where it belongs: all nine, in order
-    # the dark panel around it with the title above and min / max below, in the text colour
+    # the dark panel around it with the title above and min / max beside, in the text colour
     panel = colour[int(row(legend.PANEL_BOTTOM + 0.02)), int(column(-0.4)):int(column(0.4))]
     assert np.allclose(np.median(panel, axis=0), legend.PANEL_COLOR[:3], atol=0.005)
     half = 0.5 * legend.TEXT_SIZE
     title = colour[int(row(legend.TITLE_Y + half)):int(row(legend.TITLE_Y - half)),
                    int(column(-0.3)):int(column(0.3))]
-    ends = int(0.1 * (right - left))  # min and max under the bar's blue and red ends
-    labels = [colour[int(row(legend.ENDS_Y + half)):int(row(legend.ENDS_Y - half)),
-                     int(x):int(x) + ends] for x in (left, right - ends)]
+    ends = int(0.1 * (right - left))  # min and max beside the bar's blue and red ends
+    rows = slice(int(row(legend.ENDS_Y + half)), int(row(legend.ENDS_Y - half)))
+    low, high = column(legend.BAR_X[0] - legend.ENDS_GAP), column(legend.BAR_X[1] + legend.ENDS_GAP)
+    labels = [colour[rows, int(low) - ends:int(low)], colour[rows, int(high):int(high) + ends]]
     for text in (title, *labels):  # light grey letters: nothing else in the legend is
         assert light_letters(text) >= 3
     # nothing clamped, nothing beyond a tolerance: the note line under the bar stays empty

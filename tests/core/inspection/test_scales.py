@@ -44,7 +44,8 @@ def test_values_beyond_the_tolerance_get_the_distinct_colour_and_are_counted(att
     np.testing.assert_allclose(rgba[2], TOP)  # the tolerance itself: the top of the map
     table = color_map.srgb_to_linear(color_map.SEQUENTIAL)
     assert np.linalg.norm(table - np.asarray(scales.OVER_COLOR[:3]), axis=1).min() > 0.2
-    assert "beyond the tolerance (2)" in scale.legend_texts()["over"]
+    anchor = "angle tolerance" if attribute == "oi_crease_deg" else "tolerance"
+    assert scale.legend_texts()["over"] == f"> 0.01: beyond the {anchor} (2)"
 
 
 def test_the_cusp_scale_is_centred_on_1_and_clamped_to_its_stated_range():
