@@ -29,7 +29,8 @@ import numpy as np
 from ..core import methods
 from ..core.errors import InputError
 from ..core.formats import cad
-from .inputs import (PROG, blend_entities, cad_entities, check_distance_scale,
+from ..core.inspection import diagnostics
+from .inputs import (PROG, blend_entities, cad_entities, check_distance_scale, is_bpt,
                      new_output_folder, read_entities, release_stdout, say)
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
@@ -91,6 +92,14 @@ def output_path(text):
 
 output_path.__name__ = "path (not empty)"
 
+def method_name(text):
+    """A method's name as the engine spells it: any case (the panel shows ELBER)."""
+    return text.strip().lower()
+
+
+method_name.__name__ = "method name"
+
+
 def method_list(text):
     chosen = tuple(dict.fromkeys(part.strip().lower() for part in text.split(",")))
     if not chosen or any(m not in methods.NAMES for m in chosen):
@@ -102,6 +111,12 @@ method_list.__name__ = f"comma-separated list of {'/'.join(methods.NAMES)}"
 
 
 CAD_SUFFIXES = "/".join(cad.FORMATS)
+INPUT_METAVAR = "IN.json|IN.bpt|IN.blend|IN.igs|IN.stp|IN.3dm"
+METHOD_CHOICES = ", ".join(methods.NAMES)
+DIAGNOSTIC_CHOICES = ", ".join(name.lower() for name in diagnostics.ATTRIBUTES)
+# offset's options by the engine's option name (core.methods.Method.options: which a method takes)
+OPTION_FLAGS = {"fit": "--fit", "trim": "--no-trim", "distance_field": "--distance-field",
+                "angle_tolerance": "--angle-tolerance", "grid": "--grid"}
 
 
 def build_parser():
@@ -110,16 +125,17 @@ def build_parser():
                                  "'Batch command').")
     subs = parser.add_subparsers(dest="command", required=True, metavar="SUBCOMMAND")
 
-    convert = subs.add_parser("convert", help="NURBS objects of a .blend, or the surfaces and "
-                                              "curves of a CAD file (" + CAD_SUFFIXES + "), "
-                                              "to an exchange JSON file")
-    convert.add_argument("input", metavar="IN.blend|IN.igs|IN.stp|IN.3dm")
+    convert = subs.add_parser("convert", help="NURBS objects of a .blend, the patches of a "
+                                              ".bpt file, or the surfaces and curves of a CAD "
+                                              "file (" + CAD_SUFFIXES + "), to an exchange "
+                                              "JSON file")
+    convert.add_argument("input", metavar="IN.blend|IN.bpt|IN.igs|IN.stp|IN.3dm")
     convert.add_argument("-o", "--output", required=True, type=output_path, metavar="OUT.json")
 
     offset = subs.add_parser("offset", help="offset every entity of a file")
-    offset.add_argument("input", metavar="IN.json|IN.blend|IN.igs|IN.stp|IN.3dm")
-    offset.add_argument("--method", required=True,
-                        choices=methods.NAMES)
+    offset.add_argument("input", metavar=INPUT_METAVAR)
+    offset.add_argument("--method", required=True, type=method_name, choices=methods.NAMES,
+                        help=f"one of {METHOD_CHOICES} (any case)")
     distance = offset.add_mutually_exclusive_group(required=True)  # a field is the distance
     distance.add_argument("--distance", type=finite_float, metavar="D")
     distance.add_argument("--distance-field", metavar="FILE",
@@ -136,19 +152,21 @@ def build_parser():
     offset.add_argument("-o", "--output", required=True, type=output_path, metavar="OUT.json")
 
     diagnose = subs.add_parser("diagnose", help="meshes with oi_* attributes and report.json")
-    diagnose.add_argument("input", metavar="IN")
+    diagnose.add_argument("input", metavar=INPUT_METAVAR)
     diagnose.add_argument("--distance", required=True, type=finite_float, metavar="D")
     diagnose.add_argument("--out", required=True, type=output_path, metavar="DIR")
-    methods_help = ("offset methods to run and inspect, comma-separated (default "
-                    "elber,pair,independent; exact is slow: about a minute per torus)")
+    methods_help = (f"offset methods to run and inspect, comma-separated, any case, of "
+                    f"{METHOD_CHOICES} (default {','.join(methods.BATCH_DEFAULT)}; exact is "
+                    f"slow: about a minute per torus)")
     diagnose.add_argument("--methods", type=method_list, metavar="M,M", help=methods_help)
     grid_help = "exact: the spline grid of the quadratic approximation (as offset --grid)"
     diagnose.add_argument("--grid", type=grid_size, metavar="MxN", help=grid_help)
 
     render = subs.add_parser("render", help="render a diagnostic to PNG")
-    render.add_argument("input", metavar="IN")
+    render.add_argument("input", metavar=INPUT_METAVAR)
     render.add_argument("--distance", required=True, type=finite_float, metavar="D")
-    render.add_argument("--diagnostic", required=True, metavar="NAME")
+    render.add_argument("--diagnostic", required=True, metavar="NAME",
+                        help=f"one of {DIAGNOSTIC_CHOICES} (any case)")
     render.add_argument("--out", required=True, type=output_path, metavar="DIR")
     render.add_argument("--engine", choices=("workbench", "cycles"), default="workbench")
     render.add_argument("--views", action="store_true", help="render from four directions")
@@ -166,6 +184,8 @@ def run_convert(args):
     from ..core.formats import exchange
     if cad.format_of(args.input) is not None:
         entities, _ = cad_entities(args.input)
+    elif is_bpt(args.input):
+        entities = read_entities(args.input)
     else:
         entities = blend_entities(args.input)
     exchange.write(args.output, entities)
@@ -175,9 +195,30 @@ def run_convert(args):
     return EXIT_OK
 
 
+def check_method_options(args):
+    """InputError, before any work, for an option of offset the chosen method does not take
+    (core.methods.Method.options), naming what it takes and which method takes the option."""
+    chosen = methods.method(args.method)
+    given = {"fit": args.fit, "trim": args.no_trim or None, "distance_field":
+             args.distance_field, "angle_tolerance": args.angle_tolerance, "grid": args.grid}
+    foreign = [name for name, value in given.items()
+               if value is not None and name not in chosen.options]
+    if not foreign:
+        return
+    takes = ", ".join(OPTION_FLAGS[name] for name in chosen.options) or "none of them"
+    owners = "; ".join(
+        f"{OPTION_FLAGS[name]} is for "
+        f"{' / '.join(m.name for m in methods.METHODS if name in m.options)}"
+        for name in foreign)
+    raise InputError(f"offset: the {chosen.name} method does not take "
+                     f"{', '.join(OPTION_FLAGS[name] for name in foreign)} (it takes {takes}; "
+                     f"{owners})")
+
+
 def run_offset(args):
     from ..core import offset
     from ..core.formats import exchange
+    check_method_options(args)
     entities = read_entities(args.input)
     field = None
     if args.distance_field:

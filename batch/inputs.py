@@ -1,10 +1,11 @@
 """Reading the batch command's inputs and making its outputs, shared by its subcommands (cli,
 inspect, demo import this; it imports none of them).
 
-read_entities (an exchange JSON file, a CAD file read by the engine's readers - IGES .igs /
-.iges, STEP .stp / .step, Rhino .3dm: cad_entities, no bpy - or a .blend whose NURBS objects
-are converted: bpy is imported then, through import_bpy, which says in one InputError how to
-get it; the suffix decides, case-insensitive),
+read_entities (an exchange JSON file, a .bpt file of Bezier patches (core.formats.bpt), a CAD
+file read by the engine's readers - IGES .igs / .iges, STEP .stp / .step, Rhino .3dm:
+cad_entities, no bpy - or a .blend whose NURBS objects are converted: bpy is imported then,
+through import_bpy, which says in one InputError how to get it; the suffix decides,
+case-insensitive),
 check_distance_scale (an offset distance absurd for the model, or lengths out of the range
 double precision computes with), new_output_folder (the output folder, removed again when the
 command fails after making it) and say (one line "offset_inspector: ..." on stdout). Every
@@ -206,10 +207,18 @@ def cad_entities(path, notes=True):
     return entities, report
 
 
+BPT_SUFFIX = ".bpt"  # Newell's Bezier patch text (the tea set's own format: core.formats.bpt)
+
+
+def is_bpt(path):
+    return pathlib.Path(path).suffix.lower() == BPT_SUFFIX
+
+
 def read_entities(path):
-    """Entities of an exchange JSON file, of a CAD file (cad_entities: its report lines are
-    printed on stderr) or of a .blend (converted); the suffix decides, case-insensitive."""
-    from ..core.formats import cad, exchange
+    """Entities of an exchange JSON file, of a .bpt file (its Bezier patches), of a CAD file
+    (cad_entities: its report lines are printed on stderr) or of a .blend (converted); the
+    suffix decides, case-insensitive."""
+    from ..core.formats import bpt, cad, exchange
     suffix = pathlib.Path(path).suffix.lower()
     if suffix == ".blend":
         return blend_entities(path)
@@ -217,7 +226,7 @@ def read_entities(path):
         return cad_entities(path)[0]
     if not pathlib.Path(path).is_file():
         raise InputError(f"{path}: no such file")
-    return exchange.read(path)
+    return bpt.read(path) if is_bpt(path) else exchange.read(path)
 
 
 def note(line):

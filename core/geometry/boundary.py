@@ -369,15 +369,19 @@ def crease_deg(normals_a, tangents_a, edge_a, normals_b, tangents_b, edge_b):
     return _angles_deg(normals_a, oriented[:, None] * normals_b)
 
 
-def _check_not_folded_back(a, b, boundary, angle_tolerance_deg):
+def _oriented_crease(a, b, boundary):
+    """crease_deg (consistently oriented normals) at the boundary's matched samples."""
+    t_a, t_b = boundary.samples_a, boundary.samples_b
+    return crease_deg(_edge_normals(a, boundary.edge_a, t_a),
+                      edge_derivatives(a, boundary.edge_a, t_a, 1)[1], boundary.edge_a,
+                      _edge_normals(b, boundary.edge_b, t_b),
+                      edge_derivatives(b, boundary.edge_b, t_b, 1)[1], boundary.edge_b)
+
+
+def _check_not_folded_back(a, b, boundary, angle_tolerance_deg, crease):
     """InputError when b lies back over a along their common boundary (the crease between
     consistently oriented normals, crease_deg, near 180 degrees while the normals agree: the
     same surface twice, or an overlap), which no G1 join is."""
-    t_a, t_b = boundary.samples_a, boundary.samples_b
-    crease = crease_deg(_edge_normals(a, boundary.edge_a, t_a),
-                        edge_derivatives(a, boundary.edge_a, t_a, 1)[1], boundary.edge_a,
-                        _edge_normals(b, boundary.edge_b, t_b),
-                        edge_derivatives(b, boundary.edge_b, t_b, 1)[1], boundary.edge_b)
     if np.min(crease) > 180.0 - angle_tolerance_deg:
         raise InputError(
             f"{a.name} and {b.name} lie on the same side of their common boundary "
@@ -393,18 +397,33 @@ def check_g1(a, b, boundary, angle_tolerance_deg):
     angles = _angles_deg(_edge_normals(a, boundary.edge_a, boundary.samples_a),
                          _edge_normals(b, boundary.edge_b, boundary.samples_b))
     worst = int(np.argmax(angles))
-    _check_not_folded_back(a, b, boundary, angle_tolerance_deg)
+    crease = _oriented_crease(a, b, boundary)
+    _check_not_folded_back(a, b, boundary, angle_tolerance_deg, crease)
     if angles[worst] > angle_tolerance_deg:
         point = edge_derivatives(a, boundary.edge_a, boundary.samples_a[worst:worst + 1])[0][0]
-        hint = ""
-        if np.min(angles) > 90.0:
-            hint = " (the normals point to opposite sides: reverse one surface's orientation)"
+        hint = _not_g1_remedy(angles, float(np.max(crease)), angle_tolerance_deg)
         raise InputError(
             f"{a.name} and {b.name} are not G1 along their common boundary: normals differ by "
             f"{angles[worst]:.4g} degrees at ({point[0]:.6g}, {point[1]:.6g}, {point[2]:.6g}) "
             f"({a.name} {edge_label(boundary.edge_a)}, t={boundary.samples_a[worst]:.6g}; "
             f"tolerance {angle_tolerance_deg:g} degrees){hint}")
     return float(angles[worst])
+
+
+def _not_g1_remedy(angles, crease, angle_tolerance_deg):
+    """What to do about a join check_g1 refuses: the normals pointing to opposite sides while
+    the consistently oriented ones (crease_deg) agree is one surface's orientation reversed;
+    any other is a real crease (a 121 degree fold is one, however far its normals differ)."""
+    flipped = np.min(angles) > 90.0 and crease < 90.0
+    if flipped and crease <= angle_tolerance_deg:
+        return " (the normals point to opposite sides: reverse one surface's orientation)"
+    if flipped:
+        return (f" (the normals point to opposite sides, and with one surface reversed they "
+                f"still meet at a crease of {crease:.4g} degrees: not a G1 join; offset creased "
+                f"joins with the elber or independent method)")
+    return (f" (a crease of {crease:.4g} degrees between consistently oriented normals: the "
+            f"surfaces meet at an angle, not smoothly; the pair method needs a G1 join; offset "
+            f"creased joins with the elber or independent method)")
 
 
 def _rescale(t, source, target):

@@ -30,6 +30,22 @@ class Method:
     def enum_id(self):
         return self.name.upper()
 
+    @property
+    def options(self):
+        """The options (keyword names) its offset_entities takes beyond the arguments every
+        method has (entities, distance, tolerance, progress), read from its signature (a
+        baseline's bound `baseline` is none): what core.offset.offset may pass it."""
+        import inspect
+        bound = getattr(self.offset_entities, "keywords", {})
+        return tuple(name for name, parameter
+                     in inspect.signature(self.offset_entities).parameters.items()
+                     if name not in COMMON_ARGUMENTS and name not in bound
+                     and parameter.kind in (parameter.POSITIONAL_OR_KEYWORD,
+                                            parameter.KEYWORD_ONLY))
+
+
+COMMON_ARGUMENTS = ("entities", "distance", "tolerance", "progress")
+
 
 def _baseline(name):
     return partial(baselines.offset_entities, baseline=name)

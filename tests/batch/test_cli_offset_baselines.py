@@ -28,5 +28,6 @@ def test_an_option_a_baseline_does_not_take_is_refused(tmp_path):
     source, out = tmp_path / "bottle.json", tmp_path / "out.json"
     exchange.write(source, models.bottle())
     assert_refused(run("offset", source, "--method", "farouki", "--distance", "5",
-                       "--fit", "polygon", "-o", out), "option(s) fit not supported")
+                       "--fit", "polygon", "-o", out),
+                   "the farouki method does not take --fit", "--fit is for elber")
     assert not out.exists()

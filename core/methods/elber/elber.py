@@ -912,8 +912,8 @@ def offset_entities(entities, distance, tolerance=None, fit=None, trim=None,
     """Offset every BSplineSurface / planar BSplineCurve by `distance` (or d(u, v) of
     `distance_field`) with a certified bound (module docstring)."""
     if unknown:
-        raise InputError(f"elber: unknown option(s) {', '.join(sorted(unknown))} (knows fit, "
-                         "trim, distance_field, progress)")
+        raise InputError(f"elber: unknown option(s) {', '.join(sorted(unknown))} (it takes "
+                         "fit, trim and distance_field)")
     if fit is not None and fit not in FITS:
         raise InputError(f"elber: fit must be one of {', '.join(FITS)}, got {fit!r}")
     if tolerance is not None and not (np.isfinite(tolerance) and tolerance > 0):

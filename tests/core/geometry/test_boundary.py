@@ -224,6 +224,31 @@ def test_opposite_orientations_are_refused_with_a_hint():
         boundary.check_g1(a, mirrored, cb, 1.0)
 
 
+@pytest.mark.parametrize("angle", [30.0, 121.0, 150.0])
+def test_a_real_crease_is_refused_as_a_crease_not_an_orientation(angle):
+    """Issue 16: a 121 degree fold between consistently oriented planes has normals 121 degrees
+    apart (beyond 90), and check_g1 told the user to reverse one surface's orientation, which
+    leaves a 59 degree crease. A real crease is named as such, with its angle; only a join
+    whose consistently oriented normals agree is an orientation to reverse."""
+    a, b = kinked_pair(angle)
+    cb = boundary.find_common_boundary(a, b)
+    with pytest.raises(InputError) as refused:
+        boundary.check_g1(a, b, cb, 1.0)
+    message = str(refused.value)
+    assert f"a crease of {angle:.4g} degrees" in message and "G1" in message
+    assert "reverse" not in message
+    (v0, v1), (ku, kv) = b.domain[1], b.knots
+    flipped = BSplineSurface(b.degree, (ku, (v0 + v1) - kv[::-1]), b.points[:, ::-1],
+                             name="Turned")
+    cb = boundary.find_common_boundary(a, flipped)
+    with pytest.raises(InputError) as refused:
+        boundary.check_g1(a, flipped, cb, 1.0)
+    if angle < 90:  # reversed, its normals are 180 - angle apart: still a crease of `angle`
+        assert f"still meet at a crease of {angle:.4g} degrees" in str(refused.value)
+    else:  # reversed, its normals are 180 - angle < 90 apart: a crease, no orientation hint
+        assert "reverse" not in str(refused.value)
+
+
 def test_a_random_surface_far_away_is_refused():
     rng = np.random.default_rng(7)
     a = random_surface(rng, (3, 3), False)
