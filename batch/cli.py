@@ -161,6 +161,10 @@ def build_parser():
     diagnose.add_argument("--methods", type=method_list, metavar="M,M", help=methods_help)
     grid_help = "exact: the spline grid of the quadratic approximation (as offset --grid)"
     diagnose.add_argument("--grid", type=grid_size, metavar="MxN", help=grid_help)
+    tolerance_help = ("the tolerance every method is given (default 1e-3 of the bounding-box "
+                      "diagonal of the file's surfaces; exact: of each surface's); report.json "
+                      "records it with every default used")
+    diagnose.add_argument("--tolerance", type=positive_float, metavar="T", help=tolerance_help)
 
     render = subs.add_parser("render", help="render a diagnostic to PNG")
     render.add_argument("input", metavar=INPUT_METAVAR)
@@ -168,10 +172,12 @@ def build_parser():
     render.add_argument("--diagnostic", required=True, metavar="NAME",
                         help=f"one of {DIAGNOSTIC_CHOICES} (any case)")
     render.add_argument("--out", required=True, type=output_path, metavar="DIR")
-    render.add_argument("--engine", choices=("workbench", "cycles"), default="workbench")
+    render.add_argument("--engine", choices=("workbench", "cycles"),
+                        help="default workbench")
     render.add_argument("--views", action="store_true", help="render from four directions")
     render.add_argument("--methods", type=method_list, metavar="M,M", help=methods_help)
     render.add_argument("--grid", type=grid_size, metavar="MxN", help=grid_help)
+    render.add_argument("--tolerance", type=positive_float, metavar="T", help=tolerance_help)
 
     demo = subs.add_parser("demo", help="the embedded default: a G1 bottle and a torus")
     demo.add_argument("--out", required=True, type=output_path, metavar="DIR")

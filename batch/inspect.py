@@ -1,7 +1,9 @@
 """The batch inspection behind `diagnose` and `render` (cli calls diagnose(args) / render(args)).
 
-diagnose IN --distance D --out DIR: the surfaces of IN (exchange JSON or .blend) are offset by
-D with every batch method that accepts them (--methods, default METHODS; exact also works, its
+diagnose IN --distance D --out DIR [--tolerance T]: the surfaces of IN (any input of
+inputs.read_entities) are offset by D, each method with one tolerance (Settings: T, else 1e-3 of
+the file's diagonal), with every batch method that accepts them (--methods, default METHODS;
+exact also works, its
 offsets are Bastl et al.'s of the quadratic spline, on the --grid given or its default; a
 method refusing the input is listed in the report with its reason), and every object, base or
 offset, gets an inspection mesh with its diagnostics (core.diagnostics) written as a binary PLY
@@ -9,7 +11,8 @@ with the oi_* vertex attributes, oi_patch per face and the vertex colours of its
 diagnostic. An offset object is one result entity, except for the exact method: its pieces of
 one surface are ONE object "<surface>.offset" (bridge.result_groups; oi_patch tells the pieces
 apart), the triangles of the quadratic spline they are exact offsets of are counted with it
-(approximation_triangles), not shown as offsets. report.json holds "counts" ({method: offsets
+(approximation_triangles), not shown as offsets. report.json holds "settings" and "defaults"
+(every setting of the run, and how those not given were chosen), "counts" ({method: offsets
 (objects), offset_pieces (their entities), approximation_triangles}) and the figures per object
 ("objects", one record per base and per method's offset object), each measured on that
 object's own inspection mesh:
@@ -64,6 +67,7 @@ raises InputError before the output folder is made: batch.cli prints one line an
 failure once the folder is made removes what the command added (inputs.new_output_folder).
 """
 import contextlib
+import dataclasses
 import html
 import json
 import math
@@ -79,6 +83,8 @@ from ..bridge import result_groups
 from ..core import methods, offset
 from ..core.formats import exchange
 from ..core.inspection import diagnostics
+from ..core.methods.satoh.pair import DEFAULT_ANGLE_DEG
+from ..core.splines.bspline import DEFAULT_RELATIVE_TOLERANCE, default_tolerance
 from ..core.errors import InputError
 from .inputs import check_distance_scale, import_bpy, new_output_folder, read_entities, say
 
@@ -95,12 +101,75 @@ def methods_of(args):
 def grid_of(args):
     """The exact method's spline grid a command gives (--grid), else None (its default)."""
     return getattr(args, "grid", None)
+
+
+@dataclasses.dataclass
+class Settings:
+    """What one diagnose / render run offsets with: the given options, None where the default
+    is used (`used` and `defaults` say what the default came to and how)."""
+    methods: tuple = METHODS
+    tolerance: float = None  # --tolerance
+    grid: tuple = None       # --grid (exact)
+    given_methods: bool = False
+    engine: str = None       # render: --engine (None: diagnose, or the default)
+    views: bool = None       # render: --views (None: diagnose)
+
+    @classmethod
+    def of(cls, args):
+        return cls(methods_of(args), getattr(args, "tolerance", None), grid_of(args),
+                   getattr(args, "methods", None) is not None, getattr(args, "engine", None),
+                   getattr(args, "views", None))
+
+    def method_tolerance(self, method, surfaces):
+        """The tolerance a method is given: --tolerance, else 1e-3 of the bounding-box diagonal
+        of all the file's surfaces (one figure for the whole run); the exact method without
+        --tolerance gets None: its default grid, measured against its own default (1e-3 of
+        each surface's diagonal: a tolerance would choose a finer grid, 4x the time)."""
+        if self.tolerance is not None:
+            return self.tolerance
+        return None if method == "exact" else default_tolerance(*surfaces)
+
+    def used(self, surfaces):
+        """The report's "settings": every setting of the run, given or defaulted."""
+        out = {"methods": list(self.methods),
+               "tolerance": self.tolerance if self.tolerance is not None
+               else default_tolerance(*surfaces)}
+        if "exact" in self.methods:
+            out["grid"] = "x".join(map(str, self.grid)) if self.grid else None
+        if "pair" in self.methods:
+            out["angle_tolerance_deg"] = DEFAULT_ANGLE_DEG
+        if self.views is not None:  # render
+            out["engine"] = self.engine or DEFAULT_ENGINE
+            out["views"] = list(VIEWS if self.views else ("front",))
+        return out
+
+    def defaults(self):
+        """The report's "defaults": {setting: how its default was chosen} of those not given."""
+        out = {}
+        if not self.given_methods:
+            out["methods"] = "the batch's default methods (core.methods batch_default)"
+        if self.tolerance is None:
+            out["tolerance"] = (f"{DEFAULT_RELATIVE_TOLERANCE:g} of the bounding-box diagonal"
+                                " of the file's surfaces (exact: of each surface's own)")
+        if "exact" in self.methods and self.grid is None:
+            out["grid"] = ("exact: its default grid per surface (each object's grid)"
+                           if self.tolerance is None else
+                           "exact: the grid the tolerance asks for per surface (each "
+                           "object's grid)")
+        if "pair" in self.methods:
+            out["angle_tolerance_deg"] = "the pair method's (Satoh et al.'s) 1 degree"
+        if self.views is not None and self.engine is None:
+            out["engine"] = DEFAULT_ENGINE
+        if self.views is False:
+            out["views"] = "the front view only (--views: four)"
+        return out
 BASE_DIAGNOSTICS = ("CURVATURE", "CUSP", "ZEBRA", "DRAFT")
 JOIN_DIAGNOSTIC = "GAP"             # writes oi_gap and oi_crease_deg
 HEADLINE = {"base": "oi_cusp", "offset": "oi_offset_error"}  # the PLY vertex colours
 VIEWS = {"front": (0.55, -1.0, 0.42), "back": (-0.55, 1.0, 0.42), "top": (0.05, -0.3, 1.0),
          "below": (0.35, -0.7, -0.6)}
 RESOLUTION = (960, 540)
+DEFAULT_ENGINE = "workbench"  # render without --engine
 RESOLUTION_PER_SPAN = 16  # mesh samples per knot span (fewer on big surfaces: VERTEX_BUDGET)
 ZEBRA_VIEW = tuple(-c for c in VIEWS["front"])  # zebra stripes as the front view sees them
 # The zebra stripes: light lines in the front view's picture plane, inclined
@@ -126,15 +195,17 @@ def check_distance(distance, surfaces=()):
     return check_distance_scale(surfaces, distance)
 
 
-def run_methods(surfaces, distance, methods=METHODS, grid=None, progress=None):
-    """({method: results}, {method: reason refused}) of the batch methods on the surfaces
-    (grid: the exact method's spline grid, None for its default; progress: a
+def run_methods(surfaces, distance, settings=None, progress=None):
+    """({method: results}, {method: reason refused}) of the methods of the Settings on the
+    surfaces (each with its tolerance, the exact method with its grid; progress: a
     batch.progress.Progress, or None)."""
+    settings = settings or Settings()
     results, refused = {}, {}
-    for method in methods:
+    for method in settings.methods:
         try:
             results[method] = offset.offset(
-                surfaces, method, distance, grid=grid if method == "exact" else None,
+                surfaces, method, distance, settings.method_tolerance(method, surfaces),
+                grid=settings.grid if method == "exact" else None,
                 progress=None if progress is None else progress.stage(f"offset {method}"))
         except InputError as err:
             refused[method] = str(err)
@@ -180,19 +251,32 @@ def inspect_group(groups, role, distance, bases=None, method=None, progress=None
     return records
 
 
-def inspect_file(path, distance, methods=METHODS, grid=None, need_offsets=None,
-                 progress=None):
-    """(records of the bases and of every method's offsets, {method: refusal}, {method:
-    counts}, seconds). An offset record is one object (result_groups: the exact method's pieces
-    of a surface are one, its quadratic spline's triangles counted with it, not shown).
-    need_offsets: a message; InputError with it (and the methods' refusals) when every method
-    refused, before the inspection. progress: a batch.progress.Progress (its lines on stderr
-    for a long run, only once the inputs are checked), or None."""
+@dataclasses.dataclass
+class Inspection:
+    """What inspect_file found: records (the bases', then every method's offsets'), refused
+    {method: reason}, counts {method: result_counts}, settings and defaults (Settings.used,
+    Settings.defaults), seconds."""
+    records: list
+    refused: dict
+    counts: dict
+    settings: dict
+    defaults: dict
+    seconds: float
+
+
+def inspect_file(path, distance, settings=None, need_offsets=None, progress=None):
+    """The Inspection of a file's surfaces offset by the distance with the Settings' methods.
+    An offset record is one object (result_groups: the exact method's pieces of a surface are
+    one, its quadratic spline's triangles counted with it, not shown). need_offsets: a
+    message; InputError with it (and the methods' refusals) when every method refused, before
+    the inspection. progress: a batch.progress.Progress (its lines on stderr for a long run,
+    only once the inputs are checked), or None."""
     start = time.perf_counter()
+    settings = settings or Settings()
     surfaces = read_surfaces(path)
     distance = check_distance(distance, surfaces)
     offset.check_work(surfaces)  # (every method and the inspection mesh: refused before work)
-    results, refused = run_methods(surfaces, distance, methods, grid, progress)
+    results, refused = run_methods(surfaces, distance, settings, progress)
     if need_offsets and not results:
         raise InputError(f"{need_offsets} (every method refused: {'; '.join(refused.values())})")
     bases = {s.name: s for s in surfaces}
@@ -206,7 +290,8 @@ def inspect_file(path, distance, methods=METHODS, grid=None, need_offsets=None,
             records += inspect_group(groups, "offset", distance, bases, method, progress)
     for record in records:
         record["figures"] = figures(record)
-    return records, refused, counts, time.perf_counter() - start
+    return Inspection(records, refused, counts, settings.used(surfaces), settings.defaults(),
+                      time.perf_counter() - start)
 
 
 def result_counts(groups):
@@ -356,12 +441,15 @@ def write_ply(path, record):
                                                      include_attributes=True))
 
 
-def report(args, records, refused, counts, seconds):
+def report(args, inspection):
+    refused = inspection.refused
     return {"input": str(args.input), "distance": float(args.distance),
+            "settings": inspection.settings, "defaults": inspection.defaults,
             "methods": {m: ("refused: " + refused[m]) if m in refused else "ran"
                         for m in methods_of(args)},
-            "counts": counts,
-            "objects": [r["figures"] for r in records], "seconds": seconds}
+            "counts": inspection.counts,
+            "objects": [r["figures"] for r in inspection.records],
+            "seconds": inspection.seconds}
 
 
 def diagnose(args):
@@ -370,9 +458,8 @@ def diagnose(args):
     import_trimesh()  # refused before any work
     check_output_folder(args.out)
     progress = Progress()
-    records, refused, counts, seconds = inspect_file(args.input, args.distance,
-                                                     methods_of(args), grid_of(args),
-                                                     progress=progress)
+    inspection = inspect_file(args.input, args.distance, Settings.of(args), progress=progress)
+    records = inspection.records
     names = unique_names([(f"{r['method']}." if r["method"] else "")
                           + f"{safe_name(r['name'])}.inspection.ply" for r in records])
     with new_output_folder(args.out) as out:
@@ -381,8 +468,7 @@ def diagnose(args):
             step(index / len(records), name)
             record["figures"]["mesh"] = name
             write_ply(out / name, record)
-        write_file(out / "report.json", report_text(report(args, records, refused, counts,
-                                                           seconds)))
+        write_file(out / "report.json", report_text(report(args, inspection)))
     say(f"{len(records)} inspection meshes and report.json written to {out}")
     return 0
 
@@ -409,11 +495,12 @@ def render(args):
     from .inputs import check_output_folder
     check_output_folder(args.out)
     progress = Progress()
-    records, refused, counts, seconds = inspect_file(
-        args.input, args.distance, methods_of(args), grid_of(args),
+    inspection = inspect_file(
+        args.input, args.distance, Settings.of(args),
         need_offsets=(f"{diagnostic.lower()}: no offset to show"
                       if diagnostic == "OFFSET_ERROR" else None), progress=progress)
-    pictures = pictures_of(records, diagnostic, methods_of(args))
+    refused = inspection.refused
+    pictures = pictures_of(inspection.records, diagnostic, methods_of(args))
     if not pictures:
         raise InputError(f"{diagnostic.lower()}: no offset to show (every method refused: "
                          f"{'; '.join(refused.values())})")
@@ -421,12 +508,12 @@ def render(args):
     with new_output_folder(args.out) as out:
         with blender_console_quiet() as stderr:
             progress.stream = stderr  # the command's own stderr, not Blender's (muted)
-            entries = render_pictures(out, pictures, diagnostic, views, args.engine,
+            entries = render_pictures(out, pictures, diagnostic, views,
+                                      args.engine or DEFAULT_ENGINE,
                                       progress)
         progress.stream = None
         write_index(out / "index.html", args, diagnostic, entries, refused)
-        write_file(out / "report.json", report_text(report(args, records, refused, counts,
-                                                           seconds)))
+        write_file(out / "report.json", report_text(report(args, inspection)))
     say(f"{len(entries)} picture(s) and index.html written to {out}")
     return 0
 

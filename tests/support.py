@@ -198,3 +198,15 @@ def add_3dm_object(model, geometry, name):
     attributes = rhino3dm.ObjectAttributes()
     attributes.Name = name
     model.Objects.Add(geometry, attributes)
+
+
+def bpt_text(patches):
+    """The .bpt text of Bezier patches (core.formats.bpt's layout: per patch "m n", then the
+    points row by row, a row holding point i of every u for one v)."""
+    lines = [str(len(patches))]
+    for patch in patches:
+        m, n = patch.degree
+        lines.append(f"{m} {n}")
+        rows = np.asarray(patch.points).transpose(1, 0, 2).reshape(-1, 3)
+        lines += [" ".join(repr(float(c)) for c in point) for point in rows]
+    return "\n".join(lines) + "\n"

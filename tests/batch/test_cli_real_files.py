@@ -7,19 +7,8 @@ from offset_inspector.core.formats import bpt, exchange
 
 from ..conftest import TEAPOT
 from ..core.geometry.test_boundary import kinked_pair
+from ..support import bpt_text
 from .test_cli import assert_refused, run
-
-
-def bpt_text(patches):
-    """The .bpt text of Bezier patches (core.formats.bpt's layout: per patch "m n", then the
-    points row by row, a row holding point i of every u for one v)."""
-    lines = [str(len(patches))]
-    for patch in patches:
-        m, n = patch.degree
-        lines.append(f"{m} {n}")
-        rows = np.asarray(patch.points).transpose(1, 0, 2).reshape(-1, 3)
-        lines += [" ".join(repr(float(c)) for c in point) for point in rows]
-    return "\n".join(lines) + "\n"
 
 
 @pytest.fixture

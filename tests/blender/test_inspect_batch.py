@@ -11,7 +11,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from ..support import assert_refused, png_pixels, run_command
+from ..conftest import TEAPOT
+from ..support import assert_refused, bpt_text, png_pixels, run_command
 
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
                   "--no-first-run", "--disable-background-networking",
@@ -32,6 +33,15 @@ def inputs(tmp_path_factory):
     exchange.write(folder / "circle.json", [primitives.circle()])
     (folder / "broken.json").write_text('{"format": "offset-inspector", "version": 1, "ent')
     return folder
+
+
+@pytest.fixture(scope="module")
+def lid(tmp_path_factory):
+    """The teapot's lid (its last four patches: two rings of two) as a .bpt file."""
+    from offset_inspector.core.formats import bpt
+    path = tmp_path_factory.mktemp("lid") / "lid.bpt"
+    path.write_text(bpt_text(bpt.read(TEAPOT)[28:32]))
+    return path
 
 
 def ply_vertex_data(path):
@@ -102,9 +112,9 @@ def inspected(folder, name, surfaces, distance):
     from offset_inspector.core.formats import exchange
     path = folder / f"{name}.json"
     exchange.write(path, surfaces)
-    records, refused, _, _ = inspect.inspect_file(path, distance)
-    assert set(refused) == {"pair"}  # one surface: the pair method needs two
-    return {(r["method"], r["name"]): r["figures"] for r in records}
+    found = inspect.inspect_file(path, distance)
+    assert set(found.refused) == {"pair"}  # one surface: the pair method needs two
+    return {(r["method"], r["name"]): r["figures"] for r in found.records}
 
 
 @pytest.mark.parametrize("ratio", [0.6, 1.2])
@@ -376,3 +386,29 @@ def test_a_real_exact_offset_with_an_empty_piece_is_inspected(bpy, addon, tmp_pa
     report = json.loads((out / "report.json").read_text())
     assert [o["name"] for o in report["objects"]] == [triangle.name, f"{triangle.name}.offset"]
     assert report["counts"]["exact"]["offsets"] == 1
+
+
+@pytest.mark.parametrize("tolerance", [None, 2e-3])
+def test_diagnose_of_a_bpt_file_records_its_tolerance_and_every_default(lid, tmp_path,
+                                                                          tolerance):
+    """Issue 16: diagnose had no --tolerance and did not say which it used. The one given, or
+    1e-3 of the whole file's diagonal, is every (non-exact) method's and is in report.json
+    with every default used."""
+    from offset_inspector.core.formats import bpt
+    from offset_inspector.core.splines.bspline import bounding_box_diagonal
+    given = [] if tolerance is None else ["--tolerance", str(tolerance)]
+    result = run("diagnose", lid, "--distance", "0.05", "--methods", "ELBER,Independent",
+                 *given, "--out", tmp_path)
+    assert result.returncode == 0, result.stderr[-2000:]
+    report = json.loads((tmp_path / "report.json").read_text())
+    expected = tolerance or 1e-3 * bounding_box_diagonal(*bpt.read(lid))
+    assert report["settings"]["tolerance"] == pytest.approx(expected, rel=1e-12)
+    assert report["settings"]["methods"] == ["elber", "independent"]
+    assert ("tolerance" in report["defaults"]) == (tolerance is None)
+    assert "methods" not in report["defaults"]  # given
+    offsets = [o for o in report["objects"] if o["role"] == "offset"]
+    assert len(offsets) == 8 and {o["name"] for o in offsets} == {
+        f"lid.{n:02d}.offset" for n in range(4)}
+    for record in offsets:
+        assert record["tolerance"] == pytest.approx(expected, rel=1e-12)
+        assert record["max_offset_error"] <= record["tolerance"]
