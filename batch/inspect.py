@@ -3,7 +3,7 @@
 diagnose IN --distance D --out DIR [--tolerance T]: the surfaces of IN (any input of
 inputs.read_entities) are offset by D, each method with one tolerance (Settings: T, else 1e-3 of
 the file's diagonal), with every batch method that accepts them (--methods, default METHODS;
-exact also works, its
+pair on every two surfaces that join G1: pair_runs; exact also works, its
 offsets are Bastl et al.'s of the quadratic spline, on the --grid given or its default; a
 method refusing the input is listed in the report with its reason), and every object, base or
 offset, gets an inspection mesh with its diagnostics (core.diagnostics) written as a binary PLY
@@ -195,21 +195,78 @@ def check_distance(distance, surfaces=()):
     return check_distance_scale(surfaces, distance)
 
 
+@dataclasses.dataclass
+class MethodRuns:
+    """What run_methods made: results {method: [results of one run]} (one run per method; the
+    pair method one per G1 pair, each inspected on its own), refused {method: reason},
+    skipped {method: reason} (pair with no G1 pair in the file), pairs (the pair method's runs:
+    [{"surfaces": [a, b], "status": "ran" | "refused: ..."}])."""
+    results: dict = dataclasses.field(default_factory=dict)
+    refused: dict = dataclasses.field(default_factory=dict)
+    skipped: dict = dataclasses.field(default_factory=dict)
+    pairs: list = dataclasses.field(default_factory=list)
+
+
 def run_methods(surfaces, distance, settings=None, progress=None):
-    """({method: results}, {method: reason refused}) of the methods of the Settings on the
-    surfaces (each with its tolerance, the exact method with its grid; progress: a
-    batch.progress.Progress, or None)."""
+    """MethodRuns of the methods of the Settings on the surfaces (each with its tolerance, the
+    exact method with its grid; pair on every two surfaces that join G1: pair_runs; progress:
+    a batch.progress.Progress, or None)."""
     settings = settings or Settings()
-    results, refused = {}, {}
+    runs = MethodRuns()
     for method in settings.methods:
+        stage = None if progress is None else progress.stage(f"offset {method}")
+        if method == "pair":
+            pair_runs(surfaces, distance, settings.method_tolerance(method, surfaces), runs,
+                      stage)
+            continue
         try:
-            results[method] = offset.offset(
+            runs.results[method] = [offset.offset(
                 surfaces, method, distance, settings.method_tolerance(method, surfaces),
-                grid=settings.grid if method == "exact" else None,
-                progress=None if progress is None else progress.stage(f"offset {method}"))
+                grid=settings.grid if method == "exact" else None, progress=stage)]
         except InputError as err:
-            refused[method] = str(err)
-    return results, refused
+            runs.refused[method] = str(err)
+    return runs
+
+
+def pair_runs(surfaces, distance, tolerance, runs, progress=None):
+    """The pair method (Satoh et al.: two G1-joined surfaces) on every two B-spline surfaces of
+    the file that join G1 (core.geometry.boundary.g1_joins, at the method's angle tolerance),
+    into runs: one result list per pair, a pair the method refuses (a cusp at this distance,
+    edges parameterised apart) in runs.pairs with its reason. No G1 pair: the method is
+    skipped (say_skipped: one line on stderr once the command succeeded). The results of a
+    file of more than one pair are named "<surface>.offset (with <partner>)": a surface of
+    several pairs has an offset in each."""
+    from ..core.geometry import boundary
+    candidates = [s for s in surfaces if s.kind == "bspline_surface"]
+    joins, found = boundary.g1_joins(candidates, DEFAULT_ANGLE_DEG)
+    if not joins:
+        reason = (f"no two surfaces share a G1 boundary (unit normals within "
+                  f"{DEFAULT_ANGLE_DEG:g} degree along a common edge; {found} common "
+                  f"boundar{'y' if found == 1 else 'ies'} found, none G1)")
+        runs.skipped["pair"] = reason
+        return
+    whole = len(joins) == 1 and len(candidates) == len(surfaces) == 2
+    made, reasons = [], []
+    for number, (i, j, _) in enumerate(joins):
+        a, b = candidates[i], candidates[j]
+        if progress is not None:
+            progress(number / len(joins), f"{a.name} + {b.name}")
+        try:
+            results = offset.offset([a, b], "pair", distance, tolerance)
+        except InputError as err:
+            runs.pairs.append({"surfaces": [a.name, b.name], "status": f"refused: {err}"})
+            reasons.append(str(err))
+            continue
+        if not whole:
+            for result, partner in zip(results, (b, a)):
+                result.name = f"{result.name} (with {partner.name})"
+        runs.pairs.append({"surfaces": [a.name, b.name], "status": "ran"})
+        made.append(results)
+    if made:
+        runs.results["pair"] = made
+    else:
+        runs.refused["pair"] = (f"every one of the {len(joins)} G1 pair(s) refused: "
+                                f"{'; '.join(dict.fromkeys(reasons))}")
 
 
 def inspect_group(groups, role, distance, bases=None, method=None, progress=None):
@@ -262,6 +319,8 @@ class Inspection:
     settings: dict
     defaults: dict
     seconds: float
+    skipped: dict = dataclasses.field(default_factory=dict)
+    pairs: list = dataclasses.field(default_factory=list)
 
 
 def inspect_file(path, distance, settings=None, need_offsets=None, progress=None):
@@ -276,22 +335,32 @@ def inspect_file(path, distance, settings=None, need_offsets=None, progress=None
     surfaces = read_surfaces(path)
     distance = check_distance(distance, surfaces)
     offset.check_work(surfaces)  # (every method and the inspection mesh: refused before work)
-    results, refused = run_methods(surfaces, distance, settings, progress)
-    if need_offsets and not results:
-        raise InputError(f"{need_offsets} (every method refused: {'; '.join(refused.values())})")
+    runs = run_methods(surfaces, distance, settings, progress)
+    if need_offsets and not runs.results:
+        raise InputError(f"{need_offsets} (every method refused: "
+                         f"{'; '.join({**runs.refused, **runs.skipped}.values())})")
     bases = {s.name: s for s in surfaces}
     records = inspect_group([result_groups.Group(s.name, [s], meta=dict(s.meta))
                              for s in surfaces], "base", distance, progress=progress)
     counts = {}
-    for method, entities in results.items():
-        groups = result_groups.groups(diagnostics.surfaces_of(entities))
-        counts[method] = result_counts(groups)
-        if groups:
-            records += inspect_group(groups, "offset", distance, bases, method, progress)
+    for method, made in runs.results.items():
+        every = []
+        # each pair's offsets on their own (their joins measured with each other), under one
+        # progress stage
+        step = (lambda fraction, message="": None) if progress is None or len(made) == 1 \
+            else progress.stage(f"diagnostics of the {method} offsets", len(made))
+        for number, entities in enumerate(made):
+            step(number / len(made))
+            groups = result_groups.groups(diagnostics.surfaces_of(entities))
+            every += groups
+            if groups:
+                records += inspect_group(groups, "offset", distance, bases, method,
+                                         progress if len(made) == 1 else None)
+        counts[method] = result_counts(every)
     for record in records:
         record["figures"] = figures(record)
-    return Inspection(records, refused, counts, settings.used(surfaces), settings.defaults(),
-                      time.perf_counter() - start)
+    return Inspection(records, runs.refused, counts, settings.used(surfaces),
+                      settings.defaults(), time.perf_counter() - start, runs.skipped, runs.pairs)
 
 
 def result_counts(groups):
@@ -441,12 +510,28 @@ def write_ply(path, record):
                                                      include_attributes=True))
 
 
+def say_skipped(inspection):
+    """One line on stderr per method skipped (pair with no G1 pair in the file), after the
+    command's own line: a note, not a failure (exit 0)."""
+    from .inputs import note
+    for method, reason in inspection.skipped.items():
+        note(f"{method}: skipped: {reason}")
+
+
+def method_status(inspection, method):
+    """"ran", "refused: <reason>" or "skipped: <reason>" (pair with no G1 pair)."""
+    if method in inspection.refused:
+        return f"refused: {inspection.refused[method]}"
+    if method in inspection.skipped:
+        return f"skipped: {inspection.skipped[method]}"
+    return "ran"
+
+
 def report(args, inspection):
-    refused = inspection.refused
     return {"input": str(args.input), "distance": float(args.distance),
             "settings": inspection.settings, "defaults": inspection.defaults,
-            "methods": {m: ("refused: " + refused[m]) if m in refused else "ran"
-                        for m in methods_of(args)},
+            "methods": {m: method_status(inspection, m) for m in methods_of(args)},
+            "pairs": inspection.pairs,
             "counts": inspection.counts,
             "objects": [r["figures"] for r in inspection.records],
             "seconds": inspection.seconds}
@@ -470,6 +555,7 @@ def diagnose(args):
             write_ply(out / name, record)
         write_file(out / "report.json", report_text(report(args, inspection)))
     say(f"{len(records)} inspection meshes and report.json written to {out}")
+    say_skipped(inspection)
     return 0
 
 
@@ -499,7 +585,7 @@ def render(args):
         args.input, args.distance, Settings.of(args),
         need_offsets=(f"{diagnostic.lower()}: no offset to show"
                       if diagnostic == "OFFSET_ERROR" else None), progress=progress)
-    refused = inspection.refused
+    refused = {**inspection.refused, **inspection.skipped}
     pictures = pictures_of(inspection.records, diagnostic, methods_of(args))
     if not pictures:
         raise InputError(f"{diagnostic.lower()}: no offset to show (every method refused: "
@@ -515,6 +601,7 @@ def render(args):
         write_index(out / "index.html", args, diagnostic, entries, refused)
         write_file(out / "report.json", report_text(report(args, inspection)))
     say(f"{len(entries)} picture(s) and index.html written to {out}")
+    say_skipped(inspection)
     return 0
 
 

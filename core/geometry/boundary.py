@@ -325,6 +325,35 @@ def join_candidates(surfaces):
     return [(int(p // count), int(p % count)) for p in pairs]
 
 
+def common_boundaries(surfaces):
+    """(i, j, CommonBoundary) of every two B-spline surfaces (i < j, in lexicographic order)
+    that have a common boundary under common_boundary_or_none's default tolerance: only the
+    join_candidates are matched; edges that coincide but run apart are no common boundary."""
+    for i, j in join_candidates(surfaces):
+        try:
+            common = common_boundary_or_none(surfaces[i], surfaces[j])
+        except InputError:
+            common = None
+        if common is not None:
+            yield i, j, common
+
+
+def g1_joins(surfaces, angle_tolerance_deg):
+    """([(i, j, CommonBoundary)] of the surfaces that join G1 - their unit normals agree within
+    angle_tolerance_deg along the whole common boundary and neither lies back over the other:
+    check_g1, the pair method's own test, Satoh et al. Sec. 3.1 -, the number of common
+    boundaries found, G1 or not)."""
+    joins, found = [], 0
+    for i, j, common in common_boundaries(surfaces):
+        found += 1
+        try:
+            check_g1(surfaces[i], surfaces[j], common, angle_tolerance_deg)
+        except InputError:
+            continue
+        joins.append((i, j, common))
+    return joins, found
+
+
 def _tolerance(a, b, tolerance):
     tol = DEFAULT_RELATIVE_TOLERANCE * model_size(a, b) if tolerance is None else float(tolerance)
     if not (np.isfinite(tol) and tol > 0):

@@ -234,19 +234,14 @@ def _joins(surfaces, bases):
     references = {i: reference_of(s, bases) for i, s in enumerate(surfaces)
                   if s.kind == "bspline_surface"}
     indices = list(references)
-    # only the pairs whose corners can coincide (boundary.join_candidates: every other pair
-    # has no common boundary), in the order of a search over all pairs
+    # (boundary.common_boundaries: only the pairs whose corners can coincide are matched), in
+    # the order of a search over all pairs
     partners = {i: [] for i in indices}
-    for k, m in boundary.join_candidates([references[i] for i in indices]):
-        partners[indices[k]].append(indices[m])
+    for k, m, common in boundary.common_boundaries([references[i] for i in indices]):
+        partners[indices[k]].append((indices[m], common))
     for i, reference in references.items():
-        for j in partners[i]:
-            try:
-                common = boundary.common_boundary_or_none(reference, references[j])
-            except InputError:
-                common = None  # edges that coincide but run apart: no join to measure
-            if common is not None:
-                yield i, j, common
+        for j, common in partners[i]:
+            yield i, j, common
         for seam in boundary.seams(reference):
             yield i, i, seam
 

@@ -113,7 +113,7 @@ def inspected(folder, name, surfaces, distance):
     path = folder / f"{name}.json"
     exchange.write(path, surfaces)
     found = inspect.inspect_file(path, distance)
-    assert set(found.refused) == {"pair"}  # one surface: the pair method needs two
+    assert not found.refused and set(found.skipped) == {"pair"}  # one surface: no G1 pair
     return {(r["method"], r["name"]): r["figures"] for r in found.records}
 
 
@@ -412,3 +412,47 @@ def test_diagnose_of_a_bpt_file_records_its_tolerance_and_every_default(lid, tmp
     for record in offsets:
         assert record["tolerance"] == pytest.approx(expected, rel=1e-12)
         assert record["max_offset_error"] <= record["tolerance"]
+
+
+def test_diagnose_runs_pair_on_every_g1_pair_of_the_file(lid, tmp_path):
+    """Issue 16: pair was refused for every real file (it needs two surfaces). The lid's four
+    patches join G1 in a ring of four: pair runs on each pair, and each pair's offsets join
+    with no gap and no crease (Satoh et al.), named after the partner."""
+    from offset_inspector.core.formats import bpt
+    from offset_inspector.core.geometry import boundary
+    patches = bpt.read(lid)
+    joins, _ = boundary.g1_joins(patches, 1.0)
+    expected = [[patches[i].name, patches[j].name] for i, j, _ in joins]
+    assert len(expected) == 4
+    result = run("diagnose", lid, "--distance", "0.05", "--methods", "pair", "--out", tmp_path)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert not [line for line in result.stderr.splitlines() if ": progress: " not in line]
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["methods"] == {"pair": "ran"}
+    assert report["pairs"] == [{"surfaces": pair, "status": "ran"} for pair in expected]
+    assert report["counts"]["pair"]["offsets"] == 2 * len(expected)
+    offsets = {o["name"]: o for o in report["objects"] if o["role"] == "offset"}
+    for a, b in expected:
+        for name, partner in ((a, b), (b, a)):
+            record = offsets[f"{name}.offset (with {partner})"]
+            assert record["source"] == [name]
+            assert record["gap"] <= 1e-9 and record["crease_deg"] <= 1e-4
+            assert record["max_offset_error"] <= record["tolerance"]
+
+
+def test_pair_is_skipped_with_one_line_when_no_two_surfaces_join_g1(tmp_path):
+    from offset_inspector.core.formats import exchange
+    from ..core.geometry.test_boundary import kinked_pair
+    source = tmp_path / "creased.json"
+    exchange.write(source, list(kinked_pair(121.0)))
+    out = tmp_path / "out"
+    result = run("diagnose", source, "--distance", "0.1", "--out", out)
+    assert result.returncode == 0, result.stderr[-2000:]
+    (line,) = [line for line in result.stderr.splitlines() if ": progress: " not in line]
+    assert line == ("offset_inspector: pair: skipped: no two surfaces share a G1 boundary (unit "
+                    "normals within 1 degree along a common edge; 1 common boundary found, "
+                    "none G1)")
+    report = json.loads((out / "report.json").read_text())
+    assert report["methods"]["pair"] == line.split("pair: ", 1)[1]
+    assert report["methods"]["elber"] == report["methods"]["independent"] == "ran"
+    assert report["pairs"] == [] and "pair" not in report["counts"]

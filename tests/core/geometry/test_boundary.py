@@ -295,3 +295,42 @@ def test_closed_boundaries_with_their_seams_apart_are_refused():
     with pytest.raises(InputError, match="Body u=1 and Turned u=0 coincide as point sets but "
                                          "their end points differ"):
         boundary.find_common_boundary(body, turned)
+
+
+def test_g1_joins_of_the_teapot_are_every_pair_check_g1_accepts():
+    """g1_joins (the batch's choice of pairs for the pair method) against the search over all
+    pairs: the same pairs, and every common boundary counted."""
+    patches = bpt.read(TEAPOT)
+    joins, found = boundary.g1_joins(patches, 1.0)
+    every, accepted = 0, []
+    for i in range(len(patches)):
+        for j in range(i + 1, len(patches)):
+            try:
+                common = boundary.common_boundary_or_none(patches[i], patches[j])
+            except InputError:
+                continue
+            if common is None:
+                continue
+            every += 1
+            try:
+                boundary.check_g1(patches[i], patches[j], common, 1.0)
+            except InputError:
+                continue
+            accepted.append((i, j))
+    assert [(i, j) for i, j, _ in joins] == accepted and found == every
+    assert accepted  # the teapot's patches join smoothly
+
+
+@settings(max_examples=15)
+@given(st.integers(0, 2 ** 32 - 1), st.sampled_from([0.4, 0.7]),
+       st.floats(5.0, 150.0))
+def test_g1_joins_finds_a_split_surface_and_not_a_crease(seed, knot, angle):
+    """A bicubic surface cut at an interior knot joins C1, so G1; a kinked pair of planes meets
+    at a crease of `angle` degrees: a common boundary, no G1 join."""
+    left, right = split_at_knot(bicubic(np.random.default_rng(seed)), knot)
+    flat, turned = kinked_pair(angle)
+    turned = BSplineSurface(turned.degree, turned.knots, turned.points + [0, 0, 50.0],
+                            name="Turned")  # far from the split pieces
+    flat = BSplineSurface(flat.degree, flat.knots, flat.points + [0, 0, 50.0], name="Flat")
+    joins, found = boundary.g1_joins([flat, left, turned, right], 1.0)
+    assert [(i, j) for i, j, _ in joins] == [(1, 3)] and found == 2
