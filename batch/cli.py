@@ -166,11 +166,12 @@ def build_parser():
                       "records it with every default used")
     diagnose.add_argument("--tolerance", type=positive_float, metavar="T", help=tolerance_help)
 
-    render = subs.add_parser("render", help="render a diagnostic to PNG")
+    render = subs.add_parser("render", help="render diagnostics to PNG")
     render.add_argument("input", metavar=INPUT_METAVAR)
     render.add_argument("--distance", required=True, type=finite_float, metavar="D")
-    render.add_argument("--diagnostic", required=True, metavar="NAME",
-                        help=f"one of {DIAGNOSTIC_CHOICES} (any case)")
+    render.add_argument("--diagnostic", required=True, metavar="NAME[,NAME]",
+                        help=f"one or more, comma-separated, of {DIAGNOSTIC_CHOICES} (any "
+                             "case): all pictured from one inspection")
     render.add_argument("--out", required=True, type=output_path, metavar="DIR")
     render.add_argument("--engine", choices=("workbench", "cycles"),
                         help="default workbench")

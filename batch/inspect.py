@@ -44,8 +44,9 @@ object's own inspection mesh:
   and flags);
 - timings: diagnostics, joins (and offset) in seconds.
 
-render IN --distance D --diagnostic NAME --out DIR [--engine workbench|cycles] [--views]: the
-same inspection, then one picture per object group showing the diagnostic (the bases for
+render IN --distance D --diagnostic NAME[,NAME] --out DIR [--engine workbench|cycles] [--views]:
+the same inspection (once, whatever the diagnostics), then for each diagnostic one picture per
+object group showing it (the bases for
 curvature, cusp, zebra, draft, gap and crease; each method's offsets for offset error, gap and
 crease), with the colour legend drawn into the picture (bridge.inspection.legend), from one view
 or, with --views, from four (objects with no face are left out of the pictures, a group with
@@ -574,31 +575,45 @@ def pictures_of(records, diagnostic, methods=METHODS):
     return groups
 
 
+def diagnostics_of(args):
+    """The canonical names of render's --diagnostic a,b,c (any case, each once, in order), or
+    InputError naming the unknown one and the choices."""
+    parts = [part for part in str(args.diagnostic).split(",") if part.strip()]
+    if not parts:
+        raise InputError(f"--diagnostic {args.diagnostic!r}: give one or more diagnostics, "
+                         "comma-separated")
+    return tuple(dict.fromkeys(diagnostics.diagnostic_name(part) for part in parts))
+
+
 def render(args):
+    """One inspection of the file, then the pictures of every diagnostic of --diagnostic
+    a,b,c from it (one index.html and report.json for them all)."""
     from .progress import Progress
-    diagnostic = diagnostics.diagnostic_name(args.diagnostic)  # refused before any work
+    chosen = diagnostics_of(args)  # refused before any work
     import_bpy()  # InputError without Blender's bpy
     from .inputs import check_output_folder
     check_output_folder(args.out)
     progress = Progress()
     inspection = inspect_file(
         args.input, args.distance, Settings.of(args),
-        need_offsets=(f"{diagnostic.lower()}: no offset to show"
-                      if diagnostic == "OFFSET_ERROR" else None), progress=progress)
+        need_offsets=("offset_error: no offset to show" if "OFFSET_ERROR" in chosen else None),
+        progress=progress)
     refused = {**inspection.refused, **inspection.skipped}
-    pictures = pictures_of(inspection.records, diagnostic, methods_of(args))
-    if not pictures:
-        raise InputError(f"{diagnostic.lower()}: no offset to show (every method refused: "
-                         f"{'; '.join(refused.values())})")
+    pictures = {d: pictures_of(inspection.records, d, methods_of(args)) for d in chosen}
+    for diagnostic, shown in pictures.items():
+        if not shown:
+            raise InputError(f"{diagnostic.lower()}: no offset to show (every method refused: "
+                             f"{'; '.join(refused.values())})")
     views = VIEWS if args.views else {"front": VIEWS["front"]}
     with new_output_folder(args.out) as out:
+        entries = []
         with blender_console_quiet() as stderr:
             progress.stream = stderr  # the command's own stderr, not Blender's (muted)
-            entries = render_pictures(out, pictures, diagnostic, views,
-                                      args.engine or DEFAULT_ENGINE,
-                                      progress)
+            for diagnostic in chosen:
+                entries += render_pictures(out, pictures[diagnostic], diagnostic, views,
+                                           args.engine or DEFAULT_ENGINE, progress)
         progress.stream = None
-        write_index(out / "index.html", args, diagnostic, entries, refused)
+        write_index(out / "index.html", args, ", ".join(chosen), entries, refused)
         write_file(out / "report.json", report_text(report(args, inspection)))
     say(f"{len(entries)} picture(s) and index.html written to {out}")
     say_skipped(inspection)

@@ -456,3 +456,45 @@ def test_pair_is_skipped_with_one_line_when_no_two_surfaces_join_g1(tmp_path):
     assert report["methods"]["pair"] == line.split("pair: ", 1)[1]
     assert report["methods"]["elber"] == report["methods"]["independent"] == "ran"
     assert report["pairs"] == [] and "pair" not in report["counts"]
+
+
+def test_render_pictures_several_diagnostics_from_one_inspection(lid, tmp_path, addon):
+    """Issue 16: one diagnostic per run, everything recomputed each time. --diagnostic a,b,c
+    (any case) pictures them all from one inspection, the same pictures separate runs make,
+    with one index.html and report.json (its settings: the defaults used)."""
+    import time
+    common = ["--distance", "0.05", "--methods", "elber"]
+    start = time.perf_counter()
+    result = run("render", lid, *common, "--diagnostic", "CUSP,gap,Offset_Error,cusp",
+                 "--out", tmp_path / "all")
+    together = time.perf_counter() - start
+    assert result.returncode == 0, result.stderr[-3000:]
+    names = sorted(p.name for p in (tmp_path / "all").glob("*.png"))
+    assert names == ["cusp.input_surfaces.front.png", "gap.elber_offsets.front.png",
+                     "gap.input_surfaces.front.png", "offset_error.elber_offsets.front.png"]
+    text = (tmp_path / "all" / "index.html").read_text()
+    assert all(name in text for name in names)
+    report = json.loads((tmp_path / "all" / "report.json").read_text())
+    assert report["settings"]["engine"] == "workbench" and report["settings"]["views"] == [
+        "front"]
+    assert {"engine", "views", "tolerance"} <= set(report["defaults"])
+    start = time.perf_counter()
+    for diagnostic in ("cusp", "gap", "offset_error"):
+        result = run("render", lid, *common, "--diagnostic", diagnostic,
+                     "--out", tmp_path / diagnostic)
+        assert result.returncode == 0, result.stderr[-3000:]
+    apart = time.perf_counter() - start
+    for name in names:
+        alone = png_pixels(tmp_path / name.split(".")[0] / name)
+        assert np.abs(png_pixels(tmp_path / "all" / name) - alone).max() <= 2 / 255, name
+    print(f"render of 3 diagnostics: {together:.1f} s in one run, {apart:.1f} s in three")
+    assert together < apart
+
+
+def test_render_refuses_an_unknown_diagnostic_in_a_list_before_any_work(lid, tmp_path):
+    out = tmp_path / "out"
+    assert_refused(run("render", lid, "--distance", "0.05", "--diagnostic", "cusp,shine",
+                       "--out", out), "unknown diagnostic 'shine'", "offset_error")
+    assert_refused(run("render", lid, "--distance", "0.05", "--diagnostic", ",",
+                       "--out", out), "give one or more diagnostics")
+    assert not out.exists()
