@@ -12,6 +12,14 @@ from offset_inspector.core.formats import exchange
 from .test_fuzz_batch import PREFIX, run_main, sheet
 
 PROGRESS = PREFIX + "progress: "
+PAIR_SKIPPED = PREFIX + "pair: skipped: "  # the two sheets lie on each other: no G1 pair
+
+
+def without_the_pair_note(err):
+    """stderr's lines but the one saying the pair method was skipped (after the result)."""
+    lines = err.splitlines()
+    assert [line for line in lines if line.startswith(PAIR_SKIPPED)] == lines[-1:]
+    return lines[:-1]
 
 
 @pytest.fixture
@@ -33,7 +41,7 @@ def test_a_run_shorter_than_the_wait_prints_no_progress(source, tmp_path, monkey
     monkeypatch.setattr(progress, "AFTER", 3600.0)
     monkeypatch.setattr(progress, "EVERY", 0.0)
     code, out, err = run_main("diagnose", source, "--distance", "0.1", "--out", tmp_path / "d")
-    assert code == 0 and err == ""
+    assert code == 0 and without_the_pair_note(err) == []
     assert "inspection meshes and report.json written" in out
 
 
@@ -47,7 +55,7 @@ def test_the_wait_can_be_set_in_the_environment(monkeypatch, value, after):
 def test_a_long_run_reports_every_stage_on_stderr_and_writes_the_same(source, tmp_path, at_once):
     code, out, err = run_main("diagnose", source, "--distance", "0.1", "--out", tmp_path / "d")
     assert code == 0
-    lines = err.splitlines()
+    lines = without_the_pair_note(err)
     assert lines and all(line.startswith(PROGRESS) for line in lines)
     text = "\n".join(lines)
     for stage in ("offset elber", "offset independent", "diagnostics of the base surfaces 2/2",
