@@ -234,8 +234,8 @@ def pair_runs(surfaces, distance, tolerance, runs, progress=None):
     the file that join G1 (core.geometry.boundary.g1_joins, at the method's angle tolerance),
     into runs: one result list per pair, a pair the method refuses (a cusp at this distance,
     edges parameterised apart) in runs.pairs with its reason. No G1 pair: the method is
-    skipped (say_skipped: one line on stderr once the command succeeded). The results of a
-    file of more than one pair are named "<surface>.offset (with <partner>)": a surface of
+    skipped (say_skipped: one line on stderr once the command succeeded). Unless the file is
+    just that pair, the results are named "<surface>.offset (with <partner>)": a surface of
     several pairs has an offset in each."""
     from ..core.geometry import boundary
     candidates = [s for s in surfaces if s.kind == "bspline_surface"]
