@@ -1,7 +1,9 @@
 """The batch inspection behind `diagnose` and `render` (cli calls diagnose(args) / render(args)).
 
-diagnose IN --distance D --out DIR: the surfaces of IN (exchange JSON or .blend) are offset by
-D with every batch method that accepts them (--methods, default METHODS; exact also works, its
+diagnose IN --distance D --out DIR [--tolerance T]: the surfaces of IN (any input of
+inputs.read_entities) are offset by D, each method with one tolerance (Settings: T, else 1e-3 of
+the file's diagonal), with every batch method that accepts them (--methods, default METHODS;
+pair on every two surfaces that join G1: pair_runs; exact also works, its
 offsets are Bastl et al.'s of the quadratic spline, on the --grid given or its default; a
 method refusing the input is listed in the report with its reason), and every object, base or
 offset, gets an inspection mesh with its diagnostics (core.diagnostics) written as a binary PLY
@@ -9,7 +11,8 @@ with the oi_* vertex attributes, oi_patch per face and the vertex colours of its
 diagnostic. An offset object is one result entity, except for the exact method: its pieces of
 one surface are ONE object "<surface>.offset" (bridge.result_groups; oi_patch tells the pieces
 apart), the triangles of the quadratic spline they are exact offsets of are counted with it
-(approximation_triangles), not shown as offsets. report.json holds "counts" ({method: offsets
+(approximation_triangles), not shown as offsets. report.json holds "settings" and "defaults"
+(every setting of the run, and how those not given were chosen), "counts" ({method: offsets
 (objects), offset_pieces (their entities), approximation_triangles}) and the figures per object
 ("objects", one record per base and per method's offset object), each measured on that
 object's own inspection mesh:
@@ -41,8 +44,9 @@ object's own inspection mesh:
   and flags);
 - timings: diagnostics, joins (and offset) in seconds.
 
-render IN --distance D --diagnostic NAME --out DIR [--engine workbench|cycles] [--views]: the
-same inspection, then one picture per object group showing the diagnostic (the bases for
+render IN --distance D --diagnostic NAME[,NAME] --out DIR [--engine workbench|cycles] [--views]:
+the same inspection (once, whatever the diagnostics), then for each diagnostic one picture per
+object group showing it (the bases for
 curvature, cusp, zebra, draft, gap and crease; each method's offsets for offset error, gap and
 crease), with the colour legend drawn into the picture (bridge.legend; every picture on one
 colour scale, core.inspection.scales), from one view
@@ -65,6 +69,7 @@ raises InputError before the output folder is made: batch.cli prints one line an
 failure once the folder is made removes what the command added (inputs.new_output_folder).
 """
 import contextlib
+import dataclasses
 import html
 import json
 import math
@@ -80,7 +85,8 @@ from ..bridge import result_groups
 from ..core import methods, offset
 from ..core.formats import exchange
 from ..core.inspection import diagnostics, scales
-from ..core.methods.satoh import pair
+from ..core.methods.satoh.pair import DEFAULT_ANGLE_DEG
+from ..core.splines.bspline import DEFAULT_RELATIVE_TOLERANCE, default_tolerance
 from ..core.errors import InputError
 from .inputs import check_distance_scale, import_bpy, new_output_folder, read_entities, say
 
@@ -97,12 +103,72 @@ def methods_of(args):
 def grid_of(args):
     """The exact method's spline grid a command gives (--grid), else None (its default)."""
     return getattr(args, "grid", None)
+
+
+@dataclasses.dataclass
+class Settings:
+    """What one diagnose / render run offsets with: the given options, None where the default
+    is used (`used` and `defaults` say what the default came to and how)."""
+    methods: tuple = METHODS
+    tolerance: float = None  # --tolerance
+    grid: tuple = None       # --grid (exact)
+    given_methods: bool = False
+    engine: str = None       # render: --engine (None: diagnose, or the default)
+    views: bool = None       # render: --views (None: diagnose)
+
+    @classmethod
+    def of(cls, args):
+        return cls(methods_of(args), getattr(args, "tolerance", None), grid_of(args),
+                   getattr(args, "methods", None) is not None, getattr(args, "engine", None),
+                   getattr(args, "views", None))
+
+    def method_tolerance(self, method, surfaces):
+        """The tolerance a method is given: --tolerance, else 1e-3 of the bounding-box diagonal
+        of all the file's surfaces (one figure for the whole run, every method; the exact
+        method's grid is the one it asks for)."""
+        if self.tolerance is not None:
+            return self.tolerance
+        return default_tolerance(*surfaces)
+
+    def used(self, surfaces):
+        """The report's "settings": every setting of the run, given or defaulted."""
+        out = {"methods": list(self.methods),
+               "tolerance": self.tolerance if self.tolerance is not None
+               else default_tolerance(*surfaces)}
+        if "exact" in self.methods:
+            out["grid"] = "x".join(map(str, self.grid)) if self.grid else None
+        if "pair" in self.methods:
+            out["angle_tolerance_deg"] = DEFAULT_ANGLE_DEG
+        if self.views is not None:  # render
+            out["engine"] = self.engine or DEFAULT_ENGINE
+            out["views"] = list(VIEWS if self.views else ("front",))
+        return out
+
+    def defaults(self):
+        """The report's "defaults": {setting: how its default was chosen} of those not given."""
+        out = {}
+        if not self.given_methods:
+            out["methods"] = "the batch's default methods (core.methods batch_default)"
+        if self.tolerance is None:
+            out["tolerance"] = (f"{DEFAULT_RELATIVE_TOLERANCE:g} of the bounding-box diagonal"
+                                " of the file's surfaces")
+        if "exact" in self.methods and self.grid is None:
+            out["grid"] = ("exact: the grid the tolerance asks for per surface (each "
+                           "object's grid)")
+        if "pair" in self.methods:
+            out["angle_tolerance_deg"] = "the pair method's (Satoh et al.'s) 1 degree"
+        if self.views is not None and self.engine is None:
+            out["engine"] = DEFAULT_ENGINE
+        if self.views is False:
+            out["views"] = "the front view only (--views: four)"
+        return out
 BASE_DIAGNOSTICS = ("CURVATURE", "CUSP", "ZEBRA", "DRAFT")
 JOIN_DIAGNOSTIC = "GAP"             # writes oi_gap and oi_crease_deg
 HEADLINE = {"base": "oi_cusp", "offset": "oi_offset_error"}  # the PLY vertex colours
 VIEWS = {"front": (0.55, -1.0, 0.42), "back": (-0.55, 1.0, 0.42), "top": (0.05, -0.3, 1.0),
          "below": (0.35, -0.7, -0.6)}
 RESOLUTION = (960, 540)
+DEFAULT_ENGINE = "workbench"  # render without --engine
 RESOLUTION_PER_SPAN = 16  # mesh samples per knot span (fewer on big surfaces: VERTEX_BUDGET)
 ZEBRA_VIEW = tuple(-c for c in VIEWS["front"])  # zebra stripes as the front view sees them
 # The zebra stripes: light lines in the front view's picture plane, inclined
@@ -128,19 +194,78 @@ def check_distance(distance, surfaces=()):
     return check_distance_scale(surfaces, distance)
 
 
-def run_methods(surfaces, distance, methods=METHODS, grid=None, progress=None):
-    """({method: results}, {method: reason refused}) of the batch methods on the surfaces
-    (grid: the exact method's spline grid, None for its default; progress: a
-    batch.progress.Progress, or None)."""
-    results, refused = {}, {}
-    for method in methods:
+@dataclasses.dataclass
+class MethodRuns:
+    """What run_methods made: results {method: [results of one run]} (one run per method; the
+    pair method one per G1 pair, each inspected on its own), refused {method: reason},
+    skipped {method: reason} (pair with no G1 pair in the file), pairs (the pair method's runs:
+    [{"surfaces": [a, b], "status": "ran" | "refused: ..."}])."""
+    results: dict = dataclasses.field(default_factory=dict)
+    refused: dict = dataclasses.field(default_factory=dict)
+    skipped: dict = dataclasses.field(default_factory=dict)
+    pairs: list = dataclasses.field(default_factory=list)
+
+
+def run_methods(surfaces, distance, settings=None, progress=None):
+    """MethodRuns of the methods of the Settings on the surfaces (each with its tolerance, the
+    exact method with its grid; pair on every two surfaces that join G1: pair_runs; progress:
+    a batch.progress.Progress, or None)."""
+    settings = settings or Settings()
+    runs = MethodRuns()
+    for method in settings.methods:
+        stage = None if progress is None else progress.stage(f"offset {method}")
+        if method == "pair":
+            pair_runs(surfaces, distance, settings.method_tolerance(method, surfaces), runs,
+                      stage)
+            continue
         try:
-            results[method] = offset.offset(
-                surfaces, method, distance, grid=grid if method == "exact" else None,
-                progress=None if progress is None else progress.stage(f"offset {method}"))
+            runs.results[method] = [offset.offset(
+                surfaces, method, distance, settings.method_tolerance(method, surfaces),
+                grid=settings.grid if method == "exact" else None, progress=stage)]
         except InputError as err:
-            refused[method] = str(err)
-    return results, refused
+            runs.refused[method] = str(err)
+    return runs
+
+
+def pair_runs(surfaces, distance, tolerance, runs, progress=None):
+    """The pair method (Satoh et al.: two G1-joined surfaces) on every two B-spline surfaces of
+    the file that join G1 (core.geometry.boundary.g1_joins, at the method's angle tolerance),
+    into runs: one result list per pair, a pair the method refuses (a cusp at this distance,
+    edges parameterised apart) in runs.pairs with its reason. No G1 pair: the method is
+    skipped (say_skipped: one line on stderr once the command succeeded). Unless the file is
+    just that pair, the results are named "<surface>.offset (with <partner>)": a surface of
+    several pairs has an offset in each."""
+    from ..core.geometry import boundary
+    candidates = [s for s in surfaces if s.kind == "bspline_surface"]
+    joins, found = boundary.g1_joins(candidates, DEFAULT_ANGLE_DEG)
+    if not joins:
+        reason = (f"no two surfaces share a G1 boundary (unit normals within "
+                  f"{DEFAULT_ANGLE_DEG:g} degree along a common edge; {found} common "
+                  f"boundar{'y' if found == 1 else 'ies'} found, none G1)")
+        runs.skipped["pair"] = reason
+        return
+    whole = len(joins) == 1 and len(candidates) == len(surfaces) == 2
+    made, reasons = [], []
+    for number, (i, j, _) in enumerate(joins):
+        a, b = candidates[i], candidates[j]
+        if progress is not None:
+            progress(number / len(joins), f"{a.name} + {b.name}")
+        try:
+            results = offset.offset([a, b], "pair", distance, tolerance)
+        except InputError as err:
+            runs.pairs.append({"surfaces": [a.name, b.name], "status": f"refused: {err}"})
+            reasons.append(str(err))
+            continue
+        if not whole:
+            for result, partner in zip(results, (b, a)):
+                result.name = f"{result.name} (with {partner.name})"
+        runs.pairs.append({"surfaces": [a.name, b.name], "status": "ran"})
+        made.append(results)
+    if made:
+        runs.results["pair"] = made
+    else:
+        runs.refused["pair"] = (f"every one of the {len(joins)} G1 pair(s) refused: "
+                                f"{'; '.join(dict.fromkeys(reasons))}")
 
 
 def inspect_group(groups, role, distance, bases=None, method=None, progress=None):
@@ -182,33 +307,59 @@ def inspect_group(groups, role, distance, bases=None, method=None, progress=None
     return records
 
 
-def inspect_file(path, distance, methods=METHODS, grid=None, need_offsets=None,
-                 progress=None):
-    """(records of the bases and of every method's offsets, {method: refusal}, {method:
-    counts}, seconds). An offset record is one object (result_groups: the exact method's pieces
-    of a surface are one, its quadratic spline's triangles counted with it, not shown).
-    need_offsets: a message; InputError with it (and the methods' refusals) when every method
-    refused, before the inspection. progress: a batch.progress.Progress (its lines on stderr
-    for a long run, only once the inputs are checked), or None."""
+@dataclasses.dataclass
+class Inspection:
+    """What inspect_file found: records (the bases', then every method's offsets'), refused
+    {method: reason}, counts {method: result_counts}, settings and defaults (Settings.used,
+    Settings.defaults), seconds."""
+    records: list
+    refused: dict
+    counts: dict
+    settings: dict
+    defaults: dict
+    seconds: float
+    skipped: dict = dataclasses.field(default_factory=dict)
+    pairs: list = dataclasses.field(default_factory=list)
+
+
+def inspect_file(path, distance, settings=None, need_offsets=None, progress=None):
+    """The Inspection of a file's surfaces offset by the distance with the Settings' methods.
+    An offset record is one object (result_groups: the exact method's pieces of a surface are
+    one, its quadratic spline's triangles counted with it, not shown). need_offsets: a
+    message; InputError with it (and the methods' refusals) when every method refused, before
+    the inspection. progress: a batch.progress.Progress (its lines on stderr for a long run,
+    only once the inputs are checked), or None."""
     start = time.perf_counter()
+    settings = settings or Settings()
     surfaces = read_surfaces(path)
     distance = check_distance(distance, surfaces)
     offset.check_work(surfaces)  # (every method and the inspection mesh: refused before work)
-    results, refused = run_methods(surfaces, distance, methods, grid, progress)
-    if need_offsets and not results:
-        raise InputError(f"{need_offsets} (every method refused: {'; '.join(refused.values())})")
+    runs = run_methods(surfaces, distance, settings, progress)
+    if need_offsets and not runs.results:
+        raise InputError(f"{need_offsets} (every method refused: "
+                         f"{'; '.join({**runs.refused, **runs.skipped}.values())})")
     bases = {s.name: s for s in surfaces}
     records = inspect_group([result_groups.Group(s.name, [s], meta=dict(s.meta))
                              for s in surfaces], "base", distance, progress=progress)
     counts = {}
-    for method, entities in results.items():
-        groups = result_groups.groups(diagnostics.surfaces_of(entities))
-        counts[method] = result_counts(groups)
-        if groups:
-            records += inspect_group(groups, "offset", distance, bases, method, progress)
+    for method, made in runs.results.items():
+        every = []
+        # each pair's offsets on their own (their joins measured with each other), under one
+        # progress stage
+        step = (lambda fraction, message="": None) if progress is None or len(made) == 1 \
+            else progress.stage(f"diagnostics of the {method} offsets", len(made))
+        for number, entities in enumerate(made):
+            step(number / len(made))
+            groups = result_groups.groups(diagnostics.surfaces_of(entities))
+            every += groups
+            if groups:
+                records += inspect_group(groups, "offset", distance, bases, method,
+                                         progress if len(made) == 1 else None)
+        counts[method] = result_counts(every)
     for record in records:
         record["figures"] = figures(record)
-    return records, refused, counts, time.perf_counter() - start
+    return Inspection(records, runs.refused, counts, settings.used(surfaces),
+                      settings.defaults(), time.perf_counter() - start, runs.skipped, runs.pairs)
 
 
 def result_counts(groups):
@@ -357,12 +508,31 @@ def write_ply(path, record):
                                                      include_attributes=True))
 
 
-def report(args, records, refused, counts, seconds):
+def say_skipped(inspection):
+    """One line on stderr per method skipped (pair with no G1 pair in the file), after the
+    command's own line: a note, not a failure (exit 0)."""
+    from .inputs import note
+    for method, reason in inspection.skipped.items():
+        note(f"{method}: skipped: {reason}")
+
+
+def method_status(inspection, method):
+    """"ran", "refused: <reason>" or "skipped: <reason>" (pair with no G1 pair)."""
+    if method in inspection.refused:
+        return f"refused: {inspection.refused[method]}"
+    if method in inspection.skipped:
+        return f"skipped: {inspection.skipped[method]}"
+    return "ran"
+
+
+def report(args, inspection):
     return {"input": str(args.input), "distance": float(args.distance),
-            "methods": {m: ("refused: " + refused[m]) if m in refused else "ran"
-                        for m in methods_of(args)},
-            "counts": counts,
-            "objects": [r["figures"] for r in records], "seconds": seconds}
+            "settings": inspection.settings, "defaults": inspection.defaults,
+            "methods": {m: method_status(inspection, m) for m in methods_of(args)},
+            "pairs": inspection.pairs,
+            "counts": inspection.counts,
+            "objects": [r["figures"] for r in inspection.records],
+            "seconds": inspection.seconds}
 
 
 def diagnose(args):
@@ -371,9 +541,8 @@ def diagnose(args):
     import_trimesh()  # refused before any work
     check_output_folder(args.out)
     progress = Progress()
-    records, refused, counts, seconds = inspect_file(args.input, args.distance,
-                                                     methods_of(args), grid_of(args),
-                                                     progress=progress)
+    inspection = inspect_file(args.input, args.distance, Settings.of(args), progress=progress)
+    records = inspection.records
     names = unique_names([(f"{r['method']}." if r["method"] else "")
                           + f"{safe_name(r['name'])}.inspection.ply" for r in records])
     with new_output_folder(args.out) as out:
@@ -382,9 +551,9 @@ def diagnose(args):
             step(index / len(records), name)
             record["figures"]["mesh"] = name
             write_ply(out / name, record)
-        write_file(out / "report.json", report_text(report(args, records, refused, counts,
-                                                           seconds)))
+        write_file(out / "report.json", report_text(report(args, inspection)))
     say(f"{len(records)} inspection meshes and report.json written to {out}")
+    say_skipped(inspection)
     return 0
 
 
@@ -403,32 +572,48 @@ def pictures_of(records, diagnostic, methods=METHODS):
     return groups
 
 
+def diagnostics_of(args):
+    """The canonical names of render's --diagnostic a,b,c (any case, each once, in order), or
+    InputError naming the unknown one and the choices."""
+    parts = [part for part in str(args.diagnostic).split(",") if part.strip()]
+    if not parts:
+        raise InputError(f"--diagnostic {args.diagnostic!r}: give one or more diagnostics, "
+                         "comma-separated")
+    return tuple(dict.fromkeys(diagnostics.diagnostic_name(part) for part in parts))
+
+
 def render(args):
+    """One inspection of the file, then the pictures of every diagnostic of --diagnostic
+    a,b,c from it (one index.html and report.json for them all)."""
     from .progress import Progress
-    diagnostic = diagnostics.diagnostic_name(args.diagnostic)  # refused before any work
+    chosen = diagnostics_of(args)  # refused before any work
     import_bpy()  # InputError without Blender's bpy
     from .inputs import check_output_folder
     check_output_folder(args.out)
     progress = Progress()
-    records, refused, counts, seconds = inspect_file(
-        args.input, args.distance, methods_of(args), grid_of(args),
-        need_offsets=(f"{diagnostic.lower()}: no offset to show"
-                      if diagnostic == "OFFSET_ERROR" else None), progress=progress)
-    pictures = pictures_of(records, diagnostic, methods_of(args))
-    if not pictures:
-        raise InputError(f"{diagnostic.lower()}: no offset to show (every method refused: "
-                         f"{'; '.join(refused.values())})")
+    inspection = inspect_file(
+        args.input, args.distance, Settings.of(args),
+        need_offsets=("offset_error: no offset to show" if "OFFSET_ERROR" in chosen else None),
+        progress=progress)
+    refused = {**inspection.refused, **inspection.skipped}
+    pictures = {d: pictures_of(inspection.records, d, methods_of(args)) for d in chosen}
+    for diagnostic, shown in pictures.items():
+        if not shown:
+            raise InputError(f"{diagnostic.lower()}: no offset to show (every method refused: "
+                             f"{'; '.join(refused.values())})")
     views = VIEWS if args.views else {"front": VIEWS["front"]}
     with new_output_folder(args.out) as out:
+        entries = []
         with blender_console_quiet() as stderr:
             progress.stream = stderr  # the command's own stderr, not Blender's (muted)
-            entries = render_pictures(out, pictures, diagnostic, views, args.engine,
-                                      progress)
+            for diagnostic in chosen:
+                entries += render_pictures(out, pictures[diagnostic], diagnostic, views,
+                                           args.engine or DEFAULT_ENGINE, progress)
         progress.stream = None
-        write_index(out / "index.html", args, diagnostic, entries, refused)
-        write_file(out / "report.json", report_text(report(args, records, refused, counts,
-                                                           seconds)))
+        write_index(out / "index.html", args, ", ".join(chosen), entries, refused)
+        write_file(out / "report.json", report_text(report(args, inspection)))
     say(f"{len(entries)} picture(s) and index.html written to {out}")
+    say_skipped(inspection)
     return 0
 
 
@@ -436,7 +621,7 @@ def record_scale(records, shown):
     """The one core.inspection.scales.Scale of the attribute `shown` over these records
     (scales.shared_scale: anchored to the offsets' own tolerances, else the defaults)."""
     return scales.shared_scale(shown, [(r["entities"], r["values"]) for r in records],
-                               pair.DEFAULT_ANGLE_DEG)
+                               DEFAULT_ANGLE_DEG)
 
 
 def render_pictures(out, pictures, diagnostic, views, engine, progress=None):

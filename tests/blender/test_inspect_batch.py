@@ -12,7 +12,8 @@ import subprocess
 import numpy as np
 import pytest
 
-from ..support import assert_refused, png_pixels, run_command
+from ..conftest import TEAPOT
+from ..support import assert_refused, bpt_text, png_pixels, run_command
 
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
                   "--no-first-run", "--disable-background-networking",
@@ -33,6 +34,15 @@ def inputs(tmp_path_factory):
     exchange.write(folder / "circle.json", [primitives.circle()])
     (folder / "broken.json").write_text('{"format": "offset-inspector", "version": 1, "ent')
     return folder
+
+
+@pytest.fixture(scope="module")
+def lid(tmp_path_factory):
+    """The teapot's lid (its last four patches: two rings of two) as a .bpt file."""
+    from offset_inspector.core.formats import bpt
+    path = tmp_path_factory.mktemp("lid") / "lid.bpt"
+    path.write_text(bpt_text(bpt.read(TEAPOT)[28:32]))
+    return path
 
 
 def ply_vertex_data(path):
@@ -103,9 +113,9 @@ def inspected(folder, name, surfaces, distance):
     from offset_inspector.core.formats import exchange
     path = folder / f"{name}.json"
     exchange.write(path, surfaces)
-    records, refused, _, _ = inspect.inspect_file(path, distance)
-    assert set(refused) == {"pair"}  # one surface: the pair method needs two
-    return {(r["method"], r["name"]): r["figures"] for r in records}
+    found = inspect.inspect_file(path, distance)
+    assert not found.refused and set(found.skipped) == {"pair"}  # one surface: no G1 pair
+    return {(r["method"], r["name"]): r["figures"] for r in found.records}
 
 
 @pytest.mark.parametrize("ratio", [0.6, 1.2])
@@ -402,3 +412,115 @@ def test_a_real_exact_offset_with_an_empty_piece_is_inspected(bpy, addon, tmp_pa
     report = json.loads((out / "report.json").read_text())
     assert [o["name"] for o in report["objects"]] == [triangle.name, f"{triangle.name}.offset"]
     assert report["counts"]["exact"]["offsets"] == 1
+
+
+@pytest.mark.parametrize("tolerance", [None, 2e-3])
+def test_diagnose_of_a_bpt_file_records_its_tolerance_and_every_default(lid, tmp_path,
+                                                                          tolerance):
+    """Issue 16: diagnose had no --tolerance and did not say which it used. The one given, or
+    1e-3 of the whole file's diagonal, is every (non-exact) method's and is in report.json
+    with every default used."""
+    from offset_inspector.core.formats import bpt
+    from offset_inspector.core.splines.bspline import bounding_box_diagonal
+    given = [] if tolerance is None else ["--tolerance", str(tolerance)]
+    result = run("diagnose", lid, "--distance", "0.05", "--methods", "ELBER,Independent",
+                 *given, "--out", tmp_path)
+    assert result.returncode == 0, result.stderr[-2000:]
+    report = json.loads((tmp_path / "report.json").read_text())
+    expected = tolerance or 1e-3 * bounding_box_diagonal(*bpt.read(lid))
+    assert report["settings"]["tolerance"] == pytest.approx(expected, rel=1e-12)
+    assert report["settings"]["methods"] == ["elber", "independent"]
+    assert ("tolerance" in report["defaults"]) == (tolerance is None)
+    assert "methods" not in report["defaults"]  # given
+    offsets = [o for o in report["objects"] if o["role"] == "offset"]
+    assert len(offsets) == 8 and {o["name"] for o in offsets} == {
+        f"lid.{n:02d}.offset" for n in range(4)}
+    for record in offsets:
+        assert record["tolerance"] == pytest.approx(expected, rel=1e-12)
+        assert record["max_offset_error"] <= record["tolerance"]
+
+
+def test_diagnose_runs_pair_on_every_g1_pair_of_the_file(lid, tmp_path):
+    """Issue 16: pair was refused for every real file (it needs two surfaces). The lid's four
+    patches join G1 in a ring of four: pair runs on each pair, and each pair's offsets join
+    with no gap and no crease (Satoh et al.), named after the partner."""
+    from offset_inspector.core.formats import bpt
+    from offset_inspector.core.geometry import boundary
+    patches = bpt.read(lid)
+    joins, _ = boundary.g1_joins(patches, 1.0)
+    expected = [[patches[i].name, patches[j].name] for i, j, _ in joins]
+    assert len(expected) == 4
+    result = run("diagnose", lid, "--distance", "0.05", "--methods", "pair", "--out", tmp_path)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert not [line for line in result.stderr.splitlines() if ": progress: " not in line]
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["methods"] == {"pair": "ran"}
+    assert report["pairs"] == [{"surfaces": pair, "status": "ran"} for pair in expected]
+    assert report["counts"]["pair"]["offsets"] == 2 * len(expected)
+    offsets = {o["name"]: o for o in report["objects"] if o["role"] == "offset"}
+    for a, b in expected:
+        for name, partner in ((a, b), (b, a)):
+            record = offsets[f"{name}.offset (with {partner})"]
+            assert record["source"] == [name]
+            assert record["gap"] <= 1e-9 and record["crease_deg"] <= 1e-4
+            assert record["max_offset_error"] <= record["tolerance"]
+
+
+def test_pair_is_skipped_with_one_line_when_no_two_surfaces_join_g1(tmp_path):
+    from offset_inspector.core.formats import exchange
+    from ..core.geometry.test_boundary import kinked_pair
+    source = tmp_path / "creased.json"
+    exchange.write(source, list(kinked_pair(121.0)))
+    out = tmp_path / "out"
+    result = run("diagnose", source, "--distance", "0.1", "--out", out)
+    assert result.returncode == 0, result.stderr[-2000:]
+    (line,) = [line for line in result.stderr.splitlines() if ": progress: " not in line]
+    assert line == ("offset_inspector: pair: skipped: no two surfaces share a G1 boundary (unit "
+                    "normals within 1 degree along a common edge; 1 common boundary found, "
+                    "none G1)")
+    report = json.loads((out / "report.json").read_text())
+    assert report["methods"]["pair"] == line.split("pair: ", 1)[1]
+    assert report["methods"]["elber"] == report["methods"]["independent"] == "ran"
+    assert report["pairs"] == [] and "pair" not in report["counts"]
+
+
+def test_render_pictures_several_diagnostics_from_one_inspection(lid, tmp_path, addon):
+    """Issue 16: one diagnostic per run, everything recomputed each time. --diagnostic a,b,c
+    (any case) pictures them all from one inspection, the same pictures separate runs make,
+    with one index.html and report.json (its settings: the defaults used)."""
+    import time
+    common = ["--distance", "0.05", "--methods", "elber"]
+    start = time.perf_counter()
+    result = run("render", lid, *common, "--diagnostic", "CUSP,gap,Offset_Error,cusp",
+                 "--out", tmp_path / "all")
+    together = time.perf_counter() - start
+    assert result.returncode == 0, result.stderr[-3000:]
+    names = sorted(p.name for p in (tmp_path / "all").glob("*.png"))
+    assert names == ["cusp.input_surfaces.front.png", "gap.elber_offsets.front.png",
+                     "gap.input_surfaces.front.png", "offset_error.elber_offsets.front.png"]
+    text = (tmp_path / "all" / "index.html").read_text()
+    assert all(name in text for name in names)
+    report = json.loads((tmp_path / "all" / "report.json").read_text())
+    assert report["settings"]["engine"] == "workbench" and report["settings"]["views"] == [
+        "front"]
+    assert {"engine", "views", "tolerance"} <= set(report["defaults"])
+    start = time.perf_counter()
+    for diagnostic in ("cusp", "gap", "offset_error"):
+        result = run("render", lid, *common, "--diagnostic", diagnostic,
+                     "--out", tmp_path / diagnostic)
+        assert result.returncode == 0, result.stderr[-3000:]
+    apart = time.perf_counter() - start
+    for name in names:
+        alone = png_pixels(tmp_path / name.split(".")[0] / name)
+        assert np.abs(png_pixels(tmp_path / "all" / name) - alone).max() <= 2 / 255, name
+    print(f"render of 3 diagnostics: {together:.1f} s in one run, {apart:.1f} s in three")
+    assert together < apart
+
+
+def test_render_refuses_an_unknown_diagnostic_in_a_list_before_any_work(lid, tmp_path):
+    out = tmp_path / "out"
+    assert_refused(run("render", lid, "--distance", "0.05", "--diagnostic", "cusp,shine",
+                       "--out", out), "unknown diagnostic 'shine'", "offset_error")
+    assert_refused(run("render", lid, "--distance", "0.05", "--diagnostic", ",",
+                       "--out", out), "give one or more diagnostics")
+    assert not out.exists()
