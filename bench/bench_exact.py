@@ -37,10 +37,10 @@ _H = np.sqrt(0.5)
 TARGETS = {"example1": "5 ms", "example2": "5 ms", "Blender sphere": "5 s",
            "Blender torus": "5 s"}
 BEFORE_TOLERANCE = {
-    "Blender sphere": "~200 s (10 x 24, 960 triangles, 1152 pieces, 0 flagged, max_error "
-                      "0.0062)",
-    "Blender torus": "did not finish in an hour (16 x 20: triangle 158 alone 242 s, 88 "
-                     "pieces)"}
+    "Blender sphere": "52-62 s CPU (10 x 24, 960 triangles, 1152 pieces, 0 flagged, max_error "
+                      "0.0062) at this session's start; ~200 s before that",
+    "Blender torus": "86-92 s CPU (16 x 20, 1280 triangles, 1640 pieces, 0 flagged, max_error "
+                     "0.00186) at this session's start; did not finish in an hour before that"}
 TOLERANCE_DISTANCE = {"Blender sphere": 0.5, "Blender torus": 0.1}
 
 BLENDER_SQUARE = np.array([[-1, 0], [-1, -1], [0, -1], [1, -1], [1, 0], [1, 1], [0, 1],
@@ -113,12 +113,14 @@ def tolerance_grid(surface, distance):
     surface's own offset, measure_pieces)."""
     from offset_inspector.core.splines.bspline import default_tolerance
     tolerance = default_tolerance(surface)
-    start = time.process_time()
+    start, wall = time.process_time(), time.perf_counter()
     results = eo.offset_entities([surface], distance, tolerance=tolerance)
-    seconds = time.process_time() - start
+    seconds, wall = time.process_time() - start, time.perf_counter() - wall
     triangles = [r for r in results if r.meta.get("role") == "approximation"]
     pieces = [r for r in results if r.meta.get("role") == "offset"]
-    return {"seconds": seconds, "grid": triangles[0].meta["grid"], "triangles": len(triangles),
+    moved = {p.meta["source_patch"] for p in pieces if p.meta.get("congruent_to")}
+    return {"seconds": seconds, "wall": wall, "grid": triangles[0].meta["grid"],
+            "triangles": len(triangles), "moved": len(moved),
             "pieces": len(pieces), "flagged": sum(bool(p.meta.get("flags")) for p in pieces),
             "max_error": max(p.meta["max_error"] for p in pieces), "tolerance": tolerance}
 
@@ -193,8 +195,10 @@ def main():
         distance = TOLERANCE_DISTANCE[surface.name]
         r = tolerance_grid(surface, distance)
         print(f"{surface.name} (d = {distance}) at the tolerance {r['tolerance']:.4f}'s grid "
-              f"{r['grid'][0]} x {r['grid'][1]}: {r['seconds']:.1f} s CPU end to end (target "
-              f"{TARGETS[surface.name]}), {r['triangles']} triangles, {r['pieces']} pieces, "
+              f"{r['grid'][0]} x {r['grid'][1]}: {r['seconds']:.1f} s CPU end to end "
+              f"({r['wall']:.1f} s wall; target {TARGETS[surface.name]}), {r['triangles']} "
+              f"triangles ({r['moved']} offset as moved copies of congruent ones), "
+              f"{r['pieces']} pieces, "
               f"{r['flagged']} flagged, max_error {r['max_error']:.4f} "
               f"(before {BEFORE_TOLERANCE[surface.name]})")
 

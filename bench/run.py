@@ -1,7 +1,14 @@
 """`make bench`: run every bench/bench_*.py (each has main() printing its figures)."""
 import importlib.util
+import os
 import pathlib
 import sys
+
+# One BLAS thread: the engine's matrices are small, and a second thread spinning beside it
+# doubles the CPU time the figures report (Blender's sphere at its tolerance: 69 s CPU for 39 s
+# wall with two) without shortening the wall time. Set before numpy is first imported.
+for _name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
 
 HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parent

@@ -338,7 +338,8 @@ def join_candidates(surfaces: Sequence[BSplineSurface]) -> list[tuple[int, int]]
     return [(int(p // count), int(p % count)) for p in pairs]
 
 
-def common_boundaries(surfaces):
+def common_boundaries(surfaces: Sequence[BSplineSurface]
+                      ) -> list[tuple[int, int, CommonBoundary]]:
     """(i, j, CommonBoundary) of every two B-spline surfaces (i < j, in lexicographic order)
     that have a common boundary under common_boundary_or_none's default tolerance: only the
     join_candidates are matched; edges that coincide but run apart are no common boundary."""
@@ -351,7 +352,8 @@ def common_boundaries(surfaces):
             yield i, j, common
 
 
-def g1_joins(surfaces, angle_tolerance_deg):
+def g1_joins(surfaces: Sequence[BSplineSurface], angle_tolerance_deg: float
+             ) -> tuple[list[tuple[int, int, CommonBoundary]], int]:
     """([(i, j, CommonBoundary)] of the surfaces that join G1 - their unit normals agree within
     angle_tolerance_deg along the whole common boundary and neither lies back over the other:
     check_g1, the pair method's own test, Satoh et al. Sec. 3.1 -, the number of common

@@ -35,7 +35,7 @@ class Method:
         return self.name.upper()
 
     @property
-    def options(self):
+    def options(self) -> tuple[str, ...]:
         """The options (keyword names) its offset_entities takes beyond the arguments every
         method has (entities, distance, tolerance, progress), read from its signature (a
         baseline's bound `baseline` is none): what core.offset.offset may pass it."""

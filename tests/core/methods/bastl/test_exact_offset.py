@@ -132,10 +132,30 @@ def assert_covers(patch, pieces, distance, steps=50, leave_out=()):
         mine = (s >= -1e-12) & (t >= -1e-12) & (s + t <= 1 + 1e-12) & ~found
         if not mine.any():
             continue
-        hit = piece.inside(s[mine], t[mine], tolerance=1e-9)
-        close = np.linalg.norm(piece.evaluate(s[mine], t[mine]) - exact[mine], axis=1)
+        s, t = on_base_map(piece, s[mine], t[mine], u[mine], v[mine])
+        hit = piece.inside(s, t, tolerance=1e-9)
+        close = np.linalg.norm(piece.evaluate(s, t) - exact[mine], axis=1)
         found[np.flatnonzero(mine)[hit & (close < 1e-7 * size)]] = True
     assert found.all(), f"{(~found).sum()} of {len(u)} offset points not covered"
+
+
+def on_base_map(piece, s, t, u, v, steps=8, h=1e-7):
+    """(s, t) refined by Newton (finite differences) until the piece's base map (36) gives
+    (u, v): the normal's preimage in the cover (cover_parameters) loses digits near an angle
+    cover's pole, where the normals of Blender's float32 torus along a parabolic edge differ
+    from the pole by 1e-9 (its sample 1e-4 off the edge then misplaced by 3e-5); the piece
+    point there is still the exact offset to 5e-11."""
+    for _ in range(steps):
+        ub, vb = base_parameters(piece, s, t)
+        us, vs = base_parameters(piece, s + h, t)
+        ut, vt = base_parameters(piece, s, t + h)
+        jac = np.stack([np.stack([us - ub, ut - ub], -1), np.stack([vs - vb, vt - vb], -1)],
+                       1) / h
+        ok = np.abs(np.linalg.det(jac)) > 1e-300
+        step = np.zeros((len(s), 2))
+        step[ok] = np.linalg.solve(jac[ok], np.stack([u - ub, v - vb], -1)[ok][..., None])[..., 0]
+        s, t = s + step[:, 0], t + step[:, 1]
+    return s, t
 
 
 # ------------------------------------------------------------------ Example 1
