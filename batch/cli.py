@@ -156,8 +156,8 @@ def build_parser():
     diagnose.add_argument("--distance", required=True, type=finite_float, metavar="D")
     diagnose.add_argument("--out", required=True, type=output_path, metavar="DIR")
     methods_help = (f"offset methods to run and inspect, comma-separated, any case, of "
-                    f"{METHOD_CHOICES} (default {','.join(methods.BATCH_DEFAULT)}; exact is "
-                    f"slow: about a minute per torus)")
+                    f"{METHOD_CHOICES} (default {','.join(methods.BATCH_DEFAULT)}; exact "
+                    f"takes seconds for a torus, minutes for a large file)")
     diagnose.add_argument("--methods", type=method_list, metavar="M,M", help=methods_help)
     grid_help = "exact: the spline grid of the quadratic approximation (as offset --grid)"
     diagnose.add_argument("--grid", type=grid_size, metavar="MxN", help=grid_help)
