@@ -42,6 +42,20 @@ def random_surface(rng, degrees, rational, clamped=True, extra=4, dim=3):
     return kind(degrees, knots, rng.normal(size=shape + [dim]), weights)
 
 
+def assert_derivatives_match_finite_differences(spline, u, v, h=1e-6):
+    """A tensor spline's first and second derivatives at (u, v) against central differences
+    of its own lower derivatives (points away from the knots, where a derivative may jump)."""
+    d = spline.derivatives(u, v, 2)
+    du = (spline.derivatives(u + h, v, 1) - spline.derivatives(u - h, v, 1)) / (2 * h)
+    dv = (spline.derivatives(u, v + h, 1) - spline.derivatives(u, v - h, 1)) / (2 * h)
+    scale = 1 + np.abs(d).max()
+    assert np.allclose(du[0, 0], d[1, 0], atol=1e-5 * scale)
+    assert np.allclose(dv[0, 0], d[0, 1], atol=1e-5 * scale)
+    assert np.allclose(du[1, 0], d[2, 0], atol=1e-4 * scale)
+    assert np.allclose(dv[1, 0], d[1, 1], atol=1e-4 * scale)
+    assert np.allclose(dv[0, 1], d[0, 2], atol=1e-4 * scale)
+
+
 def planar_cross(a, b):
     """The z component of a x b for vectors in the plane (..., 2): twice the signed area of
     their triangle (numpy 2 deprecates np.cross of 2-D vectors)."""

@@ -34,17 +34,7 @@ def test_surface_derivatives_match_finite_differences(seed):
     u, v = rng.uniform(0.02, 0.98, 30), rng.uniform(0.02, 0.98, 30)
     keep = ((np.min(np.abs(u[:, None] - inner_u), 1) > 2e-3)
             & (np.min(np.abs(v[:, None] - inner_v), 1) > 2e-3))
-    u, v = u[keep], v[keep]
-    h = 1e-6
-    d = s.derivatives(u, v, 2)
-    du = (s.derivatives(u + h, v, 1) - s.derivatives(u - h, v, 1)) / (2 * h)
-    dv = (s.derivatives(u, v + h, 1) - s.derivatives(u, v - h, 1)) / (2 * h)
-    scale = 1 + np.abs(d).max()
-    assert np.allclose(du[0, 0], d[1, 0], atol=1e-5 * scale)
-    assert np.allclose(dv[0, 0], d[0, 1], atol=1e-5 * scale)
-    assert np.allclose(du[1, 0], d[2, 0], atol=1e-4 * scale)
-    assert np.allclose(dv[1, 0], d[1, 1], atol=1e-4 * scale)
-    assert np.allclose(dv[0, 1], d[0, 2], atol=1e-4 * scale)
+    support.assert_derivatives_match_finite_differences(s, u[keep], v[keep])
 
 
 @given(st.integers(0, 10_000), st.booleans())

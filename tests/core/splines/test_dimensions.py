@@ -88,17 +88,7 @@ def test_k_d_derivatives_match_finite_differences(seed, dim, rational):
     u, v = rng.uniform(0.02, 0.98, (2, 40))
     keep = ((np.min(np.abs(u[:, None] - np.unique(spline.knots[0])), 1) > 2e-3)
             & (np.min(np.abs(v[:, None] - np.unique(spline.knots[1])), 1) > 2e-3))
-    u, v = u[keep], v[keep]
-    h = 1e-6
-    d = spline.derivatives(u, v, 2)
-    du = (spline.derivatives(u + h, v, 1) - spline.derivatives(u - h, v, 1)) / (2 * h)
-    dv = (spline.derivatives(u, v + h, 1) - spline.derivatives(u, v - h, 1)) / (2 * h)
-    scale = 1 + np.abs(d).max()
-    assert np.allclose(du[0, 0], d[1, 0], atol=1e-5 * scale)
-    assert np.allclose(dv[0, 0], d[0, 1], atol=1e-5 * scale)
-    assert np.allclose(du[1, 0], d[2, 0], atol=1e-4 * scale)
-    assert np.allclose(dv[1, 0], d[1, 1], atol=1e-4 * scale)
-    assert np.allclose(dv[0, 1], d[0, 2], atol=1e-4 * scale)
+    support.assert_derivatives_match_finite_differences(spline, u[keep], v[keep])
 
 
 @given(seeds, dims, st.booleans())
