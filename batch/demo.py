@@ -422,6 +422,11 @@ def elber_surfaces(inspection, radial, painted):
 
 
 EXACT_DISTANCE, EXACT_GRID = 0.3, (3, 3)   # the paper's grid
+# a tolerance the paper's 3 x 3 grid meets (its spline 2.15 % of the diameter from the surface,
+# its pieces about 0.10 from the surface's offset), so that the picture's scale [0, tolerance]
+# shows where the error lies; the default one (1e-3 of the diagonal, 0.0044) would paint
+# everything in the colour beyond the tolerance
+EXACT_TOLERANCE = 0.12
 EXACT_SPACING = 3.8
 BASE_COLOUR = (0.55, 0.55, 0.58, 1.0)
 
@@ -440,7 +445,8 @@ def exact_part(bpy, out):
     from ..core.methods.satoh import pair
     surface = quadratic_spline.example3_surface()
     start = time.perf_counter()
-    results = offset.offset([surface], "exact", EXACT_DISTANCE, None, grid=EXACT_GRID)
+    results = offset.offset([surface], "exact", EXACT_DISTANCE, EXACT_TOLERANCE,
+                            grid=EXACT_GRID)
     seconds = time.perf_counter() - start
     triangles = [r for r in results if r.meta.get("method") != "exact"]
     pieces = [r for r in results if r.meta.get("method") == "exact"]
@@ -468,8 +474,9 @@ def exact_part(bpy, out):
                         f"off their triangles' offsets by {own.max():.0e}")]
     png = render_tour_picture(
         bpy, out / "exact.png", [base, exact],
-        lambda o: legend.draw_scale(o, scale, f"Example 3's exact pieces (d = {EXACT_DISTANCE}) "
-                                              f"against the surface's own offset"),
+        lambda o: legend.draw_scale(o, scale, f"Example 3's exact pieces (d = {EXACT_DISTANCE}, "
+                                              f"tolerance {EXACT_TOLERANCE:g}) against the "
+                                              f"surface's own offset"),
         labels)
     return {"png": png, "distance": EXACT_DISTANCE, "grid": list(EXACT_GRID),
             "triangles": len(triangles), "pieces": len(pieces), "degrees": degrees,
