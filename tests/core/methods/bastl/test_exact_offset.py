@@ -132,10 +132,13 @@ def assert_covers(patch, pieces, distance, steps=50, leave_out=()):
         mine = (s >= -1e-12) & (t >= -1e-12) & (s + t <= 1 + 1e-12) & ~found
         if not mine.any():
             continue
-        s, t = on_base_map(piece, s[mine], t[mine], u[mine], v[mine])
-        hit = piece.inside(s, t, tolerance=1e-9)
-        close = np.linalg.norm(piece.evaluate(s, t) - exact[mine], axis=1)
-        found[np.flatnonzero(mine)[hit & (close < 1e-7 * size)]] = True
+        s, t = s[mine], t[mine]
+        for attempt in range(2):   # the cover's preimage, then (where it fails) refined
+            hit = piece.inside(s, t, tolerance=1e-9)
+            close = np.linalg.norm(piece.evaluate(s, t) - exact[mine], axis=1)
+            found[np.flatnonzero(mine)[hit & (close < 1e-7 * size)]] = True
+            if attempt == 0:
+                s, t = on_base_map(piece, s, t, u[mine], v[mine])
     assert found.all(), f"{(~found).sum()} of {len(u)} offset points not covered"
 
 
