@@ -218,3 +218,33 @@ def add_3dm_object(model, geometry, name):
     attributes = rhino3dm.ObjectAttributes()
     attributes.Name = name
     model.Objects.Add(geometry, attributes)
+
+
+def assert_same_spline(written, read, relative=1e-12, end_knots=True):
+    """A spline read back from a file equals the one written: control points (relative to
+    their largest coordinate), weights (None read as all 1) and knots (relative to the knots'
+    range; end_knots=False leaves out the first and last of each vector, which Rhino's
+    OpenNURBS does not store) to `relative`, the degrees equal."""
+    assert np.all(np.atleast_1d(written.degree) == np.atleast_1d(read.degree))
+    assert read.points.shape == written.points.shape
+    scale = max(float(np.abs(written.points).max()), 1e-300)
+    assert np.abs(read.points - written.points).max() <= relative * scale
+    ones = np.ones(written.points.shape[:-1])
+    w0 = ones if written.weights is None else written.weights
+    w1 = ones if read.weights is None else read.weights
+    assert np.abs(w1 - w0).max() <= relative * np.abs(w0).max()
+    pairs = zip(*(k if isinstance(k, tuple) else (k,) for k in (written.knots, read.knots)))
+    for k0, k1 in pairs:
+        assert len(k0) == len(k1)
+        keep = slice(None) if end_knots else slice(1, -1)
+        assert np.abs(k1[keep] - k0[keep]).max() <= relative * np.ptp(k0)
+
+
+def assert_same_trims(written, read, relative=1e-12):
+    """The trimming loops read back equal those written (loop by loop, curve by curve)."""
+    loops0, loops1 = getattr(written, "trims", None) or [], getattr(read, "trims", None) or []
+    assert len(loops1) == len(loops0)
+    for loop0, loop1 in zip(loops0, loops1):
+        assert len(loop1) == len(loop0)
+        for c0, c1 in zip(loop0, loop1):
+            assert_same_spline(c0, c1, relative)

@@ -1,22 +1,26 @@
-"""The CAD files the engine reads, by suffix, and one `read` for all of them: what the batch
-command (batch/inputs.py) and Blender's File > Import (operators/import_cad.py) share.
+"""The CAD files the engine reads and writes, by suffix, one `read` and one `write` for all of
+them: what the batch command (batch/inputs.py, batch/cli.py) and Blender's File > Import
+(operators/import_cad.py) share.
 
 FORMATS maps a suffix (lower case) to the reader module of core.formats and the format's name;
 `read(path, progress)` picks the reader by the suffix (case-insensitive) and returns its
 (entities, report). Every failure is an InputError naming the file: a missing file, a missing
 reader package (pyiges, rhino3dm: bundled wheels of the extension), a file the reader refuses,
 an error a reader meets in a corrupted file it did not check for, a file holding nothing the
-engine reads (with the report's reasons).
+engine reads (with the report's reasons). `write(path, entities)` picks the writer the same way
+(rhino / iges / step `write`); what a format cannot hold (NOT_WRITTEN, the writer's
+`not_written`) is counted and named in its report, never dropped silently.
 """
 from __future__ import annotations
 
 import importlib
 import os
 import pathlib
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 from ..errors import InputError
 from ..splines.bspline import BSplineCurve, BSplineSurface
+from .skips import Skipped
 
 # suffix (lower case) -> (module of core.formats, name of the format)
 FORMATS = {".igs": ("iges", "IGES"), ".iges": ("iges", "IGES"),
@@ -61,3 +65,66 @@ def read(
         skipped = f" ({'; '.join(report)})" if report else ""
         raise InputError(f"{path}: holds no surface or curve the engine reads{skipped}")
     return entities, report
+
+
+# ---------------------------------------------------------------------------------- writing
+
+NOT_WRITTEN = {  # kinds no CAD writer takes, and why
+    "triangular_bezier": "a rational triangular Bezier patch has no entity in {format} (its "
+                         "B-spline surfaces are tensor products); not converted",
+    "bspline_scalar": "a scalar function (a distance field), not geometry",
+}
+
+
+def real(value: float) -> str:
+    """A double as IGES and STEP write reals: repr's shortest text that reads back to the same
+    double (at most 17 significant digits), with a decimal point and an E exponent."""
+    text = repr(float(value))
+    mantissa, _, exponent = text.partition("e")
+    if "." not in mantissa:
+        mantissa += "."
+    return mantissa + ("E" + exponent if exponent else "")
+
+
+def units_of(entities: Sequence[object]) -> str | None:
+    """The one unit name (meta `units`) of the entities that have one, or None; InputError when
+    they disagree (a file has one unit)."""
+    found = sorted({str(e.meta["units"]) for e in entities
+                    if getattr(e, "meta", {}).get("units")})
+    if len(found) > 1:
+        raise InputError(f"the entities are in different units ({', '.join(found)}): a CAD file "
+                         "has one unit (convert them to one first)")
+    return found[0] if found else None
+
+
+def write(path: str | os.PathLike, entities: Sequence[object],
+          units: str | None = None) -> tuple[int, list[str]]:
+    """Write the entities a CAD format holds to the file at `path` through the writer of its
+    suffix (core.formats.rhino / iges / step `write(path, entities, units)`; `units` defaults
+    to units_of(entities)). Returns (entities written, report lines): each kind not written,
+    its count and why (Skipped), and the writer's notes. InputError when nothing can be
+    written, before the file is made."""
+    path = pathlib.Path(os.fspath(path))
+    found = format_of(path)
+    if found is None:
+        raise InputError(f"{path}: not a CAD file this writes (suffixes: {', '.join(FORMATS)})")
+    module, name = found
+    writer = importlib.import_module(f".{module}", __package__)
+    kept, skipped = [], Skipped()
+    for entity in entities:
+        kind = getattr(entity, "kind", type(entity).__name__)
+        why = NOT_WRITTEN.get(kind) or writer.not_written(entity)
+        if why:
+            skipped.add(kind, why.format(format=name))
+        else:
+            kept.append(entity)
+    if not kept:
+        reasons = f" ({'; '.join(skipped.report())})" if skipped.counts else ""
+        raise InputError(f"{path}: nothing to write as {name}{reasons}")
+    try:
+        notes = writer.write(path, kept, units if units is not None else units_of(entities))
+    except ImportError as err:
+        raise InputError(f"{path}: writing {name} files needs the Python package "
+                         f"{err.name or err} (pip install it, or use the extension's bundled "
+                         "wheels)") from None
+    return len(kept), skipped.report() + list(notes or [])

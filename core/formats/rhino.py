@@ -19,8 +19,9 @@ skipped and counted in the report. Units: ON_3dmSettings::m_ModelUnitsAndToleran
 """
 from __future__ import annotations
 
+import json
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -182,6 +183,21 @@ def _object_entities(rhino3dm, geometry, name, meta, skipped):
     raise Skip("not geometry the engine reads")
 
 
+def _with_trims(surface, surface_id, counts, trim_curves):
+    """The surface with the loops written as TRIMS_NOTE says (taken out of trim_curves)."""
+    try:
+        counts = [int(n) for n in json.loads(counts)]
+    except (ValueError, TypeError):
+        raise Skip(f"its {TRIMS_KEY} user text {counts[:40]!r} is not a list of counts") from None
+    keys = [[(surface_id, str(k), str(m)) for m in range(n)] for k, n in enumerate(counts)]
+    missing = [" ".join(key[1:]) for loop in keys for key in loop if key not in trim_curves]
+    if missing:
+        raise Skip(f"trim curves (loop curve) {', '.join(missing[:3])} of its {len(counts)} "
+                   f"loops are missing from the layer {TRIM_LAYER!r}")
+    loops = [[trim_curves.pop(key) for key in loop] for loop in keys]
+    return trimmed(surface, loops, trim_loops.prepare)
+
+
 def units(rhino3dm: Any, model: Any) -> dict[str, str | float | None]:
     system = model.Settings.ModelUnitSystem
     name = getattr(system, "name", str(system).rsplit(".", 1)[-1])
@@ -213,6 +229,7 @@ def read(
                          f"{rhino3dm.__version__}) cannot read it")
     meta = {"source_format": "3dm", **units(rhino3dm, model)}
     entities, skipped = [], Skipped()
+    trim_curves, pending = {}, []  # our own trims (TRIMS_NOTE): curves by key, their surfaces
     objects = model.Objects
     count = len(objects)
     for index in range(count):
@@ -220,10 +237,140 @@ def read(
         geometry = item.Geometry
         name = item.Attributes.Name or f"3dm.{index}"
         object_meta = dict(meta, source_entity=str(item.Attributes.Id))
+        trim_of = item.Attributes.GetUserString(TRIM_OF_KEY)
         try:
-            entities += _object_entities(rhino3dm, geometry, name, object_meta, skipped)
+            if trim_of and isinstance(geometry, rhino3dm.Curve):
+                trim_curves[tuple(trim_of.split())] = curve_from(geometry.ToNurbsCurve(), name, 2)
+                continue
+            made = _object_entities(rhino3dm, geometry, name, object_meta, skipped)
+            counts = item.Attributes.GetUserString(TRIMS_KEY)
+            if counts and len(made) == 1 and isinstance(made[0], BSplineSurface):
+                pending.append((len(entities), str(item.Attributes.Id), counts))
+            entities += made
         except Skip as why:
             skipped.add(type(geometry).__name__, why)
-        if progress is not None:
-            progress((index + 1) / count)
+        finally:
+            if progress is not None:
+                progress((index + 1) / count)
+    for position, surface_id, counts in reversed(pending):
+        try:
+            entities[position] = _with_trims(entities[position], surface_id, counts, trim_curves)
+        except Skip as why:
+            skipped.add("NurbsSurface with trims", why)
+            del entities[position]
+    for _ in trim_curves:
+        skipped.add("trim curve", f"its surface ({TRIM_OF_KEY}) is not in the file")
     return entities, skipped.report()
+
+
+# ---------------------------------------------------------------------------------- writing
+
+TRIM_LAYER = "offset_inspector trims (u, v)"  # the layer of the trim loops' 2-D curves
+TRIMS_KEY = "offset_inspector.trims"  # a surface's user text: its loops' curve counts, "[4, 1]"
+TRIM_OF_KEY = "offset_inspector.trim_of"  # a trim curve's: "<surface object id> <loop> <curve>"
+META_KEY = "offset_inspector.meta"  # an object's user text: the entity's meta as JSON
+TRIMS_NOTE = ("rhino3dm's Python API cannot build Brep trims (it has no ON_Brep::NewTrim / "
+              "NewLoop, only Brep.CreateTrimmedPlane, which makes its own plane): a trimmed "
+              "surface is written untrimmed, its loops as 2-D curves (u, v, 0) on the layer "
+              f"{TRIM_LAYER!r}, each with the user text {TRIM_OF_KEY!r} = '<surface object id> "
+              f"<loop> <curve>', the surface with {TRIMS_KEY!r} = its loops' curve counts")
+UNIT_SYSTEMS = {short: name for name, (short, _) in UNITS.items()}
+
+
+def _set_knots(knot_list, knots):
+    """OpenNURBS keeps the knots without the two superfluous end knots (n + order - 2)."""
+    for i, value in enumerate(knots[1:-1]):
+        knot_list[i] = float(value)
+
+
+def _homogeneous(points, weights):
+    """(w x, w y, w z, w) of Euclidean points (z = 0 for 2-D ones): OpenNURBS's control points."""
+    w = np.ones(points.shape[:-1]) if weights is None else weights
+    xyz = np.zeros(points.shape[:-1] + (3,))
+    xyz[..., :points.shape[-1]] = points
+    return np.concatenate([xyz * w[..., None], w[..., None]], axis=-1)
+
+
+def nurbs_curve(rhino3dm: Any, curve: BSplineCurve) -> Any:
+    """The curve as an ON_NurbsCurve (2-D points get z = 0)."""
+    nurbs = rhino3dm.NurbsCurve(3, curve.weights is not None, curve.degree + 1,
+                                len(curve.points))
+    _set_knots(nurbs.Knots, curve.knots)
+    for i, (x, y, z, w) in enumerate(_homogeneous(curve.points, curve.weights).tolist()):
+        nurbs.Points[i] = rhino3dm.Point4d(x, y, z, w)
+    return nurbs
+
+
+def nurbs_surface(rhino3dm: Any, surface: BSplineSurface) -> Any:
+    """The surface as an ON_NurbsSurface."""
+    (nu, nv), (p, q) = surface.shape, surface.degree
+    nurbs = rhino3dm.NurbsSurface.Create(3, surface.weights is not None, p + 1, q + 1, nu, nv)
+    _set_knots(nurbs.KnotsU, surface.knots[0])
+    _set_knots(nurbs.KnotsV, surface.knots[1])
+    homogeneous = _homogeneous(surface.points, surface.weights).tolist()
+    for i in range(nu):
+        for j in range(nv):
+            nurbs.Points[i, j] = rhino3dm.Point4d(*homogeneous[i][j])
+    return nurbs
+
+
+def _attributes(rhino3dm, entity, layer=None):
+    attributes = rhino3dm.ObjectAttributes()
+    attributes.Name = str(entity.name)
+    if layer is not None:
+        attributes.LayerIndex = layer
+    meta = json.dumps(entity.meta, default=lambda v: np.asarray(v).tolist())
+    attributes.SetUserString(META_KEY, meta)
+    return attributes
+
+
+def not_written(entity: object) -> str | None:
+    """Why .3dm does not take the entity (cad.write's question), or None."""
+    if not isinstance(entity, (BSplineSurface, BSplineCurve)):
+        return f"not a B-spline surface or curve ({type(entity).__name__})"
+    return None
+
+
+def write(path: str | os.PathLike,
+          entities: Sequence[BSplineSurface | BSplineCurve], units: str | None) -> list[str]:
+    """A .3dm file (OpenNURBS archive version 8) of BSplineSurfaces (NurbsSurface objects; a
+    trimmed one with its loops as 2-D curves on TRIM_LAYER: TRIMS_NOTE, recorded in the file's
+    user text) and BSplineCurves (NurbsCurve objects; 2-D ones at z = 0); `units` an engine
+    unit name (UNITS) or None (no unit system). Written whole or not at all; returns its notes
+    (the trims' layer, when there are trims)."""
+    import rhino3dm
+    from .exchange import atomic_path
+    if units is not None and units not in UNIT_SYSTEMS:
+        raise InputError(f"Rhino .3dm has no unit {units!r} (its units: "
+                         f"{', '.join(UNIT_SYSTEMS)})")
+    model = rhino3dm.File3dm()
+    system = UNIT_SYSTEMS[units] if units is not None else "None"
+    model.Settings.ModelUnitSystem = getattr(rhino3dm.UnitSystem, system)
+    trim_layer = None
+    for entity in entities:
+        if isinstance(entity, BSplineCurve):
+            model.Objects.AddCurve(nurbs_curve(rhino3dm, entity),
+                                   _attributes(rhino3dm, entity))
+            continue
+        loops = getattr(entity, "trims", None) or []
+        attributes = _attributes(rhino3dm, entity)
+        if loops:
+            attributes.SetUserString(TRIMS_KEY, json.dumps([len(loop) for loop in loops]))
+        surface_id = model.Objects.AddSurface(nurbs_surface(rhino3dm, entity), attributes)
+        if loops and trim_layer is None:
+            trim_layer = model.Layers.AddLayer(TRIM_LAYER, (255, 128, 0, 255))
+            model.Strings[TRIMS_KEY] = TRIMS_NOTE
+        for k, loop in enumerate(loops):
+            for m, curve in enumerate(loop):
+                trim = _attributes(rhino3dm, curve, trim_layer)
+                trim.SetUserString(TRIM_OF_KEY, f"{surface_id} {k} {m}")
+                trim.Name = f"{entity.name}.trim{k}.{m}"
+                model.Objects.AddCurve(nurbs_curve(rhino3dm, curve), trim)
+    with atomic_path(path) as temporary:
+        if not model.Write(temporary, 8):
+            raise InputError(f"{os.fspath(path)}: OpenNURBS (rhino3dm "
+                             f"{rhino3dm.__version__}) could not write the file")
+    trimmed_count = sum(1 for e in entities if getattr(e, "trims", None))
+    return [f"{trimmed_count} trimmed surfaces written untrimmed, their trim loops as 2-D "
+            f"curves on the layer {TRIM_LAYER!r} (rhino3dm cannot build Brep trims)"
+            ] if trimmed_count else []
