@@ -20,17 +20,19 @@ from __future__ import annotations
 
 import collections
 import contextlib
+import datetime
 import io
 import itertools
 import os
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from ..splines.bspline import BSplineCurve, BSplineSurface
 from ..errors import InputError
 from . import trims as trim_loops
+from .cad import real
 from .skips import Skip, Skipped, trimmed
 from ..splines.types import Points, Rectangle
 
@@ -442,3 +444,154 @@ def read(
         if progress is not None and index % max(1, len(independent) // 10) == 0:
             progress(index / len(independent))
     return entities, skipped.report()
+
+
+# ---------------------------------------------------------------------------------- writing
+
+LINE_WIDTH = 72  # columns 1-72 hold a line's data, 73 its section letter, 74-80 its number
+PARAMETER_WIDTH = 64  # Parameter Data: columns 1-64 data, 66-72 the Directory Entry pointer
+DEPENDENT, PARAMETRIC = "00010000", "00010005"  # DE status numbers (Sec. 2.2.4.4.9): a
+# physically dependent entity; one that is also 2-D parametric (entity use flag 05)
+IGES_5_3 = 11  # Global parameter 23, the version flag
+UNIT_FLAGS = {name: flag for flag, (name, _) in UNITS.items()}
+UNIT_CODES = {1: "IN", 2: "MM", 4: "FT", 5: "MI", 6: "M", 7: "KM", 8: "MIL", 9: "UM", 10: "CM",
+              11: "UIN"}
+
+
+def hollerith(text: str) -> str:
+    return f"{len(text)}H{text}"
+
+
+def _reals(values) -> list[str]:
+    return [real(v) for v in np.asarray(values, dtype=float).ravel().tolist()]
+
+
+def surface_parameters(surface: BSplineSurface) -> list[str]:
+    """Entity 128's parameters (Sec. 4.24): upper indices, degrees, flags (not closed, rational
+    or polynomial, not periodic), knots, weights and points with the first index fastest, the
+    knots' domain as the parameter range."""
+    (n1, n2), (m1, m2) = surface.shape, surface.degree
+    polynomial = surface.weights is None
+    weights = np.ones((n1, n2)) if polynomial else surface.weights
+    (u0, u1), (v0, v1) = surface.domain
+    return ([str(n1 - 1), str(n2 - 1), str(m1), str(m2), "0", "0", str(int(polynomial)), "0",
+             "0"] + _reals(surface.knots[0]) + _reals(surface.knots[1])
+            + _reals(weights.T) + _reals(surface.points.transpose(1, 0, 2))
+            + _reals([u0, u1, v0, v1]))
+
+
+def curve_parameters(curve: BSplineCurve) -> list[str]:
+    """Entity 126's parameters (Sec. 4.23); a 2-D curve (a trim in (u, v)) is planar at z = 0
+    with the unit normal (0, 0, 1)."""
+    n, planar = len(curve.points), curve.points.shape[1] == 2
+    polynomial = curve.weights is None
+    points = np.zeros((n, 3))
+    points[:, :curve.points.shape[1]] = curve.points
+    return ([str(n - 1), str(curve.degree), str(int(planar)), "0", str(int(polynomial)), "0"]
+            + _reals(curve.knots) + _reals(np.ones(n) if polynomial else curve.weights)
+            + _reals(points) + _reals(curve.domain) + (_reals([0, 0, 1]) if planar else []))
+
+
+class _Directory:
+    """The entities of the file being written: (type, parameters, status), numbered as their
+    Directory Entry's first line (1, 3, 5, ...)."""
+
+    def __init__(self) -> None:
+        self.entries = []
+
+    def add(self, kind: int, parameters: list[str], status: str = "00000000") -> int:
+        self.entries.append((kind, parameters, status))
+        return 2 * len(self.entries) - 1
+
+    def trimmed_surface(self, surface: BSplineSurface) -> None:
+        """Entity 144 (Sec. 4.34) on a dependent 128: the outer loop and the holes as 142
+        curves on the surface (Sec. 4.32) whose parameter-space curve B is the loop (a 126, or
+        a 102 composite of 126s, Sec. 4.4) and with no model-space curve (C = 0, S(B) kept)."""
+        base = self.add(128, surface_parameters(surface), DEPENDENT)
+        boundaries = []
+        for loop in surface.trims:
+            pieces = [self.add(126, curve_parameters(c), PARAMETRIC) for c in loop]
+            b = pieces[0] if len(pieces) == 1 else \
+                self.add(102, [str(len(pieces))] + [str(p) for p in pieces], PARAMETRIC)
+            boundaries.append(self.add(142, ["0", str(base), str(b), "0", "1"], DEPENDENT))
+        self.add(144, [str(base), "1", str(len(boundaries) - 1), str(boundaries[0])]
+                 + [str(b) for b in boundaries[1:]])
+
+
+def _wrap(tokens: list[str], width: int) -> list[str]:
+    """Tokens (each with its delimiter) on lines of at most `width` columns, never split."""
+    lines, line = [], ""
+    for token in tokens:
+        if line and len(line) + len(token) > width:
+            lines.append(line)
+            line = ""
+        line += token
+    return lines + [line] if line else lines
+
+
+def _delimited(fields: list[str]) -> list[str]:
+    return [f + "," for f in fields[:-1]] + [fields[-1] + ";"]
+
+
+def dumps(entities: Sequence[BSplineSurface | BSplineCurve], units: str | None,
+          name: str = "model.igs") -> tuple[str, list[str]]:
+    """(IGES 5.3 text, notes) of surfaces (128; trimmed ones as 144) and curves (126). Units:
+    an engine unit name IGES has (UNIT_FLAGS) or None: metres, said in the notes."""
+    notes = []
+    if units is None:
+        units = "m"
+        notes.append("the entities have no units in their meta: the IGES file says metres (M)")
+    if units not in UNIT_FLAGS:
+        raise InputError(f"IGES has no unit {units!r} (its units: {', '.join(UNIT_FLAGS)})")
+    directory = _Directory()
+    for entity in entities:
+        if isinstance(entity, BSplineCurve):
+            directory.add(126, curve_parameters(entity))
+        elif getattr(entity, "trims", None):
+            directory.trimmed_surface(entity)
+        else:
+            directory.add(128, surface_parameters(entity))
+    flag = UNIT_FLAGS[units]
+    largest = max((float(np.abs(e.points).max()) for e in entities), default=1.0)
+    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%d.%H%M%S")
+    global_fields = ["1H,", "1H;", hollerith("offset_inspector"), hollerith(name),
+                     hollerith("Offset Inspector"), hollerith("offset_inspector IGES writer"),
+                     "32", "38", "6", "308", "15", hollerith("offset_inspector"), "1.0",
+                     str(flag), hollerith(UNIT_CODES[flag]), "1", "1.0", hollerith(stamp),
+                     real(1e-9 * max(largest, 1e-300)), real(largest), hollerith(""),
+                     hollerith(""), str(IGES_5_3), "0", hollerith(stamp)]
+    start = ["Offset Inspector: surfaces and curves as rational B-splines (IGES 5.3)"]
+    global_lines = _wrap(_delimited(global_fields), LINE_WIDTH)
+    directory_lines, parameter_lines = [], []
+    for index, (kind, parameters, status) in enumerate(directory.entries):
+        number = 2 * index + 1
+        lines = _wrap(_delimited([str(kind)] + parameters), PARAMETER_WIDTH)
+        first = len(parameter_lines) + 1
+        parameter_lines += [f"{line:<{PARAMETER_WIDTH}} {number:>7}" for line in lines]
+        directory_lines.append(f"{kind:>8}{first:>8}{0:>8}{0:>8}{0:>8}{0:>8}{0:>8}{0:>8}"
+                               f"{status:>8}")
+        directory_lines.append(f"{kind:>8}{0:>8}{0:>8}{len(lines):>8}{0:>8}{'':>8}{'':>8}"
+                               f"{'':>8}{0:>8}")
+    sections = (("S", start), ("G", global_lines), ("D", directory_lines),
+                ("P", parameter_lines))
+    out = [f"{line:<{LINE_WIDTH}}{letter}{i:>7}" for letter, lines in sections
+           for i, line in enumerate(lines, start=1)]
+    counts = "".join(f"{letter}{len(lines):>7}" for letter, lines in sections)
+    out.append(f"{counts:<{LINE_WIDTH}}T{1:>7}")
+    return "\n".join(out) + "\n", notes
+
+
+def not_written(entity: object) -> str | None:
+    """Why IGES does not take the entity (cad.write's question), or None."""
+    if not isinstance(entity, (BSplineSurface, BSplineCurve)):
+        return f"not a B-spline surface or curve ({type(entity).__name__})"
+    return None
+
+
+def write(path: str | os.PathLike, entities: Sequence[BSplineSurface | BSplineCurve],
+          units: str | None) -> list[str]:
+    """The IGES file of `dumps` at `path` (written whole or not at all); returns its notes."""
+    from .exchange import write_atomic
+    text, notes = dumps(entities, units, os.path.basename(os.fspath(path)))
+    write_atomic(path, text)
+    return notes
