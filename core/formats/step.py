@@ -15,14 +15,16 @@ LENGTH_UNIT of the file (SI_UNIT with its prefix, or a CONVERSION_BASED_UNIT nam
 """
 from __future__ import annotations
 
+import datetime
 import os
 import re
 from collections.abc import Callable
 
 import numpy as np
 
-from ..splines.bspline import BSplineSurface
+from ..splines.bspline import BSplineCurve, BSplineSurface
 from ..errors import InputError
+from .cad import real
 from .skips import Skip, Skipped
 
 START, END = "ISO-10303-21;", "END-ISO-10303-21;"
@@ -271,7 +273,13 @@ class _Model:
 
 
 def units(model: _Model) -> dict[str, str | float | None]:
-    for parts in model.instances.values():
+    """The file's length unit: the one its GLOBAL_UNIT_ASSIGNED_CONTEXT names first (a
+    CONVERSION_BASED_UNIT's base metre is a LENGTH_UNIT too), else the first in the file."""
+    assigned = [model.instances.get(int(ref), {}) for parts in model.instances.values()
+                if "GLOBAL_UNIT_ASSIGNED_CONTEXT" in parts
+                for ref in (parts["GLOBAL_UNIT_ASSIGNED_CONTEXT"][0] or [])
+                if isinstance(ref, Ref)]
+    for parts in assigned + list(model.instances.values()):
         if "LENGTH_UNIT" not in parts:
             continue
         if "SI_UNIT" in parts:
@@ -324,3 +332,209 @@ def read(path: str | os.PathLike,
         if progress is not None:
             progress((index + 1) / len(faces))
     return entities, skipped.report()
+
+
+# ---------------------------------------------------------------------------------- writing
+
+SI_PREFIXES = {name: prefix for prefix, name in PREFIX_NAMES.items()}  # "mm" -> "MILLI"
+CONVERSIONS = {short: (name, scale) for name, (short, scale) in CONVERTED.items()}
+
+
+class _Instances:
+    """The DATA section being written: instance texts numbered #1, #2, ... in order."""
+
+    def __init__(self) -> None:
+        self.lines: list[str] = []
+
+    def add(self, text: str) -> str:
+        self.lines.append(text)
+        return f"#{len(self.lines)}"
+
+    def point(self, coordinates) -> str:
+        return self.add(f"CARTESIAN_POINT('',{_list(real(c) for c in coordinates)})")
+
+    def direction(self, coordinates) -> str:
+        return self.add(f"DIRECTION('',{_list(real(c) for c in coordinates)})")
+
+
+def _list(items) -> str:
+    return "(" + ",".join(items) + ")"
+
+
+def _knot_fields(knots) -> tuple[str, str]:
+    """(multiplicities, distinct knots) of a complete knot vector (exact repeats counted)."""
+    values, counts = np.unique(np.asarray(knots, dtype=float), return_counts=True)
+    return _list(str(int(n)) for n in counts), _list(real(k) for k in values)
+
+
+def surface_instance(data: _Instances, surface: BSplineSurface) -> str:
+    """B_SPLINE_SURFACE_WITH_KNOTS (ISO 10303-42), a rational surface as the complex instance
+    with B_SPLINE_SURFACE and RATIONAL_B_SPLINE_SURFACE (its partial entities in alphabetical
+    order, Part 21 Sec. 11.2.5.3); the form, closedness and self-intersection unspecified."""
+    p, q = surface.degree
+    net = _list(_list(data.point(x) for x in row) for row in surface.points.tolist())
+    (mu, ku), (mv, kv) = _knot_fields(surface.knots[0]), _knot_fields(surface.knots[1])
+    if surface.weights is None:
+        return data.add(f"B_SPLINE_SURFACE_WITH_KNOTS('',{p},{q},{net},.UNSPECIFIED.,.F.,.F.,"
+                        f".F.,{mu},{mv},{ku},{kv},.UNSPECIFIED.)")
+    weights = _list(_list(real(w) for w in row) for row in surface.weights.tolist())
+    return data.add(f"( BOUNDED_SURFACE() B_SPLINE_SURFACE({p},{q},{net},.UNSPECIFIED.,.F.,"
+                    f".F.,.F.) B_SPLINE_SURFACE_WITH_KNOTS({mu},{mv},{ku},{kv},.UNSPECIFIED.) "
+                    f"GEOMETRIC_REPRESENTATION_ITEM() RATIONAL_B_SPLINE_SURFACE({weights}) "
+                    f"REPRESENTATION_ITEM('') SURFACE() )")
+
+
+def curve_instance(data: _Instances, curve: BSplineCurve) -> str:
+    """B_SPLINE_CURVE_WITH_KNOTS, a rational curve as its complex instance."""
+    points = _list(data.point(x) for x in curve.points.tolist())
+    multiplicities, knots = _knot_fields(curve.knots)
+    if curve.weights is None:
+        return data.add(f"B_SPLINE_CURVE_WITH_KNOTS('',{curve.degree},{points},.UNSPECIFIED.,"
+                        f".F.,.F.,{multiplicities},{knots},.UNSPECIFIED.)")
+    weights = _list(real(w) for w in curve.weights.tolist())
+    return data.add(f"( BOUNDED_CURVE() B_SPLINE_CURVE({curve.degree},{points},.UNSPECIFIED.,"
+                    f".F.,.F.) B_SPLINE_CURVE_WITH_KNOTS({multiplicities},{knots},"
+                    f".UNSPECIFIED.) CURVE() GEOMETRIC_REPRESENTATION_ITEM() "
+                    f"RATIONAL_B_SPLINE_CURVE({weights}) REPRESENTATION_ITEM('') )")
+
+
+def boundary_curves(surface: BSplineSurface) -> list[tuple[BSplineCurve, tuple, tuple]]:
+    """The four isocurves of the domain's boundary as exact B-spline curves, each with its
+    pcurve's start (u, v) and direction: v = v0 and u = u1 run forwards, v = v1 and u = u0
+    from their start too (the loop runs them reversed). Rows of the net once its knots are
+    clamped (knot_ops.clamp: an exact knot insertion, NURBS Book A5.1)."""
+    from ..splines.knot_ops import clamp
+    clamped = clamp(surface)
+    (u0, u1), (v0, v1) = surface.domain
+    points, weights = clamped.points, clamped.weights
+    rows = {"v0": (points[:, 0], None if weights is None else weights[:, 0], clamped.knots[0]),
+            "u1": (points[-1], None if weights is None else weights[-1], clamped.knots[1]),
+            "v1": (points[:, -1], None if weights is None else weights[:, -1],
+                   clamped.knots[0]),
+            "u0": (points[0], None if weights is None else weights[0], clamped.knots[1])}
+    starts = {"v0": ((u0, v0), (1.0, 0.0)), "u1": ((u1, v0), (0.0, 1.0)),
+              "v1": ((u0, v1), (1.0, 0.0)), "u0": ((u0, v0), (0.0, 1.0))}
+    degrees = {"v0": surface.degree[0], "v1": surface.degree[0], "u0": surface.degree[1],
+               "u1": surface.degree[1]}
+    return [(BSplineCurve(degrees[k], rows[k][2], rows[k][0], rows[k][1], f"edge.{k}"),
+             *starts[k]) for k in ("v0", "u1", "v1", "u0")]
+
+
+def face_instances(data: _Instances, surface: BSplineSurface, pcurve_context: str) -> str:
+    """ADVANCED_FACE (ISO 10303-514) on the surface bounded by its natural boundary: one
+    FACE_OUTER_BOUND, an EDGE_LOOP of the four boundary isocurves counter-clockwise in (u, v)
+    (so S_u x S_v is the face's normal, same_sense .T.), each a SURFACE_CURVE with its LINE
+    pcurve on the domain's boundary (what step.read's natural_bounds recognises)."""
+    basis = surface_instance(data, surface)
+    (u0, u1), (v0, v1) = surface.domain
+    corners = surface.evaluate(np.array([u0, u1, u1, u0]), np.array([v0, v0, v1, v1]))
+    vertices = [data.add(f"VERTEX_POINT('',{data.point(c)})") for c in corners.tolist()]
+    ends = [(0, 1), (1, 2), (3, 2), (0, 3)]  # v0: 00 -> 10, u1: 10 -> 11, v1, u0 reversed
+    oriented = []
+    for (curve, start, direction), (a, b), forward in zip(boundary_curves(surface), ends,
+                                                         (True, True, False, False)):
+        vector = data.add(f"VECTOR('',{data.direction(direction)},1.)")
+        line = data.add(f"LINE('',{data.point(start)},{vector})")
+        representation = data.add(f"DEFINITIONAL_REPRESENTATION('',({line}),{pcurve_context})")
+        pcurve = data.add(f"PCURVE('',{basis},{representation})")
+        geometry = data.add(f"SURFACE_CURVE('',{curve_instance(data, curve)},({pcurve}),"
+                            ".PCURVE_S1.)")
+        edge = data.add(f"EDGE_CURVE('',{vertices[a]},{vertices[b]},{geometry},.T.)")
+        oriented.append(data.add(f"ORIENTED_EDGE('',*,*,{edge},{'.T.' if forward else '.F.'})"))
+    loop = data.add(f"EDGE_LOOP('',{_list(oriented)})")
+    bound = data.add(f"FACE_OUTER_BOUND('',{loop},.T.)")
+    return data.add(f"ADVANCED_FACE('{_quoted(surface.name)}',({bound}),{basis},.T.)")
+
+
+def _quoted(text: str) -> str:
+    """A Part 21 string's content: ASCII, apostrophes doubled, backslashes escaped."""
+    ascii_text = str(text).encode("ascii", "replace").decode("ascii")
+    return ascii_text.replace("\\", "\\\\").replace("'", "''")
+
+
+def _unit_instances(data: _Instances, units: str) -> str:
+    """The LENGTH_UNIT: an SI_UNIT (metre with its prefix) or a CONVERSION_BASED_UNIT."""
+    if units in SI_PREFIXES:
+        prefix = SI_PREFIXES[units]
+        return data.add(f"( LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT("
+                        f"{'.' + prefix + '.' if prefix else '$'},.METRE.) )")
+    name, scale = CONVERSIONS[units]
+    metre = data.add("( LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT($,.METRE.) )")
+    measure = data.add(f"LENGTH_MEASURE_WITH_UNIT(LENGTH_MEASURE({real(scale)}),{metre})")
+    exponents = data.add("DIMENSIONAL_EXPONENTS(1.,0.,0.,0.,0.,0.,0.)")
+    return data.add(f"( CONVERSION_BASED_UNIT('{name}',{measure}) LENGTH_UNIT() "
+                    f"NAMED_UNIT({exponents}) )")
+
+
+def not_written(entity: object) -> str | None:
+    """Why this STEP writer does not take the entity (cad.write's question), or None."""
+    if isinstance(entity, BSplineCurve):
+        return "a curve: this STEP writer writes faces only (the reader reads ADVANCED_FACEs)"
+    if not isinstance(entity, BSplineSurface):
+        return f"not a B-spline surface ({type(entity).__name__})"
+    if getattr(entity, "trims", None):
+        return ("a trimmed surface: this STEP writer writes natural bounds only (its trims "
+                "as FACE_BOUNDs are not written yet; IGES and .3dm keep them)")
+    return None
+
+
+def dumps(surfaces: list[BSplineSurface], units: str | None,
+          name: str = "model.stp") -> tuple[str, list[str]]:
+    """(Part 21 text, notes) of an AP214 (automotive_design) file: one product whose
+    MANIFOLD_SURFACE_SHAPE_REPRESENTATION holds a SHELL_BASED_SURFACE_MODEL with an OPEN_SHELL
+    per face (face_instances). Units: an engine unit name of PREFIX_NAMES / CONVERTED, or
+    None: metres, said in the notes."""
+    notes = []
+    if units is None:
+        units = "m"
+        notes.append("the entities have no units in their meta: the STEP file says metres")
+    if units not in SI_PREFIXES and units not in CONVERSIONS:
+        raise InputError(f"this STEP writer has no unit {units!r} (its units: "
+                         f"{', '.join([*SI_PREFIXES, *CONVERSIONS])})")
+    data = _Instances()
+    context = data.add("APPLICATION_CONTEXT('core data for automotive mechanical design "
+                       "processes')")
+    data.add(f"APPLICATION_PROTOCOL_DEFINITION('international standard','automotive_design',"
+             f"2000,{context})")
+    product_context = data.add(f"PRODUCT_CONTEXT('',{context},'mechanical')")
+    product = data.add(f"PRODUCT('{_quoted(name)}','{_quoted(name)}','',({product_context}))")
+    formation = data.add(f"PRODUCT_DEFINITION_FORMATION('','',{product})")
+    definition_context = data.add(f"PRODUCT_DEFINITION_CONTEXT('part definition',{context},"
+                                  "'design')")
+    definition = data.add(f"PRODUCT_DEFINITION('design','',{formation},{definition_context})")
+    shape = data.add(f"PRODUCT_DEFINITION_SHAPE('','',{definition})")
+    length = _unit_instances(data, units)
+    angle = data.add("( NAMED_UNIT(*) PLANE_ANGLE_UNIT() SI_UNIT($,.RADIAN.) )")
+    solid = data.add("( NAMED_UNIT(*) SI_UNIT($,.STERADIAN.) SOLID_ANGLE_UNIT() )")
+    largest = max(float(np.abs(s.points).max()) for s in surfaces)
+    uncertainty = data.add(f"UNCERTAINTY_MEASURE_WITH_UNIT(LENGTH_MEASURE("
+                           f"{real(1e-9 * max(largest, 1e-300))}),{length},"
+                           "'distance_accuracy_value','confusion accuracy')")
+    space = data.add(f"( GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNCERTAINTY_ASSIGNED_"
+                     f"CONTEXT(({uncertainty})) GLOBAL_UNIT_ASSIGNED_CONTEXT(({length},{angle},"
+                     f"{solid})) REPRESENTATION_CONTEXT('3D','') )")
+    plane = data.add("( GEOMETRIC_REPRESENTATION_CONTEXT(2) PARAMETRIC_REPRESENTATION_CONTEXT()"
+                     " REPRESENTATION_CONTEXT('2D SPACE','') )")
+    shells = [data.add(f"OPEN_SHELL('',({face_instances(data, s, plane)}))") for s in surfaces]
+    model = data.add(f"SHELL_BASED_SURFACE_MODEL('',{_list(shells)})")
+    origin = data.add(f"AXIS2_PLACEMENT_3D('',{data.point((0, 0, 0))},"
+                      f"{data.direction((0, 0, 1))},{data.direction((1, 0, 0))})")
+    representation = data.add(f"MANIFOLD_SURFACE_SHAPE_REPRESENTATION('',({origin},{model}),"
+                              f"{space})")
+    data.add(f"SHAPE_DEFINITION_REPRESENTATION({shape},{representation})")
+    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%S")
+    head = [START, "HEADER;", "FILE_DESCRIPTION(('Offset Inspector export'),'2;1');",
+            f"FILE_NAME('{_quoted(name)}','{stamp}',(''),(''),'offset_inspector',"
+            "'Offset Inspector','');",
+            "FILE_SCHEMA(('AUTOMOTIVE_DESIGN { 1 0 10303 214 1 1 1 1 }'));", "ENDSEC;", "DATA;"]
+    body = [f"#{i} = {text};" for i, text in enumerate(data.lines, start=1)]
+    return "\n".join(head + body + ["ENDSEC;", END]) + "\n", notes
+
+
+def write(path: str | os.PathLike, surfaces: list[BSplineSurface],
+          units: str | None) -> list[str]:
+    """The STEP file of `dumps` at `path` (written whole or not at all); returns its notes."""
+    from .exchange import write_atomic
+    text, notes = dumps(surfaces, units, os.path.basename(os.fspath(path)))
+    write_atomic(path, text)
+    return notes
