@@ -1,9 +1,10 @@
 """The batch command of docs/DESIGN.md, one parser for `python <repo> SUB ...` and
 `blender --command offset_inspector SUB ...`.
 
-Subcommands: convert (a .blend's NURBS objects, or a CAD file's surfaces and curves - IGES,
-STEP, Rhino .3dm, core/formats/cad.py FORMATS - to the JSON exchange format), offset (every
-entity of a file by one method), diagnose / render (batch/inspect.py: inspection meshes with
+Subcommands: convert (a .blend's NURBS objects, a CAD file's surfaces and curves - IGES, STEP,
+Rhino .3dm, core/formats/cad.py FORMATS - or an exchange file to the JSON exchange format or,
+by the output's suffix, to a CAD file), offset (every entity of a file by one method, written
+the same way), diagnose / render (batch/inspect.py: inspection meshes with
 the oi_* diagnostics and report.json; PNG pictures and index.html) and demo (the embedded default
 model). `main(argv)` returns the exit code: 0 on success, 2 on bad input with one line
 "offset_inspector: <reason>" on stderr and no output folder left behind that was not there
@@ -29,8 +30,8 @@ import numpy as np
 from ..core import methods
 from ..core.errors import InputError
 from ..core.formats import cad
-from .inputs import (PROG, blend_entities, cad_entities, check_distance_scale,
-                     new_output_folder, read_entities, release_stdout, say)
+from .inputs import (PROG, check_distance_scale, new_output_folder, read_entities,
+                     release_stdout, say, write_entities)
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 FIELD_DISTANCE = 0.0  # the constant distance core.offset is given with a distance field: the
@@ -102,6 +103,7 @@ method_list.__name__ = f"comma-separated list of {'/'.join(methods.NAMES)}"
 
 
 CAD_SUFFIXES = "/".join(cad.FORMATS)
+OUTPUTS = "OUT.json|OUT.3dm|OUT.igs|OUT.stp"  # the writer by the suffix (inputs.write_entities)
 
 
 def build_parser():
@@ -110,11 +112,12 @@ def build_parser():
                                  "'Batch command').")
     subs = parser.add_subparsers(dest="command", required=True, metavar="SUBCOMMAND")
 
-    convert = subs.add_parser("convert", help="NURBS objects of a .blend, or the surfaces and "
-                                              "curves of a CAD file (" + CAD_SUFFIXES + "), "
-                                              "to an exchange JSON file")
-    convert.add_argument("input", metavar="IN.blend|IN.igs|IN.stp|IN.3dm")
-    convert.add_argument("-o", "--output", required=True, type=output_path, metavar="OUT.json")
+    convert = subs.add_parser("convert", help="NURBS objects of a .blend, the surfaces and "
+                                              "curves of a CAD file (" + CAD_SUFFIXES + ") or "
+                                              "an exchange file, to an exchange JSON file or a "
+                                              "CAD file (by OUT's suffix)")
+    convert.add_argument("input", metavar="IN.json|IN.blend|IN.igs|IN.stp|IN.3dm")
+    convert.add_argument("-o", "--output", required=True, type=output_path, metavar=OUTPUTS)
 
     offset = subs.add_parser("offset", help="offset every entity of a file")
     offset.add_argument("input", metavar="IN.json|IN.blend|IN.igs|IN.stp|IN.3dm")
@@ -133,7 +136,7 @@ def build_parser():
                         help="pair: angle tolerance in degrees")
     offset.add_argument("--grid", type=grid_size, metavar="MxN",
                         help="exact: the spline grid of the quadratic approximation")
-    offset.add_argument("-o", "--output", required=True, type=output_path, metavar="OUT.json")
+    offset.add_argument("-o", "--output", required=True, type=output_path, metavar=OUTPUTS)
 
     diagnose = subs.add_parser("diagnose", help="meshes with oi_* attributes and report.json")
     diagnose.add_argument("input", metavar="IN")
@@ -161,23 +164,19 @@ def build_parser():
 
 
 def run_convert(args):
-    """A CAD file (by its suffix: no bpy needed) or a .blend to the exchange format (version 2:
-    the surfaces' trims kept, each entity's units in its meta)."""
-    from ..core.formats import exchange
-    if cad.format_of(args.input) is not None:
-        entities, _ = cad_entities(args.input)
-    else:
-        entities = blend_entities(args.input)
-    exchange.write(args.output, entities)
+    """A CAD file (by its suffix: no bpy needed), an exchange file or a .blend to the exchange
+    format (version 2: the surfaces' trims kept, each entity's units in its meta) or to a CAD
+    file (by the output's suffix: inputs.write_entities)."""
+    entities = read_entities(args.input)
+    count = write_entities(args.output, entities)
     units = sorted({str(e.meta.get("units")) for e in entities if e.meta.get("units")})
     unit_note = f" (units: {', '.join(units)})" if units else ""
-    say(f"wrote {len(entities)} entities to {args.output}{unit_note}")
+    say(f"wrote {count} entities to {args.output}{unit_note}")
     return EXIT_OK
 
 
 def run_offset(args):
     from ..core import offset
-    from ..core.formats import exchange
     entities = read_entities(args.input)
     field = None
     if args.distance_field:
@@ -198,8 +197,8 @@ def run_offset(args):
                             fit=args.fit, trim=False if args.no_trim else None,
                             distance_field=field, angle_tolerance=args.angle_tolerance,
                             grid=args.grid)
-    exchange.write(args.output, results)
-    say(f"wrote {len(results)} entities to {args.output}")
+    count = write_entities(args.output, results, units_from=entities)
+    say(f"wrote {count} entities to {args.output}")
     for line in offset.summary_lines(results):
         say(line)
     return EXIT_OK

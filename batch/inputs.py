@@ -216,8 +216,26 @@ def read_entities(path):
     if suffix in cad.FORMATS:
         return cad_entities(path)[0]
     if not pathlib.Path(path).is_file():
-        raise InputError(f"{path}: no such file")
+        problem = "not a file" if pathlib.Path(path).exists() else "no such file"
+        raise InputError(f"{path}: {problem}")
     return exchange.read(path)
+
+
+def write_entities(path, entities, units_from=None):
+    """Write the entities to `path`: a CAD file by its suffix (core.formats.cad.write: .3dm,
+    .igs / .iges, .stp / .step; in the unit of the entities `units_from` when given - an
+    offset's input: its results carry no units - else the entities' own; what the
+    format cannot hold is printed on stderr as "offset_inspector: <path>: skipped N x KIND:
+    <reason>", with the writer's notes), else the exchange JSON. Returns the count written."""
+    from ..core.formats import cad, exchange
+    if cad.format_of(path) is None:
+        exchange.write(path, entities)
+        return len(entities)
+    units = cad.units_of(units_from) if units_from is not None else None
+    count, report = cad.write(path, entities, units)
+    for line in report:
+        note(f"{path}: {line}")
+    return count
 
 
 def note(line):

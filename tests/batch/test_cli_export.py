@@ -1,0 +1,85 @@
+"""The batch command writing CAD files (issue 12), as users run it: `convert IN -o OUT` and
+`offset ... -o OUT` pick the writer by OUT's suffix (.json, .3dm, .igs / .iges, .stp / .step);
+what is written reads back with the same numbers, in the input's unit; what a format cannot
+hold (triangular Bezier pieces, curves in STEP) is a counted note on stderr naming why; a file
+with nothing to write is refused in one line and not made."""
+import numpy as np
+import pytest
+
+from offset_inspector.core.formats import bpt, cad, exchange, iges
+from offset_inspector.core.splines.triangular import TriangularBezier, canonical_indices
+
+from ..conftest import TEAPOT
+from ..core.formats.test_rhino_write import square_loop
+from ..support import (assert_refused, assert_same_spline, assert_same_trims, random_curve,
+                       run_command)
+
+NOTE = "offset_inspector: "
+
+
+@pytest.fixture(scope="module")
+def teapot_json(tmp_path_factory):
+    path = tmp_path_factory.mktemp("export") / "teapot.json"
+    patches = bpt.read(TEAPOT)
+    for patch in patches:
+        patch.meta["units"] = "in"
+    exchange.write(path, patches)
+    return path, patches
+
+
+@pytest.mark.parametrize("suffix", [".3dm", ".igs", ".IGES", ".stp", ".step"])
+def test_convert_writes_the_format_of_the_output_suffix(tmp_path, teapot_json, suffix):
+    path, patches = teapot_json
+    out = tmp_path / f"teapot{suffix}"
+    result = run_command("convert", path, "-o", out)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == f"{NOTE}wrote 32 entities to {out} (units: in)"
+    assert result.stderr == ""
+    read, report = cad.read(out)
+    assert report == [] and len(read) == 32
+    for written, back in zip(patches, read):
+        assert_same_spline(written, back)
+        assert back.meta["units"] == "in"
+
+
+def test_what_a_format_cannot_hold_is_a_counted_note(tmp_path):
+    triangle = TriangularBezier(1, canonical_indices(1), np.eye(3), None, None, "tri")
+    curve = random_curve(np.random.default_rng(1), 3, True, dim=3)
+    source = tmp_path / "mixed.json"
+    exchange.write(source, [triangle, curve, triangle])
+    out = tmp_path / "mixed.igs"
+    result = run_command("convert", source, "-o", out)
+    assert result.returncode == 0, result.stderr
+    assert result.stderr.splitlines() == [
+        f"{NOTE}{out}: skipped 2 x triangular_bezier: a rational triangular Bezier patch has "
+        "no entity in IGES (its B-spline surfaces are tensor products); not converted",
+        f"{NOTE}{out}: the entities have no units in their meta: the IGES file says metres (M)"]
+    assert "wrote 1 entities" in result.stdout
+    (back,), _ = iges.read(out)
+    assert_same_spline(curve, back)
+    refused = tmp_path / "nothing.stp"
+    assert_refused(run_command("convert", source, "-o", refused), "nothing to write as STEP",
+                   "triangular_bezier", "bspline_curve")
+    assert not refused.exists()
+
+
+def test_offset_writes_trimmed_results_in_the_input_s_unit(tmp_path):
+    patch = bpt.read(TEAPOT)[0]
+    patch.trims = [square_loop(0.1, 0.9)]
+    source = tmp_path / "patch.igs"
+    iges.write(source, [patch], "mm")
+    out = tmp_path / "offset.igs"
+    result = run_command("offset", source, "--method", "elber", "--distance", "0.05",
+                         "-o", out)
+    assert result.returncode == 0, result.stderr
+    json_out = tmp_path / "offset.json"
+    assert run_command("offset", source, "--method", "elber", "--distance", "0.05",
+                       "-o", json_out).returncode == 0
+    expected = exchange.read(json_out)
+    read, report = iges.read(out)
+    assert report == [] and len(read) == len(expected) >= 1
+    for written, back in zip(expected, read):
+        assert_same_spline(written, back)
+        assert_same_trims(written, back)
+        assert back.meta["units"] == "mm"
+    assert read[0].trims and expected[0].meta["trims_from_source"]
