@@ -121,3 +121,31 @@ def test_opencascade_reads_every_surface(tmp_path):
     iges.write(path, entities, "mm")
     faces, valid = occ_faces(path)
     assert faces == len(entities) and valid
+
+
+@pytest.fixture(scope="module")
+def impeller_iges(tmp_path_factory):
+    """pyiges's impeller (247 trimmed B-spline faces, SolidWorks) read, written by us, read."""
+    from pyiges import examples
+    entities, _ = iges.read(examples.impeller)
+    path = tmp_path_factory.mktemp("impeller") / "impeller.igs"
+    count, report = cad.write(path, entities)
+    assert count == len(entities) == 247 and report == []
+    return entities, path
+
+
+def test_the_impeller_goes_through_iges_unchanged(impeller_iges):
+    entities, path = impeller_iges
+    back, report = iges.read(path)
+    assert report == [] and len(back) == 247
+    for written, read in zip(entities, back):
+        assert_same_spline(written, read)
+        assert_same_trims(written, read)
+        assert read.meta["units"] == written.meta["units"]
+
+
+def test_opencascade_reads_every_face_of_our_impeller(impeller_iges):
+    pytest.importorskip("OCP", reason="OpenCASCADE (cadquery-ocp, the bench requirements) is "
+                                      "not installed")
+    faces, valid = occ_faces(impeller_iges[1])
+    assert faces == 247 and valid

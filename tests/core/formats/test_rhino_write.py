@@ -121,3 +121,18 @@ def test_entities_in_different_units_are_refused(tmp_path):
     a.meta["units"], b.meta["units"] = "mm", "in"
     with pytest.raises(InputError, match="different units"):
         cad.write(tmp_path / "units.3dm", [a, b])
+
+
+def test_the_impeller_goes_through_3dm_with_its_trims(tmp_path):
+    from pyiges import examples
+
+    from offset_inspector.core.formats import iges
+    entities, _ = iges.read(examples.impeller)
+    path = tmp_path / "impeller.3dm"
+    count, report = cad.write(path, entities)
+    assert count == 247 and len(report) == 1 and report[0].startswith("247 trimmed surfaces")
+    back, report = rhino.read(path)
+    assert report == [] and len(back) == 247
+    for written, read in zip(entities, back):
+        assert_same_spline(written, read)
+        assert_same_trims(written, read)
