@@ -69,11 +69,16 @@ def read(
 
 # ---------------------------------------------------------------------------------- writing
 
-NOT_WRITTEN = {  # kinds no CAD writer takes, and why
-    "triangular_bezier": "a rational triangular Bezier patch has no entity in {format} (its "
-                         "B-spline surfaces are tensor products); not converted",
+NOT_WRITTEN = {  # kinds no CAD writer takes, and why (an untrimmed triangular patch is
+    # converted exactly: TENSOR_NOTE)
+    "triangular_bezier": "a trimmed triangular Bezier patch: {format} has no triangular patch "
+                         "entity and its trim (polynomial inequalities on the triangle) no exact "
+                         "(u, v) curve loops; not converted",
     "bspline_scalar": "a scalar function (a distance field), not geometry",
 }
+TENSOR_NOTE = ("written as degenerate tensor-product patches of degree (n, n), exactly "
+               "(TriangularBezier.tensor_patch: S(s, t) = a(s, (1 - s) t), the edge s = 1 the "
+               "vertex p_n00)")
 
 
 def real(value: float) -> str:
@@ -102,17 +107,21 @@ def write(path: str | os.PathLike, entities: Sequence[object],
     """Write the entities a CAD format holds to the file at `path` through the writer of its
     suffix (core.formats.rhino / iges / step `write(path, entities, units)`; `units` defaults
     to units_of(entities)). Returns (entities written, report lines): each kind not written,
-    its count and why (Skipped), and the writer's notes. InputError when nothing can be
-    written, before the file is made."""
+    its count and why (Skipped), the untrimmed triangular patches converted (TENSOR_NOTE), and
+    the writer's notes. InputError when nothing can be written, before the file is made."""
     path = pathlib.Path(os.fspath(path))
     found = format_of(path)
     if found is None:
         raise InputError(f"{path}: not a CAD file this writes (suffixes: {', '.join(FORMATS)})")
     module, name = found
     writer = importlib.import_module(f".{module}", __package__)
-    kept, skipped = [], Skipped()
+    kept, skipped, converted = [], Skipped(), 0
     for entity in entities:
         kind = getattr(entity, "kind", type(entity).__name__)
+        if kind == "triangular_bezier" and not entity.trim:
+            entity = entity.tensor_patch()
+            entity.meta["converted_from"] = f"triangular_bezier: {TENSOR_NOTE}"
+            kind, converted = entity.kind, converted + 1
         why = NOT_WRITTEN.get(kind) or writer.not_written(entity)
         if why:
             skipped.add(kind, why.format(format=name))
@@ -127,4 +136,6 @@ def write(path: str | os.PathLike, entities: Sequence[object],
         raise InputError(f"{path}: writing {name} files needs the Python package "
                          f"{err.name or err} (pip install it, or use the extension's bundled "
                          "wheels)") from None
-    return len(kept), skipped.report() + list(notes or [])
+    conversions = [f"{converted} untrimmed triangular Bezier patches {TENSOR_NOTE}"
+                   ] if converted else []
+    return len(kept), skipped.report() + conversions + list(notes or [])

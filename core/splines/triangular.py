@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from . import differential
-from .bspline import SCATTER_CHUNK, rational_derivatives_2d
+from .bspline import SCATTER_CHUNK, BSplineSurface, rational_derivatives_2d
 from ..errors import InputError
 from .types import (Array, ArrayLike, ControlPoints, Derivatives, Indices, Mask, Parameters, Points,
                     Values)
@@ -586,9 +586,40 @@ class TriangularBezier:
             degree, hom[:, :-1] / hom[:, -1:], hom[:, -1] if self.weights is not None else None,
             trim=trim, name=self.name, meta=self.meta)
 
+    def tensor_patch(self) -> BSplineSurface:
+        """The same patch as a degenerate tensor-product Bezier patch of degree (n, n) on
+        [0, 1]^2, exactly: S(s, t) = a(s, (1 - s) t). With u = s, v = (1 - s) t, w = (1 - s)
+        (1 - t), B^n_ijk(u, v, w) = B^n_i(s) B^(n-i)_j(t) (the collapsing map of Hu, "Conversion
+        between triangular and rectangular Bezier patches", CAGD 18 (2001)), so row i of the
+        net is p_{i, j, n-i-j}, j = 0..n-i, a degree n - i Bezier row in t, elevated to n (NURBS
+        Book Eq. 5.36), on (w p, w) for a rational patch. The edge s = 1 is the point p_n00;
+        S_s x S_t = (1 - s) a_u x a_v: the same normal elsewhere. Untrimmed patches only."""
+        if self.trim:
+            raise InputError(f"{self.name}: a trimmed triangular patch has no tensor form here "
+                             "(its trim polynomials are not (u, v) curve loops)")
+        n = self.degree
+        net = _to_net(self.homogeneous(), n)
+        rows = np.stack([elevation_matrix(n - i, n) @ net[i, :n - i + 1] for i in range(n + 1)])
+        knots = np.r_[np.zeros(n + 1), np.ones(n + 1)]
+        weights = rows[..., -1] if self.weights is not None else None
+        return BSplineSurface((n, n), (knots, knots), rows[..., :-1] / rows[..., -1:], weights,
+                              self.name, dict(self.meta))
+
     def __repr__(self):
         return (f"TriangularBezier({self.name!r}, degree={self.degree}, dim={self.dim}, "
                 f"rational={self.rational}, trim={len(self.trim)})")
+
+
+@lru_cache(maxsize=None)
+def elevation_matrix(degree: int, target: int) -> Array:
+    """E (target + 1, degree + 1): a Bezier row's control points elevated from `degree` to
+    `target`, Q_l = sum_j C(degree, j) C(target - degree, l - j) / C(target, l) P_j (NURBS Book
+    Eq. 5.36); read-only, once per pair."""
+    out = np.array([[comb(degree, j) * comb(target - degree, row - j) / comb(target, row)
+                     if 0 <= row - j <= target - degree else 0.0 for j in range(degree + 1)]
+                    for row in range(target + 1)])
+    out.flags.writeable = False
+    return out
 
 
 def _barycentric(u, v):

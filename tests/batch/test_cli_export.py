@@ -1,13 +1,15 @@
 """The batch command writing CAD files (issue 12), as users run it: `convert IN -o OUT` and
 `offset ... -o OUT` pick the writer by OUT's suffix (.json, .3dm, .igs / .iges, .stp / .step);
 what is written reads back with the same numbers, in the input's unit; what a format cannot
-hold (triangular Bezier pieces, curves in STEP) is a counted note on stderr naming why; a file
-with nothing to write is refused in one line and not made."""
+hold (trimmed triangular Bezier pieces, curves in STEP) is a counted note on stderr naming why,
+untrimmed triangles (the exact method's spline) are written exactly as degenerate tensor
+patches; a file with nothing to write is refused in one line and not made."""
 import numpy as np
 import pytest
 
 from offset_inspector.core.formats import bpt, cad, exchange, iges
-from offset_inspector.core.splines.triangular import TriangularBezier, canonical_indices
+from offset_inspector.core.splines.triangular import (TriangularBezier, TrimPolynomial,
+                                                     canonical_indices)
 
 from ..conftest import TEAPOT
 from ..core.formats.test_rhino_write import square_loop
@@ -43,16 +45,18 @@ def test_convert_writes_the_format_of_the_output_suffix(tmp_path, teapot_json, s
 
 
 def test_what_a_format_cannot_hold_is_a_counted_note(tmp_path):
-    triangle = TriangularBezier(1, canonical_indices(1), np.eye(3), None, None, "tri")
+    trimmed = TriangularBezier(1, canonical_indices(1), np.eye(3), None,
+                               [TrimPolynomial.canonical(1, [1.0, -0.5, 1.0])], "trimmed")
     curve = random_curve(np.random.default_rng(1), 3, True, dim=3)
     source = tmp_path / "mixed.json"
-    exchange.write(source, [triangle, curve, triangle])
+    exchange.write(source, [trimmed, curve, trimmed])
     out = tmp_path / "mixed.igs"
     result = run_command("convert", source, "-o", out)
     assert result.returncode == 0, result.stderr
     assert result.stderr.splitlines() == [
-        f"{NOTE}{out}: skipped 2 x triangular_bezier: a rational triangular Bezier patch has "
-        "no entity in IGES (its B-spline surfaces are tensor products); not converted",
+        f"{NOTE}{out}: skipped 2 x triangular_bezier: a trimmed triangular Bezier patch: IGES "
+        "has no triangular patch entity and its trim (polynomial inequalities on the triangle) "
+        "no exact (u, v) curve loops; not converted",
         f"{NOTE}{out}: the entities have no units in their meta: the IGES file says metres (M)"]
     assert "wrote 1 entities" in result.stdout
     (back,), _ = iges.read(out)
@@ -61,6 +65,29 @@ def test_what_a_format_cannot_hold_is_a_counted_note(tmp_path):
     assert_refused(run_command("convert", source, "-o", refused), "nothing to write as STEP",
                    "triangular_bezier", "bspline_curve")
     assert not refused.exists()
+
+
+def test_the_exact_method_s_untrimmed_triangles_go_to_step_exactly(tmp_path):
+    """offset --method exact -o OUT.stp: the spline's (untrimmed) quadratic triangles and the
+    untrimmed pieces as degenerate tensor patches (the same numbers as tensor_patch of the JSON
+    results), the trimmed pieces counted in a note."""
+    patch = bpt.read(TEAPOT)[0]
+    source = tmp_path / "patch.json"
+    exchange.write(source, [patch])
+    arguments = ("offset", source, "--method", "exact", "--distance", "0.05", "--grid", "2x2")
+    assert run_command(*arguments, "-o", tmp_path / "exact.json").returncode == 0
+    results = exchange.read(tmp_path / "exact.json")
+    out = tmp_path / "exact.stp"
+    result = run_command(*arguments, "-o", out)
+    assert result.returncode == 0, result.stderr
+    untrimmed = [e for e in results if e.kind == "triangular_bezier" and not e.trim]
+    trimmed = [e for e in results if e.kind == "triangular_bezier" and e.trim]
+    assert untrimmed and f"wrote {len(untrimmed)} entities" in result.stdout
+    assert (f"skipped {len(trimmed)} x triangular_bezier" in result.stderr) == bool(trimmed)
+    read, _ = cad.read(out)
+    assert len(read) == len(untrimmed)
+    for triangle, back in zip(untrimmed, read):
+        assert_same_spline(triangle.tensor_patch(), back)
 
 
 def test_offset_writes_trimmed_results_in_the_input_s_unit(tmp_path):

@@ -15,6 +15,7 @@ from offset_inspector.core.formats import bpt, cad, iges, trims
 from offset_inspector.core.splines.bspline import BSplineCurve
 
 from ...conftest import TEAPOT
+from ..splines.test_triangular_tensor import random_triangle
 from ...support import assert_same_spline, assert_same_trims, random_curve, random_surface
 from .test_rhino_write import square_loop, trimmed_surface
 
@@ -117,6 +118,7 @@ def test_opencascade_reads_every_surface(tmp_path):
     surface = random_surface(rng, (2, 3), True)
     surface.trims = [square_loop(0.05, 0.95), circle_hole((0.5, 0.5), 0.2)]
     entities.append(surface)
+    entities.append(random_triangle(12, 3, True)[0].tensor_patch())  # a degenerate edge
     path = tmp_path / "for_occ.igs"
     iges.write(path, entities, "mm")
     faces, valid = occ_faces(path)

@@ -12,7 +12,8 @@ from hypothesis import given, settings, strategies as st
 from offset_inspector.core.errors import InputError
 from offset_inspector.core.formats import bpt, cad, rhino
 from offset_inspector.core.splines.bspline import BSplineCurve
-from offset_inspector.core.splines.triangular import TriangularBezier, canonical_indices
+from offset_inspector.core.splines.triangular import (TriangularBezier, TrimPolynomial,
+                                                     canonical_indices)
 
 from ...conftest import TEAPOT
 from ...support import assert_same_spline, assert_same_trims, random_curve, random_surface
@@ -102,17 +103,24 @@ def test_the_teapot_goes_through_3dm_unchanged(tmp_path):
         assert back.meta["units"] == "in"
 
 
-def test_cad_write_counts_what_a_3dm_cannot_hold(tmp_path):
-    indices = canonical_indices(1)
-    triangle = TriangularBezier(1, indices, np.eye(3), None, None, "tri")
+def test_cad_write_converts_untrimmed_triangles_and_counts_what_a_3dm_cannot_hold(tmp_path):
+    triangle = TriangularBezier(1, canonical_indices(1), np.eye(3), [1.0, 2.0, 0.5], None, "tri")
+    trimmed = TriangularBezier(1, canonical_indices(1), np.eye(3), None,
+                               [TrimPolynomial.canonical(1, [1.0, -0.5, 1.0])], "trimmed")
     curve = random_curve(np.random.default_rng(6), 2, True, dim=3)
-    count, report = cad.write(tmp_path / "mixed.3dm", [triangle, triangle, curve])
-    assert count == 1
-    assert report == ["skipped 2 x triangular_bezier: a rational triangular Bezier patch has no "
-                      "entity in Rhino .3dm (its B-spline surfaces are tensor products); not "
-                      "converted"]
+    path = tmp_path / "mixed.3dm"
+    count, report = cad.write(path, [trimmed, triangle, trimmed, curve])
+    assert count == 2
+    assert report == [
+        "skipped 2 x triangular_bezier: a trimmed triangular Bezier patch: Rhino .3dm has no "
+        "triangular patch entity and its trim (polynomial inequalities on the triangle) no exact"
+        " (u, v) curve loops; not converted",
+        f"1 untrimmed triangular Bezier patches {cad.TENSOR_NOTE}"]
+    (patch, back_curve), _ = rhino.read(path)
+    assert_same_spline(triangle.tensor_patch(), patch)
+    assert_same_spline(curve, back_curve)
     with pytest.raises(InputError, match="nothing to write as Rhino .3dm"):
-        cad.write(tmp_path / "none.3dm", [triangle])
+        cad.write(tmp_path / "none.3dm", [trimmed])
     assert not (tmp_path / "none.3dm").exists()
 
 

@@ -12,6 +12,7 @@ from offset_inspector.core.errors import InputError
 from offset_inspector.core.formats import bpt, cad, step
 
 from ...conftest import TEAPOT
+from ..splines.test_triangular_tensor import random_triangle
 from ...support import assert_same_spline, random_curve, random_surface
 from .test_rhino_write import trimmed_surface
 
@@ -67,7 +68,8 @@ def test_opencascade_reads_every_face(tmp_path):
     from OCP.TopExp import TopExp_Explorer
     rng = np.random.default_rng(4)
     surfaces = bpt.read(TEAPOT) + [random_surface(rng, (2, 3), True, clamped=False),
-                                   random_surface(rng, (1, 2), False)]
+                                   random_surface(rng, (1, 2), False),
+                                   random_triangle(5, 2, True)[0].tensor_patch()]
     path = tmp_path / "for_occ.stp"
     step.write(path, surfaces, "mm")
     reader = STEPControl_Reader()
