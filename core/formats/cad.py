@@ -81,6 +81,16 @@ TENSOR_NOTE = ("written as degenerate tensor-product patches of degree (n, n), e
                "vertex p_n00)")
 
 
+def spline_problem(entity: object) -> str | None:
+    """Why a CAD writer cannot take the entity as a B-spline surface or curve, or None: the
+    `not_written` of the .3dm and IGES writers (cad.write asks each writer)."""
+    if not isinstance(entity, (BSplineSurface, BSplineCurve)):
+        return f"not a B-spline surface or curve ({type(entity).__name__})"
+    if isinstance(entity, BSplineCurve) and entity.points.shape[1] not in (2, 3):
+        return f"a curve of {entity.points.shape[1]}-D points (2-D and 3-D ones are written)"
+    return None
+
+
 def real(value: float) -> str:
     """A double as IGES and STEP write reals: repr's shortest text that reads back to the same
     double (at most 17 significant digits), with a decimal point and an E exponent."""

@@ -32,7 +32,7 @@ import numpy as np
 from ..splines.bspline import BSplineCurve, BSplineSurface
 from ..errors import InputError
 from . import trims as trim_loops
-from .cad import real
+from .cad import real, spline_problem
 from .skips import Skip, Skipped, trimmed
 from ..splines.types import Points, Rectangle
 
@@ -581,11 +581,7 @@ def dumps(entities: Sequence[BSplineSurface | BSplineCurve], units: str | None,
     return "\n".join(out) + "\n", notes
 
 
-def not_written(entity: object) -> str | None:
-    """Why IGES does not take the entity (cad.write's question), or None."""
-    if not isinstance(entity, (BSplineSurface, BSplineCurve)):
-        return f"not a B-spline surface or curve ({type(entity).__name__})"
-    return None
+not_written = spline_problem  # why IGES does not take an entity (cad.write asks)
 
 
 def write(path: str | os.PathLike, entities: Sequence[BSplineSurface | BSplineCurve],

@@ -29,6 +29,7 @@ import numpy as np
 from ..splines.bspline import BSplineCurve, BSplineSurface
 from ..errors import InputError
 from . import trims as trim_loops
+from .cad import spline_problem
 from .skips import Skip, Skipped, trimmed
 from ..splines.types import Matrix, Parameters, Points
 
@@ -324,11 +325,7 @@ def _attributes(rhino3dm, entity, layer=None):
     return attributes
 
 
-def not_written(entity: object) -> str | None:
-    """Why .3dm does not take the entity (cad.write's question), or None."""
-    if not isinstance(entity, (BSplineSurface, BSplineCurve)):
-        return f"not a B-spline surface or curve ({type(entity).__name__})"
-    return None
+not_written = spline_problem  # why .3dm does not take an entity (cad.write asks)
 
 
 def write(path: str | os.PathLike,

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..splines.bspline import BSplineCurve, BSplineSurface
 from ..errors import InputError
-from .cad import real
+from .cad import real, spline_problem
 from .skips import Skip, Skipped
 
 START, END = "ISO-10303-21;", "END-ISO-10303-21;"
@@ -470,8 +470,8 @@ def not_written(entity: object) -> str | None:
     """Why this STEP writer does not take the entity (cad.write's question), or None."""
     if isinstance(entity, BSplineCurve):
         return "a curve: this STEP writer writes faces only (the reader reads ADVANCED_FACEs)"
-    if not isinstance(entity, BSplineSurface):
-        return f"not a B-spline surface ({type(entity).__name__})"
+    if spline_problem(entity):
+        return spline_problem(entity)
     if getattr(entity, "trims", None):
         return ("a trimmed surface: this STEP writer writes natural bounds only (its trims "
                 "as FACE_BOUNDs are not written yet; IGES and .3dm keep them)")

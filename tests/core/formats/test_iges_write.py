@@ -151,3 +151,18 @@ def test_opencascade_reads_every_face_of_our_impeller(impeller_iges):
                                       "not installed")
     faces, valid = occ_faces(impeller_iges[1])
     assert faces == 247 and valid
+
+
+@pytest.mark.parametrize("suffix", [".igs", ".3dm"])
+def test_2_d_curves_come_back_at_z_0_and_other_dimensions_are_skipped(tmp_path, suffix):
+    rng = np.random.default_rng(13)
+    flat, odd = random_curve(rng, 2, True, dim=2), random_curve(rng, 2, True, dim=4)
+    path = tmp_path / f"curves{suffix}"
+    count, report = cad.write(path, [flat, odd], "mm")
+    assert count == 1
+    assert report[0] == ("skipped 1 x bspline_curve: a curve of 4-D points (2-D and 3-D ones "
+                         "are written)")
+    (back,), _ = cad.read(path)
+    assert np.all(back.points[:, 2] == 0)
+    assert_same_spline(flat, BSplineCurve(back.degree, back.knots, back.points[:, :2],
+                                          back.weights), end_knots=True)
