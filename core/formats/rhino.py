@@ -15,7 +15,10 @@ so the loops come from the 3-D edges: a face trimmed only by its surface's bound
 (ON_Brep::IsSurface of the face alone) is read untrimmed; a face on a plane (an affine surface:
 degree 1, a parallelogram net, equal weights) gets its loops exactly, its edges' control points
 mapped back by the plane's inverse affine map (weights unchanged); any other trimmed face is
-skipped and counted in the report. Units: ON_3dmSettings::m_ModelUnitsAndTolerances.
+skipped and counted in the report. A file written by `write` holds its trimmed surfaces
+untrimmed with their loops as 2-D curves on TRIM_LAYER (TRIMS_NOTE): the reader puts them back
+as the surface's trims (a loop with a curve missing skips the surface, counted). Units:
+ON_3dmSettings::m_ModelUnitsAndTolerances. `write` maps the engine's entities back (below).
 """
 from __future__ import annotations
 
