@@ -16,9 +16,7 @@ CORE = ROOT / "core"
 TYPES = CORE / "splines" / "types.py"
 # folders of core (relative to the repository) left without hints, each with why; a folder that
 # needs its exception no more fails test_every_exception_is_still_needed
-EXCEPTIONS = {
-    "core/methods/bastl": "not yet done: the lead is editing these files (issue 11)",
-}
+EXCEPTIONS: dict[str, str] = {}
 
 
 def excepted(path):

@@ -10,6 +10,7 @@ import numpy as np
 
 from ...splines.triangular import (_bernstein_rows, bernstein_values, canonical_indices,
                                    canonical_positions, lattice_points, multinomials)
+from ...splines.types import Array, ArrayLike, Matrix
 
 IDENTITY_TRIANGLE = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
 _PRODUCT_CACHE = {}
@@ -31,7 +32,7 @@ def _product_plan(m, n):
     return _PRODUCT_CACHE[(m, n)]
 
 
-def bernstein_multiply(p, m, q, n):
+def bernstein_multiply(p: ArrayLike, m: int, q: ArrayLike, n: int) -> Array:
     """Bernstein coefficients (degree m + n) of the product of two bivariate Bernstein
     polynomials of degrees m and n; trailing dimensions broadcast (scalar x vector)."""
     p, q = np.asarray(p, dtype=float), np.asarray(q, dtype=float)
@@ -45,7 +46,7 @@ def bernstein_multiply(p, m, q, n):
     return np.add.reduceat(terms, starts, axis=0)
 
 
-def divide_by_w(p, degree):
+def divide_by_w(p: Array, degree: int) -> tuple[Array, float]:
     """p / (1 - s - t) for a polynomial p vanishing on s + t = 1: since
     w B^(n-1)_ijk = (k + 1)/n B^n_(i,j,k+1), q_ijk = n/(k + 1) p_(i,j,k+1). Returns q and the
     relative size of the dropped coefficients p_ij0 (0 when the division is exact)."""
@@ -58,7 +59,7 @@ def divide_by_w(p, degree):
     return q, residue
 
 
-def quadratic_form(x, degree, matrix):
+def quadratic_form(x: Array, degree: int, matrix: Matrix) -> Array:
     """x^T M x for a vector polynomial x (Bernstein, (K, ..., 3)): degree 2 * degree,
     (K', ...)."""
     sym = 0.5 * (matrix + matrix.T)
@@ -71,7 +72,9 @@ def quadratic_form(x, degree, matrix):
     return out
 
 
-def evaluate_bernstein(coeffs, degree, s, t):
+def evaluate_bernstein(coeffs: Array, degree: int, s: ArrayLike, t: ArrayLike) -> Array:
+    """The Bernstein polynomial of the given degree with coefficients (K, ...) at the points
+    (s, t): shape s.shape + the coefficients' trailing shape."""
     s = np.asarray(s, dtype=float)
     return (bernstein_values(degree, s.ravel(), np.asarray(t, float).ravel()) @ coeffs).reshape(
         s.shape + np.shape(coeffs)[1:])

@@ -3,19 +3,24 @@ give on a cover; beyond the paper, the exact base-point trims where a cone fails
 slack, and the check that the cone trims are sound.
 Paper: Bastl et al., Eqs. 38-39 (Sec. 4). Notes: docs/methods/bastl.md.
 """
+from collections.abc import Sequence
+
 import numpy as np
 
-from ...splines.triangular import TrimPolynomial, lattice_points
+from ...splines.triangular import TriangularBezier, TrimPolynomial, lattice_points
+from ...splines.types import Array, ArrayLike
 from .bernstein import (IDENTITY_TRIANGLE, _fixed_values, _trims_hold, bernstein_multiply,
                         divide_by_w, evaluate_bernstein, quadratic_form)
-from .power_form import power_coefficients
+from .power_form import PowerForm, power_coefficients
 from .normals import EDGES, _normal_polynomial, _unit
 from .cover import _boundary_normals, _turn, cover_coordinates, sphere_numerators
 
 BASE_TRIM_SLACK = 1e-10     # base-point trims' reach beyond their triangle (trim_slack)
 
+Cone = tuple[str, Array]    # ('quadric', x^2 ... yz coefficients (6,)) or ('plane', l (3,)) (38)
 
-def normal_cones(a):
+
+def normal_cones(a: PowerForm) -> list[Cone | None]:
     """Implicit equations of the cones C_1, C_2, C_3 (38) spanned by the normals along u = 0,
     v = 0, u + v = 1: for each, ('quadric', coefficients of x^2, y^2, z^2, xy, xz, yz), or
     ('plane', l) when the normals lie in a plane (the cone is a plane pair), or None when the
@@ -54,7 +59,7 @@ def _quadric_matrix(q):
                      [q[4] / 2, q[5] / 2, q[2]]])
 
 
-def cone_trim(cone, bn, angle=False):
+def cone_trim(cone: Cone, bn: Array, angle: bool = False) -> TrimPolynomial:
     """g(s, t) = f(b_n(s, t)) (39): degree 4 for a quadric cone, 2 for a plane. With an angle
     cover, a cone through the pole gives g = (1 - s - t) h, and h is kept instead: on the edge
     s + t = 1 (all at the pole) g vanishes identically while h still tells the parabolic
@@ -71,8 +76,9 @@ def cone_trim(cone, bn, angle=False):
     return TrimPolynomial.canonical(degree, g / np.max(np.abs(g)))
 
 
-def base_trims(a, cover, base, trims, steps=64, extended=None, every=False,
-               slack=(0.0, 0.0, 0.0)):
+def base_trims(a: PowerForm, cover: dict, base: tuple, trims: Sequence[TrimPolynomial],
+               steps: int = 64, extended: ArrayLike | None = None, every: bool = False,
+               slack: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> list[TrimPolynomial]:
     """Trims that keep the base point of (36) inside the sub-patch's triangle and on the side
     of the normal asked for, added where the cone trims (39) let samples through without them.
 
@@ -135,7 +141,8 @@ def base_trims(a, cover, base, trims, steps=64, extended=None, every=False,
     return added
 
 
-def trim_slack(sub, extended=None, reach=BASE_TRIM_SLACK):
+def trim_slack(sub: TriangularBezier, extended: ArrayLike | None = None,
+               reach: float = BASE_TRIM_SLACK) -> tuple[float, float, float]:
     """Barycentric slack of the base-point trims (base_trims) of `sub` (of the original
     sub-patch when `sub` extends it over `extended`): each edge of its triangle moved out by
     `reach` in the input patch's (u, v), reach / (the opposite vertex's height). On a needle

@@ -3,16 +3,20 @@ the distances between their control points, the motion fitted by Kabsch and veri
 their offset pieces moved instead of computed again, meta turned with them.
 Paper: none (an exact symmetry of Bastl et al.'s construction). Notes: docs/methods/bastl.md.
 """
+from collections.abc import Sequence
+
 import numpy as np
 
 from ...splines.triangular import TriangularBezier
+from ...splines.types import ArrayLike, Matrix, Points
 from .cones import _quadric_matrix
 
 MOTION_TOLERANCE = 1e-12    # largest control-point residual of an accepted motion, of the size
 KEY_RESOLUTION = 1e-9       # distances between control points compared at this share of size
 
 
-def congruent_groups(triangles, size):
+def congruent_groups(triangles: Sequence[TriangularBezier],
+                     size: float) -> list[tuple[int, Matrix, Points] | None]:
     """For each triangle, (representative index, rotation (3, 3), translation (3,)) mapping
     the representative's control points onto its own, or None where it is computed itself
     (a representative, or a triangle with no verified motion). Non-rational quadratic
@@ -55,7 +59,8 @@ def _motions(source, target):
     return rotation, translation, residual
 
 
-def moved_pieces(pieces, rotation, translation, name, representative):
+def moved_pieces(pieces: Sequence[TriangularBezier], rotation: ArrayLike, translation: ArrayLike,
+                 name: str, representative: str) -> list[TriangularBezier]:
     """The offset pieces of a triangle congruent to `representative` (its pieces given):
     control points moved; weights, trims and base maps kept (parameters do not move); the
     3-D data of meta turned by the rotation (moved_meta); meta['congruent_to'] names the
@@ -73,7 +78,7 @@ def moved_pieces(pieces, rotation, translation, name, representative):
     return out
 
 
-def moved_meta(meta, rotation):
+def moved_meta(meta: dict, rotation: Matrix) -> dict:
     """A piece's meta with its directions turned by `rotation`: a cover's pole and frame (its
     vertices are in that frame), a one-parameter normal's m0, m1 (m = l (m0 + sigma m1)), the
     normal cones (38) (a quadric x^T Q x becomes Q' = R Q R^T, a plane l becomes R l). The

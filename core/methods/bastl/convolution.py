@@ -6,9 +6,10 @@ Paper: Bastl et al., Algorithm 3, Eq. 37. Notes: docs/methods/bastl.md.
 import numpy as np
 
 from ...splines.triangular import TrimPolynomial, QUARTERS, quarter_matrices, restrict_coefficients
+from ...splines.types import Array
 from .bernstein import (IDENTITY_TRIANGLE, _lattice, _trims_hold, bernstein_multiply, divide_by_w,
                         quadratic_form)
-from .power_form import d_matrices
+from .power_form import PowerForm, d_matrices
 from .subdivision import LINE_TOLERANCE, _line_values, _split_polygon
 from .cover import _area, _turn, _widen_triangle, minimal_enclosing_triangle, sphere_numerators
 
@@ -17,7 +18,7 @@ TRIM_RESOLUTION = 200       # lattice steps for the triangle around D_c (_trimme
 TRIM_MARGIN = 3             # its margin, in lattice steps
 
 
-def convolution(a, cover, distance):
+def convolution(a: PowerForm, cover: dict, distance: float) -> tuple[Array, Array, int, tuple]:
     """c = a(u_b, v_b) + d b (Eqs. 36-37) exactly in Bernstein form: numerators X (3 columns)
     and denominator W; with an angle cover the factor (s + t - 1) is divided out of the
     reparameterisation (so (s + t - 1)^2 out of c). Returns X, W, degree, and the base map

@@ -4,11 +4,13 @@ parabolic normal; the cover's sphere numerators, the (s, t) of given normals, it
 Paper: Bastl et al., Algorithm 2 (Eqs. 33-35). Notes: docs/methods/bastl.md.
 """
 import math
+from collections.abc import Callable
 
 import numpy as np
 
 from ...splines.differential import cross
 from ...splines.triangular import derivative_values
+from ...splines.types import Array, Points, Values
 from .bernstein import (IDENTITY_TRIANGLE, _fixed_rows, _lattice, bernstein_multiply, divide_by_w,
                         quadratic_form)
 from .normals import EDGES, _unit
@@ -27,7 +29,7 @@ def _frame(pole):
     return e1, cross(-pole, e1)
 
 
-def stereographic(pole, frame, x):
+def stereographic(pole: Points, frame: Points, x: Points) -> Points:
     """sigma_z(x) (Eq. 34) in the plane's frame coordinates: (N, 2)."""
     x = np.atleast_2d(x)
     xi = pole + (x - pole) / (1 - x @ pole)[:, None]
@@ -46,7 +48,7 @@ def stereographic(pole, frame, x):
     return plane
 
 
-def sphere_numerators(cover):
+def sphere_numerators(cover: dict) -> tuple[Array, Array]:
     """b = b_n / w_b (Eq. 35 in homogeneous form) of a cover whose stereographic image is the
     rational linear triangle xi = xi_h / omega: b_n = 2 xi_h omega + z (|xi_h|^2 - omega^2),
     w_b = omega^2 + |xi_h|^2 (degree 2)."""
@@ -67,7 +69,7 @@ def _numerators(z, frame, vertices, omega):
     return bn, xi2 + om2
 
 
-def cover_coordinates(cover, normals):
+def cover_coordinates(cover: dict, normals: Points) -> tuple[Values, Values]:
     """(s, t) in the cover's triangle of the unit normals (inverse of the cover)."""
     xi = stereographic(np.asarray(cover["pole"]), np.asarray(cover["frame"]), normals)
     v = np.asarray(cover["vertices"], float)
@@ -175,7 +177,7 @@ def _grid_angles():
     return np.arange(DIRECTIONS) * 2 * np.pi / DIRECTIONS
 
 
-def minimal_enclosing_triangle(points):
+def minimal_enclosing_triangle(points: Points) -> tuple[Points, Array]:
     """A small triangle around a planar point set (the projected Gauss image): the triple of
     supporting lines at DIRECTIONS outward normal angles bounding the least area (the normals
     must positively span the plane: every angular gap < pi), then a local search on the three
@@ -443,7 +445,8 @@ def _sphere_jacobian(bn, wb, s, t, rows=None):
     return np.linalg.norm(cross(bs, bt), axis=-1)
 
 
-def sphere_area(cover, inside=None, resolution=AREA_RESOLUTION):
+def sphere_area(cover: dict, inside: Callable[[Values, Values], Values] | None = None,
+                resolution: int = AREA_RESOLUTION) -> float:
     """Spherical area of the covering patch b (midpoint rule on a lattice of equal
     sub-triangles), or of its part where inside(s, t) holds."""
     s, t = _lattice(resolution)

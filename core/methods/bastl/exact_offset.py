@@ -5,12 +5,17 @@ and measure_pieces; the steps are the modules beside it.
 Paper: Bastl et al., Sec. 2-4 (Algorithms 1-3, Eqs. 36-39) and Sec. 5. Notes: docs/methods/bastl.md.
 """
 import time
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
 from .. import fitting
 from ...errors import InputError
+from ...splines.bspline import BSplineSurface, bounding_box_diagonal, default_tolerance
+from ...splines.entities import Entity
 from ...splines.triangular import TriangularBezier
+from ...splines.types import ArrayLike, Values
 from .bernstein import IDENTITY_TRIANGLE
 from .power_form import parabolic_lines, parabolic_polynomial, power_coefficients
 from .subdivision import SLIVER_AREA, _line_values, subdivide_along_parabolic_lines
@@ -52,7 +57,8 @@ def _planar_offset(patch, normal, distance, source_patch, name):
                                        meta=meta)]
 
 
-def offset_patch(patch, distance, source_patch=0, name=None):
+def offset_patch(patch: TriangularBezier, distance: float, source_patch: int = 0,
+                 name: str | None = None) -> list[TriangularBezier]:
     """The exact one-sided offset a + d N of a non-developable quadratic polynomial patch, as
     rational triangular Bezier pieces with trims (Bastl Algorithms 1-3); a planar patch's offset
     is the translated patch; one whose normal depends on one affine parameter (a parabolic
@@ -134,7 +140,8 @@ def _finish_pieces(patch, pieces, left_out, needles, tiny, lines, started, name)
 
 # ================================================================ parabolic cylinders
 
-def cylinder_parameters(piece, patch, u, v):
+def cylinder_parameters(piece: TriangularBezier, patch: TriangularBezier, u: ArrayLike,
+                        v: ArrayLike) -> tuple[Values, Values]:
     """(s, t) of a parabolic cylinder's offset piece at the base parameters (u, v)
     (exact_poles.one_parameter_parameters: the cylinder is a patch with a one-parameter
     normal)."""
@@ -144,7 +151,10 @@ def cylinder_parameters(piece, patch, u, v):
 
 # ================================================================ the method's entry point
 
-def offset_entities(entities, distance, tolerance=None, grid=None, progress=None, **options):
+def offset_entities(entities: Sequence[Entity], distance: float, tolerance: float | None = None,
+                    grid: tuple[int, int] | None = None,
+                    progress: Callable[[float, str], None] | None = None,
+                    **options: Any) -> list[TriangularBezier]:
     """The `exact` method: quadratic TriangularBezier inputs are offset exactly; a
     BSplineSurface is first approximated by the C1 quadratic spline (Section 5,
     quadratic_spline.approximate) whose triangles are listed first, then their offsets, each
@@ -166,7 +176,6 @@ def offset_entities(entities, distance, tolerance=None, grid=None, progress=None
     The grid of the spline: `grid` when given; else the one the tolerance (given, or the
     default one) asks for (quadratic_spline.adaptive_grid: the spline's exact offset within
     the tolerance of O, sampled by nearest points both ways)."""
-    from ...splines.bspline import BSplineSurface, bounding_box_diagonal, default_tolerance
     if options:
         raise InputError(f"offset method 'exact' does not take the option(s) "
                          f"{', '.join(sorted(options))} (it takes grid)")
@@ -241,7 +250,8 @@ def _offset_with_meta(patch, distance, tolerance, source_patch, source, pieces=N
     return pieces
 
 
-def surface_parameters(piece, triangle, s, t):
+def surface_parameters(piece: TriangularBezier, triangle: TriangularBezier, s: ArrayLike,
+                       t: ArrayLike) -> tuple[Values, Values]:
     """(u, v) of the original surface that an offset piece's points at (s, t) stand for: the
     piece's base parameters in its quadratic triangle (the reparameterisation (36),
     base_parameters; a planar triangle's offset is the triangle moved: its own (s, t)), mapped
@@ -254,7 +264,9 @@ def surface_parameters(piece, triangle, s, t):
     return uv[:, 0], uv[:, 1]
 
 
-def measure_pieces(surface, distance, pieces, triangles, of_piece, tolerance=None):
+def measure_pieces(surface: BSplineSurface, distance: float, pieces: Sequence[TriangularBezier],
+                   triangles: Sequence[TriangularBezier], of_piece: Sequence[int],
+                   tolerance: float | None = None) -> fitting.OffsetDistance:
     """Each piece's error figures against the exact offset O = S + d N of the original surface
     (fitting.piece_distances, both ways: the pieces' points to O, and O to the union of the
     pieces, i.e. the exact offset of the spline (quadratic_spline.SplineSurface), the points of

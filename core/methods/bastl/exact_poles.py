@@ -4,14 +4,17 @@ depends on one affine parameter (parabolic cylinders and the wedge at a collapse
 off and covered with its arc of limit normals).
 Paper: Bastl et al., Remark 7 and Eqs. 24, 36 (beyond the paper). Notes: docs/methods/bastl.md.
 """
+from collections.abc import Callable, Sequence
+
 import numpy as np
 
 from ...errors import InputError
 from ...splines.triangular import (TriangularBezier, TrimPolynomial, bernstein_values,
                                    canonical_indices, canonical_positions)
+from ...splines.types import Array, ArrayLike, Points, Values
 from .bernstein import IDENTITY_TRIANGLE, _lattice
-from .power_form import (d_matrices, normal_power_form, parabolic_lines, parabolic_polynomial,
-                         power_coefficients)
+from .power_form import (Line, PowerForm, d_matrices, normal_power_form, parabolic_lines,
+                         parabolic_polynomial, power_coefficients)
 from .subdivision import (LINE_TOLERANCE, SLIVER_AREA, _line_values, _split_polygon,
                           lines_in_triangle, subdivide_along_parabolic_lines)
 from .normals import EDGES, _normal_polynomial, _unit
@@ -33,13 +36,15 @@ ARC_SAMPLES = 257           # limit normals along the corner's arc
 ONE_PARAMETER_DEGREE = CYLINDER_DEGREE
 CORNERS = IDENTITY_TRIANGLE
 # l candidates (l_u, l_v, l_0): 1, then the barycentric coordinates s, t, w of the patch
+# (alpha, beta, m0, m1, l) of a normal m = l (m0 + (alpha u + beta v) m1) (one_parameter_normal)
+OneParameterForm = tuple[float, float, Points, Points, Array | None]
 FACTORS = (np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]),
            np.array([-1.0, -1.0, 1.0]))
 
 
 # ================================================================ one-parameter normal
 
-def one_parameter_normal(a):
+def one_parameter_normal(a: PowerForm) -> OneParameterForm | None:
     """(alpha, beta, m0, m1, l) when m = a_u x a_v = l (m0 + sigma m1) with sigma = alpha u +
     beta v, (alpha, beta) a unit vector, l one of FACTORS (affine, >= 0 on the triangle) and
     A C > B^2 (m0 + sigma m1 never 0); None otherwise. The division by l is exact (least
@@ -73,7 +78,8 @@ def one_parameter_normal(a):
     return None
 
 
-def one_parameter_functions(a, form, distance):
+def one_parameter_functions(a: PowerForm, form: OneParameterForm, distance: float
+                            ) -> Callable[[Values, Values], tuple[Points, Values, tuple]]:
     """The offset's numerator X, denominator S_d^2 Y_n and base map (U, V, S_d) as functions
     of (lam, tau) (module docstring): sigma S_d = S_n = C - lam^2, S_d = 2 (sqrt(A) lam - B),
     |m'| S_d = Y_n = sqrt(A) lam^2 - 2 B lam + sqrt(A) C; (u, v) = (alpha sigma - beta tau,
@@ -99,7 +105,7 @@ def one_parameter_functions(a, form, distance):
     return functions
 
 
-def lam_tau(form, u, v):
+def lam_tau(form: OneParameterForm, u: ArrayLike, v: ArrayLike) -> tuple[Values, Values]:
     """(lam, tau) of the base parameters (u, v): sigma, tau by the rotation, lam = |m'| -
     sqrt(A) sigma (strictly decreasing in sigma: d lam / d sigma = (A sigma + B) / |m'| -
     sqrt(A) < 0 when A C > B^2)."""
@@ -109,7 +115,8 @@ def lam_tau(form, u, v):
     return lam, tau
 
 
-def one_parameter_offset(patch, a, form, distance, source_patch, name):
+def one_parameter_offset(patch: TriangularBezier, a: PowerForm, form: OneParameterForm,
+                         distance: float, source_patch: int, name: str) -> list[TriangularBezier]:
     """The exact offset of a patch with a one-parameter normal (module docstring): rational
     triangular pieces of degree 6 over a triangle of the (lam, tau) plane enclosing the image
     of the domain (minimal_enclosing_triangle of the edges' images, widened by COVER_MARGIN),
@@ -198,7 +205,8 @@ def _one_parameter_pieces(patch, vertices, functions, form, source_patch, name, 
     return out
 
 
-def one_parameter_parameters(piece, u, v):
+def one_parameter_parameters(piece: TriangularBezier, u: ArrayLike,
+                             v: ArrayLike) -> tuple[Values, Values]:
     """(s, t) of a one-parameter-normal offset piece at the base parameters (u, v): the
     inverse of its maps ((lam, tau) of (u, v), lam_tau, then the piece's triangle)."""
     cover = piece.meta["cover"]
@@ -216,7 +224,7 @@ def one_parameter_parameters(piece, u, v):
 
 # ================================================================ singular corner
 
-def corner_arc(a, corner, count):
+def corner_arc(a: PowerForm, corner: int, count: int) -> Points | None:
     """The unit limit normals J d / |J d| at a corner where m = a_u x a_v vanishes, for
     directions d from the corner into the triangle (count of them, from the edge to the next
     corner to the edge to the previous one): m(T + h d) = h J d + h^2 m2(d), and
@@ -234,7 +242,7 @@ def corner_arc(a, corner, count):
     return jd / size[:, None]
 
 
-def singular_corner(a):
+def singular_corner(a: PowerForm) -> int | None:
     """The corner (row of the identity triangle) where a_u x a_v = 0 (below CORNER_TOLERANCE
     of its largest value), as at the corner of a collapsed spline's triangle that touches the
     pole, if it is the only corner and a zero of first order (corner_arc); else None."""
@@ -248,7 +256,7 @@ def singular_corner(a):
     return int(zero[0])
 
 
-def separating_line(lines, corner):
+def separating_line(lines: Sequence[Line], corner: int) -> Line | None:
     """The parabolic line that parts the corner from the other two (it crosses both edges at
     the corner), the nearest one to the corner if several, when no other of `lines` crosses
     the corner triangle it cuts off; else None. Its far edge then lies on the line and gets an
@@ -274,7 +282,8 @@ def separating_line(lines, corner):
     return best[1]
 
 
-def corner_triangles(lines, corner, on=None):
+def corner_triangles(lines: Sequence[Line], corner: int,
+                     on: Line | None = None) -> tuple[Points, list[Points]]:
     """The corner triangle C (its corner at `corner`, its other vertices on the two edges at
     the share f of their length: CORNER_SHARE of the way to the nearest of `lines`, at most
     CORNER_MAX; with `on`, a separating_line, where that line crosses them) and the two
@@ -299,7 +308,10 @@ def corner_triangles(lines, corner, on=None):
                    np.array([x1, CORNERS[prv], x2])]
 
 
-def corner_offset(patch, base, a, corner, distance, source_patch, name):
+def corner_offset(patch: TriangularBezier, base: TriangularBezier, a: PowerForm, corner: int,
+                  distance: float, source_patch: int, name: str
+                  ) -> tuple[list[TriangularBezier], list[TriangularBezier],
+                             list[TriangularBezier]]:
     """The exact offset of a quadratic patch with a singular corner (module docstring): the
     parabolic lines (8) through the corner dropped (they meet the triangle only there), the
     corner triangle C cut off (corner_triangles): up to a separating_line when there is one,

@@ -8,6 +8,7 @@ import numpy as np
 from ...splines.differential import cross
 from ...splines.triangular import (TriangularBezier, TrimPolynomial, canonical_indices,
                                    canonical_positions, derivative_values)
+from ...splines.types import ArrayLike, Points, Values
 from .bernstein import IDENTITY_TRIANGLE, _trims_hold, evaluate_bernstein
 from .power_form import power_coefficients
 from .normals import _normal_polynomial, _unit
@@ -26,7 +27,7 @@ def _base_map_in_patch(base, sub_triangle):
             "v": (tri[0, 1] * nu + tri[1, 1] * nv + tri[2, 1] * wq).tolist(), "w": q.tolist()}
 
 
-def base_parameters(piece, s, t):
+def base_parameters(piece: TriangularBezier, s: ArrayLike, t: ArrayLike) -> tuple[Values, Values]:
     """(u, v) in the base patch of the offset piece's points at (s, t) (the construction's
     reparameterisation (36)); the piece's point is a(u, v) + d N(u, v)."""
     base = piece.meta["base_map"]
@@ -36,7 +37,7 @@ def base_parameters(piece, s, t):
             evaluate_bernstein(np.array(base["v"]), k, s, t) / q)
 
 
-def cover_parameters(piece, normals):
+def cover_parameters(piece: TriangularBezier, normals: Points) -> tuple[Values, Values]:
     """(s, t) of the piece whose covering-sphere point is each unit normal (N, 3), in the
     piece's own parameters (its cover triangle may be a part of the covering patch's)."""
     s, t = cover_coordinates(piece.meta["cover"], normals)

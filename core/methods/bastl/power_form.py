@@ -6,11 +6,16 @@ Paper: Bastl et al., Eqs. 4, 8, 20-23 and 36. Notes: docs/methods/bastl.md.
 import numpy as np
 
 from ...splines.differential import cross
+from ...splines.triangular import TriangularBezier
+from ...splines.types import Array, ArrayLike, Matrix, Points, Values
+
+PowerForm = dict[str, Points]  # a(u, v) = sum a_ij u^i v^j (Eq. 3): keys '20' ... '00', each (3,)
+Line = Array  # a line alpha u + beta v + gamma = 0 of the (u, v) plane: (alpha, beta, gamma)
 
 DEVELOPABLE_TOLERANCE = 1e-10  # relative size of the parabolic polynomial of a developable patch
 
 
-def power_coefficients(patch):
+def power_coefficients(patch: TriangularBezier) -> PowerForm:
     """a20, a11, a02, a10, a01, a00 of a(u, v) (Bastl Eq. 3) from the control points (Eq. 4);
     for a sub-patch made by _restricted, the parent's composed with the affine map (stored
     with the control points it belongs to)."""
@@ -26,7 +31,7 @@ def power_coefficients(patch):
             "00": p[0, 0, 2]}
 
 
-def compose_power_form(a, triangle):
+def compose_power_form(a: PowerForm, triangle: ArrayLike) -> PowerForm:
     """Power form (Eq. 3) of b(s, t) = a(s T0 + t T1 + (1 - s - t) T2) from a's: the chain
     rule on the coefficients, no differences of control points. A sub-patch's own control
     points are its values rounded at the size of the patch's coordinates, and Eq. 4's second
@@ -59,7 +64,7 @@ def _restricted(patch, triangle, name=None):
     return sub
 
 
-def d_matrices(a):
+def d_matrices(a: PowerForm) -> tuple[Matrix, Matrix, Matrix]:
     """D, D^u, D^v (Bastl Eqs. 20-21): d_ij = |2a20_i a11_i; a11_j 2a02_j|,
     d^u_ij = |a11_i a10_i; 2a02_j a01_j|, d^v_ij = |a10_i 2a20_i; a01_j a11_j|."""
     a20, a11, a02, a10, a01 = (a[k] for k in ("20", "11", "02", "10", "01"))
@@ -69,7 +74,7 @@ def d_matrices(a):
     return d, du, dv
 
 
-def reparameterisation(a, normal):
+def reparameterisation(a: PowerForm, normal: Points) -> tuple[Values, Values]:
     """(u, v) of the point with normal `normal` (Bastl Eq. 23); rows of `normal` (N, 3)."""
     d, du, dv = d_matrices(a)
     n = np.atleast_2d(normal)
@@ -86,7 +91,7 @@ def _pmul(p, q):
     return out
 
 
-def normal_power_form(a):
+def normal_power_form(a: PowerForm) -> Array:
     """m = a_u x a_v (Eq. 5) in power form: n[i, j] the coefficient of u^i v^j (3, 3, 3)."""
     au, av = np.zeros((2, 2, 3)), np.zeros((2, 2, 3))
     au[1, 0], au[0, 1], au[0, 0] = 2 * a["20"], a["11"], a["10"]
@@ -98,7 +103,7 @@ def normal_power_form(a):
     return n
 
 
-def parabolic_polynomial(a):
+def parabolic_polynomial(a: PowerForm) -> Array:
     """Numerator of (8), (n . a_uu)(n . a_vv) - (n . a_uv)^2 with n = a_u x a_v (Eqs. 5, 27),
     in power form P[i, j] u^i v^j: degree <= 3 (the quartic terms cancel). Normalised to
     max |coefficient| = 1 (zero if the patch is developable)."""
@@ -137,7 +142,7 @@ def _compose_linear(poly, map_u, map_v):
     return out
 
 
-def parabolic_lines(poly):
+def parabolic_lines(poly: Array) -> list[Line]:
     """The real lines (alpha, beta, gamma), alpha u + beta v + gamma = 0 with unit (alpha, beta),
     into which the parabolic polynomial factors (Section 2.2: at most three, over C).
 

@@ -2,6 +2,10 @@
 basis, 4 m n triangles), and the least-squares approximation of a surface by them.
 Paper: Bastl et al., Sec. 5, Eq. 41 (Fig. 8). Notes: docs/methods/bastl.md.
 """
+from __future__ import annotations
+
+from collections.abc import Sequence
+
 import numpy as np
 
 from ...geometry import nearest
@@ -9,6 +13,8 @@ from ...splines.bspline import BSplineSurface, bounding_box_diagonal, check_norm
 from ...errors import InputError
 from ...splines.triangular import (TriangularBezier, bernstein_values, canonical_indices,
                                    lattice_points)
+from ...splines.types import (Array, ArrayLike, Derivatives, Indices, Mask, Matrix, Parameters,
+                              Points, Rectangle, Values)
 
 DEFAULT_GRID = (3, 3)
 MAX_GRID = 48            # cells per direction (the normal equations are solved densely)
@@ -20,6 +26,9 @@ DEVIATION_RESOLUTION = 8  # lattice steps per triangle edge of the adaptive grid
 STALL_RATIO = 0.9        # a refinement step that keeps this share of the deviation: stop
 FIT_CHUNK = 32768        # samples per chunk of the normal-equation assembly
 
+# (poles, seams) of edge_conditions: {'u0': point, ...} of the collapsed edges, [('u0', 'u1')]
+EdgeConditions = tuple[dict[str, Points], list[tuple[str, str]]]
+
 # Corners of a cell relative to its lower-left corner, counter-clockwise; triangle k joins
 # corners k and k + 1 to the centre.
 _CORNERS = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
@@ -28,7 +37,7 @@ _CENTRE = np.array([0.5, 0.5])
 _NEIGHBOURS = np.array([(di, dj) for dj in (-1, 0, 1) for di in (-1, 0, 1)])
 
 
-def zp_ordinate(dx, dy):
+def zp_ordinate(dx: ArrayLike, dy: ArrayLike) -> Values:
     """Bezier ordinate of the ZP element at domain points (dx, dy) from its centre (table in
     the module docstring), for offsets that are domain points of the criss-cross mesh."""
     ax, ay = np.abs(dx), np.abs(dy)
@@ -79,7 +88,7 @@ class CrissCrossSpline:
     there only approximates to first order (tried: Blender's sphere came out worse at 48 x 48
     graded than at 8 x 8 uniform); `adaptive_grid` chooses m and n instead."""
 
-    def __init__(self, grid, domain=((0.0, 1.0), (0.0, 1.0))):
+    def __init__(self, grid: tuple[int, int], domain: Rectangle = ((0.0, 1.0), (0.0, 1.0))) -> None:
         self.m, self.n = _check_grid(grid)
         (self.u0, self.u1), (self.v0, self.v1) = [(float(a), float(b)) for a, b in domain]
         if not (self.u0 < self.u1 and self.v0 < self.v1):
@@ -97,38 +106,38 @@ class CrissCrossSpline:
     # -------------------------------------------------------- sizes and geometry
 
     @property
-    def element_count(self):
+    def element_count(self) -> int:
         """Number of ZP elements meeting the domain: (m + 2)(n + 2)."""
         return (self.m + 2) * (self.n + 2)
 
     @property
-    def dimension(self):
+    def dimension(self) -> int:
         """Dimension of the spline space: (m + 2)(n + 2) - 1 (Bastl Section 5)."""
         return self.element_count - 1
 
     @property
-    def triangle_count(self):
+    def triangle_count(self) -> int:
         return 4 * self.m * self.n
 
-    def to_domain(self, points):
+    def to_domain(self, points: ArrayLike) -> Parameters:
         """Grid units (cell size 1) -> the (u, v) of the domain rectangle."""
         points = np.asarray(points, dtype=float)
         scale = np.array([(self.u1 - self.u0) / self.m, (self.v1 - self.v0) / self.n])
         return np.array([self.u0, self.v0]) + points * scale
 
-    def to_grid(self, u, v):
+    def to_grid(self, u: ArrayLike, v: ArrayLike) -> tuple[Values, Values]:
         """The (u, v) of the domain -> grid units (x, y), the inverse of to_domain."""
         return ((np.ravel(np.asarray(u, dtype=float)) - self.u0) / (self.u1 - self.u0) * self.m,
                 (np.ravel(np.asarray(v, dtype=float)) - self.v0) / (self.v1 - self.v0) * self.n)
 
-    def triangles(self):
+    def triangles(self) -> Array:
         """(4mn, 3, 2): the vertices T0, T1, T2 of every triangle in (u, v), module order."""
         return self.to_domain(self.cells[:, None, :]
                               + np.tile(_triangle_vertices_in_cell(), (self.m * self.n, 1, 1)))
 
     # -------------------------------------------------------- basis
 
-    def element_ordinates(self):
+    def element_ordinates(self) -> Array:
         """(4mn, 6, (m+2)(n+2)): every ZP element's Bezier ordinates on every triangle."""
         out = np.zeros((self.triangle_count, 6, self.element_count))
         rows = np.arange(self.triangle_count)[:, None, None]
@@ -136,7 +145,7 @@ class CrissCrossSpline:
         out[rows, cols, self.elements[:, None, :]] = self.local_ordinates
         return out
 
-    def element_dependency(self):
+    def element_dependency(self) -> Values:
         """The relation's coefficients (-1)^(a+b) over the (m+2)(n+2) elements (a, b)."""
         a, b = np.meshgrid(np.arange(-1, self.m + 1), np.arange(-1, self.n + 1))
         return ((-1.0) ** (a + b)).ravel()
@@ -152,13 +161,13 @@ class CrissCrossSpline:
                              f"coefficients, got {coefficients.shape[0]}")
         return coefficients
 
-    def ordinates(self, coefficients):
+    def ordinates(self, coefficients: ArrayLike) -> Array:
         """Bezier ordinates (4mn, 6, c) of the spline sum c_ab ZP_ab on every triangle, from
         basis coefficients (dimension, c) or element coefficients ((m+2)(n+2), c)."""
         coefficients = self._element_coefficients(coefficients)
         return np.einsum("tle,te...->tl...", self.local_ordinates, coefficients[self.elements])
 
-    def locate(self, u, v):
+    def locate(self, u: ArrayLike, v: ArrayLike) -> tuple[Indices, Values, Values]:
         """(triangle index, s, t) of each (u, v) of the domain (points on edges: either side)."""
         x, y = self.to_grid(u, v)
         i = np.clip(np.floor(x), 0, self.m - 1).astype(int)
@@ -187,7 +196,7 @@ class CrissCrossSpline:
             values[kind == k] = bernstein[kind == k] @ _LOCAL_ORDINATES[k]
         return values
 
-    def basis_matrix(self, u, v):
+    def basis_matrix(self, u: ArrayLike, v: ArrayLike) -> Matrix:
         """(N, dimension): every basis function at every (u, v), dense (for small problems and
         tests; `fit` works on `sample_terms`)."""
         triangle, s, t = self.locate(u, v)
@@ -198,13 +207,13 @@ class CrissCrossSpline:
 
     # -------------------------------------------------------- least squares, patches
 
-    def sample_terms(self, u, v):
+    def sample_terms(self, u: ArrayLike, v: ArrayLike) -> tuple[Indices, Array]:
         """(elements (N, 9), values (N, 9)): the ZP elements meeting each sample's triangle and
         their values there: the nonzero entries of the basis matrix, row by row."""
         triangle, s, t = self.locate(u, v)
         return self.elements[triangle], self._local_values(triangle, s, t)
 
-    def gram_matrix(self, elements, local):
+    def gram_matrix(self, elements: Indices, local: Array) -> Matrix:
         """Gram matrix over all (m+2)(n+2) elements of the least squares at the samples whose
         terms are given (`sample_terms`): each sample's 9 x 9 local products summed by
         np.bincount, in chunks of samples (no dense basis matrix)."""
@@ -217,13 +226,14 @@ class CrissCrossSpline:
                                 minlength=count * count)
         return gram.reshape(count, count)
 
-    def right_hand_sides(self, elements, local, values):
+    def right_hand_sides(self, elements: Indices, local: Array, values: Array) -> Array:
         """(element_count, c): the basis matrix transposed times `values` (N, c)."""
         return np.stack([np.bincount(elements.ravel(), (local * column[:, None]).ravel(),
                                      minlength=self.element_count)
                          for column in values.T], axis=1)
 
-    def fit(self, u, v, values, constraints=None):
+    def fit(self, u: ArrayLike, v: ArrayLike, values: ArrayLike,
+            constraints: tuple[Matrix, Array] | None = None) -> Array:
         """Least-squares coefficients (dimension, c) of the spline closest to `values` (N, c)
         at the (u, v): Bastl Eq. (41) with the integral replaced by the sample sum.
 
@@ -307,7 +317,7 @@ class CrissCrossSpline:
                   self.local_ordinates[triangles, points])
         return rows[:, :self.dimension]
 
-    def edge_rows(self, edge):
+    def edge_rows(self, edge: str) -> tuple[Matrix, Parameters]:
         """(rows (2 c + 1, dimension), parameters (2 c + 1,)): the spline's Bezier ordinates
         at the 2 c + 1 domain points along one edge of the domain ('u0', 'u1', 'v0' or 'v1',
         c its cells), as linear functions of the basis coefficients, in increasing order of
@@ -324,7 +334,7 @@ class CrissCrossSpline:
         low, high = (self.u0, self.u1) if along_u else (self.v0, self.v1)
         return rows[:, :self.dimension], np.linspace(low, high, 2 * len(triangles) + 1)
 
-    def seam_rows(self, a, b):
+    def seam_rows(self, a: str, b: str) -> Matrix:
         """Rows R (dimension columns) with R c = 0 exactly when the spline closes C1 across
         the seam of the opposite edges a, b (the surface's S(a) = S(b)): the two edges'
         ordinates equal (C0, edge_rows), and across it, as across an interior edge, the
@@ -346,14 +356,15 @@ class CrissCrossSpline:
                         - self._ordinate_rows(first, np.full(len(first), 1)))
         return np.concatenate(rows)
 
-    def quadrature_points(self, resolution=FIT_RESOLUTION):
+    def quadrature_points(self, resolution: int = FIT_RESOLUTION) -> tuple[Parameters, Parameters]:
         """(u, v) of the composite centroid rule: the centroids of the resolution^2 equal
         sub-triangles of every triangle (equal weights: all triangles have equal area)."""
         bary = _centroid_rule(resolution)
         points = np.einsum("sk,tkd->tsd", bary, self.triangles())
         return points[..., 0].ravel(), points[..., 1].ravel()
 
-    def patches(self, coefficients, name="spline", meta=None):
+    def patches(self, coefficients: ArrayLike, name: str = "spline",
+                meta: dict | None = None) -> list[TriangularBezier]:
         """One quadratic TriangularBezier per triangle (module order)."""
         ordinates = self.ordinates(coefficients)
         triangles = self.triangles()
@@ -385,7 +396,7 @@ def _spans(knots, degree):
     return len(lengths), bool(np.ptp(lengths) <= 1e-9 * (inner[-1] - inner[0]))
 
 
-def default_grid(surface):
+def default_grid(surface: BSplineSurface) -> tuple[int, int]:
     """The non-empty knot spans of the surface in each direction, at least 3 (clamped to
     MAX_GRID): the spline then has about as many unknowns as the surface has spans."""
     return tuple(min(max(_spans(knots, degree)[0], DEFAULT_GRID[0]), MAX_GRID)
@@ -412,7 +423,7 @@ def _check_surface(surface):
     check_normals(surface)  # a degenerate surface (an object scaled to 0) has no offsets
 
 
-def edge_conditions(surface, samples=33):
+def edge_conditions(surface: BSplineSurface, samples: int = 33) -> EdgeConditions:
     """What the spline must keep of the surface's boundary: the edges collapsed to a point
     (a pole: {'u0': point, ...}) and the seams (('u0', 'u1') where S(u0, v) = S(u1, v)), each
     judged on `samples` points of the edge within EDGE_MATCH of the surface's size.
@@ -440,7 +451,8 @@ def edge_conditions(surface, samples=33):
     return poles, seams
 
 
-def edge_constraints(space, poles, seams):
+def edge_constraints(space: CrissCrossSpline, poles: dict[str, Points],
+                     seams: Sequence[tuple[str, str]]) -> tuple[Matrix, Array] | None:
     """(C, g) for CrissCrossSpline.fit: each pole edge's ordinates equal to its point, each
     seam closed C1 (seam_rows); None when there are none."""
     rows, targets = [], []
@@ -456,7 +468,8 @@ def edge_constraints(space, poles, seams):
     return np.concatenate(rows), np.concatenate(targets)
 
 
-def fit_surface(surface, space, conditions):
+def fit_surface(surface: BSplineSurface, space: CrissCrossSpline,
+                conditions: EdgeConditions) -> Array:
     """The basis coefficients (dimension, 3) of the least-squares spline of `surface` in
     `space` (Eq. 41 over the composite centroid rule in grid units: FIT_RESOLUTION^2 samples
     per triangle, equal weights, so a finer cell weighs as much as a coarse one), keeping the
@@ -465,7 +478,8 @@ def fit_surface(surface, space, conditions):
     return space.fit(u, v, surface.evaluate(u, v), edge_constraints(space, *conditions))
 
 
-def offset_deviations(surface, space, coefficients, distance, resolution=DEVIATION_RESOLUTION):
+def offset_deviations(surface: BSplineSurface, space: CrissCrossSpline, coefficients: Array,
+                      distance: float, resolution: int = DEVIATION_RESOLUTION) -> Values:
     """Per triangle, the distance between the exact offset A = Q + d n_Q of the spline (what
     the exact method's pieces make up) and the exact offset O = S + d n_S of the surface, both
     ways, over a barycentric lattice of `resolution` steps: each A(u, v) to its nearest point
@@ -487,7 +501,8 @@ def offset_deviations(surface, space, coefficients, distance, resolution=DEVIATI
     return worst.reshape(len(corners), len(s)).max(axis=1)
 
 
-def adaptive_grid(surface, tolerance, distance, conditions):
+def adaptive_grid(surface: BSplineSurface, tolerance: float, distance: float,
+                  conditions: EdgeConditions) -> tuple[CrissCrossSpline, Array, Values]:
     """(space, coefficients, deviations per triangle): the uniform grid made finer from
     `default_grid` until the exact offset of the spline lies within REFINE_SHARE x tolerance
     of the surface's (`offset_deviations`; distance 0 for the approximation alone), or
@@ -532,7 +547,9 @@ def adaptive_grid(surface, tolerance, distance, conditions):
     return best[0], best[1], best[3]
 
 
-def approximate(surface, grid=None, tolerance=None, distance=None, collapse_poles=True):
+def approximate(surface: BSplineSurface, grid: tuple[int, int] | None = None,
+                tolerance: float | None = None, distance: float | None = None,
+                collapse_poles: bool = True) -> list[TriangularBezier]:
     """The least-squares C1 quadratic spline of `surface` (Bastl Eq. 41) on the criss-cross
     triangulation of a grid of its domain: 4 m n quadratic TriangularBezier patches in the
     module's triangle order, the surface's seams closed and, with collapse_poles, its poles
@@ -606,7 +623,7 @@ class SplineSurface:
     (fitting.piece_distances)."""
     kind = "quadratic_spline"
 
-    def __init__(self, triangles, domain):
+    def __init__(self, triangles: Sequence[TriangularBezier], domain: Rectangle) -> None:
         """From `approximate`'s triangles (module order) on the rectangle `domain`."""
         grid = triangles[0].meta["grid"]
         space = CrissCrossSpline(grid, domain)
@@ -617,7 +634,8 @@ class SplineSurface:
                     triangles[0].name.rsplit(".", 1)[0])
 
     @classmethod
-    def of_space(cls, space, coefficients, name="spline"):
+    def of_space(cls, space: CrissCrossSpline, coefficients: ArrayLike,
+                 name: str = "spline") -> SplineSurface:
         """The spline of basis coefficients in `space`, without making its patches."""
         surface = cls.__new__(cls)
         surface._build(space, space.ordinates(coefficients), name)
@@ -634,10 +652,11 @@ class SplineSurface:
                                                 corners[:, 1] - corners[:, 2]], axis=-1))
         self.name = name
 
-    def locate(self, u, v):
+    def locate(self, u: ArrayLike, v: ArrayLike) -> tuple[Indices, Values, Values]:
         return self.space.locate(u, v)
 
-    def derivatives(self, u, v, order=1, grid=False):
+    def derivatives(self, u: ArrayLike, v: ArrayLike, order: int = 1,
+                    grid: bool = False) -> Derivatives:
         """[k, l] = d^(k+l) / du^k dv^l for k + l <= order at the flat (u, v): (order + 1,
         order + 1, N, 3); on the grid u x v with grid=True: (order + 1, order + 1, nu, nv, 3)."""
         u, v = np.ravel(np.asarray(u, float)), np.ravel(np.asarray(v, float))
@@ -667,10 +686,10 @@ class SplineSurface:
                              + (ta * tc)[:, None] * d_tt)
         return out
 
-    def evaluate(self, u, v):
+    def evaluate(self, u: ArrayLike, v: ArrayLike) -> Points:
         return self.derivatives(u, v, 0)[0, 0]
 
-    def normals(self, u, v):
+    def normals(self, u: ArrayLike, v: ArrayLike) -> tuple[Points, Mask, Derivatives]:
         """Unit normals S_u x S_v / |S_u x S_v|, the mask where undefined, and the
         derivatives (as BSplineSurface.normals: the limit normal on a collapsed edge, which
         the spline keeps collapsed where the surface has one, `approximate`)."""
@@ -683,7 +702,8 @@ class SplineSurface:
 
 # ---------------------------------------------------------------- distance errors
 
-def patch_distance_errors(surface, patches, resolution=ERROR_RESOLUTION):
+def patch_distance_errors(surface: BSplineSurface, patches: Sequence[TriangularBezier],
+                          resolution: int = ERROR_RESOLUTION) -> Values:
     """Largest distance (model units) from each patch to the surface, over a barycentric grid
     of `resolution` steps per edge, each point projected onto the surface by
     nearest.distances starting from the point's own (u, v) (meta['domain_triangle']): an
@@ -710,7 +730,7 @@ def _lattice_points(patches, bary):
     return values[..., :-1] / values[..., -1:]
 
 
-def bounding_box_diameter(surface, samples=101):
+def bounding_box_diameter(surface: BSplineSurface, samples: int = 101) -> float:
     """Diagonal of the bounding box of the surface itself (a dense grid of its points)."""
     (u0, u1), (v0, v1) = surface.domain
     points = surface.evaluate(np.linspace(u0, u1, samples), np.linspace(v0, v1, samples),
@@ -718,7 +738,8 @@ def bounding_box_diameter(surface, samples=101):
     return float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
 
 
-def relative_distance_error(surface, patches, resolution=ERROR_RESOLUTION):
+def relative_distance_error(surface: BSplineSurface, patches: Sequence[TriangularBezier],
+                            resolution: int = ERROR_RESOLUTION) -> float:
     """Max distance from the spline surface to `surface` as a fraction of the diameter of the
     surface's bounding box (the figure of Bastl Examples 3-4)."""
     errors = patch_distance_errors(surface, patches, resolution)
@@ -727,12 +748,12 @@ def relative_distance_error(surface, patches, resolution=ERROR_RESOLUTION):
 
 # ---------------------------------------------------------------- the paper's Example 3
 
-def cosine_graph(u, v):
+def cosine_graph(u: ArrayLike, v: ArrayLike) -> Values:
     """Bastl Eq. (42): f(u, v) = 1/2 cos(4/5 u pi) cos(3/5 v pi)."""
     return 0.5 * np.cos(0.8 * np.pi * u) * np.cos(0.6 * np.pi * v)
 
 
-def example3_surface(spans=24, half_width=1.5):
+def example3_surface(spans: int = 24, half_width: float = 1.5) -> BSplineSurface:
     """The graph of Eq. (42) over [-1.5, 1.5]^2 (Bastl Example 3; the paper does not state the
     domain) as a bicubic B-spline interpolating it at the Greville points of uniform knots with
     `spans` spans per direction (error 4e-6 of the bounding-box diameter at 24 spans: far below

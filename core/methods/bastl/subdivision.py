@@ -2,9 +2,13 @@
 the Gauss curvature keeps its sign (polygons split by lines, then triangulated).
 Paper: Bastl et al., Algorithm 1. Notes: docs/methods/bastl.md.
 """
+from collections.abc import Sequence
+
 import numpy as np
 
+from ...splines.types import ArrayLike, Points
 from .bernstein import IDENTITY_TRIANGLE
+from .power_form import Line
 
 LINE_TOLERANCE = 1e-7       # |line(u, v)| below this (unit normal form) counts as on the line
 SLIVER_AREA = 1e-12         # sub-triangles of Algorithm 1 below this share of the area: left out
@@ -34,7 +38,7 @@ def _split_polygon(polygon, line):
     return [np.array(parts[1]), np.array(parts[-1])]
 
 
-def lines_in_triangle(lines, triangle):
+def lines_in_triangle(lines: Sequence[Line], triangle: ArrayLike) -> list[Line]:
     """The parabolic lines of a patch in the coordinates (s, t) of its sub-patch over
     `triangle` (rows T0, T1, T2 in the patch's (u, v)): a line's value is affine, so
     L(s, t) = s L(T0) + t L(T1) + (1 - s - t) L(T2), normalised to a unit (alpha, beta).
@@ -82,7 +86,7 @@ def _triangulate(polygon, lines):
     return triangles
 
 
-def subdivide_along_parabolic_lines(lines):
+def subdivide_along_parabolic_lines(lines: Sequence[Line]) -> list[Points]:
     """Algorithm 1: the domain triangle cut along the lines crossing its interior, as CCW
     sub-triangles ((u, v) vertices) none of which holds parabolic points inside or touches
     two parabolic lines. One triangle (the domain) when no line crosses it."""
