@@ -272,7 +272,7 @@ def measure_pieces(surface: BSplineSurface, distance: float, pieces: Sequence[Tr
     pieces, i.e. the exact offset of the spline (quadratic_spline.SplineSurface), the points of
     O nearest to a triangle's offset counting for each of its pieces), in its meta with
     error_measure "sampled"; flagged where a tolerance is given and missed. triangles: the
-    whole spline's (quadratic_spline module order), of_piece[k] the index of the triangle
+    whole spline's (quadratic_spline's triangle order), of_piece[k] the index of the triangle
     piece k is an exact offset of."""
     (u0, u1), (v0, v1) = surface.domain
 

@@ -81,11 +81,13 @@ def one_parameter_normal(a: PowerForm) -> OneParameterForm | None:
 def one_parameter_functions(a: PowerForm, form: OneParameterForm, distance: float
                             ) -> Callable[[Values, Values], tuple[Points, Values, tuple]]:
     """The offset's numerator X, denominator S_d^2 Y_n and base map (U, V, S_d) as functions
-    of (lam, tau) (module docstring): sigma S_d = S_n = C - lam^2, S_d = 2 (sqrt(A) lam - B),
-    |m'| S_d = Y_n = sqrt(A) lam^2 - 2 B lam + sqrt(A) C; (u, v) = (alpha sigma - beta tau,
-    beta sigma + alpha tau), so U = u S_d, V = v S_d are quadratic and S_d^2 a(u, v) =
-    a20 U^2 + a11 U V + a02 V^2 + (a10 U + a01 V) S_d + a00 S_d^2 quartic; the unit normal is
-    (S_d m0 + S_n m1) / Y_n: X = Y_n S_d^2 a + d S_d^2 (S_d m0 + S_n m1) (degree 6)."""
+    of (lam, tau) (docs/methods/bastl.md, exact_poles.py: one-parameter normal):
+    sigma S_d = S_n = C - lam^2, S_d = 2 (sqrt(A) lam - B),
+    |m'| S_d = Y_n = sqrt(A) lam^2 - 2 B lam + sqrt(A) C;
+    (u, v) = (alpha sigma - beta tau, beta sigma + alpha tau), so U = u S_d, V = v S_d are
+    quadratic and S_d^2 a(u, v) = a20 U^2 + a11 U V + a02 V^2 + (a10 U + a01 V) S_d +
+    a00 S_d^2 quartic; the unit normal is (S_d m0 + S_n m1) / Y_n:
+    X = Y_n S_d^2 a + d S_d^2 (S_d m0 + S_n m1) (degree 6)."""
     alpha, beta, m0, m1, _ = form
     big_a, big_b, big_c = m1 @ m1, m0 @ m1, m0 @ m0
     root = np.sqrt(big_a)
@@ -117,11 +119,12 @@ def lam_tau(form: OneParameterForm, u: ArrayLike, v: ArrayLike) -> tuple[Values,
 
 def one_parameter_offset(patch: TriangularBezier, a: PowerForm, form: OneParameterForm,
                          distance: float, source_patch: int, name: str) -> list[TriangularBezier]:
-    """The exact offset of a patch with a one-parameter normal (module docstring): rational
-    triangular pieces of degree 6 over a triangle of the (lam, tau) plane enclosing the image
-    of the domain (minimal_enclosing_triangle of the edges' images, widened by COVER_MARGIN),
-    cut where S_d would reach 0, trimmed by U, V, S_d - U - V >= 0 (the base point in the
-    triangle), made positive (_positive_pieces). Each piece's meta base_map is (U, V, S_d),
+    """The exact offset of a patch with a one-parameter normal (docs/methods/bastl.md,
+    exact_poles.py: one-parameter normal): rational triangular pieces of degree 6 over a
+    triangle of the (lam, tau) plane enclosing the image of the domain
+    (minimal_enclosing_triangle of the edges' images, widened by COVER_MARGIN), cut where S_d
+    would reach 0, trimmed by U, V, S_d - U - V >= 0 (the base point in the triangle), made
+    positive (_positive_pieces). Each piece's meta base_map is (U, V, S_d),
     so base_parameters answers it."""
     p = np.linspace(0.0, 1.0, DENSE_SAMPLES)
     uv = np.concatenate([np.column_stack(edge(p)) for edge in EDGES])
@@ -312,13 +315,14 @@ def corner_offset(patch: TriangularBezier, base: TriangularBezier, a: PowerForm,
                   distance: float, source_patch: int, name: str
                   ) -> tuple[list[TriangularBezier], list[TriangularBezier],
                              list[TriangularBezier]]:
-    """The exact offset of a quadratic patch with a singular corner (module docstring): the
-    parabolic lines (8) through the corner dropped (they meet the triangle only there), the
-    corner triangle C cut off (corner_triangles): up to a separating_line when there is one,
-    covered by an angle (_corner_pieces; the construction below if that angle fails), else a
-    smaller one that no line meets, covered by a triangle; the rest cut along the other lines
-    (Algorithm 1) and offset by Algorithms 2-3 (subpatches._subpatch_pieces). Returns the
-    pieces, the parts and the needles left out."""
+    """The exact offset of a quadratic patch with a singular corner (docs/methods/bastl.md,
+    exact_poles.py: singular corner): the parabolic lines (8) through the corner dropped
+    (they meet the triangle only there), the corner triangle C cut off (corner_triangles): up
+    to a separating_line when there is one, covered by an angle (_corner_pieces; the
+    construction below if that angle fails), else a smaller one that no line meets, covered
+    by a triangle; the rest cut along the other lines (Algorithm 1) and offset by Algorithms
+    2-3 (subpatches._subpatch_pieces). Returns the pieces, the parts and the needles left
+    out."""
     c = CORNERS[corner]
     lines = [line for line in parabolic_lines(parabolic_polynomial(a))
              if abs(_line_values(line, c[None])[0]) > 10 * LINE_TOLERANCE]

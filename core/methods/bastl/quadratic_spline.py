@@ -38,8 +38,9 @@ _NEIGHBOURS = np.array([(di, dj) for dj in (-1, 0, 1) for di in (-1, 0, 1)])
 
 
 def zp_ordinate(dx: ArrayLike, dy: ArrayLike) -> Values:
-    """Bezier ordinate of the ZP element at domain points (dx, dy) from its centre (table in
-    the module docstring), for offsets that are domain points of the criss-cross mesh."""
+    """Bezier ordinate of the ZP element at domain points (dx, dy) from its centre (the table
+    of docs/methods/bastl.md, quadratic_spline.py: the ZP element's Bezier net), for offsets
+    that are domain points of the criss-cross mesh."""
     ax, ay = np.abs(dx), np.abs(dy)
     total = ax + ay
     eps = 1e-9
@@ -80,8 +81,8 @@ def _check_grid(grid):
 
 
 class CrissCrossSpline:
-    """The spline space S (module docstring) on an m x n grid of the rectangle `domain`
-    ((u0, u1), (v0, v1)), with its ZP basis.
+    """The spline space S (docs/methods/bastl.md, quadratic_spline.py) on an m x n grid of
+    the rectangle `domain` ((u0, u1), (v0, v1)), with its ZP basis.
 
     The grid is uniform: on a graded grid mapped from grid units cell by cell, the surface
     itself would have kinks in grid units where the cell size changes, which a C1 spline
@@ -131,7 +132,8 @@ class CrissCrossSpline:
                 (np.ravel(np.asarray(v, dtype=float)) - self.v0) / (self.v1 - self.v0) * self.n)
 
     def triangles(self) -> Array:
-        """(4mn, 3, 2): the vertices T0, T1, T2 of every triangle in (u, v), module order."""
+        """(4mn, 3, 2): the vertices T0, T1, T2 of every triangle in (u, v), in the triangle
+        order (docs/methods/bastl.md, quadratic_spline.py: triangle order)."""
         return self.to_domain(self.cells[:, None, :]
                               + np.tile(_triangle_vertices_in_cell(), (self.m * self.n, 1, 1)))
 
@@ -294,7 +296,8 @@ class CrissCrossSpline:
         coefficients = particular + solve(normal_rhs(particular))
         return coefficients + solve(normal_rhs(coefficients))
 
-    # Edges of the domain: the triangle type of a cell on it (module docstring numbering),
+    # Edges of the domain: the triangle type of a cell on it (k of the triangle order,
+    # docs/methods/bastl.md, quadratic_spline.py),
     # and whether its T0 -> T1 runs backwards along the edge (the top and left ones do).
     _EDGE_TRIANGLES = {"u0": (3, True), "u1": (1, False), "v0": (0, False), "v1": (2, True)}
 
@@ -365,7 +368,7 @@ class CrissCrossSpline:
 
     def patches(self, coefficients: ArrayLike, name: str = "spline",
                 meta: dict | None = None) -> list[TriangularBezier]:
-        """One quadratic TriangularBezier per triangle (module order)."""
+        """One quadratic TriangularBezier per triangle (in the triangle order)."""
         ordinates = self.ordinates(coefficients)
         triangles = self.triangles()
         result = []
@@ -552,8 +555,8 @@ def approximate(surface: BSplineSurface, grid: tuple[int, int] | None = None,
                 collapse_poles: bool = True) -> list[TriangularBezier]:
     """The least-squares C1 quadratic spline of `surface` (Bastl Eq. 41) on the criss-cross
     triangulation of a grid of its domain: 4 m n quadratic TriangularBezier patches in the
-    module's triangle order, the surface's seams closed and, with collapse_poles, its poles
-    kept collapsed (`edge_conditions`).
+    triangle order (docs/methods/bastl.md, quadratic_spline.py), the surface's seams closed
+    and, with collapse_poles, its poles kept collapsed (`edge_conditions`).
 
     The grid: `grid` (m, n) uniform when given (the manual override); else, with a tolerance
     (a length), refined adaptively (`adaptive_grid`) until the exact offset at `distance` of
@@ -614,7 +617,7 @@ def _quadratic_bernstein(s, t):
 
 
 class SplineSurface:
-    """The C1 quadratic spline (its 4 m n triangles, module order) as one surface on the
+    """The C1 quadratic spline (its 4 m n triangles in the triangle order) as one surface on the
     rectangle domain: derivatives at any (u, v) from the triangle holding it (locate), its
     Bezier ordinates and the chain rule through the triangle's affine map (s, t) -> (u, v) =
     s T0 + t T1 + (1 - s - t) T2 (quadratic: second derivatives constant per triangle, higher
@@ -624,7 +627,7 @@ class SplineSurface:
     kind = "quadratic_spline"
 
     def __init__(self, triangles: Sequence[TriangularBezier], domain: Rectangle) -> None:
-        """From `approximate`'s triangles (module order) on the rectangle `domain`."""
+        """From `approximate`'s triangles (in the triangle order) on the rectangle `domain`."""
         grid = triangles[0].meta["grid"]
         space = CrissCrossSpline(grid, domain)
         if len(triangles) != space.triangle_count:
