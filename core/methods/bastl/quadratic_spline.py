@@ -734,7 +734,15 @@ def _lattice_points(patches, bary):
 
 
 def bounding_box_diameter(surface: BSplineSurface, samples: int = 101) -> float:
-    """Diagonal of the bounding box of the surface itself (a dense grid of its points)."""
+    """Diagonal of the bounding box of the surface itself (a samples x samples grid of its
+    points): the size the paper's relative errors are of (Examples 3-4; sqrt(19) for Example
+    3's graph over [-1.5, 1.5]^2 with z in [-0.5, 0.5]). Not bspline.bounding_box_diagonal,
+    the box of the control points: that one is the size relative tolerances scale with
+    (DESIGN.md: 1e-3 of the control net's diagonal), defined for every entity without
+    sampling, and bounds this one from above (a B-spline lies in its control points' convex
+    hull). They are equal where the net's extreme points lie on the surface (Blender's sphere,
+    torus) and differ where the net overshoots (Example 3: 4.3649 against 4.3589, 0.14 %,
+    which would bias the paper's 2.1 %)."""
     (u0, u1), (v0, v1) = surface.domain
     points = surface.evaluate(np.linspace(u0, u1, samples), np.linspace(v0, v1, samples),
                               grid=True).reshape(-1, 3)

@@ -252,6 +252,27 @@ def test_example3_max_distance_error_is_about_2_percent_of_the_bounding_box(exam
     assert 0.021 <= vertical / diameter <= 0.025
 
 
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 2 ** 32 - 1), st.integers(2, 3))
+def test_the_surfaces_own_box_is_within_its_control_nets_box(seed, degree):
+    """bounding_box_diameter (the surface's own box, sampled) <= bounding_box_diagonal (the
+    control points' box): the surface lies in the convex hull of its control points; and it
+    reaches the net's box where the net's extreme points are on the surface (its corners)."""
+    from offset_inspector.core.splines.bspline import bounding_box_diagonal
+    rng = np.random.default_rng(seed)
+    count = degree + 2
+    knots = np.r_[[0.0] * degree, np.linspace(0, 1, count - degree + 1), [1.0] * degree]
+    points = rng.normal(size=(count, count, 3))
+    surface = BSplineSurface((degree, degree), (knots, knots), points)
+    assert qs.bounding_box_diameter(surface) <= bounding_box_diagonal(surface) * (1 + 1e-12)
+    # the net's extremes at two corners (which the clamped surface interpolates)
+    low, high = points.reshape(-1, 3).min(axis=0) - 1.0, points.reshape(-1, 3).max(axis=0) + 1.0
+    points[0, 0], points[-1, -1] = low, high
+    surface = BSplineSurface((degree, degree), (knots, knots), points)
+    assert qs.bounding_box_diameter(surface) == pytest.approx(bounding_box_diagonal(surface),
+                                                               rel=1e-12)
+
+
 def test_the_distance_error_is_the_brute_force_nearest_distance(example3):
     surface, patches = example3
     worst = max(patches, key=lambda p: p.meta["max_error"])
