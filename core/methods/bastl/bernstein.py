@@ -72,6 +72,12 @@ def quadratic_form(x: Array, degree: int, matrix: Matrix) -> Array:
     return out
 
 
+def st_swapped(coeffs: Array, degree: int) -> Array:
+    """The Bernstein coefficients (K, ...) of the polynomial with s and t exchanged:
+    coefficient (i, j, k) <- (j, i, k)."""
+    return coeffs[canonical_positions(canonical_indices(degree)[:, [1, 0, 2]], degree)]
+
+
 def evaluate_bernstein(coeffs: Array, degree: int, s: ArrayLike, t: ArrayLike) -> Array:
     """The Bernstein polynomial of the given degree with coefficients (K, ...) at the points
     (s, t): shape s.shape + the coefficients' trailing shape."""

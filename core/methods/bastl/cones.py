@@ -13,7 +13,8 @@ from .bernstein import (IDENTITY_TRIANGLE, _fixed_values, _trims_hold, bernstein
                         divide_by_w, evaluate_bernstein, quadratic_form)
 from .power_form import PowerForm, power_coefficients
 from .normals import EDGES, _normal_polynomial, _unit
-from .cover import _boundary_normals, _turn, cover_coordinates, sphere_numerators
+from .cover import Cover, _boundary_normals, _turn, cover_coordinates, sphere_numerators
+from .convolution import BaseMap
 
 BASE_TRIM_SLACK = 1e-10     # base-point trims' reach beyond their triangle (trim_slack)
 
@@ -76,7 +77,7 @@ def cone_trim(cone: Cone, bn: Array, angle: bool = False) -> TrimPolynomial:
     return TrimPolynomial.canonical(degree, g / np.max(np.abs(g)))
 
 
-def base_trims(a: PowerForm, cover: dict, base: tuple, trims: Sequence[TrimPolynomial],
+def base_trims(a: PowerForm, cover: Cover, base: BaseMap, trims: Sequence[TrimPolynomial],
                steps: int = 64, extended: ArrayLike | None = None, every: bool = False,
                slack: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> list[TrimPolynomial]:
     """Trims that keep the base point of (36) inside the sub-patch's triangle and on the side
@@ -100,7 +101,7 @@ def base_trims(a: PowerForm, cover: dict, base: tuple, trims: Sequence[TrimPolyn
     (u, v)); the original's (u, v) = u' T'0 + v' T'1 + (1 - u' - v') T'2 of the base point
     (u', v') must lie in its triangle, and these three trims are always kept. slack: the
     three barycentric coordinates (u', v', 1 - u' - v') may reach -slack (trim_slack)."""
-    nu, nv, q, k = base
+    nu, nv, q, k = base.u, base.v, base.w, base.degree
     bn, _ = sphere_numerators(cover)
     au = (np.outer(nu, 2 * a["20"]) + np.outer(nv, a["11"]) + np.outer(q, a["10"]))
     av = (np.outer(nu, a["11"]) + np.outer(nv, 2 * a["02"]) + np.outer(q, a["01"]))

@@ -10,6 +10,8 @@ import numpy as np
 from ...splines.triangular import TriangularBezier
 from ...splines.types import ArrayLike, Matrix, Points
 from .cones import _quadric_matrix
+from .cover import Cover
+from .exact_poles import OneParameterCover
 
 MOTION_TOLERANCE = 1e-12    # largest control-point residual of an accepted motion, of the size
 KEY_RESOLUTION = 1e-9       # distances between control points compared at this share of size
@@ -79,22 +81,17 @@ def moved_pieces(pieces: Sequence[TriangularBezier], rotation: ArrayLike, transl
 
 
 def moved_meta(meta: dict, rotation: Matrix) -> dict:
-    """A piece's meta with its directions turned by `rotation`: a cover's pole and frame (its
-    vertices are in that frame), a one-parameter normal's m0, m1 (m = l (m0 + sigma m1)), the
-    normal cones (38) (a quadric x^T Q x becomes Q' = R Q R^T, a plane l becomes R l). The
-    rest is in parameters, or figures of the offset that a rigid motion keeps."""
+    """A piece's meta with its directions turned by `rotation`: its cover's (Cover.rotated,
+    OneParameterCover.rotated), the normal cones (38) (a quadric x^T Q x becomes
+    Q' = R Q R^T, a plane l becomes R l). The rest is in parameters, or figures of the offset
+    that a rigid motion keeps."""
     out = dict(meta)
     if meta.get("flags"):
         out["flags"] = list(meta["flags"])
     cover = meta.get("cover")
     if cover is not None:
-        cover = dict(cover)
-        for key in ("pole", "m0", "m1"):
-            if key in cover:
-                cover[key] = (rotation @ np.asarray(cover[key], float)).tolist()
-        if "frame" in cover:
-            cover["frame"] = (np.asarray(cover["frame"], float) @ rotation.T).tolist()
-        out["cover"] = cover
+        kind = OneParameterCover if cover["kind"] == OneParameterCover.kind else Cover
+        out["cover"] = kind.from_meta(cover).rotated(rotation).to_meta()
     if meta.get("cones") is not None:
         out["cones"] = [None if cone is None else [cone[0], _moved_cone(cone, rotation)]
                         for cone in meta["cones"]]

@@ -5,12 +5,14 @@ Paper: Bastl et al., Algorithm 2 (Eqs. 33-35). Notes: docs/methods/bastl.md.
 """
 import math
 from collections.abc import Callable
+from dataclasses import dataclass, replace
+from typing import ClassVar
 
 import numpy as np
 
 from ...splines.differential import cross
 from ...splines.triangular import derivative_values
-from ...splines.types import Array, Points, Values
+from ...splines.types import Array, Matrix, Points, Values
 from .bernstein import (IDENTITY_TRIANGLE, _fixed_rows, _lattice, bernstein_multiply, divide_by_w,
                         quadratic_form)
 from .normals import EDGES, _unit
@@ -20,6 +22,43 @@ DENSE_SAMPLES = 2048        # samples per edge that the cover must contain (with
 COVER_MARGIN = 1e-6         # margin around the samples, relative to the image's size
 DIRECTIONS = 72             # support directions for the minimal enclosing triangle
 AREA_RESOLUTION = 80        # lattice steps for spherical areas
+
+
+@dataclass(frozen=True, eq=False)
+class Cover:
+    """A covering patch b of the unit sphere (Algorithm 2): the rational linear triangle
+    xi = xi_h / omega, xi_h = s V0 + t V1 + w V2 (w = 1 - s - t) of the plane z . x = 0 (33) in
+    its frame (e1, e2), mapped onto the sphere by the inverse stereographic projection from
+    the pole z (34-35). In a piece's meta as cover.to_meta() (JSON: lists)."""
+    kind: str           # 'triangle' (Case 1: V the corners) or 'angle' (Case 2: V0, V1 the rays)
+    pole: Points        # z (3,)
+    frame: Points       # e1, e2 (2, 3), e1 x e2 = -z
+    vertices: Points    # V0, V1, V2 (3, 2) in the frame (an angle's V2: its vertex)
+    omega: Values       # omega's coefficients (3,): 1, 1, 1 (a triangle), 0, 0, 1 (an angle)
+    TRIANGLE_NAME: ClassVar[str] = "covering triangle"   # its (s, t) triangle, in flags
+
+    def __post_init__(self) -> None:
+        for field in ("pole", "frame", "vertices", "omega"):
+            object.__setattr__(self, field, np.asarray(getattr(self, field), float))
+
+    def to_meta(self) -> dict:
+        """The cover as JSON-like meta: {'kind', 'pole', 'frame', 'vertices', 'omega'}."""
+        return {"kind": self.kind, "pole": self.pole.tolist(), "frame": self.frame.tolist(),
+                "vertices": self.vertices.tolist(), "omega": self.omega.tolist()}
+
+    @classmethod
+    def from_meta(cls, meta: dict) -> "Cover":
+        """The cover of a piece's meta['cover'] (to_meta's dict)."""
+        return cls(meta["kind"], meta["pole"], meta["frame"], meta["vertices"], meta["omega"])
+
+    def swapped(self) -> "Cover":
+        """The same cover with s and t exchanged (V0, V1 and their omegas swapped)."""
+        return replace(self, vertices=self.vertices[[1, 0, 2]], omega=self.omega[[1, 0, 2]])
+
+    def rotated(self, rotation: Matrix) -> "Cover":
+        """The cover turned by a rotation R: pole R z, frame R e1, R e2 (the vertices are in
+        the frame: they stay)."""
+        return replace(self, pole=rotation @ self.pole, frame=self.frame @ rotation.T)
 
 
 def _frame(pole):
@@ -48,13 +87,11 @@ def stereographic(pole: Points, frame: Points, x: Points) -> Points:
     return plane
 
 
-def sphere_numerators(cover: dict) -> tuple[Array, Array]:
+def sphere_numerators(cover: Cover) -> tuple[Array, Array]:
     """b = b_n / w_b (Eq. 35 in homogeneous form) of a cover whose stereographic image is the
     rational linear triangle xi = xi_h / omega: b_n = 2 xi_h omega + z (|xi_h|^2 - omega^2),
     w_b = omega^2 + |xi_h|^2 (degree 2)."""
-    bn, wb = _numerators(np.asarray(cover["pole"]), np.asarray(cover["frame"]),
-                         np.asarray(cover["vertices"], float)[None],
-                         np.asarray(cover["omega"], float))
+    bn, wb = _numerators(cover.pole, cover.frame, cover.vertices[None], cover.omega)
     return bn[:, 0], wb[:, 0]
 
 
@@ -69,11 +106,11 @@ def _numerators(z, frame, vertices, omega):
     return bn, xi2 + om2
 
 
-def cover_coordinates(cover: dict, normals: Points) -> tuple[Values, Values]:
+def cover_coordinates(cover: Cover, normals: Points) -> tuple[Values, Values]:
     """(s, t) in the cover's triangle of the unit normals (inverse of the cover)."""
-    xi = stereographic(np.asarray(cover["pole"]), np.asarray(cover["frame"]), normals)
-    v = np.asarray(cover["vertices"], float)
-    if cover["kind"] == "triangle":
+    xi = stereographic(cover.pole, cover.frame, normals)
+    v = cover.vertices
+    if cover.kind == "triangle":
         st = np.linalg.solve(np.column_stack([v[0] - v[2], v[1] - v[2]]), (xi - v[2]).T).T
         return st[:, 0], st[:, 1]
     ab = np.linalg.solve(np.column_stack([v[0], v[1]]), (xi - v[2]).T).T
@@ -293,8 +330,7 @@ def _triangle_cover(sub_normal, centre_normal, boundary=None):
         return None
     if _turn(vertices) < 0:
         vertices = vertices[[1, 0, 2]]
-    return {"kind": "triangle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
-            "vertices": vertices.tolist(), "omega": [1.0, 1.0, 1.0]}
+    return Cover("triangle", pole, np.array(frame), vertices, [1.0, 1.0, 1.0])
 
 
 def _boundary_normals_dense(sub_normal):
@@ -379,8 +415,7 @@ def _angle_cover(sub_normal, a, contact, d_matrix, singular=None, extra=None):
     areas = np.sum(_sphere_jacobian(bn[:, group], wb[:, group], *_lattice(30),
                                     lambda d: _fixed_rows(d, "centroids", 30)), axis=0)
     best = group[int(np.argmin(areas))]
-    return {"kind": "angle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
-            "vertices": vertices[best].tolist(), "omega": [0.0, 0.0, 1.0]}
+    return Cover("angle", pole, np.array(frame), vertices[best], [0.0, 0.0, 1.0])
 
 
 def _admissible_angles(candidates, xi, anti, size, grad, sign):
@@ -445,7 +480,7 @@ def _sphere_jacobian(bn, wb, s, t, rows=None):
     return np.linalg.norm(cross(bs, bt), axis=-1)
 
 
-def sphere_area(cover: dict, inside: Callable[[Values, Values], Values] | None = None,
+def sphere_area(cover: Cover, inside: Callable[[Values, Values], Values] | None = None,
                 resolution: int = AREA_RESOLUTION) -> float:
     """Spherical area of the covering patch b (midpoint rule on a lattice of equal
     sub-triangles), or of its part where inside(s, t) holds."""

@@ -21,7 +21,7 @@ from .power_form import parabolic_lines, parabolic_polynomial, power_coefficient
 from .subdivision import SLIVER_AREA, _line_values, subdivide_along_parabolic_lines
 from .congruence import congruent_groups, moved_pieces
 from .cover import _area
-from .pieces import base_parameters
+from .pieces import PieceSource, base_parameters
 from .subpatches import MAX_SPLITS, NEEDLE_ASPECT, _singular_point, _subpatch_pieces
 
 PLANAR_TOLERANCE = 1e-12    # relative deviation from a plane for a planar patch
@@ -76,16 +76,14 @@ def offset_patch(patch: TriangularBezier, distance: float, source_patch: int = 0
     base = TriangularBezier.canonical(2, patch.points, name=patch.name)
     a = power_coefficients(base)
     from . import exact_poles  # one-parameter normals (cylinders, pole wedges), pole corners
+    source = PieceSource(patch, float(distance), source_patch, name)
     form = exact_poles.one_parameter_normal(a)
     if form is not None:
-        pieces = exact_poles.one_parameter_offset(patch, a, form, float(distance),
-                                                  source_patch, name)
+        pieces = exact_poles.one_parameter_offset(a, form, source)
         return _finish_pieces(patch, pieces, [], [], [], [], started, name)
     corner = exact_poles.singular_corner(a)
     if corner is not None:
-        pieces, left_out, needles = exact_poles.corner_offset(patch, base, a, corner,
-                                                              float(distance), source_patch,
-                                                              name)
+        pieces, left_out, needles = exact_poles.corner_offset(base, a, corner, source)
         return _finish_pieces(patch, pieces, left_out, needles, [], [], started, name)
     poly = parabolic_polynomial(a)
     if not np.any(poly):
@@ -100,8 +98,7 @@ def offset_patch(patch: TriangularBezier, distance: float, source_patch: int = 0
     triangles = subdivide_along_parabolic_lines(lines)                 # Algorithm 1
     tiny = [tri for tri in triangles if _area(tri) < SLIVER_AREA * 0.5]
     triangles = [tri for tri in triangles if _area(tri) >= SLIVER_AREA * 0.5]
-    pieces, left_out, needles = _subpatch_pieces(patch, base, triangles, lines, float(distance),
-                                                 source_patch, name)
+    pieces, left_out, needles = _subpatch_pieces(base, triangles, lines, source)
     return _finish_pieces(patch, pieces, left_out, needles, tiny, lines, started, name)
 
 

@@ -5,13 +5,15 @@ off and covered with its arc of limit normals).
 Paper: Bastl et al., Remark 7 and Eqs. 24, 36 (beyond the paper). Notes: docs/methods/bastl.md.
 """
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
 from ...errors import InputError
 from ...splines.triangular import (TriangularBezier, TrimPolynomial, bernstein_values,
                                    canonical_indices, canonical_positions)
-from ...splines.types import Array, ArrayLike, Points, Values
+from ...splines.types import Array, ArrayLike, Matrix, Points, Values
 from .bernstein import IDENTITY_TRIANGLE, _lattice
 from .power_form import (Line, PowerForm, d_matrices, normal_power_form, parabolic_lines,
                          parabolic_polynomial, power_coefficients)
@@ -21,9 +23,9 @@ from .normals import EDGES, _normal_polynomial, _unit
 from .cover import (COVER_MARGIN, DENSE_SAMPLES, _angle_cover, _area, _triangle_cover, _turn,
                     _widen_triangle, minimal_enclosing_triangle)
 from .cones import base_trims
-from .convolution import _positive_pieces, _trimmed_pieces, convolution
-from .pieces import (_base_map_in_patch, _has_area, _make_pieces, _orientation, _signed_homogeneous,
-                     _swap_st)
+from .convolution import BaseMap, _positive_pieces, _trimmed_pieces, convolution
+from .pieces import (Construction, PieceSource, _make_pieces, _orientation, _signed_homogeneous,
+                     _swap_st, domain_triangle)
 from .subpatches import (_balanced_angle, _contact, _cover_checks, _pole_edge_regular,
                          _singular_point, _subpatch_pieces)
 
@@ -43,6 +45,52 @@ FACTORS = (np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]), np.array([0.0, 
 
 
 # ================================================================ one-parameter normal
+
+@dataclass(frozen=True, eq=False)
+class OneParameterCover:
+    """What stands for a cover in a one-parameter normal's offset pieces: their triangle of
+    the (lam, tau) plane (Euler's substitution, docs/methods/bastl.md, exact_poles.py:
+    one-parameter normal) and the normal m = l (m0 + sigma m1), sigma = alpha u + beta v
+    (one_parameter_normal's form). In a piece's meta as to_meta() (JSON: lists)."""
+    triangle: Points            # (3, 2) in (lam, tau)
+    profile: tuple[float, float]  # (alpha, beta)
+    m0: Points                  # (3,)
+    m1: Points                  # (3,)
+    factor: Points              # l's (l_u, l_v, l_0)
+    kind: ClassVar[str] = "one-parameter normal"
+    TRIANGLE_NAME: ClassVar[str] = "(lam, tau) triangle"   # in flags
+
+    def __post_init__(self) -> None:
+        for field in ("triangle", "m0", "m1", "factor"):
+            object.__setattr__(self, field, np.asarray(getattr(self, field), float))
+
+    @classmethod
+    def of_form(cls, form: OneParameterForm, triangle: Points) -> "OneParameterCover":
+        """The cover of a (lam, tau) triangle of the normal of that form."""
+        alpha, beta, m0, m1, factor = form
+        return cls(triangle, (alpha, beta), m0, m1, factor)
+
+    @property
+    def form(self) -> OneParameterForm:
+        """(alpha, beta, m0, m1, l) as one_parameter_normal gives it."""
+        return self.profile[0], self.profile[1], self.m0, self.m1, self.factor
+
+    def to_meta(self) -> dict:
+        """{'kind', 'triangle', 'profile', 'm0', 'm1', 'factor'} as lists."""
+        return {"kind": self.kind, "triangle": self.triangle.tolist(),
+                "profile": list(self.profile), "m0": self.m0.tolist(), "m1": self.m1.tolist(),
+                "factor": self.factor.tolist()}
+
+    @classmethod
+    def from_meta(cls, meta: dict) -> "OneParameterCover":
+        """The cover of a piece's meta['cover'] (to_meta's dict)."""
+        return cls(meta["triangle"], tuple(meta["profile"]), meta["m0"], meta["m1"],
+                   meta["factor"])
+
+    def rotated(self, rotation: Matrix) -> "OneParameterCover":
+        """The normal turned by a rotation R: R m0, R m1 (the rest is in parameters)."""
+        return OneParameterCover(self.triangle, self.profile, rotation @ self.m0,
+                                 rotation @ self.m1, self.factor)
 
 def one_parameter_normal(a: PowerForm) -> OneParameterForm | None:
     """(alpha, beta, m0, m1, l) when m = a_u x a_v = l (m0 + sigma m1) with sigma = alpha u +
@@ -117,15 +165,15 @@ def lam_tau(form: OneParameterForm, u: ArrayLike, v: ArrayLike) -> tuple[Values,
     return lam, tau
 
 
-def one_parameter_offset(patch: TriangularBezier, a: PowerForm, form: OneParameterForm,
-                         distance: float, source_patch: int, name: str) -> list[TriangularBezier]:
+def one_parameter_offset(a: PowerForm, form: OneParameterForm,
+                         source: PieceSource) -> list[TriangularBezier]:
     """The exact offset of a patch with a one-parameter normal (docs/methods/bastl.md,
     exact_poles.py: one-parameter normal): rational triangular pieces of degree 6 over a
     triangle of the (lam, tau) plane enclosing the image of the domain
     (minimal_enclosing_triangle of the edges' images, widened by COVER_MARGIN), cut where S_d
     would reach 0, trimmed by U, V, S_d - U - V >= 0 (the base point in the triangle), made
     positive (_positive_pieces). Each piece's meta base_map is (U, V, S_d),
-    so base_parameters answers it."""
+    so base_parameters answers it. a: the power form of source.patch."""
     p = np.linspace(0.0, 1.0, DENSE_SAMPLES)
     uv = np.concatenate([np.column_stack(edge(p)) for edge in EDGES])
     lam, tau = lam_tau(form, uv[:, 0], uv[:, 1])
@@ -144,11 +192,12 @@ def one_parameter_offset(patch: TriangularBezier, a: PowerForm, form: OneParamet
         line = np.array([1.0, 0.0, -low])
         polygon = max(_split_polygon(vertices, line),
                       key=lambda part: _line_values(line, part).sum())
-    functions = one_parameter_functions(a, form, distance)
+    functions = one_parameter_functions(a, form, source.distance)
     out = []
     for n in range(1, len(polygon) - 1):
-        out += _one_parameter_pieces(patch, np.array([polygon[0], polygon[n], polygon[n + 1]]),
-                                     functions, form, source_patch, name, distance)
+        out += _one_parameter_pieces(np.array([polygon[0], polygon[n], polygon[n + 1]]),
+                                     functions, form, source)
+    name = source.name
     for number, piece in enumerate(out):
         piece.name = name if len(out) == 1 else f"{name}.{number}"
     return out
@@ -165,10 +214,10 @@ def _interpolated(triangle, degree, values_of):
                            values_of(where[:, 0], where[:, 1]))
 
 
-def _one_parameter_pieces(patch, vertices, functions, form, source_patch, name, distance):
+def _one_parameter_pieces(vertices, functions, form, source):
     """The pieces over one triangle of the (lam, tau) plane, oriented like the base (the
     triangle's vertices swapped if not), made positive (_positive_pieces)."""
-    alpha, beta, m0, m1, _ = form
+    _, _, m0, m1, _ = form
     root, big_b, big_c = np.sqrt(m1 @ m1), m0 @ m1, m0 @ m0
     degree = ONE_PARAMETER_DEGREE
     for flip in (False, True):
@@ -185,38 +234,18 @@ def _one_parameter_pieces(patch, vertices, functions, form, source_patch, name, 
         s0 = (big_c - l0 ** 2) / (2 * (root * l0 - big_b))
         if own[0] @ (m0 + s0 * m1) > 0:
             break
-    kept, lost = _positive_pieces(homogeneous, degree, trims, (nu, nv, q, 2))
-    out = []
-    for piece_triangle, hom, piece_trims, piece_base in kept:
-        if not _has_area(piece_trims):
-            continue
-        meta = {"role": "offset", "method": "exact", "source_patch": source_patch,
-                "gauss_image": "arc", "degree": degree, "distance": distance,
-                "source": [patch.name], "subpatch": 0,
-                "subpatch_triangle": IDENTITY_TRIANGLE.tolist(),
-                "cover": {"kind": "one-parameter normal", "triangle": triangle.tolist(),
-                          "profile": [alpha, beta], "m0": np.asarray(m0).tolist(),
-                          "m1": np.asarray(m1).tolist(),
-                          "factor": np.asarray(form[4]).tolist()},
-                "cover_triangle": np.asarray(piece_triangle).tolist(),
-                "base_map": _base_map_in_patch(piece_base, IDENTITY_TRIANGLE)}
-        if lost:
-            meta["flags"] = [f"denominator not positive on {len(lost)} small parts of the "
-                             f"(lam, tau) triangle near its trim: those parts are left out"]
-        out.append(TriangularBezier.canonical(degree, hom[:, :-1] / hom[:, -1:], hom[:, -1],
-                                              trim=piece_trims, name=name, meta=meta))
-    return out
+    kept, lost = _positive_pieces(homogeneous, degree, trims, BaseMap(nu, nv, q, 2))
+    return _make_pieces(Construction(OneParameterCover.of_form(form, triangle), "arc", degree,
+                                     kept, lost, None, IDENTITY_TRIANGLE.tolist()), source)
 
 
 def one_parameter_parameters(piece: TriangularBezier, u: ArrayLike,
                              v: ArrayLike) -> tuple[Values, Values]:
     """(s, t) of a one-parameter-normal offset piece at the base parameters (u, v): the
     inverse of its maps ((lam, tau) of (u, v), lam_tau, then the piece's triangle)."""
-    cover = piece.meta["cover"]
-    alpha, beta = cover["profile"]
-    form = (alpha, beta, np.array(cover["m0"]), np.array(cover["m1"]), None)
-    lam, tau = lam_tau(form, np.asarray(u, float), np.asarray(v, float))
-    outer = np.asarray(cover["triangle"], float)
+    cover = OneParameterCover.from_meta(piece.meta["cover"])
+    lam, tau = lam_tau(cover.form, np.asarray(u, float), np.asarray(v, float))
+    outer = cover.triangle
     st = np.linalg.solve(np.column_stack([outer[0] - outer[2], outer[1] - outer[2]]),
                          (np.column_stack([lam, tau]) - outer[2]).T)
     tri = np.asarray(piece.meta["cover_triangle"], float)
@@ -311,8 +340,7 @@ def corner_triangles(lines: Sequence[Line], corner: int,
                    np.array([x1, CORNERS[prv], x2])]
 
 
-def corner_offset(patch: TriangularBezier, base: TriangularBezier, a: PowerForm, corner: int,
-                  distance: float, source_patch: int, name: str
+def corner_offset(base: TriangularBezier, a: PowerForm, corner: int, source: PieceSource
                   ) -> tuple[list[TriangularBezier], list[TriangularBezier],
                              list[TriangularBezier]]:
     """The exact offset of a quadratic patch with a singular corner (docs/methods/bastl.md,
@@ -322,7 +350,7 @@ def corner_offset(patch: TriangularBezier, base: TriangularBezier, a: PowerForm,
     construction below if that angle fails), else a smaller one that no line meets, covered
     by a triangle; the rest cut along the other lines (Algorithm 1) and offset by Algorithms
     2-3 (subpatches._subpatch_pieces). Returns the pieces, the parts and the needles left
-    out."""
+    out. base: source.patch as a polynomial patch, a its power form."""
     c = CORNERS[corner]
     lines = [line for line in parabolic_lines(parabolic_polynomial(a))
              if abs(_line_values(line, c[None])[0]) > 10 * LINE_TOLERANCE]
@@ -337,40 +365,38 @@ def corner_offset(patch: TriangularBezier, base: TriangularBezier, a: PowerForm,
     corner_pieces = None
     if line is not None:
         small, rest = corner_triangles(lines, corner, on=line)
-        corner_pieces = _corner_pieces(patch, base, small, corner, distance, source_patch,
-                                       name, line=line)
+        corner_pieces = _corner_pieces(base, small, corner, source, line=line)
     if corner_pieces is None:
         small, rest = corner_triangles(lines, corner)
-        corner_pieces = _corner_pieces(patch, base, small, corner, distance, source_patch,
-                                       name)
+        corner_pieces = _corner_pieces(base, small, corner, source)
     triangles = []
     for outer in rest:
         if _singular_point(power_coefficients(base.restrict(outer))) is not None:
-            raise InputError(f"{patch.name}: a second singular point (a_u x a_v = 0) besides "
-                             f"the corner ({c[0]:g}, {c[1]:g})")
+            raise InputError(f"{source.patch.name}: a second singular point (a_u x a_v = 0) "
+                             f"besides the corner ({c[0]:g}, {c[1]:g})")
         for inner in subdivide_along_parabolic_lines(lines_in_triangle(lines, outer)):
             if _area(inner) >= SLIVER_AREA * 0.5:
                 bary = np.column_stack([inner, 1 - inner.sum(axis=1)])
                 triangles.append(bary @ outer)
     # the exact base-point trims: the cones (39) of the edges through the corner are fitted to
     # normals of small |a_u x a_v| (Blender's sphere at 10 x 24: 1e-12 off the edge's own)
-    pieces, left_out, needles = _subpatch_pieces(patch, base, triangles, lines, distance,
-                                                    source_patch, name, first=1,
-                                                    cone_trims=False)
+    pieces, left_out, needles = _subpatch_pieces(base, triangles, lines, source.numbered(1),
+                                                 cone_trims=False)
     for piece in corner_pieces + pieces:
         piece.points = piece.points + shift
     return corner_pieces + pieces, left_out, needles
 
 
-def _corner_pieces(patch, base, small, corner, distance, source_patch, name, line=None):
-    """Algorithms 2-3 for the corner triangle C (subpatch 0): a triangle cover (Case 1) of its
-    Gauss image, sampled on its edges (the corner left out) and on the arc of limit normals
-    at the corner (corner_arc); with `line` (C's far edge on that parabolic line, all of it
-    of one normal z) an angle with its pole at z (Case 2), the arc among its samples. Then
-    the convolution (37) and the exact base-point trims (base_trims, all four: the cone
-    trims (38) need the edges' normals, undefined at the corner), pieces with positive
-    weights (_trimmed_pieces). With `line`, None when the angle fails (its checks, a pole
-    edge where Q vanishes, or parts of positive weight left out)."""
+def _corner_pieces(base, small, corner, source, line=None):
+    """Algorithms 2-3 for the corner triangle C (subpatch 0 of source): a triangle cover
+    (Case 1) of its Gauss image, sampled on its edges (the corner left out) and on the arc of
+    limit normals at the corner (corner_arc); with `line` (C's far edge on that parabolic
+    line, all of it of one normal z) an angle with its pole at z (Case 2), the arc among its
+    samples. Then the convolution (37) and the exact base-point trims (base_trims, all four:
+    the cone trims (38) need the edges' normals, undefined at the corner), pieces with
+    positive weights (_trimmed_pieces). With `line`, None when the angle fails (its checks, a
+    pole edge where Q vanishes, or parts of positive weight left out)."""
+    patch, distance = source.patch, source.distance
     sub = base.restrict(small, name=f"{patch.name}/corner")
     a = power_coefficients(sub)
     normal = _normal_polynomial(a)
@@ -412,8 +438,8 @@ def _corner_pieces(patch, base, small, corner, distance, source_patch, name, lin
         kept, lost = _trimmed_pieces(homogeneous, degree, trims, base_map)
         if line is not None and lost:
             continue
-        return _make_pieces(patch, cover, gauss, degree, kept, lost, [], sub, distance,
-                               source_patch, name, 0)
+        return _make_pieces(Construction(cover, gauss, degree, kept, lost, [],
+                                         domain_triangle(sub)), source)
     if line is not None:
         return None
     raise InputError(f"{patch.name}: no triangle cover of the Gauss image at the singular "

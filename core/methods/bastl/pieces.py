@@ -3,44 +3,77 @@ and weights' sign, the patches with their meta (the base map, the cover, the con
 ratio) and the parameters read back from a piece.
 Paper: Bastl et al., Algorithms 2-3 (Eq. 36). Notes: docs/methods/bastl.md.
 """
+from dataclasses import dataclass, replace
+
 import numpy as np
 
 from ...splines.differential import cross
-from ...splines.triangular import (TriangularBezier, TrimPolynomial, canonical_indices,
-                                   canonical_positions, derivative_values)
-from ...splines.types import ArrayLike, Points, Values
-from .bernstein import IDENTITY_TRIANGLE, _trims_hold, evaluate_bernstein
+from ...splines.triangular import TriangularBezier, TrimPolynomial, derivative_values
+from ...splines.types import Array, ArrayLike, Points, Values
+from .bernstein import IDENTITY_TRIANGLE, _trims_hold, evaluate_bernstein, st_swapped
 from .power_form import power_coefficients
 from .normals import _normal_polynomial, _unit
-from .cover import AREA_RESOLUTION, _area_elements, cover_coordinates, sphere_numerators
-from .cones import cone_trim
+from .cover import AREA_RESOLUTION, Cover, _area_elements, cover_coordinates, sphere_numerators
+from .cones import Cone, cone_trim
+from .convolution import BaseMap, PositivePiece
 
 AREA_STEPS = 64             # lattice of the test that a piece's trim has area (_has_area)
 
 
-def _base_map_in_patch(base, sub_triangle):
-    """u_b, v_b numerators in the input patch's (u, v): u = T0u u' + T1u v' + T2u w'."""
-    nu, nv, q, k = base
-    tri = np.asarray(sub_triangle, float)
-    wq = q - nu - nv
-    return {"degree": k, "u": (tri[0, 0] * nu + tri[1, 0] * nv + tri[2, 0] * wq).tolist(),
-            "v": (tri[0, 1] * nu + tri[1, 1] * nv + tri[2, 1] * wq).tolist(), "w": q.tolist()}
+@dataclass(frozen=True, eq=False)
+class PieceSource:
+    """What a construction's pieces are the offset of, and their place in the output: the
+    input patch (meta['source']), the distance, the patch's index among the method's results
+    (meta['source_patch']), the pieces' name and the number of Algorithm 1's sub-patch
+    (meta['subpatch']; the first one's where several are numbered)."""
+    patch: TriangularBezier
+    distance: float
+    source_patch: int
+    name: str
+    subpatch: int = 0
+
+    def numbered(self, subpatch: int) -> "PieceSource":
+        """The same source for the sub-patch of that number."""
+        return replace(self, subpatch=subpatch)
+
+
+@dataclass(frozen=True, eq=False)
+class Construction:
+    """One cover's construction on a sub-patch (Algorithms 2-3): the cover (Cover, or
+    exact_poles.OneParameterCover), the Gauss image's kind (meta['gauss_image']), the
+    offset's degree, its pieces of positive weights and the sub-triangles of the cover's
+    (s, t) given up (flagged), the sub-patch's edge cones (38) (None: a one-parameter
+    normal's pieces, which have neither cones nor a cover ratio) and the sub-patch's triangle
+    in the input patch's (u, v)."""
+    cover: Cover
+    gauss_image: str
+    degree: int
+    kept: list[PositivePiece]
+    lost: list[Points]
+    cones: list[Cone | None] | None
+    triangle: ArrayLike
+
+    @property
+    def complete(self) -> bool:
+        """Whether no part of positive weight was given up."""
+        return not self.lost
+
+
+def domain_triangle(sub: TriangularBezier) -> list | Points:
+    """The triangle (rows T0, T1, T2) of a sub-patch in the input patch's (u, v)."""
+    return sub.meta.get("domain_triangle", IDENTITY_TRIANGLE.tolist())
 
 
 def base_parameters(piece: TriangularBezier, s: ArrayLike, t: ArrayLike) -> tuple[Values, Values]:
     """(u, v) in the base patch of the offset piece's points at (s, t) (the construction's
     reparameterisation (36)); the piece's point is a(u, v) + d N(u, v)."""
-    base = piece.meta["base_map"]
-    k = base["degree"]
-    q = evaluate_bernstein(np.array(base["w"]), k, s, t)
-    return (evaluate_bernstein(np.array(base["u"]), k, s, t) / q,
-            evaluate_bernstein(np.array(base["v"]), k, s, t) / q)
+    return BaseMap.from_meta(piece.meta["base_map"]).parameters(s, t)
 
 
 def cover_parameters(piece: TriangularBezier, normals: Points) -> tuple[Values, Values]:
     """(s, t) of the piece whose covering-sphere point is each unit normal (N, 3), in the
     piece's own parameters (its cover triangle may be a part of the covering patch's)."""
-    s, t = cover_coordinates(piece.meta["cover"], normals)
+    s, t = cover_coordinates(Cover.from_meta(piece.meta["cover"]), normals)
     tri = np.asarray(piece.meta["cover_triangle"], float)
     local = np.linalg.solve(np.column_stack([tri[0] - tri[2], tri[1] - tri[2]]),
                             np.column_stack([s, t]).T - tri[2][:, None])
@@ -60,23 +93,13 @@ def _orientation(part, cover, homogeneous, degree):
     return float(cross(cs, ct)[0] @ centre_normal[0])
 
 
-def _swap_st(cover, homogeneous, degree, trims, base):
+def _swap_st(cover: Cover, homogeneous: Array, degree: int, trims: list[TrimPolynomial],
+             base: BaseMap) -> tuple[Cover, Array, list[TrimPolynomial], BaseMap]:
     """The same construction with s and t exchanged (coefficient (i, j, k) <- (j, i, k), the
     cover's s and t vertices swapped): reverses the offset patch's orientation."""
-    def swap(coeffs, n):
-        idx = canonical_indices(n)
-        return coeffs[canonical_positions(idx[:, [1, 0, 2]], n)]
-    cover = dict(cover)
-    vertices = list(cover["vertices"])
-    vertices[0], vertices[1] = vertices[1], vertices[0]
-    cover["vertices"] = vertices
-    omega = list(cover["omega"])
-    omega[0], omega[1] = omega[1], omega[0]
-    cover["omega"] = omega
-    nu, nv, q, k = base
-    return (cover, swap(homogeneous, degree),
-            [TrimPolynomial.canonical(g.degree, swap(g.coeffs, g.degree)) for g in trims],
-            (swap(nu, k), swap(nv, k), swap(q, k), k))
+    return (cover.swapped(), st_swapped(homogeneous, degree),
+            [TrimPolynomial.canonical(g.degree, st_swapped(g.coeffs, g.degree)) for g in trims],
+            base.swapped())
 
 
 def _signed_homogeneous(part, cover, x, w, degree):
@@ -89,31 +112,40 @@ def _signed_homogeneous(part, cover, x, w, degree):
     return homogeneous / np.max(np.abs(homogeneous[:, -1]))
 
 
-def _make_pieces(patch, cover, gauss, degree, kept, lost, cones, part, distance,
-                 source_patch, name, sub_number):
-    ratio = _cover_ratio(cover, _full_trims(cover, cones))
+def _make_pieces(construction: Construction, source: PieceSource) -> list[TriangularBezier]:
+    """The offset patches of a construction's pieces whose trim has area (_has_area), each
+    with its meta: the source, the cover and the piece's triangle in it, the cover ratio and
+    the cones (38) (where the construction has cones), the base map (36) in the input patch's
+    (u, v), and a flag when parts of positive weight were given up."""
+    made = construction
+    if made.cones is not None:
+        ratio = _cover_ratio(made.cover, _full_trims(made.cover, made.cones))
     flags = []
-    if lost:
-        flags.append(f"denominator not positive on {len(lost)} small parts of the covering "
-                     f"triangle near its trim: those parts are left out")
-    sub_triangle = part.meta.get("domain_triangle", IDENTITY_TRIANGLE.tolist())
+    if made.lost:
+        flags.append(f"denominator not positive on {len(made.lost)} small parts of the "
+                     f"{made.cover.TRIANGLE_NAME} near its trim: those parts are left out")
     out = []
-    for triangle, hom, piece_trims, piece_base in kept:
-        if not _has_area(piece_trims):
+    for piece in made.kept:
+        if not _has_area(piece.trims):
             continue
-        meta = {"role": "offset", "method": "exact", "source_patch": source_patch,
-                "gauss_image": gauss, "degree": degree, "distance": distance,
-                "source": [patch.name], "subpatch": sub_number,
-                "subpatch_triangle": np.asarray(sub_triangle).tolist(),
-                "cover": cover, "cover_triangle": np.asarray(triangle).tolist(),
-                "cover_ratio": ratio,
-                "cones": [None if c is None else [c[0], np.asarray(c[1]).tolist()]
-                          for c in cones],
-                "base_map": _base_map_in_patch(piece_base, sub_triangle)}
+        meta = {"role": "offset", "method": "exact", "source_patch": source.source_patch,
+                "gauss_image": made.gauss_image, "degree": made.degree,
+                "distance": source.distance, "source": [source.patch.name],
+                "subpatch": source.subpatch,
+                "subpatch_triangle": np.asarray(made.triangle).tolist(),
+                "cover": made.cover.to_meta(),
+                "cover_triangle": np.asarray(piece.triangle).tolist()}
+        if made.cones is not None:
+            meta["cover_ratio"] = ratio
+            meta["cones"] = [None if c is None else [c[0], np.asarray(c[1]).tolist()]
+                             for c in made.cones]
+        meta["base_map"] = piece.base.in_patch(made.triangle).to_meta()
         if flags:
             meta["flags"] = list(flags)
-        out.append(TriangularBezier.canonical(degree, hom[:, :-1] / hom[:, -1:], hom[:, -1],
-                                              trim=piece_trims, name=name, meta=meta))
+        hom = piece.homogeneous
+        out.append(TriangularBezier.canonical(made.degree, hom[:, :-1] / hom[:, -1:],
+                                              hom[:, -1], trim=piece.trims, name=source.name,
+                                              meta=meta))
     return out
 
 
@@ -128,7 +160,7 @@ def _has_area(trims, steps=AREA_STEPS):
 
 def _full_trims(cover, cones):
     bn, _ = sphere_numerators(cover)
-    return [cone_trim(cone, bn, cover["kind"] == "angle") for cone in cones if cone is not None]
+    return [cone_trim(cone, bn, cover.kind == "angle") for cone in cones if cone is not None]
 
 
 def _cover_ratio(cover, trims):

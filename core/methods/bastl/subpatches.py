@@ -3,6 +3,8 @@ in turn with their checks, the sub-triangles extended to a nearby parabolic line
 split in four when no cover holds, the singular-point search.
 Paper: Bastl et al., Algorithms 1-3 on Algorithm 1's sub-patches. Notes: docs/methods/bastl.md.
 """
+from dataclasses import replace
+
 import numpy as np
 
 from ...splines.differential import cross
@@ -16,7 +18,8 @@ from .cover import (_angle_cover, _area, _boundary_normals, _triangle_cover, cov
                     sphere_numerators)
 from .cones import _sound_cone_trims, base_trims, cone_trim, normal_cones, trim_slack
 from .convolution import _trimmed_pieces, convolution
-from .pieces import _make_pieces, _orientation, _signed_homogeneous, _swap_st
+from .pieces import (Construction, _make_pieces, _orientation, _signed_homogeneous,
+                     _swap_st, domain_triangle)
 
 MAX_SPLITS = 4              # patch subdivisions when the Gauss image is too large
 SINGULAR_LATTICE = 40      # lattice of the search for a singular point (_singular_point)
@@ -97,7 +100,7 @@ def _split4(patch):
 
 def _offset_subpatch(sub, distance, depth=0, lines=None, cone_trims=True):
     """Algorithms 2 and 3 for one sub-patch without interior parabolic points: list of
-    (cover, gauss_image, degree, kept pieces, lost parts, cones, sub-patch). The cover is the
+    Constructions, or of ('left out', sub-patch[, 'needle']) for parts left out. The cover is the
     angle at a touching parabolic line's normal (an edge on it: biangle; a corner: cusp) or the
     circumscribed triangle; each candidate is checked on samples of the sub-patch (its normals
     must land inside the cover and the trim, and map back to their own (u, v)). When none
@@ -116,23 +119,23 @@ def _offset_subpatch(sub, distance, depth=0, lines=None, cone_trims=True):
         lines = parabolic_lines(parabolic_polynomial(a))
     deferred = []
     valid = _covers(sub, lines, distance, deferred=deferred, cone_trims=cone_trims)
-    if valid and not valid[-1][4]:
+    if valid and valid[-1].complete:
         return valid[-1:]
     for extended in (_extended_triangles(lines) if depth <= 1 else []):
         big = _restricted(sub, extended, name=f"{sub.name}/extended")
         more = _covers(big, lines_in_triangle(lines, extended), distance, extended,
                       cone_trims=cone_trims)
-        if more and not more[-1][4]:
+        if more and more[-1].complete:
             return more[-1:]
         valid += more
     # an angle cover regular on its pole edge relative to the edge (a thin sub-triangle along
     # a parabolic line, _pole_edge_regular) before splitting or leaving parts out
     for deferred_entry in deferred:
         entry = deferred_entry()
-        if not entry[4]:
+        if entry.complete:
             return [entry]
     if valid and depth >= MAX_SPLITS:
-        return [min(valid, key=lambda v: sum(_area(x) for x in v[4]))]
+        return [min(valid, key=lambda v: sum(_area(x) for x in v.lost))]
     if depth >= MAX_SPLITS:  # nearly developable next to a parabolic line: left out, flagged
         return [("left out", sub)]
     if not valid and _aspect(sub.meta.get("domain_triangle", IDENTITY_TRIANGLE)) < NEEDLE_ASPECT:
@@ -169,9 +172,9 @@ def _pole_edge_regular(cover, base, samples=33, relative_to="cover"):
     strips between a parabolic line and the edge u + v = 1): such covers are regular, and
     _offset_subpatch takes them before splitting the sub-patch (where the criterion relative
     to the cover made it split MAX_SPLITS times and leave parts out)."""
-    if cover["kind"] != "angle":
+    if cover.kind != "angle":
         return True
-    nu, nv, q, k = base
+    q, k = base.w, base.degree
     edge = _fixed_values(q, k, "edge", samples - 1)
     if relative_to == "edge":
         return bool((np.all(edge > 0) or np.all(edge < 0))
@@ -294,12 +297,12 @@ def _covers(sub, lines, distance, extended=None, deferred=None, cone_trims=True)
             cover, homogeneous, trims, base = _swap_st(cover, homogeneous, degree, trims, base)
         kept, lost = _trimmed_pieces(homogeneous, degree, trims, base,
                                      lambda: _outline(normal, cover))
-        return cover, gauss, degree, kept, lost, cones, sub
+        return Construction(cover, gauss, degree, kept, lost, cones, domain_triangle(sub))
 
     def construction(cover):
         """Trims (39) and convolution (37) of a cover, or None if it fails the checks."""
         bn, _ = sphere_numerators(cover)
-        trims = [cone_trim(cone, bn, cover["kind"] == "angle") for cone in cones
+        trims = [cone_trim(cone, bn, cover.kind == "angle") for cone in cones
                  if cone is not None and cone_trims]
         x, w, degree, base = convolution(a, cover, distance)
         if _rescaled(cover) and not _convolution_holds(a, cover, x, w, degree, base,
@@ -315,7 +318,7 @@ def _covers(sub, lines, distance, extended=None, deferred=None, cone_trims=True)
         balanced = construction(_balanced_angle(made[0]))
         if balanced is not None and _pole_edge_regular(balanced[0], balanced[5]):
             result = entry(*balanced)
-            if not result[4]:
+            if result.complete:
                 return result
         return entry(*made)
 
@@ -332,7 +335,7 @@ def _covers(sub, lines, distance, extended=None, deferred=None, cone_trims=True)
                 deferred.append(lambda made=made: edge_regular_entry(made))
             continue
         valid.append(entry(*made))
-        if not valid[-1][4]:
+        if valid[-1].complete:
             break
     return valid
 
@@ -342,8 +345,7 @@ def _rescaled(cover):
     base_trims' lattice of samples lands elsewhere on it, and on Blender's sphere's pole triangle
     (SPHERE_3) missed where the cone trims let base points at u = -0.63 through; such covers
     keep all base-point trims."""
-    return (cover["kind"] == "angle"
-            and float(np.linalg.norm(cover["vertices"][2])) > BALANCE_FROM)
+    return cover.kind == "angle" and float(np.linalg.norm(cover.vertices[2])) > BALANCE_FROM
 
 
 def _convolution_holds(a, cover, x, w, degree, base, distance, steps=6):
@@ -354,11 +356,9 @@ def _convolution_holds(a, cover, x, w, degree, base, distance, steps=6):
     i, j = np.indices((steps + 1, steps + 1))
     keep = (i > 0) & (j > 0) & (i + j < steps)
     s, t = i[keep] / steps, j[keep] / steps
-    nu, nv, q, k = base
     bn, wb = sphere_numerators(cover)
     with np.errstate(all="ignore"):
-        den = evaluate_bernstein(q, k, s, t)
-        u, v = evaluate_bernstein(nu, k, s, t) / den, evaluate_bernstein(nv, k, s, t) / den
+        u, v = base.parameters(s, t)
         b = evaluate_bernstein(bn, 2, s, t) / evaluate_bernstein(wb, 2, s, t)[:, None]
         point = (np.outer(u * u, a["20"]) + np.outer(u * v, a["11"]) + np.outer(v * v, a["02"])
                  + np.outer(u, a["10"]) + np.outer(v, a["01"]) + a["00"] + distance * b)
@@ -387,11 +387,10 @@ def _balanced_angle(cover):
     orders of magnitude and their signs are no longer certified by their coefficients."""
     if cover is None:
         return None
-    e1, e2, vertex = (np.asarray(v, float) for v in cover["vertices"])
+    e1, e2, vertex = cover.vertices
     e1, e2 = e1 / np.linalg.norm(e1), e2 / np.linalg.norm(e2)     # idempotent
     scale = max(float(np.linalg.norm(vertex)), 1.0)
-    return dict(cover, vertices=[(scale * e1).tolist(), (scale * e2).tolist(),
-                                 vertex.tolist()])
+    return replace(cover, vertices=np.array([scale * e1, scale * e2, vertex]))
 
 
 def _cover_checks(sub, cover, trims, base, steps=12):
@@ -409,9 +408,7 @@ def _cover_checks(sub, cover, trims, base, steps=12):
             return False
         if any(np.any(g.values(s, t) < 0) for g in trims):
             return False
-        nu, nv, q, k = base
-        den = evaluate_bernstein(q, k, s, t)
-        ub, vb = evaluate_bernstein(nu, k, s, t) / den, evaluate_bernstein(nv, k, s, t) / den
+        ub, vb = base.parameters(s, t)
     # the round trip within 1e-6 of the input patch's (u, v) and 1e-3 of the sub-patch's own:
     # near a parabolic line (36) inverts a Gauss map whose derivative is nearly singular
     # across the line, and on a strip 1e-4 wide along it (Blender's torus at 16 x 20,
@@ -423,21 +420,19 @@ def _cover_checks(sub, cover, trims, base, steps=12):
     return bool(np.all(np.abs(local) < 1e-3) and np.all(np.abs(jac @ local) < 1e-6))
 
 
-def _subpatch_pieces(patch, base, triangles, lines, distance, source_patch, name, first=0,
-                     cone_trims=True):
+def _subpatch_pieces(base, triangles, lines, source, cone_trims=True):
     """Algorithms 2-3 (_offset_subpatch) for the sub-patches of `base` over `triangles`
-    (Algorithm 1's, in its (u, v)), numbered from `first`: the pieces, the parts left out and
-    the needles left out (NEEDLE_ASPECT). cone_trims: as _covers."""
+    (Algorithm 1's, in its (u, v)), numbered from source.subpatch: the pieces, the parts left
+    out and the needles left out (NEEDLE_ASPECT). cone_trims: as _covers."""
     subs = [base] if len(triangles) == 1 and np.array_equal(
         triangles[0], IDENTITY_TRIANGLE) else [_restricted(base, tri) for tri in triangles]
     pieces, left_out, needles = [], [], []
-    for sub_number, (sub, triangle) in enumerate(zip(subs, triangles), start=first):
-        for result in _offset_subpatch(sub, distance, lines=lines_in_triangle(lines, triangle),
+    for sub_number, (sub, triangle) in enumerate(zip(subs, triangles), start=source.subpatch):
+        for result in _offset_subpatch(sub, source.distance,
+                                       lines=lines_in_triangle(lines, triangle),
                                        cone_trims=cone_trims):
-            if result[0] == "left out":
+            if not isinstance(result, Construction):          # ('left out', sub[, 'needle'])
                 (needles if result[2:] == ("needle",) else left_out).append(result[1])
                 continue
-            cover, gauss, degree, kept, lost, cones, part = result
-            pieces += _make_pieces(patch, cover, gauss, degree, kept, lost, cones, part,
-                                   distance, source_patch, name, sub_number)
+            pieces += _make_pieces(result, source.numbered(sub_number))
     return pieces, left_out, needles

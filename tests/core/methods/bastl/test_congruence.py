@@ -8,6 +8,7 @@ from hypothesis import given, strategies as st
 
 from offset_inspector.core.methods.bastl import exact_offset as eo, quadratic_spline as qs
 from offset_inspector.core.methods.bastl.congruence import congruent_groups, moved_pieces
+from offset_inspector.core.methods.bastl.cover import Cover
 from offset_inspector.core.methods.bastl.pieces import _full_trims
 from offset_inspector.core.splines.bspline import bounding_box_diagonal
 from offset_inspector.core.splines.triangular import TriangularBezier
@@ -46,9 +47,9 @@ def test_moved_pieces_are_the_exact_offset_of_the_moved_triangle(example, seed, 
     # the turned cover and cones give the same trims (39): g = f(b(s, t)) is invariant
     for original, piece in zip(originals, pieces):
         if original.meta.get("cones"):
-            before, after = (_full_trims(p.meta["cover"], [None if c is None else
-                                                           (c[0], np.array(c[1]))
-                                                           for c in p.meta["cones"]])
+            before, after = (_full_trims(Cover.from_meta(p.meta["cover"]),
+                                         [None if c is None else (c[0], np.array(c[1]))
+                                          for c in p.meta["cones"]])
                              for p in (original, piece))
             for g, h in zip(before, after):
                 np.testing.assert_allclose(h.coeffs, g.coeffs, rtol=0,

@@ -16,7 +16,8 @@ from offset_inspector.core.methods.bastl.power_form import (_compose_linear, _pm
 from offset_inspector.core.methods.bastl.subdivision import (lines_in_triangle,
                                                              subdivide_along_parabolic_lines)
 from offset_inspector.core.methods.bastl.normals import _normal_polynomial, _unit
-from offset_inspector.core.methods.bastl.cover import (DIRECTIONS, _angle_cover, _angle_search,
+from offset_inspector.core.methods.bastl.cover import (DIRECTIONS, Cover, _angle_cover,
+                                                       _angle_search,
                                                        _area, _cap_centre, _frame,
                                                        _support_triangle, _support_values,
                                                        cover_coordinates,
@@ -885,8 +886,7 @@ def test_balanced_angle_covers_the_same_region_with_the_same_normals(seed):
     hi = lo + rng.uniform(0.2, 2.5)
     e1, e2 = np.array([np.cos(lo), np.sin(lo)]), np.array([np.cos(hi), np.sin(hi)])
     vertex = rng.normal(size=2) * 10 ** rng.uniform(0, 3)
-    cover = {"kind": "angle", "pole": pole.tolist(), "frame": np.array(frame).tolist(),
-             "vertices": [e1.tolist(), e2.tolist(), vertex.tolist()], "omega": [0.0, 0.0, 1.0]}
+    cover = Cover("angle", pole, np.array(frame), [e1, e2, vertex], [0.0, 0.0, 1.0])
     balanced = _balanced_angle(cover)
     s, t = lattice(12)
     keep = s + t < 1 - 1e-3
