@@ -4,20 +4,22 @@ split in four when no cover holds, the singular-point search.
 Paper: Bastl et al., Algorithms 1-3 on Algorithm 1's sub-patches. Notes: docs/methods/bastl.md.
 """
 from dataclasses import replace
+from typing import NamedTuple
 
 import numpy as np
 
 from ...splines.differential import cross
 from ...splines.triangular import QUARTERS
+from ...splines.types import Array
 from .bernstein import IDENTITY_TRIANGLE, _fixed_values, _lattice, evaluate_bernstein
 from .power_form import (_restricted, d_matrices, parabolic_lines, parabolic_polynomial,
                          power_coefficients)
 from .subdivision import LINE_TOLERANCE, _line_values, lines_in_triangle
 from .normals import _normal_polynomial, _unit
-from .cover import (_angle_cover, _area, _boundary_normals, _triangle_cover, cover_coordinates,
-                    sphere_numerators)
+from .cover import (Cover, _angle_cover, _area, _boundary_normals, _triangle_cover,
+                    cover_coordinates, sphere_numerators)
 from .cones import _sound_cone_trims, base_trims, cone_trim, normal_cones, trim_slack
-from .convolution import _trimmed_pieces, convolution
+from .convolution import BaseMap, _trimmed_pieces, convolution
 from .pieces import (Construction, _make_pieces, _orientation, _signed_homogeneous,
                      _swap_st, domain_triangle)
 
@@ -29,6 +31,17 @@ NEEDLE_ASPECT = 1e-4        # a sub-triangle thinner than this (_aspect) is not 
 BALANCE_FROM = 4.0          # angle vertices this far: balanced rays first (_rescaled)
 EXTENSION_AREA = 4.0        # largest area ratio of a triangle extended to a parabolic line
 EXTENSION_STRETCH = (8.0, 3.0)  # heights of a triangle stretched from its parabolic edge
+
+
+class _Convolved(NamedTuple):
+    """A cover that passed its checks, with its cone trims (39) and convolution (37) X / W of
+    that degree and base map (36): what _covers makes a Construction of."""
+    cover: Cover
+    trims: list
+    x: Array
+    w: Array
+    degree: int
+    base: BaseMap
 
 
 def _singular_point(a):
@@ -308,15 +321,15 @@ def _covers(sub, lines, distance, extended=None, deferred=None, cone_trims=True)
         if _rescaled(cover) and not _convolution_holds(a, cover, x, w, degree, base,
                                                        distance):
             return None
-        return (cover, trims, x, w, degree, base) if _cover_checks(sub, cover, trims,
-                                                                   base) else None
+        made = _Convolved(cover, trims, x, w, degree, base)
+        return made if _cover_checks(sub, cover, trims, base) else None
 
     def edge_regular_entry(made):
         """The entry of an angle cover regular on its pole edge only relative to the edge:
         made with the angle's rays scaled to the vertex's distance first (_balanced_angle),
         the same region of the sphere with its homogeneous coordinates of one size."""
-        balanced = construction(_balanced_angle(made[0]))
-        if balanced is not None and _pole_edge_regular(balanced[0], balanced[5]):
+        balanced = construction(_balanced_angle(made.cover))
+        if balanced is not None and _pole_edge_regular(balanced.cover, balanced.base):
             result = entry(*balanced)
             if result.complete:
                 return result
@@ -330,8 +343,8 @@ def _covers(sub, lines, distance, extended=None, deferred=None, cone_trims=True)
         made = construction(cover)
         if made is None:
             continue
-        if not _pole_edge_regular(cover, made[5]):
-            if deferred is not None and _pole_edge_regular(cover, made[5], relative_to="edge"):
+        if not _pole_edge_regular(cover, made.base):
+            if deferred is not None and _pole_edge_regular(cover, made.base, relative_to="edge"):
                 deferred.append(lambda made=made: edge_regular_entry(made))
             continue
         valid.append(entry(*made))
