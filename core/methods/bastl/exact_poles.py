@@ -4,23 +4,28 @@ depends on one affine parameter (parabolic cylinders and the wedge at a collapse
 off and covered with its arc of limit normals).
 Paper: Bastl et al., Remark 7 and Eqs. 24, 36 (beyond the paper). Notes: docs/methods/bastl.md.
 """
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import ClassVar
+
 import numpy as np
 
 from ...errors import InputError
 from ...splines.triangular import (TriangularBezier, TrimPolynomial, bernstein_values,
                                    canonical_indices, canonical_positions)
+from ...splines.types import Array, ArrayLike, Matrix, Points, Values
 from .bernstein import IDENTITY_TRIANGLE, _lattice
-from .power_form import (d_matrices, normal_power_form, parabolic_lines, parabolic_polynomial,
-                         power_coefficients)
+from .power_form import (Line, PowerForm, d_matrices, normal_power_form, parabolic_lines,
+                         parabolic_polynomial, power_coefficients)
 from .subdivision import (LINE_TOLERANCE, SLIVER_AREA, _line_values, _split_polygon,
                           lines_in_triangle, subdivide_along_parabolic_lines)
 from .normals import EDGES, _normal_polynomial, _unit
 from .cover import (COVER_MARGIN, DENSE_SAMPLES, _angle_cover, _area, _triangle_cover, _turn,
                     _widen_triangle, minimal_enclosing_triangle)
 from .cones import base_trims
-from .convolution import _positive_pieces, _trimmed_pieces, convolution
-from .pieces import (_base_map_in_patch, _has_area, _make_pieces, _orientation, _signed_homogeneous,
-                     _swap_st)
+from .convolution import BaseMap, _positive_pieces, _trimmed_pieces, convolution
+from .pieces import (Construction, PieceSource, _make_pieces, _orientation, _signed_homogeneous,
+                     _swap_st, domain_triangle)
 from .subpatches import (_balanced_angle, _contact, _cover_checks, _pole_edge_regular,
                          _singular_point, _subpatch_pieces)
 
@@ -33,13 +38,61 @@ ARC_SAMPLES = 257           # limit normals along the corner's arc
 ONE_PARAMETER_DEGREE = CYLINDER_DEGREE
 CORNERS = IDENTITY_TRIANGLE
 # l candidates (l_u, l_v, l_0): 1, then the barycentric coordinates s, t, w of the patch
+# (alpha, beta, m0, m1, l) of a normal m = l (m0 + (alpha u + beta v) m1) (one_parameter_normal)
+OneParameterForm = tuple[float, float, Points, Points, Array | None]
 FACTORS = (np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]),
            np.array([-1.0, -1.0, 1.0]))
 
 
 # ================================================================ one-parameter normal
 
-def one_parameter_normal(a):
+@dataclass(frozen=True, eq=False)
+class OneParameterCover:
+    """What stands for a cover in a one-parameter normal's offset pieces: their triangle of
+    the (lam, tau) plane (Euler's substitution, docs/methods/bastl.md, exact_poles.py:
+    one-parameter normal) and the normal m = l (m0 + sigma m1), sigma = alpha u + beta v
+    (one_parameter_normal's form). In a piece's meta as to_meta() (JSON: lists)."""
+    triangle: Points            # (3, 2) in (lam, tau)
+    profile: tuple[float, float]  # (alpha, beta)
+    m0: Points                  # (3,)
+    m1: Points                  # (3,)
+    factor: Points              # l's (l_u, l_v, l_0)
+    kind: ClassVar[str] = "one-parameter normal"
+    TRIANGLE_NAME: ClassVar[str] = "(lam, tau) triangle"   # in flags
+
+    def __post_init__(self) -> None:
+        for field in ("triangle", "m0", "m1", "factor"):
+            object.__setattr__(self, field, np.asarray(getattr(self, field), float))
+
+    @classmethod
+    def of_form(cls, form: OneParameterForm, triangle: Points) -> "OneParameterCover":
+        """The cover of a (lam, tau) triangle of the normal of that form."""
+        alpha, beta, m0, m1, factor = form
+        return cls(triangle, (alpha, beta), m0, m1, factor)
+
+    @property
+    def form(self) -> OneParameterForm:
+        """(alpha, beta, m0, m1, l) as one_parameter_normal gives it."""
+        return self.profile[0], self.profile[1], self.m0, self.m1, self.factor
+
+    def to_meta(self) -> dict:
+        """{'kind', 'triangle', 'profile', 'm0', 'm1', 'factor'} as lists."""
+        return {"kind": self.kind, "triangle": self.triangle.tolist(),
+                "profile": list(self.profile), "m0": self.m0.tolist(), "m1": self.m1.tolist(),
+                "factor": self.factor.tolist()}
+
+    @classmethod
+    def from_meta(cls, meta: dict) -> "OneParameterCover":
+        """The cover of a piece's meta['cover'] (to_meta's dict)."""
+        return cls(meta["triangle"], tuple(meta["profile"]), meta["m0"], meta["m1"],
+                   meta["factor"])
+
+    def rotated(self, rotation: Matrix) -> "OneParameterCover":
+        """The normal turned by a rotation R: R m0, R m1 (the rest is in parameters)."""
+        return OneParameterCover(self.triangle, self.profile, rotation @ self.m0,
+                                 rotation @ self.m1, self.factor)
+
+def one_parameter_normal(a: PowerForm) -> OneParameterForm | None:
     """(alpha, beta, m0, m1, l) when m = a_u x a_v = l (m0 + sigma m1) with sigma = alpha u +
     beta v, (alpha, beta) a unit vector, l one of FACTORS (affine, >= 0 on the triangle) and
     A C > B^2 (m0 + sigma m1 never 0); None otherwise. The division by l is exact (least
@@ -73,13 +126,16 @@ def one_parameter_normal(a):
     return None
 
 
-def one_parameter_functions(a, form, distance):
+def one_parameter_functions(a: PowerForm, form: OneParameterForm, distance: float
+                            ) -> Callable[[Values, Values], tuple[Points, Values, tuple]]:
     """The offset's numerator X, denominator S_d^2 Y_n and base map (U, V, S_d) as functions
-    of (lam, tau) (module docstring): sigma S_d = S_n = C - lam^2, S_d = 2 (sqrt(A) lam - B),
-    |m'| S_d = Y_n = sqrt(A) lam^2 - 2 B lam + sqrt(A) C; (u, v) = (alpha sigma - beta tau,
-    beta sigma + alpha tau), so U = u S_d, V = v S_d are quadratic and S_d^2 a(u, v) =
-    a20 U^2 + a11 U V + a02 V^2 + (a10 U + a01 V) S_d + a00 S_d^2 quartic; the unit normal is
-    (S_d m0 + S_n m1) / Y_n: X = Y_n S_d^2 a + d S_d^2 (S_d m0 + S_n m1) (degree 6)."""
+    of (lam, tau) (docs/methods/bastl.md, exact_poles.py: one-parameter normal):
+    sigma S_d = S_n = C - lam^2, S_d = 2 (sqrt(A) lam - B),
+    |m'| S_d = Y_n = sqrt(A) lam^2 - 2 B lam + sqrt(A) C;
+    (u, v) = (alpha sigma - beta tau, beta sigma + alpha tau), so U = u S_d, V = v S_d are
+    quadratic and S_d^2 a(u, v) = a20 U^2 + a11 U V + a02 V^2 + (a10 U + a01 V) S_d +
+    a00 S_d^2 quartic; the unit normal is (S_d m0 + S_n m1) / Y_n:
+    X = Y_n S_d^2 a + d S_d^2 (S_d m0 + S_n m1) (degree 6)."""
     alpha, beta, m0, m1, _ = form
     big_a, big_b, big_c = m1 @ m1, m0 @ m1, m0 @ m0
     root = np.sqrt(big_a)
@@ -99,7 +155,7 @@ def one_parameter_functions(a, form, distance):
     return functions
 
 
-def lam_tau(form, u, v):
+def lam_tau(form: OneParameterForm, u: ArrayLike, v: ArrayLike) -> tuple[Values, Values]:
     """(lam, tau) of the base parameters (u, v): sigma, tau by the rotation, lam = |m'| -
     sqrt(A) sigma (strictly decreasing in sigma: d lam / d sigma = (A sigma + B) / |m'| -
     sqrt(A) < 0 when A C > B^2)."""
@@ -109,13 +165,15 @@ def lam_tau(form, u, v):
     return lam, tau
 
 
-def one_parameter_offset(patch, a, form, distance, source_patch, name):
-    """The exact offset of a patch with a one-parameter normal (module docstring): rational
-    triangular pieces of degree 6 over a triangle of the (lam, tau) plane enclosing the image
-    of the domain (minimal_enclosing_triangle of the edges' images, widened by COVER_MARGIN),
-    cut where S_d would reach 0, trimmed by U, V, S_d - U - V >= 0 (the base point in the
-    triangle), made positive (_positive_pieces). Each piece's meta base_map is (U, V, S_d),
-    so base_parameters answers it."""
+def one_parameter_offset(a: PowerForm, form: OneParameterForm,
+                         source: PieceSource) -> list[TriangularBezier]:
+    """The exact offset of a patch with a one-parameter normal (docs/methods/bastl.md,
+    exact_poles.py: one-parameter normal): rational triangular pieces of degree 6 over a
+    triangle of the (lam, tau) plane enclosing the image of the domain
+    (minimal_enclosing_triangle of the edges' images, widened by COVER_MARGIN), cut where S_d
+    would reach 0, trimmed by U, V, S_d - U - V >= 0 (the base point in the triangle), made
+    positive (_positive_pieces). Each piece's meta base_map is (U, V, S_d),
+    so base_parameters answers it. a: the power form of source.patch."""
     p = np.linspace(0.0, 1.0, DENSE_SAMPLES)
     uv = np.concatenate([np.column_stack(edge(p)) for edge in EDGES])
     lam, tau = lam_tau(form, uv[:, 0], uv[:, 1])
@@ -134,11 +192,12 @@ def one_parameter_offset(patch, a, form, distance, source_patch, name):
         line = np.array([1.0, 0.0, -low])
         polygon = max(_split_polygon(vertices, line),
                       key=lambda part: _line_values(line, part).sum())
-    functions = one_parameter_functions(a, form, distance)
+    functions = one_parameter_functions(a, form, source.distance)
     out = []
     for n in range(1, len(polygon) - 1):
-        out += _one_parameter_pieces(patch, np.array([polygon[0], polygon[n], polygon[n + 1]]),
-                                     functions, form, source_patch, name, distance)
+        out += _one_parameter_pieces(np.array([polygon[0], polygon[n], polygon[n + 1]]),
+                                     functions, form, source)
+    name = source.name
     for number, piece in enumerate(out):
         piece.name = name if len(out) == 1 else f"{name}.{number}"
     return out
@@ -155,10 +214,10 @@ def _interpolated(triangle, degree, values_of):
                            values_of(where[:, 0], where[:, 1]))
 
 
-def _one_parameter_pieces(patch, vertices, functions, form, source_patch, name, distance):
+def _one_parameter_pieces(vertices, functions, form, source):
     """The pieces over one triangle of the (lam, tau) plane, oriented like the base (the
     triangle's vertices swapped if not), made positive (_positive_pieces)."""
-    alpha, beta, m0, m1, _ = form
+    _, _, m0, m1, _ = form
     root, big_b, big_c = np.sqrt(m1 @ m1), m0 @ m1, m0 @ m0
     degree = ONE_PARAMETER_DEGREE
     for flip in (False, True):
@@ -175,37 +234,18 @@ def _one_parameter_pieces(patch, vertices, functions, form, source_patch, name, 
         s0 = (big_c - l0 ** 2) / (2 * (root * l0 - big_b))
         if own[0] @ (m0 + s0 * m1) > 0:
             break
-    kept, lost = _positive_pieces(homogeneous, degree, trims, (nu, nv, q, 2))
-    out = []
-    for piece_triangle, hom, piece_trims, piece_base in kept:
-        if not _has_area(piece_trims):
-            continue
-        meta = {"role": "offset", "method": "exact", "source_patch": source_patch,
-                "gauss_image": "arc", "degree": degree, "distance": distance,
-                "source": [patch.name], "subpatch": 0,
-                "subpatch_triangle": IDENTITY_TRIANGLE.tolist(),
-                "cover": {"kind": "one-parameter normal", "triangle": triangle.tolist(),
-                          "profile": [alpha, beta], "m0": np.asarray(m0).tolist(),
-                          "m1": np.asarray(m1).tolist(),
-                          "factor": np.asarray(form[4]).tolist()},
-                "cover_triangle": np.asarray(piece_triangle).tolist(),
-                "base_map": _base_map_in_patch(piece_base, IDENTITY_TRIANGLE)}
-        if lost:
-            meta["flags"] = [f"denominator not positive on {len(lost)} small parts of the "
-                             f"(lam, tau) triangle near its trim: those parts are left out"]
-        out.append(TriangularBezier.canonical(degree, hom[:, :-1] / hom[:, -1:], hom[:, -1],
-                                              trim=piece_trims, name=name, meta=meta))
-    return out
+    kept, lost = _positive_pieces(homogeneous, degree, trims, BaseMap(nu, nv, q, 2))
+    return _make_pieces(Construction(OneParameterCover.of_form(form, triangle), "arc", degree,
+                                     kept, lost, None, IDENTITY_TRIANGLE.tolist()), source)
 
 
-def one_parameter_parameters(piece, u, v):
+def one_parameter_parameters(piece: TriangularBezier, u: ArrayLike,
+                             v: ArrayLike) -> tuple[Values, Values]:
     """(s, t) of a one-parameter-normal offset piece at the base parameters (u, v): the
     inverse of its maps ((lam, tau) of (u, v), lam_tau, then the piece's triangle)."""
-    cover = piece.meta["cover"]
-    alpha, beta = cover["profile"]
-    form = (alpha, beta, np.array(cover["m0"]), np.array(cover["m1"]), None)
-    lam, tau = lam_tau(form, np.asarray(u, float), np.asarray(v, float))
-    outer = np.asarray(cover["triangle"], float)
+    cover = OneParameterCover.from_meta(piece.meta["cover"])
+    lam, tau = lam_tau(cover.form, np.asarray(u, float), np.asarray(v, float))
+    outer = cover.triangle
     st = np.linalg.solve(np.column_stack([outer[0] - outer[2], outer[1] - outer[2]]),
                          (np.column_stack([lam, tau]) - outer[2]).T)
     tri = np.asarray(piece.meta["cover_triangle"], float)
@@ -216,7 +256,7 @@ def one_parameter_parameters(piece, u, v):
 
 # ================================================================ singular corner
 
-def corner_arc(a, corner, count):
+def corner_arc(a: PowerForm, corner: int, count: int) -> Points | None:
     """The unit limit normals J d / |J d| at a corner where m = a_u x a_v vanishes, for
     directions d from the corner into the triangle (count of them, from the edge to the next
     corner to the edge to the previous one): m(T + h d) = h J d + h^2 m2(d), and
@@ -234,7 +274,7 @@ def corner_arc(a, corner, count):
     return jd / size[:, None]
 
 
-def singular_corner(a):
+def singular_corner(a: PowerForm) -> int | None:
     """The corner (row of the identity triangle) where a_u x a_v = 0 (below CORNER_TOLERANCE
     of its largest value), as at the corner of a collapsed spline's triangle that touches the
     pole, if it is the only corner and a zero of first order (corner_arc); else None."""
@@ -248,7 +288,7 @@ def singular_corner(a):
     return int(zero[0])
 
 
-def separating_line(lines, corner):
+def separating_line(lines: Sequence[Line], corner: int) -> Line | None:
     """The parabolic line that parts the corner from the other two (it crosses both edges at
     the corner), the nearest one to the corner if several, when no other of `lines` crosses
     the corner triangle it cuts off; else None. Its far edge then lies on the line and gets an
@@ -274,7 +314,8 @@ def separating_line(lines, corner):
     return best[1]
 
 
-def corner_triangles(lines, corner, on=None):
+def corner_triangles(lines: Sequence[Line], corner: int,
+                     on: Line | None = None) -> tuple[Points, list[Points]]:
     """The corner triangle C (its corner at `corner`, its other vertices on the two edges at
     the share f of their length: CORNER_SHARE of the way to the nearest of `lines`, at most
     CORNER_MAX; with `on`, a separating_line, where that line crosses them) and the two
@@ -299,14 +340,17 @@ def corner_triangles(lines, corner, on=None):
                    np.array([x1, CORNERS[prv], x2])]
 
 
-def corner_offset(patch, base, a, corner, distance, source_patch, name):
-    """The exact offset of a quadratic patch with a singular corner (module docstring): the
-    parabolic lines (8) through the corner dropped (they meet the triangle only there), the
-    corner triangle C cut off (corner_triangles): up to a separating_line when there is one,
-    covered by an angle (_corner_pieces; the construction below if that angle fails), else a
-    smaller one that no line meets, covered by a triangle; the rest cut along the other lines
-    (Algorithm 1) and offset by Algorithms 2-3 (subpatches._subpatch_pieces). Returns the
-    pieces, the parts and the needles left out."""
+def corner_offset(base: TriangularBezier, a: PowerForm, corner: int, source: PieceSource
+                  ) -> tuple[list[TriangularBezier], list[TriangularBezier],
+                             list[TriangularBezier]]:
+    """The exact offset of a quadratic patch with a singular corner (docs/methods/bastl.md,
+    exact_poles.py: singular corner): the parabolic lines (8) through the corner dropped
+    (they meet the triangle only there), the corner triangle C cut off (corner_triangles): up
+    to a separating_line when there is one, covered by an angle (_corner_pieces; the
+    construction below if that angle fails), else a smaller one that no line meets, covered
+    by a triangle; the rest cut along the other lines (Algorithm 1) and offset by Algorithms
+    2-3 (subpatches._subpatch_pieces). Returns the pieces, the parts and the needles left
+    out. base: source.patch as a polynomial patch, a its power form."""
     c = CORNERS[corner]
     lines = [line for line in parabolic_lines(parabolic_polynomial(a))
              if abs(_line_values(line, c[None])[0]) > 10 * LINE_TOLERANCE]
@@ -321,40 +365,38 @@ def corner_offset(patch, base, a, corner, distance, source_patch, name):
     corner_pieces = None
     if line is not None:
         small, rest = corner_triangles(lines, corner, on=line)
-        corner_pieces = _corner_pieces(patch, base, small, corner, distance, source_patch,
-                                       name, line=line)
+        corner_pieces = _corner_pieces(base, small, corner, source, line=line)
     if corner_pieces is None:
         small, rest = corner_triangles(lines, corner)
-        corner_pieces = _corner_pieces(patch, base, small, corner, distance, source_patch,
-                                       name)
+        corner_pieces = _corner_pieces(base, small, corner, source)
     triangles = []
     for outer in rest:
         if _singular_point(power_coefficients(base.restrict(outer))) is not None:
-            raise InputError(f"{patch.name}: a second singular point (a_u x a_v = 0) besides "
-                             f"the corner ({c[0]:g}, {c[1]:g})")
+            raise InputError(f"{source.patch.name}: a second singular point (a_u x a_v = 0) "
+                             f"besides the corner ({c[0]:g}, {c[1]:g})")
         for inner in subdivide_along_parabolic_lines(lines_in_triangle(lines, outer)):
             if _area(inner) >= SLIVER_AREA * 0.5:
                 bary = np.column_stack([inner, 1 - inner.sum(axis=1)])
                 triangles.append(bary @ outer)
     # the exact base-point trims: the cones (39) of the edges through the corner are fitted to
     # normals of small |a_u x a_v| (Blender's sphere at 10 x 24: 1e-12 off the edge's own)
-    pieces, left_out, needles = _subpatch_pieces(patch, base, triangles, lines, distance,
-                                                    source_patch, name, first=1,
-                                                    cone_trims=False)
+    pieces, left_out, needles = _subpatch_pieces(base, triangles, lines, source.numbered(1),
+                                                 cone_trims=False)
     for piece in corner_pieces + pieces:
         piece.points = piece.points + shift
     return corner_pieces + pieces, left_out, needles
 
 
-def _corner_pieces(patch, base, small, corner, distance, source_patch, name, line=None):
-    """Algorithms 2-3 for the corner triangle C (subpatch 0): a triangle cover (Case 1) of its
-    Gauss image, sampled on its edges (the corner left out) and on the arc of limit normals
-    at the corner (corner_arc); with `line` (C's far edge on that parabolic line, all of it
-    of one normal z) an angle with its pole at z (Case 2), the arc among its samples. Then
-    the convolution (37) and the exact base-point trims (base_trims, all four: the cone
-    trims (38) need the edges' normals, undefined at the corner), pieces with positive
-    weights (_trimmed_pieces). With `line`, None when the angle fails (its checks, a pole
-    edge where Q vanishes, or parts of positive weight left out)."""
+def _corner_pieces(base, small, corner, source, line=None):
+    """Algorithms 2-3 for the corner triangle C (subpatch 0 of source): a triangle cover
+    (Case 1) of its Gauss image, sampled on its edges (the corner left out) and on the arc of
+    limit normals at the corner (corner_arc); with `line` (C's far edge on that parabolic
+    line, all of it of one normal z) an angle with its pole at z (Case 2), the arc among its
+    samples. Then the convolution (37) and the exact base-point trims (base_trims, all four:
+    the cone trims (38) need the edges' normals, undefined at the corner), pieces with
+    positive weights (_trimmed_pieces). With `line`, None when the angle fails (its checks, a
+    pole edge where Q vanishes, or parts of positive weight left out)."""
+    patch, distance = source.patch, source.distance
     sub = base.restrict(small, name=f"{patch.name}/corner")
     a = power_coefficients(sub)
     normal = _normal_polynomial(a)
@@ -396,8 +438,8 @@ def _corner_pieces(patch, base, small, corner, distance, source_patch, name, lin
         kept, lost = _trimmed_pieces(homogeneous, degree, trims, base_map)
         if line is not None and lost:
             continue
-        return _make_pieces(patch, cover, gauss, degree, kept, lost, [], sub, distance,
-                               source_patch, name, 0)
+        return _make_pieces(Construction(cover, gauss, degree, kept, lost, [],
+                                         domain_triangle(sub)), source)
     if line is not None:
         return None
     raise InputError(f"{patch.name}: no triangle cover of the Gauss image at the singular "
