@@ -636,6 +636,7 @@ def render_pictures(out, pictures, diagnostic, views, engine, progress=None):
     from ..bridge.render import clear_scene
     shown = diagnostics.ATTRIBUTES[diagnostic][0]
     scale = record_scale([r for _, group in pictures for r in group], shown)  # one for all
+    zebra = diagnostics.zebra_light(ZEBRA_VIEW, ZEBRA_AXIS) if diagnostic == "ZEBRA" else None
     entries = []
     for title, group in pictures:
         clear_scene()
@@ -646,7 +647,8 @@ def render_pictures(out, pictures, diagnostic, views, engine, progress=None):
             rgba = scale.colours(record["values"][shown])
             attributes = dict(record["values"], **{bridge.COLOR: rgba})
             objects.append(bridge.write_named(f"{record['name']} inspection",
-                                              record["inspection"], attributes, scale))
+                                              record["inspection"], attributes, scale,
+                                              zebra=zebra))
         for view, direction in (views.items() if objects else ()):
             name = f"{safe_name(diagnostic.lower())}.{safe_name(title)}.{view}.png"
             step(len(entries) / total, name)
@@ -654,7 +656,7 @@ def render_pictures(out, pictures, diagnostic, views, engine, progress=None):
             # an OSError of render.write_png, an InputError naming the file from atomic_path
             with exchange.atomic_path(out / name) as temporary:
                 bridge.render_picture(temporary, bpy.context.scene, objects, scale,
-                                      direction, engine, RESOLUTION, caption=title)
+                                      direction, engine, RESOLUTION, caption=title, zebra=zebra)
             entries.append((name, title, view, scale, [r["figures"] for r in group]))
     step(1.0, f"{len(entries)} rendered")
     return entries

@@ -4,10 +4,12 @@ mesh.
 Every inspected object gets a mesh object "<object name> inspection" (created if missing,
 rebuilt otherwise) made from its exact entities (core.inspection.diagnostics.inspection_mesh),
 holding the
-float attributes of the diagnostic, `oi_degenerate` (BOOLEAN, POINT), `oi_patch` (INT, FACE)
-and `oi_color` (FLOAT_COLOR, POINT: the shown attribute on its core.inspection.scales.Scale,
-one for everything painted together), with the scale, its range and the shown attribute as
-custom properties of the mesh. Everything is computed
+float attributes of the diagnostic, `oi_degenerate` (BOOLEAN, POINT), `oi_normal` (FLOAT_VECTOR,
+POINT: the exact unit normals), `oi_patch` (INT, FACE) and `oi_color` (FLOAT_COLOR, POINT: the
+shown attribute on its core.inspection.scales.Scale, one for everything painted together),
+with the scale, its range and the shown attribute as custom properties of the mesh. A zebra
+map also gets the per-pixel zebra material (bridge.zebra_shader: Material Preview, EEVEE and
+Cycles; oi_color is what Solid shading and Workbench show). Everything is computed
 for every object before the first object is touched (`plan` then `apply`), so an error changes
 nothing.
 """
@@ -17,7 +19,7 @@ import numpy as np
 from ..core.inspection import diagnostics, scales
 from ..core.methods.satoh import pair
 from ..core.errors import InputError
-from . import mesh_write, nurbs_read
+from . import mesh_write, nurbs_read, zebra_shader
 
 SUFFIX = " inspection"
 SOURCE_PROPERTY = "oi_inspection_source"   # on the inspection object: its source object's name
@@ -114,31 +116,36 @@ def shared_scale(planned, diagnostic):
                                pair.DEFAULT_ANGLE_DEG)
 
 
-def apply(planned, diagnostic):
+def apply(planned, diagnostic, zebra=None):
     """Write each planned inspection onto its inspection object, all on one scale (so that
-    objects painted together compare); returns the objects."""
+    objects painted together compare); zebra: the diagnostics.ZebraLight of a zebra map (its
+    per-pixel material). Returns the objects."""
     scale = shared_scale(planned, diagnostic)
     return [write(source, inspection,
-                  dict(values, **{COLOR: scale.colours(values[scale.attribute])}), scale)
+                  dict(values, **{COLOR: scale.colours(values[scale.attribute])}), scale, zebra)
             for source, inspection, values in planned]
 
 
-def write(source, inspection, point_attributes, scale):
+def write(source, inspection, point_attributes, scale, zebra=None):
     """Create or rebuild the inspection object of `source` with these attributes."""
     obj = write_named(inspection_name(source), inspection, point_attributes, scale,
-                      collection=source.users_collection[0] if source.users_collection else None)
+                      collection=source.users_collection[0] if source.users_collection else None,
+                      zebra=zebra)
     obj[SOURCE_PROPERTY] = source.name
     return obj
 
 
-def write_named(name, inspection, point_attributes, scale, collection=None):
-    """The mesh object `name` with the attributes, oi_patch, colour and its scale (range,
-    shown attribute and the whole Scale as JSON, for the panel's legend). An existing one
+def write_named(name, inspection, point_attributes, scale, collection=None, zebra=None):
+    """The mesh object `name` with the attributes, oi_normal, oi_patch, colour and its scale
+    (range, shown attribute and the whole Scale as JSON, for the panel's legend), and with
+    `zebra` (a diagnostics.ZebraLight) the zebra material of that light (without: no zebra
+    material, which would show stale stripes). An existing one
     keeps the attributes of earlier diagnostics when it already holds this very mesh (same
     faces on the same positions); otherwise it is rebuilt and they go, as they describe other
     geometry."""
     mesh = inspection.mesh
     point_attributes = {k: np.asarray(v) for k, v in point_attributes.items()}
+    point_attributes[zebra_shader.NORMAL] = np.asarray(mesh.normals, dtype=float)
     face_attributes = {"oi_patch": mesh.patch.astype(np.int32)}
     obj = bpy.data.objects.get(name)
     if obj is not None and obj.type == 'MESH':
@@ -150,6 +157,10 @@ def write_named(name, inspection, point_attributes, scale, collection=None):
                                     point_attributes, face_attributes, collection=collection)
     mesh_write.set_active_color(obj.data, COLOR)
     keep_scale(obj.data, scale)
+    if zebra is not None:
+        zebra_shader.assign(obj.data, zebra)
+    else:
+        zebra_shader.detach(obj.data)
     return obj
 
 
@@ -216,11 +227,12 @@ RAISE = 0.1               # ... raised by this fraction of it, above the legend
 
 
 def render_picture(path, scene, objects, scale, direction, engine="workbench",
-                   resolution=(960, 540), caption=None, samples=None):
+                   resolution=(960, 540), caption=None, samples=None, zebra=None):
     """Render `objects` (inspection meshes painted on the core.inspection.scales.Scale `scale`)
     seen along -direction with the scale's legend drawn into the picture (bridge.legend, under
     `caption`), Workbench (attribute colour) or Cycles (the colour emitted as it is,
-    render.setup_cycles, with `samples` per pixel: default render.CYCLES_SAMPLES); the legend
+    render.setup_cycles, with `samples` per pixel: default render.CYCLES_SAMPLES; with `zebra`,
+    a diagnostics.ZebraLight, the stripes computed per pixel: bridge.zebra_shader); the legend
     objects are removed afterwards. Returns the PNG path; an OSError when Blender wrote no
     whole picture (render.write_png)."""
     from . import legend, render
@@ -231,7 +243,8 @@ def render_picture(path, scene, objects, scale, direction, engine="workbench",
         legend.draw_scale(overlay, scale, caption)
         if engine == "cycles":
             render.setup_cycles(scene, objects, overlay.objects, COLOR,
-                                samples or render.CYCLES_SAMPLES)
+                                samples or render.CYCLES_SAMPLES,
+                                None if zebra is None else zebra_shader.material(zebra))
         render.write_png(scene, path)
     finally:
         overlay.remove()

@@ -147,7 +147,7 @@ def whole_png(path):
     return data.startswith(b"\x89PNG\r\n\x1a\n") and data[-12:-4] == b"\x00\x00\x00\x00IEND"
 
 
-def setup_cycles(scene, shaded, unlit, attribute, samples=CYCLES_SAMPLES):
+def setup_cycles(scene, shaded, unlit, attribute, samples=CYCLES_SAMPLES, shaded_material=None):
     """Cycles on the CPU showing the colour attribute `attribute` of the objects as it is.
 
     A diagnostic picture must show its map's colours, so no light source takes part: the
@@ -156,15 +156,17 @@ def setup_cycles(scene, shaded, unlit, attribute, samples=CYCLES_SAMPLES):
     the same hue everywhere: the shape shows without changing what the colour says); the
     `unlit` ones (a legend) emit c. Emission alone has no noise, so the samples only
     antialias, denoising is off and no ray bounces. The camera sees the world as BACKGROUND
-    (with the Standard view transform of setup_workbench, the PNG holds these colours)."""
+    (with the Standard view transform of setup_workbench, the PNG holds these colours).
+    shaded_material: what the shaded objects get instead (a colour computed per pixel:
+    bridge.zebra_shader), made with `emission_material`."""
     scene.render.engine = "CYCLES"
     scene.cycles.device = "CPU"
     scene.cycles.samples = samples
     scene.cycles.use_denoising = False
     scene.cycles.max_bounces = 0
     _world_background(scene)
-    for objects, shading in ((shaded, SHADE), (unlit, 0.0)):
-        material = _emission_material(attribute, shading)
+    for objects, material in ((shaded, shaded_material or _attribute_emission(attribute, SHADE)),
+                              (unlit, _attribute_emission(attribute, 0.0))):
         for obj in objects:
             obj.data.materials.clear()
             obj.data.materials.append(material)
@@ -185,9 +187,21 @@ def _world_background(scene):
     links.new(background.outputs["Background"], output.inputs["Surface"])
 
 
-def _emission_material(attribute, shading):
+def _attribute_emission(attribute, shading):
     """Emission of the colour attribute times (1 - shading * facing); made once, by name."""
+    def colour_of(nodes, links):
+        colour = nodes.new("ShaderNodeAttribute")
+        colour.attribute_type, colour.attribute_name = 'GEOMETRY', attribute
+        return colour.outputs["Color"]
     name = f"OI {attribute} emission" + (f" shaded {shading:g}" if shading else "")
+    return emission_material(name, colour_of, shading)
+
+
+def emission_material(name, colour_of, shading):
+    """The material `name` (made once: an existing one is returned as it is) emitting the
+    colour socket colour_of(nodes, links) builds, times (1 - shading * facing) (Layer Weight
+    facing = 1 - |N . I|: the colour itself where the surface faces the camera); not a light
+    (emission sampling off: nothing is lit by it)."""
     material = bpy.data.materials.get(name)
     if material is not None:
         return material
@@ -198,13 +212,12 @@ def _emission_material(attribute, shading):
     for node in [n for n in nodes if n.type != 'OUTPUT_MATERIAL']:
         nodes.remove(node)
     output = next(n for n in nodes if n.type == 'OUTPUT_MATERIAL')
-    colour = nodes.new("ShaderNodeAttribute")
-    colour.attribute_type, colour.attribute_name = 'GEOMETRY', attribute
+    colour = colour_of(nodes, links)
     emission = nodes.new("ShaderNodeEmission")
     emission.inputs["Strength"].default_value = 1.0
     links.new(emission.outputs["Emission"], output.inputs["Surface"])
     if not shading:
-        links.new(colour.outputs["Color"], emission.inputs["Color"])
+        links.new(colour, emission.inputs["Color"])
         return material
     facing = nodes.new("ShaderNodeLayerWeight")
     facing.inputs["Blend"].default_value = 0.5  # Facing = 1 - |N . I|
@@ -214,7 +227,7 @@ def _emission_material(attribute, shading):
     links.new(facing.outputs["Facing"], shade.inputs[0])
     scaled = nodes.new("ShaderNodeVectorMath")
     scaled.operation = 'SCALE'
-    links.new(colour.outputs["Color"], scaled.inputs["Vector"])
+    links.new(colour, scaled.inputs["Vector"])
     links.new(shade.outputs["Value"], scaled.inputs["Scale"])
     links.new(scaled.outputs["Vector"], emission.inputs["Color"])
     return material

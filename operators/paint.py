@@ -15,6 +15,7 @@ from ..bridge.operator_options import (DIAGNOSTIC_ITEMS, pull_direction_property
                                        stripe_count_property, stripe_direction_property,
                                        stripes_follow_view_property)
 from ..core.errors import InputError
+from ..core.inspection import diagnostics
 from .common import ObjectModeOnly, Progress
 
 
@@ -44,13 +45,17 @@ class OFFSET_INSPECTOR_OT_paint(ObjectModeOnly, bpy.types.Operator):
             if not context.selected_objects:
                 raise InputError("select the surfaces to inspect first")
             groups = inspection.sources(context.selected_objects)
+            options = self.diagnostic_options(context)
             with Progress(context) as progress:
-                planned = inspection.plan(groups, self.diagnostic, progress.update,
-                                          **self.diagnostic_options(context))
+                planned = inspection.plan(groups, self.diagnostic, progress.update, **options)
         except InputError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
-        objects = inspection.apply(planned, self.diagnostic)
+        zebra = None  # (its options were checked by plan)
+        if self.diagnostic == 'ZEBRA':
+            zebra = diagnostics.zebra_light(options["view"], options["axis"],
+                                            options["stripes"], options["up"])
+        objects = inspection.apply(planned, self.diagnostic, zebra)
         for source, _, _ in planned:
             if source.name in context.view_layer.objects:
                 source.hide_set(True)

@@ -358,8 +358,35 @@ def picture_plane_direction(view: ArrayLike, tilt_deg: float = ZEBRA_TILT_DEG,
     return tuple(float(c) for c in np.cos(tilt) * up + np.sin(tilt) * np.cross(view, up))
 
 
+ZEBRA_STRIPES = 12  # light stripes around the stripe direction, unless told
+
+
+@dataclass(frozen=True)
+class ZebraLight:
+    """The environment the zebra stripes reflect: view (unit, from the eye into the scene),
+    axis (unit direction of the light lines), stripes (their count around the axis). zebra()
+    paints it per vertex; bridge.zebra_shader evaluates the same formula per pixel."""
+    view: tuple
+    axis: tuple
+    stripes: int
+
+
+def zebra_light(view: ArrayLike = (0.0, 1.0, 0.0), axis: ArrayLike | None = None,
+                stripes: int = ZEBRA_STRIPES, up: ArrayLike | None = None) -> ZebraLight:
+    """The ZebraLight of these options, checked: light lines along `axis`, by default
+    picture_plane_direction(view, up=up); InputError for a zero direction or a stripe count
+    that is not a positive integer."""
+    if not (isinstance(stripes, (int, np.integer)) and stripes >= 1):
+        raise InputError(f"zebra: stripe count must be a positive integer, got {stripes!r}")
+    view = _unit(view, "zebra view direction")
+    axis = picture_plane_direction(view, up=up) if axis is None else axis
+    axis = _unit(axis, "zebra stripe direction")
+    return ZebraLight(tuple(float(c) for c in view), tuple(float(c) for c in axis),
+                      int(stripes))
+
+
 def zebra(normals: Points, view: ArrayLike = (0.0, 1.0, 0.0), axis: ArrayLike = (0.0, 0.0, 1.0),
-          stripes: int = 12) -> Values:
+          stripes: int = ZEBRA_STRIPES) -> Values:
     """Reflection lines of an environment of parallel light lines along `axis` (as Rhino's
     Zebra): 0.5 + 0.5 cos(stripes * phi), phi = reflection_angle(normals, view, axis).
     A C0 join breaks the stripes (phi jumps), G1 kinks them (phi's derivative across the join
@@ -431,13 +458,15 @@ def inspection_mesh(entities: Iterable[Entity], resolution: int = SURFACE_RESOLU
 
 def inspect(diagnostic: str, inspection: Inspection, distance: float = 1.0,
             bases: Mapping[str, Entity] | None = None, pull: ArrayLike = (0.0, 0.0, 1.0),
-            view: ArrayLike = (0.0, 1.0, 0.0), axis: ArrayLike | None = None, stripes: int = 12,
+            view: ArrayLike = (0.0, 1.0, 0.0), axis: ArrayLike | None = None,
+            stripes: int = ZEBRA_STRIPES,
             up: ArrayLike | None = None,
             progress: Callable[[float, str], None] | None = None) -> dict[str, Values]:
     """{attribute: (V,) values} of one diagnostic on the inspection mesh, plus `oi_degenerate`
     and `oi_trimmed` (outside a triangular patch's trim: values extrapolated, see `counted`).
 
-    ZEBRA: light lines along `axis`, by default picture_plane_direction(view, up=up).
+    ZEBRA: light lines along `axis`, by default picture_plane_direction(view, up=up)
+    (zebra_light).
     progress(fraction, message): called before each entity (fraction of the entities done).
 
     bases: {name: entity} the offset results' sources (OFFSET_ERROR: the result's meta
@@ -456,8 +485,9 @@ def inspect(diagnostic: str, inspection: Inspection, distance: float = 1.0,
         for (_, where, _), (gap, crease, _) in zip(parts, joins):
             out.setdefault("oi_gap", np.zeros(count))[where] = gap
             out.setdefault("oi_crease_deg", np.zeros(count))[where] = crease
-    if diagnostic == "ZEBRA" and axis is None:
-        axis = picture_plane_direction(view, up=up)
+    if diagnostic == "ZEBRA":
+        light = zebra_light(view, axis, stripes, up)
+        view, axis = light.view, light.axis
     for index, (entity, where, uv) in enumerate(inspection.parts()):
         if progress is not None:
             progress(index / len(inspection.entities), entity.name)

@@ -190,7 +190,8 @@ def test_zebra_light_lines_follow_the_view_unless_given_a_direction(bpy, sphere)
     """The stripes are the exact reflection lines of the sphere (normals (p - c) / r): by
     default of light lines in the view's picture plane, inclined ZEBRA_TILT_DEG from its
     vertical; with stripes_follow_view off, of lines along stripe_direction."""
-    from offset_inspector.bridge import inspection, render
+    import json
+    from offset_inspector.bridge import inspection, render, zebra_shader
     from offset_inspector.core.inspection import diagnostics
 
     view, up = inspection.view_frame(bpy.context, [-c for c in render.VIEW_DIRECTION])
@@ -207,7 +208,13 @@ def test_zebra_light_lines_follow_the_view_unless_given_a_direction(bpy, sphere)
         expected = diagnostics.zebra((positions - centre) / RADIUS, view, axis)
         stripes[follow] = attribute(mesh, "oi_zebra")[1]
         assert np.allclose(stripes[follow], expected, atol=1e-3)  # float32 positions
+        # the same light per pixel for Material Preview / EEVEE / Cycles (bridge.zebra_shader)
+        light = json.loads(mesh.materials[0][zebra_shader.LIGHT])
+        assert np.allclose(light["axis"], axis) and np.allclose(light["view"], view)
+        assert light["stripes"] == diagnostics.ZEBRA_STRIPES and len(mesh.materials) == 1
     assert np.abs(stripes[True] - stripes[False]).max() > 0.5
+    assert bpy.ops.offset_inspector.paint(diagnostic='DRAFT') == {'FINISHED'}
+    assert len(mesh.materials) == 0  # no stale stripes once another diagnostic is shown
 
 
 def test_refusals_leave_the_scene_unchanged(bpy, sphere):
