@@ -51,7 +51,9 @@ curvature, cusp, zebra, draft, gap and crease; each method's offsets for offset 
 crease), with the colour legend drawn into the picture (bridge.legend; every picture on one
 colour scale, core.inspection.scales), from one view
 or, with --views, from four (objects with no face are left out of the pictures, a group with
-none gets no picture); index.html shows every picture with its figures. Zebra stripes
+none gets no picture); index.html shows every picture with its figures. Zebra pictures are
+drawn on meshes fine enough for their vertex colours (diagnostics.zebra_mesh) and, in Cycles,
+per pixel (bridge.zebra_shader). Zebra stripes
 are the reflections, as the front view sees them, of light lines along ZEBRA_AXIS: in the picture
 plane, 60 degrees from its vertical, so that they cross the ring-shaped joins of upright
 shapes (the bottle, the teapot) obliquely and kink visibly at a G1 join (see ZEBRA_AXIS).
@@ -641,14 +643,14 @@ def render_pictures(out, pictures, diagnostic, views, engine, progress=None):
     for title, group in pictures:
         clear_scene()
         objects = []
-        for record in group:
-            if len(record["inspection"].mesh.faces) == 0:
+        shown_on = zebra_meshes(group, zebra) if zebra else [
+            (r["inspection"], r["values"]) for r in group]
+        for record, (mesh, values) in zip(group, shown_on):
+            if len(mesh.mesh.faces) == 0:
                 continue  # nothing to draw (a patch trimmed away): in the figures only
-            rgba = scale.colours(record["values"][shown])
-            attributes = dict(record["values"], **{bridge.COLOR: rgba})
-            objects.append(bridge.write_named(f"{record['name']} inspection",
-                                              record["inspection"], attributes, scale,
-                                              zebra=zebra))
+            attributes = dict(values, **{bridge.COLOR: scale.colours(values[shown])})
+            objects.append(bridge.write_named(f"{record['name']} inspection", mesh,
+                                              attributes, scale, zebra=zebra))
         for view, direction in (views.items() if objects else ()):
             name = f"{safe_name(diagnostic.lower())}.{safe_name(title)}.{view}.png"
             step(len(entries) / total, name)
@@ -660,6 +662,19 @@ def render_pictures(out, pictures, diagnostic, views, engine, progress=None):
             entries.append((name, title, view, scale, [r["figures"] for r in group]))
     step(1.0, f"{len(entries)} rendered")
     return entries
+
+
+def zebra_meshes(group, light):
+    """[(inspection, values)] of a picture's records for zebra: meshes fine enough for the
+    vertex colours at the picture's size (diagnostics.zebra_mesh, for the diagonal of
+    everything the picture frames)."""
+    framed = [e for r in group for e in r["entities"]]
+    out = []
+    for record in group:
+        mesh = diagnostics.zebra_mesh(record["entities"], light, framed)
+        out.append((mesh, diagnostics.inspect("ZEBRA", mesh, view=light.view, axis=light.axis,
+                                              stripes=light.stripes)))
+    return out
 
 
 @contextlib.contextmanager

@@ -67,13 +67,21 @@ def known_bases():
     return bases
 
 
-def plan(groups, diagnostic, progress=None, **options):
+def plan(groups, diagnostic, progress=None, zebra=None, **options):
     """[(source, inspection, values)]: the diagnostic of each group [(source, entities)].
 
     CREASE and GAP look at the common boundaries of all the groups' surfaces together (two
     selected objects joining along an edge); the others at each group on its own; OFFSET_ERROR
-    at the offset results among the groups (their bases are found by name)."""
+    at the offset results among the groups (their bases are found by name). ZEBRA takes its
+    light, a diagnostics.ZebraLight, as `zebra`, on meshes fine enough for its vertex colours
+    (diagnostics.zebra_mesh)."""
     diagnostic = diagnostics.diagnostic_name(diagnostic)
+    mesh_of = diagnostics.inspection_mesh
+    if diagnostic == "ZEBRA":
+        if zebra is None:
+            raise ValueError("plan: zebra needs its light (diagnostics.zebra_light)")
+        options.update(view=zebra.view, axis=zebra.axis, stripes=zebra.stripes)
+        mesh_of = lambda entities: diagnostics.zebra_mesh(entities, zebra)  # noqa: E731
     if diagnostic == "OFFSET_ERROR":  # the offset results of the selection (bases selected too)
         groups = [g for g in groups if any("method" in e.meta for e in g[1])] or groups
     if diagnostic in ("CREASE", "GAP") and len(groups) > 1:
@@ -83,7 +91,7 @@ def plan(groups, diagnostic, progress=None, **options):
         return _split(groups, inspection, values)
     planned = []
     for index, (source, entities) in enumerate(groups):
-        inspection = diagnostics.inspection_mesh(entities)
+        inspection = mesh_of(entities)
         part = None if progress is None else (
             lambda fraction, name, i=index: progress((i + fraction) / len(groups), name))
         planned.append((source, inspection, diagnostics.inspect(diagnostic, inspection,

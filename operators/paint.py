@@ -46,15 +46,16 @@ class OFFSET_INSPECTOR_OT_paint(ObjectModeOnly, bpy.types.Operator):
                 raise InputError("select the surfaces to inspect first")
             groups = inspection.sources(context.selected_objects)
             options = self.diagnostic_options(context)
+            zebra = None
+            if self.diagnostic == 'ZEBRA':
+                zebra = diagnostics.zebra_light(options["view"], options["axis"],
+                                                options["stripes"], options["up"])
             with Progress(context) as progress:
-                planned = inspection.plan(groups, self.diagnostic, progress.update, **options)
+                planned = inspection.plan(groups, self.diagnostic, progress.update, zebra,
+                                          **options)
         except InputError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
-        zebra = None  # (its options were checked by plan)
-        if self.diagnostic == 'ZEBRA':
-            zebra = diagnostics.zebra_light(options["view"], options["axis"],
-                                            options["stripes"], options["up"])
         objects = inspection.apply(planned, self.diagnostic, zebra)
         for source, _, _ in planned:
             if source.name in context.view_layer.objects:

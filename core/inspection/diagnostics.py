@@ -27,7 +27,7 @@ import numpy as np
 from . import tessellate
 from ..splines import differential
 from ..splines.differential import normal_derivatives
-from ..splines.bspline import BSplineSurface
+from ..splines.bspline import BSplineSurface, bounding_box_diagonal
 from ..splines.entities import Entity
 from ..splines.triangular import TriangularBezier
 from ..errors import InputError
@@ -445,15 +445,104 @@ def span_resolution(surface: BSplineSurface, resolution: int = SURFACE_RESOLUTIO
 
 def inspection_mesh(entities: Iterable[Entity], resolution: int = SURFACE_RESOLUTION) -> Inspection:
     """The merged tessellation of the surfaces among `entities` (curves are skipped)."""
+    surfaces = _inspected(entities)
+    return _tessellated(surfaces, [TRIANGLE_RESOLUTION if s.kind == "triangular_bezier"
+                                   else span_resolution(s, resolution) for s in surfaces])
+
+
+def _inspected(entities):
     surfaces = surfaces_of(entities)
     if not surfaces:
         raise InputError("nothing to inspect: no NURBS surface given")
-    parts = [tessellate.tessellate_triangular(s, TRIANGLE_RESOLUTION)
-             if s.kind == "triangular_bezier"
-             else tessellate.tessellate_surface(s, span_resolution(s, resolution))
-             for s in surfaces]
+    return surfaces
+
+
+def _tessellated(surfaces, resolutions):
+    """The Inspection of the surfaces, each at its resolution (samples per knot span, (ru, rv)
+    or one for both; a triangular patch's steps per edge)."""
+    parts = [tessellate.tessellate_triangular(s, r) if s.kind == "triangular_bezier"
+             else tessellate.tessellate_surface(s, r) for s, r in zip(surfaces, resolutions)]
     owner = np.concatenate([np.full(len(p.vertices), i) for i, p in enumerate(parts)])
     return Inspection(mesh=tessellate.merge(parts), entities=surfaces, owner=owner)
+
+
+# Zebra meshes for vertex colours (Workbench, Solid shading): fine enough that a stripe edge
+# steps at most ZEBRA_STEP_PX pixels where the pictures show the entities' bounding-box diagonal
+# across at most ZEBRA_PIXELS_PER_DIAGONAL pixels (the batch frames the box into 0.66 of a
+# 960x540 picture: its diagonal stays within the picture's width).
+ZEBRA_STEP_PX = 1.0
+ZEBRA_PIXELS_PER_DIAGONAL = 960.0
+ZEBRA_ESTIMATE_SAMPLES = 8    # samples per span where the phase rates are measured
+ZEBRA_VERTEX_BUDGET = 400000  # at most about this many vertices: coarser beyond (a warning's
+                              # worth: the per-pixel material, bridge.zebra_shader, is exact)
+
+
+def zebra_resolutions(surfaces: Sequence[Surface], light: ZebraLight,
+                      pixels_per_unit: float) -> list[tuple[int, int] | int]:
+    """Samples per knot span (ru, rv) of each B-spline surface (steps per edge of a triangular
+    patch) for vertex-coloured zebra stripes whose edges step at most ZEBRA_STEP_PX pixels at
+    `pixels_per_unit` pixels per model unit.
+
+    Linear interpolation across an edge of parameter length h of f = 1/2 + 1/2 cos(psi), psi
+    = k phi, errs by at most h^2 |f''| / 8 (the interpolation remainder), with f'' <= psi'^2 / 2
+    (psi's own curvature neglected); where the stripe edge lies (f = 1/2, |f'| = |psi'| / 2)
+    that moves it by h^2 |psi'| / 4 along the edge, i.e. (pixels) l * Delta / 4 with l = s |S_u|
+    h the edge's length on the picture and Delta = k |phi_u| h its phase step. Summed over
+    the two directions of a triangle and asked to stay below the step: each direction's
+    s |S_u| k |phi_u| h^2 <= 2 * ZEBRA_STEP_PX, with phi_u exact
+    (reflection_angle_derivatives) at ZEBRA_ESTIMATE_SAMPLES per span, the largest per span
+    deciding. Where the whole exceeds ZEBRA_VERTEX_BUDGET all are scaled down alike."""
+    if not (np.isfinite(pixels_per_unit) and pixels_per_unit > 0):
+        raise InputError(f"zebra mesh: pixels per unit must be positive, got {pixels_per_unit!r}")
+    needs = [_zebra_need(s, light, pixels_per_unit) for s in surfaces]
+    counts = [(ru * spans_u + 1) * (rv * spans_v + 1) for (ru, rv), (spans_u, spans_v) in needs]
+    shrink = min(1.0, np.sqrt(ZEBRA_VERTEX_BUDGET / max(sum(counts), 1)))
+    out = []
+    for surface, ((ru, rv), _) in zip(surfaces, needs):
+        ru, rv = (max(1, int(np.floor(r * shrink))) for r in (ru, rv))
+        out.append(max(ru, rv) if surface.kind == "triangular_bezier" else (ru, rv))
+    return out
+
+
+def _zebra_need(surface, light, pixels_per_unit):
+    """((ru, rv) samples per span, (spans_u, spans_v)) of zebra_resolutions, unbudgeted."""
+    if surface.kind == "triangular_bezier":
+        i, j, _ = tessellate.barycentric_grid(ZEBRA_ESTIMATE_SAMPLES)
+        u, v = i / ZEBRA_ESTIMATE_SAMPLES, j / ZEBRA_ESTIMATE_SAMPLES
+        widths, spans = (np.ones(len(u)), np.ones(len(u))), (1, 1)
+    else:
+        lines = [tessellate.sample_parameters(k, p, ZEBRA_ESTIMATE_SAMPLES)
+                 for k, p in zip(surface.knots, surface.degree)]
+        # each sample's knot span width (its cell's step times the samples per span; the
+        # domain's end: the last span's)
+        steps = [np.diff(params) * ZEBRA_ESTIMATE_SAMPLES for params, _, _ in lines]
+        spans_of = [np.append(step, step[-1]) for step in steps]
+        u, v = (g.ravel() for g in np.meshgrid(lines[0][0], lines[1][0], indexing="ij"))
+        widths = tuple(g.ravel() for g in np.meshgrid(*spans_of, indexing="ij"))
+        spans = (lines[0][2], lines[1][2])
+    ders = surface.derivatives(u, v, 2)
+    with np.errstate(divide="ignore", invalid="ignore"):  # singular points: masked below
+        _, phi_u, phi_v = reflection_angle_derivatives(ders, light.view, light.axis)
+    regular = ~singular_parameters(ders)
+    need = []
+    for rate, tangent, width in ((phi_u, ders[1, 0], widths[0]), (phi_v, ders[0, 1], widths[1])):
+        # h^2 s |S_x| k |phi_x| <= 2 step  ->  samples per span = width / h
+        speed = pixels_per_unit * np.linalg.norm(tangent, axis=-1) * light.stripes * np.abs(rate)
+        samples = width * np.sqrt(np.where(regular, speed, 0.0) / (2.0 * ZEBRA_STEP_PX))
+        finite = samples[np.isfinite(samples)]
+        need.append(max(1, int(np.ceil(finite.max(initial=1.0)))))
+    return tuple(need), spans
+
+
+def zebra_mesh(entities: Iterable[Entity], light: ZebraLight,
+               framed: Iterable[Entity] | None = None) -> Inspection:
+    """The inspection mesh of `entities` for vertex-coloured zebra stripes of `light`
+    (zebra_resolutions) at ZEBRA_PIXELS_PER_DIAGONAL pixels over the bounding-box diagonal of
+    the surfaces a picture frames with them: `framed` (default: these)."""
+    surfaces = _inspected(entities)
+    diagonal = bounding_box_diagonal(*(surfaces if framed is None else surfaces_of(framed)))
+    pixels_per_unit = ZEBRA_PIXELS_PER_DIAGONAL / (diagonal or 1.0)
+    return _tessellated(surfaces, zebra_resolutions(surfaces, light, pixels_per_unit))
 
 
 def inspect(diagnostic: str, inspection: Inspection, distance: float = 1.0,

@@ -205,14 +205,16 @@ def test_zebra_light_lines_follow_the_view_unless_given_a_direction(bpy, sphere)
         positions = np.array([v.co for v in mesh.vertices])
         axis = (diagnostics.picture_plane_direction(view, diagnostics.ZEBRA_TILT_DEG, up) if follow
                 else (0.0, 0.0, 1.0))
-        expected = diagnostics.zebra((positions - centre) / RADIUS, view, axis)
-        stripes[follow] = attribute(mesh, "oi_zebra")[1]
-        assert np.allclose(stripes[follow], expected, atol=1e-3)  # float32 positions
+        normals = (positions - centre) / RADIUS
+        expected = diagnostics.zebra(normals, view, axis)
+        stripes[follow] = (normals, attribute(mesh, "oi_zebra")[1], axis)
+        assert np.allclose(stripes[follow][1], expected, atol=1e-3)  # float32 positions
         # the same light per pixel for Material Preview / EEVEE / Cycles (bridge.zebra_shader)
         light = json.loads(mesh.materials[0][zebra_shader.LIGHT])
         assert np.allclose(light["axis"], axis) and np.allclose(light["view"], view)
         assert light["stripes"] == diagnostics.ZEBRA_STRIPES and len(mesh.materials) == 1
-    assert np.abs(stripes[True] - stripes[False]).max() > 0.5
+    normals, painted, _ = stripes[False]  # (each light has its own mesh: zebra_mesh)
+    assert np.abs(diagnostics.zebra(normals, view, stripes[True][2]) - painted).max() > 0.5
     assert bpy.ops.offset_inspector.paint(diagnostic='DRAFT') == {'FINISHED'}
     assert len(mesh.materials) == 0  # no stale stripes once another diagnostic is shown
 

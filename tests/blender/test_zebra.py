@@ -47,7 +47,7 @@ def picture_edges(row, scale):
     from numpy.lib.stride_tricks import sliding_window_view
     from offset_inspector.core.inspection import color_map
     grey = color_map.srgb_to_linear(row[:, :3]).mean(axis=1)
-    half = 20
+    half = len(row) // 20  # about a stripe period at the centre
     padded = np.pad(grey, half, mode="edge")
     white = sliding_window_view(padded, 2 * half + 1).max(axis=1)
     ratio = grey / np.maximum(white, 1e-6)
@@ -62,7 +62,7 @@ def stripe_misplacement(scene, camera, pixels, light, scale, heights):
     edge's column to the nearest stripe edge found in the picture."""
     from bpy_extras.object_utils import world_to_camera_view
     from mathutils import Vector
-    width, height = RESOLUTION
+    height, width = pixels.shape[:2]
     edges = analytic_edges(light)
     assert len(edges) >= 6
     worst = 0.0
@@ -108,6 +108,31 @@ def test_cycles_zebra_stripes_sit_at_their_analytic_position(scene, tmp_path, cy
                                (0.6, 1.0, 1.4, 1.8)) < 1.0
 
 
+def workbench_zebra(scene, path, obj, resolution):
+    """The batch's Workbench picture set-up (framing and room for the legend) with flat light:
+    the vertex colours as they are; (pixels, camera)."""
+    from offset_inspector.bridge import inspection, render
+    from ..support import png_pixels
+    camera = render.frame_attribute_colours(scene, [obj], tuple(-c for c in VIEW), resolution)
+    inspection.make_room_for_legend(scene, camera, render.world_bounding_corners([obj]))
+    scene.display.shading.light = "FLAT"
+    return png_pixels(render.write_png(scene, path)), camera
+
+
+def test_workbench_zebra_mesh_puts_stripe_edges_within_a_pixel_at_960x540(
+        scene, tmp_path, cylinder_light):
+    """The vertex-colour version on diagnostics.zebra_mesh (as Paint Diagnostic and the
+    batch's zebra pictures make it): at the batch's 960x540 every stripe edge within a pixel
+    of its analytic column."""
+    from offset_inspector.core.inspection import diagnostics
+    from offset_inspector.core.models import primitives
+    mesh = diagnostics.zebra_mesh([primitives.cylinder(1.0, 2.0)], cylinder_light)
+    obj, scale = cylinder_zebra(scene, cylinder_light, mesh)
+    pixels, camera = workbench_zebra(scene, tmp_path / "fine.png", obj, (960, 540))
+    assert stripe_misplacement(scene, camera, pixels, cylinder_light, scale,
+                               (0.6, 1.0, 1.4, 1.8)) < 1.0
+
+
 def test_the_vertex_colours_of_the_coarse_mesh_step_where_the_shader_does_not(
         scene, tmp_path, cylinder_light):
     """What the per-pixel material is for: the same picture from the vertex colours of the
@@ -115,16 +140,12 @@ def test_the_vertex_colours_of_the_coarse_mesh_step_where_the_shader_does_not(
     period apart) in Workbench (flat light: the colours as they are) misplaces the stripe
     edges by pixels (the staircase of issue 16)."""
     from offset_inspector.batch import inspect
-    from offset_inspector.bridge import inspection, render
     from offset_inspector.core.inspection import diagnostics
     from offset_inspector.core.models import primitives
-    from ..support import png_pixels
-    mesh = diagnostics.inspection_mesh([primitives.cylinder(1.0, 2.0)], inspect.RESOLUTION_PER_SPAN)
+    mesh = diagnostics.inspection_mesh([primitives.cylinder(1.0, 2.0)],
+                                       inspect.RESOLUTION_PER_SPAN)
     obj, scale = cylinder_zebra(scene, cylinder_light, mesh)
-    camera = render.frame_attribute_colours(scene, [obj], tuple(-c for c in VIEW), RESOLUTION)
-    inspection.make_room_for_legend(scene, camera, render.world_bounding_corners([obj]))
-    scene.display.shading.light = "FLAT"
-    pixels = png_pixels(render.write_png(scene, tmp_path / "coarse.png"))
+    pixels, camera = workbench_zebra(scene, tmp_path / "coarse.png", obj, RESOLUTION)
     assert stripe_misplacement(scene, camera, pixels, cylinder_light, scale, (1.0,)) > 2.0
 
 

@@ -527,3 +527,56 @@ def test_big_surfaces_get_fewer_samples_per_span():
     assert diagnostics.span_resolution(sheet) == 2  # sqrt(40000 / 10000)
     assert len(diagnostics.inspection_mesh([sheet]).mesh.vertices) == 201 ** 2
     assert diagnostics.span_resolution(primitives.torus(), 16) == 16  # small: as asked
+
+
+# ---------------------------------------------------------------- zebra meshes (vertex colours)
+
+def zebra_edge_steps(inspection, light, pixels_per_unit):
+    """(l * Delta, far from a pole) per grid edge of a zebra mesh: its length on the picture
+    times its phase step k (phi_b - phi_a) (wrapped), the product zebra_resolutions bounds by
+    2 ZEBRA_STEP_PX; far: both ends' reflected ray at least 0.32 from the light lines' axis
+    (|R x a|^2 > 0.1), away from the reflection poles where the stripes converge to a point."""
+    mesh = inspection.mesh
+    _, e1, e2 = diagnostics.stripe_frame(light.axis)
+    view = np.asarray(light.view)
+    reflected = view - 2.0 * (mesh.normals @ view)[:, None] * mesh.normals
+    off_axis = (reflected @ e1) ** 2 + (reflected @ e2) ** 2
+    phi = diagnostics.reflection_angle(mesh.normals, light.view, light.axis)
+    a, b = np.concatenate([mesh.faces[:, [0, 1]], mesh.faces[:, [1, 2]]]).T
+    length = pixels_per_unit * np.linalg.norm(mesh.vertices[b] - mesh.vertices[a], axis=1)
+    step = np.abs(np.angle(np.exp(1j * light.stripes * (phi[b] - phi[a]))))
+    return length * step, np.minimum(off_axis[a], off_axis[b]) > 0.1
+
+
+@pytest.mark.parametrize("surface", [primitives.sphere(1.0), primitives.torus(2.0, 0.5),
+                                     primitives.cylinder(1.0, 2.0)], ids=lambda s: s.name)
+@pytest.mark.parametrize("view", [(0.0, 1.0, 0.0), (0.45, -0.82, 0.34)])
+def test_zebra_mesh_edges_keep_the_stripe_step_they_were_chosen_for(surface, view):
+    from offset_inspector.core.splines.bspline import bounding_box_diagonal
+    light = diagnostics.zebra_light(view)
+    inspection = diagnostics.zebra_mesh([surface], light)
+    pixels = diagnostics.ZEBRA_PIXELS_PER_DIAGONAL / bounding_box_diagonal(surface)
+    product, far = zebra_edge_steps(inspection, light, pixels)
+    assert far.mean() > 0.85  # (most of the surface)
+    assert product[far].max() <= 2.0 * diagnostics.ZEBRA_STEP_PX
+    assert len(inspection.mesh.vertices) <= 1.02 * diagnostics.ZEBRA_VERTEX_BUDGET
+
+
+def test_zebra_mesh_resolution_follows_the_stripes_and_the_picture_scale():
+    """Along the cylinder's axis the normal does not turn: one sample per span there; around
+    it the samples grow as sqrt(stripes * pixels per unit) (edge h with h^2 s k |phi'| fixed),
+    and a picture scale beyond the budget is scaled down to it."""
+    cylinder = primitives.cylinder(1.0, 2.0)
+    light = diagnostics.zebra_light((0.0, 1.0, 0.0), stripes=8)
+    (ru, rv), = diagnostics.zebra_resolutions([cylinder], light, 100.0)
+    assert ru == 1 and rv > 8
+    finer = diagnostics.zebra_light((0.0, 1.0, 0.0), stripes=32)
+    (_, four_times), = diagnostics.zebra_resolutions([cylinder], finer, 100.0)
+    (_, sixteen_times), = diagnostics.zebra_resolutions([cylinder], light, 1600.0)
+    assert abs(four_times / rv - 2.0) < 0.1 and abs(sixteen_times / rv - 4.0) < 0.1
+    sphere = primitives.sphere(1.0)
+    huge = diagnostics.zebra_mesh([sphere], light, framed=[primitives.sphere(1e-3)])
+    assert 0.5 * diagnostics.ZEBRA_VERTEX_BUDGET < len(huge.mesh.vertices) \
+        <= 1.02 * diagnostics.ZEBRA_VERTEX_BUDGET
+    with pytest.raises(InputError, match="pixels per unit"):
+        diagnostics.zebra_resolutions([cylinder], light, 0.0)
