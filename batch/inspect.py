@@ -627,9 +627,12 @@ def record_scale(records, shown):
 
 
 def render_pictures(out, pictures, diagnostic, views, engine, progress=None):
-    """Render every picture from every view; [(file name, title, view, scale, figures)]. Every
-    picture of the diagnostic shows one scale (record_scale of all of them). progress: a
-    batch.progress.Progress (a line per picture on a long run), or None."""
+    """Render every picture from every view; [(file name, title, view, scale, figures, where)].
+    Every picture of the diagnostic shows one scale (record_scale of all of them). Each
+    picture group's worst value (worst_place) is shown: a view that shows it is added when
+    none of `views` does (views_showing), and `where` (worst_note, None for zebra) says where
+    it is and which view shows it. progress: a batch.progress.Progress (a line per picture on
+    a long run), or None."""
     total = len(pictures) * len(views)
     step = (lambda fraction, message="": None) if progress is None else progress.stage(
         "pictures", total)
@@ -651,7 +654,11 @@ def render_pictures(out, pictures, diagnostic, views, engine, progress=None):
             attributes = dict(values, **{bridge.COLOR: scale.colours(values[shown])})
             objects.append(bridge.write_named(f"{record['name']} inspection", mesh,
                                               attributes, scale, zebra=zebra))
-        for view, direction in (views.items() if objects else ()):
+        place = worst_place(group, shown) if objects else None
+        shown_views = views if place is None else views_showing(place, objects, views)
+        note = None if place is None else worst_note(place)
+        total += len(shown_views) - len(views)
+        for view, direction in (shown_views.items() if objects else ()):
             name = f"{safe_name(diagnostic.lower())}.{safe_name(title)}.{view}.png"
             step(len(entries) / total, name)
             # (the temporary ends in .png: kept so); a picture Blender did not write whole is
@@ -659,9 +666,73 @@ def render_pictures(out, pictures, diagnostic, views, engine, progress=None):
             with exchange.atomic_path(out / name) as temporary:
                 bridge.render_picture(temporary, bpy.context.scene, objects, scale,
                                       direction, engine, RESOLUTION, caption=title, zebra=zebra)
-            entries.append((name, title, view, scale, [r["figures"] for r in group]))
+            entries.append((name, title, view, scale, [r["figures"] for r in group], note))
     step(1.0, f"{len(entries)} rendered")
     return entries
+
+
+def worst_place(group, attribute):
+    """Where the picture's worst value of `attribute` is (scales.worst_index over the records'
+    vertices that count): {attribute, value, object, entity, uv, position, normal}; None when
+    no value is worse than another (zebra) or none counts."""
+    values = [np.asarray(r["values"][attribute], dtype=float) for r in group]
+    counted = [np.zeros(len(v), dtype=bool) for v in values]
+    for record, kept in zip(group, counted):
+        kept[diagnostics.counted(record["values"])] = True
+    index = scales.worst_index(attribute, np.concatenate(values), np.concatenate(counted))
+    if index is None:
+        return None
+    ends = np.cumsum([len(v) for v in values])
+    number = int(np.searchsorted(ends, index, side="right"))
+    record, vertex = group[number], index - (ends[number - 1] if number else 0)
+    mesh = record["inspection"]
+    return {"attribute": attribute, "value": float(values[number][vertex]),
+            "object": record["name"], "entity": mesh.entities[mesh.owner[vertex]].name,
+            "uv": tuple(float(c) for c in mesh.mesh.uv[vertex]),
+            "position": tuple(float(c) for c in mesh.mesh.vertices[vertex]),
+            "normal": tuple(float(c) for c in mesh.mesh.normals[vertex]),
+            "tolerance": default_tolerance(*[e for r in group for e in r["entities"]])}
+
+
+def views_showing(place, objects, views):
+    """The views to render so that one shows the worst value: `views`, with place["views"] set
+    to those of them whose picture shows it (bridge.inspection.picture_shows); when none does,
+    the first of VIEWS' others, then of the views along the worst point's normal and against
+    it ("normal", "reverse_normal"), that does, added (place["added"]); place["views"] stays
+    empty when none of them shows it (place["tried"]: every view tried)."""
+    import bpy
+    from ..bridge import inspection as bridge
+    scene = bpy.context.scene
+
+    def shows(direction):
+        camera = bridge.frame_picture(scene, objects, direction, RESOLUTION)
+        return bridge.picture_shows(scene, camera, place["position"], place["tolerance"])
+
+    place["views"] = [view for view, direction in views.items() if shows(direction)]
+    place["tried"] = list(views)
+    if place["views"]:
+        return views
+    normal = np.asarray(place["normal"])
+    others = [(v, d) for v, d in VIEWS.items() if v not in views] + [
+        ("normal", tuple(normal)), ("reverse_normal", tuple(-normal))]
+    for view, direction in others:
+        place["tried"].append(view)
+        if np.linalg.norm(direction) > 0 and shows(direction):
+            place["views"], place["added"] = [view], True
+            return {**views, view: direction}
+    return views
+
+
+def worst_note(place):
+    """The caption's words on where the worst value is and which view shows it."""
+    (u, v), position = place["uv"], ", ".join(f"{c:.4g}" for c in place["position"])
+    text = (f"worst {place['attribute']} {place['value']:.4g} on {place['object']} "
+            f"({place['entity']} at (u, v) = ({u:.4g}, {v:.4g}), position ({position}))")
+    if not place["views"]:
+        return text + f": hidden in every view tried ({', '.join(place['tried'])})"
+    seen = ", ".join(place["views"])
+    added = " (added: no view asked for shows it)" if place.get("added") else ""
+    return text + f": seen in the {seen} view{'s' if len(place['views']) > 1 else ''}{added}"
 
 
 def zebra_meshes(group, light):
@@ -712,7 +783,7 @@ def write_index(path, args, diagnostic, entries, refused):
     """index.html: every picture with its figures; a script marks each picture loaded
     (data-loaded = its natural width) so a headless browser can check them."""
     rows = []
-    for name, title, view, scale, group in entries:
+    for name, title, view, scale, group, where in entries:
         shown = scale.attribute
         table = "".join(
             f"<tr><th>{html.escape(f['name'])}</th>"
@@ -722,7 +793,7 @@ def write_index(path, args, diagnostic, entries, refused):
         rows.append(f"""<figure>
 <img src="{html.escape(name)}" alt="{html.escape(shown)} on the {html.escape(title)}, {view}">
 <figcaption>{html.escape(shown)} on the {html.escape(title)}, {view} view; colour scale:
-{html.escape(scale.summary())}</figcaption>
+{html.escape(scale.summary())}{"" if where is None else "<br>" + html.escape(where)}</figcaption>
 <table><tr><th>object</th>{head}</tr>{table}</table>
 </figure>""")
     notes = "".join(f"<li>{html.escape(m)}: {html.escape(r)}</li>" for m, r in refused.items())

@@ -244,8 +244,7 @@ def render_picture(path, scene, objects, scale, direction, engine="workbench",
     objects are removed afterwards. Returns the PNG path; an OSError when Blender wrote no
     whole picture (render.write_png)."""
     from . import legend, render
-    camera = render.frame_attribute_colours(scene, objects, direction, resolution)
-    make_room_for_legend(scene, camera, render.world_bounding_corners(objects))
+    frame_picture(scene, objects, direction, resolution)
     overlay = legend.Overlay(scene)
     try:
         legend.draw_scale(overlay, scale, caption)
@@ -257,6 +256,36 @@ def render_picture(path, scene, objects, scale, direction, engine="workbench",
     finally:
         overlay.remove()
     return str(path)
+
+
+def frame_picture(scene, objects, direction, resolution=(960, 540)):
+    """The camera of render_picture's pictures: framing `objects` seen along -direction
+    (render.frame_attribute_colours), with room for the legend; returns it."""
+    from . import render
+    camera = render.frame_attribute_colours(scene, objects, direction, resolution)
+    make_room_for_legend(scene, camera, render.world_bounding_corners(objects))
+    return camera
+
+
+def picture_shows(scene, camera, point, tolerance):
+    """Whether the picture of `camera` (frame_picture) shows the world point: it projects into
+    the picture above the legend (frame y above legend.CAPTION_Y + legend.ROW) in front of the
+    camera, and the first surface a ray from the camera towards it meets (scene.ray_cast) lies
+    within `tolerance` of it (a ray that slips past the point's own faces, grazing them,
+    meets nothing in front of it: shown)."""
+    from bpy_extras.object_utils import world_to_camera_view
+    from mathutils import Vector
+    from . import legend
+    point = Vector(point)
+    x, y, depth = world_to_camera_view(scene, camera, point)
+    above_legend = 0.5 * (1.0 + legend.CAPTION_Y + legend.ROW)
+    if not (0.0 <= x <= 1.0 and above_legend <= y <= 1.0 and depth > camera.data.clip_start):
+        return False
+    origin = camera.matrix_world.translation
+    ray = point - origin
+    hit, location, *_ = scene.ray_cast(bpy.context.evaluated_depsgraph_get(), origin,
+                                       ray.normalized(), distance=ray.length + tolerance)
+    return not hit or (location - point).length <= tolerance
 
 
 def make_room_for_legend(scene, camera, corners):

@@ -191,6 +191,25 @@ def scale_of(attribute: str, values: ArrayLike, tolerance: float | None = None,
                  below=int(np.sum(values < lo - slack)), above=int(np.sum(values > hi + slack)))
 
 
+def worst_index(attribute: str, values: ArrayLike, where: Mask | slice = slice(None)) -> int | None:
+    """The index of the value a picture of `attribute` must show (the one its legend's far end
+    stands for), among values[where]: the largest offset error, gap, crease and cusp d * kappa
+    (where the offset folds most), the lowest draft (the deepest undercut), the curvature
+    farthest from 0; None for zebra (no value is worse than another) or when none counts."""
+    if attribute not in MEASURES:
+        raise InputError(f"no colour scale for '{attribute}' (known: {', '.join(MEASURES)})")
+    values = np.asarray(values, dtype=float)
+    candidates = np.arange(len(values))[where]
+    chosen = values[candidates]
+    keep = ~np.isnan(chosen)
+    candidates, chosen = candidates[keep], chosen[keep]
+    if MEASURES[attribute][0] == "stripes" or not len(chosen):
+        return None
+    badness = (-chosen if attribute == "oi_draft_deg"
+               else np.abs(chosen) if attribute in CURVATURES else chosen)
+    return int(candidates[np.argmax(badness)])
+
+
 def colour(attribute: str, values: ArrayLike, where: Mask | slice | None = None,
            tolerance: float | None = None,
            angle_tolerance_deg: float | None = None) -> tuple[Array, Scale]:

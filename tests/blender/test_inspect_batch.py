@@ -262,6 +262,13 @@ def test_render_writes_pictures_with_a_legend_and_an_index(inputs, tmp_path, add
     text = index.read_text()
     assert all(p.name in text for p in pictures) and "oi_cusp" in text
     assert "cusp d * kappa (the offset folds at &gt;= 1); 0 to 2" in text  # the scale stated
+    # where the worst value is (d * kappa is 1.2 everywhere: one vertex of them, on the torus),
+    # and the views of the four that show it, in every caption
+    number = r"-?[0-9.e+-]+"
+    worst = re.findall(rf"<br>worst oi_cusp 1\.2 on torus \(torus at \(u, v\) = \({number}, "
+                       rf"{number}\), position \({number}, {number}, {number}\)\): seen in the "
+                       r"([a-z, ]+) views?</figcaption>", text)
+    assert len(worst) == 4 and len(set(worst)) == 1, worst
     dom = chromium_dom(index, tmp_path)
     assert 'data-images="4/4"' in dom, dom[-2000:]
     assert dom.count('data-loaded="960"') == 4
@@ -276,7 +283,7 @@ def test_pictures_of_one_diagnostic_share_one_scale(inputs, tmp_path):
                  "crease", "--methods", "pair,independent", "--out", tmp_path)
     assert result.returncode == 0, result.stderr[-3000:]
     text = (tmp_path / "index.html").read_text()
-    captions = re.findall(r"colour scale:\n(.*?)</figcaption>", text, re.S)
+    captions = re.findall(r"colour scale:\n(.*?)(?:<br>|</figcaption>)", text, re.S)
     assert len(captions) == 3 and len(set(captions)) == 1, captions
     assert captions[0].startswith("crease along the joins (normal angle, degrees), log scale "
                                   "from 0.0001; &lt;= 0.0001 to 1; &gt; 1: beyond the angle "

@@ -148,3 +148,33 @@ def test_tolerances_are_the_offsets_own_else_the_defaults():
     offset.meta.update(tolerance=0.004, angle_tolerance=0.5)
     assert scales.tolerances_of([base, offset], 1.0) == (0.004, 0.5)
     assert scales.tolerances_of([base], 1.0) == (default_tolerance(base), 1.0)
+
+
+# ---------------------------------------------------------------- the worst value a picture shows
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.floats(-1e3, 1e3), min_size=1, max_size=40), st.data())
+def test_the_worst_value_is_the_far_end_of_its_scale(values, data):
+    """Among the counted values: the largest error / gap / crease / cusp, the lowest draft, the
+    curvature largest in magnitude; None for zebra or when nothing counts."""
+    values = np.array(values)
+    where = np.array(data.draw(st.lists(st.booleans(), min_size=len(values),
+                                        max_size=len(values))))
+    expected = {"oi_gap": values, "oi_crease_deg": values, "oi_cusp": values,
+                "oi_offset_error": values, "oi_draft_deg": -values, "oi_mean": np.abs(values),
+                "oi_gauss": np.abs(values)}
+    for attribute, badness in expected.items():
+        index = scales.worst_index(attribute, values, where)
+        if not where.any():
+            assert index is None
+            continue
+        assert where[index] and badness[index] == badness[where].max()
+    assert scales.worst_index("oi_zebra", values) is None
+    assert scales.worst_index("oi_gap", values) == int(np.argmax(values))  # every value counts
+
+
+def test_the_worst_value_ignores_nan_and_refuses_an_unknown_attribute():
+    assert scales.worst_index("oi_gap", [np.nan, 1.0, np.nan]) == 1
+    assert scales.worst_index("oi_gap", [np.nan]) is None
+    with pytest.raises(InputError, match="no colour scale"):
+        scales.worst_index("oi_nothing", [1.0])
