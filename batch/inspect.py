@@ -655,7 +655,11 @@ def render_pictures(out, pictures, diagnostic, views, engine, progress=None):
             objects.append(bridge.write_named(f"{record['name']} inspection", mesh,
                                               attributes, scale, zebra=zebra))
         place = worst_place(group, shown) if objects else None
-        shown_views = views if place is None else views_showing(place, objects, views)
+        shown_views = views
+        if place is not None and looks_like_zero(scale, place["value"]):
+            place["views"] = None  # nothing for a view to look for
+        elif place is not None:
+            shown_views = views_showing(place, objects, views)
         note = None if place is None else worst_note(place)
         total += len(shown_views) - len(views)
         for view, direction in (shown_views.items() if objects else ()):
@@ -694,6 +698,14 @@ def worst_place(group, attribute):
             "tolerance": default_tolerance(*[e for r in group for e in r["entities"]])}
 
 
+def looks_like_zero(scale, value):
+    """Whether the value sits within one step of a 256-colour map from the scale's zero (its
+    bottom, "<= floor" on a log scale, a diverging scale's centre): it looks like zero (a gap
+    of 1e-15), not a value a view must be found for."""
+    zero = scale.centre if scale.centre is not None else scale.lo
+    return abs(float(scale.position(value) - scale.position(zero))) < 1.0 / 256
+
+
 def views_showing(place, objects, views):
     """The views to render so that one shows the worst value: `views`, with place["views"] set
     to those of them whose picture shows it (bridge.inspection.picture_shows); when none does,
@@ -728,6 +740,8 @@ def worst_note(place):
     (u, v), position = place["uv"], ", ".join(f"{c:.4g}" for c in place["position"])
     text = (f"worst {place['attribute']} {place['value']:.4g} on {place['object']} "
             f"({place['entity']} at (u, v) = ({u:.4g}, {v:.4g}), position ({position}))")
+    if place["views"] is None:
+        return text + ": it looks like zero on the scale (no view sought)"
     if not place["views"]:
         return text + f": hidden in every view tried ({', '.join(place['tried'])})"
     seen = ", ".join(place["views"])

@@ -103,3 +103,21 @@ def test_picture_shows_a_point_only_in_front_and_in_frame_above_the_legend(scene
         depth / (low - camera.location).dot(forward))
     assert 0.0 < world_to_camera_view(scene, camera, point).y < 0.1
     assert not inspection.picture_shows(scene, camera, tuple(point), tolerance)
+
+
+def test_a_worst_value_that_looks_like_zero_seeks_no_view():
+    """Issue 16's inputs' 1e-15 gap: on the gap scale [0, 1e-3] the zero colour; a crease at the
+    log scale's floor is "<= floor"; a draft of 0 is the diverging scale's centre."""
+    from offset_inspector.batch import inspect
+    from offset_inspector.core.inspection import scales
+    gap = scales.scale_of("oi_gap", [1e-15], tolerance=1e-3)
+    assert inspect.looks_like_zero(gap, 1e-15) and not inspect.looks_like_zero(gap, 1e-5)
+    crease = scales.scale_of("oi_crease_deg", [1e-7], angle_tolerance_deg=1.0)
+    assert inspect.looks_like_zero(crease, 1e-7) and not inspect.looks_like_zero(crease, 1e-3)
+    draft = scales.scale_of("oi_draft_deg", [-30.0, 30.0])
+    assert inspect.looks_like_zero(draft, 0.0) and not inspect.looks_like_zero(draft, -30.0)
+    place = {"attribute": "oi_gap", "value": 1e-15, "object": "a", "entity": "a",
+             "uv": (0.0, 1.0), "position": (1.0, 2.0, 3.0), "views": None}
+    assert inspect.worst_note(place) == ("worst oi_gap 1e-15 on a (a at (u, v) = (0, 1), position "
+                                         "(1, 2, 3)): it looks like zero on the scale (no view "
+                                         "sought)")
