@@ -4,10 +4,12 @@ mesh.
 Every inspected object gets a mesh object "<object name> inspection" (created if missing,
 rebuilt otherwise) made from its exact entities (core.inspection.diagnostics.inspection_mesh),
 holding the
-float attributes of the diagnostic, `oi_degenerate` (BOOLEAN, POINT), `oi_patch` (INT, FACE)
-and `oi_color` (FLOAT_COLOR, POINT: the shown attribute on its core.inspection.scales.Scale,
-one for everything painted together), with the scale, its range and the shown attribute as
-custom properties of the mesh. Everything is computed
+float attributes of the diagnostic, `oi_degenerate` (BOOLEAN, POINT), `oi_normal` (FLOAT_VECTOR,
+POINT: the exact unit normals), `oi_patch` (INT, FACE) and `oi_color` (FLOAT_COLOR, POINT: the
+shown attribute on its core.inspection.scales.Scale, one for everything painted together),
+with the scale, its range and the shown attribute as custom properties of the mesh. A zebra
+map also gets the per-pixel zebra material (bridge.zebra_shader: Material Preview, EEVEE and
+Cycles; oi_color is what Solid shading and Workbench show). Everything is computed
 for every object before the first object is touched (`plan` then `apply`), so an error changes
 nothing.
 """
@@ -17,7 +19,7 @@ import numpy as np
 from ..core.inspection import diagnostics, scales
 from ..core.methods.satoh import pair
 from ..core.errors import InputError
-from . import mesh_write, nurbs_read
+from . import mesh_write, nurbs_read, zebra_shader
 
 SUFFIX = " inspection"
 SOURCE_PROPERTY = "oi_inspection_source"   # on the inspection object: its source object's name
@@ -65,13 +67,21 @@ def known_bases():
     return bases
 
 
-def plan(groups, diagnostic, progress=None, **options):
+def plan(groups, diagnostic, progress=None, zebra=None, **options):
     """[(source, inspection, values)]: the diagnostic of each group [(source, entities)].
 
     CREASE and GAP look at the common boundaries of all the groups' surfaces together (two
     selected objects joining along an edge); the others at each group on its own; OFFSET_ERROR
-    at the offset results among the groups (their bases are found by name)."""
+    at the offset results among the groups (their bases are found by name). ZEBRA takes its
+    light, a diagnostics.ZebraLight, as `zebra`, on meshes fine enough for its vertex colours
+    (diagnostics.zebra_mesh)."""
     diagnostic = diagnostics.diagnostic_name(diagnostic)
+    mesh_of = diagnostics.inspection_mesh
+    if diagnostic == "ZEBRA":
+        if zebra is None:
+            raise ValueError("plan: zebra needs its light (diagnostics.zebra_light)")
+        options.update(view=zebra.view, axis=zebra.axis, stripes=zebra.stripes)
+        mesh_of = lambda entities: diagnostics.zebra_mesh(entities, zebra)  # noqa: E731
     if diagnostic == "OFFSET_ERROR":  # the offset results of the selection (bases selected too)
         groups = [g for g in groups if any("method" in e.meta for e in g[1])] or groups
     if diagnostic in ("CREASE", "GAP") and len(groups) > 1:
@@ -81,7 +91,7 @@ def plan(groups, diagnostic, progress=None, **options):
         return _split(groups, inspection, values)
     planned = []
     for index, (source, entities) in enumerate(groups):
-        inspection = diagnostics.inspection_mesh(entities)
+        inspection = mesh_of(entities)
         part = None if progress is None else (
             lambda fraction, name, i=index: progress((i + fraction) / len(groups), name))
         planned.append((source, inspection, diagnostics.inspect(diagnostic, inspection,
@@ -114,31 +124,36 @@ def shared_scale(planned, diagnostic):
                                pair.DEFAULT_ANGLE_DEG)
 
 
-def apply(planned, diagnostic):
+def apply(planned, diagnostic, zebra=None):
     """Write each planned inspection onto its inspection object, all on one scale (so that
-    objects painted together compare); returns the objects."""
+    objects painted together compare); zebra: the diagnostics.ZebraLight of a zebra map (its
+    per-pixel material). Returns the objects."""
     scale = shared_scale(planned, diagnostic)
     return [write(source, inspection,
-                  dict(values, **{COLOR: scale.colours(values[scale.attribute])}), scale)
+                  dict(values, **{COLOR: scale.colours(values[scale.attribute])}), scale, zebra)
             for source, inspection, values in planned]
 
 
-def write(source, inspection, point_attributes, scale):
+def write(source, inspection, point_attributes, scale, zebra=None):
     """Create or rebuild the inspection object of `source` with these attributes."""
     obj = write_named(inspection_name(source), inspection, point_attributes, scale,
-                      collection=source.users_collection[0] if source.users_collection else None)
+                      collection=source.users_collection[0] if source.users_collection else None,
+                      zebra=zebra)
     obj[SOURCE_PROPERTY] = source.name
     return obj
 
 
-def write_named(name, inspection, point_attributes, scale, collection=None):
-    """The mesh object `name` with the attributes, oi_patch, colour and its scale (range,
-    shown attribute and the whole Scale as JSON, for the panel's legend). An existing one
+def write_named(name, inspection, point_attributes, scale, collection=None, zebra=None):
+    """The mesh object `name` with the attributes, oi_normal, oi_patch, colour and its scale
+    (range, shown attribute and the whole Scale as JSON, for the panel's legend), and with
+    `zebra` (a diagnostics.ZebraLight) the zebra material of that light (without: no zebra
+    material, which would show stale stripes). An existing one
     keeps the attributes of earlier diagnostics when it already holds this very mesh (same
     faces on the same positions); otherwise it is rebuilt and they go, as they describe other
     geometry."""
     mesh = inspection.mesh
     point_attributes = {k: np.asarray(v) for k, v in point_attributes.items()}
+    point_attributes[zebra_shader.NORMAL] = np.asarray(mesh.normals, dtype=float)
     face_attributes = {"oi_patch": mesh.patch.astype(np.int32)}
     obj = bpy.data.objects.get(name)
     if obj is not None and obj.type == 'MESH':
@@ -150,6 +165,10 @@ def write_named(name, inspection, point_attributes, scale, collection=None):
                                     point_attributes, face_attributes, collection=collection)
     mesh_write.set_active_color(obj.data, COLOR)
     keep_scale(obj.data, scale)
+    if zebra is not None:
+        zebra_shader.assign(obj.data, zebra)
+    else:
+        zebra_shader.detach(obj.data)
     return obj
 
 
@@ -216,26 +235,57 @@ RAISE = 0.1               # ... raised by this fraction of it, above the legend
 
 
 def render_picture(path, scene, objects, scale, direction, engine="workbench",
-                   resolution=(960, 540), caption=None, samples=None):
+                   resolution=(960, 540), caption=None, samples=None, zebra=None):
     """Render `objects` (inspection meshes painted on the core.inspection.scales.Scale `scale`)
     seen along -direction with the scale's legend drawn into the picture (bridge.legend, under
     `caption`), Workbench (attribute colour) or Cycles (the colour emitted as it is,
-    render.setup_cycles, with `samples` per pixel: default render.CYCLES_SAMPLES); the legend
+    render.setup_cycles, with `samples` per pixel: default render.CYCLES_SAMPLES; with `zebra`,
+    a diagnostics.ZebraLight, the stripes computed per pixel: bridge.zebra_shader); the legend
     objects are removed afterwards. Returns the PNG path; an OSError when Blender wrote no
     whole picture (render.write_png)."""
     from . import legend, render
-    camera = render.frame_attribute_colours(scene, objects, direction, resolution)
-    make_room_for_legend(scene, camera, render.world_bounding_corners(objects))
+    frame_picture(scene, objects, direction, resolution)
     overlay = legend.Overlay(scene)
     try:
         legend.draw_scale(overlay, scale, caption)
         if engine == "cycles":
             render.setup_cycles(scene, objects, overlay.objects, COLOR,
-                                samples or render.CYCLES_SAMPLES)
+                                samples or render.CYCLES_SAMPLES,
+                                None if zebra is None else zebra_shader.material(zebra))
         render.write_png(scene, path)
     finally:
         overlay.remove()
     return str(path)
+
+
+def frame_picture(scene, objects, direction, resolution=(960, 540)):
+    """The camera of render_picture's pictures: framing `objects` seen along -direction
+    (render.frame_attribute_colours), with room for the legend; returns it."""
+    from . import render
+    camera = render.frame_attribute_colours(scene, objects, direction, resolution)
+    make_room_for_legend(scene, camera, render.world_bounding_corners(objects))
+    return camera
+
+
+def picture_shows(scene, camera, point, tolerance):
+    """Whether the picture of `camera` (frame_picture) shows the world point: it projects into
+    the picture above the legend (frame y above legend.CAPTION_Y + legend.ROW) in front of the
+    camera, and the first surface a ray from the camera towards it meets (scene.ray_cast) lies
+    within `tolerance` of it (a ray that slips past the point's own faces, grazing them,
+    meets nothing in front of it: shown)."""
+    from bpy_extras.object_utils import world_to_camera_view
+    from mathutils import Vector
+    from . import legend
+    point = Vector(point)
+    x, y, depth = world_to_camera_view(scene, camera, point)
+    above_legend = 0.5 * (1.0 + legend.CAPTION_Y + legend.ROW)
+    if not (0.0 <= x <= 1.0 and above_legend <= y <= 1.0 and depth > camera.data.clip_start):
+        return False
+    origin = camera.matrix_world.translation
+    ray = point - origin
+    hit, location, *_ = scene.ray_cast(bpy.context.evaluated_depsgraph_get(), origin,
+                                       ray.normalized(), distance=ray.length + tolerance)
+    return not hit or (location - point).length <= tolerance
 
 
 def make_room_for_legend(scene, camera, corners):

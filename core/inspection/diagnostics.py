@@ -27,7 +27,7 @@ import numpy as np
 from . import tessellate
 from ..splines import differential
 from ..splines.differential import normal_derivatives
-from ..splines.bspline import BSplineSurface
+from ..splines.bspline import BSplineSurface, bounding_box_diagonal
 from ..splines.entities import Entity
 from ..splines.triangular import TriangularBezier
 from ..errors import InputError
@@ -358,8 +358,35 @@ def picture_plane_direction(view: ArrayLike, tilt_deg: float = ZEBRA_TILT_DEG,
     return tuple(float(c) for c in np.cos(tilt) * up + np.sin(tilt) * np.cross(view, up))
 
 
+ZEBRA_STRIPES = 12  # light stripes around the stripe direction, unless told
+
+
+@dataclass(frozen=True)
+class ZebraLight:
+    """The environment the zebra stripes reflect: view (unit, from the eye into the scene),
+    axis (unit direction of the light lines), stripes (their count around the axis). zebra()
+    paints it per vertex; bridge.zebra_shader evaluates the same formula per pixel."""
+    view: tuple
+    axis: tuple
+    stripes: int
+
+
+def zebra_light(view: ArrayLike = (0.0, 1.0, 0.0), axis: ArrayLike | None = None,
+                stripes: int = ZEBRA_STRIPES, up: ArrayLike | None = None) -> ZebraLight:
+    """The ZebraLight of these options, checked: light lines along `axis`, by default
+    picture_plane_direction(view, up=up); InputError for a zero direction or a stripe count
+    that is not a positive integer."""
+    if not (isinstance(stripes, (int, np.integer)) and stripes >= 1):
+        raise InputError(f"zebra: stripe count must be a positive integer, got {stripes!r}")
+    view = _unit(view, "zebra view direction")
+    axis = picture_plane_direction(view, up=up) if axis is None else axis
+    axis = _unit(axis, "zebra stripe direction")
+    return ZebraLight(tuple(float(c) for c in view), tuple(float(c) for c in axis),
+                      int(stripes))
+
+
 def zebra(normals: Points, view: ArrayLike = (0.0, 1.0, 0.0), axis: ArrayLike = (0.0, 0.0, 1.0),
-          stripes: int = 12) -> Values:
+          stripes: int = ZEBRA_STRIPES) -> Values:
     """Reflection lines of an environment of parallel light lines along `axis` (as Rhino's
     Zebra): 0.5 + 0.5 cos(stripes * phi), phi = reflection_angle(normals, view, axis).
     A C0 join breaks the stripes (phi jumps), G1 kinks them (phi's derivative across the join
@@ -418,26 +445,117 @@ def span_resolution(surface: BSplineSurface, resolution: int = SURFACE_RESOLUTIO
 
 def inspection_mesh(entities: Iterable[Entity], resolution: int = SURFACE_RESOLUTION) -> Inspection:
     """The merged tessellation of the surfaces among `entities` (curves are skipped)."""
+    surfaces = _inspected(entities)
+    return _tessellated(surfaces, [TRIANGLE_RESOLUTION if s.kind == "triangular_bezier"
+                                   else span_resolution(s, resolution) for s in surfaces])
+
+
+def _inspected(entities):
     surfaces = surfaces_of(entities)
     if not surfaces:
         raise InputError("nothing to inspect: no NURBS surface given")
-    parts = [tessellate.tessellate_triangular(s, TRIANGLE_RESOLUTION)
-             if s.kind == "triangular_bezier"
-             else tessellate.tessellate_surface(s, span_resolution(s, resolution))
-             for s in surfaces]
+    return surfaces
+
+
+def _tessellated(surfaces, resolutions):
+    """The Inspection of the surfaces, each at its resolution (samples per knot span, (ru, rv)
+    or one for both; a triangular patch's steps per edge)."""
+    parts = [tessellate.tessellate_triangular(s, r) if s.kind == "triangular_bezier"
+             else tessellate.tessellate_surface(s, r) for s, r in zip(surfaces, resolutions)]
     owner = np.concatenate([np.full(len(p.vertices), i) for i, p in enumerate(parts)])
     return Inspection(mesh=tessellate.merge(parts), entities=surfaces, owner=owner)
 
 
+# Zebra meshes for vertex colours (Workbench, Solid shading): fine enough that a stripe edge
+# steps at most ZEBRA_STEP_PX pixels where the pictures show the entities' bounding-box diagonal
+# across at most ZEBRA_PIXELS_PER_DIAGONAL pixels (the batch frames the box into 0.66 of a
+# 960x540 picture: its diagonal stays within the picture's width).
+ZEBRA_STEP_PX = 1.0
+ZEBRA_PIXELS_PER_DIAGONAL = 960.0
+ZEBRA_ESTIMATE_SAMPLES = 8    # samples per span where the phase rates are measured
+ZEBRA_VERTEX_BUDGET = 400000  # at most about this many vertices: coarser beyond (a warning's
+                              # worth: the per-pixel material, bridge.zebra_shader, is exact)
+
+
+def zebra_resolutions(surfaces: Sequence[Surface], light: ZebraLight,
+                      pixels_per_unit: float) -> list[tuple[int, int] | int]:
+    """Samples per knot span (ru, rv) of each B-spline surface (steps per edge of a triangular
+    patch) for vertex-coloured zebra stripes whose edges step at most ZEBRA_STEP_PX pixels at
+    `pixels_per_unit` pixels per model unit.
+
+    Linear interpolation across an edge of parameter length h of f = 1/2 + 1/2 cos(psi), psi
+    = k phi, errs by at most h^2 |f''| / 8 (the interpolation remainder), with f'' <= psi'^2 / 2
+    (psi's own curvature neglected); where the stripe edge lies (f = 1/2, |f'| = |psi'| / 2)
+    that moves it by h^2 |psi'| / 4 along the edge, i.e. (pixels) l * Delta / 4 with l = s |S_u|
+    h the edge's length on the picture and Delta = k |phi_u| h its phase step. Summed over
+    the two directions of a triangle and asked to stay below the step: each direction's
+    s |S_u| k |phi_u| h^2 <= 2 * ZEBRA_STEP_PX, with phi_u exact
+    (reflection_angle_derivatives) at ZEBRA_ESTIMATE_SAMPLES per span, the largest per span
+    deciding. Where the whole exceeds ZEBRA_VERTEX_BUDGET all are scaled down alike."""
+    if not (np.isfinite(pixels_per_unit) and pixels_per_unit > 0):
+        raise InputError(f"zebra mesh: pixels per unit must be positive, got {pixels_per_unit!r}")
+    needs = [_zebra_need(s, light, pixels_per_unit) for s in surfaces]
+    counts = [(ru * spans_u + 1) * (rv * spans_v + 1) for (ru, rv), (spans_u, spans_v) in needs]
+    shrink = min(1.0, np.sqrt(ZEBRA_VERTEX_BUDGET / max(sum(counts), 1)))
+    out = []
+    for surface, ((ru, rv), _) in zip(surfaces, needs):
+        ru, rv = (max(1, int(np.floor(r * shrink))) for r in (ru, rv))
+        out.append(max(ru, rv) if surface.kind == "triangular_bezier" else (ru, rv))
+    return out
+
+
+def _zebra_need(surface, light, pixels_per_unit):
+    """((ru, rv) samples per span, (spans_u, spans_v)) of zebra_resolutions, unbudgeted."""
+    if surface.kind == "triangular_bezier":
+        i, j, _ = tessellate.barycentric_grid(ZEBRA_ESTIMATE_SAMPLES)
+        u, v = i / ZEBRA_ESTIMATE_SAMPLES, j / ZEBRA_ESTIMATE_SAMPLES
+        widths, spans = (np.ones(len(u)), np.ones(len(u))), (1, 1)
+    else:
+        lines = [tessellate.sample_parameters(k, p, ZEBRA_ESTIMATE_SAMPLES)
+                 for k, p in zip(surface.knots, surface.degree)]
+        # each sample's knot span width (its cell's step times the samples per span; the
+        # domain's end: the last span's)
+        steps = [np.diff(params) * ZEBRA_ESTIMATE_SAMPLES for params, _, _ in lines]
+        spans_of = [np.append(step, step[-1]) for step in steps]
+        u, v = (g.ravel() for g in np.meshgrid(lines[0][0], lines[1][0], indexing="ij"))
+        widths = tuple(g.ravel() for g in np.meshgrid(*spans_of, indexing="ij"))
+        spans = (lines[0][2], lines[1][2])
+    ders = surface.derivatives(u, v, 2)
+    with np.errstate(divide="ignore", invalid="ignore"):  # singular points: masked below
+        _, phi_u, phi_v = reflection_angle_derivatives(ders, light.view, light.axis)
+    regular = ~singular_parameters(ders)
+    need = []
+    for rate, tangent, width in ((phi_u, ders[1, 0], widths[0]), (phi_v, ders[0, 1], widths[1])):
+        # h^2 s |S_x| k |phi_x| <= 2 step  ->  samples per span = width / h
+        speed = pixels_per_unit * np.linalg.norm(tangent, axis=-1) * light.stripes * np.abs(rate)
+        samples = width * np.sqrt(np.where(regular, speed, 0.0) / (2.0 * ZEBRA_STEP_PX))
+        finite = samples[np.isfinite(samples)]
+        need.append(max(1, int(np.ceil(finite.max(initial=1.0)))))
+    return tuple(need), spans
+
+
+def zebra_mesh(entities: Iterable[Entity], light: ZebraLight,
+               framed: Iterable[Entity] | None = None) -> Inspection:
+    """The inspection mesh of `entities` for vertex-coloured zebra stripes of `light`
+    (zebra_resolutions) at ZEBRA_PIXELS_PER_DIAGONAL pixels over the bounding-box diagonal of
+    the surfaces a picture frames with them: `framed` (default: these)."""
+    surfaces = _inspected(entities)
+    diagonal = bounding_box_diagonal(*(surfaces if framed is None else surfaces_of(framed)))
+    pixels_per_unit = ZEBRA_PIXELS_PER_DIAGONAL / (diagonal or 1.0)
+    return _tessellated(surfaces, zebra_resolutions(surfaces, light, pixels_per_unit))
+
+
 def inspect(diagnostic: str, inspection: Inspection, distance: float = 1.0,
             bases: Mapping[str, Entity] | None = None, pull: ArrayLike = (0.0, 0.0, 1.0),
-            view: ArrayLike = (0.0, 1.0, 0.0), axis: ArrayLike | None = None, stripes: int = 12,
+            view: ArrayLike = (0.0, 1.0, 0.0), axis: ArrayLike | None = None,
+            stripes: int = ZEBRA_STRIPES,
             up: ArrayLike | None = None,
             progress: Callable[[float, str], None] | None = None) -> dict[str, Values]:
     """{attribute: (V,) values} of one diagnostic on the inspection mesh, plus `oi_degenerate`
     and `oi_trimmed` (outside a triangular patch's trim: values extrapolated, see `counted`).
 
-    ZEBRA: light lines along `axis`, by default picture_plane_direction(view, up=up).
+    ZEBRA: light lines along `axis`, by default picture_plane_direction(view, up=up)
+    (zebra_light).
     progress(fraction, message): called before each entity (fraction of the entities done).
 
     bases: {name: entity} the offset results' sources (OFFSET_ERROR: the result's meta
@@ -456,8 +574,9 @@ def inspect(diagnostic: str, inspection: Inspection, distance: float = 1.0,
         for (_, where, _), (gap, crease, _) in zip(parts, joins):
             out.setdefault("oi_gap", np.zeros(count))[where] = gap
             out.setdefault("oi_crease_deg", np.zeros(count))[where] = crease
-    if diagnostic == "ZEBRA" and axis is None:
-        axis = picture_plane_direction(view, up=up)
+    if diagnostic == "ZEBRA":
+        light = zebra_light(view, axis, stripes, up)
+        view, axis = light.view, light.axis
     for index, (entity, where, uv) in enumerate(inspection.parts()):
         if progress is not None:
             progress(index / len(inspection.entities), entity.name)
