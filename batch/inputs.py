@@ -5,9 +5,10 @@ read_entities (an exchange JSON file, a CAD file read by the engine's readers - 
 .iges, STEP .stp / .step, Rhino .3dm: cad_entities, no bpy - or a .blend whose NURBS objects
 are converted: bpy is imported then, through import_bpy, which says in one InputError how to
 get it; the suffix decides, case-insensitive),
-check_distance_scale (an offset distance absurd for the model, or lengths out of the range
-double precision computes with), new_output_folder (the output folder, removed again when the
-command fails after making it) and say (one line "offset_inspector: ..." on stdout). Every
+check_distance_scale (core.offset's one rule, the operators' too: an offset distance absurd
+for the model, or lengths out of the range double precision computes with),
+new_output_folder (the output folder, removed again when the command fails after making it)
+and say (one line "offset_inspector: ..." on stdout). Every
 failure here is an InputError whose message is the one line the command prints.
 """
 import contextlib
@@ -17,17 +18,12 @@ import pathlib
 import shutil
 import sys
 
-from ..core.splines.bspline import bounding_box_diagonal
+from ..core.offset import check_distance_scale  # noqa: F401 (the batch's name for the one rule)
 from ..core.errors import InputError
 
 PROG = "offset_inspector"
 BLEND_MAGIC = (b"BLENDER", b"\x1f\x8b", b"\x28\xb5\x2f\xfd")  # plain, gzip, zstd .blend files
-DISTANCE_TO_MODEL = 1e6  # an offset distance beyond 1e6 bounding-box diagonals of the model
-# is refused, as is a distance or a model larger than this: squares and products of lengths
-# stay far inside float64, coordinates inside the float32 of the meshes (PLY, Blender: 3.4e38)
-LARGEST_LENGTH = 1e30
-SMALLEST_LENGTH = 1e-30  # a model (or a distance) smaller than this is refused the same way:
-# squares and products of its lengths would leave float64 at the other end (underflow)
+
 
 
 def _require_blend(path):
@@ -103,34 +99,6 @@ def _entries(folder):
         return [p.name for p in folder.iterdir()]
     except OSError:
         return []
-
-
-def check_distance_scale(entities, distance, what="distance"):
-    """InputError for an offset distance absurd for the model: |distance| beyond
-    DISTANCE_TO_MODEL bounding-box diagonals of its control points, or beyond LARGEST_LENGTH,
-    or a model whose diagonal is beyond LARGEST_LENGTH or below SMALLEST_LENGTH (no practical
-    extent: any distance is absurd for it), or a distance below SMALLEST_LENGTH."""
-    size, diagonal = abs(float(distance)), bounding_box_diagonal(*entities)
-    if not diagonal <= LARGEST_LENGTH:
-        raise InputError(f"the model is too large to compute with (its bounding-box diagonal is"
-                         f" {diagonal:.4g}, at most {LARGEST_LENGTH:g} is possible): scale it down")
-    if entities and diagonal < SMALLEST_LENGTH:
-        raise InputError(f"the model is too small to compute with (its bounding-box diagonal is"
-                         f" {diagonal:.4g}, at least {SMALLEST_LENGTH:g} is needed): scale it up")
-    if 0 < size < SMALLEST_LENGTH:
-        raise InputError(f"{what} {distance:g} is too small to compute with: give a length of"
-                         f" at least {SMALLEST_LENGTH:g} in the model's units (scale the model"
-                         f" up with it)")
-    if math.isfinite(diagonal) and diagonal > 0 and size > DISTANCE_TO_MODEL * diagonal:
-        raise InputError(f"{what} {distance:g} is absurd for this model (its bounding-box"
-                         f" diagonal is {diagonal:.4g}): give a length of at most"
-                         f" {DISTANCE_TO_MODEL:g} x the diagonal"
-                         f" ({DISTANCE_TO_MODEL * diagonal:.4g})"
-                         f" in the model's units")
-    if size > LARGEST_LENGTH:
-        raise InputError(f"{what} {distance:g} is too large to compute with: give a length of"
-                         f" at most {LARGEST_LENGTH:g} in the model's units")
-    return float(distance)
 
 
 def say(line):

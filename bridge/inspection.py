@@ -17,6 +17,7 @@ import numpy as np
 from ..core.inspection import diagnostics, scales
 from ..core.methods.satoh import pair
 from ..core.errors import InputError
+from ..core.offset import check_length_for_size
 from . import mesh_write, nurbs_read
 
 SUFFIX = " inspection"
@@ -162,8 +163,14 @@ def follow_distance(scene, distance):
     """Live preview of the offset distance: every inspection mesh of the scene showing the cusp
     map gets oi_cusp = max(d kmin, d kmax) (core.inspection.diagnostics.cusp_indicator) at the new
     d from
-    its stored principal curvatures, with its colours and range; returns the objects."""
+    its stored principal curvatures, with its colours and range; returns the objects (none for
+    a distance out of core.offset's range for any model, not finite or beyond 1e30: Paint
+    refuses it)."""
     moved = []
+    try:
+        check_length_for_size(distance, None)
+    except InputError:
+        return moved
     for obj in scene.objects:
         mesh = obj.data if obj.type == 'MESH' else None
         if mesh is None or mesh.get(ACTIVE) != "oi_cusp" or not mesh.is_editable:

@@ -39,7 +39,9 @@ def tolerance_property(name="Tolerance", description="Largest allowed distance f
                                                      "offset (world units)", **options):
     """The tolerance, shared by the operator, the panel's settings and the preferences: a
     length, or AUTO_TOLERANCE (0) for the rule the batch applies when none is given."""
-    return FloatProperty(name=name, min=0.0, precision=6, **options,
+    # soft_min, not min: a negative value typed or set is kept, and refused by the operator
+    # in the batch's words (core.offset.check_tolerance), not silently clamped to automatic
+    return FloatProperty(name=name, soft_min=0.0, precision=6, **options,
                          description=f"{description} (0: {DEFAULT_RELATIVE_TOLERANCE:g} of the "
                                      f"bounding-box diagonal of the surfaces offset, as the "
                                      f"batch command without --tolerance)")

@@ -19,10 +19,12 @@ batch's demo.
 import json
 
 import bpy
+
 import numpy as np
 
 from ..core.inspection import shell as core_shell
 from ..core.errors import InputError
+from ..core.offset import check_length_for_size
 from . import mesh_write, nurbs_read
 
 SOURCE_KEY = "oi_shell_source"      # custom property of a shell object: its sources' names (JSON)
@@ -149,15 +151,24 @@ def cached_shell(obj, scene):
     return _cache[obj.name]
 
 
+def welded_diagonal(shell):
+    """The bounding-box diagonal of a shell's surface vertices (its model's size)."""
+    return float(np.linalg.norm(np.ptp(shell.base, axis=0))) if shell.count else 0.0
+
+
 def update_shells(scene, thickness):
     """Move every shell of the scene to `thickness`: the offset vertices only, and the cusp
-    colours; a change of sign rebuilds the faces (the solid's orientation flips)."""
+    colours; a change of sign rebuilds the faces (the solid's orientation flips). A thickness
+    Shell Preview refuses (core.offset's rule: not finite, absurd for the shell's size; 0
+    passes, the panel's slider crosses it) moves nothing."""
     moved = []
     for obj in scene_shells(scene):
         try:
             entry = cached_shell(obj, scene)
+            if entry is not None:
+                check_length_for_size(thickness, welded_diagonal(entry[0]), "shell thickness")
         except InputError:
-            continue  # a source's data went bad: leave this shell as it is
+            continue  # a source's data went bad, or the thickness: leave this shell as it is
         if entry is None:
             continue
         shell, buffer = entry

@@ -32,7 +32,7 @@ import numpy as np
 
 from . import methods
 from .splines import triangular
-from .splines.bspline import check_normals
+from .splines.bspline import bounding_box_diagonal, check_normals
 from .splines.entities import Entity
 from .errors import InputError
 
@@ -42,12 +42,12 @@ def offset(entities: Sequence[Entity], method: str, distance: float, tolerance: 
     """Offset `entities` (engine objects) by `distance` (a length, signed along S_u x S_v)."""
     if not entities:
         raise InputError("nothing to offset: no surface or curve given")
-    if not (isinstance(distance, (int, float)) and math.isfinite(distance)):
+    if not isinstance(distance, (int, float)):
         raise InputError(f"distance must be a finite length, got {distance!r}")
+    check_finite(distance)
     if distance == 0 and options.get("distance_field") is None:
         raise InputError("distance must not be 0 (give a length, or a distance field)")
-    if tolerance is not None and not (math.isfinite(tolerance) and tolerance > 0):
-        raise InputError(f"tolerance must be a positive length, got {tolerance!r}")
+    check_tolerance(tolerance)
     chosen = methods.method(method)
     check_work(entities)
     for entity in entities:
@@ -59,6 +59,85 @@ def offset(entities: Sequence[Entity], method: str, distance: float, tolerance: 
     results = chosen.offset_entities(list(entities), float(distance), tolerance, **options)
     return carry_trims(entities, results, chosen.name)
 
+
+# ---------------------------------------------------------------- the one rule for lengths
+# The batch (batch/cli.py, batch/inspect.py through batch/inputs.py) and every operator that
+# takes a length (operators/offset.py, paint.py, shell_preview.py) check their distance,
+# tolerance and shell thickness here, before any work, with these very messages.
+
+DISTANCE_TO_MODEL = 1e6  # an offset distance beyond 1e6 bounding-box diagonals of the model
+# is refused, as is a distance or a model larger than this: squares and products of lengths
+# stay far inside float64, coordinates inside the float32 of the meshes (PLY, Blender: 3.4e38)
+LARGEST_LENGTH = 1e30
+SMALLEST_LENGTH = 1e-30  # a model (or a distance) smaller than this is refused the same way:
+# squares and products of its lengths would leave float64 at the other end (underflow)
+
+
+def check_finite(value: float, what: str = "distance") -> float:
+    """InputError for a length that is not a finite number (NaN, inf)."""
+    if not math.isfinite(float(value)):
+        raise InputError(f"{what} must be a finite length, got {value!r}")
+    return float(value)
+
+
+def check_distance_scale(entities: Sequence[Entity], distance: float,
+                         what: str = "distance") -> float:
+    """InputError for an offset distance absurd for the model: not finite (check_finite),
+    |distance| beyond DISTANCE_TO_MODEL bounding-box diagonals of its control points, or
+    beyond LARGEST_LENGTH, or a model whose diagonal is beyond LARGEST_LENGTH or below
+    SMALLEST_LENGTH (no practical extent: any distance is absurd for it), or a distance below
+    SMALLEST_LENGTH. 0 passes (whether 0 means anything is the caller's to say)."""
+    return check_length_for_size(distance, bounding_box_diagonal(*entities) if entities else None,
+                                 what)
+
+
+def check_length_for_size(distance: float, diagonal: float | None,
+                          what: str = "distance") -> float:
+    """check_distance_scale's rule for a model of this bounding-box diagonal (None: no model,
+    only the distance's own range is checked); for a caller holding the size, not the
+    entities (a shell preview's live update: its welded vertices' diagonal)."""
+    check_finite(distance, what)
+    size, has_model = abs(float(distance)), diagonal is not None
+    diagonal = float(diagonal) if has_model else 0.0
+    if not diagonal <= LARGEST_LENGTH:
+        raise InputError(f"the model is too large to compute with (its bounding-box diagonal is"
+                         f" {diagonal:.4g}, at most {LARGEST_LENGTH:g} is possible): scale it down")
+    if has_model and diagonal < SMALLEST_LENGTH:
+        raise InputError(f"the model is too small to compute with (its bounding-box diagonal is"
+                         f" {diagonal:.4g}, at least {SMALLEST_LENGTH:g} is needed): scale it up")
+    if 0 < size < SMALLEST_LENGTH:
+        raise InputError(f"{what} {distance:g} is too small to compute with: give a length of"
+                         f" at least {SMALLEST_LENGTH:g} in the model's units (scale the model"
+                         f" up with it)")
+    if math.isfinite(diagonal) and diagonal > 0 and size > DISTANCE_TO_MODEL * diagonal:
+        raise InputError(f"{what} {distance:g} is absurd for this model (its bounding-box"
+                         f" diagonal is {diagonal:.4g}): give a length of at most"
+                         f" {DISTANCE_TO_MODEL:g} x the diagonal"
+                         f" ({DISTANCE_TO_MODEL * diagonal:.4g})"
+                         f" in the model's units")
+    if size > LARGEST_LENGTH:
+        raise InputError(f"{what} {distance:g} is too large to compute with: give a length of"
+                         f" at most {LARGEST_LENGTH:g} in the model's units")
+    return float(distance)
+
+
+def check_tolerance(tolerance: float | None) -> float | None:
+    """InputError for a tolerance that is not a positive finite length (None: the method's
+    default, relative to the model, passes)."""
+    if tolerance is not None and not (isinstance(tolerance, (int, float))
+                                      and math.isfinite(tolerance) and tolerance > 0):
+        raise InputError(f"tolerance must be a positive length, got {tolerance!r}")
+    return tolerance
+
+
+def check_thickness(entities: Sequence[Entity], thickness: float) -> float:
+    """InputError for a shell thickness of 0 (a shell needs a wall), or one absurd for the
+    model as a distance is (check_distance_scale: NaN, inf, beyond 1e6 diagonals)."""
+    check_finite(thickness, "shell thickness")
+    if thickness == 0:
+        raise InputError("shell thickness is 0: a shell needs a wall, set Shell Thickness in "
+                         "the panel (negative: towards -S_u x S_v)")
+    return check_distance_scale(entities, thickness, "shell thickness")
 
 
 def carry_trims(entities: Sequence[Entity], results: list[Entity], method: str) -> list[Entity]:

@@ -99,6 +99,7 @@ class OFFSET_INSPECTOR_OT_offset(ObjectModeOnly, bpy.types.Operator):
             if not sources:
                 raise InputError("select NURBS surfaces or curves (or imported or offset "
                                  "objects) first: the selection carries no exact spline data")
+            self.check_lengths([e for _, group in sources for e in group])
             grid = core_grid(self.grid) if self.method == 'EXACT' else None
             with Progress(context) as progress:
                 results = self.offset_sources(sources, grid, progress.update)
@@ -123,6 +124,14 @@ class OFFSET_INSPECTOR_OT_offset(ObjectModeOnly, bpy.types.Operator):
             records.append((group.name, figures))
         keep_result(self, context, records)
         return {'FINISHED'}
+
+    def check_lengths(self, entities):
+        """The batch's rule (core.offset's checks), before any work: the distance (and a
+        ramp's end) not absurd for the selection, the tolerance automatic or positive."""
+        offset.check_distance_scale(entities, self.distance)
+        if self.distance_source.startswith('RAMP'):
+            offset.check_distance_scale(entities, self.distance_end, "distance end")
+        offset.check_tolerance(core_tolerance(self.tolerance))
 
     @staticmethod
     def create(plans):

@@ -15,6 +15,7 @@ from ..bridge.operator_options import (DIAGNOSTIC_ITEMS, pull_direction_property
                                        stripe_count_property, stripe_direction_property,
                                        stripes_follow_view_property)
 from ..core.errors import InputError
+from ..core.offset import check_distance_scale
 from .common import ObjectModeOnly, Progress
 
 
@@ -44,6 +45,8 @@ class OFFSET_INSPECTOR_OT_paint(ObjectModeOnly, bpy.types.Operator):
             if not context.selected_objects:
                 raise InputError("select the surfaces to inspect first")
             groups = inspection.sources(context.selected_objects)
+            check_distance_scale([e for _, entities in groups for e in entities],
+                                 self.distance)  # the batch's rule, before any work
             with Progress(context) as progress:
                 planned = inspection.plan(groups, self.diagnostic, progress.update,
                                           **self.diagnostic_options(context))

@@ -43,6 +43,7 @@ from ..bridge.shell_objects import (RESOLUTION_KEY, cusp_count, is_shell, remove
                                     source_surfaces, write_shell)
 from ..core.inspection import shell as core_shell
 from ..core.errors import InputError
+from ..core.offset import check_thickness
 from .common import ObjectModeOnly, Progress
 
 CREASE_WARNING_DEG = 0.5  # welded normals further apart than this (half the crease): say so
@@ -85,10 +86,8 @@ class OFFSET_INSPECTOR_OT_shell_preview(ObjectModeOnly, bpy.types.Operator):
         thickness = context.scene.offset_inspector.shell_thickness
         selected = selected_sources(context)
         try:
-            if thickness == 0:
-                raise InputError("shell thickness is 0: a shell needs a wall, set Shell "
-                                 "Thickness in the panel (negative: towards -S_u x S_v)")
             sources, surfaces = self.gather(selected)
+            check_thickness(surfaces, thickness)  # the batch's rule for lengths
             with Progress(context):
                 shell = core_shell.build(surfaces, thickness, self.resolution)
         except InputError as err:

@@ -20,6 +20,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from offset_inspector.batch import cli, inputs
+from offset_inspector.core import offset
 from offset_inspector.core.formats import exchange
 from offset_inspector.core.splines.bspline import (BSplineCurve, BSplineSurface,
                                                    bounding_box_diagonal)
@@ -222,6 +223,58 @@ def test_a_tiny_model_refuses_every_distance_a_large_one_refuses_too_far(tmp_pat
         inputs.check_distance_scale([sheet()], 1e-40)
     assert inputs.check_distance_scale([sheet()], 1e6) == 1e6  # at the limit (diagonal 1.43)
     assert bounding_box_diagonal(tiny) == pytest.approx(np.sqrt(2.04) * 1e-200, rel=1e-12)
+
+
+@pytest.mark.parametrize("distance", ["1e9", "1e30", "-4e7", "1e-40"])
+@pytest.mark.parametrize("command", ["offset", "diagnose"])
+def test_the_batch_refuses_a_distance_in_the_words_of_the_one_rule(tmp_path, command, distance):
+    """The batch's refusal is core.offset.check_distance_scale's message, word for word: the
+    operators (tests/blender/test_hostile_operators.py) say the same for the same model."""
+    source = tmp_path / "in.json"
+    exchange.write(source, [sheet()])
+    with pytest.raises(InputError) as rule:
+        offset.check_distance_scale([sheet()], float(distance))
+    tail = ["--method", "elber", "-o", tmp_path / "out.json"] if command == "offset" else [
+        "--out", tmp_path / "d"]
+    code, _, err = run_main(command, source, "--distance", distance, *tail)
+    assert assert_one_line_refusal(code, err) == PREFIX + str(rule.value)
+    assert not (tmp_path / "out.json").exists() and not (tmp_path / "d").exists()
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(allow_nan=True, allow_infinity=True), st.floats(1e-3, 1e3))
+def test_the_length_rule_refuses_exactly_the_absurd_and_the_non_finite(distance, scale):
+    """check_distance_scale passes a distance iff it is finite, at most 1e6 diagonals of the
+    model and at most 1e30, and 0 or at least 1e-30; what passes comes back as it was."""
+    model = sheet()
+    model.points *= scale
+    diagonal = bounding_box_diagonal(model)
+    size = abs(distance)
+    fine = (np.isfinite(distance) and size <= offset.DISTANCE_TO_MODEL * diagonal
+            and size <= offset.LARGEST_LENGTH and (size == 0 or size >= offset.SMALLEST_LENGTH))
+    if fine:
+        assert offset.check_distance_scale([model], distance) == distance
+    else:
+        with pytest.raises(InputError, match="finite|absurd|too small|too large"):
+            offset.check_distance_scale([model], distance)
+
+
+@pytest.mark.parametrize("tolerance", [-1.0, 0.0, float("nan"), float("inf")])
+def test_a_tolerance_not_positive_and_finite_is_refused_by_the_one_rule(tolerance):
+    with pytest.raises(InputError, match="tolerance must be a positive length"):
+        offset.check_tolerance(tolerance)
+    with pytest.raises(InputError, match="tolerance must be a positive length"):
+        offset.offset([sheet()], "elber", 0.1, tolerance)
+    assert offset.check_tolerance(None) is None and offset.check_tolerance(1e-3) == 1e-3
+
+
+@pytest.mark.parametrize("thickness, words", [(0.0, "shell thickness is 0"),
+                                              (float("nan"), "finite"), (float("inf"), "finite"),
+                                              (1e9, "absurd")])
+def test_a_shell_thickness_of_zero_or_not_finite_or_absurd_is_refused(thickness, words):
+    with pytest.raises(InputError, match=words):
+        offset.check_thickness([sheet()], thickness)
+    assert offset.check_thickness([sheet()], -0.2) == -0.2
 
 
 @pytest.mark.parametrize("argv", [

@@ -116,3 +116,95 @@ def test_a_linked_duplicate_moved_away_is_offset_where_it_is_and_named_after_its
     corners = moved.points.reshape(-1, 3)
     centre = 0.5 * (corners.min(axis=0) + corners.max(axis=0))
     np.testing.assert_allclose(centre, [0.0, 0.0, 3.0], atol=1e-5)
+
+
+# ---------------------------------------------------------------- the batch's rule for lengths
+
+def rule_message(addon, check, *args):
+    """The message core.offset's check gives (the batch's words: tests/batch/test_fuzz_batch.py)."""
+    with pytest.raises(addon.core.errors.InputError) as refused:
+        check(*args)
+    return str(refused.value)
+
+
+def assert_refused_at_once(bpy, call, message):
+    """The operator raises {'ERROR'} with `message` in one line, within a second (before any
+    work: an absurd distance ran 23-118 s before), and the scene is as it was."""
+    import time
+    before = scene_state(bpy)
+    start = time.perf_counter()
+    with pytest.raises(RuntimeError) as raised:
+        call()
+    assert time.perf_counter() - start < 1.0
+    text = str(raised.value).strip()
+    assert message in text and len(text.splitlines()) == 1, text
+    assert scene_state(bpy) == before
+
+
+LENGTHS = [1e9, 1e30, -1e30, float("inf"), float("nan")]
+
+
+def held(value):
+    """The value a Blender FloatProperty holds for `value`: inf is clamped to float32's
+    largest (3.4e38: absurd for the model, no longer "not finite")."""
+    largest = float(np.finfo(np.float32).max)
+    return float(np.clip(value, -largest, largest)) if not np.isnan(value) else value
+
+
+@pytest.mark.parametrize("distance", LENGTHS, ids=str)
+@pytest.mark.parametrize("operator", ["offset", "paint"])
+def test_a_distance_the_batch_refuses_is_refused_in_its_words(bpy, addon, operator, distance):
+    sphere = converted_sphere(bpy)
+    entities = addon.bridge.nurbs_read.exact_entities(sphere)
+    message = rule_message(addon, addon.core.offset.check_distance_scale, entities,
+                           held(distance))
+    kwargs = dict(method='ELBER') if operator == "offset" else dict(diagnostic='CUSP')
+    assert_refused_at_once(bpy, lambda: getattr(bpy.ops.offset_inspector, operator)(
+        distance=distance, **kwargs), message)
+
+
+@pytest.mark.parametrize("end", [1e9, float("nan")], ids=str)
+def test_a_ramp_s_end_distance_is_held_to_the_same_rule(bpy, addon, end):
+    sphere = converted_sphere(bpy)
+    entities = addon.bridge.nurbs_read.exact_entities(sphere)
+    message = rule_message(addon, addon.core.offset.check_distance_scale, entities, held(end),
+                           "distance end")
+    assert_refused_at_once(bpy, lambda: bpy.ops.offset_inspector.offset(
+        method='ELBER', distance=0.1, distance_source='RAMP_U', distance_end=end), message)
+
+
+@pytest.mark.parametrize("tolerance", [-1.0, float("nan"), -float("inf")], ids=str)
+def test_a_tolerance_the_batch_refuses_is_refused_not_clamped(bpy, addon, tolerance):
+    """A negative tolerance is kept as given (not clamped to 0, automatic) and refused; so is
+    one that is not finite. 0 stays the automatic tolerance (docs/DESIGN.md)."""
+    converted_sphere(bpy)
+    message = rule_message(addon, addon.core.offset.check_tolerance, held(tolerance))
+    assert_refused_at_once(bpy, lambda: bpy.ops.offset_inspector.offset(
+        method='ELBER', distance=0.1, tolerance=tolerance), message)
+    settings = bpy.context.scene.offset_inspector
+    settings.tolerance = -1.0
+    assert settings.tolerance == -1.0  # kept, so that Offset refuses it instead of clamping
+
+
+@pytest.mark.parametrize("thickness", [0.0, float("nan"), float("inf"), 1e9], ids=str)
+def test_a_shell_thickness_the_rule_refuses_is_refused_and_moves_no_shell(bpy, addon, thickness):
+    sphere = converted_sphere(bpy)
+    settings = bpy.context.scene.offset_inspector
+    settings.shell_follows_distance = False
+    settings.shell_thickness = 0.2
+    assert bpy.ops.offset_inspector.shell_preview() == {'FINISHED'}
+    shell = bpy.context.object
+    vertices = np.empty(3 * len(shell.data.vertices))
+    shell.data.vertices.foreach_get("co", vertices)
+    settings.shell_thickness = thickness  # the live update leaves a refused one alone
+    if thickness != 0:
+        moved = np.empty_like(vertices)
+        shell.data.vertices.foreach_get("co", moved)
+        np.testing.assert_array_equal(moved, vertices)
+    sphere.hide_set(False)
+    bpy.ops.object.select_all(action='DESELECT')
+    sphere.select_set(True)
+    surfaces = addon.bridge.nurbs_read.exact_entities(sphere)
+    message = rule_message(addon, addon.core.offset.check_thickness, surfaces,
+                           settings.shell_thickness)  # (as the scene holds it)
+    assert_refused_at_once(bpy, bpy.ops.offset_inspector.shell_preview, message)
