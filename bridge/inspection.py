@@ -9,7 +9,9 @@ and `oi_color` (FLOAT_COLOR, POINT: the shown attribute on its core.inspection.s
 one for everything painted together), with the scale, its range and the shown attribute as
 custom properties of the mesh. Everything is computed
 for every object before the first object is touched (`plan` then `apply`), so an error changes
-nothing.
+nothing. Each inspection object keeps the state of its source it was made from
+(nurbs_read.source_state: control points, weights, orders, knot modes, matrix_world): `is_stale`
+says when the source changed since, `stale_inspections` which of a scene's did.
 """
 import bpy
 import numpy as np
@@ -22,6 +24,7 @@ from . import mesh_write, nurbs_read
 
 SUFFIX = " inspection"
 SOURCE_PROPERTY = "oi_inspection_source"   # on the inspection object: its source object's name
+STATE_PROPERTY = "oi_source_state"  # on the inspection object: nurbs_read.source_state of it
 COLOR = "oi_color"
 RANGE_MIN, RANGE_MAX, ACTIVE = "oi_range_min", "oi_range_max", "oi_diagnostic"
 SCALE = "oi_scale"        # on the inspection mesh: its core.inspection.scales.Scale as JSON
@@ -129,7 +132,31 @@ def write(source, inspection, point_attributes, scale):
     obj = write_named(inspection_name(source), inspection, point_attributes, scale,
                       collection=source.users_collection[0] if source.users_collection else None)
     obj[SOURCE_PROPERTY] = source.name
+    obj[STATE_PROPERTY] = nurbs_read.source_state(source)
     return obj
+
+
+def is_stale(obj):
+    """An inspection object whose source changed since it was painted (its state differs from
+    the one kept; one painted before states were kept counts as changed); False for any other
+    object and for one whose source is gone (nothing to refresh it from)."""
+    name = obj.get(SOURCE_PROPERTY)
+    source = bpy.data.objects.get(name) if isinstance(name, str) else None
+    return source is not None and obj.get(STATE_PROPERTY) != nurbs_read.source_state(source)
+
+
+def stale_inspections(scene):
+    """The scene's inspection objects whose source changed since they were painted, by name."""
+    return sorted((obj for obj in scene.objects if obj.type == 'MESH' and is_stale(obj)),
+                  key=lambda o: o.name)
+
+
+def diagnostic_shown(obj):
+    """The diagnostic (DIAGNOSTIC_ITEMS identifier) whose attribute an inspection object
+    shows, or None."""
+    shown = obj.data.get(ACTIVE) if obj.type == 'MESH' else None
+    return next((name for name, attributes in diagnostics.ATTRIBUTES.items()
+                 if shown is not None and attributes[0] == shown), None)
 
 
 def write_named(name, inspection, point_attributes, scale, collection=None):

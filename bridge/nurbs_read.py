@@ -8,7 +8,16 @@ rational spline stays the same rational spline in world space).
 
 The exact data also lives on the object (`store` / `load`): a custom property holding the
 exchange-format JSON, so later operators and saved .blend files have it.
+
+Source state: `shape_fingerprint` (a hash of the splines' control points and weights, handles,
+point counts, orders and knot modes) is stored with the data of a SURFACE / CURVE object, and
+`source_state` (the shape's hash, or a mesh's stored data, with the matrix_world) on every
+inspection mesh made from it (bridge.inspection). Stored data whose object was edited or moved
+since is stale (`is_stale`): `load` then reads the splines again (or moves the data: a move
+alone keeps it exact, trims and all), and `reconvert_stale` stores that for the operators.
 """
+import hashlib
+
 import numpy as np
 
 from ..core.formats import exchange
@@ -19,6 +28,7 @@ from ..core.errors import InputError
 PROPERTY = "offset_inspector_data"
 PLACEMENT_PROPERTY = "offset_inspector_placement"  # matrix_world (16 floats) when stored
 OWNER_PROPERTY = "offset_inspector_owner"          # the object's name when stored
+SHAPE_PROPERTY = "offset_inspector_shape"          # shape_fingerprint when stored
 CONVERTIBLE_TYPES = ("SURFACE", "CURVE")
 
 
@@ -144,11 +154,81 @@ def _poly(obj, spline, where, name, matrix):
 
 def store(obj, entities):
     """Keep the exact data on the object as the exchange-format JSON text, with the object's
-    placement (matrix_world) and name at this moment: `load` gives the data where and as what
-    the object is when it is read (moved, or a duplicate carrying the copied properties)."""
+    placement (matrix_world), name and (a SURFACE / CURVE object) shape_fingerprint at this
+    moment: `load` gives the data where and as what the object is when it is read (moved, or
+    a duplicate carrying the copied properties; its splines read again when edited since)."""
     obj[PROPERTY] = exchange.dumps(entities)
     obj[PLACEMENT_PROPERTY] = [float(x) for row in obj.matrix_world for x in row]
     obj[OWNER_PROPERTY] = obj.name
+    if obj.type in CONVERTIBLE_TYPES:
+        obj[SHAPE_PROPERTY] = shape_fingerprint(obj)
+    elif SHAPE_PROPERTY in obj:
+        del obj[SHAPE_PROPERTY]
+
+
+SPLINE_FLAGS = ("type", "point_count_u", "point_count_v", "order_u", "order_v", "use_endpoint_u",
+                "use_endpoint_v", "use_bezier_u", "use_bezier_v", "use_cyclic_u", "use_cyclic_v")
+
+
+def shape_fingerprint(obj):
+    """A hash of what a SURFACE / CURVE object's exact entities are made from, in its own
+    space: per spline its type, counts, orders and knot-mode flags, its points' co (x, y, z,
+    w) or a Bezier spline's points and handles; "" for any other object."""
+    if obj.type not in CONVERTIBLE_TYPES:
+        return ""
+    digest = hashlib.sha256(obj.type.encode())
+    for spline in obj.data.splines:
+        digest.update(repr([getattr(spline, flag, None) for flag in SPLINE_FLAGS]).encode())
+        if spline.type == "BEZIER":
+            fields, points = ("co", "handle_left", "handle_right"), spline.bezier_points
+        else:
+            fields, points = ("co",), spline.points
+        for field in fields:
+            width = 4 if field == "co" and spline.type != "BEZIER" else 3
+            values = np.zeros(len(points) * width, dtype=np.float32)
+            points.foreach_get(field, values)
+            digest.update(values.tobytes())
+    return digest.hexdigest()
+
+
+def source_state(obj):
+    """The state an inspection mesh of `obj` is made from: its shape (shape_fingerprint; for an
+    object without splines its stored data) with its matrix_world, as one hash."""
+    shape = shape_fingerprint(obj) if obj.type in CONVERTIBLE_TYPES else str(obj.get(PROPERTY))
+    digest = hashlib.sha256(shape.encode())
+    digest.update(np.array(obj.matrix_world, dtype=np.float64).tobytes())
+    return digest.hexdigest()
+
+
+def _shape_changed(obj):
+    stored = obj.get(SHAPE_PROPERTY)
+    return (obj.type in CONVERTIBLE_TYPES and isinstance(stored, str)
+            and stored != shape_fingerprint(obj))
+
+
+def _moved(obj):
+    stored = obj.get(PLACEMENT_PROPERTY)
+    return stored is not None and not np.array_equal(
+        np.array(list(stored), dtype=float), np.array(obj.matrix_world, dtype=float).ravel())
+
+
+def is_stale(obj):
+    """A SURFACE / CURVE object whose stored data no longer is what its splines and placement
+    give: edited (shape_fingerprint) or moved since it was stored (data stored before the
+    shape was kept counts as edited only when moved)."""
+    return (obj.type in CONVERTIBLE_TYPES and obj.get(PROPERTY) is not None
+            and (_shape_changed(obj) or _moved(obj)))
+
+
+def reconvert_stale(objects):
+    """Store again the data of those `objects` that are stale (is_stale), as `load` reads
+    them now; their names in name order. InputError (nothing stored) for one that cannot be
+    read."""
+    stale = sorted((obj for obj in objects if is_stale(obj)), key=lambda o: o.name)
+    fresh = [(obj, load(obj)) for obj in stale]
+    for obj, entities in fresh:
+        store(obj, entities)
+    return [obj.name for obj in stale]
 
 
 def exact_entities(obj):
@@ -169,10 +249,13 @@ def load(obj):
     """The entities stored on the object, or None when it holds none (InputError if corrupt):
     moved with the object since they were stored (its matrix_world then and now; the weights
     stay, so a rational spline stays exact) and named after it (a linked duplicate moved by +5
-    is offset where it is, as itself)."""
+    is offset where it is, as itself); a SURFACE / CURVE object's splines read again
+    (entities_from_object) when they were edited since (shape_fingerprint)."""
     text = obj.get(PROPERTY)
     if text is None:
         return None
+    if _shape_changed(obj):
+        return entities_from_object(obj)
     if not isinstance(text, str):
         raise InputError(f"{obj.name}: property '{PROPERTY}' is not JSON text")
     try:

@@ -10,6 +10,7 @@ from .import_cad import OFFSET_INSPECTOR_OT_import_cad, menu_import
 from .import_json import OFFSET_INSPECTOR_OT_import_json
 from .offset import OFFSET_INSPECTOR_OT_offset
 from .paint import OFFSET_INSPECTOR_OT_paint
+from .refresh_inspections import OFFSET_INSPECTOR_OT_refresh_inspections
 from .shell_preview import OFFSET_INSPECTOR_OT_shell_preview
 
 classes = (
@@ -20,6 +21,7 @@ classes = (
     OFFSET_INSPECTOR_OT_offset,
     OFFSET_INSPECTOR_OT_exact_patches,
     OFFSET_INSPECTOR_OT_paint,
+    OFFSET_INSPECTOR_OT_refresh_inspections,
     OFFSET_INSPECTOR_OT_shell_preview,
 )
 

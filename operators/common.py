@@ -1,5 +1,6 @@
-"""What several operators share: Object Mode only, the progress indicator (the last result they
-keep: bridge.last_result)."""
+"""What several operators share: Object Mode only, the progress indicator, the line saying which
+sources were re-converted (the last result they keep: bridge.last_result)."""
+from ..bridge import nurbs_read
 
 
 class ObjectModeOnly:
@@ -34,4 +35,15 @@ class Progress:
         return False
 
 
+RECONVERTED = "Re-converted {names}: changed since converted (splines or placement), so the " \
+              "result is of the surface as it is now"
 
+
+def reconvert_changed(operator, objects):
+    """After an operator's work on `objects` (read as they are now: nurbs_read.load): store
+    again the data of those edited or moved since Convert (nurbs_read.reconvert_stale) and say
+    so in one INFO line; returns their names."""
+    names = nurbs_read.reconvert_stale(objects)
+    if names:
+        operator.report({'INFO'}, RECONVERTED.format(names=", ".join(names)))
+    return names

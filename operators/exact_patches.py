@@ -18,7 +18,7 @@ from ..core.inspection import tessellate
 from ..core.methods.bastl import quadratic_spline
 from ..core.splines.bspline import BSplineSurface
 from ..core.errors import InputError
-from .common import ObjectModeOnly, Progress
+from .common import ObjectModeOnly, Progress, reconvert_changed
 
 TRIANGLE_RESOLUTION = 8  # mesh steps per triangle edge
 
@@ -77,6 +77,7 @@ class OFFSET_INSPECTOR_OT_exact_patches(ObjectModeOnly, bpy.types.Operator):
         except InputError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
+        reconvert_changed(self, context.selected_objects)
         created = []
         for surface, patches, mesh in results:
             obj = mesh_write.write_mesh(f"{surface.name}.quadratic", mesh.vertices, mesh.faces,

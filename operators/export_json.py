@@ -7,6 +7,7 @@ from bpy_extras.io_utils import ExportHelper
 from ..bridge import nurbs_read
 from ..core.formats import exchange
 from ..core.errors import InputError
+from .common import reconvert_changed
 
 
 def selected_entities(context):
@@ -40,5 +41,6 @@ class OFFSET_INSPECTOR_OT_export_json(bpy.types.Operator, ExportHelper):
         except InputError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
+        reconvert_changed(self, context.selected_objects)
         self.report({'INFO'}, f"Wrote {len(entities)} entities to {self.filepath}")
         return {'FINISHED'}

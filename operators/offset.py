@@ -31,7 +31,7 @@ from ..bridge.operator_options import (AUTO_GRID, AUTO_TOLERANCE, distance_end_p
                                        keep_approximation_property, tolerance_property)
 from ..core import methods, offset
 from ..core.errors import InputError
-from .common import ObjectModeOnly, Progress
+from .common import ObjectModeOnly, Progress, reconvert_changed
 
 APPROXIMATION_RESOLUTION = 8  # mesh steps per triangle edge of a kept quadratic spline
 # (operators.exact_patches.TRIANGLE_RESOLUTION: the same mesh as Exact Offset Patches makes)
@@ -114,6 +114,7 @@ class OFFSET_INSPECTOR_OT_offset(ObjectModeOnly, bpy.types.Operator):
         except InputError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
+        reconvert_changed(self, [obj for obj, _ in sources])
         made, kept = (self.create(p) for p in (plans, spline_plans))
         entity_objects.select_only(context, list(made.values()))
         records = []

@@ -16,7 +16,7 @@ from ..bridge.operator_options import (DIAGNOSTIC_ITEMS, pull_direction_property
                                        stripes_follow_view_property)
 from ..core.errors import InputError
 from ..core.offset import check_distance_scale
-from .common import ObjectModeOnly, Progress
+from .common import ObjectModeOnly, Progress, reconvert_changed
 
 
 class OFFSET_INSPECTOR_OT_paint(ObjectModeOnly, bpy.types.Operator):
@@ -33,33 +33,62 @@ class OFFSET_INSPECTOR_OT_paint(ObjectModeOnly, bpy.types.Operator):
     stripes_follow_view: stripes_follow_view_property()
     stripe_direction: stripe_direction_property()
 
-    def diagnostic_options(self, context):
-        view, up = inspection.view_frame(context, [-c for c in render.VIEW_DIRECTION])
-        return dict(distance=self.distance, pull=tuple(self.pull_direction),
-                    axis=None if self.stripes_follow_view else tuple(self.stripe_direction),
-                    stripes=int(self.stripe_count),
-                    view=view, up=up, bases=inspection.known_bases())
-
     def execute(self, context):
         try:
             if not context.selected_objects:
                 raise InputError("select the surfaces to inspect first")
             groups = inspection.sources(context.selected_objects)
-            check_distance_scale([e for _, entities in groups for e in entities],
-                                 self.distance)  # the batch's rule, before any work
-            with Progress(context) as progress:
-                planned = inspection.plan(groups, self.diagnostic, progress.update,
-                                          **self.diagnostic_options(context))
+            planned = plan_paint(context, [(self.diagnostic, groups)], self)
         except InputError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
-        objects = inspection.apply(planned, self.diagnostic)
-        for source, _, _ in planned:
-            if source.name in context.view_layer.objects:
-                source.hide_set(True)
-        entity_objects.select_only(context, objects)
-        inspection.show_attribute_colours(context)
-        shown = inspection.shown_attribute(self.diagnostic)
-        keep_result(self, context, [(o.name, {"attribute": shown, "min": o.data['oi_range_min'],
-                                              "max": o.data['oi_range_max']}) for o in objects])
+        apply_paint(self, context, planned)
         return {'FINISHED'}
+
+
+def diagnostic_options(context, settings):
+    """The options of core.inspection.diagnostics.inspect from `settings` (the operator's, or
+    the panel's: the same names) and the first 3D view."""
+    view, up = inspection.view_frame(context, [-c for c in render.VIEW_DIRECTION])
+    return dict(distance=settings.distance, pull=tuple(settings.pull_direction),
+                axis=None if settings.stripes_follow_view else tuple(settings.stripe_direction),
+                stripes=int(settings.stripe_count),
+                view=view, up=up, bases=inspection.known_bases())
+
+
+def plan_paint(context, jobs, settings):
+    """[(diagnostic, planned)] of jobs [(diagnostic, groups [(source, entities)])], every one
+    computed (inspection.plan) before anything is written; InputError for a distance the batch
+    refuses (core.offset's rule), before any work."""
+    check_distance_scale([e for _, groups in jobs for _, entities in groups for e in entities],
+                         settings.distance)
+    options = diagnostic_options(context, settings)
+    planned = []
+    with Progress(context) as progress:
+        for index, (diagnostic, groups) in enumerate(jobs):
+            def part(fraction, message=None, index=index):
+                progress.update((index + fraction) / len(jobs), message)
+            planned.append((diagnostic, inspection.plan(groups, diagnostic, part, **options)))
+    return planned
+
+
+def apply_paint(operator, context, planned):
+    """Write the planned inspections [(diagnostic, planned)], hide their sources, select the
+    meshes, re-convert the sources changed since Convert (one line) and keep the ranges as
+    the last result; returns the meshes."""
+    objects, records = [], []
+    for diagnostic, plans in planned:
+        painted = inspection.apply(plans, diagnostic)
+        shown = inspection.shown_attribute(diagnostic)
+        records += [(o.name, {"attribute": shown, "min": o.data['oi_range_min'],
+                              "max": o.data['oi_range_max']}) for o in painted]
+        objects += painted
+    sources = [source for _, plans in planned for source, _, _ in plans]
+    for source in sources:
+        if source.name in context.view_layer.objects:
+            source.hide_set(True)
+    reconvert_changed(operator, sources)
+    entity_objects.select_only(context, objects)
+    inspection.show_attribute_colours(context)
+    keep_result(operator, context, records)
+    return objects

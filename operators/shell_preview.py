@@ -44,7 +44,7 @@ from ..bridge.shell_objects import (RESOLUTION_KEY, cusp_count, is_shell, remove
 from ..core.inspection import shell as core_shell
 from ..core.errors import InputError
 from ..core.offset import check_thickness
-from .common import ObjectModeOnly, Progress
+from .common import ObjectModeOnly, Progress, reconvert_changed
 
 CREASE_WARNING_DEG = 0.5  # welded normals further apart than this (half the crease): say so
 
@@ -93,6 +93,7 @@ class OFFSET_INSPECTOR_OT_shell_preview(ObjectModeOnly, bpy.types.Operator):
         except InputError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
+        reconvert_changed(self, sources)
         names = [source.name for source in sources]
         obj = self.place(context, names, shell, thickness)
         for source in sources:

@@ -3,15 +3,15 @@ figures of the last result (whichever operator made it), the colour legend of th
 diagnostic, the shell preview.
 
 What the panel shows is computed by plain functions (`result_rows` of bridge.last_result,
-`legend`, `shell_figures`, `operator_arguments`) that read the scene; `draw_panel(layout,
-context)` lays them out in a real UILayout (`draw` hands it the panel's). Colour boxes are
-small preview icons filled with the colour map's stops (bpy.utils.previews, freed on
-unregister).
+`legend`, `shell_figures`, `stale_marks`, `operator_arguments`) that read the scene;
+`draw_panel(layout, context)` lays them out in a real UILayout (`draw` hands it the
+panel's). Colour boxes are small preview icons filled with the colour map's stops
+(bpy.utils.previews, freed on unregister).
 """
 import bpy
 import numpy as np
 
-from ..bridge import operator_options, shell_objects
+from ..bridge import inspection, operator_options, shell_objects
 from ..bridge.last_result import result_rows
 from ..bridge.inspection import SCALE
 from ..core.inspection import scales
@@ -106,7 +106,7 @@ def draw_panel(layout, context):
     draw_exchange(layout.box())
     draw_offset(layout.box(), settings)
     draw_last_result(layout, settings)
-    draw_diagnostics(layout.box(), settings, context.active_object)
+    draw_diagnostics(layout.box(), settings, context.active_object, context.scene)
     draw_shell(layout.box(), settings, context.active_object)
 
 
@@ -164,7 +164,14 @@ def draw_last_result(layout, settings):
             box.label(text=note, icon='ERROR')
 
 
-def draw_diagnostics(box, settings, active):
+def stale_marks(scene):
+    """The "stale" line of each inspection mesh of the scene whose source changed since it was
+    painted (bridge.inspection.stale_inspections), by name."""
+    return [f"{obj.name}: stale, {obj.get(inspection.SOURCE_PROPERTY)} changed since painted"
+            for obj in inspection.stale_inspections(scene)]
+
+
+def draw_diagnostics(box, settings, active, scene):
     box.label(text="Diagnostics", icon='COLOR')
     box.prop(settings, "diagnostic", text="")
     options = operator_options.option_names(settings.diagnostic, settings.stripes_follow_view)
@@ -175,6 +182,12 @@ def draw_diagnostics(box, settings, active):
             col.prop(settings, name)
     op = box.operator("offset_inspector.paint", icon='BRUSH_DATA')
     set_arguments(op, "offset_inspector.paint", settings, ("diagnostic", "distance") + options)
+    marks = stale_marks(scene)
+    row = box.row()
+    row.enabled = bool(marks)  # (the one click that repaints them; nothing to do without)
+    row.operator("offset_inspector.refresh_inspections", icon='FILE_REFRESH')
+    for mark in marks:
+        box.label(text=mark, icon='ERROR')
     shown = legend(active)
     if shown is None:
         box.label(text="Paint a selected surface to see its legend")

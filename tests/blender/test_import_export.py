@@ -74,7 +74,9 @@ def test_convert_stores_the_data_and_changes_nothing_else(bpy, tmp_path):
         np.testing.assert_array_equal(np.array(obj.matrix_world), matrix)
         np.testing.assert_array_equal(world_vertices(obj), vertices)
         assert set(obj.keys()) == {nurbs_read.PROPERTY, nurbs_read.PLACEMENT_PROPERTY,
-                                   nurbs_read.OWNER_PROPERTY}
+                                   nurbs_read.OWNER_PROPERTY, nurbs_read.SHAPE_PROPERTY}
+        assert obj[nurbs_read.SHAPE_PROPERTY] == nurbs_read.shape_fingerprint(obj)
+        assert not nurbs_read.is_stale(obj)
         assert obj[nurbs_read.OWNER_PROPERTY] == obj.name
         np.testing.assert_array_equal(np.reshape(obj[nurbs_read.PLACEMENT_PROPERTY], (4, 4)),
                                       matrix)

@@ -363,3 +363,18 @@ def test_panel_legend_reads_the_painted_range(bpy, addon):
     bpy.context.view_layer.objects.active = source
     assert [shown["texts"]["over"]] in draw(bpy, addon).rows  # its swatch and count, drawn
     assert panel.legend(inspection)["object"] == inspection.name
+
+
+def test_a_stale_inspection_is_marked_above_its_one_click_refresh(bpy, addon):
+    """An inspection mesh whose source moved since it was painted shows "stale" in the panel,
+    with Refresh Inspections; the click repaints it and the mark goes."""
+    source = converted(bpy, "surface")
+    assert bpy.ops.offset_inspector.paint(diagnostic='CURVATURE') == {'FINISHED'}
+    stale = [t for t in draw(bpy, addon).labels if "stale" in t]
+    assert stale == [] and "offset_inspector.refresh_inspections" in draw(bpy, addon).buttons
+    source.rotation_euler.x += 0.5
+    bpy.context.view_layer.update()
+    stale = [t for t in draw(bpy, addon).labels if "stale" in t]
+    assert stale == [f"{source.name} inspection: stale, {source.name} changed since painted"]
+    assert bpy.ops.offset_inspector.refresh_inspections() == {'FINISHED'}
+    assert [t for t in draw(bpy, addon).labels if "stale" in t] == []
