@@ -2,17 +2,17 @@
 figures of the last result (whichever operator made it), the colour legend of the painted
 diagnostic, the shell preview.
 
-What the panel shows is computed by plain functions (`result_rows` of bridge.last_result,
-`legend`, `shell_figures`, `stale_marks`, `operator_arguments`) that read the scene;
-`draw_panel(layout, context)` lays them out in a real UILayout (`draw` hands it the
-panel's). Colour boxes are small preview icons filled with the colour map's stops
+What the panel shows is computed by plain functions (`result_rows`, `summary_rows` of
+bridge.last_result, `legend`, `shell_figures`, `stale_marks`, `operator_arguments`) that read
+the scene; `draw_panel(layout, context)` lays them out in a real UILayout (`draw` hands it
+the panel's). Colour boxes are small preview icons filled with the colour map's stops
 (bpy.utils.previews, freed on unregister).
 """
 import bpy
 import numpy as np
 
 from ..bridge import inspection, operator_options, shell_objects
-from ..bridge.last_result import result_rows
+from ..bridge.last_result import result_rows, summary_rows
 from ..bridge.inspection import SCALE
 from ..core.inspection import scales
 
@@ -147,13 +147,31 @@ def draw_offset(box, settings):
 
 
 def draw_last_result(layout, settings):
-    """The figures of the last operator that made a result, each result's under its name, its
-    notes (flags) below them; nothing before the first."""
+    """The figures of the last operator that made a result; nothing before the first. One
+    result: its figures under its name, its notes (flags) below them. Several: the summary
+    first (summary_rows: their count, the worst figures and where, the figures they share),
+    then every result as one is shown, in a box `show_all_results` opens and closes."""
     operator, rows = result_rows(settings.last_result)
     if not rows:
         return
     box = layout.box()
     box.label(text=f"Last result: {operator}", icon='INFO')
+    if len(rows) == 1:
+        draw_result_rows(box, rows)
+        return
+    grid = box.grid_flow(columns=2, align=True)
+    for label, value in summary_rows(settings.last_result)[1]:
+        grid.label(text=label)
+        grid.label(text=value)
+    shown = settings.show_all_results
+    box.prop(settings, "show_all_results", text=f"All {len(rows)} results", emboss=False,
+             icon='DISCLOSURE_TRI_DOWN' if shown else 'DISCLOSURE_TRI_RIGHT')
+    if shown:
+        draw_result_rows(box.box(), rows)
+
+
+def draw_result_rows(box, rows):
+    """Each result's figures under its name, its notes below them."""
     for name, figures, notes in rows:
         box.label(text=name, icon='OBJECT_DATA')
         grid = box.grid_flow(columns=2, align=True)

@@ -82,6 +82,10 @@ class OFFSET_INSPECTOR_PG_settings(bpy.types.PropertyGroup):
     shell_follows_distance: BoolProperty(name="Shell Follows Distance", default=True,
                                          description="Dragging the distance moves the shell "
                                                      "previews too")
+    show_all_results: BoolProperty(name="All Results", default=False,
+                                   description="Show every result of the last operator with "
+                                               "its figures (the worst figures are shown "
+                                               "above it)")
     last_result: StringProperty(name="Last Result", options={'SKIP_SAVE'},
                                 description="Figures of the last operator's results (JSON, "
                                             "bridge.last_result.keep_result)")

@@ -15,6 +15,7 @@ import json
 import numpy as np
 import pytest
 
+from ..conftest import ROOT
 from ..support import converted, offset_bottle
 
 SETTINGS = "OFFSET_INSPECTOR_PG_settings"
@@ -29,6 +30,7 @@ class Drawn:
     def __init__(self, tree):
         self.labels, self.properties, self.buttons, self.rows = [], {}, {}, []
         self.result = last_result_box(tree)
+        self.tree = tree
         self.read(tree)
 
     def read(self, items):
@@ -60,23 +62,63 @@ def boxes(items):
 def last_result_box(tree):
     """(operator, [(name, [(label, value)], [notes])]) as the "Last result: <operator>" box
     shows them (a result's name is the label before its grid of figures, its notes the labels
-    after it), or None when there is no such box."""
-    for box in boxes(tree):
-        items = [i for i in box["items"] if i.get("draw_string") or "items" in i]
-        head = items[0].get("draw_string", "") if items else ""
-        if not head.startswith("Last result: "):
-            continue
-        rows = []
-        for item, following in zip(items[1:], items[2:] + [{}]):
-            if item.get("type") == 'LAYOUT_GRID_FLOW':
-                cells = [cell["draw_string"] for cell in item["items"]]
-                rows[-1][1].extend(zip(cells[::2], cells[1::2]))
-            elif following.get("type") == 'LAYOUT_GRID_FLOW':
-                rows.append((item["draw_string"], [], []))
-            else:
-                rows[-1][2].append(item["draw_string"])
-        return head.removeprefix("Last result: "), rows
-    return None
+    after it; several results: those in the box inside, shown when show_all_results is on,
+    else none), or None when there is no such box."""
+    box = result_box(tree)
+    if box is None:
+        return None
+    items = shown_items(box)
+    inner = next((i for i in items if i.get("type") == 'LAYOUT_BOX'), None)
+    if inner is not None:
+        return operator_of(items), result_list(shown_items(inner))
+    if items[1].get("type") == 'LAYOUT_GRID_FLOW':  # a summary, the list closed
+        return operator_of(items), []
+    return operator_of(items), result_list(items[1:])
+
+
+def result_box(tree):
+    return next((box for box in boxes(tree) if shown_items(box) and shown_items(box)[0].get(
+        "draw_string", "").startswith("Last result: ")), None)
+
+
+def shown_items(box):
+    return [i for i in box["items"] if i.get("draw_string") or "items" in i]
+
+
+def operator_of(items):
+    return items[0]["draw_string"].removeprefix("Last result: ")
+
+
+def result_list(items):
+    rows = []
+    for item, following in zip(items, items[1:] + [{}]):
+        if item.get("type") == 'LAYOUT_GRID_FLOW':
+            cells = [cell["draw_string"] for cell in item["items"]]
+            rows[-1][1].extend(zip(cells[::2], cells[1::2]))
+        elif following.get("type") == 'LAYOUT_GRID_FLOW':
+            rows.append((item["draw_string"], [], []))
+        else:
+            rows[-1][2].append(item["draw_string"])
+    return rows
+
+
+def summary_of(tree):
+    """[(label, value)] of the summary grid of a last result of several results (None for
+    one result), and the texts of everything the box shows (labels and the toggle)."""
+    box = result_box(tree)
+    items = shown_items(box)
+    summary = None
+    if items[1].get("type") == 'LAYOUT_GRID_FLOW':
+        cells = [cell["draw_string"] for cell in items[1]["items"]]
+        summary = list(zip(cells[::2], cells[1::2]))
+    return summary, list(texts(box["items"]))
+
+
+def texts(items):
+    for item in items:
+        if item.get("draw_string"):
+            yield item["draw_string"]
+        yield from texts(item.get("items", ()))
 
 
 def draw(bpy, addon):
@@ -207,6 +249,7 @@ def test_the_last_result_shows_its_tolerance_certified_bound_gap_and_crease(bpy,
     for obj in list(bpy.data.objects):
         bpy.data.objects.remove(obj)
     offsets = offset_bottle(bpy, tmp_path / "bottle.json", 'PAIR', 0.05, 1e-3)[3]
+    settings.show_all_results = True  # (two results: the list in its box, opened)
     drawn = draw(bpy, addon)
     assert drawn.result == addon.ui.panel.result_rows(settings.last_result)
     shown = shown_figures(drawn)
@@ -337,6 +380,13 @@ def test_panel_rows_of_the_last_result(addon):
         ("Shoulder.offset", [("Crease (deg)", "0.5")], ["tolerance not reached", "folds"])])
     for unreadable in ("", "Body.offset certified_bound=0.0001", "[1, 2]", '{"operator": 1}'):
         assert addon.ui.panel.result_rows(unreadable) == ("", [])
+        assert addon.ui.panel.summary_rows(unreadable) == ("", [])
+    # the summary: the count, each worst figure with where it is, what all share, the notes
+    kept["results"][1]["figures"].update(max_gap=0.25, degree=[3, 3], certified_bound=1e-5)
+    assert addon.ui.panel.summary_rows(json.dumps(kept)) == ("Offset Surfaces", [
+        ("Results", "2"), ("Certified bound", "0.0001235 (Body.offset)"),
+        ("Gap", "0.25 (Shoulder.offset)"), ("Crease (deg)", "0.5 (Shoulder.offset)"),
+        ("Degree", "3, 3"), ("Results with notes", "1")])
 
 
 def test_panel_legend_reads_the_painted_range(bpy, addon):
@@ -378,3 +428,38 @@ def test_a_stale_inspection_is_marked_above_its_one_click_refresh(bpy, addon):
     assert stale == [f"{source.name} inspection: stale, {source.name} changed since painted"]
     assert bpy.ops.offset_inspector.refresh_inspections() == {'FINISHED'}
     assert [t for t in draw(bpy, addon).labels if "stale" in t] == []
+
+
+def test_the_teapot_s_last_result_is_its_worst_figures_with_every_patch_in_a_box(bpy, addon,
+                                                                                tmp_path, capfd):
+    """32 patches painted: the box shows their count, the worst figures and where they are
+    and what they share, in a few lines; the 32 results with their figures only in the box
+    show_all_results opens. The report is the same few figures in one short line."""
+    from offset_inspector.core.formats import bpt, exchange
+    settings = bpy.context.scene.offset_inspector
+    path = tmp_path / "teapot.json"
+    exchange.write(str(path), bpt.read(str(ROOT / "tests" / "data" / "teapot.bpt")))
+    assert bpy.ops.offset_inspector.import_json(filepath=str(path)) == {'FINISHED'}
+    assert len(bpy.context.selected_objects) == 32
+    capfd.readouterr()
+    assert bpy.ops.offset_inspector.paint(diagnostic='CURVATURE') == {'FINISHED'}
+    report = [line for line in capfd.readouterr().out.splitlines() if "Paint Diagnostic" in line]
+    assert len(report) == 1 and len(report[0]) < 300, report
+    kept = json.loads(settings.last_result)["results"]
+    assert len(kept) == 32
+    highest = max(kept, key=lambda r: r["figures"]["max"])
+    lowest = min(kept, key=lambda r: r["figures"]["min"])
+    drawn = draw(bpy, addon)
+    summary, shown = summary_of(drawn.tree)
+    assert summary == [("Results", "32"),
+                       ("Max", f"{highest['figures']['max']:.4g} ({highest['name']})"),
+                       ("Min", f"{lowest['figures']['min']:.4g} ({lowest['name']})"),
+                       ("Attribute", "oi_gauss")]
+    assert drawn.result == ("Paint Diagnostic", [])  # the list closed
+    assert len(shown) <= 12 and "All 32 results" in shown, shown
+    assert "show_all_results" in drawn.properties
+    settings.show_all_results = True
+    drawn = draw(bpy, addon)
+    assert drawn.result == addon.ui.panel.result_rows(settings.last_result)
+    assert len(drawn.result[1]) == 32
+    assert summary_of(drawn.tree)[0] == summary  # the summary stays on top
