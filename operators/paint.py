@@ -3,8 +3,10 @@
 The selected objects' exact entities (stored by Convert / Offset / Import, or their NURBS
 splines) go through core.inspection.diagnostics; each gets the mesh "<object> inspection" with the
 attributes, its colour and range (bridge.inspection), and the 3D views switch to attribute
-colour. The source objects are hidden behind their inspection meshes, never changed. Each
-mesh's range of the shown attribute is reported and kept as the panel's last result.
+colour. The source objects are hidden behind their inspection meshes, never changed (but for
+the data of one edited or moved since Convert, stored again: operators.common.reconvert_changed).
+Each mesh's range of the shown attribute is reported and kept as the panel's last result.
+plan_paint / apply_paint are the work, shared with Refresh Inspections.
 """
 import bpy
 from bpy.props import EnumProperty, FloatProperty
