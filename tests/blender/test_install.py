@@ -8,7 +8,7 @@ import pytest
 EXTENSION_MODULE = "bl_ext.user_default.offset_inspector"
 
 OPERATORS = ("convert", "import_json", "import_cad", "export_json", "offset", "exact_patches",
-             "paint", "shell_preview")
+             "paint", "refresh_inspections", "shell_preview")
 
 
 def test_manifest_validates(build):
