@@ -12,8 +12,9 @@ d * kappa per vertex, `oi_shell_layer` (face) 0 surface, 1 offset, 2 wall.
 Live update: the scene setting's update callback calls `update_shells(scene, thickness)`, which
 only moves the offset half of each shell's vertices (same topology: bridge.mesh_write's fast
 path) and repaints the cusps. The engine shells are cached per shell object; a shell missing
-from the cache (after reloading a file) is rebuilt once from all its sources' exact data (left
-as it is when one of them is gone). Used by the Shell Preview operator, the panel and the
+from the cache (after reloading a file), or stale (its sources' states, kept in
+`oi_source_state`, changed: edited or moved), is rebuilt once from all its sources' exact data
+(left as it is when one of them is gone). Used by the Shell Preview operator, the panel and the
 batch's demo.
 """
 import json
@@ -28,6 +29,7 @@ from ..core.offset import check_length_for_size
 from . import mesh_write, nurbs_read
 
 SOURCE_KEY = "oi_shell_source"      # custom property of a shell object: its sources' names (JSON)
+STATE_KEY = "oi_source_state"  # its sources' nurbs_read.source_state when built (JSON list)
 THICKNESS_KEY = "oi_shell_thickness"
 CUSP_COUNT_KEY = "oi_cusp_vertices"  # surface vertices whose offset folds at that thickness
 RESOLUTION_KEY = "oi_shell_resolution"
@@ -132,22 +134,75 @@ def remove_shell(obj):
         bpy.data.meshes.remove(mesh)
 
 
-def cached_shell(obj, scene):
-    """The engine shell of the shell object `obj`: cached, or rebuilt from all its sources
-    (None when one of them is gone or none holds surfaces)."""
-    entry = _cache.get(obj.name)
-    if entry is not None and 2 * entry[0].count == len(obj.data.vertices):
-        return entry
+def source_states(obj, scene):
+    """[nurbs_read.source_state] of a shell's sources as they are now (None for one gone)."""
+    found = [scene.objects.get(name) for name in shell_sources(obj)]
+    return [None if source is None else nurbs_read.source_state(source) for source in found]
+
+
+def record_source_states(obj, scene):
+    """Keep the states of the shell's sources it is built from (is_stale compares them)."""
+    obj[STATE_KEY] = json.dumps(source_states(obj, scene))
+
+
+def changed_sources(obj, scene):
+    """The names of a shell's sources (all still there) that changed since it was built, in
+    its order (all of them for a shell built before the states were kept)."""
+    names, now = shell_sources(obj), source_states(obj, scene)
+    if not names or None in now:
+        return []
+    try:
+        then = json.loads(obj.get(STATE_KEY, "[]"))
+    except (TypeError, ValueError):
+        then = []
+    then = then if isinstance(then, list) and len(then) == len(names) else [None] * len(names)
+    return [name for name, a, b in zip(names, then, now) if a != b]
+
+
+def is_stale(obj, scene):
+    """A shell whose sources changed since it was built (changed_sources)."""
+    return bool(changed_sources(obj, scene))
+
+
+def stale_shells(scene):
+    """The scene's shells whose sources changed since they were built, by name."""
+    return sorted((obj for obj in scene_shells(scene) if is_stale(obj, scene)),
+                  key=lambda o: o.name)
+
+
+def build_from_sources(obj, scene):
+    """The engine shell of `obj` built again from all its sources as they are now, at its
+    thickness and resolution (None when one of them is gone or none holds surfaces): nothing
+    is written."""
     sources = [scene.objects.get(name) for name in shell_sources(obj)]
     if not sources or any(source is None for source in sources):
         return None
     surfaces = [surface for source in sources for surface in source_surfaces(source)]
     if not surfaces:
         return None
-    thickness = float(obj.get(THICKNESS_KEY, 1.0))
     resolution = int(obj.get(RESOLUTION_KEY, core_shell.RESOLUTION))
-    write_shell(obj.name, core_shell.build(surfaces, thickness, resolution), thickness,
-                existing=obj)
+    return core_shell.build(surfaces, float(obj.get(THICKNESS_KEY, 1.0)), resolution)
+
+
+def write_rebuilt(obj, shell, scene):
+    """Write a shell built again (build_from_sources) over its object, with its sources'
+    states."""
+    write_shell(obj.name, shell, float(obj.get(THICKNESS_KEY, 1.0)), existing=obj)
+    record_source_states(obj, scene)
+
+
+def cached_shell(obj, scene):
+    """The engine shell of the shell object `obj`: cached, or rebuilt from all its sources
+    when missing or stale, their data or placement changed since it was built (None when one
+    of them is gone or none holds surfaces)."""
+    entry = _cache.get(obj.name)
+    if (entry is not None and 2 * entry[0].count == len(obj.data.vertices)
+            and not is_stale(obj, scene)):
+        return entry
+    shell = build_from_sources(obj, scene)
+    if shell is None:
+        return None
+    write_rebuilt(obj, shell, scene)
     return _cache[obj.name]
 
 

@@ -38,8 +38,9 @@ from bpy.props import IntProperty
 
 from ..bridge import entity_objects
 from ..bridge.last_result import keep_result
-from ..bridge.shell_objects import (RESOLUTION_KEY, cusp_count, is_shell, remove_shell,
-                                    scene_shells, set_shell_sources, shell_name, shell_sources,
+from ..bridge.shell_objects import (RESOLUTION_KEY, cusp_count, is_shell,
+                                    record_source_states, remove_shell, scene_shells,
+                                    set_shell_sources, shell_name, shell_sources,
                                     source_surfaces, write_shell)
 from ..core.inspection import shell as core_shell
 from ..core.errors import InputError
@@ -124,6 +125,7 @@ class OFFSET_INSPECTOR_OT_shell_preview(ObjectModeOnly, bpy.types.Operator):
         obj = write_shell(same.name if same else shell_name(names), shell, thickness,
                           existing=same)
         set_shell_sources(obj, names)
+        record_source_states(obj, context.scene)
         obj[RESOLUTION_KEY] = int(self.resolution)
         for old in covered:
             remove_shell(old)

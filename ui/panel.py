@@ -184,9 +184,15 @@ def draw_result_rows(box, rows):
 
 def stale_marks(scene):
     """The "stale" line of each inspection mesh of the scene whose source changed since it was
-    painted (bridge.inspection.stale_inspections), by name."""
-    return [f"{obj.name}: stale, {obj.get(inspection.SOURCE_PROPERTY)} changed since painted"
-            for obj in inspection.stale_inspections(scene)]
+    painted (bridge.inspection.stale_inspections), then of each shell preview whose sources
+    did since it was built (bridge.shell_objects.stale_shells), by name."""
+    marks = [f"{obj.name}: stale, {obj.get(inspection.SOURCE_PROPERTY)} changed since painted"
+             for obj in inspection.stale_inspections(scene)]
+    for obj in shell_objects.stale_shells(scene):
+        changed = shell_objects.changed_sources(obj, scene)
+        more = f" +{len(changed) - 1}" if len(changed) > 1 else ""
+        marks.append(f"{obj.name}: stale, {changed[0]}{more} changed since built")
+    return marks
 
 
 def draw_diagnostics(box, settings, active, scene):

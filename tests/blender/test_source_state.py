@@ -112,3 +112,41 @@ def test_an_offset_of_an_edited_source_offsets_it_as_it_is_now(bpy, addon, patch
     capfd.readouterr()
     assert bpy.ops.offset_inspector.offset(method='ELBER', distance=0.1) == {'FINISHED'}
     assert "Re-converted" not in capfd.readouterr().out  # stored again: no longer stale
+
+
+def test_a_shell_of_a_changed_source_is_stale_until_the_slider_or_the_refresh_rebuilds_it(
+        bpy, addon, patch):
+    shell_objects = addon.bridge.shell_objects
+    settings = bpy.context.scene.offset_inspector
+    settings.shell_follows_distance = False
+    settings.shell_thickness = 0.1
+    reselect(bpy, patch)
+    assert bpy.ops.offset_inspector.shell_preview() == {'FINISHED'}
+    shell = bpy.context.object
+    centre = vertices(shell).mean(axis=0)
+    assert shell_objects.stale_shells(bpy.context.scene) == []
+    patch.location.x += 5.0
+    bpy.context.view_layer.update()
+    assert shell_objects.stale_shells(bpy.context.scene) == [shell]
+    assert f"{shell.name}: stale, {patch.name} changed since built" in addon.ui.panel.stale_marks(
+        bpy.context.scene)
+    settings.shell_thickness = 0.2  # the live update builds it again where the source is
+    count = len(shell.data.vertices) // 2
+    np.testing.assert_allclose(vertices(shell)[:count].mean(axis=0), centre_of_surface(
+        addon, patch), atol=1e-5)
+    assert vertices(shell).mean(axis=0)[0] == pytest.approx(centre[0] + 5.0, abs=0.05)
+    assert shell_objects.stale_shells(bpy.context.scene) == []
+    raise_point(patch, 5, 1.0)
+    before = vertices(shell)[:count, 2].max()
+    assert shell_objects.stale_shells(bpy.context.scene) == [shell]
+    assert bpy.ops.offset_inspector.refresh_inspections() == {'FINISHED'}
+    assert vertices(shell)[:count, 2].max() > before + 0.2  # its surface layer is the edited one
+    assert shell_objects.stale_shells(bpy.context.scene) == []
+    assert addon.ui.panel.stale_marks(bpy.context.scene) == []  # the inspection mesh too
+
+
+def centre_of_surface(addon, obj):
+    """The mean of the shell's surface layer for the object as it is now (the engine's)."""
+    shell = addon.core.inspection.shell.build(addon.bridge.nurbs_read.entities_from_object(obj),
+                                              0.2)
+    return shell.base.mean(axis=0)
