@@ -14,6 +14,7 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given, settings as hypothesis_settings, strategies as st
 
 from ..conftest import ROOT
 from ..support import converted, offset_bottle
@@ -463,3 +464,24 @@ def test_the_teapot_s_last_result_is_its_worst_figures_with_every_patch_in_a_box
     assert drawn.result == addon.ui.panel.result_rows(settings.last_result)
     assert len(drawn.result[1]) == 32
     assert summary_of(drawn.tree)[0] == summary  # the summary stays on top
+
+
+@hypothesis_settings(max_examples=100, deadline=None)
+@given(st.lists(st.tuples(st.floats(-1e6, 1e6), st.floats(-1e6, 1e6), st.booleans()),
+                min_size=2, max_size=40))
+def test_the_summary_is_the_worst_of_every_result_for_any_figures(addon, results):
+    """For any results: their count, the largest max_gap and the smallest min each with the
+    first result that has it, a tolerance all share, and the results with notes counted."""
+    kept = {"operator": "Paint Diagnostic", "results": [
+        {"name": f"r{i}", "figures": {"max_gap": gap, "min": low, "tolerance": 0.5,
+                                      "flags": ["folds"] if noted else []}}
+        for i, (gap, low, noted) in enumerate(results)]}
+    worst_gap = max(range(len(results)), key=lambda i: results[i][0])
+    lowest = min(range(len(results)), key=lambda i: results[i][1])
+    expected = [("Results", str(len(results))),
+                ("Gap", f"{results[worst_gap][0]:.4g} (r{worst_gap})"),
+                ("Min", f"{results[lowest][1]:.4g} (r{lowest})"), ("Tolerance", "0.5")]
+    noted = sum(noted for _, _, noted in results)
+    expected += [("Results with notes", str(noted))] if noted else []
+    assert addon.bridge.last_result.summary_rows(json.dumps(kept)) == (
+        "Paint Diagnostic", expected)
