@@ -38,12 +38,14 @@ from bpy.props import IntProperty
 
 from ..bridge import entity_objects
 from ..bridge.last_result import keep_result
-from ..bridge.shell_objects import (RESOLUTION_KEY, cusp_count, is_shell, remove_shell,
-                                    scene_shells, set_shell_sources, shell_name, shell_sources,
+from ..bridge.shell_objects import (RESOLUTION_KEY, cusp_count, is_shell,
+                                    record_source_states, remove_shell, scene_shells,
+                                    set_shell_sources, shell_name, shell_sources,
                                     source_surfaces, write_shell)
 from ..core.inspection import shell as core_shell
 from ..core.errors import InputError
-from .common import ObjectModeOnly, Progress
+from ..core.offset import check_thickness
+from .common import ObjectModeOnly, Progress, reconvert_changed
 
 CREASE_WARNING_DEG = 0.5  # welded normals further apart than this (half the crease): say so
 
@@ -85,15 +87,14 @@ class OFFSET_INSPECTOR_OT_shell_preview(ObjectModeOnly, bpy.types.Operator):
         thickness = context.scene.offset_inspector.shell_thickness
         selected = selected_sources(context)
         try:
-            if thickness == 0:
-                raise InputError("shell thickness is 0: a shell needs a wall, set Shell "
-                                 "Thickness in the panel (negative: towards -S_u x S_v)")
             sources, surfaces = self.gather(selected)
+            check_thickness(surfaces, thickness)  # the batch's rule for lengths
             with Progress(context):
                 shell = core_shell.build(surfaces, thickness, self.resolution)
         except InputError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
+        reconvert_changed(self, sources)
         names = [source.name for source in sources]
         obj = self.place(context, names, shell, thickness)
         for source in sources:
@@ -124,6 +125,7 @@ class OFFSET_INSPECTOR_OT_shell_preview(ObjectModeOnly, bpy.types.Operator):
         obj = write_shell(same.name if same else shell_name(names), shell, thickness,
                           existing=same)
         set_shell_sources(obj, names)
+        record_source_states(obj, context.scene)
         obj[RESOLUTION_KEY] = int(self.resolution)
         for old in covered:
             remove_shell(old)

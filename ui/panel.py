@@ -2,17 +2,17 @@
 figures of the last result (whichever operator made it), the colour legend of the painted
 diagnostic, the shell preview.
 
-What the panel shows is computed by plain functions (`result_rows` of bridge.last_result,
-`legend`, `shell_figures`, `operator_arguments`) that read the scene; `draw_panel(layout,
-context)` lays them out in a real UILayout (`draw` hands it the panel's). Colour boxes are
-small preview icons filled with the colour map's stops (bpy.utils.previews, freed on
-unregister).
+What the panel shows is computed by plain functions (`result_rows`, `summary_rows` of
+bridge.last_result, `legend`, `shell_figures`, `stale_marks`, `operator_arguments`) that read
+the scene; `draw_panel(layout, context)` lays them out in a real UILayout (`draw` hands it
+the panel's). Colour boxes are small preview icons filled with the colour map's stops
+(bpy.utils.previews, freed on unregister).
 """
 import bpy
 import numpy as np
 
-from ..bridge import operator_options, shell_objects
-from ..bridge.last_result import result_rows
+from ..bridge import inspection, operator_options, shell_objects
+from ..bridge.last_result import result_rows, summary_rows
 from ..bridge.inspection import SCALE
 from ..core.inspection import scales
 
@@ -106,7 +106,7 @@ def draw_panel(layout, context):
     draw_exchange(layout.box())
     draw_offset(layout.box(), settings)
     draw_last_result(layout, settings)
-    draw_diagnostics(layout.box(), settings, context.active_object)
+    draw_diagnostics(layout.box(), settings, context.active_object, context.scene)
     draw_shell(layout.box(), settings, context.active_object)
 
 
@@ -147,13 +147,31 @@ def draw_offset(box, settings):
 
 
 def draw_last_result(layout, settings):
-    """The figures of the last operator that made a result, each result's under its name, its
-    notes (flags) below them; nothing before the first."""
+    """The figures of the last operator that made a result; nothing before the first. One
+    result: its figures under its name, its notes (flags) below them. Several: the summary
+    first (summary_rows: their count, the worst figures and where, the figures they share),
+    then every result as one is shown, in a box `show_all_results` opens and closes."""
     operator, rows = result_rows(settings.last_result)
     if not rows:
         return
     box = layout.box()
     box.label(text=f"Last result: {operator}", icon='INFO')
+    if len(rows) == 1:
+        draw_result_rows(box, rows)
+        return
+    grid = box.grid_flow(columns=2, align=True)
+    for label, value in summary_rows(settings.last_result)[1]:
+        grid.label(text=label)
+        grid.label(text=value)
+    shown = settings.show_all_results
+    box.prop(settings, "show_all_results", text=f"All {len(rows)} results", emboss=False,
+             icon='DISCLOSURE_TRI_DOWN' if shown else 'DISCLOSURE_TRI_RIGHT')
+    if shown:
+        draw_result_rows(box.box(), rows)
+
+
+def draw_result_rows(box, rows):
+    """Each result's figures under its name, its notes below them."""
     for name, figures, notes in rows:
         box.label(text=name, icon='OBJECT_DATA')
         grid = box.grid_flow(columns=2, align=True)
@@ -164,7 +182,20 @@ def draw_last_result(layout, settings):
             box.label(text=note, icon='ERROR')
 
 
-def draw_diagnostics(box, settings, active):
+def stale_marks(scene):
+    """The "stale" line of each inspection mesh of the scene whose source changed since it was
+    painted (bridge.inspection.stale_inspections), then of each shell preview whose sources
+    did since it was built (bridge.shell_objects.stale_shells), by name."""
+    marks = [f"{obj.name}: stale, {obj.get(inspection.SOURCE_PROPERTY)} changed since painted"
+             for obj in inspection.stale_inspections(scene)]
+    for obj in shell_objects.stale_shells(scene):
+        changed = shell_objects.changed_sources(obj, scene)
+        more = f" +{len(changed) - 1}" if len(changed) > 1 else ""
+        marks.append(f"{obj.name}: stale, {changed[0]}{more} changed since built")
+    return marks
+
+
+def draw_diagnostics(box, settings, active, scene):
     box.label(text="Diagnostics", icon='COLOR')
     box.prop(settings, "diagnostic", text="")
     options = operator_options.option_names(settings.diagnostic, settings.stripes_follow_view)
@@ -175,6 +206,12 @@ def draw_diagnostics(box, settings, active):
             col.prop(settings, name)
     op = box.operator("offset_inspector.paint", icon='BRUSH_DATA')
     set_arguments(op, "offset_inspector.paint", settings, ("diagnostic", "distance") + options)
+    marks = stale_marks(scene)
+    row = box.row()
+    row.enabled = bool(marks)  # (the one click that repaints them; nothing to do without)
+    row.operator("offset_inspector.refresh_inspections", icon='FILE_REFRESH')
+    for mark in marks:
+        box.label(text=mark, icon='ERROR')
     shown = legend(active)
     if shown is None:
         box.label(text="Paint a selected surface to see its legend")
