@@ -3,6 +3,10 @@ a_ij, a composed power form for sub-triangles, the D matrices of the reparameter
 the map (36) itself, the normal in power form, the parabolic polynomial and its lines.
 Paper: Bastl et al., Eqs. 4, 8, 20-23 and 36. Notes: docs/methods/bastl.md.
 """
+from collections.abc import Sequence
+from functools import lru_cache
+from math import factorial
+
 import numpy as np
 
 from ...splines.differential import cross
@@ -122,24 +126,42 @@ def parabolic_polynomial(a: PowerForm) -> Array:
     return poly[:4, :4]
 
 
-def _compose_linear(poly, map_u, map_v):
-    """poly(u, v) with u = map_u . (x, y, 1), v = map_v . (x, y, 1), in power form in (x, y)."""
-    def linear(c):
-        out = np.zeros((2, 2))
-        out[1, 0], out[0, 1], out[0, 0] = c
-        return out
-    lu, lv = linear(map_u), linear(map_v)
+def _compose_linear(poly: Array, map_u: Sequence[float], map_v: Sequence[float]) -> Array:
+    """poly(u, v) with u = map_u . (x, y, 1), v = map_v . (x, y, 1), in power form in (x, y)
+    (size x size, the terms of degree >= size dropped): u^i = sum over p + q + r = i of
+    i! / (p! q! r!) a^p b^q c^r x^p y^q (the multinomial theorem), likewise v^j, and the
+    product's coefficients the 2-D convolution of the two, all at once."""
     size = poly.shape[0]
-    pu, pv = [np.ones((1, 1))], [np.ones((1, 1))]
-    for _ in range(size):  # the powers of the two linear forms (size <= 4)
-        pu.append(_pmul(pu[-1], lu))
-        pv.append(_pmul(pv[-1], lv))
-    out = np.zeros((size, size))
-    for i, j in zip(*np.nonzero(poly)):
-        if i + j < size:
-            term = poly[i, j] * _pmul(pu[i], pv[j])[:size, :size]
-            out[:term.shape[0], :term.shape[1]] += term
-    return out
+    i, j = np.indices(poly.shape)
+    poly = np.where(i + j < size, poly, 0.0)    # the terms of degree >= size are dropped
+    multinomial, p, q, r = _multinomial_table(size)
+    def powers(c):
+        a, b, c0 = (float(x) for x in c)
+        return multinomial * np.power(a, p) * np.power(b, q) * np.power(c0, r)  # (i, p, q)
+    pu, pv = powers(map_u), powers(map_v)
+    # out[P, Q] = sum_ij poly[i, j] sum_{p + p' = P, q + q' = Q} pu[i, p, q] pv[j, p', q']
+    weighted = np.einsum("ij,jrs->irs", poly, pv)                       # sum over j first
+    full = np.zeros((2 * size - 1, 2 * size - 1))
+    for x in range(size):           # the shifts of the 2-D convolution (size^2 <= 16 adds)
+        for y in range(size - x):
+            full[x:x + size, y:y + size] += np.einsum("i,irs->rs", pu[:, x, y], weighted)
+    return full[:size, :size]
+
+
+@lru_cache(maxsize=None)
+def _multinomial_table(size):
+    """i! / (p! q! r!) with r = i - p - q (0 where p + q > i) and the exponents p, q, r, as
+    (size, size, size) arrays over (i, p, q), read-only."""
+    i, p, q = np.indices((size, size, size))
+    r = i - p - q
+    ok = r >= 0
+    table = np.zeros((size, size, size))
+    table[ok] = [factorial(a) / (factorial(b) * factorial(c) * factorial(d))
+                 for a, b, c, d in zip(i[ok], p[ok], q[ok], r[ok])]
+    r = np.where(ok, r, 0)
+    for x in (table, p, q, r):
+        x.flags.writeable = False
+    return table, p, q, r
 
 
 def parabolic_lines(poly: Array) -> list[Line]:

@@ -815,8 +815,17 @@ def test_power_form_products_in_plain_floats_equal_the_array_versions(seed, spar
     other = rng.normal(size=(3, 3))
     assert np.array_equal(_pmul(poly, other), _pmul_arrays(poly, other))
     map_u, map_v = rng.normal(size=3), rng.normal(size=3)
-    assert np.array_equal(_compose_linear(poly, map_u, map_v),
-                          _compose_linear_arrays(poly, map_u, map_v))
+    composed = _compose_linear(poly, map_u, map_v)    # the multinomial form, to rounding
+    reference = _compose_linear_arrays(poly, map_u, map_v)
+    assert np.abs(composed - reference).max() <= 1e-14 * max(np.abs(reference).max(), 1.0)
+    x, y = rng.normal(size=(2, 20))
+    powers = np.arange(4)
+
+    def values(c, a, b):
+        return np.einsum("ij,ni,nj->n", c, a[:, None] ** powers, b[:, None] ** powers)
+    u, v = map_u @ np.array([x, y, np.ones(20)]), map_v @ np.array([x, y, np.ones(20)])
+    np.testing.assert_allclose(values(composed, x, y), values(poly, u, v), rtol=1e-12,
+                               atol=1e-12 * np.abs(values(poly, u, v)).max())
     vectors = rng.normal(size=(3, 3, 3))   # trailing dimensions: the array version
     assert np.allclose(_pmul(vectors, other[..., None])[..., 1],
                        _pmul_arrays(vectors[..., 1], other), rtol=0, atol=1e-13)
