@@ -1,29 +1,33 @@
-"""Import an exchange-format JSON file: one Blender object per entity, the exact data attached
-(bridge/entity_objects.py decides NURBS or mesh). The file is read, and every mesh computed
-and checked, before anything is created.
+"""Import an exchange-format JSON file, or a .bpt file of Bezier patches (the Newell tea set's
+format, core.formats.bpt: read wherever JSON is): one Blender object per entity, the exact
+data attached (bridge/entity_objects.py decides NURBS or mesh). The file is read, and every
+mesh computed and checked, before anything is created.
 """
+import pathlib
+
 import bpy
 from bpy.props import StringProperty
 from bpy_extras.io_utils import ImportHelper
 
 from ..bridge import entity_objects
-from ..core.formats import exchange
+from ..core.formats import bpt, exchange
 from ..core.errors import InputError
 from .common import ObjectModeOnly
 
 
 class OFFSET_INSPECTOR_OT_import_json(ObjectModeOnly, bpy.types.Operator, ImportHelper):
-    """Import surfaces and curves from an Offset Inspector JSON file (exact NURBS where Blender can hold them, meshes otherwise)"""  # noqa: E501 (Blender's tooltip: one line)
+    """Import surfaces and curves from an Offset Inspector JSON file or the Bezier patches of a .bpt file (exact NURBS where Blender can hold them, meshes otherwise)"""  # noqa: E501 (Blender's tooltip: one line)
     bl_idname = "offset_inspector.import_json"
     bl_label = "Import JSON"
     bl_options = {'REGISTER', 'UNDO'}
 
     filename_ext = ".json"
-    filter_glob: StringProperty(default="*.json", options={'HIDDEN'})
+    filter_glob: StringProperty(default="*.json;*.bpt", options={'HIDDEN'})
 
     def execute(self, context):
         try:
-            entities = exchange.read(self.filepath)
+            is_bpt = pathlib.Path(self.filepath).suffix.lower() == ".bpt"
+            entities = (bpt.read if is_bpt else exchange.read)(self.filepath)
             plans = [(entity, entity_objects.builder(entity)) for entity in entities]
         except InputError as err:
             self.report({'ERROR'}, str(err))

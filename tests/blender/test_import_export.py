@@ -188,6 +188,32 @@ def test_imported_surfaces_are_exact_nurbs_or_meshes(bpy, tmp_path):
     assert entity_lines(again) == entity_lines(path)
 
 
+def test_a_bpt_file_imports_as_json_does(bpy):
+    """The teapot's .bpt (tests/data: 32 bicubic Bezier patches) through Import JSON: one
+    exact NURBS surface per patch, its data the engine's reading of the file, in one step;
+    a broken .bpt is refused with nothing created."""
+    from offset_inspector.core.formats import bpt
+    from ..conftest import TEAPOT
+    existing = set(bpy.data.objects)
+    assert bpy.ops.offset_inspector.import_json(filepath=str(TEAPOT)) == {'FINISHED'}
+    imported = [o for o in bpy.data.objects if o not in existing]
+    patches = bpt.read(TEAPOT)
+    assert len(imported) == len(patches) == 32
+    assert {o.type for o in imported} == {"SURFACE"}
+    by_name = {o.name: o for o in imported}
+    for patch in patches:
+        spline = by_name[patch.name].data.splines[0]   # Blender's points: u runs fastest
+        co = np.array([p.co[:] for p in spline.points]).reshape(
+            spline.point_count_v, spline.point_count_u, 4)
+        np.testing.assert_allclose(co[..., :3].transpose(1, 0, 2), patch.points, atol=1e-6)
+        np.testing.assert_allclose(co[..., 3], 1.0)
+    broken = TEAPOT.parent / "does-not-exist.bpt"
+    names = sorted(o.name for o in bpy.data.objects)
+    with pytest.raises(RuntimeError, match="no such file|not a file|cannot"):
+        bpy.ops.offset_inspector.import_json(filepath=str(broken))
+    assert sorted(o.name for o in bpy.data.objects) == names
+
+
 @pytest.mark.parametrize("text, message", [
     ("{not json", "not JSON"),
     ('{"format": "other", "version": 1, "entities": []}', "field 'format'"),
