@@ -14,7 +14,7 @@ import numpy as np
 
 from offset_inspector.core.methods.bastl import exact_offset as eo
 from offset_inspector.core.methods.bastl.bernstein import _lattice
-from offset_inspector.core.methods.bastl.cover import sphere_numerators
+from offset_inspector.core.methods.bastl.cover import Cover
 from offset_inspector.core.methods.bastl.pieces import _cover_ratio, _full_trims, base_parameters
 from offset_inspector.core.methods.bastl import quadratic_spline
 from offset_inspector.core.models import primitives
@@ -144,21 +144,21 @@ def max_error(patch, pieces, distance, steps=60):
 def box_cover_ratio(piece):
     """The Gauss image's share of a loose cover for comparison: the triangle of area twice the
     bounding box of the projected image (base on the box's lower side, apex above it)."""
-    cover = piece.meta["cover"]
-    if cover["kind"] != "triangle":
+    cover = Cover.from_meta(piece.meta["cover"])
+    if cover.kind != "triangle":
         return None
-    bn, _ = sphere_numerators(cover)
     cones = [None if c is None else (c[0], np.array(c[1])) for c in piece.meta["cones"]]
     trims = _full_trims(cover, cones)
     ours = _cover_ratio(cover, trims)
     # the projected image: the cover's points inside the trim
     s, t = _lattice(200)
     inside = np.all([g.values(s, t) >= 0 for g in trims], axis=0)
-    v = np.array(cover["vertices"])
+    v = np.asarray(cover.vertices, float)
     xi = s[inside, None] * v[0] + t[inside, None] * v[1] + (1 - s - t)[inside, None] * v[2]
     (x0, y0), (x1, y1) = xi.min(axis=0), xi.max(axis=0)
     w, h = x1 - x0, y1 - y0
-    box = dict(cover, vertices=[[x0 - w / 2, y0], [x1 + w / 2, y0], [(x0 + x1) / 2, y1 + h]])
+    box = Cover.from_meta(dict(cover.to_meta(), vertices=[[x0 - w / 2, y0], [x1 + w / 2, y0],
+                                                          [(x0 + x1) / 2, y1 + h]]))
     return ours, _cover_ratio(box, _full_trims(box, cones))
 
 
