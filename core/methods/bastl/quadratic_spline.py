@@ -536,10 +536,16 @@ def adaptive_grid(surface: BSplineSurface, tolerance: float, distance: float,
         candidates.discard((space.m, space.n))
         if not candidates:
             break
-        tried = [attempt(grid) for grid in sorted(candidates)]
-        meeting = [t for t in tried if t[2] <= target]
-        if meeting:
-            best = min(meeting, key=lambda t: t[0].triangle_count)
+        # fewest triangles first: the first that meets the target is the one taken (the
+        # finer ones are not measured); the others all, for their gains
+        tried, met = [], None
+        for grid in sorted(candidates, key=lambda g: (g[0] * g[1], g)):
+            tried.append(attempt(grid))
+            if tried[-1][2] <= target:
+                met = tried[-1]
+                break
+        if met is not None:
+            best = met
             break
         gain = [np.log(deviation / max(t[2], 1e-300))
                 / np.log(t[0].triangle_count / space.triangle_count) for t in tried]
