@@ -521,7 +521,14 @@ def adaptive_grid(surface: BSplineSurface, tolerance: float, distance: float,
     spans = [_spans(knots, degree) for knots, degree in zip(surface.knots, surface.degree)]
     target = REFINE_SHARE * tolerance
 
+    measured = {}   # a grid one step tried and a later one tries again: measured once
+
     def attempt(grid):
+        if grid not in measured:
+            measured[grid] = _attempt(grid)
+        return measured[grid]
+
+    def _attempt(grid):
         space = CrissCrossSpline(grid, surface.domain)
         coefficients = fit_surface(surface, space, conditions)
         deviations = offset_deviations(surface, space, coefficients, distance)
