@@ -274,3 +274,22 @@ def assert_same_trims(written, read, relative=1e-12):
         assert len(loop1) == len(loop0)
         for c0, c1 in zip(loop0, loop1):
             assert_same_spline(c0, c1, relative)
+
+
+def occ_read_faces(path, reader_class):
+    """(faces, valid) of a CAD file as OpenCASCADE's reader (IGESControl_Reader or
+    STEPControl_Reader: needs OCP, the bench requirements) transfers it: the number of faces
+    of its shape and whether BRepCheck finds it valid."""
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.IFSelect import IFSelect_RetDone
+    from OCP.TopAbs import TopAbs_FACE
+    from OCP.TopExp import TopExp_Explorer
+    reader = reader_class()
+    assert reader.ReadFile(str(path)) == IFSelect_RetDone
+    reader.TransferRoots()
+    shape = reader.OneShape()
+    explorer, faces = TopExp_Explorer(shape, TopAbs_FACE), 0
+    while explorer.More():
+        faces += 1
+        explorer.Next()
+    return faces, BRepCheck_Analyzer(shape).IsValid()

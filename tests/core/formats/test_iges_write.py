@@ -16,7 +16,8 @@ from offset_inspector.core.splines.bspline import BSplineCurve
 
 from ...conftest import TEAPOT
 from ..splines.test_triangular_tensor import random_triangle
-from ...support import assert_same_spline, assert_same_trims, random_curve, random_surface
+from ...support import (assert_same_spline, assert_same_trims, occ_read_faces, random_curve,
+                        random_surface)
 from .test_rhino_write import square_loop, trimmed_surface
 
 
@@ -93,21 +94,9 @@ def test_a_unit_iges_does_not_have_is_refused(tmp_path):
 
 
 def occ_faces(path):
-    """(faces, roots, valid) of the file as OpenCASCADE's IGES reader transfers it."""
-    from OCP.BRepCheck import BRepCheck_Analyzer
-    from OCP.IFSelect import IFSelect_RetDone
+    """(faces, valid) of the file as OpenCASCADE's IGES reader transfers it."""
     from OCP.IGESControl import IGESControl_Reader
-    from OCP.TopAbs import TopAbs_FACE
-    from OCP.TopExp import TopExp_Explorer
-    reader = IGESControl_Reader()
-    assert reader.ReadFile(str(path)) == IFSelect_RetDone
-    reader.TransferRoots()
-    shape = reader.OneShape()
-    explorer, faces = TopExp_Explorer(shape, TopAbs_FACE), 0
-    while explorer.More():
-        faces += 1
-        explorer.Next()
-    return faces, BRepCheck_Analyzer(shape).IsValid()
+    return occ_read_faces(path, IGESControl_Reader)
 
 
 def test_opencascade_reads_every_surface(tmp_path):

@@ -13,7 +13,7 @@ from offset_inspector.core.formats import bpt, cad, step
 
 from ...conftest import TEAPOT
 from ..splines.test_triangular_tensor import random_triangle
-from ...support import assert_same_spline, random_curve, random_surface
+from ...support import assert_same_spline, occ_read_faces, random_curve, random_surface
 from .test_rhino_write import trimmed_surface
 
 
@@ -61,23 +61,12 @@ def test_a_unit_this_writer_does_not_have_is_refused(tmp_path):
 def test_opencascade_reads_every_face(tmp_path):
     pytest.importorskip("OCP", reason="OpenCASCADE (cadquery-ocp, the bench requirements) is "
                                       "not installed")
-    from OCP.BRepCheck import BRepCheck_Analyzer
-    from OCP.IFSelect import IFSelect_RetDone
     from OCP.STEPControl import STEPControl_Reader
-    from OCP.TopAbs import TopAbs_FACE
-    from OCP.TopExp import TopExp_Explorer
     rng = np.random.default_rng(4)
     surfaces = bpt.read(TEAPOT) + [random_surface(rng, (2, 3), True, clamped=False),
                                    random_surface(rng, (1, 2), False),
                                    random_triangle(5, 2, True)[0].tensor_patch()]
     path = tmp_path / "for_occ.stp"
     step.write(path, surfaces, "mm")
-    reader = STEPControl_Reader()
-    assert reader.ReadFile(str(path)) == IFSelect_RetDone
-    reader.TransferRoots()
-    shape = reader.OneShape()
-    explorer, faces = TopExp_Explorer(shape, TopAbs_FACE), 0
-    while explorer.More():
-        faces += 1
-        explorer.Next()
-    assert faces == len(surfaces) and BRepCheck_Analyzer(shape).IsValid()
+    faces, valid = occ_read_faces(path, STEPControl_Reader)
+    assert faces == len(surfaces) and valid
