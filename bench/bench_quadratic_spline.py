@@ -46,15 +46,29 @@ def main():
     print(f"36 exact offsets at d = {DISTANCE}: {offset_seconds:.2f} s "
           f"({offset_seconds / len(patches) * 1e3:.1f} ms per triangle, {len(offsets)} pieces)")
     print(f"Example 3 end to end: {seconds + offset_seconds:.2f} s")
-    cpu = time.process_time()
-    results = exact_offset.offset_entities([surface], DISTANCE, grid=(3, 3))
-    cpu = time.process_time() - cpu
+    measuring = []   # the pieces' sampled measure (exact_offset.measure_pieces), timed apart
+    measure = exact_offset.measure_pieces
+
+    def timed_measure(*args, **kwargs):
+        start = time.process_time()
+        try:
+            return measure(*args, **kwargs)
+        finally:
+            measuring.append(time.process_time() - start)
+    exact_offset.measure_pieces = timed_measure
+    try:
+        cpu = time.process_time()
+        results = exact_offset.offset_entities([surface], DISTANCE, grid=(3, 3))
+        cpu = time.process_time() - cpu
+    finally:
+        exact_offset.measure_pieces = measure
     pieces = [r for r in results if r.meta.get("role") == "offset"]
     moved = {p.meta["source_patch"] for p in pieces if p.meta.get("congruent_to")}
     print(f"Example 3 as the exact method runs it (offset_entities, grid 3 x 3: the fit, the "
           f"offsets, {len(moved)} of 36 triangles moved copies of congruent ones (the half "
           f"turn about the z axis), the sampled distance of {len(pieces)} pieces from the "
-          f"surface's offset): {cpu:.2f} s CPU (target 0.5 s)")
+          f"surface's offset): {cpu:.2f} s CPU, of which the fit and the offsets "
+          f"{cpu - sum(measuring):.2f} s (target 0.5 s) and the measure {sum(measuring):.2f} s")
 
     adaptive_grids()
 
