@@ -7,14 +7,26 @@ becomes {id: {entity name: parameters}}. The geometry mapping (ISO 10303-42): ev
 ADVANCED_FACE (ISO 10303-514) whose face_geometry is a B_SPLINE_SURFACE_WITH_KNOTS (or the
 complex instance with RATIONAL_B_SPLINE_SURFACE) becomes a BSplineSurface, multiplicities
 expanded into complete knot vectors and counts checked against the control net; a face with
-same_sense .F. has u and v swapped (exact) so that S_u x S_v is the face's normal. This slice
-reads a face only when its bounds are its surface's own boundary (one loop whose edges' pcurves
-all lie on the domain's boundary lines): trimmed faces, analytic faces (PLANE, CYLINDRICAL_
+same_sense .F. has u and v swapped (exact) so that S_u x S_v is the face's normal. A face
+whose bounds are its surface's own boundary (one loop whose edges' pcurves all lie on the
+domain's boundary lines) has no trims; other bounds become its trimming loops in (u, v) where
+the file gives them exactly in parameter space: each ORIENTED_EDGE's EDGE_CURVE is a
+SURFACE_CURVE / SEAM_CURVE (or a PCURVE) with a PCURVE on the face's surface, whose
+DEFINITIONAL_REPRESENTATION holds a 2-D B_SPLINE_CURVE_WITH_KNOTS (the rational complex form
+too), POLYLINE or LINE (a LINE's ends: its neighbours' ends, or its intersection with the
+neighbouring LINE); the edge runs along its curve when the ORIENTED_EDGE's orientation equals
+the EDGE_CURVE's same_sense (ISO 10303-42 Sec. 4.4.5), a FACE_BOUND with orientation .F.
+reversed, the FACE_OUTER_BOUND first; every curve's ends must be its edge's vertices on the
+surface. The loops are oriented and checked by formats.trims.prepare (closed, inside the
+domain, not crossing: a face whose loops fail is skipped with the reason). A bound without a
+PCURVE on the face's surface (or of another kind) leaves the face on its natural bounds, with
+a counted report line saying its trims were not read. Analytic faces (PLANE, CYLINDRICAL_
 SURFACE, ...) and other surfaces are skipped and counted in the report. Units: the
 LENGTH_UNIT of the file (SI_UNIT with its prefix, or a CONVERSION_BASED_UNIT named inch / foot).
 """
 from __future__ import annotations
 
+import collections
 import datetime
 import os
 import re
@@ -22,10 +34,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..splines.bspline import BSplineCurve, BSplineSurface
+from ..splines.bspline import BSplineCurve, BSplineSurface, default_tolerance
 from ..errors import InputError
+from . import trims as trim_loops
 from .cad import real, spline_problem
-from .skips import Skip, Skipped
+from .skips import Skip, Skipped, trimmed
 
 START, END = "ISO-10303-21;", "END-ISO-10303-21;"
 PREFIXES = {None: 1.0, "MILLI": 1e-3, "CENTI": 1e-2, "DECI": 0.1, "KILO": 1e3, "MICRO": 1e-6,
@@ -45,6 +58,11 @@ _TOKEN = re.compile(r"""\s*(?:
   | (?P<binary>"[0-9A-Fa-f]*")
 )""", re.X)
 _INSTANCE = re.compile(r"\s*#(\d+)\s*=\s*(.*)\Z", re.S)
+
+
+class NoTrims(Exception):
+    """A face's bounds this reader cannot take exactly in (u, v): the face keeps its natural
+    bounds, and the reason goes into the report."""
 
 
 class Ref(int):
@@ -272,6 +290,161 @@ class _Model:
         return False
 
 
+    def curve_2d(self, ref, label):
+        """A pcurve's 2-D item: a BSplineCurve (B_SPLINE_CURVE_WITH_KNOTS, its rational complex
+        form, POLYLINE), or ("line", origin, direction) for a LINE (its ends come from its
+        neighbours in the loop)."""
+        parts = self.get(ref, by=label)
+        where = f"{self.source}: #{ref}"
+        if "LINE" in parts:
+            _, origin, vector = parts["LINE"]
+            direction = self.get(self.get(vector, "VECTOR", label)["VECTOR"][1], "DIRECTION",
+                                 label)["DIRECTION"][1]
+            return ("line", np.array(self.point(origin, label)[:2]),
+                    np.array([float(c) for c in direction[:2]]))
+        if "POLYLINE" in parts:
+            points = np.array([self.point(r, label)[:2] for r in parts["POLYLINE"][1]])
+            n = len(points)
+            return BSplineCurve(1, np.r_[0.0, np.arange(n, dtype=float), n - 1.0], points,
+                                name=f"step.{ref}")
+        if "B_SPLINE_CURVE_WITH_KNOTS" not in parts:
+            raise NoTrims(f"a pcurve of {'/'.join(sorted(parts))}")
+        knots_part = parts["B_SPLINE_CURVE_WITH_KNOTS"]
+        if "B_SPLINE_CURVE" in parts:  # the complex (rational) form
+            degree, net = parts["B_SPLINE_CURVE"][:2]
+            mult, values = knots_part[:2]
+        else:
+            _, degree, net = knots_part[:3]
+            mult, values = knots_part[6:8]
+        points = np.array([self.point(r, label)[:2] for r in net])
+        if len(mult) != len(values):
+            raise InputError(f"{where}: {len(mult)} multiplicities for {len(values)} knots")
+        knots = np.repeat(np.array(values, dtype=float), np.array(mult, dtype=int))
+        if len(knots) != len(points) + int(degree) + 1:
+            raise InputError(f"{where}: degree {degree} and {len(points)} control points need "
+                             f"{len(points) + int(degree) + 1} knots (with multiplicities), "
+                             f"the file gives {len(knots)}")
+        weights = None
+        if "RATIONAL_B_SPLINE_CURVE" in parts:
+            weights = np.array(parts["RATIONAL_B_SPLINE_CURVE"][0], dtype=float)
+        return BSplineCurve(int(degree), knots, points, weights, f"step.{ref}")
+
+    def edge_pcurves(self, oriented_ref, basis, label):
+        """(candidates, start vertex, end vertex) of one ORIENTED_EDGE as the loop runs it: each
+        candidate a pcurve on the surface `basis` (a seam has two) run along the edge."""
+        oriented = self.get(oriented_ref, "ORIENTED_EDGE", label)["ORIENTED_EDGE"]
+        edge = self.get(oriented[3], "EDGE_CURVE", label)["EDGE_CURVE"]
+        forward = (str(oriented[4]) == "T") == (str(edge[4]) == "T")
+        geometry = self.get(edge[3], by=label)
+        kind = next(iter(geometry))
+        if kind in ("SURFACE_CURVE", "SEAM_CURVE"):
+            pcurves = geometry[kind][2]
+        elif kind == "PCURVE":
+            pcurves = [edge[3]]
+        else:
+            raise NoTrims(f"an edge on a {kind} without a PCURVE")
+        candidates = []
+        for pcurve_ref in pcurves:
+            pcurve = self.get(pcurve_ref, by=label)
+            if "PCURVE" not in pcurve or pcurve["PCURVE"][1] != basis:
+                continue
+            representation = self.get(pcurve["PCURVE"][2], "DEFINITIONAL_REPRESENTATION",
+                                      label)["DEFINITIONAL_REPRESENTATION"]
+            item = self.curve_2d(representation[1][0], label)
+            if isinstance(item, BSplineCurve):
+                candidates.append(item if forward else trim_loops.reverse_curve(item))
+            else:
+                kind_, origin, direction = item
+                candidates.append((kind_, origin, direction if forward else -direction))
+        if not candidates:
+            raise NoTrims("an edge without a PCURVE on the face's surface")
+        vertices = [self.point(self.get(v, "VERTEX_POINT", label)["VERTEX_POINT"][1], label)
+                    for v in edge[1:3]]
+        return candidates, *(vertices if forward else vertices[::-1])
+
+    def loop(self, loop_ref, surface, basis, label):
+        """One EDGE_LOOP as a closed list of 2-D curves (LINE ends resolved, seams' pcurves
+        picked by continuity); NoTrims when a curve's ends are not its edge's vertices."""
+        loop = self.get(loop_ref, by=label)
+        if "EDGE_LOOP" not in loop:
+            raise NoTrims(f"a bound of {'/'.join(sorted(loop))}")
+        edges = [self.edge_pcurves(r, basis, label) for r in loop["EDGE_LOOP"][1]]
+        n = len(edges)
+
+        def ends(item):
+            if isinstance(item, BSplineCurve):
+                return trim_loops.end_points(item)
+            return None, None
+
+        chosen = [c[0][0] for c in edges]
+        for i, (candidates, _, _) in enumerate(edges):  # a seam: the pcurve that continues
+            if len(candidates) > 1:
+                before = ends(chosen[i - 1])[1]
+                after = ends(chosen[(i + 1) % n])[0]
+                score = [sum(np.linalg.norm(a - b) for a, b in
+                             ((before, ends(c)[0]), (after, ends(c)[1])) if a is not None
+                             and b is not None) for c in candidates]
+                chosen[i] = candidates[int(np.argmin(score))]
+        curves = []
+        for i, item in enumerate(chosen):
+            if isinstance(item, BSplineCurve):
+                curves.append(item)
+                continue
+            _, origin, direction = item
+            start = ends(chosen[i - 1])[1]
+            end = ends(chosen[(i + 1) % n])[0]
+            if start is None:
+                start = _intersection(chosen[i - 1], item)
+            if end is None:
+                end = _intersection(item, chosen[(i + 1) % n])
+            if start is None or end is None:
+                raise NoTrims("a LINE pcurve between LINEs parallel to it (its ends are not "
+                              "given in (u, v))")
+            curves.append(BSplineCurve(1, [0.0, 0.0, 1.0, 1.0], np.array([start, end]),
+                                       name="step.line"))
+        # every curve runs from its edge's start vertex to its end vertex, on the surface
+        starts, finishes = (np.array(a) for a in zip(*(trim_loops.end_points(c) for c in curves)))
+        uv = np.r_[starts, finishes]
+        on_surface = surface.evaluate(uv[:, 0], uv[:, 1])
+        vertices = np.array([e[1] for e in edges] + [e[2] for e in edges])
+        miss = float(np.linalg.norm(on_surface - vertices, axis=1).max())
+        if miss > default_tolerance(surface):
+            raise NoTrims(f"a pcurve whose ends are {miss:.3g} from its edge's vertices (a "
+                          "pcurve longer than its edge)")
+        return curves
+
+    def trims(self, face, surface, label):
+        """The face's loops in (u, v), the outer bound first (FACE_OUTER_BOUND, else the loop
+        enclosing the largest area), each run as its bound's orientation says."""
+        loops, outer = [], None
+        for bound_ref in face[1]:
+            bound = self.get(bound_ref, ("FACE_OUTER_BOUND", "FACE_BOUND"), label)
+            kind = "FACE_OUTER_BOUND" if "FACE_OUTER_BOUND" in bound else "FACE_BOUND"
+            _, loop_ref, orientation = bound[kind]
+            curves = self.loop(loop_ref, surface, face[2], label)
+            if str(orientation) == "F":
+                curves = trim_loops.reverse_loop(curves)
+            if kind == "FACE_OUTER_BOUND":
+                outer = len(loops)
+            loops.append(curves)
+        if outer is None:
+            outer = int(np.argmax([abs(trim_loops.signed_area(lp)) for lp in loops]))
+        return [loops[outer]] + loops[:outer] + loops[outer + 1:]
+
+
+def _intersection(a, b):
+    """Where two LINE pcurves (kind, origin, direction) meet, or None when parallel (or when
+    either is not a line)."""
+    if isinstance(a, BSplineCurve) or isinstance(b, BSplineCurve):
+        return None
+    (_, p, d), (_, q, e) = a, b
+    det = d[0] * e[1] - d[1] * e[0]  # Cramer's rule for p + s d = q + t e
+    if abs(det) <= 1e-12 * np.linalg.norm(d) * np.linalg.norm(e):
+        return None
+    s = ((q - p)[0] * e[1] - (q - p)[1] * e[0]) / det
+    return p + s * d
+
+
 def units(model: _Model) -> dict[str, str | float | None]:
     """The file's length unit: the one its GLOBAL_UNIT_ASSIGNED_CONTEXT names first (a
     CONVERSION_BASED_UNIT's base metre is a LENGTH_UNIT too), else the first in the file."""
@@ -311,27 +484,36 @@ def read(path: str | os.PathLike,
     meta = {"source_format": "step", **units(model)}
     faces = [(n, parts["ADVANCED_FACE"]) for n, parts in sorted(model.instances.items())
              if "ADVANCED_FACE" in parts]
-    entities, skipped = [], Skipped()
+    entities, skipped, untrimmed = [], Skipped(), collections.Counter()
     for index, (number, face) in enumerate(faces):
         label = f"ADVANCED_FACE #{number}"
         try:
             surface = model.surface(face[2], label)
             if not model.natural_bounds(face, surface, label):
-                raise Skip("a trimmed face on a B-spline surface: its bounds are not read "
-                            "yet")
+                try:
+                    loops = model.trims(face, surface, label)
+                except NoTrims as why:
+                    untrimmed[str(why)] += 1
+                else:
+                    surface = trimmed(surface, loops, trim_loops.prepare)
         except Skip as why:
             skipped.add("ADVANCED_FACE", why)
             continue
         orientation = "S_u x S_v is the face's normal as in the file (same_sense .T.)"
         if str(face[3]) == "F":
+            trims = getattr(surface, "trims", None)
             surface = surface.swapped()
+            if trims:
+                surface.trims = trim_loops.swap_uv(trims)
             orientation = ("the face's same_sense is .F.: u and v swapped, so S_u x S_v is "
                            "the face's normal")
         surface.meta.update(meta, source_entity=f"#{number}", orientation=orientation)
         entities.append(surface)
         if progress is not None:
             progress((index + 1) / len(faces))
-    return entities, skipped.report()
+    notes = [f"read {n} x ADVANCED_FACE on its natural bounds, its trims not read: {why}"
+             for why, n in sorted(untrimmed.items())]
+    return entities, skipped.report() + notes
 
 
 # ---------------------------------------------------------------------------------- writing

@@ -1,8 +1,10 @@
 """STEP files read by core.formats.step, on files written by OpenCASCADE (cadquery-ocp, the
 bench's requirement: these tests are skipped, saying so, where it is not installed): the
 teapot's 32 Bezier faces and a rational face come back with the numbers OpenCASCADE wrote, a
-reversed face with u and v swapped along its normal, plane faces and a trimmed face are
-skipped and counted; bad files are one clear InputError."""
+reversed face with u and v swapped along its normal, a face on a window of its surface with
+its trimming rectangle (the area OpenCASCADE's), a face whose file has no pcurves on its
+natural bounds with a report line, plane faces skipped and counted; bad files are one clear
+InputError."""
 import re
 
 import numpy as np
@@ -10,9 +12,10 @@ import pytest
 
 from offset_inspector.core.formats import bpt
 from offset_inspector.core.errors import InputError
-from offset_inspector.core.formats import step
+from offset_inspector.core.formats import step, trims
 
 from ...conftest import TEAPOT
+from .test_step_file import trimmed_area
 
 pytest.importorskip("OCP", reason="OpenCASCADE (cadquery-ocp, bench/requirements-bench.txt) "
                                   "writes these tests' STEP files")
@@ -79,21 +82,27 @@ def test_teapot_through_step_is_unchanged(teapot_file):
         assert b.meta["units"] == "mm" and b.meta["unit_scale"] == 1e-3
 
 
-def test_rational_reversed_and_skipped_faces(tmp_path):
+def occ_area(shape):
+    from OCP.BRepGProp import BRepGProp
+    from OCP.GProp import GProp_GProps
+    properties = GProp_GProps()
+    BRepGProp.SurfaceProperties_s(shape, properties, 1e-12)
+    return properties.Mass()
+
+
+def test_rational_reversed_windowed_and_skipped_faces(tmp_path):
     from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
     patch = bpt.read(TEAPOT)[5]
     weights = np.ones(patch.shape)
     weights[1, 2], weights[2, 1] = 2.5, 0.4
     rational = occ_surface(patch, weights)
-    shapes = [face(rational), face(occ_surface(patch)).Reversed(),
-              face(occ_surface(patch), 0.2, 0.8, 0.1, 0.9),
+    window = face(occ_surface(patch), 0.2, 0.8, 0.1, 0.9)
+    shapes = [face(rational), face(occ_surface(patch)).Reversed(), window,
+              face(occ_surface(patch), 0.2, 0.8, 0.1, 0.9).Reversed(),
               BRepPrimAPI_MakeBox(1.0, 2.0, 3.0).Shape()]
     entities, report = step.read(write_step(tmp_path / "mixed.stp", shapes))
-    assert report == [
-        "skipped 6 x ADVANCED_FACE: a face on PLANE, not converted yet",
-        "skipped 1 x ADVANCED_FACE: a trimmed face on a B-spline surface: its bounds are not "
-        "read yet"]
-    first, reversed_face = entities
+    assert report == ["skipped 6 x ADVANCED_FACE: a face on PLANE, not converted yet"]
+    first, reversed_face, windowed, reversed_window = entities
     assert np.array_equal(first.weights, weights) and np.array_equal(first.points, patch.points)
     # evaluation against OpenCASCADE's own
     u, v = np.meshgrid(np.linspace(0, 1, 7), np.linspace(0, 1, 5))
@@ -107,6 +116,30 @@ def test_rational_reversed_and_skipped_faces(tmp_path):
     n_original, _, _ = patch.normals(u.ravel(), v.ravel())
     n_reversed, _, _ = reversed_face.normals(v.ravel(), u.ravel())
     assert np.allclose(n_reversed, -n_original, atol=1e-12)
+    # the window [0.2, 0.8] x [0.1, 0.9]: its LINE pcurves a trimming rectangle (ends where the
+    # lines meet), swapped with u and v on the reversed face; the areas OpenCASCADE's
+    for surface, (us, vs) in ((windowed, ((0.2, 0.8), (0.1, 0.9))),
+                              (reversed_window, ((0.1, 0.9), (0.2, 0.8)))):
+        (loop,) = surface.trims
+        corners = {tuple(c.points[0]) for c in loop}
+        assert corners == {(a, b) for a in us for b in vs}
+        assert trims.signed_area(loop) == pytest.approx(0.48, rel=1e-14)
+        assert trimmed_area(surface) == pytest.approx(occ_area(window), rel=1e-6)
+
+
+def test_a_bound_without_pcurves_leaves_natural_bounds_and_says_so(tmp_path):
+    from OCP.Interface import Interface_Static
+    window = face(occ_surface(bpt.read(TEAPOT)[5]), 0.2, 0.8, 0.1, 0.9)
+    Interface_Static.SetIVal_s("write.surfacecurve.mode", 0)  # 3-D edge curves only
+    try:
+        path = write_step(tmp_path / "no_pcurves.stp", [window])
+    finally:
+        Interface_Static.SetIVal_s("write.surfacecurve.mode", 1)  # OpenCASCADE's default
+    (surface,), report = step.read(path)
+    assert "PCURVE" not in path.read_text()
+    assert report == ["read 1 x ADVANCED_FACE on its natural bounds, its trims not read: an "
+                      "edge on a B_SPLINE_CURVE_WITH_KNOTS without a PCURVE"]
+    assert not getattr(surface, "trims", None)
 
 
 def edited(path, tmp_path, old, new):
