@@ -6,7 +6,9 @@ counter-clockwise and left of a hole run clockwise (the convention of IGES 5.3 S
 entity 144 and of OpenNURBS's ON_BrepLoop); `orient` makes every reader's loops run so.
 Reversal and the (u, v) swap are exact (knots mirrored, points reordered or their
 coordinates exchanged); closure is measured on the surface, in model space (CAD files
-close loops to their modelling tolerance, not exactly), the domain check samples the curves."""
+close loops to their modelling tolerance, not exactly), the domain check samples the curves,
+and so does the crossing check (two sampled edges that cross or touch: a loop crossing itself
+or another loop, which no region is left of, or touching it, which the mesh cannot cut)."""
 from __future__ import annotations
 
 import numpy as np
@@ -23,6 +25,9 @@ DOMAIN_TOLERANCE = 1e-7  # how far a loop may leave the domain, relative to the 
 THIN_LOOP = 0.1  # a loop whose control polygon's area is below this fraction of its bounding
 # box is oriented by its sampled curves (the polygon's sign is sure for fuller loops)
 SAMPLES_PER_SPAN = 8  # points per knot span where areas and domain checks sample a curve
+NEIGHBOURS = 2  # sampled edges this near along one loop are not tested against each other (a
+# joint's gap within CLOSURE_TOLERANCE may make neighbours overlap: not a crossing)
+TOUCH = 1e-9  # of the domain's size: edges nearer than this touch
 
 Loop = list[BSplineCurve]  # a closed trimming loop: 2-D curves in (u, v), end to start
 
@@ -133,11 +138,52 @@ def model_gaps(surface: BSplineSurface, loop: Loop) -> Values:
     return np.linalg.norm(both[:len(loop)] - both[len(loop):], axis=1)
 
 
+def crossing(polygons: list[Points], size: float) -> tuple[int, int] | None:
+    """The loops (k, l), k <= l, of two edges of the closed polygons that cross or touch (each
+    one's ends on both sides of the other's line or within TOUCH * size of it, their boxes
+    overlapping), or None. Edges within NEIGHBOURS of each other along one loop, and edges of
+    no length, are not tested. A sweep along u: edges sorted by their smallest u, each tested
+    against the edges starting before it ends (de Berg et al., Computational Geometry, Sec. 2.1,
+    on the u axis alone)."""
+    a = np.concatenate(polygons)
+    b = np.concatenate([np.roll(p, -1, axis=0) for p in polygons])
+    loop = np.concatenate([np.full(len(p), k) for k, p in enumerate(polygons)])
+    index = np.concatenate([np.arange(len(p)) for p in polygons])
+    length = np.concatenate([np.full(len(p), len(p)) for p in polygons])
+    eps = TOUCH * size
+    edge = np.linalg.norm(b - a, axis=1)
+    low, high = np.minimum(a, b) - eps, np.maximum(a, b) + eps
+    order = np.argsort(low[:, 0], kind="stable")
+    starts = low[order, 0]
+    count = np.searchsorted(starts, high[order, 0], side="right") - np.arange(len(order)) - 1
+    count = np.maximum(count, 0)
+    first = np.repeat(np.arange(len(order)), count)
+    second = first + 1 + np.arange(len(first)) - np.repeat(np.cumsum(count) - count, count)
+    i, j = order[first], order[second]
+    apart = np.abs(index[i] - index[j])
+    near = (loop[i] == loop[j]) & (np.minimum(apart, length[i] - apart) <= NEIGHBOURS)
+    keep = ((low[i, 1] <= high[j, 1]) & (low[j, 1] <= high[i, 1]) & ~near
+            & (edge[i] > eps) & (edge[j] > eps))
+    i, j = i[keep], j[keep]
+
+    def meets(p, q, r, s, along):  # r and s on both sides of the line p q, or on it
+        d = ((q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0]),
+             (q[:, 0] - p[:, 0]) * (s[:, 1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (s[:, 0] - p[:, 0]))
+        return (d[0] * d[1] <= 0) | (np.minimum(np.abs(d[0]), np.abs(d[1])) <= eps * along)
+
+    touches = meets(a[i], b[i], a[j], b[j], edge[i]) & meets(a[j], b[j], a[i], b[i], edge[j])
+    if not touches.any():
+        return None
+    k = int(np.flatnonzero(touches)[0])
+    return tuple(sorted((int(loop[i[k]]), int(loop[j[k]]))))
+
+
 def check_loops(surface: BSplineSurface, loops: list[Loop],
                 polygons: list[Points] | None = None) -> float:
     """The largest gap (model space) of the surface's loops; InputError unless every loop is
     made of 2-D curves, closed on the surface within CLOSURE_TOLERANCE of its control net's
-    bounding-box diagonal and inside its domain within DOMAIN_TOLERANCE of the domain's size."""
+    bounding-box diagonal, inside its domain within DOMAIN_TOLERANCE of the domain's size, and
+    no loop crossing itself or another (`crossing`, on the sampled curves)."""
     (u0, u1), (v0, v1) = surface.domain
     size = max(u1 - u0, v1 - v0)
     allowed = default_tolerance(surface)
@@ -161,4 +207,10 @@ def check_loops(surface: BSplineSurface, loops: list[Loop],
                              f"consecutive curves, more than {CLOSURE_TOLERANCE:g} of the "
                              f"surface's size ({allowed:.3g})")
         largest = max(largest, gap)
+    crossed = crossing([loop_polygon(loop) for loop in loops], size)
+    if crossed is not None:
+        k, m = crossed
+        names = [f"trimming loop {n} ({'outer' if n == 0 else 'hole'})" for n in (k, m)]
+        raise InputError(f"{surface.name}: {names[0]} crosses or touches "
+                         f"{'itself' if k == m else names[1]}")
     return largest

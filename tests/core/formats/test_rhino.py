@@ -1,7 +1,8 @@
 """Rhino .3dm files read by core.formats.rhino, on files written by rhino3dm (OpenNURBS) itself:
 the numbers read equal those rhino3dm was given (1e-12 relative), surfaces and curves evaluate
 as rhino3dm evaluates them, faces' normals point out of closed Breps (reversed faces
-included), plane faces' trims lie on their edges, and the teapot goes through .3dm unchanged."""
+included), plane faces' trims lie on their edges (caps whose loops cross skipped with the
+reason), and the teapot goes through .3dm unchanged."""
 import numpy as np
 import pytest
 import rhino3dm as r
@@ -53,10 +54,14 @@ def written(tmp_path_factory):
     add_3dm_object(model, r.Brep.CreateFromBox(r.Box(r.BoundingBox(0, 0, 0, 1, 2, 3))), "box")
     circle = r.NurbsCurve.CreateFromCircle(r.Circle(r.Point3d(0.5, 0.5, 0), 0.25))
     add_3dm_object(model, r.Brep.CreateTrimmedPlane(r.Plane.WorldXY(), circle), "disc")
-    tube = r.Extrusion.Create(r.NurbsCurve.CreateFromCircle(r.Circle(r.Point3d(0, 0, 0), 2.0)),
-                              3.0, True)
-    assert tube.AddInnerProfile(r.NurbsCurve.CreateFromCircle(r.Circle(r.Point3d(0.3, 0, 0), 0.5)))
-    add_3dm_object(model, tube, "tube")
+    # rhino3dm 8.35 places an Extrusion's inner profile away from where it is given: (0, 2.3)
+    # lands inside the outer circle, (0.3, 0) across it (caps with crossing loops: skipped)
+    for name, centre in (("tube", (0, 2.3, 0)), ("crossed", (0.3, 0, 0))):
+        tube = r.Extrusion.Create(
+            r.NurbsCurve.CreateFromCircle(r.Circle(r.Point3d(0, 0, 0), 2.0)), 3.0, True)
+        assert tube.AddInnerProfile(r.NurbsCurve.CreateFromCircle(r.Circle(r.Point3d(*centre),
+                                                                           0.5)))
+        add_3dm_object(model, tube, name)
     flipped = r.Brep.CreateFromBox(r.Box(r.BoundingBox(0, 0, 0, 1, 2, 3)))
     flipped.Flip()
     add_3dm_object(model, flipped, "flipped")
@@ -74,10 +79,12 @@ def objects(model):
 
 def test_what_is_read_and_reported(written):
     _, entities, report, _ = written
-    assert report == ["skipped 1 x Point: not geometry the engine reads"]
+    assert report == ["skipped 2 x Brep face: trimming loop 0 (outer) crosses or touches "
+                      "trimming loop 1 (hole)", "skipped 1 x Point: not geometry the engine reads"]
     assert sorted(entities) == sorted(
         ["sphere", "patch", "disc.face0", "circle"] + [f"box.face{k}" for k in range(6)]
-        + [f"flipped.face{k}" for k in range(6)] + [f"tube.face{k}" for k in range(4)])
+        + [f"flipped.face{k}" for k in range(6)] + [f"tube.face{k}" for k in range(4)]
+        + ["crossed.face0", "crossed.face1"])  # its walls; its caps cross
     meta = entities["sphere"].meta
     assert (meta["units"], meta["unit_scale"], meta["source_format"]) == ("mm", 1e-3, "3dm")
 
