@@ -1,7 +1,9 @@
 """File > Import of CAD files (operators/import_cad.py) in the real bpy, the extension installed
 from its zip: pyiges's impeller (IGES, millimetres) becomes 247 objects with their trims kept
-on them, scaled to the scene's metres; a .3dm written by rhino3dm; the menu entries; a
-corrupted file is one error and the scene is unchanged; the import is one undo step."""
+on them, scaled to the scene's metres; a .3dm written by rhino3dm; the teapot as STEP written
+by OpenCASCADE (tests/data/teapot_occ.stp) as 32 objects in one undo step, and a STEP face with
+its holes (tests/data/trimmed_occ.stp) keeping its trims; the menu entries; a corrupted file is
+one error and the scene is unchanged; the import is one undo step."""
 import pathlib
 import re
 import time
@@ -12,6 +14,7 @@ import rhino3dm as r
 from pyiges import examples
 
 IMPELLER = pathlib.Path(examples.impeller)
+DATA = pathlib.Path(__file__).resolve().parents[1] / "data"
 
 
 def scene_state(bpy):
@@ -111,6 +114,39 @@ def test_the_import_is_one_undo_step(bpy, small_3dm):
     with bpy.context.temp_override(window=bpy.context.window_manager.windows[0]):
         assert bpy.ops.ed.undo() == {'FINISHED'}
     assert scene_state(bpy) == before
+
+
+def test_the_teapot_from_step_is_32_objects_in_one_undo_step(bpy):
+    from offset_inspector.core.formats import step
+    bpy.ops.ed.undo_push(message="before")
+    before = scene_state(bpy)
+    path = DATA / "teapot_occ.stp"
+    assert bpy.ops.offset_inspector.import_cad('EXEC_DEFAULT', True,
+                                               filepath=str(path)) == {'FINISHED'}
+    objects = sorted(bpy.context.selected_objects, key=lambda o: o.name)
+    assert len(objects) == len(bpy.data.objects) - len(before[0]) == 32
+    read, _ = step.read(path)
+    by_name = {e.name: e for e in read}
+    for obj in objects:
+        (entity,) = stored(obj)
+        assert entity.meta["scale_to_scene"] == 0.001 and entity.meta["units"] == "mm"
+        assert np.allclose(entity.points, by_name[entity.name].points * 0.001, rtol=1e-12,
+                           atol=1e-15)
+    with bpy.context.temp_override(window=bpy.context.window_manager.windows[0]):
+        assert bpy.ops.ed.undo() == {'FINISHED'}
+    assert scene_state(bpy) == before
+
+
+def test_a_step_face_with_holes_keeps_its_trims(bpy):
+    from offset_inspector.core.formats import step
+    path = DATA / "trimmed_occ.stp"
+    assert bpy.ops.offset_inspector.import_cad(filepath=str(path)) == {'FINISHED'}
+    (obj,) = bpy.context.selected_objects
+    (entity,) = stored(obj)
+    (source,), _ = step.read(path)
+    assert [len(loop) for loop in entity.trims] == [len(loop) for loop in source.trims] == [4, 5, 1]
+    for a, b in zip(entity.trims, source.trims, strict=True):
+        assert all(np.array_equal(x.points, y.points) for x, y in zip(a, b, strict=True))
 
 
 def test_file_import_has_an_entry_per_format(bpy, addon):
