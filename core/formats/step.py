@@ -15,7 +15,8 @@ SURFACE_CURVE / SEAM_CURVE (or a PCURVE) with a PCURVE on the face's surface, wh
 DEFINITIONAL_REPRESENTATION holds a 2-D B_SPLINE_CURVE_WITH_KNOTS (the rational complex form
 too), POLYLINE or LINE (a LINE's ends: its neighbours' ends, or its intersection with the
 neighbouring LINE); the edge runs along its curve when the ORIENTED_EDGE's orientation equals
-the EDGE_CURVE's same_sense (ISO 10303-42 Sec. 4.4.5), a FACE_BOUND with orientation .F.
+the EDGE_CURVE's same_sense (ISO 10303-42 Sec. 4.4.5; of a SEAM_CURVE's two pcurves the one
+with the face on its left), a FACE_BOUND with orientation .F.
 reversed, the FACE_OUTER_BOUND first; every curve's ends must be its edge's vertices on the
 surface. The loops are oriented and checked by formats.trims.prepare (closed, inside the
 domain, not crossing: a face whose loops fail is skipped with the reason). A bound without a
@@ -363,8 +364,9 @@ class _Model:
         return candidates, *(vertices if forward else vertices[::-1])
 
     def loop(self, loop_ref, surface, basis, label):
-        """One EDGE_LOOP as a closed list of 2-D curves (LINE ends resolved, seams' pcurves
-        picked by continuity); NoTrims when a curve's ends are not its edge's vertices."""
+        """One EDGE_LOOP as a closed list of 2-D curves (LINE ends resolved; of a seam's
+        pcurves the one with the face on its left, _inward); NoTrims when a curve's ends are
+        not its edge's vertices."""
         loop = self.get(loop_ref, by=label)
         if "EDGE_LOOP" not in loop:
             raise NoTrims(f"a bound of {'/'.join(sorted(loop))}")
@@ -377,14 +379,11 @@ class _Model:
             return None, None
 
         chosen = [c[0][0] for c in edges]
-        for i, (candidates, _, _) in enumerate(edges):  # a seam: the pcurve that continues
+        (u0, u1), (v0, v1) = surface.domain
+        centre = np.array([0.5 * (u0 + u1), 0.5 * (v0 + v1)])
+        for i, (candidates, _, _) in enumerate(edges):  # a seam: two pcurves on the surface
             if len(candidates) > 1:
-                before = ends(chosen[i - 1])[1]
-                after = ends(chosen[(i + 1) % n])[0]
-                score = [sum(np.linalg.norm(a - b) for a, b in
-                             ((before, ends(c)[0]), (after, ends(c)[1])) if a is not None
-                             and b is not None) for c in candidates]
-                chosen[i] = candidates[int(np.argmin(score))]
+                chosen[i] = max(candidates, key=lambda c: _inward(c, centre))
         curves = []
         for i, item in enumerate(chosen):
             if isinstance(item, BSplineCurve):
@@ -430,6 +429,18 @@ class _Model:
         if outer is None:
             outer = int(np.argmax([abs(trim_loops.signed_area(lp)) for lp in loops]))
         return [loops[outer]] + loops[:outer] + loops[outer + 1:]
+
+
+def _inward(item, centre):
+    """How far the left of a pcurve (the face's side, ISO 10303-42: the face lies left of its
+    bounds' edges seen from its normal) points towards the domain's centre, at the curve's
+    middle (a LINE: at its origin): the seam's pcurve the loop runs is on the side it bounds."""
+    if isinstance(item, BSplineCurve):
+        point, tangent = item.derivatives([np.mean(item.domain)], 1)[:2, 0]
+    else:
+        _, point, tangent = item
+    left = np.array([-tangent[1], tangent[0]])
+    return float(np.dot(left, centre - point) / (np.linalg.norm(left) or 1.0))
 
 
 def _intersection(a, b):

@@ -27,13 +27,14 @@ def trimmed_area(surface, untrimmed=False, spans=16, nodes=16):
     """The area of the trimmed surface, integral of |S_u x S_v| over the (u, v) region, by
     Green's theorem: the integral of F dv around the loops (outer counter-clockwise, holes
     clockwise), F(u, v) the integral of |S_u x S_v| from u0 to u at v; Gauss-Legendre along
-    each curve's knot spans (cut in `spans`) and along u (for a surface of one span in u, where
-    |S_u x S_v| is smooth). `untrimmed`: around the domain's boundary instead."""
+    each curve's knot spans (cut in `spans`) and along u on each of the surface's knot spans
+    (where |S_u x S_v| is smooth). `untrimmed`: around the domain's boundary instead."""
     from offset_inspector.core.formats.iges import boundary_loop
     loops = [boundary_loop(surface.domain)] if untrimmed else surface.trims
     x, w = np.polynomial.legendre.leggauss(nodes)
     x, w = 0.5 * (x + 1.0), 0.5 * w  # on [0, 1]
-    u0 = surface.domain[0][0]
+    p, knots = surface.degree[0], surface.knots[0]
+    u_breaks = np.unique(knots[p:len(knots) - p])
     total = 0.0
     for curve in (c for loop in loops for c in loop):
         breaks = np.unique(curve.knots[curve.degree:len(curve.knots) - curve.degree])
@@ -43,11 +44,14 @@ def trimmed_area(surface, untrimmed=False, spans=16, nodes=16):
         t = (cuts[:-1, None] + lengths[:, None] * x).ravel()
         weight = (lengths[:, None] * w).ravel()
         point, tangent = curve.derivatives(t, 1)[:2]
-        u = u0 + (point[:, 0, None] - u0) * x  # the inner rule on [u0, u(t)]
-        v = np.broadcast_to(point[:, 1, None], u.shape)
+        # the inner rule on [u0, u(t)], cut at the surface's knots: (points, spans, nodes)
+        lo = np.minimum(u_breaks[None, :-1], point[:, 0, None])
+        hi = np.minimum(u_breaks[None, 1:], point[:, 0, None])
+        u = lo[..., None] + (hi - lo)[..., None] * x
+        v = np.broadcast_to(point[:, 1, None, None], u.shape)
         ders = surface.derivatives(u.ravel(), v.ravel(), 1)
         jacobian = np.linalg.norm(np.cross(ders[1, 0], ders[0, 1]), axis=1).reshape(u.shape)
-        inner = (jacobian * w).sum(axis=1) * (point[:, 0] - u0)
+        inner = ((jacobian * w).sum(axis=2) * (hi - lo)).sum(axis=1)
         total += float(np.sum(inner * tangent[:, 1] * weight))
     return total
 

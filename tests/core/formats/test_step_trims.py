@@ -4,7 +4,7 @@ requirement: skipped, saying so, where it is not installed): a teapot patch with
 bound the natural boundary (LINE pcurves). The trimmed area of what step.read makes equals
 OpenCASCADE's own face area (BRepGProp) within 1e-6 relative, and the file OpenCASCADE writes
 today reads the same as the copy shipped in tests/data (test_step_file.py reads that one on
-every machine)."""
+every machine). A band of a closed cylinder reads its SEAM_CURVE's pcurves on their sides."""
 import numpy as np
 import pytest
 
@@ -16,7 +16,7 @@ from .test_step_file import CURVED_HOLE, POLYGON_HOLE, TRIMMED_STEP, trimmed_are
 pytest.importorskip("OCP", reason="OpenCASCADE (cadquery-ocp, bench/requirements-bench.txt) "
                                   "writes these tests' STEP files")
 
-from .test_step import occ_surface, write_step  # noqa: E402 (needs OCP)
+from .test_step import occ_area, occ_surface, write_step  # noqa: E402 (needs OCP)
 
 
 def occ_bspline_2d(points, degree):
@@ -84,3 +84,29 @@ def test_the_trimmed_area_is_opencascades(tmp_path):
     for ours, theirs in zip(surface.trims, shipped.trims, strict=True):
         for a, b in zip(ours, theirs, strict=True):
             assert np.array_equal(a.points, b.points) and np.array_equal(a.knots, b.knots)
+
+
+def test_a_seam_face_takes_the_pcurve_on_its_side(tmp_path):
+    """A band of a closed B-spline cylinder (OpenCASCADE's exact conversion, rational): its one
+    loop runs along v = 0.5, up the seam at u = 2 pi, back along v = 2.5 and down the seam at
+    u = 0; the SEAM_CURVE's two pcurves, each taken where the face is on its left."""
+    import math
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
+    from OCP.Geom import Geom_CylindricalSurface, Geom_RectangularTrimmedSurface
+    from OCP.GeomConvert import GeomConvert
+    from OCP.gp import gp_Ax3
+    radius, band = 2.0, (0.5, 2.5)
+    cylinder = GeomConvert.SurfaceToBSplineSurface_s(Geom_RectangularTrimmedSurface(
+        Geom_CylindricalSurface(gp_Ax3(), radius), 0.0, 2 * math.pi, 0.0, 3.0))
+    assert cylinder.IsUClosed()
+    face = BRepBuilderAPI_MakeFace(cylinder, 0.0, 2 * math.pi, *band, 1e-9).Face()
+    path = write_step(tmp_path / "band.stp", [face])
+    assert "SEAM_CURVE" in path.read_text()
+    (surface,), report = step.read(path)
+    assert report == [] and surface.rational
+    (loop,) = surface.trims
+    us = sorted(float(c.points[:, 0].mean()) for c in loop if np.ptp(c.points[:, 0]) == 0)
+    assert us == pytest.approx([0.0, 2 * math.pi], abs=1e-11)  # the file's 12 digits
+    exact = 2 * math.pi * radius * (band[1] - band[0])
+    assert trimmed_area(surface) == pytest.approx(exact, rel=1e-10)
+    assert trimmed_area(surface) == pytest.approx(occ_area(face), rel=1e-6)
