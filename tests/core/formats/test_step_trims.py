@@ -4,7 +4,9 @@ requirement: skipped, saying so, where it is not installed): a teapot patch with
 bound the natural boundary (LINE pcurves). The trimmed area of what step.read makes equals
 OpenCASCADE's own face area (BRepGProp) within 1e-6 relative, and the file OpenCASCADE writes
 today reads the same as the copy shipped in tests/data (test_step_file.py reads that one on
-every machine). A band of a closed cylinder reads its SEAM_CURVE's pcurves on their sides."""
+every machine). A band of a closed cylinder reads its SEAM_CURVE's pcurves on their sides; a
+hole a boolean cut by a cylinder makes (OpenCASCADE's approximated pcurves) has OpenCASCADE's
+area too."""
 import numpy as np
 import pytest
 
@@ -110,3 +112,30 @@ def test_a_seam_face_takes_the_pcurve_on_its_side(tmp_path):
     exact = 2 * math.pi * radius * (band[1] - band[0])
     assert trimmed_area(surface) == pytest.approx(exact, rel=1e-10)
     assert trimmed_area(surface) == pytest.approx(occ_area(face), rel=1e-6)
+
+
+def test_a_hole_cut_by_a_cylinder_has_opencascades_area(tmp_path):
+    """A boolean cut (BRepAlgoAPI_Cut) of teapot patch 5 by a cylinder along its normal at
+    (0.5, 0.5): the hole's pcurves are OpenCASCADE's own approximations of the intersection."""
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeCylinder
+    from OCP.TopAbs import TopAbs_FACE
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS
+    from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
+    from .test_step import face
+    patch = bpt.read(TEAPOT)[5]
+    centre, normal = patch.evaluate([0.5], [0.5])[0], patch.normals([0.5], [0.5])[0][0]
+    cylinder = BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(*(centre - 2 * normal)),
+                                               gp_Dir(*normal)), 0.3, 4.0).Shape()
+    explorer = TopExp_Explorer(BRepAlgoAPI_Cut(face(occ_surface(patch)), cylinder).Shape(),
+                               TopAbs_FACE)
+    faces = []
+    while explorer.More():
+        faces.append(TopoDS.Face(explorer.Current()))
+        explorer.Next()
+    (cut,) = faces
+    (surface,), report = step.read(write_step(tmp_path / "cut.stp", [cut]))
+    assert report == [] and len(surface.trims) == 2
+    assert trimmed_area(surface) == pytest.approx(occ_area(cut), rel=1e-6)
+    assert trimmed_area(surface) < trimmed_area(surface, untrimmed=True)
