@@ -189,7 +189,9 @@ def test_values_beyond_the_tolerance_show_in_the_one_colour_with_their_swatch(sc
     inside = disc(scene, camera, *spheres[0], 0.8)
     ratio = colour[inside] / np.asarray(scales.OVER_COLOR[:3])
     shade = np.median(ratio, axis=1)
-    assert np.all(np.abs(ratio - shade[:, None]) < 0.05) and shade.max() > 0.97
+    # one hue everywhere (to the noise of a few samples: 0.04 of it on 5.0.1, 0.06 on 4.2.23's
+    # Cycles), the brightest point the colour itself
+    assert np.all(np.abs(ratio - shade[:, None]) < 0.08) and shade.max() > 0.97
     assert shade.min() > 1.0 - render.SHADE - 0.01
     column, row = frame_pixels(pixels)
     x0, x1 = legend.SWATCH_X
