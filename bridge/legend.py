@@ -9,6 +9,8 @@ the picture (the camera's shift_y followed); sizes are fractions of the half hei
 is a flat mesh parented to the camera just beyond its near clipping plane, coloured through its
 `oi_color` attribute (the pictures show attribute colours; Cycles emits them unlit).
 """
+import math
+
 import bpy
 import numpy as np
 
@@ -24,6 +26,7 @@ PANEL_COLOR = (0.03, 0.03, 0.035, 1.0)
 # the scale legend's layout (frame coordinates; text rows by their centre line): [caption], title,
 # the bar with its end values beside it, one note line; the panel fits around what is drawn
 PANEL_HALF_WIDTH, PANEL_MARGIN, PANEL_BOTTOM = 0.62, 0.04, -0.99
+PANEL_STEP = 0.02         # the panel's half width is a multiple of this (10 pixels at 960)
 CAPTION_Y, TITLE_Y, NOTE_Y = -0.61, -0.70, -0.925
 BAR_X, BAR_Y = (-0.55, 0.55), (-0.845, -0.765)
 ENDS_Y = 0.5 * (BAR_Y[0] + BAR_Y[1])
@@ -131,6 +134,9 @@ def panel(overlay, first, caption=None):
         obj.data.vertices.foreach_get("co", xs)
         reach = max(reach, float(np.abs(xs[0::3]).max(initial=0.0)) / overlay.half_width
                     + PANEL_MARGIN)
+    # rounded up to PANEL_STEP: the glyphs' meshes differ by a fraction of a pixel between
+    # Blender versions (4.2.23 / 4.5.18), the panel must not
+    reach = math.ceil(reach / PANEL_STEP - 1e-9) * PANEL_STEP
     overlay.box(PANEL_COLOR, -reach, reach, PANEL_BOTTOM, top, depth=1.002)
 
 

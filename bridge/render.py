@@ -76,7 +76,9 @@ def _camera_object(scene, lens):
 
 def setup_workbench(scene, color_type="OBJECT", resolution=(960, 540)):
     """Workbench with studio light, soft shadows and cavity; colour from `color_type`
-    ('OBJECT': each object's colour, 'VERTEX': the active colour attribute, 'MATERIAL')."""
+    ('OBJECT': each object's colour, 'VERTEX': the active colour attribute, 'MATERIAL'). No
+    specular highlights: they whiten a map's colours, and Blender 4.2.23 and 4.5.18 light a
+    flat legend panel's specular differently (up to 9/255 at its far end)."""
     scene.render.engine = "BLENDER_WORKBENCH"
     scene.render.resolution_x, scene.render.resolution_y = resolution
     scene.render.resolution_percentage = 100
@@ -86,7 +88,7 @@ def setup_workbench(scene, color_type="OBJECT", resolution=(960, 540)):
     shading.light = "STUDIO"
     shading.studio_light = "Default"
     shading.color_type = color_type
-    shading.show_specular_highlight = True
+    shading.show_specular_highlight = False
     shading.show_shadows = True
     shading.shadow_intensity = 0.35
     shading.show_cavity = True
