@@ -124,19 +124,17 @@ class Settings:
                    getattr(args, "methods", None) is not None, getattr(args, "engine", None),
                    getattr(args, "views", None))
 
-    def method_tolerance(self, method, surfaces):
-        """The tolerance a method is given: --tolerance, else 1e-3 of the bounding-box diagonal
-        of all the file's surfaces (one figure for the whole run, every method; the exact
-        method's grid is the one it asks for)."""
+    def tolerance_for(self, surfaces):
+        """The one tolerance every method of the run is given: --tolerance, else 1e-3 of the
+        bounding-box diagonal of all the file's surfaces (the exact method's grid is the one it
+        asks for)."""
         if self.tolerance is not None:
             return self.tolerance
         return default_tolerance(*surfaces)
 
     def used(self, surfaces):
         """The report's "settings": every setting of the run, given or defaulted."""
-        out = {"methods": list(self.methods),
-               "tolerance": self.tolerance if self.tolerance is not None
-               else default_tolerance(*surfaces)}
+        out = {"methods": list(self.methods), "tolerance": self.tolerance_for(surfaces)}
         if "exact" in self.methods:
             out["grid"] = "x".join(map(str, self.grid)) if self.grid else None
         if "pair" in self.methods:
@@ -214,15 +212,15 @@ def run_methods(surfaces, distance, settings=None, progress=None):
     a batch.progress.Progress, or None)."""
     settings = settings or Settings()
     runs = MethodRuns()
+    tolerance = settings.tolerance_for(surfaces)
     for method in settings.methods:
         stage = None if progress is None else progress.stage(f"offset {method}")
         if method == "pair":
-            pair_runs(surfaces, distance, settings.method_tolerance(method, surfaces), runs,
-                      stage)
+            pair_runs(surfaces, distance, tolerance, runs, stage)
             continue
         try:
             runs.results[method] = [offset.offset(
-                surfaces, method, distance, settings.method_tolerance(method, surfaces),
+                surfaces, method, distance, tolerance,
                 grid=settings.grid if method == "exact" else None, progress=stage)]
         except InputError as err:
             runs.refused[method] = str(err)

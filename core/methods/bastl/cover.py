@@ -401,11 +401,10 @@ def _angle_cover(sub_normal, a, contact, d_matrix, singular=None, extra=None):
     size = max(np.ptp(xi[finite], axis=0).max(), 1e-9) if np.any(finite) else 1.0
     # the antipodes -Gamma (at -xi / |xi|^2) must stay outside
     anti = -xi / np.sum(xi * xi, axis=1)[:, None]
-    chosen = _admissible_angles(candidates, xi, anti, size, grad, sign)
-    if chosen is None:
+    vertices = _admissible_angles(candidates, xi, anti, size, grad, sign)
+    if vertices is None:
         return None
     # prefer covers on which b^T D b keeps one sign (positive weights, one piece)
-    vertices = chosen
     bn, wb = _numerators(pole, frame, vertices, np.array([0.0, 0.0, 1.0]))
     q, _ = divide_by_w(quadratic_form(bn, 2, d_matrix), 4)
     definite = np.all(q > 0, axis=0) | np.all(q < 0, axis=0)

@@ -233,12 +233,11 @@ def _offset_with_meta(patch, distance, tolerance, source_patch, source, pieces=N
     pieces when already made (congruence.moved_pieces), else offset_patch makes them."""
     if pieces is None:
         pieces = offset_patch(patch, distance, source_patch=source_patch)
-    for piece in pieces:
-        piece.meta["source_patch"] = source_patch
     spline = patch.meta.get("role") == "approximation"
     for piece in pieces:
         piece.meta.update({"method": "exact", "distance": distance, "tolerance": tolerance,
-                           "source": source, "exact_for": patch.name})
+                           "source": source, "exact_for": patch.name,
+                           "source_patch": source_patch})
         if spline:
             piece.meta["spline_distance"] = float(patch.meta["spline_distance"])
         else:
