@@ -13,8 +13,9 @@ Source state: `shape_fingerprint` (a hash of the splines' control points and wei
 point counts, orders and knot modes) is stored with the data of a SURFACE / CURVE object, and
 `source_state` (the shape's hash, or a mesh's stored data, with the matrix_world) on every
 inspection mesh made from it (bridge.inspection). Stored data whose object was edited or moved
-since is stale (`is_stale`): `load` then reads the splines again (or moves the data: a move
-alone keeps it exact, trims and all), and `reconvert_stale` stores that for the operators.
+since is outdated (`stored_data_outdated`): `load` then reads the splines again (or moves the
+data: a move alone keeps it exact, trims and all), and `reconvert_stale` stores that for the
+operators.
 """
 import hashlib
 
@@ -212,7 +213,7 @@ def _moved(obj):
         np.array(list(stored), dtype=float), np.array(obj.matrix_world, dtype=float).ravel())
 
 
-def is_stale(obj):
+def stored_data_outdated(obj):
     """A SURFACE / CURVE object whose stored data no longer is what its splines and placement
     give: edited (shape_fingerprint) or moved since it was stored (data stored before the
     shape was kept counts as edited only when moved)."""
@@ -221,10 +222,10 @@ def is_stale(obj):
 
 
 def reconvert_stale(objects):
-    """Store again the data of those `objects` that are stale (is_stale), as `load` reads
-    them now; their names in name order. InputError (nothing stored) for one that cannot be
-    read."""
-    stale = sorted((obj for obj in objects if is_stale(obj)), key=lambda o: o.name)
+    """Store again the data of those `objects` whose stored data is outdated
+    (stored_data_outdated), as `load` reads them now; their names in name order. InputError
+    (nothing stored) for one that cannot be read."""
+    stale = sorted((obj for obj in objects if stored_data_outdated(obj)), key=lambda o: o.name)
     fresh = [(obj, load(obj)) for obj in stale]
     for obj, entities in fresh:
         store(obj, entities)

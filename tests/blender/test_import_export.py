@@ -76,7 +76,7 @@ def test_convert_stores_the_data_and_changes_nothing_else(bpy, tmp_path):
         assert set(obj.keys()) == {nurbs_read.PROPERTY, nurbs_read.PLACEMENT_PROPERTY,
                                    nurbs_read.OWNER_PROPERTY, nurbs_read.SHAPE_PROPERTY}
         assert obj[nurbs_read.SHAPE_PROPERTY] == nurbs_read.shape_fingerprint(obj)
-        assert not nurbs_read.is_stale(obj)
+        assert not nurbs_read.stored_data_outdated(obj)
         assert obj[nurbs_read.OWNER_PROPERTY] == obj.name
         np.testing.assert_array_equal(np.reshape(obj[nurbs_read.PLACEMENT_PROPERTY], (4, 4)),
                                       matrix)

@@ -54,10 +54,10 @@ def test_an_edited_control_point_is_re_converted_and_the_inspection_follows(bpy,
     nurbs_read, inspection = addon.bridge.nurbs_read, addon.bridge.inspection
     mesh = bpy.data.objects[f"{patch.name} inspection"]
     before = vertices(mesh)[:, 2].max()
-    assert not inspection.is_stale(mesh) and not nurbs_read.is_stale(patch)
+    assert not inspection.is_stale(mesh) and not nurbs_read.stored_data_outdated(patch)
     assert addon.ui.panel.stale_marks(bpy.context.scene) == []
     raise_point(patch, 5, 1.0)  # an inner point of the 4 x 4 net
-    assert nurbs_read.is_stale(patch) and inspection.is_stale(mesh)
+    assert nurbs_read.stored_data_outdated(patch) and inspection.is_stale(mesh)
     assert addon.ui.panel.stale_marks(bpy.context.scene) == [
         f"{mesh.name}: stale, {patch.name} changed since painted"]
     capfd.readouterr()
@@ -68,7 +68,7 @@ def test_an_edited_control_point_is_re_converted_and_the_inspection_follows(bpy,
     after = vertices(mesh)
     assert after[:, 2].max() > before + 0.2  # the raised point pulls the surface up
     np.testing.assert_allclose(after, expected_vertices(patch), atol=1e-5)
-    assert not nurbs_read.is_stale(patch) and not inspection.is_stale(mesh)
+    assert not nurbs_read.stored_data_outdated(patch) and not inspection.is_stale(mesh)
     assert addon.ui.panel.stale_marks(bpy.context.scene) == []
     (stored,) = nurbs_read.load(patch)  # the data kept is the edited surface's
     (fresh,) = nurbs_read.entities_from_object(patch)
