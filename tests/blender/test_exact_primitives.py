@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from ..core.methods.bastl.test_exact_offset import (SPHERE_3, SPHERE_28, TORUS_5, TORUS_10,
-                                                    TORUS_22, assert_covers, assert_exact)
+                                                    TORUS_22, TORUS_55, assert_covers,
+                                                    assert_exact)
 
 
 @pytest.fixture
@@ -72,6 +73,20 @@ def test_sphere_torus_cylinder_and_edited_patch_triangles_offset_exactly(spline_
     patch = spline_of("surface", edit=lift_a_point)
     for number in (0, 5):
         offsets_are_exact(patch[number], (0.1, -0.1))
+
+
+def test_blender_s_float32_torus_has_no_flagged_triangle(spline_of):
+    """Blender's torus as Blender stores it (float32 control points), at the default 4 x 4
+    grid: triangle 55 is the core tests' TORUS_55 (its parabolic polynomial's tiny top terms
+    gave a false line across it: 32 parts left out, flagged), offset in one exact covering
+    piece at d = +-0.1; and no triangle of the 64 is flagged."""
+    from offset_inspector.core.methods.bastl import exact_offset
+    torus = spline_of("torus")
+    np.testing.assert_allclose(torus[55].points, TORUS_55, atol=1e-12, rtol=0)
+    offsets_are_exact(torus[55], (0.1, -0.1))
+    for triangle in torus:
+        pieces = exact_offset.offset_patch(triangle, 0.1)
+        assert not any(p.meta.get("flags") for p in pieces), triangle.name
 
 
 def test_the_engine_tests_blender_sphere_is_blender_s(bpy):

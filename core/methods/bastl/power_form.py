@@ -10,13 +10,14 @@ from math import factorial
 import numpy as np
 
 from ...splines.differential import cross
-from ...splines.triangular import TriangularBezier
+from ...splines.triangular import TriangularBezier, lattice_points
 from ...splines.types import Array, ArrayLike, Matrix, Points, Values
 
 PowerForm = dict[str, Points]  # a(u, v) = sum a_ij u^i v^j (Eq. 3): keys '20' ... '00', each (3,)
 Line = Array  # a line alpha u + beta v + gamma = 0 of the (u, v) plane: (alpha, beta, gamma)
 
 DEVELOPABLE_TOLERANCE = 1e-10  # relative size of the parabolic polynomial of a developable patch
+LINE_RESIDUAL = 1e-6        # largest |P| on a root line near the domain, relative to max |P| there
 
 
 def power_coefficients(patch: TriangularBezier) -> PowerForm:
@@ -171,12 +172,36 @@ def parabolic_lines(poly: Array) -> list[Line]:
     In a rotated frame (x, y) where the top-degree form F has F(1, 0) != 0, F = F(1, 0)
     prod (x - rho_i y); for each real direction rho of multiplicity m, substituting
     x = r + rho y makes the coefficient of y^(k - m) a degree-m polynomial in r whose real roots
-    are the lines x - rho y = r of that direction."""
+    are the lines x - rho y = r of that direction (_top_form_lines).
+
+    Where the top-degree terms are tiny (1e-8 of the others: a line far away) they carry the
+    rounding of the cancellation that made them, the directions rho are off by as much, and
+    the coefficient of y^(k - m) picks up that error times the lower terms: Blender's torus as
+    Blender stores it (float32, 4 x 4 grid), triangle 55, P = 1 + u + v + 1e-8 (v^2 - u^2),
+    gave the line u + v = 0.55 across the domain, on which P is 1.5 (the patch was cut along
+    it, 32 parts of its sub-triangles left out), and not u + v = -1 near which P vanishes. A
+    line is kept only where P vanishes on it near the domain (_vanishes_on); when one is not,
+    the lines of P without its terms above degree k - 1, k - 2 ... are tried too (those terms
+    move its zero set near the domain by about their size), each kept where the whole P
+    vanishes on it."""
     i, j = np.indices(poly.shape)
     degrees = [dd for dd in range(4) if np.any(np.abs(poly[i + j == dd]) > 1e-9)]
     if not degrees or max(degrees) == 0:
         return []
-    k = max(degrees)
+    lines = []
+    for k in range(max(degrees), 0, -1):
+        found = _top_form_lines(poly, k)
+        held = [line for line in found if _vanishes_on(poly, line)]
+        lines += [line for line in held
+                  if not any(np.allclose(line, old, atol=1e-6) for old in lines)]
+        if len(held) == len(found):
+            break                      # every line of this degree's reading holds
+    return lines
+
+
+def _top_form_lines(poly: Array, k: int) -> list[Line]:
+    """The lines of parabolic_lines' reading of P from its terms of degree k (its top form)
+    down, without their check."""
     angles = np.linspace(0, np.pi, 64, endpoint=False)
     powers = np.arange(k + 1)
     top = (np.cos(angles)[:, None] ** powers * np.sin(angles)[:, None] ** (k - powers)) \
@@ -206,3 +231,18 @@ def parabolic_lines(poly: Array) -> list[Line]:
             if not any(np.allclose(line, old, atol=1e-6) for old in lines):
                 lines.append(line)
     return lines
+
+
+def _vanishes_on(poly: Array, line: Line, reach: float = 1.5, samples: int = 13) -> bool:
+    """Whether the polynomial P (power form P[i, j] u^i v^j) is 0 on the line (unit normal
+    form) near the domain triangle: |P| at `samples` points within `reach` of the foot of the
+    centroid's perpendicular (the domain lies within 0.75 of its centroid) at most
+    LINE_RESIDUAL of max |P| on a lattice of the domain."""
+    normal, offset = line[:2], line[2]
+    centroid = np.array([1 / 3, 1 / 3])
+    foot = centroid - (centroid @ normal + offset) * normal
+    along = foot + np.linspace(-reach, reach, samples)[:, None] * np.array([-normal[1], normal[0]])
+    u, v = lattice_points(8)
+    scale = np.max(np.abs(np.polynomial.polynomial.polyval2d(u, v, poly)))
+    residual = np.abs(np.polynomial.polynomial.polyval2d(along[:, 0], along[:, 1], poly))
+    return bool(np.max(residual) <= LINE_RESIDUAL * scale)

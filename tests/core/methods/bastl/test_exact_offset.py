@@ -574,6 +574,66 @@ def test_blender_torus_at_the_tolerance_grid_offsets_in_few_exact_covering_piece
         assert_covers(patch, pieces, distance, steps=60)
 
 
+# Blender's torus as Blender stores it (float32 control points), 4 x 4 grid, triangle 55 (on
+# the outer equator): its parabolic polynomial is 1 + u + v + 1e-8 (v^2 - u^2) to 1e-8
+TORUS_55 = [[-0.9671274353873838, -1.1821923773247534e-08, 8.592346629773673e-17],
+            [-0.9671274197514496, 0.9671273519998772, -1.1102230246251565e-16],
+            [-1.9892373255725262e-08, 0.9671273632905923, -4.163336342344337e-17],
+            [-0.9671274275694165, 0.4835636700889767, 0.12087947092036916],
+            [-0.4835637198219113, 0.9671273576452348, 0.12087947129928145],
+            [-0.6648829176125441, 0.664882858574915, 0.18131920670852736]]
+
+
+def polynomial_values(poly, u, v):
+    return np.polynomial.polynomial.polyval2d(u, v, poly)
+
+
+def test_a_parabolic_polynomial_with_tiny_top_terms_gives_its_true_line():
+    """Blender's float32 torus, triangle 55: the top-degree terms of P (1e-8) decided the
+    lines' directions, off by their rounding, and the line read was u + v = 0.55 across the
+    domain (P = 1.5 there): Algorithm 1 cut the elliptic patch along it and 32 parts of its
+    sub-triangles were left out (61 flagged pieces, 7 s). Now the one line is the one near
+    which P vanishes, outside the domain (u + v = -1), P keeps its sign on the domain and the
+    patch is offset in one exact, covering piece."""
+    patch = TriangularBezier.canonical(2, TORUS_55, name="torus.55")
+    poly = parabolic_polynomial(power_coefficients(patch))
+    s, t = lattice(20)
+    assert np.all(polynomial_values(poly, s, t) > 0.5)         # elliptic all over
+    lines = parabolic_lines(poly)
+    assert len(lines) == 1
+    np.testing.assert_allclose(lines[0], np.array([1, 1, 1]) / np.sqrt(2), atol=1e-7)
+    assert subdivide_along_parabolic_lines(lines)[0].tolist() == IDENTITY_TRIANGLE.tolist()
+    for distance in (0.1, -0.1):
+        pieces = eo.offset_patch(patch, distance)
+        assert len(pieces) == 1 and not pieces[0].meta.get("flags")
+        assert_exact(patch, pieces, distance, steps=40)
+        assert_covers(patch, pieces, distance, steps=40)
+
+
+@settings(max_examples=20)
+@given(st.sampled_from(["elliptic", "hyperbolic", "crossing"]), st.integers(0, 10 ** 6))
+def test_parabolic_lines_of_rounded_patches_are_lines_where_p_vanishes(kind, seed):
+    """A random quadratic triangle's control points rounded to float32 (as Blender stores
+    them): every line parabolic_lines gives is one on which P vanishes near the domain (1e-6
+    of its size there), and a crossing patch's parabolic line is still found, within 1e-6 of
+    the unrounded patch's (the reading from the top-degree terms found only lines 1e5 away:
+    the patch was split and parts left out)."""
+    patch = random_quadratic(np.random.default_rng(seed), kind)
+    rounded = TriangularBezier.canonical(2, patch.points.astype(np.float32).astype(float))
+    poly = parabolic_polynomial(power_coefficients(rounded))
+    s, t = lattice(8)
+    size = np.max(np.abs(polynomial_values(poly, s, t)))
+    lines = parabolic_lines(poly)
+    for line in lines:
+        foot = np.array([1, 1]) / 3 - (line[:2] @ [1 / 3, 1 / 3] + line[2]) * line[:2]
+        along = foot + np.linspace(-1, 1, 9)[:, None] * [-line[1], line[0]]
+        assert np.max(np.abs(polynomial_values(poly, along[:, 0], along[:, 1]))) < 1e-6 * size
+    if kind == "crossing":
+        (true,) = parabolic_lines(parabolic_polynomial(power_coefficients(patch)))
+        assert any(min(np.abs(line - true).max(), np.abs(line + true).max()) < 1e-6
+                   for line in lines)
+
+
 @pytest.mark.parametrize("distance", [0.5, -0.5])
 def test_blender_sphere_triangle_offset_stays_over_its_triangle(distance):
     """Triangle 28 of Blender's sphere (radius 2, 3 x 4 spline): the normals along its edge
