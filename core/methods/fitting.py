@@ -16,7 +16,7 @@ from ..splines.bspline import BSplineSurface
 from ..geometry import nearest
 from ..splines.differential import cross, curvatures, norm
 from ..geometry.nearest import offset_points
-from ..splines.triangular import TriangularBezier, lattice_points
+from ..splines.triangular import TriangularBezier, bernstein_values, lattice_points
 from ..splines.types import (Array, ArrayLike, ControlPoints, Indices, Interval, Mask, Parameters,
                              Points, Values)
 
@@ -395,28 +395,34 @@ def measure_grid(result: object, source: BSplineSurface,
 
 
 def refined_where_it_matters(bound: Values, nearest: Callable[[Indices], Values],
-                             tolerance: float | None = None, floor: float | None = None) -> Values:
+                             tolerance: float | None = None, floor: float | None = None,
+                             rows: int = 1) -> Values:
     """Nearest-point distances of samples whose upper bounds `bound` (m,) are known (the
     same-parameter distances), refined by nearest(indices) -> distances only where that can
     matter: first the samples above 0.9 of the largest bound (above `floor`, a maximum already
     known, when given) and above the tolerance, then any sample whose bound still exceeds the
     largest distance found. A sample left unrefined has a bound at most that maximum, so the
     maximum is the one of refining every sample, and every sample above the tolerance is
-    refined (its figure decides a refinement). Returns the distances (m,): refined or bounds,
+    refined (its figure decides a refinement). rows: the samples are that many consecutive
+    rows of equal length, each with its own maximum (a quadratic spline's triangles,
+    quadratic_spline.offset_deviations). Returns the distances (m,): refined or bounds,
     never above the bounds."""
     dist = np.array(bound, dtype=float)
     if dist.size == 0:
         return dist
-    done = np.zeros(dist.size, dtype=bool)
-    todo = dist >= 0.9 * dist.max() if floor is None else dist > floor
+    table = dist.reshape(rows, -1)                   # a view: refining writes into dist
+    done = np.zeros(table.shape, dtype=bool)
+    todo = table >= 0.9 * table.max(axis=1, keepdims=True) if floor is None else table > floor
     if tolerance is not None:
-        todo |= dist > tolerance
+        todo |= table > tolerance
     while np.any(todo):
         idx = np.flatnonzero(todo)
         dist[idx] = np.minimum(nearest(idx), dist[idx])
-        done[idx] = True
-        top = dist[done].max() if floor is None else max(dist[done].max(), floor)
-        todo = ~done & (dist > top)
+        done.ravel()[idx] = True
+        top = np.max(table, axis=1, where=done, initial=-np.inf, keepdims=True)
+        if floor is not None:
+            top = np.maximum(top, floor)
+        todo = ~done & (table > top)
     return dist
 
 
@@ -558,16 +564,20 @@ def piece_distances(source: BSplineSurface, distance: float, pieces: Sequence[Tr
     The OffsetDistance's parts: piece k's samples result -> offset, and offset -> result the
     samples whose nearest point lies in its triangle (shared by the pieces of one triangle)."""
     lattice = barycentric_lattice(resolution)
-    part, uv, samples = [], [], []
-    sampled = {}    # pieces with the same trim polynomials (moved copies) share their samples
-    for k, piece in enumerate(pieces):  # loop over the pieces: their samples in the trims
-        key = tuple(id(poly) for poly in piece.trim)
-        if key not in sampled:
-            sampled[key] = trimmed_lattice(piece, lattice)
-        st = sampled[key]
-        part.append(np.full(len(st), k))
-        uv.append(np.column_stack(base_parameters(k, st[:, 0], st[:, 1])))
-        samples.append(piece.evaluate(st[:, 0], st[:, 1]))
+    groups = {}     # pieces with the same trim polynomials and degree (moved copies) share
+    for k, piece in enumerate(pieces):  # their samples and the Bernstein values there
+        groups.setdefault((tuple(id(poly) for poly in piece.trim), piece.degree), []).append(k)
+    part, uv, samples = ([None] * len(pieces) for _ in range(3))
+    for (_, degree), members in groups.items():   # loop over the groups: samples in the trims
+        st = trimmed_lattice(pieces[members[0]], lattice)
+        # the pieces at st: their homogeneous points by one Bernstein matrix (TriangularBezier.
+        # evaluate's product, all the group's pieces at once)
+        values = bernstein_values(degree, st[:, 0], st[:, 1]) @ np.array(
+            [pieces[k].homogeneous() for k in members])
+        for k, value in zip(members, values):
+            part[k] = np.full(len(st), k)
+            uv[k] = np.column_stack(base_parameters(k, st[:, 0], st[:, 1]))
+            samples[k] = value[:, :-1] / value[:, -1:]
     part, uv, samples = (np.concatenate(x) for x in (part, uv, samples))
     bound = norm(samples - offset_points(source, distance, uv[:, 0], uv[:, 1]))
     to_offset = refined_where_it_matters(

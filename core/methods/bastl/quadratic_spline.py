@@ -9,6 +9,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ...geometry import nearest
+from ..fitting import refined_where_it_matters
 from ...splines.bspline import BSplineSurface, bounding_box_diagonal, check_normals
 from ...errors import InputError
 from ...splines.triangular import (TriangularBezier, bernstein_values, canonical_indices,
@@ -498,10 +499,19 @@ def offset_deviations(surface: BSplineSurface, space: CrissCrossSpline, coeffici
     spline = SplineSurface.of_space(space, coefficients)
     from_spline = nearest.offset_points(spline, distance, uv[:, 0], uv[:, 1])
     from_surface = nearest.offset_points(surface, distance, uv[:, 0], uv[:, 1])
-    worst = np.zeros(len(uv))
-    for onto, points in ((surface, from_spline), (spline, from_surface)):
-        worst = np.maximum(worst, nearest.distances(onto, points, uv, distance)[0])
-    return worst.reshape(len(corners), len(s)).max(axis=1)
+
+    ways = ((surface, from_spline), (spline, from_surface))
+    # one Gauss-Newton step both ways from the same (u, v): upper bounds of the distances (a
+    # foot point never moves farther), close to them; then the steps to the end only where a
+    # point can be the largest of its triangle (fitting.refined_where_it_matters by rows)
+    first = [nearest.distances(onto, points, uv, distance, steps=1) for onto, points in ways]
+
+    def worst(index):
+        return np.maximum(*(nearest.distances(onto, points[index], feet[index], distance)[0]
+                            for (onto, points), (_, feet) in zip(ways, first)))
+    bounds = np.maximum(first[0][0], first[1][0])
+    return refined_where_it_matters(bounds, worst, rows=len(corners)).reshape(
+        len(corners), -1).max(axis=1)
 
 
 def adaptive_grid(surface: BSplineSurface, tolerance: float, distance: float,
@@ -730,8 +740,12 @@ def patch_distance_errors(surface: BSplineSurface, patches: Sequence[TriangularB
     guesses = np.einsum("lk,pkd->pld", bary,
                         np.array([p.meta["domain_triangle"] for p in patches], dtype=float))
     points, guesses = points.reshape(-1, 3), guesses.reshape(-1, 2)
-    dist, _ = nearest.distances(surface, points, guesses)
-    return dist.reshape(len(patches), len(bary)).max(axis=1)
+    # one Newton step from each guess: upper bounds (offset_deviations), then to the end where
+    # a point can be the largest of its patch
+    bounds, feet = nearest.distances(surface, points, guesses, steps=1)
+    return refined_where_it_matters(
+        bounds, lambda index: nearest.distances(surface, points[index], feet[index])[0],
+        rows=len(patches)).reshape(len(patches), -1).max(axis=1)
 
 
 def _lattice_points(patches, bary):

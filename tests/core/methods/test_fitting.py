@@ -224,8 +224,12 @@ def test_the_measure_finds_a_peak_between_its_grid_lines():
 
 
 @settings(max_examples=30, deadline=None)
-@given(st.integers(0, 2**32 - 1), st.floats(0.0, 1.0))
-def test_refining_where_it_matters_keeps_the_maximum_of_refining_everything(seed, tolerance):
+@given(st.integers(0, 2**32 - 1), st.floats(0.0, 1.0), st.sampled_from([1, 4, 20]))
+def test_refining_where_it_matters_keeps_the_maximum_of_refining_everything(seed, tolerance,
+                                                                            rows):
+    """The maximum of every row (rows of 200 / rows consecutive samples; one row: the
+    whole) is the one of refining every sample; no sample above its bound or below its
+    refined value; those above the tolerance refined; each refined once."""
     rng = np.random.default_rng(seed)
     bound = rng.uniform(0, 1, 200) ** rng.uniform(0.2, 5)
     refined = bound * rng.uniform(0, 1, 200) ** rng.uniform(0.1, 3)
@@ -234,8 +238,9 @@ def test_refining_where_it_matters_keeps_the_maximum_of_refining_everything(seed
     def nearest(index):
         asked.append(index)
         return refined[index]
-    got = fitting.refined_where_it_matters(bound, nearest, tolerance)
-    assert got.max() == refined.max()
+    got = fitting.refined_where_it_matters(bound, nearest, tolerance, rows=rows)
+    np.testing.assert_array_equal(got.reshape(rows, -1).max(axis=1),
+                                  refined.reshape(rows, -1).max(axis=1))
     assert np.all(got <= bound) and np.all(got >= refined)
     np.testing.assert_array_equal(got[bound > tolerance], refined[bound > tolerance])
     assert len(np.unique(np.concatenate(asked))) == sum(len(a) for a in asked)  # each once
