@@ -5,15 +5,15 @@ Paper: Bastl et al., Algorithm 2 (Eqs. 33-35). Notes: docs/methods/bastl.md.
 """
 import math
 from collections.abc import Callable
+from functools import lru_cache
 from dataclasses import dataclass, replace
 from typing import ClassVar
 
 import numpy as np
 
 from ...splines.differential import cross
-from ...splines.triangular import derivative_values
 from ...splines.types import Array, Matrix, Points, Values
-from .bernstein import (IDENTITY_TRIANGLE, _fixed_rows, _lattice, bernstein_multiply, divide_by_w,
+from .bernstein import (IDENTITY_TRIANGLE, _lattice, bernstein_multiply, divide_by_w,
                         quadratic_form)
 from .normals import EDGES, _unit
 
@@ -121,25 +121,39 @@ def cover_coordinates(cover: Cover, normals: Points) -> tuple[Values, Values]:
 def _boundary_normals(patch_normal, cluster_at=None, count=BOUNDARY_SAMPLES):
     """Unit normals along the three edges; with cluster_at (a (u, v) point on a parabolic
     line), samples crowd towards it geometrically and the point itself is left out."""
-    p = np.linspace(0.0, 1.0, count)
-    points = []
-    for edge in EDGES:
-        u, v = edge(p)
-        points.append(np.column_stack([u, v]))
-    uv = np.concatenate(points)
+    uv = _edge_samples(count, cluster_at is not None)
     if cluster_at is not None:
-        extra = []
-        geometric = np.geomspace(1e-7, 1.0, BOUNDARY_SAMPLES)
-        for corner in IDENTITY_TRIANGLE:
-            for other in IDENTITY_TRIANGLE:
-                if not np.array_equal(corner, other):
-                    extra.append(corner + geometric[:, None] * (other - corner))
-        uv = np.concatenate([uv] + extra)
-        keep = np.ones(len(uv), bool)
-        for point in np.atleast_2d(cluster_at):
-            keep &= np.linalg.norm(uv - point, axis=1) > 5e-8
-        uv = uv[keep]
+        uv = uv[_away_from(uv, np.atleast_2d(cluster_at), 5e-8)]
     return _unit(patch_normal(uv[:, 0], uv[:, 1])), uv
+
+
+def _away_from(uv, points, radius):
+    """Whether each sample (N, 2) is farther than `radius` from every point (K, 2): the
+    distances taken only for the samples within 2 radius of a point in the coordinate along
+    which the points spread most (sorted, np.searchsorted), the others being farther."""
+    axis = int(np.argmax(np.ptp(points, axis=0)))
+    coordinate = np.sort(points[:, axis])
+    near = np.flatnonzero(np.searchsorted(coordinate, uv[:, axis] + 2 * radius, "right")
+                          > np.searchsorted(coordinate, uv[:, axis] - 2 * radius, "left"))
+    away = np.ones(len(uv), bool)
+    away[near] = np.all(np.linalg.norm(uv[near, None] - points[None], axis=2) > radius, axis=1)
+    return away
+
+
+@lru_cache(maxsize=None)
+def _edge_samples(count, clustered):
+    """The (u, v) samples of _boundary_normals: `count` per edge (EDGES' order), with
+    clustered BOUNDARY_SAMPLES more from each corner towards each other corner geometrically
+    (1e-7 to 1); computed once (read-only)."""
+    p = np.linspace(0.0, 1.0, count)
+    parts = [np.column_stack(edge(p)) for edge in EDGES]
+    if clustered:
+        geometric = np.geomspace(1e-7, 1.0, BOUNDARY_SAMPLES)
+        parts += [corner + geometric[:, None] * (other - corner) for corner in IDENTITY_TRIANGLE
+                  for other in IDENTITY_TRIANGLE if not np.array_equal(corner, other)]
+    uv = np.concatenate(parts)
+    uv.flags.writeable = False
+    return uv
 
 
 def _support_triangle(points, normals_angles):
@@ -182,7 +196,9 @@ def _area(v):
 
 def _support_values(points, c, s):
     """h = max over the points of (c, s) . p for each direction (c, s) (any equal shapes)."""
-    return (points @ np.array([c.ravel(), s.ravel()])).max(axis=0).reshape(c.shape)
+    # directions by points, each row's max a contiguous reduction (points by directions
+    # reduced along its columns took twice as long)
+    return (np.array([c.ravel(), s.ravel()]).T @ points.T).max(axis=1).reshape(c.shape)
 
 
 _TRIPLES = []
@@ -220,8 +236,7 @@ def minimal_enclosing_triangle(points: Points) -> tuple[Points, Array]:
     must positively span the plane: every angular gap < pi), then a local search on the three
     angles with halving steps. Returns the vertices (3, 2) counter-clockwise."""
     angles = _grid_angles()
-    n = np.column_stack([np.cos(angles), np.sin(angles)])
-    h = (points @ n.T).max(axis=0)
+    h = _support_values(points, np.cos(angles), np.sin(angles))
     # area of the triangle of lines n_a . x = h_a: with D_ab = det(n_a, n_b),
     # area = (h1 D23 + h2 D31 + h3 D12)^2 / (2 |D12 D23 D31|)
     i, j, k, d12, d23, d31, denominator = _triples()
@@ -282,7 +297,7 @@ def _turn(vertices):
 def _widen_triangle(vertices, angles, points, margin):
     """Push each side of the triangle out to contain `points` with `margin` to spare."""
     n = np.column_stack([np.cos(angles), np.sin(angles)])
-    h = (points @ n.T).max(axis=0) + margin
+    h = _support_values(points, n[:, 0], n[:, 1]) + margin
     out = []
     for a, b in ((1, 2), (2, 0), (0, 1)):
         out.append(np.linalg.solve(np.array([n[a], n[b]]), [h[a], h[b]]))
@@ -320,8 +335,8 @@ def _triangle_cover(sub_normal, centre_normal, boundary=None):
     frame = _frame(pole)
     xi = stereographic(pole, frame, normals)
     vertices, angles = minimal_enclosing_triangle(xi)
-    dense = _boundary_normals_dense(sub_normal)[0] if boundary is None else boundary(
-        DENSE_SAMPLES)
+    dense = (_boundary_normals(sub_normal, count=DENSE_SAMPLES)[0] if boundary is None
+             else boundary(DENSE_SAMPLES))
     size = np.ptp(xi, axis=0).max()
     vertices = _widen_triangle(vertices, angles, np.concatenate([xi, stereographic(
         pole, frame, dense)]), COVER_MARGIN * size + 1e-12)
@@ -331,12 +346,6 @@ def _triangle_cover(sub_normal, centre_normal, boundary=None):
     if _turn(vertices) < 0:
         vertices = vertices[[1, 0, 2]]
     return Cover("triangle", pole, np.array(frame), vertices, [1.0, 1.0, 1.0])
-
-
-def _boundary_normals_dense(sub_normal):
-    p = np.linspace(0.0, 1.0, DENSE_SAMPLES)
-    uv = np.concatenate([np.column_stack(edge(p)) for edge in EDGES])
-    return _unit(sub_normal(uv[:, 0], uv[:, 1])), uv
 
 
 def _asymptotic_directions(a, contact_points, inward):
@@ -411,8 +420,8 @@ def _angle_cover(sub_normal, a, contact, d_matrix, singular=None, extra=None):
     # the spherical area decides among the definite ones (among all when none is): only
     # theirs is measured, in candidate order (the first of equal areas kept)
     group = np.flatnonzero(definite) if np.any(definite) else np.arange(len(vertices))
-    areas = np.sum(_sphere_jacobian(bn[:, group], wb[:, group], *_lattice(30),
-                                    lambda d: _fixed_rows(d, "centroids", 30)), axis=0)
+    areas = np.sum(_sphere_jacobian(vertices[group], np.array([0.0, 0.0, 1.0]), *_lattice(30)),
+                   axis=0)
     best = group[int(np.argmin(areas))]
     return Cover("angle", pole, np.array(frame), vertices[best], [0.0, 0.0, 1.0])
 
@@ -438,8 +447,7 @@ def _admissible_angles(candidates, xi, anti, size, grad, sign):
     det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
     inverse = np.stack([np.column_stack([e2[:, 1], -e2[:, 0]]),
                         np.column_stack([-e1[:, 1], e1[:, 0]])], axis=1) / det[:, None, None]
-    transposed = np.swapaxes(inverse, 1, 2)
-    lowest = (xi @ transposed).min(axis=1)          # the image's least oblique coordinates
+    lowest = _oblique(xi, inverse).min(axis=0)     # the image's least oblique coordinates
     corner = lowest.copy()
     for row, k in enumerate(index):
         if candidates[k][2] is not None:        # the paper's angle: its vertex given
@@ -458,25 +466,51 @@ def _admissible_angles(candidates, xi, anti, size, grad, sign):
     # samples within that tolerance outside: the vertex moved back past them (Blender's
     # torus at 16 x 20, triangles 931, 1056: a corner's normal 1e-10 outside its angle)
     vertex = vertex + 2 * np.minimum(low, 0.0)
-    ok &= ~np.any(np.all(anti @ transposed - vertex[:, None] > 0, axis=2), axis=1)
+    # no antipode inside: all lie within `reach` of the origin, so only an angle coming that
+    # close can hold one (the distance to the angle: 0 with the origin inside, else to the
+    # nearer ray) and only those are tested point by point
+    reach = np.sqrt(np.max(np.sum(anti * anti, axis=1), initial=0.0))
+    tested = np.flatnonzero(ok & (_origin_distance(basis, vertex, e1, e2) <= 2 * reach + 1e-12))
+    ok[tested] &= ~np.any(np.all(_oblique(anti, inverse[tested]) - vertex[tested] > 0, axis=2),
+                          axis=0)
     if not np.any(ok):
         return None
     vertex = (basis @ vertex[..., None])[..., 0]
     return np.stack([e1[ok], e2[ok], vertex[ok]], axis=1)
 
 
-def _sphere_jacobian(bn, wb, s, t, rows=None):
-    """|b_s x b_t| of b = b_n / w_b at (s, t) (rows: cached Bernstein values there); b_n
-    (6, ..., 3), w_b (6, ...): values (len(s), ...)."""
-    trailing = wb.shape[1:]
-    dn = derivative_values(bn.reshape(len(bn), -1), 2, s, t, 1, rows).reshape(
-        (2, 2, len(s)) + trailing + (3,))
-    dw = derivative_values(wb.reshape(len(wb), -1), 2, s, t, 1, rows).reshape(
-        (2, 2, len(s)) + trailing + (1,))
-    w = dw[0, 0]
-    bs = (dn[1, 0] * w - dn[0, 0] * dw[1, 0]) / w ** 2
-    bt = (dn[0, 1] * w - dn[0, 0] * dw[0, 1]) / w ** 2
-    return np.linalg.norm(cross(bs, bt), axis=-1)
+def _oblique(points, inverse):
+    """Oblique coordinates (N, C, 2) of points (N, 2) in C bases given by their inverses
+    (C, 2, 2): one matrix product for all (a stack of C small ones is slower)."""
+    product = points @ np.swapaxes(inverse, 1, 2).transpose(1, 0, 2).reshape(2, -1)
+    return product.reshape(len(points), len(inverse), 2)
+
+
+def _origin_distance(basis, oblique, e1, e2):
+    """Distance from the origin to each angle {V + a e1 + b e2: a, b >= 0} (C angles: basis
+    (C, 2, 2) of columns e1, e2 (unit), V by its oblique coordinates (C, 2)): 0 where the
+    origin's oblique coordinates from V are >= 0 (inside), else the distance to the nearer
+    ray V + t e, t = max(0, -V . e)."""
+    apex = (basis @ oblique[..., None])[..., 0]
+    inside = np.all(oblique <= 0, axis=1)
+    ray = [np.linalg.norm(apex + np.maximum(0.0, -np.sum(apex * e, axis=1))[:, None] * e, axis=1)
+           for e in (e1, e2)]
+    return np.where(inside, 0.0, np.minimum(*ray))
+
+
+def _sphere_jacobian(vertices, omega, s, t):
+    """|b_s x b_t| at (s, t) of covers b with these vertices (C, 3, 2) and omega (3,): the
+    inverse stereographic projection (34-35) is conformal with factor 2 / (1 + |xi|^2), and
+    xi = xi_h / omega is a projective map of the (s, t) triangle with Jacobian
+    det[P0, P1, P2] / omega^3 (P_i = (V_i, omega_i)), so |b_s x b_t| =
+    4 |det P| |omega| / (omega^2 + |xi_h|^2)^2. Values (len(s), C)."""
+    bary = np.column_stack([s, t, 1.0 - s - t])
+    xi_h = np.einsum("nk,ckd->ncd", bary, vertices)                       # (n, C, 2)
+    om = bary @ omega
+    homogeneous = np.concatenate([vertices, np.broadcast_to(
+        omega[None, :, None], vertices.shape[:2] + (1,))], axis=2)         # (C, 3, 3)
+    det = np.abs(np.linalg.det(homogeneous))
+    return 4 * det * np.abs(om)[:, None] / (om[:, None] ** 2 + np.sum(xi_h ** 2, axis=2)) ** 2
 
 
 def sphere_area(cover: Cover, inside: Callable[[Values, Values], Values] | None = None,
@@ -490,10 +524,6 @@ def sphere_area(cover: Cover, inside: Callable[[Values, Values], Values] | None 
     return float(np.sum(jac) * 0.5 / resolution ** 2)
 
 
-def _area_elements(cover, resolution, numerators=None):
-    """|b_s x b_t| of the covering patch at the centroids _lattice(resolution) (numerators:
-    its sphere_numerators when known)."""
-    bn, wb = sphere_numerators(cover) if numerators is None else numerators
-    s, t = _lattice(resolution)
-    return _sphere_jacobian(bn, wb, s, t,
-                            lambda d: _fixed_rows(d, "centroids", resolution))
+def _area_elements(cover, resolution):
+    """|b_s x b_t| of the covering patch at the centroids _lattice(resolution)."""
+    return _sphere_jacobian(cover.vertices[None], cover.omega, *_lattice(resolution))[:, 0]
