@@ -175,9 +175,8 @@ def _support_triangles(points, normals_angles):
     lines bound a triangle iff their normals positively span the plane (every angular gap
     < pi): D_12, D_20, D_01 all of one sign, none below 1e-12 (parallel lines)."""
     c, s = np.cos(normals_angles), np.sin(normals_angles)
-    h = _support_values(points, c, s)
-    a, b = _PAIRS
-    ca, sa, cb, sb, ha, hb = c[:, a], s[:, a], c[:, b], s[:, b], h[:, a], h[:, b]
+    lines = np.stack([c, s, _support_values(points, c, s)])     # (3, B, 3): c, s, h
+    (ca, sa, ha), (cb, sb, hb) = lines[:, :, _PAIRS[0]], lines[:, :, _PAIRS[1]]
     det = ca * sb - sa * cb
     bad = ~((det.min(axis=1) >= 1e-12) | (det.max(axis=1) <= -1e-12))
     if np.any(bad):
