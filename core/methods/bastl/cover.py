@@ -504,7 +504,7 @@ def _sphere_jacobian(vertices, omega, s, t):
     det[P0, P1, P2] / omega^3 (P_i = (V_i, omega_i)), so |b_s x b_t| =
     4 |det P| |omega| / (omega^2 + |xi_h|^2)^2. Values (len(s), C)."""
     bary = np.column_stack([s, t, 1.0 - s - t])
-    xi_h = np.einsum("nk,ckd->ncd", bary, vertices)                       # (n, C, 2)
+    xi_h = (bary @ vertices.transpose(1, 0, 2).reshape(3, -1)).reshape(len(s), -1, 2)
     om = bary @ omega
     homogeneous = np.concatenate([vertices, np.broadcast_to(
         omega[None, :, None], vertices.shape[:2] + (1,))], axis=2)         # (C, 3, 3)
