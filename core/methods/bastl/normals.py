@@ -5,15 +5,22 @@ Paper: Bastl et al., Algorithm 2 and Eq. 38. Notes: docs/methods/bastl.md.
 """
 import numpy as np
 
-from ...splines.differential import cross
 
 def _normal_polynomial(a):
-    """n = a_u x a_v (Eq. 5) as a function (u, v) -> (N, 3)."""
+    """n = a_u x a_v (Eq. 5) as a function (u, v) -> (..., 3), a_u = 2 a20 u + a11 v + a10,
+    a_v = a11 u + 2 a02 v + a01: coordinate by coordinate on contiguous arrays (the same
+    operations as on (N, 3) ones, without their strided columns)."""
+    twice20, twice02 = 2 * a["20"], 2 * a["02"]
+
     def normal(u, v):
-        u, v = np.asarray(u, float)[..., None], np.asarray(v, float)[..., None]
-        au = 2 * a["20"] * u + a["11"] * v + a["10"]
-        av = a["11"] * u + 2 * a["02"] * v + a["01"]
-        return cross(au, av)
+        u, v = np.asarray(u, float), np.asarray(v, float)
+        au = [twice20[k] * u + a["11"][k] * v + a["10"][k] for k in range(3)]
+        av = [a["11"][k] * u + twice02[k] * v + a["01"][k] for k in range(3)]
+        out = np.empty(np.broadcast_shapes(u.shape, v.shape) + (3,))
+        for k in range(3):      # (a_u x a_v)_k, cross's order of products
+            i, j = (k + 1) % 3, (k + 2) % 3
+            out[..., k] = au[i] * av[j] - au[j] * av[i]
+        return out
     return normal
 
 
