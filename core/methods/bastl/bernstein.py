@@ -86,6 +86,18 @@ def evaluate_bernstein(coeffs: Array, degree: int, s: ArrayLike, t: ArrayLike) -
         s.shape + np.shape(coeffs)[1:])
 
 
+def trim_values(trims, s: ArrayLike, t: ArrayLike) -> list[Array]:
+    """Each trim polynomial's values at the points (s, t) (TrimPolynomial.values), the
+    Bernstein matrix there computed once per degree."""
+    rows = {}
+    out = []
+    for g in trims:
+        if g.degree not in rows:
+            rows[g.degree] = bernstein_values(g.degree, s, t)
+        out.append(rows[g.degree] @ g.coeffs)
+    return out
+
+
 def _fixed_points(kind, steps):
     """The fixed sample sets of the checks: 'lattice' (lattice_points), 'centroids'
     (_lattice), 'both' (the two, _has_area), 'edge' (s + t = 1 at steps + 1 points)."""

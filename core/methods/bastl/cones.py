@@ -10,7 +10,7 @@ import numpy as np
 from ...splines.triangular import TriangularBezier, TrimPolynomial, lattice_points
 from ...splines.types import Array, ArrayLike
 from .bernstein import (IDENTITY_TRIANGLE, _fixed_values, _trims_hold, bernstein_multiply,
-                        divide_by_w, evaluate_bernstein, quadratic_form)
+                        divide_by_w, evaluate_bernstein, quadratic_form, trim_values)
 from .power_form import PowerForm, power_coefficients
 from .normals import EDGES, _normal_polynomial, _unit
 from .cover import Cover, _boundary_normals, _turn, cover_coordinates, sphere_numerators
@@ -184,5 +184,7 @@ def _sound_cone_trims(sub, cover, trims, steps=48):
     with np.errstate(all="ignore"):
         es, et = cover_coordinates(cover, edge_normals)
     near = np.isfinite(es) & np.isfinite(et) & (es >= -1e-9) & (et >= -1e-9) & (es + et <= 1 + 1e-9)
-    return [g for g in trims if np.all(g.values(cs[keep], ct[keep]) >= -1e-9)
-            and np.all(g.values(es[near], et[near]) >= -1e-10)]
+    inside = trim_values(trims, cs[keep], ct[keep])
+    on_edges = trim_values(trims, es[near], et[near])
+    return [g for g, a, b in zip(trims, inside, on_edges)
+            if np.all(a >= -1e-9) and np.all(b >= -1e-10)]

@@ -6,6 +6,7 @@ Paper: Bastl et al., Remark 7 and Eqs. 24, 36 (beyond the paper). Notes: docs/me
 """
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import ClassVar
 
 import numpy as np
@@ -92,6 +93,21 @@ class OneParameterCover:
         return OneParameterCover(self.triangle, self.profile, rotation @ self.m0,
                                  rotation @ self.m1, self.factor)
 
+@lru_cache(maxsize=None)
+def _factor_systems():
+    """For each of FACTORS l, the matrix of m' -> l m' with m' = g0 + g1 u + g2 v on the
+    monomials 1, u, v, u^2, uv, v^2 (3 rows each): computed once (read-only)."""
+    eye, zero = np.eye(3), np.zeros((3, 3))
+    systems = []
+    for lu, lv, l0 in FACTORS:
+        system = np.block([[l0 * eye, zero, zero], [lu * eye, l0 * eye, zero],
+                           [lv * eye, zero, l0 * eye], [zero, lu * eye, zero],
+                           [zero, lv * eye, lu * eye], [zero, zero, lv * eye]])
+        system.flags.writeable = False
+        systems.append(system)
+    return tuple(systems)
+
+
 def one_parameter_normal(a: PowerForm) -> OneParameterForm | None:
     """(alpha, beta, m0, m1, l) when m = a_u x a_v = l (m0 + sigma m1) with sigma = alpha u +
     beta v, (alpha, beta) a unit vector, l one of FACTORS (affine, >= 0 on the triangle) and
@@ -103,13 +119,7 @@ def one_parameter_normal(a: PowerForm) -> OneParameterForm | None:
     if scale == 0:
         return None
     target = np.concatenate([n[0, 0], n[1, 0], n[0, 1], n[2, 0], n[1, 1], n[0, 2]])
-    for lu, lv, l0 in FACTORS:
-        # l m' with m' = g0 + g1 u + g2 v, monomials 1, u, v, u^2, uv, v^2 (3 rows each)
-        eye = np.eye(3)
-        zero = np.zeros((3, 3))
-        system = np.block([[l0 * eye, zero, zero], [lu * eye, l0 * eye, zero],
-                           [lv * eye, zero, l0 * eye], [zero, lu * eye, zero],
-                           [zero, lv * eye, lu * eye], [zero, zero, lv * eye]])
+    for (lu, lv, l0), system in zip(FACTORS, _factor_systems()):
         g, *_ = np.linalg.lstsq(system, target, rcond=None)
         if np.abs(system @ g - target).max() > FACTOR_TOLERANCE * scale:
             continue

@@ -11,7 +11,7 @@ import numpy as np
 from ...splines.differential import cross
 from ...splines.triangular import QUARTERS
 from ...splines.types import Array
-from .bernstein import IDENTITY_TRIANGLE, _fixed_values, _lattice, evaluate_bernstein
+from .bernstein import IDENTITY_TRIANGLE, _fixed_values, _lattice, evaluate_bernstein, trim_values
 from .power_form import (_restricted, d_matrices, parabolic_lines, parabolic_polynomial,
                          power_coefficients)
 from .subdivision import LINE_TOLERANCE, _line_values, lines_in_triangle
@@ -419,7 +419,7 @@ def _cover_checks(sub, cover, trims, base, steps=12):
             return False
         if np.any((s < 0) | (t < 0) | (s + t > 1)):
             return False
-        if any(np.any(g.values(s, t) < 0) for g in trims):
+        if any(np.any(values < 0) for values in trim_values(trims, s, t)):
             return False
         ub, vb = base.parameters(s, t)
     # the round trip within 1e-6 of the input patch's (u, v) and 1e-3 of the sub-patch's own:
