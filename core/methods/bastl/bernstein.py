@@ -4,12 +4,14 @@ vectors, evaluation, and the fixed lattices on which trims are tested.
 Paper: Bastl et al., Sec. 2-4 (the exact Bernstein algebra every step uses).
 Notes: docs/methods/bastl.md.
 """
+from collections.abc import Sequence
 from functools import lru_cache
 
 import numpy as np
 
-from ...splines.triangular import (_bernstein_rows, bernstein_values, canonical_indices,
-                                   canonical_positions, lattice_points, multinomials)
+from ...splines.triangular import (TrimPolynomial, _bernstein_rows, bernstein_values,
+                                   canonical_indices, canonical_positions, lattice_points,
+                                   multinomials)
 from ...splines.types import Array, ArrayLike, Matrix
 
 IDENTITY_TRIANGLE = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
@@ -86,7 +88,7 @@ def evaluate_bernstein(coeffs: Array, degree: int, s: ArrayLike, t: ArrayLike) -
         s.shape + np.shape(coeffs)[1:])
 
 
-def trim_values(trims, s: ArrayLike, t: ArrayLike) -> list[Array]:
+def trim_values(trims: Sequence[TrimPolynomial], s: ArrayLike, t: ArrayLike) -> list[Array]:
     """Each trim polynomial's values at the points (s, t) (TrimPolynomial.values), the
     Bernstein matrix there computed once per degree."""
     rows = {}
