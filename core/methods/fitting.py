@@ -418,7 +418,7 @@ def refined_where_it_matters(bound: Values, nearest: Callable[[Indices], Values]
     while np.any(todo):
         idx = np.flatnonzero(todo)
         dist[idx] = np.minimum(nearest(idx), dist[idx])
-        done.ravel()[idx] = True
+        done.flat[idx] = True
         top = np.max(table, axis=1, where=done, initial=-np.inf, keepdims=True)
         if floor is not None:
             top = np.maximum(top, floor)
