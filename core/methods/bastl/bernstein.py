@@ -4,12 +4,14 @@ vectors, evaluation, and the fixed lattices on which trims are tested.
 Paper: Bastl et al., Sec. 2-4 (the exact Bernstein algebra every step uses).
 Notes: docs/methods/bastl.md.
 """
+from collections.abc import Sequence
 from functools import lru_cache
 
 import numpy as np
 
-from ...splines.triangular import (_bernstein_rows, bernstein_values, canonical_indices,
-                                   canonical_positions, lattice_points, multinomials)
+from ...splines.triangular import (TrimPolynomial, _bernstein_rows, bernstein_values,
+                                   canonical_indices, canonical_positions, lattice_points,
+                                   multinomials)
 from ...splines.types import Array, ArrayLike, Matrix
 
 IDENTITY_TRIANGLE = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
@@ -84,6 +86,18 @@ def evaluate_bernstein(coeffs: Array, degree: int, s: ArrayLike, t: ArrayLike) -
     s = np.asarray(s, dtype=float)
     return (bernstein_values(degree, s.ravel(), np.asarray(t, float).ravel()) @ coeffs).reshape(
         s.shape + np.shape(coeffs)[1:])
+
+
+def trim_values(trims: Sequence[TrimPolynomial], s: ArrayLike, t: ArrayLike) -> list[Array]:
+    """Each trim polynomial's values at the points (s, t) (TrimPolynomial.values), the
+    Bernstein matrix there computed once per degree."""
+    rows = {}
+    out = []
+    for g in trims:
+        if g.degree not in rows:
+            rows[g.degree] = bernstein_values(g.degree, s, t)
+        out.append(rows[g.degree] @ g.coeffs)
+    return out
 
 
 def _fixed_points(kind, steps):
