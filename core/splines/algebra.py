@@ -183,3 +183,111 @@ def rational_derivative(spline: BSplineCurve | BSplineSurface,
     top = subtract(multiply(derivative(numer, direction), weight),
                    multiply(numer, derivative(weight, direction)))
     return top, multiply(weight, weight)
+
+
+# ---------------------------------------------------------------- composition
+
+CROSSING_RESOLUTION = 1e-12  # crossings of a knot line this near (of the curve's piece length)
+# to a break or to each other are one break
+POSITIVE_WEIGHT_ROUNDS = 20  # halvings of a piece whose composed weights are not all positive
+
+
+def _knot_line_crossings(pieces, breaks, lines, axis):
+    """Parameters inside the curve's Bezier pieces (homogeneous (nb, k + 1, 3): u w, v w, w)
+    where its coordinate `axis` crosses one of the values `lines`: the real roots in (0, 1) of
+    the Bernstein polynomial x w - line w of each piece whose coefficients take both signs (a
+    polynomial keeps the sign of all its Bernstein coefficients: the convex hull property;
+    a curve touching a line without crossing it needs no break). Roots by the companion matrix
+    (numpy.roots) of the power form (bezier.bernstein_to_power): one call per candidate piece
+    and line, the rare pieces near a knot line only."""
+    if not len(lines):
+        return np.empty(0)
+    values = (pieces[:, :, axis, None] - lines[None, None, :] * pieces[:, :, 2, None])
+    candidates = np.argwhere((values.min(axis=1) < 0) & (values.max(axis=1) > 0))
+    to_power = bezier.bernstein_to_power(pieces.shape[1] - 1)
+    found = []
+    for piece, line in candidates:
+        roots = np.roots((to_power @ values[piece, :, line])[::-1])
+        real = roots.real[np.abs(roots.imag) <= 1e-9]
+        real = real[(real > CROSSING_RESOLUTION) & (real < 1 - CROSSING_RESOLUTION)]
+        found.append(breaks[piece] + (breaks[piece + 1] - breaks[piece]) * real)
+    return np.concatenate(found) if found else np.empty(0)
+
+
+def _bernstein_terms(numerator, weight, degree):
+    """C(d, i) s^i (w - s)^(d - i) for i = 0 .. d as Bezier coefficients (Bernstein axis
+    first): the homogeneous Bernstein basis of degree d at s = numerator / weight, each a
+    product of powers (bezier.product); numerator and weight (k + 1, m) -> (k d + 1, m, d + 1)."""
+    from math import comb
+    rest = weight - numerator
+    powers, rests = [np.ones((1,) + numerator.shape[1:])], [np.ones((1,) + numerator.shape[1:])]
+    for _ in range(degree):
+        powers.append(bezier.product(powers[-1], numerator))
+        rests.append(bezier.product(rests[-1], rest))
+    return np.stack([comb(degree, i) * bezier.product(powers[i], rests[degree - i])
+                     for i in range(degree + 1)], axis=-1)
+
+
+def _composed_pieces(pieces, patches, u_breaks, v_breaks):
+    """The surface's homogeneous Bezier patches (nbu, nbv, p + 1, q + 1, 4) along the curve's
+    homogeneous pieces (m, k + 1, 3), each piece inside one patch: (m, k (p + q) + 1, 4).
+    With s, r the piece's coordinates mapped onto its patch's [0, 1]^2 (homogeneous: s w,
+    r w, w), S(c(t)) w^(p + q) = sum_ij P^w_ij C(p, i) (s w)^i (w - s w)^(p - i) C(q, j)
+    (r w)^j (w - r w)^(q - j): the Bernstein basis in homogeneous form, whose w^(p + q)
+    cancels in the rational quotient (DeRose, Goldman, Hagen, Mann: Functional composition
+    algorithms via blossoming, ACM TOG 12(2), 1993, Sec. 2 for the polynomial case)."""
+    p, q = patches.shape[2] - 1, patches.shape[3] - 1
+    middle = bezier.evaluate(np.moveaxis(pieces, 1, 0), [0.5])[0]
+    uv = middle[:, :2] / middle[:, 2:]
+    iu = np.clip(np.searchsorted(u_breaks, uv[:, 0], "right") - 1, 0, len(u_breaks) - 2)
+    iv = np.clip(np.searchsorted(v_breaks, uv[:, 1], "right") - 1, 0, len(v_breaks) - 2)
+    weight = pieces[:, :, 2].T
+    s = (pieces[:, :, 0].T - u_breaks[iu] * weight) / (u_breaks[iu + 1] - u_breaks[iu])
+    r = (pieces[:, :, 1].T - v_breaks[iv] * weight) / (v_breaks[iv + 1] - v_breaks[iv])
+    terms = bezier.product(_bernstein_terms(s, weight, p)[..., :, None],
+                           _bernstein_terms(r, weight, q)[..., None, :])
+    return np.einsum("nmij,mijc->mnc", terms, patches[iu, iv])
+
+
+def compose(curve: BSplineCurve, surface: TensorSpline, name: str = "composed") -> BSplineCurve:
+    """S(c(t)), the surface along a 2-D curve c(t) = (u(t), v(t)) of its domain, as one exact
+    B-spline curve on the curve's own parameter (rational when either is; degree k (p + q) for
+    a degree-k curve on a degree-(p, q) surface). The curve is cut into Bezier pieces at its
+    knots and where it crosses the surface's knot lines (_knot_line_crossings: roots to
+    rounding), each piece composed with the patch it lies in (_composed_pieces), the pieces
+    joined C0 (each break of multiplicity k (p + q)). A rational surface's composed weights
+    are positive functions whose Bezier coefficients need not be: a piece with a coefficient
+    not positive is halved until they are (a piece's control polygon converges to it)."""
+    if curve.dim != 2:
+        raise InputError(f"{curve.name}: composition takes a 2-D curve in the surface's (u, v), "
+                         f"got {curve.dim}-D points")
+    if not isinstance(surface, TensorSpline):
+        raise InputError(f"compose: expected a surface, got {type(surface).__name__}")
+    curve_net = knot_ops.clamp_net(Net((curve.degree,), (curve.knots,), curve.homogeneous()))
+    surface_net = Net(tuple(surface.degree), tuple(surface.knots), surface.homogeneous())
+    patches, (u_breaks, v_breaks) = knot_ops.bezier_net(surface_net)
+    pieces, (breaks,) = knot_ops.bezier_net(curve_net)
+    crossings = np.concatenate([_knot_line_crossings(pieces, breaks, lines[1:-1], axis)
+                                for axis, lines in enumerate((u_breaks, v_breaks))])
+    extra = np.sort(crossings)
+    for _ in range(POSITIVE_WEIGHT_ROUNDS + 1):
+        if len(extra):  # crossings this near one another or a break are one break
+            keep = np.diff(np.r_[breaks[0], extra]) > CROSSING_RESOLUTION * np.ptp(breaks)
+            extra = extra[keep]
+        pieces, (breaks,) = knot_ops.bezier_net(curve_net, [extra])
+        composed = _composed_pieces(pieces, patches, u_breaks, v_breaks)
+        bad = np.flatnonzero((composed[..., -1] <= 0).any(axis=1))
+        if not len(bad):
+            break
+        extra = np.sort(np.r_[extra, 0.5 * (breaks[bad] + breaks[bad + 1])])
+    else:
+        raise InputError(f"{curve.name}: its composition with {surface.name} has weights that "
+                         "are not positive (the curve leaves the surface's domain?)")
+    degree = composed.shape[1] - 1
+    # C0 joins: each piece's first point is the previous piece's last (the same point)
+    hom = np.concatenate([composed[0], composed[1:, 1:].reshape(-1, composed.shape[2])])
+    knots = np.r_[np.repeat(breaks[0], degree + 1), np.repeat(breaks[1:-1], degree),
+                  np.repeat(breaks[-1], degree + 1)]
+    rational = curve.rational or surface.rational
+    weights = hom[:, -1] if rational else None
+    return BSplineCurve(degree, knots, hom[:, :-1] / hom[:, -1:], weights, name)
