@@ -24,6 +24,10 @@ PCURVE on the face's surface (or of another kind) leaves the face on its natural
 a counted report line saying its trims were not read. Analytic faces (PLANE, CYLINDRICAL_
 SURFACE, ...) and other surfaces are skipped and counted in the report. Units: the
 LENGTH_UNIT of the file (SI_UNIT with its prefix, or a CONVERSION_BASED_UNIT named inch / foot).
+
+Writing (`dumps` / `write`, AP214): an ADVANCED_FACE per surface on its natural bounds, or a
+trimmed one bounded by its loops, each edge a SURFACE_CURVE of its (u, v) pcurve and the exact
+3-D curve S(c(t)) (splines.algebra.compose).
 """
 from __future__ import annotations
 
@@ -613,12 +617,25 @@ def boundary_curves(surface: BSplineSurface) -> list[tuple[BSplineCurve, tuple, 
              *starts[k]) for k in ("v0", "u1", "v1", "u0")]
 
 
-def face_instances(data: _Instances, surface: BSplineSurface, pcurve_context: str) -> str:
-    """ADVANCED_FACE (ISO 10303-514) on the surface bounded by its natural boundary: one
-    FACE_OUTER_BOUND, an EDGE_LOOP of the four boundary isocurves counter-clockwise in (u, v)
-    (so S_u x S_v is the face's normal, same_sense .T.), each a SURFACE_CURVE with its LINE
-    pcurve on the domain's boundary (what step.read's natural_bounds recognises)."""
-    basis = surface_instance(data, surface)
+def _oriented_edge(data: _Instances, basis: str, pcurve_context: str, space_curve: str,
+                   pcurve_item: str, start: str, end: str, forward: bool) -> str:
+    """ORIENTED_EDGE of an EDGE_CURVE from vertex `start` to `end` (same_sense .T.): a
+    SURFACE_CURVE whose 3-D curve is `space_curve` and whose one PCURVE on the face's surface
+    `basis` holds `pcurve_item` (ISO 10303-42 Sec. 4.5.4: the two the same curve, on the same
+    parameter); `forward` .F.: the loop runs the edge from its end to its start."""
+    representation = data.add(f"DEFINITIONAL_REPRESENTATION('',({pcurve_item}),"
+                              f"{pcurve_context})")
+    pcurve = data.add(f"PCURVE('',{basis},{representation})")
+    geometry = data.add(f"SURFACE_CURVE('',{space_curve},({pcurve}),.PCURVE_S1.)")
+    edge = data.add(f"EDGE_CURVE('',{start},{end},{geometry},.T.)")
+    return data.add(f"ORIENTED_EDGE('',*,*,{edge},{'.T.' if forward else '.F.'})")
+
+
+def _natural_loop(data: _Instances, surface: BSplineSurface, basis: str,
+                  pcurve_context: str) -> list[str]:
+    """The oriented edges of the domain's boundary counter-clockwise in (u, v): the four
+    boundary isocurves, each a SURFACE_CURVE with its LINE pcurve on the domain's boundary
+    (what step.read's natural_bounds recognises)."""
     (u0, u1), (v0, v1) = surface.domain
     corners = surface.evaluate(np.array([u0, u1, u1, u0]), np.array([v0, v0, v1, v1]))
     vertices = [data.add(f"VERTEX_POINT('',{data.point(c)})") for c in corners.tolist()]
@@ -628,15 +645,45 @@ def face_instances(data: _Instances, surface: BSplineSurface, pcurve_context: st
                                                          (True, True, False, False)):
         vector = data.add(f"VECTOR('',{data.direction(direction)},1.)")
         line = data.add(f"LINE('',{data.point(start)},{vector})")
-        representation = data.add(f"DEFINITIONAL_REPRESENTATION('',({line}),{pcurve_context})")
-        pcurve = data.add(f"PCURVE('',{basis},{representation})")
-        geometry = data.add(f"SURFACE_CURVE('',{curve_instance(data, curve)},({pcurve}),"
-                            ".PCURVE_S1.)")
-        edge = data.add(f"EDGE_CURVE('',{vertices[a]},{vertices[b]},{geometry},.T.)")
-        oriented.append(data.add(f"ORIENTED_EDGE('',*,*,{edge},{'.T.' if forward else '.F.'})"))
-    loop = data.add(f"EDGE_LOOP('',{_list(oriented)})")
-    bound = data.add(f"FACE_OUTER_BOUND('',{loop},.T.)")
-    return data.add(f"ADVANCED_FACE('{_quoted(surface.name)}',({bound}),{basis},.T.)")
+        oriented.append(_oriented_edge(data, basis, pcurve_context, curve_instance(data, curve),
+                                       line, vertices[a], vertices[b], forward))
+    return oriented
+
+
+def _trim_loop(data: _Instances, surface: BSplineSurface, loop: trim_loops.Loop, basis: str,
+               pcurve_context: str) -> list[str]:
+    """The oriented edges of one trimming loop as it runs: an edge per (u, v) curve, from the
+    vertex at its start to the next curve's start (the loop's own gaps, within its closure
+    tolerance, stay in the pcurves), its PCURVE the curve itself (a 2-D
+    B_SPLINE_CURVE_WITH_KNOTS) and its 3-D curve the surface along it, exact
+    (algebra.compose: degree k (p + q), on the pcurve's parameter)."""
+    from ..splines.algebra import compose
+    starts = np.array([trim_loops.end_points(c)[0] for c in loop])
+    corners = surface.evaluate(starts[:, 0], starts[:, 1])
+    vertices = [data.add(f"VERTEX_POINT('',{data.point(c)})") for c in corners.tolist()]
+    return [_oriented_edge(data, basis, pcurve_context,
+                           curve_instance(data, compose(curve, surface, f"{surface.name} edge")),
+                           curve_instance(data, curve), vertices[i],
+                           vertices[(i + 1) % len(loop)], True)
+            for i, curve in enumerate(loop)]
+
+
+def face_instances(data: _Instances, surface: BSplineSurface, pcurve_context: str) -> str:
+    """ADVANCED_FACE (ISO 10303-514) on the surface, same_sense .T. (S_u x S_v is the face's
+    normal; the face lies left of its bounds' edges seen from it, ISO 10303-42 Sec. 4.4.5). An
+    untrimmed surface: one FACE_OUTER_BOUND, the natural boundary (_natural_loop). A trimmed
+    one: its outer loop (counter-clockwise, formats.trims) the FACE_OUTER_BOUND, each hole
+    (clockwise) a FACE_BOUND, all with orientation .T. (_trim_loop)."""
+    basis = surface_instance(data, surface)
+    loops = getattr(surface, "trims", None) or [None]
+    bounds = []
+    for index, loop in enumerate(loops):
+        oriented = (_natural_loop(data, surface, basis, pcurve_context) if loop is None else
+                    _trim_loop(data, surface, loop, basis, pcurve_context))
+        edge_loop = data.add(f"EDGE_LOOP('',{_list(oriented)})")
+        kind = "FACE_OUTER_BOUND" if index == 0 else "FACE_BOUND"
+        bounds.append(data.add(f"{kind}('',{edge_loop},.T.)"))
+    return data.add(f"ADVANCED_FACE('{_quoted(surface.name)}',{_list(bounds)},{basis},.T.)")
 
 
 def _quoted(text: str) -> str:
@@ -663,12 +710,7 @@ def not_written(entity: object) -> str | None:
     """Why this STEP writer does not take the entity (cad.write's question), or None."""
     if isinstance(entity, BSplineCurve):
         return "a curve: this STEP writer writes faces only (the reader reads ADVANCED_FACEs)"
-    if spline_problem(entity):
-        return spline_problem(entity)
-    if getattr(entity, "trims", None):
-        return ("a trimmed surface: this STEP writer writes natural bounds only (its trims "
-                "as FACE_BOUNDs are not written yet; IGES and .3dm keep them)")
-    return None
+    return spline_problem(entity)
 
 
 def dumps(surfaces: list[BSplineSurface], units: str | None,

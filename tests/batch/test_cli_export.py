@@ -3,7 +3,8 @@
 what is written reads back with the same numbers, in the input's unit; what a format cannot
 hold (trimmed triangular Bezier pieces, curves in STEP) is a counted note on stderr naming why,
 untrimmed triangles (the exact method's spline) are written exactly as degenerate tensor
-patches; a file with nothing to write is refused in one line and not made."""
+patches, trimmed offsets keep their loops in IGES and STEP; a file with nothing to write is
+refused in one line and not made."""
 import numpy as np
 import pytest
 
@@ -90,12 +91,13 @@ def test_the_exact_method_s_untrimmed_triangles_go_to_step_exactly(tmp_path):
         assert_same_spline(triangle.tensor_patch(), back)
 
 
-def test_offset_writes_trimmed_results_in_the_input_s_unit(tmp_path):
+@pytest.mark.parametrize("suffix", [".igs", ".stp"])
+def test_offset_writes_trimmed_results_in_the_input_s_unit(tmp_path, suffix):
     patch = bpt.read(TEAPOT)[0]
     patch.trims = [square_loop(0.1, 0.9)]
     source = tmp_path / "patch.igs"
     iges.write(source, [patch], "mm")
-    out = tmp_path / "offset.igs"
+    out = tmp_path / f"offset{suffix}"
     result = run_command("offset", source, "--method", "elber", "--distance", "0.05",
                          "-o", out)
     assert result.returncode == 0, result.stderr
@@ -103,7 +105,7 @@ def test_offset_writes_trimmed_results_in_the_input_s_unit(tmp_path):
     assert run_command("offset", source, "--method", "elber", "--distance", "0.05",
                        "-o", json_out).returncode == 0
     expected = exchange.read(json_out)
-    read, report = iges.read(out)
+    read, report = cad.read(out)
     assert report == [] and len(read) == len(expected) >= 1
     for written, back in zip(expected, read):
         assert_same_spline(written, back)
