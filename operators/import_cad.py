@@ -17,24 +17,9 @@ from bpy_extras.io_utils import ImportHelper
 from ..bridge import entity_objects
 from ..core.errors import InputError
 from ..core.formats import cad
-from ..core.splines.bspline import BSplineCurve, BSplineSurface
 from .common import ObjectModeOnly, Progress
 
 READ_SHARE = 0.8  # of the progress bar: the reading; the planning and creating share the rest
-
-
-def scaled(entity, factor):
-    """The entity with its points scaled by `factor` (weights, knots and trims unchanged: the
-    same rational geometry, in the scene's units); `meta["scale_to_scene"]` records it."""
-    meta = dict(entity.meta, scale_to_scene=factor)
-    if entity.kind == "bspline_surface":
-        copy = BSplineSurface(entity.degree, entity.knots, entity.points * factor,
-                              entity.weights, entity.name, meta)
-        if getattr(entity, "trims", None):
-            copy.trims = entity.trims
-        return copy
-    return BSplineCurve(entity.degree, entity.knots, entity.points * factor, entity.weights,
-                        entity.name, meta)
 
 
 def scene_factor(entities, scene):
@@ -64,8 +49,8 @@ class OFFSET_INSPECTOR_OT_import_cad(ObjectModeOnly, bpy.types.Operator, ImportH
                     self.filepath, progress=lambda f, m=None: progress.update(READ_SHARE * f))
                 factor = scene_factor(entities, context.scene)
                 if factor != 1.0:
-                    entities = [scaled(e, factor) if e.kind in ("bspline_surface",
-                                                               "bspline_curve") else e
+                    entities = [cad.scaled(e, factor, scale_to_scene=factor)
+                                if e.kind in ("bspline_surface", "bspline_curve") else e
                                 for e in entities]
                 plans = []
                 for index, entity in enumerate(entities):

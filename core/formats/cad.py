@@ -1,6 +1,6 @@
 """The CAD files the engine reads and writes, by suffix, one `read` and one `write` for all of
 them: what the batch command (batch/inputs.py, batch/cli.py) and Blender's File > Import
-(operators/import_cad.py) share.
+(operators/import_cad.py) and File > Export (operators/export_cad.py) share.
 
 FORMATS maps a suffix (lower case) to the reader module of core.formats and the format's name;
 `read(path, progress)` picks the reader by the suffix (case-insensitive) and returns its
@@ -13,6 +13,7 @@ engine reads (with the report's reasons). `write(path, entities)` picks the writ
 """
 from __future__ import annotations
 
+import copy
 import importlib
 import os
 import pathlib
@@ -68,6 +69,22 @@ def read(
 
 
 # ---------------------------------------------------------------------------------- writing
+
+# metres per unit of the units every writer here has (IGES's unit flags, STEP's SI prefixes and
+# conversion-based units, Rhino's unit systems): the choices of Blender's File > Export
+WRITTEN_UNITS = {"mm": 1e-3, "cm": 1e-2, "m": 1.0, "in": 0.0254, "ft": 0.3048}
+
+
+def scaled(entity: object, factor: float, **meta: object) -> object:
+    """A copy of the entity with its control points times `factor` and `meta` added to its
+    meta: the same rational geometry in other units (weights, knots and trims unchanged; a
+    meta value None removes the key)."""
+    result = copy.copy(entity)
+    result.points = entity.points * float(factor)
+    result.meta = {key: value for key, value in {**entity.meta, **meta}.items()
+                   if value is not None}
+    return result
+
 
 NOT_WRITTEN = {  # kinds no CAD writer takes, and why (an untrimmed triangular patch is
     # converted exactly: TENSOR_NOTE)

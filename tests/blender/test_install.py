@@ -7,8 +7,8 @@ import pytest
 
 EXTENSION_MODULE = "bl_ext.user_default.offset_inspector"
 
-OPERATORS = ("convert", "import_json", "import_cad", "export_json", "offset", "exact_patches",
-             "paint", "refresh_inspections", "shell_preview")
+OPERATORS = ("convert", "import_json", "import_cad", "export_json", "export_cad", "offset",
+             "exact_patches", "paint", "refresh_inspections", "shell_preview")
 
 
 def test_manifest_validates(build):

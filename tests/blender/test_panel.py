@@ -155,7 +155,7 @@ def test_empty_scene_shows_every_setting_and_a_button_for_every_operator(bpy, ad
     drawn = draw(bpy, addon)
     assert set(drawn.properties) == ALWAYS_SHOWN  # no distance end for a constant distance
     assert set(drawn.buttons) == {cls.bl_idname for cls in addon.operators.classes
-                                  if cls not in addon.operators.menu_only}  # (File > Import)
+                                  if cls not in addon.operators.menu_only}  # (File menus)
     assert drawn.buttons["offset_inspector.offset"] == arguments(
         settings, "method", "distance", "tolerance", "distance_source", "distance_end")
     assert drawn.buttons["offset_inspector.paint"] == arguments(
