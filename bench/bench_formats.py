@@ -1,8 +1,10 @@
 """CAD file import speed (issue 12): pyiges's impeller (examples/impeller.igs, 4 MB, 247
 trimmed B-spline surfaces) read into engine entities by core.formats.iges (target: under 2 s),
-with pyiges's own parse of the file shown apart; and the teapot through a .3dm written by
-rhino3dm, read by core.formats.rhino. Best of several runs, so a busy machine does not hide
-what the code can do."""
+with pyiges's own parse of the file shown apart, and into Blender objects by File > Import
+(the registered offset_inspector.import_cad operator in bpy: the read, the scaling to the
+scene's units and the 247 objects; beside the engine's figure); and the teapot through a .3dm
+written by rhino3dm, read by core.formats.rhino. Best of several runs, so a busy machine does
+not hide what the code can do."""
 import tempfile
 import time
 
@@ -44,6 +46,34 @@ def teapot_3dm(folder):
     return path
 
 
+def clear_scene(bpy):
+    for obj in list(bpy.data.objects):
+        bpy.data.objects.remove(obj)
+    for collection in (bpy.data.meshes, bpy.data.curves):
+        for data in list(collection):
+            collection.remove(data)
+
+
+def blender_import_seconds(path, repeat):
+    """(best seconds, objects made) of File > Import of the file in bpy, on an empty scene each
+    time; None without bpy."""
+    try:
+        import bpy
+    except ImportError:
+        return None
+    from offset_inspector import registration
+    registration.register()
+    try:
+        def run():
+            clear_scene(bpy)
+            assert bpy.ops.offset_inspector.import_cad(filepath=str(path)) == {'FINISHED'}
+            return len(bpy.context.selected_objects)
+        return best_seconds(run, repeat)
+    finally:
+        clear_scene(bpy)
+        registration.unregister()
+
+
 def main():
     import pyiges
     from pyiges import examples
@@ -53,6 +83,13 @@ def main():
     print(f"impeller.igs -> {len(entities)} surfaces, {loops} trimming loops: {read_s:.2f} s "
           f"({read_s / IMPELLER_TARGET:.2f}x the {IMPELLER_TARGET:g} s target; pyiges's parse "
           f"alone {parse_s:.2f} s); {len(report)} report lines")
+    blender = blender_import_seconds(examples.impeller, 3)
+    if blender is None:
+        print("impeller.igs -> Blender objects: skipped (no bpy)")
+    else:
+        blender_s, objects = blender
+        print(f"impeller.igs -> {objects} Blender objects by File > Import: {blender_s:.2f} s "
+              f"(the engine's read above {read_s:.2f} s of it)")
     with tempfile.TemporaryDirectory() as folder:
         path = teapot_3dm(folder)
         teapot_s, (patches, _) = best_seconds(lambda: rhino.read(path), 5)
