@@ -216,16 +216,18 @@ def _knot_line_crossings(pieces, breaks, lines, axis):
 
 def _bernstein_terms(numerator, weight, degree):
     """C(d, i) s^i (w - s)^(d - i) for i = 0 .. d as Bezier coefficients (Bernstein axis
-    first): the homogeneous Bernstein basis of degree d at s = numerator / weight, each a
-    product of powers (bezier.product); numerator and weight (k + 1, m) -> (k d + 1, m, d + 1)."""
-    from math import comb
-    rest = weight - numerator
-    powers, rests = [np.ones((1,) + numerator.shape[1:])], [np.ones((1,) + numerator.shape[1:])]
+    first): the homogeneous Bernstein basis of degree d at s = numerator / weight, by the
+    recurrence B_i^d = (w - s) B_i^(d-1) + s B_(i-1)^(d-1) (NURBS Book Eq. 1.7, homogeneous),
+    each step two Bezier products (bezier.product, the short factor first: its loop runs over
+    that factor's k + 1 coefficients); numerator and weight (k + 1, m) -> (k d + 1, m, d + 1)."""
+    rest = (weight - numerator)[..., None]
+    numerator = numerator[..., None]
+    terms = np.ones((1,) + numerator.shape[1:])
     for _ in range(degree):
-        powers.append(bezier.product(powers[-1], numerator))
-        rests.append(bezier.product(rests[-1], rest))
-    return np.stack([comb(degree, i) * bezier.product(powers[i], rests[degree - i])
-                     for i in range(degree + 1)], axis=-1)
+        low, high = bezier.product(rest, terms), bezier.product(numerator, terms)
+        zeros = np.zeros(low.shape[:-1] + (1,))
+        terms = np.concatenate([low, zeros], axis=-1) + np.concatenate([zeros, high], axis=-1)
+    return terms
 
 
 def _composed_pieces(pieces, patches, u_breaks, v_breaks):
@@ -244,8 +246,8 @@ def _composed_pieces(pieces, patches, u_breaks, v_breaks):
     weight = pieces[:, :, 2].T
     s = (pieces[:, :, 0].T - u_breaks[iu] * weight) / (u_breaks[iu + 1] - u_breaks[iu])
     r = (pieces[:, :, 1].T - v_breaks[iv] * weight) / (v_breaks[iv + 1] - v_breaks[iv])
-    terms = bezier.product(_bernstein_terms(s, weight, p)[..., :, None],
-                           _bernstein_terms(r, weight, q)[..., None, :])
+    u_terms, v_terms = _bernstein_terms(s, weight, p), _bernstein_terms(r, weight, q)
+    terms = bezier.product(u_terms[..., :, None], v_terms[..., None, :])
     return np.einsum("nmij,mijc->mnc", terms, patches[iu, iv])
 
 
