@@ -171,16 +171,23 @@ def test_opencascade_reads_every_face(tmp_path):
     assert faces == len(surfaces) and valid
 
 
-def test_the_impeller_goes_through_step_with_its_trims(tmp_path):
-    """All 247 trimmed faces of pyiges's impeller: the same surfaces and loops, but a face
-    whose one loop runs along its domain's boundary (its natural bounds, the same region),
-    which the reader reads untrimmed (87 of them)."""
+@pytest.fixture(scope="module")
+def impeller_step(tmp_path_factory):
+    """pyiges's impeller read by our IGES reader and written as STEP: (entities, path)."""
     from pyiges import examples
 
     from offset_inspector.core.formats import iges
     entities, _ = iges.read(examples.impeller)
-    path = tmp_path / "impeller.stp"
+    path = tmp_path_factory.mktemp("impeller") / "impeller.stp"
     assert cad.write(path, entities) == (247, [])
+    return entities, path
+
+
+def test_the_impeller_goes_through_step_with_its_trims(impeller_step):
+    """All 247 trimmed faces of pyiges's impeller: the same surfaces and loops, but a face
+    whose one loop runs along its domain's boundary (its natural bounds, the same region),
+    which the reader reads untrimmed (87 of them)."""
+    entities, path = impeller_step
     back, report = step.read(path)
     assert report == [] and len(back) == 247
     natural = 0
@@ -197,3 +204,10 @@ def test_the_impeller_goes_through_step_with_its_trims(tmp_path):
         else:
             assert_same_trims(written, read)
     assert natural == 87  # of the 247 faces
+
+
+def test_opencascade_reads_the_impeller_s_trimmed_faces(impeller_step):
+    pytest.importorskip("OCP", reason="OpenCASCADE (cadquery-ocp, the bench requirements) is "
+                                      "not installed")
+    from OCP.STEPControl import STEPControl_Reader
+    assert occ_read_faces(impeller_step[1], STEPControl_Reader) == (247, True)
