@@ -9,9 +9,11 @@ import pytest
 OPERATOR_CALLS = {
     "offset": dict(method='ELBER', distance=0.5),
     "paint": dict(diagnostic='CURVATURE'),
-    "export_json": None,  # needs a file path: filled in by the test
+    "export_json": None,  # needs a file path: filled in by the test (OUTPUT_FILES)
+    "export_cad": None,
     "exact_patches": dict(grid=(2, 2)),
 }
+OUTPUT_FILES = {"export_json": "out.json", "export_cad": "out.stp"}
 
 
 def scene_state(bpy):
@@ -54,14 +56,14 @@ def test_corrupt_stored_data_is_refused_in_one_line_and_changes_nothing(bpy, add
     before = scene_state(bpy)
     kwargs = OPERATOR_CALLS[operator]
     if kwargs is None:
-        kwargs = dict(filepath=str(tmp_path / "out.json"))
+        kwargs = dict(filepath=str(tmp_path / OUTPUT_FILES[operator]))
     with pytest.raises(RuntimeError) as raised:
         getattr(bpy.ops.offset_inspector, operator)(**kwargs)
     message = str(raised.value)
     assert "SurfSphere: stored data" in message and "Traceback" not in message
     assert len(message.strip().splitlines()) == 1, message
     assert scene_state(bpy) == before
-    assert not (tmp_path / "out.json").exists()
+    assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.parametrize("spoil", [deep, long_integer], ids=["nested-5000", "integer-5000-digits"])
