@@ -3,6 +3,13 @@ sources were re-converted (the last result they keep: bridge.last_result)."""
 from ..bridge import nurbs_read
 
 
+def metres_per_blender_unit(scene):
+    """The scene's unit_settings.scale_length (metres per Blender unit; 1 when 0), which Blender
+    keeps as a float32: read to its 7 significant digits, so that 0.001 is 0.001 and not
+    0.0010000000475 (a 5e-8 error in every exported or imported point)."""
+    return float(f"{scene.unit_settings.scale_length:.7g}") or 1.0
+
+
 class ObjectModeOnly:
     """Mixin: the operator runs in Object Mode only, and says so when it cannot run."""
 

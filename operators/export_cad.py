@@ -2,7 +2,7 @@
 their exact data (a NURBS object's splines, the stored data of imported and offset objects:
 bridge.nurbs_read.exact_entities, as Export JSON reads them) written by the engine's writers
 (core.formats.cad.write, the writers of the batch's `convert -o`), the suffix deciding the
-format. Points go from the scene's units (unit_settings.scale_length metres per Blender unit)
+format. Points go from the scene's units (common.metres_per_blender_unit: scale_length)
 to the unit chosen (`units`), which the file says. Everything is checked before any work (the
 suffix, the folder, the selection), and the file is written to a temporary file in its folder
 and renamed (exchange.atomic_path): a failed export leaves no file. What the format cannot
@@ -19,7 +19,7 @@ from bpy_extras.io_utils import ExportHelper
 
 from ..core.errors import InputError
 from ..core.formats import cad
-from .common import reconvert_changed
+from .common import metres_per_blender_unit, reconvert_changed
 from .export_json import selected_entities
 
 # (identifier, label, description): the units every CAD writer has (cad.WRITTEN_UNITS)
@@ -64,7 +64,7 @@ class OFFSET_INSPECTOR_OT_export_cad(bpy.types.Operator, ExportHelper):
     def execute(self, context):
         units = UNIT_NAMES[self.units]
         metres = cad.WRITTEN_UNITS[units]
-        factor = (context.scene.unit_settings.scale_length or 1.0) / metres
+        factor = metres_per_blender_unit(context.scene) / metres
         try:
             check_target(self.filepath)
             entities = selected_entities(context)

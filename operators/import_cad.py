@@ -17,7 +17,7 @@ from bpy_extras.io_utils import ImportHelper
 from ..bridge import entity_objects
 from ..core.errors import InputError
 from ..core.formats import cad
-from .common import ObjectModeOnly, Progress
+from .common import ObjectModeOnly, Progress, metres_per_blender_unit
 
 READ_SHARE = 0.8  # of the progress bar: the reading; the planning and creating share the rest
 
@@ -29,8 +29,7 @@ def scene_factor(entities, scene):
     scales.discard(None)
     if len(scales) != 1:
         return 1.0
-    metres_per_blender_unit = scene.unit_settings.scale_length or 1.0
-    return float(scales.pop()) / metres_per_blender_unit
+    return float(scales.pop()) / metres_per_blender_unit(scene)
 
 
 class OFFSET_INSPECTOR_OT_import_cad(ObjectModeOnly, bpy.types.Operator, ImportHelper):

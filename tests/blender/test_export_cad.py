@@ -122,3 +122,23 @@ def test_file_export_has_an_entry_per_format(bpy, addon):
         "IGES (.igs, .iges)", "STEP (.stp, .step)", "Rhino (.3dm)"]
     assert export_cad.EXPORT_CAD == "offset_inspector.export_cad"
     assert set(export_cad.UNIT_NAMES.values()) == set(addon.core.formats.cad.WRITTEN_UNITS)
+
+
+def test_a_scene_in_millimetres_exports_its_numbers_as_they_are(bpy, tmp_path):
+    """unit_settings.scale_length 0.001 (a Blender unit is a millimetre; Blender keeps it as
+    the float32 0.0010000000475): a millimetre file holds the scene's own numbers, a metre
+    file a thousandth of them."""
+    from offset_inspector.core.formats import cad
+    settings = bpy.context.scene.unit_settings
+    before, settings.scale_length = settings.scale_length, 0.001
+    try:  # (the scene fixture does not reset the unit settings)
+        bpy.ops.surface.primitive_nurbs_surface_sphere_add(radius=2.0)
+        (sphere,) = selection_entities(bpy)
+        for units, factor in (("MILLIMETRES", 1.0), ("METRES", 0.001)):
+            path = tmp_path / f"sphere.{units.lower()}.igs"
+            assert bpy.ops.offset_inspector.export_cad(filepath=str(path),
+                                                       units=units) == {'FINISHED'}
+            (back,), _ = cad.read(path)
+            assert_same_spline(cad.scaled(sphere, factor), back)
+    finally:
+        settings.scale_length = before
