@@ -534,6 +534,9 @@ def read(path: str | os.PathLike,
 # ---------------------------------------------------------------------------------- writing
 
 SI_PREFIXES = {name: prefix for prefix, name in PREFIX_NAMES.items()}  # "mm" -> "MILLI"
+MAX_CURVE_DEGREE = 25  # the highest B-spline degree of OpenCASCADE (Geom_BSplineCurve::
+# MaxDegree), which drops a face with an edge curve above it: a trim edge whose exact 3-D
+# curve would be of a higher degree is written as its PCURVE alone
 CONVERSIONS = {short: (name, scale) for name, (short, scale) in CONVERTED.items()}
 
 
@@ -617,16 +620,18 @@ def boundary_curves(surface: BSplineSurface) -> list[tuple[BSplineCurve, tuple, 
              *starts[k]) for k in ("v0", "u1", "v1", "u0")]
 
 
-def _oriented_edge(data: _Instances, basis: str, pcurve_context: str, space_curve: str,
+def _oriented_edge(data: _Instances, basis: str, pcurve_context: str, space_curve: str | None,
                    pcurve_item: str, start: str, end: str, forward: bool) -> str:
     """ORIENTED_EDGE of an EDGE_CURVE from vertex `start` to `end` (same_sense .T.): a
     SURFACE_CURVE whose 3-D curve is `space_curve` and whose one PCURVE on the face's surface
     `basis` holds `pcurve_item` (ISO 10303-42 Sec. 4.5.4: the two the same curve, on the same
-    parameter); `forward` .F.: the loop runs the edge from its end to its start."""
+    parameter), or with no `space_curve` the PCURVE itself (a curve too, Sec. 4.5.4);
+    `forward` .F.: the loop runs the edge from its end to its start."""
     representation = data.add(f"DEFINITIONAL_REPRESENTATION('',({pcurve_item}),"
                               f"{pcurve_context})")
-    pcurve = data.add(f"PCURVE('',{basis},{representation})")
-    geometry = data.add(f"SURFACE_CURVE('',{space_curve},({pcurve}),.PCURVE_S1.)")
+    geometry = pcurve = data.add(f"PCURVE('',{basis},{representation})")
+    if space_curve is not None:
+        geometry = data.add(f"SURFACE_CURVE('',{space_curve},({pcurve}),.PCURVE_S1.)")
     edge = data.add(f"EDGE_CURVE('',{start},{end},{geometry},.T.)")
     return data.add(f"ORIENTED_EDGE('',*,*,{edge},{'.T.' if forward else '.F.'})")
 
@@ -650,19 +655,26 @@ def _natural_loop(data: _Instances, surface: BSplineSurface, basis: str,
     return oriented
 
 
+def _space_curve(data: _Instances, curve: BSplineCurve, surface: BSplineSurface) -> str | None:
+    """The 3-D curve of a trim's edge: the surface along the (u, v) curve, exact
+    (algebra.compose: degree k (p + q), on the pcurve's parameter), or None where that degree
+    is above MAX_CURVE_DEGREE (the edge is then its PCURVE alone)."""
+    from ..splines.algebra import compose
+    if curve.degree * sum(surface.degree) > MAX_CURVE_DEGREE:
+        return None
+    return curve_instance(data, compose(curve, surface, f"{surface.name} edge"))
+
+
 def _trim_loop(data: _Instances, surface: BSplineSurface, loop: trim_loops.Loop, basis: str,
                pcurve_context: str) -> list[str]:
     """The oriented edges of one trimming loop as it runs: an edge per (u, v) curve, from the
     vertex at its start to the next curve's start (the loop's own gaps, within its closure
     tolerance, stay in the pcurves), its PCURVE the curve itself (a 2-D
-    B_SPLINE_CURVE_WITH_KNOTS) and its 3-D curve the surface along it, exact
-    (algebra.compose: degree k (p + q), on the pcurve's parameter)."""
-    from ..splines.algebra import compose
+    B_SPLINE_CURVE_WITH_KNOTS) and its 3-D curve the surface along it (_space_curve)."""
     starts = np.array([trim_loops.end_points(c)[0] for c in loop])
     corners = surface.evaluate(starts[:, 0], starts[:, 1])
     vertices = [data.add(f"VERTEX_POINT('',{data.point(c)})") for c in corners.tolist()]
-    return [_oriented_edge(data, basis, pcurve_context,
-                           curve_instance(data, compose(curve, surface, f"{surface.name} edge")),
+    return [_oriented_edge(data, basis, pcurve_context, _space_curve(data, curve, surface),
                            curve_instance(data, curve), vertices[i],
                            vertices[(i + 1) % len(loop)], True)
             for i, curve in enumerate(loop)]

@@ -3,9 +3,10 @@ B_SPLINE_SURFACE_WITH_KNOTS faces (the rational complex form too) on their natur
 come back with the same control points, weights and knots (1e-12 relative) for random
 surfaces (clamped or not) and the teapot, in the file's unit; trimmed surfaces (random ones,
 and the teapot patch with a polygon and a curved hole) come back with the same loops, their
-edges' 3-D curves the surface along the pcurves; what this writer does not take (curves) is
-counted by cad.write; OpenCASCADE, when installed, reads every face into a valid shape, and
-the trimmed teapot patch's area is ours (1e-9 relative)."""
+edges' 3-D curves the surface along the pcurves (an edge whose exact 3-D curve would be above
+degree 25: its pcurve alone); what this writer does not take (curves) is counted by cad.write;
+OpenCASCADE, when installed, reads every face into a valid shape (the impeller's 247 trimmed
+faces too), and the trimmed faces' areas are ours (1e-9 relative)."""
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
@@ -14,7 +15,7 @@ from offset_inspector.core.errors import InputError
 from offset_inspector.core.formats import bpt, cad, step, trims
 
 from offset_inspector.core.formats.iges import boundary_loop
-from offset_inspector.core.splines.bspline import BSplineCurve
+from offset_inspector.core.splines.bspline import BSplineCurve, BSplineSurface
 
 from ...conftest import TEAPOT
 from ..splines.test_triangular_tensor import random_triangle
@@ -211,3 +212,46 @@ def test_opencascade_reads_the_impeller_s_trimmed_faces(impeller_step):
                                       "not installed")
     from OCP.STEPControl import STEPControl_Reader
     assert occ_read_faces(impeller_step[1], STEPControl_Reader) == (247, True)
+
+
+def degree_five_inside_a_cubic_loop():
+    """A degree (5, 5) patch trimmed to the inside of one closed cubic: its exact 3-D curve of
+    degree 3 (5 + 5) = 30, above step.MAX_CURVE_DEGREE."""
+    from offset_inspector.core.splines import knot_ops
+    u, v = np.meshgrid(np.linspace(0, 1, 6), np.linspace(0, 1, 6), indexing="ij")
+    surface = BSplineSurface((5, 5), [np.r_[np.zeros(6), np.ones(6)]] * 2,
+                             np.stack([u, v, 0.1 * np.sin(3 * u) * np.cos(2 * v)], axis=-1))
+    angles = np.linspace(0, 2 * np.pi, 8)[:-1]
+    ring = np.c_[0.5 + 0.3 * np.cos(angles), 0.5 + 0.3 * np.sin(angles)]
+    ring = np.r_[ring, ring[:3]]  # closed: a periodic cubic, then clamped (exact)
+    n = len(ring)
+    loop = knot_ops.clamp(BSplineCurve(3, (np.arange(n + 4) - 3.0) / (n - 3), ring))
+    surface.trims, _ = trims.prepare(surface, [[loop]])
+    return surface
+
+
+def test_an_edge_above_the_highest_degree_is_its_pcurve_alone(tmp_path):
+    surface = degree_five_inside_a_cubic_loop()
+    path = tmp_path / "degree30.stp"
+    step.write(path, [surface], "mm")
+    text = path.read_text()
+    assert "SURFACE_CURVE" not in text and "EDGE_CURVE" in text
+    (back,), report = step.read(path)
+    assert report == []
+    assert_same_spline(surface, back)
+    assert_same_trims(surface, back)
+
+
+def test_opencascade_reads_a_face_bounded_by_pcurves_alone_with_our_area(tmp_path):
+    pytest.importorskip("OCP", reason="OpenCASCADE (cadquery-ocp, the bench requirements) is "
+                                      "not installed")
+    from OCP.STEPControl import STEPControl_Reader
+    from .test_step import occ_area
+    surface = degree_five_inside_a_cubic_loop()
+    path = tmp_path / "degree30.stp"
+    step.write(path, [surface], "mm")
+    assert occ_read_faces(path, STEPControl_Reader) == (1, True)
+    reader = STEPControl_Reader()
+    reader.ReadFile(str(path))
+    reader.TransferRoots()
+    assert occ_area(reader.OneShape()) == pytest.approx(trimmed_area(surface), rel=1e-9)
