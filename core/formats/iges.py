@@ -30,11 +30,12 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ..splines.bspline import BSplineCurve, BSplineSurface
+from ..splines.revolution import arc
 from ..errors import InputError
 from . import trims as trim_loops
 from .cad import real, spline_problem
 from .skips import Skip, Skipped, trimmed
-from ..splines.types import Points, Rectangle
+from ..splines.types import Rectangle
 
 # Global section unit flags (IGES 5.3 Sec. 2.2.4.3.14): flag -> (name, metres per unit)
 UNITS = {1: ("in", 0.0254), 2: ("mm", 0.001), 4: ("ft", 0.3048), 5: ("mi", 1609.344),
@@ -281,7 +282,8 @@ class _Reader:
         return curve
 
     def _arc(self, e):
-        """A circular arc as exact rational quadratic pieces of at most 90 degrees."""
+        """A circular arc in the plane z = ZT (counter-clockwise from its start to its end) as
+        exact rational quadratic pieces of at most 90 degrees (splines.revolution.arc)."""
         p = _numbers(e, self.path)
         if p.size < 7:
             raise InputError(f"{self.path}: entity 100 at directory line {e.sequence_number} "
@@ -293,7 +295,8 @@ class _Reader:
         sweep = (a1 - a0) % (2 * np.pi)
         if sweep < 1e-14:
             sweep = 2 * np.pi  # start = end: a full circle
-        return arc_curve(center, radius, a0, sweep, zt, self.label(e))
+        return arc((*center, zt), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), radius, a0, sweep,
+                   self.label(e))
 
     # ---------------------------------------------------------------- surfaces
 
@@ -365,22 +368,6 @@ class _Reader:
                         "not read yet")
         return [BSplineCurve(c.degree, c.knots, c.points[:, :2], c.weights, c.name)
                 for c in self.curves(self.entity(b_pointer, e))]
-
-
-def arc_curve(center: Points, radius: float, start_angle: float, sweep: float, z: float,
-              name: str) -> BSplineCurve:
-    """A circular arc (counter-clockwise from start_angle by sweep) as an exact rational
-    quadratic B-spline (NURBS Book A7.1: pieces of at most 90 degrees), in the plane z."""
-    pieces = int(np.ceil(sweep / (np.pi / 2) - 1e-12))
-    half = sweep / pieces / 2
-    angles = start_angle + np.arange(2 * pieces + 1) * half
-    radii = np.where(np.arange(2 * pieces + 1) % 2, radius / np.cos(half), radius)
-    xy = center + radii[:, None] * np.stack([np.cos(angles), np.sin(angles)], axis=1)
-    points = np.column_stack([xy, np.full(len(xy), z)])
-    weights = np.where(np.arange(2 * pieces + 1) % 2, np.cos(half), 1.0)
-    inner = np.repeat(np.arange(1, pieces), 2)
-    knots = np.concatenate([[0, 0, 0], inner, [pieces] * 3]).astype(float)
-    return BSplineCurve(2, knots, points, weights, name)
 
 
 def boundary_loop(domain: Rectangle) -> list[BSplineCurve]:

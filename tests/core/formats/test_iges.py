@@ -170,16 +170,6 @@ def test_not_an_iges_file(tmp_path):
         iges.read(tmp_path / "missing.igs")
 
 
-def test_arc_is_an_exact_circle():
-    arc = iges.arc_curve(np.array([1.0, 2.0]), 3.0, 0.3, 5.5, 0.5, "arc")
-    p = arc.evaluate(np.linspace(*arc.domain, 501))
-    assert np.allclose(np.linalg.norm(p[:, :2] - [1, 2], axis=1), 3.0, rtol=0, atol=1e-14)
-    assert np.allclose(p[:, 2], 0.5)
-    ends = arc.evaluate(arc.domain)
-    assert np.allclose(ends[:, :2], [1, 2] + 3 * np.array([[np.cos(0.3), np.sin(0.3)],
-                                                           [np.cos(5.8), np.sin(5.8)]]))
-
-
 def independent(text, kind, count):
     """The first `count` directory entries of entity `kind` made independent (status 00, so
     the reader takes them as entities of their own), with their sequence numbers."""

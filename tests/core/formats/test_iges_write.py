@@ -12,6 +12,7 @@ from hypothesis import given, settings, strategies as st
 
 from offset_inspector.core.errors import InputError
 from offset_inspector.core.formats import bpt, cad, iges, trims
+from offset_inspector.core.splines import revolution
 from offset_inspector.core.splines.bspline import BSplineCurve
 
 from ...conftest import TEAPOT
@@ -23,9 +24,8 @@ from .test_rhino_write import square_loop, trimmed_surface
 
 def circle_hole(center, radius):
     """A hole: one closed rational quadratic curve (exact circle), clockwise."""
-    circle = iges.arc_curve(np.asarray(center), radius, 0.0, 2 * math.pi, 0.0, "hole")
-    return trims.reverse_loop([BSplineCurve(2, circle.knots, circle.points[:, :2],
-                                            circle.weights)])
+    circle = revolution.arc(center, (1.0, 0.0), (0.0, 1.0), radius, 0.0, 2 * math.pi, "hole")
+    return trims.reverse_loop([circle])
 
 
 @given(st.floats(allow_nan=False, allow_infinity=False))
