@@ -37,7 +37,7 @@ import numpy as np
 
 from ..splines.bspline import BSplineCurve, BSplineSurface, default_tolerance
 from ..errors import InputError
-from . import trims as trim_loops
+from . import step_analytic, trims as trim_loops
 from .cad import real, spline_problem
 from .skips import Skip, Skipped, trimmed
 
@@ -496,17 +496,25 @@ def read(path: str | os.PathLike,
     faces = [(n, parts["ADVANCED_FACE"]) for n, parts in sorted(model.instances.items())
              if "ADVANCED_FACE" in parts]
     entities, skipped, untrimmed = [], Skipped(), collections.Counter()
+    radians, fitted = step_analytic.angle_unit(model), 0
     for index, (number, face) in enumerate(faces):
         label = f"ADVANCED_FACE #{number}"
         try:
-            surface = model.surface(face[2], label)
-            if not model.natural_bounds(face, surface, label):
+            if step_analytic.converts(model.get(face[2], by=label)):
                 try:
-                    loops = model.trims(face, surface, label)
-                except NoTrims as why:
-                    untrimmed[str(why)] += 1
-                else:
-                    surface = trimmed(surface, loops, trim_loops.prepare)
+                    surface = step_analytic.face_surface(model, face, label, radians)
+                except NoTrims as why:  # an analytic surface has no natural bounds to keep
+                    raise Skip(f"an analytic face whose bounds are not read: {why}") from None
+                fitted += "trims_fitted" in surface.meta
+            else:
+                surface = model.surface(face[2], label)
+                if not model.natural_bounds(face, surface, label):
+                    try:
+                        loops = model.trims(face, surface, label)
+                    except NoTrims as why:
+                        untrimmed[str(why)] += 1
+                    else:
+                        surface = trimmed(surface, loops, trim_loops.prepare)
         except Skip as why:
             skipped.add("ADVANCED_FACE", why)
             continue
@@ -524,6 +532,11 @@ def read(path: str | os.PathLike,
             progress((index + 1) / len(faces))
     notes = [f"read {n} x ADVANCED_FACE on its natural bounds, its trims not read: {why}"
              for why, n in sorted(untrimmed.items())]
+    if fitted:
+        notes.append(f"read {fitted} x ADVANCED_FACE on an analytic surface with a "
+                     f"{step_analytic.FITTED_NOTE} (a pcurve not along the surface's angles, "
+                     f"fitted within {step_analytic.FIT_TOLERANCE:g} of its size: meta "
+                     "trims_fitted)")
     return entities, skipped.report() + notes
 
 

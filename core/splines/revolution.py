@@ -66,7 +66,8 @@ def arc(centre: ArrayLike, x_axis: ArrayLike, y_axis: ArrayLike, radius: float, 
         sweep: float, name: str = "arc") -> BSplineCurve:
     """The circular arc centre + radius (cos a x_axis + sin a y_axis), a from `start` by `sweep`
     (x_axis, y_axis orthonormal; points of their dimension), as an exact rational quadratic
-    B-spline (A7.1, `unit_arc`); its parameter at the pieces' ends is the angle."""
+    B-spline (A7.1, `unit_arc`); its parameter at the pieces' ends is the angle. Other axes
+    give the affine image of the arc, exactly (an ellipse: semi-axes as the axes' lengths)."""
     knots, unit, weights = unit_arc(start, sweep)
     axes = np.stack([np.asarray(x_axis, dtype=float), np.asarray(y_axis, dtype=float)])
     points = np.asarray(centre, dtype=float) + radius * unit @ axes

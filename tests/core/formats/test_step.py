@@ -3,8 +3,8 @@ bench's requirement: these tests are skipped, saying so, where it is not install
 teapot's 32 Bezier faces and a rational face come back with the numbers OpenCASCADE wrote, a
 reversed face with u and v swapped along its normal, a face on a window of its surface with
 its trimming rectangle (the area OpenCASCADE's), a face whose file has no pcurves on its
-natural bounds with a report line, plane faces skipped and counted; bad files are one clear
-InputError."""
+natural bounds with a report line, a box's plane faces read (step_analytic); bad files are
+one clear InputError."""
 import re
 
 import numpy as np
@@ -90,7 +90,7 @@ def occ_area(shape):
     return properties.Mass()
 
 
-def test_rational_reversed_windowed_and_skipped_faces(tmp_path):
+def test_rational_reversed_windowed_and_plane_faces(tmp_path):
     from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox
     patch = bpt.read(TEAPOT)[5]
     weights = np.ones(patch.shape)
@@ -101,8 +101,12 @@ def test_rational_reversed_windowed_and_skipped_faces(tmp_path):
               face(occ_surface(patch), 0.2, 0.8, 0.1, 0.9).Reversed(),
               BRepPrimAPI_MakeBox(1.0, 2.0, 3.0).Shape()]
     entities, report = step.read(write_step(tmp_path / "mixed.stp", shapes))
-    assert report == ["skipped 6 x ADVANCED_FACE: a face on PLANE, not converted yet"]
-    first, reversed_face, windowed, reversed_window = entities
+    assert report == []
+    first, reversed_face, windowed, reversed_window, *box = entities
+    # the box's six PLANE faces (step_analytic): bilinear patches on their natural bounds
+    assert len(box) == 6 and all(b.meta["converted_from"].startswith("PLANE") for b in box)
+    assert not any(getattr(b, "trims", None) for b in box)
+    assert sum(trimmed_area(b, untrimmed=True) for b in box) == pytest.approx(22.0, rel=1e-15)
     assert np.array_equal(first.weights, weights) and np.array_equal(first.points, patch.points)
     # evaluation against OpenCASCADE's own
     u, v = np.meshgrid(np.linspace(0, 1, 7), np.linspace(0, 1, 5))

@@ -1,0 +1,157 @@
+"""Analytic STEP faces (core.formats.step_analytic) on a file OpenCASCADE wrote,
+tests/data/analytic_occ.stp (test_step_analytic_occ.write_analytic_file; read here on every
+machine): a 40 x 30 x 20 box with a hole of radius 6 through it, a cone frustum (radii 8 and 3,
+height 12), a sphere of radius 7 and a torus (radii 10 and 3). Every face is read as an exact
+rational NURBS, none skipped; their trimmed areas are the exact formulas' within 1e-9; their
+points lie on the exact surfaces and their normals S_u x S_v point out of the solids (the faces'
+same_sense); the hole's trim on the box's top face lies on the hole's edge; the same file in
+degrees reads the same; a face the reader cannot bound is skipped with its reason."""
+import re
+
+import numpy as np
+import pytest
+
+from offset_inspector.core.formats import step
+
+from ...conftest import ROOT
+from .test_step_file import trimmed_area
+
+ANALYTIC_STEP = ROOT / "tests" / "data" / "analytic_occ.stp"
+BOX_CENTRE, HOLE_AXIS, HOLE_RADIUS = np.array([20.0, 15.0, 10.0]), np.array([20.0, 15.0]), 6.0
+CONE_AXIS, SPHERE_CENTRE, TORUS_CENTRE = np.array([70.0, 0.0]), np.array([0.0, 70.0, 0.0]), \
+    np.array([70.0, 70.0, 0.0])
+EXACT_AREAS = sorted([1200 - 36 * np.pi] * 2 + [40 * 20.0] * 2 + [30 * 20.0] * 2
+                     + [2 * np.pi * 6 * 20, np.pi * (8 + 3) * 13, np.pi * 9, np.pi * 64,
+                        4 * np.pi * 49, 4 * np.pi ** 2 * 10 * 3])
+
+
+def area(surface):
+    return trimmed_area(surface) if getattr(surface, "trims", None) else \
+        trimmed_area(surface, untrimmed=True)
+
+
+def kind(surface):
+    return surface.meta["converted_from"].split(":")[0]
+
+
+@pytest.fixture(scope="module")
+def analytic():
+    return step.read(ANALYTIC_STEP)
+
+
+def test_every_face_is_read_with_the_exact_areas(analytic):
+    entities, report = analytic
+    assert b"Open CASCADE STEP processor" in ANALYTIC_STEP.read_bytes()[:400]
+    assert report == [] and len(entities) == 12
+    kinds = sorted(kind(e) for e in entities)
+    assert kinds == ["CONICAL_SURFACE", "CYLINDRICAL_SURFACE"] + ["PLANE"] * 8 + [
+        "SPHERICAL_SURFACE", "TOROIDAL_SURFACE"]
+    assert all(e.rational for e in entities if kind(e) != "PLANE")
+    assert np.allclose(sorted(area(e) for e in entities), EXACT_AREAS, rtol=1e-9, atol=0)
+    # the faces with holes: the box's top and bottom (outer rectangle, circle), the discs
+    assert sorted(len(getattr(e, "trims", None) or []) for e in entities) == [0] * 8 + [1, 1,
+                                                                                      2, 2]
+    assert all(e.meta["units"] == "mm" for e in entities)
+
+
+def samples(surface, count=41):
+    (u0, u1), (v0, v1) = surface.domain
+    u, v = np.meshgrid(np.linspace(u0, u1, count), np.linspace(v0, v1, count), indexing="ij")
+    u, v = u.ravel(), v.ravel()
+    normals, degenerate, _ = surface.normals(u, v)
+    return surface.evaluate(u, v), normals, degenerate
+
+
+def test_points_lie_on_the_exact_surfaces_and_normals_point_out(analytic):
+    entities, _ = analytic
+    size = 100.0
+    for surface in entities:
+        points, normals, degenerate = samples(surface)
+        name = kind(surface)
+        if name == "SPHERICAL_SURFACE":
+            radial = points - SPHERE_CENTRE
+            assert np.abs(np.linalg.norm(radial, axis=1) - 7.0).max() <= 1e-12 * size
+            regular = ~degenerate  # undefined only at the poles
+            assert np.allclose(np.abs(points[degenerate, 2]), 7.0, atol=1e-12)
+            assert np.allclose(normals[regular], radial[regular] / 7.0, atol=1e-9)
+            continue
+        assert not degenerate.any()
+        if name == "TOROIDAL_SURFACE":
+            relative = points - TORUS_CENTRE
+            across = np.hypot(relative[:, 0], relative[:, 1])
+            assert np.abs(np.hypot(across - 10.0, relative[:, 2]) - 3.0).max() <= 1e-12 * size
+            core = TORUS_CENTRE + 10.0 * np.c_[relative[:, :2] / across[:, None],
+                                               np.zeros(len(points))]
+            assert np.allclose(normals, (points - core) / 3.0, atol=1e-9)
+        elif name == "CYLINDRICAL_SURFACE":  # the hole: its outward normal towards its axis
+            radial = points[:, :2] - HOLE_AXIS
+            assert np.abs(np.linalg.norm(radial, axis=1) - HOLE_RADIUS).max() <= 1e-12 * size
+            assert np.allclose(normals[:, :2], -radial / HOLE_RADIUS, atol=1e-12)
+            assert np.allclose(normals[:, 2], 0.0, atol=1e-12)
+        elif name == "CONICAL_SURFACE":  # radius 8 at z = 0 to 3 at z = 12 (the file's 10
+            # digits of the semi-angle)
+            radial = points[:, :2] - CONE_AXIS
+            across = np.linalg.norm(radial, axis=1)
+            assert np.abs(across - (8.0 - points[:, 2] * 5.0 / 12.0)).max() <= 1e-9 * size
+            exact = np.c_[radial / across[:, None] * 12.0 / 13.0, np.full(len(points), 5 / 13)]
+            assert np.allclose(normals, exact, atol=1e-9)
+        else:  # planes: the box's faces, the cone's discs
+            centre = BOX_CENTRE if points[:, 0].max() <= 40.0 + 1e-9 else np.array(
+                [70.0, 0.0, 6.0])
+            assert np.abs(np.ptp(points @ normals[0])) <= 1e-12 * size  # flat
+            assert np.all(np.einsum("ij,ij->i", normals, points - centre) > 0)
+
+
+def test_the_hole_s_trim_lies_on_its_edge(analytic):
+    entities, _ = analytic
+    top = [e for e in entities if kind(e) == "PLANE" and getattr(e, "trims", None)
+           and len(e.trims) == 2 and e.evaluate([e.domain[0][0]], [e.domain[1][0]])[0, 2] == 20]
+    (top,) = top
+    outer, hole = top.trims
+    assert [c.degree for c in outer] == [1] * 4 and [c.degree for c in hole] == [2]
+    t = np.linspace(*hole[0].domain, 200)
+    points = top.evaluate(*hole[0].evaluate(t).T)
+    assert np.allclose(np.linalg.norm(points[:, :2] - HOLE_AXIS, axis=1), HOLE_RADIUS,
+                       rtol=0, atol=1e-12)
+    assert np.allclose(points[:, 2], 20.0, rtol=0, atol=1e-12)
+
+
+def test_the_same_file_in_degrees_reads_the_same(analytic, tmp_path):
+    """Every PLANE_ANGLE_UNIT made degrees (a CONVERSION_BASED_UNIT), the pcurves' angle
+    coordinates (the seams at 2 pi: 6.28318530718 in the file) and the cone's semi-angle
+    written in degrees."""
+    text = ANALYTIC_STEP.read_text()
+    numbers = [int(n) for n in re.findall(r"^#(\d+) =", text, re.M)]
+    radian = max(numbers) + 1
+    text = text.replace("( NAMED_UNIT(*) PLANE_ANGLE_UNIT() SI_UNIT($,.RADIAN.) )",
+                        f"( CONVERSION_BASED_UNIT('DEGREE',#{radian + 1}) NAMED_UNIT(#"
+                        f"{radian + 2}) PLANE_ANGLE_UNIT() )")
+    semi_angle = float(re.search(r"CONICAL_SURFACE\('',#\d+,8\.,([0-9.E-]+)\)", text).group(1))
+    text = text.replace(f",{semi_angle!r})", f",{np.degrees(semi_angle)!r})")
+    text = text.replace("6.28318530718", repr(np.degrees(6.28318530718)))
+    text = text.replace("ENDSEC;\nEND-ISO", f"#{radian} = ( NAMED_UNIT(*) PLANE_ANGLE_UNIT() "
+                        f"SI_UNIT($,.RADIAN.) );\n#{radian + 1} = PLANE_ANGLE_MEASURE_WITH_UNIT("
+                        f"PLANE_ANGLE_MEASURE(0.01745329252),#{radian});\n#{radian + 2} = "
+                        "DIMENSIONAL_EXPONENTS(0.,0.,0.,0.,0.,0.,0.);\nENDSEC;\nEND-ISO")
+    path = tmp_path / "degrees.stp"
+    path.write_text(text)
+    entities, report = step.read(path)
+    assert report == [] and len(entities) == 12
+    for ours, theirs in zip(entities, analytic[0], strict=True):
+        assert np.allclose(ours.points, theirs.points, rtol=0, atol=1e-12 * 100)
+    assert np.allclose(sorted(area(e) for e in entities), EXACT_AREAS, rtol=1e-9, atol=0)
+
+
+def test_a_face_the_reader_cannot_bound_is_skipped_with_its_reason(tmp_path):
+    """The sphere's face (one VERTEX_LOOP: the whole sphere) made a cylinder's: no edges bound
+    it, so it is skipped, counted, named; the other faces are read."""
+    text = ANALYTIC_STEP.read_text()
+    changed = re.sub(r"SPHERICAL_SURFACE\('',(#\d+),7\.\)", r"CYLINDRICAL_SURFACE('',\1,7.)",
+                     text)
+    assert changed != text
+    path = tmp_path / "unbounded.stp"
+    path.write_text(changed)
+    entities, report = step.read(path)
+    assert len(entities) == 11
+    assert report == ["skipped 1 x ADVANCED_FACE: a CYLINDRICAL_SURFACE bounded by vertices "
+                      "alone (no edges)"]
