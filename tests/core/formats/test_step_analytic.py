@@ -11,7 +11,8 @@ import re
 import numpy as np
 import pytest
 
-from offset_inspector.core.formats import step
+from offset_inspector.core.formats import step, step_analytic
+from offset_inspector.core.splines.bspline import bounding_box_diagonal
 
 from ...conftest import ROOT
 from .test_step_file import trimmed_area
@@ -155,3 +156,32 @@ def test_a_face_the_reader_cannot_bound_is_skipped_with_its_reason(tmp_path):
     assert len(entities) == 11
     assert report == ["skipped 1 x ADVANCED_FACE: a CYLINDRICAL_SURFACE bounded by vertices "
                       "alone (no edges)"]
+
+
+def test_a_fitted_trim_follows_the_exact_curve_on_the_surface():
+    """A helix's pcurve on a cylinder (u from 0.3 to 5.9 while v climbs 0 to 4, a diagonal
+    LINE in (angle, height): no iso-line) fitted into the NURBS's parameters: on the surface,
+    within FIT_TOLERANCE of the size of sigma(c(t)) between the fit's own samples too, its ends
+    exact; the angle unit of a file without one is radians."""
+    from offset_inspector.core.formats.step import _Model, parse
+    from offset_inspector.core.splines import revolution
+    text = ("ISO-10303-21;\nHEADER;\nENDSEC;\nDATA;\n#1 = CARTESIAN_POINT('',(1.,2.,3.));\n"
+            "#2 = DIRECTION('',(0.,0.6,0.8));\n#3 = DIRECTION('',(1.,0.,0.));\n"
+            "#4 = AXIS2_PLACEMENT_3D('',#1,#2,#3);\n#5 = CYLINDRICAL_SURFACE('',#4,2.5);\n"
+            "ENDSEC;\nEND-ISO-10303-21;\n")
+    model = _Model(parse(text), "helix.stp")
+    assert step_analytic.angle_unit(model) == 1.0
+    cylinder = step_analytic.Analytic(model, 5, "test", 1.0)
+    box = ((0.0, 2 * np.pi), (-1.0, 5.0))
+    nurbs = cylinder.nurbs(box, "cylinder")
+    helix = revolution.line((0.3, 0.0), (5.9, 4.0))
+    tolerance = step_analytic.FIT_TOLERANCE * bounding_box_diagonal(nurbs)
+    fit = step_analytic.fitted_curve(cylinder, nurbs, helix, box, tolerance)
+    t = np.linspace(0.0, 1.0, 1001)
+    exact = cylinder.evaluate(*helix.evaluate(t).T)
+    assert np.linalg.norm(nurbs.evaluate(*fit.evaluate(t).T) - exact, axis=1).max() <= tolerance
+    ends = nurbs.evaluate(*fit.evaluate(fit.domain).T)
+    assert np.abs(ends - cylinder.evaluate([0.3, 5.9], [0.0, 4.0])).max() <= 1e-13
+    # the fit's pieces end where the helix crosses the angle map's joins (pi/2, pi, 3 pi/2)
+    crossings = (np.array([np.pi / 2, np.pi, 1.5 * np.pi]) - 0.3) / 5.6
+    assert all(np.isclose(fit.knots, c, rtol=0, atol=1e-13).sum() == 3 for c in crossings)
