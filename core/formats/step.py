@@ -535,7 +535,7 @@ def read(path: str | os.PathLike,
     if fitted:
         notes.append(f"read {fitted} x ADVANCED_FACE on an analytic surface with a "
                      f"{step_analytic.FITTED_NOTE} (a pcurve not along the surface's angles, "
-                     f"fitted within {step_analytic.FIT_TOLERANCE:g} of its size: meta "
+                     f"fitted within {trim_loops.FIT_TOLERANCE:g} of its size: meta "
                      "trims_fitted)")
     return entities, skipped.report() + notes
 

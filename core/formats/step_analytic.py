@@ -18,9 +18,9 @@ vertices, an ellipse the circle's affine image) and a B-spline pcurve on it are 
 other surfaces' are their pcurves (step's `trims`, in the analytic (angle, height) parameters)
 mapped into the NURBS's parameters: the angle map of revolution (`angle_parameter`) is
 monotone and separable, so an iso-line (u or v constant: the circles and seams CAD writes)
-maps exactly, through its ends; any other pcurve is fitted (`fitted_curve`: cubic Hermite
+maps exactly, through its ends; any other pcurve is fitted (`trims.fitted_curve`: cubic Hermite
 pieces through the mapped curve, NURBS Book Sec. 9.3.4's local cubic interpolation with the
-exact derivatives, halved until within FIT_TOLERANCE of the surface's size on the surface) and
+exact derivatives, halved until within trims.FIT_TOLERANCE of the surface's size on the surface) and
 the face says so in meta `trims_fitted` (and step.read's report). A face whose one bound is
 its surface's whole box (an iso-line on each side) is untrimmed; a sphere bounded by a
 VERTEX_LOOP alone is the whole sphere.
@@ -30,8 +30,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..splines import revolution
-from ..splines.bspline import BSplineCurve, BSplineSurface, bounding_box_diagonal
-from ..splines.types import ArrayLike, Points, Rectangle, Values
+from ..errors import InputError
+from ..splines.bspline import BSplineCurve, BSplineSurface
+from ..splines.types import ArrayLike, Points, Rectangle
 from . import trims as trim_loops
 from .skips import Skip, trimmed
 
@@ -40,12 +41,6 @@ SURFACES = ("PLANE", "CYLINDRICAL_SURFACE", "CONICAL_SURFACE", "SPHERICAL_SURFAC
 PERIODIC = {"PLANE": (False, False), "CYLINDRICAL_SURFACE": (True, False),
             "CONICAL_SURFACE": (True, False), "SPHERICAL_SURFACE": (True, True),
             "TOROIDAL_SURFACE": (True, True)}  # which parameters are angles
-FIT_TOLERANCE = 1e-9  # a fitted trim's distance on the surface, of the surface's size
-FIT_SAMPLES = 8  # points per Hermite piece where the fit is measured
-FIT_HALVINGS = 10  # at most this many halvings of the pieces
-FIT_PIECES = 4096  # and at most this many pieces
-JOIN_MERGE = 1e-9  # a join this near a knot (of the curve's domain) is the knot
-ISO_TOLERANCE = 1e-12  # a segment is an iso-line when one coordinate moves less (of the box)
 FITTED_NOTE = "trim fitted"
 
 
@@ -104,7 +99,7 @@ def _direction(model, ref, label):
 class Analytic:
     """One analytic surface of the file: its kind, placement and sizes (angles in radians),
     `evaluate` its ISO 10303-42 parameterisation, `nurbs` the exact rational form on a box and
-    `nurbs_parameters` the map of (u, v) onto that form's parameters."""
+    `angle_maps` how (u, v) map onto that form's parameters."""
 
     def __init__(self, model: object, ref: int, label: str, radians: float) -> None:
         parts = model.get(ref, by=label)
@@ -149,22 +144,11 @@ class Analytic:
             return revolution.torus(p.origin, p.z, p.x, self.radius, self.minor, us, vs, name)
         return revolution.cone(p.origin, p.z, p.x, self.radius, self.semi_angle, us, vs, name)
 
-    def nurbs_parameters(self, uv: Points, box: Rectangle) -> Points:
-        """The NURBS's (u, v) of analytic (u, v) (radians) in the box: each angle through
-        revolution.angle_parameter, heights and plane coordinates as they are."""
-        out = np.array(uv, dtype=float)
-        for axis, ((low, high), angle) in enumerate(zip(box, self.periodic)):
-            if angle:
-                out[..., axis] = revolution.angle_parameter(out[..., axis], low, high - low)
-        return out
-
-    def nurbs_rates(self, uv: Points, box: Rectangle) -> Points:
-        """d(NURBS parameter) / d(analytic parameter) per coordinate at each (u, v)."""
-        out = np.ones_like(np.asarray(uv, dtype=float))
-        for axis, ((low, high), angle) in enumerate(zip(box, self.periodic)):
-            if angle:
-                out[..., axis] = revolution.angle_parameter_rate(uv[..., axis], low, high - low)
-        return out
+    def angle_maps(self, box: Rectangle) -> trim_loops.AngleMaps:
+        """How the box's (u, v) (radians) map onto the NURBS's parameters: each angle through
+        revolution.angle_parameter on its range, heights and plane coordinates as they are."""
+        return tuple((low, high - low) if angle else None
+                     for (low, high), angle in zip(box, self.periodic))
 
 
 class _Parameters:
@@ -258,7 +242,7 @@ def face_surface(model: object, face: list, label: str, radians: float) -> BSpli
     if fitted:
         result.meta["trims_fitted"] = (
             f"{fitted} trimming curves fitted into the NURBS's parameters within "
-            f"{FIT_TOLERANCE:g} of the surface's size (not iso-lines of its angles)")
+            f"{trim_loops.FIT_TOLERANCE:g} of the surface's size (not iso-lines of its angles)")
     return result
 
 
@@ -289,31 +273,11 @@ def _bounded(surface, loops, name):
         return nurbs, [], 0
     if surface.kind == "PLANE":
         return nurbs, loops, 0  # its parameters are the plane's coordinates: nothing to map
-    mapped, fitted = [], 0
-    size = bounding_box_diagonal(nurbs)
-    for loop in loops:
-        curves = []
-        for curve in loop:
-            if _iso_segments(curve, box):
-                curves.append(BSplineCurve(curve.degree, curve.knots,
-                                           surface.nurbs_parameters(curve.points, box),
-                                           curve.weights, curve.name))
-            else:
-                curves.append(fitted_curve(surface, nurbs, curve, box, FIT_TOLERANCE * size))
-                fitted += 1
-        mapped.append(curves)
+    try:
+        mapped, fitted = trim_loops.mapped_loops(loops, surface.angle_maps(box), nurbs)
+    except InputError as err:
+        raise Skip(str(err).split(": ", 1)[1]) from None
     return nurbs, mapped, fitted
-
-
-def _iso_segments(curve, box):
-    """Whether the curve is degree 1 with every segment along u or along v (within
-    ISO_TOLERANCE of the box): then its image in the NURBS's parameters is the polyline through
-    its mapped control points, exactly."""
-    if curve.degree != 1:
-        return False
-    steps = np.abs(np.diff(curve.points, axis=0))
-    size = max(hi - lo for lo, hi in box)
-    return bool(np.all(steps.min(axis=1) <= ISO_TOLERANCE * size))
 
 
 def _is_box_boundary(loops, box):
@@ -323,90 +287,15 @@ def _is_box_boundary(loops, box):
     size = max(hi - lo for lo, hi in box)
     sides = np.array([box[0][0], box[0][1], box[1][0], box[1][1]])
     for curve in loops[0]:
-        if not _iso_segments(curve, box):
+        if not trim_loops.iso_segments(curve, size):
             return False
         p = curve.points
-        along_u = np.abs(p[:, 1, None] - sides[None, 2:]).max(axis=0).min() <= ISO_TOLERANCE * \
-            size
-        along_v = np.abs(p[:, 0, None] - sides[None, :2]).max(axis=0).min() <= ISO_TOLERANCE * \
-            size
+        tolerance = trim_loops.ISO_TOLERANCE * size
+        along_u = np.abs(p[:, 1, None] - sides[None, 2:]).max(axis=0).min() <= tolerance
+        along_v = np.abs(p[:, 0, None] - sides[None, :2]).max(axis=0).min() <= tolerance
         if not (along_u or along_v):
             return False
     return True
-
-
-def fitted_curve(surface: Analytic, nurbs: BSplineSurface, curve: BSplineCurve, box: Rectangle,
-                 tolerance: float) -> BSplineCurve:
-    """The image of a pcurve (analytic parameters, radians) in the NURBS's parameters, fitted:
-    cubic Hermite pieces (the curve's knot spans cut evenly) through the exact mapped points
-    m(t) and derivatives m'(t) = rate(c(t)) c'(t) (the Bezier points m0, m0 + dt m0' / 3,
-    m1 - dt m1' / 3, m1: NURBS Book Sec. 9.3.4's local cubic interpolation), halved until the
-    fit is within `tolerance` of the exact image on the surface, in model space (FIT_SAMPLES
-    per piece); the pieces also end where the curve crosses the angle map's joins
-    (`_map_joins`). Skip when FIT_HALVINGS (FIT_PIECES) do not reach it."""
-    knots = np.unique(curve.knots[curve.degree:len(curve.knots) - curve.degree])
-    joins = _map_joins(surface, curve, box)
-    # a join at a knot (a file's pcurve broken where the angle map is: 12 digits apart) cuts
-    # no sliver of a piece
-    near = np.abs(joins[:, None] - knots[None]).min(axis=1, initial=np.inf) <= \
-        JOIN_MERGE * (knots[-1] - knots[0])
-    breaks = np.unique(np.r_[knots, joins[~near]])
-    for halving in range(FIT_HALVINGS + 1):
-        if (len(breaks) - 1) * 2 ** halving > FIT_PIECES:
-            break
-        cuts = np.unique(np.concatenate([np.linspace(a, b, 2 ** halving + 1)
-                                         for a, b in zip(breaks[:-1], breaks[1:])]))
-        fit = _hermite(surface, curve, cuts, box)
-        steps = (np.arange(1, FIT_SAMPLES + 1) - 0.5) / FIT_SAMPLES
-        t = (cuts[:-1, None] + np.diff(cuts)[:, None] * steps).ravel()
-        exact = surface.nurbs_parameters(curve.evaluate(t), box)
-        error = np.linalg.norm(nurbs.evaluate(*fit.evaluate(t).T)
-                               - nurbs.evaluate(*exact.T), axis=1).max()
-        if error <= tolerance:
-            fit.meta["fit_error"] = float(error)
-            return fit
-    raise Skip(f"a trim on a {surface.kind} not fitted within {FIT_TOLERANCE:g} of the "
-               f"surface's size in {FIT_PIECES} cubic pieces")
-
-
-def _map_joins(surface, curve, box):
-    """The curve's parameters where it crosses the angle map's piece joins (where the map's
-    second derivative jumps: a Hermite piece across one would converge as h^2 only): sign
-    changes on SAMPLES_PER_SPAN-dense samples, then bisection to rounding."""
-    breaks = np.unique(curve.knots[curve.degree:len(curve.knots) - curve.degree])
-    t = np.unique(np.concatenate([np.linspace(a, b, 4 * FIT_SAMPLES + 1)
-                                  for a, b in zip(breaks[:-1], breaks[1:])]))
-    found = []
-    for axis, ((low, high), angle) in enumerate(zip(box, surface.periodic)):
-        if not angle:
-            continue
-        pieces = revolution.arc_pieces(high - low)
-        joins = low + (high - low) * np.arange(1, pieces) / pieces
-        values = curve.evaluate(t)[:, axis, None] - joins  # (samples, joins)
-        i, j = np.nonzero(np.sign(values[:-1]) * np.sign(values[1:]) < 0)
-        lo, hi = t[i], t[i + 1]
-        for _ in range(60):  # bisection, all crossings at once
-            middle = 0.5 * (lo + hi)
-            below = (curve.evaluate(middle)[:, axis] - joins[j]) * values[i, j] > 0
-            lo, hi = np.where(below, middle, lo), np.where(below, hi, middle)
-        found.append(0.5 * (lo + hi))
-    return np.concatenate(found) if found else np.empty(0)
-
-
-def _hermite(surface: Analytic, curve: BSplineCurve, cuts: Values, box: Rectangle):
-    """The C1 cubic through the mapped curve at the cuts, with its exact derivatives."""
-    point, tangent = curve.derivatives(cuts, 1)[:2]
-    mapped = surface.nurbs_parameters(point, box)
-    rate = surface.nurbs_rates(point, box) * tangent
-    step = np.diff(cuts)[:, None]
-    inner_a = mapped[:-1] + step * rate[:-1] / 3
-    inner_b = mapped[1:] - step * rate[1:] / 3
-    pieces = len(step)
-    points = np.empty((3 * pieces + 1, 2))
-    points[0:-1:3], points[1::3], points[2::3], points[-1] = mapped[:-1], inner_a, inner_b, \
-        mapped[-1]
-    knots = np.concatenate([[cuts[0]] * 4, np.repeat(cuts[1:-1], 3), [cuts[-1]] * 4])
-    return BSplineCurve(3, knots, points, name=curve.name)
 
 
 def _plane_loop(model, bound_ref, placement, basis, label):

@@ -14,9 +14,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..splines.bspline import (DEFAULT_RELATIVE_TOLERANCE, BSplineCurve, BSplineSurface,
-                               default_tolerance)
+                               bounding_box_diagonal, default_tolerance)
 from ..errors import InputError
-from ..splines.types import Points, Values
+from ..splines import revolution
+from ..splines.types import Interval, Points, Values
 
 CLOSURE_TOLERANCE = DEFAULT_RELATIVE_TOLERANCE  # a loop's gaps on the surface, relative to its
 # control net's bounding-box diagonal: the engine's default tolerance (bspline.default_tolerance);
@@ -28,8 +29,16 @@ SAMPLES_PER_SPAN = 8  # points per knot span where areas and domain checks sampl
 NEIGHBOURS = 2  # sampled edges this near along one loop are not tested against each other (a
 # joint's gap within CLOSURE_TOLERANCE may make neighbours overlap: not a crossing)
 TOUCH = 1e-9  # of the domain's size: edges nearer than this touch
+ISO_TOLERANCE = 1e-12  # a segment is an iso-line when one coordinate moves less (of the domain)
+FIT_TOLERANCE = 1e-9  # a fitted trim's distance on the surface, of the surface's size
+FIT_SAMPLES = 8  # points per Hermite piece where a fit is measured
+FIT_HALVINGS = 10  # at most this many halvings of the pieces
+FIT_PIECES = 4096  # and at most this many pieces
+JOIN_MERGE = 1e-9  # a map's join this near a knot (of the curve's domain) is the knot
 
 Loop = list[BSplineCurve]  # a closed trimming loop: 2-D curves in (u, v), end to start
+AngleMaps = tuple[Interval | None, Interval | None]  # per parameter: None (kept as it is) or
+# the (start, sweep) of revolution's angle map (an angle onto a rational arc's parameter)
 
 
 def reverse_curve(curve: BSplineCurve) -> BSplineCurve:
@@ -214,3 +223,131 @@ def check_loops(surface: BSplineSurface, loops: list[Loop],
         raise InputError(f"{surface.name}: {names[0]} crosses or touches "
                          f"{'itself' if k == m else names[1]}")
     return largest
+
+
+# ------------------------------------------- loops into the parameters of a rational arc
+
+def angle_mapped(uv: Points, maps: AngleMaps) -> Points:
+    """(u, v) pairs through the maps: an angle coordinate onto the arc's parameter
+    (revolution.angle_parameter), the others kept."""
+    out = np.array(uv, dtype=float)
+    for axis, arc_range in enumerate(maps):
+        if arc_range is not None:
+            out[..., axis] = revolution.angle_parameter(out[..., axis], *arc_range)
+    return out
+
+
+def angle_rates(uv: Points, maps: AngleMaps) -> Points:
+    """d(mapped parameter) / d(parameter) per coordinate at each (u, v)."""
+    out = np.ones_like(np.asarray(uv, dtype=float))
+    for axis, arc_range in enumerate(maps):
+        if arc_range is not None:
+            out[..., axis] = revolution.angle_parameter_rate(uv[..., axis], *arc_range)
+    return out
+
+
+def iso_segments(curve: BSplineCurve, size: float) -> bool:
+    """Whether the curve is degree 1 with every segment along u or along v (within
+    ISO_TOLERANCE of `size`): then its image under separable monotone maps is the polyline
+    through its mapped control points, exactly."""
+    if curve.degree != 1:
+        return False
+    steps = np.abs(np.diff(curve.points, axis=0))
+    return bool(np.all(steps.min(axis=1) <= ISO_TOLERANCE * size))
+
+
+def mapped_loops(loops: list[Loop], maps: AngleMaps,
+                 surface: BSplineSurface) -> tuple[list[Loop], int]:
+    """(the loops in the surface's parameters, how many curves were fitted) of loops given in
+    angles: iso segments exactly (their control points mapped), other curves `fitted_curve`
+    within FIT_TOLERANCE of the surface's size."""
+    size = max(hi - lo for lo, hi in surface.domain)
+    tolerance = FIT_TOLERANCE * bounding_box_diagonal(surface)
+    mapped, fitted = [], 0
+    for loop in loops:
+        curves = []
+        for curve in loop:
+            if iso_segments(curve, size) or all(m is None for m in maps):
+                curves.append(BSplineCurve(curve.degree, curve.knots,
+                                           angle_mapped(curve.points, maps), curve.weights,
+                                           curve.name))
+            else:
+                curves.append(fitted_curve(curve, maps, surface, tolerance))
+                fitted += 1
+        mapped.append(curves)
+    return mapped, fitted
+
+
+def fitted_curve(curve: BSplineCurve, maps: AngleMaps, surface: BSplineSurface,
+                 tolerance: float) -> BSplineCurve:
+    """The image m(t) = maps(c(t)) of a 2-D curve, fitted: cubic Hermite pieces (the curve's
+    knot spans cut evenly) through the exact mapped points and derivatives m'(t) =
+    rate(c(t)) c'(t) (Bezier points m0, m0 + dt m0' / 3, m1 - dt m1' / 3, m1: NURBS Book Sec.
+    9.3.4's local cubic interpolation), halved until the fit is within `tolerance` of the
+    exact image on the surface, in model space (FIT_SAMPLES per piece); the pieces also end
+    where the curve crosses a map's joins (`_map_joins`). InputError when FIT_HALVINGS
+    (FIT_PIECES) do not reach it. Meta `fit_error`: the distance reached."""
+    knots = np.unique(curve.knots[curve.degree:len(curve.knots) - curve.degree])
+    joins = _map_joins(curve, maps)
+    # a join at a knot (a file's pcurve broken where the map is: 12 digits apart) cuts no
+    # sliver of a piece
+    near = np.abs(joins[:, None] - knots[None]).min(axis=1, initial=np.inf) <= \
+        JOIN_MERGE * (knots[-1] - knots[0])
+    breaks = np.unique(np.r_[knots, joins[~near]])
+    steps = (np.arange(1, FIT_SAMPLES + 1) - 0.5) / FIT_SAMPLES
+    for halving in range(FIT_HALVINGS + 1):
+        if (len(breaks) - 1) * 2 ** halving > FIT_PIECES:
+            break
+        cuts = np.unique(np.concatenate([np.linspace(a, b, 2 ** halving + 1)
+                                         for a, b in zip(breaks[:-1], breaks[1:])]))
+        fit = _hermite(curve, cuts, maps)
+        t = (cuts[:-1, None] + np.diff(cuts)[:, None] * steps).ravel()
+        exact = angle_mapped(curve.evaluate(t), maps)
+        error = np.linalg.norm(surface.evaluate(*fit.evaluate(t).T)
+                               - surface.evaluate(*exact.T), axis=1).max()
+        if error <= tolerance:
+            fit.meta["fit_error"] = float(error)
+            return fit
+    raise InputError(f"{surface.name}: a trim not fitted within {tolerance:.3g} on the surface "
+                     f"in {FIT_PIECES} cubic pieces")
+
+
+def _map_joins(curve, maps):
+    """The curve's parameters where it crosses the angle maps' piece joins (where a map's
+    second derivative jumps: a Hermite piece across one would converge as h^2 only): sign
+    changes on dense samples, then bisection to rounding, all crossings at once."""
+    breaks = np.unique(curve.knots[curve.degree:len(curve.knots) - curve.degree])
+    t = np.unique(np.concatenate([np.linspace(a, b, 4 * FIT_SAMPLES + 1)
+                                  for a, b in zip(breaks[:-1], breaks[1:])]))
+    found = [np.empty(0)]
+    for axis, arc_range in enumerate(maps):
+        if arc_range is None:
+            continue
+        start, sweep = arc_range
+        pieces = revolution.arc_pieces(sweep)
+        joins = start + sweep * np.arange(1, pieces) / pieces
+        values = curve.evaluate(t)[:, axis, None] - joins  # (samples, joins)
+        i, j = np.nonzero(np.sign(values[:-1]) * np.sign(values[1:]) < 0)
+        lo, hi = t[i], t[i + 1]
+        for _ in range(60):
+            middle = 0.5 * (lo + hi)
+            below = (curve.evaluate(middle)[:, axis] - joins[j]) * values[i, j] > 0
+            lo, hi = np.where(below, middle, lo), np.where(below, hi, middle)
+        found.append(0.5 * (lo + hi))
+    return np.concatenate(found)
+
+
+def _hermite(curve, cuts, maps):
+    """The C1 piecewise cubic through the mapped curve at the cuts, with its exact derivatives
+    (interior knots triple: each piece a Bezier segment)."""
+    point, tangent = curve.derivatives(cuts, 1)[:2]
+    mapped = angle_mapped(point, maps)
+    rate = angle_rates(point, maps) * tangent
+    step = np.diff(cuts)[:, None]
+    pieces = len(step)
+    points = np.empty((3 * pieces + 1, 2))
+    points[0:-1:3], points[-1] = mapped[:-1], mapped[-1]
+    points[1::3] = mapped[:-1] + step * rate[:-1] / 3
+    points[2::3] = mapped[1:] - step * rate[1:] / 3
+    knots = np.concatenate([[cuts[0]] * 4, np.repeat(cuts[1:-1], 3), [cuts[-1]] * 4])
+    return BSplineCurve(3, knots, points, name=curve.name)

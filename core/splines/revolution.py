@@ -16,7 +16,7 @@ tan(h / 2) (2 t - 1) (theta the angle from the piece's middle, t in [0, 1] acros
 the quadratic's stereographic parameterisation, Sec. 7.3 with equal end weights), monotone;
 `angle_parameter` and `parameter_angle` are this map and its inverse, exact to rounding, and
 `angle_parameter_rate` its derivative. `cylinder`, `cone`, `sphere` and `torus` are the
-revolutions of a line or an arc (the generatrix at the start angle, ISO 10303-42's
+revolutions of a line or an arc (the generatrix at the angle 0, along x; ISO 10303-42's
 parameterisations: u the angle round the axis, v the height / latitude / minor angle, S_u x S_v
 pointing away from the axis); `plane_patch` is the bilinear patch of a rectangle of a plane
 (degree (1, 1): its parameters are the plane's own coordinates).
@@ -77,15 +77,15 @@ def arc(centre: ArrayLike, x_axis: ArrayLike, y_axis: ArrayLike, radius: float, 
 def revolve(generatrix: BSplineCurve, axis_point: ArrayLike, axis_direction: ArrayLike,
             sweep: float, start: float = 0.0, name: str = "revolution") -> BSplineSurface:
     """The surface the 3-D generatrix sweeps turning about the axis (through axis_point, along
-    axis_direction, right-handed) by `sweep` (A8.1 "MakeRevolvedSurf"): u the angle's arc
-    (knots in [start, start + sweep], the generatrix at u = start), v the generatrix's own
-    parameter. A control point on the axis stays there (a pole)."""
+    axis_direction, right-handed) from the angle `start` by `sweep` (A8.1 "MakeRevolvedSurf",
+    the generatrix itself at the angle 0): u the angle's arc (knots in [start, start + sweep]),
+    v the generatrix's own parameter. A control point on the axis stays there (a pole)."""
     axis = np.asarray(axis_direction, dtype=float)
     length = float(np.linalg.norm(axis))
     if not length > 0:
         raise InputError(f"{name}: the axis of revolution has no direction")
     axis = axis / length
-    knots, unit, arc_weights = unit_arc(0.0, sweep)
+    knots, unit, arc_weights = unit_arc(start, sweep)
     relative = generatrix.points - np.asarray(axis_point, dtype=float)
     centres = np.asarray(axis_point, dtype=float) + np.outer(relative @ axis, axis)  # O_j
     radial = generatrix.points - centres  # X_j (length r_j)
@@ -94,8 +94,8 @@ def revolve(generatrix: BSplineCurve, axis_point: ArrayLike, axis_direction: Arr
               + unit[:, 1, None, None] * tangential[None])
     weights = arc_weights[:, None] * (np.ones(generatrix.count) if generatrix.weights is None
                                       else generatrix.weights)[None]
-    return BSplineSurface((2, generatrix.degree), (knots + start, generatrix.knots), points,
-                          weights, name)
+    return BSplineSurface((2, generatrix.degree), (knots, generatrix.knots), points, weights,
+                          name)
 
 
 def _piece(values: Values, start: float, sweep: float) -> tuple[Values, Values, float]:
@@ -153,14 +153,10 @@ def _frame(axis: ArrayLike, x_direction: ArrayLike) -> tuple[Points, Points, Poi
     return x, np.cross(z, x), z
 
 
-def _radial(x: Points, y: Points, angle: float) -> Points:
-    return np.cos(angle) * x + np.sin(angle) * y
-
-
 def cylinder(origin: ArrayLike, axis: ArrayLike, x_direction: ArrayLike, radius: float,
              angles: Interval, heights: Interval, name: str = "cylinder") -> BSplineSurface:
     """origin + radius (cos u x + sin u y) + v z for u in `angles`, v in `heights`: the line at
-    u = angles[0] revolved (its v the height itself)."""
+    u = 0 revolved (its v the height itself)."""
     return cone(origin, axis, x_direction, radius, 0.0, angles, heights, name)
 
 
@@ -168,35 +164,33 @@ def cone(origin: ArrayLike, axis: ArrayLike, x_direction: ArrayLike, radius: flo
          semi_angle: float, angles: Interval, heights: Interval,
          name: str = "cone") -> BSplineSurface:
     """origin + (radius + v tan(semi_angle)) (cos u x + sin u y) + v z (ISO 10303-42's
-    conical_surface: v the height along the axis): the line at u = angles[0] revolved."""
+    conical_surface: v the height along the axis): the line at u = 0 revolved."""
     x, y, z = _frame(axis, x_direction)
     origin = np.asarray(origin, dtype=float)
     (u0, u1), (v0, v1) = angles, heights
-    ends = [origin + (radius + v * np.tan(semi_angle)) * _radial(x, y, u0) + v * z
-            for v in (v0, v1)]
+    ends = [origin + (radius + v * np.tan(semi_angle)) * x + v * z for v in (v0, v1)]
     return revolve(line(*ends, (v0, v1)), origin, z, u1 - u0, u0, name)
 
 
 def sphere(origin: ArrayLike, axis: ArrayLike, x_direction: ArrayLike, radius: float,
            angles: Interval, latitudes: Interval, name: str = "sphere") -> BSplineSurface:
     """origin + radius (cos v (cos u x + sin u y) + sin v z), v the latitude in [-pi/2, pi/2]:
-    the meridian arc at u = angles[0] revolved."""
+    the meridian arc at u = 0 revolved."""
     x, y, z = _frame(axis, x_direction)
     (u0, u1), (v0, v1) = angles, latitudes
-    meridian = arc(origin, _radial(x, y, u0), z, radius, v0, v1 - v0, f"{name}.meridian")
+    meridian = arc(origin, x, z, radius, v0, v1 - v0, f"{name}.meridian")
     return revolve(meridian, origin, z, u1 - u0, u0, name)
 
 
 def torus(origin: ArrayLike, axis: ArrayLike, x_direction: ArrayLike, major_radius: float,
           minor_radius: float, angles: Interval, minor_angles: Interval,
           name: str = "torus") -> BSplineSurface:
-    """origin + (R + r cos v) (cos u x + sin u y) + r sin v z: the minor circle's arc at
-    u = angles[0] revolved."""
+    """origin + (R + r cos v) (cos u x + sin u y) + r sin v z: the minor circle's arc at u = 0
+    revolved."""
     x, y, z = _frame(axis, x_direction)
     (u0, u1), (v0, v1) = angles, minor_angles
-    radial = _radial(x, y, u0)
-    section = arc(np.asarray(origin, dtype=float) + major_radius * radial, radial, z,
-                  minor_radius, v0, v1 - v0, f"{name}.section")
+    section = arc(np.asarray(origin, dtype=float) + major_radius * x, x, z, minor_radius, v0,
+                  v1 - v0, f"{name}.section")
     return revolve(section, origin, z, u1 - u0, u0, name)
 
 

@@ -11,7 +11,7 @@ import re
 import numpy as np
 import pytest
 
-from offset_inspector.core.formats import step, step_analytic
+from offset_inspector.core.formats import step, step_analytic, trims
 from offset_inspector.core.splines.bspline import bounding_box_diagonal
 
 from ...conftest import ROOT
@@ -160,9 +160,9 @@ def test_a_face_the_reader_cannot_bound_is_skipped_with_its_reason(tmp_path):
 
 def test_a_fitted_trim_follows_the_exact_curve_on_the_surface():
     """A helix's pcurve on a cylinder (u from 0.3 to 5.9 while v climbs 0 to 4, a diagonal
-    LINE in (angle, height): no iso-line) fitted into the NURBS's parameters: on the surface,
-    within FIT_TOLERANCE of the size of sigma(c(t)) between the fit's own samples too, its ends
-    exact; the angle unit of a file without one is radians."""
+    LINE in (angle, height): no iso-line) fitted into the NURBS's parameters (trims.
+    fitted_curve): on the surface, within FIT_TOLERANCE of the size of sigma(c(t)) between the
+    fit's own samples too, its ends exact; the angle unit of a file without one is radians."""
     from offset_inspector.core.formats.step import _Model, parse
     from offset_inspector.core.splines import revolution
     text = ("ISO-10303-21;\nHEADER;\nENDSEC;\nDATA;\n#1 = CARTESIAN_POINT('',(1.,2.,3.));\n"
@@ -175,8 +175,8 @@ def test_a_fitted_trim_follows_the_exact_curve_on_the_surface():
     box = ((0.0, 2 * np.pi), (-1.0, 5.0))
     nurbs = cylinder.nurbs(box, "cylinder")
     helix = revolution.line((0.3, 0.0), (5.9, 4.0))
-    tolerance = step_analytic.FIT_TOLERANCE * bounding_box_diagonal(nurbs)
-    fit = step_analytic.fitted_curve(cylinder, nurbs, helix, box, tolerance)
+    tolerance = trims.FIT_TOLERANCE * bounding_box_diagonal(nurbs)
+    fit = trims.fitted_curve(helix, cylinder.angle_maps(box), nurbs, tolerance)
     t = np.linspace(0.0, 1.0, 1001)
     exact = cylinder.evaluate(*helix.evaluate(t).T)
     assert np.linalg.norm(nurbs.evaluate(*fit.evaluate(t).T) - exact, axis=1).max() <= tolerance

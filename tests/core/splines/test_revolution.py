@@ -92,7 +92,7 @@ def test_an_arc_lies_on_its_circle_and_its_angle_map_is_exact(centre, normal, ra
 def test_a_revolved_curve_is_the_curve_turned_by_the_angle(axis, point, sweep, start, net,
                                                            weight):
     """A8.1 on a rational cubic generatrix: S(u, v) is C(v) turned about the axis by the angle
-    parameter_angle(u) - start, for every v (the generatrix at u = start)."""
+    parameter_angle(u), for every v (the generatrix itself at the angle 0)."""
     net = np.array(net)
     count = len(net)
     knots = np.r_[[0.0] * 4, np.linspace(0, 1, count - 2)[1:-1], [1.0] * 4]
@@ -101,7 +101,7 @@ def test_a_revolved_curve_is_the_curve_turned_by_the_angle(axis, point, sweep, s
     generatrix = BSplineCurve(3, knots, net, weights)
     surface = revolution.revolve(generatrix, point, axis, sweep, start)
     u, v = grid(surface, 25)
-    angles = revolution.parameter_angle(u, start, sweep) - start
+    angles = revolution.parameter_angle(u, start, sweep)
     curve = generatrix.evaluate(v)
     turned = np.einsum("mij,mj->mi", rotation(axis, angles), curve - point) + point
     size = np.abs(net).max() + np.linalg.norm(point)
