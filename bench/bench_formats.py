@@ -1,5 +1,6 @@
-"""CAD file import speed (issue 12): pyiges's impeller (examples/impeller.igs, 4 MB, 247
-trimmed B-spline surfaces) read into engine entities by core.formats.iges (target: under 2 s),
+"""CAD file import speed (issue 12): pyiges's impeller (examples/impeller.igs, 4 MB, 277
+trimmed surfaces: 247 B-spline ones, 30 of revolution) read into engine entities by
+core.formats.iges (target: under 2 s),
 with pyiges's own parse of the file shown apart; and the teapot through a .3dm written by
 rhino3dm, read by core.formats.rhino. Best of several runs, so a busy machine does not hide
 what the code can do."""

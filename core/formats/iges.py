@@ -8,7 +8,10 @@ exact rational quadratic arcs) -> BSplineCurve, 102 (composite curve, Sec. 4.4) 
 124 (transformation matrix, Sec. 4.21) applied to the entities pointing to it (composed through
 the 124s it points to), 144 (trimmed surface, Sec. 4.34) with its 142 curves on a surface
 (Sec. 4.32): the parameter-space curves B of the outer boundary and of the holes become the
-surface's `trims` (formats.trims), oriented outer counter-clockwise, holes clockwise. Units
+surface's `trims` (formats.trims), oriented outer counter-clockwise, holes clockwise; 120
+(surface of revolution, Sec. 4.18) -> the exact rational revolution of its generatrix
+(splines.revolution), its 144's curves mapped from (t, theta) into its parameters (iso-lines
+exactly, others fitted and flagged: trims.mapped_loops). Units
 come from the Global section (Sec. 2.2.4.3: parameters 13-15, model scale, unit flag and name).
 Before any entity is made, the file's sections are checked (every line 80 columns wide with
 its section letter, the Terminate record's counts equal to the sections' lengths), and counts
@@ -30,7 +33,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ..splines.bspline import BSplineCurve, BSplineSurface
-from ..splines.revolution import arc
+from ..splines.revolution import SWEEP_SLACK, arc, revolve
 from ..errors import InputError
 from . import trims as trim_loops
 from .cad import real, spline_problem
@@ -288,20 +291,32 @@ class _Reader:
         if p.size < 7:
             raise InputError(f"{self.path}: entity 100 at directory line {e.sequence_number} "
                              "has fewer than 7 parameters")
-        zt, center, start, end = p[0], p[1:3], p[3:5], p[5:7]
-        radius = float(np.linalg.norm(start - center))
-        a0 = np.arctan2(*(start - center)[::-1])
-        a1 = np.arctan2(*(end - center)[::-1])
-        sweep = (a1 - a0) % (2 * np.pi)
-        if sweep < 1e-14:
-            sweep = 2 * np.pi  # start = end: a full circle
-        return arc((*center, zt), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), radius, a0, sweep,
-                   self.label(e))
+        zt, center, start = p[0], p[1:3], p[3:5]
+        a0, sweep = self._arc_angles(e)
+        return arc((*center, zt), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
+                   float(np.linalg.norm(start - center)), a0, sweep, self.label(e))
+
+    def _arc_angles(self, e):
+        """(start angle, sweep) of an entity 100, its parameter range (IGES 5.3 Sec. 4.3: the
+        arc is parameterised by its angle)."""
+        p = _numbers(e, self.path)
+        center, start, end = p[1:3], p[3:5], p[5:7]
+        a0 = float(np.arctan2(*(start - center)[::-1]))
+        sweep = float((np.arctan2(*(end - center)[::-1]) - a0) % (2 * np.pi))
+        return a0, (sweep if sweep >= 1e-14 else 2 * np.pi)  # start = end: a full circle
 
     # ---------------------------------------------------------------- surfaces
 
     def surface(self, e):
+        """Entity 128 as a BSplineSurface, or 120 (`revolution`)."""
+        return self.parameterised_surface(e)[0]
+
+    def parameterised_surface(self, e):
+        """(surface, AngleMaps from the file's (u, v) onto the surface's parameters): a 128
+        keeps its own, a 120's angles map onto its rational arcs (`revolution`)."""
         kind = e.d["entity_type_number"]
+        if kind == 120:
+            return self.revolution(e)
         if kind != 128:
             raise Skip(f"a surface of {_name(kind)}, not read yet")
         p = _numbers(e, self.path)
@@ -330,7 +345,40 @@ class _Reader:
         size = max(a1 - a0, b1 - b0)
         if max(abs(u0 - a0), abs(u1 - a1), abs(v0 - b0), abs(v1 - b1)) > 1e-12 * size:
             raise Skip("a parameter range inside its knots' domain, not read yet")
-        return surface
+        return surface, (None, None)
+
+    def revolution(self, e):
+        """Entity 120 (surface of revolution, Sec. 4.18): the generatrix C (a 110, 100 or 126)
+        turned about the axis L (a 110, from its start to its end, right-handed) from the start
+        angle SA to the terminate angle TA, exactly (splines.revolution.revolve, NURBS Book
+        A8.1). The file's parameters are (t, theta): C's own t first, the angle second; the
+        surface's are (u, v) = (the arc's parameter, t), so the map is the swap and the angle
+        map (and a 100 generatrix's angle map in t)."""
+        p = _numbers(e, self.path)
+        at = f"{self.path}: entity 120 at directory line {e.sequence_number}"
+        if p.size < 4:
+            raise InputError(f"{at} has {p.size} parameters, 4 are needed")
+        axis_entity, generatrix_entity = (self.entity(int(x), e) for x in p[:2])
+        if axis_entity.d["entity_type_number"] != 110:
+            raise InputError(f"{at}: its axis is {_name(axis_entity.d['entity_type_number'])}, "
+                             "not a line (110)")
+        (axis,) = self.curves(axis_entity)
+        pieces = self.curves(generatrix_entity)
+        if len(pieces) != 1:
+            raise Skip(f"a surface of revolution of a composite generatrix ({len(pieces)} "
+                       "curves), not read yet")
+        start, terminate = float(p[2]), float(p[3])
+        if not 0 < terminate - start <= 2 * np.pi * (1 + SWEEP_SLACK):
+            raise InputError(f"{at}: its angles [{start:g}, {terminate:g}] are not an increasing "
+                             "range of at most a full turn")
+        surface = revolve(pieces[0], axis.points[0], axis.points[1] - axis.points[0],
+                          terminate - start, start, self.label(e))
+        points = self.transformed(surface.points.reshape(-1, 3), e).reshape(surface.shape + (3,))
+        surface = BSplineSurface(surface.degree, surface.knots, points, surface.weights,
+                                 surface.name)
+        along = self._arc_angles(generatrix_entity) \
+            if generatrix_entity.d["entity_type_number"] == 100 else None
+        return surface, ((start, terminate - start), along)
 
     def trimmed(self, e):
         """Entity 144: the surface with its loops (outer first), transformed by the 144's own
@@ -343,7 +391,9 @@ class _Reader:
         if p.size < 4 + holes:
             raise InputError(f"{self.path}: entity 144 at directory line {e.sequence_number} "
                              f"lists {p.size - 4} of its {holes} holes")
-        base = self.surface(self.entity(surface_pointer, e))
+        base_entity = self.entity(surface_pointer, e)
+        base, maps = self.parameterised_surface(base_entity)
+        revolved = base_entity.d["entity_type_number"] == 120
         loops = []
         if has_outer:
             loops.append(self.loop(self.entity(outer, e), surface_pointer))
@@ -352,6 +402,16 @@ class _Reader:
         loops += [self.loop(self.entity(int(ptr), e), surface_pointer) for ptr in p[4:4 + holes]]
         points = self.transformed(base.points.reshape(-1, 3), e).reshape(base.points.shape)
         surface = BSplineSurface(base.degree, base.knots, points, base.weights, self.label(e))
+        if revolved and (has_outer or holes):  # the 120's (t, theta) onto (u, v): swapped
+            loops = [[trim_loops.swap_uv_curve(c) for c in loop] for loop in loops]
+            try:
+                loops, fitted = trim_loops.mapped_loops(loops, maps, surface)
+            except InputError as err:
+                raise Skip(str(err).split(": ", 1)[1]) from None
+            if fitted:
+                surface.meta["trims_fitted"] = (
+                    f"{fitted} trimming curves fitted into the surface's parameters within "
+                    f"{trim_loops.FIT_TOLERANCE:g} of its size (not iso-lines of its angles)")
         return trimmed(surface, loops, trim_loops.prepare)
 
     def loop(self, e, surface_pointer):
@@ -430,7 +490,11 @@ def read(
         entities += made
         if progress is not None and index % max(1, len(independent) // 10) == 0:
             progress(index / len(independent))
-    return entities, skipped.report()
+    fitted = sum("trims_fitted" in e.meta for e in entities)
+    notes = [f"read {fitted} x entity 144 (trimmed surface) on a surface of revolution with a "
+             f"trim fitted (a curve not along its angles, within {trim_loops.FIT_TOLERANCE:g} of "
+             "its size: meta trims_fitted)"] if fitted else []
+    return entities, skipped.report() + notes
 
 
 # ---------------------------------------------------------------------------------- writing

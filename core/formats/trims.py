@@ -35,6 +35,7 @@ FIT_SAMPLES = 8  # points per Hermite piece where a fit is measured
 FIT_HALVINGS = 10  # at most this many halvings of the pieces
 FIT_PIECES = 4096  # and at most this many pieces
 JOIN_MERGE = 1e-9  # a map's join this near a knot (of the curve's domain) is the knot
+NEWTON_STEPS = 8  # Newton's steps to a join's crossing (quadratic: rounding after ~5)
 
 Loop = list[BSplineCurve]  # a closed trimming loop: 2-D curves in (u, v), end to start
 AngleMaps = tuple[Interval | None, Interval | None]  # per parameter: None (kept as it is) or
@@ -283,7 +284,8 @@ def fitted_curve(curve: BSplineCurve, maps: AngleMaps, surface: BSplineSurface,
     """The image m(t) = maps(c(t)) of a 2-D curve, fitted: cubic Hermite pieces (the curve's
     knot spans cut evenly) through the exact mapped points and derivatives m'(t) =
     rate(c(t)) c'(t) (Bezier points m0, m0 + dt m0' / 3, m1 - dt m1' / 3, m1: NURBS Book Sec.
-    9.3.4's local cubic interpolation), halved until the fit is within `tolerance` of the
+    9.3.4's local cubic interpolation), the pieces halved (as many times at once as the error's
+    order seen so far says the tolerance needs) until the fit is within `tolerance` of the
     exact image on the surface, in model space (FIT_SAMPLES per piece); the pieces also end
     where the curve crosses a map's joins (`_map_joins`). InputError when FIT_HALVINGS
     (FIT_PIECES) do not reach it. Meta `fit_error`: the distance reached."""
@@ -295,9 +297,8 @@ def fitted_curve(curve: BSplineCurve, maps: AngleMaps, surface: BSplineSurface,
         JOIN_MERGE * (knots[-1] - knots[0])
     breaks = np.unique(np.r_[knots, joins[~near]])
     steps = (np.arange(1, FIT_SAMPLES + 1) - 0.5) / FIT_SAMPLES
-    for halving in range(FIT_HALVINGS + 1):
-        if (len(breaks) - 1) * 2 ** halving > FIT_PIECES:
-            break
+    halving, previous = 0, None  # previous: (halving, error) of the last fit measured
+    while halving <= FIT_HALVINGS and (len(breaks) - 1) * 2 ** halving <= FIT_PIECES:
         cuts = np.unique(np.concatenate([np.linspace(a, b, 2 ** halving + 1)
                                          for a, b in zip(breaks[:-1], breaks[1:])]))
         fit = _hermite(curve, cuts, maps)
@@ -308,14 +309,21 @@ def fitted_curve(curve: BSplineCurve, maps: AngleMaps, surface: BSplineSurface,
         if error <= tolerance:
             fit.meta["fit_error"] = float(error)
             return fit
-    raise InputError(f"{surface.name}: a trim not fitted within {tolerance:.3g} on the surface "
-                     f"in {FIT_PIECES} cubic pieces")
+        # the halvings still needed at the order seen so far (4 for a smooth image): the
+        # pieces the tolerance needs are made at once, not through every halving between
+        order = 4.0 if previous is None else float(np.clip(
+            np.log2(previous[1] / error) / (halving - previous[0]), 1.0, 4.0))
+        previous = (halving, error)
+        halving += max(1, int(np.ceil(np.log2(error / tolerance) / order)))
+    raise InputError(f"{surface.name}: a trim (not an iso-line of its angles) not fitted within "
+                     f"{FIT_TOLERANCE:g} of the surface's size in {FIT_PIECES} cubic pieces")
 
 
 def _map_joins(curve, maps):
     """The curve's parameters where it crosses the angle maps' piece joins (where a map's
     second derivative jumps: a Hermite piece across one would converge as h^2 only): sign
-    changes on dense samples, then bisection to rounding, all crossings at once."""
+    changes on dense samples, then Newton's steps kept inside each bracket (a bisection where
+    a step leaves it), all crossings at once."""
     breaks = np.unique(curve.knots[curve.degree:len(curve.knots) - curve.degree])
     t = np.unique(np.concatenate([np.linspace(a, b, 4 * FIT_SAMPLES + 1)
                                   for a, b in zip(breaks[:-1], breaks[1:])]))
@@ -329,25 +337,34 @@ def _map_joins(curve, maps):
         values = curve.evaluate(t)[:, axis, None] - joins  # (samples, joins)
         i, j = np.nonzero(np.sign(values[:-1]) * np.sign(values[1:]) < 0)
         lo, hi = t[i], t[i + 1]
-        for _ in range(60):
-            middle = 0.5 * (lo + hi)
-            below = (curve.evaluate(middle)[:, axis] - joins[j]) * values[i, j] > 0
-            lo, hi = np.where(below, middle, lo), np.where(below, hi, middle)
-        found.append(0.5 * (lo + hi))
+        x = lo + (hi - lo) * values[i, j] / (values[i, j] - values[i + 1, j])  # the secant
+        for _ in range(NEWTON_STEPS):
+            point, tangent = curve.derivatives(x, 1)[:2, :, axis]
+            gap = point - joins[j]
+            low_side = gap * values[i, j] > 0
+            lo, hi = np.where(low_side, x, lo), np.where(low_side, hi, x)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                step = x - gap / tangent
+            x = np.where((step >= lo) & (step <= hi), step, 0.5 * (lo + hi))
+        found.append(x)
     return np.concatenate(found)
 
 
 def _hermite(curve, cuts, maps):
-    """The C1 piecewise cubic through the mapped curve at the cuts, with its exact derivatives
-    (interior knots triple: each piece a Bezier segment)."""
+    """The piecewise cubic through the mapped curve at the cuts, with its exact derivatives
+    (interior knots triple: each piece a Bezier segment); each piece's end derivative taken
+    from inside it (one ulp before the cut: a curve's own C0 knots keep their corners)."""
     point, tangent = curve.derivatives(cuts, 1)[:2]
+    before = np.nextafter(cuts[1:], -np.inf)
+    tangent_before = curve.derivatives(before, 1)[1]
     mapped = angle_mapped(point, maps)
-    rate = angle_rates(point, maps) * tangent
+    leaving = angle_rates(point[:-1], maps) * tangent[:-1]
+    arriving = angle_rates(point[1:], maps) * tangent_before
     step = np.diff(cuts)[:, None]
     pieces = len(step)
     points = np.empty((3 * pieces + 1, 2))
     points[0:-1:3], points[-1] = mapped[:-1], mapped[-1]
-    points[1::3] = mapped[:-1] + step * rate[:-1] / 3
-    points[2::3] = mapped[1:] - step * rate[1:] / 3
+    points[1::3] = mapped[:-1] + step * leaving / 3
+    points[2::3] = mapped[1:] - step * arriving / 3
     knots = np.concatenate([[cuts[0]] * 4, np.repeat(cuts[1:-1], 3), [cuts[-1]] * 4])
     return BSplineCurve(3, knots, points, name=curve.name)

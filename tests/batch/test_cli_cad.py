@@ -63,18 +63,16 @@ def impeller_json(tmp_path_factory):
 def test_the_impeller_converts_with_its_trims_and_its_report(impeller_json):
     result, out = impeller_json
     assert result.returncode == 0, result.stderr
-    assert result.stdout.splitlines() == [f"{NOTE}wrote 247 entities to {out} (units: mm)"]
+    assert result.stdout.splitlines() == [f"{NOTE}wrote 277 entities to {out} (units: mm)"]
     notes = [line for line in result.stderr.splitlines() if "progress" not in line]
-    assert notes == [
-        f"{NOTE}{IMPELLER}: skipped 30 x entity 144 (trimmed surface): a surface of entity 120"
-        " (surface of revolution), not read yet",
-        f"{NOTE}{IMPELLER}: skipped 1 x entity 314 (color definition): not geometry the engine"
-        " reads"]
+    read, report = iges.read(IMPELLER)
+    assert notes == [f"{NOTE}{IMPELLER}: {line}" for line in report]
+    assert any("skipped 1 x entity 314 (color definition)" in line for line in notes)
     assert json.loads(out.read_text())["version"] == 2
     back = exchange.read(out)
-    read, _ = iges.read(IMPELLER)
-    assert len(back) == 247 and all(e.kind == "bspline_surface" and e.trims for e in back)
-    assert sum(len(loop) for e in back for loop in e.trims) == 1250
+    assert len(back) == 277 and all(e.kind == "bspline_surface" and e.trims for e in back)
+    assert sum(len(loop) for e in back for loop in e.trims) == sum(
+        len(loop) for e in read for loop in e.trims)
     same_entities(read, back)
     assert {(e.meta["units"], e.meta["unit_scale"]) for e in back} == {("mm", 0.001)}
 

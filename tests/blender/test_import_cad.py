@@ -1,5 +1,6 @@
 """File > Import of CAD files (operators/import_cad.py) in the real bpy, the extension installed
-from its zip: pyiges's impeller (IGES, millimetres) becomes 247 objects with their trims kept
+from its zip: pyiges's impeller (IGES, millimetres) becomes 277 objects (247 on B-spline
+surfaces, 30 on surfaces of revolution) with their trims kept
 on them, scaled to the scene's metres; a .3dm written by rhino3dm; the teapot as STEP written
 by OpenCASCADE (tests/data/teapot_occ.stp) as 32 objects in one undo step, and a STEP face with
 its holes (tests/data/trimmed_occ.stp) keeping its trims; the menu entries; a corrupted file is
@@ -34,7 +35,7 @@ def test_the_impeller_imports_with_its_trims(bpy, capfd):
     seconds = time.perf_counter() - started
     objects = sorted(bpy.context.selected_objects, key=lambda o: o.name)
     read, report = iges.read(IMPELLER)
-    assert len(objects) == len(bpy.data.objects) == 247
+    assert len(objects) == len(bpy.data.objects) == 277
     kinds = {o.type for o in objects}
     assert kinds <= {"SURFACE", "MESH"}
     by_name = {e.name: e for e in read}
@@ -48,10 +49,10 @@ def test_the_impeller_imports_with_its_trims(bpy, capfd):
             assert all(np.array_equal(x.points, y.points) for x, y in zip(a, b, strict=True))
     out = capfd.readouterr()
     text = out.out + out.err
-    assert f"Imported 247 object(s) from {IMPELLER}, mm scaled x 0.001 to the scene's units" in text
+    assert f"Imported 277 object(s) from {IMPELLER}, mm scaled x 0.001 to the scene's units" in text
     assert all(line in text for line in report)
     counts = {kind: sum(o.type == kind for o in objects) for kind in sorted(kinds)}
-    print(f"impeller: 247 objects {counts} in {seconds:.2f} s")
+    print(f"impeller: 277 objects {counts} in {seconds:.2f} s")
 
 
 @pytest.fixture

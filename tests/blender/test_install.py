@@ -70,7 +70,7 @@ def test_the_bundled_readers_read_cad_files_inside_blender(addon, tmp_path):
     iges = importlib.import_module(EXTENSION_MODULE + ".core.formats.iges")
     rhino = importlib.import_module(EXTENSION_MODULE + ".core.formats.rhino")
     entities, _ = iges.read(examples.impeller)
-    assert len(entities) == 247
+    assert len(entities) == 277
     model = rhino3dm.File3dm()
     model.Objects.AddSphere(rhino3dm.Sphere(rhino3dm.Point3d(0, 0, 0), 1.5))
     assert model.Write(str(tmp_path / "sphere.3dm"), 8)

@@ -1,10 +1,11 @@
 """IGES files read by core.formats.iges, on a real file written by another program: the
 impeller that ships with pyiges (examples/impeller.igs, SolidWorks 2010, millimetres: 277
 trimmed surfaces (144), 247 of them on rational B-spline surfaces (128), 30 on surfaces of
-revolution (120, not read yet); 2342 B-spline curves (126)). The numbers are compared with
-pyiges's own parse of the same entities, and the trimming loops with the file's own 3-D edge
-curves (the 142's model-space curves C, made of 126 / 110 / 100 pieces, some moved by 124
-transformations): S(B(t)) must lie on C."""
+revolution (120: a line 110 turned about an axis 110, exact rational NURBS); 2342 B-spline
+curves (126)). The numbers are compared with pyiges's own parse of the same entities, and the
+trimming loops with the file's own 3-D edge curves (the 142's model-space curves C, made of
+126 / 110 / 100 pieces, some moved by 124 transformations): S(B(t)) must lie on C, on the
+surfaces of revolution too (their (t, theta) loops mapped into the NURBS's parameters)."""
 import pathlib
 
 import numpy as np
@@ -27,24 +28,34 @@ def impeller():
 
 
 def test_every_b_spline_surface_is_read_and_the_rest_reported(impeller):
-    entities, report, _ = impeller
-    assert len(entities) == 247
+    entities, report, doc = impeller
+    assert len(entities) == 277
     assert all(e.kind == "bspline_surface" and e.trims for e in entities)
+    revolved = [e for e in entities if base_kind(e, doc) == 120]
+    fitted = sum("trims_fitted" in e.meta for e in revolved)
+    assert len(revolved) == 30 and 0 < fitted < 30
     assert report == [
-        "skipped 30 x entity 144 (trimmed surface): a surface of entity 120 (surface of "
-        "revolution), not read yet",
-        "skipped 1 x entity 314 (color definition): not geometry the engine reads"]
-    assert sum(len(loop) for e in entities for loop in e.trims) == 1250
+        "skipped 1 x entity 314 (color definition): not geometry the engine reads",
+        f"read {fitted} x entity 144 (trimmed surface) on a surface of revolution with a trim "
+        "fitted (a curve not along its angles, within 1e-09 of its size: meta trims_fitted)"]
+    assert sum(len(loop) for e in entities if base_kind(e, doc) == 128 for loop in e.trims) \
+        == 1250
     assert sum(len(e.trims) - 1 for e in entities) == 2  # two faces with a hole
     meta = entities[0].meta
     assert (meta["units"], meta["unit_scale"], meta["source_format"]) == ("mm", 0.001, "iges")
+
+
+def base_kind(surface, doc):
+    """The entity type of the surface a read face's 144 trims."""
+    trimmed = doc[int(surface.meta["source_entity"][1:])]
+    return doc[int(trimmed.parameters[0][1])].d["entity_type_number"]
 
 
 def test_control_nets_are_pyiges_s_numbers(impeller):
     """Our slicing of the raw parameters against pyiges's parse: degrees, counts, knots,
     weights and control points (IGES runs the first index fastest)."""
     entities, _, doc = impeller
-    for surface in entities:
+    for surface in (e for e in entities if base_kind(e, doc) == 128):
         trimmed = doc[int(surface.meta["source_entity"][1:])]
         base = doc[int(trimmed.parameters[0][1])]
         assert surface.degree == (base.m1, base.m2)
@@ -71,8 +82,11 @@ def test_loops_are_closed_inside_the_domain_and_oriented(impeller):
             worst_model = max(worst_model, trims.model_gaps(surface, loop).max()
                               / bounding_box_diagonal(surface))
             p = trims.loop_polygon(loop)
-            assert (p[:, 0] >= u0 - 1e-9).all() and (p[:, 0] <= u1 + 1e-9).all()
-            assert (p[:, 1] >= v0 - 1e-9).all() and (p[:, 1] <= v1 + 1e-9).all()
+            # inside within the reader's DOMAIN_TOLERANCE (the file's angles on its surfaces of
+            # revolution pass 2 pi by up to 7e-8: SolidWorks' rounding)
+            margin = trims.DOMAIN_TOLERANCE * size
+            assert (p[:, 0] >= u0 - margin).all() and (p[:, 0] <= u1 + margin).all()
+            assert (p[:, 1] >= v0 - margin).all() and (p[:, 1] <= v1 + margin).all()
             assert (trims.signed_area(loop) > 0) == (index == 0)
     # the file's own closure (SolidWorks' modelling tolerance), measured
     assert worst_uv < 5e-3 and worst_model < 1e-3
@@ -102,6 +116,45 @@ def test_trims_on_the_surface_lie_on_the_file_s_3d_edges(impeller):
             checked += 1
     assert checked >= 50 and moved > 0
     assert worst < 2e-3, worst
+
+
+def test_surfaces_of_revolution_are_their_generatrix_turned_and_trimmed_on_their_edges(
+        impeller):
+    """Each 120's NURBS: every point at the distance from the axis and the height along it of
+    the generatrix's point at its v (a line 110 turned about a line 110: the whole turn); its
+    loops S(B(t)) on the 142's model-space curves C, sampled densely (4000 points a curve)."""
+    entities, _, doc = impeller
+    reader = iges._Reader(str(IMPELLER), doc, {})
+    worst = 0.0
+    for surface in (e for e in entities if base_kind(e, doc) == 120):
+        trimmed = doc[int(surface.meta["source_entity"][1:])]
+        revolution = doc[int(trimmed.parameters[0][1])]
+        (axis,) = reader.curves(doc[int(revolution.parameters[0][1])])
+        (generatrix,) = reader.curves(doc[int(revolution.parameters[0][2])])
+        start, direction = axis.points[0], axis.points[1] - axis.points[0]
+        direction = direction / np.linalg.norm(direction)
+
+        def radius_height(points):
+            relative = points - start
+            height = relative @ direction
+            return np.linalg.norm(relative - np.outer(height, direction), axis=1), height
+
+        (u0, u1), (v0, v1) = surface.domain
+        u, v = (a.ravel() for a in np.meshgrid(np.linspace(u0, u1, 31),
+                                               np.linspace(v0, v1, 31)))
+        size = bounding_box_diagonal(surface)
+        ours, theirs = radius_height(surface.evaluate(u, v)), radius_height(generatrix.evaluate(v))
+        assert np.abs(np.subtract(ours, theirs)).max() <= 1e-12 * size
+        p = [int(x) for x in trimmed.parameters[0][1:] if x.strip()]
+        for loop, pointer in zip(surface.trims, [p[3]] + p[4:4 + p[2]]):
+            c_entity = doc[int(doc[pointer].parameters[0][4])]
+            edge = np.concatenate([c.evaluate(np.linspace(*c.domain, 4000))
+                                   for c in reader.curves(c_entity)])
+            uv = trims.loop_polygon(loop)
+            on_surface = surface.evaluate(uv[:, 0], uv[:, 1])
+            distance = np.linalg.norm(on_surface[:, None] - edge[None], axis=2).min(axis=1)
+            worst = max(worst, distance.max() / size)
+    assert worst < 2e-4, worst  # the edges' sampling (10 times coarser: 10 times larger)
 
 
 def test_impeller_through_the_exchange_format_is_exact(impeller, tmp_path):

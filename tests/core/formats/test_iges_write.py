@@ -116,19 +116,20 @@ def test_opencascade_reads_every_surface(tmp_path):
 
 @pytest.fixture(scope="module")
 def impeller_iges(tmp_path_factory):
-    """pyiges's impeller (247 trimmed B-spline faces, SolidWorks) read, written by us, read."""
+    """pyiges's impeller (277 trimmed faces, SolidWorks: 247 on B-spline surfaces, 30 on
+    surfaces of revolution, written as B-spline surfaces) read, written by us, read."""
     from pyiges import examples
     entities, _ = iges.read(examples.impeller)
     path = tmp_path_factory.mktemp("impeller") / "impeller.igs"
     count, report = cad.write(path, entities)
-    assert count == len(entities) == 247 and report == []
+    assert count == len(entities) == 277 and report == []
     return entities, path
 
 
 def test_the_impeller_goes_through_iges_unchanged(impeller_iges):
     entities, path = impeller_iges
     back, report = iges.read(path)
-    assert report == [] and len(back) == 247
+    assert report == [] and len(back) == 277
     for written, read in zip(entities, back):
         assert_same_spline(written, read)
         assert_same_trims(written, read)
@@ -139,7 +140,7 @@ def test_opencascade_reads_every_face_of_our_impeller(impeller_iges):
     pytest.importorskip("OCP", reason="OpenCASCADE (cadquery-ocp, the bench requirements) is "
                                       "not installed")
     faces, valid = occ_faces(impeller_iges[1])
-    assert faces == 247 and valid
+    assert faces == 277 and valid
 
 
 @pytest.mark.parametrize("suffix", [".igs", ".3dm"])

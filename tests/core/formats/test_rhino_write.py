@@ -138,9 +138,9 @@ def test_the_impeller_goes_through_3dm_with_its_trims(tmp_path):
     entities, _ = iges.read(examples.impeller)
     path = tmp_path / "impeller.3dm"
     count, report = cad.write(path, entities)
-    assert count == 247 and len(report) == 1 and report[0].startswith("247 trimmed surfaces")
+    assert count == 277 and len(report) == 1 and report[0].startswith("277 trimmed surfaces")
     back, report = rhino.read(path)
-    assert report == [] and len(back) == 247
+    assert report == [] and len(back) == 277
     for written, read in zip(entities, back):
         assert_same_spline(written, read)
         assert_same_trims(written, read)

@@ -97,7 +97,7 @@ def impeller():
 
 
 def test_every_trimmed_face_of_the_impeller_is_cut_along_its_loops(impeller):
-    assert len(impeller) == 247 and all(s.trims for s in impeller)
+    assert len(impeller) == 277 and all(s.trims for s in impeller)
     holes = 0
     for surface in impeller:
         mesh, area, points, loop = check_trimmed(surface)

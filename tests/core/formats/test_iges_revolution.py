@@ -1,0 +1,78 @@
+"""IGES 120 (surface of revolution) on a file OpenCASCADE writes (IGESControl_Writer in face
+mode, write.iges.brep.mode 0, writes BRepPrimAPI_MakeRevol's face of a B-spline generatrix as
+a 144 on a 120 with a 126 generatrix; skipped, saying so, where cadquery-ocp is not installed):
+read as the exact rational revolution (core.splines.revolution), its points at the generatrix's
+distance from the axis for every angle, its trimmed area OpenCASCADE's own (BRepGProp on
+OpenCASCADE's reading of the same file) within 1e-9. The impeller's 30 surfaces of revolution
+(test_iges.py) are read on every machine."""
+import numpy as np
+import pytest
+
+from offset_inspector.core.formats import iges
+
+from .test_step_file import trimmed_area
+
+SWEEP = 5.0  # radians: not a whole turn
+PROFILE = [(3.0, 0.0), (4.0, 1.0), (3.5, 2.0), (5.0, 3.0), (4.0, 4.0)]  # (x, z) in y = 0
+
+
+def write_revolution(path):
+    """The face the B-spline through PROFILE sweeps turning about the z axis by SWEEP, as
+    IGES entities (not a B-rep), and OpenCASCADE's area of the file read back."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
+    from OCP.BRepGProp import BRepGProp
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeRevol
+    from OCP.collections import Array1_gp_Pnt
+    from OCP.GeomAPI import GeomAPI_PointsToBSpline
+    from OCP.GProp import GProp_GProps
+    from OCP.gp import gp_Ax1, gp_Dir, gp_Pnt
+    from OCP.IGESControl import IGESControl_Reader, IGESControl_Writer
+    from OCP.Interface import Interface_Static
+    points = Array1_gp_Pnt(1, len(PROFILE))
+    for index, (x, z) in enumerate(PROFILE):
+        points.SetValue(index + 1, gp_Pnt(x, 0.0, z))
+    edge = BRepBuilderAPI_MakeEdge(GeomAPI_PointsToBSpline(points).Curve()).Edge()
+    shape = BRepPrimAPI_MakeRevol(edge, gp_Ax1(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), SWEEP).Shape()
+    Interface_Static.SetIVal_s("write.iges.brep.mode", 0)
+    writer = IGESControl_Writer("MM", 0)
+    writer.AddShape(shape)
+    writer.ComputeModel()
+    assert writer.Write(str(path))
+    reader = IGESControl_Reader()
+    reader.ReadFile(str(path))
+    reader.TransferRoots()
+    properties = GProp_GProps()
+    BRepGProp.SurfaceProperties_s(reader.OneShape(), properties, 1e-12)
+    return path, properties.Mass()
+
+
+def test_opencascade_s_surface_of_revolution_reads_exactly(tmp_path):
+    pytest.importorskip("OCP", reason="OpenCASCADE (cadquery-ocp, the bench requirements) is "
+                                      "not installed")
+    path, area = write_revolution(tmp_path / "revolution.igs")
+    kinds = [line[:8].strip() for line in path.read_text().splitlines()
+             if line[72:73] == "D"][::2]
+    assert "120" in kinds and "128" not in kinds  # a surface of revolution, no B-spline one
+    (surface,), report = iges.read(path)
+    assert report == [] and surface.rational and surface.trims
+    # OpenCASCADE writes the axis downwards (0, 0, 0) -> (0, 0, -1) and the angles as
+    # [2 pi - SWEEP, 2 pi] to 10 digits: the same face, turned the other way round
+    (u0, u1), (v0, v1) = surface.domain
+    assert u1 - u0 == pytest.approx(SWEEP, abs=1e-9)
+    assert trimmed_area(surface) == pytest.approx(area, rel=1e-9)
+    # every iso-v row: one distance from the z axis and one height, the generatrix's
+    u, v = np.meshgrid(np.linspace(u0, u1, 41), np.linspace(v0, v1, 23), indexing="ij")
+    points = surface.evaluate(u.ravel(), v.ravel()).reshape(41, 23, 3)
+    radius, height = np.hypot(points[..., 0], points[..., 1]), points[..., 2]
+    assert np.ptp(radius, axis=0).max() <= 1e-12 * 10 and np.ptp(height, axis=0).max() <= 1e-12
+    ends = np.c_[radius[0, [0, -1]], height[0, [0, -1]]]
+    assert np.allclose(ends, [PROFILE[0], PROFILE[-1]], atol=1e-9)
+    # the rows' angles about z: the arc's (parameter_angle) about the file's axis, so
+    # -angle - parameter_angle(u) is one constant, and the face covers [0, SWEEP] about +z
+    from offset_inspector.core.splines.revolution import parameter_angle
+    angles = np.arctan2(points[..., 1], points[..., 0])
+    turned = -angles - parameter_angle(u, u0, u1 - u0)
+    assert np.abs(np.angle(np.exp(1j * (turned - turned[0, 0])))).max() <= 1e-12
+    about_z = np.mod(angles[:, 0] + 1e-9, 2 * np.pi) - 1e-9
+    assert about_z.min() == pytest.approx(0.0, abs=1e-9)
+    assert about_z.max() == pytest.approx(SWEEP, abs=1e-9)
