@@ -20,10 +20,11 @@ mapped into the NURBS's parameters: the angle map of revolution (`angle_paramete
 monotone and separable, so an iso-line (u or v constant: the circles and seams CAD writes)
 maps exactly, through its ends; any other pcurve is fitted (`trims.fitted_curve`: cubic Hermite
 pieces through the mapped curve, NURBS Book Sec. 9.3.4's local cubic interpolation with the
-exact derivatives, halved until within trims.FIT_TOLERANCE of the surface's size on the surface) and
-the face says so in meta `trims_fitted` (and step.read's report). A face whose one bound is
-its surface's whole box (an iso-line on each side) is untrimmed; a sphere bounded by a
-VERTEX_LOOP alone is the whole sphere.
+exact derivatives, refined until within trims.FIT_TOLERANCE of the surface's size on the
+surface) and the face says so in meta `trims_fitted` (and step.read's report). A face whose
+one bound is its surface's whole box (an iso-line on each side) is untrimmed; a sphere bounded
+by a VERTEX_LOOP alone is the whole sphere. A face without pcurves (not on a plane) takes its
+bounds from its 3-D edges where they are iso-lines (`_edge_loop`), exactly.
 """
 from __future__ import annotations
 
@@ -226,14 +227,15 @@ def face_surface(model: object, face: list, label: str, radians: float) -> BSpli
             raise Skip(f"a {surface.kind} face bounded by a VERTEX_LOOP and edges, not "
                        "converted yet")
         raw = _pcurve_box(model, face, label)
-        if raw is None:
-            raise Skip(f"a {surface.kind} face without pcurves (only a plane's edges are "
-                       "mapped into its parameters exactly)")
-        span = max(hi - lo for lo, hi in raw) or 1.0
-        raw = tuple((lo, hi) if hi > lo else (lo - span, hi + span) for lo, hi in raw)
-        parameters = _Parameters(surface, raw)
-        loops = [[_scaled(c, parameters.factor) for c in loop]
-                 for loop in model.trims(face, parameters, label)]
+        if raw is None:  # no pcurves: the 3-D edges' iso-lines (`_edge_loop`)
+            loops = _outer_first([_edge_loop(model, bound, surface, label)
+                                  for bound in face[1]], face, model, label)
+        else:
+            span = max(hi - lo for lo, hi in raw) or 1.0
+            raw = tuple((lo, hi) if hi > lo else (lo - span, hi + span) for lo, hi in raw)
+            parameters = _Parameters(surface, raw)
+            loops = [[_scaled(c, parameters.factor) for c in loop]
+                     for loop in model.trims(face, parameters, label)]
         result, loops, fitted = _bounded(surface, loops, name)
     result.meta["converted_from"] = (f"{surface.kind}: exact rational NURBS (NURBS Book A8.1 "
                                      "revolution; a plane: its bilinear patch)")
@@ -357,3 +359,101 @@ def _plane_edge(model, oriented_ref, placement, basis, label):
         if not along:
             curve = trim_loops.reverse_curve(curve)
     return curve if (str(oriented[4]) == "T") else trim_loops.reverse_curve(curve)
+
+
+def _outer_first(loops, face, model, label):
+    """The loops with the FACE_OUTER_BOUND's first (else the one enclosing the largest area)."""
+    outer = next((k for k, ref in enumerate(face[1])
+                  if "FACE_OUTER_BOUND" in model.get(ref, by=label)), None)
+    if outer is None:
+        outer = int(np.argmax([abs(trim_loops.signed_area(loop)) for loop in loops]))
+    return [loops[outer]] + loops[:outer] + loops[outer + 1:]
+
+
+def _edge_loop(model, bound_ref, surface, label):
+    """One bound of a face on a surface of revolution whose edges have no pcurves, in the
+    surface's (u, v) (radians), from the 3-D edges where they are iso-lines, exactly: a LINE
+    along the axis (a cylinder's or cone's generator: u constant), a CIRCLE about the axis (a
+    parallel: v constant) or in a plane through it (a sphere's or torus's meridian: u
+    constant); each curve's ends from its vertices (sigma's inverse, `_angles`), its sweep from
+    the edge's sense, the angles unwrapped along the loop so that each curve starts where the
+    previous one ends. Skip for any other edge, a vertex on a pole or the axis, or a loop that
+    does not close in (u, v) (it winds round the axis without a seam)."""
+    bound = model.get(bound_ref, ("FACE_OUTER_BOUND", "FACE_BOUND"), label)
+    _, loop_ref, orientation = next(iter(bound.values()))
+    loop = model.get(loop_ref, by=label)
+    if "EDGE_LOOP" not in loop:
+        raise Skip(f"a {surface.kind}'s bound of {'/'.join(sorted(loop))}")
+    segments = [_edge_segment(model, ref, surface, label) for ref in loop["EDGE_LOOP"][1]]
+    turn = np.array([2 * np.pi if periodic else 0.0 for periodic in surface.periodic])
+    curves, end = [], None
+    for start, step in segments:
+        if end is not None:  # the branch of each angle that continues the loop
+            shift = np.where(turn > 0, np.round((end - start) / np.where(turn > 0, turn, 1))
+                             * turn, 0.0)
+            start = start + shift
+        end = start + step
+        curves.append(revolution.line(start, end, name="step.edge"))
+    size = max(float(np.abs(np.diff([c.points for c in curves], axis=1)).max()), 1.0)
+    first = curves[0].points[0]
+    if np.abs(end - first).max() > 1e-9 * size:
+        raise Skip(f"a {surface.kind} face without pcurves whose bound does not close in its "
+                   "parameters (it winds round the axis without a seam)")
+    curves[-1] = revolution.line(curves[-1].points[0], first, name="step.edge")
+    return trim_loops.reverse_loop(curves) if str(orientation) == "F" else curves
+
+
+def _angles(surface, point):
+    """sigma's inverse at a 3-D point on the surface: (u, v) in radians, u in (-pi, pi]."""
+    p = surface.placement
+    relative = np.asarray(point, dtype=float) - p.origin
+    x, y, height = relative @ p.x, relative @ p.y, relative @ p.z
+    across = float(np.hypot(x, y))
+    if across <= 1e-12 * (surface.radius + abs(height)):
+        raise Skip(f"a {surface.kind} face without pcurves with a vertex on its axis")
+    u = float(np.arctan2(y, x))
+    if surface.kind == "SPHERICAL_SURFACE":
+        return np.array([u, np.arctan2(height, across)])
+    if surface.kind == "TOROIDAL_SURFACE":
+        return np.array([u, np.arctan2(height, across - surface.radius)])
+    return np.array([u, height])
+
+
+def _edge_segment(model, oriented_ref, surface, label):
+    """(start (u, v), step (du, dv)) of one ORIENTED_EDGE as the loop runs it, an iso-line."""
+    oriented = model.get(oriented_ref, "ORIENTED_EDGE", label)["ORIENTED_EDGE"]
+    edge = model.get(oriented[3], "EDGE_CURVE", label)["EDGE_CURVE"]
+    vertices = [np.array(model.point(model.get(v, "VERTEX_POINT", label)["VERTEX_POINT"][1],
+                                     label)) for v in edge[1:3]]
+    # +1 where the loop runs along the curve's own sense (ISO 10303-42 Sec. 4.4.5)
+    sense = 1.0 if (str(edge[4]) == "T") == (str(oriented[4]) == "T") else -1.0
+    if str(oriented[4]) != "T":
+        vertices = vertices[::-1]
+    geometry = model.get(edge[3], by=label)
+    kind = next(iter(geometry))
+    parts = model.get(geometry[kind][1] if kind in ("SURFACE_CURVE", "SEAM_CURVE")
+                      else edge[3], by=label)
+    start, finish = (_angles(surface, v) for v in vertices)
+    p = surface.placement
+    if "LINE" in parts and surface.kind in ("CYLINDRICAL_SURFACE", "CONICAL_SURFACE"):
+        if abs(np.angle(np.exp(1j * (finish[0] - start[0])))) > 1e-9:
+            raise Skip(f"a {surface.kind} face without pcurves with a LINE edge off its "
+                       "generators")
+        return start, np.array([0.0, finish[1] - start[1]])
+    if "CIRCLE" not in parts:
+        raise Skip(f"a {surface.kind} face without pcurves with an edge on "
+                   f"{'/'.join(sorted(parts))} (only its iso-lines are read from 3-D edges)")
+    circle = Placement(model, parts["CIRCLE"][1], label)
+    # the angle the loop runs on the circle, from its start vertex to its end vertex
+    a, b = (float(np.arctan2(*circle.coordinates(v)[::-1])) for v in vertices)
+    sweep = ((b - a) * sense) % (2 * np.pi) or 2 * np.pi  # a closed edge: the whole circle
+    along_axis = float(np.dot(circle.z, p.z))
+    centre_off_axis = np.linalg.norm(np.cross(circle.origin - p.origin, p.z))
+    if abs(abs(along_axis) - 1) <= 1e-9 and centre_off_axis <= 1e-9 * surface.radius:
+        return start, np.array([sense * np.sign(along_axis) * sweep, 0.0])  # a parallel
+    if surface.kind in ("SPHERICAL_SURFACE", "TOROIDAL_SURFACE") and abs(along_axis) <= 1e-9:
+        radial = np.cos(start[0]) * p.x + np.sin(start[0]) * p.y
+        tangent = np.cross(p.z, radial)  # e'(u): a meridian's v grows about -e'(u)
+        return start, np.array([0.0, -sense * np.sign(np.dot(circle.z, tangent)) * sweep])
+    raise Skip(f"a {surface.kind} face without pcurves with a CIRCLE edge that is no "
+               "iso-line of it")

@@ -64,7 +64,12 @@ def samples(surface, count=41):
 
 
 def test_points_lie_on_the_exact_surfaces_and_normals_point_out(analytic):
-    entities, _ = analytic
+    check_points_and_normals(analytic[0])
+
+
+def check_points_and_normals(entities):
+    """Every face of the solids of analytic_occ.stp: sampled points on its exact surface, the
+    normals S_u x S_v out of its solid."""
     size = 100.0
     for surface in entities:
         points, normals, degenerate = samples(surface)

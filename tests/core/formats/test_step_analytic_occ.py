@@ -3,13 +3,16 @@ saying so, where it is not installed): the file of tests/data/analytic_occ.stp w
 reads the same as the shipped copy, and every face's trimmed area is OpenCASCADE's own
 (BRepGProp) within 1e-9; a cylinder cut by an inclined plane, whose pcurve on the cylinder is
 no iso-line, reads with a fitted trim, flagged in meta and in the report, its area
-OpenCASCADE's."""
+OpenCASCADE's; the same solids written without pcurves (write.surfacecurve.mode 0) read from
+their 3-D edges (iso-lines: lines along the axis, circles about it, meridians) with the exact
+areas."""
 import numpy as np
 import pytest
 
 from offset_inspector.core.formats import step
 
-from .test_step_analytic import ANALYTIC_STEP
+from .test_step_analytic import (ANALYTIC_STEP, EXACT_AREAS, area,
+                                  check_points_and_normals)
 from .test_step_file import trimmed_area
 
 pytest.importorskip("OCP", reason="OpenCASCADE (cadquery-ocp, bench/requirements-bench.txt) "
@@ -99,3 +102,19 @@ def test_a_pcurve_across_the_angles_is_fitted_and_says_so(tmp_path):
     assert np.allclose(areas, theirs, rtol=1e-7, atol=0)
     # the exact side area: the integral of 5 (10 + 2.5 cos u) du over a turn = 100 pi
     assert trimmed_area(side) == pytest.approx(100 * np.pi, rel=1e-8)
+
+
+def test_faces_without_pcurves_read_from_their_edges(tmp_path):
+    from OCP.Interface import Interface_Static
+    from OCP.STEPControl import STEPControl_Writer
+    STEPControl_Writer()  # its first one sets the defaults: the mode is set after it
+    Interface_Static.SetIVal_s("write.surfacecurve.mode", 0)  # 3-D edge curves only
+    try:
+        path = write_analytic_file(tmp_path / "no_pcurves.stp")
+    finally:
+        Interface_Static.SetIVal_s("write.surfacecurve.mode", 1)  # OpenCASCADE's default
+    assert "PCURVE" not in path.read_text()
+    entities, report = step.read(path)
+    assert report == [] and len(entities) == 12
+    assert np.allclose(sorted(area(e) for e in entities), EXACT_AREAS, rtol=1e-12, atol=0)
+    check_points_and_normals(entities)
