@@ -396,6 +396,10 @@ class _Model:
                 start = _intersection(chosen[i - 1], item)
             if end is None:
                 end = _intersection(item, chosen[(i + 1) % n])
+            if hasattr(surface, "on_line"):  # an analytic face: a seam's end at a pole, where
+                # no edge runs (step_analytic), is its vertex's foot on the line
+                start = surface.on_line(item, edges[i][1]) if start is None else start
+                end = surface.on_line(item, edges[i][2]) if end is None else end
             if start is None or end is None:
                 raise NoTrims("a LINE pcurve between LINEs parallel to it (its ends are not "
                               "given in (u, v))")

@@ -39,9 +39,11 @@ from .skips import Skip, trimmed
 
 SURFACES = ("PLANE", "CYLINDRICAL_SURFACE", "CONICAL_SURFACE", "SPHERICAL_SURFACE",
             "TOROIDAL_SURFACE")
-PERIODIC = {"PLANE": (False, False), "CYLINDRICAL_SURFACE": (True, False),
-            "CONICAL_SURFACE": (True, False), "SPHERICAL_SURFACE": (True, True),
-            "TOROIDAL_SURFACE": (True, True)}  # which parameters are angles
+ANGLES = {"PLANE": (False, False), "CYLINDRICAL_SURFACE": (True, False),
+          "CONICAL_SURFACE": (True, False), "SPHERICAL_SURFACE": (True, True),
+          "TOROIDAL_SURFACE": (True, True)}  # which parameters are angles
+WRAPS = {kind: (angles[0], kind == "TOROIDAL_SURFACE") for kind, angles in ANGLES.items()}
+# which angles go round (a sphere's latitude does not: it ends at the poles)
 FITTED_NOTE = "trim fitted"
 
 
@@ -110,7 +112,7 @@ class Analytic:
         self.radius = float(params[2]) if len(params) > 2 else 0.0
         self.semi_angle = float(params[3]) * radians if self.kind == "CONICAL_SURFACE" else 0.0
         self.minor = float(params[3]) if self.kind == "TOROIDAL_SURFACE" else 0.0
-        self.periodic = PERIODIC[self.kind]
+        self.angles, self.wraps = ANGLES[self.kind], WRAPS[self.kind]
         self.radians = radians
         if self.kind != "PLANE" and not self.radius > 0:
             raise Skip(f"a {self.kind} of radius {self.radius:g}")
@@ -149,7 +151,7 @@ class Analytic:
         """How the box's (u, v) (radians) map onto the NURBS's parameters: each angle through
         revolution.angle_parameter on its range, heights and plane coordinates as they are."""
         return tuple((low, high - low) if angle else None
-                     for (low, high), angle in zip(box, self.periodic))
+                     for (low, high), angle in zip(box, self.angles))
 
 
 class _Parameters:
@@ -159,13 +161,25 @@ class _Parameters:
 
     def __init__(self, surface: Analytic, box: Rectangle) -> None:
         self.surface, self.domain = surface, box
-        self.factor = np.array([surface.radians if a else 1.0 for a in surface.periodic])
+        self.factor = np.array([surface.radians if a else 1.0 for a in surface.angles])
         u, v = np.meshgrid(np.linspace(*box[0], 9), np.linspace(*box[1], 9))
         self.points = self.evaluate(u.ravel(), v.ravel())
 
     def evaluate(self, u: ArrayLike, v: ArrayLike) -> Points:
         return self.surface.evaluate(np.asarray(u) * self.factor[0],
                                      np.asarray(v) * self.factor[1])
+
+    def on_line(self, item: tuple, vertex: Points) -> Points:
+        """The foot on a LINE pcurve (kind, origin, direction; the file's units) of a vertex's
+        parameters (sigma's inverse; on the axis, a pole or an apex, any angle): its end
+        where its neighbours do not give one (two seams meeting at a pole, no edge between)."""
+        _, origin, direction = item
+        uv = _angles(self.surface, vertex, on_axis=True) / self.factor
+        turn = np.where(self.surface.wraps, 2 * np.pi / self.factor, 0.0)
+        nearest = np.where(turn > 0, np.round((origin - uv) / np.where(turn > 0, turn, 1))
+                           * turn, 0.0)  # the branch of each angle nearest the line's origin
+        relative = uv + nearest - origin
+        return origin + direction * np.dot(relative, direction) / np.dot(direction, direction)
 
 
 def _pcurve_box(model, face, label):
@@ -234,7 +248,7 @@ def face_surface(model: object, face: list, label: str, radians: float) -> BSpli
             span = max(hi - lo for lo, hi in raw) or 1.0
             raw = tuple((lo, hi) if hi > lo else (lo - span, hi + span) for lo, hi in raw)
             parameters = _Parameters(surface, raw)
-            loops = [[_scaled(c, parameters.factor) for c in loop]
+            loops = [_closed_at_poles([_scaled(c, parameters.factor) for c in loop], surface)
                      for loop in model.trims(face, parameters, label)]
         result, loops, fitted = _bounded(surface, loops, name)
     result.meta["converted_from"] = (f"{surface.kind}: exact rational NURBS (NURBS Book A8.1 "
@@ -260,7 +274,7 @@ def _bounded(surface, loops, name):
     fitted curves) of an analytic surface bounded by loops in its own parameters (radians)."""
     points = np.concatenate([c.points for loop in loops for c in loop])
     low, high = points.min(axis=0), points.max(axis=0)
-    if surface.periodic[0] and high[0] - low[0] > 2 * np.pi * (1 + revolution.SWEEP_SLACK):
+    if surface.wraps[0] and high[0] - low[0] > 2 * np.pi * (1 + revolution.SWEEP_SLACK):
         raise Skip(f"a {surface.kind} face whose bounds turn by more than a full turn")
     if surface.kind == "SPHERICAL_SURFACE":
         low[1], high[1] = max(low[1], -np.pi / 2), min(high[1], np.pi / 2)
@@ -385,17 +399,36 @@ def _edge_loop(model, bound_ref, surface, label):
     if "EDGE_LOOP" not in loop:
         raise Skip(f"a {surface.kind}'s bound of {'/'.join(sorted(loop))}")
     segments = [_edge_segment(model, ref, surface, label) for ref in loop["EDGE_LOOP"][1]]
-    turn = np.array([2 * np.pi if periodic else 0.0 for periodic in surface.periodic])
-    curves, end = [], None
-    for start, step in segments:
-        if end is not None:  # the branch of each angle that continues the loop
+    turn = np.array([2 * np.pi if wraps else 0.0 for wraps in surface.wraps])
+    curves, end, poles = [], None, []
+    for start, step, at_pole in segments:
+        if end is not None and not (poles and poles[-1] == len(curves)):
+            # the branch of each angle that continues the loop
             shift = np.where(turn > 0, np.round((end - start) / np.where(turn > 0, turn, 1))
                              * turn, 0.0)
             start = start + shift
         end = start + step
         curves.append(revolution.line(start, end, name="step.edge"))
-    size = max(float(np.abs(np.diff([c.points for c in curves], axis=1)).max()), 1.0)
+        if at_pole:  # after a pole the angle u is free: no continuity to keep
+            poles.append(len(curves))
     first = curves[0].points[0]
+    if len(poles) > 1:
+        raise Skip(f"a {surface.kind} face without pcurves whose bound passes two poles")
+    if poles:
+        # one pole: the curves after it turned by the whole turns that close the loop, and
+        # the pole's iso-line (its v, u from one side to the other) between
+        jump = poles[0] % len(curves)
+        shift = np.where(turn > 0, np.round((first - end) / np.where(turn > 0, turn, 1))
+                         * turn, 0.0)
+        shift[1] = 0.0
+        if jump:
+            curves[jump:] = [revolution.line(c.points[0] + shift, c.points[1] + shift,
+                                             name=c.name) for c in curves[jump:]]
+            end = curves[-1].points[1]
+        before, after = curves[jump - 1].points[1], curves[jump].points[0]
+        curves.insert(jump, revolution.line(before, after, name="step.pole"))
+        first = curves[0].points[0]
+    size = max(float(np.abs(np.diff([c.points for c in curves], axis=1)).max()), 1.0)
     if np.abs(end - first).max() > 1e-9 * size:
         raise Skip(f"a {surface.kind} face without pcurves whose bound does not close in its "
                    "parameters (it winds round the axis without a seam)")
@@ -403,13 +436,23 @@ def _edge_loop(model, bound_ref, surface, label):
     return trim_loops.reverse_loop(curves) if str(orientation) == "F" else curves
 
 
-def _angles(surface, point):
-    """sigma's inverse at a 3-D point on the surface: (u, v) in radians, u in (-pi, pi]."""
+def _on_axis(surface, point):
+    """Whether a 3-D point is on the surface's axis (a pole, an apex)."""
+    p = surface.placement
+    relative = np.asarray(point, dtype=float) - p.origin
+    height = relative @ p.z
+    return bool(np.linalg.norm(relative - height * p.z) <= 1e-12 * (surface.radius
+                                                                      + abs(height)))
+
+
+def _angles(surface, point, on_axis=False):
+    """sigma's inverse at a 3-D point on the surface: (u, v) in radians, u in (-pi, pi]; on
+    the axis (a pole, an apex) u is 0 where `on_axis` allows it, else Skip."""
     p = surface.placement
     relative = np.asarray(point, dtype=float) - p.origin
     x, y, height = relative @ p.x, relative @ p.y, relative @ p.z
     across = float(np.hypot(x, y))
-    if across <= 1e-12 * (surface.radius + abs(height)):
+    if across <= 1e-12 * (surface.radius + abs(height)) and not on_axis:
         raise Skip(f"a {surface.kind} face without pcurves with a vertex on its axis")
     u = float(np.arctan2(y, x))
     if surface.kind == "SPHERICAL_SURFACE":
@@ -420,7 +463,8 @@ def _angles(surface, point):
 
 
 def _edge_segment(model, oriented_ref, surface, label):
-    """(start (u, v), step (du, dv)) of one ORIENTED_EDGE as the loop runs it, an iso-line."""
+    """(start (u, v), step (du, dv), whether it ends on the axis) of one ORIENTED_EDGE as the
+    loop runs it, an iso-line."""
     oriented = model.get(oriented_ref, "ORIENTED_EDGE", label)["ORIENTED_EDGE"]
     edge = model.get(oriented[3], "EDGE_CURVE", label)["EDGE_CURVE"]
     vertices = [np.array(model.point(model.get(v, "VERTEX_POINT", label)["VERTEX_POINT"][1],
@@ -433,13 +477,20 @@ def _edge_segment(model, oriented_ref, surface, label):
     kind = next(iter(geometry))
     parts = model.get(geometry[kind][1] if kind in ("SURFACE_CURVE", "SEAM_CURVE")
                       else edge[3], by=label)
-    start, finish = (_angles(surface, v) for v in vertices)
+    start, finish = (_angles(surface, v, on_axis=True) for v in vertices)
+    on_axis = [_on_axis(surface, v) for v in vertices]
+    if all(on_axis):
+        raise Skip(f"a {surface.kind} face without pcurves with an edge along its axis")
+    if on_axis[0]:
+        start[0] = finish[0]  # a pole's u: the other end's (the edge is a u = const line)
+    if on_axis[1]:
+        finish[0] = start[0]
     p = surface.placement
     if "LINE" in parts and surface.kind in ("CYLINDRICAL_SURFACE", "CONICAL_SURFACE"):
         if abs(np.angle(np.exp(1j * (finish[0] - start[0])))) > 1e-9:
             raise Skip(f"a {surface.kind} face without pcurves with a LINE edge off its "
                        "generators")
-        return start, np.array([0.0, finish[1] - start[1]])
+        return start, np.array([0.0, finish[1] - start[1]]), on_axis[1]
     if "CIRCLE" not in parts:
         raise Skip(f"a {surface.kind} face without pcurves with an edge on "
                    f"{'/'.join(sorted(parts))} (only its iso-lines are read from 3-D edges)")
@@ -450,10 +501,27 @@ def _edge_segment(model, oriented_ref, surface, label):
     along_axis = float(np.dot(circle.z, p.z))
     centre_off_axis = np.linalg.norm(np.cross(circle.origin - p.origin, p.z))
     if abs(abs(along_axis) - 1) <= 1e-9 and centre_off_axis <= 1e-9 * surface.radius:
-        return start, np.array([sense * np.sign(along_axis) * sweep, 0.0])  # a parallel
+        return start, np.array([sense * np.sign(along_axis) * sweep, 0.0]), False  # parallel
     if surface.kind in ("SPHERICAL_SURFACE", "TOROIDAL_SURFACE") and abs(along_axis) <= 1e-9:
         radial = np.cos(start[0]) * p.x + np.sin(start[0]) * p.y
         tangent = np.cross(p.z, radial)  # e'(u): a meridian's v grows about -e'(u)
-        return start, np.array([0.0, -sense * np.sign(np.dot(circle.z, tangent)) * sweep])
+        return start, np.array([0.0, -sense * np.sign(np.dot(circle.z, tangent)) * sweep]), \
+            on_axis[1]
     raise Skip(f"a {surface.kind} face without pcurves with a CIRCLE edge that is no "
                "iso-line of it")
+
+
+def _closed_at_poles(loop, surface):
+    """The loop with an iso-line inserted wherever a curve ends and the next starts at two
+    parameters of one point of the surface (a pole, an apex: no edge runs there, the file's
+    seams end at its vertex), so that it closes in (u, v) as well as on the surface."""
+    size = max(float(np.ptp(np.concatenate([c.points for c in loop]), axis=0).max()), 1.0)
+    closed = []
+    for curve, following in zip(loop, loop[1:] + loop[:1]):
+        closed.append(curve)
+        end, start = trim_loops.end_points(curve)[1], trim_loops.end_points(following)[0]
+        if np.abs(end - start).max() > 1e-9 * size:
+            a, b = surface.evaluate(*np.array([end, start]).T)
+            if np.linalg.norm(a - b) <= 1e-9 * (surface.radius or 1.0):
+                closed.append(revolution.line(end, start, name="step.pole"))
+    return closed

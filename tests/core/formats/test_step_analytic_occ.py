@@ -23,8 +23,10 @@ from .test_step import occ_area, write_step  # noqa: E402 (needs OCP)
 
 def analytic_solids():
     """A 40 x 30 x 20 box with a hole of radius 6 through it (BRepAlgoAPI_Cut), a cone
-    frustum (radii 8 and 3, height 12: a 5-12-13 triangle), a sphere of radius 7 and a torus
-    (radii 10 and 3), apart from each other."""
+    frustum (radii 8 and 3, height 12: a 5-12-13 triangle), a sphere of radius 7, a torus
+    (radii 10 and 3), a cone to its apex (radius 4, height 6), a spherical cap (radius 5, from
+    the latitude 0.5 to the pole) and a sector of a cylinder (radius 3, height 5, 3 radians),
+    apart from each other."""
     from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
     from OCP.BRepPrimAPI import (BRepPrimAPI_MakeBox, BRepPrimAPI_MakeCone,
                                  BRepPrimAPI_MakeCylinder, BRepPrimAPI_MakeSphere,
@@ -38,7 +40,12 @@ def analytic_solids():
                                  12.0).Shape(),
             BRepPrimAPI_MakeSphere(gp_Pnt(0, 70, 0), 7.0).Shape(),
             BRepPrimAPI_MakeTorus(gp_Ax2(gp_Pnt(70, 70, 0), gp_Dir(0, 0, 1)), 10.0,
-                                  3.0).Shape()]
+                                  3.0).Shape(),
+            BRepPrimAPI_MakeCone(gp_Ax2(gp_Pnt(140, 0, 0), gp_Dir(0, 0, 1)), 4.0, 0.0,
+                                 6.0).Shape(),
+            BRepPrimAPI_MakeSphere(gp_Pnt(140, 70, 0), 5.0, 0.5, np.pi / 2).Shape(),
+            BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(0, 140, 0), gp_Dir(0, 0, 1)), 3.0, 5.0,
+                                     3.0).Shape()]
 
 
 def faces_of(shapes):
@@ -64,7 +71,7 @@ def test_the_file_written_today_reads_as_the_shipped_copy_and_areas_are_opencasc
     path = write_analytic_file(tmp_path / "analytic.stp")
     entities, report = step.read(path)
     shipped, _ = step.read(ANALYTIC_STEP)
-    assert report == [] and len(entities) == len(shipped) == 12
+    assert report == [] and len(entities) == len(shipped) == len(EXACT_AREAS)
     for ours, theirs in zip(entities, shipped, strict=True):
         assert np.array_equal(ours.points, theirs.points)
     areas = sorted(trimmed_area(e) if getattr(e, "trims", None) else
@@ -115,6 +122,6 @@ def test_faces_without_pcurves_read_from_their_edges(tmp_path):
         Interface_Static.SetIVal_s("write.surfacecurve.mode", 1)  # OpenCASCADE's default
     assert "PCURVE" not in path.read_text()
     entities, report = step.read(path)
-    assert report == [] and len(entities) == 12
+    assert report == [] and len(entities) == len(EXACT_AREAS)
     assert np.allclose(sorted(area(e) for e in entities), EXACT_AREAS, rtol=1e-12, atol=0)
     check_points_and_normals(entities)
