@@ -403,7 +403,8 @@ class _Reader:
         points = self.transformed(base.points.reshape(-1, 3), e).reshape(base.points.shape)
         surface = BSplineSurface(base.degree, base.knots, points, base.weights, self.label(e))
         if revolved and (has_outer or holes):  # the 120's (t, theta) onto (u, v): swapped
-            loops = [[trim_loops.swap_uv_curve(c) for c in loop] for loop in loops]
+            loops = trim_loops.turned_into_ranges(
+                [[trim_loops.swap_uv_curve(c) for c in loop] for loop in loops], maps)
             try:
                 loops, fitted = trim_loops.mapped_loops(loops, maps, surface)
             except InputError as err:

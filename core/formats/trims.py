@@ -247,6 +247,25 @@ def angle_rates(uv: Points, maps: AngleMaps) -> Points:
     return out
 
 
+def turned_into_ranges(loops: list[Loop], maps: AngleMaps) -> list[Loop]:
+    """The loops, each moved by whole turns along each angle coordinate so that its middle lies
+    in the map's range (a file may give an angle 2 pi away from its surface's range: the same
+    point). Exact: whole turns of 2 pi added to control points."""
+    moved = []
+    for loop in loops:
+        points = np.concatenate([c.points for c in loop])
+        shift = np.zeros(2)
+        for axis, arc_range in enumerate(maps):
+            if arc_range is not None:
+                start, sweep = arc_range
+                middle = 0.5 * (points[:, axis].min() + points[:, axis].max())
+                shift[axis] = 2 * np.pi * np.round((start + 0.5 * sweep - middle) / (2 * np.pi))
+        moved.append(loop if not shift.any() else [
+            BSplineCurve(c.degree, c.knots, c.points + shift, c.weights, c.name, c.meta)
+            for c in loop])
+    return moved
+
+
 def iso_segments(curve: BSplineCurve, size: float) -> bool:
     """Whether the curve is degree 1 with every segment along u or along v (within
     ISO_TOLERANCE of `size`): then its image under separable monotone maps is the polyline

@@ -3,8 +3,9 @@ mode, write.iges.brep.mode 0, writes BRepPrimAPI_MakeRevol's face of a B-spline 
 a 144 on a 120 with a 126 generatrix; skipped, saying so, where cadquery-ocp is not installed):
 read as the exact rational revolution (core.splines.revolution), its points at the generatrix's
 distance from the axis for every angle, its trimmed area OpenCASCADE's own (BRepGProp on
-OpenCASCADE's reading of the same file) within 1e-9. The impeller's 30 surfaces of revolution
-(test_iges.py) are read on every machine."""
+OpenCASCADE's reading of the same file) within 1e-9; a circular arc's revolution (a 100
+generatrix, its angles in the 144's loops a whole turn from the arc's own) too. The impeller's
+30 surfaces of revolution (test_iges.py) are read on every machine."""
 import numpy as np
 import pytest
 
@@ -76,3 +77,42 @@ def test_opencascade_s_surface_of_revolution_reads_exactly(tmp_path):
     about_z = np.mod(angles[:, 0] + 1e-9, 2 * np.pi) - 1e-9
     assert about_z.min() == pytest.approx(0.0, abs=1e-9)
     assert about_z.max() == pytest.approx(SWEEP, abs=1e-9)
+
+
+def test_an_arc_s_revolution_reads_with_its_angles_a_turn_away(tmp_path):
+    """An arc of radius 2 about (6, 0, 1) in the plane y = 0, from 0.3 to 2.5 radians, turned
+    by 4 radians about z: OpenCASCADE writes the 100 generatrix with its 124 and the loops'
+    arc angles 2 pi from the arc's own range; the area is OpenCASCADE's, and the exact one."""
+    pytest.importorskip("OCP", reason="OpenCASCADE (cadquery-ocp, the bench requirements) is "
+                                      "not installed")
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
+    from OCP.BRepGProp import BRepGProp
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeRevol
+    from OCP.GC import GC_MakeArcOfCircle
+    from OCP.GProp import GProp_GProps
+    from OCP.gp import gp_Ax1, gp_Ax2, gp_Circ, gp_Dir, gp_Pnt
+    from OCP.IGESControl import IGESControl_Reader, IGESControl_Writer
+    from OCP.Interface import Interface_Static
+    circle = gp_Circ(gp_Ax2(gp_Pnt(6, 0, 1), gp_Dir(0, -1, 0)), 2.0)
+    edge = BRepBuilderAPI_MakeEdge(GC_MakeArcOfCircle(circle, 0.3, 2.5, True).Value()).Edge()
+    shape = BRepPrimAPI_MakeRevol(edge, gp_Ax1(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), 4.0).Shape()
+    Interface_Static.SetIVal_s("write.iges.brep.mode", 0)
+    writer = IGESControl_Writer("MM", 0)
+    writer.AddShape(shape)
+    writer.ComputeModel()
+    path = tmp_path / "arc_revolution.igs"
+    assert writer.Write(str(path))
+    reader = IGESControl_Reader()
+    reader.ReadFile(str(path))
+    reader.TransferRoots()
+    properties = GProp_GProps()
+    BRepGProp.SurfaceProperties_s(reader.OneShape(), properties, 1e-12)
+    (surface,), report = iges.read(path)
+    assert report == [] and surface.trims
+    assert trimmed_area(surface) == pytest.approx(properties.Mass(), rel=1e-9)
+    # the circle's axes: x = -z, y = +x, so its point at t is 6 + 2 sin t from the z axis, and
+    # the area is 4 * integral of 2 (6 + 2 sin t) dt over [0.3, 2.5]
+    assert circle.XAxis().Direction().Coord() == pytest.approx((0, 0, -1))
+    assert circle.YAxis().Direction().Coord() == pytest.approx((1, 0, 0))
+    exact = 4 * 2 * (6 * 2.2 + 2 * (np.cos(0.3) - np.cos(2.5)))
+    assert trimmed_area(surface) == pytest.approx(exact, rel=1e-9)
