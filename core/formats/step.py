@@ -21,8 +21,10 @@ reversed, the FACE_OUTER_BOUND first; every curve's ends must be its edge's vert
 surface. The loops are oriented and checked by formats.trims.prepare (closed, inside the
 domain, not crossing: a face whose loops fail is skipped with the reason). A bound without a
 PCURVE on the face's surface (or of another kind) leaves the face on its natural bounds, with
-a counted report line saying its trims were not read. Analytic faces (PLANE, CYLINDRICAL_
-SURFACE, ...) and other surfaces are skipped and counted in the report. Units: the
+a counted report line saying its trims were not read. Analytic faces (PLANE, CYLINDRICAL_,
+CONICAL_, SPHERICAL_, TOROIDAL_SURFACE) are exact rational NURBS with their bounds as trims
+(formats.step_analytic, called from `read`); other surfaces are skipped and counted in the
+report. Units: the
 LENGTH_UNIT of the file (SI_UNIT with its prefix, or a CONVERSION_BASED_UNIT named inch / foot).
 """
 from __future__ import annotations
