@@ -1,8 +1,9 @@
 """CAD files through the batch command as users run it (`python <repo> SUB ...`): convert of
 IGES (pyiges's impeller, SolidWorks), Rhino .3dm (written here by rhino3dm) and STEP (written
-by OpenCASCADE when installed) to the exchange format, the report lines as notes on stderr,
-offset / diagnose taking a CAD file directly, progress lines of the read, no bpy needed, and
-truncated or corrupted files refused in one line with nothing written."""
+by OpenCASCADE: when installed, and its analytic solids of tests/data) to the exchange format,
+the report lines as notes on stderr, offset / diagnose taking a CAD file directly, progress
+lines of the read, no bpy needed, and truncated or corrupted files refused in one line with
+nothing written."""
 import json
 import os
 import pathlib
@@ -174,6 +175,32 @@ def test_a_step_file_written_by_opencascade_converts(tmp_path):
     for a, b in zip(patches, back, strict=True):
         assert np.array_equal(a.points, b.points)
     assert back[0].meta["units"] == "mm"
+
+
+def test_analytic_step_faces_convert_and_offset(tmp_path):
+    """OpenCASCADE's box with a hole, cones, spheres, a torus and a cylinder sector
+    (tests/data/analytic_occ.stp, every machine): convert writes every face as an exact rational
+    NURBS with its trims and no note; offset --method elber takes the file itself."""
+    from offset_inspector.core.formats import step
+    source = ROOT / "tests" / "data" / "analytic_occ.stp"
+    out = tmp_path / "analytic.json"
+    result = run("convert", source, "-o", out)
+    assert result.returncode == 0, result.stderr
+    assert result.stderr == ""
+    read, _ = step.read(source)
+    back = exchange.read(out)
+    assert result.stdout.splitlines() == [f"{NOTE}wrote {len(read)} entities to {out} "
+                                          "(units: mm)"]
+    same_entities(read, back)
+    assert all("converted_from" in e.meta for e in back)
+    offsets = tmp_path / "offsets.json"
+    result = run("offset", source, "--method", "elber", "--distance", "1", "-o", offsets)
+    assert result.returncode == 0, result.stderr
+    results = exchange.read(offsets)
+    assert len(results) == len(read)
+    # the offsets keep their bases' parameters: the trims carried over
+    assert [bool(getattr(e, "trims", None)) for e in results] == [
+        bool(getattr(e, "trims", None)) for e in read]
 
 
 def truncated(source, target, fraction=0.5):
