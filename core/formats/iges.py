@@ -11,7 +11,9 @@ the 124s it points to), 144 (trimmed surface, Sec. 4.34) with its 142 curves on 
 surface's `trims` (formats.trims), oriented outer counter-clockwise, holes clockwise; 120
 (surface of revolution, Sec. 4.18) -> the exact rational revolution of its generatrix
 (splines.revolution), its 144's curves mapped from (t, theta) into its parameters (iso-lines
-exactly, others fitted and flagged: trims.mapped_loops). Units
+exactly, others fitted and flagged: trims.mapped_loops); 122 (tabulated cylinder, Sec. 4.19)
+-> the exact sweep of its directrix, its 144's u scaled from [0, 1] onto the directrix's
+parameter. Units
 come from the Global section (Sec. 2.2.4.3: parameters 13-15, model scale, unit flag and name).
 Before any entity is made, the file's sections are checked (every line 80 columns wide with
 its section letter, the Terminate record's counts equal to the sections' lengths), and counts
@@ -271,7 +273,12 @@ class _Reader:
         n_knots, n = k + m + 2, k + 1
         need = 6 + n_knots + n + 3 * n + 2
         planar = p.size >= need + 3 and int(p[2]) == 1  # a planar curve: its unit normal
-        _check_count(p, need + 3 * planar, at, f"degree {m} and {n} control points")
+        try:
+            _check_count(p, need + 3 * planar, at, f"degree {m} and {n} control points")
+        except InputError:
+            if planar or p.size != need + 3:
+                raise
+            # a normal written for a curve not flagged planar (OpenCASCADE writes one always)
         knots = p[6:6 + n_knots]
         weights = p[6 + n_knots:6 + n_knots + n]
         points = p[6 + n_knots + n:6 + n_knots + 4 * n].reshape(n, 3)
@@ -308,15 +315,19 @@ class _Reader:
     # ---------------------------------------------------------------- surfaces
 
     def surface(self, e):
-        """Entity 128 as a BSplineSurface, or 120 (`revolution`)."""
+        """Entity 128 as a BSplineSurface, or 120 (`revolution`), 122 (`tabulated_cylinder`)."""
         return self.parameterised_surface(e)[0]
 
     def parameterised_surface(self, e):
-        """(surface, AngleMaps from the file's (u, v) onto the surface's parameters): a 128
-        keeps its own, a 120's angles map onto its rational arcs (`revolution`)."""
+        """(surface, AngleMaps, scale) from the file's (u, v) onto the surface's parameters:
+        scale None or the ((offset, factor) per parameter) taking the file's first, then the
+        maps; a 128 keeps its own, a 120's angles map onto its rational arcs (`revolution`), a
+        122's u is scaled (`tabulated_cylinder`)."""
         kind = e.d["entity_type_number"]
         if kind == 120:
             return self.revolution(e)
+        if kind == 122:
+            return self.tabulated_cylinder(e)
         if kind != 128:
             raise Skip(f"a surface of {_name(kind)}, not read yet")
         p = _numbers(e, self.path)
@@ -345,7 +356,35 @@ class _Reader:
         size = max(a1 - a0, b1 - b0)
         if max(abs(u0 - a0), abs(u1 - a1), abs(v0 - b0), abs(v1 - b1)) > 1e-12 * size:
             raise Skip("a parameter range inside its knots' domain, not read yet")
-        return surface, (None, None)
+        return surface, (None, None), None
+
+    def tabulated_cylinder(self, e):
+        """Entity 122 (tabulated cylinder, Sec. 4.19): the directrix C (a 110, 100 or 126) swept
+        along L - C(t0), L the generatrix's terminate point: S(u, v) = C(t) + v (L - C(t0)),
+        exactly (C's control points and the same moved: degree (C's, 1)). The file's u runs
+        over [0, 1] across C's range (t = t0 + u (t1 - t0)), v over [0, 1]; the surface's u is
+        C's own parameter (an arc's: through its angle map), so its loops are scaled first
+        (exact)."""
+        p = _numbers(e, self.path)
+        at = f"{self.path}: entity 122 at directory line {e.sequence_number}"
+        if p.size < 4:
+            raise InputError(f"{at} has {p.size} parameters, 4 are needed")
+        directrix_entity = self.entity(int(p[0]), e)
+        pieces = self.curves(directrix_entity)
+        if len(pieces) != 1:
+            raise Skip(f"a tabulated cylinder of a composite directrix ({len(pieces)} curves), "
+                       "not read yet")
+        (directrix,) = pieces
+        (t0, t1) = directrix.domain
+        sweep = p[1:4] - directrix.evaluate([t0])[0]
+        points = np.stack([directrix.points, directrix.points + sweep], axis=1)
+        weights = None if directrix.weights is None else np.stack([directrix.weights] * 2, 1)
+        points = self.transformed(points.reshape(-1, 3), e).reshape(points.shape)
+        surface = BSplineSurface((directrix.degree, 1), (directrix.knots, [0, 0, 1, 1]),
+                                 points, weights, self.label(e))
+        along = self._arc_angles(directrix_entity) \
+            if directrix_entity.d["entity_type_number"] == 100 else None
+        return surface, (along, None), ((t0, t1 - t0), (0.0, 1.0))  # file (u, v) -> (t, v)
 
     def revolution(self, e):
         """Entity 120 (surface of revolution, Sec. 4.18): the generatrix C (a 110, 100 or 126)
@@ -378,7 +417,7 @@ class _Reader:
                                  surface.name)
         along = self._arc_angles(generatrix_entity) \
             if generatrix_entity.d["entity_type_number"] == 100 else None
-        return surface, ((start, terminate - start), along)
+        return surface, ((start, terminate - start), along), None
 
     def trimmed(self, e):
         """Entity 144: the surface with its loops (outer first), transformed by the 144's own
@@ -392,7 +431,7 @@ class _Reader:
             raise InputError(f"{self.path}: entity 144 at directory line {e.sequence_number} "
                              f"lists {p.size - 4} of its {holes} holes")
         base_entity = self.entity(surface_pointer, e)
-        base, maps = self.parameterised_surface(base_entity)
+        base, maps, scale = self.parameterised_surface(base_entity)
         revolved = base_entity.d["entity_type_number"] == 120
         loops = []
         if has_outer:
@@ -402,9 +441,14 @@ class _Reader:
         loops += [self.loop(self.entity(int(ptr), e), surface_pointer) for ptr in p[4:4 + holes]]
         points = self.transformed(base.points.reshape(-1, 3), e).reshape(base.points.shape)
         surface = BSplineSurface(base.degree, base.knots, points, base.weights, self.label(e))
-        if revolved and (has_outer or holes):  # the 120's (t, theta) onto (u, v): swapped
-            loops = trim_loops.turned_into_ranges(
-                [[trim_loops.swap_uv_curve(c) for c in loop] for loop in loops], maps)
+        if (revolved or scale) and (has_outer or holes):
+            if revolved:  # the 120's (t, theta) onto (u, v): swapped
+                loops = [[trim_loops.swap_uv_curve(c) for c in loop] for loop in loops]
+            else:  # the 122's u over [0, 1] onto its directrix's own parameter
+                offset, factor = np.array(scale).T
+                loops = [[BSplineCurve(c.degree, c.knots, offset + factor * c.points,
+                                       c.weights, c.name) for c in loop] for loop in loops]
+            loops = trim_loops.turned_into_ranges(loops, maps)
             try:
                 loops, fitted = trim_loops.mapped_loops(loops, maps, surface)
             except InputError as err:
@@ -475,7 +519,7 @@ def read(
         try:
             if kind == 144:
                 made = [reader.trimmed(e)]
-            elif kind == 128:
+            elif kind in (128, 120, 122):  # a surface on its natural bounds
                 made = [reader.surface(e)]
             elif kind in CURVES:
                 made = reader.curves(e)

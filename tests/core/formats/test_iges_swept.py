@@ -1,11 +1,14 @@
-"""IGES 120 (surface of revolution) on a file OpenCASCADE writes (IGESControl_Writer in face
-mode, write.iges.brep.mode 0, writes BRepPrimAPI_MakeRevol's face of a B-spline generatrix as
-a 144 on a 120 with a 126 generatrix; skipped, saying so, where cadquery-ocp is not installed):
-read as the exact rational revolution (core.splines.revolution), its points at the generatrix's
-distance from the axis for every angle, its trimmed area OpenCASCADE's own (BRepGProp on
-OpenCASCADE's reading of the same file) within 1e-9; a circular arc's revolution (a 100
-generatrix, its angles in the 144's loops a whole turn from the arc's own) too. The impeller's
-30 surfaces of revolution (test_iges.py) are read on every machine."""
+"""IGES 120 (surface of revolution) and 122 (tabulated cylinder) on files OpenCASCADE writes
+(IGESControl_Writer in face mode, write.iges.brep.mode 0; skipped, saying so, where
+cadquery-ocp is not installed). BRepPrimAPI_MakeRevol's face of a B-spline generatrix, a 144
+on a 120 with a 126 generatrix, reads as the exact rational revolution
+(core.splines.revolution), its points at the generatrix's distance from the axis for every
+angle, its trimmed area OpenCASCADE's own (BRepGProp on OpenCASCADE's reading of the same
+file) within 1e-9; a circular arc's revolution (a 100 generatrix, its angles in the 144's
+loops a whole turn from the arc's own) too; a B-spline's prism (a 122 whose loops run over
+[0, 1] across the directrix's knots [2, 5]) with its exact area (OpenCASCADE's own is 3e-7
+off: its integration's tolerance). The impeller's 30 surfaces of revolution (test_iges.py)
+are read on every machine."""
 import numpy as np
 import pytest
 
@@ -116,3 +119,55 @@ def test_an_arc_s_revolution_reads_with_its_angles_a_turn_away(tmp_path):
     assert circle.YAxis().Direction().Coord() == pytest.approx((1, 0, 0))
     exact = 4 * 2 * (6 * 2.2 + 2 * (np.cos(0.3) - np.cos(2.5)))
     assert trimmed_area(surface) == pytest.approx(exact, rel=1e-9)
+
+
+def test_a_prism_reads_as_its_tabulated_cylinder(tmp_path):
+    """The cubic Bezier (0, 0), (1, 2), (3, 1), (4, 3) on the knots [2, 5] swept by (0, 1, 5):
+    its area the integral of |C' x (0, 1, 5)| = sqrt(26 x'^2 + 25 y'^2), by composite Gauss
+    quadrature (2000 pieces of 20 nodes); every point the curve's moved along the sweep."""
+    pytest.importorskip("OCP", reason="OpenCASCADE (cadquery-ocp, the bench requirements) is "
+                                      "not installed")
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakePrism
+    from OCP.collections import Array1_double, Array1_gp_Pnt, Array1_int
+    from OCP.Geom import Geom_BSplineCurve
+    from OCP.gp import gp_Pnt, gp_Vec
+    from OCP.IGESControl import IGESControl_Writer
+    from OCP.Interface import Interface_Static
+    bezier = np.array([(0.0, 0.0), (1.0, 2.0), (3.0, 1.0), (4.0, 3.0)])
+    poles = Array1_gp_Pnt(1, 4)
+    for index, (x, y) in enumerate(bezier):
+        poles.SetValue(index + 1, gp_Pnt(x, y, 0.0))
+    knots, counts = Array1_double(1, 2), Array1_int(1, 2)
+    for index, (knot, count) in enumerate(((2.0, 4), (5.0, 4))):
+        knots.SetValue(index + 1, knot)
+        counts.SetValue(index + 1, count)
+    edge = BRepBuilderAPI_MakeEdge(Geom_BSplineCurve(poles, knots, counts, 3)).Edge()
+    shape = BRepPrimAPI_MakePrism(edge, gp_Vec(0, 1, 5)).Shape()
+    Interface_Static.SetIVal_s("write.iges.brep.mode", 0)
+    writer = IGESControl_Writer("MM", 0)
+    writer.AddShape(shape)
+    writer.ComputeModel()
+    path = tmp_path / "prism.igs"
+    assert writer.Write(str(path))
+    kinds = [line[:8].strip() for line in path.read_text().splitlines() if line[72:73] == "D"]
+    assert "122" in kinds[::2] and "128" not in kinds[::2]
+    (surface,), report = iges.read(path)
+    assert report == [] and surface.trims and surface.degree == (3, 1)
+    x, w = np.polynomial.legendre.leggauss(20)
+    cuts = np.linspace(0.0, 1.0, 2001)
+    s = (0.5 * (cuts[:-1, None] + cuts[1:, None]) + 0.5 * np.diff(cuts)[:, None] * x).ravel()
+    weights = (0.5 * np.diff(cuts)[:, None] * w).ravel()
+    basis = np.stack([(1 - s) ** 2, 2 * s * (1 - s), s ** 2], axis=1)
+    tangent = basis @ (3 * np.diff(bezier, axis=0))
+    exact = float(np.sum(weights * np.sqrt(26 * tangent[:, 0] ** 2 + 25 * tangent[:, 1] ** 2)))
+    assert trimmed_area(surface) == pytest.approx(exact, rel=1e-11)
+    # the points: the curve at t, moved by v times the sweep (either end the directrix)
+    (u0, u1), (v0, v1) = surface.domain
+    u, v = (a.ravel() for a in np.meshgrid(np.linspace(u0, u1, 17), np.linspace(v0, v1, 5)))
+    points = surface.evaluate(u, v)
+    ends = surface.evaluate(u, np.full_like(u, v0)), surface.evaluate(u, np.full_like(u, v1))
+    sweep = ends[1] - ends[0]
+    assert np.allclose(sweep, sweep[0], atol=1e-12)
+    assert np.allclose(np.abs(sweep[0]), (0.0, 1.0, 5.0), atol=1e-12)
+    assert np.allclose(points, ends[0] + ((v - v0) / (v1 - v0))[:, None] * sweep, atol=1e-12)
