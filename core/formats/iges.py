@@ -13,13 +13,15 @@ surface's `trims` (formats.trims), oriented outer counter-clockwise, holes clock
 (splines.revolution), its 144's curves mapped from (t, theta) into its parameters (iso-lines
 exactly, others fitted and flagged: trims.mapped_loops); 122 (tabulated cylinder, Sec. 4.19)
 -> the exact sweep of its directrix, its 144's u scaled from [0, 1] onto the directrix's
-parameter. Units
+parameter; a 144 on a 108 (plane, Sec. 4.12) -> the patch bounding its loops, its 142s'
+model-space curves mapped exactly into the plane's axes. Units
 come from the Global section (Sec. 2.2.4.3: parameters 13-15, model scale, unit flag and name).
 Before any entity is made, the file's sections are checked (every line 80 columns wide with
 its section letter, the Terminate record's counts equal to the sections' lengths), and counts
 of knots, weights and control points are checked against each entity's degree and upper index
-(pyiges slices them without checking). Independent entities of other kinds are skipped and
-counted in the report (one line per kind and reason), never dropped silently.
+(pyiges slices them without checking). Entities of their own (independent, or logically
+dependent: a group's members) of other kinds are skipped and counted in the report (one line
+per kind and reason), never dropped silently.
 """
 from __future__ import annotations
 
@@ -35,7 +37,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ..splines.bspline import BSplineCurve, BSplineSurface
-from ..splines.revolution import SWEEP_SLACK, arc, revolve
+from ..splines.revolution import SWEEP_SLACK, arc, plane_patch, revolve
 from ..errors import InputError
 from . import trims as trim_loops
 from .cad import real, spline_problem
@@ -431,6 +433,8 @@ class _Reader:
             raise InputError(f"{self.path}: entity 144 at directory line {e.sequence_number} "
                              f"lists {p.size - 4} of its {holes} holes")
         base_entity = self.entity(surface_pointer, e)
+        if base_entity.d["entity_type_number"] == 108:
+            return self.trimmed_plane(e, base_entity, has_outer, outer, p[4:4 + holes])
         base, maps, scale = self.parameterised_surface(base_entity)
         revolved = base_entity.d["entity_type_number"] == 120
         loops = []
@@ -458,6 +462,48 @@ class _Reader:
                     f"{fitted} trimming curves fitted into the surface's parameters within "
                     f"{trim_loops.FIT_TOLERANCE:g} of its size (not iso-lines of its angles)")
         return trimmed(surface, loops, trim_loops.prepare)
+
+    def trimmed_plane(self, e, plane, has_outer, outer, holes):
+        """A 144 on a plane (entity 108, Sec. 4.12: A x + B y + C z = D, no parameters of its
+        own): the bilinear patch (splines.revolution.plane_patch) of the rectangle bounding its
+        loops in the plane's axes (origin the foot of the origin, x across the normal (A, B, C)
+        from the coordinate axis least along it, y = n x x: S_u x S_v along (A, B, C)), the
+        loops the 142's model-space curves C mapped into those axes (an affine map: exact); on
+        the rectangle's boundary alone: untrimmed."""
+        if not has_outer:
+            raise Skip("a trimmed plane without an outer boundary (a 108 is unbounded)")
+        p = _numbers(plane, self.path)
+        if p.size < 4 or not np.linalg.norm(p[:3]) > 0:
+            raise InputError(f"{self.path}: entity 108 at directory line {plane.sequence_number}"
+                             " has no normal (A, B, C)")
+        normal = p[:3] / np.linalg.norm(p[:3])
+        origin = p[3] * p[:3] / np.dot(p[:3], p[:3])
+        x = np.cross(normal, np.eye(3)[int(np.argmin(np.abs(normal)))])
+        x /= np.linalg.norm(x)
+        y = np.cross(normal, x)
+        axes = np.stack([x, y], axis=1)
+        loops = [[BSplineCurve(c.degree, c.knots, (c.points - origin) @ axes, c.weights,
+                               c.name) for c in self.model_loop(self.entity(int(ref), e))]
+                 for ref in [outer, *holes]]
+        points = np.concatenate([c.points for loop in loops for c in loop])
+        box = tuple(zip(points.min(axis=0).tolist(), points.max(axis=0).tolist()))
+        patch = plane_patch(origin, x, y, *box, self.label(e))
+        patch = BSplineSurface(patch.degree, patch.knots, self.transformed(
+            patch.points.reshape(-1, 3), plane).reshape(patch.points.shape), None, patch.name)
+        surface = BSplineSurface(patch.degree, patch.knots, self.transformed(
+            patch.points.reshape(-1, 3), e).reshape(patch.points.shape), None, self.label(e))
+        if trim_loops.is_box_boundary(loops, box):
+            return surface
+        return trimmed(surface, loops, trim_loops.prepare)
+
+    def model_loop(self, e):
+        """Entity 142: its model-space curve C (3-D curves, transformed)."""
+        if e.d["entity_type_number"] != 142:
+            raise Skip(f"a boundary of {_name(e.d['entity_type_number'])}, not read")
+        p = _numbers(e, self.path)
+        if p.size < 4 or not int(p[3]):
+            raise Skip("a plane's boundary without a model-space curve")
+        return self.curves(self.entity(int(p[3]), e))
 
     def loop(self, e, surface_pointer):
         """Entity 142: its parameter-space curve B as 2-D curves."""
@@ -511,7 +557,10 @@ def read(
         raise InputError(f"{path}: a corrupted IGES file: the parameters of {len(lost)} "
                          f"entities cannot be read (the first ends on line {lost[0]})")
     reader = _Reader(path, doc, meta)
-    independent = [e for e in doc if (e.d.get("status_number") or 0) // 10000 % 100 == 0
+    # the entities of their own: subordinate switch 00 (independent) or 02 (logically
+    # dependent: a member of a group such as OpenCASCADE's 402 of a solid's faces), not 01 / 03
+    # (physically dependent: parts of another entity, read through it)
+    independent = [e for e in doc if (e.d.get("status_number") or 0) // 10000 % 100 in (0, 2)
                    and e.d["entity_type_number"] != 124]
     entities, skipped = [], Skipped()
     for index, e in enumerate(independent):

@@ -285,7 +285,7 @@ def _bounded(surface, loops, name):
         raise Skip(f"a {surface.kind} face whose bounds enclose no area")
     box = ((float(low[0]), float(high[0])), (float(low[1]), float(high[1])))
     nurbs = surface.nurbs(box, name)
-    if _is_box_boundary(loops, box):
+    if trim_loops.is_box_boundary(loops, box):
         return nurbs, [], 0
     if surface.kind == "PLANE":
         return nurbs, loops, 0  # its parameters are the plane's coordinates: nothing to map
@@ -294,24 +294,6 @@ def _bounded(surface, loops, name):
     except InputError as err:
         raise Skip(str(err).split(": ", 1)[1]) from None
     return nurbs, mapped, fitted
-
-
-def _is_box_boundary(loops, box):
-    """One loop of iso segments each on a side of the box: the NURBS's natural bounds."""
-    if len(loops) != 1:
-        return False
-    size = max(hi - lo for lo, hi in box)
-    sides = np.array([box[0][0], box[0][1], box[1][0], box[1][1]])
-    for curve in loops[0]:
-        if not trim_loops.iso_segments(curve, size):
-            return False
-        p = curve.points
-        tolerance = trim_loops.ISO_TOLERANCE * size
-        along_u = np.abs(p[:, 1, None] - sides[None, 2:]).max(axis=0).min() <= tolerance
-        along_v = np.abs(p[:, 0, None] - sides[None, :2]).max(axis=0).min() <= tolerance
-        if not (along_u or along_v):
-            return False
-    return True
 
 
 def _plane_loop(model, bound_ref, placement, basis, label):

@@ -17,7 +17,7 @@ from ..splines.bspline import (DEFAULT_RELATIVE_TOLERANCE, BSplineCurve, BSpline
                                bounding_box_diagonal, default_tolerance)
 from ..errors import InputError
 from ..splines import revolution
-from ..splines.types import Interval, Points, Values
+from ..splines.types import Interval, Points, Rectangle, Values
 
 CLOSURE_TOLERANCE = DEFAULT_RELATIVE_TOLERANCE  # a loop's gaps on the surface, relative to its
 # control net's bounding-box diagonal: the engine's default tolerance (bspline.default_tolerance);
@@ -264,6 +264,25 @@ def turned_into_ranges(loops: list[Loop], maps: AngleMaps) -> list[Loop]:
             BSplineCurve(c.degree, c.knots, c.points + shift, c.weights, c.name, c.meta)
             for c in loop])
     return moved
+
+
+def is_box_boundary(loops: list[Loop], box: Rectangle) -> bool:
+    """Whether the loops are one loop of iso segments each on a side of the box: a surface's
+    natural bounds when the box is its domain."""
+    if len(loops) != 1:
+        return False
+    size = max(hi - lo for lo, hi in box)
+    sides = np.array([box[0][0], box[0][1], box[1][0], box[1][1]])
+    tolerance = ISO_TOLERANCE * size
+    for curve in loops[0]:
+        if not iso_segments(curve, size):
+            return False
+        p = curve.points
+        along_u = np.abs(p[:, 1, None] - sides[None, 2:]).max(axis=0).min() <= tolerance
+        along_v = np.abs(p[:, 0, None] - sides[None, :2]).max(axis=0).min() <= tolerance
+        if not (along_u or along_v):
+            return False
+    return True
 
 
 def iso_segments(curve: BSplineCurve, size: float) -> bool:

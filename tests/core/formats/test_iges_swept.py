@@ -171,3 +171,42 @@ def test_a_prism_reads_as_its_tabulated_cylinder(tmp_path):
     assert np.allclose(sweep, sweep[0], atol=1e-12)
     assert np.allclose(np.abs(sweep[0]), (0.0, 1.0, 5.0), atol=1e-12)
     assert np.allclose(points, ends[0] + ((v - v0) / (v1 - v0))[:, None] * sweep, atol=1e-12)
+
+
+def test_a_box_with_a_hole_reads_its_planes_from_their_edges(tmp_path):
+    """A 4 x 3 x 2 box less a cylinder of radius 1 through it, in face mode: OpenCASCADE writes
+    each plane as a 144 on a 108 whose 142s have model-space curves only (and groups the faces
+    in a 402, so they are logically dependent entities); each plane reads as the patch of the
+    rectangle bounding its loops, the loops its edges in the plane's axes (the hole an exact
+    arc), the normals out of the solid, the areas exact."""
+    pytest.importorskip("OCP", reason="OpenCASCADE (cadquery-ocp, the bench requirements) is "
+                                      "not installed")
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox, BRepPrimAPI_MakeCylinder
+    from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
+    from OCP.IGESControl import IGESControl_Writer
+    from OCP.Interface import Interface_Static
+    hole = BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(2, 1.5, -1), gp_Dir(0, 0, 1)), 1.0, 4.0)
+    shape = BRepAlgoAPI_Cut(BRepPrimAPI_MakeBox(4.0, 3.0, 2.0).Shape(), hole.Shape()).Shape()
+    Interface_Static.SetIVal_s("write.iges.brep.mode", 0)
+    writer = IGESControl_Writer("MM", 0)
+    writer.AddShape(shape)
+    writer.ComputeModel()
+    path = tmp_path / "box.igs"
+    assert writer.Write(str(path))
+    kinds = [line[:8].strip() for line in path.read_text().splitlines() if line[72:73] == "D"]
+    assert kinds[::2].count("108") == 6
+    entities, report = iges.read(path)
+    assert len(entities) == 7, report
+    areas = sorted(trimmed_area(e) if getattr(e, "trims", None) else
+                   trimmed_area(e, untrimmed=True) for e in entities)
+    exact = sorted([6.0, 6.0, 8.0, 8.0, 12 - np.pi, 12 - np.pi, 4 * np.pi])
+    assert np.allclose(areas, exact, rtol=1e-9, atol=0)
+    planes = [e for e in entities if e.degree == (1, 1)]
+    assert len(planes) == 6 and sum(bool(getattr(e, "trims", None)) for e in planes) == 2
+    for plane in planes:
+        (u0, u1), (v0, v1) = plane.domain
+        u, v = (a.ravel() for a in np.meshgrid(np.linspace(u0, u1, 5), np.linspace(v0, v1, 5)))
+        normals, _, _ = plane.normals(u, v)
+        outward = np.einsum("ij,ij->i", normals, plane.evaluate(u, v) - (2.0, 1.5, 1.0))
+        assert np.all(outward > 0)
