@@ -24,8 +24,8 @@ PCURVE on the face's surface (or of another kind) leaves the face on its natural
 a counted report line saying its trims were not read. Analytic faces (PLANE, CYLINDRICAL_,
 CONICAL_, SPHERICAL_, TOROIDAL_SURFACE) are exact rational NURBS with their bounds as trims
 (formats.step_analytic, called from `read`); other surfaces are skipped and counted in the
-report. Units: the
-LENGTH_UNIT of the file (SI_UNIT with its prefix, or a CONVERSION_BASED_UNIT named inch / foot).
+report. Units: the LENGTH_UNIT of the file (SI_UNIT with its prefix, or a
+CONVERSION_BASED_UNIT named inch / foot).
 """
 from __future__ import annotations
 
