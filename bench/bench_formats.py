@@ -1,10 +1,10 @@
-"""CAD file import speed (issue 12): pyiges's impeller (examples/impeller.igs, 4 MB, 247
-trimmed B-spline surfaces) read into engine entities by core.formats.iges (target: under 2 s),
-with pyiges's own parse of the file shown apart, and into Blender objects by File > Import
-(the registered offset_inspector.import_cad operator in bpy: the read, the scaling to the
-scene's units and the 247 objects; beside the engine's figure); and the teapot through a .3dm
-written by rhino3dm, read by core.formats.rhino. Best of several runs, so a busy machine does
-not hide what the code can do."""
+"""CAD file import speed (issue 12): pyiges's impeller (examples/impeller.igs, 4 MB, 277
+trimmed surfaces: 247 B-spline ones, 30 of revolution) read into engine entities by
+core.formats.iges (target: under 2 s), with pyiges's own parse of the file shown apart, and
+into Blender objects by File > Import (the registered offset_inspector.import_cad operator in
+bpy: the read, the scaling to the scene's units and the objects; beside the engine's figure);
+and the teapot through a .3dm written by rhino3dm, read by core.formats.rhino. Best of several
+runs, so a busy machine does not hide what the code can do."""
 import tempfile
 import time
 

@@ -8,13 +8,20 @@ exact rational quadratic arcs) -> BSplineCurve, 102 (composite curve, Sec. 4.4) 
 124 (transformation matrix, Sec. 4.21) applied to the entities pointing to it (composed through
 the 124s it points to), 144 (trimmed surface, Sec. 4.34) with its 142 curves on a surface
 (Sec. 4.32): the parameter-space curves B of the outer boundary and of the holes become the
-surface's `trims` (formats.trims), oriented outer counter-clockwise, holes clockwise. Units
+surface's `trims` (formats.trims), oriented outer counter-clockwise, holes clockwise; 120
+(surface of revolution, Sec. 4.18) -> the exact rational revolution of its generatrix
+(splines.revolution), its 144's curves mapped from (t, theta) into its parameters (iso-lines
+exactly, others fitted and flagged: trims.mapped_loops); 122 (tabulated cylinder, Sec. 4.19)
+-> the exact sweep of its directrix, its 144's u scaled from [0, 1] onto the directrix's
+parameter; a 144 on a 108 (plane, Sec. 4.12) -> the patch bounding its loops, its 142s'
+model-space curves mapped exactly into the plane's axes. Units
 come from the Global section (Sec. 2.2.4.3: parameters 13-15, model scale, unit flag and name).
 Before any entity is made, the file's sections are checked (every line 80 columns wide with
 its section letter, the Terminate record's counts equal to the sections' lengths), and counts
 of knots, weights and control points are checked against each entity's degree and upper index
-(pyiges slices them without checking). Independent entities of other kinds are skipped and
-counted in the report (one line per kind and reason), never dropped silently.
+(pyiges slices them without checking). Entities of their own (independent, or logically
+dependent: a group's members) of other kinds are skipped and counted in the report (one line
+per kind and reason), never dropped silently.
 """
 from __future__ import annotations
 
@@ -30,11 +37,12 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ..splines.bspline import BSplineCurve, BSplineSurface
+from ..splines.revolution import SWEEP_SLACK, arc, plane_patch, revolve
 from ..errors import InputError
 from . import trims as trim_loops
 from .cad import real, spline_problem
 from .skips import Skip, Skipped, trimmed
-from ..splines.types import Points, Rectangle
+from ..splines.types import Rectangle
 
 # Global section unit flags (IGES 5.3 Sec. 2.2.4.3.14): flag -> (name, metres per unit)
 UNITS = {1: ("in", 0.0254), 2: ("mm", 0.001), 4: ("ft", 0.3048), 5: ("mi", 1609.344),
@@ -267,7 +275,12 @@ class _Reader:
         n_knots, n = k + m + 2, k + 1
         need = 6 + n_knots + n + 3 * n + 2
         planar = p.size >= need + 3 and int(p[2]) == 1  # a planar curve: its unit normal
-        _check_count(p, need + 3 * planar, at, f"degree {m} and {n} control points")
+        try:
+            _check_count(p, need + 3 * planar, at, f"degree {m} and {n} control points")
+        except InputError:
+            if planar or p.size != need + 3:
+                raise
+            # a normal written for a curve not flagged planar (OpenCASCADE writes one always)
         knots = p[6:6 + n_knots]
         weights = p[6 + n_knots:6 + n_knots + n]
         points = p[6 + n_knots + n:6 + n_knots + 4 * n].reshape(n, 3)
@@ -281,24 +294,42 @@ class _Reader:
         return curve
 
     def _arc(self, e):
-        """A circular arc as exact rational quadratic pieces of at most 90 degrees."""
+        """A circular arc in the plane z = ZT (counter-clockwise from its start to its end) as
+        exact rational quadratic pieces of at most 90 degrees (splines.revolution.arc)."""
         p = _numbers(e, self.path)
         if p.size < 7:
             raise InputError(f"{self.path}: entity 100 at directory line {e.sequence_number} "
                              "has fewer than 7 parameters")
-        zt, center, start, end = p[0], p[1:3], p[3:5], p[5:7]
-        radius = float(np.linalg.norm(start - center))
-        a0 = np.arctan2(*(start - center)[::-1])
-        a1 = np.arctan2(*(end - center)[::-1])
-        sweep = (a1 - a0) % (2 * np.pi)
-        if sweep < 1e-14:
-            sweep = 2 * np.pi  # start = end: a full circle
-        return arc_curve(center, radius, a0, sweep, zt, self.label(e))
+        zt, center, start = p[0], p[1:3], p[3:5]
+        a0, sweep = self._arc_angles(e)
+        return arc((*center, zt), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
+                   float(np.linalg.norm(start - center)), a0, sweep, self.label(e))
+
+    def _arc_angles(self, e):
+        """(start angle, sweep) of an entity 100, its parameter range (IGES 5.3 Sec. 4.3: the
+        arc is parameterised by its angle)."""
+        p = _numbers(e, self.path)
+        center, start, end = p[1:3], p[3:5], p[5:7]
+        a0 = float(np.arctan2(*(start - center)[::-1]))
+        sweep = float((np.arctan2(*(end - center)[::-1]) - a0) % (2 * np.pi))
+        return a0, (sweep if sweep >= 1e-14 else 2 * np.pi)  # start = end: a full circle
 
     # ---------------------------------------------------------------- surfaces
 
     def surface(self, e):
+        """Entity 128 as a BSplineSurface, or 120 (`revolution`), 122 (`tabulated_cylinder`)."""
+        return self.parameterised_surface(e)[0]
+
+    def parameterised_surface(self, e):
+        """(surface, AngleMaps, scale) from the file's (u, v) onto the surface's parameters:
+        scale None or the ((offset, factor) per parameter) taking the file's first, then the
+        maps; a 128 keeps its own, a 120's angles map onto its rational arcs (`revolution`), a
+        122's u is scaled (`tabulated_cylinder`)."""
         kind = e.d["entity_type_number"]
+        if kind == 120:
+            return self.revolution(e)
+        if kind == 122:
+            return self.tabulated_cylinder(e)
         if kind != 128:
             raise Skip(f"a surface of {_name(kind)}, not read yet")
         p = _numbers(e, self.path)
@@ -327,7 +358,68 @@ class _Reader:
         size = max(a1 - a0, b1 - b0)
         if max(abs(u0 - a0), abs(u1 - a1), abs(v0 - b0), abs(v1 - b1)) > 1e-12 * size:
             raise Skip("a parameter range inside its knots' domain, not read yet")
-        return surface
+        return surface, (None, None), None
+
+    def tabulated_cylinder(self, e):
+        """Entity 122 (tabulated cylinder, Sec. 4.19): the directrix C (a 110, 100 or 126) swept
+        along L - C(t0), L the generatrix's terminate point: S(u, v) = C(t) + v (L - C(t0)),
+        exactly (C's control points and the same moved: degree (C's, 1)). The file's u runs
+        over [0, 1] across C's range (t = t0 + u (t1 - t0)), v over [0, 1]; the surface's u is
+        C's own parameter (an arc's: through its angle map), so its loops are scaled first
+        (exact)."""
+        p = _numbers(e, self.path)
+        at = f"{self.path}: entity 122 at directory line {e.sequence_number}"
+        if p.size < 4:
+            raise InputError(f"{at} has {p.size} parameters, 4 are needed")
+        directrix_entity = self.entity(int(p[0]), e)
+        pieces = self.curves(directrix_entity)
+        if len(pieces) != 1:
+            raise Skip(f"a tabulated cylinder of a composite directrix ({len(pieces)} curves), "
+                       "not read yet")
+        (directrix,) = pieces
+        (t0, t1) = directrix.domain
+        sweep = p[1:4] - directrix.evaluate([t0])[0]
+        points = np.stack([directrix.points, directrix.points + sweep], axis=1)
+        weights = None if directrix.weights is None else np.stack([directrix.weights] * 2, 1)
+        points = self.transformed(points.reshape(-1, 3), e).reshape(points.shape)
+        surface = BSplineSurface((directrix.degree, 1), (directrix.knots, [0, 0, 1, 1]),
+                                 points, weights, self.label(e))
+        along = self._arc_angles(directrix_entity) \
+            if directrix_entity.d["entity_type_number"] == 100 else None
+        return surface, (along, None), ((t0, t1 - t0), (0.0, 1.0))  # file (u, v) -> (t, v)
+
+    def revolution(self, e):
+        """Entity 120 (surface of revolution, Sec. 4.18): the generatrix C (a 110, 100 or 126)
+        turned about the axis L (a 110, from its start to its end, right-handed) from the start
+        angle SA to the terminate angle TA, exactly (splines.revolution.revolve, NURBS Book
+        A8.1). The file's parameters are (t, theta): C's own t first, the angle second; the
+        surface's are (u, v) = (the arc's parameter, t), so the map is the swap and the angle
+        map (and a 100 generatrix's angle map in t)."""
+        p = _numbers(e, self.path)
+        at = f"{self.path}: entity 120 at directory line {e.sequence_number}"
+        if p.size < 4:
+            raise InputError(f"{at} has {p.size} parameters, 4 are needed")
+        axis_entity, generatrix_entity = (self.entity(int(x), e) for x in p[:2])
+        if axis_entity.d["entity_type_number"] != 110:
+            raise InputError(f"{at}: its axis is {_name(axis_entity.d['entity_type_number'])}, "
+                             "not a line (110)")
+        (axis,) = self.curves(axis_entity)
+        pieces = self.curves(generatrix_entity)
+        if len(pieces) != 1:
+            raise Skip(f"a surface of revolution of a composite generatrix ({len(pieces)} "
+                       "curves), not read yet")
+        start, terminate = float(p[2]), float(p[3])
+        if not 0 < terminate - start <= 2 * np.pi * (1 + SWEEP_SLACK):
+            raise InputError(f"{at}: its angles [{start:g}, {terminate:g}] are not an increasing "
+                             "range of at most a full turn")
+        surface = revolve(pieces[0], axis.points[0], axis.points[1] - axis.points[0],
+                          terminate - start, start, self.label(e))
+        points = self.transformed(surface.points.reshape(-1, 3), e).reshape(surface.shape + (3,))
+        surface = BSplineSurface(surface.degree, surface.knots, points, surface.weights,
+                                 surface.name)
+        along = self._arc_angles(generatrix_entity) \
+            if generatrix_entity.d["entity_type_number"] == 100 else None
+        return surface, ((start, terminate - start), along), None
 
     def trimmed(self, e):
         """Entity 144: the surface with its loops (outer first), transformed by the 144's own
@@ -340,7 +432,11 @@ class _Reader:
         if p.size < 4 + holes:
             raise InputError(f"{self.path}: entity 144 at directory line {e.sequence_number} "
                              f"lists {p.size - 4} of its {holes} holes")
-        base = self.surface(self.entity(surface_pointer, e))
+        base_entity = self.entity(surface_pointer, e)
+        if base_entity.d["entity_type_number"] == 108:
+            return self.trimmed_plane(e, base_entity, has_outer, outer, p[4:4 + holes])
+        base, maps, scale = self.parameterised_surface(base_entity)
+        revolved = base_entity.d["entity_type_number"] == 120
         loops = []
         if has_outer:
             loops.append(self.loop(self.entity(outer, e), surface_pointer))
@@ -349,7 +445,65 @@ class _Reader:
         loops += [self.loop(self.entity(int(ptr), e), surface_pointer) for ptr in p[4:4 + holes]]
         points = self.transformed(base.points.reshape(-1, 3), e).reshape(base.points.shape)
         surface = BSplineSurface(base.degree, base.knots, points, base.weights, self.label(e))
+        if (revolved or scale) and (has_outer or holes):
+            if revolved:  # the 120's (t, theta) onto (u, v): swapped
+                loops = [[trim_loops.swap_uv_curve(c) for c in loop] for loop in loops]
+            else:  # the 122's u over [0, 1] onto its directrix's own parameter
+                offset, factor = np.array(scale).T
+                loops = [[BSplineCurve(c.degree, c.knots, offset + factor * c.points,
+                                       c.weights, c.name) for c in loop] for loop in loops]
+            loops = trim_loops.turned_into_ranges(loops, maps)
+            try:
+                loops, fitted = trim_loops.mapped_loops(loops, maps, surface)
+            except InputError as err:
+                raise Skip(str(err).split(": ", 1)[1]) from None
+            if fitted:
+                surface.meta["trims_fitted"] = (
+                    f"{fitted} trimming curves fitted into the surface's parameters within "
+                    f"{trim_loops.FIT_TOLERANCE:g} of its size (not iso-lines of its angles)")
         return trimmed(surface, loops, trim_loops.prepare)
+
+    def trimmed_plane(self, e, plane, has_outer, outer, holes):
+        """A 144 on a plane (entity 108, Sec. 4.12: A x + B y + C z = D, no parameters of its
+        own): the bilinear patch (splines.revolution.plane_patch) of the rectangle bounding its
+        loops in the plane's axes (origin the foot of the origin, x across the normal (A, B, C)
+        from the coordinate axis least along it, y = n x x: S_u x S_v along (A, B, C)), the
+        loops the 142's model-space curves C mapped into those axes (an affine map: exact); on
+        the rectangle's boundary alone: untrimmed."""
+        if not has_outer:
+            raise Skip("a trimmed plane without an outer boundary (a 108 is unbounded)")
+        p = _numbers(plane, self.path)
+        if p.size < 4 or not np.linalg.norm(p[:3]) > 0:
+            raise InputError(f"{self.path}: entity 108 at directory line {plane.sequence_number}"
+                             " has no normal (A, B, C)")
+        normal = p[:3] / np.linalg.norm(p[:3])
+        origin = p[3] * p[:3] / np.dot(p[:3], p[:3])
+        x = np.cross(normal, np.eye(3)[int(np.argmin(np.abs(normal)))])
+        x /= np.linalg.norm(x)
+        y = np.cross(normal, x)
+        axes = np.stack([x, y], axis=1)
+        loops = [[BSplineCurve(c.degree, c.knots, (c.points - origin) @ axes, c.weights,
+                               c.name) for c in self.model_loop(self.entity(int(ref), e))]
+                 for ref in [outer, *holes]]
+        points = np.concatenate([c.points for loop in loops for c in loop])
+        box = tuple(zip(points.min(axis=0).tolist(), points.max(axis=0).tolist()))
+        patch = plane_patch(origin, x, y, *box, self.label(e))
+        patch = BSplineSurface(patch.degree, patch.knots, self.transformed(
+            patch.points.reshape(-1, 3), plane).reshape(patch.points.shape), None, patch.name)
+        surface = BSplineSurface(patch.degree, patch.knots, self.transformed(
+            patch.points.reshape(-1, 3), e).reshape(patch.points.shape), None, self.label(e))
+        if trim_loops.is_box_boundary(loops, box):
+            return surface
+        return trimmed(surface, loops, trim_loops.prepare)
+
+    def model_loop(self, e):
+        """Entity 142: its model-space curve C (3-D curves, transformed)."""
+        if e.d["entity_type_number"] != 142:
+            raise Skip(f"a boundary of {_name(e.d['entity_type_number'])}, not read")
+        p = _numbers(e, self.path)
+        if p.size < 4 or not int(p[3]):
+            raise Skip("a plane's boundary without a model-space curve")
+        return self.curves(self.entity(int(p[3]), e))
 
     def loop(self, e, surface_pointer):
         """Entity 142: its parameter-space curve B as 2-D curves."""
@@ -365,22 +519,6 @@ class _Reader:
                         "not read yet")
         return [BSplineCurve(c.degree, c.knots, c.points[:, :2], c.weights, c.name)
                 for c in self.curves(self.entity(b_pointer, e))]
-
-
-def arc_curve(center: Points, radius: float, start_angle: float, sweep: float, z: float,
-              name: str) -> BSplineCurve:
-    """A circular arc (counter-clockwise from start_angle by sweep) as an exact rational
-    quadratic B-spline (NURBS Book A7.1: pieces of at most 90 degrees), in the plane z."""
-    pieces = int(np.ceil(sweep / (np.pi / 2) - 1e-12))
-    half = sweep / pieces / 2
-    angles = start_angle + np.arange(2 * pieces + 1) * half
-    radii = np.where(np.arange(2 * pieces + 1) % 2, radius / np.cos(half), radius)
-    xy = center + radii[:, None] * np.stack([np.cos(angles), np.sin(angles)], axis=1)
-    points = np.column_stack([xy, np.full(len(xy), z)])
-    weights = np.where(np.arange(2 * pieces + 1) % 2, np.cos(half), 1.0)
-    inner = np.repeat(np.arange(1, pieces), 2)
-    knots = np.concatenate([[0, 0, 0], inner, [pieces] * 3]).astype(float)
-    return BSplineCurve(2, knots, points, weights, name)
 
 
 def boundary_loop(domain: Rectangle) -> list[BSplineCurve]:
@@ -419,7 +557,10 @@ def read(
         raise InputError(f"{path}: a corrupted IGES file: the parameters of {len(lost)} "
                          f"entities cannot be read (the first ends on line {lost[0]})")
     reader = _Reader(path, doc, meta)
-    independent = [e for e in doc if (e.d.get("status_number") or 0) // 10000 % 100 == 0
+    # the entities of their own: subordinate switch 00 (independent) or 02 (logically
+    # dependent: a member of a group such as OpenCASCADE's 402 of a solid's faces), not 01 / 03
+    # (physically dependent: parts of another entity, read through it)
+    independent = [e for e in doc if (e.d.get("status_number") or 0) // 10000 % 100 in (0, 2)
                    and e.d["entity_type_number"] != 124]
     entities, skipped = [], Skipped()
     for index, e in enumerate(independent):
@@ -427,7 +568,7 @@ def read(
         try:
             if kind == 144:
                 made = [reader.trimmed(e)]
-            elif kind == 128:
+            elif kind in (128, 120, 122):  # a surface on its natural bounds
                 made = [reader.surface(e)]
             elif kind in CURVES:
                 made = reader.curves(e)
@@ -443,7 +584,11 @@ def read(
         entities += made
         if progress is not None and index % max(1, len(independent) // 10) == 0:
             progress(index / len(independent))
-    return entities, skipped.report()
+    fitted = sum("trims_fitted" in e.meta for e in entities)
+    notes = [f"read {fitted} x entity 144 (trimmed surface) on a surface of revolution with a "
+             f"trim fitted (a curve not along its angles, within {trim_loops.FIT_TOLERANCE:g} of "
+             "its size: meta trims_fitted)"] if fitted else []
+    return entities, skipped.report() + notes
 
 
 # ---------------------------------------------------------------------------------- writing

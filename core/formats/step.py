@@ -21,9 +21,11 @@ reversed, the FACE_OUTER_BOUND first; every curve's ends must be its edge's vert
 surface. The loops are oriented and checked by formats.trims.prepare (closed, inside the
 domain, not crossing: a face whose loops fail is skipped with the reason). A bound without a
 PCURVE on the face's surface (or of another kind) leaves the face on its natural bounds, with
-a counted report line saying its trims were not read. Analytic faces (PLANE, CYLINDRICAL_
-SURFACE, ...) and other surfaces are skipped and counted in the report. Units: the
-LENGTH_UNIT of the file (SI_UNIT with its prefix, or a CONVERSION_BASED_UNIT named inch / foot).
+a counted report line saying its trims were not read. Analytic faces (PLANE, CYLINDRICAL_,
+CONICAL_, SPHERICAL_, TOROIDAL_SURFACE) are exact rational NURBS with their bounds as trims
+(formats.step_analytic, called from `read`); other surfaces are skipped and counted in the
+report. Units: the LENGTH_UNIT of the file (SI_UNIT with its prefix, or a
+CONVERSION_BASED_UNIT named inch / foot).
 
 Writing (`dumps` / `write`, AP214): an ADVANCED_FACE per surface on its natural bounds, or a
 trimmed one bounded by its loops, each edge a SURFACE_CURVE of its (u, v) pcurve and the exact
@@ -41,7 +43,7 @@ import numpy as np
 
 from ..splines.bspline import BSplineCurve, BSplineSurface, default_tolerance
 from ..errors import InputError
-from . import trims as trim_loops
+from . import step_analytic, trims as trim_loops
 from .cad import real, spline_problem
 from .skips import Skip, Skipped, trimmed
 
@@ -400,6 +402,10 @@ class _Model:
                 start = _intersection(chosen[i - 1], item)
             if end is None:
                 end = _intersection(item, chosen[(i + 1) % n])
+            if hasattr(surface, "on_line"):  # an analytic face: a seam's end at a pole, where
+                # no edge runs (step_analytic), is its vertex's foot on the line
+                start = surface.on_line(item, edges[i][1]) if start is None else start
+                end = surface.on_line(item, edges[i][2]) if end is None else end
             if start is None or end is None:
                 raise NoTrims("a LINE pcurve between LINEs parallel to it (its ends are not "
                               "given in (u, v))")
@@ -500,17 +506,25 @@ def read(path: str | os.PathLike,
     faces = [(n, parts["ADVANCED_FACE"]) for n, parts in sorted(model.instances.items())
              if "ADVANCED_FACE" in parts]
     entities, skipped, untrimmed = [], Skipped(), collections.Counter()
+    radians, fitted = step_analytic.angle_unit(model), 0
     for index, (number, face) in enumerate(faces):
         label = f"ADVANCED_FACE #{number}"
         try:
-            surface = model.surface(face[2], label)
-            if not model.natural_bounds(face, surface, label):
+            if step_analytic.converts(model.get(face[2], by=label)):
                 try:
-                    loops = model.trims(face, surface, label)
-                except NoTrims as why:
-                    untrimmed[str(why)] += 1
-                else:
-                    surface = trimmed(surface, loops, trim_loops.prepare)
+                    surface = step_analytic.face_surface(model, face, label, radians)
+                except NoTrims as why:  # an analytic surface has no natural bounds to keep
+                    raise Skip(f"an analytic face whose bounds are not read: {why}") from None
+                fitted += "trims_fitted" in surface.meta
+            else:
+                surface = model.surface(face[2], label)
+                if not model.natural_bounds(face, surface, label):
+                    try:
+                        loops = model.trims(face, surface, label)
+                    except NoTrims as why:
+                        untrimmed[str(why)] += 1
+                    else:
+                        surface = trimmed(surface, loops, trim_loops.prepare)
         except Skip as why:
             skipped.add("ADVANCED_FACE", why)
             continue
@@ -528,6 +542,11 @@ def read(path: str | os.PathLike,
             progress((index + 1) / len(faces))
     notes = [f"read {n} x ADVANCED_FACE on its natural bounds, its trims not read: {why}"
              for why, n in sorted(untrimmed.items())]
+    if fitted:
+        notes.append(f"read {fitted} x ADVANCED_FACE on an analytic surface with a "
+                     f"{step_analytic.FITTED_NOTE} (a pcurve not along the surface's angles, "
+                     f"fitted within {trim_loops.FIT_TOLERANCE:g} of its size: meta "
+                     "trims_fitted)")
     return entities, skipped.report() + notes
 
 

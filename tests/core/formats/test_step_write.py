@@ -180,17 +180,18 @@ def impeller_step(tmp_path_factory):
     from offset_inspector.core.formats import iges
     entities, _ = iges.read(examples.impeller)
     path = tmp_path_factory.mktemp("impeller") / "impeller.stp"
-    assert cad.write(path, entities) == (247, [])
+    assert cad.write(path, entities) == (277, [])
     return entities, path
 
 
 def test_the_impeller_goes_through_step_with_its_trims(impeller_step):
-    """All 247 trimmed faces of pyiges's impeller: the same surfaces and loops, but a face
+    """All 277 trimmed faces of pyiges's impeller: the same surfaces and loops, but a face
     whose one loop runs along its domain's boundary (its natural bounds, the same region),
-    which the reader reads untrimmed (87 of them)."""
+    which the reader reads untrimmed (87 of them; the 30 on surfaces of revolution keep their
+    loops)."""
     entities, path = impeller_step
     back, report = step.read(path)
-    assert report == [] and len(back) == 247
+    assert report == [] and len(back) == 277
     natural = 0
     for written, read in zip(entities, back):
         assert_same_spline(written, read)
@@ -204,14 +205,14 @@ def test_the_impeller_goes_through_step_with_its_trims(impeller_step):
             natural += 1
         else:
             assert_same_trims(written, read)
-    assert natural == 87  # of the 247 faces
+    assert natural == 87  # of the 277 faces
 
 
 def test_opencascade_reads_the_impeller_s_trimmed_faces(impeller_step):
     pytest.importorskip("OCP", reason="OpenCASCADE (cadquery-ocp, the bench requirements) is "
                                       "not installed")
     from OCP.STEPControl import STEPControl_Reader
-    assert occ_read_faces(impeller_step[1], STEPControl_Reader) == (247, True)
+    assert occ_read_faces(impeller_step[1], STEPControl_Reader) == (277, True)
 
 
 def degree_five_inside_a_cubic_loop():
