@@ -46,8 +46,14 @@ def test_diagnose_reports_every_face_within_its_trims(tmp_path):
     bases = bases_of(report)
     entities, _ = iges.read(IMPELLER)
     assert sorted(bases) == sorted(e.name for e in entities) and len(bases) == 277
-    assert sum(o["role"] == "offset" and o["method"] == "elber"
-               for o in report["objects"]) == 277
+    offsets = [o for o in report["objects"] if o["role"] == "offset"]
+    assert len(offsets) == 277 and {o["method"] for o in offsets} == {"elber"}
+    # elber's certificate (Elber-Cohen Sec. 3: a bound from the coefficients) on every offset of
+    # the part, within the run's tolerance, and the painted error within it
+    for o in offsets:
+        assert o["bound_measure"] == "certified", o["name"]
+        assert o["bound"] <= o["tolerance"], o["name"]
+        assert o["max_offset_error"] <= o["tolerance"], o["name"]
     assert len(list(out.glob("*.inspection.ply"))) == 554
     cut = 0
     for entity in entities:  # Gauss-Legendre on 2 pieces of every span: 1e-8 of the total here
