@@ -3,7 +3,6 @@ Case 1 a small triangle around its stereographic image, Case 2 an angle with its
 parabolic normal; the cover's sphere numerators, the (s, t) of given normals, its area.
 Paper: Bastl et al., Algorithm 2 (Eqs. 33-35). Notes: docs/methods/bastl.md.
 """
-import math
 from collections.abc import Callable
 from functools import lru_cache
 from dataclasses import dataclass, replace
@@ -232,8 +231,8 @@ def _grid_angles():
 def minimal_enclosing_triangle(points: Points) -> tuple[Points, Array]:
     """A small triangle around a planar point set (the projected Gauss image): the triple of
     supporting lines at DIRECTIONS outward normal angles bounding the least area (the normals
-    must positively span the plane: every angular gap < pi), then a local search on the three
-    angles with halving steps. Returns the vertices (3, 2) counter-clockwise."""
+    must positively span the plane: every angular gap < pi), then a pattern search on the
+    three angles (_pattern_search). Returns the vertices (3, 2) counter-clockwise."""
     angles = _grid_angles()
     h = _support_values(points, np.cos(angles), np.sin(angles))
     # area of the triangle of lines n_a . x = h_a: with D_ab = det(n_a, n_b),
@@ -242,48 +241,57 @@ def minimal_enclosing_triangle(points: Points) -> tuple[Points, Array]:
     area = (h[i] * d23 + h[j] * d31 + h[k] * d12) ** 2 / denominator
     best = np.argmin(area)
     current = np.array([angles[i[best]], angles[j[best]], angles[k[best]]])
-    _, best_area = _support_triangle(points, current)
-    current, _ = _angle_search(points, current, best_area, np.pi / DIRECTIONS)
+    current, _ = _pattern_search(points, current, 2 * np.pi / DIRECTIONS / PATTERN_REACH)
     vertices, _ = _support_triangle(points, current)
     return vertices, current
 
 
-_MOVES = [(axis, sign) for axis in range(3) for sign in (1, -1)]
-_MOVE_AXES = np.array([axis for axis, _ in _MOVES])
-_MOVE_SIGNS = np.array([float(sign) for _, sign in _MOVES])
-_MOVE_POSITIONS = np.arange(len(_MOVES))
-SEARCH_BATCH = 24           # trial triples of _angle_search evaluated together
+PATTERN_REACH = 3            # _pattern_search's offsets: -REACH..REACH steps on each angle
+PATTERN_SHRINK = 5.0         # its step divided by this when no trial triple is better
+PATTERN_ROUNDS = 60          # at most this many rounds
+# its smallest step: the least area is then within 1e-4 of the limit of the search (measured
+# 1e-5 to 8e-5 relative on random point sets against a smallest step of 1e-6, for half the
+# rounds), and the triangle is widened around the samples anyway (_widen_triangle)
+PATTERN_SMALLEST = 1e-4
+_OFFSETS = np.arange(-PATTERN_REACH, PATTERN_REACH + 1, dtype=float)
+_GRID = np.stack(np.meshgrid(*(np.arange(len(_OFFSETS)),) * 3, indexing="ij"),
+                 axis=-1).reshape(-1, 3)      # (7^3, 3): the offset index of each angle
+_CENTRE = len(_GRID) // 2                      # the row of offsets (0, 0, 0)
 
 
-def _angle_search(points, current, best_area, step, smallest=1e-6):
-    """The local search of minimal_enclosing_triangle: rounds over the moves 'angle `axis`
-    by `sign` step' taken in turn, each taken when it lessens the area (later moves of the
-    round start from it); a round with none halves the step, down to `smallest`. The moves
-    are those of that sequential search exactly; they are evaluated SEARCH_BATCH at a time
-    (_support_triangles): the batch follows the sequence as if no move succeeded (the rest
-    of the round, then whole rounds at halving steps), and goes on from its first success."""
-    position, improved = 0, False          # the next move of the round at `step`
-    while step > smallest:
-        # the rest of this round at `step`, again at `step` if it had a success, then rounds at
-        # halving steps (exact: halving a double is exact), as long as the step > smallest
-        rounds = [step] + ([step] if improved else [])
-        while rounds[-1] / 2 > smallest and 6 * len(rounds) - position < SEARCH_BATCH:
-            rounds.append(rounds[-1] / 2)
-        pos = np.concatenate([_MOVE_POSITIONS[position:]] + [_MOVE_POSITIONS] * (len(rounds) - 1))
-        at = np.repeat(rounds, 6)[position:]
-        trials = np.repeat(current[None], len(pos), axis=0)
-        trials[np.arange(len(pos)), _MOVE_AXES[pos]] += _MOVE_SIGNS[pos] * at
-        _, areas = _support_triangles(points, trials)
-        hits = np.flatnonzero(areas < best_area)
-        if not len(hits):
-            step, position, improved = rounds[-1] / 2, 0, False
-            continue
-        first = hits[0]
-        step, current, best_area, improved = float(at[first]), trials[first], areas[first], True
-        position = int(pos[first]) + 1
-        if position == len(_MOVES):
-            position, improved = 0, False   # a round with a success: again at this step
-    return current, best_area
+def _pattern_search(points: Points, current: Array, step: float,
+                    smallest: float = PATTERN_SMALLEST) -> tuple[Array, float]:
+    """The local refinement of minimal_enclosing_triangle: a pattern (grid) search on the
+    three normal angles. Each round evaluates every triple current + step (i, j, k), i, j, k
+    in -REACH..REACH, at once: the support values h of its 3 (2 REACH + 1) distinct angles,
+    then each triple's area by the closed form (h_a D_bc + h_b D_ca + h_c D_ab)^2 /
+    (2 D_ab D_bc D_ca), D_ab = sin(angle_b - angle_a) (counter-clockwise: all > 0, else the
+    lines bound no triangle). It moves to the least area; when that is the current triple
+    itself the step shrinks PATTERN_SHRINK times, down to `smallest` (a pattern search:
+    Hooke and Jeeves, J. ACM 8, 1961, with a full grid of trial moves; ties keep the current
+    triple). Returns the angles and the last step at which they were the best of their grid."""
+    settled = step
+    for _ in range(PATTERN_ROUNDS):
+        if step <= smallest:
+            break
+        trial = current[:, None] + step * _OFFSETS[None]                     # (3, 7)
+        h = _support_values(points, np.cos(trial), np.sin(trial))           # (3, 7)
+        # the triples as a (7, 7, 7) grid by broadcasting: angle a along axis 0, b 1, c 2
+        a, b, c = trial[0][:, None, None], trial[1][None, :, None], trial[2][None, None, :]
+        dab, dbc, dca = np.sin(b - a), np.sin(c - b), np.sin(a - c)
+        valid = (dab > 1e-12) & (dbc > 1e-12) & (dca > 1e-12)
+        numerator = (h[0][:, None, None] * dbc + h[1][None, :, None] * dca
+                     + h[2][None, None, :] * dab) ** 2
+        area = np.where(valid, numerator / np.where(valid, 2 * dab * dbc * dca, 1.0),
+                        np.inf).ravel()
+        best = int(np.argmin(area))
+        if not area[best] < area[_CENTRE]:
+            best = _CENTRE
+        at = _GRID[best]
+        current = trial[np.arange(3), at]
+        if np.all(_OFFSETS[at] == 0):
+            settled, step = step, step / PATTERN_SHRINK
+    return current, settled
 
 
 def _turn(vertices):
@@ -303,20 +311,58 @@ def _widen_triangle(vertices, angles, points, margin):
     return np.array(out)
 
 
-def _cap_centre(normals, start):
-    """A direction c with a large min(normals . c): the best of the start, the mean and a
-    Badoiu-Clarkson iteration towards the farthest normal (smallest enclosing cap)."""
-    options = [start, _unit(normals.mean(axis=0))]
-    rows = normals.tolist()
-    cx, cy, cz = options[-1].tolist()
-    # c <- unit(c + (far - c) / (step + 1)) in plain floats (the same operations as on arrays)
-    for step in range(1, 200):
-        fx, fy, fz = rows[int(np.argmin(normals @ np.array([cx, cy, cz])))]
-        cx, cy, cz = cx + (fx - cx) / (step + 1), cy + (fy - cy) / (step + 1), \
-            cz + (fz - cz) / (step + 1)
-        length = math.sqrt(cx * cx + cy * cy + cz * cz)
-        cx, cy, cz = cx / length, cy / length, cz / length
-    options.append(np.array([cx, cy, cz]))
+CAP_SET = 12                # points added per round of _cap_centre's search
+CAP_ROUNDS = 30             # at most this many rounds
+
+
+@lru_cache(maxsize=None)
+def _cap_subsets(count):
+    """The index pairs and triples of range(count) (_cap_centre's candidate rims)."""
+    index = np.arange(count)
+    i, j, k = np.meshgrid(index, index, index, indexing="ij")
+    triples = np.column_stack([i[(i < j) & (j < k)], j[(i < j) & (j < k)], k[(i < j) & (j < k)]])
+    i, j = np.meshgrid(index, index, indexing="ij")
+    return triples, np.column_stack([i[i < j], j[i < j]])
+
+
+def _smallest_cap(points, towards):
+    """The smallest spherical cap around a few unit points (K, 3): it is fixed by two points
+    on its rim (centre unit(p + q)) or three (centre the unit normal of their plane, on the
+    side of `towards`), so every such cap is formed at once and the one whose least value
+    min(points . c) is largest is it. Returns its centre and the points on its rim."""
+    triples, pairs = _cap_subsets(len(points))
+    p, q, r = (points[triples[:, axis]] for axis in range(3))
+    normal = cross(q - p, r - p)
+    normal *= np.where(normal @ towards < 0, -1.0, 1.0)[:, None]
+    candidates = np.vstack([normal, points[pairs[:, 0]] + points[pairs[:, 1]], points])
+    length = np.linalg.norm(candidates, axis=1)
+    keep = length > 1e-12
+    candidates = candidates[keep] / length[keep, None]
+    values = candidates @ points.T
+    best = int(np.argmax(values.min(axis=1)))
+    rim = np.flatnonzero(values[best] <= values[best].min() + 1e-12)
+    return candidates[best], rim
+
+
+def _cap_centre(normals: Points, start: Points) -> Points:
+    """A direction c with a large min(normals . c): the best of the start, the mean and the
+    centre of the smallest spherical cap containing the normals. That cap is an LP-type
+    problem (fixed by 2 or 3 points on its rim, like Welzl's smallest enclosing circle),
+    solved by Clarkson-style rounds: the smallest cap of a few points (_smallest_cap: the
+    last round's rim and the CAP_SET normals least along the last centre), until no normal
+    lies outside it. Each round's cap is larger than the last (a violator joins its points),
+    so the rounds end."""
+    mean = _unit(normals.mean(axis=0))
+    centre, rim_points = mean, normals[:0]
+    for _ in range(CAP_ROUNDS):
+        along = normals @ centre
+        lowest = normals[np.argsort(along)[:CAP_SET]]
+        if len(rim_points) and along.min() >= np.min(rim_points @ centre) - 1e-12:
+            break
+        chosen = np.vstack([rim_points, lowest])
+        centre, rim = _smallest_cap(chosen, mean)
+        rim_points = chosen[rim[:3]]
+    options = [start, mean, centre]
     return max(options, key=lambda x: np.min(normals @ x))
 
 

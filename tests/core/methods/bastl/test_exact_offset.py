@@ -16,10 +16,11 @@ from offset_inspector.core.methods.bastl.power_form import (_compose_linear, _pm
 from offset_inspector.core.methods.bastl.subdivision import (lines_in_triangle,
                                                              subdivide_along_parabolic_lines)
 from offset_inspector.core.methods.bastl.normals import _normal_polynomial, _unit
-from offset_inspector.core.methods.bastl.cover import (DIRECTIONS, Cover, _angle_cover,
-                                                       _angle_search,
-                                                       _area, _cap_centre, _frame,
-                                                       _support_triangle, _support_values,
+from offset_inspector.core.methods.bastl.cover import (DIRECTIONS, PATTERN_REACH, Cover,
+                                                       _angle_cover, _area, _cap_centre,
+                                                       _frame, _pattern_search,
+                                                       _support_triangle, _support_triangles,
+                                                       _support_values, _triples,
                                                        cover_coordinates,
                                                        minimal_enclosing_triangle,
                                                        sphere_numerators)
@@ -768,22 +769,6 @@ def _support_triangle_loop(points, normals_angles):
     return vertices, _area(vertices)
 
 
-def _angle_search_loop(points, current, best_area, step):
-    """minimal_enclosing_triangle's local search one move at a time (the plain version)."""
-    while step > 1e-6:
-        improved = False
-        for axis in range(3):
-            for sign in (1, -1):
-                trial = current.copy()
-                trial[axis] += sign * step
-                _, area = _support_triangle(points, trial)
-                if area < best_area:
-                    current, best_area, improved = trial, area, True
-        if not improved:
-            step /= 2
-    return current, best_area
-
-
 point_sets = st.tuples(st.integers(0, 10 ** 6), st.integers(1, 300), st.floats(0.01, 10.0))
 
 
@@ -812,15 +797,37 @@ def test_support_triangles_equal_the_one_at_a_time_version(points, angles, oppos
 
 @settings(max_examples=30, deadline=None)
 @given(point_sets, st.lists(st.floats(0.0, 2 * np.pi), min_size=3, max_size=3))
-def test_batched_angle_search_takes_the_moves_of_the_sequential_one(points, start):
-    """_angle_search evaluates SEARCH_BATCH moves at a time: it ends at the same angles and
-    area, bit for bit, as the search taking one move at a time."""
+def test_pattern_search_ends_at_the_least_area_of_its_last_grid(points, start):
+    """_pattern_search ends at angles whose triangle (computed vertex by vertex by
+    _support_triangles) is the least of every trial triple around them at its last step, and
+    no larger than where it started."""
     pts = random_points(*points)
-    start = np.array(start)
-    _, area = _support_triangle(pts, start)
-    expected = _angle_search_loop(pts, start.copy(), area, np.pi / DIRECTIONS)
-    got = _angle_search(pts, start.copy(), area, np.pi / DIRECTIONS)
-    assert np.array_equal(got[0], expected[0]) and got[1] == expected[1]
+    start = np.sort(np.array(start))
+    _, started = _support_triangle(pts, start)
+    got, step = _pattern_search(pts, start, np.pi / DIRECTIONS)
+    _, area = _support_triangle(pts, got)
+    assert area <= started
+    if not np.isfinite(area):
+        return
+    offsets = np.arange(-PATTERN_REACH, PATTERN_REACH + 1) * step
+    trials = got + np.stack(np.meshgrid(offsets, offsets, offsets, indexing="ij"),
+                            axis=-1).reshape(-1, 3)
+    _, areas = _support_triangles(pts, trials)
+    assert areas.min() >= area * (1 - 1e-9) - 1e-14 * np.abs(pts).max() ** 2
+
+
+@settings(max_examples=20, deadline=None)
+@given(point_sets)
+def test_minimal_enclosing_triangle_beats_every_direction_triple(points):
+    """The triangle is no larger than the least of all triangles of supporting lines at the
+    DIRECTIONS grid angles (each computed vertex by vertex by _support_triangles)."""
+    pts = random_points(*points)
+    vertices, angles = minimal_enclosing_triangle(pts)
+    i, j, k = _triples()[:3]
+    grid = np.arange(DIRECTIONS) * 2 * np.pi / DIRECTIONS
+    _, areas = _support_triangles(pts, np.column_stack([grid[i], grid[j], grid[k]]))
+    # (a single point: every triangle of area 0, ours 1e-32 from rounding)
+    assert _area(vertices) <= areas.min() * (1 + 1e-9) + 1e-14 * np.abs(pts).max() ** 2
 
 
 @settings(max_examples=20, deadline=None)
@@ -891,19 +898,25 @@ def test_power_form_products_in_plain_floats_equal_the_array_versions(seed, spar
                        _pmul_arrays(vectors[..., 1], other), rtol=0, atol=1e-13)
 
 
-@settings(max_examples=20, deadline=None)
-@given(st.integers(0, 10 ** 6), st.integers(1, 300))
-def test_cap_centre_in_plain_floats_equals_the_array_iteration(seed, count):
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 10 ** 6), st.integers(3, 400), st.floats(0.01, 0.4))
+def test_cap_centre_is_the_smallest_enclosing_cap(seed, count, spread):
+    """For normals around a direction, no unit direction near _cap_centre's has a larger
+    least value min(normals . c) (the smallest enclosing cap's centre maximises it), and it
+    is at least that of a long Badoiu-Clarkson iteration towards the farthest normal."""
     rng = np.random.default_rng(seed)
-    normals = _unit(rng.normal(size=(count, 3)) + rng.normal(size=3) * 2)
-    options = [normals[0], _unit(normals.mean(axis=0))]
-    c = options[-1]
-    for step in range(1, 200):
-        far = normals[np.argmin(normals @ c)]
-        c = _unit(c + (far - c) / (step + 1))
-    options.append(c)
-    expected = max(options, key=lambda x: np.min(normals @ x))
-    assert np.array_equal(_cap_centre(normals, normals[0]), expected)
+    normals = _unit(rng.normal(size=(count, 3)) * rng.uniform(0.2, 1.0, 3) * spread
+                    + np.array([0.0, 0.0, 1.0]))
+    centre = _cap_centre(normals, normals[0])
+    best = np.min(normals @ centre)
+    assert np.isclose(np.linalg.norm(centre), 1.0)
+    c = _unit(normals.mean(axis=0))
+    for step in range(1, 2000):
+        c = _unit(c + (normals[np.argmin(normals @ c)] - c) / (step + 1))
+    assert best >= np.min(normals @ c) - 1e-12
+    for radius in (1e-3, 1e-5):
+        nearby = _unit(centre + radius * rng.normal(size=(200, 3)))
+        assert np.max(np.min(nearby @ normals.T, axis=1)) <= best + 1e-12
 
 
 def _singular_point_search(a):
