@@ -68,22 +68,19 @@ def _frame(pole):
 
 
 def stereographic(pole: Points, frame: Points, x: Points) -> Points:
-    """sigma_z(x) (Eq. 34) in the plane's frame coordinates: (N, 2)."""
+    """sigma_z(x) (Eq. 34) in the plane's frame coordinates: (N, 2). With a = x . e1,
+    b = x . e2 (z . e = 0): xi . e = (x . e) / (1 - x . z)."""
     x = np.atleast_2d(x)
-    xi = pole + (x - pole) / (1 - x @ pole)[:, None]
-    plane = np.column_stack([xi @ frame[0], xi @ frame[1]])
+    a, b = x @ frame[0], x @ frame[1]
+    along = x @ pole
     # near the pole 1 - x . z cancels (|xi| = 2840 on Blender's torus at 16 x 20, triangle
     # 931: xi off by 1e-6, a corner's normal outside its angle); there the same point as
     # (x . e) (|x| + x . z) / |x - (x . z) z|^2, with the tangential part from the frame
-    a, b = x @ frame[0], x @ frame[1]
-    along = x @ pole
     near = along > 0
-    if np.any(near):
-        tangential = a[near] ** 2 + b[near] ** 2
-        with np.errstate(all="ignore"):
-            factor = (np.linalg.norm(x[near], axis=1) + along[near]) / tangential
-        plane[near] = np.column_stack([a[near] * factor, b[near] * factor])
-    return plane
+    with np.errstate(all="ignore"):
+        factor = np.where(near, (np.sqrt(np.einsum("ij,ij->i", x, x)) + along)
+                          / (a * a + b * b), 1 / (1 - along))
+    return np.column_stack([a * factor, b * factor])
 
 
 def sphere_numerators(cover: Cover) -> tuple[Array, Array]:
@@ -126,16 +123,22 @@ def _boundary_normals(patch_normal, cluster_at=None, count=BOUNDARY_SAMPLES):
     return _unit(patch_normal(uv[:, 0], uv[:, 1])), uv
 
 
-def _away_from(uv, points, radius):
+def _away_from(uv: Points, points: Points, radius: float) -> Array:
     """Whether each sample (N, 2) is farther than `radius` from every point (K, 2): the
-    distances taken only for the samples within 2 radius of a point in the coordinate along
-    which the points spread most (sorted, np.searchsorted), the others being farther."""
+    distances taken only to the points within 2 radius of the sample in the coordinate along
+    which the points spread most (their window in that coordinate sorted, np.searchsorted),
+    the others being farther. (Every point of a window against every sample of it would be
+    2048 x 17 distances on an edge lying on a parabolic line: Example 2.)"""
     axis = int(np.argmax(np.ptp(points, axis=0)))
-    coordinate = np.sort(points[:, axis])
-    near = np.flatnonzero(np.searchsorted(coordinate, uv[:, axis] + 2 * radius, "right")
-                          > np.searchsorted(coordinate, uv[:, axis] - 2 * radius, "left"))
+    ordered = points[np.argsort(points[:, axis], kind="stable")]
+    coordinate = ordered[:, axis]
+    first = np.searchsorted(coordinate, uv[:, axis] - 2 * radius, "left")
+    count = np.maximum(np.searchsorted(coordinate, uv[:, axis] + 2 * radius, "right") - first, 0)
+    sample = np.repeat(np.arange(len(uv)), count)        # each (sample, point of its window)
+    starts = np.cumsum(count) - count
+    point = first[sample] + np.arange(len(sample)) - starts[sample]
     away = np.ones(len(uv), bool)
-    away[near] = np.all(np.linalg.norm(uv[near, None] - points[None], axis=2) > radius, axis=1)
+    away[sample[np.linalg.norm(uv[sample] - ordered[point], axis=1) <= radius]] = False
     return away
 
 
@@ -316,7 +319,7 @@ CAP_ROUNDS = 30             # at most this many rounds
 
 
 @lru_cache(maxsize=None)
-def _cap_subsets(count):
+def _cap_subsets(count: int) -> tuple[Array, Array]:
     """The index pairs and triples of range(count) (_cap_centre's candidate rims)."""
     index = np.arange(count)
     i, j, k = np.meshgrid(index, index, index, indexing="ij")
@@ -325,7 +328,7 @@ def _cap_subsets(count):
     return triples, np.column_stack([i[i < j], j[i < j]])
 
 
-def _smallest_cap(points, towards):
+def _smallest_cap(points: Points, towards: Points) -> tuple[Points, Array]:
     """The smallest spherical cap around a few unit points (K, 3): it is fixed by two points
     on its rim (centre unit(p + q)) or three (centre the unit normal of their plane, on the
     side of `towards`), so every such cap is formed at once and the one whose least value

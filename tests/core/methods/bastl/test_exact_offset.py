@@ -17,7 +17,8 @@ from offset_inspector.core.methods.bastl.subdivision import (lines_in_triangle,
                                                              subdivide_along_parabolic_lines)
 from offset_inspector.core.methods.bastl.normals import _normal_polynomial, _unit
 from offset_inspector.core.methods.bastl.cover import (DIRECTIONS, PATTERN_REACH, Cover,
-                                                       _angle_cover, _area, _cap_centre,
+                                                       _angle_cover, _area, _away_from,
+                                                       _cap_centre, _edge_samples,
                                                        _frame, _pattern_search,
                                                        _support_triangle, _support_triangles,
                                                        _support_values, _triples,
@@ -917,6 +918,22 @@ def test_cap_centre_is_the_smallest_enclosing_cap(seed, count, spread):
     for radius in (1e-3, 1e-5):
         nearby = _unit(centre + radius * rng.normal(size=(200, 3)))
         assert np.max(np.min(nearby @ normals.T, axis=1)) <= best + 1e-12
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10 ** 6), st.integers(1, 20), st.floats(-8.0, -1.0), st.booleans())
+def test_away_from_is_every_distance_above_the_radius(seed, count, exponent, on_lattice):
+    """_away_from (distances only within each sample's window along one coordinate) equals
+    the plain test: every distance from the sample to the points above the radius; also for
+    points on the edges and corners, where whole edges of samples share a coordinate."""
+    rng = np.random.default_rng(seed)
+    points = rng.uniform(0.0, 1.0, (count, 2))
+    if on_lattice:
+        points = np.round(points * 4) / 4
+    samples = _edge_samples(64, True)
+    radius = 10.0 ** exponent
+    expected = np.all(np.linalg.norm(samples[:, None] - points[None], axis=2) > radius, axis=1)
+    assert np.array_equal(_away_from(samples, points, radius), expected)
 
 
 def _singular_point_search(a):
