@@ -173,18 +173,21 @@ def _sound_cone_trims(sub, cover, trims, steps=48):
         return trims
     s, t = lattice_points(steps)
     s, t = s + 1e-7 * (1 / 3 - s), t + 1e-7 * (1 / 3 - t)
-    normals = _unit(_normal_polynomial(power_coefficients(sub))(s, t))
-    with np.errstate(all="ignore"):
-        cs, ct = cover_coordinates(cover, normals)
-    keep = np.isfinite(cs) & np.isfinite(ct)
+    normal = _normal_polynomial(power_coefficients(sub))
     # and on the edges themselves (without the pull), where a cone fitted to a strip's edge
     # normals sat 3e-9 below 0 (Blender's torus at 16 x 20, triangle 931: 40 of 1891 offset
-    # points along its edge u + v = 1 uncovered)
-    edge_normals, _ = _boundary_normals(_normal_polynomial(power_coefficients(sub)))
+    # points along its edge u + v = 1 uncovered); the lattice's and the edges' normals mapped
+    # into the cover and the trims evaluated there together
+    edge_normals, _ = _boundary_normals(normal)
     with np.errstate(all="ignore"):
-        es, et = cover_coordinates(cover, edge_normals)
-    near = np.isfinite(es) & np.isfinite(et) & (es >= -1e-9) & (et >= -1e-9) & (es + et <= 1 + 1e-9)
-    inside = trim_values(trims, cs[keep], ct[keep])
-    on_edges = trim_values(trims, es[near], et[near])
+        cs, ct = cover_coordinates(cover, np.concatenate([_unit(normal(s, t)), edge_normals]))
+    lattice = np.arange(len(cs)) < len(s)
+    finite = np.isfinite(cs) & np.isfinite(ct)
+    keep = finite & lattice
+    near = finite & ~lattice & (cs >= -1e-9) & (ct >= -1e-9) & (cs + ct <= 1 + 1e-9)
+    values = trim_values(trims, cs[keep | near], ct[keep | near])
+    on_lattice = lattice[keep | near]
+    inside = [g[on_lattice] for g in values]
+    on_edges = [g[~on_lattice] for g in values]
     return [g for g, a, b in zip(trims, inside, on_edges)
             if np.all(a >= -1e-9) and np.all(b >= -1e-10)]

@@ -519,8 +519,8 @@ def _admissible_angles(candidates, xi, anti, size, grad, sign):
     # nearer ray) and only those are tested point by point
     reach = np.sqrt(np.max(np.sum(anti * anti, axis=1), initial=0.0))
     tested = np.flatnonzero(ok & (_origin_distance(basis, vertex, e1, e2) <= 2 * reach + 1e-12))
-    ok[tested] &= ~np.any(np.all(_oblique(anti, inverse[tested]) - vertex[tested] > 0, axis=2),
-                          axis=0)
+    from_vertex = _oblique(anti, inverse[tested]) - vertex[tested]       # (N, tested, 2)
+    ok[tested] &= ~np.any((from_vertex[..., 0] > 0) & (from_vertex[..., 1] > 0), axis=0)
     if not np.any(ok):
         return None
     vertex = (basis @ vertex[..., None])[..., 0]

@@ -142,11 +142,25 @@ def _compose_linear(poly: Array, map_u: Sequence[float], map_v: Sequence[float])
     pu, pv = powers(map_u), powers(map_v)
     # out[P, Q] = sum_ij poly[i, j] sum_{p + p' = P, q + q' = Q} pu[i, p, q] pv[j, p', q']
     weighted = np.einsum("ij,jrs->irs", poly, pv)                       # sum over j first
-    full = np.zeros((2 * size - 1, 2 * size - 1))
-    for x in range(size):           # the shifts of the 2-D convolution (size^2 <= 16 adds)
-        for y in range(size - x):
-            full[x:x + size, y:y + size] += np.einsum("i,irs->rs", pu[:, x, y], weighted)
-    return full[:size, :size]
+    # the 2-D convolution: every shift (x, y) of pu's x^x y^y by weighted's (r, s) at once,
+    # each product summed into out[x + r, y + s] (np.bincount; the terms of degree >= size
+    # left out)
+    selected, target = _convolution_plan(size)
+    products = np.einsum("ixy,irs->xyrs", pu, weighted).reshape(-1)[selected]
+    return np.bincount(target, weights=products, minlength=size * size).reshape(size, size)
+
+
+@lru_cache(maxsize=None)
+def _convolution_plan(size: int) -> tuple[Array, Array]:
+    """_compose_linear's products (x, y, r, s) that land inside the size x size result: their
+    flat indices and the flat index (x + r) size + (y + s) each is added to (read-only)."""
+    x, y, r, s = np.indices((size,) * 4).reshape(4, -1)
+    keep = np.flatnonzero((x + y < size) & (x + r < size) & (y + s < size))
+    target = (x + r) * size + (y + s)
+    plan = keep, target[keep]
+    for part in plan:
+        part.flags.writeable = False
+    return plan
 
 
 @lru_cache(maxsize=None)
