@@ -454,10 +454,15 @@ def _angle_cover(sub_normal, a, contact, d_matrix, singular=None, extra=None):
         lo = min(rel_seen.min(), rel.min()) - 1e-6
         hi = max(rel_seen.max(), rel.max()) + 1e-6
         candidates.insert(0, (base + lo, base + hi, apex))
-    finite = np.linalg.norm(xi, axis=1) < 1e3
-    size = max(np.ptp(xi[finite], axis=0).max(), 1e-9) if np.any(finite) else 1.0
+    # (the image's coordinates as contiguous columns: reductions along the rows of an (N, 2)
+    # array are several times slower)
+    x, y = xi[:, 0].copy(), xi[:, 1].copy()
+    squared = x * x + y * y
+    finite = squared < 1e6                                  # |xi| < 1e3
+    size = max(float(np.ptp(x[finite])), float(np.ptp(y[finite])), 1e-9) if np.any(
+        finite) else 1.0
     # the antipodes -Gamma (at -xi / |xi|^2) must stay outside
-    anti = -xi / np.sum(xi * xi, axis=1)[:, None]
+    anti = -xi / squared[:, None]
     vertices = _admissible_angles(candidates, xi, anti, size, grad, sign)
     if vertices is None:
         return None

@@ -44,7 +44,9 @@ class Construction:
     offset's degree, its pieces of positive weights and the sub-triangles of the cover's
     (s, t) given up (flagged), the sub-patch's edge cones (38) (None: a one-parameter
     normal's pieces, which have neither cones nor a cover ratio) and the sub-patch's triangle
-    in the input patch's (u, v)."""
+    in the input patch's (u, v); cone_trims: the trims (39) of all the cones on this cover
+    where the construction made them already (the cover ratio's region; None: made from the
+    cones here)."""
     cover: Cover
     gauss_image: str
     degree: int
@@ -52,6 +54,7 @@ class Construction:
     lost: list[Points]
     cones: list[Cone | None] | None
     triangle: ArrayLike
+    cone_trims: list[TrimPolynomial] | None = None
 
     @property
     def complete(self) -> bool:
@@ -119,7 +122,8 @@ def _make_pieces(construction: Construction, source: PieceSource) -> list[Triang
     (u, v), and a flag when parts of positive weight were given up."""
     made = construction
     if made.cones is not None:
-        ratio = _cover_ratio(made.cover, _full_trims(made.cover, made.cones))
+        ratio = _cover_ratio(made.cover, made.cone_trims if made.cone_trims is not None
+                             else _full_trims(made.cover, made.cones))
     flags = []
     if made.lost:
         flags.append(f"denominator not positive on {len(made.lost)} small parts of the "

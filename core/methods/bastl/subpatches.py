@@ -300,6 +300,8 @@ def _covers(sub, lines, distance, extended=None, deferred=None, cone_trims=True)
         cone_trims = False
 
     def entry(cover, trims, x, w, degree, base):
+        # the cone trims of every cone (when made: cone_trims), the cover ratio's region
+        every_cone = list(trims) if cone_trims else []
         sound = _sound_cone_trims(sub, cover, trims)
         trims = sound + base_trims(a, cover, base, sound, extended=extended,
                                    every=len(sound) < len(trims) or not cone_trims
@@ -307,10 +309,13 @@ def _covers(sub, lines, distance, extended=None, deferred=None, cone_trims=True)
                                    slack=slack)
         homogeneous = _signed_homogeneous(sub, cover, x, w, degree)
         if _orientation(sub, cover, homogeneous, degree) < 0:
-            cover, homogeneous, trims, base = _swap_st(cover, homogeneous, degree, trims, base)
+            cover, homogeneous, both, base = _swap_st(cover, homogeneous, degree,
+                                                      trims + every_cone, base)
+            trims, every_cone = both[:len(trims)], both[len(trims):]
         kept, lost = _trimmed_pieces(homogeneous, degree, trims, base,
                                      lambda: _outline(normal, cover))
-        return Construction(cover, gauss, degree, kept, lost, cones, domain_triangle(sub))
+        return Construction(cover, gauss, degree, kept, lost, cones, domain_triangle(sub),
+                            every_cone if cone_trims else None)
 
     def construction(cover):
         """Trims (39) and convolution (37) of a cover, or None if it fails the checks."""
