@@ -244,7 +244,9 @@ def minimal_enclosing_triangle(points: Points) -> tuple[Points, Array]:
     area = (h[i] * d23 + h[j] * d31 + h[k] * d12) ** 2 / denominator
     best = np.argmin(area)
     current = np.array([angles[i[best]], angles[j[best]], angles[k[best]]])
-    current, _ = _pattern_search(points, current, 2 * np.pi / DIRECTIONS / PATTERN_REACH)
+    # the first trial grid reaching half way to the neighbouring grid angles (measured: as
+    # small areas as reaching all the way, in 30 % fewer rounds)
+    current, _ = _pattern_search(points, current, np.pi / DIRECTIONS / PATTERN_REACH)
     vertices, _ = _support_triangle(points, current)
     return vertices, current
 

@@ -203,9 +203,10 @@ def parabolic_lines(poly: Array) -> list[Line]:
     if not degrees or max(degrees) == 0:
         return []
     lines = []
+    scale = _lattice_scale(poly)
     for k in range(max(degrees), 0, -1):
         found = _top_form_lines(poly, k)
-        held = [line for line in found if _vanishes_on(poly, line)]
+        held = [line for line in found if _vanishes_on(poly, line, scale=scale)]
         lines += [line for line in held
                   if not any(np.allclose(line, old, atol=1e-6) for old in lines)]
         if len(held) == len(found):
@@ -247,16 +248,24 @@ def _top_form_lines(poly: Array, k: int) -> list[Line]:
     return lines
 
 
-def _vanishes_on(poly: Array, line: Line, reach: float = 1.5, samples: int = 13) -> bool:
+def _lattice_scale(poly: Array) -> float:
+    """max |P| on a lattice of the domain (8 steps): _vanishes_on's scale."""
+    u, v = lattice_points(8)
+    return float(np.max(np.abs(np.polynomial.polynomial.polyval2d(u, v, poly))))
+
+
+def _vanishes_on(poly: Array, line: Line, reach: float = 1.5, samples: int = 13,
+                 scale: float | None = None) -> bool:
     """Whether the polynomial P (power form P[i, j] u^i v^j) is 0 on the line (unit normal
     form) near the domain triangle: |P| at `samples` points within `reach` of the foot of the
     centroid's perpendicular (the domain lies within 0.75 of its centroid) at most
-    LINE_RESIDUAL of max |P| on a lattice of the domain."""
+    LINE_RESIDUAL of max |P| on a lattice of the domain (scale: that maximum,
+    _lattice_scale, when known)."""
     normal, offset = line[:2], line[2]
     centroid = np.array([1 / 3, 1 / 3])
     foot = centroid - (centroid @ normal + offset) * normal
     along = foot + np.linspace(-reach, reach, samples)[:, None] * np.array([-normal[1], normal[0]])
-    u, v = lattice_points(8)
-    scale = np.max(np.abs(np.polynomial.polynomial.polyval2d(u, v, poly)))
+    if scale is None:
+        scale = _lattice_scale(poly)
     residual = np.abs(np.polynomial.polynomial.polyval2d(along[:, 0], along[:, 1], poly))
     return bool(np.max(residual) <= LINE_RESIDUAL * scale)
