@@ -108,6 +108,17 @@ def _factor_systems():
     return tuple(systems)
 
 
+@lru_cache(maxsize=None)
+def _factor_inverses() -> tuple[Array, Array]:
+    """_factor_systems stacked (FACTORS, 18, 9) and their pseudo-inverses (FACTORS, 9, 18),
+    read-only."""
+    systems = np.array(_factor_systems())
+    inverses = np.linalg.pinv(systems)
+    for x in (systems, inverses):
+        x.flags.writeable = False
+    return systems, inverses
+
+
 def one_parameter_normal(a: PowerForm) -> OneParameterForm | None:
     """(alpha, beta, m0, m1, l) when m = a_u x a_v = l (m0 + sigma m1) with sigma = alpha u +
     beta v, (alpha, beta) a unit vector, l one of FACTORS (affine, >= 0 on the triangle) and
@@ -119,9 +130,13 @@ def one_parameter_normal(a: PowerForm) -> OneParameterForm | None:
     if scale == 0:
         return None
     target = np.concatenate([n[0, 0], n[1, 0], n[0, 1], n[2, 0], n[1, 1], n[0, 2]])
-    for (lu, lv, l0), system in zip(FACTORS, _factor_systems()):
-        g, *_ = np.linalg.lstsq(system, target, rcond=None)
-        if np.abs(system @ g - target).max() > FACTOR_TOLERANCE * scale:
+    # the least-squares quotients m' of all FACTORS at once (their systems' pseudo-inverses,
+    # computed once: each system has full column rank) and their residues
+    systems, inverses = _factor_inverses()
+    quotients = inverses @ target                                     # (FACTORS, 9)
+    residues = np.abs(np.einsum("fij,fj->fi", systems, quotients) - target).max(axis=1)
+    for (lu, lv, l0), g, residue in zip(FACTORS, quotients, residues):
+        if residue > FACTOR_TOLERANCE * scale:
             continue
         g0, g1, g2 = g[:3], g[3:6], g[6:]
         u_, sv, vt = np.linalg.svd(np.array([g1, g2]))

@@ -25,6 +25,7 @@ from .pieces import (Construction, _make_pieces, _orientation, _signed_homogeneo
 
 MAX_SPLITS = 4              # patch subdivisions when the Gauss image is too large
 SINGULAR_LATTICE = 40      # lattice of the search for a singular point (_singular_point)
+SINGULAR_COARSE = 8         # the coarse lattice its bound is tried on first
 POLE_EDGE_RATIO = 1e-6      # smallest |Q| on an angle cover's pole edge, relative to its max
 THIN_ASPECT = 1e-2          # a sub-triangle thinner than this: base-point trims, no cones
 NEEDLE_ASPECT = 1e-4        # a sub-triangle thinner than this (_aspect) is not split
@@ -48,17 +49,25 @@ def _singular_point(a):
     """A point of the closed domain where a_u x a_v = 0 (Gauss-Newton on n(u, v) = 0 from the
     lattice points of smallest |n|, all at once), or None."""
     normal = _normal_polynomial(a)
+    # no zero anywhere when |n| stays above 1e-9 scale between the lattice points: every point
+    # of the triangle is within 0.75 / L of a centroid of the lattice of L steps (sqrt(5)/3 of
+    # a cell's leg), and |n(p) - n(q)| <= max ||J||_F |p - q|, the Jacobian J = (n_u, n_v)
+    # being affine in (u, v) (its Frobenius norm convex: largest at a corner). Tried first on
+    # a coarse lattice (SINGULAR_COARSE), against the largest scale the fine one can have
+    # (the coarse maximum plus that bound), so that it says None only where the fine test
+    # and the search would
+    corners = IDENTITY_TRIANGLE
+    lipschitz = np.sqrt(np.max(np.sum(_normal_derivatives(a, corners[:, 0], corners[:, 1]) ** 2,
+                                      axis=(0, 2))))
+    s, t = _lattice(SINGULAR_COARSE)
+    coarse = np.linalg.norm(normal(s, t), axis=1)
+    reach = lipschitz * 0.75 / SINGULAR_COARSE
+    if coarse.min() - reach > 1e-9 * (coarse.max() + reach):
+        return None
     s, t = _lattice(SINGULAR_LATTICE)
     s, t = np.concatenate([s, [0, 1, 0]]), np.concatenate([t, [0, 0, 1]])
     values = np.linalg.norm(normal(s, t), axis=1)
     scale = values.max()
-    # no zero anywhere when |n| stays above 1e-9 scale between the lattice points: every point
-    # of the triangle is within 0.75 / SINGULAR_LATTICE of a centroid (sqrt(5)/3 of a cell's
-    # leg), and |n(p) - n(q)| <= max ||J||_F |p - q|, the Jacobian J = (n_u, n_v) being affine
-    # in (u, v) (its Frobenius norm convex: largest at a corner)
-    corners = IDENTITY_TRIANGLE
-    lipschitz = np.sqrt(np.max(np.sum(_normal_derivatives(a, corners[:, 0], corners[:, 1]) ** 2,
-                                      axis=(0, 2))))
     if values.min() - lipschitz * 0.75 / SINGULAR_LATTICE > 1e-9 * scale:
         return None
     start = np.argsort(values)[:4]
