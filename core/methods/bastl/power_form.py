@@ -142,11 +142,25 @@ def _compose_linear(poly: Array, map_u: Sequence[float], map_v: Sequence[float])
     pu, pv = powers(map_u), powers(map_v)
     # out[P, Q] = sum_ij poly[i, j] sum_{p + p' = P, q + q' = Q} pu[i, p, q] pv[j, p', q']
     weighted = np.einsum("ij,jrs->irs", poly, pv)                       # sum over j first
-    full = np.zeros((2 * size - 1, 2 * size - 1))
-    for x in range(size):           # the shifts of the 2-D convolution (size^2 <= 16 adds)
-        for y in range(size - x):
-            full[x:x + size, y:y + size] += np.einsum("i,irs->rs", pu[:, x, y], weighted)
-    return full[:size, :size]
+    # the 2-D convolution: every shift (x, y) of pu's x^x y^y by weighted's (r, s) at once,
+    # each product summed into out[x + r, y + s] (np.bincount; the terms of degree >= size
+    # left out)
+    selected, target = _convolution_plan(size)
+    products = np.einsum("ixy,irs->xyrs", pu, weighted).reshape(-1)[selected]
+    return np.bincount(target, weights=products, minlength=size * size).reshape(size, size)
+
+
+@lru_cache(maxsize=None)
+def _convolution_plan(size: int) -> tuple[Array, Array]:
+    """_compose_linear's products (x, y, r, s) that land inside the size x size result: their
+    flat indices and the flat index (x + r) size + (y + s) each is added to (read-only)."""
+    x, y, r, s = np.indices((size,) * 4).reshape(4, -1)
+    keep = np.flatnonzero((x + y < size) & (x + r < size) & (y + s < size))
+    target = (x + r) * size + (y + s)
+    plan = keep, target[keep]
+    for part in plan:
+        part.flags.writeable = False
+    return plan
 
 
 @lru_cache(maxsize=None)
@@ -189,9 +203,10 @@ def parabolic_lines(poly: Array) -> list[Line]:
     if not degrees or max(degrees) == 0:
         return []
     lines = []
+    scale = _lattice_scale(poly)
     for k in range(max(degrees), 0, -1):
         found = _top_form_lines(poly, k)
-        held = [line for line in found if _vanishes_on(poly, line)]
+        held = [line for line in found if _vanishes_on(poly, line, scale=scale)]
         lines += [line for line in held
                   if not any(np.allclose(line, old, atol=1e-6) for old in lines)]
         if len(held) == len(found):
@@ -233,16 +248,24 @@ def _top_form_lines(poly: Array, k: int) -> list[Line]:
     return lines
 
 
-def _vanishes_on(poly: Array, line: Line, reach: float = 1.5, samples: int = 13) -> bool:
+def _lattice_scale(poly: Array) -> float:
+    """max |P| on a lattice of the domain (8 steps): _vanishes_on's scale."""
+    u, v = lattice_points(8)
+    return float(np.max(np.abs(np.polynomial.polynomial.polyval2d(u, v, poly))))
+
+
+def _vanishes_on(poly: Array, line: Line, reach: float = 1.5, samples: int = 13,
+                 scale: float | None = None) -> bool:
     """Whether the polynomial P (power form P[i, j] u^i v^j) is 0 on the line (unit normal
     form) near the domain triangle: |P| at `samples` points within `reach` of the foot of the
     centroid's perpendicular (the domain lies within 0.75 of its centroid) at most
-    LINE_RESIDUAL of max |P| on a lattice of the domain."""
+    LINE_RESIDUAL of max |P| on a lattice of the domain (scale: that maximum,
+    _lattice_scale, when known)."""
     normal, offset = line[:2], line[2]
     centroid = np.array([1 / 3, 1 / 3])
     foot = centroid - (centroid @ normal + offset) * normal
     along = foot + np.linspace(-reach, reach, samples)[:, None] * np.array([-normal[1], normal[0]])
-    u, v = lattice_points(8)
-    scale = np.max(np.abs(np.polynomial.polynomial.polyval2d(u, v, poly)))
+    if scale is None:
+        scale = _lattice_scale(poly)
     residual = np.abs(np.polynomial.polynomial.polyval2d(along[:, 0], along[:, 1], poly))
     return bool(np.max(residual) <= LINE_RESIDUAL * scale)
