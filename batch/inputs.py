@@ -141,14 +141,15 @@ def blend_entities(path):
     return entities
 
 
-PROGRESS_STEPS = 10  # a long read prints a progress line per 10 % (batch/progress.py)
+PROGRESS_STEPS = 10  # a long read or write prints a progress line per 10 % (batch/progress.py)
 
 
-def read_progress(path):
-    """The callable(fraction) a reader takes: a progress line per PROGRESS_STEPS-th of the read
-    once the run is long (batch/progress.py: quiet for its first seconds)."""
+def file_progress(path, doing="reading"):
+    """The callable(fraction) a CAD reader or writer takes: a progress line per
+    PROGRESS_STEPS-th of the reading (or writing) once the run is long (batch/progress.py:
+    quiet for its first seconds)."""
     from .progress import Progress
-    stage = Progress(every=0.0).stage(f"reading {pathlib.Path(path).name}")
+    stage = Progress(every=0.0).stage(f"{doing} {pathlib.Path(path).name}")
     reached = [-1]
 
     def report(fraction, message=""):
@@ -166,7 +167,7 @@ def cad_entities(path, notes=True):
     unless notes=False. InputError naming the file for one that is missing, not of its format,
     truncated or corrupted, or holds nothing the engine reads."""
     from ..core.formats import cad
-    progress = read_progress(path)
+    progress = file_progress(path)
     entities, report = cad.read(path, progress=progress)
     progress(1.0)
     if notes:
@@ -209,7 +210,9 @@ def write_entities(path, entities, units_from=None):
         exchange.write(path, entities)
         return len(entities)
     units = cad.units_of(units_from) if units_from is not None else None
-    count, report = cad.write(path, entities, units)
+    progress = file_progress(path, "writing")
+    count, report = cad.write(path, entities, units, progress)
+    progress(1.0)
     for line in report:
         note(f"{path}: {line}")
     return count

@@ -19,7 +19,7 @@ from bpy_extras.io_utils import ExportHelper
 
 from ..core.errors import InputError
 from ..core.formats import cad
-from .common import metres_per_blender_unit, reconvert_changed
+from .common import Progress, metres_per_blender_unit, reconvert_changed
 from .export_json import selected_entities
 
 # (identifier, label, description): the units every CAD writer has (cad.WRITTEN_UNITS)
@@ -73,7 +73,8 @@ class OFFSET_INSPECTOR_OT_export_cad(bpy.types.Operator, ExportHelper):
                                  "objects) to export their exact data")
             entities = [cad.scaled(e, factor, units=units, unit_scale=metres,
                                    scale_to_scene=None) for e in entities]
-            count, report = cad.write(self.filepath, entities, units)
+            with Progress(context) as progress:
+                count, report = cad.write(self.filepath, entities, units, progress.update)
         except InputError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}

@@ -129,13 +129,14 @@ def units_of(entities: Sequence[object]) -> str | None:
     return found[0] if found else None
 
 
-def write(path: str | os.PathLike, entities: Sequence[object],
-          units: str | None = None) -> tuple[int, list[str]]:
+def write(path: str | os.PathLike, entities: Sequence[object], units: str | None = None,
+          progress: Callable[[float], None] | None = None) -> tuple[int, list[str]]:
     """Write the entities a CAD format holds to the file at `path` through the writer of its
     suffix (core.formats.rhino / iges / step `write(path, entities, units)`; `units` defaults
     to units_of(entities)). Returns (entities written, report lines): each kind not written,
     its count and why (Skipped), the untrimmed triangular patches converted (TENSOR_NOTE), and
-    the writer's notes. InputError when nothing can be written, before the file is made."""
+    the writer's notes. InputError when nothing can be written, before the file is made.
+    `progress(fraction)` as the writer goes."""
     path = pathlib.Path(os.fspath(path))
     found = format_of(path)
     if found is None:
@@ -158,7 +159,8 @@ def write(path: str | os.PathLike, entities: Sequence[object],
         reasons = f" ({'; '.join(skipped.report())})" if skipped.counts else ""
         raise InputError(f"{path}: nothing to write as {name}{reasons}")
     try:
-        notes = writer.write(path, kept, units if units is not None else units_of(entities))
+        notes = writer.write(path, kept, units if units is not None else units_of(entities),
+                             progress=progress)
     except ImportError as err:
         raise InputError(f"{path}: writing {name} files needs the Python package "
                          f"{err.name or err} (pip install it, or use the extension's bundled "

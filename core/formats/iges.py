@@ -679,7 +679,8 @@ def _delimited(fields: list[str]) -> list[str]:
 
 
 def dumps(entities: Sequence[BSplineSurface | BSplineCurve], units: str | None,
-          name: str = "model.igs") -> tuple[str, list[str]]:
+          name: str = "model.igs", progress: Callable[[float], None] | None = None
+          ) -> tuple[str, list[str]]:
     """(IGES 5.3 text, notes) of surfaces (128; trimmed ones as 144) and curves (126). Units:
     an engine unit name IGES has (UNIT_FLAGS) or None: metres, said in the notes."""
     notes = []
@@ -689,13 +690,15 @@ def dumps(entities: Sequence[BSplineSurface | BSplineCurve], units: str | None,
     if units not in UNIT_FLAGS:
         raise InputError(f"IGES has no unit {units!r} (its units: {', '.join(UNIT_FLAGS)})")
     directory = _Directory()
-    for entity in entities:
+    for index, entity in enumerate(entities):
         if isinstance(entity, BSplineCurve):
             directory.add(126, curve_parameters(entity))
         elif getattr(entity, "trims", None):
             directory.trimmed_surface(entity)
         else:
             directory.add(128, surface_parameters(entity))
+        if progress is not None:
+            progress((index + 1) / len(entities))
     flag = UNIT_FLAGS[units]
     largest = max((float(np.abs(e.points).max()) for e in entities), default=1.0)
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%d.%H%M%S")
@@ -730,9 +733,10 @@ not_written = spline_problem  # why IGES does not take an entity (cad.write asks
 
 
 def write(path: str | os.PathLike, entities: Sequence[BSplineSurface | BSplineCurve],
-          units: str | None) -> list[str]:
-    """The IGES file of `dumps` at `path` (written whole or not at all); returns its notes."""
+          units: str | None, progress: Callable[[float], None] | None = None) -> list[str]:
+    """The IGES file of `dumps` at `path` (written whole or not at all); returns its notes.
+    `progress(fraction)` as the entities are written."""
     from .exchange import write_atomic
-    text, notes = dumps(entities, units, os.path.basename(os.fspath(path)))
+    text, notes = dumps(entities, units, os.path.basename(os.fspath(path)), progress)
     write_atomic(path, text)
     return notes

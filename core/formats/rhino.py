@@ -332,12 +332,13 @@ not_written = spline_problem  # why .3dm does not take an entity (cad.write asks
 
 
 def write(path: str | os.PathLike,
-          entities: Sequence[BSplineSurface | BSplineCurve], units: str | None) -> list[str]:
+          entities: Sequence[BSplineSurface | BSplineCurve], units: str | None,
+          progress: Callable[[float], None] | None = None) -> list[str]:
     """A .3dm file (OpenNURBS archive version 8) of BSplineSurfaces (NurbsSurface objects; a
     trimmed one with its loops as 2-D curves on TRIM_LAYER: TRIMS_NOTE, recorded in the file's
     user text) and BSplineCurves (NurbsCurve objects; 2-D ones at z = 0); `units` an engine
     unit name (UNITS) or None (no unit system). Written whole or not at all; returns its notes
-    (the trims' layer, when there are trims)."""
+    (the trims' layer, when there are trims). `progress(fraction)` as the entities are added."""
     import rhino3dm
     from .exchange import atomic_path
     if units is not None and units not in UNIT_SYSTEMS:
@@ -347,7 +348,9 @@ def write(path: str | os.PathLike,
     system = UNIT_SYSTEMS[units] if units is not None else "None"
     model.Settings.ModelUnitSystem = getattr(rhino3dm.UnitSystem, system)
     trim_layer = None
-    for entity in entities:
+    for index, entity in enumerate(entities):
+        if progress is not None:
+            progress(index / len(entities))
         if isinstance(entity, BSplineCurve):
             model.Objects.AddCurve(nurbs_curve(rhino3dm, entity),
                                    _attributes(rhino3dm, entity))

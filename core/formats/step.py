@@ -744,8 +744,8 @@ def not_written(entity: object) -> str | None:
     return spline_problem(entity)
 
 
-def dumps(surfaces: list[BSplineSurface], units: str | None,
-          name: str = "model.stp") -> tuple[str, list[str]]:
+def dumps(surfaces: list[BSplineSurface], units: str | None, name: str = "model.stp",
+          progress: Callable[[float], None] | None = None) -> tuple[str, list[str]]:
     """(Part 21 text, notes) of an AP214 (automotive_design) file: one product whose
     MANIFOLD_SURFACE_SHAPE_REPRESENTATION holds a SHELL_BASED_SURFACE_MODEL with an OPEN_SHELL
     per face (face_instances). Units: an engine unit name of PREFIX_NAMES / CONVERTED, or
@@ -781,7 +781,11 @@ def dumps(surfaces: list[BSplineSurface], units: str | None,
                      f"{solid})) REPRESENTATION_CONTEXT('3D','') )")
     plane = data.add("( GEOMETRIC_REPRESENTATION_CONTEXT(2) PARAMETRIC_REPRESENTATION_CONTEXT()"
                      " REPRESENTATION_CONTEXT('2D SPACE','') )")
-    shells = [data.add(f"OPEN_SHELL('',({face_instances(data, s, plane)}))") for s in surfaces]
+    shells = []
+    for index, surface in enumerate(surfaces):  # a face's exact edge curves: the long part
+        shells.append(data.add(f"OPEN_SHELL('',({face_instances(data, surface, plane)}))"))
+        if progress is not None:
+            progress((index + 1) / len(surfaces))
     model = data.add(f"SHELL_BASED_SURFACE_MODEL('',{_list(shells)})")
     origin = data.add(f"AXIS2_PLACEMENT_3D('',{data.point((0, 0, 0))},"
                       f"{data.direction((0, 0, 1))},{data.direction((1, 0, 0))})")
@@ -797,10 +801,11 @@ def dumps(surfaces: list[BSplineSurface], units: str | None,
     return "\n".join(head + body + ["ENDSEC;", END]) + "\n", notes
 
 
-def write(path: str | os.PathLike, surfaces: list[BSplineSurface],
-          units: str | None) -> list[str]:
-    """The STEP file of `dumps` at `path` (written whole or not at all); returns its notes."""
+def write(path: str | os.PathLike, surfaces: list[BSplineSurface], units: str | None,
+          progress: Callable[[float], None] | None = None) -> list[str]:
+    """The STEP file of `dumps` at `path` (written whole or not at all); returns its notes.
+    `progress(fraction)` as the faces are written."""
     from .exchange import write_atomic
-    text, notes = dumps(surfaces, units, os.path.basename(os.fspath(path)))
+    text, notes = dumps(surfaces, units, os.path.basename(os.fspath(path)), progress)
     write_atomic(path, text)
     return notes

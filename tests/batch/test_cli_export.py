@@ -5,6 +5,8 @@ hold (trimmed triangular Bezier pieces, curves in STEP) is a counted note on std
 untrimmed triangles (the exact method's spline) are written exactly as degenerate tensor
 patches, trimmed offsets keep their loops in IGES and STEP; a file with nothing to write is
 refused in one line and not made."""
+import os
+
 import numpy as np
 import pytest
 
@@ -43,6 +45,20 @@ def test_convert_writes_the_format_of_the_output_suffix(tmp_path, teapot_json, s
     for written, back in zip(patches, read):
         assert_same_spline(written, back)
         assert back.meta["units"] == "in"
+
+
+@pytest.mark.parametrize("suffix", [".3dm", ".igs", ".stp"])
+def test_a_long_write_prints_a_progress_line_per_tenth(tmp_path, teapot_json, suffix):
+    """(OFFSET_INSPECTOR_PROGRESS_AFTER=0: every run counts as long.) The writer's own progress
+    (one call per entity) reaches stderr as at most one line per tenth, the last at 100 %."""
+    path, _ = teapot_json
+    out = tmp_path / f"teapot{suffix}"
+    env = dict(os.environ, OFFSET_INSPECTOR_PROGRESS_AFTER="0")
+    result = run_command("convert", path, "-o", out, env=env)
+    assert result.returncode == 0, result.stderr
+    writing = [line for line in result.stderr.splitlines()
+               if line.startswith(f"{NOTE}progress: writing teapot{suffix}")]
+    assert 5 <= len(writing) <= 11 and writing[-1].split("(")[1].startswith("100 %")
 
 
 def test_what_a_format_cannot_hold_is_a_counted_note(tmp_path):
