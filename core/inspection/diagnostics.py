@@ -632,22 +632,33 @@ def base_of(result: Entity, bases: Mapping[str, Entity]) -> Entity:
                      f"(meta source {names!r} not found)")
 
 
-def folded_area(vertices: Points, triangles: Indices, cusp: Values,
+def marked_area(vertices: Points, triangles: Indices, marked: Mask,
                 inside: Mask | None = None) -> tuple[float, float]:
-    """(area where the offset folds, total area) of a triangle mesh with a cusp indicator per
-    vertex (d * kappa >= 1: folded): each triangle weighted by the fraction of its corners
-    with cusp >= 1, and (inside: a per-vertex trim mask) by the fraction inside the trim."""
+    """(marked area, total area) of a triangle mesh with a mask per vertex: each triangle
+    weighted by the fraction of its corners marked, and (inside: a per-vertex trim mask) by
+    the fraction inside the trim."""
     a, b, c = (vertices[triangles[:, i]] for i in range(3))
     area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=-1)
     if inside is not None:
         area = area * np.mean(np.asarray(inside, bool)[triangles], axis=1)
-    folded = np.mean(np.asarray(cusp)[triangles] >= 1.0, axis=1)
-    return float(np.sum(area * folded)), float(np.sum(area))
+    share = np.mean(np.asarray(marked, bool)[triangles], axis=1)
+    return float(np.sum(area * share)), float(np.sum(area))
+
+
+def folded_area(vertices: Points, triangles: Indices, cusp: Values,
+                inside: Mask | None = None) -> tuple[float, float]:
+    """(area where the offset folds, total area): marked_area of the vertices with a cusp
+    indicator d * kappa >= 1 (folded)."""
+    return marked_area(vertices, triangles, np.asarray(cusp) >= 1.0, inside)
+
+
+def triangles_of(mesh: tessellate.Tessellation) -> Indices:
+    """The mesh's faces as triangles (quads split in two)."""
+    faces = mesh.faces
+    return faces if faces.shape[1] == 3 else tessellate.quads_to_triangles(faces, mesh.patch)[0]
 
 
 def cusp_area(inspection: Inspection, cusp: Values) -> tuple[float, float]:
     """folded_area of an inspection mesh (quads split in two triangles), inside its trims."""
-    faces = inspection.mesh.faces
-    tris = (faces if faces.shape[1] == 3
-            else np.concatenate([faces[:, [0, 1, 2]], faces[:, [0, 2, 3]]]))
-    return folded_area(inspection.mesh.vertices, tris, cusp, inspection.mesh.inside)
+    return folded_area(inspection.mesh.vertices, triangles_of(inspection.mesh), cusp,
+                       inspection.mesh.inside)

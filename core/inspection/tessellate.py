@@ -21,6 +21,7 @@ from ..splines import basis
 from ..splines.bspline import BSplineSurface
 from ..splines.triangular import TriangularBezier
 from . import trimmed_mesh
+from ..geometry.surface_distance import grid_quads  # the one grid's quads (also tests')
 from ..splines.types import Indices, Knots, Parameters
 
 
@@ -66,14 +67,6 @@ def sample_parameters(knots: Knots, degree: int,
     params = np.append(params, breaks[-1])
     cell_span = np.repeat(np.arange(len(breaks) - 1), resolution)
     return params, cell_span, len(breaks) - 1
-
-
-def grid_quads(rows: int, cols: int) -> Indices:
-    """Quads of a rows x cols vertex grid (vertex index r * cols + c), counter-clockwise in
-    (row, col): (r, c), (r+1, c), (r+1, c+1), (r, c+1). Cell order r * (cols - 1) + c."""
-    r, c = np.meshgrid(np.arange(rows - 1), np.arange(cols - 1), indexing="ij")
-    a = (r * cols + c).ravel()
-    return np.column_stack([a, a + cols, a + cols + 1, a + 1])
 
 
 def quads_to_triangles(faces: Indices, patch: Indices) -> tuple[Indices, Indices]:
