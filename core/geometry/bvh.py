@@ -137,11 +137,14 @@ class TriangleTree:
         """The tree positions where the nodes of a level start, and the end: k count // 2^l."""
         return (np.arange(2 ** level + 1) * count) // 2 ** level
 
-    def nearest(self, points: ArrayLike, bound: float | None = None) -> Nearest:
-        """The nearest mesh point to each point (m, 3), looked for within `bound` (None: any
-        distance; a point with nothing as near gets distance inf and triangle -1)."""
+    def nearest(self, points: ArrayLike, bound: float | ArrayLike | None = None) -> Nearest:
+        """The nearest mesh point to each point (m, 3), looked for within `bound` (one length
+        or one per point; None: any distance; a point with nothing as near gets distance inf
+        and triangle -1)."""
         points = np.asarray(points, float).reshape(-1, 3)
-        parts = [self._nearest_chunk(points[i:i + CHUNK], bound)
+        bounds = np.full(len(points), np.inf) if bound is None else np.broadcast_to(
+            np.asarray(bound, float), (len(points),))
+        parts = [self._nearest_chunk(points[i:i + CHUNK], bounds[i:i + CHUNK])
                  for i in range(0, len(points), CHUNK)]
         if not parts:
             return Nearest(np.zeros(0), np.zeros(0, int), np.zeros((0, 3)), np.zeros((0, 3)))
@@ -193,9 +196,7 @@ class TriangleTree:
 
     def _nearest_chunk(self, points, bound):
         m = len(points)
-        best = self._descent_bound(points)
-        if bound is not None:
-            best = np.minimum(best, float(bound) ** 2)
+        best = np.minimum(self._descent_bound(points), bound ** 2)
         pair_point, pair_node = np.arange(m), np.zeros(m, dtype=int)
         for level in range(self.depth + 1):
             keep = self._box_gaps(level, pair_node, points[pair_point]) <= best[pair_point] * SLACK

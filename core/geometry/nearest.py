@@ -104,7 +104,7 @@ def footpoints(surface: Surface | PerPoint, points: ArrayLike, start: ArrayLike 
     tolerance of it), or started close to the foot."""
     points = np.asarray(points, float)
     distance = float(distance)
-    lo, hi = _parameter_box(surface)
+    lo, hi = parameter_box(surface)
     closed = closed_directions(surface)
     uv = _seed(surface, points, lo, hi, distance) if start is None else np.array(start, float)
     active = np.arange(len(points))
@@ -190,7 +190,9 @@ def _solve(a, b, c, grad_u, grad_v):
     return np.stack([(c * grad_u - b * grad_v) / det, (a * grad_v - b * grad_u) / det], axis=-1)
 
 
-def _parameter_box(surface):
+def parameter_box(surface: Surface | PerPoint) -> tuple[Parameters, Parameters]:
+    """(lowest, highest) (u, v) of the surface's parameters: its domain, the unit square
+    holding a triangular patch's triangle."""
     if surface.kind == "triangular_bezier":
         return np.zeros(2), np.ones(2)
     (u0, u1), (v0, v1) = surface.domain

@@ -18,7 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import bvh, nearest
-from ..splines.types import ArrayLike, Indices, Parameters, Points, Values
+from ..splines.types import ArrayLike, Indices, Mask, Parameters, Points, Values
+
+NUDGE = 1e-3  # share of the way from the nearest mesh point to its triangle's centroid (u, v)
 
 
 def grid_quads(rows: int, cols: int) -> Indices:
@@ -39,7 +41,8 @@ class SurfaceMesh:
     owner: Indices
 
 
-def grid_mesh(surfaces: Sequence, lines: Sequence[tuple[Parameters, Parameters]]) -> SurfaceMesh:
+def grid_mesh(surfaces: Sequence[nearest.Surface],
+              lines: Sequence[tuple[Parameters, Parameters]]) -> SurfaceMesh:
     """The SurfaceMesh of B-spline surfaces sampled on the grids lines[i] = (us, vs): two
     triangles per grid cell."""
     parts, offset = [], 0
@@ -51,6 +54,41 @@ def grid_mesh(surfaces: Sequence, lines: Sequence[tuple[Parameters, Parameters]]
                       np.full(len(uv), index)))
         offset += len(uv)
     return SurfaceMesh(*(np.concatenate(field) for field in zip(*parts)))
+
+
+CRITICAL = 1e-6  # |cos| of the angle between the residual and a tangent: normal to the surface
+
+
+def critical(surface: nearest.Surface, points: Points, feet: Parameters) -> Mask:
+    """Whether each foot is a critical point of the distance from its point: the residual
+    S - P normal to S_u and S_v (|cos| <= CRITICAL) in each direction where the foot is inside
+    the domain (or the direction is closed); on a domain edge, the residual pointing so that
+    moving inwards gets no nearer. Where a tangent vanishes (a pole: every direction leads
+    inwards) the residual must lie along the limit normal; a vanishing residual asks nothing."""
+    ders = surface.derivatives(feet[:, 0], feet[:, 1], 1)
+    residual = ders[0, 0] - points
+    lo, hi = nearest.parameter_box(surface)
+    closed = nearest.closed_directions(surface)
+    length = np.linalg.norm(residual, axis=-1)
+    tangents = (ders[1, 0], ders[0, 1])
+    speeds = [np.linalg.norm(t, axis=-1) for t in tangents]
+    scale = max(float(np.max(speeds[0], initial=0.0)), float(np.max(speeds[1], initial=0.0)))
+    pole = (speeds[0] <= 1e-9 * scale) | (speeds[1] <= 1e-9 * scale)
+    ok = np.ones(len(points), dtype=bool)
+    for direction, (tangent, speed) in enumerate(zip(tangents, speeds)):
+        size = length * speed
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cosine = np.where(size > 0, np.einsum("mi,mi->m", residual, tangent) / size, 0.0)
+        t = feet[:, direction]
+        at_lo = (t <= lo[direction]) & ~closed[direction]
+        at_hi = (t >= hi[direction]) & ~closed[direction]
+        ok &= np.where(at_lo, cosine >= -CRITICAL, np.where(at_hi, cosine <= CRITICAL,
+                                                             np.abs(cosine) <= CRITICAL))
+    if np.any(pole):
+        normals = surface.normals(feet[pole, 0], feet[pole, 1])[0]
+        across = np.linalg.norm(np.cross(residual[pole], normals), axis=-1)
+        ok[pole] = across <= CRITICAL * length[pole]
+    return ok
 
 
 @dataclass(frozen=True)
@@ -65,30 +103,69 @@ class Distances:
 
 class SurfaceDistance:
     """Distances from points to the exact surfaces `surfaces` through their SurfaceMesh `mesh`
-    (the module's docstring)."""
+    (the module's docstring). The mesh lies within `sag` of its surfaces (the largest distance
+    between a triangle's centroid and the surface point at its centroid's (u, v), twice: the
+    chord error of a smooth surface is largest inside its triangles, about there), so the
+    surface nearest to a point is among those whose mesh comes within twice that of the
+    nearest mesh point: each of them is refined (one tree per surface besides the whole's)."""
 
-    def __init__(self, surfaces: Sequence, mesh: SurfaceMesh) -> None:
+    def __init__(self, surfaces: Sequence[nearest.Surface], mesh: SurfaceMesh) -> None:
         self.surfaces = list(surfaces)
         self.mesh = mesh
         self.tree = bvh.TriangleTree(mesh.vertices, mesh.triangles)
+        owner = mesh.owner[mesh.triangles[:, 0]]
+        self.triangles_of = [np.flatnonzero(owner == index) for index in range(len(surfaces))]
+        self.trees = [bvh.TriangleTree(mesh.vertices, mesh.triangles[mine]) if len(mine)
+                      else None for mine in self.triangles_of]
+        self.sag = 2.0 * max((self._chord_error(index) for index in range(len(surfaces))),
+                             default=0.0)
+
+    def _chord_error(self, index):
+        """The largest centroid-to-surface distance of the triangles of surface `index`."""
+        corners = self.mesh.triangles[self.triangles_of[index]]
+        if not len(corners):
+            return 0.0
+        uv = self.mesh.uv[corners].mean(axis=1)
+        exact = self.surfaces[index].derivatives(uv[:, 0], uv[:, 1], 0)[0, 0]
+        return float(np.max(np.linalg.norm(exact - self.mesh.vertices[corners].mean(axis=1),
+                                           axis=-1)))
+
+    @staticmethod
+    def _refined(surface, points, start):
+        """nearest.distances from the starts; where the foot found is no critical point of
+        the distance (a start in the wrong fan of a pole's triangles: the mesh's nearest
+        point is the pole, whose (u, v) says nothing of v), again from nearest's own seed grid,
+        the nearer foot kept."""
+        gaps, feet = nearest.distances(surface, points, start)
+        again = np.flatnonzero(~critical(surface, points, feet))
+        if len(again):
+            second, second_feet = nearest.distances(surface, points[again], None)
+            better = second < gaps[again]
+            gaps[again[better]], feet[again[better]] = second[better], second_feet[better]
+        return gaps, feet
 
     def distances(self, points: ArrayLike, bound: float | None = None) -> Distances:
         """The Distances of the points (m, 3); `bound`: the nearest mesh point is looked for
         within it only (a point with none gets inf)."""
         points = np.asarray(points, float).reshape(-1, 3)
-        found = self.tree.nearest(points, bound)
-        hit = found.triangle >= 0
-        corners = self.mesh.triangles[found.triangle[hit]]           # (k, 3) vertex indices
-        start = np.einsum("kc,kcp->kp", found.weights[hit], self.mesh.uv[corners])
-        owner = self.mesh.owner[corners[:, 0]]
+        reach = self.tree.nearest(points, bound).distance + self.sag
         distance = np.full(len(points), np.inf)
         surface = np.full(len(points), -1)
         uv = np.full((len(points), 2), np.nan)
-        where = np.flatnonzero(hit)
-        for index in np.unique(owner):                              # one Newton per surface
-            mine = owner == index
-            gaps, feet = nearest.distances(self.surfaces[index], points[where[mine]],
-                                           start[mine])
-            distance[where[mine]], uv[where[mine]] = gaps, feet
-            surface[where[mine]] = index
+        near = np.flatnonzero(np.isfinite(reach))
+        for index, tree in enumerate(self.trees):                 # one Newton per surface
+            if tree is None or not len(near):
+                continue
+            found = tree.nearest(points[near], reach[near])
+            hit = found.triangle >= 0
+            where = near[hit]
+            corners = self.mesh.triangles[self.triangles_of[index][found.triangle[hit]]]
+            # (a start nudged off the triangle's corners and edges: at a pole, S_v = 0 on the
+            # domain's edge stops Newton, as nearest's seed grid knows)
+            weights = (1.0 - NUDGE) * found.weights[hit] + NUDGE / 3.0
+            start = np.einsum("kc,kcp->kp", weights, self.mesh.uv[corners])
+            gaps, feet = self._refined(self.surfaces[index], points[where], start)
+            better = gaps < distance[where]
+            distance[where[better]], uv[where[better]] = gaps[better], feet[better]
+            surface[where[better]] = index
         return Distances(distance, surface, uv)
