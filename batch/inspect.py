@@ -42,6 +42,9 @@ object's own inspection mesh:
   elber's certified_radial_bound (the paper's radial measure) and, where some spans have no
   certificate, sampled_spans and sampled_bound (the distance sampled there: not certified);
   and flags);
+- offsets only: loops {count, area, measure}: where the offset is not the true offset, its
+  vertices closer than |d| - tolerance (the run's) to the base, every surface of the file
+  (core.inspection.loops: area as measure says, count the connected loops; oi_loop in the PLY);
 - timings: diagnostics, joins (and offset) in seconds.
 
 render IN --distance D --diagnostic NAME[,NAME] --out DIR [--engine workbench|cycles] [--views]:
@@ -86,7 +89,7 @@ import numpy as np
 from ..bridge import result_groups
 from ..core import methods, offset
 from ..core.formats import exchange
-from ..core.inspection import diagnostics, scales
+from ..core.inspection import diagnostics, loops, scales
 from ..core.methods.satoh.pair import DEFAULT_ANGLE_DEG
 from ..core.splines.bspline import DEFAULT_RELATIVE_TOLERANCE, default_tolerance
 from ..core.errors import InputError
@@ -268,12 +271,15 @@ def pair_runs(surfaces, distance, tolerance, runs, progress=None):
                                 f"{'; '.join(dict.fromkeys(reasons))}")
 
 
-def inspect_group(groups, role, distance, bases=None, method=None, progress=None):
+def inspect_group(groups, role, distance, bases=None, method=None, progress=None, loop_base=None,
+                  tolerance=None):
     """One record per object (a bridge.result_groups.Group: a base surface, one offset, or the
     exact method's pieces of one surface): {name, role, method, entities, meta, inspection,
     values}: the per-surface diagnostics of its role (bases: curvature, cusp, zebra, draft;
-    offsets: offset error), and gap / crease along the common boundaries of all the groups'
-    surfaces. progress: a batch.progress.Progress, or None."""
+    offsets: offset error, and with loop_base (core.inspection.loops.base_distance of every
+    base surface of the run) the loops at the run's tolerance: oi_loop and record["loops"]),
+    and gap / crease along the common boundaries of all the groups' surfaces. progress: a
+    batch.progress.Progress, or None."""
     title = "base surfaces" if role == "base" else f"{method} offsets"
     step = (lambda fraction, message="": None) if progress is None else progress.stage(
         f"diagnostics of the {title}", len(groups))
@@ -286,9 +292,13 @@ def inspect_group(groups, role, distance, bases=None, method=None, progress=None
         for name in (BASE_DIAGNOSTICS if role == "base" else ("OFFSET_ERROR",)):
             values.update(diagnostics.inspect(name, inspection, distance=distance, bases=bases,
                                               view=ZEBRA_VIEW, axis=ZEBRA_AXIS))
+        found = None
+        if loop_base is not None:
+            found = loops.loops(inspection, loop_base, tolerance)
+            values["oi_loop"] = found.flagged
         records.append({"name": group.name, "role": role, "method": method,
                         "entities": group.entities, "meta": group.meta,
-                        "inspection": inspection, "values": values,
+                        "inspection": inspection, "values": values, "loops": found,
                         "seconds": time.perf_counter() - start})
     step(1.0, f"{len(groups)} done; joins next")
     start = time.perf_counter()
@@ -339,6 +349,9 @@ def inspect_file(path, distance, settings=None, need_offsets=None, progress=None
         raise InputError(f"{need_offsets} (every method refused: "
                          f"{'; '.join({**runs.refused, **runs.skipped}.values())})")
     bases = {s.name: s for s in surfaces}
+    # the loops' base: every surface of the file (two faces of one part interfere too)
+    loop_base = loops.base_distance(surfaces) if runs.results else None
+    tolerance = settings.tolerance_for(surfaces)
     records = inspect_group([result_groups.Group(s.name, [s], meta=dict(s.meta))
                              for s in surfaces], "base", distance, progress=progress)
     counts = {}
@@ -354,7 +367,8 @@ def inspect_file(path, distance, settings=None, need_offsets=None, progress=None
             every += groups
             if groups:
                 records += inspect_group(groups, "offset", distance, bases, method,
-                                         progress if len(made) == 1 else None)
+                                         progress if len(made) == 1 else None, loop_base,
+                                         tolerance)
         counts[method] = result_counts(every)
     for record in records:
         record["figures"] = figures(record)
@@ -421,6 +435,7 @@ def figures(record):
                                                    result_groups.TRIANGLES, "grid")
                         if key in meta})
         out["method_figures"] = {k: meta[k] for k in METHOD_FIGURES if k in meta}
+        out["loops"] = record["loops"].figures()
         out["timings"]["offset"] = meta.get("seconds")
     return out
 

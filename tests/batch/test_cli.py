@@ -202,3 +202,42 @@ def test_convert_refuses_files_it_cannot_use(blends, tmp_path):
                    "truncated.blend", "cannot open")
     assert_refused(run("convert", nurbs, "-o", tmp_path / "missing" / "o.json", home=tmp_path),
                    "cannot write")
+
+
+def test_diagnose_reports_the_global_loop_of_two_faces_facing_each_other(tmp_path):
+    # issue 13: two parallel faces 0.3 apart (normals facing), offset toward each other by 0.2
+    # > 0.3 / 2: each offset is looped where the OTHER face comes nearer than 0.2 (its own is
+    # exactly 0.2 away); the report counts one loop per offset, the PLY carries oi_loop
+    pytest.importorskip("trimesh")
+    import trimesh
+    from offset_inspector.core.splines.bspline import BSplineSurface
+
+    def face(x0, x1, z, up, name):
+        ys = [0.0, 1.0] if up else [1.0, 0.0]
+        return BSplineSurface((1, 1), ([0, 0, 1, 1], [0, 0, 1, 1]),
+                              [[[x, y, z] for y in ys] for x in (x0, x1)], name=name)
+    source = tmp_path / "faces.json"
+    exchange.write(source, [face(0.0, 2.0, 0.0, True, "lower"), face(1.0, 3.0, 0.3, False,
+                                                                      "upper")])
+    out = tmp_path / "out"
+    result = run("diagnose", source, "--distance", "0.2", "--out", out, "--methods", "elber")
+    assert result.returncode == 0, result.stderr
+    report = json.loads((out / "report.json").read_text())
+    offsets = [o for o in report["objects"] if o["role"] == "offset"]
+    assert len(offsets) == 2 and all("loops" not in o for o in report["objects"]
+                                     if o["role"] == "base")
+    tolerance = report["settings"]["tolerance"]
+    for figures in offsets:
+        loops = figures["loops"]
+        assert loops["count"] == 1 and "share of its corners" in loops["measure"]
+        # the looped part: the 1 x 1 facing the other face and a band where the other face's
+        # edge is nearer than 0.2: x within sqrt(0.2^2 - 0.1^2) of it (to a mesh cell)
+        band = np.sqrt(0.2 ** 2 - (0.1 + tolerance) ** 2)
+        assert 1.0 + 0.9 * band < loops["area"] < 1.0 + band + 0.1
+        mesh = trimesh.load(out / figures["mesh"], file_type="ply", process=False)
+        vertex = mesh.metadata["_ply_raw"]["vertex"]["data"]
+        looped = vertex["oi_loop"].astype(bool)
+        x = np.asarray(mesh.vertices)[:, 0]
+        facing = (x >= 1.0) & (x <= 2.0)
+        assert looped[facing].all() and not looped[(x < 1.0 - band - 1e-9)
+                                                   | (x > 2.0 + band + 1e-9)].any()

@@ -102,6 +102,10 @@ def test_diagnose_writes_meshes_and_the_report(inputs, tmp_path):
                     "oi_draft_deg"} <= names
         else:
             assert np.isclose(vertex["oi_offset_error"].max(), figures["max_offset_error"])
+            # the loops counted are the PLY's oi_loop vertices (none: no area, no loop)
+            looped = int(vertex["oi_loop"].astype(bool).sum())
+            assert (looped == 0) == (figures["loops"]["count"] == 0) \
+                == (figures["loops"]["area"] == 0.0)
         assert vertex["oi_gap"].max() == pytest.approx(figures["gap"])
         for name in names - {"x", "y", "z", "nx", "ny", "nz"}:
             assert np.all(np.isfinite(vertex[name].astype(float))), name
@@ -134,6 +138,11 @@ def test_report_cusp_figures_of_torus_offsets_are_their_own(tmp_path, ratio):
         assert f["surface_area"] == pytest.approx(4 * np.pi ** 2 * major * radius, rel=0.01)
         assert f["max_cusp"] == pytest.approx(ratio, rel=1e-9)
         assert f["cusp_area"] == (f["surface_area"] if ratio > 1 else 0.0)
+        if method is not None:  # issue 13: past the tube radius all of it is a loop (the
+            # offset tube lies 2 r - |d| < |d| from the torus), before it none
+            assert f["loops"]["count"] == (1 if ratio > 1 else 0)
+            assert f["loops"]["area"] == pytest.approx(f["surface_area"] if ratio > 1 else 0.0,
+                                                       rel=1e-12)
 
 
 def test_report_areas_of_flat_and_spherical_offsets(tmp_path):

@@ -14,7 +14,7 @@ from offset_inspector.batch import cli, inspect
 from offset_inspector.bridge import result_groups
 from offset_inspector.core import offset
 from offset_inspector.core.formats import exchange
-from offset_inspector.core.inspection import diagnostics, scales
+from offset_inspector.core.inspection import diagnostics, loops, scales
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 DOC = (ROOT / "docs" / "DESIGN.md").read_text(encoding="utf-8")
@@ -257,6 +257,12 @@ def test_report_json_keys_are_batch_inspect_s():
                          {"figures", "report", "bound_figures", "result_counts", "diagnose"})
     keys |= set(inspect.METHOD_FIGURES) | {result_groups.PIECES, result_groups.TRIANGLES}
     assert keys <= ticked(text), keys - ticked(text)
+
+
+def test_report_loops_fields_are_the_loops_figures():
+    """An offset's `loops` in report.json is core.inspection.loops.Loops.figures()."""
+    figures = loops.Loops(flagged=[], distance=[], count=0, area=0.0).figures()
+    assert {"loops"} | set(figures) <= ticked(section("### report.json"))
 
 
 # ---------------------------------------------------------------- exchange format
