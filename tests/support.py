@@ -293,3 +293,27 @@ def occ_read_faces(path, reader_class):
         faces += 1
         explorer.Next()
     return faces, BRepCheck_Analyzer(shape).IsValid()
+
+
+# ---------------------------------------------------------------- shapes whose offsets loop
+
+def flat_patch(x0, x1, z, facing_up, name):
+    """A flat B-spline patch: the rectangle [x0, x1] x [0, 1] at height z, its normal S_u x S_v
+    up or down."""
+    ys = [0.0, 1.0] if facing_up else [1.0, 0.0]
+    points = [[[x, y, z] for y in ys] for x in (x0, x1)]
+    return BSplineSurface((1, 1), ([0, 0, 1, 1], [0, 0, 1, 1]), points, name=name)
+
+
+def wavy_sheet(crests, amplitude, length=1.0):
+    """A cubic B-spline sheet z ~ amplitude sin(2 pi crests x / length) over [0, length] x
+    [0, 0.3] (control points of the sine at the Greville abscissae), normal S_u x S_v up."""
+    count = 12 * crests + 4
+    knots = np.concatenate([[0] * 3, np.linspace(0, 1, count - 2), [1] * 3])
+    greville = np.array([knots[i + 1:i + 4].mean() for i in range(count)])
+    x = length * greville
+    z = amplitude * np.sin(2 * np.pi * crests * x / length)
+    points = np.zeros((count, 2, 3))
+    points[:, :, 0], points[:, :, 2] = x[:, None], z[:, None]
+    points[:, 1, 1] = 0.3
+    return BSplineSurface((3, 1), (knots, [0, 0, 1, 1]), points, name="wavy")

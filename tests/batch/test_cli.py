@@ -14,7 +14,7 @@ import pytest
 from offset_inspector.core.formats import exchange
 
 from ..conftest import ROOT
-from ..support import assert_refused, run_command
+from ..support import assert_refused, flat_patch, run_command
 
 HAS_BPY = subprocess.run([sys.executable, "-c", "import importlib.util as u; "
                           "exit(u.find_spec('bpy') is None)"]).returncode == 0
@@ -210,15 +210,9 @@ def test_diagnose_reports_the_global_loop_of_two_faces_facing_each_other(tmp_pat
     # exactly 0.2 away); the report counts one loop per offset, the PLY carries oi_loop
     pytest.importorskip("trimesh")
     import trimesh
-    from offset_inspector.core.splines.bspline import BSplineSurface
-
-    def face(x0, x1, z, up, name):
-        ys = [0.0, 1.0] if up else [1.0, 0.0]
-        return BSplineSurface((1, 1), ([0, 0, 1, 1], [0, 0, 1, 1]),
-                              [[[x, y, z] for y in ys] for x in (x0, x1)], name=name)
     source = tmp_path / "faces.json"
-    exchange.write(source, [face(0.0, 2.0, 0.0, True, "lower"), face(1.0, 3.0, 0.3, False,
-                                                                      "upper")])
+    exchange.write(source, [flat_patch(0.0, 2.0, 0.0, True, "lower"),
+                            flat_patch(1.0, 3.0, 0.3, False, "upper")])
     out = tmp_path / "out"
     result = run("diagnose", source, "--distance", "0.2", "--out", out, "--methods", "elber")
     assert result.returncode == 0, result.stderr

@@ -13,6 +13,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from .. import fitting
+from ...geometry import surface_distance
 from ...splines import basis, bezier, knot_ops
 from ...splines.bspline import BSplineCurve, BSplineSurface, default_tolerance
 from ...splines.entities import Entity
@@ -700,6 +701,51 @@ def _boxes(mask, breaks, reason):
     return boxes
 
 
+LOOP_SAMPLES_PER_DIRECTION = 96  # samples of the loop search over a result's domain (at
+                                 # least 2 a span)
+
+
+def loop_regions(problems: Sequence[Problem], results: Sequence[BSplineSurface],
+                 tolerances: Sequence[float]) -> list[list[dict]]:
+    """Per surface result, the parameter boxes where its exact offset S + d N is not the true
+    offset (issue 13; the surface analogue of Sec. 4's local and global loops of curves):
+    closer than |d| - tolerance to the base, every surface of the call (a local loop where it
+    folds, a global one where another part, or another face, comes nearer). Sampled on a grid over the result's spans (LOOP_SAMPLES_PER_DIRECTION a
+    direction, at least 2 a span, ends included), the distance from
+    core.geometry.surface_distance (the bases sampled on their own knot spans alike, a
+    bounding-volume hierarchy refined by Newton); a grid cell is marked when one of its
+    corners is, the regions are the boxes of the connected marked cells (as fold_regions'
+    of spans), each with its count of `cells`."""
+    bases = [p.base for p in problems]  # clamped: their knots are their domains'
+    lines = [sample_parameters(_loop_breaks(b.knots), _loop_counts(b.knots)) for b in bases]
+    query = surface_distance.SurfaceDistance(bases, surface_distance.grid_mesh(bases, lines))
+    out = []
+    for problem, result, tolerance in zip(problems, results, tolerances):
+        breaks = _loop_breaks(result.knots)
+        counts = _loop_counts(result.knots)
+        nodes = sample_parameters(breaks, counts)
+        points, normals, _, _ = problem.frame(nodes)
+        d = np.abs(problem.distance_at(nodes))
+        offset = points + problem.distance_at(nodes)[..., None] * normals
+        reach = 2.0 * float(d.max(initial=0.0))
+        near = query.distances(offset.reshape(-1, 3), bound=reach).distance.reshape(d.shape)
+        looped = near < d - tolerance
+        cells = looped[:-1, :-1] | looped[1:, :-1] | looped[:-1, 1:] | looped[1:, 1:]
+        boxes = _boxes(cells, nodes, "closer than |d| to the base: not the true offset")
+        out.append([{**{k: v for k, v in box.items() if k != "spans"}, "cells": box["spans"]}
+                    for box in boxes])
+    return out
+
+
+def _loop_breaks(knots):
+    return [np.unique(k) for k in knots]
+
+
+def _loop_counts(knots):
+    spans = [len(np.unique(k)) - 1 for k in knots]
+    return [int(max(2, LOOP_SAMPLES_PER_DIRECTION // n)) for n in spans]
+
+
 def _best_run(runs, tolerance):
     """The fit whose last step meets the tolerance with fewer control points (else the one
     with the smaller bound)."""
@@ -895,7 +941,7 @@ def offset_entities(entities: Sequence[Entity], distance: float, tolerance: floa
     if not np.isfinite(distance):
         raise InputError(f"elber: distance must be finite, got {distance!r}")
     fits = FITS if fit is None else (fit,)
-    results = []
+    results, surfaces = [], []
     for index, entity in enumerate(entities):
         if not isinstance(entity, (BSplineSurface, BSplineCurve)):
             raise InputError(f"{getattr(entity, 'name', entity)}: elber offsets B-spline "
@@ -914,10 +960,20 @@ def offset_entities(entities: Sequence[Entity], distance: float, tolerance: floa
                              _distance_meta(distance, distance_field))
         if tolerance is None:
             result.meta["tolerance_default"] = "1e-3 of the bounding-box diagonal"
+        if problem.surface:
+            surfaces.append((problem, result, own_tolerance))
         if problem.surface or trim is False:
             results.append(result)
         else:
             results.extend(_trim(entity, result, distance_field or float(distance)))
+    if surfaces:
+        if progress is not None:
+            progress(1.0, "elber: loop regions")
+        for (_, result, _), regions in zip(surfaces, loop_regions(*zip(*surfaces))):
+            result.meta["loop_regions"] = regions
+            if regions:
+                result.meta["flags"].append(f"not the true offset (closer than |d| to the "
+                                            f"base) in {len(regions)} region(s)")
     if progress is not None:
         progress(1.0, "elber: done")
     return results

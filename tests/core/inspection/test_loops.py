@@ -13,7 +13,8 @@ from offset_inspector.core import offset
 from offset_inspector.core.errors import InputError
 from offset_inspector.core.inspection import diagnostics, loops
 from offset_inspector.core.models import primitives
-from offset_inspector.core.splines.bspline import BSplineSurface
+
+from ...support import flat_patch, wavy_sheet
 
 TOLERANCE = 1e-4
 
@@ -58,13 +59,6 @@ def test_a_torus_is_looped_inward_past_its_tube_radius(distance, looped):
     assert np.allclose(found_loops.distance, expected, atol=2 * TOLERANCE)
 
 
-def flat_patch(x0, x1, z, facing_up, name):
-    """The rectangle [x0, x1] x [0, 1] at height z, its normal S_u x S_v up or down."""
-    ys = [0.0, 1.0] if facing_up else [1.0, 0.0]
-    points = [[[x, y, z] for y in ys] for x in (x0, x1)]
-    return BSplineSurface((1, 1), ([0, 0, 1, 1], [0, 0, 1, 1]), points, name=name)
-
-
 def distance_to_rectangle(points, x0, x1, z):
     """The exact distance from points to the rectangle [x0, x1] x [0, 1] at height z."""
     dx = np.maximum(np.maximum(x0 - points[:, 0], points[:, 0] - x1), 0.0)
@@ -94,20 +88,6 @@ def test_two_parallel_faces_loop_where_the_other_comes_nearer(distance):
             assert found_loops.flagged[facing].all()
         else:
             assert found_loops.count == 0 and not found_loops.flagged.any()
-
-
-def wavy_sheet(crests, amplitude, length=1.0):
-    """A cubic B-spline sheet z ~ amplitude sin(2 pi crests x / length) over [0, length] x
-    [0, 0.3] (control points of the sine at the Greville abscissae), normal S_u x S_v up."""
-    count = 12 * crests + 4
-    knots = np.concatenate([[0] * 3, np.linspace(0, 1, count - 2), [1] * 3])
-    greville = np.array([knots[i + 1:i + 4].mean() for i in range(count)])
-    x = length * greville
-    z = amplitude * np.sin(2 * np.pi * crests * x / length)
-    points = np.zeros((count, 2, 3))
-    points[:, :, 0], points[:, :, 2] = x[:, None], z[:, None]
-    points[:, 1, 1] = 0.3
-    return BSplineSurface((3, 1), (knots, [0, 0, 1, 1]), points, name="wavy")
 
 
 @pytest.mark.parametrize("crests", [2, 3])

@@ -16,7 +16,7 @@ from offset_inspector.core.errors import InputError
 from offset_inspector.core.formats.exchange import ScalarSpline
 
 from ....conftest import TEAPOT
-from ....support import planar_cross
+from ....support import flat_patch, planar_cross, wavy_sheet
 
 
 def diagonal(entity):
@@ -75,8 +75,9 @@ def check_certificate(base, result, distance_of, tolerance):
     assert meta["certified_radial_bound"] <= bound * (1 + 1e-12) + 1e-15
     assert bound <= tolerance
     assert meta["max_error"] <= bound * (1 + 1e-9) + 1e-13
-    # within the tolerance: the only flags allowed are folds
-    assert all("fold" in f or "flips" in f for f in meta["flags"]), meta["flags"]
+    # within the tolerance: the only flags allowed are folds and loops (S + d N's own)
+    assert all("fold" in f or "flips" in f or "not the true offset" in f
+               for f in meta["flags"]), meta["flags"]
     return bound
 
 
@@ -651,3 +652,37 @@ def test_a_net_too_long_for_the_interpolating_fit_is_offset_by_the_polygon_fit()
         elber.offset_entities([long], 0.05, None, fit="interpolate")
     assert elber._fits_for(long, elber.FITS) == ("polygon",)
     assert elber._fits_for(bicubic_sheet(), elber.FITS) == elber.FITS
+
+
+def test_loop_regions_say_where_the_offset_is_not_the_true_offset():
+    """Issue 13: meta loop_regions, the (u, v) boxes where S + d N comes nearer than |d| to
+    the base: all of a torus offset into its tube past the tube radius (the offset tube lies
+    2 r - |d| < |d| from it), none before; two faces facing each other 0.3 apart offset toward
+    each other by 0.2 loop where the OTHER face is nearer (a global loop fold_regions cannot
+    see); a wavy sheet past its curvature has one region per crest."""
+    torus = primitives.torus(2.0, 0.5)
+    (inside,) = elber.offset_entities([torus], -0.7, 1e-3)
+    (box,) = inside.meta["loop_regions"]
+    assert box["u"] == [0.0, 1.0] and box["v"] == [0.0, 1.0]
+    assert any("not the true offset" in flag for flag in inside.meta["flags"])
+    (before,) = elber.offset_entities([torus], -0.3, 1e-3)
+    assert before.meta["loop_regions"] == [] and before.meta["flags"] == []
+    lower, upper = flat_patch(0.0, 2.0, 0.0, True, "lower"), flat_patch(1.0, 3.0, 0.3, False,
+                                                                         "upper")
+    # beyond the facing part (x in [1, 2]) a band where the other face's edge is nearer than
+    # 0.2: x within sqrt(0.2^2 - 0.1^2) of it, half that in u (the faces are 2 long)
+    band = 0.5 * np.sqrt(0.2 ** 2 - 0.1 ** 2)
+    cell = 1.0 / elber.LOOP_SAMPLES_PER_DIRECTION
+    for result, expected in zip(elber.offset_entities([lower, upper], 0.2, 1e-4),
+                                ([0.5 - band, 1.0], [0.0, 0.5 + band])):
+        assert result.meta["fold_regions"] == []
+        (box,) = result.meta["loop_regions"]
+        assert box["u"] == pytest.approx(expected, abs=cell) and box["v"] == [0, 1]
+    # alone, each face is its offset's true offset's base: no loop
+    (alone,) = elber.offset_entities([lower], 0.2, 1e-4)
+    assert alone.meta["loop_regions"] == []
+    crests = 3
+    sheet = wavy_sheet(crests, 0.02)
+    distance = -1.6 / (0.02 * (2 * np.pi * crests) ** 2)  # d kappa = 1.6 at the crests
+    (wavy,) = elber.offset_entities([sheet], distance, 1e-4)
+    assert len(wavy.meta["loop_regions"]) == crests
