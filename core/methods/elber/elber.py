@@ -710,12 +710,12 @@ def loop_regions(problems: Sequence[Problem], results: Sequence[BSplineSurface],
     """Per surface result, the parameter boxes where its exact offset S + d N is not the true
     offset (issue 13; the surface analogue of Sec. 4's local and global loops of curves):
     closer than |d| - tolerance to the base, every surface of the call (a local loop where it
-    folds, a global one where another part, or another face, comes nearer). Sampled on a grid over the result's spans (LOOP_SAMPLES_PER_DIRECTION a
-    direction, at least 2 a span, ends included), the distance from
-    core.geometry.surface_distance (the bases sampled on their own knot spans alike, a
-    bounding-volume hierarchy refined by Newton); a grid cell is marked when one of its
-    corners is, the regions are the boxes of the connected marked cells (as fold_regions'
-    of spans), each with its count of `cells`."""
+    folds, a global one where another part, or another face, comes nearer). Sampled on a
+    grid over the result's spans (LOOP_SAMPLES_PER_DIRECTION a direction, at least 2 a span,
+    ends included), the distance from core.geometry.surface_distance (the bases sampled on
+    their own knot spans alike, a bounding-volume hierarchy refined by Newton); a grid cell is
+    marked when one of its corners is, the regions are the boxes of the connected marked
+    cells (as fold_regions' of spans), each with its count of `cells`."""
     bases = [p.base for p in problems]  # clamped: their knots are their domains'
     lines = [sample_parameters(_loop_breaks(b.knots), _loop_counts(b.knots)) for b in bases]
     query = surface_distance.SurfaceDistance(bases, surface_distance.grid_mesh(bases, lines))
