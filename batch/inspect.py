@@ -664,7 +664,8 @@ def render_pictures(out, pictures, diagnostic, views, engine, progress=None):
         for record, (mesh, values) in zip(group, shown_on):
             if len(mesh.mesh.faces) == 0:
                 continue  # nothing to draw (a patch trimmed away): in the figures only
-            attributes = dict(values, **{bridge.COLOR: scale.colours(values[shown])})
+            attributes = dict(values, **{bridge.COLOR: scale.colours(values[shown],
+                                                                     values.get(scales.LOOP))})
             objects.append(bridge.write_named(f"{record['name']} inspection", mesh,
                                               attributes, scale, zebra=zebra))
         place = worst_place(group, shown) if objects else None

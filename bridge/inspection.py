@@ -7,7 +7,9 @@ holding the
 float attributes of the diagnostic, `oi_degenerate` (BOOLEAN, POINT), `oi_normal` (FLOAT_VECTOR,
 POINT: the exact unit normals), `oi_patch` (INT, FACE) and `oi_color` (FLOAT_COLOR, POINT: the
 shown attribute on its core.inspection.scales.Scale, one for everything painted together),
-with the scale, its range and the shown attribute as custom properties of the mesh. A zebra
+with the scale, its range and the shown attribute as custom properties of the mesh. An offset
+result painted with CUSP or OFFSET_ERROR also gets `oi_loop` (BOOLEAN, POINT: its loops,
+core.inspection.loops), which its cusp map shows in the loop colour (the CUSP/LOOP legend). A zebra
 map also gets the per-pixel zebra material (bridge.zebra_shader: Material Preview, EEVEE and
 Cycles; oi_color is what Solid shading and Workbench show). Everything is computed
 for every object before the first object is touched (`plan` then `apply`), so an error changes
@@ -18,10 +20,11 @@ says when the source changed since, `stale_inspections` which of a scene's did.
 import bpy
 import numpy as np
 
-from ..core.inspection import diagnostics, scales
+from ..core.inspection import diagnostics, loops, scales
 from ..core.methods.satoh import pair
 from ..core.errors import InputError
 from ..core.offset import check_length_for_size
+from ..core.splines.bspline import default_tolerance
 from . import mesh_write, nurbs_read, zebra_shader
 
 SUFFIX = " inspection"
@@ -30,6 +33,7 @@ STATE_PROPERTY = "oi_source_state"  # on the inspection object: nurbs_read.sourc
 COLOR = "oi_color"
 RANGE_MIN, RANGE_MAX, ACTIVE = "oi_range_min", "oi_range_max", "oi_diagnostic"
 SCALE = "oi_scale"        # on the inspection mesh: its core.inspection.scales.Scale as JSON
+LOOP_DIAGNOSTICS = ("CUSP", "OFFSET_ERROR")  # painted on an offset result, they add its oi_loop
 
 
 def inspection_name(source):
@@ -100,7 +104,32 @@ def plan(groups, diagnostic, progress=None, zebra=None, **options):
             lambda fraction, name, i=index: progress((i + fraction) / len(groups), name))
         planned.append((source, inspection, diagnostics.inspect(diagnostic, inspection,
                                                                 progress=part, **options)))
+    if diagnostic in LOOP_DIAGNOSTICS:
+        add_loops(planned, options.get("bases") or {})
     return planned
+
+
+def has_loops(entities):
+    """Whether an object's entities are offset results at a constant distance (their loops
+    are looked for: core.inspection.loops)."""
+    return bool(entities) and all("method" in e.meta and "distance" in e.meta for e in entities)
+
+
+def add_loops(planned, bases):
+    """oi_loop (core.inspection.loops: closer than |d| - tolerance to the base, not the true
+    offset) into the values of every planned offset result, the base being every stored
+    surface of the file that is not an offset result itself, the tolerance the result's
+    own."""
+    offsets = [(inspection, values) for _, inspection, values in planned
+               if has_loops(inspection.entities)]
+    surfaces = diagnostics.surfaces_of(e for e in bases.values() if "method" not in e.meta)
+    if not offsets or not surfaces:
+        return
+    query = loops.base_distance(surfaces)
+    for inspection, values in offsets:
+        tolerance = max(float(e.meta.get("tolerance") or default_tolerance(e))
+                        for e in inspection.entities)
+        values[scales.LOOP] = loops.loops(inspection, query, tolerance).flagged
 
 
 def _split(groups, inspection, values):
@@ -134,7 +163,8 @@ def apply(planned, diagnostic, zebra=None):
     per-pixel material). Returns the objects."""
     scale = shared_scale(planned, diagnostic)
     return [write(source, inspection,
-                  dict(values, **{COLOR: scale.colours(values[scale.attribute])}), scale, zebra)
+                  dict(values, **{COLOR: scale.colours(values[scale.attribute],
+                                                       values.get(scales.LOOP))}), scale, zebra)
             for source, inspection, values in planned]
 
 

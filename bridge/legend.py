@@ -14,6 +14,7 @@ import math
 import bpy
 import numpy as np
 
+from ..core.inspection import scales
 from . import mesh_write
 from .render import world_bounding_corners
 
@@ -32,6 +33,7 @@ BAR_X, BAR_Y = (-0.55, 0.55), (-0.845, -0.765)
 ENDS_Y = 0.5 * (BAR_Y[0] + BAR_Y[1])
 ENDS_GAP = 0.02           # between the bar's ends and their values
 SWATCH_X = (-0.42, -0.35)  # the swatch of the values beyond the tolerance, on the note line
+LOOP_RAISE = 0.045        # with a LOOP entry: the note line this much higher, the loop's on NOTE_Y
 TEXT_SIZE = 0.07
 ROW = 0.09                # a text row's height, for the panel's top edge
 
@@ -143,21 +145,30 @@ def panel(overlay, first, caption=None):
 def draw_scale(overlay, scale, caption=None):
     """The legend of a Scale: [caption,] its title (the measure; "log" where log), the bar from
     lo (or "<= floor") to hi with its end values beside it, and one line below: the swatch of
-    the values beyond the tolerance with their count, or how many values the scale clamped."""
+    the values beyond the tolerance with their count, or how many values the scale clamped;
+    a scale with a LOOP entry (an offset's cusp map with its loops) adds the loop colour's
+    swatch and words on a line of their own below."""
     texts = scale.legend_texts()
     first = len(overlay.objects)
     overlay.text(texts["title"], 0.0, TITLE_Y)
     overlay.bar(scale.colours(scale.bar(BAR_STEPS + 1)), *BAR_X, *BAR_Y)
     overlay.text(texts["low"], BAR_X[0] - ENDS_GAP, ENDS_Y, align='RIGHT')
     overlay.text(texts["high"], BAR_X[1] + ENDS_GAP, ENDS_Y, align='LEFT')
+    note_y = NOTE_Y + (LOOP_RAISE if texts["loop"] else 0.0)  # the loop's line: NOTE_Y
     if texts["over"]:
-        overlay.box(scale.over_color, *SWATCH_X, NOTE_Y - 0.5 * TEXT_SIZE,
-                    NOTE_Y + 0.5 * TEXT_SIZE)
-        overlay.text(texts["over"], SWATCH_X[1] + ENDS_GAP, NOTE_Y, align='LEFT')
+        swatch(overlay, scale.over_color, texts["over"], note_y)
     elif texts["clamped"]:
-        overlay.text(texts["clamped"], 0.0, NOTE_Y)
+        overlay.text(texts["clamped"], 0.0, note_y)
+    if texts["loop"]:
+        swatch(overlay, scales.LOOP_COLOR, texts["loop"], NOTE_Y)
     panel(overlay, first, caption)
     return overlay.objects
+
+
+def swatch(overlay, colour, text, y):
+    """A colour box at SWATCH_X with its words beside it, on the line at height y."""
+    overlay.box(colour, *SWATCH_X, y - 0.5 * TEXT_SIZE, y + 0.5 * TEXT_SIZE)
+    overlay.text(text, SWATCH_X[1] + ENDS_GAP, y, align='LEFT')
 
 
 def draw_swatches(overlay, title, items, caption=None):

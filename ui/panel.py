@@ -45,7 +45,8 @@ def painted_mesh(obj):
 def legend(obj):
     """{object, attribute, lo, hi, texts (core.inspection.scales.Scale.legend_texts: what the
     pictures' legends say), colors (LEGEND_STOPS, 3) sRGB along the bar, over (sRGB of the
-    values beyond the tolerance, or None)} of the scale painted for `obj`; None when nothing
+    values beyond the tolerance, or None), loop (sRGB of the loop vertices of an offset's cusp
+    map, or None)} of the scale painted for `obj`; None when nothing
     is painted for it, or it was painted before its scale was kept (paint again)."""
     painted = painted_mesh(obj)
     text = None if painted is None else painted.data.get(SCALE)
@@ -56,10 +57,11 @@ def legend(obj):
     except (ValueError, TypeError):
         return None
     over = None if scale.over_color is None else linear_to_srgb(scale.over_color[:3])
+    loop = None if scale.looped is None else linear_to_srgb(scales.LOOP_COLOR[:3])
     return {"object": painted.name, "attribute": scale.attribute, "lo": scale.lo,
             "hi": scale.hi, "texts": scale.legend_texts(),
             "colors": linear_to_srgb(scale.colours(scale.bar(LEGEND_STOPS))[:, :3]),
-            "over": over}
+            "over": over, "loop": loop}
 
 
 def shell_figures(obj):
@@ -227,6 +229,8 @@ def draw_diagnostics(box, settings, active, scene):
         color_row(box, [shown["over"]], "over", [texts["over"]])
     elif texts["clamped"]:
         box.label(text=texts["clamped"], icon='INFO')
+    if shown["loop"] is not None:
+        color_row(box, [shown["loop"]], "loop", [texts["loop"]])
 
 
 def draw_shell(box, settings, active):

@@ -9,13 +9,15 @@ every legend (bridge.legend draws `Scale.legend_texts`).
   [1 - CUSP_HALF_RANGE[1], 1 + CUSP_HALF_RANGE[1]];
 - curvatures: diverging about 0 on the robust range +-percentile(|v|, CURVATURE_PERCENTILE),
   the outliers beyond clamped and counted;
-- draft: diverging about 0 on +-max |v|; zebra: black and white stripes on [0, 1].
+- draft: diverging about 0 on +-max |v|; zebra: black and white stripes on [0, 1];
+- loops (oi_loop, core.inspection.loops): over the cusp map of an offset, its loop vertices
+  in LOOP_COLOR with a LOOP entry in the legend (CUSP/LOOP).
 """
 from __future__ import annotations
 
 import json
 from collections.abc import Iterable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -29,6 +31,12 @@ from ..splines.types import Array, ArrayLike, Mask, Values
 # linear RGBA of values beyond a tolerance: a saturated red, a hue the sequential map (viridis:
 # violet - blue - green - yellow) never takes
 OVER_COLOR = tuple(float(c) for c in color_map.srgb_to_linear((0.89, 0.10, 0.11))) + (1.0,)
+# linear RGBA of the vertices on a loop of an offset (core.inspection.loops: closer than |d| to
+# the base, not on the true offset), painted over the cusp map: a green the diverging map
+# (blue - grey - red) never takes
+LOOP_COLOR = tuple(float(c) for c in color_map.srgb_to_linear((0.10, 0.75, 0.20))) + (1.0,)
+LOOP = "oi_loop"   # the mask attribute the LOOP entry shows
+LOOP_SHOWN_ON = ("oi_cusp",)  # the scales whose pictures show the loops (CUSP/LOOP)
 STRIPES = np.array([(0.02, 0.02, 0.02), (0.98, 0.98, 0.98)])  # sRGB stops of the zebra map
 # Crease floor: CREASE_DECADES below the angle tolerance, and never below CREASE_NOISE_DEG.
 # Four decades are what a nine-stop bar tells apart; 1e-6 degrees (1.7e-8 rad, about the square
@@ -78,6 +86,7 @@ class Scale:
     over_color: tuple | None = None
     below: int = 0
     above: int = 0
+    looped: int | None = None   # vertices on a loop shown in LOOP_COLOR (None: no LOOP entry)
 
     def position(self, values: ArrayLike) -> Array:
         """Where values sit on the bar, in [0, 1] (NaN stays NaN)."""
@@ -95,13 +104,16 @@ class Scale:
                             np.where(values <= self.centre, below, above))
         return color_map.normalise(values, self.lo, self.hi)
 
-    def colours(self, values: ArrayLike) -> Array:
-        """Linear RGBA (..., 4) of the values on this scale."""
+    def colours(self, values: ArrayLike, loop: ArrayLike | None = None) -> Array:
+        """Linear RGBA (..., 4) of the values on this scale; with `loop` (a mask like the
+        values, oi_loop) on a scale with a LOOP entry, the loop vertices in LOOP_COLOR."""
         values = np.asarray(values, dtype=float)
         table = {"diverging": "diverging", "stripes": STRIPES}.get(self.kind, "sequential")
         rgba = color_map.apply(self.position(values), 0.0, 1.0, table)
         if self.over_color is not None:
             rgba[values > self.hi] = self.over_color
+        if loop is not None and self.looped is not None:
+            rgba[np.asarray(loop, bool)] = LOOP_COLOR
         return rgba
 
     def bar(self, count: int) -> Values:
@@ -111,8 +123,8 @@ class Scale:
         return np.linspace(self.lo, self.hi, count)
 
     def legend_texts(self) -> dict[str, str | None]:
-        """{title, low, high, over, clamped}: the legend's words (over and clamped None where
-        there is nothing to say)."""
+        """{title, low, high, over, clamped, loop}: the legend's words (over, clamped and loop
+        None where there is nothing to say)."""
         low = f"<= {self.floor:.3g}" if self.kind == "log" else f"{self.lo:.3g}"
         title = self.label + (f", log scale from {self.floor:.3g}" if self.kind == "log" else "")
         anchor = "angle tolerance" if self.attribute == "oi_crease_deg" else "tolerance"
@@ -121,14 +133,16 @@ class Scale:
         clamped = None
         if self.over_color is None and (self.below or self.above):
             clamped = f"clamped: {self.below} below {self.lo:.3g}, {self.above} above {self.hi:.3g}"
+        loop = None if self.looped is None else (
+            f"loop: nearer than |d| to the base, not the true offset ({self.looped})")
         return {"title": title, "low": low, "high": f"{self.hi:.3g}", "over": over,
-                "clamped": clamped}
+                "clamped": clamped, "loop": loop}
 
     def summary(self) -> str:
         """The legend in one line (index.html's captions)."""
         texts = self.legend_texts()
         return "; ".join(t for t in (texts["title"], f"{texts['low']} to {texts['high']}",
-                                     texts["over"], texts["clamped"]) if t)
+                                     texts["over"], texts["clamped"], texts["loop"]) if t)
 
     def to_json(self) -> str:
         return json.dumps(asdict(self))
@@ -156,10 +170,19 @@ def crease_floor(angle_tolerance_deg: float) -> float:
 
 
 def scale_of(attribute: str, values: ArrayLike, tolerance: float | None = None,
-             angle_tolerance_deg: float | None = None) -> Scale:
+             angle_tolerance_deg: float | None = None, loop: ArrayLike | None = None) -> Scale:
     """The Scale of an attribute for these values (the ones that count: inside the trims, every
     picture sharing the scale), anchored to `tolerance` (offset error, gap) or
-    `angle_tolerance_deg` (crease); InputError when the anchor it needs is not positive."""
+    `angle_tolerance_deg` (crease); InputError when the anchor it needs is not positive. With
+    `loop` (oi_loop of the same vertices) a scale of LOOP_SHOWN_ON gets its LOOP entry (the
+    count of loop vertices)."""
+    scale = _scale_of(attribute, values, tolerance, angle_tolerance_deg)
+    if loop is not None and attribute in LOOP_SHOWN_ON:
+        scale = replace(scale, looped=int(np.count_nonzero(np.asarray(loop, bool))))
+    return scale
+
+
+def _scale_of(attribute, values, tolerance, angle_tolerance_deg):
     if attribute not in MEASURES:
         raise InputError(f"no colour scale for '{attribute}' (known: {', '.join(MEASURES)})")
     kind, label = MEASURES[attribute]
@@ -225,14 +248,16 @@ def shared_scale(attribute: str, parts: Iterable[tuple[Sequence[Entity], dict]],
                  default_angle_deg: float) -> Scale:
     """The one Scale of `attribute` over several painted parts [(entities, {attribute:
     values})]: made from every part's vertices that count (diagnostics.counted), anchored to
-    tolerances_of all their entities. Objects painted together, and the pictures of one
-    diagnostic in one index.html, share it."""
+    tolerances_of all their entities; with a LOOP entry (scale_of) when some part holds
+    oi_loop. Objects painted together, and the pictures of one diagnostic in one index.html,
+    share it."""
     parts = list(parts)
     tolerance, angle = tolerances_of([e for entities, _ in parts for e in entities],
                                      default_angle_deg)
     values = [np.asarray(v[attribute], dtype=float)[counted(v)] for _, v in parts]
+    looped = [np.asarray(v[LOOP], bool)[counted(v)] for _, v in parts if LOOP in v]
     return scale_of(attribute, np.concatenate(values) if values else np.zeros(0), tolerance,
-                    angle)
+                    angle, np.concatenate(looped) if looped else None)
 
 
 def tolerances_of(entities: Sequence[Entity],

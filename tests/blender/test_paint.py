@@ -326,3 +326,49 @@ def test_crease_and_gap_between_two_selected_objects(bpy, addon):
     assert np.isclose(gap.max(), 0.01, atol=1e-6) and np.count_nonzero(gap) == on_edge.sum()
     (crease, _), = painted('CREASE', objects[:1]).values()
     assert np.all(crease == 0)
+
+
+def test_loops_of_blender_s_sphere_and_torus_offsets_in_their_cusp_maps(bpy, sphere):
+    """Issue 13 on Blender's own primitives: an offset result painted (CUSP) gets oi_loop, its
+    vertices closer than |d| - tolerance to the base (every stored surface of the file); its
+    cusp map shows them in the loop colour with a LOOP entry in the legend. Blender's sphere
+    (radius 2, inward normals) offset inwards by 3 > 2 is all loop, outwards by 0.5 none; its
+    torus offset into the tube past the tube radius all loop, away from it none."""
+    from offset_inspector.bridge import nurbs_read
+    from offset_inspector.core.inspection import scales
+
+    def painted_loops(source, distance):
+        bpy.ops.object.select_all(action='DESELECT')
+        source.select_set(True)
+        bpy.context.view_layer.objects.active = source
+        assert bpy.ops.offset_inspector.offset(method='ELBER', distance=distance,
+                                               tolerance=1e-4) == {'FINISHED'}
+        result = bpy.context.object
+        assert bpy.ops.offset_inspector.paint(diagnostic='CUSP') == {'FINISHED'}
+        mesh = bpy.data.objects[f"{result.name} inspection"].data
+        kind, looped = attribute(mesh, "oi_loop")
+        assert kind == ("BOOLEAN", "POINT")
+        scale = scales.Scale.from_json(mesh["oi_scale"])
+        assert scale.looped == int(looped.sum())
+        assert f"({int(looped.sum())})" in scale.legend_texts()["loop"]
+        colours = attribute(mesh, "oi_color")[1]
+        shown = np.all(np.isclose(colours, scales.LOOP_COLOR, atol=1e-6), axis=1)
+        assert np.array_equal(shown, looped)
+        return looped, nurbs_read.load(result)[0]
+
+    inward, _ = painted_loops(sphere, 3.0)   # inward normals: d > 0 shrinks it
+    assert inward.all()
+    outward, _ = painted_loops(sphere, -0.5)
+    assert not outward.any()
+    bpy.ops.surface.primitive_nurbs_surface_torus_add(location=(6.0, 0.0, 0.0))
+    torus = bpy.context.object
+    bpy.ops.offset_inspector.convert()
+    (entity,) = nurbs_read.load(torus)
+    (u0, u1), (v0, v1) = entity.domain
+    points = entity.evaluate(np.linspace(u0, u1, 41), np.linspace(v0, v1, 41), grid=True)
+    radial = np.hypot(*(points.reshape(-1, 3) - np.array(torus.location))[:, :2].T)
+    minor = 0.5 * (radial.max() - radial.min())  # the tube radius
+    found = [painted_loops(torus, sign * 1.4 * minor)[0] for sign in (1.0, -1.0)]
+    # one side is into the tube: all of it nearer than |d| (2 r - |d|); the other none
+    assert sorted((bool(f.all()), bool(f.any())) for f in found) == [(False, False),
+                                                                       (True, True)]

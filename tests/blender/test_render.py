@@ -207,6 +207,48 @@ def test_values_beyond_the_tolerance_show_in_the_one_colour_with_their_swatch(sc
     assert np.allclose(bar_row[left], scale.colours([0.0])[0, :3], atol=0.02)
 
 
+def test_a_cusp_map_with_loops_shows_them_and_their_legend_entry(scene, tmp_path):
+    """Issue 13: the CUSP/LOOP legend. A sphere whose upper half is flagged oi_loop: those
+    vertices in LOOP_COLOR (shaded), the others the cusp map's; the legend's loop line (on
+    NOTE_Y, the clamped note raised above it) has the loop colour's swatch and its words."""
+    from offset_inspector.bridge import inspection, legend
+    from offset_inspector.core.inspection import diagnostics, scales
+    from offset_inspector.core.models import primitives
+    from ..support import png_pixels
+    mesh = diagnostics.inspection_mesh([primitives.sphere(1.0, name="ball")])
+    cusp = np.full(len(mesh.mesh.vertices), 0.5)
+    looped = mesh.mesh.vertices[:, 2] > 0.0
+    scale = scales.scale_of("oi_cusp", cusp, loop=looped)
+    assert scale.looped == int(looped.sum())
+    obj = inspection.write_named("ball inspection", mesh, {
+        "oi_cusp": cusp, scales.LOOP: looped, inspection.COLOR: scale.colours(cusp, looped)},
+        scale)
+    picture = inspection.render_picture(tmp_path / "loops.png", scene, [obj], scale,
+                                        (0.0, -1.0, 0.0), "cycles", CYCLES_RESOLUTION,
+                                        samples=CYCLES_SAMPLES)
+    pixels = png_pixels(picture)
+    colour = linear(pixels)
+    ball = disc(scene, scene.camera, (0.0, 0.0, 0.0), 1.0, 0.7)
+    rows = np.arange(len(ball))[:, None] * np.ones(ball.shape[1])
+    middle = int(np.median(np.nonzero(ball)[0]))  # the equator's row: z > 0 above it
+    upper, lower = ball & (rows < middle - 3), ball & (rows > middle + 3)
+    assert upper.sum() > 100 and lower.sum() > 100
+    loop_hue = np.asarray(scales.LOOP_COLOR[:3]) / max(scales.LOOP_COLOR[:3])
+    upper_hue = colour[upper] / colour[upper].max(axis=1, keepdims=True)
+    assert np.allclose(np.median(upper_hue, axis=0), loop_hue, atol=0.08)
+    map_hue = scale.colours([0.5])[0, :3] / scale.colours([0.5])[0, :3].max()
+    lower_hue = colour[lower] / colour[lower].max(axis=1, keepdims=True)
+    assert np.allclose(np.median(lower_hue, axis=0), map_hue, atol=0.08)
+    column, row = frame_pixels(pixels)
+    x0, x1 = legend.SWATCH_X
+    swatch = colour[int(row(legend.NOTE_Y)), int(column(x0)) + 2:int(column(x1)) - 1]
+    assert np.allclose(swatch, scales.LOOP_COLOR[:3], atol=0.03)
+    half = 0.5 * legend.TEXT_SIZE
+    words = colour[int(row(legend.NOTE_Y + half)):int(row(legend.NOTE_Y - half)),
+                   int(column(x1)):int(column(0.55))]
+    assert light_letters(words) >= 20  # "loop: nearer than |d| to the base, ..."
+
+
 # ---------------------------------------------------------------- what differs between versions
 
 def png_colour_type(path):

@@ -178,3 +178,29 @@ def test_the_worst_value_ignores_nan_and_refuses_an_unknown_attribute():
     assert scales.worst_index("oi_gap", [np.nan]) is None
     with pytest.raises(InputError, match="no colour scale"):
         scales.worst_index("oi_nothing", [1.0])
+
+
+def test_the_cusp_scale_of_an_offset_with_loops_shows_them_in_the_loop_colour():
+    """Issue 13: the CUSP/LOOP legend: a cusp scale made with oi_loop counts the loop vertices
+    (those that count, inside the trims), paints them in LOOP_COLOR over the cusp map and says
+    so in its legend; without oi_loop, or on another attribute, there is no LOOP entry."""
+    cusp = np.array([0.2, 0.9, 1.4, 2.0, 0.5])
+    loop = np.array([False, False, True, True, True])
+    trimmed = np.array([False, False, False, False, True])  # the last: outside the trims
+    parts = [([], {"oi_cusp": cusp, scales.LOOP: loop, "oi_trimmed": trimmed})]
+    scale = scales.shared_scale("oi_cusp", parts, 1.0)
+    assert scale.looped == 2
+    rgba = scale.colours(cusp, loop)
+    np.testing.assert_array_equal(rgba[loop], np.tile(scales.LOOP_COLOR, (3, 1)))
+    np.testing.assert_array_equal(rgba[~loop], scale.colours(cusp[~loop]))
+    assert not np.any(np.all(np.isclose(scale.colours(np.linspace(-1, 3, 201)),
+                                        scales.LOOP_COLOR), axis=1))  # not a colour of the map
+    texts = scale.legend_texts()
+    assert texts["loop"].startswith("loop:") and "(2)" in texts["loop"]
+    assert texts["loop"] in scale.summary()
+    assert scales.Scale.from_json(scale.to_json()) == scale
+    plain = scales.shared_scale("oi_cusp", [([], {"oi_cusp": cusp})], 1.0)
+    assert plain.looped is None and plain.legend_texts()["loop"] is None
+    np.testing.assert_array_equal(plain.colours(cusp, loop), plain.colours(cusp))
+    error = scales.scale_of("oi_offset_error", cusp, tolerance=1.0, loop=loop)
+    assert error.looped is None
