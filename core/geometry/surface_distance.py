@@ -112,7 +112,8 @@ class SurfaceDistance:
     def __init__(self, surfaces: Sequence[nearest.Surface], mesh: SurfaceMesh) -> None:
         self.surfaces = list(surfaces)
         self.mesh = mesh
-        self.tree = bvh.TriangleTree(mesh.vertices, mesh.triangles)
+        self.tree = bvh.TriangleTree(mesh.vertices, mesh.triangles) if len(mesh.triangles) \
+            else None  # (surfaces trimmed away whole: nothing is near)
         owner = mesh.owner[mesh.triangles[:, 0]]
         self.triangles_of = [np.flatnonzero(owner == index) for index in range(len(surfaces))]
         self.trees = [bvh.TriangleTree(mesh.vertices, mesh.triangles[mine]) if len(mine)
@@ -146,9 +147,11 @@ class SurfaceDistance:
 
     def distances(self, points: ArrayLike, bound: float | None = None) -> Distances:
         """The Distances of the points (m, 3); `bound`: the nearest mesh point is looked for
-        within it only (a point with none gets inf)."""
+        within it only (a point with none gets inf, as every point of a mesh without
+        triangles)."""
         points = np.asarray(points, float).reshape(-1, 3)
-        reach = self.tree.nearest(points, bound).distance + self.sag
+        reach = np.full(len(points), np.inf) if self.tree is None else (
+            self.tree.nearest(points, bound).distance + self.sag)
         distance = np.full(len(points), np.inf)
         surface = np.full(len(points), -1)
         uv = np.full((len(points), 2), np.nan)

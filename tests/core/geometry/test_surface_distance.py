@@ -48,3 +48,12 @@ def test_grid_quads_wind_counter_clockwise_over_the_grid():
     quads = surface_distance.grid_quads(3, 4)
     assert quads.shape == (6, 4) and list(quads[0]) == [0, 4, 5, 1]
     assert np.array_equal(np.unique(quads), np.arange(12))
+
+
+def test_surfaces_with_no_triangle_are_near_nothing():
+    # a mesh of no triangle (a base trimmed away whole): every distance inf, no surface
+    sphere = primitives.sphere(1.0)
+    empty = surface_distance.SurfaceMesh(np.zeros((0, 3)), np.zeros((0, 3), int),
+                                         np.zeros((0, 2)), np.zeros(0, int))
+    found = surface_distance.SurfaceDistance([sphere], empty).distances(np.zeros((4, 3)))
+    assert np.all(np.isinf(found.distance)) and np.all(found.surface == -1)
