@@ -350,8 +350,8 @@ def inspect_file(path, distance, settings=None, need_offsets=None, progress=None
                          f"{'; '.join({**runs.refused, **runs.skipped}.values())})")
     bases = {s.name: s for s in surfaces}
     # the loops' base: every surface of the file (two faces of one part interfere too)
-    loop_base = loops.base_distance(surfaces) if runs.results else None
     tolerance = settings.tolerance_for(surfaces)
+    loop_base = loops.base_distance(surfaces, tolerance) if runs.results else None
     records = inspect_group([result_groups.Group(s.name, [s], meta=dict(s.meta))
                              for s in surfaces], "base", distance, progress=progress)
     counts = {}

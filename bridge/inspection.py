@@ -125,10 +125,10 @@ def add_loops(planned, bases):
     surfaces = diagnostics.surfaces_of(e for e in bases.values() if "method" not in e.meta)
     if not offsets or not surfaces:
         return
-    query = loops.base_distance(surfaces)
-    for inspection, values in offsets:
-        tolerance = max(float(e.meta.get("tolerance") or default_tolerance(e))
-                        for e in inspection.entities)
+    tolerances = [max(float(e.meta.get("tolerance") or default_tolerance(e))
+                      for e in inspection.entities) for inspection, _ in offsets]
+    query = loops.base_distance(surfaces, min(tolerances))
+    for (inspection, values), tolerance in zip(offsets, tolerances):
         values[scales.LOOP] = loops.loops(inspection, query, tolerance).flagged
 
 

@@ -137,14 +137,16 @@ class TriangleTree:
         """The tree positions where the nodes of a level start, and the end: k count // 2^l."""
         return (np.arange(2 ** level + 1) * count) // 2 ** level
 
-    def nearest(self, points: ArrayLike, bound: float | ArrayLike | None = None) -> Nearest:
+    def nearest(self, points: ArrayLike, bound: float | ArrayLike | None = None,
+                descend: bool = True) -> Nearest:
         """The nearest mesh point to each point (m, 3), looked for within `bound` (one length
         or one per point; None: any distance; a point with nothing as near gets distance inf
-        and triangle -1)."""
+        and triangle -1). descend=False skips the first descent's upper bound (_descent_bound):
+        for a bound already about the nearest distance (a second query near a first's)."""
         points = np.asarray(points, float).reshape(-1, 3)
         bounds = np.full(len(points), np.inf) if bound is None else np.broadcast_to(
             np.asarray(bound, float), (len(points),))
-        parts = [self._nearest_chunk(points[i:i + CHUNK], bounds[i:i + CHUNK])
+        parts = [self._nearest_chunk(points[i:i + CHUNK], bounds[i:i + CHUNK], descend)
                  for i in range(0, len(points), CHUNK)]
         if not parts:
             return Nearest(np.zeros(0), np.zeros(0, int), np.zeros((0, 3)), np.zeros((0, 3)))
@@ -194,9 +196,9 @@ class TriangleTree:
         np.minimum.at(best, pair_point, gap)
         return best
 
-    def _nearest_chunk(self, points, bound):
+    def _nearest_chunk(self, points, bound, descend):
         m = len(points)
-        best = np.minimum(self._descent_bound(points), bound ** 2)
+        best = np.minimum(self._descent_bound(points), bound ** 2) if descend else bound ** 2
         pair_point, pair_node = np.arange(m), np.zeros(m, dtype=int)
         for level in range(self.depth + 1):
             keep = self._box_gaps(level, pair_node, points[pair_point]) <= best[pair_point] * SLACK

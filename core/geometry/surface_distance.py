@@ -145,30 +145,52 @@ class SurfaceDistance:
             gaps[again[better]], feet[again[better]] = second[better], second_feet[better]
         return gaps, feet
 
-    def distances(self, points: ArrayLike, bound: float | None = None) -> Distances:
-        """The Distances of the points (m, 3); `bound`: the nearest mesh point is looked for
-        within it only (a point with none gets inf, as every point of a mesh without
-        triangles)."""
+    def distances(self, points: ArrayLike, bound: float | ArrayLike | None = None,
+                  below: float | ArrayLike | None = None) -> Distances:
+        """The Distances of the points (m, 3); `bound` (one or one per point): the nearest mesh
+        point is looked for within it only (a point with none gets inf, as every point of a
+        mesh without triangles). First on the surface of the nearest triangle of the whole
+        mesh, then on every other surface whose mesh comes within `sag` of that triangle,
+        except for the points found nearer than `below` already (one or one per point: then
+        the distance is an upper bound below it, all a caller asking "nearer than?" needs)."""
         points = np.asarray(points, float).reshape(-1, 3)
-        reach = np.full(len(points), np.inf) if self.tree is None else (
-            self.tree.nearest(points, bound).distance + self.sag)
         distance = np.full(len(points), np.inf)
         surface = np.full(len(points), -1)
         uv = np.full((len(points), 2), np.nan)
-        near = np.flatnonzero(np.isfinite(reach))
-        for index, tree in enumerate(self.trees):                 # one Newton per surface
+        if self.tree is None:
+            return Distances(distance, surface, uv)
+        found = self.tree.nearest(points, bound)
+        hit = np.flatnonzero(found.triangle >= 0)
+        corners = self.mesh.triangles[found.triangle[hit]]
+        first = self.mesh.owner[corners[:, 0]]
+        for index in np.unique(first):                 # one Newton per surface
+            mine = first == index
+            self._refine(index, hit[mine], corners[mine], found.weights[hit[mine]], points,
+                         distance, surface, uv)
+        reach = found.distance + self.sag
+        rest = hit if below is None else hit[distance[hit] >= np.broadcast_to(
+            np.asarray(below, float), (len(points),))[hit]]
+        for index, tree in enumerate(self.trees):
+            near = rest[surface[rest] != index]
             if tree is None or not len(near):
                 continue
-            found = tree.nearest(points[near], reach[near])
-            hit = found.triangle >= 0
-            where = near[hit]
-            corners = self.mesh.triangles[self.triangles_of[index][found.triangle[hit]]]
-            # (a start nudged off the triangle's corners and edges: at a pole, S_v = 0 on the
-            # domain's edge stops Newton, as nearest's seed grid knows)
-            weights = (1.0 - NUDGE) * found.weights[hit] + NUDGE / 3.0
-            start = np.einsum("kc,kcp->kp", weights, self.mesh.uv[corners])
-            gaps, feet = self._refined(self.surfaces[index], points[where], start)
-            better = gaps < distance[where]
-            distance[where[better]], uv[where[better]] = gaps[better], feet[better]
-            surface[where[better]] = index
+            other = tree.nearest(points[near], reach[near], descend=False)
+            inside = other.triangle >= 0
+            self._refine(index, near[inside],
+                         self.mesh.triangles[self.triangles_of[index][other.triangle[inside]]],
+                         other.weights[inside], points, distance, surface, uv)
         return Distances(distance, surface, uv)
+
+    def _refine(self, index, where, corners, weights, points, distance, surface, uv):
+        """Newton on surface `index` for the points `where` from the (u, v) at the weights on
+        their triangles' corners; kept where nearer than found so far."""
+        if not len(where):
+            return
+        # (a start nudged off the triangle's corners and edges: at a pole, S_v = 0 on the
+        # domain's edge stops Newton, as nearest's seed grid knows)
+        weights = (1.0 - NUDGE) * weights + NUDGE / 3.0
+        start = np.einsum("kc,kcp->kp", weights, self.mesh.uv[corners])
+        gaps, feet = self._refined(self.surfaces[index], points[where], start)
+        better = gaps < distance[where]
+        distance[where[better]], uv[where[better]] = gaps[better], feet[better]
+        surface[where[better]] = index

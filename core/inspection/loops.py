@@ -31,14 +31,15 @@ from ..splines.types import Indices, Mask, Points, Values
 MEASURE = ("area of the offset's mesh closer than |d| - tolerance to the base: each triangle's "
            "area times the share of its corners on a loop, inside the trims")
 BASE_RESOLUTION = 8   # samples per knot span of the bases' tessellation (the search's mesh)
-SEARCH_REACH = 2.0    # mesh points farther than this many |d| are not looked for (the
-                      # tessellation lies far closer than |d| to its surface)
+MAX_BASE_RESOLUTION = 48  # ... at most, where its chord error asks for more
+SAG_SHARE = 0.25      # ... its chord error at most this share of the tolerance
 
 
 @dataclass(frozen=True)
 class Loops:
     """The loops of one offset result's mesh: flagged (V,) `oi_loop`, distance (V,) from each
-    vertex to the base (inf beyond SEARCH_REACH |d|), count, area (MEASURE)."""
+    vertex to the base (inf where it is surely beyond |d| - tolerance: loop_mask), count, area
+    (MEASURE)."""
     flagged: Mask
     distance: Values
     count: int
@@ -50,10 +51,23 @@ class Loops:
         return {"count": self.count, "area": self.area, "measure": self.measure}
 
 
-def base_distance(bases: Sequence[diagnostics.Surface],
+def base_distance(bases: Sequence[diagnostics.Surface], tolerance: float | None = None,
                   resolution: int = BASE_RESOLUTION) -> SurfaceDistance:
-    """The distance query to every base surface of a run (their inspection tessellation at
-    `resolution` samples per knot span)."""
+    """The distance query to every base surface of a run: their inspection tessellation at
+    `resolution` samples per knot span, finer where its chord error (SurfaceDistance.sag)
+    exceeds SAG_SHARE of the tolerance (the error falls as the square of the step: once, to
+    at most MAX_BASE_RESOLUTION), so that the points of the true offset, |d| from the base,
+    are known not to be nearer than |d| - tolerance from the tree alone (loop_mask)."""
+    query = _base_query(bases, resolution)
+    if tolerance is not None and query.sag > SAG_SHARE * tolerance:
+        finer = min(MAX_BASE_RESOLUTION,
+                    int(np.ceil(resolution * np.sqrt(query.sag / (SAG_SHARE * tolerance)))))
+        if finer > resolution:
+            query = _base_query(bases, finer)
+    return query
+
+
+def _base_query(bases, resolution):
     inspection = diagnostics.inspection_mesh(bases, resolution)
     mesh = inspection.mesh
     return SurfaceDistance(inspection.entities, SurfaceMesh(
@@ -73,10 +87,14 @@ def distances_of(inspection: diagnostics.Inspection) -> Values:
 
 def loop_mask(points: Points, base: SurfaceDistance, distance: float | Values,
               tolerance: float) -> tuple[Mask, Values]:
-    """(which points lie closer than |d| - tolerance to the base, their distances to it)."""
-    distance = np.abs(np.asarray(distance, float))
-    found = base.distances(points, bound=SEARCH_REACH * float(np.max(distance, initial=0.0)))
-    return found.distance < distance - tolerance, found.distance
+    """(which points lie closer than |d| - tolerance to the base, their distances to it: inf
+    where no mesh point lies within |d| - tolerance + base.sag, so that the exact distance is
+    beyond |d| - tolerance: not looked for, neither by the tree nor by Newton; on a loop, an
+    upper bound below the threshold where the first surface tried is near enough)."""
+    threshold = np.broadcast_to(np.abs(np.asarray(distance, float)) - tolerance,
+                                (len(points),))
+    found = base.distances(points, bound=np.maximum(threshold + base.sag, 0.0), below=threshold)
+    return found.distance < threshold, found.distance
 
 
 def components(flagged: Mask, triangles: Indices, weld: Indices) -> int:

@@ -701,7 +701,7 @@ def _boxes(mask, breaks, reason):
     return boxes
 
 
-LOOP_SAMPLES_PER_DIRECTION = 96  # samples of the loop search over a result's domain (at
+LOOP_SAMPLES_PER_DIRECTION = 48  # samples of the loop search over a result's domain (at
                                  # least 2 a span)
 
 
@@ -725,11 +725,14 @@ def loop_regions(problems: Sequence[Problem], results: Sequence[BSplineSurface],
         counts = _loop_counts(result.knots)
         nodes = sample_parameters(breaks, counts)
         points, normals, _, _ = problem.frame(nodes)
-        d = np.abs(problem.distance_at(nodes))
-        offset = points + problem.distance_at(nodes)[..., None] * normals
-        reach = 2.0 * float(d.max(initial=0.0))
-        near = query.distances(offset.reshape(-1, 3), bound=reach).distance.reshape(d.shape)
-        looped = near < d - tolerance
+        d = problem.distance_at(nodes)
+        offset = points + d[..., None] * normals
+        threshold = np.abs(d) - tolerance
+        # no mesh point within the threshold + the mesh's chord error: surely not nearer
+        reach = np.maximum(threshold + query.sag, 0.0).ravel()
+        near = query.distances(offset.reshape(-1, 3), bound=reach,
+                               below=threshold.ravel()).distance.reshape(d.shape)
+        looped = near < threshold
         cells = looped[:-1, :-1] | looped[1:, :-1] | looped[:-1, 1:] | looped[1:, 1:]
         boxes = _boxes(cells, nodes, "closer than |d| to the base: not the true offset")
         out.append([{**{k: v for k, v in box.items() if k != "spans"}, "cells": box["spans"]}

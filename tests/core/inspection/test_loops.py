@@ -46,7 +46,8 @@ def test_a_sphere_offset_inward_past_its_radius_is_all_loop_outward_none(radius)
     assert np.allclose(inward.distance, 0.6 * radius, atol=TOLERANCE)
     (_, _, outward), = found([primitives.sphere(radius)], 0.5 * radius)
     assert not outward.flagged.any() and outward.count == 0 and outward.area == 0.0
-    assert np.allclose(outward.distance, 0.5 * radius, atol=TOLERANCE)
+    # (a distance is inf where surely beyond |d| - tol: not looked for)
+    assert np.all(outward.distance >= 0.5 * radius - TOLERANCE)
 
 
 @pytest.mark.parametrize("distance, looped", [(-0.7, True), (-0.3, False), (0.4, False)])
@@ -55,8 +56,10 @@ def test_a_torus_is_looped_inward_past_its_tube_radius(distance, looped):
     (_, _, found_loops), = found([primitives.torus(major, minor)], distance)
     assert found_loops.flagged.all() if looped else not found_loops.flagged.any()
     assert found_loops.count == (1 if looped else 0)
-    expected = 2 * minor - abs(distance) if looped else abs(distance)
-    assert np.allclose(found_loops.distance, expected, atol=2 * TOLERANCE)
+    if looped:
+        assert np.allclose(found_loops.distance, 2 * minor - abs(distance), atol=2 * TOLERANCE)
+    else:
+        assert np.all(found_loops.distance >= abs(distance) - TOLERANCE)
 
 
 def distance_to_rectangle(points, x0, x1, z):
@@ -80,7 +83,11 @@ def test_two_parallel_faces_loop_where_the_other_comes_nearer(distance):
         # the vertices' own face is exactly d away: only the other face makes a loop
         clear = np.abs(to_other - (distance - TOLERANCE)) > 1e-9
         assert np.array_equal(found_loops.flagged[clear], expected[clear])
-        assert np.allclose(found_loops.distance, np.minimum(to_other, distance), atol=1e-9)
+        nearest = np.minimum(to_other, distance)
+        known = np.isfinite(found_loops.distance)  # (the others: surely beyond d - tol)
+        assert np.allclose(found_loops.distance[known], nearest[known], atol=1e-9)
+        assert np.all(nearest[~known] >= distance - TOLERANCE - 1e-12)
+        assert known[found_loops.flagged].all()
         if distance > gap / 2:
             assert found_loops.count == 1 and 0 < found_loops.area < total_area(inspection)
             # the part facing the other face (its x range) is looped whole
