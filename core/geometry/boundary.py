@@ -170,6 +170,14 @@ def _curve_edges(surface, tol):
     return curves
 
 
+def collapsed_edges(surface: BSplineSurface, tolerance: float | None = None) -> list[Edge]:
+    """The edges of a surface collapsed to a point within `tolerance` (a length; default 1e-6
+    of its size): its poles, no boundary curves."""
+    tol = _tolerance(surface, surface, tolerance)
+    curves = _curve_edges(surface, tol)
+    return [edge for edge in EDGES if edge not in curves]
+
+
 def _match(curve_a, curve_b, samples=BOUNDARY_SAMPLES):
     """How curve_a lies on curve_b: (t_a, t_b, distance a->b, distance b->a) on `samples`
     points of each."""
@@ -265,23 +273,49 @@ def common_boundary_or_none(
     """find_common_boundary without the explanation: None, cheaply, when a and b do not join
     (only edge pairs whose end points coincide are matched densely): for searches over many
     surfaces. InputError for edges that coincide but run apart. edge_pairs: only these
-    (edge of a, edge of b) are tried."""
+    (edge of a, edge of b) are tried. Of several coinciding edge pairs, the closest one
+    (every_common_boundary gives them all)."""
+    found = _coinciding_edge_pairs(a, b, _tolerance(a, b, tolerance), edge_pairs)
+    if not found:
+        return None
+    return _oriented_boundary(a, b, *min(found, key=lambda match: match[0]))
+
+
+def every_common_boundary(
+        a: BSplineSurface, b: BSplineSurface, tolerance: float | None = None,
+        edge_pairs: Sequence[tuple[Edge, Edge]] | None = None
+) -> list[CommonBoundary]:
+    """Every edge pair of a and b that coincides (common_boundary_or_none's matching), in
+    EDGES order of a's then b's edge: two surfaces can join along more than one edge (a tube
+    of two patches joins along both of their u edges). InputError for edges that coincide
+    but run apart."""
     tol = _tolerance(a, b, tolerance)
+    return [_oriented_boundary(a, b, *match)
+            for match in _coinciding_edge_pairs(a, b, tol, edge_pairs)]
+
+
+def _coinciding_edge_pairs(a, b, tol, edge_pairs):
+    """(distance, edge_a, edge_b, t_a, t_b, tol) of the edge pairs (all, or those of
+    edge_pairs) whose end points coincide and whose dense samples lie within tol of each other
+    both ways."""
     curves_a, curves_b = _curve_edges(a, tol), _curve_edges(b, tol)
-    best = None
+    found = []
     for edge_a in curves_a:
         for edge_b in curves_b:
             if edge_pairs is not None and (edge_a, edge_b) not in edge_pairs:
                 continue
+            if a is b and edge_a == edge_b:
+                continue  # an edge coincides with itself: no boundary
             if not _ends_match(curves_a[edge_a], curves_b[edge_b], tol):
                 continue
             t_a, t_b, d_ab, d_ba = _match(curves_a[edge_a], curves_b[edge_b])
             distance = max(d_ab, d_ba)
-            if distance <= tol and (best is None or distance < best[0]):
-                best = (distance, edge_a, edge_b, t_a, t_b)
-    if best is None:
-        return None
-    distance, edge_a, edge_b, t_a, t_b = best
+            if distance <= tol:
+                found.append((distance, edge_a, edge_b, t_a, t_b, tol))
+    return found
+
+
+def _oriented_boundary(a, b, distance, edge_a, edge_b, t_a, t_b, tol):
     reversed_, t_b = _orient(a, edge_a, b, edge_b, t_a, t_b)
     return CommonBoundary(edge_a, edge_b, reversed_, t_a, t_b, distance,
                           edge_domain(a, edge_a), edge_domain(b, edge_b), tol)
@@ -414,7 +448,7 @@ def crease_deg(normals_a: Points, tangents_a: Points, edge_a: Edge, normals_b: P
     return _angles_deg(normals_a, oriented[:, None] * normals_b)
 
 
-def _oriented_crease(a, b, boundary):
+def oriented_crease(a: BSplineSurface, b: BSplineSurface, boundary: CommonBoundary) -> Values:
     """crease_deg (consistently oriented normals) at the boundary's matched samples."""
     t_a, t_b = boundary.samples_a, boundary.samples_b
     return crease_deg(_edge_normals(a, boundary.edge_a, t_a),
@@ -423,7 +457,8 @@ def _oriented_crease(a, b, boundary):
                       edge_derivatives(b, boundary.edge_b, t_b, 1)[1], boundary.edge_b)
 
 
-def _check_not_folded_back(a, b, boundary, angle_tolerance_deg, crease):
+def check_not_folded_back(a: BSplineSurface, b: BSplineSurface, boundary: CommonBoundary,
+                          angle_tolerance_deg: float, crease: Values) -> None:
     """InputError when b lies back over a along their common boundary (the crease between
     consistently oriented normals, crease_deg, near 180 degrees while the normals agree: the
     same surface twice, or an overlap), which no G1 join is."""
@@ -435,16 +470,23 @@ def _check_not_folded_back(a, b, boundary, angle_tolerance_deg, crease):
             "along an edge")
 
 
+def normal_angles_deg(a: BSplineSurface, b: BSplineSurface, boundary: CommonBoundary
+                      ) -> Values:
+    """The angles (degrees) between the unit normals S_u x S_v of a and b at the boundary's
+    matched samples, whatever their orientations."""
+    return _angles_deg(_edge_normals(a, boundary.edge_a, boundary.samples_a),
+                       _edge_normals(b, boundary.edge_b, boundary.samples_b))
+
+
 def check_g1(a: BSplineSurface, b: BSplineSurface, boundary: CommonBoundary,
              angle_tolerance_deg: float) -> float:
     """The largest angle (degrees) between the unit normals of a and b at the matched boundary
     points; InputError when it exceeds `angle_tolerance_deg` (Sec. 3.1: the pair method needs
     two G1 surfaces), naming where."""
-    angles = _angles_deg(_edge_normals(a, boundary.edge_a, boundary.samples_a),
-                         _edge_normals(b, boundary.edge_b, boundary.samples_b))
+    angles = normal_angles_deg(a, b, boundary)
     worst = int(np.argmax(angles))
-    crease = _oriented_crease(a, b, boundary)
-    _check_not_folded_back(a, b, boundary, angle_tolerance_deg, crease)
+    crease = oriented_crease(a, b, boundary)
+    check_not_folded_back(a, b, boundary, angle_tolerance_deg, crease)
     if angles[worst] > angle_tolerance_deg:
         point = edge_derivatives(a, boundary.edge_a, boundary.samples_a[worst:worst + 1])[0][0]
         hint = _not_g1_remedy(angles, float(np.max(crease)), angle_tolerance_deg)
