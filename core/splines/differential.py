@@ -25,6 +25,18 @@ def norm(a: Points) -> Values:
     return np.sqrt(a[..., 0] ** 2 + a[..., 1] ** 2 + a[..., 2] ** 2)
 
 
+def balance(a: Points, b: Points, c: Points) -> tuple[Values, Values]:
+    """Satoh et al. Eq. 3.11: (alpha, gamma) with alpha a + b + gamma c = 0 for coplanar a, b,
+    c (the balance of three coplanar vectors; least squares if they are not quite coplanar):
+    crossed with c and a, alpha = (b x c).(c x a) / |c x a|^2, gamma = (a x b).(c x a) /
+    |c x a|^2 (0, 0 where c x a vanishes)."""
+    ca = cross(c, a)
+    den = np.einsum("...i,...i->...", ca, ca)
+    den = np.where(den > 0, den, 1.0)
+    return (np.einsum("...i,...i->...", cross(b, c), ca) / den,
+            np.einsum("...i,...i->...", cross(a, b), ca) / den)
+
+
 def _require_3d(ders, what):
     """Normals and curvatures exist for surfaces in 3-D only (a k-D TensorSpline has none)."""
     if np.shape(ders)[-1] != 3:

@@ -12,7 +12,8 @@ from ...splines.differential import cross, norm
 from ..fitting import dot
 from .becker import becker_edge, junctions
 from .frame import Frame
-from .least_moves import balance, least_move_point, least_move_scalar
+from ...splines.differential import balance
+from .least_moves import least_move_point, least_move_scalar
 from .surface import SurfaceFit
 from ...splines.types import ControlPoints, Parameters
 

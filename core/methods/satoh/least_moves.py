@@ -1,14 +1,13 @@
-"""Control points moved as little as possible under linear constraints, and the balance of
-three coplanar vectors. Used by Becker's C1 adjustments (becker) and the pair constraints
-(constraints).
-Paper: Satoh et al., Appendix A (A.1-A.3) and Eq. 3.11. Notes: docs/methods/satoh.md.
+"""Control points moved as little as possible under linear constraints (the balance of three
+coplanar vectors, Eq. 3.11, is core.splines.differential.balance). Used by Becker's C1
+adjustments (becker) and the pair constraints (constraints).
+Paper: Satoh et al., Appendix A (A.1-A.3). Notes: docs/methods/satoh.md.
 """
 from __future__ import annotations
 
 from collections.abc import Sequence
 import numpy as np
 
-from ...splines.differential import cross
 from ..fitting import dot
 from ...splines.types import ArrayLike, Points, Values
 
@@ -34,10 +33,3 @@ def least_move_scalar(originals: Sequence[Points], bases: Sequence[Points],
     return lam, [c + lam[..., None] * w for c, w in zip(bases, directions)]
 
 
-def balance(a: Points, b: Points, c: Points) -> tuple[Values, Values]:
-    """Eq. 3.11: (alpha, gamma) with alpha a + b + gamma c = 0 for coplanar a, b, c (the
-    balance of three coplanar vectors; least squares if they are not quite coplanar)."""
-    ca = cross(c, a)
-    den = dot(ca, ca)
-    den = np.where(den > 0, den, 1.0)
-    return dot(cross(b, c), ca) / den, dot(cross(a, b), ca) / den
