@@ -227,9 +227,7 @@ def seams(surface: BSplineSurface, tolerance: float | None = None) -> list[Commo
     the last edge when they coincide, as a clamped closed surface of revolution has."""
     found = []
     for direction in (0, 1):
-        knots, degree = surface.knots[direction], surface.degree[direction]
-        if not (np.all(knots[:degree + 1] == knots[0])
-                and np.all(knots[-degree - 1:] == knots[-1])):
+        if not _clamped(surface, direction):
             continue
         try:
             seam = common_boundary_or_none(surface, surface, tolerance,
@@ -238,6 +236,29 @@ def seams(surface: BSplineSurface, tolerance: float | None = None) -> list[Commo
             seam = None  # the edges coincide but run apart: no seam to measure
         if seam is not None:
             found.append(seam)
+    return found
+
+
+def _clamped(surface, direction):
+    knots, degree = surface.knots[direction], surface.degree[direction]
+    return bool(np.all(knots[:degree + 1] == knots[0]) and np.all(knots[-degree - 1:] == knots[-1]))
+
+
+def smooth_closures(surface: BSplineSurface, tolerance: float | None = None) -> list[int]:
+    """The directions in which a surface closes on itself with no seam: its knots unclamped
+    (periodic: the spline runs on smoothly across) and its first and last edge coinciding, as
+    a periodic surface of revolution has. Those edges are no boundary, free or shared."""
+    found = []
+    for direction in (0, 1):
+        if _clamped(surface, direction):
+            continue
+        try:
+            closes = common_boundary_or_none(surface, surface, tolerance,
+                                             edge_pairs=[((direction, 0), (direction, 1))])
+        except InputError:
+            closes = None
+        if closes is not None:
+            found.append(direction)
     return found
 
 

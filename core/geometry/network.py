@@ -4,8 +4,9 @@ surface corners meet (valence, cyclic order, regular or extraordinary), and the 
 (maximal sets of surfaces whose C1 joins tile one tensor grid).
 
 Satoh et al., Sec. 3.1: two surfaces join G1 along a common boundary when their normals agree
-there; across it the cross-boundary derivatives then satisfy (their Eq. of G1 continuity)
-alpha S_a,cross + S_b,cross + gamma S_t = 0 with S_t the derivative along the boundary. With
+there; across it the cross-boundary derivatives then are coplanar with the boundary's tangent,
+alpha S_a,cross + S_b,cross + gamma S_t = 0 (the balance of Eq. 3.11; Eqs. 3.13-3.14 take
+alpha from it at the boundary's ends) with S_t the derivative along the boundary. With
 alpha constant and gamma = 0 the join is C1 after the linear reparameterisation that scales
 b's cross parameter by alpha, so a grid of such joins is one tensor B-spline with its joints
 as knots (the route to offset a whole network: issue 17).
@@ -23,10 +24,10 @@ import numpy as np
 
 from ..errors import InputError
 from ..splines.bspline import BSplineSurface
-from ..splines.differential import norm
+from ..splines.differential import balance, cross, norm
 from .boundary import (EDGES, CommonBoundary, Edge, check_not_folded_back, collapsed_edges,
                        edge_parameters, every_common_boundary, join_candidates,
-                       normal_angles_deg, oriented_crease, seams)
+                       normal_angles_deg, oriented_crease, seams, smooth_closures)
 
 Corner = tuple[int, int]                     # (side of u, side of v) of a surface
 CORNERS = ((0, 0), (1, 0), (0, 1), (1, 1))
@@ -84,8 +85,8 @@ class NetworkCorner:
     """A point where surface corners meet. sectors: (surface, its corners there) in cyclic
     order when `ordered` (a surface's two corners at a pole are one sector); valence: the
     number of sectors; closed: the sectors go all the way round (no free edge at the point);
-    pole: some surface has a collapsed edge there; regular: a pole, or 4 sectors round a
-    closed corner, or at most 2 on a free edge (the corners a tensor grid has)."""
+    pole: some surface has a collapsed edge there; regular: see `regular` (the corners a
+    tensor grid has)."""
     point: np.ndarray
     sectors: list[tuple[int, tuple[Corner, ...]]]
     ordered: bool
@@ -97,10 +98,18 @@ class NetworkCorner:
         return len(self.sectors)
 
     @property
+    def quarter_turns(self) -> int:
+        """The surface corners at the point not glued by a pole: each turns a quarter of the
+        way round in a tensor grid (two glued across a smooth closure: half the way)."""
+        return sum(1 if self.pole else len(part) for _, part in self.sectors)
+
+    @property
     def regular(self) -> bool:
+        """A grid's corner: a pole, or 4 quarter turns round a closed point, at most 2 (a
+        straight or a convex free edge) on a free edge."""
         if self.pole:
             return True
-        return self.valence == 4 if self.closed else self.valence <= 2
+        return self.quarter_turns == 4 if self.closed else self.quarter_turns <= 2
 
 
 @dataclass
@@ -138,19 +147,22 @@ class GridComponent:
 @dataclass
 class Network:
     """The G1 network of `count` surfaces (see the module docstring): boundaries, poles
-    ((surface, edge) collapsed to a point), free edges ((surface, edge) in no boundary),
-    corners and grid components."""
+    ((surface, edge) collapsed to a point), closures ((surface, direction) in which it closes
+    smoothly, periodic: its first and last edges no boundary), free edges ((surface, edge) in
+    no boundary), corners and grid components."""
     count: int
     boundaries: list[NetworkBoundary]
     poles: list[tuple[int, Edge]]
+    closures: list[tuple[int, int]]
     free_edges: list[tuple[int, Edge]]
     corners: list[NetworkCorner]
     components: list[GridComponent]
 
-    def summary(self) -> dict:
+    def summary(self, names: Sequence[str]) -> dict:
         """Counts for a report: boundaries G1 / crease (and C1 after reparameterisation,
         seams), corners by valence, extraordinary corners, collapsed edges and the corners
-        they make (poles), free edges, the grid components' sizes, shapes, periods."""
+        they make (poles), free edges, the grid components' sizes, shapes, periods, conflicts
+        and surfaces (by `names`, the surfaces' names in order)."""
         valences: dict[str, int] = {}
         for corner in self.corners:
             valences[str(corner.valence)] = valences.get(str(corner.valence), 0) + 1
@@ -164,9 +176,11 @@ class Network:
                 "extraordinary_corners": sum(not c.regular for c in self.corners),
                 "collapsed_edges": len(self.poles),
                 "pole_corners": sum(c.pole for c in self.corners),
+                "smooth_closures": len(self.closures),
                 "free_edges": len(self.free_edges),
-                "components": [{"surfaces": c.size, "shape": list(c.shape),
-                                "periodic": list(c.periodic), "conflicts": len(c.conflicts)}
+                "components": [{"size": c.size, "shape": list(c.shape),
+                                "periodic": list(c.periodic), "conflicts": len(c.conflicts),
+                                "surfaces": [names[s] for s in sorted(c.placements)]}
                                for c in self.components]}
 
 
@@ -183,25 +197,19 @@ def _cross_and_along(surface, edge, t):
 
 def cross_boundary_relation(a: BSplineSurface, b: BSplineSurface, common: CommonBoundary
                             ) -> tuple[tuple[float, float] | None, float, float]:
-    """(alpha range, largest relative gamma, largest relative residual) of the least-squares
-    alpha, gamma in alpha S_a,cross + S_b,cross + gamma S_t = 0 at each matched sample (Satoh
-    et al. Sec. 3.1's G1 relation; the 2x2 normal equations of [S_a,cross S_t] (alpha, gamma)
-    = -S_b,cross), skipping samples where a cross derivative vanishes or is parallel to S_t
-    (at a pole)."""
+    """(alpha range, largest relative gamma, largest relative residual) of alpha, gamma in
+    alpha S_a,cross + S_b,cross + gamma S_t = 0 at each matched sample (Satoh et al. Sec. 3.1's
+    G1 relation, solved as Eq. 3.11's balance of three coplanar vectors), skipping samples
+    where a cross derivative vanishes or is parallel to S_t (at a pole)."""
     x_a, along = _cross_and_along(a, common.edge_a, common.samples_a)
     x_b, _ = _cross_and_along(b, common.edge_b, common.samples_b)
-    aa, at, tt = (np.einsum("ij,ij->i", p, q) for p, q in ((x_a, x_a), (x_a, along),
-                                                         (along, along)))
-    ab, tb = np.einsum("ij,ij->i", x_a, x_b), np.einsum("ij,ij->i", along, x_b)
-    det = aa * tt - at * at
     size_a, size_b, size_t = norm(x_a), norm(x_b), norm(along)
+    sine = norm(cross(x_a, along)) / np.where(size_a * size_t > 0, size_a * size_t, 1.0)
     valid = ((size_a > DEGENERATE * size_a.max()) & (size_b > DEGENERATE * size_b.max())
-             & (size_t > DEGENERATE * size_t.max()) & (det > 1e-12 * aa * tt))
+             & (size_t > DEGENERATE * size_t.max()) & (sine > 1e-6))
     if not np.any(valid):
         return None, 0.0, 0.0
-    safe = np.where(valid, det, 1.0)
-    alpha = (-ab * tt + tb * at) / safe
-    gamma = (-tb * aa + ab * at) / safe
+    alpha, gamma = balance(x_a, x_b, along)
     residual = norm(alpha[:, None] * x_a + x_b + gamma[:, None] * along)
     scale = np.where(valid, size_b, 1.0)
     return ((float(alpha[valid].min()), float(alpha[valid].max())),
@@ -286,9 +294,23 @@ def _corner_key(surface, corner):
     return 4 * surface + CORNERS.index(corner)
 
 
-def _corners(surfaces, boundaries, collapsed, partner):
-    """The NetworkCorners: surface corners glued by the boundaries' edge ends and by the
-    collapsed edges; sectors ordered by walking round the point across the boundaries."""
+def _glued_corners(collapsed, closures):
+    """{surface: [(corner, corner)]}: the corners of one surface at one point with no boundary
+    between them: a collapsed edge's two ends, and the matching ends of the first and last
+    edge of a direction in which the surface closes smoothly."""
+    glued: dict[int, list[tuple[Corner, Corner]]] = {}
+    for s, edge in collapsed:
+        glued.setdefault(s, []).append(_edge_ends(edge))
+    for s, direction in closures:
+        glued.setdefault(s, []).extend(zip(_edge_ends((direction, 0)),
+                                           _edge_ends((direction, 1))))
+    return glued
+
+
+def _corners(surfaces, boundaries, collapsed, closures):
+    """The NetworkCorners: surface corners glued by the boundaries' edge ends, the collapsed
+    edges and the smooth closures; a surface's glued corners are one sector; sectors ordered
+    by walking round the point across the boundaries."""
     union = _Union(4 * len(surfaces))
     for item in boundaries:
         c = item.common
@@ -297,14 +319,17 @@ def _corners(surfaces, boundaries, collapsed, partner):
             ends_b = ends_b[::-1]
         for end_a, end_b in zip(ends_a, ends_b):
             union.join(_corner_key(item.a, end_a), _corner_key(item.b, end_b))
-    for s, edge in collapsed:
-        first, last = _edge_ends(edge)
-        union.join(_corner_key(s, first), _corner_key(s, last))
+    glued = _glued_corners(collapsed, closures)
+    across = _across(boundaries)
+    for s, pairs in glued.items():
+        for first, last in pairs:
+            union.join(_corner_key(s, first), _corner_key(s, last))
     groups: dict[int, list[tuple[int, Corner]]] = {}
     for s in range(len(surfaces)):
         for corner in CORNERS:
             groups.setdefault(union.find(_corner_key(s, corner)), []).append((s, corner))
     collapsed_set = set(collapsed)
+    inner = collapsed_set | {(s, (d, side)) for s, d in closures for side in (0, 1)}
     corners = []
     for members in groups.values():
         sectors: dict[tuple[int, tuple[Corner, ...]], set] = {}
@@ -312,65 +337,78 @@ def _corners(surfaces, boundaries, collapsed, partner):
         for s, corner in members:
             by_surface.setdefault(s, []).append(corner)
         for s, own in by_surface.items():
-            # a surface's corners at one point are one sector when a collapsed edge joins
-            # them, else separate sectors (a seam's two corners)
             parts = [[c] for c in own]
-            for edge in EDGES:
-                if (s, edge) in collapsed_set:
-                    first, last = _edge_ends(edge)
-                    a_part = next((p for p in parts if first in p), None)
-                    b_part = next((p for p in parts if last in p), None)
-                    if a_part is not None and b_part is not None and a_part is not b_part:
-                        a_part += b_part
-                        parts.remove(b_part)
+            for first, last in glued.get(s, []):
+                a_part = next((p for p in parts if first in p), None)
+                b_part = next((p for p in parts if last in p), None)
+                if a_part is not None and b_part is not None and a_part is not b_part:
+                    a_part += b_part
+                    parts.remove(b_part)
             for part in parts:
-                edges = {e for c in part for e in _edges_at(c) if (s, e) not in collapsed_set}
-                sectors[(s, tuple(sorted(part)))] = edges
+                sides = {(e, c) for c in part for e in _edges_at(c) if (s, e) not in inner}
+                sectors[(s, tuple(sorted(part)))] = sides
         s0, c0 = members[0]
         u, v = [np.array([surfaces[s0].domain[k][c0[k]]]) for k in (0, 1)]
         point = surfaces[s0].evaluate(u, v)[0]
-        order, ordered, closed = _walk(sectors, partner)
+        order, ordered, closed = _walk(sectors, across)
         pole = any((s, e) in collapsed_set for s, part in sectors
                    for c in part for e in _edges_at(c))
         corners.append(NetworkCorner(point, order, ordered, closed, pole))
     return corners
 
 
-def _walk(sectors, partner):
-    """Sectors in cyclic order: from a sector leave by one of its edges, cross the boundary to
-    the sector holding the partner edge, leave that by its other edge, ... (from a free edge
-    when there is one, so an open fan is walked end to end). (order, all visited once, the
-    walk closed)."""
+def _across(boundaries):
+    """{(surface, edge, corner): (surface, edge, corner)}: where each end of a boundary's edge
+    lands on the other side (the edge ends matched, reversed or not), both ways."""
+    found = {}
+    for item in boundaries:
+        c = item.common
+        ends_a, ends_b = _edge_ends(c.edge_a), _edge_ends(c.edge_b)
+        if c.reversed:
+            ends_b = ends_b[::-1]
+        for end_a, end_b in zip(ends_a, ends_b):
+            found.setdefault((item.a, c.edge_a, end_a), (item.b, c.edge_b, end_b))
+            found.setdefault((item.b, c.edge_b, end_b), (item.a, c.edge_a, end_a))
+    return found
+
+
+def _walk(sectors, across):
+    """Sectors in cyclic order: a sector's sides are (edge, corner): its edges leaving the
+    point (an edge twice when the sector's corners are glued across a smooth closure); from a
+    sector leave by one side, cross the boundary to the sector holding the corner the edge's
+    end lands on, leave that by its other side, ... (from a free edge when there is one, so
+    an open fan is walked end to end). (order, all visited once, closed: the walk came round
+    with no free edge, or the one sector has no edge at all: a surface closing round a
+    pole)."""
     keys = list(sectors)
-    sector_of = {}
-    for key in keys:
-        for edge in sectors[key]:
-            sector_of.setdefault((key[0], edge), []).append(key)
-    free = [k for k in keys if any((k[0], e) not in partner for e in sectors[k])]
+    sector_at = {(key[0], corner): key for key in keys for corner in key[1]}
+
+    def crossing(key, side):
+        return across.get((key[0], *side))
+
+    free = [k for k in keys if any(crossing(k, side) is None for side in sectors[k])]
     start = free[0] if free else keys[0]
-    entered = next((e for e in sectors[start] if (start[0], e) not in partner), None)
+    entered = next((side for side in sorted(sectors[start]) if crossing(start, side) is None),
+                   None)
     order, current, closed = [start], start, False
     while True:
-        leaving = [e for e in sorted(sectors[current]) if e != entered]
-        if not leaving or (current[0], leaving[0]) not in partner:
+        leaving = [side for side in sorted(sectors[current]) if side != entered]
+        landing = crossing(current, leaving[0]) if leaving else None
+        nxt = None if landing is None else sector_at.get((landing[0], landing[2]))
+        if nxt is None:
             break
-        other = partner[(current[0], leaving[0])]
-        holding = sector_of.get(other, [])
-        candidates = [k for k in holding if k != current] or holding
-        if not candidates:
-            break
-        nxt = candidates[0]
         if nxt == start:
             closed = True
             break
         if nxt in order:
             break
         order.append(nxt)
-        current, entered = nxt, other[1]
+        current, entered = nxt, landing[1:]
     ordered = len(order) == len(keys)
     if not ordered:
         order += [k for k in keys if k not in order]
-    return order, ordered, closed and ordered and not free
+    edgeless = all(not sectors[k] for k in keys)
+    return order, ordered, ordered and not free and (closed or edgeless)
 
 
 # ---------------------------------------------------------------- grid components
@@ -399,13 +437,15 @@ def _parameter_length(surface, direction):
     return high - low
 
 
-def grid_components(surfaces: Sequence[BSplineSurface], boundaries: Sequence[NetworkBoundary]
-                    ) -> list[GridComponent]:
+def grid_components(surfaces: Sequence[BSplineSurface], boundaries: Sequence[NetworkBoundary],
+                    closures: Sequence[tuple[int, int]] = ()) -> list[GridComponent]:
     """The grid components: breadth first over the C1-after-reparameterisation joins, each
     surface placed by _neighbour_placement from the first placed neighbour; every other join
     must agree with the placement (up to a period along one axis: a closed ring, or a
     surface's own seam), else it is a conflict. Grid cells and axes start from the lowest
-    surface's own (u, v); shape and periods from the cells."""
+    surface's own (u, v); shape and periods from the cells; a grid one cell across an axis
+    along which its surfaces close smoothly (closures: (surface, direction)) is periodic
+    along it too. A surface with no C1 join but a closure is a component of its own."""
     joins: dict[int, list[tuple[int, int, Edge, Edge, bool]]] = {}
     for index, item in enumerate(boundaries):
         if not item.c1_after_reparameterisation:
@@ -414,16 +454,19 @@ def grid_components(surfaces: Sequence[BSplineSurface], boundaries: Sequence[Net
         joins.setdefault(item.a, []).append((index, item.b, c.edge_a, c.edge_b, c.reversed))
         if item.a != item.b:
             joins.setdefault(item.b, []).append((index, item.a, c.edge_b, c.edge_a, c.reversed))
+    closed: dict[int, set[int]] = {}
+    for s, direction in closures:
+        closed.setdefault(s, set()).add(direction)
     done: set[int] = set()
     components = []
     for first in range(len(surfaces)):
-        if first in done or first not in joins:
+        if first in done or (first not in joins and first not in closed):
             continue
         placements = {first: GridPlacement((0, 0), (0, 1), (False, False))}
         tree, queue = set(), deque([first])
         while queue:
             s = queue.popleft()
-            for index, other, edge_s, edge_o, reversed_ in joins[s]:
+            for index, other, edge_s, edge_o, reversed_ in joins.get(s, []):
                 if other in placements:
                     continue
                 placements[other], _ = _neighbour_placement(placements[s], edge_s, edge_o,
@@ -431,7 +474,14 @@ def grid_components(surfaces: Sequence[BSplineSurface], boundaries: Sequence[Net
                 tree.add(index)
                 queue.append(other)
         done |= set(placements)
-        components.append(_check_grid(surfaces, boundaries, placements, joins, tree))
+        component = _check_grid(surfaces, boundaries, placements, joins, tree)
+        periodic = list(component.periodic)
+        for s, p in component.placements.items():
+            for direction in closed.get(s, ()):
+                g = p.axes[direction]
+                periodic[g] = periodic[g] or component.shape[g] == 1
+        component.periodic = (periodic[0], periodic[1])
+        components.append(component)
     return components
 
 
@@ -439,7 +489,7 @@ def _check_grid(surfaces, boundaries, placements, joins, tree):
     """The GridComponent of placed surfaces: periods from the joins that wrap round, then every
     join checked against the placement modulo the periods; cells shifted to start at 0."""
     offsets = {}
-    candidates = sorted({index for s in placements for index, *_ in joins[s]})
+    candidates = sorted({index for s in placements for index, *_ in joins.get(s, [])})
     for index in candidates:
         item = boundaries[index]
         expected, _ = _neighbour_placement(placements[item.a], item.common.edge_a,
@@ -530,9 +580,11 @@ def network(surfaces: Sequence[BSplineSurface], angle_tolerance_deg: float) -> N
     for item in boundaries:
         partner.setdefault((item.a, item.common.edge_a), (item.b, item.common.edge_b))
         partner.setdefault((item.b, item.common.edge_b), (item.a, item.common.edge_a))
-    collapsed_set = set(collapsed)
+    closures = [(s, direction) for s, surface in enumerate(surfaces)
+                for direction in smooth_closures(surface)]
+    inner = set(collapsed) | {(s, (d, side)) for s, d in closures for side in (0, 1)}
     free = [(s, edge) for s in range(len(surfaces)) for edge in EDGES
-            if (s, edge) not in collapsed_set and (s, edge) not in partner]
-    corners = _corners(surfaces, boundaries, collapsed, partner)
-    return Network(len(surfaces), boundaries, collapsed, free, corners,
-                   grid_components(surfaces, boundaries))
+            if (s, edge) not in inner and (s, edge) not in partner]
+    corners = _corners(surfaces, boundaries, collapsed, closures)
+    return Network(len(surfaces), boundaries, collapsed, closures, free, corners,
+                   grid_components(surfaces, boundaries, closures))

@@ -155,13 +155,15 @@ def test_the_teapot_s_components_reproduce_every_boundary():
 
 
 def test_the_teapot_s_summary():
-    _, net = teapot()
-    summary = net.summary()
+    surfaces, net = teapot()
+    summary = net.summary([s.name for s in surfaces])
     assert summary["boundaries"] == summary["g1"] == 52
     assert summary["crease"] == 0
     assert summary["corners_by_valence"] == {"2": 16, "4": 22}
     assert summary["pole_corners"] == 2
-    assert sorted(c["surfaces"] for c in summary["components"]) == [4, 4, 8, 16]
+    assert sorted(c["size"] for c in summary["components"]) == [4, 4, 8, 16]
+    handle = next(c for c in summary["components"] if "teapot.12" in c["surfaces"])
+    assert handle["surfaces"] == ["teapot.12", "teapot.13", "teapot.14", "teapot.15"]
 
 
 # ---------------------------------------------------------------- grids cut from one surface
@@ -285,10 +287,11 @@ def test_three_patches_round_a_corner_make_an_extraordinary_corner(make, g1):
     centre = next(c for c in net.corners if np.linalg.norm(c.point) < 1e-12)
     assert centre.valence == 3 and centre.closed and centre.ordered and not centre.regular
     assert sorted(s for s, _ in centre.sectors) == [0, 1, 2]
-    assert net.summary()["extraordinary_corners"] == 1
+    summary = net.summary(["a", "b", "c"])
+    assert summary["extraordinary_corners"] == 1 and summary["corners_by_valence"]["3"] == 1
     assert net.components == []
     if not g1:
-        assert net.summary()["crease"] == 3
+        assert summary["crease"] == 3
         np.testing.assert_allclose([b.crease_deg for b in net.boundaries], 90.0, atol=1e-9)
     else:
         assert min(b.gamma for b in net.boundaries) > 0.1
@@ -307,7 +310,7 @@ def test_a_crease_is_listed_as_a_crease(fold_deg):
     (join,) = net.boundaries
     assert join.g1 == (fold_deg == 0.0)
     assert join.crease_deg == pytest.approx(fold_deg, abs=1e-9)
-    assert net.summary()["crease"] == int(fold_deg > 0)
+    assert net.summary(["flat", "folded"])["crease"] == int(fold_deg > 0)
     assert len(net.components) == (1 if fold_deg == 0.0 else 0)
 
 
@@ -315,3 +318,38 @@ def test_a_crease_is_listed_as_a_crease(fold_deg):
 def test_a_bad_angle_tolerance_is_refused(angle):
     with pytest.raises(InputError, match="angle tolerance"):
         nw.network(hexagon_of_three(), angle)
+
+
+# ---------------------------------------------------------------- closed surfaces
+
+def test_a_clamped_torus_is_one_surface_closed_by_its_two_seams():
+    """The torus's seams are common boundaries of the surface with itself: its four corners
+    one closed regular point, its grid one cell periodic both ways."""
+    from offset_inspector.core.models import primitives
+    net = nw.network([primitives.torus(2.0, 0.5)], ANGLE)
+    assert [(b.a, b.b) for b in net.boundaries] == [(0, 0), (0, 0)]
+    assert all(b.c1_after_reparameterisation for b in net.boundaries)
+    (corner,) = net.corners
+    assert corner.valence == 4 and corner.closed and corner.ordered and corner.regular
+    assert net.free_edges == [] and net.closures == []
+    (component,) = net.components
+    assert component.shape == (1, 1) and component.periodic == (True, True)
+    assert grid_neighbours(component) == boundary_keys(net, component.boundaries)
+
+
+def test_the_bottle_closes_smoothly_round_its_axis_with_a_pole_at_the_bottom():
+    """The bottle's body and shoulder have periodic knots round the axis (no seam, no free
+    edge there), the body a pole at the bottom; one component of two rows, a ring."""
+    from offset_inspector.core.models import models
+    net = nw.network(models.bottle(), ANGLE)
+    (join,) = net.boundaries
+    assert join.g1 and join.c1_after_reparameterisation
+    assert sorted(net.closures) == [(0, 1), (1, 1)]
+    assert net.poles == [(0, (0, 0))] and net.free_edges == [(1, (0, 1))]  # the neck's rim
+    assert all(c.regular and c.ordered for c in net.corners)
+    assert sorted((c.pole, c.closed, c.valence) for c in net.corners) == [
+        (False, False, 1), (False, True, 2), (True, True, 1)]
+    (component,) = net.components
+    assert component.size == 2 and sorted(component.shape) == [1, 2]
+    ring = component.placements[0].axes[1]
+    assert component.periodic[ring] and not component.periodic[1 - ring]
