@@ -311,7 +311,7 @@ def inspect_group(groups, role, distance, bases=None, method=None, progress=None
 class Inspection:
     """What inspect_file found: records (the bases', then every method's offsets'), refused
     {method: reason}, counts {method: result_counts}, settings and defaults (Settings.used,
-    Settings.defaults), seconds."""
+    Settings.defaults), seconds, skipped, pairs (MethodRuns), network (network_section)."""
     records: list
     refused: dict
     counts: dict
@@ -320,6 +320,20 @@ class Inspection:
     seconds: float
     skipped: dict = dataclasses.field(default_factory=dict)
     pairs: list = dataclasses.field(default_factory=list)
+    network: dict = None
+
+
+def network_section(surfaces, progress=None):
+    """The report's "network": the G1 network of the file's B-spline surfaces
+    (core.geometry.network, at the pair method's angle tolerance): its summary with that
+    angle."""
+    from ..core.geometry import network
+    candidates = [s for s in surfaces if s.kind == "bspline_surface"]
+    if progress is not None:
+        progress.stage("the G1 network")(0.0, f"{len(candidates)} surfaces")
+    found = network.network(candidates, DEFAULT_ANGLE_DEG)
+    return {"angle_tolerance_deg": DEFAULT_ANGLE_DEG,
+            **found.summary([s.name for s in candidates])}
 
 
 def inspect_file(path, distance, settings=None, need_offsets=None, progress=None):
@@ -339,6 +353,7 @@ def inspect_file(path, distance, settings=None, need_offsets=None, progress=None
         raise InputError(f"{need_offsets} (every method refused: "
                          f"{'; '.join({**runs.refused, **runs.skipped}.values())})")
     bases = {s.name: s for s in surfaces}
+    network = network_section(surfaces, progress)
     records = inspect_group([result_groups.Group(s.name, [s], meta=dict(s.meta))
                              for s in surfaces], "base", distance, progress=progress)
     counts = {}
@@ -359,7 +374,8 @@ def inspect_file(path, distance, settings=None, need_offsets=None, progress=None
     for record in records:
         record["figures"] = figures(record)
     return Inspection(records, runs.refused, counts, settings.used(surfaces),
-                      settings.defaults(), time.perf_counter() - start, runs.skipped, runs.pairs)
+                      settings.defaults(), time.perf_counter() - start, runs.skipped, runs.pairs,
+                      network)
 
 
 def result_counts(groups):
@@ -530,6 +546,7 @@ def report(args, inspection):
             "settings": inspection.settings, "defaults": inspection.defaults,
             "methods": {m: method_status(inspection, m) for m in methods_of(args)},
             "pairs": inspection.pairs,
+            "network": inspection.network,
             "counts": inspection.counts,
             "objects": [r["figures"] for r in inspection.records],
             "seconds": inspection.seconds}

@@ -57,6 +57,13 @@ def test_diagnose_writes_meshes_and_the_report(inputs, tmp_path):
     assert result.returncode == 0, result.stderr
     report = json.loads((tmp_path / "report.json").read_text())
     assert report["distance"] == 3.0 and report["methods"]["pair"] == "ran"
+    # the G1 network: body and shoulder joined G1, each closing smoothly round the axis, the
+    # body's pole at the bottom, one grid component of the two
+    network = report["network"]
+    assert network["boundaries"] == network["g1"] == network["c1_after_reparameterisation"] == 1
+    assert network["crease"] == 0 and network["extraordinary_corners"] == 0
+    assert network["pole_corners"] == 1 and network["smooth_closures"] == 2
+    assert [c["surfaces"] for c in network["components"]] == [["Body", "Shoulder"]]
     objects = {(o["method"], o["name"]): o for o in report["objects"]}
     for name in ("Body", "Shoulder"):
         base = objects[(None, name)]

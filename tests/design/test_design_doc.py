@@ -331,3 +331,17 @@ def test_tested_blender_versions_are_the_makefile_s():
     assert set(re.findall(r"\b[45]\.\d+\.\d+\b", DOC)) == tested | {minimum}
     compat = (ROOT / "bridge" / "compat.py").read_text(encoding="utf-8")
     assert all(version in compat for version in tested)
+
+
+def test_the_report_s_network_keys_are_the_network_summary_s():
+    """The keys of network_section on two flat patches side by side (one grid component)."""
+    import numpy as np
+    from offset_inspector.core.splines.bspline import BSplineSurface
+    knots = [0.0, 0.0, 1.0, 1.0]
+    patches = [BSplineSurface((1, 1), (knots, knots),
+                              [[[x, 0, 0], [x, 1, 0]], [[x + 1, 0, 0], [x + 1, 1, 0]]],
+                              name=f"p{x}") for x in range(2)]
+    found = inspect.network_section(patches)
+    assert np.array_equal([c["size"] for c in found["components"]], [2])
+    keys = set(found) | set(found["components"][0])
+    assert keys <= ticked(section("### report.json")), keys - ticked(section("### report.json"))
