@@ -522,17 +522,20 @@ def _check_grid(surfaces, boundaries, placements, joins, tree):
         cell = wrapped(p.cell)
         placements[s] = GridPlacement((cell[0] - low[0], cell[1] - low[1]), p.axes, p.flips)
     shape = tuple(max(p.cell[g] for p in placements.values()) + 1 for g in (0, 1))
-    widths, mismatch = _widths(surfaces, boundaries, placements, inside, shape)
+    widths, mismatch = _widths(surfaces, boundaries, placements, inside, shape,
+                               (periods[0] > 0, periods[1] > 0))
     return GridComponent(placements, (shape[0], shape[1]), (periods[0] > 0, periods[1] > 0),
                          widths, mismatch, sorted(inside), sorted(conflicts))
 
 
-def _widths(surfaces, boundaries, placements, inside, shape):
+def _widths(surfaces, boundaries, placements, inside, shape, periodic):
     """Per column / row parameter lengths of the merged spline: across a join along grid axis
     g from cell k to k + 1, C1 of the merged spline needs the derivatives in the merged
     parameter to agree: (ell_a / h_k) S_a,cross = -(ell_b / h_k+1) S_b,cross, with S_b,cross =
     -alpha S_a,cross (Sec. 3.1's relation, gamma = 0): h_k+1 = alpha h_k ell_b / ell_a. Ratios
-    from every join on the line, the first one's used; the largest relative disagreement."""
+    from every join on the line, the first one's used; the largest relative disagreement
+    (round a periodic axis also the closing line's ratios against h_0 / h_last: alpha must
+    multiply to 1 round a ring)."""
     ratios: list[dict[int, list[float]]] = [{}, {}]
     for index in inside:
         item = boundaries[index]
@@ -558,6 +561,10 @@ def _widths(surfaces, boundaries, placements, inside, shape):
             mismatch = max(mismatch, (max(found) - min(found)) / max(found))
             width *= found[0]
             widths[g].append(width)
+        if periodic[g]:
+            closing = widths[g][0] / widths[g][-1]
+            found = ratios[g].get(shape[g] - 1, [closing])
+            mismatch = max(mismatch, max(abs(r - closing) for r in found) / max(*found, closing))
     return widths, mismatch
 
 
