@@ -8,7 +8,11 @@ exact rational quadratic arcs) -> BSplineCurve, 102 (composite curve, Sec. 4.4) 
 124 (transformation matrix, Sec. 4.21) applied to the entities pointing to it (composed through
 the 124s it points to), 144 (trimmed surface, Sec. 4.34) with its 142 curves on a surface
 (Sec. 4.32): the parameter-space curves B of the outer boundary and of the holes become the
-surface's `trims` (formats.trims), oriented outer counter-clockwise, holes clockwise; 120
+surface's `trims` (formats.trims), oriented outer counter-clockwise, holes clockwise; 143
+(bounded surface, Sec. 4.33) the same way from its 141 boundaries' (Sec. 4.31)
+parameter-space curves, each curve's sense flag applied, the loop of the largest area the
+outer one (a boundary of model-space curves only: on a plane mapped exactly, else the surface
+on its natural bounds, counted in the report); 120
 (surface of revolution, Sec. 4.18) -> the exact rational revolution of its generatrix
 (splines.revolution), its 144's curves mapped from (t, theta) into its parameters (iso-lines
 exactly, others fitted and flagged: trims.mapped_loops); 122 (tabulated cylinder, Sec. 4.19)
@@ -422,8 +426,9 @@ class _Reader:
         return surface, ((start, terminate - start), along), None
 
     def trimmed(self, e):
-        """Entity 144: the surface with its loops (outer first), transformed by the 144's own
-        transformation too."""
+        """Entity 144 (Sec. 4.34): the surface with its loops (outer first: the 144 names its
+        outer boundary, or none for the natural one), transformed by the 144's own
+        transformation too (`face`)."""
         p = _numbers(e, self.path)
         if p.size < 4:
             raise InputError(f"{self.path}: entity 144 at directory line {e.sequence_number} "
@@ -433,19 +438,95 @@ class _Reader:
             raise InputError(f"{self.path}: entity 144 at directory line {e.sequence_number} "
                              f"lists {p.size - 4} of its {holes} holes")
         base_entity = self.entity(surface_pointer, e)
+        boundaries = [self.entity(int(ref), e) for ref in [outer] * bool(has_outer) + list(
+            p[4:4 + holes])]
         if base_entity.d["entity_type_number"] == 108:
-            return self.trimmed_plane(e, base_entity, has_outer, outer, p[4:4 + holes])
+            if not has_outer:
+                raise Skip("a trimmed plane without an outer boundary (a 108 is unbounded)")
+            return self.trimmed_plane(e, base_entity, [self.model_loop(b) for b in boundaries])
+        loops = [self.loop(b) for b in boundaries]
+        if holes and not has_outer:
+            loops.insert(0, None)  # the natural boundary, made once the surface is
+        return self.face(e, base_entity, loops)
+
+    def bounded(self, e):
+        """Entity 143 (bounded surface, Sec. 4.33: TYPE, the surface SPTR, N, N pointers to
+        141 boundaries) like a 144: each 141 (Sec. 4.31) a loop, from its parameter-space
+        curves (`boundary_loop_of`), on a plane (108) from its model-space curves mapped
+        exactly into the plane's axes (`trimmed_plane`). A 143 does not say which boundary is
+        the outer one: the loop enclosing the largest area is (trims.outer_first). Where a 141
+        gives no parameter-space curves (TYPE 0) on a surface other than a plane, no exact
+        route takes its model-space curves into (u, v) (a projection onto a NURBS surface is
+        an iteration): the surface is read on its natural bounds and meta `trims_not_read`
+        says why (counted in the report)."""
+        p = _numbers(e, self.path)
+        at = f"{self.path}: entity 143 at directory line {e.sequence_number}"
+        if p.size < 3:
+            raise InputError(f"{at} has {p.size} parameters, at least 3 are needed")
+        kind, surface_pointer, count = (int(x) for x in p[:3])
+        if kind not in (0, 1) or count < 1 or p.size < 3 + count:
+            raise InputError(f"{at}: its type {kind} (0 or 1) or its {count} boundaries (listed: "
+                             f"{p.size - 3}) are not a bounded surface's")
+        base_entity = self.entity(surface_pointer, e)
+        boundaries = [self.boundary(self.entity(int(ref), e), surface_pointer)
+                      for ref in p[3:3 + count]]
+        if base_entity.d["entity_type_number"] == 108:
+            return self.trimmed_plane(e, base_entity, [b[0] for b in boundaries],
+                                      outer_known=False)
+        if kind == 0 or any(b[1] is None for b in boundaries):
+            surface = self.face(e, base_entity, [])
+            surface.meta["trims_not_read"] = (
+                "boundaries (141) with model-space curves only: no exact route onto the "
+                "surface's (u, v), read on its natural bounds")
+            return surface
+        return self.face(e, base_entity, trim_loops.outer_first([b[1] for b in boundaries]))
+
+    def boundary(self, e, surface_pointer):
+        """Entity 141 (boundary, Sec. 4.31: TYPE, PREF, SPTR, N, then per curve its model-space
+        curve CRVPT, its sense SENSE (1 as it runs, 2 reversed), K and K parameter-space
+        curves): (model-space loop, parameter-space loop or None), each the curves in the
+        boundary's order, reversed where SENSE is 2 (the model curve and its parameter-space
+        curves together). The parameter-space curves are read whatever PREF prefers when
+        there are some: they are the trims' own form; None where TYPE is 0 or a curve has
+        none."""
+        if e.d["entity_type_number"] != 141:
+            raise Skip(f"a boundary of {_name(e.d['entity_type_number'])}, not read")
+        p = _numbers(e, self.path)
+        at = f"{self.path}: entity 141 at directory line {e.sequence_number}"
+        if p.size < 4:
+            raise InputError(f"{at} has {p.size} parameters, at least 4 are needed")
+        kind, surface = int(p[0]), int(p[2])
+        if surface != surface_pointer:
+            raise Skip(f"a boundary on another surface (D{surface}) than its bounded surface's")
+        model, parameter, i = [], [], 4
+        for _ in range(int(p[3])):
+            if p.size < i + 3 or p.size < i + 3 + int(p[i + 2]):
+                raise InputError(f"{at}: its {int(p[3])} curves are not all listed")
+            curve, sense, k = int(p[i]), int(p[i + 1]), int(p[i + 2])
+            if sense not in (1, 2):
+                raise InputError(f"{at}: a curve's sense flag is {sense}, not 1 or 2")
+            ordered = trim_loops.reverse_loop if sense == 2 else list
+            model += ordered(self.curves(self.entity(curve, e)))
+            if kind == 1 and k and parameter is not None:
+                parameter += ordered([c for ref in p[i + 3:i + 3 + k]
+                                      for c in self.parameter_curves(self.entity(int(ref), e))])
+            else:
+                parameter = None
+            i += 3 + k
+        return model, parameter
+
+    def face(self, e, base_entity, loops):
+        """The surface of `base_entity` (128, 120, 122), moved by the trimmed entity e's own
+        transformation, with its loops (outer first; None: the domain's boundary) taken from
+        the file's (u, v) into the surface's parameters (a 120's swapped and its angles
+        mapped, a 122's u scaled: `parameterised_surface`)."""
         base, maps, scale = self.parameterised_surface(base_entity)
         revolved = base_entity.d["entity_type_number"] == 120
-        loops = []
-        if has_outer:
-            loops.append(self.loop(self.entity(outer, e), surface_pointer))
-        elif holes:
-            loops.append(boundary_loop(base.domain))
-        loops += [self.loop(self.entity(int(ptr), e), surface_pointer) for ptr in p[4:4 + holes]]
         points = self.transformed(base.points.reshape(-1, 3), e).reshape(base.points.shape)
         surface = BSplineSurface(base.degree, base.knots, points, base.weights, self.label(e))
-        if (revolved or scale) and (has_outer or holes):
+        natural = [k for k, loop in enumerate(loops) if loop is None]
+        loops = [loop for loop in loops if loop is not None]
+        if (revolved or scale) and loops:
             if revolved:  # the 120's (t, theta) onto (u, v): swapped
                 loops = [[trim_loops.swap_uv_curve(c) for c in loop] for loop in loops]
             else:  # the 122's u over [0, 1] onto its directrix's own parameter
@@ -461,17 +542,18 @@ class _Reader:
                 surface.meta["trims_fitted"] = (
                     f"{fitted} trimming curves fitted into the surface's parameters within "
                     f"{trim_loops.FIT_TOLERANCE:g} of its size (not iso-lines of its angles)")
+        if natural:
+            loops.insert(0, boundary_loop(base.domain))
         return trimmed(surface, loops, trim_loops.prepare)
 
-    def trimmed_plane(self, e, plane, has_outer, outer, holes):
-        """A 144 on a plane (entity 108, Sec. 4.12: A x + B y + C z = D, no parameters of its
-        own): the bilinear patch (splines.revolution.plane_patch) of the rectangle bounding its
-        loops in the plane's axes (origin the foot of the origin, x across the normal (A, B, C)
-        from the coordinate axis least along it, y = n x x: S_u x S_v along (A, B, C)), the
-        loops the 142's model-space curves C mapped into those axes (an affine map: exact); on
+    def trimmed_plane(self, e, plane, model_loops, outer_known=True):
+        """A 144 or 143 on a plane (entity 108, Sec. 4.12: A x + B y + C z = D, no parameters
+        of its own): the bilinear patch (splines.revolution.plane_patch) of the rectangle
+        bounding its loops in the plane's axes (origin the foot of the origin, x across the
+        normal (A, B, C) from the coordinate axis least along it, y = n x x: S_u x S_v along
+        (A, B, C)), the loops the model-space curves C (`model_loops`, 3-D) mapped into those
+        axes (an affine map: exact), the outer one first (else found: trims.outer_first); on
         the rectangle's boundary alone: untrimmed."""
-        if not has_outer:
-            raise Skip("a trimmed plane without an outer boundary (a 108 is unbounded)")
         p = _numbers(plane, self.path)
         if p.size < 4 or not np.linalg.norm(p[:3]) > 0:
             raise InputError(f"{self.path}: entity 108 at directory line {plane.sequence_number}"
@@ -483,8 +565,9 @@ class _Reader:
         y = np.cross(normal, x)
         axes = np.stack([x, y], axis=1)
         loops = [[BSplineCurve(c.degree, c.knots, (c.points - origin) @ axes, c.weights,
-                               c.name) for c in self.model_loop(self.entity(int(ref), e))]
-                 for ref in [outer, *holes]]
+                               c.name) for c in loop] for loop in model_loops]
+        if not outer_known:
+            loops = trim_loops.outer_first(loops)
         points = np.concatenate([c.points for loop in loops for c in loop])
         box = tuple(zip(points.min(axis=0).tolist(), points.max(axis=0).tolist()))
         patch = plane_patch(origin, x, y, *box, self.label(e))
@@ -505,7 +588,7 @@ class _Reader:
             raise Skip("a plane's boundary without a model-space curve")
         return self.curves(self.entity(int(p[3]), e))
 
-    def loop(self, e, surface_pointer):
+    def loop(self, e):
         """Entity 142: its parameter-space curve B as 2-D curves."""
         if e.d["entity_type_number"] != 142:
             raise Skip(f"a boundary of {_name(e.d['entity_type_number'])}, not read")
@@ -517,8 +600,13 @@ class _Reader:
         if not b_pointer:
             raise Skip("a boundary with only a model-space curve (no parameter-space one), "
                         "not read yet")
+        return self.parameter_curves(self.entity(b_pointer, e))
+
+    def parameter_curves(self, e):
+        """A parameter-space curve (a 126, 110, 100 or 102 in the plane z = 0 of (u, v)) as
+        2-D curves."""
         return [BSplineCurve(c.degree, c.knots, c.points[:, :2], c.weights, c.name)
-                for c in self.curves(self.entity(b_pointer, e))]
+                for c in self.curves(e)]
 
 
 def boundary_loop(domain: Rectangle) -> list[BSplineCurve]:
@@ -568,6 +656,8 @@ def read(
         try:
             if kind == 144:
                 made = [reader.trimmed(e)]
+            elif kind == 143:
+                made = [reader.bounded(e)]
             elif kind in (128, 120, 122):  # a surface on its natural bounds
                 made = [reader.surface(e)]
             elif kind in CURVES:
@@ -588,6 +678,11 @@ def read(
     notes = [f"read {fitted} x entity 144 (trimmed surface) on a surface of revolution with a "
              f"trim fitted (a curve not along its angles, within {trim_loops.FIT_TOLERANCE:g} of "
              "its size: meta trims_fitted)"] if fitted else []
+    untrimmed = sum("trims_not_read" in e.meta for e in entities)
+    if untrimmed:
+        notes.append(f"read {untrimmed} x entity 143 (bounded surface) on its natural bounds: "
+                     "boundaries (141) with model-space curves only, no exact route onto the "
+                     "surface's (u, v) (meta trims_not_read)")
     return entities, skipped.report() + notes
 
 
@@ -637,7 +732,7 @@ def curve_parameters(curve: BSplineCurve) -> list[str]:
             + _reals(points) + _reals(curve.domain) + (_reals([0, 0, 1]) if planar else []))
 
 
-class _Directory:
+class Directory:
     """The entities of the file being written: (type, parameters, status), numbered as their
     Directory Entry's first line (1, 3, 5, ...)."""
 
@@ -689,7 +784,7 @@ def dumps(entities: Sequence[BSplineSurface | BSplineCurve], units: str | None,
         notes.append("the entities have no units in their meta: the IGES file says metres (M)")
     if units not in UNIT_FLAGS:
         raise InputError(f"IGES has no unit {units!r} (its units: {', '.join(UNIT_FLAGS)})")
-    directory = _Directory()
+    directory = Directory()
     for index, entity in enumerate(entities):
         if isinstance(entity, BSplineCurve):
             directory.add(126, curve_parameters(entity))
@@ -699,8 +794,15 @@ def dumps(entities: Sequence[BSplineSurface | BSplineCurve], units: str | None,
             directory.add(128, surface_parameters(entity))
         if progress is not None:
             progress((index + 1) / len(entities))
-    flag = UNIT_FLAGS[units]
     largest = max((float(np.abs(e.points).max()) for e in entities), default=1.0)
+    return file_text(directory, units, largest, name), notes
+
+
+def file_text(directory: Directory, units: str, largest: float, name: str = "model.igs") -> str:
+    """The fixed-format IGES 5.3 text (Sec. 2.1-2.2: Start, Global, Directory Entry, Parameter
+    Data and Terminate sections) of the directory's entities, in `units` (UNIT_FLAGS), the
+    largest coordinate `largest` (Global parameters 19-20: resolution and maximum)."""
+    flag = UNIT_FLAGS[units]
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%d.%H%M%S")
     global_fields = ["1H,", "1H;", hollerith("offset_inspector"), hollerith(name),
                      hollerith("Offset Inspector"), hollerith("offset_inspector IGES writer"),
@@ -726,7 +828,7 @@ def dumps(entities: Sequence[BSplineSurface | BSplineCurve], units: str | None,
            for i, line in enumerate(lines, start=1)]
     counts = "".join(f"{letter}{len(lines):>7}" for letter, lines in sections)
     out.append(f"{counts:<{LINE_WIDTH}}T{1:>7}")
-    return "\n".join(out) + "\n", notes
+    return "\n".join(out) + "\n"
 
 
 not_written = spline_problem  # why IGES does not take an entity (cad.write asks)

@@ -134,6 +134,15 @@ def prepare(surface: BSplineSurface, loops: list[Loop]) -> tuple[list[Loop], flo
     return loops, check_loops(surface, loops, polygons)
 
 
+def outer_first(loops: list[Loop]) -> list[Loop]:
+    """The loops with the one enclosing the largest area first (a reader's outer loop where
+    the file does not say which, as IGES 5.3's 143 does not: the outer loop encloses the
+    holes, so its area is the largest), the others in their order."""
+    areas = [abs(signed_area_of(polygon_or_samples(loop))) for loop in loops]
+    outer = int(np.argmax(areas))
+    return [loops[outer]] + loops[:outer] + loops[outer + 1:]
+
+
 def swap_uv(loops: list[Loop]) -> list[Loop]:
     """The loops of the surface with u and v exchanged: coordinates swapped, then reversed so
     each keeps its sense (a swap mirrors the plane)."""
