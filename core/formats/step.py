@@ -54,6 +54,13 @@ PREFIX_NAMES = {None: "m", "MILLI": "mm", "CENTI": "cm", "DECI": "dm", "KILO": "
                 "MICRO": "um", "NANO": "nm"}
 CONVERTED = {"INCH": ("in", 0.0254), "FOOT": ("ft", 0.3048), "MIL": ("mil", 2.54e-5)}
 BOUNDARY_TOLERANCE = 1e-9  # pcurves on the domain's boundary, relative to the domain's size
+# (and a TRIMMED_CURVE's parameters at its basis curve's ends, relative to its domain's length)
+CURVE_SETS = ("GEOMETRIC_CURVE_SET", "GEOMETRIC_SET")  # sets of free curves (ISO 10303-42)
+CURVES = {"B_SPLINE_CURVE_WITH_KNOTS", "BEZIER_CURVE", "UNIFORM_CURVE", "QUASI_UNIFORM_CURVE",
+          "POLYLINE", "TRIMMED_CURVE", "COMPOSITE_CURVE", "LINE", "CIRCLE", "ELLIPSE",
+          "PARABOLA", "HYPERBOLA", "OFFSET_CURVE_3D", "SURFACE_CURVE", "SEAM_CURVE",
+          "INTERSECTION_CURVE", "PCURVE", "EDGE_CURVE", "ORIENTED_EDGE"}  # ISO 10303-42
+# curve entities (and the edges of a wire body): what a set or a wireframe holds as a curve
 
 _TOKEN = re.compile(r"""\s*(?:
     (?P<string>'(?:[^']|'')*')
@@ -302,20 +309,27 @@ class _Model:
         form, POLYLINE), or ("line", origin, direction) for a LINE (its ends come from its
         neighbours in the loop)."""
         parts = self.get(ref, by=label)
-        where = f"{self.source}: #{ref}"
         if "LINE" in parts:
             _, origin, vector = parts["LINE"]
             direction = self.get(self.get(vector, "VECTOR", label)["VECTOR"][1], "DIRECTION",
                                  label)["DIRECTION"][1]
             return ("line", np.array(self.point(origin, label)[:2]),
                     np.array([float(c) for c in direction[:2]]))
+        if "POLYLINE" not in parts and "B_SPLINE_CURVE_WITH_KNOTS" not in parts:
+            raise NoTrims(f"a pcurve of {'/'.join(sorted(parts))}")
+        return self.spline_curve(ref, label, 2)
+
+    def spline_curve(self, ref, label, dimension):
+        """A B_SPLINE_CURVE_WITH_KNOTS (its rational complex form too: ISO 10303-42 Sec.
+        4.3.4.29-31, multiplicities expanded, counts checked) or a POLYLINE (degree 1 through
+        its points) as a BSplineCurve of its first `dimension` coordinates."""
+        parts = self.get(ref, by=label)
+        where = f"{self.source}: #{ref}"
         if "POLYLINE" in parts:
-            points = np.array([self.point(r, label)[:2] for r in parts["POLYLINE"][1]])
+            points = np.array([self.point(r, label)[:dimension] for r in parts["POLYLINE"][1]])
             n = len(points)
             return BSplineCurve(1, np.r_[0.0, np.arange(n, dtype=float), n - 1.0], points,
                                 name=f"step.{ref}")
-        if "B_SPLINE_CURVE_WITH_KNOTS" not in parts:
-            raise NoTrims(f"a pcurve of {'/'.join(sorted(parts))}")
         knots_part = parts["B_SPLINE_CURVE_WITH_KNOTS"]
         if "B_SPLINE_CURVE" in parts:  # the complex (rational) form
             degree, net = parts["B_SPLINE_CURVE"][:2]
@@ -323,7 +337,9 @@ class _Model:
         else:
             _, degree, net = knots_part[:3]
             mult, values = knots_part[6:8]
-        points = np.array([self.point(r, label)[:2] for r in net])
+        points = np.array([self.point(r, label)[:dimension] for r in net])
+        if points.ndim != 2 or points.shape[1] != dimension:
+            raise InputError(f"{where}: its control points are not {dimension}-D points")
         if len(mult) != len(values):
             raise InputError(f"{where}: {len(mult)} multiplicities for {len(values)} knots")
         knots = np.repeat(np.array(values, dtype=float), np.array(mult, dtype=int))
@@ -335,6 +351,78 @@ class _Model:
         if "RATIONAL_B_SPLINE_CURVE" in parts:
             weights = np.array(parts["RATIONAL_B_SPLINE_CURVE"][0], dtype=float)
         return BSplineCurve(int(degree), knots, points, weights, f"step.{ref}")
+
+    def free_curve_refs(self, skipped):
+        """The curves not bounding a face, in the file's order, each once: the elements of a
+        GEOMETRIC_CURVE_SET / GEOMETRIC_SET, the curve items of a shape representation (an
+        ISO 10303-43 REPRESENTATION whose name ends in SHAPE_REPRESENTATION: a wireframe's,
+        not a pcurve's DEFINITIONAL_REPRESENTATION), the edges of a CONNECTED_EDGE_SET (a
+        wire body's, ISO 10303-42 Sec. 4.5.9). An element of a set that is not a curve
+        (a point, a surface) is counted in `skipped`."""
+        found = {}
+        for number, parts in sorted(self.instances.items()):
+            for name, parameters in parts.items():
+                if name in CURVE_SETS:
+                    for ref in parameters[1]:
+                        element = self.get(ref, by=f"{name} #{number}")
+                        if set(element) & CURVES:
+                            found.setdefault(int(ref), None)
+                        else:
+                            skipped.add(f"an element of a {name}",
+                                        f"{'/'.join(sorted(element))}, not a curve: not read")
+                elif name.endswith("SHAPE_REPRESENTATION") and len(parameters) == 3 \
+                        and isinstance(parameters[1], list):  # (name, items, context)
+                    for ref in parameters[1]:
+                        if isinstance(ref, Ref) and set(self.get(ref, by=f"{name} #{number}")) \
+                                & CURVES:
+                            found.setdefault(int(ref), None)
+                elif name == "CONNECTED_EDGE_SET":
+                    for ref in parameters[1]:
+                        found.setdefault(int(ref), None)
+        return list(found)
+
+    def free_curve(self, ref, label):
+        """A curve not bounding a face as a 3-D BSplineCurve: a B-spline or POLYLINE
+        (`spline_curve`), a TRIMMED_CURVE (Sec. 4.3.4.36) of one on its whole domain (its
+        sense_agreement .F.: reversed), a SURFACE_CURVE / SEAM_CURVE's curve_3d, an EDGE_CURVE
+        (Sec. 4.5.4) whose vertices are its curve's ends (same_sense .F.: reversed) or an
+        ORIENTED_EDGE of one. Skip (the reason) for other curves and for parts of curves."""
+        parts = self.get(ref, by=label)
+        if "B_SPLINE_CURVE_WITH_KNOTS" in parts or "POLYLINE" in parts:
+            return self.spline_curve(ref, label, 3)
+        kind = next(iter(parts)) if len(parts) == 1 else "/".join(sorted(parts))
+        p = parts.get(kind)
+        if kind in ("SURFACE_CURVE", "SEAM_CURVE"):
+            return self.free_curve(p[1], label)
+        if kind == "ORIENTED_EDGE":
+            curve = self.free_curve(p[3], label)
+            return curve if str(p[4]) == "T" else trim_loops.reverse_curve(curve)
+        if kind == "TRIMMED_CURVE":
+            curve = self.free_curve(p[1], label)
+            forward = str(p[4]) == "T"
+            ends = curve.domain if forward else curve.domain[::-1]
+            for trim, end in zip(p[2:4], ends):
+                values = [v[1][0] for v in trim if isinstance(v, tuple)
+                          and v[0] == "PARAMETER_VALUE"]
+                points = [self.point(v, label) for v in trim if isinstance(v, Ref)]
+                size = curve.domain[1] - curve.domain[0]
+                if values and abs(float(values[0]) - end) > BOUNDARY_TOLERANCE * size or \
+                        not values and (not points or np.linalg.norm(
+                            np.subtract(points[0], curve.evaluate([end])[0]))
+                            > default_tolerance(curve)):
+                    raise Skip("a TRIMMED_CURVE on part of its basis curve, not read yet")
+            return curve if forward else trim_loops.reverse_curve(curve)
+        if kind == "EDGE_CURVE":
+            curve = self.free_curve(p[3], label)
+            vertices = [self.point(self.get(v, "VERTEX_POINT", label)["VERTEX_POINT"][1],
+                                   label) for v in p[1:3]]
+            ends = curve.evaluate(list(curve.domain if str(p[4]) == "T"
+                                       else curve.domain[::-1]))
+            if np.linalg.norm(ends - np.array(vertices), axis=1).max() > \
+                    default_tolerance(curve):
+                raise Skip("an edge on part of its curve, not read yet")
+            return curve if str(p[4]) == "T" else trim_loops.reverse_curve(curve)
+        raise Skip(f"a curve of {kind}, not read yet")
 
     def edge_pcurves(self, oriented_ref, basis, label):
         """(candidates, start vertex, end vertex) of one ORIENTED_EDGE as the loop runs it: each
@@ -466,6 +554,14 @@ def _intersection(a, b):
     return p + s * d
 
 
+def _item_name(parts):
+    """The name a REPRESENTATION_ITEM has in the file ('' for none): its first parameter, a
+    complex instance's REPRESENTATION_ITEM part's."""
+    parameters = parts.get("REPRESENTATION_ITEM") or (next(iter(parts.values()))
+                                                      if len(parts) == 1 else [])
+    return parameters[0] if parameters and isinstance(parameters[0], str) else ""
+
+
 def units(model: _Model) -> dict[str, str | float | None]:
     """The file's length unit: the one its GLOBAL_UNIT_ASSIGNED_CONTEXT names first (a
     CONVERSION_BASED_UNIT's base metre is a LENGTH_UNIT too), else the first in the file."""
@@ -489,12 +585,13 @@ def units(model: _Model) -> dict[str, str | float | None]:
     return {"units": None, "unit_scale": None}
 
 
-def read(path: str | os.PathLike,
-         progress: Callable[[float], None] | None = None) -> tuple[list[BSplineSurface], list[str]]:
+def read(path: str | os.PathLike, progress: Callable[[float], None] | None = None
+         ) -> tuple[list[BSplineSurface | BSplineCurve], list[str]]:
     """(entities, report) of the STEP file at `path`: a BSplineSurface per ADVANCED_FACE read,
-    with meta (source_format, source_entity, units, unit_scale, orientation); report lines
-    name the faces skipped and why. InputError for a file that is not STEP, truncated or
-    corrupted, before any entity is made."""
+    with meta (source_format, source_entity, units, unit_scale, orientation), then a 3-D
+    BSplineCurve per free curve (Model.free_curve_refs: not a face's bound; named as in the
+    file, else step.#n); report lines name the faces and curves skipped and why. InputError
+    for a file that is not STEP, truncated or corrupted, before any entity is made."""
     path = os.fspath(path)
     try:
         with open(path, encoding="utf-8", errors="replace") as handle:
@@ -540,6 +637,19 @@ def read(path: str | os.PathLike,
         entities.append(surface)
         if progress is not None:
             progress((index + 1) / len(faces))
+    for ref in model.free_curve_refs(skipped):
+        label = f"curve #{ref}"
+        parts = model.get(ref, by=label)
+        kind = "/".join(sorted(parts))
+        try:
+            curve = model.free_curve(ref, label)
+        except Skip as why:
+            skipped.add(kind, why)
+            continue
+        given = _item_name(parts)
+        curve.name = given or f"step.{ref}"
+        curve.meta.update(meta, source_entity=f"#{ref}")
+        entities.append(curve)
     notes = [f"read {n} x ADVANCED_FACE on its natural bounds, its trims not read: {why}"
              for why, n in sorted(untrimmed.items())]
     if fitted:
@@ -603,18 +713,21 @@ def surface_instance(data: _Instances, surface: BSplineSurface) -> str:
                     f"REPRESENTATION_ITEM('') SURFACE() )")
 
 
-def curve_instance(data: _Instances, curve: BSplineCurve) -> str:
-    """B_SPLINE_CURVE_WITH_KNOTS, a rational curve as its complex instance."""
+def curve_instance(data: _Instances, curve: BSplineCurve, name: str = "") -> str:
+    """B_SPLINE_CURVE_WITH_KNOTS, a rational curve as its complex instance; `name` its
+    REPRESENTATION_ITEM's name."""
     points = _list(data.point(x) for x in curve.points.tolist())
     multiplicities, knots = _knot_fields(curve.knots)
+    name = _quoted(name)
     if curve.weights is None:
-        return data.add(f"B_SPLINE_CURVE_WITH_KNOTS('',{curve.degree},{points},.UNSPECIFIED.,"
+        return data.add(f"B_SPLINE_CURVE_WITH_KNOTS('{name}',{curve.degree},{points},"
+                        ".UNSPECIFIED.,"
                         f".F.,.F.,{multiplicities},{knots},.UNSPECIFIED.)")
     weights = _list(real(w) for w in curve.weights.tolist())
     return data.add(f"( BOUNDED_CURVE() B_SPLINE_CURVE({curve.degree},{points},.UNSPECIFIED.,"
                     f".F.,.F.) B_SPLINE_CURVE_WITH_KNOTS({multiplicities},{knots},"
                     f".UNSPECIFIED.) CURVE() GEOMETRIC_REPRESENTATION_ITEM() "
-                    f"RATIONAL_B_SPLINE_CURVE({weights}) REPRESENTATION_ITEM('') )")
+                    f"RATIONAL_B_SPLINE_CURVE({weights}) REPRESENTATION_ITEM('{name}') )")
 
 
 def boundary_curves(surface: BSplineSurface) -> list[tuple[BSplineCurve, tuple, tuple]]:
@@ -739,17 +852,24 @@ def _unit_instances(data: _Instances, units: str) -> str:
 
 def not_written(entity: object) -> str | None:
     """Why this STEP writer does not take the entity (cad.write's question), or None."""
-    if isinstance(entity, BSplineCurve):
-        return "a curve: this STEP writer writes faces only (the reader reads ADVANCED_FACEs)"
+    if isinstance(entity, BSplineCurve) and entity.points.shape[1] != 3:
+        return (f"a curve of {entity.points.shape[1]}-D points (a free STEP curve is 3-D: "
+                "trims are written with their faces)")
     return spline_problem(entity)
 
 
-def dumps(surfaces: list[BSplineSurface], units: str | None, name: str = "model.stp",
-          progress: Callable[[float], None] | None = None) -> tuple[str, list[str]]:
+def dumps(entities: list[BSplineSurface | BSplineCurve], units: str | None,
+          name: str = "model.stp", progress: Callable[[float], None] | None = None
+          ) -> tuple[str, list[str]]:
     """(Part 21 text, notes) of an AP214 (automotive_design) file: one product whose
     MANIFOLD_SURFACE_SHAPE_REPRESENTATION holds a SHELL_BASED_SURFACE_MODEL with an OPEN_SHELL
-    per face (face_instances). Units: an engine unit name of PREFIX_NAMES / CONVERTED, or
-    None: metres, said in the notes."""
+    per face (face_instances), and whose GEOMETRICALLY_BOUNDED_WIREFRAME_SHAPE_REPRESENTATION
+    holds the 3-D curves as a GEOMETRIC_CURVE_SET (ISO 10303-42 Sec. 4.5.27, each curve a
+    B_SPLINE_CURVE_WITH_KNOTS named as the curve: what OpenCASCADE writes for a wire, without
+    its TRIMMED_CURVE on the whole domain). Units: an engine unit name of PREFIX_NAMES /
+    CONVERTED, or None: metres, said in the notes."""
+    surfaces = [e for e in entities if not isinstance(e, BSplineCurve)]
+    curves = [e for e in entities if isinstance(e, BSplineCurve)]
     notes = []
     if units is None:
         units = "m"
@@ -772,7 +892,7 @@ def dumps(surfaces: list[BSplineSurface], units: str | None, name: str = "model.
     length = _unit_instances(data, units)
     angle = data.add("( NAMED_UNIT(*) PLANE_ANGLE_UNIT() SI_UNIT($,.RADIAN.) )")
     solid = data.add("( NAMED_UNIT(*) SI_UNIT($,.STERADIAN.) SOLID_ANGLE_UNIT() )")
-    largest = max(float(np.abs(s.points).max()) for s in surfaces)
+    largest = max(float(np.abs(e.points).max()) for e in entities)
     uncertainty = data.add(f"UNCERTAINTY_MEASURE_WITH_UNIT(LENGTH_MEASURE("
                            f"{real(1e-9 * max(largest, 1e-300))}),{length},"
                            "'distance_accuracy_value','confusion accuracy')")
@@ -785,13 +905,22 @@ def dumps(surfaces: list[BSplineSurface], units: str | None, name: str = "model.
     for index, surface in enumerate(surfaces):  # a face's exact edge curves: the long part
         shells.append(data.add(f"OPEN_SHELL('',({face_instances(data, surface, plane)}))"))
         if progress is not None:
-            progress((index + 1) / len(surfaces))
-    model = data.add(f"SHELL_BASED_SURFACE_MODEL('',{_list(shells)})")
+            progress((index + 1) / len(entities))
     origin = data.add(f"AXIS2_PLACEMENT_3D('',{data.point((0, 0, 0))},"
                       f"{data.direction((0, 0, 1))},{data.direction((1, 0, 0))})")
-    representation = data.add(f"MANIFOLD_SURFACE_SHAPE_REPRESENTATION('',({origin},{model}),"
-                              f"{space})")
-    data.add(f"SHAPE_DEFINITION_REPRESENTATION({shape},{representation})")
+    if surfaces:
+        model = data.add(f"SHELL_BASED_SURFACE_MODEL('',{_list(shells)})")
+        representation = data.add(f"MANIFOLD_SURFACE_SHAPE_REPRESENTATION('',({origin},"
+                                  f"{model}),{space})")
+        data.add(f"SHAPE_DEFINITION_REPRESENTATION({shape},{representation})")
+    if curves:
+        items = [curve_instance(data, curve, curve.name or "") for curve in curves]
+        curve_set = data.add(f"GEOMETRIC_CURVE_SET('',{_list(items)})")
+        wireframe = data.add(f"GEOMETRICALLY_BOUNDED_WIREFRAME_SHAPE_REPRESENTATION('',("
+                             f"{origin},{curve_set}),{space})")
+        data.add(f"SHAPE_DEFINITION_REPRESENTATION({shape},{wireframe})")
+        if progress is not None:
+            progress(1.0)
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%S")
     head = [START, "HEADER;", "FILE_DESCRIPTION(('Offset Inspector export'),'2;1');",
             f"FILE_NAME('{_quoted(name)}','{stamp}',(''),(''),'offset_inspector',"
@@ -801,11 +930,11 @@ def dumps(surfaces: list[BSplineSurface], units: str | None, name: str = "model.
     return "\n".join(head + body + ["ENDSEC;", END]) + "\n", notes
 
 
-def write(path: str | os.PathLike, surfaces: list[BSplineSurface], units: str | None,
-          progress: Callable[[float], None] | None = None) -> list[str]:
+def write(path: str | os.PathLike, entities: list[BSplineSurface | BSplineCurve],
+          units: str | None, progress: Callable[[float], None] | None = None) -> list[str]:
     """The STEP file of `dumps` at `path` (written whole or not at all); returns its notes.
     `progress(fraction)` as the faces are written."""
     from .exchange import write_atomic
-    text, notes = dumps(surfaces, units, os.path.basename(os.fspath(path)), progress)
+    text, notes = dumps(entities, units, os.path.basename(os.fspath(path)), progress)
     write_atomic(path, text)
     return notes

@@ -41,21 +41,27 @@ def test_random_surfaces_come_back(tmp_path_factory, seed, degrees, rational, cl
 
 
 def test_the_teapot_goes_through_step_unchanged_and_what_is_not_written_is_said(tmp_path):
+    """The teapot's faces, a trimmed face and a 3-D rational curve (a GEOMETRIC_CURVE_SET)
+    come back exactly (faces first, then the free curves, its name kept); a 2-D curve is not
+    written, and the report says so."""
     patches = bpt.read(TEAPOT)
     rng = np.random.default_rng(2)
-    extras = [random_curve(rng, 2, True, dim=3), trimmed_surface(rng)]
+    curve = random_curve(rng, 2, True, dim=3)
+    curve.name = "a free 'curve'"
+    extras = [curve, random_curve(rng, 2, True, dim=2), trimmed_surface(rng)]
     path = tmp_path / "teapot.step"
     count, report = cad.write(path, patches + extras, "in")
-    assert count == 33
+    assert count == 34
     assert report == [
-        "skipped 1 x bspline_curve: a curve: this STEP writer writes faces only (the reader "
-        "reads ADVANCED_FACEs)"]
+        "skipped 1 x bspline_curve: a curve of 2-D points (a free STEP curve is 3-D: trims "
+        "are written with their faces)"]
     read, report = cad.read(path)
-    assert report == [] and len(read) == 33
-    for written, back in zip(patches + extras[1:], read):
+    assert report == [] and len(read) == 34
+    for written, back in zip(patches + extras[2:] + extras[:1], read, strict=True):
         assert_same_spline(written, back)
         assert_same_trims(written, back)
         assert back.meta["units"] == "in"
+    assert read[-1].name == curve.name
 
 
 def teapot_with_holes():
