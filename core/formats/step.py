@@ -24,12 +24,14 @@ PCURVE on the face's surface (or of another kind) leaves the face on its natural
 a counted report line saying its trims were not read. Analytic faces (PLANE, CYLINDRICAL_,
 CONICAL_, SPHERICAL_, TOROIDAL_SURFACE) are exact rational NURBS with their bounds as trims
 (formats.step_analytic, called from `read`); other surfaces are skipped and counted in the
-report. Units: the LENGTH_UNIT of the file (SI_UNIT with its prefix, or a
-CONVERSION_BASED_UNIT named inch / foot).
+report. Free curves (no face's bounds: a GEOMETRIC_CURVE_SET's, a wireframe representation's,
+a wire body's edges) become 3-D BSplineCurves (`_Model.free_curve`), others counted. Units: the
+LENGTH_UNIT of the file (SI_UNIT with its prefix, or a CONVERSION_BASED_UNIT named inch /
+foot).
 
 Writing (`dumps` / `write`, AP214): an ADVANCED_FACE per surface on its natural bounds, or a
 trimmed one bounded by its loops, each edge a SURFACE_CURVE of its (u, v) pcurve and the exact
-3-D curve S(c(t)) (splines.algebra.compose).
+3-D curve S(c(t)) (splines.algebra.compose); the 3-D curves in a GEOMETRIC_CURVE_SET.
 """
 from __future__ import annotations
 
