@@ -177,6 +177,22 @@ def test_a_step_file_written_by_opencascade_converts(tmp_path):
     assert back[0].meta["units"] == "mm"
 
 
+def test_a_step_wire_converts_to_named_curves(tmp_path):
+    """OpenCASCADE's wire of tests/data (two B-spline edges, one rational) converts to two
+    exchange curves, named and in the file's millimetres, as the reader gives them."""
+    from offset_inspector.core.formats import step
+
+    from ..core.formats.test_step_curves import WIRE_STEP
+    out = tmp_path / "wire.json"
+    result = run("convert", WIRE_STEP, "-o", out)
+    assert result.returncode == 0, result.stderr
+    back = exchange.read(out)
+    read, _ = step.read(WIRE_STEP)
+    same_entities(read, back)
+    assert [e.kind for e in back] == ["bspline_curve", "bspline_curve"]
+    assert {e.meta["units"] for e in back} == {"mm"}
+
+
 def test_analytic_step_faces_convert_and_offset(tmp_path):
     """OpenCASCADE's box with a hole, cones, spheres, a torus and a cylinder sector
     (tests/data/analytic_occ.stp, every machine): convert writes every face as an exact rational
