@@ -11,8 +11,8 @@ the 124s it points to), 144 (trimmed surface, Sec. 4.34) with its 142 curves on 
 surface's `trims` (formats.trims), oriented outer counter-clockwise, holes clockwise; 143
 (bounded surface, Sec. 4.33) the same way from its 141 boundaries' (Sec. 4.31)
 parameter-space curves, each curve's sense flag applied, the loop of the largest area the
-outer one (a boundary of model-space curves only: on a plane mapped exactly, else the surface
-on its natural bounds, counted in the report); 120
+outer one (a boundary of model-space curves only: mapped exactly on a plane or a flat 128
+parallelogram, else the surface on its natural bounds, counted in the report); 120
 (surface of revolution, Sec. 4.18) -> the exact rational revolution of its generatrix
 (splines.revolution), its 144's curves mapped from (t, theta) into its parameters (iso-lines
 exactly, others fitted and flagged: trims.mapped_loops); 122 (tabulated cylinder, Sec. 4.19)
@@ -40,7 +40,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from ..splines.bspline import BSplineCurve, BSplineSurface
+from ..splines.bspline import BSplineCurve, BSplineSurface, default_tolerance
 from ..splines.revolution import SWEEP_SLACK, arc, plane_patch, revolve
 from ..errors import InputError
 from . import trims as trim_loops
@@ -455,10 +455,11 @@ class _Reader:
         curves (`boundary_loop_of`), on a plane (108) from its model-space curves mapped
         exactly into the plane's axes (`trimmed_plane`). A 143 does not say which boundary is
         the outer one: the loop enclosing the largest area is (trims.outer_first). Where a 141
-        gives no parameter-space curves (TYPE 0) on a surface other than a plane, no exact
-        route takes its model-space curves into (u, v) (a projection onto a NURBS surface is
-        an iteration): the surface is read on its natural bounds and meta `trims_not_read`
-        says why (counted in the report)."""
+        gives no parameter-space curves (TYPE 0), its model-space curves are taken into (u, v)
+        where an exact route exists: on a plane, and on a flat 128 parallelogram
+        (`affine_loops`); on other surfaces none does (a projection onto a NURBS surface is an
+        iteration): the surface is read on its natural bounds and meta `trims_not_read` says
+        why (counted in the report)."""
         p = _numbers(e, self.path)
         at = f"{self.path}: entity 143 at directory line {e.sequence_number}"
         if p.size < 3:
@@ -474,6 +475,11 @@ class _Reader:
             return self.trimmed_plane(e, base_entity, [b[0] for b in boundaries],
                                       outer_known=False)
         if kind == 0 or any(b[1] is None for b in boundaries):
+            loops = None
+            if base_entity.d["entity_type_number"] == 128:
+                loops = affine_loops(self.surface(base_entity), [b[0] for b in boundaries])
+            if loops is not None:
+                return self.face(e, base_entity, trim_loops.outer_first(loops))
             surface = self.face(e, base_entity, [])
             surface.meta["trims_not_read"] = (
                 "boundaries (141) with model-space curves only: no exact route onto the "
@@ -607,6 +613,37 @@ class _Reader:
         2-D curves."""
         return [BSplineCurve(c.degree, c.knots, c.points[:, :2], c.weights, c.name)
                 for c in self.curves(e)]
+
+
+def affine_loops(surface: BSplineSurface, model_loops: list[list[BSplineCurve]]
+                 ) -> list[list[BSplineCurve]] | None:
+    """Model-space loops in the (u, v) of a flat bilinear patch (degree (1, 1), 2 x 2 control
+    points, equal weights, a parallelogram: S = P00 + s (P10 - P00) + t (P01 - P00), s and t
+    the parameters scaled onto [0, 1], an affine map), through its inverse on the control
+    points: exact, rational curves too (an affine map commutes with the rational combination,
+    NURBS Book Sec. 4.4). None where the surface is no such patch or a curve leaves its plane
+    (beyond the surface's default tolerance)."""
+    if surface.degree != (1, 1) or surface.shape != (2, 2) or (
+            surface.weights is not None and np.ptp(surface.weights) > 0):
+        return None
+    p = surface.points
+    tolerance = default_tolerance(surface)
+    if np.linalg.norm(p[1, 1] - p[1, 0] - p[0, 1] + p[0, 0]) > tolerance:
+        return None
+    basis = np.stack([p[1, 0] - p[0, 0], p[0, 1] - p[0, 0]], axis=1)  # 3 x 2: S_s, S_t
+    inverse = np.linalg.pinv(basis)
+    (u0, u1), (v0, v1) = surface.domain
+    loops = []
+    for loop in model_loops:
+        mapped = []
+        for c in loop:
+            st = (c.points - p[0, 0]) @ inverse.T
+            if np.linalg.norm(p[0, 0] + st @ basis.T - c.points, axis=1).max() > tolerance:
+                return None
+            mapped.append(BSplineCurve(c.degree, c.knots, (u0, v0) + st * (u1 - u0, v1 - v0),
+                                       c.weights, c.name))
+        loops.append(mapped)
+    return loops
 
 
 def boundary_loop(domain: Rectangle) -> list[BSplineCurve]:

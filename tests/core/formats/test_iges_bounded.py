@@ -136,17 +136,43 @@ def test_a_bounded_plane_reads_its_model_space_curves_exactly(tmp_path):
     assert np.abs((corners - ORIGIN) @ normal).max() <= 1e-12 * np.abs(corners).max()
 
 
-def test_model_space_boundaries_on_a_nurbs_surface_read_on_natural_bounds_counted(tmp_path):
-    """TYPE 0 (model-space curves only) on a 128: no exact route into (u, v), so the surface
-    on its natural bounds, said in its meta and counted in the report."""
+def test_model_space_boundaries_on_a_flat_patch_are_mapped_exactly(tmp_path):
+    """TYPE 0 (model-space curves only) on PATCH, a flat 128 parallelogram: its affine map's
+    inverse takes the curves into (u, v) exactly, so the loops and the area are exact."""
     path = write_bounded(tmp_path / "model.igs", [outer_loop(), hole_loop()],
-                         [[1] * 5, [1, 1]], [0, 1], kind=0)
+                         [[1, 1, 2, 1, 1], [1, 2]], [1, 0], kind=0)
+    (face,), report = iges.read(path)
+    assert report == [] and [len(loop) for loop in face.trims] == [5, 2]
+    expected = iges.BSplineSurface(PATCH.degree, PATCH.knots, PATCH.points)
+    expected.trims = [outer_loop(), hole_loop()]
+    assert_same_trims(expected, face, relative=1e-14)
+    assert abs(trimmed_area(face) - EXACT_AREA) <= 1e-12 * EXACT_AREA
+
+
+def test_model_space_boundaries_on_a_curved_surface_read_on_natural_bounds_counted(tmp_path):
+    """TYPE 0 on a bilinear patch that is not flat (a corner lifted: its iso-lines are still
+    straight, so the square's model-space sides are exact lines): no exact route into (u, v),
+    so the surface on its natural bounds, said in its meta and counted in the report."""
+    points = PATCH.points.copy()
+    points[1, 1] += 2.0 * np.cross(A, B) / np.linalg.norm(np.cross(A, B))
+    curved = iges.BSplineSurface(PATCH.degree, PATCH.knots, points)
+    sides = [BSplineCurve(1, [0, 0, 1, 1], curved.evaluate(c.points[:, 0], c.points[:, 1]))
+             for c in square_loop(0.1, 0.9)]
+    directory = iges.Directory()
+    surface = directory.add(128, iges.surface_parameters(curved), DEPENDENT)
+    fields = []
+    for side in sides:
+        fields += [str(directory.add(126, iges.curve_parameters(side), DEPENDENT)), "1", "0"]
+    boundary = directory.add(141, ["0", "1", str(surface), str(len(sides))] + fields, DEPENDENT)
+    directory.add(143, ["0", str(surface), "1", str(boundary)])
+    path = tmp_path / "curved.igs"
+    path.write_text(iges.file_text(directory, "mm", float(np.abs(points).max()), path.name))
     (face,), report = iges.read(path)
     assert not getattr(face, "trims", None) and "trims_not_read" in face.meta
-    assert report == [line for line in report if line.startswith("read 1 x entity 143")]
-    assert len(report) == 1
-    assert abs(trimmed_area(face, untrimmed=True)
-               - float(np.linalg.norm(np.cross(A, B)))) <= 1e-12 * np.linalg.norm(A) ** 2
+    assert np.array_equal(face.points, points)
+    assert report == ["read 1 x entity 143 (bounded surface) on its natural bounds: boundaries "
+                      "(141) with model-space curves only, no exact route onto the surface's "
+                      "(u, v) (meta trims_not_read)"]
 
 
 def test_a_bounded_surface_with_a_bad_sense_flag_is_one_clear_error(tmp_path):
