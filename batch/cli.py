@@ -111,6 +111,16 @@ def method_list(text):
 method_list.__name__ = f"comma-separated list of {'/'.join(methods.NAMES)}"
 
 
+def worker_count(text):
+    count = int(text)
+    if count < 1:
+        raise ValueError(text)
+    return count
+
+
+worker_count.__name__ = "worker count (a whole number, at least 1)"
+
+
 CAD_SUFFIXES = "/".join(cad.FORMATS)
 INPUT_METAVAR = "IN.json|IN.bpt|IN.blend|IN.igs|IN.stp|IN.3dm"
 METHOD_CHOICES = ", ".join(methods.NAMES)
@@ -118,6 +128,11 @@ DIAGNOSTIC_CHOICES = ", ".join(name.lower() for name in diagnostics.ATTRIBUTES)
 # offset's options by the engine's option name (core.methods.Method.options: which a method takes)
 OPTION_FLAGS = {"fit": "--fit", "trim": "--no-trim", "distance_field": "--distance-field",
                 "angle_tolerance": "--angle-tolerance", "grid": "--grid"}
+LIBRARY_HELP = ("one model file, or several, folders (every model file in them, by suffix) and "
+                "globs: a library, each model in its own subfolder of --out, one report.json "
+                "and index.html for all")
+WORKERS_HELP = ("a library's worker processes (default: this machine's cores; 1: one model "
+                "after the other in this process; in Blender: 1)")
 OUTPUTS = "OUT.json|OUT.3dm|OUT.igs|OUT.stp"  # the writer by the suffix (inputs.write_entities)
 
 
@@ -155,7 +170,7 @@ def build_parser():
     offset.add_argument("-o", "--output", required=True, type=output_path, metavar=OUTPUTS)
 
     diagnose = subs.add_parser("diagnose", help="meshes with oi_* attributes and report.json")
-    diagnose.add_argument("input", metavar=INPUT_METAVAR)
+    diagnose.add_argument("input", nargs="+", metavar=INPUT_METAVAR, help=LIBRARY_HELP)
     diagnose.add_argument("--distance", required=True, type=finite_float, metavar="D")
     diagnose.add_argument("--out", required=True, type=output_path, metavar="DIR")
     methods_help = (f"offset methods to run and inspect, comma-separated, any case, of "
@@ -168,9 +183,10 @@ def build_parser():
                       "diagonal of the file's surfaces; exact: of each surface's); report.json "
                       "records it with every default used")
     diagnose.add_argument("--tolerance", type=positive_float, metavar="T", help=tolerance_help)
+    diagnose.add_argument("--workers", type=worker_count, metavar="N", help=WORKERS_HELP)
 
     render = subs.add_parser("render", help="render diagnostics to PNG")
-    render.add_argument("input", metavar=INPUT_METAVAR)
+    render.add_argument("input", nargs="+", metavar=INPUT_METAVAR, help=LIBRARY_HELP)
     render.add_argument("--distance", required=True, type=finite_float, metavar="D")
     render.add_argument("--diagnostic", required=True, metavar="NAME[,NAME]",
                         help=f"one or more, comma-separated, of {DIAGNOSTIC_CHOICES} (any "
@@ -182,6 +198,7 @@ def build_parser():
     render.add_argument("--methods", type=method_list, metavar="M,M", help=methods_help)
     render.add_argument("--grid", type=grid_size, metavar="MxN", help=grid_help)
     render.add_argument("--tolerance", type=positive_float, metavar="T", help=tolerance_help)
+    render.add_argument("--workers", type=worker_count, metavar="N", help=WORKERS_HELP)
 
     demo = subs.add_parser("demo", help="the embedded default: a G1 bottle and a torus")
     demo.add_argument("--out", required=True, type=output_path, metavar="DIR")
@@ -263,8 +280,13 @@ def run_demo(args):
 
 
 def run_inspection(args):
-    """diagnose / render: batch/inspect.py does the work."""
+    """diagnose / render: batch/inspect.py does the work on one model; several inputs (or a
+    folder, a glob) are a library, inspected model by model by batch/library.py."""
+    from . import library
+    if library.is_library(args.input):
+        return library.run(args, run_parsed)
     from . import inspect
+    args.input = args.input[0]
     return getattr(inspect, args.command)(args)
 
 
@@ -299,14 +321,24 @@ def _first_numpy_warning(caught):
     return None
 
 
-def main(argv=None):
-    """Run one subcommand; return the exit code (0 ok, 2 bad input with a one-line reason)."""
+def main(argv=None, in_blender=False):
+    """Run one subcommand; return the exit code (0 ok, 2 bad input with a one-line reason).
+    in_blender: run by `blender --command` (diagnose / render of a library default to one
+    worker there: batch/library.py)."""
     try:
         args = build_parser().parse_args(sys.argv[1:] if argv is None else list(argv))
     except UsageError as err:
         return _fail(f"{err} (see --help)")
     except SystemExit as exit_:  # --help / -h printed the help
         return exit_.code if isinstance(exit_.code, int) else EXIT_OK
+    args.in_blender = in_blender
+    return run_parsed(args)
+
+
+def run_parsed(args):
+    """Run the parsed command line of one subcommand: numpy's warnings recorded, the failures
+    turned into exit codes (_run); a library's workers run each model's diagnose / render
+    through this too (batch/library.py: the single-model code path)."""
     caught = []  # the first few warnings, recorded, never printed
 
     def record(message, category, filename, lineno, file=None, line=None):
@@ -360,4 +392,4 @@ def exchange_non_finite():
 
 def blender_command(argv):
     """The callback for bpy.utils.register_cli_command("offset_inspector", blender_command)."""
-    return main(argv)
+    return main(argv, in_blender=True)
