@@ -1,7 +1,8 @@
 """`python <repo> SUBCOMMAND ...`: load the repository folder as the package `offset_inspector`
 (whatever the folder is called) and run its batch command (batch/cli.py). A library's worker
-processes (batch/library.py) run this file as WORKER_RUN_NAME: they load the package under the
-name the command runs it as (WORKER_PACKAGE) and nothing else."""
+processes (batch/library.py) run this file as WORKER_RUN_NAME: they take the command's
+sys.path without Blender's script folders (WORKER_SYS_PATH) and load the package under the name
+the command runs it as (WORKER_PACKAGE), nothing else."""
 import importlib.util
 import pathlib
 import sys
@@ -31,6 +32,7 @@ def load_package(name: str = PACKAGE) -> types.ModuleType:
 
 
 if __name__ == WORKER_RUN_NAME:
+    sys.path[:] = globals().get("WORKER_SYS_PATH", sys.path)
     load_package(globals().get("WORKER_PACKAGE", PACKAGE))
 
 if __name__ == "__main__":

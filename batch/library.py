@@ -44,6 +44,7 @@ import pathlib
 import runpy
 import shutil
 import signal
+import sys
 import threading
 import time
 import tomllib
@@ -180,6 +181,19 @@ def _programming_error(err: BaseException) -> dict:
             "traceback": "".join(traceback.format_exception(err)), "notes": []}
 
 
+def worker_sys_path() -> list[str]:
+    """This process's sys.path for the worker processes, without the folders an imported bpy
+    put on it (its scripts under Blender's resource folders: through them a worker's `import
+    bpy` would find Blender's Python package bpy instead of the bpy module)."""
+    bpy = sys.modules.get("bpy")
+    if bpy is None or not hasattr(bpy, "utils"):
+        return list(sys.path)
+    roots = [pathlib.Path(bpy.utils.resource_path(kind)).resolve()
+             for kind in ("LOCAL", "USER", "SYSTEM") if bpy.utils.resource_path(kind)]
+    return [p for p in sys.path if not p or not any(
+        pathlib.Path(p).resolve().is_relative_to(root) for root in roots)]
+
+
 class _WorkerPools:
     """Each thread's pool of one worker process (spawn), made when first needed and again
     after its process died; shutdown() ends them all."""
@@ -194,7 +208,8 @@ class _WorkerPools:
             main = str(ROOT / "__main__.py")  # loads the package in the worker: __main__.py
             pool = concurrent.futures.ProcessPoolExecutor(
                 1, mp_context=multiprocessing.get_context("spawn"), initializer=runpy.run_path,
-                initargs=(main, {"WORKER_PACKAGE": PACKAGE}, "__offset_inspector_worker__"))
+                initargs=(main, {"WORKER_PACKAGE": PACKAGE, "WORKER_SYS_PATH": worker_sys_path()},
+                          "__offset_inspector_worker__"))
             self.local.pool = pool
             with self.lock:
                 self.pools.append(pool)
