@@ -342,7 +342,8 @@ def run(args: argparse.Namespace, runner: Runner) -> int:
     check_options(args)
     files = model_files(args.input, args.out)
     options, version = options_of(args), package_version()
-    folders = inspect.unique_names([inspect.safe_name(f.name) for f in files])
+    # (the library's own files' names taken first: a model called report.json gets another)
+    folders = inspect.unique_names([REPORT, INDEX, *(inspect.safe_name(f.name) for f in files)])[2:]
     out = pathlib.Path(args.out)
     earlier = previous_records(out, args.command)
     records, tasks = {}, []

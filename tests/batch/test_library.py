@@ -181,10 +181,17 @@ def test_one_worker_runs_in_the_command_s_process_with_the_same_records(tmp_path
 def test_globs_and_repeated_inputs_give_each_model_once(tmp_path):
     models = write_library(tmp_path / "models", bad=False)
     out = tmp_path / "out"
-    result = run("diagnose", str(models / "*.bpt"), models / "a.bpt", *FAST, "--out", out,
-                 "--workers", "2")
+    (models / "sub").mkdir()
+    exchange.write(models / "sub" / "report.json", bpt.read(TEAPOT)[9:10])
+    result = run("diagnose", str(models / "*.bpt"), models / "a.bpt", models / "sub", *FAST,
+                 "--out", out, "--workers", "2", env={"OFFSET_INSPECTOR_PROGRESS_AFTER": "0"})
     assert result.returncode == 0, result.stderr
-    assert sorted(by_file(library_report(out))) == ["a.bpt", "b.bpt"]
+    records = by_file(library_report(out))
+    assert sorted(records) == ["a.bpt", "b.bpt", "report.json"]
+    assert records["report.json"]["folder"] != "report.json"  # the library's own file kept
+    assert (out / records["report.json"]["folder"] / "report.json").is_file()
+    # progress lines as batch/progress.py prints them, the last one at 3/3
+    assert "offset_inspector: progress: models 3/3 (100 %)" in result.stderr
 
 
 @pytest.mark.parametrize("inputs, reason", [
