@@ -4,9 +4,10 @@
 Subcommands: convert (a .blend's NURBS objects, a CAD file's surfaces and curves - IGES, STEP,
 Rhino .3dm, core/formats/cad.py FORMATS - or an exchange file to the JSON exchange format or,
 by the output's suffix, to a CAD file), offset (every entity of a file by one method, written
-the same way), diagnose / render (batch/inspect.py: inspection meshes with
-the oi_* diagnostics and report.json; PNG pictures and index.html) and demo (the embedded default
-model). `main(argv)` returns the exit code: 0 on success, 2 on bad input with one line
+the same way), diagnose / render (batch/inspect.py: inspection meshes with the oi_* diagnostics
+and report.json; PNG pictures and index.html; of a library of models - several inputs, folders,
+globs - batch/library.py, on worker processes) and demo (the embedded default model).
+`main(argv)` returns the exit code: 0 on success, 2 on bad input with one line
 "offset_inspector: <reason>" on stderr and no output folder left behind that was not there
 before; that includes a file system error (OSError: the path and its reason) and a computation
 out of floating-point range or memory. numpy's floating-point warnings are never printed: a
@@ -15,7 +16,8 @@ after such a warning) is refused in one line saying what to do. Every output fil
 whole or not at all (core.exchange.write_atomic). Programming errors keep their traceback.
 bpy is imported only inside the subcommands that need it, so this module imports without it.
 The inputs are read and checked, the output folders made, by batch/inputs.py; diagnose /
-render and demo are imported when they run.
+render (inspect, library) and demo are imported when they run. Exit 1 also when a library's
+model failed (the rest written).
 """
 import argparse
 import json

@@ -148,7 +148,11 @@ def test_a_rerun_redoes_only_the_model_that_changed(tmp_path):
     first = by_file(library_report(out))
     patches = bpt.read(TEAPOT)
     (models / "b.bpt").write_text(bpt_text(patches[5:6]))  # new content, same name
+    stale = out / f"{library.PARTIAL}a.bpt"  # as a run killed itself would leave it
+    stale.mkdir()
+    (stale / "half.ply").write_text("half written")
     result = run(*command)
+    assert not stale.exists()
     assert result.returncode == 0, result.stderr
     second = library_report(out)
     assert second["counts"]["inspected"] == 1 and second["counts"]["unchanged"] == 2
