@@ -4,9 +4,10 @@
 Subcommands: convert (a .blend's NURBS objects, a CAD file's surfaces and curves - IGES, STEP,
 Rhino .3dm, core/formats/cad.py FORMATS - or an exchange file to the JSON exchange format or,
 by the output's suffix, to a CAD file), offset (every entity of a file by one method, written
-the same way), diagnose / render (batch/inspect.py: inspection meshes with
-the oi_* diagnostics and report.json; PNG pictures and index.html) and demo (the embedded default
-model). `main(argv)` returns the exit code: 0 on success, 2 on bad input with one line
+the same way), diagnose / render (batch/inspect.py: inspection meshes with the oi_* diagnostics
+and report.json; PNG pictures and index.html; of a library of models - several inputs, folders,
+globs - batch/library.py, on worker processes) and demo (the embedded default model).
+`main(argv)` returns the exit code: 0 on success, 2 on bad input with one line
 "offset_inspector: <reason>" on stderr and no output folder left behind that was not there
 before; that includes a file system error (OSError: the path and its reason) and a computation
 out of floating-point range or memory. numpy's floating-point warnings are never printed: a
@@ -15,7 +16,8 @@ after such a warning) is refused in one line saying what to do. Every output fil
 whole or not at all (core.exchange.write_atomic). Programming errors keep their traceback.
 bpy is imported only inside the subcommands that need it, so this module imports without it.
 The inputs are read and checked, the output folders made, by batch/inputs.py; diagnose /
-render and demo are imported when they run.
+render (inspect, library) and demo are imported when they run. Exit 1 also when a library's
+model failed (the rest written).
 """
 import argparse
 import json
@@ -111,6 +113,16 @@ def method_list(text):
 method_list.__name__ = f"comma-separated list of {'/'.join(methods.NAMES)}"
 
 
+def worker_count(text):
+    count = int(text)
+    if count < 1:
+        raise ValueError(text)
+    return count
+
+
+worker_count.__name__ = "worker count (a whole number, at least 1)"
+
+
 CAD_SUFFIXES = "/".join(cad.FORMATS)
 INPUT_METAVAR = "IN.json|IN.bpt|IN.blend|IN.igs|IN.stp|IN.3dm"
 METHOD_CHOICES = ", ".join(methods.NAMES)
@@ -118,6 +130,11 @@ DIAGNOSTIC_CHOICES = ", ".join(name.lower() for name in diagnostics.ATTRIBUTES)
 # offset's options by the engine's option name (core.methods.Method.options: which a method takes)
 OPTION_FLAGS = {"fit": "--fit", "trim": "--no-trim", "distance_field": "--distance-field",
                 "angle_tolerance": "--angle-tolerance", "grid": "--grid"}
+LIBRARY_HELP = ("one model file, or several, folders (every model file in them, by suffix) and "
+                "globs: a library, each model in its own subfolder of --out, one report.json "
+                "and index.html for all")
+WORKERS_HELP = ("a library's worker processes (default: this machine's cores; 1: one model "
+                "after the other in this process; in Blender: 1)")
 OUTPUTS = "OUT.json|OUT.3dm|OUT.igs|OUT.stp"  # the writer by the suffix (inputs.write_entities)
 
 
@@ -155,7 +172,7 @@ def build_parser():
     offset.add_argument("-o", "--output", required=True, type=output_path, metavar=OUTPUTS)
 
     diagnose = subs.add_parser("diagnose", help="meshes with oi_* attributes and report.json")
-    diagnose.add_argument("input", metavar=INPUT_METAVAR)
+    diagnose.add_argument("input", nargs="+", metavar=INPUT_METAVAR, help=LIBRARY_HELP)
     diagnose.add_argument("--distance", required=True, type=finite_float, metavar="D")
     diagnose.add_argument("--out", required=True, type=output_path, metavar="DIR")
     methods_help = (f"offset methods to run and inspect, comma-separated, any case, of "
@@ -168,9 +185,10 @@ def build_parser():
                       "diagonal of the file's surfaces; exact: of each surface's); report.json "
                       "records it with every default used")
     diagnose.add_argument("--tolerance", type=positive_float, metavar="T", help=tolerance_help)
+    diagnose.add_argument("--workers", type=worker_count, metavar="N", help=WORKERS_HELP)
 
     render = subs.add_parser("render", help="render diagnostics to PNG")
-    render.add_argument("input", metavar=INPUT_METAVAR)
+    render.add_argument("input", nargs="+", metavar=INPUT_METAVAR, help=LIBRARY_HELP)
     render.add_argument("--distance", required=True, type=finite_float, metavar="D")
     render.add_argument("--diagnostic", required=True, metavar="NAME[,NAME]",
                         help=f"one or more, comma-separated, of {DIAGNOSTIC_CHOICES} (any "
@@ -182,6 +200,7 @@ def build_parser():
     render.add_argument("--methods", type=method_list, metavar="M,M", help=methods_help)
     render.add_argument("--grid", type=grid_size, metavar="MxN", help=grid_help)
     render.add_argument("--tolerance", type=positive_float, metavar="T", help=tolerance_help)
+    render.add_argument("--workers", type=worker_count, metavar="N", help=WORKERS_HELP)
 
     demo = subs.add_parser("demo", help="the embedded default: a G1 bottle and a torus")
     demo.add_argument("--out", required=True, type=output_path, metavar="DIR")
@@ -263,8 +282,13 @@ def run_demo(args):
 
 
 def run_inspection(args):
-    """diagnose / render: batch/inspect.py does the work."""
+    """diagnose / render: batch/inspect.py does the work on one model; several inputs (or a
+    folder, a glob) are a library, inspected model by model by batch/library.py."""
+    from . import library
+    if library.is_library(args.input):
+        return library.run(args, run_parsed)
     from . import inspect
+    args.input = args.input[0]
     return getattr(inspect, args.command)(args)
 
 
@@ -299,14 +323,24 @@ def _first_numpy_warning(caught):
     return None
 
 
-def main(argv=None):
-    """Run one subcommand; return the exit code (0 ok, 2 bad input with a one-line reason)."""
+def main(argv=None, in_blender=False):
+    """Run one subcommand; return the exit code (0 ok, 2 bad input with a one-line reason).
+    in_blender: run by `blender --command` (diagnose / render of a library default to one
+    worker there: batch/library.py)."""
     try:
         args = build_parser().parse_args(sys.argv[1:] if argv is None else list(argv))
     except UsageError as err:
         return _fail(f"{err} (see --help)")
     except SystemExit as exit_:  # --help / -h printed the help
         return exit_.code if isinstance(exit_.code, int) else EXIT_OK
+    args.in_blender = in_blender
+    return run_parsed(args)
+
+
+def run_parsed(args):
+    """Run the parsed command line of one subcommand: numpy's warnings recorded, the failures
+    turned into exit codes (_run); a library's workers run each model's diagnose / render
+    through this too (batch/library.py: the single-model code path)."""
     caught = []  # the first few warnings, recorded, never printed
 
     def record(message, category, filename, lineno, file=None, line=None):
@@ -360,4 +394,4 @@ def exchange_non_finite():
 
 def blender_command(argv):
     """The callback for bpy.utils.register_cli_command("offset_inspector", blender_command)."""
-    return main(argv)
+    return main(argv, in_blender=True)
