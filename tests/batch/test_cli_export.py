@@ -78,9 +78,15 @@ def test_what_a_format_cannot_hold_is_a_counted_note(tmp_path):
     assert "wrote 1 entities" in result.stdout
     (back,), _ = iges.read(out)
     assert_same_spline(curve, back)
+    step_out = tmp_path / "mixed.stp"  # STEP takes the curve too (a GEOMETRIC_CURVE_SET)
+    result = run_command("convert", source, "-o", step_out)
+    assert result.returncode == 0, result.stderr
+    assert "wrote 1 entities" in result.stdout and "skipped 2 x triangular_bezier" in result.stderr
+    only_triangles = tmp_path / "triangles.json"
+    exchange.write(only_triangles, [trimmed, trimmed])
     refused = tmp_path / "nothing.stp"
-    assert_refused(run_command("convert", source, "-o", refused), "nothing to write as STEP",
-                   "triangular_bezier", "bspline_curve")
+    assert_refused(run_command("convert", only_triangles, "-o", refused),
+                   "nothing to write as STEP", "triangular_bezier")
     assert not refused.exists()
 
 
