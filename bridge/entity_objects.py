@@ -2,12 +2,16 @@
 created, so an operator never leaves half its objects behind.
 
 A B-spline surface becomes a NURBS SURFACE object when Blender's knot modes hold it exactly,
-otherwise a mesh (exact points and normals, `oi_patch` per face); a curve becomes a NURBS CURVE
-object, otherwise a poly curve through its samples; a triangular patch becomes a mesh; several
-triangular patches (the exact method's pieces of one surface) become one mesh, `oi_patch`
-telling them apart. Every object keeps its entities' exact data (nurbs_read.store).
+otherwise a mesh (exact points and normals, `oi_patch` per face); a trimmed surface (`trims`)
+becomes a mesh of its trimmed region alone (tessellate_surface cut along the loops, at the
+inspection meshes' resolution: diagnostics.span_resolution), since Blender's NURBS has no trims,
+unless the caller asks for an editable NURBS shown untrimmed (trimmed_as NURBS); a curve
+becomes a NURBS CURVE object, otherwise a poly curve through its samples; a triangular patch
+becomes a mesh; several triangular patches (the exact method's pieces of one surface) become
+one mesh, `oi_patch` telling them apart. Every object keeps its entities' exact data
+(nurbs_read.store).
 """
-from ..core.inspection import tessellate
+from ..core.inspection import diagnostics, tessellate
 from ..core.errors import InputError
 from . import mesh_write, nurbs_read, nurbs_write
 
@@ -35,15 +39,26 @@ def _curve_builder(entity):
     return lambda: nurbs_write.polyline_object(entity.name, points)
 
 
-def builder(entity, exact_nurbs=True):
+def is_trimmed(entity):
+    """Whether the entity is a surface with trimming loops (formats.trims)."""
+    return entity.kind == "bspline_surface" and bool(getattr(entity, "trims", None))
+
+
+def builder(entity, exact_nurbs=True, trimmed_as="MESH"):
     """A function creating the entity's object, or None for a kind that has no geometry.
 
     exact_nurbs=False makes a mesh even when Blender could hold the surface (results of offset
-    methods are shown as meshes, ready for diagnostics)."""
+    methods are shown as meshes, ready for diagnostics). trimmed_as (TRIMMED_AS_ITEMS of
+    bridge.operator_options): "MESH" shows a trimmed surface as the mesh of its trimmed region
+    (what Paint Diagnostic tessellates), "NURBS" makes it a NURBS object where Blender can hold
+    it, editable but shown untrimmed (its trims in the stored data only)."""
     if entity.kind == "bspline_surface":
-        if exact_nurbs and nurbs_write.blender_modes(entity) is not None:
+        trimmed = is_trimmed(entity)
+        if exact_nurbs and not (trimmed and trimmed_as == "MESH") \
+                and nurbs_write.blender_modes(entity) is not None:
             return lambda: nurbs_write.surface_object(entity)
-        return _mesh_builder(entity, tessellate.tessellate_surface(entity, SURFACE_RESOLUTION))
+        resolution = diagnostics.span_resolution(entity) if trimmed else SURFACE_RESOLUTION
+        return _mesh_builder(entity, tessellate.tessellate_surface(entity, resolution))
     if entity.kind == "triangular_bezier":
         return _mesh_builder(entity, tessellate.tessellate_triangular(entity, TRIANGLE_RESOLUTION))
     if entity.kind == "bspline_curve":

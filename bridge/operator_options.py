@@ -5,6 +5,7 @@ with the notes the panel shows, and which options a method or a diagnostic takes
 Offset (operators/offset.py): the distance source, the tolerance and the exact method's grid
 and quadratic spline; the preferences (ui/preferences.py) take the tolerance's factory too.
 Paint Diagnostic (operators/paint.py): the diagnostics and the draft's and zebra's options.
+Import CAD / Import JSON (operators/import_cad.py, import_json.py): how a trimmed face is made.
 """
 from bpy.props import (BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty,
                        IntVectorProperty)
@@ -135,3 +136,22 @@ def option_names(diagnostic, stripes_follow_view=True):
         return ("stripe_count", "stripes_follow_view") + (
             () if stripes_follow_view else ("stripe_direction",))
     return ()
+
+
+# ---------------------------------------------------------------- Import CAD / Import JSON
+
+# how a trimmed surface becomes an object (bridge.entity_objects.builder's trimmed_as)
+TRIMMED_AS_ITEMS = (
+    ('MESH', "Mesh (shows the trims)", "A mesh of the trimmed region alone, cut along the trim "
+                                       "curves; the exact surface and trims stored on it"),
+    ('NURBS', "NURBS (editable, untrimmed)", "A NURBS surface object where Blender can hold it: "
+                                             "editable, but shown untrimmed (Blender's NURBS "
+                                             "has no trims; they stay in the stored data)"),
+)
+
+
+def trimmed_as_property():
+    """How an import makes a trimmed face, shared by Import CAD and Import JSON."""
+    return EnumProperty(name="Trimmed Faces", items=TRIMMED_AS_ITEMS, default='MESH',
+                        description="Show a trimmed face as a mesh of its trimmed region, or "
+                                    "keep an editable NURBS surface shown untrimmed")

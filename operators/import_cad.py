@@ -1,11 +1,12 @@
 """Import a CAD file (IGES .igs / .iges, STEP .stp / .step, Rhino .3dm): its surfaces and curves
 read by the engine's readers (core.formats.cad, the readers the batch command uses), one
 Blender object per entity through bridge/entity_objects.py as Import JSON does (a NURBS object
-where Blender's knot modes hold the surface, a mesh otherwise; the exact data, trims included,
-kept on the object). The file is read, scaled to the scene's units and every object planned
-before anything is created: a bad file is one error and the scene is untouched; the import is
-one undo step. The reader's report (the kinds skipped, their counts, why) is in the INFO
-report.
+where Blender's knot modes hold the surface, a mesh otherwise; a trimmed face, by default
+(`trimmed_as` MESH), a mesh of its trimmed region cut along the trim curves, or with NURBS an
+editable NURBS object shown untrimmed; the exact data, trims included, kept on the object).
+The file is read, scaled to the scene's units and every object planned before anything is
+created: a bad file is one error and the scene is untouched; the import is one undo step.
+The reader's report (the kinds skipped, their counts, why) is in the INFO report.
 
 File > Import has one entry per format (MENU_ENTRIES, appended by registration.py), all
 running this one operator with the format's filter.
@@ -15,6 +16,7 @@ from bpy.props import StringProperty
 from bpy_extras.io_utils import ImportHelper
 
 from ..bridge import entity_objects
+from ..bridge.operator_options import trimmed_as_property
 from ..core.errors import InputError
 from ..core.formats import cad
 from .common import ObjectModeOnly, Progress, metres_per_blender_unit
@@ -33,13 +35,14 @@ def scene_factor(entities, scene):
 
 
 class OFFSET_INSPECTOR_OT_import_cad(ObjectModeOnly, bpy.types.Operator, ImportHelper):
-    """Import the surfaces and curves of an IGES, STEP or Rhino .3dm file, trims kept (exact NURBS where Blender can hold them, meshes otherwise)"""  # noqa: E501 (Blender's tooltip: one line)
+    """Import the surfaces and curves of an IGES, STEP or Rhino .3dm file, trims kept (trimmed faces as meshes of their trimmed region; exact NURBS where Blender can hold the others, meshes otherwise)"""  # noqa: E501 (Blender's tooltip: one line)
     bl_idname = "offset_inspector.import_cad"
     bl_label = "Import CAD"
     bl_options = {'REGISTER', 'UNDO'}
 
     filter_glob: StringProperty(default=";".join(f"*{s}" for s in cad.FORMATS),
                                 options={'HIDDEN'})
+    trimmed_as: trimmed_as_property()
 
     def execute(self, context):
         try:
@@ -53,7 +56,7 @@ class OFFSET_INSPECTOR_OT_import_cad(ObjectModeOnly, bpy.types.Operator, ImportH
                                 for e in entities]
                 plans = []
                 for index, entity in enumerate(entities):
-                    build = entity_objects.builder(entity)
+                    build = entity_objects.builder(entity, trimmed_as=self.trimmed_as)
                     if build is not None:
                         plans.append((entity, build))
                     progress.update(READ_SHARE + (1 - READ_SHARE) / 2 * (index + 1)

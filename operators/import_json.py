@@ -1,6 +1,7 @@
 """Import an exchange-format JSON file, or a .bpt file of Bezier patches (the Newell tea set's
 format, core.formats.bpt: read wherever JSON is): one Blender object per entity, the exact
-data attached (bridge/entity_objects.py decides NURBS or mesh). The file is read, and every
+data attached (bridge/entity_objects.py decides NURBS or mesh; a trimmed surface is a mesh of its
+trimmed region unless `trimmed_as` is NURBS, as in Import CAD). The file is read, and every
 mesh computed and checked, before anything is created.
 """
 import pathlib
@@ -10,6 +11,7 @@ from bpy.props import StringProperty
 from bpy_extras.io_utils import ImportHelper
 
 from ..bridge import entity_objects
+from ..bridge.operator_options import trimmed_as_property
 from ..core.formats import bpt, exchange
 from ..core.errors import InputError
 from .common import ObjectModeOnly
@@ -23,12 +25,14 @@ class OFFSET_INSPECTOR_OT_import_json(ObjectModeOnly, bpy.types.Operator, Import
 
     filename_ext = ".json"
     filter_glob: StringProperty(default="*.json;*.bpt", options={'HIDDEN'})
+    trimmed_as: trimmed_as_property()
 
     def execute(self, context):
         try:
             is_bpt = pathlib.Path(self.filepath).suffix.lower() == ".bpt"
             entities = (bpt.read if is_bpt else exchange.read)(self.filepath)
-            plans = [(entity, entity_objects.builder(entity)) for entity in entities]
+            plans = [(entity, entity_objects.builder(entity, trimmed_as=self.trimmed_as))
+                     for entity in entities]
         except InputError as err:
             self.report({'ERROR'}, str(err))
             return {'CANCELLED'}
