@@ -3,12 +3,12 @@ created, so an operator never leaves half its objects behind.
 
 A B-spline surface becomes a NURBS SURFACE object when Blender's knot modes hold it exactly,
 otherwise a mesh (exact points and normals, `oi_patch` per face); a trimmed surface (`trims`)
-becomes a mesh of its trimmed region alone (tessellate_surface cut along the loops, at the
-inspection meshes' resolution: diagnostics.span_resolution), since Blender's NURBS has no trims,
-unless the caller asks for an editable NURBS shown untrimmed (trimmed_as NURBS); a curve
-becomes a NURBS CURVE object, otherwise a poly curve through its samples; a triangular patch
-becomes a mesh; several triangular patches (the exact method's pieces of one surface) become
-one mesh, `oi_patch` telling them apart. Every object keeps its entities' exact data
+becomes a mesh of its trimmed region alone (tessellate_surface cut along the loops, the
+resolution by diagnostics.span_resolution's rule: TRIMMED_RESOLUTION), since Blender's NURBS
+has no trims, unless the caller asks for an editable NURBS shown untrimmed (trimmed_as NURBS);
+a curve becomes a NURBS CURVE object, otherwise a poly curve through its samples; a triangular
+patch becomes a mesh; several triangular patches (the exact method's pieces of one surface)
+become one mesh, `oi_patch` telling them apart. Every object keeps its entities' exact data
 (nurbs_read.store).
 """
 from ..core.inspection import diagnostics, tessellate
@@ -18,6 +18,11 @@ from . import mesh_write, nurbs_read, nurbs_write
 SURFACE_RESOLUTION = 8      # mesh samples per knot span of a surface Blender cannot hold
 TRIANGLE_RESOLUTION = 16    # mesh samples per edge of a triangular patch
 CURVE_SAMPLES = 32          # poly curve samples per knot span of a curve Blender cannot hold
+# A trimmed face's mesh (diagnostics.span_resolution's rule, as Paint Diagnostic's meshes):
+TRIMMED_RESOLUTION = 16     # samples per knot span, lowered on faces with many spans so that
+TRIMMED_VERTEX_BUDGET = 2000  # a face has about this many vertices at most. Measured on the
+# impeller: every face's mesh area within 0.7 % of its exact trimmed area, 537k triangles in
+# all (Paint Diagnostic's 8 per span: 442k, but 8 narrow, curved faces of few spans 1-3 % off)
 
 
 def _mesh_builder(entity, mesh, name=None):
@@ -57,7 +62,9 @@ def builder(entity, exact_nurbs=True, trimmed_as="MESH"):
         if exact_nurbs and not (trimmed and trimmed_as == "MESH") \
                 and nurbs_write.blender_modes(entity) is not None:
             return lambda: nurbs_write.surface_object(entity)
-        resolution = diagnostics.span_resolution(entity) if trimmed else SURFACE_RESOLUTION
+        resolution = (diagnostics.span_resolution(entity, TRIMMED_RESOLUTION,
+                                                  TRIMMED_VERTEX_BUDGET)
+                      if trimmed else SURFACE_RESOLUTION)
         return _mesh_builder(entity, tessellate.tessellate_surface(entity, resolution))
     if entity.kind == "triangular_bezier":
         return _mesh_builder(entity, tessellate.tessellate_triangular(entity, TRIANGLE_RESOLUTION))
