@@ -3,12 +3,13 @@ from its zip: pyiges's impeller (IGES, millimetres) becomes 277 objects (247 on 
 surfaces, 30 on surfaces of revolution) with their trims kept on them, scaled to the scene's
 metres, every face (all are trimmed) a mesh of its trimmed region whose area is the exact
 trimmed area; a .3dm written by rhino3dm (its untrimmed sphere a SURFACE object, its trimmed
-disc a mesh, or a NURBS object with trimmed_as NURBS); the teapot as STEP written by
-OpenCASCADE (tests/data/teapot_occ.stp) as 32 objects in one undo step, and a STEP face with
-its holes (tests/data/trimmed_occ.stp) keeping its trims and showing its holes (no triangle
-of the mesh near a point inside a hole), offset by elber with the trims carried over; the
-menu entries; a corrupted file is one error and the scene is unchanged; the import is one
-undo step with the window manager's progress bar going to its end."""
+disc a mesh, or a NURBS object with trimmed_as NURBS); the teapot as STEP written by OpenCASCADE
+(tests/data/teapot_occ.stp) as 32 objects in one undo step, and a STEP face with its holes
+(tests/data/trimmed_occ.stp) keeping its trims and showing its holes (no triangle of the mesh
+near a point inside a hole), offset by elber with the trims carried over; the menu entries;
+Export, Shell Preview and Paint on an imported trimmed mesh; a corrupted file is one error and
+the scene is unchanged; the import is one undo step with the window manager's progress bar going
+to its end."""
 import pathlib
 import re
 import time
@@ -19,6 +20,7 @@ import rhino3dm as r
 from pyiges import examples
 
 from ..core.formats.test_step_file import trimmed_area
+from ..support import assert_same_trims
 
 IMPELLER = pathlib.Path(examples.impeller)
 DATA = pathlib.Path(__file__).resolve().parents[1] / "data"
@@ -245,6 +247,31 @@ def test_an_imported_trimmed_mesh_offsets_by_elber_with_its_trims(bpy):
     area = mesh_area(obj)  # the offset's mesh is cut along the same trims
     assert area == pytest.approx(trimmed_area(result), rel=0.01)
     assert area < 0.99 * trimmed_area(result, untrimmed=True)
+
+
+def test_an_imported_trimmed_mesh_paints_exports_and_previews_its_shell(bpy, tmp_path):
+    """The operators reading a selection take the trimmed mesh's stored data as they take a
+    NURBS object's: Paint Diagnostic, File > Export (the trims written and read back), Shell
+    Preview."""
+    from offset_inspector.bridge import shell_objects
+    from offset_inspector.core.formats import cad
+    assert bpy.ops.offset_inspector.import_cad(filepath=str(DATA / "trimmed_occ.stp")) \
+        == {'FINISHED'}
+    obj = bpy.context.object
+    (source,) = stored(obj)
+    path = tmp_path / "face.stp"
+    assert bpy.ops.offset_inspector.export_cad(filepath=str(path),
+                                               units='METRES') == {'FINISHED'}
+    (back,), _ = cad.read(path)
+    assert_same_trims(source, back)
+    assert bpy.ops.offset_inspector.shell_preview() == {'FINISHED'}
+    shells = [o for o in bpy.data.objects if shell_objects.is_shell(o)]
+    assert [shell_objects.shell_sources(o) for o in shells] == [[obj.name]]
+    obj.hide_set(False)  # the preview hides its source behind the shell
+    for other in bpy.data.objects:
+        other.select_set(other == obj)
+    assert bpy.ops.offset_inspector.paint(diagnostic='CURVATURE') == {'FINISHED'}
+    assert f"{obj.name} inspection" in bpy.data.objects  # painted: hidden behind its mesh
 
 
 def test_the_import_shows_the_progress_bar_to_its_end(bpy, addon, monkeypatch, small_3dm):
