@@ -83,34 +83,38 @@ def _curve_points(curve, us, vs, tol):
     curve's crossings of the grid lines, in order of t."""
     t = _sample_parameters(curve)
     p = _snap(_clamp(curve.evaluate(t), us, vs), us, vs, tol)
-    ts, ps, cross = [t[:-1]], [p[:-1]], [np.zeros(len(t) - 1, dtype=bool)]
-    for axis, lines in enumerate((us, vs)):
-        which, line = _lines_between(lines, p[:-1, axis], p[1:, axis])
-        if not len(which):
-            continue
-        target = lines[line]
-        lo, hi = t[which].copy(), t[which + 1].copy()
-        sign_lo = np.sign(p[which, axis] - target)
-        x = 0.5 * (lo + hi)
-        if curve.degree == 1 and not curve.rational:  # linear in t: the chord's fraction
-            fa, fb = p[which, axis], p[which + 1, axis]
-            x = lo + (target - fa) / (fb - fa) * (hi - lo)
-        for _ in range(0 if curve.degree == 1 and not curve.rational else NEWTON_STEPS):
-            d = curve.derivatives(x, 1)
-            g = d[0, :, axis] - target
-            done = (np.abs(g) <= 1e-3 * tol) | (hi - lo <= 4e-16 * (1 + np.abs(x)))
-            if np.all(done):
-                break
-            same = np.sign(g) == sign_lo
-            lo, hi = np.where(same, x, lo), np.where(same, hi, x)
-            step = x - g / np.where(d[1, :, axis] == 0, np.inf, d[1, :, axis])
-            step = np.where((step >= lo) & (step <= hi), step, 0.5 * (lo + hi))
-            x = np.where(done, x, step)
-        q = _clamp(curve.evaluate(x), us, vs)
-        q[:, axis] = target
-        ts.append(x)
-        ps.append(_snap(q, us, vs, tol))
-        cross.append(np.ones(len(x), dtype=bool))
+    # the crossings of the u lines (axis 0) then of the v lines (axis 1), solved together
+    found = [(np.full(len(which), axis), which, lines[line]) for axis, lines in enumerate((us, vs))
+             for which, line in [_lines_between(lines, p[:-1, axis], p[1:, axis])]]
+    axis, which, target = (np.concatenate(parts) for parts in zip(*found))
+    if not len(which):
+        return t[:-1], p[:-1], np.zeros(len(t) - 1, dtype=bool)
+    span = np.arange(len(which))
+    lo, hi = t[which].copy(), t[which + 1].copy()
+    sign_lo = np.sign(p[which, axis] - target)
+    x = 0.5 * (lo + hi)
+    linear = curve.degree == 1 and not curve.rational
+    if linear:  # linear in t: the chord's fraction
+        fa, fb = p[which, axis], p[which + 1, axis]
+        x = lo + (target - fa) / (fb - fa) * (hi - lo)
+    # Newton's method in the sample bracket, bisection where a step would leave it
+    for _ in range(0 if linear else NEWTON_STEPS):
+        d = curve.derivatives(x, 1)
+        g = d[0, span, axis] - target
+        done = (np.abs(g) <= 1e-3 * tol) | (hi - lo <= 4e-16 * (1 + np.abs(x)))
+        if np.all(done):
+            break
+        same = np.sign(g) == sign_lo
+        lo, hi = np.where(same, x, lo), np.where(same, hi, x)
+        slope = d[1, span, axis]
+        step = x - g / np.where(slope == 0, np.inf, slope)
+        step = np.where((step >= lo) & (step <= hi), step, 0.5 * (lo + hi))
+        x = np.where(done, x, step)
+    q = _clamp(curve.evaluate(x), us, vs)
+    q[span, axis] = target
+    ts = [t[:-1], x]
+    ps = [p[:-1], _snap(q, us, vs, tol)]
+    cross = [np.zeros(len(t) - 1, dtype=bool), np.ones(len(x), dtype=bool)]
     t, p, cross = np.concatenate(ts), np.concatenate(ps), np.concatenate(cross)
     order = np.argsort(t, kind="stable")
     return t[order], p[order], cross[order]
