@@ -306,22 +306,23 @@ def ear_clip(xy: Array, scale: Values) -> tuple[Indices, Indices]:
         area2 = ab[..., 0] * (c - a)[..., 1] - ab[..., 1] * (c - a)[..., 0]
         convex = al & (area2 > 2 * tiny[act, None])
         # any other live vertex inside or on the ear (a, b, c) blocks it: only a reflex or
-        # flat one can, so polygons without such vertices (convex ones) skip the test
+        # flat one can, so polygons without such vertices (convex ones) skip the test, and
+        # only convex ears are tested (the others are no ears anyway)
         blocker = al & ~convex
-        some = np.flatnonzero(blocker.any(axis=1))
+        row, ear = np.nonzero(convex & blocker.any(axis=1)[:, None])
         blocked = np.zeros_like(convex)
-        if len(some):
-            q = x[some, None, :, :]  # (S, 1, W, 2) candidates q against ears (S, W, 1, 2)
+        if len(row):
+            q = x[row]  # (E, W, 2) candidates q against the E ears
 
             def side(p0, d):
-                r = q - p0[some, :, None, :]
-                return d[some, :, None, 0] * r[..., 1] - d[some, :, None, 1] * r[..., 0]
+                r = q - p0[row, ear][:, None, :]
+                return d[row, ear, None, 0] * r[..., 1] - d[row, ear, None, 1] * r[..., 0]
 
-            eps = -tiny[act[some], None, None]
+            eps = -tiny[act[row], None]
             inside = (side(a, ab) >= eps) & (side(x, bc) >= eps) & (side(c, ca) >= eps)
-            others = blocker[some, None, :] & (k[None, None, :] != k[None, :, None]) \
-                & (k[None, None, :] != pv[some, :, None]) & (k[None, None, :] != nv[some, :, None])
-            blocked[some] = np.any(inside & others, axis=2)
+            others = blocker[row] & (k[None] != ear[:, None]) \
+                & (k[None] != pv[row, ear][:, None]) & (k[None] != nv[row, ear][:, None])
+            blocked[row, ear] = np.any(inside & others, axis=1)
         quality = area2 / (np.sum(ab ** 2, -1) + np.sum(bc ** 2, -1) + np.sum(ca ** 2, -1))
         good = convex & ~blocked
         score = np.where(good, quality, np.where(al, -np.inf, np.nan))
