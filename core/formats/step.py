@@ -426,28 +426,40 @@ class _Model:
             return curve if str(p[4]) == "T" else trim_loops.reverse_curve(curve)
         raise Skip(f"a curve of {kind}, not read yet")
 
+    def pcurves_on(self, geometry_ref, basis, label):
+        """The 2-D curves (curve_2d: a BSplineCurve or a LINE's (kind, origin, direction)) of
+        an edge's geometry that are pcurves on the surface `basis`, as the file runs them (a
+        seam has two); None when the geometry is no SURFACE_CURVE / SEAM_CURVE / PCURVE."""
+        geometry = self.get(geometry_ref, by=label)
+        kind = next(iter(geometry))
+        if kind in ("SURFACE_CURVE", "SEAM_CURVE"):
+            refs = geometry[kind][2]
+        elif kind == "PCURVE":
+            refs = [geometry_ref]
+        else:
+            return None
+        found = []
+        for ref in refs:
+            pcurve = self.get(ref, by=label)
+            if "PCURVE" not in pcurve or pcurve["PCURVE"][1] != basis:
+                continue
+            representation = self.get(pcurve["PCURVE"][2], "DEFINITIONAL_REPRESENTATION",
+                                      label)["DEFINITIONAL_REPRESENTATION"]
+            found.append(self.curve_2d(representation[1][0], label))
+        return found
+
     def edge_pcurves(self, oriented_ref, basis, label):
         """(candidates, start vertex, end vertex) of one ORIENTED_EDGE as the loop runs it: each
         candidate a pcurve on the surface `basis` (a seam has two) run along the edge."""
         oriented = self.get(oriented_ref, "ORIENTED_EDGE", label)["ORIENTED_EDGE"]
         edge = self.get(oriented[3], "EDGE_CURVE", label)["EDGE_CURVE"]
         forward = (str(oriented[4]) == "T") == (str(edge[4]) == "T")
-        geometry = self.get(edge[3], by=label)
-        kind = next(iter(geometry))
-        if kind in ("SURFACE_CURVE", "SEAM_CURVE"):
-            pcurves = geometry[kind][2]
-        elif kind == "PCURVE":
-            pcurves = [edge[3]]
-        else:
+        pcurves = self.pcurves_on(edge[3], basis, label)
+        if pcurves is None:
+            kind = next(iter(self.get(edge[3], by=label)))
             raise NoTrims(f"an edge on a {kind} without a PCURVE")
         candidates = []
-        for pcurve_ref in pcurves:
-            pcurve = self.get(pcurve_ref, by=label)
-            if "PCURVE" not in pcurve or pcurve["PCURVE"][1] != basis:
-                continue
-            representation = self.get(pcurve["PCURVE"][2], "DEFINITIONAL_REPRESENTATION",
-                                      label)["DEFINITIONAL_REPRESENTATION"]
-            item = self.curve_2d(representation[1][0], label)
+        for item in pcurves:
             if isinstance(item, BSplineCurve):
                 candidates.append(item if forward else trim_loops.reverse_curve(item))
             else:

@@ -192,17 +192,7 @@ def _pcurve_box(model, face, label):
         for oriented in loop.get("EDGE_LOOP", [None, []])[1]:
             edge = model.get(model.get(oriented, "ORIENTED_EDGE", label)["ORIENTED_EDGE"][3],
                              "EDGE_CURVE", label)["EDGE_CURVE"]
-            geometry = model.get(edge[3], by=label)
-            kind = next(iter(geometry))
-            refs = geometry[kind][2] if kind in ("SURFACE_CURVE", "SEAM_CURVE") else \
-                [edge[3]] if kind == "PCURVE" else []
-            for ref in refs:
-                pcurve = model.get(ref, by=label)
-                if "PCURVE" not in pcurve or pcurve["PCURVE"][1] != basis:
-                    continue
-                representation = model.get(pcurve["PCURVE"][2], "DEFINITIONAL_REPRESENTATION",
-                                           label)["DEFINITIONAL_REPRESENTATION"]
-                item = model.curve_2d(representation[1][0], label)
+            for item in model.pcurves_on(edge[3], basis, label) or []:
                 found.append(item.points if isinstance(item, BSplineCurve) else item[1][None])
     if not found:
         return None

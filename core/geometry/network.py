@@ -313,11 +313,7 @@ def _corners(surfaces, boundaries, collapsed, closures):
     by walking round the point across the boundaries."""
     union = _Union(4 * len(surfaces))
     for item in boundaries:
-        c = item.common
-        ends_a, ends_b = _edge_ends(c.edge_a), _edge_ends(c.edge_b)
-        if c.reversed:
-            ends_b = ends_b[::-1]
-        for end_a, end_b in zip(ends_a, ends_b):
+        for end_a, end_b in _matched_ends(item.common):
             union.join(_corner_key(item.a, end_a), _corner_key(item.b, end_b))
     glued = _glued_corners(collapsed, closures)
     across = _across(boundaries)
@@ -357,16 +353,20 @@ def _corners(surfaces, boundaries, collapsed, closures):
     return corners
 
 
+def _matched_ends(common):
+    """[(corner of a, corner of b)]: the two ends of a common boundary's edges, matched (b's
+    reversed when the boundary runs the other way on b)."""
+    ends_a, ends_b = _edge_ends(common.edge_a), _edge_ends(common.edge_b)
+    return list(zip(ends_a, ends_b[::-1] if common.reversed else ends_b))
+
+
 def _across(boundaries):
     """{(surface, edge, corner): (surface, edge, corner)}: where each end of a boundary's edge
     lands on the other side (the edge ends matched, reversed or not), both ways."""
     found = {}
     for item in boundaries:
         c = item.common
-        ends_a, ends_b = _edge_ends(c.edge_a), _edge_ends(c.edge_b)
-        if c.reversed:
-            ends_b = ends_b[::-1]
-        for end_a, end_b in zip(ends_a, ends_b):
+        for end_a, end_b in _matched_ends(c):
             found.setdefault((item.a, c.edge_a, end_a), (item.b, c.edge_b, end_b))
             found.setdefault((item.b, c.edge_b, end_b), (item.a, c.edge_a, end_a))
     return found
