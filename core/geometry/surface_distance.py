@@ -120,6 +120,9 @@ class SurfaceDistance:
                       else None for mine in self.triangles_of]
         self.sag = 2.0 * max((self._chord_error(index) for index in range(len(surfaces))),
                              default=0.0)
+        # each surface's mesh box (its tree's root): which points can come near it at all
+        self.boxes = [(tree.low.min(axis=0), tree.high.max(axis=0)) if tree is not None
+                      else None for tree in self.trees]
 
     def _chord_error(self, index):
         """The largest centroid-to-surface distance of the triangles of surface `index`."""
@@ -146,13 +149,16 @@ class SurfaceDistance:
         return gaps, feet
 
     def distances(self, points: ArrayLike, bound: float | ArrayLike | None = None,
-                  below: float | ArrayLike | None = None) -> Distances:
+                  below: float | ArrayLike | None = None, others: bool = True) -> Distances:
         """The Distances of the points (m, 3); `bound` (one or one per point): the nearest mesh
         point is looked for within it only (a point with none gets inf, as every point of a
         mesh without triangles). First on the surface of the nearest triangle of the whole
         mesh, then on every other surface whose mesh comes within `sag` of that triangle,
         except for the points found nearer than `below` already (one or one per point: then
-        the distance is an upper bound below it, all a caller asking "nearer than?" needs)."""
+        the distance is an upper bound below it, all a caller asking "nearer than?" needs).
+        others=False: the nearest triangle's surface only (a surface nearer than that one by
+        less than `sag` may be missed: for a sampled search, at a fraction of the work where
+        many surfaces' meshes come within `sag` of one another)."""
         points = np.asarray(points, float).reshape(-1, 3)
         distance = np.full(len(points), np.inf)
         surface = np.full(len(points), -1)
@@ -167,12 +173,25 @@ class SurfaceDistance:
             mine = first == index
             self._refine(index, hit[mine], corners[mine], found.weights[hit[mine]], points,
                          distance, surface, uv)
+        if not others:
+            return Distances(distance, surface, uv)
         reach = found.distance + self.sag
         rest = hit if below is None else hit[distance[hit] >= np.broadcast_to(
             np.asarray(below, float), (len(points),))[hit]]
+        # the other surfaces: only the points within reach of a surface's mesh box are asked
+        # of its tree (found by the points sorted along x, then the box's gap: a superset of
+        # those its tree finds), so that many surfaces cost their neighbourhoods, not all
+        order = rest[np.argsort(points[rest, 0], kind="stable")]
+        xs, widest = points[order, 0], float(reach[rest].max()) if len(rest) else 0.0
         for index, tree in enumerate(self.trees):
-            near = rest[surface[rest] != index]
-            if tree is None or not len(near):
+            if tree is None or not len(order):
+                continue
+            low, high = self.boxes[index]
+            start, stop = np.searchsorted(xs, [low[0] - widest, high[0] + widest])
+            near = order[start:stop]
+            gap = np.maximum(np.maximum(low - points[near], points[near] - high), 0.0)
+            near = near[(np.linalg.norm(gap, axis=1) <= reach[near]) & (surface[near] != index)]
+            if not len(near):
                 continue
             other = tree.nearest(points[near], reach[near], descend=False)
             inside = other.triangle >= 0

@@ -711,9 +711,12 @@ def loop_regions(problems: Sequence[Problem], results: Sequence[BSplineSurface],
     offset (issue 13; the surface analogue of Sec. 4's local and global loops of curves):
     closer than |d| - tolerance to the base, every surface of the call (a local loop where it
     folds, a global one where another part, or another face, comes nearer). Sampled on a
-    grid over the result's spans (LOOP_SAMPLES_PER_DIRECTION a direction, at least 2 a span,
+    grid over the base's spans (LOOP_SAMPLES_PER_DIRECTION a direction, at least 2 a span,
     ends included), the distance from core.geometry.surface_distance (the bases sampled on
-    their own knot spans alike, a bounding-volume hierarchy refined by Newton); a grid cell is
+    their own knot spans alike, a bounding-volume hierarchy, the nearest triangle's surface
+    refined by Newton: others=False, so a loop shallower than the mesh's chord error `sag`
+    can be missed here; the inspection's loops, core.inspection.loops, ask every surface
+    within it, on a mesh fine to the tolerance); a grid cell is
     marked when one of its corners is, the regions are the boxes of the connected marked
     cells (as fold_regions' of spans), each with its count of `cells`."""
     bases = [p.base for p in problems]  # clamped: their knots are their domains'
@@ -721,8 +724,10 @@ def loop_regions(problems: Sequence[Problem], results: Sequence[BSplineSurface],
     query = surface_distance.SurfaceDistance(bases, surface_distance.grid_mesh(bases, lines))
     out = []
     for problem, result, tolerance in zip(problems, results, tolerances):
-        breaks = _loop_breaks(result.knots)
-        counts = _loop_counts(result.knots)
+        # S + d N is the base's: sampled on the base's spans (the result's refined ones only
+        # multiply the samples; its domain is the base's)
+        breaks = _loop_breaks(problem.base.knots)
+        counts = _loop_counts(problem.base.knots)
         nodes = sample_parameters(breaks, counts)
         points, normals, _, _ = problem.frame(nodes)
         d = problem.distance_at(nodes)
@@ -730,8 +735,8 @@ def loop_regions(problems: Sequence[Problem], results: Sequence[BSplineSurface],
         threshold = np.abs(d) - tolerance
         # no mesh point within the threshold + the mesh's chord error: surely not nearer
         reach = np.maximum(threshold + query.sag, 0.0).ravel()
-        near = query.distances(offset.reshape(-1, 3), bound=reach,
-                               below=threshold.ravel()).distance.reshape(d.shape)
+        near = query.distances(offset.reshape(-1, 3), bound=reach, below=threshold.ravel(),
+                               others=False).distance.reshape(d.shape)
         looped = near < threshold
         cells = looped[:-1, :-1] | looped[1:, :-1] | looped[:-1, 1:] | looped[1:, 1:]
         boxes = _boxes(cells, nodes, "closer than |d| to the base: not the true offset")
@@ -969,7 +974,16 @@ def offset_entities(entities: Sequence[Entity], distance: float, tolerance: floa
             results.append(result)
         else:
             results.extend(_trim(entity, result, distance_field or float(distance)))
-    if surfaces:
+    trimmed = [e.name for e in entities if getattr(e, "trims", None)]
+    if surfaces and trimmed:
+        # a trimmed face's base is its trimmed region only, which this sampled search of the
+        # untrimmed surfaces does not know (its trimmed-away parts would make false loops):
+        # not looked for, said (the inspection's loops, on the trimmed meshes, do find them)
+        for _, result, _ in surfaces:
+            result.meta["loop_regions_not_looked_for"] = (
+                f"trimmed surfaces in the call ({len(trimmed)}, e.g. {trimmed[0]}): the "
+                "inspection's loops (diagnose, Paint) find them on the trimmed meshes")
+    elif surfaces:
         if progress is not None:
             progress(1.0, "elber: loop regions")
         for (_, result, _), regions in zip(surfaces, loop_regions(*zip(*surfaces))):
