@@ -45,7 +45,7 @@ object's own inspection mesh:
 - offsets only: loops {count, area, measure}: where the offset is not the true offset, its
   vertices closer than |d| - tolerance (the run's) to the base, every surface of the file
   (core.inspection.loops: area as measure says, count the connected loops; oi_loop in the PLY);
-  for a file with trimmed surfaces {not_looked_for: why} (LOOPS_NOT_LOOKED_FOR);
+  for a file with trimmed surfaces {not_looked_for: why} (loops.not_looked_for);
 - timings: diagnostics, joins (and offset) in seconds.
 
 render IN --distance D --diagnostic NAME[,NAME] --out DIR [--engine workbench|cycles] [--views]:
@@ -368,9 +368,8 @@ def inspect_file(path, distance, settings=None, need_offsets=None, progress=None
     # the loops' base: every surface of the file (two faces of one part interfere too); not
     # for trimmed files yet (LOOPS_NOT_LOOKED_FOR)
     tolerance = settings.tolerance_for(surfaces)
-    trimmed = any(getattr(s, "trims", None) for s in surfaces)
-    loop_base = loops.base_distance(surfaces, tolerance) if runs.results and not trimmed \
-        else None
+    loop_base = loops.base_distance(surfaces, tolerance) \
+        if runs.results and not loops.not_looked_for(surfaces) else None
     records = inspect_group([result_groups.Group(s.name, [s], meta=dict(s.meta))
                              for s in surfaces], "base", distance, progress=progress)
     counts = {}
@@ -401,12 +400,6 @@ def result_counts(groups):
     method's spline triangles offset (not offsets themselves)} of one method's results."""
     return {"offsets": len(groups), "offset_pieces": sum(len(g.entities) for g in groups),
             "approximation_triangles": sum(len(g.triangles) for g in groups)}
-
-
-# why a file with trimmed surfaces gets no loops yet: the base of 277 trimmed CAD faces at the
-# tolerance made a tessellation of several GB and minutes of queries (the impeller)
-LOOPS_NOT_LOOKED_FOR = ("a file with trimmed surfaces: loops are not looked for yet (the base's "
-                        "tessellation at the tolerance is too large)")
 
 
 # the figures an offset's method measured itself (meta), copied into its record
@@ -462,7 +455,7 @@ def figures(record):
                         if key in meta})
         out["method_figures"] = {k: meta[k] for k in METHOD_FIGURES if k in meta}
         out["loops"] = record["loops"].figures() if record["loops"] is not None else {
-            "not_looked_for": LOOPS_NOT_LOOKED_FOR}
+            "not_looked_for": loops.NOT_LOOKED_FOR}
         out["timings"]["offset"] = meta.get("seconds")
     return out
 

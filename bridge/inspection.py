@@ -123,8 +123,8 @@ def add_loops(planned, bases):
     offsets = [(inspection, values) for _, inspection, values in planned
                if has_loops(inspection.entities)]
     surfaces = diagnostics.surfaces_of(e for e in bases.values() if "method" not in e.meta)
-    if not offsets or not surfaces:
-        return
+    if not offsets or not surfaces or loops.not_looked_for(surfaces):
+        return  # (trimmed bases: not looked for yet, as in the batch's diagnose)
     tolerances = [max(float(e.meta.get("tolerance") or default_tolerance(e))
                       for e in inspection.entities) for inspection, _ in offsets]
     query = loops.base_distance(surfaces, min(tolerances))

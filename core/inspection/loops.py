@@ -51,6 +51,18 @@ class Loops:
         return {"count": self.count, "area": self.area, "measure": self.measure}
 
 
+# why a base with trimmed surfaces gets no loops yet: the 277 trimmed faces of pyiges's impeller
+# at the tolerance made a tessellation of several GB and minutes of queries
+NOT_LOOKED_FOR = ("trimmed surfaces in the base: loops are not looked for yet (the base's "
+                  "tessellation at the tolerance is too large)")
+
+
+def not_looked_for(bases: Sequence[diagnostics.Surface]) -> str | None:
+    """Why the loops against these bases are not looked for (NOT_LOOKED_FOR: one of them is
+    trimmed), or None: the one rule of the batch's diagnose and Blender's Paint."""
+    return NOT_LOOKED_FOR if any(getattr(s, "trims", None) for s in bases) else None
+
+
 def base_distance(bases: Sequence[diagnostics.Surface], tolerance: float | None = None,
                   resolution: int = BASE_RESOLUTION) -> SurfaceDistance:
     """The distance query to every base surface of a run: their inspection tessellation at
