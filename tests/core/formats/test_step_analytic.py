@@ -170,12 +170,12 @@ def in_degrees(text):
         if number in converted:
             values = [np.degrees(x) if angle else x
                       for x, angle in zip(values, converted[number])]
-        return f"#{number} = CARTESIAN_POINT('',({','.join(repr(x) for x in values)}));"
+        return f"#{number} = CARTESIAN_POINT('',({','.join(repr(float(x)) for x in values)}));"
 
     text = re.sub(r"#(\d+) = CARTESIAN_POINT\('',\(([^)]*)\)\);", point, text)
     text = re.sub(r"CONICAL_SURFACE\('',(#\d+),([0-9.E+-]+),([0-9.E+-]+)\)",
                   lambda m: f"CONICAL_SURFACE('',{m.group(1)},{m.group(2)},"
-                            f"{np.degrees(float(m.group(3)))!r})", text)
+                            f"{float(np.degrees(float(m.group(3))))!r})", text)
     radian = max(instances) + 1
     text = text.replace("( NAMED_UNIT(*) PLANE_ANGLE_UNIT() SI_UNIT($,.RADIAN.) )",
                         f"( CONVERSION_BASED_UNIT('DEGREE',#{radian + 1}) NAMED_UNIT(#"
