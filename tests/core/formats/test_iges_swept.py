@@ -20,6 +20,18 @@ SWEEP = 5.0  # radians: not a whole turn
 PROFILE = [(3.0, 0.0), (4.0, 1.0), (3.5, 2.0), (5.0, 3.0), (4.0, 4.0)]  # (x, z) in y = 0
 
 
+def write_face_mode(shape, path):
+    """OpenCASCADE's IGES writer in face mode (write.iges.brep.mode 0: each face its own
+    surface entity, not a 186 B-rep), millimetres."""
+    from OCP.IGESControl import IGESControl_Writer
+    from OCP.Interface import Interface_Static
+    Interface_Static.SetIVal_s("write.iges.brep.mode", 0)
+    writer = IGESControl_Writer("MM", 0)
+    writer.AddShape(shape)
+    writer.ComputeModel()
+    assert writer.Write(str(path))
+
+
 def write_revolution(path):
     """The face the B-spline through PROFILE sweeps turning about the z axis by SWEEP, as
     IGES entities (not a B-rep), and OpenCASCADE's area of the file read back."""
@@ -30,18 +42,13 @@ def write_revolution(path):
     from OCP.GeomAPI import GeomAPI_PointsToBSpline
     from OCP.GProp import GProp_GProps
     from OCP.gp import gp_Ax1, gp_Dir, gp_Pnt
-    from OCP.IGESControl import IGESControl_Reader, IGESControl_Writer
-    from OCP.Interface import Interface_Static
+    from OCP.IGESControl import IGESControl_Reader
     points = Array1_gp_Pnt(1, len(PROFILE))
     for index, (x, z) in enumerate(PROFILE):
         points.SetValue(index + 1, gp_Pnt(x, 0.0, z))
     edge = BRepBuilderAPI_MakeEdge(GeomAPI_PointsToBSpline(points).Curve()).Edge()
     shape = BRepPrimAPI_MakeRevol(edge, gp_Ax1(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), SWEEP).Shape()
-    Interface_Static.SetIVal_s("write.iges.brep.mode", 0)
-    writer = IGESControl_Writer("MM", 0)
-    writer.AddShape(shape)
-    writer.ComputeModel()
-    assert writer.Write(str(path))
+    write_face_mode(shape, path)
     reader = IGESControl_Reader()
     reader.ReadFile(str(path))
     reader.TransferRoots()
@@ -94,17 +101,12 @@ def test_an_arc_s_revolution_reads_with_its_angles_a_turn_away(tmp_path):
     from OCP.GC import GC_MakeArcOfCircle
     from OCP.GProp import GProp_GProps
     from OCP.gp import gp_Ax1, gp_Ax2, gp_Circ, gp_Dir, gp_Pnt
-    from OCP.IGESControl import IGESControl_Reader, IGESControl_Writer
-    from OCP.Interface import Interface_Static
+    from OCP.IGESControl import IGESControl_Reader
     circle = gp_Circ(gp_Ax2(gp_Pnt(6, 0, 1), gp_Dir(0, -1, 0)), 2.0)
     edge = BRepBuilderAPI_MakeEdge(GC_MakeArcOfCircle(circle, 0.3, 2.5, True).Value()).Edge()
     shape = BRepPrimAPI_MakeRevol(edge, gp_Ax1(gp_Pnt(0, 0, 0), gp_Dir(0, 0, 1)), 4.0).Shape()
-    Interface_Static.SetIVal_s("write.iges.brep.mode", 0)
-    writer = IGESControl_Writer("MM", 0)
-    writer.AddShape(shape)
-    writer.ComputeModel()
     path = tmp_path / "arc_revolution.igs"
-    assert writer.Write(str(path))
+    write_face_mode(shape, path)
     reader = IGESControl_Reader()
     reader.ReadFile(str(path))
     reader.TransferRoots()
@@ -132,8 +134,6 @@ def test_a_prism_reads_as_its_tabulated_cylinder(tmp_path):
     from OCP.collections import Array1_double, Array1_gp_Pnt, Array1_int
     from OCP.Geom import Geom_BSplineCurve
     from OCP.gp import gp_Pnt, gp_Vec
-    from OCP.IGESControl import IGESControl_Writer
-    from OCP.Interface import Interface_Static
     bezier = np.array([(0.0, 0.0), (1.0, 2.0), (3.0, 1.0), (4.0, 3.0)])
     poles = Array1_gp_Pnt(1, 4)
     for index, (x, y) in enumerate(bezier):
@@ -144,12 +144,8 @@ def test_a_prism_reads_as_its_tabulated_cylinder(tmp_path):
         counts.SetValue(index + 1, count)
     edge = BRepBuilderAPI_MakeEdge(Geom_BSplineCurve(poles, knots, counts, 3)).Edge()
     shape = BRepPrimAPI_MakePrism(edge, gp_Vec(0, 1, 5)).Shape()
-    Interface_Static.SetIVal_s("write.iges.brep.mode", 0)
-    writer = IGESControl_Writer("MM", 0)
-    writer.AddShape(shape)
-    writer.ComputeModel()
     path = tmp_path / "prism.igs"
-    assert writer.Write(str(path))
+    write_face_mode(shape, path)
     kinds = [line[:8].strip() for line in path.read_text().splitlines() if line[72:73] == "D"]
     assert "122" in kinds[::2] and "128" not in kinds[::2]
     (surface,), report = iges.read(path)
@@ -184,16 +180,10 @@ def test_a_box_with_a_hole_reads_its_planes_from_their_edges(tmp_path):
     from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut
     from OCP.BRepPrimAPI import BRepPrimAPI_MakeBox, BRepPrimAPI_MakeCylinder
     from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
-    from OCP.IGESControl import IGESControl_Writer
-    from OCP.Interface import Interface_Static
     hole = BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(2, 1.5, -1), gp_Dir(0, 0, 1)), 1.0, 4.0)
     shape = BRepAlgoAPI_Cut(BRepPrimAPI_MakeBox(4.0, 3.0, 2.0).Shape(), hole.Shape()).Shape()
-    Interface_Static.SetIVal_s("write.iges.brep.mode", 0)
-    writer = IGESControl_Writer("MM", 0)
-    writer.AddShape(shape)
-    writer.ComputeModel()
     path = tmp_path / "box.igs"
-    assert writer.Write(str(path))
+    write_face_mode(shape, path)
     kinds = [line[:8].strip() for line in path.read_text().splitlines() if line[72:73] == "D"]
     assert kinds[::2].count("108") == 6
     entities, report = iges.read(path)
